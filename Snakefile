@@ -1,0 +1,22 @@
+# cardiocal: measured heart-mechanics data -> simulation -> discrepancy, cause, extension, gain.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "config/schema.yaml")
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/motion.smk"
+
+
+rule all:
+    input:
+        final_targets(),

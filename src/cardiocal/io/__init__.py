@@ -1,0 +1,25 @@
+"""Validating readers, atomic HDF5/JSON writers and provenance (``/meta``)."""
+
+from cardiocal.io.atomic import (
+    Meta,
+    atomic_hdf5,
+    atomic_path,
+    config_hash,
+    put_dataset,
+    sha256_file,
+    write_json,
+)
+from cardiocal.io.tables import read_csv_columns, read_yaml, require_non_decreasing
+
+__all__ = [
+    "Meta",
+    "atomic_hdf5",
+    "atomic_path",
+    "config_hash",
+    "put_dataset",
+    "read_csv_columns",
+    "read_yaml",
+    "require_non_decreasing",
+    "sha256_file",
+    "write_json",
+]

@@ -1,0 +1,96 @@
+"""Validating readers for the raw files a lab delivers (CSV tables, YAML sidecars).
+
+Each reader checks what it reads (columns, numbers, NaNs, monotone time, shapes) and raises
+:class:`cardiocal.InputError` with one line naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import numpy as np
+import yaml
+
+from cardiocal.errors import InputError
+
+
+def read_csv_columns(
+    path: str | Path,
+    numeric: Sequence[str],
+    text: Sequence[str] = (),
+    optional_numeric: Sequence[str] = (),
+) -> dict[str, np.ndarray]:
+    """Read a CSV with a header into column arrays.
+
+    ``numeric`` columns must parse as finite floats in every row; ``optional_numeric`` columns may
+    be empty (read as NaN) but never text; ``text`` columns are kept as strings. Extra columns are
+    ignored. Raises :class:`InputError` naming the file, the column and the first bad row.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, None, "file not found")
+    with open(path, newline="") as handle:
+        reader = csv.DictReader(handle)
+        header = [name.strip() for name in (reader.fieldnames or [])]
+        reader.fieldnames = header
+        for name in (*numeric, *text, *optional_numeric):
+            if name not in header:
+                raise InputError(path, name, f"missing column (header has: {', '.join(header) or 'nothing'})")
+        rows = list(reader)
+    if not rows:
+        raise InputError(path, None, "no data rows")
+    columns: dict[str, np.ndarray] = {}
+    for name in text:
+        columns[name] = np.array([(row[name] or "").strip() for row in rows], dtype=object)
+    for name in (*numeric, *optional_numeric):
+        required = name in numeric
+        values = np.empty(len(rows))
+        for index, row in enumerate(rows):
+            cell = (row[name] or "").strip()
+            line = index + 2  # 1-based, after the header
+            if cell == "":
+                if required:
+                    raise InputError(path, name, f"empty value at line {line}")
+                values[index] = np.nan
+                continue
+            try:
+                values[index] = float(cell)
+            except ValueError:
+                raise InputError(path, name, f"not a number at line {line}: {cell!r}") from None
+            if not np.isfinite(values[index]):
+                raise InputError(path, name, f"non-finite value at line {line}: {cell!r}")
+        columns[name] = values
+    return columns
+
+
+def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False) -> None:
+    """Raise :class:`InputError` unless ``values`` never decrease (``strict``: always increase)."""
+    steps = np.diff(np.asarray(values, dtype=float))
+    bad = np.flatnonzero(steps <= 0 if strict else steps < 0)
+    if bad.size:
+        i = int(bad[0])
+        word = "increasing" if strict else "non-decreasing"
+        raise InputError(path, field, f"not {word}: {values[i]!r} then {values[i + 1]!r} at rows {i + 1}-{i + 2}")
+
+
+def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
+    """Read a YAML file and, if given, validate it against a JSON schema (one-line errors)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, None, "file not found")
+    try:
+        document = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise InputError(path, None, f"not valid YAML: {error}") from None
+    if schema is not None:
+        validator = jsonschema.Draft202012Validator(schema)
+        errors = sorted(validator.iter_errors(document), key=lambda e: list(e.absolute_path))
+        if errors:
+            first = errors[0]
+            where = "/".join(str(p) for p in first.absolute_path) or "(top level)"
+            raise InputError(path, where, first.message)
+    return document

@@ -1,0 +1,1 @@
+"""cardiocal.mesh"""
