@@ -19,4 +19,4 @@ include: "workflow/rules/motion.smk"
 
 rule all:
     input:
-        final_targets(),
+        FINAL_TARGETS,

@@ -24,11 +24,5 @@ def case_file(kind):
     return lambda wildcards: raw(config["cases"][wildcards.case][kind])
 
 
-def final_targets():
-    targets = []
-    for case in CASES:
-        targets += [
-            RESULTS / "motion" / f"case_{case}.h5",
-            RESULTS / "motion" / f"case_{case}.png",
-        ]
-    return [str(t) for t in targets]
+# Each stage's rules file appends its final outputs here; `rule all` (in the Snakefile) asks for them.
+FINAL_TARGETS = []
