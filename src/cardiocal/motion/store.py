@@ -1,0 +1,97 @@
+"""HDF5 layout of a fitted apex motion (``results/motion/case_<X>.h5``) and its validating reader.
+
+    /time_s, /w_mm, /theta_rad, /w_rate_mm_per_s, /theta_rate_rad_per_s   uniform grid
+    /raw/w/{time_s, w_mm, camera, weight, inlier}                         points used for w
+    /raw/theta/{time_s, theta_rad, camera, weight, inlier}                points used for theta
+    /fit (attrs)  w_residual_rms_mm, theta_residual_rms_rad, *_robust_sd, *_outliers, *_points
+    /meta         provenance (cardiocal.io.Meta)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from cardiocal.errors import InputError
+from cardiocal.io import Meta, atomic_hdf5, put_dataset
+from cardiocal.motion.apex import ApexMotion, FittedSignal
+
+GRID_DATASETS = {
+    "time_s": "s",
+    "w_mm": "mm",
+    "theta_rad": "rad",
+    "w_rate_mm_per_s": "mm/s",
+    "theta_rate_rad_per_s": "rad/s",
+}
+
+
+@dataclass(frozen=True)
+class ApexMotionTable:
+    """The fitted apex motion on its uniform grid, as later stages (the FE drive) read it."""
+
+    time_s: np.ndarray
+    w_mm: np.ndarray
+    theta_rad: np.ndarray
+    w_rate_mm_per_s: np.ndarray
+    theta_rate_rad_per_s: np.ndarray
+    centre_mm: tuple[float, float, float]
+    radius_mm: float
+
+    def at(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(w_mm, theta_rad) at arbitrary times by linear interpolation of the 1 ms grid."""
+        return np.interp(time_s, self.time_s, self.w_mm), np.interp(time_s, self.time_s, self.theta_rad)
+
+
+def _write_raw(group: h5py.Group, signal: FittedSignal, value_name: str, units: str) -> None:
+    put_dataset(group, "time_s", signal.raw_time_s, "s")
+    put_dataset(group, value_name, signal.raw_value, units)
+    group.create_dataset("camera", data=signal.raw_camera.astype("S"))
+    put_dataset(group, "weight", signal.fit.weights, "1", "final Tukey bisquare weight")
+    put_dataset(group, "inlier", signal.fit.inlier, "1", "residual within the outlier threshold")
+
+
+def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Meta) -> None:
+    """Write the fitted motion atomically (layout in the module docstring)."""
+    with atomic_hdf5(path, meta) as handle:
+        handle.attrs["case"] = case
+        handle.attrs["apex_centre_mm"] = motion.centre_mm
+        handle.attrs["apex_radius_mm"] = motion.radius_mm
+        for name, units in GRID_DATASETS.items():
+            put_dataset(handle, name, getattr(motion, name), units)
+        _write_raw(handle.create_group("raw/w"), motion.w, "w_mm", "mm")
+        _write_raw(handle.create_group("raw/theta"), motion.theta, "theta_rad", "rad")
+        fit = handle.create_group("fit")
+        for label, signal, units in (("w", motion.w, "mm"), ("theta", motion.theta, "rad")):
+            suffix = "mm" if units == "mm" else "rad"
+            fit.attrs[f"{label}_residual_rms_{suffix}"] = signal.fit.residual_rms
+            fit.attrs[f"{label}_robust_sd_{suffix}"] = signal.fit.robust_sd
+            fit.attrs[f"{label}_outliers"] = int((~signal.fit.inlier).sum())
+            fit.attrs[f"{label}_points"] = int(signal.fit.inlier.size)
+
+
+def read_apex_motion(path: str | Path) -> ApexMotionTable:
+    """Read the fitted motion grid, checking datasets, units, NaNs and a uniform increasing time."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, None, "file not found")
+    with h5py.File(path, "r") as handle:
+        arrays = {}
+        for name, units in GRID_DATASETS.items():
+            if name not in handle:
+                raise InputError(path, name, "missing dataset")
+            if handle[name].attrs.get("units") != units:
+                raise InputError(path, name, f"units {handle[name].attrs.get('units')!r}, expected {units!r}")
+            arrays[name] = handle[name][()]
+            if not np.all(np.isfinite(arrays[name])):
+                raise InputError(path, name, "contains NaN or infinite values")
+        centre = tuple(float(c) for c in handle.attrs["apex_centre_mm"])
+        radius = float(handle.attrs["apex_radius_mm"])
+    if np.any(np.diff(arrays["time_s"]) <= 0):
+        raise InputError(path, "time_s", "time does not increase")
+    shapes = {a.shape for a in arrays.values()}
+    if len(shapes) != 1:
+        raise InputError(path, "time_s", f"grid datasets differ in shape: {sorted(shapes)}")
+    return ApexMotionTable(**arrays, centre_mm=centre, radius_mm=radius)

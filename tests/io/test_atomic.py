@@ -1,0 +1,40 @@
+"""Atomic writers: an interrupted write leaves nothing at the destination; provenance is stored."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from cardiocal.io import Meta, atomic_hdf5, put_dataset, write_json
+
+
+def test_failed_write_leaves_no_file(tmp_path):
+    out = tmp_path / "result.h5"
+    with pytest.raises(RuntimeError):
+        with atomic_hdf5(out) as handle:
+            put_dataset(handle, "pressure_kpa", np.ones(3), "kPa")
+            raise RuntimeError("killed mid-write")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_previous_result_survives_a_failed_rewrite(tmp_path):
+    out = tmp_path / "result.json"
+    write_json(out, {"value": 1})
+    with pytest.raises(TypeError):
+        write_json(out, {"value": object()})
+    assert out.read_text().count('"value": 1') == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+
+
+def test_meta_records_provenance(tmp_path):
+    source = tmp_path / "in.csv"
+    source.write_text("a\n1\n")
+    out = tmp_path / "r.h5"
+    with atomic_hdf5(out, Meta(params={"mu_kpa": 36.75}, inputs=(str(source),))) as handle:
+        put_dataset(handle, "time_s", [0.0, 1.0], "s")
+    with h5py.File(out) as handle:
+        meta = handle["meta"]
+        assert len(meta.attrs["config_hash"]) == 16
+        assert meta["input_sha256"].attrs[str(source)] == __import__("hashlib").sha256(b"a\n1\n").hexdigest()
+        assert handle["time_s"].attrs["units"] == "s"

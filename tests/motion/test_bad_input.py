@@ -1,0 +1,69 @@
+"""Malformed raw files give one line naming the file and the field, and no output is written."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from cardiocal.errors import InputError
+from cardiocal.motion import run_fit_apex_motion
+from cardiocal.synth import markers as synth_markers
+
+
+@pytest.fixture(scope="module")
+def good_raw(tmp_path_factory, truth):
+    folder = tmp_path_factory.mktemp("raw")
+    synth_markers.synthesize(truth, folder, 5)
+    return folder / "markers"
+
+
+def _corrupt(good_raw, tmp_path, edit):
+    shutil.copytree(good_raw, tmp_path / "markers")
+    csv_path = tmp_path / "markers" / "case_A.csv"
+    lines = csv_path.read_text().splitlines()
+    csv_path.write_text("\n".join(edit(lines)) + "\n")
+    return csv_path
+
+
+def _swap_rows(lines):
+    # rows 1 and 3 are the top camera at t = 0 and 0.01: swapping breaks the time order
+    lines[1], lines[3] = lines[3], lines[1]
+    return lines
+
+
+CASES = {
+    "missing column": (lambda lines: [",".join(l.split(",")[:4]) for l in lines], "y_px", "missing column"),
+    "text in a number": (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[3], "abc")] + lines[6:], "x_px", "not a number at line 6"),
+    "non-monotone time": (_swap_rows, "time_s", "does not increase"),
+    "unknown camera": (lambda lines: lines[:2] + [lines[2].replace(",side,", ",front,").replace(",top,", ",front,")] + lines[3:], "camera", "unknown camera 'front'"),
+    "empty cell": (lambda lines: lines[:4] + [lines[4].rsplit(",", 1)[0] + ","] + lines[5:], "y_px", "empty value at line 5"),
+}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_malformed_csv(good_raw, tmp_path, name, motion_params):
+    edit, field, message = CASES[name]
+    csv_path = _corrupt(good_raw, tmp_path, edit)
+    out = tmp_path / "motion" / "case_A.h5"
+    with pytest.raises(InputError) as error:
+        run_fit_apex_motion(csv_path, tmp_path / "markers" / "cameras.yaml", out, "A", motion_params)
+    text = str(error.value)
+    assert "\n" not in text
+    assert text.startswith(f"{csv_path}: {field}: ")
+    assert message in text
+    assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
+
+
+def test_bad_cameras_file(good_raw, tmp_path, motion_params):
+    shutil.copytree(good_raw, tmp_path / "markers")
+    cameras = tmp_path / "markers" / "cameras.yaml"
+    cameras.write_text(cameras.read_text().replace("scale_mm_per_px: 0.2", "scale_mm_per_px: -0.2", 1))
+    with pytest.raises(InputError, match=r"cameras.yaml: cameras/top/scale_mm_per_px: "):
+        run_fit_apex_motion(tmp_path / "markers" / "case_A.csv", cameras, tmp_path / "out.h5", "A", motion_params)
+    assert not (tmp_path / "out.h5").exists()
+
+
+def test_missing_file(tmp_path, motion_params):
+    with pytest.raises(InputError, match="file not found"):
+        run_fit_apex_motion(tmp_path / "nope.csv", tmp_path / "cameras.yaml", tmp_path / "out.h5", "A", motion_params)
