@@ -1,0 +1,102 @@
+"""BSDIR on analytic deformations rendered as tagged images: displacement and strain recovered."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from cardiocal.errors import InputError
+from cardiocal.imaging.registration import BsdirSettings, register_series
+from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, polygon_mask, sector_mean
+from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
+from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
+
+GRID = SliceGrid((80, 80), (1.0, 1.0), (-39.5, -39.5))
+TISSUE_HALF_WIDTH_MM = 33.0
+
+
+def stretch(amount):
+    """Homogeneous incompressible (2D) stretch along c2: F = diag(1/sqrt(l), l), l = 1 + amount."""
+    l = 1.0 + amount
+    return lambda X: np.stack([X[:, 0] * (1 / np.sqrt(l) - 1), X[:, 1] * (l - 1)], axis=1)
+
+
+def shear(amount):
+    """Simple shear u_1 = gamma * X_2."""
+    return lambda X: np.stack([amount * X[:, 1], np.zeros(len(X))], axis=1)
+
+
+def rotation(amount):
+    """Torsion about the long axis seen in a short-axis slice: a rigid rotation (zero strain)."""
+    c, s = np.cos(amount), np.sin(amount)
+    return lambda X: np.stack([(c - 1) * X[:, 0] - s * X[:, 1], s * X[:, 0] + (c - 1) * X[:, 1]], axis=1)
+
+
+def square(X):
+    return (np.abs(X[:, 0]) < TISSUE_HALF_WIDTH_MM) & (np.abs(X[:, 1]) < TISSUE_HALF_WIDTH_MM)
+
+
+@pytest.mark.parametrize("family, final", [(stretch, 0.10), (shear, 0.15), (rotation, np.deg2rad(20.0))])
+def test_bsdir_recovers_analytic_deformation(family, final):
+    rng = np.random.default_rng(0)
+    times = np.linspace(0.0, 0.4, 5)
+    frames = np.stack([render_tagged_frame(GRID, t, family(final * t / times[-1]), square, TagSettings(), rng) for t in times])
+    displacement = register_series(frames, GRID, BsdirSettings())
+    centres = GRID.pixel_centres_mm().reshape(-1, 2)
+    truth = family(final)(centres).reshape(GRID.shape + (2,))
+    inner = polygon_mask(GRID, [[-22, -22], [22, -22], [22, 22], [-22, 22]])
+    rmse_px = np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner])) / GRID.spacing_mm[0]
+    assert rmse_px < 1 / 3
+    measured = long_axis_cylindrical(green_strain_2d(displacement[-1], GRID), GRID)
+    exact = long_axis_cylindrical(green_strain_2d(truth, GRID), GRID)
+    for component in ("Err", "Ezz"):
+        assert abs(sector_mean(measured[component], inner) - sector_mean(exact[component], inner)) < 0.01, component
+    # a rigid rotation has no strain; a strain that is there must be seen (the test can fail)
+    if family is stretch:
+        assert sector_mean(measured["Ezz"], inner) == pytest.approx(0.5 * (1.1**2 - 1), abs=0.01)
+
+
+def test_green_strain_of_exact_fields():
+    centres = GRID.pixel_centres_mm().reshape(-1, 2)
+    for family, amount, expected in [(stretch, 0.2, [[0.5 * (1 / 1.2 - 1), 0], [0, 0.5 * (1.44 - 1)]]), (shear, 0.3, [[0, 0.15], [0.15, 0.045]]), (rotation, 0.9, [[0, 0], [0, 0]])]:
+        field = family(amount)(centres).reshape(GRID.shape + (2,))
+        np.testing.assert_allclose(green_strain_2d(field, GRID)[10:-10, 10:-10].mean(axis=(0, 1)), expected, atol=1e-10)
+
+
+def _write_series(path, frames, times, spacing=(1.0, 1.0)):
+    with h5py.File(path, "w") as handle:
+        handle["frames"] = frames
+        handle["frame_time_s"] = times
+        if spacing is not None:
+            handle.attrs["pixel_spacing_mm"] = spacing
+        handle.attrs["origin_mm"] = GRID.origin_mm
+        handle.attrs["slice_origin_mm"] = [0.0, 0.0, 0.0]
+        handle.attrs["slice_axes"] = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def test_tagged_reader_bad_input(tmp_path):
+    frames = np.ones((3,) + GRID.shape)
+    good = tmp_path / "good.h5"
+    _write_series(good, frames, [0.0, 0.1, 0.2])
+    assert read_tagged_series(good).grid.shape == GRID.shape
+    cases = {
+        "frame_time_s": (lambda p: _write_series(p, frames, [0.0, 0.2, 0.1]), "do not increase"),
+        "pixel_spacing_mm": (lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], spacing=None), "missing attribute"),
+        "frames": (lambda p: _write_series(p, np.ones(GRID.shape), [0.0]), "frames of different shapes"),
+    }
+    for field, (write, message) in cases.items():
+        path = tmp_path / f"bad_{field}.h5"
+        write(path)
+        with pytest.raises(InputError, match=message) as error:
+            read_tagged_series(path)
+        assert str(error.value).startswith(f"{path}: {field}: ")
+
+
+def test_sector_outside_image(tmp_path):
+    sectors = tmp_path / "sectors.yaml"
+    sectors.write_text("sectors:\n  A: {polygon_mm: [[0, 0], [10, 0], [10, 90]]}\n")
+    with pytest.raises(InputError, match="sectors/A/polygon_mm: sector outside the image"):
+        read_sectors(sectors, GRID)
+    sectors.write_text("sectors:\n  A: {polygon_mm: [[0, 0], [10, 0], [10, 10]]}\n")
+    assert read_sectors(sectors, GRID)["A"].sum() > 30
