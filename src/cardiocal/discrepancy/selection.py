@@ -1,0 +1,314 @@
+"""Naming the cause: fit nested extensions, test them, choose by held-out prediction, measure the gain.
+
+One method for every model family. A family implements :class:`DiscrepancyProblem`: its baseline
+parameters, its candidate extensions, its measured conditions (cases, twitches) with the folds
+used for held-out prediction, and the residuals of a simulation. Everything here works on the
+whitened residuals f = (model - data) / sigma, so chi^2 = sum f^2.
+
+Steps (:func:`analyse`):
+1. Fit the baseline on all conditions (bounded least squares, ``scipy.optimize.least_squares``);
+   parameter covariance C = (J^T J)^{-1} max(1, chi^2/nu).
+2. Score every candidate at the baseline fit with the Lagrange-multiplier (score) test
+   LM = f^T J_e (J_e^T M J_e)^{-1} J_e^T f,  M = I - J_b (J_b^T J_b)^{-1} J_b^T  (Rao 1948),
+   which needs only the sensitivity J_e of the residuals to the extension's parameters at zero:
+   one extra simulation per parameter. LM estimates the chi^2 the extension can remove.
+3. Fit the ``fit_top`` best-scoring candidates; likelihood-ratio test
+   D = chi^2_base - chi^2_ext ~ chi^2(q) (halved tail for a parameter on its bound: Self & Liang
+   1987), Bonferroni-corrected over the candidates fitted; AIC and BIC.
+4. Held-out prediction: for every fold, fit on the training conditions and predict the others.
+5. A cause is named only if the baseline misfit exceeds the noise, the LRT is significant and the
+   extension lowers the held-out RMSE; among such candidates the lowest BIC wins. Otherwise:
+   no significant discrepancy.
+6. Gain: held-out RMSE before and after, with a 95 % bootstrap interval from resampling whole
+   residual series (which keeps their autocorrelation); the extension's parameters with standard
+   errors; the shift of the baseline parameters once the cause is modelled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from scipy import optimize, stats
+
+from cardiocal.discrepancy.candidates import Candidate, Parameter
+from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
+
+
+class DiscrepancyProblem(Protocol):
+    """What a model family provides to :func:`analyse`."""
+
+    base_parameters: tuple[Parameter, ...]
+    candidates: dict[str, Candidate]
+    conditions: tuple[str, ...]
+    folds: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]  # (train, test) condition names
+    noise_sd: dict[str, float]  # series name -> measurement noise SD (data units)
+
+    def residuals(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray, conditions: tuple[str, ...]) -> dict[str, np.ndarray]:
+        """(model - data) in data units, one array per named series, for the given conditions."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    significance: float = 0.01
+    fit_top: int = 3
+    bootstrap_samples: int = 2000
+    seed: int = 0
+    max_nfev: int = 200
+
+
+@dataclass
+class Fit:
+    candidate: Candidate | None
+    values: np.ndarray  # base parameters followed by extension parameters
+    covariance: np.ndarray
+    chi2: float
+    n_points: int
+    series: dict[str, np.ndarray]  # unwhitened residuals per series
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+
+    @property
+    def n_parameters(self) -> int:
+        return self.values.size
+
+    @property
+    def standard_errors(self) -> np.ndarray:
+        return np.sqrt(np.clip(np.diag(self.covariance), 0, None))
+
+    def correlations(self) -> np.ndarray:
+        se = self.standard_errors
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(np.outer(se, se) > 0, self.covariance / np.outer(se, se), 0.0)
+
+    def aic(self) -> float:
+        return self.chi2 + 2 * self.n_parameters
+
+    def bic(self) -> float:
+        return self.chi2 + self.n_parameters * np.log(self.n_points)
+
+    def parameter_table(self) -> list[dict]:
+        return [
+            {"name": n, "value": float(v), "standard_error": float(s), "units": u}
+            for n, v, s, u in zip(self.names, self.values, self.standard_errors, self.units)
+        ]
+
+
+def _parameters(problem: DiscrepancyProblem, candidate: Candidate | None) -> tuple[Parameter, ...]:
+    return tuple(problem.base_parameters) + (candidate.parameters if candidate else ())
+
+
+def _whiten(problem: DiscrepancyProblem, series: dict[str, np.ndarray]) -> np.ndarray:
+    return np.concatenate([np.ravel(r) / problem.noise_sd[name] for name, r in series.items()])
+
+
+def _split(problem: DiscrepancyProblem, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n_base = len(problem.base_parameters)
+    return values[:n_base], values[n_base:]
+
+
+def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...], settings: Settings = Settings(), start: np.ndarray | None = None) -> Fit:
+    """Bounded least-squares fit of the baseline (``candidate=None``) or of one extension."""
+    parameters = _parameters(problem, candidate)
+    names = tuple(p.name for p in parameters)
+    units = tuple(p.units for p in parameters)
+    lower = np.array([p.lower for p in parameters], dtype=float)
+    upper = np.array([p.upper for p in parameters], dtype=float)
+    typical = np.array([p.typical for p in parameters], dtype=float)
+    x0 = np.array([p.initial for p in parameters], dtype=float) if start is None else np.asarray(start, dtype=float)
+    x0 = np.clip(x0, lower + 1e-12 * typical, upper - 1e-12 * typical) if parameters else x0
+
+    def whitened(values: np.ndarray) -> np.ndarray:
+        base, extension = _split(problem, values)
+        return _whiten(problem, problem.residuals(base, candidate, extension, conditions))
+
+    if parameters:
+        result = optimize.least_squares(whitened, x0, bounds=(lower, upper), x_scale=typical, diff_step=1e-3, max_nfev=settings.max_nfev, method="trf")
+        values, jacobian = result.x, result.jac
+    else:
+        values, jacobian = x0, np.zeros((0, 0))
+    base, extension = _split(problem, values)
+    series = problem.residuals(base, candidate, extension, conditions)
+    f = _whiten(problem, series)
+    chi2 = float(f @ f)
+    n_points = f.size
+    if parameters:
+        reduced = chi2 / max(n_points - values.size, 1)
+        covariance = np.linalg.pinv(jacobian.T @ jacobian) * max(1.0, reduced)
+    else:
+        covariance = np.zeros((0, 0))
+    return Fit(candidate, values, covariance, chi2, n_points, series, names, units)
+
+
+def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float]:
+    """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, and its p-value.
+
+    The sensitivities are one-sided finite differences into the feasible side of each parameter.
+    """
+    f = _whiten(problem, baseline.series)
+    base, _ = _split(problem, baseline.values)
+    columns = []
+    for index, parameter in enumerate(candidate.parameters):
+        step = 1e-2 * parameter.typical * (1.0 if parameter.upper > 0 else -1.0)
+        extension = np.zeros(candidate.size)
+        extension[index] = step
+        perturbed = _whiten(problem, problem.residuals(base, candidate, extension, conditions))
+        columns.append((perturbed - f) / step)
+    j_extension = np.stack(columns, axis=1)
+    if len(problem.base_parameters):
+        j_base = np.stack([_base_sensitivity(problem, baseline, i, conditions, f) for i in range(len(problem.base_parameters))], axis=1)
+        projection = j_extension - j_base @ np.linalg.lstsq(j_base, j_extension, rcond=None)[0]
+    else:
+        projection = j_extension
+    gradient = projection.T @ f
+    information = projection.T @ projection
+    statistic = float(gradient @ np.linalg.pinv(information) @ gradient)
+    # one-sided parameters: a score pointing out of the feasible set explains nothing
+    one_sided = [p.lower == 0.0 or p.upper == 0.0 for p in candidate.parameters]
+    if candidate.size == 1 and one_sided[0]:
+        descent = -gradient[0] / max(information[0, 0], 1e-300)
+        feasible = descent > 0 if candidate.parameters[0].lower == 0.0 else descent < 0
+        if not feasible:
+            statistic = 0.0
+    return statistic, float(stats.chi2.sf(statistic, candidate.size))
+
+
+def _base_sensitivity(problem: DiscrepancyProblem, baseline: Fit, index: int, conditions: tuple[str, ...], f: np.ndarray) -> np.ndarray:
+    base, _ = _split(problem, baseline.values)
+    parameter = problem.base_parameters[index]
+    step = 1e-3 * parameter.typical
+    shifted = base.copy()
+    shifted[index] = min(base[index] + step, parameter.upper)
+    actual = shifted[index] - base[index]
+    if actual == 0:
+        shifted[index] = base[index] - step
+        actual = -step
+    return (_whiten(problem, problem.residuals(shifted, None, np.zeros(0), conditions)) - f) / actual
+
+
+def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
+    p = float(stats.chi2.sf(max(delta_chi2, 0.0), candidate.size))
+    on_bound = any(p_.lower == 0.0 or p_.upper == 0.0 for p_ in candidate.parameters)
+    return 0.5 * p if on_bound and candidate.size == 1 else p
+
+
+@dataclass
+class HeldOut:
+    rmse: float  # pooled over folds, in noise SDs
+    series: list[np.ndarray] = field(default_factory=list)  # whitened held-out residual series
+
+
+def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, start: np.ndarray | None = None) -> HeldOut:
+    """Fit on each fold's training conditions, predict its test conditions."""
+    series = []
+    for train, test in problem.folds:
+        trained = fit(problem, candidate, train, settings, start)
+        base, extension = _split(problem, trained.values)
+        predicted = problem.residuals(base, candidate, extension, test)
+        series += [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
+    pooled = np.concatenate(series)
+    return HeldOut(float(np.sqrt(np.mean(pooled**2))), series)
+
+
+def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> tuple[float, float]:
+    """95 % interval of 100 (1 - RMSE_after / RMSE_before), resampling whole held-out series."""
+    rng = np.random.default_rng(seed)
+    sum_before = np.array([np.sum(s**2) for s in before.series])
+    sum_after = np.array([np.sum(s**2) for s in after.series])
+    gains = np.empty(samples)
+    for b in range(samples):
+        pick = rng.integers(0, sum_before.size, sum_before.size)
+        gains[b] = 100 * (1 - np.sqrt(sum_after[pick].sum() / sum_before[pick].sum()))
+    low, high = np.percentile(gains, [2.5, 97.5])
+    return float(low), float(high)
+
+
+@dataclass
+class Analysis:
+    significant: bool
+    cause: str | None
+    baseline: Fit
+    extended: Fit | None
+    diagnostics_before: ResidualDiagnostics
+    diagnostics_after: ResidualDiagnostics | None
+    ranking: list[dict]
+    baseline_heldout_rmse: float
+    extended_heldout_rmse: float | None
+    gain_percent: float | None
+    gain_ci95: tuple[float, float] | None
+
+    def extension_parameters(self) -> list[dict]:
+        if self.extended is None:
+            return []
+        return self.extended.parameter_table()[len(self.baseline.values):]
+
+    def base_parameter_shift(self) -> list[dict]:
+        if self.extended is None:
+            return []
+        after = self.extended.parameter_table()[: len(self.baseline.values)]
+        return [{"name": b["name"], "units": b["units"], "baseline": b["value"], "baseline_se": b["standard_error"], "extended": a["value"], "extended_se": a["standard_error"]} for b, a in zip(self.baseline.parameter_table(), after)]
+
+    def as_dict(self) -> dict:
+        return {
+            "significant": self.significant,
+            "cause": self.cause,
+            "ranking": self.ranking,
+            "baseline_heldout_rmse": self.baseline_heldout_rmse,
+            "extended_heldout_rmse": self.extended_heldout_rmse,
+            "heldout_rmse_units": "noise SD (residual / measurement noise SD, pooled over held-out conditions)",
+            "gain_percent": self.gain_percent,
+            "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
+            "extension_parameters": self.extension_parameters(),
+            "baseline_parameters": self.baseline.parameter_table(),
+            "base_parameter_shift": self.base_parameter_shift(),
+            "diagnostics_before": self.diagnostics_before.as_dict(),
+            "diagnostics_after": self.diagnostics_after.as_dict() if self.diagnostics_after else None,
+        }
+
+
+def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Analysis:
+    """The whole method of the module docstring, on all of ``problem``'s conditions."""
+    conditions = tuple(problem.conditions)
+    baseline = fit(problem, None, conditions, settings)
+    before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters)
+    baseline_out = held_out(problem, None, settings)
+
+    scored = []
+    for candidate in problem.candidates.values():
+        statistic, p_value = score_test(problem, baseline, candidate, conditions)
+        scored.append((statistic, p_value, candidate))
+    scored.sort(key=lambda item: -item[0])
+    to_fit = scored[: settings.fit_top]
+    alpha = settings.significance / max(len(to_fit), 1)
+
+    ranking, eligible = [], []
+    for statistic, p_value, candidate in scored:
+        entry = {"name": candidate.name, "meaning": candidate.meaning, "score": statistic, "score_p_value": p_value, "fitted": False}
+        if (statistic, p_value, candidate) in to_fit:
+            start = np.concatenate([baseline.values, [p.initial for p in candidate.parameters]])
+            extended = fit(problem, candidate, conditions, settings, start)
+            delta = baseline.chi2 - extended.chi2
+            lrt_p = _lrt_p_value(delta, candidate, extended)
+            out = held_out(problem, candidate, settings, start)
+            entry.update(
+                fitted=True,
+                delta_chi2=delta,
+                lrt_p_value=lrt_p,
+                aic=extended.aic(),
+                bic=extended.bic(),
+                heldout_rmse=out.rmse,
+                parameters=extended.parameter_table()[len(baseline.values):],
+            )
+            if before.misfit_exceeds_noise and lrt_p < alpha and out.rmse < baseline_out.rmse:
+                eligible.append((extended.bic(), candidate, extended, out))
+        ranking.append(entry)
+    ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0})
+
+    if not eligible:
+        return Analysis(False, None, baseline, None, before, None, ranking, baseline_out.rmse, None, None, None)
+    _, candidate, extended, out = min(eligible, key=lambda item: item[0])
+    after = diagnose(extended.series, problem.noise_sd, extended.n_parameters)
+    gain = 100 * (1 - out.rmse / baseline_out.rmse)
+    ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
+    return Analysis(True, candidate.name, baseline, extended, before, after, ranking, baseline_out.rmse, out.rmse, gain, ci)

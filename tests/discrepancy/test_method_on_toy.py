@@ -1,0 +1,49 @@
+"""The discrepancy method finds a hidden effect in a toy family, and nothing when there is none."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cardiocal.discrepancy import Settings, analyse, second_difference_noise_sd
+
+spec = importlib.util.spec_from_file_location("toy", Path(__file__).with_name("toy.py"))
+toy = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(toy)
+
+RANGES = {"load_dependent_decay": (0.15, 0.4), "time_offset": (0.04, 0.12), "gain_nonlinearity": (0.08, 0.25)}
+
+
+def draw(seed: int) -> tuple[str | None, float]:
+    rng = np.random.default_rng(seed)
+    hidden = ([None] + list(RANGES))[seed % 4]
+    if hidden is None:
+        return None, 0.0
+    low, high = RANGES[hidden]
+    return hidden, float(rng.choice([-1, 1]) * rng.uniform(low, high)) if hidden != "time_offset" else float(rng.uniform(low, high))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_hidden_effect_is_named(seed):
+    hidden, value = draw(seed)
+    problem = toy.ToyProblem(toy.synthesize(seed, hidden, value))
+    result = analyse(problem, Settings(bootstrap_samples=300, seed=seed))
+    assert result.cause == hidden
+    assert result.significant == (hidden is not None)
+    if hidden is not None:
+        (parameter,) = result.extension_parameters()
+        assert abs(parameter["value"] - value) < 3 * parameter["standard_error"]
+        assert result.gain_percent > 0 and result.gain_ci95[0] > 0
+        assert result.baseline.values[0] != pytest.approx(result.extended.values[0], rel=1e-6)
+    else:
+        assert not result.diagnostics_before.misfit_exceeds_noise
+
+
+def test_noise_estimate_from_data():
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, 1, 400)
+    values = np.sin(2 * np.pi * t) + rng.normal(0, 0.05, t.size)
+    assert second_difference_noise_sd(values) == pytest.approx(0.05, rel=0.1)
