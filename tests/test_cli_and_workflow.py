@@ -40,3 +40,11 @@ def test_workflow_dry_run_lists_every_motion_target(repo_root):
     )
     assert result.returncode == 0, result.stderr[-2000:]
     assert "fit_apex_motion" in result.stdout and "plot_apex_motion" in result.stdout
+
+
+def test_rules_are_snakefmt_formatted(repo_root):
+    result = subprocess.run(
+        [sys.executable, "-m", "snakefmt", "--check", "Snakefile", "workflow/rules"],
+        cwd=repo_root, capture_output=True, text=True,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]

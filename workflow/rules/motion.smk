@@ -7,13 +7,6 @@ rule fit_apex_motion:
         cameras=raw(config["motion"]["cameras"]),
     output:
         RESULTS / "motion" / "case_{case}.h5",
-    params:
-        apex_marker=config["motion"]["apex_marker"],
-        w_cameras=config["motion"]["w_cameras"],
-        cycle_period_s=config["motion"]["cycle_period_s"],
-        grid_step_s=config["motion"]["grid_step_s"],
-        spline=config["motion"]["spline"],
-        library=LIBRARY,
     log:
         RESULTS / "logs" / "fit_apex_motion" / "case_{case}.log",
     benchmark:
@@ -22,6 +15,13 @@ rule fit_apex_motion:
     resources:
         mem_mb=500,
         runtime=5,
+    params:
+        apex_marker=config["motion"]["apex_marker"],
+        w_cameras=config["motion"]["w_cameras"],
+        cycle_period_s=config["motion"]["cycle_period_s"],
+        grid_step_s=config["motion"]["grid_step_s"],
+        spline=config["motion"]["spline"],
+        library=LIBRARY,
     script:
         "../scripts/fit_apex_motion.py"
 
@@ -36,8 +36,6 @@ rule plot_apex_motion:
             category="1. Apex motion",
             labels={"case": "{case}"},
         ),
-    params:
-        library=LIBRARY,
     log:
         RESULTS / "logs" / "plot_apex_motion" / "case_{case}.log",
     benchmark:
@@ -46,6 +44,8 @@ rule plot_apex_motion:
     resources:
         mem_mb=500,
         runtime=5,
+    params:
+        library=LIBRARY,
     script:
         "../scripts/plot_apex_motion.py"
 
