@@ -19,7 +19,7 @@ cases:
 motion:
   cameras: markers/cameras.yaml
   apex_marker: 5
-  w_cameras: [side, top]        # cameras whose image shows the long axis (w of marker 5)
+  w_cameras: [side]             # cameras whose image shows the long axis (w of marker 5)
   cycle_period_s: 1.0
   grid_step_s: 0.001            # uniform output time grid
   spline:
@@ -27,3 +27,47 @@ motion:
     robust_iterations: 6        # iteratively reweighted fits (Tukey bisquare) against outliers
     tukey_c: 4.685              # bisquare tuning constant, in robust standard deviations
     outlier_threshold_sd: 4.0   # points beyond this many robust SDs are flagged as outliers
+
+# Papillary-muscle twitch recordings (Caruel 2013, Fig 2; format in data/raw/README.md).
+papillary:
+  twitches: papillary/twitches.csv
+  specimen: papillary/specimen.yaml
+
+# 1D fibre model and its calibration on the twitches (Caruel 2013, sections 1, 2.2, 3; Fig 3).
+fiber:
+  elements: 1                   # linear elements along the fibre (the twitch is converged at N = 1, see tests)
+  density_kg_m3: 1000.0
+  time_step_s: 0.001            # implicit BDF2 step (events are located inside a step)
+  law:                          # initial values of the calibration (paper Fig 3 where it gives them)
+    passive: {C0_pa: 9.0e+4, C1: 4.0e-3, C2_pa: 9.0e+4, C3: 4.0e-3, eta_pa_s: 100.0}
+    series: {Es_pa: 5.0e+6, mu_pa_s: 100.0}
+    crossbridge:
+      k0_pa: 5.0e+4
+      sigma0_pa: 1.34e+4
+      n0: {strain: [0.0, 0.2, 0.4], value: [0.0, 0.5, 1.0]}   # Frank-Starling fraction, piecewise linear
+    relaxation:
+      alpha_r_s: 0.12
+      m0: {strain: [0.15, 0.4], value: [1.5, 1.0]}             # target of w; m0 = 1 at the top knot (only k_rs m0 is identifiable)
+    activation: {k_atp_per_s: 20.0, k_rs_per_s: 15.0, onset_s: 0.01, duration_s: 0.15, ramp_s: 0.002}
+  calibration:
+    activation: [activation.k_atp_per_s, activation.k_rs_per_s, activation.onset_s, activation.duration_s]
+    relaxation: [relaxation.alpha_r_s, "relaxation.m0[0]"]
+    joint: [passive.C0_pa, passive.C2_pa, crossbridge.k0_pa, crossbridge.sigma0_pa, "crossbridge.n0[1]",
+            activation.k_atp_per_s, activation.k_rs_per_s, activation.onset_s, activation.duration_s,
+            relaxation.alpha_r_s, "relaxation.m0[0]"]
+    probe: [passive.C1, passive.C3, passive.eta_pa_s, series.Es_pa, series.mu_pa_s]   # fixed; identifiability reported
+    bounds:
+      passive.C0_pa: [1.0e+3, 1.0e+7]
+      passive.C2_pa: [1.0e+3, 1.0e+7]
+      crossbridge.k0_pa: [1.0e+3, 1.0e+6]
+      crossbridge.sigma0_pa: [1.0e+3, 1.0e+6]
+      crossbridge.n0[1]: [0.01, 1.0]
+      activation.k_atp_per_s: [1.0, 200.0]
+      activation.k_rs_per_s: [1.0, 200.0]
+      activation.onset_s: [0.0, 0.05]
+      activation.duration_s: [0.02, 0.4]
+      relaxation.alpha_r_s: [0.005, 2.0]
+      relaxation.m0[0]: [0.05, 20.0]
+    max_iterations: 30
+    max_relative_se: 0.5
+    max_abs_correlation: 0.99

@@ -40,7 +40,7 @@ properties:
         items: {type: string}
         minItems: 1
         description: cameras whose image shows the long axis; their w of the apex marker is pooled
-        default: [side, top]
+        default: [side]
       cycle_period_s:
         type: number
         exclusiveMinimum: 0
@@ -69,4 +69,37 @@ properties:
             default: 4.0
         default: {}
     default: {}
-required: [data_dir, results_dir, cases, motion]
+  papillary:
+    type: object
+    description: papillary-muscle recordings, relative to data_dir (format in data/raw/README.md)
+    properties:
+      twitches: {type: string, default: papillary/twitches.csv, description: "CSV preload_mn, afterload_mn, time_s, length_mm, force_mn"}
+      specimen: {type: string, default: papillary/specimen.yaml, description: "YAML length_mm, radius_mm, temperature_c"}
+    required: [twitches, specimen]
+  fiber:
+    type: object
+    description: 1D fibre model (Caruel 2013 section 2.2) and its calibration on the twitches
+    properties:
+      elements: {type: integer, minimum: 1, default: 1, description: linear elements along the fibre}
+      density_kg_m3: {type: number, minimum: 0, default: 1000.0}
+      time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001, description: implicit BDF2 time step}
+      law:
+        type: object
+        description: initial muscle law (passive, series, crossbridge with curve n0, relaxation with curve m0, activation)
+        required: [passive, series, crossbridge, relaxation, activation]
+      calibration:
+        type: object
+        properties:
+          activation: {type: array, items: {type: string}, description: free parameters of the activation stage}
+          relaxation: {type: array, items: {type: string}, description: free parameters of the relaxation stage}
+          joint: {type: array, items: {type: string}, minItems: 1, description: free parameters of the joint refinement}
+          probe: {type: array, items: {type: string}, default: [], description: fixed parameters whose identifiability is reported}
+          bounds:
+            type: object
+            additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+          max_iterations: {type: integer, minimum: 1, default: 30}
+          max_relative_se: {type: number, exclusiveMinimum: 0, default: 0.5}
+          max_abs_correlation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.99}
+        required: [activation, relaxation, joint, bounds]
+    required: [elements, density_kg_m3, time_step_s, law, calibration]
+required: [data_dir, results_dir, cases, motion, papillary, fiber]

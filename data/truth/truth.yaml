@@ -29,19 +29,90 @@ apex_motion:
 # The camera rig and its imperfections. `rig` is what the lab's calibration gives (written to
 # data/raw/markers/cameras.yaml); the rest is how the tracker's output is degraded.
 cameras:
-  frame_rate_hz: 100
+  frame_rate_hz: 200
   pixel_noise_px: 0.5
   drop_fraction: 0.03
   outlier_fraction: 0.015
   outlier_offset_px: [8.0, 25.0]
   rig:
-    top:                      # looks down the phantom's x axis: sees v (y) and w (z)
+    apex:                     # faces the apex plane along the long axis: sees u (x) and v (y)
       scale_mm_per_px: 0.2
-      origin_px: [40.0, 240.0]
-      image_x_axis: "-z"
+      origin_px: [320.0, 240.0]
+      image_x_axis: "+x"
       image_y_axis: "-y"
     side:                     # looks along the phantom's y axis: sees u (x) and w (z)
       scale_mm_per_px: 0.2
       origin_px: [40.0, 240.0]
       image_x_axis: "-z"
       image_y_axis: "-x"
+    top:                      # looks down the phantom's x axis: sees v (y) and w (z) of markers 1-4
+      scale_mm_per_px: 0.2
+      origin_px: [40.0, 240.0]
+      image_x_axis: "-z"
+      image_y_axis: "-y"
+  # which markers each camera tracks (the apex marker 5 by the apex and side cameras)
+  tracks:
+    apex: [5]
+    side: [5]
+    top: []
+
+# Bi-ventricular phantom shape (issue 4): cardiac-geometries-core's biv_ellipsoid (LV shell at the
+# origin, RV shell on the +x side trimmed by the LV outer surface, uniform wall thicknesses, base
+# cut at z = base_z_mm) plus the apex-plane cut at apex_plane.centre_mm[2]. The LV outer z radius
+# is set so that the cut is the apex_plane disk: rz = 70 / sqrt(1 - (12/30)^2).
+phantom_geometry:
+  base_z_mm: 0.0
+  lv_radii_mm: [30.0, 30.0, 76.3763]
+  lv_wall_mm: 12.0
+  rv_offset_x_mm: 15.0
+  rv_radii_mm: [38.0, 32.0, 56.0]
+  rv_wall_mm: 4.0
+
+# Short-axis MRI of the phantom in its water tank (Zhu 2014 section 2: 37 slices, 1.3 x 1 x 2 mm,
+# FOV 162 x 200 mm). Signals in scanner units; the slab edges of the stack lie on the base plane.
+mri:
+  shape_xyz: [125, 200, 37]
+  spacing_mm: [1.3, 1.0, 2.0]
+  first_voxel_centre_mm: [-69.6, -99.5, -71.0]
+  gel_signal: 1000.0          # PVA hydrogel (shorter T1 than water: brighter on FLASH)
+  water_signal: 350.0
+  noise_sd: 25.0              # per quadrature channel: Rician magnitude noise
+  psf_sd_voxels: 0.5          # in-plane point-spread function
+  bias_amplitude: 0.12        # receive-coil inhomogeneity, about +-12 % over the field of view
+  subsamples: [3, 3, 4]       # partial-volume integration points per voxel (x, y, z)
+  bubbles: 6                  # air bubbles trapped in the gel (dark specks in the wall)
+  bubble_radius_mm: [0.8, 1.6]
+  vial_centre_mm: [-50.0, -80.0, -30.0]   # a small reference gel vial: an isolated object
+  vial_radius_mm: 4.0
+  vial_length_mm: 16.0
+  drive_disk_radius_mm: 15.0  # plastic drive plate below the apex plane (no signal)
+  drive_disk_thickness_mm: 6.0
+
+# Papillary-muscle twitches (Caruel 2013, Figs 2-3; issue 5). The truth is the 1D fibre model with
+# this law plus a preload-dependent relaxation the baseline model lacks: the active duration is
+# d + delay_s_per_strain * max(reference_strain - e_p, 0), e_p = preload strain of the twitch, so
+# relaxation at the low preload comes later than any one set of relaxation parameters produces.
+papillary:
+  specimen: {length_mm: 5.0, radius_mm: 1.3, temperature_c: 25.0}   # paper: L0 = 5 mm, R0 = 1.3 mm
+  preloads_mn: {high: 10.0, low: 3.0}
+  afterload_fractions: [0.15, 0.3, 0.45, 0.6, 0.8]   # of (isometric peak - preload), above the preload
+  duration_s: 0.5
+  sample_rate_hz: 1000
+  simulation_time_step_s: 1.25e-4
+  elements: 1
+  density_kg_m3: 1000.0
+  noise: {force_sd_mn: 0.3, length_sd_mm: 0.002}
+  law:
+    passive: {C0_pa: 9.0e+4, C1: 4.0e-3, C2_pa: 9.0e+4, C3: 4.0e-3, eta_pa_s: 100.0}   # paper Fig 3
+    series: {Es_pa: 5.0e+6, mu_pa_s: 100.0}                                          # paper Fig 3
+    crossbridge:
+      k0_pa: 6.0e+4
+      sigma0_pa: 2.5e+4
+      n0: {strain: [0.0, 0.2, 0.4], value: [0.0, 0.55, 1.0]}
+    relaxation:
+      alpha_r_s: 0.12                                                                # paper Fig 3
+      m0: {strain: [0.15, 0.4], value: [1.8, 1.0]}
+    activation: {k_atp_per_s: 25.0, k_rs_per_s: 18.0, onset_s: 0.012, duration_s: 0.13, ramp_s: 0.002}
+  preload_dependent_relaxation:
+    reference_strain: 0.40
+    delay_s_per_strain: 0.12

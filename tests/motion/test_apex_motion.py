@@ -82,8 +82,9 @@ def test_fit_recovers_truth_motion(tmp_path, truth, seed):
         assert rmse_w_mm < 0.5 * noise_mm, (case, rmse_w_mm)
         assert rmse_theta_rad < 0.5 * noise_mm / rig.apex_plane.radius_mm, (case, rmse_theta_rad)
         # the data really were degraded: rows dropped and outliers flagged
-        assert len(tracks.time_s) < 2 * 101
-        assert (~motion.w.fit.inlier).sum() + (~motion.theta.fit.inlier).sum() >= 1
+        frames = truth["cameras"]["frame_rate_hz"] * truth["apex_motion"]["period_s"] + 1
+        assert len(tracks.time_s) < frames * sum(len(m) for m in truth["cameras"]["tracks"].values())
+        assert (~motion.w.inlier).sum() + (~motion.theta.inlier).sum() >= 1
         # rates: finite-difference check of the spline derivative
         np.testing.assert_allclose(np.gradient(motion.w_mm, motion.time_s)[5:-5], motion.w_rate_mm_per_s[5:-5], rtol=0, atol=0.5)
 

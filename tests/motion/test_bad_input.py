@@ -27,7 +27,7 @@ def _corrupt(good_raw, tmp_path, edit):
 
 
 def _swap_rows(lines):
-    # rows 1 and 3 are the top camera at t = 0 and 0.01: swapping breaks the time order
+    # rows 1 and 3 are the apex camera's first two frames: swapping breaks the time order
     lines[1], lines[3] = lines[3], lines[1]
     return lines
 
@@ -36,7 +36,7 @@ CASES = {
     "missing column": (lambda lines: [",".join(l.split(",")[:4]) for l in lines], "y_px", "missing column"),
     "text in a number": (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[3], "abc")] + lines[6:], "x_px", "not a number at line 6"),
     "non-monotone time": (_swap_rows, "time_s", "does not increase"),
-    "unknown camera": (lambda lines: lines[:2] + [lines[2].replace(",side,", ",front,").replace(",top,", ",front,")] + lines[3:], "camera", "unknown camera 'front'"),
+    "unknown camera": (lambda lines: lines[:2] + [lines[2].replace(",side,", ",front,").replace(",apex,", ",front,")] + lines[3:], "camera", "unknown camera 'front'"),
     "empty cell": (lambda lines: lines[:4] + [lines[4].rsplit(",", 1)[0] + ","] + lines[5:], "y_px", "empty value at line 5"),
 }
 
@@ -59,7 +59,7 @@ def test_bad_cameras_file(good_raw, tmp_path, motion_params):
     shutil.copytree(good_raw, tmp_path / "markers")
     cameras = tmp_path / "markers" / "cameras.yaml"
     cameras.write_text(cameras.read_text().replace("scale_mm_per_px: 0.2", "scale_mm_per_px: -0.2", 1))
-    with pytest.raises(InputError, match=r"cameras.yaml: cameras/top/scale_mm_per_px: "):
+    with pytest.raises(InputError, match=r"cameras.yaml: cameras/apex/scale_mm_per_px: "):
         run_fit_apex_motion(tmp_path / "markers" / "case_A.csv", cameras, tmp_path / "out.h5", "A", motion_params)
     assert not (tmp_path / "out.h5").exists()
 

@@ -1,11 +1,11 @@
 # Camera calibration of the marker-tracking rig (format: data/raw/README.md).
 cameras:
-  top:
+  apex:
     scale_mm_per_px: 0.2
     origin_px:
-    - 40.0
+    - 320.0
     - 240.0
-    image_x_axis: -z
+    image_x_axis: +x
     image_y_axis: -y
   side:
     scale_mm_per_px: 0.2
@@ -14,6 +14,13 @@ cameras:
     - 240.0
     image_x_axis: -z
     image_y_axis: -x
+  top:
+    scale_mm_per_px: 0.2
+    origin_px:
+    - 40.0
+    - 240.0
+    image_x_axis: -z
+    image_y_axis: -y
 apex_plane:
   centre_mm:
   - 0.0

@@ -10,9 +10,10 @@ noise's size and uncorrelated in time. Two statistics test that:
   statistic Q = n (n + 2) sum_{h<=H} rho_h^2 / (n - h) ~ chi^2(H).
 
 The noise level sigma is estimated from the data themselves where possible, by the
-second-difference estimator for smooth signals sampled densely:
-sigma^2 = sum (y_{i+1} - 2 y_i + y_{i-1})^2 / (6 (n - 2)) (Gasser, Sroka & Jennen-Steinmetz 1986,
-for equally spaced samples: the smooth part's second difference is negligible).
+second-difference estimator for smooth signals sampled densely (Gasser, Sroka & Jennen-Steinmetz
+1986, equally spaced samples): d_i = y_{i+1} - 2 y_i + y_{i-1} has variance 6 sigma^2 where the
+smooth part's second difference is negligible; its robust form
+sigma = 1.4826 median|d_i - median d| / sqrt(6) ignores the few samples at a sharp peak.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ def second_difference_noise_sd(values: np.ndarray) -> float:
     """Noise SD of a densely sampled smooth signal from its second differences (module docstring)."""
     values = np.asarray(values, dtype=float)
     second = values[2:] - 2 * values[1:-1] + values[:-2]
-    return float(np.sqrt(np.sum(second**2) / (6 * second.size)))
+    return float(1.4826 * np.median(np.abs(second - np.median(second))) / np.sqrt(6.0))
 
 
 def autocorrelation(residual: np.ndarray, max_lag: int) -> np.ndarray:

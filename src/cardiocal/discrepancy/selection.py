@@ -44,6 +44,9 @@ class DiscrepancyProblem(Protocol):
     conditions: tuple[str, ...]
     folds: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]  # (train, test) condition names
     noise_sd: dict[str, float]  # series name -> measurement noise SD (data units)
+    #: parameters fitted inside ``residuals`` that are not reported (e.g. one offset a series);
+    #: they count against the degrees of freedom of the residual diagnostics
+    nuisance_parameters: int
 
     def residuals(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray, conditions: tuple[str, ...]) -> dict[str, np.ndarray]:
         """(model - data) in data units, one array per named series, for the given conditions."""
@@ -271,7 +274,8 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     """The whole method of the module docstring, on all of ``problem``'s conditions."""
     conditions = tuple(problem.conditions)
     baseline = fit(problem, None, conditions, settings)
-    before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters)
+    nuisance = getattr(problem, "nuisance_parameters", 0)
+    before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     baseline_out = held_out(problem, None, settings)
 
     scored = []
@@ -308,7 +312,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     if not eligible:
         return Analysis(False, None, baseline, None, before, None, ranking, baseline_out.rmse, None, None, None)
     _, candidate, extended, out = min(eligible, key=lambda item: item[0])
-    after = diagnose(extended.series, problem.noise_sd, extended.n_parameters)
+    after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
     gain = 100 * (1 - out.rmse / baseline_out.rmse)
     ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
     return Analysis(True, candidate.name, baseline, extended, before, after, ranking, baseline_out.rmse, out.rmse, gain, ci)

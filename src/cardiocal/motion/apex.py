@@ -30,12 +30,34 @@ from cardiocal.motion.tracks import MarkerTracks, axis_observations
 
 @dataclass(frozen=True)
 class FittedSignal:
-    """One fitted component (w or theta): the raw points used and the robust spline."""
+    """One fitted component (w or theta): every raw point, which were fitted, and the robust spline.
+
+    ``screened`` marks the raw points passed to the spline (for theta, those on the rim).
+    """
 
     raw_time_s: np.ndarray
     raw_value: np.ndarray
     raw_camera: np.ndarray
+    screened: np.ndarray
     fit: RobustSplineFit
+
+    @classmethod
+    def fitted(cls, time_s, value, camera, screened, settings: RobustSplineSettings) -> FittedSignal:
+        return cls(time_s, value, camera, screened, robust_smoothing_spline(time_s[screened], value[screened], settings))
+
+    @property
+    def inlier(self) -> np.ndarray:
+        """Raw points that were fitted and kept by the robust fit."""
+        inlier = np.zeros(self.raw_time_s.size, dtype=bool)
+        inlier[self.screened] = self.fit.inlier
+        return inlier
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Final robustness weight of every raw point (0 where screened out)."""
+        weights = np.zeros(self.raw_time_s.size)
+        weights[self.screened] = self.fit.weights
+        return weights
 
 
 @dataclass(frozen=True)
@@ -77,8 +99,9 @@ def apex_plane_displacement(reference_mm: np.ndarray, centre_mm, w_mm: float, th
 def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settings: RobustSplineSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """theta (rad) of the apex marker at every frame where both in-plane coordinates were seen.
 
-    Frames whose marker lies off the rim by more than ``outlier_threshold_sd`` robust SDs of the
-    radial distance are dropped. Returns (time_s, theta_rad, camera label "x-camera+y-camera").
+    Returns (time_s, theta_rad, camera label "x-camera+y-camera", on_rim): ``on_rim`` is False
+    where the marker lies off the rim by more than ``outlier_threshold_sd`` robust SDs of the
+    radial distance (a mis-detection; such frames are not fitted).
     """
     x_obs = axis_observations(tracks, rig, marker, "x")
     y_obs = axis_observations(tracks, rig, marker, "y")
@@ -93,7 +116,7 @@ def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settin
     on_rim = np.abs(radial_error - np.median(radial_error)) <= settings.outlier_threshold_sd * max(robust_sd, 1e-12)
     theta = np.unwrap(np.arctan2(dx, dy))
     label = np.char.add(np.char.add(x_obs.camera[ix].astype(str), "+"), y_obs.camera[iy].astype(str))
-    return common[on_rim], theta[on_rim], label[on_rim]
+    return common, theta, label, on_rim
 
 
 def fit_apex_motion(
@@ -114,10 +137,8 @@ def fit_apex_motion(
             raise InputError(rig.path, "cameras", f"w camera {missing[0]!r} not defined")
     z_obs = axis_observations(tracks, rig, apex_marker, "z", cameras=w_cameras)
     w_raw = z_obs.position_mm - rig.apex_plane.centre_mm[2]
-    w_signal = FittedSignal(z_obs.time_s, w_raw, z_obs.camera, robust_smoothing_spline(z_obs.time_s, w_raw, settings))
-
-    theta_time, theta_raw, theta_camera = theta_observations(tracks, rig, apex_marker, settings)
-    theta_signal = FittedSignal(theta_time, theta_raw, theta_camera, robust_smoothing_spline(theta_time, theta_raw, settings))
+    w_signal = FittedSignal.fitted(z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings)
+    theta_signal = FittedSignal.fitted(*theta_observations(tracks, rig, apex_marker, settings), settings)
 
     n_steps = int(round(cycle_period_s / grid_step_s))
     time_s = np.linspace(0.0, cycle_period_s, n_steps + 1)

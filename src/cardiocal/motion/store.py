@@ -49,8 +49,8 @@ def _write_raw(group: h5py.Group, signal: FittedSignal, value_name: str, units: 
     put_dataset(group, "time_s", signal.raw_time_s, "s")
     put_dataset(group, value_name, signal.raw_value, units)
     group.create_dataset("camera", data=signal.raw_camera.astype("S"))
-    put_dataset(group, "weight", signal.fit.weights, "1", "final Tukey bisquare weight")
-    put_dataset(group, "inlier", signal.fit.inlier, "1", "residual within the outlier threshold")
+    put_dataset(group, "weight", signal.weights, "1", "final Tukey bisquare weight (0: screened out)")
+    put_dataset(group, "inlier", signal.inlier, "1", "fitted, and residual within the outlier threshold")
 
 
 def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Meta) -> None:
@@ -68,8 +68,8 @@ def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Met
             suffix = "mm" if units == "mm" else "rad"
             fit.attrs[f"{label}_residual_rms_{suffix}"] = signal.fit.residual_rms
             fit.attrs[f"{label}_robust_sd_{suffix}"] = signal.fit.robust_sd
-            fit.attrs[f"{label}_outliers"] = int((~signal.fit.inlier).sum())
-            fit.attrs[f"{label}_points"] = int(signal.fit.inlier.size)
+            fit.attrs[f"{label}_outliers"] = int((~signal.inlier).sum())
+            fit.attrs[f"{label}_points"] = int(signal.inlier.size)
 
 
 def read_apex_motion(path: str | Path) -> ApexMotionTable:

@@ -78,13 +78,17 @@ def render_tracks(
     cameras: dict[str, Any],
     rng: np.random.Generator,
 ) -> list[tuple[float, str, int, float, float]]:
-    """Rows (time_s, camera, marker, x_px, y_px) as a tracker exports them: noise, drops, outliers."""
+    """Rows (time_s, camera, marker, x_px, y_px) as a tracker exports them: noise, drops, outliers.
+
+    Each camera reports only the markers ``cameras["tracks"][camera]`` lists."""
     rows = []
     noise_px = float(cameras["pixel_noise_px"])
     low_px, high_px = cameras["outlier_offset_px"]
     for frame, time_s in enumerate(frame_time_s):
         for camera in rig.values():
             for marker, positions in sorted(marker_positions_mm.items()):
+                if marker not in cameras["tracks"][camera.name]:
+                    continue
                 pixels = camera.mm_to_pixels(positions[frame]) + rng.normal(0.0, noise_px, 2)
                 if rng.random() < float(cameras["outlier_fraction"]):
                     angle = rng.uniform(0, 2 * np.pi)
