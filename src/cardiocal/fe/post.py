@@ -1,0 +1,272 @@
+"""Post-processing of a :class:`~cardiocal.fe.solver.Solution`: reactions, point values, strain and
+stress, cylindrical components, paths, cavity volume and XDMF time series. Units: mm, kPa, mN.
+
+Stress: ``P = P_W(F) - p J F^-T`` (first Piola-Kirchhoff) and Cauchy ``sigma = P F^T / J``;
+strain: Green-Lagrange ``E = (F^T F - I)/2``. Point values are taken at *reference* positions
+(material points such as markers), inside the undeformed mesh.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshio
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+from skfem import CellBasis, ElementTetP1, ElementTetP2, FacetBasis
+
+from cardiocal.errors import InputError
+from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, green_lagrange
+from cardiocal.fe.materials import stress_and_tangent
+from cardiocal.fe.solver import Solution, boundary_facets
+
+
+def reaction(solution: Solution, boundary: str, step: int = -1, moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Resultant force (mN) and moment (mN mm, about ``moment_point_mm``) the body exerts on a Dirichlet face.
+
+    Sum of the converged nodal internal forces ``f_a`` over the face's P2 nodes and of
+    ``(x_a - x_0) x f_a`` with ``x_a`` the deformed node positions: the variationally consistent
+    reaction, i.e. the virtual work of the residual on a unit translation / rigid rotation of the face.
+    """
+    space = solution.space
+    nodes = space.ubasis.get_dofs(boundary_facets(space.mesh, boundary)).all()
+    force = solution.internal_force_mn[step][nodes]
+    x = space.nodes_mm[:, nodes].T + solution.displacement_mm[step][nodes]
+    moment = np.cross(x - np.asarray(moment_point_mm, dtype=float), force).sum(axis=0)
+    return force.sum(axis=0), moment
+
+
+@dataclass(frozen=True)
+class PointValues:
+    """Fields at material points (n points)."""
+
+    displacement_mm: np.ndarray  # (n, 3)
+    pressure_kpa: np.ndarray  # (n,) the mixed formulation's pressure field
+    deformation_gradient: np.ndarray  # (n, 3, 3)
+    green_lagrange: np.ndarray  # (n, 3, 3)
+    cauchy_kpa: np.ndarray  # (n, 3, 3)
+
+
+def _stresses(solution: Solution, F: np.ndarray, p: np.ndarray) -> np.ndarray:
+    J, H = determinant_and_inverse_transpose(F)
+    P, _ = stress_and_tangent(solution.material, F, isochoric=solution.bulk_modulus_kpa is not None, tangent=False)
+    P = P - (p * J)[..., None, None] * H
+    return np.einsum("...iJ,...kJ->...ik", P, F) / J[..., None, None]
+
+
+def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1) -> PointValues:
+    """Displacement, pressure, F, E and Cauchy stress at reference points ``points_mm`` (3, n)."""
+    space = solution.space
+    points = np.asarray(points_mm, dtype=float)
+    if points.ndim != 2 or points.shape[0] != 3:
+        raise InputError(None, "points_mm", f"must have shape (3, n), got {points.shape}")
+    mapping = space.ubasis.mapping
+    cells, local = locate(solution, points)
+    u_nodes = solution.displacement_mm[step]
+    nodes = space.element_nodes[cells]  # (n, 10)
+    u = np.zeros((points.shape[1], 3))
+    grad_u = np.zeros((points.shape[1], 3, 3))
+    element = ElementTetP2()
+    for a in range(10):
+        phi = element.gbasis(mapping, local, a, tind=cells)[0]
+        u += phi.value[:, 0, None] * u_nodes[nodes[:, a]]
+        grad_u += u_nodes[nodes[:, a]][:, :, None] * phi.grad[:, :, 0].T[:, None, :]
+    pressure = np.zeros(points.shape[1])
+    vertices = space.pbasis.element_dofs.T[cells]
+    linear = ElementTetP1()
+    for m in range(4):
+        phi = linear.gbasis(mapping, local, m, tind=cells)[0]
+        pressure += phi.value[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
+    F = EYE + grad_u
+    return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure))
+
+
+def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Element and reference-element coordinates (3, n, 1) of reference points (3, n).
+
+    Candidates are the elements with the nearest centroids; each is tried with a fixed number of
+    Newton steps on the isoparametric map (no exception for far elements, unlike skfem's finder).
+    """
+    space = solution.space
+    mesh = space.mesh
+    mapping = space.ubasis.mapping
+    centroids = space.nodes_mm[:, space.element_nodes].mean(axis=2).T
+    k = min(candidates, space.n_elements)
+    _, nearest = cKDTree(centroids).query(points_mm.T, k)
+    nearest = nearest.reshape(points_mm.shape[1], k)
+    size = float(np.ptp(mesh.p, axis=1).max())
+    cells = np.full(points_mm.shape[1], -1)
+    local = np.zeros(points_mm.shape + (1,))
+    for j in range(k):
+        todo = np.flatnonzero(cells < 0)
+        if todo.size == 0:
+            break
+        tind = nearest[todo, j]
+        target = points_mm[:, todo, None]
+        X = np.full(target.shape, 0.25)
+        for _ in range(25):
+            X = np.clip(X + np.einsum("ijkl,jkl->ikl", mapping.invDF(X, tind), target - mapping.F(X, tind)), -0.1, 1.1)
+        error = np.linalg.norm(mapping.F(X, tind) - target, axis=0)[:, 0]
+        bary = np.vstack([X[:, :, 0], 1.0 - X[:, :, 0].sum(axis=0)])
+        found = (error < 1e-9 * size) & np.all(bary >= -1e-9, axis=0)
+        cells[todo[found]] = tind[found]
+        local[:, todo[found]] = np.clip(X[:, found], 0.0, 1.0)
+    if np.any(cells < 0):
+        first = np.flatnonzero(cells < 0)[0]
+        raise InputError(None, "points_mm", f"point {first} {points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh")
+    return cells, local
+
+
+def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
+    """Green-Lagrange strain and Cauchy stress (kPa) at each element's centroid, (n_elements, 3, 3)."""
+    space = solution.space
+    centroid = (np.full((3, 1), 0.25), np.array([1.0 / 6.0]))
+    ubasis = CellBasis(space.mesh, ElementTetP2(), quadrature=centroid)
+    pbasis = CellBasis(space.mesh, ElementTetP1(), quadrature=centroid)
+    u_nodes = solution.displacement_mm[step]
+    grad_u = np.zeros((space.n_elements, 3, 3))
+    for a in range(10):
+        grad_u += u_nodes[space.element_nodes[:, a]][:, :, None] * ubasis.basis[a][0].grad[:, :, 0].T[:, None, :]
+    p = sum(pbasis.basis[m][0].value[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]] for m in range(4))
+    F = EYE + grad_u
+    return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p)}
+
+
+def cylindrical_components(
+    tensors: np.ndarray, points_mm: np.ndarray, axis_point_mm: Sequence[float], axis_direction: Sequence[float]
+) -> np.ndarray:
+    """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (n, 3, 3) at points (3, n).
+
+    ``e_z`` is the unit axis direction, ``e_r`` the unit radial direction from the axis to the point,
+    ``e_theta = e_z x e_r``; ``T_cyl = Q T Q^T`` with the rows of Q the basis vectors. Use reference
+    positions for material tensors (E) and deformed positions for spatial ones (sigma).
+    """
+    ez = np.asarray(axis_direction, dtype=float)
+    ez = ez / np.linalg.norm(ez)
+    d = np.asarray(points_mm, dtype=float).T - np.asarray(axis_point_mm, dtype=float)
+    radial = d - np.outer(d @ ez, ez)
+    length = np.linalg.norm(radial, axis=1)
+    if np.any(length <= 1e-12 * max(1.0, float(np.abs(d).max()))):
+        raise InputError(None, "points_mm", "a point lies on the axis, where the radial direction is undefined")
+    er = radial / length[:, None]
+    et = np.cross(ez, er)
+    Q = np.stack([er, et, np.broadcast_to(ez, er.shape)], axis=1)  # (n, 3, 3) rows e_r, e_t, e_z
+    return np.einsum("nai,nij,nbj->nab", Q, tensors, Q)
+
+
+def line_points(start_mm: Sequence[float], end_mm: Sequence[float], n: int) -> np.ndarray:
+    """``n`` equally spaced points (3, n) on the straight path from ``start_mm`` to ``end_mm``."""
+    if n < 2:
+        raise InputError(None, "n", f"a path needs at least 2 points, got {n}")
+    s = np.linspace(0.0, 1.0, n)
+    return np.asarray(start_mm, float)[:, None] + s * (np.asarray(end_mm, float) - np.asarray(start_mm, float))[:, None]
+
+
+def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> float:
+    """Volume (mm^3) of the cavity bounded by the surface ``boundary`` and cone caps over its rims.
+
+    Divergence theorem on the closed surface S + caps: ``V = -1/3 [int_S x . n da + sum_k c_k . A_k]``
+    with n the solid's outward normal (it points into the cavity, hence the sign), ``n da = J F^-T N dA``
+    on the deformed surface, and each rim loop k of S closed by the cone from the rim's centroid
+    ``c_k``: on a cone with apex c, ``(x - c) . n = 0``, so the cap adds ``c_k . A_k`` with its vector
+    area ``A_k = -1/2 oint_k x x dx`` (rim oriented by S, curved P2 edges integrated exactly).
+    A planar rim gives the flat cap. ``step=None`` gives the reference configuration.
+    """
+    space = solution.space
+    mesh = space.mesh
+    facets = boundary_facets(mesh, boundary)
+    u_nodes = np.zeros((space.n_nodes, 3)) if step is None else solution.displacement_mm[step]
+    basis = FacetBasis(mesh, ElementTetP2(), facets=facets, intorder=4)
+    u_q = np.zeros((3,) + basis.dx.shape)
+    grad_u = np.zeros(basis.dx.shape + (3, 3))
+    for a in range(10):
+        ua = u_nodes[basis.element_dofs[a]]  # (nf, 3)
+        u_q += ua.T[:, :, None] * basis.basis[a][0].value[None]
+        grad_u += ua[:, None, :, None] * np.moveaxis(basis.basis[a][0].grad, 0, -1)[:, :, None, :]
+    F = EYE + grad_u
+    J, H = determinant_and_inverse_transpose(F)
+    normal_area = J[..., None] * np.einsum("fqiJ,Jfq->fqi", H, basis.normals)
+    x = np.moveaxis(basis.global_coordinates().value + u_q, 0, -1)
+    surface = float(np.sum(np.einsum("fqi,fqi->fq", x, normal_area) * basis.dx))
+    caps = sum(float(c @ a) for c, a in _rim_caps(solution, facets, basis.normals[:, :, 0].T, u_nodes))
+    return -(surface + caps) / 3.0
+
+
+def _rim_caps(solution: Solution, facets: np.ndarray, normals: np.ndarray, u_nodes: np.ndarray):
+    """For each rim loop of the facet set: (centroid c_k, cap vector area A_k), deformed."""
+    space = solution.space
+    mesh = space.mesh
+    tri = mesh.facets[:, facets].T.copy()  # (nf, 3)
+    p = mesh.p[:, :].T
+    flip = np.einsum("fi,fi->f", np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]), normals) < 0
+    tri[flip] = tri[flip][:, [0, 2, 1]]
+    directed = np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    nv = np.int64(mesh.nvertices)
+    keys = directed[:, 0] * nv + directed[:, 1]
+    reverse = directed[:, 1] * nv + directed[:, 0]
+    rim = directed[~np.isin(keys, reverse)]
+    if rim.size == 0:
+        return []
+    edges = np.sort(mesh.edges, axis=0).astype(np.int64)
+    edge_keys = edges[0] * nv + edges[1]
+    order = np.argsort(edge_keys)
+    rim_sorted = np.sort(rim, axis=1)
+    index = order[np.searchsorted(edge_keys, rim_sorted[:, 0] * nv + rim_sorted[:, 1], sorter=order)]
+    mid = mesh.nvertices + index  # P2 node of each rim edge
+    x = space.nodes_mm.T + u_nodes
+    n_loops, label = connected_components(
+        sp.coo_matrix((np.ones(len(rim)), (rim[:, 0], rim[:, 1])), shape=(mesh.nvertices, mesh.nvertices)), directed=False
+    )
+    # oint x x dx over each quadratic edge x(s) = x0 (1-s)(1-2s) + 4 xm s(1-s) + x1 s(2s-1), Gauss 2-point (exact)
+    g = 0.5 + np.array([-0.5, 0.5]) / np.sqrt(3.0)
+    x0, xm, x1 = x[rim[:, 0]], x[mid], x[rim[:, 1]]
+    twice_area = np.zeros((len(rim), 3))
+    for s in g:
+        pos = x0 * ((1 - s) * (1 - 2 * s)) + xm * (4 * s * (1 - s)) + x1 * (s * (2 * s - 1))
+        tangent = x0 * (4 * s - 3) + xm * (4 - 8 * s) + x1 * (4 * s - 1)
+        twice_area += 0.5 * np.cross(pos, tangent)
+    loops = []
+    edge_loop = label[rim[:, 0]]
+    for k in np.unique(edge_loop):
+        members = edge_loop == k
+        loop_nodes = np.unique(np.concatenate([rim[members].ravel(), mid[members]]))
+        loops.append((x[loop_nodes].mean(axis=0), -0.5 * twice_area[members].sum(axis=0)))
+    return loops
+
+
+def write_xdmf(path: str | Path, solution: Solution) -> Path:
+    """XDMF + HDF5 time series (ParaView) of displacement, pressure, strain and stress on the 10-node mesh.
+
+    Point data: ``displacement_mm``, ``pressure_kpa`` (P1, mid-side nodes get the edge average); cell
+    data at element centroids: ``green_lagrange``, ``cauchy_kpa`` (9 components, row-major). The pair of
+    files is written in a temporary folder and moved into place, the ``.xdmf`` last.
+    """
+    space = solution.space
+    final = Path(path).with_suffix(".xdmf")
+    final.parent.mkdir(parents=True, exist_ok=True)
+    edges = space.mesh.edges
+    with tempfile.TemporaryDirectory(dir=final.parent) as tmp:
+        tmp_path = Path(tmp) / final.name
+        # meshio's writer puts the .h5 beside the working directory, so write from inside the folder
+        with contextlib.chdir(tmp), meshio.xdmf.TimeSeriesWriter(final.name) as writer:
+            writer.write_points_cells(space.nodes_mm.T, [("tetra10", space.element_nodes)])
+            for step, t in enumerate(solution.times):
+                p_vertices = solution.pressure_kpa[step]
+                p_nodes = np.concatenate([p_vertices, 0.5 * (p_vertices[edges[0]] + p_vertices[edges[1]])])
+                fields = element_fields(solution, step)
+                writer.write_data(
+                    float(t),
+                    point_data={"displacement_mm": solution.displacement_mm[step], "pressure_kpa": p_nodes},
+                    cell_data={name: [value.reshape(-1, 9)] for name, value in fields.items()},
+                )
+        h5 = tmp_path.with_suffix(".h5")
+        os.replace(h5, final.with_suffix(".h5"))
+        os.replace(tmp_path, final)
+    return final

@@ -1,0 +1,371 @@
+"""Quasi-static Newton solver with line search, load-step cut-back/regrowth and extrapolation.
+
+Each load step ``t_k`` is reached from the last converged state by Newton's method on the mixed
+residual (:mod:`cardiocal.fe.assembly`) with the consistent tangent (Zhu et al. 2014, section 4).
+
+* Initial guess: the last two converged states extrapolated linearly to the new load parameter;
+  the first iteration imposes the Dirichlet increment through the linearised system
+  (``K_ff du_f = -R_f - K_fd du_d``), so boundary elements are not distorted by a jump.
+* Convergence (the paper's tolerances as defaults): the free displacement residual is below
+  ``relative_tolerance`` times the norm of the internal force vector over all displacement dofs
+  (reactions included: the load scale of the current state) or below ``absolute_tolerance`` (mN),
+  and the incompressibility residual ``int dp (J - 1) dV`` is below ``relative_tolerance`` times
+  the body's volume (or ``absolute_tolerance`` mm^3).
+* Line search: backtracking (halving) until the scaled residual norm decreases (Armijo with
+  ``c = 1e-4``); states with ``J <= 0`` are rejected the same way.
+* Cut-back: an increment that does not converge in ``max_iterations`` (or whose line search fails)
+  is halved and retried, up to ``max_cutbacks`` times; after a success the increment doubles again,
+  capped at the nominal step. A step that still fails raises :class:`ConvergenceError` naming it.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import BilinearForm, ElementTetP2, ElementVector, FacetBasis, MeshTet2
+from skfem.helpers import dot
+from tqdm import tqdm
+
+from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.fe.assembly import InadmissibleState, MixedSpace
+from cardiocal.fe.boundary import BoundaryCondition, Spring
+from cardiocal.fe.linear import LINEAR_SOLVERS, make_linear_solver
+from cardiocal.fe.materials import Material, stress_and_tangent
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Options:
+    """Solver settings; the defaults are the paper's tolerances (Zhu et al. 2014, section 4)."""
+
+    relative_tolerance: float = 1e-8
+    absolute_tolerance: float = 1e-10
+    max_iterations: int = 20
+    line_search_halvings: int = 6
+    max_cutbacks: int = 8
+    linear_solver: str = "pardiso"
+    #: ``None``: exactly incompressible (J = 1 weakly, pressure as Lagrange multiplier); a number
+    #: (kPa): nearly incompressible with volumetric energy kappa/2 (J - 1)^2 in the mixed form
+    bulk_modulus_kpa: float | None = None
+    quadrature_order: int = 4
+    chunk_elements: int = 2000
+    extrapolate: bool = True
+    #: show a progress bar over load steps; ``None`` = only when stderr is a terminal
+    progress: bool | None = None
+
+    def __post_init__(self) -> None:
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise InputError(None, "fe.linear_solver", f"must be one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
+        for name in ("relative_tolerance", "absolute_tolerance"):
+            if not getattr(self, name) > 0:
+                raise InputError(None, f"fe.{name}", f"must be positive, got {getattr(self, name)}")
+        if self.bulk_modulus_kpa is not None and not self.bulk_modulus_kpa > 0:
+            raise InputError(None, "fe.bulk_modulus_kpa", f"must be positive or null, got {self.bulk_modulus_kpa}")
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One Newton iteration: residual norms at its start, step length taken, and timings."""
+
+    step: int
+    load: float
+    iteration: int
+    residual_u_mn: float
+    residual_p_mm3: float
+    step_length: float
+    assembly_s: float  # residual + tangent at the iterate
+    solve_s: float  # numerical factorisation + solve (analysis excluded after the first call)
+    line_search_s: float  # residual-only evaluations of the trial states
+
+
+@dataclass
+class Solution:
+    """Converged states at the requested load steps (reference state not included)."""
+
+    space: MixedSpace
+    material: Material
+    bulk_modulus_kpa: float | None
+    times: np.ndarray  # (n_steps,)
+    displacement_mm: np.ndarray  # (n_steps, n_nodes, 3) at the P2 nodes (space.nodes_mm)
+    pressure_kpa: np.ndarray  # (n_steps, n_vertices)
+    internal_force_mn: np.ndarray  # (n_steps, n_nodes, 3): nodal forces, reactions on Dirichlet nodes
+    iterations: list[IterationRecord] = field(default_factory=list)
+    cutbacks: int = 0
+
+
+class _IncrementFailed(Exception):
+    pass
+
+
+class Problem:
+    """A mesh, a material, boundary conditions and options, with the precomputed discretisation."""
+
+    def __init__(
+        self,
+        mesh: MeshTet2,
+        material: Material,
+        bcs: Sequence[BoundaryCondition],
+        options: Options = Options(),
+        source: str | None = None,
+    ):
+        self.options = options
+        self.material = material
+        self.bcs = list(bcs)
+        self.source = source
+        self.space = MixedSpace(mesh, intorder=options.quadrature_order, chunk_elements=options.chunk_elements, source=source)
+        space = self.space
+        self.volume_mm3 = float(space.dx.sum())
+        self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
+        dirichlet_dofs = []
+        spring = sp.csr_matrix((space.n_u, space.n_u))
+        for bc in self.bcs:
+            facets = boundary_facets(mesh, bc.boundary, source)
+            if isinstance(bc, Spring):
+                spring = spring + _spring_matrix(mesh, facets, bc)
+                continue
+            nodes = space.ubasis.get_dofs(facets).all()
+            comps = np.asarray(bc.components, dtype=np.int64)
+            if comps.size == 0 or np.any((comps < 0) | (comps > 2)):
+                raise InputError(source, f"{type(bc).__name__}({bc.boundary}).components", "must be a non-empty subset of (0, 1, 2)")
+            dofs = 3 * nodes[:, None] + comps[None, :]
+            self._dirichlet.append((bc, nodes, comps, dofs))
+            dirichlet_dofs.append(dofs.ravel())
+        self.dirichlet_dofs = np.unique(np.concatenate(dirichlet_dofs)) if dirichlet_dofs else np.zeros(0, np.int64)
+        self.free = np.ones(space.n, dtype=bool)
+        self.free[self.dirichlet_dofs] = False
+        self._spring = spring.tocsr() if spring.nnz else None
+        if self._spring is not None:
+            coo = sp.triu(self._spring, format="coo")
+            self._spring_positions = space.positions(coo.row, coo.col)
+            self._spring_values = coo.data
+        # CSR positions to clear for the constrained system
+        rows = np.repeat(np.arange(space.n), np.diff(space.indptr))
+        constrained = ~self.free
+        self._clear = np.flatnonzero(constrained[rows] | constrained[space.indices])
+        self._unit = space.diagonal_positions[self.dirichlet_dofs]
+
+    def reference_state(self) -> np.ndarray:
+        """The undeformed, stress-free state: ``u = 0`` and the pressure that balances ``P_W(I)``.
+
+        With the invariants of C (exact incompressibility) an isotropic law has
+        ``P_W(I) = (2 W_1 + 4 W_2) I`` (``mu I`` for neo-Hookean), balanced by ``p = 2 W_1 + 4 W_2``;
+        with isochoric invariants ``P_W(I) = 0`` and ``p = 0``.
+        """
+        x = np.zeros(self.space.n)
+        stress, _ = stress_and_tangent(self.material, np.eye(3)[None], self.options.bulk_modulus_kpa is not None, tangent=False)
+        x[self.space.n_u :] = stress[0, 0, 0]
+        return x
+
+    def dirichlet_values(self, t: float) -> np.ndarray:
+        """Prescribed displacement at the Dirichlet dofs (ordered as ``dirichlet_dofs``) at load ``t``."""
+        values = np.zeros(self.space.n_u)
+        for bc, nodes, comps, dofs in self._dirichlet:
+            u = bc.displacement(self.space.nodes_mm[:, nodes], t)
+            if u.shape != (3, nodes.size) or not np.all(np.isfinite(u)):
+                raise InputError(self.source, f"{type(bc).__name__}({bc.boundary})", f"displacement at t={t} must be finite with shape (3, {nodes.size})")
+            values[dofs] = u[comps].T
+        return values[self.dirichlet_dofs]
+
+    def residual_and_tangent(self, x: np.ndarray, tangent: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """Residual and upper-triangle tangent data at ``x = [u, p]``, springs included."""
+        space = self.space
+        residual, data = space.assemble(x[: space.n_u], x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent)
+        if self._spring is not None:
+            residual[: space.n_u] += self._spring @ x[: space.n_u]
+            if data is not None:
+                data[self._spring_positions] += self._spring_values
+        return residual, data
+
+    def solve(self, load_steps: Sequence[float], start: float = 0.0) -> Solution:
+        """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``."""
+        times = np.asarray(load_steps, dtype=float)
+        if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
+            raise InputError(self.source, "load_steps", "must be a non-empty 1-D sequence of finite numbers")
+        if np.any(np.diff(np.concatenate([[start], times])) <= 0):
+            raise InputError(self.source, "load_steps", f"must increase strictly from the start value {start}")
+        space = self.space
+        opts = self.options
+        linear = make_linear_solver(opts.linear_solver)
+        history = [(float(start), self.reference_state())]
+        out_u, out_p, out_f = [], [], []
+        records: list[IterationRecord] = []
+        cutbacks = 0
+        show = sys.stderr.isatty() if opts.progress is None else opts.progress
+        try:
+            previous = float(start)
+            increment = None
+            for step, target in enumerate(tqdm(times, desc="load steps", disable=not show)):
+                nominal = target - previous
+                increment = nominal if increment is None else min(nominal, increment)
+                current = previous
+                halvings = 0
+                while current < target:
+                    close = target - (current + increment) <= 1e-12 * nominal
+                    trial = target if close else current + increment
+                    try:
+                        x, force = self._increment(history, trial, step, linear, records)
+                    except _IncrementFailed as failure:
+                        halvings += 1
+                        cutbacks += 1
+                        if halvings > opts.max_cutbacks:
+                            raise ConvergenceError(
+                                f"load step {step} (load {target:g}): no convergence from load {current:g} "
+                                f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}"
+                            ) from None
+                        increment *= 0.5
+                        log.info("step %d: cut back to increment %.3g (%s)", step, increment, failure)
+                        continue
+                    history = (history + [(trial, x)])[-2:]
+                    current = trial
+                    increment = min(2.0 * increment, nominal)
+                previous = target
+                x = history[-1][1]
+                out_u.append(x[: space.n_u].reshape(-1, 3).copy())
+                out_p.append(x[space.n_u :].copy())
+                out_f.append(force.reshape(-1, 3))
+        finally:
+            linear.close()
+        return Solution(
+            space=space,
+            material=self.material,
+            bulk_modulus_kpa=opts.bulk_modulus_kpa,
+            times=times,
+            displacement_mm=np.array(out_u),
+            pressure_kpa=np.array(out_p),
+            internal_force_mn=np.array(out_f),
+            iterations=records,
+            cutbacks=cutbacks,
+        )
+
+    def _increment(self, history, load: float, step: int, linear, records: list[IterationRecord]):
+        """Newton from the extrapolated guess to ``load``; returns the state and its internal force."""
+        opts = self.options
+        n_u = self.space.n_u
+        D = self.dirichlet_dofs
+        target = self.dirichlet_values(load)
+        guesses = [history[-1][1]]
+        if opts.extrapolate and len(history) == 2:
+            (t0, x0), (t1, x1) = history
+            guesses.insert(0, x1 + (load - t1) / (t1 - t0) * (x1 - x0))
+        for x in guesses:
+            try:
+                residual, _ = self.residual_and_tangent(x, tangent=False)
+                break
+            except InadmissibleState:
+                continue
+        else:
+            raise _IncrementFailed("the initial guess has inverted elements")
+        x = x.copy()
+        data = None
+        gap = target - x[D]
+        satisfied = False
+        for iteration in range(opts.max_iterations + 1):
+            ru = residual[:n_u][self.free[:n_u]]
+            rp = residual[n_u:]
+            force_scale = float(np.linalg.norm(self._internal_force(residual, x)))
+            norm_u = float(np.linalg.norm(ru))
+            norm_p = float(np.linalg.norm(rp))
+            if satisfied and norm_u <= max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) and norm_p <= max(
+                opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance
+            ):
+                log.debug("step %d load %.4g converged: |R_u| %.3e mN |R_p| %.3e mm^3", step, load, norm_u, norm_p)
+                return x, self._internal_force(residual, x)
+            if iteration == opts.max_iterations:
+                raise _IncrementFailed(f"{opts.max_iterations} iterations, residual {norm_u:.3g} mN, {norm_p:.3g} mm^3")
+            t_assembly = time.perf_counter()
+            residual, data = self.residual_and_tangent(x)
+            assembly_s = time.perf_counter() - t_assembly
+            rhs = -residual
+            if not satisfied:
+                lifted = np.zeros(self.space.n)
+                lifted[D] = gap
+                matrix = self.space.matrix(data)
+                rhs = rhs - (matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
+            rhs[D] = gap if not satisfied else 0.0
+            data[self._clear] = 0.0
+            data[self._unit] = 1.0
+            t_solve = time.perf_counter()
+            dx = linear.solve(self.space.matrix(data), rhs)
+            solve_s = time.perf_counter() - t_solve
+            if not np.all(np.isfinite(dx)):
+                raise _IncrementFailed("the linear solve returned non-finite values")
+            merit0 = self._merit(ru, rp, force_scale)
+            alpha = 1.0
+            t_search = time.perf_counter()
+            for _ in range(opts.line_search_halvings + 1):
+                trial = x + alpha * dx
+                if alpha == 1.0:
+                    trial[D] = target
+                try:
+                    trial_residual, _ = self.residual_and_tangent(trial, tangent=False)
+                except InadmissibleState:
+                    alpha *= 0.5
+                    continue
+                merit = self._merit(trial_residual[:n_u][self.free[:n_u]], trial_residual[n_u:], force_scale)
+                if not satisfied or merit <= (1.0 - 1e-4 * alpha) * merit0 or merit0 == 0.0:
+                    break
+                alpha *= 0.5
+            else:
+                raise _IncrementFailed("line search found no decrease of the residual")
+            search_s = time.perf_counter() - t_search
+            records.append(IterationRecord(step, load, iteration, norm_u, norm_p, alpha, assembly_s, solve_s, search_s))
+            log.debug("step %d load %.4g it %d |R_u| %.3e |R_p| %.3e alpha %.3g", step, load, iteration, norm_u, norm_p, alpha)
+            x, residual = trial, trial_residual
+            gap = target - x[D]
+            satisfied = alpha == 1.0 or satisfied
+        raise AssertionError("unreachable")
+
+    def _internal_force(self, residual: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Nodal internal forces (mN) of the body alone (springs excluded): reactions on Dirichlet nodes."""
+        force = residual[: self.space.n_u].copy()
+        if self._spring is not None:
+            force -= self._spring @ x[: self.space.n_u]
+        return force
+
+    def _merit(self, ru: np.ndarray, rp: np.ndarray, force_scale: float) -> float:
+        scale_u = max(force_scale, self.options.absolute_tolerance)
+        return float(np.sqrt((np.linalg.norm(ru) / scale_u) ** 2 + (np.linalg.norm(rp) / self.volume_mm3) ** 2))
+
+
+def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.ndarray:
+    """Facet indices of a named boundary; a one-line error if the name is unknown or empty."""
+    known = sorted(mesh.boundaries or {})
+    if name not in known:
+        raise InputError(source, f"boundaries[{name!r}]", f"names no face of the mesh; known: {', '.join(known) or 'none'}")
+    facets = np.asarray(mesh.boundaries[name])
+    if facets.size == 0:
+        raise InputError(source, f"boundaries[{name!r}]", "has no facets")
+    return facets
+
+
+def _spring_matrix(mesh: MeshTet2, facets: np.ndarray, spring: Spring) -> sp.csr_matrix:
+    """``int (k_t u.v + (k_n - k_t)(u.N)(v.N)) dA`` on the reference face (interleaved P2 dofs)."""
+    basis = FacetBasis(mesh, ElementVector(ElementTetP2()), facets=facets, intorder=4)
+    kn = spring.normal_stiffness_kpa_per_mm
+    kt = spring.tangential
+
+    @BilinearForm
+    def form(u, v, w):
+        return kt * dot(u, v) + (kn - kt) * dot(u, w.n) * dot(v, w.n)
+
+    return form.assemble(basis).tocsr()
+
+
+def solve_quasistatic(
+    mesh: MeshTet2,
+    material: Material,
+    bcs: Sequence[BoundaryCondition],
+    load_steps: Sequence[float],
+    options: Options = Options(),
+    start: float = 0.0,
+    source: str | None = None,
+) -> Solution:
+    """Solve the quasi-static problem at each load step (see :class:`Problem`)."""
+    return Problem(mesh, material, bcs, options, source).solve(load_steps, start)

@@ -1,0 +1,80 @@
+"""Post-processing on the tube under Rivlin's exact extension-torsion field."""
+
+import meshio
+import numpy as np
+import pytest
+
+from cardiocal.errors import InputError
+from cardiocal.fe import (
+    NeoHookean,
+    PrescribedDisplacement,
+    RivlinExtensionTorsion,
+    cavity_volume,
+    cylindrical_components,
+    evaluate,
+    line_points,
+    reaction,
+    solve_quasistatic,
+    write_xdmf,
+)
+
+EXACT = RivlinExtensionTorsion(10.0, 20.0, 30.0, 1.2, np.deg2rad(20.0) / 30.0, inner_radius_mm=10.0)
+
+
+@pytest.fixture(scope="module")
+def tube_solution(tube_mesh):
+    bc = [PrescribedDisplacement(face, lambda X, t: EXACT.displacement(X, t)) for face in ("bottom", "top")]
+    return solve_quasistatic(tube_mesh, NeoHookean(10.0), bc, [0.5, 1.0])
+
+
+def test_reaction_matches_exact(tube_solution):
+    force, moment = reaction(tube_solution, "top")
+    assert force[2] == pytest.approx(EXACT.axial_force_mn, rel=2e-4)
+    assert moment[2] == pytest.approx(EXACT.torque_mn_mm, rel=2e-4)
+
+
+def test_cavity_volume_follows_the_inner_radius(tube_solution):
+    reference = cavity_volume(tube_solution, "inner", step=None)
+    assert reference == pytest.approx(np.pi * 10.0**2 * 30.0, rel=2e-4)  # P2 geometry of the circle
+    deformed = cavity_volume(tube_solution, "inner")
+    ratio = EXACT.stretch * EXACT.deformed_inner_radius_mm**2 / 10.0**2
+    assert deformed / reference == pytest.approx(ratio, rel=5e-4)  # FE radius error at h = 6 mm
+    # the outer surface's normals point away from its "cavity": the same formula gives minus its volume
+    outer = -cavity_volume(tube_solution, "outer")
+    assert outer == pytest.approx(np.pi * float(EXACT.radius(20.0)) ** 2 * EXACT.stretch * 30.0, rel=1e-3)
+
+
+def test_point_values_strain_and_stress(tube_solution):
+    points = line_points((11.0, 0.5, 15.0), (19.0, 0.5, 15.0), 6)
+    values = evaluate(tube_solution, points)
+    np.testing.assert_allclose(values.displacement_mm, EXACT.displacement(points).T, atol=2e-3)
+    x = points + values.displacement_mm.T
+    stress = cylindrical_components(values.cauchy_kpa, x, (0, 0, 0), (0, 0, 1))
+    r = np.hypot(x[0], x[1])
+    # sigma_theta_z = mu lambda r psi (exact)
+    np.testing.assert_allclose(stress[:, 1, 2], 10.0 * 1.2 * r * EXACT.twist_rad_per_mm, rtol=1e-2)
+    strain = cylindrical_components(values.green_lagrange, points, (0, 0, 0), (0, 0, 1))
+    # C_ZZ = F_tZ^2 + F_zZ^2 = (r psi)^2 + lambda^2
+    np.testing.assert_allclose(strain[:, 2, 2], 0.5 * ((r * EXACT.twist_rad_per_mm) ** 2 + 1.2**2 - 1.0), atol=2e-3)
+    with pytest.raises(InputError, match="outside the reference mesh"):
+        evaluate(tube_solution, np.array([[0.0], [0.0], [15.0]]))
+
+
+def test_cylindrical_components_of_a_known_tensor():
+    points = np.array([[0.0], [2.0], [5.0]])  # on the +y side: e_r = e_y, e_theta = -e_x
+    T = np.arange(9.0).reshape(1, 3, 3)
+    C = cylindrical_components(T, points, (0, 0, 0), (0, 0, 1))
+    Q = np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 1]])
+    np.testing.assert_allclose(C[0], Q @ T[0] @ Q.T)
+
+
+def test_xdmf_time_series(tube_solution, tmp_path):
+    path = write_xdmf(tmp_path / "tube.xdmf", tube_solution)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tube.h5", "tube.xdmf"]
+    with meshio.xdmf.TimeSeriesReader(path) as reader:
+        points, cells = reader.read_points_cells()
+        assert cells[0].type == "tetra10" and reader.num_steps == 2
+        t, point_data, cell_data = reader.read_data(1)
+    assert t == 1.0
+    np.testing.assert_allclose(point_data["displacement_mm"], tube_solution.displacement_mm[1])
+    assert cell_data["cauchy_kpa"][0].shape == (tube_solution.space.n_elements, 9)

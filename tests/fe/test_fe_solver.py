@@ -1,0 +1,91 @@
+"""Solver behaviour: bad input, cut-back and regrowth, linear solvers agree, rigid motion."""
+
+import numpy as np
+import pytest
+from skfem import MeshTet2
+
+from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.fe import Fixed, Gent, NeoHookean, Options, PrescribedDisplacement, RigidMotion, reaction, solve_quasistatic
+from cardiocal.fe.boundary import piecewise_linear, rotation_matrix
+from cardiocal.fe.solver import Problem
+
+
+def _twist(angle_rad):
+    return RigidMotion("xmax", axis_point_mm=(4.0, 0.5, 0.5), axis_direction=(1.0, 0.0, 0.0), theta_rad=lambda t: t * angle_rad)
+
+
+def test_unknown_boundary_is_named(beam_mesh):
+    with pytest.raises(InputError, match=r"boundaries\['apex'\]: names no face of the mesh; known: xmax, xmin"):
+        Problem(beam_mesh, NeoHookean(10.0), [Fixed("apex")], source="mesh.xdmf")
+
+
+def test_inverted_element_is_rejected(beam_mesh):
+    doflocs = beam_mesh.doflocs.copy()
+    element = 7
+    a, b = beam_mesh.t[0, element], beam_mesh.t[1, element]
+    edge = np.flatnonzero(np.all(np.sort(beam_mesh.edges, axis=0) == np.sort([[a], [b]], axis=0), axis=0))[0]
+    mid = beam_mesh.nvertices + edge
+    # drag the mid-side node of edge (a, b) far across the element: its Jacobian changes sign
+    doflocs[:, mid] = doflocs[:, mid] + 3.0 * (doflocs[:, beam_mesh.t[2, element]] - doflocs[:, mid])
+    bad = MeshTet2(doflocs, beam_mesh.t, beam_mesh.boundaries)
+    with pytest.raises(InputError, match=r"bad.xdmf: mesh: .* inverted or degenerate element"):
+        Problem(bad, NeoHookean(10.0), [Fixed("xmin")], source="bad.xdmf")
+
+
+def test_degenerate_element_is_rejected(beam_mesh):
+    doflocs = beam_mesh.doflocs.copy()
+    t = beam_mesh.t[:, 3]
+    doflocs[:, t[3]] = doflocs[:, t[0]]  # collapse a vertex onto another one
+    bad = MeshTet2(doflocs, beam_mesh.t, beam_mesh.boundaries)
+    with pytest.raises(InputError, match="inverted or degenerate"):
+        Problem(bad, NeoHookean(10.0), [Fixed("xmin")])
+
+
+def test_unconvergeable_step_names_the_step(beam_mesh):
+    """Gent's energy locks at I1 - 3 = Jm: a stretch past it can never converge."""
+    pull = PrescribedDisplacement("xmax", lambda X, t: np.vstack([t * X[0], 0 * X[0], 0 * X[0]]), components=(0,))
+    bcs = [Fixed("xmin", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), pull]
+    with pytest.raises(ConvergenceError, match=r"load step 1 \(load 1\): no convergence .* after 3 cut-backs"):
+        solve_quasistatic(beam_mesh, Gent(10.0, 1.0), bcs, [0.1, 1.0], Options(max_cutbacks=3))
+
+
+def test_cutback_recovers_a_large_step(beam_mesh):
+    """A 150 degree twist in one step needs cut-backs; the result equals the one from small steps."""
+    bcs = [Fixed("xmin"), _twist(np.deg2rad(150.0))]
+    one = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, [1.0])
+    many = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, np.linspace(0.125, 1.0, 8))
+    assert one.cutbacks > 0
+    assert many.cutbacks == 0
+    np.testing.assert_allclose(one.displacement_mm[-1], many.displacement_mm[-1], atol=1e-8)
+
+
+def test_rigid_motion_moves_the_face_rigidly(beam_mesh):
+    """Twist + pull of the end face: its nodes move exactly by the rigid map; the torque opposes the twist."""
+    angle, w = np.deg2rad(40.0), 0.3
+    motion = RigidMotion("xmax", (4.0, 0.5, 0.5), (1.0, 0.0, 0.0), theta_rad=piecewise_linear([0, 1], [0, angle]), w_mm=piecewise_linear([0, 1], [0, w]))
+    solution = solve_quasistatic(beam_mesh, NeoHookean(10.0), [Fixed("xmin"), motion], [0.5, 1.0])
+    nodes = solution.space.ubasis.get_dofs("xmax").all()
+    X = solution.space.nodes_mm[:, nodes]
+    x0 = np.array([[4.0], [0.5], [0.5]])
+    expected = x0 + rotation_matrix((1, 0, 0), angle) @ (X - x0) + np.array([[w], [0], [0]]) - X
+    np.testing.assert_allclose(solution.displacement_mm[-1][nodes], expected.T, atol=1e-12)
+    force, moment = reaction(solution, "xmax", moment_point_mm=(4.0 + w, 0.5, 0.5))
+    assert force[0] > 0 and moment[0] > 0  # the face resists the imposed extension and twist
+    # the body is in equilibrium: the reactions of both ends balance
+    f0, m0 = reaction(solution, "xmin", moment_point_mm=(4.0 + w, 0.5, 0.5))
+    np.testing.assert_allclose(force + f0, 0.0, atol=1e-8 * abs(force[0]))
+    np.testing.assert_allclose(moment + m0, 0.0, atol=1e-8 * abs(moment[0]))
+
+
+def test_pardiso_and_scipy_agree(beam_mesh):
+    bcs = [Fixed("xmin"), _twist(np.deg2rad(30.0))]
+    a = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, [1.0], Options(linear_solver="pardiso"))
+    b = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, [1.0], Options(linear_solver="scipy"))
+    np.testing.assert_allclose(a.displacement_mm, b.displacement_mm, atol=1e-9)
+
+
+def test_bad_options_and_steps(beam_mesh):
+    with pytest.raises(InputError, match="fe.linear_solver"):
+        Options(linear_solver="mumps")
+    with pytest.raises(InputError, match="load_steps: must increase strictly"):
+        solve_quasistatic(beam_mesh, NeoHookean(10.0), [Fixed("xmin")], [0.5, 0.5])
