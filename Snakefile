@@ -15,6 +15,7 @@ report: "workflow/report/workflow.rst"
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/motion.smk"
+include: "workflow/rules/fiber.smk"
 
 
 rule all:

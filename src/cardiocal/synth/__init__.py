@@ -20,6 +20,7 @@ Synthesizer = Callable[[dict[str, Any], Path, int], list[Path]]
 #: stage name -> "module:function" (imported lazily so one stage's heavy imports do not slow another)
 SYNTHESIZERS: dict[str, str] = {
     "markers": "cardiocal.synth.markers:synthesize",
+    "papillary": "cardiocal.synth.papillary:synthesize",
 }
 
 

@@ -1,0 +1,392 @@
+"""Calibration of the 1D fibre model on papillary-muscle twitches (Caruel 2013, section 3, "Calibration").
+
+The paper's sequence, then a joint refinement:
+
+1. passive law from the passive equilibria (F_p, L_p) at every preload: the stress 2 dW_e/dC is
+   linear in (C0, C2) for fixed exponents (C1, C3), so this is a linear least-squares problem;
+2. n0(ec) (and sigma0, with n0 = 1 at the top knot) from the static force balance at maximum
+   shortening (isotonic twitches) or peak force (isometric twitches): there ec_dot = 0, so
+   F/(A0 lambda) - Sigma_p = sigma_1D gives ec and tau_c = n0(ec) sigma0 through eq. (4);
+3. the activation u(t) from the isometric force kinetics at the highest preload;
+4. alpha_r and m0(ec) from the relaxation paths (every twitch after maximum shortening / peak force);
+5. a joint bounded least-squares refinement over all twitches (length and force, each weighted by
+   its noise SD estimated from the data), with standard errors, correlations and identifiability
+   flags (:mod:`cardiocal.calibrate.lsq`); ``probe`` parameters are held fixed but their
+   identifiability is reported from the same Jacobian.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.signal import savgol_filter
+
+from cardiocal.calibrate.lsq import FitResult, batched_jacobian, fit, uncertainty
+from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
+from cardiocal.muscle.batch import get_parameter, with_parameters
+from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw
+from cardiocal.reduced.fiber1d import Fiber, Protocol, TwitchSimulation, simulate_twitches
+
+log = logging.getLogger("cardiocal")
+
+
+def parameter_units(name: str) -> str:
+    """Units of a parameter from its name (curve knots and exponents are dimensionless)."""
+    if "[" in name:
+        return "1"
+    for suffix, units in (("_per_s", "1/s"), ("_pa_s", "Pa s"), ("_pa", "Pa"), ("_s", "s")):
+        if name.endswith(suffix):
+            return units
+    return "1"
+
+
+@dataclass(frozen=True)
+class CalibrationSettings:
+    """From config ``fiber``: discretisation, the free parameters of each stage, bounds, thresholds."""
+
+    elements: int
+    density_kg_m3: float
+    time_step_s: float
+    activation: tuple[str, ...]
+    relaxation: tuple[str, ...]
+    joint: tuple[str, ...]
+    probe: tuple[str, ...]
+    bounds: Mapping[str, tuple[float, float]]
+    max_iterations: int = 30
+    max_relative_se: float = 0.5
+    max_abs_correlation: float = 0.99
+
+    @classmethod
+    def from_config(cls, fiber: Mapping[str, Any]) -> CalibrationSettings:
+        c = fiber["calibration"]
+        return cls(
+            elements=int(fiber["elements"]),
+            density_kg_m3=float(fiber["density_kg_m3"]),
+            time_step_s=float(fiber["time_step_s"]),
+            activation=tuple(c["activation"]),
+            relaxation=tuple(c["relaxation"]),
+            joint=tuple(c["joint"]),
+            probe=tuple(c.get("probe", ())),
+            bounds={k: (float(v[0]), float(v[1])) for k, v in c["bounds"].items()},
+            max_iterations=int(c.get("max_iterations", 30)),
+            max_relative_se=float(c.get("max_relative_se", 0.5)),
+            max_abs_correlation=float(c.get("max_abs_correlation", 0.99)),
+        )
+
+    def bounds_of(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        missing = [n for n in names if n not in self.bounds]
+        if missing:
+            raise KeyError(f"fiber.calibration.bounds: no bounds for {', '.join(missing)}")
+        return np.array([self.bounds[n][0] for n in names]), np.array([self.bounds[n][1] for n in names])
+
+
+class TwitchResiduals:
+    """Weighted residuals of a set of twitches for batches of parameter vectors.
+
+    Residuals are (model - data)/sd for the length and the force of every sample in the window
+    (``mask`` per twitch); the sd are the noise SDs estimated from the data. The model is sampled at
+    the data times by linear interpolation of its trace.
+    """
+
+    def __init__(self, data: PapillaryData, law: MuscleLaw, names: Sequence[str], settings: CalibrationSettings, masks=None, which=None):
+        self.data, self.law, self.names, self.settings = data, law, tuple(names), settings
+        self.which = list(range(len(data.twitches))) if which is None else list(which)
+        self.twitches = [data.twitches[k] for k in self.which]
+        self.masks = [np.ones(t.time_s.size, bool) for t in self.twitches] if masks is None else [masks[k] for k in self.which]
+        self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
+        self.length_sd = float(np.median([noise_sd(t.length_m) for t in data.twitches]))
+        self.force_sd = float(np.median([noise_sd(t.force_n) for t in data.twitches]))
+        self.duration = max(float(t.time_s[-1]) for t in self.twitches)
+
+    def law_for(self, X: np.ndarray) -> MuscleLaw:
+        """The law with parameter set ``X[p]`` for batch rows p * n_twitches + k."""
+        n = len(self.twitches)
+        return with_parameters(self.law, {name: np.repeat(X[:, j], n) for j, name in enumerate(self.names)})
+
+    def simulate(self, X: np.ndarray) -> TwitchSimulation:
+        P, n = X.shape[0], len(self.twitches)
+        protocol = Protocol(
+            np.tile([t.preload_n for t in self.twitches], P),
+            np.tile([t.afterload_n for t in self.twitches], P),
+            self.duration,
+            self.settings.time_step_s,
+        )
+        return simulate_twitches(self.law_for(X), self.fiber, protocol)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        sim = self.simulate(np.atleast_2d(X))
+        n = len(self.twitches)
+        rows = []
+        for p in range(np.atleast_2d(X).shape[0]):
+            parts = []
+            for k, (twitch, mask) in enumerate(zip(self.twitches, self.masks)):
+                b = p * n + k
+                t = twitch.time_s[mask]
+                parts.append((np.interp(t, sim.time_s, sim.length_m[b]) - twitch.length_m[mask]) / self.length_sd)
+                parts.append((np.interp(t, sim.time_s, sim.force_n[b]) - twitch.force_n[mask]) / self.force_sd)
+            rows.append(np.concatenate(parts))
+        return np.array(rows)
+
+
+@dataclass
+class CalibrationResult:
+    law: MuscleLaw
+    joint: FitResult
+    probe: FitResult
+    stages: dict[str, Any] = field(default_factory=dict)
+    simulation: TwitchSimulation | None = None
+    residuals: TwitchResiduals | None = None
+
+
+def preload_lengths(data: PapillaryData) -> dict[float, float]:
+    """Measured L_p of each preload: median length of the samples before the force starts to rise."""
+    result = {}
+    for preload in data.preloads_n:
+        lengths = []
+        for twitch in data.twitches:
+            if twitch.preload_n == preload:
+                sd = noise_sd(twitch.force_n)
+                rising = np.flatnonzero(twitch.force_n > twitch.preload_n + 10.0 * sd)
+                end = int(rising[0]) if rising.size else twitch.time_s.size
+                lengths.append(twitch.length_m[: max(end, 3)])
+        result[float(preload)] = float(np.median(np.concatenate(lengths)))
+    return result
+
+
+def calibrate_passive(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, dict[str, Any]]:
+    """Stage 1: (C0, C2) from A0 lambda_p [C0 f1(C_p) + C2 f4(C_p)] = F_p at every preload."""
+    area = np.pi * data.radius_m**2
+    lengths = preload_lengths(data)
+    preload = np.array(list(lengths))
+    stretch = np.array(list(lengths.values())) / data.length_m
+    C = (stretch**2)[:, None]
+    columns = []
+    for unit in ({"passive.C0_pa": 1.0, "passive.C2_pa": 0.0}, {"passive.C0_pa": 0.0, "passive.C2_pa": 1.0}):
+        stress, _ = with_parameters(law, unit).passive_stress(UNIAXIAL, C)
+        columns.append(area * stretch * stress[:, 0])
+    A = np.stack(columns, axis=1)
+    (C0, C2), *_ = np.linalg.lstsq(A, preload, rcond=None)
+    if not (C0 > 0 and C2 > 0):
+        C0, C2 = float(get_parameter(law, "passive.C0_pa")), float(get_parameter(law, "passive.C2_pa"))
+        log.warning("passive stage: non-positive (C0, C2) from the equilibria; keeping the initial values")
+    info = {"preload_n": preload.tolist(), "preload_length_m": list(lengths.values()), "C0_pa": float(C0), "C2_pa": float(C2)}
+    return with_parameters(law, {"passive.C0_pa": float(C0), "passive.C2_pa": float(C2)}), info
+
+
+def static_balance_points(law: MuscleLaw, data: PapillaryData) -> tuple[np.ndarray, np.ndarray]:
+    """(ec, tau_c) at maximum shortening (isotonic twitches) or peak force (isometric), eq. (4) with ec_dot = 0."""
+    area = np.pi * data.radius_m**2
+    Es = float(law.series.Es_pa)
+    ecs, taus = [], []
+    for twitch in data.twitches:
+        length = savgol_filter(twitch.length_m, 21, 2)
+        force = savgol_filter(twitch.force_n, 21, 2)
+        k = int(np.argmax(force)) if twitch.isometric else int(np.argmin(length))
+        stretch = length[k] / data.length_m
+        e = 0.5 * (stretch**2 - 1.0)
+        passive, _ = law.passive_stress(UNIAXIAL, np.array([[stretch**2]]))
+        active = (twitch.afterload_n if not twitch.isometric else force[k]) / (area * stretch) - float(passive[0, 0])
+        if active <= 0:
+            continue
+        ec = brentq(lambda x: Es * (e - x) / (1.0 + 2.0 * x) ** 2 - active, e - 0.45, e)
+        ecs.append(ec)
+        taus.append(active * (1.0 + 2.0 * e) / (1.0 + 2.0 * ec))
+    return np.array(ecs), np.array(taus)
+
+
+def calibrate_n0(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, dict[str, Any]]:
+    """Stage 2: sigma0 n0(ec_i) = tau_i on the hat basis of the n0 knots, n0 = 1 at the top knot;
+    knots that no point informs keep their initial value."""
+    ec, tau = static_balance_points(law, data)
+    curve = law.crossbridge.n0
+    knots = np.asarray(curve.strain)
+    K = knots.size
+    basis = np.stack([np.interp(ec, knots, np.eye(K)[k]) for k in range(K)], axis=1)
+    supported = basis.max(axis=0) > 0.05
+    products, *_ = np.linalg.lstsq(basis[:, supported], tau, rcond=None)
+    values = np.array(curve.value, dtype=float)
+    sigma0 = float(law.crossbridge.sigma0_pa)
+    if supported[-1]:
+        sigma0 = float(products[-1])
+    values[supported] = np.clip(products / sigma0, 0.0, 1.0)
+    values[-1] = 1.0
+    info = {"ec": ec.tolist(), "tau_c_pa": tau.tolist(), "sigma0_pa": sigma0, "n0": values.tolist()}
+    return with_parameters(law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0": curve.with_values(values)}), info
+
+
+def _refine(law, data, names, settings, masks=None, which=None, label=""):
+    residuals = TwitchResiduals(data, law, names, settings, masks=masks, which=which)
+    lower, upper = settings.bounds_of(names)
+    x0 = np.array([float(get_parameter(law, n)) for n in names])
+    result = fit(residuals, names, x0, lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
+    log.info("%s: cost %.6g after %d Jacobians; %s", label, result.cost, result.evaluations, dict(zip(names, np.round(result.value, 6))))
+    return with_parameters(law, dict(zip(names, result.value))), result, residuals
+
+
+def relaxation_masks(data: PapillaryData) -> list[np.ndarray]:
+    """Samples after maximum shortening (isotonic) or after the peak force (isometric)."""
+    masks = []
+    for twitch in data.twitches:
+        series = -savgol_filter(twitch.length_m, 21, 2) if not twitch.isometric else savgol_filter(twitch.force_n, 21, 2)
+        masks.append(twitch.time_s >= twitch.time_s[int(np.argmax(series))])
+    return masks
+
+
+def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSettings) -> CalibrationResult:
+    """The full sequence (module docstring); returns the calibrated law and the uncertainty."""
+    stages: dict[str, Any] = {}
+    law, stages["passive"] = calibrate_passive(initial, data)
+    law, stages["n0"] = calibrate_n0(law, data)
+    high = float(np.max(data.preloads_n))
+    isometric_high = [k for k, t in enumerate(data.twitches) if t.isometric and t.preload_n == high]
+    if not isometric_high:
+        raise ValueError("papillary data: no isometric twitch at the highest preload (needed for the activation stage)")
+    law, result, _ = _refine(law, data, settings.activation, settings, which=isometric_high, label="activation stage")
+    stages["activation"] = result.as_dict()
+    law, result, _ = _refine(law, data, settings.relaxation, settings, masks=relaxation_masks(data), label="relaxation stage")
+    stages["relaxation"] = result.as_dict()
+    law, joint, residuals = _refine(law, data, settings.joint, settings, label="joint refinement")
+    stages["joint"] = {"cost": joint.cost, "jacobians": joint.evaluations, "residual_sd": joint.residual_sd}
+    probe = identifiability(law, data, settings, residuals)
+    simulation = residuals.simulate(np.array([[float(get_parameter(law, n)) for n in settings.joint]]))
+    return CalibrationResult(law, joint, probe, stages, simulation, residuals)
+
+
+def identifiability(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, residuals: TwitchResiduals) -> FitResult:
+    """Standard errors and correlations of the joint parameters together with the fixed ``probe``
+    parameters, from the Jacobian at the calibrated law (a probe that is not identifiable may be fixed)."""
+    names = settings.joint + settings.probe
+    extended = TwitchResiduals(data, law, names, settings)
+    x = np.array([float(get_parameter(law, n)) for n in names])
+    lower = np.full(x.size, -np.inf)
+    upper = np.full(x.size, np.inf)
+    r, J = batched_jacobian(extended, x, lower, upper)
+    return uncertainty(names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation)
+
+
+def shortening_rate(time_s: np.ndarray, length_m: np.ndarray, length0_m: float, window: int = 21) -> np.ndarray:
+    """Strain rate -de/dt (1/s, positive when shortening), e = ((L/L0)^2 - 1)/2, from a
+    Savitzky-Golay derivative (quadratic, ``window`` samples) so data and model are treated alike."""
+    step = float(np.median(np.diff(time_s)))
+    strain = 0.5 * ((length_m / length0_m) ** 2 - 1.0)
+    return -savgol_filter(strain, window, 2, deriv=1, delta=step)
+
+
+def hill_curve(data: PapillaryData, length_model: np.ndarray | None = None) -> dict[str, list[float]]:
+    """Peak shortening rate against afterload tension F_a/A0 for the afterloaded twitches (Fig 3(e)).
+
+    ``length_model`` (one row per twitch on the data times) replaces the measured lengths."""
+    area = np.pi * data.radius_m**2
+    out: dict[str, list[float]] = {"preload_n": [], "tension_pa": [], "peak_shortening_rate_per_s": []}
+    for k, twitch in enumerate(data.twitches):
+        if twitch.isometric:
+            continue
+        length = twitch.length_m if length_model is None else length_model[k]
+        out["preload_n"].append(twitch.preload_n)
+        out["tension_pa"].append(twitch.afterload_n / area)
+        out["peak_shortening_rate_per_s"].append(float(np.max(shortening_rate(twitch.time_s, length, data.length_m))))
+    return out
+
+
+def twitch_traces(result: CalibrationResult) -> list[dict[str, np.ndarray]]:
+    """Measured and simulated length, force, strain and phase of every twitch on the data times."""
+    residuals, sim = result.residuals, result.simulation
+    traces = []
+    for k, twitch in enumerate(residuals.twitches):
+        length = np.interp(twitch.time_s, sim.time_s, sim.length_m[k])
+        force = np.interp(twitch.time_s, sim.time_s, sim.force_n[k])
+        index = np.clip(np.searchsorted(sim.time_s, twitch.time_s - 1e-12), 0, sim.time_s.size - 1)
+        traces.append(
+            {
+                "time_s": twitch.time_s,
+                "length_measured_m": twitch.length_m,
+                "length_model_m": length,
+                "force_measured_n": twitch.force_n,
+                "force_model_n": force,
+                "phase_model": sim.phase[k][index],
+            }
+        )
+    return traces
+
+
+def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, json_path, meta) -> dict[str, Any]:
+    """``calibration.h5`` (parameters with units and uncertainty, correlations, every twitch's traces)
+    and ``calibration.json`` (parameters, identifiability, RMSE of length and force per twitch, Hill curves)."""
+    from cardiocal.io import atomic_hdf5, put_dataset, write_json
+    from cardiocal.muscle.config import law_to_config
+
+    joint, probe = result.joint, result.probe
+    traces = twitch_traces(result)
+    area = np.pi * data.radius_m**2
+    rmse = []
+    for twitch, trace in zip(data.twitches, traces):
+        rmse.append(
+            {
+                "preload_mn": twitch.preload_n * 1e3,
+                "afterload_mn": None if twitch.isometric else twitch.afterload_n * 1e3,
+                "length_rmse_mm": float(np.sqrt(np.mean((trace["length_model_m"] - trace["length_measured_m"]) ** 2)) * 1e3),
+                "force_rmse_mn": float(np.sqrt(np.mean((trace["force_model_n"] - trace["force_measured_n"]) ** 2)) * 1e3),
+            }
+        )
+    hill = {"measured": hill_curve(data), "model": hill_curve(data, [t["length_model_m"] for t in traces])}
+    parameters = {}
+    for k, name in enumerate(joint.names):
+        parameters[name] = {
+            "value": float(joint.value[k]),
+            "standard_error": float(joint.standard_error[k]),
+            "units": parameter_units(name),
+            "identifiable": bool(joint.identifiable[k]),
+            "note": joint.reasons[k],
+        }
+    probes = {
+        name: {
+            "value": float(probe.value[k]),
+            "standard_error": float(probe.standard_error[k]),
+            "units": parameter_units(name),
+            "identifiable": bool(probe.identifiable[k]),
+            "note": probe.reasons[k],
+        }
+        for k, name in enumerate(probe.names)
+        if name not in joint.names
+    }
+    payload = {
+        "parameters": parameters,
+        "fixed_parameters_identifiability": probes,
+        "law": law_to_config(result.law),
+        "noise_sd": {"length_mm": result.residuals.length_sd * 1e3, "force_mn": result.residuals.force_sd * 1e3},
+        "residual_sd_in_noise_units": joint.residual_sd,
+        "twitches": rmse,
+        "hill_curve": hill,
+        "stages": result.stages,
+        "specimen": {"length_mm": data.length_m * 1e3, "radius_mm": data.radius_m * 1e3, "area_mm2": area * 1e6},
+    }
+    with atomic_hdf5(h5_path, meta) as handle:
+        group = handle.create_group("parameters")
+        for k, name in enumerate(joint.names):
+            item = put_dataset(group, name, joint.value[k], parameter_units(name))
+            item.attrs["standard_error"] = joint.standard_error[k]
+            item.attrs["identifiable"] = bool(joint.identifiable[k])
+            item.attrs["note"] = joint.reasons[k]
+        put_dataset(handle, "correlation", joint.correlation, "1", "correlation matrix of the joint parameters (order: parameter_names)")
+        handle.create_dataset("parameter_names", data=np.array(joint.names, dtype="S"))
+        put_dataset(handle, "probe_correlation", probe.correlation, "1", "correlations of joint + probe parameters (order: probe_names)")
+        handle.create_dataset("probe_names", data=np.array(probe.names, dtype="S"))
+        twitches = handle.create_group("twitches")
+        for k, (twitch, trace) in enumerate(zip(data.twitches, traces)):
+            g = twitches.create_group(f"{k:02d}")
+            g.attrs["preload_mn"] = twitch.preload_n * 1e3
+            g.attrs["afterload_mn"] = np.nan if twitch.isometric else twitch.afterload_n * 1e3
+            g.attrs["label"] = twitch.label
+            put_dataset(g, "time_s", trace["time_s"], "s")
+            put_dataset(g, "length_measured_mm", trace["length_measured_m"] * 1e3, "mm")
+            put_dataset(g, "length_model_mm", trace["length_model_m"] * 1e3, "mm")
+            put_dataset(g, "force_measured_mn", trace["force_measured_n"] * 1e3, "mN")
+            put_dataset(g, "force_model_mn", trace["force_model_n"] * 1e3, "mN")
+            put_dataset(g, "phase_model", trace["phase_model"], "1", "1 isometric (b), 2 isotonic (c), 3 isometric (d)")
+    write_json(json_path, payload, meta)
+    return payload
