@@ -122,18 +122,34 @@ def frame_times(cameras: dict[str, Any], period_s: float) -> np.ndarray:
     return np.arange(n_frames + 1) / float(cameras["frame_rate_hz"])
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
-    """Write ``markers/cameras.yaml`` and ``markers/case_<X>.csv`` for every truth case."""
+def case_rows(truth: dict[str, Any], case: str, seed: int, index: int, surface_markers: dict[int, np.ndarray] | None = None) -> list[tuple[float, str, int, float, float]]:
+    """Camera rows of one case: the apex marker from the truth motion, plus the surface markers'
+    truth-run positions at the frame times (``surface_markers``, {marker: (n_frames, 3)} in mm)."""
     motion, cameras, plane = truth["apex_motion"], truth["cameras"], truth["apex_plane"]
-    rig = rig_from_truth(cameras)
-    written = [raw_dir / "markers" / "cameras.yaml"]
-    write_cameras_yaml(written[0], cameras, plane)
     times = frame_times(cameras, float(motion["period_s"]))
-    for index, case in enumerate(sorted(motion["cases"])):
-        rng = np.random.default_rng([seed, index])
-        truth_motion = TruthApexMotion.from_truth(motion, case)
-        positions = {int(motion["apex_marker"]): truth_motion.apex_marker_position_mm(times, plane["centre_mm"], plane["radius_mm"])}
+    truth_motion = TruthApexMotion.from_truth(motion, case)
+    positions = {int(motion["apex_marker"]): truth_motion.apex_marker_position_mm(times, plane["centre_mm"], plane["radius_mm"])}
+    positions.update(surface_markers or {})
+    return render_tracks(times, positions, rig_from_truth(cameras), cameras, np.random.default_rng([seed, index]))
+
+
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+    """Write ``markers/cameras.yaml`` and ``markers/case_<X>.csv`` for every truth case.
+
+    Markers 1-4 come from the committed truth run (``data/truth/truth_run/case_<X>_positions.csv``,
+    recomputed by ``cardiocal synth --stage truth_run``) when it exists.
+    """
+    from cardiocal.synth.truth_run import TRUTH_RUN_DIR, read_positions_csv
+
+    written = [raw_dir / "markers" / "cameras.yaml"]
+    write_cameras_yaml(written[0], truth["cameras"], truth["apex_plane"])
+    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
+        positions_csv = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
+        surface = None
+        if positions_csv.is_file():
+            _, surface = read_positions_csv(positions_csv)
+            surface.pop(int(truth["apex_motion"]["apex_marker"]), None)
         path = raw_dir / "markers" / f"case_{case}.csv"
-        write_tracks_csv(path, render_tracks(times, positions, rig, cameras, rng))
+        write_tracks_csv(path, case_rows(truth, case, seed, index, surface))
         written.append(path)
     return written

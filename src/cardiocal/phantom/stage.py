@@ -1,0 +1,194 @@
+"""The phantom-simulation stage: one case from raw files to ``results/fe/case_<X>.h5`` (Zhu 2014,
+sections 4.2.3-5.3): markers 1-5, cavity volumes (eq. 13), wall-volume conservation, strain and
+stress fields at the report times, transmural paths (Figs 12-14), an XDMF series for ParaView.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from skfem import MeshTet2
+
+from cardiocal.fe import NeoHookean, Options, Solution, cavity_volume, cylindrical_components, element_fields, evaluate, write_xdmf
+from cardiocal.errors import InputError
+from cardiocal.fe.kinematics import EYE
+from cardiocal.fe.post import locate
+from cardiocal.io import Meta, atomic_hdf5, put_dataset
+from cardiocal.motion import ApexMotionTable, read_apex_motion, read_cameras, read_marker_tracks
+from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.markers import MarkerView, marker_reference, ray_surface_hit, rest_position
+from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
+
+CYLINDRICAL = ("rr", "tt", "zz", "rt", "rz", "tz")
+_CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
+
+
+@dataclass(frozen=True)
+class PhantomSettings:
+    """The ``phantom_fe`` config section (units in the names)."""
+
+    shear_modulus_kpa: float
+    time_step_s: float
+    base_stiffness_kpa_per_mm: float | None
+    apex_marker: int
+    marker_ids: tuple[int, ...]
+    marker_camera: str
+    marker_depth_axis: str
+    marker_depth_mm: float
+    marker_surface: str
+    cavities: dict[str, str]
+    paths: dict[str, dict[str, Any]]
+    path_points: int
+    options: Options
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any], apex_marker: int) -> PhantomSettings:
+        markers = params["markers"]
+        solver = params["solver"]
+        return cls(
+            shear_modulus_kpa=float(params["shear_modulus_kpa"]),
+            time_step_s=float(params["time_step_s"]),
+            base_stiffness_kpa_per_mm=params.get("base_stiffness_kpa_per_mm"),
+            apex_marker=int(apex_marker),
+            marker_ids=tuple(int(i) for i in markers["ids"]),
+            marker_camera=markers["camera"],
+            marker_depth_axis=markers["depth_axis"],
+            marker_depth_mm=float(markers["depth_mm"]),
+            marker_surface=markers["surface"],
+            cavities=dict(params["cavities"]),
+            paths={str(k): dict(v) for k, v in params["paths"].items()},
+            path_points=int(params["path_points"]),
+            options=Options(
+                relative_tolerance=float(solver["relative_tolerance"]),
+                absolute_tolerance=float(solver["absolute_tolerance"]),
+                linear_solver=solver["linear_solver"],
+                progress=None,
+            ),
+        )
+
+
+def wall_volume_mm3(solution: Solution, step: int | None) -> float:
+    """Deformed volume of the wall, int J dV with the solver's quadrature (incompressibility check)."""
+    space = solution.space
+    if step is None:
+        return float(space.ubasis.dx.sum())
+    u = solution.displacement_mm[step]
+    grad_u = np.zeros(space.ubasis.dx.shape + (3, 3))
+    for a in range(space.ubasis.Nbfun):
+        grad = np.moveaxis(space.ubasis.basis[a][0].grad, 0, -1)  # (n_el, n_q, 3)
+        grad_u += u[space.ubasis.element_dofs[a]][:, None, :, None] * grad[:, :, None, :]
+    return float(np.sum(np.linalg.det(EYE + grad_u) * space.ubasis.dx))
+
+
+def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) -> dict[int, np.ndarray]:
+    """Reference positions of the surface markers (ray cast) and of the apex marker (O + (0, r, 0))."""
+    view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
+    references = {
+        marker: marker_reference(mesh, settings.marker_surface, rest_position(tracks, rig, view, marker), view, settings.marker_depth_mm)
+        for marker in settings.marker_ids
+    }
+    plane = rig.apex_plane
+    references[settings.apex_marker] = np.asarray(plane.centre_mm) + np.array([0.0, plane.radius_mm, 0.0])
+    return references
+
+
+def transmural_points(solution: Solution, path: dict[str, Any], endo: str, epi: str, n: int, inset_mm: float = 0.3) -> np.ndarray:
+    """n points (3, n) across the wall on the ray from the long axis at height ``z_mm`` along
+    ``direction``, from the endocardium to the epicardium, each end ``inset_mm`` inside the wall.
+
+    The ray meets the straight-sided facets; on a concave surface (the endocardium) they lie
+    outside the curved P2 wall, so the inset grows until both ends lie in the mesh.
+    """
+    mesh = solution.space.mesh
+    direction = np.asarray(path["direction"], dtype=float)
+    direction = direction / np.linalg.norm(direction)
+    start = np.array([0.0, 0.0, float(path["z_mm"])])
+    inner = ray_surface_hit(mesh, endo, start, direction)
+    outer = ray_surface_hit(mesh, epi, inner + 0.1 * direction, direction)
+    for inset in inset_mm * np.arange(1, 11):
+        ends = np.stack([inner + inset * direction, outer - inset * direction], axis=1)
+        try:
+            locate(solution, ends)
+            break
+        except InputError:
+            continue
+    s = np.linspace(0.0, 1.0, n)
+    return ends[:, :1] + s * (ends[:, 1:] - ends[:, :1])
+
+
+def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
+    """Solution steps at the largest extension (min w) and the largest compression (max w)."""
+    w_mm, _ = motion.at(run.solution.times)
+    return {"extension": int(np.argmin(w_mm)), "compression": int(np.argmax(w_mm))}
+
+
+def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settings: PhantomSettings, output_h5, xdmf_path, meta: Meta) -> dict[str, Any]:
+    """Simulate one case and write every result of the stage; returns a small summary.
+
+    ``xdmf_path`` gets a companion ``.h5`` of the same stem: it must differ from ``output_h5``.
+    """
+    if Path(xdmf_path).with_suffix(".h5").resolve() == Path(output_h5).resolve():
+        raise InputError(xdmf_path, None, f"the XDMF's heavy-data file would overwrite {output_h5}")
+    motion = read_apex_motion(motion_h5)
+    rig = read_cameras(cameras_yaml)
+    tracks = read_marker_tracks(tracks_csv, rig)
+    references = marker_references(mesh, tracks, rig, settings)
+    run = simulate_cycle(
+        mesh,
+        NeoHookean(settings.shear_modulus_kpa),
+        motion,
+        BaseSupport(settings.base_stiffness_kpa_per_mm),
+        references,
+        settings.time_step_s,
+        settings.options,
+        source=str(motion_h5),
+    )
+    solution = run.solution
+    steps = [None] + list(range(solution.times.size))
+    volumes = {name: np.array([cavity_volume(solution, boundary, step) for step in steps]) for name, boundary in settings.cavities.items()}
+    wall = np.array([wall_volume_mm3(solution, step) for step in steps])
+    at_report = report_steps(run, motion)
+    with atomic_hdf5(output_h5, meta) as handle:
+        handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
+        handle.attrs["base"] = "fixed" if settings.base_stiffness_kpa_per_mm is None else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
+        put_dataset(handle, "time_s", run.time_s, "s")
+        markers = handle.create_group("markers")
+        put_dataset(markers, "ids", np.array(run.marker_ids), "1")
+        put_dataset(markers, "reference_mm", run.marker_reference_mm, "mm")
+        put_dataset(markers, "displacement_mm", run.marker_displacement_mm, "mm", "(time, marker, [u, v, w])")
+        cavities = handle.create_group("cavities")
+        for name, volume in volumes.items():
+            put_dataset(cavities, f"{name}_volume_mm3", volume, "mm^3")
+            put_dataset(cavities, f"{name}_change_percent", 100.0 * (volume - volume[0]) / volume[0], "%", "Zhu 2014 eq. 13")
+        put_dataset(handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall")
+        fields = handle.create_group("fields")
+        paths = handle.create_group("paths")
+        for label, step in at_report.items():
+            group = fields.create_group(label)
+            group.attrs["time_s"] = float(solution.times[step])
+            for name, value in element_fields(solution, step).items():
+                put_dataset(group, name, value, "kPa" if name == "cauchy_kpa" else "1")
+        for path_name, path in settings.paths.items():
+            points = transmural_points(solution, path, settings.cavities["lv"], settings.marker_surface, settings.path_points)
+            group = paths.create_group(path_name)
+            put_dataset(group, "points_mm", points.T, "mm")
+            thickness = np.linalg.norm(points[:, -1] - points[:, 0])
+            put_dataset(group, "transmural_fraction", np.linspace(0, 1, points.shape[1]), "1", f"endo 0 to epi 1 over {thickness:.2f} mm")
+            for label, step in at_report.items():
+                strain = evaluate(solution, points, step=step).green_lagrange
+                cylindrical = cylindrical_components(strain, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+                sub = group.create_group(label)
+                sub.attrs["time_s"] = float(solution.times[step])
+                for component, (i, j) in _CYL_INDEX.items():
+                    put_dataset(sub, f"E_{component}", cylindrical[:, i, j], "1")
+        handle.attrs["newton_iterations"] = len(solution.iterations)
+        handle.attrs["cutbacks"] = solution.cutbacks
+    write_xdmf(xdmf_path, solution)
+    return {
+        "newton_iterations": len(solution.iterations),
+        "wall_volume_change_max": float(np.max(np.abs(wall / wall[0] - 1.0))),
+        **{f"{name}_change_percent_range": [float(np.min(100 * (v / v[0] - 1))), float(np.max(100 * (v / v[0] - 1)))] for name, v in volumes.items()},
+    }

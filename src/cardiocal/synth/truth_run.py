@@ -1,0 +1,90 @@
+"""The truth run of the phantom: where markers 1-4 really went (Zhu 2014, section 5.1, Fig 5).
+
+The measured motion of the surface markers is produced by the FE solver itself, run with physics
+the workflow's default model lacks: the base plane is not fixed but rests on an elastic support
+(stiffness ``base_stiffness_kpa_per_mm``, the cause the paper suspects for its under-estimated w),
+on a finer mesh than the workflow's default, driven by the *truth* apex motion. Its outputs, the
+marker positions at every camera frame, are small and committed in ``data/truth/truth_run/``;
+``cardiocal synth --stage truth_run`` recomputes them (slow), ``--stage markers`` renders them
+into the camera tracks (fast).
+
+Marker references: each marker is embedded ``depth_mm`` under the outer surface, below the point
+the marker camera sees at its truth (y, z) rest position (ray cast along the camera's depth axis).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from skfem import MeshTet2
+
+from cardiocal.fe import NeoHookean, Options
+from cardiocal.io import atomic_path, read_csv_columns
+from cardiocal.motion import ApexMotionTable
+from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.markers import MarkerView, marker_reference
+from cardiocal.phantom.simulate import simulate_cycle
+from cardiocal.synth.markers import TruthApexMotion, frame_times, rig_from_truth
+
+TRUTH_RUN_DIR = Path("data/truth/truth_run")
+
+
+def truth_motion_table(truth: dict[str, Any], case: str, grid_step_s: float = 1e-3) -> ApexMotionTable:
+    """The truth apex motion of a case on a fine grid, in the form the FE drive reads."""
+    motion = TruthApexMotion.from_truth(truth["apex_motion"], case)
+    period = float(truth["apex_motion"]["period_s"])
+    time_s = np.linspace(0.0, period, int(round(period / grid_step_s)) + 1)
+    plane = truth["apex_plane"]
+    return ApexMotionTable(
+        time_s, motion.w_mm(time_s), motion.theta_rad(time_s), motion.w_spline.derivative()(time_s), motion.theta_spline.derivative()(time_s), tuple(plane["centre_mm"]), float(plane["radius_mm"])
+    )
+
+
+def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, np.ndarray]:
+    """Reference positions (mm) of markers 1-4 from their truth (seen) coordinates, and of the apex marker."""
+    spec = truth["truth_run"]["markers"]
+    rig = rig_from_truth(truth["cameras"])
+    camera = rig[spec["camera"]]
+    view = MarkerView(camera.name, (camera.axis_of(0), camera.axis_of(1)), spec["depth_axis"])
+    references = {int(marker): marker_reference(mesh, spec["surface"], {k: float(v) for k, v in seen.items()}, view, float(spec["depth_mm"])) for marker, seen in spec["seen_mm"].items()}
+    plane = truth["apex_plane"]
+    references[int(truth["apex_motion"]["apex_marker"])] = np.asarray(plane["centre_mm"], dtype=float) + np.array([0.0, plane["radius_mm"], 0.0])
+    return references
+
+
+def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """Marker positions (mm) at the camera frames of one case: (frame times, {marker: (n, 3)})."""
+    settings = truth["truth_run"]
+    run = simulate_cycle(
+        mesh,
+        NeoHookean(float(settings["shear_modulus_kpa"])),
+        truth_motion_table(truth, case),
+        BaseSupport(settings["base_stiffness_kpa_per_mm"]),
+        truth_marker_references(mesh, truth),
+        float(settings["time_step_s"]),
+        options,
+    )
+    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
+    displacement = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
+    return frames, {marker: run.marker_reference_mm[i] + displacement[:, i] for i, marker in enumerate(run.marker_ids)}
+
+
+def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time_s", "marker", "x_mm", "y_mm", "z_mm"])
+        for marker, xyz in sorted(positions.items()):
+            for time_s, (x, y, z) in zip(frames, xyz):
+                writer.writerow([f"{time_s:.4f}", marker, f"{x:.5f}", f"{y:.5f}", f"{z:.5f}"])
+
+
+def read_positions_csv(path: Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    columns = read_csv_columns(path, numeric=("time_s", "marker", "x_mm", "y_mm", "z_mm"))
+    markers = columns["marker"].astype(int)
+    positions = {int(m): np.stack([columns[k][markers == m] for k in ("x_mm", "y_mm", "z_mm")], axis=1) for m in np.unique(markers)}
+    first = int(np.unique(markers)[0])
+    return columns["time_s"][markers == first], positions
