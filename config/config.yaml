@@ -52,7 +52,7 @@ fiber:
   calibration:
     activation: [activation.k_atp_per_s, activation.k_rs_per_s, activation.onset_s, activation.duration_s]
     relaxation: [relaxation.alpha_r_s, "relaxation.m0[0]"]
-    joint: [passive.C0_pa, passive.C2_pa, crossbridge.k0_pa, crossbridge.sigma0_pa, "crossbridge.n0[1]",
+    joint: [passive.C0_pa, passive.C2_pa, crossbridge.k0_pa, crossbridge.sigma0_pa, "crossbridge.n0[0]", "crossbridge.n0[1]",
             activation.k_atp_per_s, activation.k_rs_per_s, activation.onset_s, activation.duration_s,
             relaxation.alpha_r_s, "relaxation.m0[0]"]
     probe: [passive.C1, passive.C3, passive.eta_pa_s, series.Es_pa, series.mu_pa_s]   # fixed; identifiability reported
@@ -61,6 +61,7 @@ fiber:
       passive.C2_pa: [1.0e+3, 1.0e+7]
       crossbridge.k0_pa: [1.0e+3, 1.0e+6]
       crossbridge.sigma0_pa: [1.0e+3, 1.0e+6]
+      crossbridge.n0[0]: [0.0, 1.0]
       crossbridge.n0[1]: [0.01, 1.0]
       activation.k_atp_per_s: [1.0, 200.0]
       activation.k_rs_per_s: [1.0, 200.0]

@@ -327,8 +327,8 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
     for twitch, trace in zip(data.twitches, traces):
         rmse.append(
             {
-                "preload_mn": twitch.preload_n * 1e3,
-                "afterload_mn": None if twitch.isometric else twitch.afterload_n * 1e3,
+                "preload_mn": round(twitch.preload_n * 1e3, 6),
+                "afterload_mn": None if twitch.isometric else round(twitch.afterload_n * 1e3, 6),
                 "length_rmse_mm": float(np.sqrt(np.mean((trace["length_model_m"] - trace["length_measured_m"]) ** 2)) * 1e3),
                 "force_rmse_mn": float(np.sqrt(np.mean((trace["force_model_n"] - trace["force_measured_n"]) ** 2)) * 1e3),
             }

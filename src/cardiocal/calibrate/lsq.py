@@ -50,7 +50,8 @@ class FitResult:
 
 
 def _steps(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, relative: float) -> np.ndarray:
-    step = relative * np.maximum(np.abs(x), 1e-8)
+    width = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    step = relative * np.where(np.abs(x) > 0, np.abs(x), 1e-3 * width)
     return np.where(x + step > upper, -step, step)
 
 
@@ -93,7 +94,7 @@ def fit(
         x0,
         jac=lambda x: both(x)[1],
         bounds=(lower, upper),
-        x_scale="jac",
+        x_scale=np.where(np.abs(x0) > 0, np.abs(x0), 1.0),  # parameter magnitudes ('jac' stalls on these twitches)
         method="trf",
         max_nfev=max_iterations,
         xtol=1e-10,
@@ -121,7 +122,9 @@ def uncertainty(names, x, r, J, lower, upper, max_relative_se=0.5, max_abs_corre
         corr = cov / np.outer(se, se)
     corr = np.where(np.isfinite(corr), corr, np.nan)
     np.fill_diagonal(corr, 1.0)
-    at_bound = (np.abs(x - lower) <= 1e-6 * scale) | (np.abs(upper - x) <= 1e-6 * scale)
+    width = np.asarray(upper, float) - np.asarray(lower, float)
+    tolerance = np.where(np.isfinite(width), 1e-6 * width, 1e-6 * scale)
+    at_bound = (np.abs(x - lower) <= tolerance) | (np.abs(upper - x) <= tolerance)
     identifiable, reasons = [], []
     for k, name in enumerate(names):
         why = []

@@ -1,0 +1,61 @@
+"""Benchmark of the 1D fibre: one twitch at N = 1 and N = 20 elements, and the whole calibration.
+
+Run: ``OPENBLAS_CORETYPE= OPENBLAS_L2_SIZE= .venv/bin/python benchmarks/fiber.py`` (or with ``env -u``).
+Prints wall and CPU seconds (best of ``--repeat``) and the targets of issue 5: a twitch under 0.2 s,
+the calibration under 60 s on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
+from cardiocal.calibrate.papillary_data import read_papillary
+from cardiocal.muscle import law_from_config
+from cardiocal.reduced import Fiber, Protocol, simulate_twitches
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed(function, repeat: int) -> tuple[float, float]:
+    best_wall, best_cpu = np.inf, np.inf
+    for _ in range(repeat):
+        wall, cpu = time.perf_counter(), time.process_time()
+        function()
+        best_wall, best_cpu = min(best_wall, time.perf_counter() - wall), min(best_cpu, time.process_time() - cpu)
+    return best_wall, best_cpu
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--skip-calibration", action="store_true")
+    args = parser.parse_args()
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    fiber_config = config["fiber"]
+    law = law_from_config(fiber_config["law"])
+    protocol = Protocol(np.array([0.01]), np.array([0.06]), 0.5, fiber_config["time_step_s"])
+    print(f"one afterloaded twitch, 0.5 s at dt = {fiber_config['time_step_s']} s (BDF2):")
+    for elements in (1, 20):
+        fiber = Fiber(5e-3, 1.3e-3, elements, fiber_config["density_kg_m3"])
+        wall, cpu = timed(lambda: simulate_twitches(law, fiber, protocol), args.repeat)
+        print(f"  N = {elements:2d}: {wall:.3f} s wall, {cpu:.3f} s CPU   (target < 0.2 s at N = 1)")
+    batch = Protocol(np.full(156, 0.01), np.linspace(0.03, 0.2, 156), 0.5, fiber_config["time_step_s"])
+    wall, cpu = timed(lambda: simulate_twitches(law, Fiber(5e-3, 1.3e-3, 1, 1000.0), batch), 1)
+    print(f"  batch of 156 twitches at N = 1 (one Jacobian of the joint fit): {wall:.3f} s wall, {cpu:.3f} s CPU")
+    if args.skip_calibration:
+        return
+    raw = Path(config["data_dir"])
+    data = read_papillary(ROOT / raw / config["papillary"]["twitches"], ROOT / raw / config["papillary"]["specimen"])
+    settings = CalibrationSettings.from_config(fiber_config)
+    wall, cpu = timed(lambda: calibrate(data, law, settings), 1)
+    print(f"whole calibration ({len(data.twitches)} twitches, {len(settings.joint)} joint parameters): {wall:.1f} s wall, {cpu:.1f} s CPU   (target < 60 s)")
+
+
+if __name__ == "__main__":
+    main()
