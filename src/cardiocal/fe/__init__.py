@@ -18,14 +18,14 @@ Typical use (the phantom: base fixed, apex plane driven by eq. 1)::
 
 Public API
     laws:        NeoHookean, MooneyRivlin, Yeoh, Gent (each a strain energy W(I1, I2))
-    conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring, piecewise_linear
+    conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring, Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
     results:     reaction, evaluate, element_fields, cylindrical_components, line_points,
                  cavity_volume, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
 
-from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, RigidMotion, Spring, piecewise_linear
+from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, Pressure, RigidMotion, Spring, piecewise_linear
 from cardiocal.fe.exact import RivlinExtensionTorsion
 from cardiocal.fe.materials import Gent, MooneyRivlin, NeoHookean, Yeoh
 from cardiocal.fe.post import (
@@ -49,6 +49,7 @@ __all__ = [
     "Options",
     "PointValues",
     "PrescribedDisplacement",
+    "Pressure",
     "Problem",
     "RigidMotion",
     "RivlinExtensionTorsion",

@@ -4,7 +4,8 @@ Dirichlet conditions (:class:`Fixed`, :class:`RigidMotion`, :class:`PrescribedDi
 prescribe the displacement of every P2 node on the boundary (vertices and curved mid-side nodes)
 through ``displacement(X, t)`` with ``X`` the (3, n) reference node positions in mm and ``t`` the
 load parameter (time in s, or any increasing parameter); where two Dirichlet conditions share a
-node, the later one in the list wins. :class:`Spring` is an elastic foundation. Time-dependent
+node, the later one in the list wins. :class:`Spring` is an elastic foundation, :class:`Pressure`
+a follower pressure. Time-dependent
 amplitudes are callables ``f(t)``; :func:`piecewise_linear` turns per-step values into one.
 """
 
@@ -119,5 +120,16 @@ class Spring:
         return float(self.normal_stiffness_kpa_per_mm if t is None else t)
 
 
+@dataclass(frozen=True)
+class Pressure:
+    """Follower pressure ``pressure_kpa(t)`` on a surface: traction ``-p n`` on the deformed surface.
+
+    Positive pressure pushes against the solid's outward normal (a cavity pressure inflates).
+    """
+
+    boundary: str
+    pressure_kpa: Amplitude
+
+
 Dirichlet = Fixed | RigidMotion | PrescribedDisplacement
-BoundaryCondition = Dirichlet | Spring
+BoundaryCondition = Dirichlet | Spring | Pressure

@@ -9,6 +9,9 @@ solve (phase 23). pypardiso's public ``solve`` always re-runs the analysis (phas
 setter and its ctypes call are used directly.
 
 ``scipy``: SciPy's SuperLU on the full matrix, the dependency-free fallback.
+
+A skew part (the load stiffness of follower pressures) makes the system unsymmetric: it is added
+to the full matrix and factorised as real unsymmetric (PARDISO matrix type 11, or SuperLU).
 """
 
 from __future__ import annotations
@@ -23,47 +26,58 @@ LINEAR_SOLVERS = ("pardiso", "scipy")
 
 
 class PardisoSolver:
-    """PARDISO, symmetric indefinite, analysis once and factorisation + solve per call."""
+    """PARDISO: analysis once per matrix type and pattern, factorisation + solve per call."""
 
     def __init__(self) -> None:
         import pypardiso
 
-        self._solver = pypardiso.PyPardisoSolver(mtype=-2)
-        self._analysed: tuple[int, int] | None = None
+        self._solvers = {mtype: pypardiso.PyPardisoSolver(mtype=mtype) for mtype in (-2, 11)}
+        self._analysed: dict[int, tuple[int, int]] = {}
 
-    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-        solver = self._solver
-        upper.has_sorted_indices = True
-        solver._check_A(upper)
+    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray, skew: sp.csr_matrix | None = None) -> np.ndarray:
+        if skew is None:
+            mtype, matrix = -2, upper
+        else:
+            mtype, matrix = 11, (_full(upper) + skew).tocsr()
+            matrix.sort_indices()
+        solver = self._solvers[mtype]
+        matrix.has_sorted_indices = True
+        solver._check_A(matrix)
         b = np.asfortranarray(rhs, dtype=np.float64)
-        key = (upper.shape[0], upper.nnz)
+        key = (matrix.shape[0], matrix.nnz)
         try:
-            if self._analysed != key:
+            if self._analysed.get(mtype) != key:
                 solver.set_phase(11)
-                solver._call_pardiso(upper, b)
-                self._analysed = key
+                solver._call_pardiso(matrix, b)
+                self._analysed[mtype] = key
             solver.set_phase(23)
-            return solver._call_pardiso(upper, b)
+            return solver._call_pardiso(matrix, b)
         except Exception as error:  # pypardiso raises its own error class with PARDISO's code
             raise ConvergenceError(f"PARDISO failed: {error}") from error
 
     def close(self) -> None:
-        self._solver.free_memory(everything=True)
-        self._analysed = None
+        for mtype in list(self._analysed):
+            self._solvers[mtype].free_memory(everything=True)
+        self._analysed = {}
 
 
 class ScipySolver:
     """SuperLU on the full symmetric matrix rebuilt from the upper triangle."""
 
-    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
-        full = (upper + sp.triu(upper, k=1, format="csr").T).tocsc()
+    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray, skew: sp.csr_matrix | None = None) -> np.ndarray:
+        full = _full(upper) if skew is None else _full(upper) + skew
         try:
-            return spla.splu(full).solve(rhs)
+            return spla.splu(full.tocsc()).solve(rhs)
         except RuntimeError as error:
             raise ConvergenceError(f"SuperLU failed: {error}") from error
 
     def close(self) -> None:
         return None
+
+
+def _full(upper: sp.csr_matrix) -> sp.csr_matrix:
+    """The full symmetric matrix from its upper triangle."""
+    return (upper + sp.triu(upper, k=1, format="csr").T).tocsr()
 
 
 def make_linear_solver(name: str) -> PardisoSolver | ScipySolver:

@@ -31,13 +31,13 @@ from cardiocal.fe.solver import Solution, boundary_facets
 def reaction(solution: Solution, boundary: str, step: int = -1, moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """Resultant force (mN) and moment (mN mm, about ``moment_point_mm``) the body exerts on a Dirichlet face.
 
-    Sum of the converged nodal internal forces ``f_a`` over the face's P2 nodes and of
+    Sum of the converged nodal residual forces ``f_a`` (internal minus external) over the face's P2 nodes and of
     ``(x_a - x_0) x f_a`` with ``x_a`` the deformed node positions: the variationally consistent
     reaction, i.e. the virtual work of the residual on a unit translation / rigid rotation of the face.
     """
     space = solution.space
     nodes = space.ubasis.get_dofs(boundary_facets(space.mesh, boundary)).all()
-    force = solution.internal_force_mn[step][nodes]
+    force = solution.reaction_mn[step][nodes]
     x = space.nodes_mm[:, nodes].T + solution.displacement_mm[step][nodes]
     moment = np.cross(x - np.asarray(moment_point_mm, dtype=float), force).sum(axis=0)
     return force.sum(axis=0), moment

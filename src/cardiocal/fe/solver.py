@@ -34,7 +34,8 @@ from tqdm import tqdm
 
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe.assembly import InadmissibleState, MixedSpace
-from cardiocal.fe.boundary import BoundaryCondition, Spring
+from cardiocal.fe.boundary import BoundaryCondition, Pressure, Spring
+from cardiocal.fe.loads import FollowerPressure
 from cardiocal.fe.linear import LINEAR_SOLVERS, make_linear_solver
 from cardiocal.fe.materials import Material, stress_and_tangent
 
@@ -95,7 +96,7 @@ class Solution:
     times: np.ndarray  # (n_steps,)
     displacement_mm: np.ndarray  # (n_steps, n_nodes, 3) at the P2 nodes (space.nodes_mm)
     pressure_kpa: np.ndarray  # (n_steps, n_vertices)
-    internal_force_mn: np.ndarray  # (n_steps, n_nodes, 3): nodal forces, reactions on Dirichlet nodes
+    reaction_mn: np.ndarray  # (n_steps, n_nodes, 3): nodal residual: support reactions on Dirichlet nodes, ~0 elsewhere
     iterations: list[IterationRecord] = field(default_factory=list)
     cutbacks: int = 0
 
@@ -125,10 +126,14 @@ class Problem:
         self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
         dirichlet_dofs = []
         spring = sp.csr_matrix((space.n_u, space.n_u))
+        self._pressures: list[FollowerPressure] = []
         for bc in self.bcs:
             facets = boundary_facets(mesh, bc.boundary, source)
             if isinstance(bc, Spring):
                 spring = spring + _spring_matrix(mesh, facets, bc)
+                continue
+            if isinstance(bc, Pressure):
+                self._pressures.append(FollowerPressure(space, facets, bc))
                 continue
             nodes = space.ubasis.get_dofs(facets).all()
             comps = np.asarray(bc.components, dtype=np.int64)
@@ -173,15 +178,31 @@ class Problem:
             values[dofs] = u[comps].T
         return values[self.dirichlet_dofs]
 
-    def residual_and_tangent(self, x: np.ndarray, tangent: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """Residual and upper-triangle tangent data at ``x = [u, p]``, springs included."""
+    def residual_and_tangent(
+        self, x: np.ndarray, load: float, tangent: bool = True
+    ) -> tuple[np.ndarray, np.ndarray | None, float, sp.csr_matrix | None]:
+        """Residual, upper-triangle tangent data, the body's internal-force norm and the skew tangent.
+
+        The residual includes springs and pressures; at Dirichlet dofs it is the support reaction.
+        The norm of the body's own internal force vector (all displacement dofs) is the force scale
+        of the relative convergence test. The skew part of the tangent (follower pressures only) is
+        ``None`` when there is none.
+        """
         space = self.space
-        residual, data = space.assemble(x[: space.n_u], x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent)
+        u = x[: space.n_u]
+        residual, data = space.assemble(u, x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent)
+        body_force = float(np.linalg.norm(residual[: space.n_u]))
         if self._spring is not None:
-            residual[: space.n_u] += self._spring @ x[: space.n_u]
+            residual[: space.n_u] += self._spring @ u
             if data is not None:
                 data[self._spring_positions] += self._spring_values
-        return residual, data
+        skew_parts = [part for pressure in self._pressures if (part := pressure.add(u, load, residual, data)) is not None]
+        skew = None
+        if skew_parts:
+            rows, cols, values = (np.concatenate(items) for items in zip(*skew_parts))
+            values = np.where(self.free[rows] & self.free[cols], values, 0.0)
+            skew = sp.csr_matrix((values, (rows, cols)), shape=(space.n, space.n))
+        return residual, data, body_force, skew
 
     def solve(self, load_steps: Sequence[float], start: float = 0.0) -> Solution:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``."""
@@ -239,7 +260,7 @@ class Problem:
             times=times,
             displacement_mm=np.array(out_u),
             pressure_kpa=np.array(out_p),
-            internal_force_mn=np.array(out_f),
+            reaction_mn=np.array(out_f),
             iterations=records,
             cutbacks=cutbacks,
         )
@@ -256,7 +277,7 @@ class Problem:
             guesses.insert(0, x1 + (load - t1) / (t1 - t0) * (x1 - x0))
         for x in guesses:
             try:
-                residual, _ = self.residual_and_tangent(x, tangent=False)
+                residual, _, force_scale, _ = self.residual_and_tangent(x, load, tangent=False)
                 break
             except InadmissibleState:
                 continue
@@ -269,18 +290,17 @@ class Problem:
         for iteration in range(opts.max_iterations + 1):
             ru = residual[:n_u][self.free[:n_u]]
             rp = residual[n_u:]
-            force_scale = float(np.linalg.norm(self._internal_force(residual, x)))
             norm_u = float(np.linalg.norm(ru))
             norm_p = float(np.linalg.norm(rp))
             if satisfied and norm_u <= max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) and norm_p <= max(
                 opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance
             ):
                 log.debug("step %d load %.4g converged: |R_u| %.3e mN |R_p| %.3e mm^3", step, load, norm_u, norm_p)
-                return x, self._internal_force(residual, x)
+                return x, residual[:n_u].copy()
             if iteration == opts.max_iterations:
                 raise _IncrementFailed(f"{opts.max_iterations} iterations, residual {norm_u:.3g} mN, {norm_p:.3g} mm^3")
             t_assembly = time.perf_counter()
-            residual, data = self.residual_and_tangent(x)
+            residual, data, _, skew = self.residual_and_tangent(x, load)
             assembly_s = time.perf_counter() - t_assembly
             rhs = -residual
             if not satisfied:
@@ -288,11 +308,13 @@ class Problem:
                 lifted[D] = gap
                 matrix = self.space.matrix(data)
                 rhs = rhs - (matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
+                if skew is not None:  # its constrained rows/columns were cleared; restore them for the lift
+                    rhs = rhs - self._full_skew(x, load) @ lifted
             rhs[D] = gap if not satisfied else 0.0
             data[self._clear] = 0.0
             data[self._unit] = 1.0
             t_solve = time.perf_counter()
-            dx = linear.solve(self.space.matrix(data), rhs)
+            dx = linear.solve(self.space.matrix(data), rhs, skew)
             solve_s = time.perf_counter() - t_solve
             if not np.all(np.isfinite(dx)):
                 raise _IncrementFailed("the linear solve returned non-finite values")
@@ -304,7 +326,7 @@ class Problem:
                 if alpha == 1.0:
                     trial[D] = target
                 try:
-                    trial_residual, _ = self.residual_and_tangent(trial, tangent=False)
+                    trial_residual, _, trial_scale, _ = self.residual_and_tangent(trial, load, tangent=False)
                 except InadmissibleState:
                     alpha *= 0.5
                     continue
@@ -317,17 +339,18 @@ class Problem:
             search_s = time.perf_counter() - t_search
             records.append(IterationRecord(step, load, iteration, norm_u, norm_p, alpha, assembly_s, solve_s, search_s))
             log.debug("step %d load %.4g it %d |R_u| %.3e |R_p| %.3e alpha %.3g", step, load, iteration, norm_u, norm_p, alpha)
-            x, residual = trial, trial_residual
+            x, residual, force_scale = trial, trial_residual, trial_scale
             gap = target - x[D]
             satisfied = alpha == 1.0 or satisfied
         raise AssertionError("unreachable")
 
-    def _internal_force(self, residual: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """Nodal internal forces (mN) of the body alone (springs excluded): reactions on Dirichlet nodes."""
-        force = residual[: self.space.n_u].copy()
-        if self._spring is not None:
-            force -= self._spring @ x[: self.space.n_u]
-        return force
+    def _full_skew(self, x: np.ndarray, load: float) -> sp.csr_matrix:
+        """Skew tangent part of the pressures without clearing the constrained rows and columns."""
+        scratch_residual = np.zeros(self.space.n)
+        scratch_data = np.zeros(self.space.nnz)
+        parts = [part for pressure in self._pressures if (part := pressure.add(x[: self.space.n_u], load, scratch_residual, scratch_data)) is not None]
+        rows, cols, values = (np.concatenate(items) for items in zip(*parts))
+        return sp.csr_matrix((values, (rows, cols)), shape=(self.space.n, self.space.n))
 
     def _merit(self, ru: np.ndarray, rp: np.ndarray, force_scale: float) -> float:
         scale_u = max(force_scale, self.options.absolute_tolerance)

@@ -8,21 +8,25 @@ of the L2 error (P2 displacements: 3 expected) for ``h_eff = (V / n_elements)^(1
 
 ``rivlin_tube``: the same for the thick-walled tube of the benchmark (inner 10, outer 20, length
 50 mm, stretch 1.2, twist 20 degrees), both lateral surfaces free, at h = 5, 3 mm.
+
+``calculix``: the tube with the phantom's kind of loading (base fixed, the other end turned and
+pulled) against CalculiX on the same mesh (:mod:`cardiocal.fe.calculix`; needs ``ccx``).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from cardiocal.fe.boundary import PrescribedDisplacement
+from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, RigidMotion
 from cardiocal.fe.exact import RivlinExtensionTorsion
 from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.post import reaction
-from cardiocal.fe.solver import Options, Solution, solve_quasistatic
+from cardiocal.fe.solver import Options, Problem, Solution, solve_quasistatic
 from cardiocal.io import Meta, write_json
 from cardiocal.mesh import primitives
 
@@ -142,4 +146,53 @@ def rivlin_tube(out_dir: Path, mesh_sizes_mm: Sequence[float] = (5.0, 3.0)) -> P
     return _write(out_dir, "rivlin_tube", case)
 
 
-VERIFICATIONS: dict[str, Callable[[Path], Path]] = {"rivlin": rivlin, "rivlin_tube": rivlin_tube}
+
+
+def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
+    """Tube (inner 10, outer 20, length 50 mm), base fixed, top turned 20 degrees and pulled 10 mm:
+    this solver (exactly incompressible) against CalculiX C3D10 (K = 1000 mu) on the same mesh;
+    writes ``calculix.json`` with both reactions and the largest displacement difference.
+    """
+    from cardiocal.fe.calculix import run_calculix
+
+    mu = 10.0
+    bcs = [
+        Fixed("bottom"),
+        RigidMotion("top", axis_point_mm=(0.0, 0.0, 0.0), axis_direction=(0.0, 0.0, 1.0), theta_rad=lambda t: t * np.deg2rad(20.0), w_mm=lambda t: 10.0 * t),
+    ]
+    mesh = primitives.thick_tube(10.0, 20.0, 50.0, h_mm)
+    problem = Problem(mesh, NeoHookean(mu), bcs)
+    start = time.perf_counter()
+    solution = problem.solve(np.linspace(0.2, 1.0, 5))
+    ours_s = time.perf_counter() - start
+    ccx = run_calculix(problem, 1.0, mu, "top", increments=10)
+    force, moment = reaction(solution, "top")
+    x_ccx = problem.space.nodes_mm[:, ccx.reaction_nodes].T + ccx.displacement_mm[ccx.reaction_nodes]
+    force_ccx = ccx.reaction_mn.sum(axis=0)
+    moment_ccx = np.cross(x_ccx, ccx.reaction_mn).sum(axis=0)
+    u = solution.displacement_mm[-1]
+    difference = np.linalg.norm(ccx.displacement_mm - u, axis=1).max() / np.linalg.norm(u, axis=1).max()
+    payload = {
+        "h_mm": h_mm,
+        "elements": problem.space.n_elements,
+        "dofs": problem.space.n,
+        "mu_kpa": mu,
+        "calculix_bulk_modulus_kpa": 1000.0 * mu,
+        "twist_deg": 20.0,
+        "extension_mm": 10.0,
+        "axial_force_n": force[2] * 1e-3,
+        "torque_n_mm": moment[2] * 1e-3,
+        "calculix_axial_force_n": force_ccx[2] * 1e-3,
+        "calculix_torque_n_mm": moment_ccx[2] * 1e-3,
+        "axial_force_relative_difference": force_ccx[2] / force[2] - 1.0,
+        "torque_relative_difference": moment_ccx[2] / moment[2] - 1.0,
+        "max_displacement_difference_relative": difference,
+        "wall_s": ours_s,
+        "calculix_wall_s": ccx.wall_s,
+    }
+    path = Path(out_dir) / "calculix.json"
+    write_json(path, payload, Meta(params={"h_mm": h_mm, "mu_kpa": mu, "options": asdict(Options())}))
+    return path
+
+
+VERIFICATIONS: dict[str, Callable[[Path], Path]] = {"rivlin": rivlin, "rivlin_tube": rivlin_tube, "calculix": calculix}

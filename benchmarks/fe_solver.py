@@ -1,0 +1,94 @@
+"""Benchmark of the FE solver on the thick tube under Rivlin's extension-torsion (issue 3).
+
+Tube: inner radius 10 mm, outer 20 mm, length 50 mm, neo-Hookean mu = 10 kPa, stretch 1.2 and
+twist 20 degrees in 5 increments, Rivlin's exact displacement on both end faces, lateral surfaces
+free. For each mesh size it prints, per Newton iteration, the tangent assembly time, the linear
+solve time (PARDISO numerical factorisation + solve), their ratio, the dofs and the peak resident
+memory, then the whole solve's wall time and the force/torque errors against the exact solution.
+Each mesh size runs in its own process so that the peak memory belongs to that size alone.
+
+    .venv/bin/python benchmarks/fe_solver.py                 # h = 5, 3, 2 mm
+    .venv/bin/python benchmarks/fe_solver.py --h 1.43        # near the paper's mesh B (85 k tets)
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_solver.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def run_one(h_mm: float, linear_solver: str) -> dict:
+    from cardiocal.fe import NeoHookean, Options, PrescribedDisplacement, RivlinExtensionTorsion, reaction
+    from cardiocal.fe.solver import Problem
+    from cardiocal.mesh import primitives
+
+    exact = RivlinExtensionTorsion(10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0)
+    t0 = time.perf_counter()
+    mesh = primitives.thick_tube(10.0, 20.0, 50.0, h_mm)
+    t_mesh = time.perf_counter() - t0
+
+    def prescribed(X: np.ndarray, t: float) -> np.ndarray:
+        return exact.displacement(X, t)
+
+    t0 = time.perf_counter()
+    problem = Problem(mesh, NeoHookean(10.0), [PrescribedDisplacement("bottom", prescribed), PrescribedDisplacement("top", prescribed)], Options(linear_solver=linear_solver))
+    t_setup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solution = problem.solve(np.linspace(0.2, 1.0, 5))
+    t_solve = time.perf_counter() - t0
+    force, moment = reaction(solution, "top")
+    return {
+        "h_mm": h_mm,
+        "elements": problem.space.n_elements,
+        "dofs": int(problem.space.n),
+        "mesh_s": t_mesh,
+        "setup_s": t_setup,
+        "solve_s": t_solve,
+        "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2,
+        "force_relative_error": float(force[2] / exact.axial_force_mn - 1.0),
+        "torque_relative_error": float(moment[2] / exact.torque_mn_mm - 1.0),
+        "cutbacks": solution.cutbacks,
+        "iterations": [
+            {"step": r.step, "iteration": r.iteration, "assembly_s": r.assembly_s, "solve_s": r.solve_s, "line_search_s": r.line_search_s}
+            for r in solution.iterations
+        ],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--h", type=float, nargs="+", default=[5.0, 3.0, 2.0], help="mesh sizes in mm")
+    parser.add_argument("--linear-solver", default="pardiso", choices=["pardiso", "scipy"])
+    parser.add_argument("--single", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.single:
+        print(json.dumps(run_one(args.h[0], args.linear_solver)))
+        return
+    summary = []
+    for h in args.h:
+        out = subprocess.run(
+            [sys.executable, __file__, "--single", "--h", str(h), "--linear-solver", args.linear_solver], check=True, capture_output=True, text=True
+        )
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+        summary.append(result)
+        print(f"\nh = {h} mm: {result['elements']} tets, {result['dofs']} dofs")
+        print(f"{'step':>4} {'it':>3} {'assembly_s':>10} {'solve_s':>8} {'ratio':>6} {'search_s':>8}")
+        for r in result["iterations"]:
+            print(f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} {r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}")
+    print(f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}")
+    for r in summary:
+        print(
+            f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} {r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} "
+            f"{r['solve_s']:>8.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} {r['torque_relative_error']:>10.2e}"
+        )
+
+
+if __name__ == "__main__":
+    main()
