@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# The test problems are small: one BLAS/MKL thread each is faster than two, and spinning threads
+# are ruinous when other processes share the cores. Set before numpy/MKL load (setdefault: a
+# caller's explicit choice wins). Benchmarks set their own thread counts.
+for _variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
 import pytest
 import yaml
