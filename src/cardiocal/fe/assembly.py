@@ -41,7 +41,7 @@ class MixedSpace:
     Parameters
     ----------
     mesh: 10-node tetrahedral mesh (coordinates in mm).
-    intorder: quadrature order (4: 11 points a tetrahedron).
+    intorder: quadrature order (2: 4 points a tetrahedron, 4: 11 points).
     chunk_elements: elements evaluated together (bounds the temporary memory).
     source: file the mesh came from, named in error messages.
     """
@@ -84,7 +84,7 @@ class MixedSpace:
         g2 = self.element_dofs[:, local_cols]
         keys = np.minimum(g1, g2) * self.n + np.maximum(g1, g2)
         unique_keys, inverse = np.unique(keys.ravel(), return_inverse=True)
-        self.entry_map = inverse.reshape(keys.shape).astype(np.int64 if unique_keys.size > 2**31 - 1 else np.int32)
+        self.entry_map = inverse.reshape(keys.shape).astype(np.int64)  # int64: bincount would convert int32 per call
         rows = unique_keys // self.n
         cols = unique_keys % self.n
         self.nnz = unique_keys.size

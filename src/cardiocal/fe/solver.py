@@ -55,7 +55,8 @@ class Options:
     #: ``None``: exactly incompressible (J = 1 weakly, pressure as Lagrange multiplier); a number
     #: (kPa): nearly incompressible with volumetric energy kappa/2 (J - 1)^2 in the mixed form
     bulk_modulus_kpa: float | None = None
-    quadrature_order: int = 4
+    #: 2: the 4-point rule, full integration of straight P2 stiffness (as C3D10); 4: 11 points
+    quadrature_order: int = 2
     chunk_elements: int = 2000
     extrapolate: bool = True
     #: show a progress bar over load steps; ``None`` = only when stderr is a terminal

@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from skfem import CellBasis, ElementTetP2
 
 from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, RigidMotion
 from cardiocal.fe.exact import RivlinExtensionTorsion
@@ -56,9 +57,9 @@ class RivlinCase:
 
 
 def l2_displacement_error(solution: Solution, exact: Callable[[np.ndarray], np.ndarray], step: int = -1) -> tuple[float, float]:
-    """``||u_h - u||_L2`` and ``||u||_L2`` (mm sqrt(mm^3)) with the solver's quadrature on the curved mesh."""
+    """``||u_h - u||_L2`` and ``||u||_L2`` (mm sqrt(mm^3)) by a 6th-order rule on the curved mesh."""
     space = solution.space
-    basis = space.ubasis
+    basis = CellBasis(space.mesh, ElementTetP2(), intorder=6)
     u_nodes = solution.displacement_mm[step]
     uh = sum(u_nodes[space.element_nodes[:, a]].T[:, :, None] * basis.basis[a][0].value[None] for a in range(10))
     X = basis.global_coordinates().value
