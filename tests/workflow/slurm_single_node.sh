@@ -12,7 +12,7 @@
 # /etc/slurm/slurm.conf -> STATE_DIR/slurm.conf, made at start and removed at stop, so every
 # Slurm client finds this cluster as on a real one: snakemake-executor-plugin-slurm-jobstep
 # drops SLURM_* variables (SLURM_CONF too) before the `srun` it runs inside each job, so that
-# srun only finds the configuration at the default path. The script refuses to start when
+# srun finds the configuration only at the default path. The script refuses to start when
 # that path holds another configuration.
 #
 # The packages are Debian's (slurm-wlm, munge); they are installed with apt-get only when a
@@ -147,12 +147,12 @@ wait_for_idle_node() {
 }
 
 stop_pid() {
-    local pidfile=$1 name=$2 pid i
+    local pidfile=$1 name=$2 pid
     [ -s "$pidfile" ] || return 0
     pid=$(cat "$pidfile")
     kill -0 "$pid" 2>/dev/null || { rm -f "$pidfile"; return 0; }
     kill -TERM "$pid"
-    for i in $(seq 1 50); do
+    for _ in $(seq 1 50); do
         kill -0 "$pid" 2>/dev/null || { rm -f "$pidfile"; return 0; }
         sleep 0.2
     done
