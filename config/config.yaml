@@ -72,3 +72,21 @@ fiber:
     max_iterations: 30
     max_relative_se: 0.5
     max_abs_correlation: 0.99
+
+# 0D ventricle: sphere with the muscle law, valves, two-stage Windkessel (Caruel 2013 section 2.1, Fig 4).
+# Set `paper` uses fiber.law (the Fig 3 parameters where the paper gives them), set `calibrated` the
+# law of results/fiber/calibration.json; both take sigma0, the geometry and the circulation below.
+cavity0d:
+  sets: [paper, calibrated]
+  period_s: 0.8
+  time_step_s: 0.002              # BDF2 step
+  max_cycles: 40                  # beats allowed to reach the periodic steady state
+  steady_tolerance: 1.0e-4        # relative change of V, Par, Pd over one beat
+  initial_arterial_pressure_pa: 1.0e+4
+  sigma0_pa: 1.1e+5               # paper Fig 4
+  geometry: {radius_m: 0.0249, thickness_m: 5.0e-3, density_kg_m3: 1000.0}   # paper Fig 4
+  valves: {aortic_resistance_pa_s_m3: 1.0e+6, mitral_resistance_pa_s_m3: 1.0e+6}
+  circulation: {Cp_m3_per_pa: 2.5e-9, Rp_pa_s_m3: 1.0e+7, Cd_m3_per_pa: 1.8e-8, Rd_pa_s_m3: 8.25e+7, Pvs_pa: 1.0e+3}   # paper Fig 4
+  atrial_pressure:                # periodic: ends at the period with its first value
+    time_s: [0.0, 0.5, 0.62, 0.72, 0.8]
+    pressure_pa: [300.0, 300.0, 700.0, 300.0, 300.0]

@@ -102,4 +102,44 @@ properties:
           max_abs_correlation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.99}
         required: [activation, relaxation, joint, bounds]
     required: [elements, density_kg_m3, time_step_s, law, calibration]
-required: [data_dir, results_dir, cases, motion, papillary, fiber]
+  cavity0d:
+    type: object
+    description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)
+    properties:
+      sets: {type: array, items: {enum: [paper, calibrated]}, minItems: 1, default: [paper, calibrated]}
+      period_s: {type: number, exclusiveMinimum: 0, default: 0.8}
+      time_step_s: {type: number, exclusiveMinimum: 0, default: 0.002}
+      max_cycles: {type: integer, minimum: 1, default: 40}
+      steady_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+      initial_arterial_pressure_pa: {type: number, exclusiveMinimum: 0, default: 1.0e+4}
+      sigma0_pa: {type: number, exclusiveMinimum: 0, default: 1.1e+5}
+      geometry:
+        type: object
+        properties:
+          radius_m: {type: number, exclusiveMinimum: 0}
+          thickness_m: {type: number, exclusiveMinimum: 0}
+          density_kg_m3: {type: number, minimum: 0}
+        required: [radius_m, thickness_m, density_kg_m3]
+      valves:
+        type: object
+        properties:
+          aortic_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
+          mitral_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
+        required: [aortic_resistance_pa_s_m3, mitral_resistance_pa_s_m3]
+      circulation:
+        type: object
+        properties:
+          Cp_m3_per_pa: {type: number, exclusiveMinimum: 0}
+          Rp_pa_s_m3: {type: number, exclusiveMinimum: 0}
+          Cd_m3_per_pa: {type: number, exclusiveMinimum: 0}
+          Rd_pa_s_m3: {type: number, exclusiveMinimum: 0}
+          Pvs_pa: {type: number}
+        required: [Cp_m3_per_pa, Rp_pa_s_m3, Cd_m3_per_pa, Rd_pa_s_m3, Pvs_pa]
+      atrial_pressure:
+        type: object
+        properties:
+          time_s: {type: array, items: {type: number}, minItems: 2}
+          pressure_pa: {type: array, items: {type: number}, minItems: 2}
+        required: [time_s, pressure_pa]
+    required: [sets, period_s, time_step_s, max_cycles, steady_tolerance, initial_arterial_pressure_pa, sigma0_pa, geometry, valves, circulation, atrial_pressure]
+required: [data_dir, results_dir, cases, motion, papillary, fiber, cavity0d]

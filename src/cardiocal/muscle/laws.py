@@ -195,6 +195,22 @@ class ExponentialPassive:
 
 
 @dataclass(frozen=True)
+class NeoHookeanPassive:
+    """W_e = (mu/2)(J1 - 3) with W_v = (eta/2) tr(de/dt)^2: the reference law of the thick-sphere
+    verification of the 0D model (same interface as :class:`ExponentialPassive`)."""
+
+    mu_pa: Any
+    eta_pa_s: Any = 0.0
+
+    def energy(self, J1, J2, J4):
+        return 0.5 * column(self.mu_pa) * (J1 - 3.0)
+
+    def derivatives(self, J1, J2, J4):
+        zero = np.zeros_like(J1)
+        return (0.5 * column(self.mu_pa) + zero, zero, zero), (zero, zero, zero)
+
+
+@dataclass(frozen=True)
 class ReducedKinematics:
     """Incompressible kinematics reduced to one stretch measure C (Caruel 2013 sections 2.1-2.2).
 

@@ -38,6 +38,7 @@ PHASE_NAMES = {ISOMETRIC_CONTRACTION: "isometric (b)", ISOTONIC: "isotonic (c)",
 
 _FIELDS = ("y", "v", "ec", "kc", "tau", "w")
 _EVENT_ITERATIONS = 4
+_NEWTON_TOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -138,8 +139,8 @@ class _Stepper:
 
     def _pattern(self, blocks):
         """Flat indices into the (m, m) Jacobian of the blocks, computed once and cached."""
-        key = tuple((r, c, k) for r, c, k, _ in blocks)
-        if key not in self._patterns:
+        if len(blocks) not in self._patterns:  # the block list of a given N is always the same
+            key = tuple((r, c, k) for r, c, k, _ in blocks)
             n, m, o = self.n, 6 * self.n, self.offset
             idx = np.arange(n)
             where = {"diag": (idx, idx), "lower": (idx[1:], idx[:-1]), "upper": (idx[:-1], idx[1:])}
@@ -147,8 +148,8 @@ class _Stepper:
             every = np.concatenate(flat)
             if np.unique(every).size != every.size:
                 raise AssertionError("Jacobian pattern has repeated entries")
-            self._patterns[key] = flat
-        return self._patterns[key]
+            self._patterns[len(blocks)] = flat
+        return self._patterns[len(blocks)]
 
     def split(self, X):
         n = self.n
@@ -276,7 +277,7 @@ class _Stepper:
             X += dX
             # quadratic convergence: after an update of 1e-7 (scaled) the error is ~1e-14, and the
             # force linearised at the previous iterate is exact to the same order
-            if np.all(np.abs(dX) <= 1e-7 * self.scale):
+            if np.all(np.abs(dX) <= _NEWTON_TOL * self.scale):
                 stretch = 1.0 + (X[:, self.n - 1] - (X[:, self.n - 2] if self.n > 1 else 0.0)) / self.h
                 return X, force + np.sum(dforce * dX, axis=1), 0.5 * (stretch**2 - 1.0)
         worst = int(members[np.argmax(np.max(np.abs(dX) / self.scale, axis=1))])

@@ -1,0 +1,120 @@
+"""The 0D ventricle: thin-shell statics against the exact thick sphere, the periodic cycle, bad input."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.muscle import CrossBridge, MuscleLaw, NeoHookeanPassive, PiecewiseLinear, Relaxation, SeriesElement, TwitchActivation, law_from_config
+from cardiocal.reduced.cavity0d import (
+    EJECTION,
+    FILLING,
+    ISOVOLUMIC_CONTRACTION,
+    ISOVOLUMIC_RELAXATION,
+    Sphere,
+    run_cavity,
+    static_pressure,
+)
+
+MU = 1.0e4
+
+
+def exact_thick_sphere_pressure(R0, d0, stretch):
+    """Incompressible neo-Hookean thick sphere (inner A = R0 - d0/2, outer B = R0 + d0/2) whose mid-wall
+    hoop stretch is ``stretch``: P = int_a^b 2 mu (l^2 - l^-4) dr / r, l = r / R(r), R^3 = r^3 - a^3 + A^3."""
+    A, B = R0 - d0 / 2, R0 + d0 / 2
+    a3 = (stretch * R0) ** 3 - R0**3 + A**3
+    b = (B**3 - A**3 + a3) ** (1 / 3)
+
+    def integrand(r):
+        hoop = r / (r**3 - a3 + A**3) ** (1 / 3)
+        return 2 * MU * (hoop**2 - hoop**-4) / r
+
+    return quad(integrand, a3 ** (1 / 3), b, epsabs=0, epsrel=1e-12)[0]
+
+
+def test_passive_sphere_matches_the_thick_sphere_to_the_thin_shell_error():
+    law = MuscleLaw(
+        NeoHookeanPassive(MU),
+        SeriesElement(5e6, 0.0),
+        CrossBridge(1.0, 1.0, PiecewiseLinear((0.0, 1.0), np.ones(2))),
+        Relaxation(1.0, PiecewiseLinear((0.0, 1.0), np.ones(2))),
+        TwitchActivation(1.0, 1.0, 0.0, 1.0),
+    )
+    errors = []
+    for ratio in (0.2, 0.1, 0.05):
+        R0, d0 = 0.025, 0.025 * ratio
+        worst = 0.0
+        for stretch in (1.05, 1.2, 1.4):
+            exact = exact_thick_sphere_pressure(R0, d0, stretch)
+            thin = float(static_pressure(law, Sphere(R0, d0), (stretch - 1.0) * R0))
+            worst = max(worst, abs(thin - exact) / exact)
+        errors.append(worst)
+        assert worst < ratio**2, (ratio, worst)
+    rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(rates > 1.8), rates  # the thin-shell error falls like (d0/R0)^2
+
+
+@pytest.fixture()
+def quick(config):
+    """The shipped cavity0d section with a coarser step and tolerance (a fast periodic cycle)."""
+    section = copy.deepcopy(config["cavity0d"])
+    section.update(time_step_s=0.004, steady_tolerance=1e-3)
+    return section, law_from_config(config["fiber"]["law"])
+
+
+def test_periodic_cycle_balances_volumes_and_phases(quick):
+    section, law = quick
+    result = run_cavity(section, law)
+    assert 1 < result.cycles_to_steady_state < section["max_cycles"]
+    assert result.cycle_changes[-1] < section["steady_tolerance"] <= max(result.cycle_changes)
+    V = result.volume_m3
+    assert abs(V[-1] - V[0]) / V[0] < section["steady_tolerance"]
+    dt = np.diff(result.time_s)
+    filled = np.sum(0.5 * (result.mitral_flow_m3_s[1:] + result.mitral_flow_m3_s[:-1]) * dt)
+    ejected = np.sum(0.5 * (result.aortic_flow_m3_s[1:] + result.aortic_flow_m3_s[:-1]) * dt)
+    assert abs(filled - ejected) / ejected < 0.02
+    assert abs(ejected - (V.max() - V.min())) / ejected < 0.05
+    # no flow through a closed valve
+    pv, par, pat = result.ventricular_pressure_pa, result.arterial_pressure_pa, result.atrial_pressure_pa
+    assert np.all(result.aortic_flow_m3_s[pv <= par] == 0.0)
+    assert np.all(result.mitral_flow_m3_s[pv >= pat] == 0.0)
+    assert not np.any((result.aortic_flow_m3_s > 0) & (result.mitral_flow_m3_s > 0))
+    # the four phases in physiological order, each once per beat
+    order = [int(p) for p in result.phase[np.r_[0, np.flatnonzero(np.diff(result.phase)) + 1]]]
+    cycle = [FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION]
+    start = cycle.index(order[0])
+    expected = (cycle[start:] + cycle[:start]) * 2
+    assert order == expected[: len(order)] and len(order) >= 4, order
+    metrics = result.metrics()
+    assert 0.1 < metrics["ejection_fraction"] < 0.9 and metrics["stroke_work_j"] > 0
+    assert metrics["peak_pressure_pa"] > np.max(par) * 0.99
+
+
+def test_non_periodic_atrial_pressure(quick):
+    section, law = quick
+    section["atrial_pressure"] = {"time_s": [0.0, 0.5, 0.8], "pressure_pa": [300.0, 700.0, 400.0]}
+    with pytest.raises(InputError) as error:
+        run_cavity(section, law, "config.yaml")
+    assert "cavity0d.atrial_pressure" in str(error.value) and "periodic" in str(error.value) and "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("field", ["Cp_m3_per_pa", "Rd_pa_s_m3"])
+def test_negative_compliance_or_resistance(quick, field):
+    section, law = quick
+    section["circulation"][field] = -abs(section["circulation"][field])
+    with pytest.raises(InputError) as error:
+        run_cavity(section, law, "config.yaml")
+    assert f"cavity0d.circulation.{field}" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_no_steady_state_within_the_allowed_cycles(quick):
+    section, law = quick
+    section["max_cycles"] = 2
+    with pytest.raises(ConvergenceError) as error:
+        run_cavity(section, law, "config.yaml")
+    assert "cavity0d.max_cycles" in str(error.value) and "\n" not in str(error.value)

@@ -1,0 +1,65 @@
+# 0D ventricle with the muscle law, valves and a two-stage Windkessel (Caruel 2013 section 2.1, Fig 4).
+
+
+def cavity_law_input(wildcards):
+    """The calibrated set reads the fibre calibration; the paper set uses config fiber.law."""
+    if wildcards.set == "calibrated":
+        return {"calibration": RESULTS / "fiber" / "calibration.json"}
+    return {}
+
+
+rule simulate_cavity0d:
+    input:
+        unpack(cavity_law_input),
+    output:
+        h5=RESULTS / "cavity0d" / "{set}.h5",
+        json=RESULTS / "cavity0d" / "{set}.json",
+    log:
+        RESULTS / "logs" / "simulate_cavity0d" / "{set}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "simulate_cavity0d" / "{set}.tsv"
+    wildcard_constraints:
+        set="paper|calibrated",
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=10,
+    params:
+        cavity0d=config["cavity0d"],
+        paper_law=config["fiber"]["law"],
+        library=LIBRARY,
+    script:
+        "../scripts/simulate_cavity0d.py"
+
+
+rule plot_cavity0d:
+    input:
+        RESULTS / "cavity0d" / "{set}.h5",
+    output:
+        report(
+            RESULTS / "cavity0d" / "{set}.png",
+            caption="../report/cavity0d.rst",
+            category="Cavity 0D",
+            labels={"set": "{set}"},
+        ),
+    log:
+        RESULTS / "logs" / "plot_cavity0d" / "{set}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "plot_cavity0d" / "{set}.tsv"
+    wildcard_constraints:
+        set="paper|calibrated",
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        library=LIBRARY,
+    script:
+        "../scripts/plot_cavity0d.py"
+
+
+FINAL_TARGETS += expand(
+    RESULTS / "cavity0d" / "{set}.{ext}",
+    set=config["cavity0d"]["sets"],
+    ext=["h5", "json", "png"],
+)

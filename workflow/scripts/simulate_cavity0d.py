@@ -1,0 +1,23 @@
+"""Rule simulate_cavity0d: the periodic PV loop of the 0D ventricle for one parameter set (Caruel 2013, Fig 4)."""
+
+import json
+
+from cardiocal.io import Meta
+from cardiocal.io.scriptlog import log_to
+from cardiocal.muscle.config import law_from_config
+from cardiocal.reduced.cavity0d import run_cavity, write_cavity
+
+snakemake = globals()["snakemake"]
+log = log_to(snakemake.log[0])
+if snakemake.wildcards.set == "calibrated":
+    source = snakemake.input.calibration
+    law = law_from_config(json.loads(open(source).read())["law"], source, "law")
+    inputs = (source,)
+else:
+    law = law_from_config(snakemake.params.paper_law, "config/config.yaml", "fiber.law")
+    inputs = ()
+section = dict(snakemake.params.cavity0d)
+result = run_cavity(section, law, "config/config.yaml")
+meta = Meta(params={"cavity0d": section, "paper_law": snakemake.params.paper_law, "set": snakemake.wildcards.set, "library": snakemake.params.library}, inputs=inputs)
+metrics = write_cavity(result, snakemake.output.h5, snakemake.output.json, meta)
+log.info("set %s: %s", snakemake.wildcards.set, metrics)
