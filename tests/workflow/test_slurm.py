@@ -29,7 +29,17 @@ REPO = Path(__file__).resolve().parents[2]
 CLUSTER_SCRIPT = Path(__file__).with_name("slurm_single_node.sh")
 TARGET = "results/motion/case_A.h5"
 
-pytestmark = pytest.mark.slow
+
+
+def test_profile_plans_the_workflow(repo_root):
+    """profiles/slurm parses with the pinned Snakemake and plugin, and plans every target."""
+    result = subprocess.run(
+        [sys.executable, "-m", "snakemake", "--profile", "profiles/slurm", "-n", "--forceall", "--quiet", "rules"],
+        cwd=repo_root, capture_output=True, text=True,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "Using profile profiles/slurm" in result.stdout + result.stderr
+    assert "fit_apex_motion" in result.stdout
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +74,7 @@ def slurm_job(job_id: str, env: dict) -> dict[str, str]:
     return dict(field.split("=", 1) for field in line.split() if "=" in field)
 
 
+@pytest.mark.slow
 def test_fit_apex_motion_runs_as_a_slurm_job(slurm_env, tmp_path):
     workdir = copy_of_repository(tmp_path / "repo")
     run = subprocess.run(
