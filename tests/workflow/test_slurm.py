@@ -30,7 +30,6 @@ CLUSTER_SCRIPT = Path(__file__).with_name("slurm_single_node.sh")
 TARGET = "results/motion/case_A.h5"
 
 
-
 def test_profile_plans_the_workflow(repo_root):
     """profiles/slurm parses with the pinned Snakemake and plugin, and plans every target."""
     result = subprocess.run(
