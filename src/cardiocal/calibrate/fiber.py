@@ -30,7 +30,7 @@ from cardiocal.calibrate.lsq import FitResult, batched_jacobian, fit, uncertaint
 from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw
-from cardiocal.reduced.fiber1d import Fiber, Protocol, TwitchSimulation, simulate_twitches
+from cardiocal.reduced.fiber1d import PHASE_NAMES, Fiber, Protocol, TwitchSimulation, simulate_twitches
 
 log = logging.getLogger("cardiocal")
 
@@ -387,6 +387,6 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
             put_dataset(g, "length_model_mm", trace["length_model_m"] * 1e3, "mm")
             put_dataset(g, "force_measured_mn", trace["force_measured_n"] * 1e3, "mN")
             put_dataset(g, "force_model_mn", trace["force_model_n"] * 1e3, "mN")
-            put_dataset(g, "phase_model", trace["phase_model"], "1", "1 isometric (b), 2 isotonic (c), 3 isometric (d)")
+            put_dataset(g, "phase_model", trace["phase_model"], "1", "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()))
     write_json(json_path, payload, meta)
     return payload

@@ -87,22 +87,3 @@ def take(tree: Any, members: np.ndarray) -> Any:
         return tree[members]
     return tree
 
-
-def batch_size(tree: Any) -> int | None:
-    """The batch size of a tree (None if every parameter is a scalar); raises on inconsistent sizes."""
-    sizes: set[int] = set()
-
-    def visit(node: Any) -> None:
-        if isinstance(node, PiecewiseLinear):
-            if node.value.ndim == 2:
-                sizes.add(node.value.shape[0])
-        elif dataclasses.is_dataclass(node):
-            for item in dataclasses.fields(node):
-                visit(getattr(node, item.name))
-        elif isinstance(node, np.ndarray) and node.ndim >= 1:
-            sizes.add(node.shape[0])
-
-    visit(tree)
-    if len(sizes) > 1:
-        raise ValueError(f"inconsistent batch sizes in parameter tree: {sorted(sizes)}")
-    return sizes.pop() if sizes else None

@@ -10,8 +10,12 @@
 
 Every parameter may be a float or an array with a leading batch axis (one value per simulated
 twitch), so a single solver call evaluates many parameter sets. The solvers only call the methods
-below and never branch on a component's type: a model extension (e.g. a preload-dependent
-relaxation or a nonlinear series element) is a subclass or a new object with the same methods.
+below and never branch on a component's type: a model extension is a subclass or a new object with
+the same methods, e.g. a preload-dependent relaxation or a length-dependent activation is an
+activation whose ``rates(time, context, ec)`` reads ``context.preload_strain`` or ``ec`` (returning
+d|u|+-/dec for the Newton Jacobian), a nonlinear series element is an object with
+``stress(e, ec) -> (S, dS/de, dS/dec)`` and ``energy``; a transducer lag acts on the simulated
+force trace, outside the solver.
 
 All quantities are SI (Pa, s, strains dimensionless).
 """
