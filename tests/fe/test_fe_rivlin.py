@@ -44,3 +44,12 @@ def test_rivlin_verification(tmp_path):
     force_errors = [abs(row["axial_force_relative_error"]) for row in study]
     assert force_errors == sorted(force_errors, reverse=True)
     assert "meta" in result
+
+
+@pytest.mark.slow
+def test_tube_mesh_convergence(tmp_path):
+    """The benchmark tube: force and torque within 0.01 % of exact at h = 3 mm, errors falling with h."""
+    result = json.loads(VERIFICATIONS["rivlin_tube"](tmp_path).read_text())
+    coarse, fine = result["study"]
+    assert abs(fine["axial_force_relative_error"]) < 1e-4 and abs(fine["torque_relative_error"]) < 1e-4
+    assert fine["displacement_l2_relative_error"] < coarse["displacement_l2_relative_error"] / 3

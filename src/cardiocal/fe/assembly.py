@@ -27,7 +27,7 @@ import scipy.sparse as sp
 from skfem import CellBasis, ElementTetP1, ElementTetP2, MeshTet2
 
 from cardiocal.errors import InputError
-from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, jacobian_second_derivative
+from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose
 from cardiocal.fe.materials import Material, stress_and_tangent
 
 
@@ -79,7 +79,11 @@ class MixedSpace:
 
     def _build_pattern(self) -> None:
         local_rows, local_cols = np.triu_indices(34)
-        self._local_upper = (local_rows, local_cols)
+        # position of each local upper-triangle entry (l1 <= l2) in [K_uu (30x30), K_up (30x4), K_pp (4x4)]
+        lr, lc = local_rows, local_cols
+        self._upper_from_blocks = np.where(
+            lc < 30, 30 * lr + lc, np.where(lr < 30, 900 + 4 * lr + (lc - 30), 1020 + 4 * (lr - 30) + (lc - 30))
+        )
         g1 = self.element_dofs[:, local_rows]
         g2 = self.element_dofs[:, local_cols]
         keys = np.minimum(g1, g2) * self.n + np.maximum(g1, g2)
@@ -126,42 +130,47 @@ class MixedSpace:
         isochoric = bulk_modulus_kpa is not None
         inv_kappa = 0.0 if bulk_modulus_kpa is None else 1.0 / bulk_modulus_kpa
         residual = np.zeros(self.n)
-        data = np.zeros(self.nnz) if tangent else None
+        data = None
+        values = np.empty(self.entry_map.shape) if tangent else None  # element upper-triangle entries
         u_nodes = u.reshape(-1, 3)
-        lr, lc = self._local_upper
         for start in range(0, self.n_elements, self.chunk_elements):
             sl = slice(start, min(start + self.chunk_elements, self.n_elements))
             grad = self.grad[sl]
             w = self.dx[sl]
             ue = u_nodes[self.element_nodes[sl]]  # (ne, 10, 3)
-            F = EYE + np.einsum("eai,eqaJ->eqiJ", ue, grad)
+            ne, nq = w.shape
+            F = EYE + ue.transpose(0, 2, 1)[:, None] @ grad  # F_iJ = delta_iJ + u_ai dN_a/dX_J
             J, H = determinant_and_inverse_transpose(F)
             if not np.all(J > 0):
                 raise InadmissibleState("J <= 0")
             pq = p[self.element_dofs[sl, 30:] - self.n_u] @ self.pvalues.T  # (ne, nq)
             P, A = stress_and_tangent(material, F, isochoric=isochoric, tangent=tangent)
-            P = P - (pq * J)[..., None, None] * H
+            pJ = pq * J
+            P = P - pJ[..., None, None] * H
             if not np.all(np.isfinite(P)):
                 raise InadmissibleState("non-finite stress")
-            ru = np.einsum("eq,eqiJ,eqaJ->eai", w, P, grad).reshape(-1, 30)
-            rp = -np.einsum("eq,qm->em", w * (J - 1.0 + pq * inv_kappa), self.pvalues)
+            # r_ai = sum_q w P_iJ dN_aJ
+            ru = ((P * w[..., None, None]).transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3) @ grad.reshape(ne, nq * 10, 3).reshape(ne, nq, 10, 3).transpose(0, 1, 3, 2).reshape(ne, nq * 3, 10))
+            ru = ru.transpose(0, 2, 1).reshape(-1, 30)
+            rp = -((w * (J - 1.0 + pq * inv_kappa)) @ self.pvalues)
             residual += np.bincount(self.element_dofs[sl].ravel(), np.hstack([ru, rp]).ravel(), minlength=self.n)
             if not tangent:
                 continue
-            A = A - pq[..., None, None, None, None] * jacobian_second_derivative(J, H)
-            ne, nq = w.shape
-            # C[e,q,i,J,k,b] = A_iJkL dN_bL
-            C = (A.reshape(ne, nq, 27, 3) @ grad.transpose(0, 1, 3, 2)).reshape(ne, nq, 3, 3, 30)
-            C = C.transpose(0, 2, 1, 3, 4).reshape(ne, 3, nq * 3, 30)
+            # A - p d2J/dFdF, d2J = J (H_iJ H_kL - H_iL H_kJ), by broadcasting
+            Ht = H.transpose(0, 1, 3, 2)
+            A = A - pJ[..., None, None, None, None] * (H[..., :, :, None, None] * H[..., None, None, :, :] - H[..., :, None, None, :] * Ht[..., None, :, :, None])
+            # C[e,i,q,J,k,b] = A_iJkL dN_bL, laid out for the sum over (q, J)
+            A = A.transpose(0, 2, 1, 3, 4, 5).reshape(ne, 3, nq, 9, 3)
+            C = (A @ grad.transpose(0, 1, 3, 2)[:, None]).reshape(ne, 3, nq * 3, 30)
             wgrad = (grad * w[..., None, None]).transpose(0, 2, 1, 3).reshape(ne, 1, 10, nq * 3)
             kuu = (wgrad @ C).reshape(ne, 3, 10, 3, 10).transpose(0, 2, 1, 4, 3).reshape(ne, 30, 30)
-            kup = -np.einsum("eqai,qm->eaim", np.einsum("eq,eqiJ,eqaJ->eqai", w * J, H, grad), self.pvalues)
-            ke = np.empty((ne, 34, 34))
-            ke[:, :30, :30] = kuu
-            ke[:, :30, 30:] = kup.reshape(ne, 30, 4)
-            ke[:, 30:, :30] = ke[:, :30, 30:].transpose(0, 2, 1)
-            ke[:, 30:, 30:] = -inv_kappa * self.pressure_mass[sl]
-            data += np.bincount(self.entry_map[sl].ravel(), ke[:, lr, lc].ravel(), minlength=self.nnz)
+            # K_up[a i, m] = -sum_q w J H_iJ dN_aJ N_m
+            G = grad @ ((w * J)[..., None, None] * H).transpose(0, 1, 3, 2)  # (ne, nq, 10, 3): [a, i]
+            kup = -(G.transpose(0, 2, 3, 1) @ self.pvalues)  # (ne, 10, 3, 4)
+            blocks = np.concatenate([kuu.reshape(ne, 900), kup.reshape(ne, 120), -inv_kappa * self.pressure_mass[sl].reshape(ne, 16)], axis=1)
+            values[sl] = blocks[:, self._upper_from_blocks]
+        if tangent:
+            data = np.bincount(self.entry_map.ravel(), values.ravel(), minlength=self.nnz)
         return residual, data
 
 
