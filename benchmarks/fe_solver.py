@@ -4,11 +4,14 @@ Tube: inner radius 10 mm, outer 20 mm, length 50 mm, neo-Hookean mu = 10 kPa, st
 twist 20 degrees in 5 increments, Rivlin's exact displacement on both end faces, lateral surfaces
 free. For each mesh size it prints, per Newton iteration, the tangent assembly time, the linear
 solve time (PARDISO numerical factorisation + solve), their ratio, the dofs and the peak resident
-memory, then the whole solve's wall time and the force/torque errors against the exact solution.
+memory, then the whole solve's wall time and the force/torque errors against the exact solution (and,
+with ``--calculix``, CalculiX's wall time and errors on the same mesh; its peak memory is not
+counted in ours, it runs as a separate process).
 Each mesh size runs in its own process so that the peak memory belongs to that size alone.
 
     .venv/bin/python benchmarks/fe_solver.py                 # h = 5, 3, 2 mm
     .venv/bin/python benchmarks/fe_solver.py --h 1.43        # near the paper's mesh B (85 k tets)
+    .venv/bin/python benchmarks/fe_solver.py --h 5 3 --calculix   # CalculiX's wall time beside ours
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_solver.py
 """
 
@@ -24,7 +27,7 @@ import time
 import numpy as np
 
 
-def run_one(h_mm: float, linear_solver: str) -> dict:
+def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
     from cardiocal.fe import NeoHookean, Options, PrescribedDisplacement, RivlinExtensionTorsion, reaction
     from cardiocal.fe.solver import Problem
     from cardiocal.mesh import primitives
@@ -44,7 +47,19 @@ def run_one(h_mm: float, linear_solver: str) -> dict:
     solution = problem.solve(np.linspace(0.2, 1.0, 5))
     t_solve = time.perf_counter() - t0
     force, moment = reaction(solution, "top")
+    ccx = {}
+    if calculix:
+        from cardiocal.fe.calculix import run_calculix
+
+        result = run_calculix(problem, 1.0, 10.0, "top", increments=10)
+        x = problem.space.nodes_mm[:, result.reaction_nodes].T + result.displacement_mm[result.reaction_nodes]
+        ccx = {
+            "calculix_s": result.wall_s,
+            "calculix_force_relative_error": float(result.reaction_mn.sum(axis=0)[2] / exact.axial_force_mn - 1.0),
+            "calculix_torque_relative_error": float(np.cross(x, result.reaction_mn).sum(axis=0)[2] / exact.torque_mn_mm - 1.0),
+        }
     return {
+        **ccx,
         "h_mm": h_mm,
         "elements": problem.space.n_elements,
         "dofs": int(problem.space.n),
@@ -66,15 +81,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--h", type=float, nargs="+", default=[5.0, 3.0, 2.0], help="mesh sizes in mm")
     parser.add_argument("--linear-solver", default="pardiso", choices=["pardiso", "scipy"])
+    parser.add_argument("--calculix", action="store_true", help="also solve with CalculiX (ccx, C3D10, K = 1000 mu) on the same mesh")
     parser.add_argument("--single", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.single:
-        print(json.dumps(run_one(args.h[0], args.linear_solver)))
+        print(json.dumps(run_one(args.h[0], args.linear_solver, args.calculix)))
         return
     summary = []
     for h in args.h:
         out = subprocess.run(
-            [sys.executable, __file__, "--single", "--h", str(h), "--linear-solver", args.linear_solver], check=True, capture_output=True, text=True
+            [sys.executable, __file__, "--single", "--h", str(h), "--linear-solver", args.linear_solver] + (["--calculix"] if args.calculix else []),
+            check=True,
+            capture_output=True,
+            text=True,
         )
         result = json.loads(out.stdout.strip().splitlines()[-1])
         summary.append(result)
@@ -88,6 +107,11 @@ def main() -> None:
             f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} {r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} "
             f"{r['solve_s']:>8.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} {r['torque_relative_error']:>10.2e}"
         )
+        if "calculix_s" in r:
+            print(
+                f"{'':>5} CalculiX on the same mesh: {r['calculix_s']:.1f} s, force error {r['calculix_force_relative_error']:.2e}, "
+                f"torque error {r['calculix_torque_relative_error']:.2e}"
+            )
 
 
 if __name__ == "__main__":

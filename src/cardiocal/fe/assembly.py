@@ -65,7 +65,7 @@ class MixedSpace:
             np.stack([self.ubasis.basis[a][0].grad for a in range(10)]).transpose(2, 3, 0, 1)
         )
         self.dx = np.ascontiguousarray(self.ubasis.dx)  # (ne, nq): |det DF| w
-        self.pvalues = np.stack([self.pbasis.basis[m][0].value[0] for m in range(4)], axis=1)  # (nq, 4)
+        self.pvalues = np.stack([np.asarray(self.pbasis.basis[m][0])[0] for m in range(4)], axis=1)  # (nq, 4)
         self.element_nodes = self.ubasis.element_dofs.T.astype(np.int64)  # (ne, 10)
         udofs = (3 * self.element_nodes[:, :, None] + np.arange(3)).reshape(-1, 30)
         pdofs = self.n_u + self.pbasis.element_dofs.T.astype(np.int64)

@@ -29,7 +29,7 @@ class FollowerPressure:
     def __init__(self, space: MixedSpace, facets: np.ndarray, load: Pressure):
         self.load = load
         basis = FacetBasis(space.mesh, ElementTetP2(), facets=facets, intorder=4)
-        self.values = np.stack([basis.basis[a][0].value for a in range(10)], axis=-1)  # (nf, nq, 10)
+        self.values = np.stack([np.asarray(basis.basis[a][0]) for a in range(10)], axis=-1)  # (nf, nq, 10)
         self.grad = np.stack([basis.basis[a][0].grad for a in range(10)]).transpose(2, 3, 0, 1)  # (nf, nq, 10, 3)
         self.normal_area = np.moveaxis(basis.normals, 0, -1) * basis.dx[..., None]  # (nf, nq, 3): N dA
         self.nodes = basis.element_dofs.T.astype(np.int64)  # (nf, 10)

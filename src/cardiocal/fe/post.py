@@ -76,14 +76,14 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1) -> Point
     element = ElementTetP2()
     for a in range(10):
         phi = element.gbasis(mapping, local, a, tind=cells)[0]
-        u += phi.value[:, 0, None] * u_nodes[nodes[:, a]]
+        u += np.asarray(phi)[:, 0, None] * u_nodes[nodes[:, a]]
         grad_u += u_nodes[nodes[:, a]][:, :, None] * phi.grad[:, :, 0].T[:, None, :]
     pressure = np.zeros(points.shape[1])
     vertices = space.pbasis.element_dofs.T[cells]
     linear = ElementTetP1()
     for m in range(4):
         phi = linear.gbasis(mapping, local, m, tind=cells)[0]
-        pressure += phi.value[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
+        pressure += np.asarray(phi)[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
     F = EYE + grad_u
     return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure))
 
@@ -134,7 +134,7 @@ def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
     grad_u = np.zeros((space.n_elements, 3, 3))
     for a in range(10):
         grad_u += u_nodes[space.element_nodes[:, a]][:, :, None] * ubasis.basis[a][0].grad[:, :, 0].T[:, None, :]
-    p = sum(pbasis.basis[m][0].value[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]] for m in range(4))
+    p = sum(np.asarray(pbasis.basis[m][0])[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]] for m in range(4))
     F = EYE + grad_u
     return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p)}
 
@@ -188,12 +188,12 @@ def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> f
     grad_u = np.zeros(basis.dx.shape + (3, 3))
     for a in range(10):
         ua = u_nodes[basis.element_dofs[a]]  # (nf, 3)
-        u_q += ua.T[:, :, None] * basis.basis[a][0].value[None]
+        u_q += ua.T[:, :, None] * np.asarray(basis.basis[a][0])[None]
         grad_u += ua[:, None, :, None] * np.moveaxis(basis.basis[a][0].grad, 0, -1)[:, :, None, :]
     F = EYE + grad_u
     J, H = determinant_and_inverse_transpose(F)
     normal_area = J[..., None] * np.einsum("fqiJ,Jfq->fqi", H, basis.normals)
-    x = np.moveaxis(basis.global_coordinates().value + u_q, 0, -1)
+    x = np.moveaxis(np.asarray(basis.global_coordinates()) + u_q, 0, -1)
     surface = float(np.sum(np.einsum("fqi,fqi->fq", x, normal_area) * basis.dx))
     caps = sum(float(c @ a) for c, a in _rim_caps(solution, facets, basis.normals[:, :, 0].T, u_nodes))
     return -(surface + caps) / 3.0

@@ -61,8 +61,8 @@ def l2_displacement_error(solution: Solution, exact: Callable[[np.ndarray], np.n
     space = solution.space
     basis = CellBasis(space.mesh, ElementTetP2(), intorder=6)
     u_nodes = solution.displacement_mm[step]
-    uh = sum(u_nodes[space.element_nodes[:, a]].T[:, :, None] * basis.basis[a][0].value[None] for a in range(10))
-    X = basis.global_coordinates().value
+    uh = sum(u_nodes[space.element_nodes[:, a]].T[:, :, None] * np.asarray(basis.basis[a][0])[None] for a in range(10))
+    X = np.asarray(basis.global_coordinates())
     ue = exact(X.reshape(3, -1)).reshape(X.shape)
     return float(np.sqrt(np.sum(np.sum((uh - ue) ** 2, axis=0) * basis.dx))), float(np.sqrt(np.sum(np.sum(ue**2, axis=0) * basis.dx)))
 
