@@ -15,8 +15,10 @@ from cardiocal.fe import (
     line_points,
     reaction,
     solve_quasistatic,
+    write_hdf5,
     write_xdmf,
 )
+from cardiocal.io import Meta
 
 EXACT = RivlinExtensionTorsion(10.0, 20.0, 30.0, 1.2, np.deg2rad(20.0) / 30.0, inner_radius_mm=10.0)
 
@@ -78,3 +80,15 @@ def test_xdmf_time_series(tube_solution, tmp_path):
     assert t == 1.0
     np.testing.assert_allclose(point_data["displacement_mm"], tube_solution.displacement_mm[1])
     assert cell_data["cauchy_kpa"][0].shape == (tube_solution.space.n_elements, 9)
+
+
+def test_hdf5_result(tube_solution, tmp_path):
+    import h5py
+
+    path = write_hdf5(tmp_path / "tube.h5", tube_solution, Meta(params={"case": "tube"}))
+    with h5py.File(path) as handle:
+        assert handle["displacement_mm"].attrs["units"] == "mm"
+        np.testing.assert_array_equal(handle["displacement_mm"][...], tube_solution.displacement_mm)
+        assert handle["mesh/tetra10"].shape == (tube_solution.space.n_elements, 10)
+        assert "config_hash" in handle["meta"].attrs
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tube.h5"]

@@ -21,7 +21,7 @@ Public API
     conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring, Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
     results:     reaction, evaluate, element_fields, cylindrical_components, line_points,
-                 cavity_volume, write_xdmf
+                 cavity_volume, write_hdf5, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
 
@@ -36,6 +36,7 @@ from cardiocal.fe.post import (
     evaluate,
     line_points,
     reaction,
+    write_hdf5,
     write_xdmf,
 )
 from cardiocal.fe.solver import IterationRecord, Options, Problem, Solution, solve_quasistatic
@@ -64,5 +65,6 @@ __all__ = [
     "piecewise_linear",
     "reaction",
     "solve_quasistatic",
+    "write_hdf5",
     "write_xdmf",
 ]

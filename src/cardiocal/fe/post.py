@@ -1,5 +1,6 @@
 """Post-processing of a :class:`~cardiocal.fe.solver.Solution`: reactions, point values, strain and
-stress, cylindrical components, paths, cavity volume and XDMF time series. Units: mm, kPa, mN.
+stress, cylindrical components, paths, cavity volume, HDF5 results and XDMF time series.
+Units: mm, kPa, mN.
 
 Stress: ``P = P_W(F) - p J F^-T`` (first Piola-Kirchhoff) and Cauchy ``sigma = P F^T / J``;
 strain: Green-Lagrange ``E = (F^T F - I)/2``. Point values are taken at *reference* positions
@@ -26,6 +27,7 @@ from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, green_lagrange
 from cardiocal.fe.materials import stress_and_tangent
 from cardiocal.fe.solver import Solution, boundary_facets
+from cardiocal.io import Meta, atomic_hdf5, put_dataset
 
 
 def reaction(solution: Solution, boundary: str, step: int = -1, moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
@@ -239,6 +241,26 @@ def _rim_caps(solution: Solution, facets: np.ndarray, normals: np.ndarray, u_nod
         loop_nodes = np.unique(np.concatenate([rim[members].ravel(), mid[members]]))
         loops.append((x[loop_nodes].mean(axis=0), -0.5 * twice_area[members].sum(axis=0)))
     return loops
+
+
+def write_hdf5(path: str | Path, solution: Solution, meta: Meta | None = None) -> Path:
+    """The solution as an HDF5 result (atomic, with ``/meta``): mesh, load steps, fields, reactions.
+
+    Datasets: ``/mesh/nodes_mm`` (n_nodes, 3), ``/mesh/tetra10`` (n_elements, 10; VTK/meshio node
+    order), ``/load_steps`` (n_steps), ``/displacement_mm`` (n_steps, n_nodes, 3), ``/pressure_kpa``
+    (n_steps, n_vertices; the mixed formulation's pressure at the vertex nodes 0..n_vertices-1) and
+    ``/reaction_mn`` (n_steps, n_nodes, 3; support reactions at Dirichlet nodes).
+    """
+    space = solution.space
+    with atomic_hdf5(path, meta) as handle:
+        mesh = handle.create_group("mesh")
+        put_dataset(mesh, "nodes_mm", space.nodes_mm.T, "mm", "reference positions of the P2 nodes")
+        put_dataset(mesh, "tetra10", space.element_nodes, "1", "10-node tetrahedra (VTK node order)")
+        put_dataset(handle, "load_steps", solution.times, "1", "load parameter of each step (time in s for a time course)")
+        put_dataset(handle, "displacement_mm", solution.displacement_mm, "mm")
+        put_dataset(handle, "pressure_kpa", solution.pressure_kpa, "kPa", "pressure field (Lagrange multiplier) at the vertices")
+        put_dataset(handle, "reaction_mn", solution.reaction_mn, "mN", "nodal residual: support reactions at Dirichlet nodes")
+    return Path(path)
 
 
 def write_xdmf(path: str | Path, solution: Solution) -> Path:

@@ -16,6 +16,11 @@ residual (:mod:`cardiocal.fe.assembly`) with the consistent tangent (Zhu et al. 
 * Cut-back: an increment that does not converge in ``max_iterations`` (or whose line search fails)
   is halved and retried, up to ``max_cutbacks`` times; after a success the increment doubles again,
   capped at the nominal step. A step that still fails raises :class:`ConvergenceError` naming it.
+* Linear systems: the symmetric indefinite saddle-point tangent (PARDISO ``mtype -2`` or SuperLU,
+  :mod:`cardiocal.fe.linear`); with follower pressures (:mod:`cardiocal.fe.loads`) the tangent's
+  skew part is added and the system factorised as unsymmetric. Dirichlet dofs are kept in the
+  matrix as identity rows and columns so that the sparsity pattern, hence PARDISO's symbolic
+  analysis, is the same in every iteration of the whole solve.
 """
 
 from __future__ import annotations
@@ -51,6 +56,7 @@ class Options:
     max_iterations: int = 20
     line_search_halvings: int = 6
     max_cutbacks: int = 8
+    #: ``pardiso`` (MKL, through pypardiso) or ``scipy`` (SuperLU, the fallback)
     linear_solver: str = "pardiso"
     #: ``None``: exactly incompressible (J = 1 weakly, pressure as Lagrange multiplier); a number
     #: (kPa): nearly incompressible with volumetric energy kappa/2 (J - 1)^2 in the mixed form
