@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
+from threadpoolctl import threadpool_limits
 
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.laws import SPHERICAL, MuscleLaw, TwitchContext
@@ -228,7 +229,13 @@ def simulate_cycles(
     source=None,
 ) -> CavityResult:
     """Run beats until the state at the start of a beat changes by less than ``tolerance``
-    (relative, on V, Par and Pd); raises :class:`ConvergenceError` after ``max_cycles``."""
+    (relative, on V, Par and Pd); raises :class:`ConvergenceError` after ``max_cycles``.
+    BLAS runs on one thread (the 9 x 9 Newton systems gain nothing from threads)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source)
+
+
+def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source):
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))

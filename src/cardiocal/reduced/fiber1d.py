@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from cardiocal.errors import ConvergenceError
 from cardiocal.muscle.batch import take
@@ -288,8 +289,14 @@ def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> Twitc
     """Simulate the protocol of Fig 2 for every twitch of ``protocol`` (see the module docstring).
 
     Parameters of ``law`` may be arrays with one value per twitch (batch axis first).
-    Raises :class:`ConvergenceError` if a Newton solve fails.
+    Raises :class:`ConvergenceError` if a Newton solve fails. The Newton systems are small, so BLAS
+    runs on one thread (threads only add overhead, and oversubscribe a loaded machine).
     """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _simulate(law, fiber, protocol)
+
+
+def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulation:
     preload = np.asarray(protocol.preload_n, dtype=float)
     afterload = np.asarray(protocol.afterload_n, dtype=float)
     B, n = preload.size, fiber.elements
