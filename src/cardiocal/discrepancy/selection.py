@@ -17,7 +17,8 @@ Steps (:func:`analyse`):
    1987), Bonferroni-corrected over the candidates fitted; AIC and BIC.
 4. Held-out prediction: for every fold, fit on the training conditions and predict the others.
 5. A cause is named only if the baseline misfit exceeds the noise, the LRT is significant and the
-   extension lowers the held-out RMSE; among such candidates the lowest BIC wins. Otherwise:
+   extension lowers the held-out RMSE (by at least ``Settings.min_gain_percent``); among such
+   candidates the lowest BIC wins. Otherwise:
    no significant discrepancy.
 6. Gain: held-out RMSE before and after, with a 95 % bootstrap interval from resampling whole
    residual series (which keeps their autocorrelation); the extension's parameters with standard
@@ -51,6 +52,19 @@ class DiscrepancyProblem(Protocol):
     def residuals(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray, conditions: tuple[str, ...]) -> dict[str, np.ndarray]:
         """(model - data) in data units, one array per named series, for the given conditions."""
 
+    # Optional: ``residuals_batch(rows, candidate, conditions) -> list[dict]``, the residuals of many
+    # (base, extension) rows at once (one vectorised simulation). When a family offers it, fits use
+    # forward-difference Jacobians from one batched call and the score test evaluates all its
+    # sensitivities in one call; without it, ``residuals`` is called row by row.
+
+
+def _evaluate(problem: DiscrepancyProblem, candidate: Candidate | None, rows: list[tuple[np.ndarray, np.ndarray]], conditions: tuple[str, ...]) -> list[dict[str, np.ndarray]]:
+    """Residual series of every (base, extension) row: one batched call if the family offers one."""
+    batch = getattr(problem, "residuals_batch", None)
+    if batch is not None:
+        return batch(rows, candidate, conditions)
+    return [problem.residuals(base, candidate, extension, conditions) for base, extension in rows]
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -59,6 +73,12 @@ class Settings:
     bootstrap_samples: int = 2000
     seed: int = 0
     max_nfev: int = 200
+    #: ftol = xtol = gtol of ``scipy.optimize.least_squares`` (its default 1e-8)
+    tolerance: float = 1e-8
+    #: smallest held-out gain (percent) for a cause to be named: a practical-significance floor
+    #: against effects the LRT finds significant but that predict no better (e.g. absorbing the
+    #: solver's discretisation error); 0 keeps only the requirement that the held-out RMSE falls
+    min_gain_percent: float = 0.0
 
 
 @dataclass
@@ -120,19 +140,29 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
     x0 = np.array([p.initial for p in parameters], dtype=float) if start is None else np.asarray(start, dtype=float)
-    x0 = np.clip(x0, lower + 1e-12 * typical, upper - 1e-12 * typical) if parameters else x0
+    # strictly inside the bounds: the trust-region reflective method scales steps by the distance
+    # to a bound, so a start on a bound (the baseline value 0 of a one-sided extension) never moves
+    margin = np.minimum(1e-2 * typical, 0.25 * (upper - lower))
+    x0 = np.clip(x0, lower + margin, upper - margin) if parameters else x0
 
     def whitened(values: np.ndarray) -> np.ndarray:
         base, extension = _split(problem, values)
         return _whiten(problem, problem.residuals(base, candidate, extension, conditions))
 
-    if parameters:
-        result = optimize.least_squares(whitened, x0, bounds=(lower, upper), x_scale=typical, diff_step=1e-3, max_nfev=settings.max_nfev, method="trf")
+    tolerances = {"ftol": settings.tolerance, "xtol": settings.tolerance, "gtol": settings.tolerance}
+    batched = _BatchedEvaluation(problem, candidate, conditions, upper, typical) if hasattr(problem, "residuals_batch") else None
+    if parameters and batched is not None:
+        result = optimize.least_squares(
+            batched.whitened, x0, jac=batched.jacobian, bounds=(lower, upper), x_scale=typical, max_nfev=settings.max_nfev, method="trf", **tolerances
+        )
+        values, jacobian = result.x, result.jac
+    elif parameters:
+        result = optimize.least_squares(whitened, x0, bounds=(lower, upper), x_scale=typical, diff_step=1e-3, max_nfev=settings.max_nfev, method="trf", **tolerances)
         values, jacobian = result.x, result.jac
     else:
         values, jacobian = x0, np.zeros((0, 0))
     base, extension = _split(problem, values)
-    series = problem.residuals(base, candidate, extension, conditions)
+    series = batched.series(values) if parameters and batched is not None else problem.residuals(base, candidate, extension, conditions)
     f = _whiten(problem, series)
     chi2 = float(f @ f)
     n_points = f.size
@@ -144,23 +174,65 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     return Fit(candidate, values, covariance, chi2, n_points, series, names, units)
 
 
-def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float]:
-    """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, and its p-value.
+class _BatchedEvaluation:
+    """Residuals and forward-difference Jacobian of the whitened residuals at a point from one
+    batched call (steps of 1e-3 max(|x|, typical) into the feasible side of each parameter); the
+    Jacobian of every trial point comes with its residual, at no extra simulation."""
+
+    def __init__(self, problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...], upper: np.ndarray, typical: np.ndarray):
+        self.problem, self.candidate, self.conditions, self.upper, self.typical = problem, candidate, conditions, upper, typical
+        self._key: bytes | None = None
+
+    def _at(self, values: np.ndarray) -> None:
+        values = np.asarray(values, dtype=float)
+        if self._key == values.tobytes():
+            return
+        step = 1e-3 * np.maximum(np.abs(values), self.typical)
+        step = np.where(values + step > self.upper, -step, step)
+        points = np.vstack([values, values + np.diag(step)])
+        evaluated = _evaluate(self.problem, self.candidate, [_split(self.problem, point) for point in points], self.conditions)
+        whitened = [_whiten(self.problem, series) for series in evaluated]
+        self._key, self._series, self._f = values.tobytes(), evaluated[0], whitened[0]
+        self._jacobian = np.stack([(w - whitened[0]) / h for w, h in zip(whitened[1:], step)], axis=1)
+
+    def whitened(self, values: np.ndarray) -> np.ndarray:
+        self._at(values)
+        return self._f
+
+    def jacobian(self, values: np.ndarray) -> np.ndarray:
+        self._at(values)
+        return self._jacobian
+
+    def series(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        self._at(values)
+        return self._series
+
+
+def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float, np.ndarray]:
+    """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, its p-value, and
+    the one-step (Gauss-Newton) estimate of the extension's parameters, -I^{-1} g, which starts
+    the extension's fit.
 
     The sensitivities are one-sided finite differences into the feasible side of each parameter.
     """
     f = _whiten(problem, baseline.series)
     base, _ = _split(problem, baseline.values)
-    columns = []
+    rows, steps = [], []
     for index, parameter in enumerate(candidate.parameters):
         step = 1e-2 * parameter.typical * (1.0 if parameter.upper > 0 else -1.0)
         extension = np.zeros(candidate.size)
         extension[index] = step
-        perturbed = _whiten(problem, problem.residuals(base, candidate, extension, conditions))
-        columns.append((perturbed - f) / step)
-    j_extension = np.stack(columns, axis=1)
+        rows.append((base, extension))
+        steps.append(step)
+    # the base sensitivities at zero extension (= the baseline, the candidates are nested)
+    for index, parameter in enumerate(problem.base_parameters):
+        shifted, actual = _base_step(base, index, parameter)
+        rows.append((shifted, np.zeros(candidate.size)))
+        steps.append(actual)
+    columns = [(_whiten(problem, series) - f) / step for series, step in zip(_evaluate(problem, candidate, rows, conditions), steps)]
+    j_extension = np.stack(columns[: candidate.size], axis=1)
     if len(problem.base_parameters):
-        j_base = np.stack([_base_sensitivity(problem, baseline, i, conditions, f) for i in range(len(problem.base_parameters))], axis=1)
+        j_base = np.stack(columns[candidate.size :], axis=1)
         projection = j_extension - j_base @ np.linalg.lstsq(j_base, j_extension, rcond=None)[0]
     else:
         projection = j_extension
@@ -174,12 +246,12 @@ def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate,
         feasible = descent > 0 if candidate.parameters[0].lower == 0.0 else descent < 0
         if not feasible:
             statistic = 0.0
-    return statistic, float(stats.chi2.sf(statistic, candidate.size))
+    one_step = -np.linalg.pinv(information) @ gradient
+    return statistic, float(stats.chi2.sf(statistic, candidate.size)), one_step
 
 
-def _base_sensitivity(problem: DiscrepancyProblem, baseline: Fit, index: int, conditions: tuple[str, ...], f: np.ndarray) -> np.ndarray:
-    base, _ = _split(problem, baseline.values)
-    parameter = problem.base_parameters[index]
+def _base_step(base: np.ndarray, index: int, parameter: Parameter) -> tuple[np.ndarray, float]:
+    """``base`` with parameter ``index`` moved by 1e-3 typical (backwards at the upper bound)."""
     step = 1e-3 * parameter.typical
     shifted = base.copy()
     shifted[index] = min(base[index] + step, parameter.upper)
@@ -187,7 +259,7 @@ def _base_sensitivity(problem: DiscrepancyProblem, baseline: Fit, index: int, co
     if actual == 0:
         shifted[index] = base[index] - step
         actual = -step
-    return (_whiten(problem, problem.residuals(shifted, None, np.zeros(0), conditions)) - f) / actual
+    return shifted, actual
 
 
 def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
@@ -276,11 +348,12 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     baseline = fit(problem, None, conditions, settings)
     nuisance = getattr(problem, "nuisance_parameters", 0)
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
-    baseline_out = held_out(problem, None, settings)
+    # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
+    baseline_out = held_out(problem, None, settings, baseline.values)
 
-    scored = []
+    scored, one_steps = [], {}
     for candidate in problem.candidates.values():
-        statistic, p_value = score_test(problem, baseline, candidate, conditions)
+        statistic, p_value, one_steps[candidate.name] = score_test(problem, baseline, candidate, conditions)
         scored.append((statistic, p_value, candidate))
     scored.sort(key=lambda item: -item[0])
     to_fit = scored[: settings.fit_top]
@@ -290,11 +363,11 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     for statistic, p_value, candidate in scored:
         entry = {"name": candidate.name, "meaning": candidate.meaning, "score": statistic, "score_p_value": p_value, "fitted": False}
         if (statistic, p_value, candidate) in to_fit:
-            start = np.concatenate([baseline.values, [p.initial for p in candidate.parameters]])
+            start = np.concatenate([baseline.values, one_steps[candidate.name]])
             extended = fit(problem, candidate, conditions, settings, start)
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
-            out = held_out(problem, candidate, settings, start)
+            out = held_out(problem, candidate, settings, extended.values)
             entry.update(
                 fitted=True,
                 delta_chi2=delta,
@@ -304,7 +377,9 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
                 heldout_rmse=out.rmse,
                 parameters=extended.parameter_table()[len(baseline.values):],
             )
-            if before.misfit_exceeds_noise and lrt_p < alpha and out.rmse < baseline_out.rmse:
+            gain = 100 * (1 - out.rmse / baseline_out.rmse)
+            entry["heldout_gain_percent"] = gain
+            if before.misfit_exceeds_noise and lrt_p < alpha and out.rmse < baseline_out.rmse and gain >= settings.min_gain_percent:
                 eligible.append((extended.bic(), candidate, extended, out))
         ranking.append(entry)
     ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0})
