@@ -16,6 +16,7 @@ report: "workflow/report/workflow.rst"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/motion.smk"
 include: "workflow/rules/fiber.smk"
+include: "workflow/rules/discrepancy_fiber.smk"
 include: "workflow/rules/cavity.smk"
 
 

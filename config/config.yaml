@@ -73,6 +73,33 @@ fiber:
     max_relative_se: 0.5
     max_abs_correlation: 0.99
 
+# What the calibrated 1D fibre gets wrong, the cause among nested extensions, and the gain (issue 9).
+discrepancy_fiber:
+  significance: 0.01            # of the likelihood-ratio test, Bonferroni-corrected over the candidates fitted
+  fit_top: 2                    # candidates fitted (the best by score test); the others are only scored
+  bootstrap_samples: 2000       # resamples of whole held-out residual series for the gain's 95 % interval
+  seed: 9
+  max_nfev: 40                  # least-squares iterations a fit
+  tolerance: 1.0e-6             # ftol = xtol = gtol of the least-squares fits
+  min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
+  folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
+  time_step_s: 0.001            # implicit BDF2 step of the fibre simulations
+  elements: 1
+  density_kg_m3: 1000.0
+  reference_strain: 0.4         # e_ref of the preload- and length-dependent candidates
+  base_parameters:              # calibrated parameters refitted with every candidate: [lower, upper]
+    activation.k_atp_per_s: [1.0, 200.0]
+    activation.k_rs_per_s: [1.0, 200.0]
+    activation.onset_s: [0.0, 0.05]
+    activation.duration_s: [0.02, 0.4]
+    relaxation.alpha_r_s: [0.005, 2.0]
+    relaxation.m0[0]: [0.05, 20.0]
+  candidate_bounds:             # [lower, upper] of each candidate's parameter (must contain 0, the baseline)
+    preload_dependent_relaxation: [-0.5, 0.5]       # delay_s_per_strain (s per unit preload strain)
+    series_elastic_nonlinearity: [-60.0, 400.0]     # stiffening (1)
+    transducer_lag: [0.0, 0.03]                     # lag_s (s)
+    length_dependent_activation: [-6.0, 6.0]        # sensitivity (1)
+
 # 0D ventricle: sphere with the muscle law, valves, two-stage Windkessel (Caruel 2013 section 2.1, Fig 4).
 # Set `paper` uses fiber.law (the Fig 3 parameters where the paper gives them), set `calibrated` the
 # law of results/fiber/calibration.json; both take sigma0, the geometry and the circulation below.

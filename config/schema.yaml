@@ -102,6 +102,32 @@ properties:
           max_abs_correlation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.99}
         required: [activation, relaxation, joint, bounds]
     required: [elements, density_kg_m3, time_step_s, law, calibration]
+  discrepancy_fiber:
+    type: object
+    description: fibre discrepancy stage (issue 9) - candidates, selection, held-out gain
+    properties:
+      significance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: LRT significance (Bonferroni over the fitted candidates)}
+      fit_top: {type: integer, minimum: 1, default: 2, description: candidates fitted after the score test}
+      bootstrap_samples: {type: integer, minimum: 100, default: 2000}
+      seed: {type: integer, default: 9}
+      max_nfev: {type: integer, minimum: 1, default: 40}
+      tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: ftol = xtol = gtol of the least-squares fits}
+      min_gain_percent: {type: number, minimum: 0, default: 1.0, description: smallest held-out gain for a cause to be named}
+      folds: {type: integer, minimum: 2, default: 2, description: interleaved afterload groups for held-out prediction}
+      time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001}
+      elements: {type: integer, minimum: 1, default: 1}
+      density_kg_m3: {type: number, minimum: 0, default: 1000.0}
+      reference_strain: {type: number, default: 0.4, description: e_ref of the preload- and length-dependent candidates}
+      base_parameters:
+        type: object
+        minProperties: 1
+        description: calibrated parameters refitted with every candidate, name -> [lower, upper]
+        additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+      candidate_bounds:
+        type: object
+        description: candidate name -> [lower, upper] of its parameter (must contain 0)
+        additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+    required: [significance, fit_top, bootstrap_samples, seed, time_step_s, base_parameters]
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)
@@ -142,4 +168,4 @@ properties:
           pressure_pa: {type: array, items: {type: number}, minItems: 2}
         required: [time_s, pressure_pa]
     required: [sets, period_s, time_step_s, max_cycles, steady_tolerance, initial_arterial_pressure_pa, sigma0_pa, geometry, valves, circulation, atrial_pressure]
-required: [data_dir, results_dir, cases, motion, papillary, fiber, cavity0d]
+required: [data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d]

@@ -1,0 +1,381 @@
+"""The fibre family: what the calibrated 1D fibre gets wrong about the twitches, and which extension fixes it.
+
+Baseline: the 1D fibre of Caruel 2013 (section 2.2, :mod:`cardiocal.reduced.fiber1d`) with the
+calibrated law (``results/fiber/calibration.json``), of which a small set of base parameters
+(config ``discrepancy_fiber.base_parameters``, typically the activation and relaxation parameters
+the candidates trade off against) is refitted with every extension, so that a candidate is judged
+against the best baseline and the shift of those parameters shows what the extension changes.
+
+Conditions are the twitches; the series are the length and the force of each twitch, whitened by
+the noise SDs estimated from the data (the pooled second-difference estimator of the
+calibration). Folds for held-out prediction split the afterloaded twitches of *every* preload into
+interleaved groups by afterload: each fold trains on the isometric twitches and the other groups
+and predicts its group at both preloads. A preload-dependent effect is not identifiable from one
+preload, so a split by preload would hide the paper's effect from the training set.
+
+Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
+- ``preload_dependent_relaxation``: relaxation starts ``delay_s_per_strain (e_ref - e_p)`` later
+  at a lower preload strain e_p (the paper's suspect, Caruel 2013 section 4);
+- ``series_elastic_nonlinearity``: tangent modulus Es (1 + 2 stiffening e_s) of the series element;
+- ``transducer_lag``: the force transducer is first order with time constant ``lag_s``;
+- ``length_dependent_activation``: binding rate |u|+ exp(sensitivity (ec - e_ref)).
+Adding a candidate is adding one :class:`FiberCandidate` to :func:`fiber_candidates`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from cardiocal.calibrate.fiber import parameter_units
+from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
+from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.errors import InputError
+from cardiocal.muscle.batch import get_parameter, with_parameters
+from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
+from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
+from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
+
+
+@dataclass(frozen=True)
+class FiberCandidate(Candidate):
+    """A candidate and how it acts on the fibre model: on the law, on the recorded force, or both.
+
+    ``values`` maps the candidate's parameter names to per-batch arrays (one value per twitch).
+    """
+
+    def extend_law(self, law: MuscleLaw, values: Mapping[str, np.ndarray]) -> MuscleLaw:
+        return law
+
+    def record_force(self, time_s: np.ndarray, force_n: np.ndarray, values: Mapping[str, np.ndarray]) -> np.ndarray:
+        return force_n
+
+
+def _activation_fields(law: MuscleLaw) -> dict[str, Any]:
+    return {f.name: getattr(law.activation, f.name) for f in dataclasses.fields(TwitchActivation)}
+
+
+@dataclass(frozen=True)
+class PreloadRelaxationCandidate(FiberCandidate):
+    """Relaxation at a low preload starts later: active duration d + delay_s_per_strain (e_ref - e_p)
+    (:class:`~cardiocal.muscle.extensions.PreloadDependentRelaxation`; Caruel 2013 section 4)."""
+
+    reference_strain: float = 0.4
+
+    def extend_law(self, law, values):
+        activation = PreloadDependentRelaxation(**_activation_fields(law), delay_s_per_strain=values["delay_s_per_strain"], reference_strain=self.reference_strain)
+        return dataclasses.replace(law, activation=activation)
+
+
+@dataclass(frozen=True)
+class SeriesNonlinearityCandidate(FiberCandidate):
+    """A strain-stiffening series element, W_s = Es (e_s^2/2 + stiffening e_s^3/3)
+    (:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`; eq. 4 of Caruel 2013 has stiffening = 0)."""
+
+    def extend_law(self, law, values):
+        series = NonlinearSeriesElement(law.series.Es_pa, law.series.mu_pa_s, stiffening=values["stiffening"])
+        return dataclasses.replace(law, series=series)
+
+
+@dataclass(frozen=True)
+class TransducerLagCandidate(FiberCandidate):
+    """The recorded force is the lever force through a first-order transducer of time constant lag_s
+    (:class:`~cardiocal.muscle.extensions.TransducerLag`)."""
+
+    def record_force(self, time_s, force_n, values):
+        return TransducerLag(values["lag_s"]).record(time_s, force_n)
+
+
+@dataclass(frozen=True)
+class LengthActivationCandidate(FiberCandidate):
+    """Binding kinetics depend on the sarcomere strain: |u|+ exp(sensitivity (ec - e_ref))
+    (:class:`~cardiocal.muscle.extensions.LengthDependentActivation`)."""
+
+    reference_strain: float = 0.4
+
+    def extend_law(self, law, values):
+        activation = LengthDependentActivation(**_activation_fields(law), sensitivity=values["sensitivity"], reference_strain=self.reference_strain)
+        return dataclasses.replace(law, activation=activation)
+
+
+#: default bounds of each candidate's parameter (config ``discrepancy_fiber.candidate_bounds`` overrides)
+DEFAULT_BOUNDS = {
+    "preload_dependent_relaxation": (-0.5, 0.5),
+    "series_elastic_nonlinearity": (-60.0, 400.0),
+    "transducer_lag": (0.0, 0.03),
+    "length_dependent_activation": (-6.0, 6.0),
+}
+
+
+def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, reference_strain: float = 0.4, source: str | None = None) -> dict[str, FiberCandidate]:
+    """The registry of fibre candidates (module docstring), with bounds from ``bounds`` where given."""
+    bounds = dict(bounds or {})
+    unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
+    if unknown:
+        raise InputError(source, "discrepancy_fiber.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
+    limits = {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()}
+    for name, (low, high) in limits.items():
+        if not low <= 0.0 <= high or low == high:
+            raise InputError(source, f"discrepancy_fiber.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
+    return registry(
+        PreloadRelaxationCandidate(
+            "preload_dependent_relaxation",
+            "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
+            (Parameter("delay_s_per_strain", "s", *limits["preload_dependent_relaxation"], 0.0, 0.05),),
+            reference_strain,
+        ),
+        SeriesNonlinearityCandidate(
+            "series_elastic_nonlinearity",
+            "the series elastic element stiffens with its strain (tangent modulus Es (1 + 2 stiffening e_s))",
+            (Parameter("stiffening", "1", *limits["series_elastic_nonlinearity"], 0.0, 20.0),),
+        ),
+        TransducerLagCandidate(
+            "transducer_lag",
+            "the force transducer has first-order dynamics (time constant lag_s)",
+            (Parameter("lag_s", "s", *limits["transducer_lag"], 0.0, 0.002),),
+        ),
+        LengthActivationCandidate(
+            "length_dependent_activation",
+            "the binding rate of the cross-bridges depends on the sarcomere length (exp(sensitivity (ec - e_ref)))",
+            (Parameter("sensitivity", "1", *limits["length_dependent_activation"], 0.0, 0.5),),
+            reference_strain,
+        ),
+    )
+
+
+@dataclass(frozen=True)
+class FiberDiscrepancySettings:
+    """From config ``discrepancy_fiber`` (units in the key names)."""
+
+    base_parameters: Mapping[str, tuple[float, float]]
+    candidate_bounds: Mapping[str, tuple[float, float]]
+    reference_strain: float = 0.4
+    folds: int = 2
+    time_step_s: float = 1e-3
+    elements: int = 1
+    density_kg_m3: float = 1000.0
+    selection: Settings = Settings()
+
+    @classmethod
+    def from_config(cls, section: Mapping[str, Any], source: str | None = None) -> FiberDiscrepancySettings:
+        def pair(where: str, value: Any) -> tuple[float, float]:
+            try:
+                low, high = (float(v) for v in value)
+            except (TypeError, ValueError):
+                raise InputError(source, where, f"expected [lower, upper], got {value!r}") from None
+            if not low < high:
+                raise InputError(source, where, f"lower {low} not below upper {high}")
+            return low, high
+
+        base = {name: pair(f"discrepancy_fiber.base_parameters.{name}", v) for name, v in section["base_parameters"].items()}
+        bounds = {name: pair(f"discrepancy_fiber.candidate_bounds.{name}", v) for name, v in section.get("candidate_bounds", {}).items()}
+        return cls(
+            base_parameters=base,
+            candidate_bounds=bounds,
+            reference_strain=float(section.get("reference_strain", 0.4)),
+            folds=int(section.get("folds", 2)),
+            time_step_s=float(section["time_step_s"]),
+            elements=int(section.get("elements", 1)),
+            density_kg_m3=float(section.get("density_kg_m3", 1000.0)),
+            selection=Settings(
+                significance=float(section["significance"]),
+                fit_top=int(section["fit_top"]),
+                bootstrap_samples=int(section["bootstrap_samples"]),
+                seed=int(section["seed"]),
+                max_nfev=int(section.get("max_nfev", 40)),
+                tolerance=float(section.get("tolerance", 1e-6)),
+                min_gain_percent=float(section.get("min_gain_percent", 1.0)),
+            ),
+        )
+
+
+def condition_name(twitch: Twitch) -> str:
+    after = "isometric" if twitch.isometric else f"{twitch.afterload_n * 1e3:g} mN"
+    return f"{twitch.preload_n * 1e3:g} mN/{after}"
+
+
+def interleaved_folds(data: PapillaryData, count: int) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
+    """Folds across afterloads at every preload (module docstring): group k holds the afterloaded
+    twitches of rank k, k + count, ... (by afterload) of each preload; the isometric twitches always train."""
+    names = [condition_name(t) for t in data.twitches]
+    group = {}
+    for preload in data.preloads_n:
+        loaded = sorted((t.afterload_n, condition_name(t)) for t in data.twitches if t.preload_n == preload and not t.isometric)
+        for rank, (_, name) in enumerate(loaded):
+            group[name] = rank % count
+    folds = []
+    for k in range(count):
+        test = tuple(n for n in names if group.get(n) == k)
+        if test:
+            folds.append((tuple(n for n in names if n not in test), test))
+    if len(folds) < 2:
+        raise InputError(None, "papillary twitches", f"held-out prediction needs afterloaded twitches for {count} folds at each preload")
+    return tuple(folds)
+
+
+class FiberProblem:
+    """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the papillary twitches.
+
+    Residuals are model - data in mm (length) and mN (force), two series a twitch, the model
+    linearly interpolated from its time grid to the data times. ``residuals_batch`` runs every
+    (base, extension) row and every twitch in one vectorised :func:`simulate_twitches` call.
+    """
+
+    nuisance_parameters = 0
+
+    def __init__(self, data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings):
+        self.data, self.law, self.settings = data, law, settings
+        self.base_parameters = tuple(
+            Parameter(name, parameter_units(name), low, high, float(get_parameter(law, name)), max(abs(float(get_parameter(law, name))), 1e-9))
+            for name, (low, high) in settings.base_parameters.items()
+        )
+        self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain)
+        self.twitch = {condition_name(t): t for t in data.twitches}
+        self.conditions = tuple(self.twitch)
+        self.folds = interleaved_folds(data, settings.folds)
+        length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
+        force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
+        self.noise_sd = {}
+        for name in self.conditions:
+            self.noise_sd[f"{name} length"] = length_sd_mm
+            self.noise_sd[f"{name} force"] = force_sd_mn
+        self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
+        self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
+
+    def residuals(self, base, candidate, extension, conditions):
+        return self.residuals_batch([(base, extension)], candidate, conditions)[0]
+
+    def model_traces(self, rows, candidate, conditions):
+        """Simulated (time_s, length_m, recorded force_n) with one row per (row, condition)."""
+        twitches = [self.twitch[c] for c in conditions]
+        P, n = len(rows), len(twitches)
+        base = np.array([np.asarray(r[0], dtype=float) for r in rows]).reshape(P, len(self.base_parameters))
+        law = with_parameters(self.law, {p.name: np.repeat(base[:, j], n) for j, p in enumerate(self.base_parameters)})
+        values = {}
+        if candidate is not None:
+            extension = np.array([np.asarray(r[1], dtype=float) for r in rows]).reshape(P, candidate.size)
+            values = {p.name: np.repeat(extension[:, j], n) for j, p in enumerate(candidate.parameters)}
+            law = candidate.extend_law(law, values)
+        protocol = Protocol(
+            np.tile([t.preload_n for t in twitches], P), np.tile([t.afterload_n for t in twitches], P), self.duration_s, self.settings.time_step_s
+        )
+        simulation = simulate_twitches(law, self.fiber, protocol)
+        force = candidate.record_force(simulation.time_s, simulation.force_n, values) if candidate is not None else simulation.force_n
+        return simulation.time_s, simulation.length_m, force
+
+    def residuals_batch(self, rows, candidate, conditions):
+        time_s, length_m, force_n = self.model_traces(rows, candidate, conditions)
+        n, out = len(conditions), []
+        for p in range(len(rows)):
+            series = {}
+            for k, name in enumerate(conditions):
+                t = self.twitch[name]
+                series[f"{name} length"] = 1e3 * (np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m)
+                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n)
+            out.append(series)
+        return out
+
+
+def relaxation_time_s(time_s: np.ndarray, values: np.ndarray, falling: bool) -> float:
+    """Half-relaxation time: after the extremum (peak force, or minimum length of an afterloaded
+    twitch), the first time the signal is back half-way from the extremum to its starting value."""
+    start = float(np.median(values[:5]))
+    k = int(np.argmax(values) if falling else np.argmin(values))
+    half = 0.5 * (start + values[k])
+    after = values[k:] - half
+    crossing = np.flatnonzero((after[:-1] > 0) != (after[1:] > 0)) if falling else np.flatnonzero((after[:-1] < 0) != (after[1:] < 0))
+    if crossing.size == 0:
+        return float("nan")
+    i = k + int(crossing[0])
+    return float(time_s[i] + (half - values[i]) * (time_s[i + 1] - time_s[i]) / (values[i + 1] - values[i]))
+
+
+def relaxation_offsets_ms(problem: FiberProblem, series: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """Model minus muscle half-relaxation time (ms) of every twitch (negative: the model relaxes
+    earlier), from the force of isometric twitches and the length of afterloaded ones; the data are
+    smoothed (Savitzky-Golay, 21 samples, quadratic) before the crossing is located."""
+    offsets = {}
+    for name in problem.conditions:
+        twitch = problem.twitch[name]
+        signal, key, falling = (twitch.force_n * 1e3, "force", True) if twitch.isometric else (twitch.length_m * 1e3, "length", False)
+        model = signal + series[f"{name} {key}"]
+        measured = savgol_filter(signal, 21, 2)
+        offsets[name] = 1e3 * (relaxation_time_s(twitch.time_s, model, falling) - relaxation_time_s(twitch.time_s, measured, falling))
+    return offsets
+
+
+@dataclass
+class FiberAnalysis:
+    problem: FiberProblem
+    analysis: Analysis
+
+    def per_twitch(self) -> list[dict]:
+        """RMS of the length (um) and force (mN) residuals and the relaxation offset, per twitch, before and after."""
+        before = relaxation_offsets_ms(self.problem, self.analysis.baseline.series)
+        after = relaxation_offsets_ms(self.problem, self.analysis.extended.series) if self.analysis.extended else None
+        rows = []
+        for name in self.problem.conditions:
+            twitch = self.problem.twitch[name]
+            row = {"twitch": name, "preload_mn": twitch.preload_n * 1e3, "afterload_mn": None if twitch.isometric else twitch.afterload_n * 1e3}
+            for label, fit, offsets in (("before", self.analysis.baseline, before), ("after", self.analysis.extended, after)):
+                if fit is None:
+                    continue
+                row[f"length_rmse_um_{label}"] = float(1e3 * np.sqrt(np.mean(fit.series[f"{name} length"] ** 2)))
+                row[f"force_rmse_mn_{label}"] = float(np.sqrt(np.mean(fit.series[f"{name} force"] ** 2)))
+                row[f"relaxation_offset_ms_{label}"] = offsets[name]
+            rows.append(row)
+        return rows
+
+    def what_is_wrong(self) -> str:
+        """The baseline's misfit in words: the relaxation offset at each preload and its size against the noise."""
+        rows = self.per_twitch()
+        diagnostics = self.analysis.diagnostics_before
+        parts = []
+        for preload in sorted({r["preload_mn"] for r in rows}):
+            offsets = [r["relaxation_offset_ms_before"] for r in rows if r["preload_mn"] == preload and np.isfinite(r["relaxation_offset_ms_before"])]
+            if offsets:
+                mean = float(np.mean(offsets))
+                if abs(mean) < 1.0:
+                    parts.append(f"at the {preload:g} mN preload the model relaxes within 1 ms of the muscle")
+                else:
+                    parts.append(f"at the {preload:g} mN preload the model relaxes {abs(mean):.0f} ms {'earlier' if mean < 0 else 'later'} than the muscle")
+        misfit = f"the baseline misfit is {diagnostics.reduced_chi2:.2g} times the noise variance"
+        return "; ".join(parts + [misfit]) if parts else misfit
+
+    def sentence(self) -> str:
+        a = self.analysis
+        if not a.significant:
+            if a.diagnostics_before.misfit_exceeds_noise:
+                return f"{self.what_is_wrong()}, but no candidate cause explains it significantly: no significant discrepancy."
+            return f"the baseline fits the twitches to within the measurement noise (reduced chi-square {a.diagnostics_before.reduced_chi2:.3g}): no significant discrepancy."
+        (parameter,) = a.extension_parameters()
+        low, high = a.gain_ci95
+        return (
+            f"{self.what_is_wrong()}; the cause is {a.cause.replace('_', ' ')}, {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} "
+            f"{parameter['units']}; modelling it cuts the held-out error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+        )
+
+    def as_dict(self) -> dict:
+        payload = self.analysis.as_dict()
+        payload.update(
+            sentence=self.sentence(),
+            what_is_wrong=self.what_is_wrong(),
+            twitches=self.per_twitch(),
+            folds=[{"train": list(train), "test": list(test)} for train, test in self.problem.folds],
+            noise_sd={"length_mm": self.problem.noise_sd[f"{self.problem.conditions[0]} length"], "force_mn": self.problem.noise_sd[f"{self.problem.conditions[0]} force"]},
+            candidates={name: {"meaning": c.meaning, "parameters": [dataclasses.asdict(p) for p in c.parameters]} for name, c in self.problem.candidates.items()},
+            time_step_s=self.problem.settings.time_step_s,
+        )
+        return payload
+
+
+def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings) -> FiberAnalysis:
+    """The method of :func:`cardiocal.discrepancy.selection.analyse` on the fibre family."""
+    problem = FiberProblem(data, law, settings)
+    return FiberAnalysis(problem, analyse(problem, settings.selection))

@@ -1,0 +1,164 @@
+"""The fibre discrepancy family: nested extensions, folds, and hidden effects named from seeded twitches.
+
+The seeded cases write twitches of the truth's base law plus one drawn effect (or none) in the
+documented formats (:mod:`cardiocal.synth.papillary_effects`), read them back with the project's
+reader and run the stage's analysis. The law handed to the stage is the truth's base law: the
+calibration of the parameters that are not refitted is taken as exact, the refitted base parameters
+start from it (the shipped-data test below runs the real calibration first).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from cardiocal.calibrate.papillary_data import read_papillary
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, interleaved_folds
+from cardiocal.errors import InputError
+from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
+from cardiocal.muscle.laws import TwitchContext
+from cardiocal.synth.papillary_effects import KINDS, HiddenEffect, draw, synthesize_case, truth_base_law
+
+#: short signals for the test budget: two preloads, an isometric and three afterloaded twitches each
+SMALL = {"afterload_fractions": (0.2, 0.5, 0.8), "duration_s": 0.4}
+
+
+@pytest.fixture(scope="module")
+def section(truth):
+    return truth["papillary"]
+
+
+@pytest.fixture(scope="module")
+def settings(config):
+    settings = FiberDiscrepancySettings.from_config(config["discrepancy_fiber"])
+    return dataclasses.replace(settings, selection=dataclasses.replace(settings.selection, bootstrap_samples=500))
+
+
+@pytest.fixture(scope="module")
+def small_case(section, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("none")
+    _, (csv_path, yaml_path) = synthesize_case(section, folder, 0, HiddenEffect(None, None, 0.0), **SMALL)
+    return read_papillary(csv_path, yaml_path)
+
+
+def test_lag_is_the_exact_first_order_response_to_a_ramp():
+    time_s = np.linspace(0.0, 0.1, 101)
+    ramp = np.clip(time_s - 0.02, 0.0, None)
+    lag = 0.005
+    exact = ramp - lag * (1.0 - np.exp(-ramp / lag))
+    recorded = TransducerLag(np.array([lag, 0.0])).record(time_s, np.stack([ramp, ramp]))
+    assert np.max(np.abs(recorded[0] - exact)) < 1e-14
+    assert np.array_equal(recorded[1], ramp)
+
+
+def test_nonlinear_series_stress_derives_from_its_energy():
+    element = NonlinearSeriesElement(5.0e6, 100.0, stiffening=np.array([80.0]))
+    e, ec, h = np.array([[0.31]]), np.array([[0.30]]), 1e-7
+    S, S_e, S_ec = element.stress(e, ec)
+    assert S == pytest.approx(-(element.energy(e, ec + h) - element.energy(e, ec - h)) / (2 * h), rel=1e-7)
+    assert S_e == pytest.approx((element.stress(e + h, ec)[0] - element.stress(e - h, ec)[0]) / (2 * h), rel=1e-6)
+    assert S_ec == pytest.approx((element.stress(e, ec + h)[0] - element.stress(e, ec - h)[0]) / (2 * h), rel=1e-6)
+    es = (0.31 - 0.30) / 1.6
+    assert S / NonlinearSeriesElement(5.0e6, 100.0).stress(e, ec)[0] == pytest.approx(1.0 + 80.0 * es, rel=1e-12)
+
+
+def test_length_dependent_binding_rate_derivative():
+    activation = LengthDependentActivation(25.0, 18.0, 0.012, 0.13, sensitivity=np.array([2.5]))
+    context = TwitchContext(np.array([0.01]), np.array([np.inf]), np.array([0.3]))
+    t, ec, h = np.array([0.05]), np.array([[0.33]]), 1e-7
+    u_plus, _, du_plus, _ = activation.rates(t, context, ec)
+    numeric = (activation.rates(t, context, ec + h)[0] - activation.rates(t, context, ec - h)[0]) / (2 * h)
+    assert du_plus == pytest.approx(numeric, rel=1e-6)
+    assert u_plus == pytest.approx(25.0 * np.exp(2.5 * (0.33 - 0.4)), rel=1e-6)
+
+
+def test_every_candidate_at_zero_is_the_baseline(small_case, section, settings):
+    problem = FiberProblem(small_case, truth_base_law(section), settings)
+    base = np.array([p.initial for p in problem.base_parameters])
+    baseline = problem.residuals(base, None, np.zeros(0), problem.conditions)
+    for candidate in problem.candidates.values():
+        extended = problem.residuals(base, candidate, np.zeros(candidate.size), problem.conditions)
+        for name, series in baseline.items():
+            assert np.array_equal(series, extended[name]), (candidate.name, name)
+        moved = problem.residuals(base, candidate, np.full(candidate.size, 50 * candidate.parameters[0].typical), problem.conditions)
+        assert max(np.max(np.abs(moved[n] - baseline[n]) / problem.noise_sd[n]) for n in baseline) > 1.0, candidate.name
+
+
+def test_preload_dependent_relaxation_delays_the_low_preload_only(section):
+    """With d(e_p) = d + delay (e_ref - e_p) the isometric relaxation of the low preload is later by
+    about delay (e_ref - e_p); the high preload (e_p ~ e_ref) is nearly unchanged."""
+    from cardiocal.discrepancy.fiber import relaxation_time_s
+    from cardiocal.synth.papillary_effects import simulate
+
+    delay = 0.15
+    base = simulate(section, HiddenEffect(None, None, 0.0), afterload_fractions=(), duration_s=0.4)
+    late = simulate(section, HiddenEffect("preload_dependent_relaxation", "delay_s_per_strain", delay), afterload_fractions=(), duration_s=0.4)
+    protocol, time_s = base[0], base[1]
+    from cardiocal.reduced.fiber1d import passive_stretch
+
+    strain = 0.5 * (passive_stretch(truth_base_law(section), _fiber(section), protocol.preload_n) ** 2 - 1.0)
+    for b in range(2):
+        shift = relaxation_time_s(time_s, late[3][b], True) - relaxation_time_s(time_s, base[3][b], True)
+        expected = delay * (0.4 - strain[b])
+        assert shift == pytest.approx(expected, abs=0.25 * abs(expected) + 1e-3)
+
+
+def _fiber(section):
+    from cardiocal.reduced.fiber1d import Fiber
+
+    specimen = section["specimen"]
+    return Fiber(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, 1, 1000.0)
+
+
+def test_folds_predict_afterloads_at_both_preloads(small_case):
+    folds = interleaved_folds(small_case, 2)
+    tested = [name for _, test in folds for name in test]
+    loaded = [n for n in tested if not n.endswith("isometric")]
+    assert sorted(tested) == sorted(loaded)  # isometric twitches always train
+    assert len(tested) == len(set(tested)) == 6  # every afterloaded twitch predicted once
+    for train, test in folds:
+        assert {n.split("/")[0] for n in test} == {"10 mN", "3 mN"}
+        assert not set(train) & set(test)
+
+
+def test_bounds_must_contain_the_baseline():
+    with pytest.raises(InputError, match="transducer_lag"):
+        fiber_candidates({"transducer_lag": (0.001, 0.02)})
+    with pytest.raises(InputError, match="unknown candidate"):
+        fiber_candidates({"base_compliance": (0.0, 1.0)})
+
+
+def check_case(section, settings, folder, seed):
+    """Run one seeded case; the named cause must be the hidden one, the parameter within 3 standard
+    errors of the truth, the held-out gain positive (with its 95 % interval); nothing significant if nothing is hidden."""
+    effect, (csv_path, yaml_path) = synthesize_case(section, folder, seed, **SMALL)
+    result = analyse_fiber(read_papillary(csv_path, yaml_path), truth_base_law(section), settings)
+    a = result.analysis
+    assert a.cause == effect.cause, (seed, effect, a.cause, a.ranking)
+    assert a.significant == (effect.cause is not None)
+    if effect.cause is None:
+        assert "no significant discrepancy" in result.sentence()
+        return
+    (parameter,) = a.extension_parameters()
+    assert parameter["name"] == effect.parameter
+    assert abs(parameter["value"] - effect.value) < 3.0 * parameter["standard_error"], (seed, effect, parameter)
+    assert a.gain_percent > 0 and a.gain_ci95[0] > 0, (seed, a.gain_percent, a.gain_ci95)
+    assert effect.cause.replace("_", " ") in result.sentence()
+
+
+def test_draw_cycles_through_every_kind():
+    assert [draw(seed).cause for seed in range(5)] == list(KINDS)
+    assert len({draw(seed).value for seed in range(1, 20) if seed % 5}) == 16
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_hidden_effect_is_named(seed, section, settings, tmp_path):
+    check_case(section, settings, tmp_path, seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(2, 22))
+def test_hidden_effect_is_named_slow(seed, section, settings, tmp_path):
+    check_case(section, settings, tmp_path, seed)

@@ -1,0 +1,34 @@
+# What the calibrated 1D fibre gets wrong, why, and the gain of the extension (issue 9; Caruel 2013 section 4).
+
+
+rule discrepancy_fiber:
+    input:
+        twitches=raw(config["papillary"]["twitches"]),
+        specimen=raw(config["papillary"]["specimen"]),
+        calibration=RESULTS / "fiber" / "calibration.json",
+    output:
+        json=RESULTS / "discrepancy" / "fiber.json",
+        figure=report(
+            RESULTS / "discrepancy" / "fiber_residuals.png",
+            caption="../report/discrepancy_fiber.rst",
+            category="Discrepancy",
+        ),
+    log:
+        RESULTS / "logs" / "discrepancy_fiber.log",
+    benchmark:
+        RESULTS / "benchmarks" / "discrepancy_fiber.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=20,
+    params:
+        discrepancy_fiber=config["discrepancy_fiber"],
+        library=LIBRARY,
+    script:
+        "../scripts/discrepancy_fiber.py"
+
+
+FINAL_TARGETS += [
+    RESULTS / "discrepancy" / "fiber.json",
+    RESULTS / "discrepancy" / "fiber_residuals.png",
+]
