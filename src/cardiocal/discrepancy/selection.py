@@ -140,7 +140,10 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
     x0 = np.array([p.initial for p in parameters], dtype=float) if start is None else np.asarray(start, dtype=float)
-    x0 = np.clip(x0, lower + 1e-12 * typical, upper - 1e-12 * typical) if parameters else x0
+    # strictly inside the bounds: the trust-region reflective method scales steps by the distance
+    # to a bound, so a start on a bound (the baseline value 0 of a one-sided extension) never moves
+    margin = np.minimum(1e-2 * typical, 0.25 * (upper - lower))
+    x0 = np.clip(x0, lower + margin, upper - margin) if parameters else x0
 
     def whitened(values: np.ndarray) -> np.ndarray:
         base, extension = _split(problem, values)
@@ -205,8 +208,10 @@ class _BatchedEvaluation:
         return self._series
 
 
-def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float]:
-    """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, and its p-value.
+def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float, np.ndarray]:
+    """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, its p-value, and
+    the one-step (Gauss-Newton) estimate of the extension's parameters, -I^{-1} g, which starts
+    the extension's fit.
 
     The sensitivities are one-sided finite differences into the feasible side of each parameter.
     """
@@ -241,7 +246,8 @@ def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate,
         feasible = descent > 0 if candidate.parameters[0].lower == 0.0 else descent < 0
         if not feasible:
             statistic = 0.0
-    return statistic, float(stats.chi2.sf(statistic, candidate.size))
+    one_step = -np.linalg.pinv(information) @ gradient
+    return statistic, float(stats.chi2.sf(statistic, candidate.size)), one_step
 
 
 def _base_step(base: np.ndarray, index: int, parameter: Parameter) -> tuple[np.ndarray, float]:
@@ -345,9 +351,9 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
     baseline_out = held_out(problem, None, settings, baseline.values)
 
-    scored = []
+    scored, one_steps = [], {}
     for candidate in problem.candidates.values():
-        statistic, p_value = score_test(problem, baseline, candidate, conditions)
+        statistic, p_value, one_steps[candidate.name] = score_test(problem, baseline, candidate, conditions)
         scored.append((statistic, p_value, candidate))
     scored.sort(key=lambda item: -item[0])
     to_fit = scored[: settings.fit_top]
@@ -357,7 +363,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     for statistic, p_value, candidate in scored:
         entry = {"name": candidate.name, "meaning": candidate.meaning, "score": statistic, "score_p_value": p_value, "fitted": False}
         if (statistic, p_value, candidate) in to_fit:
-            start = np.concatenate([baseline.values, [p.initial for p in candidate.parameters]])
+            start = np.concatenate([baseline.values, one_steps[candidate.name]])
             extended = fit(problem, candidate, conditions, settings, start)
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
