@@ -39,7 +39,7 @@ PHASE_NAMES = {ISOMETRIC_CONTRACTION: "isometric (b)", ISOTONIC: "isotonic (c)",
 
 _FIELDS = ("y", "v", "ec", "kc", "tau", "w")
 _EVENT_ITERATIONS = 4
-_NEWTON_TOL = 1e-7
+_NEWTON_TOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -276,7 +276,7 @@ class _Stepper:
             R, force, J, dforce = self.residual(X, c0, H, time_s, phase, afterload, members)
             dX = np.linalg.solve(J, -R[..., None])[..., 0]
             X += dX
-            # quadratic convergence: after an update of 1e-7 (scaled) the error is ~1e-14, and the
+            # quadratic convergence: after an update of 1e-5 (scaled) the error is ~1e-10, and the
             # force linearised at the previous iterate is exact to the same order
             if np.all(np.abs(dX) <= _NEWTON_TOL * self.scale):
                 stretch = 1.0 + (X[:, self.n - 1] - (X[:, self.n - 2] if self.n > 1 else 0.0)) / self.h
@@ -332,10 +332,12 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
 
     store(0, X, force, strain_p)
     X_prev = X.copy()
+    X_prev2 = X.copy()
+    smooth_steps = np.zeros(B, dtype=int)  # equal steps since the last event (quadratic predictor when >= 2)
     h_prev = np.full(B, dt)
     bdf2 = np.zeros(B, dtype=bool)
 
-    def step(members, X_n, X_nm1, h, h_nm1, use_bdf2, t_new):
+    def step(members, X_n, X_nm1, h, h_nm1, use_bdf2, t_new, guess=None):
         omega = h / h_nm1
         c0 = np.where(use_bdf2, (1.0 + 2.0 * omega) / ((1.0 + omega) * h), 1.0 / h)
         H = np.where(
@@ -343,7 +345,8 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
             (-(1.0 + omega)[:, None] * X_n + (omega**2 / (1.0 + omega))[:, None] * X_nm1) / h[:, None],
             -X_n / h[:, None],
         )
-        guess = np.where(use_bdf2[:, None], X_n + (X_n - X_nm1) * omega[:, None], X_n)
+        if guess is None:
+            guess = np.where(use_bdf2[:, None], X_n + (X_n - X_nm1) * omega[:, None], X_n)
         return stepper.solve(guess, c0, H, t_new, phase[members], afterload[members], members)
 
     def event_value(members, X_new, force_new):
@@ -357,7 +360,10 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
     g_old = event_value(everyone, X, force)
     for k in range(1, T):
         t_new = np.full(B, time_s[k])
-        X_new, force_new, strain_new = step(everyone, X, X_prev, np.full(B, dt), h_prev, bdf2, t_new)
+        linear = X + (X - X_prev) * (dt / h_prev)[:, None]
+        quadratic = 3.0 * X - 3.0 * X_prev + X_prev2
+        guess = np.where((smooth_steps >= 2)[:, None], quadratic, np.where(bdf2[:, None], linear, X))
+        X_new, force_new, strain_new = step(everyone, X, X_prev, np.full(B, dt), h_prev, bdf2, t_new, guess)
         g_new = event_value(everyone, X_new, force_new)
         hit = np.flatnonzero((g_old < 0.0) & (g_new >= 0.0))
         h_next = np.full(B, dt)
@@ -383,7 +389,8 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
             g_new[hit] = event_value(hit, X_r, F_r)
             # a fresh isotonic phase starts at L = L_p: the return to L_p is looked for from below
             g_new[hit] = np.where(phase[hit] == ISOTONIC, np.minimum(g_new[hit], 0.0), g_new[hit])
-        X_prev, X = X, X_new
+        X_prev2, X_prev, X = X_prev, X, X_new
+        smooth_steps = np.where(restart, 0, smooth_steps + 1)
         h_prev = h_next
         bdf2 = ~restart
         g_old = g_new
