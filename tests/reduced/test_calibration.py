@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
+
+import h5py
 import numpy as np
-from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, calibrate_passive, static_balance_points
+from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, calibrate_passive, static_balance_points, write_calibration
 from cardiocal.calibrate.papillary_data import read_papillary
+from cardiocal.io import Meta
 from cardiocal.muscle import get_parameter, law_from_config, with_parameters
 from cardiocal.reduced import Fiber, Protocol, simulate_twitches
 
@@ -73,3 +77,14 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
     # the exponents of the passive law are not separately identifiable from C0, C2 (flagged)
     probe = dict(zip(result.probe.names, result.probe.identifiable))
     assert not probe["passive.C1"] and not probe["passive.C0_pa"]
+    # outputs: parameters with units and uncertainty, traces of every twitch, RMSE per twitch
+    payload = write_calibration(result, data, tmp_path / "calibration.h5", tmp_path / "calibration.json", Meta(params={}, inputs=(csv_path,)))
+    stored = json.loads((tmp_path / "calibration.json").read_text())
+    assert stored["parameters"]["crossbridge.sigma0_pa"]["units"] == "Pa" and len(stored["twitches"]) == len(data.twitches)
+    assert all(t["force_rmse_mn"] < 0.5 and t["length_rmse_mm"] < 0.004 for t in payload["twitches"])
+    with h5py.File(tmp_path / "calibration.h5", "r") as handle:
+        assert handle["parameters/activation.k_atp_per_s"].attrs["units"] == "1/s"
+        assert handle["parameters/activation.k_atp_per_s"].attrs["standard_error"] > 0
+        assert len(handle["twitches"]) == len(data.twitches)
+        first = handle["twitches/00"]
+        assert first["force_measured_mn"].attrs["units"] == "mN" and first["force_model_mn"].shape == first["time_s"].shape

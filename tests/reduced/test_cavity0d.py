@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import copy
+import json
+
+import h5py
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
 from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.io import Meta
 from cardiocal.muscle import CrossBridge, MuscleLaw, NeoHookeanPassive, PiecewiseLinear, Relaxation, SeriesElement, TwitchActivation, law_from_config
 from cardiocal.reduced.cavity0d import (
     EJECTION,
@@ -18,6 +22,7 @@ from cardiocal.reduced.cavity0d import (
     Sphere,
     run_cavity,
     static_pressure,
+    write_cavity,
 )
 
 MU = 1.0e4
@@ -67,9 +72,17 @@ def quick(config):
     return section, law_from_config(config["fiber"]["law"])
 
 
-def test_periodic_cycle_balances_volumes_and_phases(quick):
+def test_periodic_cycle_balances_volumes_and_phases(quick, tmp_path):
     section, law = quick
     result = run_cavity(section, law)
+    metrics = write_cavity(result, tmp_path / "paper.h5", tmp_path / "paper.json", Meta(params=section))
+    assert set(json.loads((tmp_path / "paper.json").read_text())) >= set(metrics) == {
+        "edv_m3", "esv_m3", "stroke_volume_m3", "ejection_fraction", "peak_pressure_pa",
+        "end_diastolic_pressure_pa", "stroke_work_j", "period_s", "cycles_to_steady_state",
+    }
+    with h5py.File(tmp_path / "paper.h5", "r") as handle:
+        for name in ("time_s", "volume_m3", "outflow_m3_s", "ventricular_pressure_pa", "arterial_pressure_pa", "distal_pressure_pa", "atrial_pressure_pa", "phase"):
+            assert handle[name].shape == result.time_s.shape and "units" in handle[name].attrs
     assert 1 < result.cycles_to_steady_state < section["max_cycles"]
     assert result.cycle_changes[-1] < section["steady_tolerance"] <= max(result.cycle_changes)
     V = result.volume_m3
@@ -90,7 +103,6 @@ def test_periodic_cycle_balances_volumes_and_phases(quick):
     start = cycle.index(order[0])
     expected = (cycle[start:] + cycle[:start]) * 2
     assert order == expected[: len(order)] and len(order) >= 4, order
-    metrics = result.metrics()
     assert 0.1 < metrics["ejection_fraction"] < 0.9 and metrics["stroke_work_j"] > 0
     assert metrics["peak_pressure_pa"] > np.max(par) * 0.99
 

@@ -34,6 +34,15 @@ def test_truth_relaxes_later_at_the_low_preload_only(truth):
     assert shift[1] > 0.5 * expected_low > 0.01
 
 
+def test_synth_rewrites_the_shipped_files(truth, repo_root, tmp_path):
+    """The committed data/raw/papillary files are exactly what `cardiocal synth` writes from the truth."""
+    from cardiocal.synth.papillary import synthesize
+
+    written = synthesize(truth, tmp_path, int(truth["seed"]))
+    for path in written:
+        assert path.read_bytes() == (repo_root / "data" / "raw" / "papillary" / path.name).read_bytes(), path.name
+
+
 @pytest.mark.slow
 def test_calibrated_baseline_relaxes_too_early_at_the_low_preload(repo_root, config):
     """Fig 3(d): with one set of relaxation parameters the model fits the high preload and relaxes
