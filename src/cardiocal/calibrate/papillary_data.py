@@ -26,6 +26,8 @@ SPECIMEN_SCHEMA = {
     "required": ["length_mm", "radius_mm", "temperature_c"],
 }
 
+#: the calibration differentiates traces with a 21-sample Savitzky-Golay filter
+_MIN_SAMPLES = 25
 #: a twitch "shortens" if its length drops below L_p by this many length-noise SDs
 _SHORTENING_SDS = 8.0
 
@@ -90,8 +92,8 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
         if pair in seen:
             raise InputError(twitches_csv, "preload_mn/afterload_mn", f"twitch {pair} appears in two separate blocks ({where})")
         seen.add(pair)
-        if end - start < 10:
-            raise InputError(twitches_csv, "time_s", f"twitch at {where} has only {end - start} samples")
+        if end - start < _MIN_SAMPLES:
+            raise InputError(twitches_csv, "time_s", f"twitch at {where} has only {end - start} samples (at least {_MIN_SAMPLES} needed)")
         if pair[0] <= 0:
             raise InputError(twitches_csv, "preload_mn", f"must be > 0 at {where}, got {pair[0]}")
         if pair[1] <= pair[0]:
