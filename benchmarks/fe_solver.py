@@ -4,7 +4,8 @@ Tube: inner radius 10 mm, outer 20 mm, length 50 mm, neo-Hookean mu = 10 kPa, st
 twist 20 degrees in 5 increments, Rivlin's exact displacement on both end faces, lateral surfaces
 free. For each mesh size it prints, per Newton iteration, the tangent assembly time, the linear
 solve time (PARDISO numerical factorisation + solve), their ratio, the dofs and the peak resident
-memory, then the whole solve's wall time and the force/torque errors against the exact solution (and,
+memory, then the whole solve's wall time (and its process CPU time, less sensitive to other
+load on a shared machine) and the force/torque errors against the exact solution (and,
 with ``--calculix``, CalculiX's wall time and errors on the same mesh; its peak memory is not
 counted in ours, it runs as a separate process).
 Each mesh size runs in its own process so that the peak memory belongs to that size alone.
@@ -43,9 +44,9 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
     t0 = time.perf_counter()
     problem = Problem(mesh, NeoHookean(10.0), [PrescribedDisplacement("bottom", prescribed), PrescribedDisplacement("top", prescribed)], Options(linear_solver=linear_solver))
     t_setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     solution = problem.solve(np.linspace(0.2, 1.0, 5))
-    t_solve = time.perf_counter() - t0
+    t_solve, c_solve = time.perf_counter() - t0, time.process_time() - c0
     force, moment = reaction(solution, "top")
     ccx = {}
     if calculix:
@@ -66,6 +67,7 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         "mesh_s": t_mesh,
         "setup_s": t_setup,
         "solve_s": t_solve,
+        "solve_cpu_s": c_solve,
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2,
         "force_relative_error": float(force[2] / exact.axial_force_mn - 1.0),
         "torque_relative_error": float(moment[2] / exact.torque_mn_mm - 1.0),
@@ -101,11 +103,11 @@ def main() -> None:
         print(f"{'step':>4} {'it':>3} {'assembly_s':>10} {'solve_s':>8} {'ratio':>6} {'search_s':>8}")
         for r in result["iterations"]:
             print(f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} {r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}")
-    print(f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}")
+    print(f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'cpu_s':>7} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}")
     for r in summary:
         print(
             f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} {r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} "
-            f"{r['solve_s']:>8.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} {r['torque_relative_error']:>10.2e}"
+            f"{r['solve_s']:>8.1f} {r['solve_cpu_s']:>7.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} {r['torque_relative_error']:>10.2e}"
         )
         if "calculix_s" in r:
             print(

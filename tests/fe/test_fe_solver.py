@@ -89,3 +89,10 @@ def test_bad_options_and_steps(beam_mesh):
         Options(linear_solver="mumps")
     with pytest.raises(InputError, match="load_steps: must increase strictly"):
         solve_quasistatic(beam_mesh, NeoHookean(10.0), [Fixed("xmin")], [0.5, 0.5])
+
+
+def test_fully_prescribed_incompressible_body_is_rejected(beam_mesh):
+    faces = [Fixed(name) for name in beam_mesh.boundaries]
+    with pytest.raises(InputError, match="bcs: every boundary face has its whole displacement prescribed"):
+        Problem(beam_mesh, NeoHookean(10.0), faces)
+    Problem(beam_mesh, NeoHookean(10.0), faces, Options(bulk_modulus_kpa=1e3))  # well posed

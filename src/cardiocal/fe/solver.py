@@ -134,6 +134,7 @@ class Problem:
         dirichlet_dofs = []
         spring = sp.csr_matrix((space.n_u, space.n_u))
         self._pressures: list[FollowerPressure] = []
+        fully_held: set[int] = set()
         for bc in self.bcs:
             facets = boundary_facets(mesh, bc.boundary, source)
             if isinstance(bc, Spring):
@@ -147,9 +148,18 @@ class Problem:
             if comps.size == 0 or np.any((comps < 0) | (comps > 2)):
                 raise InputError(source, f"{type(bc).__name__}({bc.boundary}).components", "must be a non-empty subset of (0, 1, 2)")
             dofs = 3 * nodes[:, None] + comps[None, :]
+            if comps.size == 3:
+                fully_held.update(np.asarray(facets).tolist())
             self._dirichlet.append((bc, nodes, comps, dofs))
             dirichlet_dofs.append(dofs.ravel())
         self.dirichlet_dofs = np.unique(np.concatenate(dirichlet_dofs)) if dirichlet_dofs else np.zeros(0, np.int64)
+        if options.bulk_modulus_kpa is None and fully_held.issuperset(mesh.boundary_facets().tolist()):
+            raise InputError(
+                source,
+                "bcs",
+                "every boundary face has its whole displacement prescribed: the pressure of an exactly "
+                "incompressible body is then undetermined; leave a face free or set bulk_modulus_kpa",
+            )
         self.free = np.ones(space.n, dtype=bool)
         self.free[self.dirichlet_dofs] = False
         self._spring = spring.tocsr() if spring.nnz else None
