@@ -196,22 +196,24 @@ class _Cavity:
         )
         return R / self.residual_scale, q_out[:, 0], q_in[:, 0]
 
-    def step(self, X_n, X_nm1, h, use_bdf2, t_new):
+    def step(self, X_n, X_nm1, h, use_bdf2, t_new, guess):
+        """One BDF2 (or backward Euler) step from the predictor ``guess``; returns X and the valve flows."""
         if use_bdf2:
             c0, H = 1.5 / h, (-2.0 * X_n + 0.5 * X_nm1) / h
-            X = 2.0 * X_n - X_nm1
         else:
             c0, H = 1.0 / h, -X_n / h
-            X = X_n.copy()
+        X = guess.copy()
         steps = 1e-7 * self.scale
         for _ in range(40):
             batch = np.vstack([X, X + np.diag(steps)])
-            R, q_out, q_in = self.residual(batch, c0 * batch + H, t_new)
+            R, _, _ = self.residual(batch, c0 * batch + H, t_new)
             J = ((R[1:] - R[0]) / steps[:, None]).T
             dX = np.linalg.solve(J, -R[0])
             X = X + dX
-            if np.all(np.abs(dX) <= 1e-9 * self.scale):
-                return X, q_out[0], q_in[0]
+            # the finite-difference Jacobian is exact to ~1e-7, so the next update would be ~1e-7 of this one
+            if np.all(np.abs(dX) <= 1e-7 * self.scale):
+                q_out, q_in = self.valves.flows(X[8], X[6], self.atrial(t_new))
+                return X, float(q_out), float(q_in)
         raise ConvergenceError(f"0D cavity: Newton did not converge at t = {t_new:.6g} s")
 
 
@@ -247,8 +249,8 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
     X = np.array([y0, 0.0, e0, 0.0, 0.0, float(w0[0, 0]), initial_arterial_pressure_pa, initial_arterial_pressure_pa, pat0])
     steps = int(round(period_s / time_step_s))
     h = period_s / steps
-    X_prev = X.copy()
-    first = True
+    X_prev = X_prev2 = X.copy()
+    history = 0  # steps taken: backward Euler first, then BDF2; quadratic predictor from the third step
     changes: list[float] = []
     for cycle in range(1, max_cycles + 1):
         start = X.copy()
@@ -256,8 +258,10 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
         flows = np.zeros((steps + 1, 2))
         record[0] = X
         for k in range(1, steps + 1):
-            X_new, q_out, q_in = cavity.step(X, X_prev, h, not first, (cycle - 1) * period_s + k * h)
-            X_prev, X, first = X, X_new, False
+            guess = 3.0 * X - 3.0 * X_prev + X_prev2 if history >= 2 else (2.0 * X - X_prev if history == 1 else X)
+            X_new, q_out, q_in = cavity.step(X, X_prev, h, history >= 1, (cycle - 1) * period_s + k * h, guess)
+            X_prev2, X_prev, X = X_prev, X, X_new
+            history += 1
             record[k], flows[k] = X, (q_out, q_in)
         flows[0] = cavity.valves.flows(record[0, 8], record[0, 6], pat0)
         volume = sphere.volume_m3(record[:, 0])
