@@ -14,7 +14,7 @@ residual (:mod:`cardiocal.fe.assembly`) with the consistent tangent (Zhu et al. 
 * Line search: backtracking (halving) until the scaled residual norm decreases (Armijo with
   ``c = 1e-4``); states with ``J <= 0`` are rejected the same way.
 * Cut-back: an increment that does not converge in ``max_iterations`` (or whose line search fails)
-  is halved and retried, up to ``max_cutbacks`` times; after a success the increment doubles again,
+  is halved and retried, up to ``max_cutbacks`` times in a row; after a success the increment doubles again,
   capped at the nominal step. A step that still fails raises :class:`ConvergenceError` naming it.
 * Linear systems: the symmetric indefinite saddle-point tangent (PARDISO ``mtype -2`` or SuperLU,
   :mod:`cardiocal.fe.linear`); with follower pressures (:mod:`cardiocal.fe.loads`) the tangent's
@@ -262,6 +262,7 @@ class Problem:
                         continue
                     history = (history + [(trial, x)])[-2:]
                     current = trial
+                    halvings = 0
                     increment = min(2.0 * increment, nominal)
                 previous = target
                 x = history[-1][1]
