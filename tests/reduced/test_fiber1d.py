@@ -93,7 +93,8 @@ def test_twitch_converges_in_the_number_of_elements(law):
     runs = {n: simulate_twitches(law, Fiber(5e-3, 1.3e-3, n, 1000.0), protocol) for n in (1, 2, 4, 8, 16)}
     reference = runs[16]
     differences = [np.abs(runs[n].length_m - reference.length_m).max() for n in (1, 2, 4, 8)]
-    assert all(a >= b for a, b in zip(differences, differences[1:])), differences
+    ratios = np.array(differences[:-1]) / np.array(differences[1:])
+    assert np.all(ratios > 3.0), (differences, ratios)  # second order in the element size
     assert differences[0] < 1e-3 * np.ptp(reference.length_m)
 
 
@@ -114,4 +115,6 @@ def test_energy_balance_of_an_isotonic_twitch(law):
     dissipated = np.sum((100.0 * q * C_t**2 / 4 + 100.0 * ec_t**2 + mid(tau) * ec_t) * np.diff(t))
     balance = volume * (stored[-1] - stored[0] + dissipated)
     scale = float(np.sum(np.abs(increments)))
-    assert abs(work - balance) < 2e-3 * scale, (work, balance, scale)
+    # over the closed loop the lever's work is ~0, so the active work must equal the dissipation
+    assert abs(work - balance) < 2e-4 * scale, (work, balance, scale)
+    assert volume * abs(np.sum(mid(tau) * ec_t * np.diff(t))) > 0.05 * scale  # a non-trivial balance
