@@ -130,3 +130,16 @@ def test_no_steady_state_within_the_allowed_cycles(quick):
     with pytest.raises(ConvergenceError) as error:
         run_cavity(section, law, "config.yaml")
     assert "cavity0d.max_cycles" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_cycle_metrics_converge_in_the_time_step(quick):
+    section, law = quick
+    metrics = {}
+    for dt in (0.008, 0.004, 0.002):
+        section["time_step_s"] = dt
+        metrics[dt] = run_cavity(section, law).metrics()
+    for key in ("stroke_volume_m3", "peak_pressure_pa", "stroke_work_j"):
+        coarse = abs(metrics[0.008][key] - metrics[0.002][key])
+        fine = abs(metrics[0.004][key] - metrics[0.002][key])
+        # within the periodicity tolerance (1e-3) the beat does not depend on the step
+        assert fine < 5e-3 * abs(metrics[0.002][key]) and coarse < 1e-2 * abs(metrics[0.002][key]), (key, coarse, fine)
