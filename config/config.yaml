@@ -83,6 +83,7 @@ discrepancy_fiber:
   tolerance: 1.0e-6             # ftol = xtol = gtol of the least-squares fits
   min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
   folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
+  clamp_transient_s: 0.003      # force samples this long after the lever re-clamps the length are not fitted
   time_step_s: 0.001            # implicit BDF2 step of the fibre simulations
   elements: 1
   density_kg_m3: 1000.0

@@ -114,6 +114,7 @@ properties:
       tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: ftol = xtol = gtol of the least-squares fits}
       min_gain_percent: {type: number, minimum: 0, default: 1.0, description: smallest held-out gain for a cause to be named}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved afterload groups for held-out prediction}
+      clamp_transient_s: {type: number, minimum: 0, default: 0.003, description: force samples after the re-clamp that are not fitted}
       time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001}
       elements: {type: integer, minimum: 1, default: 1}
       density_kg_m3: {type: number, minimum: 0, default: 1000.0}

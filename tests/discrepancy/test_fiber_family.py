@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, interleaved_folds
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, interleaved_folds, relaxation_time_s
 from cardiocal.errors import InputError
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
 from cardiocal.muscle.laws import TwitchContext
-from cardiocal.synth.papillary_effects import KINDS, HiddenEffect, draw, synthesize_case, truth_base_law
+from cardiocal.reduced.fiber1d import Fiber, passive_stretch
+from cardiocal.synth.papillary_effects import KINDS, HiddenEffect, draw, simulate, synthesize_case, truth_base_law
 
 #: short signals for the test budget: two preloads, an isometric and three afterloaded twitches each
 SMALL = {"afterload_fractions": (0.2, 0.5, 0.8), "duration_s": 0.4}
@@ -88,28 +89,21 @@ def test_every_candidate_at_zero_is_the_baseline(small_case, section, settings):
 
 def test_preload_dependent_relaxation_delays_the_low_preload_only(section):
     """With d(e_p) = d + delay (e_ref - e_p) the isometric relaxation of the low preload is later by
-    about delay (e_ref - e_p); the high preload (e_p ~ e_ref) is nearly unchanged."""
-    from cardiocal.discrepancy.fiber import relaxation_time_s
-    from cardiocal.synth.papillary_effects import simulate
-
+    about delay (e_ref - e_p) (within 25 %: the force decays from a slightly different state); the
+    high preload (e_p ~ e_ref) is nearly unchanged."""
+    coarse = {**section, "simulation_time_step_s": 1e-3}
     delay = 0.15
-    base = simulate(section, HiddenEffect(None, None, 0.0), afterload_fractions=(), duration_s=0.4)
-    late = simulate(section, HiddenEffect("preload_dependent_relaxation", "delay_s_per_strain", delay), afterload_fractions=(), duration_s=0.4)
+    base = simulate(coarse, HiddenEffect(None, None, 0.0), afterload_fractions=(), duration_s=0.4)
+    late = simulate(coarse, HiddenEffect("preload_dependent_relaxation", "delay_s_per_strain", delay), afterload_fractions=(), duration_s=0.4)
     protocol, time_s = base[0], base[1]
-    from cardiocal.reduced.fiber1d import passive_stretch
-
-    strain = 0.5 * (passive_stretch(truth_base_law(section), _fiber(section), protocol.preload_n) ** 2 - 1.0)
+    specimen = section["specimen"]
+    fiber = Fiber(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, 1, 1000.0)
+    strain = 0.5 * (passive_stretch(truth_base_law(section), fiber, protocol.preload_n) ** 2 - 1.0)
+    assert strain[0] > strain[1] + 0.2  # high and low preload
     for b in range(2):
         shift = relaxation_time_s(time_s, late[3][b], True) - relaxation_time_s(time_s, base[3][b], True)
         expected = delay * (0.4 - strain[b])
         assert shift == pytest.approx(expected, abs=0.25 * abs(expected) + 1e-3)
-
-
-def _fiber(section):
-    from cardiocal.reduced.fiber1d import Fiber
-
-    specimen = section["specimen"]
-    return Fiber(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, 1, 1000.0)
 
 
 def test_folds_predict_afterloads_at_both_preloads(small_case):

@@ -36,7 +36,7 @@ from cardiocal.calibrate.fiber import parameter_units
 from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
-from cardiocal.errors import InputError
+from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
 from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
@@ -157,6 +157,7 @@ class FiberDiscrepancySettings:
     candidate_bounds: Mapping[str, tuple[float, float]]
     reference_strain: float = 0.4
     folds: int = 2
+    clamp_transient_s: float = 0.003
     time_step_s: float = 1e-3
     elements: int = 1
     density_kg_m3: float = 1000.0
@@ -180,6 +181,7 @@ class FiberDiscrepancySettings:
             candidate_bounds=bounds,
             reference_strain=float(section.get("reference_strain", 0.4)),
             folds=int(section.get("folds", 2)),
+            clamp_transient_s=float(section.get("clamp_transient_s", 0.003)),
             time_step_s=float(section["time_step_s"]),
             elements=int(section.get("elements", 1)),
             density_kg_m3=float(section.get("density_kg_m3", 1000.0)),
@@ -219,6 +221,29 @@ def interleaved_folds(data: PapillaryData, count: int) -> tuple[tuple[tuple[str,
     return tuple(folds)
 
 
+def clamp_transient(twitch: Twitch, force_sd_n: float, width_s: float) -> np.ndarray:
+    """Samples of an afterloaded twitch within ``width_s`` after the lever clamps the length again
+    (end of the isotonic phase, Fig 2 (c) -> (d)), found in the data as the end of the longest run of
+    samples at the afterload (within 4 noise SDs). The clamp's impact (lever inertia and the jump of
+    the velocity to zero) gives a one-sample force transient that no muscle law describes and that
+    a fixed-step simulation resolves differently from the recording, so it is not fitted."""
+    mask = np.zeros(twitch.time_s.size, dtype=bool)
+    if twitch.isometric or width_s <= 0:
+        return mask
+    at_afterload = np.abs(twitch.force_n - twitch.afterload_n) < 4.0 * force_sd_n
+    edges = np.flatnonzero(np.diff(np.r_[0, at_afterload.astype(int), 0]))
+    if edges.size == 0:
+        return mask
+    starts, ends = edges[::2], edges[1::2]
+    longest = int(np.argmax(ends - starts))
+    end_time = twitch.time_s[ends[longest] - 1]
+    return (twitch.time_s > end_time) & (twitch.time_s <= end_time + width_s + 1e-12)
+
+
+#: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
+FAILED_RESIDUAL_SDS = 1.0e3
+
+
 class FiberProblem:
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the papillary twitches.
 
@@ -241,10 +266,13 @@ class FiberProblem:
         self.folds = interleaved_folds(data, settings.folds)
         length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
         force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
-        self.noise_sd = {}
+        self.noise_sd, self.samples = {}, {}
         for name in self.conditions:
+            twitch = self.twitch[name]
             self.noise_sd[f"{name} length"] = length_sd_mm
             self.noise_sd[f"{name} force"] = force_sd_mn
+            self.samples[f"{name} length"] = np.ones(twitch.time_s.size, dtype=bool)
+            self.samples[f"{name} force"] = ~clamp_transient(twitch, force_sd_mn * 1e-3, settings.clamp_transient_s)
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
 
@@ -270,14 +298,30 @@ class FiberProblem:
         return simulation.time_s, simulation.length_m, force
 
     def residuals_batch(self, rows, candidate, conditions):
+        """Residual series of every row. If the batch's Newton solve fails, the rows are run one by
+        one and a failing row gets residuals of ``FAILED_RESIDUAL_SDS`` noise SDs, which the
+        least-squares trust region rejects (a parameter set the simulator cannot integrate)."""
+        try:
+            return self._residual_rows(rows, candidate, conditions)
+        except ConvergenceError:
+            if len(rows) == 1:
+                return [{name: np.full(np.count_nonzero(self.samples[name]), FAILED_RESIDUAL_SDS * sd) for name, sd in self._series_sd(conditions)}]
+            return [self.residuals_batch([row], candidate, conditions)[0] for row in rows]
+
+    def _series_sd(self, conditions):
+        return [(f"{name} {kind}", self.noise_sd[f"{name} {kind}"]) for name in conditions for kind in ("length", "force")]
+
+    def _residual_rows(self, rows, candidate, conditions):
         time_s, length_m, force_n = self.model_traces(rows, candidate, conditions)
         n, out = len(conditions), []
         for p in range(len(rows)):
             series = {}
             for k, name in enumerate(conditions):
                 t = self.twitch[name]
-                series[f"{name} length"] = 1e3 * (np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m)
-                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n)
+                keep = self.samples[f"{name} length"]
+                series[f"{name} length"] = 1e3 * (np.interp(t.time_s[keep], time_s, length_m[p * n + k]) - t.length_m[keep])
+                keep = self.samples[f"{name} force"]
+                series[f"{name} force"] = 1e3 * (np.interp(t.time_s[keep], time_s, force_n[p * n + k]) - t.force_n[keep])
             out.append(series)
         return out
 
@@ -304,9 +348,11 @@ def relaxation_offsets_ms(problem: FiberProblem, series: Mapping[str, np.ndarray
     for name in problem.conditions:
         twitch = problem.twitch[name]
         signal, key, falling = (twitch.force_n * 1e3, "force", True) if twitch.isometric else (twitch.length_m * 1e3, "length", False)
+        keep = problem.samples[f"{name} {key}"]
+        time_s, signal = twitch.time_s[keep], signal[keep]
         model = signal + series[f"{name} {key}"]
         measured = savgol_filter(signal, 21, 2)
-        offsets[name] = 1e3 * (relaxation_time_s(twitch.time_s, model, falling) - relaxation_time_s(twitch.time_s, measured, falling))
+        offsets[name] = 1e3 * (relaxation_time_s(time_s, model, falling) - relaxation_time_s(time_s, measured, falling))
     return offsets
 
 
