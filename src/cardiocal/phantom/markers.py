@@ -7,7 +7,9 @@ first frame) onto the outer surface of the mesh and going ``depth_mm`` inside.
 
 Measured displacement of a marker component: the tracked coordinate minus its reference. The rest
 position is known only to within the camera noise, so comparisons remove each series' mean
-offset (one nuisance parameter a series, fitted by least squares).
+offset (one nuisance parameter a series, fitted by least squares). Mis-detections are screened
+out first, as for the apex marker: points a robust GCV smoothing spline of the series flags as
+outliers (:func:`cardiocal.motion.robust_smoothing_spline`) are not compared.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from skfem import MeshTet2
 
 from cardiocal.errors import InputError
 from cardiocal.motion.cameras import AXES, CameraRig
+from cardiocal.motion.spline import RobustSplineSettings, robust_smoothing_spline
 from cardiocal.motion.tracks import MarkerTracks, axis_observations
 
 COMPONENT_OF_AXIS = {"x": "u", "y": "v", "z": "w"}
@@ -64,12 +67,14 @@ class MarkerView:
         return cls(camera, axes, depth_axis)
 
 
-def rest_position(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, marker: int) -> dict[str, float]:
-    """The marker's two seen coordinates (mm) in the first frame that shows it (the rest state)."""
+def rest_position(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, marker: int, screening: RobustSplineSettings = RobustSplineSettings()) -> dict[str, float]:
+    """The marker's two seen coordinates (mm) at rest: the robust smoothing spline of each tracked
+    coordinate at the first frame time (a single frame may be a mis-detection, and is noisy)."""
     position = {}
     for axis in view.axes:
         observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-        position[axis] = float(observed.position_mm[0])
+        fit = robust_smoothing_spline(observed.time_s, observed.position_mm, screening)
+        position[axis] = float(fit.spline(observed.time_s[0]))
     return position
 
 
@@ -100,12 +105,14 @@ class MeasuredComponent:
         return f"marker{self.marker}_{self.component}"
 
 
-def measured_components(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int]) -> list[MeasuredComponent]:
+def measured_components(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> list[MeasuredComponent]:
+    """Every tracked component of the markers, outliers screened out (module docstring)."""
     out = []
     for marker in markers:
         for axis in view.axes:
             observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-            out.append(MeasuredComponent(marker, COMPONENT_OF_AXIS[axis], observed.time_s, observed.position_mm))
+            keep = robust_smoothing_spline(observed.time_s, observed.position_mm, screening).inlier
+            out.append(MeasuredComponent(marker, COMPONENT_OF_AXIS[axis], observed.time_s[keep], observed.position_mm[keep]))
     return out
 
 
