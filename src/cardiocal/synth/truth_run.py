@@ -56,21 +56,29 @@ def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, 
     return references
 
 
-def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    """Marker positions (mm) at the camera frames of one case: (frame times, {marker: (n, 3)})."""
+def truth_displacement(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
+    """(references {marker: (3,)}, CubicSpline of time -> displacement (n_markers, 3), marker ids)
+    of one case; ``material`` and ``base`` default to the truth run's (neo-Hookean, elastic base)."""
     settings = truth["truth_run"]
+    references = truth_marker_references(mesh, truth)
     run = simulate_cycle(
         mesh,
-        NeoHookean(float(settings["shear_modulus_kpa"])),
+        material or NeoHookean(float(settings["shear_modulus_kpa"])),
         truth_motion_table(truth, case),
-        BaseSupport(settings["base_stiffness_kpa_per_mm"]),
-        truth_marker_references(mesh, truth),
+        base or BaseSupport(settings["base_stiffness_kpa_per_mm"]),
+        references,
         float(settings["time_step_s"]),
         options,
     )
+    return references, CubicSpline(run.time_s, run.marker_displacement_mm, axis=0), run.marker_ids
+
+
+def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """Marker positions (mm) at the camera frames of one case: (frame times, {marker: (n, 3)})."""
+    references, displacement, ids = truth_displacement(mesh, truth, case, options=options)
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
-    displacement = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
-    return frames, {marker: run.marker_reference_mm[i] + displacement[:, i] for i, marker in enumerate(run.marker_ids)}
+    at_frames = displacement(frames)
+    return frames, {marker: references[marker] + at_frames[:, i] for i, marker in enumerate(ids)}
 
 
 def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
