@@ -18,6 +18,7 @@ include: "workflow/rules/motion.smk"
 include: "workflow/rules/fiber.smk"
 include: "workflow/rules/discrepancy_fiber.smk"
 include: "workflow/rules/cavity.smk"
+include: "workflow/rules/mesh.smk"
 
 
 rule all:

@@ -118,3 +118,31 @@ cavity0d:
   atrial_pressure:                # periodic: ends at the period with its first value
     time_s: [0.0, 0.5, 0.62, 0.72, 0.8]
     pressure_pa: [300.0, 300.0, 700.0, 300.0, 300.0]
+
+# Short-axis MRI stack of the phantom (raw file relative to data_dir; see data/raw/README.md).
+mri:
+  stack: mri/short_axis.nii.gz
+
+# Segment the stack and mesh it into tagged 10-node tetrahedra (Zhu 2014 section 2), or import a mesh.
+mesh:
+  source: segmentation          # segmentation | file (import mesh.import.path through meshio instead)
+  preset: default               # a key of mesh.presets
+  segmentation:
+    gaussian_sigma_mm: [0.7, 0.7, 0.0]   # recursive Gaussian per axis x, y, z (paper: 1.4; see cardiocal.imaging.segment)
+    bias_correction: true       # N4 bias-field correction before the threshold
+    bias_shrink_factor: 2       # N4 fitted on an in-plane shrunk copy
+    bias_iterations: [30, 30, 20]
+    threshold: half_maximum     # half_maximum | otsu | a number in image units
+    opening_radius_px: 1        # in-plane opening removing 1-pixel spurs (0: none)
+    isolated_max_fraction: 0.05 # smaller bodies are removed as isolated objects; a larger one is an error
+    expected_cavities: 2        # cavity openings in the body's top slice (LV and RV)
+  surface:
+    surface_sigma_mm: 0.0       # extra Gaussian on the grey-level function before marching cubes
+    feature_angle_deg: 60.0     # surface edges sharper than this split patches (the base and apex rims)
+    max_volume_change: 0.005    # re-meshed volume vs extracted surface: larger = too coarse, error
+  presets:
+    default: {element_size_mm: 6.0, surface_grid_mm: 1.5}   # about 5 k tetrahedra: CI
+    paper: {element_size_mm: 2.2, surface_grid_mm: 1.0}     # near the paper's mesh-B (85,515 tetrahedra)
+  import:
+    path: null                  # user mesh (any format meshio reads), relative to data_dir
+    tags: {base: base, apex: apex, lv_endo: lv_endo, rv_endo: rv_endo, epi: epi}   # our tag -> set name in the file

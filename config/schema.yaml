@@ -169,4 +169,70 @@ properties:
           pressure_pa: {type: array, items: {type: number}, minItems: 2}
         required: [time_s, pressure_pa]
     required: [sets, period_s, time_step_s, max_cycles, steady_tolerance, initial_arterial_pressure_pa, sigma0_pa, geometry, valves, circulation, atrial_pressure]
-required: [data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d]
+  mri:
+    type: object
+    description: short-axis MRI stack (NIfTI or any 3D format SimpleITK reads), relative to data_dir
+    properties:
+      stack: {type: string, default: mri/short_axis.nii.gz}
+    required: [stack]
+  mesh:
+    type: object
+    description: segmentation of the MRI stack and its tagged 10-node tetrahedral mesh, or an imported mesh
+    properties:
+      source: {enum: [segmentation, file], default: segmentation}
+      preset: {type: string, default: default}
+      segmentation:
+        type: object
+        properties:
+          gaussian_sigma_mm:
+            type: array
+            items: {type: number, minimum: 0}
+            minItems: 3
+            maxItems: 3
+            default: [0.7, 0.7, 0.0]
+          bias_correction: {type: boolean, default: true}
+          bias_shrink_factor: {type: integer, minimum: 1, default: 2}
+          bias_iterations:
+            type: array
+            items: {type: integer, minimum: 1}
+            minItems: 1
+            default: [30, 30, 20]
+          threshold:
+            oneOf:
+              - {enum: [half_maximum, otsu]}
+              - {type: number}
+            default: half_maximum
+          opening_radius_px: {type: integer, minimum: 0, default: 1}
+          isolated_max_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05}
+          expected_cavities: {type: integer, minimum: 0, default: 2}
+        additionalProperties: false
+        default: {}
+      surface:
+        type: object
+        properties:
+          surface_sigma_mm: {type: number, minimum: 0, default: 0.0}
+          feature_angle_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 180, default: 60.0}
+          max_volume_change: {type: number, exclusiveMinimum: 0, default: 0.005}
+        additionalProperties: false
+        default: {}
+      presets:
+        type: object
+        minProperties: 1
+        additionalProperties:
+          type: object
+          properties:
+            element_size_mm: {type: number, exclusiveMinimum: 0}
+            surface_grid_mm: {type: number, exclusiveMinimum: 0}
+          required: [element_size_mm, surface_grid_mm]
+          additionalProperties: false
+      import:
+        type: object
+        properties:
+          path: {type: [string, "null"], default: null}
+          tags:
+            type: object
+            additionalProperties: {type: string}
+            default: {}
+        default: {}
+    required: [presets]
+required: [data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

@@ -21,6 +21,7 @@ Synthesizer = Callable[[dict[str, Any], Path, int], list[Path]]
 SYNTHESIZERS: dict[str, str] = {
     "markers": "cardiocal.synth.markers:synthesize",
     "papillary": "cardiocal.synth.papillary:synthesize",
+    "mri": "cardiocal.synth.phantom:synthesize",
 }
 
 

@@ -1,0 +1,92 @@
+# MRI stack -> segmentation -> tagged 10-node tetrahedral mesh (Zhu 2014, section 2), or a user's mesh.
+
+MESH = config["mesh"]
+
+
+def mesh_inputs(wildcards):
+    """The segmentation's grey-level function, or the user's mesh when mesh.source is 'file'."""
+    if MESH["source"] == "file":
+        return {"user_mesh": raw(MESH["import"]["path"])}
+    return {"level": RESULTS / "mesh" / "level.nii.gz"}
+
+
+rule segment_mri:
+    input:
+        stack=raw(config["mri"]["stack"]),
+    output:
+        mask=RESULTS / "mesh" / "segmentation.nii.gz",
+        level=RESULTS / "mesh" / "level.nii.gz",
+        summary=RESULTS / "mesh" / "segmentation.json",
+    log:
+        RESULTS / "logs" / "segment_mri.log",
+    benchmark:
+        RESULTS / "benchmarks" / "segment_mri.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        segmentation=MESH["segmentation"],
+        library=LIBRARY,
+    script:
+        "../scripts/segment_mri.py"
+
+
+rule build_mesh:
+    input:
+        unpack(mesh_inputs),
+    output:
+        mesh=RESULTS / "mesh" / "phantom.h5",
+        vtu=RESULTS / "mesh" / "phantom.vtu",
+        quality=RESULTS / "mesh" / "quality.csv",
+    log:
+        RESULTS / "logs" / "build_mesh.log",
+    benchmark:
+        RESULTS / "benchmarks" / "build_mesh.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    params:
+        source=MESH["source"],
+        preset=MESH["preset"],
+        settings={**MESH["surface"], **MESH["presets"][MESH["preset"]]},
+        tags=MESH["import"]["tags"],
+        library=LIBRARY,
+    script:
+        "../scripts/build_mesh.py"
+
+
+rule plot_mesh:
+    input:
+        stack=raw(config["mri"]["stack"]),
+        mesh=RESULTS / "mesh" / "phantom.h5",
+    output:
+        slices=report(
+            RESULTS / "mesh" / "segmentation_slices.png",
+            caption="../report/mesh_segmentation.rst",
+            category="0. MRI and mesh",
+        ),
+        tags=report(
+            RESULTS / "mesh" / "mesh_tags.png",
+            caption="../report/mesh_tags.rst",
+            category="0. MRI and mesh",
+        ),
+    log:
+        RESULTS / "logs" / "plot_mesh.log",
+    benchmark:
+        RESULTS / "benchmarks" / "plot_mesh.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        library=LIBRARY,
+    script:
+        "../scripts/plot_mesh.py"
+
+
+FINAL_TARGETS += [
+    RESULTS / "mesh" / name
+    for name in ("phantom.h5", "phantom.vtu", "quality.csv", "segmentation_slices.png", "mesh_tags.png")
+]
