@@ -44,7 +44,8 @@ def main() -> None:
     for elements in (1, 20):
         fiber = Fiber(5e-3, 1.3e-3, elements, fiber_config["density_kg_m3"])
         wall, cpu = timed(lambda: simulate_twitches(law, fiber, protocol), args.repeat)
-        print(f"  N = {elements:2d}: {wall:.3f} s wall, {cpu:.3f} s CPU   (target < 0.2 s at N = 1)")
+        target = "   (target < 0.2 s)" if elements == 1 else ""
+        print(f"  N = {elements:2d}: {wall:.3f} s wall, {cpu:.3f} s CPU{target}")
     batch = Protocol(np.full(156, 0.01), np.linspace(0.03, 0.2, 156), 0.5, fiber_config["time_step_s"])
     wall, cpu = timed(lambda: simulate_twitches(law, Fiber(5e-3, 1.3e-3, 1, 1000.0), batch), 1)
     print(f"  batch of 156 twitches at N = 1 (one Jacobian of the joint fit): {wall:.3f} s wall, {cpu:.3f} s CPU")
