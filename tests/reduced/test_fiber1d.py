@@ -118,3 +118,19 @@ def test_energy_balance_of_an_isotonic_twitch(law):
     # over the closed loop the lever's work is ~0, so the active work must equal the dissipation
     assert abs(work - balance) < 2e-4 * scale, (work, balance, scale)
     assert volume * abs(np.sum(mid(tau) * ec_t * np.diff(t))) > 0.05 * scale  # a non-trivial balance
+
+
+def test_a_batch_of_parameter_sets_equals_separate_runs(law, fiber):
+    """Per-batch parameter arrays (how the calibration's Jacobian is computed) give each twitch
+    what a separate run with scalar parameters gives."""
+    from cardiocal.muscle import with_parameters
+
+    sigma0 = np.array([2.0e4, 2.5e4, 3.0e4])
+    preload, afterload = np.array([0.01, 0.003, 0.01]), np.array([0.06, np.inf, 0.09])
+    batch = simulate_twitches(with_parameters(law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0[1]": np.array([0.5, 0.55, 0.6])}), fiber, Protocol(preload, afterload, 0.4, 1e-3))
+    for k in range(3):
+        single_law = with_parameters(law, {"crossbridge.sigma0_pa": float(sigma0[k]), "crossbridge.n0[1]": [0.5, 0.55, 0.6][k]})
+        single = simulate_twitches(single_law, fiber, Protocol(preload[k : k + 1], afterload[k : k + 1], 0.4, 1e-3))
+        assert np.allclose(batch.force_n[k], single.force_n[0], rtol=1e-7, atol=1e-9)
+        assert np.allclose(batch.length_m[k], single.length_m[0], rtol=1e-9, atol=1e-12)
+        assert np.array_equal(batch.phase[k], single.phase[0])
