@@ -82,6 +82,7 @@ discrepancy_fiber:
   max_nfev: 40                  # least-squares iterations a fit
   tolerance: 1.0e-6             # ftol = xtol = gtol of the least-squares fits
   min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
+  x_scale: jac                  # trust-region scaling of the fits: jac (Jacobian column norms) or typical
   folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
   clamp_transient_s: 0.003      # force samples this long after the lever re-clamps the length are not fitted
   time_step_s: 0.001            # implicit BDF2 step of the fibre simulations
@@ -146,3 +147,26 @@ mesh:
   import:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
     tags: {base: base, apex: apex, lv_endo: lv_endo, rv_endo: rv_endo, epi: epi}   # our tag -> set name in the file
+
+# Phantom simulation (Zhu 2014, sections 4.2.3-5.3): the mesh driven at the apex plane by the
+# fitted motion (eq. 1), the paper's model: base fixed, neo-Hookean.
+phantom_fe:
+  shear_modulus_kpa: 36.75          # mu = E / 3 with E = 110.25 kPa from the paper's tensile tests
+  time_step_s: 0.02                 # 50 quasi-static steps over the 1 s cycle
+  base_stiffness_kpa_per_mm: null   # null: base plane fixed (the paper's model); a number: elastic support
+  markers:                          # markers 1-4 on the surface (Fig 1(c)), tracked by one camera
+    ids: [1, 2, 3, 4]
+    camera: top
+    depth_axis: "+x"                # the camera looks from +x: markers lie on the +x side
+    depth_mm: 0.5                   # beads embedded under the surface
+    surface: epi
+  cavities: {lv: lv_endo, rv: rv_endo}
+  paths:                            # transmural paths 1-3 (Fig 12): from the long axis at height z along direction
+    "1": {z_mm: -20.0, direction: [-1.0, 0.0, 0.0]}
+    "2": {z_mm: -35.0, direction: [-1.0, 0.0, 0.0]}
+    "3": {z_mm: -50.0, direction: [-1.0, 0.0, 0.0]}
+  path_points: 21
+  solver:
+    relative_tolerance: 1.0e-8      # the paper's tolerances (section 4.2.4)
+    absolute_tolerance: 1.0e-10
+    linear_solver: pardiso          # pardiso | scipy

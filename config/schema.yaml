@@ -113,6 +113,7 @@ properties:
       max_nfev: {type: integer, minimum: 1, default: 40}
       tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: ftol = xtol = gtol of the least-squares fits}
       min_gain_percent: {type: number, minimum: 0, default: 1.0, description: smallest held-out gain for a cause to be named}
+      x_scale: {type: string, enum: [jac, typical], default: jac, description: trust-region scaling of the fits}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved afterload groups for held-out prediction}
       clamp_transient_s: {type: number, minimum: 0, default: 0.003, description: force samples after the re-clamp that are not fitted}
       time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001}
@@ -235,4 +236,38 @@ properties:
             default: {}
         default: {}
     required: [presets]
-required: [data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]
+  phantom_fe:
+    type: object
+    description: phantom simulation of each case (Zhu 2014, sections 4.2.3-5.3)
+    required: [shear_modulus_kpa, time_step_s, markers, cavities, paths, path_points, solver]
+    properties:
+      shear_modulus_kpa: {type: number, exclusiveMinimum: 0, default: 36.75}
+      time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.02}
+      base_stiffness_kpa_per_mm: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+      markers:
+        type: object
+        required: [ids, camera, depth_axis, depth_mm, surface]
+        properties:
+          ids: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+          camera: {type: string}
+          depth_axis: {enum: ["+x", "-x", "+y", "-y", "+z", "-z"]}
+          depth_mm: {type: number, minimum: 0}
+          surface: {type: string}
+      cavities: {type: object, additionalProperties: {type: string}}
+      paths:
+        type: object
+        additionalProperties:
+          type: object
+          required: [z_mm, direction]
+          properties:
+            z_mm: {type: number}
+            direction: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+      path_points: {type: integer, minimum: 2, default: 21}
+      solver:
+        type: object
+        required: [relative_tolerance, absolute_tolerance, linear_solver]
+        properties:
+          relative_tolerance: {type: number, exclusiveMinimum: 0}
+          absolute_tolerance: {type: number, exclusiveMinimum: 0}
+          linear_solver: {enum: [pardiso, scipy]}
+required: [phantom_fe, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

@@ -124,22 +124,31 @@ def test_bounds_must_contain_the_baseline():
         fiber_candidates({"base_compliance": (0.0, 1.0)})
 
 
-def check_case(section, settings, folder, seed):
-    """Run one seeded case; the named cause must be the hidden one, the parameter within 3 standard
-    errors of the truth, the held-out gain positive (with its 95 % interval); nothing significant if nothing is hidden."""
+def run_case(section, settings, folder, seed) -> dict:
+    """One seeded case: the hidden effect, what the stage names, and the checks of the issue: the
+    named cause is the hidden one, the parameter within 3 standard errors of the truth, the held-out
+    gain positive with its 95 % interval; nothing significant (and the sentence says so) if nothing is hidden."""
     effect, (csv_path, yaml_path) = synthesize_case(section, folder, seed, **SMALL)
     result = analyse_fiber(read_papillary(csv_path, yaml_path), truth_base_law(section), settings)
     a = result.analysis
-    assert a.cause == effect.cause, (seed, effect, a.cause, a.ranking)
-    assert a.significant == (effect.cause is not None)
+    row = {"seed": seed, "hidden": effect.cause or "none", "named": a.cause or "none", "truth": effect.value, "failures": []}
+    if a.cause != effect.cause or a.significant != (effect.cause is not None):
+        row["failures"].append(f"named {a.cause} (significant {a.significant}), ranking {[(e['name'], e.get('heldout_gain_percent')) for e in a.ranking]}")
     if effect.cause is None:
-        assert "no significant discrepancy" in result.sentence()
-        return
+        if "no significant discrepancy" not in result.sentence():
+            row["failures"].append(f"sentence: {result.sentence()}")
+        return row
+    if a.extended is None:
+        return row
     (parameter,) = a.extension_parameters()
-    assert parameter["name"] == effect.parameter
-    assert abs(parameter["value"] - effect.value) < 3.0 * parameter["standard_error"], (seed, effect, parameter)
-    assert a.gain_percent > 0 and a.gain_ci95[0] > 0, (seed, a.gain_percent, a.gain_ci95)
-    assert effect.cause.replace("_", " ") in result.sentence()
+    row.update(value=parameter["value"], se=parameter["standard_error"], gain=a.gain_percent, gain_ci95=a.gain_ci95)
+    if a.cause == effect.cause and not abs(parameter["value"] - effect.value) < 3.0 * parameter["standard_error"]:
+        row["failures"].append(f"{parameter['name']} = {parameter['value']:.5g} +- {parameter['standard_error']:.2g}, truth {effect.value:.5g}")
+    if not (a.gain_percent > 0 and a.gain_ci95[0] > 0):
+        row["failures"].append(f"gain {a.gain_percent:.3g} % (95 % CI {a.gain_ci95})")
+    if effect.cause.replace("_", " ") not in result.sentence():
+        row["failures"].append(f"sentence: {result.sentence()}")
+    return row
 
 
 def test_draw_cycles_through_every_kind():
@@ -149,10 +158,23 @@ def test_draw_cycles_through_every_kind():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_hidden_effect_is_named(seed, section, settings, tmp_path):
-    check_case(section, settings, tmp_path, seed)
+    row = run_case(section, settings, tmp_path, seed)
+    assert not row["failures"], row
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", range(2, 22))
-def test_hidden_effect_is_named_slow(seed, section, settings, tmp_path):
-    check_case(section, settings, tmp_path, seed)
+def test_confusion_matrix_over_20_seeds(section, settings, tmp_path):
+    """Seeds 2-21 (four cases of every kind, "none" included): every case passes every check; the
+    confusion matrix (hidden x named) is printed (``pytest -m slow -s -k confusion``)."""
+    rows = [run_case(section, settings, tmp_path / f"seed{seed}", seed) for seed in range(2, 22)]
+    names = [k or "none" for k in KINDS]
+    matrix = np.zeros((len(names), len(names)), dtype=int)
+    for row in rows:
+        matrix[names.index(row["hidden"]), names.index(row["named"])] += 1
+        extra = f" {row['value']:.5g} +- {row['se']:.2g} (truth {row['truth']:.5g}), gain {row['gain']:.0f} % {np.round(row['gain_ci95'], 0)}" if "value" in row else ""
+        print(f"seed {row['seed']:2d}: hidden {row['hidden']:29s} named {row['named']:29s}{extra} {'FAIL ' + '; '.join(row['failures']) if row['failures'] else 'ok'}")
+    print("hidden \\ named: " + ", ".join(names))
+    for name, counts in zip(names, matrix):
+        print(f"{name:29s} " + " ".join(f"{c:3d}" for c in counts))
+    failed = [row for row in rows if row["failures"]]
+    assert not failed, failed

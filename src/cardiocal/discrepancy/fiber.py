@@ -193,6 +193,7 @@ class FiberDiscrepancySettings:
                 max_nfev=int(section.get("max_nfev", 40)),
                 tolerance=float(section.get("tolerance", 1e-6)),
                 min_gain_percent=float(section.get("min_gain_percent", 1.0)),
+                x_scale=str(section.get("x_scale", "jac")),
             ),
         )
 

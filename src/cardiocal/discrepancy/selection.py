@@ -79,6 +79,10 @@ class Settings:
     #: against effects the LRT finds significant but that predict no better (e.g. absorbing the
     #: solver's discretisation error); 0 keeps only the requirement that the held-out RMSE falls
     min_gain_percent: float = 0.0
+    #: parameter scaling of the trust region: "typical" (each parameter's typical magnitude) or
+    #: "jac" (the inverse column norms of the Jacobian, scipy's choice for badly scaled problems:
+    #: with "typical" a strongly nonlinear extension can shrink the region until xtol stops the fit)
+    x_scale: str = "typical"
 
 
 @dataclass
@@ -150,14 +154,15 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         return _whiten(problem, problem.residuals(base, candidate, extension, conditions))
 
     tolerances = {"ftol": settings.tolerance, "xtol": settings.tolerance, "gtol": settings.tolerance}
+    scale = typical if settings.x_scale == "typical" else settings.x_scale
     batched = _BatchedEvaluation(problem, candidate, conditions, upper, typical) if hasattr(problem, "residuals_batch") else None
     if parameters and batched is not None:
         result = optimize.least_squares(
-            batched.whitened, x0, jac=batched.jacobian, bounds=(lower, upper), x_scale=typical, max_nfev=settings.max_nfev, method="trf", **tolerances
+            batched.whitened, x0, jac=batched.jacobian, bounds=(lower, upper), x_scale=scale, max_nfev=settings.max_nfev, method="trf", **tolerances
         )
         values, jacobian = result.x, result.jac
     elif parameters:
-        result = optimize.least_squares(whitened, x0, bounds=(lower, upper), x_scale=typical, diff_step=1e-3, max_nfev=settings.max_nfev, method="trf", **tolerances)
+        result = optimize.least_squares(whitened, x0, bounds=(lower, upper), x_scale=scale, diff_step=1e-3, max_nfev=settings.max_nfev, method="trf", **tolerances)
         values, jacobian = result.x, result.jac
     else:
         values, jacobian = x0, np.zeros((0, 0))
