@@ -26,6 +26,8 @@ Images are read with SimpleITK; coordinates are ITK physical coordinates (mm), a
 
 from __future__ import annotations
 
+import gzip
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,16 +117,15 @@ def read_stack(path: str | Path) -> sitk.Image:
         raise InputError(path, None, f"not an image SimpleITK reads: {str(error).splitlines()[0]}") from None
     if reader.GetDimension() != 3:
         raise InputError(path, "dim", f"expected a 3D stack, got {reader.GetDimension()}D")
-    keys = set(reader.GetMetaDataKeys())
-    if {"qform_code", "sform_code"} <= keys:
-        if int(reader.GetMetaData("qform_code")) == 0 and int(reader.GetMetaData("sform_code")) == 0:
+    header = _nifti_header(path)
+    if header is not None:
+        if header["qform_code"] == 0 and header["sform_code"] == 0:
             raise InputError(path, "qform_code/sform_code", "header has no spatial transform: spacing and orientation unknown")
-        pixdim = [float(reader.GetMetaData(f"pixdim[{i}]")) for i in (1, 2, 3)]
+        pixdim = header["pixdim"]
         if not all(np.isfinite(pixdim)) or min(pixdim) <= 0:
-            raise InputError(path, "pixdim", f"header has no voxel spacing (pixdim[1:4] = {pixdim})")
-        units = int(reader.GetMetaData("xyzt_units")) & 7 if "xyzt_units" in keys else 2
-        if units != 2:
-            raise InputError(path, "xyzt_units", f"spatial unit code {units}, expected 2 (mm)")
+            raise InputError(path, "pixdim", f"header has no voxel spacing (pixdim[1:4] = {list(pixdim)})")
+        if header["units"] not in (0, 2):
+            raise InputError(path, "xyzt_units", f"spatial unit code {header['units']}, expected 2 (mm)")
     spacing = reader.GetSpacing()
     if min(spacing) <= 0:
         raise InputError(path, "spacing", f"non-positive voxel spacing {spacing}")
@@ -138,6 +139,34 @@ def read_stack(path: str | Path) -> sitk.Image:
     if high == low:
         raise InputError(path, "intensity", f"image is constant (every voxel = {low:g}): nothing to segment")
     return sitk.Cast(image, sitk.sitkFloat32)
+
+
+def _nifti_header(path: Path) -> dict | None:
+    """The NIfTI-1 header fields that carry the geometry, read from the file's own bytes.
+
+    ITK's NIfTI reader silently replaces a zero ``pixdim`` by 1 mm, so the check reads the header:
+    ``sizeof_hdr`` (int32 at byte 0, = 348), ``pixdim`` (float32 x 8 at 76), ``xyzt_units`` (byte
+    123), ``qform_code`` and ``sform_code`` (int16 at 252, 254). None for other formats.
+    """
+    name = path.name.lower()
+    if not (name.endswith(".nii") or name.endswith(".nii.gz")):
+        return None
+    opener = gzip.open if name.endswith(".gz") else open
+    with opener(path, "rb") as handle:
+        raw = handle.read(348)
+    if len(raw) < 348:
+        raise InputError(path, "header", "shorter than the 348-byte NIfTI-1 header")
+    for order in "<>":
+        if struct.unpack_from(order + "i", raw, 0)[0] == 348:
+            break
+    else:
+        raise InputError(path, "sizeof_hdr", "not a NIfTI-1 header")
+    return {
+        "pixdim": struct.unpack_from(order + "8f", raw, 76)[1:4],
+        "units": raw[123] & 7,
+        "qform_code": struct.unpack_from(order + "h", raw, 252)[0],
+        "sform_code": struct.unpack_from(order + "h", raw, 254)[0],
+    }
 
 
 def _bias_corrected(image: sitk.Image, params: SegmentationParams) -> sitk.Image:

@@ -223,13 +223,25 @@ class MriProtocol:
 
 
 def truth_masks(geometry: PhantomGeometry, protocol: MriProtocol) -> dict[str, np.ndarray]:
-    """Voxels (z, y, x) whose volume is at least half solid / LV cavity / RV cavity."""
+    """Voxels (z, y, x) whose volume is at least half solid / LV cavity / RV cavity.
+
+    The sub-sampled fraction is computed only where a voxel's centre disagrees with one of its 26
+    neighbours' (the boundary layer); elsewhere the voxel lies wholly on its centre's side.
+    """
+    from scipy import ndimage
+
     centres = protocol.voxel_centres()
     spacing = np.asarray(protocol.spacing_mm)
-    return {
-        name: geometry.fraction(name, centres, spacing, protocol.subsamples) >= 0.5
-        for name in ("solid", "lv_cavity", "rv_cavity")
-    }
+    at_centre = geometry.regions(centres)
+    out = {}
+    for name in ("solid", "lv_cavity", "rv_cavity"):
+        mask = at_centre[name]
+        cube = np.ones((3, 3, 3), bool)
+        layer = ndimage.binary_dilation(mask, cube) & ~ndimage.binary_erosion(mask, cube, border_value=1)
+        mask = mask.copy()
+        mask[layer] = geometry.fraction(name, centres[layer], spacing, protocol.subsamples) >= 0.5
+        out[name] = mask
+    return out
 
 
 def _bubbles(geometry: PhantomGeometry, protocol: MriProtocol, rng: np.random.Generator) -> list[tuple[np.ndarray, float]]:
