@@ -143,7 +143,7 @@ mesh:
     max_volume_change: 0.005    # re-meshed volume vs extracted surface: larger = too coarse, error
   presets:
     default: {element_size_mm: 6.0, surface_grid_mm: 1.5}   # about 5 k tetrahedra: CI
-    paper: {element_size_mm: 2.2, surface_grid_mm: 1.0}     # near the paper's mesh-B (85,515 tetrahedra)
+    paper: {element_size_mm: 1.95, surface_grid_mm: 1.0}    # near the paper's mesh-B (85,515 tetrahedra)
   import:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
     tags: {base: base, apex: apex, lv_endo: lv_endo, rv_endo: rv_endo, epi: epi}   # our tag -> set name in the file
