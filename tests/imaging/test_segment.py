@@ -45,6 +45,14 @@ def test_stack_header_is_the_papers_protocol():
     assert STACK.stat().st_size < 5e6
 
 
+def test_shipped_stack_is_the_truth_models_output(truth, tmp_path):
+    """`cardiocal synth --stage mri` rewrites exactly the committed stack (seeded)."""
+    from cardiocal.synth.phantom import synthesize
+
+    (path,) = synthesize(truth, tmp_path, int(truth["seed"]))
+    assert np.array_equal(sitk.GetArrayFromImage(sitk.ReadImage(str(path))), sitk.GetArrayFromImage(sitk.ReadImage(str(STACK))))
+
+
 def test_segmentation_matches_truth(segmentation, truth_mask):
     """Dice >= 0.95 and HD95 <= one voxel diagonal against the truth voxels (>= half solid)."""
     assert dice(segmentation.mask, truth_mask) >= 0.95

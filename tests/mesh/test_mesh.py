@@ -220,6 +220,21 @@ def test_import_of_linear_tetrahedra(built, tmp_path, suffix):
         assert imported.volumes_ml()[name] == pytest.approx(value, rel=0.03), name
 
 
+def test_import_switch_of_the_stage(built, tmp_path):
+    """mesh.source 'file': the stage writes the same tagged mesh file from a user's .msh."""
+    folder, table, mesh = built
+    user = tmp_path / "user.msh"
+    meshio.write(user, _with_physical_groups(mesh), file_format="gmsh22", binary=False)
+    out = [tmp_path / n for n in ("p.h5", "p.vtu", "q.csv")]
+    imported_table = run_build_mesh("file", user, *out, {}, {tag: tag for tag in TAGS}, {})
+    assert imported_table["elements"] == table["elements"]
+    again = PhantomMesh.read_h5(out[0])
+    assert again.source == str(user)
+    for name, value in mesh.volumes_ml().items():
+        assert again.volumes_ml()[name] == pytest.approx(value, rel=1e-9)
+    assert meshio.read(out[1]).cells_dict["tetra10"].shape == mesh.tetra10.shape
+
+
 def test_import_errors_name_file_and_tag(built, tmp_path):
     _, _, mesh = built
     path = tmp_path / "user.inp"

@@ -6,6 +6,10 @@ MESH = config["mesh"]
 def mesh_inputs(wildcards):
     """The segmentation's grey-level function, or the user's mesh when mesh.source is 'file'."""
     if MESH["source"] == "file":
+        if not MESH["import"].get("path"):
+            raise ValueError(
+                "config/config.yaml: mesh.import.path: required when mesh.source is 'file'"
+            )
         return {"user_mesh": raw(MESH["import"]["path"])}
     return {"level": RESULTS / "mesh" / "level.nii.gz"}
 
@@ -88,5 +92,11 @@ rule plot_mesh:
 
 FINAL_TARGETS += [
     RESULTS / "mesh" / name
-    for name in ("phantom.h5", "phantom.vtu", "quality.csv", "segmentation_slices.png", "mesh_tags.png")
+    for name in (
+        "phantom.h5",
+        "phantom.vtu",
+        "quality.csv",
+        "segmentation_slices.png",
+        "mesh_tags.png",
+    )
 ]
