@@ -19,6 +19,8 @@ include: "workflow/rules/fiber.smk"
 include: "workflow/rules/discrepancy_fiber.smk"
 include: "workflow/rules/cavity.smk"
 include: "workflow/rules/mesh.smk"
+include: "workflow/rules/fe.smk"
+include: "workflow/rules/discrepancy_phantom.smk"
 
 
 rule all:

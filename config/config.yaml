@@ -90,6 +90,12 @@ discrepancy_fiber:
   density_kg_m3: 1000.0
   reference_strain: 0.4         # e_ref of the preload- and length-dependent candidates
   base_parameters:              # calibrated parameters refitted with every candidate: [lower, upper]
+    passive.C0_pa: [1.0e+3, 1.0e+7]   # all the joint parameters of the calibration: a Jacobian is one batched
+    passive.C2_pa: [1.0e+3, 1.0e+7]   # simulation whatever their number, and parameters left at values that
+    crossbridge.k0_pa: [1.0e+3, 1.0e+6]   # absorbed the effect would bias the extension's parameter
+    crossbridge.sigma0_pa: [1.0e+3, 1.0e+6]
+    crossbridge.n0[0]: [0.0, 1.0]
+    crossbridge.n0[1]: [0.01, 1.0]
     activation.k_atp_per_s: [1.0, 200.0]
     activation.k_rs_per_s: [1.0, 200.0]
     activation.onset_s: [0.0, 0.05]
@@ -170,3 +176,12 @@ phantom_fe:
     relative_tolerance: 1.0e-8      # the paper's tolerances (section 4.2.4)
     absolute_tolerance: 1.0e-10
     linear_solver: pardiso          # pardiso | scipy
+
+# What the phantom simulation gets wrong, why, and the gain of the extension (issue 9).
+discrepancy_phantom:
+  sweep: config/sweeps/phantom.tsv   # Paramspace: FE runs of the candidates at these values (baseline: 0)
+  time_step_s: 0.05                  # quasi-static steps of the sweep runs
+  significance: 0.01                 # family-wise level of the likelihood-ratio tests (Bonferroni)
+  fit_top: 3                         # candidates fitted after the score test
+  bootstrap_samples: 2000
+  seed: 20140317

@@ -270,4 +270,15 @@ properties:
           relative_tolerance: {type: number, exclusiveMinimum: 0}
           absolute_tolerance: {type: number, exclusiveMinimum: 0}
           linear_solver: {enum: [pardiso, scipy]}
-required: [phantom_fe, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]
+  discrepancy_phantom:
+    type: object
+    description: discrepancy analysis of the phantom markers (issue 9)
+    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed]
+    properties:
+      sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the FE sweep"}
+      time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      significance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      fit_top: {type: integer, minimum: 1}
+      bootstrap_samples: {type: integer, minimum: 100}
+      seed: {type: integer}
+required: [phantom_fe, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

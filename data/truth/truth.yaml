@@ -54,7 +54,7 @@ cameras:
   tracks:
     apex: [5]
     side: [5]
-    top: []
+    top: [1, 2, 3, 4]
 
 # Bi-ventricular phantom shape (issue 4): cardiac-geometries-core's biv_ellipsoid (LV shell at the
 # origin, RV shell on the +x side trimmed by the LV outer surface, uniform wall thicknesses, base
@@ -116,3 +116,23 @@ papillary:
   preload_dependent_relaxation:
     reference_strain: 0.40
     delay_s_per_strain: 0.12
+
+# The truth run (issue 7): the FE solver on the exact shape, finer than the workflow's default mesh,
+# driven by the truth apex motion, with what the default model lacks: the base plane rests on an
+# elastic support (Zhu 2014, section 5.1: "the phantom base plane ... moves slightly"). Its marker
+# positions are committed in data/truth/truth_run/ (`cardiocal synth --stage truth_run` recomputes).
+truth_run:
+  shear_modulus_kpa: 36.75        # mu = E / 3, E = 110.25 kPa
+  base_stiffness_kpa_per_mm: 10.0  # elastic base support (compliance mu / k = 3.7 mm)
+  element_size_mm: 5.0            # the workflow's default preset is 6 mm
+  time_step_s: 0.02
+  markers:                        # markers 1-4 (Fig 1(c)): embedded under the surface facing the top camera
+    camera: top
+    depth_axis: "+x"
+    depth_mm: 0.5
+    surface: epi
+    seen_mm:
+      1: {y: 8.0, z: -15.0}
+      2: {y: -8.0, z: -30.0}
+      3: {y: 6.0, z: -45.0}
+      4: {y: -4.0, z: -60.0}

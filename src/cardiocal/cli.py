@@ -18,8 +18,9 @@ def _synth(args: argparse.Namespace) -> None:
     truth = yaml.safe_load(Path(args.truth).read_text())
     stages = args.stage or list(synth.SYNTHESIZERS)
     for stage in stages:
-        if stage not in synth.SYNTHESIZERS:
-            raise CardiocalError(f"unknown synth stage {stage!r}; known: {', '.join(synth.SYNTHESIZERS)}")
+        if stage not in synth.SYNTHESIZERS and stage not in synth.EXPENSIVE:
+            known = ", ".join([*synth.SYNTHESIZERS, *(f"{name} (slow)" for name in synth.EXPENSIVE)])
+            raise CardiocalError(f"unknown synth stage {stage!r}; known: {known}")
         seed = int(truth.get("seed", 0)) if args.seed is None else args.seed
         written = synth.load(stage)(truth, Path(args.out), seed)
         for path in written:
@@ -45,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     synth = commands.add_parser("synth", help="write the digital-phantom data into data/raw/")
     synth.add_argument("--truth", default="data/truth/truth.yaml", help="truth model (the answer key)")
     synth.add_argument("--out", default="data/raw", help="raw-data folder to write")
-    synth.add_argument("--stage", action="append", help="only this stage (repeatable)")
+    synth.add_argument("--stage", action="append", help="only this stage (repeatable); 'truth_run' (slow) recomputes the FE truth run")
     synth.add_argument("--seed", type=int, default=None, help="override the truth file's seed")
     synth.set_defaults(run=_synth)
 

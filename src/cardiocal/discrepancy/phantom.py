@@ -126,21 +126,31 @@ def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
     return NeoHookean(shear_modulus_kpa), BaseSupport()
 
 
-def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options()) -> CaseTrajectories:
-    """Simulate the baseline once and each FE candidate at its grid values (module docstring)."""
-    def run(candidate: str | None, value: float):
-        material, base = physics(candidate, value, shear_modulus_kpa)
-        return simulate_cycle(mesh, material, motion, base, references, step_s, options)
+def simulate_variant(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], candidate: str | None, value: float, shear_modulus_kpa: float, step_s: float, options: Options = Options()):
+    """One cycle of the baseline (``candidate=None``) or of an FE candidate at ``value``."""
+    material, base = physics(candidate, value, shear_modulus_kpa)
+    return simulate_cycle(mesh, material, motion, base, references, step_s, options)
 
-    baseline = run(None, 0.0)
+
+def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]]) -> CaseTrajectories:
+    """Assemble the surrogate of one case from the baseline run and the swept variants
+    ({candidate: {value: marker displacement (n_steps, n_markers, 3)}})."""
     values, stacks = {}, {}
     for name in FE_CANDIDATES:
-        grid_values = np.array(sorted(set([0.0] + [float(v) for v in grid[name]])))
-        runs = [baseline.marker_displacement_mm]
-        for value in grid_values[1:]:
-            runs.append(run(name, value).marker_displacement_mm)
-        values[name], stacks[name] = grid_values, np.stack(runs)
+        runs = {0.0: baseline.marker_displacement_mm, **variants.get(name, {})}
+        grid = np.array(sorted(runs))
+        values[name], stacks[name] = grid, np.stack([runs[v] for v in grid])
     return CaseTrajectories(baseline.time_s, baseline.marker_ids, values, stacks)
+
+
+def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options()) -> CaseTrajectories:
+    """Simulate the baseline once and each FE candidate at its grid values (module docstring)."""
+    baseline = simulate_variant(mesh, motion, references, None, 0.0, shear_modulus_kpa, step_s, options)
+    variants = {
+        name: {float(v): simulate_variant(mesh, motion, references, name, float(v), shear_modulus_kpa, step_s, options).marker_displacement_mm for v in grid[name] if float(v) != 0.0}
+        for name in FE_CANDIDATES
+    }
+    return trajectories_from_runs(baseline, variants)
 
 
 def measured_for_case(mesh, tracks_csv, cameras_yaml, settings):
@@ -163,3 +173,64 @@ def build_problem(mesh, cases: dict[str, tuple[str, ApexMotionTable]], cameras_y
         references, measured[case] = measured_for_case(mesh, tracks_csv, cameras_yaml, settings)
         trajectories[case] = sweep_case(mesh, motion, references, grid, settings.shear_modulus_kpa, settings.time_step_s, settings.options)
     return PhantomProblem(trajectories, measured)
+
+
+def run_sweep_point(mesh, motion_h5, tracks_csv, cameras_yaml, settings, candidate: str, value: float, step_s: float, output_h5, meta) -> None:
+    """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker trajectories to HDF5."""
+    from cardiocal.io import atomic_hdf5, put_dataset
+    from cardiocal.motion import read_apex_motion
+
+    references, _ = measured_for_case(mesh, tracks_csv, cameras_yaml, settings)
+    name = None if candidate == "baseline" else candidate
+    if name is not None and name not in FE_CANDIDATES:
+        raise ValueError(f"sweep candidate must be 'baseline' or one of {FE_CANDIDATES}, got {candidate!r}")
+    run = simulate_variant(mesh, read_apex_motion(motion_h5), references, name, value, settings.shear_modulus_kpa, step_s, settings.options)
+    with atomic_hdf5(output_h5, meta) as handle:
+        handle.attrs["candidate"] = candidate
+        handle.attrs["value"] = value
+        put_dataset(handle, "time_s", run.time_s, "s")
+        put_dataset(handle, "marker_ids", np.array(run.marker_ids), "1")
+        put_dataset(handle, "marker_displacement_mm", run.marker_displacement_mm, "mm")
+
+
+def read_sweep(paths) -> CaseTrajectories:
+    """The surrogate of one case from its sweep files (one must be the baseline)."""
+    import h5py
+
+    from cardiocal.phantom.simulate import PhantomRun
+
+    baseline, variants = None, {}
+    for path in paths:
+        with h5py.File(path, "r") as handle:
+            candidate, value = str(handle.attrs["candidate"]), float(handle.attrs["value"])
+            run = PhantomRun(handle["time_s"][()], tuple(int(i) for i in handle["marker_ids"][()]), None, handle["marker_displacement_mm"][()], None)
+        if candidate == "baseline":
+            baseline = run
+        else:
+            variants.setdefault(candidate, {})[value] = run.marker_displacement_mm
+    if baseline is None:
+        raise ValueError("the sweep has no baseline run")
+    return trajectories_from_runs(baseline, variants)
+
+
+def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float]) -> str:
+    """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
+    averaged over the cases), the cause, its parameter, and the held-out gain."""
+    worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
+    wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
+    direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"
+    what = f"The fixed-base neo-Hookean model {direction} |w| at peak extension by {wrong}"
+    if not analysis.significant:
+        return (
+            f"{what}; held out, it misses the markers by {analysis.baseline_heldout_rmse:.2f} noise SDs, and no candidate "
+            f"passes the likelihood-ratio test with a held-out gain: no significant discrepancy."
+        )
+    (parameter,) = analysis.extension_parameters()
+    low, high = analysis.gain_ci95
+    detail = f"{parameter['name']} = {parameter['value']:.3g} +- {parameter['standard_error']:.2g} {parameter['units']}"
+    if analysis.cause == "base_compliance":
+        detail += f", i.e. a support stiffness k = {shear_modulus_kpa / parameter['value']:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa"
+    return (
+        f"{what}; the cause is {analysis.cause.replace('_', ' ')} ({CANDIDATES[analysis.cause].meaning}), {detail}; "
+        f"modelling it cuts the held-out marker error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+    )

@@ -171,6 +171,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
             group.attrs["time_s"] = float(solution.times[step])
             for name, value in element_fields(solution, step).items():
                 put_dataset(group, name, value, "kPa" if name == "cauchy_kpa" else "1")
+            put_dataset(group, "displacement_mm", solution.displacement_mm[step], "mm", "at the P2 nodes (mesh.doflocs order)")
         for path_name, path in settings.paths.items():
             points = transmural_points(solution, path, settings.cavities["lv"], settings.marker_surface, settings.path_points)
             group = paths.create_group(path_name)

@@ -25,7 +25,14 @@ SYNTHESIZERS: dict[str, str] = {
 }
 
 
+#: expensive stages, run only when named (``cardiocal synth --stage truth_run``): their outputs are
+#: committed answer-key files that the cheap stages render into data/raw/
+EXPENSIVE: dict[str, str] = {
+    "truth_run": "cardiocal.synth.truth_run:synthesize",
+}
+
+
 def load(stage: str) -> Synthesizer:
     """Import the synthesizer registered for ``stage``."""
-    module_name, function_name = SYNTHESIZERS[stage].split(":")
+    module_name, function_name = {**SYNTHESIZERS, **EXPENSIVE}[stage].split(":")
     return getattr(importlib.import_module(module_name), function_name)

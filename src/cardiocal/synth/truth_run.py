@@ -96,3 +96,52 @@ def read_positions_csv(path: Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     positions = {int(m): np.stack([columns[k][markers == m] for k in ("x_mm", "y_mm", "z_mm")], axis=1) for m in np.unique(markers)}
     first = int(np.unique(markers)[0])
     return columns["time_s"][markers == first], positions
+
+
+def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 1.0, path: Path | None = None):
+    """A 10-node mesh of the exact truth shape (not of a segmentation): the solid's volume fraction
+    on a fine voxel grid whose slab edges are the base and apex planes, through the mesh stage's
+    surface extraction, tetrahedralisation and tagging. Returns (skfem mesh, extra) as
+    :func:`cardiocal.mesh.load_phantom_mesh` does; written to ``path`` (HDF5) if given."""
+    import tempfile
+
+    import SimpleITK as sitk
+
+    from cardiocal.io import Meta
+    from cardiocal.mesh import load_phantom_mesh
+    from cardiocal.mesh.store import PhantomMesh
+    from cardiocal.mesh.surface import body_surface
+    from cardiocal.mesh.tetra import MeshSize, tetrahedralize
+    from cardiocal.synth.phantom import PhantomGeometry
+
+    geometry = PhantomGeometry.from_truth(truth)
+    half_width = 1.1 * max(geometry.lv_radii_mm[0], geometry.rv_offset_x_mm + geometry.rv_radii_mm[0])
+    x = np.arange(-half_width, half_width, voxel_mm) + 0.5 * voxel_mm
+    z = np.arange(geometry.apex_z_mm, geometry.base_z_mm, voxel_mm) + 0.5 * voxel_mm
+    centres = np.stack(np.meshgrid(x, x, z, indexing="ij"), axis=-1)  # (x, y, z, 3)
+    fraction = geometry.fraction("solid", centres, np.full(3, voxel_mm), (3, 3, 3))
+    level = np.transpose(fraction - 0.5, (2, 1, 0))  # (z, y, x), > 0 in the body
+    reference = sitk.GetImageFromArray(level.astype(np.float32))
+    reference.SetSpacing((voxel_mm,) * 3)
+    reference.SetOrigin((float(x[0]), float(x[0]), float(z[0])))
+    surface = body_surface(level, reference, 0.0, voxel_mm, source="truth geometry")
+    mesh = PhantomMesh.tagged(tetrahedralize(surface, MeshSize(element_size_mm)), surface.base_z_mm, surface.apex_z_mm, "truth geometry")
+    with tempfile.TemporaryDirectory() as tmp:
+        target = Path(path) if path is not None else Path(tmp) / "truth_mesh.h5"
+        mesh.write_h5(target, Meta(params={"element_size_mm": element_size_mm, "voxel_mm": voxel_mm}))
+        return load_phantom_mesh(target)
+
+
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+    """Recompute the committed truth run (slow): marker positions of every case at the camera
+    frames, into ``data/truth/truth_run/``. The raw camera files are then written by the
+    ``markers`` stage. ``raw_dir`` and ``seed`` are unused: the truth run is noise-free."""
+    settings = truth["truth_run"]
+    mesh, _ = truth_mesh(truth, float(settings["element_size_mm"]))
+    written = []
+    for case in sorted(truth["apex_motion"]["cases"]):
+        frames, positions = run_truth_case(mesh, truth, case, Options(progress=True))
+        path = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
+        write_positions_csv(path, frames, positions)
+        written.append(path)
+    return written

@@ -1,0 +1,90 @@
+# What the phantom simulation gets wrong, why, and the gain of the extension (issue 9).
+from snakemake.utils import Paramspace
+import pandas as pd
+
+DP = config["discrepancy_phantom"]
+PHANTOM_SWEEP = Paramspace(pd.read_csv(DP["sweep"], sep="\t"), filename_params="*")
+
+
+rule sweep_phantom:
+    input:
+        mesh=RESULTS / "mesh" / "phantom.h5",
+        motion=RESULTS / "motion" / "case_{case}.h5",
+        tracks=case_file("markers"),
+        cameras=raw(config["motion"]["cameras"]),
+    output:
+        RESULTS
+        / "discrepancy"
+        / "sweep"
+        / "case_{case}"
+        / f"{PHANTOM_SWEEP.wildcard_pattern}.h5",
+    log:
+        RESULTS
+        / "logs"
+        / "sweep_phantom"
+        / "case_{case}"
+        / f"{PHANTOM_SWEEP.wildcard_pattern}.log",
+    benchmark:
+        RESULTS
+        / "benchmarks"
+        / "sweep_phantom"
+        / "case_{case}"
+        / f"{PHANTOM_SWEEP.wildcard_pattern}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=60,
+    params:
+        point=PHANTOM_SWEEP.instance,
+        fe=FE,
+        apex_marker=config["motion"]["apex_marker"],
+        time_step_s=DP["time_step_s"],
+        library=LIBRARY,
+    script:
+        "../scripts/sweep_phantom.py"
+
+
+rule discrepancy_phantom:
+    input:
+        mesh=RESULTS / "mesh" / "phantom.h5",
+        sweep=expand(
+            RESULTS / "discrepancy" / "sweep" / "case_{case}" / "{point}.h5",
+            case=CASES,
+            point=PHANTOM_SWEEP.instance_patterns,
+        ),
+        compare=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
+        tracks=[raw(config["cases"][case]["markers"]) for case in CASES],
+        cameras=raw(config["motion"]["cameras"]),
+    output:
+        json=RESULTS / "discrepancy" / "phantom.json",
+        figure=report(
+            RESULTS / "discrepancy" / "phantom_residuals.png",
+            caption="../report/discrepancy_phantom.rst",
+            category="4. Discrepancy",
+            labels={"model": "phantom FE", "figure": "residuals before and after"},
+        ),
+    log:
+        RESULTS / "logs" / "discrepancy_phantom.log",
+    benchmark:
+        RESULTS / "benchmarks" / "discrepancy_phantom.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        cases=CASES,
+        points=list(PHANTOM_SWEEP.instance_patterns),
+        fe=FE,
+        apex_marker=config["motion"]["apex_marker"],
+        analysis={
+            k: DP[k] for k in ("significance", "fit_top", "bootstrap_samples", "seed")
+        },
+        library=LIBRARY,
+    script:
+        "../scripts/discrepancy_phantom.py"
+
+
+FINAL_TARGETS += [
+    str(RESULTS / "discrepancy" / "phantom.json"),
+    str(RESULTS / "discrepancy" / "phantom_residuals.png"),
+]

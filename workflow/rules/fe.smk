@@ -1,0 +1,115 @@
+# Phantom simulation and its comparison with the measured markers (Zhu 2014, sections 4.2.3-5.3).
+
+FE = config["phantom_fe"]
+
+
+rule simulate_phantom:
+    input:
+        mesh=RESULTS / "mesh" / "phantom.h5",
+        motion=RESULTS / "motion" / "case_{case}.h5",
+        tracks=case_file("markers"),
+        cameras=raw(config["motion"]["cameras"]),
+    output:
+        h5=RESULTS / "fe" / "case_{case}.h5",
+        xdmf=RESULTS / "fe" / "case_{case}_fields.xdmf",
+        xdmf_h5=RESULTS / "fe" / "case_{case}_fields.h5",
+    log:
+        RESULTS / "logs" / "simulate_phantom" / "case_{case}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "simulate_phantom" / "case_{case}.tsv"
+    threads: workflow.cores
+    resources:
+        mem_mb=6000,
+        runtime=60,
+    params:
+        fe=FE,
+        apex_marker=config["motion"]["apex_marker"],
+        library=LIBRARY,
+    script:
+        "../scripts/simulate_phantom.py"
+
+
+rule compare_markers:
+    input:
+        fe=RESULTS / "fe" / "case_{case}.h5",
+        tracks=case_file("markers"),
+        cameras=raw(config["motion"]["cameras"]),
+    output:
+        json=RESULTS / "compare" / "markers_case_{case}.json",
+        figure=report(
+            RESULTS / "compare" / "markers_case_{case}.png",
+            caption="../report/compare_markers.rst",
+            category="2. Phantom simulation",
+            labels={"figure": "Fig 5: markers", "case": "{case}"},
+        ),
+    log:
+        RESULTS / "logs" / "compare_markers" / "case_{case}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "compare_markers" / "case_{case}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        markers=FE["markers"],
+        library=LIBRARY,
+    script:
+        "../scripts/compare_markers.py"
+
+
+rule plot_phantom:
+    input:
+        fe=expand(RESULTS / "fe" / "case_{case}.h5", case=CASES),
+        mesh=RESULTS / "mesh" / "phantom.h5",
+    output:
+        volumes=report(
+            RESULTS / "fe" / "cavity_volumes.png",
+            caption="../report/phantom_volumes.rst",
+            category="2. Phantom simulation",
+            labels={"figure": "Fig 11: cavity volumes", "case": "all"},
+        ),
+        transmural=report(
+            RESULTS / "fe" / "transmural_strains.png",
+            caption="../report/phantom_transmural.rst",
+            category="2. Phantom simulation",
+            labels={"figure": "Figs 13-14: transmural strains", "case": "all"},
+        ),
+        shape=report(
+            RESULTS / "fe" / "deformed_shape.png",
+            caption="../report/phantom_shape.rst",
+            category="2. Phantom simulation",
+            labels={"figure": "Figs 6-7: shape", "case": "all"},
+        ),
+        stress=report(
+            RESULTS / "fe" / "stress_section.png",
+            caption="../report/phantom_stress.rst",
+            category="2. Phantom simulation",
+            labels={"figure": "Fig 10: Cauchy stress", "case": "all"},
+        ),
+    log:
+        RESULTS / "logs" / "plot_phantom.log",
+    benchmark:
+        RESULTS / "benchmarks" / "plot_phantom.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        cases=CASES,
+        library=LIBRARY,
+    script:
+        "../scripts/plot_phantom.py"
+
+
+FINAL_TARGETS += expand(
+    RESULTS / "compare" / "markers_case_{case}.{ext}", case=CASES, ext=["json", "png"]
+)
+FINAL_TARGETS += [
+    str(RESULTS / "fe" / name)
+    for name in (
+        "cavity_volumes.png",
+        "transmural_strains.png",
+        "deformed_shape.png",
+        "stress_section.png",
+    )
+]
