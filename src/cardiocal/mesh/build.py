@@ -23,10 +23,6 @@ class MeshSettings:
     feature_angle_deg: float = 60.0
     max_volume_change: float = 0.005
 
-    @classmethod
-    def from_config(cls, surface: dict, preset: dict) -> MeshSettings:
-        return cls(**{**surface, **preset})
-
 
 def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings, source: str = "segmentation", threads: int = 1) -> PhantomMesh:
     """Tagged 10-node mesh of the body ``level > 0`` (see cardiocal.mesh.surface, .tetra, .tags).
