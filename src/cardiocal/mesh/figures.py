@@ -65,23 +65,26 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
 
 
 def plot_mesh_tags(mesh_path: str | Path, out: str | Path) -> None:
-    """Two 3D views of the boundary facets coloured by tag (outer view; cut-away at y > 0)."""
+    """3D views of the boundary facets coloured by tag: from above, from below, the endocardia alone."""
     mesh = PhantomMesh.read_h5(mesh_path)
-    fig = plt.figure(figsize=(13, 6))
-    for panel, (title, keep) in enumerate(
-        (("outside", lambda c: np.ones(len(c), bool)), ("cut away at y > 0: cavities", lambda c: c[:, 1] < 0))
-    ):
-        ax = fig.add_subplot(1, 2, panel + 1, projection="3d")
-        for tag in TAGS:
-            tri = mesh.nodes_mm[mesh.boundaries[tag][:, :3]]
-            tri = tri[keep(tri.mean(axis=1))]
-            ax.add_collection3d(Poly3DCollection(tri, facecolor=COLOURS[tag], edgecolor="k", linewidths=0.1, alpha=0.9, label=tag))
+    fig = plt.figure(figsize=(18, 6))
+    views = (
+        ("from above: base, epicardium", TAGS, 25, -60),
+        ("from below: apex plane", TAGS, -30, -60),
+        ("inside: LV and RV endocardium, base", ("base", "lv_endo", "rv_endo"), 25, -120),
+    )
+    for panel, (title, tags, elevation, azimuth) in enumerate(views):
+        ax = fig.add_subplot(1, 3, panel + 1, projection="3d")
+        tri = np.concatenate([mesh.nodes_mm[mesh.boundaries[t][:, :3]] for t in tags])
+        colours = np.concatenate([[COLOURS[t]] * len(mesh.boundaries[t]) for t in tags])
+        # one collection: matplotlib sorts faces by depth only within a collection
+        ax.add_collection3d(Poly3DCollection(tri, facecolors=colours, edgecolor="k", linewidths=0.1))
         lo, hi = mesh.nodes_mm.min(axis=0), mesh.nodes_mm.max(axis=0)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_zlim(lo[2], hi[2])
         ax.set_box_aspect(hi - lo)
-        ax.view_init(elev=20, azim=-60 if panel == 0 else 90)
+        ax.view_init(elev=elevation, azim=azimuth)
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
         ax.set_zlabel("z (mm)")
