@@ -247,6 +247,10 @@ def test_import_errors_name_file_and_tag(built, tmp_path):
     assert str(path) in message and "tags.lv_endo" in message and "LV_ENDOCARDIUM" in message and "\n" not in message
     with pytest.raises(InputError):
         import_mesh(tmp_path / "missing.msh", {})
+    out = [tmp_path / n for n in ("p.h5", "p.vtu", "q.csv")]
+    with pytest.raises(InputError):
+        run_build_mesh("file", path, *out, {}, {"epi": "EPICARDIUM"}, {})
+    assert not any(p.exists() for p in out)
 
 
 def test_too_coarse_a_mesh_is_refused(built):
@@ -259,6 +263,25 @@ def test_too_coarse_a_mesh_is_refused(built):
 
     with pytest.raises(ConvergenceError, match="too coarse"):
         build_mesh(sitk.GetArrayFromImage(level_image), level_image, MeshSettings(element_size_mm=7.0, surface_grid_mm=1.5))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_other_noise_seeds(truth, geometry, tmp_path, seed):
+    """Re-synthesized stacks (other noise, bubbles): volumes within 3 %, Dice >= 0.95."""
+    from cardiocal.imaging.segment import SegmentationParams, dice, segment
+    from cardiocal.synth.phantom import MriProtocol, synthesize, truth_masks
+
+    (stack,) = synthesize(truth, tmp_path, seed)
+    config = _config()
+    seg = segment(stack, SegmentationParams.from_config(config["segmentation"]))
+    assert dice(seg.mask, truth_masks(geometry, MriProtocol.from_truth(truth))["solid"]) >= 0.95
+    run_segment_mri(stack, tmp_path / "m.nii.gz", tmp_path / "l.nii.gz", tmp_path / "s.json", config["segmentation"], {})
+    settings = {**config["surface"], **config["presets"]["default"]}
+    run_build_mesh("segmentation", tmp_path / "l.nii.gz", tmp_path / "p.h5", tmp_path / "p.vtu", tmp_path / "q.csv", settings, {}, {})
+    got, expected = PhantomMesh.read_h5(tmp_path / "p.h5").volumes_ml(), geometry.volumes_ml()
+    for name in expected:
+        assert got[name] == pytest.approx(expected[name], rel=0.03), name
 
 
 @pytest.mark.slow
