@@ -185,3 +185,4 @@ discrepancy_phantom:
   fit_top: 3                         # candidates fitted after the score test
   bootstrap_samples: 2000
   seed: 20140317
+  min_gain_percent: 2.0              # smallest held-out gain for a cause to be named

@@ -1,10 +1,12 @@
 """The fibre family: what the calibrated 1D fibre gets wrong about the twitches, and which extension fixes it.
 
 Baseline: the 1D fibre of Caruel 2013 (section 2.2, :mod:`cardiocal.reduced.fiber1d`) with the
-calibrated law (``results/fiber/calibration.json``), of which a small set of base parameters
-(config ``discrepancy_fiber.base_parameters``, typically the activation and relaxation parameters
-the candidates trade off against) is refitted with every extension, so that a candidate is judged
-against the best baseline and the shift of those parameters shows what the extension changes.
+calibrated law (``results/fiber/calibration.json``), of which the base parameters of config
+``discrepancy_fiber.base_parameters`` are refitted with every extension, so that a candidate is
+judged against the best baseline and the shift of those parameters shows what the extension
+changes. The shipped config refits all the calibration's joint parameters: a finite-difference
+Jacobian is one batched simulation whatever their number, and parameters held at values that
+absorbed the effect during the calibration would bias the extension's parameter.
 
 Conditions are the twitches; the series are the length and the force of each twitch, whitened by
 the noise SDs estimated from the data (the pooled second-difference estimator of the
@@ -258,7 +260,7 @@ class FiberProblem:
     def __init__(self, data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings):
         self.data, self.law, self.settings = data, law, settings
         self.base_parameters = tuple(
-            Parameter(name, parameter_units(name), low, high, float(get_parameter(law, name)), max(abs(float(get_parameter(law, name))), 1e-9))
+            Parameter(name, parameter_units(name), low, high, float(get_parameter(law, name)), max(abs(float(get_parameter(law, name))), 1e-2 * (high - low)))
             for name, (low, high) in settings.base_parameters.items()
         )
         self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain)

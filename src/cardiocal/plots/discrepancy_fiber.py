@@ -35,8 +35,7 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
         sd = problem.noise_sd[f"{names[0]} force"]
         force_axis.axhspan(-2 * sd, 2 * sd, color="0.85", zorder=0)
         length_axis.axhspan(-2e3 * problem.noise_sd[f"{names[0]} length"], 2e3 * problem.noise_sd[f"{names[0]} length"], color="0.85", zorder=0)
-        what = "dotted: baseline" + (f", solid: with {analysis.cause}" if analysis.extended else "")
-        force_axis.set_title(f"preload {preload * 1e3:g} mN ({what})", fontsize=9)
+        force_axis.set_title(f"preload {preload * 1e3:g} mN", fontsize=9)
         force_axis.set_ylabel("force residual (mN)")
         length_axis.set_ylabel("length residual (µm)")
         length_axis.set_xlabel("time (s)")
@@ -56,6 +55,7 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
     ranking_axis.set_xlabel("held-out RMSE (noise SDs)" + (f"; not fitted (low score): {', '.join(unfitted)}" if unfitted else ""))
     ranking_axis.set_xlim(0, 1.6 * max(values))
     ranking_axis.invert_yaxis()
-    figure.suptitle("\n".join(textwrap.wrap(result.sentence(), 120)), fontsize=9)
+    what = "dotted: baseline" + (f", solid: with {analysis.cause}" if analysis.extended else "") + "; grey band: +-2 noise SDs"
+    figure.suptitle("\n".join(textwrap.wrap(result.sentence(), 120) + [f"({what})"]), fontsize=9)
     figure.tight_layout()
     save_figure(figure, path)
