@@ -61,10 +61,18 @@ rule build_mesh:
         "../scripts/build_mesh.py"
 
 
+def segmentation_mask(wildcards):
+    """The segmentation mask to outline, none when the mesh was imported."""
+    return (
+        [] if MESH["source"] == "file" else [RESULTS / "mesh" / "segmentation.nii.gz"]
+    )
+
+
 rule plot_mesh:
     input:
         stack=raw(config["mri"]["stack"]),
         mesh=RESULTS / "mesh" / "phantom.h5",
+        mask=segmentation_mask,
     output:
         slices=report(
             RESULTS / "mesh" / "segmentation_slices.png",

@@ -5,5 +5,6 @@ from cardiocal.mesh.figures import plot_mesh_tags, plot_segmentation_slices
 
 snakemake = globals()["snakemake"]
 log_to(snakemake.log[0])
-plot_segmentation_slices(snakemake.input.stack, snakemake.input.mesh, snakemake.output.slices)
+mask = snakemake.input.mask[0] if len(snakemake.input.mask) else None
+plot_segmentation_slices(snakemake.input.stack, snakemake.input.mesh, snakemake.output.slices, mask)
 plot_mesh_tags(snakemake.input.mesh, snakemake.output.tags)

@@ -37,10 +37,14 @@ def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
     return np.array([v[:2] for v in ends.values() if len(v) >= 2]).reshape(-1, 2, 2)
 
 
-def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str | Path, slices: int = 8) -> None:
-    """Grid of short-axis slices with the mesh boundary cut by each slice plane."""
+def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str | Path, mask_path: str | Path | None = None, slices: int = 8) -> None:
+    """Grid of short-axis slices with the segmentation's contour (yellow, if given) and the mesh
+    boundary cut by each slice plane."""
+    from skimage import measure
+
     image = read_stack(stack)
     array = sitk.GetArrayFromImage(image)
+    mask = None if mask_path is None else sitk.GetArrayFromImage(sitk.ReadImage(str(mask_path)))
     spacing, origin = np.asarray(image.GetSpacing()), np.asarray(image.GetOrigin())
     mesh = PhantomMesh.read_h5(mesh_path)
     zs = origin[2] + spacing[2] * np.arange(array.shape[0])
@@ -50,6 +54,9 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
     fig, axes = plt.subplots(2, (slices + 1) // 2, figsize=(3.2 * ((slices + 1) // 2), 7.5))
     for ax, k in zip(axes.flat, picks):
         ax.imshow(array[k], cmap="gray", origin="lower", extent=extent)
+        if mask is not None:
+            for contour in measure.find_contours(mask[k].astype(float), 0.5):
+                ax.plot(origin[0] + spacing[0] * contour[:, 1], origin[1] + spacing[1] * contour[:, 0], color="yellow", lw=0.8, ls="--")
         for tag in ("epi", "lv_endo", "rv_endo"):
             cut = plane_cut(mesh.nodes_mm, mesh.boundaries[tag], zs[k])
             ax.add_collection(LineCollection(cut, colors=COLOURS[tag], linewidths=1.0))
@@ -59,7 +66,7 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
         ax.set_xlabel("x (mm)", fontsize=8)
         ax.set_ylabel("y (mm)", fontsize=8)
         ax.tick_params(labelsize=7)
-    fig.suptitle("MRI short-axis slices and the meshed boundary (red epi, blue LV endo, green RV endo)")
+    fig.suptitle("MRI short-axis slices: segmentation (yellow, dashed) and meshed boundary (red epi, blue LV endo, green RV endo)")
     fig.tight_layout()
     _save(fig, out)
 
