@@ -273,7 +273,7 @@ properties:
   discrepancy_phantom:
     type: object
     description: discrepancy analysis of the phantom markers (issue 9)
-    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed]
+    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed, min_gain_percent]
     properties:
       sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the FE sweep"}
       time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5}
@@ -281,4 +281,5 @@ properties:
       fit_top: {type: integer, minimum: 1}
       bootstrap_samples: {type: integer, minimum: 100}
       seed: {type: integer}
+      min_gain_percent: {type: number, minimum: 0}
 required: [phantom_fe, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

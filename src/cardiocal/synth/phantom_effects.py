@@ -4,8 +4,13 @@ A seeded draw picks one of the phantom's candidate causes, or none, with a magni
 meet, runs the truth model with that effect and writes the camera data in the documented formats
 (``markers/cameras.yaml``, ``markers/case_<X>.csv``). The stage under test sees only those files.
 
+Under the kinematic drive the material law hardly shows in the markers: C2 / C1 = 1.5 moves them
+by at most 0.04 mm against 0.1 mm of camera noise (measured on the test tube), so a stiffening
+may honestly go undetected; the tests accept "no significant discrepancy" for it, never another
+cause.
+
     base_compliance       compliance mu / k in [4, 15] mm (k from 2.5 to 9 kPa/mm at mu = 36.75 kPa)
-    material_stiffening   Yeoh C2 / C1 in [0.5, 1.5]
+    material_stiffening   Yeoh C2 / C1 in [1.0, 2.0]
     marker_time_offset    time stamps of the marker camera late or early by 8-25 ms
     camera_scale          the marker camera's scale off by 3-8 %, either way
 """
@@ -24,7 +29,7 @@ from cardiocal.synth.truth_run import truth_displacement
 
 EFFECT_RANGES = {
     "base_compliance": (4.0, 15.0, False),
-    "material_stiffening": (0.5, 1.5, False),
+    "material_stiffening": (1.0, 2.0, False),
     "marker_time_offset": (0.008, 0.025, True),
     "camera_scale": (0.03, 0.08, True),
 }
