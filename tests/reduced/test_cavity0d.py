@@ -143,3 +143,93 @@ def test_cycle_metrics_converge_in_the_time_step(quick):
         fine = abs(metrics[0.004][key] - metrics[0.002][key])
         # within the periodicity tolerance (1e-3) the beat does not depend on the step
         assert fine < 5e-3 * abs(metrics[0.002][key]) and coarse < 1e-2 * abs(metrics[0.002][key]), (key, coarse, fine)
+
+
+def _cavities(law, section):
+    """The compiled and the law-object cavity of the configured set (activation made periodic)."""
+    import dataclasses
+
+    from cardiocal.muscle import TwitchContext, with_parameters
+    from cardiocal.reduced.cavity0d import PeriodicActivation, _Cavity, _CompiledCavity, cavity_from_config, cavity_stepper
+
+    sphere, valves, windkessel, atrial = cavity_from_config(section)
+    law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})
+    law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, section["period_s"]))
+    context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([0.1]))
+    args = (law, sphere, valves, windkessel, atrial, section["period_s"], context)
+    compiled, reference = cavity_stepper(*args), cavity_stepper(*args, law_objects=True)
+    assert isinstance(compiled, _CompiledCavity) and isinstance(reference, _Cavity)
+    return compiled, reference, args
+
+
+@pytest.mark.parametrize("law_set", ["paper", "calibrated-like"])
+def test_compiled_residual_equals_the_law_objects(quick, law_set):
+    """The compiled residual restates the baseline law: it must equal the law objects' residual at
+    random states over two beats, with both valves open and closed and ec inside and outside the knots."""
+    from cardiocal.muscle import with_parameters
+
+    section, law = quick
+    if law_set != "paper":  # other values of every kind of parameter, curves included
+        law = with_parameters(law, {"passive.C1": 0.9, "passive.C3": 2.0, "series.mu_pa_s": 37.0, "crossbridge.k0_pa": 8e4, "crossbridge.n0[1]": 0.3,
+                                    "relaxation.m0[0]": 3.0, "activation.onset_s": 0.03, "activation.ramp_s": 0.005})  # fmt: skip
+    compiled, reference, _ = _cavities(law, section)
+    rng = np.random.default_rng(6)
+    n = 400
+    R0 = section["geometry"]["radius_m"]
+    X = np.column_stack([
+        rng.uniform(-0.05, 0.4, n) * R0, rng.normal(0, 0.05, n), rng.uniform(-0.1, 0.55, n), rng.uniform(0, 5e4, n), rng.uniform(-1e4, 1e5, n),
+        rng.uniform(0.5, 2.0, n), rng.uniform(5e3, 1.5e4, n), rng.uniform(4e3, 1.2e4, n), rng.uniform(0, 1.6e4, n),
+    ])  # fmt: skip
+    Xdot = rng.normal(0, 1, (n, 9)) * np.array([0.05, 5.0, 5.0, 1e5, 1e6, 10.0, 1e5, 1e4, 0.0])
+    times = rng.uniform(0, 2 * section["period_s"], n)
+    worst = 0.0
+    for t in np.unique(np.r_[times, 0.01, 0.16, 0.5, 0.62, 0.8]):  # the activation ramps, the atrial kinks, the period
+        rows = slice(None) if t not in times else times == t
+        R_law, out_law, in_law = reference.residual(X[rows], Xdot[rows], t)
+        R_c, out_c, in_c = compiled.residual(X[rows], Xdot[rows], t)
+        np.testing.assert_allclose(out_c, out_law, rtol=1e-13, atol=0)
+        np.testing.assert_allclose(in_c, in_law, rtol=1e-13, atol=0)
+        worst = max(worst, float(np.max(np.abs(R_c - R_law) / (1.0 + np.abs(R_law)))))
+    assert worst < 1e-11, worst
+    # the sample mixes open and closed valves
+    q_out, q_in = reference.residual(X, Xdot, 0.3)[1:]
+    assert np.any(q_out > 0) and np.any(q_in > 0) and np.any((q_out == 0) & (q_in == 0))
+
+
+def test_compiled_beat_equals_the_law_object_beat(quick):
+    """Same scheme, same Newton iteration: the periodic beats of the two paths agree to round-off."""
+    section, law = quick
+    section["time_step_s"] = 0.008
+    compiled = run_cavity(section, law)
+    reference = run_cavity(section, law, law_objects=True)
+    assert compiled.cycles_to_steady_state == reference.cycles_to_steady_state
+    np.testing.assert_allclose(compiled.cycle_changes, reference.cycle_changes, rtol=1e-6)
+    for name in ("volume_m3", "ventricular_pressure_pa", "arterial_pressure_pa", "distal_pressure_pa", "aortic_flow_m3_s", "mitral_flow_m3_s"):
+        a, b = getattr(compiled, name), getattr(reference, name)
+        assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), name
+    np.testing.assert_array_equal(compiled.phase, reference.phase)
+
+
+def test_an_extension_of_the_law_runs_on_the_law_objects(quick):
+    """A component the compiled residual does not restate (here a length-dependent activation, with a
+    sensitivity) takes the law-object path; with its parameter at zero it gives the baseline beat."""
+    import dataclasses
+
+    from cardiocal.muscle.extensions import LengthDependentActivation
+    from cardiocal.reduced.cavity0d import _Cavity, cavity_stepper
+
+    section, law = quick
+    section["time_step_s"] = 0.008
+    a = law.activation
+    for sensitivity in (0.0, 2.0):
+        extended = dataclasses.replace(law, activation=LengthDependentActivation(a.k_atp_per_s, a.k_rs_per_s, a.onset_s, a.duration_s, a.ramp_s, sensitivity))
+        args = list(_cavities(law, section)[2])
+        args[0] = dataclasses.replace(args[0], activation=dataclasses.replace(args[0].activation, beat=extended.activation))
+        assert isinstance(cavity_stepper(*args), _Cavity)
+        if sensitivity == 0.0:
+            zero = run_cavity(section, extended).metrics()
+            baseline = run_cavity(section, law).metrics()
+            for key in ("stroke_volume_m3", "peak_pressure_pa", "stroke_work_j", "cycles_to_steady_state"):
+                assert zero[key] == pytest.approx(baseline[key], rel=1e-9), key
+        else:
+            assert run_cavity(section, extended).metrics()["stroke_volume_m3"] != pytest.approx(run_cavity(section, law).metrics()["stroke_volume_m3"], rel=1e-3)

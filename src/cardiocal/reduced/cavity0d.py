@@ -17,9 +17,21 @@ Cp dPar/dt + (Par - Pd)/Rp = Q_out,  Cd dPd/dt + (Pd - Par)/Rp = (Pvs - Pd)/Rd
 Pat(t) is a given periodic function).
 
 All unknowns (y, y_t, ec, kc, tau_c, w, Par, Pd, Pv) advance together by BDF2 with Newton's method
-on a finite-difference Jacobian (one batched residual call); the valve laws are piecewise linear,
-so the phases of the cycle need no event handling. Cycles are repeated until the state at the start
-of a cycle changes by less than a tolerance.
+on a finite-difference Jacobian; the valve laws are piecewise linear, so the phases of the cycle need
+no event handling. Cycles are repeated until the state at the start of a cycle changes by less than
+a tolerance.
+
+Two implementations of one step, same scheme, same Newton iteration:
+
+* the law objects (:class:`_Cavity`, any component obeying the interfaces of
+  :mod:`cardiocal.muscle.laws`, e.g. the extensions of :mod:`cardiocal.muscle.extensions`): one
+  batched residual call per Newton iteration, about 150 us a step;
+* a Numba-compiled beat (:func:`_compiled_beat`) for the baseline components of
+  :mod:`cardiocal.muscle.laws` (exponential passive law, linear series element, cross-bridge
+  moments with curve n0, relaxation with curve m0, twitch activation), about 3 us a step. Its residual
+  (:func:`_compiled_residual`) restates the equations of those classes in scalar form; the tests
+  check it against :meth:`_Cavity.residual` of the law objects at random states, and a whole
+  periodic beat against the law-object path, so the law objects stay the reference.
 """
 
 from __future__ import annotations
@@ -28,12 +40,13 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 from scipy.optimize import brentq
 from threadpoolctl import threadpool_limits
 
 from cardiocal.errors import ConvergenceError, InputError
-from cardiocal.muscle.laws import SPHERICAL, MuscleLaw, TwitchContext
+from cardiocal.muscle.laws import SPHERICAL, CrossBridge, ExponentialPassive, MuscleLaw, Relaxation, SeriesElement, TwitchActivation, TwitchContext
 
 FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION = 1, 2, 3, 4
 PHASE_NAMES = {FILLING: "filling", ISOVOLUMIC_CONTRACTION: "isovolumic contraction", EJECTION: "ejection", ISOVOLUMIC_RELAXATION: "isovolumic relaxation"}
@@ -159,11 +172,12 @@ def static_pressure(law: MuscleLaw, sphere: Sphere, y) -> np.ndarray:
 
 
 class _Cavity:
+    """One BDF2 step of the cavity on the law objects (any components with the interfaces of
+    :mod:`cardiocal.muscle.laws`)."""
+
     def __init__(self, law, sphere, valves, windkessel, atrial, context):
         self.law, self.sphere, self.valves, self.wk, self.atrial, self.context = law, sphere, valves, windkessel, atrial, context
-        R0 = sphere.radius_m
-        self.scale = np.array([R0, R0, 1.0, float(law.crossbridge.k0_pa), float(law.crossbridge.sigma0_pa), 1.0, 1e4, 1e4, 1e4])
-        self.residual_scale = np.array([R0, 1e4, 1e4, 1e4, 1e4, 1.0, 1e-4, 1e-4, 1e-4])
+        self.scale, self.residual_scale = _scales(law, sphere)
 
     def residual(self, X, Xdot, t):
         law, sph, wk = self.law, self.sphere, self.wk
@@ -216,6 +230,204 @@ class _Cavity:
                 return X, float(q_out), float(q_in)
         raise ConvergenceError(f"0D cavity: Newton did not converge at t = {t_new:.6g} s")
 
+    def beat(self, state, history, t0, h, record, flows):
+        """BDF2 steps from ``t0`` filling ``record[1:]`` and ``flows[1:]``; ``state`` holds
+        (X_n, X_n-1, X_n-2) and is advanced in place; returns the number of steps taken so far."""
+        for k in range(1, record.shape[0]):
+            X, X_prev, X_prev2 = state.copy()
+            guess = _predictor(X, X_prev, X_prev2, history)
+            X_new, q_out, q_in = self.step(X, X_prev, h, history >= 1, t0 + k * h, guess)
+            state[2], state[1], state[0] = X_prev, X, X_new
+            history += 1
+            record[k], flows[k] = X_new, (q_out, q_in)
+        return history
+
+
+def _scales(law, sphere):
+    """Typical sizes of the unknowns (Newton stop, finite-difference steps) and of the residuals."""
+    R0 = sphere.radius_m
+    scale = np.array([R0, R0, 1.0, float(law.crossbridge.k0_pa), float(law.crossbridge.sigma0_pa), 1.0, 1e4, 1e4, 1e4])
+    return scale, np.array([R0, 1e4, 1e4, 1e4, 1e4, 1.0, 1e-4, 1e-4, 1e-4])
+
+
+def _predictor(X, X_prev, X_prev2, history):
+    """Quadratic extrapolation from the third step on (linear on the second, constant on the first)."""
+    if history >= 2:
+        return 3.0 * X - 3.0 * X_prev + X_prev2
+    return 2.0 * X - X_prev if history == 1 else X.copy()
+
+
+# Order of the scalars of the compiled residual (see _CompiledCavity).
+_SCALARS = (
+    "R0", "d0", "rho", "Es", "mu_s", "C0", "C1", "C2", "C3", "eta", "k0", "sigma0", "alpha_r",
+    "k_atp", "k_rs", "onset", "duration", "ramp", "period", "R_ao", "R_mi", "Cp", "Rp", "Cd", "Rd", "Pvs", "atrial_period",
+)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _curve(x, knots, values):
+    """:class:`~cardiocal.muscle.curves.PiecewiseLinear`: linear between knots, constant outside."""
+    i = min(max(np.searchsorted(knots, x) - 1, 0), knots.size - 2)
+    t = min(max((x - knots[i]) / (knots[i + 1] - knots[i]), 0.0), 1.0)
+    return values[i] + t * (values[i + 1] - values[i])
+
+
+@numba.njit(cache=True)
+def _compiled_drive(t, p, pat_x, pat_v):
+    """The given functions of time: |u|+ and |u|- of TwitchActivation.u (periodic) and Pat(t)."""
+    k_atp, k_rs, onset, duration, ramp, period, atrial_period = p[13], p[14], p[15], p[16], p[17], p[18], p[26]
+    local = t % period
+    on = 0.5 * (1.0 + np.tanh(0.5 * (local - onset) / ramp))
+    off = 0.5 * (1.0 + np.tanh(0.5 * (local - onset - duration) / ramp))
+    u = k_atp * (on - off) - k_rs * off
+    return max(u, 0.0), max(-u, 0.0), np.interp(t % atrial_period, pat_x, pat_v)
+
+
+@numba.njit(cache=True)
+def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, out):
+    """:meth:`_Cavity.residual` for the baseline components at one state, in scalar form (into ``out``),
+    given |u|+-, Pat of :func:`_compiled_drive`; returns the valve flows (Q_out, Q_in). Equations:
+    SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL kinematics (4(1 - C^-3) W1 + 2 W4,
+    viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9)."""
+    R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
+    k0, sigma0, alpha_r = p[10], p[11], p[12]
+    R_ao, R_mi, Cp, Rp, Cd, Rd, Pvs = p[19], p[20], p[21], p[22], p[23], p[24], p[25]
+    y, v, ec, kc, tau, w, par, pd, pv = X[0], X[1], X[2], X[3], X[4], X[5], X[6], X[7], X[8]
+    stretch = 1.0 + y / R0
+    C = stretch * stretch
+    C_t = 2.0 * stretch * v / R0
+    e = 0.5 * (C - 1.0)
+    a, b = 1.0 + 2.0 * e, 1.0 + 2.0 * ec
+    S = Es * (e - ec) * a / b**3
+    ic = 1.0 / C
+    x1, x4 = 2.0 * C + ic * ic - 3.0, C - 1.0
+    W1, W4 = 2.0 * C1 * x1 * C0 * np.exp(C1 * x1 * x1), 2.0 * C3 * x4 * C2 * np.exp(C3 * x4 * x4)
+    sigma = S * b / a + 2.0 * (W1 * (2.0 - 2.0 * ic**3) + W4) + 0.5 * eta * (2.0 + 4.0 * ic**6) * C_t
+    n0 = _curve(ec, n0_x, n0_v)
+    decay = up + w * um
+    q_out, q_in = max(pv - par, 0.0) / R_ao, max(pat - pv, 0.0) / R_mi
+    out[0] = Xdot[0] - v
+    out[1] = rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - pv * C
+    out[2] = tau + mu_s * Xdot[2] - S
+    out[3] = Xdot[3] - (-decay * kc + n0 * k0 * up)
+    out[4] = Xdot[4] - (-decay * tau + n0 * sigma0 * up + kc * Xdot[2])
+    out[5] = Xdot[5] - (_curve(ec, m0_x, m0_v) - w) / alpha_r
+    out[6] = Cp * Xdot[6] + (par - pd) / Rp - q_out
+    out[7] = Cd * Xdot[7] + (pd - par) / Rp - (Pvs - pd) / Rd
+    out[8] = 4.0 * np.pi * R0 * R0 * C * v + q_out - q_in
+    for k in range(9):
+        out[k] /= residual_scale[k]
+    return q_out, q_in
+
+
+@numba.njit(cache=True)
+def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, m0_x, m0_v, pat_x, pat_v, record, flows):
+    """:meth:`_Cavity.beat` with :func:`_compiled_residual`: the same predictor, BDF2 start and
+    Newton iteration; returns (steps taken so far, index of a step whose Newton failed or -1)."""
+    n = state.shape[1]
+    R, R_plus, J = np.empty(n), np.empty(n), np.empty((n, n))
+    Xk, H, Xdot = np.empty(n), np.empty(n), np.empty(n)
+    fd = 1e-7 * scale
+    for k in range(1, record.shape[0]):
+        X, X_prev, X_prev2 = state[0], state[1], state[2]
+        c0 = 1.5 / h if history >= 1 else 1.0 / h
+        for i in range(n):
+            if history >= 2:
+                Xk[i] = 3.0 * X[i] - 3.0 * X_prev[i] + X_prev2[i]
+            elif history == 1:
+                Xk[i] = 2.0 * X[i] - X_prev[i]
+            else:
+                Xk[i] = X[i]
+            H[i] = (-2.0 * X[i] + 0.5 * X_prev[i]) / h if history >= 1 else -X[i] / h
+        t_new = t0 + k * h
+        up, um, pat = _compiled_drive(t_new, p, pat_x, pat_v)
+        converged = False
+        for _ in range(40):
+            for i in range(n):
+                Xdot[i] = c0 * Xk[i] + H[i]
+            _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
+            for j in range(n):
+                saved = Xk[j]
+                Xk[j] = saved + fd[j]
+                Xdot[j] = c0 * Xk[j] + H[j]
+                _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R_plus)
+                Xk[j] = saved
+                Xdot[j] = c0 * saved + H[j]
+                for i in range(n):
+                    J[i, j] = (R_plus[i] - R[i]) / fd[j]
+            dX = np.linalg.solve(J, -R)
+            converged = True
+            for i in range(n):
+                Xk[i] += dX[i]
+                converged = converged and abs(dX[i]) <= 1e-7 * scale[i]
+            if converged:
+                break
+        if not converged:
+            return history, k
+        for i in range(n):
+            Xdot[i] = c0 * Xk[i] + H[i]
+        q_out, q_in = _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
+        state[2, :] = state[1]
+        state[1, :] = state[0]
+        state[0, :] = Xk
+        history += 1
+        record[k] = Xk
+        flows[k, 0], flows[k, 1] = q_out, q_in
+    return history, -1
+
+
+class _CompiledCavity:
+    """:class:`_Cavity` for a law made of the baseline components, stepped by :func:`_compiled_beat`."""
+
+    def __init__(self, arguments, scale, residual_scale):
+        self.arguments, self.scale, self.residual_scale = arguments, scale, residual_scale
+
+    @classmethod
+    def of(cls, law, sphere, valves, windkessel, atrial, period_s):
+        """The compiled cavity, or None when a component is not one of the baseline classes that
+        :func:`_compiled_residual` restates, or a parameter is batched (those run on the law objects)."""
+        components = (law.passive, law.series, law.crossbridge, law.relaxation, law.activation.beat)
+        if tuple(map(type, components)) != (ExponentialPassive, SeriesElement, CrossBridge, Relaxation, TwitchActivation):
+            return None
+        passive, series, crossbridge, relaxation, beat = components
+        values = {
+            "R0": sphere.radius_m, "d0": sphere.thickness_m, "rho": sphere.density_kg_m3, "Es": series.Es_pa, "mu_s": series.mu_pa_s,
+            "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3, "eta": passive.eta_pa_s,
+            "k0": crossbridge.k0_pa, "sigma0": crossbridge.sigma0_pa, "alpha_r": relaxation.alpha_r_s,
+            "k_atp": beat.k_atp_per_s, "k_rs": beat.k_rs_per_s, "onset": beat.onset_s, "duration": beat.duration_s, "ramp": beat.ramp_s,
+            "period": period_s, "R_ao": valves.aortic_resistance_pa_s_m3, "R_mi": valves.mitral_resistance_pa_s_m3,
+            "Cp": windkessel.Cp_m3_per_pa, "Rp": windkessel.Rp_pa_s_m3, "Cd": windkessel.Cd_m3_per_pa, "Rd": windkessel.Rd_pa_s_m3,
+            "Pvs": windkessel.Pvs_pa, "atrial_period": atrial.period_s,
+        }  # fmt: skip
+        curves = [np.asarray(c, dtype=float) for c in (crossbridge.n0.strain, crossbridge.n0.value, relaxation.m0.strain, relaxation.m0.value)]
+        if any(np.size(values[name]) != 1 for name in _SCALARS) or any(c.ndim != 1 for c in curves):
+            return None
+        p = np.array([float(np.asarray(values[name], dtype=float).reshape(())) for name in _SCALARS])
+        arguments = (p, *curves, np.asarray(atrial.time_s, dtype=float), np.asarray(atrial.pressure_pa, dtype=float))
+        return cls(arguments, *_scales(law, sphere))
+
+    def residual(self, X, Xdot, t):
+        """The residual of every row of ``X`` (as :meth:`_Cavity.residual`, for the tests)."""
+        R, q_out, q_in = np.empty_like(X), np.empty(X.shape[0]), np.empty(X.shape[0])
+        p, *curves, pat_x, pat_v = self.arguments
+        for row in range(X.shape[0]):
+            up, um, pat = _compiled_drive(float(t), p, pat_x, pat_v)
+            q_out[row], q_in[row] = _compiled_residual(X[row], Xdot[row], up, um, pat, p, *curves, self.residual_scale, R[row])
+        return R, q_out, q_in
+
+    def beat(self, state, history, t0, h, record, flows):
+        history, failed = _compiled_beat(state, history, t0, h, self.scale, self.residual_scale, *self.arguments, record, flows)
+        if failed >= 0:
+            raise ConvergenceError(f"0D cavity: Newton did not converge at t = {t0 + failed * h:.6g} s")
+        return history
+
+
+def cavity_stepper(law, sphere, valves, windkessel, atrial, period_s, context, law_objects=False):
+    """The compiled cavity when the law allows it (and ``law_objects`` is false), else the
+    law-object cavity (``law.activation`` already periodic, a :class:`PeriodicActivation`)."""
+    compiled = None if law_objects else _CompiledCavity.of(law, sphere, valves, windkessel, atrial, period_s)
+    return compiled if compiled is not None else _Cavity(law, sphere, valves, windkessel, atrial, context)
+
 
 def simulate_cycles(
     law: MuscleLaw,
@@ -229,15 +441,20 @@ def simulate_cycles(
     tolerance: float,
     initial_arterial_pressure_pa: float,
     source=None,
+    law_objects: bool = False,
 ) -> CavityResult:
     """Run beats until the state at the start of a beat changes by less than ``tolerance``
     (relative, on V, Par and Pd); raises :class:`ConvergenceError` after ``max_cycles``.
-    BLAS runs on one thread (the 9 x 9 Newton systems gain nothing from threads)."""
+    ``law_objects`` steps on the law objects even when the compiled beat applies (the reference
+    the tests and the benchmark compare with). BLAS runs on one thread (the 9 x 9 Newton systems
+    gain nothing from threads)."""
     with threadpool_limits(limits=1, user_api="blas"):
-        return _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source)
+        return _cycles(
+            law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects
+        )
 
 
-def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source):
+def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects):
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))
@@ -245,26 +462,22 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
     e0 = 0.5 * ((1.0 + y0 / sphere.radius_m) ** 2 - 1.0)
     w0, _ = law.relaxation.m0(np.array([[e0]]))
     context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0]))
-    cavity = _Cavity(law, sphere, valves, windkessel, atrial, context)
+    cavity = cavity_stepper(law, sphere, valves, windkessel, atrial, period_s, context, law_objects)
     X = np.array([y0, 0.0, e0, 0.0, 0.0, float(w0[0, 0]), initial_arterial_pressure_pa, initial_arterial_pressure_pa, pat0])
     steps = int(round(period_s / time_step_s))
     h = period_s / steps
-    X_prev = X_prev2 = X.copy()
+    state = np.array([X, X, X])  # X_n, X_n-1, X_n-2
     history = 0  # steps taken: backward Euler first, then BDF2; quadratic predictor from the third step
     changes: list[float] = []
     for cycle in range(1, max_cycles + 1):
-        start = X.copy()
+        start = state[0].copy()
         record = np.empty((steps + 1, 9))
         flows = np.zeros((steps + 1, 2))
-        record[0] = X
-        for k in range(1, steps + 1):
-            guess = 3.0 * X - 3.0 * X_prev + X_prev2 if history >= 2 else (2.0 * X - X_prev if history == 1 else X)
-            X_new, q_out, q_in = cavity.step(X, X_prev, h, history >= 1, (cycle - 1) * period_s + k * h, guess)
-            X_prev2, X_prev, X = X_prev, X, X_new
-            history += 1
-            record[k], flows[k] = X, (q_out, q_in)
-        flows[0] = cavity.valves.flows(record[0, 8], record[0, 6], pat0)
+        record[0] = start
+        history = cavity.beat(state, history, (cycle - 1) * period_s, h, record, flows)
+        flows[0] = valves.flows(record[0, 8], record[0, 6], pat0)
         volume = sphere.volume_m3(record[:, 0])
+        X = state[0]
         change = max(abs(volume[-1] - volume[0]) / volume[0], abs(X[6] - start[6]) / abs(start[6]), abs(X[7] - start[7]) / abs(start[7]))
         changes.append(float(change))
         if change < tolerance:
@@ -321,8 +534,9 @@ def cavity_from_config(section: dict, source=None):
     return sphere, valve, windkessel, pressure
 
 
-def run_cavity(section: dict, law: MuscleLaw, source=None) -> CavityResult:
-    """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by ``cavity0d.sigma0_pa``)."""
+def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False) -> CavityResult:
+    """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by ``cavity0d.sigma0_pa``);
+    ``law_objects``: see :func:`simulate_cycles`."""
     from cardiocal.muscle.batch import with_parameters
 
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
@@ -339,6 +553,7 @@ def run_cavity(section: dict, law: MuscleLaw, source=None) -> CavityResult:
         float(section["steady_tolerance"]),
         float(section["initial_arterial_pressure_pa"]),
         source,
+        law_objects,
     )
 
 
