@@ -233,3 +233,17 @@ def test_an_extension_of_the_law_runs_on_the_law_objects(quick):
                 assert zero[key] == pytest.approx(baseline[key], rel=1e-9), key
         else:
             assert run_cavity(section, extended).metrics()["stroke_volume_m3"] != pytest.approx(run_cavity(section, law).metrics()["stroke_volume_m3"], rel=1e-3)
+
+
+@pytest.mark.parametrize("change", [{"time_step_s": 0.1}, {"sigma0_pa": 1e12}])
+def test_newton_failure_is_a_one_line_error_on_both_paths(quick, change):
+    """A step Newton cannot solve (8 steps a beat; an overflowing active stress, non-finite residuals)
+    raises ConvergenceError naming the time, at the same step on the compiled and the law-object path."""
+    section, law = quick
+    section.update(change)
+    messages = []
+    for law_objects in (False, True):
+        with pytest.raises(ConvergenceError) as error, np.errstate(all="ignore"):
+            run_cavity(section, law, law_objects=law_objects)
+        messages.append(str(error.value))
+    assert messages[0] == messages[1] and "Newton did not converge at t = " in messages[0] and "\n" not in messages[0], messages

@@ -355,6 +355,8 @@ def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, 
                 Xdot[j] = c0 * saved + H[j]
                 for i in range(n):
                     J[i, j] = (R_plus[i] - R[i]) / fd[j]
+            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
+                return history, k  # as on the law objects: a non-finite state is a Newton failure
             dX = np.linalg.solve(J, -R)
             converged = True
             for i in range(n):
