@@ -136,3 +136,12 @@ truth_run:
       2: {y: -8.0, z: -30.0}
       3: {y: 6.0, z: -45.0}
       4: {y: -4.0, z: -60.0}
+
+# The long-axis slice of the tagged MRI (Zhu 2014 Fig 8): the plane y = 0 through the long axis,
+# in-plane axes c1 = x and c2 = z; the truth run samples its displacement for issue 8.
+tagged_slice:
+  origin_mm: [0.0, 0.0, 0.0]
+  axes: [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+  c1_range_mm: [-45.0, 65.0]
+  c2_range_mm: [-75.0, 2.0]
+  pixel_mm: 1.5

@@ -34,7 +34,6 @@ STAGE_PARAMS = {
 def tube_case(tmp_path_factory, tube_phantom, tube_truth, motion_params):
     raw = tmp_path_factory.mktemp("raw")
     _, positions = run_truth_case(tube_phantom, tube_truth, "A", Options(progress=False))
-    positions.pop(5)
     synth_markers.write_cameras_yaml(raw / "markers" / "cameras.yaml", tube_truth["cameras"], tube_truth["apex_plane"])
     synth_markers.write_tracks_csv(raw / "markers" / "case_A.csv", synth_markers.case_rows(tube_truth, "A", 1, 0, positions))
     out = tmp_path_factory.mktemp("results")

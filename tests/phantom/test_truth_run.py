@@ -26,9 +26,7 @@ def test_elastic_base_reduces_marker_extension(tube_phantom, tube_truth):
     options = Options(progress=False)
     frames, spring = run_truth_case(tube_phantom, tube_truth, "A", options)
     _, rigid = run_truth_case(tube_phantom, fixed, "A", options)
-    peak = int(np.argmin(rigid[5][:, 2]))
-    # the apex marker follows the drive either way
-    np.testing.assert_allclose(spring[5][peak], rigid[5][peak], atol=1e-9)
+    peak = int(np.argmin(rigid[3][:, 2]))  # marker 3, nearest the apex: its largest extension
     # markers between base and apex: with a compliant base the base itself moves down, so the
     # markers near the base move further (more extension) than with the fixed base
     reference = truth_marker_references(tube_phantom, tube_truth)

@@ -17,7 +17,7 @@ from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
-from cardiocal.motion import ApexMotionTable, read_apex_motion, read_cameras, read_marker_tracks
+from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MarkerView, marker_reference, ray_surface_hit, rest_position
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
@@ -84,15 +84,27 @@ def wall_volume_mm3(solution: Solution, step: int | None) -> float:
 
 
 def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) -> dict[int, np.ndarray]:
-    """Reference positions of the surface markers (ray cast) and of the apex marker (O + (0, r, 0))."""
+    """Reference positions of the surface markers (ray cast onto the mesh under their rest position)."""
     view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
-    references = {
+    return {
         marker: marker_reference(mesh, settings.marker_surface, rest_position(tracks, rig, view, marker), view, settings.marker_depth_mm)
         for marker in settings.marker_ids
     }
-    plane = rig.apex_plane
-    references[settings.apex_marker] = np.asarray(plane.centre_mm) + np.array([0.0, plane.radius_mm, 0.0])
-    return references
+
+
+def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int) -> PhantomRun:
+    """The run with the apex marker added: it sits on the rim of the apex plane, O + (0, r, 0), and
+    moves exactly with the drive (eq. 1), so it is computed from the motion, not sampled."""
+    reference = np.asarray(motion.centre_mm) + np.array([0.0, motion.radius_mm, 0.0])
+    w_mm, theta_rad = motion.at(run.time_s)
+    apex = np.stack([apex_plane_displacement(reference[None], motion.centre_mm, w, theta)[0] for w, theta in zip(w_mm, theta_rad)])
+    return PhantomRun(
+        run.time_s,
+        run.marker_ids + (apex_marker,),
+        np.vstack([run.marker_reference_mm, reference]),
+        np.concatenate([run.marker_displacement_mm, apex[:, None, :]], axis=1),
+        run.solution,
+    )
 
 
 def transmural_points(solution: Solution, path: dict[str, Any], endo: str, epi: str, n: int, inset_mm: float = 0.3) -> np.ndarray:
@@ -146,6 +158,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
         settings.options,
         source=str(motion_h5),
     )
+    run = with_apex_marker(run, motion, settings.apex_marker)
     solution = run.solution
     steps = [None] + list(range(solution.times.size))
     volumes = {name: np.array([cavity_volume(solution, boundary, step) for step in steps]) for name, boundary in settings.cavities.items()}

@@ -45,15 +45,13 @@ def truth_motion_table(truth: dict[str, Any], case: str, grid_step_s: float = 1e
 
 
 def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, np.ndarray]:
-    """Reference positions (mm) of markers 1-4 from their truth (seen) coordinates, and of the apex marker."""
+    """Reference positions (mm) of markers 1-4 from their truth (seen) coordinates (the apex marker
+    follows the drive exactly, eq. 1, and sits on the rim, outside the curved P2 mesh)."""
     spec = truth["truth_run"]["markers"]
     rig = rig_from_truth(truth["cameras"])
     camera = rig[spec["camera"]]
     view = MarkerView(camera.name, (camera.axis_of(0), camera.axis_of(1)), spec["depth_axis"])
-    references = {int(marker): marker_reference(mesh, spec["surface"], {k: float(v) for k, v in seen.items()}, view, float(spec["depth_mm"])) for marker, seen in spec["seen_mm"].items()}
-    plane = truth["apex_plane"]
-    references[int(truth["apex_motion"]["apex_marker"])] = np.asarray(plane["centre_mm"], dtype=float) + np.array([0.0, plane["radius_mm"], 0.0])
-    return references
+    return {int(marker): marker_reference(mesh, spec["surface"], {k: float(v) for k, v in seen.items()}, view, float(spec["depth_mm"])) for marker, seen in spec["seen_mm"].items()}
 
 
 def truth_displacement(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
@@ -79,6 +77,44 @@ def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Op
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     at_frames = displacement(frames)
     return frames, {marker: references[marker] + at_frames[:, i] for i, marker in enumerate(ids)}
+
+
+def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
+    """Reference points (n, 3) of the tagged long-axis slice (truth ``tagged_slice``: the plane
+    through the long axis spanned by two axes, a pixel grid) lying in the wall at least
+    ``inside_mm`` from its surfaces (so that every one lies in the truth mesh)."""
+    from cardiocal.synth.phantom import PhantomGeometry
+
+    spec = truth["tagged_slice"]
+    geometry = PhantomGeometry.from_truth(truth)
+    c1 = np.arange(*spec["c1_range_mm"], spec["pixel_mm"])
+    c2 = np.arange(*spec["c2_range_mm"], spec["pixel_mm"])
+    grid_c1, grid_c2 = np.meshgrid(c1, c2)
+    origin = np.asarray(spec["origin_mm"], dtype=float)
+    axes = np.asarray(spec["axes"], dtype=float)
+    points = origin + grid_c1.reshape(-1, 1) * axes[0] + grid_c2.reshape(-1, 1) * axes[1]
+    solid = geometry.regions(points)["solid"]
+    clearance = np.min([geometry.distance_to(name, points) for name in geometry.ellipsoids()], axis=0)
+    clearance = np.minimum(clearance, np.minimum(geometry.base_z_mm - points[:, 2], points[:, 2] - geometry.apex_z_mm))
+    return points[solid & (clearance > inside_mm)]
+
+
+def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains, and their mask."""
+    from cardiocal.errors import InputError
+    from cardiocal.fe import evaluate
+    from cardiocal.fe.post import locate
+
+    keep = np.ones(len(points_mm), dtype=bool)
+    while True:
+        try:
+            locate(solution, points_mm[keep].T)
+            break
+        except InputError as error:  # "point <i> ..." indexes the kept points
+            index = int(str(error).split("point ")[1].split()[0])
+            keep[np.flatnonzero(keep)[index]] = False
+    kept = points_mm[keep].T
+    return np.stack([evaluate(solution, kept, step=k).displacement_mm for k in range(solution.times.size)]), keep
 
 
 def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
@@ -136,12 +172,33 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
     """Recompute the committed truth run (slow): marker positions of every case at the camera
     frames, into ``data/truth/truth_run/``. The raw camera files are then written by the
     ``markers`` stage. ``raw_dir`` and ``seed`` are unused: the truth run is noise-free."""
+    from cardiocal.io import atomic_hdf5, put_dataset
+
     settings = truth["truth_run"]
     mesh, _ = truth_mesh(truth, float(settings["element_size_mm"]))
+    points = slice_points(truth)
+    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     written = []
     for case in sorted(truth["apex_motion"]["cases"]):
-        frames, positions = run_truth_case(mesh, truth, case, Options(progress=True))
+        run = simulate_cycle(
+            mesh,
+            NeoHookean(float(settings["shear_modulus_kpa"])),
+            truth_motion_table(truth, case),
+            BaseSupport(settings["base_stiffness_kpa_per_mm"]),
+            truth_marker_references(mesh, truth),
+            float(settings["time_step_s"]),
+            Options(progress=True),
+        )
+        at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
+        positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
         path = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
         write_positions_csv(path, frames, positions)
-        written.append(path)
+        displacement, keep = sample_slice(run.solution, points)
+        slice_path = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
+        with atomic_hdf5(slice_path) as handle:
+            put_dataset(handle, "time_s", run.time_s, "s")
+            put_dataset(handle, "reference_mm", points[keep], "mm", "wall points of the tagged slice")
+            dataset = handle.create_dataset("displacement_mm", data=np.concatenate([np.zeros((1,) + displacement.shape[1:]), displacement]).astype(np.float32), compression="gzip")
+            dataset.attrs["units"] = "mm"
+        written += [path, slice_path]
     return written
