@@ -6,8 +6,8 @@ operations that fill cavities, remove artefacts and isolated objects. The Gaussi
 no smoothing through the 2 mm slices (it mixes the water above the base plane into the top slice,
 whose 4 mm RV free wall then drops below the threshold and the RV cavity opens into the tank), and
 0.7 mm in-plane (a blurred edge's half-maximum moves into convex regions by about sigma^2 kappa / 2
-and rounds the acute horns of the RV crescent: with 1.4 mm the meshed RV cavity is 3.1 % small,
-with 0.7 mm 2.2 %, at equal Dice). What a careful user adds:
+and rounds the acute horns of the RV crescent: at the default mesh size, 1.4 mm leaves the meshed
+RV cavity 3.5 % small and the LV 1.5 %, 0.7 mm 2.2 % and 0.7 %; Dice 0.993 and 0.996). What a careful user adds:
 
 * N4 bias-field correction (Tustison et al. 2010, IEEE TMI 29:1310) before the threshold, so that a
   smooth coil inhomogeneity does not move the hydrogel/water boundary;
