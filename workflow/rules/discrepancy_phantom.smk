@@ -77,7 +77,14 @@ rule discrepancy_phantom:
         fe=FE,
         apex_marker=config["motion"]["apex_marker"],
         analysis={
-            k: DP[k] for k in ("significance", "fit_top", "bootstrap_samples", "seed", "min_gain_percent")
+            k: DP[k]
+            for k in (
+                "significance",
+                "fit_top",
+                "bootstrap_samples",
+                "seed",
+                "min_gain_percent",
+            )
         },
         library=LIBRARY,
     script:
