@@ -101,18 +101,10 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
 
 def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains, and their mask."""
-    from cardiocal.errors import InputError
     from cardiocal.fe import evaluate
-    from cardiocal.fe.post import locate
+    from cardiocal.phantom.sampling import inside_mesh
 
-    keep = np.ones(len(points_mm), dtype=bool)
-    while True:
-        try:
-            locate(solution, points_mm[keep].T)
-            break
-        except InputError as error:  # "point <i> ..." indexes the kept points
-            index = int(str(error).split("point ")[1].split()[0])
-            keep[np.flatnonzero(keep)[index]] = False
+    keep = inside_mesh(solution, points_mm.T)
     kept = points_mm[keep].T
     return np.stack([evaluate(solution, kept, step=k).displacement_mm for k in range(solution.times.size)]), keep
 
