@@ -38,6 +38,14 @@ def settings(config):
 
 
 @pytest.fixture(scope="module")
+def quick_settings(settings):
+    """The default suite's budget: only the activation and relaxation parameters are refitted (the
+    law handed over is the truth's, so the others are right); the slow cases refit all of them."""
+    quick = {name: bounds for name, bounds in settings.base_parameters.items() if name.startswith(("activation.", "relaxation."))}
+    return dataclasses.replace(settings, base_parameters=quick)
+
+
+@pytest.fixture(scope="module")
 def small_case(section, tmp_path_factory):
     folder = tmp_path_factory.mktemp("none")
     _, (csv_path, yaml_path) = synthesize_case(section, folder, 0, HiddenEffect(None, None, 0.0), **SMALL)
@@ -157,8 +165,8 @@ def test_draw_cycles_through_every_kind():
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_hidden_effect_is_named(seed, section, settings, tmp_path):
-    row = run_case(section, settings, tmp_path, seed)
+def test_hidden_effect_is_named(seed, section, quick_settings, tmp_path):
+    row = run_case(section, quick_settings, tmp_path, seed)
     assert not row["failures"], row
 
 
@@ -178,3 +186,32 @@ def test_confusion_matrix_over_20_seeds(section, settings, tmp_path):
         print(f"{name:29s} " + " ".join(f"{c:3d}" for c in counts))
     failed = [row for row in rows if row["failures"]]
     assert not failed, failed
+
+
+@pytest.mark.slow
+def test_shipped_data_name_the_papers_effect(repo_root, config, section, settings):
+    """The shipped twitches (truth: relaxation later at low preload, d + 0.12 s max(0.4 - e_p, 0)):
+    calibrate as the workflow does, then the stage names preload-dependent relaxation with the
+    truth's delay. With two preloads the truth equals the linear candidate with
+    delay = 0.12 (0.4 - e_low) / (e_high - e_low) (d absorbs the rest)."""
+    from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
+    from cardiocal.muscle.config import law_from_config
+    from cardiocal.synth.papillary import simulate_truth
+
+    folder = repo_root / "data" / "raw" / "papillary"
+    data = read_papillary(folder / "twitches.csv", folder / "specimen.yaml")
+    calibrated = calibrate(data, law_from_config(config["fiber"]["law"]), CalibrationSettings.from_config(config["fiber"])).law
+    result = analyse_fiber(data, calibrated, settings)
+    a = result.analysis
+    assert a.cause == "preload_dependent_relaxation", a.ranking
+    protocol, simulation, _ = simulate_truth({"papillary": section})
+    high, low = simulation.preload_strain.max(), simulation.preload_strain.min()
+    extra = section["preload_dependent_relaxation"]
+    expected = extra["delay_s_per_strain"] * (extra["reference_strain"] - low) / (high - low)
+    (parameter,) = a.extension_parameters()
+    assert abs(parameter["value"] - expected) < 3 * parameter["standard_error"] + 0.01 * expected, (parameter, expected)
+    assert a.gain_percent > 50 and a.gain_ci95[0] > 0
+    assert a.diagnostics_after.reduced_chi2 < 1.2 < a.diagnostics_before.reduced_chi2
+    shift = {row["name"]: row for row in a.base_parameter_shift()}
+    # once the cause is modelled the relaxation time constant returns to the truth (0.12 s)
+    assert abs(shift["relaxation.alpha_r_s"]["extended"] - 0.12) < 0.1 * 0.12 < abs(shift["relaxation.alpha_r_s"]["baseline"] - 0.12)
