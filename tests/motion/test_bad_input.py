@@ -27,8 +27,11 @@ def _corrupt(good_raw, tmp_path, edit):
 
 
 def _swap_rows(lines):
-    # rows 1 and 3 are the apex camera's first two frames: swapping breaks the time order
-    lines[1], lines[3] = lines[3], lines[1]
+    """Swap the first two rows of one (camera, marker) series: its time then goes backwards."""
+    key = lambda line: tuple(line.split(",")[1:3])
+    first = 1
+    second = next(i for i in range(first + 1, len(lines)) if key(lines[i]) == key(lines[first]))
+    lines[first], lines[second] = lines[second], lines[first]
     return lines
 
 
