@@ -144,4 +144,12 @@ tagged_slice:
   axes: [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
   c1_range_mm: [-45.0, 65.0]
   c2_range_mm: [-75.0, 2.0]
-  pixel_mm: 1.5
+  pixel_mm: 1.5                   # truth-run sampling of the wall
+  image_pixel_mm: 1.4             # the scanner's pixel
+  image_c2_range_mm: [-96.0, 2.0] # the image's field of view along z covers the apex at full extension
+  frames: 20
+  frame_interval_s: 0.05
+  tags: {tag_spacing_mm: 6.0, t1_s: 0.8, tissue_intensity: 1.0, background_intensity: 0.12, noise_sd: 0.03, supersample: 3}
+  sectors:                        # A: LV free wall, B: septum, near the mid-ventricle
+    A: {polygon_mm: [[-25.0, -40.0], [-17.5, -40.0], [-17.5, -30.0], [-25.0, -30.0]]}
+    B: {polygon_mm: [[17.5, -40.0], [25.0, -40.0], [25.0, -30.0], [17.5, -30.0]]}

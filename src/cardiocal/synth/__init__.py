@@ -22,6 +22,7 @@ SYNTHESIZERS: dict[str, str] = {
     "markers": "cardiocal.synth.markers:synthesize",
     "papillary": "cardiocal.synth.papillary:synthesize",
     "mri": "cardiocal.synth.phantom:synthesize",
+    "tagged": "cardiocal.synth.tagged:synthesize",
 }
 
 

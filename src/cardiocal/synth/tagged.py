@@ -1,0 +1,96 @@
+"""Digital phantom of the long-axis tagged MRI (Zhu 2014, section 5.2, Figs 8-9).
+
+The truth run's displacement of the wall on the slice (``data/truth/truth_run/case_<X>_slice.h5``)
+is interpolated in time (cubic spline over the solver steps) and in the slice (piecewise linear
+over the sampled wall points, nearest value outside them), projected on the slice's in-plane axes
+(the through-plane motion is what the slice cannot see: tissue leaves and enters the plane), and
+rendered frame by frame as SPAMM-tagged magnitude images (:mod:`cardiocal.imaging.tagged`).
+Written as ``data/raw/tagged/case_<X>.h5`` with ``tagged/sectors.yaml`` (format in
+data/raw/README.md). Cases without a truth-run slice are skipped.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import yaml
+from scipy.interpolate import CubicSpline, LinearNDInterpolator, NearestNDInterpolator
+
+from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
+from cardiocal.io import atomic_hdf5, atomic_path, put_dataset
+from cardiocal.synth.phantom import PhantomGeometry
+from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+
+
+def slice_grid(spec: dict[str, Any]) -> SliceGrid:
+    pixel = float(spec["image_pixel_mm"])
+    c1_low, c1_high = spec["c1_range_mm"]
+    c2_low, c2_high = spec["image_c2_range_mm"]
+    shape = (int(round((c2_high - c2_low) / pixel)), int(round((c1_high - c1_low) / pixel)))
+    return SliceGrid(shape, (pixel, pixel), (c1_low + 0.5 * pixel, c2_low + 0.5 * pixel))
+
+
+def in_plane_displacement(slice_h5: Path, axes: np.ndarray, origin: np.ndarray):
+    """u(X, t) in the slice's in-plane coordinates from the truth run's samples."""
+    with h5py.File(slice_h5, "r") as handle:
+        time_s = handle["time_s"][()]
+        reference = handle["reference_mm"][()]
+        displacement = handle["displacement_mm"][()].astype(float)
+    planar = np.einsum("tnk,ak->tna", displacement, axes)  # (time, n, 2)
+    coordinates = (reference - origin) @ axes.T  # (n, 2)
+    in_time = CubicSpline(time_s, planar, axis=0)
+
+    def at(time: float):
+        values = in_time(time)
+        linear = LinearNDInterpolator(coordinates, values)
+        nearest = NearestNDInterpolator(coordinates, values)
+
+        def field(points: np.ndarray) -> np.ndarray:
+            out = linear(points)
+            missing = ~np.isfinite(out[:, 0])
+            out[missing] = nearest(points[missing])
+            return out
+
+        return field
+
+    return at
+
+
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+    spec = truth["tagged_slice"]
+    geometry = PhantomGeometry.from_truth(truth)
+    axes = np.asarray(spec["axes"], dtype=float)
+    origin = np.asarray(spec["origin_mm"], dtype=float)
+    grid = slice_grid(spec)
+    settings = TagSettings(**spec["tags"])
+    frame_times = np.arange(spec["frames"]) * float(spec["frame_interval_s"])
+
+    def tissue(points_2d: np.ndarray) -> np.ndarray:
+        return geometry.regions(origin + points_2d @ axes)["solid"]
+
+    written = []
+    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
+        slice_h5 = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
+        if not slice_h5.is_file():
+            continue
+        displacement = in_plane_displacement(slice_h5, axes, origin)
+        rng = np.random.default_rng([seed, 100 + index])
+        frames = np.stack([render_tagged_frame(grid, t, displacement(t), tissue, settings, rng) for t in frame_times]).astype(np.float32)
+        path = raw_dir / "tagged" / f"case_{case}.h5"
+        with atomic_hdf5(path) as handle:
+            dataset = handle.create_dataset("frames", data=frames, compression="gzip")
+            dataset.attrs["units"] = "1"
+            put_dataset(handle, "frame_time_s", frame_times, "s")
+            handle.attrs["pixel_spacing_mm"] = grid.spacing_mm
+            handle.attrs["origin_mm"] = grid.origin_mm
+            handle.attrs["slice_origin_mm"] = origin
+            handle.attrs["slice_axes"] = axes
+        written.append(path)
+    sectors = raw_dir / "tagged" / "sectors.yaml"
+    with atomic_path(sectors) as tmp:
+        tmp.write_text("# Sectors near the mid-ventricle (Zhu 2014 Fig 9), polygons in slice coordinates (mm).\n" + yaml.safe_dump({"sectors": spec["sectors"]}, sort_keys=False))
+    written.append(sectors)
+    return written
