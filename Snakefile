@@ -21,6 +21,7 @@ include: "workflow/rules/cavity.smk"
 include: "workflow/rules/mesh.smk"
 include: "workflow/rules/fe.smk"
 include: "workflow/rules/discrepancy_phantom.smk"
+include: "workflow/rules/strain.smk"
 
 
 rule all:

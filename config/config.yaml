@@ -10,9 +10,11 @@ results_dir: results
 cases:
   A:
     markers: markers/case_A.csv
+    tagged: tagged/case_A.h5           # optional: long-axis tagged MRI series
     drive_pressure_kpa: 137.9
   B:
     markers: markers/case_B.csv
+    tagged: tagged/case_B.h5
     drive_pressure_kpa: 275.8
 
 # Apex-plane motion from the camera marker tracks (Zhu 2014, section 3, eq. 1, Figs 3-4).
@@ -186,3 +188,13 @@ discrepancy_phantom:
   bootstrap_samples: 2000
   seed: 20140317
   min_gain_percent: 2.0              # smallest held-out gain for a cause to be named
+
+# Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
+strain:
+  sectors: tagged/sectors.yaml
+  bsdir:
+    grid_spacing_mm: 12.0             # B-spline control-point spacing (the regularisation)
+    metric: correlation               # correlation | mean_squares | mattes (tags fade: correlation)
+    iterations: 200                   # L-BFGS-B iterations per level
+    shrink_factors: [2, 1]
+    smoothing_sigmas_mm: [2.0, 0.0]

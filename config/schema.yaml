@@ -19,6 +19,9 @@ properties:
         markers:
           type: string
           description: camera marker tracks CSV (time_s, camera, marker, x_px, y_px)
+        tagged:
+          type: string
+          description: long-axis tagged MRI series (HDF5), optional
         drive_pressure_kpa:
           type: number
           exclusiveMinimum: 0
@@ -282,4 +285,18 @@ properties:
       bootstrap_samples: {type: integer, minimum: 100}
       seed: {type: integer}
       min_gain_percent: {type: number, minimum: 0}
-required: [phantom_fe, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]
+  strain:
+    type: object
+    required: [sectors, bsdir]
+    properties:
+      sectors: {type: string}
+      bsdir:
+        type: object
+        required: [grid_spacing_mm, metric, iterations, shrink_factors, smoothing_sigmas_mm]
+        properties:
+          grid_spacing_mm: {type: number, exclusiveMinimum: 0}
+          metric: {enum: [correlation, mean_squares, mattes]}
+          iterations: {type: integer, minimum: 1}
+          shrink_factors: {type: array, items: {type: integer, minimum: 1}}
+          smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
+required: [strain, phantom_fe, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

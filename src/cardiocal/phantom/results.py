@@ -39,3 +39,21 @@ def volume_change_range(path: str | Path, cavities: tuple[str, ...] = ("lv", "rv
             for c in cavities
             if f"cavities/{c}_change_percent" in handle
         }
+
+
+def read_solution(mesh, path: str | Path, shear_modulus_kpa: float):
+    """The stored converged states as a :class:`cardiocal.fe.Solution` on ``mesh`` (every step,
+    the reference state first), for post-processing such as strains on an image slice."""
+    from cardiocal.fe import NeoHookean, Solution
+    from cardiocal.fe.assembly import MixedSpace
+
+    with h5py.File(path, "r") as handle:
+        if "solution" not in handle:
+            raise InputError(path, "solution", "missing group (rerun simulate_phantom)")
+        time_s = handle["solution/time_s"][()]
+        displacement = handle["solution/displacement_mm"][()]
+        pressure = handle["solution/pressure_kpa"][()]
+    space = MixedSpace(mesh)
+    if displacement.shape[1] != space.n_nodes:
+        raise InputError(path, "solution/displacement_mm", f"{displacement.shape[1]} nodes, the mesh has {space.n_nodes}")
+    return Solution(space, NeoHookean(shear_modulus_kpa), None, time_s, displacement, pressure, np.zeros_like(displacement))

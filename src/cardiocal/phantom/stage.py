@@ -198,6 +198,13 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
                 sub.attrs["time_s"] = float(solution.times[step])
                 for component, (i, j) in _CYL_INDEX.items():
                     put_dataset(sub, f"E_{component}", cylindrical[:, i, j], "1")
+        stored = handle.create_group("solution")
+        stored.attrs["description"] = "converged states at every step (reference state first), for post-processing"
+        put_dataset(stored, "time_s", run.time_s, "s")
+        zero_u = np.zeros((1,) + solution.displacement_mm.shape[1:])
+        zero_p = np.full((1, solution.pressure_kpa.shape[1]), settings.shear_modulus_kpa)  # p balancing P_W(I) = mu I
+        stored.create_dataset("displacement_mm", data=np.concatenate([zero_u, solution.displacement_mm]), compression="gzip").attrs["units"] = "mm"
+        stored.create_dataset("pressure_kpa", data=np.concatenate([zero_p, solution.pressure_kpa]), compression="gzip").attrs["units"] = "kPa"
         handle.attrs["newton_iterations"] = len(solution.iterations)
         handle.attrs["cutbacks"] = solution.cutbacks
     write_xdmf(xdmf_path, solution)

@@ -1,0 +1,71 @@
+"""The BSDIR strain stage (Zhu 2014, section 5.2, Fig 9): a tagged long-axis series registered
+frame-to-reference, Green strain in cylindrical components (Err, Ezz, Erz), sector means, and the
+same sector means of the FE Green strain, sampled at the same reference pixels."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from cardiocal.imaging.registration import BsdirSettings, register_series
+from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
+from cardiocal.imaging.tagged_io import TaggedSeries
+
+COMPONENTS = ("Err", "Ezz", "Erz")
+
+
+@dataclass
+class BsdirResult:
+    time_s: np.ndarray
+    displacement_mm: np.ndarray  # (frames, rows, cols, 2)
+    sector_strain: dict[str, dict[str, np.ndarray]]  # sector -> component -> (frames,)
+
+
+def bsdir_strain(series: TaggedSeries, sectors: dict[str, np.ndarray], settings: BsdirSettings, progress: bool = False) -> BsdirResult:
+    """Register the series, compute E in the slice, average each component over each sector."""
+    displacement = register_series(series.frames, series.grid, settings, progress)
+    strain = long_axis_cylindrical(green_strain_2d(displacement, series.grid), series.grid)
+    means = {name: {c: sector_mean(strain[c], mask) for c in COMPONENTS} for name, mask in sectors.items()}
+    return BsdirResult(series.frame_time_s, displacement, means)
+
+
+def sector_reference_points(series: TaggedSeries, mask: np.ndarray) -> np.ndarray:
+    """Phantom coordinates (3, n) of the reference pixel centres of a sector."""
+    centres = series.grid.pixel_centres_mm()[mask]  # (n, 2) in-plane
+    return (series.slice_origin_mm + centres @ series.slice_axes).T
+
+
+def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+    """Sector means of the FE Green strain (cylindrical about the long axis z through the origin)
+    at the series' frame times (cubic spline over the solver steps). Points outside the mesh
+    (partial-volume pixels at the wall's edge) are left out."""
+    from cardiocal.fe import cylindrical_components, evaluate
+    from cardiocal.phantom.sampling import inside_mesh
+
+    out = {}
+    for name, mask in sectors.items():
+        points = sector_reference_points(series, mask)
+        inside = points[:, inside_mesh(solution, points)]
+        per_step = []
+        for step in range(solution.times.size):
+            E = evaluate(solution, inside, step=step).green_lagrange
+            cyl = cylindrical_components(E, inside, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+            per_step.append([cyl[:, 0, 0].mean(), cyl[:, 2, 2].mean(), cyl[:, 0, 2].mean()])
+        per_step = np.array(per_step)
+        at_frames = CubicSpline(solution.times, per_step, axis=0)(np.clip(series.frame_time_s, solution.times[0], solution.times[-1]))
+        out[name] = {c: at_frames[:, i] for i, c in enumerate(COMPONENTS)}
+    return out
+
+
+def compare_sector_strains(bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str, dict[str, np.ndarray]]) -> dict:
+    """RMSE per sector and component, and the peak (largest |value|) strain of both methods."""
+    rmse, peaks = {}, {}
+    for sector in bsdir:
+        rmse[sector], peaks[sector] = {}, {}
+        for c in COMPONENTS:
+            a, b = bsdir[sector][c], fe[sector][c]
+            rmse[sector][c] = float(np.sqrt(np.mean((a - b) ** 2)))
+            peaks[sector][c] = {"bsdir": float(a[np.argmax(np.abs(a))]), "fe": float(b[np.argmax(np.abs(b))])}
+    return {"rmse": rmse, "peak_strain": peaks}

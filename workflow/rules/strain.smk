@@ -1,0 +1,42 @@
+# Strains from tagged MRI by B-spline deformable image registration, compared with the FE
+# (Zhu 2014, section 5.2, Figs 8-9). Cases with a `tagged` entry in config only.
+
+STRAIN = config["strain"]
+TAGGED_CASES = [case for case in CASES if config["cases"][case].get("tagged")]
+
+
+rule bsdir_strain:
+    input:
+        tagged=case_file("tagged"),
+        sectors=raw(STRAIN["sectors"]),
+        fe=RESULTS / "fe" / "case_{case}.h5",
+        mesh=RESULTS / "mesh" / "phantom.h5",
+    output:
+        h5=RESULTS / "strain" / "case_{case}.h5",
+        json=RESULTS / "compare" / "strain_case_{case}.json",
+        figure=report(
+            RESULTS / "strain" / "case_{case}.png",
+            caption="../report/strain.rst",
+            category="3. Tagged-MRI strain",
+            labels={"figure": "Fig 9: BSDIR vs FE", "case": "{case}"},
+        ),
+    log:
+        RESULTS / "logs" / "bsdir_strain" / "case_{case}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "bsdir_strain" / "case_{case}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        bsdir=STRAIN["bsdir"],
+        shear_modulus_kpa=config["phantom_fe"]["shear_modulus_kpa"],
+        library=LIBRARY,
+    script:
+        "../scripts/bsdir_strain.py"
+
+
+FINAL_TARGETS += expand(
+    RESULTS / "compare" / "strain_case_{case}.json", case=TAGGED_CASES
+)
+FINAL_TARGETS += expand(RESULTS / "strain" / "case_{case}.png", case=TAGGED_CASES)
