@@ -78,13 +78,14 @@ fiber:
 # What the calibrated 1D fibre gets wrong, the cause among nested extensions, and the gain (issue 9).
 discrepancy_fiber:
   significance: 0.01            # of the likelihood-ratio test, Bonferroni-corrected over the candidates fitted
-  fit_top: 2                    # candidates fitted (the best by score test); the others are only scored
+  fit_top: 4                    # candidates fitted (the best by score test; 4 = every candidate: the score test misranks strongly nonlinear ones)
   bootstrap_samples: 2000       # resamples of whole held-out residual series for the gain's 95 % interval
   seed: 9
   max_nfev: 40                  # least-squares iterations a fit
   tolerance: 1.0e-6             # ftol = xtol = gtol of the least-squares fits
   min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
   x_scale: jac                  # trust-region scaling of the fits: jac (Jacobian column norms) or typical
+  extra_starts: 2               # more starts of each extension's fit (1/3, 2/3 of the way to its bound): local minima
   folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
   clamp_transient_s: 0.003      # force samples this long after the lever re-clamps the length are not fitted
   time_step_s: 0.001            # implicit BDF2 step of the fibre simulations

@@ -40,9 +40,11 @@ def settings(config):
 @pytest.fixture(scope="module")
 def quick_settings(settings):
     """The default suite's budget: only the activation and relaxation parameters are refitted (the
-    law handed over is the truth's, so the others are right); the slow cases refit all of them."""
+    law handed over is the truth's, so the others are right), the two best-scoring candidates are
+    fitted from one start; the slow cases use the shipped settings."""
     quick = {name: bounds for name, bounds in settings.base_parameters.items() if name.startswith(("activation.", "relaxation."))}
-    return dataclasses.replace(settings, base_parameters=quick)
+    selection = dataclasses.replace(settings.selection, fit_top=2, extra_starts=0)
+    return dataclasses.replace(settings, base_parameters=quick, selection=selection)
 
 
 @pytest.fixture(scope="module")

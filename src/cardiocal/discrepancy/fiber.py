@@ -196,6 +196,7 @@ class FiberDiscrepancySettings:
                 tolerance=float(section.get("tolerance", 1e-6)),
                 min_gain_percent=float(section.get("min_gain_percent", 1.0)),
                 x_scale=str(section.get("x_scale", "jac")),
+                extra_starts=int(section.get("extra_starts", 2)),
             ),
         )
 

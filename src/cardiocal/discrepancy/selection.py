@@ -83,6 +83,9 @@ class Settings:
     #: "jac" (the inverse column norms of the Jacobian, scipy's choice for badly scaled problems:
     #: with "typical" a strongly nonlinear extension can shrink the region until xtol stops the fit)
     x_scale: str = "typical"
+    #: extra starts of each extension's fit, at k/(n+1) (k = 1..n) of the way from 0 to the bound on
+    #: the side the score points to (for extensions whose misfit has local minima); the lowest chi^2 wins
+    extra_starts: int = 0
 
 
 @dataclass
@@ -267,6 +270,12 @@ def _base_step(base: np.ndarray, index: int, parameter: Parameter) -> tuple[np.n
     return shifted, actual
 
 
+def _extra_starts(candidate: Candidate, direction: np.ndarray, count: int) -> list[np.ndarray]:
+    """``count`` starts between 0 and the bound each parameter's score direction points to."""
+    bounds = np.array([p.upper if d >= 0 else p.lower for p, d in zip(candidate.parameters, direction)])
+    return [bounds * k / (count + 1) for k in range(1, count + 1)]
+
+
 def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
     p = float(stats.chi2.sf(max(delta_chi2, 0.0), candidate.size))
     on_bound = any(p_.lower == 0.0 or p_.upper == 0.0 for p_ in candidate.parameters)
@@ -370,6 +379,9 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
         if (statistic, p_value, candidate) in to_fit:
             start = np.concatenate([baseline.values, one_steps[candidate.name]])
             extended = fit(problem, candidate, conditions, settings, start)
+            for value in _extra_starts(candidate, one_steps[candidate.name], settings.extra_starts):
+                other = fit(problem, candidate, conditions, settings, np.concatenate([baseline.values, value]))
+                extended = other if other.chi2 < extended.chi2 else extended
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
             out = held_out(problem, candidate, settings, extended.values)
