@@ -151,7 +151,7 @@ mesh:
     feature_angle_deg: 60.0     # surface edges sharper than this split patches (the base and apex rims)
     max_volume_change: 0.005    # re-meshed volume vs extracted surface: larger = too coarse, error
   presets:
-    default: {element_size_mm: 6.0, surface_grid_mm: 1.5}   # about 5 k tetrahedra: CI
+    default: {element_size_mm: 5.5, surface_grid_mm: 1.5}   # 6,400 tetrahedra (at 6 mm one badly shaped element stalls case A at t = 0.34 s)
     paper: {element_size_mm: 1.95, surface_grid_mm: 1.0}    # near the paper's mesh-B (85,515 tetrahedra)
   import:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
