@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import BilinearForm, ElementTetP2, ElementVector, FacetBasis, MeshTet2
+from skfem import BilinearForm, ElementTetP2, ElementVector, FacetBasis, MeshTet, MeshTet2
 from skfem.helpers import dot
 from tqdm import tqdm
 
@@ -387,8 +387,14 @@ def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.
 
 
 def _spring_matrix(mesh: MeshTet2, facets: np.ndarray, spring: Spring) -> sp.csr_matrix:
-    """``int (k_t u.v + (k_n - k_t)(u.N)(v.N)) dA`` on the reference face (interleaved P2 dofs)."""
-    basis = FacetBasis(mesh, ElementVector(ElementTetP2()), facets=facets, intorder=4)
+    """``int (k_t u.v + (k_n - k_t)(u.N)(v.N)) dA`` on the reference face (interleaved P2 dofs).
+
+    Integrated on the straight-sided facets of the same vertices (``MeshTet(p, t)``: the same
+    facet and P2 dof numbering): exact for a flat face such as the base plane, chordal on a curved
+    one. scikit-fem 12's isoparametric facet mapping fails to invert ("Newton iteration didn't
+    converge") on elements whose curved edges touch the face, as on the segmented phantom's base.
+    """
+    basis = FacetBasis(MeshTet(mesh.p, mesh.t), ElementVector(ElementTetP2()), facets=facets, intorder=4)
     kn = spring.normal_stiffness_kpa_per_mm
     kt = spring.tangential
 
