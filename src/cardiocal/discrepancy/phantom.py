@@ -31,10 +31,9 @@ from cardiocal.discrepancy.residuals import second_difference_noise_sd
 from cardiocal.fe import NeoHookean, Options, Yeoh
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.compare import COMPONENT_INDEX
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames, offset_free_residual
 from cardiocal.phantom.simulate import simulate_cycle
-
-COMPONENT_INDEX = {"u": 0, "v": 1, "w": 2}
 
 CANDIDATES = registry(
     Candidate(

@@ -16,7 +16,7 @@ from cardiocal.imaging.segment import SegmentationParams, read_stack, segment
 from cardiocal.io import Meta, atomic_path, write_json
 from cardiocal.mesh.build import MeshSettings, build_mesh
 from cardiocal.mesh.measure import quality_table
-from cardiocal.mesh.store import PhantomMesh, export_vtu, import_mesh
+from cardiocal.mesh.store import export_vtu, import_mesh
 
 log = logging.getLogger("cardiocal")
 

@@ -16,11 +16,6 @@ def simulated_at_frames(run: PhantomRun, measured: MeasuredComponent) -> np.ndar
     return model_at_frames(run.time_s, run.marker_displacement_mm[:, index, COMPONENT_INDEX[measured.component]], measured.time_s)
 
 
-def residual_series(run: PhantomRun, measured: list[MeasuredComponent]) -> dict[str, np.ndarray]:
-    """Offset-free residuals (model - measured, mm), one series per marker component."""
-    return {m.name: offset_free_residual(simulated_at_frames(run, m), m.position_mm) for m in measured}
-
-
 def peak_window(model_mm: np.ndarray, fraction: float = 0.9) -> np.ndarray:
     """Frames where |model| is within ``fraction`` of its extreme (the w peak of Fig 5)."""
     return np.abs(model_mm) >= fraction * np.abs(model_mm).max()

@@ -22,7 +22,6 @@ from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MarkerView, marker_reference, ray_surface_hit, rest_position
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
-CYLINDRICAL = ("rr", "tt", "zz", "rt", "rz", "tz")
 _CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 import textwrap
 
-import numpy as np
-
 from cardiocal.plots.common import plt, save_figure
 
 

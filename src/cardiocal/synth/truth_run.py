@@ -54,20 +54,26 @@ def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, 
     return {int(marker): marker_reference(mesh, spec["surface"], {k: float(v) for k, v in seen.items()}, view, float(spec["depth_mm"])) for marker, seen in spec["seen_mm"].items()}
 
 
-def truth_displacement(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
-    """(references {marker: (3,)}, CubicSpline of time -> displacement (n_markers, 3), marker ids)
-    of one case; ``material`` and ``base`` default to the truth run's (neo-Hookean, elastic base)."""
+def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
+    """One cycle of the truth model (a :class:`PhantomRun` with its solution); ``material`` and
+    ``base`` default to the truth run's (neo-Hookean, elastic base)."""
     settings = truth["truth_run"]
-    references = truth_marker_references(mesh, truth)
-    run = simulate_cycle(
+    return simulate_cycle(
         mesh,
         material or NeoHookean(float(settings["shear_modulus_kpa"])),
         truth_motion_table(truth, case),
         base or BaseSupport(settings["base_stiffness_kpa_per_mm"]),
-        references,
+        truth_marker_references(mesh, truth),
         float(settings["time_step_s"]),
         options,
     )
+
+
+def truth_displacement(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
+    """(references {marker: (3,)}, CubicSpline of time -> displacement (n_markers, 3), marker ids)
+    of one case of the truth model (:func:`simulate_truth`)."""
+    run = simulate_truth(mesh, truth, case, material, base, options)
+    references = {marker: run.marker_reference_mm[i] for i, marker in enumerate(run.marker_ids)}
     return references, CubicSpline(run.time_s, run.marker_displacement_mm, axis=0), run.marker_ids
 
 
@@ -172,15 +178,7 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     written = []
     for case in sorted(truth["apex_motion"]["cases"]):
-        run = simulate_cycle(
-            mesh,
-            NeoHookean(float(settings["shear_modulus_kpa"])),
-            truth_motion_table(truth, case),
-            BaseSupport(settings["base_stiffness_kpa_per_mm"]),
-            truth_marker_references(mesh, truth),
-            float(settings["time_step_s"]),
-            Options(progress=True),
-        )
+        run = simulate_truth(mesh, truth, case, options=Options(progress=True))
         at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
         positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
         path = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
