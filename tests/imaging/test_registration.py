@@ -57,6 +57,34 @@ def test_bsdir_recovers_analytic_deformation(family, final):
         assert sector_mean(measured["Ezz"], inner) == pytest.approx(0.5 * (1.1**2 - 1), abs=0.01)
 
 
+def long_axis_torsion(twist_rad_per_mm):
+    """Torsion about the long axis (c1 = 0 line), theta = tau z, seen in the long-axis slice y = 0
+    (c1 = x, c2 = z): the in-plane part of u = (x (cos theta - 1), 0, x sin theta)."""
+    return lambda X: np.stack([X[:, 0] * (np.cos(twist_rad_per_mm * X[:, 1]) - 1), np.zeros(len(X))], axis=1)
+
+
+def test_bsdir_recovers_torsion_in_the_long_axis_slice():
+    """Registered torsion: a strain field that varies along z (E_rr = (cos^2 theta - 1) / 2,
+    E_rz = -|x| tau sin theta cos theta / 2), recovered per sector to 0.01 and a third of a pixel."""
+    twist = 0.015  # rad/mm: 0.33 rad at z = 22 mm, |E_rr| up to 0.05
+    rng = np.random.default_rng(1)
+    times = np.linspace(0.0, 0.4, 5)
+    frames = np.stack([render_tagged_frame(GRID, t, long_axis_torsion(twist * t / times[-1]), square, TagSettings(), rng) for t in times])
+    displacement = register_series(frames, GRID, BsdirSettings())
+    truth = long_axis_torsion(twist)(GRID.pixel_centres_mm().reshape(-1, 2)).reshape(GRID.shape + (2,))
+    inner = polygon_mask(GRID, [[-22, -22], [22, -22], [22, 22], [-22, 22]])
+    rmse_px = np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner])) / GRID.spacing_mm[0]
+    assert rmse_px < 1 / 3
+    measured = long_axis_cylindrical(green_strain_2d(displacement[-1], GRID), GRID)
+    exact = long_axis_cylindrical(green_strain_2d(truth, GRID), GRID)
+    sectors = {"apical": polygon_mask(GRID, [[-22, -22], [22, -22], [22, -8], [-22, -8]]), "basal": polygon_mask(GRID, [[-22, 8], [22, 8], [22, 22], [-22, 22]])}
+    for name, sector in sectors.items():
+        for component in ("Err", "Ezz", "Erz"):
+            assert abs(sector_mean(measured[component], sector) - sector_mean(exact[component], sector)) < 0.01, (name, component)
+        # the strain is there and is seen: E_rr and E_rz both clearly negative away from z = 0
+        assert sector_mean(measured["Err"], sector) < -0.01 and sector_mean(measured["Erz"], sector) * np.sign(sector_mean(exact["Erz"], sector)) > 0.01, name
+
+
 def test_green_strain_of_exact_fields():
     centres = GRID.pixel_centres_mm().reshape(-1, 2)
     for family, amount, expected in [(stretch, 0.2, [[0.5 * (1 / 1.2 - 1), 0], [0, 0.5 * (1.44 - 1)]]), (shear, 0.3, [[0, 0.15], [0.15, 0.045]]), (rotation, 0.9, [[0, 0], [0, 0]])]:
