@@ -49,18 +49,13 @@ def _energy(law, F, load):
 
 
 @pytest.mark.parametrize("name", LAWS)
-def test_stress_and_tangent_are_derivatives(name):
-    law, F, load = LAWS[name], _deformations(), 0.7
-    P, A = law.stress_and_tangent(F, False, True, None, load)
-    eps = 1e-6
-    for k in range(3):
-        for L in range(3):
-            dF = np.zeros((3, 3))
-            dF[k, L] = eps
-            dW = (_energy(law, F + dF, load) - _energy(law, F - dF, load)) / (2 * eps)
-            np.testing.assert_allclose(dW, P[..., k, L], rtol=1e-6, atol=1e-8 * np.abs(P).max())
-            dP = (law.stress_and_tangent(F + dF, False, False, None, load)[0] - law.stress_and_tangent(F - dF, False, False, None, load)[0]) / (2 * eps)
-            np.testing.assert_allclose(dP, A[..., k, L], rtol=1e-5, atol=1e-8 * np.abs(A).max())
+def test_stress_and_tangent_are_derivatives(name, assert_derivatives):
+    law, load = LAWS[name], 0.7
+    assert_derivatives(
+        lambda F: _energy(law, F, load),
+        lambda F, tangent: law.stress_and_tangent(F, False, tangent, None, load),
+        _deformations(),
+    )
 
 
 def test_guccione_with_equal_exponents_is_isotropic():

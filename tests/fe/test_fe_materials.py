@@ -20,20 +20,14 @@ def _energy(law, F, isochoric):
 
 @pytest.mark.parametrize("isochoric", [False, True])
 @pytest.mark.parametrize("law", LAWS, ids=lambda law: type(law).__name__)
-def test_stress_and_tangent_are_derivatives(law, isochoric):
-    rng = np.random.default_rng(1)
-    F = _random_F(rng)
+def test_stress_and_tangent_are_derivatives(law, isochoric, assert_derivatives):
+    F = _random_F(np.random.default_rng(1))
     assert np.all(determinant_and_inverse_transpose(F)[0] > 0)
-    P, A = stress_and_tangent(law, F, isochoric)
-    eps = 1e-6
-    for k in range(3):
-        for L in range(3):
-            dF = np.zeros((3, 3))
-            dF[k, L] = eps
-            dW = (_energy(law, F + dF, isochoric) - _energy(law, F - dF, isochoric)) / (2 * eps)
-            np.testing.assert_allclose(dW, P[:, k, L], rtol=1e-6, atol=1e-7)
-            dP = (stress_and_tangent(law, F + dF, isochoric, tangent=False)[0] - stress_and_tangent(law, F - dF, isochoric, tangent=False)[0]) / (2 * eps)
-            np.testing.assert_allclose(dP, A[:, :, :, k, L], rtol=1e-5, atol=1e-6)
+    assert_derivatives(
+        lambda F: _energy(law, F, isochoric),
+        lambda F, tangent: stress_and_tangent(law, F, isochoric, tangent=tangent),
+        F,
+    )
 
 
 @pytest.mark.parametrize("law", LAWS, ids=lambda law: type(law).__name__)
