@@ -26,12 +26,15 @@ down to 0.44 at apical quadrature points, Newton wandering), with the split it c
 * :class:`ActiveStress`: S_a = T_a(t) f0 x f0 (Land et al. 2015, problem 3), the stress of the energy
   T_a/2 (I4f - 1) at fixed T_a; its tangent is ``A_iJkL = T_a d_ik f_J f_L``.
 * :class:`CardiacModel`: a passive law plus an optional active stress, summed.
+
+:func:`with_fibres` rebuilds any law with its fibre fields replaced (post-processing evaluates
+the law at points away from the solver's quadrature points).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass, replace
 
 import numpy as np
 
@@ -280,3 +283,18 @@ class CardiacModel:
             P = P + Pa
             A = None if A is None else A + Aa
         return P, A
+
+
+def with_fibres(law, sample: Callable[[FibreField], FibreField]):
+    """``law`` with every :class:`FibreField` it holds (also inside a :class:`CardiacModel`) replaced
+    by ``sample(field)``; a law without fibres (the isotropic laws) is returned as it is."""
+    if not is_dataclass(law):
+        return law
+    changes = {}
+    for item in fields(law):
+        value = getattr(law, item.name)
+        if isinstance(value, FibreField):
+            changes[item.name] = sample(value)
+        elif is_dataclass(value):
+            changes[item.name] = with_fibres(value, sample)
+    return replace(law, **changes) if changes else law

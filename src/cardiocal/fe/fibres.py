@@ -27,8 +27,9 @@ points of :class:`~cardiocal.fe.assembly.MixedSpace` (build it with the solver's
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from skfem import CellBasis, ElementTetP2, MeshTet2
@@ -38,9 +39,14 @@ from cardiocal.errors import InputError
 
 @dataclass(frozen=True)
 class FibreField:
-    """Frames with rows (f, s, n): shape (3, 3) for a uniform field, (n_elements, n_quadrature, 3, 3) otherwise."""
+    """Frames with rows (f, s, n): shape (3, 3) for a uniform field, (n_elements, n_quadrature, 3, 3) otherwise.
+
+    ``rule`` (optional): the field's definition, reference points (3, ...) -> frames (..., 3, 3),
+    used by :meth:`sample` away from the quadrature points (post-processing at arbitrary points).
+    """
 
     data: np.ndarray
+    rule: Callable[[np.ndarray], np.ndarray] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         d = np.asarray(self.data, dtype=float)
@@ -74,6 +80,23 @@ class FibreField:
             f"the field holds {self.data.shape[1]} quadrature points per element for {self.data.shape[0]} elements, "
             f"the law was evaluated on {tuple(shape)}: build it on the solver's mesh with its quadrature_order",
         )
+
+
+    def sample(self, points_mm: np.ndarray, cells: np.ndarray, quadrature_points_mm: np.ndarray) -> FibreField:
+        """The field at reference points (3, n) inside the elements ``cells`` (n,), shaped (n, 1, 3, 3).
+
+        Uniform: itself. With a ``rule``: the rule at the points. Otherwise the frame of the
+        quadrature point nearest to each point in its element (``quadrature_points_mm``, (3,
+        n_elements, n_quadrature), where the data lives): the field as the solver saw it there.
+        """
+        if self.uniform:
+            return self
+        points = np.asarray(points_mm, dtype=float)
+        if self.rule is not None:
+            return FibreField(self.rule(points)[:, None], self.rule)
+        cells = np.asarray(cells)
+        distance = np.linalg.norm(quadrature_points_mm[:, cells, :] - points[:, :, None], axis=0)
+        return FibreField(self.data[cells, np.argmin(distance, axis=1)][:, None])
 
 
 def uniform_fibres(fibre: Sequence[float] = (1.0, 0.0, 0.0), sheet: Sequence[float] = (0.0, 1.0, 0.0)) -> FibreField:
@@ -152,5 +175,7 @@ def ellipsoid_fibres(
     helix_endo_deg: float = 90.0,
     helix_epi_deg: float = -90.0,
 ) -> FibreField:
-    """The rule-based field at the quadrature points of ``mesh`` (benchmark defaults: +90 to -90 degrees)."""
-    return FibreField(geometry.frames(quadrature_points(mesh, quadrature_order), helix_endo_deg, helix_epi_deg))
+    """The rule-based field at the quadrature points of ``mesh`` (benchmark defaults: +90 to -90 degrees),
+    with the rule itself for evaluation elsewhere."""
+    rule = partial(geometry.frames, helix_endo_deg=helix_endo_deg, helix_epi_deg=helix_epi_deg)
+    return FibreField(rule(quadrature_points(mesh, quadrature_order)), rule)

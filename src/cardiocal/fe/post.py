@@ -4,7 +4,10 @@ Units: mm, kPa, mN.
 
 Stress: ``P = P_W(F) - p J F^-T`` (first Piola-Kirchhoff) and Cauchy ``sigma = P F^T / J``;
 strain: Green-Lagrange ``E = (F^T F - I)/2``. Point values are taken at *reference* positions
-(material points such as markers), inside the undeformed mesh.
+(material points such as markers), inside the undeformed mesh. ``P_W`` is the law's stress at the
+step's load parameter (an active tension's time); a fibre field is taken at the evaluation points
+(:meth:`~cardiocal.fe.fibres.FibreField.sample`: its rule there, or else the frame of the nearest
+quadrature point of the element).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from scipy.spatial import cKDTree
 from skfem import CellBasis, ElementTetP1, ElementTetP2, FacetBasis
 
 from cardiocal.errors import InputError
+from cardiocal.fe.cardiac_laws import with_fibres
 from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, green_lagrange
 from cardiocal.fe.materials import stress_and_tangent
 from cardiocal.fe.solver import Solution, boundary_facets
@@ -56,10 +60,14 @@ class PointValues:
     cauchy_kpa: np.ndarray  # (n, 3, 3)
 
 
-def _stresses(solution: Solution, F: np.ndarray, p: np.ndarray) -> np.ndarray:
+def _stresses(solution: Solution, F: np.ndarray, p: np.ndarray, points_mm: np.ndarray, cells: np.ndarray, step: int) -> np.ndarray:
+    """Cauchy stress (n, 3, 3) at reference points (3, n) in elements ``cells`` from F (n, 3, 3) and p (n,)."""
+    ubasis = solution.space.ubasis
+    law = with_fibres(solution.material, lambda field: field.sample(points_mm, cells, np.asarray(ubasis.global_coordinates())))
     J, H = determinant_and_inverse_transpose(F)
-    P, _ = stress_and_tangent(solution.material, F, isochoric=solution.bulk_modulus_kpa is not None, tangent=False)
-    P = P - (p * J)[..., None, None] * H
+    isochoric = solution.bulk_modulus_kpa is not None
+    P, _ = stress_and_tangent(law, F[:, None], isochoric, tangent=False, load=float(solution.times[step]))
+    P = P[:, 0] - (p * J)[..., None, None] * H
     return np.einsum("...iJ,...kJ->...ik", P, F) / J[..., None, None]
 
 
@@ -87,7 +95,7 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1) -> Point
         phi = linear.gbasis(mapping, local, m, tind=cells)[0]
         pressure += np.asarray(phi)[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
     F = EYE + grad_u
-    return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure))
+    return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure, points, cells, step))
 
 
 def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +146,9 @@ def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
         grad_u += u_nodes[space.element_nodes[:, a]][:, :, None] * ubasis.basis[a][0].grad[:, :, 0].T[:, None, :]
     p = sum(np.asarray(pbasis.basis[m][0])[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]] for m in range(4))
     F = EYE + grad_u
-    return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p)}
+    cells = np.arange(space.n_elements)
+    centroids = np.asarray(ubasis.global_coordinates())[:, :, 0]
+    return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p, centroids, cells, step)}
 
 
 def cylindrical_components(
