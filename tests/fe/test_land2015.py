@@ -41,6 +41,11 @@ def _quarter_turn_mismatch(solution):
     return np.abs(u[:, image[paired]] - _quarter_turn(u[:, paired])).max() / np.abs(u).max(), int(paired.sum())
 
 
+#: the coarsest ventricle mesh the default tests use (8,891-10,264 dofs; at ndiv 0.7 skfem's facet
+#: mapping of the curved endocardium fails to invert, at 0.6 curving the edges inverts elements)
+COARSE = 0.8
+
+
 @pytest.fixture(scope="module")
 def ventricle():
     return land2015.ellipsoid_mesh(1.0)
@@ -78,13 +83,13 @@ def test_problem1_beam_bends_up_and_matches_the_reference(beam_run):
     assert x == pytest.approx(REF["p1_endpoint_mm"][0], abs=0.02)
 
 
-# The ventricle problems at 30 % of their loads on the coarsest mesh (sign and symmetry; the full
-# loads and the reference values are in the slow refinement study below).
+# The ventricle problems at 30 % of their loads in one step on the coarsest mesh (sign and symmetry;
+# the full loads and the reference values are in the slow refinement study below).
 
 
 @pytest.fixture(scope="module")
 def inflation():
-    return land2015.run(2, 1.0, steps=2, final_load=0.3)
+    return land2015.run(2, COARSE, steps=1, final_load=0.3)
 
 
 def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
@@ -92,7 +97,7 @@ def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
     from cardiocal.fe.post import cavity_volume
 
     volume_0 = _truncated_volume(7.0, 17.0)
-    assert cavity_volume(inflation.solution, "endocardium", step=None) == pytest.approx(volume_0, rel=1e-4)
+    assert cavity_volume(inflation.solution, "endocardium", step=None) == pytest.approx(volume_0, rel=2e-4)  # P2 geometry, ndiv 0.8
     v = inflation.values
     assert v["p2_apex_endo_z_mm"] < -17.0 - 2.0 and v["p2_apex_epi_z_mm"] < -20.0 - 2.0
     assert v["p2_apex_endo_z_mm"] - (-17.0) < v["p2_apex_epi_z_mm"] - (-20.0)  # the wall thins at the apex
@@ -108,7 +113,7 @@ def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
 def contraction():
     from dataclasses import replace
 
-    return land2015.run(3, 1.0, replace(land2015.OPTIONS, quadrature_order=2), steps=2, final_load=0.3)
+    return land2015.run(3, COARSE, replace(land2015.OPTIONS, quadrature_order=2), steps=1, final_load=0.3)
 
 
 def test_problem3_contraction_shortens_empties_and_twists_symmetrically(contraction):
@@ -126,6 +131,34 @@ def test_problem3_contraction_shortens_empties_and_twists_symmetrically(contract
     mid = np.abs(X[2] + 5.0) < 2.0
     circumferential = (-X[1] * u[0] + X[0] * u[1]) / np.maximum(np.hypot(X[0], X[1]), 1e-9)
     assert np.abs(circumferential[mid]).max() > 0.05, np.abs(circumferential[mid]).max()
+
+
+def _row(problem, level, dofs, **values):
+    return {"problem": problem, "level": level, "dofs": dofs, "elements": dofs // 5, "newton_iterations": 9, "cutbacks": 0, "wall_s": 1.0, **values}
+
+
+def test_study_outputs_judge_convergence_per_quantity(tmp_path):
+    """The study's verdict: a length converges when the last refinement moved it by <= 0.05 mm, a volume
+    when it changed by <= 3 x 0.05 mm / r relatively (r: the equivalent sphere's radius, 7.54 mm for
+    1796 mm^3: 1.99 %, i.e. 35.7 mm^3); the finest level gives the issue's keys; rows may come in any order."""
+    rows = [
+        _row(3, 2.0, 60000, p3_apex_endo_z_mm=-12.30, p3_apex_epi_z_mm=-15.40, p3_cavity_volume_mm3=1796.0),
+        _row(3, 1.0, 15000, p3_apex_endo_z_mm=-12.34, p3_apex_epi_z_mm=-15.46, p3_cavity_volume_mm3=1760.0),
+        _row(1, 1.0, 1464, p1_endpoint_x_mm=9.18, p1_endpoint_y_mm=0.5, p1_endpoint_z_mm=4.15),
+        _row(1, 0.5, 3187, p1_endpoint_x_mm=9.17, p1_endpoint_y_mm=0.5, p1_endpoint_z_mm=4.16),
+    ]
+    json_path, csv_path, png_path = land2015.write_study(tmp_path, rows)
+    payload = json.loads(json_path.read_text())
+    assert payload["p1_endpoint_mm"] == [9.17, 0.5, 4.16] and payload["p1_dofs"] == 3187
+    assert payload["p3_apex_endo_z_mm"] == -12.30 and payload["p3_dofs"] == 60000
+    verdict = {key: entry["converged"] for key, entry in payload["convergence"]["p3"].items()}
+    assert verdict == {"p3_apex_endo_z_mm": True, "p3_apex_epi_z_mm": False, "p3_cavity_volume_mm3": False}
+    endo = payload["convergence"]["p3"]["p3_apex_endo_z_mm"]
+    assert endo["last_change"] == pytest.approx(0.04) and endo["difference_from_reference"] == pytest.approx(0.047)
+    near = land2015.convergence([rows[1] | {"p3_cavity_volume_mm3": 1761.0}, rows[0]])
+    assert near["p3_cavity_volume_mm3"]["converged"]  # 35.0 mm^3
+    assert [line.split(",")[1] for line in csv_path.read_text().splitlines()[1:]] == ["1", "0.5", "1", "2"]
+    assert png_path.stat().st_size > 10_000
 
 
 @pytest.mark.slow

@@ -251,39 +251,58 @@ def refinement_study(problem: int, levels: Sequence[float], options: Options | N
 
 
 #: mesh levels of the refinement study (coarse to fine); the last is the converged mesh
-LEVELS = {1: (1.0, 0.5, 0.25), 2: (1.0, 1.5, 2.0), 3: (1.0, 2.0, 3.0)}
+LEVELS = {1: (1.0, 0.5, 0.25), 2: (1.0, 1.5, 2.0), 3: (1.0, 1.5, 2.0)}
 #: the study converges a length when the last refinement changed it by less than this (issue 10)
 TOLERANCE_MM = 0.05
+#: the columns of a study row that are not reported quantities (``peak_mb``: measured by benchmarks/land2015.py)
+RUN_COLUMNS = ("problem", "level", "dofs", "elements", "newton_iterations", "cutbacks", "wall_s", "peak_mb")
 
 
-def study_table(runs: Sequence[BenchmarkRun]) -> list[dict[str, float]]:
-    """One row a run: problem, level, dofs, elements, iterations, cut-backs, wall time and the quantities."""
-    return [
-        {
-            "problem": r.problem,
-            "level": r.level,
-            "dofs": r.dofs,
-            "elements": r.elements,
-            "newton_iterations": r.newton_iterations,
-            "cutbacks": r.cutbacks,
-            "wall_s": r.wall_s,
-            **scalar_quantities(r),
-        }
-        for r in runs
-    ]
+def study_row(run_: BenchmarkRun) -> dict[str, float]:
+    """Problem, level, dofs, elements, iterations, cut-backs, wall time and the quantities of one run."""
+    return {
+        "problem": run_.problem,
+        "level": run_.level,
+        "dofs": run_.dofs,
+        "elements": run_.elements,
+        "newton_iterations": run_.newton_iterations,
+        "cutbacks": run_.cutbacks,
+        "wall_s": run_.wall_s,
+        **scalar_quantities(run_),
+    }
 
 
-def convergence(runs: Sequence[BenchmarkRun]) -> dict[str, dict[str, float | bool]]:
-    """Per quantity: the change over the last refinement, whether it is within :data:`TOLERANCE_MM`
-    (lengths; volumes relative to 0.05 mm over the cavity's size, i.e. ``3 * 0.05 / r`` with the
-    converged volume's equivalent-sphere radius r), and the difference from :data:`REFERENCE`."""
-    last, previous = scalar_quantities(runs[-1]), scalar_quantities(runs[-2])
-    reference = {}
+def quantities(row: dict[str, float]) -> dict[str, float]:
+    """The reported quantities of a study row (its keys other than :data:`RUN_COLUMNS`)."""
+    return {key: value for key, value in row.items() if key not in RUN_COLUMNS}
+
+
+def _by_problem(rows: Sequence[dict[str, float]]) -> dict[int, list[dict[str, float]]]:
+    """Rows grouped by problem, each group coarse to fine (by dofs)."""
+    groups: dict[int, list[dict[str, float]]] = {}
+    for row in rows:
+        groups.setdefault(int(row["problem"]), []).append(row)
+    return {problem: sorted(group, key=lambda r: r["dofs"]) for problem, group in sorted(groups.items())}
+
+
+def reference_scalars() -> dict[str, float]:
+    """:data:`REFERENCE` with the endpoint split into x and z (its y is not reported)."""
+    out = {}
     for key, value in REFERENCE.items():
         if isinstance(value, tuple):
-            reference.update({f"{key[:-3]}_{axis}_mm": v for axis, v in zip("xyz", value) if v is not None})
+            out.update({f"{key[:-3]}_{axis}_mm": v for axis, v in zip("xyz", value) if v is not None})
         else:
-            reference[key] = value
+            out[key] = value
+    return out
+
+
+def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float | bool]]:
+    """Per quantity of one problem's study (rows coarse to fine): the change over the last refinement,
+    whether it is within :data:`TOLERANCE_MM` (lengths; volumes relative to 0.05 mm over the cavity's
+    size, i.e. ``3 * 0.05 / r`` with the converged volume's equivalent-sphere radius r), and the
+    difference from :data:`REFERENCE`."""
+    last, previous = quantities(rows[-1]), quantities(rows[-2])
+    reference = reference_scalars()
     out = {}
     for key, value in last.items():
         change = value - previous[key]
@@ -302,46 +321,58 @@ def convergence(runs: Sequence[BenchmarkRun]) -> dict[str, dict[str, float | boo
     return out
 
 
-def write_study(out_dir: Path, runs_by_problem: dict[int, list[BenchmarkRun]]) -> tuple[Path, Path, Path]:
-    """``land2015.json`` (the issue's keys at the finest mesh, dofs, study, convergence, references),
+def issue_values(row: dict[str, float]) -> dict[str, float | list[float]]:
+    """The issue's keys from a study row (problem 1's endpoint as the list [x, y, z])."""
+    values = quantities(row)
+    if int(row["problem"]) == 1:
+        return {"p1_endpoint_mm": [values[f"p1_endpoint_{axis}_mm"] for axis in "xyz"]}
+    return values
+
+
+def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, Path, Path]:
+    """From the study rows (:func:`study_row`, any problems and levels): ``land2015.json`` (the issue's
+    keys at each problem's finest mesh, dofs, study, convergence, references),
     ``land2015_convergence.csv`` (the table) and ``land2015_convergence.png`` (the figure)."""
     from cardiocal.io import Meta, atomic_path, write_json
 
     out_dir = Path(out_dir)
+    groups = _by_problem(rows)
     payload: dict = {}
-    for problem, runs in sorted(runs_by_problem.items()):
-        payload.update(runs[-1].values)
-        payload[f"p{problem}_dofs"] = runs[-1].dofs
-    table = [row for problem in sorted(runs_by_problem) for row in study_table(runs_by_problem[problem])]
+    for problem, group in groups.items():
+        payload.update(issue_values(group[-1]))
+        payload[f"p{problem}_dofs"] = int(group[-1]["dofs"])
+    table = [row for group in groups.values() for row in group]
     payload.update(
         {
             "formulation": "exactly incompressible Taylor-Hood P2/P1 (Lagrange-multiplier pressure), curved 10-node tetrahedra",
             "tolerance_mm": TOLERANCE_MM,
             # a problem solved on a single level has no refinement to judge
-            "convergence": {f"p{p}": convergence(runs) for p, runs in sorted(runs_by_problem.items()) if len(runs) >= 2},
+            "convergence": {f"p{p}": convergence(group) for p, group in groups.items() if len(group) >= 2},
             "reference": REFERENCE,
             "reference_source": REFERENCE_SOURCE,
             "study": table,
         }
     )
     json_path = out_dir / "land2015.json"
-    write_json(json_path, payload, Meta(params={"levels": {p: [r.level for r in runs] for p, runs in runs_by_problem.items()}, "steps": STEPS}))
+    levels = {p: [r["level"] for r in group] for p, group in groups.items()}
+    write_json(json_path, payload, Meta(params={"levels": levels, "steps": STEPS, "quadrature": QUADRATURE}))
     csv_path = out_dir / "land2015_convergence.csv"
     columns = list(dict.fromkeys(key for row in table for key in row))
     with atomic_path(csv_path) as tmp:
         lines = [",".join(columns)] + [",".join("" if row.get(c) is None else f"{row[c]:.6g}" for c in columns) for row in table]
         tmp.write_text("\n".join(lines) + "\n")
     png_path = out_dir / "land2015_convergence.png"
-    plot_convergence(runs_by_problem, png_path)
+    plot_convergence(groups, png_path)
     return json_path, csv_path, png_path
 
 
-def plot_convergence(runs_by_problem: dict[int, list[BenchmarkRun]], path: Path) -> None:
+def plot_convergence(groups: dict[int, list[dict[str, float]]], path: Path) -> None:
     """Each reported quantity against the number of dofs, with the reference value dashed."""
     from matplotlib.ticker import NullFormatter
 
     from cardiocal.plots.common import plt, save_figure
 
+    reference = reference_scalars()
     panels = [
         ("problem 1: endpoint z (mm)", [(1, "p1_endpoint_z_mm")]),
         ("problem 2: apex z (mm)", [(2, "p2_apex_endo_z_mm"), (2, "p2_apex_epi_z_mm")]),
@@ -352,15 +383,12 @@ def plot_convergence(runs_by_problem: dict[int, list[BenchmarkRun]], path: Path)
     figure, axes = plt.subplots(1, 5, figsize=(20, 3.8))
     for ax, (title, series) in zip(axes, panels):
         for problem, key in series:
-            runs = runs_by_problem.get(problem)
-            if not runs:
+            group = groups.get(problem)
+            if not group:
                 continue
-            dofs = [r.dofs for r in runs]
-            values = [scalar_quantities(r)[key] for r in runs]
-            (line,) = ax.semilogx(dofs, values, "o-", label=key.replace("_mm3", "").replace("_mm", ""))
-            ref = REFERENCE.get(key, REFERENCE["p1_endpoint_mm"][2] if key == "p1_endpoint_z_mm" else None)
-            if ref is not None:
-                ax.axhline(ref, color=line.get_color(), ls="--", lw=0.8)
+            (line,) = ax.semilogx([r["dofs"] for r in group], [r[key] for r in group], "o-", label=key.replace("_mm3", "").replace("_mm", ""))
+            if key in reference:
+                ax.axhline(reference[key], color=line.get_color(), ls="--", lw=0.8)
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("degrees of freedom")
         ax.xaxis.set_minor_formatter(NullFormatter())

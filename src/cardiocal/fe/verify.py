@@ -205,8 +205,8 @@ def land2015(out_dir: Path) -> Path:
     """Land et al. 2015 problems 1-3 on the refinement levels of :data:`cardiocal.fe.land2015.LEVELS`."""
     from cardiocal.fe import land2015 as benchmark
 
-    runs = {problem: benchmark.refinement_study(problem, levels) for problem, levels in benchmark.LEVELS.items()}
-    return benchmark.write_study(Path(out_dir), runs)[0]
+    rows = [benchmark.study_row(r) for problem, levels in benchmark.LEVELS.items() for r in benchmark.refinement_study(problem, levels)]
+    return benchmark.write_study(Path(out_dir), rows)[0]
 
 
 VERIFICATIONS: dict[str, Callable[[Path], Path]] = {"rivlin": rivlin, "rivlin_tube": rivlin_tube, "calculix": calculix, "land2015": land2015}
