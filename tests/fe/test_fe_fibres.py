@@ -35,6 +35,22 @@ def test_helix_angle_turns_from_longitudinal_through_circumferential():
     np.testing.assert_allclose(frames[:, 2], np.tile([np.cos(0.3), np.sin(0.3), 0.0], (3, 1)), atol=1e-12)
 
 
+def test_fibres_follow_the_benchmark_definition():
+    """Land's problem-3 formula in his parametrisation x = (r_s sin u cos v, r_s sin u sin v, r_l cos u),
+    u in [-pi, -arccos(5 / r_l)]: f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha), alpha = 90 - 180 t degrees."""
+    rng = np.random.default_rng(6)
+    t, v = rng.uniform(0, 1, 30), rng.uniform(-np.pi, np.pi, 30)
+    rs, rl = GEOMETRY.radii(t)
+    u = rng.uniform(-np.pi + 0.05, -np.arccos(5.0 / rl))
+    X = np.stack([rs * np.sin(u) * np.cos(v), rs * np.sin(u) * np.sin(v), rl * np.cos(u)])
+    dxdu = np.stack([rs * np.cos(u) * np.cos(v), rs * np.cos(u) * np.sin(v), -rl * np.sin(u)], axis=-1)
+    dxdv = np.stack([-rs * np.sin(u) * np.sin(v), rs * np.sin(u) * np.cos(v), 0 * u], axis=-1)
+    alpha = np.deg2rad(90.0 - 180.0 * t)[:, None]
+    unit = lambda w: w / np.linalg.norm(w, axis=-1, keepdims=True)  # noqa: E731
+    f = unit(dxdu) * np.sin(alpha) + unit(dxdv) * np.cos(alpha)
+    np.testing.assert_allclose(GEOMETRY.frames(X, 90.0, -90.0)[:, 0], f, atol=1e-12)
+
+
 def test_frames_are_orthonormal_tangent_to_the_ellipsoids_and_right_handed():
     rng = np.random.default_rng(5)
     t, mu, theta = rng.uniform(0, 1, 40), rng.uniform(0.05, 1.85, 40), rng.uniform(-np.pi, np.pi, 40)

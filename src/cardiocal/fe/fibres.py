@@ -20,9 +20,12 @@ points of :class:`~cardiocal.fe.assembly.MixedSpace` (build it with the solver's
       f = cos(alpha) e_theta + sin(alpha) e_mu,   s = -sin(alpha) e_theta + cos(alpha) e_mu,
       n = e_theta x e_mu  (outward normal to the ellipsoid through the point).
 
-  The same construction as the Simula-FEniCS benchmark entry (S. Pezzuto, github.com/finsberg/mechbench,
-  ``ellipsoidgeometry.py``), up to the sign convention of alpha, which mirrors the solution in a
-  plane through the axis and leaves apex positions and cavity volume unchanged.
+  This is the benchmark's own definition (S. Land, "Cardiac mechanics benchmark: problem
+  definitions", problem 3): with the parametrisation ``x = (r_s sin u cos v, r_s sin u sin v,
+  r_l cos u)``, ``u in [-pi, -arccos(5/r_l)]``, it sets ``f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha)``,
+  ``n(v) = v/|v|``, ``alpha = 90 - 180 t`` degrees; with ``u = mu - pi``, ``v = theta + pi`` the
+  derivatives are ``dx/dmu`` and ``dx/dtheta`` above, so ``n(dx/du) = e_mu`` and ``n(dx/dv) = e_theta``
+  (tested against that formula).
 """
 
 from __future__ import annotations
