@@ -51,7 +51,8 @@ def main() -> None:
 
     from cardiocal.discrepancy.fiber import FiberDiscrepancySettings
     from cardiocal.io import Meta, write_json
-    from cardiocal.synth.papillary_effects import TEST_SIGNAL, confusion_matrix, format_case, format_confusion
+    from cardiocal.discrepancy.confusion import confusion_matrix, format_case, format_confusion
+    from cardiocal.synth.papillary_effects import LABELS, TEST_SIGNAL
 
     seeds = list(range(args.first_seed, args.last_seed + 1))
     start = time.perf_counter()
@@ -61,7 +62,7 @@ def main() -> None:
             rows.append(row)
             print(f"{format_case(row)}  ({row['wall_s']:.0f} s)", flush=True)
     wall = time.perf_counter() - start
-    matrix = confusion_matrix(rows)
+    matrix = confusion_matrix(rows, LABELS)
     print(format_confusion(matrix))
     failed = [row["seed"] for row in rows if row["failures"]]
     print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall with {args.jobs} job(s) (load average {os.getloadavg()[0]:.1f})")

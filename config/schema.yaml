@@ -120,7 +120,6 @@ properties:
       extra_starts: {type: integer, minimum: 0, default: 2, description: extra starts of each extension's fit against local minima}
       difference_step: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: relative forward-difference step of the fits' Jacobians}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved afterload groups for held-out prediction}
-      clamp_transient_s: {type: number, minimum: 0, default: 0.003, description: force samples after the re-clamp that are not fitted}
       time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001}
       elements: {type: integer, minimum: 1, default: 1}
       density_kg_m3: {type: number, minimum: 0, default: 1000.0}

@@ -22,16 +22,15 @@ from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeri
 from cardiocal.muscle.laws import TwitchContext
 from cardiocal.reduced.fiber1d import Fiber, passive_stretch
 from cardiocal.io import Meta, write_json
+from cardiocal.discrepancy.confusion import confusion_matrix, format_case, format_confusion
 from cardiocal.synth.papillary_effects import (
     KINDS,
+    LABELS,
     TEST_SIGNAL,
     HiddenEffect,
     analyse_hidden_case,
     check_hidden_case,
-    confusion_matrix,
     draw,
-    format_case,
-    format_confusion,
     run_hidden_case,
     simulate,
     synthesize_case,
@@ -217,7 +216,7 @@ def test_confusion_matrix_over_20_seeds(section, settings, tmp_path):
     for seed in range(2, 22):
         rows.append(run_hidden_case(section, settings, tmp_path / f"seed{seed}", seed))
         print(format_case(rows[-1]), flush=True)
-    matrix = confusion_matrix(rows)
+    matrix = confusion_matrix(rows, LABELS)
     print(format_confusion(matrix))
     assert [sum(counts) for counts in matrix["counts"]] == [4] * len(KINDS)
     failed = [row for row in rows if row["failures"]]

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, lever_force_n, twitch_structure
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, twitch_structure
 from cardiocal.discrepancy.residuals import diagnose
-from cardiocal.reduced.fiber1d import ISOMETRIC_RELAXATION, Fiber, Protocol, passive_stretch, simulate_twitches
+from cardiocal.reduced.fiber1d import passive_stretch
 from cardiocal.synth.papillary_effects import TEST_SIGNAL, HiddenEffect, synthesize_case, truth_base_law
 
 DELAY_S_PER_STRAIN = 0.15
@@ -92,27 +92,3 @@ def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(section, se
             assert row["relaxation_offset_ms"] == pytest.approx(expected_ms, rel=0.15), (name, row)
         else:
             assert max(row["length_rms_noise_sds"], row["force_rms_noise_sds"]) < 1.2, (name, row)
-
-
-def test_the_clamp_impact_is_not_a_force_sample(section):
-    """At the re-clamp the simulator's reaction holds m_tip dv / h_rest (h_rest: the rest of the
-    step after the located event), unbounded as the event nears a grid time. Over a sweep of
-    afterloads the raw trace jumps far below the afterload-to-clamped range at the impact sample in
-    some twitches; the lever force of the stage never leaves the range of its neighbours."""
-    law = truth_base_law(section)
-    fiber = Fiber(5e-3, 1.3e-3, 1, 1000.0)
-    afterloads = np.linspace(0.030, 0.060, 40)
-    simulation = simulate_twitches(law, fiber, Protocol(np.full(afterloads.size, 0.01), afterloads, 0.4, 1e-3))
-    force = lever_force_n(simulation)
-    raw_dips, clean_dips = [], []
-    elsewhere = np.ones(force.shape, dtype=bool)
-    for b in range(afterloads.size):
-        index = int(np.argmax(simulation.phase[b] == ISOMETRIC_RELAXATION))  # first clamped sample
-        assert index > 0
-        neighbours = simulation.force_n[b, [index - 1, index + 1]]
-        raw_dips.append(neighbours.min() - simulation.force_n[b, index])
-        clean_dips.append(neighbours.min() - force[b, index])
-        elsewhere[b, index] = False
-    assert max(raw_dips) > 1e-3  # more than 1 mN (3 noise SDs) below both neighbours: the artefact exists
-    assert max(clean_dips) <= 1e-12
-    assert np.array_equal(force[elsewhere], simulation.force_n[elsewhere])

@@ -66,6 +66,28 @@ def test_protocol_switches_phase_at_the_afterload_and_at_the_preload_length(law,
     assert np.all(force[phase == ISOMETRIC_RELAXATION] < afterload)
 
 
+def test_the_reclamp_is_an_inelastic_impact(law, fiber):
+    """At the re-clamp (c) -> (d) the tip stops at once: its impulse m_N v is the clamp's, a delta
+    that no sample records, so the first clamped sample is the clamped muscle's force, which falls
+    from the afterload (the parallel dashpot's share vanishes with the velocity) and goes on falling.
+    Over a sweep of afterloads the located event crosses grid times (rest of its step from ~0 to
+    dt): the first clamped sample lies between the afterload and the next sample in every twitch,
+    and the drop at the clamp is a smooth function of the afterload. Integrated through the rest of
+    the step, the impulse gave m_N v / h_rest there: dips of more than 1 mN below both neighbours."""
+    afterloads = np.linspace(0.030, 0.060, 40)
+    sim = simulate_twitches(law, fiber, Protocol(np.full(afterloads.size, 0.01), afterloads, 0.4, 1e-3))
+    first = np.argmax(sim.phase == ISOMETRIC_RELAXATION, axis=1)
+    assert np.all(first > 0) and np.all(sim.phase[np.arange(afterloads.size), first - 1] == ISOTONIC)
+    rows = np.arange(afterloads.size)
+    at_clamp, after = sim.force_n[rows, first], sim.force_n[rows, first + 1]
+    assert np.all(at_clamp <= afterloads) and np.all(at_clamp >= after), np.c_[afterloads, at_clamp, after]
+    # where the event falls in its step moves the first sample along the falling force: the drop
+    # below the afterload is smooth in the afterload to within the fall over one step
+    drop = afterloads - at_clamp
+    fall_per_step = np.max(at_clamp - after)
+    assert np.max(np.abs(np.diff(drop, 2))) < 2.0 * fall_per_step
+
+
 def test_afterload_above_the_isometric_peak_stays_isometric(law, fiber):
     peak = simulate_twitches(law, fiber, Protocol(np.array([0.01]), np.array([np.inf]), 0.5, 1e-3)).force_n.max()
     sim = simulate_twitches(law, fiber, Protocol(np.array([0.01, 0.01]), np.array([1.01 * peak, 0.99 * peak]), 0.5, 1e-3))

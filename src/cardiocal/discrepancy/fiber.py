@@ -18,10 +18,11 @@ Once a cause is named, the prediction of the other preload is reported too
 (:func:`preload_folds`: the isometric twitches of both preloads train, the afterloaded twitches of
 one preload are predicted from those of the other).
 
-The simulated force at the re-clamp sample is replaced by the clamped force and the samples within
-``clamp_transient_s`` of the model's re-clamp are not fitted (:func:`lever_force_n`): the
-simulator's inertial impact there is unbounded as the located event nears a grid time, and its
-jumps stalled the fits (the cause of the stalled length-dependent-activation fits of seeds 4, 14).
+Every sample is fitted, the ones right after the lever re-clamps the length too: the simulator
+treats the re-clamp as an inelastic impact (:mod:`cardiocal.reduced.fiber1d`), so the recorded
+force there is the clamped muscle's, continuous in the parameters. (Until session 3 the impulse was
+integrated over the rest of the event's time step, a spike unbounded as the event neared a grid
+time, which stalled the length-dependent-activation fits of seeds 4 and 14.)
 
 Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
 - ``preload_dependent_relaxation``: relaxation starts ``delay_s_per_strain (e_ref - e_p)`` later
@@ -52,7 +53,7 @@ from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
 from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
-from cardiocal.reduced.fiber1d import ISOMETRIC_RELAXATION, Fiber, Protocol, TwitchSimulation, simulate_twitches
+from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,6 @@ class FiberDiscrepancySettings:
     candidate_bounds: Mapping[str, tuple[float, float]]
     reference_strain: float = 0.4
     folds: int = 2
-    clamp_transient_s: float = 0.003
     time_step_s: float = 1e-3
     elements: int = 1
     density_kg_m3: float = 1000.0
@@ -193,7 +193,6 @@ class FiberDiscrepancySettings:
             candidate_bounds=bounds,
             reference_strain=float(section.get("reference_strain", 0.4)),
             folds=int(section.get("folds", 2)),
-            clamp_transient_s=float(section.get("clamp_transient_s", 0.003)),
             time_step_s=float(section["time_step_s"]),
             elements=int(section.get("elements", 1)),
             density_kg_m3=float(section.get("density_kg_m3", 1000.0)),
@@ -251,53 +250,6 @@ def preload_folds(data: PapillaryData) -> tuple[tuple[tuple[str, ...], tuple[str
     return tuple(folds)
 
 
-def clamp_transient(twitch: Twitch, force_sd_n: float, width_s: float) -> np.ndarray:
-    """Samples of an afterloaded twitch within ``width_s`` after the lever clamps the length again
-    (end of the isotonic phase, Fig 2 (c) -> (d)), found in the data as the end of the longest run of
-    samples at the afterload (within 4 noise SDs). The clamp's impact (lever inertia and the jump of
-    the velocity to zero) gives a one-sample force transient that no muscle law describes and that
-    a fixed-step simulation resolves differently from the recording, so it is not fitted."""
-    mask = np.zeros(twitch.time_s.size, dtype=bool)
-    if twitch.isometric or width_s <= 0:
-        return mask
-    at_afterload = np.abs(twitch.force_n - twitch.afterload_n) < 4.0 * force_sd_n
-    edges = np.flatnonzero(np.diff(np.r_[0, at_afterload.astype(int), 0]))
-    if edges.size == 0:
-        return mask
-    starts, ends = edges[::2], edges[1::2]
-    longest = int(np.argmax(ends - starts))
-    end_time = twitch.time_s[ends[longest] - 1]
-    return (twitch.time_s > end_time) & (twitch.time_s <= end_time + width_s + 1e-12)
-
-
-def clamp_impact_index(simulation: TwitchSimulation) -> np.ndarray:
-    """Grid index of the first sample of every twitch after the lever re-clamps the length (phase
-    (d) of Fig 2), -1 for a twitch that is never clamped again (isometric, or still isotonic at the end)."""
-    clamped = simulation.phase == ISOMETRIC_RELAXATION
-    return np.where(clamped.any(axis=1), np.argmax(clamped, axis=1), -1)
-
-
-def lever_force_n(simulation: TwitchSimulation) -> np.ndarray:
-    """The lever force of every twitch without the impact of the re-clamp.
-
-    The clamp stops the re-lengthening tip (velocity jump dv) within the remainder h_r of the time
-    step in which the event falls, so the reaction recorded at the end of that step holds the
-    inertial term m_tip dv / h_r, unbounded as the event approaches a grid time (-3e8 mN at
-    h_r = 1e-12 s), while its impulse m_tip dv is only ~3e-7 N s (m_tip = rho A L0 / 2 = 13 mg,
-    dv ~ 25 mm/s). That sample jumps between the afterload and an arbitrarily large value as a
-    parameter moves the event across a grid time, which stalls a least-squares fit (its finite
-    differences land on the jump). The impact sample takes the force of the next sample, the
-    clamped muscle's; through a first-order transducer (lag >= 3 ms) the dropped impulse would add
-    < 0.1 mN, a third of the shipped force noise. The samples right after the impact are not fitted
-    anyway (:func:`clamp_transient`, :class:`FiberProblem`).
-    """
-    force = simulation.force_n.copy()
-    index = clamp_impact_index(simulation)
-    rows = np.flatnonzero((index >= 0) & (index + 1 < force.shape[1]))
-    force[rows, index[rows]] = force[rows, index[rows] + 1]
-    return force
-
-
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
 FAILED_RESIDUAL_SDS = 1.0e3
 
@@ -324,13 +276,10 @@ class FiberProblem:
         self.folds = interleaved_folds(data, settings.folds)
         length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
         force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
-        self.noise_sd, self.samples = {}, {}
+        self.noise_sd = {}
         for name in self.conditions:
-            twitch = self.twitch[name]
             self.noise_sd[f"{name} length"] = length_sd_mm
             self.noise_sd[f"{name} force"] = force_sd_mn
-            self.samples[f"{name} length"] = np.ones(twitch.time_s.size, dtype=bool)
-            self.samples[f"{name} force"] = ~clamp_transient(twitch, force_sd_mn * 1e-3, settings.clamp_transient_s)
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
 
@@ -338,9 +287,7 @@ class FiberProblem:
         return self.residuals_batch([(base, extension)], candidate, conditions)[0]
 
     def model_traces(self, rows, candidate, conditions):
-        """Simulated (time_s, length_m, recorded force_n, impact_s) with one row per (row, condition):
-        the force without the re-clamp impact (:func:`lever_force_n`) and the time of the first
-        clamped sample (nan if the twitch is not re-clamped)."""
+        """Simulated (time_s, length_m, recorded force_n) with one row per (row, condition)."""
         twitches = [self.twitch[c] for c in conditions]
         P, n = len(rows), len(twitches)
         base = np.array([np.asarray(r[0], dtype=float) for r in rows]).reshape(P, len(self.base_parameters))
@@ -354,11 +301,8 @@ class FiberProblem:
             np.tile([t.preload_n for t in twitches], P), np.tile([t.afterload_n for t in twitches], P), self.duration_s, self.settings.time_step_s
         )
         simulation = simulate_twitches(law, self.fiber, protocol)
-        force = lever_force_n(simulation)
-        force = candidate.record_force(simulation.time_s, force, values) if candidate is not None else force
-        index = clamp_impact_index(simulation)
-        impact_s = np.where(index >= 0, simulation.time_s[np.maximum(index, 0)], np.nan)
-        return simulation.time_s, simulation.length_m, force, impact_s
+        force = candidate.record_force(simulation.time_s, simulation.force_n, values) if candidate is not None else simulation.force_n
+        return simulation.time_s, simulation.length_m, force
 
     def residuals_batch(self, rows, candidate, conditions):
         """Residual series of every row. If the batch's Newton solve fails, the rows are run one by
@@ -368,28 +312,21 @@ class FiberProblem:
             return self._residual_rows(rows, candidate, conditions)
         except ConvergenceError:
             if len(rows) == 1:
-                return [{name: np.full(np.count_nonzero(self.samples[name]), FAILED_RESIDUAL_SDS * sd) for name, sd in self._series_sd(conditions)}]
+                return [{name: np.full(self.twitch[name.rsplit(" ", 1)[0]].time_s.size, FAILED_RESIDUAL_SDS * sd) for name, sd in self._series_sd(conditions)}]
             return [self.residuals_batch([row], candidate, conditions)[0] for row in rows]
 
     def _series_sd(self, conditions):
         return [(f"{name} {kind}", self.noise_sd[f"{name} {kind}"]) for name in conditions for kind in ("length", "force")]
 
     def _residual_rows(self, rows, candidate, conditions):
-        time_s, length_m, force_n, impact_s = self.model_traces(rows, candidate, conditions)
+        time_s, length_m, force_n = self.model_traces(rows, candidate, conditions)
         n, out = len(conditions), []
-        width = self.settings.clamp_transient_s
         for p in range(len(rows)):
             series = {}
             for k, name in enumerate(conditions):
                 t = self.twitch[name]
-                keep = self.samples[f"{name} length"]
-                series[f"{name} length"] = 1e3 * (np.interp(t.time_s[keep], time_s, length_m[p * n + k]) - t.length_m[keep])
-                keep = self.samples[f"{name} force"]
-                force = 1e3 * (np.interp(t.time_s[keep], time_s, force_n[p * n + k]) - t.force_n[keep])
-                # nor is the model's own clamp transient (its first samples depend on where the
-                # event falls in the time step): zero residual there, a fixed number of residuals
-                after_impact = t.time_s[keep] - impact_s[p * n + k]
-                series[f"{name} force"] = np.where((after_impact > -1e-9) & (after_impact <= width + 1e-9), 0.0, force)
+                series[f"{name} length"] = 1e3 * (np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m)
+                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n)
             out.append(series)
         return out
 
@@ -416,11 +353,9 @@ def relaxation_offsets_ms(problem: FiberProblem, series: Mapping[str, np.ndarray
     for name in problem.conditions:
         twitch = problem.twitch[name]
         signal, key, falling = (twitch.force_n * 1e3, "force", True) if twitch.isometric else (twitch.length_m * 1e3, "length", False)
-        keep = problem.samples[f"{name} {key}"]
-        time_s, signal = twitch.time_s[keep], signal[keep]
         model = signal + series[f"{name} {key}"]
         measured = savgol_filter(signal, 21, 2)
-        offsets[name] = 1e3 * (relaxation_time_s(time_s, model, falling) - relaxation_time_s(time_s, measured, falling))
+        offsets[name] = 1e3 * (relaxation_time_s(twitch.time_s, model, falling) - relaxation_time_s(twitch.time_s, measured, falling))
     return offsets
 
 

@@ -28,10 +28,9 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
         length_axis = figure.add_subplot(grid[1, column], sharex=force_axis)
         for colour, name in zip(colours, names):
             t = problem.twitch[name].time_s
-            force_t, length_t = t[problem.samples[f"{name} force"]], t[problem.samples[f"{name} length"]]
             for label, fit, style in fits:
-                force_axis.plot(force_t, fit.series[f"{name} force"], style, color=colour, lw=1.0, label=name.split("/")[1] if style == fits[-1][2] else None)
-                length_axis.plot(length_t, 1e3 * fit.series[f"{name} length"], style, color=colour, lw=1.0)
+                force_axis.plot(t, fit.series[f"{name} force"], style, color=colour, lw=1.0, label=name.split("/")[1] if style == fits[-1][2] else None)
+                length_axis.plot(t, 1e3 * fit.series[f"{name} length"], style, color=colour, lw=1.0)
         sd = problem.noise_sd[f"{names[0]} force"]
         force_axis.axhspan(-2 * sd, 2 * sd, color="0.85", zorder=0)
         length_axis.axhspan(-2e3 * problem.noise_sd[f"{names[0]} length"], 2e3 * problem.noise_sd[f"{names[0]} length"], color="0.85", zorder=0)

@@ -20,6 +20,16 @@ Protocol (Fig 2): (a) passive equilibrium under the preload F_p gives L_p (solve
 (c) isotonic: F_tip = F_a while the fibre shortens and re-lengthens; (d) the clamp is put back
 when the length returns to L_p. The switching times are located inside a time step by
 regula falsi on the event function, and the step is split there.
+
+The re-clamp (c) -> (d) is an inelastic impact: the lever stops the re-lengthening tip (lumped
+mass m_N = rho A h / 2) at once, so the tip velocity jumps from v_e to 0 at the located event and
+the clamp takes the impulse m_N v_e, a Dirac delta in its reaction that has no value at any
+sample time (with the paper's specimen m_N = 13 mg, v_e ~ 25 mm/s: 3e-7 N s, a third of a
+noise SD of force spread over a 1 ms sample). The event sets v_N = 0 in the state it restarts from,
+and the recorded reaction is its regular part A P_N + m_N v_N,t of the clamped motion. Integrated
+instead through the rest h_r of the step, the jump put m_N v_e / h_r into the first clamped
+sample: unbounded as the event nears a grid time (-3e8 mN at h_r = 1e-12 s), a jump of that
+sample whenever a parameter moved the event across a grid time.
 """
 
 from __future__ import annotations
@@ -381,6 +391,8 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
                 lo, g_lo = np.where(below, theta, lo), np.where(below, g_e, g_lo)
                 hi, g_hi = np.where(below, hi, theta), np.where(below, g_hi, g_e)
             phase[hit] += 1
+            # inelastic re-clamp (module docstring): the tip stops at the event, its impulse is the clamp's
+            X_e[phase[hit] == ISOMETRIC_RELAXATION, stepper.offset["v"] + n - 1] = 0.0
             rest = (1.0 - theta) * dt
             X_r, F_r, e_r = step(hit, X_e, X_n, np.maximum(rest, 1e-9 * dt), theta * dt, no_bdf2, np.full(hit.size, time_s[k]))
             X_new[hit], force_new[hit], strain_new[hit] = X_r, F_r, e_r

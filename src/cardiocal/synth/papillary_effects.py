@@ -16,8 +16,8 @@ Ranges (:data:`RANGES`):
 - ``length_dependent_activation``: sensitivity 1.5-4 (binding 30-60 % slower at the low preload).
 
 :func:`run_hidden_case` writes one seeded case, runs the stage's analysis on it and checks what
-issue 9 asks of it; :func:`confusion_matrix` tabulates hidden against named causes over many cases
-(the slow test and ``benchmarks/discrepancy_fiber_confusion.py``).
+issue 9 asks of it; :mod:`cardiocal.discrepancy.confusion` tabulates hidden against named causes
+over many cases (with :data:`LABELS`: the slow test and ``benchmarks/discrepancy_fiber_confusion.py``).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import numpy as np
 import yaml
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberAnalysis, FiberDiscrepancySettings, analyse_fiber, fiber_candidates, lever_force_n
+from cardiocal.discrepancy.fiber import FiberAnalysis, FiberDiscrepancySettings, analyse_fiber, fiber_candidates
 from cardiocal.io import atomic_path
 from cardiocal.muscle.config import law_from_config
 from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
@@ -88,8 +88,7 @@ def simulate(section: dict[str, Any], effect: HiddenEffect, afterload_fractions=
         after += [np.inf] + list(np.round((preload + fractions * (top - preload)) * 1e4) / 1e4)
     protocol = Protocol(np.array(pre), np.array(after), duration, step)
     simulation = simulate_twitches(law, fiber, protocol)
-    force = lever_force_n(simulation)
-    force = candidate.record_force(simulation.time_s, force, values) if candidate else force
+    force = candidate.record_force(simulation.time_s, simulation.force_n, values) if candidate else simulation.force_n
     return protocol, simulation.time_s, simulation.length_m, force
 
 
@@ -173,26 +172,5 @@ def run_hidden_case(section: dict[str, Any], settings: FiberDiscrepancySettings,
     return check_hidden_case(seed, *analyse_hidden_case(section, settings, folder, seed, signal))
 
 
-def confusion_matrix(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Counts of hidden (rows) against named (columns) causes over cases of :func:`run_hidden_case`."""
-    labels = [kind or "none" for kind in KINDS]
-    counts = np.zeros((len(labels), len(labels)), dtype=int)
-    for row in rows:
-        counts[labels.index(row["hidden"]), labels.index(row["named"])] += 1
-    return {"labels": labels, "counts": counts.tolist()}
-
-
-def format_case(row: dict[str, Any]) -> str:
-    """One line of a case: hidden, named, recovered parameter against the truth, gain, failures."""
-    extra = f" {row['value']:.5g} +- {row['se']:.2g} (truth {row['truth']:.5g}), gain {row['gain']:.0f} % [{row['gain_ci95'][0]:.0f}, {row['gain_ci95'][1]:.0f}]" if "value" in row else ""
-    verdict = "FAIL " + "; ".join(row["failures"]) if row["failures"] else "ok"
-    return f"seed {row['seed']:2d}: hidden {row['hidden']:29s} named {row['named']:29s}{extra} {verdict}"
-
-
-def format_confusion(matrix: dict[str, Any]) -> str:
-    """The matrix of :func:`confusion_matrix` as text: rows hidden, columns named (numbered as the rows)."""
-    labels = matrix["labels"]
-    width = max(len(name) for name in labels) + 3
-    lines = ["hidden \\ named".ljust(width) + "".join(f"{k + 1:4d}" for k in range(len(labels)))]
-    lines += [f"{k + 1} {name}".ljust(width) + "".join(f"{c:4d}" for c in counts) for k, (name, counts) in enumerate(zip(labels, matrix["counts"]))]
-    return "\n".join(lines)
+#: labels of the confusion matrix (:func:`cardiocal.discrepancy.confusion.confusion_matrix`)
+LABELS: tuple[str, ...] = tuple(kind or "none" for kind in KINDS)
