@@ -291,6 +291,10 @@ class Problem:
                     increment = min(2.0 * increment, nominal)
                 previous = target
                 x = history[-1][1]
+                log.info(
+                    "load step %d/%d (load %.4g) converged: relative residual %.2e / %.2e, %d Newton iterations and %d factorisations so far",
+                    step + 1, times.size, target, relative[0], relative[1], len(records), linear.stats.factorisations,
+                )
                 out_u.append(x[: space.n_u].reshape(-1, 3).copy())
                 out_p.append(x[space.n_u :].copy())
                 out_f.append(force.reshape(-1, 3))
