@@ -12,6 +12,7 @@ the record's runs on the LEVELS meshes, as ``cardiocal verify land2015`` does in
     OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/land2015.py
     .venv/bin/python benchmarks/land2015.py --problems 3 --levels 1.5 2 --record results/benchmarks/land2015_runs.json
     .venv/bin/python benchmarks/land2015.py --study --record results/benchmarks/land2015_runs.json --out results/verification
+    .venv/bin/python benchmarks/land2015.py --from-record --record results/benchmarks/land2015_runs.json --out results/verification
 """
 
 from __future__ import annotations
@@ -70,16 +71,21 @@ def main() -> None:
     parser.add_argument("--study", action="store_true", help="every level of LEVELS")
     parser.add_argument("--record", type=Path, help="JSON record to add each finished run to")
     parser.add_argument("--out", type=Path, help="write the verification outputs here from the record's runs on the LEVELS meshes")
+    parser.add_argument("--from-record", action="store_true", help="run nothing: only write --out from --record")
     args = parser.parse_args()
     if args.out and not args.record:
         parser.error("--out needs --record")
+    if args.from_record and not args.out:
+        parser.error("--from-record needs --out")
     library = script_source_hash(land2015.__file__)
     jobs = [
         (problem, level)
         for problem in args.problems
         for level in (land2015.LEVELS[problem] if args.study else args.levels or [land2015.LEVELS[problem][-1]])
+        if not args.from_record
     ]
-    print(f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} {'peak MB':>8}  quantities (reference)", flush=True)
+    if jobs:
+        print(f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} {'peak MB':>8}  quantities (reference)", flush=True)
     for problem, level in jobs:
         row = measure(problem, level)
         if args.record:

@@ -250,8 +250,11 @@ def refinement_study(problem: int, levels: Sequence[float], options: Options | N
     return [run(problem, level, options) for level in levels]
 
 
-#: mesh levels of the refinement study (coarse to fine); the last is the converged mesh
-LEVELS = {1: (1.0, 0.5, 0.25), 2: (1.0, 1.5, 2.0), 3: (1.0, 1.5, 2.0)}
+#: mesh levels of the refinement study (coarse to fine); the last is the converged mesh. Problem 3's
+#: endocardial apex converges slowest (the fibre field is singular there): 0.23 mm from ndiv 1 to 1.5,
+#: 0.04 mm from 1.5 to 2. Problem 1 from h = 0.5 mm: at h = 1 the beam is meshed nearly as at 0.5
+#: (202 and 434 elements, one or two through the 1 mm thickness)
+LEVELS = {1: (0.5, 0.25, 0.125), 2: (1.0, 1.5, 2.0), 3: (1.0, 1.5, 2.0)}
 #: the study converges a length when the last refinement changed it by less than this (issue 10)
 TOLERANCE_MM = 0.05
 #: the columns of a study row that are not reported quantities (``peak_mb``: measured by benchmarks/land2015.py)
