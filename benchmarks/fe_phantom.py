@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import resource
 import sys
 import time
@@ -118,6 +119,7 @@ def main() -> None:
     parser.add_argument("--fresh", action="store_true", help="factorise at every Newton iteration")
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
     result = run_one(args.preset, args.case, args.fresh)
     for key, value in result.items():
         if key in ("marker_displacement_mm", "iterations"):
