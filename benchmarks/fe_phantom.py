@@ -81,6 +81,7 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
     run = simulate_cycle(mesh, NeoHookean(settings.shear_modulus_kpa), motion, BaseSupport(None), references, settings.time_step_s, options)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     solution = run.solution
+    comparison = compare_with_measurements(run, solution, motion, tracks, rig, settings, fe["markers"])
     records = solution.iterations
     blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
     return {
@@ -109,7 +110,27 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
         "marker_ids": list(run.marker_ids),
         "marker_displacement_mm": run.marker_displacement_mm.tolist(),  # (time, marker, [u, v, w])
         "blas": blas,
+        **comparison,
     }
+
+
+def compare_with_measurements(run, solution, motion, tracks, rig, settings, markers: dict) -> dict:
+    """What rule compare_markers reports for this run: marker RMSE and w peak errors against the
+    measured tracks, and the cavity volume changes (Zhu 2014 eq. 13), min and max over the cycle."""
+    from cardiocal.fe import cavity_volume
+    from cardiocal.phantom.compare import marker_metrics
+    from cardiocal.phantom.markers import MarkerView, measured_components
+    from cardiocal.phantom.stage import with_apex_marker
+
+    measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
+    metrics = marker_metrics(with_apex_marker(run, motion, settings.apex_marker), measured)
+    steps = [None] + list(range(solution.times.size))
+    change = {}
+    for name, boundary in settings.cavities.items():
+        volume = np.array([cavity_volume(solution, boundary, step) for step in steps])
+        percent = 100.0 * (volume - volume[0]) / volume[0]
+        change[name] = {"min": float(percent.min()), "max": float(percent.max()), "reference_mm3": float(volume[0])}
+    return {**metrics, "volume_change_percent": change}
 
 
 def main() -> None:
@@ -122,7 +143,7 @@ def main() -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
     result = run_one(args.preset, args.case, args.fresh)
     for key, value in result.items():
-        if key in ("marker_displacement_mm", "iterations"):
+        if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent"):
             continue
         print(f"{key:>26}: {value:.4g}" if isinstance(value, float) else f"{key:>26}: {value}")
     every_step = "yes" if result["largest_relative_residual"] <= result["tolerance"] else "NO"
