@@ -360,7 +360,8 @@ def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, 
     levels = {p: [r["level"] for r in group] for p, group in groups.items()}
     write_json(json_path, payload, Meta(params={"levels": levels, "steps": STEPS, "quadrature": QUADRATURE}))
     csv_path = out_dir / "land2015_convergence.csv"
-    columns = list(dict.fromkeys(key for row in table for key in row))
+    present = set().union(*table)
+    columns = [c for c in RUN_COLUMNS if c in present] + list(dict.fromkeys(key for row in table for key in quantities(row)))
     with atomic_path(csv_path) as tmp:
         lines = [",".join(columns)] + [",".join("" if row.get(c) is None else f"{row[c]:.6g}" for c in columns) for row in table]
         tmp.write_text("\n".join(lines) + "\n")
@@ -370,32 +371,37 @@ def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, 
 
 
 def plot_convergence(groups: dict[int, list[dict[str, float]]], path: Path) -> None:
-    """Each reported quantity against the number of dofs, with the reference value dashed."""
-    from matplotlib.ticker import NullFormatter
+    """Each quantity's difference from :data:`REFERENCE` against the number of dofs: lengths in mm
+    with the +-0.05 mm tolerance shaded, cavity volumes in per cent; one marker a mesh level."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
     from cardiocal.plots.common import plt, save_figure
 
     reference = reference_scalars()
-    panels = [
-        ("problem 1: endpoint z (mm)", [(1, "p1_endpoint_z_mm")]),
-        ("problem 2: apex z (mm)", [(2, "p2_apex_endo_z_mm"), (2, "p2_apex_epi_z_mm")]),
-        ("problem 3: apex z (mm)", [(3, "p3_apex_endo_z_mm"), (3, "p3_apex_epi_z_mm")]),
-        ("problem 2: cavity volume (mm$^3$)", [(2, "p2_cavity_volume_mm3")]),
-        ("problem 3: cavity volume (mm$^3$)", [(3, "p3_cavity_volume_mm3")]),
-    ]
-    figure, axes = plt.subplots(1, 5, figsize=(20, 3.8))
-    for ax, (title, series) in zip(axes, panels):
-        for problem, key in series:
-            group = groups.get(problem)
-            if not group:
+    figure, (lengths, volumes) = plt.subplots(1, 2, figsize=(13, 4.5))
+    for problem, group in groups.items():
+        dofs = [r["dofs"] for r in group]
+        for key in quantities(group[-1]):
+            if key not in reference:
                 continue
-            (line,) = ax.semilogx([r["dofs"] for r in group], [r[key] for r in group], "o-", label=key.replace("_mm3", "").replace("_mm", ""))
-            if key in reference:
-                ax.axhline(reference[key], color=line.get_color(), ls="--", lw=0.8)
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel("degrees of freedom")
+            values = np.array([r[key] for r in group])
+            label = key.replace("_mm3", "").replace("_mm", "")
+            if key.endswith("_mm3"):
+                volumes.semilogx(dofs, 100.0 * (values / reference[key] - 1.0), "o-", label=label)
+            else:
+                lengths.semilogx(dofs, values - reference[key], "o-", label=label)
+    lengths.axhspan(-TOLERANCE_MM, TOLERANCE_MM, color="0.9", zorder=0, label=f"+-{TOLERANCE_MM} mm")
+    lengths.set_ylabel("value - reference (mm)")
+    volumes.set_ylabel("volume / reference - 1 (%)")
+    for ax in (lengths, volumes):
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("degrees of freedom (one tick a mesh)")
+        ax.set_xticks(sorted({float(x) for line in ax.get_lines() if line.get_marker() == "o" for x in line.get_xdata()}))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:,.0f}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
-        if ax.lines:
-            ax.legend(fontsize=7)
-    figure.suptitle("Land et al. 2015 benchmark: refinement study (dashed: Simula-FEniCS reference, axisymmetric P2, finest mesh)", fontsize=10)
+        ax.tick_params(axis="x", labelrotation=30, labelsize=8)
+        ax.legend(fontsize=8)
+    lengths.set_title("lengths: problem 1 end point, problems 2-3 apex z", fontsize=10)
+    volumes.set_title("cavity volumes, problems 2-3", fontsize=10)
+    figure.suptitle("Land et al. 2015 benchmark: refinement study against the Simula-FEniCS reference (axisymmetric P2, finest mesh)", fontsize=10)
     save_figure(figure, path)
