@@ -5,7 +5,7 @@ import json
 import numpy as np
 
 from cardiocal.discrepancy import Settings, analyse
-from cardiocal.discrepancy.phantom import PhantomProblem, measured_for_case, read_sweep, sentence
+from cardiocal.discrepancy.phantom import PhantomProblem, marker_jackknife, measured_for_case, read_sweep, sentence
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
@@ -23,14 +23,17 @@ for index, case in enumerate(cases):
     _, measured[case] = measured_for_case(mesh, snakemake.input.tracks[index], snakemake.input.cameras, settings)
     trajectories[case] = read_sweep(snakemake.input.sweep[index * len(points) : (index + 1) * len(points)])
 problem = PhantomProblem(trajectories, measured)
-analysis = analyse(problem, Settings(**snakemake.params.analysis))
+settings_analysis = Settings(**snakemake.params.analysis)
+analysis = analyse(problem, settings_analysis)
+jackknife = marker_jackknife(problem, analysis, settings_analysis)
 underestimate = {}
 for path in snakemake.input.compare:
     for marker, value in json.loads(open(path).read())["w_peak_underestimate_mm"].items():
         underestimate.setdefault(marker, []).append(value)
 mean_underestimate = {marker: float(np.mean(values)) for marker, values in underestimate.items()}
 payload = analysis.as_dict()
-payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate)
+payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate, jackknife)
+payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
 params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "points": points, "library": snakemake.params.library}
 write_json(snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input)))

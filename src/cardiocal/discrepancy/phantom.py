@@ -28,6 +28,7 @@ from scipy.interpolate import PchipInterpolator
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.residuals import second_difference_noise_sd
+from cardiocal.discrepancy.selection import Analysis, Settings, fit
 from cardiocal.fe import NeoHookean, Options, Yeoh
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport
@@ -114,6 +115,49 @@ class PhantomProblem:
                     model = model * (1.0 + value)
                 series[f"{case}/{m.name}"] = offset_free_residual(model, m.position_mm)
         return series
+
+
+def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Settings) -> dict | None:
+    """Leave-one-marker-out refits of the named extension and their jackknife standard error.
+
+    The extension is refitted g times, each time without every series (all components, all cases)
+    of one of the g markers, from the all-marker optimum; with theta_(i) the parameter without
+    marker i and theta_(.) their mean, the jackknife standard error is (Efron & Tibshirani 1993,
+    An Introduction to the Bootstrap, eq. 11.5)
+
+        se_jack = sqrt((g - 1) / g * sum_i (theta_(i) - theta_(.))^2).
+
+    The statistical standard error of the fit assumes the model is right up to white noise. A
+    model-structure error local to some markers (e.g. the mesh near the driven apex rim) makes
+    them disagree with the others about the parameter: their theta_(i) stands apart and se_jack
+    grows, while the statistical error stays at the noise's size. ``combined_se`` =
+    sqrt(se^2 + se_jack^2) is the uncertainty the stage states. None if no cause is named, or
+    with fewer than three markers.
+    """
+    if analysis.extended is None:
+        return None
+    markers = sorted({m.marker for components in problem.measured.values() for m in components})
+    if len(markers) < 3:
+        return None
+    candidate = problem.candidates[analysis.cause]
+    (parameter,) = analysis.extension_parameters()
+    left_out = {}
+    for marker in markers:
+        kept = {case: [m for m in components if m.marker != marker] for case, components in problem.measured.items()}
+        without = PhantomProblem(problem.trajectories, kept)
+        left_out[f"marker{marker}"] = float(fit(without, candidate, without.conditions, settings, analysis.extended.values).values[-1])
+    theta = np.array(list(left_out.values()))
+    se_jack = float(np.sqrt((theta.size - 1) / theta.size * np.sum((theta - theta.mean()) ** 2)))
+    apart = max(left_out, key=lambda name: abs(left_out[name] - theta.mean()))
+    return {
+        "parameter": parameter["name"],
+        "units": parameter["units"],
+        "left_out": left_out,
+        "most_apart": apart,
+        "jackknife_se": se_jack,
+        "statistical_se": parameter["standard_error"],
+        "combined_se": float(np.hypot(parameter["standard_error"], se_jack)),
+    }
 
 
 def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
@@ -212,9 +256,10 @@ def read_sweep(paths) -> CaseTrajectories:
     return trajectories_from_runs(baseline, variants)
 
 
-def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float]) -> str:
+def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None) -> str:
     """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
-    averaged over the cases), the cause, its parameter, and the held-out gain."""
+    averaged over the cases), the cause, its parameter with its statistical and between-marker
+    (:func:`marker_jackknife`) uncertainty, and the held-out gain."""
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
     direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"
@@ -226,9 +271,20 @@ def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, f
         )
     (parameter,) = analysis.extension_parameters()
     low, high = analysis.gain_ci95
-    detail = f"{parameter['name']} = {parameter['value']:.3g} +- {parameter['standard_error']:.2g} {parameter['units']}"
+    value, units = parameter["value"], parameter["units"]
+    detail = f"{parameter['name']} = {value:.3g} +- {parameter['standard_error']:.2g} {units}"
+    if jackknife is not None:
+        apart = jackknife["most_apart"]
+        detail += (
+            f" (noise only) +- {jackknife['jackknife_se']:.2g} {units} between markers (leave-one-marker-out jackknife; "
+            f"without {apart.replace('marker', 'marker ')} it is {jackknife['left_out'][apart]:.3g} {units})"
+        )
     if analysis.cause == "base_compliance":
-        detail += f", i.e. a support stiffness k = {shear_modulus_kpa / parameter['value']:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa"
+        detail += f", i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa"
+        if jackknife is not None:
+            softest, stiffest = value + 2 * jackknife["combined_se"], value - 2 * jackknife["combined_se"]
+            upper = f"{shear_modulus_kpa / stiffest:.3g}" if stiffest > 0 else "infinity"
+            detail += f" (two combined standard errors: {shear_modulus_kpa / softest:.3g} to {upper} kPa/mm)"
     return (
         f"{what}; the cause is {analysis.cause.replace('_', ' ')} ({CANDIDATES[analysis.cause].meaning}), {detail}; "
         f"modelling it cuts the held-out marker error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."

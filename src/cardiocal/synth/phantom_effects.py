@@ -13,6 +13,10 @@ cause.
     material_stiffening   Yeoh C2 / C1 in [1.0, 2.0]
     marker_time_offset    time stamps of the marker camera late or early by 8-25 ms
     camera_scale          the marker camera's scale off by 3-8 %, either way
+
+:func:`run_hidden_case` writes one seeded case and runs the stage on the files (apex motion fitted
+from the tracks, the sweep simulated, :func:`cardiocal.discrepancy.analyse`); :func:`check_hidden_case`
+applies issue 9's checks and gives the case's row for :mod:`cardiocal.discrepancy.confusion`.
 """
 
 from __future__ import annotations
@@ -22,8 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from cardiocal.discrepancy.phantom import FE_CANDIDATES, physics
+from cardiocal.discrepancy.phantom import FE_CANDIDATES, build_problem, physics
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.fe import Options
+from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
+from cardiocal.motion.store import ApexMotionTable
+from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.synth.markers import case_rows, frame_times, write_cameras_yaml, write_tracks_csv
 from cardiocal.synth.truth_run import truth_displacement
 
@@ -35,6 +43,11 @@ EFFECT_RANGES = {
 }
 #: the draw cycles through the effects and "none" so every seed set covers all of them
 EFFECT_ORDER = (None, "base_compliance", "material_stiffening", "marker_time_offset", "camera_scale")
+#: labels of the confusion matrix (:func:`cardiocal.discrepancy.confusion.confusion_matrix`)
+LABELS = tuple(effect or "none" for effect in EFFECT_ORDER)
+#: relative tolerance added to the 3 standard errors of the recovered parameter: the surrogate's
+#: interpolation between sweep values and the tube's discretisation are not in the standard error
+SURROGATE_TOLERANCE = 0.05
 
 
 def draw_effect(seed: int) -> tuple[str | None, float]:
@@ -66,3 +79,47 @@ def write_phantom_data(mesh, truth: dict[str, Any], raw_dir: Path, seed: int, ef
         write_tracks_csv(path, case_rows(truth, case, seed, index, positions))
         written.append(path)
     return written
+
+
+def run_hidden_case(mesh, truth: dict[str, Any], folder: Path, seed: int, stage_params: dict[str, Any], apex_marker: int, grid: dict[str, list[float]], settings: Settings, options: Options = Options(progress=False)) -> tuple[str | None, float, Analysis]:
+    """Write the case of ``seed`` (:func:`draw_effect`, :func:`write_phantom_data`) into ``folder``
+    and run the stage on its files alone: the apex motion of every case fitted from the tracks
+    (w from the side camera), the FE candidates swept at ``grid`` on ``mesh``, the analysis.
+    Returns (hidden effect, its value, the analysis)."""
+    effect, value = draw_effect(seed)
+    folder = Path(folder)
+    write_phantom_data(mesh, truth, folder, seed, effect, value, options)
+    cameras = folder / "markers" / "cameras.yaml"
+    rig = read_cameras(cameras)
+    cases = {}
+    for case in sorted(truth["apex_motion"]["cases"]):
+        tracks = folder / "markers" / f"case_{case}.csv"
+        motion = fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=apex_marker, w_cameras=["side"])
+        cases[case] = (tracks, ApexMotionTable(motion.time_s, motion.w_mm, motion.theta_rad, motion.w_rate_mm_per_s, motion.theta_rate_rad_per_s, motion.centre_mm, motion.radius_mm))
+    problem = build_problem(mesh, cases, cameras, PhantomSettings.from_params(stage_params, apex_marker=apex_marker), grid)
+    return effect, value, analyse(problem, settings)
+
+
+def check_hidden_case(seed: int, effect: str | None, value: float, analysis: Analysis) -> dict[str, Any]:
+    """Issue 9's checks on one case, each failure a line in the row's ``failures``: the named cause
+    is the hidden one and significant ("none", not significant, when nothing is hidden; a hidden
+    material stiffening may come out "none": below the camera noise, module docstring); the
+    recovered parameter lies within 3 standard errors + :data:`SURROGATE_TOLERANCE` of the truth;
+    the held-out gain is positive."""
+    named = analysis.cause or "none"
+    row: dict[str, Any] = {"seed": seed, "hidden": effect or "none", "truth": value, "named": named, "significant": analysis.significant, "failures": []}
+    row["heldout_gain_percent"] = {e["name"]: e.get("heldout_gain_percent") for e in analysis.ranking if e["name"] != "baseline"}
+    if analysis.extended is not None:
+        (parameter,) = analysis.extension_parameters()
+        row.update(parameter=parameter["name"], units=parameter["units"], value=parameter["value"], se=parameter["standard_error"], gain=analysis.gain_percent, gain_ci95=list(analysis.gain_ci95))
+    if effect == "material_stiffening" and analysis.cause is None:
+        row["note"] = "undetected: below the camera noise under a kinematic drive (accepted)"
+        return row
+    if analysis.cause != effect or analysis.significant != (effect is not None):
+        row["failures"].append(f"named {named} (significant {analysis.significant}), held-out gains {row['heldout_gain_percent']}")
+    if effect is not None and analysis.cause == effect:
+        if not abs(row["value"] - value) < 3 * row["se"] + SURROGATE_TOLERANCE * abs(value):
+            row["failures"].append(f"{row['parameter']} = {row['value']:.5g} +- {row['se']:.2g}, truth {value:.5g}")
+        if not analysis.gain_percent > 0:
+            row["failures"].append(f"gain {analysis.gain_percent:.3g} %")
+    return row
