@@ -152,9 +152,7 @@ mesh:
     max_volume_change: 0.005    # re-meshed volume vs extracted surface: larger = too coarse, error
   presets:
     default: {element_size_mm: 5.5, surface_grid_mm: 1.5}   # 6,400 tetrahedra (at 6 mm one badly shaped element stalls case A at t = 0.34 s)
-    # near the paper's mesh-B (85,515 tetrahedra); the apex rim (where the driven plate meets the free
-    # wall: a singular strain) meshed at the default size, graded to 1.95 mm over 10 mm (cardiocal.mesh.tetra.MeshSize)
-    paper: {element_size_mm: 1.95, surface_grid_mm: 1.0, rim_element_size_mm: 5.5, rim_grading_mm: 10.0}
+    paper: {element_size_mm: 1.95, surface_grid_mm: 1.0}    # near the paper's mesh-B (85,515 tetrahedra)
   import:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
     tags: {base: base, apex: apex, lv_endo: lv_endo, rv_endo: rv_endo, epi: epi}   # our tag -> set name in the file

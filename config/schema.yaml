@@ -228,8 +228,6 @@ properties:
           properties:
             element_size_mm: {type: number, exclusiveMinimum: 0}
             surface_grid_mm: {type: number, exclusiveMinimum: 0}
-            rim_element_size_mm: {type: [number, "null"], exclusiveMinimum: 0}
-            rim_grading_mm: {type: number, exclusiveMinimum: 0}
           required: [element_size_mm, surface_grid_mm]
           additionalProperties: false
       import:

@@ -265,31 +265,6 @@ def test_too_coarse_a_mesh_is_refused(built):
         build_mesh(sitk.GetArrayFromImage(level_image), level_image, MeshSettings(element_size_mm=7.0, surface_grid_mm=1.5))
 
 
-def test_mesh_graded_towards_the_apex_rim(built):
-    """rim_element_size_mm: elements at the apex rim (the bonded-free edge) at that size, the bulk at
-    element_size_mm; volumes and validity kept."""
-    from cardiocal.mesh import MeshSettings, build_mesh
-
-    folder, _, uniform = built
-    level_image = read_stack(folder / "level.nii.gz")
-    import SimpleITK as sitk
-
-    settings = MeshSettings(element_size_mm=3.0, surface_grid_mm=1.5, rim_element_size_mm=6.0, rim_grading_mm=8.0)
-    graded = build_mesh(sitk.GetArrayFromImage(level_image), level_image, settings)
-    points, tets = graded.nodes_mm, graded.tetra10[:, :4]
-    corners = points[tets]  # (n, 4, 3)
-    edges = np.linalg.norm(corners[:, [0, 0, 0, 1, 1, 2]] - corners[:, [1, 2, 3, 2, 3, 3]], axis=-1).mean(axis=1)
-    centre = corners.mean(axis=1)
-    apex_nodes = points[np.unique(graded.boundaries["apex"])]
-    rim_radius_mm = np.hypot(apex_nodes[:, 0], apex_nodes[:, 1]).max()
-    to_rim_mm = np.hypot(np.hypot(centre[:, 0], centre[:, 1]) - rim_radius_mm, centre[:, 2] - apex_nodes[0, 2])
-    at_rim, far = edges[to_rim_mm < 3.0].mean(), edges[to_rim_mm > 15.0].mean()
-    assert at_rim > 1.25 * far, (at_rim, far)  # measured 4.8 vs 3.6 mm (the thin apex cap caps the rim size)
-    assert far == pytest.approx(3.0, rel=0.3)
-    for name, volume in uniform.volumes_ml().items():
-        assert graded.volumes_ml()[name] == pytest.approx(volume, rel=0.01), name
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_other_noise_seeds(truth, geometry, tmp_path, seed):

@@ -22,8 +22,6 @@ class MeshSettings:
     surface_sigma_mm: float = 0.0
     feature_angle_deg: float = 60.0
     max_volume_change: float = 0.005
-    rim_element_size_mm: float | None = None
-    rim_grading_mm: float = 10.0
 
 
 def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings, source: str = "segmentation", threads: int = 1) -> PhantomMesh:
@@ -34,7 +32,7 @@ def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings,
     it, which this check turns into an error instead of a silently wrong mesh.
     """
     surface = body_surface(level, reference, settings.surface_sigma_mm, settings.surface_grid_mm, source)
-    mesh = tetrahedralize(surface, MeshSize(settings.element_size_mm, settings.feature_angle_deg, settings.rim_element_size_mm, settings.rim_grading_mm), threads)
+    mesh = tetrahedralize(surface, MeshSize(settings.element_size_mm, settings.feature_angle_deg), threads)
     tagged = PhantomMesh.tagged(mesh, surface.base_z_mm, surface.apex_z_mm, source)
     expected, got = surface.enclosed_volume_ml(), tagged.volumes_ml()["solid"]
     if abs(got / expected - 1.0) > settings.max_volume_change:

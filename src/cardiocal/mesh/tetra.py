@@ -28,27 +28,14 @@ from cardiocal.mesh.surface import Surface
 
 @dataclass(frozen=True)
 class MeshSize:
-    """Mesh-size preset (config ``mesh.presets.<name>``).
-
-    ``rim_element_size_mm`` (None: a uniform mesh) is the element size at the apex rim, the edge
-    where the driven apex plane meets the free epicardium. A rigid plate bonded to an
-    incompressible body has a singular strain at that edge (the bonded-free wedge of linear
-    elasticity), so the strain of the first element layer grows without bound as the mesh is
-    refined, and fine meshes invert there before the extension peaks (measured: the 1.95 mm
-    preset at w = -15 mm of -22). Meshing the rim at a size known to carry the cycle, grading to
-    ``element_size_mm`` over ``rim_grading_mm``, regularises the singularity at a fixed length
-    scale while the rest of the body is refined.
-    """
+    """Mesh-size preset (config ``mesh.presets.<name>``)."""
 
     element_size_mm: float
     feature_angle_deg: float = 60.0
-    rim_element_size_mm: float | None = None
-    rim_grading_mm: float = 10.0
 
 
 def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio.Mesh:
-    """10-node tetrahedral mesh (meshio ``tetra10``) of the volume enclosed by ``surface``
-    (graded towards the apex rim if ``size.rim_element_size_mm`` is set)."""
+    """10-node tetrahedral mesh (meshio ``tetra10``) of the volume enclosed by ``surface``."""
     import gmsh
 
     initialized = gmsh.isInitialized()
@@ -68,10 +55,7 @@ def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio
         loop = gmsh.model.geo.addSurfaceLoop(surfaces)
         gmsh.model.geo.addVolume([loop])
         gmsh.model.geo.synchronize()
-        largest_mm = size.element_size_mm if size.rim_element_size_mm is None else max(size.element_size_mm, size.rim_element_size_mm)
-        if size.rim_element_size_mm is not None:
-            _grade_towards_apex_rim(surface.apex_z_mm, size)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", largest_mm)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size.element_size_mm)
         gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * size.element_size_mm)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
@@ -103,32 +87,6 @@ def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio
     tets = inverse.reshape(tets.shape)
     points = straighten_inverted(np.asarray(mesh.points[used], float), tets)
     return meshio.Mesh(points, [("tetra10", tets)])
-
-
-def _grade_towards_apex_rim(apex_z_mm: float, size: MeshSize) -> None:
-    """Background size field of the open gmsh model: ``rim_element_size_mm`` on the apex rim
-    curves (the classified curves lying in the apex plane), ``element_size_mm`` from
-    ``rim_grading_mm`` away, linear in between (gmsh Distance and Threshold fields)."""
-    import gmsh
-
-    tolerance_mm = 1e-3 * size.element_size_mm
-    rim = []
-    for _, tag in gmsh.model.getEntities(1):
-        _, _, z_low, _, _, z_high = gmsh.model.getBoundingBox(1, tag)
-        if abs(z_low - apex_z_mm) < tolerance_mm and abs(z_high - apex_z_mm) < tolerance_mm:
-            rim.append(tag)
-    if not rim:
-        raise ConvergenceError(f"no classified surface edge lies in the apex plane z = {apex_z_mm:g} mm to grade the mesh towards")
-    distance = gmsh.model.mesh.field.add("Distance")
-    gmsh.model.mesh.field.setNumbers(distance, "CurvesList", rim)
-    gmsh.model.mesh.field.setNumber(distance, "Sampling", 200)
-    threshold = gmsh.model.mesh.field.add("Threshold")
-    gmsh.model.mesh.field.setNumber(threshold, "InField", distance)
-    gmsh.model.mesh.field.setNumber(threshold, "SizeMin", size.rim_element_size_mm)
-    gmsh.model.mesh.field.setNumber(threshold, "SizeMax", size.element_size_mm)
-    gmsh.model.mesh.field.setNumber(threshold, "DistMin", 0.0)
-    gmsh.model.mesh.field.setNumber(threshold, "DistMax", size.rim_grading_mm)
-    gmsh.model.mesh.field.setAsBackgroundMesh(threshold)
 
 
 #: edges of the tetra10 (VTK order): node 4 + k sits on edge EDGES[k]
