@@ -24,9 +24,10 @@ regula falsi on the event function, and the step is split there.
 The re-clamp (c) -> (d) is an inelastic impact: the lever stops the re-lengthening tip (lumped
 mass m_N = rho A h / 2) at once, so the tip velocity jumps from v_e to 0 at the located event and
 the clamp takes the impulse m_N v_e, a Dirac delta in its reaction that has no value at any
-sample time (with the paper's specimen m_N = 13 mg, v_e ~ 25 mm/s: 3e-7 N s, a third of a
-noise SD of force spread over a 1 ms sample). The event sets v_N = 0 in the state it restarts from,
-and the recorded reaction is its regular part A P_N + m_N v_N,t of the clamped motion. Integrated
+sample time (the paper's specimen, m_N = 13 mg, re-lengthens at v_e = 17-30 mm/s in the shipped
+twitches: 2-4e-7 N s, about one force-noise SD, 0.3 mN, if a transducer spread it over a 1 ms
+sample). The event sets v_N = 0 in the state it restarts from, and the recorded reaction is its
+regular part A P_N + m_N v_N,t of the clamped motion. Integrated
 instead through the rest h_r of the step, the jump put m_N v_e / h_r into the first clamped
 sample: unbounded as the event nears a grid time (-3e8 mN at h_r = 1e-12 s), a jump of that
 sample whenever a parameter moved the event across a grid time.
