@@ -117,17 +117,14 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
 def compare_with_measurements(run, solution, motion, tracks, rig, settings, markers: dict) -> dict:
     """What rule compare_markers reports for this run: marker RMSE and w peak errors against the
     measured tracks, and the cavity volume changes (Zhu 2014 eq. 13), min and max over the cycle."""
-    from cardiocal.fe import cavity_volume
     from cardiocal.phantom.compare import marker_metrics
     from cardiocal.phantom.markers import MarkerView, measured_components
-    from cardiocal.phantom.stage import with_apex_marker
+    from cardiocal.phantom.stage import cavity_volumes_mm3, with_apex_marker
 
     measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
     metrics = marker_metrics(with_apex_marker(run, motion, settings.apex_marker), measured)
-    steps = [None] + list(range(solution.times.size))
     change = {}
-    for name, boundary in settings.cavities.items():
-        volume = np.array([cavity_volume(solution, boundary, step) for step in steps])
+    for name, volume in cavity_volumes_mm3(solution, settings.cavities).items():
         percent = 100.0 * (volume - volume[0]) / volume[0]
         change[name] = {"min": float(percent.min()), "max": float(percent.max()), "reference_mm3": float(volume[0])}
     return {**metrics, "volume_change_percent": change}

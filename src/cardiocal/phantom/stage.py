@@ -76,6 +76,13 @@ def wall_volume_mm3(solution: Solution, step: int | None) -> float:
     return float(np.sum(np.linalg.det(EYE + grad_u) * space.ubasis.dx))
 
 
+def cavity_volumes_mm3(solution: Solution, cavities: dict[str, str]) -> dict[str, np.ndarray]:
+    """Each cavity's volume (mm^3) in the reference configuration and at every step (cavity name ->
+    its endocardial boundary, as ``PhantomSettings.cavities``)."""
+    steps = [None] + list(range(solution.times.size))
+    return {name: np.array([cavity_volume(solution, boundary, step) for step in steps]) for name, boundary in cavities.items()}
+
+
 def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) -> dict[int, np.ndarray]:
     """Reference positions of the surface markers (ray cast onto the mesh under their rest position)."""
     view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
@@ -154,7 +161,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
     run = with_apex_marker(run, motion, settings.apex_marker)
     solution = run.solution
     steps = [None] + list(range(solution.times.size))
-    volumes = {name: np.array([cavity_volume(solution, boundary, step) for step in steps]) for name, boundary in settings.cavities.items()}
+    volumes = cavity_volumes_mm3(solution, settings.cavities)
     wall = np.array([wall_volume_mm3(solution, step) for step in steps])
     at_report = report_steps(run, motion)
     with atomic_hdf5(output_h5, meta) as handle:
