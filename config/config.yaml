@@ -88,6 +88,7 @@ discrepancy_fiber:
   extra_starts: 0               # more starts of each extension's fit (k/(n+1) of the way to its bound); 0: the fits converge from the one-step start
   difference_step: 1.0e-6       # relative forward-difference step of the Jacobians (1e-3 straddled the minimum along activation.duration_s)
   folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
+  heldout_folds: [afterload, preload]   # fold families pooled for held-out prediction: interleaved afterload groups, the other preload
   time_step_s: 0.001            # implicit BDF2 step of the fibre simulations
   elements: 1
   density_kg_m3: 1000.0

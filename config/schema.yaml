@@ -120,6 +120,13 @@ properties:
       extra_starts: {type: integer, minimum: 0, default: 2, description: extra starts of each extension's fit against local minima}
       difference_step: {type: number, exclusiveMinimum: 0, default: 1.0e-6, description: relative forward-difference step of the fits' Jacobians}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved afterload groups for held-out prediction}
+      heldout_folds:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [afterload, preload]}
+        default: [afterload, preload]
+        description: fold families pooled for held-out prediction (afterload = interleaved afterload groups at every preload, preload = the afterloaded twitches of one preload from the other's)
       time_step_s: {type: number, exclusiveMinimum: 0, default: 0.001}
       elements: {type: integer, minimum: 1, default: 1}
       density_kg_m3: {type: number, minimum: 0, default: 1000.0}

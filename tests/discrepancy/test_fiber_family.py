@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, interleaved_folds, relaxation_time_s
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, heldout_folds, interleaved_folds, relaxation_time_s
 from cardiocal.errors import InputError
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
 from cardiocal.muscle.laws import TwitchContext
@@ -142,6 +142,19 @@ def test_folds_predict_afterloads_at_both_preloads(small_case):
         assert not set(train) & set(test)
 
 
+def test_heldout_pools_the_afterload_and_the_preload_folds(small_case, settings, config):
+    """The shipped folds: two interleaved afterload groups (both preloads each), then one preload's
+    afterloaded twitches from the other's; the isometric twitches always train."""
+    folds = heldout_folds(small_case, settings)
+    assert folds[:2] == interleaved_folds(small_case, 2)
+    assert [sorted({n.split("/")[0] for n in test}) for _, test in folds[2:]] == [["3 mN"], ["10 mN"]]
+    for train, test in folds:
+        assert not any(n.endswith("isometric") for n in test) and not set(train) & set(test)
+    assert heldout_folds(small_case, settings, ("preload",)) == folds[2:]
+    with pytest.raises(InputError, match="discrepancy_fiber.heldout_folds"):
+        FiberDiscrepancySettings.from_config({**config["discrepancy_fiber"], "heldout_folds": ["afterload", "other_case"]}, "config/config.yaml")
+
+
 def test_bounds_must_contain_the_baseline():
     with pytest.raises(InputError, match="transducer_lag"):
         fiber_candidates({"transducer_lag": (0.001, 0.02)})
@@ -192,7 +205,7 @@ def test_stage_output_holds_what_the_issue_asks(quick_cases, tmp_path):
     assert 0 < low <= payload["gain_percent"] <= high
     (parameter,) = payload["extension_parameters"]
     assert parameter["name"] == "delay_s_per_strain" and parameter["units"] == "s" and parameter["standard_error"] > 0
-    other = payload["heldout_other_preload"]
+    other = payload["heldout_by_family"]["preload"]
     assert [len({n.split("/")[0] for n in fold["test"]}) for fold in other["folds"]] == [1, 1]
     assert other["extended_heldout_rmse"] < other["baseline_heldout_rmse"] and other["gain_ci95"][0] > 0
     changes = {row["name"]: row for row in payload["parameter_changes"]}
@@ -246,7 +259,7 @@ def test_shipped_data_name_the_papers_effect(repo_root, config, section, setting
     (parameter,) = a.extension_parameters()
     assert abs(parameter["value"] - expected) < 3 * parameter["standard_error"] + 0.01 * expected, (parameter, expected)
     assert a.gain_percent > 50 and a.gain_ci95[0] > 0
-    assert result.other_preload["gain_percent"] > 50 and result.other_preload["gain_ci95"][0] > 0
+    assert result.by_family["preload"]["gain_percent"] > 50 and result.by_family["preload"]["gain_ci95"][0] > 0
     assert "at the 3 mN preload the model relaxes" in result.sentence() and "earlier than the muscle" in result.sentence()
     assert a.diagnostics_after.reduced_chi2 < 1.2 < a.diagnostics_before.reduced_chi2
     shift = {row["name"]: row for row in a.base_parameter_shift()}

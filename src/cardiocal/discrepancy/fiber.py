@@ -10,13 +10,18 @@ absorbed the effect during the calibration would bias the extension's parameter.
 
 Conditions are the twitches; the series are the length and the force of each twitch, whitened by
 the noise SDs estimated from the data (the pooled second-difference estimator of the
-calibration). Folds for held-out prediction split the afterloaded twitches of *every* preload into
-interleaved groups by afterload: each fold trains on the isometric twitches and the other groups
-and predicts its group at both preloads. A preload-dependent effect is not identifiable from one
-preload, so a split of all twitches by preload would hide the paper's effect from the training set.
-Once a cause is named, the prediction of the other preload is reported too
-(:func:`preload_folds`: the isometric twitches of both preloads train, the afterloaded twitches of
-one preload are predicted from those of the other).
+calibration). Held-out prediction (config ``heldout_folds``) pools two families of folds, both of
+which keep the isometric twitches of every preload in training (a preload-dependent effect is
+identified from them):
+- ``afterload``: the afterloaded twitches of *every* preload split into interleaved groups by
+  afterload; each fold predicts its group at both preloads (:func:`interleaved_folds`);
+- ``preload``: the afterloaded twitches of one preload predicted from those of the other
+  (:func:`preload_folds`), the issue's "predict the other preload".
+An effect that changes the twitches' shape with the load (a strain-dependent series modulus)
+shows little in the first family, where every afterload has a neighbour in training, and much in
+the second (session 4: seeds 2 and 12 of the confusion matrix, a hidden series-elastic stiffening
+of ~100, cut the interleaved held-out error by 1-2 % and the cross-preload error by ~50 %). The
+gain and its interval are reported for each family too.
 
 Every sample is fitted, the ones right after the lever re-clamps the length too: the simulator
 treats the re-clamp as an inelastic impact (:mod:`cardiocal.reduced.fiber1d`), so the recorded
@@ -170,6 +175,8 @@ class FiberDiscrepancySettings:
     candidate_bounds: Mapping[str, tuple[float, float]]
     reference_strain: float = 0.4
     folds: int = 2
+    #: fold families pooled for held-out prediction (:data:`FOLD_FAMILIES`)
+    heldout_folds: tuple[str, ...] = ("afterload", "preload")
     time_step_s: float = 1e-3
     elements: int = 1
     density_kg_m3: float = 1000.0
@@ -188,11 +195,16 @@ class FiberDiscrepancySettings:
 
         base = {name: pair(f"discrepancy_fiber.base_parameters.{name}", v) for name, v in section["base_parameters"].items()}
         bounds = {name: pair(f"discrepancy_fiber.candidate_bounds.{name}", v) for name, v in section.get("candidate_bounds", {}).items()}
+        families = tuple(section.get("heldout_folds", ("afterload", "preload")))
+        unknown = [name for name in families if name not in FOLD_FAMILIES]
+        if unknown or not families:
+            raise InputError(source, "discrepancy_fiber.heldout_folds", f"expected a non-empty list of {sorted(FOLD_FAMILIES)}, got {list(families)}")
         return cls(
             base_parameters=base,
             candidate_bounds=bounds,
             reference_strain=float(section.get("reference_strain", 0.4)),
             folds=int(section.get("folds", 2)),
+            heldout_folds=families,
             time_step_s=float(section["time_step_s"]),
             elements=int(section.get("elements", 1)),
             density_kg_m3=float(section.get("density_kg_m3", 1000.0)),
@@ -250,6 +262,18 @@ def preload_folds(data: PapillaryData) -> tuple[tuple[tuple[str, ...], tuple[str
     return tuple(folds)
 
 
+#: fold families of held-out prediction (module docstring), by their config name
+FOLD_FAMILIES = {
+    "afterload": lambda data, settings: interleaved_folds(data, settings.folds),
+    "preload": lambda data, settings: preload_folds(data),
+}
+
+
+def heldout_folds(data: PapillaryData, settings: FiberDiscrepancySettings, families: Sequence[str] | None = None) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
+    """The (train, test) folds of ``families`` (default: ``settings.heldout_folds``), pooled in that order."""
+    return tuple(fold for name in (settings.heldout_folds if families is None else families) for fold in FOLD_FAMILIES[name](data, settings))
+
+
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
 FAILED_RESIDUAL_SDS = 1.0e3
 
@@ -273,7 +297,7 @@ class FiberProblem:
         self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain)
         self.twitch = {condition_name(t): t for t in data.twitches}
         self.conditions = tuple(self.twitch)
-        self.folds = interleaved_folds(data, settings.folds)
+        self.folds = heldout_folds(data, settings)
         length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
         force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
         self.noise_sd = {}
@@ -384,8 +408,8 @@ def twitch_structure(problem: FiberProblem, series: Mapping[str, np.ndarray]) ->
 class FiberAnalysis:
     problem: FiberProblem
     analysis: Analysis
-    #: the named cause predicting across preloads (:func:`other_preload_prediction`), None if nothing is named
-    other_preload: dict | None = None
+    #: the named cause's held-out prediction per fold family (:func:`family_prediction`), empty if nothing is named
+    by_family: dict[str, dict] = dataclasses.field(default_factory=dict)
 
     def per_twitch(self) -> list[dict]:
         """The residual structure of every twitch (:func:`twitch_structure`), before and after the extension."""
@@ -441,8 +465,8 @@ class FiberAnalysis:
             f"{self.what_is_wrong()}; the cause is {a.cause.replace('_', ' ')}, {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} "
             f"{parameter['units']}; modelling it cuts the held-out error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
         )
-        if self.other_preload is not None:
-            text += f", and by {self.other_preload['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
+        if "preload" in self.by_family:
+            text += f", and by {self.by_family['preload']['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
         moves = [
             f"{r['name']}{' moves' if k == 0 else ''} from {r['baseline']:.3g} to {r['extended']:.3g}{'' if r['units'] == '1' else ' ' + r['units']}"
             for k, r in enumerate(self.parameter_changes()[:2])
@@ -462,7 +486,7 @@ class FiberAnalysis:
             candidates={name: {"meaning": c.meaning, "parameters": [dataclasses.asdict(p) for p in c.parameters]} for name, c in self.problem.candidates.items()},
             time_step_s=self.problem.settings.time_step_s,
             parameter_changes=self.parameter_changes(),
-            heldout_other_preload=self.other_preload,
+            heldout_by_family=self.by_family,
         )
         return payload
 
@@ -471,21 +495,21 @@ def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepanc
     """The method of :func:`cardiocal.discrepancy.selection.analyse` on the fibre family."""
     problem = FiberProblem(data, law, settings)
     analysis = analyse(problem, settings.selection)
-    other = other_preload_prediction(problem, analysis, settings.selection) if analysis.significant else None
-    return FiberAnalysis(problem, analysis, other)
+    by_family = {name: family_prediction(problem, analysis, settings, name) for name in settings.heldout_folds} if analysis.significant else {}
+    return FiberAnalysis(problem, analysis, by_family)
 
 
-def other_preload_prediction(problem: FiberProblem, analysis: Analysis, settings: Settings) -> dict:
-    """Held-out RMSE of the baseline and of the named extension predicting each preload's afterloaded
-    twitches (:func:`preload_folds`), the gain and its bootstrap 95 % interval: the issue's
-    "predict the other preload", reported beside the interleaved folds that choose the cause."""
-    across = copy.copy(problem)
-    across.folds = preload_folds(problem.data)
-    before = held_out(across, None, settings, analysis.baseline.values)
-    after = held_out(across, problem.candidates[analysis.cause], settings, analysis.extended.values)
-    low, high = bootstrap_gain(before, after, settings.bootstrap_samples, settings.seed)
+def family_prediction(problem: FiberProblem, analysis: Analysis, settings: FiberDiscrepancySettings, family: str) -> dict:
+    """Held-out RMSE of the baseline and of the named extension on the folds of one family
+    (:data:`FOLD_FAMILIES`), the gain and its bootstrap 95 % interval: the pooled gain that chose
+    the cause, broken down (e.g. ``preload``: the issue's "predict the other preload")."""
+    one = copy.copy(problem)
+    one.folds = heldout_folds(problem.data, settings, (family,))
+    before = held_out(one, None, settings.selection, analysis.baseline.values)
+    after = held_out(one, problem.candidates[analysis.cause], settings.selection, analysis.extended.values)
+    low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed)
     return {
-        "folds": [{"train": list(train), "test": list(test)} for train, test in across.folds],
+        "folds": [{"train": list(train), "test": list(test)} for train, test in one.folds],
         "baseline_heldout_rmse": before.rmse,
         "extended_heldout_rmse": after.rmse,
         "gain_percent": 100 * (1 - after.rmse / before.rmse),
