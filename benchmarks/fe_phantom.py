@@ -4,19 +4,23 @@ The mesh is built from the workflow's segmentation level set (``results/mesh/lev
 rule segment_mri) with the preset's settings from ``config/config.yaml`` and cached under
 ``results/benchmarks/``; the drive is the workflow's fitted apex motion
 (``results/motion/case_<X>.h5``). The cycle is solved as rule simulate_phantom does (base fixed,
-neo-Hookean mu from config, the configured time step and tolerances), with
+neo-Hookean mu from config, the configured time step and tolerances; the apex bond rigid, or
+compliant with ``--apex-stiffness K`` kPa/mm, default ``phantom_fe.apex_attachment_stiffness_kpa_per_mm``), with
 
 * ``reused``: Newton-Krylov, GMRES preconditioned by the last factorisation (whatever the size), or
 * ``fresh``: a factorisation at every Newton iteration (``--fresh``).
 
 It prints wall and CPU time, peak resident memory, the number of Newton iterations, of
 factorisations and of GMRES iterations, the time split (tangent assembly, linear solves, line
-search) and the largest converged relative residual of any step against the tolerance. Each run
-is its own process, so the peak memory is that run's alone.
+search), the largest converged relative residual of any step against the tolerance, the marker
+RMSE and w peak errors against the measured tracks (as rule compare_markers), the cavity volume
+changes and the largest slip |u - g| of the apex face from the disk's motion. Each run is its own
+process, so the peak memory is that run's alone.
 
     .venv/bin/python benchmarks/fe_phantom.py                       # default preset, case A, reused
     .venv/bin/python benchmarks/fe_phantom.py --preset paper         # ~85 k tets, ~400 k dofs
     .venv/bin/python benchmarks/fe_phantom.py --preset default --fresh
+    .venv/bin/python benchmarks/fe_phantom.py --apex-stiffness 200 --json results/benchmarks/fe_phantom_A_k200.json
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_phantom.py --preset paper
 
 Needs ``results/mesh/level.nii.gz`` and ``results/motion/case_<X>.h5``: run
@@ -57,13 +61,13 @@ def build_preset_mesh(preset: str, config: dict) -> Path:
     return out
 
 
-def run_one(preset: str, case: str, fresh: bool) -> dict:
+def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -> dict:
     from threadpoolctl import threadpool_info
 
     from cardiocal.fe import NeoHookean, Options
     from cardiocal.mesh import load_phantom_mesh
     from cardiocal.motion import read_apex_motion, read_cameras, read_marker_tracks
-    from cardiocal.phantom.drive import BaseSupport
+    from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
     from cardiocal.phantom.simulate import simulate_cycle
     from cardiocal.phantom.stage import PhantomSettings, marker_references
 
@@ -78,9 +82,13 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
     references = marker_references(mesh, tracks, rig, settings)
     motion = read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5")
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    run = simulate_cycle(mesh, NeoHookean(settings.shear_modulus_kpa), motion, BaseSupport(None), references, settings.time_step_s, options)
+    run = simulate_cycle(
+        mesh, NeoHookean(settings.shear_modulus_kpa), motion, BaseSupport(None), references, settings.time_step_s, options,
+        apex_stiffness_kpa_per_mm=apex_stiffness,
+    )
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     solution = run.solution
+    slip = apex_slip_mm(solution, motion)
     comparison = compare_with_measurements(run, solution, motion, tracks, rig, settings, fe["markers"])
     records = solution.iterations
     blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
@@ -88,6 +96,7 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
         "preset": preset,
         "case": case,
         "strategy": "fresh" if fresh else "reused",
+        "apex_stiffness_kpa_per_mm": "rigid" if apex_stiffness is None else apex_stiffness,
         "tetrahedra": int(mesh.t.shape[1]),
         "dofs": int(solution.space.n),
         "steps": int(solution.times.size),
@@ -104,6 +113,8 @@ def run_one(preset: str, case: str, fresh: bool) -> dict:
         "largest_relative_residual": float(solution.relative_residuals.max()),
         "tolerance": float(options.relative_tolerance),
         "peak_w_mm": float(np.abs(run.marker_displacement_mm[:, :, 2]).max()),
+        "apex_slip_max_mm": float(slip.max()),
+        "apex_slip_mm": slip.tolist(),
         "mean_factorisation_solve_s": float(np.mean([r.solve_s for r in records if r.factorised])),
         "mean_gmres_solve_s": float(np.mean([r.solve_s for r in records if not r.factorised] or [np.nan])),
         "iterations": [asdict(r) for r in records],
@@ -135,12 +146,20 @@ def main() -> None:
     parser.add_argument("--preset", default="default")
     parser.add_argument("--case", default="A")
     parser.add_argument("--fresh", action="store_true", help="factorise at every Newton iteration")
+    parser.add_argument(
+        "--apex-stiffness", default="config", metavar="K",
+        help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
+    )
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
+    if args.apex_stiffness == "config":
+        apex_stiffness = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
+    else:
+        apex_stiffness = None if args.apex_stiffness == "rigid" else float(args.apex_stiffness)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
-    result = run_one(args.preset, args.case, args.fresh)
+    result = run_one(args.preset, args.case, args.fresh, apex_stiffness)
     for key, value in result.items():
-        if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent"):
+        if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent", "apex_slip_mm"):
             continue
         print(f"{key:>26}: {value:.4g}" if isinstance(value, float) else f"{key:>26}: {value}")
     every_step = "yes" if result["largest_relative_residual"] <= result["tolerance"] else "NO"

@@ -164,6 +164,8 @@ phantom_fe:
   shear_modulus_kpa: 36.75          # mu = E / 3 with E = 110.25 kPa from the paper's tensile tests
   time_step_s: 0.02                 # 50 quasi-static steps over the 1 s cycle
   base_stiffness_kpa_per_mm: null   # null: base plane fixed (the paper's model); a number: elastic support
+  apex_attachment_stiffness_kpa_per_mm: null  # null: apex plane rigidly bonded to the disk, eq. 1 on every
+                                    # node (the paper's model); a number k: compliant bond, traction k (g - u)
   markers:                          # markers 1-4 on the surface (Fig 1(c)), tracked by one camera
     ids: [1, 2, 3, 4]
     camera: top

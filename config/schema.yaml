@@ -255,6 +255,11 @@ properties:
       shear_modulus_kpa: {type: number, exclusiveMinimum: 0, default: 36.75}
       time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.02}
       base_stiffness_kpa_per_mm: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+      apex_attachment_stiffness_kpa_per_mm:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+        description: "compliant apex bond, traction k (g - u) per reference area (kPa/mm); null: rigid (eq. 1 prescribed)"
       markers:
         type: object
         required: [ids, camera, depth_axis, depth_mm, surface]

@@ -1,4 +1,5 @@
-"""The phantom drive: eq. 1 on every apex-plane node, the fixed base, markers sampled each step."""
+"""The phantom drive: eq. 1 on every apex-plane node (or a compliant bond to it), the fixed base,
+markers sampled each step."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.solver import Options
 from cardiocal.mesh.primitives import thick_tube
 from cardiocal.motion import ApexMotionTable, marker_displacement
-from cardiocal.phantom import BaseSupport, simulate_cycle
+from cardiocal.errors import InputError
+from cardiocal.phantom import BaseSupport, apex_drive, simulate_cycle
+from cardiocal.phantom.drive import apex_slip_mm
 
 
 @pytest.fixture(scope="module")
@@ -30,3 +33,32 @@ def test_apex_nodes_follow_eq1_and_the_fixed_base_stays(tube):
     # a mid-wall marker moves up and turns with the drive, by less than the apex
     mid = run.marker_displacement_mm[half, run.marker_ids.index(1)]
     assert 0 < mid[2] < 6.0 and mid[0] > 0
+
+
+def _tube_motion():
+    time_s = np.linspace(0, 1, 1001)
+    w_mm, theta_rad = 6 * np.sin(np.pi * time_s) ** 2, 0.4 * np.sin(np.pi * time_s) ** 2
+    return ApexMotionTable(time_s, w_mm, theta_rad, np.gradient(w_mm, time_s), np.gradient(theta_rad, time_s), (0.0, 0.0, 40.0), 12.0)
+
+
+def test_compliant_apex_bond_tends_to_the_rigid_drive_as_one_over_k(tube):
+    """The apex face bonded to the disk's eq. 1 motion by k (kPa/mm): its slip |u - g| and the
+    mid-wall marker's difference from the rigid drive both shrink as 1/k (ten times k: a tenth)."""
+    motion = _tube_motion()
+    markers = {1: np.array([0.0, 19.5, 20.0])}
+    options = Options(progress=False)
+    rigid = simulate_cycle(tube, NeoHookean(36.75), motion, BaseSupport(), markers, 0.5, options)
+    slips, differences = [], []
+    for k in (2000.0, 20000.0):  # measured: slip 0.039, 0.0043 mm; marker 0.0074, 0.00076 mm
+        run = simulate_cycle(tube, NeoHookean(36.75), motion, BaseSupport(), markers, 0.5, options, apex_stiffness_kpa_per_mm=k)
+        slips.append(apex_slip_mm(run.solution, motion)[0])  # t = 0.5 s: w = 6 mm, theta = 0.4 rad
+        differences.append(np.abs(run.marker_displacement_mm[1] - rigid.marker_displacement_mm[1]).max())
+    assert apex_slip_mm(rigid.solution, motion).max() < 1e-12
+    assert 0 < slips[1] < 0.01
+    assert slips[0] / slips[1] == pytest.approx(10.0, rel=0.15)
+    assert differences[0] / differences[1] == pytest.approx(10.0, rel=0.15)
+
+
+def test_apex_bond_stiffness_must_be_positive():
+    with pytest.raises(InputError, match="apex_attachment_stiffness_kpa_per_mm"):
+        apex_drive(_tube_motion(), stiffness_kpa_per_mm=0.0)

@@ -123,3 +123,20 @@ def test_outputs_for_the_report(tube_case):
         strain = handle["paths/1/extension/E_zz"][()]
         assert strain.shape == (7,) and np.all(strain > 0)  # extension stretches the wall axially
     assert (out / "fields.xdmf").is_file() and (out / "fields.h5").is_file()
+
+
+def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
+    """``apex_attachment_stiffness_kpa_per_mm`` reaches the solver: a stiff bond (mu / k = 0.018 mm)
+    slips by a little and moves the markers by under 1 % of their peak; the rigid run has no slip."""
+    raw, out, _ = tube_case
+    settings = PhantomSettings.from_params({**STAGE_PARAMS, "apex_attachment_stiffness_kpa_per_mm": 2000.0}, apex_marker=5)
+    markers = raw / "markers"
+    summary = run_phantom_case(tube_phantom, out / "motion.h5", markers / "case_A.csv", markers / "cameras.yaml", settings, tmp_path / "fe.h5", tmp_path / "fields.xdmf", Meta())
+    assert 0.0 < summary["apex_slip_max_mm"] < 0.1
+    with h5py.File(out / "fe.h5") as rigid, h5py.File(tmp_path / "fe.h5") as compliant:
+        assert rigid.attrs["apex_attachment"].startswith("rigid") and "2000.0 kPa/mm" in compliant.attrs["apex_attachment"]
+        assert np.abs(rigid["apex_slip_mm"][()]).max() < 1e-12
+        np.testing.assert_allclose(compliant["apex_slip_mm"][1:].max(), summary["apex_slip_max_mm"])
+        u_rigid, u_compliant = rigid["markers/displacement_mm"][()], compliant["markers/displacement_mm"][()]
+    difference = np.abs(u_compliant - u_rigid).max()
+    assert 0.0 < difference < 0.01 * np.abs(u_rigid).max()

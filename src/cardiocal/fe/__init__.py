@@ -20,7 +20,8 @@ Public API
     laws:        NeoHookean, MooneyRivlin, Yeoh, Gent (each a strain energy W(I1, I2));
                  Guccione, HolzapfelOgden, ActiveStress, CardiacModel (with a fibre field)
     fibres:      FibreField, uniform_fibres, ellipsoid_fibres, TruncatedEllipsoid
-    conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring, Pressure, piecewise_linear
+    conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring (Robin: elastic support or a
+                 compliant bond to a moving anchor), Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
     results:     reaction, evaluate, element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf

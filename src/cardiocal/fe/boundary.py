@@ -4,8 +4,8 @@ Dirichlet conditions (:class:`Fixed`, :class:`RigidMotion`, :class:`PrescribedDi
 prescribe the displacement of every P2 node on the boundary (vertices and curved mid-side nodes)
 through ``displacement(X, t)`` with ``X`` the (3, n) reference node positions in mm and ``t`` the
 load parameter (time in s, or any increasing parameter); where two Dirichlet conditions share a
-node, the later one in the list wins. :class:`Spring` is an elastic foundation, :class:`Pressure`
-a follower pressure. Time-dependent
+node, the later one in the list wins. :class:`Spring` is an elastic foundation (a Robin condition,
+optionally towards a moving anchor), :class:`Pressure` a follower pressure. Time-dependent
 amplitudes are callables ``f(t)``; :func:`piecewise_linear` turns per-step values into one.
 """
 
@@ -98,15 +98,31 @@ class PrescribedDisplacement:
 
 @dataclass(frozen=True)
 class Spring:
-    """Elastic foundation on a face: traction ``t = -(k_n (u.N) N + k_t (u - (u.N) N))`` per reference area.
+    """Elastic foundation (Robin condition) on a face, towards an anchor that may move.
 
-    Stiffnesses in kPa/mm; ``tangential_stiffness_kpa_per_mm=None`` takes the normal value. Energy
-    ``1/2 int (k_n (u.N)^2 + k_t |u_t|^2) dA`` over the reference face with unit normal ``N``.
+    Traction per reference area ``t = k_n ((g - u).N) N + k_t ((g - u) - ((g - u).N) N)``, energy
+    ``1/2 int (k_n ((u - g).N)^2 + k_t |(u - g)_t|^2) dA`` over the reference face with unit normal
+    ``N``: residual ``int k (u - g).v dA``, tangent independent of ``g``. ``anchor(X, t) -> (3, n)``
+    is the anchor's displacement ``g`` in mm at the reference node positions ``X`` (3, n) and load
+    ``t``; ``None`` is ``g = 0``, a support at rest (e.g. an elastic base). Stiffnesses in kPa/mm
+    (traction per mm of gap); ``tangential_stiffness_kpa_per_mm=None`` takes the normal value. A
+    glue layer of shear modulus ``mu_g`` and thickness ``h`` has ``k_t ~ mu_g / h``.
+
+    Why a moving anchor: a rigid plate bonded to a solid (the plate's motion prescribed as a
+    Dirichlet condition) meets the free surface at an edge where the displacement is bonded on one
+    side and the traction zero on the other; in an incompressible solid the strain there is singular
+    and the first element layer's strain grows with refinement. Attached by a bond of finite
+    stiffness, the face carries a bounded traction instead, so the edge is a traction-traction
+    wedge, regular for an interior angle below 180 degrees; the bond smooths the rigid solution over
+    the length ``mu / k`` (the solid's shear modulus over the bond stiffness), and as ``k -> inf``
+    the Dirichlet solution is recovered with a difference of order ``1/k``. The P2 nodal values of
+    ``g`` are used, exact for a rigid motion (affine in ``X``).
     """
 
     boundary: str
     normal_stiffness_kpa_per_mm: float
     tangential_stiffness_kpa_per_mm: float | None = None
+    anchor: Callable[[np.ndarray, float], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         kt = self.tangential
@@ -118,6 +134,10 @@ class Spring:
     def tangential(self) -> float:
         t = self.tangential_stiffness_kpa_per_mm
         return float(self.normal_stiffness_kpa_per_mm if t is None else t)
+
+    def anchor_displacement(self, X: np.ndarray, t: float) -> np.ndarray:
+        """The anchor's displacement ``g`` (3, n) in mm at reference positions ``X`` and load ``t``."""
+        return np.zeros_like(X) if self.anchor is None else np.asarray(self.anchor(X, t), dtype=float)
 
 
 @dataclass(frozen=True)

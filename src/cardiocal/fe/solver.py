@@ -157,12 +157,16 @@ class Problem:
         self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
         dirichlet_dofs = []
         spring = sp.csr_matrix((space.n_u, space.n_u))
+        self._anchored: list[tuple[Spring, np.ndarray, sp.csr_matrix]] = []  # (spring, its nodes, its matrix)
         self._pressures: list[FollowerPressure] = []
         fully_held: set[int] = set()
         for bc in self.bcs:
             facets = boundary_facets(mesh, bc.boundary, source)
             if isinstance(bc, Spring):
-                spring = spring + _spring_matrix(mesh, facets, bc)
+                matrix = _spring_matrix(mesh, facets, bc)
+                spring = spring + matrix
+                if bc.anchor is not None:
+                    self._anchored.append((bc, space.ubasis.get_dofs(facets).all(), matrix))
                 continue
             if isinstance(bc, Pressure):
                 self._pressures.append(FollowerPressure(space, facets, bc))
@@ -219,12 +223,25 @@ class Problem:
             values[dofs] = u[comps].T
         return values[self.dirichlet_dofs]
 
+    def anchor_force(self, t: float) -> np.ndarray:
+        """``int k g.v dA`` (n_u,) of the springs' moving anchors at load ``t`` (zero without any)."""
+        force = np.zeros(self.space.n_u)
+        for bc, nodes, matrix in self._anchored:
+            g = bc.anchor_displacement(self.space.nodes_mm[:, nodes], t)
+            if g.shape != (3, nodes.size) or not np.all(np.isfinite(g)):
+                raise InputError(self.source, f"Spring({bc.boundary}).anchor", f"displacement at t={t} must be finite with shape (3, {nodes.size})")
+            anchor = np.zeros(self.space.n_u)
+            anchor[(3 * nodes[:, None] + np.arange(3)).ravel()] = g.T.ravel()
+            force += matrix @ anchor
+        return force
+
     def residual_and_tangent(
         self, x: np.ndarray, load: float, tangent: bool = True
     ) -> tuple[np.ndarray, np.ndarray | None, float, sp.csr_matrix | None]:
         """Residual, upper-triangle tangent data, the body's internal-force norm and the skew tangent.
 
-        The residual includes springs and pressures; at Dirichlet dofs it is the support reaction.
+        The residual includes springs (``int k (u - g).v dA``, ``g`` their anchors' displacement)
+        and pressures; at Dirichlet dofs it is the support reaction.
         The norm of the body's own internal force vector (all displacement dofs) is the force scale
         of the relative convergence test. The skew part of the tangent (follower pressures only) is
         ``None`` when there is none.
@@ -235,6 +252,8 @@ class Problem:
         body_force = float(np.linalg.norm(residual[: space.n_u]))
         if self._spring is not None:
             residual[: space.n_u] += self._spring @ u
+            if self._anchored:
+                residual[: space.n_u] -= self.anchor_force(load)
             if data is not None:
                 data[self._spring_positions] += self._spring_values
         skew_parts = [part for pressure in self._pressures if (part := pressure.add(u, load, residual, data)) is not None]

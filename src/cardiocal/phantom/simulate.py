@@ -1,5 +1,6 @@
 """One drive cycle of the phantom (Zhu 2014, sections 4-5): quasi-static, the apex plane driven by
-the fitted motion, the base fixed or spring-supported, marker displacements sampled at every step.
+the fitted motion (rigidly bonded, or through a compliant bond), the base fixed or spring-supported,
+marker displacements sampled at every step.
 """
 
 from __future__ import annotations
@@ -41,10 +42,12 @@ def simulate_cycle(
     step_s: float,
     options: Options = Options(),
     source: str | None = None,
+    apex_stiffness_kpa_per_mm: float | None = None,
 ) -> PhantomRun:
-    """Solve one cycle and sample the markers (module docstring)."""
+    """Solve one cycle and sample the markers (module docstring); ``apex_stiffness_kpa_per_mm``:
+    None for the rigid apex bond (the paper's), else the compliant bond's k (:func:`apex_drive`)."""
     times = cycle_times(float(motion.time_s[-1] - motion.time_s[0]), step_s) + motion.time_s[0]
-    bcs = base.conditions() + [apex_drive(motion)]
+    bcs = base.conditions() + [apex_drive(motion, stiffness_kpa_per_mm=apex_stiffness_kpa_per_mm)]
     solution = solve_quasistatic(mesh, material, bcs, times, options, start=float(motion.time_s[0]), source=source)
     ids = tuple(sorted(marker_reference_mm))
     reference = np.array([marker_reference_mm[i] for i in ids], dtype=float).reshape(-1, 3)

@@ -18,7 +18,7 @@ from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion, read_cameras, read_marker_tracks
-from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
 from cardiocal.phantom.markers import MarkerView, marker_reference, ray_surface_hit, rest_position
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
@@ -32,6 +32,8 @@ class PhantomSettings:
     shear_modulus_kpa: float
     time_step_s: float
     base_stiffness_kpa_per_mm: float | None
+    #: None: the apex plane rigidly bonded to the disk (the paper's); a number: a compliant bond
+    apex_attachment_stiffness_kpa_per_mm: float | None
     apex_marker: int
     marker_ids: tuple[int, ...]
     marker_camera: str
@@ -50,6 +52,7 @@ class PhantomSettings:
             shear_modulus_kpa=float(params["shear_modulus_kpa"]),
             time_step_s=float(params["time_step_s"]),
             base_stiffness_kpa_per_mm=params.get("base_stiffness_kpa_per_mm"),
+            apex_attachment_stiffness_kpa_per_mm=params.get("apex_attachment_stiffness_kpa_per_mm"),
             apex_marker=int(apex_marker),
             marker_ids=tuple(int(i) for i in markers["ids"]),
             marker_camera=markers["camera"],
@@ -93,8 +96,9 @@ def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) ->
 
 
 def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int) -> PhantomRun:
-    """The run with the apex marker added: it sits on the rim of the apex plane, O + (0, r, 0), and
-    moves exactly with the drive (eq. 1), so it is computed from the motion, not sampled."""
+    """The run with the apex marker added: it sits on the rim of the apex disk, O + (0, r, 0), and
+    moves exactly with the disk (eq. 1), so it is computed from the motion, not sampled (with a
+    compliant apex bond too: the marker is on the disk, not on the gel)."""
     reference = np.asarray(motion.centre_mm) + np.array([0.0, motion.radius_mm, 0.0])
     w_mm, theta_rad = motion.at(run.time_s)
     apex = np.stack([apex_plane_displacement(reference[None], motion.centre_mm, w, theta)[0] for w, theta in zip(w_mm, theta_rad)])
@@ -157,6 +161,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
         settings.time_step_s,
         settings.options,
         source=str(motion_h5),
+        apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm,
     )
     run = with_apex_marker(run, motion, settings.apex_marker)
     solution = run.solution
@@ -164,9 +169,12 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
     volumes = cavity_volumes_mm3(solution, settings.cavities)
     wall = np.array([wall_volume_mm3(solution, step) for step in steps])
     at_report = report_steps(run, motion)
+    slip = apex_slip_mm(solution, motion)
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
         handle.attrs["base"] = "fixed" if settings.base_stiffness_kpa_per_mm is None else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
+        k_apex = settings.apex_attachment_stiffness_kpa_per_mm
+        handle.attrs["apex_attachment"] = "rigid (eq. 1 on every node)" if k_apex is None else f"compliant bond {k_apex} kPa/mm to the eq. 1 motion"
         put_dataset(handle, "time_s", run.time_s, "s")
         markers = handle.create_group("markers")
         put_dataset(markers, "ids", np.array(run.marker_ids), "1")
@@ -177,6 +185,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
             put_dataset(cavities, f"{name}_volume_mm3", volume, "mm^3")
             put_dataset(cavities, f"{name}_change_percent", 100.0 * (volume - volume[0]) / volume[0], "%", "Zhu 2014 eq. 13")
         put_dataset(handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall")
+        put_dataset(handle, "apex_slip_mm", np.concatenate([[0.0], slip]), "mm", "largest |u - g| of the apex-face nodes from the disk's eq. 1 motion")
         fields = handle.create_group("fields")
         paths = handle.create_group("paths")
         for label, step in at_report.items():
@@ -218,5 +227,6 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settin
         "factorisations": solution.factorisations,
         "largest_relative_residual": float(solution.relative_residuals.max()),
         "wall_volume_change_max": float(np.max(np.abs(wall / wall[0] - 1.0))),
+        "apex_slip_max_mm": float(slip.max()),
         **{f"{name}_change_percent_range": [float(np.min(100 * (v / v[0] - 1))), float(np.max(100 * (v / v[0] - 1)))] for name, v in volumes.items()},
     }
