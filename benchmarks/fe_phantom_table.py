@@ -1,0 +1,64 @@
+"""Table of phantom cycles written by ``benchmarks/fe_phantom.py --json``: each run against the rigid
+apex bond of the same preset and case (issue 7: does a compliant apex bond change the markers by
+more than the camera noise?).
+
+For every run: the apex bond, wall time, peak memory, Newton iterations and factorisations, the
+largest converged relative residual, the largest apex-face slip |u - g|, the marker RMSE against
+the measured tracks (largest over markers and components) and its change from the rigid run, the
+largest change of any marker's simulated displacement from the rigid run, the w peak errors and
+the LV/RV volume change range (Zhu 2014 eq. 13). A run whose cycle did not finish has no JSON.
+
+    .venv/bin/python benchmarks/fe_phantom_table.py results/benchmarks/apex_bond/default_A_k*.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def _key(run: dict) -> tuple[str, str]:
+    return run["preset"], run["case"]
+
+
+def _rows(runs: list[dict]) -> list[str]:
+    rigid = {_key(run): run for run in runs if run["apex_stiffness_kpa_per_mm"] == "rigid"}
+    header = (
+        f"{'preset':>8} {'case':>4} {'k kPa/mm':>9} {'wall s':>7} {'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} "
+        f"{'slip mm':>7} {'RMSE mm':>7} {'dRMSE':>7} {'max|du|':>7}  w peak error mm (markers)      LV % [min, max]   RV % [min, max]"
+    )
+    lines = [header]
+    for run in sorted(runs, key=lambda r: (_key(r), r["apex_stiffness_kpa_per_mm"] != "rigid", float(r["apex_stiffness_kpa_per_mm"]) if r["apex_stiffness_kpa_per_mm"] != "rigid" else 0.0)):
+        rmse = max(v for components in run["rmse_mm"].values() for v in components.values())
+        reference = rigid.get(_key(run))
+        if reference is not None:
+            d_rmse = max(
+                abs(run["rmse_mm"][m][c] - reference["rmse_mm"][m][c]) for m in run["rmse_mm"] for c in run["rmse_mm"][m]
+            )
+            du = float(np.abs(np.array(run["marker_displacement_mm"]) - np.array(reference["marker_displacement_mm"])).max())
+        else:
+            d_rmse = du = float("nan")
+        peaks = " ".join(f"{value:+.3f}" for value in run["w_peak_error_mm"].values())
+        volumes = "  ".join(f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in run["volume_change_percent"].values())
+        k = run["apex_stiffness_kpa_per_mm"]
+        lines.append(
+            f"{run['preset']:>8} {run['case']:>4} {k if k == 'rigid' else f'{k:g}':>9} {run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} "
+            f"{run['newton_iterations']:6d} {run['factorisations']:4d} {run['largest_relative_residual']:8.1e} "
+            f"{run.get('apex_slip_max_mm', 0.0):7.3f} {rmse:7.3f} {d_rmse:7.3f} {du:7.3f}  {peaks}  {volumes}"
+        )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="JSON files of benchmarks/fe_phantom.py --json")
+    args = parser.parse_args()
+    runs = [json.loads(path.read_text()) for path in args.runs]
+    print("\n".join(_rows(runs)))
+
+
+if __name__ == "__main__":
+    main()
