@@ -104,3 +104,19 @@ def test_stage_writes_hdf5_with_units(tmp_path, truth, motion_params):
         assert handle["raw/theta/theta_rad"].attrs["units"] == "rad"
         assert handle["meta"].attrs["package_version"]
         assert set(handle["meta/input_sha256"].attrs) == {str(tmp_path / "markers" / "case_A.csv"), str(tmp_path / "markers" / "cameras.yaml")}
+
+
+def test_table_of_a_fit_is_what_the_reader_returns(tmp_path, truth):
+    """``ApexMotionTable.from_motion`` (the FE drive's view of a fit in memory) equals the table read
+    back from the stage's HDF5 file: the same grid, rates, centre and radius."""
+    from cardiocal.io import Meta
+    from cardiocal.motion.store import GRID_DATASETS, ApexMotionTable, write_apex_motion
+
+    synth_markers.synthesize(truth, tmp_path, 3)
+    rig = read_cameras(tmp_path / "markers" / "cameras.yaml")
+    motion = fit_apex_motion(read_marker_tracks(tmp_path / "markers" / "case_A.csv", rig), rig)
+    write_apex_motion(tmp_path / "case_A.h5", motion, "A", Meta(params={}))
+    stored, table = read_apex_motion(tmp_path / "case_A.h5"), ApexMotionTable.from_motion(motion)
+    for name in GRID_DATASETS:
+        np.testing.assert_array_equal(getattr(table, name), getattr(stored, name), err_msg=name)
+    assert table.centre_mm == pytest.approx(stored.centre_mm) and table.radius_mm == stored.radius_mm

@@ -32,7 +32,7 @@ rule sweep_phantom:
         / f"{PHANTOM_SWEEP.wildcard_pattern}.tsv"
     threads: 1
     resources:
-        mem_mb=1400,
+        mem_mb=1500,
         runtime=5,
     params:
         point=PHANTOM_SWEEP.instance,

@@ -40,6 +40,11 @@ class ApexMotionTable:
     centre_mm: tuple[float, float, float]
     radius_mm: float
 
+    @classmethod
+    def from_motion(cls, motion: ApexMotion) -> ApexMotionTable:
+        """The grid of a fitted motion without its raw data: what :func:`read_apex_motion` returns for it."""
+        return cls(*(getattr(motion, name) for name in GRID_DATASETS), centre_mm=motion.centre_mm, radius_mm=motion.radius_mm)
+
     def at(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(w_mm, theta_rad) at arbitrary times by linear interpolation of the 1 ms grid."""
         return np.interp(time_s, self.time_s, self.w_mm), np.interp(time_s, self.time_s, self.theta_rad)

@@ -95,7 +95,7 @@ def run_hidden_case(mesh, truth: dict[str, Any], folder: Path, seed: int, stage_
     for case in sorted(truth["apex_motion"]["cases"]):
         tracks = folder / "markers" / f"case_{case}.csv"
         motion = fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=apex_marker, w_cameras=["side"])
-        cases[case] = (tracks, ApexMotionTable(motion.time_s, motion.w_mm, motion.theta_rad, motion.w_rate_mm_per_s, motion.theta_rate_rad_per_s, motion.centre_mm, motion.radius_mm))
+        cases[case] = (tracks, ApexMotionTable.from_motion(motion))
     problem = build_problem(mesh, cases, cameras, PhantomSettings.from_params(stage_params, apex_marker=apex_marker), grid)
     return effect, value, analyse(problem, settings)
 
