@@ -84,3 +84,25 @@ def test_stiff_bond_converges_to_the_dirichlet_drive_as_one_over_k(beam_mesh):
     scale = np.abs(rigid.displacement_mm[-1]).max()
     assert differences[1] < 2e-4 * scale
     assert differences[0] / differences[1] == pytest.approx(10.0, rel=0.1)
+
+
+def test_compliant_bond_removes_the_bonded_free_edge_singularity():
+    """Unit cube (symmetry planes ymin, zmin, xmax), its xmin face pulled by 0.15 mm: bonded rigidly,
+    the largest element strain grows on refinement (the edge with the free faces ymax, zmax is
+    singular; measured 0.27 -> 0.39 from h = 0.25 to 0.125 mm); bonded with k = 40 kPa/mm
+    (mu / k = 0.25 mm) it is bounded and mesh-independent (measured 0.1121 -> 0.1124)."""
+    from cardiocal.fe import element_fields
+    from cardiocal.mesh import primitives
+
+    d = 0.15
+    g = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
+    symmetry = [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,))]
+    largest = {"rigid": [], "bonded": []}
+    for h in (0.25, 0.125):
+        cube = primitives.beam(1.0, 1.0, 1.0, h)
+        for label, drive in (("rigid", PrescribedDisplacement("xmin", g)), ("bonded", Spring("xmin", 40.0, anchor=g))):
+            solution = solve_quasistatic(cube, NeoHookean(MU), symmetry + [drive], [0.5, 1.0])
+            largest[label].append(np.linalg.eigvalsh(element_fields(solution)["green_lagrange"]).max())
+    assert largest["rigid"][1] / largest["rigid"][0] > 1.2
+    assert largest["bonded"][1] / largest["bonded"][0] == pytest.approx(1.0, abs=0.02)
+    assert largest["bonded"][1] < 0.5 * largest["rigid"][1]
