@@ -16,10 +16,10 @@ solver then switches to an unsymmetric factorisation, so Newton keeps its consis
 from __future__ import annotations
 
 import numpy as np
-from skfem import ElementTetP2, FacetBasis
 
 from cardiocal.fe.assembly import MixedSpace
 from cardiocal.fe.boundary import Pressure, _evaluate
+from cardiocal.fe.facets import facet_basis
 from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, jacobian_second_derivative
 
 
@@ -28,7 +28,7 @@ class FollowerPressure:
 
     def __init__(self, space: MixedSpace, facets: np.ndarray, load: Pressure):
         self.load = load
-        basis = FacetBasis(space.mesh, ElementTetP2(), facets=facets, intorder=4)
+        basis = facet_basis(space.mesh, facets)
         self.values = np.stack([np.asarray(basis.basis[a][0]) for a in range(10)], axis=-1)  # (nf, nq, 10)
         self.grad = np.stack([basis.basis[a][0].grad for a in range(10)]).transpose(2, 3, 0, 1)  # (nf, nq, 10, 3)
         self.normal_area = np.moveaxis(basis.normals, 0, -1) * basis.dx[..., None]  # (nf, nq, 3): N dA

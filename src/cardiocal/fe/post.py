@@ -24,10 +24,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
-from skfem import CellBasis, ElementTetP1, ElementTetP2, FacetBasis
+from skfem import CellBasis, ElementTetP1, ElementTetP2
 
 from cardiocal.errors import InputError
 from cardiocal.fe.cardiac_laws import with_fibres
+from cardiocal.fe.facets import facet_basis
 from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, green_lagrange
 from cardiocal.fe.materials import stress_and_tangent
 from cardiocal.fe.solver import Solution, boundary_facets
@@ -195,7 +196,7 @@ def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> f
     mesh = space.mesh
     facets = boundary_facets(mesh, boundary)
     u_nodes = np.zeros((space.n_nodes, 3)) if step is None else solution.displacement_mm[step]
-    basis = FacetBasis(mesh, ElementTetP2(), facets=facets, intorder=4)
+    basis = facet_basis(mesh, facets)
     u_q = np.zeros((3,) + basis.dx.shape)
     grad_u = np.zeros(basis.dx.shape + (3, 3))
     for a in range(10):
