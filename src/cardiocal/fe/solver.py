@@ -157,7 +157,7 @@ class Problem:
         self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
         dirichlet_dofs = []
         spring = sp.csr_matrix((space.n_u, space.n_u))
-        self._anchored: list[tuple[Spring, np.ndarray, sp.csr_matrix]] = []  # (spring, its nodes, its matrix)
+        self._anchored: list[tuple[Spring, np.ndarray, np.ndarray, sp.csr_matrix]] = []  # (spring, nodes, dofs (n_nodes, 3), matrix)
         self._pressures: list[FollowerPressure] = []
         fully_held: set[int] = set()
         for bc in self.bcs:
@@ -166,7 +166,8 @@ class Problem:
                 matrix = _spring_matrix(mesh, facets, bc)
                 spring = spring + matrix
                 if bc.anchor is not None:
-                    self._anchored.append((bc, space.ubasis.get_dofs(facets).all(), matrix))
+                    nodes = space.ubasis.get_dofs(facets).all()
+                    self._anchored.append((bc, nodes, 3 * nodes[:, None] + np.arange(3), matrix))
                 continue
             if isinstance(bc, Pressure):
                 self._pressures.append(FollowerPressure(space, facets, bc))
@@ -217,23 +218,25 @@ class Problem:
         """Prescribed displacement at the Dirichlet dofs (ordered as ``dirichlet_dofs``) at load ``t``."""
         values = np.zeros(self.space.n_u)
         for bc, nodes, comps, dofs in self._dirichlet:
-            u = bc.displacement(self.space.nodes_mm[:, nodes], t)
-            if u.shape != (3, nodes.size) or not np.all(np.isfinite(u)):
-                raise InputError(self.source, f"{type(bc).__name__}({bc.boundary})", f"displacement at t={t} must be finite with shape (3, {nodes.size})")
-            values[dofs] = u[comps].T
+            values[dofs] = self._nodal_displacement(bc.displacement, nodes, t, f"{type(bc).__name__}({bc.boundary})")[comps].T
         return values[self.dirichlet_dofs]
 
     def anchor_force(self, t: float) -> np.ndarray:
         """``int k g.v dA`` (n_u,) of the springs' moving anchors at load ``t`` (zero without any)."""
         force = np.zeros(self.space.n_u)
-        for bc, nodes, matrix in self._anchored:
-            g = bc.anchor_displacement(self.space.nodes_mm[:, nodes], t)
-            if g.shape != (3, nodes.size) or not np.all(np.isfinite(g)):
-                raise InputError(self.source, f"Spring({bc.boundary}).anchor", f"displacement at t={t} must be finite with shape (3, {nodes.size})")
+        for bc, nodes, dofs, matrix in self._anchored:
             anchor = np.zeros(self.space.n_u)
-            anchor[(3 * nodes[:, None] + np.arange(3)).ravel()] = g.T.ravel()
+            anchor[dofs] = self._nodal_displacement(bc.anchor_displacement, nodes, t, f"Spring({bc.boundary}).anchor").T
             force += matrix @ anchor
         return force
+
+    def _nodal_displacement(self, function, nodes: np.ndarray, t: float, field: str) -> np.ndarray:
+        """``function(X, t)`` (3, n) at the reference positions of ``nodes``; a one-line error if it is
+        not finite or has the wrong shape."""
+        u = np.asarray(function(self.space.nodes_mm[:, nodes], t), dtype=float)
+        if u.shape != (3, nodes.size) or not np.all(np.isfinite(u)):
+            raise InputError(self.source, field, f"displacement at t={t} must be finite with shape (3, {nodes.size})")
+        return u
 
     def residual_and_tangent(
         self, x: np.ndarray, load: float, tangent: bool = True
