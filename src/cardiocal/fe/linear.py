@@ -9,8 +9,11 @@ Bunch-Kaufman pivoting). PARDISO reads only the upper triangle in CSR and needs 
 entry present (the zero pressure block's included), which :class:`~cardiocal.fe.assembly.MixedSpace`
 guarantees. The sparsity pattern is fixed for a whole solve, so the symbolic analysis (phase 11,
 fill-reducing ordering) runs once; a factorisation is phase 22 and a solve with it phase 33.
-pypardiso's public ``solve`` always re-runs the analysis (phase 13), so its phase setter and its
-ctypes call are used directly. A skew part makes the system unsymmetric: it is added to the full
+Phase 33 adds iterative refinement (two steps on the phantom's paper mesh, 1.0-1.6 s per solve);
+as a preconditioner, where GMRES does the correcting, the factors are applied alone by the
+forward, diagonal and backward phases 331-333 (0.5-0.65 s; measured on the paper preset's
+405 k-unknown tangent, 2 threads). pypardiso's public ``solve`` always re-runs the analysis
+(phase 13), so its phase setter and its ctypes call are used directly. A skew part makes the system unsymmetric: it is added to the full
 matrix and factorised as real unsymmetric (matrix type 11). PARDISO keeps the thread count of
 its analysis for every later phase (changing it between phases, e.g. one MKL thread for the
 solves, crashed it), so the solves run with the threads of the factorisation.
@@ -48,14 +51,10 @@ LINEAR_SOLVERS = ("pardiso", "scipy")
 class PardisoFactorisation:
     """PARDISO: analysis once per matrix type and pattern, then factorisations and solves."""
 
-    def __init__(self, refinement_steps: int | None = None) -> None:
-        """``refinement_steps``: PARDISO's iterative-refinement limit (iparm 8); ``None``: its default."""
+    def __init__(self) -> None:
         import pypardiso
 
         self._solvers = {mtype: pypardiso.PyPardisoSolver(mtype=mtype) for mtype in (-2, 11)}
-        if refinement_steps is not None:
-            for solver in self._solvers.values():
-                solver.set_iparm(8, refinement_steps)
         self._analysed: dict[int, tuple[int, int]] = {}
         self._factorised: tuple[int, sp.csr_matrix] | None = None
 
@@ -80,6 +79,20 @@ class PardisoFactorisation:
         """Solve with the last factorisation (phase 33)."""
         mtype, matrix = self._factorised
         return self._call(self._solvers[mtype], 33, matrix, rhs)
+
+    def apply(self, rhs: np.ndarray) -> np.ndarray:
+        """The factors' inverse applied without iterative refinement (a preconditioner's solve).
+
+        Symmetric indefinite: phases 331, 332, 333 (forward, block-diagonal, backward
+        substitution); unsymmetric (a skew part): phase 33, whose refinement is then kept.
+        """
+        mtype, matrix = self._factorised
+        solver = self._solvers[mtype]
+        if mtype != -2:
+            return self._call(solver, 33, matrix, rhs)
+        for phase in (331, 332, 333):
+            rhs = self._call(solver, phase, matrix, rhs)
+        return rhs
 
     @staticmethod
     def _call(solver, phase: int, matrix: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
@@ -111,6 +124,8 @@ class SuperLUFactorisation:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         return self._lu.solve(rhs)
+
+    apply = solve  # SuperLU does no iterative refinement
 
     def close(self) -> None:
         self._lu = None
@@ -184,7 +199,7 @@ class ReusedFactorisation(FreshFactorisation):
         if self._stale or self._kind != (skew is not None):
             return self._fresh(upper, rhs, skew)
         operator = symmetric_operator(upper, skew)
-        preconditioner = spla.LinearOperator(upper.shape, matvec=lambda x: self.direct.solve(np.ravel(x)), dtype=np.float64)
+        preconditioner = spla.LinearOperator(upper.shape, matvec=lambda x: self.direct.apply(np.ravel(x)), dtype=np.float64)
         count = [0]
 
         def progress(_residual_norm: float) -> None:
@@ -217,8 +232,7 @@ class ReusedFactorisation(FreshFactorisation):
 def make_linear_solver(name: str, reuse: KrylovSettings | None = None) -> FreshFactorisation | ReusedFactorisation:
     """The direct solver named in the options (``pardiso`` or ``scipy``), fresh or reused."""
     if name == "pardiso":
-        # as a preconditioner one refinement step is enough: GMRES corrects the rest
-        direct = PardisoFactorisation(refinement_steps=None if reuse is None else 1)
+        direct = PardisoFactorisation()
     elif name == "scipy":
         direct = SuperLUFactorisation()
     else:
