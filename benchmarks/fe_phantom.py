@@ -134,12 +134,7 @@ def compare_with_measurements(run, solution, motion, tracks, rig, settings, mark
 
     measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
     metrics = marker_metrics(with_apex_marker(run, motion, settings.apex_marker), measured)
-    try:
-        volumes = cavity_volumes_mm3(solution, settings.cavities)
-    except Exception as error:  # noqa: BLE001 - scikit-fem raises a bare Exception when its facet mapping does not invert
-        # measured on the paper preset (2026-12-15): FacetBasis on the curved P2 endocardium fails
-        # ("Newton iteration didn't converge"); the cycle's other results are still reported
-        return {**metrics, "volume_change_percent": {"error": f"cavity_volume: {error}"}}
+    volumes = cavity_volumes_mm3(solution, settings.cavities)
     change = {}
     for name, volume in volumes.items():
         percent = 100.0 * (volume - volume[0]) / volume[0]

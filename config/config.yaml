@@ -158,6 +158,16 @@ mesh:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
     tags: {base: base, apex: apex, lv_endo: lv_endo, rv_endo: rv_endo, epi: epi}   # our tag -> set name in the file
 
+# Memory (MB) and run-time limit (min) declared to the scheduler (a Slurm profile turns them into
+# the job's limits) by the rules whose needs grow with the mesh. Not model parameters, so kept out
+# of phantom_fe (whose change reruns the simulation); config/presets/paper.yaml has the paper
+# preset's.
+rule_resources:
+  build_mesh: {mem_mb: 600, runtime_min: 5}
+  simulate_phantom: {mem_mb: 1400, runtime_min: 10}   # default preset: peak 0.7 GB, 1.5-3 min
+  compare_markers: {mem_mb: 500, runtime_min: 5}
+  plot_phantom: {mem_mb: 600, runtime_min: 5}
+
 # Phantom simulation (Zhu 2014, sections 4.2.3-5.3): the mesh driven at the apex plane by the
 # fitted motion (eq. 1), the paper's model: base fixed, neo-Hookean.
 phantom_fe:

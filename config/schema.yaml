@@ -247,6 +247,17 @@ properties:
             default: {}
         default: {}
     required: [presets]
+  rule_resources:
+    type: object
+    description: memory (MB) and run-time limit (min) that the rules whose needs grow with the mesh declare
+    required: [build_mesh, simulate_phantom, compare_markers, plot_phantom]
+    additionalProperties:
+      type: object
+      required: [mem_mb, runtime_min]
+      properties:
+        mem_mb: {type: integer, minimum: 100}
+        runtime_min: {type: integer, minimum: 1}
+      additionalProperties: false
   phantom_fe:
     type: object
     description: phantom simulation of each case (Zhu 2014, sections 4.2.3-5.3)
@@ -326,4 +337,4 @@ properties:
           iterations: {type: integer, minimum: 1}
           shrink_factors: {type: array, items: {type: integer, minimum: 1}}
           smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
-required: [strain, phantom_fe, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]
+required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

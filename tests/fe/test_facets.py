@@ -48,3 +48,18 @@ def test_divergence_theorem_on_a_curved_element(nodes_mm):
     assert flux_mm3 == pytest.approx(volume_mm3, rel=1e-12)
     closure = np.einsum("ifq,fq->i", np.asarray(basis.normals), basis.dx)
     assert np.abs(closure).max() < 1e-12 * np.sum(basis.dx)
+
+
+def test_spring_matrix_integrates_on_the_curved_face(tube_mesh):
+    """The elastic-support matrix is integrated on the curved P2 facets, not their chords: a
+    uniform axial displacement of the tube's outer cylinder (r = 20 mm, 30 mm long) stores
+    k |u|^2 A / 2 with A = 2 pi r L to 1e-5 (the 6 mm chords would lose ~0.4 %)."""
+    from cardiocal.fe import Spring
+    from cardiocal.fe.solver import _spring_matrix, boundary_facets
+
+    k_kpa_per_mm = 2.0
+    matrix = _spring_matrix(tube_mesh, boundary_facets(tube_mesh, "outer"), Spring("outer", k_kpa_per_mm))
+    axial = np.zeros(matrix.shape[0])
+    axial[2::3] = 1.0
+    area_mm2 = axial @ matrix @ axial / k_kpa_per_mm
+    assert area_mm2 == pytest.approx(2 * np.pi * 20.0 * 30.0, rel=1e-5)

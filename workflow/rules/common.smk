@@ -10,6 +10,8 @@ RAW = Path(config["data_dir"])
 RESULTS = Path(config["results_dir"])
 CASES = list(config["cases"])
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
+# memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
+RULE_RESOURCES = config["rule_resources"]
 
 
 wildcard_constraints:

@@ -21,8 +21,8 @@ rule simulate_phantom:
     # (fields up to 4e-8 relative); on one thread two builds are bitwise identical.
     threads: 1
     resources:
-        mem_mb=1400,
-        runtime=5,
+        mem_mb=RULE_RESOURCES["simulate_phantom"]["mem_mb"],
+        runtime=RULE_RESOURCES["simulate_phantom"]["runtime_min"],
     params:
         fe=FE,
         apex_marker=config["motion"]["apex_marker"],
@@ -50,8 +50,8 @@ rule compare_markers:
         RESULTS / "benchmarks" / "compare_markers" / "case_{case}.tsv"
     threads: 1
     resources:
-        mem_mb=500,
-        runtime=5,
+        mem_mb=RULE_RESOURCES["compare_markers"]["mem_mb"],
+        runtime=RULE_RESOURCES["compare_markers"]["runtime_min"],
     params:
         markers=FE["markers"],
         library=library("compare_markers"),
@@ -94,8 +94,8 @@ rule plot_phantom:
         RESULTS / "benchmarks" / "plot_phantom.tsv"
     threads: 1
     resources:
-        mem_mb=600,
-        runtime=5,
+        mem_mb=RULE_RESOURCES["plot_phantom"]["mem_mb"],
+        runtime=RULE_RESOURCES["plot_phantom"]["runtime_min"],
     params:
         cases=CASES,
         library=library("plot_phantom"),

@@ -38,8 +38,8 @@ rule build_mesh:
         RESULTS / "benchmarks" / "build_mesh.tsv"
     threads: 1
     resources:
-        mem_mb=600,
-        runtime=5,
+        mem_mb=RULE_RESOURCES["build_mesh"]["mem_mb"],
+        runtime=RULE_RESOURCES["build_mesh"]["runtime_min"],
     params:
         source=MESH["source"],
         preset=MESH["preset"],

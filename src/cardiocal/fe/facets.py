@@ -13,7 +13,7 @@ close for curved ones, and without clipping, the same Newton iteration converges
 from __future__ import annotations
 
 import numpy as np
-from skfem import ElementTetP2, FacetBasis, MeshTet2
+from skfem import Element, ElementTetP2, FacetBasis, MeshTet2
 from skfem.mapping import MappingAffine, MappingIsoparametric
 
 from cardiocal.errors import ConvergenceError
@@ -36,6 +36,8 @@ class AffineStartedIsoparametric(MappingIsoparametric):
         raise ConvergenceError(f"inverse isoparametric map: Newton did not reach {newton_tol:g} in {newton_max_iters} iterations")
 
 
-def facet_basis(mesh: MeshTet2, facets: np.ndarray, intorder: int = 4) -> FacetBasis:
-    """Scalar P2 :class:`~skfem.FacetBasis` on ``facets`` with :class:`AffineStartedIsoparametric`."""
-    return FacetBasis(mesh, ElementTetP2(), facets=facets, intorder=intorder, mapping=AffineStartedIsoparametric(mesh))
+def facet_basis(mesh: MeshTet2, facets: np.ndarray, element: Element | None = None, intorder: int = 4) -> FacetBasis:
+    """:class:`~skfem.FacetBasis` of ``element`` (default scalar P2) on ``facets`` with
+    :class:`AffineStartedIsoparametric`."""
+    element = ElementTetP2() if element is None else element
+    return FacetBasis(mesh, element, facets=facets, intorder=intorder, mapping=AffineStartedIsoparametric(mesh))

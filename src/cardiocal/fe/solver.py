@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import BilinearForm, ElementTetP2, ElementVector, FacetBasis, MeshTet, MeshTet2
+from skfem import BilinearForm, ElementTetP2, ElementVector, MeshTet2
 from skfem.helpers import dot
 from tqdm import tqdm
 
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe.assembly import InadmissibleState, MixedSpace
 from cardiocal.fe.boundary import BoundaryCondition, Pressure, Spring
+from cardiocal.fe.facets import facet_basis
 from cardiocal.fe.loads import FollowerPressure
 from cardiocal.fe.linear import LINEAR_SOLVERS, KrylovSettings, make_linear_solver
 from cardiocal.fe.materials import Material, stress_and_tangent
@@ -463,14 +464,10 @@ def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.
 
 
 def _spring_matrix(mesh: MeshTet2, facets: np.ndarray, spring: Spring) -> sp.csr_matrix:
-    """``int (k_t u.v + (k_n - k_t)(u.N)(v.N)) dA`` on the reference face (interleaved P2 dofs).
-
-    Integrated on the straight-sided facets of the same vertices (``MeshTet(p, t)``: the same
-    facet and P2 dof numbering): exact for a flat face such as the base plane, chordal on a curved
-    one. scikit-fem 12's isoparametric facet mapping fails to invert ("Newton iteration didn't
-    converge") on elements whose curved edges touch the face, as on the segmented phantom's base.
-    """
-    basis = FacetBasis(MeshTet(mesh.p, mesh.t), ElementVector(ElementTetP2()), facets=facets, intorder=4)
+    """``int (k_t u.v + (k_n - k_t)(u.N)(v.N)) dA`` on the reference face (interleaved P2 dofs),
+    integrated on the curved P2 facets (:func:`cardiocal.fe.facets.facet_basis`, whose inverse
+    map survives the curved elements at the segmented phantom's base and apex rims)."""
+    basis = facet_basis(mesh, facets, ElementVector(ElementTetP2()))
     kn = spring.normal_stiffness_kpa_per_mm
     kt = spring.tangential
 
