@@ -40,7 +40,6 @@ Adding a candidate is adding one :class:`FiberCandidate` to :func:`fiber_candida
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -53,7 +52,7 @@ from cardiocal.calibrate.fiber import parameter_units
 from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.residuals import autocorrelation
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain, held_out
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
@@ -272,6 +271,16 @@ FOLD_FAMILIES = {
 def heldout_folds(data: PapillaryData, settings: FiberDiscrepancySettings, families: Sequence[str] | None = None) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
     """The (train, test) folds of ``families`` (default: ``settings.heldout_folds``), pooled in that order."""
     return tuple(fold for name in (settings.heldout_folds if families is None else families) for fold in FOLD_FAMILIES[name](data, settings))
+
+
+def family_fold_numbers(data: PapillaryData, settings: FiberDiscrepancySettings) -> dict[str, range]:
+    """Where each family's folds sit among the pooled folds of :func:`heldout_folds`."""
+    numbers, start = {}, 0
+    for name in settings.heldout_folds:
+        count = len(FOLD_FAMILIES[name](data, settings))
+        numbers[name] = range(start, start + count)
+        start += count
+    return numbers
 
 
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
@@ -502,14 +511,15 @@ def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepanc
 def family_prediction(problem: FiberProblem, analysis: Analysis, settings: FiberDiscrepancySettings, family: str) -> dict:
     """Held-out RMSE of the baseline and of the named extension on the folds of one family
     (:data:`FOLD_FAMILIES`), the gain and its bootstrap 95 % interval: the pooled gain that chose
-    the cause, broken down (e.g. ``preload``: the issue's "predict the other preload")."""
-    one = copy.copy(problem)
-    one.folds = heldout_folds(problem.data, settings, (family,))
-    before = held_out(one, None, settings.selection, analysis.baseline.values)
-    after = held_out(one, problem.candidates[analysis.cause], settings.selection, analysis.extended.values)
+    the cause, broken down (e.g. ``preload``: the issue's "predict the other preload"). The
+    pooled folds are the families' folds in ``settings.heldout_folds`` order, so the family's
+    series are sliced out of the held-out predictions the analysis made (no fit is repeated)."""
+    numbers = family_fold_numbers(problem.data, settings)[family]
+    before = analysis.baseline_heldout.of_folds(numbers)
+    after = analysis.extended_heldout.of_folds(numbers)
     low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed)
     return {
-        "folds": [{"train": list(train), "test": list(test)} for train, test in one.folds],
+        "folds": [{"train": list(train), "test": list(test)} for train, test in (problem.folds[i] for i in numbers)],
         "baseline_heldout_rmse": before.rmse,
         "extended_heldout_rmse": after.rmse,
         "gain_percent": 100 * (1 - after.rmse / before.rmse),

@@ -27,6 +27,7 @@ Steps (:func:`analyse`):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -305,20 +306,33 @@ def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
 
 @dataclass
 class HeldOut:
-    rmse: float  # pooled over folds, in noise SDs
-    series: list[np.ndarray] = field(default_factory=list)  # whitened held-out residual series
+    """Whitened held-out residual series (residual / noise SD) and the fold each came from."""
+
+    series: list[np.ndarray] = field(default_factory=list)
+    fold: list[int] = field(default_factory=list)  # index into the problem's folds, per series
+
+    @property
+    def rmse(self) -> float:
+        """RMSE pooled over every held-out sample, in noise SDs."""
+        pooled = np.concatenate(self.series)
+        return float(np.sqrt(np.mean(pooled**2)))
+
+    def of_folds(self, folds: Sequence[int]) -> HeldOut:
+        """The series of the folds numbered ``folds`` only (e.g. one family of a pooled set)."""
+        keep = [i for i, f in enumerate(self.fold) if f in set(folds)]
+        return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep])
 
 
 def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, start: np.ndarray | None = None) -> HeldOut:
     """Fit on each fold's training conditions, predict its test conditions."""
-    series = []
-    for train, test in problem.folds:
+    out = HeldOut()
+    for index, (train, test) in enumerate(problem.folds):
         trained = fit(problem, candidate, train, settings, start)
         base, extension = _split(problem, trained.values)
         predicted = problem.residuals(base, candidate, extension, test)
-        series += [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
-    pooled = np.concatenate(series)
-    return HeldOut(float(np.sqrt(np.mean(pooled**2))), series)
+        out.series += [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
+        out.fold += [index] * len(predicted)
+    return out
 
 
 def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> tuple[float, float]:
@@ -343,10 +357,18 @@ class Analysis:
     diagnostics_before: ResidualDiagnostics
     diagnostics_after: ResidualDiagnostics | None
     ranking: list[dict]
-    baseline_heldout_rmse: float
-    extended_heldout_rmse: float | None
+    baseline_heldout: HeldOut
+    extended_heldout: HeldOut | None
     gain_percent: float | None
     gain_ci95: tuple[float, float] | None
+
+    @property
+    def baseline_heldout_rmse(self) -> float:
+        return self.baseline_heldout.rmse
+
+    @property
+    def extended_heldout_rmse(self) -> float | None:
+        return None if self.extended_heldout is None else self.extended_heldout.rmse
 
     def extension_parameters(self) -> list[dict]:
         if self.extended is None:
@@ -423,9 +445,9 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
     ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0})
 
     if not eligible:
-        return Analysis(False, None, baseline, None, before, None, ranking, baseline_out.rmse, None, None, None)
+        return Analysis(False, None, baseline, None, before, None, ranking, baseline_out, None, None, None)
     _, candidate, extended, out = min(eligible, key=lambda item: item[0])
     after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
     gain = 100 * (1 - out.rmse / baseline_out.rmse)
     ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
-    return Analysis(True, candidate.name, baseline, extended, before, after, ranking, baseline_out.rmse, out.rmse, gain, ci)
+    return Analysis(True, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci)
