@@ -23,7 +23,7 @@ Public API
     conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring (Robin: elastic support or a
                  compliant bond to a moving anchor), Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
-    results:     reaction, evaluate, element_fields, cylindrical_components, line_points,
+    results:     reaction, evaluate (locate: once for many steps), element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
@@ -40,6 +40,7 @@ from cardiocal.fe.post import (
     element_fields,
     evaluate,
     line_points,
+    locate,
     reaction,
     write_hdf5,
     write_xdmf,
@@ -75,6 +76,7 @@ __all__ = [
     "element_fields",
     "evaluate",
     "line_points",
+    "locate",
     "piecewise_linear",
     "reaction",
     "solve_quasistatic",

@@ -72,14 +72,18 @@ def _stresses(solution: Solution, F: np.ndarray, p: np.ndarray, points_mm: np.nd
     return np.einsum("...iJ,...kJ->...ik", P, F) / J[..., None, None]
 
 
-def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1) -> PointValues:
-    """Displacement, pressure, F, E and Cauchy stress at reference points ``points_mm`` (3, n)."""
+def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location: tuple[np.ndarray, np.ndarray] | None = None) -> PointValues:
+    """Displacement, pressure, F, E and Cauchy stress at reference points ``points_mm`` (3, n).
+
+    ``location``: the points' elements and reference coordinates from :func:`locate`, when the
+    same points are evaluated at many steps (located once instead of at every call).
+    """
     space = solution.space
     points = np.asarray(points_mm, dtype=float)
     if points.ndim != 2 or points.shape[0] != 3:
         raise InputError(None, "points_mm", f"must have shape (3, n), got {points.shape}")
     mapping = space.ubasis.mapping
-    cells, local = locate(solution, points)
+    cells, local = locate(solution, points) if location is None else location
     u_nodes = solution.displacement_mm[step]
     nodes = space.element_nodes[cells]  # (n, 10)
     u = np.zeros((points.shape[1], 3))

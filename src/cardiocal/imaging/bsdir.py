@@ -41,7 +41,7 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     """Sector means of the FE Green strain (cylindrical about the long axis z through the origin)
     at the series' frame times (cubic spline over the solver steps). Points outside the mesh
     (partial-volume pixels at the wall's edge) are left out."""
-    from cardiocal.fe import cylindrical_components, evaluate
+    from cardiocal.fe import cylindrical_components, evaluate, locate
     from cardiocal.phantom.sampling import inside_mesh
 
     out = {}
@@ -49,8 +49,9 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
         points = sector_reference_points(series, mask)
         inside = points[:, inside_mesh(solution, points)]
         per_step = []
+        location = locate(solution, inside)
         for step in range(solution.times.size):
-            E = evaluate(solution, inside, step=step).green_lagrange
+            E = evaluate(solution, inside, step=step, location=location).green_lagrange
             cyl = cylindrical_components(E, inside, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
             per_step.append([cyl[:, 0, 0].mean(), cyl[:, 2, 2].mean(), cyl[:, 0, 2].mean()])
         per_step = np.array(per_step)

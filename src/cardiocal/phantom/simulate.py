@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import MeshTet2
 
-from cardiocal.fe import Options, Solution, evaluate, solve_quasistatic
+from cardiocal.fe import Options, Solution, evaluate, locate, solve_quasistatic
 from cardiocal.fe.materials import Material
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport, apex_drive
@@ -52,6 +52,7 @@ def simulate_cycle(
     ids = tuple(sorted(marker_reference_mm))
     reference = np.array([marker_reference_mm[i] for i in ids], dtype=float).reshape(-1, 3)
     displacement = np.zeros((times.size + 1, len(ids), 3))
+    location = locate(solution, reference.T)
     for step in range(times.size):
-        displacement[step + 1] = evaluate(solution, reference.T, step=step).displacement_mm
+        displacement[step + 1] = evaluate(solution, reference.T, step=step, location=location).displacement_mm
     return PhantomRun(np.concatenate([[motion.time_s[0]], times]), ids, reference, displacement, solution)

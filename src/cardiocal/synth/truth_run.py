@@ -107,12 +107,13 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
 
 def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains, and their mask."""
-    from cardiocal.fe import evaluate
+    from cardiocal.fe import evaluate, locate
     from cardiocal.phantom.sampling import inside_mesh
 
     keep = inside_mesh(solution, points_mm.T)
     kept = points_mm[keep].T
-    return np.stack([evaluate(solution, kept, step=k).displacement_mm for k in range(solution.times.size)]), keep
+    location = locate(solution, kept)
+    return np.stack([evaluate(solution, kept, step=k, location=location).displacement_mm for k in range(solution.times.size)]), keep
 
 
 def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
