@@ -1,11 +1,14 @@
 # Overlay for the phantom simulation on the paper-size mesh (Zhu 2014's mesh B: ~85 k 10-node
-# tetrahedra; ours 80,930 tetrahedra, 405,161 unknowns). Use it on top of the main config:
+# tetrahedra; ours ~81 k tetrahedra, ~405 k unknowns). Use it on top of the main config (the
+# targets before --configfile, which takes every file name after it):
 #
-#   .venv/bin/snakemake --cores 2 --configfile config/config.yaml config/presets/paper.yaml \
-#       results/paper/compare/markers_case_A.json results/paper/compare/markers_case_B.json
+#   .venv/bin/snakemake --cores 2 results/paper/compare/markers_case_A.json \
+#       results/paper/compare/markers_case_B.json results/paper/fe/cavity_volumes.png \
+#       --configfile config/config.yaml config/presets/paper.yaml
 #
 # Snakemake merges the two files key by key, this one last. Results go to their own folder, so
-# the default-preset results are kept. Each case takes ~30 min and ~6.5 GB (README, "Paper preset").
+# the default-preset results are kept. A case takes ~6.2 GB and, on the rule's one thread, 50-60 min
+# (both cases side by side on 2 cores: 1 h in all); measured figures in README, "Paper preset".
 results_dir: results/paper
 mesh:
   preset: paper

@@ -59,6 +59,7 @@ def planned_jobs(dry_run_output: str) -> list[dict]:
             "output": fields["output"].split(", ") if "output" in fields else [],
             "wildcards": fields.get("wildcards", ""),
             "reason": fields.get("reason", ""),
+            "resources": fields.get("resources", ""),
         })
     return jobs
 

@@ -91,3 +91,20 @@ def test_every_caption_include_is_a_planned_snippet(workflow_copy, run_snakemake
                 assert name in numbers, (caption.name, name)
                 included += 1
     assert included >= 12
+
+
+def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(workflow_copy, run_snakemake, jobs_of):
+    """config/presets/paper.yaml over the main config: the phantom chain is planned into
+    results/paper/ (the default results are kept), with the memory and run time the paper-size
+    cycle needs (measured 6.1-6.5 GB and 51-60 min on one thread) and the main config's elsewhere."""
+    targets = [f"results/paper/compare/markers_case_{case}.json" for case in ("A", "B")] + ["results/paper/fe/cavity_volumes.png"]
+    run = run_snakemake(workflow_copy, "--dry-run", "--cores", "2", *targets, "--configfile", "config/config.yaml", "config/presets/paper.yaml")
+    jobs = jobs_of(run.stdout + run.stderr)
+    assert {job["rule"] for job in jobs} == {"segment_mri", "build_mesh", "fit_apex_motion", "simulate_phantom", "compare_markers", "plot_phantom"}
+    assert all(path.startswith("results/paper/") for job in jobs for path in job["output"])
+    simulations = [job for job in jobs if job["rule"] == "simulate_phantom"]
+    assert len(simulations) == 2
+    for job in simulations:
+        assert "mem_mb=8000" in job["resources"] and "runtime=90" in job["resources"], job["resources"]
+    mesh = next(job for job in jobs if job["rule"] == "build_mesh")
+    assert "mem_mb=600" in mesh["resources"] and "runtime=5" in mesh["resources"], mesh["resources"]
