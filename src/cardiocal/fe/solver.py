@@ -37,6 +37,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 from skfem import BilinearForm, ElementTetP2, ElementVector, MeshTet2
 from skfem.helpers import dot
@@ -253,7 +254,7 @@ class Problem:
         space = self.space
         u = x[: space.n_u]
         residual, data = space.assemble(u, x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent, load)
-        body_force = float(np.linalg.norm(residual[: space.n_u]))
+        body_force = _norm(residual[: space.n_u])
         if self._spring is not None:
             residual[: space.n_u] += self._spring @ u
             if self._anchored:
@@ -363,8 +364,8 @@ class Problem:
         for iteration in range(opts.max_iterations + 1):
             ru = residual[:n_u][self.free[:n_u]]
             rp = residual[n_u:]
-            norm_u = float(np.linalg.norm(ru))
-            norm_p = float(np.linalg.norm(rp))
+            norm_u = _norm(ru)
+            norm_p = _norm(rp)
             if satisfied and norm_u <= max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) and norm_p <= max(
                 opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance
             ):
@@ -449,7 +450,13 @@ class Problem:
 
     def _merit(self, ru: np.ndarray, rp: np.ndarray, force_scale: float) -> float:
         scale_u = max(force_scale, self.options.absolute_tolerance)
-        return float(np.sqrt((np.linalg.norm(ru) / scale_u) ** 2 + (np.linalg.norm(rp) / self.volume_mm3) ** 2))
+        return float(np.hypot(_norm(ru) / scale_u, _norm(rp) / self.volume_mm3))
+
+
+def _norm(vector: np.ndarray) -> float:
+    """Euclidean norm by BLAS nrm2, which scales instead of squaring: a rejected line-search trial
+    can carry residuals near 1e160, whose squares overflow ``np.linalg.norm``."""
+    return float(scipy.linalg.norm(vector, check_finite=False)) if vector.size else 0.0
 
 
 def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.ndarray:
