@@ -16,7 +16,16 @@ import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, heldout_folds, interleaved_folds, relaxation_time_s
+from cardiocal.discrepancy.fiber import (
+    FiberDiscrepancySettings,
+    FiberProblem,
+    analyse_fiber,
+    family_fold_numbers,
+    fiber_candidates,
+    heldout_folds,
+    interleaved_folds,
+    relaxation_time_s,
+)
 from cardiocal.errors import InputError
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
 from cardiocal.muscle.laws import TwitchContext
@@ -151,6 +160,10 @@ def test_heldout_pools_the_afterload_and_the_preload_folds(small_case, settings,
     for train, test in folds:
         assert not any(n.endswith("isometric") for n in test) and not set(train) & set(test)
     assert heldout_folds(small_case, settings, ("preload",)) == folds[2:]
+    # where each family sits among the pooled folds: its held-out series are sliced from there
+    numbers = family_fold_numbers(small_case, settings)
+    assert numbers == {"afterload": range(0, 2), "preload": range(2, 4)}
+    assert [folds[i] for i in numbers["preload"]] == list(heldout_folds(small_case, settings, ("preload",)))
     with pytest.raises(InputError, match="discrepancy_fiber.heldout_folds"):
         FiberDiscrepancySettings.from_config({**config["discrepancy_fiber"], "heldout_folds": ["afterload", "other_case"]}, "config/config.yaml")
 

@@ -47,3 +47,16 @@ def test_noise_estimate_from_data():
     t = np.linspace(0, 1, 400)
     values = np.sin(2 * np.pi * t) + rng.normal(0, 0.05, t.size)
     assert second_difference_noise_sd(values) == pytest.approx(0.05, rel=0.1)
+
+
+def test_held_out_series_of_some_folds_pool_as_if_predicted_alone():
+    """A family's held-out error is sliced from the pooled predictions: the RMSE of the kept
+    series over all their samples, the series' order and folds kept."""
+    from cardiocal.discrepancy.selection import HeldOut
+
+    series = [np.array([1.0, -1.0]), np.array([2.0]), np.array([3.0, 0.0, 0.0]), np.array([-4.0])]
+    pooled = HeldOut(series, [0, 0, 1, 2])
+    assert pooled.rmse == pytest.approx(np.sqrt((1 + 1 + 4 + 9 + 16) / 7))
+    family = pooled.of_folds(range(1, 3))
+    assert family.fold == [1, 2] and [s.tolist() for s in family.series] == [[3.0, 0.0, 0.0], [-4.0]]
+    assert family.rmse == pytest.approx(np.sqrt((9 + 16) / 4))
