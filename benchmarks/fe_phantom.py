@@ -134,9 +134,8 @@ def compare_with_measurements(run, solution, motion, tracks, rig, settings, mark
 
     measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
     metrics = marker_metrics(with_apex_marker(run, motion, settings.apex_marker), measured)
-    volumes = cavity_volumes_mm3(solution, settings.cavities)
     change = {}
-    for name, volume in volumes.items():
+    for name, volume in cavity_volumes_mm3(solution, settings.cavities).items():
         percent = 100.0 * (volume - volume[0]) / volume[0]
         change[name] = {"min": float(percent.min()), "max": float(percent.max()), "reference_mm3": float(volume[0])}
     return {**metrics, "volume_change_percent": change}

@@ -42,8 +42,7 @@ def _rows(runs: list[dict]) -> list[str]:
         else:
             d_rmse = du = float("nan")
         peaks = " ".join(f"{value:+.3f}" for value in run["w_peak_error_mm"].values())
-        change = run["volume_change_percent"]
-        volumes = change["error"][:40] if "error" in change else "  ".join(f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in change.values())
+        volumes = "  ".join(f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in run["volume_change_percent"].values())
         k = run["apex_stiffness_kpa_per_mm"]
         lines.append(
             f"{run['preset']:>8} {run['case']:>4} {k if k == 'rigid' else f'{k:g}':>9} {run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} "

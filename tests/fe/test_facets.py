@@ -53,7 +53,7 @@ def test_divergence_theorem_on_a_curved_element(nodes_mm):
 def test_spring_matrix_integrates_on_the_curved_face(tube_mesh):
     """The elastic-support matrix is integrated on the curved P2 facets, not their chords: a
     uniform axial displacement of the tube's outer cylinder (r = 20 mm, 30 mm long) stores
-    k |u|^2 A / 2 with A = 2 pi r L to 1e-5 (the 6 mm chords would lose ~0.4 %)."""
+    k |u|^2 A / 2 with A = 2 pi r L to 1e-5 (integrated on the 6 mm chords: 0.27 % short)."""
     from cardiocal.fe import Spring
     from cardiocal.fe.solver import _spring_matrix, boundary_facets
 

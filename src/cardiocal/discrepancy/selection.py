@@ -319,7 +319,8 @@ class HeldOut:
 
     def of_folds(self, folds: Sequence[int]) -> HeldOut:
         """The series of the folds numbered ``folds`` only (e.g. one family of a pooled set)."""
-        keep = [i for i, f in enumerate(self.fold) if f in set(folds)]
+        wanted = set(folds)
+        keep = [i for i, f in enumerate(self.fold) if f in wanted]
         return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep])
 
 

@@ -196,11 +196,20 @@ def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> f
     area ``A_k = -1/2 oint_k x x dx`` (rim oriented by S, curved P2 edges integrated exactly).
     A planar rim gives the flat cap. ``step=None`` gives the reference configuration.
     """
+    return float(cavity_volumes(solution, boundary, [step])[0])
+
+
+def cavity_volumes(solution: Solution, boundary: str, steps: Sequence[int | None]) -> np.ndarray:
+    """:func:`cavity_volume` (mm^3) at each of ``steps``, the facet quadrature built once."""
     space = solution.space
-    mesh = space.mesh
-    facets = boundary_facets(mesh, boundary)
-    u_nodes = np.zeros((space.n_nodes, 3)) if step is None else solution.displacement_mm[step]
-    basis = facet_basis(mesh, facets)
+    facets = boundary_facets(space.mesh, boundary)
+    basis = facet_basis(space.mesh, facets)
+    reference = np.zeros((space.n_nodes, 3))
+    return np.array([_enclosed_volume(solution, facets, basis, reference if step is None else solution.displacement_mm[step]) for step in steps])
+
+
+def _enclosed_volume(solution: Solution, facets: np.ndarray, basis, u_nodes: np.ndarray) -> float:
+    """The divergence-theorem volume of :func:`cavity_volume` for nodal displacements ``u_nodes``."""
     u_q = np.zeros((3,) + basis.dx.shape)
     grad_u = np.zeros(basis.dx.shape + (3, 3))
     for a in range(10):

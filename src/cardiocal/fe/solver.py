@@ -456,7 +456,7 @@ class Problem:
 def _norm(vector: np.ndarray) -> float:
     """Euclidean norm by BLAS nrm2, which scales instead of squaring: a rejected line-search trial
     can carry residuals near 1e160, whose squares overflow ``np.linalg.norm``."""
-    return float(scipy.linalg.norm(vector, check_finite=False)) if vector.size else 0.0
+    return float(scipy.linalg.norm(vector, check_finite=False))
 
 
 def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.ndarray:

@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 from skfem import MeshTet2
 
-from cardiocal.fe import NeoHookean, Options, Solution, cavity_volume, cylindrical_components, element_fields, evaluate, write_xdmf
+from cardiocal.fe import NeoHookean, Options, Solution, cylindrical_components, element_fields, evaluate, write_xdmf
 from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import EYE
-from cardiocal.fe.post import locate
+from cardiocal.fe.post import cavity_volumes, locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
@@ -83,7 +83,7 @@ def cavity_volumes_mm3(solution: Solution, cavities: dict[str, str]) -> dict[str
     """Each cavity's volume (mm^3) in the reference configuration and at every step (cavity name ->
     its endocardial boundary, as ``PhantomSettings.cavities``)."""
     steps = [None] + list(range(solution.times.size))
-    return {name: np.array([cavity_volume(solution, boundary, step) for step in steps]) for name, boundary in cavities.items()}
+    return {name: cavity_volumes(solution, boundary, steps) for name, boundary in cavities.items()}
 
 
 def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) -> dict[int, np.ndarray]:
