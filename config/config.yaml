@@ -84,6 +84,11 @@ discrepancy_fiber:
   max_nfev: 40                  # least-squares iterations a fit
   tolerance: 1.0e-6             # ftol = xtol = gtol of the least-squares fits
   min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
+  candidates: [preload_dependent_relaxation, series_elastic_nonlinearity, transducer_lag, length_dependent_activation]
+  noise_tolerance: 0.1          # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
+  misfit_alpha: 0.01            # level of the held-out misfit test (whole residual series resampled)
+  min_explained_fraction: 0.5   # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
+  discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
   x_scale: jac                  # trust-region scaling of the fits: jac (Jacobian column norms) or typical
   extra_starts: 0               # more starts of each extension's fit (k/(n+1) of the way to its bound); 0: the fits converge from the one-step start
   difference_step: 1.0e-6       # relative forward-difference step of the Jacobians (1e-3 straddled the minimum along activation.duration_s)
@@ -208,6 +213,11 @@ discrepancy_phantom:
   bootstrap_samples: 2000
   seed: 20140317
   min_gain_percent: 2.0              # smallest held-out gain for a cause to be named
+  candidates: [base_compliance, material_stiffening, marker_time_offset, camera_scale]
+  noise_tolerance: 0.1               # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
+  misfit_alpha: 0.01                 # level of the held-out misfit test (whole residual series resampled)
+  min_explained_fraction: 0.5        # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
+  discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
 strain:

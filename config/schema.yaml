@@ -140,7 +140,19 @@ properties:
         type: object
         description: candidate name -> [lower, upper] of its parameter (must contain 0)
         additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-    required: [significance, fit_top, bootstrap_samples, seed, time_step_s, base_parameters]
+      candidates: {type: array, items: {type: string}, description: "the candidate extensions analysed (names of the family's registry; unknown names and an empty list are errors)"}
+      noise_tolerance: {type: number, minimum: 0, default: 0.1, description: "held-out misfit within the noise up to (1 + noise_tolerance) noise SDs RMS"}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: level of the held-out misfit test}
+      min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "share of the baseline's excess held-out misfit a candidate must explain to be named"}
+      discovery:
+        type: object
+        description: sparse additive correction of an unexplained or partial misfit (lasso path, held-out sparsity, series bootstrap)
+        additionalProperties: false
+        properties:
+          penalties: {type: integer, minimum: 2, default: 40}
+          bootstrap_samples: {type: integer, minimum: 10, default: 200}
+        default: {penalties: 40, bootstrap_samples: 200}
+    required: [significance, fit_top, bootstrap_samples, seed, time_step_s, base_parameters, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)
@@ -311,7 +323,7 @@ properties:
   discrepancy_phantom:
     type: object
     description: discrepancy analysis of the phantom markers (issue 9)
-    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed, min_gain_percent]
+    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
     properties:
       sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the FE sweep"}
       time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5}
@@ -320,6 +332,18 @@ properties:
       bootstrap_samples: {type: integer, minimum: 100}
       seed: {type: integer}
       min_gain_percent: {type: number, minimum: 0}
+      candidates: {type: array, items: {type: string}, description: "the candidate extensions analysed (names of the family's registry; unknown names and an empty list are errors)"}
+      noise_tolerance: {type: number, minimum: 0, default: 0.1, description: "held-out misfit within the noise up to (1 + noise_tolerance) noise SDs RMS"}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: level of the held-out misfit test}
+      min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "share of the baseline's excess held-out misfit a candidate must explain to be named"}
+      discovery:
+        type: object
+        description: sparse additive correction of an unexplained or partial misfit (lasso path, held-out sparsity, series bootstrap)
+        additionalProperties: false
+        properties:
+          penalties: {type: integer, minimum: 2, default: 40}
+          bootstrap_samples: {type: integer, minimum: 10, default: 200}
+        default: {penalties: 40, bootstrap_samples: 200}
   strain:
     type: object
     required: [sectors, bsdir]

@@ -33,11 +33,23 @@ def _label(name: str) -> str:
 
 
 def candidate_line(entry: Mapping[str, Any]) -> str:
-    """One candidate of a discrepancy ranking: its test and held-out gain, or why it was not fitted."""
+    """One candidate of a discrepancy ranking: its test, held-out gain and the share of the excess
+    misfit it explains, or why it was not fitted."""
     name = _label(entry["name"])
     if not entry.get("fitted"):
         return f"{name}: not fitted (score test {p_value(entry['score_p_value'])})"
-    return f"{name}: likelihood-ratio test {p_value(entry['lrt_p_value'])}, held-out gain {entry['heldout_gain_percent']:.1f} %"
+    share = entry.get("explained_fraction")
+    explained = "" if share is None else f", explains {100 * share:.0f} % of the excess misfit"
+    return f"{name}: likelihood-ratio test {p_value(entry['lrt_p_value'])}, held-out gain {entry['heldout_gain_percent']:.1f} %{explained}"
+
+
+#: the verdicts in the words of the front page
+VERDICT_WORDS = {
+    "none": "no discrepancy: the baseline predicts the held-out data within the noise",
+    "named": "named: one candidate explains the misfit down to the noise",
+    "partial": "partial: a candidate explains most of the misfit, but structured misfit remains",
+    "unexplained": "unexplained: the misfit is beyond the noise and no candidate explains it",
+}
 
 
 def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
@@ -45,19 +57,29 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
     under ``title`` (none: for a caption)."""
     sentence = result["sentence"][:1].upper() + result["sentence"][1:]
     before, after = result["diagnostics_before"], result["diagnostics_after"]
-    lines = ([title, "~" * len(title), ""] if title else []) + [rst_text(sentence), ""]
-    if result["significant"]:
+    remaining = result["remaining_misfit"]
+    lines = ([title, "~" * len(title), ""] if title else []) + [f"**Verdict: {rst_text(VERDICT_WORDS[result['verdict']])}.**", "", rst_text(sentence), ""]
+    if after is not None:
         lines.append(rst_text(
             f"Held out, the model misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs before "
-            f"and {result['extended_heldout_rmse']:.3g} after modelling {_label(result['cause'])}; the reduced "
-            f"chi-square of the fit drops from {before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
+            f"and {result['extended_heldout_rmse']:.3g} after modelling {_label(result['cause'])} (test against the noise: "
+            f"{p_value(remaining['p_value'])}); the reduced chi-square of the fit drops from {before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
         ))
     else:
         lines.append(rst_text(
-            f"No candidate passes the likelihood-ratio test with a held-out gain: the baseline stands "
-            f"(held-out error {result['baseline_heldout_rmse']:.3g} noise SDs, reduced chi-square "
-            f"{before['reduced_chi2']:.3g})."
+            f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs (test against "
+            f"{1 + remaining['tolerance']:g} noise SDs: {p_value(remaining['p_value'])}; reduced chi-square of the fit {before['reduced_chi2']:.3g})."
         ))
+    discovery = result.get("discovery")
+    if discovery and discovery["terms"]:
+        lines += ["", rst_text(
+            f"Discovery ({discovery['label']}), held-out gain {discovery['heldout_gain_percent']:.0f} %:"
+        ), ""]
+        lines += [
+            f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g} {rst_text(t['units'])} (95 % CI {t['ci95'][0]:.3g} to {t['ci95'][1]:.3g}), "
+            f"selected in {100 * t['selection_frequency']:.0f} % of resamples"
+            for t in discovery["terms"][:5]
+        ]
     lines += ["", "Candidates, in the order of their score test:", ""]
     lines += [f"- {rst_text(candidate_line(entry))}" for entry in result["ranking"] if entry["name"] != "baseline"]
     return "\n".join(lines) + "\n"

@@ -1,4 +1,9 @@
-"""The discrepancy method finds a hidden effect in a toy family, and nothing when there is none."""
+"""The discrepancy method finds a hidden effect in a toy family, and nothing when there is none.
+
+The toy's hidden effects are its own candidates: this checks the method's identifiability (a
+candidate that is the truth is named and recovered), not discovery; effects outside the list are
+in test_verdicts_on_toy.py.
+"""
 
 from __future__ import annotations
 
@@ -31,15 +36,15 @@ def test_hidden_effect_is_named(seed):
     hidden, value = draw(seed)
     problem = toy.ToyProblem(toy.synthesize(seed, hidden, value))
     result = analyse(problem, Settings(bootstrap_samples=300, seed=seed))
-    assert result.cause == hidden
-    assert result.significant == (hidden is not None)
+    assert result.cause == (hidden or "none")
+    assert result.verdict == ("named" if hidden else "none")
     if hidden is not None:
         (parameter,) = result.extension_parameters()
         assert abs(parameter["value"] - value) < 3 * parameter["standard_error"]
         assert result.gain_percent > 0 and result.gain_ci95[0] > 0
         assert result.baseline.values[0] != pytest.approx(result.extended.values[0], rel=1e-6)
     else:
-        assert not result.diagnostics_before.misfit_exceeds_noise
+        assert result.baseline_misfit.within_noise
 
 
 def test_noise_estimate_from_data():

@@ -49,3 +49,35 @@ class ToyProblem:
 def synthesize(seed: int, hidden: str | None, value: float, tau_s: float = 1.2) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
     return {c: model(tau_s, load, hidden, value) + rng.normal(0, NOISE, TIME_S.size) for c, load in LOADS.items()}
+
+
+def drift(load: float, slope_per_s: float) -> np.ndarray:
+    """An effect that is not a candidate: the recorder's baseline drifts, y -> y + slope t."""
+    return slope_per_s * TIME_S * np.ones_like(load)
+
+
+def synthesize_with_drift(seed: int, hidden: str | None, value: float, slope_per_s: float, tau_s: float = 1.2) -> dict[str, np.ndarray]:
+    """:func:`synthesize` plus a baseline drift (:func:`drift`) on every condition."""
+    data = synthesize(seed, hidden, value, tau_s)
+    return {c: y + drift(LOADS[c], slope_per_s) for c, y in data.items()}
+
+
+def library(series: dict[str, np.ndarray], data: dict[str, np.ndarray]):
+    """Terms of the toy's discovery library from the model (data + residual): time, the model's
+    signal, its rate, its square, load x signal, time x signal, and a constant."""
+    from cardiocal.discrepancy.discovery import Library, Term
+
+    terms = (
+        Term("time", "a term proportional to the time", "1/s"),
+        Term("signal", "a term proportional to the model signal", "1"),
+        Term("rate", "a term proportional to the model signal's rate", "s"),
+        Term("signal_squared", "a term in the square of the signal", "1"),
+        Term("load_signal", "the signal times the load", "1"),
+        Term("time_signal", "the signal times the time", "1/s"),
+        Term("constant", "a constant offset", "1"),
+    )
+    values = {}
+    for name, residual in series.items():
+        y = data[name] + residual
+        values[name] = np.column_stack([TIME_S, y, np.gradient(y, TIME_S), y**2, LOADS[name] * y, TIME_S * y, np.ones_like(y)])
+    return Library(terms, values, {name: name for name in series})

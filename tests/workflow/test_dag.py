@@ -108,3 +108,13 @@ def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(workflow_co
         assert "mem_mb=8000" in job["resources"] and "runtime=90" in job["resources"], job["resources"]
     mesh = next(job for job in jobs if job["rule"] == "build_mesh")
     assert "mem_mb=600" in mesh["resources"] and "runtime=5" in mesh["resources"], mesh["resources"]
+
+
+def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy, run_snakemake):
+    overlay = workflow_copy / "bad.yaml"
+    overlay.write_text(yaml.safe_dump({"discrepancy_phantom": {"candidates": ["base_complience"]}}))
+    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "bad.yaml", check=False)
+    assert run.returncode != 0
+    lines = [line for line in (run.stdout + run.stderr).splitlines() if "discrepancy_phantom.candidates" in line]
+    assert lines and "config/config.yaml + bad.yaml: discrepancy_phantom.candidates: expected a non-empty list" in lines[0]
+    assert not (workflow_copy / "results").exists()

@@ -9,17 +9,24 @@ from cardiocal.findings import findings_rst, rst_text
 from cardiocal.plots.sweep_phantom import fitted_values, peak_extension_mm
 
 
-def analysis(significant: bool, sentence: str) -> dict:
+def analysis(verdict: str, sentence: str) -> dict:
+    """A discrepancy JSON of each verdict: the partial one with base compliance, the unexplained one without."""
+    extended = verdict in ("named", "partial")
     ranking = [
         {"name": "base_compliance", "fitted": True, "lrt_p_value": 0.0, "heldout_gain_percent": 30.48, "score_p_value": 0.0,
-         "parameters": [{"name": "compliance_mm", "value": 2.07, "standard_error": 0.04, "units": "mm"}]},
+         "explained_fraction": 0.7166, "parameters": [{"name": "compliance_mm", "value": 2.07, "standard_error": 0.04, "units": "mm"}]},
         {"name": "marker_time_offset", "fitted": False, "score_p_value": 0.0118},
         {"name": "baseline", "fitted": True},
     ]
+    discovery = {"label": "hypothesis", "heldout_gain_percent": 41.2,
+                 "terms": [{"description": "marker 4 v: a correction times the model track of the other in-plane component", "coefficient": 0.0321,
+                            "units": "1", "ci95": [0.028, 0.036], "selection_frequency": 0.97}]}
     return {
-        "significant": significant, "cause": "base_compliance" if significant else None, "sentence": sentence,
-        "baseline_heldout_rmse": 1.9367, "extended_heldout_rmse": 1.3464, "ranking": ranking,
-        "diagnostics_before": {"reduced_chi2": 3.7707}, "diagnostics_after": {"reduced_chi2": 1.8222},
+        "verdict": verdict, "cause": "base_compliance" if extended else verdict, "sentence": sentence,
+        "baseline_heldout_rmse": 1.9367, "extended_heldout_rmse": 1.3464 if extended else None, "ranking": ranking,
+        "remaining_misfit": {"p_value": 3e-4 if verdict != "none" else 0.6, "tolerance": 0.1},
+        "diagnostics_before": {"reduced_chi2": 3.7707}, "diagnostics_after": {"reduced_chi2": 1.8222} if extended else None,
+        "discovery": discovery if verdict in ("partial", "unexplained") else None,
     }
 
 
@@ -33,19 +40,23 @@ def html(rst: str) -> str:
 
 def test_front_page_states_the_findings_with_their_numbers():
     page = html(findings_rst(
-        analysis(True, "the model under-estimates |w| by 0.54 mm; the cause is base compliance."),
-        analysis(False, "at the 3 mN preload the model relaxes 21 ms early."),
+        analysis("partial", "the model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it."),
+        analysis("unexplained", "at the 3 mN preload the model relaxes 21 ms early."),
         MARKERS,
     ))
     # the sentence verbatim (|w| literal, not an RST substitution), capitalised
-    assert "The model under-estimates |w| by 0.54 mm; the cause is base compliance." in page
-    assert "1.94 noise SDs before and 1.35 after modelling base compliance" in page
+    assert "The model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it." in page
+    assert "Verdict: partial: a candidate explains most of the misfit, but structured misfit remains." in page
+    assert "1.94 noise SDs before and 1.35 after modelling base compliance (test against the noise: p = 0.0003)" in page
     assert "reduced chi-square of the fit drops from 3.77 to 1.82" in page
-    assert "base compliance: likelihood-ratio test p &lt; 1e-15, held-out gain 30.5 %" in page
+    assert "base compliance: likelihood-ratio test p &lt; 1e-15, held-out gain 30.5 %, explains 72 % of the excess misfit" in page
     assert "marker time offset: not fitted (score test p = 0.012)" in page
-    # the second analysis named no cause
+    assert "other in-plane component: coefficient 0.0321 1 (95 % CI 0.028 to 0.036), selected in 97 % of resamples" in page
+    # the second analysis named no cause: it says so, never "no discrepancy"
+    assert "Verdict: unexplained: the misfit is beyond the noise and no candidate explains it." in page
     assert "At the 3 mN preload the model relaxes 21 ms early." in page
-    assert "the baseline stands (held-out error 1.94 noise SDs, reduced chi-square 3.77)" in page
+    assert "Held out, the baseline misses the data by 1.94 noise SDs (test against 1.1 noise SDs: p = 0.0003" in page
+    assert "no discrepancy" not in page.split("Papillary")[1]
     assert "Case A: largest RMSE of w 0.31 mm (marker 2); LV volume change 0.00 to 3.92 %" in page
 
 
@@ -65,7 +76,7 @@ def test_peak_extension_is_the_largest_negative_w():
 
 
 def test_fitted_values_are_those_of_fitted_fe_candidates():
-    result = analysis(True, "")
+    result = analysis("named", "")
     result["ranking"].append({"name": "camera_scale", "fitted": True, "parameters": [{"value": 0.01}]})  # not an FE candidate
     assert fitted_values(result) == {"base_compliance": 2.07}
 

@@ -1,9 +1,11 @@
 # Helpers shared by the rules: paths into the configured raw-data folder, the library code a rule
 # runs as a param (a change in src/cardiocal reruns the rules whose script imports it), and the
 # final targets.
+import os
 from pathlib import Path
 
 import cardiocal
+from cardiocal.discrepancy import check_candidates
 from cardiocal.provenance import script_source_hash
 
 RAW = Path(config["data_dir"])
@@ -12,6 +14,10 @@ CASES = list(config["cases"])
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 # memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
 RULE_RESOURCES = config["rule_resources"]
+# the config files this run reads, as a user's error message names them
+CONFIG_SOURCE = " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
+# the discrepancy stage's candidate lists, checked before any job runs (one line naming the key)
+check_candidates(config, CONFIG_SOURCE)
 
 
 wildcard_constraints:

@@ -23,6 +23,7 @@ rule discrepancy_fiber:
         runtime=36,
     params:
         discrepancy_fiber=config["discrepancy_fiber"],
+        configfiles=CONFIG_SOURCE,
         library=library("discrepancy_fiber"),
     script:
         "../scripts/discrepancy_fiber.py"

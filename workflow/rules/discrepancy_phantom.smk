@@ -76,16 +76,8 @@ rule discrepancy_phantom:
         points=list(PHANTOM_SWEEP.instance_patterns),
         fe=FE,
         apex_marker=config["motion"]["apex_marker"],
-        analysis={
-            k: DP[k]
-            for k in (
-                "significance",
-                "fit_top",
-                "bootstrap_samples",
-                "seed",
-                "min_gain_percent",
-            )
-        },
+        analysis={k: v for k, v in DP.items() if k not in ("sweep", "time_step_s")},
+        configfiles=CONFIG_SOURCE,
         library=library("discrepancy_phantom"),
     script:
         "../scripts/discrepancy_phantom.py"

@@ -15,7 +15,7 @@ section = dict(snakemake.params.discrepancy_fiber)
 data = read_papillary(snakemake.input.twitches, snakemake.input.specimen)
 with open(snakemake.input.calibration) as handle:
     law = law_from_config(json.load(handle)["law"], snakemake.input.calibration, "law")
-result = analyse_fiber(data, law, FiberDiscrepancySettings.from_config(section, "config/config.yaml"))
+result = analyse_fiber(data, law, FiberDiscrepancySettings.from_config(section, snakemake.params.configfiles))
 payload = result.as_dict()
 inputs = (snakemake.input.twitches, snakemake.input.specimen, snakemake.input.calibration)
 write_json(snakemake.output.json, payload, Meta(params={"discrepancy_fiber": section, "library": snakemake.params.library}, inputs=inputs))

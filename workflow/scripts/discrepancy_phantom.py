@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 
-from cardiocal.discrepancy import Settings, analyse
-from cardiocal.discrepancy.phantom import PhantomProblem, marker_jackknife, measured_for_case, read_sweep, sentence
+from cardiocal.discrepancy import analyse
+from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, discovery_library, marker_jackknife, measured_for_case, phantom_candidates, read_sweep, sentence
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
@@ -22,9 +22,10 @@ trajectories, measured = {}, {}
 for index, case in enumerate(cases):
     _, measured[case] = measured_for_case(mesh, snakemake.input.tracks[index], snakemake.input.cameras, settings)
     trajectories[case] = read_sweep(snakemake.input.sweep[index * len(points) : (index + 1) * len(points)])
-problem = PhantomProblem(trajectories, measured)
-settings_analysis = Settings(**snakemake.params.analysis)
-analysis = analyse(problem, settings_analysis)
+section = dict(snakemake.params.analysis)
+settings_analysis = analysis_settings(section, snakemake.params.configfiles)
+problem = PhantomProblem(trajectories, measured, phantom_candidates(section["candidates"], snakemake.params.configfiles))
+analysis = analyse(problem, settings_analysis, library=lambda series: discovery_library(problem, series))
 jackknife = marker_jackknife(problem, analysis, settings_analysis)
 underestimate = {}
 for path in snakemake.input.compare:

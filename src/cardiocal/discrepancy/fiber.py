@@ -51,8 +51,10 @@ from scipy.signal import savgol_filter
 from cardiocal.calibrate.fiber import parameter_units
 from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import autocorrelation
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain
+from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
@@ -130,9 +132,14 @@ DEFAULT_BOUNDS = {
 }
 
 
-def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, reference_strain: float = 0.4, source: str | None = None) -> dict[str, FiberCandidate]:
-    """The registry of fibre candidates (module docstring), with bounds from ``bounds`` where given."""
+def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, reference_strain: float = 0.4, source: str | None = None, names: Sequence[str] | None = None) -> dict[str, FiberCandidate]:
+    """The registry of fibre candidates (module docstring), with bounds from ``bounds`` where given,
+    restricted to ``names`` (config ``discrepancy_fiber.candidates``; None: all)."""
     bounds = dict(bounds or {})
+    if names is not None:
+        names = list(names)
+        if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
+            raise InputError(source, "discrepancy_fiber.candidates", f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}")
     unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
     if unknown:
         raise InputError(source, "discrepancy_fiber.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
@@ -140,7 +147,7 @@ def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, refere
     for name, (low, high) in limits.items():
         if not low <= 0.0 <= high or low == high:
             raise InputError(source, f"discrepancy_fiber.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
-    return registry(
+    every = registry(
         PreloadRelaxationCandidate(
             "preload_dependent_relaxation",
             "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
@@ -164,6 +171,7 @@ def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, refere
             reference_strain,
         ),
     )
+    return every if names is None else {name: every[name] for name in names}
 
 
 @dataclass(frozen=True)
@@ -172,6 +180,8 @@ class FiberDiscrepancySettings:
 
     base_parameters: Mapping[str, tuple[float, float]]
     candidate_bounds: Mapping[str, tuple[float, float]]
+    #: the candidates analysed (None: every one of :func:`fiber_candidates`)
+    candidates: tuple[str, ...] | None = None
     reference_strain: float = 0.4
     folds: int = 2
     #: fold families pooled for held-out prediction (:data:`FOLD_FAMILIES`)
@@ -198,9 +208,12 @@ class FiberDiscrepancySettings:
         unknown = [name for name in families if name not in FOLD_FAMILIES]
         if unknown or not families:
             raise InputError(source, "discrepancy_fiber.heldout_folds", f"expected a non-empty list of {sorted(FOLD_FAMILIES)}, got {list(families)}")
+        candidates = tuple(section["candidates"]) if "candidates" in section else None
+        fiber_candidates(bounds, source=source, names=candidates)  # unknown names fail here, before any work
         return cls(
             base_parameters=base,
             candidate_bounds=bounds,
+            candidates=candidates,
             reference_strain=float(section.get("reference_strain", 0.4)),
             folds=int(section.get("folds", 2)),
             heldout_folds=families,
@@ -218,6 +231,8 @@ class FiberDiscrepancySettings:
                 x_scale=str(section.get("x_scale", "jac")),
                 extra_starts=int(section.get("extra_starts", 2)),
                 difference_step=float(section.get("difference_step", 1e-6)),
+                verdict=VerdictSettings.from_config(section, "discrepancy_fiber", source),
+                discovery=DiscoverySettings.from_config(section, "discrepancy_fiber", source),
             ),
         )
 
@@ -303,7 +318,7 @@ class FiberProblem:
             Parameter(name, parameter_units(name), low, high, float(get_parameter(law, name)), max(abs(float(get_parameter(law, name))), 1e-2 * (high - low)))
             for name, (low, high) in settings.base_parameters.items()
         )
-        self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain)
+        self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain, names=settings.candidates)
         self.twitch = {condition_name(t): t for t in data.twitches}
         self.conditions = tuple(self.twitch)
         self.folds = heldout_folds(data, settings)
@@ -463,19 +478,20 @@ class FiberAnalysis:
         return sorted(rows, key=lambda r: -abs(r["relative_change"]) if r["relative_change"] is not None else -np.inf)
 
     def sentence(self) -> str:
+        """What is wrong, the verdict in words (:meth:`Analysis.verdict_words`), and for a named or
+        partial cause its parameter, the held-out gain and what it changes in the base parameters."""
         a = self.analysis
-        if not a.significant:
-            if a.diagnostics_before.misfit_exceeds_noise:
-                return f"{self.what_is_wrong()}, but no candidate cause explains it significantly: no significant discrepancy."
-            return f"the baseline fits the twitches to within the measurement noise (reduced chi-square {a.diagnostics_before.reduced_chi2:.3g}): no significant discrepancy."
+        text = f"{self.what_is_wrong()}; {a.verdict_words()}"
+        if a.extended is None:
+            return text + "."
         (parameter,) = a.extension_parameters()
         low, high = a.gain_ci95
-        text = (
-            f"{self.what_is_wrong()}; the cause is {a.cause.replace('_', ' ')}, {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} "
-            f"{parameter['units']}; modelling it cuts the held-out error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
+        text += (
+            f"; {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} {parameter['units']}, "
+            f"and modelling it cuts the held-out error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
         )
         if "preload" in self.by_family:
-            text += f", and by {self.by_family['preload']['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
+            text += f", by {self.by_family['preload']['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
         moves = [
             f"{r['name']}{' moves' if k == 0 else ''} from {r['baseline']:.3g} to {r['extended']:.3g}{'' if r['units'] == '1' else ' ' + r['units']}"
             for k, r in enumerate(self.parameter_changes()[:2])
@@ -500,11 +516,60 @@ class FiberAnalysis:
         return payload
 
 
+#: centres (s after the stimulus) of the Gaussian time bumps of the discovery library, and their width
+LIBRARY_BUMPS_S = (0.05, 0.1, 0.15, 0.2, 0.3)
+LIBRARY_BUMP_WIDTH_S = 0.03
+
+
+def discovery_library(problem: FiberProblem, series: Mapping[str, np.ndarray]) -> Library:
+    """The fibre's library of correction terms (:mod:`cardiocal.discrepancy.discovery`) on the model
+    traces (data + residual), each channel with its own coefficients: the model signal itself, the
+    signal times the twitch's place in the recording (0 first, 1 last: a rundown or a drift),
+    the signal times the preload (over the largest), the shortening velocity v = -dL/dt and
+    v |v| (a linear and a quadratic viscosity), the other channel (a series compliance, a force
+    cross-talk), the rate of the signal (a sensor lag), the signal's square (a sensor
+    nonlinearity), and Gaussian bumps in the time since the stimulus (an active-state time course
+    that differs), at :data:`LIBRARY_BUMPS_S`."""
+    order = {name: k / max(len(problem.conditions) - 1, 1) for k, name in enumerate(problem.conditions)}
+    top_preload = max(t.preload_n for t in problem.twitch.values())
+    terms: list[Term] = []
+    for channel, unit, other, other_unit in (("force", "mN", "length", "mm"), ("length", "mm", "force", "mN")):
+        terms += [
+            Term(f"{channel}: signal", f"the {channel} itself (a gain error)", "1"),
+            Term(f"{channel}: signal x order", f"the {channel} times the twitch's place in the recording (a rundown or drift)", "1"),
+            Term(f"{channel}: signal x preload", f"the {channel} times the preload over the largest preload", "1"),
+            Term(f"{channel}: velocity", f"the shortening velocity (a linear viscosity) in the {channel}", f"{unit} s/mm"),
+            Term(f"{channel}: velocity |velocity|", f"the shortening velocity times its magnitude (a quadratic viscosity) in the {channel}", f"{unit} s^2/mm^2"),
+            Term(f"{channel}: {other}", f"the {other} in the {channel} (a compliance or cross-talk)", f"{unit}/{other_unit}"),
+            Term(f"{channel}: rate", f"the rate of the {channel} (a sensor lag, negative coefficient)", "s"),
+            Term(f"{channel}: signal squared", f"the square of the {channel} (a sensor nonlinearity)", f"1/{unit}"),
+        ]
+        terms += [Term(f"{channel}: bump {c:g} s", f"a bump of the {channel} {c:g} s after the stimulus (an active-state time course)", unit) for c in LIBRARY_BUMPS_S]
+    values, condition = {}, {}
+    for name in problem.conditions:
+        twitch = problem.twitch[name]
+        t = twitch.time_s
+        length_mm = 1e3 * twitch.length_m + series[f"{name} length"]
+        force_mn = 1e3 * twitch.force_n + series[f"{name} force"]
+        velocity = -np.gradient(length_mm, t)
+        bumps = [np.exp(-0.5 * ((t - c) / LIBRARY_BUMP_WIDTH_S) ** 2) for c in LIBRARY_BUMPS_S]
+        preload = twitch.preload_n / top_preload
+        for channel, signal, other_signal in (("force", force_mn, length_mm - length_mm[0]), ("length", length_mm - length_mm[0], force_mn)):
+            columns = [signal, signal * order[name], signal * preload, velocity, velocity * np.abs(velocity), other_signal, np.gradient(signal, t), signal**2]
+            own = np.column_stack(columns + bumps)
+            block = np.zeros((t.size, len(terms)))
+            start = 0 if channel == "force" else len(terms) // 2
+            block[:, start : start + own.shape[1]] = own
+            values[f"{name} {channel}"] = block
+            condition[f"{name} {channel}"] = name
+    return Library(tuple(terms), values, condition)
+
+
 def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings) -> FiberAnalysis:
     """The method of :func:`cardiocal.discrepancy.selection.analyse` on the fibre family."""
     problem = FiberProblem(data, law, settings)
-    analysis = analyse(problem, settings.selection)
-    by_family = {name: family_prediction(problem, analysis, settings, name) for name in settings.heldout_folds} if analysis.significant else {}
+    analysis = analyse(problem, settings.selection, library=lambda series: discovery_library(problem, series))
+    by_family = {name: family_prediction(problem, analysis, settings, name) for name in settings.heldout_folds} if analysis.has_extension else {}
     return FiberAnalysis(problem, analysis, by_family)
 
 

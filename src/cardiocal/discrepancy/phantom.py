@@ -21,14 +21,18 @@ every marker, component and time step; the other two act on the baseline run dir
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import second_difference_noise_sd
 from cardiocal.discrepancy.selection import Analysis, Settings, fit
+from cardiocal.discrepancy.verdict import VerdictSettings
+from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport
@@ -63,6 +67,16 @@ CANDIDATES = registry(
 FE_CANDIDATES = ("base_compliance", "material_stiffening")
 
 
+def phantom_candidates(names: Sequence[str] | None = None, source: str | None = None) -> dict[str, Candidate]:
+    """The candidates of config ``discrepancy_phantom.candidates`` (None: all of :data:`CANDIDATES`)."""
+    if names is None:
+        return dict(CANDIDATES)
+    names = list(names)
+    if not names or len(set(names)) != len(names) or set(names) - set(CANDIDATES):
+        raise InputError(source, "discrepancy_phantom.candidates", f"expected a non-empty list of distinct names among {sorted(CANDIDATES)}, got {names}")
+    return {name: CANDIDATES[name] for name in names}
+
+
 @dataclass(frozen=True)
 class CaseTrajectories:
     """Simulated marker displacement of one case on the FE time steps, for every swept value.
@@ -90,11 +104,11 @@ class PhantomProblem:
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the phantom markers."""
 
     base_parameters: tuple[Parameter, ...] = ()
-    candidates = CANDIDATES
 
-    def __init__(self, trajectories: dict[str, CaseTrajectories], measured: dict[str, list[MeasuredComponent]]):
+    def __init__(self, trajectories: dict[str, CaseTrajectories], measured: dict[str, list[MeasuredComponent]], candidates: dict[str, Candidate] | None = None):
         self.trajectories = trajectories
         self.measured = measured
+        self.candidates = dict(CANDIDATES) if candidates is None else candidates
         self.conditions = tuple(sorted(measured))
         self.folds = tuple(((c,), tuple(o for o in self.conditions if o != c)) for c in self.conditions) if len(self.conditions) > 1 else ((self.conditions, self.conditions),)
         self.noise_sd = {f"{case}/{m.name}": second_difference_noise_sd(m.position_mm) for case, ms in measured.items() for m in ms}
@@ -144,7 +158,7 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
     left_out = {}
     for marker in markers:
         kept = {case: [m for m in components if m.marker != marker] for case, components in problem.measured.items()}
-        without = PhantomProblem(problem.trajectories, kept)
+        without = PhantomProblem(problem.trajectories, kept, problem.candidates)
         left_out[f"marker{marker}"] = float(fit(without, candidate, without.conditions, settings, analysis.extended.values).values[-1])
     theta = np.array(list(left_out.values()))
     se_jack = float(np.sqrt((theta.size - 1) / theta.size * np.sum((theta - theta.mean()) ** 2)))
@@ -158,6 +172,53 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
         "statistical_se": parameter["standard_error"],
         "combined_se": float(np.hypot(parameter["standard_error"], se_jack)),
     }
+
+
+def analysis_settings(section: Mapping, source: str | None = None) -> Settings:
+    """The method's settings from config ``discrepancy_phantom`` (the schema checks types and ranges)."""
+    return Settings(
+        significance=float(section["significance"]),
+        fit_top=int(section["fit_top"]),
+        bootstrap_samples=int(section["bootstrap_samples"]),
+        seed=int(section["seed"]),
+        min_gain_percent=float(section["min_gain_percent"]),
+        verdict=VerdictSettings.from_config(section, "discrepancy_phantom", source),
+        discovery=DiscoverySettings.from_config(section, "discrepancy_phantom", source),
+    )
+
+
+def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray]) -> Library:
+    """The phantom's library of correction terms (:mod:`cardiocal.discrepancy.discovery`), one set of
+    coefficients per marker component shared by the cases, on the model track x(t) of the component
+    (measured + residual, the series' unknown offset removed by centring every term): the track
+    itself (a scale error), its velocity and acceleration (a lag, an inertia), the time (a drift),
+    the time times the track (an amplitude rundown), and the other in-plane component's track (a
+    rotated camera mixes them)."""
+    keys = sorted({m.name for ms in problem.measured.values() for m in ms})
+    kinds = (
+        ("track", "times its own model track (a scale error)", "1"),
+        ("velocity", "times its model velocity (a lag or lead)", "s"),
+        ("acceleration", "times its model acceleration", "s^2"),
+        ("time", "growing in time (a drift)", "mm/s"),
+        ("time x track", "times the time and its model track (an amplitude rundown)", "1/s"),
+        ("other component", "times the model track of the other in-plane component (a rotated camera)", "1"),
+    )
+    terms = tuple(Term(f"{key} {kind}", f"{key.replace('marker', 'marker ').replace('_', ' ')}: a correction {words}", units) for key in keys for kind, words, units in kinds)
+    values, condition = {}, {}
+    for case, components in problem.measured.items():
+        track = {m.name: (m.time_s, m.position_mm + series[f"{case}/{m.name}"]) for m in components}
+        for m in components:
+            time_s, x = track[m.name]
+            others = [name for name in track if name.startswith(f"marker{m.marker}_") and name != m.name]
+            other = np.interp(time_s, *track[others[0]]) if others else np.zeros_like(x)
+            velocity = np.gradient(x, time_s)
+            columns = np.column_stack([x, velocity, np.gradient(velocity, time_s), time_s, time_s * x, other])
+            block = np.zeros((time_s.size, len(terms)))
+            start = keys.index(m.name) * len(kinds)
+            block[:, start : start + len(kinds)] = columns - columns.mean(axis=0)
+            values[f"{case}/{m.name}"] = block
+            condition[f"{case}/{m.name}"] = case
+    return Library(terms, values, condition)
 
 
 def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
@@ -256,19 +317,17 @@ def read_sweep(paths) -> CaseTrajectories:
     return trajectories_from_runs(baseline, variants)
 
 
-def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None) -> str:
+def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None) -> str:
     """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
-    averaged over the cases), the cause, its parameter with its statistical and between-marker
-    (:func:`marker_jackknife`) uncertainty, and the held-out gain."""
+    averaged over the cases), the verdict in words (:meth:`Analysis.verdict_words`), and for a
+    named or partial cause its parameter with its statistical and between-marker
+    (:func:`marker_jackknife`) uncertainty and the held-out gain."""
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
     direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"
-    what = f"The fixed-base neo-Hookean model {direction} |w| at peak extension by {wrong}"
-    if not analysis.significant:
-        return (
-            f"{what}; held out, it misses the markers by {analysis.baseline_heldout_rmse:.2f} noise SDs, and no candidate "
-            f"passes the likelihood-ratio test with a held-out gain: no significant discrepancy."
-        )
+    what = f"The fixed-base neo-Hookean model {direction} |w| at peak extension by {wrong}; {analysis.verdict_words()}"
+    if analysis.extended is None:
+        return what + "."
     (parameter,) = analysis.extension_parameters()
     low, high = analysis.gain_ci95
     value, units = parameter["value"], parameter["units"]
@@ -286,6 +345,6 @@ def sentence(analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, f
             upper = f"{shear_modulus_kpa / stiffest:.3g}" if stiffest > 0 else "infinity"
             detail += f" (two combined standard errors: {shear_modulus_kpa / softest:.3g} to {upper} kPa/mm)"
     return (
-        f"{what}; the cause is {analysis.cause.replace('_', ' ')} ({CANDIDATES[analysis.cause].meaning}), {detail}; "
+        f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
         f"modelling it cuts the held-out marker error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
     )

@@ -14,20 +14,27 @@ Steps (:func:`analyse`):
    one extra simulation per parameter. LM estimates the chi^2 the extension can remove.
 3. Fit the ``fit_top`` best-scoring candidates; likelihood-ratio test
    D = chi^2_base - chi^2_ext ~ chi^2(q) (halved tail for a parameter on its bound: Self & Liang
-   1987), Bonferroni-corrected over the candidates fitted; AIC and BIC.
-4. Held-out prediction: for every fold, fit on the training conditions and predict the others.
-5. A cause is named only if the baseline misfit exceeds the noise, the LRT is significant and the
-   extension lowers the held-out RMSE (by at least ``Settings.min_gain_percent``); among such
-   candidates the lowest BIC wins. Otherwise:
-   no significant discrepancy.
-6. Gain: held-out RMSE before and after, with a 95 % bootstrap interval from resampling whole
+   1987), Bonferroni-corrected over the candidates fitted; AIC and BIC. With misspecified data
+   every candidate passes the LRT, so it is a gate, never the evidence that names a cause.
+4. Held-out prediction: for every fold, fit on the training conditions and predict the others;
+   each candidate's share of the baseline's excess held-out misfit that it removes
+   (:func:`cardiocal.discrepancy.verdict.explained_fraction`).
+5. A candidate is eligible if its LRT is significant and it lowers the held-out RMSE by at least
+   ``Settings.min_gain_percent``; the eligible one with the lowest held-out RMSE is chosen.
+6. The verdict (:mod:`cardiocal.discrepancy.verdict`): ``none`` if the baseline's held-out misfit is
+   within the noise; else ``unexplained`` if no candidate is eligible or the chosen one explains
+   less than ``VerdictSettings.min_explained_fraction`` of the excess misfit; else ``named`` if
+   its own held-out misfit is within the noise, ``partial`` if not.
+7. Gain: held-out RMSE before and after, with a 95 % bootstrap interval from resampling whole
    residual series (which keeps their autocorrelation); the extension's parameters with standard
    errors; the shift of the baseline parameters once the cause is modelled.
+8. Discovery, for ``unexplained`` and ``partial`` when the family gives a library of terms
+   (:mod:`cardiocal.discrepancy.discovery`): a hypothesis for the missing term, not a cause.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -35,7 +42,9 @@ import numpy as np
 from scipy import optimize, stats
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter
+from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
+from cardiocal.discrepancy.verdict import MisfitTest, VerdictSettings, decide, explained_fraction, misfit_test
 
 
 class DiscrepancyProblem(Protocol):
@@ -92,6 +101,8 @@ class Settings:
     #: extra starts of each extension's fit, at k/(n+1) (k = 1..n) of the way from 0 to the bound on
     #: the side the score points to (for extensions whose misfit has local minima); the lowest chi^2 wins
     extra_starts: int = 0
+    verdict: VerdictSettings = VerdictSettings()
+    discovery: DiscoverySettings = DiscoverySettings()
 
 
 @dataclass
@@ -351,8 +362,11 @@ def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> 
 
 @dataclass
 class Analysis:
-    significant: bool
-    cause: str | None
+    """The finding: its verdict (:mod:`cardiocal.discrepancy.verdict`), the fits, the ranking, the
+    held-out predictions, and for ``named``/``partial`` the extension's gain and explained share."""
+
+    verdict: str
+    cause: str  # the candidate's name (named, partial), "unexplained" or "none"
     baseline: Fit
     extended: Fit | None
     diagnostics_before: ResidualDiagnostics
@@ -362,6 +376,16 @@ class Analysis:
     extended_heldout: HeldOut | None
     gain_percent: float | None
     gain_ci95: tuple[float, float] | None
+    baseline_misfit: MisfitTest
+    #: the held-out misfit of the adopted model: the extension's (named, partial), else the baseline's
+    remaining_misfit: MisfitTest
+    explained_fraction: float | None
+    explained_fraction_ci95: tuple[float, float] | None
+    discovery: Discovery | None = None
+
+    @property
+    def has_extension(self) -> bool:
+        return self.extended is not None
 
     @property
     def baseline_heldout_rmse(self) -> float:
@@ -370,6 +394,44 @@ class Analysis:
     @property
     def extended_heldout_rmse(self) -> float | None:
         return None if self.extended_heldout is None else self.extended_heldout.rmse
+
+    def best_explained_fraction(self) -> tuple[str | None, float | None]:
+        """The fitted candidate that explains the largest share of the excess misfit, and that share."""
+        shares = [(e["explained_fraction"], e["name"]) for e in self.ranking if e.get("explained_fraction") is not None]
+        if not shares:
+            return None, None
+        share, name = max(shares)
+        return name, share
+
+    def candidate_count(self) -> int:
+        return sum(1 for e in self.ranking if e["name"] != "baseline")
+
+    def verdict_words(self) -> str:
+        """The open-world verdict in words (the families prefix what is wrong and the parameter):
+        the held-out misfit against the noise, the share the candidate explains or the largest share
+        any candidate explains, what remains, and what the misfit looks like."""
+        base = self.baseline_misfit
+        low, high = base.rms_ci95
+        misses = f"held out, the model misses the data by {base.rms_noise_sds:.3g} noise SDs (95 % CI {low:.3g} to {high:.3g})"
+        if self.verdict == "none":
+            return f"{misses}, within the noise (tolerance {1 + base.tolerance:g} noise SDs, p = {base.p_value:.2g}): no discrepancy"
+        if self.verdict == "unexplained":
+            name, share = self.best_explained_fraction()
+            best = "none of them lowers the held-out misfit" if share is None or share <= 0 else f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %"
+            text = f"{misses}; none of the {self.candidate_count()} candidates explains it ({best}): unexplained"
+        else:
+            rest = self.remaining_misfit
+            low_f, high_f = self.explained_fraction_ci95
+            text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise"
+            if self.verdict == "named":
+                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise"
+            text += f", but {rest.rms_noise_sds:.3g} noise SDs remain (beyond {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
+        if self.discovery is not None and self.discovery.terms:
+            text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
+        else:
+            adopted = self.diagnostics_after or self.diagnostics_before
+            text += f"; the misfit is structured in time (mean lag-1 autocorrelation of the residuals {adopted.lag1_autocorrelation:.2f}; white noise: 0)"
+        return text
 
     def extension_parameters(self) -> list[dict]:
         if self.extended is None:
@@ -383,13 +445,19 @@ class Analysis:
         return [{"name": b["name"], "units": b["units"], "baseline": b["value"], "baseline_se": b["standard_error"], "extended": a["value"], "extended_se": a["standard_error"]} for b, a in zip(self.baseline.parameter_table(), after)]
 
     def as_dict(self) -> dict:
+        best_name, best_share = self.best_explained_fraction()
         return {
-            "significant": self.significant,
+            "verdict": self.verdict,
             "cause": self.cause,
             "ranking": self.ranking,
             "baseline_heldout_rmse": self.baseline_heldout_rmse,
             "extended_heldout_rmse": self.extended_heldout_rmse,
             "heldout_rmse_units": "noise SD (residual / measurement noise SD, pooled over held-out conditions)",
+            "baseline_misfit": self.baseline_misfit.as_dict(),
+            "remaining_misfit": self.remaining_misfit.as_dict(),
+            "explained_fraction": self.explained_fraction,
+            "explained_fraction_ci95": list(self.explained_fraction_ci95) if self.explained_fraction_ci95 else None,
+            "best_candidate": {"name": best_name, "explained_fraction": best_share},
             "gain_percent": self.gain_percent,
             "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
             "extension_parameters": self.extension_parameters(),
@@ -397,17 +465,24 @@ class Analysis:
             "base_parameter_shift": self.base_parameter_shift(),
             "diagnostics_before": self.diagnostics_before.as_dict(),
             "diagnostics_after": self.diagnostics_after.as_dict() if self.diagnostics_after else None,
+            "discovery": self.discovery.as_dict() if self.discovery else None,
         }
 
 
-def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Analysis:
-    """The whole method of the module docstring, on all of ``problem``'s conditions."""
+def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), library: Callable[[dict[str, np.ndarray]], Library] | None = None) -> Analysis:
+    """The whole method of the module docstring, on all of ``problem``'s conditions.
+
+    ``library`` builds the discovery's library of terms from the residual series (model - data)
+    of the model whose misfit is regressed; without it there is no discovery.
+    """
     conditions = tuple(problem.conditions)
+    verdict_settings = settings.verdict
     baseline = fit(problem, None, conditions, settings)
     nuisance = getattr(problem, "nuisance_parameters", 0)
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
     baseline_out = held_out(problem, None, settings, baseline.values)
+    baseline_misfit = misfit_test(baseline_out.series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed)
 
     scored, one_steps = [], {}
     for candidate in problem.candidates.values():
@@ -429,6 +504,8 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
             out = held_out(problem, candidate, settings, extended.values)
+            share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed)
+            gain = 100 * (1 - out.rmse / baseline_out.rmse)
             entry.update(
                 fitted=True,
                 delta_chi2=delta,
@@ -436,19 +513,32 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings()) -> Ana
                 aic=extended.aic(),
                 bic=extended.bic(),
                 heldout_rmse=out.rmse,
+                heldout_gain_percent=gain,
+                explained_fraction=share,
+                explained_fraction_ci95=list(share_ci) if share_ci else None,
                 parameters=extended.parameter_table()[len(baseline.values):],
             )
-            gain = 100 * (1 - out.rmse / baseline_out.rmse)
-            entry["heldout_gain_percent"] = gain
-            if before.misfit_exceeds_noise and lrt_p < alpha and out.rmse < baseline_out.rmse and gain >= settings.min_gain_percent:
-                eligible.append((extended.bic(), candidate, extended, out))
+            entry["eligible"] = bool(lrt_p < alpha and out.rmse < baseline_out.rmse and gain >= settings.min_gain_percent)
+            if entry["eligible"]:
+                eligible.append((out.rmse, candidate, extended, out, share, share_ci))
         ranking.append(entry)
     ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0})
 
-    if not eligible:
-        return Analysis(False, None, baseline, None, before, None, ranking, baseline_out, None, None, None)
-    _, candidate, extended, out = min(eligible, key=lambda item: item[0])
-    after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
-    gain = 100 * (1 - out.rmse / baseline_out.rmse)
-    ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
-    return Analysis(True, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci)
+    chosen = min(eligible, key=lambda item: item[0]) if eligible else None
+    after_misfit = None
+    if chosen is not None:
+        after_misfit = misfit_test(chosen[3].series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed)
+    verdict = decide(baseline_misfit, chosen[1].name if chosen else None, chosen[4] if chosen else None, after_misfit, verdict_settings)
+    if verdict in ("none", "unexplained"):
+        analysis = Analysis(verdict, verdict, baseline, None, before, None, ranking, baseline_out, None, None, None, baseline_misfit, baseline_misfit, None, None)
+    else:
+        _, candidate, extended, out, share, share_ci = chosen
+        after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
+        gain = 100 * (1 - out.rmse / baseline_out.rmse)
+        ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
+        analysis = Analysis(verdict, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci, baseline_misfit, after_misfit, share, share_ci)
+    if library is not None and verdict in ("unexplained", "partial"):
+        adopted = analysis.extended if analysis.extended is not None else baseline
+        misfit = {name: -np.asarray(r, dtype=float) for name, r in adopted.series.items()}
+        analysis.discovery = discover(library(adopted.series), misfit, problem.noise_sd, problem.folds, settings.discovery, analysis.cause if analysis.extended else "baseline")
+    return analysis

@@ -1,0 +1,162 @@
+"""Is the misfit within the noise, and how much of it does an extension explain? The four verdicts.
+
+A finding has one of four verdicts (design notes, "Open world"):
+
+- ``none``: the baseline's held-out misfit is within the noise;
+- ``named``: one candidate explains the misfit: after it the held-out misfit is within the noise;
+- ``partial``: a candidate explains most of the excess misfit, but significant misfit remains;
+- ``unexplained``: the misfit is significant and no candidate explains it.
+
+Held-out misfit. Every held-out series s (residual / noise SD, predicted by a fit that did not see
+its condition) gives a sum of squares S_s over its n_s samples; the pooled mean square is
+
+    M = sum_s S_s / sum_s n_s,
+
+1 for a model that is right up to the measurement noise (slightly above 1: the prediction carries
+the fitted parameters' error, which only makes the test conservative; no degrees of freedom are
+lost to the fit, since no held-out sample was fitted). Within a series the residuals of a wrong
+model are strongly autocorrelated, so the samples are not independent and a white-noise chi-square
+on sum n_s samples rejects any model whose error is a fraction of the noise. The test here takes the
+*series* as the independent unit (the residual autocorrelation stays inside a series): its null
+distribution is the bootstrap distribution of M over series resampled with replacement (Efron &
+Tibshirani 1993, ch. 16, the percentile test), and the hypothesis it tests is a tolerance, not
+perfection,
+
+    H0: M <= (1 + tolerance)^2      (the misfit's RMS at most 1 + tolerance noise SDs),
+
+rejected at level alpha when the alpha-quantile of the bootstrap M* exceeds (1 + tolerance)^2;
+its p-value is the bootstrap share P*(M* <= (1 + tolerance)^2). The tolerance (default 0.1: a
+structured error of RMS up to sqrt(1.1^2 - 1) = 0.46 noise SDs counts as "within the noise") covers
+the noise SD's own estimation error (the second-difference estimator is good to a few per cent) and
+the prediction error of the fitted parameters.
+
+Explained fraction. The share of the baseline's excess held-out mean square (over the noise's 1)
+that an extension removes,
+
+    f = (M_base - M_ext) / (M_base - 1),
+
+with a 95 % interval from the same paired resampling of whole series.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cardiocal.errors import InputError
+
+VERDICTS = ("none", "named", "partial", "unexplained")
+
+
+def _sums(series: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Sum of squares and sample count of every held-out series."""
+    return np.array([float(np.sum(s**2)) for s in series]), np.array([s.size for s in series], dtype=float)
+
+
+def _resamples(count: int, samples: int, seed: int) -> np.ndarray:
+    """(samples, count) indices of whole series drawn with replacement."""
+    return np.random.default_rng(seed).integers(0, count, (samples, count))
+
+
+@dataclass(frozen=True)
+class MisfitTest:
+    """The held-out misfit against the noise (module docstring), in noise SDs."""
+
+    rms_noise_sds: float
+    tolerance: float
+    p_value: float  # P*(M* <= (1 + tolerance)^2): small when the misfit is beyond the tolerance
+    alpha: float
+    rms_ci95: tuple[float, float]
+    series: int
+
+    @property
+    def within_noise(self) -> bool:
+        return self.p_value >= self.alpha
+
+    def as_dict(self) -> dict:
+        return {
+            "rms_noise_sds": self.rms_noise_sds,
+            "rms_ci95": list(self.rms_ci95),
+            "within_noise": self.within_noise,
+            "test": (
+                f"held-out mean square against (1 + {self.tolerance:g})^2 noise variances, whole residual series "
+                f"resampled ({self.series} series; the series is the independent unit)"
+            ),
+            "tolerance": self.tolerance,
+            "p_value": self.p_value,
+            "alpha": self.alpha,
+        }
+
+
+def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int) -> MisfitTest:
+    """The test of the module docstring on whitened held-out ``series``."""
+    sums, counts = _sums(series)
+    picks = _resamples(sums.size, samples, seed)
+    resampled = sums[picks].sum(axis=1) / counts[picks].sum(axis=1)
+    threshold = (1.0 + tolerance) ** 2
+    low, high = np.sqrt(np.percentile(resampled, [2.5, 97.5]))
+    return MisfitTest(
+        rms_noise_sds=float(np.sqrt(sums.sum() / counts.sum())),
+        tolerance=tolerance,
+        p_value=float(np.mean(resampled <= threshold)),
+        alpha=alpha,
+        rms_ci95=(float(low), float(high)),
+        series=int(sums.size),
+    )
+
+
+def explained_fraction(before: Sequence[np.ndarray], after: Sequence[np.ndarray], samples: int, seed: int) -> tuple[float | None, tuple[float, float] | None]:
+    """f = (M_base - M_ext) / (M_base - 1) and its paired-bootstrap 95 % interval (module docstring);
+    (None, None) when the baseline's held-out mean square is not above the noise's."""
+    sums_before, counts = _sums(before)
+    sums_after, counts_after = _sums(after)
+    if not np.array_equal(counts, counts_after):
+        raise ValueError("the held-out series before and after the extension must be the same series")
+
+    def fraction(s_before: np.ndarray, s_after: np.ndarray, n: np.ndarray) -> np.ndarray:
+        m_before, m_after = s_before / n, s_after / n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(m_before > 1.0, (m_before - m_after) / (m_before - 1.0), np.nan)
+
+    point = float(fraction(np.array([sums_before.sum()]), np.array([sums_after.sum()]), np.array([counts.sum()]))[0])
+    if not np.isfinite(point):
+        return None, None
+    picks = _resamples(sums_before.size, samples, seed)
+    resampled = fraction(sums_before[picks].sum(axis=1), sums_after[picks].sum(axis=1), counts[picks].sum(axis=1))
+    low, high = np.nanpercentile(resampled, [2.5, 97.5])
+    return point, (float(low), float(high))
+
+
+@dataclass(frozen=True)
+class VerdictSettings:
+    """How the verdict is reached (module docstring); from the families' config sections."""
+
+    #: the held-out misfit counts as within the noise up to (1 + tolerance) noise SDs RMS
+    noise_tolerance: float = 0.1
+    #: level of the held-out misfit test
+    alpha: float = 0.01
+    #: smallest share of the baseline's excess misfit a candidate must explain to be named (named or partial)
+    min_explained_fraction: float = 0.5
+
+    @classmethod
+    def from_config(cls, section: Mapping[str, Any], key: str, source: str | None = None) -> VerdictSettings:
+        """From a family's config section ``key`` (``noise_tolerance``, ``misfit_alpha``,
+        ``min_explained_fraction``; the schema gives the defaults and ranges)."""
+        values = {"noise_tolerance": float(section["noise_tolerance"]), "alpha": float(section["misfit_alpha"]), "min_explained_fraction": float(section["min_explained_fraction"])}
+        if not 0 < values["alpha"] < 1 or values["noise_tolerance"] < 0 or not 0 < values["min_explained_fraction"] <= 1:
+            raise InputError(source, key, f"noise_tolerance >= 0, 0 < misfit_alpha < 1 and 0 < min_explained_fraction <= 1 expected, got {values}")
+        return cls(**values)
+
+
+def decide(baseline: MisfitTest, chosen: str | None, fraction: float | None, after: MisfitTest | None, settings: VerdictSettings) -> str:
+    """The verdict from the baseline's held-out misfit test, the chosen candidate (one that passes
+    the family's gates, or None), the share of the excess misfit it explains and its own held-out
+    misfit test."""
+    if baseline.within_noise:
+        return "none"
+    if chosen is None or fraction is None or fraction < settings.min_explained_fraction:
+        return "unexplained"
+    return "named" if after is not None and after.within_noise else "partial"

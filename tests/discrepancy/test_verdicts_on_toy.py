@@ -1,0 +1,96 @@
+"""The four verdicts and the discovery on the toy family (tests/discrepancy/toy.py).
+
+- none: clean data; named: a candidate effect; unexplained: an effect that is not a candidate (a
+  baseline drift y + slope t); partial: a candidate effect plus the drift. The drift's slope is
+  0.02 /s (6 noise SDs at the end of the record), the candidates' magnitudes as in the toy's
+  naming test. The discovery, on the unexplained case, must select the time term with a
+  coefficient whose interval holds the hidden slope.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cardiocal.discrepancy import Settings, analyse
+from cardiocal.discrepancy.verdict import explained_fraction, misfit_test
+
+spec = importlib.util.spec_from_file_location("toy", Path(__file__).with_name("toy.py"))
+toy = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(toy)
+
+SLOPE_PER_S = 0.02
+
+
+def run(data):
+    problem = toy.ToyProblem(data)
+    return analyse(problem, Settings(bootstrap_samples=400, seed=3), library=lambda series: toy.library(series, data))
+
+
+@pytest.mark.parametrize(
+    ("hidden", "value", "slope", "verdict", "cause"),
+    [
+        (None, 0.0, 0.0, "none", "none"),
+        ("time_offset", 0.08, 0.0, "named", "time_offset"),
+        (None, 0.0, SLOPE_PER_S, "unexplained", "unexplained"),
+        ("time_offset", 0.08, 0.5 * SLOPE_PER_S, "partial", "time_offset"),
+    ],
+)
+def test_each_verdict(hidden, value, slope, verdict, cause):
+    result = run(toy.synthesize_with_drift(11, hidden, value, slope))
+    assert (result.verdict, result.cause) == (verdict, cause), result.as_dict()["ranking"]
+    payload = result.as_dict()
+    assert payload["remaining_misfit"]["within_noise"] == (verdict in ("none", "named"))
+    if verdict in ("named", "partial"):
+        (parameter,) = result.extension_parameters()
+        assert abs(parameter["value"] - value) < 3 * parameter["standard_error"] + (0.1 * value if verdict == "partial" else 0.0)
+        low, high = payload["explained_fraction_ci95"]
+        assert low <= payload["explained_fraction"] <= high and payload["explained_fraction"] > 0.5
+    if verdict in ("unexplained", "partial"):
+        assert result.discovery is not None
+        assert result.discovery.terms and result.discovery.heldout_gain_percent > 0
+    else:
+        assert result.discovery is None
+
+
+def test_discovery_finds_the_drift_term():
+    """Out-of-list drift y + 0.02 t: the discovery's strongest term is the time term, its
+    coefficient's interval holds 0.02 /s, it is selected in most resamples and it gains held out."""
+    result = run(toy.synthesize_with_drift(5, None, 0.0, SLOPE_PER_S))
+    assert result.verdict == "unexplained"
+    top = result.discovery.terms[0]
+    assert top["name"] == "time", result.discovery.terms
+    assert top["ci95"][0] < SLOPE_PER_S < top["ci95"][1]
+    assert top["selection_frequency"] > 0.8
+    assert result.discovery.heldout_gain_percent > 30
+    assert result.discovery.heldout_rms_with < 1.1
+
+
+def test_misfit_test_respects_the_series_as_unit():
+    """White noise of unit SD: within the noise (RMS 1). A structured error of 0.3 noise SDs in
+    every one of 400-sample series is within the tolerance 0.1 (RMS 1.044 < 1.1) although a
+    white-noise chi-square over all 4,000 samples rejects it (p = 2e-5); one of 0.8 SDs is not."""
+    from scipy import stats
+
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, 1, 400)
+    noise = [rng.normal(0, 1, t.size) for _ in range(10)]
+    assert misfit_test(noise, 0.1, 0.01, 2000, 0).within_noise
+    small = [n + 0.3 * np.sqrt(2) * np.sin(2 * np.pi * t + k) for k, n in enumerate(noise)]
+    chi2 = sum(float(np.sum(s**2)) for s in small)
+    assert stats.chi2.sf(chi2, 4000) < 1e-4
+    assert misfit_test(small, 0.1, 0.01, 2000, 0).within_noise
+    large = [n + 0.8 * np.sqrt(2) * np.sin(2 * np.pi * t + k) for k, n in enumerate(noise)]
+    test = misfit_test(large, 0.1, 0.01, 2000, 0)
+    assert not test.within_noise and test.rms_ci95[0] > 1.1
+
+
+def test_explained_fraction_of_an_exact_half():
+    """Baseline held-out mean square 3 (excess 2), after 2 (excess 1): half the excess explained."""
+    before = [np.full(100, np.sqrt(3.0)) for _ in range(5)]
+    after = [np.full(100, np.sqrt(2.0)) for _ in range(5)]
+    share, (low, high) = explained_fraction(before, after, 500, 0)
+    assert share == pytest.approx(0.5) and low == pytest.approx(0.5) and high == pytest.approx(0.5)
