@@ -17,6 +17,11 @@ from .conftest import baseline_law, write_twitches
 
 def synthetic_twitches(tmp_path, law, preloads_mn, fractions, duration_s=0.4, force_sd_mn=0.3, length_sd_mm=0.002, seed=7):
     """Twitches of ``law`` itself, sampled at 1 kHz (simulated with a 0.125 ms step) with noise."""
+    return write_twitches(tmp_path, synthetic_rows(law, preloads_mn, fractions, duration_s, force_sd_mn, length_sd_mm, seed))
+
+
+def synthetic_rows(law, preloads_mn, fractions, duration_s=0.4, force_sd_mn=0.3, length_sd_mm=0.002, seed=7):
+    """The rows of :func:`synthetic_twitches` (for :func:`~tests.reduced.conftest.write_twitches`)."""
     fiber = Fiber(5e-3, 1.3e-3, 1, 1000.0)
     preloads = np.array(preloads_mn) * 1e-3
     peaks = simulate_twitches(law, fiber, Protocol(preloads, np.full(preloads.size, np.inf), duration_s, 1.25e-4)).force_n.max(axis=1)
@@ -32,7 +37,7 @@ def synthetic_twitches(tmp_path, law, preloads_mn, fractions, duration_s=0.4, fo
         length = sim.length_m[b, ::8] * 1e3 + rng.normal(0, length_sd_mm, t.size)
         force = sim.force_n[b, ::8] * 1e3 + rng.normal(0, force_sd_mn, t.size)
         rows.append((round(pre[b] * 1e3, 4), None if not np.isfinite(after[b]) else round(after[b] * 1e3, 4), t, length, force))
-    return write_twitches(tmp_path, rows)
+    return rows
 
 
 def test_passive_stage_recovers_C0_C2_from_two_equilibria(tmp_path, config):
@@ -77,10 +82,18 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
     # the exponents of the passive law are not separately identifiable from C0, C2 (flagged)
     probe = dict(zip(result.probe.names, result.probe.identifiable))
     assert not probe["passive.C1"] and not probe["passive.C0_pa"]
+    # the fixed parameters are at the truth's values: each is tested and none is freed
+    assert result.freed == () and [t.name for t in result.held_fixed] == list(settings.probe)
+    for test in result.held_fixed:
+        assert not test.freed and test.value == test.initial_value == float(get_parameter(truth, test.name)), test
+        assert test.p_value > test.p_threshold or test.relative_se > settings.max_relative_se, test
     # outputs: parameters with units and uncertainty, traces of every twitch, RMSE per twitch
     payload = write_calibration(result, data, tmp_path / "calibration.h5", tmp_path / "calibration.json", Meta(params={}, inputs=(csv_path,)))
     stored = json.loads((tmp_path / "calibration.json").read_text())
     assert stored["parameters"]["crossbridge.sigma0_pa"]["units"] == "Pa" and len(stored["twitches"]) == len(data.twitches)
+    held = {t["name"]: t for t in stored["held_fixed"]}
+    assert list(held) == list(settings.probe) and held["series.Es_pa"]["units"] == "Pa" and held["passive.eta_pa_s"]["units"] == "Pa s"
+    assert all(t["freed"] is False and t["value"] == t["initial_value"] and t["decision"] and 0 <= t["p_value"] <= 1 for t in held.values())
     assert all(t["force_rmse_mn"] < 0.5 and t["length_rmse_mm"] < 0.004 for t in payload["twitches"])
     with h5py.File(tmp_path / "calibration.h5", "r") as handle:
         assert handle["parameters/activation.k_atp_per_s"].attrs["units"] == "1/s"

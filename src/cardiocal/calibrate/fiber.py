@@ -11,12 +11,60 @@ The paper's sequence, then a joint refinement:
 4. alpha_r and m0(ec) from the relaxation paths (every twitch after maximum shortening / peak force);
 5. a joint bounded least-squares refinement over all twitches (length and force, each weighted by
    its noise SD estimated from the data), with standard errors, correlations and identifiability
-   flags (:mod:`cardiocal.calibrate.lsq`); ``probe`` parameters are held fixed but their
-   identifiability is reported from the same Jacobian.
+   flags (:mod:`cardiocal.calibrate.lsq`);
+6. the ``probe`` parameters, held fixed at their initial values, are tested one by one from the
+   data, and freed by forward selection where the data warrant it (below).
+
+Freeing a held-fixed parameter
+------------------------------
+With r the weighted residuals at the joint fit, J_f the Jacobian of the free parameters (those
+not at a bound), c the Jacobian column of a fixed parameter phi and M = I - J_f J_f^+ the
+projection off the free columns, the score (Lagrange-multiplier) statistic of H0: phi = phi_0 is
+
+    LM = (c^T M r)^2 / (c^T M c)            (noise variance 1: r is in noise SDs),
+
+chi-square with one degree of freedom under H0 (Rao 1948; Silvey 1959). LM is also the linearised
+drop of |r|^2 that freeing phi allows. At every step of the forward selection the parameters still
+fixed are tested; one is freed if, in the order of LM,
+
+1. p < ``freeing_significance`` / K (Bonferroni over the K parameters still fixed);
+2. it is identifiable in the linearisation [J_f, c]: relative SE <= ``max_relative_se`` and no
+   correlation above ``max_abs_correlation`` (the limits of the joint fit);
+3. its linearised share of the excess misfit E = |r|^2 - (m - p) (the misfit over the noise, m
+   residuals, p free parameters), LM / E, is at least ``min_predicted_reduction`` (a screen: only
+   these are refitted);
+4. refitted jointly with the free parameters (bounds ``bounds`` or [phi_0 / f, phi_0 f],
+   f = ``free_bounds_factor``), it removes at least ``min_excess_reduction`` of E, is identifiable
+   at the new fit and not on a bound;
+5. it removes at least ``min_heldout_reduction`` of the *held-out* excess misfit over the preloads:
+   each preload's twitches are predicted by the joint fit (with and without phi free) to the
+   other preloads' twitches and to this preload's passive equilibrium (its samples before the
+   force rises, which keep (C0, C2) determined); the pooled held-out |r|^2 minus its count is the
+   held-out excess.
+
+After a freeing the rest are tested again at the new fit; selection stops when none qualifies.
+
+Why not the score test alone: when the model is wrong elsewhere (an effect outside the model),
+the residual is structured and every LM is huge on twelve twitches of 500 samples (on the shipped
+data, with its preload-dependent relaxation, LM = 2.6e4 to 6.0e5 for the five probes), so a
+significance test frees whatever parameter absorbs a little of the misfit. Conditions 3-5 ask
+instead that the parameter explain a large part of the misfit, and that the value it takes on
+some preloads predict the others: a different series stiffness or passive viscosity of the
+muscle acts at every preload in the way the model says, an effect outside the model generally
+does not. Limits: (i) a misspecification that one fixed parameter absorbs to more than
+``min_excess_reduction`` at every preload alike (a uniform effect of the same shape) is taken for a
+different value of that parameter; (ii) when the data carry another muscle *and* a large effect
+outside the model, the parameter's share of the excess may stay below the threshold and it stays
+fixed (the discrepancy stage then sees the whole misfit, and says so); several parameters that
+differ, each below the threshold at the first step, likewise stay fixed; (iii) E assumes the noise
+SDs estimated from the data (:func:`cardiocal.calibrate.papillary_data.noise_sd`) are right: a
+1 % error in them moves E by 2 % of m, which matters only when the misfit is near the noise;
+(iv) with a single preload there is no held-out preload and nothing is freed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -25,6 +73,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 from scipy.signal import savgol_filter
+from scipy.stats import chi2
 
 from cardiocal.calibrate.lsq import FitResult, batched_jacobian, fit, uncertainty
 from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
@@ -60,6 +109,12 @@ class CalibrationSettings:
     max_iterations: int = 30
     max_relative_se: float = 0.5
     max_abs_correlation: float = 0.99
+    free_if_warranted: bool = True
+    freeing_significance: float = 0.01
+    min_predicted_reduction: float = 0.25
+    min_excess_reduction: float = 0.5
+    min_heldout_reduction: float = 0.5
+    free_bounds_factor: float = 10.0
 
     @classmethod
     def from_config(cls, fiber: Mapping[str, Any]) -> CalibrationSettings:
@@ -76,6 +131,12 @@ class CalibrationSettings:
             max_iterations=int(c.get("max_iterations", 30)),
             max_relative_se=float(c.get("max_relative_se", 0.5)),
             max_abs_correlation=float(c.get("max_abs_correlation", 0.99)),
+            free_if_warranted=bool(c.get("free_if_warranted", True)),
+            freeing_significance=float(c.get("freeing_significance", 0.01)),
+            min_predicted_reduction=float(c.get("min_predicted_reduction", 0.25)),
+            min_excess_reduction=float(c.get("min_excess_reduction", 0.5)),
+            min_heldout_reduction=float(c.get("min_heldout_reduction", 0.5)),
+            free_bounds_factor=float(c.get("free_bounds_factor", 10.0)),
         )
 
     def bounds_of(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -83,6 +144,17 @@ class CalibrationSettings:
         if missing:
             raise KeyError(f"fiber.calibration.bounds: no bounds for {', '.join(missing)}")
         return np.array([self.bounds[n][0] for n in names]), np.array([self.bounds[n][1] for n in names])
+
+    def with_probe_bounds(self, law: MuscleLaw) -> CalibrationSettings:
+        """Bounds for every ``probe`` parameter: its ``bounds`` entry, else [v / f, v f] around its
+        value v in ``law`` (f = ``free_bounds_factor``; [-f, f] for v = 0)."""
+        added = {}
+        for name in self.probe:
+            if name not in self.bounds:
+                value = float(get_parameter(law, name))
+                f = self.free_bounds_factor
+                added[name] = (-f, f) if value == 0 else tuple(sorted((value / f, value * f)))
+        return dataclasses.replace(self, bounds={**self.bounds, **added})
 
 
 class TwitchResiduals:
@@ -102,6 +174,11 @@ class TwitchResiduals:
         self.length_sd = float(np.median([noise_sd(t.length_m) for t in data.twitches]))
         self.force_sd = float(np.median([noise_sd(t.force_n) for t in data.twitches]))
         self.duration = max(float(t.time_s[-1]) for t in self.twitches)
+
+    @property
+    def data_size(self) -> int:
+        """Number of weighted residuals m (length and force of every sample in the masks)."""
+        return 2 * int(sum(mask.sum() for mask in self.masks))
 
     def law_for(self, X: np.ndarray) -> MuscleLaw:
         """The law with parameter set ``X[p]`` for batch rows p * n_twitches + k."""
@@ -133,6 +210,43 @@ class TwitchResiduals:
         return np.array(rows)
 
 
+@dataclass(frozen=True)
+class FixedParameterTest:
+    """The test, from the data, of one parameter held fixed (module docstring, "Freeing a held-fixed
+    parameter"): the score statistic and its p-value, the linearised and refitted shares of the
+    excess misfit that freeing removes, on the fitted and on the held-out twitches, the decision.
+
+    ``value`` is the parameter's value in the calibrated law (its initial value unless freed);
+    ``step`` the forward-selection step of this test (1 = at the joint fit of the initial free set);
+    ``p_threshold`` the Bonferroni level at that step; ``refitted_value`` and ``standard_error``
+    are those of the joint fit with the parameter free (the final fit for a freed one); what was
+    not evaluated is None."""
+
+    name: str
+    units: str
+    initial_value: float
+    value: float
+    step: int
+    score: float
+    p_value: float
+    p_threshold: float
+    predicted_reduction: float
+    relative_se: float
+    max_abs_correlation: float
+    correlated_with: str
+    refitted_value: float | None = None
+    standard_error: float | None = None
+    misfit_reduction: float | None = None
+    heldout_reduction: float | None = None
+    freed: bool = False
+    decision: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: non-finite numbers (an unidentifiable parameter's relative SE) become None."""
+        items = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in items.items()}
+
+
 @dataclass
 class CalibrationResult:
     law: MuscleLaw
@@ -141,19 +255,32 @@ class CalibrationResult:
     stages: dict[str, Any] = field(default_factory=dict)
     simulation: TwitchSimulation | None = None
     residuals: TwitchResiduals | None = None
+    held_fixed: list[FixedParameterTest] = field(default_factory=list)
+
+    @property
+    def freed(self) -> tuple[str, ...]:
+        """The ``probe`` parameters the data warranted freeing, in the order they were freed."""
+        return tuple(t.name for t in sorted(self.held_fixed, key=lambda t: t.step) if t.freed)
+
+
+def passive_masks(data: PapillaryData) -> list[np.ndarray]:
+    """Samples of every twitch before its force starts to rise (F > F_p + 10 force-noise SDs), at
+    least the first three: the passive equilibrium (L_p, F_p)."""
+    masks = []
+    for twitch in data.twitches:
+        sd = noise_sd(twitch.force_n)
+        rising = np.flatnonzero(twitch.force_n > twitch.preload_n + 10.0 * sd)
+        end = int(rising[0]) if rising.size else twitch.time_s.size
+        masks.append(np.arange(twitch.time_s.size) < max(end, 3))
+    return masks
 
 
 def preload_lengths(data: PapillaryData) -> dict[float, float]:
     """Measured L_p of each preload: median length of the samples before the force starts to rise."""
+    masks = passive_masks(data)
     result = {}
     for preload in data.preloads_n:
-        lengths = []
-        for twitch in data.twitches:
-            if twitch.preload_n == preload:
-                sd = noise_sd(twitch.force_n)
-                rising = np.flatnonzero(twitch.force_n > twitch.preload_n + 10.0 * sd)
-                end = int(rising[0]) if rising.size else twitch.time_s.size
-                lengths.append(twitch.length_m[: max(end, 3)])
+        lengths = [t.length_m[mask] for t, mask in zip(data.twitches, masks) if t.preload_n == preload]
         result[float(preload)] = float(np.median(np.concatenate(lengths)))
     return result
 
@@ -219,7 +346,9 @@ def calibrate_n0(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, dict[s
     return with_parameters(law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0": curve.with_values(values)}), info
 
 
-def _refine(law, data, names, settings, masks=None, which=None, label=""):
+def refine(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings, masks=None, which=None, label: str = ""):
+    """Bounded least squares of ``names`` from their values in ``law`` on the twitches ``which``
+    (samples ``masks``); returns the fitted law, the FitResult and the residuals."""
     residuals = TwitchResiduals(data, law, names, settings, masks=masks, which=which)
     lower, upper = settings.bounds_of(names)
     x0 = np.array([float(get_parameter(law, n)) for n in names])
@@ -238,7 +367,8 @@ def relaxation_masks(data: PapillaryData) -> list[np.ndarray]:
 
 
 def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSettings) -> CalibrationResult:
-    """The full sequence (module docstring); returns the calibrated law and the uncertainty."""
+    """The full sequence (module docstring); returns the calibrated law, the uncertainty and the
+    tests of the held-fixed parameters."""
     stages: dict[str, Any] = {}
     law, stages["passive"] = calibrate_passive(initial, data)
     law, stages["n0"] = calibrate_n0(law, data)
@@ -246,27 +376,190 @@ def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSett
     isometric_high = [k for k, t in enumerate(data.twitches) if t.isometric and t.preload_n == high]
     if not isometric_high:
         raise ValueError("papillary data: no isometric twitch at the highest preload (needed for the activation stage)")
-    law, result, _ = _refine(law, data, settings.activation, settings, which=isometric_high, label="activation stage")
+    law, result, _ = refine(law, data, settings.activation, settings, which=isometric_high, label="activation stage")
     stages["activation"] = result.as_dict()
-    law, result, _ = _refine(law, data, settings.relaxation, settings, masks=relaxation_masks(data), label="relaxation stage")
+    law, result, _ = refine(law, data, settings.relaxation, settings, masks=relaxation_masks(data), label="relaxation stage")
     stages["relaxation"] = result.as_dict()
-    law, joint, residuals = _refine(law, data, settings.joint, settings, label="joint refinement")
+    law, joint, residuals = refine(law, data, settings.joint, settings, label="joint refinement")
     stages["joint"] = {"cost": joint.cost, "jacobians": joint.evaluations, "residual_sd": joint.residual_sd}
-    probe = identifiability(law, data, settings, residuals)
-    simulation = residuals.simulate(np.array([[float(get_parameter(law, n)) for n in settings.joint]]))
-    return CalibrationResult(law, joint, probe, stages, simulation, residuals)
+    law, joint, residuals, probe, held_fixed = free_if_warranted(law, data, settings, joint, residuals)
+    if joint.names != settings.joint:
+        stages["joint_with_freed"] = {"freed": list(joint.names[len(settings.joint) :]), "cost": joint.cost, "residual_sd": joint.residual_sd}
+    simulation = residuals.simulate(np.array([[float(get_parameter(law, n)) for n in joint.names]]))
+    return CalibrationResult(law, joint, probe, stages, simulation, residuals, held_fixed)
 
 
-def identifiability(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, residuals: TwitchResiduals) -> FitResult:
-    """Standard errors and correlations of the joint parameters together with the fixed ``probe``
-    parameters, from the Jacobian at the calibrated law (a probe that is not identifiable may be fixed)."""
-    names = settings.joint + settings.probe
+def identifiability(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, free: Sequence[str], fixed: Sequence[str]):
+    """Standard errors and correlations of the ``free`` parameters together with the ``fixed`` ones,
+    from the Jacobian at ``law`` (a fixed parameter that is not identifiable may stay fixed);
+    returns the FitResult and the residual and Jacobian it was computed from."""
+    names = tuple(free) + tuple(fixed)
     extended = TwitchResiduals(data, law, names, settings)
     x = np.array([float(get_parameter(law, n)) for n in names])
     lower = np.full(x.size, -np.inf)
     upper = np.full(x.size, np.inf)
     r, J = batched_jacobian(extended, x, lower, upper)
-    return uncertainty(names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation)
+    return uncertainty(names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation), r, J
+
+
+def excess_misfit(residual: np.ndarray, parameters: int) -> float:
+    """E = |r|^2 - (m - p): the weighted misfit over what noise of the estimated SDs leaves."""
+    return float(residual @ residual) - (residual.size - parameters)
+
+
+def score_tests(r, J, free: FitResult, fixed: Sequence[str], fixed_values, settings: CalibrationSettings, step: int) -> list[FixedParameterTest]:
+    """Score test and linearised identifiability of each ``fixed`` parameter (at ``fixed_values``)
+    at the joint fit ``free`` (module docstring); ``r`` and ``J`` are those of
+    :func:`identifiability`, the free columns first."""
+    p = len(free.names)
+    scale = np.where(free.value != 0, np.abs(free.value), 1.0)
+    U, s, _ = np.linalg.svd((J[:, :p] * scale)[:, ~free.at_bound], full_matrices=False)
+    U = U[:, s > s[0] * 1e-10]
+    excess = excess_misfit(r, p)
+    threshold = settings.freeing_significance / max(len(fixed), 1)
+    unbounded = np.full(p + 1, np.inf)
+    tests = []
+    for j, (name, value) in enumerate(zip(fixed, fixed_values)):
+        c = J[:, p + j]
+        projected = c - U @ (U.T @ c)
+        score = float((projected @ r) ** 2 / (projected @ projected)) if projected @ projected > 0 else 0.0
+        linear = uncertainty(free.names + (name,), np.r_[free.value, value], r, np.c_[J[:, :p], c], -unbounded, unbounded, settings.max_relative_se, settings.max_abs_correlation)
+        correlation = np.abs(np.nan_to_num(linear.correlation[-1, :-1]))
+        worst = int(np.argmax(correlation))
+        tests.append(
+            FixedParameterTest(
+                name=name,
+                units=parameter_units(name),
+                initial_value=float(value),
+                value=float(value),
+                step=step,
+                score=score,
+                p_value=float(chi2.sf(score, 1)),
+                p_threshold=threshold,
+                predicted_reduction=score / excess if excess > 0 else 0.0,
+                relative_se=float(linear.standard_error[-1] / abs(value)) if value else float("inf"),
+                max_abs_correlation=float(correlation[worst]),
+                correlated_with=free.names[worst],
+            )
+        )
+    return tests
+
+
+def screen(test: FixedParameterTest, settings: CalibrationSettings) -> str:
+    """Why a tested parameter is not refitted (conditions 1-3 of the module docstring), or ''."""
+    if not test.p_value < test.p_threshold:
+        return f"not significant (p = {test.p_value:.2g} >= {test.p_threshold:.2g})"
+    if not test.relative_se <= settings.max_relative_se:
+        return f"not identifiable (relative standard error {test.relative_se:.2g} > {settings.max_relative_se:g})"
+    if not test.max_abs_correlation <= settings.max_abs_correlation:
+        return f"not identifiable (correlation {test.max_abs_correlation:.3f} with {test.correlated_with})"
+    if not test.predicted_reduction >= settings.min_predicted_reduction:
+        return f"linearised share of the excess misfit {test.predicted_reduction:.2g} < {settings.min_predicted_reduction:g}"
+    return ""
+
+
+def preload_folds(data: PapillaryData) -> list[tuple[list[np.ndarray], list[np.ndarray]]]:
+    """(training masks, held-out masks) over all twitches, one fold per preload: the preload's
+    twitches after their force rises are held out; training keeps the other preloads' twitches and
+    this preload's passive equilibrium (:func:`passive_masks`). Empty with a single preload."""
+    passive = passive_masks(data)
+    if len(data.preloads_n) < 2:
+        return []
+    folds = []
+    for preload in data.preloads_n:
+        mine = [t.preload_n == preload for t in data.twitches]
+        training = [mask if m else np.ones_like(mask) for mask, m in zip(passive, mine)]
+        heldout = [~mask if m else np.zeros_like(mask) for mask, m in zip(passive, mine)]
+        folds.append((training, heldout))
+    return folds
+
+
+def heldout_excess(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings, folds) -> float:
+    """Pooled held-out |r|^2 minus the number of held-out residuals, over ``folds``: on each fold
+    ``names`` are refitted to the training samples from their values in ``law``."""
+    total = 0.0
+    for training, heldout in folds:
+        which = [k for k, mask in enumerate(training) if mask.any()]
+        fitted, result, _ = refine(law, data, names, settings, masks=training, which=which, label="held-out fold")
+        predicted = TwitchResiduals(data, fitted, names, settings, masks=heldout, which=[k for k, mask in enumerate(heldout) if mask.any()])
+        r = predicted(result.value[None, :])[0]
+        total += float(r @ r) - r.size
+    return total
+
+
+@dataclass
+class _FreeSet:
+    """The joint fit of one set of free parameters, and its held-out excess once computed."""
+
+    law: MuscleLaw
+    fit: FitResult
+    residuals: TwitchResiduals
+    heldout_excess: float | None = None
+
+    def heldout(self, data: PapillaryData, settings: CalibrationSettings, folds) -> float:
+        if self.heldout_excess is None:
+            self.heldout_excess = heldout_excess(self.law, data, self.fit.names, settings, folds)
+        return self.heldout_excess
+
+
+def try_freeing(test: FixedParameterTest, current: _FreeSet, excess: float, data: PapillaryData, settings: CalibrationSettings, folds):
+    """Conditions 4 and 5 of the module docstring for a parameter that passed the screen: the test
+    with its refit, shares and decision, and the new free set if it is freed (else None)."""
+    names = current.fit.names + (test.name,)
+    law, fit_, residuals = refine(current.law, data, names, settings, label=f"joint refinement with {test.name} free")
+    reduction = (excess - (2.0 * fit_.cost - (residuals.data_size - len(names)))) / excess
+    test = dataclasses.replace(test, refitted_value=float(fit_.value[-1]), standard_error=float(fit_.standard_error[-1]), misfit_reduction=reduction)
+    if not fit_.identifiable[-1]:
+        return dataclasses.replace(test, decision=f"not identifiable when freed ({fit_.reasons[-1]})"), None
+    if reduction < settings.min_excess_reduction:
+        return dataclasses.replace(test, decision=f"removes {reduction:.2g} of the excess misfit < {settings.min_excess_reduction:g}"), None
+    if not folds:
+        return dataclasses.replace(test, decision="no held-out preload (single preload)"), None
+    freed = _FreeSet(law, fit_, residuals)
+    base = current.heldout(data, settings, folds)
+    heldout = (base - freed.heldout(data, settings, folds)) / base if base > 0 else 0.0
+    test = dataclasses.replace(test, heldout_reduction=heldout)
+    if heldout < settings.min_heldout_reduction:
+        return dataclasses.replace(test, decision=f"removes {heldout:.2g} of the held-out excess misfit < {settings.min_heldout_reduction:g}"), None
+    return dataclasses.replace(test, freed=True, value=test.refitted_value, decision="freed"), freed
+
+
+def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, joint: FitResult, residuals: TwitchResiduals):
+    """Forward selection of the ``probe`` parameters to free (module docstring, conditions 1-5),
+    from the joint fit (``law``, ``joint``, ``residuals``).
+
+    Returns the law, the joint FitResult and residuals of the final free set, the identifiability
+    of the free and still-fixed parameters together, and the last test of every probe parameter."""
+    settings = settings.with_probe_bounds(law)
+    initial = {name: float(get_parameter(law, name)) for name in settings.probe}
+    folds = preload_folds(data)
+    current = _FreeSet(law, joint, residuals)
+    fixed = list(settings.probe)
+    records: dict[str, FixedParameterTest] = {}
+    for step in range(1, len(fixed) + 2):
+        probe, r, J = identifiability(current.law, data, settings, current.fit.names, fixed)
+        excess = excess_misfit(r, len(current.fit.names))
+        freed = None
+        for test in sorted(score_tests(r, J, current.fit, fixed, [initial[n] for n in fixed], settings, step), key=lambda t: -t.score):
+            why = screen(test, settings) if excess > 0 else "misfit within the noise"
+            if not why and not settings.free_if_warranted:
+                why = "warranted by the screen, not refitted (free_if_warranted is false)"
+            if why:
+                records[test.name] = dataclasses.replace(test, decision=why)
+                continue
+            records[test.name], freed = try_freeing(test, current, excess, data, settings, folds)
+            if freed is not None:
+                break
+        if freed is None:
+            break
+        current = freed
+        fixed.remove(freed.fit.names[-1])
+        log.info("freed %s = %.6g +- %.3g (held at %.6g)", freed.fit.names[-1], freed.fit.value[-1], freed.fit.standard_error[-1], initial[freed.fit.names[-1]])
+    final = dict(zip(current.fit.names, zip(current.fit.value, current.fit.standard_error)))
+    for name, record in records.items():
+        if record.freed:
+            records[name] = dataclasses.replace(record, value=float(final[name][0]), refitted_value=float(final[name][0]), standard_error=float(final[name][1]))
+    return current.law, current.fit, current.residuals, probe, [records[name] for name in settings.probe]
 
 
 def shortening_rate(time_s: np.ndarray, length_m: np.ndarray, length0_m: float, window: int = 21) -> np.ndarray:
@@ -316,7 +609,8 @@ def twitch_traces(result: CalibrationResult) -> list[dict[str, np.ndarray]]:
 
 def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, json_path, meta) -> dict[str, Any]:
     """``calibration.h5`` (parameters with units and uncertainty, correlations, every twitch's traces)
-    and ``calibration.json`` (parameters, identifiability, RMSE of length and force per twitch, Hill curves)."""
+    and ``calibration.json`` (parameters, identifiability, the tests of the held-fixed parameters
+    under ``held_fixed`` (:class:`FixedParameterTest`), RMSE of length and force per twitch, Hill curves)."""
     from cardiocal.io import atomic_hdf5, put_dataset, write_json
     from cardiocal.muscle.config import law_to_config
 
@@ -357,6 +651,7 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
     payload = {
         "parameters": parameters,
         "fixed_parameters_identifiability": probes,
+        "held_fixed": [test.as_dict() for test in result.held_fixed],
         "law": law_to_config(result.law),
         "noise_sd": {"length_mm": result.residuals.length_sd * 1e3, "force_mn": result.residuals.force_sd * 1e3},
         "residual_sd_in_noise_units": joint.residual_sd,
