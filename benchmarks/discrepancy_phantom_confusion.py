@@ -1,15 +1,17 @@
-"""Confusion matrix of the phantom discrepancy stage over seeded hidden effects (issue 9).
+"""Confusion table of the phantom discrepancy stage on hidden effects written independently (issue 18).
 
 Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_phantom_confusion.py``
-Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_is_named_many_seeds``
-(seeds 100-119 by default, ``--seeds`` picks some; four cases of every kind, "none" included) through
-pytest, so the cases are the test's: its generator (:func:`cardiocal.synth.phantom_effects.run_hidden_case`
-on the 8 mm tube with the tube truth of tests/phantom/conftest.py), its settings and its criterion
-(:func:`~cardiocal.synth.phantom_effects.check_hidden_case`). One thread (OMP/MKL/OpenBLAS), cases in
-sequence. Each case's row is recorded by the test (``record_property``); the script prints one
-line a case, the confusion matrix (hidden x named, "none" included), the wall time, and writes
-``results/benchmarks/confusion_phantom.json`` (per-seed table: hidden effect and value, named
-cause, recovered value +- standard error, held-out gain, pass/fail). Exit status 1 if a case fails.
+Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed``
+(evaluation seeds 1000-1055 by default, 8 of each kind: none, the four candidates, a rolled marker
+camera and a slipping bead; ``--seeds`` picks some) through pytest, so the cases are the test's:
+the generator :mod:`cardiocal.synth.phantom_effects` (truth on the 6 mm tube and the tube on a pad,
+0.05 s steps), the stage on the 8 mm tube with all four candidates, and the oracle's right answer
+(tests/phantom/hidden_phantom.py). One thread (OMP/MKL/OpenBLAS), cases in sequence. The script
+prints one line a case (seed, kind, truth, effect size, verdict and cause, recovered value +- se,
+baseline and remaining held-out RMS in noise SDs, wall time), the table (hidden kind x answer:
+``none``, a candidate, ``unexplained``; partial answers counted apart) with the share answered
+right per kind, and writes ``results/benchmarks/confusion_phantom.json``. Exit status 1 if a case
+fails.
 """
 
 from __future__ import annotations
@@ -21,15 +23,17 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TEST = "tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_is_named_many_seeds"
+TEST = "tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed"
+ANSWERS = ("none", "base_compliance", "material_stiffening", "marker_time_offset", "camera_scale", "unexplained")
 
 
 class CaseRows:
     """pytest plugin: the ``case`` row each test recorded, or an error row for a case that raised
     before recording one."""
 
-    def __init__(self):
+    def __init__(self, format_row):
         self.rows: list[dict] = []
+        self.format_row = format_row
 
     def pytest_runtest_logreport(self, report):
         if report.when != "call":
@@ -39,44 +43,72 @@ class CaseRows:
         recorded = dict(report.user_properties)
         self.rows.append(recorded["case"] if "case" in recorded else self._error_row(report))
         row = self.rows[-1]
-        from cardiocal.discrepancy.confusion import format_case
-
-        print(f"\n{format_case(row)}  ({row.get('wall_s', report.duration):.0f} s)", flush=True)
+        if "effect_rms" in row:  # a recorded case (an error row printed its own line)
+            print("\n" + self.format_row(row), flush=True)
 
     @staticmethod
     def _error_row(report) -> dict:
-        from cardiocal.synth.phantom_effects import draw_effect
+        from cardiocal.synth.phantom_effects import KINDS
 
         seed = int(report.nodeid.rsplit("[", 1)[1].rstrip("]"))
-        effect, value = draw_effect(seed)
         last = report.longreprtext.strip().splitlines()[-1] if report.longreprtext else "error"
-        return {"seed": seed, "hidden": effect or "none", "truth": value, "named": "error", "failures": [last], "wall_s": report.duration}
+        print(f"\nseed {seed}: error {last}", flush=True)
+        return {"seed": seed, "hidden": KINDS[seed % len(KINDS)], "verdict": "error", "cause": "error", "failures": [last], "wall_s": report.duration}
+
+
+def table(rows: list[dict]) -> dict:
+    """Counts of hidden kind (rows) against the answer (the cause: none, a candidate, unexplained,
+    or error), the partial verdicts among them, and the share answered right per kind."""
+    from cardiocal.synth.phantom_effects import KINDS
+
+    columns = list(ANSWERS) + sorted({row["cause"] for row in rows} - set(ANSWERS))
+    counts = {kind: {column: 0 for column in columns} for kind in KINDS}
+    partial = {kind: 0 for kind in KINDS}
+    right = {kind: [0, 0] for kind in KINDS}
+    for row in rows:
+        counts[row["hidden"]][row["cause"]] += 1
+        partial[row["hidden"]] += row["verdict"] == "partial"
+        right[row["hidden"]][0] += not row["failures"]
+        right[row["hidden"]][1] += 1
+    return {"columns": columns, "counts": counts, "partial": partial, "right": right}
+
+
+def format_table(summary: dict) -> str:
+    columns = summary["columns"]
+    heads = [f"{k + 1:>4d}" for k in range(len(columns))]
+    lines = ["answers: " + ", ".join(f"{k + 1} {name}" for k, name in enumerate(columns))]
+    lines.append("hidden \\ answer".ljust(22) + "".join(heads) + "  partial  right")
+    for kind, counts in summary["counts"].items():
+        good, total = summary["right"][kind]
+        lines.append(kind.ljust(22) + "".join(f"{counts[c]:4d}" for c in columns) + f"  {summary['partial'][kind]:7d}  {good}/{total}")
+    return "\n".join(lines)
 
 
 def main() -> None:
+    sys.path.insert(0, str(ROOT))
+    from tests.phantom.hidden_phantom import EVALUATION_SEEDS, format_row
+
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="*", default=list(range(100, 120)), help="seeds of the slow test's range 100-119")
+    parser.add_argument("--seeds", type=int, nargs="*", default=list(EVALUATION_SEEDS), help=f"evaluation seeds ({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1})")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_phantom.json")
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
     import pytest
 
-    from cardiocal.discrepancy.confusion import confusion_matrix, format_confusion
     from cardiocal.io import Meta, write_json
-    from cardiocal.synth.phantom_effects import LABELS, SURROGATE_TOLERANCE
 
-    plugin = CaseRows()
+    plugin = CaseRows(format_row)
     start = time.perf_counter()
     status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / TEST}[{seed}]" for seed in args.seeds)], plugins=[plugin])
     wall = time.perf_counter() - start
     rows = sorted(plugin.rows, key=lambda row: row["seed"])
-    matrix = confusion_matrix(rows, LABELS)
-    print(format_confusion(matrix))
+    summary = table(rows)
+    print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
     print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, one thread (load average {os.getloadavg()[0]:.1f})")
-    params = {"test": TEST, "seeds": args.seeds, "criterion": f"named = hidden (a hidden material_stiffening may be 'none'); |value - truth| < 3 se + {SURROGATE_TOLERANCE} |truth|; gain > 0"}
-    write_json(args.output, {"confusion": matrix, "cases": rows, "wall_s": wall, "threads": 1, "load_average": os.getloadavg(), "pytest_exit_status": int(status)}, Meta(params=params))
+    params = {"test": TEST, "seeds": args.seeds, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts, value_check"}
+    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "threads": 1, "load_average": os.getloadavg(), "pytest_exit_status": int(status)}, Meta(params=params))
     sys.exit(1 if failed or len(rows) != len(args.seeds) else 0)
 
 

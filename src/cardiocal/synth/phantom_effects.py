@@ -1,125 +1,381 @@
-"""Hidden effects for testing the phantom discrepancy stage (issue 9).
+"""Hidden effects in the phantom's camera data, written independently of the discrepancy stage.
 
-A seeded draw picks one of the phantom's candidate causes, or none, with a magnitude a lab could
-meet, runs the truth model with that effect and writes the camera data in the documented formats
-(``markers/cameras.yaml``, ``markers/case_<X>.csv``). The stage under test sees only those files.
+A seeded draw (:func:`draw_effect`) picks one kind of effect, or none, with a magnitude a lab could
+meet; :func:`tissue_motion` runs the truth FE model of the tissue and :func:`write_case` writes the
+camera data in the documented formats (``markers/cameras.yaml``, ``markers/case_<X>.csv``,
+data/raw/README.md). The stage under test sees only those files. Nothing here comes from
+:mod:`cardiocal.discrepancy`: every effect has a functional form of its own, and the truth runs on
+a finer discretisation than the stage's model.
 
-Under the kinematic drive the material law hardly shows in the markers: C2 / C1 = 1.5 moves them
-by at most 0.04 mm against 0.1 mm of camera noise (measured on the test tube), so a stiffening
-may honestly go undetected; the tests accept "no significant discrepancy" for it, never another
-cause.
+Independent discretisation. The stage simulates on its own mesh (tests/phantom: the tube at 8 mm
+elements, 0.1 s quasi-static steps, its cubic spline between the steps). The truth runs on meshes
+the caller gives (:class:`TruthMeshes`; tests/phantom: the tube at 6 mm elements, about twice the
+stage's element count, and that tube standing on a pad), at :data:`TRUTH_STEP_S` = 0.05 s steps,
+interpolated to the camera frames by a periodic cubic spline (the drive is periodic, so a clock
+offset reaches into the previous cycle instead of being clipped). Its markers sit 0.5 mm under the
+outer surface of the truth mesh (the ray cast on its own facets), so their material points differ
+from the model's by the two meshes' chordal sag.
 
-    base_compliance       compliance mu / k in [4, 15] mm (k from 2.5 to 9 kPa/mm at mu = 36.75 kPa)
-    material_stiffening   Yeoh C2 / C1 in [1.0, 2.0]
-    marker_time_offset    time stamps of the marker camera late or early by 8-25 ms
-    camera_scale          the marker camera's scale off by 3-8 %, either way
+Kinds (``KINDS``; the four candidate kinds first, then two effects that are no candidate):
 
-:func:`run_hidden_case` writes one seeded case and runs the stage on the files (apex motion fitted
-from the tracks, the sweep simulated, :func:`cardiocal.discrepancy.analyse`); :func:`check_hidden_case`
-applies issue 9's checks and gives the case's row for :mod:`cardiocal.discrepancy.confusion`.
+    none                 the model's physics: base fixed, neo-Hookean gel, exact clock and camera
+    base_compliance      the tube stands on a soft pad of thickness h (the caller's padded mesh),
+                         fixed at its far face: a continuum, with the pad's normal stiffness raised
+                         over its shear stiffness by incompressibility, not a Winkler spring; truth
+                         value: its nominal shear compliance c = mu h / mu_pad in [4, 15] mm
+    material_stiffening  exponential (Demiray 1972) gel, W = mu / (2 b) (exp(b (I1 - 3)) - 1),
+                         b in [2, 4]; truth value: the small-strain equivalent of Yeoh's C2 / C1,
+                         b / 2 (W = mu/2 [(I1 - 3) + b/2 (I1 - 3)^2 + ...])
+    marker_time_offset   the marker camera's clock: stamp = (1 + drift) t + offset, offset 8-25 ms
+                         either way, drift 0.05-0.2 % either way; truth value: the mean delay over
+                         the frames (s)
+    camera_scale         the marker camera is a pinhole at working distance D in [400, 1000] mm,
+                         calibrated on a target plane at another depth than the markers, so that
+                         at the markers' rest depth its scale is off by 3-8 % either way; the
+                         magnification follows each marker's depth as it moves; truth value: the
+                         scale error at the markers' mean rest depth
+    camera_roll          (no candidate) the marker camera rolled about its optical axis by 1-3
+                         degrees either way: the two in-plane components mix; truth value: degrees
+    marker_slip          (no candidate) one marker's bead rattles in its socket: the bead follows
+                         the tissue through a play of half-width 0.2-0.6 mm per axis (a backlash
+                         operator); truth value: the play (mm)
+
+The gel's shear modulus is drawn per seed (25-50 kPa, the stage assumes 36.75): under the drive
+alone the neo-Hookean kinematics do not depend on it, the pad's compliance does (mu / mu_pad).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicSpline
+from skfem import MeshTet2
 
-from cardiocal.discrepancy.phantom import FE_CANDIDATES, build_problem, physics
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse
-from cardiocal.fe import Options
-from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
-from cardiocal.motion.store import ApexMotionTable
-from cardiocal.phantom.stage import PhantomSettings
-from cardiocal.synth.markers import case_rows, frame_times, write_cameras_yaml, write_tracks_csv
-from cardiocal.synth.truth_run import truth_displacement
+from cardiocal.fe import Fixed, NeoHookean, Options
+from cardiocal.fe.materials import EnergyDerivatives, IsotropicLaw, Material
+from cardiocal.motion.cameras import AXES, Camera
+from cardiocal.phantom.simulate import simulate_cycle
+from cardiocal.synth.markers import TruthApexMotion, frame_times, render_tracks, rig_from_truth, write_cameras_yaml, write_tracks_csv
+from cardiocal.synth.truth_run import truth_marker_references, truth_motion_table
 
-EFFECT_RANGES = {
-    "base_compliance": (4.0, 15.0, False),
-    "material_stiffening": (1.0, 2.0, False),
-    "marker_time_offset": (0.008, 0.025, True),
-    "camera_scale": (0.03, 0.08, True),
-}
-#: the draw cycles through the effects and "none" so every seed set covers all of them
-EFFECT_ORDER = (None, "base_compliance", "material_stiffening", "marker_time_offset", "camera_scale")
-#: labels of the confusion matrix (:func:`cardiocal.discrepancy.confusion.confusion_matrix`)
-LABELS = tuple(effect or "none" for effect in EFFECT_ORDER)
-#: relative tolerance added to the 3 standard errors of the recovered parameter: the surrogate's
-#: interpolation between sweep values and the tube's discretisation are not in the standard error
-SURROGATE_TOLERANCE = 0.05
+CANDIDATE_KINDS = ("base_compliance", "material_stiffening", "marker_time_offset", "camera_scale")
+OUT_OF_LIST_KINDS = ("camera_roll", "marker_slip")
+#: the draw cycles through the kinds so that every run of len(KINDS) seeds covers each once
+KINDS = ("none",) + CANDIDATE_KINDS + OUT_OF_LIST_KINDS
+#: quasi-static step of the truth runs (the stage's tube model takes 0.1 s)
+TRUTH_STEP_S = 0.05
 
 
-def draw_effect(seed: int) -> tuple[str | None, float]:
-    """The hidden effect of test ``seed`` and its magnitude."""
-    effect = EFFECT_ORDER[seed % len(EFFECT_ORDER)]
-    if effect is None:
-        return None, 0.0
-    low, high, signed = EFFECT_RANGES[effect]
-    rng = np.random.default_rng([seed, 7])
-    value = float(rng.uniform(low, high))
-    return effect, value * float(rng.choice([-1.0, 1.0])) if signed else value
+@dataclass(frozen=True)
+class ExponentialGel(IsotropicLaw):
+    """``W = mu / (2 b) (exp(b (I1 - 3)) - 1)`` (Demiray 1972, J. Biomech. 5, 309): shear modulus
+    ``mu`` at small strain, stiffening exponentially with ``I1``; ``W_1 = mu/2 exp(b (I1 - 3))``,
+    ``W_11 = b W_1``."""
+
+    mu_kpa: float
+    b: float
+
+    uses_i2 = False
+
+    def energy(self, I1: np.ndarray, I2: np.ndarray) -> np.ndarray:
+        return 0.5 * self.mu_kpa / self.b * np.expm1(self.b * (I1 - 3.0))
+
+    def derivatives(self, I1: np.ndarray, I2: np.ndarray) -> EnergyDerivatives:
+        w1 = 0.5 * self.mu_kpa * np.exp(self.b * (I1 - 3.0))
+        return EnergyDerivatives(w1=w1, w11=self.b * w1)
 
 
-def write_phantom_data(mesh, truth: dict[str, Any], raw_dir: Path, seed: int, effect: str | None, value: float, options: Options = Options()) -> list[Path]:
-    """Camera data of every case with the hidden effect (module docstring); the base is fixed
-    unless the effect is ``base_compliance``."""
-    mu = float(truth["truth_run"]["shear_modulus_kpa"])
-    material, base = physics(effect if effect in FE_CANDIDATES else None, value, mu)
-    apex = int(truth["apex_motion"]["apex_marker"])
+@dataclass(frozen=True)
+class TwoRegions:
+    """One law in the elements of ``second_cells`` (a boolean mask over the mesh's elements), another
+    everywhere else: the FE evaluates a law chunk by chunk with the chunk's element slice. Points
+    sampled after the solve come without their elements (``cells`` None and F not one per element):
+    they get the first law's stress (the truth runs sample only markers, which lie in the gel)."""
+
+    first: Material
+    second: Material
+    second_cells: np.ndarray
+
+    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells=None, load: float = 0.0):
+        P1, A1 = self.first.stress_and_tangent(F, isochoric, tangent, cells, load)
+        if cells is None and F.shape[0] != self.second_cells.size:
+            return P1, A1
+        mask = self.second_cells[slice(None) if cells is None else cells]
+        if not mask.any():
+            return P1, A1
+        P2, A2 = self.second.stress_and_tangent(F, isochoric, tangent, cells, load)
+        pick = mask.reshape(mask.shape + (1,) * (F.ndim - 1))
+        P = np.where(pick, P2, P1)
+        return P, (np.where(pick[..., None, None], A2, A1) if tangent else None)
+
+
+@dataclass(frozen=True)
+class FixedFace:
+    """The base condition of a truth run: its ``boundary`` held fixed (the plane itself, or the far
+    face of the pad the tube stands on)."""
+
+    boundary: str = "base"
+
+    def conditions(self) -> list:
+        return [Fixed(self.boundary)]
+
+
+@dataclass(frozen=True)
+class TruthMeshes:
+    """The truth's discretisation: ``fixed`` the body alone (its ``base`` boundary the base plane),
+    ``padded`` the body standing on a pad that occupies ``base_z_mm <= z <= base_z_mm + pad_mm``
+    (its ``base`` boundary the pad's far face); both tagged like the stage's mesh."""
+
+    fixed: MeshTet2
+    padded: MeshTet2
+    base_z_mm: float
+    pad_mm: float
+
+    def pad_cells(self) -> np.ndarray:
+        """Elements of the padded mesh lying in the pad (every vertex at or above the base plane)."""
+        z = self.padded.p[2, self.padded.t[:4]]
+        return np.all(z >= self.base_z_mm - 1e-9, axis=0)
+
+
+@dataclass(frozen=True)
+class Tissue:
+    """The tissue of a truth run: the gel's law and what its base rests on."""
+
+    shear_modulus_kpa: float
+    #: Demiray exponent b; 0 is the neo-Hookean gel
+    stiffening_b: float = 0.0
+    #: None: the base plane fixed; a number: the tube on a pad of this shear modulus
+    pad_shear_modulus_kpa: float | None = None
+
+    @property
+    def kinematics_free_of_modulus(self) -> bool:
+        """Neo-Hookean and fixed: under the drive alone the markers' motion does not depend on mu
+        (stress scales with it), so one run serves every seed."""
+        return self.stiffening_b == 0.0 and self.pad_shear_modulus_kpa is None
+
+    def gel(self) -> Material:
+        if self.stiffening_b > 0:
+            return ExponentialGel(self.shear_modulus_kpa, self.stiffening_b)
+        return NeoHookean(self.shear_modulus_kpa)
+
+    def mesh_and_material(self, meshes: TruthMeshes) -> tuple[MeshTet2, Material]:
+        if self.pad_shear_modulus_kpa is None:
+            return meshes.fixed, self.gel()
+        return meshes.padded, TwoRegions(self.gel(), NeoHookean(self.pad_shear_modulus_kpa), meshes.pad_cells())
+
+
+@dataclass(frozen=True)
+class Clock:
+    """The marker camera's clock: a frame showing the true time t is stamped
+    ``(1 + drift) t + offset_s``."""
+
+    offset_s: float = 0.0
+    drift: float = 0.0
+
+    def true_time_s(self, stamp_s: np.ndarray) -> np.ndarray:
+        return (np.asarray(stamp_s, dtype=float) - self.offset_s) / (1.0 + self.drift)
+
+    def mean_delay_s(self, stamp_s: np.ndarray) -> float:
+        return float(np.mean(stamp_s - self.true_time_s(stamp_s)))
+
+
+@dataclass(frozen=True)
+class MarkerCamera:
+    """The marker camera as it really is, behind the orthographic calibration of cameras.yaml.
+
+    The calibration maps a phantom point to the pixel ``p0`` (scale ``s`` mm/px, right on the
+    target plane). The real camera is a pinhole at working distance ``D`` from that plane, looking
+    along ``-depth_axis``, with its optical axis through ``axis_point_mm`` (pixel ``c``), rolled by
+    ``roll_rad`` about that axis. A point lying ``d`` nearer the lens than the target images at
+
+        p = c + R(roll) D / (D - d) (p0 - c)
+
+    (similar triangles); ``working_distance_mm=None`` is a telecentric lens (D -> infinity)."""
+
+    calibrated: Camera
+    depth_axis: str
+    axis_point_mm: tuple[float, float, float]
+    working_distance_mm: float | None = None
+    target_depth_mm: float = 0.0
+    roll_rad: float = 0.0
+
+    @property
+    def name(self) -> str:
+        return self.calibrated.name
+
+    def nearer_mm(self, position_mm: np.ndarray) -> np.ndarray:
+        """How much nearer the lens than the target plane each point lies (mm)."""
+        sign = 1.0 if self.depth_axis[0] == "+" else -1.0
+        return sign * (np.asarray(position_mm, dtype=float)[..., AXES.index(self.depth_axis[1])] - self.target_depth_mm)
+
+    def mm_to_pixels(self, position_mm: np.ndarray) -> np.ndarray:
+        centre = self.calibrated.mm_to_pixels(np.asarray(self.axis_point_mm, dtype=float))
+        offset = self.calibrated.mm_to_pixels(position_mm) - centre
+        if self.working_distance_mm is not None:
+            distance = self.working_distance_mm
+            offset = offset * (distance / (distance - self.nearer_mm(position_mm)))[..., None]
+        c, s = np.cos(self.roll_rad), np.sin(self.roll_rad)
+        return centre + offset @ np.array([[c, s], [-s, c]])
+
+
+def bead_play(position_mm: np.ndarray, play_mm: float) -> np.ndarray:
+    """A bead in a socket of half-width ``play_mm`` per axis, dragged by the tissue point
+    ``position_mm`` (n, 3): the backlash (play) operator, b_k = x_k + clip(b_(k-1) - x_k, -play,
+    play), b_0 = x_0 (Krasnosel'skii & Pokrovskii 1989, the play hysteron)."""
+    bead = np.empty_like(position_mm)
+    bead[0] = position_mm[0]
+    for k in range(1, len(position_mm)):
+        bead[k] = position_mm[k] + np.clip(bead[k - 1] - position_mm[k], -play_mm, play_mm)
+    return bead
+
+
+@dataclass(frozen=True)
+class HiddenEffect:
+    """One seeded case: its kind, the tissue, and how the marker camera records it."""
+
+    seed: int
+    kind: str
+    tissue: Tissue
+    clock: Clock = Clock()
+    #: pinhole working distance (mm) and scale error at the markers' rest depth (camera_scale)
+    pinhole: tuple[float, float] | None = None
+    roll_deg: float = 0.0
+    #: (marker, play in mm) of a bead that slips (marker_slip)
+    slip: tuple[int, float] | None = None
+    #: the magnitude in the candidate's terms, or the effect's own (module docstring); 0 for none
+    truth_value: float = 0.0
+    truth_units: str = ""
+    details: dict[str, float] = field(default_factory=dict)
+
+
+def _signed(rng: np.random.Generator, low: float, high: float) -> float:
+    return float(rng.uniform(low, high) * rng.choice([-1.0, 1.0]))
+
+
+def draw_effect(seed: int, frames_s: np.ndarray, pad_mm: float) -> HiddenEffect:
+    """The hidden effect of ``seed``: kind ``KINDS[seed % len(KINDS)]``, magnitudes from the ranges
+    of the module docstring (``frames_s``: the camera's frame stamps, for the clock's mean delay;
+    ``pad_mm``: the pad's thickness, for its shear modulus)."""
+    kind = KINDS[seed % len(KINDS)]
+    rng = np.random.default_rng([seed, 18])
+    mu = float(rng.uniform(25.0, 50.0))
+    if kind == "base_compliance":
+        compliance = float(rng.uniform(4.0, 15.0))
+        pad = mu * pad_mm / compliance
+        return HiddenEffect(seed, kind, Tissue(mu, pad_shear_modulus_kpa=pad), truth_value=compliance, truth_units="mm", details={"pad_shear_modulus_kpa": pad, "pad_mm": pad_mm})
+    if kind == "material_stiffening":
+        b = float(rng.uniform(2.0, 4.0))
+        return HiddenEffect(seed, kind, Tissue(mu, stiffening_b=b), truth_value=b / 2, truth_units="1", details={"demiray_b": b})
+    tissue = Tissue(mu)
+    if kind == "marker_time_offset":
+        clock = Clock(_signed(rng, 0.008, 0.025), _signed(rng, 5e-4, 2e-3))
+        spread = abs(clock.drift) * float(frames_s[-1] - frames_s[0]) / (1.0 + clock.drift)
+        return HiddenEffect(seed, kind, tissue, clock=clock, truth_value=clock.mean_delay_s(frames_s), truth_units="s", details={"offset_s": clock.offset_s, "drift": clock.drift, "delay_spread_s": spread})
+    if kind == "camera_scale":
+        scale_error, distance = _signed(rng, 0.03, 0.08), float(rng.uniform(400.0, 1000.0))
+        return HiddenEffect(seed, kind, tissue, pinhole=(distance, scale_error), truth_value=scale_error, truth_units="1", details={"working_distance_mm": distance})
+    if kind == "camera_roll":
+        roll = _signed(rng, 1.0, 3.0)
+        return HiddenEffect(seed, kind, tissue, roll_deg=roll, truth_value=roll, truth_units="deg")
+    if kind == "marker_slip":
+        marker, play = int(rng.integers(1, 4)), float(rng.uniform(0.2, 0.6))
+        return HiddenEffect(seed, kind, tissue, slip=(marker, play), truth_value=play, truth_units="mm", details={"marker": marker})
+    return HiddenEffect(seed, kind, tissue)
+
+
+@dataclass(frozen=True)
+class TissueMotion:
+    """Where the markers of one case really went: reference positions (mm) and the displacement
+    (n_markers, 3) as a periodic function of the true time."""
+
+    marker_ids: tuple[int, ...]
+    reference_mm: dict[int, np.ndarray]
+    displacement: CubicSpline
+    period_s: float
+
+    def positions_mm(self, marker: int, time_s: np.ndarray) -> np.ndarray:
+        """(n, 3) positions of a marker at true times (any, taken modulo the period)."""
+        index = self.marker_ids.index(marker)
+        return self.reference_mm[marker] + self.displacement(np.mod(time_s, self.period_s))[:, index]
+
+
+def tissue_motion(meshes: TruthMeshes, truth: dict[str, Any], tissue: Tissue, case: str, options: Options = Options(progress=False)) -> TissueMotion:
+    """One cycle of the truth FE model of ``tissue`` under the truth apex motion of ``case``."""
+    mesh, material = tissue.mesh_and_material(meshes)
+    references = truth_marker_references(mesh, truth)
+    run = simulate_cycle(mesh, material, truth_motion_table(truth, case), FixedFace(), references, TRUTH_STEP_S, options)
+    period = float(run.time_s[-1] - run.time_s[0])
+    displacement = run.marker_displacement_mm.copy()
+    displacement[-1] = displacement[0]  # the cycle closes: the rest state again
+    return TissueMotion(run.marker_ids, references, CubicSpline(run.time_s - run.time_s[0], displacement, axis=0, bc_type="periodic"), period)
+
+
+def marker_camera(effect: HiddenEffect, calibrated: Camera, depth_axis: str, references: dict[int, np.ndarray]) -> MarkerCamera:
+    """The effect's marker camera, its optical axis through the markers' centroid at rest."""
+    centroid = tuple(float(c) for c in np.mean(list(references.values()), axis=0))
+    plain = MarkerCamera(calibrated, depth_axis, centroid, roll_rad=np.deg2rad(effect.roll_deg))
+    if effect.pinhole is None:
+        return plain
+    distance, scale_error = effect.pinhole
+    nearer = distance * scale_error / (1.0 + scale_error)  # D / (D - d) = 1 + scale error
+    rest_depth = float(np.mean(plain.nearer_mm(np.array(list(references.values())))))
+    sign = 1.0 if depth_axis[0] == "+" else -1.0
+    return MarkerCamera(calibrated, depth_axis, centroid, distance, sign * (rest_depth - nearer), plain.roll_rad)
+
+
+def seen_positions(effect: HiddenEffect, motion: TissueMotion, frames_s: np.ndarray) -> dict[int, np.ndarray]:
+    """Positions (n_frames, 3) of the surface markers as the marker camera's frames show them:
+    at the true times of its clock, the slipping bead through its play."""
+    true_s = effect.clock.true_time_s(frames_s)
+    positions = {marker: motion.positions_mm(marker, true_s) for marker in motion.marker_ids}
+    if effect.slip is not None:
+        marker, play = effect.slip
+        positions[marker] = bead_play(positions[marker], play)
+    return positions
+
+
+def effect_size_noise_sds(truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion], clean: dict[str, TissueMotion]) -> float:
+    """How far the effect moves the marker camera's noise-free pixels from those of no effect
+    (``clean``: the cases' fixed-base neo-Hookean runs): the RMS over cases, markers, image axes
+    and frames, each series' mean removed (the stage fits one offset a series), in units of the
+    tracker's pixel noise. Below the noise an effect cannot be told from none."""
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
-    written = [raw_dir / "markers" / "cameras.yaml"]
-    write_cameras_yaml(written[0], truth["cameras"], truth["apex_plane"])
-    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
-        references, displacement, ids = truth_displacement(mesh, truth, case, material, base, options)
-        physical = np.clip(frames - value, frames[0], frames[-1]) if effect == "marker_time_offset" else frames
-        seen = displacement(physical) * (1.0 + value if effect == "camera_scale" else 1.0)
-        positions = {marker: references[marker] + seen[:, i] for i, marker in enumerate(ids) if marker != apex}
-        path = raw_dir / "markers" / f"case_{case}.csv"
-        write_tracks_csv(path, case_rows(truth, case, seed, index, positions))
+    spec = truth["truth_run"]["markers"]
+    calibrated = rig_from_truth(truth["cameras"])[spec["camera"]]
+    nothing = HiddenEffect(effect.seed, "none", effect.tissue)
+    squares = []
+    for case, motion in motions.items():
+        seen = marker_camera(effect, calibrated, spec["depth_axis"], motion.reference_mm)
+        plain = marker_camera(nothing, calibrated, spec["depth_axis"], clean[case].reference_mm)
+        with_effect, without = seen_positions(effect, motion, frames), seen_positions(nothing, clean[case], frames)
+        for marker in motion.marker_ids:
+            difference = seen.mm_to_pixels(with_effect[marker]) - plain.mm_to_pixels(without[marker])
+            squares.append((difference - difference.mean(axis=0)) ** 2)
+    return float(np.sqrt(np.mean(squares)) / float(truth["cameras"]["pixel_noise_px"]))
+
+
+def write_case(folder: Path, truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion]) -> list[Path]:
+    """Write ``markers/cameras.yaml`` (the calibration as the lab believes it) and
+    ``markers/case_<X>.csv`` of every case under ``folder``: the apex marker from the truth drive
+    through the calibrated apex and side cameras, markers 1-3 through the effect's marker camera,
+    with the tracker's noise, drops and outliers (seeded by ``effect.seed`` and the case)."""
+    cameras, motion_spec = truth["cameras"], truth["apex_motion"]
+    plane = truth["apex_plane"]
+    spec = truth["truth_run"]["markers"]
+    frames = frame_times(cameras, float(motion_spec["period_s"]))
+    written = [Path(folder) / "markers" / "cameras.yaml"]
+    write_cameras_yaml(written[0], cameras, plane)
+    for index, case in enumerate(sorted(motion_spec["cases"])):
+        motion = motions[case]
+        rig = rig_from_truth(cameras)
+        rig[spec["camera"]] = marker_camera(effect, rig[spec["camera"]], spec["depth_axis"], motion.reference_mm)
+        positions = seen_positions(effect, motion, frames)
+        drive = TruthApexMotion.from_truth(motion_spec, case)
+        positions[int(motion_spec["apex_marker"])] = drive.apex_marker_position_mm(frames, plane["centre_mm"], plane["radius_mm"])
+        path = Path(folder) / "markers" / f"case_{case}.csv"
+        write_tracks_csv(path, render_tracks(frames, positions, rig, cameras, np.random.default_rng([effect.seed, index])))
         written.append(path)
     return written
-
-
-def run_hidden_case(mesh, truth: dict[str, Any], folder: Path, seed: int, stage_params: dict[str, Any], apex_marker: int, grid: dict[str, list[float]], settings: Settings, options: Options = Options(progress=False)) -> tuple[str | None, float, Analysis]:
-    """Write the case of ``seed`` (:func:`draw_effect`, :func:`write_phantom_data`) into ``folder``
-    and run the stage on its files alone: the apex motion of every case fitted from the tracks
-    (w from the side camera), the FE candidates swept at ``grid`` on ``mesh``, the analysis.
-    Returns (hidden effect, its value, the analysis)."""
-    effect, value = draw_effect(seed)
-    folder = Path(folder)
-    write_phantom_data(mesh, truth, folder, seed, effect, value, options)
-    cameras = folder / "markers" / "cameras.yaml"
-    rig = read_cameras(cameras)
-    cases = {}
-    for case in sorted(truth["apex_motion"]["cases"]):
-        tracks = folder / "markers" / f"case_{case}.csv"
-        motion = fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=apex_marker, w_cameras=["side"])
-        cases[case] = (tracks, ApexMotionTable.from_motion(motion))
-    problem = build_problem(mesh, cases, cameras, PhantomSettings.from_params(stage_params, apex_marker=apex_marker), grid)
-    return effect, value, analyse(problem, settings)
-
-
-def check_hidden_case(seed: int, effect: str | None, value: float, analysis: Analysis) -> dict[str, Any]:
-    """Issue 9's checks on one case, each failure a line in the row's ``failures``: the named cause
-    is the hidden one and significant ("none", not significant, when nothing is hidden; a hidden
-    material stiffening may come out "none": below the camera noise, module docstring); the
-    recovered parameter lies within 3 standard errors + :data:`SURROGATE_TOLERANCE` of the truth;
-    the held-out gain is positive."""
-    named = analysis.cause or "none"
-    row: dict[str, Any] = {"seed": seed, "hidden": effect or "none", "truth": value, "named": named, "significant": analysis.significant, "failures": []}
-    row["heldout_gain_percent"] = {e["name"]: e.get("heldout_gain_percent") for e in analysis.ranking if e["name"] != "baseline"}
-    if analysis.extended is not None:
-        (parameter,) = analysis.extension_parameters()
-        row.update(parameter=parameter["name"], units=parameter["units"], value=parameter["value"], se=parameter["standard_error"], gain=analysis.gain_percent, gain_ci95=list(analysis.gain_ci95))
-    if effect == "material_stiffening" and analysis.cause is None:
-        row["note"] = "undetected: below the camera noise under a kinematic drive (accepted)"
-        return row
-    if analysis.cause != effect or analysis.significant != (effect is not None):
-        row["failures"].append(f"named {named} (significant {analysis.significant}), held-out gains {row['heldout_gain_percent']}")
-    if effect is not None and analysis.cause == effect:
-        if not abs(row["value"] - value) < 3 * row["se"] + SURROGATE_TOLERANCE * abs(value):
-            row["failures"].append(f"{row['parameter']} = {row['value']:.5g} +- {row['se']:.2g}, truth {value:.5g}")
-        if not analysis.gain_percent > 0:
-            row["failures"].append(f"gain {analysis.gain_percent:.3g} %")
-    return row

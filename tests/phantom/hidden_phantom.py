@@ -1,0 +1,174 @@
+"""The oracle of the phantom's hidden effects (issue 18): one seeded case written by
+:mod:`cardiocal.synth.phantom_effects`, run through the stage on its files alone, checked against
+the right answer of the verdict contract.
+
+The stage, as a user's run does it: the apex motion of every case fitted from the tracks (w from
+the side camera), the FE candidates swept at :data:`GRID` on the stage's mesh (the 8 mm tube) with
+the tube's stage parameters (tests/phantom/test_stage.py ``STAGE_PARAMS``), the surrogate built by
+:func:`cardiocal.discrepancy.phantom.build_problem`, and :func:`cardiocal.discrepancy.selection.analyse`
+with the shipped config's ``discrepancy_phantom`` settings and the phantom's discovery library.
+
+Right answer: no effect -> verdict ``none``; a candidate kind -> ``named`` or ``partial`` with that
+candidate as the cause; an effect that is no candidate -> ``unexplained`` or ``partial``. An effect
+whose own size in the data is within the noise (:func:`cardiocal.synth.phantom_effects.effect_size_noise_sds`
+below the structured RMS the verdict counts as noise, sqrt((1 + tolerance)^2 - 1) noise SDs) cannot
+be told from none, so ``none`` answers it right too: under the kinematic drive a stiffening gel
+moves the markers by 0.1-0.3 noise SDs (the exponential gel with b from 4 to 20, measured on the
+tube), never more. A named candidate's parameter is compared with the hidden magnitude in its terms
+(:func:`value_check`).
+
+Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
+one of each kind, measured; the fast cases of the default suite are development seeds).
+:data:`EVALUATION_SEEDS` (1000-1055: 8 of each of the 7 kinds) are for the confusion table only,
+run once the method is frozen.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, build_problem, discovery_library, phantom_candidates
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
+from cardiocal.motion.store import ApexMotionTable
+from cardiocal.phantom.stage import PhantomSettings
+from cardiocal.synth.markers import frame_times
+from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect, Tissue, TissueMotion, TruthMeshes, draw_effect, effect_size_noise_sds, tissue_motion, write_case
+
+from .test_stage import STAGE_PARAMS
+
+DEVELOPMENT_SEEDS = range(0, 100)
+EVALUATION_SEEDS = range(1000, 1000 + 8 * len(KINDS))
+#: the stage's sweep of the FE candidates (baseline 0 added)
+GRID = {"base_compliance": [3.0, 8.0, 20.0], "material_stiffening": [1.0, 2.0]}
+APEX_MARKER = 5
+
+
+def right_verdicts(kind: str, detectable: bool = True) -> tuple[str, ...]:
+    """The verdicts that answer a case of ``kind`` right (module docstring); ``detectable``: the
+    effect's size in the data exceeds the noise."""
+    if kind == "none":
+        return ("none",)
+    either = ("named", "partial") if kind in CANDIDATE_KINDS else ("unexplained", "partial")
+    return either if detectable else either + ("none",)
+
+
+def within_noise_rms(settings: Settings) -> float:
+    """The largest structured RMS (noise SDs) the verdict counts as noise: sqrt((1 + tolerance)^2 - 1)."""
+    return float(np.sqrt((1.0 + settings.verdict.noise_tolerance) ** 2 - 1.0))
+
+
+def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
+    """A failure line if the named candidate's parameter disagrees with the hidden magnitude in its
+    terms, else None. The clock's and the pinhole's magnitudes are the candidates' parameters up to
+    what the constant candidate cannot follow: within 3 standard errors plus the drift's half
+    spread of the delay over the cycle, or plus 10 % of the scale error (each marker's depth moves
+    its magnification). The pad and the exponential gel have other functional forms than the
+    Winkler spring and Yeoh, so their nominal magnitudes only fix the order: within a factor 3."""
+    truth = effect.truth_value
+    if effect.kind == "marker_time_offset":
+        allowed = 3 * se + 0.5 * effect.details["delay_spread_s"]
+    elif effect.kind == "camera_scale":
+        allowed = 3 * se + 0.1 * abs(truth)
+    else:
+        return None if truth / 3 < value < 3 * truth else f"{value:.4g} outside a factor 3 of the nominal {truth:.4g}"
+    return None if abs(value - truth) < allowed else f"{value:.4g} +- {se:.2g}, truth {truth:.4g} (allowed {allowed:.2g})"
+
+
+def stage_settings(config: dict[str, Any]) -> Settings:
+    """The method's settings from the shipped config's ``discrepancy_phantom`` section."""
+    return analysis_settings(config["discrepancy_phantom"])
+
+
+def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: Settings, grid: dict[str, list[float]] = GRID, candidates: tuple[str, ...] | None = None) -> Analysis:
+    """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the config's
+    candidate list (None: all four); without an FE candidate give an empty grid for it."""
+    cameras = Path(folder) / "markers" / "cameras.yaml"
+    rig = read_cameras(cameras)
+    cases = {}
+    for case in sorted(truth["apex_motion"]["cases"]):
+        tracks = Path(folder) / "markers" / f"case_{case}.csv"
+        motion = fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"])
+        cases[case] = (tracks, ApexMotionTable.from_motion(motion))
+    swept = build_problem(stage_mesh, cases, cameras, PhantomSettings.from_params(STAGE_PARAMS, apex_marker=APEX_MARKER), grid)
+    problem = PhantomProblem(swept.trajectories, swept.measured, phantom_candidates(candidates))
+    return analyse(problem, settings, library=lambda series: discovery_library(problem, series))
+
+
+def tissue_motions(truth_meshes: TruthMeshes, truth: dict[str, Any], effect: HiddenEffect, cache: dict[str, TissueMotion]) -> tuple[dict[str, TissueMotion], dict[str, TissueMotion]]:
+    """The truth runs of every case with the effect's tissue and with the model's (neo-Hookean,
+    base fixed: the same for every seed, kept in ``cache``)."""
+    cases = sorted(truth["apex_motion"]["cases"])
+    for case in cases:
+        if case not in cache:
+            cache[case] = tissue_motion(truth_meshes, truth, Tissue(float(truth["truth_run"]["shear_modulus_kpa"])), case)
+    clean = {case: cache[case] for case in cases}
+    if effect.tissue.kinematics_free_of_modulus:
+        return clean, clean
+    return {case: tissue_motion(truth_meshes, truth, effect.tissue, case) for case in cases}, clean
+
+
+def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, settings: Settings) -> dict[str, Any]:
+    """The case's row of the confusion table and its failures (one line each); ``effect_size``:
+    the effect's RMS in the data, noise SDs."""
+    row: dict[str, Any] = {
+        "seed": effect.seed,
+        "hidden": effect.kind,
+        "truth": effect.truth_value,
+        "truth_units": effect.truth_units,
+        "details": dict(effect.details),
+        "effect_rms": effect_size,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "baseline_heldout_rms": analysis.baseline_heldout_rmse,
+        "remaining_rms": analysis.remaining_misfit.rms_noise_sds,
+        "explained_fraction": analysis.explained_fraction,
+        "best_candidate": analysis.best_explained_fraction(),
+        "failures": [],
+    }
+    if analysis.extended is not None:
+        (parameter,) = analysis.extension_parameters()
+        row.update(parameter=parameter["name"], units=parameter["units"], value=parameter["value"], se=parameter["standard_error"], gain=analysis.gain_percent, gain_ci95=list(analysis.gain_ci95))
+    if analysis.discovery is not None:
+        row["discovered"] = [term["name"] for term in analysis.discovery.terms]
+        row["discovery_gain_percent"] = analysis.discovery.heldout_gain_percent
+    wanted = right_verdicts(effect.kind, effect_size > within_noise_rms(settings))
+    if analysis.verdict not in wanted or (analysis.verdict in ("named", "partial") and effect.kind in CANDIDATE_KINDS and analysis.cause != effect.kind):
+        expected = " or ".join(wanted) + (f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else "")
+        row["failures"].append(f"{analysis.verdict} ({analysis.cause}), expected {expected}")
+    elif analysis.extended is not None and effect.kind in CANDIDATE_KINDS:
+        failure = value_check(effect, row["value"], row["se"])
+        if failure:
+            row["failures"].append(failure)
+    return row
+
+
+def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: Settings, cache: dict[str, TissueMotion], grid: dict[str, list[float]] = GRID, candidates: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Write the case of ``seed`` into ``folder``, run the stage on its files and check it: the row
+    (:func:`case_row`) with the wall time of the truth runs and of the stage."""
+    start = time.perf_counter()
+    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
+    effect = draw_effect(seed, frames, truth_meshes.pad_mm)
+    motions, clean = tissue_motions(truth_meshes, truth, effect, cache)
+    write_case(folder, truth, effect, motions)
+    written = time.perf_counter()
+    analysis = stage_analysis(folder, stage_mesh, truth, settings, grid, candidates)
+    row = case_row(effect, effect_size_noise_sds(truth, effect, motions, clean), analysis, settings)
+    row.update(truth_wall_s=written - start, stage_wall_s=time.perf_counter() - written)
+    row["wall_s"] = row["truth_wall_s"] + row["stage_wall_s"]
+    return row
+
+
+def format_row(row: dict[str, Any]) -> str:
+    """One line: seed, kind and truth, verdict and cause, recovered value, held-out RMS, wall time."""
+    value = f" {row['parameter']} = {row['value']:.4g} +- {row['se']:.2g}" if "value" in row else ""
+    found = f" discovered {row['discovered']}" if row.get("discovered") else ""
+    status = "FAIL " + "; ".join(row["failures"]) if row["failures"] else "ok"
+    return (
+        f"seed {row['seed']:4d} {row['hidden']:19s} truth {row['truth']:8.4g} {row['truth_units']:3s} (effect {row['effect_rms']:.2f} SD) -> {row['verdict']:11s} {row['cause']:19s}{value}"
+        f" | baseline {row['baseline_heldout_rms']:.2f} SD, after {row['remaining_rms']:.2f} SD{found} | {row['wall_s']:.0f} s {status}"
+    )
