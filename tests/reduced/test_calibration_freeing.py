@@ -1,8 +1,8 @@
 """The calibration tests, from the data, whether a parameter it holds fixed must be freed.
 
 Twitches of another muscle (a series element 2.5 times softer than the config's initial value):
-the score test flags series.Es_pa, freeing it removes the excess misfit on the fitted and on the
-held-out preload, and the freed value is the truth within 3 standard errors. Twitches of a model
+the score test flags series.Es_pa, freeing it removes the excess misfit with the same value at
+both preloads, and the freed value is the truth within 3 standard errors. Twitches of a model
 that is wrong elsewhere (relaxation delayed at the low preload; a series element softer at one
 preload only) make the score tests significant, and nothing is freed.
 """
@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, free_if_warranted, preload_folds, refine
+from cardiocal.calibrate.fiber import CalibrationSettings, PreloadSplitResiduals, TwitchResiduals, calibrate, free_if_warranted, refine
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.muscle import TwitchActivation, get_parameter, law_from_config, with_parameters
 from cardiocal.synth.papillary import PreloadDelayedActivation
@@ -50,24 +50,24 @@ def joint_then_freeing(tmp_path, config, truth, model=None, **changes):
     return data, joint, free_if_warranted(law, data, settings, joint, residuals)
 
 
-def test_folds_hold_out_each_preload_but_its_passive_equilibrium(tmp_path):
-    csv_path, yaml_path = synthetic_twitches(tmp_path, baseline_law(), [3.0, 10.0], [0.5], duration_s=0.06)
-    data = read_papillary(csv_path, yaml_path)
-    folds = preload_folds(data)
-    assert len(folds) == 2
-    for (training, heldout), preload in zip(folds, data.preloads_n):
-        for twitch, train, held in zip(data.twitches, training, heldout):
-            assert not np.any(train & held) and np.all(train | held)
-            if twitch.preload_n == preload:  # trained on: the passive equilibrium before the force rises
-                n = int(train.sum())
-                assert 3 <= n < 0.3 * train.size and train[:n].all()
-                assert np.all(np.abs(twitch.length_m[:n] - np.median(twitch.length_m[:n])) < 5 * 2e-6)
-                assert np.all(twitch.force_n[:n] < twitch.preload_n + 10 * 0.3e-3) and twitch.force_n.max() > twitch.preload_n + 30 * 0.3e-3
-            else:
-                assert train.all()
-
-    single = read_papillary(*synthetic_twitches(tmp_path / "single", baseline_law(), [10.0], [0.5], duration_s=0.06))
-    assert preload_folds(single) == []
+def test_split_residuals_give_each_preload_its_own_value(tmp_path, config):
+    """PreloadSplitResiduals: the last parameter takes the value of its preload's column."""
+    data = read_papillary(*synthetic_twitches(tmp_path, baseline_law(), [3.0, 10.0], [0.5], duration_s=0.06))
+    settings = small_settings(config)
+    names = ("crossbridge.sigma0_pa", "series.Es_pa")
+    split = PreloadSplitResiduals(data, baseline_law(), names, settings)
+    common = TwitchResiduals(data, baseline_law(), names, settings)
+    assert np.allclose(data.preloads_n, [3e-3, 10e-3])  # the split columns: Es at 3 mN, Es at 10 mN
+    rows = split(np.array([[2.5e4, 2.0e6, 5.0e6], [2.5e4, 5.0e6, 2.0e6]]))
+    by_es = common(np.array([[2.5e4, 2.0e6], [2.5e4, 5.0e6]]))
+    sizes = [2 * t.time_s.size for t in data.twitches]
+    edges = np.cumsum([0] + sizes)
+    for k, twitch in enumerate(data.twitches):
+        part = slice(edges[k], edges[k + 1])
+        soft_first = twitch.preload_n == data.preloads_n[0]
+        assert np.array_equal(rows[0, part], by_es[0 if soft_first else 1, part])
+        assert np.array_equal(rows[1, part], by_es[1 if soft_first else 0, part])
+    assert not np.allclose(by_es[0], by_es[1])  # Es matters to these twitches
 
 
 def test_a_softer_series_element_is_freed_and_recovered(tmp_path, config):
@@ -77,7 +77,8 @@ def test_a_softer_series_element_is_freed_and_recovered(tmp_path, config):
     tests = {t.name: t for t in held_fixed}
     es = tests["series.Es_pa"]
     assert es.freed and es.step == 1 and es.p_value < 1e-10
-    assert es.misfit_reduction > 0.5 and es.heldout_reduction > 0.5
+    assert es.misfit_reduction > 0.9 and es.preload_consistency > 0.9
+    assert all(abs(v / SOFT_SERIES_PA - 1.0) < 0.1 for v in es.preload_values.values()) and set(es.preload_values) == {"3", "10"}
     k = joint.names.index("series.Es_pa")
     assert abs(joint.value[k] - SOFT_SERIES_PA) < 3.0 * joint.standard_error[k], (joint.value[k], joint.standard_error[k])
     assert es.value == pytest.approx(joint.value[k]) and es.initial_value == 5.0e6
@@ -105,14 +106,15 @@ def test_relaxation_delayed_at_the_low_preload_frees_nothing(tmp_path, config):
 @pytest.mark.slow
 def test_a_series_element_softer_at_one_preload_is_not_freed(tmp_path, config):
     """Es = 2 MPa at the low preload and 5 MPa at the high one (not a parameter of the model):
-    freeing Es cuts the fitted misfit, but the value fitted to one preload predicts the other
-    worse than the fixed one, so the held-out condition keeps it fixed (the fitted condition is
-    lowered here so that the held-out one decides)."""
+    freeing Es cuts the misfit, but fitted per preload it takes the two values, so the
+    consistency condition keeps it fixed (the share condition is lowered here so that the
+    consistency decides)."""
     soft = with_parameters(baseline_law(), {"series.Es_pa": SOFT_SERIES_PA})
     _, before, (law, joint, _, _, held_fixed) = joint_then_freeing(tmp_path, config, {3.0: soft, 10.0: baseline_law()}, baseline_law(), min_excess_reduction=0.3)
     es = {t.name: t for t in held_fixed}["series.Es_pa"]
     assert before.residual_sd > 1.5 and es.p_value < 1e-10
-    assert 0.3 < es.misfit_reduction < 0.6 and es.heldout_reduction < 0.0, es
+    assert 0.3 < es.misfit_reduction < 0.6 and es.preload_consistency < 0.6, es
+    assert abs(es.preload_values["3"] / SOFT_SERIES_PA - 1.0) < 0.2 and abs(es.preload_values["10"] / 5.0e6 - 1.0) < 0.2, es.preload_values
     assert not es.freed and joint is before and law.series.Es_pa == 5.0e6
 
 

@@ -36,11 +36,9 @@ fixed are tested; one is freed if, in the order of LM,
 4. refitted jointly with the free parameters (bounds ``bounds`` or [phi_0 / f, phi_0 f],
    f = ``free_bounds_factor``), it removes at least ``min_excess_reduction`` of E, is identifiable
    at the new fit and not on a bound;
-5. it removes at least ``min_heldout_reduction`` of the *held-out* excess misfit over the preloads:
-   each preload's twitches are predicted by the joint fit (with and without phi free) to the
-   other preloads' twitches and to this preload's passive equilibrium (its samples before the
-   force rises, which keep (C0, C2) determined); the pooled held-out |r|^2 minus its count is the
-   held-out excess.
+5. its value is the same at every preload: refitted with one value of phi per preload (the other
+   parameters shared), the split removes E - E_split of which the common value already removes
+   E - E_1; the consistency (E - E_1) / (E - E_split) must be at least ``min_preload_consistency``.
 
 After a freeing the rest are tested again at the new fit; selection stops when none qualifies.
 
@@ -48,18 +46,24 @@ Why not the score test alone: when the model is wrong elsewhere (an effect outsi
 the residual is structured and every LM is huge on twelve twitches of 500 samples (on the shipped
 data, with its preload-dependent relaxation, LM = 2.6e4 to 6.0e5 for the five probes), so a
 significance test frees whatever parameter absorbs a little of the misfit. Conditions 3-5 ask
-instead that the parameter explain a large part of the misfit, and that the value it takes on
-some preloads predict the others: a different series stiffness or passive viscosity of the
-muscle acts at every preload in the way the model says, an effect outside the model generally
-does not. Limits: (i) a misspecification that one fixed parameter absorbs to more than
-``min_excess_reduction`` at every preload alike (a uniform effect of the same shape) is taken for a
-different value of that parameter; (ii) when the data carry another muscle *and* a large effect
-outside the model, the parameter's share of the excess may stay below the threshold and it stays
-fixed (the discrepancy stage then sees the whole misfit, and says so); several parameters that
-differ, each below the threshold at the first step, likewise stay fixed; (iii) E assumes the noise
-SDs estimated from the data (:func:`cardiocal.calibrate.papillary_data.noise_sd`) are right: a
-1 % error in them moves E by 2 % of m, which matters only when the misfit is near the noise;
-(iv) with a single preload there is no held-out preload and nothing is freed.
+instead that the parameter explain a large part of the misfit, with one value for all preloads: a
+different series stiffness or passive viscosity of the muscle acts at every preload in the way the
+model says, while an effect outside the model that a parameter absorbs generally asks for a
+different value at each preload (a parameter-constancy test, Chow 1960). Held-out prediction of
+one preload from the others was tried instead of condition 5 and dropped: fitted to one preload,
+the Frank-Starling knots and the passive law are poorly determined, their extrapolation dominates
+the held-out error, and a truly different Es (3.04 MPa refitted, 3.06 MPa true) failed it.
+Limits: (i) a misspecification that one fixed parameter absorbs to more than
+``min_excess_reduction``, with the same value at every preload, is taken for a different value of
+that parameter; (ii) when the data carry another muscle *and* a large effect outside the model, or
+several fixed parameters that differ, a parameter's share of the excess may stay below the
+threshold and it stays fixed (the discrepancy stage then sees the whole misfit, and says so); a
+freed parameter also absorbs what the parameters still fixed get wrong (the passive and series
+viscosities are correlated above ``max_abs_correlation``: only one of them can be freed, and it
+takes an effective value); (iii) E assumes the noise SDs estimated from the data
+(:func:`cardiocal.calibrate.papillary_data.noise_sd`) are right: a 1 % error in them moves E by
+2 % of m, which matters only when the misfit is near the noise (at E <= 0 nothing is freed);
+(iv) with a single preload condition 5 cannot be evaluated and nothing is freed.
 """
 
 from __future__ import annotations
@@ -113,7 +117,7 @@ class CalibrationSettings:
     freeing_significance: float = 0.01
     min_predicted_reduction: float = 0.25
     min_excess_reduction: float = 0.5
-    min_heldout_reduction: float = 0.5
+    min_preload_consistency: float = 0.8
     free_bounds_factor: float = 10.0
 
     @classmethod
@@ -135,7 +139,7 @@ class CalibrationSettings:
             freeing_significance=float(c.get("freeing_significance", 0.01)),
             min_predicted_reduction=float(c.get("min_predicted_reduction", 0.25)),
             min_excess_reduction=float(c.get("min_excess_reduction", 0.5)),
-            min_heldout_reduction=float(c.get("min_heldout_reduction", 0.5)),
+            min_preload_consistency=float(c.get("min_preload_consistency", 0.8)),
             free_bounds_factor=float(c.get("free_bounds_factor", 10.0)),
         )
 
@@ -180,10 +184,14 @@ class TwitchResiduals:
         """Number of weighted residuals m (length and force of every sample in the masks)."""
         return 2 * int(sum(mask.sum() for mask in self.masks))
 
+    def row_values(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Every parameter's value on the batch rows p * n_twitches + k (parameter set ``X[p]``)."""
+        n = len(self.twitches)
+        return {name: np.repeat(X[:, j], n) for j, name in enumerate(self.names)}
+
     def law_for(self, X: np.ndarray) -> MuscleLaw:
         """The law with parameter set ``X[p]`` for batch rows p * n_twitches + k."""
-        n = len(self.twitches)
-        return with_parameters(self.law, {name: np.repeat(X[:, j], n) for j, name in enumerate(self.names)})
+        return with_parameters(self.law, self.row_values(X))
 
     def simulate(self, X: np.ndarray) -> TwitchSimulation:
         P, n = X.shape[0], len(self.twitches)
@@ -210,11 +218,28 @@ class TwitchResiduals:
         return np.array(rows)
 
 
+class PreloadSplitResiduals(TwitchResiduals):
+    """:class:`TwitchResiduals` in which the last of ``names`` takes one value per preload: the
+    parameter vector is ``names[:-1]`` followed by that parameter at each of ``data.preloads_n``."""
+
+    def __init__(self, data: PapillaryData, law: MuscleLaw, names: Sequence[str], settings: CalibrationSettings):
+        super().__init__(data, law, names, settings)
+        preloads = [float(p) for p in data.preloads_n]
+        self.group = np.array([preloads.index(float(t.preload_n)) for t in self.twitches])
+
+    def row_values(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        shared = len(self.names) - 1
+        values = {name: np.repeat(X[:, j], len(self.twitches)) for j, name in enumerate(self.names[:shared])}
+        values[self.names[-1]] = X[:, shared + self.group].reshape(-1)
+        return values
+
+
 @dataclass(frozen=True)
 class FixedParameterTest:
     """The test, from the data, of one parameter held fixed (module docstring, "Freeing a held-fixed
     parameter"): the score statistic and its p-value, the linearised and refitted shares of the
-    excess misfit that freeing removes, on the fitted and on the held-out twitches, the decision.
+    excess misfit that freeing removes, the values fitted at each preload (``preload_values``,
+    keyed by the preload in mN) and their consistency, the decision.
 
     ``value`` is the parameter's value in the calibrated law (its initial value unless freed);
     ``step`` the forward-selection step of this test (1 = at the joint fit of the initial free set);
@@ -237,7 +262,8 @@ class FixedParameterTest:
     refitted_value: float | None = None
     standard_error: float | None = None
     misfit_reduction: float | None = None
-    heldout_reduction: float | None = None
+    preload_values: dict[str, float] | None = None
+    preload_consistency: float | None = None
     freed: bool = False
     decision: str = ""
 
@@ -263,24 +289,17 @@ class CalibrationResult:
         return tuple(t.name for t in sorted(self.held_fixed, key=lambda t: t.step) if t.freed)
 
 
-def passive_masks(data: PapillaryData) -> list[np.ndarray]:
-    """Samples of every twitch before its force starts to rise (F > F_p + 10 force-noise SDs), at
-    least the first three: the passive equilibrium (L_p, F_p)."""
-    masks = []
-    for twitch in data.twitches:
-        sd = noise_sd(twitch.force_n)
-        rising = np.flatnonzero(twitch.force_n > twitch.preload_n + 10.0 * sd)
-        end = int(rising[0]) if rising.size else twitch.time_s.size
-        masks.append(np.arange(twitch.time_s.size) < max(end, 3))
-    return masks
-
-
 def preload_lengths(data: PapillaryData) -> dict[float, float]:
     """Measured L_p of each preload: median length of the samples before the force starts to rise."""
-    masks = passive_masks(data)
     result = {}
     for preload in data.preloads_n:
-        lengths = [t.length_m[mask] for t, mask in zip(data.twitches, masks) if t.preload_n == preload]
+        lengths = []
+        for twitch in data.twitches:
+            if twitch.preload_n == preload:
+                sd = noise_sd(twitch.force_n)
+                rising = np.flatnonzero(twitch.force_n > twitch.preload_n + 10.0 * sd)
+                end = int(rising[0]) if rising.size else twitch.time_s.size
+                lengths.append(twitch.length_m[: max(end, 3)])
         result[float(preload)] = float(np.median(np.concatenate(lengths)))
     return result
 
@@ -458,70 +477,51 @@ def screen(test: FixedParameterTest, settings: CalibrationSettings) -> str:
     return ""
 
 
-def preload_folds(data: PapillaryData) -> list[tuple[list[np.ndarray], list[np.ndarray]]]:
-    """(training masks, held-out masks) over all twitches, one fold per preload: the preload's
-    twitches after their force rises are held out; training keeps the other preloads' twitches and
-    this preload's passive equilibrium (:func:`passive_masks`). Empty with a single preload."""
-    passive = passive_masks(data)
-    if len(data.preloads_n) < 2:
-        return []
-    folds = []
-    for preload in data.preloads_n:
-        mine = [t.preload_n == preload for t in data.twitches]
-        training = [mask if m else np.ones_like(mask) for mask, m in zip(passive, mine)]
-        heldout = [~mask if m else np.zeros_like(mask) for mask, m in zip(passive, mine)]
-        folds.append((training, heldout))
-    return folds
+def preload_split_fit(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings) -> FitResult:
+    """The joint fit with the last of ``names`` split into one value per preload
+    (:class:`PreloadSplitResiduals`), from the common fit's values in ``law``."""
+    residuals = PreloadSplitResiduals(data, law, names, settings)
+    preloads = len(data.preloads_n)
+    lower, upper = settings.bounds_of(names)
+    lower, upper = np.r_[lower, np.repeat(lower[-1], preloads - 1)], np.r_[upper, np.repeat(upper[-1], preloads - 1)]
+    x0 = np.array([float(get_parameter(law, n)) for n in names] + [float(get_parameter(law, names[-1]))] * (preloads - 1))
+    split_names = tuple(names[:-1]) + tuple(f"{names[-1]} (preload {p * 1e3:g} mN)" for p in data.preloads_n)
+    result = fit(residuals, split_names, x0, lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
+    log.info("%s split by preload: cost %.6g after %d Jacobians; %s", names[-1], result.cost, result.evaluations, np.round(result.value[len(names) - 1 :], 6))
+    return result
 
 
-def heldout_excess(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings, folds) -> float:
-    """Pooled held-out |r|^2 minus the number of held-out residuals, over ``folds``: on each fold
-    ``names`` are refitted to the training samples from their values in ``law``."""
-    total = 0.0
-    for training, heldout in folds:
-        which = [k for k, mask in enumerate(training) if mask.any()]
-        fitted, result, _ = refine(law, data, names, settings, masks=training, which=which, label="held-out fold")
-        predicted = TwitchResiduals(data, fitted, names, settings, masks=heldout, which=[k for k, mask in enumerate(heldout) if mask.any()])
-        r = predicted(result.value[None, :])[0]
-        total += float(r @ r) - r.size
-    return total
-
-
-@dataclass
+@dataclass(frozen=True)
 class _FreeSet:
-    """The joint fit of one set of free parameters, and its held-out excess once computed."""
+    """The joint fit of one set of free parameters."""
 
     law: MuscleLaw
     fit: FitResult
     residuals: TwitchResiduals
-    heldout_excess: float | None = None
-
-    def heldout(self, data: PapillaryData, settings: CalibrationSettings, folds) -> float:
-        if self.heldout_excess is None:
-            self.heldout_excess = heldout_excess(self.law, data, self.fit.names, settings, folds)
-        return self.heldout_excess
 
 
-def try_freeing(test: FixedParameterTest, current: _FreeSet, excess: float, data: PapillaryData, settings: CalibrationSettings, folds):
+def try_freeing(test: FixedParameterTest, current: _FreeSet, excess: float, data: PapillaryData, settings: CalibrationSettings):
     """Conditions 4 and 5 of the module docstring for a parameter that passed the screen: the test
-    with its refit, shares and decision, and the new free set if it is freed (else None)."""
+    with its refits, shares and decision, and the new free set if it is freed (else None)."""
     names = current.fit.names + (test.name,)
     law, fit_, residuals = refine(current.law, data, names, settings, label=f"joint refinement with {test.name} free")
-    reduction = (excess - (2.0 * fit_.cost - (residuals.data_size - len(names)))) / excess
+    m = residuals.data_size
+    reduction = (excess - (2.0 * fit_.cost - (m - len(names)))) / excess
     test = dataclasses.replace(test, refitted_value=float(fit_.value[-1]), standard_error=float(fit_.standard_error[-1]), misfit_reduction=reduction)
     if not fit_.identifiable[-1]:
         return dataclasses.replace(test, decision=f"not identifiable when freed ({fit_.reasons[-1]})"), None
     if reduction < settings.min_excess_reduction:
         return dataclasses.replace(test, decision=f"removes {reduction:.2g} of the excess misfit < {settings.min_excess_reduction:g}"), None
-    if not folds:
-        return dataclasses.replace(test, decision="no held-out preload (single preload)"), None
-    freed = _FreeSet(law, fit_, residuals)
-    base = current.heldout(data, settings, folds)
-    heldout = (base - freed.heldout(data, settings, folds)) / base if base > 0 else 0.0
-    test = dataclasses.replace(test, heldout_reduction=heldout)
-    if heldout < settings.min_heldout_reduction:
-        return dataclasses.replace(test, decision=f"removes {heldout:.2g} of the held-out excess misfit < {settings.min_heldout_reduction:g}"), None
-    return dataclasses.replace(test, freed=True, value=test.refitted_value, decision="freed"), freed
+    if len(data.preloads_n) < 2:
+        return dataclasses.replace(test, decision="single preload: the consistency over preloads cannot be tested"), None
+    split = preload_split_fit(law, data, names, settings)
+    split_reduction = excess - (2.0 * split.cost - (m - split.value.size))
+    consistency = min(excess * reduction / split_reduction, 1.0) if split_reduction > 0 else 1.0
+    values = {f"{p * 1e3:g}": float(v) for p, v in zip(data.preloads_n, split.value[len(names) - 1 :])}
+    test = dataclasses.replace(test, preload_values=values, preload_consistency=consistency)
+    if consistency < settings.min_preload_consistency:
+        return dataclasses.replace(test, decision=f"not the same at every preload (consistency {consistency:.2g} < {settings.min_preload_consistency:g})"), None
+    return dataclasses.replace(test, freed=True, value=test.refitted_value, decision="freed"), _FreeSet(law, fit_, residuals)
 
 
 def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, joint: FitResult, residuals: TwitchResiduals):
@@ -532,7 +532,6 @@ def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: Calibration
     of the free and still-fixed parameters together, and the last test of every probe parameter."""
     settings = settings.with_probe_bounds(law)
     initial = {name: float(get_parameter(law, name)) for name in settings.probe}
-    folds = preload_folds(data)
     current = _FreeSet(law, joint, residuals)
     fixed = list(settings.probe)
     records: dict[str, FixedParameterTest] = {}
@@ -547,14 +546,15 @@ def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: Calibration
             if why:
                 records[test.name] = dataclasses.replace(test, decision=why)
                 continue
-            records[test.name], freed = try_freeing(test, current, excess, data, settings, folds)
+            records[test.name], freed = try_freeing(test, current, excess, data, settings)
             if freed is not None:
                 break
         if freed is None:
             break
         current = freed
-        fixed.remove(freed.fit.names[-1])
-        log.info("freed %s = %.6g +- %.3g (held at %.6g)", freed.fit.names[-1], freed.fit.value[-1], freed.fit.standard_error[-1], initial[freed.fit.names[-1]])
+        name = freed.fit.names[-1]
+        fixed.remove(name)
+        log.info("freed %s = %.6g +- %.3g (held at %.6g)", name, freed.fit.value[-1], freed.fit.standard_error[-1], initial[name])
     final = dict(zip(current.fit.names, zip(current.fit.value, current.fit.standard_error)))
     for name, record in records.items():
         if record.freed:
