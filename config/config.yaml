@@ -86,7 +86,7 @@ discrepancy_fiber:
   min_gain_percent: 1.0         # a cause must cut the held-out RMSE by at least this much (practical significance)
   candidates: [preload_dependent_relaxation, series_elastic_nonlinearity, transducer_lag, length_dependent_activation]
   noise_tolerance: 0.1          # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
-  misfit_alpha: 0.01            # level of the held-out misfit test (whole residual series resampled)
+  misfit_alpha: 0.05            # level of the held-out misfit test (whole residual series resampled)
   min_explained_fraction: 0.5   # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
   x_scale: jac                  # trust-region scaling of the fits: jac (Jacobian column norms) or typical
@@ -215,7 +215,7 @@ discrepancy_phantom:
   min_gain_percent: 2.0              # smallest held-out gain for a cause to be named
   candidates: [base_compliance, material_stiffening, marker_time_offset, camera_scale]
   noise_tolerance: 0.1               # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
-  misfit_alpha: 0.01                 # level of the held-out misfit test (whole residual series resampled)
+  misfit_alpha: 0.05                 # level of the held-out misfit test (whole residual series resampled)
   min_explained_fraction: 0.5        # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
 

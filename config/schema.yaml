@@ -142,7 +142,7 @@ properties:
         additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
       candidates: {type: array, items: {type: string}, description: "the candidate extensions analysed (names of the family's registry; unknown names and an empty list are errors)"}
       noise_tolerance: {type: number, minimum: 0, default: 0.1, description: "held-out misfit within the noise up to (1 + noise_tolerance) noise SDs RMS"}
-      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: level of the held-out misfit test}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: level of the held-out misfit test}
       min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "share of the baseline's excess held-out misfit a candidate must explain to be named"}
       discovery:
         type: object
@@ -334,7 +334,7 @@ properties:
       min_gain_percent: {type: number, minimum: 0}
       candidates: {type: array, items: {type: string}, description: "the candidate extensions analysed (names of the family's registry; unknown names and an empty list are errors)"}
       noise_tolerance: {type: number, minimum: 0, default: 0.1, description: "held-out misfit within the noise up to (1 + noise_tolerance) noise SDs RMS"}
-      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: level of the held-out misfit test}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: level of the held-out misfit test}
       min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "share of the baseline's excess held-out misfit a candidate must explain to be named"}
       discovery:
         type: object

@@ -424,7 +424,7 @@ class Analysis:
             low_f, high_f = self.explained_fraction_ci95
             text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise"
             if self.verdict == "named":
-                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise"
+                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise (tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
             text += f", but {rest.rms_noise_sds:.3g} noise SDs remain (beyond {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
         if self.discovery is not None and self.discovery.terms:
             text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"

@@ -136,8 +136,9 @@ class VerdictSettings:
 
     #: the held-out misfit counts as within the noise up to (1 + tolerance) noise SDs RMS
     noise_tolerance: float = 0.1
-    #: level of the held-out misfit test
-    alpha: float = 0.01
+    #: level of the held-out misfit test (0.05: with 10-30 series the test's power is modest, and a
+    #: model error is better flagged as partial than hidden behind "named")
+    alpha: float = 0.05
     #: smallest share of the baseline's excess misfit a candidate must explain to be named (named or partial)
     min_explained_fraction: float = 0.5
 
