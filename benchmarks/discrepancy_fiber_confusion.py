@@ -1,23 +1,29 @@
-"""Confusion matrix of the fibre discrepancy stage over seeded hidden effects (issue 9).
+"""Confusion tables of the fibre discrepancy stage on hidden effects written independently of it (issue 18).
 
-Run: ``OPENBLAS_CORETYPE= OPENBLAS_L2_SIZE= nice -n 5 .venv/bin/python benchmarks/discrepancy_fiber_confusion.py --jobs 2``
-Each seed (default 2-21: four cases of every kind, "none" included) writes the twitches of the
-truth's base law plus the hidden effect of :func:`cardiocal.synth.papillary_effects.draw`, runs the
-stage's analysis with the shipped ``discrepancy_fiber`` settings and checks what issue 9 asks
-(:func:`~cardiocal.synth.papillary_effects.check_hidden_case`). Prints one line a case, the matrix
-(hidden x named) and the wall time, and writes ``results/benchmarks/confusion_fiber.json``. The
-same cases are the slow test ``tests/discrepancy/test_fiber_family.py::test_confusion_matrix_over_20_seeds``.
+Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_fiber_confusion.py [--jobs 2]``
+Each seed (default: the evaluation seeds 1000-1063 of :mod:`cardiocal.synth.papillary_effects`,
+8 a kind: none, the four candidates' physics in forms of the generator's own, three effects that
+are not candidates) writes the twitches of another muscle with its effect, and the oracle
+(tests/discrepancy/hidden_fiber.py) runs them as a user would: read, calibrated from the config's
+``fiber`` section, analysed with the config's ``discrepancy_fiber`` settings, the verdict checked
+against the right answer. Prints one line a case (kind, truth, verdict, cause, parameter, the
+baseline's held-out RMS in noise SDs, wall time), the tables (hidden kind x cause, hidden kind x
+verdict) and the shares of right answers against the issue's targets; writes
+``results/benchmarks/confusion_fiber.json``. The same cases are the slow test
+``tests/discrepancy/test_fiber_hidden.py::test_confusion_on_evaluation_seeds``. Use the
+development seeds (0-99, ``--first-seed 0 --last-seed 7``) while tuning the stage.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import importlib.util
 import os
 import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import yaml
@@ -25,52 +31,57 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_seed(seed: int) -> dict:
-    from cardiocal.discrepancy.fiber import FiberDiscrepancySettings
-    from cardiocal.synth.papillary_effects import run_hidden_case
+def oracle():
+    spec = importlib.util.spec_from_file_location("hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def run_seed(seed: int, signal_name: str) -> dict:
+    from cardiocal.synth import papillary_effects
 
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    settings = FiberDiscrepancySettings.from_config(config["discrepancy_fiber"], "config/config.yaml")
-    start = time.perf_counter()
+    signal = {"full": papillary_effects.FULL_SIGNAL, "short": papillary_effects.SHORT_SIGNAL}[signal_name]
     with tempfile.TemporaryDirectory() as folder:
-        row = run_hidden_case(truth["papillary"], settings, Path(folder), seed)
-    row["wall_s"] = time.perf_counter() - start
-    return row
+        return oracle().run_case(seed, truth["papillary"], config, Path(folder), signal)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--first-seed", type=int, default=2)
-    parser.add_argument("--last-seed", type=int, default=21)
-    parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each)")
+    parser.add_argument("--first-seed", type=int, default=1000)
+    parser.add_argument("--last-seed", type=int, default=1063)
+    parser.add_argument("--signal", choices=("full", "short"), default="full", help="the shipped protocol, or three afterloads and 0.4 s")
+    parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json")
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
 
-    from cardiocal.discrepancy.fiber import FiberDiscrepancySettings
     from cardiocal.io import Meta, write_json
-    from cardiocal.discrepancy.confusion import confusion_matrix, format_case, format_confusion
-    from cardiocal.synth.papillary_effects import LABELS, TEST_SIGNAL
 
+    hidden = oracle()
     seeds = list(range(args.first_seed, args.last_seed + 1))
     start = time.perf_counter()
     rows = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for row in pool.map(run_seed, seeds):
+        for row in pool.map(partial(run_seed, signal_name=args.signal), seeds):
+            row.pop("traceback", None)
             rows.append(row)
-            print(f"{format_case(row)}  ({row['wall_s']:.0f} s)", flush=True)
+            print(hidden.format_row(row), flush=True)
     wall = time.perf_counter() - start
-    matrix = confusion_matrix(rows, LABELS)
-    print(format_confusion(matrix))
-    failed = [row["seed"] for row in rows if row["failures"]]
-    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall with {args.jobs} job(s) (load average {os.getloadavg()[0]:.1f})")
+    table = hidden.confusion(rows)
+    scores = hidden.scores(rows)
+    print(hidden.format_confusion(table))
+    for name, score in scores.items():
+        share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
+        print(f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)")
+    print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) (load average {os.getloadavg()[0]:.1f})")
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    settings = FiberDiscrepancySettings.from_config(config["discrepancy_fiber"], "config/config.yaml")
-    params = {"discrepancy_fiber": dataclasses.asdict(settings), "signal": TEST_SIGNAL, "seeds": seeds}
-    write_json(args.output, {"confusion": matrix, "cases": rows, "wall_s": wall, "jobs": args.jobs, "load_average": os.getloadavg()}, Meta(params=params))
-    sys.exit(1 if failed else 0)
+    params = {"fiber": config["fiber"], "discrepancy_fiber": config["discrepancy_fiber"], "signal": args.signal, "seeds": seeds}
+    write_json(args.output, {"confusion": table, "scores": scores, "cases": rows, "wall_s": wall, "jobs": args.jobs, "load_average": os.getloadavg()}, Meta(params=params))
+    sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
 
 
 if __name__ == "__main__":

@@ -1,16 +1,20 @@
-"""The fibre discrepancy family: nested extensions, folds, and hidden effects named from seeded twitches.
+"""The fibre discrepancy family: nested extensions, folds, and the stage's output on a known case.
 
-The seeded cases write twitches of the truth's base law plus one drawn effect (or none) in the
-documented formats (:mod:`cardiocal.synth.papillary_effects`), read them back with the project's
-reader and run the stage's analysis. The law handed to the stage is the truth's base law: the
-calibration of the parameters that are not refitted is taken as exact, the refitted base parameters
-start from it (the shipped-data test below runs the real calibration first).
+The data of these tests are twitches of a seeded muscle with nothing hidden
+(:mod:`cardiocal.synth.papillary_effects`, read back with the project's reader), with the config's
+initial law handed to the stage; and an *identifiability* case (``injected_case``): the
+shipped truth's law with the stage's own preload-dependent relaxation candidate injected, the truth
+law handed to the stage, which tests what the stage reports when its model class holds the truth
+(not discovery: the hidden effects written independently are tests/discrepancy/test_fiber_hidden.py).
+Both come from tests/discrepancy/hidden_fiber.py.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,22 +33,14 @@ from cardiocal.discrepancy.fiber import (
 from cardiocal.errors import InputError
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
 from cardiocal.muscle.laws import TwitchContext
-from cardiocal.reduced.fiber1d import Fiber, passive_stretch
+from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
 from cardiocal.io import Meta, write_json
-from cardiocal.discrepancy.confusion import confusion_matrix, format_case, format_confusion
-from cardiocal.synth.papillary_effects import (
-    KINDS,
-    LABELS,
-    TEST_SIGNAL,
-    HiddenEffect,
-    analyse_hidden_case,
-    check_hidden_case,
-    draw,
-    run_hidden_case,
-    simulate,
-    synthesize_case,
-    truth_base_law,
-)
+from cardiocal.muscle.config import law_from_config
+from cardiocal.synth.papillary_effects import SHORT_SIGNAL, draw_case, write_case
+
+spec = importlib.util.spec_from_file_location("hidden_fiber", Path(__file__).with_name("hidden_fiber.py"))
+hidden_fiber = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(hidden_fiber)
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +66,8 @@ def quick_settings(settings):
 
 @pytest.fixture(scope="module")
 def small_case(section, tmp_path_factory):
-    folder = tmp_path_factory.mktemp("none")
-    _, (csv_path, yaml_path) = synthesize_case(section, folder, 0, HiddenEffect(None, None, 0.0), **TEST_SIGNAL)
+    """A seeded muscle with nothing hidden, two preloads, an isometric and three afterloaded twitches each."""
+    csv_path, yaml_path = write_case(draw_case(0, section, SHORT_SIGNAL, "none"), tmp_path_factory.mktemp("none"))
     return read_papillary(csv_path, yaml_path)
 
 
@@ -106,10 +102,10 @@ def test_length_dependent_binding_rate_derivative():
     assert u_plus == pytest.approx(25.0 * np.exp(2.5 * (0.33 - 0.4)), rel=1e-6)
 
 
-def test_every_candidate_at_zero_is_the_baseline(small_case, section, settings):
+def test_every_candidate_at_zero_is_the_baseline(small_case, config, settings):
     """The issue's four fibre candidates, nested: at zero each gives the baseline's residuals exactly,
     away from zero it moves them by more than a noise SD."""
-    problem = FiberProblem(small_case, truth_base_law(section), settings)
+    problem = FiberProblem(small_case, law_from_config(config["fiber"]["law"]), settings)
     assert set(problem.candidates) == {"preload_dependent_relaxation", "series_elastic_nonlinearity", "transducer_lag", "length_dependent_activation"}
     base = np.array([p.initial for p in problem.base_parameters])
     baseline = problem.residuals(base, None, np.zeros(0), problem.conditions)
@@ -125,17 +121,18 @@ def test_preload_dependent_relaxation_delays_the_low_preload_only(section):
     """With d(e_p) = d + delay (e_ref - e_p) the isometric relaxation of the low preload is later by
     about delay (e_ref - e_p) (within 25 %: the force decays from a slightly different state); the
     high preload (e_p ~ e_ref) is nearly unchanged."""
-    coarse = {**section, "simulation_time_step_s": 1e-3}
     delay = 0.15
-    base = simulate(coarse, HiddenEffect(None, None, 0.0), afterload_fractions=(), duration_s=0.4)
-    late = simulate(coarse, HiddenEffect("preload_dependent_relaxation", "delay_s_per_strain", delay), afterload_fractions=(), duration_s=0.4)
-    protocol, time_s = base[0], base[1]
+    law = law_from_config(section["law"])
+    candidate = fiber_candidates()["preload_dependent_relaxation"]
     specimen = section["specimen"]
     fiber = Fiber(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, 1, 1000.0)
-    strain = 0.5 * (passive_stretch(truth_base_law(section), fiber, protocol.preload_n) ** 2 - 1.0)
+    protocol = Protocol(np.array([section["preloads_mn"][name] * 1e-3 for name in ("high", "low")]), np.full(2, np.inf), 0.4, 1e-3)
+    base = simulate_twitches(law, fiber, protocol)
+    late = simulate_twitches(candidate.extend_law(law, {"delay_s_per_strain": np.full(2, delay)}), fiber, protocol)
+    strain = base.preload_strain
     assert strain[0] > strain[1] + 0.2  # high and low preload
     for b in range(2):
-        shift = relaxation_time_s(time_s, late[3][b], True) - relaxation_time_s(time_s, base[3][b], True)
+        shift = relaxation_time_s(base.time_s, late.force_n[b], True) - relaxation_time_s(base.time_s, base.force_n[b], True)
         expected = delay * (0.4 - strain[b])
         assert shift == pytest.approx(expected, abs=0.25 * abs(expected) + 1e-3)
 
@@ -175,37 +172,30 @@ def test_bounds_must_contain_the_baseline():
         fiber_candidates({"base_compliance": (0.0, 1.0)})
 
 
-def test_draw_cycles_through_every_kind():
-    assert [draw(seed).cause for seed in range(5)] == list(KINDS)
-    assert len({draw(seed).value for seed in range(1, 20) if seed % 5}) == 16
+#: the identifiability case's injected delay (s per unit preload strain)
+INJECTED_DELAY_S_PER_STRAIN = 0.15
 
 
 @pytest.fixture(scope="module")
-def quick_cases(section, quick_settings, tmp_path_factory):
-    """Seeds 0 (nothing hidden) and 1 (preload-dependent relaxation) through the stage, once."""
-    return {seed: analyse_hidden_case(section, quick_settings, tmp_path_factory.mktemp(f"seed{seed}"), seed) for seed in (0, 1)}
+def identifiability(section, quick_settings, tmp_path_factory):
+    """The identifiability case (``hidden_fiber.injected_case``) through the stage, once."""
+    data, law = hidden_fiber.injected_case(section, tmp_path_factory.mktemp("injected"), "preload_dependent_relaxation", INJECTED_DELAY_S_PER_STRAIN)
+    return analyse_fiber(data, law, quick_settings)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_hidden_effect_is_named(seed, quick_cases):
-    """The checks of :func:`~cardiocal.synth.papillary_effects.check_hidden_case`: nothing hidden ->
-    no significant discrepancy (seed 0); preload-dependent relaxation named, its delay within 3
-    standard errors of the truth, held-out gain positive with its 95 % interval (seed 1)."""
-    row = check_hidden_case(seed, *quick_cases[seed])
-    assert not row["failures"], row
-
-
-def test_stage_output_holds_what_the_issue_asks(quick_cases, tmp_path):
-    """The JSON of the stage (seed 1: the paper's effect hidden): the issue's keys, every candidate
-    ranked with its score, held-out RMSE and criteria, the extension's parameter with its standard
-    error and units, the prediction of the other preload gaining too, what the extension changes in
-    the other parameters (the relaxation time constant moves back towards the truth's 0.12 s), the
-    residual structure of every twitch before and after, and the quotable sentence."""
-    effect, result = quick_cases[1]
+def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
+    """The JSON of the stage on the identifiability case (the candidate injected): verdict named,
+    every candidate ranked with its score, held-out RMSE and criteria, the extension's parameter
+    with its standard error and units, within 3 of them of the injected delay, the prediction of
+    the other preload gaining too, what the extension changes in the other parameters (the
+    relaxation time constant moves back towards the truth's 0.12 s), the residual structure of
+    every twitch before and after, and the quotable sentence."""
+    result = identifiability
     path = tmp_path / "fiber.json"
     write_json(path, result.as_dict(), Meta(params={}))
     payload = json.loads(path.read_text())
-    assert payload["significant"] is True and payload["cause"] == effect.cause
+    # the model class holds the truth: the extension explains the misfit down to the noise
+    assert payload["verdict"] == "named" and payload["cause"] == "preload_dependent_relaxation", (payload["verdict"], payload["remaining_misfit"])
     ranked = {entry["name"]: entry for entry in payload["ranking"]}
     assert set(ranked) == {*fiber_candidates(), "baseline"}
     for name, entry in ranked.items():
@@ -218,6 +208,7 @@ def test_stage_output_holds_what_the_issue_asks(quick_cases, tmp_path):
     assert 0 < low <= payload["gain_percent"] <= high
     (parameter,) = payload["extension_parameters"]
     assert parameter["name"] == "delay_s_per_strain" and parameter["units"] == "s" and parameter["standard_error"] > 0
+    assert abs(parameter["value"] - INJECTED_DELAY_S_PER_STRAIN) < 3 * parameter["standard_error"], parameter
     other = payload["heldout_by_family"]["preload"]
     assert [len({n.split("/")[0] for n in fold["test"]}) for fold in other["folds"]] == [1, 1]
     assert other["extended_heldout_rmse"] < other["baseline_heldout_rmse"] and other["gain_ci95"][0] > 0
@@ -228,25 +219,8 @@ def test_stage_output_holds_what_the_issue_asks(quick_cases, tmp_path):
     for row in payload["twitches"]:
         assert {"force_rms_noise_sds_before", "force_rms_noise_sds_after", "length_lag1_autocorrelation_before", "relaxation_offset_ms_after"} <= set(row)
     sentence = payload["sentence"]
-    assert "3 mN preload the model relaxes" in sentence and "earlier than the muscle" in sentence and "the cause is preload dependent relaxation" in sentence
+    assert "3 mN preload the model relaxes" in sentence and "earlier than the muscle" in sentence and "preload dependent relaxation explains" in sentence
     assert f"cuts the held-out error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence and f"once it is modelled, {payload['parameter_changes'][0]['name']} moves from" in sentence
-
-
-@pytest.mark.slow
-def test_confusion_matrix_over_20_seeds(section, settings, tmp_path):
-    """Seeds 2-21 (four cases of every kind, "none" included) with the shipped settings: every case
-    passes every check of ``run_hidden_case``. The cases and the confusion matrix (hidden x named)
-    are printed (``pytest -m slow -s -k confusion``); benchmarks/discrepancy_fiber_confusion.py runs
-    the same cases in parallel and writes results/benchmarks/confusion_fiber.json."""
-    rows = []
-    for seed in range(2, 22):
-        rows.append(run_hidden_case(section, settings, tmp_path / f"seed{seed}", seed))
-        print(format_case(rows[-1]), flush=True)
-    matrix = confusion_matrix(rows, LABELS)
-    print(format_confusion(matrix))
-    assert [sum(counts) for counts in matrix["counts"]] == [4] * len(KINDS)
-    failed = [row for row in rows if row["failures"]]
-    assert not failed, failed
 
 
 @pytest.mark.slow
