@@ -74,6 +74,12 @@ fiber:
     max_iterations: 30
     max_relative_se: 0.5
     max_abs_correlation: 0.99
+    free_if_warranted: true         # test each held-fixed (probe) parameter from the data and free it if warranted; false: report only
+    freeing_significance: 0.01      # family-wise level of the score tests (Bonferroni over the parameters still fixed)
+    min_predicted_reduction: 0.25   # linearised share of the excess misfit a parameter must promise to be refitted
+    min_excess_reduction: 0.5       # share of the excess misfit the joint refit with it free must remove
+    min_preload_consistency: 0.8    # share of a per-preload fit's reduction one value must achieve (one value at every preload)
+    free_bounds_factor: 10.0        # bounds [v/f, v f] of a freed parameter without a bounds entry
 
 # What the calibrated 1D fibre gets wrong, the cause among nested extensions, and the gain (issue 9).
 discrepancy_fiber:

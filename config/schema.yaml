@@ -103,6 +103,12 @@ properties:
           max_iterations: {type: integer, minimum: 1, default: 30}
           max_relative_se: {type: number, exclusiveMinimum: 0, default: 0.5}
           max_abs_correlation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.99}
+          free_if_warranted: {type: boolean, default: true, description: test each held-fixed parameter from the data and free it if warranted}
+          freeing_significance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01}
+          min_predicted_reduction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25}
+          min_excess_reduction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5}
+          min_preload_consistency: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.8}
+          free_bounds_factor: {type: number, exclusiveMinimum: 1, default: 10.0}
         required: [activation, relaxation, joint, bounds]
     required: [elements, density_kg_m3, time_step_s, law, calibration]
   discrepancy_fiber:
