@@ -1,9 +1,10 @@
 """What is wrong, for the fibre: residual structure by twitch and load against the noise estimated from the data.
 
-At the truth's law the residuals of seeded twitches are the synthesized noise (white, of the shipped
-size); with a hidden preload-dependent relaxation they are large, autocorrelated and confined to the
-low preload, where the model relaxes earlier than the muscle by delay (e_ref - e_p). One simulation
-a case: no fits.
+The twitches are written by the independent generator (:mod:`cardiocal.synth.papillary_effects`,
+another muscle, a finer discretisation than the stage's). At the truth's base law the residuals are
+the synthesized noise (white, of the shipped size); with a hidden preload-dependent relaxation (the
+generator's own saturating form in the preload force) they are large, autocorrelated and largest at
+the low preload, where the model relaxes earlier than the muscle. One simulation a case: no fits.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, twitch_structure
 from cardiocal.discrepancy.residuals import diagnose
 from cardiocal.reduced.fiber1d import passive_stretch
-from cardiocal.synth.papillary_effects import TEST_SIGNAL, HiddenEffect, synthesize_case, truth_base_law
+from cardiocal.synth.papillary_effects import SHORT_SIGNAL, PreloadSlowedRelaxation, draw_case, write_case
 
-DELAY_S_PER_STRAIN = 0.15
+SEED = 7
 
 
 @pytest.fixture(scope="module")
@@ -30,22 +31,27 @@ def settings(config):
     return FiberDiscrepancySettings.from_config(config["discrepancy_fiber"])
 
 
-def residuals_at_truth(section, settings, folder, effect):
-    _, (csv_path, yaml_path) = synthesize_case(section, folder, 7, effect, **TEST_SIGNAL)
-    problem = FiberProblem(read_papillary(csv_path, yaml_path), truth_base_law(section), settings)
+def residuals_at_truth(case, settings, folder):
+    """The case's twitches and the stage's residuals at the truth's base law (no effect)."""
+    csv_path, yaml_path = write_case(case, folder)
+    problem = FiberProblem(read_papillary(csv_path, yaml_path), case.base_law(), settings)
     base = np.array([p.initial for p in problem.base_parameters])
     return problem, problem.residuals(base, None, np.zeros(0), problem.conditions)
 
 
 @pytest.fixture(scope="module")
 def clean(section, settings, tmp_path_factory):
-    return residuals_at_truth(section, settings, tmp_path_factory.mktemp("clean"), HiddenEffect(None, None, 0.0))
+    return residuals_at_truth(draw_case(SEED, section, SHORT_SIGNAL, "none"), settings, tmp_path_factory.mktemp("clean"))
 
 
 @pytest.fixture(scope="module")
-def late(section, settings, tmp_path_factory):
-    effect = HiddenEffect("preload_dependent_relaxation", "delay_s_per_strain", DELAY_S_PER_STRAIN)
-    return residuals_at_truth(section, settings, tmp_path_factory.mktemp("late"), effect)
+def late_case(section):
+    return draw_case(SEED, section, SHORT_SIGNAL, "preload_dependent_relaxation")
+
+
+@pytest.fixture(scope="module")
+def late(late_case, settings, tmp_path_factory):
+    return residuals_at_truth(late_case, settings, tmp_path_factory.mktemp("late"))
 
 
 def test_noise_is_estimated_from_the_recordings(section, clean):
@@ -72,23 +78,26 @@ def test_residuals_at_the_truth_are_the_noise(clean):
         assert abs(row["relaxation_offset_ms"]) < 2.0, (name, row)
 
 
-def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(section, settings, late):
-    """With relaxation later by delay (e_ref - e_p): the misfit exceeds the noise (chi-square and
-    Ljung-Box), every low-preload twitch misfits by more than 5 noise SDs in force or length with a
-    lag-1 autocorrelation above 0.9 (a smooth, systematic residual), the high-preload twitches stay
-    within 1.2 noise SDs, and the model relaxes earlier than the muscle at the low preload by
-    delay (e_ref - e_p) (within 15 %)."""
+def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(late_case, late):
+    """Relaxation later by delay_s s(F_p) at the preload force F_p (s = 1 - F_p^4 / (F_p^4 +
+    F_half^4)): the misfit exceeds the noise (chi-square and Ljung-Box), every low-preload twitch
+    misfits by more than 5 noise SDs in force or length with a lag-1 autocorrelation above 0.9 (a
+    smooth, systematic residual) and relaxes earlier than the muscle by about the extra delay
+    delay_s (s(F_low) - s(F_high)) relative to the high preload (within 40 %: the generator also
+    slows the release rate), and every high-preload twitch misfits less than the low-preload ones."""
     problem, series = late
     diagnostics = diagnose(series, problem.noise_sd, 0)
-    assert diagnostics.misfit_exceeds_noise and diagnostics.reduced_chi2 > 50 and diagnostics.lag1_autocorrelation > 0.3
-    data = problem.data
-    strain = 0.5 * (passive_stretch(truth_base_law(section), problem.fiber, np.array(data.preloads_n)) ** 2 - 1.0)
-    low = min(data.preloads_n)
-    expected_ms = -1e3 * DELAY_S_PER_STRAIN * (settings.reference_strain - strain[list(data.preloads_n).index(low)])
-    for name, row in twitch_structure(problem, series).items():
+    assert diagnostics.misfit_exceeds_noise and diagnostics.reduced_chi2 > 20 and diagnostics.lag1_autocorrelation > 0.3
+    p = late_case.effect.parameters
+    shape = PreloadSlowedRelaxation(late_case.base_law().activation, p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
+    low, high = min(problem.data.preloads_n), max(problem.data.preloads_n)
+    s_low, s_high = shape.low_preload_fraction(np.array([low, high]))
+    rows = twitch_structure(problem, series)
+    worst_high = max(max(r["length_rms_noise_sds"], r["force_rms_noise_sds"]) for n, r in rows.items() if problem.twitch[n].preload_n == high)
+    offsets = {preload: np.mean([r["relaxation_offset_ms"] for n, r in rows.items() if problem.twitch[n].preload_n == preload]) for preload in (low, high)}
+    assert offsets[low] - offsets[high] == pytest.approx(-1e3 * p["delay_s"] * (s_low - s_high), rel=0.4), offsets
+    for name, row in rows.items():
         if problem.twitch[name].preload_n == low:
             kind = max(("length", "force"), key=lambda k: row[f"{k}_rms_noise_sds"])
             assert row[f"{kind}_rms_noise_sds"] > 5.0 and row[f"{kind}_lag1_autocorrelation"] > 0.9, (name, row)
-            assert row["relaxation_offset_ms"] == pytest.approx(expected_ms, rel=0.15), (name, row)
-        else:
-            assert max(row["length_rms_noise_sds"], row["force_rms_noise_sds"]) < 1.2, (name, row)
+            assert row[f"{kind}_rms_noise_sds"] > worst_high, (name, row)
