@@ -64,11 +64,20 @@ def within_noise_rms(settings: Settings) -> float:
 
 def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
     """A failure line if the named candidate's parameter disagrees with the hidden magnitude in its
-    terms, else None. The clock's and the pinhole's magnitudes are the candidates' parameters up to
-    what the constant candidate cannot follow: within 3 standard errors plus the drift's half
-    spread of the delay over the cycle, or plus 10 % of the scale error (each marker's depth moves
-    its magnification). The pad and the exponential gel have other functional forms than the
-    Winkler spring and Yeoh, so their nominal magnitudes only fix the order: within a factor 3."""
+    terms, else None.
+
+    Clock: the constant delay cannot follow the drift, so within 3 standard errors plus half the
+    drift's spread of the delay over the cycle. Camera scale: within 3 standard errors plus 10 %.
+    The stage locates each marker's reference at its seen rest position, which the camera's scale
+    error moves too (about the optical axis), so a true scale error also moves the modelled
+    material points, which the candidate (a factor on the displacement) does not follow: measured
+    on development seeds 4 and 11, the recovered error falls short of the truth by 13 % and 28 %
+    (seed 11 with the stage's rest positions un-scaled about the optical axis: -0.0448 against the
+    truth -0.0489, was -0.0351). The 10 % is not widened to that: the shortfall is a bias of the
+    stage, for the table to show.
+    Pad and exponential gel: other functional forms than the Winkler spring and Yeoh, so their
+    nominal magnitudes fix only the order, within a factor 3 (the pad's normal stiffness exceeds
+    its shear stiffness, so the fitted compliance falls below the nominal shear compliance)."""
     truth = effect.truth_value
     if effect.kind == "marker_time_offset":
         allowed = 3 * se + 0.5 * effect.details["delay_spread_s"]
@@ -77,6 +86,17 @@ def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
     else:
         return None if truth / 3 < value < 3 * truth else f"{value:.4g} outside a factor 3 of the nominal {truth:.4g}"
     return None if abs(value - truth) < allowed else f"{value:.4g} +- {se:.2g}, truth {truth:.4g} (allowed {allowed:.2g})"
+
+
+def discovery_matches(effect: HiddenEffect, terms: list[str]) -> bool | None:
+    """Whether the strongest discovered term has the hidden effect's form: for a slipping bead a
+    term of its marker, for a rolled camera the other in-plane component's track; None for the
+    other kinds (discovery is a hypothesis: recorded, not a failure)."""
+    if effect.kind == "marker_slip":
+        return bool(terms) and terms[0].startswith(f"marker{effect.slip[0]}_")
+    if effect.kind == "camera_roll":
+        return bool(terms) and terms[0].endswith("other component")
+    return None
 
 
 def stage_settings(config: dict[str, Any]) -> Settings:
@@ -136,6 +156,7 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
     if analysis.discovery is not None:
         row["discovered"] = [term["name"] for term in analysis.discovery.terms]
         row["discovery_gain_percent"] = analysis.discovery.heldout_gain_percent
+    row["discovery_matches"] = discovery_matches(effect, row.get("discovered", []))
     wanted = right_verdicts(effect.kind, effect_size > within_noise_rms(settings))
     if analysis.verdict not in wanted or (analysis.verdict in ("named", "partial") and effect.kind in CANDIDATE_KINDS and analysis.cause != effect.kind):
         expected = " or ".join(wanted) + (f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else "")
@@ -166,7 +187,7 @@ def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, 
 def format_row(row: dict[str, Any]) -> str:
     """One line: seed, kind and truth, verdict and cause, recovered value, held-out RMS, wall time."""
     value = f" {row['parameter']} = {row['value']:.4g} +- {row['se']:.2g}" if "value" in row else ""
-    found = f" discovered {row['discovered']}" if row.get("discovered") else ""
+    found = f" discovered {row['discovered'][:3]} (gain {row['discovery_gain_percent']:.0f} %, form {'matches' if row['discovery_matches'] else 'differs'})" if row.get("discovered") else ""
     status = "FAIL " + "; ".join(row["failures"]) if row["failures"] else "ok"
     return (
         f"seed {row['seed']:4d} {row['hidden']:19s} truth {row['truth']:8.4g} {row['truth_units']:3s} (effect {row['effect_rms']:.2f} SD) -> {row['verdict']:11s} {row['cause']:19s}{value}"

@@ -53,12 +53,15 @@ def _run(seed, truth_meshes, tube_phantom, tube_truth, config, clean_runs, tmp_p
     row = run_case(seed, truth_meshes, tube_phantom, tube_truth, tmp_path, stage_settings(config), clean_runs, **stage)
     record_property("case", row)
     assert not row["failures"], format_row(row)
+    return row
 
 
 @pytest.mark.parametrize(("seed", "kind"), FAST_CASES)
 def test_hidden_effect_fast_case(seed, kind, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property):
+    """The verdict is right; for the slipping bead the discovered correction is a term of its marker."""
     assert KINDS[seed % len(KINDS)] == kind
-    _run(seed, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property, grid=NO_SWEEP, candidates=FAST_CANDIDATES)
+    row = _run(seed, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property, grid=NO_SWEEP, candidates=FAST_CANDIDATES)
+    assert row["discovery_matches"] in (None, True), format_row(row)
 
 
 @pytest.mark.slow
@@ -86,14 +89,25 @@ def test_exponential_gel_is_neo_hookean_at_small_strain_and_stiffens_like_yeoh_b
     np.testing.assert_allclose(d.w11, 3.0 * d.w1)
 
 
-def test_two_regions_gives_each_element_its_own_law():
-    F = np.broadcast_to(np.diag([1.2, 1 / np.sqrt(1.2), 1 / np.sqrt(1.2)]), (4, 1, 3, 3))
+def test_two_regions_gives_each_element_its_own_law_balanced_at_rest_by_one_pressure():
+    """Stress minus the first law's rest pressure (30 kPa) J F^-T: each region's neo-Hookean
+    deviatoric stress mu (F - F^-T) (J = 1), zero at rest in both; the tangent is the stress's
+    derivative (central differences)."""
     law = TwoRegions(NeoHookean(30.0), NeoHookean(10.0), np.array([False, True, False, True]))
-    P, _ = stress_and_tangent(law, F, isochoric=False, cells=slice(0, 4))
-    np.testing.assert_allclose(P[1], P[0] / 3)
-    np.testing.assert_allclose(P[2], P[0])
-    P, _ = stress_and_tangent(law, F[2:], isochoric=False, cells=slice(2, 4))
-    np.testing.assert_allclose(P[1], P[0] / 3)
+    stretch = np.diag([1.2, 1 / np.sqrt(1.2), 1 / np.sqrt(1.2)])
+    for F in (np.eye(3), stretch):
+        P, _ = stress_and_tangent(law, np.broadcast_to(F, (4, 1, 3, 3)), isochoric=False, cells=slice(0, 4))
+        deviatoric = F - np.linalg.inv(F).T
+        np.testing.assert_allclose(P[:, 0] - 30.0 * np.linalg.inv(F).T, [30 * deviatoric, 10 * deviatoric, 30 * deviatoric, 10 * deviatoric], atol=1e-12)
+    F = np.broadcast_to(stretch + 0.05 * np.arange(9).reshape(3, 3) / 9, (2, 1, 3, 3)).copy()
+    _, A = stress_and_tangent(law, F, isochoric=False, cells=slice(2, 4))
+    h = 1e-6
+    for k, l in ((0, 1), (2, 2)):
+        step = np.zeros((3, 3))
+        step[k, l] = h
+        plus, _ = stress_and_tangent(law, F + step, isochoric=False, tangent=False, cells=slice(2, 4))
+        minus, _ = stress_and_tangent(law, F - step, isochoric=False, tangent=False, cells=slice(2, 4))
+        np.testing.assert_allclose(A[..., k, l], (plus - minus) / (2 * h), atol=1e-6)
 
 
 def test_bead_play_lags_the_tissue_by_its_play_and_holds_at_reversals():

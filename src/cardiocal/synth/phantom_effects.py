@@ -55,6 +55,7 @@ from scipy.interpolate import CubicSpline
 from skfem import MeshTet2
 
 from cardiocal.fe import Fixed, NeoHookean, Options
+from cardiocal.fe.kinematics import determinant_and_inverse_transpose, jacobian_second_derivative
 from cardiocal.fe.materials import EnergyDerivatives, IsotropicLaw, Material
 from cardiocal.motion.cameras import AXES, Camera
 from cardiocal.phantom.simulate import simulate_cycle
@@ -88,12 +89,27 @@ class ExponentialGel(IsotropicLaw):
         return EnergyDerivatives(w1=w1, w11=self.b * w1)
 
 
+def _reference_stress_kpa(law: Material, isochoric: bool) -> float:
+    """The isotropic stress ``P(I)[0, 0]`` of a law at rest (``2 W_1 + 4 W_2`` with the invariants of
+    C, 0 with isochoric ones): the pressure the solver starts from balances it."""
+    stress, _ = law.stress_and_tangent(np.eye(3)[None], isochoric, tangent=False)
+    return float(stress[0, 0, 0])
+
+
 @dataclass(frozen=True)
 class TwoRegions:
     """One law in the elements of ``second_cells`` (a boolean mask over the mesh's elements), another
-    everywhere else: the FE evaluates a law chunk by chunk with the chunk's element slice. Points
-    sampled after the solve come without their elements (``cells`` None and F not one per element):
-    they get the first law's stress (the truth runs sample only markers, which lie in the gel)."""
+    everywhere else: the FE evaluates a law chunk by chunk with the chunk's element slice.
+
+    Reference pressure: the solver starts from the one pressure that balances the law at rest, and
+    its pressure field is continuous, so it cannot jump at the interface to balance two laws with
+    different rest stresses (``mu I`` for neo-Hookean). In an incompressible body a law is defined
+    up to a term ``-c (J - 1)``, which only shifts the pressure by ``c``; the second law gets it with
+    ``c`` the difference of the two rest stresses (stress ``-c J F^-T``, tangent ``-c d2J/dF dF``),
+    so that both are balanced by the first's rest pressure and the motion is the same as with a
+    pressure jump of ``c``. Points sampled after the solve come without their elements (``cells``
+    None and F not one per element): they get the first law's stress (the truth runs sample only
+    markers, which lie in the gel)."""
 
     first: Material
     second: Material
@@ -107,6 +123,11 @@ class TwoRegions:
         if not mask.any():
             return P1, A1
         P2, A2 = self.second.stress_and_tangent(F, isochoric, tangent, cells, load)
+        shift = _reference_stress_kpa(self.second, isochoric) - _reference_stress_kpa(self.first, isochoric)
+        if shift != 0.0:
+            J, H = determinant_and_inverse_transpose(F)
+            P2 = P2 - shift * J[..., None, None] * H
+            A2 = A2 - shift * jacobian_second_derivative(J, H) if tangent else None
         pick = mask.reshape(mask.shape + (1,) * (F.ndim - 1))
         P = np.where(pick, P2, P1)
         return P, (np.where(pick[..., None, None], A2, A1) if tangent else None)
