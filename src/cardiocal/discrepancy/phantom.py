@@ -258,16 +258,17 @@ def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray],
 
 
 def measured_for_case(mesh, tracks_csv, cameras_yaml, settings):
-    """(marker references, measured components) of one case from its raw files."""
+    """(marker references, measured components) of one case from its raw files (each tracked
+    coordinate's robust spline fitted once for both)."""
     from cardiocal.motion import read_cameras, read_marker_tracks
-    from cardiocal.phantom.markers import MarkerView, measured_components
+    from cardiocal.phantom.markers import MarkerView, components_of, screened_axes
     from cardiocal.phantom.stage import marker_references
 
     rig = read_cameras(cameras_yaml)
     tracks = read_marker_tracks(tracks_csv, rig)
-    references = marker_references(mesh, tracks, rig, settings)
     view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
-    return references, measured_components(tracks, rig, view, list(settings.marker_ids))
+    screened = screened_axes(tracks, rig, view, list(settings.marker_ids))
+    return marker_references(mesh, tracks, rig, settings, screened), components_of(screened)
 
 
 def build_problem(mesh, cases: dict[str, tuple[str, ApexMotionTable]], cameras_yaml, settings, grid: dict[str, list[float]]) -> PhantomProblem:

@@ -22,7 +22,7 @@ from skfem import MeshTet2
 
 from cardiocal.errors import InputError
 from cardiocal.motion.cameras import AXES, CameraRig
-from cardiocal.motion.spline import RobustSplineSettings, robust_smoothing_spline
+from cardiocal.motion.spline import RobustSplineFit, RobustSplineSettings, robust_smoothing_spline
 from cardiocal.motion.tracks import MarkerTracks, axis_observations
 
 COMPONENT_OF_AXIS = {"x": "u", "y": "v", "z": "w"}
@@ -67,15 +67,32 @@ class MarkerView:
         return cls(camera, axes, depth_axis)
 
 
-def rest_position(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, marker: int, screening: RobustSplineSettings = RobustSplineSettings()) -> dict[str, float]:
-    """The marker's two seen coordinates (mm) at rest: the robust smoothing spline of each tracked
+@dataclass(frozen=True)
+class ScreenedAxis:
+    """One tracked coordinate of one marker in one camera (mm) and its robust smoothing spline."""
+
+    marker: int
+    axis: str
+    time_s: np.ndarray
+    position_mm: np.ndarray
+    fit: RobustSplineFit
+
+
+def screened_axes(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> list[ScreenedAxis]:
+    """Every seen coordinate of the markers with its robust smoothing spline, fitted once and
+    shared by the rest positions and the screening of the compared points."""
+    out = []
+    for marker in markers:
+        for axis in view.axes:
+            observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
+            out.append(ScreenedAxis(marker, axis, observed.time_s, observed.position_mm, robust_smoothing_spline(observed.time_s, observed.position_mm, screening)))
+    return out
+
+
+def rest_position_of(screened: list[ScreenedAxis], marker: int) -> dict[str, float]:
+    """The marker's two seen coordinates (mm) at rest: its smoothing spline of each tracked
     coordinate at the first frame time (a single frame may be a mis-detection, and is noisy)."""
-    position = {}
-    for axis in view.axes:
-        observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-        fit = robust_smoothing_spline(observed.time_s, observed.position_mm, screening)
-        position[axis] = float(fit.spline(observed.time_s[0]))
-    return position
+    return {s.axis: float(s.fit.spline(s.time_s[0])) for s in screened if s.marker == marker}
 
 
 def marker_reference(mesh: MeshTet2, surface: str, seen_mm: dict[str, float], view: MarkerView, depth_mm: float, far_mm: float = 1e3) -> np.ndarray:
@@ -105,15 +122,14 @@ class MeasuredComponent:
         return f"marker{self.marker}_{self.component}"
 
 
+def components_of(screened: list[ScreenedAxis]) -> list[MeasuredComponent]:
+    """The measured components of screened coordinates, the spline's outliers left out."""
+    return [MeasuredComponent(s.marker, COMPONENT_OF_AXIS[s.axis], s.time_s[s.fit.inlier], s.position_mm[s.fit.inlier]) for s in screened]
+
+
 def measured_components(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> list[MeasuredComponent]:
     """Every tracked component of the markers, outliers screened out (module docstring)."""
-    out = []
-    for marker in markers:
-        for axis in view.axes:
-            observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-            keep = robust_smoothing_spline(observed.time_s, observed.position_mm, screening).inlier
-            out.append(MeasuredComponent(marker, COMPONENT_OF_AXIS[axis], observed.time_s[keep], observed.position_mm[keep]))
-    return out
+    return components_of(screened_axes(tracks, rig, view, markers, screening))
 
 
 def model_at_frames(time_s: np.ndarray, displacement_mm: np.ndarray, frame_time_s: np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ from cardiocal.fe.post import cavity_volumes, locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
-from cardiocal.phantom.markers import MarkerView, marker_reference, ray_surface_hit, rest_position
+from cardiocal.phantom.markers import MarkerView, ScreenedAxis, marker_reference, ray_surface_hit, rest_position_of, screened_axes
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
 _CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
@@ -86,13 +86,13 @@ def cavity_volumes_mm3(solution: Solution, cavities: dict[str, str]) -> dict[str
     return {name: cavity_volumes(solution, boundary, steps) for name, boundary in cavities.items()}
 
 
-def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings) -> dict[int, np.ndarray]:
-    """Reference positions of the surface markers (ray cast onto the mesh under their rest position)."""
+def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings, screened: list[ScreenedAxis] | None = None) -> dict[int, np.ndarray]:
+    """Reference positions of the surface markers (ray cast onto the mesh under their rest
+    position); ``screened``: the markers' fitted coordinates if already at hand."""
     view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
-    return {
-        marker: marker_reference(mesh, settings.marker_surface, rest_position(tracks, rig, view, marker), view, settings.marker_depth_mm)
-        for marker in settings.marker_ids
-    }
+    if screened is None:
+        screened = screened_axes(tracks, rig, view, list(settings.marker_ids))
+    return {marker: marker_reference(mesh, settings.marker_surface, rest_position_of(screened, marker), view, settings.marker_depth_mm) for marker in settings.marker_ids}
 
 
 def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int) -> PhantomRun:
