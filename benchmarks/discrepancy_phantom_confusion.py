@@ -6,12 +6,14 @@ Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effe
 camera and a slipping bead; ``--seeds`` picks some) through pytest, so the cases are the test's:
 the generator :mod:`cardiocal.synth.phantom_effects` (truth on the 6 mm tube and the tube on a pad,
 0.05 s steps), the stage on the 8 mm tube with all four candidates, and the oracle's right answer
-(tests/phantom/hidden_phantom.py). One thread (OMP/MKL/OpenBLAS), cases in sequence. The script
-prints one line a case (seed, kind, truth, effect size, verdict and cause, recovered value +- se,
-baseline and remaining held-out RMS in noise SDs, wall time), the table (hidden kind x answer:
-``none``, a candidate, ``unexplained``; partial answers counted apart) with the share answered
-right per kind, and writes ``results/benchmarks/confusion_phantom.json``. Exit status 1 if a case
-fails.
+(tests/phantom/hidden_phantom.py). One thread (OMP/MKL/OpenBLAS) a job; ``--jobs 2`` runs two
+pytest sessions, the seeds dealt round-robin. The script prints one line a case (seed, kind, truth,
+effect size, verdict and cause, recovered value +- se, baseline and remaining held-out RMS in noise
+SDs, wall time), the table (hidden kind x answer: ``none``, a candidate, ``unexplained``; partial
+answers counted apart) with the share answered right per kind (verdict and cause; a named
+parameter off the hidden magnitude counted apart), and writes
+``results/benchmarks/confusion_phantom.json`` (docs tables: benchmarks/confusion_tables.py).
+Exit status 1 if a case fails.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import argparse
 import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,50 +68,65 @@ def table(rows: list[dict]) -> dict:
     counts = {kind: {column: 0 for column in columns} for kind in KINDS}
     partial = {kind: 0 for kind in KINDS}
     right = {kind: [0, 0] for kind in KINDS}
+    value_wrong = {kind: 0 for kind in KINDS}
     for row in rows:
         counts[row["hidden"]][row["cause"]] += 1
         partial[row["hidden"]] += row["verdict"] == "partial"
-        right[row["hidden"]][0] += not row["failures"]
+        right[row["hidden"]][0] += bool(row.get("answer_right"))
         right[row["hidden"]][1] += 1
-    return {"columns": columns, "counts": counts, "partial": partial, "right": right}
+        value_wrong[row["hidden"]] += bool(row.get("value_failure"))
+    return {"columns": columns, "counts": counts, "partial": partial, "right": right, "value_wrong": value_wrong}
 
 
 def format_table(summary: dict) -> str:
     columns = summary["columns"]
     heads = [f"{k + 1:>4d}" for k in range(len(columns))]
     lines = ["answers: " + ", ".join(f"{k + 1} {name}" for k, name in enumerate(columns))]
-    lines.append("hidden \\ answer".ljust(22) + "".join(heads) + "  partial  right")
+    lines.append("hidden \\ answer".ljust(22) + "".join(heads) + "  partial  right  value off")
     for kind, counts in summary["counts"].items():
         good, total = summary["right"][kind]
-        lines.append(kind.ljust(22) + "".join(f"{counts[c]:4d}" for c in columns) + f"  {summary['partial'][kind]:7d}  {good}/{total}")
+        lines.append(kind.ljust(22) + "".join(f"{counts[c]:4d}" for c in columns) + f"  {summary['partial'][kind]:7d}  {good}/{total}  {summary['value_wrong'][kind]:9d}")
     return "\n".join(lines)
+
+
+def run_chunk(seeds: list[int]) -> tuple[list[dict], int]:
+    """The slow test on ``seeds`` in one pytest session (the clean truth runs shared): its rows and
+    exit status."""
+    import pytest
+
+    from tests.phantom.hidden_phantom import format_row
+
+    plugin = CaseRows(format_row)
+    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / TEST}[{seed}]" for seed in seeds)], plugins=[plugin])
+    return plugin.rows, int(status)
 
 
 def main() -> None:
     sys.path.insert(0, str(ROOT))
-    from tests.phantom.hidden_phantom import EVALUATION_SEEDS, format_row
+    from tests.phantom.hidden_phantom import EVALUATION_SEEDS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="*", default=list(EVALUATION_SEEDS), help=f"evaluation seeds ({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1})")
+    parser.add_argument("--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each, the seeds dealt round-robin; 2 only on an otherwise idle machine")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_phantom.json")
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
-    import pytest
-
     from cardiocal.io import Meta, write_json
 
-    plugin = CaseRows(format_row)
     start = time.perf_counter()
-    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / TEST}[{seed}]" for seed in args.seeds)], plugins=[plugin])
+    chunks = [args.seeds[k :: args.jobs] for k in range(args.jobs)]
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(run_chunk, chunks))
     wall = time.perf_counter() - start
-    rows = sorted(plugin.rows, key=lambda row: row["seed"])
+    rows = sorted((row for chunk_rows, _ in results for row in chunk_rows), key=lambda row: row["seed"])
+    status = max(chunk_status for _, chunk_status in results)
     summary = table(rows)
     print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
-    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, one thread (load average {os.getloadavg()[0]:.1f})")
-    params = {"test": TEST, "seeds": args.seeds, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts, value_check"}
-    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "threads": 1, "load_average": os.getloadavg(), "pytest_exit_status": int(status)}, Meta(params=params))
+    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread (load average {os.getloadavg()[0]:.1f})")
+    params = {"test": TEST, "seeds": args.seeds, "jobs": args.jobs, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)"}
+    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs, "threads_per_job": 1, "load_average": os.getloadavg(), "pytest_exit_status": status}, Meta(params=params))
     sys.exit(1 if failed or len(rows) != len(args.seeds) else 0)
 
 

@@ -133,8 +133,9 @@ def tissue_motions(truth_meshes: TruthMeshes, truth: dict[str, Any], effect: Hid
 
 
 def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, settings: Settings) -> dict[str, Any]:
-    """The case's row of the confusion table and its failures (one line each); ``effect_size``:
-    the effect's RMS in the data, noise SDs."""
+    """The case's row of the confusion table and its failures (one line each): ``answer_right``
+    (verdict and cause), ``value_failure`` (a named candidate's parameter against the hidden
+    magnitude, :func:`value_check`); ``effect_size``: the effect's RMS in the data, noise SDs."""
     row: dict[str, Any] = {
         "seed": effect.seed,
         "hidden": effect.kind,
@@ -162,9 +163,10 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
         expected = " or ".join(wanted) + (f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else "")
         row["failures"].append(f"{analysis.verdict} ({analysis.cause}), expected {expected}")
     elif analysis.extended is not None and effect.kind in CANDIDATE_KINDS:
-        failure = value_check(effect, row["value"], row["se"])
-        if failure:
-            row["failures"].append(failure)
+        row["value_failure"] = value_check(effect, row["value"], row["se"])
+        if row["value_failure"]:
+            row["failures"].append(row["value_failure"])
+    row["answer_right"] = len(row["failures"]) == (1 if row.get("value_failure") else 0)
     return row
 
 

@@ -62,6 +62,8 @@ def test_hidden_effect_fast_case(seed, kind, truth_meshes, tube_phantom, fast_tr
     assert KINDS[seed % len(KINDS)] == kind
     row = _run(seed, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property, grid=NO_SWEEP, candidates=FAST_CANDIDATES)
     assert row["discovery_matches"] in (None, True), format_row(row)
+    if kind == "marker_slip":  # the discovered term of the slipping marker predicts held-out data better
+        assert row["discovery_gain_percent"] > 0, format_row(row)
 
 
 @pytest.mark.slow

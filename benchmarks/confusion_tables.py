@@ -1,0 +1,97 @@
+"""The confusion tables of docs/discrepancy.md, generated from the confusion benchmarks' JSON.
+
+    .venv/bin/python benchmarks/confusion_tables.py            # rewrite the tables in the docs
+    .venv/bin/python benchmarks/confusion_tables.py --print    # print them only
+
+Reads ``results/benchmarks/confusion_phantom.json`` (benchmarks/discrepancy_phantom_confusion.py)
+and ``results/benchmarks/confusion_fiber.json`` (benchmarks/discrepancy_fiber_confusion.py) where
+present, and replaces the text between ``<!-- confusion:<family>:begin -->`` and
+``<!-- confusion:<family>:end -->`` in docs/discrepancy.md with the family's table: hidden kind
+against the stage's cause, the partial verdicts among them, the right answers against the issue's
+targets, the seeds and the wall time. A family without a JSON keeps its text.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "discrepancy.md"
+#: the issue's targets: share of right answers by group of hidden kinds
+TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
+OUT_OF_LIST = {"phantom": ("camera_roll", "marker_slip"), "fiber": ("nonlinear_viscosity", "stimulus_variability", "force_rundown")}
+
+
+def group(family: str, kind: str) -> str:
+    return "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST[family] else "candidate")
+
+
+def phantom_rows(document: dict) -> list[dict]:
+    """(kind, cause, verdict, answer right, value off) of each phantom case."""
+    return [
+        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0)}
+        for r in document["cases"]
+    ]
+
+
+def fiber_rows(document: dict) -> list[dict]:
+    """(kind, cause, verdict, answer right, value off) of each fibre case: a parameter outside the
+    plausible factor of the hidden size is the only failure that leaves the answer right."""
+    rows = []
+    for r in document["cases"]:
+        value_off = [f for f in r["failures"] if "the effect's size in its terms" in f]
+        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0)})
+    return rows
+
+
+def markdown(family: str, rows: list[dict], document: dict) -> str:
+    kinds = list(dict.fromkeys(r["kind"] for r in sorted(rows, key=lambda r: r["seed"])))
+    kinds = ["none"] + [k for k in kinds if group(family, k) == "candidate"] + [k for k in kinds if group(family, k) == "out_of_list"]
+    causes = list(dict.fromkeys(["none"] + [k for k in kinds if group(family, k) == "candidate"] + ["unexplained"] + sorted({r["cause"] for r in rows})))
+    lines = ["| hidden \\ cause | " + " | ".join(f"`{c}`" for c in causes) + " | of which partial | right | parameter off |", "|---" * (len(causes) + 4) + "|"]
+    for kind in kinds:
+        mine = [r for r in rows if r["kind"] == kind]
+        counts = [sum(r["cause"] == c for r in mine) for c in causes]
+        lines.append(
+            f"| `{kind}` | " + " | ".join(str(n) if n else "." for n in counts)
+            + f" | {sum(r['verdict'] == 'partial' for r in mine)} | {sum(r['right'] for r in mine)}/{len(mine)} | {sum(r['value_off'] for r in mine)} |"
+        )
+    lines.append("")
+    for name, target in TARGETS.items():
+        mine = [r for r in rows if group(family, r["kind"]) == name]
+        if mine:
+            share = sum(r["right"] for r in mine) / len(mine)
+            lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
+    seeds = sorted(r["seed"] for r in rows)
+    jobs = document.get("jobs", 1)
+    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--print", action="store_true", help="print the tables, leave the docs alone")
+    args = parser.parse_args()
+    text = DOC.read_text()
+    for family, reader in (("phantom", phantom_rows), ("fiber", fiber_rows)):
+        path = ROOT / "results" / "benchmarks" / f"confusion_{family}.json"
+        if not path.exists():
+            continue
+        document = json.loads(path.read_text())
+        table = markdown(family, reader(document), document)
+        if args.print:
+            print(f"## {family}\n{table}\n")
+            continue
+        pattern = re.compile(rf"(<!-- confusion:{family}:begin -->\n).*?(\n<!-- confusion:{family}:end -->)", re.S)
+        if not pattern.search(text):
+            raise SystemExit(f"{DOC}: no <!-- confusion:{family}:begin/end --> markers")
+        text = pattern.sub(lambda m: m.group(1) + table + m.group(2), text)
+    if not args.print:
+        DOC.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
