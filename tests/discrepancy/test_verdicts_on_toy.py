@@ -4,12 +4,14 @@
   baseline drift y + slope t); partial: a candidate effect plus the drift. The drift's slope is
   0.02 /s (6 noise SDs at the end of the record), the candidates' magnitudes as in the toy's
   naming test. The discovery, on the unexplained case, must select the time term with a
-  coefficient whose interval holds the hidden slope.
+  coefficient whose interval holds the hidden slope. Each verdict's JSON renders on the front page
+  (:func:`cardiocal.findings.discrepancy_section`) with the verdict in words.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import json
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,7 @@ import pytest
 
 from cardiocal.discrepancy import Settings, analyse
 from cardiocal.discrepancy.verdict import explained_fraction, misfit_test
+from cardiocal.findings import VERDICT_WORDS, discrepancy_section
 
 spec = importlib.util.spec_from_file_location("toy", Path(__file__).with_name("toy.py"))
 toy = importlib.util.module_from_spec(spec)
@@ -54,6 +57,10 @@ def test_each_verdict(hidden, value, slope, verdict, cause):
         assert result.discovery.terms and result.discovery.heldout_gain_percent > 0
     else:
         assert result.discovery is None
+    # the front page states the verdict in words, with the discovery (a hypothesis) where there is one
+    page = discrepancy_section("Toy", {**json.loads(json.dumps(payload, default=float)), "sentence": "the toy's sentence"})
+    assert f"**Verdict: {VERDICT_WORDS[verdict]}.**" in page
+    assert ("Discovery (hypothesis" in page) == (verdict in ("unexplained", "partial"))
 
 
 def test_discovery_finds_the_drift_term():
