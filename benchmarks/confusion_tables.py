@@ -32,7 +32,7 @@ def group(family: str, kind: str) -> str:
 def phantom_rows(document: dict) -> list[dict]:
     """(kind, cause, verdict, answer right, value off) of each phantom case."""
     return [
-        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0)}
+        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "failures": r["failures"]}
         for r in document["cases"]
     ]
 
@@ -43,13 +43,13 @@ def fiber_rows(document: dict) -> list[dict]:
     rows = []
     for r in document["cases"]:
         value_off = [f for f in r["failures"] if "the effect's size in its terms" in f]
-        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0)})
+        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": None, "failures": r["failures"]})
     return rows
 
 
 def markdown(family: str, rows: list[dict], document: dict) -> str:
     kinds = list(dict.fromkeys(r["kind"] for r in sorted(rows, key=lambda r: r["seed"])))
-    kinds = ["none"] + [k for k in kinds if group(family, k) == "candidate"] + [k for k in kinds if group(family, k) == "out_of_list"]
+    kinds = ["none"] + [k for k in kinds if group(family, k) == "candidate"] + [k for k in OUT_OF_LIST[family] if k in kinds]
     causes = list(dict.fromkeys(["none"] + [k for k in kinds if group(family, k) == "candidate"] + ["unexplained"] + sorted({r["cause"] for r in rows})))
     lines = ["| hidden \\ cause | " + " | ".join(f"`{c}`" for c in causes) + " | of which partial | right | parameter off |", "|---" * (len(causes) + 4) + "|"]
     for kind in kinds:
@@ -65,6 +65,10 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)
             lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
+    wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
+    if wrong:
+        lines.append("- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, where known):")
+        lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs)") + f": {'; '.join(r['failures'])}" for r in wrong]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
     lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
