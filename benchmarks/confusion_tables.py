@@ -8,7 +8,8 @@ and ``results/benchmarks/confusion_fiber.json`` (benchmarks/discrepancy_fiber_co
 present, and replaces the text between ``<!-- confusion:<family>:begin -->`` and
 ``<!-- confusion:<family>:end -->`` in docs/discrepancy.md with the family's table: hidden kind
 against the stage's cause, the partial verdicts among them, the right answers against the issue's
-targets, the seeds and the wall time. A family without a JSON keeps its text.
+targets and by the effect's size against the config's noise tolerance, the wrong answers, the
+seeds and the wall time. A family without a JSON keeps its text.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import argparse
 import json
 import re
 from pathlib import Path
+
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
@@ -65,6 +68,16 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)
             lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
+    sized = [r for r in rows if r["effect"] is not None and r["kind"] != "none"]
+    if sized:
+        tolerance = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())[f"discrepancy_{family}"]["noise_tolerance"]
+        tolerance_rms = ((1.0 + tolerance) ** 2 - 1.0) ** 0.5
+        bands = ((0.0, tolerance_rms), (tolerance_rms, 2 * tolerance_rms), (2 * tolerance_rms, float("inf")))
+        words = [f"{sum(r['right'] for r in mine)}/{len(mine)} right" for mine in ([r for r in sized if low <= r["effect"] < high] for low, high in bands)]
+        lines.append(
+            f"- by the hidden effect's own RMS in the data: within the noise tolerance (< {tolerance_rms:.2f} noise SDs, `none` also right) {words[0]}; "
+            f"{tolerance_rms:.2f}-{2 * tolerance_rms:.2f} SDs {words[1]}; above {2 * tolerance_rms:.2f} SDs {words[2]}"
+        )
     wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
     if wrong:
         lines.append("- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, where known):")
