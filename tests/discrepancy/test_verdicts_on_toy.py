@@ -101,3 +101,17 @@ def test_explained_fraction_of_an_exact_half():
     after = [np.full(100, np.sqrt(2.0)) for _ in range(5)]
     share, (low, high) = explained_fraction(before, after, 500, 0)
     assert share == pytest.approx(0.5) and low == pytest.approx(0.5) and high == pytest.approx(0.5)
+
+
+def test_without_a_discovered_term_the_words_follow_the_fit_residuals():
+    """No library term: white fit residuals mean the misfit shows only in prediction; autocorrelated
+    ones are called structured (never both words for one set of residuals)."""
+    from types import SimpleNamespace
+
+    from cardiocal.discrepancy.selection import Analysis
+
+    white = SimpleNamespace(diagnostics_after=SimpleNamespace(lag1_autocorrelation=0.001, ljung_box_p_value=0.94), diagnostics_before=None)
+    coloured = SimpleNamespace(diagnostics_after=None, diagnostics_before=SimpleNamespace(lag1_autocorrelation=0.62, ljung_box_p_value=1e-30))
+    assert "only in predicting held-out conditions" in Analysis._fit_residuals_in_words(white)
+    assert "structured" not in Analysis._fit_residuals_in_words(white)
+    assert "structured in time (lag-1 autocorrelation 0.62" in Analysis._fit_residuals_in_words(coloured)

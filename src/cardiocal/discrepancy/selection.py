@@ -429,9 +429,18 @@ class Analysis:
         if self.discovery is not None and self.discovery.terms:
             text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
         else:
-            adopted = self.diagnostics_after or self.diagnostics_before
-            text += f"; the misfit is structured in time (mean lag-1 autocorrelation of the residuals {adopted.lag1_autocorrelation:.2f}; white noise: 0)"
+            text += "; no term of the library lowers the held-out misfit, " + self._fit_residuals_in_words()
         return text
+
+    def _fit_residuals_in_words(self) -> str:
+        """What the adopted fit's own residuals say when the discovery has no term: white residuals
+        with a held-out misfit mean the error shows only in prediction (the parameters fitted on
+        some conditions do not carry over to the others)."""
+        adopted = self.diagnostics_after or self.diagnostics_before
+        rho = adopted.lag1_autocorrelation
+        if adopted.ljung_box_p_value > 0.05:
+            return f"and the fit's own residuals are white (lag-1 autocorrelation {rho:.2f}, Ljung-Box p = {adopted.ljung_box_p_value:.2g}): the misfit shows only in predicting held-out conditions"
+        return f"and the fit's own residuals are structured in time (lag-1 autocorrelation {rho:.2f}; white noise: 0)"
 
     def extension_parameters(self) -> list[dict]:
         if self.extended is None:
