@@ -84,7 +84,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs)") + f": {'; '.join(r['failures'])}" for r in wrong]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
-    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
+    signal = document.get("meta", {}).get("params", {}).get("signal")
+    protocol = {None: "", "full": ", the shipped protocol", "short": ", the short protocol (three afterloads a preload, 0.4 s records)"}[signal]
+    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
     return "\n".join(lines)
 
 
