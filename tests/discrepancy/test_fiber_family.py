@@ -222,22 +222,28 @@ def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
     assert f"cuts the held-out error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence and f"once it is modelled, {payload['parameter_changes'][0]['name']} moves from" in sentence
 
 
-@pytest.mark.slow
-def test_shipped_data_name_the_papers_effect(repo_root, config, section, settings):
-    """The shipped twitches (truth: relaxation later at low preload, d + 0.12 s max(0.4 - e_p, 0)):
-    calibrate as the workflow does, then the stage names preload-dependent relaxation with the
-    truth's delay. With two preloads the truth equals the linear candidate with
-    delay = 0.12 (0.4 - e_low) / (e_high - e_low) (d absorbs the rest)."""
+@pytest.fixture(scope="module")
+def shipped(repo_root, config):
+    """The shipped twitches calibrated and analysed as the workflow does (the config's settings)."""
     from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
-    from cardiocal.muscle.config import law_from_config
-    from cardiocal.synth.papillary import simulate_truth
 
     folder = repo_root / "data" / "raw" / "papillary"
     data = read_papillary(folder / "twitches.csv", folder / "specimen.yaml")
     calibrated = calibrate(data, law_from_config(config["fiber"]["law"]), CalibrationSettings.from_config(config["fiber"])).law
-    result = analyse_fiber(data, calibrated, settings)
+    return analyse_fiber(data, calibrated, FiberDiscrepancySettings.from_config(config["discrepancy_fiber"]))
+
+
+@pytest.mark.slow
+def test_shipped_data_name_the_papers_effect(shipped, section):
+    """The shipped twitches (truth: relaxation later at low preload, d + 0.12 s max(0.4 - e_p, 0)):
+    the stage names preload-dependent relaxation (verdict named or partial) with the truth's
+    delay. With two preloads the truth equals the linear candidate with
+    delay = 0.12 (0.4 - e_low) / (e_high - e_low) (d absorbs the rest)."""
+    from cardiocal.synth.papillary import simulate_truth
+
+    result = shipped
     a = result.analysis
-    assert a.cause == "preload_dependent_relaxation", a.ranking
+    assert (a.verdict, a.cause) in (("named", "preload_dependent_relaxation"), ("partial", "preload_dependent_relaxation")), a.ranking
     protocol, simulation, _ = simulate_truth({"papillary": section})
     high, low = simulation.preload_strain.max(), simulation.preload_strain.min()
     extra = section["preload_dependent_relaxation"]
@@ -251,3 +257,11 @@ def test_shipped_data_name_the_papers_effect(repo_root, config, section, setting
     shift = {row["name"]: row for row in a.base_parameter_shift()}
     # once the cause is modelled the relaxation time constant returns to the truth (0.12 s)
     assert abs(shift["relaxation.alpha_r_s"]["extended"] - 0.12) < 0.1 * 0.12 < abs(shift["relaxation.alpha_r_s"]["baseline"] - 0.12)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known defect: the held-out misfit test does not allow for the fitted parameters' prediction error, which the preload folds carry (afterload folds 1.01 noise SDs, preload folds 1.37), so the shipped data get 'partial' although the extension holds the truth")
+def test_shipped_data_verdict_is_named(shipped):
+    """The extension holds the shipped truth (its fit's residuals are white), so the right verdict
+    is ``named``: after it the held-out misfit should be within the noise."""
+    assert shipped.analysis.verdict == "named", shipped.analysis.remaining_misfit.as_dict()
