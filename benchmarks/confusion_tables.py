@@ -15,17 +15,26 @@ seeds and the wall time. A family without a JSON keeps its text.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import re
 from pathlib import Path
 
 import yaml
 
+from cardiocal.synth import papillary_effects, phantom_effects
+
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
-#: the issue's targets: share of right answers by group of hidden kinds
-TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
-OUT_OF_LIST = {"phantom": ("camera_roll", "marker_slip"), "fiber": ("nonlinear_viscosity", "stimulus_variability", "force_rundown")}
+OUT_OF_LIST = {"phantom": phantom_effects.OUT_OF_LIST_KINDS, "fiber": papillary_effects.OUT_OF_LIST_KINDS}
+
+
+def fiber_oracle():
+    """tests/discrepancy/hidden_fiber.py, whose ``TARGETS`` are the issue's (share right by group)."""
+    spec = importlib.util.spec_from_file_location("hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def group(family: str, kind: str) -> str:
@@ -63,7 +72,7 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             + f" | {sum(r['verdict'] == 'partial' for r in mine)} | {sum(r['right'] for r in mine)}/{len(mine)} | {sum(r['value_off'] for r in mine)} |"
         )
     lines.append("")
-    for name, target in TARGETS.items():
+    for name, target in fiber_oracle().TARGETS.items():
         mine = [r for r in rows if group(family, r["kind"]) == name]
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)

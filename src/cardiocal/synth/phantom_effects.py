@@ -115,6 +115,15 @@ class TwoRegions:
     second: Material
     second_cells: np.ndarray
 
+    def __post_init__(self):
+        # the second law's rest stress minus the first's (class docstring), with isochoric invariants and without
+        shift = {iso: _reference_stress_kpa(self.second, iso) - _reference_stress_kpa(self.first, iso) for iso in (False, True)}
+        object.__setattr__(self, "_rest_stress_shift_kpa", shift)
+
+    def rest_stress_shift_kpa(self, isochoric: bool) -> float:
+        """The second law's rest stress minus the first's (class docstring), evaluated once."""
+        return self._rest_stress_shift_kpa[isochoric]
+
     def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells=None, load: float = 0.0):
         P1, A1 = self.first.stress_and_tangent(F, isochoric, tangent, cells, load)
         if cells is None and F.shape[0] != self.second_cells.size:
@@ -123,7 +132,7 @@ class TwoRegions:
         if not mask.any():
             return P1, A1
         P2, A2 = self.second.stress_and_tangent(F, isochoric, tangent, cells, load)
-        shift = _reference_stress_kpa(self.second, isochoric) - _reference_stress_kpa(self.first, isochoric)
+        shift = self.rest_stress_shift_kpa(isochoric)
         if shift != 0.0:
             J, H = determinant_and_inverse_transpose(F)
             P2 = P2 - shift * J[..., None, None] * H
