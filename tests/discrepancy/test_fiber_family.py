@@ -260,8 +260,9 @@ def test_shipped_data_name_the_papers_effect(shipped, section):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known defect: the held-out misfit test does not allow for the fitted parameters' prediction error, which the preload folds carry (afterload folds 1.01 noise SDs, preload folds 1.37), so the shipped data get 'partial' although the extension holds the truth")
 def test_shipped_data_verdict_is_named(shipped):
     """The extension holds the shipped truth (its fit's residuals are white), so the right verdict
-    is ``named``: after it the held-out misfit should be within the noise."""
+    is ``named``: after it the held-out misfit is within what a right model gives with its fitted
+    parameters' prediction error, which the preload folds carry (an extrapolation to the other
+    preload; a test without that error called the shipped data ``partial``)."""
     assert shipped.analysis.verdict == "named", shipped.analysis.remaining_misfit.as_dict()

@@ -8,27 +8,37 @@ A finding has one of four verdicts (design notes, "Open world"):
 - ``unexplained``: the misfit is significant and no candidate explains it.
 
 Held-out misfit. Every held-out series s (residual / noise SD, predicted by a fit that did not see
-its condition) gives a sum of squares S_s over its n_s samples; the pooled mean square is
+its condition) gives a sum of squares S_s over its n_s samples. A right model does not predict it
+to within the noise alone: the prediction also carries the error of the parameters fitted on the
+other conditions, which adds v_s = sum_i J_i C J_i^T (the prediction-interval term of a regression;
+:func:`cardiocal.discrepancy.selection.prediction_variance`) to E[S_s]. The misfit's measure is the
+pooled mean square against what a right model would give,
 
-    M = sum_s S_s / sum_s n_s,
+    M = sum_s S_s / sum_s (n_s + v_s),
 
-1 for a model that is right up to the measurement noise (slightly above 1: the prediction carries
-the fitted parameters' error, which only makes the test conservative; no degrees of freedom are
-lost to the fit, since no held-out sample was fitted). Within a series the residuals of a wrong
-model are strongly autocorrelated, so the samples are not independent and a white-noise chi-square
-on sum n_s samples rejects any model whose error is a fraction of the noise. The test here takes the
-*series* as the independent unit (the residual autocorrelation stays inside a series): its null
-distribution is the bootstrap distribution of M over series resampled with replacement (Efron &
-Tibshirani 1993, ch. 16, the percentile test), and the hypothesis it tests is a tolerance, not
-perfection,
+1 for a model that is right up to the measurement noise and its own parameters' error (no degrees
+of freedom are lost to the fit, since no held-out sample was fitted). Without v_s a model whose
+parameters are weakly determined by the training conditions (a preload extrapolated from the other)
+fails the test however right it is. Within a series the residuals of a wrong model are strongly
+autocorrelated, so a white-noise chi-square on sum n_s samples rejects any model whose error is a
+fraction of the noise; the test below takes the series as the independent unit instead.
 
-    H0: M <= (1 + tolerance)^2      (the misfit's RMS at most 1 + tolerance noise SDs),
+The null distribution has two parts. The observed M's own sampling spread comes from resampling
+whole series with replacement (the series is the independent unit: a wrong model's residuals are
+autocorrelated within a series; Efron & Tibshirani 1993, ch. 16), giving M*. A right model's M
+spreads too, and not only by the noise: the parameter error delta ~ N(0, C) of a fold is shared by
+all the series that fold predicts, so series are not independent under it, and their resampling
+alone understates the spread. Linearised, a fold f adds sum_k lambda_k z_k^2 (z standard normal,
+lambda the eigenvalues of C^(1/2) (sum_s J_s^T J_s) C^(1/2)) to its sum of squares, and its sum of
+squares given delta is a noncentral chi-square on its samples: M0 draws from that. The hypothesis is
+a tolerance, not perfection,
 
-rejected at level alpha when the alpha-quantile of the bootstrap M* exceeds (1 + tolerance)^2;
-its p-value is the bootstrap share P*(M* <= (1 + tolerance)^2). The tolerance (default 0.1: a
-structured error of RMS up to sqrt(1.1^2 - 1) = 0.46 noise SDs counts as "within the noise") covers
-the noise SD's own estimation error (the second-difference estimator is good to a few per cent) and
-the prediction error of the fitted parameters.
+    H0: M <= (1 + tolerance)^2 M0      (the misfit's RMS at most 1 + tolerance right-model RMS),
+
+with p-value P(M* <= (1 + tolerance)^2 M0) over independent draws of both, rejected below alpha
+(conservative: both spreads count). The tolerance (default 0.1: a structured error of RMS up to
+sqrt(1.1^2 - 1) = 0.46 noise SDs counts as "within the noise") covers the noise SD's own estimation
+error (the second-difference estimator is good to a few per cent) and the linearisation of v_s.
 
 Explained fraction. The share of the baseline's excess held-out mean square (over the noise's 1)
 that an extension removes,
@@ -62,12 +72,36 @@ def _resamples(count: int, samples: int, seed: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class PredictionError:
+    """What the fitted parameters' error adds to the held-out series (module docstring), linearised:
+    v_s and the fold of every series, and for every fold the eigenvalues lambda_k of
+    C^(1/2) (sum_s J_s^T J_s) C^(1/2), so that sum_k lambda_k = sum of the fold's v_s."""
+
+    variance: tuple[float, ...]
+    fold: tuple[int, ...]
+    eigenvalues: Mapping[int, np.ndarray]
+
+    def right_model_mean_squares(self, counts: np.ndarray, samples: int, rng: np.random.Generator) -> np.ndarray:
+        """``samples`` draws of M0 = sum_f chi'^2(n_f, sum_k lambda_k z_k^2) / sum_s (n_s + v_s)."""
+        fold = np.asarray(self.fold)
+        total = np.zeros(samples)
+        for f in np.unique(fold):
+            lam = np.asarray(self.eigenvalues[int(f)], dtype=float)
+            shift = (rng.standard_normal((samples, lam.size)) ** 2) @ lam
+            n_f = float(counts[fold == f].sum())
+            total += rng.noncentral_chisquare(n_f, np.maximum(shift, 1e-300)) if lam.size else rng.chisquare(n_f, samples)
+        return total / float(counts.sum() + np.sum(self.variance))
+
+
+@dataclass(frozen=True)
 class MisfitTest:
-    """The held-out misfit against the noise (module docstring), in noise SDs."""
+    """The held-out misfit against the noise and the parameters' prediction error (module docstring), in noise SDs."""
 
     rms_noise_sds: float
+    #: RMS a right model would have on these series: sqrt(sum (n_s + v_s) / sum n_s) noise SDs
+    right_model_rms_noise_sds: float
     tolerance: float
-    p_value: float  # P*(M* <= (1 + tolerance)^2): small when the misfit is beyond the tolerance
+    p_value: float  # P(M* <= (1 + tolerance)^2 M0): small when the misfit is beyond the tolerance
     alpha: float
     rms_ci95: tuple[float, float]
     series: int
@@ -80,10 +114,11 @@ class MisfitTest:
         return {
             "rms_noise_sds": self.rms_noise_sds,
             "rms_ci95": list(self.rms_ci95),
+            "right_model_rms_noise_sds": self.right_model_rms_noise_sds,
             "within_noise": self.within_noise,
             "test": (
-                f"held-out mean square against (1 + {self.tolerance:g})^2 noise variances, whole residual series "
-                f"resampled ({self.series} series; the series is the independent unit)"
+                f"held-out mean square against (1 + {self.tolerance:g})^2 times a right model's (the noise and the "
+                f"fitted parameters' prediction error), whole residual series resampled ({self.series} series; the series is the independent unit)"
             ),
             "tolerance": self.tolerance,
             "p_value": self.p_value,
@@ -91,17 +126,22 @@ class MisfitTest:
         }
 
 
-def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int) -> MisfitTest:
-    """The test of the module docstring on whitened held-out ``series``."""
+def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int, prediction: PredictionError | None = None) -> MisfitTest:
+    """The test of the module docstring on whitened held-out ``series`` whose predictions carry
+    the parameter error ``prediction`` (None: exact parameters, M0 = chi^2(sum n_s) / sum n_s)."""
     sums, counts = _sums(series)
+    if prediction is None:
+        prediction = PredictionError(tuple(np.zeros(sums.size)), tuple(np.zeros(sums.size, dtype=int)), {0: np.zeros(0)})
+    expected = counts + np.asarray(prediction.variance, dtype=float)
     picks = _resamples(sums.size, samples, seed)
-    resampled = sums[picks].sum(axis=1) / counts[picks].sum(axis=1)
-    threshold = (1.0 + tolerance) ** 2
-    low, high = np.sqrt(np.percentile(resampled, [2.5, 97.5]))
+    resampled = sums[picks].sum(axis=1) / expected[picks].sum(axis=1)
+    right_model = prediction.right_model_mean_squares(counts, samples, np.random.default_rng(seed + 1))
+    low, high = np.sqrt(np.percentile(sums[picks].sum(axis=1) / counts[picks].sum(axis=1), [2.5, 97.5]))
     return MisfitTest(
         rms_noise_sds=float(np.sqrt(sums.sum() / counts.sum())),
+        right_model_rms_noise_sds=float(np.sqrt(expected.sum() / counts.sum())),
         tolerance=tolerance,
-        p_value=float(np.mean(resampled <= threshold)),
+        p_value=float(np.mean(resampled <= (1.0 + tolerance) ** 2 * right_model)),
         alpha=alpha,
         rms_ci95=(float(low), float(high)),
         series=int(sums.size),
