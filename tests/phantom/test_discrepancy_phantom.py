@@ -74,7 +74,7 @@ def test_hidden_effect_evaluation_seed(seed, truth_meshes, tube_phantom, tube_tr
 
 def test_every_kind_is_drawn_in_each_run_of_seeds():
     frames = np.linspace(0.0, 1.0, 201)
-    assert {draw_effect(seed, frames, 6.0).kind for seed in range(1000, 1000 + len(KINDS))} == set(KINDS)
+    assert {draw_effect(seed, frames, 6.0).kind for seed in EVALUATION_SEEDS[: len(KINDS)]} == set(KINDS)
 
 
 def test_exponential_gel_is_neo_hookean_at_small_strain_and_stiffens_like_yeoh_b_over_2():
