@@ -115,3 +115,22 @@ def test_without_a_discovered_term_the_words_follow_the_fit_residuals():
     assert "only in predicting held-out conditions" in Analysis._fit_residuals_in_words(white)
     assert "structured" not in Analysis._fit_residuals_in_words(white)
     assert "structured in time (lag-1 autocorrelation 0.62" in Analysis._fit_residuals_in_words(coloured)
+
+
+def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():
+    """A fitted candidate whose explained fraction's interval reaches the named one's lower bound is
+    reported beside it (the data do not single out the cause by that share); one whose interval
+    stays below is not, nor is the baseline."""
+    from types import SimpleNamespace
+
+    from cardiocal.discrepancy.selection import Analysis
+
+    ranking = [
+        {"name": "a", "explained_fraction": 0.8, "explained_fraction_ci95": [0.6, 0.9], "eligible": True},
+        {"name": "b", "explained_fraction": 0.5, "explained_fraction_ci95": [0.3, 0.65], "eligible": False},
+        {"name": "c", "explained_fraction": 0.2, "explained_fraction_ci95": [0.1, 0.55], "eligible": True},
+        {"name": "baseline", "fitted": True},
+    ]
+    named = SimpleNamespace(extended=object(), explained_fraction_ci95=(0.6, 0.9), ranking=ranking, cause="a")
+    assert [r["name"] for r in Analysis.rivals(named)] == ["b"]
+    assert Analysis.rivals(SimpleNamespace(extended=None, explained_fraction_ci95=None, ranking=ranking, cause="unexplained")) == []

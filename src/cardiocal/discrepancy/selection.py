@@ -455,6 +455,19 @@ class Analysis:
         share, name = max(shares)
         return name, share
 
+    def rivals(self) -> list[dict]:
+        """The other fitted candidates whose explained fraction's 95 % interval reaches the named
+        one's lower bound: by the share of the misfit they explain the data do not single out the
+        named cause (it is chosen by the lowest held-out RMSE among the eligible)."""
+        if self.extended is None or self.explained_fraction_ci95 is None:
+            return []
+        low = self.explained_fraction_ci95[0]
+        return [
+            {key: e[key] for key in ("name", "explained_fraction", "explained_fraction_ci95", "eligible")}
+            for e in self.ranking
+            if e["name"] not in (self.cause, "baseline") and e.get("explained_fraction_ci95") is not None and e["explained_fraction_ci95"][1] >= low
+        ]
+
     def candidate_count(self) -> int:
         return sum(1 for e in self.ranking if e["name"] != "baseline")
 
@@ -478,6 +491,9 @@ class Analysis:
             rest = self.remaining_misfit
             low_f, high_f = self.explained_fraction_ci95
             text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise"
+            for rival in self.rivals():
+                r_low, r_high = rival["explained_fraction_ci95"]
+                text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %)"
             if self.verdict == "named":
                 return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise (a right model's {rest.right_model_rms_noise_sds:.3g} times {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
             text += f", but {rest.rms_noise_sds:.3g} noise SDs remain (beyond a right model's {rest.right_model_rms_noise_sds:.3g} times {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
@@ -522,6 +538,7 @@ class Analysis:
             "explained_fraction": self.explained_fraction,
             "explained_fraction_ci95": list(self.explained_fraction_ci95) if self.explained_fraction_ci95 else None,
             "best_candidate": {"name": best_name, "explained_fraction": best_share},
+            "rivals": self.rivals(),
             "gain_percent": self.gain_percent,
             "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
             "extension_parameters": self.extension_parameters(),
