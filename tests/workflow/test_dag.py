@@ -118,3 +118,20 @@ def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy,
     lines = [line for line in (run.stdout + run.stderr).splitlines() if "discrepancy_phantom.candidates" in line]
     assert lines and "config/config.yaml + bad.yaml: discrepancy_phantom.candidates: expected a non-empty list" in lines[0]
     assert not (workflow_copy / "results").exists()
+
+
+def test_bad_input_inside_a_rule_prints_its_one_line_on_the_console(workflow_copy, run_snakemake):
+    """A reader's error inside a rule (a twitch row with a force that is not a number) reaches the
+    console as its single ``file: field: problem`` line, without the script's traceback, and the
+    rule's output is not written."""
+    twitches = workflow_copy / "data" / "raw" / "papillary" / "twitches.csv"
+    lines = twitches.read_text().splitlines()
+    lines[5] = ",".join(lines[5].split(",")[:-1] + ["twelve"])
+    twitches.write_text("\n".join(lines) + "\n")
+    run = run_snakemake(workflow_copy, "--cores", "1", "results/fiber/calibration.json", check=False)
+    console = run.stdout + run.stderr
+    assert run.returncode != 0
+    ours = [line for line in console.splitlines() if line.startswith("cardiocal: ")]
+    assert len(ours) == 1 and "twitches.csv" in ours[0] and "force_mn" in ours[0], console[-3000:]
+    assert "Traceback" not in console
+    assert not (workflow_copy / "results" / "fiber" / "calibration.json").exists()
