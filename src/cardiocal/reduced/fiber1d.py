@@ -43,6 +43,7 @@ from threadpoolctl import threadpool_limits
 from cardiocal.errors import ConvergenceError
 from cardiocal.muscle.batch import take
 from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw, TwitchContext, column
+from cardiocal.reduced.fiber1d_compiled import compiled_arguments, compiled_protocol
 
 #: phase codes of the protocol of Fig 2 (phase (a) is the initial state)
 ISOMETRIC_CONTRACTION, ISOTONIC, ISOMETRIC_RELAXATION = 1, 2, 3
@@ -296,18 +297,21 @@ class _Stepper:
         raise ConvergenceError(f"fiber twitch: Newton did not converge at t = {float(np.max(time_s)):.6g} s (batch member {worst})")
 
 
-def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulation:
+def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool = False) -> TwitchSimulation:
     """Simulate the protocol of Fig 2 for every twitch of ``protocol`` (see the module docstring).
 
-    Parameters of ``law`` may be arrays with one value per twitch (batch axis first).
-    Raises :class:`ConvergenceError` if a Newton solve fails. The Newton systems are small, so BLAS
-    runs on one thread (threads only add overhead, and oversubscribe a loaded machine).
+    Parameters of ``law`` may be arrays with one value per twitch (batch axis first). A law made of
+    the components :mod:`cardiocal.reduced.fiber1d_compiled` knows, on one element, runs there
+    (the same scheme in compiled code, some 50 times faster) unless ``law_objects``; any other runs on
+    the law objects. Raises :class:`ConvergenceError` if a Newton solve fails. The Newton systems
+    are small, so BLAS runs on one thread (threads only add overhead, and oversubscribe a loaded
+    machine).
     """
     with threadpool_limits(limits=1, user_api="blas"):
-        return _simulate(law, fiber, protocol)
+        return _simulate(law, fiber, protocol, law_objects)
 
 
-def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulation:
+def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool) -> TwitchSimulation:
     preload = np.asarray(protocol.preload_n, dtype=float)
     afterload = np.asarray(protocol.afterload_n, dtype=float)
     B, n = preload.size, fiber.elements
@@ -324,6 +328,9 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
         axis=1,
     )
     time_s = protocol.time_s
+    compiled = None if law_objects else compiled_arguments(law, n, strain_p, afterload, stepper.y_preload)
+    if compiled is not None:
+        return _simulate_compiled(compiled, stepper, X, preload, stretch_p, strain_p, time_s, protocol.time_step_s)
     dt = protocol.time_step_s
     T = time_s.size
     record = {name: np.empty((B, T)) for name in ("length", "force", "strain", "ec", "kc", "tau", "w")}
@@ -409,6 +416,10 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
         g_old = g_new
         store(k, X, force_new, strain_new)
 
+    return _simulation(time_s, record, phases, stretch_p * fiber.length_m, strain_p)
+
+
+def _simulation(time_s, record, phases, preload_length_m, preload_strain) -> TwitchSimulation:
     return TwitchSimulation(
         time_s=time_s,
         length_m=record["length"],
@@ -419,6 +430,23 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol) -> TwitchSimulat
         kc_pa=record["kc"],
         tau_c_pa=record["tau"],
         w=record["w"],
-        preload_length_m=stretch_p * fiber.length_m,
-        preload_strain=strain_p,
+        preload_length_m=preload_length_m,
+        preload_strain=preload_strain,
     )
+
+
+def _simulate_compiled(arguments, stepper: _Stepper, X0, preload, stretch_p, strain_p, time_s, dt) -> TwitchSimulation:
+    """The time loop of :func:`_simulate` in :func:`~cardiocal.reduced.fiber1d_compiled.compiled_protocol`."""
+    B, T = X0.shape[0], time_s.size
+    values = np.empty((B, 7, T))
+    phases = np.empty((B, T), dtype=np.int8)
+    parameters, n0_x, n0_v, m0_x, m0_v = arguments
+    failed = compiled_protocol(
+        np.ascontiguousarray(X0), preload, strain_p, dt, T - 1, parameters, n0_x, n0_v, m0_x, m0_v,
+        stepper.h, stepper.area, float(stepper.mass[-1]), stepper.scale, _NEWTON_TOL, _EVENT_ITERATIONS, values, phases,
+    )  # fmt: skip
+    if np.any(failed >= 0):
+        worst = int(np.flatnonzero(failed >= 0)[0])
+        raise ConvergenceError(f"fiber twitch: Newton did not converge at t = {float(time_s[failed[worst]]):.6g} s (batch member {worst})")
+    record = {name: np.ascontiguousarray(values[:, k]) for k, name in enumerate(("length", "force", "strain", "ec", "kc", "tau", "w"))}
+    return _simulation(time_s, record, phases, stretch_p * stepper.fiber.length_m, strain_p)
