@@ -135,3 +135,13 @@ def test_bad_input_inside_a_rule_prints_its_one_line_on_the_console(workflow_cop
     assert len(ours) == 1 and "twitches.csv" in ours[0] and "force_mn" in ours[0], console[-3000:]
     assert "Traceback" not in console
     assert not (workflow_copy / "results" / "fiber" / "calibration.json").exists()
+
+
+def test_a_nan_in_the_config_is_refused_before_any_job(workflow_copy, run_snakemake):
+    overlay = workflow_copy / "nan.yaml"
+    overlay.write_text("fiber:\n  time_step_s: .nan\n")
+    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "nan.yaml", check=False)
+    assert run.returncode != 0
+    lines = [line for line in (run.stdout + run.stderr).splitlines() if "fiber.time_step_s" in line]
+    assert lines and "config/config.yaml + nan.yaml: fiber.time_step_s: not a finite number: nan" in lines[0], (run.stdout + run.stderr)[-2000:]
+    assert not (workflow_copy / "results").exists()

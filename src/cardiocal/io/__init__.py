@@ -9,7 +9,7 @@ from cardiocal.io.atomic import (
     sha256_file,
     write_json,
 )
-from cardiocal.io.tables import read_csv_columns, read_yaml, require_non_decreasing
+from cardiocal.io.tables import read_csv_columns, read_yaml, require_finite, require_non_decreasing
 
 __all__ = [
     "Meta",
@@ -19,6 +19,7 @@ __all__ = [
     "put_dataset",
     "read_csv_columns",
     "read_yaml",
+    "require_finite",
     "require_non_decreasing",
     "sha256_file",
     "write_json",

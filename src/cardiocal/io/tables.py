@@ -77,6 +77,20 @@ def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, str
         raise InputError(path, field, f"not {word}: {values[i]!r} then {values[i + 1]!r} at rows {i + 1}-{i + 2}")
 
 
+def require_finite(document: Any, source: str | Path | None, where: str = "") -> None:
+    """Raise :class:`InputError` naming the key of the first NaN or infinity in a loaded YAML or
+    JSON document (``.nan``, ``.inf``): JSON-schema bounds never fail on NaN, so every number a
+    reader or the config hands on is checked here first."""
+    if isinstance(document, Mapping):
+        for key, value in document.items():
+            require_finite(value, source, f"{where}.{key}" if where else str(key))
+    elif isinstance(document, list | tuple):
+        for index, value in enumerate(document):
+            require_finite(value, source, f"{where}[{index}]")
+    elif isinstance(document, float) and not np.isfinite(document):
+        raise InputError(source, where or "(top level)", f"not a finite number: {document}")
+
+
 def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
     """Read a YAML file and, if given, validate it against a JSON schema (one-line errors)."""
     path = Path(path)
@@ -86,6 +100,7 @@ def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
         document = yaml.safe_load(path.read_text())
     except yaml.YAMLError as error:
         raise InputError(path, None, f"not valid YAML: {error}") from None
+    require_finite(document, path)
     if schema is not None:
         validator = jsonschema.Draft202012Validator(schema)
         errors = sorted(validator.iter_errors(document), key=lambda e: list(e.absolute_path))
