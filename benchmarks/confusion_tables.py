@@ -95,7 +95,8 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
     jobs = document.get("jobs", 1)
     signal = document.get("meta", {}).get("params", {}).get("signal")
     protocol = {None: "", "full": ", the shipped protocol", "short": ", the short protocol (three afterloads a preload, 0.4 s records)"}[signal]
-    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
+    stopped = "" if document.get("meta", {}).get("params", {}).get("complete", True) else ", the run stopped before its last seed"
+    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
     return "\n".join(lines)
 
 

@@ -63,13 +63,22 @@ def main() -> None:
 
     hidden = oracle()
     seeds = list(range(args.first_seed, args.last_seed + 1))
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     start = time.perf_counter()
     rows = []
+
+    def write(done: bool) -> None:
+        """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
+        params = {"fiber": config["fiber"], "discrepancy_fiber": config["discrepancy_fiber"], "signal": args.signal, "seeds": [row["seed"] for row in rows], "complete": done}
+        document = {"confusion": hidden.confusion(rows), "scores": hidden.scores(rows), "cases": rows, "wall_s": time.perf_counter() - start, "jobs": args.jobs, "load_average": os.getloadavg()}
+        write_json(args.output, document, Meta(params=params))
+
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         for row in pool.map(partial(run_seed, signal_name=args.signal), seeds):
             row.pop("traceback", None)
             rows.append(row)
             print(hidden.format_row(row), flush=True)
+            write(False)
     wall = time.perf_counter() - start
     table = hidden.confusion(rows)
     scores = hidden.scores(rows)
@@ -78,9 +87,7 @@ def main() -> None:
         share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
         print(f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)")
     print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) (load average {os.getloadavg()[0]:.1f})")
-    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    params = {"fiber": config["fiber"], "discrepancy_fiber": config["discrepancy_fiber"], "signal": args.signal, "seeds": seeds}
-    write_json(args.output, {"confusion": table, "scores": scores, "cases": rows, "wall_s": wall, "jobs": args.jobs, "load_average": os.getloadavg()}, Meta(params=params))
+    write(True)
     sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
 
 
