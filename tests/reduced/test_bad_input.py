@@ -65,3 +65,27 @@ def test_missing_specimen_file(tmp_path, twitch_rows):
     with pytest.raises(InputError) as error:
         read_papillary(csv_path, yaml_path)
     one_line(error.value, "specimen.yaml", "file not found")
+
+
+@pytest.mark.parametrize(
+    ("mistake", "file", "field"),
+    [
+        ("forces in N", "twitches.csv", "force_mn"),
+        ("lengths in m", "twitches.csv", "length_mm"),
+        ("radius in cm", "specimen.yaml", "radius_mm"),
+    ],
+)
+def test_a_unit_mistake_is_refused_from_the_physics(tmp_path, twitch_rows, mistake, file, field):
+    """Written in the wrong unit, a recording contradicts its own protocol: the lever holds the
+    preload before the stimulus (forces in N), the rest length is at least the unloaded one (lengths
+    in m), and the developed stress is one a cardiac muscle develops (a radius in cm)."""
+    rows, radius_mm = twitch_rows, 1.3
+    if mistake == "forces in N":
+        rows = [(p, a, t, length, force * 1e-3) for p, a, t, length, force in rows]
+    elif mistake == "lengths in m":
+        rows = [(p, a, t, length * 1e-3, force) for p, a, t, length, force in rows]
+    else:
+        radius_mm = 0.13
+    with pytest.raises(InputError) as error:
+        read_papillary(*write_twitches(tmp_path, rows, radius_mm=radius_mm))
+    one_line(error.value, file, field, "unit")

@@ -26,6 +26,15 @@ SPECIMEN_SCHEMA = {
     "required": ["length_mm", "radius_mm", "temperature_c"],
 }
 
+#: plausibility of a recording (a unit mistake shows as a factor of 10-1000): before the stimulus the
+#: lever holds the preload, to this share of it (plus 8 force-noise SDs)
+_REST_FORCE_SHARE = 0.2
+#: the rest length under a tensile preload is at least the unloaded length (less this share) and
+#: less than this multiple of it (cardiac muscle tears well before twice its slack length)
+_REST_STRETCH = (0.98, 2.0)
+#: the peak developed stress (peak force - preload) / (pi R0^2), kPa: cardiac muscle develops some
+#: 10-100 kPa in a twitch (isolated papillary muscle), never above about 300 kPa
+_DEVELOPED_STRESS_KPA = (0.1, 1000.0)
 #: the calibration differentiates traces with a 21-sample Savitzky-Golay filter
 _MIN_SAMPLES = 25
 #: a twitch "shortens" if its length drops below L_p by this many length-noise SDs
@@ -102,8 +111,34 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
         require_non_decreasing(twitches_csv, f"time_s ({where})", time_s, strict=True)
         twitch = Twitch(pair[0] * 1e-3, pair[1] * 1e-3, time_s, columns["length_mm"][start:end] * 1e-3, columns["force_mn"][start:end] * 1e-3)
         _check_isotonic(twitches_csv, twitch, where)
+        _check_rest(twitches_csv, twitch, where, specimen["length_mm"] * 1e-3)
         twitches.append(twitch)
-    return PapillaryData(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, float(specimen["temperature_c"]), tuple(twitches))
+    data = PapillaryData(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, float(specimen["temperature_c"]), tuple(twitches))
+    _check_developed_stress(twitches_csv, specimen_yaml, data)
+    return data
+
+
+def _check_rest(path: str | Path, twitch: Twitch, where: str, unloaded_length_m: float) -> None:
+    """Before the stimulus the lever holds the preload at a length of at least the unloaded one."""
+    force_rest = float(np.median(twitch.force_n[:5]))
+    if abs(force_rest - twitch.preload_n) > _REST_FORCE_SHARE * twitch.preload_n + 8.0 * noise_sd(twitch.force_n):
+        raise InputError(path, "force_mn", f"twitch at {where} ({twitch.label}): the force before the stimulus, {force_rest * 1e3:.4g} mN, is not the preload (a unit other than mN?)")
+    stretch = float(np.median(twitch.length_m[:5])) / unloaded_length_m
+    if not _REST_STRETCH[0] <= stretch < _REST_STRETCH[1]:
+        raise InputError(
+            path, "length_mm", f"twitch at {where} ({twitch.label}): the length before the stimulus is {stretch:.4g} times the specimen's unloaded length_mm (expected {_REST_STRETCH[0]:g} to {_REST_STRETCH[1]:g}; a unit other than mm?)"
+        )
+
+
+def _check_developed_stress(path: str | Path, specimen_yaml: str | Path, data: PapillaryData) -> None:
+    """The peak developed stress over the specimen's cross-section is one a cardiac muscle develops."""
+    developed = max(float(np.max(t.force_n)) - t.preload_n for t in data.twitches)
+    stress_kpa = developed / (np.pi * data.radius_m**2) / 1e3
+    low, high = _DEVELOPED_STRESS_KPA
+    if not low <= stress_kpa <= high:
+        raise InputError(
+            specimen_yaml, "radius_mm", f"the peak developed force of {path} ({developed * 1e3:.4g} mN) over this cross-section is {stress_kpa:.3g} kPa, outside {low:g}-{high:g} kPa for cardiac muscle (radius or force in another unit?)"
+        )
 
 
 def _check_isotonic(path: str | Path, twitch: Twitch, where: str) -> None:
