@@ -60,9 +60,9 @@ def test_held_out_series_of_some_folds_pool_as_if_predicted_alone():
     from cardiocal.discrepancy.selection import HeldOut
 
     series = [np.array([1.0, -1.0]), np.array([2.0]), np.array([3.0, 0.0, 0.0]), np.array([-4.0])]
-    pooled = HeldOut(series, [0, 0, 1, 2], [0.5, 0.25, 1.0, 2.0], {0: np.array([0.75]), 1: np.array([1.0]), 2: np.array([2.0])})
+    pooled = HeldOut(series, [0, 0, 1, 2], [0.5, 0.25, 1.0, 2.0])
     assert pooled.rmse == pytest.approx(np.sqrt((1 + 1 + 4 + 9 + 16) / 7))
     family = pooled.of_folds(range(1, 3))
     assert family.fold == [1, 2] and [s.tolist() for s in family.series] == [[3.0, 0.0, 0.0], [-4.0]]
     assert family.rmse == pytest.approx(np.sqrt((9 + 16) / 4))
-    assert family.prediction_variance == [1.0, 2.0] and sorted(family.fold_eigenvalues) == [1, 2]
+    assert family.adjusted_sums == [1.0, 2.0]

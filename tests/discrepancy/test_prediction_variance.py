@@ -1,14 +1,13 @@
-"""The held-out misfit test carries the fitted parameters' prediction error (issue 18).
+"""The held-out misfit test takes the fitted parameters' prediction error out (issue 18).
 
 A right straight-line model y = a + b x fitted on conditions near x = 0 and asked to predict
 conditions far from them (x = 2-2.6: an extrapolation, like a preload predicted from the other)
 misses the held-out data by more than the noise because a and b carry their fitting error. For a
-linear model with Gaussian noise E[S_s] = n_s + v_s exactly, v_s = sum_i J_i (J^T J)^{-1} J_i^T
-(the prediction-interval term), so the mean of sum S / sum (n + v) over seeds is 1; the misfit test
-that uses v (and the spread of the parameter error a fold shares) keeps its level on a right model
-(at zero tolerance, 2.5 % of 200 seeds rejected at alpha = 5 %; resampling the series as if they
-were independent rejected 12 of 60 even at tolerance 0.1), and the one that ignores v rejects it
-(88 % of 200).
+linear model with Gaussian noise the parameter-adjusted sum of a fold,
+r^T (I + J A^-1 J^T)^-1 r, is exactly chi-square on its samples, so its mean over seeds is the
+sample count; the misfit test on it keeps its level on a right model, the one on the raw sums
+rejects it. A misfit that no parameter change can mimic (a bump in the far conditions) still counts
+in full, and a model whose training data leave a parameter undetermined is not excused by it.
 """
 
 from __future__ import annotations
@@ -42,19 +41,34 @@ class LineProblem:
         return {c: base[0] + base[1] * POSITIONS[c] - self.data[c] for c in conditions}
 
 
-def test_a_right_model_predicts_within_its_prediction_variance():
+def test_a_right_model_predicts_within_its_parameters_error():
     settings = Settings(difference_step=1e-6, tolerance=1e-10)
     ratios, rejected_with, rejected_without = [], 0, 0
-    seeds = range(60)
+    seeds = range(200)
     for seed in seeds:
         out = held_out(LineProblem(seed), None, settings)
-        sums = sum(float(np.sum(s**2)) for s in out.series)
         counts = sum(s.size for s in out.series)
-        ratios.append(sums / (counts + sum(out.prediction_variance)))
-        rejected_with += not misfit_test(out.series, 0.0, 0.05, 1000, seed, out.prediction_error()).within_noise
+        ratios.append(sum(out.adjusted_sums) / counts)
+        rejected_with += not misfit_test(out.series, 0.0, 0.05, 1000, seed, out.adjusted_sums).within_noise
         rejected_without += not misfit_test(out.series, 0.0, 0.05, 1000, seed).within_noise
-    # the far conditions' lever arm: the prediction variance is of the order of the noise itself
-    assert np.mean(out.prediction_variance) > 0.5 * SAMPLES
+    raw = sum(float(s @ s) for s in out.series) / counts
+    assert raw > 1.5  # the far conditions' lever arm: the parameters' error is of the order of the noise
     assert abs(np.mean(ratios) - 1.0) < 3 * np.std(ratios) / np.sqrt(len(ratios))
     assert rejected_with <= 0.1 * len(seeds)
     assert rejected_without >= 0.5 * len(seeds)
+
+
+class BumpProblem(LineProblem):
+    """The line's data with a wave of 0.8 noise SDs (RMS) along every series: no straight line can
+    mimic it (the model is constant along a series)."""
+
+    def __init__(self, seed: int):
+        super().__init__(seed)
+        bump = 0.8 * np.sqrt(2.0) * np.sin(np.linspace(0.0, 2.0 * np.pi, SAMPLES))
+        self.data = {c: y + bump for c, y in self.data.items()}
+
+
+def test_a_misfit_no_parameter_can_mimic_still_counts():
+    settings = Settings(difference_step=1e-6, tolerance=1e-10)
+    rejected = sum(not misfit_test((out := held_out(BumpProblem(seed), None, settings)).series, 0.0, 0.05, 1000, seed, out.adjusted_sums).within_noise for seed in range(40))
+    assert rejected >= 0.8 * 40

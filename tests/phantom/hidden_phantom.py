@@ -19,9 +19,10 @@ tube), never more. A named candidate's parameter is compared with the hidden mag
 
 Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
 one of each kind, measured; the fast cases of the default suite are development seeds).
-:data:`EVALUATION_SEEDS` (2000-2055: 8 of each of the 7 kinds) are for the confusion table only,
-run once the method is frozen. Seeds 1000-1055 evaluated an earlier method (a held-out misfit test
-without the fitted parameters' prediction error) and are spent: they are development seeds now.
+:data:`EVALUATION_SEEDS` (3000-3055: 8 of each of the 7 kinds) are for the confusion table only,
+run once the method is frozen. Seeds 1000-1055 and 2000-2055 evaluated earlier methods (a held-out
+misfit test without the fitted parameters' error, then with it linearised as a variance) and are
+spent: they are development seeds now.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect
 from .test_stage import STAGE_PARAMS
 
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(2000, 2000 + 8 * len(KINDS))
+EVALUATION_SEEDS = range(3000, 3000 + 8 * len(KINDS))
 #: the stage's sweep of the FE candidates (baseline 0 added)
 GRID = {"base_compliance": [3.0, 8.0, 20.0], "material_stiffening": [1.0, 2.0]}
 APEX_MARKER = 5

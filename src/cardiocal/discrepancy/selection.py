@@ -44,7 +44,7 @@ from scipy import optimize, stats
 from cardiocal.discrepancy.candidates import Candidate, Parameter
 from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
-from cardiocal.discrepancy.verdict import MisfitTest, PredictionError, VerdictSettings, decide, explained_fraction, misfit_test
+from cardiocal.discrepancy.verdict import MisfitTest, VerdictSettings, decide, explained_fraction, misfit_test
 
 
 class DiscrepancyProblem(Protocol):
@@ -110,8 +110,8 @@ class Fit:
     candidate: Candidate | None
     values: np.ndarray  # base parameters followed by extension parameters
     covariance: np.ndarray
-    #: (J^T J)^{-1} of the whitened residuals: the covariance if the model is right (no misfit inflation)
-    null_covariance: np.ndarray
+    #: J^T J of the whitened residuals at the optimum: the information the fitted conditions carry
+    information: np.ndarray
     chi2: float
     n_points: int
     series: dict[str, np.ndarray]  # unwhitened residuals per series
@@ -210,10 +210,10 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     n_points = f.size
     if parameters:
         reduced = chi2 / max(n_points - values.size, 1)
-        null_covariance = np.linalg.pinv(jacobian.T @ jacobian)
+        information = jacobian.T @ jacobian
     else:
-        reduced, null_covariance = 1.0, np.zeros((0, 0))
-    return Fit(candidate, values, null_covariance * max(1.0, reduced), null_covariance, chi2, n_points, series, names, units)
+        reduced, information = 1.0, np.zeros((0, 0))
+    return Fit(candidate, values, np.linalg.pinv(information) * max(1.0, reduced) if parameters else information, information, chi2, n_points, series, names, units)
 
 
 class _BatchedEvaluation:
@@ -319,15 +319,13 @@ def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
 
 @dataclass
 class HeldOut:
-    """Whitened held-out residual series (residual / noise SD), the fold each came from, and the
-    error their predictions carry from each fold's fitted parameters (:func:`prediction_variance`)."""
+    """Whitened held-out residual series (residual / noise SD), the fold each came from, and each
+    series' sum of squares beyond what its fold's fitted parameters' error explains
+    (:func:`parameter_adjusted_sums`)."""
 
     series: list[np.ndarray] = field(default_factory=list)
     fold: list[int] = field(default_factory=list)  # index into the problem's folds, per series
-    #: v_s = sum_i J_i C J_i^T of every series (noise variances)
-    prediction_variance: list[float] = field(default_factory=list)
-    #: fold -> eigenvalues of C^(1/2) (sum_s J_s^T J_s) C^(1/2) over the series it predicts
-    fold_eigenvalues: dict[int, np.ndarray] = field(default_factory=dict)
+    adjusted_sums: list[float] = field(default_factory=list)
 
     @property
     def rmse(self) -> float:
@@ -335,46 +333,40 @@ class HeldOut:
         pooled = np.concatenate(self.series)
         return float(np.sqrt(np.mean(pooled**2)))
 
-    def prediction_error(self) -> PredictionError:
-        return PredictionError(tuple(self.prediction_variance), tuple(self.fold), self.fold_eigenvalues)
-
     def of_folds(self, folds: Sequence[int]) -> HeldOut:
         """The series of the folds numbered ``folds`` only (e.g. one family of a pooled set)."""
         wanted = set(folds)
         keep = [i for i, f in enumerate(self.fold) if f in wanted]
-        return HeldOut(
-            [self.series[i] for i in keep], [self.fold[i] for i in keep], [self.prediction_variance[i] for i in keep], {f: e for f, e in self.fold_eigenvalues.items() if f in wanted}
-        )
+        return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep], [self.adjusted_sums[i] for i in keep])
 
 
-def prediction_variance(sensitivity: np.ndarray, covariance: np.ndarray) -> float:
-    """Sum over a predicted series' samples of the linearised variance of the prediction,
+def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequence[np.ndarray], information: np.ndarray) -> list[float]:
+    """Each held-out series' sum of squares with the fitted parameters' error taken out, the
+    generalised-least-squares form of a regression's prediction interval.
 
-        v = sum_i J_i C J_i^T,
+    A right model predicts a fold's held-out residual r = e + J delta: noise e ~ N(0, I) plus the
+    parameter error delta ~ N(0, A^-1) of the fit on the training conditions, A = J_train^T J_train
+    (whitened), so Cov r = I + J A^-1 J^T and the whitened statistic is, by Woodbury,
 
-    J_i the sensitivity of the whitened prediction at sample i to the fitted parameters and C their
-    covariance if the model is right, (J_train^T J_train)^{-1}: the x0^T (X^T X)^{-1} x0 term of a
-    regression's prediction interval (Seber & Wild 1989, sec. 5.3), in noise variances. A right
-    model's held-out series then has E[sum of squares] = n + v, not n."""
-    if covariance.size == 0:
-        return 0.0
-    return float(np.einsum("ij,jk,ik->", sensitivity, covariance, sensitivity))
+        q = r^T (I + J A^-1 J^T)^-1 r = r^T r - g^T (A + J^T J)^-1 g,   g = J^T r,
 
-
-def parameter_error_eigenvalues(sensitivity: np.ndarray, covariance: np.ndarray) -> np.ndarray:
-    """Eigenvalues lambda_k of C^(1/2) J^T J C^(1/2) for the stacked sensitivity J of a fold's
-    predicted series: the fold's parameter error delta ~ N(0, C) adds |J delta|^2 = sum_k lambda_k z_k^2."""
-    if covariance.size == 0:
-        return np.zeros(0)
-    values, vectors = np.linalg.eigh(0.5 * (covariance + covariance.T))
-    root = (vectors * np.sqrt(np.clip(values, 0.0, None))) @ vectors.T
-    return np.clip(np.linalg.eigvalsh(root @ (sensitivity.T @ sensitivity) @ root), 0.0, None)
+    chi-square on the fold's samples whatever A: a direction the training conditions leave
+    undetermined (A singular) is discounted, any other misfit counts in full. Split over the fold's
+    series s as q_s = r_s^T r_s - g_s^T (A + J^T J)^-1 g (exact: the q_s add up to q). Sensitivities
+    that are not finite (a simulation that failed) leave the sums unadjusted."""
+    sums = [float(r @ r) for r in series]
+    if information.size == 0 or not all(np.all(np.isfinite(J)) for J in sensitivities):
+        return sums
+    g_each = [J.T @ r for J, r in zip(sensitivities, series)]
+    total = information + sum(J.T @ J for J in sensitivities)
+    pulled = np.linalg.pinv(total) @ sum(g_each)
+    return [s - float(g @ pulled) for s, g in zip(sums, g_each)]
 
 
 def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, start: np.ndarray | None = None) -> HeldOut:
-    """Fit on each fold's training conditions, predict its test conditions, and give the predicted
-    series their parameter error (:func:`prediction_variance`; the sensitivities come with the
-    prediction from one batched evaluation)."""
+    """Fit on each fold's training conditions, predict its test conditions, and take the fitted
+    parameters' error out of the predicted series' sums of squares (:func:`parameter_adjusted_sums`;
+    the sensitivities come with the prediction from one batched evaluation)."""
     parameters = _parameters(problem, candidate)
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
@@ -388,14 +380,11 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
             base, extension = _split(problem, trained.values)
             predicted = problem.residuals(base, candidate, extension, test)
             sensitivity = np.zeros((sum(np.size(r) for r in predicted.values()), 0))
-        row = 0
-        for name, r in predicted.items():
-            whitened = np.ravel(r) / problem.noise_sd[name]
-            out.series.append(whitened)
-            out.prediction_variance.append(prediction_variance(sensitivity[row : row + whitened.size], trained.null_covariance))
-            out.fold.append(index)
-            row += whitened.size
-        out.fold_eigenvalues[index] = parameter_error_eigenvalues(sensitivity, trained.null_covariance)
+        whitened = [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
+        rows = np.cumsum([0] + [w.size for w in whitened])
+        out.series += whitened
+        out.fold += [index] * len(whitened)
+        out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
     return out
 
 
@@ -479,10 +468,10 @@ class Analysis:
         low, high = base.rms_ci95
         misses = (
             f"held out, the model misses the data by {base.rms_noise_sds:.3g} noise SDs (95 % CI {low:.3g} to {high:.3g}; "
-            f"a right model would, with its parameters' error, by {base.right_model_rms_noise_sds:.3g})"
+            f"{base.adjusted_rms_noise_sds:.3g} beyond what its fitted parameters' error explains)"
         )
         if self.verdict == "none":
-            return f"{misses}, within the noise (up to {1 + base.tolerance:g} times a right model's, p = {base.p_value:.2g}): no discrepancy"
+            return f"{misses}, within the noise (tolerance {1 + base.tolerance:g}, p = {base.p_value:.2g}): no discrepancy"
         if self.verdict == "unexplained":
             name, share = self.best_explained_fraction()
             best = "none of them lowers the held-out misfit" if share is None or share <= 0 else f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %"
@@ -495,8 +484,8 @@ class Analysis:
                 r_low, r_high = rival["explained_fraction_ci95"]
                 text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %)"
             if self.verdict == "named":
-                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise (a right model's {rest.right_model_rms_noise_sds:.3g} times {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
-            text += f", but {rest.rms_noise_sds:.3g} noise SDs remain (beyond a right model's {rest.right_model_rms_noise_sds:.3g} times {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
+                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
+            text += f", but {rest.rms_noise_sds:.3g} noise SDs remain ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, above {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
         if self.discovery is not None and self.discovery.terms:
             text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
         else:
@@ -563,7 +552,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
     baseline_out = held_out(problem, None, settings, baseline.values)
-    baseline_misfit = misfit_test(baseline_out.series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, baseline_out.prediction_error())
+    baseline_misfit = misfit_test(baseline_out.series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums)
 
     scored, one_steps = [], {}
     for candidate in problem.candidates.values():
@@ -608,7 +597,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     chosen = min(eligible, key=lambda item: item[0]) if eligible else None
     after_misfit = None
     if chosen is not None:
-        after_misfit = misfit_test(chosen[3].series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, chosen[3].prediction_error())
+        after_misfit = misfit_test(chosen[3].series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, chosen[3].adjusted_sums)
     verdict = decide(baseline_misfit, chosen[1].name if chosen else None, chosen[4] if chosen else None, after_misfit, verdict_settings)
     if verdict in ("none", "unexplained"):
         analysis = Analysis(verdict, verdict, baseline, None, before, None, ranking, baseline_out, None, None, None, baseline_misfit, baseline_misfit, None, None)

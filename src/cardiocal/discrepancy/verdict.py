@@ -8,37 +8,31 @@ A finding has one of four verdicts (design notes, "Open world"):
 - ``unexplained``: the misfit is significant and no candidate explains it.
 
 Held-out misfit. Every held-out series s (residual / noise SD, predicted by a fit that did not see
-its condition) gives a sum of squares S_s over its n_s samples. A right model does not predict it
-to within the noise alone: the prediction also carries the error of the parameters fitted on the
-other conditions, which adds v_s = sum_i J_i C J_i^T (the prediction-interval term of a regression;
-:func:`cardiocal.discrepancy.selection.prediction_variance`) to E[S_s]. The misfit's measure is the
-pooled mean square against what a right model would give,
+its condition) gives a sum of squares over its n_s samples. A right model does not predict it to
+within the noise alone: the prediction also carries the error of the parameters fitted on the
+other conditions, large where a fold extrapolates (a preload predicted from the other, which
+leaves the Frank-Starling curve undetermined). That error is taken out in the generalised-least-
+squares form of a regression's prediction interval: S_s is the series' share of the fold's
+r^T (I + J A^-1 J^T)^-1 r (A the training conditions' information, J the prediction's
+sensitivity; :func:`cardiocal.discrepancy.selection.parameter_adjusted_sums`), chi-square on the
+fold's samples for a right model, so that a direction the training conditions leave undetermined
+is discounted and any other misfit counts in full. The misfit's measure is
 
-    M = sum_s S_s / sum_s (n_s + v_s),
+    M = sum_s S_s / sum_s n_s,
 
-1 for a model that is right up to the measurement noise and its own parameters' error (no degrees
-of freedom are lost to the fit, since no held-out sample was fitted). Without v_s a model whose
-parameters are weakly determined by the training conditions (a preload extrapolated from the other)
-fails the test however right it is. Within a series the residuals of a wrong model are strongly
-autocorrelated, so a white-noise chi-square on sum n_s samples rejects any model whose error is a
-fraction of the noise; the test below takes the series as the independent unit instead.
+1 for a model that is right up to the noise and its own parameters' error (no degrees of freedom
+are lost to the fit, since no held-out sample was fitted). Within a series the residuals of a
+wrong model are strongly autocorrelated, so a white-noise chi-square on sum n_s samples rejects any
+model whose error is a fraction of the noise. The test takes the series as the independent unit:
+M* is M over series resampled with replacement (Efron & Tibshirani 1993, ch. 16), M0 a right
+model's chi^2(sum n_s) / sum n_s, and the hypothesis is a tolerance, not perfection,
 
-The null distribution has two parts. The observed M's own sampling spread comes from resampling
-whole series with replacement (the series is the independent unit: a wrong model's residuals are
-autocorrelated within a series; Efron & Tibshirani 1993, ch. 16), giving M*. A right model's M
-spreads too, and not only by the noise: the parameter error delta ~ N(0, C) of a fold is shared by
-all the series that fold predicts, so series are not independent under it, and their resampling
-alone understates the spread. Linearised, a fold f adds sum_k lambda_k z_k^2 (z standard normal,
-lambda the eigenvalues of C^(1/2) (sum_s J_s^T J_s) C^(1/2)) to its sum of squares, and its sum of
-squares given delta is a noncentral chi-square on its samples: M0 draws from that. The hypothesis is
-a tolerance, not perfection,
+    H0: M <= (1 + tolerance)^2      (the misfit's RMS at most 1 + tolerance noise SDs),
 
-    H0: M <= (1 + tolerance)^2 M0      (the misfit's RMS at most 1 + tolerance right-model RMS),
-
-with p-value P(M* <= (1 + tolerance)^2 M0) over independent draws of both, rejected below alpha
-(conservative: both spreads count). The tolerance (default 0.1: a structured error of RMS up to
-sqrt(1.1^2 - 1) = 0.46 noise SDs counts as "within the noise") covers the noise SD's own estimation
-error (the second-difference estimator is good to a few per cent) and the linearisation of v_s.
+with p-value P(M* <= (1 + tolerance)^2 M0) over independent draws of both, rejected below alpha.
+The tolerance (default 0.1: a structured error of RMS up to sqrt(1.1^2 - 1) = 0.46 noise SDs counts
+as "within the noise") covers the noise SD's own estimation error (the second-difference estimator
+is good to a few per cent) and the linearisation of the parameters' error.
 
 Explained fraction. The share of the baseline's excess held-out mean square (over the noise's 1)
 that an extension removes,
@@ -72,34 +66,12 @@ def _resamples(count: int, samples: int, seed: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PredictionError:
-    """What the fitted parameters' error adds to the held-out series (module docstring), linearised:
-    v_s and the fold of every series, and for every fold the eigenvalues lambda_k of
-    C^(1/2) (sum_s J_s^T J_s) C^(1/2), so that sum_k lambda_k = sum of the fold's v_s."""
-
-    variance: tuple[float, ...]
-    fold: tuple[int, ...]
-    eigenvalues: Mapping[int, np.ndarray]
-
-    def right_model_mean_squares(self, counts: np.ndarray, samples: int, rng: np.random.Generator) -> np.ndarray:
-        """``samples`` draws of M0 = sum_f chi'^2(n_f, sum_k lambda_k z_k^2) / sum_s (n_s + v_s)."""
-        fold = np.asarray(self.fold)
-        total = np.zeros(samples)
-        for f in np.unique(fold):
-            lam = np.asarray(self.eigenvalues[int(f)], dtype=float)
-            shift = (rng.standard_normal((samples, lam.size)) ** 2) @ lam
-            n_f = float(counts[fold == f].sum())
-            total += rng.noncentral_chisquare(n_f, np.maximum(shift, 1e-300)) if lam.size else rng.chisquare(n_f, samples)
-        return total / float(counts.sum() + np.sum(self.variance))
-
-
-@dataclass(frozen=True)
 class MisfitTest:
-    """The held-out misfit against the noise and the parameters' prediction error (module docstring), in noise SDs."""
+    """The held-out misfit against the noise (module docstring), in noise SDs."""
 
     rms_noise_sds: float
-    #: RMS a right model would have on these series: sqrt(sum (n_s + v_s) / sum n_s) noise SDs
-    right_model_rms_noise_sds: float
+    #: sqrt(sum S_s / sum n_s): the misfit beyond what the fitted parameters' error explains
+    adjusted_rms_noise_sds: float
     tolerance: float
     p_value: float  # P(M* <= (1 + tolerance)^2 M0): small when the misfit is beyond the tolerance
     alpha: float
@@ -114,11 +86,11 @@ class MisfitTest:
         return {
             "rms_noise_sds": self.rms_noise_sds,
             "rms_ci95": list(self.rms_ci95),
-            "right_model_rms_noise_sds": self.right_model_rms_noise_sds,
+            "adjusted_rms_noise_sds": self.adjusted_rms_noise_sds,
             "within_noise": self.within_noise,
             "test": (
-                f"held-out mean square against (1 + {self.tolerance:g})^2 times a right model's (the noise and the "
-                f"fitted parameters' prediction error), whole residual series resampled ({self.series} series; the series is the independent unit)"
+                f"held-out mean square, the fitted parameters' error taken out, against (1 + {self.tolerance:g})^2 noise variances, "
+                f"whole residual series resampled ({self.series} series; the series is the independent unit)"
             ),
             "tolerance": self.tolerance,
             "p_value": self.p_value,
@@ -126,20 +98,18 @@ class MisfitTest:
         }
 
 
-def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int, prediction: PredictionError | None = None) -> MisfitTest:
-    """The test of the module docstring on whitened held-out ``series`` whose predictions carry
-    the parameter error ``prediction`` (None: exact parameters, M0 = chi^2(sum n_s) / sum n_s)."""
-    sums, counts = _sums(series)
-    if prediction is None:
-        prediction = PredictionError(tuple(np.zeros(sums.size)), tuple(np.zeros(sums.size, dtype=int)), {0: np.zeros(0)})
-    expected = counts + np.asarray(prediction.variance, dtype=float)
+def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int, adjusted_sums: Sequence[float] | None = None) -> MisfitTest:
+    """The test of the module docstring on whitened held-out ``series`` with their parameter-adjusted
+    sums of squares S_s (None: exact parameters, S_s = the series' own sum of squares)."""
+    raw, counts = _sums(series)
+    sums = raw if adjusted_sums is None else np.asarray(adjusted_sums, dtype=float)
     picks = _resamples(sums.size, samples, seed)
-    resampled = sums[picks].sum(axis=1) / expected[picks].sum(axis=1)
-    right_model = prediction.right_model_mean_squares(counts, samples, np.random.default_rng(seed + 1))
-    low, high = np.sqrt(np.percentile(sums[picks].sum(axis=1) / counts[picks].sum(axis=1), [2.5, 97.5]))
+    resampled = sums[picks].sum(axis=1) / counts[picks].sum(axis=1)
+    right_model = np.random.default_rng(seed + 1).chisquare(counts.sum(), samples) / counts.sum()
+    low, high = np.sqrt(np.percentile(raw[picks].sum(axis=1) / counts[picks].sum(axis=1), [2.5, 97.5]))
     return MisfitTest(
-        rms_noise_sds=float(np.sqrt(sums.sum() / counts.sum())),
-        right_model_rms_noise_sds=float(np.sqrt(expected.sum() / counts.sum())),
+        rms_noise_sds=float(np.sqrt(raw.sum() / counts.sum())),
+        adjusted_rms_noise_sds=float(np.sqrt(max(sums.sum(), 0.0) / counts.sum())),
         tolerance=tolerance,
         p_value=float(np.mean(resampled <= (1.0 + tolerance) ** 2 * right_model)),
         alpha=alpha,
