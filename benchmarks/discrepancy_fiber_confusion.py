@@ -70,7 +70,7 @@ def main() -> None:
     def write(done: bool) -> None:
         """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
         params = {"fiber": config["fiber"], "discrepancy_fiber": config["discrepancy_fiber"], "signal": args.signal, "seeds": [row["seed"] for row in rows], "complete": done}
-        document = {"confusion": hidden.confusion(rows), "scores": hidden.scores(rows), "cases": rows, "wall_s": time.perf_counter() - start, "jobs": args.jobs, "load_average": os.getloadavg()}
+        document = {"confusion": hidden.confusion(rows), "scores": hidden.scores(rows), "cases": rows, "wall_s": time.perf_counter() - start, "jobs": args.jobs}
         write_json(args.output, document, Meta(params=params))
 
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -86,7 +86,7 @@ def main() -> None:
     for name, score in scores.items():
         share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
         print(f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)")
-    print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) (load average {os.getloadavg()[0]:.1f})")
+    print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) of one thread")
     write(True)
     sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
 

@@ -124,9 +124,9 @@ def main() -> None:
     summary = table(rows)
     print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
-    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread (load average {os.getloadavg()[0]:.1f})")
+    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread")
     params = {"test": TEST, "seeds": args.seeds, "jobs": args.jobs, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)"}
-    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs, "threads_per_job": 1, "load_average": os.getloadavg(), "pytest_exit_status": status}, Meta(params=params))
+    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs, "threads_per_job": 1, "pytest_exit_status": status}, Meta(params=params))
     sys.exit(1 if failed or len(rows) != len(args.seeds) else 0)
 
 

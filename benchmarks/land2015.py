@@ -54,7 +54,6 @@ def record(path: Path, row: dict, library: str) -> None:
             "library": library,
             "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "threads": {name: os.environ.get(name) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")},
-            "load_average": os.getloadavg(),
         }
     )
     with atomic_path(path) as tmp:

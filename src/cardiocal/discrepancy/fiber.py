@@ -19,15 +19,15 @@ identified from them):
   (:func:`preload_folds`), the issue's "predict the other preload".
 An effect that changes the twitches' shape with the load (a strain-dependent series modulus)
 shows little in the first family, where every afterload has a neighbour in training, and much in
-the second (session 4: seeds 2 and 12 of the confusion matrix, a hidden series-elastic stiffening
-of ~100, cut the interleaved held-out error by 1-2 % and the cross-preload error by ~50 %). The
+the second (a hidden series-elastic stiffening of ~100 on two development seeds cut the
+interleaved held-out error by 1-2 % and the cross-preload error by ~50 %). The
 gain and its interval are reported for each family too.
 
 Every sample is fitted, the ones right after the lever re-clamps the length too: the simulator
 treats the re-clamp as an inelastic impact (:mod:`cardiocal.reduced.fiber1d`), so the recorded
-force there is the clamped muscle's, continuous in the parameters. (Until session 3 the impulse was
-integrated over the rest of the event's time step, a spike unbounded as the event neared a grid
-time, which stalled the length-dependent-activation fits of seeds 4 and 14.)
+force there is the clamped muscle's, continuous in the parameters (an impulse integrated over the
+rest of the event's time step would be a spike unbounded as the event nears a grid time, and
+stalls the fits).
 
 Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
 - ``preload_dependent_relaxation``: relaxation starts ``delay_s_per_strain (e_ref - e_p)`` later

@@ -3,7 +3,7 @@
 scikit-fem's :class:`~skfem.FacetBasis` maps each facet quadrature point back into its element's
 reference coordinates with ``MappingIsoparametric.invF``: Newton's method started at
 (0.5, 0.5, 0.5), outside the reference tetrahedron, with every coordinate clipped to [0, 1]. On a
-strongly curved P2 element that iteration need not converge (session 4: element 44568 of the
+strongly curved P2 element that iteration need not converge (e.g. element 44568 of the
 ``paper`` phantom mesh, next to ``rv_endo`` facet 88491, has a valid Jacobian, min/max 0.18 over
 its quadrature points, yet fails from all four faces; some ``epi`` facets too). Started from the
 inverse of the element's affine (vertex) map instead, which is exact for straight elements and
