@@ -8,16 +8,19 @@ r^T (I + J A^-1 J^T)^-1 r, is exactly chi-square on its samples, so its mean ove
 sample count; the misfit test on it keeps its level on a right model, the one on the raw sums
 rejects it (at zero tolerance and alpha = 5 %, measured over 200 seeds: 2 rejected against 175 on
 the raw sums). A misfit that no parameter change can mimic (a wave of 0.8 noise SDs along every
-series) still counts: rejected in 36 of 40 seeds.
+series) still counts: rejected in 36 of 40 seeds. And the extension that models that wave is
+credited with all of the excess misfit on the same adjusted sums (median share near 1, at least
+half in every one of 40 seeds), where the raw sums charge it with the line's extrapolation error
+(a share below one half in 34 of 40 seeds: a right extension would be called ``unexplained``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from cardiocal.discrepancy import Parameter, Settings
+from cardiocal.discrepancy import Candidate, Parameter, Settings
 from cardiocal.discrepancy.selection import held_out
-from cardiocal.discrepancy.verdict import misfit_test
+from cardiocal.discrepancy.verdict import explained_fraction, misfit_test
 
 POSITIONS = {"x000": 0.0, "x010": 0.1, "x020": 0.2, "x030": 0.3, "x200": 2.0, "x220": 2.2, "x240": 2.4, "x260": 2.6}
 SAMPLES = 20
@@ -73,3 +76,29 @@ def test_a_misfit_no_parameter_can_mimic_still_counts():
     settings = Settings(difference_step=1e-6, tolerance=1e-10)
     rejected = sum(not misfit_test((out := held_out(BumpProblem(seed), None, settings)).series, 0.0, 0.05, 1000, seed, out.adjusted_sums).within_noise for seed in range(40))
     assert rejected >= 0.8 * 40
+
+
+WAVE = np.sqrt(2.0) * np.sin(np.linspace(0.0, 2.0 * np.pi, SAMPLES))
+
+
+class WaveProblem(BumpProblem):
+    """The bump's data, with the extension that models the wave: its amplitude (0.8 in the data)."""
+
+    candidates = {"wave": Candidate("wave", "a wave along every series", (Parameter("amplitude", "1", -10.0, 10.0, 0.0, 1.0),))}
+
+    def residuals(self, base, candidate, extension, conditions):
+        amplitude = extension[0] if candidate is not None else 0.0
+        return {c: base[0] + base[1] * POSITIONS[c] + amplitude * WAVE - self.data[c] for c in conditions}
+
+
+def test_the_right_extension_explains_the_whole_excess_beyond_the_parameters_error():
+    settings = Settings(difference_step=1e-6, tolerance=1e-10)
+    adjusted, raw = [], []
+    for seed in range(40):
+        problem = WaveProblem(seed)
+        before, after = held_out(problem, None, settings), held_out(problem, problem.candidates["wave"], settings)
+        raw.append(explained_fraction(before.series, after.series, 200, seed)[0])
+        adjusted.append(explained_fraction(before.series, after.series, 200, seed, before.adjusted_sums, after.adjusted_sums)[0])
+    assert 0.8 < np.median(adjusted) < 1.25
+    assert sum(share >= 0.5 for share in adjusted) >= 0.9 * len(adjusted)
+    assert sum(share < 0.5 for share in raw) >= 0.7 * len(raw)

@@ -479,7 +479,7 @@ class Analysis:
         else:
             rest = self.remaining_misfit
             low_f, high_f = self.explained_fraction_ci95
-            text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise"
+            text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
             for rival in self.rivals():
                 r_low, r_high = rival["explained_fraction_ci95"]
                 text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %)"
@@ -574,7 +574,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
             out = held_out(problem, candidate, settings, extended.values)
-            share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed)
+            share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums, out.adjusted_sums)
             gain = 100 * (1 - out.rmse / baseline_out.rmse)
             entry.update(
                 fitted=True,

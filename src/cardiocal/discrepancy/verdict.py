@@ -39,7 +39,10 @@ that an extension removes,
 
     f = (M_base - M_ext) / (M_base - 1),
 
-with a 95 % interval from the same paired resampling of whole series.
+on the same parameter-adjusted M as the test (so that "explains" and "within the noise" are one
+measure: an extension whose extra parameter the training conditions determine poorly is not
+charged with its own extrapolation error, which the raw held-out sums would count as misfit), with
+a 95 % interval from the same paired resampling of whole series.
 """
 
 from __future__ import annotations
@@ -118,13 +121,26 @@ def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, sa
     )
 
 
-def explained_fraction(before: Sequence[np.ndarray], after: Sequence[np.ndarray], samples: int, seed: int) -> tuple[float | None, tuple[float, float] | None]:
-    """f = (M_base - M_ext) / (M_base - 1) and its paired-bootstrap 95 % interval (module docstring);
-    (None, None) when the baseline's held-out mean square is not above the noise's."""
+def explained_fraction(
+    before: Sequence[np.ndarray],
+    after: Sequence[np.ndarray],
+    samples: int,
+    seed: int,
+    adjusted_before: Sequence[float] | None = None,
+    adjusted_after: Sequence[float] | None = None,
+) -> tuple[float | None, tuple[float, float] | None]:
+    """f = (M_base - M_ext) / (M_base - 1) and its paired-bootstrap 95 % interval (module docstring)
+    from the held-out series before and after the extension and their parameter-adjusted sums S_s
+    (None: exact parameters, S_s = the series' sum of squares); (None, None) when the baseline's
+    held-out mean square is not above the noise's."""
     sums_before, counts = _sums(before)
     sums_after, counts_after = _sums(after)
     if not np.array_equal(counts, counts_after):
         raise ValueError("the held-out series before and after the extension must be the same series")
+    if adjusted_before is not None:
+        sums_before = np.asarray(adjusted_before, dtype=float)
+    if adjusted_after is not None:
+        sums_after = np.asarray(adjusted_after, dtype=float)
 
     def fraction(s_before: np.ndarray, s_after: np.ndarray, n: np.ndarray) -> np.ndarray:
         m_before, m_after = s_before / n, s_after / n
