@@ -107,7 +107,7 @@ def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], f
     row["discovery"] = None if discovery is None else {"terms": [t["name"] for t in discovery.terms], "heldout_gain_percent": discovery.heldout_gain_percent}
     row["parameters"] = analysis.extension_parameters()
     row["sentence"] = result.sentence()
-    row["ranking"] = [{k: entry.get(k) for k in ("name", "score", "heldout_gain_percent", "lrt_p_value")} for entry in analysis.ranking]
+    row["ranking"] = [{k: entry.get(k) for k in ("name", "score", "heldout_gain_percent", "explained_fraction", "lrt_p_value")} for entry in analysis.ranking]
     row["failures"] = check(row)
     return row
 

@@ -50,7 +50,8 @@ def trajectories() -> CaseTrajectories:
         "base_compliance": np.stack([stack(c, 0.0) for c in SWEEP["base_compliance"]]),
         "material_stiffening": np.stack([stack(0.0, s) for s in SWEEP["material_stiffening"]]),
     }
-    return CaseTrajectories(time_s, MARKERS, SWEEP, displacement)
+    references = np.array([[0.0, 10.0 * m, 0.0] for m in MARKERS])
+    return CaseTrajectories(time_s, MARKERS, SWEEP, displacement, references, np.zeros((time_s.size, len(MARKERS), 3, 3)))
 
 
 def measured(seed, marker4_support_factor):

@@ -69,14 +69,11 @@ def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
     terms, else None.
 
     Clock: the constant delay cannot follow the drift, so within 3 standard errors plus half the
-    drift's spread of the delay over the cycle. Camera scale: within 3 standard errors plus 10 %.
-    The stage locates each marker's reference at its seen rest position, which the camera's scale
-    error moves too (about the optical axis), so a true scale error also moves the modelled
-    material points, which the candidate (a factor on the displacement) does not follow: measured
-    on development seeds 4 and 11, the recovered error falls short of the truth by 13 % and 28 %
-    (seed 11 with the stage's rest positions un-scaled about the optical axis: -0.0448 against the
-    truth -0.0489, was -0.0351). The 10 % is not widened to that: the shortfall is a bias of the
-    stage, for the table to show.
+    drift's spread of the delay over the cycle. Camera scale: within 3 standard errors plus 10 %
+    (the candidate follows the material points the scale error moves to first order, but not the
+    pinhole's magnification changing with each marker's depth during the cycle: on development
+    seeds 4 and 11, 0.0696 +- 0.0015 against 0.0637 and -0.0441 +- 0.0015 against -0.0489; as a
+    factor on the displacement alone it fell 13 % and 28 % short).
     Pad and exponential gel: other functional forms than the Winkler spring and Yeoh, so their
     nominal magnitudes fix only the order, within a factor 3 (the pad's normal stiffness exceeds
     its shear stiffness, so the fitted compliance falls below the nominal shear compliance)."""

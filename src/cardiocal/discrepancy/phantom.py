@@ -12,7 +12,16 @@ Candidates (zero = baseline):
   W = C1 (I1 - 3) + C2 (I1 - 3)^2, C1 = mu / 2); parameter ``stiffening`` = C2 / C1.
 - ``marker_time_offset``: the cameras' clock lags the drive by ``delay_s``.
 - ``camera_scale``: the marker camera's mm-per-pixel scale at the markers' depth is off by the
-  factor (1 + ``scale_error``) (markers 1-4 lie nearer the lens than the calibration target).
+  factor (1 + ``scale_error``) (markers 1-4 lie nearer the lens than the calibration target). The
+  error scales what the camera sees about its optical axis c, taken through the markers' rest
+  centroid (a camera aimed at the phantom): displacements by 1 + s, and the rest positions too, so
+  that the stage's marker references p' (cast under the seen rest positions) are not the material
+  points p = c + (p' - c) / (1 + s) the camera follows. To first order in the offset, with the
+  displacement gradient grad u at p' from the FE run, the camera sees
+
+      (1 + s) u(p) = (1 + s) u(p') - s grad u(p') (p' - c)      (in-plane components of p' - c),
+
+  so the candidate needs no FE solve at another reference.
 
 The FE candidates are evaluated on a surrogate: cycles precomputed at a few parameter values (a
 sweep, each value one Snakemake job) and interpolated monotonically (PCHIP) in the parameter for
@@ -83,12 +92,16 @@ class CaseTrajectories:
 
     ``displacement_mm[name]`` has shape (n_values, n_steps, n_markers, 3), ordered like
     ``values[name]``; the baseline is ``values[name][0] == 0`` for every FE candidate.
+    ``reference_mm`` (n_markers, 3) are the markers' reference positions of the runs and
+    ``gradient`` (n_steps, n_markers, 3, 3) the baseline's displacement gradient du_i/dX_j there.
     """
 
     time_s: np.ndarray
     marker_ids: tuple[int, ...]
     values: dict[str, np.ndarray]
     displacement_mm: dict[str, np.ndarray]
+    reference_mm: np.ndarray
+    gradient: np.ndarray
 
     def at(self, candidate: str | None, value: float) -> np.ndarray:
         """(n_steps, n_markers, 3) at ``value`` of an FE candidate (PCHIP in the parameter)."""
@@ -113,6 +126,21 @@ class PhantomProblem:
         self.folds = tuple(((c,), tuple(o for o in self.conditions if o != c)) for c in self.conditions) if len(self.conditions) > 1 else ((self.conditions, self.conditions),)
         self.noise_sd = {f"{case}/{m.name}": second_difference_noise_sd(m.position_mm) for case, ms in measured.items() for m in ms}
         self.nuisance_parameters = len(self.noise_sd)
+        self.scale_shift_mm = {case: self._scale_shift_mm(case) for case in self.conditions}
+
+    def _scale_shift_mm(self, case: str) -> dict[str, np.ndarray]:
+        """Per measured series, -grad u(p') (p' - c) of its component (n_steps,) (module docstring,
+        ``camera_scale``): c the rest centroid of the run's markers, p' - c in the components the
+        marker camera sees (those measured in the case)."""
+        traj = self.trajectories[case]
+        in_plane = sorted({COMPONENT_INDEX[m.component] for m in self.measured[case]})
+        lever = np.zeros_like(traj.reference_mm)
+        lever[:, in_plane] = traj.reference_mm[:, in_plane] - traj.reference_mm[:, in_plane].mean(axis=0)
+        shift = {}
+        for m in self.measured[case]:
+            row = traj.marker_ids.index(m.marker)
+            shift[m.name] = -traj.gradient[:, row, COMPONENT_INDEX[m.component], :] @ lever[row]
+        return shift
 
     def residuals(self, base, candidate, extension, conditions):
         name = candidate.name if candidate else None
@@ -123,10 +151,10 @@ class PhantomProblem:
             displacement = traj.at(name if name in FE_CANDIDATES else None, value)
             for m in self.measured[case]:
                 track = displacement[:, traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]]
+                if name == "camera_scale":
+                    track = (1.0 + value) * track + value * self.scale_shift_mm[case][m.name]
                 frame_time = m.time_s - value if name == "marker_time_offset" else m.time_s
                 model = model_at_frames(traj.time_s, track, frame_time)
-                if name == "camera_scale":
-                    model = model * (1.0 + value)
                 series[f"{case}/{m.name}"] = offset_free_residual(model, m.position_mm)
         return series
 
@@ -244,7 +272,7 @@ def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]
         runs = {0.0: baseline.marker_displacement_mm, **variants.get(name, {})}
         grid = np.array(sorted(runs))
         values[name], stacks[name] = grid, np.stack([runs[v] for v in grid])
-    return CaseTrajectories(baseline.time_s, baseline.marker_ids, values, stacks)
+    return CaseTrajectories(baseline.time_s, baseline.marker_ids, values, stacks, np.asarray(baseline.marker_reference_mm), np.asarray(baseline.marker_displacement_gradient))
 
 
 def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options()) -> CaseTrajectories:
@@ -295,7 +323,13 @@ def run_sweep_point(mesh, motion_h5, tracks_csv, cameras_yaml, settings, candida
         handle.attrs["value"] = value
         put_dataset(handle, "time_s", run.time_s, "s")
         put_dataset(handle, "marker_ids", np.array(run.marker_ids), "1")
+        put_dataset(handle, "marker_reference_mm", run.marker_reference_mm, "mm")
         put_dataset(handle, "marker_displacement_mm", run.marker_displacement_mm, "mm")
+        put_dataset(handle, "marker_displacement_gradient", run.marker_displacement_gradient, "1", "(time, marker, i, j): du_i/dX_j")
+
+
+#: the datasets of a sweep file (:func:`run_sweep_point`)
+SWEEP_DATASETS = ("time_s", "marker_ids", "marker_reference_mm", "marker_displacement_mm", "marker_displacement_gradient")
 
 
 def read_sweep(paths) -> CaseTrajectories:
@@ -307,8 +341,18 @@ def read_sweep(paths) -> CaseTrajectories:
     baseline, variants = None, {}
     for path in paths:
         with h5py.File(path, "r") as handle:
+            missing = [key for key in SWEEP_DATASETS if key not in handle]
+            if missing:
+                raise InputError(str(path), missing[0], "missing from the sweep file (written by an older version: rerun the sweep)")
             candidate, value = str(handle.attrs["candidate"]), float(handle.attrs["value"])
-            run = PhantomRun(handle["time_s"][()], tuple(int(i) for i in handle["marker_ids"][()]), None, handle["marker_displacement_mm"][()], None)
+            run = PhantomRun(
+                handle["time_s"][()],
+                tuple(int(i) for i in handle["marker_ids"][()]),
+                handle["marker_reference_mm"][()],
+                handle["marker_displacement_mm"][()],
+                None,
+                handle["marker_displacement_gradient"][()],
+            )
         if candidate == "baseline":
             baseline = run
         else:

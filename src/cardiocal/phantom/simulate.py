@@ -24,7 +24,9 @@ class PhantomRun:
     marker_ids: tuple[int, ...]
     marker_reference_mm: np.ndarray  # (n_markers, 3)
     marker_displacement_mm: np.ndarray  # (n_steps + 1, n_markers, 3)
-    solution: Solution
+    solution: Solution | None
+    #: (n_steps + 1, n_markers, 3, 3) du_i/dX_j at the markers (None where a stored run left it out)
+    marker_displacement_gradient: np.ndarray | None = None
 
 
 def cycle_times(period_s: float, step_s: float) -> np.ndarray:
@@ -52,7 +54,10 @@ def simulate_cycle(
     ids = tuple(sorted(marker_reference_mm))
     reference = np.array([marker_reference_mm[i] for i in ids], dtype=float).reshape(-1, 3)
     displacement = np.zeros((times.size + 1, len(ids), 3))
+    gradient = np.zeros((times.size + 1, len(ids), 3, 3))
     location = locate(solution, reference.T)
     for step in range(times.size):
-        displacement[step + 1] = evaluate(solution, reference.T, step=step, location=location).displacement_mm
-    return PhantomRun(np.concatenate([[motion.time_s[0]], times]), ids, reference, displacement, solution)
+        values = evaluate(solution, reference.T, step=step, location=location)
+        displacement[step + 1] = values.displacement_mm
+        gradient[step + 1] = values.deformation_gradient - np.eye(3)
+    return PhantomRun(np.concatenate([[motion.time_s[0]], times]), ids, reference, displacement, solution, gradient)
