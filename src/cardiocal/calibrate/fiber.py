@@ -373,6 +373,9 @@ def refine(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: 
     x0 = np.array([float(get_parameter(law, n)) for n in names])
     result = fit(residuals, names, x0, lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
     log.info("%s: cost %.6g after %d Jacobians; %s", label, result.cost, result.evaluations, dict(zip(names, np.round(result.value, 6))))
+    ending = result.ending()
+    if not ending["converged"] or ending["at_bounds"]:
+        log.warning("%s %s", label, ending["in_words"])
     return with_parameters(law, dict(zip(names, result.value))), result, residuals
 
 
@@ -397,10 +400,12 @@ def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSett
         raise ValueError("papillary data: no isometric twitch at the highest preload (needed for the activation stage)")
     law, result, _ = refine(law, data, settings.activation, settings, which=isometric_high, label="activation stage")
     stages["activation"] = result.as_dict()
+    stages["activation_fit"] = result.ending()
     law, result, _ = refine(law, data, settings.relaxation, settings, masks=relaxation_masks(data), label="relaxation stage")
     stages["relaxation"] = result.as_dict()
+    stages["relaxation_fit"] = result.ending()
     law, joint, residuals = refine(law, data, settings.joint, settings, label="joint refinement")
-    stages["joint"] = {"cost": joint.cost, "jacobians": joint.evaluations, "residual_sd": joint.residual_sd}
+    stages["joint"] = {"cost": joint.cost, "jacobians": joint.evaluations, "residual_sd": joint.residual_sd, "fit": joint.ending()}
     law, joint, residuals, probe, held_fixed = free_if_warranted(law, data, settings, joint, residuals)
     if joint.names != settings.joint:
         stages["joint_with_freed"] = {"freed": list(joint.names[len(settings.joint) :]), "cost": joint.cost, "residual_sd": joint.residual_sd}

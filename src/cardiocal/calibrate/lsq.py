@@ -15,6 +15,7 @@ sits on a bound (the linearisation does not hold there).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,16 @@ class FitResult:
     cost: float
     evaluations: int
     singular_values: np.ndarray
+    #: whether the optimiser met its tolerances before its iteration cap
+    converged: bool = True
+
+    def ending(self) -> dict:
+        """How the fit ended, for the JSON and the log: converged or at its cap, parameters on a bound."""
+        on_bound = [n for n, b in zip(self.names, self.at_bound) if b]
+        words = "converged" if self.converged else f"stopped at its cap of {self.evaluations} Jacobians before converging"
+        if on_bound:
+            words += f", with {', '.join(on_bound)} on a bound"
+        return {"converged": self.converged, "jacobians": self.evaluations, "at_bounds": on_bound, "in_words": words}
 
     def as_dict(self) -> dict:
         return {
@@ -102,7 +113,7 @@ def fit(
         gtol=1e-10,
     )
     r, J = both(solution.x)
-    return uncertainty(tuple(names), solution.x, r, J, lower, upper, max_relative_se, max_abs_correlation, count[0])
+    return dataclasses.replace(uncertainty(tuple(names), solution.x, r, J, lower, upper, max_relative_se, max_abs_correlation, count[0]), converged=bool(solution.status > 0))
 
 
 def uncertainty(names, x, r, J, lower, upper, max_relative_se=0.5, max_abs_correlation=0.99, evaluations=0) -> FitResult:

@@ -38,6 +38,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
+import logging
+
 import numpy as np
 from scipy import optimize, stats
 
@@ -45,6 +47,9 @@ from cardiocal.discrepancy.candidates import Candidate, Parameter
 from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
 from cardiocal.discrepancy.verdict import MisfitTest, VerdictSettings, decide, explained_fraction, misfit_test
+
+
+log = logging.getLogger("cardiocal")
 
 
 class DiscrepancyProblem(Protocol):
@@ -117,10 +122,23 @@ class Fit:
     series: dict[str, np.ndarray]  # unwhitened residuals per series
     names: tuple[str, ...]
     units: tuple[str, ...]
+    #: residual evaluations of the optimiser, and whether it met its tolerances before ``max_nfev``
+    evaluations: int = 0
+    converged: bool = True
+    #: the parameters the optimum sits on a bound of (the standard errors there are not a Gaussian's)
+    at_bounds: tuple[str, ...] = ()
 
     @property
     def n_parameters(self) -> int:
         return self.values.size
+
+    def status(self) -> dict:
+        """How the fit ended, for the JSON: converged or stopped at its evaluation cap, and the
+        parameters on a bound, with a sentence."""
+        words = "converged" if self.converged else f"stopped at its cap of {self.evaluations} evaluations before converging"
+        if self.at_bounds:
+            words += f", with {', '.join(self.at_bounds)} on a bound"
+        return {"converged": self.converged, "evaluations": self.evaluations, "at_bounds": list(self.at_bounds), "in_words": words}
 
     @property
     def standard_errors(self) -> np.ndarray:
@@ -201,8 +219,9 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         )
     if parameters:
         values, jacobian = result.x * typical, result.jac / typical
+        ending = {"evaluations": int(result.nfev), "converged": bool(result.status > 0), "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0)}
     else:
-        values, jacobian = x0, np.zeros((0, 0))
+        values, jacobian, ending = x0, np.zeros((0, 0)), {}
     base, extension = _split(problem, values)
     series = batched.series(values) if parameters and batched is not None else problem.residuals(base, candidate, extension, conditions)
     f = _whiten(problem, series)
@@ -213,7 +232,7 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         information = jacobian.T @ jacobian
     else:
         reduced, information = 1.0, np.zeros((0, 0))
-    return Fit(candidate, values, np.linalg.pinv(information) * max(1.0, reduced) if parameters else information, information, chi2, n_points, series, names, units)
+    return Fit(candidate, values, np.linalg.pinv(information) * max(1.0, reduced) if parameters else information, information, chi2, n_points, series, names, units, **ending)
 
 
 class _BatchedEvaluation:
@@ -483,6 +502,9 @@ class Analysis:
             for rival in self.rivals():
                 r_low, r_high = rival["explained_fraction_ci95"]
                 text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %)"
+            ending = self.extended.status()
+            if not ending["converged"] or ending["at_bounds"]:
+                text += f" (its fit {ending['in_words']})"
             if self.verdict == "named":
                 return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
             text += f", but {rest.rms_noise_sds:.3g} noise SDs remain ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, above {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
@@ -531,12 +553,20 @@ class Analysis:
             "gain_percent": self.gain_percent,
             "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
             "extension_parameters": self.extension_parameters(),
+            "extension_fit": self.extended.status() if self.extended is not None else None,
             "baseline_parameters": self.baseline.parameter_table(),
+            "baseline_fit": self.baseline.status(),
             "base_parameter_shift": self.base_parameter_shift(),
             "diagnostics_before": self.diagnostics_before.as_dict(),
             "diagnostics_after": self.diagnostics_after.as_dict() if self.diagnostics_after else None,
             "discovery": self.discovery.as_dict() if self.discovery else None,
         }
+
+
+def _log_ending(name: str, fit_: Fit) -> None:
+    """A warning in the log when an all-condition fit stopped at its cap or sits on a bound."""
+    if not fit_.converged or fit_.at_bounds:
+        log.warning("%s fit %s", name, fit_.status()["in_words"])
 
 
 def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), library: Callable[[dict[str, np.ndarray]], Library] | None = None) -> Analysis:
@@ -548,6 +578,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     conditions = tuple(problem.conditions)
     verdict_settings = settings.verdict
     baseline = fit(problem, None, conditions, settings)
+    _log_ending("baseline", baseline)
     nuisance = getattr(problem, "nuisance_parameters", 0)
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
@@ -587,12 +618,14 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 explained_fraction=share,
                 explained_fraction_ci95=list(share_ci) if share_ci else None,
                 parameters=extended.parameter_table()[len(baseline.values):],
+                fit_status=extended.status(),
             )
+            _log_ending(candidate.name, extended)
             entry["eligible"] = bool(lrt_p < alpha and out.rmse < baseline_out.rmse and gain >= settings.min_gain_percent)
             if entry["eligible"]:
                 eligible.append((out.rmse, candidate, extended, out, share, share_ci))
         ranking.append(entry)
-    ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0})
+    ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0, "fit_status": baseline.status()})
 
     chosen = min(eligible, key=lambda item: item[0]) if eligible else None
     after_misfit = None

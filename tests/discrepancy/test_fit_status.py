@@ -1,0 +1,63 @@
+"""A fit says how it ended (issue 23): stopped at its evaluation cap, or with a parameter on a bound.
+
+On the straight line y = 1 + 0.5 x of tests/discrepancy/test_parameter_error.py: the unrestricted
+fit converges inside its bounds; one evaluation is not enough to converge; a slope bounded above
+by 0.2, below the truth, ends on that bound. The status reaches the analysis JSON and the log;
+the calibration's fits (cardiocal.calibrate.lsq) report the same in calibration.json's `stages`.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from cardiocal.discrepancy import Parameter, Settings
+from cardiocal.discrepancy.selection import analyse, fit
+
+from .test_parameter_error import LineProblem
+
+
+class BoundedSlope(LineProblem):
+    base_parameters = (Parameter("a", "1", -10.0, 10.0, 0.0, 1.0), Parameter("b", "1", -10.0, 0.2, 0.0, 1.0))
+
+
+def test_a_converged_fit_inside_its_bounds():
+    problem = LineProblem(0)
+    status = fit(problem, None, problem.conditions, Settings(tolerance=1e-10)).status()
+    assert status["converged"] and status["at_bounds"] == [] and status["in_words"] == "converged"
+
+
+def test_a_fit_stopped_at_its_cap_says_so():
+    problem = LineProblem(0)
+    status = fit(problem, None, problem.conditions, Settings(tolerance=1e-14, max_nfev=1)).status()
+    assert not status["converged"] and status["evaluations"] == 1
+    assert status["in_words"].startswith("stopped at its cap of 1 evaluations")
+
+
+def test_a_parameter_on_its_bound_is_named_in_the_json_and_the_log(caplog):
+    problem = BoundedSlope(0)
+    with caplog.at_level(logging.WARNING, logger="cardiocal"):
+        result = analyse(problem, Settings(tolerance=1e-10, bootstrap_samples=100)).as_dict()
+    assert result["baseline_fit"]["at_bounds"] == ["b"]
+    assert "with b on a bound" in result["baseline_fit"]["in_words"]
+    assert any("baseline fit converged, with b on a bound" in record.getMessage() for record in caplog.records)
+
+
+def test_the_calibration_fit_says_how_it_ended():
+    """The calibration's bounded least squares (cardiocal.calibrate.lsq) on the same line: batched
+    residuals, a slope bounded below the truth, and a cap of one Jacobian."""
+    import numpy as np
+
+    from cardiocal.calibrate.lsq import fit as calibration_fit
+
+    x = np.linspace(0.0, 2.0, 40)
+    y = 1.0 + 0.5 * x + np.random.default_rng(0).normal(0.0, 0.1, x.size)
+
+    def residuals(X):
+        return X[:, :1] + X[:, 1:2] * x[None, :] - y[None, :]
+
+    free = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0)).ending()
+    assert free == {"converged": True, "jacobians": free["jacobians"], "at_bounds": [], "in_words": "converged"}
+    bounded = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 0.2)).ending()
+    assert bounded["at_bounds"] == ["b"] and bounded["in_words"] == "converged, with b on a bound"
+    capped = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0), max_iterations=1).ending()
+    assert not capped["converged"] and capped["in_words"].startswith("stopped at its cap")
