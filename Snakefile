@@ -1,5 +1,9 @@
 # cardiocal: measured heart-mechanics data -> simulation -> discrepancy, cause, extension, gain.
+import os
+
 from snakemake.utils import min_version, validate
+
+from cardiocal.io import check_config
 
 min_version("9.0")
 
@@ -7,6 +11,9 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
+# one line naming the key and the config files (a misspelt key, a NaN) before Snakemake's own
+# validation, which sets the defaults
+check_config(config, "config/schema.yaml", " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfiles))))
 validate(config, "config/schema.yaml")
 
 

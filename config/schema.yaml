@@ -1,6 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: cardiocal workflow configuration
 type: object
+additionalProperties: false
 properties:
   data_dir:
     type: string
@@ -13,8 +14,10 @@ properties:
     type: object
     description: phantom cases; raw file paths are relative to data_dir
     minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "a case name is a file-name part: letters, digits, _ and -"}
     additionalProperties:
       type: object
+      additionalProperties: false
       properties:
         markers:
           type: string
@@ -29,6 +32,7 @@ properties:
       required: [markers]
   motion:
     type: object
+    additionalProperties: false
     properties:
       cameras:
         type: string
@@ -54,6 +58,7 @@ properties:
         default: 0.001
       spline:
         type: object
+        additionalProperties: false
         properties:
           smoothing:
             enum: [gcv]
@@ -75,6 +80,7 @@ properties:
   papillary:
     type: object
     description: papillary-muscle recordings, relative to data_dir (format in data/raw/README.md)
+    additionalProperties: false
     properties:
       twitches: {type: string, default: papillary/twitches.csv, description: "CSV preload_mn, afterload_mn, time_s, length_mm, force_mn"}
       specimen: {type: string, default: papillary/specimen.yaml, description: "YAML length_mm, radius_mm, temperature_c"}
@@ -82,6 +88,7 @@ properties:
   fiber:
     type: object
     description: 1D fibre model (Caruel 2013 section 2.2) and its calibration on the twitches
+    additionalProperties: false
     properties:
       elements: {type: integer, minimum: 1, default: 1, description: linear elements along the fibre}
       density_kg_m3: {type: number, minimum: 0, default: 1000.0}
@@ -92,6 +99,7 @@ properties:
         required: [passive, series, crossbridge, relaxation, activation]
       calibration:
         type: object
+        additionalProperties: false
         properties:
           activation: {type: array, items: {type: string}, description: free parameters of the activation stage}
           relaxation: {type: array, items: {type: string}, description: free parameters of the relaxation stage}
@@ -114,6 +122,7 @@ properties:
   discrepancy_fiber:
     type: object
     description: fibre discrepancy stage (issue 9) - candidates, selection, held-out gain
+    additionalProperties: false
     properties:
       significance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: LRT significance (Bonferroni over the fitted candidates)}
       fit_top: {type: integer, minimum: 1, default: 2, description: candidates fitted after the score test}
@@ -162,6 +171,7 @@ properties:
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)
+    additionalProperties: false
     properties:
       sets: {type: array, items: {enum: [paper, calibrated]}, minItems: 1, default: [paper, calibrated]}
       period_s: {type: number, exclusiveMinimum: 0, default: 0.8}
@@ -172,6 +182,7 @@ properties:
       sigma0_pa: {type: number, exclusiveMinimum: 0, default: 1.1e+5}
       geometry:
         type: object
+        additionalProperties: false
         properties:
           radius_m: {type: number, exclusiveMinimum: 0}
           thickness_m: {type: number, exclusiveMinimum: 0}
@@ -179,12 +190,14 @@ properties:
         required: [radius_m, thickness_m, density_kg_m3]
       valves:
         type: object
+        additionalProperties: false
         properties:
           aortic_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
           mitral_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
         required: [aortic_resistance_pa_s_m3, mitral_resistance_pa_s_m3]
       circulation:
         type: object
+        additionalProperties: false
         properties:
           Cp_m3_per_pa: {type: number, exclusiveMinimum: 0}
           Rp_pa_s_m3: {type: number, exclusiveMinimum: 0}
@@ -194,6 +207,7 @@ properties:
         required: [Cp_m3_per_pa, Rp_pa_s_m3, Cd_m3_per_pa, Rd_pa_s_m3, Pvs_pa]
       atrial_pressure:
         type: object
+        additionalProperties: false
         properties:
           time_s: {type: array, items: {type: number}, minItems: 2}
           pressure_pa: {type: array, items: {type: number}, minItems: 2}
@@ -202,12 +216,14 @@ properties:
   mri:
     type: object
     description: short-axis MRI stack (NIfTI or any 3D format SimpleITK reads), relative to data_dir
+    additionalProperties: false
     properties:
       stack: {type: string, default: mri/short_axis.nii.gz}
     required: [stack]
   mesh:
     type: object
     description: segmentation of the MRI stack and its tagged 10-node tetrahedral mesh, or an imported mesh
+    additionalProperties: false
     properties:
       source: {enum: [segmentation, file], default: segmentation}
       preset: {type: string, default: default}
@@ -257,6 +273,7 @@ properties:
           additionalProperties: false
       import:
         type: object
+        additionalProperties: false
         properties:
           path: {type: [string, "null"], default: null}
           tags:
@@ -280,6 +297,7 @@ properties:
     type: object
     description: phantom simulation of each case (Zhu 2014, sections 4.2.3-5.3)
     required: [shear_modulus_kpa, time_step_s, markers, cavities, paths, path_points, solver]
+    additionalProperties: false
     properties:
       shear_modulus_kpa: {type: number, exclusiveMinimum: 0, default: 36.75}
       time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.02}
@@ -292,6 +310,7 @@ properties:
       markers:
         type: object
         required: [ids, camera, depth_axis, depth_mm, surface]
+        additionalProperties: false
         properties:
           ids: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
           camera: {type: string}
@@ -304,6 +323,7 @@ properties:
         additionalProperties:
           type: object
           required: [z_mm, direction]
+          additionalProperties: false
           properties:
             z_mm: {type: number}
             direction: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
@@ -330,6 +350,7 @@ properties:
     type: object
     description: discrepancy analysis of the phantom markers (issue 9)
     required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
+    additionalProperties: false
     properties:
       sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the FE sweep"}
       time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5}
@@ -353,11 +374,13 @@ properties:
   strain:
     type: object
     required: [sectors, bsdir]
+    additionalProperties: false
     properties:
       sectors: {type: string}
       bsdir:
         type: object
         required: [grid_spacing_mm, metric, iterations, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer]
+        additionalProperties: false
         properties:
           grid_spacing_mm: {type: number, exclusiveMinimum: 0}
           metric: {enum: [correlation, mean_squares, mattes]}

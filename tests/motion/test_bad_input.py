@@ -62,7 +62,7 @@ def test_bad_cameras_file(good_raw, tmp_path, motion_params):
     shutil.copytree(good_raw, tmp_path / "markers")
     cameras = tmp_path / "markers" / "cameras.yaml"
     cameras.write_text(cameras.read_text().replace("scale_mm_per_px: 0.2", "scale_mm_per_px: -0.2", 1))
-    with pytest.raises(InputError, match=r"cameras.yaml: cameras/apex/scale_mm_per_px: "):
+    with pytest.raises(InputError, match=r"cameras.yaml: cameras.apex.scale_mm_per_px: "):
         run_fit_apex_motion(tmp_path / "markers" / "case_A.csv", cameras, tmp_path / "out.h5", "A", motion_params)
     assert not (tmp_path / "out.h5").exists()
 

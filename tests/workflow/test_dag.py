@@ -137,6 +137,18 @@ def test_bad_input_inside_a_rule_prints_its_one_line_on_the_console(workflow_cop
     assert not (workflow_copy / "results" / "fiber" / "calibration.json").exists()
 
 
+def test_a_misspelt_config_key_is_refused_before_any_job(workflow_copy, run_snakemake):
+    overlay = workflow_copy / "typo.yaml"
+    overlay.write_text("discrepancy_fiber:\n  max_nfevv: 3\n")
+    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "typo.yaml", check=False)
+    assert run.returncode != 0
+    console = run.stdout + run.stderr
+    lines = [line for line in console.splitlines() if "max_nfevv" in line]
+    assert lines and "config/config.yaml + typo.yaml: discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)" in lines[0], console[-2000:]
+    assert "Failed validating" not in console  # not Snakemake's dump of the schema
+    assert not (workflow_copy / "results").exists()
+
+
 def test_a_nan_in_the_config_is_refused_before_any_job(workflow_copy, run_snakemake):
     overlay = workflow_copy / "nan.yaml"
     overlay.write_text("fiber:\n  time_step_s: .nan\n")

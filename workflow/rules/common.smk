@@ -6,7 +6,6 @@ from pathlib import Path
 
 import cardiocal
 from cardiocal.discrepancy import check_candidates
-from cardiocal.io import require_finite
 from cardiocal.provenance import script_source_hash
 
 RAW = Path(config["data_dir"])
@@ -17,9 +16,8 @@ SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 RULE_RESOURCES = config["rule_resources"]
 # the config files this run reads, as a user's error message names them
 CONFIG_SOURCE = " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
-# every number finite (the schema's bounds pass NaN) and the discrepancy stage's candidate lists,
-# checked before any job runs (one line naming the key)
-require_finite(config, CONFIG_SOURCE)
+# the discrepancy stage's candidate lists, checked before any job runs (one line naming the key;
+# the Snakefile has checked the schema and that every number is finite)
 check_candidates(config, CONFIG_SOURCE)
 
 

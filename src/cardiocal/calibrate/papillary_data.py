@@ -18,6 +18,7 @@ from cardiocal.io import read_csv_columns, read_yaml, require_non_decreasing
 
 SPECIMEN_SCHEMA = {
     "type": "object",
+    "additionalProperties": False,
     "properties": {
         "length_mm": {"type": "number", "exclusiveMinimum": 0},
         "radius_mm": {"type": "number", "exclusiveMinimum": 0},

@@ -25,6 +25,7 @@ from cardiocal.io import read_yaml
 
 SECTORS_SCHEMA = {
     "type": "object",
+    "additionalProperties": False,
     "required": ["sectors"],
     "properties": {
         "sectors": {
@@ -33,6 +34,7 @@ SECTORS_SCHEMA = {
             "additionalProperties": {
                 "type": "object",
                 "required": ["polygon_mm"],
+                "additionalProperties": False,
                 "properties": {
                     "polygon_mm": {
                         "type": "array",

@@ -9,18 +9,20 @@ from cardiocal.io.atomic import (
     sha256_file,
     write_json,
 )
-from cardiocal.io.tables import read_csv_columns, read_yaml, require_finite, require_non_decreasing
+from cardiocal.io.tables import check_config, read_csv_columns, read_yaml, require_finite, require_non_decreasing, schema_error
 
 __all__ = [
     "Meta",
     "atomic_hdf5",
     "atomic_path",
+    "check_config",
     "config_hash",
     "put_dataset",
     "read_csv_columns",
     "read_yaml",
     "require_finite",
     "require_non_decreasing",
+    "schema_error",
     "sha256_file",
     "write_json",
 ]

@@ -91,6 +91,36 @@ def require_finite(document: Any, source: str | Path | None, where: str = "") ->
         raise InputError(source, where or "(top level)", f"not a finite number: {document}")
 
 
+def schema_error(document: Any, schema: Mapping[str, Any], source: str | Path | None) -> InputError | None:
+    """The first violation of ``schema`` in ``document`` as a one-line :class:`InputError` naming
+    the dotted key (None if it validates). A key the schema does not know (a misspelling: the
+    schemas say ``additionalProperties: false``) is named with the closest known key."""
+    import difflib
+
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
+    if not errors:
+        return None
+    first = errors[0]
+    where = ".".join(str(p) for p in first.absolute_path)
+    if first.validator == "additionalProperties" and isinstance(first.instance, Mapping):
+        known = list(first.schema.get("properties", {}))
+        unknown = sorted(set(first.instance) - set(known))
+        key = f"{where}.{unknown[0]}" if where else unknown[0]
+        close = difflib.get_close_matches(unknown[0], known, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"known keys: {', '.join(known)}"
+        return InputError(source, key, f"unknown key ({hint})")
+    return InputError(source, where or "(top level)", first.message)
+
+
+def check_config(config: Mapping[str, Any], schema_path: str | Path, source: str | Path | None) -> None:
+    """Raise the one-line :func:`schema_error` of a workflow config (before Snakemake's own
+    validation, which prints the whole schema) and :func:`require_finite` of its numbers."""
+    require_finite(config, source)
+    error = schema_error(config, yaml.safe_load(Path(schema_path).read_text()), source)
+    if error is not None:
+        raise error
+
+
 def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
     """Read a YAML file and, if given, validate it against a JSON schema (one-line errors)."""
     path = Path(path)
@@ -102,10 +132,7 @@ def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
         raise InputError(path, None, f"not valid YAML: {error}") from None
     require_finite(document, path)
     if schema is not None:
-        validator = jsonschema.Draft202012Validator(schema)
-        errors = sorted(validator.iter_errors(document), key=lambda e: list(e.absolute_path))
-        if errors:
-            first = errors[0]
-            where = "/".join(str(p) for p in first.absolute_path) or "(top level)"
-            raise InputError(path, where, first.message)
+        error = schema_error(document, schema, path)
+        if error is not None:
+            raise error
     return document

@@ -24,6 +24,7 @@ _SIGNED_AXIS = {"enum": ["+x", "-x", "+y", "-y", "+z", "-z"]}
 
 CAMERAS_SCHEMA = {
     "type": "object",
+    "additionalProperties": False,
     "required": ["cameras", "apex_plane"],
     "properties": {
         "cameras": {
@@ -32,6 +33,7 @@ CAMERAS_SCHEMA = {
             "additionalProperties": {
                 "type": "object",
                 "required": ["scale_mm_per_px", "origin_px", "image_x_axis", "image_y_axis"],
+                "additionalProperties": False,
                 "properties": {
                     "scale_mm_per_px": {"type": "number", "exclusiveMinimum": 0},
                     "origin_px": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
@@ -43,6 +45,7 @@ CAMERAS_SCHEMA = {
         "apex_plane": {
             "type": "object",
             "required": ["centre_mm", "radius_mm"],
+            "additionalProperties": False,
             "properties": {
                 "centre_mm": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
                 "radius_mm": {"type": "number", "exclusiveMinimum": 0},

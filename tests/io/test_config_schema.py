@@ -1,0 +1,71 @@
+"""The config schema is strict (issue 23): a misspelt key is an error naming it, before any work.
+
+Every object of config/schema.yaml says ``additionalProperties: false``, so a key the workflow does
+not read (a typo, whose value would silently have no effect) is refused with one line naming the
+dotted key and the closest known one. The shipped config and its overlays (the paper preset, the
+workflow tests' cheap config) validate.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cardiocal.errors import InputError
+from cardiocal.io import check_config, schema_error
+
+REPO = Path(__file__).resolve().parents[2]
+SCHEMA = REPO / "config" / "schema.yaml"
+
+
+def merged(base: dict, overlay: dict) -> dict:
+    """Snakemake's deep merge of a ``--configfile`` overlay."""
+    out = copy.deepcopy(base)
+    for key, value in overlay.items():
+        out[key] = merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+@pytest.fixture(scope="module")
+def shipped() -> dict:
+    return yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+
+
+@pytest.mark.parametrize("overlay", [None, "config/presets/paper.yaml", "tests/workflow/cheap_config.yaml"])
+def test_the_shipped_configs_validate(shipped, overlay):
+    config = shipped if overlay is None else merged(shipped, yaml.safe_load((REPO / overlay).read_text()))
+    check_config(config, SCHEMA, "config/config.yaml")
+
+
+def test_every_object_with_properties_is_closed():
+    def open_objects(node, where="schema"):
+        if isinstance(node, dict):
+            if "properties" in node and "additionalProperties" not in node:
+                yield where
+            for key, value in node.items():
+                yield from open_objects(value, f"{where}.{key}")
+        elif isinstance(node, list):
+            for index, value in enumerate(node):
+                yield from open_objects(value, f"{where}[{index}]")
+
+    assert list(open_objects(yaml.safe_load(SCHEMA.read_text()))) == []
+
+
+@pytest.mark.parametrize(
+    ("overlay", "line"),
+    [
+        ({"discrepancy_fiber": {"max_nfevv": 3}}, "discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)"),
+        ({"discrepancy_fibre": {"max_nfev": 3}}, "discrepancy_fibre: unknown key (did you mean 'discrepancy_fiber'?)"),
+        ({"motion": {"spline": {"tukey": 4.0}}}, "motion.spline.tukey: unknown key (did you mean 'tukey_c'?)"),
+        ({"cases": {"A": {"marker": "markers/case_A.csv"}}}, "cases.A.marker: unknown key (did you mean 'markers'?)"),
+        ({"cases": {"case A": {"markers": "markers/case_A.csv"}}}, "cases: 'case A' does not match"),
+    ],
+)
+def test_a_misspelt_key_is_named_with_the_closest_known_one(shipped, overlay, line):
+    error = schema_error(merged(shipped, overlay), yaml.safe_load(SCHEMA.read_text()), "config/config.yaml + mine.yaml")
+    assert isinstance(error, InputError)
+    assert str(error).startswith(f"config/config.yaml + mine.yaml: {line}"), str(error)
+    assert "\n" not in str(error)
