@@ -9,33 +9,45 @@ from pathlib import Path
 import yaml
 
 import cardiocal
-from cardiocal.errors import CardiocalError
+from cardiocal.errors import CardiocalError, InputError
 
 
 def _synth(args: argparse.Namespace) -> None:
     from cardiocal import synth
+    from cardiocal.io.manifest import write_staged
 
-    truth = yaml.safe_load(Path(args.truth).read_text())
+    truth_path = Path(args.truth)
+    if not truth_path.is_file():
+        raise InputError(truth_path, None, "file not found (the truth model, --truth)")
+    truth = yaml.safe_load(truth_path.read_text())
     stages = args.stage or list(synth.SYNTHESIZERS)
+    unknown = [stage for stage in stages if stage not in synth.SYNTHESIZERS and stage not in synth.EXPENSIVE]
+    if unknown:
+        known = ", ".join([*synth.SYNTHESIZERS, *(f"{name} (slow)" for name in synth.EXPENSIVE)])
+        raise CardiocalError(f"unknown synth stage {unknown[0]!r}; known: {known}; nothing was written")
+    seed = int(truth.get("seed", 0)) if args.seed is None else args.seed
+    truth_run_dir = truth_path.resolve().parent / "truth_run"
     for stage in stages:
-        if stage not in synth.SYNTHESIZERS and stage not in synth.EXPENSIVE:
-            known = ", ".join([*synth.SYNTHESIZERS, *(f"{name} (slow)" for name in synth.EXPENSIVE)])
-            raise CardiocalError(f"unknown synth stage {stage!r}; known: {known}")
-        seed = int(truth.get("seed", 0)) if args.seed is None else args.seed
-        written = synth.load(stage)(truth, Path(args.out), seed)
-        for path in written:
-            print(f"[{stage}] wrote {path}")
+        write = synth.load(stage)
+        if stage in synth.EXPENSIVE:  # the answer key next to the truth file, not a user's folder
+            done = [(path, "wrote") for path in write(truth, Path(args.out), seed, truth_run_dir)]
+        else:
+            done = write_staged(Path(args.out), lambda staging: write(truth, staging, seed, truth_run_dir), args.force, "cardiocal synth")
+        for path, action in done:
+            print(f"[{stage}] {action} {path}")
 
 
 def _verify(args: argparse.Namespace) -> None:
     from cardiocal.fe import verify
+    from cardiocal.io.manifest import write_staged
 
     names = args.name or list(verify.VERIFICATIONS)
+    unknown = [name for name in names if name not in verify.VERIFICATIONS]
+    if unknown:
+        raise CardiocalError(f"unknown verification {unknown[0]!r}; known: {', '.join(verify.VERIFICATIONS)}; nothing was written")
     for name in names:
-        if name not in verify.VERIFICATIONS:
-            raise CardiocalError(f"unknown verification {name!r}; known: {', '.join(verify.VERIFICATIONS)}")
-        path = verify.VERIFICATIONS[name](Path(args.out))
-        print(f"[verify {name}] wrote {path}")
+        for path, action in write_staged(Path(args.out), lambda staging: [verify.VERIFICATIONS[name](staging)], args.force, "cardiocal verify"):
+            print(f"[verify {name}] {action} {path}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,11 +60,13 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--out", default="data/raw", help="raw-data folder to write")
     synth.add_argument("--stage", action="append", help="only this stage (repeatable); 'truth_run' (slow) recomputes the FE truth run")
     synth.add_argument("--seed", type=int, default=None, help="override the truth file's seed")
+    synth.add_argument("--force", action="store_true", help="replace files in --out that synth did not write (or that were edited since)")
     synth.set_defaults(run=_synth)
 
     verify = commands.add_parser("verify", help="run solver verifications, write results/verification/*.json")
     verify.add_argument("name", nargs="*", help="verification names (default: all)")
     verify.add_argument("--out", default="results/verification")
+    verify.add_argument("--force", action="store_true", help="replace files in --out that verify did not write (or that were edited since)")
     verify.set_defaults(run=_verify)
     return parser
 

@@ -4,7 +4,7 @@ No real recordings can be downloaded here, so every raw file the workflow reads 
 documented *truth model* that is richer than the model the workflow fits. The truth settings live
 in ``data/truth/truth.yaml`` (the answer key); the Snakemake workflow never reads ``data/truth/``.
 
-Each stage registers one function ``synthesize(truth: dict, raw_dir: Path, seed: int) -> list[Path]``
+Each stage registers one function ``synthesize(truth: dict, raw_dir: Path, seed: int, truth_run_dir: Path) -> list[Path]``
 in :data:`SYNTHESIZERS`; ``cardiocal synth`` runs them in order. Adding a stage is adding one entry.
 """
 

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 from scipy.interpolate import CubicSpline
 
+from cardiocal.errors import InputError
 from cardiocal.io import atomic_path
 from cardiocal.motion.apex import marker_displacement
 from cardiocal.motion.cameras import Camera
@@ -133,22 +134,24 @@ def case_rows(truth: dict[str, Any], case: str, seed: int, index: int, surface_m
     return render_tracks(times, positions, rig_from_truth(cameras), cameras, np.random.default_rng([seed, index]))
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
     """Write ``markers/cameras.yaml`` and ``markers/case_<X>.csv`` for every truth case.
 
-    Markers 1-4 come from the committed truth run (``data/truth/truth_run/case_<X>_positions.csv``,
-    recomputed by ``cardiocal synth --stage truth_run``) when it exists.
+    Markers 1-4 come from the truth run (``<truth_run_dir>/case_<X>_positions.csv``, default the
+    shipped one; recomputed by ``cardiocal synth --stage truth_run``): without it the tracks would
+    lack them, so a missing file is an error.
     """
     from cardiocal.synth.truth_run import TRUTH_RUN_DIR, read_positions_csv
 
+    truth_run_dir = TRUTH_RUN_DIR if truth_run_dir is None else Path(truth_run_dir)
     written = [raw_dir / "markers" / "cameras.yaml"]
     write_cameras_yaml(written[0], truth["cameras"], truth["apex_plane"])
     for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
-        positions_csv = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
-        surface = None
-        if positions_csv.is_file():
-            _, surface = read_positions_csv(positions_csv)
-            surface.pop(int(truth["apex_motion"]["apex_marker"]), None)
+        positions_csv = truth_run_dir / f"case_{case}_positions.csv"
+        if not positions_csv.is_file():
+            raise InputError(positions_csv, None, "missing: the truth run of the surface markers (cardiocal synth --stage truth_run writes it)")
+        _, surface = read_positions_csv(positions_csv)
+        surface.pop(int(truth["apex_motion"]["apex_marker"]), None)
         path = raw_dir / "markers" / f"case_{case}.csv"
         write_tracks_csv(path, case_rows(truth, case, seed, index, surface))
         written.append(path)

@@ -74,7 +74,7 @@ def simulate_truth(truth: dict[str, Any]) -> tuple[Protocol, Any, Fiber]:
     return protocol, simulate_twitches(law, fiber, protocol), fiber
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
     section = truth["papillary"]
     protocol, simulation, _ = simulate_truth(truth)
     every = int(round(1.0 / (float(section["sample_rate_hz"]) * protocol.time_step_s)))

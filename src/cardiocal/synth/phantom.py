@@ -258,7 +258,7 @@ def _bubbles(geometry: PhantomGeometry, protocol: MriProtocol, rng: np.random.Ge
     return found
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
     """Write ``mri/short_axis.nii.gz``: the phantom in its water tank as the scanner images it.
 
     Signal per voxel = sum over materials of (volume fraction x proton-density/T1 signal): hydrogel

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 from scipy.interpolate import CubicSpline, LinearNDInterpolator, NearestNDInterpolator
 
+from cardiocal.errors import InputError
 from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
 from cardiocal.io import atomic_hdf5, atomic_path, put_dataset
 from cardiocal.synth.phantom import PhantomGeometry
@@ -75,7 +76,7 @@ def truth_on_grid(slice_h5: Path, grid: SliceGrid, axes: np.ndarray, origin: np.
     return np.stack([LinearNDInterpolator(coordinates, values)(centres).reshape(grid.shape + (3,)) for values in in_time])
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
     spec = truth["tagged_slice"]
     geometry = PhantomGeometry.from_truth(truth)
     axes = np.asarray(spec["axes"], dtype=float)
@@ -89,9 +90,9 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
 
     written = []
     for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
-        slice_h5 = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
+        slice_h5 = Path(truth_run_dir) / f"case_{case}_slice.h5"
         if not slice_h5.is_file():
-            continue
+            raise InputError(slice_h5, None, "missing: the truth run's tagged slice (cardiocal synth --stage truth_run writes it)")
         displacement = in_plane_displacement(slice_h5, axes, origin)
         rng = np.random.default_rng([seed, 100 + index])
         frames = np.stack([render_tagged_frame(grid, t, displacement(t), tissue, settings, rng) for t in frame_times]).astype(np.float32)

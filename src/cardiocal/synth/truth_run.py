@@ -30,7 +30,8 @@ from cardiocal.phantom.markers import MarkerView, marker_reference
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.markers import TruthApexMotion, frame_times, rig_from_truth
 
-TRUTH_RUN_DIR = Path("data/truth/truth_run")
+#: the shipped truth run, next to data/truth/truth.yaml (``cardiocal synth`` uses the one next to its ``--truth``)
+TRUTH_RUN_DIR = Path(__file__).resolve().parents[3] / "data" / "truth" / "truth_run"
 
 
 def truth_motion_table(truth: dict[str, Any], case: str, grid_step_s: float = 1e-3) -> ApexMotionTable:
@@ -167,10 +168,10 @@ def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 
         return load_phantom_mesh(target)
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
     """Recompute the committed truth run (slow): marker positions of every case at the camera
-    frames, into ``data/truth/truth_run/``. The raw camera files are then written by the
-    ``markers`` stage. ``raw_dir`` and ``seed`` are unused: the truth run is noise-free."""
+    frames, into ``truth_run_dir``. The raw camera files are then written by the ``markers``
+    stage. ``raw_dir`` and ``seed`` are unused: the truth run is noise-free."""
     from cardiocal.io import atomic_hdf5, put_dataset
 
     settings = truth["truth_run"]
@@ -182,10 +183,10 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int) -> list[Path]:
         run = simulate_truth(mesh, truth, case, options=Options(progress=True))
         at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
         positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
-        path = TRUTH_RUN_DIR / f"case_{case}_positions.csv"
+        path = truth_run_dir / f"case_{case}_positions.csv"
         write_positions_csv(path, frames, positions)
         displacement, keep = sample_slice(run.solution, points)
-        slice_path = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
+        slice_path = truth_run_dir / f"case_{case}_slice.h5"
         with atomic_hdf5(slice_path) as handle:
             put_dataset(handle, "time_s", run.time_s, "s")
             put_dataset(handle, "reference_mm", points[keep], "mm", "wall points of the tagged slice")
