@@ -36,6 +36,7 @@ import SimpleITK as sitk
 from scipy import ndimage
 
 from cardiocal.errors import InputError
+from cardiocal.io import require_file
 
 THRESHOLD_FIELD = "mesh.segmentation.threshold"
 
@@ -106,9 +107,8 @@ def read_stack(path: str | Path) -> sitk.Image:
     NIfTI header without a transform (``qform_code = sform_code = 0``) or without spacing
     (``pixdim`` <= 0), a spatial unit other than mm, and an empty or constant image.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "file not found")
+    path = require_file(path)
+    header = _nifti_header(path)
     reader = sitk.ImageFileReader()
     reader.SetFileName(str(path))
     try:
@@ -117,7 +117,6 @@ def read_stack(path: str | Path) -> sitk.Image:
         raise InputError(path, None, f"not an image SimpleITK reads: {str(error).splitlines()[0]}") from None
     if reader.GetDimension() != 3:
         raise InputError(path, "dim", f"expected a 3D stack, got {reader.GetDimension()}D")
-    header = _nifti_header(path)
     if header is not None:
         if header["qform_code"] == 0 and header["sform_code"] == 0:
             raise InputError(path, "qform_code/sform_code", "header has no spatial transform: spacing and orientation unknown")
@@ -131,7 +130,10 @@ def read_stack(path: str | Path) -> sitk.Image:
         raise InputError(path, "spacing", f"non-positive voxel spacing {spacing}")
     if min(reader.GetSize()) < 2:
         raise InputError(path, "dim", f"empty stack of size {reader.GetSize()}")
-    image = reader.Execute()
+    try:
+        image = reader.Execute()
+    except RuntimeError as error:
+        raise InputError(path, None, f"SimpleITK cannot read the voxels: {str(error).splitlines()[0]}") from None
     array = sitk.GetArrayViewFromImage(image)
     low, high = float(array.min()), float(array.max())
     if not (np.isfinite(low) and np.isfinite(high)):
@@ -142,18 +144,28 @@ def read_stack(path: str | Path) -> sitk.Image:
 
 
 def _nifti_header(path: Path) -> dict | None:
-    """The NIfTI-1 header fields that carry the geometry, read from the file's own bytes.
+    """The NIfTI-1 header fields that carry the geometry, read from the file's own bytes, after a
+    check that the voxel data are complete.
 
     ITK's NIfTI reader silently replaces a zero ``pixdim`` by 1 mm, so the check reads the header:
-    ``sizeof_hdr`` (int32 at byte 0, = 348), ``pixdim`` (float32 x 8 at 76), ``xyzt_units`` (byte
-    123), ``qform_code`` and ``sform_code`` (int16 at 252, 254). None for other formats.
+    ``sizeof_hdr`` (int32 at byte 0, = 348), ``dim`` (int16 x 8 at 40), ``bitpix`` (int16 at 72),
+    ``pixdim`` (float32 x 8 at 76), ``vox_offset`` (float32 at 108), ``xyzt_units`` (byte 123),
+    ``qform_code`` and ``sform_code`` (int16 at 252, 254). Gzip is recognised by its magic bytes,
+    not by the name. A file shorter than vox_offset + the voxels' bytes (a truncated copy, which
+    ITK may read with missing voxels) is refused. None for other formats.
     """
     name = path.name.lower()
     if not (name.endswith(".nii") or name.endswith(".nii.gz")):
         return None
-    opener = gzip.open if name.endswith(".gz") else open
-    with opener(path, "rb") as handle:
-        raw = handle.read(348)
+    with open(path, "rb") as handle:
+        compressed = handle.read(2) == b"\x1f\x8b"
+    opener = gzip.open if compressed else open
+    try:
+        with opener(path, "rb") as handle:
+            raw = handle.read(348)
+            length = len(raw) + sum(len(chunk) for chunk in iter(lambda: handle.read(1 << 20), b""))
+    except (EOFError, gzip.BadGzipFile, OSError) as error:
+        raise InputError(path, None, f"truncated or damaged gzip stream: {error}") from None
     if len(raw) < 348:
         raise InputError(path, "header", "shorter than the 348-byte NIfTI-1 header")
     for order in "<>":
@@ -161,6 +173,11 @@ def _nifti_header(path: Path) -> dict | None:
             break
     else:
         raise InputError(path, "sizeof_hdr", "not a NIfTI-1 header")
+    dim = struct.unpack_from(order + "8h", raw, 40)
+    voxels = int(np.prod([max(int(d), 1) for d in dim[1 : 1 + max(int(dim[0]), 0)]]))
+    expected = int(struct.unpack_from(order + "f", raw, 108)[0]) + voxels * struct.unpack_from(order + "h", raw, 72)[0] // 8
+    if length < expected:
+        raise InputError(path, None, f"truncated: {length} bytes of data where the header's dim and bitpix need {expected}")
     return {
         "pixdim": struct.unpack_from(order + "8f", raw, 76)[1:4],
         "units": raw[123] & 7,

@@ -7,6 +7,7 @@ Each reader checks what it reads (columns, numbers, NaNs, monotone time, shapes)
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -28,21 +29,24 @@ def read_csv_columns(
 
     ``numeric`` columns must parse as finite floats in every row; ``optional_numeric`` columns may
     be empty (read as NaN) but never text; ``text`` columns are kept as strings. Extra columns are
-    ignored. Raises :class:`InputError` naming the file, the column and the first bad row.
+    ignored; a row with more fields than the header is an error (a shifted row). The text is UTF-8,
+    with or without a byte-order mark. Raises :class:`InputError` naming the file, the column and
+    the first bad row.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "file not found")
-    with open(path, newline="") as handle:
-        reader = csv.DictReader(handle)
-        header = [name.strip() for name in (reader.fieldnames or [])]
-        reader.fieldnames = header
-        for name in (*numeric, *text, *optional_numeric):
-            if name not in header:
-                raise InputError(path, name, f"missing column (header has: {', '.join(header) or 'nothing'})")
-        rows = list(reader)
+    text_of_file = _utf8_text(path)
+    reader = csv.DictReader(io.StringIO(text_of_file, newline=""), restkey=_SURPLUS)
+    header = [name.strip() for name in (reader.fieldnames or [])]
+    reader.fieldnames = header
+    for name in (*numeric, *text, *optional_numeric):
+        if name not in header:
+            raise InputError(path, name, f"missing column (header has: {', '.join(header) or 'nothing'})")
+    rows = list(reader)
     if not rows:
         raise InputError(path, None, "no data rows")
+    for index, row in enumerate(rows):
+        if _SURPLUS in row:
+            raise InputError(path, None, f"line {index + 2}: {len(header) + len(row[_SURPLUS])} fields, the header has {len(header)}")
     columns: dict[str, np.ndarray] = {}
     for name in text:
         columns[name] = np.array([(row[name] or "").strip() for row in rows], dtype=object)
@@ -65,6 +69,29 @@ def read_csv_columns(
                 raise InputError(path, name, f"non-finite value at line {line}: {cell!r}")
         columns[name] = values
     return columns
+
+
+#: the key under which csv.DictReader keeps the fields of a row beyond the header's
+_SURPLUS = "\0surplus"
+
+
+def require_file(path: str | Path) -> Path:
+    """``path`` if it is a file, else one line: a folder where a file is expected, or not found."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(path, None, "a folder, where a file is expected")
+    if not path.is_file():
+        raise InputError(path, None, "file not found")
+    return path
+
+
+def _utf8_text(path: Path) -> str:
+    """The text of a file that must be UTF-8 (a byte-order mark is dropped), or one line saying why not."""
+    data = require_file(path).read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise InputError(path, None, f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8") from None
 
 
 def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False) -> None:
@@ -124,10 +151,9 @@ def check_config(config: Mapping[str, Any], schema_path: str | Path, source: str
 def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
     """Read a YAML file and, if given, validate it against a JSON schema (one-line errors)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "file not found")
+    text = _utf8_text(path)
     try:
-        document = yaml.safe_load(path.read_text())
+        document = yaml.safe_load(text)
     except yaml.YAMLError as error:
         raise InputError(path, None, f"not valid YAML: {error}") from None
     require_finite(document, path)
