@@ -8,12 +8,12 @@ the page is read from those files; nothing is recomputed here.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from cardiocal.io.atomic import atomic_path
+from cardiocal.io.tables import read_json
 
 _RST_SPECIAL = "\\|*`_"
 
@@ -117,7 +117,7 @@ def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: 
 def write_findings(phantom_json: str | Path, fiber_json: str | Path, markers_json: Mapping[str, str | Path], output_rst: str | Path) -> str:
     """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
     def read(path):
-        return json.loads(Path(path).read_text())
+        return read_json(path)
 
     text = findings_rst(read(phantom_json), read(fiber_json), {case: read(path) for case, path in markers_json.items()})
     with atomic_path(output_rst) as tmp:
@@ -243,7 +243,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     import csv
 
     def read(path):
-        return json.loads(Path(path).read_text())
+        return read_json(path)
 
     markers = {case: read(path) for case, path in inputs["markers"].items()}
     with open(inputs["quality"], newline="") as handle:

@@ -30,3 +30,17 @@ def test_a_reader_refuses_a_nan_before_its_schema(tmp_path):
     twitches.write_text("preload_mn,afterload_mn,time_s,length_mm,force_mn\n10.0,,0.0,5.0,9.8\n10.0,,0.001,5.0,9.8\n")
     with pytest.raises(InputError, match="radius_mm: not a finite number"):
         read_papillary(twitches, specimen)
+
+
+def test_a_result_json_with_a_nan_law_is_named(tmp_path):
+    """A calibration whose law holds a NaN (a fit gone wrong upstream) is refused where it is read."""
+    from cardiocal.io import read_json
+
+    path = tmp_path / "calibration.json"
+    path.write_text('{"law": {"series": {"Es_pa": NaN}}, "residual_sd": NaN}')
+    with pytest.raises(InputError, match=r"calibration.json: law.series.Es_pa: not a finite number: nan"):
+        read_json(path, finite=["law"])
+    assert read_json(path)["law"]["series"]["Es_pa"] != 0  # without the check: read as it is
+    path.write_text('{"law": ')
+    with pytest.raises(InputError, match=r"calibration.json: not valid JSON"):
+        read_json(path)

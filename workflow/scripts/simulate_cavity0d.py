@@ -1,8 +1,6 @@
 """Rule simulate_cavity0d: the periodic PV loop of the 0D ventricle for one parameter set (Caruel 2013, Fig 4)."""
 
-import json
-
-from cardiocal.io import Meta
+from cardiocal.io import Meta, read_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.muscle.config import law_from_config
 from cardiocal.reduced.cavity0d import run_cavity, write_cavity
@@ -11,7 +9,7 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 if snakemake.wildcards.set == "calibrated":
     source = snakemake.input.calibration
-    law = law_from_config(json.loads(open(source).read())["law"], source, "law")
+    law = law_from_config(read_json(source, finite=["law"])["law"], source, "law")
     inputs = (source,)
 else:
     law = law_from_config(snakemake.params.paper_law, "config/config.yaml", "fiber.law")

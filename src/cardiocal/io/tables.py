@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -146,6 +147,22 @@ def check_config(config: Mapping[str, Any], schema_path: str | Path, source: str
     error = schema_error(config, yaml.safe_load(Path(schema_path).read_text()), source)
     if error is not None:
         raise error
+
+
+def read_json(path: str | Path, finite: Sequence[str] = ()) -> Any:
+    """Read a JSON file (UTF-8) with one-line errors; the top-level entries ``finite`` must hold
+    finite numbers only (:func:`require_finite`; a result may hold NaN elsewhere, e.g. a
+    relaxation time never reached)."""
+    path = Path(path)
+    try:
+        document = json.loads(_utf8_text(path))
+    except json.JSONDecodeError as error:
+        raise InputError(path, None, f"not valid JSON: {error}") from None
+    for key in finite:
+        if not isinstance(document, Mapping) or key not in document:
+            raise InputError(path, key, "missing")
+        require_finite(document[key], path, key)
+    return document
 
 
 def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:

@@ -6,6 +6,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cardiocal.errors import InputError
 from cardiocal.muscle.curves import PiecewiseLinear
 from cardiocal.muscle.laws import (
@@ -25,6 +27,8 @@ def _number(section: Mapping[str, Any], key: str, source: str | Path | None, whe
         value = float(section[key])
     except (TypeError, ValueError):
         raise InputError(source, f"{where}.{key}", f"not a number: {section[key]!r}") from None
+    if not np.isfinite(value):
+        raise InputError(source, f"{where}.{key}", f"not a finite number: {value}")
     if positive and not value > 0:
         raise InputError(source, f"{where}.{key}", f"must be > 0, got {value}")
     return value
