@@ -92,7 +92,7 @@ def test_green_strain_of_exact_fields():
         np.testing.assert_allclose(green_strain_2d(field, GRID)[10:-10, 10:-10].mean(axis=(0, 1)), expected, atol=1e-10)
 
 
-def _write_series(path, frames, times, spacing=(1.0, 1.0)):
+def _write_series(path, frames, times, spacing=(1.0, 1.0), axes=((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))):
     with h5py.File(path, "w") as handle:
         handle["frames"] = frames
         handle["frame_time_s"] = times
@@ -100,7 +100,7 @@ def _write_series(path, frames, times, spacing=(1.0, 1.0)):
             handle.attrs["pixel_spacing_mm"] = spacing
         handle.attrs["origin_mm"] = GRID.origin_mm
         handle.attrs["slice_origin_mm"] = [0.0, 0.0, 0.0]
-        handle.attrs["slice_axes"] = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+        handle.attrs["slice_axes"] = axes
 
 
 def test_tagged_reader_bad_input(tmp_path):
@@ -112,6 +112,7 @@ def test_tagged_reader_bad_input(tmp_path):
         "frame_time_s": (lambda p: _write_series(p, frames, [0.0, 0.2, 0.1]), "do not increase"),
         "pixel_spacing_mm": (lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], spacing=None), "missing attribute"),
         "frames": (lambda p: _write_series(p, np.ones(GRID.shape), [0.0]), "frames of different shapes"),
+        "slice_axes": (lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], axes=((1.0, 0.0, 0.0), (0.0, 0.0, 10.0))), "must be orthonormal, got lengths \\[1.0, 10.0\\]"),
     }
     for field, (write, message) in cases.items():
         path = tmp_path / f"bad_{field}.h5"
@@ -119,6 +120,19 @@ def test_tagged_reader_bad_input(tmp_path):
         with pytest.raises(InputError, match=message) as error:
             read_tagged_series(path)
         assert str(error.value).startswith(f"{path}: {field}: ")
+
+
+def test_frame_times_in_ms_are_refused_before_the_fe_strains(tmp_path):
+    """Frame times written in ms lie beyond the simulated 1 s cycle: refused, not clipped to its end."""
+    from types import SimpleNamespace
+
+    from cardiocal.imaging.bsdir import fe_sector_strain
+
+    path = tmp_path / "ms.h5"
+    _write_series(path, np.ones((3,) + GRID.shape), [0.0, 100.0, 200.0])
+    solution = SimpleNamespace(times=np.linspace(0.0, 1.0, 21))
+    with pytest.raises(InputError, match=r"ms.h5: frame_time_s: frame time 100 s outside the simulated cycle 0-1 s \(times in ms\?\)"):
+        fe_sector_strain(solution, read_tagged_series(path), {})
 
 
 def test_sector_outside_image(tmp_path):

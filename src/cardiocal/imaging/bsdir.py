@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from cardiocal.errors import InputError
 from cardiocal.imaging.registration import BsdirSettings, register_series
 from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
 from cardiocal.imaging.tagged_io import TaggedSeries
@@ -44,6 +45,12 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     from cardiocal.fe import cylindrical_components, evaluate, locate
     from cardiocal.phantom.sampling import inside_mesh
 
+    start, end = float(solution.times[0]), float(solution.times[-1])
+    slack = 0.5 * float(np.min(np.diff(solution.times))) if solution.times.size > 1 else 0.0
+    outside = (series.frame_time_s < start - slack) | (series.frame_time_s > end + slack)
+    if np.any(outside):
+        first = float(series.frame_time_s[np.flatnonzero(outside)[0]])
+        raise InputError(series.path, "frame_time_s", f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)")
     out = {}
     for name, mask in sectors.items():
         points = sector_reference_points(series, mask)

@@ -92,6 +92,9 @@ def _read_tagged(path: Path) -> TaggedSeries:
         slice_axes = _attr(path, handle, "slice_axes", (2, 3))
     if np.any(spacing <= 0):
         raise InputError(path, "pixel_spacing_mm", "spacing must be positive")
+    gram = slice_axes @ slice_axes.T
+    if not np.allclose(gram, np.eye(2), atol=1e-6):
+        raise InputError(path, "slice_axes", f"the two in-plane axes must be orthonormal, got lengths {np.sqrt(np.diag(gram)).round(6).tolist()} and dot product {gram[0, 1]:.3g}")
     if times.shape != (frames.shape[0],):
         raise InputError(path, "frame_time_s", f"{times.size} times for {frames.shape[0]} frames")
     if np.any(np.diff(times) <= 0):
