@@ -58,3 +58,14 @@ def test_a_damaged_tagged_series_is_named(repo_root, tmp_path, damage):
     path.write_bytes(b"time_s,frame\n0,1\n" if damage == "foreign" else shipped[: int(0.5 * len(shipped))])
     with pytest.raises(InputError, match=r"case_A.h5: not a readable HDF5 file"):
         read_tagged_series(path)
+
+
+@pytest.mark.parametrize("spacing_mm", [(0.0005, 0.0005, 0.002), (500.0, 500.0, 2000.0)])
+def test_a_spacing_in_the_wrong_unit_is_refused(tmp_path, spacing_mm):
+    """A spacing written in m (or um) puts the field of view at a fraction of a mm (or metres)."""
+    image = sitk.GetImageFromArray(np.random.default_rng(0).normal(100.0, 10.0, (6, 16, 16)).astype(np.float32))
+    image.SetSpacing(spacing_mm)
+    path = tmp_path / "stack.nii"
+    sitk.WriteImage(image, str(path))
+    with pytest.raises(InputError, match=r"stack.nii: spacing: voxel spacing .* not a heart or phantom stack"):
+        read_stack(path)

@@ -100,6 +100,12 @@ class Segmentation:
         return out
 
 
+#: plausible voxel spacing (mm) and largest field of view (mm) of a cardiac or phantom MRI stack: a
+#: spacing written in m or um (a factor 1000) falls outside both
+STACK_SPACING_MM = (0.01, 20.0)
+STACK_FIELD_OF_VIEW_MM = (10.0, 1000.0)
+
+
 def read_stack(path: str | Path) -> sitk.Image:
     """Read a 3D stack and check its header: a spatial transform, positive spacing, mm units.
 
@@ -128,6 +134,11 @@ def read_stack(path: str | Path) -> sitk.Image:
     spacing = reader.GetSpacing()
     if min(spacing) <= 0:
         raise InputError(path, "spacing", f"non-positive voxel spacing {spacing}")
+    field_of_view_mm = [n * h for n, h in zip(reader.GetSize(), spacing)]
+    if not (STACK_SPACING_MM[0] <= min(spacing) and max(spacing) <= STACK_SPACING_MM[1]) or not STACK_FIELD_OF_VIEW_MM[0] <= max(field_of_view_mm) <= STACK_FIELD_OF_VIEW_MM[1]:
+        raise InputError(
+            path, "spacing", f"voxel spacing {tuple(round(h, 6) for h in spacing)} mm gives a field of view of {[round(f, 3) for f in field_of_view_mm]} mm: not a heart or phantom stack (spacing in m or um?)"
+        )
     if min(reader.GetSize()) < 2:
         raise InputError(path, "dim", f"empty stack of size {reader.GetSize()}")
     try:
