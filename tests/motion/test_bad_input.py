@@ -70,3 +70,39 @@ def test_bad_cameras_file(good_raw, tmp_path, motion_params):
 def test_missing_file(tmp_path, motion_params):
     with pytest.raises(InputError, match="file not found"):
         run_fit_apex_motion(tmp_path / "nope.csv", tmp_path / "cameras.yaml", tmp_path / "out.h5", "A", motion_params)
+
+
+def _times_in_ms(lines):
+    return lines[:1] + [",".join([f"{1000 * float(line.split(',')[0]):.1f}", *line.split(",")[1:]]) for line in lines[1:]]
+
+
+@pytest.mark.parametrize(
+    ("mistake", "edit", "where", "message"),
+    [
+        ("camera scale in m/px", lambda text: text.replace("scale_mm_per_px: 0.2", "scale_mm_per_px: 0.0002"), "cameras.yaml: apex_plane", "a camera scale, origin or the centre in another unit?"),
+        ("apex-plane centre in m", lambda text: text.replace("- -70.0", "- -0.07"), "cameras.yaml: apex_plane.centre_mm", "at rest the apex marker is"),
+    ],
+)
+def test_a_unit_mistake_in_the_camera_model_is_refused_from_the_rig(good_raw, tmp_path, motion_params, mistake, edit, where, message):
+    """Issue 23: the apex marker must sit on the disk's rim and at rest at the plane's depth."""
+    shutil.copytree(good_raw, tmp_path / "markers")
+    cameras = tmp_path / "markers" / "cameras.yaml"
+    edited = edit(cameras.read_text())
+    assert edited != cameras.read_text(), mistake
+    cameras.write_text(edited)
+    out = tmp_path / "out.h5"
+    with pytest.raises(InputError) as error:
+        run_fit_apex_motion(tmp_path / "markers" / "case_A.csv", cameras, out, "A", motion_params)
+    assert where in str(error.value) and message in str(error.value), str(error.value)
+    assert not out.exists()
+
+
+def test_track_times_in_ms_are_refused(good_raw, tmp_path, motion_params):
+    csv_path = _corrupt(good_raw, tmp_path, _times_in_ms)
+    with pytest.raises(InputError, match=r"case_A.csv: time_s: the apex marker's frames span 0-1000 s, the cycle is 1 s .*times in ms\?"):
+        run_fit_apex_motion(csv_path, tmp_path / "markers" / "cameras.yaml", tmp_path / "out.h5", "A", motion_params)
+
+
+def test_a_grid_step_longer_than_the_cycle_is_refused(good_raw, tmp_path, motion_params):
+    with pytest.raises(InputError, match=r"motion.grid_step_s: 2 s resolves the 1 s cycle in fewer than 10 steps"):
+        run_fit_apex_motion(good_raw / "case_A.csv", good_raw / "cameras.yaml", tmp_path / "out.h5", "A", {**motion_params, "grid_step_s": 2.0})

@@ -96,6 +96,14 @@ def apex_plane_displacement(reference_mm: np.ndarray, centre_mm, w_mm: float, th
     return displacement
 
 
+#: the fitted motion's grid resolves the cycle in at least this many steps
+MIN_GRID_STEPS = 10
+#: the apex marker's frames start and end within this share of the cycle of its ends
+PLAUSIBLE_SPAN_SLACK = 0.1
+#: the apex marker lies within this share of the disk's radius of the rim, and at rest of the plane
+PLAUSIBLE_RIM_SHARE = 0.25
+
+
 def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settings: RobustSplineSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """theta (rad) of the apex marker at every frame where both in-plane coordinates were seen.
 
@@ -112,6 +120,13 @@ def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settin
     dx = x_obs.position_mm[ix] - centre_x
     dy = y_obs.position_mm[iy] - centre_y
     radial_error = np.hypot(dx, dy) - rig.apex_plane.radius_mm
+    if abs(np.median(radial_error)) > PLAUSIBLE_RIM_SHARE * rig.apex_plane.radius_mm:
+        raise InputError(
+            rig.path,
+            "apex_plane",
+            f"marker {marker} lies {np.median(np.hypot(dx, dy)):.3g} mm from the apex-plane centre in the cameras' x-y, the rim is at "
+            f"radius_mm = {rig.apex_plane.radius_mm:g}: a camera scale, origin or the centre in another unit?",
+        )
     robust_sd = MAD_TO_SD * np.median(np.abs(radial_error - np.median(radial_error)))
     on_rim = np.abs(radial_error - np.median(radial_error)) <= settings.outlier_threshold_sd * max(robust_sd, 1e-12)
     theta = np.unwrap(np.arctan2(dx, dy))
@@ -128,7 +143,14 @@ def fit_apex_motion(
     grid_step_s: float = 1e-3,
     settings: RobustSplineSettings = RobustSplineSettings(),
 ) -> ApexMotion:
-    """Fit w(t) and theta(t) of the apex plane with robust GCV smoothing splines (Figs 3-4)."""
+    """Fit w(t) and theta(t) of the apex plane with robust GCV smoothing splines (Figs 3-4).
+
+    Checked first, from the physics of the rig: the motion's grid resolves the cycle (at least
+    :data:`MIN_GRID_STEPS` steps), the apex marker's frames span the cycle (times in s, not ms),
+    it sits on the apex disk's rim and at rest at the apex plane's depth (a camera scale, origin or
+    the plane's centre in another unit shows there)."""
+    if cycle_period_s / grid_step_s < MIN_GRID_STEPS:
+        raise InputError(None, "motion.grid_step_s", f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps")
     if apex_marker not in tracks.markers():
         raise InputError(tracks.path, "marker", f"apex marker {apex_marker} not found (markers present: {tracks.markers()})")
     if w_cameras is not None:
@@ -136,7 +158,13 @@ def fit_apex_motion(
         if missing:
             raise InputError(rig.path, "cameras", f"w camera {missing[0]!r} not defined")
     z_obs = axis_observations(tracks, rig, apex_marker, "z", cameras=w_cameras)
+    first, last = float(z_obs.time_s.min()), float(z_obs.time_s.max())
+    if last > (1.0 + PLAUSIBLE_SPAN_SLACK) * cycle_period_s or last - first < (1.0 - PLAUSIBLE_SPAN_SLACK) * cycle_period_s:
+        raise InputError(tracks.path, "time_s", f"the apex marker's frames span {first:g}-{last:g} s, the cycle is {cycle_period_s:g} s (motion.cycle_period_s; times in ms?)")
     w_raw = z_obs.position_mm - rig.apex_plane.centre_mm[2]
+    at_rest = np.abs(np.median(w_raw[z_obs.time_s <= first + PLAUSIBLE_SPAN_SLACK * cycle_period_s]))
+    if at_rest > PLAUSIBLE_RIM_SHARE * rig.apex_plane.radius_mm:
+        raise InputError(rig.path, "apex_plane.centre_mm", f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?")
     w_signal = FittedSignal.fitted(z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings)
     theta_signal = FittedSignal.fitted(*theta_observations(tracks, rig, apex_marker, settings), settings)
 
