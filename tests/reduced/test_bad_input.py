@@ -89,3 +89,25 @@ def test_a_unit_mistake_is_refused_from_the_physics(tmp_path, twitch_rows, mista
     with pytest.raises(InputError) as error:
         read_papillary(*write_twitches(tmp_path, rows, radius_mm=radius_mm))
     one_line(error.value, file, field, "unit")
+
+
+@pytest.mark.parametrize(
+    ("edit", "key", "message"),
+    [
+        (lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa"), "fiber.calibration.joint", "'crossbridge.k00_pa' is not a parameter of the fibre law"),
+        (lambda c: c["fiber"]["calibration"]["bounds"].pop("activation.duration_s"), "fiber.calibration.bounds", "no bounds for 'activation.duration_s'"),
+        (lambda c: c["fiber"]["calibration"]["bounds"].update({"crossbridge.k0_pa": [1.0e6, 1.0e3]}), "fiber.calibration.bounds.crossbridge.k0_pa", "must be increasing"),
+        (lambda c: c["discrepancy_fiber"]["base_parameters"].update({"activation.onset": [0.0, 0.05]}), "discrepancy_fiber.base_parameters", "'activation.onset' is not a parameter"),
+    ],
+)
+def test_calibration_settings_are_checked_before_any_fit(config, edit, key, message):
+    """Issue 23: a parameter name or bound of the calibration used to fail only after 39 s of fitting."""
+    import copy
+
+    from cardiocal.calibrate.fiber import check_fiber_settings
+
+    changed = copy.deepcopy(config)
+    edit(changed)
+    with pytest.raises(InputError) as error:
+        check_fiber_settings(changed, "config/config.yaml")
+    assert str(error.value).startswith(f"config/config.yaml: {key}: ") and message in str(error.value), str(error.value)

@@ -5,6 +5,7 @@ import os
 from pathlib import Path
 
 import cardiocal
+from cardiocal.calibrate.fiber import check_fiber_settings
 from cardiocal.discrepancy import check_candidates
 from cardiocal.provenance import script_source_hash
 
@@ -16,9 +17,10 @@ SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 RULE_RESOURCES = config["rule_resources"]
 # the config files this run reads, as a user's error message names them
 CONFIG_SOURCE = " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
-# the discrepancy stage's candidate lists, checked before any job runs (one line naming the key;
-# the Snakefile has checked the schema and that every number is finite)
+# the discrepancy stage's candidate lists and the calibration's parameter names and bounds, checked
+# before any job runs (one line naming the key; the Snakefile has checked the schema and the numbers)
 check_candidates(config, CONFIG_SOURCE)
+check_fiber_settings(config, CONFIG_SOURCE)
 
 
 wildcard_constraints:

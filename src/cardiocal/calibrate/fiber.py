@@ -81,7 +81,9 @@ from scipy.stats import chi2
 
 from cardiocal.calibrate.lsq import FitResult, batched_jacobian, fit, uncertainty
 from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
+from cardiocal.errors import InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
+from cardiocal.muscle.config import law_from_config
 from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw
 from cardiocal.reduced.fiber1d import PHASE_NAMES, Fiber, Protocol, TwitchSimulation, simulate_twitches
 
@@ -159,6 +161,38 @@ class CalibrationSettings:
                 f = self.free_bounds_factor
                 added[name] = (-f, f) if value == 0 else tuple(sorted((value / f, value * f)))
         return dataclasses.replace(self, bounds={**self.bounds, **added})
+
+
+def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -> None:
+    """Before any work (the workflow calls it before the first job): every parameter the
+    calibration frees or probes and every base parameter of the fibre discrepancy names a
+    parameter of the config's law, every freed one has bounds lower < upper around its initial
+    value, and every bounds entry names a parameter. One-line :class:`InputError` naming the key."""
+    fiber = config["fiber"]
+    law = law_from_config(fiber["law"], source, "fiber.law")
+    settings = CalibrationSettings.from_config(fiber)
+
+    def known(name: str) -> bool:
+        try:
+            get_parameter(law, name)
+        except KeyError:
+            return False
+        return True
+
+    lists = {f"fiber.calibration.{key}": getattr(settings, key) for key in ("activation", "relaxation", "joint", "probe")}
+    lists["discrepancy_fiber.base_parameters"] = tuple(config["discrepancy_fiber"]["base_parameters"])
+    lists["fiber.calibration.bounds"] = tuple(settings.bounds)
+    for key, names in lists.items():
+        unknown = [name for name in names if not known(name)]
+        if unknown:
+            raise InputError(source, key, f"{unknown[0]!r} is not a parameter of the fibre law (e.g. passive.C0_pa, crossbridge.n0[1], activation.duration_s)")
+    for name in dict.fromkeys((*settings.activation, *settings.relaxation, *settings.joint)):
+        if name not in settings.bounds:
+            raise InputError(source, "fiber.calibration.bounds", f"no bounds for {name!r}, which a stage frees")
+        low, high = settings.bounds[name]
+        value = float(get_parameter(law, name))
+        if not low < high or not low <= value <= high:
+            raise InputError(source, f"fiber.calibration.bounds.{name}", f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g} (fiber.law)")
 
 
 class TwitchResiduals:
