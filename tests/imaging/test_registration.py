@@ -138,7 +138,7 @@ def test_frame_times_in_ms_are_refused_before_the_fe_strains(tmp_path):
 def test_sector_outside_image(tmp_path):
     sectors = tmp_path / "sectors.yaml"
     sectors.write_text("sectors:\n  A: {polygon_mm: [[0, 0], [10, 0], [10, 90]]}\n")
-    with pytest.raises(InputError, match="sectors/A/polygon_mm: sector outside the image"):
+    with pytest.raises(InputError, match="sectors.A.polygon_mm: sector outside the image"):
         read_sectors(sectors, GRID)
     sectors.write_text("sectors:\n  A: {polygon_mm: [[0, 0], [10, 0], [10, 10]]}\n")
     assert read_sectors(sectors, GRID)["A"].sum() > 30

@@ -80,7 +80,7 @@ def _times_in_ms(lines):
     ("mistake", "edit", "where", "message"),
     [
         ("camera scale in m/px", lambda text: text.replace("scale_mm_per_px: 0.2", "scale_mm_per_px: 0.0002"), "cameras.yaml: apex_plane", "a camera scale, origin or the centre in another unit?"),
-        ("apex-plane centre in m", lambda text: text.replace("- -70.0", "- -0.07"), "cameras.yaml: apex_plane.centre_mm", "at rest the apex marker is"),
+        ("apex-plane centre in m", lambda text: text.replace("- -70.0", "- -0.07"), "cameras.yaml: apex_plane: ", "at rest the apex marker is"),
     ],
 )
 def test_a_unit_mistake_in_the_camera_model_is_refused_from_the_rig(good_raw, tmp_path, motion_params, mistake, edit, where, message):

@@ -7,6 +7,7 @@ from pathlib import Path
 import cardiocal
 from cardiocal.calibrate.fiber import check_fiber_settings
 from cardiocal.discrepancy import check_candidates
+from cardiocal.motion.stage import check_motion_settings
 from cardiocal.provenance import script_source_hash
 
 RAW = Path(config["data_dir"])
@@ -21,6 +22,7 @@ CONFIG_SOURCE = " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfil
 # before any job runs (one line naming the key; the Snakefile has checked the schema and the numbers)
 check_candidates(config, CONFIG_SOURCE)
 check_fiber_settings(config, CONFIG_SOURCE)
+check_motion_settings(config, CONFIG_SOURCE)
 
 
 wildcard_constraints:

@@ -109,7 +109,7 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
         if pair[1] <= pair[0]:
             raise InputError(twitches_csv, "afterload_mn", f"afterload {pair[1]} mN not above the preload {pair[0]} mN at {where}")
         time_s = columns["time_s"][start:end]
-        require_non_decreasing(twitches_csv, f"time_s ({where})", time_s, strict=True)
+        require_non_decreasing(twitches_csv, "time_s", time_s, strict=True, first_line=start + 2)
         twitch = Twitch(pair[0] * 1e-3, pair[1] * 1e-3, time_s, columns["length_mm"][start:end] * 1e-3, columns["force_mn"][start:end] * 1e-3)
         _check_isotonic(twitches_csv, twitch, where)
         _check_rest(twitches_csv, twitch, where, specimen["length_mm"] * 1e-3)

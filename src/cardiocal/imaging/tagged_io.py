@@ -62,8 +62,10 @@ def _attr(path: Path, handle: h5py.File, name: str, shape: tuple[int, ...]) -> n
     if name not in handle.attrs:
         raise InputError(path, name, "missing attribute")
     value = np.asarray(handle.attrs[name], dtype=float)
-    if value.shape != shape or not np.all(np.isfinite(value)):
-        raise InputError(path, name, f"expected {shape} finite numbers, got shape {value.shape}")
+    if value.shape != shape:
+        raise InputError(path, name, f"expected an array of shape {shape}, got shape {value.shape}")
+    if not np.all(np.isfinite(value)):
+        raise InputError(path, name, f"not finite: {value.tolist()}")
     return value
 
 
@@ -117,9 +119,9 @@ def read_sectors(path: str | Path, grid: SliceGrid) -> dict[str, np.ndarray]:
     for name, entry in document["sectors"].items():
         polygon = np.asarray(entry["polygon_mm"], dtype=float)
         if np.any(polygon < low) or np.any(polygon > high):
-            raise InputError(path, f"sectors/{name}/polygon_mm", f"sector outside the image ({low.round(1).tolist()} to {high.round(1).tolist()} mm)")
+            raise InputError(path, f"sectors.{name}.polygon_mm", f"sector outside the image ({low.round(1).tolist()} to {high.round(1).tolist()} mm)")
         mask = polygon_mask(grid, polygon)
         if not mask.any():
-            raise InputError(path, f"sectors/{name}/polygon_mm", "sector covers no pixel centre")
+            raise InputError(path, f"sectors.{name}.polygon_mm", "sector covers no pixel centre")
         masks[str(name)] = mask
     return masks

@@ -95,14 +95,16 @@ def _utf8_text(path: Path) -> str:
         raise InputError(path, None, f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8") from None
 
 
-def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False) -> None:
-    """Raise :class:`InputError` unless ``values`` never decrease (``strict``: always increase)."""
-    steps = np.diff(np.asarray(values, dtype=float))
+def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False, first_line: int = 2) -> None:
+    """Raise :class:`InputError` unless ``values`` never decrease (``strict``: always increase);
+    ``first_line``: the file's line of ``values[0]`` (2: the first row after a header)."""
+    values = np.asarray(values, dtype=float)
+    steps = np.diff(values)
     bad = np.flatnonzero(steps <= 0 if strict else steps < 0)
     if bad.size:
         i = int(bad[0])
         word = "increasing" if strict else "non-decreasing"
-        raise InputError(path, field, f"not {word}: {values[i]!r} then {values[i + 1]!r} at rows {i + 1}-{i + 2}")
+        raise InputError(path, field, f"not {word}: {values[i]:g} then {values[i + 1]:g} at lines {first_line + i}-{first_line + i + 1}")
 
 
 def require_finite(document: Any, source: str | Path | None, where: str = "") -> None:

@@ -164,7 +164,7 @@ def fit_apex_motion(
     w_raw = z_obs.position_mm - rig.apex_plane.centre_mm[2]
     at_rest = np.abs(np.median(w_raw[z_obs.time_s <= first + PLAUSIBLE_SPAN_SLACK * cycle_period_s]))
     if at_rest > PLAUSIBLE_RIM_SHARE * rig.apex_plane.radius_mm:
-        raise InputError(rig.path, "apex_plane.centre_mm", f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?")
+        raise InputError(rig.path, "apex_plane", f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?")
     w_signal = FittedSignal.fitted(z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings)
     theta_signal = FittedSignal.fitted(*theta_observations(tracks, rig, apex_marker, settings), settings)
 

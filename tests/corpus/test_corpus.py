@@ -1,0 +1,24 @@
+"""Every malformed input of the corpus (tests/corpus/cases.py) gives one line naming its file and
+field, and writes nothing (issue 23)."""
+
+from __future__ import annotations
+
+import pytest
+
+from .cases import CASES, run_case
+
+
+def test_the_corpus_is_large_and_covers_every_format():
+    assert len(CASES) >= 60
+    assert {case.fmt for case in CASES} == {"marker tracks", "camera model", "papillary twitches", "papillary specimen", "MRI stack", "tagged series", "tagged sectors", "config"}
+
+
+@pytest.mark.parametrize("case", CASES, ids=[f"{c.fmt}: {c.what}" for c in CASES])
+def test_a_malformed_input_is_one_line_naming_file_and_field(case, config, tmp_path):
+    line, outputs = run_case(case, tmp_path, config)
+    assert "\n" not in line
+    named = line.split(": ")
+    assert (named[0] == case.file) if case.fmt == "config" else named[0].endswith(f"/{case.file}"), line
+    if case.field is not None:
+        assert named[1] == case.field, line
+    assert not any(path.exists() or path.with_name(path.name + ".tmp").exists() for path in outputs), line
