@@ -37,7 +37,7 @@ def shipped() -> dict:
 @pytest.mark.parametrize("overlay", [None, "config/presets/paper.yaml", "tests/workflow/cheap_config.yaml"])
 def test_the_shipped_configs_validate(shipped, overlay):
     config = shipped if overlay is None else merged(shipped, yaml.safe_load((REPO / overlay).read_text()))
-    check_config(config, SCHEMA, "config/config.yaml")
+    check_config(config, SCHEMA, ["config/config.yaml"])
 
 
 def test_every_object_with_properties_is_closed():
@@ -69,3 +69,18 @@ def test_a_misspelt_key_is_named_with_the_closest_known_one(shipped, overlay, li
     assert isinstance(error, InputError)
     assert str(error).startswith(f"config/config.yaml + mine.yaml: {line}"), str(error)
     assert "\n" not in str(error)
+
+
+def test_the_error_names_the_file_the_value_came_from(shipped, tmp_path):
+    """Issue 23: every config error named config/config.yaml even when an overlay set the value."""
+    overlay = tmp_path / "mine.yaml"
+    overlay.write_text("fiber:\n  time_step_s: -0.001\n")
+    changed = merged(shipped, yaml.safe_load(overlay.read_text()))
+    with pytest.raises(InputError) as error:
+        check_config(changed, SCHEMA, [REPO / "config" / "config.yaml", overlay])
+    assert str(error.value).startswith(f"{overlay}: fiber.time_step_s: "), str(error.value)
+    changed["motion"]["spline"]["tukey_c"] = float("nan")  # set in no file: the shipped one defines the key
+    changed["fiber"]["time_step_s"] = 1e-3
+    with pytest.raises(InputError) as error:
+        check_config(changed, SCHEMA, [REPO / "config" / "config.yaml", overlay])
+    assert str(error.value).startswith(f"{REPO / 'config' / 'config.yaml'}: motion.spline.tukey_c: not a finite number"), str(error.value)

@@ -116,7 +116,7 @@ def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy,
     run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "bad.yaml", check=False)
     assert run.returncode != 0
     lines = [line for line in (run.stdout + run.stderr).splitlines() if "discrepancy_phantom.candidates" in line]
-    assert lines and "config/config.yaml + bad.yaml: discrepancy_phantom.candidates: expected a non-empty list" in lines[0]
+    assert lines and lines[0].startswith("bad.yaml: discrepancy_phantom.candidates: expected a non-empty list"), lines  # the overlay that set it
     assert not (workflow_copy / "results").exists()
 
 
@@ -144,7 +144,7 @@ def test_a_misspelt_config_key_is_refused_before_any_job(workflow_copy, run_snak
     assert run.returncode != 0
     console = run.stdout + run.stderr
     lines = [line for line in console.splitlines() if "max_nfevv" in line]
-    assert lines and "config/config.yaml + typo.yaml: discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)" in lines[0], console[-2000:]
+    assert lines and "typo.yaml: discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)" in lines[0] and "config/config.yaml" not in lines[0], console[-2000:]
     assert "Failed validating" not in console  # not Snakemake's dump of the schema
     assert not (workflow_copy / "results").exists()
 
@@ -155,5 +155,5 @@ def test_a_nan_in_the_config_is_refused_before_any_job(workflow_copy, run_snakem
     run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "nan.yaml", check=False)
     assert run.returncode != 0
     lines = [line for line in (run.stdout + run.stderr).splitlines() if "fiber.time_step_s" in line]
-    assert lines and "config/config.yaml + nan.yaml: fiber.time_step_s: not a finite number: nan" in lines[0], (run.stdout + run.stderr)[-2000:]
+    assert lines and "nan.yaml: fiber.time_step_s: not a finite number: nan" in lines[0] and "config/config.yaml" not in lines[0], (run.stdout + run.stderr)[-2000:]
     assert not (workflow_copy / "results").exists()

@@ -7,6 +7,8 @@ from pathlib import Path
 import cardiocal
 from cardiocal.calibrate.fiber import check_fiber_settings
 from cardiocal.discrepancy import check_candidates
+from cardiocal.errors import InputError
+from cardiocal.io.tables import defining_file
 from cardiocal.motion.stage import check_motion_settings
 from cardiocal.provenance import script_source_hash
 
@@ -17,12 +19,16 @@ SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 # memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
 RULE_RESOURCES = config["rule_resources"]
 # the config files this run reads, as a user's error message names them
-CONFIG_SOURCE = " + ".join(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
+CONFIG_FILES = list(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
+CONFIG_SOURCE = " + ".join(CONFIG_FILES)
 # the discrepancy stage's candidate lists and the calibration's parameter names and bounds, checked
 # before any job runs (one line naming the key; the Snakefile has checked the schema and the numbers)
-check_candidates(config, CONFIG_SOURCE)
-check_fiber_settings(config, CONFIG_SOURCE)
-check_motion_settings(config, CONFIG_SOURCE)
+try:
+    check_candidates(config)
+    check_fiber_settings(config)
+    check_motion_settings(config)
+except InputError as error:  # name the config file that set the key
+    raise InputError(defining_file(error.field, CONFIG_FILES), error.field, error.problem) from None
 
 
 wildcard_constraints:

@@ -142,13 +142,37 @@ def schema_error(document: Any, schema: Mapping[str, Any], source: str | Path | 
     return InputError(source, where or "(top level)", first.message)
 
 
-def check_config(config: Mapping[str, Any], schema_path: str | Path, source: str | Path | None) -> None:
+def defining_file(key: str, files: Sequence[str | Path]) -> str:
+    """The last of the config ``files`` (Snakemake merges them in order) whose YAML holds the
+    dotted ``key`` or its longest prefix; all of them joined by " + " if none does."""
+    parts = key.split(".") if key and key != "(top level)" else []
+    best, depth = None, -1
+    for file in files:
+        try:
+            node = yaml.safe_load(Path(file).read_text())
+        except (OSError, yaml.YAMLError):
+            continue
+        found = 0
+        for part in parts:
+            if not isinstance(node, Mapping) or part not in node:
+                break
+            node, found = node[part], found + 1
+        if found >= max(depth, 1 if parts else 0):
+            best, depth = str(file), found
+    return best if best is not None and depth > 0 else " + ".join(str(f) for f in files)
+
+
+def check_config(config: Mapping[str, Any], schema_path: str | Path, files: Sequence[str | Path]) -> None:
     """Raise the one-line :func:`schema_error` of a workflow config (before Snakemake's own
-    validation, which prints the whole schema) and :func:`require_finite` of its numbers."""
-    require_finite(config, source)
-    error = schema_error(config, yaml.safe_load(Path(schema_path).read_text()), source)
+    validation, which prints the whole schema) and :func:`require_finite` of its numbers, naming
+    the config file the offending key came from (:func:`defining_file`)."""
+    try:
+        require_finite(config, None)
+        error = schema_error(config, yaml.safe_load(Path(schema_path).read_text()), None)
+    except InputError as raised:
+        error = raised
     if error is not None:
-        raise error
+        raise InputError(defining_file(error.field or "", files), error.field, error.problem)
 
 
 def read_json(path: str | Path, finite: Sequence[str] = ()) -> Any:
