@@ -5,7 +5,8 @@
 
 Each malformed input is applied to a copy of data/raw (or of the shipped config) and run through
 the entry point a rule runs first; the table gives the format, the mistake, the one line the user
-sees (paths relative to the copied raw folder) and whether an output was written. Writes
+sees (paths relative to the copied raw folder) and whether the earlier result at the output
+path changed. Writes
 ``results/benchmarks/bad_input_corpus.json`` and replaces the text between
 ``<!-- corpus:begin -->`` and ``<!-- corpus:end -->`` in docs/workflow.md.
 """
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "workflow.md"
 sys.path.insert(0, str(ROOT))
 
-from tests.corpus.cases import CASES, run_case  # noqa: E402
+from tests.corpus.cases import CASES, PREVIOUS_RESULT, run_case  # noqa: E402
 
 
 def rows() -> list[dict]:
@@ -35,7 +36,7 @@ def rows() -> list[dict]:
         with tempfile.TemporaryDirectory() as folder:
             try:
                 line, outputs = run_case(case, Path(folder), config)
-                written = any(path.exists() for path in outputs)
+                written = any(path.read_bytes() != PREVIOUS_RESULT for path in outputs)
             except AssertionError as error:
                 line, written = f"(no error: {error})", None
             shown = line.replace(str(Path(folder) / "raw") + "/", "data/raw/")
@@ -44,7 +45,7 @@ def rows() -> list[dict]:
 
 
 def table(entries: list[dict]) -> str:
-    lines = ["| format | mistake | the line on the console (`cardiocal: ...`) | output written |", "|---|---|---|---|"]
+    lines = ["| format | mistake | the line on the console (`cardiocal: ...`) | earlier result changed |", "|---|---|---|---|"]
     for e in entries:
         written = "no" if e["output_written"] is False else ("**yes**" if e["output_written"] else "-")
         lines.append(f"| {e['format']} | {e['mistake']} | `{e['line'].replace('|', '/')}` | {written} |")

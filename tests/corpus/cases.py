@@ -249,10 +249,14 @@ CASES: tuple[Case, ...] = (
 )
 
 
+#: the bytes of the earlier result every case starts with at the output path
+PREVIOUS_RESULT = b"the result of an earlier run\n"
+
+
 def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     """Apply the case to a copy of data/raw (or of the config) in ``folder``, run its entry point
-    and return the error line and the outputs the entry point would write. Raises AssertionError
-    if no InputError is raised."""
+    on it, an earlier result (:data:`PREVIOUS_RESULT`) at the path of its output, and return the
+    error line and that output path. Raises AssertionError if no InputError is raised."""
     from cardiocal.calibrate.fiber import check_fiber_settings
     from cardiocal.calibrate.papillary_data import read_papillary
     from cardiocal.discrepancy import check_candidates
@@ -266,6 +270,8 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     raw = folder / "raw"
     shutil.copytree(RAW, raw)
     outputs = [folder / "out" / "motion.h5"]
+    outputs[0].parent.mkdir(parents=True)
+    outputs[0].write_bytes(PREVIOUS_RESULT)  # a result of an earlier run, which a failed run must keep
     try:
         if case.fmt == "config":
             changed = copy.deepcopy(config)

@@ -1,11 +1,11 @@
 """Every malformed input of the corpus (tests/corpus/cases.py) gives one line naming its file and
-field, and writes nothing (issue 23)."""
+field, and leaves the earlier result at its output path as it was (issue 23)."""
 
 from __future__ import annotations
 
 import pytest
 
-from .cases import CASES, run_case
+from .cases import CASES, PREVIOUS_RESULT, run_case
 
 
 def test_the_corpus_is_large_and_covers_every_format():
@@ -21,4 +21,4 @@ def test_a_malformed_input_is_one_line_naming_file_and_field(case, config, tmp_p
     assert (named[0] == case.file) if case.fmt == "config" else named[0].endswith(f"/{case.file}"), line
     if case.field is not None:
         assert named[1] == case.field, line
-    assert not any(path.exists() or path.with_name(path.name + ".tmp").exists() for path in outputs), line
+    assert all(path.read_bytes() == PREVIOUS_RESULT and not path.with_name(path.name + ".tmp").exists() for path in outputs), line
