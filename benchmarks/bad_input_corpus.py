@@ -36,9 +36,9 @@ def rows() -> list[dict]:
         with tempfile.TemporaryDirectory() as folder:
             try:
                 line, outputs = run_case(case, Path(folder), config)
-                written = any(path.read_bytes() != PREVIOUS_RESULT for path in outputs)
+                written = any(path.read_bytes() != PREVIOUS_RESULT for path in outputs) if outputs else None
             except AssertionError as error:
-                line, written = f"(no error: {error})", None
+                line, written = f"(no error: {error})", True
             shown = line.replace(str(Path(folder) / "raw") + "/", "data/raw/")
         out.append({"format": case.fmt, "mistake": case.what, "line": shown, "output_written": written})
     return out
@@ -47,7 +47,7 @@ def rows() -> list[dict]:
 def table(entries: list[dict]) -> str:
     lines = ["| format | mistake | the line on the console (`cardiocal: ...`) | earlier result changed |", "|---|---|---|---|"]
     for e in entries:
-        written = "no" if e["output_written"] is False else ("**yes**" if e["output_written"] else "-")
+        written = "no" if e["output_written"] is False else ("**yes**" if e["output_written"] else "- (a reader)")
         lines.append(f"| {e['format']} | {e['mistake']} | `{e['line'].replace('|', '/')}` | {written} |")
     lines.append(f"\n{len(entries)} malformed inputs; each is a case of `tests/corpus/test_corpus.py`.")
     return "\n".join(lines)

@@ -256,7 +256,7 @@ PREVIOUS_RESULT = b"the result of an earlier run\n"
 def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     """Apply the case to a copy of data/raw (or of the config) in ``folder``, run its entry point
     on it, an earlier result (:data:`PREVIOUS_RESULT`) at the path of its output, and return the
-    error line and that output path. Raises AssertionError if no InputError is raised."""
+    error line and the output paths of an entry point that writes (none for a reader). Raises AssertionError if no InputError is raised."""
     from cardiocal.calibrate.fiber import check_fiber_settings
     from cardiocal.calibrate.papillary_data import read_papillary
     from cardiocal.discrepancy import check_candidates
@@ -269,9 +269,13 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
 
     raw = folder / "raw"
     shutil.copytree(RAW, raw)
-    outputs = [folder / "out" / "motion.h5"]
-    outputs[0].parent.mkdir(parents=True)
-    outputs[0].write_bytes(PREVIOUS_RESULT)  # a result of an earlier run, which a failed run must keep
+    # the entry points that write (the motion fit, run after the config checks too) find a result of
+    # an earlier run at their output path, which a failed run must keep; the readers write nothing
+    writes = case.fmt in ("marker tracks", "camera model", "config")
+    outputs = [folder / "out" / "motion.h5"] if writes else []
+    for path in outputs:
+        path.parent.mkdir(parents=True)
+        path.write_bytes(PREVIOUS_RESULT)
     try:
         if case.fmt == "config":
             changed = copy.deepcopy(config)
@@ -280,11 +284,11 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
             check_candidates(changed, "config")
             check_fiber_settings(changed, "config")
             check_motion_settings(changed, "config")
-            run_fit_apex_motion(raw / MARKERS, raw / CAMERAS, outputs[0], "A", changed["motion"])
+            run_fit_apex_motion(raw / MARKERS, raw / CAMERAS, folder / "out" / "motion.h5", "A", changed["motion"])
         else:
             case.edit(raw)
             if case.fmt in ("marker tracks", "camera model"):
-                run_fit_apex_motion(raw / MARKERS, raw / CAMERAS, outputs[0], "A", config["motion"])
+                run_fit_apex_motion(raw / MARKERS, raw / CAMERAS, folder / "out" / "motion.h5", "A", config["motion"])
             elif case.fmt.startswith("papillary"):
                 read_papillary(raw / TWITCHES, raw / SPECIMEN)
             elif case.fmt == "MRI stack":
