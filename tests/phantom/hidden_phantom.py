@@ -20,9 +20,10 @@ tube), never more. A named candidate's parameter is compared with the hidden mag
 Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
 one of each kind, measured; the fast cases of the default suite are development seeds).
 :data:`EVALUATION_SEEDS` (3000-3055: 8 of each of the 7 kinds) are for the confusion table only,
-run once the method is frozen. Seeds 1000-1055 and 2000-2055 evaluated earlier methods (a held-out
-misfit test without the fitted parameters' error, then with it linearised as a variance) and are
-spent: they are development seeds now.
+run once the method is frozen; they made the table of docs/discrepancy.md, so a changed method is
+evaluated on 4000-4055. Seeds 1000-1055 and 2000-2055 evaluated earlier methods (a held-out misfit
+test without the fitted parameters' error, then with it linearised as a variance) and are spent:
+they are development seeds now.
 """
 
 from __future__ import annotations
