@@ -13,7 +13,11 @@ configfile: "config/config.yaml"
 
 # one line naming the key and the config files (a misspelt key, a NaN) before Snakemake's own
 # validation, which sets the defaults
-check_config(config, "config/schema.yaml", list(dict.fromkeys(map(os.path.relpath, workflow.configfiles))))
+check_config(
+    config,
+    "config/schema.yaml",
+    list(dict.fromkeys(map(os.path.relpath, workflow.configfiles))),
+)
 validate(config, "config/schema.yaml")
 
 

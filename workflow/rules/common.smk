@@ -28,7 +28,9 @@ try:
     check_fiber_settings(config)
     check_motion_settings(config)
 except InputError as error:  # name the config file that set the key
-    raise InputError(defining_file(error.field, CONFIG_FILES), error.field, error.problem) from None
+    raise InputError(
+        defining_file(error.field, CONFIG_FILES), error.field, error.problem
+    ) from None
 
 
 wildcard_constraints:
