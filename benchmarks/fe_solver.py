@@ -15,16 +15,17 @@ Each mesh size runs in its own process so that the peak memory belongs to that s
     .venv/bin/python benchmarks/fe_solver.py --h 5 3 --calculix   # CalculiX's wall time beside ours
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_solver.py
 
-Measured on 2 cores with other processes running (wall times are inflated by the contention,
-CPU times less so):
+Measured on 2 cores (wall time, CPU time in brackets: the CPU time is the firmer measure, wall
+time also counts whatever else the cores ran):
 
     h mm   tets    dofs  Newton  solve s (cpu s)  peak GB  force err  torque err  per-iteration assembly/solve
     3.00   9259   48404    11     33.8 (22.4)      0.81    9.1e-07    2.3e-06     0.36-0.86 s / 2.2-3.1 s
     2.00  28801  141212    11    149.1 (136.3)     2.05    7.4e-08    4.8e-07     0.76-1.8 s / 10.6-16.7 s
     1.37  85909  400957    11   1685.5 (895.3)     6.63    1.4e-09    1.1e-07     4.9-10.4 s / 105-195 s
 
-With ``--calculix`` at load 7-11: h = 5 mm ours 35.2 s vs CalculiX 97.2 s, h = 3 mm 121.0 s vs
-370.3 s on the same mesh (CalculiX C3D10, K = 1000 mu: force error -5.9e-04 / -5.6e-04).
+With ``--calculix``, both solvers timed in the same run on the same mesh: h = 5 mm ours 35.2 s vs
+CalculiX 97.2 s, h = 3 mm 121.0 s vs 370.3 s (CalculiX C3D10, K = 1000 mu: force error -5.9e-04 /
+-5.6e-04).
 """
 
 from __future__ import annotations
