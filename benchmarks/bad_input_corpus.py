@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 import tempfile
 from pathlib import Path
@@ -26,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "workflow.md"
 sys.path.insert(0, str(ROOT))
 
+from doc_blocks import replace_block  # noqa: E402 (benchmarks/, the script's folder)
 from tests.corpus.cases import CASES, PREVIOUS_RESULT, run_case  # noqa: E402
 
 
@@ -65,11 +65,7 @@ def main() -> None:
     if args.print:
         print(text)
         return
-    doc = DOC.read_text()
-    new, count = re.subn(r"(<!-- corpus:begin -->\n).*?(<!-- corpus:end -->)", lambda m: m.group(1) + text + "\n" + m.group(2), doc, flags=re.S)
-    if count != 1:
-        raise SystemExit(f"{DOC}: no <!-- corpus:begin --> ... <!-- corpus:end --> block")
-    DOC.write_text(new)
+    DOC.write_text(replace_block(DOC.read_text(), "corpus", text, str(DOC)))
     print(f"wrote the corpus table ({len(entries)} inputs) into {DOC.relative_to(ROOT)}")
 
 

@@ -17,10 +17,10 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import re
 from pathlib import Path
 
 import yaml
+from doc_blocks import replace_block
 
 from cardiocal.synth import papillary_effects, phantom_effects
 
@@ -114,10 +114,7 @@ def main() -> None:
         if args.print:
             print(f"## {family}\n{table}\n")
             continue
-        pattern = re.compile(rf"(<!-- confusion:{family}:begin -->\n).*?(\n<!-- confusion:{family}:end -->)", re.S)
-        if not pattern.search(text):
-            raise SystemExit(f"{DOC}: no <!-- confusion:{family}:begin/end --> markers")
-        text = pattern.sub(lambda m: m.group(1) + table + m.group(2), text)
+        text = replace_block(text, f"confusion:{family}", table, str(DOC))
     if not args.print:
         DOC.write_text(text)
 

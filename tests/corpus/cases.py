@@ -11,7 +11,6 @@ written. :func:`run` gives the line for the docs table (benchmarks/bad_input_cor
 from __future__ import annotations
 
 import copy
-import gzip
 import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,7 +19,6 @@ from typing import Any
 
 import h5py
 import numpy as np
-import yaml
 
 REPO = Path(__file__).resolve().parents[2]
 RAW = REPO / "data" / "raw"
@@ -147,10 +145,6 @@ def nifti_edit(change: Callable[[Any], Any]) -> Callable[[Path], None]:
     return edit
 
 
-def config_edit(change: Callable[[dict], None]) -> Callable[[dict], None]:
-    return change
-
-
 MARKERS, CAMERAS = "markers/case_A.csv", "markers/cameras.yaml"
 TWITCHES, SPECIMEN = "papillary/twitches.csv", "papillary/specimen.yaml"
 STACK, TAGGED, SECTORS = "mri/short_axis.nii.gz", "tagged/case_A.h5", "tagged/sectors.yaml"
@@ -236,16 +230,16 @@ CASES: tuple[Case, ...] = (
     Case("tagged sectors", "a misspelt key", lambda root: (root / SECTORS).write_text("sectors:\n  A: {polygon: [[0, 0], [10, 0], [10, 10]]}\n"), "sectors.yaml", "sectors.A.polygon"),
     Case("tagged sectors", "not YAML", write_bytes(SECTORS, b"sectors: {A: [\n"), "sectors.yaml", None),
     # -- config --------------------------------------------------------------------------------------
-    Case("config", "a misspelt key", config_edit(lambda c: c["discrepancy_fiber"].update(max_nfevv=3)), "config", "discrepancy_fiber.max_nfevv"),
-    Case("config", "a misspelt section", config_edit(lambda c: c.update(discrepancy_fibre={})), "config", "discrepancy_fibre"),
-    Case("config", "a NaN time step", config_edit(lambda c: c["fiber"].update(time_step_s=float("nan"))), "config", "fiber.time_step_s"),
-    Case("config", "a negative time step", config_edit(lambda c: c["fiber"].update(time_step_s=-1e-3)), "config", "fiber.time_step_s"),
-    Case("config", "an unknown candidate", config_edit(lambda c: c["discrepancy_fiber"].update(candidates=["preload_relaxation"])), "config", "discrepancy_fiber.candidates"),
-    Case("config", "an empty candidate list", config_edit(lambda c: c["discrepancy_phantom"].update(candidates=[])), "config", "discrepancy_phantom.candidates"),
-    Case("config", "a misspelt free parameter", config_edit(lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa")), "config", "fiber.calibration.joint"),
-    Case("config", "a bound that excludes the initial value", config_edit(lambda c: c["fiber"]["calibration"]["bounds"].update({"activation.duration_s": [0.5, 0.9]})), "config", "fiber.calibration.bounds.activation.duration_s"),
-    Case("config", "a case name with a space", config_edit(lambda c: c["cases"].update({"case C": {"markers": "markers/case_A.csv"}})), "config", "cases"),
-    Case("config", "a motion grid longer than the cycle", config_edit(lambda c: c["motion"].update(grid_step_s=2.0)), "config", "motion.grid_step_s"),
+    Case("config", "a misspelt key", lambda c: c["discrepancy_fiber"].update(max_nfevv=3), "config", "discrepancy_fiber.max_nfevv"),
+    Case("config", "a misspelt section", lambda c: c.update(discrepancy_fibre={}), "config", "discrepancy_fibre"),
+    Case("config", "a NaN time step", lambda c: c["fiber"].update(time_step_s=float("nan")), "config", "fiber.time_step_s"),
+    Case("config", "a negative time step", lambda c: c["fiber"].update(time_step_s=-1e-3), "config", "fiber.time_step_s"),
+    Case("config", "an unknown candidate", lambda c: c["discrepancy_fiber"].update(candidates=["preload_relaxation"]), "config", "discrepancy_fiber.candidates"),
+    Case("config", "an empty candidate list", lambda c: c["discrepancy_phantom"].update(candidates=[]), "config", "discrepancy_phantom.candidates"),
+    Case("config", "a misspelt free parameter", lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa"), "config", "fiber.calibration.joint"),
+    Case("config", "a bound that excludes the initial value", lambda c: c["fiber"]["calibration"]["bounds"].update({"activation.duration_s": [0.5, 0.9]}), "config", "fiber.calibration.bounds.activation.duration_s"),
+    Case("config", "a case name with a space", lambda c: c["cases"].update({"case C": {"markers": "markers/case_A.csv"}}), "config", "cases"),
+    Case("config", "a motion grid longer than the cycle", lambda c: c["motion"].update(grid_step_s=2.0), "config", "motion.grid_step_s"),
 )
 
 

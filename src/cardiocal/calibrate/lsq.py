@@ -14,8 +14,8 @@ sits on a bound (the linearisation does not hold there).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 import dataclasses
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,12 +41,8 @@ class FitResult:
     converged: bool = True
 
     def ending(self) -> dict:
-        """How the fit ended, for the JSON and the log: converged or at its cap, parameters on a bound."""
-        on_bound = [n for n, b in zip(self.names, self.at_bound) if b]
-        words = "converged" if self.converged else f"stopped at its cap of {self.evaluations} Jacobians before converging"
-        if on_bound:
-            words += f", with {', '.join(on_bound)} on a bound"
-        return {"converged": self.converged, "jacobians": self.evaluations, "at_bounds": on_bound, "in_words": words}
+        """How the fit ended, for the JSON and the log (:func:`fit_ending`)."""
+        return fit_ending(self.converged, self.evaluations, "jacobians", [n for n, b in zip(self.names, self.at_bound) if b])
 
     def as_dict(self) -> dict:
         return {
@@ -58,6 +54,15 @@ class FitResult:
             }
             for name, v, se, ok, why in zip(self.names, self.value, self.standard_error, self.identifiable, self.reasons)
         }
+
+
+def fit_ending(converged: bool, count: int, unit: str, at_bounds: Sequence[str]) -> dict:
+    """How a bounded least-squares fit ended, for a JSON and a log: converged or stopped at its cap
+    of ``count`` ``unit`` (evaluations, Jacobians), and the parameters on a bound, with a sentence."""
+    words = "converged" if converged else f"stopped at its cap of {count} {unit} before converging"
+    if at_bounds:
+        words += f", with {', '.join(at_bounds)} on a bound"
+    return {"converged": converged, unit: count, "at_bounds": list(at_bounds), "in_words": words}
 
 
 def _steps(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, relative: float) -> np.ndarray:

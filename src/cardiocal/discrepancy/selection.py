@@ -34,15 +34,15 @@ Steps (:func:`analyse`):
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
-import logging
-
 import numpy as np
 from scipy import optimize, stats
 
+from cardiocal.calibrate.lsq import fit_ending
 from cardiocal.discrepancy.candidates import Candidate, Parameter
 from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
@@ -133,12 +133,8 @@ class Fit:
         return self.values.size
 
     def status(self) -> dict:
-        """How the fit ended, for the JSON: converged or stopped at its evaluation cap, and the
-        parameters on a bound, with a sentence."""
-        words = "converged" if self.converged else f"stopped at its cap of {self.evaluations} evaluations before converging"
-        if self.at_bounds:
-            words += f", with {', '.join(self.at_bounds)} on a bound"
-        return {"converged": self.converged, "evaluations": self.evaluations, "at_bounds": list(self.at_bounds), "in_words": words}
+        """How the fit ended, for the JSON (:func:`cardiocal.calibrate.lsq.fit_ending`)."""
+        return fit_ending(self.converged, self.evaluations, "evaluations", self.at_bounds)
 
     @property
     def standard_errors(self) -> np.ndarray:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from cardiocal.errors import InputError
 from cardiocal.io.atomic import atomic_path, sha256_file
+from cardiocal.io.tables import read_json
 
 MANIFEST = ".cardiocal-written.json"
 
@@ -27,10 +28,7 @@ def read_manifest(folder: Path) -> dict[str, str]:
     path = folder / MANIFEST
     if not path.is_file():
         return {}
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise InputError(path, None, f"not a manifest of written files: {error}") from None
+    document = read_json(path)
     if not isinstance(document, dict) or not all(isinstance(v, str) for v in document.values()):
         raise InputError(path, None, "expected a mapping of relative paths to SHA-256 hex digests")
     return document

@@ -104,6 +104,13 @@ PLAUSIBLE_SPAN_SLACK = 0.1
 PLAUSIBLE_RIM_SHARE = 0.25
 
 
+def require_grid_resolves_cycle(cycle_period_s: float, grid_step_s: float, source: str | None = None) -> None:
+    """One line naming ``motion.grid_step_s`` (in the config ``source``) unless the grid resolves
+    the cycle in :data:`MIN_GRID_STEPS` steps at least."""
+    if cycle_period_s / grid_step_s < MIN_GRID_STEPS:
+        raise InputError(source, "motion.grid_step_s", f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps")
+
+
 def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settings: RobustSplineSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """theta (rad) of the apex marker at every frame where both in-plane coordinates were seen.
 
@@ -149,8 +156,7 @@ def fit_apex_motion(
     :data:`MIN_GRID_STEPS` steps), the apex marker's frames span the cycle (times in s, not ms),
     it sits on the apex disk's rim and at rest at the apex plane's depth (a camera scale, origin or
     the plane's centre in another unit shows there)."""
-    if cycle_period_s / grid_step_s < MIN_GRID_STEPS:
-        raise InputError(None, "motion.grid_step_s", f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps")
+    require_grid_resolves_cycle(cycle_period_s, grid_step_s)
     if apex_marker not in tracks.markers():
         raise InputError(tracks.path, "marker", f"apex marker {apex_marker} not found (markers present: {tracks.markers()})")
     if w_cameras is not None:

@@ -6,10 +6,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from cardiocal.errors import InputError
 from cardiocal.io import Meta
-from cardiocal.motion.apex import MIN_GRID_STEPS
-from cardiocal.motion.apex import ApexMotion, fit_apex_motion
+from cardiocal.motion.apex import ApexMotion, fit_apex_motion, require_grid_resolves_cycle
 from cardiocal.motion.cameras import read_cameras
 from cardiocal.motion.spline import RobustSplineSettings
 from cardiocal.motion.store import write_apex_motion
@@ -17,11 +15,8 @@ from cardiocal.motion.tracks import read_marker_tracks
 
 
 def check_motion_settings(config: Mapping[str, Any], source: str | None = None) -> None:
-    """Before any job: the motion's grid resolves the cycle (:data:`cardiocal.motion.apex.MIN_GRID_STEPS`
-    steps at least); one line naming the key."""
-    motion = config["motion"]
-    if motion["cycle_period_s"] / motion["grid_step_s"] < MIN_GRID_STEPS:
-        raise InputError(source, "motion.grid_step_s", f"{motion['grid_step_s']:g} s resolves the {motion['cycle_period_s']:g} s cycle (motion.cycle_period_s) in fewer than {MIN_GRID_STEPS} steps")
+    """Before any job: the motion's grid resolves the cycle (:func:`cardiocal.motion.apex.require_grid_resolves_cycle`)."""
+    require_grid_resolves_cycle(config["motion"]["cycle_period_s"], config["motion"]["grid_step_s"], source)
 
 
 def run_fit_apex_motion(tracks_csv: str | Path, cameras_yaml: str | Path, output_h5: str | Path, case: str, params: dict[str, Any]) -> ApexMotion:
