@@ -98,6 +98,7 @@ discrepancy_fiber:
   x_scale: jac                  # trust-region scaling of the fits: jac (Jacobian column norms) or typical
   extra_starts: 0               # more starts of each extension's fit (k/(n+1) of the way to its bound); 0: the fits converge from the one-step start
   difference_step: 1.0e-6       # relative forward-difference step of the Jacobians (1e-3 straddled the minimum along activation.duration_s)
+  parameter_error: refit        # fitted parameters' error out of the held-out sums: refit (exact: chi2 all - chi2 training) or linearised
   folds: 2                      # interleaved afterload groups at every preload (held-out prediction)
   heldout_folds: [afterload, preload]   # fold families pooled for held-out prediction: interleaved afterload groups, the other preload
   time_step_s: 0.001            # implicit BDF2 step of the fibre simulations
@@ -223,6 +224,7 @@ discrepancy_phantom:
   noise_tolerance: 0.1               # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
   misfit_alpha: 0.05                 # level of the held-out misfit test (whole residual series resampled)
   min_explained_fraction: 0.5        # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
+  parameter_error: linearised        # fitted parameters' error out of the held-out sums: linearised (the confusion table's method) or refit
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).

@@ -12,6 +12,14 @@ series) still counts: rejected in 36 of 40 seeds. And the extension that models 
 credited with all of the excess misfit on the same adjusted sums (median share near 1, at least
 half in every one of 40 seeds), where the raw sums charge it with the line's extrapolation error
 (a share below one half in 34 of 40 seeds: a right extension would be called ``unexplained``).
+
+The default ``parameter_error = "refit"`` statistic, chi^2 of every condition minus chi^2 of the
+fold's training conditions, is the prediction-interval form exactly for the line (fold totals
+agree to 1e-6), and stays chi-square where the model is nonlinear in a parameter the training
+conditions hardly determine: for y = a + exp(b x) predicted far from near (measured over 100
+seeds: mean statistic 0.96 of the sample count, chi-square up to the Laplace approximation, 3 seeds above the (1 + 0.1)^2 tolerance) where the
+linearised form, evaluated at the training fit's b, keeps much of the extrapolation error as misfit
+(53 seeds above the tolerance, mean 3.4).
 """
 
 from __future__ import annotations
@@ -46,7 +54,7 @@ class LineProblem:
 
 
 def test_a_right_model_predicts_within_its_parameters_error():
-    settings = Settings(difference_step=1e-6, tolerance=1e-10)
+    settings = Settings(difference_step=1e-6, tolerance=1e-10, parameter_error="linearised")
     ratios, rejected_with, rejected_without = [], 0, 0
     seeds = range(200)
     for seed in seeds:
@@ -102,3 +110,41 @@ def test_the_right_extension_explains_the_whole_excess_beyond_the_parameters_err
     assert 0.8 < np.median(adjusted) < 1.25
     assert sum(share >= 0.5 for share in adjusted) >= 0.9 * len(adjusted)
     assert sum(share < 0.5 for share in raw) >= 0.7 * len(raw)
+
+
+def fold_totals(out) -> list[float]:
+    return [sum(q for q, f in zip(out.adjusted_sums, out.fold) if f == k) for k in sorted(set(out.fold))]
+
+
+def test_the_refit_statistic_is_the_prediction_interval_for_a_linear_model():
+    for seed in range(5):
+        refit = held_out(LineProblem(seed), None, Settings(difference_step=1e-6, tolerance=1e-10, parameter_error="refit"))
+        linearised = held_out(LineProblem(seed), None, Settings(difference_step=1e-6, tolerance=1e-10, parameter_error="linearised"))
+        np.testing.assert_allclose(fold_totals(refit), fold_totals(linearised), rtol=1e-6)
+
+
+class ExponentialProblem(LineProblem):
+    """y = a + exp(b x), b = 1: the near conditions determine b to about +-0.6, on which the far
+    conditions' prediction depends exponentially."""
+
+    def __init__(self, seed: int, a: float = 1.0, b: float = 1.0):
+        rng = np.random.default_rng(seed)
+        self.data = {c: a + np.exp(b * x) + rng.normal(0.0, 1.0, SAMPLES) for c, x in POSITIONS.items()}
+        self.noise_sd = {c: 1.0 for c in POSITIONS}
+
+    def residuals(self, base, candidate, extension, conditions):
+        return {c: base[0] + np.exp(base[1] * POSITIONS[c]) - self.data[c] for c in conditions}
+
+
+def test_the_refit_statistic_keeps_a_nonlinear_right_model_within_the_noise():
+    tolerance = 1.1**2
+    statistic = {}
+    for method in ("refit", "linearised"):
+        settings = Settings(difference_step=1e-6, tolerance=1e-10, parameter_error=method)
+        statistic[method] = np.array([sum((out := held_out(ExponentialProblem(seed), None, settings)).adjusted_sums) / sum(s.size for s in out.series) for seed in range(100)])
+    raw = held_out(ExponentialProblem(0), None, Settings(difference_step=1e-6, tolerance=1e-10))
+    assert sum(float(s @ s) for s in raw.series) / sum(s.size for s in raw.series) > 4.0  # the prediction's own error is large
+    refit, linearised = statistic["refit"], statistic["linearised"]
+    assert abs(np.mean(refit) - 1.0) < 0.05  # chi-square up to the Laplace approximation (0.96 measured)
+    assert np.sum(refit > tolerance) <= 10
+    assert np.sum(linearised > tolerance) >= 30

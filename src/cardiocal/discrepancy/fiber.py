@@ -231,6 +231,7 @@ class FiberDiscrepancySettings:
                 x_scale=str(section.get("x_scale", "jac")),
                 extra_starts=int(section.get("extra_starts", 2)),
                 difference_step=float(section.get("difference_step", 1e-6)),
+                parameter_error=str(section.get("parameter_error", "refit")),
                 verdict=VerdictSettings.from_config(section, "discrepancy_fiber", source),
                 discovery=DiscoverySettings.from_config(section, "discrepancy_fiber", source),
             ),

@@ -210,6 +210,7 @@ def analysis_settings(section: Mapping, source: str | None = None) -> Settings:
         bootstrap_samples=int(section["bootstrap_samples"]),
         seed=int(section["seed"]),
         min_gain_percent=float(section["min_gain_percent"]),
+        parameter_error=str(section.get("parameter_error", "linearised")),
         verdict=VerdictSettings.from_config(section, "discrepancy_phantom", source),
         discovery=DiscoverySettings.from_config(section, "discrepancy_phantom", source),
     )

@@ -106,6 +106,10 @@ class Settings:
     #: extra starts of each extension's fit, at k/(n+1) (k = 1..n) of the way from 0 to the bound on
     #: the side the score points to (for extensions whose misfit has local minima); the lowest chi^2 wins
     extra_starts: int = 0
+    #: how the fitted parameters' error is taken out of the held-out sums (:func:`held_out`):
+    #: "refit" (exact: the chi^2 the fold's test conditions add to the fit of every condition) or
+    #: "linearised" (the prediction interval of the fold's own fit, :func:`parameter_adjusted_sums`)
+    parameter_error: str = "refit"
     verdict: VerdictSettings = VerdictSettings()
     discovery: DiscoverySettings = DiscoverySettings()
 
@@ -378,28 +382,67 @@ def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequenc
     return [s - float(g @ pulled) for s, g in zip(sums, g_each)]
 
 
-def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, start: np.ndarray | None = None) -> HeldOut:
+def refit_adjusted_sums(in_sample: Sequence[np.ndarray], predicted: Sequence[np.ndarray], compromise: float) -> list[float]:
+    """Each held-out series' sum of squares with the fitted parameters' error taken out, exactly:
+    the chi^2 that the fold's test conditions add to a fit of every condition.
+
+    With theta_T the fit on the fold's training conditions T and theta_A the fit on every condition
+    A = T + test, the fold's statistic is
+
+        q = chi^2_A(theta_A) - chi^2_T(theta_T)
+          = sum_test |r_s(theta_A)|^2 + [chi^2_T(theta_A) - chi^2_T(theta_T)],
+
+    the test series' residuals at the common fit plus the compromise the training conditions make
+    for them. For a model linear in its parameters q equals the prediction-interval form
+    r^T (I + J A^-1 J^T)^-1 r of :func:`parameter_adjusted_sums` (the minimum of a ridge-penalised
+    least-squares problem equals its generalised-least-squares form); for a nonlinear one it needs no
+    linearisation, where a fold's fit moves a parameter its training conditions hardly determine by
+    many of its standard errors (a relaxation rate fitted on one preload's afterloaded twitches) and
+    the linearised form keeps most of the resulting prediction error as misfit. For a right model
+    q is chi-square on the test samples (Dawid's prequential deviance, Laplace approximation);
+    since q <= sum_test |r_s(theta_T)|^2, a misfit no parameter can mimic still counts in full.
+
+    ``in_sample`` are the test series at theta_A, ``predicted`` at theta_T (whitened), ``compromise``
+    the bracket; the compromise is split over the series in proportion to what each gains from it,
+    |r_s(theta_T)|^2 - |r_s(theta_A)|^2 clipped at 0 (by sample count when none gains)."""
+    own = np.array([float(r @ r) for r in in_sample])
+    gained = np.clip(np.array([float(r @ r) for r in predicted]) - own, 0.0, None)
+    weights = gained if gained.sum() > 0 else np.array([r.size for r in in_sample], dtype=float)
+    return [float(v) for v in own + max(compromise, 0.0) * weights / weights.sum()]
+
+
+def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, whole: Fit | None = None) -> HeldOut:
     """Fit on each fold's training conditions, predict its test conditions, and take the fitted
-    parameters' error out of the predicted series' sums of squares (:func:`parameter_adjusted_sums`;
-    the sensitivities come with the prediction from one batched evaluation)."""
+    parameters' error out of the predicted series' sums of squares (``settings.parameter_error``:
+    :func:`refit_adjusted_sums` from ``whole``, the fit on every condition (fitted here if not
+    given), or :func:`parameter_adjusted_sums` with the sensitivities from one batched evaluation).
+    The folds' fits start from ``whole``'s optimum (fewer iterations; each converges to its own)."""
+    if settings.parameter_error not in ("refit", "linearised"):
+        raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {settings.parameter_error!r}")
     parameters = _parameters(problem, candidate)
+    whole = fit(problem, candidate, tuple(problem.conditions), settings) if whole is None else whole
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
     out = HeldOut()
     for index, (train, test) in enumerate(problem.folds):
-        trained = fit(problem, candidate, train, settings, start)
-        if parameters:
+        trained = fit(problem, candidate, train, settings, whole.values)
+        linearised = settings.parameter_error == "linearised" and parameters
+        if linearised:
             evaluation = _BatchedEvaluation(problem, candidate, test, upper, typical, settings.difference_step)
             predicted, sensitivity = evaluation.series(trained.values), evaluation.jacobian(trained.values)
         else:
             base, extension = _split(problem, trained.values)
             predicted = problem.residuals(base, candidate, extension, test)
-            sensitivity = np.zeros((sum(np.size(r) for r in predicted.values()), 0))
         whitened = [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
-        rows = np.cumsum([0] + [w.size for w in whitened])
         out.series += whitened
         out.fold += [index] * len(whitened)
-        out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
+        if linearised:
+            rows = np.cumsum([0] + [w.size for w in whitened])
+            out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
+        else:
+            in_sample = [np.ravel(whole.series[name]) / problem.noise_sd[name] for name in predicted]
+            compromise = sum(float(np.sum((np.ravel(whole.series[name]) / problem.noise_sd[name]) ** 2)) for name in trained.series) - trained.chi2
+            out.adjusted_sums += refit_adjusted_sums(in_sample, whitened, compromise)
     return out
 
 
@@ -577,8 +620,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     _log_ending("baseline", baseline)
     nuisance = getattr(problem, "nuisance_parameters", 0)
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
-    # held-out fits start from the all-condition optimum (fewer iterations; each converges to its own)
-    baseline_out = held_out(problem, None, settings, baseline.values)
+    baseline_out = held_out(problem, None, settings, baseline)
     baseline_misfit = misfit_test(baseline_out.series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums)
 
     scored, one_steps = [], {}
@@ -600,7 +642,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 extended = other if other.chi2 < extended.chi2 else extended
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
-            out = held_out(problem, candidate, settings, extended.values)
+            out = held_out(problem, candidate, settings, extended)
             share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums, out.adjusted_sums)
             gain = 100 * (1 - out.rmse / baseline_out.rmse)
             entry.update(

@@ -11,12 +11,17 @@ Held-out misfit. Every held-out series s (residual / noise SD, predicted by a fi
 its condition) gives a sum of squares over its n_s samples. A right model does not predict it to
 within the noise alone: the prediction also carries the error of the parameters fitted on the
 other conditions, large where a fold extrapolates (a preload predicted from the other, which
-leaves the Frank-Starling curve undetermined). That error is taken out in the generalised-least-
-squares form of a regression's prediction interval: S_s is the series' share of the fold's
-r^T (I + J A^-1 J^T)^-1 r (A the training conditions' information, J the prediction's
-sensitivity; :func:`cardiocal.discrepancy.selection.parameter_adjusted_sums`), chi-square on the
-fold's samples for a right model, so that a direction the training conditions leave undetermined
-is discounted and any other misfit counts in full. The misfit's measure is
+leaves the Frank-Starling curve undetermined). That error is taken out: S_s is the series' share
+of the chi^2 that the fold's test conditions add to a fit of every condition,
+chi^2_all(theta_all) - chi^2_train(theta_train) (``parameter_error = "refit"``, exact;
+:func:`cardiocal.discrepancy.selection.refit_adjusted_sums`), or of its linearisation, the
+generalised-least-squares form of a regression's prediction interval r^T (I + J A^-1 J^T)^-1 r
+(A the training conditions' information, J the prediction's sensitivity; ``"linearised"``,
+:func:`cardiocal.discrepancy.selection.parameter_adjusted_sums`). Both are chi-square on the fold's
+samples for a right model, so that a direction the training conditions leave undetermined is
+discounted and any other misfit counts in full; the linearised form is not where a fold's fit
+moves a poorly determined parameter far (it kept 5.8 of a clean fibre fold's 9.9 noise SDs as
+misfit, where the refit leaves 1.1). The misfit's measure is
 
     M = sum_s S_s / sum_s n_s,
 
