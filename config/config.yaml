@@ -224,7 +224,7 @@ discrepancy_phantom:
   noise_tolerance: 0.1               # held-out misfit within the noise up to (1 + this) noise SDs RMS (the verdicts none / named)
   misfit_alpha: 0.05                 # level of the held-out misfit test (whole residual series resampled)
   min_explained_fraction: 0.5        # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
-  parameter_error: linearised        # fitted parameters' error out of the held-out sums: linearised (the confusion table's method) or refit
+  parameter_error: refit             # fitted parameters' error out of the held-out sums: refit (exact: chi2 all - chi2 training) or linearised
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).

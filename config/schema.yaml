@@ -364,7 +364,7 @@ properties:
       noise_tolerance: {type: number, minimum: 0, default: 0.1, description: "held-out misfit within the noise up to (1 + noise_tolerance) noise SDs RMS"}
       misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: level of the held-out misfit test}
       min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "share of the baseline's excess held-out misfit a candidate must explain to be named"}
-      parameter_error: {type: string, enum: [refit, linearised], default: linearised, description: "how the fitted parameters' error leaves the held-out sums: refit (exact) or linearised (prediction interval)"}
+      parameter_error: {type: string, enum: [refit, linearised], default: refit, description: "how the fitted parameters' error leaves the held-out sums: refit (exact) or linearised (prediction interval)"}
       discovery:
         type: object
         description: sparse additive correction of an unexplained or partial misfit (lasso path, held-out sparsity, series bootstrap)

@@ -203,7 +203,9 @@ def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
         if entry["fitted"] and name != "baseline":
             assert {"lrt_p_value", "aic", "bic", "delta_chi2", "heldout_gain_percent"} <= set(entry), entry
     assert payload["extended_heldout_rmse"] < payload["baseline_heldout_rmse"]
-    assert payload["gain_percent"] == pytest.approx(100 * (1 - payload["extended_heldout_rmse"] / payload["baseline_heldout_rmse"]))
+    # the gain is beyond the fitted parameters' error, the measure of the misfit tests
+    before, after = payload["baseline_misfit"]["adjusted_rms_noise_sds"], payload["remaining_misfit"]["adjusted_rms_noise_sds"]
+    assert payload["gain_percent"] == pytest.approx(100 * (1 - after / before))
     low, high = payload["gain_ci95"]
     assert 0 < low <= payload["gain_percent"] <= high
     (parameter,) = payload["extension_parameters"]
@@ -219,7 +221,7 @@ def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
         assert {"force_rms_noise_sds_before", "force_rms_noise_sds_after", "length_lag1_autocorrelation_before", "relaxation_offset_ms_after"} <= set(row)
     sentence = payload["sentence"]
     assert "3 mN preload the model relaxes" in sentence and "earlier than the muscle" in sentence and "preload dependent relaxation explains" in sentence
-    assert f"cuts the held-out error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence and f"once it is modelled, {payload['parameter_changes'][0]['name']} moves from" in sentence
+    assert f"cuts the held-out error beyond the parameters' error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence and f"once it is modelled, {payload['parameter_changes'][0]['name']} moves from" in sentence
 
 
 @pytest.fixture(scope="module")

@@ -53,7 +53,7 @@ from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import autocorrelation
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain, heldout_gain
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
@@ -489,7 +489,7 @@ class FiberAnalysis:
         low, high = a.gain_ci95
         text += (
             f"; {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} {parameter['units']}, "
-            f"and modelling it cuts the held-out error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
+            f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
         )
         if "preload" in self.by_family:
             text += f", by {self.by_family['preload']['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
@@ -576,7 +576,8 @@ def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepanc
 
 def family_prediction(problem: FiberProblem, analysis: Analysis, settings: FiberDiscrepancySettings, family: str) -> dict:
     """Held-out RMSE of the baseline and of the named extension on the folds of one family
-    (:data:`FOLD_FAMILIES`), the gain and its bootstrap 95 % interval: the pooled gain that chose
+    (:data:`FOLD_FAMILIES`), raw and beyond the fitted parameters' error, the gain
+    (:func:`~cardiocal.discrepancy.selection.heldout_gain`) and its bootstrap 95 % interval: the pooled gain that chose
     the cause, broken down (e.g. ``preload``: the issue's "predict the other preload"). The
     pooled folds are the families' folds in ``settings.heldout_folds`` order, so the family's
     series are sliced out of the held-out predictions the analysis made (no fit is repeated)."""
@@ -588,6 +589,9 @@ def family_prediction(problem: FiberProblem, analysis: Analysis, settings: Fiber
         "folds": [{"train": list(train), "test": list(test)} for train, test in (problem.folds[i] for i in numbers)],
         "baseline_heldout_rmse": before.rmse,
         "extended_heldout_rmse": after.rmse,
-        "gain_percent": 100 * (1 - after.rmse / before.rmse),
+        "baseline_adjusted_rms": before.adjusted_rms,
+        "extended_adjusted_rms": after.adjusted_rms,
+        "gain_percent": heldout_gain(before, after),
+        "raw_gain_percent": 100 * (1 - after.rmse / before.rmse),
         "gain_ci95": [low, high],
     }

@@ -210,7 +210,7 @@ def analysis_settings(section: Mapping, source: str | None = None) -> Settings:
         bootstrap_samples=int(section["bootstrap_samples"]),
         seed=int(section["seed"]),
         min_gain_percent=float(section["min_gain_percent"]),
-        parameter_error=str(section.get("parameter_error", "linearised")),
+        parameter_error=str(section.get("parameter_error", "refit")),
         verdict=VerdictSettings.from_config(section, "discrepancy_phantom", source),
         discovery=DiscoverySettings.from_config(section, "discrepancy_phantom", source),
     )
@@ -392,5 +392,5 @@ def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: d
             detail += f" (two combined standard errors: {shear_modulus_kpa / softest:.3g} to {upper} kPa/mm)"
     return (
         f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
-        f"modelling it cuts the held-out marker error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+        f"modelling it cuts the held-out marker error beyond the parameters' error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
     )

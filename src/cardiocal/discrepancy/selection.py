@@ -19,14 +19,15 @@ Steps (:func:`analyse`):
 4. Held-out prediction: for every fold, fit on the training conditions and predict the others;
    each candidate's share of the baseline's excess held-out misfit that it removes
    (:func:`cardiocal.discrepancy.verdict.explained_fraction`).
-5. A candidate is eligible if its LRT is significant and it lowers the held-out RMSE by at least
-   ``Settings.min_gain_percent``; the eligible one with the lowest held-out RMSE is chosen.
+5. A candidate is eligible if its LRT is significant and it lowers the held-out RMS beyond the
+   fitted parameters' error (:func:`heldout_gain`) by at least ``Settings.min_gain_percent``; the
+   eligible one with the lowest such RMS is chosen.
 6. The verdict (:mod:`cardiocal.discrepancy.verdict`): ``none`` if the baseline's held-out misfit is
    within the noise; else ``unexplained`` if no candidate is eligible or the chosen one explains
    less than ``VerdictSettings.min_explained_fraction`` of the excess misfit; else ``named`` if
    its own held-out misfit is within the noise, ``partial`` if not.
-7. Gain: held-out RMSE before and after, with a 95 % bootstrap interval from resampling whole
-   residual series (which keeps their autocorrelation); the extension's parameters with standard
+7. Gain: held-out RMS beyond the parameters' error before and after (the raw held-out RMSE's gain
+   is reported beside it), with a 95 % bootstrap interval from resampling whole residual series (which keeps their autocorrelation); the extension's parameters with standard
    errors; the shift of the baseline parameters once the cause is modelled.
 8. Discovery, for ``unexplained`` and ``partial`` when the family gives a library of terms
    (:mod:`cardiocal.discrepancy.discovery`): a hypothesis for the missing term, not a cause.
@@ -352,6 +353,11 @@ class HeldOut:
         pooled = np.concatenate(self.series)
         return float(np.sqrt(np.mean(pooled**2)))
 
+    @property
+    def adjusted_rms(self) -> float:
+        """RMS beyond the fitted parameters' error, sqrt(sum S_s / sum n_s), in noise SDs."""
+        return float(np.sqrt(max(sum(self.adjusted_sums), 0.0) / sum(s.size for s in self.series)))
+
     def of_folds(self, folds: Sequence[int]) -> HeldOut:
         """The series of the folds numbered ``folds`` only (e.g. one family of a pooled set)."""
         wanted = set(folds)
@@ -446,11 +452,19 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
     return out
 
 
+def heldout_gain(before: HeldOut, after: HeldOut) -> float:
+    """100 (1 - R_after / R_before), R the held-out RMS beyond the fitted parameters' error
+    (:attr:`HeldOut.adjusted_rms`): what modelling the extension gains in prediction, not counting
+    the error of parameters that the training conditions leave poorly determined (the raw RMSE of a
+    cross-preload fold is dominated by it, and can rise when the right extension is added)."""
+    return 100 * (1 - after.adjusted_rms / before.adjusted_rms)
+
+
 def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> tuple[float, float]:
-    """95 % interval of 100 (1 - RMSE_after / RMSE_before), resampling whole held-out series."""
+    """95 % interval of :func:`heldout_gain`, resampling whole held-out series."""
     rng = np.random.default_rng(seed)
-    sum_before = np.array([np.sum(s**2) for s in before.series])
-    sum_after = np.array([np.sum(s**2) for s in after.series])
+    sum_before = np.clip(np.array(before.adjusted_sums, dtype=float), 0.0, None)
+    sum_after = np.clip(np.array(after.adjusted_sums, dtype=float), 0.0, None)
     gains = np.empty(samples)
     for b in range(samples):
         pick = rng.integers(0, sum_before.size, sum_before.size)
@@ -505,7 +519,7 @@ class Analysis:
     def rivals(self) -> list[dict]:
         """The other fitted candidates whose explained fraction's 95 % interval reaches the named
         one's lower bound: by the share of the misfit they explain the data do not single out the
-        named cause (it is chosen by the lowest held-out RMSE among the eligible)."""
+        named cause (it is chosen by the lowest held-out RMS beyond the parameters' error among the eligible)."""
         if self.extended is None or self.explained_fraction_ci95 is None:
             return []
         low = self.explained_fraction_ci95[0]
@@ -644,7 +658,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
             lrt_p = _lrt_p_value(delta, candidate, extended)
             out = held_out(problem, candidate, settings, extended)
             share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums, out.adjusted_sums)
-            gain = 100 * (1 - out.rmse / baseline_out.rmse)
+            gain = heldout_gain(baseline_out, out)
             entry.update(
                 fitted=True,
                 delta_chi2=delta,
@@ -653,15 +667,16 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 bic=extended.bic(),
                 heldout_rmse=out.rmse,
                 heldout_gain_percent=gain,
+                raw_heldout_gain_percent=100 * (1 - out.rmse / baseline_out.rmse),
                 explained_fraction=share,
                 explained_fraction_ci95=list(share_ci) if share_ci else None,
                 parameters=extended.parameter_table()[len(baseline.values):],
                 fit_status=extended.status(),
             )
             _log_ending(candidate.name, extended)
-            entry["eligible"] = bool(lrt_p < alpha and out.rmse < baseline_out.rmse and gain >= settings.min_gain_percent)
+            entry["eligible"] = bool(lrt_p < alpha and out.adjusted_rms < baseline_out.adjusted_rms and gain >= settings.min_gain_percent)
             if entry["eligible"]:
-                eligible.append((out.rmse, candidate, extended, out, share, share_ci))
+                eligible.append((out.adjusted_rms, candidate, extended, out, share, share_ci))
         ranking.append(entry)
     ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0, "fit_status": baseline.status()})
 
@@ -675,7 +690,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     else:
         _, candidate, extended, out, share, share_ci = chosen
         after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
-        gain = 100 * (1 - out.rmse / baseline_out.rmse)
+        gain = heldout_gain(baseline_out, out)
         ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
         analysis = Analysis(verdict, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci, baseline_misfit, after_misfit, share, share_ci)
     if library is not None and verdict in ("unexplained", "partial"):
