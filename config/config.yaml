@@ -118,6 +118,8 @@ discrepancy_fiber:
     activation.duration_s: [0.02, 0.4]
     relaxation.alpha_r_s: [0.005, 2.0]
     relaxation.m0[0]: [0.05, 20.0]
+    series.mu_pa_s: [1.0, 1.0e+4]     # and the two viscosities the calibration holds fixed: a series viscosity
+    passive.eta_pa_s: [1.0, 1.0e+4]   # low-passes the force like a transducer lag, a passive one slows shortening
   candidate_bounds:             # [lower, upper] of each candidate's parameter (must contain 0, the baseline)
     preload_dependent_relaxation: [-0.5, 0.5]       # delay_s_per_strain (s per unit preload strain)
     series_elastic_nonlinearity: [-60.0, 400.0]     # stiffening (1)

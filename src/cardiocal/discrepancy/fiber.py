@@ -4,9 +4,15 @@ Baseline: the 1D fibre of Caruel 2013 (section 2.2, :mod:`cardiocal.reduced.fibe
 calibrated law (``results/fiber/calibration.json``), of which the base parameters of config
 ``discrepancy_fiber.base_parameters`` are refitted with every extension, so that a candidate is
 judged against the best baseline and the shift of those parameters shows what the extension
-changes. The shipped config refits all the calibration's joint parameters: a finite-difference
-Jacobian is one batched simulation whatever their number, and parameters held at values that
-absorbed the effect during the calibration would bias the extension's parameter.
+changes. The shipped config refits all the calibration's joint parameters and the two viscosities
+it holds fixed (series mu, passive eta): a finite-difference Jacobian is one batched simulation
+whatever their number, and parameters held at values that absorbed the effect during the
+calibration would bias the extension's parameter. The viscosities matter most: a series viscosity
+low-passes the recorded force as a transducer does, so with mu held at the config's 100 Pa s
+against a muscle's 256 a second-order transducer of 5.4 ms delay was fitted as a 2.0 ms lag
+explaining 19 % of the misfit (98 % with mu refitted), and a passive viscosity 2.75 times the
+config's left a clean muscle 1.14 noise SDs off (within the noise with eta refitted; development
+seeds 4003, 4040).
 
 Conditions are the twitches; the series are the length and the force of each twitch, whitened by
 the noise SDs estimated from the data (the pooled second-difference estimator of the
