@@ -341,7 +341,7 @@ def _lrt_p_value(delta_chi2: float, candidate: Candidate, fit_: Fit) -> float:
 class HeldOut:
     """Whitened held-out residual series (residual / noise SD), the fold each came from, and each
     series' sum of squares beyond what its fold's fitted parameters' error explains
-    (:func:`parameter_adjusted_sums`)."""
+    (:func:`refit_adjusted_sums` or :func:`parameter_adjusted_sums`)."""
 
     series: list[np.ndarray] = field(default_factory=list)
     fold: list[int] = field(default_factory=list)  # index into the problem's folds, per series
