@@ -114,6 +114,10 @@ class Settings:
     verdict: VerdictSettings = VerdictSettings()
     discovery: DiscoverySettings = DiscoverySettings()
 
+    def __post_init__(self) -> None:
+        if self.parameter_error not in ("refit", "linearised"):
+            raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}")
+
 
 @dataclass
 class Fit:
@@ -423,16 +427,17 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
     :func:`refit_adjusted_sums` from ``whole``, the fit on every condition (fitted here if not
     given), or :func:`parameter_adjusted_sums` with the sensitivities from one batched evaluation).
     The folds' fits start from ``whole``'s optimum (fewer iterations; each converges to its own)."""
-    if settings.parameter_error not in ("refit", "linearised"):
-        raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {settings.parameter_error!r}")
     parameters = _parameters(problem, candidate)
     whole = fit(problem, candidate, tuple(problem.conditions), settings) if whole is None else whole
+    linearised = settings.parameter_error == "linearised" and bool(parameters)
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
+    # every series of the fit on all conditions, whitened, and its sum of squares (the refit form)
+    whole_whitened = {name: np.ravel(r) / problem.noise_sd[name] for name, r in whole.series.items()}
+    whole_sums = {name: float(w @ w) for name, w in whole_whitened.items()}
     out = HeldOut()
     for index, (train, test) in enumerate(problem.folds):
         trained = fit(problem, candidate, train, settings, whole.values)
-        linearised = settings.parameter_error == "linearised" and parameters
         if linearised:
             evaluation = _BatchedEvaluation(problem, candidate, test, upper, typical, settings.difference_step)
             predicted, sensitivity = evaluation.series(trained.values), evaluation.jacobian(trained.values)
@@ -446,10 +451,15 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
             rows = np.cumsum([0] + [w.size for w in whitened])
             out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
         else:
-            in_sample = [np.ravel(whole.series[name]) / problem.noise_sd[name] for name in predicted]
-            compromise = sum(float(np.sum((np.ravel(whole.series[name]) / problem.noise_sd[name]) ** 2)) for name in trained.series) - trained.chi2
-            out.adjusted_sums += refit_adjusted_sums(in_sample, whitened, compromise)
+            compromise = sum(whole_sums[name] for name in trained.series) - trained.chi2
+            out.adjusted_sums += refit_adjusted_sums([whole_whitened[name] for name in predicted], whitened, compromise)
     return out
+
+
+def _gain_percent(sum_before: float, sum_after: float) -> float:
+    """100 (1 - sqrt(S_after / S_before)) of two adjusted sums over the same series (negative sums,
+    possible in the linearised form, count as zero)."""
+    return 100 * (1 - np.sqrt(max(sum_after, 0.0) / max(sum_before, 0.0)))
 
 
 def heldout_gain(before: HeldOut, after: HeldOut) -> float:
@@ -457,18 +467,18 @@ def heldout_gain(before: HeldOut, after: HeldOut) -> float:
     (:attr:`HeldOut.adjusted_rms`): what modelling the extension gains in prediction, not counting
     the error of parameters that the training conditions leave poorly determined (the raw RMSE of a
     cross-preload fold is dominated by it, and can rise when the right extension is added)."""
-    return 100 * (1 - after.adjusted_rms / before.adjusted_rms)
+    return _gain_percent(sum(before.adjusted_sums), sum(after.adjusted_sums))
 
 
 def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> tuple[float, float]:
     """95 % interval of :func:`heldout_gain`, resampling whole held-out series."""
     rng = np.random.default_rng(seed)
-    sum_before = np.clip(np.array(before.adjusted_sums, dtype=float), 0.0, None)
-    sum_after = np.clip(np.array(after.adjusted_sums, dtype=float), 0.0, None)
+    sum_before = np.array(before.adjusted_sums, dtype=float)
+    sum_after = np.array(after.adjusted_sums, dtype=float)
     gains = np.empty(samples)
     for b in range(samples):
         pick = rng.integers(0, sum_before.size, sum_before.size)
-        gains[b] = 100 * (1 - np.sqrt(sum_after[pick].sum() / sum_before[pick].sum()))
+        gains[b] = _gain_percent(sum_before[pick].sum(), sum_after[pick].sum())
     low, high = np.percentile(gains, [2.5, 97.5])
     return float(low), float(high)
 
