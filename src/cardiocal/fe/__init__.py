@@ -23,6 +23,7 @@ Public API
     conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring (Robin: elastic support or a
                  compliant bond to a moving anchor), Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
+    sensitivity: sensitivities (tangent-linear du/dtheta of a solution), Sensitivities
     results:     reaction, evaluate (locate: once for many steps), element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
@@ -46,6 +47,7 @@ from cardiocal.fe.post import (
     write_xdmf,
 )
 from cardiocal.fe.solver import IterationRecord, Options, Problem, Solution, solve_quasistatic
+from cardiocal.fe.sensitivity import Sensitivities, sensitivities
 
 __all__ = [
     "ActiveStress",
@@ -68,6 +70,7 @@ __all__ = [
     "Problem",
     "RigidMotion",
     "RivlinExtensionTorsion",
+    "Sensitivities",
     "Solution",
     "Spring",
     "Yeoh",
@@ -79,6 +82,7 @@ __all__ = [
     "locate",
     "piecewise_linear",
     "reaction",
+    "sensitivities",
     "solve_quasistatic",
     "write_hdf5",
     "write_xdmf",

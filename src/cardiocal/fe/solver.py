@@ -148,12 +148,17 @@ class Problem:
         bcs: Sequence[BoundaryCondition],
         options: Options = Options(),
         source: str | None = None,
+        space: MixedSpace | None = None,
     ):
+        """``space``: the discretisation of ``mesh`` of another problem with the same options, reused
+        (problems that differ only in their parameters, e.g. :func:`cardiocal.fe.sensitivities`)."""
         self.options = options
         self.material = material
         self.bcs = list(bcs)
         self.source = source
-        self.space = MixedSpace(mesh, intorder=options.quadrature_order, chunk_elements=options.chunk_elements, source=source)
+        if space is not None and space.mesh is not mesh:
+            raise InputError(source, "space", "was built on another mesh")
+        self.space = space or MixedSpace(mesh, intorder=options.quadrature_order, chunk_elements=options.chunk_elements, source=source)
         space = self.space
         self.volume_mm3 = float(space.dx.sum())
         self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
@@ -268,6 +273,15 @@ class Problem:
             values = np.where(self.free[rows] & self.free[cols], values, 0.0)
             skew = sp.csr_matrix((values, (rows, cols)), shape=(space.n, space.n))
         return residual, data, body_force, skew
+
+    def constrained_tangent(self, x: np.ndarray, load: float) -> tuple[sp.csr_matrix, sp.csr_matrix | None]:
+        """The tangent at state ``x`` and ``load`` as the Newton iterations factorise it: its upper
+        triangle with the Dirichlet rows and columns replaced by identity ones, and the skew part
+        (follower pressures only, else ``None``)."""
+        _, data, _, skew = self.residual_and_tangent(x, load)
+        data[self._clear] = 0.0
+        data[self._unit] = 1.0
+        return self.space.matrix(data), skew
 
     def solve(self, load_steps: Sequence[float], start: float = 0.0) -> Solution:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``."""

@@ -1,0 +1,84 @@
+"""Tangent-linear sensitivities of a converged quasi-static solution to model parameters.
+
+At a converged load step the residual vanishes, R(x(theta), theta) = 0, so differentiating gives
+
+    K dx/dtheta_j = - dR/dtheta_j,     K = dR/dx the consistent tangent of the Newton iterations,
+
+with dx/dtheta_j = 0 at the Dirichlet dofs (a prescribed motion does not depend on the
+parameters). The law is hyperelastic and the supports elastic, so each step's equilibrium depends
+on its load only (no history): one linear solve per parameter a step, all with the factorisation
+of that step's tangent, costs a fraction of the Newton iterations that found the state.
+dR/dtheta_j is the central difference of the residual at the fixed state x between the problems of
+theta_j +- h_j: exact up to rounding for a parameter the residual is linear in (a shear modulus, a
+spring stiffness), O(h_j^2) otherwise. Camera and clock parameters act after the FE and need none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from cardiocal.errors import InputError
+from cardiocal.fe.boundary import BoundaryCondition
+from cardiocal.fe.linear import make_linear_solver
+from cardiocal.fe.materials import Material
+from cardiocal.fe.solver import Problem, Solution
+
+
+@dataclass(frozen=True)
+class Sensitivities:
+    """d(solution)/d(parameter) at every load step of a solution, per unit of each parameter."""
+
+    names: tuple[str, ...]
+    values: np.ndarray  # (n_parameters,) the parameters they were taken at
+    times: np.ndarray  # (n_steps,) load parameter of each step
+    displacement_mm: np.ndarray  # (n_steps, n_parameters, n_nodes, 3): du/dtheta, mm per unit of theta
+    pressure_kpa: np.ndarray  # (n_steps, n_parameters, n_vertices): dp/dtheta, kPa per unit of theta
+
+
+def sensitivities(
+    problem_of: Callable[[np.ndarray], tuple[Material, Sequence[BoundaryCondition]]],
+    names: Sequence[str],
+    values: Sequence[float],
+    problem: Problem,
+    solution: Solution,
+    relative_step: float = 1e-6,
+) -> Sensitivities:
+    """du/dtheta and dp/dtheta of ``solution`` (a solve of ``problem``, the problem at ``values``)
+    for the parameters ``names`` (module docstring).
+
+    ``problem_of(theta)`` returns the material and the boundary conditions at parameters ``theta``
+    (the mesh and options are ``problem``'s); the central-difference step of parameter j is
+    ``relative_step * max(|theta_j|, 1)``.
+    """
+    theta = np.asarray(values, dtype=float)
+    if theta.ndim != 1 or theta.size != len(names) or not np.all(np.isfinite(theta)):
+        raise InputError(problem.source, "sensitivities.values", f"expected {len(names)} finite values, got {values!r}")
+    space = problem.space
+
+    def variant(shift: np.ndarray) -> Problem:
+        material, bcs = problem_of(theta + shift)
+        return Problem(space.mesh, material, bcs, problem.options, problem.source, space=space)
+
+    steps = relative_step * np.maximum(np.abs(theta), 1.0)
+    pairs = [(variant(h * e), variant(-h * e), h) for h, e in zip(steps, np.eye(theta.size))]
+    free = problem.free
+    n_steps = solution.times.size
+    du = np.zeros((n_steps, theta.size, space.n_u))
+    dp = np.zeros((n_steps, theta.size, space.n - space.n_u))
+    linear = make_linear_solver(problem.options.linear_solver)
+    try:
+        for k, load in enumerate(solution.times):
+            x = np.concatenate([solution.displacement_mm[k].ravel(), solution.pressure_kpa[k]])
+            upper, skew = problem.constrained_tangent(x, float(load))
+            linear.direct.factorise(upper, skew)
+            for j, (plus, minus, h) in enumerate(pairs):
+                d_residual = (plus.residual_and_tangent(x, float(load), tangent=False)[0] - minus.residual_and_tangent(x, float(load), tangent=False)[0]) / (2.0 * h)
+                rhs = np.where(free, -d_residual, 0.0)
+                dx = linear.direct.solve(rhs)
+                du[k, j], dp[k, j] = dx[: space.n_u], dx[space.n_u :]
+    finally:
+        linear.close()
+    return Sensitivities(tuple(names), theta, solution.times.copy(), du.reshape(n_steps, theta.size, -1, 3), dp)

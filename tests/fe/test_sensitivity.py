@@ -1,0 +1,74 @@
+"""Tangent-linear sensitivities of FE solutions (:func:`cardiocal.fe.sensitivities`): an exact
+solution's derivatives, and central differences of whole solves on the tube."""
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from cardiocal.fe import Fixed, NeoHookean, Options, Problem, Spring, Yeoh, sensitivities
+from cardiocal.fe.boundary import rotation_matrix
+
+LENGTH, MU = 4.0, 10.0
+
+
+def test_pulled_bar_sensitivities_are_the_exact_ones(beam_mesh):
+    """Bar fixed axially at xmax, xmin bonded (normal stiffness k) to an anchor pulled by d: the
+    stretch solves F = mu (l - l^-2) - k (d - (l - 1) L) = 0 and u = ((l - 1)(X - L), (l^-1/2 - 1) Y,
+    (l^-1/2 - 1) Z), so du/dtheta = dl/dtheta (X - L, -Y / (2 l^3/2), -Z / (2 l^3/2)) with
+    dl/dtheta = -(dF/dtheta) / (dF/dl): dF/dmu = l - l^-2, dF/dk = -(d - (l - 1) L)."""
+    d = 1.0
+    anchor = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
+
+    def problem_of(theta):
+        return NeoHookean(theta[0]), [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), Spring("xmin", theta[1], 0.0, anchor=anchor)]
+
+    theta = np.array([MU, 4.0])
+    problem = Problem(beam_mesh, *problem_of(theta))
+    solution = problem.solve([0.5, 1.0])
+    found = sensitivities(problem_of, ("mu_kpa", "k_kpa_per_mm"), theta, problem, solution)
+    X = problem.space.nodes_mm
+    for step, t in enumerate(solution.times):
+        mu, k = theta
+        pull = t * d
+        stretch = brentq(lambda s: mu * (s - s**-2) - k * (pull - (s - 1) * LENGTH), 1.0, 1.0 + pull / LENGTH)
+        dF_dl = mu * (1 + 2 * stretch**-3) + k * LENGTH
+        for j, dF in enumerate((stretch - stretch**-2, -(pull - (stretch - 1) * LENGTH))):
+            dl = -dF / dF_dl
+            exact = dl * np.vstack([X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]).T
+            np.testing.assert_allclose(found.displacement_mm[step, j], exact, atol=1e-9 * np.abs(exact).max())
+
+
+def twist_and_press(X: np.ndarray, t: float) -> np.ndarray:
+    """Anchor of the tube's top: turned by t 0.3 rad about z and pressed down by t 3 mm."""
+    return rotation_matrix((0.0, 0.0, 1.0), 0.3 * t) @ X + np.array([[0.0], [0.0], [-3.0 * t]]) - X
+
+
+def tube_problem_of(theta):
+    """The phantom's FE parameters on the tube: shear modulus, Yeoh stiffening C2/C1, base-support
+    stiffness (bottom on an elastic foundation) and the stiffness of the top's bond to its drive."""
+    mu, stiffening, base_k, bond_k = theta
+    return Yeoh(0.5 * mu, 0.5 * stiffening * mu, 0.0), [Spring("bottom", base_k), Spring("top", bond_k, anchor=twist_and_press)]
+
+
+def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh):
+    """Each parameter's du/dtheta (twisted and pressed tube, two load steps) agrees with the central
+    difference of two full Newton solves to 1e-6 relative (steps 1e-4 relative: truncation
+    O(1e-8), the solves converged to 1e-12)."""
+    options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13)
+    theta = np.array([10.0, 0.8, 5.0, 40.0])
+    names = ("mu_kpa", "stiffening", "base_k_kpa_per_mm", "bond_k_kpa_per_mm")
+    problem = Problem(tube_mesh, *tube_problem_of(theta), options)
+    steps = [0.5, 1.0]
+    solution = problem.solve(steps)
+    found = sensitivities(tube_problem_of, names, theta, problem, solution)
+    for j, name in enumerate(names):
+        h = 1e-4 * theta[j]
+        shift = h * np.eye(theta.size)[j]
+        plus, minus = (Problem(tube_mesh, *tube_problem_of(theta + s), options, space=problem.space).solve(steps) for s in (shift, -shift))
+        difference = (plus.displacement_mm - minus.displacement_mm) / (2 * h)
+        tangent = found.displacement_mm[:, j]
+        assert np.abs(tangent).max() > 1e-3 / theta[j], name  # every parameter moves the tube
+        error = np.abs(tangent - difference).max() / np.abs(difference).max()
+        assert error < 1e-6, (name, error)
+        pressure = (plus.pressure_kpa - minus.pressure_kpa) / (2 * h)
+        assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), name
