@@ -55,7 +55,7 @@ def fiber_rows(document: dict) -> list[dict]:
     rows = []
     for r in document["cases"]:
         value_off = [f for f in r["failures"] if "the effect's size in its terms" in f]
-        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": None, "failures": r["failures"]})
+        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": None, "failures": r["failures"], "absorbed": r.get("noise_free_misfit_sds"), "absorbed_within": r.get("absorbed_within_sds")})
     return rows
 
 
@@ -86,6 +86,12 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         lines.append(
             f"- by the hidden effect's own RMS in the data: within the noise tolerance (< {tolerance_rms:.2f} noise SDs, `none` also right) {words[0]}; "
             f"{tolerance_rms:.2f}-{2 * tolerance_rms:.2f} SDs {words[1]}; above {2 * tolerance_rms:.2f} SDs {words[2]}"
+        )
+    absorbed = [r for r in sorted(rows, key=lambda r: r["seed"]) if r.get("absorbed") is not None]
+    if absorbed:
+        lines.append(
+            f"- answered `none` where an effect was hidden, with the baseline's held-out misfit on the noise-free recording (`none` right within {absorbed[0]['absorbed_within']:.2f} noise SDs): "
+            + "; ".join(f"seed {r['seed']} `{r['kind']}` {r['absorbed']:.2f} SDs" for r in absorbed)
         )
     wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
     if wrong:

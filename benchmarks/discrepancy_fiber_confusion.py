@@ -1,13 +1,14 @@
 """Confusion tables of the fibre discrepancy stage on hidden effects written independently of it (issue 18).
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_fiber_confusion.py [--jobs 2]``
-Each seed (default: the evaluation seeds 5000-5063 of :mod:`cardiocal.synth.papillary_effects`,
+Each seed (default: the evaluation seeds 6000-6063 of :mod:`cardiocal.synth.papillary_effects`,
 8 a kind: none, the four candidates' physics in forms of the generator's own, three effects that
 are not candidates) writes the twitches of another muscle with its effect, and the oracle
 (tests/discrepancy/hidden_fiber.py) runs them as a user would: read, calibrated from the config's
 ``fiber`` section, analysed with the config's ``discrepancy_fiber`` settings, the verdict checked
 against the right answer. Prints one line a case (kind, truth, verdict, cause, parameter, the
-baseline's held-out RMS in noise SDs, wall time), the tables (hidden kind x cause, hidden kind x
+baseline's held-out RMS in noise SDs, for a hidden effect answered `none` the
+baseline's misfit on the noise-free recording, wall time), the tables (hidden kind x cause, hidden kind x
 verdict) and the shares of right answers against the issue's targets; writes
 ``results/benchmarks/confusion_fiber.json``. The same cases are the slow test
 ``tests/discrepancy/test_fiber_hidden.py::test_confusion_on_evaluation_seeds``. Use the
@@ -50,8 +51,8 @@ def run_seed(seed: int, signal_name: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--first-seed", type=int, default=5000)
-    parser.add_argument("--last-seed", type=int, default=5063)
+    parser.add_argument("--first-seed", type=int, default=6000)
+    parser.add_argument("--last-seed", type=int, default=6063)
     parser.add_argument("--signal", choices=("full", "short"), default="full", help="the shipped protocol, or three afterloads and 0.4 s")
     parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json")

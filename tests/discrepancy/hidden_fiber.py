@@ -11,6 +11,13 @@ calibrated law and checks the right answer of the verdict contract (:func:`check
   :meth:`~cardiocal.synth.papillary_effects.HiddenEffect.equivalent`);
 - an effect that is not a candidate: ``unexplained`` or ``partial``;
 - no effect: ``none``.
+An effect the baseline family absorbs may also be answered ``none``: :func:`noise_free_misfit`
+fits the baseline, on every condition and on each fold, to the case's noise-free recording and
+measures its held-out misfit beyond the parameters' error (the stage's statistic, with the noisy
+data's noise SDs); if that is within the stage's tolerance (sqrt((1 + tolerance)^2 - 1) = 0.46
+noise SDs for the shipped 0.1) no method can tell the effect from none in this protocol with this
+baseline, however long the recording (as the phantom's oracle allows ``none`` for an effect whose own
+RMS in the data is within it). It is computed only for a case answered ``none``.
 A row of a case holds the seed, kind, truth, verdict, cause, the baseline's held-out RMS in noise
 SDs, the wall time and the failed checks; :func:`confusion` tabulates rows (hidden kind against
 cause, and against verdict) and :func:`scores` compares them with the issue's targets.
@@ -33,11 +40,12 @@ import numpy as np
 
 from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
 from cardiocal.calibrate.papillary_data import PapillaryData, read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, analyse_fiber, fiber_candidates
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates
+from cardiocal.discrepancy.selection import fit, held_out
 from cardiocal.muscle.config import law_from_config
 from cardiocal.muscle.laws import MuscleLaw
 from cardiocal.reduced.fiber1d import Fiber
-from cardiocal.synth.papillary_effects import CANDIDATE_KINDS, KINDS, SHORT_SIGNAL, Signal, draw_case, record_protocol, write_case, write_recording
+from cardiocal.synth.papillary_effects import CANDIDATE_KINDS, KINDS, SHORT_SIGNAL, Signal, HiddenCase, draw_case, record_protocol, simulate_case, write_case, write_recording
 
 #: candidate -> (its parameter, the effect's size in its terms from HiddenEffect.equivalent):
 #: tangent Es (1 + 2 stiffening e_s) against Es exp(b e_s) ~ Es (1 + b e_s) gives stiffening ~ b / 2
@@ -53,6 +61,23 @@ CANDIDATE_PARAMETER: dict[str, tuple[str, Callable[[Mapping[str, float]], float]
 PLAUSIBLE_FACTOR = 3.0
 #: the issue's targets: share of right answers by group of kinds
 TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
+
+
+def absorbed_within(settings: FiberDiscrepancySettings) -> float:
+    """The noise-free held-out misfit (noise SDs) within which an effect counts as absorbed: the
+    excess over the noise that the stage's tolerance allows, sqrt((1 + tolerance)^2 - 1)."""
+    return float(np.sqrt((1.0 + settings.selection.verdict.noise_tolerance) ** 2 - 1.0))
+
+
+def noise_free_misfit(case: HiddenCase, data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings, folder: Path) -> float:
+    """Held-out RMS, beyond the fitted parameters' error and in the noisy ``data``'s noise SDs, of
+    the baseline (``law`` with the stage's base parameters refitted) on the case's noise-free
+    recording (module docstring): what of the effect the baseline family cannot absorb."""
+    clean_csv, clean_yaml = write_recording(folder, simulate_case(case), case.specimen, {"length_sd_mm": 0.0, "force_sd_mn": 0.0}, case.sample_rate_hz, np.random.default_rng(0), f"noise-free recording, seed {case.seed}")
+    problem = FiberProblem(read_papillary(clean_csv, clean_yaml), law, settings)
+    problem.noise_sd = FiberProblem(data, law, settings).noise_sd
+    whole = fit(problem, None, problem.conditions, settings.selection)
+    return held_out(problem, None, settings.selection, whole).adjusted_rms
 
 
 def right_verdicts(kind: str) -> tuple[str, ...]:
@@ -84,17 +109,17 @@ def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], f
     row: dict[str, Any] = {"seed": seed, "kind": case.effect.kind, "truth": {"parameters": truth["parameters"], "equivalent": truth["equivalent"]}, "signal": dataclasses.asdict(signal)}
     csv_path, yaml_path = write_case(case, folder)
     row["synth_s"] = time.perf_counter() - start
+    stage = settings or stage_settings(config)
     try:
         data = read_papillary(csv_path, yaml_path)
         fiber = config["fiber"]
         calibrated = calibrate(data, law_from_config(fiber["law"], "config/config.yaml", "fiber.law"), CalibrationSettings.from_config(fiber))
         row["calibration_residual_sd"] = calibrated.joint.residual_sd
         row["calibration_s"] = time.perf_counter() - start - row["synth_s"]
-        result = analyse_fiber(data, calibrated.law, settings or stage_settings(config))
+        result = analyse_fiber(data, calibrated.law, stage)
     except Exception as error:  # noqa: BLE001 - a case that cannot be run is a row of the table
         row.update(verdict="error", cause="error", wall_s=time.perf_counter() - start, failures=[f"{type(error).__name__}: {error}"], traceback=traceback.format_exc())
         return row
-    row["wall_s"] = time.perf_counter() - start
     analysis = result.analysis
     row["verdict"], row["cause"] = verdict_of(analysis)
     row["baseline_heldout_rms_sds"] = analysis.baseline_heldout_rmse
@@ -108,6 +133,10 @@ def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], f
     row["parameters"] = analysis.extension_parameters()
     row["sentence"] = result.sentence()
     row["ranking"] = [{k: entry.get(k) for k in ("name", "score", "heldout_gain_percent", "explained_fraction", "lrt_p_value")} for entry in analysis.ranking]
+    row["absorbed_within_sds"] = absorbed_within(stage)
+    if row["verdict"] == "none" and case.effect.kind != "none":
+        row["noise_free_misfit_sds"] = noise_free_misfit(case, data, calibrated.law, stage, folder / "noise_free")
+    row["wall_s"] = time.perf_counter() - start
     row["failures"] = check(row)
     return row
 
@@ -116,6 +145,8 @@ def check(row: Mapping[str, Any]) -> list[str]:
     """The failed checks of a case's row (empty: the right answer)."""
     kind, verdict, cause = row["kind"], row["verdict"], row["cause"]
     failures = []
+    if verdict == "none" and row.get("noise_free_misfit_sds", np.inf) <= row.get("absorbed_within_sds", 0.0):
+        return failures  # the baseline absorbs the effect (module docstring)
     if verdict not in right_verdicts(kind):
         failures.append(f"verdict {verdict} (cause {cause}), expected {' or '.join(right_verdicts(kind))}")
     if kind in CANDIDATE_KINDS and verdict in ("named", "partial"):
@@ -163,9 +194,10 @@ def format_row(row: Mapping[str, Any]) -> str:
     named = "; ".join(f"{p['name']} {p['value']:.3g} +- {p['standard_error']:.2g}" for p in row.get("parameters", []))
     rms = row.get("baseline_heldout_rms_sds")
     status = "ok" if not row["failures"] else "FAIL " + "; ".join(row["failures"])
+    absorbed = f" | noise-free misfit {row['noise_free_misfit_sds']:.2f} SDs" if "noise_free_misfit_sds" in row else ""
     return (
         f"seed {row['seed']:4d} {row['kind']:29s} [{truth}] -> {row['verdict']:11s} {row['cause']:29s} {named}"
-        f" | baseline held-out {'-' if rms is None else f'{rms:.2f}'} SDs | {row['wall_s']:.0f} s | {status}"
+        f" | baseline held-out {'-' if rms is None else f'{rms:.2f}'} SDs{absorbed} | {row['wall_s']:.0f} s | {status}"
     )
 
 

@@ -176,3 +176,30 @@ def test_confusion_on_evaluation_seeds(section, config, tmp_path):
     scores = hidden_fiber.scores(rows)
     print(json.dumps(scores, indent=1))
     assert all(score["met"] for score in scores.values()), scores
+
+
+def test_oracle_allows_none_only_for_an_effect_the_baseline_absorbs():
+    """``none`` for a hidden candidate's physics is right only when the baseline's held-out misfit
+    on the noise-free recording is within the tolerance's excess (0.46 noise SDs for 0.1)."""
+    row = {"kind": "series_elastic_nonlinearity", "verdict": "none", "cause": "none", "absorbed_within_sds": 0.458}
+    assert hidden_fiber.check({**row, "noise_free_misfit_sds": 0.30}) == []
+    assert hidden_fiber.check({**row, "noise_free_misfit_sds": 0.60})
+    assert hidden_fiber.check(row)  # not measured: none is wrong
+    assert hidden_fiber.check({**row, "kind": "force_rundown", "noise_free_misfit_sds": 0.9})
+
+
+@pytest.mark.slow
+def test_noise_free_misfit_tells_an_absorbed_effect_from_a_visible_one(section, config, tmp_path):
+    """The oracle's absorbed-effect measure on two exponential series elements of the short
+    protocol (development seeds): the calibrated baseline absorbs the one of seed 5010 to 0.30
+    noise SDs (the stage answers none) and leaves 0.62 of the one of seed 5002 (the stage names
+    it); a clean muscle (seed 5000) is left at 0.15."""
+    settings = hidden_fiber.stage_settings(config)
+    measured = {}
+    for seed in (5000, 5002, 5010):
+        case = draw_case(seed, section, SHORT_SIGNAL)
+        data = hidden_fiber.read_papillary(*effects.write_case(case, tmp_path / f"seed{seed}"))
+        law = hidden_fiber.calibrate(data, law_from_config(config["fiber"]["law"], "config/config.yaml", "fiber.law"), hidden_fiber.CalibrationSettings.from_config(config["fiber"])).law
+        measured[seed] = hidden_fiber.noise_free_misfit(case, data, law, settings, tmp_path / f"clean{seed}")
+    within = hidden_fiber.absorbed_within(settings)
+    assert measured[5000] < measured[5010] < within < measured[5002], measured

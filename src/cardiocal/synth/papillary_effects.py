@@ -51,12 +51,13 @@ stiffening slope, a low-frequency delay, a log-sensitivity to the sarcomere stra
 test can judge whether a fitted parameter is plausible.
 
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and tuning the stage (the
-effect ranges were set on seeds 1-13); :data:`EVALUATION_SEEDS` (5000-5063, 8 a kind) are kept for
-the confusion tables of a frozen method. Seeds 1000-1007, 2000-2025, 3000-3063 and 4000-4063 were
-run on earlier methods (a held-out misfit test without the fitted parameters' error; with it
-linearised as a variance, which excused misfits of 17-25 noise SDs; with the explained share on the
-raw held-out sums; with the linearised prediction interval, the raw gain gate and the viscosities
-held at their calibrated values) and are spent: development seeds now.
+effect ranges were set on seeds 1-13); :data:`EVALUATION_SEEDS` (6000-6063, 8 a kind) are kept for
+the confusion tables of a frozen method. Seeds 1000-1007, 2000-2025, 3000-3063, 4000-4063 and
+5000-5063 were run on earlier methods or oracles (a held-out misfit test without the fitted
+parameters' error; with it linearised as a variance, which excused misfits of 17-25 noise SDs;
+with the explained share on the raw held-out sums; with the linearised prediction interval, the
+raw gain gate and the viscosities held at their calibrated values; an oracle without the
+absorbed-effect rule) and are spent: development seeds now.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ CANDIDATE_KINDS = ("preload_dependent_relaxation", "series_elastic_nonlinearity"
 OUT_OF_LIST_KINDS = ("nonlinear_viscosity", "stimulus_variability", "force_rundown")
 KINDS = ("none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS)
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(5000, 5000 + 8 * len(KINDS))
+EVALUATION_SEEDS = range(6000, 6000 + 8 * len(KINDS))
 
 
 @dataclass(frozen=True)
