@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cardiocal.fe import Fixed, NeoHookean, Options, Problem, Spring, Yeoh, sensitivities
+from cardiocal.fe import Fixed, NeoHookean, Options, PrescribedDisplacement, Problem, RigidMotion, Spring, Yeoh, flexibility_sensitivity, sensitivities
 from cardiocal.fe.boundary import rotation_matrix
 
 LENGTH, MU = 4.0, 10.0
@@ -72,3 +72,42 @@ def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh)
         assert error < 1e-6, (name, error)
         pressure = (plus.pressure_kpa - minus.pressure_kpa) / (2 * h)
         assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), name
+
+
+def test_bar_pulled_rigidly_has_the_exact_flexibility_sensitivity(beam_mesh):
+    """xmin pulled by d through its prescribed axial displacement: as the limit f = 1/k -> 0 of the
+    bond of the first test, mu (l - l^-2) f = d - (l - 1) L gives dl/df = -mu (l - l^-2) / L at
+    f = 0 (l = 1 + d/L), so du/df = dl/df (X - L, -Y / (2 l^3/2), -Z / (2 l^3/2))."""
+    d = 1.0
+    pull = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
+    problem = Problem(beam_mesh, NeoHookean(MU), [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), PrescribedDisplacement("xmin", pull, (0,))])
+    solution = problem.solve([0.5, 1.0])
+    found = flexibility_sensitivity(problem, solution, "xmin")
+    X = problem.space.nodes_mm
+    for step, t in enumerate(solution.times):
+        stretch = 1.0 + t * d / LENGTH
+        dl = -MU * (stretch - stretch**-2) / LENGTH
+        exact = dl * np.vstack([X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]).T
+        np.testing.assert_allclose(found[step], exact, atol=1e-9 * np.abs(exact).max())
+
+
+def test_fixed_base_flexibility_matches_stiff_supports(tube_mesh):
+    """The tube as the phantom: base (bottom) fixed, top rigidly turned and pressed. du/df of the
+    base at f = 0 against the Richardson extrapolation 2 D(h) - D(2 h) of the one-sided differences
+    D(h) = (u(f = h) - u(0)) / h of whole solves on a spring base (error O(h^2))."""
+    options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13)
+    drive = RigidMotion("top", axis_point_mm=(0.0, 0.0, 30.0), axis_direction=(0.0, 0.0, 1.0), theta_rad=lambda t: 0.3 * t, w_mm=lambda t: -3.0 * t)
+    material, steps = NeoHookean(MU), [0.5, 1.0]
+    problem = Problem(tube_mesh, material, [Fixed("bottom"), drive], options)
+    solution = problem.solve(steps)
+    found = flexibility_sensitivity(problem, solution, "bottom")
+
+    def supported(f):
+        return Problem(tube_mesh, material, [Spring("bottom", 1.0 / f), drive], options, space=problem.space).solve(steps).displacement_mm
+
+    h = 1e-4 / MU  # f mu = 1e-4 mm: the base moves by ~1e-4 of the drive
+    one_sided = [(supported(f) - solution.displacement_mm) / f for f in (h, 2 * h)]
+    extrapolated = 2 * one_sided[0] - one_sided[1]
+    assert np.abs(found).max() > 1.0  # the base's flexibility moves the tube
+    error = np.abs(found - extrapolated).max() / np.abs(found).max()
+    assert error < 1e-5, error

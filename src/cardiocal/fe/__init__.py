@@ -23,7 +23,8 @@ Public API
     conditions:  Fixed, RigidMotion, PrescribedDisplacement, Spring (Robin: elastic support or a
                  compliant bond to a moving anchor), Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
-    sensitivity: sensitivities (tangent-linear du/dtheta of a solution), Sensitivities
+    sensitivity: sensitivities (tangent-linear du/dtheta of a solution), Sensitivities,
+                 flexibility_sensitivity (du/df of making a prescribed face a support of flexibility f)
     results:     reaction, evaluate (locate: once for many steps), element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
@@ -47,7 +48,7 @@ from cardiocal.fe.post import (
     write_xdmf,
 )
 from cardiocal.fe.solver import IterationRecord, Options, Problem, Solution, solve_quasistatic
-from cardiocal.fe.sensitivity import Sensitivities, sensitivities
+from cardiocal.fe.sensitivity import Sensitivities, flexibility_sensitivity, sensitivities
 
 __all__ = [
     "ActiveStress",
@@ -78,6 +79,7 @@ __all__ = [
     "cylindrical_components",
     "element_fields",
     "evaluate",
+    "flexibility_sensitivity",
     "line_points",
     "locate",
     "piecewise_linear",

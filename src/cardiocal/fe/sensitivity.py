@@ -11,6 +11,17 @@ of that step's tangent, costs a fraction of the Newton iterations that found the
 dR/dtheta_j is the central difference of the residual at the fixed state x between the problems of
 theta_j +- h_j: exact up to rounding for a parameter the residual is linear in (a shear modulus, a
 spring stiffness), O(h_j^2) otherwise. Camera and clock parameters act after the FE and need none.
+
+A face whose displacement is prescribed (a fixed base, a rigidly bonded drive) is the limit
+k -> inf of an elastic support or bond towards the same motion g, whose flexibility f = 1/k
+(mm/kPa) is then a parameter with the prescribed problem at f = 0 (:func:`flexibility_sensitivity`).
+On the face the support's equation k M (u - g) = -R_b (M the face's mass matrix, R_b the body's
+nodal force on the face: the reaction of the prescribed problem) gives u_b = g - f M^-1 R_b, so
+
+    du_b/df = -M^-1 R_b   on the face,      K_ff du_f/df = -K_fb du_b/df   inside,
+
+the linearised response to that change of the prescribed values (:meth:`Problem.dirichlet_response`).
+For the phantom's base compliance c = mu / k, du/dc = (du/df) / mu.
 """
 
 from __future__ import annotations
@@ -19,12 +30,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.linalg import splu
 
 from cardiocal.errors import InputError
-from cardiocal.fe.boundary import BoundaryCondition
+from cardiocal.fe.boundary import BoundaryCondition, Spring
 from cardiocal.fe.linear import make_linear_solver
 from cardiocal.fe.materials import Material
-from cardiocal.fe.solver import Problem, Solution
+from cardiocal.fe.solver import Problem, Solution, _spring_matrix, boundary_facets
 
 
 @dataclass(frozen=True)
@@ -82,3 +94,25 @@ def sensitivities(
     finally:
         linear.close()
     return Sensitivities(tuple(names), theta, solution.times.copy(), du.reshape(n_steps, theta.size, -1, 3), dp)
+
+
+def flexibility_sensitivity(problem: Problem, solution: Solution, boundary: str) -> np.ndarray:
+    """du/df (n_steps, n_nodes, 3), mm per (mm/kPa), at f = 0 of replacing the prescribed
+    displacement on ``boundary`` by a support (or bond, towards the same motion) of flexibility
+    f = 1/k on the prescribed components (module docstring)."""
+    space = problem.space
+    dofs = problem.dirichlet_boundary_dofs(boundary).ravel()
+    unit = _spring_matrix(space.mesh, boundary_facets(space.mesh, boundary, problem.source), Spring(boundary, 1.0))
+    mass = splu(unit[dofs][:, dofs].tocsc())
+    linear = make_linear_solver(problem.options.linear_solver)
+    out = np.zeros((solution.times.size, space.n_u))
+    try:
+        for k, load in enumerate(solution.times):
+            x = np.concatenate([solution.displacement_mm[k].ravel(), solution.pressure_kpa[k]])
+            reaction = problem.residual_and_tangent(x, float(load), tangent=False)[0][dofs]
+            change = np.zeros(space.n)
+            change[dofs] = -mass.solve(reaction)
+            out[k] = problem.dirichlet_response(x, float(load), change, linear.direct)[: space.n_u]
+    finally:
+        linear.close()
+    return out.reshape(solution.times.size, -1, 3)

@@ -283,6 +283,37 @@ class Problem:
         data[self._unit] = 1.0
         return self.space.matrix(data), skew
 
+    def dirichlet_response(self, x: np.ndarray, load: float, change: np.ndarray, linear=None) -> np.ndarray:
+        """The linearised response of the converged state ``x`` to a change of the prescribed values:
+        dx with dx = ``change`` at the Dirichlet dofs and K_ff dx_f = -K_fD change_D (``change``, (n,),
+        is read at the Dirichlet dofs only). ``linear``: a direct factorisation to reuse (its
+        ``factorise``/``solve``), else SuperLU or PARDISO as the options say."""
+        D = self.dirichlet_dofs
+        lifted = np.zeros(self.space.n)
+        lifted[D] = change[D]
+        residual, data, _, skew = self.residual_and_tangent(x, load)
+        matrix = self.space.matrix(data)
+        rhs = -(matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
+        if skew is not None:
+            rhs = rhs - self._full_skew(x, load) @ lifted
+        rhs[D] = lifted[D]
+        data[self._clear] = 0.0
+        data[self._unit] = 1.0
+        solver = linear or make_linear_solver(self.options.linear_solver).direct
+        try:
+            solver.factorise(self.space.matrix(data), skew)
+            return solver.solve(rhs)
+        finally:
+            if linear is None:
+                solver.close()
+
+    def dirichlet_boundary_dofs(self, boundary: str) -> np.ndarray:
+        """The prescribed dofs (n_nodes, n_components) of the Dirichlet condition on ``boundary``."""
+        for bc, _, _, dofs in self._dirichlet:
+            if bc.boundary == boundary:
+                return dofs
+        raise InputError(self.source, "boundary", f"{boundary!r} carries no prescribed displacement")
+
     def solve(self, load_steps: Sequence[float], start: float = 0.0) -> Solution:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``."""
         times = np.asarray(load_steps, dtype=float)
