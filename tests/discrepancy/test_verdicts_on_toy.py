@@ -134,3 +134,23 @@ def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():
     named = SimpleNamespace(extended=object(), explained_fraction_ci95=(0.6, 0.9), ranking=ranking, cause="a")
     assert [r["name"] for r in Analysis.rivals(named)] == ["b"]
     assert Analysis.rivals(SimpleNamespace(extended=None, explained_fraction_ci95=None, ranking=ranking, cause="unexplained")) == []
+
+
+def test_a_candidate_held_on_its_bound_is_not_named():
+    """A clock late by 0.08 s is named time_offset while the candidate's bound allows it; with the
+    bound at 0.04 s its fit sits there (``extension_on_bound``), it is not eligible, and it is not
+    the cause: the data ask for more than the candidate's plausible range."""
+    import dataclasses
+
+    from cardiocal.discrepancy import Candidate, registry
+
+    data = toy.synthesize(5, "time_offset", 0.08)
+    assert run(data).cause == "time_offset"
+    narrow = registry(*(c if c.name != "time_offset" else Candidate(c.name, c.meaning, (dataclasses.replace(c.parameters[0], lower=-0.04, upper=0.04),)) for c in toy.CANDIDATES.values()))
+    problem = toy.ToyProblem(data)
+    problem.candidates = narrow
+    analysis = analyse(problem, Settings(bootstrap_samples=400, seed=3))
+    (entry,) = [e for e in analysis.ranking if e["name"] == "time_offset"]
+    assert entry["extension_on_bound"] == ["delta_s"] and not entry["eligible"]
+    assert entry["heldout_gain_percent"] > 1.0  # it gains, and would have been eligible without the rule
+    assert analysis.cause != "time_offset"

@@ -626,6 +626,15 @@ class Analysis:
         }
 
 
+def extension_on_bound(candidate: Candidate, fit_: Fit) -> list[str]:
+    """The candidate's parameters whose all-condition fit ends on a bound other than the baseline's
+    zero: the data ask for more of the candidate than its plausible range allows, so it does not
+    explain them within its physics (a camera-scale error held at its 10 % bound tied a continuum
+    pad's base compliance, 42.0 against 41.8 % gain, on phantom seed 4005)."""
+    extension = fit_.values[len(fit_.values) - candidate.size :]
+    return [p.name for p, value in zip(candidate.parameters, extension) if p.name in fit_.at_bounds and value != 0.0]
+
+
 def _log_ending(name: str, fit_: Fit) -> None:
     """A warning in the log when an all-condition fit stopped at its cap or sits on a bound."""
     if not fit_.converged or fit_.at_bounds:
@@ -684,7 +693,8 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 fit_status=extended.status(),
             )
             _log_ending(candidate.name, extended)
-            entry["eligible"] = bool(lrt_p < alpha and out.adjusted_rms < baseline_out.adjusted_rms and gain >= settings.min_gain_percent)
+            entry["extension_on_bound"] = extension_on_bound(candidate, extended)
+            entry["eligible"] = bool(lrt_p < alpha and out.adjusted_rms < baseline_out.adjusted_rms and gain >= settings.min_gain_percent and not entry["extension_on_bound"])
             if entry["eligible"]:
                 eligible.append((out.adjusted_rms, candidate, extended, out, share, share_ci))
         ranking.append(entry)
