@@ -150,6 +150,12 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
         "remaining_rms": analysis.remaining_misfit.rms_noise_sds,
         "explained_fraction": analysis.explained_fraction,
         "best_candidate": analysis.best_explained_fraction(),
+        "ranking": [
+            {key: entry.get(key) for key in ("name", "heldout_gain_percent", "explained_fraction", "eligible", "lrt_p_value")}
+            | {"parameters": [(p["name"], p["value"]) for p in entry.get("parameters", [])], "at_bounds": list(entry.get("fit_status", {}).get("at_bounds", []))}
+            for entry in analysis.ranking
+            if entry.get("fitted") and entry["name"] != "baseline"
+        ],
         "failures": [],
     }
     if analysis.extended is not None:
