@@ -19,11 +19,12 @@ tube), never more. A named candidate's parameter is compared with the hidden mag
 
 Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
 one of each kind, measured; the fast cases of the default suite are development seeds).
-:data:`EVALUATION_SEEDS` (4000-4055: 8 of each of the 7 kinds) are for the confusion table only,
-run once the method is frozen (the refit parameter error and the gain beyond it); a changed method
-is evaluated on 5000-5055. Seeds 1000-1055, 2000-2055 and 3000-3055 evaluated earlier methods (a
-held-out misfit test without the fitted parameters' error, then with it linearised as a variance,
-then in the linearised prediction-interval form with the gain on the raw RMSE) and are spent: they
+:data:`EVALUATION_SEEDS` (5000-5055: 8 of each of the 7 kinds) are for the confusion table only,
+run once the method is frozen (the refit parameter error, the gain beyond it, no candidate named
+on its bound); a changed method is evaluated on 6000-6055. Seeds 1000-1055, 2000-2055, 3000-3055
+and 4000-4055 evaluated earlier methods (a held-out misfit test without the fitted parameters'
+error, then with it linearised as a variance, then in the linearised prediction-interval form with
+the gain on the raw RMSE, then a candidate on its bound eligible) and are spent: they
 are development seeds now.
 """
 
@@ -46,7 +47,7 @@ from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect
 from .test_stage import STAGE_PARAMS
 
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(4000, 4000 + 8 * len(KINDS))
+EVALUATION_SEEDS = range(5000, 5000 + 8 * len(KINDS))
 #: the stage's sweep of the FE candidates (baseline 0 added)
 GRID = {"base_compliance": [3.0, 8.0, 20.0], "material_stiffening": [1.0, 2.0]}
 APEX_MARKER = 5
