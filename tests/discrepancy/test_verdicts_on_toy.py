@@ -127,12 +127,12 @@ def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():
 
     ranking = [
         {"name": "a", "explained_fraction": 0.8, "explained_fraction_ci95": [0.6, 0.9], "eligible": True},
-        {"name": "b", "explained_fraction": 0.5, "explained_fraction_ci95": [0.3, 0.65], "eligible": False},
+        {"name": "b", "explained_fraction": 0.5, "explained_fraction_ci95": [0.3, 0.65], "eligible": False, "extension_on_bound": ["scale"]},
         {"name": "c", "explained_fraction": 0.2, "explained_fraction_ci95": [0.1, 0.55], "eligible": True},
         {"name": "baseline", "fitted": True},
     ]
     named = SimpleNamespace(extended=object(), explained_fraction_ci95=(0.6, 0.9), ranking=ranking, cause="a")
-    assert [r["name"] for r in Analysis.rivals(named)] == ["b"]
+    assert [(r["name"], r["extension_on_bound"]) for r in Analysis.rivals(named)] == [("b", ["scale"])]  # a rival held on its bound says so
     assert Analysis.rivals(SimpleNamespace(extended=None, explained_fraction_ci95=None, ranking=ranking, cause="unexplained")) == []
 
 

@@ -534,7 +534,7 @@ class Analysis:
             return []
         low = self.explained_fraction_ci95[0]
         return [
-            {key: e[key] for key in ("name", "explained_fraction", "explained_fraction_ci95", "eligible")}
+            {key: e.get(key) for key in ("name", "explained_fraction", "explained_fraction_ci95", "eligible", "extension_on_bound")}
             for e in self.ranking
             if e["name"] not in (self.cause, "baseline") and e.get("explained_fraction_ci95") is not None and e["explained_fraction_ci95"][1] >= low
         ]
@@ -564,7 +564,8 @@ class Analysis:
             text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
             for rival in self.rivals():
                 r_low, r_high = rival["explained_fraction_ci95"]
-                text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %)"
+                held = f", with {' and '.join(rival['extension_on_bound'])} on its bound" if rival.get("extension_on_bound") else ""
+                text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %{held})"
             ending = self.extended.status()
             if not ending["converged"] or ending["at_bounds"]:
                 text += f" (its fit {ending['in_words']})"
