@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cardiocal.fe import Fixed, NeoHookean, Options, PrescribedDisplacement, Problem, RigidMotion, Spring, Yeoh, flexibility_sensitivity, sensitivities
+from cardiocal.fe import Fixed, NeoHookean, Options, PrescribedDisplacement, Problem, RigidMotion, Spring, Yeoh, evaluate, flexibility_sensitivity, point_sensitivities, sensitivities
 from cardiocal.fe.boundary import rotation_matrix
 
 LENGTH, MU = 4.0, 10.0
@@ -53,7 +53,8 @@ def tube_problem_of(theta):
 def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh):
     """Each parameter's du/dtheta (twisted and pressed tube, two load steps) agrees with the central
     difference of two full Newton solves to 1e-6 relative (steps 1e-4 relative: truncation
-    O(1e-8), the solves converged to 1e-12)."""
+    O(1e-8), the solves converged to 1e-12), at the nodes and, interpolated, at points inside
+    the wall (as the phantom's markers)."""
     options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13)
     theta = np.array([10.0, 0.8, 5.0, 40.0])
     names = ("mu_kpa", "stiffening", "base_k_kpa_per_mm", "bond_k_kpa_per_mm")
@@ -61,6 +62,9 @@ def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh)
     steps = [0.5, 1.0]
     solution = problem.solve(steps)
     found = sensitivities(tube_problem_of, names, theta, problem, solution)
+    angle = np.array([0.3, 2.0, 4.1])
+    points = np.vstack([15.0 * np.cos(angle), 15.0 * np.sin(angle), [8.0, 15.0, 24.0]])
+    at_points = point_sensitivities(solution, found.displacement_mm, points)
     for j, name in enumerate(names):
         h = 1e-4 * theta[j]
         shift = h * np.eye(theta.size)[j]
@@ -70,6 +74,9 @@ def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh)
         assert np.abs(tangent).max() > 1e-3 / theta[j], name  # every parameter moves the tube
         error = np.abs(tangent - difference).max() / np.abs(difference).max()
         assert error < 1e-6, (name, error)
+        for step in range(len(steps)):
+            moved = (evaluate(plus, points, step).displacement_mm - evaluate(minus, points, step).displacement_mm) / (2 * h)
+            np.testing.assert_allclose(at_points[step, j], moved, atol=1e-6 * np.abs(moved).max())
         pressure = (plus.pressure_kpa - minus.pressure_kpa) / (2 * h)
         assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), name
 

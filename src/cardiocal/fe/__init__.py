@@ -25,7 +25,8 @@ Public API
     solving:     Options, Problem, solve_quasistatic, Solution
     sensitivity: sensitivities (tangent-linear du/dtheta of a solution), Sensitivities,
                  flexibility_sensitivity (du/df of making a prescribed face a support of flexibility f)
-    results:     reaction, evaluate (locate: once for many steps), element_fields, cylindrical_components, line_points,
+    results:     reaction, evaluate (locate: once for many steps), point_sensitivities,
+                 element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
@@ -43,6 +44,7 @@ from cardiocal.fe.post import (
     evaluate,
     line_points,
     locate,
+    point_sensitivities,
     reaction,
     write_hdf5,
     write_xdmf,
@@ -83,6 +85,7 @@ __all__ = [
     "line_points",
     "locate",
     "piecewise_linear",
+    "point_sensitivities",
     "reaction",
     "sensitivities",
     "solve_quasistatic",

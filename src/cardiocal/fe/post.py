@@ -84,15 +84,7 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location
         raise InputError(None, "points_mm", f"must have shape (3, n), got {points.shape}")
     mapping = space.ubasis.mapping
     cells, local = locate(solution, points) if location is None else location
-    u_nodes = solution.displacement_mm[step]
-    nodes = space.element_nodes[cells]  # (n, 10)
-    u = np.zeros((points.shape[1], 3))
-    grad_u = np.zeros((points.shape[1], 3, 3))
-    element = ElementTetP2()
-    for a in range(10):
-        phi = element.gbasis(mapping, local, a, tind=cells)[0]
-        u += np.asarray(phi)[:, 0, None] * u_nodes[nodes[:, a]]
-        grad_u += u_nodes[nodes[:, a]][:, :, None] * phi.grad[:, :, 0].T[:, None, :]
+    u, grad_u = interpolate_p2(space, solution.displacement_mm[step], (cells, local))
     pressure = np.zeros(points.shape[1])
     vertices = space.pbasis.element_dofs.T[cells]
     linear = ElementTetP1()
@@ -101,6 +93,32 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location
         pressure += np.asarray(phi)[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
     F = EYE + grad_u
     return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure, points, cells, step))
+
+
+def interpolate_p2(space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """A P2 field given at the nodes (n_nodes, 3) and its reference gradient at located points
+    (``location`` from :func:`locate`): values (n, 3) and d/dX (n, 3, 3)."""
+    cells, local = location
+    nodes = space.element_nodes[cells]  # (n, 10)
+    values = np.zeros((cells.size, 3))
+    gradient = np.zeros((cells.size, 3, 3))
+    element = ElementTetP2()
+    for a in range(10):
+        phi = element.gbasis(space.ubasis.mapping, local, a, tind=cells)[0]
+        values += np.asarray(phi)[:, 0, None] * nodal[nodes[:, a]]
+        gradient += nodal[nodes[:, a]][:, :, None] * phi.grad[:, :, 0].T[:, None, :]
+    return values, gradient
+
+
+def point_sensitivities(solution: Solution, displacement_sensitivity_mm: np.ndarray, points_mm: np.ndarray, location: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """du/dtheta (n_steps, n_parameters, n, 3) at reference points (3, n) from the nodal
+    sensitivities (n_steps, n_parameters, n_nodes, 3) of :func:`cardiocal.fe.sensitivities` (or,
+    with one parameter, (n_steps, n_nodes, 3) of :func:`cardiocal.fe.flexibility_sensitivity`):
+    the displacement's interpolation is linear in its nodal values, so it carries the derivative."""
+    field = np.asarray(displacement_sensitivity_mm, dtype=float)
+    field = field[:, None] if field.ndim == 3 else field
+    location = locate(solution, np.asarray(points_mm, dtype=float)) if location is None else location
+    return np.array([[interpolate_p2(solution.space, field[k, j], location)[0] for j in range(field.shape[1])] for k in range(field.shape[0])])
 
 
 def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
