@@ -6,6 +6,7 @@ import pytest
 from scipy.optimize import brentq
 
 from cardiocal.fe import Fixed, NeoHookean, Options, PrescribedDisplacement, Problem, RigidMotion, Spring, Yeoh, evaluate, flexibility_sensitivity, point_sensitivities, sensitivities
+from cardiocal.errors import InputError
 from cardiocal.fe.boundary import rotation_matrix
 
 LENGTH, MU = 4.0, 10.0
@@ -118,3 +119,19 @@ def test_fixed_base_flexibility_matches_stiff_supports(tube_mesh):
     assert np.abs(found).max() > 1.0  # the base's flexibility moves the tube
     error = np.abs(found - extrapolated).max() / np.abs(found).max()
     assert error < 1e-5, error
+
+
+def test_warm_start_from_a_nearby_solution_converges_to_the_same_state_in_fewer_iterations(tube_mesh):
+    """Re-solving at parameters 1 % away with the old solution as the Newton start of every step
+    (``Problem.solve(guess=...)``, as a Gauss-Newton fit re-solves at its iterates) gives the cold
+    solve's state and needs fewer iterations; a guess at other load steps is refused."""
+    options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13)
+    theta = np.array([10.0, 0.8, 5.0, 40.0])
+    steps = [0.5, 1.0]
+    old = Problem(tube_mesh, *tube_problem_of(theta), options).solve(steps)
+    moved = Problem(tube_mesh, *tube_problem_of(1.01 * theta), options, space=old.space)
+    cold, warm = moved.solve(steps), moved.solve(steps, guess=old)
+    np.testing.assert_allclose(warm.displacement_mm, cold.displacement_mm, atol=1e-9 * np.abs(cold.displacement_mm).max())
+    assert len(warm.iterations) < len(cold.iterations), (len(warm.iterations), len(cold.iterations))
+    with pytest.raises(InputError, match="guess"):
+        moved.solve([0.4, 1.0], guess=old)

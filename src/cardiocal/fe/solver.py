@@ -314,11 +314,17 @@ class Problem:
                 return dofs
         raise InputError(self.source, "boundary", f"{boundary!r} carries no prescribed displacement")
 
-    def solve(self, load_steps: Sequence[float], start: float = 0.0) -> Solution:
-        """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``."""
+    def solve(self, load_steps: Sequence[float], start: float = 0.0, guess: Solution | None = None) -> Solution:
+        """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``.
+
+        ``guess``: a solution at the same load steps (e.g. of the problem at nearby parameters),
+        whose state at each step is tried first as the Newton start of that step (a warm start:
+        the converged state is the same, the iterations fewer)."""
         times = np.asarray(load_steps, dtype=float)
         if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
             raise InputError(self.source, "load_steps", "must be a non-empty 1-D sequence of finite numbers")
+        if guess is not None and not (guess.times.shape == times.shape and np.allclose(guess.times, times) and guess.displacement_mm.shape[1] * 3 == self.space.n_u):
+            raise InputError(self.source, "guess", "must be a solution on the same mesh at the same load steps")
         if np.any(np.diff(np.concatenate([[start], times])) <= 0):
             raise InputError(self.source, "load_steps", f"must increase strictly from the start value {start}")
         space = self.space
@@ -342,7 +348,8 @@ class Problem:
                     close = target - (current + increment) <= 1e-12 * nominal
                     trial = target if close else current + increment
                     try:
-                        x, force, relative = self._increment(history, trial, step, linear, records)
+                        warm = np.concatenate([guess.displacement_mm[step].ravel(), guess.pressure_kpa[step]]) if guess is not None and trial == target else None
+                        x, force, relative = self._increment(history, trial, step, linear, records, warm)
                     except _IncrementFailed as failure:
                         halvings += 1
                         cutbacks += 1
@@ -384,8 +391,9 @@ class Problem:
             factorisations=linear.stats.factorisations,
         )
 
-    def _increment(self, history, load: float, step: int, linear, records: list[IterationRecord]):
-        """Newton from the extrapolated guess to ``load``: the state, its internal force and relative residuals."""
+    def _increment(self, history, load: float, step: int, linear, records: list[IterationRecord], warm: np.ndarray | None = None):
+        """Newton from the extrapolated guess (or ``warm``, tried first) to ``load``: the state, its
+        internal force and relative residuals."""
         opts = self.options
         n_u = self.space.n_u
         D = self.dirichlet_dofs
@@ -394,6 +402,8 @@ class Problem:
         if opts.extrapolate and len(history) == 2:
             (t0, x0), (t1, x1) = history
             guesses.insert(0, x1 + (load - t1) / (t1 - t0) * (x1 - x0))
+        if warm is not None:
+            guesses.insert(0, warm)
         for x in guesses:
             try:
                 residual, _, force_scale, _ = self.residual_and_tangent(x, load, tangent=False)
