@@ -16,8 +16,9 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES)
 
+# the default suite on $(CORES) pytest-xdist workers (tests are independent of order and of each other's files)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(CORES)
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''

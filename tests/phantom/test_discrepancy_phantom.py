@@ -17,6 +17,7 @@ The slow test runs the evaluation seeds with all four candidates at 200 frames/s
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
@@ -51,7 +52,8 @@ def clean_runs():
 
 def _run(seed, truth_meshes, tube_phantom, tube_truth, config, clean_runs, tmp_path, record_property, **stage):
     row = run_case(seed, truth_meshes, tube_phantom, tube_truth, tmp_path, stage_settings(config), clean_runs, **stage)
-    record_property("case", row)
+    # plain types: the row crosses process boundaries (pytest-xdist workers, the benchmark's pool)
+    record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
     assert not row["failures"], format_row(row)
     return row
 
