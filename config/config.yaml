@@ -207,8 +207,8 @@ phantom_fe:
     absolute_tolerance: 1.0e-10
     linear_solver: pardiso          # pardiso | scipy
     reuse_factorisation: true       # GMRES on the current tangent preconditioned by an earlier factorisation
-    reuse_from_dofs: 100000         # (inexact Newton-Krylov) from this many unknowns; below, or false: a
-    krylov:                         # factorisation every Newton iteration (cheap at small sizes)
+    reuse_from_dofs: 30000          # (inexact Newton-Krylov) from this many unknowns; below, or false: a
+    krylov:                         # factorisation every Newton iteration (the default mesh's 37 k: 69 s a cycle reused, 117 s fresh)
       relative_tolerance: 1.0e-8    # GMRES: |b - A x| <= tol |b|
       max_iterations: 60            # more: refactorise and solve directly
       refresh_after_iterations: 12  # a solve that needed more refactorises at the next iteration
