@@ -21,4 +21,4 @@ def test_a_malformed_input_is_one_line_naming_file_and_field(case, config, tmp_p
     assert (named[0] == case.file) if case.fmt == "config" else named[0].endswith(f"/{case.file}"), line
     if case.field is not None:
         assert named[1] == case.field, line
-    assert all(path.read_bytes() == PREVIOUS_RESULT and not path.with_name(path.name + ".tmp").exists() for path in outputs), line
+    assert all(path.read_bytes() == PREVIOUS_RESULT and not list(path.parent.glob(path.name + ".*tmp")) for path in outputs), line

@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from cardiocal.io import Meta, atomic_hdf5, put_dataset, write_json
+from cardiocal.io import Meta, atomic_hdf5, atomic_path, put_dataset, write_json
 
 
 def test_failed_write_leaves_no_file(tmp_path):
@@ -25,6 +25,18 @@ def test_previous_result_survives_a_failed_rewrite(tmp_path):
         write_json(out, {"value": object()})
     assert out.read_text().count('"value": 1') == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+
+
+def test_two_writers_of_one_file_each_complete_and_the_last_rename_wins(tmp_path):
+    """Interleaved writers of one destination (two processes caching one mesh) get their own
+    temporary files: neither renames the other's away, and the destination holds the last one."""
+    out = tmp_path / "mesh.vtu"
+    with atomic_path(out) as first, atomic_path(out) as second:
+        assert first != second and first.parent == second.parent == tmp_path
+        first.write_text("first")
+        second.write_text("second")
+    assert out.read_text() == "first"  # the outer block's rename comes last
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mesh.vtu"]
 
 
 def test_meta_records_provenance(tmp_path):

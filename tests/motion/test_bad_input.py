@@ -55,7 +55,7 @@ def test_malformed_csv(good_raw, tmp_path, name, motion_params):
     assert "\n" not in text
     assert text.startswith(f"{csv_path}: {field}: ")
     assert message in text
-    assert not out.exists() and not out.with_name(out.name + ".tmp").exists()
+    assert not out.exists() and not list(out.parent.glob(out.name + ".*tmp"))
 
 
 def test_bad_cameras_file(good_raw, tmp_path, motion_params):

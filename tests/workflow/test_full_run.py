@@ -134,7 +134,7 @@ def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(r
     assert process.poll() is None and not (workdir / target).exists(), "the FE job finished before the kill"
     os.killpg(process.pid, signal.SIGKILL)  # Snakemake and the jobs' scripts: the whole session
     process.wait()
-    assert not (workdir / target).exists()  # the atomic writer leaves at most case_A.h5.tmp
+    assert not (workdir / target).exists()  # the atomic writer leaves at most case_A.h5.<pid>.<random>.tmp
 
     # the killed Snakemake left its lock: unlock, then --rerun-incomplete finishes the build
     locked = run_snakemake(workdir, "--cores", "2", "--configfile", CHEAP, check=False)

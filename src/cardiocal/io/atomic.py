@@ -1,8 +1,11 @@
 """Atomic writers: a killed run never leaves a half-written result.
 
-Every result is written to ``<name>.tmp`` in the destination folder, closed, then moved over the
-destination with :func:`os.replace` (atomic on POSIX within one file system). On any exception the
-temporary file is removed and nothing appears at the destination.
+Every result is written to ``<name>.<pid>.<random>.tmp`` in the destination folder, closed, then
+moved over the destination with :func:`os.replace` (atomic on POSIX within one file system). On
+any exception the temporary file is removed and nothing appears at the destination. The
+temporary name is unique, so two processes writing the same file (two benchmarks building one
+cached mesh) each complete their own and the last rename wins, instead of one renaming the
+other's half-written file away.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import contextlib
 import hashlib
 import json
 import os
+import secrets
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,7 +63,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; move it over ``path`` only if the block succeeds."""
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(final.name + ".tmp")
+    tmp = final.with_name(f"{final.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
         yield tmp
         os.replace(tmp, final)
