@@ -95,19 +95,22 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location
     return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure, points, cells, step))
 
 
-def interpolate_p2(space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """A P2 field given at the nodes (n_nodes, 3) and its reference gradient at located points
-    (``location`` from :func:`locate`): values (n, 3) and d/dX (n, 3, 3)."""
+def interpolate_p2(space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndarray], gradient: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """P2 fields given at the nodes (..., n_nodes, 3) and their reference gradients at located
+    points (``location`` from :func:`locate`): values (..., n, 3) and d/dX (..., n, 3, 3) (None
+    without ``gradient``). The basis functions are evaluated once for every leading index."""
     cells, local = location
     nodes = space.element_nodes[cells]  # (n, 10)
-    values = np.zeros((cells.size, 3))
-    gradient = np.zeros((cells.size, 3, 3))
+    values = np.zeros(nodal.shape[:-2] + (cells.size, 3))
+    grad = np.zeros(nodal.shape[:-2] + (cells.size, 3, 3)) if gradient else None
     element = ElementTetP2()
     for a in range(10):
         phi = element.gbasis(space.ubasis.mapping, local, a, tind=cells)[0]
-        values += np.asarray(phi)[:, 0, None] * nodal[nodes[:, a]]
-        gradient += nodal[nodes[:, a]][:, :, None] * phi.grad[:, :, 0].T[:, None, :]
-    return values, gradient
+        at_nodes = nodal[..., nodes[:, a], :]
+        values += np.asarray(phi)[:, 0, None] * at_nodes
+        if gradient:
+            grad += at_nodes[..., :, None] * phi.grad[:, :, 0].T[:, None, :]
+    return values, grad
 
 
 def point_sensitivities(solution: Solution, displacement_sensitivity_mm: np.ndarray, points_mm: np.ndarray, location: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
@@ -118,7 +121,7 @@ def point_sensitivities(solution: Solution, displacement_sensitivity_mm: np.ndar
     field = np.asarray(displacement_sensitivity_mm, dtype=float)
     field = field[:, None] if field.ndim == 3 else field
     location = locate(solution, np.asarray(points_mm, dtype=float)) if location is None else location
-    return np.array([[interpolate_p2(solution.space, field[k, j], location)[0] for j in range(field.shape[1])] for k in range(field.shape[0])])
+    return interpolate_p2(solution.space, field, location, gradient=False)[0]
 
 
 def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:

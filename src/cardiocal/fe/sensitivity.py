@@ -109,9 +109,8 @@ def flexibility_sensitivity(problem: Problem, solution: Solution, boundary: str)
     try:
         for k, load in enumerate(solution.times):
             x = np.concatenate([solution.displacement_mm[k].ravel(), solution.pressure_kpa[k]])
-            reaction = problem.residual_and_tangent(x, float(load), tangent=False)[0][dofs]
             change = np.zeros(space.n)
-            change[dofs] = -mass.solve(reaction)
+            change[dofs] = -mass.solve(solution.reaction_mn[k].ravel()[dofs])  # R_b, stored with the solution
             out[k] = problem.dirichlet_response(x, float(load), change, linear.direct)[: space.n_u]
     finally:
         linear.close()

@@ -279,9 +279,22 @@ class Problem:
         triangle with the Dirichlet rows and columns replaced by identity ones, and the skew part
         (follower pressures only, else ``None``)."""
         _, data, _, skew = self.residual_and_tangent(x, load)
+        return self._constrained(data), skew
+
+    def _constrained(self, data: np.ndarray) -> sp.csr_matrix:
+        """The upper-triangle tangent ``data`` with the Dirichlet rows and columns made identity (in place)."""
         data[self._clear] = 0.0
         data[self._unit] = 1.0
-        return self.space.matrix(data), skew
+        return self.space.matrix(data)
+
+    def _lift(self, data: np.ndarray, x: np.ndarray, load: float, lifted: np.ndarray, skew) -> np.ndarray:
+        """-K lifted, the force of the unconstrained tangent ``data`` (upper triangle, before
+        :meth:`_constrained`) on values ``lifted`` at the Dirichlet dofs (zero elsewhere)."""
+        matrix = self.space.matrix(data)
+        force = -(matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
+        if skew is not None:  # its constrained rows/columns were cleared; restore them for the lift
+            force = force - self._full_skew(x, load) @ lifted
+        return force
 
     def dirichlet_response(self, x: np.ndarray, load: float, change: np.ndarray, linear=None) -> np.ndarray:
         """The linearised response of the converged state ``x`` to a change of the prescribed values:
@@ -291,17 +304,12 @@ class Problem:
         D = self.dirichlet_dofs
         lifted = np.zeros(self.space.n)
         lifted[D] = change[D]
-        residual, data, _, skew = self.residual_and_tangent(x, load)
-        matrix = self.space.matrix(data)
-        rhs = -(matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
-        if skew is not None:
-            rhs = rhs - self._full_skew(x, load) @ lifted
+        _, data, _, skew = self.residual_and_tangent(x, load)
+        rhs = self._lift(data, x, load, lifted, skew)
         rhs[D] = lifted[D]
-        data[self._clear] = 0.0
-        data[self._unit] = 1.0
         solver = linear or make_linear_solver(self.options.linear_solver).direct
         try:
-            solver.factorise(self.space.matrix(data), skew)
+            solver.factorise(self._constrained(data), skew)
             return solver.solve(rhs)
         finally:
             if linear is None:
@@ -436,15 +444,10 @@ class Problem:
             if not satisfied:
                 lifted = np.zeros(self.space.n)
                 lifted[D] = gap
-                matrix = self.space.matrix(data)
-                rhs = rhs - (matrix @ lifted + matrix.T @ lifted - matrix.diagonal() * lifted)
-                if skew is not None:  # its constrained rows/columns were cleared; restore them for the lift
-                    rhs = rhs - self._full_skew(x, load) @ lifted
+                rhs = rhs + self._lift(data, x, load, lifted, skew)
             rhs[D] = gap if not satisfied else 0.0
-            data[self._clear] = 0.0
-            data[self._unit] = 1.0
             t_solve = time.perf_counter()
-            dx = linear.solve(self.space.matrix(data), rhs, skew, self._linear_tolerance(satisfied, norm_u, norm_p, force_scale))
+            dx = linear.solve(self._constrained(data), rhs, skew, self._linear_tolerance(satisfied, norm_u, norm_p, force_scale))
             solve_s = time.perf_counter() - t_solve
             if not np.all(np.isfinite(dx)):
                 raise _IncrementFailed("the linear solve returned non-finite values")
