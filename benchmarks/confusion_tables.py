@@ -22,6 +22,7 @@ from pathlib import Path
 import yaml
 from doc_blocks import replace_block
 
+from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.synth import papillary_effects, phantom_effects
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +81,7 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
     sized = [r for r in rows if r["effect"] is not None and r["kind"] != "none"]
     if sized:
         tolerance = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())[f"discrepancy_{family}"]["noise_tolerance"]
-        tolerance_rms = ((1.0 + tolerance) ** 2 - 1.0) ** 0.5
+        tolerance_rms = VerdictSettings(noise_tolerance=float(tolerance)).structured_rms_within_noise
         bands = ((0.0, tolerance_rms), (tolerance_rms, 2 * tolerance_rms), (2 * tolerance_rms, float("inf")))
         words = [f"{sum(r['right'] for r in mine)}/{len(mine)} right" for mine in ([r for r in sized if low <= r["effect"] < high] for low, high in bands)]
         lines.append(

@@ -63,12 +63,6 @@ PLAUSIBLE_FACTOR = 3.0
 TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
 
 
-def absorbed_within(settings: FiberDiscrepancySettings) -> float:
-    """The noise-free held-out misfit (noise SDs) within which an effect counts as absorbed: the
-    excess over the noise that the stage's tolerance allows, sqrt((1 + tolerance)^2 - 1)."""
-    return float(np.sqrt((1.0 + settings.selection.verdict.noise_tolerance) ** 2 - 1.0))
-
-
 def noise_free_misfit(case: HiddenCase, data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings, folder: Path) -> float:
     """Held-out RMS, beyond the fitted parameters' error and in the noisy ``data``'s noise SDs, of
     the baseline (``law`` with the stage's base parameters refitted) on the case's noise-free
@@ -133,7 +127,7 @@ def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], f
     row["parameters"] = analysis.extension_parameters()
     row["sentence"] = result.sentence()
     row["ranking"] = [{k: entry.get(k) for k in ("name", "score", "heldout_gain_percent", "explained_fraction", "lrt_p_value")} for entry in analysis.ranking]
-    row["absorbed_within_sds"] = absorbed_within(stage)
+    row["absorbed_within_sds"] = stage.selection.verdict.structured_rms_within_noise
     if row["verdict"] == "none" and case.effect.kind != "none":
         row["noise_free_misfit_sds"] = noise_free_misfit(case, data, calibrated.law, stage, folder / "noise_free")
     row["wall_s"] = time.perf_counter() - start

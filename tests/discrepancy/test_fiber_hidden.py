@@ -201,5 +201,5 @@ def test_noise_free_misfit_tells_an_absorbed_effect_from_a_visible_one(section, 
         data = hidden_fiber.read_papillary(*effects.write_case(case, tmp_path / f"seed{seed}"))
         law = hidden_fiber.calibrate(data, law_from_config(config["fiber"]["law"], "config/config.yaml", "fiber.law"), hidden_fiber.CalibrationSettings.from_config(config["fiber"])).law
         measured[seed] = hidden_fiber.noise_free_misfit(case, data, law, settings, tmp_path / f"clean{seed}")
-    within = hidden_fiber.absorbed_within(settings)
+    within = settings.selection.verdict.structured_rms_within_noise
     assert measured[5000] < measured[5010] < within < measured[5002], measured

@@ -34,8 +34,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, build_problem, discovery_library, phantom_candidates
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
@@ -60,11 +58,6 @@ def right_verdicts(kind: str, detectable: bool = True) -> tuple[str, ...]:
         return ("none",)
     either = ("named", "partial") if kind in CANDIDATE_KINDS else ("unexplained", "partial")
     return either if detectable else either + ("none",)
-
-
-def within_noise_rms(settings: Settings) -> float:
-    """The largest structured RMS (noise SDs) the verdict counts as noise: sqrt((1 + tolerance)^2 - 1)."""
-    return float(np.sqrt((1.0 + settings.verdict.noise_tolerance) ** 2 - 1.0))
 
 
 def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
@@ -152,8 +145,8 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
         "explained_fraction": analysis.explained_fraction,
         "best_candidate": analysis.best_explained_fraction(),
         "ranking": [
-            {key: entry.get(key) for key in ("name", "heldout_gain_percent", "explained_fraction", "eligible", "lrt_p_value")}
-            | {"parameters": [(p["name"], p["value"]) for p in entry.get("parameters", [])], "at_bounds": list(entry.get("fit_status", {}).get("at_bounds", []))}
+            {key: entry.get(key) for key in ("name", "heldout_gain_percent", "explained_fraction", "eligible", "lrt_p_value", "extension_on_bound")}
+            | {"parameters": [(p["name"], p["value"]) for p in entry.get("parameters", [])]}
             for entry in analysis.ranking
             if entry.get("fitted") and entry["name"] != "baseline"
         ],
@@ -166,7 +159,7 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
         row["discovered"] = [term["name"] for term in analysis.discovery.terms]
         row["discovery_gain_percent"] = analysis.discovery.heldout_gain_percent
     row["discovery_matches"] = discovery_matches(effect, row.get("discovered", []))
-    wanted = right_verdicts(effect.kind, effect_size > within_noise_rms(settings))
+    wanted = right_verdicts(effect.kind, effect_size > settings.verdict.structured_rms_within_noise)
     if analysis.verdict not in wanted or (analysis.verdict in ("named", "partial") and effect.kind in CANDIDATE_KINDS and analysis.cause != effect.kind):
         expected = " or ".join(wanted) + (f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else "")
         row["failures"].append(f"{analysis.verdict} ({analysis.cause}), expected {expected}")

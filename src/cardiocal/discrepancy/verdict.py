@@ -173,6 +173,12 @@ class VerdictSettings:
     #: smallest share of the baseline's excess misfit a candidate must explain to be named (named or partial)
     min_explained_fraction: float = 0.5
 
+    @property
+    def structured_rms_within_noise(self) -> float:
+        """The largest structured RMS (noise SDs) that the tolerance counts as noise:
+        sqrt((1 + tolerance)^2 - 1), the excess of an RMS of 1 + tolerance over white noise."""
+        return float(np.sqrt((1.0 + self.noise_tolerance) ** 2 - 1.0))
+
     @classmethod
     def from_config(cls, section: Mapping[str, Any], key: str, source: str | None = None) -> VerdictSettings:
         """From a family's config section ``key`` (``noise_tolerance``, ``misfit_alpha``,
