@@ -18,16 +18,7 @@ Relative error is max |tangent - difference| / max |difference| over every node 
 differences err by O(h^2), so the error must fall fourfold a halving (the observed order, 2)
 until the solves' own error (their tolerance over h) takes over. The steps are small because the
 response is far from linear at the rims, where a fixed or bonded face meets the free surface and
-the reaction is singular: a rim node of the base moves by 0.24 mm per unit f mu at f = 0, but
-the one-sided difference at f mu = 0.01 mm is 0.057 (at 1e-4, 0.22; at 1e-5, 0.235; 9 mm mesh,
-two steps), and the stiffening's central differences err by 7e-3 at h = 0.01.
-Wall time of the baseline solve, of each parameter's sensitivities, and of one solve (the cost of
-one point of a parameter sweep over the same steps) are printed and written to
-``results/benchmarks/fe_sensitivity.json``. One BLAS thread unless ``--threads``.
-
-    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_sensitivity.py --docs
-
-``--docs`` writes the table into docs/stages.md (block ``fe:sensitivity``).
+the reaction is singular.
 """
 
 from __future__ import annotations
