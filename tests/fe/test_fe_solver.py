@@ -1,5 +1,7 @@
 """Solver behaviour: bad input, cut-back and regrowth, linear solvers agree, rigid motion."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from skfem import MeshTet2
@@ -125,3 +127,15 @@ def test_a_step_that_inverts_elements_names_them(beam_mesh):
     crush = PrescribedDisplacement("xmax", lambda X, t: np.vstack([-3.8 * t + 0 * X[0], 0 * X[0], 0 * X[0]]))
     with pytest.raises(ConvergenceError, match=r"J <= 0 in \d+ element\(s\) from \d+ \(first at \(-?\d+\.\d, -?\d+\.\d, -?\d+\.\d\) mm\)"):
         solve_quasistatic(beam_mesh, NeoHookean(10.0), [Fixed("xmin"), crush], [1.0], Options(max_cutbacks=0, line_search_halvings=0))
+
+
+def test_a_warm_start_that_overflows_falls_back_to_the_extrapolated_guess(beam_mesh):
+    """A warm start whose displacements overflow (J not a number) is inadmissible like an inverted
+    one: the step starts from the extrapolated guess and converges to the same state."""
+    pull = PrescribedDisplacement("xmax", lambda X, t: np.vstack([0.4 * t + 0 * X[0], 0 * X[0], 0 * X[0]]))
+    problem = Problem(beam_mesh, NeoHookean(10.0), [Fixed("xmin"), pull])
+    plain = problem.solve([0.5, 1.0])
+    wild = dataclasses.replace(plain, displacement_mm=plain.displacement_mm * 1e200)
+    with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the point
+        warm = problem.solve([0.5, 1.0], guess=wild)
+    np.testing.assert_allclose(warm.displacement_mm, plain.displacement_mm, atol=1e-9)

@@ -149,8 +149,8 @@ class MixedSpace:
             ne, nq = w.shape
             F = EYE + ue.transpose(0, 2, 1)[:, None] @ grad  # F_iJ = delta_iJ + u_ai dN_a/dX_J
             J, H = determinant_and_inverse_transpose(F)
-            if not np.all(J > 0):
-                bad = start + np.flatnonzero(np.any(J <= 0, axis=1))
+            if not np.all(J > 0):  # J <= 0, or not a number (a state of overflowing displacements)
+                bad = start + np.flatnonzero(~np.all(J > 0, axis=1))
                 raise InadmissibleState(f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)")
             pq = p[self.element_dofs[sl, 30:] - self.n_u] @ self.pvalues.T  # (ne, nq)
             P, A = stress_and_tangent(material, F, isochoric=isochoric, tangent=tangent, cells=sl, load=load)

@@ -14,8 +14,9 @@ residual (:mod:`cardiocal.fe.assembly`) with the consistent tangent (Zhu et al. 
 * Line search: backtracking (halving) until the scaled residual norm decreases (Armijo with
   ``c = 1e-4``); states with ``J <= 0`` are rejected the same way.
 * Cut-back: an increment that does not converge in ``max_iterations`` (or whose line search fails)
-  is halved and retried, up to ``max_cutbacks`` times in a row; after a success the increment doubles again,
-  capped at the nominal step. A step that still fails raises :class:`ConvergenceError` naming it.
+  is halved and retried, up to ``max_cutbacks`` times in a row and never below the nominal step over
+  2^``max_cutbacks``; after a success the increment doubles again, capped at the nominal step. A
+  step that still fails raises :class:`ConvergenceError` naming it.
 * Linear systems: the symmetric indefinite saddle-point tangent (PARDISO ``mtype -2`` or SuperLU,
   :mod:`cardiocal.fe.linear`); with follower pressures (:mod:`cardiocal.fe.loads`) the tangent's
   skew part is added and the system factorised as unsymmetric. On large systems (from
@@ -326,7 +327,8 @@ class Problem:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``.
 
         ``guess``: a solution at the same load steps (e.g. of the problem at nearby parameters),
-        whose state at each step is tried first as the Newton start of that step (a warm start:
+        whose state at each step starts the Newton iterations of that step where its free residual
+        is below the extrapolated guess's (a warm start:
         the converged state is the same, the iterations fewer)."""
         times = np.asarray(load_steps, dtype=float)
         if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
@@ -361,7 +363,7 @@ class Problem:
                     except _IncrementFailed as failure:
                         halvings += 1
                         cutbacks += 1
-                        if halvings > opts.max_cutbacks:
+                        if halvings > opts.max_cutbacks or increment <= nominal * 0.5**opts.max_cutbacks:
                             raise ConvergenceError(
                                 f"load step {step} (load {target:g}): no convergence from load {current:g} "
                                 f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}"
@@ -400,8 +402,8 @@ class Problem:
         )
 
     def _increment(self, history, load: float, step: int, linear, records: list[IterationRecord], warm: np.ndarray | None = None):
-        """Newton from the extrapolated guess (or ``warm``, tried first) to ``load``: the state, its
-        internal force and relative residuals."""
+        """Newton from the extrapolated guess (or ``warm``, where its free residual is the smaller)
+        to ``load``: the state, its internal force and relative residuals."""
         opts = self.options
         n_u = self.space.n_u
         D = self.dirichlet_dofs
@@ -412,14 +414,18 @@ class Problem:
             guesses.insert(0, x1 + (load - t1) / (t1 - t0) * (x1 - x0))
         if warm is not None:
             guesses.insert(0, warm)
+        starts = []
         for x in guesses:
             try:
-                residual, _, force_scale, _ = self.residual_and_tangent(x, load, tangent=False)
-                break
+                starts.append((x, *self.residual_and_tangent(x, load, tangent=False)))
             except InadmissibleState:
                 continue
-        else:
+            if warm is None or len(starts) == 2:
+                break
+        if not starts:
             raise _IncrementFailed("the initial guess has inverted elements")
+        # a warm start is taken only where its free residual is below the extrapolated guess's
+        x, residual, _, force_scale, _ = min(starts, key=lambda start: _norm(start[1][self.free]))
         x = x.copy()
         data = None
         gap = target - x[D]
