@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 
 def replace_block(text: str, name: str, block: str, where: str) -> str:
@@ -12,3 +13,8 @@ def replace_block(text: str, name: str, block: str, where: str) -> str:
     if not pattern.search(text):
         raise SystemExit(f"{where}: no <!-- {name}:begin --> ... <!-- {name}:end --> block")
     return pattern.sub(lambda m: m.group(1) + block + "\n" + m.group(2), text)
+
+
+def write_block(doc: Path, name: str, block: str) -> None:
+    """Replace the block ``name`` of the docs file ``doc`` by ``block`` (:func:`replace_block`)."""
+    doc.write_text(replace_block(doc.read_text(), name, block, str(doc)))

@@ -118,10 +118,9 @@ def main() -> None:
     table = markdown(report)
     print(table)
     if args.docs:
-        from doc_blocks import replace_block
+        from doc_blocks import write_block
 
-        doc = ROOT / "docs" / "stages.md"
-        doc.write_text(replace_block(doc.read_text(), "fe:sensitivity", table, str(doc)))
+        write_block(ROOT / "docs" / "stages.md", "fe:sensitivity", table)
 
 
 def markdown(report: dict) -> str:

@@ -82,6 +82,24 @@ def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh)
         assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), name
 
 
+def test_sensitivities_on_a_reused_factorisation_are_the_direct_ones(tube_mesh):
+    """From ``reuse_from_dofs`` unknowns the step solves are GMRES preconditioned by an earlier
+    step's factorisation (forced here on the tube): the same sensitivities to 1e-7 relative (GMRES
+    residual 1e-10 relative), ten times within their check against whole solves (1e-6, above)."""
+    theta = np.array([10.0, 0.8, 5.0, 40.0])
+    names = ("mu_kpa", "stiffening", "base_k_kpa_per_mm", "bond_k_kpa_per_mm")
+    found = {}
+    for reuse_from in (10**9, 0):
+        options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13, reuse_from_dofs=reuse_from)
+        problem = Problem(tube_mesh, *tube_problem_of(theta), options)
+        solution = problem.solve([0.25, 0.5, 0.75, 1.0])
+        found[reuse_from] = sensitivities(tube_problem_of, names, theta, problem, solution)
+    direct, reused = found[10**9], found[0]
+    for j, name in enumerate(names):
+        scale = np.abs(direct.displacement_mm[:, j]).max()
+        assert np.abs(reused.displacement_mm[:, j] - direct.displacement_mm[:, j]).max() < 1e-7 * scale, name
+
+
 def test_bar_pulled_rigidly_has_the_exact_flexibility_sensitivity(beam_mesh):
     """xmin pulled by d through its prescribed axial displacement: as the limit f = 1/k -> 0 of the
     bond of the first test, mu (l - l^-2) f = d - (l - 1) L gives dl/df = -mu (l - l^-2) / L at

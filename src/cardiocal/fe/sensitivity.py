@@ -6,8 +6,10 @@ At a converged load step the residual vanishes, R(x(theta), theta) = 0, so diffe
 
 with dx/dtheta_j = 0 at the Dirichlet dofs (a prescribed motion does not depend on the
 parameters). The law is hyperelastic and the supports elastic, so each step's equilibrium depends
-on its load only (no history): one linear solve per parameter a step, all with the factorisation
-of that step's tangent, costs a fraction of the Newton iterations that found the state.
+on its load only (no history): one linear solve per parameter a step, with the factorisation of
+that step's tangent (from ``Options.reuse_from_dofs`` unknowns, GMRES on the tangent preconditioned
+by an earlier step's factorisation, as the Newton iterations do), costs a fraction of the Newton
+iterations that found the state.
 dR/dtheta_j is the central difference of the residual at the fixed state x between the problems of
 theta_j +- h_j: exact up to rounding for a parameter the residual is linear in (a shear modulus, a
 spring stiffness), O(h_j^2) otherwise. Camera and clock parameters act after the FE and need none.
@@ -37,6 +39,11 @@ from cardiocal.fe.boundary import BoundaryCondition, Spring
 from cardiocal.fe.linear import make_linear_solver
 from cardiocal.fe.materials import Material
 from cardiocal.fe.solver import Problem, Solution, _spring_matrix, boundary_facets
+
+
+#: GMRES tolerance of a step's sensitivity solves on a reused factorisation (the solver's own policy
+#: from ``Options.reuse_from_dofs`` unknowns, as its Newton iterations)
+SENSITIVITY_TOLERANCE = 1e-10
 
 
 @dataclass(frozen=True)
@@ -80,16 +87,19 @@ def sensitivities(
     n_steps = solution.times.size
     du = np.zeros((n_steps, theta.size, space.n_u))
     dp = np.zeros((n_steps, theta.size, space.n - space.n_u))
-    linear = make_linear_solver(problem.options.linear_solver)
+    options = problem.options
+    reuse = options.reuse_factorisation and space.n >= options.reuse_from_dofs
+    linear = make_linear_solver(options.linear_solver, options.krylov if reuse else None)
     try:
         for k, load in enumerate(solution.times):
             x = np.concatenate([solution.displacement_mm[k].ravel(), solution.pressure_kpa[k]])
             upper, skew = problem.constrained_tangent(x, float(load))
-            linear.direct.factorise(upper, skew)
+            if not reuse:
+                linear.direct.factorise(upper, skew)
             for j, (plus, minus, h) in enumerate(pairs):
                 d_residual = (plus.residual_and_tangent(x, float(load), tangent=False)[0] - minus.residual_and_tangent(x, float(load), tangent=False)[0]) / (2.0 * h)
                 rhs = np.where(free, -d_residual, 0.0)
-                dx = linear.direct.solve(rhs)
+                dx = linear.solve(upper, rhs, skew, SENSITIVITY_TOLERANCE) if reuse else linear.direct.solve(rhs)
                 du[k, j], dp[k, j] = dx[: space.n_u], dx[space.n_u :]
     finally:
         linear.close()
