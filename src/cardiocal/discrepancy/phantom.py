@@ -23,18 +23,22 @@ Candidates (zero = baseline):
 
   so the candidate needs no FE solve at another reference.
 
-The FE candidates are evaluated on a surrogate: cycles precomputed at a few parameter values (a
-sweep, each value one Snakemake job) and interpolated monotonically (PCHIP) in the parameter for
-every marker, component and time step; the other two act on the baseline run directly.
+The FE candidates are evaluated on FE runs at a few parameter values, interpolated in the
+parameter for every marker, component and time step (:class:`CaseTrajectories`): the workflow's
+runs carry their exact tangent-linear slopes and are placed at the estimates by Gauss-Newton on the
+FE model (:mod:`cardiocal.discrepancy.phantom_fe`, cubic Hermite between runs); a Paramspace sweep
+(:func:`sweep_case`, rule ``sweep_phantom`` on request) is interpolated monotonically (PCHIP). The
+other two candidates act on the baseline run directly.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
@@ -88,12 +92,16 @@ def phantom_candidates(names: Sequence[str] | None = None, source: str | None = 
 
 @dataclass(frozen=True)
 class CaseTrajectories:
-    """Simulated marker displacement of one case on the FE time steps, for every swept value.
+    """Simulated marker displacement of one case on the FE time steps, for every solved value.
 
     ``displacement_mm[name]`` has shape (n_values, n_steps, n_markers, 3), ordered like
-    ``values[name]``; the baseline is ``values[name][0] == 0`` for every FE candidate.
-    ``reference_mm`` (n_markers, 3) are the markers' reference positions of the runs and
-    ``gradient`` (n_steps, n_markers, 3, 3) the baseline's displacement gradient du_i/dX_j there.
+    ``values[name]``; the baseline is ``values[name][0] == 0`` for every FE candidate (and
+    ``baseline_mm``, which is all there is when no FE candidate is analysed).
+    ``slope_mm[name]`` (same shape, mm per unit of the parameter), when given, holds the exact
+    tangent-linear slopes of the runs (:mod:`cardiocal.discrepancy.phantom_fe`); without it the
+    values are a sweep. ``reference_mm`` (n_markers, 3) are the markers' reference positions of
+    the runs and ``gradient`` (n_steps, n_markers, 3, 3) the baseline's displacement gradient
+    du_i/dX_j there.
     """
 
     time_s: np.ndarray
@@ -102,15 +110,36 @@ class CaseTrajectories:
     displacement_mm: dict[str, np.ndarray]
     reference_mm: np.ndarray
     gradient: np.ndarray
+    slope_mm: dict[str, np.ndarray] | None = None
+    #: (n_steps, n_markers, 3) the baseline run (None: the first candidate's run at 0)
+    baseline_mm: np.ndarray | None = None
 
     def at(self, candidate: str | None, value: float) -> np.ndarray:
-        """(n_steps, n_markers, 3) at ``value`` of an FE candidate (PCHIP in the parameter)."""
+        """(n_steps, n_markers, 3) at ``value`` of an FE candidate: with slopes, the cubic Hermite
+        interpolant of the runs and their slopes, continued linearly (the end run's tangent) beyond
+        the runs; a sweep, PCHIP in the parameter, clipped to the swept range."""
         if candidate is None:
-            first = next(iter(self.displacement_mm))
-            return self.displacement_mm[first][0]
+            return self.baseline_mm if self.baseline_mm is not None else next(iter(self.displacement_mm.values()))[0]
         grid = self.values[candidate]
         stack = self.displacement_mm[candidate]
-        return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(np.clip(value, grid[0], grid[-1]))
+        if self.slope_mm is None:
+            return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(np.clip(value, grid[0], grid[-1]))
+        slope = self.slope_mm[candidate]
+        if grid.size == 1 or not grid[0] <= value <= grid[-1]:
+            end = 0 if value < grid[0] else grid.size - 1
+            return stack[end] + slope[end] * (value - grid[end])
+        return CubicHermiteSpline(grid, stack, slope, axis=0)(value)
+
+    def with_run(self, candidate: str, value: float, displacement_mm: np.ndarray, slope_mm: np.ndarray) -> CaseTrajectories:
+        """A copy with the run of ``candidate`` at ``value`` and its slope added (Hermite form)."""
+        if self.slope_mm is None:
+            raise ValueError("runs with slopes can only be added to trajectories with slopes")
+        grid = np.append(self.values[candidate], value)
+        order = np.argsort(grid)
+        values = {**self.values, candidate: grid[order]}
+        stacks = {**self.displacement_mm, candidate: np.concatenate([self.displacement_mm[candidate], displacement_mm[None]])[order]}
+        slopes = {**self.slope_mm, candidate: np.concatenate([self.slope_mm[candidate], slope_mm[None]])[order]}
+        return dataclasses.replace(self, values=values, displacement_mm=stacks, slope_mm=slopes)
 
 
 class PhantomProblem:
