@@ -215,8 +215,10 @@ phantom_fe:
 
 # What the phantom simulation gets wrong, why, and the gain of the extension (issue 9).
 discrepancy_phantom:
-  sweep: config/sweeps/phantom.tsv   # Paramspace: FE runs of the candidates at these values (baseline: 0)
-  time_step_s: 0.05                  # quasi-static steps of the sweep runs
+  sweep: config/sweeps/phantom.tsv   # Paramspace of the sweep figure on request (snakemake results/discrepancy/sweep_phantom.png)
+  time_step_s: 0.05                  # quasi-static steps of the FE runs of the candidates (and of the sweep)
+  fe_runs: {tolerance_se: 1.0, max_runs: 4}   # Gauss-Newton on the FE: a new run where an FE candidate's estimate is
+                                     # more than tolerance_se of its standard errors from every run; at most max_runs a candidate
   significance: 0.01                 # family-wise level of the likelihood-ratio tests (Bonferroni)
   fit_top: 3                         # candidates fitted after the score test
   bootstrap_samples: 2000

@@ -350,11 +350,19 @@ properties:
   discrepancy_phantom:
     type: object
     description: discrepancy analysis of the phantom markers (issue 9)
-    required: [sweep, time_step_s, significance, fit_top, bootstrap_samples, seed, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
+    required: [sweep, time_step_s, fe_runs, significance, fit_top, bootstrap_samples, seed, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
     additionalProperties: false
     properties:
-      sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the FE sweep"}
-      time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      sweep: {type: string, description: "Paramspace TSV (columns candidate, value) of the sweep figure on request"}
+      time_step_s: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "quasi-static step of the FE runs of the candidates, s"}
+      fe_runs:
+        type: object
+        description: "Gauss-Newton on the FE model: when an FE candidate is solved again at its estimate"
+        required: [tolerance_se, max_runs]
+        additionalProperties: false
+        properties:
+          tolerance_se: {type: number, exclusiveMinimum: 0, description: "an estimate within this many standard errors of a run needs no new run"}
+          max_runs: {type: integer, minimum: 1, description: "most FE runs of a candidate beyond the baseline"}
       significance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       fit_top: {type: integer, minimum: 1}
       bootstrap_samples: {type: integer, minimum: 100}

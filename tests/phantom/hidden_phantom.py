@@ -3,10 +3,11 @@
 the right answer of the verdict contract.
 
 The stage, as a user's run does it: the apex motion of every case fitted from the tracks (w from
-the side camera), the FE candidates swept at :data:`GRID` on the stage's mesh (the 8 mm tube) with
-the tube's stage parameters (tests/phantom/test_stage.py ``STAGE_PARAMS``), the surrogate built by
-:func:`cardiocal.discrepancy.phantom.build_problem`, and :func:`cardiocal.discrepancy.selection.analyse`
-with the shipped config's ``discrepancy_phantom`` settings and the phantom's discovery library.
+the side camera), the FE candidates on the FE model of the stage's mesh (the 8 mm tube) with the
+tube's stage parameters (tests/phantom/test_stage.py ``STAGE_PARAMS``), Gauss-Newton on its runs
+with exact slopes (:func:`cardiocal.discrepancy.phantom_fe.analyse_on_fe`) and
+:func:`cardiocal.discrepancy.selection.analyse` with the shipped config's ``discrepancy_phantom``
+settings (``fe_runs`` among them: :func:`stage_settings`) and the phantom's discovery library.
 
 Right answer: no effect -> verdict ``none``; a candidate kind -> ``named`` or ``partial`` with that
 candidate as the cause; an effect that is no candidate -> ``unexplained`` or ``partial``. An effect
@@ -19,23 +20,27 @@ tube), never more. A named candidate's parameter is compared with the hidden mag
 
 Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
 one of each kind, measured; the fast cases of the default suite are development seeds).
-:data:`EVALUATION_SEEDS` (5000-5055: 8 of each of the 7 kinds) are for the confusion table only,
+:data:`EVALUATION_SEEDS` (7000-7055: 8 of each of the 7 kinds) are for the confusion table only,
 run once the method is frozen (the refit parameter error, the gain beyond it, no candidate named
-on its bound); a changed method is evaluated on 6000-6055. Seeds 1000-1055, 2000-2055, 3000-3055
-and 4000-4055 evaluated earlier methods (a held-out misfit test without the fitted parameters'
-error, then with it linearised as a variance, then in the linearised prediction-interval form with
-the gain on the raw RMSE, then a candidate on its bound eligible) and are spent: they
-are development seeds now.
+on its bound, the FE candidates on the FE model); a changed method is evaluated on 8000-8055.
+Seeds 1000-1055, 2000-2055, 3000-3055, 4000-4055, 5000-5055 and 6000-6055 evaluated earlier
+methods (a held-out misfit test without the fitted parameters' error, then with it linearised as a
+variance, then in the linearised prediction-interval form with the gain on the raw RMSE, then a
+candidate on its bound eligible, then the FE candidates on a sweep's PCHIP surrogate, then on the
+FE model with a solver that crashed on an overflowing warm start: 18 cases run, the three soft
+pads crashed) and are spent: they are development seeds now.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, build_problem, discovery_library, phantom_candidates
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.discrepancy.phantom import analysis_settings, measured_for_case, phantom_candidates
+from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
+from cardiocal.discrepancy.selection import Analysis, Settings
 from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.motion.store import ApexMotionTable
 from cardiocal.phantom.stage import PhantomSettings
@@ -45,9 +50,7 @@ from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect
 from .test_stage import STAGE_PARAMS
 
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(5000, 5000 + 8 * len(KINDS))
-#: the stage's sweep of the FE candidates (baseline 0 added)
-GRID = {"base_compliance": [3.0, 8.0, 20.0], "material_stiffening": [1.0, 2.0]}
+EVALUATION_SEEDS = range(7000, 7000 + 8 * len(KINDS))
 APEX_MARKER = 5
 
 
@@ -94,24 +97,34 @@ def discovery_matches(effect: HiddenEffect, terms: list[str]) -> bool | None:
     return None
 
 
-def stage_settings(config: dict[str, Any]) -> Settings:
-    """The method's settings from the shipped config's ``discrepancy_phantom`` section."""
-    return analysis_settings(config["discrepancy_phantom"])
+@dataclass(frozen=True)
+class StageSettings:
+    """The stage's method and FE runs, as the shipped config's ``discrepancy_phantom`` sets them."""
+
+    analysis: Settings
+    fe_runs: RefineSettings
 
 
-def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: Settings, grid: dict[str, list[float]] = GRID, candidates: tuple[str, ...] | None = None) -> Analysis:
-    """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the config's
-    candidate list (None: all four); without an FE candidate give an empty grid for it."""
+def stage_settings(config: dict[str, Any]) -> StageSettings:
+    """The stage's settings from the shipped config's ``discrepancy_phantom`` section."""
+    section = config["discrepancy_phantom"]
+    return StageSettings(analysis_settings(section), RefineSettings.from_config(section["fe_runs"]))
+
+
+def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: StageSettings, candidates: tuple[str, ...] | None = None) -> Analysis:
+    """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the
+    config's candidate list (None: all four)."""
     cameras = Path(folder) / "markers" / "cameras.yaml"
     rig = read_cameras(cameras)
-    cases = {}
+    fe = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=APEX_MARKER)
+    models, measured = {}, {}
     for case in sorted(truth["apex_motion"]["cases"]):
         tracks = Path(folder) / "markers" / f"case_{case}.csv"
-        motion = fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"])
-        cases[case] = (tracks, ApexMotionTable.from_motion(motion))
-    swept = build_problem(stage_mesh, cases, cameras, PhantomSettings.from_params(STAGE_PARAMS, apex_marker=APEX_MARKER), grid)
-    problem = PhantomProblem(swept.trajectories, swept.measured, phantom_candidates(candidates))
-    return analyse(problem, settings, library=lambda series: discovery_library(problem, series))
+        motion = ApexMotionTable.from_motion(fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
+        references, measured[case] = measured_for_case(stage_mesh, tracks, cameras, fe)
+        models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options)
+    analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
+    return analysis
 
 
 def tissue_motions(truth_meshes: TruthMeshes, truth: dict[str, Any], effect: HiddenEffect, cache: dict[str, TissueMotion]) -> tuple[dict[str, TissueMotion], dict[str, TissueMotion]]:
@@ -171,7 +184,7 @@ def case_row(effect: HiddenEffect, effect_size: float, analysis: Analysis, setti
     return row
 
 
-def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: Settings, cache: dict[str, TissueMotion], grid: dict[str, list[float]] = GRID, candidates: tuple[str, ...] | None = None) -> dict[str, Any]:
+def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: StageSettings, cache: dict[str, TissueMotion], candidates: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Write the case of ``seed`` into ``folder``, run the stage on its files and check it: the row
     (:func:`case_row`) with the wall time of the truth runs and of the stage."""
     start = time.perf_counter()
@@ -180,8 +193,8 @@ def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, 
     motions, clean = tissue_motions(truth_meshes, truth, effect, cache)
     write_case(folder, truth, effect, motions)
     written = time.perf_counter()
-    analysis = stage_analysis(folder, stage_mesh, truth, settings, grid, candidates)
-    row = case_row(effect, effect_size_noise_sds(truth, effect, motions, clean), analysis, settings)
+    analysis = stage_analysis(folder, stage_mesh, truth, settings, candidates)
+    row = case_row(effect, effect_size_noise_sds(truth, effect, motions, clean), analysis, settings.analysis)
     row.update(truth_wall_s=written - start, stage_wall_s=time.perf_counter() - written)
     row["wall_s"] = row["truth_wall_s"] + row["stage_wall_s"]
     return row

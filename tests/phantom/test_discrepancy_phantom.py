@@ -8,7 +8,7 @@ through pytest and tabulates them.
 
 The default suite keeps two fast development cases: no effect (-> none) and a slipping bead (no
 candidate: -> unexplained or partial). To keep them fast the stage's candidates are restricted
-(config ``discrepancy_phantom.candidates``) to the two that need no FE sweep, so that the stage
+(config ``discrepancy_phantom.candidates``) to the two that need no FE run, so that the stage
 simulates only its baseline, and the cameras run at 100 frames/s instead of 200 (the stage's
 robust smoothing splines of the tracks, which cost most of a case, grow with the frame count).
 The slow test runs the evaluation seeds with all four candidates at 200 frames/s.
@@ -32,7 +32,6 @@ from .hidden_phantom import EVALUATION_SEEDS, format_row, run_case, stage_settin
 #: (seed, kind) of the fast cases; development seeds
 FAST_CASES = ((7, "none"), (6, "marker_slip"))
 FAST_CANDIDATES = ("marker_time_offset", "camera_scale")
-NO_SWEEP = {"base_compliance": [], "material_stiffening": []}
 
 
 @pytest.fixture(scope="session")
@@ -62,7 +61,7 @@ def _run(seed, truth_meshes, tube_phantom, tube_truth, config, clean_runs, tmp_p
 def test_hidden_effect_fast_case(seed, kind, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property):
     """The verdict is right; for the slipping bead the discovered correction is a term of its marker."""
     assert KINDS[seed % len(KINDS)] == kind
-    row = _run(seed, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property, grid=NO_SWEEP, candidates=FAST_CANDIDATES)
+    row = _run(seed, truth_meshes, tube_phantom, fast_truth, config, clean_runs, tmp_path, record_property, candidates=FAST_CANDIDATES)
     assert row["discovery_matches"] in (None, True), format_row(row)
     if kind == "marker_slip":  # the discovered term of the slipping marker predicts held-out data better
         assert row["discovery_gain_percent"] > 0, format_row(row)

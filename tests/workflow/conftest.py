@@ -47,7 +47,7 @@ def package_env(workdir: Path) -> dict[str, str]:
 
 
 def planned_jobs(dry_run_output: str) -> list[dict]:
-    """The jobs of a Snakemake dry run (its printed job blocks): rule, outputs and wildcards."""
+    """The jobs of a Snakemake dry run (its printed job blocks): rule, inputs, outputs and wildcards."""
     jobs = []
     for block in re.split(r"\n(?=(?:local)?rule \w+:\n)", dry_run_output):
         head = re.match(r"(?:local)?rule (\w+):\n", block)
@@ -56,6 +56,7 @@ def planned_jobs(dry_run_output: str) -> list[dict]:
         fields = dict(re.findall(r"^    (\w+): (.*)$", block, flags=re.MULTILINE))
         jobs.append({
             "rule": head.group(1),
+            "input": fields["input"].split(", ") if "input" in fields else [],
             "output": fields["output"].split(", ") if "output" in fields else [],
             "wildcards": fields.get("wildcards", ""),
             "reason": fields.get("reason", ""),

@@ -10,12 +10,11 @@ import yaml
 RULES = {
     "segment_mri", "build_mesh", "plot_mesh", "fit_apex_motion", "plot_apex_motion", "simulate_phantom",
     "compare_markers", "plot_phantom", "bsdir_strain", "calibrate_fiber", "plot_fiber", "simulate_cavity0d",
-    "plot_cavity0d", "discrepancy_fiber", "sweep_phantom", "discrepancy_phantom", "plot_sweep_phantom",
-    "summarize_findings", "caption_numbers", "all",
+    "plot_cavity0d", "discrepancy_fiber", "discrepancy_phantom", "summarize_findings", "caption_numbers", "all",
 }
 
 
-def expected_targets(config: dict, sweep_points: list[str]) -> set[str]:
+def expected_targets(config: dict) -> set[str]:
     """Every file rule all must build, written out from the config (not from the rules' code)."""
     results = config["results_dir"]
     cases = sorted(config["cases"])
@@ -23,13 +22,12 @@ def expected_targets(config: dict, sweep_points: list[str]) -> set[str]:
     files = {f"mesh/{name}" for name in ("segmentation.nii.gz", "level.nii.gz", "segmentation.json", "phantom.h5", "phantom.vtu", "quality.csv", "segmentation_slices.png", "mesh_tags.png")}
     for case in cases:
         files |= {f"motion/case_{case}.h5", f"motion/case_{case}.png", f"fe/case_{case}.h5", f"fe/case_{case}_fields.xdmf", f"fe/case_{case}_fields.h5", f"compare/markers_case_{case}.json", f"compare/markers_case_{case}.png"}
-        files |= {f"discrepancy/sweep/case_{case}/{point}.h5" for point in sweep_points}
     for case in tagged:
         files |= {f"strain/case_{case}.h5", f"strain/case_{case}.png", f"compare/strain_case_{case}.json"}
     files |= {f"fe/{name}.png" for name in ("cavity_volumes", "transmural_strains", "deformed_shape", "stress_section")}
     files |= {"fiber/calibration.h5", "fiber/calibration.json", "fiber/twitches.png", "fiber/hill.png"}
     files |= {f"cavity0d/{s}.{ext}" for s in config["cavity0d"]["sets"] for ext in ("h5", "json", "png")}
-    files |= {"discrepancy/fiber.json", "discrepancy/fiber_residuals.png", "discrepancy/phantom.json", "discrepancy/phantom_residuals.png", "discrepancy/sweep_phantom.png", "report/findings.rst"}
+    files |= {"discrepancy/fiber.json", "discrepancy/fiber_residuals.png", "discrepancy/phantom.json", "discrepancy/phantom_residuals.png", "report/findings.rst"}
     snippets = ["volumes", "fe_fields", "fiber", "mesh", "discrepancy_phantom", "discrepancy_fiber"] + [f"{kind}_case_{case}" for kind in ("markers", "motion") for case in cases]
     snippets += [f"strain_case_{case}" for case in tagged] + [f"cavity0d_{s}" for s in config["cavity0d"]["sets"]]
     files |= {f"report/numbers/{name}.rst" for name in snippets}
@@ -47,10 +45,20 @@ def test_dry_run_lists_every_target_of_every_stage(workflow_copy, run_snakemake,
     jobs = jobs_of(run.stdout + run.stderr)
     assert {job["rule"] for job in jobs} == RULES
     planned = {path for job in jobs for path in job["output"]}
-    missing = expected_targets(config, sweep_points(workflow_copy / config["discrepancy_phantom"]["sweep"])) - planned
+    missing = expected_targets(config) - planned
     assert not missing, sorted(missing)
-    # one job per case and sweep point: 2 cases x 4 points of config/sweeps/phantom.tsv
-    assert sum(job["rule"] == "sweep_phantom" for job in jobs) == len(config["cases"]) * 4
+
+
+def test_the_sweep_figure_is_built_on_request_one_run_a_case_and_point(workflow_copy, run_snakemake, jobs_of):
+    """The Paramspace sweep is not on the default targets (the discrepancy fits the FE model itself);
+    asked for, its figure plans one FE run per case and row of config/sweeps/phantom.tsv."""
+    config = yaml.safe_load((workflow_copy / "config" / "config.yaml").read_text())
+    run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2", "results/discrepancy/sweep_phantom.png")
+    jobs = jobs_of(run.stdout + run.stderr)
+    points = sweep_points(workflow_copy / config["discrepancy_phantom"]["sweep"])
+    planned = {path for job in jobs for path in job["output"]}
+    assert {f"results/discrepancy/sweep/case_{case}/{point}.h5" for case in config["cases"] for point in points} <= planned
+    assert sum(job["rule"] == "sweep_phantom" for job in jobs) == len(config["cases"]) * len(points) == 2 * 4
 
 
 def test_a_case_added_to_config_needs_no_code_change(workflow_copy, run_snakemake, jobs_of):
@@ -63,11 +71,12 @@ def test_a_case_added_to_config_needs_no_code_change(workflow_copy, run_snakemak
     run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2", "--configfile", "config/config.yaml", str(override))
     jobs = jobs_of(run.stdout + run.stderr)
     for_c = {job["rule"] for job in jobs if "case=C" in job["wildcards"]}
-    assert for_c == {"fit_apex_motion", "plot_apex_motion", "simulate_phantom", "compare_markers", "sweep_phantom"}
+    assert for_c == {"fit_apex_motion", "plot_apex_motion", "simulate_phantom", "compare_markers"}
     planned = {path for job in jobs for path in job["output"]}
     assert "results/compare/markers_case_C.json" in planned and "results/fe/case_C.h5" in planned
     assert not any("strain/case_C" in path for path in planned)
-    assert sum(job["rule"] == "sweep_phantom" for job in jobs) == 3 * 4
+    (phantom,) = [job for job in jobs if job["rule"] == "discrepancy_phantom"]
+    assert "results/motion/case_C.h5" in phantom["input"], phantom  # the FE runs of the discrepancy cover case C
 
 
 def test_every_caption_include_is_a_planned_snippet(workflow_copy, run_snakemake, jobs_of):

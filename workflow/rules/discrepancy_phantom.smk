@@ -47,11 +47,7 @@ rule sweep_phantom:
 rule discrepancy_phantom:
     input:
         mesh=RESULTS / "mesh" / "phantom.h5",
-        sweep=expand(
-            RESULTS / "discrepancy" / "sweep" / "case_{case}" / "{point}.h5",
-            case=CASES,
-            point=PHANTOM_SWEEP.instance_patterns,
-        ),
+        motion=expand(RESULTS / "motion" / "case_{case}.h5", case=CASES),
         compare=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
         tracks=[raw(config["cases"][case]["markers"]) for case in CASES],
         cameras=raw(config["motion"]["cameras"]),
@@ -67,16 +63,19 @@ rule discrepancy_phantom:
         RESULTS / "logs" / "discrepancy_phantom.log",
     benchmark:
         RESULTS / "benchmarks" / "discrepancy_phantom.tsv"
-    threads: 1
+    threads: 2
     resources:
-        mem_mb=600,
-        runtime=5,
+        mem_mb=3300,
+        runtime=15,
     params:
         cases=CASES,
-        points=list(PHANTOM_SWEEP.instance_patterns),
         fe=FE,
         apex_marker=config["motion"]["apex_marker"],
-        analysis={k: v for k, v in DP.items() if k not in ("sweep", "time_step_s")},
+        time_step_s=DP["time_step_s"],
+        fe_runs=DP["fe_runs"],
+        analysis={
+            k: v for k, v in DP.items() if k not in ("sweep", "time_step_s", "fe_runs")
+        },
         configfiles=CONFIG_SOURCE,
         library=library("discrepancy_phantom"),
     script:

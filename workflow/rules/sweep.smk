@@ -1,4 +1,5 @@
-# Summary figure of the phantom's Paramspace sweep (config discrepancy_phantom.sweep, rule sweep_phantom).
+# Summary figure of the phantom's Paramspace sweep (config discrepancy_phantom.sweep, rule
+# sweep_phantom), on request only: snakemake results/discrepancy/sweep_phantom.png
 
 
 rule plot_sweep_phantom:
@@ -30,6 +31,3 @@ rule plot_sweep_phantom:
         library=library("plot_sweep_phantom"),
     script:
         "../scripts/plot_sweep_phantom.py"
-
-
-FINAL_TARGETS += [str(RESULTS / "discrepancy" / "sweep_phantom.png")]

@@ -4,28 +4,29 @@ import json
 
 import numpy as np
 
-from cardiocal.discrepancy import analyse
-from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, discovery_library, marker_jackknife, measured_for_case, phantom_candidates, read_sweep, sentence
+from cardiocal.discrepancy.phantom import analysis_settings, marker_jackknife, measured_for_case, phantom_candidates, sentence
+from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, fe_runs
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
+from cardiocal.motion import read_apex_motion
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.plots.discrepancy_phantom import plot_residuals
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 cases = list(snakemake.params.cases)
-points = list(snakemake.params.points)
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
-trajectories, measured = {}, {}
+models, measured = {}, {}
 for index, case in enumerate(cases):
-    _, measured[case] = measured_for_case(mesh, snakemake.input.tracks[index], snakemake.input.cameras, settings)
-    trajectories[case] = read_sweep(snakemake.input.sweep[index * len(points) : (index + 1) * len(points)])
+    references, measured[case] = measured_for_case(mesh, snakemake.input.tracks[index], snakemake.input.cameras, settings)
+    models[case] = CaseModel(mesh, read_apex_motion(snakemake.input.motion[index]), references, settings.shear_modulus_kpa, float(snakemake.params.time_step_s), settings.options)
 section = dict(snakemake.params.analysis)
 settings_analysis = analysis_settings(section, snakemake.params.configfiles)
-problem = PhantomProblem(trajectories, measured, phantom_candidates(section["candidates"], snakemake.params.configfiles))
-analysis = analyse(problem, settings_analysis, library=lambda series: discovery_library(problem, series))
+candidates = phantom_candidates(section["candidates"], snakemake.params.configfiles)
+refine = RefineSettings.from_config(snakemake.params.fe_runs, snakemake.params.configfiles)
+analysis, problem = analyse_on_fe(models, measured, candidates, settings_analysis, refine, workers=snakemake.threads)
 jackknife = marker_jackknife(problem, analysis, settings_analysis)
 underestimate = {}
 for path in snakemake.input.compare:
@@ -36,7 +37,8 @@ payload = analysis.as_dict()
 payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate, jackknife)
 payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
-params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "points": points, "library": snakemake.params.library}
+payload["fe_runs"] = fe_runs(models)
+params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "fe_runs": snakemake.params.fe_runs, "library": snakemake.params.library}
 write_json(snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input)))
 plot_residuals(snakemake.output.figure, problem, analysis, payload["sentence"])
 log.info("%s", payload["sentence"])

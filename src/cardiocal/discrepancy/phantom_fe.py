@@ -1,0 +1,293 @@
+"""The phantom's FE candidates on the FE model itself: runs with exact slopes, refined at the estimates.
+
+Each case's model of an FE candidate of parameter theta (``base_compliance``: c = mu / k in mm;
+``material_stiffening``: Yeoh's C2 / C1) is the markers' displacement U(theta) over the cycle. It
+is known exactly at the solved values theta_i (the runs), together with its tangent-linear slope
+dU/dtheta there (:func:`cardiocal.fe.sensitivities`; at c = 0, where no derivative in k exists,
+the fixed base's flexibility sensitivity over mu, :func:`cardiocal.fe.flexibility_sensitivity`).
+Between the runs U is the cubic Hermite interpolant of the runs and their slopes (error O(h^4) in
+the spacing h); beyond them, the end run's tangent
+(:meth:`cardiocal.discrepancy.phantom.CaseTrajectories.at`).
+
+The start is the baseline alone: one solve and one slope solve per candidate a case, so that the
+score tests (:func:`cardiocal.discrepancy.selection.score_test`) use the exact derivatives at
+theta = 0 and the first fit of an FE candidate is its Gauss-Newton step from the baseline. The
+method (:func:`cardiocal.discrepancy.selection.analyse`) then runs on that model; each fitted FE
+candidate whose whole-data estimate lies further than ``tolerance_se`` of its standard errors from
+every run is solved there, warm-started from the nearest run, and the method is run again, until
+every fitted estimate sits on a run (or the candidate has ``max_runs`` runs beyond the baseline):
+Gauss-Newton on the FE model, re-solving only at accepted iterates. The held-out folds' and the
+marker jackknife's refits are evaluated on the interpolant between the runs.
+
+With ``workers`` > 1 the cases' models live in that many processes (one thread each), so that
+the cases' runs go side by side; the numbers are the same as in one process.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import logging.handlers
+import multiprocessing
+import time
+from collections.abc import Callable, Mapping
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+from skfem import MeshTet2
+from threadpoolctl import threadpool_limits
+
+from cardiocal.discrepancy.candidates import Candidate
+from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, PhantomProblem, discovery_library, physics
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
+from cardiocal.motion import ApexMotionTable
+from cardiocal.phantom.markers import MeasuredComponent
+from cardiocal.phantom.simulate import PhantomRun, cycle_conditions, simulate_cycle
+
+log = logging.getLogger("cardiocal")
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """When the FE model is solved again (module docstring); config ``discrepancy_phantom.fe_runs``."""
+
+    #: an estimate within this many of its standard errors of a run needs no new run (measured: a
+    #: step of d standard errors from a run with its exact slope moved the next estimate by 0.02 of
+    #: them at d = 0.8 on the shipped data, by 0.17 at d = 13 on the tube)
+    tolerance_se: float = 1.0
+    #: most runs of a candidate beyond the baseline
+    max_runs: int = 4
+
+    @classmethod
+    def from_config(cls, section: Mapping, source: str | None = None) -> RefineSettings:
+        tolerance, runs = float(section["tolerance_se"]), int(section["max_runs"])
+        if not (np.isfinite(tolerance) and tolerance > 0) or runs < 1:
+            raise InputError(source, "discrepancy_phantom.fe_runs", f"tolerance_se > 0 and max_runs >= 1 expected, got {dict(section)}")
+        return cls(tolerance, runs)
+
+
+def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTable) -> Callable[[np.ndarray], tuple]:
+    """theta -> (material, boundary conditions) of an FE candidate, for :func:`cardiocal.fe.sensitivities`."""
+
+    def problem_of(theta: np.ndarray) -> tuple:
+        material, base = physics(candidate, float(theta[0]), shear_modulus_kpa)
+        return material, cycle_conditions(base, motion)
+
+    return problem_of
+
+
+def run_slopes(run: PhantomRun, candidate: str, value: float, shear_modulus_kpa: float, motion: ApexMotionTable) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """dU/dtheta (n_steps + 1, n_markers, 3) at the markers of a run of ``candidate`` at ``value``
+    (module docstring), zero at the rest state, and the nodal du/dtheta (n_steps, n_nodes, 3) and
+    dp/dtheta (n_steps, n_vertices; None for the flexibility at c = 0, which gives du only)."""
+    if candidate == "base_compliance" and value == 0.0:
+        nodal, pressure = flexibility_sensitivity(run.problem, run.solution, "base") / shear_modulus_kpa, None
+    else:
+        found = sensitivities(_problem_of(candidate, shear_modulus_kpa, motion), (candidate,), (value,), run.problem, run.solution)
+        nodal, pressure = found.displacement_mm[:, 0], found.pressure_kpa[:, 0]
+    at_markers = point_sensitivities(run.solution, nodal, run.marker_reference_mm.T)[:, 0]
+    return np.concatenate([np.zeros((1,) + at_markers.shape[1:]), at_markers]), nodal, pressure
+
+
+def predicted(solution: Solution, nodal: np.ndarray, pressure: np.ndarray | None, change: float) -> Solution:
+    """A run's states moved to first order by ``change`` of its parameter: the warm start of a
+    run at a nearby value (its Newton iterations start O(change^2) from the solution)."""
+    return dataclasses.replace(
+        solution,
+        displacement_mm=solution.displacement_mm + change * nodal,
+        pressure_kpa=solution.pressure_kpa if pressure is None else solution.pressure_kpa + change * pressure,
+    )
+
+
+@dataclass
+class CaseModel:
+    """The FE model of one case for the FE candidates: its runs and the trajectories they give."""
+
+    mesh: MeshTet2
+    motion: ApexMotionTable
+    references: dict[int, np.ndarray]
+    shear_modulus_kpa: float
+    step_s: float
+    options: Options
+    candidates: tuple[str, ...] = FE_CANDIDATES
+    trajectories: CaseTrajectories | None = None
+    #: (candidate, value) -> the run's solution (warm starts); the baseline under (None, 0.0)
+    solutions: dict = field(default_factory=dict)
+    #: (candidate, value) -> the run's nodal (du/dtheta, dp/dtheta) (warm starts; :func:`predicted`)
+    nodal_slopes: dict = field(default_factory=dict)
+    #: candidate -> why its runs stopped short of its estimate (a run that did not converge)
+    stopped: dict = field(default_factory=dict)
+    solve_s: float = 0.0
+
+    def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
+        start = time.perf_counter()
+        material, base = physics(candidate, value, self.shear_modulus_kpa)
+        run = simulate_cycle(self.mesh, material, self.motion, base, self.references, self.step_s, self.options, guess=guess)
+        self.solutions[(candidate, value)] = run.solution
+        self.solve_s += time.perf_counter() - start
+        return run
+
+    def solve_baseline(self) -> CaseTrajectories:
+        """The baseline run and every candidate's slope at 0 (module docstring)."""
+        run = self._simulate(None, 0.0)
+        start = time.perf_counter()
+        slopes = {}
+        for name in self.candidates:
+            slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion)
+        self.solve_s += time.perf_counter() - start
+        self.trajectories = CaseTrajectories(
+            run.time_s,
+            run.marker_ids,
+            {name: np.zeros(1) for name in self.candidates},
+            {name: run.marker_displacement_mm[None] for name in self.candidates},
+            np.asarray(run.marker_reference_mm),
+            np.asarray(run.marker_displacement_gradient),
+            {name: slopes[name][None] for name in self.candidates},
+            run.marker_displacement_mm,
+        )
+        return self.trajectories
+
+    def add_run(self, candidate: str, value: float) -> CaseTrajectories:
+        """Solve ``candidate`` at ``value`` (warm-started from its nearest run, moved by its slope:
+        :func:`predicted`) with its slope, and add it to the trajectories."""
+        runs = self.trajectories.values[candidate]
+        nearest = float(runs[np.argmin(np.abs(runs - value))])
+        guess = predicted(self.solutions[(None if nearest == 0.0 else candidate, nearest)], *self.nodal_slopes[(candidate, nearest)], value - nearest)
+        run = self._simulate(candidate, value, guess)
+        start = time.perf_counter()
+        slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion)
+        self.solve_s += time.perf_counter() - start
+        self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope)
+        return self.trajectories
+
+
+def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSettings, stopped: Mapping[str, str] = {}) -> dict[str, float]:
+    """{FE candidate: value} of the fitted FE candidates whose whole-data estimate is not on a run
+    (module docstring); not for a candidate held on a bound other than the baseline's (it cannot be
+    named: :func:`cardiocal.discrepancy.selection.extension_on_bound`) or in ``stopped`` (a run of
+    it failed)."""
+    wanted = {}
+    for entry in analysis.ranking:
+        name = entry["name"]
+        if not entry.get("fitted") or name not in FE_CANDIDATES or name not in problem.candidates or name in stopped or entry.get("extension_on_bound"):
+            continue
+        (parameter,) = entry["parameters"]
+        value, se = float(parameter["value"]), float(parameter["standard_error"])
+        runs = next(iter(problem.trajectories.values())).values[name]
+        typical = problem.candidates[name].parameters[0].typical
+        if np.min(np.abs(runs - value)) <= max(refine.tolerance_se * se if np.isfinite(se) else 0.0, 1e-6 * typical):
+            continue
+        if runs.size - 1 >= refine.max_runs:
+            log.warning("%s: estimate %.4g off its %d FE runs %s; stopped at max_runs", name, value, runs.size, runs.tolist())
+            continue
+        wanted[name] = value
+    return wanted
+
+
+#: the models of the worker process (:class:`_Runner`)
+_WORKER: dict = {}
+
+
+def _start_worker(models: dict[str, CaseModel], queue) -> None:
+    """Worker initialiser: its cases' models, one BLAS thread, its log records to the parent."""
+    _WORKER["models"] = models
+    _WORKER["threads"] = threadpool_limits(limits=1)
+    logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[logging.handlers.QueueHandler(queue)], force=True)
+
+
+def _in_worker(case: str, method: str, args: tuple) -> tuple[CaseTrajectories, float]:
+    model = _WORKER["models"][case]
+    getattr(model, method)(*args)
+    return model.trajectories, model.solve_s
+
+
+class _Runner:
+    """Calls a :class:`CaseModel` method for every case, in this process or in ``workers`` processes
+    holding the cases' models (the parent's copies keep the trajectories and the FE seconds)."""
+
+    def __init__(self, models: dict[str, CaseModel], workers: int):
+        self.models = models
+        self.pools: dict[str, ProcessPoolExecutor] = {}
+        if workers > 1 and len(models) > 1:
+            context = multiprocessing.get_context("fork")  # spawn would rerun a workflow script's module
+            self.queue = context.Queue()
+            self.listener = logging.handlers.QueueListener(self.queue, *logging.getLogger().handlers, respect_handler_level=True)
+            self.listener.start()
+            cases = sorted(models)
+            for k in range(min(workers, len(cases))):
+                mine = cases[k::workers]
+                pool = ProcessPoolExecutor(1, mp_context=context, initializer=_start_worker, initargs=({case: models[case] for case in mine}, self.queue))
+                self.pools.update({case: pool for case in mine})
+
+    def call(self, method: str, *args) -> None:
+        """``method(*args)`` of every case's model; the first ConvergenceError after all have run."""
+        futures = {case: pool.submit(_in_worker, case, method, args) for case, pool in self.pools.items()}
+        failures = []
+        for case, model in self.models.items():
+            try:
+                if case in futures:
+                    model.trajectories, model.solve_s = futures[case].result()
+                else:
+                    getattr(model, method)(*args)
+            except ConvergenceError as error:
+                failures.append(error)
+        if failures:
+            raise failures[0]
+
+    def close(self) -> None:
+        if self.pools:
+            for pool in set(self.pools.values()):
+                pool.shutdown()
+            self.listener.stop()
+
+
+def analyse_on_fe(
+    models: dict[str, CaseModel],
+    measured: dict[str, list[MeasuredComponent]],
+    candidates: dict[str, Candidate],
+    settings: Settings,
+    refine: RefineSettings = RefineSettings(),
+    workers: int = 1,
+) -> tuple[Analysis, PhantomProblem]:
+    """The method on the FE model (module docstring): the baseline runs, then runs at the fitted
+    FE candidates' estimates until none is off a run. Returns the last analysis and its problem."""
+    fe_candidates = tuple(name for name in FE_CANDIDATES if name in candidates)
+    for model in models.values():
+        model.candidates = fe_candidates
+    runner = _Runner(models, workers)
+    stopped: dict[str, str] = {}
+    try:
+        log.info("baseline FE runs of cases %s and slopes of %s", ", ".join(sorted(models)), ", ".join(fe_candidates) or "no FE candidate")
+        runner.call("solve_baseline")
+        while True:
+            problem = PhantomProblem({case: model.trajectories for case, model in models.items()}, measured, candidates)
+            analysis = analyse(problem, settings, library=lambda series, problem=problem: discovery_library(problem, series))
+            wanted = runs_wanted(analysis, problem, refine, stopped)
+            if not wanted:
+                for model in models.values():
+                    model.stopped = dict(stopped)
+                return analysis, problem
+            for name, value in wanted.items():
+                log.info("FE runs of %s at %.5g (cases %s)", name, value, ", ".join(sorted(models)))
+                try:
+                    runner.call("add_run", name, value)
+                except ConvergenceError as error:  # the candidate keeps the runs it has
+                    log.warning("%s: no FE run at %.5g (%s); its estimate stays on the interpolant of its runs", name, value, error)
+                    stopped[name] = f"no FE run at {value:.5g}: {error}"
+    finally:
+        runner.close()
+
+
+def fe_runs(models: Mapping[str, CaseModel]) -> dict:
+    """The runs behind an analysis, for its JSON: each FE candidate's solved values and the cases'
+    FE seconds (solves and slopes)."""
+    first = next(iter(models.values())).trajectories
+    return {
+        "values": {name: first.values[name].tolist() for name in first.values},
+        "solve_s": {case: model.solve_s for case, model in models.items()},
+        "stopped": next(iter(models.values())).stopped,
+        "method": "Gauss-Newton on the FE model: runs with exact tangent-linear slopes at the accepted estimates, cubic Hermite between them",
+    }

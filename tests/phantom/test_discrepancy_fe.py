@@ -1,0 +1,84 @@
+"""The phantom family on the FE model itself (issue 19): runs with exact slopes, refined at the estimates.
+
+On the 8 mm tube (conftest.py) driven by the tube truth's apex motion of case A, the
+markers of an elastic base of compliance c = mu / k = 4 mm are "measured" (the FE at 4 mm, at the
+cameras' 200 frames/s, 0.05 mm of noise, an unknown rest position per series) in two cases (two
+noise draws). The stage's model is the same FE, so the estimate must be right to its standard
+error (identifiability, not discovery: the hidden-effect cases test that). Gauss-Newton on the FE
+model must end within ``tolerance_se`` (1) of its standard errors of a run, within a few runs
+(measured: runs at 0, 2.03, 3.76 and 3.998 mm, estimate 4.0008 +- 0.018 mm, the same to 1e-6 mm
+as with one more run there), and agree with a sweep's PCHIP surrogate through 0, 3 and 10 mm where
+that is accurate (3.9987 mm). The cases' runs go in two worker processes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cardiocal.discrepancy import Settings
+from cardiocal.discrepancy.phantom import CANDIDATES, PhantomProblem, physics, sweep_case
+from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
+from cardiocal.discrepancy.selection import analyse
+from cardiocal.errors import InputError
+from cardiocal.fe import Options
+from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
+from cardiocal.phantom.simulate import simulate_cycle
+from cardiocal.synth.truth_run import truth_motion_table
+
+TRUE_COMPLIANCE_MM = 4.0
+MU_KPA = 36.75
+STEP_S = 0.1
+NOISE_MM = 0.05
+#: markers on the tube's outer surface (0.5 mm deep), as the top camera sees them (y, z)
+MARKERS = {1: (4.0, -8.0), 2: (-4.0, -18.0), 3: (3.0, -28.0)}
+OPTIONS = Options(relative_tolerance=1e-9, absolute_tolerance=1e-11, progress=False)
+
+
+def references() -> dict[int, np.ndarray]:
+    return {m: np.array([np.sqrt(20.0**2 - y**2) - 0.5, y, z]) for m, (y, z) in MARKERS.items()}
+
+
+@pytest.fixture(scope="module")
+def tube_case(tube_phantom, tube_truth):
+    """(motion, the measured components of two noise draws of the FE at the true compliance)."""
+    motion = truth_motion_table(tube_truth, "A")
+    material, base = physics("base_compliance", TRUE_COMPLIANCE_MM, MU_KPA)
+    truth = simulate_cycle(tube_phantom, material, motion, base, references(), STEP_S, OPTIONS)
+    frames = np.arange(motion.time_s[0], motion.time_s[-1] + 1e-9, 1.0 / 200.0)
+    measured = {}
+    for case, seed in (("A", 1), ("B", 2)):
+        rng = np.random.default_rng(seed)
+        measured[case] = [
+            MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(truth.time_s, truth.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, NOISE_MM, frames.size))
+            for row, m in enumerate(truth.marker_ids)
+            for component, axis in (("v", 1), ("w", 2))
+        ]
+    return motion, measured
+
+
+def test_gauss_newton_on_the_fe_model_recovers_the_compliance_on_a_run(tube_phantom, tube_case):
+    motion, measured = tube_case
+    candidates = {name: CANDIDATES[name] for name in ("base_compliance", "material_stiffening")}
+    settings = Settings(bootstrap_samples=200, seed=1, min_gain_percent=2.0)
+    models = {case: CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS) for case in measured}
+    analysis, problem = analyse_on_fe(models, measured, candidates, settings, RefineSettings(tolerance_se=1.0, max_runs=8), workers=2)
+    assert analysis.cause == "base_compliance", analysis.ranking
+    (parameter,) = analysis.extension_parameters()
+    value, se = parameter["value"], parameter["standard_error"]
+    assert abs(value - TRUE_COMPLIANCE_MM) < 3 * se, parameter
+    runs = problem.trajectories["A"].values["base_compliance"]
+    assert np.min(np.abs(runs - value)) <= 1.0 * se, runs  # ended within a standard error of a run
+    assert 2 <= runs.size <= 5, runs  # the baseline and at most four accepted iterates (of the eight allowed)
+
+    swept = {case: sweep_case(tube_phantom, motion, references(), {"base_compliance": [3.0, 10.0], "material_stiffening": [1.0]}, MU_KPA, STEP_S, OPTIONS) for case in measured}
+    on_sweep = analyse(PhantomProblem(swept, measured, candidates), settings)
+    (surrogate,) = [p for e in on_sweep.ranking if e["name"] == "base_compliance" for p in e["parameters"]]
+    # where a sweep's PCHIP surrogate is accurate (0, 3, 10 mm: 0.1 standard errors here) both agree
+    assert abs(surrogate["value"] - value) < 0.5 * se, (surrogate, parameter)
+
+
+@pytest.mark.parametrize("section", [{"tolerance_se": 0.0, "max_runs": 4}, {"tolerance_se": float("nan"), "max_runs": 4}, {"tolerance_se": 0.2, "max_runs": 0}])
+def test_bad_refinement_settings_name_the_config_key(section):
+    with pytest.raises(InputError, match=r"^config/config.yaml: discrepancy_phantom.fe_runs: "):
+        RefineSettings.from_config(section, "config/config.yaml")
