@@ -2,7 +2,7 @@
 
 Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_phantom_confusion.py``
 Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed``
-(evaluation seeds 5000-5055 by default, 8 of each kind: none, the four candidates, a rolled marker
+(evaluation seeds 7000-7055 by default, 8 of each kind: none, the four candidates, a rolled marker
 camera and a slipping bead; ``--seeds`` picks some) through pytest, so the cases are the test's:
 the generator :mod:`cardiocal.synth.phantom_effects` (truth on the 6 mm tube and the tube on a pad,
 0.05 s steps), the stage on the 8 mm tube with all four candidates, and the oracle's right answer
