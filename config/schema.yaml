@@ -339,12 +339,14 @@ properties:
           linear_solver: {enum: [pardiso, scipy]}
           reuse_factorisation: {type: boolean}
           reuse_from_dofs: {type: integer, minimum: 0}
+          extrapolation_order: {enum: [0, 1, 2], description: "initial guess of a load step: the last states' polynomial of this order in the load"}
           krylov:
             type: object
             additionalProperties: false
-            required: [relative_tolerance, max_iterations, refresh_after_iterations]
+            required: [relative_tolerance, increment_relative_tolerance, max_iterations, refresh_after_iterations]
             properties:
               relative_tolerance: {type: number, exclusiveMinimum: 0}
+              increment_relative_tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "GMRES tolerance of a step's first Newton iteration (the Dirichlet increment)"}
               max_iterations: {type: integer, minimum: 1}
               refresh_after_iterations: {type: integer, minimum: 1}
   discrepancy_phantom:

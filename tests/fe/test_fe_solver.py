@@ -9,7 +9,8 @@ from skfem import MeshTet2
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Fixed, Gent, NeoHookean, Options, PrescribedDisplacement, RigidMotion, reaction, solve_quasistatic
 from cardiocal.fe.boundary import piecewise_linear, rotation_matrix
-from cardiocal.fe.solver import Problem
+from cardiocal.fe.linear import KrylovSettings
+from cardiocal.fe.solver import Problem, extrapolated
 
 
 def _twist(angle_rad):
@@ -139,3 +140,33 @@ def test_a_warm_start_that_overflows_falls_back_to_the_extrapolated_guess(beam_m
     with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the point
         warm = problem.solve([0.5, 1.0], guess=wild)
     np.testing.assert_allclose(warm.displacement_mm, plain.displacement_mm, atol=1e-9)
+
+
+def test_extrapolation_is_exact_for_a_polynomial_of_its_order():
+    """The initial guess is the Lagrange polynomial through the last states: exact for a
+    quadratic path through three states at uneven loads (a cut-back), and linear for two."""
+    path = lambda t: np.array([1.0 - 2.0 * t + 3.0 * t**2, 0.5 * t**2])  # noqa: E731
+    loads = [0.1, 0.15, 0.25]
+    history = [(t, path(t)) for t in loads]
+    np.testing.assert_allclose(extrapolated(history, 0.4), path(0.4), rtol=1e-13)
+    linear = extrapolated(history[1:], 0.4)
+    np.testing.assert_allclose(linear, path(0.15) + (0.4 - 0.15) / 0.1 * (path(0.25) - path(0.15)), rtol=1e-13)
+    with pytest.raises(InputError, match="fe.extrapolation_order: must be 0, 1 or 2, got 3"):
+        Options(extrapolation_order=3)
+
+
+def test_a_looser_first_iteration_solve_reaches_the_same_state_with_fewer_krylov_iterations(tube_mesh):
+    """The iteration imposing a step's Dirichlet increment solved by GMRES to 1e-4 instead of 1e-8:
+    the next iteration removes its linear error with the Newton error, so the converged states
+    agree to the solver's tolerance, every step converges, and GMRES works less."""
+    top = RigidMotion("top", (0.0, 0.0, 30.0), (0.0, 0.0, 1.0), theta_rad=lambda t: t * np.deg2rad(20.0), w_mm=lambda t: 6.0 * t)
+    bcs = [Fixed("bottom"), top]
+    steps = np.linspace(0.1, 1.0, 10)
+    runs = {}
+    for tolerance in (1e-8, 1e-4):
+        options = Options(reuse_from_dofs=0, krylov=KrylovSettings(increment_relative_tolerance=tolerance))
+        runs[tolerance] = solve_quasistatic(tube_mesh, NeoHookean(10.0), bcs, steps, options)
+    strict, loose = runs[1e-8], runs[1e-4]
+    assert np.all(loose.relative_residuals <= 1e-8)
+    np.testing.assert_allclose(loose.displacement_mm, strict.displacement_mm, atol=1e-7 * np.abs(strict.displacement_mm).max())
+    assert sum(r.krylov_iterations for r in loose.iterations) < sum(r.krylov_iterations for r in strict.iterations)

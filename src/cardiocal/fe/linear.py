@@ -180,6 +180,9 @@ class KrylovSettings:
     """Inexact Newton-Krylov with a reused factorisation as preconditioner (see module docstring)."""
 
     relative_tolerance: float = 1e-8  # GMRES ||b - A x|| <= tol ||b|| when the caller asks for none
+    #: GMRES tolerance of a step's first Newton iteration (the one that imposes the Dirichlet
+    #: increment, whose own linearisation error is far larger: :meth:`cardiocal.fe.Problem._linear_tolerance`)
+    increment_relative_tolerance: float = 1e-4
     max_iterations: int = 60  # GMRES iterations before giving up and refactorising
     refresh_after_iterations: int = 12  # refactorise at the next call when a solve needed more
 

@@ -3,7 +3,9 @@
 Each load step ``t_k`` is reached from the last converged state by Newton's method on the mixed
 residual (:mod:`cardiocal.fe.assembly`) with the consistent tangent (Zhu et al. 2014, section 4).
 
-* Initial guess: the last two converged states extrapolated linearly to the new load parameter;
+* Initial guess: the last converged states extrapolated to the new load parameter (the Lagrange
+  polynomial through the last ``extrapolation_order + 1`` of them, quadratic by default: its error
+  O(dt^3) instead of the linear guess's O(dt^2) saves Newton iterations on a smooth drive);
   the first iteration imposes the Dirichlet increment through the linearised system
   (``K_ff du_f = -R_f - K_fd du_d``), so boundary elements are not distorted by a jump.
 * Convergence (the paper's tolerances as defaults): the free displacement residual is below
@@ -78,7 +80,9 @@ class Options:
     #: 2: the 4-point rule, full integration of straight P2 stiffness (as C3D10); 4: 11 points
     quadrature_order: int = 2
     chunk_elements: int = 2000
-    extrapolate: bool = True
+    #: polynomial order of the initial guess in the load parameter: 0 the last state, 1 linear
+    #: through the last two, 2 quadratic through the last three (fewer states at the start)
+    extrapolation_order: int = 2
     #: show a progress bar over load steps; ``None`` = only when stderr is a terminal
     progress: bool | None = None
 
@@ -96,6 +100,8 @@ class Options:
         for name in ("relative_tolerance", "absolute_tolerance"):
             if not getattr(self, name) > 0:
                 raise InputError(None, f"fe.{name}", f"must be positive, got {getattr(self, name)}")
+        if self.extrapolation_order not in (0, 1, 2):
+            raise InputError(None, "fe.extrapolation_order", f"must be 0, 1 or 2, got {self.extrapolation_order!r}")
         if self.bulk_modulus_kpa is not None and not self.bulk_modulus_kpa > 0:
             raise InputError(None, "fe.bulk_modulus_kpa", f"must be positive or null, got {self.bulk_modulus_kpa}")
 
@@ -371,7 +377,7 @@ class Problem:
                         increment *= 0.5
                         log.warning("step %d: cut back to increment %.3g (%s)", step, increment, failure)
                         continue
-                    history = (history + [(trial, x)])[-2:]
+                    history = (history + [(trial, x)])[-(opts.extrapolation_order + 1) :]
                     current = trial
                     halvings = 0
                     increment = min(2.0 * increment, nominal)
@@ -409,9 +415,8 @@ class Problem:
         D = self.dirichlet_dofs
         target = self.dirichlet_values(load)
         guesses = [history[-1][1]]
-        if opts.extrapolate and len(history) == 2:
-            (t0, x0), (t1, x1) = history
-            guesses.insert(0, x1 + (load - t1) / (t1 - t0) * (x1 - x0))
+        if len(history) > 1:
+            guesses.insert(0, extrapolated(history, load))
         if warm is not None:
             guesses.insert(0, warm)
         starts = []
@@ -500,11 +505,16 @@ class Problem:
 
         A tenth of the Newton convergence threshold over the current residual, so the linear error
         never keeps an iteration from converging; between ``krylov.relative_tolerance`` and 1e-2.
-        Iterations that still impose the Dirichlet increment ask for the strictest value.
+        The iteration that imposes a step's Dirichlet increment solves to
+        ``krylov.increment_relative_tolerance``: the Newton error it leaves (the square of the
+        extrapolated guess's error; after it the free residual is 1e-3 to 1e-2 of the step's
+        starting one on the phantom) is far above a stricter solve's. On the default phantom mesh
+        (first 20 steps of case A) 1e-4 instead of 1e-8 took 197 GMRES iterations to 134, with the
+        same 43 Newton iterations.
         """
         strictest = self.options.krylov.relative_tolerance
         if not satisfied:
-            return strictest
+            return max(strictest, self.options.krylov.increment_relative_tolerance)
         opts = self.options
         ratios = [
             max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) / max(norm_u, 1e-300),
@@ -515,6 +525,14 @@ class Problem:
     def _merit(self, ru: np.ndarray, rp: np.ndarray, force_scale: float) -> float:
         scale_u = max(force_scale, self.options.absolute_tolerance)
         return float(np.hypot(_norm(ru) / scale_u, _norm(rp) / self.volume_mm3))
+
+
+def extrapolated(history: list[tuple[float, np.ndarray]], load: float) -> np.ndarray:
+    """The Lagrange polynomial through the states ``history`` [(load_k, x_k)] at ``load``:
+    x = sum_k x_k prod_{j != k} (load - load_j) / (load_k - load_j)."""
+    loads = [t for t, _ in history]
+    weights = [np.prod([(load - tj) / (tk - tj) for j, tj in enumerate(loads) if j != k]) for k, tk in enumerate(loads)]
+    return sum(w * x for w, (_, x) in zip(weights, history))
 
 
 def _norm(vector: np.ndarray) -> float:
