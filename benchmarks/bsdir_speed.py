@@ -1,42 +1,80 @@
-"""BSDIR speed: time per registered frame and per series of the shipped tagged series (Zhu 2014
-section 5.2), with the workflow's settings (``config/config.yaml``, ``strain.bsdir``).
+"""BSDIR speed and the optimizer's stopping rule: time per registered frame and per series of the
+shipped tagged series (Zhu 2014 section 5.2), with the workflow's settings (``config/config.yaml``,
+``strain.bsdir``) at each ``--convergence-minimum`` asked for, and the accuracy that buys.
 
-Prints, per case: frames registered, wall-clock seconds per series and per frame, process CPU
-seconds (ITK threads included) and CPU / wall (below the thread count when the cores were busy).
+Prints, per case and stopping value: frames registered, wall-clock seconds per series and per
+frame, process CPU seconds (ITK threads included), and against the truth run's in-plane
+displacement of the slice (benchmarks may read the truth): the displacement RMSE in pixels over the
+sector pixels up to 0.4 s and over all frames, and the RMS over frames and the two sectors of the
+sector-mean Ezz and Err errors (all frames). Writes ``results/benchmarks/bsdir_speed.json``.
 
-    .venv/bin/python benchmarks/bsdir_speed.py              # cases A and B
-    .venv/bin/python benchmarks/bsdir_speed.py --cases A
+    .venv/bin/python benchmarks/bsdir_speed.py                                   # cases A and B, config's value
+    .venv/bin/python benchmarks/bsdir_speed.py --convergence-minimum 1e-6 1e-4   # the stopping rule's study
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import dataclasses
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from cardiocal.imaging.registration import BsdirSettings, register_series
-from cardiocal.imaging.tagged_io import read_tagged_series
+from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
+from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
+from cardiocal.io import Meta, write_json
+from cardiocal.synth.tagged import truth_on_grid
+from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+
+PEAK_S = 0.4  # the peak of E_zz
+
+
+def accuracy(displacement: np.ndarray, series, sectors: dict[str, np.ndarray], case: str) -> dict[str, float]:
+    """Errors of a registered series against the truth (module docstring)."""
+    truth = truth_on_grid(TRUTH_RUN_DIR / f"case_{case}_slice.h5", series.grid, series.slice_axes, series.slice_origin_mm, series.frame_time_s)[..., :2]
+    exact = long_axis_cylindrical(green_strain_2d(truth, series.grid), series.grid)
+    masks = {name: mask & np.all(np.isfinite(exact["Err"]), axis=0) for name, mask in sectors.items()}
+    pixels = np.any(list(masks.values()), axis=0)
+    measured = long_axis_cylindrical(green_strain_2d(displacement, series.grid), series.grid)
+    error_px = np.linalg.norm(displacement - truth, axis=-1)[:, pixels] / series.grid.spacing_mm[0]
+    to_peak = series.frame_time_s <= PEAK_S + 1e-9
+    out = {"u_rmse_px_to_peak": float(np.sqrt(np.mean(error_px[to_peak][1:] ** 2))), "u_rmse_px": float(np.sqrt(np.mean(error_px[1:] ** 2)))}
+    for c in ("Ezz", "Err"):
+        errors = [sector_mean(measured[c][k], m) - sector_mean(exact[c][k], m) for m in masks.values() for k in range(displacement.shape[0])]
+        out[f"{c}_error_rms"] = float(np.sqrt(np.mean(np.square(errors))))
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--cases", nargs="+", default=["A", "B"])
+    parser.add_argument("--convergence-minimum", nargs="+", type=float, default=None, help="stopping values (default: the config's)")
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     settings = BsdirSettings(**{key: tuple(value) if isinstance(value, list) else value for key, value in config["strain"]["bsdir"].items()})
     print(f"settings: {settings}")
-    print(f"{'case':>4} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} {'CPU s':>7} | {'CPU/wall':>8}")
+    print(f"{'case':>4} {'stop':>7} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} {'CPU s':>7} | {'u px to 0.4 s':>13} {'all':>6} {'Ezz err':>7} {'Err err':>7}")
+    rows = []
     for case in args.cases:
         series = read_tagged_series(Path(config["data_dir"]) / config["cases"][case]["tagged"])
-        wall, cpu = time.perf_counter(), time.process_time()
-        register_series(series.frames, series.grid, settings)
-        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-        registered = series.frames.shape[0] - 1
-        rows, cols = series.grid.shape
-        print(f"{case:>4} {registered:6d} {f'{rows}x{cols}':>9} | {wall:8.1f} {wall / registered:7.2f} {cpu:7.1f} | {cpu / wall:8.2f}")
+        sectors = read_sectors(Path(config["data_dir"]) / config["strain"]["sectors"], series.grid)
+        for stop in args.convergence_minimum or [settings.convergence_minimum]:
+            wall, cpu = time.perf_counter(), time.process_time()
+            displacement = register_series(series.frames, series.grid, dataclasses.replace(settings, convergence_minimum=stop))
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            registered = series.frames.shape[0] - 1
+            rows.append({"case": case, "convergence_minimum": stop, "frames": registered, "wall_s": wall, "cpu_s": cpu, **accuracy(displacement, series, sectors, case)})
+            r = rows[-1]
+            rows_, cols = series.grid.shape
+            print(
+                f"{case:>4} {stop:7.0e} {registered:6d} {f'{rows_}x{cols}':>9} | {wall:8.1f} {wall / registered:7.2f} {cpu:7.1f} | "
+                f"{r['u_rmse_px_to_peak']:13.3f} {r['u_rmse_px']:6.3f} {r['Ezz_error_rms']:7.4f} {r['Err_error_rms']:7.4f}",
+                flush=True,
+            )
+    write_json(Path("results/benchmarks/bsdir_speed.json"), {"rows": rows}, Meta(params={"settings": dataclasses.asdict(settings)}))
 
 
 if __name__ == "__main__":

@@ -244,6 +244,9 @@ strain:
     interpolator: bspline             # linear | bspline (linear biases sub-pixel registration)
     optimizer: gradient_descent       # gradient_descent (line search, physical-shift scales) | lbfgsb (lost
                                       # a 5 degree rotation under Mattes at full resolution)
-    iterations: 200                   # optimizer iterations per level
+    iterations: 200                   # optimizer iterations per level (at most)
+    convergence_minimum: 1.0e-4       # gradient descent: stop when the metric's slope over 10 iterations is below this
+    gradient_tolerance: 1.0e-6        # lbfgsb: projected-gradient tolerance
+    threads: 1                        # the metric's threads: 1 for reproducible sums (late frames are round-off sensitive)
     shrink_factors: [2, 1]
     smoothing_sigmas_mm: [2.0, 0.0]

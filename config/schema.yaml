@@ -391,7 +391,7 @@ properties:
       sectors: {type: string}
       bsdir:
         type: object
-        required: [grid_spacing_mm, metric, iterations, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer]
+        required: [grid_spacing_mm, metric, iterations, convergence_minimum, gradient_tolerance, threads, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer]
         additionalProperties: false
         properties:
           grid_spacing_mm: {type: number, exclusiveMinimum: 0}
@@ -399,7 +399,10 @@ properties:
           interpolator: {enum: [linear, bspline]}
           optimizer: {enum: [gradient_descent, lbfgsb]}
           histogram_bins: {type: integer, minimum: 4}
-          iterations: {type: integer, minimum: 1}
+          iterations: {type: integer, minimum: 1, description: "optimizer iterations per pyramid level, at most"}
+          convergence_minimum: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "gradient descent: the normalised metric's slope over 10 iterations below which a level stops"}
+          gradient_tolerance: {type: number, exclusiveMinimum: 0, description: "lbfgsb: projected-gradient tolerance"}
+          threads: {type: integer, minimum: 1, description: "the metric's threads (1: sums in a fixed order, reproducible)"}
           shrink_factors: {type: array, items: {type: integer, minimum: 1}}
           smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
 required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]

@@ -24,7 +24,7 @@ rule bsdir_strain:
         RESULTS / "logs" / "bsdir_strain" / "case_{case}.log",
     benchmark:
         RESULTS / "benchmarks" / "bsdir_strain" / "case_{case}.tsv"
-    threads: 1
+    threads: STRAIN["bsdir"]["threads"]
     resources:
         mem_mb=1100,
         runtime=23,

@@ -28,6 +28,12 @@ identical registrations differing by 1e-12) the sector-B E_rr of case A at 0.9 s
 one run and -0.00 in another. The metric's thread count is a setting (default 1, the global ITK
 default set around each registration), which makes a result reproducible, not better determined.
 
+Convergence. Gradient descent stops when the slope of the normalised metric over its last 10
+iterations falls below ``convergence_minimum`` (ITK's window convergence monitor), or after
+``iterations`` a level. At 1e-6 most frames ran 100-200 iterations a level for nothing the images
+determine: on the shipped series 1e-4 registers case A in 34.5 s instead of 96 s and case B in 38 s
+instead of 140 s, as accurate against the truth (``benchmarks/bsdir_speed.py``, docs/stages.md).
+
 Tags are periodic: a frame can only be followed if it moves less than half the tag spacing from
 the previous frame's estimate (the warm start), else the registration locks onto the neighbouring
 tag (``benchmarks/bsdir_accuracy.py``).
@@ -66,7 +72,7 @@ class BsdirSettings:
     smoothing_sigmas_mm: tuple[float, ...] = (2.0, 0.0)
     gradient_tolerance: float = 1e-6
     optimizer: str = "gradient_descent"
-    convergence_minimum: float = 1e-6
+    convergence_minimum: float = 1e-4
     interpolator: str = "bspline"
     histogram_bins: int = 32
     threads: int = 1
