@@ -26,8 +26,8 @@ rule bsdir_strain:
         RESULTS / "benchmarks" / "bsdir_strain" / "case_{case}.tsv"
     threads: STRAIN["bsdir"]["threads"]
     resources:
-        mem_mb=1100,
-        runtime=23,
+        mem_mb=600,
+        runtime=5,
     params:
         bsdir=STRAIN["bsdir"],
         shear_modulus_kpa=config["phantom_fe"]["shear_modulus_kpa"],
