@@ -124,8 +124,9 @@ def point_sensitivities(solution: Solution, displacement_sensitivity_mm: np.ndar
     return interpolate_p2(solution.space, field, location, gradient=False)[0]
 
 
-def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
-    """Element and reference-element coordinates (3, n, 1) of reference points (3, n).
+def find_elements(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Element (-1 for a point in none) and reference-element coordinates (3, n, 1) of reference
+    points (3, n).
 
     Candidates are the elements with the nearest centroids; each is tried with a fixed number of
     Newton steps on the isoparametric map (no exception for far elements, unlike skfem's finder).
@@ -154,6 +155,13 @@ def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> t
         found = (error < 1e-9 * size) & np.all(bary >= -1e-9, axis=0)
         cells[todo[found]] = tind[found]
         local[:, todo[found]] = np.clip(X[:, found], 0.0, 1.0)
+    return cells, local
+
+
+def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`find_elements` for points that must all lie in the mesh: a point in no element is
+    refused, naming it."""
+    cells, local = find_elements(solution, points_mm, candidates)
     if np.any(cells < 0):
         first = np.flatnonzero(cells < 0)[0]
         raise InputError(None, "points_mm", f"point {first} {points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh")
