@@ -161,3 +161,24 @@ def test_green_strain_of_torsion_seen_in_the_long_axis_slice():
     np.testing.assert_allclose(full["Erz"][inner], 0.0, atol=1e-5)
     seen = long_axis_cylindrical(green_strain_2d(u[..., :2], GRID), GRID)
     np.testing.assert_allclose(seen["Ezz"][inner], 0.5 * (tau * x[inner] * np.sin(theta[inner])) ** 2, atol=1e-5)
+
+
+def test_a_sector_mostly_outside_the_mesh_is_refused_naming_it(tmp_path):
+    """The slice y = 0 through a thick tube (radii 10-20 mm, height 30 mm): a sector in the wall is
+    sampled, one in the lumen (no pixel in the mesh) or half of whose pixels lie in the lumen is
+    refused with the sectors file and the sector's field, not averaged over what is left."""
+    from cardiocal.fe import Fixed, NeoHookean, solve_quasistatic
+    from cardiocal.imaging.bsdir import fe_sector_strain
+    from cardiocal.mesh import primitives
+
+    solution = solve_quasistatic(primitives.thick_tube(10.0, 20.0, 30.0, 6.0), NeoHookean(10.0), [Fixed("bottom")], [0.5, 1.0])
+    path = tmp_path / "series.h5"
+    _write_series(path, np.ones((3,) + GRID.shape), [0.5, 0.75, 1.0])
+    series = read_tagged_series(path)
+    polygons = {"wall": [[12.0, 5.0], [18.0, 5.0], [18.0, 25.0], [12.0, 25.0]], "lumen": [[-5.0, 5.0], [5.0, 5.0], [5.0, 25.0], [-5.0, 25.0]], "straddling": [[2.0, 5.0], [16.0, 5.0], [16.0, 25.0], [2.0, 25.0]]}
+    masks = {name: polygon_mask(GRID, np.array(polygon)) for name, polygon in polygons.items()}
+    strain = fe_sector_strain(solution, series, {"wall": masks["wall"]}, "sectors.yaml")
+    assert np.all(np.abs(strain["wall"]["Ezz"]) < 1e-9)  # the tube is not loaded
+    for name, share in (("lumen", r"only 0 of its \d+"), ("straddling", r"only \d+ of its \d+")):
+        with pytest.raises(InputError, match=rf"^sectors.yaml: sectors\.{name}\.polygon_mm: {share} pixel centres lie in the FE mesh"):
+            fe_sector_strain(solution, series, {name: masks[name]}, "sectors.yaml")

@@ -17,7 +17,7 @@ series = read_tagged_series(snakemake.input.tagged)
 sectors = read_sectors(snakemake.input.sectors, series.grid)
 result = bsdir_strain(series, sectors, settings)
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
-fe = fe_sector_strain(read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa), series, sectors)
+fe = fe_sector_strain(read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa), series, sectors, snakemake.input.sectors)
 comparison = compare_sector_strains(result.sector_strain, fe)
 params = {"bsdir": p, "library": snakemake.params.library}
 meta = Meta(params=params, inputs=tuple(snakemake.input))

@@ -38,10 +38,18 @@ def sector_reference_points(series: TaggedSeries, mask: np.ndarray) -> np.ndarra
     return (series.slice_origin_mm + centres @ series.slice_axes).T
 
 
-def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+#: least share of a sector's pixel centres that must lie in the FE mesh: the partial-volume pixels
+#: at the wall's edge may fall outside, but a sector mostly outside the mesh (another slice, another
+#: geometry) would compare the images' mean with that of a few edge pixels
+MIN_INSIDE_FRACTION = 0.5
+
+
+def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarray], sectors_path: str | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Sector means of the FE Green strain (cylindrical about the long axis z through the origin)
     at the series' frame times (cubic spline over the solver steps). Points outside the mesh
-    (partial-volume pixels at the wall's edge) are left out."""
+    (partial-volume pixels at the wall's edge) are left out; a sector with less than
+    :data:`MIN_INSIDE_FRACTION` of its pixel centres in the mesh is refused, naming the sectors
+    file ``sectors_path`` and the sector."""
     from cardiocal.fe import cylindrical_components, evaluate, locate
     from cardiocal.phantom.sampling import inside_mesh
 
@@ -54,7 +62,10 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     out = {}
     for name, mask in sectors.items():
         points = sector_reference_points(series, mask)
-        inside = points[:, inside_mesh(solution, points)]
+        kept = inside_mesh(solution, points)
+        if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
+            raise InputError(sectors_path, f"sectors.{name}.polygon_mm", f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
+        inside = points[:, kept]
         per_step = []
         location = locate(solution, inside)
         for step in range(solution.times.size):
