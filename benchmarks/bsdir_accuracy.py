@@ -50,7 +50,7 @@ def main() -> None:
     parser.add_argument("--docs", action="store_true", help="write the table into docs/stages.md and results/benchmarks/bsdir_accuracy.json")
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
-    shipped = {key: tuple(value) if isinstance(value, list) else value for key, value in config["strain"]["bsdir"].items()}
+    shipped = BsdirSettings.from_config(config["strain"]["bsdir"])
     truth = yaml.safe_load(Path("data/truth/truth.yaml").read_text())
     spec = truth["tagged_slice"]
     axes, origin = np.asarray(spec["axes"], float), np.asarray(spec["origin_mm"], float)
@@ -63,7 +63,7 @@ def main() -> None:
     exact = long_axis_cylindrical(green_strain_2d(exact_u, grid), grid)
     masks = {name: polygon_mask(grid, entry["polygon_mm"]) & np.isfinite(exact["Err"]) for name, entry in spec["sectors"].items()}
     base_tags = TagSettings(**spec["tags"])
-    base = {"tag_spacing_mm": base_tags.tag_spacing_mm, "noise_sd": base_tags.noise_sd, "grid_spacing_mm": shipped["grid_spacing_mm"], "metric": shipped["metric"]}
+    base = {"tag_spacing_mm": base_tags.tag_spacing_mm, "noise_sd": base_tags.noise_sd, "grid_spacing_mm": shipped.grid_spacing_mm, "metric": shipped.metric}
     studies = {"shipped": [None], "tag_spacing_mm": [4.0, 8.0], "noise_sd": [0.0, 0.05, 0.1], "grid_spacing_mm": [8.0, 16.0], "metric": ["correlation"]}
     if args.quick:
         studies = {"shipped": [None], "grid_spacing_mm": studies["grid_spacing_mm"]}
@@ -80,7 +80,7 @@ def main() -> None:
             rng = np.random.default_rng(0)
             frames = np.stack([render_tagged_frame(grid, t, field_at(t), tissue, tags, rng) for t in TIMES_S])
             start = time.perf_counter()
-            settings = BsdirSettings(**{**shipped, "grid_spacing_mm": setting["grid_spacing_mm"], "metric": setting["metric"]})
+            settings = dataclasses.replace(shipped, grid_spacing_mm=setting["grid_spacing_mm"], metric=setting["metric"])
             displacement = register_series(frames, grid, settings)
             seconds_per_frame = (time.perf_counter() - start) / (TIMES_S.size - 1)
             squared = np.sum((displacement[-1] - exact_u) ** 2, axis=-1)
@@ -96,7 +96,7 @@ def main() -> None:
 
         from cardiocal.io import Meta, write_json
 
-        report = {"rows": rows, "truth": scale, "settings": {k: list(v) if isinstance(v, tuple) else v for k, v in shipped.items()}}
+        report = {"rows": rows, "truth": scale, "settings": dataclasses.asdict(shipped)}
         write_json(Path("results/benchmarks/bsdir_accuracy.json"), report, Meta(params={"quick": args.quick}))
         write_block(Path("docs/stages.md"), "bsdir:accuracy", markdown(rows, base))
 

@@ -12,7 +12,7 @@ from cardiocal.plots.strain import plot_sector_strains
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 p = snakemake.params.bsdir
-settings = BsdirSettings(**{key: tuple(value) if isinstance(value, list) else value for key, value in p.items()})
+settings = BsdirSettings.from_config(p)
 series = read_tagged_series(snakemake.input.tagged)
 sectors = read_sectors(snakemake.input.sectors, series.grid)
 result = bsdir_strain(series, sectors, settings)

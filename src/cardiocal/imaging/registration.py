@@ -77,6 +77,11 @@ class BsdirSettings:
     histogram_bins: int = 32
     threads: int = 1
 
+    @classmethod
+    def from_config(cls, section: dict) -> BsdirSettings:
+        """Settings from the config's ``strain.bsdir`` section (lists become tuples)."""
+        return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in section.items()})
+
 
 def to_sitk(image: np.ndarray, grid: SliceGrid) -> sitk.Image:
     """A 2D SimpleITK image with spacing (col, row) and origin at the pixel-(0, 0) centre, in mm."""
