@@ -508,9 +508,9 @@ class Problem:
         The iteration that imposes a step's Dirichlet increment solves to
         ``krylov.increment_relative_tolerance``: the Newton error it leaves (the square of the
         extrapolated guess's error; after it the free residual is 1e-3 to 1e-2 of the step's
-        starting one on the phantom) is far above a stricter solve's. On the default phantom mesh
-        (first 20 steps of case A) 1e-4 instead of 1e-8 took 197 GMRES iterations to 134, with the
-        same 43 Newton iterations.
+        starting one on the phantom) is far above a stricter solve's. With the quadratic initial
+        guess it took a cycle of case A on the default phantom mesh from 550 to 339 GMRES
+        iterations (Newton 105 to 103; ``benchmarks/fe_phantom.py``, docs/stages.md).
         """
         strictest = self.options.krylov.relative_tolerance
         if not satisfied:
