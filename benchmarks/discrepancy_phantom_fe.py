@@ -48,7 +48,8 @@ def main() -> None:
     from cardiocal.discrepancy.selection import analyse
     from cardiocal.io import Meta, write_json
     from cardiocal.mesh import load_phantom_mesh
-    from cardiocal.motion import read_apex_motion
+    from cardiocal.motion import RobustSplineSettings, read_apex_motion
+    from cardiocal.phantom.marker_store import screen_raw_markers
     from cardiocal.phantom.stage import PhantomSettings
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
@@ -62,7 +63,8 @@ def main() -> None:
     cases = sorted(config["cases"])
     inputs, measured = {}, {}
     for case in cases:
-        references, measured[case] = measured_for_case(mesh, ROOT / "data" / "raw" / config["cases"][case]["markers"], cameras, fe)
+        screened = screen_raw_markers(ROOT / "data" / "raw" / config["cases"][case]["markers"], cameras, config["phantom_fe"]["markers"], RobustSplineSettings.from_config(config["motion"]["spline"]))
+        references, measured[case] = measured_for_case(mesh, screened, fe)
         inputs[case] = (read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), references)
 
     start = time.perf_counter()

@@ -66,7 +66,8 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
 
     from cardiocal.fe import NeoHookean, Options
     from cardiocal.mesh import load_phantom_mesh
-    from cardiocal.motion import read_apex_motion, read_cameras, read_marker_tracks
+    from cardiocal.motion import RobustSplineSettings, read_apex_motion
+    from cardiocal.phantom.marker_store import screen_raw_markers
     from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
     from cardiocal.phantom.simulate import simulate_cycle
     from cardiocal.phantom.stage import PhantomSettings, marker_references
@@ -77,9 +78,8 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
     settings = PhantomSettings.from_params(fe, config["motion"]["apex_marker"])
     options = Options.from_config({**fe["solver"], "reuse_factorisation": not fresh, "reuse_from_dofs": 0, "progress": True})
     raw = ROOT / config["data_dir"]
-    rig = read_cameras(raw / config["motion"]["cameras"])
-    tracks = read_marker_tracks(raw / config["cases"][case]["markers"], rig)
-    references = marker_references(mesh, tracks, rig, settings)
+    screened = screen_raw_markers(raw / config["cases"][case]["markers"], raw / config["motion"]["cameras"], fe["markers"], RobustSplineSettings.from_config(config["motion"]["spline"]))
+    references = marker_references(mesh, screened, settings)
     motion = read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5")
     wall0, cpu0 = time.perf_counter(), time.process_time()
     run = simulate_cycle(
@@ -89,7 +89,7 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     solution = run.solution
     slip = apex_slip_mm(solution, motion)
-    comparison = compare_with_measurements(run, solution, motion, tracks, rig, settings, fe["markers"])
+    comparison = compare_with_measurements(run, solution, motion, screened, settings)
     records = solution.iterations
     blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
     return {
@@ -125,14 +125,13 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
     }
 
 
-def compare_with_measurements(run, solution, motion, tracks, rig, settings, markers: dict) -> dict:
+def compare_with_measurements(run, solution, motion, screened, settings) -> dict:
     """What rule compare_markers reports for this run: marker RMSE and w peak errors against the
     measured tracks, and the cavity volume changes (Zhu 2014 eq. 13), min and max over the cycle."""
     from cardiocal.phantom.compare import marker_metrics
-    from cardiocal.phantom.markers import MarkerView, measured_components
     from cardiocal.phantom.stage import cavity_volumes_mm3, with_apex_marker
 
-    measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
+    measured = screened.components()
     metrics = marker_metrics(with_apex_marker(run, motion, settings.apex_marker), measured)
     change = {}
     for name, volume in cavity_volumes_mm3(solution, settings.cavities).items():

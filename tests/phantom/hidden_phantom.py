@@ -43,6 +43,7 @@ from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_
 from cardiocal.discrepancy.selection import Analysis, Settings
 from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.motion.store import ApexMotionTable
+from cardiocal.phantom.marker_store import screen_raw_markers
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.synth.markers import frame_times
 from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect, Tissue, TissueMotion, TruthMeshes, draw_effect, effect_size_noise_sds, tissue_motion, write_case
@@ -121,7 +122,7 @@ def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: St
     for case in sorted(truth["apex_motion"]["cases"]):
         tracks = Path(folder) / "markers" / f"case_{case}.csv"
         motion = ApexMotionTable.from_motion(fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
-        references, measured[case] = measured_for_case(stage_mesh, tracks, cameras, fe)
+        references, measured[case] = measured_for_case(stage_mesh, screen_raw_markers(tracks, cameras, STAGE_PARAMS["markers"]), fe)
         models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options)
     analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
     return analysis

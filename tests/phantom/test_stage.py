@@ -12,10 +12,10 @@ import pytest
 
 from cardiocal.fe import Options
 from cardiocal.io import Meta
-from cardiocal.motion import read_cameras, read_marker_tracks, run_fit_apex_motion
+from cardiocal.motion import run_fit_apex_motion
 from cardiocal.phantom.compare import marker_metrics
 from cardiocal.phantom.drive import BaseSupport
-from cardiocal.phantom.markers import MarkerView, measured_components
+from cardiocal.phantom.marker_store import screen_raw_markers
 from cardiocal.phantom.simulate import PhantomRun
 from cardiocal.phantom.stage import PhantomSettings, run_phantom_case
 from cardiocal.synth import markers as synth_markers
@@ -42,14 +42,13 @@ def _stage_on_tube(tmp_path_factory, phantom, truth, motion_params):
     out = tmp_path_factory.mktemp("results")
     run_fit_apex_motion(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", out / "motion.h5", "A", motion_params)
     settings = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=5)
-    summary = run_phantom_case(phantom, out / "motion.h5", raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", settings, out / "fe.h5", out / "fields.xdmf", Meta())
+    screened = screen_raw_markers(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"])
+    summary = run_phantom_case(phantom, out / "motion.h5", screened, settings, out / "fe.h5", out / "fields.xdmf", Meta())
     return raw, out, summary
 
 
 def _marker_metrics(raw, out) -> dict:
-    rig = read_cameras(raw / "markers" / "cameras.yaml")
-    tracks = read_marker_tracks(raw / "markers" / "case_A.csv", rig)
-    measured = measured_components(tracks, rig, MarkerView.of(rig, "top", "+x"), [1, 2, 3])
+    measured = screen_raw_markers(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]).components()
     with h5py.File(out / "fe.h5") as handle:
         run = PhantomRun(handle["time_s"][()], tuple(handle["markers/ids"][()].tolist()), handle["markers/reference_mm"][()], handle["markers/displacement_mm"][()], solution=None)
     return marker_metrics(run, measured)
@@ -131,7 +130,8 @@ def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
     raw, out, _ = tube_case
     settings = PhantomSettings.from_params({**STAGE_PARAMS, "apex_attachment_stiffness_kpa_per_mm": 2000.0}, apex_marker=5)
     markers = raw / "markers"
-    summary = run_phantom_case(tube_phantom, out / "motion.h5", markers / "case_A.csv", markers / "cameras.yaml", settings, tmp_path / "fe.h5", tmp_path / "fields.xdmf", Meta())
+    screened = screen_raw_markers(markers / "case_A.csv", markers / "cameras.yaml", STAGE_PARAMS["markers"])
+    summary = run_phantom_case(tube_phantom, out / "motion.h5", screened, settings, tmp_path / "fe.h5", tmp_path / "fields.xdmf", Meta())
     assert 0.0 < summary["apex_slip_max_mm"] < 0.1
     with h5py.File(out / "fe.h5") as rigid, h5py.File(tmp_path / "fe.h5") as compliant:
         assert rigid.attrs["apex_attachment"].startswith("rigid") and "2000.0 kPa/mm" in compliant.attrs["apex_attachment"]

@@ -8,7 +8,7 @@ import pandas as pd
 import yaml
 
 RULES = {
-    "segment_mri", "build_mesh", "plot_mesh", "fit_apex_motion", "plot_apex_motion", "simulate_phantom",
+    "segment_mri", "build_mesh", "plot_mesh", "fit_apex_motion", "plot_apex_motion", "screen_markers", "simulate_phantom",
     "compare_markers", "plot_phantom", "bsdir_strain", "calibrate_fiber", "plot_fiber", "simulate_cavity0d",
     "plot_cavity0d", "discrepancy_fiber", "discrepancy_phantom", "summarize_findings", "caption_numbers", "all",
 }
@@ -71,7 +71,7 @@ def test_a_case_added_to_config_needs_no_code_change(workflow_copy, run_snakemak
     run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2", "--configfile", "config/config.yaml", str(override))
     jobs = jobs_of(run.stdout + run.stderr)
     for_c = {job["rule"] for job in jobs if "case=C" in job["wildcards"]}
-    assert for_c == {"fit_apex_motion", "plot_apex_motion", "simulate_phantom", "compare_markers"}
+    assert for_c == {"fit_apex_motion", "plot_apex_motion", "screen_markers", "simulate_phantom", "compare_markers"}
     planned = {path for job in jobs for path in job["output"]}
     assert "results/compare/markers_case_C.json" in planned and "results/fe/case_C.h5" in planned
     assert not any("strain/case_C" in path for path in planned)
@@ -109,7 +109,7 @@ def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(workflow_co
     targets = [f"results/paper/compare/markers_case_{case}.json" for case in ("A", "B")] + ["results/paper/fe/cavity_volumes.png"]
     run = run_snakemake(workflow_copy, "--dry-run", "--cores", "2", *targets, "--configfile", "config/config.yaml", "config/presets/paper.yaml")
     jobs = jobs_of(run.stdout + run.stderr)
-    assert {job["rule"] for job in jobs} == {"segment_mri", "build_mesh", "fit_apex_motion", "simulate_phantom", "compare_markers", "plot_phantom"}
+    assert {job["rule"] for job in jobs} == {"segment_mri", "build_mesh", "fit_apex_motion", "screen_markers", "simulate_phantom", "compare_markers", "plot_phantom"}
     assert all(path.startswith("results/paper/") for job in jobs for path in job["output"])
     simulations = [job for job in jobs if job["rule"] == "simulate_phantom"]
     assert len(simulations) == 2

@@ -10,8 +10,7 @@ rule sweep_phantom:
     input:
         mesh=RESULTS / "mesh" / "phantom.h5",
         motion=RESULTS / "motion" / "case_{case}.h5",
-        tracks=case_file("markers"),
-        cameras=raw(config["motion"]["cameras"]),
+        markers=RESULTS / "markers" / "case_{case}.h5",
     output:
         RESULTS
         / "discrepancy"
@@ -49,8 +48,7 @@ rule discrepancy_phantom:
         mesh=RESULTS / "mesh" / "phantom.h5",
         motion=expand(RESULTS / "motion" / "case_{case}.h5", case=CASES),
         compare=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
-        tracks=[raw(config["cases"][case]["markers"]) for case in CASES],
-        cameras=raw(config["motion"]["cameras"]),
+        markers=expand(RESULTS / "markers" / "case_{case}.h5", case=CASES),
     output:
         json=RESULTS / "discrepancy" / "phantom.json",
         figure=report(

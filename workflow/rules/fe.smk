@@ -7,8 +7,7 @@ rule simulate_phantom:
     input:
         mesh=RESULTS / "mesh" / "phantom.h5",
         motion=RESULTS / "motion" / "case_{case}.h5",
-        tracks=case_file("markers"),
-        cameras=raw(config["motion"]["cameras"]),
+        markers=RESULTS / "markers" / "case_{case}.h5",
     output:
         h5=RESULTS / "fe" / "case_{case}.h5",
         xdmf=RESULTS / "fe" / "case_{case}_fields.xdmf",
@@ -34,8 +33,7 @@ rule simulate_phantom:
 rule compare_markers:
     input:
         fe=RESULTS / "fe" / "case_{case}.h5",
-        tracks=case_file("markers"),
-        cameras=raw(config["motion"]["cameras"]),
+        markers=RESULTS / "markers" / "case_{case}.h5",
     output:
         json=RESULTS / "compare" / "markers_case_{case}.json",
         figure=report(
@@ -53,7 +51,6 @@ rule compare_markers:
         mem_mb=RULE_RESOURCES["compare_markers"]["mem_mb"],
         runtime=RULE_RESOURCES["compare_markers"]["runtime_min"],
     params:
-        markers=FE["markers"],
         library=library("compare_markers"),
     script:
         "../scripts/compare_markers.py"

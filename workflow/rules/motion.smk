@@ -50,6 +50,29 @@ rule plot_apex_motion:
         "../scripts/plot_apex_motion.py"
 
 
+# Markers 1-4 screened once (robust spline, rest positions) for every rule that compares with them.
+rule screen_markers:
+    input:
+        tracks=case_file("markers"),
+        cameras=raw(config["motion"]["cameras"]),
+    output:
+        RESULTS / "markers" / "case_{case}.h5",
+    log:
+        RESULTS / "logs" / "screen_markers" / "case_{case}.log",
+    benchmark:
+        RESULTS / "benchmarks" / "screen_markers" / "case_{case}.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        markers=config["phantom_fe"]["markers"],
+        spline=config["motion"]["spline"],
+        library=library("screen_markers"),
+    script:
+        "../scripts/screen_markers.py"
+
+
 FINAL_TARGETS += expand(
     RESULTS / "motion" / "case_{case}.{ext}", case=CASES, ext=["h5", "png"]
 )

@@ -2,22 +2,18 @@
 
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
-from cardiocal.motion import read_cameras, read_marker_tracks
 from cardiocal.phantom.compare import marker_metrics
-from cardiocal.phantom.markers import MarkerView, measured_components
+from cardiocal.phantom.marker_store import read_screened_markers
 from cardiocal.phantom.results import read_phantom_run, volume_change_range
 from cardiocal.plots.phantom import plot_markers
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
-markers = snakemake.params.markers
-rig = read_cameras(snakemake.input.cameras)
-tracks = read_marker_tracks(snakemake.input.tracks, rig)
-measured = measured_components(tracks, rig, MarkerView.of(rig, markers["camera"], markers["depth_axis"]), list(markers["ids"]))
+measured = read_screened_markers(snakemake.input.markers).components()
 run = read_phantom_run(snakemake.input.fe)
 metrics = marker_metrics(run, measured)
 metrics["volume_change_percent"] = volume_change_range(snakemake.input.fe)
-params = {"markers": markers, "library": snakemake.params.library}
-write_json(snakemake.output.json, metrics, Meta(params=params, inputs=(snakemake.input.fe, snakemake.input.tracks, snakemake.input.cameras)))
+params = {"library": snakemake.params.library}
+write_json(snakemake.output.json, metrics, Meta(params=params, inputs=(snakemake.input.fe, snakemake.input.markers)))
 plot_markers(snakemake.output.figure, run, measured, snakemake.wildcards.case, metrics)
 log.info("%s", metrics)

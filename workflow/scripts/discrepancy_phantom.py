@@ -10,6 +10,7 @@ from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.motion import read_apex_motion
+from cardiocal.phantom.marker_store import read_screened_markers
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.plots.discrepancy_phantom import plot_residuals
 
@@ -20,7 +21,7 @@ mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 models, measured = {}, {}
 for index, case in enumerate(cases):
-    references, measured[case] = measured_for_case(mesh, snakemake.input.tracks[index], snakemake.input.cameras, settings)
+    references, measured[case] = measured_for_case(mesh, read_screened_markers(snakemake.input.markers[index]), settings)
     models[case] = CaseModel(mesh, read_apex_motion(snakemake.input.motion[index]), references, settings.shear_modulus_kpa, float(snakemake.params.time_step_s), settings.options)
 section = dict(snakemake.params.analysis)
 settings_analysis = analysis_settings(section, snakemake.params.configfiles)

@@ -4,6 +4,7 @@ from cardiocal.discrepancy.phantom import run_sweep_point
 from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
+from cardiocal.phantom.marker_store import read_screened_markers
 from cardiocal.phantom.stage import PhantomSettings
 
 snakemake = globals()["snakemake"]
@@ -13,7 +14,7 @@ mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 params = {"point": dict(point), "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "library": snakemake.params.library}
 run_sweep_point(
-    mesh, snakemake.input.motion, snakemake.input.tracks, snakemake.input.cameras, settings,
+    mesh, snakemake.input.motion, read_screened_markers(snakemake.input.markers), settings,
     str(point["candidate"]), float(point["value"]), snakemake.params.time_step_s, snakemake.output[0],
     Meta(params=params, inputs=tuple(snakemake.input)),
 )

@@ -315,35 +315,20 @@ def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray],
     return trajectories_from_runs(baseline, variants)
 
 
-def measured_for_case(mesh, tracks_csv, cameras_yaml, settings):
-    """(marker references, measured components) of one case from its raw files (each tracked
-    coordinate's robust spline fitted once for both)."""
-    from cardiocal.motion import read_cameras, read_marker_tracks
-    from cardiocal.phantom.markers import MarkerView, components_of, screened_axes
+def measured_for_case(mesh, screened, settings) -> tuple[dict[int, np.ndarray], list]:
+    """(marker references on ``mesh``, measured components) of one case's screened markers
+    (:class:`cardiocal.phantom.markers.ScreenedMarkers`)."""
     from cardiocal.phantom.stage import marker_references
 
-    rig = read_cameras(cameras_yaml)
-    tracks = read_marker_tracks(tracks_csv, rig)
-    view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
-    screened = screened_axes(tracks, rig, view, list(settings.marker_ids))
-    return marker_references(mesh, tracks, rig, settings, screened), components_of(screened)
+    return marker_references(mesh, screened, settings), screened.components()
 
 
-def build_problem(mesh, cases: dict[str, tuple[str, ApexMotionTable]], cameras_yaml, settings, grid: dict[str, list[float]]) -> PhantomProblem:
-    """The phantom problem from raw tracks and fitted motions: measures, sweeps, surrogate."""
-    trajectories, measured = {}, {}
-    for case, (tracks_csv, motion) in sorted(cases.items()):
-        references, measured[case] = measured_for_case(mesh, tracks_csv, cameras_yaml, settings)
-        trajectories[case] = sweep_case(mesh, motion, references, grid, settings.shear_modulus_kpa, settings.time_step_s, settings.options)
-    return PhantomProblem(trajectories, measured)
-
-
-def run_sweep_point(mesh, motion_h5, tracks_csv, cameras_yaml, settings, candidate: str, value: float, step_s: float, output_h5, meta) -> None:
+def run_sweep_point(mesh, motion_h5, screened, settings, candidate: str, value: float, step_s: float, output_h5, meta) -> None:
     """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker trajectories to HDF5."""
     from cardiocal.io import atomic_hdf5, put_dataset
     from cardiocal.motion import read_apex_motion
 
-    references, _ = measured_for_case(mesh, tracks_csv, cameras_yaml, settings)
+    references, _ = measured_for_case(mesh, screened, settings)
     name = None if candidate == "baseline" else candidate
     if name is not None and name not in FE_CANDIDATES:
         raise ValueError(f"sweep candidate must be 'baseline' or one of {FE_CANDIDATES}, got {candidate!r}")

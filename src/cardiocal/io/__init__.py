@@ -9,7 +9,7 @@ from cardiocal.io.atomic import (
     sha256_file,
     write_json,
 )
-from cardiocal.io.tables import check_config, read_csv_columns, read_json, read_yaml, require_file, require_finite, require_non_decreasing, schema_error
+from cardiocal.io.tables import check_config, open_hdf5, read_csv_columns, read_json, read_yaml, require_file, require_finite, require_non_decreasing, schema_error
 
 __all__ = [
     "Meta",
@@ -17,6 +17,7 @@ __all__ = [
     "atomic_path",
     "check_config",
     "config_hash",
+    "open_hdf5",
     "put_dataset",
     "read_csv_columns",
     "read_json",

@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import h5py
 import jsonschema
 import numpy as np
 import yaml
@@ -84,6 +85,15 @@ def require_file(path: str | Path) -> Path:
     if not path.is_file():
         raise InputError(path, None, "file not found")
     return path
+
+
+def open_hdf5(path: str | Path) -> h5py.File:
+    """``path`` opened for reading as HDF5, or one line: a folder, not found, or not an HDF5 file."""
+    path = require_file(path)
+    try:
+        return h5py.File(path, "r")
+    except OSError as error:
+        raise InputError(path, None, f"not an HDF5 file ({error})") from None
 
 
 def _utf8_text(path: Path) -> str:

@@ -15,7 +15,9 @@ with the summed weight.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import BSpline, make_smoothing_spline
@@ -28,6 +30,11 @@ class RobustSplineSettings:
     robust_iterations: int = 6
     tukey_c: float = 4.685
     outlier_threshold_sd: float = 4.0
+
+    @classmethod
+    def from_config(cls, spline: Mapping[str, Any]) -> RobustSplineSettings:
+        """The config's ``motion.spline`` section (validated by the schema)."""
+        return cls(int(spline["robust_iterations"]), float(spline["tukey_c"]), float(spline["outlier_threshold_sd"]))
 
 
 @dataclass(frozen=True)

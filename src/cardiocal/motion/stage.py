@@ -27,8 +27,7 @@ def run_fit_apex_motion(tracks_csv: str | Path, cameras_yaml: str | Path, output
     """
     rig = read_cameras(cameras_yaml)
     tracks = read_marker_tracks(tracks_csv, rig)
-    spline = params["spline"]
-    settings = RobustSplineSettings(spline["robust_iterations"], spline["tukey_c"], spline["outlier_threshold_sd"])
+    settings = RobustSplineSettings.from_config(params["spline"])
     motion = fit_apex_motion(
         tracks, rig, params["apex_marker"], list(params["w_cameras"]), params["cycle_period_s"], params["grid_step_s"], settings
     )

@@ -22,7 +22,7 @@ from skfem import MeshTet2
 
 from cardiocal.errors import InputError
 from cardiocal.motion.cameras import AXES, CameraRig
-from cardiocal.motion.spline import RobustSplineFit, RobustSplineSettings, robust_smoothing_spline
+from cardiocal.motion.spline import RobustSplineSettings, robust_smoothing_spline
 from cardiocal.motion.tracks import MarkerTracks, axis_observations
 
 COMPONENT_OF_AXIS = {"x": "u", "y": "v", "z": "w"}
@@ -68,47 +68,6 @@ class MarkerView:
 
 
 @dataclass(frozen=True)
-class ScreenedAxis:
-    """One tracked coordinate of one marker in one camera (mm) and its robust smoothing spline."""
-
-    marker: int
-    axis: str
-    time_s: np.ndarray
-    position_mm: np.ndarray
-    fit: RobustSplineFit
-
-
-def screened_axes(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> list[ScreenedAxis]:
-    """Every seen coordinate of the markers with its robust smoothing spline, fitted once and
-    shared by the rest positions and the screening of the compared points."""
-    out = []
-    for marker in markers:
-        for axis in view.axes:
-            observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-            out.append(ScreenedAxis(marker, axis, observed.time_s, observed.position_mm, robust_smoothing_spline(observed.time_s, observed.position_mm, screening)))
-    return out
-
-
-def rest_position_of(screened: list[ScreenedAxis], marker: int) -> dict[str, float]:
-    """The marker's two seen coordinates (mm) at rest: its smoothing spline of each tracked
-    coordinate at the first frame time (a single frame may be a mis-detection, and is noisy)."""
-    return {s.axis: float(s.fit.spline(s.time_s[0])) for s in screened if s.marker == marker}
-
-
-def marker_reference(mesh: MeshTet2, surface: str, seen_mm: dict[str, float], view: MarkerView, depth_mm: float, far_mm: float = 1e3) -> np.ndarray:
-    """Reference position (3,) of a marker embedded ``depth_mm`` under the surface (module docstring)."""
-    sign = 1.0 if view.depth_axis[0] == "+" else -1.0
-    depth_index = AXES.index(view.depth_axis[1])
-    origin = np.zeros(3)
-    for axis, value in seen_mm.items():
-        origin[AXES.index(axis)] = value
-    origin[depth_index] = sign * far_mm
-    direction = np.zeros(3)
-    direction[depth_index] = -sign
-    return ray_surface_hit(mesh, surface, origin, direction) + depth_mm * direction
-
-
-@dataclass(frozen=True)
 class MeasuredComponent:
     """One tracked displacement component of one marker: raw times and positions (mm)."""
 
@@ -122,14 +81,74 @@ class MeasuredComponent:
         return f"marker{self.marker}_{self.component}"
 
 
-def components_of(screened: list[ScreenedAxis]) -> list[MeasuredComponent]:
-    """The measured components of screened coordinates, the spline's outliers left out."""
-    return [MeasuredComponent(s.marker, COMPONENT_OF_AXIS[s.axis], s.time_s[s.fit.inlier], s.position_mm[s.fit.inlier]) for s in screened]
+@dataclass(frozen=True)
+class ScreenedAxis:
+    """One tracked coordinate of one marker in one camera (mm), screened by its robust smoothing spline."""
+
+    marker: int
+    axis: str
+    time_s: np.ndarray
+    position_mm: np.ndarray
+    #: the spline's final Tukey bisquare weight of every frame (0: screened out)
+    weight: np.ndarray
+    #: the frame was fitted and its residual is within the outlier threshold
+    inlier: np.ndarray
+    #: the spline at the first frame time: the coordinate's rest position (a single frame may be a
+    #: mis-detection, and is noisy)
+    rest_mm: float
+    #: 1.4826 median |residual| of the spline
+    robust_sd_mm: float
+
+    @classmethod
+    def fitted(cls, marker: int, axis: str, time_s: np.ndarray, position_mm: np.ndarray, screening: RobustSplineSettings) -> ScreenedAxis:
+        fit = robust_smoothing_spline(time_s, position_mm, screening)
+        return cls(marker, axis, time_s, position_mm, fit.weights, fit.inlier, float(fit.spline(time_s[0])), float(fit.robust_sd))
 
 
-def measured_components(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> list[MeasuredComponent]:
-    """Every tracked component of the markers, outliers screened out (module docstring)."""
-    return components_of(screened_axes(tracks, rig, view, markers, screening))
+@dataclass(frozen=True)
+class ScreenedMarkers:
+    """The surface markers as one camera saw them, every seen coordinate screened: the markers
+    stage's result (``results/markers/case_<X>.h5``, :mod:`cardiocal.phantom.marker_store`)."""
+
+    view: MarkerView
+    axes: tuple[ScreenedAxis, ...]
+    screening: RobustSplineSettings
+
+    @property
+    def marker_ids(self) -> tuple[int, ...]:
+        return tuple(sorted({s.marker for s in self.axes}))
+
+    def rest_position(self, marker: int) -> dict[str, float]:
+        """The marker's two seen coordinates (mm) at rest."""
+        return {s.axis: s.rest_mm for s in self.axes if s.marker == marker}
+
+    def components(self) -> list[MeasuredComponent]:
+        """The measured components, the spline's outliers left out."""
+        return [MeasuredComponent(s.marker, COMPONENT_OF_AXIS[s.axis], s.time_s[s.inlier], s.position_mm[s.inlier]) for s in self.axes]
+
+
+def screen_markers(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> ScreenedMarkers:
+    """Every seen coordinate of the markers with its robust smoothing spline, fitted once and
+    shared by the rest positions and the screening of the compared points."""
+    axes = []
+    for marker in markers:
+        for axis in view.axes:
+            observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
+            axes.append(ScreenedAxis.fitted(marker, axis, observed.time_s, observed.position_mm, screening))
+    return ScreenedMarkers(view, tuple(axes), screening)
+
+
+def marker_reference(mesh: MeshTet2, surface: str, seen_mm: dict[str, float], view: MarkerView, depth_mm: float, far_mm: float = 1e3) -> np.ndarray:
+    """Reference position (3,) of a marker embedded ``depth_mm`` under the surface (module docstring)."""
+    sign = 1.0 if view.depth_axis[0] == "+" else -1.0
+    depth_index = AXES.index(view.depth_axis[1])
+    origin = np.zeros(3)
+    for axis, value in seen_mm.items():
+        origin[AXES.index(axis)] = value
+    origin[depth_index] = sign * far_mm
+    direction = np.zeros(3)
+    direction[depth_index] = -sign
+    return ray_surface_hit(mesh, surface, origin, direction) + depth_mm * direction
 
 
 def model_at_frames(time_s: np.ndarray, displacement_mm: np.ndarray, frame_time_s: np.ndarray) -> np.ndarray:

@@ -17,9 +17,9 @@ from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import cavity_volumes, locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
-from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion, read_cameras, read_marker_tracks
+from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
-from cardiocal.phantom.markers import MarkerView, ScreenedAxis, marker_reference, ray_surface_hit, rest_position_of, screened_axes
+from cardiocal.phantom.markers import ScreenedMarkers, marker_reference, ray_surface_hit
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
 _CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
@@ -86,13 +86,16 @@ def cavity_volumes_mm3(solution: Solution, cavities: dict[str, str]) -> dict[str
     return {name: cavity_volumes(solution, boundary, steps) for name, boundary in cavities.items()}
 
 
-def marker_references(mesh: MeshTet2, tracks, rig, settings: PhantomSettings, screened: list[ScreenedAxis] | None = None) -> dict[int, np.ndarray]:
-    """Reference positions of the surface markers (ray cast onto the mesh under their rest
-    position); ``screened``: the markers' fitted coordinates if already at hand."""
-    view = MarkerView.of(rig, settings.marker_camera, settings.marker_depth_axis)
-    if screened is None:
-        screened = screened_axes(tracks, rig, view, list(settings.marker_ids))
-    return {marker: marker_reference(mesh, settings.marker_surface, rest_position_of(screened, marker), view, settings.marker_depth_mm) for marker in settings.marker_ids}
+def marker_references(mesh: MeshTet2, screened: ScreenedMarkers, settings: PhantomSettings) -> dict[int, np.ndarray]:
+    """Reference positions of the surface markers ``settings.marker_ids`` (ray cast onto the mesh
+    under their screened rest positions, :func:`cardiocal.phantom.markers.marker_reference`)."""
+    missing = sorted(set(settings.marker_ids) - set(screened.marker_ids))
+    if missing:
+        raise InputError(None, "phantom_fe.markers.ids", f"markers {missing} were not screened (the markers stage has {list(screened.marker_ids)})")
+    view = screened.view
+    if (view.camera, view.depth_axis) != (settings.marker_camera, settings.marker_depth_axis):
+        raise InputError(None, "phantom_fe.markers", f"camera {settings.marker_camera} looking along {settings.marker_depth_axis}, but the markers were screened in {view.camera} along {view.depth_axis}")
+    return {marker: marker_reference(mesh, settings.marker_surface, screened.rest_position(marker), view, settings.marker_depth_mm) for marker in settings.marker_ids}
 
 
 def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int) -> PhantomRun:
@@ -141,17 +144,16 @@ def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
     return {"extension": int(np.argmin(w_mm)), "compression": int(np.argmax(w_mm))}
 
 
-def run_phantom_case(mesh: MeshTet2, motion_h5, tracks_csv, cameras_yaml, settings: PhantomSettings, output_h5, xdmf_path, meta: Meta) -> dict[str, Any]:
-    """Simulate one case and write every result of the stage; returns a small summary.
+def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, settings: PhantomSettings, output_h5, xdmf_path, meta: Meta) -> dict[str, Any]:
+    """Simulate one case (its fitted apex motion, its screened markers) and write every result of
+    the stage; returns a small summary.
 
     ``xdmf_path`` gets a companion ``.h5`` of the same stem: it must differ from ``output_h5``.
     """
     if Path(xdmf_path).with_suffix(".h5").resolve() == Path(output_h5).resolve():
         raise InputError(xdmf_path, None, f"the XDMF's heavy-data file would overwrite {output_h5}")
     motion = read_apex_motion(motion_h5)
-    rig = read_cameras(cameras_yaml)
-    tracks = read_marker_tracks(tracks_csv, rig)
-    references = marker_references(mesh, tracks, rig, settings)
+    references = marker_references(mesh, screened, settings)
     run = simulate_cycle(
         mesh,
         NeoHookean(settings.shear_modulus_kpa),
