@@ -8,7 +8,8 @@ error (identifiability, not discovery: the hidden-effect cases test that). Gauss
 model must end within ``tolerance_se`` (1) of its standard errors of a run, within a few runs
 (measured: runs at 0, 2.03, 3.76 and 3.998 mm, estimate 4.0008 +- 0.018 mm, the same to 1e-6 mm
 as with one more run there), and agree with a sweep's PCHIP surrogate through 0, 3 and 10 mm where
-that is accurate (3.9987 mm). The cases' runs go in two worker processes.
+that is accurate (3.9987 mm). The cases' runs go in two worker processes. The stored runs and
+slopes (``results/discrepancy/phantom_fe_runs.h5``) give back the fitted model.
 """
 
 from __future__ import annotations
@@ -17,11 +18,13 @@ import numpy as np
 import pytest
 
 from cardiocal.discrepancy import Settings
+from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
 from cardiocal.discrepancy.phantom import CANDIDATES, PhantomProblem, physics, sweep_case
 from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
 from cardiocal.discrepancy.selection import analyse
 from cardiocal.errors import InputError
 from cardiocal.fe import Options
+from cardiocal.io import Meta
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
@@ -57,7 +60,7 @@ def tube_case(tube_phantom, tube_truth):
     return motion, measured
 
 
-def test_gauss_newton_on_the_fe_model_recovers_the_compliance_on_a_run(tube_phantom, tube_case):
+def test_gauss_newton_on_the_fe_model_recovers_the_compliance_on_a_run(tube_phantom, tube_case, tmp_path):
     motion, measured = tube_case
     candidates = {name: CANDIDATES[name] for name in ("base_compliance", "material_stiffening")}
     settings = Settings(bootstrap_samples=200, seed=1, min_gain_percent=2.0)
@@ -70,6 +73,13 @@ def test_gauss_newton_on_the_fe_model_recovers_the_compliance_on_a_run(tube_phan
     runs = problem.trajectories["A"].values["base_compliance"]
     assert np.min(np.abs(runs - value)) <= 1.0 * se, runs  # ended within a standard error of a run
     assert 2 <= runs.size <= 5, runs  # the baseline and at most four accepted iterates (of the eight allowed)
+
+    # the stored FE model (runs and exact slopes) is the fitted one: at the estimate, between runs
+    write_fe_runs(tmp_path / "runs.h5", problem.trajectories, candidates, Meta())
+    stored = read_fe_runs(tmp_path / "runs.h5")
+    for case, model in problem.trajectories.items():
+        for name, at in (("base_compliance", value), ("base_compliance", 0.5 * runs[1]), ("material_stiffening", 0.3), (None, 0.0)):
+            np.testing.assert_array_equal(stored[case].at(name, at), model.at(name, at))
 
     swept = {case: sweep_case(tube_phantom, motion, references(), {"base_compliance": [3.0, 10.0], "material_stiffening": [1.0]}, MU_KPA, STEP_S, OPTIONS) for case in measured}
     on_sweep = analyse(PhantomProblem(swept, measured, candidates), settings)

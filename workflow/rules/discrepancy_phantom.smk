@@ -51,6 +51,7 @@ rule discrepancy_phantom:
         markers=expand(RESULTS / "markers" / "case_{case}.h5", case=CASES),
     output:
         json=RESULTS / "discrepancy" / "phantom.json",
+        fe_runs=RESULTS / "discrepancy" / "phantom_fe_runs.h5",
         figure=report(
             RESULTS / "discrepancy" / "phantom_residuals.png",
             caption="../report/discrepancy_phantom.rst",
@@ -82,5 +83,6 @@ rule discrepancy_phantom:
 
 FINAL_TARGETS += [
     str(RESULTS / "discrepancy" / "phantom.json"),
+    str(RESULTS / "discrepancy" / "phantom_fe_runs.h5"),
     str(RESULTS / "discrepancy" / "phantom_residuals.png"),
 ]

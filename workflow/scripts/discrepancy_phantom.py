@@ -5,6 +5,7 @@ import json
 import numpy as np
 
 from cardiocal.discrepancy.phantom import analysis_settings, marker_jackknife, measured_for_case, phantom_candidates, sentence
+from cardiocal.discrepancy.fe_runs_store import write_fe_runs
 from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, fe_runs
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
@@ -40,6 +41,8 @@ payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
 payload["fe_runs"] = fe_runs(models)
 params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "fe_runs": snakemake.params.fe_runs, "library": snakemake.params.library}
-write_json(snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input)))
+meta = Meta(params=params, inputs=tuple(snakemake.input))
+write_fe_runs(snakemake.output.fe_runs, problem.trajectories, candidates, meta)
+write_json(snakemake.output.json, payload, meta)
 plot_residuals(snakemake.output.figure, problem, analysis, payload["sentence"])
 log.info("%s", payload["sentence"])

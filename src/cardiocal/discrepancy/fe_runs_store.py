@@ -1,0 +1,95 @@
+"""HDF5 layout of the phantom discrepancy's FE model (``results/discrepancy/phantom_fe_runs.h5``):
+every FE run it solved, at the markers, with its exact tangent-linear sensitivity, and the validating
+reader that gives back the model the stage fitted (:class:`cardiocal.discrepancy.phantom.CaseTrajectories`).
+
+    /case_<X>/time_s                 (n_steps,) s, the discrepancy's FE steps
+    /case_<X>/marker_ids             (n_markers,)
+    /case_<X>/reference_mm           (n_markers, 3) the markers' reference positions
+    /case_<X>/gradient               (n_steps, n_markers, 3, 3) baseline du_i/dX_j at the markers
+    /case_<X>/baseline_mm            (n_steps, n_markers, 3) the baseline run
+    /case_<X>/<candidate>/values     (n_runs,) the solved parameter values, in the parameter's units
+    /case_<X>/<candidate>/displacement_mm  (n_runs, n_steps, n_markers, 3) U(theta_i)
+    /case_<X>/<candidate>/slope      (n_runs, n_steps, n_markers, 3) dU/dtheta at theta_i, mm per
+                                     unit of the parameter (cardiocal.fe.sensitivities; at
+                                     base_compliance = 0, cardiocal.fe.flexibility_sensitivity / mu)
+    /meta                            provenance (cardiocal.io.Meta)
+
+Between a candidate's runs the stage's model is the cubic Hermite interpolant of the runs and their
+slopes (:meth:`CaseTrajectories.at`), so the file holds the fitted model entire: a user can ask it
+for the markers at any value, or read how strongly each marker responds to each parameter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from cardiocal.discrepancy.candidates import Candidate
+from cardiocal.discrepancy.phantom import CaseTrajectories
+from cardiocal.errors import InputError
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
+
+
+def write_fe_runs(path: str | Path, trajectories: Mapping[str, CaseTrajectories], candidates: Mapping[str, Candidate], meta: Meta) -> None:
+    """Write every case's runs and slopes atomically (layout in the module docstring)."""
+    with atomic_hdf5(path, meta) as handle:
+        for case, model in sorted(trajectories.items()):
+            if model.slope_mm is None:
+                raise ValueError(f"case {case}: a sweep has no slopes; only the FE model's runs are stored")
+            group = handle.create_group(f"case_{case}")
+            put_dataset(group, "time_s", model.time_s, "s")
+            put_dataset(group, "marker_ids", np.array(model.marker_ids), "1")
+            put_dataset(group, "reference_mm", model.reference_mm, "mm")
+            put_dataset(group, "gradient", model.gradient, "1", "(step, marker, i, j): baseline du_i/dX_j")
+            put_dataset(group, "baseline_mm", model.at(None, 0.0), "mm", "(step, marker, [u, v, w])")
+            for name, values in model.values.items():
+                units = candidates[name].parameters[0].units
+                runs = group.create_group(name)
+                put_dataset(runs, "values", values, units, f"solved values of {candidates[name].parameters[0].name}")
+                put_dataset(runs, "displacement_mm", model.displacement_mm[name], "mm", "(run, step, marker, [u, v, w])")
+                put_dataset(runs, "slope", model.slope_mm[name], f"mm/({units})" if units != "1" else "mm", "dU/dtheta at each run: exact tangent-linear sensitivity")
+
+
+def _dataset(path: Path, group: h5py.Group, where: str, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
+    field = f"{where}/{name}"
+    if name not in group:
+        raise InputError(path, field, "missing dataset")
+    data = group[name][()]
+    if data.ndim != len(shape) or any(want is not None and got != want for got, want in zip(data.shape, shape)):
+        raise InputError(path, field, f"shape {data.shape}, expected {tuple('n' if s is None else s for s in shape)}")
+    if not np.all(np.isfinite(data)):
+        raise InputError(path, field, "contains NaN or infinite values")
+    return data
+
+
+def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
+    """{case: the stage's FE model of the case}, every dataset's presence, shape and values checked."""
+    path = Path(path)
+    handle = open_hdf5(path)
+    out = {}
+    with handle:
+        cases = sorted(name for name in handle if name.startswith("case_"))
+        if not cases:
+            raise InputError(path, "case_<X>", "no case group")
+        for where in cases:
+            group = handle[where]
+            time_s = _dataset(path, group, where, "time_s", (None,))
+            ids = _dataset(path, group, where, "marker_ids", (None,))
+            n_t, n_m = time_s.size, ids.size
+            reference = _dataset(path, group, where, "reference_mm", (n_m, 3))
+            gradient = _dataset(path, group, where, "gradient", (n_t, n_m, 3, 3))
+            baseline = _dataset(path, group, where, "baseline_mm", (n_t, n_m, 3))
+            values, stacks, slopes = {}, {}, {}
+            for name in (key for key in group if isinstance(group[key], h5py.Group)):
+                runs = group[name]
+                values[name] = _dataset(path, runs, f"{where}/{name}", "values", (None,))
+                n_r = values[name].size
+                if np.any(np.diff(values[name]) <= 0):
+                    raise InputError(path, f"{where}/{name}/values", "not increasing")
+                stacks[name] = _dataset(path, runs, f"{where}/{name}", "displacement_mm", (n_r, n_t, n_m, 3))
+                slopes[name] = _dataset(path, runs, f"{where}/{name}", "slope", (n_r, n_t, n_m, 3))
+            out[where.split("_", 1)[1]] = CaseTrajectories(time_s, tuple(int(i) for i in ids), values, stacks, reference, gradient, slopes, baseline)
+    return out
