@@ -70,6 +70,8 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
             f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs (test against "
             f"{1 + remaining['tolerance']:g} noise SDs: {p_value(remaining['p_value'])}; reduced chi-square of the fit {before['reduced_chi2']:.3g})."
         ))
+    if result.get("uncertainty_method"):
+        lines += ["", rst_text(f"Intervals: {result['uncertainty_method']}.")]
     discovery = result.get("discovery")
     if discovery and discovery["terms"]:
         lines += ["", rst_text(

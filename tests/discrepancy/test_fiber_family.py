@@ -221,7 +221,13 @@ def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
         assert {"force_rms_noise_sds_before", "force_rms_noise_sds_after", "length_lag1_autocorrelation_before", "relaxation_offset_ms_after"} <= set(row)
     sentence = payload["sentence"]
     assert "3 mN preload the model relaxes" in sentence and "earlier than the muscle" in sentence and "preload dependent relaxation explains" in sentence
-    assert f"cuts the held-out error beyond the parameters' error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence and f"once it is modelled, {payload['parameter_changes'][0]['name']} moves from" in sentence
+    assert f"cuts the held-out error beyond the parameters' error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence
+    changes = payload["parameter_changes"]
+    assert (f"once it is modelled, {changes[0]['name']} moves from" in sentence) if changes else ("once it is modelled" not in sentence)
+    # the shifts are judged with the stated errors (twitches as witnesses), never below the noise-only ones
+    noise_only = {p["name"]: p["standard_error"] for p in payload["baseline_parameters"]}
+    assert all(row["baseline_se"] >= noise_only[row["name"]] for row in payload["base_parameter_shift"])
+    assert payload["uncertainty_method"].startswith(f"cluster-robust over {len(result.problem.conditions)} twitches")
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,8 @@ noise. With a consistent model the stage's compliance is right to its statistica
 and the markers agree. When the model gets one marker wrong (the measured marker 4 feels a third of
 the support the model gives it, as the shipped data's marker 4 near the driven apex rim), the fit is
 biased by many statistical standard errors; leaving marker 4 out recovers the truth, and the
-combined uncertainty (statistical and between markers) covers it.
+95 % interval with the markers as witnesses of model error (cluster-robust, Student's t with three
+degrees of freedom) covers it.
 """
 
 from __future__ import annotations
@@ -81,16 +82,27 @@ def test_consistent_markers_agree_and_the_fit_is_right():
     assert set(jackknife["left_out"]) == {f"marker{m}" for m in MARKERS}
     # the markers agree within the noise: the between-marker error is of the statistical one's size
     assert jackknife["jackknife_se"] < 3 * jackknife["statistical_se"], jackknife
-    assert jackknife["combined_se"] == pytest.approx(np.hypot(jackknife["statistical_se"], jackknife["jackknife_se"]))
+    low, high = parameter["ci95"]
+    assert low < TRUE_COMPLIANCE_MM < high, parameter
+    # consistent markers: the witness error is of the noise-only error's size (no model error)
+    assert parameter["model_error_standard_error"] < 3 * parameter["standard_error"], parameter
 
 
-def test_a_marker_the_model_gets_wrong_stands_apart_and_the_combined_error_covers_the_truth():
+def test_a_marker_the_model_gets_wrong_stands_apart_and_the_witness_interval_covers_the_truth():
     parameter, jackknife, analysis = stage(1.0 / 3.0)
     error = abs(parameter["value"] - TRUE_COMPLIANCE_MM)
     assert error > 5 * parameter["standard_error"], parameter  # the noise-only error does not cover it
     assert jackknife["most_apart"] == "marker4"
     assert abs(jackknife["left_out"]["marker4"] - TRUE_COMPLIANCE_MM) < 3 * parameter["standard_error"], jackknife
-    assert error < 2 * jackknife["combined_se"], (parameter, jackknife)
+    low, high = parameter["ci95"]
+    assert low < TRUE_COMPLIANCE_MM < high, parameter
+    # the markers as four witnesses: t with three degrees of freedom, not the normal's 1.96
+    se = parameter["model_error_standard_error"]
+    assert se > 5 * parameter["standard_error"], parameter
+    assert high - low == pytest.approx(2 * 3.182 * se, rel=1e-3) or low == 0.0
+    # the jackknife, its leave-one-out relative, agrees on the size of the between-marker error
+    assert 0.5 < jackknife["jackknife_se"] / se < 2.0, (jackknife, parameter)
     text = sentence(analysis, 36.75, {"marker1": 0.5}, jackknife)
-    assert f"+- {jackknife['jackknife_se']:.2g} mm between markers" in text and "without marker 4 it is" in text
+    assert f"95 % interval {low:.3g} to {high:.3g} mm (model error from the spread over 4 markers, t with 3 degrees of freedom" in text
+    assert "without marker 4 it is" in text
     assert f"(95 % CI {analysis.gain_ci95[0]:.0f} to {analysis.gain_ci95[1]:.0f} %)" in text

@@ -338,6 +338,13 @@ class FiberProblem:
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
 
+    witness_kind = "twitches"
+
+    def witness(self, series: str) -> str:
+        """A series' twitch ("<twitch> length" -> "<twitch>"): its length and force share the
+        twitch's model error."""
+        return series.rsplit(" ", 1)[0]
+
     def residuals(self, base, candidate, extension, conditions):
         return self.residuals_batch([(base, extension)], candidate, conditions)[0]
 
@@ -494,7 +501,8 @@ class FiberAnalysis:
         (parameter,) = a.extension_parameters()
         low, high = a.gain_ci95
         text += (
-            f"; {parameter['name']} = {parameter['value']:.3g} ± {parameter['standard_error']:.2g} {parameter['units']}, "
+            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
+            f"({a.extended.uncertainty_label}; noise only ± {parameter['standard_error']:.2g}), "
             f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
         )
         if "preload" in self.by_family:
@@ -590,7 +598,7 @@ def family_prediction(problem: FiberProblem, analysis: Analysis, settings: Fiber
     numbers = family_fold_numbers(problem.data, settings)[family]
     before = analysis.baseline_heldout.of_folds(numbers)
     after = analysis.extended_heldout.of_folds(numbers)
-    low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed)
+    low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed, problem.witness)
     return {
         "folds": [{"train": list(train), "test": list(test)} for train, test in (problem.folds[i] for i in numbers)],
         "baseline_heldout_rmse": before.rmse,

@@ -171,6 +171,13 @@ class PhantomProblem:
             shift[m.name] = -traj.gradient[:, row, COMPONENT_INDEX[m.component], :] @ lever[row]
         return shift
 
+    witness_kind = "markers"
+
+    def witness(self, series: str) -> str:
+        """A series' marker ("A/marker1_w" -> "marker1"): every component of a marker in every case
+        shares its model error (its place on the mesh, the geometry near it)."""
+        return series.split("/", 1)[1].rsplit("_", 1)[0]
+
     def residuals(self, base, candidate, extension, conditions):
         name = candidate.name if candidate else None
         value = float(extension[0]) if candidate else 0.0
@@ -189,7 +196,7 @@ class PhantomProblem:
 
 
 def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Settings) -> dict | None:
-    """Leave-one-marker-out refits of the named extension and their jackknife standard error.
+    """Leave-one-marker-out refits of the named extension: which marker disagrees, and by how much.
 
     The extension is refitted g times, each time without every series (all components, all cases)
     of one of the g markers, from the all-marker optimum; with theta_(i) the parameter without
@@ -198,12 +205,12 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
 
         se_jack = sqrt((g - 1) / g * sum_i (theta_(i) - theta_(.))^2).
 
-    The statistical standard error of the fit assumes the model is right up to white noise. A
-    model-structure error local to some markers (e.g. the mesh near the driven apex rim) makes
-    them disagree with the others about the parameter: their theta_(i) stands apart and se_jack
-    grows, while the statistical error stays at the noise's size. ``combined_se`` =
-    sqrt(se^2 + se_jack^2) is the uncertainty the stage states. None if no cause is named, or
-    with fewer than three markers.
+    A model-structure error that differs between markers (the mesh from a segmentation, the shape
+    near the driven apex rim) makes them disagree about the parameter: their theta_(i) stand
+    apart and se_jack grows, while the noise-only error stays at the noise's size. The stated
+    interval is the fit's (:func:`cardiocal.discrepancy.selection.witness_covariance` with the
+    markers as witnesses, its first-order equivalent); this names the marker that stands apart.
+    None if no cause is named, or with fewer than three markers.
     """
     if analysis.extended is None:
         return None
@@ -227,7 +234,6 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
         "most_apart": apart,
         "jackknife_se": se_jack,
         "statistical_se": parameter["standard_error"],
-        "combined_se": float(np.hypot(parameter["standard_error"], se_jack)),
     }
 
 
@@ -380,8 +386,9 @@ def read_sweep(paths) -> CaseTrajectories:
 def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None) -> str:
     """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
     averaged over the cases), the verdict in words (:meth:`Analysis.verdict_words`), and for a
-    named or partial cause its parameter with its statistical and between-marker
-    (:func:`marker_jackknife`) uncertainty and the held-out gain."""
+    named or partial cause its parameter with its 95 % interval (the markers as witnesses of model
+    error: :func:`cardiocal.discrepancy.selection.witness_covariance`), the marker that disagrees
+    most (:func:`marker_jackknife`) and the held-out gain."""
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
     direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"
@@ -391,19 +398,14 @@ def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: d
     (parameter,) = analysis.extension_parameters()
     low, high = analysis.gain_ci95
     value, units = parameter["value"], parameter["units"]
-    detail = f"{parameter['name']} = {value:.3g} +- {parameter['standard_error']:.2g} {units}"
+    low_v, high_v = parameter["ci95"]
+    detail = f"{parameter['name']} = {value:.3g} {units}, 95 % interval {low_v:.3g} to {high_v:.3g} {units} ({analysis.extended.uncertainty_label}; noise only +- {parameter['standard_error']:.2g} {units})"
     if jackknife is not None:
         apart = jackknife["most_apart"]
-        detail += (
-            f" (noise only) +- {jackknife['jackknife_se']:.2g} {units} between markers (leave-one-marker-out jackknife; "
-            f"without {apart.replace('marker', 'marker ')} it is {jackknife['left_out'][apart]:.3g} {units})"
-        )
+        detail += f"; the markers disagree: without {apart.replace('marker', 'marker ')} it is {jackknife['left_out'][apart]:.3g} {units}"
     if analysis.cause == "base_compliance":
-        detail += f", i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa"
-        if jackknife is not None:
-            softest, stiffest = value + 2 * jackknife["combined_se"], value - 2 * jackknife["combined_se"]
-            upper = f"{shear_modulus_kpa / stiffest:.3g}" if stiffest > 0 else "infinity"
-            detail += f" (two combined standard errors: {shear_modulus_kpa / softest:.3g} to {upper} kPa/mm)"
+        stiffest = f"{shear_modulus_kpa / low_v:.3g} kPa/mm" if low_v > 0 else "infinity (a fixed base)"
+        detail += f"; i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa (95 %: {shear_modulus_kpa / high_v:.3g} kPa/mm to {stiffest})"
     return (
         f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
         f"modelling it cuts the held-out marker error beyond the parameters' error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."

@@ -27,8 +27,9 @@ Steps (:func:`analyse`):
    less than ``VerdictSettings.min_explained_fraction`` of the excess misfit; else ``named`` if
    its own held-out misfit is within the noise, ``partial`` if not.
 7. Gain: held-out RMS beyond the parameters' error before and after (the raw held-out RMSE's gain
-   is reported beside it), with a 95 % bootstrap interval from resampling whole residual series (which keeps their autocorrelation); the extension's parameters with standard
-   errors; the shift of the baseline parameters once the cause is modelled.
+   is reported beside it), with a 95 % bootstrap interval from resampling whole residual series (which keeps their autocorrelation), or whole witnesses
+   when the family names them; the extension's parameters with 95 % intervals (:func:`witness_covariance`:
+   the model error shared within a witness, a marker or a twitch); the shift of the baseline parameters once the cause is modelled.
 8. Discovery, for ``unexplained`` and ``partial`` when the family gives a library of terms
    (:mod:`cardiocal.discrepancy.discovery`): a hypothesis for the missing term, not a cause.
 """
@@ -64,6 +65,11 @@ class DiscrepancyProblem(Protocol):
     #: parameters fitted inside ``residuals`` that are not reported (e.g. one offset a series);
     #: they count against the degrees of freedom of the residual diagnostics
     nuisance_parameters: int
+
+    def witness(self, series: str) -> str:
+        """The independent witness a residual series belongs to (a marker, a twitch): series of
+        one witness share its model error, witnesses are taken as independent
+        (:func:`witness_covariance`)."""
 
     def residuals(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray, conditions: tuple[str, ...]) -> dict[str, np.ndarray]:
         """(model - data) in data units, one array per named series, for the given conditions."""
@@ -119,6 +125,32 @@ class Settings:
             raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}")
 
 
+def witness_covariance(jacobian: np.ndarray, whitened: np.ndarray, rows: Sequence[tuple[str, int]], witness_of: Callable[[str], str]) -> tuple[np.ndarray, int]:
+    """Cluster-robust (sandwich) covariance of a least-squares fit whose model error is shared
+    within a witness and independent between witnesses, and the number of witnesses G.
+
+    With J and f the whitened Jacobian and residual at the optimum, A = J^T J and s_g = J_g^T f_g
+    the score of witness g's rows (``rows``: each series' name and row count, in J's order),
+
+        C = G / (G - 1) A^-1 (sum_g s_g s_g^T) A^-1
+
+    (White 1980; Liang & Zeger 1986; CR1 of Cameron & Miller 2015, J. Human Resources 50:317).
+    It needs no model for the error's form: a misfit that pulls different witnesses' parameters
+    apart (each marker's or twitch's own model error) widens C, white noise alone gives the
+    ordinary A^-1 back on average. Its small-sample reference is Student's t with G - 1 degrees of
+    freedom (:meth:`Fit.ci95`)."""
+    scores: dict[str, np.ndarray] = {}
+    start = 0
+    for name, size in rows:
+        block = slice(start, start + size)
+        scores[witness_of(name)] = scores.get(witness_of(name), 0.0) + jacobian[block].T @ whitened[block]
+        start += size
+    count = len(scores)
+    inverse = np.linalg.pinv(jacobian.T @ jacobian)
+    meat = sum(np.outer(score, score) for score in scores.values()) * count / max(count - 1, 1)
+    return inverse @ meat @ inverse, count
+
+
 @dataclass
 class Fit:
     candidate: Candidate | None
@@ -136,6 +168,12 @@ class Fit:
     converged: bool = True
     #: the parameters the optimum sits on a bound of (the standard errors there are not a Gaussian's)
     at_bounds: tuple[str, ...] = ()
+    #: :func:`witness_covariance`, its number of witnesses and what they are (None: the family names no witnesses)
+    witness_covariance: np.ndarray | None = None
+    witnesses: int = 0
+    witness_kind: str = "witnesses"
+    #: the parameters' bounds (lower, upper), for the intervals
+    bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n_parameters(self) -> int:
@@ -160,11 +198,63 @@ class Fit:
     def bic(self) -> float:
         return self.chi2 + self.n_parameters * np.log(self.n_points)
 
+    @property
+    def model_error_standard_errors(self) -> np.ndarray | None:
+        """Standard errors with the model error shared within a witness (:func:`witness_covariance`),
+        never below the noise-only ones: the sandwich's middle term has rank at most G, so with
+        fewer witnesses than parameters (the fibre's twelve twitches and fifteen parameters) it
+        vanishes along some directions, where the noise still bounds what the data can tell."""
+        if self.witness_covariance is None:
+            return None
+        return np.maximum(np.sqrt(np.clip(np.diag(self.witness_covariance), 0, None)), self.standard_errors)
+
+    def ci95(self) -> np.ndarray:
+        """(n, 2) 95 % intervals: value +- t_(G-1, 0.975) times the witness standard error with G
+        witnesses (the noise-only error times 1.96 when the family names none), clipped to the
+        bounds (:data:`UNCERTAINTY_METHODS`)."""
+        if self.witness_covariance is not None and self.witnesses >= 3:
+            half = stats.t.ppf(0.975, self.witnesses - 1) * self.model_error_standard_errors
+        else:
+            half = stats.norm.ppf(0.975) * self.standard_errors
+        low, high = self.values - half, self.values + half
+        if self.bounds is not None:
+            low, high = np.maximum(low, self.bounds[0]), np.minimum(high, self.bounds[1])
+        return np.stack([low, high], axis=-1)
+
+    @property
+    def _method(self) -> str:
+        return "witness" if self.witness_covariance is not None and self.witnesses >= 3 else "noise"
+
+    @property
+    def uncertainty_method(self) -> str:
+        """What produced the intervals, in full (the JSON's ``uncertainty_method``)."""
+        return UNCERTAINTY_METHODS[self._method].format(g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1)
+
+    @property
+    def uncertainty_label(self) -> str:
+        """The same in a few words, for a sentence."""
+        return UNCERTAINTY_LABELS[self._method].format(g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1)
+
     def parameter_table(self) -> list[dict]:
-        return [
-            {"name": n, "value": float(v), "standard_error": float(s), "units": u}
-            for n, v, s, u in zip(self.names, self.values, self.standard_errors, self.units)
-        ]
+        robust = self.model_error_standard_errors
+        rows = []
+        for k, (n, v, s, u, ci) in enumerate(zip(self.names, self.values, self.standard_errors, self.units, self.ci95())):
+            row = {"name": n, "value": float(v), "standard_error": float(s), "units": u, "ci95": [float(ci[0]), float(ci[1])]}
+            if robust is not None:
+                row["model_error_standard_error"] = float(robust[k])
+            rows.append(row)
+        return rows
+
+
+#: what produced a fit's intervals (``uncertainty_method`` in the JSON; {g} witnesses of {kind})
+UNCERTAINTY_METHODS = {
+    "witness": (
+        "cluster-robust over {g} {kind} as independent witnesses of model error (shared by every series of one of them; "
+        "selection.witness_covariance); 95 % intervals from Student's t with {dof} degrees of freedom, clipped to the bounds"
+    ),
+    "noise": "noise only (white measurement noise, covariance (J^T J)^-1 max(1, reduced chi^2)); 95 % intervals +- 1.96 SE, clipped to the bounds",
+}
+UNCERTAINTY_LABELS = {"witness": "model error from the spread over {g} {kind}, t with {dof} degrees of freedom", "noise": "noise only"}
 
 
 def _parameters(problem: DiscrepancyProblem, candidate: Candidate | None) -> tuple[Parameter, ...]:
@@ -237,7 +327,12 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         information = jacobian.T @ jacobian
     else:
         reduced, information = 1.0, np.zeros((0, 0))
-    return Fit(candidate, values, np.linalg.pinv(information) * max(1.0, reduced) if parameters else information, information, chi2, n_points, series, names, units, **ending)
+    if parameters and hasattr(problem, "witness"):
+        rows = [(name, np.size(r)) for name, r in series.items()]
+        ending["witness_covariance"], ending["witnesses"] = witness_covariance(jacobian, f, rows, problem.witness)
+        ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
+    covariance = np.linalg.pinv(information) * max(1.0, reduced) if parameters else information
+    return Fit(candidate, values, covariance, information, chi2, n_points, series, names, units, bounds=(lower, upper), **ending)
 
 
 class _BatchedEvaluation:
@@ -350,6 +445,7 @@ class HeldOut:
     series: list[np.ndarray] = field(default_factory=list)
     fold: list[int] = field(default_factory=list)  # index into the problem's folds, per series
     adjusted_sums: list[float] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)  # the series' names, per series
 
     @property
     def rmse(self) -> float:
@@ -366,7 +462,8 @@ class HeldOut:
         """The series of the folds numbered ``folds`` only (e.g. one family of a pooled set)."""
         wanted = set(folds)
         keep = [i for i, f in enumerate(self.fold) if f in wanted]
-        return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep], [self.adjusted_sums[i] for i in keep])
+        names = [self.names[i] for i in keep] if self.names else []
+        return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep], [self.adjusted_sums[i] for i in keep], names)
 
 
 def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequence[np.ndarray], information: np.ndarray) -> list[float]:
@@ -447,6 +544,7 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
         whitened = [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
         out.series += whitened
         out.fold += [index] * len(whitened)
+        out.names += list(predicted)
         if linearised:
             rows = np.cumsum([0] + [w.size for w in whitened])
             out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
@@ -470,11 +568,20 @@ def heldout_gain(before: HeldOut, after: HeldOut) -> float:
     return _gain_percent(sum(before.adjusted_sums), sum(after.adjusted_sums))
 
 
-def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int) -> tuple[float, float]:
-    """95 % interval of :func:`heldout_gain`, resampling whole held-out series."""
+def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int, witness: Callable[[str], str] | None = None) -> tuple[float, float]:
+    """95 % interval of :func:`heldout_gain`, resampling whole held-out series, or with ``witness``
+    (the family's :meth:`DiscrepancyProblem.witness`) whole witnesses: every held-out series of a
+    marker or a twitch together, since they share its model error."""
     rng = np.random.default_rng(seed)
     sum_before = np.array(before.adjusted_sums, dtype=float)
     sum_after = np.array(after.adjusted_sums, dtype=float)
+    if witness is not None:
+        if before.names != after.names:
+            raise ValueError("the held-out series before and after the extension must be the same series")
+        groups = sorted({witness(name) for name in before.names})
+        member = np.array([groups.index(witness(name)) for name in before.names])
+        sum_before = np.bincount(member, weights=sum_before, minlength=len(groups))
+        sum_after = np.bincount(member, weights=sum_after, minlength=len(groups))
     gains = np.empty(samples)
     for b in range(samples):
         pick = rng.integers(0, sum_before.size, sum_before.size)
@@ -597,7 +704,13 @@ class Analysis:
         if self.extended is None:
             return []
         after = self.extended.parameter_table()[: len(self.baseline.values)]
-        return [{"name": b["name"], "units": b["units"], "baseline": b["value"], "baseline_se": b["standard_error"], "extended": a["value"], "extended_se": a["standard_error"]} for b, a in zip(self.baseline.parameter_table(), after)]
+        def se(row: dict) -> float:  # the stated method's (uncertainty_method)
+            return row.get("model_error_standard_error", row["standard_error"])
+
+        return [
+            {"name": b["name"], "units": b["units"], "baseline": b["value"], "baseline_se": se(b), "baseline_ci95": b["ci95"], "extended": a["value"], "extended_se": se(a), "extended_ci95": a["ci95"]}
+            for b, a in zip(self.baseline.parameter_table(), after)
+        ]
 
     def as_dict(self) -> dict:
         best_name, best_share = self.best_explained_fraction()
@@ -617,6 +730,7 @@ class Analysis:
             "gain_percent": self.gain_percent,
             "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
             "extension_parameters": self.extension_parameters(),
+            "uncertainty_method": (self.extended or self.baseline).uncertainty_method,
             "extension_fit": self.extended.status() if self.extended is not None else None,
             "baseline_parameters": self.baseline.parameter_table(),
             "baseline_fit": self.baseline.status(),
@@ -712,7 +826,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
         _, candidate, extended, out, share, share_ci = chosen
         after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
         gain = heldout_gain(baseline_out, out)
-        ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed)
+        ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed, getattr(problem, "witness", None))
         analysis = Analysis(verdict, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci, baseline_misfit, after_misfit, share, share_ci)
     if library is not None and verdict in ("unexplained", "partial"):
         adopted = analysis.extended if analysis.extended is not None else baseline
