@@ -4,11 +4,14 @@ On the straight line y = 1 + 0.5 x of tests/discrepancy/test_parameter_error.py:
 fit converges inside its bounds; one evaluation is not enough to converge; a slope bounded above
 by 0.2, below the truth, ends on that bound. The status reaches the analysis JSON and the log;
 the calibration's fits (cardiocal.calibrate.lsq) report the same in calibration.json's `stages`.
+A fit held on its bound keeps the information its data carry (issue 20: its interval needs it).
 """
 
 from __future__ import annotations
 
 import logging
+
+import numpy as np
 
 from cardiocal.discrepancy import Parameter, Settings
 from cardiocal.discrepancy.selection import analyse, fit
@@ -61,3 +64,41 @@ def test_the_calibration_fit_says_how_it_ended():
     assert bounded["at_bounds"] == ["b"] and bounded["in_words"] == "converged, with b on a bound"
     capped = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0), max_iterations=1).ending()
     assert not capped["converged"] and capped["in_words"].startswith("stopped at its cap")
+
+
+LINE_X, LINE_NOISE = np.sin(np.linspace(0.3, 3.0, 50)), 0.1
+
+
+class _Line:
+    """A one-parameter family y = theta x with theta >= 0, the data pulling theta below its bound."""
+
+    base_parameters = ()
+    nuisance_parameters = 0
+    conditions = ("c",)
+    folds = ((("c",), ("c",)),)
+    noise_sd = {"c/s": LINE_NOISE}
+
+    def __init__(self):
+        from cardiocal.discrepancy.candidates import Candidate, Parameter
+
+        self.candidate = Candidate("slope", "a slope", (Parameter("theta", "1", 0.0, 10.0, 0.0, 1.0),))
+        self.candidates = {"slope": self.candidate}
+        self.y = -0.5 * LINE_X + np.random.default_rng(0).normal(0.0, LINE_NOISE, LINE_X.size)
+
+    def witness(self, series: str) -> str:
+        return series
+
+    def residuals(self, base, candidate, extension, conditions):
+        theta = float(extension[0]) if candidate else 0.0
+        return {"c/s": theta * LINE_X - self.y}
+
+
+def test_a_fit_held_on_its_bound_keeps_the_information_its_data_carry():
+    """The optimum sits on theta = 0; its standard error is the data's, sigma / sqrt(sum x^2), not
+    the zero of a vanishing Jacobian, and its interval reaches from the bound upwards."""
+    problem = _Line()
+    fitted = fit(problem, problem.candidate, problem.conditions)
+    assert fitted.at_bounds == ("theta",) and fitted.values[0] < 1e-9
+    np.testing.assert_allclose(fitted.information[0, 0], (LINE_X @ LINE_X) / LINE_NOISE**2, rtol=1e-6)
+    (row,) = fitted.parameter_table()
+    assert row["ci95"][0] == 0.0 < row["ci95"][1]

@@ -315,6 +315,8 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     if parameters:
         values, jacobian = result.x * typical, result.jac / typical
         ending = {"evaluations": int(result.nfev), "converged": bool(result.status > 0), "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0)}
+        if ending["at_bounds"] and batched is None:
+            jacobian = _feasible_jacobian(whitened, values, lower, upper, typical, settings.difference_step)
     else:
         values, jacobian, ending = x0, np.zeros((0, 0)), {}
     base, extension = _split(problem, values)
@@ -333,6 +335,21 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
     covariance = np.linalg.pinv(information) * max(1.0, reduced) if parameters else information
     return Fit(candidate, values, covariance, information, chi2, n_points, series, names, units, bounds=(lower, upper), **ending)
+
+
+def _feasible_jacobian(whitened: Callable[[np.ndarray], np.ndarray], values: np.ndarray, lower: np.ndarray, upper: np.ndarray, typical: np.ndarray, relative_step: float) -> np.ndarray:
+    """Forward differences of the whitened residuals at ``values``, each step of relative_step
+    max(|x|, typical) into the feasible side: the Jacobian at an optimum on a bound (there scipy's
+    returned one can vanish, leaving a zero information and a zero standard error)."""
+    f0 = whitened(values)
+    columns = []
+    for k in range(values.size):
+        step = relative_step * max(abs(values[k]), typical[k])
+        step = step if values[k] + step <= upper[k] else -step
+        moved = values.copy()
+        moved[k] += step
+        columns.append((whitened(moved) - f0) / step)
+    return np.stack(columns, axis=1)
 
 
 class _BatchedEvaluation:
