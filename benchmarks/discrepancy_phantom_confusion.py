@@ -32,11 +32,12 @@ ANSWERS = ("none", "base_compliance", "material_stiffening", "marker_time_offset
 
 class CaseRows:
     """pytest plugin: the ``case`` row each test recorded, or an error row for a case that raised
-    before recording one."""
+    before recording one (``error_fields(seed)``: what the error row holds besides the seed)."""
 
-    def __init__(self, format_row):
+    def __init__(self, format_row, error_fields=lambda seed: {}):
         self.rows: list[dict] = []
         self.format_row = format_row
+        self.error_fields = error_fields
 
     def pytest_runtest_logreport(self, report):
         if report.when != "call":
@@ -46,17 +47,21 @@ class CaseRows:
         recorded = dict(report.user_properties)
         self.rows.append(recorded["case"] if "case" in recorded else self._error_row(report))
         row = self.rows[-1]
-        if "effect_rms" in row:  # a recorded case (an error row printed its own line)
+        if not row.get("error"):  # a recorded case (an error row printed its own line)
             print("\n" + self.format_row(row), flush=True)
 
-    @staticmethod
-    def _error_row(report) -> dict:
-        from cardiocal.synth.phantom_effects import KINDS
-
+    def _error_row(self, report) -> dict:
         seed = int(report.nodeid.rsplit("[", 1)[1].rstrip("]"))
         last = report.longreprtext.strip().splitlines()[-1] if report.longreprtext else "error"
         print(f"\nseed {seed}: error {last}", flush=True)
-        return {"seed": seed, "hidden": KINDS[seed % len(KINDS)], "verdict": "error", "cause": "error", "failures": [last], "wall_s": report.duration}
+        return {"seed": seed, "error": True, **self.error_fields(seed), "failures": [last], "wall_s": report.duration}
+
+
+def confusion_error_fields(seed: int) -> dict:
+    """What a confusion row that raised holds: its hidden kind, and ``error`` as its answer."""
+    from cardiocal.synth.phantom_effects import KINDS
+
+    return {"hidden": KINDS[seed % len(KINDS)], "verdict": "error", "cause": "error"}
 
 
 def table(rows: list[dict]) -> dict:
@@ -96,7 +101,7 @@ def run_chunk(seeds: list[int]) -> tuple[list[dict], int]:
 
     from tests.phantom.hidden_phantom import format_row
 
-    plugin = CaseRows(format_row)
+    plugin = CaseRows(format_row, confusion_error_fields)
     status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / TEST}[{seed}]" for seed in seeds)], plugins=[plugin])
     return plugin.rows, int(status)
 

@@ -33,10 +33,13 @@ pads crashed) and are spent: they are development seeds now.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from cardiocal.discrepancy.phantom import analysis_settings, measured_for_case, phantom_candidates
 from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
@@ -46,7 +49,19 @@ from cardiocal.motion.store import ApexMotionTable
 from cardiocal.phantom.marker_store import screen_raw_markers
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.synth.markers import frame_times
-from cardiocal.synth.phantom_effects import CANDIDATE_KINDS, KINDS, HiddenEffect, Tissue, TissueMotion, TruthMeshes, draw_effect, effect_size_noise_sds, tissue_motion, write_case
+from cardiocal.synth.phantom_effects import (
+    CANDIDATE_KINDS,
+    KINDS,
+    HiddenEffect,
+    Tissue,
+    TissueMotion,
+    TruthMeshes,
+    draw_compliance_case,
+    draw_effect,
+    effect_size_noise_sds,
+    tissue_motion,
+    write_case,
+)
 
 from .test_stage import STAGE_PARAMS
 
@@ -112,17 +127,18 @@ def stage_settings(config: dict[str, Any]) -> StageSettings:
     return StageSettings(analysis_settings(section), RefineSettings.from_config(section["fe_runs"]))
 
 
-def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: StageSettings, candidates: tuple[str, ...] | None = None) -> Analysis:
+def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: StageSettings, candidates: tuple[str, ...] | None = None, marker_ids: tuple[int, ...] = (1, 2, 3)) -> Analysis:
     """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the
-    config's candidate list (None: all four)."""
+    config's candidate list (None: all four); ``marker_ids``: the surface markers it compares."""
     cameras = Path(folder) / "markers" / "cameras.yaml"
     rig = read_cameras(cameras)
-    fe = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=APEX_MARKER)
+    params = {**STAGE_PARAMS, "markers": {**STAGE_PARAMS["markers"], "ids": list(marker_ids)}}
+    fe = PhantomSettings.from_params(params, apex_marker=APEX_MARKER)
     models, measured = {}, {}
     for case in sorted(truth["apex_motion"]["cases"]):
         tracks = Path(folder) / "markers" / f"case_{case}.csv"
         motion = ApexMotionTable.from_motion(fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
-        references, measured[case] = measured_for_case(stage_mesh, screen_raw_markers(tracks, cameras, STAGE_PARAMS["markers"]), fe)
+        references, measured[case] = measured_for_case(stage_mesh, screen_raw_markers(tracks, cameras, params["markers"]), fe)
         models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options)
     analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
     return analysis
@@ -198,6 +214,53 @@ def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, 
     row = case_row(effect, effect_size_noise_sds(truth, effect, motions, clean), analysis, settings.analysis)
     row.update(truth_wall_s=written - start, stage_wall_s=time.perf_counter() - written)
     row["wall_s"] = row["truth_wall_s"] + row["stage_wall_s"]
+    return row
+
+
+#: evaluation seeds of the compliance coverage study (issue 20), drawn after its method was fixed
+COVERAGE_SEEDS = range(9000, 9016)
+#: the coverage truth's fourth marker, 6 mm above the driven apex plane (as the phantom's marker 4 is
+#: 10 mm above its own), seen by the top camera at (y, z) mm
+COVERAGE_MARKER_4 = {"y": -3.0, "z": -34.0}
+#: the stage's mesh is the tube scaled about its axis by 1 + e, e drawn in +-RADIAL_ERROR: a
+#: segmentation that puts the boundary a fraction of a voxel off (the shipped segmentation's apex
+#: face is 9.6 % too large in area, 4.7 % in radius)
+RADIAL_ERROR = 0.04
+
+
+def coverage_truth(tube_truth: dict[str, Any]) -> dict[str, Any]:
+    """The tube truth with a fourth marker near the apex, tracked by the top camera."""
+    truth = copy.deepcopy(tube_truth)
+    truth["truth_run"]["markers"]["seen_mm"][4] = dict(COVERAGE_MARKER_4)
+    truth["cameras"]["tracks"]["top"] = [1, 2, 3, 4]
+    return truth
+
+
+def radial_error(seed: int) -> float:
+    """The relative radial error of the stage's mesh in the coverage case of ``seed``."""
+    return float(np.random.default_rng([seed, 21]).uniform(-RADIAL_ERROR, RADIAL_ERROR))
+
+
+def run_coverage_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: StageSettings) -> dict[str, Any]:
+    """One compliance coverage case (:func:`cardiocal.synth.phantom_effects.draw_compliance_case`):
+    the truth on the spring bed (or fixed), its camera files, the stage with ``base_compliance`` as
+    its only candidate on its mesh scaled by 1 + :func:`radial_error`; the row holds the truth, the
+    verdict, the compliance fit's value, noise-only and witness standard errors, its 95 % interval
+    and whether it covers the truth."""
+    start = time.perf_counter()
+    effect = draw_compliance_case(seed)
+    motions = {case: tissue_motion(truth_meshes, truth, effect.tissue, case) for case in sorted(truth["apex_motion"]["cases"])}
+    write_case(folder, truth, effect, motions)
+    scale = 1.0 + radial_error(seed)
+    analysis = stage_analysis(folder, stage_mesh.scaled((scale, scale, 1.0)), truth, settings, ("base_compliance",), marker_ids=(1, 2, 3, 4))
+    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
+    row: dict[str, Any] = {"seed": seed, "truth_mm": effect.truth_value, "radial_error": scale - 1.0, "verdict": analysis.verdict, "cause": analysis.cause, "wall_s": time.perf_counter() - start}
+    if entry.get("fitted"):
+        (parameter,) = entry["parameters"]
+        low, high = parameter["ci95"]
+        row.update(value_mm=parameter["value"], noise_se_mm=parameter["standard_error"], witness_se_mm=parameter["model_error_standard_error"], ci95_mm=[low, high], covered=bool(low <= effect.truth_value <= high))
+        row["noise_only_covered"] = bool(abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"])
+    row["stated"] = analysis.cause == "base_compliance"  # the stage reports the interval (named or partial)
     return row
 
 

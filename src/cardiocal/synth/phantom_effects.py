@@ -42,6 +42,10 @@ Kinds (``KINDS``; the four candidate kinds first, then two effects that are no c
 
 The gel's shear modulus is drawn per seed (25-50 kPa, the stage assumes 36.75): under the drive
 alone the neo-Hookean kinematics do not depend on it, the pad's compliance does (mu / mu_pad).
+
+Coverage cases (:func:`draw_compliance_case`) ask another question: whether the stated interval of
+the compliance covers its truth. Their base rests on a spring bed (:class:`SpringBed`), so the
+truth is in the candidate's own terms, c = mu / k.
 """
 
 from __future__ import annotations
@@ -54,7 +58,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from skfem import MeshTet2
 
-from cardiocal.fe import Fixed, NeoHookean, Options
+from cardiocal.fe import Fixed, NeoHookean, Options, Spring
 from cardiocal.fe.kinematics import determinant_and_inverse_transpose, jacobian_second_derivative
 from cardiocal.fe.materials import EnergyDerivatives, IsotropicLaw, Material
 from cardiocal.motion.cameras import AXES, Camera
@@ -154,6 +158,18 @@ class FixedFace:
 
 
 @dataclass(frozen=True)
+class SpringBed:
+    """The base condition of a coverage case (:func:`draw_compliance_case`): the base plane on a
+    bed of springs of ``stiffness_kpa_per_mm`` per unit area, normal and tangential alike."""
+
+    stiffness_kpa_per_mm: float
+    boundary: str = "base"
+
+    def conditions(self) -> list:
+        return [Spring(self.boundary, self.stiffness_kpa_per_mm)]
+
+
+@dataclass(frozen=True)
 class TruthMeshes:
     """The truth's discretisation: ``fixed`` the body alone (its ``base`` boundary the base plane),
     ``padded`` the body standing on a pad that occupies ``base_z_mm <= z <= base_z_mm + pad_mm``
@@ -179,12 +195,18 @@ class Tissue:
     stiffening_b: float = 0.0
     #: None: the base plane fixed; a number: the tube on a pad of this shear modulus
     pad_shear_modulus_kpa: float | None = None
+    #: a number: the base plane on a bed of springs of this stiffness (coverage cases)
+    spring_bed_kpa_per_mm: float | None = None
 
     @property
     def kinematics_free_of_modulus(self) -> bool:
         """Neo-Hookean and fixed: under the drive alone the markers' motion does not depend on mu
         (stress scales with it), so one run serves every seed."""
-        return self.stiffening_b == 0.0 and self.pad_shear_modulus_kpa is None
+        return self.stiffening_b == 0.0 and self.pad_shear_modulus_kpa is None and self.spring_bed_kpa_per_mm is None
+
+    def base(self) -> FixedFace | SpringBed:
+        """What the base plane (or the pad's far face) rests on."""
+        return FixedFace() if self.spring_bed_kpa_per_mm is None else SpringBed(self.spring_bed_kpa_per_mm)
 
     def gel(self) -> Material:
         if self.stiffening_b > 0:
@@ -316,6 +338,20 @@ def draw_effect(seed: int, frames_s: np.ndarray, pad_mm: float) -> HiddenEffect:
     return HiddenEffect(seed, kind, tissue)
 
 
+def draw_compliance_case(seed: int) -> HiddenEffect:
+    """A coverage case of the compliance interval (issue 20): the gel's shear modulus drawn in
+    25-50 kPa and its base plane on a spring bed whose compliance c = mu / k is drawn in 1.5-6 mm,
+    or, every fourth seed, fixed (c = 0, a clean case). The spring bed is the candidate's physics
+    on purpose: a coverage study needs the truth in the parameter's own terms; the model error it
+    tests comes from the rest (the stage's mesh and geometry, the camera, the fitted drive)."""
+    rng = np.random.default_rng([seed, 20])
+    mu = float(rng.uniform(25.0, 50.0))
+    if seed % 4 == 0:
+        return HiddenEffect(seed, "none", Tissue(mu), truth_value=0.0, truth_units="mm")
+    compliance = float(rng.uniform(1.5, 6.0))
+    return HiddenEffect(seed, "base_compliance", Tissue(mu, spring_bed_kpa_per_mm=mu / compliance), truth_value=compliance, truth_units="mm", details={"spring_bed_kpa_per_mm": mu / compliance})
+
+
 @dataclass(frozen=True)
 class TissueMotion:
     """Where the markers of one case really went: reference positions (mm) and the displacement
@@ -336,7 +372,7 @@ def tissue_motion(meshes: TruthMeshes, truth: dict[str, Any], tissue: Tissue, ca
     """One cycle of the truth FE model of ``tissue`` under the truth apex motion of ``case``."""
     mesh, material = tissue.mesh_and_material(meshes)
     references = truth_marker_references(mesh, truth)
-    run = simulate_cycle(mesh, material, truth_motion_table(truth, case), FixedFace(), references, TRUTH_STEP_S, options)
+    run = simulate_cycle(mesh, material, truth_motion_table(truth, case), tissue.base(), references, TRUTH_STEP_S, options)
     period = float(run.time_s[-1] - run.time_s[0])
     displacement = run.marker_displacement_mm.copy()
     displacement[-1] = displacement[0]  # the cycle closes: the rest state again

@@ -1,0 +1,40 @@
+"""Issue 20: does the stated interval of the base compliance cover its truth when the model is wrong?
+
+Each coverage case (:func:`tests.phantom.hidden_phantom.run_coverage_case`) writes camera data from
+a truth on the 6 mm tube whose base rests on a spring bed of compliance c in 1.5-6 mm (every fourth
+seed: a fixed base, c = 0) and runs the stage, with ``base_compliance`` as its only candidate, on
+the 8 mm tube scaled about its axis by up to +-4 %: the geometry error a segmentation makes. Every
+case records its row; benchmarks/discrepancy_phantom_coverage.py runs the seeds and tabulates the
+coverage of the noise-only and the witness intervals.
+
+The default suite checks the witness covariance's own statistics on a linear toy
+(tests/discrepancy/test_witness_covariance.py); a case here costs about a minute of FE.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from .hidden_phantom import COVERAGE_SEEDS, coverage_truth, run_coverage_case, stage_settings
+
+
+@pytest.fixture(scope="session")
+def four_marker_truth(tube_truth):
+    return coverage_truth(tube_truth)
+
+
+def _run(seed, truth_meshes, tube_phantom, truth, config, tmp_path, record_property) -> dict:
+    row = run_coverage_case(seed, truth_meshes, tube_phantom, truth, tmp_path, stage_settings(config))
+    record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
+    assert "ci95_mm" in row, row  # the compliance was fitted
+    return row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_compliance_coverage_seed(seed, truth_meshes, tube_phantom, four_marker_truth, config, tmp_path, record_property):
+    row = _run(seed, truth_meshes, tube_phantom, four_marker_truth, config, tmp_path, record_property)
+    # the witness error is never below the noise-only one by more than the sandwich's own scatter
+    assert row["witness_se_mm"] > 0.5 * row["noise_se_mm"], row
