@@ -4,7 +4,7 @@ Each coverage case (:func:`tests.phantom.hidden_phantom.run_coverage_case`) writ
 a truth on the 6 mm tube whose base rests on a spring bed of compliance c in 1.5-6 mm (every fourth
 seed: a fixed base, c = 0) and runs the stage, with ``base_compliance`` as its only candidate, on
 the 8 mm tube scaled about its axis by up to +-4 %: the geometry error a segmentation makes. Every
-case records its row; benchmarks/discrepancy_phantom_coverage.py runs the seeds and tabulates the
+case records its row; benchmarks/discrepancy_coverage.py runs the seeds and tabulates the
 coverage of the noise-only and the witness intervals.
 
 The default suite checks the witness covariance's own statistics on a linear toy

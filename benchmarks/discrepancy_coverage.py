@@ -1,0 +1,179 @@
+"""Coverage of the discrepancy stage's stated intervals when the model is wrong (issue 20).
+
+Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_coverage.py --family phantom --jobs 2``
+(or ``--family fiber``). Runs the family's slow test through pytest, one thread a job (``--seeds``
+picks some):
+
+- phantom, ``tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed`` (seeds
+  9000-9015): a truth on the 6 mm tube on a spring bed of compliance c in 1.5-6 mm (every fourth
+  seed: fixed, c = 0), the stage with ``base_compliance`` alone on the 8 mm tube scaled radially
+  by up to +-4 % (a segmentation's geometry error);
+- fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
+  9100-9119): another muscle with a linear preload-dependent delay of its activation in 0.05-0.2
+  s per strain (every fourth seed none), written by the generator on its finer discretisation,
+  calibrated and analysed with ``preload_dependent_relaxation`` alone (the short protocol).
+
+Prints one line a case (truth, verdict, value, the noise-only and witness standard errors, the
+95 % interval, covered or not) and the coverage of the stated witness intervals against the
+noise-only ones (+-1.96 noise-only SE); targets (issue 20): the intervals cover the truth in at
+least 90 % of the cases with an effect, and at most 5 % of the clean cases get an interval that
+excludes 0. Writes ``results/benchmarks/coverage_<family>.json``; ``--docs`` writes the table into
+docs/discrepancy.md (block ``coverage:<family>``). Exit status 1 if a target is missed or a case
+fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+COVERAGE_TARGET, CLEAN_EXCLUSION_LIMIT = 0.90, 0.05
+
+
+@dataclass(frozen=True)
+class Family:
+    """What differs between the families' coverage rows: the test, the seeds, the row keys'
+    suffix (the phantom's are in mm), the parameter's name and units, and its printed digits."""
+
+    test: str
+    seeds_from: str
+    suffix: str
+    parameter: str
+    units: str
+    digits: int
+
+
+FAMILIES = {
+    "phantom": Family("tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed", "tests.phantom.hidden_phantom", "_mm", "c", "mm", 3),
+    "fiber": Family("tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed", "tests.discrepancy.hidden_fiber", "", "delay", "s per strain", 4),
+}
+
+
+def field(row: dict, name: str, family: Family):
+    return row[name + family.suffix] if name in ("truth", "value", "noise_se", "witness_se", "ci95") else row[name]
+
+
+def format_row(row: dict, family: Family) -> str:
+    if "ci95" + family.suffix not in row:
+        return f"seed {row['seed']}: no fit ({row['verdict']})"
+    low, high = field(row, "ci95", family)
+    d = family.digits
+    extra = f", radial error {100 * row['radial_error']:+5.2f} %" if "radial_error" in row else ""
+    return (
+        f"seed {row['seed']} truth {family.parameter} {field(row, 'truth', family):.{d}f} {family.units}{extra} -> {row['verdict']:11s} "
+        f"{family.parameter} = {field(row, 'value', family):.{d}f}, noise-only se {field(row, 'noise_se', family):.2g}, witness se {field(row, 'witness_se', family):.2g}, "
+        f"95 % [{low:.{d}f}, {high:.{d}f}] {'covers' if row['covered'] else 'MISSES'} (noise only: {'covers' if row['noise_only_covered'] else 'misses'}) | {row['wall_s']:.0f} s"
+    )
+
+
+def summary_of(rows: list[dict], family: Family) -> dict:
+    """Coverage over the cases with an effect, and how often a clean case's interval excludes 0."""
+    fitted = [row for row in rows if "ci95" + family.suffix in row]
+    compliant = [row for row in fitted if field(row, "truth", family) > 0]
+    clean = [row for row in fitted if field(row, "truth", family) == 0]
+    out = {
+        "cases": len(rows),
+        "compliant": len(compliant),
+        "clean": len(clean),
+        "covered": sum(row["covered"] for row in compliant),
+        "noise_only_covered": sum(row["noise_only_covered"] for row in compliant),
+        "clean_excluding_zero": sum(field(row, "ci95", family)[0] > 0 for row in clean),
+        "clean_named": sum(row["stated"] for row in clean),
+        "stated": sum(row["stated"] for row in compliant),
+        "median_width": sorted(field(row, "ci95", family)[1] - field(row, "ci95", family)[0] for row in compliant)[len(compliant) // 2] if compliant else None,
+    }
+    out["coverage"] = out["covered"] / max(out["compliant"], 1)
+    out["clean_exclusion"] = out["clean_excluding_zero"] / max(out["clean"], 1)
+    out["met"] = out["coverage"] >= COVERAGE_TARGET and out["clean_exclusion"] <= CLEAN_EXCLUSION_LIMIT and len(fitted) == len(rows)
+    return out
+
+
+def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family: Family) -> str:
+    d, unit = family.digits, family.units
+    geometry = "radial error | " if family.suffix else ""
+    lines = [
+        f"| seed | truth {family.parameter} ({unit}) | {geometry}verdict | {family.parameter} ({unit}) | noise-only SE | witness SE | 95 % interval | covers | noise-only covers |",
+        "|---|---|---|---|---|---|---|---|---|" + ("---|" if family.suffix else ""),
+    ]
+    for row in rows:
+        low, high = field(row, "ci95", family)
+        radial = f"{100 * row['radial_error']:+.1f} % | " if family.suffix else ""
+        lines.append(
+            f"| {row['seed']} | {field(row, 'truth', family):.{d}f} | {radial}{row['verdict']} | {field(row, 'value', family):.{d}f} | {field(row, 'noise_se', family):.2g} | "
+            f"{field(row, 'witness_se', family):.2g} | {low:.{d}f} to {high:.{d}f} | {'yes' if row['covered'] else '**no**'} | {'yes' if row['noise_only_covered'] else 'no'} |"
+        )
+    s = summary
+    lines += [
+        "",
+        f"- with an effect: the witness interval covers the truth in {s['covered']}/{s['compliant']} cases ({100 * s['coverage']:.0f} %, target 90 %), "
+        f"the noise-only interval in {s['noise_only_covered']}/{s['compliant']}; the stage states the interval (names the cause) in {s['stated']}/{s['compliant']}; "
+        f"median width {s['median_width']:.{d}f} {unit}",
+        f"- clean: {s['clean_excluding_zero']}/{s['clean']} intervals exclude 0 (target at most 5 %); named in {s['clean_named']}/{s['clean']}",
+        f"- seeds {rows[0]['seed']}-{rows[-1]['seed']} ({len(rows)} cases); {wall_s / 60:.0f} min wall with {jobs} job(s) of one thread",
+    ]
+    return "\n".join(lines)
+
+
+def run_chunk(seeds: list[int], family_name: str) -> tuple[list[dict], int]:
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from discrepancy_phantom_confusion import CaseRows
+
+    family = FAMILIES[family_name]
+    plugin = CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"})
+    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / family.test}[{seed}]" for seed in seeds)], plugins=[plugin])
+    return plugin.rows, int(status)
+
+
+def main() -> None:
+    sys.path.insert(0, str(ROOT))
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--family", choices=sorted(FAMILIES), default="phantom")
+    parser.add_argument("--seeds", type=int, nargs="*", help="default: the family's COVERAGE_SEEDS")
+    parser.add_argument("--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each")
+    parser.add_argument("--docs", action="store_true", help="write the table into docs/discrepancy.md")
+    parser.add_argument("--tabulate", action="store_true", help="write the docs table from the last run's JSON, running nothing")
+    args = parser.parse_args()
+    family = FAMILIES[args.family]
+    output = ROOT / "results" / "benchmarks" / f"coverage_{args.family}.json"
+    if args.tabulate:
+        import json
+
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from doc_blocks import write_block
+
+        last = json.loads(output.read_text())
+        write_block(ROOT / "docs" / "discrepancy.md", f"coverage:{args.family}", docs_block(last["cases"], summary_of(last["cases"], family), last["wall_s"], last["jobs"], family))
+        return
+    seeds = args.seeds or list(importlib.import_module(family.seeds_from).COVERAGE_SEEDS)
+    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[variable] = "1"
+    from cardiocal.io import Meta, write_json
+
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(partial(run_chunk, family_name=args.family), [seeds[k :: args.jobs] for k in range(args.jobs)]))
+    wall = time.perf_counter() - start
+    rows = sorted((row for chunk, _ in results for row in chunk), key=lambda row: row["seed"])
+    summary = summary_of(rows, family)
+    print(summary)
+    write_json(output, {"summary": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs}, Meta(params={"test": family.test, "seeds": seeds}))
+    if args.docs:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from doc_blocks import write_block
+
+        write_block(ROOT / "docs" / "discrepancy.md", f"coverage:{args.family}", docs_block(rows, summary, wall, args.jobs, family))
+    sys.exit(0 if summary["met"] and all(not row.get("error") for row in rows) else 1)
+
+
+if __name__ == "__main__":
+    main()
