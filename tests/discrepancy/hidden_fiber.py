@@ -235,3 +235,35 @@ def injected_case(section: Mapping[str, Any], folder: Path, cause: str, value: f
     rng = np.random.default_rng(seed)
     csv_path, yaml_path = write_recording(folder, recording, specimen, section["noise"], float(section["sample_rate_hz"]), rng, f"identifiability case, {cause} = {value:g}")
     return read_papillary(csv_path, yaml_path), law
+
+
+#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed
+COVERAGE_SEEDS = range(9100, 9120)
+
+
+def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], folder: Path, signal: Signal = SHORT_SIGNAL) -> dict[str, Any]:
+    """One coverage case of the fibre's relaxation-delay interval: another muscle with a linear
+    preload-dependent delay of its activation (``linear_relaxation_delay``; every fourth seed
+    none), calibrated from the config's ``fiber`` section and analysed with
+    ``preload_dependent_relaxation`` as the only candidate. The row holds the truth, the verdict,
+    the fitted delay with its noise-only and witness standard errors and its 95 % interval, and
+    whether the interval covers the truth (0 for a clean case)."""
+    start = time.perf_counter()
+    kind = "none" if seed % 4 == 0 else "linear_relaxation_delay"
+    case = draw_case(seed, section, signal, kind)
+    truth = case.truth()["equivalent"].get("delay_per_strain_s", 0.0)
+    csv_path, yaml_path = write_case(case, folder)
+    stage = dataclasses.replace(stage_settings(config), candidates=("preload_dependent_relaxation",))
+    data = read_papillary(csv_path, yaml_path)
+    fiber = config["fiber"]
+    calibrated = calibrate(data, law_from_config(fiber["law"], "config/config.yaml", "fiber.law"), CalibrationSettings.from_config(fiber))
+    analysis = analyse_fiber(data, calibrated.law, stage).analysis
+    (entry,) = [e for e in analysis.ranking if e["name"] == "preload_dependent_relaxation"]
+    row: dict[str, Any] = {"seed": seed, "kind": kind, "truth": truth, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "preload_dependent_relaxation"}
+    if entry.get("fitted"):
+        (parameter,) = entry["parameters"]
+        low, high = parameter["ci95"]
+        row.update(value=parameter["value"], noise_se=parameter["standard_error"], witness_se=parameter["model_error_standard_error"], ci95=[low, high], covered=bool(low <= truth <= high))
+        row["noise_only_covered"] = bool(abs(parameter["value"] - truth) <= 1.96 * parameter["standard_error"])
+    row["wall_s"] = time.perf_counter() - start
+    return row

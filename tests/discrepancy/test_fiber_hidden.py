@@ -203,3 +203,14 @@ def test_noise_free_misfit_tells_an_absorbed_effect_from_a_visible_one(section, 
         measured[seed] = hidden_fiber.noise_free_misfit(case, data, law, settings, tmp_path / f"clean{seed}")
     within = settings.selection.verdict.structured_rms_within_noise
     assert measured[5000] < measured[5010] < within < measured[5002], measured
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", hidden_fiber.COVERAGE_SEEDS)
+def test_relaxation_delay_coverage_seed(seed, section, config, tmp_path, record_property):
+    """Issue 20, fibre half: one coverage case (:func:`hidden_fiber.run_coverage_case`), its row
+    recorded for benchmarks/discrepancy_coverage.py --family fiber, which tabulates the coverage."""
+    row = hidden_fiber.run_coverage_case(seed, section, config, tmp_path)
+    record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
+    assert "ci95" in row, row  # the delay was fitted
+    assert row["witness_se"] >= row["noise_se"], row

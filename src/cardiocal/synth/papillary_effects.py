@@ -45,6 +45,10 @@ isometric twitch first (its peak sets the afterloads) and its afterloaded twitch
 order; the rows of ``twitches.csv`` are in recording order. Specimen, preloads, sample rate and
 noise are the shipped protocol's (the ``papillary`` section of data/truth/truth.yaml).
 
+Coverage cases (``linear_relaxation_delay``, :class:`LinearDurationDelay`; not in ``KINDS``)
+write the preload-dependent relaxation in the stage's own linear form, so that the stated interval
+of its parameter can be checked against a truth in its terms (issue 20).
+
 :meth:`HiddenEffect.equivalent` gives, for the candidates' physics, the effect's size in terms a
 simpler law of the same physics would have (a delay per unit preload strain, a small-strain
 stiffening slope, a low-frequency delay, a log-sensitivity to the sarcomere strain), so that a
@@ -83,6 +87,9 @@ OUT_OF_LIST_KINDS = ("nonlinear_viscosity", "stimulus_variability", "force_rundo
 KINDS = ("none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS)
 DEVELOPMENT_SEEDS = range(0, 100)
 EVALUATION_SEEDS = range(6000, 6000 + 8 * len(KINDS))
+#: the coverage study's kind (:class:`LinearDurationDelay`), outside ``KINDS`` so that the
+#: confusion seeds draw what they always drew
+COVERAGE_KINDS = ("linear_relaxation_delay",)
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,9 @@ RAMP_S = 0.002
 
 #: kind -> {parameter: (low, high)}, uniform
 EFFECT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    # coverage cases: 0.05-0.2 s more activation per unit of preload strain below 0.3 (the shipped
+    # truth's preload-dependent relaxation is 0.12 s per strain over its two preloads)
+    "linear_relaxation_delay": {"delay_s_per_strain": (0.05, 0.2)},
     # 12-40 ms longer activation at zero preload, release 20-40 % slower; half effect at 4.5-6.5 mN
     "preload_dependent_relaxation": {"delay_s": (0.012, 0.040), "rate_slowing": (0.2, 0.4), "half_preload_mn": (4.5, 6.5)},
     # tangent modulus Es exp(b e_s) ~ Es + b S: 1.5-8 times Es at the series strain of a twitch's
@@ -220,6 +230,25 @@ class PreloadSlowedRelaxation:
             k_rs_per_s=np.asarray(self.base.k_rs_per_s, dtype=float) / (1.0 + self.rate_slowing * s),
         )
         return slowed.rates(time_s, context, ec)
+
+
+@dataclass(frozen=True)
+class LinearDurationDelay:
+    """The active state lasts longer in proportion to how much less the preload stretches the
+    muscle than a reference does (coverage cases, :func:`draw_coverage_effect`):
+
+    d(e_p) = d + delay_s_per_strain (e_0 - e_p),  e_p the Green-Lagrange preload strain,
+
+    applied to the paper's activation (``base``). It is the stage's candidate physics on purpose,
+    so that a coverage study has the truth in the parameter's own terms."""
+
+    base: TwitchActivation
+    delay_s_per_strain: float
+    reference_strain: float = 0.3
+
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+        extra = self.delay_s_per_strain * (self.reference_strain - np.asarray(context.preload_strain, dtype=float))
+        return dataclasses.replace(self.base, duration_s=np.asarray(self.base.duration_s, dtype=float) + extra).rates(time_s, context, ec)
 
 
 @dataclass(frozen=True)
@@ -348,6 +377,8 @@ class HiddenEffect:
         if self.kind == "preload_dependent_relaxation":
             activation = PreloadSlowedRelaxation(base.activation, p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
             return dataclasses.replace(base, activation=activation)
+        if self.kind == "linear_relaxation_delay":
+            return dataclasses.replace(base, activation=LinearDurationDelay(base.activation, p["delay_s_per_strain"]))
         if self.kind == "series_elastic_nonlinearity":
             return dataclasses.replace(base, series=ExponentialSeries(base.series.Es_pa, base.series.mu_pa_s, p["exponent"]))
         if self.kind == "length_dependent_activation":
@@ -378,6 +409,8 @@ class HiddenEffect:
             delay = p["delay_s"] * shape.low_preload_fraction(np.asarray(preloads_n, dtype=float))
             high, low = int(np.argmax(preloads_n)), int(np.argmin(preloads_n))
             return {"delay_per_strain_s": float((delay[low] - delay[high]) / (strain[high] - strain[low]))}
+        if self.kind == "linear_relaxation_delay":
+            return {"delay_per_strain_s": p["delay_s_per_strain"]}
         if self.kind == "series_elastic_nonlinearity":
             return {"tangent_slope": p["exponent"]}
         if self.kind == "transducer_lag":
@@ -391,7 +424,7 @@ class HiddenEffect:
 def draw_effect(seed: int, kind: str | None = None) -> HiddenEffect:
     """The effect of seed ``seed``: kind ``KINDS[seed % 8]`` unless given, parameters uniform in their ranges."""
     kind = KINDS[seed % len(KINDS)] if kind is None else kind
-    if kind not in KINDS:
+    if kind not in KINDS + COVERAGE_KINDS:
         raise ValueError(f"unknown hidden effect {kind!r}; known: {', '.join(KINDS)}")
     rng = _rng(seed, 1)
     return HiddenEffect(kind, {name: float(rng.uniform(low, high)) for name, (low, high) in EFFECT_RANGES.get(kind, {}).items()})
