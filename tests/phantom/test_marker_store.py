@@ -79,3 +79,21 @@ def test_a_marker_the_stage_did_not_screen_is_refused(shipped_case_a, tube_phant
     settings = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=5)  # asks for markers 1-3
     with pytest.raises(InputError, match=r"phantom_fe.markers.ids: markers \[3\] were not screened"):
         marker_references(tube_phantom, screened, settings)
+
+
+def test_a_ray_parallel_to_a_facet_hits_the_surface_without_a_warning():
+    """A facet whose plane holds the ray (det = 0 in Moller-Trumbore: infinite barycentric
+    coordinates of both signs) is no hit, and no NumPy warning reaches the user's log; the facet
+    facing the ray is hit where the ray meets it."""
+    import types
+    import warnings
+
+    from cardiocal.phantom.markers import ray_surface_hit
+
+    p = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0], [5.0, 5.0, 0.0], [0.0, 5.0, 3.0], [-5.0, 5.0, 5.0]]).T
+    facets = np.array([[0, 3], [1, 4], [2, 5]])  # facing the ray (x = 0) and parallel to it (in the plane y = 5)
+    surface = types.SimpleNamespace(p=p, facets=facets, boundaries={"epi": np.array([0, 1])})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hit = ray_surface_hit(surface, "epi", np.array([100.0, 2.0, 1.0]), np.array([-1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(hit, [0.0, 2.0, 1.0], atol=1e-12)

@@ -44,7 +44,8 @@ def ray_surface_hit(mesh: MeshTet2, boundary: str, origin_mm: np.ndarray, direct
         q = np.cross(s, e1)
         bary_v = (q @ d) * inv
         distance = np.einsum("ij,ij->i", e2, q) * inv
-    hit = (np.abs(det) > 1e-12) & (bary_u >= -1e-9) & (bary_v >= -1e-9) & (bary_u + bary_v <= 1 + 1e-9) & (distance > 0)
+        # a triangle parallel to the ray (det = 0) has NaN coordinates and is no hit
+        hit = (np.abs(det) > 1e-12) & (bary_u >= -1e-9) & (bary_v >= -1e-9) & (bary_u + bary_v <= 1 + 1e-9) & (distance > 0)
     if not hit.any():
         raise InputError(None, "marker", f"the ray from {np.round(origin_mm, 2).tolist()} mm along {d.round(3).tolist()} misses the {boundary!r} surface")
     return origin_mm + distance[hit].min() * d
