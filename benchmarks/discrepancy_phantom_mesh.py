@@ -15,8 +15,10 @@ also with the base fixed. ``default_fitted_drive`` is the default mesh driven by
 fitted apex motion (results/motion/case_A.h5) instead of the truth's: the drive's share.
 Printed per marker and component (v, w, the ones the top camera sees): the offset-free RMS
 difference from the ``truth`` mesh over the cycle and the difference at the step of peak |w|, in
-camera-noise SDs (pixel noise x scale), and the change that the base support makes on each mesh
-(what the compliance fit sees). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
+camera-noise SDs (pixel noise x scale), the largest difference over the cycle in % of the
+component's peak (the paper's 2 % grid-independence criterion; ``--meshes truth truth_fine`` is the
+truth run's own convergence), and the change that the base support makes on each mesh (what the
+compliance fit sees). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
 """
 
 from __future__ import annotations
@@ -60,14 +62,19 @@ def main() -> None:
     noise_mm = float(truth["cameras"]["pixel_noise_px"]) * float(truth["cameras"]["rig"][settings["markers"]["camera"]]["scale_mm_per_px"])
     args.cache.mkdir(parents=True, exist_ok=True)
 
+    def cached(name: str) -> str:
+        """The cache's stem of a mesh: the fine meshes carry their element size (a run at another
+        ``--fine-mm`` must not reuse them)."""
+        return f"{name}_{args.fine_mm:g}mm" if name.endswith("_fine") else name
+
     def mesh_of(name: str):
-        path = args.cache / f"{name}.h5"
+        path = args.cache / f"{cached(name)}.h5"
         if name in ("default", "default_fitted_drive"):
             return load_phantom_mesh(ROOT / "results" / "mesh" / "phantom.h5")[0]
         if not path.exists():
             if name == "segmented_fine":
                 surface = {**config["mesh"]["surface"], **config["mesh"]["presets"]["default"], "element_size_mm": args.fine_mm}
-                run_build_mesh("segmentation", ROOT / "results" / "mesh" / "level.nii.gz", path, args.cache / f"{name}.vtu", args.cache / f"{name}.csv", surface, {}, {})
+                run_build_mesh("segmentation", ROOT / "results" / "mesh" / "level.nii.gz", path, args.cache / f"{cached(name)}.vtu", args.cache / f"{cached(name)}.csv", surface, {}, {})
             else:
                 truth_mesh(truth, float(settings["element_size_mm"]) if name == "truth" else args.fine_mm, path=path)
         return load_phantom_mesh(path)[0]
@@ -79,7 +86,7 @@ def main() -> None:
         references = truth_marker_references(mesh, truth)
         entry = {"elements": int(mesh.t.shape[1]), "references_mm": {str(m): references[m].tolist() for m in sorted(references)}}
         for label, base in (("elastic_base", BaseSupport(k)), ("fixed_base", BaseSupport()))[: 2 if name in args.fixed_base else 1]:
-            stored = args.cache / f"{name}_{label}_step{args.step_s:g}.npz"  # a finished run is not repeated
+            stored = args.cache / f"{cached(name)}_{label}_step{args.step_s:g}.npz"  # a finished run is not repeated
             if not stored.exists():
                 start = time.process_time()
                 motion = read_apex_motion(ROOT / "results" / "motion" / "case_A.h5") if name == "default_fitted_drive" else truth_drive
@@ -105,12 +112,19 @@ def main() -> None:
                     if name in args.fixed_base:
                         row["support_effect_rms"] = float(np.sqrt(np.mean(((runs[name, "elastic_base"][:, i, axis] - runs[name, "fixed_base"][:, i, axis]) / noise_mm) ** 2)))
                     if ("truth", label) in runs:
-                        difference = (track - runs["truth", label][:, i, axis]) / noise_mm
+                        reference = runs["truth", label][:, i, axis]
+                        difference = (track - reference) / noise_mm
                         row.update(rms=float(np.sqrt(np.mean((difference - difference.mean()) ** 2))), at_peak=float(difference[peak] - difference.mean()))
+                        # the paper's grid-independence measure: largest difference over the cycle, % of the marker's peak
+                        row["max_percent_of_peak"] = float(100 * np.max(np.abs(track - reference)) / np.max(np.abs(reference)))
                     rows[f"marker{marker} {component}"] = row
             comparison[f"{name}/{label}"] = rows
             line = "  ".join(f"{key} {r.get('rms', float('nan')):.2f}/{r.get('at_peak', float('nan')):+.2f}" for key, r in rows.items())
             print(f"{name:15s} {label:12s} {line}")
+    print("\nlargest difference from the truth mesh over the cycle, % of each marker component's peak (Zhu 2014's 2 % criterion)")
+    for key, rows in comparison.items():
+        if any("max_percent_of_peak" in r for r in rows.values()):
+            print(f"{key:28s} " + "  ".join(f"{name} {r['max_percent_of_peak']:.2f}" for name, r in rows.items() if "max_percent_of_peak" in r))
     print("\nwhat the base support changes (elastic - fixed), RMS in noise SDs")
     for name in args.fixed_base:
         rows = comparison[f"{name}/elastic_base"]
