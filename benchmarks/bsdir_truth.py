@@ -35,7 +35,7 @@ from cardiocal.imaging.tagged import SliceGrid
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.phantom.results import read_solution
-from cardiocal.phantom.sampling import inside_mesh
+from cardiocal.phantom.sampling import locate_inside
 from cardiocal.synth.tagged import truth_on_grid
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
 
@@ -47,9 +47,9 @@ def fe_displacement_on_grid(solution, series, near: np.ndarray, time_s: np.ndarr
     (c1, c2, normal) components, NaN elsewhere and outside the mesh."""
     centres = series.grid.pixel_centres_mm()[near]
     points = (series.slice_origin_mm + centres @ series.slice_axes).T
-    inside = inside_mesh(solution, points)
+    inside, location = locate_inside(solution, points)  # located once, not at every step
     frame = np.vstack([series.slice_axes, np.cross(*series.slice_axes)])
-    per_step = np.stack([evaluate(solution, points[:, inside], step=k).displacement_mm @ frame.T for k in range(solution.times.size)])
+    per_step = np.stack([evaluate(solution, points[:, inside], step=k, location=location).displacement_mm @ frame.T for k in range(solution.times.size)])
     values = np.full((time_s.size, centres.shape[0], 3), np.nan)
     values[:, inside] = CubicSpline(solution.times, per_step, axis=0)(time_s)
     out = np.full((time_s.size,) + series.grid.shape + (3,), np.nan)

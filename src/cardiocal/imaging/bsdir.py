@@ -50,8 +50,8 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     (partial-volume pixels at the wall's edge) are left out; a sector with less than
     :data:`MIN_INSIDE_FRACTION` of its pixel centres in the mesh is refused, naming the sectors
     file ``sectors_path`` and the sector."""
-    from cardiocal.fe import cylindrical_components, evaluate, locate
-    from cardiocal.phantom.sampling import inside_mesh
+    from cardiocal.fe import cylindrical_components, evaluate
+    from cardiocal.phantom.sampling import locate_inside
 
     start, end = float(solution.times[0]), float(solution.times[-1])
     slack = 0.5 * float(np.min(np.diff(solution.times))) if solution.times.size > 1 else 0.0
@@ -62,12 +62,11 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     out = {}
     for name, mask in sectors.items():
         points = sector_reference_points(series, mask)
-        kept = inside_mesh(solution, points)
+        kept, location = locate_inside(solution, points)
         if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
             raise InputError(sectors_path, f"sectors.{name}.polygon_mm", f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
         inside = points[:, kept]
         per_step = []
-        location = locate(solution, inside)
         for step in range(solution.times.size):
             E = evaluate(solution, inside, step=step, location=location).green_lagrange
             cyl = cylindrical_components(E, inside, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))

@@ -11,7 +11,11 @@ import numpy as np
 from cardiocal.fe.post import find_elements
 
 
-def inside_mesh(solution, points_mm: np.ndarray) -> np.ndarray:
+def locate_inside(solution, points_mm: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Boolean mask over the points (3, n) that lie in the mesh of ``solution`` (or any object with
-    its ``space``), from one search of them all (:func:`cardiocal.fe.post.find_elements`)."""
-    return find_elements(solution, points_mm)[0] >= 0
+    its ``space``), and the kept points' elements and reference coordinates (the ``location`` of
+    :func:`cardiocal.fe.post.evaluate`), from one search of them all
+    (:func:`cardiocal.fe.post.find_elements`)."""
+    cells, local = find_elements(solution, points_mm)
+    keep = cells >= 0
+    return keep, (cells[keep], local[:, keep])

@@ -108,12 +108,11 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
 
 def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains, and their mask."""
-    from cardiocal.fe import evaluate, locate
-    from cardiocal.phantom.sampling import inside_mesh
+    from cardiocal.fe import evaluate
+    from cardiocal.phantom.sampling import locate_inside
 
-    keep = inside_mesh(solution, points_mm.T)
+    keep, location = locate_inside(solution, points_mm.T)
     kept = points_mm[keep].T
-    location = locate(solution, kept)
     return np.stack([evaluate(solution, kept, step=k, location=location).displacement_mm for k in range(solution.times.size)]), keep
 
 
