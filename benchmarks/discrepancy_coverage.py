@@ -123,15 +123,11 @@ def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family
 
 
 def run_chunk(seeds: list[int], family_name: str) -> tuple[list[dict], int]:
-    import pytest
-
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from discrepancy_phantom_confusion import CaseRows
+    from discrepancy_phantom_confusion import CaseRows, run_slow_test
 
     family = FAMILIES[family_name]
-    plugin = CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"})
-    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / family.test}[{seed}]" for seed in seeds)], plugins=[plugin])
-    return plugin.rows, int(status)
+    return run_slow_test(family.test, seeds, CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"}))
 
 
 def main() -> None:

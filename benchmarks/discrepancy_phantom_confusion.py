@@ -97,12 +97,17 @@ def format_table(summary: dict) -> str:
 def run_chunk(seeds: list[int]) -> tuple[list[dict], int]:
     """The slow test on ``seeds`` in one pytest session (the clean truth runs shared): its rows and
     exit status."""
-    import pytest
-
     from tests.phantom.hidden_phantom import format_row
 
-    plugin = CaseRows(format_row, confusion_error_fields)
-    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / TEST}[{seed}]" for seed in seeds)], plugins=[plugin])
+    return run_slow_test(TEST, seeds, CaseRows(format_row, confusion_error_fields))
+
+
+def run_slow_test(test: str, seeds: list[int], plugin: CaseRows) -> tuple[list[dict], int]:
+    """The slow parametrised test ``test`` on ``seeds`` in one pytest session: the rows ``plugin``
+    collected and the session's exit status."""
+    import pytest
+
+    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / test}[{seed}]" for seed in seeds)], plugins=[plugin])
     return plugin.rows, int(status)
 
 

@@ -94,6 +94,13 @@ def stage_settings(config: Mapping[str, Any], **selection: Any) -> FiberDiscrepa
     return dataclasses.replace(settings, selection=dataclasses.replace(settings.selection, **selection)) if selection else settings
 
 
+def calibrated_data(csv_path: Path, yaml_path: Path, config: Mapping[str, Any]) -> tuple[PapillaryData, Any]:
+    """A case's files read back and calibrated from the config's ``fiber`` section, as a user's run does."""
+    data = read_papillary(csv_path, yaml_path)
+    fiber = config["fiber"]
+    return data, calibrate(data, law_from_config(fiber["law"], "config/config.yaml", "fiber.law"), CalibrationSettings.from_config(fiber))
+
+
 def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], folder: Path, signal: Signal = SHORT_SIGNAL, kind: str | None = None, settings: FiberDiscrepancySettings | None = None) -> dict[str, Any]:
     """One case through calibration and stage, checked (module docstring). An exception in the
     calibration or the stage is the row's verdict ``error`` (a failure)."""
@@ -105,9 +112,7 @@ def run_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], f
     row["synth_s"] = time.perf_counter() - start
     stage = settings or stage_settings(config)
     try:
-        data = read_papillary(csv_path, yaml_path)
-        fiber = config["fiber"]
-        calibrated = calibrate(data, law_from_config(fiber["law"], "config/config.yaml", "fiber.law"), CalibrationSettings.from_config(fiber))
+        data, calibrated = calibrated_data(csv_path, yaml_path, config)
         row["calibration_residual_sd"] = calibrated.joint.residual_sd
         row["calibration_s"] = time.perf_counter() - start - row["synth_s"]
         result = analyse_fiber(data, calibrated.law, stage)
@@ -254,9 +259,7 @@ def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str
     truth = case.truth()["equivalent"].get("delay_per_strain_s", 0.0)
     csv_path, yaml_path = write_case(case, folder)
     stage = dataclasses.replace(stage_settings(config), candidates=("preload_dependent_relaxation",))
-    data = read_papillary(csv_path, yaml_path)
-    fiber = config["fiber"]
-    calibrated = calibrate(data, law_from_config(fiber["law"], "config/config.yaml", "fiber.law"), CalibrationSettings.from_config(fiber))
+    data, calibrated = calibrated_data(csv_path, yaml_path, config)
     analysis = analyse_fiber(data, calibrated.law, stage).analysis
     (entry,) = [e for e in analysis.ranking if e["name"] == "preload_dependent_relaxation"]
     row: dict[str, Any] = {"seed": seed, "kind": kind, "truth": truth, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "preload_dependent_relaxation"}

@@ -46,7 +46,7 @@ from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_
 from cardiocal.discrepancy.selection import Analysis, Settings
 from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
 from cardiocal.motion.store import ApexMotionTable
-from cardiocal.phantom.marker_store import screen_raw_markers
+from cardiocal.phantom.markers import MarkerView, screen_markers
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.synth.markers import frame_times
 from cardiocal.synth.phantom_effects import (
@@ -130,15 +130,15 @@ def stage_settings(config: dict[str, Any]) -> StageSettings:
 def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: StageSettings, candidates: tuple[str, ...] | None = None, marker_ids: tuple[int, ...] = (1, 2, 3)) -> Analysis:
     """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the
     config's candidate list (None: all four); ``marker_ids``: the surface markers it compares."""
-    cameras = Path(folder) / "markers" / "cameras.yaml"
-    rig = read_cameras(cameras)
+    rig = read_cameras(Path(folder) / "markers" / "cameras.yaml")
     params = {**STAGE_PARAMS, "markers": {**STAGE_PARAMS["markers"], "ids": list(marker_ids)}}
     fe = PhantomSettings.from_params(params, apex_marker=APEX_MARKER)
+    view = MarkerView.of(rig, fe.marker_camera, fe.marker_depth_axis)
     models, measured = {}, {}
     for case in sorted(truth["apex_motion"]["cases"]):
-        tracks = Path(folder) / "markers" / f"case_{case}.csv"
-        motion = ApexMotionTable.from_motion(fit_apex_motion(read_marker_tracks(tracks, rig), rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
-        references, measured[case] = measured_for_case(stage_mesh, screen_raw_markers(tracks, cameras, params["markers"]), fe)
+        tracks = read_marker_tracks(Path(folder) / "markers" / f"case_{case}.csv", rig)
+        motion = ApexMotionTable.from_motion(fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
+        references, measured[case] = measured_for_case(stage_mesh, screen_markers(tracks, rig, view, list(marker_ids)), fe)
         models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options)
     analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
     return analysis
