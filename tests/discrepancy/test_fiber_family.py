@@ -224,9 +224,9 @@ def test_stage_output_holds_what_the_issue_asks(identifiability, tmp_path):
     assert f"cuts the held-out error beyond the parameters' error by {payload['gain_percent']:.0f} %" in sentence and "other preload" in sentence
     changes = payload["parameter_changes"]
     assert (f"once it is modelled, {changes[0]['name']} moves from" in sentence) if changes else ("once it is modelled" not in sentence)
-    # the shifts are judged with the stated errors (twitches as witnesses), never below the noise-only ones
-    noise_only = {p["name"]: p["standard_error"] for p in payload["baseline_parameters"]}
-    assert all(row["baseline_se"] >= noise_only[row["name"]] for row in payload["base_parameter_shift"])
+    # the shifts are judged with the stated errors (twitches as witnesses), not the noise-only ones
+    stated = {p["name"]: p["model_error_standard_error"] for p in payload["baseline_parameters"]}
+    assert all(row["baseline_se"] == stated[row["name"]] for row in payload["base_parameter_shift"])
     assert payload["uncertainty_method"].startswith(f"cluster-robust over {len(result.problem.conditions)} twitches")
 
 

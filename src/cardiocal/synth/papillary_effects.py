@@ -235,7 +235,7 @@ class PreloadSlowedRelaxation:
 @dataclass(frozen=True)
 class LinearDurationDelay:
     """The active state lasts longer in proportion to how much less the preload stretches the
-    muscle than a reference does (coverage cases, :func:`draw_coverage_effect`):
+    muscle than a reference does (coverage cases: :func:`draw_effect` of kind ``linear_relaxation_delay``):
 
     d(e_p) = d + delay_s_per_strain (e_0 - e_p),  e_p the Green-Lagrange preload strain,
 
