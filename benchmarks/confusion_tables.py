@@ -19,10 +19,8 @@ import importlib.util
 import json
 from pathlib import Path
 
-import yaml
 from doc_blocks import replace_block
 
-from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.synth import papillary_effects, phantom_effects
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,7 +43,7 @@ def group(family: str, kind: str) -> str:
 def phantom_rows(document: dict) -> list[dict]:
     """(kind, cause, verdict, answer right, value off) of each phantom case."""
     return [
-        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "failures": r["failures"]}
+        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "power": r.get("detection_power"), "detectable": r.get("detectable"), "failures": r["failures"]}
         for r in document["cases"]
     ]
 
@@ -78,15 +76,18 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)
             lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
-    sized = [r for r in rows if r["effect"] is not None and r["kind"] != "none"]
-    if sized:
-        tolerance = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())[f"discrepancy_{family}"]["noise_tolerance"]
-        tolerance_rms = VerdictSettings(noise_tolerance=float(tolerance)).structured_rms_within_noise
-        bands = ((0.0, tolerance_rms), (tolerance_rms, 2 * tolerance_rms), (2 * tolerance_rms, float("inf")))
-        words = [f"{sum(r['right'] for r in mine)}/{len(mine)} right" for mine in ([r for r in sized if low <= r["effect"] < high] for low, high in bands)]
+    powered = [r for r in rows if r.get("power") is not None]
+    if powered:
+        detectable = document["meta"]["params"]["detection_power"]
+
+        def band(mine: list[dict]) -> str:
+            sizes = [r["effect"] for r in mine]
+            return f"{sum(r['right'] for r in mine)}/{len(mine)} right" + (f" (effects {min(sizes):.2f}-{max(sizes):.2f} noise SDs)" if mine else "")
+
         lines.append(
-            f"- by the hidden effect's own RMS in the data: within the noise tolerance (< {tolerance_rms:.2f} noise SDs, `none` also right) {words[0]}; "
-            f"{tolerance_rms:.2f}-{2 * tolerance_rms:.2f} SDs {words[1]}; above {2 * tolerance_rms:.2f} SDs {words[2]}"
+            f"- by the stage's misfit test's power to detect the hidden effect (`hidden_phantom.detection_power`, exact parameters): "
+            f"below {100 * detectable:.0f} % (`none` also right) {band([r for r in powered if not r['detectable']])}; "
+            f"{100 * detectable:.0f} % or more {band([r for r in powered if r['detectable']])}"
         )
     absorbed = [r for r in sorted(rows, key=lambda r: r["seed"]) if r.get("absorbed") is not None]
     if absorbed:
@@ -96,8 +97,8 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         )
     wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
     if wrong:
-        lines.append("- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, where known):")
-        lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs)") + f": {'; '.join(r['failures'])}" for r in wrong]
+        lines.append("- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, and the test's power to detect it, where known):")
+        lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs, power {r['power']:.2f})") + f": {'; '.join(r['failures'])}" for r in wrong]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
     signal = document.get("meta", {}).get("params", {}).get("signal")

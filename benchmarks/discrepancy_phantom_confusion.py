@@ -2,14 +2,14 @@
 
 Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_phantom_confusion.py``
 Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed``
-(evaluation seeds 7000-7055 by default, 8 of each kind: none, the four candidates, a rolled marker
+(evaluation seeds 8000-8055 by default, 8 of each kind: none, the four candidates, a rolled marker
 camera and a slipping bead; ``--seeds`` picks some) through pytest, so the cases are the test's:
 the generator :mod:`cardiocal.synth.phantom_effects` (truth on the 6 mm tube and the tube on a pad,
 0.05 s steps), the stage on the 8 mm tube with all four candidates, and the oracle's right answer
 (tests/phantom/hidden_phantom.py). One thread (OMP/MKL/OpenBLAS) a job; ``--jobs 2`` runs two
 pytest sessions, the seeds dealt round-robin. The script prints one line a case (seed, kind, truth,
 effect size, verdict and cause, recovered value +- se, baseline and remaining held-out RMS in noise
-SDs, wall time), the table (hidden kind x answer: ``none``, a candidate, ``unexplained``; partial
+SDs, wall time; the effect's RMS and the misfit test's power to detect it), the table (hidden kind x answer: ``none``, a candidate, ``unexplained``; partial
 answers counted apart) with the share answered right per kind (verdict and cause; a named
 parameter off the hidden magnitude counted apart), and writes
 ``results/benchmarks/confusion_phantom.json`` (docs tables: benchmarks/confusion_tables.py).
@@ -113,7 +113,7 @@ def run_slow_test(test: str, seeds: list[int], plugin: CaseRows) -> tuple[list[d
 
 def main() -> None:
     sys.path.insert(0, str(ROOT))
-    from tests.phantom.hidden_phantom import EVALUATION_SEEDS
+    from tests.phantom.hidden_phantom import DETECTION_POWER, EVALUATION_SEEDS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="*", default=list(EVALUATION_SEEDS), help=f"evaluation seeds ({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1})")
@@ -135,7 +135,7 @@ def main() -> None:
     print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
     print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread")
-    params = {"test": TEST, "seeds": args.seeds, "jobs": args.jobs, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)"}
+    params = {"test": TEST, "seeds": args.seeds, "jobs": args.jobs, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)", "detection_power": DETECTION_POWER}
     write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs, "threads_per_job": 1, "pytest_exit_status": status}, Meta(params=params))
     sys.exit(1 if failed or len(rows) != len(args.seeds) else 0)
 

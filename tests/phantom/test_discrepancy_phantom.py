@@ -22,12 +22,13 @@ import json
 import numpy as np
 import pytest
 
+from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.fe import NeoHookean
 from cardiocal.fe.materials import stress_and_tangent
 from cardiocal.synth.markers import rig_from_truth
 from cardiocal.synth.phantom_effects import KINDS, Clock, ExponentialGel, MarkerCamera, TwoRegions, bead_play, draw_effect
 
-from .hidden_phantom import EVALUATION_SEEDS, format_row, run_case, stage_settings
+from .hidden_phantom import EVALUATION_SEEDS, detection_power, format_row, run_case, stage_settings
 
 #: (seed, kind) of the fast cases; development seeds
 FAST_CASES = ((7, "none"), (6, "marker_slip"))
@@ -147,3 +148,30 @@ def test_clock_mean_delay_is_the_offset_plus_the_drift_at_mid_cycle():
     clock = Clock(0.012, 0.002)
     assert clock.mean_delay_s(frames) == pytest.approx((0.012 + 0.002 * 0.5) / 1.002, rel=1e-12)
     np.testing.assert_allclose((1 + clock.drift) * clock.true_time_s(frames) + clock.offset_s, frames)
+
+
+def _even_effect(rms_noise_sds: float, series: int = 12, frames: int = 160) -> list[np.ndarray]:
+    """``series`` mean-free sinusoids of one RMS (noise SDs), phases apart."""
+    phase = 2 * np.pi * np.linspace(0.0, 1.0, frames)
+    shapes = [np.sin(phase + k) - np.sin(phase + k).mean() for k in range(series)]
+    return [rms_noise_sds * s / np.sqrt(np.mean(s**2)) for s in shapes]
+
+
+def test_detection_power_is_below_the_level_at_the_tolerance_and_one_at_twice_it(config):
+    """At the tolerance's RMS a level-alpha test of "within the tolerance" rejects at most alpha of
+    the time; at twice it, always."""
+    verdict = stage_settings(config).analysis.verdict
+    at_tolerance = detection_power(_even_effect(verdict.structured_rms_within_noise), verdict, 500, seed=1, draws=100)
+    assert at_tolerance <= verdict.alpha
+    assert detection_power(_even_effect(2 * verdict.structured_rms_within_noise), verdict, 500, seed=1, draws=100) == 1.0
+
+
+def test_detection_power_takes_the_series_as_the_unit():
+    """The same RMS that twelve series share is detected; held by one series of the twelve, the
+    resampled series leave it out a third of the time ((11/12)^12), and it is not."""
+    verdict = VerdictSettings()
+    spread = _even_effect(0.8)
+    one = [np.zeros_like(s) for s in spread]
+    one[0] = np.sqrt(12) * spread[0]
+    assert detection_power(spread, verdict, 500, seed=2, draws=100) > 0.95
+    assert detection_power(one, verdict, 500, seed=2, draws=100) < 0.05

@@ -403,24 +403,31 @@ def seen_positions(effect: HiddenEffect, motion: TissueMotion, frames_s: np.ndar
     return positions
 
 
-def effect_size_noise_sds(truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion], clean: dict[str, TissueMotion]) -> float:
+def effect_series_noise_sds(truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion], clean: dict[str, TissueMotion]) -> list[np.ndarray]:
     """How far the effect moves the marker camera's noise-free pixels from those of no effect
-    (``clean``: the cases' fixed-base neo-Hookean runs): the RMS over cases, markers, image axes
-    and frames, each series' mean removed (the stage fits one offset a series), in units of the
-    tracker's pixel noise. Below the noise an effect cannot be told from none."""
+    (``clean``: the cases' fixed-base neo-Hookean runs), one series per case, marker and image
+    axis over the frames, each series' mean removed (the stage fits one offset a series), in units
+    of the tracker's pixel noise."""
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     spec = truth["truth_run"]["markers"]
     calibrated = rig_from_truth(truth["cameras"])[spec["camera"]]
     nothing = HiddenEffect(effect.seed, "none", effect.tissue)
-    squares = []
+    noise_px = float(truth["cameras"]["pixel_noise_px"])
+    series = []
     for case, motion in motions.items():
         seen = marker_camera(effect, calibrated, spec["depth_axis"], motion.reference_mm)
         plain = marker_camera(nothing, calibrated, spec["depth_axis"], clean[case].reference_mm)
         with_effect, without = seen_positions(effect, motion, frames), seen_positions(nothing, clean[case], frames)
         for marker in motion.marker_ids:
             difference = seen.mm_to_pixels(with_effect[marker]) - plain.mm_to_pixels(without[marker])
-            squares.append((difference - difference.mean(axis=0)) ** 2)
-    return float(np.sqrt(np.mean(squares)) / float(truth["cameras"]["pixel_noise_px"]))
+            series += list(((difference - difference.mean(axis=0)) / noise_px).T)
+    return series
+
+
+def effect_size_noise_sds(series: list[np.ndarray]) -> float:
+    """The RMS of :func:`effect_series_noise_sds` over every series and frame, noise SDs. Below the
+    noise an effect cannot be told from none."""
+    return float(np.sqrt(np.mean(np.concatenate(series) ** 2)))
 
 
 def write_case(folder: Path, truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion]) -> list[Path]:
