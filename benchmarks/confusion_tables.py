@@ -36,6 +36,11 @@ def fiber_oracle():
     return module
 
 
+def run_params(document: dict) -> dict:
+    """The benchmark's parameters, as :class:`cardiocal.io.Meta` stores them (``params_json``)."""
+    return json.loads(document["meta"]["params_json"])
+
+
 def group(family: str, kind: str) -> str:
     return "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST[family] else "candidate")
 
@@ -43,7 +48,7 @@ def group(family: str, kind: str) -> str:
 def phantom_rows(document: dict) -> list[dict]:
     """(kind, cause, verdict, answer right, value off) of each phantom case."""
     return [
-        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "power": r.get("detection_power"), "detectable": r.get("detectable"), "failures": r["failures"]}
+        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "power": r.get("detection_power"), "detectable": r.get("detectable"), "form": r.get("discovery_matches"), "failures": r["failures"]}
         for r in document["cases"]
     ]
 
@@ -78,7 +83,7 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
     powered = [r for r in rows if r.get("power") is not None]
     if powered:
-        detectable = document["meta"]["params"]["detection_power"]
+        detectable = run_params(document)["detection_power"]
 
         def band(mine: list[dict]) -> str:
             sizes = [r["effect"] for r in mine]
@@ -88,6 +93,13 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             f"- by the stage's misfit test's power to detect the hidden effect (`hidden_phantom.detection_power`, exact parameters): "
             f"below {100 * detectable:.0f} % (`none` also right) {band([r for r in powered if not r['detectable']])}; "
             f"{100 * detectable:.0f} % or more {band([r for r in powered if r['detectable']])}"
+        )
+    judged = [r for r in rows if r.get("form") is not None and r["verdict"] in ("partial", "unexplained")]
+    if judged:
+        lines.append(
+            "- the strongest discovered term has the hidden effect's form (`hidden_phantom.discovery_matches`: the slipping marker's own term, the other in-plane component for a rolled camera) in "
+            + ", ".join(f"{sum(r['form'] for r in mine)}/{len(mine)} `{kind}`" for kind in dict.fromkeys(r["kind"] for r in judged) for mine in [[r for r in judged if r["kind"] == kind]])
+            + " cases answered partial or unexplained"
         )
     absorbed = [r for r in sorted(rows, key=lambda r: r["seed"]) if r.get("absorbed") is not None]
     if absorbed:
@@ -101,9 +113,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs, power {r['power']:.2f})") + f": {'; '.join(r['failures'])}" for r in wrong]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
-    signal = document.get("meta", {}).get("params", {}).get("signal")
+    signal = run_params(document).get("signal")
     protocol = {None: "", "full": ", the shipped protocol", "short": ", the short protocol (three afterloads a preload, 0.4 s records)"}[signal]
-    stopped = "" if document.get("meta", {}).get("params", {}).get("complete", True) else ", the run stopped before its last seed"
+    stopped = "" if run_params(document).get("complete", True) else ", the run stopped before its last seed"
     lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
     return "\n".join(lines)
 
