@@ -18,7 +18,9 @@ difference from the ``truth`` mesh over the cycle and the difference at the step
 camera-noise SDs (pixel noise x scale), the largest difference over the cycle in % of the
 component's peak (the paper's 2 % grid-independence criterion; ``--meshes truth truth_fine`` is the
 truth run's own convergence), and the change that the base support makes on each mesh (what the
-compliance fit sees). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
+compliance fit sees). ``--apex-stiffness K`` bonds the apex face through a compliant layer of
+k = K kPa/mm in every run (the rigid bond's rim singularity inverts a rim element of the exact
+shape at 4.5 and 4.0 mm, whatever the step). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--fine-mm", type=float, default=4.0, help="element size of the finer meshes")
     parser.add_argument("--step-s", type=float, default=0.05)
+    parser.add_argument("--apex-stiffness", type=float, default=None, help="compliant apex bond k (kPa/mm) of every run; default the rigid bond")
     parser.add_argument("--meshes", nargs="*", default=["default", "truth", "default_fitted_drive", "segmented_fine"])
     parser.add_argument("--fixed-base", nargs="*", default=["default", "truth"], help="meshes also run with the base fixed")
     parser.add_argument("--cache", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh")
@@ -86,11 +89,12 @@ def main() -> None:
         references = truth_marker_references(mesh, truth)
         entry = {"elements": int(mesh.t.shape[1]), "references_mm": {str(m): references[m].tolist() for m in sorted(references)}}
         for label, base in (("elastic_base", BaseSupport(k)), ("fixed_base", BaseSupport()))[: 2 if name in args.fixed_base else 1]:
-            stored = args.cache / f"{cached(name)}_{label}_step{args.step_s:g}.npz"  # a finished run is not repeated
+            bond = "" if args.apex_stiffness is None else f"_apex{args.apex_stiffness:g}"
+            stored = args.cache / f"{cached(name)}_{label}_step{args.step_s:g}{bond}.npz"  # a finished run is not repeated
             if not stored.exists():
                 start = time.process_time()
                 motion = read_apex_motion(ROOT / "results" / "motion" / "case_A.h5") if name == "default_fitted_drive" else truth_drive
-                run = simulate_cycle(mesh, NeoHookean(mu), motion, base, references, args.step_s, Options(progress=False))
+                run = simulate_cycle(mesh, NeoHookean(mu), motion, base, references, args.step_s, Options(progress=False), apex_stiffness_kpa_per_mm=args.apex_stiffness)
                 np.savez(stored, time_s=run.time_s, marker_ids=np.array(run.marker_ids), displacement_mm=run.marker_displacement_mm, cpu_s=time.process_time() - start)
             with np.load(stored) as saved:
                 runs[name, label] = saved["displacement_mm"]
