@@ -9,7 +9,7 @@ picks some):
   seed: fixed, c = 0), the stage with ``base_compliance`` alone on the 8 mm tube scaled radially
   by up to +-4 % (a segmentation's geometry error);
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
-  9100-9119): another muscle with a linear preload-dependent delay of its activation in 0.05-0.2
+  9100-9139): another muscle with a linear preload-dependent delay of its activation in 0.05-0.2
   s per strain (every fourth seed none), written by the generator on its finer discretisation,
   calibrated and analysed with ``preload_dependent_relaxation`` alone (the short protocol).
 

@@ -242,8 +242,10 @@ def injected_case(section: Mapping[str, Any], folder: Path, cause: str, value: f
     return read_papillary(csv_path, yaml_path), law
 
 
-#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed
-COVERAGE_SEEDS = range(9100, 9120)
+#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed;
+#: 9120-9139 were added, the method unchanged, when 9100-9119 (12 of 15 covered) could not tell
+#: a coverage of 80 % from one of 90 %
+COVERAGE_SEEDS = range(9100, 9140)
 
 
 def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], folder: Path, signal: Signal = SHORT_SIGNAL) -> dict[str, Any]:
@@ -263,6 +265,7 @@ def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str
     analysis = analyse_fiber(data, calibrated.law, stage).analysis
     (entry,) = [e for e in analysis.ranking if e["name"] == "preload_dependent_relaxation"]
     row: dict[str, Any] = {"seed": seed, "kind": kind, "truth": truth, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "preload_dependent_relaxation"}
+    row["fit_status"] = entry.get("fit_status")
     if entry.get("fitted"):
         (parameter,) = entry["parameters"]
         low, high = parameter["ci95"]
