@@ -64,6 +64,7 @@ def fiber_rows(document: dict) -> list[dict]:
 
 
 def markdown(family: str, rows: list[dict], document: dict) -> str:
+    params = run_params(document)
     kinds = list(dict.fromkeys(r["kind"] for r in sorted(rows, key=lambda r: r["seed"])))
     kinds = ["none"] + [k for k in kinds if group(family, k) == "candidate"] + [k for k in OUT_OF_LIST[family] if k in kinds]
     causes = list(dict.fromkeys(["none"] + [k for k in kinds if group(family, k) == "candidate"] + ["unexplained"] + sorted({r["cause"] for r in rows})))
@@ -83,7 +84,7 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
     powered = [r for r in rows if r.get("power") is not None]
     if powered:
-        detectable = run_params(document)["detection_power"]
+        detectable = params["detection_power"]
 
         def band(mine: list[dict]) -> str:
             sizes = [r["effect"] for r in mine]
@@ -94,11 +95,14 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             f"below {100 * detectable:.0f} % (`none` also right) {band([r for r in powered if not r['detectable']])}; "
             f"{100 * detectable:.0f} % or more {band([r for r in powered if r['detectable']])}"
         )
-    judged = [r for r in rows if r.get("form") is not None and r["verdict"] in ("partial", "unexplained")]
+    judged: dict[str, list[bool]] = {}
+    for r in rows:
+        if r.get("form") is not None and r["verdict"] in ("partial", "unexplained"):
+            judged.setdefault(r["kind"], []).append(r["form"])
     if judged:
         lines.append(
             "- the strongest discovered term has the hidden effect's form (`hidden_phantom.discovery_matches`: the slipping marker's own term, the other in-plane component for a rolled camera) in "
-            + ", ".join(f"{sum(r['form'] for r in mine)}/{len(mine)} `{kind}`" for kind in dict.fromkeys(r["kind"] for r in judged) for mine in [[r for r in judged if r["kind"] == kind]])
+            + ", ".join(f"{sum(forms)}/{len(forms)} `{kind}`" for kind, forms in judged.items())
             + " cases answered partial or unexplained"
         )
     absorbed = [r for r in sorted(rows, key=lambda r: r["seed"]) if r.get("absorbed") is not None]
@@ -113,9 +117,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs, power {r['power']:.2f})") + f": {'; '.join(r['failures'])}" for r in wrong]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
-    signal = run_params(document).get("signal")
+    signal = params.get("signal")
     protocol = {None: "", "full": ", the shipped protocol", "short": ", the short protocol (three afterloads a preload, 0.4 s records)"}[signal]
-    stopped = "" if run_params(document).get("complete", True) else ", the run stopped before its last seed"
+    stopped = "" if params.get("complete", True) else ", the run stopped before its last seed"
     lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
     return "\n".join(lines)
 

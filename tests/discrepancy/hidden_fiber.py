@@ -264,8 +264,7 @@ def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str
     data, calibrated = calibrated_data(csv_path, yaml_path, config)
     analysis = analyse_fiber(data, calibrated.law, stage).analysis
     (entry,) = [e for e in analysis.ranking if e["name"] == "preload_dependent_relaxation"]
-    row: dict[str, Any] = {"seed": seed, "kind": kind, "truth": truth, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "preload_dependent_relaxation"}
-    row["fit_status"] = entry.get("fit_status")
+    row: dict[str, Any] = {"seed": seed, "kind": kind, "truth": truth, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "preload_dependent_relaxation", "fit_status": entry.get("fit_status")}
     if entry.get("fitted"):
         (parameter,) = entry["parameters"]
         low, high = parameter["ci95"]

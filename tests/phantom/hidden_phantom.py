@@ -105,7 +105,8 @@ def detection_power(effect_series: list[np.ndarray], verdict: VerdictSettings, b
     rng = np.random.default_rng([seed, 80])
     rejected = 0
     for draw in range(draws):
-        noisy = [d + z - z.mean() for d, z in ((d, rng.standard_normal(d.size)) for d in effect_series)]
+        noise = [rng.standard_normal(d.size) for d in effect_series]
+        noisy = [d + z - z.mean() for d, z in zip(effect_series, noise)]
         rejected += not misfit_test(noisy, verdict.noise_tolerance, verdict.alpha, bootstrap_samples, seed + draw).within_noise
     return rejected / draws
 
