@@ -105,6 +105,7 @@ discrepancy_fiber:
   elements: 1
   density_kg_m3: 1000.0
   reference_strain: 0.4         # e_ref of the preload- and length-dependent candidates
+  reclamp_guard_s: 0.003        # force samples this close to the model's re-clamp carry no weight (the lever's impact, see docs)
   base_parameters:              # calibrated parameters refitted with every candidate: [lower, upper]
     passive.C0_pa: [1.0e+3, 1.0e+7]   # all the joint parameters of the calibration: a Jacobian is one batched
     passive.C2_pa: [1.0e+3, 1.0e+7]   # simulation whatever their number, and parameters left at values that

@@ -147,6 +147,7 @@ properties:
       elements: {type: integer, minimum: 1, default: 1}
       density_kg_m3: {type: number, minimum: 0, default: 1000.0}
       reference_strain: {type: number, default: 0.4, description: e_ref of the preload- and length-dependent candidates}
+      reclamp_guard_s: {type: number, minimum: 0, maximum: 0.05, default: 0.003, description: 'half-width (s) of the window about the calibrated model''s re-clamp of each afterloaded twitch whose force samples carry no weight (the lever''s impact: a force step at a time the 1 kHz samples cannot resolve); 0 keeps every sample'}
       base_parameters:
         type: object
         minProperties: 1

@@ -9,11 +9,13 @@ the low preload, where the model relaxes earlier than the muscle. One simulation
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, twitch_structure
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, reclamp_weights, twitch_structure
 from cardiocal.discrepancy.residuals import diagnose
 from cardiocal.reduced.fiber1d import passive_stretch
 from cardiocal.synth.papillary_effects import SHORT_SIGNAL, PreloadSlowedRelaxation, draw_case, write_case
@@ -101,3 +103,35 @@ def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(late_case, 
             kind = max(("length", "force"), key=lambda k: row[f"{k}_rms_noise_sds"])
             assert row[f"{kind}_rms_noise_sds"] > 5.0 and row[f"{kind}_lag1_autocorrelation"] > 0.9, (name, row)
             assert row[f"{kind}_rms_noise_sds"] > worst_high, (name, row)
+
+
+def test_reclamp_window_holds_the_samples_on_both_sides_of_the_event():
+    """The re-clamp lies in the step ending at the first ISOMETRIC_RELAXATION sample (here
+    (0.004, 0.005] s); a 1.6 ms guard about the step's middle 0.0045 s weights out 0.003-0.006 s."""
+    time_s = np.arange(10) * 1e-3
+    phase = np.array([1, 1, 2, 2, 2, 3, 3, 3, 3, 3])
+    assert reclamp_weights(time_s, time_s, phase, 0.0016).tolist() == [1, 1, 1, 0, 0, 0, 0, 1, 1, 1]
+    assert reclamp_weights(time_s, time_s, np.ones(10), 0.0016).tolist() == [1] * 10  # isometric: no re-clamp
+    assert reclamp_weights(time_s, time_s, phase, 0.0).tolist() == [1] * 10
+
+
+def test_reclamp_guard_makes_the_chi_square_continuous_in_the_parameters(clean, settings):
+    """The recorded force steps at the re-clamp by several mN, at a time that 1 kHz samples do not
+    resolve (module docstring of cardiocal.discrepancy.fiber): moving the activation duration by
+    +-0.1 % (0.15 ms) moves the event across sample times, and without the guard the chi^2 jumps
+    (tens to hundreds off a smooth curve). With the config's guard it is smooth to within 1 (a
+    quartic through 41 points): the Jacobian and the fit see the noise, not one sample's side."""
+    problem, _ = clean
+
+    def roughness(guard_s: float) -> float:
+        guarded = FiberProblem(problem.data, problem.law, dataclasses.replace(settings, reclamp_guard_s=guard_s))
+        base = np.array([p.initial for p in guarded.base_parameters])
+        j = [p.name for p in guarded.base_parameters].index("activation.duration_s")
+        scale = np.linspace(-1e-3, 1e-3, 41)
+        rows = [(np.where(np.arange(base.size) == j, base[j] * (1 + s), base), np.zeros(0)) for s in scale]
+        chi2 = np.array([sum(float(np.sum((r / guarded.noise_sd[n]) ** 2)) for n, r in series.items()) for series in guarded.residuals_batch(rows, None, guarded.conditions)])
+        return float(np.abs(chi2 - np.polyval(np.polyfit(scale, chi2, 4), scale)).max())
+
+    assert settings.reclamp_guard_s > 0
+    assert roughness(0.0) > 20.0
+    assert roughness(settings.reclamp_guard_s) < 1.0

@@ -29,11 +29,17 @@ the second (a hidden series-elastic stiffening of ~100 on two development seeds 
 interleaved held-out error by 1-2 % and the cross-preload error by ~50 %). The
 gain and its interval are reported for each family too.
 
-Every sample is fitted, the ones right after the lever re-clamps the length too: the simulator
-treats the re-clamp as an inelastic impact (:mod:`cardiocal.reduced.fiber1d`), so the recorded
-force there is the clamped muscle's, continuous in the parameters (an impulse integrated over the
-rest of the event's time step would be a spike unbounded as the event nears a grid time, and
-stalls the fits).
+The force samples about the lever's re-clamp carry no weight (config ``reclamp_guard_s``,
+:func:`reclamp_weights`). The simulator treats the re-clamp as an inelastic impact
+(:mod:`cardiocal.reduced.fiber1d`): the recorded force steps there from the afterload to the
+clamped muscle's reaction, by several mN (8 mN, 25 noise SDs, on a twitch afterloaded near its
+peak). Each value is continuous in the parameters, but the step's *time* is not resolved by 1 kHz
+samples, so a sample next to it flips between the two values when a parameter moves the event
+across the sample time: a jump of the chi^2 (577 on one sample of fibre coverage seed 9101 at a
+delay 0.005 standard errors above the fit). The fit then sits on the jump's edge, pinned by one
+sample's side rather than by the noise, and the Jacobian's standard errors do not describe it (a
+noise-only SE of 7.6e-5 s per strain against a spread of 1.4e-4 over refits to other noise). The
+window is placed once, from the calibrated law, so every fit is judged on the same samples.
 
 Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
 - ``preload_dependent_relaxation``: relaxation starts ``delay_s_per_strain (e_ref - e_p)`` later
@@ -65,7 +71,7 @@ from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
 from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
-from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
+from cardiocal.reduced.fiber1d import ISOMETRIC_RELAXATION, Fiber, Protocol, simulate_twitches
 
 
 @dataclass(frozen=True)
@@ -195,6 +201,8 @@ class FiberDiscrepancySettings:
     time_step_s: float = 1e-3
     elements: int = 1
     density_kg_m3: float = 1000.0
+    #: half-width (s) of the window about each afterloaded twitch's re-clamp whose force samples carry no weight
+    reclamp_guard_s: float = 0.003
     selection: Settings = Settings()
 
     @classmethod
@@ -226,6 +234,7 @@ class FiberDiscrepancySettings:
             time_step_s=float(section["time_step_s"]),
             elements=int(section.get("elements", 1)),
             density_kg_m3=float(section.get("density_kg_m3", 1000.0)),
+            reclamp_guard_s=float(section.get("reclamp_guard_s", 0.003)),
             selection=Settings(
                 significance=float(section["significance"]),
                 fit_top=int(section["fit_top"]),
@@ -305,6 +314,23 @@ def family_fold_numbers(data: PapillaryData, settings: FiberDiscrepancySettings)
     return numbers
 
 
+def reclamp_weights(sample_time_s: np.ndarray, simulation_time_s: np.ndarray, phase: np.ndarray, guard_s: float) -> np.ndarray:
+    """Weights (1 or 0) of one twitch's force samples: 0 within ``guard_s`` of the re-clamp.
+
+    The re-clamp (phase (c) -> (d) of :mod:`cardiocal.reduced.fiber1d`) lies in the simulation's
+    step (t_(k-1), t_k] that ends at the first sample of ``phase`` = ISOMETRIC_RELAXATION; its time
+    is taken as the step's middle, so that the window holds the samples on both sides of the force
+    step wherever in the step it falls. A twitch that never leaves the clamp (isometric) keeps all
+    its samples (module docstring)."""
+    weights = np.ones(np.size(sample_time_s))
+    reclamped = np.flatnonzero(np.asarray(phase) == ISOMETRIC_RELAXATION)
+    if guard_s > 0 and reclamped.size and reclamped[0] > 0:
+        k = reclamped[0]
+        event_s = 0.5 * (simulation_time_s[k - 1] + simulation_time_s[k])
+        weights[np.abs(np.asarray(sample_time_s) - event_s) <= guard_s] = 0.0
+    return weights
+
+
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
 FAILED_RESIDUAL_SDS = 1.0e3
 
@@ -313,7 +339,9 @@ class FiberProblem:
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the papillary twitches.
 
     Residuals are model - data in mm (length) and mN (force), two series a twitch, the model
-    linearly interpolated from its time grid to the data times. ``residuals_batch`` runs every
+    linearly interpolated from its time grid to the data times; a force residual within the
+    re-clamp window is 0 (``force_weights``, :func:`reclamp_weights`; the window's few samples still
+    count in the RMS, which lowers it by well under 1 %). ``residuals_batch`` runs every
     (base, extension) row and every twitch in one vectorised :func:`simulate_twitches` call.
     """
 
@@ -337,6 +365,14 @@ class FiberProblem:
             self.noise_sd[f"{name} force"] = force_sd_mn
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
+        self.force_weights = self._reclamp_weights(law)
+
+    def _reclamp_weights(self, law: MuscleLaw) -> dict[str, np.ndarray]:
+        """:func:`reclamp_weights` of every twitch, from one simulation of ``law`` (the calibrated one)."""
+        twitches = [self.twitch[c] for c in self.conditions]
+        protocol = Protocol(np.array([t.preload_n for t in twitches]), np.array([t.afterload_n for t in twitches]), self.duration_s, self.settings.time_step_s)
+        simulation = simulate_twitches(law, self.fiber, protocol)
+        return {c: reclamp_weights(t.time_s, simulation.time_s, simulation.phase[k], self.settings.reclamp_guard_s) for k, (c, t) in enumerate(zip(self.conditions, twitches))}
 
     witness_kind = "twitches"
 
@@ -388,7 +424,7 @@ class FiberProblem:
             for k, name in enumerate(conditions):
                 t = self.twitch[name]
                 series[f"{name} length"] = 1e3 * (np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m)
-                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n)
+                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n) * self.force_weights[name]
             out.append(series)
         return out
 
