@@ -9,16 +9,18 @@ picks some):
   seed: fixed, c = 0), the stage with ``base_compliance`` alone on the 8 mm tube scaled radially
   by up to +-4 % (a segmentation's geometry error);
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
-  9100-9139): another muscle with a linear preload-dependent delay of its activation in 0.05-0.2
-  s per strain (every fourth seed none), written by the generator on its finer discretisation,
-  calibrated and analysed with ``preload_dependent_relaxation`` alone (the short protocol).
+  9140-9179 and the clean ones of 9180-9299): another muscle with a linear preload-dependent
+  delay of its activation in 0.05-0.2 s per strain (every fourth seed none), written by the
+  generator on its finer discretisation, calibrated and analysed with
+  ``preload_dependent_relaxation`` alone (the short protocol).
 
 Prints one line a case (truth, verdict, value, the noise-only and witness standard errors, the
 95 % interval, covered or not) and the coverage of the stated witness intervals against the
 noise-only ones (+-1.96 noise-only SE); targets (issue 20): the intervals cover the truth in at
 least 90 % of the cases with an effect, and at most 5 % of the clean cases get an interval that
 excludes 0. Writes ``results/benchmarks/coverage_<family>.json``; ``--docs`` writes the table into
-docs/discrepancy.md (block ``coverage:<family>``). Exit status 1 if a target is missed or a case
+docs/discrepancy.md (block ``coverage:<family>``); ``--merge A.json B.json`` writes that JSON from
+runs on disjoint seeds (seeds added to a study) and ``--tabulate`` the table from it. Exit status 1 if a target is missed or a case
 fails.
 """
 
@@ -130,6 +132,24 @@ def run_chunk(seeds: list[int], family_name: str) -> tuple[list[dict], int]:
     return run_slow_test(family.test, seeds, CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"}))
 
 
+def merge_runs(paths: list[Path], output: Path, family: Family) -> None:
+    """One JSON from several runs of the same method on disjoint seeds: their rows by seed, the
+    summed wall time, and every run's own params in ``meta``."""
+    import json
+
+    from cardiocal.io import Meta, write_json
+
+    runs = [json.loads(path.read_text()) for path in paths]
+    rows = sorted((row for run in runs for row in run["cases"]), key=lambda row: row["seed"])
+    seeds = [row["seed"] for row in rows]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit(f"--merge: the runs share seeds {sorted({s for s in seeds if seeds.count(s) > 1})}")
+    summary = summary_of(rows, family)
+    print(summary)
+    params = {"test": family.test, "seeds": seeds, "merged": [json.loads(run["meta"]["params_json"]) for run in runs]}
+    write_json(output, {"summary": summary, "cases": rows, "wall_s": sum(run["wall_s"] for run in runs), "jobs": max(run["jobs"] for run in runs)}, Meta(params=params))
+
+
 def main() -> None:
     sys.path.insert(0, str(ROOT))
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -138,9 +158,13 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each")
     parser.add_argument("--docs", action="store_true", help="write the table into docs/discrepancy.md")
     parser.add_argument("--tabulate", action="store_true", help="write the docs table from the last run's JSON, running nothing")
+    parser.add_argument("--merge", type=Path, nargs="+", metavar="JSON", help="write the family's JSON from the rows of these runs (seeds added to a study), running nothing")
     args = parser.parse_args()
     family = FAMILIES[args.family]
     output = ROOT / "results" / "benchmarks" / f"coverage_{args.family}.json"
+    if args.merge:
+        merge_runs(args.merge, output, family)
+        return
     if args.tabulate:
         import json
 

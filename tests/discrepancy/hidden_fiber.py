@@ -242,10 +242,11 @@ def injected_case(section: Mapping[str, Any], folder: Path, cause: str, value: f
     return read_papillary(csv_path, yaml_path), law
 
 
-#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed;
-#: 9120-9139 were added, the method unchanged, when 9100-9119 (12 of 15 covered) could not tell
-#: a coverage of 80 % from one of 90 %
-COVERAGE_SEEDS = range(9100, 9140)
+#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed:
+#: fresh ones since the re-clamp guard (``discrepancy_fiber.reclamp_guard_s``; 9100-9139 were
+#: spent on the method before it), and, since 1 of the first 10 clean cases excluded 0 (which
+#: cannot tell a rate of 5 % from one of 10 %), the 30 clean seeds of 9180-9299, method unchanged
+COVERAGE_SEEDS = (*range(9140, 9180), *range(9180, 9300, 4))
 
 
 def run_coverage_case(seed: int, section: Mapping[str, Any], config: Mapping[str, Any], folder: Path, signal: Signal = SHORT_SIGNAL) -> dict[str, Any]:
