@@ -1,7 +1,7 @@
 """Confusion tables of the fibre discrepancy stage on hidden effects written independently of it (issue 18).
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_fiber_confusion.py [--jobs 2]``
-Each seed (default: the evaluation seeds 6000-6063 of :mod:`cardiocal.synth.papillary_effects`,
+Each seed (default: the evaluation seeds 9300-9363 of :mod:`cardiocal.synth.papillary_effects`,
 8 a kind: none, the four candidates' physics in forms of the generator's own, three effects that
 are not candidates) writes the twitches of another muscle with its effect, and the oracle
 (tests/discrepancy/hidden_fiber.py) runs them as a user would: read, calibrated from the config's
@@ -51,8 +51,8 @@ def run_seed(seed: int, signal_name: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--first-seed", type=int, default=6000)
-    parser.add_argument("--last-seed", type=int, default=6063)
+    parser.add_argument("--first-seed", type=int, default=9300)
+    parser.add_argument("--last-seed", type=int, default=9363)
     parser.add_argument("--signal", choices=("full", "short"), default="full", help="the shipped protocol, or three afterloads and 0.4 s")
     parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json")

@@ -55,13 +55,14 @@ stiffening slope, a low-frequency delay, a log-sensitivity to the sarcomere stra
 test can judge whether a fitted parameter is plausible.
 
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and tuning the stage (the
-effect ranges were set on seeds 1-13); :data:`EVALUATION_SEEDS` (6000-6063, 8 a kind) are kept for
-the confusion tables of a frozen method. Seeds 1000-1007, 2000-2025, 3000-3063, 4000-4063 and
-5000-5063 were run on earlier methods or oracles (a held-out misfit test without the fitted
+effect ranges were set on seeds 1-13); :data:`EVALUATION_SEEDS` (9300-9363, 8 a kind) are kept for
+the confusion tables of a frozen method. Seeds 1000-1007, 2000-2025, 3000-3063, 4000-4063,
+5000-5063 and 6000-6063 were run on earlier methods or oracles (a held-out misfit test without the fitted
 parameters' error; with it linearised as a variance, which excused misfits of 17-25 noise SDs;
 with the explained share on the raw held-out sums; with the linearised prediction interval, the
 raw gain gate and the viscosities held at their calibrated values; an oracle without the
-absorbed-effect rule) and are spent: development seeds now.
+absorbed-effect rule; every force sample weighted, without the re-clamp guard) and are spent:
+development seeds now.
 """
 
 from __future__ import annotations
@@ -86,7 +87,7 @@ CANDIDATE_KINDS = ("preload_dependent_relaxation", "series_elastic_nonlinearity"
 OUT_OF_LIST_KINDS = ("nonlinear_viscosity", "stimulus_variability", "force_rundown")
 KINDS = ("none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS)
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(6000, 6000 + 8 * len(KINDS))
+EVALUATION_SEEDS = range(9300, 9300 + 8 * len(KINDS))
 #: the coverage study's kind (:class:`LinearDurationDelay`), outside ``KINDS`` so that the
 #: confusion seeds draw what they always drew
 COVERAGE_KINDS = ("linear_relaxation_delay",)
