@@ -32,13 +32,14 @@ gain and its interval are reported for each family too.
 The force samples about the lever's re-clamp carry no weight (config ``reclamp_guard_s``,
 :func:`reclamp_weights`). The simulator treats the re-clamp as an inelastic impact
 (:mod:`cardiocal.reduced.fiber1d`): the recorded force steps there from the afterload to the
-clamped muscle's reaction, by several mN (8 mN, 25 noise SDs, on a twitch afterloaded near its
-peak). Each value is continuous in the parameters, but the step's *time* is not resolved by 1 kHz
+clamped muscle's reaction, by the tip mass times its deceleration (a one-sample chi^2 step of 577
+is 24 noise SDs, about 7 mN). Each value is continuous in the parameters, but the step's *time* is not resolved by 1 kHz
 samples, so a sample next to it flips between the two values when a parameter moves the event
-across the sample time: a jump of the chi^2 (577 on one sample of fibre coverage seed 9101 at a
-delay 0.005 standard errors above the fit). The fit then sits on the jump's edge, pinned by one
-sample's side rather than by the noise, and the Jacobian's standard errors do not describe it (a
-noise-only SE of 7.6e-5 s per strain against a spread of 1.4e-4 over refits to other noise). The
+across the sample time: a jump of the chi^2. A fit can then rest on the jump's edge, where one
+sample's side rather than the noise decides it and the Jacobian's standard errors do not describe
+it: on fibre coverage seed 9101 the chi^2 steps by 577 between 0 and 0.1 standard errors above the
+fitted delay, whose interval misses the truth by 2.6 noise-only SEs; with the guard the largest
+step within 3 SEs is 3 and the interval covers (``benchmarks/fiber_reclamp_guard.py``). The
 window is placed once, from the calibrated law, so every fit is judged on the same samples.
 
 Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
