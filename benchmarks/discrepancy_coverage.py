@@ -20,8 +20,8 @@ noise-only ones (+-1.96 noise-only SE); targets (issue 20): the intervals cover 
 least 90 % of the cases with an effect, and at most 5 % of the clean cases get an interval that
 excludes 0. Writes ``results/benchmarks/coverage_<family>.json``; ``--docs`` writes the table into
 docs/discrepancy.md (block ``coverage:<family>``); ``--merge A.json B.json`` writes that JSON from
-runs on disjoint seeds (seeds added to a study) and ``--tabulate`` the table from it. Exit status 1 if a target is missed or a case
-fails.
+runs on disjoint seeds (seeds added to a study) and ``--tabulate`` the table from it. Exit status 1
+if a target is missed or a case fails.
 """
 
 from __future__ import annotations

@@ -40,7 +40,7 @@ import numpy as np
 
 from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
 from cardiocal.calibrate.papillary_data import PapillaryData, read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates
+from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, series_noise_sd
 from cardiocal.discrepancy.selection import fit, held_out
 from cardiocal.muscle.config import law_from_config
 from cardiocal.muscle.laws import MuscleLaw
@@ -69,7 +69,7 @@ def noise_free_misfit(case: HiddenCase, data: PapillaryData, law: MuscleLaw, set
     recording (module docstring): what of the effect the baseline family cannot absorb."""
     clean_csv, clean_yaml = write_recording(folder, simulate_case(case), case.specimen, {"length_sd_mm": 0.0, "force_sd_mn": 0.0}, case.sample_rate_hz, np.random.default_rng(0), f"noise-free recording, seed {case.seed}")
     problem = FiberProblem(read_papillary(clean_csv, clean_yaml), law, settings)
-    problem.noise_sd = FiberProblem(data, law, settings).noise_sd
+    problem.noise_sd = series_noise_sd(data)
     whole = fit(problem, None, problem.conditions, settings.selection)
     return held_out(problem, None, settings.selection, whole).adjusted_rms
 

@@ -30,8 +30,9 @@ one of each kind, measured; the fast cases of the default suite are development 
 :data:`EVALUATION_SEEDS` (8000-8055: 8 of each of the 7 kinds) are for the confusion table only,
 run once the method and this oracle are frozen (the refit parameter error, the gain beyond it, no
 candidate named on its bound, the FE candidates on the FE model, ``none`` right below
-:data:`DETECTION_POWER`); a changed method or oracle is evaluated on 9200-9255 (9000-9015 and
-9100-9139 are the coverage studies', :data:`COVERAGE_SEEDS` and the fibre's).
+:data:`DETECTION_POWER`); a changed method or oracle is evaluated on 9200-9255 (9000-9015 are
+this family's coverage study, :data:`COVERAGE_SEEDS`; the fibre's 9100-9299 and 9300-9363 seed
+another generator, so sharing numbers with them shares nothing).
 Seeds 1000-1055, 2000-2055, 3000-3055, 4000-4055, 5000-5055, 6000-6055 and 7000-7055 evaluated
 earlier methods (a held-out misfit test without the fitted parameters' error, then with it
 linearised as a variance, then in the linearised prediction-interval form with the gain on the raw

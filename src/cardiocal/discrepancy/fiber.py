@@ -33,9 +33,9 @@ The force samples about the lever's re-clamp carry no weight (config ``reclamp_g
 :func:`reclamp_weights`). The simulator treats the re-clamp as an inelastic impact
 (:mod:`cardiocal.reduced.fiber1d`): the recorded force steps there from the afterload to the
 clamped muscle's reaction, by the tip mass times its deceleration (a one-sample chi^2 step of 577
-is 24 noise SDs, about 7 mN). Each value is continuous in the parameters, but the step's *time* is not resolved by 1 kHz
-samples, so a sample next to it flips between the two values when a parameter moves the event
-across the sample time: a jump of the chi^2. A fit can then rest on the jump's edge, where one
+is 24 noise SDs, about 7 mN). Each value is continuous in the parameters, but the step's *time* is
+not resolved by 1 kHz samples, so a sample next to it flips between the two values when a
+parameter moves the event across the sample time: a jump of the chi^2. A fit can then rest on the jump's edge, where one
 sample's side rather than the noise decides it and the Jacobian's standard errors do not describe
 it: on fibre coverage seed 9101 the chi^2 steps by 577 between 0 and 0.1 standard errors above the
 fitted delay, whose interval misses the truth by 2.6 noise-only SEs; with the guard the largest
@@ -332,6 +332,15 @@ def reclamp_weights(sample_time_s: np.ndarray, simulation_time_s: np.ndarray, ph
     return weights
 
 
+def series_noise_sd(data: PapillaryData) -> dict[str, float]:
+    """Noise SD of every series ("<twitch> length" in mm, "<twitch> force" in mN): the median over
+    the twitches of the second-difference estimate (:func:`~cardiocal.calibrate.papillary_data.noise_sd`),
+    one value a channel."""
+    length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
+    force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
+    return {f"{condition_name(t)} {kind}": sd for t in data.twitches for kind, sd in (("length", length_sd_mm), ("force", force_sd_mn))}
+
+
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
 FAILED_RESIDUAL_SDS = 1.0e3
 
@@ -358,22 +367,21 @@ class FiberProblem:
         self.twitch = {condition_name(t): t for t in data.twitches}
         self.conditions = tuple(self.twitch)
         self.folds = heldout_folds(data, settings)
-        length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
-        force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
-        self.noise_sd = {}
-        for name in self.conditions:
-            self.noise_sd[f"{name} length"] = length_sd_mm
-            self.noise_sd[f"{name} force"] = force_sd_mn
+        self.noise_sd = series_noise_sd(data)
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.duration_s = max(float(t.time_s[-1]) for t in data.twitches)
         self.force_weights = self._reclamp_weights(law)
 
+    def _protocol(self, conditions: Sequence[str], repeats: int = 1) -> Protocol:
+        """The twitches of ``conditions``, ``repeats`` times over (one batch row each)."""
+        twitches = [self.twitch[c] for c in conditions]
+        return Protocol(np.tile([t.preload_n for t in twitches], repeats), np.tile([t.afterload_n for t in twitches], repeats), self.duration_s, self.settings.time_step_s)
+
     def _reclamp_weights(self, law: MuscleLaw) -> dict[str, np.ndarray]:
         """:func:`reclamp_weights` of every twitch, from one simulation of ``law`` (the calibrated one)."""
-        twitches = [self.twitch[c] for c in self.conditions]
-        protocol = Protocol(np.array([t.preload_n for t in twitches]), np.array([t.afterload_n for t in twitches]), self.duration_s, self.settings.time_step_s)
-        simulation = simulate_twitches(law, self.fiber, protocol)
-        return {c: reclamp_weights(t.time_s, simulation.time_s, simulation.phase[k], self.settings.reclamp_guard_s) for k, (c, t) in enumerate(zip(self.conditions, twitches))}
+        simulation = simulate_twitches(law, self.fiber, self._protocol(self.conditions))
+        guard_s = self.settings.reclamp_guard_s
+        return {c: reclamp_weights(self.twitch[c].time_s, simulation.time_s, simulation.phase[k], guard_s) for k, c in enumerate(self.conditions)}
 
     witness_kind = "twitches"
 
@@ -387,8 +395,7 @@ class FiberProblem:
 
     def model_traces(self, rows, candidate, conditions):
         """Simulated (time_s, length_m, recorded force_n) with one row per (row, condition)."""
-        twitches = [self.twitch[c] for c in conditions]
-        P, n = len(rows), len(twitches)
+        P, n = len(rows), len(conditions)
         base = np.array([np.asarray(r[0], dtype=float) for r in rows]).reshape(P, len(self.base_parameters))
         law = with_parameters(self.law, {p.name: np.repeat(base[:, j], n) for j, p in enumerate(self.base_parameters)})
         values = {}
@@ -396,10 +403,7 @@ class FiberProblem:
             extension = np.array([np.asarray(r[1], dtype=float) for r in rows]).reshape(P, candidate.size)
             values = {p.name: np.repeat(extension[:, j], n) for j, p in enumerate(candidate.parameters)}
             law = candidate.extend_law(law, values)
-        protocol = Protocol(
-            np.tile([t.preload_n for t in twitches], P), np.tile([t.afterload_n for t in twitches], P), self.duration_s, self.settings.time_step_s
-        )
-        simulation = simulate_twitches(law, self.fiber, protocol)
+        simulation = simulate_twitches(law, self.fiber, self._protocol(conditions, P))
         force = candidate.record_force(simulation.time_s, simulation.force_n, values) if candidate is not None else simulation.force_n
         return simulation.time_s, simulation.length_m, force
 
