@@ -124,7 +124,10 @@ papillary:
 truth_run:
   shear_modulus_kpa: 36.75        # mu = E / 3, E = 110.25 kPa
   base_stiffness_kpa_per_mm: 10.0  # elastic base support (compliance mu / k = 3.7 mm)
-  element_size_mm: 5.0            # the workflow's default preset is 6 mm
+  apex_stiffness_kpa_per_mm: 200.0  # the apex face glued to the drive disk (Zhu 2014's glue layer), not rigid:
+                                  # a slip the workflow's default model lacks; it also lets the mesh be refined
+                                  # (a rigid bond inverts a rim element at 4.5 mm and finer)
+  element_size_mm: 4.0            # converged: 5.0 against 4.0 mm differ by at most 1.7 % of each marker's w peak
   time_step_s: 0.02
   markers:                        # markers 1-4 (Fig 1(c)): embedded under the surface facing the top camera
     camera: top

@@ -34,3 +34,21 @@ def test_elastic_base_reduces_marker_extension(tube_phantom, tube_truth):
         w_spring = spring[marker][peak, 2] - reference[marker][2]
         w_rigid = rigid[marker][peak, 2] - reference[marker][2]
         assert w_spring < w_rigid < 0, (marker, w_spring, w_rigid)
+
+
+def test_truth_apex_bond_slips_only_when_compliant(tube_phantom, tube_truth):
+    """``truth_run.apex_stiffness_kpa_per_mm`` reaches the truth run: a glued apex face slips off
+    the disk's eq. 1 motion by about traction / k, a rigid one (key absent) follows it exactly."""
+    from cardiocal.phantom.drive import apex_slip_mm
+    from cardiocal.synth.truth_run import simulate_truth, truth_motion_table
+
+    glued = copy.deepcopy(tube_truth)
+    glued["truth_run"]["apex_stiffness_kpa_per_mm"] = 200.0
+    motion = truth_motion_table(tube_truth, "A")
+    options = Options(progress=False)
+    rigid_slip = apex_slip_mm(simulate_truth(tube_phantom, tube_truth, "A", options=options).solution, motion)
+    glued_slip = apex_slip_mm(simulate_truth(tube_phantom, glued, "A", options=options).solution, motion)
+    assert rigid_slip.max() < 1e-9
+    # the disk pulls the 40 mm tube by up to 8 mm: a nominal stress of order E * 8 / 40 ~ 20 kPa
+    # (E = 3 mu), so a slip of order 20 / 200 = 0.1 mm (0.18 measured), within a factor of 5
+    assert 0.02 < glued_slip.max() < 0.5

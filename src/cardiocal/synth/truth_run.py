@@ -57,8 +57,10 @@ def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, 
 
 def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
     """One cycle of the truth model (a :class:`PhantomRun` with its solution); ``material`` and
-    ``base`` default to the truth run's (neo-Hookean, elastic base)."""
+    ``base`` default to the truth run's (neo-Hookean, elastic base). The apex face is glued to the
+    disk by the compliant bond of ``truth_run.apex_stiffness_kpa_per_mm`` (absent or null: rigid)."""
     settings = truth["truth_run"]
+    apex_stiffness = settings.get("apex_stiffness_kpa_per_mm")
     return simulate_cycle(
         mesh,
         material or NeoHookean(float(settings["shear_modulus_kpa"])),
@@ -67,6 +69,7 @@ def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=No
         truth_marker_references(mesh, truth),
         float(settings["time_step_s"]),
         options,
+        apex_stiffness_kpa_per_mm=None if apex_stiffness is None else float(apex_stiffness),
     )
 
 
@@ -167,29 +170,37 @@ def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 
         return load_phantom_mesh(target)
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
-    """Recompute the committed truth run (slow): marker positions of every case at the camera
-    frames, into ``truth_run_dir``. The raw camera files are then written by the ``markers``
-    stage. ``raw_dir`` and ``seed`` are unused: the truth run is noise-free."""
+def _truth_case_files(mesh: MeshTet2, truth: dict[str, Any], case: str, truth_run_dir: Path) -> list[Path]:
+    """Run one case of the truth model and write its marker positions (CSV) and slice displacement (HDF5)."""
     from cardiocal.io import atomic_hdf5, put_dataset
 
-    settings = truth["truth_run"]
-    mesh, _ = truth_mesh(truth, float(settings["element_size_mm"]))
-    points = slice_points(truth)
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
-    written = []
-    for case in sorted(truth["apex_motion"]["cases"]):
-        run = simulate_truth(mesh, truth, case, options=Options(progress=True))
-        at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
-        positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
-        path = truth_run_dir / f"case_{case}_positions.csv"
-        write_positions_csv(path, frames, positions)
-        displacement, keep = sample_slice(run.solution, points)
-        slice_path = truth_run_dir / f"case_{case}_slice.h5"
-        with atomic_hdf5(slice_path) as handle:
-            put_dataset(handle, "time_s", run.time_s, "s")
-            put_dataset(handle, "reference_mm", points[keep], "mm", "wall points of the tagged slice")
-            dataset = handle.create_dataset("displacement_mm", data=np.concatenate([np.zeros((1,) + displacement.shape[1:]), displacement]).astype(np.float32), compression="gzip")
-            dataset.attrs["units"] = "mm"
-        written += [path, slice_path]
-    return written
+    run = simulate_truth(mesh, truth, case, options=Options(progress=True))
+    at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
+    positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
+    path = truth_run_dir / f"case_{case}_positions.csv"
+    write_positions_csv(path, frames, positions)
+    points = slice_points(truth)
+    displacement, keep = sample_slice(run.solution, points)
+    slice_path = truth_run_dir / f"case_{case}_slice.h5"
+    with atomic_hdf5(slice_path) as handle:
+        put_dataset(handle, "time_s", run.time_s, "s")
+        put_dataset(handle, "reference_mm", points[keep], "mm", "wall points of the tagged slice")
+        dataset = handle.create_dataset("displacement_mm", data=np.concatenate([np.zeros((1,) + displacement.shape[1:]), displacement]).astype(np.float32), compression="gzip")
+        dataset.attrs["units"] = "mm"
+    return [path, slice_path]
+
+
+def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
+    """Recompute the committed truth run (slow): marker positions of every case at the camera
+    frames, into ``truth_run_dir``, one process per case (at most the machine's cores). The raw
+    camera files are then written by the ``markers`` stage. ``raw_dir`` and ``seed`` are unused:
+    the truth run is noise-free."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    mesh, _ = truth_mesh(truth, float(truth["truth_run"]["element_size_mm"]))
+    cases = sorted(truth["apex_motion"]["cases"])
+    with ProcessPoolExecutor(max_workers=max(1, min(len(cases), os.cpu_count() or 1))) as pool:
+        done = [pool.submit(_truth_case_files, mesh, truth, case, truth_run_dir) for case in cases]
+        return [path for job in done for path in job.result()]
