@@ -18,9 +18,10 @@ difference from the ``truth`` mesh over the cycle and the difference at the step
 camera-noise SDs (pixel noise x scale), the largest difference over the cycle in % of the
 component's peak (the paper's 2 % grid-independence criterion; ``--meshes truth truth_fine`` is the
 truth run's own convergence), and the change that the base support makes on each mesh (what the
-compliance fit sees). ``--apex-stiffness K`` bonds the apex face through a compliant layer of
-k = K kPa/mm in every run (the rigid bond's rim singularity inverts a rim element of the exact
-shape at 4.5 and 4.0 mm, whatever the step). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
+compliance fit sees). Every run bonds the apex face as the truth run does
+(``truth_run.apex_stiffness_kpa_per_mm``), or through a compliant layer of ``--apex-stiffness K``
+kPa/mm, or rigidly (``--apex-stiffness rigid``: the rigid bond's rim singularity inverts a rim
+element of the exact shape at 4.5 and 4.0 mm, whatever the step). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--fine-mm", type=float, default=4.0, help="element size of the finer meshes")
     parser.add_argument("--step-s", type=float, default=0.05)
-    parser.add_argument("--apex-stiffness", type=float, default=None, help="compliant apex bond k (kPa/mm) of every run; default the rigid bond")
+    parser.add_argument("--apex-stiffness", default="truth", help="apex bond of every run: a compliant bond's k (kPa/mm), 'rigid', or 'truth' (the truth run's, the default)")
     parser.add_argument("--meshes", nargs="*", default=["default", "truth", "default_fitted_drive", "segmented_fine"])
     parser.add_argument("--fixed-base", nargs="*", default=["default", "truth"], help="meshes also run with the base fixed")
     parser.add_argument("--cache", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh")
@@ -62,12 +63,17 @@ def main() -> None:
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     settings = truth["truth_run"]
     mu, k = float(settings["shear_modulus_kpa"]), float(settings["base_stiffness_kpa_per_mm"])
+    if args.apex_stiffness == "truth":
+        args.apex_stiffness = settings.get("apex_stiffness_kpa_per_mm")
+    args.apex_stiffness = None if args.apex_stiffness in (None, "rigid") else float(args.apex_stiffness)
     noise_mm = float(truth["cameras"]["pixel_noise_px"]) * float(truth["cameras"]["rig"][settings["markers"]["camera"]]["scale_mm_per_px"])
     args.cache.mkdir(parents=True, exist_ok=True)
 
     def cached(name: str) -> str:
-        """The cache's stem of a mesh: the fine meshes carry their element size (a run at another
-        ``--fine-mm`` must not reuse them)."""
+        """The cache's stem of a mesh: the exact-shape and fine meshes carry their element size (a
+        run at another ``--fine-mm`` or ``truth_run.element_size_mm`` must not reuse them)."""
+        if name == "truth":
+            return f"truth_{float(settings['element_size_mm']):g}mm"
         return f"{name}_{args.fine_mm:g}mm" if name.endswith("_fine") else name
 
     def mesh_of(name: str):
