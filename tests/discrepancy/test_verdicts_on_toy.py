@@ -117,6 +117,23 @@ def test_without_a_discovered_term_the_words_follow_the_fit_residuals():
     assert "structured in time (lag-1 autocorrelation 0.62" in Analysis._fit_residuals_in_words(coloured)
 
 
+def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
+    """Unexplained with a best candidate: the words give what that candidate would say (its fitted
+    parameter and 95 % interval), so a reader sees what the data cannot pin; a candidate fitted
+    without an interval adds nothing."""
+    from types import SimpleNamespace
+
+    from cardiocal.discrepancy.selection import Analysis
+
+    ranking = [
+        {"name": "base_compliance", "parameters": [{"name": "compliance_mm", "value": 1.398, "units": "mm", "ci95": [0.0, 4.551]}]},
+        {"name": "camera_scale", "parameters": [{"name": "scale_error", "value": 0.05, "units": "1", "ci95": None}]},
+    ]
+    analysis = SimpleNamespace(ranking=ranking)
+    assert Analysis._unnamed_parameters_in_words(analysis, "base_compliance") == ", with compliance_mm = 1.4 mm, 95 % interval 0 to 4.55 mm, too little to name it"
+    assert Analysis._unnamed_parameters_in_words(analysis, "camera_scale") == ""
+
+
 def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():
     """A fitted candidate whose explained fraction's interval reaches the named one's lower bound is
     reported beside it (the data do not single out the cause by that share); one whose interval

@@ -680,7 +680,10 @@ class Analysis:
             return f"{misses}, within the noise (tolerance {1 + base.tolerance:g}, p = {base.p_value:.2g}): no discrepancy"
         if self.verdict == "unexplained":
             name, share = self.best_explained_fraction()
-            best = "none of them lowers the held-out misfit" if share is None or share <= 0 else f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %"
+            if share is None or share <= 0:
+                best = "none of them lowers the held-out misfit"
+            else:
+                best = f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %{self._unnamed_parameters_in_words(name)}"
             text = f"{misses}; none of the {self.candidate_count()} candidates explains it ({best}): unexplained"
         else:
             rest = self.remaining_misfit
@@ -701,6 +704,17 @@ class Analysis:
         else:
             text += "; no term of the library lowers the held-out misfit, " + self._fit_residuals_in_words()
         return text
+
+    def _unnamed_parameters_in_words(self, name: str) -> str:
+        """The fitted extension parameters of a candidate that is not named, with their 95 %
+        intervals (the stated ``uncertainty_method``): what it would say if it were the cause."""
+        (row,) = [e for e in self.ranking if e["name"] == name]
+        parameters = [
+            f"{p['name']} = {p['value']:.3g} {p['units']}, 95 % interval {p['ci95'][0]:.3g} to {p['ci95'][1]:.3g} {p['units']}"
+            for p in row.get("parameters", [])
+            if p.get("ci95") is not None
+        ]
+        return f", with {'; '.join(parameters)}, too little to name it" if parameters else ""
 
     def _fit_residuals_in_words(self) -> str:
         """What the adopted fit's own residuals say when the discovery has no term: white residuals
