@@ -12,15 +12,18 @@ For each case and sector, sector means over the frames of the shipped series of
             and differentiated like the image (checks the FE sampling and the cylindrical transform),
 and the RMSE over the frames of: registration = BSDIR - truth-2D, through-plane = truth-3D -
 truth-2D, model = FE - truth-3D (the workflow's FE fixes the base, the truth rests it on an
-elastic support), check = FE-FD - FE. Values "at peak" are at the frame of the largest |FE|.
+elastic support), check = FE-FD - FE; and the registration's RMSE over the frames up to
+``--early-s`` (0.6 s: later the tags have faded below half their depth). Values "at peak" are at
+the frame of the largest |FE|.
 
 Needs ``results/strain/case_<X>.h5`` and ``results/fe/case_<X>.h5`` (run the workflow first):
 
-    .venv/bin/python benchmarks/bsdir_truth.py
+    .venv/bin/python benchmarks/bsdir_truth.py [--early-s 0.6]
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import h5py
@@ -62,10 +65,13 @@ def cylindrical(displacement: np.ndarray, grid: SliceGrid) -> dict[str, np.ndarr
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--early-s", type=float, default=0.6, help="the registration's RMSE is also given over the frames up to this time (s)")
+    args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     results, raw = Path(config["results_dir"]), Path(config["data_dir"])
     mesh, _ = load_phantom_mesh(results / "mesh" / "phantom.h5")
-    print(f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} {'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} {'model':>6} {'check':>6}")
+    print(f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} {'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} {'model':>6} {'check':>6} {'registr. early':>14}")
     for case in ("A", "B"):
         series = read_tagged_series(raw / config["cases"][case]["tagged"])
         sectors = read_sectors(raw / config["strain"]["sectors"], series.grid)
@@ -85,12 +91,12 @@ def main() -> None:
                 curves = {"BSDIR": stored["bsdir"][name][c], "FE": stored["fe"][name][c]} | {key: sector_mean(field[c], defined) for key, field in fields.items()}
                 peak = np.argmax(np.abs(curves["FE"]))
 
-                def rmse(a, b):
-                    return np.sqrt(np.mean((curves[a] - curves[b]) ** 2))
+                def rmse(a, b, frames=slice(None)):
+                    return np.sqrt(np.mean((curves[a][frames] - curves[b][frames]) ** 2))
 
                 at_peak = " ".join(f"{curves[key][peak]:+{width}.3f}" for key, width in (("BSDIR", 6), ("truth2D", 7), ("truth3D", 7), ("FE", 6), ("FE-FD", 6)))
                 print(
-                    f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: {rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} {rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f}",
+                    f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: {rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} {rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f} {rmse('BSDIR', 'truth2D', time_s <= args.early_s + 1e-9):14.3f}",
                     flush=True,
                 )
 
