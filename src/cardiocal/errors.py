@@ -23,6 +23,11 @@ class InputError(CardiocalError):
         parts = [str(p) for p in (self.path, field) if p is not None]
         super().__init__(": ".join(parts + [self.problem]))
 
+    def __reduce__(self):
+        """Rebuilt from its three parts, so that it crosses a process pool (a worker's bad input
+        reaches the user as its one line, not as a broken pool)."""
+        return type(self), (self.path, self.field, self.problem)
+
 
 class ConvergenceError(CardiocalError):
     """A solver did not converge; the message names the step and the cause."""
