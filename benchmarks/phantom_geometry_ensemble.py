@@ -144,9 +144,10 @@ def plot(path: Path, rows: list[dict], truth_mm: float) -> None:
         ax.errorbar(row["compliance_mm"], i, xerr=1.96 * row["noise_standard_error_mm"], fmt="o", color="C0", capsize=3)
     ax.axvline(truth_mm, color="C3", ls="--", label=f"truth mu / k = {truth_mm:.3f} mm")
     ax.set_yticks(range(len(rows)), [f"{r['variant']} (apex {r['apex_area_mm2']:.0f} mm$^2$)" for r in rows])
-    ax.set_xlabel("base compliance (mm): dot +-1.96 noise-only SE, grey the stated 95 % interval (witnesses)")
-    ax.invert_yaxis()
-    ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlabel("base compliance (mm)")
+    ax.set_title("dot: noise-only 95 %; grey: stated 95 % (markers as witnesses)", fontsize=9)
+    ax.set_ylim(len(rows) - 0.5, -0.8)
+    ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
