@@ -124,10 +124,11 @@ papillary:
 truth_run:
   shear_modulus_kpa: 36.75        # mu = E / 3, E = 110.25 kPa
   base_stiffness_kpa_per_mm: 10.0  # elastic base support (compliance mu / k = 3.7 mm)
-  apex_stiffness_kpa_per_mm: 200.0  # the apex face glued to the drive disk (Zhu 2014's glue layer), not rigid:
+  apex_stiffness_kpa_per_mm: 200.0  # the apex face glued to the drive disk (Zhu 2014: "attached"), not rigidly:
                                   # a slip the workflow's default model lacks; it also lets the mesh be refined
                                   # (a rigid bond inverts a rim element at 4.5 mm and finer)
-  element_size_mm: 4.0            # converged: 5.0 against 4.0 mm differ by at most 1.7 % of each marker's w peak
+  element_size_mm: 4.0            # converged: 5.0 against 4.0 mm differ by at most 1.73 % of a marker's peak displacement
+                                  # (benchmarks/truth_run_convergence.py)
   time_step_s: 0.02
   markers:                        # markers 1-4 (Fig 1(c)): embedded under the surface facing the top camera
     camera: top
