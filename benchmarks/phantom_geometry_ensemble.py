@@ -45,10 +45,12 @@ def variants(summary: dict) -> dict[str, dict]:
 
 def apex_area_mm2(mesh) -> float:
     """Area (mm^2) of the mesh's driven apex face, on its curved P2 facets."""
-    from skfem import ElementTetP2, FacetBasis, Functional
+    import numpy as np
+    from skfem import Functional
 
-    basis = FacetBasis(mesh, ElementTetP2(), facets=mesh.boundaries["apex"])
-    return float(Functional(lambda w: 1.0 + 0.0 * w.x[0]).assemble(basis))
+    from cardiocal.fe.facets import facet_basis
+
+    return float(Functional(lambda w: np.ones_like(w.x[0])).assemble(facet_basis(mesh, mesh.boundaries["apex"])))
 
 
 def run_variant(name: str, overrides: dict, folder: Path) -> dict:
@@ -75,8 +77,8 @@ def fit_variant(name: str, overrides: dict, folder: Path) -> dict:
 
     import yaml
 
-    from cardiocal.discrepancy.phantom import analysis_settings, measured_for_case, phantom_candidates
-    from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
+    from cardiocal.discrepancy.phantom import analysis_settings, phantom_candidates
+    from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model
     from cardiocal.errors import CardiocalError
     from cardiocal.mesh import load_phantom_mesh
     from cardiocal.mesh.stage import run_build_mesh, run_segment_mri
@@ -99,9 +101,8 @@ def fit_variant(name: str, overrides: dict, folder: Path) -> dict:
     stage = config["discrepancy_phantom"]
     models, measured = {}, {}
     for case in config["cases"]:
-        references, measured[case] = measured_for_case(mesh, read_screened_markers(ROOT / "results" / "markers" / f"case_{case}.h5"), fe)
-        models[case] = CaseModel(mesh, read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), references, fe.shear_modulus_kpa, float(stage["time_step_s"]), fe.options)
-    analysis_section = {k: v for k, v in stage.items() if k not in ("sweep", "time_step_s", "fe_runs")}
+        screened = read_screened_markers(ROOT / "results" / "markers" / f"case_{case}.h5")
+        models[case], measured[case] = case_model(mesh, read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), screened, fe, float(stage["time_step_s"]))
     geometry = {
         "variant": name,
         "segmentation_overrides": overrides,
@@ -111,7 +112,7 @@ def fit_variant(name: str, overrides: dict, folder: Path) -> dict:
         "tetrahedra": int(mesh.t.shape[1]),
     }
     try:
-        analysis, _ = analyse_on_fe(models, measured, phantom_candidates([CANDIDATE]), analysis_settings(analysis_section), RefineSettings.from_config(stage["fe_runs"]), workers=1)
+        analysis, _ = analyse_on_fe(models, measured, phantom_candidates([CANDIDATE]), analysis_settings(stage), RefineSettings.from_config(stage["fe_runs"]), workers=1)
     except CardiocalError as error:  # a mesh the FE cannot take through the cycle is a result too
         return {**geometry, "failed": str(error), "wall_s": time.perf_counter() - started}
     payload = analysis.as_dict()

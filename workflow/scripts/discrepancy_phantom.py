@@ -4,9 +4,9 @@ import json
 
 import numpy as np
 
-from cardiocal.discrepancy.phantom import analysis_settings, marker_jackknife, measured_for_case, phantom_candidates, sentence
+from cardiocal.discrepancy.phantom import analysis_settings, marker_jackknife, phantom_candidates, sentence
 from cardiocal.discrepancy.fe_runs_store import write_fe_runs
-from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, fe_runs
+from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model, fe_runs
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
@@ -22,8 +22,8 @@ mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 models, measured = {}, {}
 for index, case in enumerate(cases):
-    references, measured[case] = measured_for_case(mesh, read_screened_markers(snakemake.input.markers[index]), settings)
-    models[case] = CaseModel(mesh, read_apex_motion(snakemake.input.motion[index]), references, settings.shear_modulus_kpa, float(snakemake.params.time_step_s), settings.options)
+    screened = read_screened_markers(snakemake.input.markers[index])
+    models[case], measured[case] = case_model(mesh, read_apex_motion(snakemake.input.motion[index]), screened, settings, float(snakemake.params.time_step_s))
 section = dict(snakemake.params.analysis)
 settings_analysis = analysis_settings(section, snakemake.params.configfiles)
 candidates = phantom_candidates(section["candidates"], snakemake.params.configfiles)

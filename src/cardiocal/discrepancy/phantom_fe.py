@@ -39,7 +39,7 @@ from skfem import MeshTet2
 from threadpoolctl import threadpool_limits
 
 from cardiocal.discrepancy.candidates import Candidate
-from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, PhantomProblem, discovery_library, physics
+from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, PhantomProblem, discovery_library, measured_for_case, physics
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
@@ -162,6 +162,14 @@ class CaseModel:
         self.solve_s += time.perf_counter() - start
         self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope)
         return self.trajectories
+
+
+def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step_s: float) -> tuple[CaseModel, list[MeasuredComponent]]:
+    """The FE model of one case and its measured components, from its fitted apex ``motion`` and
+    screened markers (:func:`~cardiocal.discrepancy.phantom.measured_for_case`; ``settings``: the
+    :class:`~cardiocal.phantom.stage.PhantomSettings`), with quasi-static steps of ``step_s``."""
+    references, measured = measured_for_case(mesh, screened, settings)
+    return CaseModel(mesh, motion, references, settings.shear_modulus_kpa, step_s, settings.options), measured
 
 
 def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSettings, stopped: Mapping[str, str] = {}) -> dict[str, float]:

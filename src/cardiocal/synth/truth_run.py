@@ -73,20 +73,17 @@ def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=No
     )
 
 
-def truth_displacement(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
-    """(references {marker: (3,)}, CubicSpline of time -> displacement (n_markers, 3), marker ids)
-    of one case of the truth model (:func:`simulate_truth`)."""
-    run = simulate_truth(mesh, truth, case, material, base, options)
-    references = {marker: run.marker_reference_mm[i] for i, marker in enumerate(run.marker_ids)}
-    return references, CubicSpline(run.time_s, run.marker_displacement_mm, axis=0), run.marker_ids
+def marker_positions_at_frames(run, truth: dict[str, Any]) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """Marker positions (mm) of a truth run at the camera frames: (frame times, {marker: (n, 3)}),
+    the run's steps interpolated by a cubic spline."""
+    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
+    at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
+    return frames, {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
 
 
 def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Marker positions (mm) at the camera frames of one case: (frame times, {marker: (n, 3)})."""
-    references, displacement, ids = truth_displacement(mesh, truth, case, options=options)
-    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
-    at_frames = displacement(frames)
-    return frames, {marker: references[marker] + at_frames[:, i] for i, marker in enumerate(ids)}
+    return marker_positions_at_frames(simulate_truth(mesh, truth, case, options=options), truth)
 
 
 def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
@@ -170,17 +167,14 @@ def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 
         return load_phantom_mesh(target)
 
 
-def _truth_case_files(mesh: MeshTet2, truth: dict[str, Any], case: str, truth_run_dir: Path) -> list[Path]:
-    """Run one case of the truth model and write its marker positions (CSV) and slice displacement (HDF5)."""
+def _truth_case_files(mesh: MeshTet2, truth: dict[str, Any], case: str, points: np.ndarray, truth_run_dir: Path) -> list[Path]:
+    """Run one case of the truth model and write its marker positions (CSV) and its displacement at
+    the tagged slice's ``points`` (HDF5)."""
     from cardiocal.io import atomic_hdf5, put_dataset
 
-    frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     run = simulate_truth(mesh, truth, case, options=Options(progress=True))
-    at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
-    positions = {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
     path = truth_run_dir / f"case_{case}_positions.csv"
-    write_positions_csv(path, frames, positions)
-    points = slice_points(truth)
+    write_positions_csv(path, *marker_positions_at_frames(run, truth))
     displacement, keep = sample_slice(run.solution, points)
     slice_path = truth_run_dir / f"case_{case}_slice.h5"
     with atomic_hdf5(slice_path) as handle:
@@ -200,7 +194,8 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
     from concurrent.futures import ProcessPoolExecutor
 
     mesh, _ = truth_mesh(truth, float(truth["truth_run"]["element_size_mm"]))
+    points = slice_points(truth)
     cases = sorted(truth["apex_motion"]["cases"])
     with ProcessPoolExecutor(max_workers=max(1, min(len(cases), os.cpu_count() or 1))) as pool:
-        done = [pool.submit(_truth_case_files, mesh, truth, case, truth_run_dir) for case in cases]
+        done = [pool.submit(_truth_case_files, mesh, truth, case, points, truth_run_dir) for case in cases]
         return [path for job in done for path in job.result()]
