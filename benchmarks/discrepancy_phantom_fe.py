@@ -68,14 +68,15 @@ def main() -> None:
         inputs[case] = (read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), references)
 
     start = time.perf_counter()
-    models = {case: CaseModel(mesh, motion, references, fe.shear_modulus_kpa, step_s, fe.options) for case, (motion, references) in inputs.items()}
+    bond = fe.apex_attachment_stiffness_kpa_per_mm
+    models = {case: CaseModel(mesh, motion, references, fe.shear_modulus_kpa, step_s, fe.options, apex_stiffness_kpa_per_mm=bond) for case, (motion, references) in inputs.items()}
     on_fe, fe_problem = analyse_on_fe(models, measured, candidates, settings, RefineSettings.from_config(section["fe_runs"]))
     fe_wall_s = time.perf_counter() - start
 
     table = pd.read_csv(ROOT / section["sweep"], sep="\t")
     grid = {name: [float(v) for v in table.value[table.candidate == name]] for name in ("base_compliance", "material_stiffening")}
     start = time.perf_counter()
-    swept = {case: sweep_case(mesh, motion, references, grid, fe.shear_modulus_kpa, step_s, fe.options) for case, (motion, references) in inputs.items()}
+    swept = {case: sweep_case(mesh, motion, references, grid, fe.shear_modulus_kpa, step_s, fe.options, bond) for case, (motion, references) in inputs.items()}
     sweep_problem = PhantomProblem(swept, measured, candidates)
     on_sweep = analyse(sweep_problem, settings)
     sweep_wall_s = time.perf_counter() - start

@@ -172,7 +172,7 @@ def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: St
         tracks = read_marker_tracks(Path(folder) / "markers" / f"case_{case}.csv", rig)
         motion = ApexMotionTable.from_motion(fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
         references, measured[case] = measured_for_case(stage_mesh, screen_markers(tracks, rig, view, list(marker_ids)), fe)
-        models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options)
+        models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options, apex_stiffness_kpa_per_mm=fe.apex_attachment_stiffness_kpa_per_mm)
     analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
     return analysis
 

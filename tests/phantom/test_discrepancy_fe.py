@@ -92,3 +92,26 @@ def test_gauss_newton_on_the_fe_model_recovers_the_compliance_on_a_run(tube_phan
 def test_bad_refinement_settings_name_the_config_key(section):
     with pytest.raises(InputError, match=r"^config/config.yaml: discrepancy_phantom.fe_runs: "):
         RefineSettings.from_config(section, "config/config.yaml")
+
+
+def test_the_case_model_runs_and_slopes_keep_the_configured_apex_bond(tube_phantom, tube_truth):
+    """A compliant apex bond configured for the simulation (``phantom_fe``) is the bond of every
+    run of the discrepancy stage and of their slopes: the baseline is the simulation's own cycle
+    (not the rigid bond's, 0.1 mm and more away here), and a run's exact slope in c is the central
+    difference of runs at c +- h with that bond (the rigid bond's sensitivity would differ)."""
+    from cardiocal.discrepancy.phantom import simulate_variant
+
+    motion = truth_motion_table(tube_truth, "A")
+    bond_kpa_per_mm = 5.0
+    model = CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, candidates=("base_compliance",), apex_stiffness_kpa_per_mm=bond_kpa_per_mm)
+    baseline = model.solve_baseline().at(None, 0.0)
+    bonded = simulate_variant(tube_phantom, motion, references(), None, 0.0, MU_KPA, STEP_S, OPTIONS, bond_kpa_per_mm)
+    rigid = simulate_variant(tube_phantom, motion, references(), None, 0.0, MU_KPA, STEP_S, OPTIONS)
+    np.testing.assert_allclose(baseline, bonded.marker_displacement_mm, rtol=0, atol=1e-9)
+    assert np.abs(bonded.marker_displacement_mm - rigid.marker_displacement_mm).max() > 0.1
+
+    value, h = 2.0, 0.05
+    slope = model.add_run("base_compliance", value).slope_mm["base_compliance"][1]
+    plus, minus = (simulate_variant(tube_phantom, motion, references(), "base_compliance", c, MU_KPA, STEP_S, OPTIONS, bond_kpa_per_mm).marker_displacement_mm for c in (value + h, value - h))
+    difference = (plus - minus) / (2 * h)
+    assert np.abs(slope - difference).max() < 1e-3 * np.abs(difference).max(), np.abs(slope - difference).max()

@@ -294,10 +294,11 @@ def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
     return NeoHookean(shear_modulus_kpa), BaseSupport()
 
 
-def simulate_variant(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], candidate: str | None, value: float, shear_modulus_kpa: float, step_s: float, options: Options = Options()):
-    """One cycle of the baseline (``candidate=None``) or of an FE candidate at ``value``."""
+def simulate_variant(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], candidate: str | None, value: float, shear_modulus_kpa: float, step_s: float, options: Options = Options(), apex_stiffness_kpa_per_mm: float | None = None):
+    """One cycle of the baseline (``candidate=None``) or of an FE candidate at ``value``, the apex
+    bond rigid or compliant of ``apex_stiffness_kpa_per_mm`` (config ``phantom_fe``)."""
     material, base = physics(candidate, value, shear_modulus_kpa)
-    return simulate_cycle(mesh, material, motion, base, references, step_s, options)
+    return simulate_cycle(mesh, material, motion, base, references, step_s, options, apex_stiffness_kpa_per_mm=apex_stiffness_kpa_per_mm)
 
 
 def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]]) -> CaseTrajectories:
@@ -311,11 +312,11 @@ def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]
     return CaseTrajectories(baseline.time_s, baseline.marker_ids, values, stacks, np.asarray(baseline.marker_reference_mm), np.asarray(baseline.marker_displacement_gradient))
 
 
-def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options()) -> CaseTrajectories:
+def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options(), apex_stiffness_kpa_per_mm: float | None = None) -> CaseTrajectories:
     """Simulate the baseline once and each FE candidate at its grid values (module docstring)."""
-    baseline = simulate_variant(mesh, motion, references, None, 0.0, shear_modulus_kpa, step_s, options)
+    baseline = simulate_variant(mesh, motion, references, None, 0.0, shear_modulus_kpa, step_s, options, apex_stiffness_kpa_per_mm)
     variants = {
-        name: {float(v): simulate_variant(mesh, motion, references, name, float(v), shear_modulus_kpa, step_s, options).marker_displacement_mm for v in grid[name] if float(v) != 0.0}
+        name: {float(v): simulate_variant(mesh, motion, references, name, float(v), shear_modulus_kpa, step_s, options, apex_stiffness_kpa_per_mm).marker_displacement_mm for v in grid[name] if float(v) != 0.0}
         for name in FE_CANDIDATES
     }
     return trajectories_from_runs(baseline, variants)
@@ -338,7 +339,7 @@ def run_sweep_point(mesh, motion_h5, screened, settings, candidate: str, value: 
     name = None if candidate == "baseline" else candidate
     if name is not None and name not in FE_CANDIDATES:
         raise ValueError(f"sweep candidate must be 'baseline' or one of {FE_CANDIDATES}, got {candidate!r}")
-    run = simulate_variant(mesh, read_apex_motion(motion_h5), references, name, value, settings.shear_modulus_kpa, step_s, settings.options)
+    run = simulate_variant(mesh, read_apex_motion(motion_h5), references, name, value, settings.shear_modulus_kpa, step_s, settings.options, settings.apex_attachment_stiffness_kpa_per_mm)
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["candidate"] = candidate
         handle.attrs["value"] = value

@@ -69,24 +69,26 @@ class RefineSettings:
         return cls(tolerance, runs)
 
 
-def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTable) -> Callable[[np.ndarray], tuple]:
-    """theta -> (material, boundary conditions) of an FE candidate, for :func:`cardiocal.fe.sensitivities`."""
+def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> Callable[[np.ndarray], tuple]:
+    """theta -> (material, boundary conditions) of an FE candidate, for :func:`cardiocal.fe.sensitivities`
+    (the apex bond rigid, or compliant of ``apex_stiffness_kpa_per_mm``: :func:`cardiocal.phantom.drive.apex_drive`)."""
 
     def problem_of(theta: np.ndarray) -> tuple:
         material, base = physics(candidate, float(theta[0]), shear_modulus_kpa)
-        return material, cycle_conditions(base, motion)
+        return material, cycle_conditions(base, motion, apex_stiffness_kpa_per_mm)
 
     return problem_of
 
 
-def run_slopes(run: PhantomRun, candidate: str, value: float, shear_modulus_kpa: float, motion: ApexMotionTable) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def run_slopes(run: PhantomRun, candidate: str, value: float, shear_modulus_kpa: float, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """dU/dtheta (n_steps + 1, n_markers, 3) at the markers of a run of ``candidate`` at ``value``
     (module docstring), zero at the rest state, and the nodal du/dtheta (n_steps, n_nodes, 3) and
-    dp/dtheta (n_steps, n_vertices; None for the flexibility at c = 0, which gives du only)."""
+    dp/dtheta (n_steps, n_vertices; None for the flexibility at c = 0, which gives du only); the
+    run's apex bond is rigid or compliant of ``apex_stiffness_kpa_per_mm``."""
     if candidate == "base_compliance" and value == 0.0:
         nodal, pressure = flexibility_sensitivity(run.problem, run.solution, "base") / shear_modulus_kpa, None
     else:
-        found = sensitivities(_problem_of(candidate, shear_modulus_kpa, motion), (candidate,), (value,), run.problem, run.solution)
+        found = sensitivities(_problem_of(candidate, shear_modulus_kpa, motion, apex_stiffness_kpa_per_mm), (candidate,), (value,), run.problem, run.solution)
         nodal, pressure = found.displacement_mm[:, 0], found.pressure_kpa[:, 0]
     at_markers = point_sensitivities(run.solution, nodal, run.marker_reference_mm.T)[:, 0]
     return np.concatenate([np.zeros((1,) + at_markers.shape[1:]), at_markers]), nodal, pressure
@@ -113,6 +115,8 @@ class CaseModel:
     step_s: float
     options: Options
     candidates: tuple[str, ...] = FE_CANDIDATES
+    #: the apex bond of every run: None rigid (the paper's), else the compliant bond's k (``phantom_fe``)
+    apex_stiffness_kpa_per_mm: float | None = None
     trajectories: CaseTrajectories | None = None
     #: (candidate, value) -> the run's solution (warm starts); the baseline under (None, 0.0)
     solutions: dict = field(default_factory=dict)
@@ -125,7 +129,7 @@ class CaseModel:
     def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
         start = time.perf_counter()
         material, base = physics(candidate, value, self.shear_modulus_kpa)
-        run = simulate_cycle(self.mesh, material, self.motion, base, self.references, self.step_s, self.options, guess=guess)
+        run = simulate_cycle(self.mesh, material, self.motion, base, self.references, self.step_s, self.options, apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm, guess=guess)
         self.solutions[(candidate, value)] = run.solution
         self.solve_s += time.perf_counter() - start
         return run
@@ -136,7 +140,7 @@ class CaseModel:
         start = time.perf_counter()
         slopes = {}
         for name in self.candidates:
-            slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion)
+            slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
         self.solve_s += time.perf_counter() - start
         self.trajectories = CaseTrajectories(
             run.time_s,
@@ -158,7 +162,7 @@ class CaseModel:
         guess = predicted(self.solutions[(None if nearest == 0.0 else candidate, nearest)], *self.nodal_slopes[(candidate, nearest)], value - nearest)
         run = self._simulate(candidate, value, guess)
         start = time.perf_counter()
-        slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion)
+        slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
         self.solve_s += time.perf_counter() - start
         self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope)
         return self.trajectories
@@ -167,9 +171,11 @@ class CaseModel:
 def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step_s: float) -> tuple[CaseModel, list[MeasuredComponent]]:
     """The FE model of one case and its measured components, from its fitted apex ``motion`` and
     screened markers (:func:`~cardiocal.discrepancy.phantom.measured_for_case`; ``settings``: the
-    :class:`~cardiocal.phantom.stage.PhantomSettings`), with quasi-static steps of ``step_s``."""
+    :class:`~cardiocal.phantom.stage.PhantomSettings`: its material, solver and apex bond), with
+    quasi-static steps of ``step_s``."""
     references, measured = measured_for_case(mesh, screened, settings)
-    return CaseModel(mesh, motion, references, settings.shear_modulus_kpa, step_s, settings.options), measured
+    model = CaseModel(mesh, motion, references, settings.shear_modulus_kpa, step_s, settings.options, apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm)
+    return model, measured
 
 
 def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSettings, stopped: Mapping[str, str] = {}) -> dict[str, float]:
