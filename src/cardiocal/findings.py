@@ -214,9 +214,13 @@ def motion_numbers(motion_h5: str | Path) -> str:
 def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
     """Caption numbers of the FE field figures (shape, stress, transmural strains) of every case
     (``results/fe/case_<case>.h5``): the largest displacement, the range of the Cauchy stress
-    components and of the transmural Green strains Err and Ezz, at the largest extension."""
+    components and of the transmural Green strains Err and Ezz, at the largest extension; and
+    whether an element folds (:func:`cardiocal.phantom.stage.folds_in_words`)."""
     import h5py
     import numpy as np
+
+    from cardiocal.fe.post import FoldedElements
+    from cardiocal.phantom.stage import folds_in_words
 
     parts = []
     for case, path in sorted(fe_h5.items()):
@@ -226,10 +230,14 @@ def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
             u_c = np.linalg.norm(handle["fields/compression/displacement_mm"][()], axis=1).max()
             stress = extension["cauchy_kpa"][()]
             strains = {k: np.concatenate([handle[f"paths/{p}/extension/{k}"][()] for p in sorted(handle["paths"])]) for k in ("E_rr", "E_zz")}
+            minima, centroids = handle["quality/min_node_jacobian"][1:], handle["quality/min_node_jacobian_centroid_mm"][1:]
+            folds = FoldedElements(minima, np.zeros(minima.size, np.int64), centroids)
+            times = handle["time_s"][1:]
         parts.append(
             f"case {case}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
             f"components {stress.min():.1f} to {stress.max():.1f} kPa at extension; along the paths Err "
-            f"{strains['E_rr'].min():.3f} to {strains['E_rr'].max():.3f}, Ezz {strains['E_zz'].min():.3f} to {strains['E_zz'].max():.3f}"
+            f"{strains['E_rr'].min():.3f} to {strains['E_rr'].max():.3f}, Ezz {strains['E_zz'].min():.3f} to {strains['E_zz'].max():.3f}; "
+            + folds_in_words(folds, times)
         )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 

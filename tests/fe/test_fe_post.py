@@ -92,3 +92,46 @@ def test_hdf5_result(tube_solution, tmp_path):
         assert handle["mesh/tetra10"].shape == (tube_solution.space.n_elements, 10)
         assert "config_hash" in handle["meta"].attrs
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tube.h5"]
+
+
+def test_node_jacobians_are_exact_for_a_homogeneous_deformation(tube_mesh):
+    """u = (A - I) X is in the P2 space, so J = det A at every node and centroid, to round-off."""
+    from cardiocal.fe.post import node_jacobians
+
+    A = np.array([[1.1, 0.2, 0.0], [0.0, 0.9, 0.1], [0.05, 0.0, 1.2]])
+    J = node_jacobians(tube_mesh, tube_mesh.doflocs.T @ (A - np.eye(3)).T)
+    assert J.shape == (tube_mesh.t.shape[1], 11)
+    np.testing.assert_allclose(J, np.linalg.det(A), rtol=0, atol=1e-12)
+
+
+def test_a_fold_between_the_quadrature_points_is_seen_at_the_nodes():
+    """One 10-node tetrahedron whose edge node (0, 1) moves by d along the edge: u_x = d N_01 with
+    N_01 = 4 L0 L1, so J = 1 + 4 d (L0 - L1): 1 - 4 d at vertex 1 (-0.2 for d = 0.3), but at least
+    1 - 4 d (a - b) = 0.46 at the 4-point rule's points (barycentric a = 0.585, b = 0.138), where
+    the solver checks J > 0."""
+    from skfem import CellBasis, ElementTetP2, MeshTet, MeshTet2
+
+    from cardiocal.fe.post import node_jacobians
+
+    mesh = MeshTet2.from_mesh(MeshTet(np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]), np.array([[0], [1], [2], [3]])))
+    d = 0.3
+    edge_node = int(np.argmin(np.linalg.norm(mesh.doflocs.T - [0.5, 0.0, 0.0], axis=1)))
+    u = np.zeros((mesh.doflocs.shape[1], 3))
+    u[edge_node, 0] = d
+    J = node_jacobians(mesh, u)
+    vertex_1 = int(np.argmin(np.linalg.norm(ElementTetP2().doflocs - [1.0, 0.0, 0.0], axis=1)))
+    assert J[0, vertex_1] == pytest.approx(1.0 - 4.0 * d, abs=1e-12)
+    four_point = CellBasis(mesh, ElementTetP2(), intorder=2)
+    grad = np.stack([four_point.interpolate(np.ascontiguousarray(u[:, i])).grad for i in range(3)])
+    J_quadrature = np.linalg.det(np.moveaxis(grad, (0, 1), (-2, -1)) + np.eye(3))
+    a, b = (5 + 3 * np.sqrt(5)) / 20, (5 - np.sqrt(5)) / 20
+    assert J_quadrature.min() == pytest.approx(1.0 - 4.0 * d * (a - b), abs=1e-12)
+
+
+def test_no_element_folds_under_the_exact_isochoric_field(tube_solution):
+    """Rivlin's field keeps J = 1; the mixed P2/P1 solution's J at the nodes stays near it."""
+    from cardiocal.fe.post import folded_elements
+
+    folds = folded_elements(tube_solution)
+    assert folds.folded_steps.size == 0
+    assert np.all(np.abs(folds.min_jacobian - 1.0) < 0.05), folds.min_jacobian

@@ -185,6 +185,48 @@ def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
     return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p, centroids, cells, step)}
 
 
+def node_jacobians(mesh, displacement_mm: np.ndarray) -> np.ndarray:
+    """J = det F (n_elements, 11) of the displacement ``displacement_mm`` (n_nodes, 3; P2 nodes in
+    ``mesh.doflocs`` order) at each element's 10 nodes and its centroid.
+
+    The solver's admissibility check sees J only at its quadrature points (4 an element at the
+    default order); an element can fold between them, its map turning inside out at a corner
+    while J stays positive at every quadrature point. A J <= 0 here is such a fold: the discrete
+    state there is not a deformation, which needs J > 0 at every material point."""
+    element = ElementTetP2()
+    points = np.hstack([element.doflocs.T, np.full((3, 1), 0.25)])
+    basis = CellBasis(mesh, element, quadrature=(points, np.full(points.shape[1], 1.0 / 66.0)))
+    grad_u = np.stack([basis.interpolate(np.ascontiguousarray(displacement_mm[:, i])).grad for i in range(3)])  # (3, 3, ne, 11)
+    return np.linalg.det(np.moveaxis(grad_u, (0, 1), (-2, -1)) + EYE)
+
+
+@dataclass(frozen=True)
+class FoldedElements:
+    """The smallest node Jacobian of each step (:func:`node_jacobians`) and where it is."""
+
+    min_jacobian: np.ndarray  # (n_steps,)
+    element: np.ndarray  # (n_steps,) the element of the step's smallest J
+    centroid_mm: np.ndarray  # (n_steps, 3) its reference centroid
+
+    @property
+    def folded_steps(self) -> np.ndarray:
+        """Indices of the steps with an element folded (J <= 0 at a node or the centroid)."""
+        return np.flatnonzero(self.min_jacobian <= 0.0)
+
+
+def folded_elements(solution: Solution) -> FoldedElements:
+    """:class:`FoldedElements` of every step of ``solution``."""
+    mesh = solution.space.mesh
+    minima, elements = [], []
+    for step in range(solution.times.size):
+        J = node_jacobians(mesh, solution.displacement_mm[step])
+        e = int(np.argmin(J.min(axis=1)))
+        minima.append(float(J[e].min()))
+        elements.append(e)
+    elements = np.array(elements, dtype=np.int64)
+    return FoldedElements(np.array(minima), elements, mesh.p[:, mesh.t[:, elements]].mean(axis=1).T)
+
+
 def cylindrical_components(
     tensors: np.ndarray, points_mm: np.ndarray, axis_point_mm: Sequence[float], axis_direction: Sequence[float]
 ) -> np.ndarray:

@@ -6,6 +6,7 @@ stress fields at the report times, transmural paths (Figs 12-14), an XDMF series
 from __future__ import annotations
 
 from dataclasses import dataclass
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -15,12 +16,14 @@ from skfem import MeshTet2
 from cardiocal.fe import NeoHookean, Options, Solution, cylindrical_components, element_fields, evaluate, write_xdmf
 from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import EYE
-from cardiocal.fe.post import cavity_volumes, locate
+from cardiocal.fe.post import cavity_volumes, folded_elements, locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
 from cardiocal.phantom.markers import ScreenedMarkers, marker_reference, ray_surface_hit
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
+
+log = logging.getLogger("cardiocal")
 
 _CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
 
@@ -138,6 +141,20 @@ def transmural_points(solution: Solution, path: dict[str, Any], endo: str, epi: 
     return ends[:, :1] + s * (ends[:, 1:] - ends[:, :1])
 
 
+def folds_in_words(folds, times_s: np.ndarray) -> str:
+    """One sentence on the folded elements of a cycle (:class:`cardiocal.fe.post.FoldedElements`)."""
+    steps = folds.folded_steps
+    if not steps.size:
+        return f"no element folds (smallest J at an element node {folds.min_jacobian.min():.2f})"
+    worst = int(np.argmin(folds.min_jacobian))
+    where = ", ".join(f"{c:.1f}" for c in folds.centroid_mm[worst])
+    return (
+        f"an element folds at a node in {steps.size} of {times_s.size} steps (t = {times_s[steps[0]]:.2f} to {times_s[steps[-1]]:.2f} s; "
+        f"J = {folds.min_jacobian[worst]:.2f} at t = {times_s[worst]:.2f} s in the element at ({where}) mm): "
+        "the solver's quadrature points do not see it, and the fields around it are not a deformation"
+    )
+
+
 def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
     """Solution steps at the largest extension (min w) and the largest compression (max w)."""
     w_mm, _ = motion.at(run.solution.times)
@@ -172,6 +189,9 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
     wall = np.array([wall_volume_mm3(solution, step) for step in steps])
     at_report = report_steps(run, motion)
     slip = apex_slip_mm(solution, motion)
+    folds = folded_elements(solution)
+    if folds.folded_steps.size:
+        log.warning("%s: %s", Path(output_h5).name, folds_in_words(folds, solution.times))
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
         handle.attrs["base"] = "fixed" if settings.base_stiffness_kpa_per_mm is None else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
@@ -188,6 +208,10 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
             put_dataset(cavities, f"{name}_change_percent", 100.0 * (volume - volume[0]) / volume[0], "%", "Zhu 2014 eq. 13")
         put_dataset(handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall")
         put_dataset(handle, "apex_slip_mm", np.concatenate([[0.0], slip]), "mm", "largest |u - g| of the apex-face nodes from the disk's eq. 1 motion")
+        quality = handle.create_group("quality")
+        quality.attrs["description"] = "J = det F at every element's 10 nodes and centroid (cardiocal.fe.post.node_jacobians): J <= 0 is an element folded between the solver's quadrature points"
+        put_dataset(quality, "min_node_jacobian", np.concatenate([[1.0], folds.min_jacobian]), "1", "smallest J of the step (reference state first)")
+        put_dataset(quality, "min_node_jacobian_centroid_mm", np.concatenate([np.full((1, 3), np.nan), folds.centroid_mm]), "mm", "reference centroid of the element of the smallest J")
         fields = handle.create_group("fields")
         paths = handle.create_group("paths")
         for label, step in at_report.items():
@@ -230,5 +254,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
         "largest_relative_residual": float(solution.relative_residuals.max()),
         "wall_volume_change_max": float(np.max(np.abs(wall / wall[0] - 1.0))),
         "apex_slip_max_mm": float(slip.max()),
+        "min_node_jacobian": float(folds.min_jacobian.min()),
+        "folded_steps": int(folds.folded_steps.size),
         **{f"{name}_change_percent_range": [float(np.min(100 * (v / v[0] - 1))), float(np.max(100 * (v / v[0] - 1)))] for name, v in volumes.items()},
     }
