@@ -105,6 +105,8 @@ def test_the_case_model_runs_and_slopes_keep_the_configured_apex_bond(tube_phant
     bond_kpa_per_mm = 5.0
     model = CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, candidates=("base_compliance",), apex_stiffness_kpa_per_mm=bond_kpa_per_mm)
     baseline = model.solve_baseline().at(None, 0.0)
+    assert model.folds["folded_steps"] == 0 and 0.0 < model.folds["min_node_jacobian"] < 1.0, model.folds  # the 8 mm tube does not fold
+    assert model.folds["nearest_marker"] in references() and model.folds["steps"] == baseline.shape[0] - 1
     bonded = simulate_variant(tube_phantom, motion, references(), None, 0.0, MU_KPA, STEP_S, OPTIONS, bond_kpa_per_mm)
     rigid = simulate_variant(tube_phantom, motion, references(), None, 0.0, MU_KPA, STEP_S, OPTIONS)
     np.testing.assert_allclose(baseline, bonded.marker_displacement_mm, rtol=0, atol=1e-9)
@@ -115,3 +117,16 @@ def test_the_case_model_runs_and_slopes_keep_the_configured_apex_bond(tube_phant
     plus, minus = (simulate_variant(tube_phantom, motion, references(), "base_compliance", c, MU_KPA, STEP_S, OPTIONS, bond_kpa_per_mm).marker_displacement_mm for c in (value + h, value - h))
     difference = (plus - minus) / (2 * h)
     assert np.abs(slope - difference).max() < 1e-3 * np.abs(difference).max(), np.abs(slope - difference).max()
+
+
+def test_a_folded_baseline_is_stated_after_the_verdict():
+    """No fold, no words; a fold names the case of the smallest J, the nearest marker and the steps."""
+    from cardiocal.discrepancy.phantom import folds_sentence
+
+    clean = {"min_node_jacobian": 0.3, "time_s": 0.4, "element_centroid_mm": [0, 0, -60], "folded_steps": 0, "steps": 20, "nearest_marker": 4, "nearest_marker_distance_mm": 9.0}
+    assert folds_sentence({"A": clean, "B": None}) == "" and folds_sentence(None) == ""
+    folded = {**clean, "min_node_jacobian": -1.05, "folded_steps": 7, "nearest_marker_distance_mm": 17.4}
+    assert folds_sentence({"A": {**folded, "min_node_jacobian": -0.5}, "B": folded}) == (
+        " The baseline's own cycle folds an element 17 mm from marker 4 (J = -1.05 at a node at t = 0.40 s in case B, in 7 of its 20 steps): "
+        "the misfit near it is partly the model's numerics."
+    )

@@ -36,10 +36,10 @@ for path in snakemake.input.compare:
         underestimate.setdefault(marker, []).append(value)
 mean_underestimate = {marker: float(np.mean(values)) for marker, values in underestimate.items()}
 payload = analysis.as_dict()
-payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate, jackknife)
+payload["fe_runs"] = fe_runs(models)
+payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate, jackknife, payload["fe_runs"]["baseline_folds"])
 payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
-payload["fe_runs"] = fe_runs(models)
 params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "fe_runs": snakemake.params.fe_runs, "library": snakemake.params.library}
 meta = Meta(params=params, inputs=tuple(snakemake.input))
 write_fe_runs(snakemake.output.fe_runs, problem.trajectories, candidates, meta)

@@ -384,12 +384,32 @@ def read_sweep(paths) -> CaseTrajectories:
     return trajectories_from_runs(baseline, variants)
 
 
-def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None) -> str:
+def folds_sentence(folds: dict[str, dict | None] | None) -> str:
+    """The sentence on the baseline cycles' folded elements ({case: :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`}),
+    empty when none folds: where the worst fold is, and that the misfit near it is partly numerical."""
+    folded = {case: f for case, f in (folds or {}).items() if f and f["folded_steps"]}
+    if not folded:
+        return ""
+    case, worst = min(folded.items(), key=lambda item: item[1]["min_node_jacobian"])
+    return (
+        f" The baseline's own cycle folds an element {worst['nearest_marker_distance_mm']:.0f} mm from marker {worst['nearest_marker']} "
+        f"(J = {worst['min_node_jacobian']:.2f} at a node at t = {worst['time_s']:.2f} s in case {case}, in {worst['folded_steps']} of its {worst['steps']} steps): "
+        "the misfit near it is partly the model's numerics."
+    )
+
+
+def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None, folds: dict | None = None) -> str:
     """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
     averaged over the cases), the verdict in words (:meth:`Analysis.verdict_words`), and for a
     named or partial cause its parameter with its 95 % interval (the markers as witnesses of model
     error: :func:`cardiocal.discrepancy.selection.witness_covariance`), the marker that disagrees
-    most (:func:`marker_jackknife`) and the held-out gain."""
+    most (:func:`marker_jackknife`) and the held-out gain; then, if the baseline's cycle folds an
+    element, where (:func:`folds_sentence` of ``folds``)."""
+    return _verdict_sentence(analysis, shear_modulus_kpa, w_underestimate_mm, jackknife) + folds_sentence(folds)
+
+
+def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None) -> str:
+    """:func:`sentence` without its folds."""
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
     direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"

@@ -43,6 +43,7 @@ from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, Phant
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
+from cardiocal.fe.post import folded_elements
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.markers import MeasuredComponent
 from cardiocal.phantom.simulate import PhantomRun, cycle_conditions, simulate_cycle
@@ -67,6 +68,26 @@ class RefineSettings:
         if not (np.isfinite(tolerance) and tolerance > 0) or runs < 1:
             raise InputError(source, "discrepancy_phantom.fe_runs", f"tolerance_se > 0 and max_runs >= 1 expected, got {dict(section)}")
         return cls(tolerance, runs)
+
+
+def baseline_folds(run: PhantomRun) -> dict:
+    """The smallest J at the element nodes over the baseline cycle (:func:`cardiocal.fe.post.folded_elements`),
+    its time and element centroid (mm), the number of steps with J <= 0 there, and the marker
+    nearest that element with its distance (mm): a fold near a marker makes its misfit the
+    model's numerics as much as its physics."""
+    folds = folded_elements(run.solution)
+    worst = int(np.argmin(folds.min_jacobian))
+    centroid = folds.centroid_mm[worst]
+    distance = np.linalg.norm(np.asarray(run.marker_reference_mm) - centroid, axis=1)
+    return {
+        "min_node_jacobian": float(folds.min_jacobian[worst]),
+        "time_s": float(run.solution.times[worst]),
+        "element_centroid_mm": centroid.tolist(),
+        "folded_steps": int(folds.folded_steps.size),
+        "steps": int(run.solution.times.size),
+        "nearest_marker": int(run.marker_ids[int(np.argmin(distance))]),
+        "nearest_marker_distance_mm": float(distance.min()),
+    }
 
 
 def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> Callable[[np.ndarray], tuple]:
@@ -125,6 +146,8 @@ class CaseModel:
     #: candidate -> why its runs stopped short of its estimate (a run that did not converge)
     stopped: dict = field(default_factory=dict)
     solve_s: float = 0.0
+    #: where the baseline cycle folds an element (:func:`baseline_folds`), set by :meth:`solve_baseline`
+    folds: dict | None = None
 
     def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
         start = time.perf_counter()
@@ -137,6 +160,7 @@ class CaseModel:
     def solve_baseline(self) -> CaseTrajectories:
         """The baseline run and every candidate's slope at 0 (module docstring)."""
         run = self._simulate(None, 0.0)
+        self.folds = baseline_folds(run)
         start = time.perf_counter()
         slopes = {}
         for name in self.candidates:
@@ -212,10 +236,10 @@ def _start_worker(models: dict[str, CaseModel], queue) -> None:
     logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[logging.handlers.QueueHandler(queue)], force=True)
 
 
-def _in_worker(case: str, method: str, args: tuple) -> tuple[CaseTrajectories, float]:
+def _in_worker(case: str, method: str, args: tuple) -> tuple[CaseTrajectories, float, dict | None]:
     model = _WORKER["models"][case]
     getattr(model, method)(*args)
-    return model.trajectories, model.solve_s
+    return model.trajectories, model.solve_s, model.folds
 
 
 class _Runner:
@@ -243,7 +267,7 @@ class _Runner:
         for case, model in self.models.items():
             try:
                 if case in futures:
-                    model.trajectories, model.solve_s = futures[case].result()
+                    model.trajectories, model.solve_s, model.folds = futures[case].result()
                 else:
                     getattr(model, method)(*args)
             except ConvergenceError as error:
@@ -296,12 +320,13 @@ def analyse_on_fe(
 
 
 def fe_runs(models: Mapping[str, CaseModel]) -> dict:
-    """The runs behind an analysis, for its JSON: each FE candidate's solved values and the cases'
-    FE seconds (solves and slopes)."""
+    """The runs behind an analysis, for its JSON: each FE candidate's solved values, the cases'
+    FE seconds (solves and slopes) and where their baseline cycles fold an element (:func:`baseline_folds`)."""
     first = next(iter(models.values())).trajectories
     return {
         "values": {name: first.values[name].tolist() for name in first.values},
         "solve_s": {case: model.solve_s for case, model in models.items()},
+        "baseline_folds": {case: model.folds for case, model in models.items()},
         "stopped": next(iter(models.values())).stopped,
         "method": "Gauss-Newton on the FE model: runs with exact tangent-linear slopes at the accepted estimates, cubic Hermite between them",
     }
