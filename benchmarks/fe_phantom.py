@@ -14,13 +14,16 @@ It prints wall and CPU time, peak resident memory, the number of Newton iteratio
 factorisations and of GMRES iterations, the time split (tangent assembly, linear solves, line
 search), the largest converged relative residual of any step against the tolerance, the marker
 RMSE and w peak errors against the measured tracks (as rule compare_markers), the cavity volume
-changes and the largest slip |u - g| of the apex face from the disk's motion. Each run is its own
+changes, the largest slip |u - g| of the apex face from the disk's motion, and the smallest J at
+any element node over the cycle with the steps where an element folds (J <= 0 at a node, which the
+solver's quadrature points miss: :func:`cardiocal.fe.post.folded_elements`). Each run is its own
 process, so the peak memory is that run's alone.
 
     .venv/bin/python benchmarks/fe_phantom.py                       # default preset, case A, reused
     .venv/bin/python benchmarks/fe_phantom.py --preset paper         # ~85 k tets, ~400 k dofs
     .venv/bin/python benchmarks/fe_phantom.py --preset default --fresh
     .venv/bin/python benchmarks/fe_phantom.py --apex-stiffness 200 --json results/benchmarks/fe_phantom_A_k200.json
+    .venv/bin/python benchmarks/fe_phantom.py --quadrature-order 5   # the 14-point rule: the fold's test
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_phantom.py --preset paper
 
 Needs ``results/mesh/level.nii.gz`` and ``results/motion/case_<X>.h5``: run
@@ -46,7 +49,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def build_preset_mesh(preset: str, config: dict) -> Path:
-    """The phantom mesh at a preset, built once and cached in results/benchmarks/."""
+    """The phantom mesh at a preset, built once and cached in results/benchmarks/ on one thread, as
+    rule build_mesh does (gmsh's parallel meshing gives another mesh)."""
     from cardiocal.mesh.stage import run_build_mesh
 
     out = ROOT / "results" / "benchmarks" / f"phantom_mesh_{preset}.h5"
@@ -56,15 +60,16 @@ def build_preset_mesh(preset: str, config: dict) -> Path:
         out.parent.mkdir(parents=True, exist_ok=True)
         run_build_mesh(
             "segmentation", ROOT / "results" / "mesh" / "level.nii.gz", out, out.with_suffix(".vtu"), out.with_suffix(".csv"),
-            settings, mesh_config["import"]["tags"], {"preset": preset, "settings": settings}, threads=2,
+            settings, mesh_config["import"]["tags"], {"preset": preset, "settings": settings}, threads=1,
         )
     return out
 
 
-def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -> dict:
+def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None, quadrature_order: int, mesh_path: Path | None) -> dict:
     from threadpoolctl import threadpool_info
 
     from cardiocal.fe import NeoHookean, Options
+    from cardiocal.fe.post import folded_elements
     from cardiocal.mesh import load_phantom_mesh
     from cardiocal.motion import RobustSplineSettings, read_apex_motion
     from cardiocal.phantom.marker_store import screen_raw_markers
@@ -73,10 +78,10 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
     from cardiocal.phantom.stage import PhantomSettings, marker_references
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    mesh, _ = load_phantom_mesh(build_preset_mesh(preset, config))
+    mesh, _ = load_phantom_mesh(mesh_path or build_preset_mesh(preset, config))
     fe = config["phantom_fe"]
     settings = PhantomSettings.from_params(fe, config["motion"]["apex_marker"])
-    options = Options.from_config({**fe["solver"], "reuse_factorisation": not fresh, "reuse_from_dofs": 0, "progress": True})
+    options = Options.from_config({**fe["solver"], "reuse_factorisation": not fresh, "reuse_from_dofs": 0, "progress": True, "quadrature_order": quadrature_order})
     raw = ROOT / config["data_dir"]
     screened = screen_raw_markers(raw / config["cases"][case]["markers"], raw / config["motion"]["cameras"], fe["markers"], RobustSplineSettings.from_config(config["motion"]["spline"]))
     references = marker_references(mesh, screened, settings)
@@ -89,14 +94,17 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     solution = run.solution
     slip = apex_slip_mm(solution, motion)
+    folds = folded_elements(solution)
+    worst = int(np.argmin(folds.min_jacobian))
     comparison = compare_with_measurements(run, solution, motion, screened, settings)
     records = solution.iterations
     blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
     return {
-        "preset": preset,
+        "preset": preset if mesh_path is None else mesh_path.stem,
         "case": case,
         "strategy": "fresh" if fresh else "reused",
         "apex_stiffness_kpa_per_mm": "rigid" if apex_stiffness is None else apex_stiffness,
+        "quadrature_order": quadrature_order,
         "tetrahedra": int(mesh.t.shape[1]),
         "dofs": int(solution.space.n),
         "steps": int(solution.times.size),
@@ -115,6 +123,10 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None) -
         "peak_w_mm": float(np.abs(run.marker_displacement_mm[:, :, 2]).max()),
         "apex_slip_max_mm": float(slip.max()),
         "apex_slip_mm": slip.tolist(),
+        "min_node_jacobian": float(folds.min_jacobian[worst]),
+        "min_node_jacobian_time_s": float(solution.times[worst]),
+        "min_node_jacobian_centroid_mm": folds.centroid_mm[worst].round(2).tolist(),
+        "folded_steps": int(folds.folded_steps.size),
         "mean_factorisation_solve_s": float(np.mean([r.solve_s for r in records if r.factorised])),
         "mean_gmres_solve_s": float(np.mean([r.solve_s for r in records if not r.factorised] or [np.nan])),
         "iterations": [asdict(r) for r in records],
@@ -149,6 +161,15 @@ def main() -> None:
         "--apex-stiffness", default="config", metavar="K",
         help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
     )
+    parser.add_argument(
+        "--quadrature-order", type=int, default=2, choices=(2, 5),
+        help=(
+            "the solver's rule: 2, 4 points a tetrahedron (the workflow's); 5, 14 points, all of positive weight "
+            "(does a fold between the 4 points survive? scikit-fem's order 3 and 4 rules weigh the centroid negatively, "
+            "which rewards a folded element)"
+        ),
+    )
+    parser.add_argument("--mesh", type=Path, help="a mesh written by the mesh stage (.h5) instead of the preset's (named by its stem)")
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
     if args.apex_stiffness == "config":
@@ -156,7 +177,7 @@ def main() -> None:
     else:
         apex_stiffness = None if args.apex_stiffness == "rigid" else float(args.apex_stiffness)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
-    result = run_one(args.preset, args.case, args.fresh, apex_stiffness)
+    result = run_one(args.preset, args.case, args.fresh, apex_stiffness, args.quadrature_order, args.mesh)
     for key, value in result.items():
         if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent", "apex_slip_mm"):
             continue

@@ -1,12 +1,15 @@
-"""Table of phantom cycles written by ``benchmarks/fe_phantom.py --json``: each run against the rigid
-apex bond of the same preset and case (issue 7: does a compliant apex bond change the markers by
-more than the camera noise?).
+"""Table of phantom cycles written by ``benchmarks/fe_phantom.py --json``: each run against the
+rigid apex bond of the same preset and case on the 4-point rule (issue 7: does a compliant apex
+bond change the markers by more than the camera noise?).
 
-For every run: the apex bond, wall time, peak memory, Newton iterations and factorisations, the
-largest converged relative residual, the largest apex-face slip |u - g|, the marker RMSE against
-the measured tracks (largest over markers and components) and its change from the rigid run, the
-largest change of any marker's simulated displacement from the rigid run, the w peak errors and
-the LV/RV volume change range (Zhu 2014 eq. 13). A run whose cycle did not finish has no JSON.
+For every run: the apex bond, the quadrature points a tetrahedron, wall time, peak memory, Newton
+iterations and factorisations, the largest converged relative residual, the largest apex-face slip
+|u - g|, the marker RMSE against the measured tracks (largest over markers and components) and its
+change from the rigid run, the largest change of any marker's simulated displacement from the
+rigid run, the smallest J at an element node over the cycle with the number of steps where an
+element folds (J <= 0 at a node: :func:`cardiocal.fe.post.folded_elements`; '-' for a JSON written
+before it was recorded), the w peak errors and the LV/RV volume change range (Zhu 2014 eq. 13). A
+run whose cycle did not finish has no JSON.
 
     .venv/bin/python benchmarks/fe_phantom_table.py results/benchmarks/apex_bond/default_A_k*.json
 """
@@ -20,15 +23,19 @@ from pathlib import Path
 import numpy as np
 
 
+#: quadrature points a tetrahedron of the solver's rule (``--quadrature-order``)
+POINTS = {2: 4, 5: 14}
+
+
 def _key(run: dict) -> tuple[str, str]:
     return run["preset"], run["case"]
 
 
 def _rows(runs: list[dict]) -> list[str]:
-    rigid = {_key(run): run for run in runs if run["apex_stiffness_kpa_per_mm"] == "rigid"}
+    rigid = {_key(run): run for run in runs if run["apex_stiffness_kpa_per_mm"] == "rigid" and run.get("quadrature_order", 2) == 2}
     header = (
-        f"{'preset':>8} {'case':>4} {'k kPa/mm':>9} {'wall s':>7} {'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} "
-        f"{'slip mm':>7} {'RMSE mm':>7} {'dRMSE':>7} {'max|du|':>7}  w peak error mm (markers)      LV % [min, max]   RV % [min, max]"
+        f"{'preset':>8} {'case':>4} {'k kPa/mm':>9} {'points':>6} {'wall s':>7} {'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} "
+        f"{'slip mm':>7} {'RMSE mm':>7} {'dRMSE':>7} {'max|du|':>7} {'min J':>6} {'folds':>5}  w peak error mm (markers)      LV % [min, max]   RV % [min, max]"
     )
     lines = [header]
     for run in sorted(runs, key=lambda r: (_key(r), r["apex_stiffness_kpa_per_mm"] != "rigid", float(r["apex_stiffness_kpa_per_mm"]) if r["apex_stiffness_kpa_per_mm"] != "rigid" else 0.0)):
@@ -44,10 +51,12 @@ def _rows(runs: list[dict]) -> list[str]:
         peaks = " ".join(f"{value:+.3f}" for value in run["w_peak_error_mm"].values())
         volumes = "  ".join(f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in run["volume_change_percent"].values())
         k = run["apex_stiffness_kpa_per_mm"]
+        node_j = f"{run['min_node_jacobian']:6.2f}" if "min_node_jacobian" in run else f"{'-':>6}"
+        folds = f"{run['folded_steps']:5d}" if "folded_steps" in run else f"{'-':>5}"
         lines.append(
-            f"{run['preset']:>8} {run['case']:>4} {k if k == 'rigid' else f'{k:g}':>9} {run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} "
+            f"{run['preset']:>8} {run['case']:>4} {k if k == 'rigid' else f'{k:g}':>9} {POINTS[run.get('quadrature_order', 2)]:6d} {run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} "
             f"{run['newton_iterations']:6d} {run['factorisations']:4d} {run['largest_relative_residual']:8.1e} "
-            f"{run.get('apex_slip_max_mm', 0.0):7.3f} {rmse:7.3f} {d_rmse:7.3f} {du:7.3f}  {peaks}  {volumes}"
+            f"{run.get('apex_slip_max_mm', 0.0):7.3f} {rmse:7.3f} {d_rmse:7.3f} {du:7.3f} {node_j} {folds}  {peaks}  {volumes}"
         )
     return lines
 
