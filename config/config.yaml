@@ -166,6 +166,8 @@ mesh:
     surface_sigma_mm: 0.0       # extra Gaussian on the grey-level function before marching cubes
     feature_angle_deg: 60.0     # surface edges sharper than this split patches (the base and apex rims)
     max_volume_change: 0.005    # re-meshed volume vs extracted surface: larger = too coarse, error
+    min_jacobian_ratio: 0.2     # a curved element whose smallest det(dx/dxi) is at most this fraction of
+                                # its straight element's gets straight edges (it would fold under load)
   presets:
     default: {element_size_mm: 5.5, surface_grid_mm: 1.5}   # 6,400 tetrahedra (at 6 mm one badly shaped element stalls case A at t = 0.34 s)
     paper: {element_size_mm: 1.95, surface_grid_mm: 1.0}    # near the paper's mesh-B (85,515 tetrahedra)

@@ -261,6 +261,7 @@ properties:
           surface_sigma_mm: {type: number, minimum: 0, default: 0.0}
           feature_angle_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 180, default: 60.0}
           max_volume_change: {type: number, exclusiveMinimum: 0, default: 0.005}
+          min_jacobian_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.2}
         additionalProperties: false
         default: {}
       presets:

@@ -12,7 +12,7 @@ from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.imaging.segment import read_stack
 from cardiocal.mesh import TAGS, PhantomMesh, cavity_volume_ml, import_mesh, load_phantom_mesh
 from cardiocal.mesh.stage import run_build_mesh, run_segment_mri
-from cardiocal.mesh.tetra import EDGES, jacobian_minimum
+from cardiocal.mesh.tetra import EDGES, jacobian_minimum, jacobian_ratio, straighten_distorted
 from cardiocal.synth.phantom import PhantomGeometry
 
 REPO = Path(__file__).resolve().parents[2]
@@ -56,8 +56,36 @@ def test_default_preset_is_ci_sized_and_valid(built):
     assert 2000 <= table["elements"] <= 8000
     assert table["inverted_elements"] == 0
     assert jacobian_minimum(mesh.nodes_mm, mesh.tetra10).min() > 0  # curved elements too
+    assert table["min_jacobian_ratio"] > _config()["surface"]["min_jacobian_ratio"]  # none nearly folded
     assert table["min_dihedral_deg"] > 5.0
     assert table["radius_ratio_p5"] > 0.4
+
+
+def _tet10_with_edge_node_at(fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """The unit tetra10 with the node of edge (0, 1) at ``fraction`` of the edge from corner 0."""
+    corners = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    points = np.vstack([corners, [(corners[i] + corners[j]) / 2 for i, j in EDGES]])
+    points[4] = fraction * corners[1]
+    return points, np.arange(10)[None, :]
+
+
+def test_jacobian_ratio_is_the_edge_derivative_at_the_corner():
+    """Node (0, 1) at s of its edge: along the edge x(t) = t (2 t - 1) + 4 t (1 - t) s, so dx/dt at
+    corner 0 is 4 s - 1, and so is the curved det there over the straight element's."""
+    for fraction in (0.5, 0.4, 0.275, 0.2):
+        points, tets = _tet10_with_edge_node_at(fraction)
+        assert jacobian_ratio(points, tets)[0] == pytest.approx(4 * fraction - 1, abs=1e-12)
+
+
+def test_straighten_distorted_moves_only_nearly_folded_elements():
+    points, tets = _tet10_with_edge_node_at(0.275)  # ratio 0.1: curving nearly folds corner 0
+    kept = straighten_distorted(points, tets, min_ratio=0.05)
+    assert np.array_equal(kept, points)
+    straightened = straighten_distorted(points, tets, min_ratio=0.2)
+    assert straightened[4] == pytest.approx([0.5, 0.0, 0.0])
+    assert jacobian_ratio(straightened, tets)[0] == pytest.approx(1.0)
+    inverted, _ = _tet10_with_edge_node_at(0.2)  # ratio -0.2: the default straightens it too
+    assert jacobian_ratio(straighten_distorted(inverted, tets), tets)[0] == pytest.approx(1.0)
 
 
 def test_tags_on_their_planes_and_surfaces(built, geometry):

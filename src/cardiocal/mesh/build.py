@@ -22,6 +22,7 @@ class MeshSettings:
     surface_sigma_mm: float = 0.0
     feature_angle_deg: float = 60.0
     max_volume_change: float = 0.005
+    min_jacobian_ratio: float = 0.2
 
 
 def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings, source: str = "segmentation", threads: int = 1) -> PhantomMesh:
@@ -32,7 +33,7 @@ def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings,
     it, which this check turns into an error instead of a silently wrong mesh.
     """
     surface = body_surface(level, reference, settings.surface_sigma_mm, settings.surface_grid_mm, source)
-    mesh = tetrahedralize(surface, MeshSize(settings.element_size_mm, settings.feature_angle_deg), threads)
+    mesh = tetrahedralize(surface, MeshSize(settings.element_size_mm, settings.feature_angle_deg, settings.min_jacobian_ratio), threads)
     tagged = PhantomMesh.tagged(mesh, surface.base_z_mm, surface.apex_z_mm, source)
     expected, got = surface.enclosed_volume_ml(), tagged.volumes_ml()["solid"]
     if abs(got / expected - 1.0) > settings.max_volume_change:

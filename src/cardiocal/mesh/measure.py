@@ -95,8 +95,12 @@ def tet_quality(points: np.ndarray, tetra10: np.ndarray) -> dict[str, np.ndarray
 
 
 def quality_table(points: np.ndarray, tetra10: np.ndarray) -> dict[str, float]:
-    """Summary of :func:`tet_quality`: counts, extremes and percentiles."""
+    """Summary of :func:`tet_quality` and of the curved elements' Jacobian ratio
+    (:func:`cardiocal.mesh.tetra.jacobian_ratio`): counts, extremes and percentiles."""
+    from cardiocal.mesh.tetra import jacobian_ratio
+
     q = tet_quality(points, tetra10)
+    curved = jacobian_ratio(np.asarray(points, float), np.asarray(tetra10))
     rho, dihedral = q["radius_ratio"], q["min_dihedral_deg"]
     table: dict[str, float] = {
         "elements": int(len(tetra10)),
@@ -105,6 +109,8 @@ def quality_table(points: np.ndarray, tetra10: np.ndarray) -> dict[str, float]:
         "min_dihedral_deg": float(dihedral.min()),
         "dihedral_p1_deg": float(np.percentile(dihedral, 1)),
         "min_radius_ratio": float(rho.min()),
+        "min_jacobian_ratio": float(curved.min()),
+        "jacobian_ratio_p1": float(np.percentile(curved, 1)),
     }
     for p in (1, 5, 25, 50, 75):
         table[f"radius_ratio_p{p}"] = float(np.percentile(rho, p))

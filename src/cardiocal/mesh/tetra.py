@@ -7,8 +7,9 @@ re-meshed at ``element_size_mm`` (Frontal-Delaunay), the volume is filled (Delau
 (gmsh's tetrahedral and Netgen optimisers) and raised to order 2 with the boundary edge nodes on
 the reparametrised surfaces (curved faces: straight-sided elements inscribed in the curved
 cavities lose about 2 % of the cavity volumes at the default size). Where curving inverts an
-element (a few at the sharp RV cavity tip), its edge nodes are moved back to the edge midpoints
-until every element has a positive Jacobian at its nodes and quadrature points. The result is read back through meshio, which converts gmsh's
+element (a few at the sharp RV cavity tip) or nearly folds it (its smallest det(dx/dxi) below
+``min_jacobian_ratio`` of the straight element's, :func:`jacobian_ratio`), its edge nodes are
+moved back to the edge midpoints until every element passes. The result is read back through meshio, which converts gmsh's
 10-node ordering to meshio's (VTK's) ordering: corners 0-3, then edge nodes (0,1), (1,2), (0,2),
 (0,3), (1,3), (2,3).
 """
@@ -32,6 +33,7 @@ class MeshSize:
 
     element_size_mm: float
     feature_angle_deg: float = 60.0
+    min_jacobian_ratio: float = 0.0  # straighten curved elements at or below this (0: only inverted ones)
 
 
 def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio.Mesh:
@@ -85,7 +87,7 @@ def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio
     tets = mesh.cells_dict["tetra10"]
     used, inverse = np.unique(tets, return_inverse=True)
     tets = inverse.reshape(tets.shape)
-    points = straighten_inverted(np.asarray(mesh.points[used], float), tets)
+    points = straighten_distorted(np.asarray(mesh.points[used], float), tets, size.min_jacobian_ratio)
     return meshio.Mesh(points, [("tetra10", tets)])
 
 
@@ -117,14 +119,30 @@ def jacobian_minimum(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
     return np.linalg.det(jac).min(axis=1)
 
 
-def straighten_inverted(points: np.ndarray, tets: np.ndarray, rounds: int = 20) -> np.ndarray:
-    """Move the edge nodes of elements with a non-positive Jacobian to their edge midpoints."""
+def jacobian_ratio(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Smallest det(dx/dxi) of each tetra10 (:func:`jacobian_minimum`) over that of its
+    straight-sided tetrahedron, det = 6 V: 1 for straight edges, 0 where curving folds the map at a
+    point, negative where it inverts it (and for an inverted straight element)."""
+    corners = points[tets[:, :4]]
+    edges = corners[:, 1:] - corners[:, :1]
+    six_volumes = np.einsum("ij,ij->i", edges[:, 0], np.cross(edges[:, 1], edges[:, 2]))
+    return np.where(six_volumes > 0, jacobian_minimum(points, tets) / np.where(six_volumes > 0, six_volumes, 1.0), -np.inf)
+
+
+def straighten_distorted(points: np.ndarray, tets: np.ndarray, min_ratio: float = 0.0, rounds: int = 20) -> np.ndarray:
+    """Move the edge nodes of elements whose :func:`jacobian_ratio` is at most ``min_ratio`` to
+    their edge midpoints, until none is left.
+
+    ``min_ratio = 0`` straightens the inverted elements only. A small positive ratio is an element
+    whose curved map nearly folds at a corner: its inverse map there multiplies every displacement
+    gradient, so the element folds under a load its neighbours carry, between the solver's
+    quadrature points (:func:`cardiocal.fe.post.node_jacobians`)."""
     points = points.copy()
     for _ in range(rounds):
-        bad = np.flatnonzero(jacobian_minimum(points, tets) <= 0)
+        bad = np.flatnonzero(jacobian_ratio(points, tets) <= min_ratio)
         if bad.size == 0:
             return points
         for k, (i, j) in enumerate(EDGES):
             t = tets[bad]
             points[t[:, 4 + k]] = 0.5 * (points[t[:, i]] + points[t[:, j]])
-    raise ConvergenceError(f"{bad.size} tetrahedra stay inverted after straightening their edges")
+    raise ConvergenceError(f"{bad.size} tetrahedra keep a Jacobian ratio <= {min_ratio} after straightening their edges")
