@@ -24,6 +24,7 @@ process, so the peak memory is that run's alone.
     .venv/bin/python benchmarks/fe_phantom.py --preset default --fresh
     .venv/bin/python benchmarks/fe_phantom.py --apex-stiffness 200 --json results/benchmarks/fe_phantom_A_k200.json
     .venv/bin/python benchmarks/fe_phantom.py --quadrature-order 5   # the 14-point rule: the fold's test
+    .venv/bin/python benchmarks/fe_phantom.py --min-jacobian-ratio 0 # the mesh as gmsh curves it
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_phantom.py --preset paper
 
 Needs ``results/mesh/level.nii.gz`` and ``results/motion/case_<X>.h5``: run
@@ -48,15 +49,16 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def build_preset_mesh(preset: str, config: dict) -> Path:
-    """The phantom mesh at a preset, built once and cached in results/benchmarks/ on one thread, as
-    rule build_mesh does (gmsh's parallel meshing gives another mesh)."""
+def build_preset_mesh(preset: str, config: dict, min_jacobian_ratio: float) -> Path:
+    """The phantom mesh at a preset with its curved elements straightened at ``min_jacobian_ratio``
+    (``mesh.surface``), built once and cached in results/benchmarks/ on one thread, as rule
+    build_mesh does (gmsh's parallel meshing gives another mesh)."""
     from cardiocal.mesh.stage import run_build_mesh
 
-    out = ROOT / "results" / "benchmarks" / f"phantom_mesh_{preset}.h5"
+    out = ROOT / "results" / "benchmarks" / f"phantom_mesh_{preset}_ratio{min_jacobian_ratio:g}.h5"
     if not out.exists():
         mesh_config = config["mesh"]
-        settings = {**mesh_config["surface"], **mesh_config["presets"][preset]}
+        settings = {**mesh_config["surface"], **mesh_config["presets"][preset], "min_jacobian_ratio": min_jacobian_ratio}
         out.parent.mkdir(parents=True, exist_ok=True)
         run_build_mesh(
             "segmentation", ROOT / "results" / "mesh" / "level.nii.gz", out, out.with_suffix(".vtu"), out.with_suffix(".csv"),
@@ -65,7 +67,9 @@ def build_preset_mesh(preset: str, config: dict) -> Path:
     return out
 
 
-def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None, quadrature_order: int, mesh_path: Path | None) -> dict:
+def run_one(
+    preset: str, case: str, fresh: bool, apex_stiffness: float | None, quadrature_order: int, mesh_path: Path | None, min_jacobian_ratio: float | None
+) -> dict:
     from threadpoolctl import threadpool_info
 
     from cardiocal.fe import NeoHookean, Options
@@ -78,7 +82,9 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None, q
     from cardiocal.phantom.stage import PhantomSettings, marker_references
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    mesh, _ = load_phantom_mesh(mesh_path or build_preset_mesh(preset, config))
+    if min_jacobian_ratio is None:
+        min_jacobian_ratio = config["mesh"]["surface"]["min_jacobian_ratio"]
+    mesh, _ = load_phantom_mesh(mesh_path or build_preset_mesh(preset, config, min_jacobian_ratio))
     fe = config["phantom_fe"]
     settings = PhantomSettings.from_params(fe, config["motion"]["apex_marker"])
     options = Options.from_config({**fe["solver"], "reuse_factorisation": not fresh, "reuse_from_dofs": 0, "progress": True, "quadrature_order": quadrature_order})
@@ -101,6 +107,7 @@ def run_one(preset: str, case: str, fresh: bool, apex_stiffness: float | None, q
     blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
     return {
         "preset": preset if mesh_path is None else mesh_path.stem,
+        "min_jacobian_ratio": None if mesh_path is not None else min_jacobian_ratio,
         "case": case,
         "strategy": "fresh" if fresh else "reused",
         "apex_stiffness_kpa_per_mm": "rigid" if apex_stiffness is None else apex_stiffness,
@@ -169,6 +176,10 @@ def main() -> None:
             "which rewards a folded element)"
         ),
     )
+    parser.add_argument(
+        "--min-jacobian-ratio", type=float, metavar="R",
+        help="straighten the preset mesh's curved elements at this Jacobian ratio (default: mesh.surface.min_jacobian_ratio; 0: only inverted ones)",
+    )
     parser.add_argument("--mesh", type=Path, help="a mesh written by the mesh stage (.h5) instead of the preset's (named by its stem)")
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
@@ -177,7 +188,7 @@ def main() -> None:
     else:
         apex_stiffness = None if args.apex_stiffness == "rigid" else float(args.apex_stiffness)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
-    result = run_one(args.preset, args.case, args.fresh, apex_stiffness, args.quadrature_order, args.mesh)
+    result = run_one(args.preset, args.case, args.fresh, apex_stiffness, args.quadrature_order, args.mesh, args.min_jacobian_ratio)
     for key, value in result.items():
         if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent", "apex_slip_mm"):
             continue
