@@ -173,7 +173,7 @@ def main() -> None:
         help=(
             "the solver's rule: 2, 4 points a tetrahedron (the workflow's); 5, 14 points, all of positive weight "
             "(does a fold between the 4 points survive? scikit-fem's order 3 and 4 rules weigh the centroid negatively, "
-            "which rewards a folded element)"
+            "so strain energy concentrated there lowers the discrete energy)"
         ),
     )
     parser.add_argument(
