@@ -47,6 +47,7 @@ def test_each_verdict(hidden, value, slope, verdict, cause):
     assert (result.verdict, result.cause) == (verdict, cause), result.as_dict()["ranking"]
     payload = result.as_dict()
     assert payload["remaining_misfit"]["within_noise"] == (verdict in ("none", "named"))
+    assert all("uncertainty_method" in e for e in payload["ranking"] if e["fitted"] and e["name"] != "baseline")
     if verdict in ("named", "partial"):
         (parameter,) = result.extension_parameters()
         assert abs(parameter["value"] - value) < 3 * parameter["standard_error"] + (0.1 * value if verdict == "partial" else 0.0)
@@ -132,6 +133,26 @@ def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
     analysis = SimpleNamespace(ranking=ranking)
     assert Analysis._unnamed_parameters_in_words(analysis, "base_compliance") == ", with compliance_mm = 1.4 mm, 95 % interval 0 to 4.55 mm, too little to name it"
     assert Analysis._unnamed_parameters_in_words(analysis, "camera_scale") == ""
+
+
+def test_the_stated_method_is_that_of_the_fit_whose_interval_is_stated():
+    """An unexplained verdict quotes its best candidate's interval, so the JSON's
+    ``uncertainty_method`` is that fit's (witnesses), not the baseline's (noise only, as it has no
+    free parameter); a named verdict states its extension's."""
+    from types import SimpleNamespace
+
+    from cardiocal.discrepancy.selection import Analysis
+
+    ranking = [
+        {"name": "base_compliance", "uncertainty_method": "cluster-robust over 4 markers"},
+        {"name": "camera_scale", "uncertainty_method": "noise only"},
+        {"name": "baseline"},
+    ]
+    unexplained = SimpleNamespace(ranking=ranking, extended=None, baseline=SimpleNamespace(uncertainty_method="noise only"))
+    assert Analysis.stated_uncertainty_method(unexplained, "base_compliance") == "cluster-robust over 4 markers"
+    assert Analysis.stated_uncertainty_method(unexplained, None) == "noise only"
+    named = SimpleNamespace(ranking=ranking, extended=SimpleNamespace(uncertainty_method="extension's"), baseline=None)
+    assert Analysis.stated_uncertainty_method(named, "camera_scale") == "extension's"
 
 
 def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():

@@ -705,6 +705,15 @@ class Analysis:
             text += "; no term of the library lowers the held-out misfit, " + self._fit_residuals_in_words()
         return text
 
+    def stated_uncertainty_method(self, best_name: str | None) -> str:
+        """What produced the intervals the sentence states: the adopted extension's fit, else that
+        of the best candidate ``best_name`` (whose parameter and interval an unnamed verdict
+        quotes, :meth:`_unnamed_parameters_in_words`), else the baseline's."""
+        if self.extended is not None:
+            return self.extended.uncertainty_method
+        row = next((e for e in self.ranking if e["name"] == best_name and "uncertainty_method" in e), None)
+        return row["uncertainty_method"] if row else self.baseline.uncertainty_method
+
     def _unnamed_parameters_in_words(self, name: str) -> str:
         """The fitted extension parameters of a candidate that is not named, with their 95 %
         intervals (the stated ``uncertainty_method``): what it would say if it were the cause."""
@@ -761,7 +770,7 @@ class Analysis:
             "gain_percent": self.gain_percent,
             "gain_ci95": list(self.gain_ci95) if self.gain_ci95 else None,
             "extension_parameters": self.extension_parameters(),
-            "uncertainty_method": (self.extended or self.baseline).uncertainty_method,
+            "uncertainty_method": self.stated_uncertainty_method(best_name),
             "extension_fit": self.extended.status() if self.extended is not None else None,
             "baseline_parameters": self.baseline.parameter_table(),
             "baseline_fit": self.baseline.status(),
@@ -836,6 +845,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 explained_fraction=share,
                 explained_fraction_ci95=list(share_ci) if share_ci else None,
                 parameters=extended.parameter_table()[len(baseline.values):],
+                uncertainty_method=extended.uncertainty_method,
                 fit_status=extended.status(),
             )
             _log_ending(candidate.name, extended)
