@@ -31,3 +31,6 @@ class InputError(CardiocalError):
 
 class ConvergenceError(CardiocalError):
     """A solver did not converge; the message names the step and the cause."""
+
+    #: the element whose inversion stopped an FE solve, where one did (set by the solver)
+    element: int | None = None

@@ -126,8 +126,9 @@ def test_reused_factorisations_meet_the_tolerance_with_fewer_factorisations(tube
 def test_a_step_that_inverts_elements_names_them(beam_mesh):
     """Crushing the 4 mm beam to 0.2 mm in one step inverts elements: the error says which and where."""
     crush = PrescribedDisplacement("xmax", lambda X, t: np.vstack([-3.8 * t + 0 * X[0], 0 * X[0], 0 * X[0]]))
-    with pytest.raises(ConvergenceError, match=r"J <= 0 in \d+ element\(s\) from \d+ \(first at \(-?\d+\.\d, -?\d+\.\d, -?\d+\.\d\) mm\)"):
+    with pytest.raises(ConvergenceError, match=r"J <= 0 in \d+ element\(s\) from \d+ \(first at \(-?\d+\.\d, -?\d+\.\d, -?\d+\.\d\) mm\)") as error:
         solve_quasistatic(beam_mesh, NeoHookean(10.0), [Fixed("xmin"), crush], [1.0], Options(max_cutbacks=0, line_search_halvings=0))
+    assert f"from {error.value.element} " in str(error.value)  # the element, for a caller to place (phantom.drive.with_rim_hint)
 
 
 def test_a_warm_start_that_overflows_falls_back_to_the_extrapolated_guess(beam_mesh):

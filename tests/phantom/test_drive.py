@@ -9,9 +9,9 @@ from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.solver import Options
 from cardiocal.mesh.primitives import thick_tube
 from cardiocal.motion import ApexMotionTable, marker_displacement
-from cardiocal.errors import InputError
+from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.phantom import BaseSupport, apex_drive, simulate_cycle
-from cardiocal.phantom.drive import apex_slip_mm
+from cardiocal.phantom.drive import apex_rim_elements, apex_slip_mm
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +62,39 @@ def test_compliant_apex_bond_tends_to_the_rigid_drive_as_one_over_k(tube):
 def test_apex_bond_stiffness_must_be_positive():
     with pytest.raises(InputError, match="apex_attachment_stiffness_kpa_per_mm"):
         apex_drive(_tube_motion(), stiffness_kpa_per_mm=0.0)
+
+
+def test_apex_rim_elements_touch_the_edges_of_the_driven_face(tube):
+    """The tube's driven face is the annulus z = 40 mm between r = 10 and 20 mm: its rim is the two
+    circles, and an element is on it when one of its vertices is."""
+    x, y, z = tube.p
+    radius = np.hypot(x, y)
+    on_rim = np.isclose(z, 40.0) & (np.isclose(radius, 10.0, atol=1e-6) | np.isclose(radius, 20.0, atol=1e-6))
+    flagged = apex_rim_elements(tube)
+    np.testing.assert_array_equal(flagged, on_rim[tube.t].any(axis=0))
+    assert 0 < flagged.sum() < tube.t.shape[1] / 2
+
+
+def test_an_inversion_at_the_rigid_rim_names_the_compliant_bond(tube, monkeypatch):
+    """A cycle stopped by an element inverted at the rim of the rigidly bonded face says what it is
+    and how to get past it; one stopped elsewhere, or under a compliant bond, keeps its message."""
+    from cardiocal.fe import Problem
+
+    rim, inner = np.flatnonzero(apex_rim_elements(tube))[0], np.flatnonzero(~apex_rim_elements(tube))[0]
+
+    def stop_at(element):
+        def solve(self, *args, **kwargs):
+            error = ConvergenceError(f"load step 3: J <= 0 in 1 element(s) from {element}")
+            error.element = int(element)
+            raise error
+
+        return solve
+
+    markers = {1: np.array([0.0, 19.5, 20.0])}
+    for element, bond, hinted in ((rim, None, True), (inner, None, False), (rim, 200.0, False)):
+        monkeypatch.setattr(Problem, "solve", stop_at(element))
+        with pytest.raises(ConvergenceError) as error:
+            simulate_cycle(tube, NeoHookean(36.75), _tube_motion(), BaseSupport(), markers, 0.5, Options(progress=False), apex_stiffness_kpa_per_mm=bond)
+        assert str(error.value).startswith(f"load step 3: J <= 0 in 1 element(s) from {element}")
+        assert ("rim of the rigidly bonded apex face" in str(error.value)) == hinted
+        assert ("phantom_fe.apex_attachment_stiffness_kpa_per_mm" in str(error.value)) == hinted

@@ -32,7 +32,12 @@ from cardiocal.fe.materials import Material, stress_and_tangent
 
 
 class InadmissibleState(Exception):
-    """A trial state with ``J <= 0`` or a non-finite stress at some quadrature point."""
+    """A trial state with ``J <= 0`` or a non-finite stress at some quadrature point; ``element``
+    is the first element with J <= 0 (None for a non-finite stress)."""
+
+    def __init__(self, message: str, element: int | None = None):
+        super().__init__(message)
+        self.element = element
 
 
 class MixedSpace:
@@ -151,7 +156,7 @@ class MixedSpace:
             J, H = determinant_and_inverse_transpose(F)
             if not np.all(J > 0):  # J <= 0, or not a number (a state of overflowing displacements)
                 bad = start + np.flatnonzero(~np.all(J > 0, axis=1))
-                raise InadmissibleState(f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)")
+                raise InadmissibleState(f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)", int(bad[0]))
             pq = p[self.element_dofs[sl, 30:] - self.n_u] @ self.pvalues.T  # (ne, nq)
             P, A = stress_and_tangent(material, F, isochoric=isochoric, tangent=tangent, cells=sl, load=load)
             pJ = pq * J

@@ -142,7 +142,12 @@ class Solution:
 
 
 class _IncrementFailed(Exception):
-    pass
+    """An increment that did not converge; ``element``: the inverted element of its last rejected
+    trial, if one was rejected for J <= 0."""
+
+    def __init__(self, message: str, element: int | None = None):
+        super().__init__(message)
+        self.element = element
 
 
 class Problem:
@@ -370,10 +375,12 @@ class Problem:
                         halvings += 1
                         cutbacks += 1
                         if halvings > opts.max_cutbacks or increment <= nominal * 0.5**opts.max_cutbacks:
-                            raise ConvergenceError(
+                            error = ConvergenceError(
                                 f"load step {step} (load {target:g}): no convergence from load {current:g} "
                                 f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}"
-                            ) from None
+                            )
+                            error.element = failure.element
+                            raise error from None
                         increment *= 0.5
                         log.warning("step %d: cut back to increment %.3g (%s)", step, increment, failure)
                         continue
@@ -464,7 +471,7 @@ class Problem:
                 raise _IncrementFailed("the linear solve returned non-finite values")
             merit0 = self._merit(ru, rp, force_scale)
             alpha = 1.0
-            inadmissible = ""
+            inadmissible, rejected_element = "", None
             t_search = time.perf_counter()
             for _ in range(opts.line_search_halvings + 1):
                 trial = x + alpha * dx
@@ -473,7 +480,7 @@ class Problem:
                 try:
                     trial_residual, _, trial_scale, _ = self.residual_and_tangent(trial, load, tangent=False)
                 except InadmissibleState as error:
-                    inadmissible = f"; last rejected trial: {error}"
+                    inadmissible, rejected_element = f"; last rejected trial: {error}", error.element
                     alpha *= 0.5
                     continue
                 merit = self._merit(trial_residual[:n_u][self.free[:n_u]], trial_residual[n_u:], force_scale)
@@ -481,7 +488,7 @@ class Problem:
                     break
                 alpha *= 0.5
             else:
-                raise _IncrementFailed(f"line search found no decrease of the residual{inadmissible}")
+                raise _IncrementFailed(f"line search found no decrease of the residual{inadmissible}", rejected_element)
             search_s = time.perf_counter() - t_search
             records.append(
                 IterationRecord(step, load, iteration, norm_u, norm_p, alpha, assembly_s, solve_s, search_s, linear.stats.factorised, linear.stats.krylov_iterations)

@@ -15,8 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from skfem import MeshTet2
 
-from cardiocal.errors import InputError
+from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Solution
 from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, Spring
 from cardiocal.fe.solver import boundary_facets
@@ -47,6 +48,29 @@ def apex_drive(motion: ApexMotionTable, boundary: str = "apex", stiffness_kpa_pe
     if not (np.isfinite(stiffness_kpa_per_mm) and stiffness_kpa_per_mm > 0):
         raise InputError(None, "phantom_fe.apex_attachment_stiffness_kpa_per_mm", f"must be a positive number or null, got {stiffness_kpa_per_mm}")
     return Spring(boundary, float(stiffness_kpa_per_mm), anchor=g)
+
+
+def apex_rim_elements(mesh: MeshTet2, boundary: str = "apex") -> np.ndarray:
+    """Whether each element (n_elements,) has a vertex on the rim of the apex face: a vertex of its
+    facets that also lies on another boundary facet, where the driven face meets a free surface.
+    With the rigid bond the strain there is singular (``docs/stages.md``, "Phantom simulation")."""
+    apex = boundary_facets(mesh, boundary)
+    others = np.setdiff1d(mesh.boundary_facets(), apex)
+    rim = np.intersect1d(mesh.facets[:, apex], mesh.facets[:, others])
+    return np.isin(mesh.t, rim).any(axis=0)
+
+
+def with_rim_hint(error: ConvergenceError, mesh: MeshTet2, stiffness_kpa_per_mm: float | None, boundary: str = "apex") -> ConvergenceError:
+    """``error`` naming the rigid bond's rim and the way past it when the element whose inversion
+    stopped the solve touches the rim (:func:`apex_rim_elements`); otherwise ``error`` itself."""
+    if stiffness_kpa_per_mm is not None or error.element is None or not apex_rim_elements(mesh, boundary)[error.element]:
+        return error
+    hinted = ConvergenceError(
+        f"{error}; that element touches the rim of the rigidly bonded apex face, where the strain is singular: a compliant bond "
+        "(phantom_fe.apex_attachment_stiffness_kpa_per_mm, e.g. 200 kPa/mm as in config/presets/paper.yaml) carries such meshes through the cycle"
+    )
+    hinted.element = error.element
+    return hinted
 
 
 def apex_slip_mm(solution: Solution, motion: ApexMotionTable, boundary: str = "apex") -> np.ndarray:

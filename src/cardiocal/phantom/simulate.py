@@ -10,11 +10,12 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import MeshTet2
 
+from cardiocal.errors import ConvergenceError
 from cardiocal.fe import Options, Problem, Solution, locate
 from cardiocal.fe.post import interpolate_p2
 from cardiocal.fe.materials import Material
 from cardiocal.motion import ApexMotionTable
-from cardiocal.phantom.drive import BaseSupport, apex_drive
+from cardiocal.phantom.drive import BaseSupport, apex_drive, with_rim_hint
 
 
 @dataclass
@@ -62,7 +63,10 @@ def simulate_cycle(
     shared and whose states start the Newton iterations (:meth:`cardiocal.fe.Problem.solve`)."""
     times = cycle_times(float(motion.time_s[-1] - motion.time_s[0]), step_s) + motion.time_s[0]
     problem = Problem(mesh, material, cycle_conditions(base, motion, apex_stiffness_kpa_per_mm), options, source, space=None if guess is None else guess.space)
-    solution = problem.solve(times, start=float(motion.time_s[0]), guess=guess)
+    try:
+        solution = problem.solve(times, start=float(motion.time_s[0]), guess=guess)
+    except ConvergenceError as error:  # an element inverted at the rigid bond's rim: say so, and the way past it
+        raise with_rim_hint(error, mesh, apex_stiffness_kpa_per_mm) from None
     ids = tuple(sorted(marker_reference_mm))
     reference = np.array([marker_reference_mm[i] for i in ids], dtype=float).reshape(-1, 3)
     at_markers, grad_at_markers = interpolate_p2(solution.space, solution.displacement_mm, locate(solution, reference.T))  # every step at once
