@@ -169,7 +169,7 @@ mesh:
     min_jacobian_ratio: 0.2     # a curved element whose smallest det(dx/dxi) is at most this fraction of
                                 # its straight element's gets straight edges (it would fold under load)
   presets:
-    default: {element_size_mm: 5.5, surface_grid_mm: 1.5}   # 6,400 tetrahedra (at 6 mm one badly shaped element stalls case A at t = 0.34 s)
+    default: {element_size_mm: 5.5, surface_grid_mm: 1.5}   # 6,400 tetrahedra (at 6 mm an element at the rigid apex rim inverts: case A stops at t = 0.34 s)
     paper: {element_size_mm: 1.95, surface_grid_mm: 1.0}    # near the paper's mesh-B (85,515 tetrahedra)
   import:
     path: null                  # user mesh (any format meshio reads), relative to data_dir
