@@ -120,7 +120,8 @@ def test_the_case_model_runs_and_slopes_keep_the_configured_apex_bond(tube_phant
 
 
 def test_a_folded_baseline_is_stated_after_the_verdict():
-    """No fold, no words; a fold names the case of the smallest J, the nearest marker and the steps."""
+    """No fold, no words; a fold names the case of the smallest J, the nearest marker, the steps,
+    and the apex rim where the fold is there."""
     from cardiocal.discrepancy.phantom import folds_sentence
 
     clean = {"min_node_jacobian": 0.3, "time_s": 0.4, "element_centroid_mm": [0, 0, -60], "folded_steps": 0, "steps": 20, "nearest_marker": 4, "nearest_marker_distance_mm": 9.0}
@@ -130,3 +131,4 @@ def test_a_folded_baseline_is_stated_after_the_verdict():
         " The baseline's own cycle folds an element 17 mm from marker 4 (J = -1.05 at a node at t = 0.40 s in case B, in 7 of its 20 steps): "
         "the misfit near it is partly the model's numerics."
     )
+    assert folds_sentence({"A": {**folded, "on_apex_rim": True}}).startswith(" The baseline's own cycle folds an element at the apex rim, 17 mm from marker 4 (")

@@ -386,13 +386,15 @@ def read_sweep(paths) -> CaseTrajectories:
 
 def folds_sentence(folds: dict[str, dict | None] | None) -> str:
     """The sentence on the baseline cycles' folded elements ({case: :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`}),
-    empty when none folds: where the worst fold is, and that the misfit near it is partly numerical."""
+    empty when none folds: where the worst fold is (at the apex rim, where the bond's strain
+    concentrates, or elsewhere), and that the misfit near it is partly numerical."""
     folded = {case: f for case, f in (folds or {}).items() if f and f["folded_steps"]}
     if not folded:
         return ""
     case, worst = min(folded.items(), key=lambda item: item[1]["min_node_jacobian"])
+    where = "at the apex rim, " if worst.get("on_apex_rim") else ""
     return (
-        f" The baseline's own cycle folds an element {worst['nearest_marker_distance_mm']:.0f} mm from marker {worst['nearest_marker']} "
+        f" The baseline's own cycle folds an element {where}{worst['nearest_marker_distance_mm']:.0f} mm from marker {worst['nearest_marker']} "
         f"(J = {worst['min_node_jacobian']:.2f} at a node at t = {worst['time_s']:.2f} s in case {case}, in {worst['folded_steps']} of its {worst['steps']} steps): "
         "the misfit near it is partly the model's numerics."
     )

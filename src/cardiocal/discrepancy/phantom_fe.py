@@ -45,6 +45,7 @@ from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
 from cardiocal.fe.post import folded_elements
 from cardiocal.motion import ApexMotionTable
+from cardiocal.phantom.drive import apex_rim_elements
 from cardiocal.phantom.markers import MeasuredComponent
 from cardiocal.phantom.simulate import PhantomRun, cycle_conditions, simulate_cycle
 
@@ -72,17 +73,20 @@ class RefineSettings:
 
 def baseline_folds(run: PhantomRun) -> dict:
     """The smallest J at the element nodes over the baseline cycle (:func:`cardiocal.fe.post.folded_elements`),
-    its time and element centroid (mm), the number of steps with J <= 0 there, and the marker
-    nearest that element with its distance (mm): a fold near a marker makes its misfit the
-    model's numerics as much as its physics."""
+    its time and element centroid (mm), whether that element touches the rim of the driven apex
+    face (:func:`cardiocal.phantom.drive.apex_rim_elements`), the number of steps with J <= 0
+    there, and the marker nearest that element with its distance (mm): a fold near a marker makes
+    its misfit the model's numerics as much as its physics."""
     folds = folded_elements(run.solution)
     worst = int(np.argmin(folds.min_jacobian))
     centroid = folds.centroid_mm[worst]
+    on_rim = bool(apex_rim_elements(run.solution.space.mesh)[folds.element[worst]])
     distance = np.linalg.norm(np.asarray(run.marker_reference_mm) - centroid, axis=1)
     return {
         "min_node_jacobian": float(folds.min_jacobian[worst]),
         "time_s": float(run.solution.times[worst]),
         "element_centroid_mm": centroid.tolist(),
+        "on_apex_rim": on_rim,
         "folded_steps": int(folds.folded_steps.size),
         "steps": int(run.solution.times.size),
         "nearest_marker": int(run.marker_ids[int(np.argmin(distance))]),
