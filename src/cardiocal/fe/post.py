@@ -185,17 +185,24 @@ def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
     return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p, centroids, cells, step)}
 
 
-def node_jacobians(mesh, displacement_mm: np.ndarray) -> np.ndarray:
+def node_basis(mesh) -> CellBasis:
+    """The P2 basis of ``mesh`` evaluated at each element's 10 nodes and its centroid (the points of
+    :func:`node_jacobians`; the weights are unused)."""
+    element = ElementTetP2()
+    points = np.hstack([element.doflocs.T, np.full((3, 1), 0.25)])
+    return CellBasis(mesh, element, quadrature=(points, np.full(points.shape[1], 1.0 / 66.0)))
+
+
+def node_jacobians(mesh, displacement_mm: np.ndarray, basis: CellBasis | None = None) -> np.ndarray:
     """J = det F (n_elements, 11) of the displacement ``displacement_mm`` (n_nodes, 3; P2 nodes in
-    ``mesh.doflocs`` order) at each element's 10 nodes and its centroid.
+    ``mesh.doflocs`` order) at each element's 10 nodes and its centroid (``basis``: the mesh's
+    :func:`node_basis`, built here when not given).
 
     The solver's admissibility check sees J only at its quadrature points (4 an element at the
     default order); an element can fold between them, its map turning inside out at a corner
     while J stays positive at every quadrature point. A J <= 0 here is such a fold: the discrete
     state there is not a deformation, which needs J > 0 at every material point."""
-    element = ElementTetP2()
-    points = np.hstack([element.doflocs.T, np.full((3, 1), 0.25)])
-    basis = CellBasis(mesh, element, quadrature=(points, np.full(points.shape[1], 1.0 / 66.0)))
+    basis = basis or node_basis(mesh)
     grad_u = np.stack([basis.interpolate(np.ascontiguousarray(displacement_mm[:, i])).grad for i in range(3)])  # (3, 3, ne, 11)
     return np.linalg.det(np.moveaxis(grad_u, (0, 1), (-2, -1)) + EYE)
 
@@ -215,11 +222,12 @@ class FoldedElements:
 
 
 def folded_elements(solution: Solution) -> FoldedElements:
-    """:class:`FoldedElements` of every step of ``solution``."""
+    """:class:`FoldedElements` of every step of ``solution`` (the node basis built once)."""
     mesh = solution.space.mesh
+    basis = node_basis(mesh)
     minima, elements = [], []
     for step in range(solution.times.size):
-        J = node_jacobians(mesh, solution.displacement_mm[step])
+        J = node_jacobians(mesh, solution.displacement_mm[step], basis)
         e = int(np.argmin(J.min(axis=1)))
         minima.append(float(J[e].min()))
         elements.append(e)
