@@ -30,7 +30,9 @@ class InputError(CardiocalError):
 
 
 class ConvergenceError(CardiocalError):
-    """A solver did not converge; the message names the step and the cause."""
+    """A solver did not converge; the message names the step and the cause, and ``element`` the
+    element whose inversion stopped an FE solve, where one did."""
 
-    #: the element whose inversion stopped an FE solve, where one did (set by the solver)
-    element: int | None = None
+    def __init__(self, message: str, element: int | None = None):
+        super().__init__(message)
+        self.element = element

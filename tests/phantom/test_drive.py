@@ -84,9 +84,7 @@ def test_an_inversion_at_the_rigid_rim_names_the_compliant_bond(tube, monkeypatc
 
     def stop_at(element):
         def solve(self, *args, **kwargs):
-            error = ConvergenceError(f"load step 3: J <= 0 in 1 element(s) from {element}")
-            error.element = int(element)
-            raise error
+            raise ConvergenceError(f"load step 3: J <= 0 in 1 element(s) from {element}", int(element))
 
         return solve
 

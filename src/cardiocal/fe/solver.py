@@ -375,12 +375,11 @@ class Problem:
                         halvings += 1
                         cutbacks += 1
                         if halvings > opts.max_cutbacks or increment <= nominal * 0.5**opts.max_cutbacks:
-                            error = ConvergenceError(
+                            raise ConvergenceError(
                                 f"load step {step} (load {target:g}): no convergence from load {current:g} "
-                                f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}"
-                            )
-                            error.element = failure.element
-                            raise error from None
+                                f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}",
+                                failure.element,
+                            ) from None
                         increment *= 0.5
                         log.warning("step %d: cut back to increment %.3g (%s)", step, increment, failure)
                         continue

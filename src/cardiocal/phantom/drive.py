@@ -65,12 +65,11 @@ def with_rim_hint(error: ConvergenceError, mesh: MeshTet2, stiffness_kpa_per_mm:
     stopped the solve touches the rim (:func:`apex_rim_elements`); otherwise ``error`` itself."""
     if stiffness_kpa_per_mm is not None or error.element is None or not apex_rim_elements(mesh, boundary)[error.element]:
         return error
-    hinted = ConvergenceError(
+    return ConvergenceError(
         f"{error}; that element touches the rim of the rigidly bonded apex face, where the strain is singular: a compliant bond "
-        "(phantom_fe.apex_attachment_stiffness_kpa_per_mm, e.g. 200 kPa/mm as in config/presets/paper.yaml) carries such meshes through the cycle"
+        "(phantom_fe.apex_attachment_stiffness_kpa_per_mm, e.g. 200 kPa/mm as in config/presets/paper.yaml) carries such meshes through the cycle",
+        error.element,
     )
-    hinted.element = error.element
-    return hinted
 
 
 def apex_slip_mm(solution: Solution, motion: ApexMotionTable, boundary: str = "apex") -> np.ndarray:
