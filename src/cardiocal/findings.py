@@ -219,7 +219,6 @@ def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
     import h5py
     import numpy as np
 
-    from cardiocal.fe.post import FoldedElements
     from cardiocal.phantom.stage import folds_in_words
 
     parts = []
@@ -230,14 +229,12 @@ def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
             u_c = np.linalg.norm(handle["fields/compression/displacement_mm"][()], axis=1).max()
             stress = extension["cauchy_kpa"][()]
             strains = {k: np.concatenate([handle[f"paths/{p}/extension/{k}"][()] for p in sorted(handle["paths"])]) for k in ("E_rr", "E_zz")}
-            minima, centroids = handle["quality/min_node_jacobian"][1:], handle["quality/min_node_jacobian_centroid_mm"][1:]
-            folds = FoldedElements(minima, np.zeros(minima.size, np.int64), centroids)
-            times = handle["time_s"][1:]
+            folds = folds_in_words(handle["quality/min_node_jacobian"][1:], handle["quality/min_node_jacobian_centroid_mm"][1:], handle["time_s"][1:])
         parts.append(
             f"case {case}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
             f"components {stress.min():.1f} to {stress.max():.1f} kPa at extension; along the paths Err "
             f"{strains['E_rr'].min():.3f} to {strains['E_rr'].max():.3f}, Ezz {strains['E_zz'].min():.3f} to {strains['E_zz'].max():.3f}; "
-            + folds_in_words(folds, times)
+            + folds
         )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 

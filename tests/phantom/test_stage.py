@@ -145,7 +145,6 @@ def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
 def test_the_fold_record_is_written_and_put_in_words(tube_case):
     """The stage records each step's smallest J at the element nodes (the tube at 8 mm does not
     fold: the summary says so), and the sentence on a folded cycle names its steps, J and place."""
-    from cardiocal.fe.post import FoldedElements
     from cardiocal.phantom.stage import folds_in_words
 
     _, out, summary = tube_case
@@ -158,8 +157,8 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
 
     assert f"no element folds (smallest J at an element node {summary['min_node_jacobian']:.2f})." in fe_numbers({"A": out / "fe.h5"})
     times = np.array([0.1, 0.2, 0.3, 0.4])
-    folds = FoldedElements(np.array([0.6, -0.4, -1.05, 0.2]), np.zeros(4, np.int64), np.array([[0.0, 0.0, -60.0], [1.0, 2.0, -66.7], [1.2, -1.1, -66.7], [0.0, 0.0, 0.0]]))
-    assert folds_in_words(folds, times) == (
+    minima, centroids = np.array([0.6, -0.4, -1.05, 0.2]), np.array([[0.0, 0.0, -60.0], [1.0, 2.0, -66.7], [1.2, -1.1, -66.7], [0.0, 0.0, 0.0]])
+    assert folds_in_words(minima, centroids, times) == (
         "an element folds at a node in 2 of 4 steps (t = 0.20 to 0.30 s; J = -1.05 at t = 0.30 s in the element at (1.2, -1.1, -66.7) mm): "
         "the solver's quadrature points do not see it, and the fields around it are not a deformation"
     )

@@ -141,16 +141,18 @@ def transmural_points(solution: Solution, path: dict[str, Any], endo: str, epi: 
     return ends[:, :1] + s * (ends[:, 1:] - ends[:, :1])
 
 
-def folds_in_words(folds, times_s: np.ndarray) -> str:
-    """One sentence on the folded elements of a cycle (:class:`cardiocal.fe.post.FoldedElements`)."""
-    steps = folds.folded_steps
+def folds_in_words(min_jacobian: np.ndarray, centroid_mm: np.ndarray, times_s: np.ndarray) -> str:
+    """One sentence on the folded elements of a cycle: each step's smallest node J and its
+    element's reference centroid (:class:`cardiocal.fe.post.FoldedElements`, or the fe HDF5's
+    ``quality`` group) at ``times_s``."""
+    steps = np.flatnonzero(min_jacobian <= 0.0)
     if not steps.size:
-        return f"no element folds (smallest J at an element node {folds.min_jacobian.min():.2f})"
-    worst = int(np.argmin(folds.min_jacobian))
-    where = ", ".join(f"{c:.1f}" for c in folds.centroid_mm[worst])
+        return f"no element folds (smallest J at an element node {min_jacobian.min():.2f})"
+    worst = int(np.argmin(min_jacobian))
+    where = ", ".join(f"{c:.1f}" for c in centroid_mm[worst])
     return (
         f"an element folds at a node in {steps.size} of {times_s.size} steps (t = {times_s[steps[0]]:.2f} to {times_s[steps[-1]]:.2f} s; "
-        f"J = {folds.min_jacobian[worst]:.2f} at t = {times_s[worst]:.2f} s in the element at ({where}) mm): "
+        f"J = {min_jacobian[worst]:.2f} at t = {times_s[worst]:.2f} s in the element at ({where}) mm): "
         "the solver's quadrature points do not see it, and the fields around it are not a deformation"
     )
 
@@ -191,7 +193,7 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
     slip = apex_slip_mm(solution, motion)
     folds = folded_elements(solution)
     if folds.folded_steps.size:
-        log.warning("%s: %s", Path(output_h5).name, folds_in_words(folds, solution.times))
+        log.warning("%s: %s", Path(output_h5).name, folds_in_words(folds.min_jacobian, folds.centroid_mm, solution.times))
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
         handle.attrs["base"] = "fixed" if settings.base_stiffness_kpa_per_mm is None else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
