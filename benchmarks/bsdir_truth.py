@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import h5py
 import numpy as np
 import yaml
 from scipy.interpolate import CubicSpline
@@ -34,6 +33,7 @@ from scipy.ndimage import binary_dilation
 
 from cardiocal.fe import evaluate
 from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
+from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.imaging.tagged import SliceGrid
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.mesh import load_phantom_mesh
@@ -83,8 +83,8 @@ def main() -> None:
             "truth3D": cylindrical(truth, series.grid),
             "FE-FD": cylindrical(fe_displacement_on_grid(solution, series, binary_dilation(np.any(list(sectors.values()), axis=0), iterations=2), time_s), series.grid),
         }
-        with h5py.File(results / "strain" / f"case_{case}.h5", "r") as handle:
-            stored = {method: {s: {c: handle[f"{method}/{s}/{c}"][()] for c in COMPONENTS} for s in sectors} for method in ("bsdir", "fe")}
+        strains = SectorStrains.read(results / "strain" / f"case_{case}.h5")
+        stored = {"bsdir": strains.bsdir, "fe": strains.fe}
         for name, mask in sectors.items():
             defined = mask & np.all(np.isfinite(fields["truth3D"]["Err"]), axis=0) & np.all(np.isfinite(fields["FE-FD"]["Err"]), axis=0)
             for c in COMPONENTS:

@@ -1,9 +1,10 @@
 """Rule bsdir_strain: register the tagged series, sector strains, compare with the FE (Fig 9)."""
 
-from cardiocal.imaging.bsdir import bsdir_strain, compare_sector_strains, fe_sector_strain
+from cardiocal.imaging.bsdir import bsdir_strain, compare_sector_strains, fe_sector_strain, sector_reference_points
+from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.imaging.registration import BsdirSettings
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
-from cardiocal.io import Meta, atomic_hdf5, put_dataset, write_json
+from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.phantom.results import read_solution
@@ -21,13 +22,8 @@ fe = fe_sector_strain(read_solution(mesh, snakemake.input.fe, snakemake.params.s
 comparison = compare_sector_strains(result.sector_strain, fe)
 params = {"bsdir": p, "library": snakemake.params.library}
 meta = Meta(params=params, inputs=tuple(snakemake.input))
-with atomic_hdf5(snakemake.output.h5, meta) as handle:
-    put_dataset(handle, "time_s", result.time_s, "s")
-    handle.create_dataset("displacement_mm", data=result.displacement_mm.astype("float32"), compression="gzip").attrs["units"] = "mm"
-    for sector, components in result.sector_strain.items():
-        for component, values in components.items():
-            put_dataset(handle, f"bsdir/{sector}/{component}", values, "1")
-            put_dataset(handle, f"fe/{sector}/{component}", fe[sector][component], "1")
+points = {name: sector_reference_points(series, mask) for name, mask in sectors.items()}
+SectorStrains(result.time_s, result.sector_strain, fe, points, result.displacement_mm).write(snakemake.output.h5, meta)
 write_json(snakemake.output.json, comparison, meta)
 plot_sector_strains(snakemake.output.figure, result.time_s, result.sector_strain, fe, snakemake.wildcards.case, comparison)
 log.info("%s", comparison)

@@ -238,7 +238,7 @@ def folded_elements(solution: Solution) -> FoldedElements:
 def cylindrical_components(
     tensors: np.ndarray, points_mm: np.ndarray, axis_point_mm: Sequence[float], axis_direction: Sequence[float]
 ) -> np.ndarray:
-    """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (n, 3, 3) at points (3, n).
+    """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (..., n, 3, 3) at points (3, n).
 
     ``e_z`` is the unit axis direction, ``e_r`` the unit radial direction from the axis to the point,
     ``e_theta = e_z x e_r``; ``T_cyl = Q T Q^T`` with the rows of Q the basis vectors. Use reference
@@ -254,7 +254,7 @@ def cylindrical_components(
     er = radial / length[:, None]
     et = np.cross(ez, er)
     Q = np.stack([er, et, np.broadcast_to(ez, er.shape)], axis=1)  # (n, 3, 3) rows e_r, e_t, e_z
-    return np.einsum("nai,nij,nbj->nab", Q, tensors, Q)
+    return np.einsum("nai,...nij,nbj->...nab", Q, tensors, Q)
 
 
 def line_points(start_mm: Sequence[float], end_mm: Sequence[float], n: int) -> np.ndarray:

@@ -50,7 +50,6 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     (partial-volume pixels at the wall's edge) are left out; a sector with less than
     :data:`MIN_INSIDE_FRACTION` of its pixel centres in the mesh is refused, naming the sectors
     file ``sectors_path`` and the sector."""
-    from cardiocal.fe import cylindrical_components, evaluate
     from cardiocal.phantom.sampling import locate_inside
 
     start, end = float(solution.times[0]), float(solution.times[-1])
@@ -65,16 +64,44 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
         kept, location = locate_inside(solution, points)
         if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
             raise InputError(sectors_path, f"sectors.{name}.polygon_mm", f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
-        inside = points[:, kept]
-        per_step = []
-        for step in range(solution.times.size):
-            E = evaluate(solution, inside, step=step, location=location).green_lagrange
-            cyl = cylindrical_components(E, inside, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
-            per_step.append([cyl[:, 0, 0].mean(), cyl[:, 2, 2].mean(), cyl[:, 0, 2].mean()])
-        per_step = np.array(per_step)
+        per_step, _ = sector_strain_at_steps(solution, points[:, kept], location)
         at_frames = CubicSpline(solution.times, per_step, axis=0)(np.clip(series.frame_time_s, solution.times[0], solution.times[-1]))
         out[name] = {c: at_frames[:, i] for i, c in enumerate(COMPONENTS)}
     return out
+
+
+def _cylindrical_means(tensors: np.ndarray, points_mm: np.ndarray) -> np.ndarray:
+    """(..., 3): the means over the points of the cylindrical rr, zz and rz components of
+    tensors (..., n, 3, 3) at reference points (3, n), about the long axis z through the origin."""
+    from cardiocal.fe import cylindrical_components
+
+    cyl = cylindrical_components(tensors, points_mm, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    return np.stack([cyl[..., 0, 0].mean(axis=-1), cyl[..., 2, 2].mean(axis=-1), cyl[..., 0, 2].mean(axis=-1)], axis=-1)
+
+
+def sector_strain_at_steps(solution, points_mm: np.ndarray, location: tuple[np.ndarray, np.ndarray], slope_mm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The FE sector means of Err, Ezz, Erz (n_steps, 3; :data:`COMPONENTS`) at every solver step
+    of ``solution``, over reference points (3, n) in the mesh (``location`` from
+    :func:`cardiocal.phantom.sampling.locate_inside`), and, given a nodal displacement sensitivity
+    ``slope_mm`` = du/dtheta (n_steps, n_nodes, 3), their derivative in theta (n_steps, 3).
+
+    With F = I + grad u, E = (F^T F - I) / 2 is quadratic in u, so its derivative along du is exact:
+
+        dE/dtheta = (dF^T F + F^T dF) / 2,   dF = grad(du/dtheta),
+
+    and the cylindrical components and the sector mean are linear in E.
+    """
+    from cardiocal.fe.kinematics import EYE, green_lagrange
+    from cardiocal.fe.post import interpolate_p2
+
+    _, grad = interpolate_p2(solution.space, np.asarray(solution.displacement_mm), location)
+    F = EYE + grad
+    strain = _cylindrical_means(green_lagrange(F), points_mm)
+    if slope_mm is None:
+        return strain, None
+    _, d_grad = interpolate_p2(solution.space, np.asarray(slope_mm, dtype=float), location)
+    half = 0.5 * np.einsum("...kI,...kJ->...IJ", d_grad, F)
+    return strain, _cylindrical_means(half + np.swapaxes(half, -1, -2), points_mm)
 
 
 def compare_sector_strains(bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str, dict[str, np.ndarray]]) -> dict:

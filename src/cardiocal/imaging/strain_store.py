@@ -1,0 +1,96 @@
+"""HDF5 layout of one case's tagged-MRI sector strains (``results/strain/case_<X>.h5``) and its
+validating reader.
+
+    /time_s                                   frame times of the tagged series (s)
+    /displacement_mm                          (frames, rows, cols, 2) the registration's in-plane displacement
+    /bsdir/<sector>/{Err, Ezz, Erz}           sector means of the registration's Green strain (frames,)
+    /fe/<sector>/{Err, Ezz, Erz}              the same sector means of the FE run's Green strain (frames,)
+    /sectors/<sector>/reference_points_mm     (3, n) phantom coordinates of the sector's reference pixel centres
+    /meta                                     provenance (cardiocal.io.Meta)
+
+Frame 0 is the registration's reference: its strain is zero by construction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from cardiocal.errors import InputError
+from cardiocal.imaging.bsdir import COMPONENTS
+from cardiocal.io import Meta, atomic_hdf5, put_dataset
+from cardiocal.io.tables import require_file
+
+
+@dataclass(frozen=True)
+class SectorStrains:
+    """One case's sector strains: the registration's, the FE run's, and the sectors' material points."""
+
+    time_s: np.ndarray
+    #: sector -> component (:data:`cardiocal.imaging.bsdir.COMPONENTS`) -> (frames,)
+    bsdir: dict[str, dict[str, np.ndarray]]
+    fe: dict[str, dict[str, np.ndarray]]
+    #: sector -> (3, n) reference pixel centres (mm)
+    reference_points_mm: dict[str, np.ndarray]
+    #: (frames, rows, cols, 2) or None when read without it
+    displacement_mm: np.ndarray | None = None
+
+    def write(self, path: str | Path, meta: Meta) -> None:
+        """Write atomically (layout in the module docstring)."""
+        with atomic_hdf5(path, meta) as handle:
+            put_dataset(handle, "time_s", self.time_s, "s")
+            if self.displacement_mm is not None:
+                handle.create_dataset("displacement_mm", data=self.displacement_mm.astype("float32"), compression="gzip").attrs["units"] = "mm"
+            for sector, components in self.bsdir.items():
+                for component in COMPONENTS:
+                    put_dataset(handle, f"bsdir/{sector}/{component}", components[component], "1")
+                    put_dataset(handle, f"fe/{sector}/{component}", self.fe[sector][component], "1")
+                put_dataset(handle, f"sectors/{sector}/reference_points_mm", self.reference_points_mm[sector], "mm", "phantom coordinates (3, n) of the sector's reference pixel centres")
+
+    @classmethod
+    def read(cls, path: str | Path) -> SectorStrains:
+        """Read and check every dataset (present, finite, one value a frame; increasing frame
+        times); without the registration's displacement field."""
+        path = require_file(path)
+        try:
+            with h5py.File(path, "r") as handle:
+                return cls._read(path, handle)
+        except OSError as error:
+            raise InputError(path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}") from None
+
+    @classmethod
+    def _read(cls, path: Path, handle: h5py.File) -> SectorStrains:
+        for name in ("time_s", "bsdir", "fe", "sectors"):
+            if name not in handle:
+                raise InputError(path, name, "missing (a strain file of an older version: rerun rule bsdir_strain)")
+        time_s = _finite(path, handle, "time_s", 1)
+        if time_s.size < 2 or np.any(np.diff(time_s) <= 0):
+            raise InputError(path, "time_s", "frame times must increase, at least two frames")
+        strains: dict[str, dict[str, dict[str, np.ndarray]]] = {"bsdir": {}, "fe": {}}
+        points = {}
+        for sector in handle["bsdir"]:
+            for source in strains:
+                strains[source][sector] = {}
+                for component in COMPONENTS:
+                    values = _finite(path, handle, f"{source}/{sector}/{component}", 1)
+                    if values.shape != time_s.shape:
+                        raise InputError(path, f"{source}/{sector}/{component}", f"{values.size} values for {time_s.size} frames")
+                    strains[source][sector][component] = values
+            points[sector] = _finite(path, handle, f"sectors/{sector}/reference_points_mm", 2)
+            if points[sector].shape[0] != 3:
+                raise InputError(path, f"sectors/{sector}/reference_points_mm", f"shape {points[sector].shape}, expected (3, n)")
+        return cls(time_s, strains["bsdir"], strains["fe"], points)
+
+
+def _finite(path: Path, handle: h5py.File, name: str, ndim: int) -> np.ndarray:
+    if name not in handle:
+        raise InputError(path, name, "missing dataset")
+    values = np.asarray(handle[name][()], dtype=float)
+    if values.ndim != ndim:
+        raise InputError(path, name, f"{values.ndim} dimensions, expected {ndim}")
+    if not np.all(np.isfinite(values)):
+        raise InputError(path, name, "contains NaN or infinite values")
+    return values
