@@ -385,6 +385,15 @@ properties:
           penalties: {type: integer, minimum: 2, default: 40}
           bootstrap_samples: {type: integer, minimum: 10, default: 200}
         default: {penalties: 40, bootstrap_samples: 200}
+      strain_witness:
+        type: object
+        description: "the tagged-MRI sector strains fitted beside the markers (cases with a tagged series); no components: markers only"
+        required: [components, last_frame_s]
+        additionalProperties: false
+        properties:
+          components: {type: array, uniqueItems: true, items: {type: string, enum: [Err, Ezz, Erz]}, description: "the sector strain components fitted"}
+          last_frame_s: {type: number, exclusiveMinimum: 0, description: "the last tagged frame time kept, s (the tags fade with T1)"}
+        default: {components: [], last_frame_s: 1.0}
   strain:
     type: object
     required: [sectors, bsdir]

@@ -15,6 +15,8 @@ from cardiocal.provenance import script_source_hash
 RAW = Path(config["data_dir"])
 RESULTS = Path(config["results_dir"])
 CASES = list(config["cases"])
+# the cases with a tagged-MRI series (rule bsdir_strain, the phantom discrepancy's strain witness)
+TAGGED_CASES = [case for case in CASES if config["cases"][case].get("tagged")]
 SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
 # memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
 RULE_RESOURCES = config["rule_resources"]

@@ -4,6 +4,8 @@ import pandas as pd
 
 DP = config["discrepancy_phantom"]
 PHANTOM_SWEEP = Paramspace(pd.read_csv(DP["sweep"], sep="\t"), filename_params="*")
+# the cases whose tagged-MRI strains the discrepancy fits beside the markers (none without components)
+STRAIN_WITNESS_CASES = TAGGED_CASES if DP["strain_witness"]["components"] else []
 
 
 rule sweep_phantom:
@@ -49,6 +51,10 @@ rule discrepancy_phantom:
         motion=expand(RESULTS / "motion" / "case_{case}.h5", case=CASES),
         compare=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
         markers=expand(RESULTS / "markers" / "case_{case}.h5", case=CASES),
+        strain=expand(
+            RESULTS / "strain" / "case_{case}.h5",
+            case=STRAIN_WITNESS_CASES,
+        ),
     output:
         json=RESULTS / "discrepancy" / "phantom.json",
         fe_runs=RESULTS / "discrepancy" / "phantom_fe_runs.h5",
@@ -68,12 +74,16 @@ rule discrepancy_phantom:
         runtime=15,
     params:
         cases=CASES,
+        strain_cases=STRAIN_WITNESS_CASES,
         fe=FE,
         apex_marker=config["motion"]["apex_marker"],
         time_step_s=DP["time_step_s"],
         fe_runs=DP["fe_runs"],
+        strain_witness=DP["strain_witness"],
         analysis={
-            k: v for k, v in DP.items() if k not in ("sweep", "time_step_s", "fe_runs")
+            k: v
+            for k, v in DP.items()
+            if k not in ("sweep", "time_step_s", "fe_runs", "strain_witness")
         },
         configfiles=CONFIG_SOURCE,
         library=library("discrepancy_phantom"),

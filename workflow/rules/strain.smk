@@ -2,7 +2,6 @@
 # (Zhu 2014, section 5.2, Figs 8-9). Cases with a `tagged` entry in config only.
 
 STRAIN = config["strain"]
-TAGGED_CASES = [case for case in CASES if config["cases"][case].get("tagged")]
 
 
 rule bsdir_strain:

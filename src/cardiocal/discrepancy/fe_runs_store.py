@@ -12,6 +12,9 @@ reader that gives back the model the stage fitted (:class:`cardiocal.discrepancy
     /case_<X>/<candidate>/slope      (n_runs, n_steps, n_markers, 3) dU/dtheta at theta_i, mm per
                                      unit of the parameter (cardiocal.fe.sensitivities; at
                                      base_compliance = 0, cardiocal.fe.flexibility_sensitivity / mu)
+    with the tagged-MRI strains as a witness, also (attribute sector_names on /case_<X>):
+    /case_<X>/baseline_strain        (n_steps, n_sectors, 3) the baseline's sector means of Err, Ezz, Erz
+    /case_<X>/<candidate>/strain, /strain_slope   (n_runs, n_steps, n_sectors, 3) and their slopes
     /meta                            provenance (cardiocal.io.Meta)
 
 Between a candidate's runs the stage's model is the cubic Hermite interpolant of the runs and their
@@ -51,6 +54,12 @@ def write_fe_runs(path: str | Path, trajectories: Mapping[str, CaseTrajectories]
                 put_dataset(runs, "values", values, units, f"solved values of {candidates[name].parameters[0].name}")
                 put_dataset(runs, "displacement_mm", model.displacement_mm[name], "mm", "(run, step, marker, [u, v, w])")
                 put_dataset(runs, "slope", model.slope_mm[name], f"mm/({units})" if units != "1" else "mm", "dU/dtheta at each run: exact tangent-linear sensitivity")
+                if model.strain is not None:
+                    put_dataset(runs, "strain", model.strain[name], "1", "(run, step, sector, [Err, Ezz, Erz]) sector-mean Green strain")
+                    put_dataset(runs, "strain_slope", model.strain_slope[name], f"1/({units})" if units != "1" else "1", "dE/dtheta at each run")
+            if model.strain is not None:
+                group.attrs["sector_names"] = list(model.sector_names)
+                put_dataset(group, "baseline_strain", model.strain_at(None, 0.0), "1", "(step, sector, [Err, Ezz, Erz])")
 
 
 def _dataset(path: Path, group: h5py.Group, where: str, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
@@ -82,7 +91,9 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
             reference = _dataset(path, group, where, "reference_mm", (n_m, 3))
             gradient = _dataset(path, group, where, "gradient", (n_t, n_m, 3, 3))
             baseline = _dataset(path, group, where, "baseline_mm", (n_t, n_m, 3))
-            values, stacks, slopes = {}, {}, {}
+            sectors = tuple(str(name) for name in group.attrs.get("sector_names", ()))
+            n_s = len(sectors)
+            values, stacks, slopes, strain, strain_slope = {}, {}, {}, {}, {}
             for name in (key for key in group if isinstance(group[key], h5py.Group)):
                 runs = group[name]
                 values[name] = _dataset(path, runs, f"{where}/{name}", "values", (None,))
@@ -91,5 +102,9 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
                     raise InputError(path, f"{where}/{name}/values", "not increasing")
                 stacks[name] = _dataset(path, runs, f"{where}/{name}", "displacement_mm", (n_r, n_t, n_m, 3))
                 slopes[name] = _dataset(path, runs, f"{where}/{name}", "slope", (n_r, n_t, n_m, 3))
-            out[where.split("_", 1)[1]] = CaseTrajectories(time_s, tuple(int(i) for i in ids), values, stacks, reference, gradient, slopes, baseline)
+                if sectors:
+                    strain[name] = _dataset(path, runs, f"{where}/{name}", "strain", (n_r, n_t, n_s, 3))
+                    strain_slope[name] = _dataset(path, runs, f"{where}/{name}", "strain_slope", (n_r, n_t, n_s, 3))
+            strains = (sectors, strain, strain_slope, _dataset(path, group, where, "baseline_strain", (n_t, n_s, 3))) if sectors else ()
+            out[where.split("_", 1)[1]] = CaseTrajectories(time_s, tuple(int(i) for i in ids), values, stacks, reference, gradient, slopes, baseline, *strains)
     return out

@@ -47,6 +47,7 @@ from cardiocal.discrepancy.selection import Analysis, Settings, fit
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
+from cardiocal.imaging.bsdir import COMPONENTS as STRAIN_COMPONENTS
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.compare import COMPONENT_INDEX
@@ -113,49 +114,142 @@ class CaseTrajectories:
     slope_mm: dict[str, np.ndarray] | None = None
     #: (n_steps, n_markers, 3) the baseline run (None: the first candidate's run at 0)
     baseline_mm: np.ndarray | None = None
+    #: the tagged-MRI sectors whose FE strains the runs carry (:mod:`cardiocal.imaging.strain_store`)
+    sector_names: tuple[str, ...] = ()
+    #: candidate -> (n_values, n_steps, n_sectors, 3) the sector means of Err, Ezz, Erz
+    #: (:data:`cardiocal.imaging.bsdir.COMPONENTS`) of every run, like ``displacement_mm``
+    strain: dict[str, np.ndarray] | None = None
+    #: their exact slopes in the parameter (:func:`cardiocal.imaging.bsdir.sector_strain_at_steps`)
+    strain_slope: dict[str, np.ndarray] | None = None
+    #: (n_steps, n_sectors, 3) the baseline run's sector strains
+    baseline_strain: np.ndarray | None = None
 
     def at(self, candidate: str | None, value: float) -> np.ndarray:
         """(n_steps, n_markers, 3) at ``value`` of an FE candidate: with slopes, the cubic Hermite
         interpolant of the runs and their slopes, continued linearly (the end run's tangent) beyond
         the runs; a sweep, PCHIP in the parameter, clipped to the swept range."""
-        if candidate is None:
-            return self.baseline_mm if self.baseline_mm is not None else next(iter(self.displacement_mm.values()))[0]
-        grid = self.values[candidate]
-        stack = self.displacement_mm[candidate]
-        if self.slope_mm is None:
-            return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(np.clip(value, grid[0], grid[-1]))
-        slope = self.slope_mm[candidate]
-        if grid.size == 1 or not grid[0] <= value <= grid[-1]:
-            end = 0 if value < grid[0] else grid.size - 1
-            return stack[end] + slope[end] * (value - grid[end])
-        return CubicHermiteSpline(grid, stack, slope, axis=0)(value)
+        return _interpolated(self.values, self.displacement_mm, self.slope_mm, self.baseline_mm, candidate, value)
 
-    def with_run(self, candidate: str, value: float, displacement_mm: np.ndarray, slope_mm: np.ndarray) -> CaseTrajectories:
-        """A copy with the run of ``candidate`` at ``value`` and its slope added (Hermite form)."""
+    def strain_at(self, candidate: str | None, value: float) -> np.ndarray:
+        """(n_steps, n_sectors, 3) sector strains at ``value`` of an FE candidate, interpolated like :meth:`at`."""
+        if self.strain is None:
+            raise ValueError("these runs carry no sector strains")
+        return _interpolated(self.values, self.strain, self.strain_slope, self.baseline_strain, candidate, value)
+
+    def with_run(self, candidate: str, value: float, displacement_mm: np.ndarray, slope_mm: np.ndarray, strain: np.ndarray | None = None, strain_slope: np.ndarray | None = None) -> CaseTrajectories:
+        """A copy with the run of ``candidate`` at ``value`` and its slope added (Hermite form),
+        with its sector strains and their slope when the runs carry strains."""
         if self.slope_mm is None:
             raise ValueError("runs with slopes can only be added to trajectories with slopes")
+        if (self.strain is None) != (strain is None):
+            raise ValueError("a run must carry sector strains exactly when the trajectories do")
         grid = np.append(self.values[candidate], value)
         order = np.argsort(grid)
-        values = {**self.values, candidate: grid[order]}
-        stacks = {**self.displacement_mm, candidate: np.concatenate([self.displacement_mm[candidate], displacement_mm[None]])[order]}
-        slopes = {**self.slope_mm, candidate: np.concatenate([self.slope_mm[candidate], slope_mm[None]])[order]}
-        return dataclasses.replace(self, values=values, displacement_mm=stacks, slope_mm=slopes)
+
+        def added(stacks: dict[str, np.ndarray], run: np.ndarray) -> dict[str, np.ndarray]:
+            return {**stacks, candidate: np.concatenate([stacks[candidate], run[None]])[order]}
+
+        changes = {"values": {**self.values, candidate: grid[order]}, "displacement_mm": added(self.displacement_mm, displacement_mm), "slope_mm": added(self.slope_mm, slope_mm)}
+        if strain is not None:
+            changes |= {"strain": added(self.strain, strain), "strain_slope": added(self.strain_slope, strain_slope)}
+        return dataclasses.replace(self, **changes)
+
+
+def _interpolated(values: dict[str, np.ndarray], stacks: dict[str, np.ndarray], slopes: dict[str, np.ndarray] | None, baseline: np.ndarray | None, candidate: str | None, value: float) -> np.ndarray:
+    """One quantity of the runs at ``value`` of ``candidate`` (None: the baseline): :meth:`CaseTrajectories.at`."""
+    if candidate is None:
+        return baseline if baseline is not None else next(iter(stacks.values()))[0]
+    grid, stack = values[candidate], stacks[candidate]
+    if slopes is None:
+        return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(np.clip(value, grid[0], grid[-1]))
+    slope = slopes[candidate]
+    if grid.size == 1 or not grid[0] <= value <= grid[-1]:
+        end = 0 if value < grid[0] else grid.size - 1
+        return stack[end] + slope[end] * (value - grid[end])
+    return CubicHermiteSpline(grid, stack, slope, axis=0)(value)
+
+
+@dataclass(frozen=True)
+class MeasuredStrain:
+    """One sector-mean strain component of one case from the tagged MRI (the registration,
+    :mod:`cardiocal.imaging.strain_store`), on the frames after the registration's reference."""
+
+    sector: str
+    component: str  # "Err", "Ezz" or "Erz"
+    time_s: np.ndarray
+    strain: np.ndarray
+
+    @property
+    def name(self) -> str:
+        return f"sector{self.sector}_{self.component}"
+
+
+@dataclass(frozen=True)
+class StrainWitness:
+    """Which tagged-MRI sector strains the phantom family fits beside the markers (config
+    ``discrepancy_phantom.strain_witness``): the components, and the last frame time (s) kept (the
+    tags fade with T1, and late frames stop determining the registration)."""
+
+    components: tuple[str, ...] = ("Ezz", "Erz")
+    last_frame_s: float = float("inf")
+
+    @classmethod
+    def from_config(cls, section: Mapping, source: str | None = None) -> StrainWitness:
+        from cardiocal.imaging.bsdir import COMPONENTS
+
+        components = tuple(section["components"])
+        last = float(section["last_frame_s"])
+        if set(components) - set(COMPONENTS) or len(set(components)) != len(components) or not last > 0:
+            raise InputError(source, "discrepancy_phantom.strain_witness", f"expected distinct components among {list(COMPONENTS)} and last_frame_s > 0, got {dict(section)}")
+        return cls(components, last)
+
+    def measured(self, strains, source: str | None = None, cycle_end_s: float = float("inf")) -> list[MeasuredStrain]:
+        """The kept series of one case's :class:`~cardiocal.imaging.strain_store.SectorStrains`
+        (read from ``source``): every sector, the configured components, frames 1 onwards (frame 0
+        is the reference, zero by construction) up to ``last_frame_s``; a kept frame after the end
+        of the case's cycle ``cycle_end_s`` (s) is refused."""
+        frames = (np.arange(strains.time_s.size) > 0) & (strains.time_s <= self.last_frame_s)
+        late = strains.time_s[frames] > cycle_end_s * (1 + 1e-9)
+        if np.any(late):
+            raise InputError(source, "time_s", f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)")
+        if frames.sum() < 3:
+            raise InputError(source, "time_s", f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least 3 are needed")
+        return [MeasuredStrain(sector, component, strains.time_s[frames], strains.bsdir[sector][component][frames]) for sector in sorted(strains.bsdir) for component in self.components]
 
 
 class PhantomProblem:
-    """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the phantom markers."""
+    """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the phantom markers and,
+    when given, the tagged-MRI sector strains (``measured_strain``: case -> its series).
+
+    Every series has its own noise SD from its second differences
+    (:func:`~cardiocal.discrepancy.residuals.second_difference_noise_sd`). A marker series carries
+    one offset (its unknown rest position); a strain series none (the registration's reference
+    frame is the FE's rest state). The strains are on the scanner's clock and scale, so
+    ``marker_time_offset`` and ``camera_scale`` leave them as the baseline has them."""
 
     base_parameters: tuple[Parameter, ...] = ()
 
-    def __init__(self, trajectories: dict[str, CaseTrajectories], measured: dict[str, list[MeasuredComponent]], candidates: dict[str, Candidate] | None = None):
+    def __init__(self, trajectories: dict[str, CaseTrajectories], measured: dict[str, list[MeasuredComponent]], candidates: dict[str, Candidate] | None = None, measured_strain: dict[str, list[MeasuredStrain]] | None = None):
         self.trajectories = trajectories
         self.measured = measured
+        self.measured_strain = measured_strain or {}
         self.candidates = dict(CANDIDATES) if candidates is None else candidates
         self.conditions = tuple(sorted(measured))
+        if set(self.measured_strain) - set(self.conditions):
+            raise ValueError(f"strains of cases {sorted(set(self.measured_strain) - set(self.conditions))} without markers")
+        for case, strains in self.measured_strain.items():
+            missing = {s.sector for s in strains} - set(trajectories[case].sector_names)
+            if trajectories[case].strain is None or missing:
+                raise ValueError(f"case {case}: the runs carry no strains of sectors {sorted(missing) or 'any'}")
         self.folds = tuple(((c,), tuple(o for o in self.conditions if o != c)) for c in self.conditions) if len(self.conditions) > 1 else ((self.conditions, self.conditions),)
         self.noise_sd = {f"{case}/{m.name}": second_difference_noise_sd(m.position_mm) for case, ms in measured.items() for m in ms}
         self.nuisance_parameters = len(self.noise_sd)
+        self.noise_sd |= {f"{case}/{s.name}": second_difference_noise_sd(s.strain) for case, ss in self.measured_strain.items() for s in ss}
         self.scale_shift_mm = {case: self._scale_shift_mm(case) for case in self.conditions}
+
+    def without_strains(self) -> PhantomProblem:
+        """The same problem on the markers alone (what the strains add: the intervals' widths)."""
+        return PhantomProblem(self.trajectories, self.measured, self.candidates)
 
     def _scale_shift_mm(self, case: str) -> dict[str, np.ndarray]:
         """Per measured series, -grad u(p') (p' - c) of its component (n_steps,) (module docstring,
@@ -171,11 +265,14 @@ class PhantomProblem:
             shift[m.name] = -traj.gradient[:, row, COMPONENT_INDEX[m.component], :] @ lever[row]
         return shift
 
-    witness_kind = "markers"
+    @property
+    def witness_kind(self) -> str:
+        return "markers and strain sectors" if self.measured_strain else "markers"
 
     def witness(self, series: str) -> str:
-        """A series' marker ("A/marker1_w" -> "marker1"): every component of a marker in every case
-        shares its model error (its place on the mesh, the geometry near it)."""
+        """A series' marker or strain sector ("A/marker1_w" -> "marker1", "B/sectorA_Ezz" ->
+        "sectorA"): every component of a marker (or a sector) in every case shares its model error
+        (its place on the mesh, the geometry near it)."""
         return series.split("/", 1)[1].rsplit("_", 1)[0]
 
     def residuals(self, base, candidate, extension, conditions):
@@ -192,6 +289,11 @@ class PhantomProblem:
                 frame_time = m.time_s - value if name == "marker_time_offset" else m.time_s
                 model = model_at_frames(traj.time_s, track, frame_time)
                 series[f"{case}/{m.name}"] = offset_free_residual(model, m.position_mm)
+            if case in self.measured_strain:
+                strain = traj.strain_at(name if name in FE_CANDIDATES else None, value)
+                for s in self.measured_strain[case]:
+                    track = strain[:, traj.sector_names.index(s.sector), STRAIN_COMPONENTS.index(s.component)]
+                    series[f"{case}/{s.name}"] = model_at_frames(traj.time_s, track, s.time_s) - s.strain
         return series
 
 
@@ -222,7 +324,7 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
     left_out = {}
     for marker in markers:
         kept = {case: [m for m in components if m.marker != marker] for case, components in problem.measured.items()}
-        without = PhantomProblem(problem.trajectories, kept, problem.candidates)
+        without = PhantomProblem(problem.trajectories, kept, problem.candidates, problem.measured_strain)
         left_out[f"marker{marker}"] = float(fit(without, candidate, without.conditions, settings, analysis.extended.values).values[-1])
     theta = np.array(list(left_out.values()))
     se_jack = float(np.sqrt((theta.size - 1) / theta.size * np.sum((theta - theta.mean()) ** 2)))
@@ -257,7 +359,7 @@ def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray])
     (measured + residual, the series' unknown offset removed by centring every term): the track
     itself (a scale error), its velocity and acceleration (a lag, an inertia), the time (a drift),
     the time times the track (an amplitude rundown), and the other in-plane component's track (a
-    rotated camera mixes them)."""
+    rotated camera mixes them). The terms correct the markers only: a strain series' rows are zero."""
     keys = sorted({m.name for ms in problem.measured.values() for m in ms})
     kinds = (
         ("track", "times its own model track (a scale error)", "1"),
@@ -282,6 +384,10 @@ def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray])
             block[:, start : start + len(kinds)] = columns - columns.mean(axis=0)
             values[f"{case}/{m.name}"] = block
             condition[f"{case}/{m.name}"] = case
+    for case, strains in problem.measured_strain.items():
+        for s in strains:
+            values[f"{case}/{s.name}"] = np.zeros((s.time_s.size, len(terms)))
+            condition[f"{case}/{s.name}"] = case
     return Library(terms, values, condition)
 
 
@@ -432,4 +538,47 @@ def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestim
     return (
         f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
         f"modelling it cuts the held-out marker error beyond the parameters' error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+    )
+
+
+def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem: PhantomProblem) -> dict:
+    """What the tagged-MRI strains add: the strain series and their noise SDs, both analyses'
+    verdicts, and for every candidate fitted in both its parameter, 95 % interval and the
+    interval's width with the strains and on the markers alone (``width_ratio`` < 1: the strains
+    narrow it)."""
+
+    def fitted(analysis: Analysis) -> dict[str, dict]:
+        return {e["name"]: e["parameters"][0] for e in analysis.ranking if e.get("fitted") and e.get("parameters")}
+
+    both, alone = fitted(with_strains), fitted(markers_only)
+    candidates = {}
+    for name in (n for n in both if n in alone):
+        rows = {label: {"value": p["value"], "ci95": list(p["ci95"]), "width": p["ci95"][1] - p["ci95"][0]} for label, p in (("with_strains", both[name]), ("markers_only", alone[name]))}
+        width = rows["markers_only"]["width"]
+        candidates[name] = {"parameter": both[name]["name"], "units": both[name]["units"], **rows, "width_ratio": rows["with_strains"]["width"] / width if width > 0 else None}
+    strain_series = sorted(f"{case}/{s.name}" for case, ss in problem.measured_strain.items() for s in ss)
+    return {
+        "series": strain_series,
+        "noise_sd": {name: problem.noise_sd[name] for name in strain_series},
+        "verdict_with_strains": with_strains.verdict,
+        "verdict_markers_only": markers_only.verdict,
+        "cause_with_strains": with_strains.cause,
+        "cause_markers_only": markers_only.cause,
+        "candidates": candidates,
+    }
+
+
+def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
+    """The clause on what the strains add to ``candidate``'s interval (empty without strains, or
+    when the candidate was not fitted in both analyses)."""
+    row = (contribution or {}).get("candidates", {}).get(candidate)
+    if row is None:
+        return ""
+    (low, high), (low0, high0) = row["with_strains"]["ci95"], row["markers_only"]["ci95"]
+    change = "narrow" if row["with_strains"]["width"] < row["markers_only"]["width"] else "widen"
+    return (
+        f" The {len(contribution['series'])} tagged-MRI strain series {change} the 95 % interval of {row['parameter']} from "
+        f"{low0:.3g} to {high0:.3g} {row['units']} (markers alone) to {low:.3g} to {high:.3g} {row['units']}"
+        + ("" if contribution["verdict_with_strains"] == contribution["verdict_markers_only"] else f"; on the markers alone the verdict is {contribution['verdict_markers_only']}")
+        + "."
     )

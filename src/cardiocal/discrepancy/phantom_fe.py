@@ -39,14 +39,17 @@ from skfem import MeshTet2
 from threadpoolctl import threadpool_limits
 
 from cardiocal.discrepancy.candidates import Candidate
-from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, PhantomProblem, discovery_library, measured_for_case, physics
+from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, MeasuredStrain, PhantomProblem, discovery_library, measured_for_case, physics
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
 from cardiocal.fe.post import folded_elements
+from cardiocal.imaging.bsdir import MIN_INSIDE_FRACTION, sector_strain_at_steps
+from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import apex_rim_elements
 from cardiocal.phantom.markers import MeasuredComponent
+from cardiocal.phantom.sampling import locate_inside
 from cardiocal.phantom.simulate import PhantomRun, cycle_conditions, simulate_cycle
 
 log = logging.getLogger("cardiocal")
@@ -152,6 +155,22 @@ class CaseModel:
     solve_s: float = 0.0
     #: where the baseline cycle folds an element (:func:`baseline_folds`), set by :meth:`solve_baseline`
     folds: dict | None = None
+    #: tagged-MRI sector -> (3, n) reference points (mm) whose FE sector strains the runs carry
+    #: (:class:`~cardiocal.imaging.strain_store.SectorStrains`; empty: markers only)
+    strain_points: dict[str, np.ndarray] = field(default_factory=dict)
+    #: the file the sector points came from (named in the error when a sector misses the mesh)
+    strain_source: str | None = None
+    #: sector -> (points kept in the mesh, their location), found at the baseline run
+    strain_locations: dict = field(default_factory=dict)
+
+    def _sector_strains(self, run: PhantomRun, nodal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The run's sector strains and their slopes along the nodal du/dtheta (n_steps + 1,
+        n_sectors, 3; :func:`cardiocal.imaging.bsdir.sector_strain_at_steps`), zero at rest."""
+        if not self.strain_locations:
+            self.strain_locations = locate_sectors(run.solution, self.strain_points, self.strain_source)
+        pairs = [sector_strain_at_steps(run.solution, points, location, nodal) for points, location in self.strain_locations.values()]
+        rest = np.zeros((1, len(pairs), 3))
+        return tuple(np.concatenate([rest, np.stack([pair[k] for pair in pairs], axis=1)]) for k in (0, 1))
 
     def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
         start = time.perf_counter()
@@ -162,14 +181,22 @@ class CaseModel:
         return run
 
     def solve_baseline(self) -> CaseTrajectories:
-        """The baseline run and every candidate's slope at 0 (module docstring)."""
+        """The baseline run and every candidate's slope at 0 (module docstring), with the sector
+        strains and their slopes when the model has sectors."""
         run = self._simulate(None, 0.0)
         self.folds = baseline_folds(run)
         start = time.perf_counter()
-        slopes = {}
+        slopes, strain, strain_slope = {}, {}, {}
         for name in self.candidates:
             slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
+            if self.strain_points:
+                strain[name], strain_slope[name] = (a[None] for a in self._sector_strains(run, self.nodal_slopes[(name, 0.0)][0]))
+        if self.strain_points and not self.candidates:
+            baseline_strain = self._sector_strains(run, np.zeros_like(run.solution.displacement_mm))[0]
+        else:
+            baseline_strain = next(iter(strain.values()))[0] if strain else None
         self.solve_s += time.perf_counter() - start
+        with_strains = bool(self.strain_points)
         self.trajectories = CaseTrajectories(
             run.time_s,
             run.marker_ids,
@@ -179,6 +206,10 @@ class CaseModel:
             np.asarray(run.marker_displacement_gradient),
             {name: slopes[name][None] for name in self.candidates},
             run.marker_displacement_mm,
+            tuple(self.strain_points) if with_strains else (),
+            strain if with_strains else None,
+            strain_slope if with_strains else None,
+            baseline_strain,
         )
         return self.trajectories
 
@@ -191,19 +222,36 @@ class CaseModel:
         run = self._simulate(candidate, value, guess)
         start = time.perf_counter()
         slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
+        strain = self._sector_strains(run, self.nodal_slopes[(candidate, value)][0]) if self.strain_points else (None, None)
         self.solve_s += time.perf_counter() - start
-        self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope)
+        self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope, *strain)
         return self.trajectories
 
 
-def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step_s: float) -> tuple[CaseModel, list[MeasuredComponent]]:
+def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step_s: float, strains: SectorStrains | None = None, strains_path: str | None = None) -> tuple[CaseModel, list[MeasuredComponent]]:
     """The FE model of one case and its measured components, from its fitted apex ``motion`` and
     screened markers (:func:`~cardiocal.discrepancy.phantom.measured_for_case`; ``settings``: the
     :class:`~cardiocal.phantom.stage.PhantomSettings`: its material, solver and apex bond), with
-    quasi-static steps of ``step_s``."""
+    quasi-static steps of ``step_s``; with the case's tagged-MRI ``strains`` (read from
+    ``strains_path``), its runs also carry the FE strains of their sectors."""
     references, measured = measured_for_case(mesh, screened, settings)
     model = CaseModel(mesh, motion, references, settings.shear_modulus_kpa, step_s, settings.options, apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm)
+    if strains is not None:
+        model.strain_points, model.strain_source = dict(sorted(strains.reference_points_mm.items())), strains_path
     return model, measured
+
+
+def locate_sectors(solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None) -> dict[str, tuple[np.ndarray, tuple]]:
+    """sector -> (its reference points in the mesh, their location) (:func:`cardiocal.phantom.sampling.locate_inside`);
+    a sector with less than :data:`cardiocal.imaging.bsdir.MIN_INSIDE_FRACTION` of its points in the
+    mesh is refused, naming the file ``source`` and the sector."""
+    located = {}
+    for name, sector_points in points.items():
+        kept, location = locate_inside(solution, sector_points)
+        if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
+            raise InputError(source, f"sectors/{name}/reference_points_mm", f"only {kept.sum()} of its {kept.size} points lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
+        located[name] = (sector_points[:, kept], location)
+    return located
 
 
 def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSettings, stopped: Mapping[str, str] = {}) -> dict[str, float]:
@@ -293,9 +341,12 @@ def analyse_on_fe(
     settings: Settings,
     refine: RefineSettings = RefineSettings(),
     workers: int = 1,
+    measured_strain: dict[str, list[MeasuredStrain]] | None = None,
 ) -> tuple[Analysis, PhantomProblem]:
     """The method on the FE model (module docstring): the baseline runs, then runs at the fitted
-    FE candidates' estimates until none is off a run. Returns the last analysis and its problem."""
+    FE candidates' estimates until none is off a run; the tagged-MRI strains ``measured_strain``
+    (case -> series) are fitted beside the markers when given (the models must carry their sectors:
+    :func:`case_model`). Returns the last analysis and its problem."""
     fe_candidates = tuple(name for name in FE_CANDIDATES if name in candidates)
     for model in models.values():
         model.candidates = fe_candidates
@@ -305,7 +356,7 @@ def analyse_on_fe(
         log.info("baseline FE runs of cases %s and slopes of %s", ", ".join(sorted(models)), ", ".join(fe_candidates) or "no FE candidate")
         runner.call("solve_baseline")
         while True:
-            problem = PhantomProblem({case: model.trajectories for case, model in models.items()}, measured, candidates)
+            problem = PhantomProblem({case: model.trajectories for case, model in models.items()}, measured, candidates, measured_strain)
             analysis = analyse(problem, settings, library=lambda series, problem=problem: discovery_library(problem, series))
             wanted = runs_wanted(analysis, problem, refine, stopped)
             if not wanted:

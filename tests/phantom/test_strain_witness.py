@@ -1,0 +1,147 @@
+"""The tagged-MRI sector strains as a second witness of the phantom family (issue 20, item 4).
+
+On the 8 mm tube (conftest.py) two sectors of the plane y = 0 stand for the tagged slice's sectors.
+The runs carry the sectors' mean Err, Ezz, Erz and their exact slopes (dE = sym(F^T grad du), exact
+because E is quadratic in u): a run's slope must be the central difference of the strains of runs
+at c +- h. Then the markers and the strains of an elastic base of compliance 4 mm are "measured"
+(two noise draws) and fitted together on the FE model: the estimate must be right to its standard
+error, and the strains, which respond to the base's support, must narrow its interval against the
+markers alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cardiocal.discrepancy import Settings
+from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
+from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, StrainWitness, discovery_library, physics, strain_contribution, strain_sentence
+from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors
+from cardiocal.discrepancy.selection import analyse
+from cardiocal.errors import InputError
+from cardiocal.imaging.bsdir import COMPONENTS, sector_strain_at_steps
+from cardiocal.imaging.strain_store import SectorStrains
+from cardiocal.io import Meta
+from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
+from cardiocal.phantom.simulate import simulate_cycle
+from cardiocal.synth.truth_run import truth_motion_table
+
+from .test_discrepancy_fe import MU_KPA, OPTIONS, STEP_S, TRUE_COMPLIANCE_MM, references
+
+MARKER_NOISE_MM = 0.05
+STRAIN_NOISE = 0.003
+
+
+def sector_points() -> dict[str, np.ndarray]:
+    """Two sectors of the plane y = 0 in the tube's wall (10 < r < 20 mm): near the base and mid-way."""
+    x, z = np.meshgrid(np.arange(12.0, 18.1, 1.5), np.arange(-14.0, -6.9, 1.5))
+    near_base = np.stack([x.ravel(), np.zeros(x.size), z.ravel()])
+    return {"A": near_base, "B": near_base * np.array([[-1.0], [1.0], [1.0]]) + np.array([[0.0], [0.0], [-14.0]])}
+
+
+def strains_of(run, located) -> np.ndarray:
+    """(n_steps + 1, n_sectors, 3) the sector strains of a run, zero at rest."""
+    per_sector = [sector_strain_at_steps(run.solution, points, location)[0] for points, location in located.values()]
+    return np.concatenate([np.zeros((1, len(per_sector), 3)), np.stack(per_sector, axis=1)])
+
+
+def test_a_runs_strain_slope_is_the_derivative_of_its_strains(tube_phantom, tube_truth):
+    from cardiocal.discrepancy.phantom import simulate_variant
+
+    motion = truth_motion_table(tube_truth, "A")
+    model = CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, candidates=("base_compliance",), strain_points=sector_points())
+    model.solve_baseline()
+    value, h = 2.0, 0.05
+    trajectories = model.add_run("base_compliance", value)
+    slope = trajectories.strain_slope["base_compliance"][1]
+    plus, minus = (strains_of(simulate_variant(tube_phantom, motion, references(), "base_compliance", c, MU_KPA, STEP_S, OPTIONS), model.strain_locations) for c in (value + h, value - h))
+    difference = (plus - minus) / (2 * h)
+    assert np.abs(difference).max() > 1e-3  # the sectors' strains respond to the base's support
+    assert np.abs(slope - difference).max() < 1e-3 * np.abs(difference).max(), np.abs(slope - difference).max()
+    # the run's strains are those of its own solution, and the interpolant passes through them
+    np.testing.assert_allclose(trajectories.strain_at("base_compliance", value), trajectories.strain["base_compliance"][1], rtol=0, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def measured_tube(tube_phantom, tube_truth):
+    """(motion, markers, strains) of two noise draws of the FE at the true compliance."""
+    motion = truth_motion_table(tube_truth, "A")
+    material, base = physics("base_compliance", TRUE_COMPLIANCE_MM, MU_KPA)
+    truth = simulate_cycle(tube_phantom, material, motion, base, references(), STEP_S, OPTIONS)
+    located = locate_sectors(truth.solution, sector_points())
+    strain = strains_of(truth, located)
+    frames = np.arange(motion.time_s[0], motion.time_s[-1] + 1e-9, 1.0 / 200.0)
+    tagged_frames = np.arange(1, 20) * 0.05
+    markers, strains = {}, {}
+    for case, seed in (("A", 1), ("B", 2)):
+        rng = np.random.default_rng(seed)
+        markers[case] = [
+            MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(truth.time_s, truth.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
+            for row, m in enumerate(truth.marker_ids)
+            for component, axis in (("v", 1), ("w", 2))
+        ]
+        strains[case] = [
+            MeasuredStrain(sector, component, tagged_frames, model_at_frames(truth.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, STRAIN_NOISE, tagged_frames.size))
+            for k, sector in enumerate(sector_points())
+            for component in ("Ezz", "Erz")
+        ]
+    return motion, markers, strains
+
+
+def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube, tmp_path):
+    motion, markers, strains = measured_tube
+    candidates = {name: CANDIDATES[name] for name in ("base_compliance", "camera_scale")}
+    settings = Settings(bootstrap_samples=200, seed=1, min_gain_percent=2.0)
+    models = {case: CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, strain_points=sector_points()) for case in markers}
+    analysis, problem = analyse_on_fe(models, markers, candidates, settings, RefineSettings(tolerance_se=1.0, max_runs=6), workers=2, measured_strain=strains)
+    assert analysis.cause == "base_compliance", analysis.ranking
+    (parameter,) = analysis.extension_parameters()
+    assert abs(parameter["value"] - TRUE_COMPLIANCE_MM) < 3 * parameter["standard_error"], parameter
+    assert parameter["ci95"][0] < TRUE_COMPLIANCE_MM < parameter["ci95"][1], parameter
+    assert "strain sectors" in analysis.extended.uncertainty_method
+
+    markers_only = problem.without_strains()
+    contribution = strain_contribution(analysis, analyse(markers_only, settings, library=lambda series: discovery_library(markers_only, series)), problem)
+    row = contribution["candidates"]["base_compliance"]
+    assert row["width_ratio"] < 1.0, row
+    assert len(contribution["series"]) == 8 and all(0.5 * STRAIN_NOISE < sd < 2 * STRAIN_NOISE for sd in contribution["noise_sd"].values()), contribution["noise_sd"]
+    assert "narrow the 95 % interval of compliance_mm" in strain_sentence(contribution, "base_compliance")
+
+    # the stored runs keep their strains
+    write_fe_runs(tmp_path / "runs.h5", problem.trajectories, candidates, Meta())
+    stored = read_fe_runs(tmp_path / "runs.h5")
+    for case, model in problem.trajectories.items():
+        for at in (parameter["value"], 1.0, 0.0):
+            np.testing.assert_array_equal(stored[case].strain_at("base_compliance", at), model.strain_at("base_compliance", at))
+
+
+def test_a_sector_outside_the_mesh_names_the_strain_file(tube_phantom, tube_truth):
+    from cardiocal.discrepancy.phantom import simulate_variant
+
+    run = simulate_variant(tube_phantom, truth_motion_table(tube_truth, "A"), references(), None, 0.0, MU_KPA, 0.5, OPTIONS)
+    outside = {"A": sector_points()["A"] + np.array([[30.0], [0.0], [0.0]])}
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: sectors/A/reference_points_mm: only 0 of its"):
+        locate_sectors(run.solution, outside, "results/strain/case_A.h5")
+
+
+def _store(time_s: np.ndarray) -> SectorStrains:
+    zeros = {"A": {c: np.linspace(0.0, 0.1, time_s.size) for c in COMPONENTS}}
+    return SectorStrains(time_s, zeros, zeros, {"A": np.zeros((3, 4))})
+
+
+def test_the_witness_keeps_the_frames_after_the_reference_up_to_the_last_frame():
+    witness = StrainWitness(("Ezz",), 0.5)
+    (series,) = witness.measured(_store(np.arange(20) * 0.05))
+    np.testing.assert_allclose(series.time_s, np.arange(1, 11) * 0.05)
+    assert series.name == "sectorA_Ezz"
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference"):
+        StrainWitness(("Ezz",), 0.1).measured(_store(np.arange(20) * 0.05), "results/strain/case_A.h5")
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's cycle, 0.5 s"):
+        StrainWitness(("Ezz",), 1.0).measured(_store(np.arange(20) * 0.05), "results/strain/case_A.h5", cycle_end_s=0.5)
+
+
+@pytest.mark.parametrize("section", [{"components": ["Ett"], "last_frame_s": 1.0}, {"components": ["Ezz"], "last_frame_s": 0.0}, {"components": ["Ezz", "Ezz"], "last_frame_s": 1.0}])
+def test_bad_witness_settings_name_the_config_key(section):
+    with pytest.raises(InputError, match=r"^config/config.yaml: discrepancy_phantom.strain_witness: "):
+        StrainWitness.from_config(section, "config/config.yaml")
