@@ -49,3 +49,57 @@ def test_calculix_verification(ccx, tmp_path):
     assert abs(result["torque_relative_difference"]) < 5e-3
     assert abs(result["axial_force_relative_difference"]) < 2e-2
     assert result["max_displacement_difference_relative"] < 5e-2
+
+
+def _glued_tube(element_mm: float, bed_kpa_per_mm: float = 10.0, glue_kpa_per_mm: float = 200.0) -> Problem:
+    """The tube on a spring bed (10 kPa/mm) at its bottom, glued (200 kPa/mm) at its top to a plate
+    that rises 6 mm and turns 10 degrees about the axis a unit of load: the phantom's springs."""
+    from cardiocal.fe import Spring
+
+    def plate(X, t):
+        angle = np.deg2rad(10.0) * t
+        c, s = np.cos(angle), np.sin(angle)
+        return np.vstack([(c - 1) * X[0] - s * X[1], s * X[0] + (c - 1) * X[1], np.full_like(X[0], 6.0 * t)])
+
+    mesh = primitives.thick_tube(10.0, 20.0, 40.0, element_mm)
+    return Problem(mesh, NeoHookean(36.75), [Spring("bottom", bed_kpa_per_mm), Spring("top", glue_kpa_per_mm, anchor=plate)])
+
+
+def test_calculix_agrees_with_this_solver_on_a_spring_bed_and_a_glued_plate(ccx):
+    """The same springs written twice (consistent face matrices here; lumped SPRING1 elements to
+    ground and SPRING2 elements to driven anchor nodes in CalculiX) with two elements (mixed P2/P1,
+    displacement-only C3D10 at K = 1000 mu): at material points through the wall the two codes
+    agree to 1 % of the largest displacement (measured 0.37 % on the 5 mm tube, 0.62 % at 8 mm).
+    The bed written twice as stiff moves the points by more than 2 %. The glue's slip |u - g| is
+    traction / k, so the glue half as stiff doubles CalculiX's slip (the two codes' mean nodal
+    slips differ by 13 %: the glue's boundary layer, mu / k = 0.18 mm, is far below 5 mm elements,
+    and a lumped and a consistent spring resolve it differently)."""
+    from cardiocal.fe.boundary import Spring
+    from cardiocal.fe.calculix import run_calculix_states
+    from cardiocal.fe.post import interpolate_p2, locate
+    from cardiocal.fe.solver import boundary_facets
+
+    points = np.array([[15.0, 0.0, 5.0], [0.0, -13.0, 20.0], [-17.0, 3.0, 35.0], [11.0, 11.0, 38.0], [19.5, 0.0, 20.0]]).T
+
+    def at_points(problem, displacement):
+        return interpolate_p2(problem.space, displacement, locate(problem, points), gradient=False)[0]
+
+    def mean_slip_mm(problem, displacement):
+        glue = next(bc for bc in problem.bcs if isinstance(bc, Spring) and bc.anchor is not None)
+        nodes = problem.space.ubasis.get_dofs(boundary_facets(problem.space.mesh, glue.boundary)).all()
+        g = glue.anchor_displacement(problem.space.nodes_mm[:, nodes], 1.0).T
+        return float(np.linalg.norm(displacement[-1, nodes] - g, axis=1).mean())
+
+    problem = _glued_tube(5.0)
+    solved = problem.solve([0.5, 1.0]).displacement_mm
+    ours, scale = at_points(problem, solved), np.abs(at_points(problem, solved)).max()
+    calculix = run_calculix_states(problem, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
+    assert np.abs(at_points(problem, calculix) - ours).max() < 0.01 * scale, np.abs(at_points(problem, calculix) - ours).max() / scale
+    slip = mean_slip_mm(problem, calculix)
+
+    stiffer_bed = _glued_tube(5.0, bed_kpa_per_mm=20.0)
+    wrong = run_calculix_states(stiffer_bed, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
+    assert np.abs(at_points(stiffer_bed, wrong) - ours).max() > 0.02 * scale
+    softer_glue = _glued_tube(5.0, glue_kpa_per_mm=100.0)
+    wrong = run_calculix_states(softer_glue, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
+    assert mean_slip_mm(softer_glue, wrong) == pytest.approx(2.0 * slip, rel=0.1)

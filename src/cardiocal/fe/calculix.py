@@ -1,6 +1,6 @@
 """Independent check against CalculiX (``ccx``, ABAQUS-style input), as the paper did with ABAQUS.
 
-The same 10-node mesh and nodal boundary values are written as a CalculiX deck: C3D10 elements
+The same 10-node mesh and nodal boundary values (and face springs: :func:`write_states_deck`) are written as a CalculiX deck: C3D10 elements
 (CalculiX 2.20 has no hybrid tetrahedra), ``*HYPERELASTIC, NEO HOOKE`` with ``C10 = mu/2`` and
 ``D1 = 2/K`` for a bulk modulus ``K`` (default 1000 mu: nearly incompressible, its error then
 about 0.06 % in force), geometric nonlinearity, fixed increments. The prescribed nodal
@@ -18,13 +18,18 @@ import shutil
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 from pathlib import Path
 
 import numpy as np
 
 from cardiocal.errors import CardiocalError
-from cardiocal.fe.solver import Problem
+from cardiocal.fe.boundary import Spring
+from cardiocal.fe.solver import Problem, _spring_matrix, boundary_facets
+
+T = TypeVar("T")
 
 # swap corners 0 and 1 (and the edges that follow them) to flip an element's orientation
 _FLIP = np.array([1, 0, 2, 3, 4, 6, 5, 8, 7, 9])
@@ -83,28 +88,35 @@ def run_calculix(
     threads: int | None = None,
 ) -> CalculixResult:
     """Solve the problem's boundary values at ``load`` with CalculiX; raise if ccx fails or is missing."""
+    kappa = 1000.0 * mu_kpa if bulk_modulus_kpa is None else bulk_modulus_kpa
+    face_nodes, text, wall = _run_ccx(lambda deck: write_deck(deck, problem, load, mu_kpa, kappa, increments, reaction_boundary), threads)
+    n_nodes = problem.space.n_nodes
+    u = _last_block(text, "displacements", n_nodes)
+    rf_all = _last_block(text, "forces", n_nodes)
+    return CalculixResult(u, face_nodes, rf_all[face_nodes], wall)
+
+
+def _run_ccx(write: Callable[[Path], T], threads: int | None) -> tuple[T, str, float]:
+    """Write a deck with ``write(path)`` in a temporary folder and run ccx on it with ``threads``
+    (default: every core); (what ``write`` returned, the .dat text, ccx's wall seconds). Raises if
+    ccx is missing, fails or does not converge."""
     ccx = shutil.which("ccx")
     if ccx is None:
         raise CardiocalError("calculix: the ccx executable is not on PATH (Debian package calculix-ccx)")
-    kappa = 1000.0 * mu_kpa if bulk_modulus_kpa is None else bulk_modulus_kpa
+    workers = str(threads or os.cpu_count() or 1)
     with tempfile.TemporaryDirectory(prefix="cardiocal-ccx-") as tmp:
-        deck = Path(tmp) / "job.inp"
-        face_nodes = write_deck(deck, problem, load, mu_kpa, kappa, increments, reaction_boundary)
-        env = dict(os.environ, OMP_NUM_THREADS=str(threads or os.cpu_count() or 1), CCX_NPROC_EQUATION_SOLVER=str(threads or os.cpu_count() or 1))
+        written = write(Path(tmp) / "job.inp")
         start = time.perf_counter()
-        run = subprocess.run([ccx, "-i", "job"], cwd=tmp, env=env, capture_output=True, text=True)
+        run = subprocess.run([ccx, "-i", "job"], cwd=tmp, env=dict(os.environ, OMP_NUM_THREADS=workers, CCX_NPROC_EQUATION_SOLVER=workers), capture_output=True, text=True)
         wall = time.perf_counter() - start
         dat = Path(tmp) / "job.dat"
         if run.returncode != 0 or not dat.exists() or "*ERROR" in run.stdout:
             tail = " | ".join(line.strip() for line in run.stdout.splitlines()[-5:])
             raise CardiocalError(f"calculix: ccx failed (exit {run.returncode}): {tail}")
         text = dat.read_text()
-    n_nodes = problem.space.n_nodes
-    u = _last_block(text, "displacements", n_nodes)
-    rf_all = _last_block(text, "forces", n_nodes)
     if "job did not converge" in text.lower():
         raise CardiocalError("calculix: ccx did not converge")
-    return CalculixResult(u, face_nodes, rf_all[face_nodes], wall)
+    return written, text, wall
 
 
 def _last_block(text: str, name: str, n_nodes: int) -> np.ndarray:
@@ -121,3 +133,117 @@ def _last_block(text: str, name: str, n_nodes: int) -> np.ndarray:
             break
         values[int(parts[0]) - 1] = [float(v) for v in parts[1:]]
     return values
+
+
+@dataclass(frozen=True)
+class CalculixStates:
+    """CalculiX's nodal displacements at a sequence of loads (one ``*STEP`` each, from the previous)."""
+
+    loads: np.ndarray  # (n_loads,)
+    displacement_mm: np.ndarray  # (n_loads, n_nodes, 3), in the solver's node order
+    wall_s: float
+
+
+def spring_node_weights_mm2(problem: Problem, spring: Spring) -> tuple[np.ndarray, np.ndarray]:
+    """(nodes, weights in mm^2) of a face spring lumped to its P2 nodes by diagonal scaling
+    (Hinton, Rock & Zienkiewicz 1976): w_i = M_ii A / sum_j M_jj with M the face's consistent
+    mass matrix and A its area, so that the weights are positive at the corners and the midsides
+    (row sums of a quadratic triangle's matrix vanish at its corners) and add up to the area.
+    CalculiX has no consistent face spring; the lumped one is an independent discretisation of the
+    same Robin condition."""
+    facets = boundary_facets(problem.space.mesh, spring.boundary)
+    matrix = _spring_matrix(problem.space.mesh, facets, Spring(spring.boundary, 1.0))[0::3, 0::3]
+    nodes = problem.space.ubasis.get_dofs(facets).all()
+    diagonal = matrix.diagonal()[nodes]
+    return nodes, diagonal * matrix.sum() / diagonal.sum()
+
+
+def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: float, bulk_modulus_kpa: float, increments: int) -> None:
+    """Write ``path`` (a CalculiX .inp): the problem's mesh and neo-Hookean material (module
+    docstring), its Dirichlet values and its face springs (:class:`cardiocal.fe.boundary.Spring`,
+    isotropic, lumped: :func:`spring_node_weights_mm2`), one ``*STEP`` a load. A spring with a
+    moving anchor ties each face node to an anchor node of the same position by SPRING2 elements
+    (one a direction), the anchors' displacement prescribed at every load; one at rest, SPRING1
+    elements to ground."""
+    space = problem.space
+    X = space.nodes_mm.T
+    n_nodes = X.shape[0]
+    cells = space.element_nodes.copy()
+    a, b, c, d = (X[cells[:, k]] for k in range(4))
+    negative = np.einsum("ei,ei->e", np.cross(b - a, c - a), d - a) < 0
+    cells[negative] = cells[negative][:, _FLIP]
+    lines = ["*HEADING", "cardiocal: same mesh and boundary conditions as the cardiocal solver", "*NODE, NSET=NALL"]
+    lines += [f"{i + 1}, {x:.12e}, {y:.12e}, {z:.12e}" for i, (x, y, z) in enumerate(X)]
+    springs = [bc for bc in problem.bcs if isinstance(bc, Spring)]
+    anchors = []  # (spring, its nodes, their anchor node numbers)
+    next_node = n_nodes + 1
+    for spring in springs:
+        if spring.tangential != spring.normal_stiffness_kpa_per_mm:
+            raise CardiocalError(f"calculix: Spring({spring.boundary}) is not isotropic; only k_n = k_t is written")
+        if spring.anchor is not None:
+            nodes, _ = spring_node_weights_mm2(problem, spring)
+            numbers = np.arange(next_node, next_node + nodes.size)
+            next_node += nodes.size
+            anchors.append((spring, nodes, numbers))
+            lines.append("*NODE, NSET=NANCHOR")
+            lines += [f"{m}, {x:.12e}, {y:.12e}, {z:.12e}" for m, (x, y, z) in zip(numbers, X[nodes])]
+    lines.append("*ELEMENT, TYPE=C3D10, ELSET=EALL")
+    lines += [f"{e + 1}, " + ", ".join(str(n + 1) for n in row) for e, row in enumerate(cells)]
+    element = cells.shape[0] + 1
+    for s, spring in enumerate(springs):
+        nodes, weights = spring_node_weights_mm2(problem, spring)
+        partner = next((numbers for bc, _, numbers in anchors if bc is spring), None)
+        for i, (node, weight) in enumerate(zip(nodes, weights)):
+            for dof in (1, 2, 3):
+                name = f"S{s}N{node + 1}D{dof}"
+                kind, connect, dofs = ("SPRING1", f"{node + 1}", f"{dof}") if partner is None else ("SPRING2", f"{node + 1}, {partner[i]}", f"{dof}, {dof}")
+                # a stiffness always with an exponent: a bare integer would read as a dof
+                lines += [f"*ELEMENT, TYPE={kind}, ELSET={name}", f"{element}, {connect}", f"*SPRING, ELSET={name}", dofs, f"{spring.normal_stiffness_kpa_per_mm * weight:.12e}"]
+                element += 1
+    lines += [
+        "*MATERIAL, NAME=NEOHOOKE",
+        "*HYPERELASTIC, NEO HOOKE",
+        f"{mu_kpa / 2.0:.12e}, {2.0 / bulk_modulus_kpa:.12e}",
+        "*SOLID SECTION, ELSET=EALL, MATERIAL=NEOHOOKE",
+    ]
+    for load in np.asarray(loads, dtype=float):
+        lines += [f"*STEP, NLGEOM, INC={100 * increments}", "*STATIC", f"{1.0 / increments:.12e}, 1.0, {1e-3 / increments:.12e}, {1.0 / increments:.12e}", "*BOUNDARY"]
+        lines += [f"{dof // 3 + 1}, {dof % 3 + 1}, {dof % 3 + 1}, {value:.12e}" for dof, value in zip(problem.dirichlet_dofs, problem.dirichlet_values(load))]
+        for spring, nodes, numbers in anchors:
+            g = spring.anchor_displacement(space.nodes_mm[:, nodes], float(load))
+            lines += [f"{m}, {k + 1}, {k + 1}, {g[k, i]:.12e}" for i, m in enumerate(numbers) for k in range(3)]
+        lines += ["*NODE PRINT, NSET=NALL, FREQUENCY=100000", "U", "*END STEP"]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def run_calculix_states(problem: Problem, loads, mu_kpa: float, bulk_modulus_kpa: float | None = None, increments: int = 5, threads: int | None = None) -> CalculixStates:
+    """Solve the problem at every load of ``loads`` in turn with CalculiX (:func:`write_states_deck`);
+    raise if ccx is missing, fails or does not converge."""
+    loads = np.asarray(loads, dtype=float)
+    kappa = 1000.0 * mu_kpa if bulk_modulus_kpa is None else bulk_modulus_kpa
+    _, text, wall = _run_ccx(lambda deck: write_states_deck(deck, problem, loads, mu_kpa, kappa, increments), threads)
+    n_nodes = problem.space.n_nodes
+    blocks = _blocks(text, "displacements", n_nodes)
+    at_step_ends = [next((u for time_s, u in blocks if abs(time_s - (k + 1)) < 1e-6), None) for k in range(loads.size)]
+    if any(u is None for u in at_step_ends):
+        raise CardiocalError(f"calculix: the .dat output lacks the displacements at the end of step {1 + [u is None for u in at_step_ends].index(True)}")
+    return CalculixStates(loads, np.stack(at_step_ends), wall)
+
+
+def _blocks(text: str, name: str, n_nodes: int) -> list[tuple[float, np.ndarray]]:
+    """Every ``name (...) for set NALL and time t`` table of a .dat file: (t, (n_nodes, 3)), the
+    total time t counting one a step."""
+    out = []
+    for match in re.finditer(rf"^\s*{name} \(\w+,\w+,\w+\) for set NALL and time\s+(\S+)\s*$", text, flags=re.M):
+        values = np.full((n_nodes, 3), np.nan)
+        for line in text[match.end() :].splitlines():
+            parts = line.split()
+            if not parts:
+                continue
+            if len(parts) != 4 or not parts[0].isdigit():
+                break
+            node = int(parts[0])
+            if node <= n_nodes:
+                values[node - 1] = [float(v) for v in parts[1:]]
+        out.append((float(match.group(1)), values))
+    return out
