@@ -8,6 +8,10 @@ picks some):
   9000-9015): a truth on the 6 mm tube on a spring bed of compliance c in 1.5-6 mm (every fourth
   seed: fixed, c = 0), the stage with ``base_compliance`` alone on the 8 mm tube scaled radially
   by up to +-4 % (a segmentation's geometry error);
+- phantom_strain, ``tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed`` (seeds
+  9300-9315): the same kind of truth and stage mesh, but the stage fits the tagged-MRI sector
+  strains (Ezz, Erz of two sectors, 0.005 of noise) beside the markers, and is given the true
+  drive and the markers' material points (no cameras): what the strain witness does to coverage;
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
   9140-9179 and the clean ones of 9180-9299): another muscle with a linear preload-dependent
   delay of its activation in 0.05-0.2 s per strain (every fourth seed none), written by the
@@ -55,6 +59,7 @@ class Family:
 
 FAMILIES = {
     "phantom": Family("tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed", "tests.phantom.hidden_phantom", "_mm", "c", "mm", 3),
+    "phantom_strain": Family("tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed", "tests.phantom.test_strain_witness", "_mm", "c", "mm", 3),
     "fiber": Family("tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed", "tests.discrepancy.hidden_fiber", "", "delay", "s per strain", 4),
 }
 
@@ -92,6 +97,9 @@ def summary_of(rows: list[dict], family: Family) -> dict:
         "stated": sum(row["stated"] for row in compliant),
         "median_width": sorted(field(row, "ci95", family)[1] - field(row, "ci95", family)[0] for row in compliant)[len(compliant) // 2] if compliant else None,
     }
+    if compliant and all("markers_only_covered" in row for row in compliant):  # the strain witness's study
+        out["markers_only_covered"] = sum(row["markers_only_covered"] for row in compliant)
+        out["median_width_ratio"] = sorted(row["width_ratio"] for row in compliant)[len(compliant) // 2]
     out["coverage"] = out["covered"] / max(out["compliant"], 1)
     out["clean_exclusion"] = out["clean_excluding_zero"] / max(out["clean"], 1)
     out["met"] = out["coverage"] >= COVERAGE_TARGET and out["clean_exclusion"] <= CLEAN_EXCLUSION_LIMIT and len(fitted) == len(rows)
@@ -118,6 +126,10 @@ def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family
         f"- with an effect: the witness interval covers the truth in {s['covered']}/{s['compliant']} cases ({100 * s['coverage']:.0f} %, target 90 %), "
         f"the noise-only interval in {s['noise_only_covered']}/{s['compliant']}; the stage states the interval (names the cause) in {s['stated']}/{s['compliant']}; "
         f"median width {s['median_width']:.{d}f} {unit}",
+    ]
+    if "markers_only_covered" in s:
+        lines.append(f"- the markers alone (same runs): cover in {s['markers_only_covered']}/{s['compliant']}; the strains make the interval {s['median_width_ratio']:.2f} of its width (median)")
+    lines += [
         f"- clean: {s['clean_excluding_zero']}/{s['clean']} intervals exclude 0 (target at most 5 %); named in {s['clean_named']}/{s['clean']}",
         f"- seeds {rows[0]['seed']}-{rows[-1]['seed']} ({len(rows)} cases); {wall_s / 60:.0f} min wall with {jobs} job(s) of one thread",
     ]

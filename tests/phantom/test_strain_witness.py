@@ -20,10 +20,12 @@ from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, StrainWitn
 from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors
 from cardiocal.discrepancy.selection import analyse
 from cardiocal.errors import InputError
+from cardiocal.fe import NeoHookean
 from cardiocal.imaging.bsdir import COMPONENTS, sector_strain_at_steps
 from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.io import Meta
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
+from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 
@@ -145,3 +147,78 @@ def test_the_witness_keeps_the_frames_after_the_reference_up_to_the_last_frame()
 def test_bad_witness_settings_name_the_config_key(section):
     with pytest.raises(InputError, match=r"^config/config.yaml: discrepancy_phantom.strain_witness: "):
         StrainWitness.from_config(section, "config/config.yaml")
+
+
+#: seeds of the strain witness's coverage study (benchmarks/discrepancy_coverage.py --family phantom_strain)
+COVERAGE_SEEDS = range(9300, 9316)
+STRAIN_COVERAGE_NOISE = 0.005  # the shipped BSDIR sector strains' second-difference SDs: 0.004-0.008
+
+
+def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) -> dict:
+    """One coverage case of the compliance interval with the strains as a witness: the truth on the
+    6 mm tube (the gel's mu and its spring bed drawn by
+    :func:`cardiocal.synth.phantom_effects.draw_compliance_case`; every fourth seed a fixed base),
+    markers at 200 frames/s with 0.05 mm of noise and an unknown rest position, the two sectors'
+    Ezz and Erz at 19 tagged frames with 0.005 of noise, two cases (the tube truth's drives A and B);
+    the stage (``base_compliance`` alone, rigid apex bond) on the 8 mm tube scaled about its axis
+    by 1 + :func:`tests.phantom.hidden_phantom.radial_error`, its markers moved with it, the sectors
+    at the image's coordinates. The row holds the interval with the strains and on the markers alone."""
+    import time
+
+    from cardiocal.synth.phantom_effects import draw_compliance_case
+
+    from .hidden_phantom import radial_error
+
+    start = time.perf_counter()
+    effect = draw_compliance_case(seed)
+    mu = effect.tissue.shear_modulus_kpa
+    base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
+    scale = 1.0 + radial_error(seed)
+    stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
+    frames = np.arange(0.0, 1.0 + 1e-9, 1.0 / 200.0)
+    tagged_frames = np.arange(1, 20) * 0.05
+    markers, strains, models = {}, {}, {}
+    for case, draw in (("A", 1), ("B", 2)):
+        motion = truth_motion_table(truth_config, case)
+        run = simulate_cycle(truth_mesh, NeoHookean(mu), motion, base, references(), STEP_S, OPTIONS)
+        strain = strains_of(run, locate_sectors(run.solution, sector_points()))
+        rng = np.random.default_rng([seed, draw])
+        markers[case] = [
+            MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(run.time_s, run.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
+            for row, m in enumerate(run.marker_ids)
+            for component, axis in (("v", 1), ("w", 2))
+        ]
+        strains[case] = [
+            MeasuredStrain(sector, component, tagged_frames, model_at_frames(run.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, STRAIN_COVERAGE_NOISE, tagged_frames.size))
+            for k, sector in enumerate(sector_points())
+            for component in ("Ezz", "Erz")
+        ]
+        models[case] = CaseModel(stage_mesh.scaled((scale, scale, 1.0)), motion, stage_references, MU_KPA, STEP_S, OPTIONS, strain_points=sector_points())
+    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
+    settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
+    analysis, problem = analyse_on_fe(models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains)
+    markers_only = problem.without_strains()
+    contribution = strain_contribution(analysis, analyse(markers_only, settings, library=lambda series: discovery_library(markers_only, series)), problem)
+    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
+    row = {"seed": seed, "truth_mm": effect.truth_value, "radial_error": scale - 1.0, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "base_compliance", "wall_s": time.perf_counter() - start}
+    if entry.get("fitted"):
+        (parameter,) = entry["parameters"]
+        low, high = parameter["ci95"]
+        alone = contribution["candidates"]["base_compliance"]["markers_only"]
+        row.update(
+            value_mm=parameter["value"], noise_se_mm=parameter["standard_error"], witness_se_mm=parameter["model_error_standard_error"], ci95_mm=[low, high],
+            covered=bool(low <= effect.truth_value <= high), noise_only_covered=bool(abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]),
+            markers_only_ci95_mm=alone["ci95"], markers_only_covered=bool(alone["ci95"][0] <= effect.truth_value <= alone["ci95"][1]),
+            width_ratio=contribution["candidates"]["base_compliance"]["width_ratio"],
+        )
+    return row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_strain_witness_coverage_seed(seed, truth_meshes, tube_phantom, tube_truth, record_property):
+    import json
+
+    row = strain_coverage_case(seed, truth_meshes.fixed, tube_phantom, tube_truth)
+    record_property("case", json.loads(json.dumps(row, default=lambda value: value.item() if hasattr(value, "item") else value)))
+    assert "ci95_mm" in row, row  # the compliance was fitted (the coverage itself is the benchmark's)
