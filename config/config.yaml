@@ -235,9 +235,9 @@ discrepancy_phantom:
   min_explained_fraction: 0.5        # share of the baseline's excess misfit a candidate must explain to be named (else: unexplained)
   parameter_error: refit             # fitted parameters' error out of the held-out sums: refit (exact: chi2 all - chi2 training) or linearised
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
-  strain_witness:                    # tagged-MRI sector strains (rule bsdir_strain) fitted beside the markers, each series with
-    components: [Ezz, Erz]           # its own noise SD; Err is left out: its registration error against the truth run is
-    last_frame_s: 0.95               # 0.02-0.05 (docs/stages.md, BSDIR strain). Frames after last_frame_s are left out.
+  strain_witness:                    # tagged-MRI sector strains (rule bsdir_strain) fitted beside the markers, e.g. [Ezz, Erz]
+    components: []                   # (not Err: its registration error is 0.02-0.05). Off: with them the compliance interval
+    last_frame_s: 0.95               # covered 10 of 12 coverage cases (docs/discrepancy.md). Frames after last_frame_s are left out.
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
 strain:
