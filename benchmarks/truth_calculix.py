@@ -50,6 +50,8 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
     at_markers, _ = interpolate_p2(problem.space, states.displacement_mm, locate(problem, np.array([references[m] for m in markers]).T), gradient=False)
     frames, shipped = read_positions_csv(ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv")
     at = [int(np.argmin(np.abs(frames - t))) for t in times]
+    if np.abs(frames[at] - times).max() > 1e-6:
+        raise SystemExit(f"case {case}: the camera frames do not include the times {times} s")
     rows = {}
     for row, marker in enumerate(markers):
         ours = shipped[marker] - shipped[marker][0]
@@ -70,7 +72,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--times", type=float, nargs="+", default=[0.2, 0.4], help="time points of the cycle compared (s)")
     parser.add_argument("--cases", nargs="+", default=["A", "B"])
-    parser.add_argument("--increments", type=int, default=4, help="CalculiX's first increment: this fraction of a step (automatic after)")
+    parser.add_argument("--increments", type=int, default=4, help="CalculiX's first and largest increment: 1/this of a step (automatic below it)")
     parser.add_argument("--jobs", type=int, default=2, help="cases solved at once")
     parser.add_argument("--threads", type=int, default=1, help="CalculiX's equation-solver threads a case")
     parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "truth_calculix.json")
@@ -91,7 +93,8 @@ def main() -> None:
             print(f"  {name}: largest difference {entry['max_difference_mm']:.3f} mm = {entry['max_percent_of_peak']:.2f} % of its peak |u| {entry['peak_displacement_mm']:.2f} mm; w cardiocal/CalculiX at {args.times} s: {ws}")
     report["largest_percent_of_peak"] = max(e["max_percent_of_peak"] for r in cases.values() for e in r["markers"].values())
     print(f"largest difference of any marker, % of its peak |u|: {report['largest_percent_of_peak']:.2f}")
-    write_json(args.output, report, Meta(params=vars(args) | {"output": str(args.output)}))
+    inputs = (ROOT / "data" / "truth" / "truth.yaml",) + tuple(ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv" for case in args.cases)
+    write_json(args.output, report, Meta(params=vars(args) | {"output": str(args.output)}, inputs=tuple(map(str, inputs))))
     print(f"wrote {args.output}")
 
 

@@ -45,28 +45,36 @@ class CalculixResult:
     wall_s: float
 
 
-def write_deck(path: Path, problem: Problem, load: float, mu_kpa: float, bulk_modulus_kpa: float, increments: int, reaction_boundary: str) -> np.ndarray:
-    """Write ``path`` (a CalculiX .inp); return the node indices of ``reaction_boundary``."""
-    space = problem.space
-    X = space.nodes_mm.T
-    cells = space.element_nodes.copy()
+def _nodes_and_elements(problem: Problem) -> tuple[list[str], list[str], np.ndarray]:
+    """The deck's ``*NODE`` lines (set NALL), its C3D10 ``*ELEMENT`` lines (set EALL, every element
+    positively oriented) and the nodes' reference positions (n_nodes, 3)."""
+    X = problem.space.nodes_mm.T
+    cells = problem.space.element_nodes.copy()
     a, b, c, d = (X[cells[:, k]] for k in range(4))
     negative = np.einsum("ei,ei->e", np.cross(b - a, c - a), d - a) < 0
     cells[negative] = cells[negative][:, _FLIP]
+    nodes = ["*NODE, NSET=NALL"] + [f"{i + 1}, {x:.12e}, {y:.12e}, {z:.12e}" for i, (x, y, z) in enumerate(X)]
+    elements = ["*ELEMENT, TYPE=C3D10, ELSET=EALL"] + [f"{e + 1}, " + ", ".join(str(n + 1) for n in row) for e, row in enumerate(cells)]
+    return nodes, elements, X
+
+
+def _material(mu_kpa: float, bulk_modulus_kpa: float) -> list[str]:
+    """The neo-Hookean material and the solid section of every element."""
+    return ["*MATERIAL, NAME=NEOHOOKE", "*HYPERELASTIC, NEO HOOKE", f"{mu_kpa / 2.0:.12e}, {2.0 / bulk_modulus_kpa:.12e}", "*SOLID SECTION, ELSET=EALL, MATERIAL=NEOHOOKE"]
+
+
+def write_deck(path: Path, problem: Problem, load: float, mu_kpa: float, bulk_modulus_kpa: float, increments: int, reaction_boundary: str) -> np.ndarray:
+    """Write ``path`` (a CalculiX .inp); return the node indices of ``reaction_boundary``."""
+    space = problem.space
     prescribed = problem.dirichlet_values(load)
     dofs = problem.dirichlet_dofs
     face_nodes = space.ubasis.get_dofs(problem.space.mesh.boundaries[reaction_boundary]).all()
-    lines = ["*HEADING", "cardiocal: same mesh and boundary values as the cardiocal solver", "*NODE, NSET=NALL"]
-    lines += [f"{i + 1}, {x:.12e}, {y:.12e}, {z:.12e}" for i, (x, y, z) in enumerate(X)]
-    lines.append("*ELEMENT, TYPE=C3D10, ELSET=EALL")
-    lines += [f"{e + 1}, " + ", ".join(str(n + 1) for n in row) for e, row in enumerate(cells)]
+    nodes, elements, _ = _nodes_and_elements(problem)
+    lines = ["*HEADING", "cardiocal: same mesh and boundary values as the cardiocal solver", *nodes, *elements]
     lines.append("*NSET, NSET=REACTION")
     lines += [", ".join(str(n + 1) for n in face_nodes[i : i + 16]) for i in range(0, face_nodes.size, 16)]
+    lines += _material(mu_kpa, bulk_modulus_kpa)
     lines += [
-        "*MATERIAL, NAME=NEOHOOKE",
-        "*HYPERELASTIC, NEO HOOKE",
-        f"{mu_kpa / 2.0:.12e}, {2.0 / bulk_modulus_kpa:.12e}",
-        "*SOLID SECTION, ELSET=EALL, MATERIAL=NEOHOOKE",
         f"*STEP, NLGEOM, INC={10 * increments}",
         "*STATIC, DIRECT",
         f"{1.0 / increments:.12e}, 1.0",
@@ -166,14 +174,9 @@ def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: f
     (one a direction), the anchors' displacement prescribed at every load; one at rest, SPRING1
     elements to ground."""
     space = problem.space
-    X = space.nodes_mm.T
+    nodes_lines, elements_lines, X = _nodes_and_elements(problem)
     n_nodes = X.shape[0]
-    cells = space.element_nodes.copy()
-    a, b, c, d = (X[cells[:, k]] for k in range(4))
-    negative = np.einsum("ei,ei->e", np.cross(b - a, c - a), d - a) < 0
-    cells[negative] = cells[negative][:, _FLIP]
-    lines = ["*HEADING", "cardiocal: same mesh and boundary conditions as the cardiocal solver", "*NODE, NSET=NALL"]
-    lines += [f"{i + 1}, {x:.12e}, {y:.12e}, {z:.12e}" for i, (x, y, z) in enumerate(X)]
+    lines = ["*HEADING", "cardiocal: same mesh and boundary conditions as the cardiocal solver", *nodes_lines]
     springs = [bc for bc in problem.bcs if isinstance(bc, Spring)]
     anchors = []  # (spring, its nodes, their anchor node numbers)
     next_node = n_nodes + 1
@@ -187,9 +190,8 @@ def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: f
             anchors.append((spring, nodes, numbers))
             lines.append("*NODE, NSET=NANCHOR")
             lines += [f"{m}, {x:.12e}, {y:.12e}, {z:.12e}" for m, (x, y, z) in zip(numbers, X[nodes])]
-    lines.append("*ELEMENT, TYPE=C3D10, ELSET=EALL")
-    lines += [f"{e + 1}, " + ", ".join(str(n + 1) for n in row) for e, row in enumerate(cells)]
-    element = cells.shape[0] + 1
+    lines += elements_lines
+    element = len(elements_lines)
     for s, spring in enumerate(springs):
         nodes, weights = spring_node_weights_mm2(problem, spring)
         partner = next((numbers for bc, _, numbers in anchors if bc is spring), None)
@@ -200,12 +202,7 @@ def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: f
                 # a stiffness always with an exponent: a bare integer would read as a dof
                 lines += [f"*ELEMENT, TYPE={kind}, ELSET={name}", f"{element}, {connect}", f"*SPRING, ELSET={name}", dofs, f"{spring.normal_stiffness_kpa_per_mm * weight:.12e}"]
                 element += 1
-    lines += [
-        "*MATERIAL, NAME=NEOHOOKE",
-        "*HYPERELASTIC, NEO HOOKE",
-        f"{mu_kpa / 2.0:.12e}, {2.0 / bulk_modulus_kpa:.12e}",
-        "*SOLID SECTION, ELSET=EALL, MATERIAL=NEOHOOKE",
-    ]
+    lines += _material(mu_kpa, bulk_modulus_kpa)
     for load in np.asarray(loads, dtype=float):
         lines += [f"*STEP, NLGEOM, INC={100 * increments}", "*STATIC", f"{1.0 / increments:.12e}, 1.0, {1e-3 / increments:.12e}, {1.0 / increments:.12e}", "*BOUNDARY"]
         lines += [f"{dof // 3 + 1}, {dof % 3 + 1}, {dof % 3 + 1}, {value:.12e}" for dof, value in zip(problem.dirichlet_dofs, problem.dirichlet_values(load))]
@@ -227,7 +224,10 @@ def run_calculix_states(problem: Problem, loads, mu_kpa: float, bulk_modulus_kpa
     at_step_ends = [next((u for time_s, u in blocks if abs(time_s - (k + 1)) < 1e-6), None) for k in range(loads.size)]
     if any(u is None for u in at_step_ends):
         raise CardiocalError(f"calculix: the .dat output lacks the displacements at the end of step {1 + [u is None for u in at_step_ends].index(True)}")
-    return CalculixStates(loads, np.stack(at_step_ends), wall)
+    displacement = np.stack(at_step_ends)
+    if not np.all(np.isfinite(displacement)):
+        raise CardiocalError("calculix: the .dat output lacks the displacements of some nodes")
+    return CalculixStates(loads, displacement, wall)
 
 
 def _blocks(text: str, name: str, n_nodes: int) -> list[tuple[float, np.ndarray]]:
