@@ -99,7 +99,8 @@ def summary_of(rows: list[dict], family: Family) -> dict:
     }
     if compliant and all("markers_only_covered" in row for row in compliant):  # the strain witness's study
         out["markers_only_covered"] = sum(row["markers_only_covered"] for row in compliant)
-        out["median_width_ratio"] = sorted(row["width_ratio"] for row in compliant)[len(compliant) // 2]
+        ratios = sorted(row["width_ratio"] for row in compliant if row.get("width_ratio") is not None)
+        out["median_width_ratio"] = ratios[len(ratios) // 2] if ratios else float("nan")
     out["coverage"] = out["covered"] / max(out["compliant"], 1)
     out["clean_exclusion"] = out["clean_excluding_zero"] / max(out["clean"], 1)
     out["met"] = out["coverage"] >= COVERAGE_TARGET and out["clean_exclusion"] <= CLEAN_EXCLUSION_LIMIT and len(fitted) == len(rows)

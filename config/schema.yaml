@@ -393,7 +393,7 @@ properties:
         properties:
           components: {type: array, uniqueItems: true, items: {type: string, enum: [Err, Ezz, Erz]}, description: "the sector strain components fitted"}
           last_frame_s: {type: number, exclusiveMinimum: 0, description: "the last tagged frame time kept, s (the tags fade with T1)"}
-        default: {components: [], last_frame_s: 1.0}
+        default: {components: [], last_frame_s: 0.95}
   strain:
     type: object
     required: [sectors, bsdir]

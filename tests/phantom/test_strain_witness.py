@@ -6,7 +6,8 @@ because E is quadratic in u): a run's slope must be the central difference of th
 at c +- h. Then the markers and the strains of an elastic base of compliance 4 mm are "measured"
 (two noise draws) and fitted together on the FE model: the estimate must be right to its standard
 error, and the strains, which respond to the base's support, must narrow its interval against the
-markers alone.
+markers alone (mostly through Student's t of more witnesses), and the strains alone must recover
+the compliance.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import pytest
 
 from cardiocal.discrepancy import Settings
 from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
-from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, StrainWitness, discovery_library, physics, strain_contribution, strain_sentence
+from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, PhantomProblem, StrainWitness, discovery_library, physics, strain_contribution, strain_sentence
 from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors
-from cardiocal.discrepancy.selection import analyse
+from cardiocal.discrepancy.selection import analyse, fit
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean
 from cardiocal.imaging.bsdir import COMPONENTS, sector_strain_at_steps
@@ -106,7 +107,16 @@ def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube,
     markers_only = problem.without_strains()
     contribution = strain_contribution(analysis, analyse(markers_only, settings, library=lambda series: discovery_library(markers_only, series)), problem)
     row = contribution["candidates"]["base_compliance"]
-    assert row["width_ratio"] < 1.0, row
+    # the interval narrows (0.61 of its width here), but mostly because 5 witnesses instead of 3
+    # give Student's t more degrees of freedom (0.65 alone): the noise-only SE falls only to 0.97
+    # of the markers' at this strain noise (the markers' 400 frames a series dominate)
+    assert row["width_ratio"] < 1.0 and row["standard_error_ratio"] < 1.0, row
+    # the strains alone pin the compliance: the whole chain (FE sector strains, their slopes, the
+    # residuals) carries the base's support
+    strains_only = PhantomProblem(problem.trajectories, {case: [] for case in markers}, candidates, strains)
+    alone = fit(strains_only, candidates["base_compliance"], strains_only.conditions, settings, np.array([1.0]))
+    alone_se = float(np.sqrt(alone.covariance[-1, -1]))
+    assert abs(alone.values[-1] - TRUE_COMPLIANCE_MM) < 3 * alone_se, (alone.values, alone_se)
     assert len(contribution["series"]) == 8 and all(0.5 * STRAIN_NOISE < sd < 2 * STRAIN_NOISE for sd in contribution["noise_sd"].values()), contribution["noise_sd"]
     assert "narrow the 95 % interval of compliance_mm" in strain_sentence(contribution, "base_compliance")
 
@@ -127,20 +137,26 @@ def test_a_sector_outside_the_mesh_names_the_strain_file(tube_phantom, tube_trut
         locate_sectors(run.solution, outside, "results/strain/case_A.h5")
 
 
-def _store(time_s: np.ndarray) -> SectorStrains:
-    zeros = {"A": {c: np.linspace(0.0, 0.1, time_s.size) for c in COMPONENTS}}
-    return SectorStrains(time_s, zeros, zeros, {"A": np.zeros((3, 4))})
+def _store(time_s: np.ndarray, noise: float = 0.003) -> SectorStrains:
+    rng = np.random.default_rng(0)
+    ramp = {"A": {c: np.linspace(0.0, 0.1, time_s.size) + noise * rng.standard_normal(time_s.size) for c in COMPONENTS}}
+    return SectorStrains(time_s, ramp, ramp, {"A": np.zeros((3, 4))})
 
 
 def test_the_witness_keeps_the_frames_after_the_reference_up_to_the_last_frame():
-    witness = StrainWitness(("Ezz",), 0.5)
-    (series,) = witness.measured(_store(np.arange(20) * 0.05))
-    np.testing.assert_allclose(series.time_s, np.arange(1, 11) * 0.05)
+    shipped_frames = np.arange(20) * 0.05  # 0.95 is 0.9500000000000001 in floating point
+    (series,) = StrainWitness(("Ezz",), 0.95).measured(_store(shipped_frames))
+    np.testing.assert_allclose(series.time_s, np.arange(1, 20) * 0.05)
     assert series.name == "sectorA_Ezz"
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference"):
-        StrainWitness(("Ezz",), 0.1).measured(_store(np.arange(20) * 0.05), "results/strain/case_A.h5")
+    source = "results/strain/case_A.h5"
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference up to last_frame_s = 0.1 s; at least 5"):
+        StrainWitness(("Ezz",), 0.1).measured(_store(shipped_frames), source)
     with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's cycle, 0.5 s"):
-        StrainWitness(("Ezz",), 1.0).measured(_store(np.arange(20) * 0.05), "results/strain/case_A.h5", cycle_end_s=0.5)
+        StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames), source, cycle_end_s=0.5)
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: the reference frame is at 0.02 s, not at the case's rest state, 0 s"):
+        StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames + 0.02), source)
+    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: bsdir/A/Ezz: no noise in its second differences"):
+        StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames, noise=0.0), source)
 
 
 @pytest.mark.parametrize("section", [{"components": ["Ett"], "last_frame_s": 1.0}, {"components": ["Ezz"], "last_frame_s": 0.0}, {"components": ["Ezz", "Ezz"], "last_frame_s": 1.0}])

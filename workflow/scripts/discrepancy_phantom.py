@@ -31,7 +31,7 @@ for index, case in enumerate(cases):
     strains = SectorStrains.read(strain_files[case]) if case in strain_files else None
     models[case], measured[case] = case_model(mesh, motion, screened, settings, float(snakemake.params.time_step_s), strains, strain_files.get(case))
     if strains is not None:
-        measured_strain[case] = witness.measured(strains, strain_files[case], float(motion.time_s[-1]))
+        measured_strain[case] = witness.measured(strains, strain_files[case], float(motion.time_s[0]), float(motion.time_s[-1]))
 section = dict(snakemake.params.analysis)
 settings_analysis = analysis_settings(section, snakemake.params.configfiles)
 candidates = phantom_candidates(section["candidates"], snakemake.params.configfiles)

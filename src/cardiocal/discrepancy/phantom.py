@@ -187,34 +187,45 @@ class MeasuredStrain:
 @dataclass(frozen=True)
 class StrainWitness:
     """Which tagged-MRI sector strains the phantom family fits beside the markers (config
-    ``discrepancy_phantom.strain_witness``): the components, and the last frame time (s) kept (the
-    tags fade with T1, and late frames stop determining the registration)."""
+    ``discrepancy_phantom.strain_witness``): the components (none: the markers alone), and the
+    last frame time (s) kept (the tags fade with T1, and late frames stop determining the
+    registration)."""
 
-    components: tuple[str, ...] = ("Ezz", "Erz")
+    components: tuple[str, ...] = ()
     last_frame_s: float = float("inf")
+
+    #: fewest frames a series keeps: its noise SD comes from the median of its second differences
+    MIN_FRAMES = 5
 
     @classmethod
     def from_config(cls, section: Mapping, source: str | None = None) -> StrainWitness:
-        from cardiocal.imaging.bsdir import COMPONENTS
-
         components = tuple(section["components"])
         last = float(section["last_frame_s"])
-        if set(components) - set(COMPONENTS) or len(set(components)) != len(components) or not last > 0:
-            raise InputError(source, "discrepancy_phantom.strain_witness", f"expected distinct components among {list(COMPONENTS)} and last_frame_s > 0, got {dict(section)}")
+        if set(components) - set(STRAIN_COMPONENTS) or len(set(components)) != len(components) or not last > 0:
+            raise InputError(source, "discrepancy_phantom.strain_witness", f"expected distinct components among {list(STRAIN_COMPONENTS)} and last_frame_s > 0, got {dict(section)}")
         return cls(components, last)
 
-    def measured(self, strains, source: str | None = None, cycle_end_s: float = float("inf")) -> list[MeasuredStrain]:
+    def measured(self, strains, source: str | None = None, cycle_start_s: float = 0.0, cycle_end_s: float = float("inf")) -> list[MeasuredStrain]:
         """The kept series of one case's :class:`~cardiocal.imaging.strain_store.SectorStrains`
-        (read from ``source``): every sector, the configured components, frames 1 onwards (frame 0
-        is the reference, zero by construction) up to ``last_frame_s``; a kept frame after the end
-        of the case's cycle ``cycle_end_s`` (s) is refused."""
-        frames = (np.arange(strains.time_s.size) > 0) & (strains.time_s <= self.last_frame_s)
-        late = strains.time_s[frames] > cycle_end_s * (1 + 1e-9)
+        (read from ``source``): every sector, the configured components, frames 1 onwards up to
+        ``last_frame_s``. Frame 0 is the registration's reference, zero by construction, and must
+        be the case's rest state at ``cycle_start_s``; a kept frame after ``cycle_end_s`` (s), fewer
+        than :attr:`MIN_FRAMES` frames, or a series without noise in its second differences (no
+        weight can be given to it) is refused."""
+        slack = 1e-9 * max(1.0, abs(cycle_end_s) if np.isfinite(cycle_end_s) else 1.0)
+        if abs(strains.time_s[0] - cycle_start_s) > slack:
+            raise InputError(source, "time_s", f"the reference frame is at {strains.time_s[0]:g} s, not at the case's rest state, {cycle_start_s:g} s")
+        frames = (np.arange(strains.time_s.size) > 0) & (strains.time_s <= self.last_frame_s + slack)
+        late = strains.time_s[frames] > cycle_end_s + slack
         if np.any(late):
             raise InputError(source, "time_s", f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)")
-        if frames.sum() < 3:
-            raise InputError(source, "time_s", f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least 3 are needed")
-        return [MeasuredStrain(sector, component, strains.time_s[frames], strains.bsdir[sector][component][frames]) for sector in sorted(strains.bsdir) for component in self.components]
+        if frames.sum() < self.MIN_FRAMES:
+            raise InputError(source, "time_s", f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least {self.MIN_FRAMES} are needed")
+        series = [MeasuredStrain(sector, component, strains.time_s[frames], strains.bsdir[sector][component][frames]) for sector in sorted(strains.bsdir) for component in self.components]
+        for s in series:
+            if not second_difference_noise_sd(s.strain) > 1e-9:  # round-off: a smooth or constant series
+                raise InputError(source, f"bsdir/{s.sector}/{s.component}", "no noise in its second differences: its weight in the fit would be infinite")
+        return series
 
 
 class PhantomProblem:
@@ -543,9 +554,10 @@ def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestim
 
 def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem: PhantomProblem) -> dict:
     """What the tagged-MRI strains add: the strain series and their noise SDs, both analyses'
-    verdicts, and for every candidate fitted in both its parameter, 95 % interval and the
-    interval's width with the strains and on the markers alone (``width_ratio`` < 1: the strains
-    narrow it)."""
+    verdicts, and for every candidate fitted in both its parameter, 95 % interval, the interval's
+    width and its noise-only and witness standard errors with the strains and on the markers alone
+    (``width_ratio`` < 1: the strains narrow the interval; part of that is Student's t of more
+    witnesses, ``standard_error_ratio`` < 1 is the information they add)."""
 
     def fitted(analysis: Analysis) -> dict[str, dict]:
         return {e["name"]: e["parameters"][0] for e in analysis.ranking if e.get("fitted") and e.get("parameters")}
@@ -553,9 +565,19 @@ def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem:
     both, alone = fitted(with_strains), fitted(markers_only)
     candidates = {}
     for name in (n for n in both if n in alone):
-        rows = {label: {"value": p["value"], "ci95": list(p["ci95"]), "width": p["ci95"][1] - p["ci95"][0]} for label, p in (("with_strains", both[name]), ("markers_only", alone[name]))}
+        rows = {
+            label: {"value": p["value"], "ci95": list(p["ci95"]), "width": p["ci95"][1] - p["ci95"][0], "standard_error": p["standard_error"], "model_error_standard_error": p.get("model_error_standard_error")}
+            for label, p in (("with_strains", both[name]), ("markers_only", alone[name]))
+        }
         width = rows["markers_only"]["width"]
-        candidates[name] = {"parameter": both[name]["name"], "units": both[name]["units"], **rows, "width_ratio": rows["with_strains"]["width"] / width if width > 0 else None}
+        se = rows["markers_only"]["standard_error"]
+        candidates[name] = {
+            "parameter": both[name]["name"],
+            "units": both[name]["units"],
+            **rows,
+            "width_ratio": rows["with_strains"]["width"] / width if width > 0 else None,
+            "standard_error_ratio": rows["with_strains"]["standard_error"] / se if se > 0 else None,
+        }
     strain_series = sorted(f"{case}/{s.name}" for case, ss in problem.measured_strain.items() for s in ss)
     return {
         "series": strain_series,

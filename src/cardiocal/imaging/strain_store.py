@@ -69,6 +69,8 @@ class SectorStrains:
         time_s = _finite(path, handle, "time_s", 1)
         if time_s.size < 2 or np.any(np.diff(time_s) <= 0):
             raise InputError(path, "time_s", "frame times must increase, at least two frames")
+        if not len(handle["bsdir"]):
+            raise InputError(path, "bsdir", "no sector")
         strains: dict[str, dict[str, dict[str, np.ndarray]]] = {"bsdir": {}, "fe": {}}
         points = {}
         for sector in handle["bsdir"]:
@@ -80,8 +82,8 @@ class SectorStrains:
                         raise InputError(path, f"{source}/{sector}/{component}", f"{values.size} values for {time_s.size} frames")
                     strains[source][sector][component] = values
             points[sector] = _finite(path, handle, f"sectors/{sector}/reference_points_mm", 2)
-            if points[sector].shape[0] != 3:
-                raise InputError(path, f"sectors/{sector}/reference_points_mm", f"shape {points[sector].shape}, expected (3, n)")
+            if points[sector].shape[0] != 3 or points[sector].shape[1] == 0:
+                raise InputError(path, f"sectors/{sector}/reference_points_mm", f"shape {points[sector].shape}, expected (3, n) with n >= 1")
         return cls(time_s, strains["bsdir"], strains["fe"], points)
 
 
