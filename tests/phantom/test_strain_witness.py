@@ -18,11 +18,11 @@ import pytest
 from cardiocal.discrepancy import Settings
 from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
 from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, PhantomProblem, StrainWitness, discovery_library, physics, strain_contribution, strain_sentence
-from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors
+from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors, run_sector_strains
 from cardiocal.discrepancy.selection import analyse, fit
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean
-from cardiocal.imaging.bsdir import COMPONENTS, sector_strain_at_steps
+from cardiocal.imaging.bsdir import COMPONENTS
 from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.io import Meta
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
@@ -45,8 +45,26 @@ def sector_points() -> dict[str, np.ndarray]:
 
 def strains_of(run, located) -> np.ndarray:
     """(n_steps + 1, n_sectors, 3) the sector strains of a run, zero at rest."""
-    per_sector = [sector_strain_at_steps(run.solution, points, location)[0] for points, location in located.values()]
-    return np.concatenate([np.zeros((1, len(per_sector), 3)), np.stack(per_sector, axis=1)])
+    return run_sector_strains(run.solution, located)[0]
+
+
+def measured_of(run, rng: np.random.Generator, strain_noise: float) -> tuple[list[MeasuredComponent], list[MeasuredStrain]]:
+    """A case's measured markers (v and w at 200 frames/s, an unknown rest position, 0.05 mm of
+    noise) and sector strains (Ezz and Erz at 19 tagged frames, ``strain_noise``) of a truth run."""
+    frames = np.arange(0.0, 1.0 + 1e-9, 1.0 / 200.0)
+    tagged_frames = np.arange(1, 20) * 0.05
+    strain = strains_of(run, locate_sectors(run.solution, sector_points()))
+    markers = [
+        MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(run.time_s, run.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
+        for row, m in enumerate(run.marker_ids)
+        for component, axis in (("v", 1), ("w", 2))
+    ]
+    strains = [
+        MeasuredStrain(sector, component, tagged_frames, model_at_frames(run.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, strain_noise, tagged_frames.size))
+        for k, sector in enumerate(sector_points())
+        for component in ("Ezz", "Erz")
+    ]
+    return markers, strains
 
 
 def test_a_runs_strain_slope_is_the_derivative_of_its_strains(tube_phantom, tube_truth):
@@ -72,23 +90,9 @@ def measured_tube(tube_phantom, tube_truth):
     motion = truth_motion_table(tube_truth, "A")
     material, base = physics("base_compliance", TRUE_COMPLIANCE_MM, MU_KPA)
     truth = simulate_cycle(tube_phantom, material, motion, base, references(), STEP_S, OPTIONS)
-    located = locate_sectors(truth.solution, sector_points())
-    strain = strains_of(truth, located)
-    frames = np.arange(motion.time_s[0], motion.time_s[-1] + 1e-9, 1.0 / 200.0)
-    tagged_frames = np.arange(1, 20) * 0.05
     markers, strains = {}, {}
     for case, seed in (("A", 1), ("B", 2)):
-        rng = np.random.default_rng(seed)
-        markers[case] = [
-            MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(truth.time_s, truth.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
-            for row, m in enumerate(truth.marker_ids)
-            for component, axis in (("v", 1), ("w", 2))
-        ]
-        strains[case] = [
-            MeasuredStrain(sector, component, tagged_frames, model_at_frames(truth.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, STRAIN_NOISE, tagged_frames.size))
-            for k, sector in enumerate(sector_points())
-            for component in ("Ezz", "Erz")
-        ]
+        markers[case], strains[case] = measured_of(truth, np.random.default_rng(seed), STRAIN_NOISE)
     return motion, markers, strains
 
 
@@ -191,24 +195,11 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
     base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
     scale = 1.0 + radial_error(seed)
     stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
-    frames = np.arange(0.0, 1.0 + 1e-9, 1.0 / 200.0)
-    tagged_frames = np.arange(1, 20) * 0.05
     markers, strains, models = {}, {}, {}
     for case, draw in (("A", 1), ("B", 2)):
         motion = truth_motion_table(truth_config, case)
         run = simulate_cycle(truth_mesh, NeoHookean(mu), motion, base, references(), STEP_S, OPTIONS)
-        strain = strains_of(run, locate_sectors(run.solution, sector_points()))
-        rng = np.random.default_rng([seed, draw])
-        markers[case] = [
-            MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(run.time_s, run.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
-            for row, m in enumerate(run.marker_ids)
-            for component, axis in (("v", 1), ("w", 2))
-        ]
-        strains[case] = [
-            MeasuredStrain(sector, component, tagged_frames, model_at_frames(run.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, STRAIN_COVERAGE_NOISE, tagged_frames.size))
-            for k, sector in enumerate(sector_points())
-            for component in ("Ezz", "Erz")
-        ]
+        markers[case], strains[case] = measured_of(run, np.random.default_rng([seed, draw]), STRAIN_COVERAGE_NOISE)
         models[case] = CaseModel(stage_mesh.scaled((scale, scale, 1.0)), motion, stage_references, MU_KPA, STEP_S, OPTIONS, strain_points=sector_points())
     candidates = {"base_compliance": CANDIDATES["base_compliance"]}
     settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)

@@ -212,7 +212,7 @@ class StrainWitness:
         be the case's rest state at ``cycle_start_s``; a kept frame after ``cycle_end_s`` (s), fewer
         than :attr:`MIN_FRAMES` frames, or a series without noise in its second differences (no
         weight can be given to it) is refused."""
-        slack = 1e-9 * max(1.0, abs(cycle_end_s) if np.isfinite(cycle_end_s) else 1.0)
+        slack = 1e-9  # s: round-off of frame times such as 19 * 0.05
         if abs(strains.time_s[0] - cycle_start_s) > slack:
             raise InputError(source, "time_s", f"the reference frame is at {strains.time_s[0]:g} s, not at the case's rest state, {cycle_start_s:g} s")
         frames = (np.arange(strains.time_s.size) > 0) & (strains.time_s <= self.last_frame_s + slack)

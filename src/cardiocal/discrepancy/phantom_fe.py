@@ -163,14 +163,11 @@ class CaseModel:
     #: sector -> (points kept in the mesh, their location), found at the baseline run
     strain_locations: dict = field(default_factory=dict)
 
-    def _sector_strains(self, run: PhantomRun, nodal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The run's sector strains and their slopes along the nodal du/dtheta (n_steps + 1,
-        n_sectors, 3; :func:`cardiocal.imaging.bsdir.sector_strain_at_steps`), zero at rest."""
+    def _sector_strains(self, run: PhantomRun, nodal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+        """:func:`run_sector_strains` of a run at the model's sectors (located at the first run)."""
         if not self.strain_locations:
             self.strain_locations = locate_sectors(run.solution, self.strain_points, self.strain_source)
-        pairs = [sector_strain_at_steps(run.solution, points, location, nodal) for points, location in self.strain_locations.values()]
-        rest = np.zeros((1, len(pairs), 3))
-        return tuple(np.concatenate([rest, np.stack([pair[k] for pair in pairs], axis=1)]) for k in (0, 1))
+        return run_sector_strains(run.solution, self.strain_locations, nodal)
 
     def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
         start = time.perf_counter()
@@ -186,17 +183,14 @@ class CaseModel:
         run = self._simulate(None, 0.0)
         self.folds = baseline_folds(run)
         start = time.perf_counter()
+        with_strains = bool(self.strain_points)
+        baseline_strain = self._sector_strains(run)[0] if with_strains else None
         slopes, strain, strain_slope = {}, {}, {}
         for name in self.candidates:
             slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
-            if self.strain_points:
-                strain[name], strain_slope[name] = (a[None] for a in self._sector_strains(run, self.nodal_slopes[(name, 0.0)][0]))
-        if self.strain_points and not self.candidates:
-            baseline_strain = self._sector_strains(run, np.zeros_like(run.solution.displacement_mm))[0]
-        else:
-            baseline_strain = next(iter(strain.values()))[0] if strain else None
+            if with_strains:
+                strain[name], strain_slope[name] = baseline_strain[None], self._sector_strains(run, self.nodal_slopes[(name, 0.0)][0])[1][None]
         self.solve_s += time.perf_counter() - start
-        with_strains = bool(self.strain_points)
         self.trajectories = CaseTrajectories(
             run.time_s,
             run.marker_ids,
@@ -239,6 +233,16 @@ def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step
     if strains is not None:
         model.strain_points, model.strain_source = dict(sorted(strains.reference_points_mm.items())), strains_path
     return model, measured
+
+
+def run_sector_strains(solution: Solution, located: Mapping[str, tuple[np.ndarray, tuple]], nodal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """A run's sector means of Err, Ezz, Erz (n_steps + 1, n_sectors, 3; zero at rest) at the
+    sectors ``located`` by :func:`locate_sectors`, and with a nodal du/dtheta ``nodal`` their
+    slopes (:func:`cardiocal.imaging.bsdir.sector_strain_at_steps`; None without it)."""
+    pairs = [sector_strain_at_steps(solution, points, location, nodal) for points, location in located.values()]
+    rest = np.zeros((1, len(pairs), 3))
+    strain = np.concatenate([rest, np.stack([pair[0] for pair in pairs], axis=1)])
+    return strain, None if nodal is None else np.concatenate([rest, np.stack([pair[1] for pair in pairs], axis=1)])
 
 
 def locate_sectors(solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None) -> dict[str, tuple[np.ndarray, tuple]]:

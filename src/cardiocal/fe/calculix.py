@@ -129,18 +129,10 @@ def _run_ccx(write: Callable[[Path], T], threads: int | None) -> tuple[T, str, f
 
 def _last_block(text: str, name: str, n_nodes: int) -> np.ndarray:
     """The last ``name (...) for set ... and time ...`` table of a .dat file as an (n_nodes, 3) array."""
-    headers = [m.end() for m in re.finditer(rf"^\s*{name} \(\w+,\w+,\w+\) for set \w+ and time\s+\S+\s*$", text, flags=re.M)]
-    if not headers:
+    blocks = _blocks(text, name, n_nodes, r"\w+")
+    if not blocks:
         raise CardiocalError(f"calculix: no '{name}' table in the .dat output")
-    values = np.full((n_nodes, 3), np.nan)
-    for line in text[headers[-1] :].splitlines():
-        parts = line.split()
-        if not parts:
-            continue
-        if len(parts) != 4 or not parts[0].isdigit():
-            break
-        values[int(parts[0]) - 1] = [float(v) for v in parts[1:]]
-    return values
+    return blocks[-1][1]
 
 
 @dataclass(frozen=True)
@@ -178,13 +170,13 @@ def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: f
     n_nodes = X.shape[0]
     lines = ["*HEADING", "cardiocal: same mesh and boundary conditions as the cardiocal solver", *nodes_lines]
     springs = [bc for bc in problem.bcs if isinstance(bc, Spring)]
+    lumped = [spring_node_weights_mm2(problem, spring) for spring in springs]  # (nodes, weights) a spring
     anchors = []  # (spring, its nodes, their anchor node numbers)
     next_node = n_nodes + 1
-    for spring in springs:
+    for spring, (nodes, _) in zip(springs, lumped):
         if spring.tangential != spring.normal_stiffness_kpa_per_mm:
             raise CardiocalError(f"calculix: Spring({spring.boundary}) is not isotropic; only k_n = k_t is written")
         if spring.anchor is not None:
-            nodes, _ = spring_node_weights_mm2(problem, spring)
             numbers = np.arange(next_node, next_node + nodes.size)
             next_node += nodes.size
             anchors.append((spring, nodes, numbers))
@@ -192,8 +184,7 @@ def write_states_deck(path: Path, problem: Problem, loads: np.ndarray, mu_kpa: f
             lines += [f"{m}, {x:.12e}, {y:.12e}, {z:.12e}" for m, (x, y, z) in zip(numbers, X[nodes])]
     lines += elements_lines
     element = len(elements_lines)
-    for s, spring in enumerate(springs):
-        nodes, weights = spring_node_weights_mm2(problem, spring)
+    for s, (spring, (nodes, weights)) in enumerate(zip(springs, lumped)):
         partner = next((numbers for bc, _, numbers in anchors if bc is spring), None)
         for i, (node, weight) in enumerate(zip(nodes, weights)):
             for dof in (1, 2, 3):
@@ -230,11 +221,12 @@ def run_calculix_states(problem: Problem, loads, mu_kpa: float, bulk_modulus_kpa
     return CalculixStates(loads, displacement, wall)
 
 
-def _blocks(text: str, name: str, n_nodes: int) -> list[tuple[float, np.ndarray]]:
-    """Every ``name (...) for set NALL and time t`` table of a .dat file: (t, (n_nodes, 3)), the
-    total time t counting one a step."""
+def _blocks(text: str, name: str, n_nodes: int, node_set: str = "NALL") -> list[tuple[float, np.ndarray]]:
+    """Every ``name (...) for set <node_set> and time t`` table of a .dat file (``node_set`` a
+    regular expression): (t, (n_nodes, 3)), NaN for the nodes it lacks, the total time t counting
+    one a step; rows of nodes beyond ``n_nodes`` (anchors) are left out."""
     out = []
-    for match in re.finditer(rf"^\s*{name} \(\w+,\w+,\w+\) for set NALL and time\s+(\S+)\s*$", text, flags=re.M):
+    for match in re.finditer(rf"^\s*{name} \(\w+,\w+,\w+\) for set {node_set} and time\s+(\S+)\s*$", text, flags=re.M):
         values = np.full((n_nodes, 3), np.nan)
         for line in text[match.end() :].splitlines():
             parts = line.split()
