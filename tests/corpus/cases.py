@@ -2,8 +2,9 @@
 
 Each :class:`Case` edits a copy of the shipped raw data (or of the shipped config) and runs the
 entry point a rule runs first on it: the marker motion fit (:func:`cardiocal.motion.run_fit_apex_motion`,
-which writes an HDF5 file), the papillary reader, the MRI stack reader, the tagged-series and
-sector readers, the workflow's config checks. The right answer is one :class:`InputError` line
+which writes an HDF5 file), the papillary reader, the MRI stack reader, the tagged-series reader
+with the check of its frame times against the simulated cycle, the sector reader, the workflow's
+config checks. The right answer is one :class:`InputError` line
 naming the file (``file``: its name; ``config`` for the config) and the field, and no output
 written. :func:`run` gives the line for the docs table (benchmarks/bad_input_corpus.py).
 """
@@ -221,6 +222,8 @@ CASES: tuple[Case, ...] = (
     Case("tagged series", "truncated to half its bytes", write_bytes(TAGGED, lambda data: data[: len(data) // 2]), "case_A.h5", None),
     Case("tagged series", "the frames left out", h5_edit(TAGGED, lambda h: h.__delitem__("frames")), "case_A.h5", "frames"),
     Case("tagged series", "slice axes of length 10", h5_edit(TAGGED, lambda h: h.attrs.__setitem__("slice_axes", 10.0 * np.asarray(h.attrs["slice_axes"]))), "case_A.h5", "slice_axes"),
+    Case("tagged series", "slice axes of zeros", h5_edit(TAGGED, lambda h: h.attrs.__setitem__("slice_axes", np.zeros((2, 3)))), "case_A.h5", "slice_axes"),
+    Case("tagged series", "frame times in ms", h5_edit(TAGGED, lambda h: h["frame_time_s"].__setitem__(slice(None), 1000.0 * h["frame_time_s"][()])), "case_A.h5", "frame_time_s"),
     Case("tagged series", "frame times out of order", h5_edit(TAGGED, lambda h: h["frame_time_s"].__setitem__(slice(0, 2), h["frame_time_s"][()][[1, 0]])), "case_A.h5", "frame_time_s"),
     Case("tagged series", "the pixel spacing left out", h5_edit(TAGGED, lambda h: h.attrs.__delitem__("pixel_spacing_mm")), "case_A.h5", "pixel_spacing_mm"),
     Case("tagged series", "a NaN slice origin", h5_edit(TAGGED, lambda h: h.attrs.__setitem__("slice_origin_mm", [np.nan, 0.0, 0.0])), "case_A.h5", "slice_origin_mm"),
@@ -255,6 +258,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     from cardiocal.calibrate.papillary_data import read_papillary
     from cardiocal.discrepancy import check_candidates
     from cardiocal.errors import InputError
+    from cardiocal.imaging.bsdir import check_frame_times
     from cardiocal.imaging.segment import read_stack
     from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
     from cardiocal.io import check_config
@@ -287,8 +291,8 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
                 read_papillary(raw / TWITCHES, raw / SPECIMEN)
             elif case.fmt == "MRI stack":
                 read_stack(raw / STACK)
-            elif case.fmt == "tagged series":
-                read_tagged_series(raw / TAGGED)
+            elif case.fmt == "tagged series":  # read, then its frames against the simulated cycle
+                check_frame_times(read_tagged_series(raw / TAGGED), np.linspace(0.0, config["motion"]["cycle_period_s"], 21))
             elif case.fmt == "tagged sectors":
                 read_sectors(raw / SECTORS, read_tagged_series(RAW / TAGGED).grid)
     except InputError as error:

@@ -16,9 +16,11 @@ p = snakemake.params.bsdir
 settings = BsdirSettings.from_config(p)
 series = read_tagged_series(snakemake.input.tagged)
 sectors = read_sectors(snakemake.input.sectors, series.grid)
-result = bsdir_strain(series, sectors, settings)
+# the FE side first: frame times outside the simulated cycle or a sector outside the mesh are
+# refused before minutes of registration
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 fe = fe_sector_strain(read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa), series, sectors, snakemake.input.sectors)
+result = bsdir_strain(series, sectors, settings)
 comparison = compare_sector_strains(result.sector_strain, fe)
 params = {"bsdir": p, "library": snakemake.params.library}
 meta = Meta(params=params, inputs=tuple(snakemake.input))

@@ -44,6 +44,19 @@ def sector_reference_points(series: TaggedSeries, mask: np.ndarray) -> np.ndarra
 MIN_INSIDE_FRACTION = 0.5
 
 
+def check_frame_times(series: TaggedSeries, simulated_time_s: np.ndarray) -> None:
+    """Every frame time lies in the simulated cycle ``simulated_time_s`` (half a solver step of
+    slack at either end); otherwise one line naming the series file and ``frame_time_s`` (times
+    written in ms, or a series of another case, are refused rather than clipped to the cycle)."""
+    times = np.asarray(simulated_time_s, dtype=float)
+    start, end = float(times[0]), float(times[-1])
+    slack = 0.5 * float(np.min(np.diff(times))) if times.size > 1 else 0.0
+    outside = (series.frame_time_s < start - slack) | (series.frame_time_s > end + slack)
+    if np.any(outside):
+        first = float(series.frame_time_s[np.flatnonzero(outside)[0]])
+        raise InputError(series.path, "frame_time_s", f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)")
+
+
 def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarray], sectors_path: str | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Sector means of the FE Green strain (cylindrical about the long axis z through the origin)
     at the series' frame times (cubic spline over the solver steps). Points outside the mesh
@@ -52,12 +65,7 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
     file ``sectors_path`` and the sector."""
     from cardiocal.phantom.sampling import locate_inside
 
-    start, end = float(solution.times[0]), float(solution.times[-1])
-    slack = 0.5 * float(np.min(np.diff(solution.times))) if solution.times.size > 1 else 0.0
-    outside = (series.frame_time_s < start - slack) | (series.frame_time_s > end + slack)
-    if np.any(outside):
-        first = float(series.frame_time_s[np.flatnonzero(outside)[0]])
-        raise InputError(series.path, "frame_time_s", f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)")
+    check_frame_times(series, solution.times)
     out = {}
     for name, mask in sectors.items():
         points = sector_reference_points(series, mask)
