@@ -242,6 +242,10 @@ CASES: tuple[Case, ...] = (
     Case("config", "a misspelt free parameter", lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa"), "config", "fiber.calibration.joint"),
     Case("config", "a bound that excludes the initial value", lambda c: c["fiber"]["calibration"]["bounds"].update({"activation.duration_s": [0.5, 0.9]}), "config", "fiber.calibration.bounds.activation.duration_s"),
     Case("config", "a case name with a space", lambda c: c["cases"].update({"case C": {"markers": "markers/case_A.csv"}}), "config", "cases"),
+    Case("config", "an atrial pressure that does not close its cycle", lambda c: c["cavity0d"]["atrial_pressure"].update(pressure_pa=[300.0, 300.0, 700.0, 300.0, 400.0]), "config", "cavity0d.atrial_pressure.pressure_pa"),
+    Case("config", "the 0D cavity radius in mm", lambda c: c["cavity0d"]["geometry"].update(radius_m=24.9), "config", "cavity0d.geometry.radius_m"),
+    Case("config", "the atrial pressure in mmHg", lambda c: c["cavity0d"]["atrial_pressure"].update(pressure_pa=[2.25, 2.25, 5.25, 2.25, 2.25]), "config", "cavity0d.atrial_pressure.pressure_pa"),
+    Case("config", "a distal resistance 1000 times too large", lambda c: c["cavity0d"]["circulation"].update(Rd_pa_s_m3=8.25e10), "config", "cavity0d.circulation.Rd_pa_s_m3"),
     Case("config", "a motion grid longer than the cycle", lambda c: c["motion"].update(grid_step_s=2.0), "config", "motion.grid_step_s"),
 )
 
@@ -264,6 +268,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     from cardiocal.io import check_config
     from cardiocal.motion import run_fit_apex_motion
     from cardiocal.motion.stage import check_motion_settings
+    from cardiocal.reduced.cavity0d import check_cavity_settings
 
     raw = folder / "raw"
     shutil.copytree(RAW, raw)
@@ -282,6 +287,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
             check_candidates(changed, "config")
             check_fiber_settings(changed, "config")
             check_motion_settings(changed, "config")
+            check_cavity_settings(changed, "config")
             run_fit_apex_motion(raw / MARKERS, raw / CAMERAS, folder / "out" / "motion.h5", "A", changed["motion"])
         else:
             case.edit(raw)

@@ -10,6 +10,7 @@ from cardiocal.discrepancy import check_candidates
 from cardiocal.errors import InputError
 from cardiocal.io.tables import defining_file
 from cardiocal.motion.stage import check_motion_settings
+from cardiocal.reduced.cavity0d import check_cavity_settings
 from cardiocal.provenance import script_source_hash
 
 RAW = Path(config["data_dir"])
@@ -23,12 +24,14 @@ RULE_RESOURCES = config["rule_resources"]
 # the config files this run reads, as a user's error message names them
 CONFIG_FILES = list(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
 CONFIG_SOURCE = " + ".join(CONFIG_FILES)
-# the discrepancy stage's candidate lists and the calibration's parameter names and bounds, checked
-# before any job runs (one line naming the key; the Snakefile has checked the schema and the numbers)
+# the discrepancy stage's candidate lists, the calibration's parameter names and bounds and the 0D
+# circulation, checked before any job runs (one line naming the key and the config file that set it;
+# the Snakefile has checked the schema and the numbers)
 try:
     check_candidates(config)
     check_fiber_settings(config)
     check_motion_settings(config)
+    check_cavity_settings(config)
 except InputError as error:  # name the config file that set the key
     raise InputError(
         defining_file(error.field, CONFIG_FILES), error.field, error.problem

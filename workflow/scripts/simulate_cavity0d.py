@@ -12,10 +12,10 @@ if snakemake.wildcards.set == "calibrated":
     law = law_from_config(read_json(source, finite=["law"])["law"], source, "law")
     inputs = (source,)
 else:
-    law = law_from_config(snakemake.params.paper_law, "config/config.yaml", "fiber.law")
+    law = law_from_config(snakemake.params.paper_law, "config", "fiber.law")
     inputs = ()
 section = dict(snakemake.params.cavity0d)
-result = run_cavity(section, law, "config/config.yaml")
+result = run_cavity(section, law, "config")
 meta = Meta(params={"cavity0d": section, "paper_law": snakemake.params.paper_law, "set": snakemake.wildcards.set, "library": snakemake.params.library}, inputs=inputs)
 metrics = write_cavity(result, snakemake.output.h5, snakemake.output.json, meta)
 log.info("set %s: %s", snakemake.wildcards.set, metrics)

@@ -156,12 +156,10 @@ def check_circulation(windkessel: Windkessel, valves: Valves, atrial: PeriodicPr
     t, p = np.asarray(atrial.time_s, float), np.asarray(atrial.pressure_pa, float)
     if t.size < 2 or t.size != p.size or t[0] != 0.0 or np.any(np.diff(t) <= 0):
         raise InputError(source, "cavity0d.atrial_pressure.time_s", "must be increasing from 0 with one pressure per time")
-    if not np.isclose(t[-1], period_s) or not np.isclose(p[0], p[-1]):
-        raise InputError(
-            source,
-            "cavity0d.atrial_pressure",
-            f"not periodic: it must end at the period {period_s} s (ends at {t[-1]} s) with its first pressure ({p[0]} Pa; last {p[-1]} Pa)",
-        )
+    if not np.isclose(t[-1], period_s):
+        raise InputError(source, "cavity0d.atrial_pressure.time_s", f"not periodic: it must end at the period {period_s:g} s (cavity0d.period_s), ends at {t[-1]:g} s")
+    if not np.isclose(p[0], p[-1]):
+        raise InputError(source, "cavity0d.atrial_pressure.pressure_pa", f"not periodic: it must end at its first pressure, {p[0]:g} Pa, ends at {p[-1]:g} Pa")
 
 
 def static_pressure(law: MuscleLaw, sphere: Sphere, y) -> np.ndarray:
@@ -534,6 +532,44 @@ def cavity_from_config(section: dict, source=None):
     if not (sphere.radius_m > 0 and sphere.thickness_m > 0):
         raise InputError(source, "cavity0d.geometry", "radius_m and thickness_m must be > 0")
     return sphere, valve, windkessel, pressure
+
+
+#: plausible ranges of the 0D settings, from mouse to large-mammal hearts, as key: (low, high,
+#: unit, the likely mistake); a value outside is a unit mistake far more often than a heart. Cavity
+#: radius 1-100 mm, wall 0.1-50 mm, heart rate 12-1200 beats/min, active stress 1 kPa-10 MPa,
+#: peak atrial pressure 0.4-75 mmHg, Windkessel time constants Rp Cp 0.1 ms-1 s and Rd Cd 50 ms-20 s.
+PLAUSIBLE_CAVITY = {
+    "geometry.radius_m": (1e-3, 0.1, "m", "mm instead of m?"),
+    "geometry.thickness_m": (1e-4, 0.05, "m", "mm instead of m?"),
+    "period_s": (0.05, 5.0, "s", "ms instead of s?"),
+    "sigma0_pa": (1e3, 1e7, "Pa", "kPa or MPa instead of Pa?"),
+    "atrial_pressure.pressure_pa": (50.0, 1e4, "Pa at its peak", "mmHg or kPa instead of Pa?"),
+    "circulation.Rp_pa_s_m3": (1e-4, 1.0, "s of Rp Cp", "Rp or Cp in another unit?"),
+    "circulation.Rd_pa_s_m3": (0.05, 20.0, "s of Rd Cd", "Rd or Cd in another unit?"),
+}
+
+
+def check_cavity_settings(config: dict, source=None) -> None:
+    """Before any work (the workflow calls it before the first job): the config's ``cavity0d``
+    section builds a sphere, valves, a Windkessel and a periodic atrial pressure, and its
+    magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`). One-line :class:`InputError`
+    naming the key."""
+    section = config["cavity0d"]
+    sphere, valves, windkessel, atrial = cavity_from_config(section, source)
+    check_circulation(windkessel, valves, atrial, float(section["period_s"]), source)
+    values = {
+        "geometry.radius_m": sphere.radius_m,
+        "geometry.thickness_m": sphere.thickness_m,
+        "period_s": float(section["period_s"]),
+        "sigma0_pa": float(section["sigma0_pa"]),
+        "atrial_pressure.pressure_pa": max(atrial.pressure_pa),
+        "circulation.Rp_pa_s_m3": windkessel.Rp_pa_s_m3 * windkessel.Cp_m3_per_pa,
+        "circulation.Rd_pa_s_m3": windkessel.Rd_pa_s_m3 * windkessel.Cd_m3_per_pa,
+    }
+    for key, value in values.items():
+        low, high, unit, mistake = PLAUSIBLE_CAVITY[key]
+        if not low <= value <= high:
+            raise InputError(source, f"cavity0d.{key}", f"{value:.3g} {unit} is outside {low:g}-{high:g}, the range of a heart ({mistake})")
 
 
 def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False) -> CavityResult:
