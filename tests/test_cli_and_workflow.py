@@ -100,3 +100,33 @@ def test_the_shipped_raw_data_are_in_synths_manifest(repo_root):
     shipped = sorted(p.relative_to(raw).as_posix() for p in raw.rglob("*") if p.is_file() and p.name != "README.md" and not p.name.startswith("."))
     assert sorted(manifest) == shipped
     assert all(manifest[name] == sha256_file(raw / name) for name in shipped)
+
+
+def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(tmp_path, capsys, monkeypatch):
+    """Issue 23: `cardiocal verify` (here with a stand-in verification, the real ones take minutes)
+    rejects an unknown name before running any, keeps a file it did not write unless --force, and
+    replaces its own files freely."""
+    import json
+
+    from cardiocal.fe import verify
+
+    def standin(folder):
+        path = folder / "standin.json"
+        path.write_text(json.dumps({"error": 0.0}) + "\n")
+        return path
+
+    monkeypatch.setattr(verify, "VERIFICATIONS", {"standin": standin})
+    out = tmp_path / "verification"
+    assert main(["verify", "standin", "nonesuch", "--out", str(out)]) == 2
+    assert "unknown verification 'nonesuch'" in capsys.readouterr().err and not out.exists()
+    assert main(["verify", "--out", str(out)]) == 0
+    assert main(["verify", "--out", str(out)]) == 0  # its own file: replaced freely
+    (out / "standin.json").write_text("a user's notes\n")
+    capsys.readouterr()
+    assert main(["verify", "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "standin.json: not written by cardiocal verify, or edited since; nothing was written" in error[0], error
+    assert (out / "standin.json").read_text() == "a user's notes\n"
+    assert main(["verify", "--out", str(out), "--force"]) == 0
+    assert "[verify standin] replaced a file it did not write" in capsys.readouterr().out
+    assert json.loads((out / "standin.json").read_text()) == {"error": 0.0}
