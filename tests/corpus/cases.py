@@ -246,6 +246,8 @@ CASES: tuple[Case, ...] = (
     Case("config", "the 0D cavity radius in mm", lambda c: c["cavity0d"]["geometry"].update(radius_m=24.9), "config", "cavity0d.geometry.radius_m"),
     Case("config", "the atrial pressure in mmHg", lambda c: c["cavity0d"]["atrial_pressure"].update(pressure_pa=[2.25, 2.25, 5.25, 2.25, 2.25]), "config", "cavity0d.atrial_pressure.pressure_pa"),
     Case("config", "a distal resistance 1000 times too large", lambda c: c["cavity0d"]["circulation"].update(Rd_pa_s_m3=8.25e10), "config", "cavity0d.circulation.Rd_pa_s_m3"),
+    Case("config", "the fibre time step in ms", lambda c: c["fiber"].update(time_step_s=1.0), "config", "fiber.time_step_s"),
+    Case("config", "the 0D time step in ms", lambda c: c["cavity0d"].update(time_step_s=2.0), "config", "cavity0d.time_step_s"),
     Case("config", "a motion grid longer than the cycle", lambda c: c["motion"].update(grid_step_s=2.0), "config", "motion.grid_step_s"),
 )
 

@@ -163,14 +163,22 @@ class CalibrationSettings:
         return dataclasses.replace(self, bounds={**self.bounds, **added})
 
 
+#: the fewest time steps of the fibre solver over the activation's duration a fit accepts
+MIN_ACTIVATION_STEPS = 10
+
+
 def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -> None:
     """Before any work (the workflow calls it before the first job): every parameter the
     calibration frees or probes and every base parameter of the fibre discrepancy names a
     parameter of the config's law, every freed one has bounds lower < upper around its initial
-    value, and every bounds entry names a parameter. One-line :class:`InputError` naming the key."""
+    value, every bounds entry names a parameter, and the time step resolves the activation. One-line
+    :class:`InputError` naming the key."""
     fiber = config["fiber"]
     law = law_from_config(fiber["law"], source, "fiber.law")
     settings = CalibrationSettings.from_config(fiber)
+    duration_s = float(law.activation.duration_s)
+    if settings.time_step_s > duration_s / MIN_ACTIVATION_STEPS:
+        raise InputError(source, "fiber.time_step_s", f"{settings.time_step_s:g} s resolves the {duration_s:g} s activation (fiber.law.activation.duration_s) in fewer than {MIN_ACTIVATION_STEPS} steps (ms instead of s?)")
 
     def known(name: str) -> bool:
         try:

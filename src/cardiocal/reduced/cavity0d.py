@@ -549,10 +549,15 @@ PLAUSIBLE_CAVITY = {
 }
 
 
+#: the fewest BDF2 steps per beat the 0D settings accept
+MIN_BEAT_STEPS = 50
+
+
 def check_cavity_settings(config: dict, source=None) -> None:
     """Before any work (the workflow calls it before the first job): the config's ``cavity0d``
     section builds a sphere, valves, a Windkessel and a periodic atrial pressure, and its
-    magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`). One-line :class:`InputError`
+    magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`), its time step resolves the beat
+    (:data:`MIN_BEAT_STEPS`). One-line :class:`InputError`
     naming the key."""
     section = config["cavity0d"]
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
@@ -566,6 +571,9 @@ def check_cavity_settings(config: dict, source=None) -> None:
         "circulation.Rp_pa_s_m3": windkessel.Rp_pa_s_m3 * windkessel.Cp_m3_per_pa,
         "circulation.Rd_pa_s_m3": windkessel.Rd_pa_s_m3 * windkessel.Cd_m3_per_pa,
     }
+    period_s, step_s = float(section["period_s"]), float(section["time_step_s"])
+    if period_s / step_s < MIN_BEAT_STEPS:
+        raise InputError(source, "cavity0d.time_step_s", f"{step_s:g} s resolves the {period_s:g} s beat (cavity0d.period_s) in fewer than {MIN_BEAT_STEPS} steps (ms instead of s?)")
     for key, value in values.items():
         low, high, unit, mistake = PLAUSIBLE_CAVITY[key]
         if not low <= value <= high:
