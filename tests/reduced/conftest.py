@@ -1,7 +1,9 @@
-"""Fixtures of the reduced-model tests: a baseline muscle law, the paper's specimen, twitch files."""
+"""Fixtures of the reduced-model tests: a baseline muscle law, the paper's specimen, twitch files,
+the independent code's 0D beat."""
 
 from __future__ import annotations
 
+import copy
 import csv
 from pathlib import Path
 
@@ -10,6 +12,10 @@ import pytest
 
 from cardiocal.muscle import CrossBridge, ExponentialPassive, MuscleLaw, PiecewiseLinear, Relaxation, SeriesElement, TwitchActivation
 from cardiocal.reduced import Fiber
+from cardiocal.muscle.batch import with_parameters
+from cardiocal.muscle.config import law_from_config
+from cardiocal.reduced.cavity0d import cavity_from_config
+from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
 
 
 def baseline_law() -> MuscleLaw:
@@ -45,3 +51,15 @@ def write_twitches(folder: Path, rows: list[tuple[float, float | None, np.ndarra
                 writer.writerow([preload, "" if afterload is None else afterload, f"{t:.6f}", f"{l:.6f}", f"{f:.4f}"])
     yaml_path.write_text(f"length_mm: 5.0\nradius_mm: {radius_mm}\ntemperature_c: 25.0\n")
     return csv_path, yaml_path
+
+
+@pytest.fixture(scope="session")
+def paper_beat(config):
+    """The config's 0D section and fibre law, and the beat of the paper set by the independent
+    event-driven code (:mod:`cardiocal.synth.cavity_truth`, about 20 s)."""
+    section = copy.deepcopy(config["cavity0d"])
+    law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
+    sphere, valves, windkessel, atrial = cavity_from_config(section)
+    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
+    beat = simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6)
+    return section, law, beat

@@ -1,0 +1,35 @@
+"""The project's 0D ventricle against an independent code of the same equations (issue 21).
+
+:mod:`cardiocal.synth.cavity_truth` integrates them phase by phase by adaptive Radau with exact
+valve events; :mod:`cardiocal.reduced.cavity0d` by BDF2 with one Newton iteration for all unknowns
+and piecewise-linear valves. The project's beat converges to the other's as its step shrinks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cardiocal.reduced.cavity0d import run_cavity
+
+
+def test_the_bdf2_beat_converges_to_the_independent_codes(paper_beat):
+    """Over the whole beat, the project's volume and pressure approach the event-driven code's as the
+    step halves (2, 1, 0.5 ms), at an order of about 1.7 (the valves' laws have kinks, so BDF2 falls
+    short of 2), to 2e-4 of the stroke volume and 8e-4 of the peak pressure at 0.5 ms."""
+    section, law, beat = paper_beat
+    stroke = beat.volume_m3.max() - beat.volume_m3.min()
+    errors = []
+    for step in (2e-3, 1e-3, 5e-4):
+        result = run_cavity(dict(section, time_step_s=step), law)
+        volume = np.interp(beat.time_s, result.time_s, result.volume_m3)
+        pressure = np.interp(beat.time_s, result.time_s, result.ventricular_pressure_pa)
+        errors.append((np.abs(volume - beat.volume_m3).max() / stroke, np.abs(pressure - beat.ventricular_pressure_pa).max() / beat.ventricular_pressure_pa.max()))
+    errors = np.array(errors)
+    orders = np.log2(errors[:-1] / errors[1:])
+    assert np.all(orders[:, 0] > 1.4), errors  # volume
+    assert np.all(orders[:, 1] > 0.5), errors  # pressure (sampled where it jumps at the valve events)
+    assert errors[-1, 0] < 2.5e-4 and errors[-1, 1] < 1e-3, errors
+    metrics = run_cavity(dict(section, time_step_s=5e-4), law).metrics()
+    for key in ("edv_m3", "esv_m3", "peak_pressure_pa"):
+        assert metrics[key] == pytest.approx(beat.metrics()[key], rel=1e-4), key
