@@ -157,3 +157,31 @@ tagged_slice:
   sectors:                        # A: LV free wall, B: septum, near the mid-ventricle
     A: {polygon_mm: [[-25.0, -40.0], [-17.5, -40.0], [-17.5, -30.0], [-25.0, -30.0]]}
     B: {polygon_mm: [[17.5, -40.0], [25.0, -40.0], [25.0, -30.0], [17.5, -30.0]]}
+
+# The pressure-volume recording (issue 21): a conductance catheter in the 0D ventricle of Caruel 2013
+# (section 2.1) with the papillary phantom's muscle (papillary.law: the same animal) and its own
+# sigma0 and circulation, written by the independent event-driven code of
+# cardiocal.synth.cavity_truth, with what the workflow's 0D model lacks: a pericardial sac.
+pv_loop:
+  heart_rate_bpm: 75.0            # a 0.8 s beat (paper Fig 4)
+  recorded_beats: 8
+  first_beat_s: 0.137             # the first stimulus after the recording starts
+  initial_arterial_pressure_pa: 1.0e+4
+  relative_tolerance: 1.0e-6      # Radau's; the beat agrees with a 1e-8 run to 1e-5 of its volumes
+  sigma0_pa: 1.3e+5               # the paper's Fig 4 has 1.1e5
+  geometry: {radius_m: 0.0249, thickness_m: 5.0e-3, density_kg_m3: 1000.0}   # paper Fig 4
+  valves: {aortic_resistance_pa_s_m3: 1.0e+6, mitral_resistance_pa_s_m3: 1.0e+6}
+  circulation: {Cp_m3_per_pa: 2.2e-9, Rp_pa_s_m3: 1.2e+7, Cd_m3_per_pa: 2.0e-8, Rd_pa_s_m3: 7.5e+7, Pvs_pa: 1.0e+3}
+  atrial_pressure:                # the atrial kick late in diastole
+    time_s: [0.0, 0.52, 0.64, 0.74, 0.8]
+    pressure_pa: [360.0, 360.0, 800.0, 360.0, 360.0]
+  pericardium:                    # P_ext = stiffness (exp((V - free volume) / scale) - 1) above the free volume
+    stiffness_pa: 120.0
+    free_volume_m3: 1.25e-4
+    scale_volume_m3: 1.5e-5
+  catheter:
+    sample_rate_hz: 1000
+    parallel_conductance_m3: 8.0e-6   # at the start of the recording (subject.yaml)
+    drift_m3_per_s: 1.5e-7            # the parallel conductance's drift (1 mL over the 6.4 s)
+    volume_noise_sd_m3: 3.0e-7
+    pressure_noise_sd_pa: 40.0

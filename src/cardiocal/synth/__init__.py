@@ -23,6 +23,7 @@ SYNTHESIZERS: dict[str, str] = {
     "papillary": "cardiocal.synth.papillary:synthesize",
     "mri": "cardiocal.synth.phantom:synthesize",
     "tagged": "cardiocal.synth.tagged:synthesize",
+    "pv": "cardiocal.synth.pv_loop:synthesize",
 }
 
 
