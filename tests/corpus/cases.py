@@ -1,10 +1,11 @@
 """A corpus of malformed inputs as a lab would make them (issue 23), across every raw format and the config.
 
 Each :class:`Case` edits a copy of the shipped raw data (or of the shipped config) and runs the
-entry point a rule runs first on it: the marker motion fit (:func:`cardiocal.motion.run_fit_apex_motion`,
-which writes an HDF5 file), the papillary reader, the MRI stack reader, the tagged-series reader
-with the check of its frame times against the simulated cycle, the sector reader, the workflow's
-config checks. The right answer is one :class:`InputError` line
+entry point a rule runs first on it: the marker motion fit
+(:func:`cardiocal.motion.run_fit_apex_motion`, which writes an HDF5 file), the papillary reader,
+the pressure-volume loop reader, the MRI stack reader, the tagged-series reader with the check of
+its frame times against the simulated cycle, the sector reader, the workflow's config checks. The
+right answer is one :class:`InputError` line
 naming the file (``file``: its name; ``config`` for the config) and the field, and no output
 written. :func:`run` gives the line for the docs table (benchmarks/bad_input_corpus.py).
 """
@@ -149,6 +150,7 @@ def nifti_edit(change: Callable[[Any], Any]) -> Callable[[Path], None]:
 MARKERS, CAMERAS = "markers/case_A.csv", "markers/cameras.yaml"
 TWITCHES, SPECIMEN = "papillary/twitches.csv", "papillary/specimen.yaml"
 STACK, TAGGED, SECTORS = "mri/short_axis.nii.gz", "tagged/case_A.h5", "tagged/sectors.yaml"
+LOOP, SUBJECT = "pv/loop.csv", "pv/subject.yaml"
 
 
 def _constant(image):
@@ -232,6 +234,24 @@ CASES: tuple[Case, ...] = (
     Case("tagged sectors", "a polygon of two points", lambda root: (root / SECTORS).write_text("sectors:\n  A: {polygon_mm: [[0, 0], [10, 0]]}\n"), "sectors.yaml", "sectors.A.polygon_mm"),
     Case("tagged sectors", "a misspelt key", lambda root: (root / SECTORS).write_text("sectors:\n  A: {polygon: [[0, 0], [10, 0], [10, 10]]}\n"), "sectors.yaml", "sectors.A.polygon"),
     Case("tagged sectors", "not YAML", write_bytes(SECTORS, b"sectors: {A: [\n"), "sectors.yaml", None),
+    # -- pressure-volume loop ----------------------------------------------------------------------
+    Case("PV loop", "a column missing", drop_column(LOOP, "volume_m3"), "loop.csv", "volume_m3"),
+    Case("PV loop", "pressures in mmHg", column(LOOP, "pressure_pa", scaled(1.0 / 133.322)), "loop.csv", "pressure_pa"),
+    Case("PV loop", "pressures in kPa", column(LOOP, "pressure_pa", scaled(1e-3)), "loop.csv", "pressure_pa"),
+    Case("PV loop", "volumes in mL", column(LOOP, "volume_m3", scaled(1e6)), "loop.csv", "volume_m3"),
+    Case("PV loop", "times in ms", column(LOOP, "time_s", scaled(1e3)), "loop.csv", "time_s"),
+    Case("PV loop", "rows out of time order", line_edit(LOOP, lambda ls: [ls[0], ls[2], ls[1], *ls[3:]]), "loop.csv", "time_s"),
+    Case("PV loop", "a dropped sample", line_edit(LOOP, lambda ls: ls[:100] + ls[101:]), "loop.csv", "time_s"),
+    Case("PV loop", "less than two beats", line_edit(LOOP, lambda ls: ls[:1000]), "loop.csv", "time_s"),
+    Case("PV loop", "a NaN pressure", column(LOOP, "pressure_pa", lambda c: "nan", slice(9, 10)), "loop.csv", "pressure_pa"),
+    Case("PV loop", "Latin-1 text", latin1(LOOP), "loop.csv", None),
+    Case("PV loop", "the file missing", removed(LOOP), "loop.csv", None),
+    Case("PV subject", "the period for the heart rate", replace_text(SUBJECT, "heart_rate_bpm: 75.0", "heart_rate_bpm: 0.8"), "subject.yaml", "heart_rate_bpm"),
+    Case("PV subject", "a first beat after the recording", replace_text(SUBJECT, "first_beat_s: 0.137", "first_beat_s: 137.0"), "subject.yaml", "first_beat_s"),
+    Case("PV subject", "a misspelt key", replace_text(SUBJECT, "heart_rate_bpm:", "heart_rate:"), "subject.yaml", "heart_rate"),
+    Case("PV subject", "a negative offset", replace_text(SUBJECT, "parallel_conductance_m3: 8.0e-06", "parallel_conductance_m3: -8.0e-06"), "subject.yaml", "parallel_conductance_m3"),
+    Case("PV subject", "the offset in mL", replace_text(SUBJECT, "parallel_conductance_m3: 8.0e-06", "parallel_conductance_m3: 8.0"), "subject.yaml", "parallel_conductance_m3"),
+    Case("PV subject", "a NaN heart rate", replace_text(SUBJECT, "heart_rate_bpm: 75.0", "heart_rate_bpm: .nan"), "subject.yaml", "heart_rate_bpm"),
     # -- config --------------------------------------------------------------------------------------
     Case("config", "a misspelt key", lambda c: c["discrepancy_fiber"].update(max_nfevv=3), "config", "discrepancy_fiber.max_nfevv"),
     Case("config", "a misspelt section", lambda c: c.update(discrepancy_fibre={}), "config", "discrepancy_fibre"),
@@ -262,6 +282,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     error line and the output paths of an entry point that writes (none for a reader). Raises AssertionError if no InputError is raised."""
     from cardiocal.calibrate.fiber import check_fiber_settings
     from cardiocal.calibrate.papillary_data import read_papillary
+    from cardiocal.calibrate.pv_data import read_pv_loop
     from cardiocal.discrepancy import check_candidates
     from cardiocal.errors import InputError
     from cardiocal.imaging.bsdir import check_frame_times
@@ -301,6 +322,8 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
                 read_stack(raw / STACK)
             elif case.fmt == "tagged series":  # read, then its frames against the simulated cycle
                 check_frame_times(read_tagged_series(raw / TAGGED), np.linspace(0.0, config["motion"]["cycle_period_s"], 21))
+            elif case.fmt.startswith("PV"):
+                read_pv_loop(raw / LOOP, raw / SUBJECT)
             elif case.fmt == "tagged sectors":
                 read_sectors(raw / SECTORS, read_tagged_series(RAW / TAGGED).grid)
     except InputError as error:

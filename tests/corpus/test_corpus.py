@@ -10,7 +10,7 @@ from .cases import CASES, PREVIOUS_RESULT, run_case
 
 def test_the_corpus_is_large_and_covers_every_format():
     assert len(CASES) >= 60
-    assert {case.fmt for case in CASES} == {"marker tracks", "camera model", "papillary twitches", "papillary specimen", "MRI stack", "tagged series", "tagged sectors", "config"}
+    assert {case.fmt for case in CASES} == {"marker tracks", "camera model", "papillary twitches", "papillary specimen", "MRI stack", "tagged series", "tagged sectors", "PV loop", "PV subject", "config"}
 
 
 @pytest.mark.parametrize("case", CASES, ids=[f"{c.fmt}: {c.what}" for c in CASES])
