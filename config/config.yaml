@@ -144,6 +144,34 @@ cavity0d:
   atrial_pressure:                # periodic: ends at the period with its first value
     time_s: [0.0, 0.5, 0.62, 0.72, 0.8]
     pressure_pa: [300.0, 300.0, 700.0, 300.0, 300.0]
+  calibration:                    # on the measured pressure-volume loop (pv below; cardiocal.calibrate.cavity)
+    free:                         # names of cardiocal.calibrate.cavity.PARAMETERS
+      - sigma0_pa
+      - passive_scale             # factor on the fibre law's C0_pa and C2_pa
+      - circulation.Rp_pa_s_m3
+      - circulation.Cp_m3_per_pa
+      - circulation.Rd_pa_s_m3
+      - circulation.Cd_m3_per_pa
+      - atrial_pressure_scale     # factor on atrial_pressure.pressure_pa
+      - volume_drift_m3_per_s     # the catheter's parallel conductance drifts
+    bounds:                       # [lower, upper]
+      sigma0_pa: [1.0e+4, 1.0e+6]
+      passive_scale: [0.1, 10.0]
+      circulation.Rp_pa_s_m3: [1.0e+6, 1.0e+8]
+      circulation.Cp_m3_per_pa: [1.0e-10, 2.0e-8]
+      circulation.Rd_pa_s_m3: [1.0e+7, 1.0e+9]
+      circulation.Cd_m3_per_pa: [1.0e-9, 2.0e-7]
+      atrial_pressure_scale: [0.2, 5.0]
+      volume_drift_m3_per_s: [-1.0e-5, 1.0e-5]
+      parallel_conductance_m3: [0.0, 1.0e-4]
+    max_iterations: 100           # function evaluations of the optimiser (each Jacobian one more batch)
+    max_relative_se: 0.5          # identifiability flags, as in fiber.calibration
+    max_abs_correlation: 0.99
+
+# Conductance-catheter pressure-volume recording (raw files relative to data_dir; data/raw/README.md).
+pv:
+  loop: pv/loop.csv
+  subject: pv/subject.yaml
 
 # Short-axis MRI stack of the phantom (raw file relative to data_dir; see data/raw/README.md).
 mri:

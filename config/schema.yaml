@@ -214,7 +214,28 @@ properties:
           time_s: {type: array, items: {type: number}, minItems: 2}
           pressure_pa: {type: array, items: {type: number}, minItems: 2}
         required: [time_s, pressure_pa]
-    required: [sets, period_s, time_step_s, max_cycles, steady_tolerance, initial_arterial_pressure_pa, sigma0_pa, geometry, valves, circulation, atrial_pressure]
+      calibration:
+        type: object
+        description: the 0D model's calibration on the measured pressure-volume loop (cardiocal.calibrate.cavity)
+        additionalProperties: false
+        properties:
+          free: {type: array, items: {type: string}, minItems: 1}
+          bounds:
+            type: object
+            additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+          max_iterations: {type: integer, minimum: 1, default: 30}
+          max_relative_se: {type: number, exclusiveMinimum: 0, default: 0.5}
+          max_abs_correlation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.99}
+        required: [free, bounds, max_iterations, max_relative_se, max_abs_correlation]
+    required: [sets, period_s, time_step_s, max_cycles, steady_tolerance, initial_arterial_pressure_pa, sigma0_pa, geometry, valves, circulation, atrial_pressure, calibration]
+  pv:
+    type: object
+    description: conductance-catheter pressure-volume recording, relative to data_dir (data/raw/README.md)
+    additionalProperties: false
+    properties:
+      loop: {type: string, default: pv/loop.csv}
+      subject: {type: string, default: pv/subject.yaml}
+    required: [loop, subject]
   mri:
     type: object
     description: short-axis MRI stack (NIfTI or any 3D format SimpleITK reads), relative to data_dir
@@ -416,4 +437,4 @@ properties:
           threads: {type: integer, minimum: 1, description: "the metric's threads (1: sums in a fixed order, reproducible)"}
           shrink_factors: {type: array, items: {type: integer, minimum: 1}}
           smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
-required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, mri, mesh]
+required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, pv, mri, mesh]

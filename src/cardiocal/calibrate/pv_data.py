@@ -78,8 +78,8 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
         raise InputError(loop_csv, "time_s", f"not sampled at a constant rate (steps {step.min():.4g}-{step.max():.4g} s)")
     if period / np.median(step) < MIN_SAMPLES_PER_BEAT:
         raise InputError(loop_csv, "time_s", f"a sample every {np.median(step):.4g} s resolves the {period:.4g} s beat in fewer than {MIN_SAMPLES_PER_BEAT} samples (times in ms, or heart_rate_bpm of {subject_yaml} wrong?)")
-    span = time_s[-1] - time_s[0]
-    if span < MIN_BEATS * period:
+    span = time_s[-1] - time_s[0] + float(np.median(step))  # each sample stands for one step
+    if span < MIN_BEATS * period * (1.0 - SAMPLING_JITTER):
         raise InputError(loop_csv, "time_s", f"{span:.4g} s of recording is fewer than {MIN_BEATS} beats of {period:.4g} s")
     first = float(subject["first_beat_s"])
     if not time_s[0] - period <= first <= time_s[-1]:

@@ -557,7 +557,8 @@ def check_cavity_settings(config: dict, source=None) -> None:
     """Before any work (the workflow calls it before the first job): the config's ``cavity0d``
     section builds a sphere, valves, a Windkessel and a periodic atrial pressure, and its
     magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`), its time step resolves the beat
-    (:data:`MIN_BEAT_STEPS`). One-line :class:`InputError`
+    (:data:`MIN_BEAT_STEPS`) and its PV-loop calibration names known parameters with bounds around
+    their initial values (:func:`cardiocal.calibrate.cavity.check_pv_calibration_settings`). One-line :class:`InputError`
     naming the key."""
     section = config["cavity0d"]
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
@@ -578,6 +579,9 @@ def check_cavity_settings(config: dict, source=None) -> None:
         low, high, unit, mistake = PLAUSIBLE_CAVITY[key]
         if not low <= value <= high:
             raise InputError(source, f"cavity0d.{key}", f"{value:.3g} {unit} is outside {low:g}-{high:g}, the range of a heart ({mistake})")
+    from cardiocal.calibrate.cavity import check_pv_calibration_settings
+
+    check_pv_calibration_settings(section, source)
 
 
 def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False) -> CavityResult:
