@@ -167,6 +167,17 @@ def cavity_numbers(summary: Mapping[str, Any]) -> str:
     ) + "\n"
 
 
+def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
+    """Caption numbers of the 0D model's PV-loop calibration (``results/cavity0d/pv_calibration.json``)."""
+    fitted = ", ".join(f"{name} = {p['value']:.4g} +- {p['standard_error']:.2g}" for name, p in summary["parameters"].items())
+    beat, measured = summary["beat"], summary["measured"]
+    return rst_text(
+        f"{summary['sentence']} Fitted: {fitted}. Model / measured: EDV {beat['edv_m3'] * 1e6:.1f} / {measured['edv_m3'] * 1e6:.1f} mL, "
+        f"ESV {beat['esv_m3'] * 1e6:.1f} / {measured['esv_m3'] * 1e6:.1f} mL, peak pressure {beat['peak_pressure_pa'] / 1e3:.2f} / "
+        f"{measured['peak_pressure_pa'] / 1e3:.2f} kPa (measured: noisy extremes)."
+    ) + "\n"
+
+
 def fiber_numbers(calibration: Mapping[str, Any]) -> str:
     """Caption numbers of the fibre calibration (``results/fiber/calibration.json``)."""
     fitted = ", ".join(
@@ -244,6 +255,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
 
     ``inputs`` holds the result files by kind (``markers``, ``motion``, ``fe``: {case: path}, ``strain``:
     {case: path}, ``cavity``: {set: path}, ``discrepancy``: {"phantom", "fiber": path}, ``calibration``,
+    ``pv_calibration``,
     ``quality``, ``segmentation`` (or None));
     ``outputs`` maps each snippet's name (``markers_case_A``, ``volumes``, ...) to its path.
     """
@@ -262,6 +274,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     texts |= {f"motion_case_{case}": motion_numbers(path) for case, path in inputs["motion"].items()}
     texts |= {f"strain_case_{case}": strain_numbers(read(path), case) for case, path in inputs["strain"].items()}
     texts |= {f"cavity0d_{name}": cavity_numbers(read(path)) for name, path in inputs["cavity"].items()}
+    texts["pv_calibration"] = pv_calibration_numbers(read(inputs["pv_calibration"]))
     if set(texts) != set(outputs):
         raise ValueError(f"caption snippets {sorted(texts)} do not match the rule's outputs {sorted(outputs)}")
     for name, text in texts.items():

@@ -5,7 +5,9 @@ from its files and calibrated back to them."""
 from __future__ import annotations
 
 import copy
+import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -82,3 +84,30 @@ def test_the_shipped_recording_reads(repo_root, config):
     assert recording.period_s == pytest.approx(0.8) and recording.beats == pytest.approx(8.0, abs=0.01)
     assert 5e-5 < recording.volume_m3.min() and recording.pressure_pa.max() > 5e3
     assert yaml.safe_load((repo_root / "data/raw/pv/subject.yaml").read_text())["parallel_conductance_m3"] == pytest.approx(8e-6)
+
+
+def test_the_calibration_store_reads_back_what_it_wrote(paper_beat, tmp_path):
+    """PVCalibrationRecord: write then read gives the same summary and traces; a file without
+    one of its datasets is named with the dataset."""
+    import h5py
+
+    from cardiocal.calibrate.pv_store import PVCalibrationRecord
+    from cardiocal.io import Meta
+
+    section, law, beat = paper_beat
+    time_s, pressure, volume = record(beat, CATHETER, 2, 0.0, seed=2103)
+    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, {"heart_rate_bpm": 75.0, "first_beat_s": 0.0, "parallel_conductance_m3": 8e-6}))
+    section = copy.deepcopy(section)
+    section["calibration"]["free"] = ["sigma0_pa", "volume_drift_m3_per_s"]
+    written = PVCalibrationRecord.of(calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section)), recording)
+    h5_path, json_path = tmp_path / "pv.h5", tmp_path / "pv.json"
+    written.write(h5_path, json_path, Meta(params={}, inputs=()))
+    read = PVCalibrationRecord.read(h5_path, json_path)
+    assert {k: v for k, v in read.summary.items() if k != "meta"} == json.loads(json.dumps(written.summary, default=str))
+    for group in ("recording", "beat"):
+        for name, values in getattr(written, group).items():
+            assert np.array_equal(getattr(read, group)[name], values), (group, name)
+    with h5py.File(h5_path, "a") as handle:
+        del handle["beat/volume_m3"]
+    with pytest.raises(InputError, match=r"pv.h5: beat/volume_m3: missing dataset"):
+        PVCalibrationRecord.read(h5_path, json_path)

@@ -100,12 +100,12 @@ def test_caption_snippets_must_match_the_rules_outputs(tmp_path, repo_root):
 
     results = repo_root / "results"
     needed = [results / "compare/markers_case_A.json", results / "fiber/calibration.json", results / "mesh/quality.csv",
-              results / "fe/case_A.h5", results / "discrepancy/phantom.json", results / "discrepancy/fiber.json"]
+              results / "fe/case_A.h5", results / "discrepancy/phantom.json", results / "discrepancy/fiber.json", results / "cavity0d/pv_calibration.json"]
     if not all(path.exists() for path in needed):
         pytest.skip("needs a workflow run's results/")
     inputs = {"markers": {"A": needed[0]}, "motion": {}, "fe": {"A": needed[3]}, "strain": {}, "cavity": {},
               "calibration": needed[1], "quality": needed[2], "segmentation": None,
-              "discrepancy": {"phantom": needed[4], "fiber": needed[5]}}
+              "discrepancy": {"phantom": needed[4], "fiber": needed[5]}, "pv_calibration": needed[6]}
     with pytest.raises(ValueError, match="do not match the rule's outputs"):
         write_caption_numbers(inputs, {"volumes": tmp_path / "volumes.rst"})
     assert not (tmp_path / "volumes.rst").exists()

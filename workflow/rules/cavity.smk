@@ -51,6 +51,37 @@ rule plot_cavity0d:
         "../scripts/plot_cavity0d.py"
 
 
+rule calibrate_cavity0d:
+    input:
+        loop=raw(config["pv"]["loop"]),
+        subject=raw(config["pv"]["subject"]),
+        calibration=RESULTS / "fiber" / "calibration.json",
+    output:
+        h5=RESULTS / "cavity0d" / "pv_calibration.h5",
+        json=RESULTS / "cavity0d" / "pv_calibration.json",
+        figure=report(
+            RESULTS / "cavity0d" / "pv_calibration.png",
+            caption="../report/pv_calibration.rst",
+            category="5. Cavity 0D",
+        ),
+    log:
+        RESULTS / "logs" / "calibrate_cavity0d.log",
+    benchmark:
+        RESULTS / "benchmarks" / "calibrate_cavity0d.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        cavity0d=config["cavity0d"],
+        library=library("calibrate_cavity0d"),
+    script:
+        "../scripts/calibrate_cavity0d.py"
+
+
+FINAL_TARGETS += [
+    str(RESULTS / "cavity0d" / f"pv_calibration.{ext}") for ext in ("h5", "json", "png")
+]
 FINAL_TARGETS += expand(
     RESULTS / "cavity0d" / "{set}.{ext}",
     set=config["cavity0d"]["sets"],

@@ -37,6 +37,7 @@ CAPTION_SNIPPETS = (
     + [f"motion_case_{case}" for case in CASES]
     + [f"strain_case_{case}" for case in TAGGED_CASES]
     + [f"cavity0d_{name}" for name in config["cavity0d"]["sets"]]
+    + ["pv_calibration"]
 )
 
 
@@ -52,6 +53,7 @@ rule caption_numbers:
             RESULTS / "cavity0d" / "{set}.json", set=config["cavity0d"]["sets"]
         ),
         calibration=RESULTS / "fiber" / "calibration.json",
+        pv_calibration=RESULTS / "cavity0d" / "pv_calibration.json",
         discrepancy_phantom=RESULTS / "discrepancy" / "phantom.json",
         discrepancy_fiber=RESULTS / "discrepancy" / "fiber.json",
         quality=RESULTS / "mesh" / "quality.csv",

@@ -14,6 +14,7 @@ inputs = {
     "cavity": dict(zip(p.sets, i.cavity)),
     "discrepancy": {"phantom": i.discrepancy_phantom, "fiber": i.discrepancy_fiber},
     "calibration": i.calibration,
+    "pv_calibration": i.pv_calibration,
     "quality": i.quality,
     "segmentation": i.segmentation[0] if i.segmentation else None,
 }

@@ -38,3 +38,47 @@ def plot_cavity(path: str | Path, cavity_h5: str | Path, name: str) -> None:
         axis.grid(alpha=0.3)
     figure.suptitle(f"0D ventricle, parameter set '{name}'")
     save_figure(figure, path)
+
+
+def plot_pv_calibration(path: str | Path, record) -> None:
+    """The PV-loop calibration (a :class:`cardiocal.calibrate.pv_store.PVCalibrationRecord`): (a) the
+    measured loop (volume less the fitted catheter offset) and the fitted model's; (b) pressure and
+    (c) volume against the time since the beat's start, every recorded beat and the model; (d) the
+    residuals in noise SDs against that time."""
+    import numpy as np
+
+    r, beat, summary = record.recording, record.beat, record.summary
+    period = beat["time_s"][-1]
+    first = summary["recording"]["first_beat_s"]
+    tau = np.mod(r["time_s"] - first, period)
+    volume = r["volume_m3"] - r["volume_offset_m3"]
+    figure, axes = plt.subplots(2, 2, figsize=(10, 7))
+    axes[0, 0].plot(volume * 1e6, r["pressure_pa"] / 1e3, ".", ms=1, color="0.6", label="measured")
+    axes[0, 0].plot(beat["volume_m3"] * 1e6, beat["ventricular_pressure_pa"] / 1e3, "k", label="model")
+    axes[0, 0].set_xlabel("V (mL)")
+    axes[0, 0].set_ylabel("$P_v$ (kPa)")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].plot(tau, r["pressure_pa"] / 1e3, ".", ms=1, color="0.6")
+    axes[0, 1].plot(beat["time_s"], beat["ventricular_pressure_pa"] / 1e3, "k")
+    axes[0, 1].set_ylabel("$P_v$ (kPa)")
+    axes[1, 0].plot(tau, volume * 1e6, ".", ms=1, color="0.6")
+    axes[1, 0].plot(beat["time_s"], beat["volume_m3"] * 1e6, "k")
+    axes[1, 0].set_ylabel("V (mL)")
+    noise = summary["noise_sd"]
+    order = np.argsort(tau)
+    for key, model, sd, colour, label in (
+        ("pressure_pa", "model_pressure_pa", noise["pressure_pa"], "tab:red", "pressure"),
+        ("volume_m3", "model_volume_m3", noise["volume_m3"], "tab:blue", "volume"),
+    ):
+        residual = (r[key] - r[model]) / sd
+        kernel = np.ones(51) / 51.0
+        axes[1, 1].plot(tau[order], np.convolve(residual[order], kernel, mode="same"), color=colour, label=f"{label} (running mean of 51)")
+    axes[1, 1].axhline(0.0, color="0.6", lw=0.8)
+    axes[1, 1].set_ylabel("measured - model (noise SDs)")
+    axes[1, 1].legend(fontsize=8)
+    for axis in (axes[0, 1], axes[1, 0], axes[1, 1]):
+        axis.set_xlabel("time since the beat's start (s)")
+    for axis in axes.flat:
+        axis.grid(alpha=0.3)
+    figure.suptitle(f"0D model calibrated on the PV loop: reduced chi-square {summary['reduced_chi_square']:.2f}")
+    save_figure(figure, path)
