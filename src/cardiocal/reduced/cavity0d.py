@@ -43,10 +43,10 @@ from typing import Any
 import numba
 import numpy as np
 from scipy.optimize import brentq
-from threadpoolctl import threadpool_limits
 
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.laws import SPHERICAL, CrossBridge, ExponentialPassive, MuscleLaw, Relaxation, SeriesElement, TwitchActivation, TwitchContext
+from cardiocal.threads import one_blas_thread
 
 FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION = 1, 2, 3, 4
 PHASE_NAMES = {FILLING: "filling", ISOVOLUMIC_CONTRACTION: "isovolumic contraction", EJECTION: "ejection", ISOVOLUMIC_RELAXATION: "isovolumic relaxation"}
@@ -448,7 +448,7 @@ def simulate_cycles(
     ``law_objects`` steps on the law objects even when the compiled beat applies (the reference
     the tests and the benchmark compare with). BLAS runs on one thread (the 9 x 9 Newton systems
     gain nothing from threads)."""
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         return _cycles(
             law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects
         )

@@ -38,12 +38,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from cardiocal.errors import ConvergenceError
 from cardiocal.muscle.batch import take
 from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw, TwitchContext, column
 from cardiocal.reduced.fiber1d_compiled import compiled_arguments, compiled_protocol
+from cardiocal.threads import one_blas_thread
 
 #: phase codes of the protocol of Fig 2 (phase (a) is the initial state)
 ISOMETRIC_CONTRACTION, ISOTONIC, ISOMETRIC_RELAXATION = 1, 2, 3
@@ -307,7 +307,7 @@ def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_obje
     are small, so BLAS runs on one thread (threads only add overhead, and oversubscribe a loaded
     machine).
     """
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         return _simulate(law, fiber, protocol, law_objects)
 
 
