@@ -318,52 +318,113 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     return q_out, q_in
 
 
+#: the compiled beat's simplified Newton stops when every update is below this share of its
+#: unknown's scale (tighter than the law objects' 1e-7: its Jacobian may be an earlier step's, so
+#: its iterates converge linearly, and the tighter stop keeps the two paths equal to round-off)
+COMPILED_NEWTON_TOLERANCE = 1e-9
+#: it refreshes the Jacobian when an update shrinks by less than this factor on the last one
+COMPILED_REFRESH_CONTRACTION = 0.5
+
+
 @numba.njit(cache=True)
-def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, m0_x, m0_v, pat_x, pat_v, record, flows):
-    """:meth:`_Cavity.beat` with :func:`_compiled_residual`: the same predictor, BDF2 start and
-    Newton iteration; returns (steps taken so far, index of a step whose Newton failed or -1)."""
-    n = state.shape[1]
-    R, R_plus, J = np.empty(n), np.empty(n), np.empty((n, n))
-    Xk, H, Xdot = np.empty(n), np.empty(n), np.empty(n)
+def _compiled_jacobian(Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J):
+    """Forward-difference Jacobian of :func:`_compiled_residual` at ``Xk`` (``R`` its residual there)."""
+    n = Xk.size
+    for j in range(n):
+        saved = Xk[j]
+        Xk[j] = saved + fd[j]
+        Xdot[j] = c0 * Xk[j] + H[j]
+        _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R_plus)
+        Xk[j] = saved
+        Xdot[j] = c0 * saved + H[j]
+        for i in range(n):
+            J[i, j] = (R_plus[i] - R[i]) / fd[j]
+
+
+@numba.njit(cache=True)
+def _finite(values):
+    """Whether every entry is finite (without the temporary array of ``np.isfinite``)."""
+    for value in values:
+        if not np.isfinite(value):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, refresh, exact, work):
+    """Newton's iteration on one step from ``Xk`` (in place). ``exact``: a Jacobian at every
+    iterate and the law objects' stop (1e-7 of each unknown's scale), as :meth:`_Cavity.step`;
+    else the simplified iteration of :func:`_compiled_beat` on ``inverse`` (recomputed first if
+    ``refresh``). Returns 0 (converged), 1 (not in 40 iterations) or 2 (a non-finite residual or a
+    singular Jacobian)."""
+    R, R_plus, Xdot, J = work[0], work[1], work[2], work[3:]
+    n = Xk.size
     fd = 1e-7 * scale
+    tolerance = 1e-7 if exact else COMPILED_NEWTON_TOLERANCE
+    previous = np.inf
+    for _ in range(40):
+        for i in range(n):
+            Xdot[i] = c0 * Xk[i] + H[i]
+        _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
+        if not _finite(R):
+            return 2
+        if refresh or exact:
+            _compiled_jacobian(Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J)
+            if not _finite(J.ravel()):
+                return 2
+            try:
+                inverse[:, :] = np.linalg.inv(J)
+            except Exception:  # a singular Jacobian (numba raises LinAlgError)
+                return 2
+        size = 0.0
+        for i in range(n):
+            step = 0.0
+            for j in range(n):
+                step -= inverse[i, j] * R[j]
+            Xk[i] += step
+            size = max(size, abs(step) / scale[i])
+        if size <= tolerance:
+            return 0
+        refresh = size > COMPILED_REFRESH_CONTRACTION * previous
+        previous = size
+    return 1
+
+
+@numba.njit(cache=True)
+def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, m0_x, m0_v, pat_x, pat_v, record, flows, inverse):
+    """:meth:`_Cavity.beat` with :func:`_compiled_residual`: the same predictor, BDF2 start and
+    equations, solved by a simplified Newton iteration (:func:`_compiled_newton`): the inverse of
+    the last Jacobian (``inverse``, kept between steps and beats) is reused while the updates shrink
+    by at least :data:`COMPILED_REFRESH_CONTRACTION`, and recomputed (a forward-difference Jacobian
+    at the current iterate) when they do not, when the step's coefficient changes and at a beat's
+    first step; it stops at :data:`COMPILED_NEWTON_TOLERANCE`. A step it cannot solve is solved
+    again from the predictor by the law objects' iteration, whose failure is the beat's, so both
+    paths fail at the same step. Returns (steps taken so far, index of a failed step or -1)."""
+    n = state.shape[1]
+    work = np.empty((3 + n, n))
+    Xk, H, start = np.empty(n), np.empty(n), np.empty(n)
+    c0_of_inverse = 0.0
     for k in range(1, record.shape[0]):
         X, X_prev, X_prev2 = state[0], state[1], state[2]
         c0 = 1.5 / h if history >= 1 else 1.0 / h
         for i in range(n):
             if history >= 2:
-                Xk[i] = 3.0 * X[i] - 3.0 * X_prev[i] + X_prev2[i]
+                start[i] = 3.0 * X[i] - 3.0 * X_prev[i] + X_prev2[i]
             elif history == 1:
-                Xk[i] = 2.0 * X[i] - X_prev[i]
+                start[i] = 2.0 * X[i] - X_prev[i]
             else:
-                Xk[i] = X[i]
+                start[i] = X[i]
             H[i] = (-2.0 * X[i] + 0.5 * X_prev[i]) / h if history >= 1 else -X[i] / h
         t_new = t0 + k * h
         up, um, pat = _compiled_drive(t_new, p, pat_x, pat_v)
-        converged = False
-        for _ in range(40):
-            for i in range(n):
-                Xdot[i] = c0 * Xk[i] + H[i]
-            _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
-            for j in range(n):
-                saved = Xk[j]
-                Xk[j] = saved + fd[j]
-                Xdot[j] = c0 * Xk[j] + H[j]
-                _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R_plus)
-                Xk[j] = saved
-                Xdot[j] = c0 * saved + H[j]
-                for i in range(n):
-                    J[i, j] = (R_plus[i] - R[i]) / fd[j]
-            if not (np.all(np.isfinite(R)) and np.all(np.isfinite(J))):
-                return history, k  # as on the law objects: a non-finite state is a Newton failure
-            dX = np.linalg.solve(J, -R)
-            converged = True
-            for i in range(n):
-                Xk[i] += dX[i]
-                converged = converged and abs(dX[i]) <= 1e-7 * scale[i]
-            if converged:
-                break
-        if not converged:
-            return history, k
+        Xk[:] = start
+        status = _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, k == 1 or c0 != c0_of_inverse, False, work)
+        c0_of_inverse = c0
+        if status != 0:
+            Xk[:] = start
+            if _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, True, True, work) != 0:
+                return history, k
+        R, Xdot = work[0], work[2]
         for i in range(n):
             Xdot[i] = c0 * Xk[i] + H[i]
         q_out, q_in = _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
@@ -381,6 +442,8 @@ class _CompiledCavity:
 
     def __init__(self, arguments, scale, residual_scale):
         self.arguments, self.scale, self.residual_scale = arguments, scale, residual_scale
+        # the simplified Newton's Jacobian inverse, kept from beat to beat (NaN: none yet)
+        self.inverse = np.full((scale.size, scale.size), np.nan)
 
     @classmethod
     def of(cls, law, sphere, valves, windkessel, atrial, period_s):
@@ -416,7 +479,7 @@ class _CompiledCavity:
         return R, q_out, q_in
 
     def beat(self, state, history, t0, h, record, flows):
-        history, failed = _compiled_beat(state, history, t0, h, self.scale, self.residual_scale, *self.arguments, record, flows)
+        history, failed = _compiled_beat(state, history, t0, h, self.scale, self.residual_scale, *self.arguments, record, flows, self.inverse)
         if failed >= 0:
             raise ConvergenceError(f"0D cavity: Newton did not converge at t = {t0 + failed * h:.6g} s")
         return history
