@@ -42,7 +42,7 @@ from cardiocal.reduced.cavity0d import cavity_from_config, run_cavity
 from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
 
 ROOT = Path(__file__).resolve().parents[1]
-REPEATS = 7
+REPEATS = 21
 #: (low, high) of each swept parameter, log-uniform for the positive scales (the names of
 #: cardiocal.calibrate.cavity.PARAMETERS, and period_s)
 SWEEP_RANGES = {
