@@ -144,6 +144,9 @@ cavity0d:
   atrial_pressure:                # periodic: ends at the period with its first value
     time_s: [0.0, 0.5, 0.62, 0.72, 0.8]
     pressure_pa: [300.0, 300.0, 700.0, 300.0, 300.0]
+  pericardial_restraint:          # P_ext = stiffness ((V - free volume) / free volume)^2 above the free volume
+    stiffness_pa: 0.0             # 0: the paper's model (no pericardium)
+    free_volume_m3: 1.2e-4
   calibration:                    # on the measured pressure-volume loop (pv below; cardiocal.calibrate.cavity)
     free:                         # names of cardiocal.calibrate.cavity.PARAMETERS
       - sigma0_pa

@@ -214,6 +214,14 @@ properties:
           time_s: {type: array, items: {type: number}, minItems: 2}
           pressure_pa: {type: array, items: {type: number}, minItems: 2}
         required: [time_s, pressure_pa]
+      pericardial_restraint:
+        type: object
+        description: a pericardial sac on the wall (cardiocal.reduced.cavity0d.PericardialRestraint)
+        additionalProperties: false
+        properties:
+          stiffness_pa: {type: number, minimum: 0, default: 0.0}
+          free_volume_m3: {type: number, exclusiveMinimum: 0, default: 1.2e-4}
+        required: [stiffness_pa, free_volume_m3]
       calibration:
         type: object
         description: the 0D model's calibration on the measured pressure-volume loop (cardiocal.calibrate.cavity)

@@ -196,10 +196,14 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
     assert np.any(q_out > 0) and np.any(q_in > 0) and np.any((q_out == 0) & (q_in == 0))
 
 
-def test_compiled_beat_equals_the_law_object_beat(quick):
-    """Same scheme, same Newton iteration: the periodic beats of the two paths agree to round-off."""
+@pytest.mark.parametrize("restraint_pa", [0.0, 900.0])
+def test_compiled_beat_equals_the_law_object_beat(quick, restraint_pa):
+    """Same scheme and equations (without and with a pericardial restraint), a simplified Newton
+    iteration stopped at 1e-9 against a full one at 1e-7: the periodic beats of the two paths agree
+    to 1e-9 of each trace's largest value."""
     section, law = quick
     section["time_step_s"] = 0.008
+    section["pericardial_restraint"] = {"stiffness_pa": restraint_pa, "free_volume_m3": 1.1e-4}
     compiled = run_cavity(section, law)
     reference = run_cavity(section, law, law_objects=True)
     assert compiled.cycles_to_steady_state == reference.cycles_to_steady_state

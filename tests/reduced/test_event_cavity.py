@@ -33,3 +33,26 @@ def test_the_bdf2_beat_converges_to_the_independent_codes(paper_beat):
     metrics = run_cavity(dict(section, time_step_s=5e-4), law).metrics()
     for key in ("edv_m3", "esv_m3", "peak_pressure_pa"):
         assert metrics[key] == pytest.approx(beat.metrics()[key], rel=1e-4), key
+
+
+def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
+    """The restraint (a candidate of the model) in both codes: the BDF2 beat at 0.5 ms and the
+    event-driven one agree in EDV, ESV and peak pressure to 1e-4, and the restraint does act (the
+    end-diastolic volume falls by 2 %, a hundred times the agreement)."""
+    import dataclasses
+
+    from cardiocal.muscle.batch import with_parameters
+    from cardiocal.reduced.cavity0d import PericardialRestraint, cavity_from_config
+    from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+
+    section, law, free = paper_beat
+    section = dict(section, time_step_s=5e-4, pericardial_restraint={"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4})
+    sphere, valves, windkessel, atrial = cavity_from_config(section)
+    assert sphere.restraint == PericardialRestraint(900.0, 1.1e-4)
+    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
+    event = simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6).metrics()
+    ours = run_cavity(section, law).metrics()
+    for key in ("edv_m3", "esv_m3", "peak_pressure_pa"):
+        assert ours[key] == pytest.approx(event[key], rel=1e-4), key
+    assert ours["edv_m3"] < 0.99 * free.metrics()["edv_m3"]
+    assert dataclasses.replace(sphere, restraint=PericardialRestraint()).external_pressure_pa(0.01) == 0.0

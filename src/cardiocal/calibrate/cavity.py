@@ -4,7 +4,8 @@ Caruel et al. built the 0D model for "calibration using patient-specific pressur
 with the muscle parameters of the 1D calibration except sigma0. This module fits, to a
 conductance-catheter recording (:mod:`cardiocal.calibrate.pv_data`), the parameters named in
 :data:`PARAMETERS`: sigma0, a scale of the passive law, the four Windkessel resistances and
-compliances, the level of the atrial pressure, and the catheter's volume drift (and its offset, the
+compliances, the level of the atrial pressure, a pericardial restraint's stiffness and free volume,
+and the catheter's volume drift (and its offset, the
 parallel conductance, when the subject file gives none). Everything else (geometry, valves, the
 muscle's other parameters, the shape of the atrial pressure) is held at the config's values.
 
@@ -44,6 +45,8 @@ PARAMETERS = {
     "circulation.Rd_pa_s_m3": "distal Windkessel resistance (Pa s/m3)",
     "circulation.Cd_m3_per_pa": "distal Windkessel compliance (m3/Pa)",
     "atrial_pressure_scale": "factor on the atrial pressure curve cavity0d.atrial_pressure (1: the config's)",
+    "pericardial_restraint.stiffness_pa": "the pericardial restraint's stiffness (Pa; 0: none, cardiocal.reduced.cavity0d.PericardialRestraint)",
+    "pericardial_restraint.free_volume_m3": "the pericardial restraint's free volume (m3)",
     "volume_drift_m3_per_s": "the catheter volume's drift (m3/s)",
     "parallel_conductance_m3": "the catheter volume's offset at t = 0 (m3); free only when subject.yaml gives none",
 }
@@ -100,6 +103,7 @@ def initial_values(section: Mapping[str, Any], recording: PVRecording | None) ->
         "passive_scale": 1.0,
         **{f"circulation.{k}": float(section["circulation"][k]) for k in ("Rp_pa_s_m3", "Cp_m3_per_pa", "Rd_pa_s_m3", "Cd_m3_per_pa")},
         "atrial_pressure_scale": 1.0,
+        **{f"pericardial_restraint.{k}": float(section["pericardial_restraint"][k]) for k in ("stiffness_pa", "free_volume_m3")},
         "volume_drift_m3_per_s": 0.0,
         "parallel_conductance_m3": 0.0,
     }
@@ -116,7 +120,10 @@ def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, valu
         **section,
         "period_s": period_s,
         "sigma0_pa": values["sigma0_pa"],
-        "circulation": {**section["circulation"], **{key.split(".")[1]: value for key, value in values.items() if key.startswith("circulation.")}},
+        **{
+            group: {**section[group], **{key.split(".")[1]: value for key, value in values.items() if key.startswith(f"{group}.")}}
+            for group in ("circulation", "pericardial_restraint")
+        },
         "atrial_pressure": {"time_s": [t * stretch for t in atrial["time_s"]], "pressure_pa": [p * values["atrial_pressure_scale"] for p in atrial["pressure_pa"]]},
     }
     scaled = {name: values["passive_scale"] * float(get_parameter(law, name)) for name in ("passive.C0_pa", "passive.C2_pa")}

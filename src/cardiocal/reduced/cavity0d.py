@@ -5,10 +5,11 @@ Kinematics: a sphere of radius R0 and wall thickness d0 (stress-free), radial di
 C = (1 + y/R0)^2 the orthoradial dilatation (eq. 10), fibres orthoradial (tau_1 = i_phi1).
 Equilibrium (end of section 2.1):
 
-    rho d0 y_tt + (d0/R0)(1 + y/R0) Sigma_sph = Pv (1 + y/R0)^2,
+    rho d0 y_tt + (d0/R0)(1 + y/R0) Sigma_sph = (Pv - P_ext(V)) (1 + y/R0)^2,
     Sigma_sph = sigma_1D + 4 (1 - C^-3)(W1 + C W2) + 2 W4 + eta C_t (1 + 2 C^-6),
 
-with sigma_1D of eq. (6) and the internal variables of eqs. (2)-(4) (:mod:`cardiocal.muscle.laws`).
+with sigma_1D of eq. (6) and the internal variables of eqs. (2)-(4) (:mod:`cardiocal.muscle.laws`);
+P_ext is the pressure of a pericardial restraint (:class:`PericardialRestraint`, zero in the paper).
 Outflow (eq. 8): Q = -dV/dt = 4 pi R0^2 (1 + y/R0)^2 y_t with V = 4/3 pi R0^3 (1 + y/R0)^3, and
 Q = Q_out - Q_in with the valve laws Q_out = max(Pv - Par, 0)/R_ao, Q_in = max(Pat - Pv, 0)/R_mi
 (a closed valve passes no flow). Circulation, eq. (9a-b):
@@ -54,13 +55,35 @@ _FIELDS = ("y", "v", "ec", "kc", "tau", "w", "par", "pd", "pv")
 
 
 @dataclass(frozen=True)
+class PericardialRestraint:
+    """A pericardial sac on the wall's outer surface (the candidate of the 0D discrepancy family):
+    P_ext(V) = stiffness_pa ((V - free_volume_m3) / free_volume_m3)^2 above the sac's free volume,
+    0 below; a quadratic stiffening with a continuous slope at the free volume. Zero stiffness is
+    the paper's model."""
+
+    stiffness_pa: float = 0.0
+    free_volume_m3: float = 1.0e-4
+
+    def pressure_pa(self, volume_m3):
+        excess = np.maximum(np.asarray(volume_m3, float) - self.free_volume_m3, 0.0) / self.free_volume_m3
+        return self.stiffness_pa * excess**2
+
+
+@dataclass(frozen=True)
 class Sphere:
+    """The ventricle: a sphere of radius R0 and wall thickness d0 (stress-free), its wall's density,
+    and the pressure of a pericardial restraint on its outer surface."""
+
     radius_m: float
     thickness_m: float
     density_kg_m3: float = 1000.0
+    restraint: PericardialRestraint = PericardialRestraint()
 
     def volume_m3(self, y):
         return 4.0 / 3.0 * np.pi * (self.radius_m + y) ** 3
+
+    def external_pressure_pa(self, y):
+        return self.restraint.pressure_pa(self.volume_m3(y))
 
 
 @dataclass(frozen=True)
@@ -195,7 +218,7 @@ class _Cavity:
         R = np.concatenate(
             [
                 y_t - v,
-                sph.density_kg_m3 * d0 * v_t + (d0 / R0) * stretch * sigma - pv * C,
+                sph.density_kg_m3 * d0 * v_t + (d0 / R0) * stretch * sigma - (pv - sph.external_pressure_pa(y)) * C,
                 tau + law.series.mu_pa_s * ec_t - S,
                 kc_t - kc_rate,
                 tau_t - tau_rate,
@@ -259,6 +282,7 @@ def _predictor(X, X_prev, X_prev2, history):
 _SCALARS = (
     "R0", "d0", "rho", "Es", "mu_s", "C0", "C1", "C2", "C3", "eta", "k0", "sigma0", "alpha_r",
     "k_atp", "k_rs", "onset", "duration", "ramp", "period", "R_ao", "R_mi", "Cp", "Rp", "Cd", "Rd", "Pvs", "atrial_period",
+    "restraint_k", "restraint_v0",
 )  # fmt: skip
 
 
@@ -286,10 +310,12 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     """:meth:`_Cavity.residual` for the baseline components at one state, in scalar form (into ``out``),
     given |u|+-, Pat of :func:`_compiled_drive`; returns the valve flows (Q_out, Q_in). Equations:
     SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL kinematics (4(1 - C^-3) W1 + 2 W4,
-    viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9)."""
+    viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9),
+    PericardialRestraint."""
     R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
     k0, sigma0, alpha_r = p[10], p[11], p[12]
     R_ao, R_mi, Cp, Rp, Cd, Rd, Pvs = p[19], p[20], p[21], p[22], p[23], p[24], p[25]
+    restraint_k, restraint_v0 = p[27], p[28]
     y, v, ec, kc, tau, w, par, pd, pv = X[0], X[1], X[2], X[3], X[4], X[5], X[6], X[7], X[8]
     stretch = 1.0 + y / R0
     C = stretch * stretch
@@ -304,8 +330,9 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     n0 = _curve(ec, n0_x, n0_v)
     decay = up + w * um
     q_out, q_in = max(pv - par, 0.0) / R_ao, max(pat - pv, 0.0) / R_mi
+    excess = max(4.0 / 3.0 * np.pi * R0**3 * stretch**3 - restraint_v0, 0.0) / restraint_v0
     out[0] = Xdot[0] - v
-    out[1] = rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - pv * C
+    out[1] = rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - (pv - restraint_k * excess * excess) * C
     out[2] = tau + mu_s * Xdot[2] - S
     out[3] = Xdot[3] - (-decay * kc + n0 * k0 * up)
     out[4] = Xdot[4] - (-decay * tau + n0 * sigma0 * up + kc * Xdot[2])
@@ -461,6 +488,7 @@ class _CompiledCavity:
             "period": period_s, "R_ao": valves.aortic_resistance_pa_s_m3, "R_mi": valves.mitral_resistance_pa_s_m3,
             "Cp": windkessel.Cp_m3_per_pa, "Rp": windkessel.Rp_pa_s_m3, "Cd": windkessel.Cd_m3_per_pa, "Rd": windkessel.Rd_pa_s_m3,
             "Pvs": windkessel.Pvs_pa, "atrial_period": atrial.period_s,
+            "restraint_k": sphere.restraint.stiffness_pa, "restraint_v0": sphere.restraint.free_volume_m3,
         }  # fmt: skip
         curves = [np.asarray(c, dtype=float) for c in (crossbridge.n0.strain, crossbridge.n0.value, relaxation.m0.strain, relaxation.m0.value)]
         if any(np.size(values[name]) != 1 for name in _SCALARS) or any(c.ndim != 1 for c in curves):
@@ -521,7 +549,7 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))
-    y0 = brentq(lambda y: static_pressure(law, sphere, y) - pat0, 0.0, sphere.radius_m)
+    y0 = brentq(lambda y: static_pressure(law, sphere, y) + sphere.external_pressure_pa(y) - pat0, 0.0, sphere.radius_m)
     e0 = 0.5 * ((1.0 + y0 / sphere.radius_m) ** 2 - 1.0)
     w0, _ = law.relaxation.m0(np.array([[e0]]))
     context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0]))
@@ -586,7 +614,8 @@ def cavity_from_config(section: dict, source=None):
     """(sphere, valves, windkessel, atrial pressure) from config ``cavity0d`` (units in the keys)."""
     try:
         geometry, valves, circulation, atrial = (section[k] for k in ("geometry", "valves", "circulation", "atrial_pressure"))
-        sphere = Sphere(float(geometry["radius_m"]), float(geometry["thickness_m"]), float(geometry["density_kg_m3"]))
+        restraint = PericardialRestraint(**{key: float(value) for key, value in section.get("pericardial_restraint", {}).items()})
+        sphere = Sphere(float(geometry["radius_m"]), float(geometry["thickness_m"]), float(geometry["density_kg_m3"]), restraint)
         valve = Valves(float(valves["aortic_resistance_pa_s_m3"]), float(valves["mitral_resistance_pa_s_m3"]))
         windkessel = Windkessel(*(float(circulation[k]) for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3", "Pvs_pa")))
         pressure = PeriodicPressure(tuple(float(t) for t in atrial["time_s"]), tuple(float(p) for p in atrial["pressure_pa"]))

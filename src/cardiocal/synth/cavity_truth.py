@@ -17,7 +17,9 @@ pressure at rest Pw = (d0/R0) Sigma_sph / stretch (Sigma_sph with the wall's rat
 
 and in every phase rho d0 dv/dt = (Pv - P_ext) C - (d0/R0) stretch Sigma_sph, the muscle states
 of eqs. (2)-(4) with tau_c + mu dec/dt = S(e, ec), and the Windkessel of eq. (9a-b). P_ext is the
-pressure of a pericardial sac (:class:`Pericardium`; zero in the paper's model). A phase ends where
+pressure of a pericardial sac (:class:`Pericardium`, the truth's; zero in the paper's model) plus
+that of the sphere's own restraint (:class:`cardiocal.reduced.cavity0d.PericardialRestraint`, the
+model's candidate, for the tests of its implementation). A phase ends where
 its valve's flow changes sign (filling, ejection: v = 0) or where Pw + P_ext reaches Par or Pat
 (isovolumic). Beats repeat until the state at a beat's start changes by less than a tolerance, as
 in the project's model.
@@ -103,7 +105,9 @@ class _Equations:
         return float(self.m.sphere.volume_m3(y))
 
     def external(self, y: float) -> float:
-        return 0.0 if self.m.pericardium is None else self.m.pericardium.pressure_pa(self.volume(y))
+        """P_ext: the truth's pericardium and the sphere's own restraint (the model's candidate)."""
+        sac = 0.0 if self.m.pericardium is None else self.m.pericardium.pressure_pa(self.volume(y))
+        return sac + float(self.m.sphere.external_pressure_pa(y))
 
     def wall(self, s: np.ndarray, t: float) -> tuple[float, np.ndarray]:
         """The wall's pressure at rest Pw and the rates of (ec, kc, tau_c, w)."""
@@ -180,7 +184,8 @@ def simulate_event_loop(
     Radau fails or no steady state is reached in ``max_cycles`` beats."""
     sph, period = model.sphere, model.period_s
     pat0 = float(model.atrial(0.0))
-    y0 = brentq(lambda y: static_pressure(model.law, sph, y) - pat0 + (0.0 if model.pericardium is None else model.pericardium.pressure_pa(float(sph.volume_m3(y)))), 0.0, sph.radius_m)
+    rest = _Equations(model, TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([0.0])))
+    y0 = brentq(lambda y: static_pressure(model.law, sph, y) + rest.external(y) - pat0, 0.0, sph.radius_m)
     e0 = 0.5 * ((1.0 + y0 / sph.radius_m) ** 2 - 1.0)
     w0, _ = model.law.relaxation.m0(np.array([[e0]]))
     equations = _Equations(model, TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0])))
