@@ -111,3 +111,36 @@ def test_the_calibration_store_reads_back_what_it_wrote(paper_beat, tmp_path):
         del handle["beat/volume_m3"]
     with pytest.raises(InputError, match=r"pv.h5: beat/volume_m3: missing dataset"):
         PVCalibrationRecord.read(h5_path, json_path)
+
+
+def test_a_restrained_ventricle_is_calibrated_back_with_its_restraint(config, tmp_path):
+    """A recording of a ventricle with a pericardial restraint (the independent code, the
+    restraint on its sphere): calibrated with the restraint's stiffness and free volume freed, every
+    parameter within 3 standard errors of the truth and the misfit that of the noise; held at no
+    restraint, the fit misses by far more than the noise."""
+    from cardiocal.muscle.config import law_from_config
+    from cardiocal.reduced.cavity0d import cavity_from_config
+    from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+
+    section = copy.deepcopy(config["cavity0d"])
+    section["pericardial_restraint"] = {"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4}
+    law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
+    sphere, valves, windkessel, atrial = cavity_from_config(section)
+    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
+    beat = simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6)
+    time_s, pressure, volume = record(beat, CATHETER, 6, 0.137, seed=2104)
+    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": 8e-6}))
+    start = copy.deepcopy(section)
+    start["pericardial_restraint"] = {"stiffness_pa": 500.0, "free_volume_m3": 1.2e-4}
+    start["sigma0_pa"] *= 0.9
+    start["calibration"]["free"] = ["sigma0_pa", "circulation.Rp_pa_s_m3", "pericardial_restraint.stiffness_pa", "pericardial_restraint.free_volume_m3", "volume_drift_m3_per_s"]
+    start["calibration"]["bounds"].update({"pericardial_restraint.stiffness_pa": [0.0, 1e5], "pericardial_restraint.free_volume_m3": [5e-5, 2e-4]})
+    fit = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
+    truth = {"sigma0_pa": section["sigma0_pa"], "circulation.Rp_pa_s_m3": section["circulation"]["Rp_pa_s_m3"], "pericardial_restraint.stiffness_pa": 900.0,
+             "pericardial_restraint.free_volume_m3": 1.1e-4, "volume_drift_m3_per_s": CATHETER["drift_m3_per_s"]}  # fmt: skip
+    assert fit.fit.converged and fit.reduced_chi_square(recording) == pytest.approx(1.0, abs=0.1)
+    for name, value, se in zip(fit.fit.names, fit.fit.value, fit.fit.standard_error):
+        assert abs(value - truth[name]) < 3.0 * se, (name, value, truth[name], se)
+    start["calibration"]["free"] = ["sigma0_pa", "circulation.Rp_pa_s_m3", "volume_drift_m3_per_s"]
+    start["pericardial_restraint"]["stiffness_pa"] = 0.0
+    assert calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start)).reduced_chi_square(recording) > 3.0
