@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 CORES  ?= 2
 
-.PHONY: run test test-all report synth verify benchmark clean
+.PHONY: run test test-all lint report synth verify benchmark clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,6 +19,11 @@ run: $(STAMP)
 # the default suite on $(CORES) pytest-xdist workers (tests are independent of order and of each other's files)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(CORES)
+
+# static checks of the Python code (pyproject.toml [tool.ruff]) and of the rules' formatting
+lint: $(STAMP)
+	$(BIN)/ruff check src tests workflow/scripts benchmarks
+	$(BIN)/snakefmt --check Snakefile workflow/rules
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''

@@ -17,7 +17,6 @@ import pytest
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, reclamp_weights, twitch_structure
 from cardiocal.discrepancy.residuals import diagnose
-from cardiocal.reduced.fiber1d import passive_stretch
 from cardiocal.synth.papillary_effects import SHORT_SIGNAL, PreloadSlowedRelaxation, draw_case, write_case
 
 SEED = 7

@@ -236,7 +236,7 @@ class TwitchResiduals:
         return with_parameters(self.law, self.row_values(X))
 
     def simulate(self, X: np.ndarray) -> TwitchSimulation:
-        P, n = X.shape[0], len(self.twitches)
+        P = X.shape[0]
         protocol = Protocol(
             np.tile([t.preload_n for t in self.twitches], P),
             np.tile([t.afterload_n for t in self.twitches], P),
