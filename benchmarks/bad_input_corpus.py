@@ -26,6 +26,7 @@ DOC = ROOT / "docs" / "workflow.md"
 sys.path.insert(0, str(ROOT))
 
 from doc_blocks import replace_block  # noqa: E402 (benchmarks/, the script's folder)
+
 from tests.corpus.cases import CASES, PREVIOUS_RESULT, run_case  # noqa: E402
 
 

@@ -35,7 +35,12 @@ import numpy as np
 import yaml
 
 from cardiocal.imaging.registration import BsdirSettings, register_series
-from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, polygon_mask, sector_mean
+from cardiocal.imaging.strain import (
+    green_strain_2d,
+    long_axis_cylindrical,
+    polygon_mask,
+    sector_mean,
+)
 from cardiocal.imaging.tagged import TagSettings, render_tagged_frame
 from cardiocal.synth.phantom import PhantomGeometry
 from cardiocal.synth.tagged import in_plane_displacement, slice_grid, truth_on_grid

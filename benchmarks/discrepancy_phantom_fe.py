@@ -43,7 +43,13 @@ def main() -> None:
         os.environ[variable] = "1"
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
-    from cardiocal.discrepancy.phantom import PhantomProblem, analysis_settings, measured_for_case, phantom_candidates, sweep_case
+    from cardiocal.discrepancy.phantom import (
+        PhantomProblem,
+        analysis_settings,
+        measured_for_case,
+        phantom_candidates,
+        sweep_case,
+    )
     from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, fe_runs
     from cardiocal.discrepancy.selection import analyse
     from cardiocal.io import Meta, write_json

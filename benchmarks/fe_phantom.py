@@ -76,8 +76,8 @@ def run_one(
     from cardiocal.fe.post import folded_elements
     from cardiocal.mesh import load_phantom_mesh
     from cardiocal.motion import RobustSplineSettings, read_apex_motion
-    from cardiocal.phantom.marker_store import screen_raw_markers
     from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
+    from cardiocal.phantom.marker_store import screen_raw_markers
     from cardiocal.phantom.simulate import simulate_cycle
     from cardiocal.phantom.stage import PhantomSettings, marker_references
 

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-
 #: quadrature points a tetrahedron of the solver's rule (``--quadrature-order``)
 POINTS = {2: 4, 5: 14}
 

@@ -47,7 +47,16 @@ def main() -> None:
 
     from threadpoolctl import threadpool_info
 
-    from cardiocal.fe import Fixed, NeoHookean, Options, Problem, Spring, Yeoh, flexibility_sensitivity, sensitivities
+    from cardiocal.fe import (
+        Fixed,
+        NeoHookean,
+        Options,
+        Problem,
+        Spring,
+        Yeoh,
+        flexibility_sensitivity,
+        sensitivities,
+    )
     from cardiocal.io import Meta, write_json
     from cardiocal.phantom.drive import apex_drive
     from cardiocal.phantom.simulate import cycle_times

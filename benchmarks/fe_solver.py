@@ -41,7 +41,13 @@ import numpy as np
 
 
 def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
-    from cardiocal.fe import NeoHookean, Options, PrescribedDisplacement, RivlinExtensionTorsion, reaction
+    from cardiocal.fe import (
+        NeoHookean,
+        Options,
+        PrescribedDisplacement,
+        RivlinExtensionTorsion,
+        reaction,
+    )
     from cardiocal.fe.solver import Problem
     from cardiocal.mesh import primitives
 

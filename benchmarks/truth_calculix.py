@@ -36,7 +36,12 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
     from cardiocal.fe.solver import Problem
     from cardiocal.phantom.drive import BaseSupport
     from cardiocal.phantom.simulate import cycle_conditions
-    from cardiocal.synth.truth_run import read_positions_csv, truth_marker_references, truth_mesh, truth_motion_table
+    from cardiocal.synth.truth_run import (
+        read_positions_csv,
+        truth_marker_references,
+        truth_mesh,
+        truth_motion_table,
+    )
 
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     settings = truth["truth_run"]

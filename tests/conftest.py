@@ -11,8 +11,8 @@ from pathlib import Path
 for _variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
 
-import pytest
-import yaml
+import pytest  # noqa: E402 (after the thread counts above)
+import yaml  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -1,6 +1,7 @@
 """cardiocal: measured heart-mechanics data -> simulation -> what the model gets wrong, why, and the gain of fixing it."""
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("cardiocal")

@@ -127,7 +127,9 @@ def swap_first_rows_of(key_columns: tuple[int, ...]) -> Callable[[list[str]], li
     """Swap the first two rows of one series (time then goes backwards)."""
 
     def apply(lines):
-        key = lambda line: tuple(line.split(",")[k] for k in key_columns)
+        def key(line):
+            return tuple(line.split(",")[k] for k in key_columns)
+
         second = next(i for i in range(2, len(lines)) if key(lines[i]) == key(lines[1]))
         lines[1], lines[second] = lines[second], lines[1]
         return lines
@@ -176,7 +178,7 @@ CASES: tuple[Case, ...] = (
     Case("marker tracks", "an empty cell", column(MARKERS, "y_px", lambda c: "", slice(3, 4)), "case_A.csv", "y_px"),
     Case("marker tracks", "a NaN pixel", column(MARKERS, "x_px", lambda c: "nan", slice(6, 7)), "case_A.csv", "x_px"),
     Case("marker tracks", "times in ms", column(MARKERS, "time_s", scaled(1000.0)), "case_A.csv", "time_s"),
-    Case("marker tracks", "the apex marker left out", line_edit(MARKERS, lambda ls: [ls[0]] + [l for l in ls[1:] if l.split(",")[2] != "5"]), "case_A.csv", "marker"),
+    Case("marker tracks", "the apex marker left out", line_edit(MARKERS, lambda ls: [ls[0]] + [row for row in ls[1:] if row.split(",")[2] != "5"]), "case_A.csv", "marker"),
     Case("marker tracks", "a decimal comma (a surplus field)", column(MARKERS, "y_px", lambda c: c.replace(".", ","), slice(2, 3)), "case_A.csv", None),
     Case("marker tracks", "Latin-1 text", latin1(MARKERS), "case_A.csv", None),
     Case("marker tracks", "a header and no rows", line_edit(MARKERS, lambda ls: ls[:1]), "case_A.csv", None),
@@ -187,7 +189,7 @@ CASES: tuple[Case, ...] = (
     Case("camera model", "the scale in m per pixel", replace_text(CAMERAS, "scale_mm_per_px: 0.2", "scale_mm_per_px: 0.0002", 3), "cameras.yaml", "apex_plane"),
     Case("camera model", "the apex-plane centre in m", replace_text(CAMERAS, "- -70.0", "- -0.07"), "cameras.yaml", "apex_plane"),
     Case("camera model", "a misspelt key", replace_text(CAMERAS, "scale_mm_per_px: 0.2", "scale_mm_per_pix: 0.2"), "cameras.yaml", "cameras.apex.scale_mm_per_pix"),
-    Case("camera model", "the apex plane left out", line_edit(CAMERAS, lambda ls: ls[: next(i for i, l in enumerate(ls) if l.startswith("apex_plane"))]), "cameras.yaml", "(top level)"),
+    Case("camera model", "the apex plane left out", line_edit(CAMERAS, lambda ls: ls[: next(i for i, row in enumerate(ls) if row.startswith("apex_plane"))]), "cameras.yaml", "(top level)"),
     Case("camera model", "a NaN scale", replace_text(CAMERAS, "scale_mm_per_px: 0.2", "scale_mm_per_px: .nan"), "cameras.yaml", "cameras.apex.scale_mm_per_px"),
     Case("camera model", "an axis that is no axis", replace_text(CAMERAS, "image_x_axis: +x", "image_x_axis: +q"), "cameras.yaml", "cameras.apex.image_x_axis"),
     Case("camera model", "not YAML", write_bytes(CAMERAS, b"cameras: [apex: {\n"), "cameras.yaml", None),
@@ -208,7 +210,7 @@ CASES: tuple[Case, ...] = (
     Case("papillary specimen", "a negative radius", replace_text(SPECIMEN, "radius_mm: 1.3", "radius_mm: -1.3"), "specimen.yaml", "radius_mm"),
     Case("papillary specimen", "the radius in m", replace_text(SPECIMEN, "radius_mm: 1.3", "radius_mm: 0.0013"), "specimen.yaml", None),
     Case("papillary specimen", "a misspelt key", replace_text(SPECIMEN, "radius_mm: 1.3", "radius: 1.3"), "specimen.yaml", "radius"),
-    Case("papillary specimen", "the length left out", line_edit(SPECIMEN, lambda ls: [l for l in ls if not l.startswith("length_mm")]), "specimen.yaml", "(top level)"),
+    Case("papillary specimen", "the length left out", line_edit(SPECIMEN, lambda ls: [row for row in ls if not row.startswith("length_mm")]), "specimen.yaml", "(top level)"),
     Case("papillary specimen", "a NaN length", replace_text(SPECIMEN, "length_mm: 5.0", "length_mm: .nan"), "specimen.yaml", "length_mm"),
     Case("papillary specimen", "Latin-1 text", latin1(SPECIMEN), "specimen.yaml", None),
     Case("papillary specimen", "a folder where the file belongs", folder_instead(SPECIMEN), "specimen.yaml", None),

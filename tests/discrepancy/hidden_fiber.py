@@ -40,12 +40,29 @@ import numpy as np
 
 from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
 from cardiocal.calibrate.papillary_data import PapillaryData, read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, analyse_fiber, fiber_candidates, series_noise_sd
+from cardiocal.discrepancy.fiber import (
+    FiberDiscrepancySettings,
+    FiberProblem,
+    analyse_fiber,
+    fiber_candidates,
+    series_noise_sd,
+)
 from cardiocal.discrepancy.selection import fit, held_out
 from cardiocal.muscle.config import law_from_config
 from cardiocal.muscle.laws import MuscleLaw
 from cardiocal.reduced.fiber1d import Fiber
-from cardiocal.synth.papillary_effects import CANDIDATE_KINDS, KINDS, SHORT_SIGNAL, Signal, HiddenCase, draw_case, record_protocol, simulate_case, write_case, write_recording
+from cardiocal.synth.papillary_effects import (
+    CANDIDATE_KINDS,
+    KINDS,
+    SHORT_SIGNAL,
+    HiddenCase,
+    Signal,
+    draw_case,
+    record_protocol,
+    simulate_case,
+    write_case,
+    write_recording,
+)
 
 #: candidate -> (its parameter, the effect's size in its terms from HiddenEffect.equivalent):
 #: tangent Es (1 + 2 stiffening e_s) against Es exp(b e_s) ~ Es (1 + b e_s) gives stiffening ~ b / 2

@@ -31,11 +31,15 @@ from cardiocal.discrepancy.fiber import (
     relaxation_time_s,
 )
 from cardiocal.errors import InputError
-from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, TransducerLag
-from cardiocal.muscle.laws import TwitchContext
-from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
 from cardiocal.io import Meta, write_json
 from cardiocal.muscle.config import law_from_config
+from cardiocal.muscle.extensions import (
+    LengthDependentActivation,
+    NonlinearSeriesElement,
+    TransducerLag,
+)
+from cardiocal.muscle.laws import TwitchContext
+from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
 from cardiocal.synth.papillary_effects import SHORT_SIGNAL, draw_case, write_case
 
 spec = importlib.util.spec_from_file_location("hidden_fiber", Path(__file__).with_name("hidden_fiber.py"))

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cardiocal.muscle.laws import UNIAXIAL, SeriesElement, TwitchActivation, TwitchContext
 from cardiocal.muscle.config import law_from_config
+from cardiocal.muscle.laws import UNIAXIAL, SeriesElement, TwitchActivation, TwitchContext
 from cardiocal.synth import papillary_effects as effects
 from cardiocal.synth.papillary_effects import (
     CANDIDATE_KINDS,

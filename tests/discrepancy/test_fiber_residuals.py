@@ -15,9 +15,19 @@ import numpy as np
 import pytest
 
 from cardiocal.calibrate.papillary_data import read_papillary
-from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, FiberProblem, reclamp_weights, twitch_structure
+from cardiocal.discrepancy.fiber import (
+    FiberDiscrepancySettings,
+    FiberProblem,
+    reclamp_weights,
+    twitch_structure,
+)
 from cardiocal.discrepancy.residuals import diagnose
-from cardiocal.synth.papillary_effects import SHORT_SIGNAL, PreloadSlowedRelaxation, draw_case, write_case
+from cardiocal.synth.papillary_effects import (
+    SHORT_SIGNAL,
+    PreloadSlowedRelaxation,
+    draw_case,
+    write_case,
+)
 
 SEED = 7
 

@@ -17,7 +17,12 @@ import numpy as np
 import pytest
 
 from cardiocal.discrepancy import Settings, analyse
-from cardiocal.discrepancy.phantom import CaseTrajectories, PhantomProblem, marker_jackknife, sentence
+from cardiocal.discrepancy.phantom import (
+    CaseTrajectories,
+    PhantomProblem,
+    marker_jackknife,
+    sentence,
+)
 from cardiocal.phantom.markers import MeasuredComponent
 
 TRUE_COMPLIANCE_MM = 3.675

@@ -5,7 +5,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cardiocal.fe import Fixed, NeoHookean, PrescribedDisplacement, Spring, reaction, solve_quasistatic
+from cardiocal.fe import (
+    Fixed,
+    NeoHookean,
+    PrescribedDisplacement,
+    Spring,
+    reaction,
+    solve_quasistatic,
+)
 from cardiocal.fe.boundary import rotation_matrix
 
 LENGTH, AREA, MU = 4.0, 1.0, 10.0

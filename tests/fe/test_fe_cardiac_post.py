@@ -17,7 +17,14 @@ field (one frame per element and point) that the laws' energies do not see in th
 import numpy as np
 import pytest
 
-from cardiocal.fe import Fixed, PrescribedDisplacement, element_fields, evaluate, line_points, solve_quasistatic
+from cardiocal.fe import (
+    Fixed,
+    PrescribedDisplacement,
+    element_fields,
+    evaluate,
+    line_points,
+    solve_quasistatic,
+)
 from cardiocal.fe.cardiac_laws import ActiveStress, CardiacModel, Guccione, HolzapfelOgden
 from cardiocal.fe.fibres import FibreField, TruncatedEllipsoid, ellipsoid_fibres, quadrature_points
 from cardiocal.fe.solver import Options

@@ -3,7 +3,17 @@
 import numpy as np
 import pytest
 
-from cardiocal.fe import Fixed, MooneyRivlin, NeoHookean, Options, PrescribedDisplacement, Spring, Yeoh, reaction, solve_quasistatic
+from cardiocal.fe import (
+    Fixed,
+    MooneyRivlin,
+    NeoHookean,
+    Options,
+    PrescribedDisplacement,
+    Spring,
+    Yeoh,
+    reaction,
+    solve_quasistatic,
+)
 from cardiocal.fe.kinematics import invariants
 
 LENGTH, AREA = 4.0, 1.0

@@ -7,7 +7,16 @@ import pytest
 from skfem import MeshTet2
 
 from cardiocal.errors import ConvergenceError, InputError
-from cardiocal.fe import Fixed, Gent, NeoHookean, Options, PrescribedDisplacement, RigidMotion, reaction, solve_quasistatic
+from cardiocal.fe import (
+    Fixed,
+    Gent,
+    NeoHookean,
+    Options,
+    PrescribedDisplacement,
+    RigidMotion,
+    reaction,
+    solve_quasistatic,
+)
 from cardiocal.fe.boundary import piecewise_linear, rotation_matrix
 from cardiocal.fe.linear import KrylovSettings
 from cardiocal.fe.solver import Problem, extrapolated

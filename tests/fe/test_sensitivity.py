@@ -5,8 +5,21 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cardiocal.fe import Fixed, NeoHookean, Options, PrescribedDisplacement, Problem, RigidMotion, Spring, Yeoh, evaluate, flexibility_sensitivity, point_sensitivities, sensitivities
 from cardiocal.errors import InputError
+from cardiocal.fe import (
+    Fixed,
+    NeoHookean,
+    Options,
+    PrescribedDisplacement,
+    Problem,
+    RigidMotion,
+    Spring,
+    Yeoh,
+    evaluate,
+    flexibility_sensitivity,
+    point_sensitivities,
+    sensitivities,
+)
 from cardiocal.fe.boundary import rotation_matrix
 
 LENGTH, MU = 4.0, 10.0

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from cardiocal.imaging.registration import BsdirSettings, register_series
-from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, polygon_mask, sector_mean
+from cardiocal.imaging.strain import (
+    green_strain_2d,
+    long_axis_cylindrical,
+    polygon_mask,
+    sector_mean,
+)
 from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.synth.tagged import truth_on_grid

@@ -8,7 +8,12 @@ import pytest
 
 from cardiocal.errors import InputError
 from cardiocal.imaging.registration import BsdirSettings, register_series
-from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, polygon_mask, sector_mean
+from cardiocal.imaging.strain import (
+    green_strain_2d,
+    long_axis_cylindrical,
+    polygon_mask,
+    sector_mean,
+)
 from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 
@@ -17,9 +22,9 @@ TISSUE_HALF_WIDTH_MM = 33.0
 
 
 def stretch(amount):
-    """Homogeneous incompressible (2D) stretch along c2: F = diag(1/sqrt(l), l), l = 1 + amount."""
-    l = 1.0 + amount
-    return lambda X: np.stack([X[:, 0] * (1 / np.sqrt(l) - 1), X[:, 1] * (l - 1)], axis=1)
+    """Homogeneous incompressible (2D) stretch along c2: F = diag(1/sqrt(s), s), s = 1 + amount."""
+    s = 1.0 + amount
+    return lambda X: np.stack([X[:, 0] * (1 / np.sqrt(s) - 1), X[:, 1] * (s - 1)], axis=1)
 
 
 def shear(amount):

@@ -12,7 +12,13 @@ import SimpleITK as sitk
 
 from cardiocal.errors import InputError
 from cardiocal.imaging.mri import write_nifti
-from cardiocal.imaging.segment import SegmentationParams, dice, read_stack, segment, surface_distances_mm
+from cardiocal.imaging.segment import (
+    SegmentationParams,
+    dice,
+    read_stack,
+    segment,
+    surface_distances_mm,
+)
 from cardiocal.mesh.stage import run_segment_mri
 from cardiocal.synth.phantom import MriProtocol, PhantomGeometry, truth_masks
 

@@ -6,18 +6,19 @@ import numpy as np
 import pytest
 
 from cardiocal.motion import (
+    RobustSplineSettings,
     apex_plane_displacement,
     fit_apex_motion,
     marker_displacement,
     read_apex_motion,
     read_cameras,
     read_marker_tracks,
-    RobustSplineSettings,
     robust_smoothing_spline,
     run_fit_apex_motion,
 )
 from cardiocal.synth import markers as synth_markers
 from cardiocal.synth.markers import TruthApexMotion
+
 
 def test_rim_point_follows_eq1():
     """A rigid rotation of the apex plane moves the rim point at O + (0, r) by eq. 1."""

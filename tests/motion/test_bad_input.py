@@ -28,7 +28,10 @@ def _corrupt(good_raw, tmp_path, edit):
 
 def _swap_rows(lines):
     """Swap the first two rows of one (camera, marker) series: its time then goes backwards."""
-    key = lambda line: tuple(line.split(",")[1:3])
+
+    def key(line):
+        return tuple(line.split(",")[1:3])
+
     first = 1
     second = next(i for i in range(first + 1, len(lines)) if key(lines[i]) == key(lines[first]))
     lines[first], lines[second] = lines[second], lines[first]
@@ -36,7 +39,7 @@ def _swap_rows(lines):
 
 
 CASES = {
-    "missing column": (lambda lines: [",".join(l.split(",")[:4]) for l in lines], "y_px", "missing column"),
+    "missing column": (lambda lines: [",".join(line.split(",")[:4]) for line in lines], "y_px", "missing column"),
     "text in a number": (lambda lines: lines[:5] + [lines[5].replace(lines[5].split(",")[3], "abc")] + lines[6:], "x_px", "not a number at line 6"),
     "non-monotone time": (_swap_rows, "time_s", "does not increase"),
     "unknown camera": (lambda lines: lines[:2] + [lines[2].replace(",side,", ",front,").replace(",apex,", ",front,")] + lines[3:], "camera", "unknown camera 'front'"),

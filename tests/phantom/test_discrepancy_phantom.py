@@ -26,7 +26,15 @@ from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.fe import NeoHookean
 from cardiocal.fe.materials import stress_and_tangent
 from cardiocal.synth.markers import rig_from_truth
-from cardiocal.synth.phantom_effects import KINDS, Clock, ExponentialGel, MarkerCamera, TwoRegions, bead_play, draw_effect
+from cardiocal.synth.phantom_effects import (
+    KINDS,
+    Clock,
+    ExponentialGel,
+    MarkerCamera,
+    TwoRegions,
+    bead_play,
+    draw_effect,
+)
 
 from .hidden_phantom import EVALUATION_SEEDS, detection_power, format_row, run_case, stage_settings
 
@@ -106,12 +114,12 @@ def test_two_regions_gives_each_element_its_own_law_balanced_at_rest_by_one_pres
     F = np.broadcast_to(stretch + 0.05 * np.arange(9).reshape(3, 3) / 9, (2, 1, 3, 3)).copy()
     _, A = stress_and_tangent(law, F, isochoric=False, cells=slice(2, 4))
     h = 1e-6
-    for k, l in ((0, 1), (2, 2)):
+    for k, m in ((0, 1), (2, 2)):
         step = np.zeros((3, 3))
-        step[k, l] = h
+        step[k, m] = h
         plus, _ = stress_and_tangent(law, F + step, isochoric=False, tangent=False, cells=slice(2, 4))
         minus, _ = stress_and_tangent(law, F - step, isochoric=False, tangent=False, cells=slice(2, 4))
-        np.testing.assert_allclose(A[..., k, l], (plus - minus) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(A[..., k, m], (plus - minus) / (2 * h), atol=1e-6)
 
 
 def test_bead_play_lags_the_tissue_by_its_play_and_holds_at_reversals():

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.solver import Options
 from cardiocal.mesh.primitives import thick_tube
 from cardiocal.motion import ApexMotionTable, marker_displacement
-from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.phantom import BaseSupport, apex_drive, simulate_cycle
 from cardiocal.phantom.drive import apex_rim_elements, apex_slip_mm
 

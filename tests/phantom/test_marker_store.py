@@ -10,7 +10,11 @@ import pytest
 from cardiocal.errors import InputError
 from cardiocal.io import Meta
 from cardiocal.motion import RobustSplineSettings
-from cardiocal.phantom.marker_store import read_screened_markers, screen_raw_markers, write_screened_markers
+from cardiocal.phantom.marker_store import (
+    read_screened_markers,
+    screen_raw_markers,
+    write_screened_markers,
+)
 from cardiocal.phantom.stage import PhantomSettings, marker_references
 
 from .test_stage import STAGE_PARAMS

@@ -17,16 +17,31 @@ import pytest
 
 from cardiocal.discrepancy import Settings
 from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
-from cardiocal.discrepancy.phantom import CANDIDATES, MeasuredStrain, PhantomProblem, StrainWitness, discovery_library, physics, strain_contribution, strain_sentence
-from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe, locate_sectors, run_sector_strains
+from cardiocal.discrepancy.phantom import (
+    CANDIDATES,
+    MeasuredStrain,
+    PhantomProblem,
+    StrainWitness,
+    discovery_library,
+    physics,
+    strain_contribution,
+    strain_sentence,
+)
+from cardiocal.discrepancy.phantom_fe import (
+    CaseModel,
+    RefineSettings,
+    analyse_on_fe,
+    locate_sectors,
+    run_sector_strains,
+)
 from cardiocal.discrepancy.selection import analyse, fit
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean
 from cardiocal.imaging.bsdir import COMPONENTS
 from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.io import Meta
-from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
 from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 

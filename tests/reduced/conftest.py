@@ -10,10 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cardiocal.muscle import CrossBridge, ExponentialPassive, MuscleLaw, PiecewiseLinear, Relaxation, SeriesElement, TwitchActivation
-from cardiocal.reduced import Fiber
+from cardiocal.muscle import (
+    CrossBridge,
+    ExponentialPassive,
+    MuscleLaw,
+    PiecewiseLinear,
+    Relaxation,
+    SeriesElement,
+    TwitchActivation,
+)
 from cardiocal.muscle.batch import with_parameters
 from cardiocal.muscle.config import law_from_config
+from cardiocal.reduced import Fiber
 from cardiocal.reduced.cavity0d import cavity_from_config
 from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
 
@@ -47,8 +55,8 @@ def write_twitches(folder: Path, rows: list[tuple[float, float | None, np.ndarra
         writer = csv.writer(handle)
         writer.writerow(["preload_mn", "afterload_mn", "time_s", "length_mm", "force_mn"])
         for preload, afterload, time_s, length_mm, force_mn in rows:
-            for t, l, f in zip(time_s, length_mm, force_mn):
-                writer.writerow([preload, "" if afterload is None else afterload, f"{t:.6f}", f"{l:.6f}", f"{f:.4f}"])
+            for t, length, force in zip(time_s, length_mm, force_mn):
+                writer.writerow([preload, "" if afterload is None else afterload, f"{t:.6f}", f"{length:.6f}", f"{force:.4f}"])
     yaml_path.write_text(f"length_mm: 5.0\nradius_mm: {radius_mm}\ntemperature_c: 25.0\n")
     return csv_path, yaml_path
 

@@ -6,7 +6,14 @@ import json
 
 import h5py
 import numpy as np
-from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, calibrate_passive, static_balance_points, write_calibration
+
+from cardiocal.calibrate.fiber import (
+    CalibrationSettings,
+    calibrate,
+    calibrate_passive,
+    static_balance_points,
+    write_calibration,
+)
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.io import Meta
 from cardiocal.muscle import get_parameter, law_from_config, with_parameters

@@ -13,7 +13,15 @@ import dataclasses
 
 import numpy as np
 import pytest
-from cardiocal.calibrate.fiber import CalibrationSettings, PreloadSplitResiduals, TwitchResiduals, calibrate, free_if_warranted, refine
+
+from cardiocal.calibrate.fiber import (
+    CalibrationSettings,
+    PreloadSplitResiduals,
+    TwitchResiduals,
+    calibrate,
+    free_if_warranted,
+    refine,
+)
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.muscle import TwitchActivation, get_parameter, law_from_config, with_parameters
 from cardiocal.synth.papillary import PreloadDelayedActivation

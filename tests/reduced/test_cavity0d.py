@@ -6,14 +6,22 @@ import copy
 import json
 
 import h5py
-
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.io import Meta
-from cardiocal.muscle import CrossBridge, MuscleLaw, NeoHookeanPassive, PiecewiseLinear, Relaxation, SeriesElement, TwitchActivation, law_from_config
+from cardiocal.muscle import (
+    CrossBridge,
+    MuscleLaw,
+    NeoHookeanPassive,
+    PiecewiseLinear,
+    Relaxation,
+    SeriesElement,
+    TwitchActivation,
+    law_from_config,
+)
 from cardiocal.reduced.cavity0d import (
     EJECTION,
     FILLING,
@@ -150,7 +158,13 @@ def _cavities(law, section):
     import dataclasses
 
     from cardiocal.muscle import TwitchContext, with_parameters
-    from cardiocal.reduced.cavity0d import PeriodicActivation, _Cavity, _CompiledCavity, cavity_from_config, cavity_stepper
+    from cardiocal.reduced.cavity0d import (
+        PeriodicActivation,
+        _Cavity,
+        _CompiledCavity,
+        cavity_from_config,
+        cavity_stepper,
+    )
 
     sphere, valves, windkessel, atrial = cavity_from_config(section)
     law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})

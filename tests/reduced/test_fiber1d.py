@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from cardiocal.muscle import UNIAXIAL, TwitchContext
-from cardiocal.reduced import ISOMETRIC_CONTRACTION, ISOMETRIC_RELAXATION, ISOTONIC, Fiber, Protocol, passive_stretch, simulate_twitches
+from cardiocal.reduced import (
+    ISOMETRIC_CONTRACTION,
+    ISOMETRIC_RELAXATION,
+    ISOTONIC,
+    Fiber,
+    Protocol,
+    passive_stretch,
+    simulate_twitches,
+)
 from cardiocal.reduced.fiber1d import _Stepper
 
 

@@ -18,7 +18,11 @@ import pytest
 
 from cardiocal.muscle import TwitchContext
 from cardiocal.muscle.batch import with_parameters
-from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation
+from cardiocal.muscle.extensions import (
+    LengthDependentActivation,
+    NonlinearSeriesElement,
+    PreloadDependentRelaxation,
+)
 from cardiocal.reduced import ISOMETRIC_CONTRACTION, ISOTONIC, Fiber, Protocol, simulate_twitches
 from cardiocal.reduced.fiber1d import _Stepper
 from cardiocal.reduced.fiber1d_compiled import compiled_arguments, compiled_residual

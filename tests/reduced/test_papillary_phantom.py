@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cardiocal.synth.papillary import TwitchActivation, truth_law
 from cardiocal.reduced import Fiber, Protocol, simulate_twitches
+from cardiocal.synth.papillary import TwitchActivation, truth_law
 
 
 def half_relaxation_time(sim, row):
@@ -47,7 +47,12 @@ def test_synth_rewrites_the_shipped_files(truth, repo_root, tmp_path):
 def test_calibrated_baseline_relaxes_too_early_at_the_low_preload(repo_root, config):
     """Fig 3(d): with one set of relaxation parameters the model fits the high preload and relaxes
     earlier than the low-preload data."""
-    from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, relaxation_masks, twitch_traces
+    from cardiocal.calibrate.fiber import (
+        CalibrationSettings,
+        calibrate,
+        relaxation_masks,
+        twitch_traces,
+    )
     from cardiocal.calibrate.papillary_data import read_papillary
     from cardiocal.muscle import law_from_config
 

@@ -1,8 +1,13 @@
 """Rule bsdir_strain: register the tagged series, sector strains, compare with the FE (Fig 9)."""
 
-from cardiocal.imaging.bsdir import bsdir_strain, compare_sector_strains, fe_sector_strain, sector_reference_points
-from cardiocal.imaging.strain_store import SectorStrains
+from cardiocal.imaging.bsdir import (
+    bsdir_strain,
+    compare_sector_strains,
+    fe_sector_strain,
+    sector_reference_points,
+)
 from cardiocal.imaging.registration import BsdirSettings
+from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to

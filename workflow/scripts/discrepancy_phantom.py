@@ -4,11 +4,20 @@ import json
 
 import numpy as np
 
-from cardiocal.discrepancy.phantom import StrainWitness, analysis_settings, discovery_library, marker_jackknife, phantom_candidates, sentence, strain_contribution, strain_sentence
+from cardiocal.discrepancy.fe_runs_store import write_fe_runs
+from cardiocal.discrepancy.phantom import (
+    StrainWitness,
+    analysis_settings,
+    discovery_library,
+    marker_jackknife,
+    phantom_candidates,
+    sentence,
+    strain_contribution,
+    strain_sentence,
+)
+from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model, fe_runs
 from cardiocal.discrepancy.selection import analyse
 from cardiocal.imaging.strain_store import SectorStrains
-from cardiocal.discrepancy.fe_runs_store import write_fe_runs
-from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model, fe_runs
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh

@@ -85,7 +85,13 @@ from cardiocal.errors import InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.config import law_from_config
 from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw
-from cardiocal.reduced.fiber1d import PHASE_NAMES, Fiber, Protocol, TwitchSimulation, simulate_twitches
+from cardiocal.reduced.fiber1d import (
+    PHASE_NAMES,
+    Fiber,
+    Protocol,
+    TwitchSimulation,
+    simulate_twitches,
+)
 
 log = logging.getLogger("cardiocal")
 

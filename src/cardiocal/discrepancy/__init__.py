@@ -10,9 +10,20 @@ from collections.abc import Mapping
 from typing import Any
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
-from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose, second_difference_noise_sd
-from cardiocal.discrepancy.selection import Analysis, DiscrepancyProblem, Fit, Settings, analyse, fit, score_test
-
+from cardiocal.discrepancy.residuals import (
+    ResidualDiagnostics,
+    diagnose,
+    second_difference_noise_sd,
+)
+from cardiocal.discrepancy.selection import (
+    Analysis,
+    DiscrepancyProblem,
+    Fit,
+    Settings,
+    analyse,
+    fit,
+    score_test,
+)
 
 
 def check_candidates(config: Mapping[str, Any], source: str | None = None) -> None:

@@ -66,11 +66,22 @@ from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import autocorrelation
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse, bootstrap_gain, heldout_gain
+from cardiocal.discrepancy.selection import (
+    Analysis,
+    Settings,
+    analyse,
+    bootstrap_gain,
+    heldout_gain,
+)
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
-from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation, TransducerLag
+from cardiocal.muscle.extensions import (
+    LengthDependentActivation,
+    NonlinearSeriesElement,
+    PreloadDependentRelaxation,
+    TransducerLag,
+)
 from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
 from cardiocal.reduced.fiber1d import ISOMETRIC_RELAXATION, Fiber, Protocol, simulate_twitches
 

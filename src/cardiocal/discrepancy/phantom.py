@@ -33,8 +33,8 @@ other two candidates act on the baseline run directly.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 import dataclasses
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,8 +49,8 @@ from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
 from cardiocal.imaging.bsdir import COMPONENTS as STRAIN_COMPONENTS
 from cardiocal.motion import ApexMotionTable
-from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.compare import COMPONENT_INDEX
+from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames, offset_free_residual
 from cardiocal.phantom.simulate import simulate_cycle
 

@@ -39,10 +39,24 @@ from skfem import MeshTet2
 from threadpoolctl import threadpool_limits
 
 from cardiocal.discrepancy.candidates import Candidate
-from cardiocal.discrepancy.phantom import FE_CANDIDATES, CaseTrajectories, MeasuredStrain, PhantomProblem, discovery_library, measured_for_case, physics
+from cardiocal.discrepancy.phantom import (
+    FE_CANDIDATES,
+    CaseTrajectories,
+    MeasuredStrain,
+    PhantomProblem,
+    discovery_library,
+    measured_for_case,
+    physics,
+)
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.errors import ConvergenceError, InputError
-from cardiocal.fe import Options, Solution, flexibility_sensitivity, point_sensitivities, sensitivities
+from cardiocal.fe import (
+    Options,
+    Solution,
+    flexibility_sensitivity,
+    point_sensitivities,
+    sensitivities,
+)
 from cardiocal.fe.post import folded_elements
 from cardiocal.imaging.bsdir import MIN_INSIDE_FRACTION, sector_strain_at_steps
 from cardiocal.imaging.strain_store import SectorStrains

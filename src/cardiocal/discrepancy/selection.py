@@ -48,8 +48,13 @@ from cardiocal.calibrate.lsq import fit_ending
 from cardiocal.discrepancy.candidates import Candidate, Parameter
 from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
-from cardiocal.discrepancy.verdict import MisfitTest, VerdictSettings, decide, explained_fraction, misfit_test
-
+from cardiocal.discrepancy.verdict import (
+    MisfitTest,
+    VerdictSettings,
+    decide,
+    explained_fraction,
+    misfit_test,
+)
 
 log = logging.getLogger("cardiocal")
 

@@ -31,10 +31,17 @@ Public API
     exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
 
+from cardiocal.fe.boundary import (
+    Fixed,
+    PrescribedDisplacement,
+    Pressure,
+    RigidMotion,
+    Spring,
+    piecewise_linear,
+)
 from cardiocal.fe.cardiac_laws import ActiveStress, CardiacModel, Guccione, HolzapfelOgden
-from cardiocal.fe.fibres import FibreField, TruncatedEllipsoid, ellipsoid_fibres, uniform_fibres
-from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, Pressure, RigidMotion, Spring, piecewise_linear
 from cardiocal.fe.exact import RivlinExtensionTorsion
+from cardiocal.fe.fibres import FibreField, TruncatedEllipsoid, ellipsoid_fibres, uniform_fibres
 from cardiocal.fe.materials import Gent, MooneyRivlin, NeoHookean, Yeoh
 from cardiocal.fe.post import (
     PointValues,
@@ -49,8 +56,8 @@ from cardiocal.fe.post import (
     write_hdf5,
     write_xdmf,
 )
-from cardiocal.fe.solver import IterationRecord, Options, Problem, Solution, solve_quasistatic
 from cardiocal.fe.sensitivity import Sensitivities, flexibility_sensitivity, sensitivities
+from cardiocal.fe.solver import IterationRecord, Options, Problem, Solution, solve_quasistatic
 
 __all__ = [
     "ActiveStress",

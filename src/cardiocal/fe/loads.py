@@ -20,7 +20,11 @@ import numpy as np
 from cardiocal.fe.assembly import MixedSpace
 from cardiocal.fe.boundary import Pressure, _evaluate
 from cardiocal.fe.facets import facet_basis
-from cardiocal.fe.kinematics import EYE, determinant_and_inverse_transpose, jacobian_second_derivative
+from cardiocal.fe.kinematics import (
+    EYE,
+    determinant_and_inverse_transpose,
+    jacobian_second_derivative,
+)
 
 
 class FollowerPressure:

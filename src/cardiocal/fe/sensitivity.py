@@ -40,7 +40,6 @@ from cardiocal.fe.linear import make_linear_solver
 from cardiocal.fe.materials import Material
 from cardiocal.fe.solver import Problem, Solution, _spring_matrix, boundary_facets
 
-
 #: GMRES tolerance of a step's sensitivity solves on a reused factorisation (the solver's own policy
 #: from ``Options.reuse_from_dofs`` unknowns, as its Newton iterations)
 SENSITIVITY_TOLERANCE = 1e-10

@@ -50,8 +50,8 @@ from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.fe.assembly import InadmissibleState, MixedSpace
 from cardiocal.fe.boundary import BoundaryCondition, Pressure, Spring
 from cardiocal.fe.facets import facet_basis
-from cardiocal.fe.loads import FollowerPressure
 from cardiocal.fe.linear import LINEAR_SOLVERS, KrylovSettings, make_linear_solver
+from cardiocal.fe.loads import FollowerPressure
 from cardiocal.fe.materials import Material, stress_and_tangent
 
 log = logging.getLogger(__name__)

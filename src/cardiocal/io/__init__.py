@@ -9,7 +9,17 @@ from cardiocal.io.atomic import (
     sha256_file,
     write_json,
 )
-from cardiocal.io.tables import check_config, open_hdf5, read_csv_columns, read_json, read_yaml, require_file, require_finite, require_non_decreasing, schema_error
+from cardiocal.io.tables import (
+    check_config,
+    open_hdf5,
+    read_csv_columns,
+    read_json,
+    read_yaml,
+    require_file,
+    require_finite,
+    require_non_decreasing,
+    schema_error,
+)
 
 __all__ = [
     "Meta",

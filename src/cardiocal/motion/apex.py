@@ -24,7 +24,12 @@ import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.motion.cameras import CameraRig
-from cardiocal.motion.spline import MAD_TO_SD, RobustSplineFit, RobustSplineSettings, robust_smoothing_spline
+from cardiocal.motion.spline import (
+    MAD_TO_SD,
+    RobustSplineFit,
+    RobustSplineSettings,
+    robust_smoothing_spline,
+)
 from cardiocal.motion.tracks import MarkerTracks, axis_observations
 
 

@@ -12,8 +12,8 @@ from skfem import MeshTet2
 
 from cardiocal.errors import ConvergenceError
 from cardiocal.fe import Options, Problem, Solution, locate
-from cardiocal.fe.post import interpolate_p2
 from cardiocal.fe.materials import Material
+from cardiocal.fe.post import interpolate_p2
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport, apex_drive, with_rim_hint
 

@@ -5,16 +5,24 @@ stress fields at the report times, transmural paths (Figs 12-14), an XDMF series
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import logging
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from skfem import MeshTet2
 
-from cardiocal.fe import NeoHookean, Options, Solution, cylindrical_components, element_fields, evaluate, write_xdmf
 from cardiocal.errors import InputError
+from cardiocal.fe import (
+    NeoHookean,
+    Options,
+    Solution,
+    cylindrical_components,
+    element_fields,
+    evaluate,
+    write_xdmf,
+)
 from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import cavity_volumes, folded_elements, locate
 from cardiocal.io import Meta, atomic_hdf5, put_dataset

@@ -46,7 +46,16 @@ import numpy as np
 from scipy.optimize import brentq
 
 from cardiocal.errors import ConvergenceError, InputError
-from cardiocal.muscle.laws import SPHERICAL, CrossBridge, ExponentialPassive, MuscleLaw, Relaxation, SeriesElement, TwitchActivation, TwitchContext
+from cardiocal.muscle.laws import (
+    SPHERICAL,
+    CrossBridge,
+    ExponentialPassive,
+    MuscleLaw,
+    Relaxation,
+    SeriesElement,
+    TwitchActivation,
+    TwitchContext,
+)
 from cardiocal.threads import one_blas_thread
 
 FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION = 1, 2, 3, 4

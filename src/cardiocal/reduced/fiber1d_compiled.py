@@ -26,8 +26,19 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from cardiocal.muscle.extensions import LengthDependentActivation, NonlinearSeriesElement, PreloadDependentRelaxation
-from cardiocal.muscle.laws import CrossBridge, ExponentialPassive, MuscleLaw, Relaxation, SeriesElement, TwitchActivation
+from cardiocal.muscle.extensions import (
+    LengthDependentActivation,
+    NonlinearSeriesElement,
+    PreloadDependentRelaxation,
+)
+from cardiocal.muscle.laws import (
+    CrossBridge,
+    ExponentialPassive,
+    MuscleLaw,
+    Relaxation,
+    SeriesElement,
+    TwitchActivation,
+)
 
 #: per-twitch scalars of the compiled residual, in this order
 PARAMETERS = (

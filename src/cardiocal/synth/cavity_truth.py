@@ -39,7 +39,14 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from cardiocal.muscle.laws import SPHERICAL, MuscleLaw, TwitchContext
-from cardiocal.reduced.cavity0d import PeriodicActivation, PeriodicPressure, Sphere, Valves, Windkessel, static_pressure
+from cardiocal.reduced.cavity0d import (
+    PeriodicActivation,
+    PeriodicPressure,
+    Sphere,
+    Valves,
+    Windkessel,
+    static_pressure,
+)
 
 FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION = 1, 2, 3, 4
 
@@ -160,11 +167,19 @@ class _Equations:
     def events(self, phase: int):
         """(event functions, the phase each one leads to) of ``phase``."""
         if phase in (FILLING, EJECTION):
-            closing = lambda t, s: s[1]
+
+            def closing(t, s):
+                return s[1]
+
             closing.terminal, closing.direction = True, (-1.0 if phase == FILLING else 1.0)
             return [closing], [ISOVOLUMIC_CONTRACTION if phase == FILLING else ISOVOLUMIC_RELAXATION]
-        opening_aortic = lambda t, s: self.pressure(phase, s, t) - s[6]
-        opening_mitral = lambda t, s: self.pressure(phase, s, t) - float(self.m.atrial(t))
+
+        def opening_aortic(t, s):
+            return self.pressure(phase, s, t) - s[6]
+
+        def opening_mitral(t, s):
+            return self.pressure(phase, s, t) - float(self.m.atrial(t))
+
         opening_aortic.terminal, opening_aortic.direction = True, 1.0
         opening_mitral.terminal, opening_mitral.direction = True, -1.0
         return [opening_aortic, opening_mitral], [EJECTION, FILLING]

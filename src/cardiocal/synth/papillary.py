@@ -92,8 +92,8 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
             force = simulation.force_n[b, ::every] * 1e3 + rng.normal(0.0, noise["force_sd_mn"], time_s.size)
             after = protocol.afterload_n[b]
             after_text = "" if not np.isfinite(after) else f"{after * 1e3:.1f}"
-            for t, l, f in zip(time_s, length, force):
-                writer.writerow([f"{protocol.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{l:.5f}", f"{f:.3f}"])
+            for t, length_mm, force_mn in zip(time_s, length, force):
+                writer.writerow([f"{protocol.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{length_mm:.5f}", f"{force_mn:.3f}"])
     with atomic_path(yaml_path) as tmp:
         tmp.write_text(
             "# Papillary-muscle specimen (digital phantom; see data/raw/README.md)\n"

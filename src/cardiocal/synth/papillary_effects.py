@@ -80,7 +80,13 @@ from scipy import signal
 
 from cardiocal.io import atomic_path
 from cardiocal.muscle.config import law_from_config
-from cardiocal.muscle.laws import MuscleLaw, ReducedKinematics, TwitchActivation, TwitchContext, column
+from cardiocal.muscle.laws import (
+    MuscleLaw,
+    ReducedKinematics,
+    TwitchActivation,
+    TwitchContext,
+    column,
+)
 from cardiocal.reduced.fiber1d import Fiber, Protocol, passive_stretch, simulate_twitches
 
 CANDIDATE_KINDS = ("preload_dependent_relaxation", "series_elastic_nonlinearity", "transducer_lag", "length_dependent_activation")
@@ -541,8 +547,8 @@ def write_recording(folder: Path, recording: Recording, specimen: Mapping[str, f
             force = recording.force_n[b, ::every] * 1e3 + rng.normal(0.0, noise["force_sd_mn"], sampled.size)
             after = recording.afterload_n[b]
             after_text = f"{after * 1e3:.1f}" if np.isfinite(after) else ""
-            for t, l, f in zip(sampled, length, force):
-                writer.writerow([f"{recording.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{l:.5f}", f"{f:.3f}"])
+            for t, length_mm, force_mn in zip(sampled, length, force):
+                writer.writerow([f"{recording.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{length_mm:.5f}", f"{force_mn:.3f}"])
     with atomic_path(yaml_path) as tmp:
         tmp.write_text(f"# Papillary-muscle specimen ({title})\n" + yaml.safe_dump({k: float(v) for k, v in specimen.items()}, sort_keys=False))
     return [csv_path, yaml_path]

@@ -63,7 +63,14 @@ from cardiocal.fe.kinematics import determinant_and_inverse_transpose, jacobian_
 from cardiocal.fe.materials import EnergyDerivatives, IsotropicLaw, Material
 from cardiocal.motion.cameras import AXES, Camera
 from cardiocal.phantom.simulate import simulate_cycle
-from cardiocal.synth.markers import TruthApexMotion, frame_times, render_tracks, rig_from_truth, write_cameras_yaml, write_tracks_csv
+from cardiocal.synth.markers import (
+    TruthApexMotion,
+    frame_times,
+    render_tracks,
+    rig_from_truth,
+    write_cameras_yaml,
+    write_tracks_csv,
+)
 from cardiocal.synth.truth_run import truth_marker_references, truth_motion_table
 
 CANDIDATE_KINDS = ("base_compliance", "material_stiffening", "marker_time_offset", "camera_scale")
