@@ -25,7 +25,7 @@ rule bsdir_strain:
         RESULTS / "benchmarks" / "bsdir_strain" / "case_{case}.tsv"
     threads: STRAIN["bsdir"]["threads"]
     resources:
-        mem_mb=600,
+        mem_mb=1200,
         runtime=5,
     params:
         bsdir=STRAIN["bsdir"],
