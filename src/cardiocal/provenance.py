@@ -20,6 +20,7 @@ import ast
 import hashlib
 from collections.abc import Iterable
 from pathlib import Path
+from typing import cast
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 
@@ -69,7 +70,7 @@ def module_closure(sources: Iterable[str | Path], root: Path = PACKAGE_ROOT) -> 
         if module in seen:
             continue
         seen.add(module)
-        pending |= imports_of(module_file(module, root).read_text(), root) - seen
+        pending |= imports_of(cast(Path, module_file(module, root)).read_text(), root) - seen
     return seen
 
 
@@ -103,7 +104,7 @@ def dynamic_imports(modules: Iterable[str], root: Path = PACKAGE_ROOT) -> list[s
     """The modules among ``modules`` that import by computed name (their targets are not hashed)."""
     flagged = []
     for module in sorted(modules):
-        tree = ast.parse(module_file(module, root).read_text())
+        tree = ast.parse(cast(Path, module_file(module, root)).read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.Call):
                 func = node.func

@@ -72,7 +72,7 @@ import dataclasses
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.optimize import brentq
@@ -84,7 +84,7 @@ from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
 from cardiocal.errors import InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.config import law_from_config
-from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw
+from cardiocal.muscle.laws import UNIAXIAL, MuscleLaw, TwitchActivation
 from cardiocal.reduced.fiber1d import (
     PHASE_NAMES,
     Fiber,
@@ -165,7 +165,7 @@ class CalibrationSettings:
             if name not in self.bounds:
                 value = float(get_parameter(law, name))
                 f = self.free_bounds_factor
-                added[name] = (-f, f) if value == 0 else tuple(sorted((value / f, value * f)))
+                added[name] = (-f, f) if value == 0 else cast(tuple[float, float], tuple(sorted((value / f, value * f))))
         return dataclasses.replace(self, bounds={**self.bounds, **added})
 
 
@@ -182,7 +182,7 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
     fiber = config["fiber"]
     law = law_from_config(fiber["law"], source, "fiber.law")
     settings = CalibrationSettings.from_config(fiber)
-    duration_s = float(law.activation.duration_s)
+    duration_s = float(cast(TwitchActivation, law.activation).duration_s)
     if settings.time_step_s > duration_s / MIN_ACTIVATION_STEPS:
         raise InputError(source, "fiber.time_step_s", f"{settings.time_step_s:g} s resolves the {duration_s:g} s activation (fiber.law.activation.duration_s) in fewer than {MIN_ACTIVATION_STEPS} steps (ms instead of s?)")
 
@@ -574,6 +574,7 @@ def try_freeing(test: FixedParameterTest, current: _FreeSet, excess: float, data
     test = dataclasses.replace(test, preload_values=values, preload_consistency=consistency)
     if consistency < settings.min_preload_consistency:
         return dataclasses.replace(test, decision=f"not the same at every preload (consistency {consistency:.2g} < {settings.min_preload_consistency:g})"), None
+    assert test.refitted_value is not None
     return dataclasses.replace(test, freed=True, value=test.refitted_value, decision="freed"), _FreeSet(law, fit_, residuals)
 
 
@@ -642,6 +643,7 @@ def hill_curve(data: PapillaryData, length_model: np.ndarray | None = None) -> d
 def twitch_traces(result: CalibrationResult) -> list[dict[str, np.ndarray]]:
     """Measured and simulated length, force, strain and phase of every twitch on the data times."""
     residuals, sim = result.residuals, result.simulation
+    assert residuals is not None and sim is not None
     traces = []
     for k, twitch in enumerate(residuals.twitches):
         length = np.interp(twitch.time_s, sim.time_s, sim.length_m[k])
@@ -701,6 +703,7 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
         for k, name in enumerate(probe.names)
         if name not in joint.names
     }
+    assert result.residuals is not None
     payload = {
         "parameters": parameters,
         "fixed_parameters_identifiability": probes,

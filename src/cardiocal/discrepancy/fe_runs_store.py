@@ -55,6 +55,7 @@ def write_fe_runs(path: str | Path, trajectories: Mapping[str, CaseTrajectories]
                 put_dataset(runs, "displacement_mm", model.displacement_mm[name], "mm", "(run, step, marker, [u, v, w])")
                 put_dataset(runs, "slope", model.slope_mm[name], f"mm/({units})" if units != "1" else "mm", "dU/dtheta at each run: exact tangent-linear sensitivity")
                 if model.strain is not None:
+                    assert model.strain_slope is not None
                     put_dataset(runs, "strain", model.strain[name], "1", "(run, step, sector, [Err, Ezz, Erz]) sector-mean Green strain")
                     put_dataset(runs, "strain_slope", model.strain_slope[name], f"1/({units})" if units != "1" else "1", "dE/dtheta at each run")
             if model.strain is not None:

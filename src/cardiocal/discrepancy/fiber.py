@@ -56,7 +56,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.signal import savgol_filter
@@ -167,11 +167,13 @@ def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, refere
     unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
     if unknown:
         raise InputError(source, "discrepancy_fiber.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
-    limits = {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()}
+    limits = cast(
+        dict[str, tuple[float, float]], {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()}
+    )
     for name, (low, high) in limits.items():
         if not low <= 0.0 <= high or low == high:
             raise InputError(source, f"discrepancy_fiber.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
-    every = registry(
+    every = cast(dict[str, FiberCandidate], registry(
         PreloadRelaxationCandidate(
             "preload_dependent_relaxation",
             "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
@@ -194,7 +196,7 @@ def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, refere
             (Parameter("sensitivity", "1", *limits["length_dependent_activation"], 0.0, 0.5),),
             reference_strain,
         ),
-    )
+    ))
     return every if names is None else {name: every[name] for name in names}
 
 
@@ -551,6 +553,7 @@ class FiberAnalysis:
         if a.extended is None:
             return text + "."
         (parameter,) = a.extension_parameters()
+        assert a.gain_ci95 is not None
         low, high = a.gain_ci95
         text += (
             f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
@@ -649,6 +652,7 @@ def family_prediction(problem: FiberProblem, analysis: Analysis, settings: Fiber
     series are sliced out of the held-out predictions the analysis made (no fit is repeated)."""
     numbers = family_fold_numbers(problem.data, settings)[family]
     before = analysis.baseline_heldout.of_folds(numbers)
+    assert analysis.extended_heldout is not None
     after = analysis.extended_heldout.of_folds(numbers)
     low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed, problem.witness)
     return {

@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
@@ -149,8 +150,10 @@ class CaseTrajectories:
         def added(stacks: dict[str, np.ndarray], run: np.ndarray) -> dict[str, np.ndarray]:
             return {**stacks, candidate: np.concatenate([stacks[candidate], run[None]])[order]}
 
+        changes: dict[str, Any]
         changes = {"values": {**self.values, candidate: grid[order]}, "displacement_mm": added(self.displacement_mm, displacement_mm), "slope_mm": added(self.slope_mm, slope_mm)}
         if strain is not None:
+            assert self.strain is not None and self.strain_slope is not None
             changes |= {"strain": added(self.strain, strain), "strain_slope": added(self.strain_slope, strain_slope)}
         return dataclasses.replace(self, **changes)
 
@@ -477,6 +480,7 @@ def read_sweep(paths) -> CaseTrajectories:
 
     from cardiocal.phantom.simulate import PhantomRun
 
+    variants: dict[str, dict[float, np.ndarray]]
     baseline, variants = None, {}
     for path in paths:
         with h5py.File(path, "r") as handle:
@@ -536,6 +540,7 @@ def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestim
     if analysis.extended is None:
         return what + "."
     (parameter,) = analysis.extension_parameters()
+    assert analysis.gain_ci95 is not None
     low, high = analysis.gain_ci95
     value, units = parameter["value"], parameter["units"]
     low_v, high_v = parameter["ci95"]
@@ -596,6 +601,7 @@ def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
     row = (contribution or {}).get("candidates", {}).get(candidate)
     if row is None:
         return ""
+    assert contribution is not None
     (low, high), (low0, high0) = row["with_strains"]["ci95"], row["markers_only"]["ci95"]
     change = "narrow" if row["with_strains"]["width"] < row["markers_only"]["width"] else "widen"
     return (

@@ -33,6 +33,7 @@ import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from skfem import MeshTet2
@@ -94,6 +95,7 @@ def baseline_folds(run: PhantomRun) -> dict:
     face (:func:`cardiocal.phantom.drive.apex_rim_elements`), the number of steps with J <= 0
     there, and the marker nearest that element with its distance (mm): a fold near a marker makes
     its misfit the model's numerics as much as its physics."""
+    assert run.solution is not None
     folds = folded_elements(run.solution)
     worst = int(np.argmin(folds.min_jacobian))
     centroid = folds.centroid_mm[worst]
@@ -127,6 +129,7 @@ def run_slopes(run: PhantomRun, candidate: str, value: float, shear_modulus_kpa:
     (module docstring), zero at the rest state, and the nodal du/dtheta (n_steps, n_nodes, 3) and
     dp/dtheta (n_steps, n_vertices; None for the flexibility at c = 0, which gives du only); the
     run's apex bond is rigid or compliant of ``apex_stiffness_kpa_per_mm``."""
+    assert run.problem is not None and run.solution is not None
     if candidate == "base_compliance" and value == 0.0:
         nodal, pressure = flexibility_sensitivity(run.problem, run.solution, "base") / shear_modulus_kpa, None
     else:
@@ -179,6 +182,7 @@ class CaseModel:
 
     def _sector_strains(self, run: PhantomRun, nodal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
         """:func:`run_sector_strains` of a run at the model's sectors (located at the first run)."""
+        assert run.solution is not None
         if not self.strain_locations:
             self.strain_locations = locate_sectors(run.solution, self.strain_points, self.strain_source)
         return run_sector_strains(run.solution, self.strain_locations, nodal)
@@ -203,7 +207,11 @@ class CaseModel:
         for name in self.candidates:
             slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
             if with_strains:
-                strain[name], strain_slope[name] = baseline_strain[None], self._sector_strains(run, self.nodal_slopes[(name, 0.0)][0])[1][None]
+                assert baseline_strain is not None
+                strain[name], strain_slope[name] = (
+                    baseline_strain[None],
+                    self._sector_strains(run, self.nodal_slopes[(name, 0.0)][0])[1][None],  # type: ignore[index]  # a slope when nodal is given
+                )
         self.solve_s += time.perf_counter() - start
         self.trajectories = CaseTrajectories(
             run.time_s,
@@ -224,9 +232,12 @@ class CaseModel:
     def add_run(self, candidate: str, value: float) -> CaseTrajectories:
         """Solve ``candidate`` at ``value`` (warm-started from its nearest run, moved by its slope:
         :func:`predicted`) with its slope, and add it to the trajectories."""
+        assert self.trajectories is not None
         runs = self.trajectories.values[candidate]
         nearest = float(runs[np.argmin(np.abs(runs - value))])
-        guess = predicted(self.solutions[(None if nearest == 0.0 else candidate, nearest)], *self.nodal_slopes[(candidate, nearest)], value - nearest)
+        guess = predicted(  # type: ignore[call-arg]  # star-args holds two items
+            self.solutions[(None if nearest == 0.0 else candidate, nearest)], *self.nodal_slopes[(candidate, nearest)], value - nearest
+        )
         run = self._simulate(candidate, value, guess)
         start = time.perf_counter()
         slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
@@ -374,8 +385,12 @@ def analyse_on_fe(
         log.info("baseline FE runs of cases %s and slopes of %s", ", ".join(sorted(models)), ", ".join(fe_candidates) or "no FE candidate")
         runner.call("solve_baseline")
         while True:
-            problem = PhantomProblem({case: model.trajectories for case, model in models.items()}, measured, candidates, measured_strain)
-            analysis = analyse(problem, settings, library=lambda series, problem=problem: discovery_library(problem, series))
+            problem = PhantomProblem(
+                {case: cast(CaseTrajectories, model.trajectories) for case, model in models.items()}, measured, candidates, measured_strain
+            )
+            analysis = analyse(
+                problem, settings, library=lambda series, problem=problem: discovery_library(problem, series)  # type: ignore[misc]  # default arg
+            )
             wanted = runs_wanted(analysis, problem, refine, stopped)
             if not wanted:
                 for model in models.values():
@@ -396,6 +411,7 @@ def fe_runs(models: Mapping[str, CaseModel]) -> dict:
     """The runs behind an analysis, for its JSON: each FE candidate's solved values, the cases'
     FE seconds (solves and slopes) and where their baseline cycles fold an element (:func:`baseline_folds`)."""
     first = next(iter(models.values())).trajectories
+    assert first is not None
     return {
         "values": {name: first.values[name].tolist() for name in first.values},
         "solve_s": {case: model.solve_s for case, model in models.items()},

@@ -37,9 +37,9 @@ Steps (:func:`analyse`):
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from scipy import optimize, stats
@@ -63,9 +63,15 @@ class DiscrepancyProblem(Protocol):
     """What a model family provides to :func:`analyse`."""
 
     base_parameters: tuple[Parameter, ...]
-    candidates: dict[str, Candidate]
+
+    @property
+    def candidates(self) -> Mapping[str, Candidate]: ...
+
     conditions: tuple[str, ...]
-    folds: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]  # (train, test) condition names
+
+    @property
+    def folds(self) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]: ...  # (train, test) condition names
+
     noise_sd: dict[str, float]  # series name -> measurement noise SD (data units)
     #: parameters fitted inside ``residuals`` that are not reported (e.g. one offset a series);
     #: they count against the degrees of freedom of the residual diagnostics
@@ -317,6 +323,7 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         result = optimize.least_squares(
             lambda z: whitened(z * typical), x0 / typical, bounds=(lower / typical, upper / typical), x_scale=scale, diff_step=settings.difference_step, max_nfev=settings.max_nfev, method="trf", **tolerances
         )
+    ending: dict[str, Any]
     if parameters:
         values, jacobian = result.x * typical, result.jac / typical
         ending = {"evaluations": int(result.nfev), "converged": bool(result.status > 0), "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0)}
@@ -688,9 +695,11 @@ class Analysis:
             if share is None or share <= 0:
                 best = "none of them lowers the held-out misfit"
             else:
+                assert name is not None
                 best = f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %{self._unnamed_parameters_in_words(name)}"
             text = f"{misses}; none of the {self.candidate_count()} candidates explains it ({best}): unexplained"
         else:
+            assert self.explained_fraction_ci95 is not None and self.explained_fraction is not None and self.extended is not None
             rest = self.remaining_misfit
             low_f, high_f = self.explained_fraction_ci95
             text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
@@ -869,6 +878,7 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     if verdict in ("none", "unexplained"):
         analysis = Analysis(verdict, verdict, baseline, None, before, None, ranking, baseline_out, None, None, None, baseline_misfit, baseline_misfit, None, None)
     else:
+        assert chosen is not None and after_misfit is not None
         _, candidate, extended, out, share, share_ci = chosen
         after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
         gain = heldout_gain(baseline_out, out)

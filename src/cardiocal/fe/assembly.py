@@ -182,8 +182,10 @@ class MixedSpace:
             G = grad @ ((w * J)[..., None, None] * H).transpose(0, 1, 3, 2)  # (ne, nq, 10, 3): [a, i]
             kup = -(G.transpose(0, 2, 3, 1) @ self.pvalues)  # (ne, 10, 3, 4)
             blocks = np.concatenate([kuu.reshape(ne, 900), kup.reshape(ne, 120), -inv_kappa * self.pressure_mass[sl].reshape(ne, 16)], axis=1)
+            assert values is not None
             values[sl] = blocks[:, self._upper_from_blocks]
         if tangent:
+            assert values is not None
             data = np.bincount(self.entry_map.ravel(), values.ravel(), minlength=self.nnz)
         return residual, data
 

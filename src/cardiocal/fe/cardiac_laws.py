@@ -35,6 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields, is_dataclass, replace
+from typing import TypeAlias
 
 import numpy as np
 
@@ -42,7 +43,7 @@ from cardiocal.errors import InputError
 from cardiocal.fe.fibres import FibreField
 from cardiocal.fe.kinematics import EYE, green_lagrange
 
-Cells = slice | np.ndarray | None
+Cells: TypeAlias = slice | np.ndarray | None
 Amplitude = Callable[[float], float] | float
 
 
@@ -297,4 +298,4 @@ def with_fibres(law, sample: Callable[[FibreField], FibreField]):
             changes[item.name] = sample(value)
         elif is_dataclass(value):
             changes[item.name] = with_fibres(value, sample)
-    return replace(law, **changes) if changes else law
+    return replace(law, **changes) if changes else law  # type: ignore[type-var]  # not a class

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -40,7 +40,7 @@ import numpy as np
 from skfem import MeshTet, MeshTet2
 
 from cardiocal.errors import InputError
-from cardiocal.fe.boundary import Fixed, Pressure
+from cardiocal.fe.boundary import BoundaryCondition, Fixed, Pressure
 from cardiocal.fe.cardiac_laws import ActiveStress, CardiacModel, Guccione
 from cardiocal.fe.fibres import TruncatedEllipsoid, ellipsoid_fibres, uniform_fibres
 from cardiocal.fe.post import cavity_volume, evaluate
@@ -168,7 +168,7 @@ def problem_1(h_mm: float, options: Options) -> Problem:
     """Land et al. 2015 problem 1 on a beam mesh of element size ``h_mm``."""
     mesh = primitives.beam(10.0, 1.0, 1.0, h_mm)
     law = Guccione(c_kpa=2.0, bf=8.0, bt=2.0, bfs=4.0, fibres=uniform_fibres((1.0, 0.0, 0.0)))
-    bcs = [Fixed("xmin"), Pressure("zmin", lambda t: 0.004 * t)]
+    bcs: list[BoundaryCondition] = [Fixed("xmin"), Pressure("zmin", lambda t: 0.004 * t)]
     return Problem(mesh, law, bcs, options)
 
 
@@ -176,7 +176,7 @@ def problem_2(ndiv: float, options: Options) -> Problem:
     """Land et al. 2015 problem 2 (passive inflation to 10 kPa) on the ventricle mesh of level ``ndiv``."""
     mesh = ellipsoid_mesh(ndiv)
     law = Guccione(c_kpa=10.0, bf=1.0, bt=1.0, bfs=1.0, fibres=uniform_fibres())
-    bcs = [Fixed("base"), Pressure("endocardium", lambda t: 10.0 * t)]
+    bcs: list[BoundaryCondition] = [Fixed("base"), Pressure("endocardium", lambda t: 10.0 * t)]
     return Problem(mesh, law, bcs, options)
 
 
@@ -185,7 +185,7 @@ def problem_3(ndiv: float, options: Options) -> Problem:
     mesh = ellipsoid_mesh(ndiv)
     fibres = ellipsoid_fibres(mesh, options.quadrature_order, VENTRICLE, 90.0, -90.0)
     law = CardiacModel(Guccione(c_kpa=2.0, bf=8.0, bt=2.0, bfs=4.0, fibres=fibres), ActiveStress(lambda t: 60.0 * t, fibres))
-    bcs = [Fixed("base"), Pressure("endocardium", lambda t: 15.0 * t)]
+    bcs: list[BoundaryCondition] = [Fixed("base"), Pressure("endocardium", lambda t: 15.0 * t)]
     return Problem(mesh, law, bcs, options)
 
 
@@ -299,7 +299,7 @@ def reference_scalars() -> dict[str, float]:
     return out
 
 
-def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float | bool]]:
+def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float | bool | None]]:
     """Per quantity of one problem's study (rows coarse to fine): the change over the last refinement,
     whether it is within :data:`TOLERANCE_MM` (lengths; volumes relative to 0.05 mm over the cavity's
     size, i.e. ``3 * 0.05 / r`` with the converged volume's equivalent-sphere radius r), and the
@@ -324,7 +324,7 @@ def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float |
     return out
 
 
-def issue_values(row: dict[str, float]) -> dict[str, float | list[float]]:
+def issue_values(row: dict[str, float]) -> Mapping[str, float | list[float]]:
     """The issue's keys from a study row (problem 1's endpoint as the list [x, y, z])."""
     values = quantities(row)
     if int(row["problem"]) == 1:

@@ -77,6 +77,7 @@ class PardisoFactorisation:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """Solve with the last factorisation (phase 33)."""
+        assert self._factorised is not None
         mtype, matrix = self._factorised
         return self._call(self._solvers[mtype], 33, matrix, rhs)
 
@@ -86,6 +87,7 @@ class PardisoFactorisation:
         Symmetric indefinite: phases 331, 332, 333 (forward, block-diagonal, backward
         substitution); unsymmetric (a skew part): phase 33, whose refinement is then kept.
         """
+        assert self._factorised is not None
         mtype, matrix = self._factorised
         solver = self._solvers[mtype]
         if mtype != -2:
@@ -113,7 +115,7 @@ class SuperLUFactorisation:
     """SuperLU on the full matrix rebuilt from the upper triangle (plus the skew part)."""
 
     def __init__(self) -> None:
-        self._lu = None
+        self._lu: spla.SuperLU | None = None
 
     def factorise(self, upper: sp.csr_matrix, skew: sp.csr_matrix | None = None) -> None:
         full = full_matrix(upper) if skew is None else full_matrix(upper) + skew
@@ -123,6 +125,7 @@ class SuperLUFactorisation:
             raise ConvergenceError(f"SuperLU failed: {error}") from error
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
+        assert self._lu is not None
         return self._lu.solve(rhs)
 
     apply = solve  # SuperLU does no iterative refinement
@@ -234,6 +237,7 @@ class ReusedFactorisation(FreshFactorisation):
 
 def make_linear_solver(name: str, reuse: KrylovSettings | None = None) -> FreshFactorisation | ReusedFactorisation:
     """The direct solver named in the options (``pardiso`` or ``scipy``), fresh or reused."""
+    direct: PardisoFactorisation | SuperLUFactorisation
     if name == "pardiso":
         direct = PardisoFactorisation()
     elif name == "scipy":

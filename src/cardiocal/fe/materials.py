@@ -24,14 +24,14 @@ pressure field of the mixed formulation, not part of the law.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TypeAlias
 
 import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.fe.kinematics import invariants, outer
 
-Scalar = float | np.ndarray
+Scalar: TypeAlias = float | np.ndarray
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ class IsotropicLaw:
     def stress_and_tangent(
         self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: slice | np.ndarray | None = None, load: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        return _chain_rule(self, F, isochoric, tangent)
+        return _chain_rule(self, F, isochoric, tangent)  # type: ignore[arg-type]  # subclasses are IsotropicMaterial
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from skfem import CellBasis, ElementTetP2
 
-from cardiocal.fe.boundary import Fixed, PrescribedDisplacement, RigidMotion
+from cardiocal.fe.boundary import BoundaryCondition, Fixed, PrescribedDisplacement, RigidMotion
 from cardiocal.fe.exact import RivlinExtensionTorsion
 from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.post import reaction
@@ -162,7 +162,7 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
     from cardiocal.fe.calculix import run_calculix
 
     mu = 10.0
-    bcs = [
+    bcs: list[BoundaryCondition] = [
         Fixed("bottom"),
         RigidMotion("top", axis_point_mm=(0.0, 0.0, 0.0), axis_direction=(0.0, 0.0, 1.0), theta_rad=lambda t: t * np.deg2rad(20.0), w_mm=lambda t: 10.0 * t),
     ]

@@ -114,6 +114,8 @@ def sector_strain_at_steps(solution, points_mm: np.ndarray, location: tuple[np.n
 
 def compare_sector_strains(bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str, dict[str, np.ndarray]]) -> dict:
     """RMSE per sector and component, and the peak (largest |value|) strain of both methods."""
+    rmse: dict[str, dict[str, float]]
+    peaks: dict[str, dict[str, dict[str, float]]]
     rmse, peaks = {}, {}
     for sector in bsdir:
         rmse[sector], peaks[sector] = {}, {}

@@ -42,6 +42,7 @@ tag (``benchmarks/bsdir_accuracy.py``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import SimpleITK as sitk
@@ -80,7 +81,7 @@ class BsdirSettings:
     @classmethod
     def from_config(cls, section: dict) -> BsdirSettings:
         """Settings from the config's ``strain.bsdir`` section (lists become tuples)."""
-        return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in section.items()})
+        return cls(**cast(dict[str, Any], {key: tuple(value) if isinstance(value, list) else value for key, value in section.items()}))
 
 
 def to_sitk(image: np.ndarray, grid: SliceGrid) -> sitk.Image:

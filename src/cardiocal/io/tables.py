@@ -211,7 +211,7 @@ def read_yaml(path: str | Path, schema: Mapping[str, Any] | None = None) -> Any:
         raise InputError(path, None, f"not valid YAML: {error}") from None
     require_finite(document, path)
     if schema is not None:
-        error = schema_error(document, schema, path)
+        error = schema_error(document, schema, path)  # type: ignore[misc]  # name reused after except
         if error is not None:
             raise error
     return document

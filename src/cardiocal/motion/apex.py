@@ -116,7 +116,9 @@ def require_grid_resolves_cycle(cycle_period_s: float, grid_step_s: float, sourc
         raise InputError(source, "motion.grid_step_s", f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps")
 
 
-def theta_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, settings: RobustSplineSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def theta_observations(
+    tracks: MarkerTracks, rig: CameraRig, marker: int, settings: RobustSplineSettings
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """theta (rad) of the apex marker at every frame where both in-plane coordinates were seen.
 
     Returns (time_s, theta_rad, camera label "x-camera+y-camera", on_rim): ``on_rim`` is False

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -124,5 +125,5 @@ def read_cameras(path: str | Path) -> CameraRig:
             raise InputError(path, f"cameras/{name}", "image_x_axis and image_y_axis show the same phantom axis")
         cameras[camera.name] = camera
     plane = document["apex_plane"]
-    apex_plane = ApexPlane(tuple(float(c) for c in plane["centre_mm"]), float(plane["radius_mm"]))
+    apex_plane = ApexPlane(cast(tuple[float, float, float], tuple(float(c) for c in plane["centre_mm"])), float(plane["radius_mm"]))
     return CameraRig(cameras=cameras, apex_plane=apex_plane, path=Path(path))

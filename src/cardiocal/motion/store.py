@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import h5py
 import numpy as np
@@ -43,7 +44,9 @@ class ApexMotionTable:
     @classmethod
     def from_motion(cls, motion: ApexMotion) -> ApexMotionTable:
         """The grid of a fitted motion without its raw data: what :func:`read_apex_motion` returns for it."""
-        return cls(*(getattr(motion, name) for name in GRID_DATASETS), centre_mm=motion.centre_mm, radius_mm=motion.radius_mm)
+        return cls(  # type: ignore[misc]  # five grid datasets first
+            *(getattr(motion, name) for name in GRID_DATASETS), centre_mm=motion.centre_mm, radius_mm=motion.radius_mm
+        )
 
     def at(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(w_mm, theta_rad) at arbitrary times by linear interpolation of the 1 ms grid."""
@@ -92,7 +95,7 @@ def read_apex_motion(path: str | Path) -> ApexMotionTable:
             arrays[name] = handle[name][()]
             if not np.all(np.isfinite(arrays[name])):
                 raise InputError(path, name, "contains NaN or infinite values")
-        centre = tuple(float(c) for c in handle.attrs["apex_centre_mm"])
+        centre = cast(tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"]))
         radius = float(handle.attrs["apex_radius_mm"])
     if np.any(np.diff(arrays["time_s"]) <= 0):
         raise InputError(path, "time_s", "time does not increase")

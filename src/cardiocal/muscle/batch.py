@@ -54,9 +54,9 @@ def _replace(node: Any, path: list[str], knot: int | None, value: Any, name: str
         raise KeyError(f"no parameter {name!r}")
     child = getattr(node, path[0])
     if len(path) > 1:
-        return dataclasses.replace(node, **{path[0]: _replace(child, path[1:], knot, value, name)})
+        return dataclasses.replace(node, **{path[0]: _replace(child, path[1:], knot, value, name)})  # type: ignore[type-var]  # not a class
     if knot is None:
-        return dataclasses.replace(node, **{path[0]: value})
+        return dataclasses.replace(node, **{path[0]: value})  # type: ignore[type-var]  # not a class
     if not isinstance(child, PiecewiseLinear) or knot >= len(child.strain):
         raise KeyError(f"no parameter {name!r}")
     value = np.asarray(value, dtype=float)
@@ -65,7 +65,7 @@ def _replace(node: Any, path: list[str], knot: int | None, value: Any, name: str
         knots = np.broadcast_to(knots, (value.size, knots.size))
     knots = np.array(knots, dtype=float)
     knots[..., knot] = value
-    return dataclasses.replace(node, **{path[0]: child.with_values(knots)})
+    return dataclasses.replace(node, **{path[0]: child.with_values(knots)})  # type: ignore[type-var]  # not a class
 
 
 def take(tree: Any, members: np.ndarray) -> Any:
@@ -82,7 +82,7 @@ def take(tree: Any, members: np.ndarray) -> Any:
             new = take(value, members)
             if new is not value:
                 changes[item.name] = new
-        return dataclasses.replace(tree, **changes) if changes else tree
+        return dataclasses.replace(tree, **changes) if changes else tree  # type: ignore[type-var]  # not a class
     if isinstance(tree, np.ndarray) and tree.ndim >= 1:
         return tree[members]
     return tree

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -80,10 +80,10 @@ def law_to_config(law: MuscleLaw) -> dict[str, Any]:
             "m0": {"strain": list(law.relaxation.m0.strain), "value": [f(v) for v in law.relaxation.m0.value]},
         },
         "activation": {
-            "k_atp_per_s": f(law.activation.k_atp_per_s),
-            "k_rs_per_s": f(law.activation.k_rs_per_s),
-            "onset_s": f(law.activation.onset_s),
-            "duration_s": f(law.activation.duration_s),
-            "ramp_s": f(law.activation.ramp_s),
+            "k_atp_per_s": f(cast(TwitchActivation, law.activation).k_atp_per_s),
+            "k_rs_per_s": f(cast(TwitchActivation, law.activation).k_rs_per_s),
+            "onset_s": f(cast(TwitchActivation, law.activation).onset_s),
+            "duration_s": f(cast(TwitchActivation, law.activation).duration_s),
+            "ramp_s": f(cast(TwitchActivation, law.activation).ramp_s),
         },
     }

@@ -26,6 +26,8 @@ def marker_metrics(run: PhantomRun, measured: list[MeasuredComponent]) -> dict:
     Per marker: ``w_peak_error_mm``, the signed mean of (model - measured) w over the peak window,
     and ``w_peak_underestimate_mm``, the same with the sign of the peak removed: positive when the
     model's |w| at the peak is smaller than measured (the paper's finding)."""
+    rmse: dict[str, dict[str, float]]
+    largest: dict[str, dict[str, float]]
     rmse, largest, peak_error, underestimate = {}, {}, {}, {}
     for m in measured:
         model = simulated_at_frames(run, m)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import h5py
 import numpy as np
@@ -88,7 +88,7 @@ def read_screened_markers(path: str | Path) -> ScreenedMarkers:
         for name in ("camera", "seen_axes", "depth_axis"):
             if name not in handle.attrs:
                 raise InputError(path, name, "missing attribute")
-        seen = tuple(str(a) for a in handle.attrs["seen_axes"])
+        seen = cast(tuple[str, str], tuple(str(a) for a in handle.attrs["seen_axes"]))
         view = MarkerView(str(handle.attrs["camera"]), seen, str(handle.attrs["depth_axis"]))
         if "screening" not in handle or any(name not in handle["screening"].attrs for name in _SCREENING):
             raise InputError(path, "screening", f"missing group or one of its attributes {_SCREENING}")

@@ -167,6 +167,7 @@ def folds_in_words(min_jacobian: np.ndarray, centroid_mm: np.ndarray, times_s: n
 
 def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
     """Solution steps at the largest extension (min w) and the largest compression (max w)."""
+    assert run.solution is not None
     w_mm, _ = motion.at(run.solution.times)
     return {"extension": int(np.argmin(w_mm)), "compression": int(np.argmax(w_mm))}
 
@@ -194,7 +195,8 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
     )
     run = with_apex_marker(run, motion, settings.apex_marker)
     solution = run.solution
-    steps = [None] + list(range(solution.times.size))
+    assert solution is not None
+    steps: list[int | None] = [None] + list(range(solution.times.size))
     volumes = cavity_volumes_mm3(solution, settings.cavities)
     wall = np.array([wall_volume_mm3(solution, step) for step in steps])
     at_report = report_steps(run, motion)

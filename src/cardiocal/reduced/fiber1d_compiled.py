@@ -23,6 +23,8 @@ law-object path, so the law objects stay the reference.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numba
 import numpy as np
 
@@ -58,7 +60,7 @@ def compiled_arguments(law: MuscleLaw, elements: int, preload_strain: np.ndarray
     if (type(law.passive), type(law.crossbridge), type(law.relaxation)) != (ExponentialPassive, CrossBridge, Relaxation):
         return None
     count = np.size(afterload_n)
-    activation, series, passive = law.activation, law.series, law.passive
+    activation, series, passive = cast(TwitchActivation, law.activation), law.series, law.passive
     duration = np.asarray(activation.duration_s, dtype=float)
     if isinstance(activation, PreloadDependentRelaxation):
         duration = duration + np.asarray(activation.delay_s_per_strain, dtype=float) * (activation.reference_strain - np.asarray(preload_strain, dtype=float))
@@ -68,8 +70,8 @@ def compiled_arguments(law: MuscleLaw, elements: int, preload_strain: np.ndarray
         "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3, "eta": passive.eta_pa_s,
         "k0": law.crossbridge.k0_pa, "sigma0": law.crossbridge.sigma0_pa, "alpha_r": law.relaxation.alpha_r_s,
         "k_atp": activation.k_atp_per_s, "k_rs": activation.k_rs_per_s, "onset": activation.onset_s, "duration": duration,
-        "ramp": activation.ramp_s, "sensitivity": activation.sensitivity if is_length else 0.0,
-        "activation_reference_strain": activation.reference_strain if is_length else 0.0,
+        "ramp": activation.ramp_s, "sensitivity": activation.sensitivity if is_length else 0.0,  # type: ignore[attr-defined]  # when is_length
+        "activation_reference_strain": activation.reference_strain if is_length else 0.0,  # type: ignore[attr-defined]  # when is_length
         "afterload": afterload_n, "y_preload": y_preload_m,
     }  # fmt: skip
     parameters = np.stack([np.broadcast_to(np.asarray(values[name], dtype=float), (count,)) for name in PARAMETERS], axis=1)

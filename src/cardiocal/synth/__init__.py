@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-Synthesizer = Callable[[dict[str, Any], Path, int], list[Path]]
+Synthesizer = Callable[[dict[str, Any], Path, int, Path], list[Path]]
 
 #: stage name -> "module:function" (imported lazily so one stage's heavy imports do not slow another)
 SYNTHESIZERS: dict[str, str] = {

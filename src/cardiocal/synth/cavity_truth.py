@@ -171,7 +171,7 @@ class _Equations:
             def closing(t, s):
                 return s[1]
 
-            closing.terminal, closing.direction = True, (-1.0 if phase == FILLING else 1.0)
+            closing.terminal, closing.direction = True, (-1.0 if phase == FILLING else 1.0)  # type: ignore[attr-defined]  # scipy event attributes
             return [closing], [ISOVOLUMIC_CONTRACTION if phase == FILLING else ISOVOLUMIC_RELAXATION]
 
         def opening_aortic(t, s):
@@ -180,8 +180,8 @@ class _Equations:
         def opening_mitral(t, s):
             return self.pressure(phase, s, t) - float(self.m.atrial(t))
 
-        opening_aortic.terminal, opening_aortic.direction = True, 1.0
-        opening_mitral.terminal, opening_mitral.direction = True, -1.0
+        opening_aortic.terminal, opening_aortic.direction = True, 1.0  # type: ignore[attr-defined]  # scipy event attributes
+        opening_mitral.terminal, opening_mitral.direction = True, -1.0  # type: ignore[attr-defined]  # scipy event attributes
         return [opening_aortic, opening_mitral], [EJECTION, FILLING]
 
 

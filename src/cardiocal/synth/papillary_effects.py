@@ -72,7 +72,7 @@ import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import yaml
@@ -382,18 +382,24 @@ class HiddenEffect:
         recording in [0, 1], ``gains`` its stimulus strength (used by ``stimulus_variability``)."""
         p = self.parameters
         if self.kind == "preload_dependent_relaxation":
-            activation = PreloadSlowedRelaxation(base.activation, p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
+            activation = PreloadSlowedRelaxation(
+                cast(TwitchActivation, base.activation), p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3
+            )
             return dataclasses.replace(base, activation=activation)
         if self.kind == "linear_relaxation_delay":
-            return dataclasses.replace(base, activation=LinearDurationDelay(base.activation, p["delay_s_per_strain"]))
+            return dataclasses.replace(base, activation=LinearDurationDelay(cast(TwitchActivation, base.activation), p["delay_s_per_strain"]))
         if self.kind == "series_elastic_nonlinearity":
-            return dataclasses.replace(base, series=ExponentialSeries(base.series.Es_pa, base.series.mu_pa_s, p["exponent"]))
+            return dataclasses.replace(
+                base, series=ExponentialSeries(base.series.Es_pa, base.series.mu_pa_s, p["exponent"])  # type: ignore[arg-type]  # duck-typed series
+            )
         if self.kind == "length_dependent_activation":
-            return dataclasses.replace(base, activation=HillLengthActivation(base.activation, p["hill_exponent"], p["half_stretch"]))
+            return dataclasses.replace(
+                base, activation=HillLengthActivation(cast(TwitchActivation, base.activation), p["hill_exponent"], p["half_stretch"])
+            )
         if self.kind == "nonlinear_viscosity":
             return QuadraticDragLaw(**{f.name: getattr(base, f.name) for f in dataclasses.fields(MuscleLaw)}, drag_pa_s2=p["drag_pa_s2"])
         if self.kind == "stimulus_variability":
-            return dataclasses.replace(base, activation=ScaledStimulus(base.activation, gains))
+            return dataclasses.replace(base, activation=ScaledStimulus(cast(TwitchActivation, base.activation), gains))
         if self.kind == "force_rundown":
             left = 1.0 - p["fraction"] * np.asarray(place, dtype=float)
             crossbridge = dataclasses.replace(base.crossbridge, k0_pa=base.crossbridge.k0_pa * left, sigma0_pa=base.crossbridge.sigma0_pa * left)
@@ -412,7 +418,7 @@ class HiddenEffect:
         p = self.parameters
         if self.kind == "preload_dependent_relaxation":
             strain = 0.5 * (passive_stretch(base, fiber, np.asarray(preloads_n, dtype=float)) ** 2 - 1.0)
-            shape = PreloadSlowedRelaxation(base.activation, p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
+            shape = PreloadSlowedRelaxation(cast(TwitchActivation, base.activation), p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
             delay = p["delay_s"] * shape.low_preload_fraction(np.asarray(preloads_n, dtype=float))
             high, low = int(np.argmax(preloads_n)), int(np.argmin(preloads_n))
             return {"delay_per_strain_s": float((delay[low] - delay[high]) / (strain[high] - strain[low]))}
@@ -424,7 +430,11 @@ class HiddenEffect:
             return {"delay_s": SecondOrderTransducer(p["natural_frequency_hz"], p["damping_ratio"]).low_frequency_delay_s}
         if self.kind == "length_dependent_activation":
             strain = 0.5 * (passive_stretch(base, fiber, np.array([float(np.max(preloads_n))])) ** 2 - 1.0)
-            return {"log_sensitivity": float(HillLengthActivation(base.activation, p["hill_exponent"], p["half_stretch"]).log_sensitivity(strain)[0])}
+            return {
+                "log_sensitivity": float(
+                    HillLengthActivation(cast(TwitchActivation, base.activation), p["hill_exponent"], p["half_stretch"]).log_sensitivity(strain)[0]
+                )
+            }
         return {}
 
 

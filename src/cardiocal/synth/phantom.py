@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -72,10 +72,10 @@ class PhantomGeometry:
             g = truth["phantom_geometry"]
             apex = truth["apex_plane"]
             return cls(
-                lv_radii_mm=tuple(float(v) for v in g["lv_radii_mm"]),
+                lv_radii_mm=cast(tuple[float, float, float], tuple(float(v) for v in g["lv_radii_mm"])),
                 lv_wall_mm=float(g["lv_wall_mm"]),
                 rv_offset_x_mm=float(g["rv_offset_x_mm"]),
-                rv_radii_mm=tuple(float(v) for v in g["rv_radii_mm"]),
+                rv_radii_mm=cast(tuple[float, float, float], tuple(float(v) for v in g["rv_radii_mm"])),
                 rv_wall_mm=float(g["rv_wall_mm"]),
                 base_z_mm=float(g.get("base_z_mm", 0.0)),
                 apex_z_mm=float(apex["centre_mm"][2]),

@@ -52,7 +52,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -133,7 +133,7 @@ class TwoRegions:
 
     def rest_stress_shift_kpa(self, isochoric: bool) -> float:
         """The second law's rest stress minus the first's (class docstring), evaluated once."""
-        return self._rest_stress_shift_kpa[isochoric]
+        return self._rest_stress_shift_kpa[isochoric]  # type: ignore[attr-defined]  # set in __post_init__
 
     def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells=None, load: float = 0.0):
         P1, A1 = self.first.stress_and_tangent(F, isochoric, tangent, cells, load)
@@ -379,7 +379,9 @@ def tissue_motion(meshes: TruthMeshes, truth: dict[str, Any], tissue: Tissue, ca
     """One cycle of the truth FE model of ``tissue`` under the truth apex motion of ``case``."""
     mesh, material = tissue.mesh_and_material(meshes)
     references = truth_marker_references(mesh, truth)
-    run = simulate_cycle(mesh, material, truth_motion_table(truth, case), tissue.base(), references, TRUTH_STEP_S, options)
+    run = simulate_cycle(
+        mesh, material, truth_motion_table(truth, case), tissue.base(), references, TRUTH_STEP_S, options  # type: ignore[arg-type]  # duck-typed base
+    )
     period = float(run.time_s[-1] - run.time_s[0])
     displacement = run.marker_displacement_mm.copy()
     displacement[-1] = displacement[0]  # the cycle closes: the rest state again
@@ -388,7 +390,7 @@ def tissue_motion(meshes: TruthMeshes, truth: dict[str, Any], tissue: Tissue, ca
 
 def marker_camera(effect: HiddenEffect, calibrated: Camera, depth_axis: str, references: dict[int, np.ndarray]) -> MarkerCamera:
     """The effect's marker camera, its optical axis through the markers' centroid at rest."""
-    centroid = tuple(float(c) for c in np.mean(list(references.values()), axis=0))
+    centroid = cast(tuple[float, float, float], tuple(float(c) for c in np.mean(list(references.values()), axis=0)))
     plain = MarkerCamera(calibrated, depth_axis, centroid, roll_rad=np.deg2rad(effect.roll_deg))
     if effect.pinhole is None:
         return plain
@@ -451,7 +453,9 @@ def write_case(folder: Path, truth: dict[str, Any], effect: HiddenEffect, motion
     for index, case in enumerate(sorted(motion_spec["cases"])):
         motion = motions[case]
         rig = rig_from_truth(cameras)
-        rig[spec["camera"]] = marker_camera(effect, rig[spec["camera"]], spec["depth_axis"], motion.reference_mm)
+        rig[spec["camera"]] = marker_camera(  # type: ignore[assignment]  # duck-typed camera
+            effect, rig[spec["camera"]], spec["depth_axis"], motion.reference_mm
+        )
         positions = seen_positions(effect, motion, frames)
         drive = TruthApexMotion.from_truth(motion_spec, case)
         positions[int(motion_spec["apex_marker"])] = drive.apex_marker_position_mm(frames, plane["centre_mm"], plane["radius_mm"])
