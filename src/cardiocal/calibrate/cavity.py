@@ -165,7 +165,7 @@ def calibrate_pv_loop(recording: PVRecording, section: Mapping[str, Any], law: M
         start["parallel_conductance_m3"] = float(np.min(recording.volume_m3)) - float(model_beat(section, law, recording.period_s, start).volume_m3.min())
     p_sd, v_sd = noise_sd(recording.pressure_pa), noise_sd(recording.volume_m3)
 
-    def values_of(x: Sequence[float]) -> dict[str, float]:
+    def values_of(x: Sequence[float] | np.ndarray) -> dict[str, float]:
         return {**start, **dict(zip(free, map(float, x)))}
 
     def residuals(X: np.ndarray) -> np.ndarray:

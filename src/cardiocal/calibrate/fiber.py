@@ -624,7 +624,7 @@ def shortening_rate(time_s: np.ndarray, length_m: np.ndarray, length0_m: float, 
     return -savgol_filter(strain, window, 2, deriv=1, delta=step)
 
 
-def hill_curve(data: PapillaryData, length_model: np.ndarray | None = None) -> dict[str, list[float]]:
+def hill_curve(data: PapillaryData, length_model: np.ndarray | Sequence[np.ndarray] | None = None) -> dict[str, list[float]]:
     """Peak shortening rate against afterload tension F_a/A0 for the afterloaded twitches (Fig 3(e)).
 
     ``length_model`` (one row per twitch on the data times) replaces the measured lengths."""

@@ -83,9 +83,9 @@ def batched_jacobian(residuals: BatchResiduals, x: np.ndarray, lower, upper, rel
 def fit(
     residuals: BatchResiduals,
     names: Sequence[str],
-    x0: Sequence[float],
-    lower: Sequence[float],
-    upper: Sequence[float],
+    x0: Sequence[float] | np.ndarray,
+    lower: Sequence[float] | np.ndarray,
+    upper: Sequence[float] | np.ndarray,
     max_relative_se: float = 0.5,
     max_abs_correlation: float = 0.99,
     max_iterations: int = 30,

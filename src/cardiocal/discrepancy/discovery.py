@@ -168,8 +168,8 @@ def discover(library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mappi
         replicates[b] = _refit(xs[pick], y[pick], _supports(xs[pick], y[pick], penalty)[0])
     frequency = np.mean(replicates != 0, axis=0)
     low, high = np.percentile(replicates, [2.5, 97.5], axis=0)
-    terms = []
-    for k in np.flatnonzero(support):
+    terms: list[dict[str, Any]] = []
+    for k in np.flatnonzero(support):  # type: ignore[assignment]  # numpy integer loop index
         term = library.terms[k]
         terms.append({
             "name": term.name,

@@ -153,7 +153,7 @@ class CaseTrajectories:
         changes: dict[str, Any]
         changes = {"values": {**self.values, candidate: grid[order]}, "displacement_mm": added(self.displacement_mm, displacement_mm), "slope_mm": added(self.slope_mm, slope_mm)}
         if strain is not None:
-            assert self.strain is not None and self.strain_slope is not None
+            assert self.strain is not None and self.strain_slope is not None and strain_slope is not None
             changes |= {"strain": added(self.strain, strain), "strain_slope": added(self.strain_slope, strain_slope)}
         return dataclasses.replace(self, **changes)
 

@@ -267,7 +267,9 @@ def run_sector_strains(solution: Solution, located: Mapping[str, tuple[np.ndarra
     pairs = [sector_strain_at_steps(solution, points, location, nodal) for points, location in located.values()]
     rest = np.zeros((1, len(pairs), 3))
     strain = np.concatenate([rest, np.stack([pair[0] for pair in pairs], axis=1)])
-    return strain, None if nodal is None else np.concatenate([rest, np.stack([pair[1] for pair in pairs], axis=1)])
+    return strain, None if nodal is None else np.concatenate(
+        [rest, np.stack([pair[1] for pair in pairs], axis=1)]  # type: ignore[misc]  # slopes set with nodal
+    )
 
 
 def locate_sectors(solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None) -> dict[str, tuple[np.ndarray, tuple]]:

@@ -215,7 +215,7 @@ def run_calculix_states(problem: Problem, loads, mu_kpa: float, bulk_modulus_kpa
     at_step_ends = [next((u for time_s, u in blocks if abs(time_s - (k + 1)) < 1e-6), None) for k in range(loads.size)]
     if any(u is None for u in at_step_ends):
         raise CardiocalError(f"calculix: the .dat output lacks the displacements at the end of step {1 + [u is None for u in at_step_ends].index(True)}")
-    displacement = np.stack(at_step_ends)
+    displacement = np.stack(at_step_ends)  # type: ignore[arg-type]  # Nones excluded just above
     if not np.all(np.isfinite(displacement)):
         raise CardiocalError("calculix: the .dat output lacks the displacements of some nodes")
     return CalculixStates(loads, displacement, wall)

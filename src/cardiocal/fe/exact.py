@@ -38,6 +38,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import overload
 
 import numpy as np
 from scipy import integrate, optimize
@@ -60,7 +61,11 @@ class RivlinExtensionTorsion:
         if not (0 <= self.inner_radius_mm < self.outer_radius_mm and self.mu_kpa > 0 and self.stretch > 0 and self.length_mm > 0):
             raise InputError(None, "RivlinExtensionTorsion", "needs 0 <= inner < outer radius and positive mu, stretch, length")
 
-    def radius(self, R: np.ndarray, a_i: float | None = None) -> np.ndarray:
+    @overload
+    def radius(self, R: float, a_i: float | None = None) -> float: ...
+    @overload
+    def radius(self, R: np.ndarray, a_i: float | None = None) -> np.ndarray: ...
+    def radius(self, R: float | np.ndarray, a_i: float | None = None) -> float | np.ndarray:
         """Deformed radius ``r(R)`` (mm)."""
         a_i = self.deformed_inner_radius_mm if a_i is None else a_i
         return np.sqrt(a_i**2 + (np.asarray(R) ** 2 - self.inner_radius_mm**2) / self.stretch)

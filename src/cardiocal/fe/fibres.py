@@ -126,7 +126,7 @@ class TruncatedEllipsoid:
     long_epi_mm: float = 20.0
     base_z_mm: float = 5.0
 
-    def radii(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def radii(self, t: float | np.ndarray) -> tuple[np.ndarray | float, np.ndarray | float]:
         """Short and long radius of the ellipsoid of transmural coordinate ``t``."""
         rs = self.short_endo_mm + t * (self.short_epi_mm - self.short_endo_mm)
         rl = self.long_endo_mm + t * (self.long_epi_mm - self.long_endo_mm)

@@ -85,6 +85,7 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location
     mapping = space.ubasis.mapping
     cells, local = locate(solution, points) if location is None else location
     u, grad_u = interpolate_p2(space, solution.displacement_mm[step], (cells, local))
+    assert grad_u is not None
     pressure = np.zeros(points.shape[1])
     vertices = space.pbasis.element_dofs.T[cells]
     linear = ElementTetP1()
@@ -225,6 +226,7 @@ def folded_elements(solution: Solution) -> FoldedElements:
     """:class:`FoldedElements` of every step of ``solution`` (the node basis built once)."""
     mesh = solution.space.mesh
     basis = node_basis(mesh)
+    elements: list[int] | np.ndarray
     minima, elements = [], []
     for step in range(solution.times.size):
         J = node_jacobians(mesh, solution.displacement_mm[step], basis)

@@ -291,6 +291,7 @@ class Problem:
         triangle with the Dirichlet rows and columns replaced by identity ones, and the skew part
         (follower pressures only, else ``None``)."""
         _, data, _, skew = self.residual_and_tangent(x, load)
+        assert data is not None
         return self._constrained(data), skew
 
     def _constrained(self, data: np.ndarray) -> sp.csr_matrix:
@@ -317,6 +318,7 @@ class Problem:
         lifted = np.zeros(self.space.n)
         lifted[D] = change[D]
         _, data, _, skew = self.residual_and_tangent(x, load)
+        assert data is not None
         rhs = self._lift(data, x, load, lifted, skew)
         rhs[D] = lifted[D]
         solver = linear or make_linear_solver(self.options.linear_solver).direct
@@ -334,7 +336,7 @@ class Problem:
                 return dofs
         raise InputError(self.source, "boundary", f"{boundary!r} carries no prescribed displacement")
 
-    def solve(self, load_steps: Sequence[float], start: float = 0.0, guess: Solution | None = None) -> Solution:
+    def solve(self, load_steps: Sequence[float] | np.ndarray, start: float = 0.0, guess: Solution | None = None) -> Solution:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``.
 
         ``guess``: a solution at the same load steps (e.g. of the problem at nearby parameters),
@@ -456,6 +458,7 @@ class Problem:
                 raise _IncrementFailed(f"{opts.max_iterations} iterations, residual {norm_u:.3g} mN, {norm_p:.3g} mm^3")
             t_assembly = time.perf_counter()
             residual, data, _, skew = self.residual_and_tangent(x, load)
+            assert data is not None
             assembly_s = time.perf_counter() - t_assembly
             rhs = -residual
             if not satisfied:
@@ -577,7 +580,7 @@ def solve_quasistatic(
     mesh: MeshTet2,
     material: Material,
     bcs: Sequence[BoundaryCondition],
-    load_steps: Sequence[float],
+    load_steps: Sequence[float] | np.ndarray,
     options: Options = Options(),
     start: float = 0.0,
     source: str | None = None,

@@ -103,11 +103,13 @@ def sector_strain_at_steps(solution, points_mm: np.ndarray, location: tuple[np.n
     from cardiocal.fe.post import interpolate_p2
 
     _, grad = interpolate_p2(solution.space, np.asarray(solution.displacement_mm), location)
+    assert grad is not None
     F = EYE + grad
     strain = _cylindrical_means(green_lagrange(F), points_mm)
     if slope_mm is None:
         return strain, None
     _, d_grad = interpolate_p2(solution.space, np.asarray(slope_mm, dtype=float), location)
+    assert d_grad is not None
     half = 0.5 * np.einsum("...kI,...kJ->...IJ", d_grad, F)
     return strain, _cylindrical_means(half + np.swapaxes(half, -1, -2), points_mm)
 

@@ -105,7 +105,7 @@ def _utf8_text(path: Path) -> str:
         raise InputError(path, None, f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8") from None
 
 
-def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False, first_line: int = 2) -> None:
+def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False, first_line: int | np.integer = 2) -> None:
     """Raise :class:`InputError` unless ``values`` never decrease (``strict``: always increase);
     ``first_line``: the file's line of ``values[0]`` (2: the first row after a header)."""
     values = np.asarray(values, dtype=float)

@@ -59,7 +59,7 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
                 ax.plot(origin[0] + spacing[0] * contour[:, 1], origin[1] + spacing[1] * contour[:, 0], color="yellow", lw=0.8, ls="--")
         for tag in ("epi", "lv_endo", "rv_endo"):
             cut = plane_cut(mesh.nodes_mm, mesh.boundaries[tag], zs[k])
-            ax.add_collection(LineCollection(cut, colors=COLOURS[tag], linewidths=1.0))
+            ax.add_collection(LineCollection(cut, colors=COLOURS[tag], linewidths=1.0))  # type: ignore[arg-type]  # (n, 2, 2) segments
         ax.set_title(f"slice {k}: z = {zs[k]:.0f} mm", fontsize=9)
         ax.set_xlim(-45, 65)
         ax.set_ylim(-50, 50)

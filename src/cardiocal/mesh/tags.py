@@ -32,12 +32,13 @@ _FACES = (
 
 def boundary_facets(points: np.ndarray, tetra10: np.ndarray) -> np.ndarray:
     """Boundary ``triangle6`` facets of the mesh, oriented with the normal out of the solid."""
-    faces, opposite = [], []
+    face_parts: list[np.ndarray] = []
+    opposite_parts: list[np.ndarray] = []
     for corners, mids, opp in _FACES:
-        faces.append(tetra10[:, list(corners) + list(mids)])
-        opposite.append(tetra10[:, opp])
-    faces = np.concatenate(faces)
-    opposite = np.concatenate(opposite)
+        face_parts.append(tetra10[:, list(corners) + list(mids)])
+        opposite_parts.append(tetra10[:, opp])
+    faces = np.concatenate(face_parts)
+    opposite = np.concatenate(opposite_parts)
     key = np.sort(faces[:, :3], axis=1)
     _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     once = counts[inverse.ravel()] == 1
@@ -111,6 +112,7 @@ def cap_loop(points: np.ndarray, endo: np.ndarray, source: str = "mesh", name: s
             raise InputError(source, name, "endocardial opening is not a single simple loop")
         following[u] = v
     start = next(iter(following))
+    loop: list[int] | np.ndarray
     loop, node = [], start
     for _ in range(len(following)):
         nxt = following[node]

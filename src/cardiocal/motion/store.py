@@ -48,7 +48,7 @@ class ApexMotionTable:
             *(getattr(motion, name) for name in GRID_DATASETS), centre_mm=motion.centre_mm, radius_mm=motion.radius_mm
         )
 
-    def at(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def at(self, time_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(w_mm, theta_rad) at arbitrary times by linear interpolation of the 1 ms grid."""
         return np.interp(time_s, self.time_s, self.w_mm), np.interp(time_s, self.time_s, self.theta_rad)
 

@@ -40,7 +40,7 @@ class PreloadDependentRelaxation(TwitchActivation):
     delay_s_per_strain: Any = 0.0
     reference_strain: float = 0.4
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         shift = np.asarray(self.delay_s_per_strain, dtype=float) * (self.reference_strain - np.asarray(context.preload_strain, dtype=float))
         base = TwitchActivation(self.k_atp_per_s, self.k_rs_per_s, self.onset_s, np.asarray(self.duration_s, dtype=float) + shift, self.ramp_s)
         return base.rates(time_s, context, ec)
@@ -60,7 +60,7 @@ class LengthDependentActivation(TwitchActivation):
     sensitivity: Any = 0.0
     reference_strain: float = 0.4
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = super().rates(time_s, context, ec)
         slope = column(self.sensitivity)
         factor = np.exp(slope * (ec - self.reference_strain))

@@ -50,7 +50,7 @@ class TwitchContext:
 
 
 class Activation(Protocol):
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         """``(|u|+, |u|-, d|u|+/dec, d|u|-/dec)``, each broadcastable to ``ec`` of shape (B, M)."""
 
 
@@ -80,7 +80,7 @@ class TwitchActivation:
         off = _logistic((t - column(self.onset_s) - column(self.duration_s)) / self.ramp_s)
         return column(self.k_atp_per_s) * (on - off) - column(self.k_rs_per_s) * off
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         u = self.u(time_s)
         return np.maximum(u, 0.0), np.maximum(-u, 0.0), 0.0, 0.0
 

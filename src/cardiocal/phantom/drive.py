@@ -57,7 +57,7 @@ def apex_rim_elements(mesh: MeshTet2, boundary: str = "apex") -> np.ndarray:
     apex = boundary_facets(mesh, boundary)
     others = np.setdiff1d(mesh.boundary_facets(), apex)
     rim = np.intersect1d(mesh.facets[:, apex], mesh.facets[:, others])
-    return np.isin(mesh.t, rim).any(axis=0)
+    return np.isin(mesh.t, rim).any(axis=0)  # type: ignore[return-value]  # axis reduction gives array
 
 
 def with_rim_hint(error: ConvergenceError, mesh: MeshTet2, stiffness_kpa_per_mm: float | None, boundary: str = "apex") -> ConvergenceError:

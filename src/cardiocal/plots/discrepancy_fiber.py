@@ -45,8 +45,8 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
     entries = [e for e in analysis.ranking if e.get("heldout_rmse") is not None]
     labels = [e["name"] for e in entries]
     values = [e["heldout_rmse"] for e in entries]
-    colours = ["tab:green" if e["name"] == analysis.cause else ("0.4" if e["name"] == "baseline" else "tab:blue") for e in entries]
-    ranking_axis.barh(labels, values, color=colours)
+    bar_colours = ["tab:green" if e["name"] == analysis.cause else ("0.4" if e["name"] == "baseline" else "tab:blue") for e in entries]
+    ranking_axis.barh(labels, values, color=bar_colours)
     for k, e in enumerate(entries):
         note = "" if e["name"] == "baseline" else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
         ranking_axis.text(values[k], k, f" {values[k]:.3g}{note}", va="center", fontsize=8)

@@ -229,7 +229,7 @@ class PreloadSlowedRelaxation:
     def low_preload_fraction(self, preload_n: np.ndarray) -> np.ndarray:
         return 1.0 - hill_fraction(preload_n, self.half_preload_n, self.exponent)
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         s = self.low_preload_fraction(context.preload_n)
         slowed = dataclasses.replace(
             self.base,
@@ -253,7 +253,7 @@ class LinearDurationDelay:
     delay_s_per_strain: float
     reference_strain: float = 0.3
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         extra = self.delay_s_per_strain * (self.reference_strain - np.asarray(context.preload_strain, dtype=float))
         return dataclasses.replace(self.base, duration_s=np.asarray(self.base.duration_s, dtype=float) + extra).rates(time_s, context, ec)
 
@@ -278,7 +278,7 @@ class HillLengthActivation:
         stretch2 = 1.0 + 2.0 * np.asarray(ec, dtype=float)
         return self.hill_exponent * (1.0 - hill_fraction(np.sqrt(stretch2), self.half_stretch, self.hill_exponent)) / stretch2
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = self.base.rates(time_s, context, ec)
         top = hill_fraction(np.sqrt(1.0 + 2.0 * self.top_strain), self.half_stretch, self.hill_exponent)
         factor = hill_fraction(np.sqrt(1.0 + 2.0 * ec), self.half_stretch, self.hill_exponent) / top
@@ -293,7 +293,7 @@ class ScaledStimulus:
     base: TwitchActivation
     gain: np.ndarray
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray, ...]:
+    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = self.base.rates(time_s, context, ec)
         return u_plus * column(self.gain), u_minus, 0.0, 0.0
 

@@ -147,10 +147,10 @@ class TwoRegions:
         if shift != 0.0:
             J, H = determinant_and_inverse_transpose(F)
             P2 = P2 - shift * J[..., None, None] * H
-            A2 = A2 - shift * jacobian_second_derivative(J, H) if tangent else None
+            A2 = A2 - shift * jacobian_second_derivative(J, H) if tangent else None  # type: ignore[operator]  # A2 set when tangent
         pick = mask.reshape(mask.shape + (1,) * (F.ndim - 1))
         P = np.where(pick, P2, P1)
-        return P, (np.where(pick[..., None, None], A2, A1) if tangent else None)
+        return P, (np.where(pick[..., None, None], A2, A1) if tangent else None)  # type: ignore[arg-type]  # A1, A2 set when tangent
 
 
 @dataclass(frozen=True)

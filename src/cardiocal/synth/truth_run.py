@@ -94,8 +94,8 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
 
     spec = truth["tagged_slice"]
     geometry = PhantomGeometry.from_truth(truth)
-    c1 = np.arange(*spec["c1_range_mm"], spec["pixel_mm"])
-    c2 = np.arange(*spec["c2_range_mm"], spec["pixel_mm"])
+    c1 = np.arange(*spec["c1_range_mm"], spec["pixel_mm"])  # type: ignore[call-overload]  # star-unpacked config range
+    c2 = np.arange(*spec["c2_range_mm"], spec["pixel_mm"])  # type: ignore[call-overload]  # star-unpacked config range
     grid_c1, grid_c2 = np.meshgrid(c1, c2)
     origin = np.asarray(spec["origin_mm"], dtype=float)
     axes = np.asarray(spec["axes"], dtype=float)
