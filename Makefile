@@ -20,9 +20,10 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(CORES)
 
-# static checks of the Python code (pyproject.toml [tool.ruff]) and of the rules' formatting
+# static checks of the Python code (pyproject.toml [tool.ruff], [tool.mypy]) and of the rules' formatting
 lint: $(STAMP)
 	$(BIN)/ruff check src tests workflow/scripts benchmarks
+	$(BIN)/mypy
 	$(BIN)/snakefmt --check Snakefile workflow/rules
 
 test-all: $(STAMP)
