@@ -75,3 +75,24 @@ def test_the_gain_interval_resamples_whole_witnesses():
     np.testing.assert_allclose(twice, once)
     assert as_series[1] - as_series[0] < 0.85 * (twice[1] - twice[0]), (as_series, twice)
 
+
+
+def test_parameters_of_very_different_units_keep_their_standard_errors():
+    """A fit of a compliance (1e-9 m3/Pa) next to a stiffness (1e4 Pa): the diagonal of J^T J spans
+    ~30 orders of magnitude, where np.linalg.pinv's cut (1e-15 of the largest singular value)
+    drops the small parameter's direction and reports a zero standard error. The covariance of a
+    linear least-squares problem is exact: (J^T J)^-1, whatever the units."""
+    from cardiocal.discrepancy.selection import scaled_pinv
+
+    rng = np.random.default_rng(3)
+    unit_jacobian = rng.normal(size=(400, 3))
+    scales = np.array([1e9, 1.0, 1e-4])  # d(residual)/d(parameter) of a compliance, a factor, a stiffness
+    jacobian = unit_jacobian * scales
+    information = jacobian.T @ jacobian
+    exact = np.linalg.inv(unit_jacobian.T @ unit_jacobian) / np.outer(scales, scales)
+    np.testing.assert_allclose(scaled_pinv(information), exact, rtol=1e-10)
+    assert np.linalg.pinv(information)[2, 2] < 1e-6 * exact[2, 2]  # what the unscaled inverse reports
+    # a true collinearity stays a pseudo-inverse: A X A = A
+    collinear = np.column_stack([jacobian, 2.0 * jacobian[:, 1]])
+    A = collinear.T @ collinear
+    np.testing.assert_allclose(A @ scaled_pinv(A) @ A, A, rtol=1e-8, atol=1e-8 * np.abs(A).max())

@@ -136,6 +136,18 @@ class Settings:
             raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}")
 
 
+def scaled_pinv(information: np.ndarray) -> np.ndarray:
+    """The pseudo-inverse of a parameter information matrix A, taken on its correlation form:
+    A^+ = D^-1 pinv(D^-1 A D^-1) D^-1 with D = diag(sqrt(A_ii)). Parameters of very different units
+    (a compliance of 1e-9 m3/Pa next to a stiffness of 1e4 Pa) spread the diagonal of A over 30
+    orders of magnitude, and ``np.linalg.pinv``'s cut of singular values below 1e-15 of the largest
+    then drops the small ones as if they were undetermined (zero standard errors); the scaling
+    changes nothing for a well-posed A and leaves the cut to measure true collinearity."""
+    d = np.sqrt(np.clip(np.diag(information), 0.0, None))
+    d = np.where(d > 0, d, 1.0)
+    return np.linalg.pinv(information / np.outer(d, d)) / np.outer(d, d)
+
+
 def witness_covariance(jacobian: np.ndarray, whitened: np.ndarray, rows: Sequence[tuple[str, int]], witness_of: Callable[[str], str]) -> tuple[np.ndarray, int]:
     """Cluster-robust (sandwich) covariance of a least-squares fit whose model error is shared
     within a witness and independent between witnesses, and the number of witnesses G.
@@ -157,7 +169,7 @@ def witness_covariance(jacobian: np.ndarray, whitened: np.ndarray, rows: Sequenc
         scores[witness_of(name)] = scores.get(witness_of(name), 0.0) + jacobian[block].T @ whitened[block]
         start += size
     count = len(scores)
-    inverse = np.linalg.pinv(jacobian.T @ jacobian)
+    inverse = scaled_pinv(jacobian.T @ jacobian)
     meat = sum(np.outer(score, score) for score in scores.values()) * count / max(count - 1, 1)
     return inverse @ meat @ inverse, count
 
@@ -345,7 +357,7 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         rows = [(name, np.size(r)) for name, r in series.items()]
         ending["witness_covariance"], ending["witnesses"] = witness_covariance(jacobian, f, rows, problem.witness)
         ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
-    covariance = np.linalg.pinv(information) * max(1.0, reduced) if parameters else information
+    covariance = scaled_pinv(information) * max(1.0, reduced) if parameters else information
     return Fit(candidate, values, covariance, information, chi2, n_points, series, names, units, bounds=(lower, upper), **ending)
 
 
@@ -424,7 +436,9 @@ def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate,
     j_extension = np.stack(columns[: candidate.size], axis=1)
     if len(problem.base_parameters):
         j_base = np.stack(columns[candidate.size :], axis=1)
-        projection = j_extension - j_base @ np.linalg.lstsq(j_base, j_extension, rcond=None)[0]
+        norms = np.linalg.norm(j_base, axis=0)
+        unit = j_base / np.where(norms > 0, norms, 1.0)  # columns of one size, as in scaled_pinv
+        projection = j_extension - unit @ np.linalg.lstsq(unit, j_extension, rcond=None)[0]
     else:
         projection = j_extension
     gradient = projection.T @ f
@@ -514,7 +528,7 @@ def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequenc
         return sums
     g_each = [J.T @ r for J, r in zip(sensitivities, series)]
     total = information + sum(J.T @ J for J in sensitivities)
-    pulled = np.linalg.pinv(total) @ sum(g_each)
+    pulled = scaled_pinv(total) @ sum(g_each)
     return [s - float(g @ pulled) for s, g in zip(sums, g_each)]
 
 
