@@ -196,6 +196,7 @@ properties:
         properties:
           aortic_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
           mitral_resistance_pa_s_m3: {type: number, exclusiveMinimum: 0}
+          mitral_regurgitant_conductance_m3_per_pa_s: {type: number, minimum: 0, default: 0.0, description: back-flow of the closed mitral valve per Pa of Pv - Pat (0 - a competent valve)}
         required: [aortic_resistance_pa_s_m3, mitral_resistance_pa_s_m3]
       circulation:
         type: object

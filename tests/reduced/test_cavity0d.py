@@ -176,14 +176,17 @@ def _cavities(law, section):
     return compiled, reference, args
 
 
-@pytest.mark.parametrize("law_set", ["paper", "calibrated-like"])
+@pytest.mark.parametrize("law_set", ["paper", "calibrated-like", "regurgitant"])
 def test_compiled_residual_equals_the_law_objects(quick, law_set):
     """The compiled residual restates the baseline law: it must equal the law objects' residual at
-    random states over two beats, with both valves open and closed and ec inside and outside the knots."""
+    random states over two beats, with both valves open and closed and ec inside and outside the
+    knots (and with a leaking mitral valve)."""
     from cardiocal.muscle import with_parameters
 
     section, law = quick
-    if law_set != "paper":  # other values of every kind of parameter, curves included
+    if law_set == "regurgitant":
+        section["valves"]["mitral_regurgitant_conductance_m3_per_pa_s"] = 2e-9
+    if law_set == "calibrated-like":  # other values of every kind of parameter, curves included
         law = with_parameters(law, {"passive.C1": 0.9, "passive.C3": 2.0, "series.mu_pa_s": 37.0, "crossbridge.k0_pa": 8e4, "crossbridge.n0[1]": 0.3,
                                     "relaxation.m0[0]": 3.0, "activation.onset_s": 0.03, "activation.ramp_s": 0.005})  # fmt: skip
     compiled, reference, _ = _cavities(law, section)
@@ -205,9 +208,40 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
         np.testing.assert_allclose(in_c, in_law, rtol=1e-13, atol=0)
         worst = max(worst, float(np.max(np.abs(R_c - R_law) / (1.0 + np.abs(R_law)))))
     assert worst < 1e-11, worst
-    # the sample mixes open and closed valves
+    # the sample mixes open and closed valves (a leaking mitral valve passes flow back instead of none)
     q_out, q_in = reference.residual(X, Xdot, 0.3)[1:]
-    assert np.any(q_out > 0) and np.any(q_in > 0) and np.any((q_out == 0) & (q_in == 0))
+    closed = (q_out == 0) & (q_in == 0) if law_set != "regurgitant" else (q_out == 0) & (q_in < 0)
+    assert np.any(q_out > 0) and np.any(q_in > 0) and np.any(closed)
+
+
+def test_a_regurgitant_mitral_valve_returns_its_leak_to_the_atrium(quick):
+    """With G_reg > 0 the closed mitral valve passes G_reg (Pv - Pat) back, on both paths: the beat
+    still balances its volume (inflow - outflow integrates to zero), the leak is the law's at every
+    step, and the ventricle's stroke (EDV - ESV) is the forward ejection plus the regurgitant volume."""
+    section, law = quick
+    section["time_step_s"] = 0.004
+    conductance = 2e-9
+    section["valves"]["mitral_regurgitant_conductance_m3_per_pa_s"] = conductance
+    compiled, reference = run_cavity(section, law), run_cavity(section, law, law_objects=True)
+    # the two Newton stops (1e-9 and 1e-7 of each unknown's scale, 1e4 Pa for the pressures) leave
+    # up to ~1e-5 Pa between the paths' pressures, G_reg times that in the leak
+    for name, tolerance in (("volume_m3", 1e-9), ("ventricular_pressure_pa", 1e-9), ("mitral_flow_m3_s", 1e-8)):
+        a, b = getattr(compiled, name), getattr(reference, name)
+        assert np.max(np.abs(a - b)) <= tolerance * np.max(np.abs(b)), name
+    r = compiled
+    leak = r.ventricular_pressure_pa > r.atrial_pressure_pa
+    np.testing.assert_allclose(r.mitral_flow_m3_s[leak], -conductance * (r.ventricular_pressure_pa - r.atrial_pressure_pa)[leak], rtol=1e-12)
+    dt = np.diff(r.time_s)
+
+    def integral(q):
+        return float(np.sum(0.5 * (q[1:] + q[:-1]) * dt))
+
+    regurgitant = -integral(np.minimum(r.mitral_flow_m3_s, 0.0))
+    forward = integral(r.aortic_flow_m3_s)
+    assert regurgitant > 0.05 * forward
+    assert abs(integral(r.mitral_flow_m3_s) - forward) < 0.02 * forward
+    stroke = r.volume_m3.max() - r.volume_m3.min()
+    assert abs(stroke - (forward + regurgitant)) < 0.05 * stroke
 
 
 @pytest.mark.parametrize("restraint_pa", [0.0, 900.0])

@@ -15,7 +15,7 @@ Q = Q_out - Q_in with the valve laws Q_out = max(Pv - Par, 0)/R_ao, Q_in = max(P
 (a closed valve passes no flow). Circulation, eq. (9a-b):
 Cp dPar/dt + (Par - Pd)/Rp = Q_out,  Cd dPd/dt + (Pd - Par)/Rp = (Pvs - Pd)/Rd
 (the arterial compartment receives the aortic flow; Q_in comes from the atrium, whose pressure
-Pat(t) is a given periodic function).
+Pat(t) is a given periodic function; a regurgitant mitral valve, :class:`Valves`, sends flow back).
 
 All unknowns (y, y_t, ec, kc, tau_c, w, Par, Pd, Pv) advance together by BDF2 with Newton's method
 on a finite-difference Jacobian; the valve laws are piecewise linear, so the phases of the cycle need
@@ -97,13 +97,18 @@ class Sphere:
 
 @dataclass(frozen=True)
 class Valves:
-    """Pressure-driven valves: Q_out = max(Pv - Par, 0)/R_ao, Q_in = max(Pat - Pv, 0)/R_mi."""
+    """Pressure-driven valves: Q_out = max(Pv - Par, 0)/R_ao and
+    Q_in = max(Pat - Pv, 0)/R_mi - G_reg max(Pv - Pat, 0): a mitral valve that, closed, leaks back
+    into the atrium with the regurgitant conductance G_reg (m3/(Pa s); 0, the paper's model: a
+    closed valve passes no flow; the candidate of the 0D discrepancy family)."""
 
     aortic_resistance_pa_s_m3: float
     mitral_resistance_pa_s_m3: float
+    mitral_regurgitant_conductance_m3_per_pa_s: float = 0.0
 
     def flows(self, pv, par, pat):
-        return np.maximum(pv - par, 0.0) / self.aortic_resistance_pa_s_m3, np.maximum(pat - pv, 0.0) / self.mitral_resistance_pa_s_m3
+        q_in = np.maximum(pat - pv, 0.0) / self.mitral_resistance_pa_s_m3 - self.mitral_regurgitant_conductance_m3_per_pa_s * np.maximum(pv - pat, 0.0)
+        return np.maximum(pv - par, 0.0) / self.aortic_resistance_pa_s_m3, q_in
 
 
 @dataclass(frozen=True)
@@ -185,6 +190,8 @@ def check_circulation(windkessel: Windkessel, valves: Valves, atrial: PeriodicPr
     for name in ("aortic_resistance_pa_s_m3", "mitral_resistance_pa_s_m3"):
         if not getattr(valves, name) > 0:
             raise InputError(source, f"cavity0d.valves.{name}", f"must be > 0, got {getattr(valves, name)}")
+    if not valves.mitral_regurgitant_conductance_m3_per_pa_s >= 0:
+        raise InputError(source, "cavity0d.valves.mitral_regurgitant_conductance_m3_per_pa_s", f"must be >= 0, got {valves.mitral_regurgitant_conductance_m3_per_pa_s}")
     t, p = np.asarray(atrial.time_s, float), np.asarray(atrial.pressure_pa, float)
     if t.size < 2 or t.size != p.size or t[0] != 0.0 or np.any(np.diff(t) <= 0):
         raise InputError(source, "cavity0d.atrial_pressure.time_s", "must be increasing from 0 with one pressure per time")
@@ -291,7 +298,7 @@ def _predictor(X, X_prev, X_prev2, history):
 _SCALARS = (
     "R0", "d0", "rho", "Es", "mu_s", "C0", "C1", "C2", "C3", "eta", "k0", "sigma0", "alpha_r",
     "k_atp", "k_rs", "onset", "duration", "ramp", "period", "R_ao", "R_mi", "Cp", "Rp", "Cd", "Rd", "Pvs", "atrial_period",
-    "restraint_k", "restraint_v0",
+    "restraint_k", "restraint_v0", "G_reg",
 )  # fmt: skip
 
 
@@ -320,11 +327,11 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     given |u|+-, Pat of :func:`_compiled_drive`; returns the valve flows (Q_out, Q_in). Equations:
     SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL kinematics (4(1 - C^-3) W1 + 2 W4,
     viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9),
-    PericardialRestraint."""
+    PericardialRestraint, the mitral valve's regurgitant conductance G_reg."""
     R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
     k0, sigma0, alpha_r = p[10], p[11], p[12]
     R_ao, R_mi, Cp, Rp, Cd, Rd, Pvs = p[19], p[20], p[21], p[22], p[23], p[24], p[25]
-    restraint_k, restraint_v0 = p[27], p[28]
+    restraint_k, restraint_v0, G_reg = p[27], p[28], p[29]
     y, v, ec, kc, tau, w, par, pd, pv = X[0], X[1], X[2], X[3], X[4], X[5], X[6], X[7], X[8]
     stretch = 1.0 + y / R0
     C = stretch * stretch
@@ -338,7 +345,7 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     sigma = S * b / a + 2.0 * (W1 * (2.0 - 2.0 * ic**3) + W4) + 0.5 * eta * (2.0 + 4.0 * ic**6) * C_t
     n0 = _curve(ec, n0_x, n0_v)
     decay = up + w * um
-    q_out, q_in = max(pv - par, 0.0) / R_ao, max(pat - pv, 0.0) / R_mi
+    q_out, q_in = max(pv - par, 0.0) / R_ao, max(pat - pv, 0.0) / R_mi - G_reg * max(pv - pat, 0.0)
     excess = max(4.0 / 3.0 * np.pi * R0**3 * stretch**3 - restraint_v0, 0.0) / restraint_v0
     out[0] = Xdot[0] - v
     out[1] = rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - (pv - restraint_k * excess * excess) * C
@@ -498,6 +505,7 @@ class _CompiledCavity:
             "Cp": windkessel.Cp_m3_per_pa, "Rp": windkessel.Rp_pa_s_m3, "Cd": windkessel.Cd_m3_per_pa, "Rd": windkessel.Rd_pa_s_m3,
             "Pvs": windkessel.Pvs_pa, "atrial_period": atrial.period_s,
             "restraint_k": sphere.restraint.stiffness_pa, "restraint_v0": sphere.restraint.free_volume_m3,
+            "G_reg": valves.mitral_regurgitant_conductance_m3_per_pa_s,
         }  # fmt: skip
         curves = [np.asarray(c, dtype=float) for c in (crossbridge.n0.strain, crossbridge.n0.value, relaxation.m0.strain, relaxation.m0.value)]
         if any(np.size(values[name]) != 1 for name in _SCALARS) or any(c.ndim != 1 for c in curves):
@@ -625,7 +633,7 @@ def cavity_from_config(section: dict, source=None):
         geometry, valves, circulation, atrial = (section[k] for k in ("geometry", "valves", "circulation", "atrial_pressure"))
         restraint = PericardialRestraint(**{key: float(value) for key, value in section.get("pericardial_restraint", {}).items()})
         sphere = Sphere(float(geometry["radius_m"]), float(geometry["thickness_m"]), float(geometry["density_kg_m3"]), restraint)
-        valve = Valves(float(valves["aortic_resistance_pa_s_m3"]), float(valves["mitral_resistance_pa_s_m3"]))
+        valve = Valves(float(valves["aortic_resistance_pa_s_m3"]), float(valves["mitral_resistance_pa_s_m3"]), float(valves.get("mitral_regurgitant_conductance_m3_per_pa_s", 0.0)))
         windkessel = Windkessel(*(float(circulation[k]) for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3", "Pvs_pa")))
         pressure = PeriodicPressure(tuple(float(t) for t in atrial["time_s"]), tuple(float(p) for p in atrial["pressure_pa"]))
     except KeyError as error:
