@@ -79,6 +79,41 @@ def test_a_subject_without_its_offset_needs_it_free(paper_beat, tmp_path):
         calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section), "config")
 
 
+def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(paper_beat, tmp_path, monkeypatch):
+    """A trial point of the fit whose beats reach no periodic state (here: every sigma0 above 0.97
+    times the truth's) is rejected by the trust region, and the fit goes on from its last feasible
+    point towards the truth, ending at the edge of what runs; the start itself must run, else the
+    config's one-line error."""
+    import cardiocal.calibrate.cavity as cavity
+    from cardiocal.errors import ConvergenceError
+
+    section, law, beat = paper_beat
+    time_s, pressure, volume = record(beat, CATHETER, 3, 0.137, seed=2103)
+    subject = {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": CATHETER["parallel_conductance_m3"]}
+    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, subject))
+    start = copy.deepcopy(section)
+    start["sigma0_pa"] *= 0.7
+    start["calibration"]["free"] = ["sigma0_pa"]
+    real_beat, tried = cavity.model_beat, []
+    edge = 0.97 * section["sigma0_pa"]
+
+    def failing_beat(section_, law_, period_s, values):
+        tried.append(values["sigma0_pa"])
+        if values["sigma0_pa"] > edge:
+            raise ConvergenceError("config: cavity0d.max_cycles: no periodic steady state")
+        return real_beat(section_, law_, period_s, values)
+
+    monkeypatch.setattr(cavity, "model_beat", failing_beat)
+    calibration = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
+    feasible = [value for value in tried if value <= edge]
+    assert any(value > edge for value in tried)
+    assert max(v for v in feasible if v < calibration.fit.value[0]) < calibration.fit.value[0] <= edge
+    assert calibration.fit.value[0] > 0.95 * section["sigma0_pa"]
+    start["sigma0_pa"] = 1.2 * section["sigma0_pa"]
+    with pytest.raises(ConvergenceError):
+        calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
+
+
 def test_the_shipped_recording_reads(repo_root, config):
     recording = read_pv_loop(repo_root / "data/raw" / config["pv"]["loop"], repo_root / "data/raw" / config["pv"]["subject"])
     assert recording.period_s == pytest.approx(0.8) and recording.beats == pytest.approx(8.0, abs=0.01)

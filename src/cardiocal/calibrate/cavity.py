@@ -31,10 +31,13 @@ import numpy as np
 from cardiocal.calibrate.lsq import FitResult, fit
 from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
-from cardiocal.errors import InputError
+from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.laws import MuscleLaw
 from cardiocal.reduced.cavity0d import CavityResult, run_cavity
+
+#: whitened residual of every sample at a trial point whose simulation reaches no periodic beat
+FAILED_RESIDUAL_SDS = 1.0e3
 
 #: the parameters a PV-loop calibration may free, with what each one is
 PARAMETERS = {
@@ -172,10 +175,15 @@ def calibrate_pv_loop(recording: PVRecording, section: Mapping[str, Any], law: M
         rows = []
         for x in X:
             values = values_of(x)
-            pressure, volume = predicted(model_beat(section, law, recording.period_s, values), recording, values)
+            try:
+                pressure, volume = predicted(model_beat(section, law, recording.period_s, values), recording, values)
+            except ConvergenceError:  # a trial point without a periodic beat: rejected by the trust region
+                rows.append(np.full(2 * recording.time_s.size, FAILED_RESIDUAL_SDS))
+                continue
             rows.append(np.concatenate([(pressure - recording.pressure_pa) / p_sd, (volume - recording.volume_m3) / v_sd]))
         return np.array(rows)
 
+    model_beat(section, law, recording.period_s, start)  # the start must run: its failure is the config's, with its one-line error
     lower, upper = (np.array([settings.bounds[n][k] for n in free]) for k in (0, 1))
     result = fit(residuals, free, [start[n] for n in free], lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
     values = values_of(result.value)
