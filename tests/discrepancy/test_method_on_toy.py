@@ -66,3 +66,25 @@ def test_held_out_series_of_some_folds_pool_as_if_predicted_alone():
     assert family.fold == [1, 2] and [s.tolist() for s in family.series] == [[3.0, 0.0, 0.0], [-4.0]]
     assert family.rmse == pytest.approx(np.sqrt((9 + 16) / 4))
     assert family.adjusted_sums == [1.0, 2.0]
+
+
+def test_an_overshooting_one_step_start_is_halved_until_it_beats_the_baseline():
+    """The start of an extension's fit: the one-step estimate clipped to the bounds, halved towards
+    0 while its chi^2 is above the baseline's. A gain nonlinearity of 0.1 started at 0.5 (its bound,
+    far worse than no nonlinearity) comes back below the baseline's chi^2; a start that already
+    beats it, and no backtracking, are left as they are."""
+    from cardiocal.discrepancy.selection import backtracked_start, fit
+
+    problem = toy.ToyProblem(toy.synthesize(11, "gain_nonlinearity", 0.1))
+    baseline = fit(problem, None, problem.conditions)
+    candidate = problem.candidates["gain_nonlinearity"]
+
+    def chi2(value):
+        series = problem.residuals(baseline.values, candidate, np.array([value]), problem.conditions)
+        return sum(float(np.sum((r / toy.NOISE) ** 2)) for r in series.values())
+
+    assert chi2(0.5) > baseline.chi2
+    start = backtracked_start(problem, baseline, candidate, np.array([3.0]), problem.conditions, 8)
+    assert 0 < start[0] < 0.5 and chi2(start[0]) < baseline.chi2 and chi2(2 * start[0]) >= baseline.chi2
+    assert backtracked_start(problem, baseline, candidate, np.array([0.08]), problem.conditions, 8)[0] == 0.08
+    assert backtracked_start(problem, baseline, candidate, np.array([3.0]), problem.conditions, 0)[0] == 0.5

@@ -124,6 +124,9 @@ class Settings:
     #: extra starts of each extension's fit, at k/(n+1) (k = 1..n) of the way from 0 to the bound on
     #: the side the score points to (for extensions whose misfit has local minima); the lowest chi^2 wins
     extra_starts: int = 0
+    #: halvings of the one-step start of an extension's fit towards 0 while its chi^2 exceeds the
+    #: baseline's (:func:`backtracked_start`); 0 starts from the one-step estimate as it is
+    start_backtracking: int = 0
     #: how the fitted parameters' error is taken out of the held-out sums (:func:`held_out`):
     #: "refit" (exact: the chi^2 the fold's test conditions add to the fit of every condition) or
     #: "linearised" (the prediction interval of the fold's own fit, :func:`parameter_adjusted_sums`)
@@ -465,6 +468,25 @@ def _base_step(base: np.ndarray, index: int, parameter: Parameter) -> tuple[np.n
         shifted[index] = base[index] - step
         actual = -step
     return shifted, actual
+
+
+def backtracked_start(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, one_step: np.ndarray, conditions: tuple[str, ...], halvings: int) -> np.ndarray:
+    """The one-step (Gauss-Newton) estimate of the extension's parameters, clipped to their bounds
+    and halved towards 0 until its chi^2 (the base parameters at the baseline fit) is below the
+    baseline's, at most ``halvings`` times. The score test's linearisation can send a strongly
+    nonlinear extension far beyond its optimum, to where the simulation fails or the misfit is worse
+    than none (a linear wall viscosity started at its bound, 200 times its optimum, on a 0D
+    development case), and a trust region started there can stop at once."""
+    lower = np.array([p.lower for p in candidate.parameters])
+    upper = np.array([p.upper for p in candidate.parameters])
+    start = np.clip(one_step, lower, upper)
+    base, _ = _split(problem, baseline.values)
+    for _ in range(halvings):
+        f = _whiten(problem, _evaluate(problem, candidate, [(base, start)], conditions)[0])
+        if float(f @ f) < baseline.chi2:
+            break
+        start = 0.5 * start
+    return start
 
 
 def _extra_starts(candidate: Candidate, direction: np.ndarray, count: int) -> list[np.ndarray]:
@@ -851,8 +873,10 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     for statistic, p_value, candidate in scored:
         entry = {"name": candidate.name, "meaning": candidate.meaning, "score": statistic, "score_p_value": p_value, "fitted": False}
         if (statistic, p_value, candidate) in to_fit:
-            start = np.concatenate([baseline.values, one_steps[candidate.name]])
-            extended = fit(problem, candidate, conditions, settings, start)
+            first = one_steps[candidate.name]
+            if settings.start_backtracking:
+                first = backtracked_start(problem, baseline, candidate, first, conditions, settings.start_backtracking)
+            extended = fit(problem, candidate, conditions, settings, np.concatenate([baseline.values, first]))
             for value in _extra_starts(candidate, one_steps[candidate.name], settings.extra_starts):
                 other = fit(problem, candidate, conditions, settings, np.concatenate([baseline.values, value]))
                 extended = other if other.chi2 < extended.chi2 else extended
