@@ -171,6 +171,43 @@ cavity0d:
     max_relative_se: 0.5          # identifiability flags, as in fiber.calibration
     max_abs_correlation: 0.99
 
+# What the calibrated 0D model gets wrong about the PV recording, why, and the gain of the extension
+# (cardiocal.discrepancy.cavity0d; the selection keys as in discrepancy_fiber).
+discrepancy_cavity0d:
+  significance: 0.01
+  fit_top: 3                    # every candidate
+  bootstrap_samples: 2000
+  seed: 9
+  max_nfev: 30
+  tolerance: 1.0e-6
+  min_gain_percent: 1.0
+  candidates: [pericardial_restraint, mitral_regurgitation, viscous_wall]
+  noise_tolerance: 0.1
+  misfit_alpha: 0.05
+  min_explained_fraction: 0.5
+  x_scale: jac
+  extra_starts: 0
+  start_backtracking: 8         # halve an extension's one-step start towards 0 while it fits worse than the baseline
+  difference_step: 1.0e-4       # relative; far above the periodic tolerance's step between runs
+  parameter_error: refit
+  folds: 2                      # interleaved beats (one steady recording: fresh noise, not a new preload)
+  witness_windows: 8            # windows of the cycle: the independent witnesses of model error
+  steady_tolerance: 1.0e-7      # periodic steady state of every run (the forward run's 1e-4 steps between runs)
+  max_cycles: 150
+  base_parameters:              # refitted with every candidate (names of cavity0d.calibration; its bounds)
+    - sigma0_pa
+    - passive_scale
+    - circulation.Rp_pa_s_m3
+    - circulation.Cp_m3_per_pa
+    - circulation.Rd_pa_s_m3
+    - circulation.Cd_m3_per_pa
+    - atrial_pressure_scale
+    - volume_drift_m3_per_s
+  candidate_bounds:             # [lower, upper] of each candidate's parameter (must contain 0)
+    pericardial_restraint: [0.0, 5.0e+4]     # stiffness_pa (Pa)
+    mitral_regurgitation: [0.0, 1.0e-8]      # regurgitant_conductance_m3_per_pa_s (m3/(Pa s))
+    viscous_wall: [0.0, 5.0e+3]              # added_viscosity_pa_s (Pa s; 50 times the fibre law's)
+
 # Conductance-catheter pressure-volume recording (raw files relative to data_dir; data/raw/README.md).
 pv:
   loop: pv/loop.csv

@@ -170,6 +170,40 @@ properties:
           bootstrap_samples: {type: integer, minimum: 10, default: 200}
         default: {penalties: 40, bootstrap_samples: 200}
     required: [significance, fit_top, bootstrap_samples, seed, time_step_s, base_parameters, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery]
+  discrepancy_cavity0d:
+    type: object
+    description: 0D discrepancy stage (issue 21) - candidates, selection, held-out gain on the PV recording
+    additionalProperties: false
+    properties:
+      significance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01}
+      fit_top: {type: integer, minimum: 1, default: 3}
+      bootstrap_samples: {type: integer, minimum: 100, default: 2000}
+      seed: {type: integer, default: 9}
+      max_nfev: {type: integer, minimum: 1, default: 30}
+      tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
+      min_gain_percent: {type: number, minimum: 0, default: 1.0}
+      candidates: {type: array, minItems: 1, uniqueItems: true, items: {enum: [pericardial_restraint, mitral_regurgitation, viscous_wall]}}
+      noise_tolerance: {type: number, minimum: 0, default: 0.1}
+      misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
+      min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5}
+      x_scale: {type: string, enum: [jac, typical], default: jac}
+      extra_starts: {type: integer, minimum: 0, default: 0}
+      start_backtracking: {type: integer, minimum: 0, default: 8, description: halvings of an extension's one-step start towards 0 while it fits worse than the baseline}
+      difference_step: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+      parameter_error: {type: string, enum: [refit, linearised], default: refit}
+      folds: {type: integer, minimum: 2, default: 2, description: interleaved beats for held-out prediction}
+      witness_windows: {type: integer, minimum: 3, default: 8, description: windows of the cycle taken as independent witnesses of model error}
+      steady_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, default: 1.0e-7, description: relative change over a beat that ends every run}
+      max_cycles: {type: integer, minimum: 1, default: 150}
+      base_parameters: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: names of cavity0d.calibration refitted with every candidate}
+      candidate_bounds:
+        type: object
+        additionalProperties: false
+        properties:
+          pericardial_restraint: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+          mitral_regurgitation: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+          viscous_wall: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+    required: [significance, fit_top, bootstrap_samples, seed, max_nfev, tolerance, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, x_scale, extra_starts, start_backtracking, difference_step, parameter_error, folds, witness_windows, steady_tolerance, max_cycles, base_parameters]
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)
@@ -446,4 +480,4 @@ properties:
           threads: {type: integer, minimum: 1, description: "the metric's threads (1: sums in a fixed order, reproducible)"}
           shrink_factors: {type: array, items: {type: integer, minimum: 1}}
           smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
-required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, cavity0d, pv, mri, mesh]
+required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, discrepancy_cavity0d, cavity0d, pv, mri, mesh]

@@ -27,14 +27,16 @@ from cardiocal.discrepancy.selection import (
 
 
 def check_candidates(config: Mapping[str, Any], source: str | None = None) -> None:
-    """The candidate lists of both families (config ``discrepancy_fiber.candidates``,
-    ``discrepancy_phantom.candidates``): an unknown name or an empty list raises a one-line
-    :class:`~cardiocal.errors.InputError` naming the key."""
+    """The candidate lists of the three families (config ``discrepancy_fiber.candidates``,
+    ``discrepancy_phantom.candidates``, ``discrepancy_cavity0d``, with its base parameters): an
+    unknown name or an empty list raises a one-line :class:`~cardiocal.errors.InputError` naming the key."""
+    from cardiocal.discrepancy.cavity0d import CavityDiscrepancySettings
     from cardiocal.discrepancy.fiber import fiber_candidates
     from cardiocal.discrepancy.phantom import phantom_candidates
 
     fiber_candidates(source=source, names=config["discrepancy_fiber"]["candidates"])
     phantom_candidates(config["discrepancy_phantom"]["candidates"], source)
+    CavityDiscrepancySettings.from_config(config["discrepancy_cavity0d"], config["cavity0d"], source)
 
 
 __all__ = [

@@ -1,0 +1,387 @@
+"""The 0D family: what the calibrated 0D ventricle gets wrong about a pressure-volume recording,
+and which extension fixes it (issue 21).
+
+Baseline: the 0D ventricle of Caruel 2013 (section 2.1, :mod:`cardiocal.reduced.cavity0d`) with
+the fibre calibration's muscle law, calibrated on the recording (:mod:`cardiocal.calibrate.cavity`,
+``results/cavity0d/pv_calibration.json``); the parameters of config
+``discrepancy_cavity0d.base_parameters`` (names of :data:`cardiocal.calibrate.cavity.PARAMETERS`,
+bounds from ``cavity0d.calibration.bounds``) are refitted with every extension, from the
+calibration's values, so that a candidate is judged against the best baseline and their shift
+shows what the extension changes. The measurement model is the calibration's: the catheter
+volume is the cavity's plus an offset that drifts linearly, the pressure is the cavity's.
+
+Conditions are the beats of the recording (beat k holds the samples k periods after
+``first_beat_s``; beat 0 the samples before it); held-out prediction (config ``folds``) predicts
+every ``folds``-th beat from the others. One steady recording holds one loading condition, so the
+folds test the model against fresh noise and the drift, not against a new preload: a misfit that
+repeats in every beat is found, an effect that shows only when the loading changes is not (a
+vena-cava occlusion series would be the recording for that). Each beat is cut into
+``witness_windows`` windows of the cycle; a series is one channel (pressure in Pa, volume in mL)
+of one window of one beat. The windows are the witnesses of model error
+(:func:`~cardiocal.discrepancy.selection.witness_covariance`): a periodic model's error repeats in
+every beat, so beats are not independent witnesses of it, whereas different parts of the cycle
+(filling, the atrial kick, isovolumic contraction, ejection, relaxation) carry their own errors.
+The intervals are cluster-robust over the windows, Student's t with windows - 1 degrees of freedom.
+
+The simulations take the config's time step and a tighter periodic tolerance
+(``discrepancy_cavity0d.steady_tolerance``, against the forward run's 1e-4): a fit's
+finite-difference Jacobian is taken by runs whose number of beats to the steady state may differ,
+and a tolerance of 1e-4 puts a step of up to 1e-4 of the volume between them.
+
+Candidates (zero = baseline, :data:`DEFAULT_BOUNDS`):
+- ``pericardial_restraint``: a pericardial sac, P_ext = k ((V - V_f) / V_f)^2 above the free
+  volume V_f of config ``cavity0d.pericardial_restraint.free_volume_m3``
+  (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`);
+- ``mitral_regurgitation``: the closed mitral valve leaks back, Q = G_reg (Pv - Pat)
+  (:class:`~cardiocal.reduced.cavity0d.Valves`);
+- ``viscous_wall``: the wall's passive viscosity is higher, eta + added_viscosity_pa_s in the
+  viscous stress eta C_t (1 + 2 C^-6) of the passive law.
+Adding a candidate is adding one :class:`CavityCandidate` to :func:`cavity_candidates`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, cast
+
+import numpy as np
+
+from cardiocal.calibrate.cavity import PARAMETERS, model_beat, predicted
+from cardiocal.calibrate.papillary_data import noise_sd
+from cardiocal.calibrate.pv_data import PVRecording
+from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.discrepancy.verdict import VerdictSettings
+from cardiocal.errors import ConvergenceError, InputError
+from cardiocal.muscle.batch import get_parameter, with_parameters
+from cardiocal.muscle.laws import MuscleLaw
+
+#: the units of each PV-calibration parameter (:data:`cardiocal.calibrate.cavity.PARAMETERS`)
+PARAMETER_UNITS = {
+    "sigma0_pa": "Pa",
+    "passive_scale": "1",
+    "circulation.Rp_pa_s_m3": "Pa s/m3",
+    "circulation.Cp_m3_per_pa": "m3/Pa",
+    "circulation.Rd_pa_s_m3": "Pa s/m3",
+    "circulation.Cd_m3_per_pa": "m3/Pa",
+    "atrial_pressure_scale": "1",
+    "pericardial_restraint.stiffness_pa": "Pa",
+    "pericardial_restraint.free_volume_m3": "m3",
+    "volume_drift_m3_per_s": "m3/s",
+    "parallel_conductance_m3": "m3",
+}
+#: volume series are in mL (m3 x 1e6), pressure series in Pa
+ML_PER_M3 = 1e6
+
+
+@dataclass(frozen=True)
+class CavityCandidate(Candidate):
+    """A candidate and how it acts on the 0D model: on the config section it is built from, on the
+    muscle law, or on the calibration parameters (:data:`~cardiocal.calibrate.cavity.PARAMETERS`)."""
+
+    def extend(self, section: Mapping[str, Any], law: MuscleLaw, values: dict[str, float], extension: np.ndarray) -> tuple[Mapping[str, Any], MuscleLaw, dict[str, float]]:
+        return section, law, values
+
+
+@dataclass(frozen=True)
+class PericardialRestraintCandidate(CavityCandidate):
+    """P_ext = stiffness_pa ((V - V_f) / V_f)^2 above V_f (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`)."""
+
+    def extend(self, section, law, values, extension):
+        return section, law, {**values, "pericardial_restraint.stiffness_pa": float(extension[0])}
+
+
+@dataclass(frozen=True)
+class MitralRegurgitationCandidate(CavityCandidate):
+    """The closed mitral valve passes G_reg max(Pv - Pat, 0) back to the atrium (:class:`~cardiocal.reduced.cavity0d.Valves`)."""
+
+    def extend(self, section, law, values, extension):
+        valves = {**section["valves"], "mitral_regurgitant_conductance_m3_per_pa_s": float(extension[0])}
+        return {**section, "valves": valves}, law, values
+
+
+@dataclass(frozen=True)
+class ViscousWallCandidate(CavityCandidate):
+    """The passive viscosity eta of the wall's viscous stress eta C_t (1 + 2 C^-6) is eta + added_viscosity_pa_s."""
+
+    def extend(self, section, law, values, extension):
+        eta = float(get_parameter(law, "passive.eta_pa_s"))
+        return section, with_parameters(law, {"passive.eta_pa_s": eta + float(extension[0])}), values
+
+
+#: default bounds of each candidate's parameter (config ``discrepancy_cavity0d.candidate_bounds`` overrides)
+DEFAULT_BOUNDS = {
+    "pericardial_restraint": (0.0, 5.0e4),
+    "mitral_regurgitation": (0.0, 1.0e-8),
+    "viscous_wall": (0.0, 5.0e3),
+}
+
+
+def cavity_candidates(bounds: Mapping[str, Sequence[float]] | None = None, source: str | None = None, names: Sequence[str] | None = None) -> dict[str, CavityCandidate]:
+    """The registry of 0D candidates (module docstring), with bounds from ``bounds`` where given,
+    restricted to ``names`` (config ``discrepancy_cavity0d.candidates``; None: all). Unknown
+    names, an empty list and bounds that do not hold 0 raise a one-line InputError."""
+    bounds = dict(bounds or {})
+    key = "discrepancy_cavity0d"
+    if names is not None:
+        names = list(names)
+        if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
+            raise InputError(source, f"{key}.candidates", f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}")
+    unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
+    if unknown:
+        raise InputError(source, f"{key}.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
+    limits = cast(dict[str, tuple[float, float]], {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()})
+    for name, (low, high) in limits.items():
+        if not low <= 0.0 <= high or low == high:
+            raise InputError(source, f"{key}.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
+    every = cast(
+        dict[str, CavityCandidate],
+        registry(
+            PericardialRestraintCandidate(
+                "pericardial_restraint",
+                "a pericardial sac restrains filling: an external pressure stiffness_pa ((V - V_f)/V_f)^2 above its free volume V_f",
+                (Parameter("stiffness_pa", "Pa", *limits["pericardial_restraint"], 0.0, 1.0e3),),
+            ),
+            MitralRegurgitationCandidate(
+                "mitral_regurgitation",
+                "the closed mitral valve leaks: a back-flow G_reg (Pv - Pat) into the atrium whenever the ventricular pressure exceeds the atrial",
+                (Parameter("regurgitant_conductance_m3_per_pa_s", "m3/(Pa s)", *limits["mitral_regurgitation"], 0.0, 1.0e-9),),
+            ),
+            ViscousWallCandidate(
+                "viscous_wall",
+                "the wall is more viscous: an added passive viscosity in the viscous stress eta C_t (1 + 2 C^-6)",
+                (Parameter("added_viscosity_pa_s", "Pa s", *limits["viscous_wall"], 0.0, 1.0e3),),
+            ),
+        ),
+    )
+    return every if names is None else {name: every[name] for name in names}
+
+
+@dataclass(frozen=True)
+class CavityDiscrepancySettings:
+    """From config ``discrepancy_cavity0d`` (bounds of the base parameters from ``cavity0d.calibration.bounds``)."""
+
+    base_parameters: Mapping[str, tuple[float, float]]
+    candidate_bounds: Mapping[str, tuple[float, float]]
+    candidates: tuple[str, ...] | None = None
+    folds: int = 2
+    witness_windows: int = 8
+    steady_tolerance: float = 1e-7
+    max_cycles: int = 120
+    selection: Settings = Settings()
+
+    @classmethod
+    def from_config(cls, section: Mapping[str, Any], cavity: Mapping[str, Any], source: str | None = None) -> CavityDiscrepancySettings:
+        key = "discrepancy_cavity0d"
+        names = list(section["base_parameters"])
+        bounds = cavity["calibration"]["bounds"]
+        for name in names:
+            if name not in PARAMETERS:
+                raise InputError(source, f"{key}.base_parameters", f"{name!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})")
+            if name not in bounds:
+                raise InputError(source, "cavity0d.calibration.bounds", f"no bounds for {name!r}, which {key}.base_parameters refits")
+        if not names or len(set(names)) != len(names):
+            raise InputError(source, f"{key}.base_parameters", f"expected a non-empty list of distinct names, got {names}")
+        candidate_bounds = {}
+        for name, value in section.get("candidate_bounds", {}).items():
+            low, high = (float(v) for v in value)
+            candidate_bounds[name] = (low, high)
+        candidates = tuple(section["candidates"])
+        cavity_candidates(candidate_bounds, source, candidates)
+        folds, windows = int(section["folds"]), int(section["witness_windows"])
+        if windows < 3:
+            raise InputError(source, f"{key}.witness_windows", f"at least 3 windows are needed for the cluster-robust intervals, got {windows}")
+        return cls(
+            base_parameters={name: (float(bounds[name][0]), float(bounds[name][1])) for name in names},
+            candidate_bounds=candidate_bounds,
+            candidates=candidates,
+            folds=folds,
+            witness_windows=windows,
+            steady_tolerance=float(section["steady_tolerance"]),
+            max_cycles=int(section["max_cycles"]),
+            selection=Settings(
+                significance=float(section["significance"]),
+                fit_top=int(section["fit_top"]),
+                bootstrap_samples=int(section["bootstrap_samples"]),
+                seed=int(section["seed"]),
+                max_nfev=int(section["max_nfev"]),
+                tolerance=float(section["tolerance"]),
+                min_gain_percent=float(section["min_gain_percent"]),
+                x_scale=str(section["x_scale"]),
+                extra_starts=int(section["extra_starts"]),
+                start_backtracking=int(section["start_backtracking"]),
+                difference_step=float(section["difference_step"]),
+                parameter_error=str(section["parameter_error"]),
+                verdict=VerdictSettings.from_config(section, key, source),
+            ),
+        )
+
+
+#: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
+FAILED_RESIDUAL_SDS = 1.0e3
+
+
+class CavityProblem:
+    """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of a pressure-volume recording
+    (module docstring). ``start`` holds every calibration parameter's value (the PV calibration's
+    fitted ones, the config's for the rest); residuals are model - data, pressure in Pa, volume in mL."""
+
+    nuisance_parameters = 0
+    witness_kind = "windows of the cardiac cycle"
+
+    def __init__(self, recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings):
+        self.recording, self.law, self.settings, self.start = recording, law, settings, dict(start)
+        self.cavity = {**cavity, "steady_tolerance": settings.steady_tolerance, "max_cycles": settings.max_cycles}
+        self.base_parameters = tuple(
+            Parameter(name, PARAMETER_UNITS[name], low, high, float(start[name]), max(abs(float(start[name])), 1e-2 * (high - low)))
+            for name, (low, high) in settings.base_parameters.items()
+        )
+        self.candidates = cavity_candidates(settings.candidate_bounds, names=settings.candidates)
+        period = recording.period_s
+        beat = np.floor((recording.time_s - recording.first_beat_s) / period).astype(int) + 1
+        window = np.minimum((recording.beat_time_s() / period * settings.witness_windows).astype(int), settings.witness_windows - 1)
+        self.window_edges_s = np.linspace(0.0, period, settings.witness_windows + 1)
+        self.indices: dict[str, dict[str, np.ndarray]] = {}
+        for b in np.unique(beat):
+            in_beat = {f"w{w}": np.flatnonzero((beat == b) & (window == w)) for w in range(settings.witness_windows)}
+            self.indices[f"beat {b}"] = {w: k for w, k in in_beat.items() if k.size}
+        self.conditions = tuple(self.indices)
+        if len(self.conditions) < settings.folds:
+            raise InputError(recording.path, "time_s", f"{len(self.conditions)} beats are too few for {settings.folds} held-out folds")
+        self.folds = tuple(
+            (tuple(c for k, c in enumerate(self.conditions) if k % settings.folds != f), tuple(c for k, c in enumerate(self.conditions) if k % settings.folds == f))
+            for f in range(settings.folds)
+        )
+        self.pressure_noise_sd_pa = noise_sd(recording.pressure_pa)
+        self.volume_noise_sd_ml = ML_PER_M3 * noise_sd(recording.volume_m3)
+        self.noise_sd = {
+            f"{c} {w} {kind}": sd
+            for c, windows in self.indices.items()
+            for w in windows
+            for kind, sd in (("pressure", self.pressure_noise_sd_pa), ("volume", self.volume_noise_sd_ml))
+        }
+
+    def witness(self, series: str) -> str:
+        """A series' window of the cycle ("beat 3 w2 pressure" -> "w2")."""
+        return series.split(" ")[2]
+
+    def values_of(self, base: np.ndarray) -> dict[str, float]:
+        return {**self.start, **{p.name: float(v) for p, v in zip(self.base_parameters, base)}}
+
+    def prediction(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray):
+        """The model's (pressure_pa, catheter volume_m3) at every sample, and its periodic beat."""
+        section, law, values = self.cavity, self.law, self.values_of(base)
+        if candidate is not None:
+            section, law, values = cast(CavityCandidate, candidate).extend(section, law, values, np.asarray(extension, dtype=float))
+        beat = model_beat(section, law, self.recording.period_s, values)
+        pressure, volume = predicted(beat, self.recording, values)
+        return pressure, volume, beat
+
+    def residuals(self, base, candidate, extension, conditions):
+        """Model - data of every window of ``conditions``; a parameter set whose simulation does not
+        converge gets residuals of ``FAILED_RESIDUAL_SDS`` noise SDs, which the trust region rejects."""
+        try:
+            pressure, volume, _ = self.prediction(base, candidate, extension)
+            r_p = pressure - self.recording.pressure_pa
+            r_v = ML_PER_M3 * (volume - self.recording.volume_m3)
+        except ConvergenceError:
+            r_p = np.full(self.recording.time_s.size, FAILED_RESIDUAL_SDS * self.pressure_noise_sd_pa)
+            r_v = np.full(self.recording.time_s.size, FAILED_RESIDUAL_SDS * self.volume_noise_sd_ml)
+        series = {}
+        for c in conditions:
+            for w, k in self.indices[c].items():
+                series[f"{c} {w} pressure"] = r_p[k]
+                series[f"{c} {w} volume"] = r_v[k]
+        return series
+
+    def residuals_batch(self, rows, candidate, conditions):
+        return [self.residuals(base, candidate, extension, conditions) for base, extension in rows]
+
+
+def window_structure(problem: CavityProblem, series: Mapping[str, np.ndarray]) -> list[dict]:
+    """The residual of every window of the cycle, pooled over the beats: its time span, the mean
+    and RMS of the pressure (Pa) and volume (mL) residuals (model - data), each RMS also in noise SDs."""
+    rows = []
+    for k in range(problem.settings.witness_windows):
+        w = f"w{k}"
+        row: dict[str, Any] = {"window": w, "start_s": float(problem.window_edges_s[k]), "end_s": float(problem.window_edges_s[k + 1])}
+        for kind, unit, sd in (("pressure", "pa", problem.pressure_noise_sd_pa), ("volume", "ml", problem.volume_noise_sd_ml)):
+            pooled = [r for name, r in series.items() if name.endswith(f" {w} {kind}")]
+            values = np.concatenate(pooled) if pooled else np.zeros(0)
+            rms = float(np.sqrt(np.mean(values**2))) if values.size else float("nan")
+            row[f"{kind}_mean_{unit}"] = float(np.mean(values)) if values.size else float("nan")
+            row[f"{kind}_rms_{unit}"] = rms
+            row[f"{kind}_rms_noise_sds"] = rms / sd
+        rows.append(row)
+    return rows
+
+
+@dataclass
+class CavityAnalysis:
+    problem: CavityProblem
+    analysis: Analysis
+
+    def per_window(self) -> list[dict]:
+        """:func:`window_structure` before and after the extension (keys suffixed _before, _after)."""
+        fits = [("before", self.analysis.baseline)] + ([("after", self.analysis.extended)] if self.analysis.extended else [])
+        tables = {label: window_structure(self.problem, fit.series) for label, fit in fits}
+        rows = []
+        for k, base in enumerate(tables["before"]):
+            row = {key: base[key] for key in ("window", "start_s", "end_s")}
+            for label, table in tables.items():
+                row.update({f"{key}_{label}": value for key, value in table[k].items() if key not in row})
+            rows.append(row)
+        return rows
+
+    def what_is_wrong(self) -> str:
+        """The baseline's misfit in words: its size against the noise and the window of the cycle
+        where each channel misses most, with the sign (model above or below the recording)."""
+        rows = self.per_window()
+        text = f"the baseline misfit is {self.analysis.diagnostics_before.reduced_chi2:.3g} times the noise variance"
+        parts = []
+        for kind, unit, scale in (("pressure", "Pa", 1.0), ("volume", "mL", 1.0)):
+            worst = max(rows, key=lambda r: r[f"{kind}_rms_noise_sds_before"])
+            mean = worst[f"{kind}_mean_{unit.lower()}_before"] * scale
+            parts.append(
+                f"the {kind} most between {worst['start_s']:.2f} and {worst['end_s']:.2f} s of the beat "
+                f"({worst[f'{kind}_rms_noise_sds_before']:.2g} noise SDs RMS, the model {abs(mean):.3g} {unit} {'above' if mean > 0 else 'below'} the recording on average)"
+            )
+        return text + "; it misses " + " and ".join(parts)
+
+    def sentence(self) -> str:
+        """What is wrong, the verdict in words, and for a named or partial cause its parameter and the held-out gain."""
+        a = self.analysis
+        text = f"{self.what_is_wrong()}; {a.verdict_words()}"
+        if a.extended is None:
+            return text + "."
+        (parameter,) = a.extension_parameters()
+        assert a.gain_ci95 is not None
+        low, high = a.gain_ci95
+        return text + (
+            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
+            f"({a.extended.uncertainty_label}; noise only ± {parameter['standard_error']:.2g}), "
+            f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+        )
+
+    def as_dict(self) -> dict:
+        p = self.problem
+        payload = self.analysis.as_dict()
+        payload.update(
+            sentence=self.sentence(),
+            what_is_wrong=self.what_is_wrong(),
+            windows=self.per_window(),
+            folds=[{"train": list(train), "test": list(test)} for train, test in p.folds],
+            noise_sd={"pressure_pa": p.pressure_noise_sd_pa, "volume_ml": p.volume_noise_sd_ml},
+            candidates={name: {"meaning": c.meaning, "parameters": [dataclasses.asdict(q) for q in c.parameters]} for name, c in p.candidates.items()},
+            time_step_s=float(p.cavity["time_step_s"]),
+            steady_tolerance=p.settings.steady_tolerance,
+        )
+        return payload
+
+
+def analyse_cavity(recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings) -> CavityAnalysis:
+    """The method of :func:`cardiocal.discrepancy.selection.analyse` on the 0D family."""
+    problem = CavityProblem(recording, cavity, law, start, settings)
+    return CavityAnalysis(problem, analyse(problem, settings.selection))
