@@ -214,6 +214,27 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
     assert np.any(q_out > 0) and np.any(q_in > 0) and np.any(closed)
 
 
+@pytest.mark.parametrize("distal_compliance", [8.0e-8, 2.0e-7])
+def test_the_accelerated_periodic_state_is_the_plain_one_in_fewer_beats(quick, distal_compliance):
+    """With a long distal time constant (Rd Cd = 6.6 and 16.5 s against the paper's 1.5 s), the
+    Newton step on the distal Windkessel's slow mode after every beat reaches a tolerance of 1e-6
+    in at most a quarter of the beats the plain iteration needs, and its beat is the plain
+    iteration's run to 1e-11 within a tenth of the PV catheter's noise (4 Pa, 0.03 mL, 4 Pa in Pd).
+    The fixed-step map has neighbouring periodic states 3.8 Pa apart in the first steps of the beat,
+    which both iterations reach (the plain one from the paper's Cd), so closer agreement is not a
+    property of the acceleration."""
+    section, law = quick
+    section.update(time_step_s=0.002, steady_tolerance=1e-11, max_cycles=3000)
+    section["circulation"]["Cd_m3_per_pa"] = distal_compliance
+    reference = run_cavity(section, law)
+    section["steady_tolerance"] = 1e-6
+    plain = run_cavity(section, law)
+    accelerated = run_cavity(section, law, accelerate=True)
+    assert accelerated.cycles_to_steady_state <= plain.cycles_to_steady_state / 4
+    for name, tolerance in (("volume_m3", 3e-8), ("ventricular_pressure_pa", 4.0), ("distal_pressure_pa", 4.0)):
+        assert np.max(np.abs(getattr(accelerated, name) - getattr(reference, name))) <= tolerance, name
+
+
 def test_a_regurgitant_mitral_valve_returns_its_leak_to_the_atrium(quick):
     """With G_reg > 0 the closed mitral valve passes G_reg (Pv - Pat) back, on both paths: the beat
     still balances its volume (inflow - outflow integrates to zero), the leak is the law's at every

@@ -115,8 +115,9 @@ def initial_values(section: Mapping[str, Any], recording: PVRecording | None) ->
     return values
 
 
-def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, values: Mapping[str, float]) -> CavityResult:
-    """The periodic beat of the 0D model at ``values`` (:data:`PARAMETERS`), period ``period_s``."""
+def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, values: Mapping[str, float], accelerate: bool = False) -> CavityResult:
+    """The periodic beat of the 0D model at ``values`` (:data:`PARAMETERS`), period ``period_s``
+    (``accelerate``: :func:`cardiocal.reduced.cavity0d.simulate_cycles`)."""
     stretch = period_s / float(section["period_s"])
     atrial = section["atrial_pressure"]
     changed = {
@@ -130,7 +131,7 @@ def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, valu
         "atrial_pressure": {"time_s": [t * stretch for t in atrial["time_s"]], "pressure_pa": [p * values["atrial_pressure_scale"] for p in atrial["pressure_pa"]]},
     }
     scaled = {name: values["passive_scale"] * float(get_parameter(law, name)) for name in ("passive.C0_pa", "passive.C2_pa")}
-    return run_cavity(changed, with_parameters(law, scaled))
+    return run_cavity(changed, with_parameters(law, scaled), accelerate=accelerate)
 
 
 def predicted(beat: CavityResult, recording: PVRecording, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:

@@ -550,19 +550,46 @@ def simulate_cycles(
     initial_arterial_pressure_pa: float,
     source=None,
     law_objects: bool = False,
+    accelerate: bool = False,
 ) -> CavityResult:
     """Run beats until the state at the start of a beat changes by less than ``tolerance``
     (relative, on V, Par and Pd); raises :class:`ConvergenceError` after ``max_cycles``.
+    ``accelerate``: after every beat, a Newton step on the distal Windkessel's slow mode
+    (:func:`distal_newton_shift`) moves the arterial pressures towards their periodic values; the
+    periodic beat is the same (the shift vanishes there), reached in fewer beats when Rd Cd is long.
     ``law_objects`` steps on the law objects even when the compiled beat applies (the reference
     the tests and the benchmark compare with). BLAS runs on one thread (the 9 x 9 Newton systems
     gain nothing from threads)."""
     with one_blas_thread():
         return _cycles(
-            law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects
+            law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects, accelerate
         )
 
 
-def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects):
+#: largest multiplier of the slow mode the Newton step of :func:`distal_newton_shift` assumes
+MAX_SLOW_MULTIPLIER = 0.98
+
+
+def distal_newton_shift(start_pa: float, end_pa: float, previous: tuple[float, float] | None, windkessel: Windkessel, period_s: float) -> float:
+    """The shift of the arterial pressures that a Newton step on the distal compartment's slow mode
+    adds after a beat that took Pd from ``start_pa`` to ``end_pa`` (``previous``: the last beat's
+    (start, end), or None).
+
+    Over one beat the distal pressure maps its start P to F(P); the fixed point is
+    P* = F(P) + (F(P) - P) q / (1 - q) from the beat's end, q = dF/dP. For the distal RC alone,
+    time constant tau = Rd Cd fed by a periodic aortic flow, q = exp(-T / tau); the afterload's
+    effect on the stroke volume lowers it, so after the first beat q is the secant of F through the
+    last two beats, clipped to [0, :data:`MAX_SLOW_MULTIPLIER`]. From the config's initial pressure
+    a tau of several beats otherwise takes ~tau/T ln(1/tolerance) beats (over 150 to 1e-7 with
+    Rd Cd = 6 s and T = 0.8 s). The proximal compartment (Rp Cp of tens of ms) relaxes within a beat."""
+    q = float(np.exp(-period_s / (windkessel.Rd_pa_s_m3 * windkessel.Cd_m3_per_pa)))
+    if previous is not None and start_pa != previous[0]:
+        q = (end_pa - previous[1]) / (start_pa - previous[0])
+    q = min(max(q, 0.0), MAX_SLOW_MULTIPLIER)
+    return (end_pa - start_pa) * q / (1.0 - q)
+
+
+def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects, accelerate=False):
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))
@@ -577,6 +604,7 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
     state = np.array([X, X, X])  # X_n, X_n-1, X_n-2
     history = 0  # steps taken: backward Euler first, then BDF2; quadratic predictor from the third step
     changes: list[float] = []
+    previous = None  # the last beat's distal pressures (start, end), for accelerate
     for cycle in range(1, max_cycles + 1):
         start = state[0].copy()
         record = np.empty((steps + 1, 9))
@@ -590,6 +618,10 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
         changes.append(float(change))
         if change < tolerance:
             return _result(record, flows, volume, h, atrial, cycle, changes, sphere)
+        if accelerate:  # the same shift of every history state keeps BDF2's differences
+            shift = distal_newton_shift(float(start[7]), float(X[7]), previous, windkessel, period_s)
+            previous = (float(start[7]), float(X[7]))
+            state[:, 6:8] += shift
     raise ConvergenceError(
         f"{source or 'config'}: cavity0d.max_cycles: no periodic steady state after {max_cycles} cycles "
         f"(last relative change {changes[-1]:.3g} > tolerance {tolerance:g})"
@@ -693,9 +725,9 @@ def check_cavity_settings(config: dict, source=None) -> None:
     check_pv_calibration_settings(section, source)
 
 
-def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False) -> CavityResult:
+def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False, accelerate: bool = False) -> CavityResult:
     """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by ``cavity0d.sigma0_pa``);
-    ``law_objects``: see :func:`simulate_cycles`."""
+    ``law_objects``, ``accelerate``: see :func:`simulate_cycles`."""
     from cardiocal.muscle.batch import with_parameters
 
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
@@ -713,6 +745,7 @@ def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = F
         float(section["initial_arterial_pressure_pa"]),
         source,
         law_objects,
+        accelerate,
     )
 
 
