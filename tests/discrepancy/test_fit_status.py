@@ -102,3 +102,22 @@ def test_a_fit_held_on_its_bound_keeps_the_information_its_data_carry():
     np.testing.assert_allclose(fitted.information[0, 0], (LINE_X @ LINE_X) / LINE_NOISE**2, rtol=1e-6)
     (row,) = fitted.parameter_table()
     assert row["ci95"][0] == 0.0 < row["ci95"][1]
+
+
+def test_a_one_sided_extension_at_its_zero_bound_is_at_the_baseline_not_held_on_a_bound():
+    """A regurgitant conductance fitted to its lower bound 0 (within the fit's start margin) asks for
+    none of itself: not 'on its bound'; at its upper bound it asks for more than its range allows."""
+    import numpy as np
+
+    from cardiocal.discrepancy.candidates import Candidate, Parameter
+    from cardiocal.discrepancy.selection import Fit, extension_on_bound
+
+    candidate = Candidate("leak", "a leak", (Parameter("g", "m3/(Pa s)", 0.0, 1e-8, 0.0, 1e-9),))
+
+    def fitted(value):
+        names = ("base", "g")
+        return Fit(candidate, np.array([1.0, value]), np.eye(2), np.eye(2), 1.0, 10, {}, names, ("1", "m3/(Pa s)"), at_bounds=("g",))
+
+    assert extension_on_bound(candidate, fitted(2.9e-17)) == []
+    assert extension_on_bound(candidate, fitted(0.0)) == []
+    assert extension_on_bound(candidate, fitted(1e-8)) == ["g"]

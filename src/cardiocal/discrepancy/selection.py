@@ -837,7 +837,13 @@ def extension_on_bound(candidate: Candidate, fit_: Fit) -> list[str]:
     explain them within its physics (a camera-scale error held at its 10 % bound tied a continuum
     pad's base compliance, 42.0 against 41.8 % gain, on phantom seed 4005)."""
     extension = fit_.values[len(fit_.values) - candidate.size :]
-    return [p.name for p, value in zip(candidate.parameters, extension) if p.name in fit_.at_bounds and value != 0.0]
+    # the bound a parameter sits on is the nearer one: a one-sided extension at (within the fit's
+    # start margin of) its lower bound 0 is at the baseline, not asking for more of itself
+    return [
+        p.name
+        for p, value in zip(candidate.parameters, extension)
+        if p.name in fit_.at_bounds and (p.lower if abs(value - p.lower) <= abs(value - p.upper) else p.upper) != 0.0
+    ]
 
 
 def _log_ending(name: str, fit_: Fit) -> None:
