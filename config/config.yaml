@@ -192,7 +192,7 @@ discrepancy_cavity0d:
   parameter_error: refit
   folds: 2                      # interleaved beats (one steady recording: fresh noise, not a new preload)
   witness_windows: 8            # windows of the cycle: the independent witnesses of model error
-  steady_tolerance: 1.0e-7      # periodic steady state of every run (the forward run's 1e-4 steps between runs)
+  steady_tolerance: 1.0e-6      # periodic steady state of every run, accelerated (the forward run's 1e-4 steps between runs)
   max_cycles: 150
   base_parameters:              # refitted with every candidate (names of cavity0d.calibration; its bounds)
     - sigma0_pa

@@ -193,7 +193,7 @@ properties:
       parameter_error: {type: string, enum: [refit, linearised], default: refit}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved beats for held-out prediction}
       witness_windows: {type: integer, minimum: 3, default: 8, description: windows of the cycle taken as independent witnesses of model error}
-      steady_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, default: 1.0e-7, description: relative change over a beat that ends every run}
+      steady_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, default: 1.0e-6, description: relative change over a beat that ends every run}
       max_cycles: {type: integer, minimum: 1, default: 150}
       base_parameters: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: names of cavity0d.calibration refitted with every candidate}
       candidate_bounds:

@@ -26,7 +26,13 @@ The intervals are cluster-robust over the windows, Student's t with windows - 1 
 The simulations take the config's time step and a tighter periodic tolerance
 (``discrepancy_cavity0d.steady_tolerance``, against the forward run's 1e-4): a fit's
 finite-difference Jacobian is taken by runs whose number of beats to the steady state may differ,
-and a tolerance of 1e-4 puts a step of up to 1e-4 of the volume between them.
+and a tolerance of 1e-4 puts a step of up to 1e-4 of the volume between them. Every run starts its
+arteries at the distal pressure of the start's periodic beat (one forward run at the config's
+tolerance) and takes a Newton step on the distal Windkessel's slow mode after every beat
+(``accelerate`` of :func:`cardiocal.reduced.cavity0d.simulate_cycles`): the distal time constant
+Rd Cd can be several beats (6 s on a development case), and the plain iteration then needed over
+150 beats to 1e-7; accelerated, 12-16 beats reach 1e-6, within 0.02 Pa of the periodic state for
+Rd Cd = 6.6 s.
 
 Candidates (zero = baseline, :data:`DEFAULT_BOUNDS`):
 - ``pericardial_restraint``: a pericardial sac, P_ext = k ((V - V_f) / V_f)^2 above the free
@@ -168,7 +174,7 @@ class CavityDiscrepancySettings:
     candidates: tuple[str, ...] | None = None
     folds: int = 2
     witness_windows: int = 8
-    steady_tolerance: float = 1e-7
+    steady_tolerance: float = 1e-6
     max_cycles: int = 120
     selection: Settings = Settings()
 
@@ -233,7 +239,13 @@ class CavityProblem:
 
     def __init__(self, recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings):
         self.recording, self.law, self.settings, self.start = recording, law, settings, dict(start)
-        self.cavity = {**cavity, "steady_tolerance": settings.steady_tolerance, "max_cycles": settings.max_cycles}
+        warm = model_beat(cavity, law, recording.period_s, self.start)  # the forward run's tolerance
+        self.cavity = {
+            **cavity,
+            "steady_tolerance": settings.steady_tolerance,
+            "max_cycles": settings.max_cycles,
+            "initial_arterial_pressure_pa": float(warm.distal_pressure_pa[0]),
+        }
         self.base_parameters = tuple(
             Parameter(name, PARAMETER_UNITS[name], low, high, float(start[name]), max(abs(float(start[name])), 1e-2 * (high - low)))
             for name, (low, high) in settings.base_parameters.items()
@@ -275,7 +287,7 @@ class CavityProblem:
         section, law, values = self.cavity, self.law, self.values_of(base)
         if candidate is not None:
             section, law, values = cast(CavityCandidate, candidate).extend(section, law, values, np.asarray(extension, dtype=float))
-        beat = model_beat(section, law, self.recording.period_s, values)
+        beat = model_beat(section, law, self.recording.period_s, values, accelerate=True)
         pressure, volume = predicted(beat, self.recording, values)
         return pressure, volume, beat
 
