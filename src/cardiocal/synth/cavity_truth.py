@@ -67,9 +67,21 @@ class Pericardium:
 
 
 @dataclass(frozen=True)
+class QuadraticWallDrag:
+    """A drag of the wall quadratic in its rate of dilatation, added to Sigma_sph:
+    Sigma_drag = coefficient_pa_s2 C_t |C_t| (a hidden effect of the 0D discrepancy tests: the
+    model's own viscosity, and its candidate, are linear in C_t)."""
+
+    coefficient_pa_s2: float
+
+    def stress_pa(self, rate_per_s: float) -> float:
+        return self.coefficient_pa_s2 * rate_per_s * abs(rate_per_s)
+
+
+@dataclass(frozen=True)
 class EventCavity:
     """The 0D ventricle of the module docstring: a muscle law on a sphere, valves, Windkessel,
-    atrial pressure, heart period, and an optional pericardium."""
+    atrial pressure, heart period, and an optional pericardium and quadratic wall drag."""
 
     law: MuscleLaw
     sphere: Sphere
@@ -78,6 +90,7 @@ class EventCavity:
     atrial: PeriodicPressure
     period_s: float
     pericardium: Pericardium | None = None
+    wall_drag: QuadraticWallDrag | None = None
 
 
 @dataclass(frozen=True)
@@ -127,6 +140,8 @@ class _Equations:
         e = 0.5 * (C - 1.0)
         S, _, _ = law.series.stress(e, ec)
         sigma = S * (1.0 + 2.0 * ec) / (1.0 + 2.0 * e) + law.passive_stress(SPHERICAL, C)[0] + law.viscous_stress(SPHERICAL, C, C_t)[0]
+        if self.m.wall_drag is not None:
+            sigma = sigma + self.m.wall_drag.stress_pa(float(C_t[0, 0]))
         ec_t = (S - tau) / law.series.mu_pa_s
         up, um, dup, dum = law.activation.rates(np.array([[t]]), self.context, ec)
         kc_rate, tau_rate, _ = law.crossbridge.rates(kc, tau, ec, ec_t, up, um, w, dup, dum)
