@@ -178,7 +178,7 @@ discrepancy_cavity0d:
   fit_top: 3                    # every candidate
   bootstrap_samples: 2000
   seed: 9
-  max_nfev: 30
+  max_nfev: 50                  # a regurgitant conductance's fit stopped at 30 on a development case
   tolerance: 1.0e-6
   min_gain_percent: 1.0
   candidates: [pericardial_restraint, mitral_regurgitation, viscous_wall]

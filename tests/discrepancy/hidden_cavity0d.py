@@ -8,12 +8,17 @@ calibrated values and checks the right answer of the verdict contract (:func:`ch
 - an effect with a candidate's physics: verdict ``named`` or ``partial`` with that candidate as the cause;
 - an effect that is not a candidate: ``unexplained`` or ``partial`` (never ``none``, never ``named``);
 - no effect: ``none``.
+The oracle checks no parameter's magnitude against the effect's: the hidden forms (an exponential
+sac, a quadratic drag, an orifice law) have no single value in the candidates' linear or quadratic
+terms. A row holds the seed, kind, the effect's parameters, verdict, cause, the baseline's held-out
+RMS in noise SDs, the wall time and the failed checks (``failures``); :func:`confusion` and
+:func:`scores` tabulate rows against the issue's targets (:data:`TARGETS`).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +26,16 @@ from cardiocal.calibrate.cavity import PVCalibrationSettings, calibrate_pv_loop
 from cardiocal.calibrate.pv_data import read_pv_loop
 from cardiocal.discrepancy.cavity0d import CavityAnalysis, CavityDiscrepancySettings, analyse_cavity
 from cardiocal.muscle.config import law_from_config
-from cardiocal.synth.cavity_effects import CANDIDATE_KINDS, OUT_OF_LIST_KINDS, draw_case, write_case
+from cardiocal.synth.cavity_effects import (
+    CANDIDATE_KINDS,
+    KINDS,
+    OUT_OF_LIST_KINDS,
+    draw_case,
+    write_case,
+)
+
+#: the issue's targets: share of right answers by group of kinds (as the fibre's)
+TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
 
 
 def run_case(seed: int, config: Mapping[str, Any], folder: Path, kind: str | None = None) -> tuple[dict, CavityAnalysis]:
@@ -43,9 +57,9 @@ def run_case(seed: int, config: Mapping[str, Any], folder: Path, kind: str | Non
         "verdict": a.verdict,
         "cause": a.cause,
         "baseline_heldout_rms_noise_sds": a.baseline_misfit.rms_noise_sds,
-        "wall_time_s": time.perf_counter() - started,
+        "wall_s": time.perf_counter() - started,
     }
-    row["failed"] = check(row)
+    row["failures"] = check(row)
     return row, result
 
 
@@ -59,3 +73,32 @@ def check(row: Mapping[str, Any]) -> list[str]:
         return [] if right else [f"{kind}: verdict {verdict}, cause {cause}, expected {CANDIDATE_KINDS[kind]}"]
     assert kind in OUT_OF_LIST_KINDS
     return [] if verdict in ("unexplained", "partial") else [f"{kind} (no candidate): verdict {verdict} ({cause})"]
+
+
+def group(kind: str) -> str:
+    return "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST_KINDS else "candidate")
+
+
+def confusion(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, int]]:
+    """Hidden kind -> cause -> count."""
+    table: dict[str, dict[str, int]] = {kind: {} for kind in KINDS}
+    for row in rows:
+        table[row["kind"]][row["cause"]] = table[row["kind"]].get(row["cause"], 0) + 1
+    return {kind: counts for kind, counts in table.items() if counts}
+
+
+def scores(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Right answers by group of kinds against :data:`TARGETS`."""
+    out = {}
+    for name, target in TARGETS.items():
+        mine = [row for row in rows if group(row["kind"]) == name]
+        right = sum(not row["failures"] for row in mine)
+        share = right / len(mine) if mine else None
+        out[name] = {"cases": len(mine), "right": right, "share": share, "target": target, "met": share is not None and share >= target}
+    return out
+
+
+def format_row(row: Mapping[str, Any]) -> str:
+    effect = ", ".join(f"{k} {v:.3g}" for k, v in row["effect"].items()) or "-"
+    mark = "ok" if not row["failures"] else "WRONG: " + "; ".join(row["failures"])
+    return f"seed {row['seed']} {row['kind']} ({effect}): {row['verdict']} {row['cause']}, baseline {row['baseline_heldout_rms_noise_sds']:.3g} SDs, {row['wall_s']:.0f} s, {mark}"

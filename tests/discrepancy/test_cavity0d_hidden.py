@@ -93,7 +93,7 @@ def test_effect_forms_are_their_own(config):
 
 def _run(seed: int, config: dict, tmp_path: Path) -> dict:
     row, _ = hidden_cavity0d.run_case(seed, config, tmp_path)
-    assert not row["failed"], row
+    assert not row["failures"], row
     return row
 
 
@@ -111,9 +111,9 @@ def test_a_pericardium_is_found_as_the_restraint(config, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [2, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("seed", [2, 3, 4, 5, 6, 7, 8, 9])
 def test_hidden_cases_follow_the_verdict_contract(config, tmp_path, seed):
-    """Development seeds 2-7 (a wall drag, a late atrial kick, then every kind again): the contract
+    """Development seeds 2-9 (a wall drag, a mitral leak, a late atrial kick, then every kind again): the contract
     of the oracle (a candidate's physics named or partial with that candidate, the out-of-list
     late kick unexplained or partial, a clean ventricle none)."""
     _run(seed, config, tmp_path)

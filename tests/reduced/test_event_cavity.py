@@ -56,3 +56,32 @@ def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
         assert ours[key] == pytest.approx(event[key], rel=1e-4), key
     assert ours["edv_m3"] < 0.99 * free.metrics()["edv_m3"]
     assert dataclasses.replace(sphere, restraint=PericardialRestraint()).external_pressure_pa(0.01) == 0.0
+
+
+def test_a_regurgitant_orifice_empties_the_closed_ventricle_by_bernoullis_law(config):
+    """With the hidden effect's orifice (8 mm^2) no closed-mitral phase is isovolumic: the volume the
+    ventricle loses with both valves closed is the orifice law's regurgitant volume,
+    int A_eff sqrt(2 (Pv - Pat) / rho) dt over those phases (to 2 %, trapezoids on the 1 ms samples),
+    the beat stays periodic, and the stroke grows by the leak (the ejected volume alone does not)."""
+    import dataclasses
+
+    from cardiocal.synth.cavity_effects import draw_case, simulate_case
+    from cardiocal.synth.cavity_truth import (
+        ISOVOLUMIC_CONTRACTION,
+        ISOVOLUMIC_RELAXATION,
+        MitralOrifice,
+    )
+
+    clean = draw_case(0, config, "none")
+    orifice = MitralOrifice(8e-6)
+    leaky = simulate_case(dataclasses.replace(clean, truth=dataclasses.replace(clean.truth, mitral_orifice=orifice)))
+    t, V = leaky.time_s, leaky.volume_m3
+    assert abs(V[-1] - V[0]) < 1e-4 * V.max()
+    closed = np.isin(leaky.phase, (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION))
+    flow = orifice.area_m2 * np.sqrt(2.0 * np.clip(leaky.ventricular_pressure_pa - leaky.atrial_pressure_pa, 0.0, None) / orifice.blood_density_kg_m3)
+    both = closed[1:] & closed[:-1]
+    lost = -np.sum(np.diff(V)[both])
+    regurgitant = np.sum((0.5 * (flow[1:] + flow[:-1]) * np.diff(t))[both])
+    assert regurgitant > 1e-6 and lost == pytest.approx(regurgitant, rel=0.02)
+    plain = simulate_case(clean)
+    assert (V.max() - V.min()) > (plain.volume_m3.max() - plain.volume_m3.min()) + 0.5 * regurgitant

@@ -14,7 +14,7 @@ config's, each Windkessel resistance and compliance and the atrial pressure leve
 geometry and valves of config ``cavity0d``. The catheter's parallel conductance, its drift and the
 first stimulus are drawn; the noise is the shipped phantom's (40 Pa, 0.3 mL).
 
-Effects (:data:`KINDS`; the draw cycles through them, ``KINDS[seed % 4]``):
+Effects (:data:`KINDS`; the draw cycles through them, ``KINDS[seed % 5]``):
 - ``pericardium`` (the physics of candidate ``pericardial_restraint``): an exponential sac,
   P_ext = k (exp((V - V_f)/V_s) - 1) above V_f (:class:`~cardiocal.synth.cavity_truth.Pericardium`;
   the candidate is quadratic with the config's free volume), V_f at 80-92 % of the clean
@@ -22,12 +22,16 @@ Effects (:data:`KINDS`; the draw cycles through them, ``KINDS[seed % 4]``):
 - ``viscous_wall`` (the physics of candidate ``viscous_wall``): a wall drag quadratic in the rate
   of dilatation, c C_t |C_t| (:class:`~cardiocal.synth.cavity_truth.QuadraticWallDrag`; the
   candidate is linear);
+- ``mitral_regurgitation`` (the physics of candidate ``mitral_regurgitation``): a regurgitant
+  orifice of 4-12 mm^2 through which the closed valve leaks by Bernoulli's law,
+  Q = A_eff sqrt(2 (Pv - Pat) / rho) (:class:`~cardiocal.synth.cavity_truth.MitralOrifice`; the
+  candidate is linear in Pv - Pat);
 and an effect that is *not* a candidate of the stage:
 - ``late_atrial_kick``: the atrial contraction comes 30-70 ms later in the beat than the model's
   atrial pressure curve has it (the model scales the curve's level only).
 
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and the stage;
-:data:`EVALUATION_SEEDS` (9400-9431, 8 a kind) are kept for the confusion table of a frozen method.
+:data:`EVALUATION_SEEDS` (9400-9439, 8 a kind) are kept for the confusion table of a frozen method.
 """
 
 from __future__ import annotations
@@ -46,18 +50,19 @@ from cardiocal.reduced.cavity0d import PeriodicPressure, Windkessel, cavity_from
 from cardiocal.synth.cavity_truth import (
     EventCavity,
     EventLoop,
+    MitralOrifice,
     Pericardium,
     QuadraticWallDrag,
     simulate_event_loop,
 )
 from cardiocal.synth.pv_loop import record, write_recording
 
-KINDS = ("none", "pericardium", "viscous_wall", "late_atrial_kick")
+KINDS = ("none", "pericardium", "viscous_wall", "mitral_regurgitation", "late_atrial_kick")
 #: the hidden kinds whose physics a candidate of the stage has, and that candidate's name
-CANDIDATE_KINDS = {"pericardium": "pericardial_restraint", "viscous_wall": "viscous_wall"}
+CANDIDATE_KINDS = {"pericardium": "pericardial_restraint", "viscous_wall": "viscous_wall", "mitral_regurgitation": "mitral_regurgitation"}
 OUT_OF_LIST_KINDS = ("late_atrial_kick",)
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(9400, 9432)
+EVALUATION_SEEDS = range(9400, 9440)
 
 #: factor within which the drawn ventricle's parameters lie either side of the config's (log-uniform)
 SPREAD = 1.25
@@ -66,6 +71,7 @@ PERICARDIUM_FREE_FRACTION = (0.80, 0.92)  # of the clean end-diastolic volume
 PERICARDIUM_STIFFNESS_PA = (60.0, 200.0)
 PERICARDIUM_SCALE_M3 = (1.0e-5, 2.0e-5)
 WALL_DRAG_PA_S2 = (300.0, 1500.0)
+REGURGITANT_AREA_M2 = (4.0e-6, 1.2e-5)
 ATRIAL_DELAY_S = (0.03, 0.07)
 #: the catheter (shipped phantom's noise; drawn offset, drift and first stimulus)
 CATHETER = {"sample_rate_hz": 1000.0, "volume_noise_sd_m3": 3.0e-7, "pressure_noise_sd_pa": 40.0}
@@ -146,6 +152,9 @@ def draw_case(seed: int, config: Mapping[str, Any], kind: str | None = None) -> 
         low, high = np.log(WALL_DRAG_PA_S2)
         effect = {"coefficient_pa_s2": float(np.exp(low + draws[0] * (high - low)))}
         truth = dataclasses.replace(truth, wall_drag=QuadraticWallDrag(**effect))
+    elif kind == "mitral_regurgitation":
+        effect = {"area_m2": float(np.interp(draws[0], [0, 1], REGURGITANT_AREA_M2))}
+        truth = dataclasses.replace(truth, mitral_orifice=MitralOrifice(**effect))
     elif kind == "late_atrial_kick":
         effect = {"delay_s": float(np.interp(draws[0], [0, 1], ATRIAL_DELAY_S))}
         truth = dataclasses.replace(truth, atrial=delayed_atrial_pressure(atrial, effect["delay_s"]))

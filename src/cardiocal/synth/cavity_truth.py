@@ -19,7 +19,9 @@ and in every phase rho d0 dv/dt = (Pv - P_ext) C - (d0/R0) stretch Sigma_sph, th
 of eqs. (2)-(4) with tau_c + mu dec/dt = S(e, ec), and the Windkessel of eq. (9a-b). P_ext is the
 pressure of a pericardial sac (:class:`Pericardium`, the truth's; zero in the paper's model) plus
 that of the sphere's own restraint (:class:`cardiocal.reduced.cavity0d.PericardialRestraint`, the
-model's candidate, for the tests of its implementation). A phase ends where
+model's candidate, for the tests of its implementation). Two more effects of the 0D discrepancy tests:
+a wall drag quadratic in the rate (:class:`QuadraticWallDrag`) and a regurgitant mitral orifice
+(:class:`MitralOrifice`), with which no closed-mitral phase is isovolumic. A phase ends where
 its valve's flow changes sign (filling, ejection: v = 0) or where Pw + P_ext reaches Par or Pat
 (isovolumic). Beats repeat until the state at a beat's start changes by less than a tolerance, as
 in the project's model.
@@ -79,6 +81,21 @@ class QuadraticWallDrag:
 
 
 @dataclass(frozen=True)
+class MitralOrifice:
+    """A regurgitant mitral orifice (a hidden effect of the 0D discrepancy tests): while the valve is
+    closed, blood leaks back to the atrium through an effective area A_eff by Bernoulli's orifice
+    law, Q_reg = A_eff sqrt(2 (Pv - Pat) / rho_blood) (the model's candidate is linear in Pv - Pat).
+    As a pressure: Pv - Pat = k Q_reg^2, k = rho_blood / (2 A_eff^2)."""
+
+    area_m2: float
+    blood_density_kg_m3: float = 1050.0
+
+    @property
+    def k_pa_s2_m6(self) -> float:
+        return self.blood_density_kg_m3 / (2.0 * self.area_m2**2)
+
+
+@dataclass(frozen=True)
 class EventCavity:
     """The 0D ventricle of the module docstring: a muscle law on a sphere, valves, Windkessel,
     atrial pressure, heart period, and an optional pericardium and quadratic wall drag."""
@@ -91,6 +108,7 @@ class EventCavity:
     period_s: float
     pericardium: Pericardium | None = None
     wall_drag: QuadraticWallDrag | None = None
+    mitral_orifice: MitralOrifice | None = None
 
 
 @dataclass(frozen=True)
@@ -153,12 +171,25 @@ class _Equations:
         return 4.0 * np.pi * self.m.sphere.radius_m**2 * (1.0 + y / self.m.sphere.radius_m) ** 2
 
     def pressure(self, phase: int, s: np.ndarray, t: float, pw: float | None = None) -> float:
-        """Pv in ``phase`` at state ``s``."""
+        """Pv in ``phase`` at state ``s``. With a regurgitant orifice (:class:`MitralOrifice`) the
+        closed-mitral phases are not isovolumic: the outflow -A v leaves through the orifice
+        (Pv = Pat + k (A v)^2, written -k (A v)|A v| to continue smoothly through v = 0) and, in
+        ejection, through the aortic valve too: (Pv - Par)/R_ao + sqrt((Pv - Pat)/k) = -A v, a
+        quadratic in u = sqrt(Pv - Pat)."""
         y, v, par = s[0], s[1], s[6]
+        flow = self.area(y) * v
         if phase == FILLING:
-            return float(self.m.atrial(t)) - self.m.valves.mitral_resistance_pa_s_m3 * self.area(y) * v
+            return float(self.m.atrial(t)) - self.m.valves.mitral_resistance_pa_s_m3 * flow
+        leak = self.m.mitral_orifice
         if phase == EJECTION:
-            return par - self.m.valves.aortic_resistance_pa_s_m3 * self.area(y) * v
+            if leak is None:
+                return par - self.m.valves.aortic_resistance_pa_s_m3 * flow
+            pat, r_ao = float(self.m.atrial(t)), self.m.valves.aortic_resistance_pa_s_m3
+            a, b, c = 1.0 / r_ao, 1.0 / np.sqrt(leak.k_pa_s2_m6), (pat - par) / r_ao + flow
+            u = (-b + np.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
+            return pat + max(u, 0.0) ** 2
+        if leak is not None:
+            return float(self.m.atrial(t)) - leak.k_pa_s2_m6 * flow * abs(flow)
         return (self.wall(s, t)[0] if pw is None else pw) + self.external(y)
 
     def rhs(self, phase: int, t: float, s: np.ndarray) -> np.ndarray:
@@ -169,18 +200,34 @@ class _Equations:
         pw, muscle = self.wall(s, t)
         pv = self.pressure(phase, s, t, pw)
         stretch = 1.0 + y / R0
-        if phase in (FILLING, EJECTION):
+        if phase in (FILLING, EJECTION) or self.m.mitral_orifice is not None:
             # (Pv - P_ext) C - (d0/R0) stretch Sigma = C (Pv - P_ext - Pw)
             dy, dv = v, stretch**2 * (pv - self.external(y) - pw) / (sph.density_kg_m3 * d0)
         else:
             dy, dv = 0.0, 0.0
-        q_out = -self.area(y) * v if phase == EJECTION else 0.0
+        if phase != EJECTION:
+            q_out = 0.0
+        elif self.m.mitral_orifice is None:
+            q_out = -self.area(y) * v
+        else:
+            q_out = (pv - par) / self.m.valves.aortic_resistance_pa_s_m3
         dpar = (q_out - (par - pd) / wk.Rp_pa_s_m3) / wk.Cp_m3_per_pa
         dpd = ((wk.Pvs_pa - pd) / wk.Rd_pa_s_m3 - (pd - par) / wk.Rp_pa_s_m3) / wk.Cd_m3_per_pa
         return np.array([dy, dv, *muscle, dpar, dpd])
 
     def events(self, phase: int):
-        """(event functions, the phase each one leads to) of ``phase``."""
+        """(event functions, the phase each one leads to) of ``phase``. With a regurgitant orifice
+        the aortic valve closes where its own flow, Pv - Par, falls through 0 (the leak carries the
+        rest of the outflow), and the mitral valve opens where the orifice's flow reverses (v rises
+        through 0; Pv - Pat = k (A v)^2 touches 0 there without crossing it)."""
+        leaky = self.m.mitral_orifice is not None
+        if phase == EJECTION and leaky:
+
+            def aortic_closing(t, s):
+                return self.pressure(phase, s, t) - s[6]
+
+            aortic_closing.terminal, aortic_closing.direction = True, -1.0  # type: ignore[attr-defined]  # scipy event attributes
+            return [aortic_closing], [ISOVOLUMIC_RELAXATION]
         if phase in (FILLING, EJECTION):
 
             def closing(t, s):
@@ -195,9 +242,13 @@ class _Equations:
         def opening_mitral(t, s):
             return self.pressure(phase, s, t) - float(self.m.atrial(t))
 
+        def reversing_leak(t, s):
+            return s[1]
+
         opening_aortic.terminal, opening_aortic.direction = True, 1.0  # type: ignore[attr-defined]  # scipy event attributes
         opening_mitral.terminal, opening_mitral.direction = True, -1.0  # type: ignore[attr-defined]  # scipy event attributes
-        return [opening_aortic, opening_mitral], [EJECTION, FILLING]
+        reversing_leak.terminal, reversing_leak.direction = True, 1.0  # type: ignore[attr-defined]  # scipy event attributes
+        return [opening_aortic, reversing_leak if leaky else opening_mitral], [EJECTION, FILLING]
 
 
 def simulate_event_loop(
@@ -274,7 +325,7 @@ def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
         if solution.status == 1:
             which = next(k for k, times in enumerate(solution.t_events) if times.size)
             phase = following[which]
-            if phase in (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION):
+            if phase in (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION) and equations.m.mitral_orifice is None:
                 s[1] = 0.0
         t = t_end
     return record, phases, s, phase
