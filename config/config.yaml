@@ -185,6 +185,7 @@ discrepancy_cavity0d:
   noise_tolerance: 0.1
   misfit_alpha: 0.05
   min_explained_fraction: 0.5
+  discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit
   x_scale: jac
   extra_starts: 0
   start_backtracking: 8         # halve an extension's one-step start towards 0 while it fits worse than the baseline

@@ -186,6 +186,13 @@ properties:
       noise_tolerance: {type: number, minimum: 0, default: 0.1}
       misfit_alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05}
       min_explained_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5}
+      discovery:
+        type: object
+        additionalProperties: false
+        properties:
+          penalties: {type: integer, minimum: 2, default: 40}
+          bootstrap_samples: {type: integer, minimum: 10, default: 200}
+        default: {penalties: 40, bootstrap_samples: 200}
       x_scale: {type: string, enum: [jac, typical], default: jac}
       extra_starts: {type: integer, minimum: 0, default: 0}
       start_backtracking: {type: integer, minimum: 0, default: 8, description: halvings of an extension's one-step start towards 0 while it fits worse than the baseline}
@@ -203,7 +210,7 @@ properties:
           pericardial_restraint: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
           mitral_regurgitation: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
           viscous_wall: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-    required: [significance, fit_top, bootstrap_samples, seed, max_nfev, tolerance, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, x_scale, extra_starts, start_backtracking, difference_step, parameter_error, folds, witness_windows, steady_tolerance, max_cycles, base_parameters]
+    required: [significance, fit_top, bootstrap_samples, seed, max_nfev, tolerance, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery, x_scale, extra_starts, start_backtracking, difference_step, parameter_error, folds, witness_windows, steady_tolerance, max_cycles, base_parameters]
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)

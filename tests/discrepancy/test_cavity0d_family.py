@@ -86,3 +86,30 @@ def test_the_registry_holds_each_candidate_once_with_the_baseline_inside_its_bou
     for candidate in candidates.values():
         (parameter,) = candidate.parameters
         assert parameter.lower == 0.0 < parameter.typical < parameter.upper and parameter.units
+
+
+def test_the_discovery_library_holds_each_channels_terms_on_its_own_series(problem):
+    """Each series carries its own channel's six terms (the other channel's columns are zero); the
+    signal term is the model trace (data + residual) less its recording mean, and the atrial terms
+    repeat with the beat."""
+    from cardiocal.discrepancy.cavity0d import ML_PER_M3, discovery_library
+
+    residual = {name: np.full(problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]].size, 0.5) for name in problem.noise_sd}
+    library = discovery_library(problem, residual)
+    names = [term.name for term in library.terms]
+    assert len(names) == 12 and names[0] == "pressure: signal" and names[6] == "volume: signal"
+    volume = ML_PER_M3 * problem.recording.volume_m3 + 0.5
+    for name, block in library.values.items():
+        k = problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]]
+        own, other = (slice(0, 6), slice(6, 12)) if name.endswith("pressure") else (slice(6, 12), slice(0, 6))
+        assert np.all(block[:, other] == 0.0) and np.any(block[:, own] != 0.0)
+        if name.endswith("volume"):
+            np.testing.assert_allclose(block[:, 6], volume[k] - volume.mean())
+        assert library.condition[name] == name.rsplit(" ", 2)[0]
+    atrial = np.empty(problem.recording.time_s.size)
+    for name, block in library.values.items():
+        if name.endswith("pressure"):
+            atrial[problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]]] = block[:, 4]
+    beat = int(round(problem.recording.period_s / np.median(np.diff(problem.recording.time_s))))
+    np.testing.assert_allclose(atrial[beat:], atrial[:-beat], atol=1e-9 * np.abs(atrial).max())
+    assert np.ptp(atrial) > 0

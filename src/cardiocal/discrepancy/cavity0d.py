@@ -43,6 +43,9 @@ Candidates (zero = baseline, :data:`DEFAULT_BOUNDS`):
 - ``viscous_wall``: the wall's passive viscosity is higher, eta + added_viscosity_pa_s in the
   viscous stress eta C_t (1 + 2 C^-6) of the passive law.
 Adding a candidate is adding one :class:`CavityCandidate` to :func:`cavity_candidates`.
+For ``unexplained`` and ``partial`` verdicts the discovery regresses the remaining misfit on the
+terms of :func:`discovery_library` (a gain, a timing shift, a cross-talk, a drifting gain, the
+atrial contraction's level and timing): a hypothesis for what the model misses.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ from cardiocal.calibrate.cavity import PARAMETERS, model_beat, predicted
 from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
@@ -221,6 +225,7 @@ class CavityDiscrepancySettings:
                 difference_step=float(section["difference_step"]),
                 parameter_error=str(section["parameter_error"]),
                 verdict=VerdictSettings.from_config(section, key, source),
+                discovery=DiscoverySettings.from_config(section, key, source),
             ),
         )
 
@@ -393,7 +398,60 @@ class CavityAnalysis:
         return payload
 
 
+def discovery_library(problem: CavityProblem, series: Mapping[str, np.ndarray]) -> Library:
+    """The 0D family's library of correction terms (:mod:`cardiocal.discrepancy.discovery`) on the
+    model traces (data + residual) less their mean over the recording (so that a gain scales the
+    loop, not its offset), each channel with its own coefficients: the signal itself (a gain
+    error), its rate (a timing shift or a sensor lag), the other channel (a cross-talk, a
+    compliance), the signal times the time in the recording (a drifting gain), and the shape of the
+    atrial pressure curve (config ``cavity0d.atrial_pressure``, scaled to the period) and its rate
+    (the atrial contraction's level and timing: a kick earlier or later than the curve has it).
+    No term is a free function of the time in the beat: a basis of bumps fits any periodic misfit
+    and names nothing."""
+    units = {"pressure": "Pa", "volume": "mL"}
+    atrial = problem.cavity["atrial_pressure"]
+    period = problem.recording.period_s
+    knots = np.asarray(atrial["time_s"], dtype=float) * period / float(atrial["time_s"][-1])
+    t = problem.recording.time_s
+    tau = problem.recording.beat_time_s()
+    curve = np.interp(tau, knots, np.asarray(atrial["pressure_pa"], dtype=float))
+    curve = curve - curve.mean()
+    curve_rate = np.interp(tau, knots[:-1] + 0.5 * np.diff(knots), np.diff(np.asarray(atrial["pressure_pa"], dtype=float)) / np.diff(knots), period=period)
+    terms: list[Term] = []
+    for channel, other in (("pressure", "volume"), ("volume", "pressure")):
+        unit, other_unit = units[channel], units[other]
+        terms += [
+            Term(f"{channel}: signal", f"the {channel} itself (a gain error)", "1"),
+            Term(f"{channel}: rate", f"the rate of the {channel} (a timing shift or a sensor lag, negative: late)", "s"),
+            Term(f"{channel}: {other}", f"the {other} in the {channel} (a cross-talk or a compliance)", f"{unit}/{other_unit}"),
+            Term(f"{channel}: signal x time", f"the {channel} times the time in the recording over its duration (a drifting gain)", "1"),
+            Term(f"{channel}: atrial curve", f"the shape of the atrial pressure curve in the {channel} (the atrial contraction's level)", f"{unit}/Pa"),
+            Term(f"{channel}: atrial rate", f"the rate of the atrial pressure curve in the {channel} (the atrial contraction earlier or later)", f"{unit} s/Pa"),
+        ]
+    per_channel = len(terms) // 2
+    full = {"pressure": problem.recording.pressure_pa.copy(), "volume": ML_PER_M3 * problem.recording.volume_m3}
+    for name, residual in series.items():
+        parts = name.split(" ")
+        full[parts[3]][problem.indices[f"{parts[0]} {parts[1]}"][parts[2]]] += residual
+    full = {kind: values - values.mean() for kind, values in full.items()}
+    rates = {kind: np.gradient(values, t) for kind, values in full.items()}
+    duration = float(t[-1] - t[0])
+    values, condition_of = {}, {}
+    for name in series:
+        parts = name.split(" ")
+        condition, window, kind = f"{parts[0]} {parts[1]}", parts[2], parts[3]
+        k = problem.indices[condition][window]
+        other = "volume" if kind == "pressure" else "pressure"
+        own = np.column_stack([full[kind][k], rates[kind][k], full[other][k], full[kind][k] * (t[k] - t[0]) / duration, curve[k], curve_rate[k]])
+        block = np.zeros((k.size, len(terms)))
+        offset = 0 if kind == "pressure" else per_channel
+        block[:, offset : offset + own.shape[1]] = own
+        values[name] = block
+        condition_of[name] = condition
+    return Library(tuple(terms), values, condition_of)
+
+
 def analyse_cavity(recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings) -> CavityAnalysis:
     """The method of :func:`cardiocal.discrepancy.selection.analyse` on the 0D family."""
     problem = CavityProblem(recording, cavity, law, start, settings)
-    return CavityAnalysis(problem, analyse(problem, settings.selection))
+    return CavityAnalysis(problem, analyse(problem, settings.selection, library=lambda series: discovery_library(problem, series)))
