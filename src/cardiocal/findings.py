@@ -1,7 +1,7 @@
 """The report's front page: the workflow's findings in plain sentences (reStructuredText).
 
 Rule ``summarize_findings`` writes ``results/report/findings.rst`` from the discrepancy stage's
-results (``results/discrepancy/phantom.json`` and ``fiber.json``) and the comparison summaries;
+results (``results/discrepancy/phantom.json``, ``fiber.json`` and ``cavity0d.json``) and the comparison summaries;
 ``workflow/report/workflow.rst``, the report's global description, includes it. Every number on
 the page is read from those files; nothing is recomputed here.
 """
@@ -87,11 +87,20 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: Mapping[str, Mapping[str, Any]]) -> str:
-    """The front page: both discrepancy findings, then the marker comparison of every case.
+#: the front page's title of each discrepancy family, in the page's order
+FAMILY_TITLES = {
+    "phantom": "Phantom: FE model against the surface markers",
+    "fiber": "Papillary muscle: calibrated 1D fibre against the twitches",
+    "cavity0d": "Ventricle: calibrated 0D model against the pressure-volume recording",
+}
+
+
+def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: Mapping[str, Mapping[str, Any]], cavity0d: Mapping[str, Any] | None = None) -> str:
+    """The front page: the discrepancy findings of every family, then the marker comparison of every case.
 
     ``markers`` maps each case to its ``results/compare/markers_case_<case>.json``.
     """
+    families = {"phantom": phantom, "fiber": fiber, "cavity0d": cavity0d}
     parts = [
         "Findings",
         "--------",
@@ -100,8 +109,7 @@ def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: 
         "it on data held out of the fit (errors in units of the measurement-noise SD estimated from the "
         "data).",
         "",
-        discrepancy_section("Phantom: FE model against the surface markers", phantom),
-        discrepancy_section("Papillary muscle: calibrated 1D fibre against the twitches", fiber),
+        *(discrepancy_section(title, families[name]) for name, title in FAMILY_TITLES.items() if families[name] is not None),
         "Marker comparison of the paper's model (base fixed, neo-Hookean)",
         "~" * 64,
         "",
@@ -116,12 +124,13 @@ def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: 
     return "\n".join(parts) + "\n"
 
 
-def write_findings(phantom_json: str | Path, fiber_json: str | Path, markers_json: Mapping[str, str | Path], output_rst: str | Path) -> str:
+def write_findings(phantom_json: str | Path, fiber_json: str | Path, markers_json: Mapping[str, str | Path], output_rst: str | Path, cavity0d_json: str | Path | None = None) -> str:
     """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
     def read(path):
         return read_json(path)
 
-    text = findings_rst(read(phantom_json), read(fiber_json), {case: read(path) for case, path in markers_json.items()})
+    cavity0d = read(cavity0d_json) if cavity0d_json is not None else None
+    text = findings_rst(read(phantom_json), read(fiber_json), {case: read(path) for case, path in markers_json.items()}, cavity0d)
     with atomic_path(output_rst) as tmp:
         tmp.write_text(text)
     return text
@@ -254,7 +263,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     """Rule ``caption_numbers``: one reStructuredText snippet a figure family, written atomically.
 
     ``inputs`` holds the result files by kind (``markers``, ``motion``, ``fe``: {case: path}, ``strain``:
-    {case: path}, ``cavity``: {set: path}, ``discrepancy``: {"phantom", "fiber": path}, ``calibration``,
+    {case: path}, ``cavity``: {set: path}, ``discrepancy``: {"phantom", "fiber", "cavity0d": path}, ``calibration``,
     ``pv_calibration``,
     ``quality``, ``segmentation`` (or None));
     ``outputs`` maps each snippet's name (``markers_case_A``, ``volumes``, ...) to its path.
@@ -269,7 +278,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         quality = {row["metric"]: float(row["value"]) for row in csv.DictReader(handle)}
     texts = {"volumes": volumes_numbers(markers), "fe_fields": fe_numbers(inputs["fe"]), "fiber": fiber_numbers(read(inputs["calibration"])),
              "mesh": mesh_numbers(quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None)}
-    texts |= {f"discrepancy_{name}": discrepancy_section(None, read(inputs["discrepancy"][name])) for name in ("phantom", "fiber")}
+    texts |= {f"discrepancy_{name}": discrepancy_section(None, read(path)) for name, path in inputs["discrepancy"].items()}
     texts |= {f"markers_case_{case}": markers_numbers(summary) for case, summary in markers.items()}
     texts |= {f"motion_case_{case}": motion_numbers(path) for case, path in inputs["motion"].items()}
     texts |= {f"strain_case_{case}": strain_numbers(read(path), case) for case, path in inputs["strain"].items()}

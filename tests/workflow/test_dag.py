@@ -10,7 +10,7 @@ import yaml
 RULES = {
     "segment_mri", "build_mesh", "plot_mesh", "fit_apex_motion", "plot_apex_motion", "screen_markers", "simulate_phantom",
     "compare_markers", "plot_phantom", "bsdir_strain", "calibrate_fiber", "plot_fiber", "simulate_cavity0d",
-    "plot_cavity0d", "calibrate_cavity0d", "discrepancy_fiber", "discrepancy_phantom", "summarize_findings", "caption_numbers", "all",
+    "plot_cavity0d", "calibrate_cavity0d", "discrepancy_fiber", "discrepancy_phantom", "discrepancy_cavity0d", "summarize_findings", "caption_numbers", "all",
 }
 
 
@@ -28,8 +28,8 @@ def expected_targets(config: dict) -> set[str]:
     files |= {"fiber/calibration.h5", "fiber/calibration.json", "fiber/twitches.png", "fiber/hill.png"}
     files |= {f"cavity0d/{s}.{ext}" for s in config["cavity0d"]["sets"] for ext in ("h5", "json", "png")}
     files |= {f"cavity0d/pv_calibration.{ext}" for ext in ("h5", "json", "png")}
-    files |= {"discrepancy/fiber.json", "discrepancy/fiber_residuals.png", "discrepancy/phantom.json", "discrepancy/phantom_fe_runs.h5", "discrepancy/phantom_residuals.png", "report/findings.rst"}
-    snippets = ["volumes", "fe_fields", "fiber", "mesh", "discrepancy_phantom", "discrepancy_fiber"] + [f"{kind}_case_{case}" for kind in ("markers", "motion") for case in cases]
+    files |= {"discrepancy/fiber.json", "discrepancy/fiber_residuals.png", "discrepancy/phantom.json", "discrepancy/phantom_fe_runs.h5", "discrepancy/phantom_residuals.png", "discrepancy/cavity0d.json", "discrepancy/cavity0d_residuals.png", "report/findings.rst"}
+    snippets = ["volumes", "fe_fields", "fiber", "mesh", "discrepancy_phantom", "discrepancy_fiber", "discrepancy_cavity0d"] + [f"{kind}_case_{case}" for kind in ("markers", "motion") for case in cases]
     snippets += [f"strain_case_{case}" for case in tagged] + [f"cavity0d_{s}" for s in config["cavity0d"]["sets"]] + ["pv_calibration"]
     files |= {f"report/numbers/{name}.rst" for name in snippets}
     return {f"{results}/{name}" for name in files}

@@ -43,6 +43,7 @@ def test_front_page_states_the_findings_with_their_numbers():
         analysis("partial", "the model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it."),
         analysis("unexplained", "at the 3 mN preload the model relaxes 21 ms early."),
         MARKERS,
+        analysis("partial", "the baseline misfit is 90.1 times the noise variance; pericardial restraint explains 53 %."),
     ))
     # the sentence verbatim (|w| literal, not an RST substitution), capitalised
     assert "The model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it." in page
@@ -56,7 +57,10 @@ def test_front_page_states_the_findings_with_their_numbers():
     assert "Verdict: unexplained: the misfit is beyond the noise and no candidate explains it." in page
     assert "At the 3 mN preload the model relaxes 21 ms early." in page
     assert "Held out, the baseline misses the data by 1.94 noise SDs (test against 1.1 noise SDs: p = 0.0003" in page
-    assert "no discrepancy" not in page.split("Papillary")[1]
+    assert "no discrepancy" not in page.split("Papillary")[1].split("Ventricle")[0]
+    # the third family, after the other two
+    ventricle = page.split("Ventricle: calibrated 0D model against the pressure-volume recording")[1]
+    assert "The baseline misfit is 90.1 times the noise variance; pericardial restraint explains 53 %." in ventricle
     assert "Case A: largest RMSE of w 0.31 mm (marker 2); LV volume change 0.00 to 3.92 %" in page
 
 

@@ -6,6 +6,7 @@ rule summarize_findings:
     input:
         phantom=RESULTS / "discrepancy" / "phantom.json",
         fiber=RESULTS / "discrepancy" / "fiber.json",
+        cavity0d=RESULTS / "discrepancy" / "cavity0d.json",
         markers=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
     output:
         RESULTS / "report" / "findings.rst",
@@ -32,6 +33,7 @@ CAPTION_SNIPPETS = (
         "mesh",
         "discrepancy_phantom",
         "discrepancy_fiber",
+        "discrepancy_cavity0d",
     ]
     + [f"markers_case_{case}" for case in CASES]
     + [f"motion_case_{case}" for case in CASES]
@@ -56,6 +58,7 @@ rule caption_numbers:
         pv_calibration=RESULTS / "cavity0d" / "pv_calibration.json",
         discrepancy_phantom=RESULTS / "discrepancy" / "phantom.json",
         discrepancy_fiber=RESULTS / "discrepancy" / "fiber.json",
+        discrepancy_cavity0d=RESULTS / "discrepancy" / "cavity0d.json",
         quality=RESULTS / "mesh" / "quality.csv",
         segmentation=lambda wildcards: (
             []
