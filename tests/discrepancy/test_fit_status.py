@@ -121,3 +121,30 @@ def test_a_one_sided_extension_at_its_zero_bound_is_at_the_baseline_not_held_on_
     assert extension_on_bound(candidate, fitted(2.9e-17)) == []
     assert extension_on_bound(candidate, fitted(0.0)) == []
     assert extension_on_bound(candidate, fitted(1e-8)) == ["g"]
+
+
+def test_a_parameter_the_residuals_do_not_depend_on_spans_its_bounds():
+    """A candidate whose parameter has no effect at the optimum (a restraint the loop never reaches)
+    is not determined: its interval is its whole range, not a point."""
+    import numpy as np
+
+    from cardiocal.discrepancy.candidates import Candidate, Parameter
+    from cardiocal.discrepancy.selection import fit
+
+    class Inert:
+        base_parameters = (Parameter("level", "1", -10.0, 10.0, 0.5, 1.0),)
+        candidates = {"inert": Candidate("inert", "acts on nothing", (Parameter("k", "Pa", 0.0, 5e4, 0.0, 1e3),))}
+        conditions = ("a", "b")
+        folds = ((("a",), ("b",)), (("b",), ("a",)))
+        noise_sd = {"a": 0.1, "b": 0.1}
+        nuisance_parameters = 0
+
+        def residuals(self, base, candidate, extension, conditions):
+            rng = np.random.default_rng(1)
+            return {c: base[0] - 1.0 + 0.1 * rng.normal(size=50) for c in conditions}
+
+    problem = Inert()
+    result = fit(problem, problem.candidates["inert"], problem.conditions)
+    low, high = result.ci95()[1]
+    assert (low, high) == (0.0, 5e4) and result.standard_errors[1] == 5e4
+    assert abs(result.values[0] - 1.0) < 3 * result.standard_errors[0] < 0.1

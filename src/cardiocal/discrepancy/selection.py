@@ -361,6 +361,13 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         ending["witness_covariance"], ending["witnesses"] = witness_covariance(jacobian, f, rows, problem.witness)
         ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
     covariance = scaled_pinv(information) * max(1.0, reduced) if parameters else information
+    if parameters:
+        # a parameter the residuals do not depend on at the optimum (a pericardial restraint whose
+        # free volume the loop never reaches) is not determined: its variance is that of its whole
+        # range, not the pseudo-inverse's 0, so its interval spans the bounds
+        inert = np.flatnonzero(np.diag(information) == 0.0)
+        covariance[inert, :] = covariance[:, inert] = 0.0
+        covariance[inert, inert] = (upper[inert] - lower[inert]) ** 2
     return Fit(candidate, values, covariance, information, chi2, n_points, series, names, units, bounds=(lower, upper), **ending)
 
 
