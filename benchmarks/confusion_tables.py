@@ -3,8 +3,9 @@
     .venv/bin/python benchmarks/confusion_tables.py            # rewrite the tables in the docs
     .venv/bin/python benchmarks/confusion_tables.py --print    # print them only
 
-Reads ``results/benchmarks/confusion_phantom.json`` (benchmarks/discrepancy_phantom_confusion.py)
-and ``results/benchmarks/confusion_fiber.json`` (benchmarks/discrepancy_fiber_confusion.py) where
+Reads ``results/benchmarks/confusion_phantom.json`` (benchmarks/discrepancy_phantom_confusion.py),
+``results/benchmarks/confusion_fiber.json`` (benchmarks/discrepancy_fiber_confusion.py) and
+``results/benchmarks/confusion_cavity0d.json`` (benchmarks/discrepancy_cavity0d_confusion.py) where
 present, and replaces the text between ``<!-- confusion:<family>:begin -->`` and
 ``<!-- confusion:<family>:end -->`` in docs/discrepancy.md with the family's table: hidden kind
 against the stage's cause, the partial verdicts among them, the right answers against the issue's
@@ -21,11 +22,11 @@ from pathlib import Path
 
 from doc_blocks import replace_block
 
-from cardiocal.synth import papillary_effects, phantom_effects
+from cardiocal.synth import cavity_effects, papillary_effects, phantom_effects
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
-OUT_OF_LIST = {"phantom": phantom_effects.OUT_OF_LIST_KINDS, "fiber": papillary_effects.OUT_OF_LIST_KINDS}
+OUT_OF_LIST = {"phantom": phantom_effects.OUT_OF_LIST_KINDS, "fiber": papillary_effects.OUT_OF_LIST_KINDS, "cavity0d": cavity_effects.OUT_OF_LIST_KINDS}
 
 
 def fiber_oracle():
@@ -129,7 +130,7 @@ def main() -> None:
     parser.add_argument("--print", action="store_true", help="print the tables, leave the docs alone")
     args = parser.parse_args()
     text = DOC.read_text()
-    for family, reader in (("phantom", phantom_rows), ("fiber", fiber_rows)):
+    for family, reader in (("phantom", phantom_rows), ("fiber", fiber_rows), ("cavity0d", fiber_rows)):
         path = ROOT / "results" / "benchmarks" / f"confusion_{family}.json"
         if not path.exists():
             continue
