@@ -30,8 +30,8 @@ from cardiocal.reduced.cavity0d import (
     Sphere,
     run_cavity,
     static_pressure,
-    write_cavity,
 )
+from cardiocal.reduced.cavity_store import CavityRecord
 
 MU = 1.0e4
 
@@ -83,7 +83,13 @@ def quick(config):
 def test_periodic_cycle_balances_volumes_and_phases(quick, tmp_path):
     section, law = quick
     result = run_cavity(section, law)
-    metrics = write_cavity(result, tmp_path / "paper.h5", tmp_path / "paper.json", Meta(params=section))
+    record = CavityRecord.of(result)
+    record.write(tmp_path / "paper.h5", tmp_path / "paper.json", Meta(params=section))
+    metrics = record.metrics
+    back = CavityRecord.read(tmp_path / "paper.h5", tmp_path / "paper.json")
+    assert back.metrics == metrics and np.array_equal(back.phase, result.phase)
+    for name, values in back.traces.items():
+        np.testing.assert_array_equal(values, getattr(result, name))
     assert set(json.loads((tmp_path / "paper.json").read_text())) >= set(metrics) == {
         "edv_m3", "esv_m3", "stroke_volume_m3", "ejection_fraction", "peak_pressure_pa",
         "end_diastolic_pressure_pa", "stroke_work_j", "period_s", "cycles_to_steady_state",
@@ -320,3 +326,20 @@ def test_newton_failure_is_a_one_line_error_on_both_paths(quick, change):
             run_cavity(section, law, law_objects=law_objects)
         messages.append(str(error.value))
     assert messages[0] == messages[1] and "Newton did not converge at t = " in messages[0] and "\n" not in messages[0], messages
+
+
+def test_the_cavity_store_names_a_missing_or_poisoned_trace(quick, tmp_path):
+    """The forward run's store reads back what it wrote; a trace missing from the HDF5 file, or one
+    holding a NaN, is a one-line error naming the file and the dataset."""
+    section, law = quick
+    record = CavityRecord.of(run_cavity(section, law))
+    record.write(tmp_path / "paper.h5", tmp_path / "paper.json", Meta(params=section))
+    with h5py.File(tmp_path / "paper.h5", "a") as handle:
+        del handle["volume_m3"]
+    with pytest.raises(InputError, match=r"paper.h5: volume_m3: missing dataset") as error:
+        CavityRecord.read(tmp_path / "paper.h5", tmp_path / "paper.json")
+    assert "\n" not in str(error.value)
+    record.traces["volume_m3"][3] = np.nan
+    record.write(tmp_path / "nan.h5", tmp_path / "nan.json", Meta(params=section))
+    with pytest.raises(InputError, match=r"nan.h5: volume_m3: must be a finite 1-D series"):
+        CavityRecord.read(tmp_path / "nan.h5", tmp_path / "nan.json")

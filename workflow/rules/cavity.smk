@@ -27,7 +27,8 @@ rule simulate_cavity0d:
 
 rule plot_cavity0d:
     input:
-        RESULTS / "cavity0d" / "{set}.h5",
+        h5=RESULTS / "cavity0d" / "{set}.h5",
+        json=RESULTS / "cavity0d" / "{set}.json",
     output:
         report(
             RESULTS / "cavity0d" / "{set}.png",

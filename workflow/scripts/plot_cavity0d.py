@@ -2,7 +2,8 @@
 
 from cardiocal.io.scriptlog import log_to
 from cardiocal.plots.cavity import plot_cavity
+from cardiocal.reduced.cavity_store import CavityRecord
 
 snakemake = globals()["snakemake"]
 log_to(snakemake.log[0])
-plot_cavity(snakemake.output[0], snakemake.input[0], snakemake.wildcards.set)
+plot_cavity(snakemake.output[0], CavityRecord.read(snakemake.input.h5, snakemake.input.json), snakemake.wildcards.set)

@@ -3,7 +3,8 @@
 from cardiocal.io import Meta, read_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.muscle.config import law_from_config
-from cardiocal.reduced.cavity0d import run_cavity, write_cavity
+from cardiocal.reduced.cavity0d import run_cavity
+from cardiocal.reduced.cavity_store import CavityRecord
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
@@ -17,5 +18,6 @@ else:
 section = dict(snakemake.params.cavity0d)
 result = run_cavity(section, law, "config")
 meta = Meta(params={"cavity0d": section, "paper_law": snakemake.params.paper_law, "set": snakemake.wildcards.set, "library": snakemake.params.library}, inputs=inputs)
-metrics = write_cavity(result, snakemake.output.h5, snakemake.output.json, meta)
-log.info("set %s: %s", snakemake.wildcards.set, metrics)
+record = CavityRecord.of(result)
+record.write(snakemake.output.h5, snakemake.output.json, meta)
+log.info("set %s: %s", snakemake.wildcards.set, record.metrics)

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import h5py
-
 from cardiocal.plots.common import plt, save_figure
+from cardiocal.reduced.cavity_store import CavityRecord
 
 
-def plot_cavity(path: str | Path, cavity_h5: str | Path, name: str) -> None:
-    """V(t); Q(t) (inflow negative, outflow positive); Pv, Par, Pd, Pat against time; the PV loop."""
-    with h5py.File(cavity_h5, "r") as handle:
-        d = {k: handle[k][()] for k in handle if k != "meta"}
+def plot_cavity(path: str | Path, record: CavityRecord, name: str) -> None:
+    """V(t); Q(t) (inflow negative, outflow positive); Pv, Par, Pd, Pat against time; the PV loop
+    of one parameter set's beat (a :class:`~cardiocal.reduced.cavity_store.CavityRecord`)."""
+    d = record.traces
     t = d["time_s"]
     figure, axes = plt.subplots(2, 2, figsize=(10, 7))
     axes[0, 0].plot(t, d["volume_m3"] * 1e4, "k")

@@ -747,27 +747,3 @@ def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = F
         law_objects,
         accelerate,
     )
-
-
-def write_cavity(result: CavityResult, h5_path, json_path, meta) -> dict:
-    """``<set>.h5`` (traces of the periodic cycle, with units) and ``<set>.json`` (the metrics)."""
-    from cardiocal.io import atomic_hdf5, put_dataset, write_json
-
-    with atomic_hdf5(h5_path, meta) as handle:
-        for name, units, values in (
-            ("time_s", "s", result.time_s),
-            ("volume_m3", "m^3", result.volume_m3),
-            ("outflow_m3_s", "m^3/s", result.outflow_m3_s),
-            ("aortic_flow_m3_s", "m^3/s", result.aortic_flow_m3_s),
-            ("mitral_flow_m3_s", "m^3/s", result.mitral_flow_m3_s),
-            ("ventricular_pressure_pa", "Pa", result.ventricular_pressure_pa),
-            ("arterial_pressure_pa", "Pa", result.arterial_pressure_pa),
-            ("distal_pressure_pa", "Pa", result.distal_pressure_pa),
-            ("atrial_pressure_pa", "Pa", result.atrial_pressure_pa),
-        ):
-            put_dataset(handle, name, values, units)
-        put_dataset(handle, "phase", result.phase, "1", "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()))
-        put_dataset(handle, "cycle_changes", np.array(result.cycle_changes), "1", "relative change of the state over each cycle")
-    metrics = result.metrics()
-    write_json(json_path, metrics, meta)
-    return metrics
