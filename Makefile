@@ -22,6 +22,7 @@ test: $(STAMP)
 
 # static checks of the Python code (pyproject.toml [tool.ruff], [tool.mypy]) and of the rules' formatting
 lint: $(STAMP)
+	$(BIN)/ruff format --check src tests workflow/scripts benchmarks
 	$(BIN)/ruff check src tests workflow/scripts benchmarks
 	$(BIN)/mypy
 	$(BIN)/snakefmt --check Snakefile workflow/rules

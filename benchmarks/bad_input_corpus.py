@@ -37,25 +37,44 @@ def rows() -> list[dict]:
         with tempfile.TemporaryDirectory() as folder:
             try:
                 line, outputs = run_case(case, Path(folder), config)
-                written = any(path.read_bytes() != PREVIOUS_RESULT for path in outputs) if outputs else None
+                written = (
+                    any(path.read_bytes() != PREVIOUS_RESULT for path in outputs)
+                    if outputs
+                    else None
+                )
             except AssertionError as error:
                 line, written = f"(no error: {error})", True
             shown = line.replace(str(Path(folder) / "raw") + "/", "data/raw/")
-        out.append({"format": case.fmt, "mistake": case.what, "line": shown, "output_written": written})
+        out.append(
+            {"format": case.fmt, "mistake": case.what, "line": shown, "output_written": written}
+        )
     return out
 
 
 def table(entries: list[dict]) -> str:
-    lines = ["| format | mistake | the line on the console (`cardiocal: ...`) | earlier result changed |", "|---|---|---|---|"]
+    lines = [
+        "| format | mistake | the line on the console (`cardiocal: ...`) | earlier result changed |",
+        "|---|---|---|---|",
+    ]
     for e in entries:
-        written = "no" if e["output_written"] is False else ("**yes**" if e["output_written"] else "- (a reader)")
-        lines.append(f"| {e['format']} | {e['mistake']} | `{e['line'].replace('|', '/')}` | {written} |")
-    lines.append(f"\n{len(entries)} malformed inputs; each is a case of `tests/corpus/test_corpus.py`.")
+        written = (
+            "no"
+            if e["output_written"] is False
+            else ("**yes**" if e["output_written"] else "- (a reader)")
+        )
+        lines.append(
+            f"| {e['format']} | {e['mistake']} | `{e['line'].replace('|', '/')}` | {written} |"
+        )
+    lines.append(
+        f"\n{len(entries)} malformed inputs; each is a case of `tests/corpus/test_corpus.py`."
+    )
     return "\n".join(lines)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--print", action="store_true", help="print the table, leave the docs")
     args = parser.parse_args()
     entries = rows()

@@ -52,7 +52,11 @@ TIMES_S = np.linspace(0.0, 0.4, 9)  # the shipped 50 ms frames: slower frames le
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--docs", action="store_true", help="write the table into docs/stages.md and results/benchmarks/bsdir_accuracy.json")
+    parser.add_argument(
+        "--docs",
+        action="store_true",
+        help="write the table into docs/stages.md and results/benchmarks/bsdir_accuracy.json",
+    )
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     shipped = BsdirSettings.from_config(config["strain"]["bsdir"])
@@ -66,10 +70,24 @@ def main() -> None:
     exact_u = truth_on_grid(slice_h5, grid, axes, origin, TIMES_S[-1:])[0, ..., :2]
     wall = np.all(np.isfinite(exact_u), axis=-1)
     exact = long_axis_cylindrical(green_strain_2d(exact_u, grid), grid)
-    masks = {name: polygon_mask(grid, entry["polygon_mm"]) & np.isfinite(exact["Err"]) for name, entry in spec["sectors"].items()}
+    masks = {
+        name: polygon_mask(grid, entry["polygon_mm"]) & np.isfinite(exact["Err"])
+        for name, entry in spec["sectors"].items()
+    }
     base_tags = TagSettings(**spec["tags"])
-    base = {"tag_spacing_mm": base_tags.tag_spacing_mm, "noise_sd": base_tags.noise_sd, "grid_spacing_mm": shipped.grid_spacing_mm, "metric": shipped.metric}
-    studies = {"shipped": [None], "tag_spacing_mm": [4.0, 8.0], "noise_sd": [0.0, 0.05, 0.1], "grid_spacing_mm": [8.0, 16.0], "metric": ["correlation"]}
+    base = {
+        "tag_spacing_mm": base_tags.tag_spacing_mm,
+        "noise_sd": base_tags.noise_sd,
+        "grid_spacing_mm": shipped.grid_spacing_mm,
+        "metric": shipped.metric,
+    }
+    studies = {
+        "shipped": [None],
+        "tag_spacing_mm": [4.0, 8.0],
+        "noise_sd": [0.0, 0.05, 0.1],
+        "grid_spacing_mm": [8.0, 16.0],
+        "metric": ["correlation"],
+    }
     if args.quick:
         studies = {"shipped": [None], "grid_spacing_mm": studies["grid_spacing_mm"]}
 
@@ -77,24 +95,62 @@ def main() -> None:
         return geometry.regions(origin + points @ axes)["solid"]
 
     rows = []
-    print(f"{'varied':>16} {'value':>11} | {'u RMSE px: wall':>15} {'sectors':>7} {'|dEzz|':>7} {'|dErr|':>7} | {'Ezz':>6} {'Err':>6} | {'s/frame':>7}")
+    print(
+        f"{'varied':>16} {'value':>11} | {'u RMSE px: wall':>15} {'sectors':>7} {'|dEzz|':>7} {'|dErr|':>7} | {'Ezz':>6} {'Err':>6} | {'s/frame':>7}"
+    )
     for name, values in studies.items():
         for value in values:
             setting = base if value is None else {**base, name: value}
-            tags = dataclasses.replace(base_tags, tag_spacing_mm=setting["tag_spacing_mm"], noise_sd=setting["noise_sd"])
+            tags = dataclasses.replace(
+                base_tags, tag_spacing_mm=setting["tag_spacing_mm"], noise_sd=setting["noise_sd"]
+            )
             rng = np.random.default_rng(0)
-            frames = np.stack([render_tagged_frame(grid, t, field_at(t), tissue, tags, rng) for t in TIMES_S])
+            frames = np.stack(
+                [render_tagged_frame(grid, t, field_at(t), tissue, tags, rng) for t in TIMES_S]
+            )
             start = time.perf_counter()
-            settings = dataclasses.replace(shipped, grid_spacing_mm=setting["grid_spacing_mm"], metric=setting["metric"])
+            settings = dataclasses.replace(
+                shipped, grid_spacing_mm=setting["grid_spacing_mm"], metric=setting["metric"]
+            )
             displacement = register_series(frames, grid, settings)
             seconds_per_frame = (time.perf_counter() - start) / (TIMES_S.size - 1)
             squared = np.sum((displacement[-1] - exact_u) ** 2, axis=-1)
-            rmse_px = {where: np.sqrt(np.mean(squared[mask])) / grid.spacing_mm[0] for where, mask in (("wall", wall), ("sectors", np.any(list(masks.values()), axis=0)))}
+            rmse_px = {
+                where: np.sqrt(np.mean(squared[mask])) / grid.spacing_mm[0]
+                for where, mask in (
+                    ("wall", wall),
+                    ("sectors", np.any(list(masks.values()), axis=0)),
+                )
+            }
             measured = long_axis_cylindrical(green_strain_2d(displacement[-1], grid), grid)
-            error = {c: np.mean([abs(sector_mean(measured[c], m) - sector_mean(exact[c], m)) for m in masks.values()]) for c in ("Ezz", "Err")}
-            scale = {c: np.mean([sector_mean(exact[c], m) for m in masks.values()]) for c in ("Ezz", "Err")}
-            rows.append({"varied": name, "value": value, "u_rmse_wall_px": rmse_px["wall"], "u_rmse_sectors_px": rmse_px["sectors"], "abs_dEzz": error["Ezz"], "abs_dErr": error["Err"], "s_per_frame": seconds_per_frame})
-            print(f"{name:>16} {value!s:>11} | {rmse_px['wall']:15.3f} {rmse_px['sectors']:7.3f} {error['Ezz']:7.4f} {error['Err']:7.4f} | {scale['Ezz']:6.3f} {scale['Err']:6.3f} | {seconds_per_frame:7.2f}", flush=True)
+            error = {
+                c: np.mean(
+                    [
+                        abs(sector_mean(measured[c], m) - sector_mean(exact[c], m))
+                        for m in masks.values()
+                    ]
+                )
+                for c in ("Ezz", "Err")
+            }
+            scale = {
+                c: np.mean([sector_mean(exact[c], m) for m in masks.values()])
+                for c in ("Ezz", "Err")
+            }
+            rows.append(
+                {
+                    "varied": name,
+                    "value": value,
+                    "u_rmse_wall_px": rmse_px["wall"],
+                    "u_rmse_sectors_px": rmse_px["sectors"],
+                    "abs_dEzz": error["Ezz"],
+                    "abs_dErr": error["Err"],
+                    "s_per_frame": seconds_per_frame,
+                }
+            )
+            print(
+                f"{name:>16} {value!s:>11} | {rmse_px['wall']:15.3f} {rmse_px['sectors']:7.3f} {error['Ezz']:7.4f} {error['Err']:7.4f} | {scale['Ezz']:6.3f} {scale['Err']:6.3f} | {seconds_per_frame:7.2f}",
+                flush=True,
+            )
 
     if args.docs:
         from doc_blocks import write_block
@@ -102,19 +158,37 @@ def main() -> None:
         from cardiocal.io import Meta, write_json
 
         report = {"rows": rows, "truth": scale, "settings": dataclasses.asdict(shipped)}
-        write_json(Path("results/benchmarks/bsdir_accuracy.json"), report, Meta(params={"quick": args.quick}))
+        write_json(
+            Path("results/benchmarks/bsdir_accuracy.json"),
+            report,
+            Meta(params={"quick": args.quick}),
+        )
         write_block(Path("docs/stages.md"), "bsdir:accuracy", markdown(rows, base))
 
 
-LABELS = {"tag_spacing_mm": "tags {:g} mm", "noise_sd": "noise {:g}", "grid_spacing_mm": "grid {:g} mm", "metric": "{} metric"}
+LABELS = {
+    "tag_spacing_mm": "tags {:g} mm",
+    "noise_sd": "noise {:g}",
+    "grid_spacing_mm": "grid {:g} mm",
+    "metric": "{} metric",
+}
 
 
 def markdown(rows: list[dict], base: dict) -> str:
     """The docs table of the rows (one a setting; ``base`` the shipped setting)."""
-    lines = ["| setting | u RMSE wall | u RMSE sectors | abs dEzz | abs dErr | s/frame |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| setting | u RMSE wall | u RMSE sectors | abs dEzz | abs dErr | s/frame |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
-        label = f"shipped (tags {base['tag_spacing_mm']:g} mm, noise {base['noise_sd']:g}, grid {base['grid_spacing_mm']:g} mm, {base['metric']})" if row["value"] is None else LABELS[row["varied"]].format(row["value"])
-        lines.append(f"| {label} | {row['u_rmse_wall_px']:.2f} | {row['u_rmse_sectors_px']:.2f} | {row['abs_dEzz']:.3f} | {row['abs_dErr']:.3f} | {row['s_per_frame']:.1f} |")
+        label = (
+            f"shipped (tags {base['tag_spacing_mm']:g} mm, noise {base['noise_sd']:g}, grid {base['grid_spacing_mm']:g} mm, {base['metric']})"
+            if row["value"] is None
+            else LABELS[row["varied"]].format(row["value"])
+        )
+        lines.append(
+            f"| {label} | {row['u_rmse_wall_px']:.2f} | {row['u_rmse_sectors_px']:.2f} | {row['abs_dEzz']:.3f} | {row['abs_dErr']:.3f} | {row['s_per_frame']:.1f} |"
+        )
     return "\n".join(lines)
 
 

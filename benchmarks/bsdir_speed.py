@@ -35,20 +35,39 @@ PEAK_S = 0.4  # the peak of E_zz
 def truth_of(series, sectors: dict[str, np.ndarray], case: str) -> tuple[np.ndarray, dict, dict]:
     """The truth run's in-plane displacement of the slice on the series' grid, its strain, and the
     sector masks where that strain is defined."""
-    truth = truth_on_grid(TRUTH_RUN_DIR / f"case_{case}_slice.h5", series.grid, series.slice_axes, series.slice_origin_mm, series.frame_time_s)[..., :2]
+    truth = truth_on_grid(
+        TRUTH_RUN_DIR / f"case_{case}_slice.h5",
+        series.grid,
+        series.slice_axes,
+        series.slice_origin_mm,
+        series.frame_time_s,
+    )[..., :2]
     exact = long_axis_cylindrical(green_strain_2d(truth, series.grid), series.grid)
-    return truth, exact, {name: mask & np.all(np.isfinite(exact["Err"]), axis=0) for name, mask in sectors.items()}
+    return (
+        truth,
+        exact,
+        {name: mask & np.all(np.isfinite(exact["Err"]), axis=0) for name, mask in sectors.items()},
+    )
 
 
-def accuracy(displacement: np.ndarray, series, truth: np.ndarray, exact: dict, masks: dict[str, np.ndarray]) -> dict[str, float]:
+def accuracy(
+    displacement: np.ndarray, series, truth: np.ndarray, exact: dict, masks: dict[str, np.ndarray]
+) -> dict[str, float]:
     """Errors of a registered series against the truth (module docstring; :func:`truth_of`)."""
     pixels = np.any(list(masks.values()), axis=0)
     measured = long_axis_cylindrical(green_strain_2d(displacement, series.grid), series.grid)
     error_px = np.linalg.norm(displacement - truth, axis=-1)[:, pixels] / series.grid.spacing_mm[0]
     to_peak = series.frame_time_s <= PEAK_S + 1e-9
-    out = {"u_rmse_px_to_peak": float(np.sqrt(np.mean(error_px[to_peak][1:] ** 2))), "u_rmse_px": float(np.sqrt(np.mean(error_px[1:] ** 2)))}
+    out = {
+        "u_rmse_px_to_peak": float(np.sqrt(np.mean(error_px[to_peak][1:] ** 2))),
+        "u_rmse_px": float(np.sqrt(np.mean(error_px[1:] ** 2))),
+    }
     for c in ("Ezz", "Err"):
-        errors = [sector_mean(measured[c][k], m) - sector_mean(exact[c][k], m) for m in masks.values() for k in range(displacement.shape[0])]
+        errors = [
+            sector_mean(measured[c][k], m) - sector_mean(exact[c][k], m)
+            for m in masks.values()
+            for k in range(displacement.shape[0])
+        ]
         out[f"{c}_error_rms"] = float(np.sqrt(np.mean(np.square(errors))))
     return out
 
@@ -56,29 +75,56 @@ def accuracy(displacement: np.ndarray, series, truth: np.ndarray, exact: dict, m
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--cases", nargs="+", default=["A", "B"])
-    parser.add_argument("--convergence-minimum", nargs="+", type=float, default=None, help="stopping values (default: the config's)")
+    parser.add_argument(
+        "--convergence-minimum",
+        nargs="+",
+        type=float,
+        default=None,
+        help="stopping values (default: the config's)",
+    )
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     settings = BsdirSettings.from_config(config["strain"]["bsdir"])
     print(f"settings: {settings}")
-    print(f"{'case':>4} {'stop':>7} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} {'CPU s':>7} | {'u px to 0.4 s':>13} {'all':>6} {'Ezz err':>7} {'Err err':>7}")
+    print(
+        f"{'case':>4} {'stop':>7} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} {'CPU s':>7} | {'u px to 0.4 s':>13} {'all':>6} {'Ezz err':>7} {'Err err':>7}"
+    )
     rows = []
     for case in args.cases:
         series = read_tagged_series(Path(config["data_dir"]) / config["cases"][case]["tagged"])
-        truth = truth_of(series, read_sectors(Path(config["data_dir"]) / config["strain"]["sectors"], series.grid), case)
+        truth = truth_of(
+            series,
+            read_sectors(Path(config["data_dir"]) / config["strain"]["sectors"], series.grid),
+            case,
+        )
         for stop in args.convergence_minimum or [settings.convergence_minimum]:
             wall, cpu = time.perf_counter(), time.process_time()
-            displacement = register_series(series.frames, series.grid, dataclasses.replace(settings, convergence_minimum=stop))
+            displacement = register_series(
+                series.frames, series.grid, dataclasses.replace(settings, convergence_minimum=stop)
+            )
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             registered = series.frames.shape[0] - 1
-            rows.append({"case": case, "convergence_minimum": stop, "frames": registered, "wall_s": wall, "cpu_s": cpu, **accuracy(displacement, series, *truth)})
+            rows.append(
+                {
+                    "case": case,
+                    "convergence_minimum": stop,
+                    "frames": registered,
+                    "wall_s": wall,
+                    "cpu_s": cpu,
+                    **accuracy(displacement, series, *truth),
+                }
+            )
             r = rows[-1]
             print(
                 f"{case:>4} {stop:7.0e} {registered:6d} {'x'.join(map(str, series.grid.shape)):>9} | {wall:8.1f} {wall / registered:7.2f} {cpu:7.1f} | "
                 f"{r['u_rmse_px_to_peak']:13.3f} {r['u_rmse_px']:6.3f} {r['Ezz_error_rms']:7.4f} {r['Err_error_rms']:7.4f}",
                 flush=True,
             )
-    write_json(Path("results/benchmarks/bsdir_speed.json"), {"rows": rows}, Meta(params={"settings": dataclasses.asdict(settings)}))
+    write_json(
+        Path("results/benchmarks/bsdir_speed.json"),
+        {"rows": rows},
+        Meta(params={"settings": dataclasses.asdict(settings)}),
+    )
 
 
 if __name__ == "__main__":

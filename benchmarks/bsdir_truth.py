@@ -52,7 +52,13 @@ def fe_displacement_on_grid(solution, series, near: np.ndarray, time_s: np.ndarr
     points = (series.slice_origin_mm + centres @ series.slice_axes).T
     inside, location = locate_inside(solution, points)  # located once, not at every step
     frame = np.vstack([series.slice_axes, np.cross(*series.slice_axes)])
-    per_step = np.stack([evaluate(solution, points[:, inside], step=k, location=location).displacement_mm @ frame.T for k in range(solution.times.size)])
+    per_step = np.stack(
+        [
+            evaluate(solution, points[:, inside], step=k, location=location).displacement_mm
+            @ frame.T
+            for k in range(solution.times.size)
+        ]
+    )
     values = np.full((time_s.size, centres.shape[0], 3), np.nan)
     values[:, inside] = CubicSpline(solution.times, per_step, axis=0)(time_s)
     out = np.full((time_s.size,) + series.grid.shape + (3,), np.nan)
@@ -65,36 +71,76 @@ def cylindrical(displacement: np.ndarray, grid: SliceGrid) -> dict[str, np.ndarr
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--early-s", type=float, default=0.6, help="the registration's RMSE is also given over the frames up to this time (s)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--early-s",
+        type=float,
+        default=0.6,
+        help="the registration's RMSE is also given over the frames up to this time (s)",
+    )
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     results, raw = Path(config["results_dir"]), Path(config["data_dir"])
     mesh, _ = load_phantom_mesh(results / "mesh" / "phantom.h5")
-    print(f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} {'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} {'model':>6} {'check':>6} {'registr. early':>14}")
+    print(
+        f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} {'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} {'model':>6} {'check':>6} {'registr. early':>14}"
+    )
     for case in ("A", "B"):
         series = read_tagged_series(raw / config["cases"][case]["tagged"])
         sectors = read_sectors(raw / config["strain"]["sectors"], series.grid)
         time_s = series.frame_time_s
-        truth = truth_on_grid(TRUTH_RUN_DIR / f"case_{case}_slice.h5", series.grid, series.slice_axes, series.slice_origin_mm, time_s)
-        solution = read_solution(mesh, results / "fe" / f"case_{case}.h5", config["phantom_fe"]["shear_modulus_kpa"])
+        truth = truth_on_grid(
+            TRUTH_RUN_DIR / f"case_{case}_slice.h5",
+            series.grid,
+            series.slice_axes,
+            series.slice_origin_mm,
+            time_s,
+        )
+        solution = read_solution(
+            mesh, results / "fe" / f"case_{case}.h5", config["phantom_fe"]["shear_modulus_kpa"]
+        )
         fields = {
             "truth2D": cylindrical(truth[..., :2], series.grid),
             "truth3D": cylindrical(truth, series.grid),
-            "FE-FD": cylindrical(fe_displacement_on_grid(solution, series, binary_dilation(np.any(list(sectors.values()), axis=0), iterations=2), time_s), series.grid),
+            "FE-FD": cylindrical(
+                fe_displacement_on_grid(
+                    solution,
+                    series,
+                    binary_dilation(np.any(list(sectors.values()), axis=0), iterations=2),
+                    time_s,
+                ),
+                series.grid,
+            ),
         }
         strains = SectorStrains.read(results / "strain" / f"case_{case}.h5")
         stored = {"bsdir": strains.bsdir, "fe": strains.fe}
         for name, mask in sectors.items():
-            defined = mask & np.all(np.isfinite(fields["truth3D"]["Err"]), axis=0) & np.all(np.isfinite(fields["FE-FD"]["Err"]), axis=0)
+            defined = (
+                mask
+                & np.all(np.isfinite(fields["truth3D"]["Err"]), axis=0)
+                & np.all(np.isfinite(fields["FE-FD"]["Err"]), axis=0)
+            )
             for c in COMPONENTS:
-                curves = {"BSDIR": stored["bsdir"][name][c], "FE": stored["fe"][name][c]} | {key: sector_mean(field[c], defined) for key, field in fields.items()}
+                curves = {"BSDIR": stored["bsdir"][name][c], "FE": stored["fe"][name][c]} | {
+                    key: sector_mean(field[c], defined) for key, field in fields.items()
+                }
                 peak = np.argmax(np.abs(curves["FE"]))
 
                 def rmse(a, b, frames=slice(None)):
                     return np.sqrt(np.mean((curves[a][frames] - curves[b][frames]) ** 2))
 
-                at_peak = " ".join(f"{curves[key][peak]:+{width}.3f}" for key, width in (("BSDIR", 6), ("truth2D", 7), ("truth3D", 7), ("FE", 6), ("FE-FD", 6)))
+                at_peak = " ".join(
+                    f"{curves[key][peak]:+{width}.3f}"
+                    for key, width in (
+                        ("BSDIR", 6),
+                        ("truth2D", 7),
+                        ("truth3D", 7),
+                        ("FE", 6),
+                        ("FE-FD", 6),
+                    )
+                )
                 print(
                     f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: {rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} {rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f} {rmse('BSDIR', 'truth2D', time_s <= args.early_s + 1e-9):14.3f}",
                     flush=True,

@@ -68,14 +68,21 @@ def speed(config, law) -> dict:
     section = copy.deepcopy(config["cavity0d"])
     result, wall, cpu = timed(lambda: run_cavity(section, law))
     simulated = result.cycles_to_steady_state * section["period_s"]
-    print(f"first compiled run of the process (cache load or compilation): {wall:.3f} s wall / {cpu:.3f} s CPU for {simulated:.1f} s simulated")
+    print(
+        f"first compiled run of the process (cache load or compilation): {wall:.3f} s wall / {cpu:.3f} s CPU for {simulated:.1f} s simulated"
+    )
     figures["first_run"] = {"wall_s": wall, "cpu_s": cpu}
-    print(f"{'path':<12} {'dt ms':>6} {'beats':>6} {'sim s':>6} {'wall s':>10} {'CPU s':>10} {'x real time (wall)':>19} {'x real time (CPU)':>18}  EF")
+    print(
+        f"{'path':<12} {'dt ms':>6} {'beats':>6} {'sim s':>6} {'wall s':>10} {'CPU s':>10} {'x real time (wall)':>19} {'x real time (CPU)':>18}  EF"
+    )
     for factor in (1, 2):
         section = copy.deepcopy(config["cavity0d"])
         section["time_step_s"] *= factor
         for law_objects in (False, True):
-            runs = [timed(lambda: run_cavity(section, law, law_objects=law_objects)) for _ in range(1 if law_objects else REPEATS)]
+            runs = [
+                timed(lambda: run_cavity(section, law, law_objects=law_objects))
+                for _ in range(1 if law_objects else REPEATS)
+            ]
             result = runs[0][0]
             simulated = result.cycles_to_steady_state * section["period_s"]
             wall, cpu = statistics.median(r[1] for r in runs), statistics.median(r[2] for r in runs)
@@ -94,18 +101,44 @@ def speed(config, law) -> dict:
 def against_the_independent_code(config, law) -> dict:
     section = copy.deepcopy(config["cavity0d"])
     sphere, valves, windkessel, atrial = cavity_from_config(section)
-    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
-    event, event_wall, event_cpu = timed(lambda: simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6))
+    model = EventCavity(
+        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
+        sphere,
+        valves,
+        windkessel,
+        atrial,
+        float(section["period_s"]),
+    )
+    event, event_wall, event_cpu = timed(
+        lambda: simulate_event_loop(
+            model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
+        )
+    )
     runs = [timed(lambda: run_cavity(section, law)) for _ in range(REPEATS)]
-    ours, wall, cpu = runs[0][0], statistics.median(r[1] for r in runs), statistics.median(r[2] for r in runs)
-    differences = {key: ours.metrics()[key] / event.metrics()[key] - 1.0 for key in ("edv_m3", "esv_m3", "peak_pressure_pa")}
+    ours, wall, cpu = (
+        runs[0][0],
+        statistics.median(r[1] for r in runs),
+        statistics.median(r[2] for r in runs),
+    )
+    differences = {
+        key: ours.metrics()[key] / event.metrics()[key] - 1.0
+        for key in ("edv_m3", "esv_m3", "peak_pressure_pa")
+    }
     print(
         f"independent code (scipy Radau, events, rtol 1e-6): {event.cycles_to_steady_state} beats in {event_wall:.1f} s wall / {event_cpu:.1f} s CPU "
         f"({event.rhs_evaluations} right-hand sides); the compiled BDF2 beat ({section['time_step_s'] * 1e3:g} ms) is {event_cpu / cpu:.0f} x faster in CPU time"
     )
-    print("  relative difference, compiled - independent: " + ", ".join(f"{k} {v:+.2e}" for k, v in differences.items()))
+    print(
+        "  relative difference, compiled - independent: "
+        + ", ".join(f"{k} {v:+.2e}" for k, v in differences.items())
+    )
     return {
-        "independent": {"beats": event.cycles_to_steady_state, "wall_s": event_wall, "cpu_s": event_cpu, "rhs_evaluations": event.rhs_evaluations},
+        "independent": {
+            "beats": event.cycles_to_steady_state,
+            "wall_s": event_wall,
+            "cpu_s": event_cpu,
+            "rhs_evaluations": event.rhs_evaluations,
+        },
         "compiled": {"beats": ours.cycles_to_steady_state, "wall_s": wall, "cpu_s": cpu},
         "cpu_ratio": event_cpu / cpu,
         "relative_difference": differences,
@@ -121,9 +154,14 @@ def sweep(config, law, count: int) -> dict:
     start = time.process_time()
     for row in points:
         drawn = dict(zip(names, map(float, row)))
-        values = {**initial_values(section, None), **{k: v for k, v in drawn.items() if k != "period_s"}}
+        values = {
+            **initial_values(section, None),
+            **{k: v for k, v in drawn.items() if k != "period_s"},
+        }
         try:
-            cycles.append(model_beat(section, law, drawn["period_s"], values).cycles_to_steady_state)
+            cycles.append(
+                model_beat(section, law, drawn["period_s"], values).cycles_to_steady_state
+            )
         except ConvergenceError as error:
             failures.append({"parameters": drawn, "error": str(error)})
     cpu = time.process_time() - start
@@ -133,7 +171,9 @@ def sweep(config, law, count: int) -> dict:
         f"{len(failures) - len(newton)} not periodic within cavity0d.max_cycles, {cpu:.1f} s CPU, beats to steady state {min(cycles, default=0)}-{max(cycles, default=0)}"
     )
     for failure in failures:
-        print("  failed:", failure["error"], {k: f"{v:.4g}" for k, v in failure["parameters"].items()})
+        print(
+            "  failed:", failure["error"], {k: f"{v:.4g}" for k, v in failure["parameters"].items()}
+        )
     return {
         "count": count, "ranges": SWEEP_RANGES, "newton_failures": len(newton), "not_periodic": len(failures) - len(newton), "failures": failures,
         "cpu_s": cpu, "beats_to_steady_state": [min(cycles, default=0), max(cycles, default=0)],
@@ -141,23 +181,36 @@ def sweep(config, law, count: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sweep", type=int, default=1000, help="Latin-hypercube parameter sets (0: none)")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "cavity0d.json")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--sweep", type=int, default=1000, help="Latin-hypercube parameter sets (0: none)"
+    )
+    parser.add_argument(
+        "--output", type=Path, default=ROOT / "results" / "benchmarks" / "cavity0d.json"
+    )
     args = parser.parse_args()
     from cardiocal.io import Meta, write_json
 
-    kernels = sorted({f"{i.get('internal_api')} {i.get('architecture')}" for i in threadpool_info()})
+    kernels = sorted(
+        {f"{i.get('internal_api')} {i.get('architecture')}" for i in threadpool_info()}
+    )
     print("BLAS kernels:", ", ".join(kernels))
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     law = law_from_config(config["fiber"]["law"])
     with threadpool_limits(limits=1):
-        figures = {"speed": speed(config, law), "independent_code": against_the_independent_code(config, law)}
+        figures = {
+            "speed": speed(config, law),
+            "independent_code": against_the_independent_code(config, law),
+        }
         if args.sweep:
             figures["sweep"] = sweep(config, law, args.sweep)
     best = figures["speed"]["compiled_dt2ms"]["x_real_time_cpu"]
     print(f"compiled beat at 2 ms: {best:.0f} x real time in CPU time on one core (target >= 1000)")
-    write_json(args.output, figures, Meta(params={"repeat": REPEATS, "sweep": args.sweep, "blas": kernels}))
+    write_json(
+        args.output, figures, Meta(params={"repeat": REPEATS, "sweep": args.sweep, "blas": kernels})
+    )
 
 
 if __name__ == "__main__":

@@ -26,12 +26,18 @@ from cardiocal.synth import cavity_effects, papillary_effects, phantom_effects
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
-OUT_OF_LIST = {"phantom": phantom_effects.OUT_OF_LIST_KINDS, "fiber": papillary_effects.OUT_OF_LIST_KINDS, "cavity0d": cavity_effects.OUT_OF_LIST_KINDS}
+OUT_OF_LIST = {
+    "phantom": phantom_effects.OUT_OF_LIST_KINDS,
+    "fiber": papillary_effects.OUT_OF_LIST_KINDS,
+    "cavity0d": cavity_effects.OUT_OF_LIST_KINDS,
+}
 
 
 def fiber_oracle():
     """tests/discrepancy/hidden_fiber.py, whose ``TARGETS`` are the issue's (share right by group)."""
-    spec = importlib.util.spec_from_file_location("hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py")
+    spec = importlib.util.spec_from_file_location(
+        "hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -43,13 +49,30 @@ def run_params(document: dict) -> dict:
 
 
 def group(family: str, kind: str) -> str:
-    return "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST[family] else "candidate")
+    return (
+        "none"
+        if kind == "none"
+        else ("out_of_list" if kind in OUT_OF_LIST[family] else "candidate")
+    )
 
 
 def phantom_rows(document: dict) -> list[dict]:
     """(kind, cause, verdict, answer right, value off) of each phantom case."""
     return [
-        {"kind": r["hidden"], "cause": r["cause"], "verdict": r["verdict"], "right": bool(r.get("answer_right")), "value_off": bool(r.get("value_failure")), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": r.get("effect_rms"), "power": r.get("detection_power"), "detectable": r.get("detectable"), "form": r.get("discovery_matches"), "failures": r["failures"]}
+        {
+            "kind": r["hidden"],
+            "cause": r["cause"],
+            "verdict": r["verdict"],
+            "right": bool(r.get("answer_right")),
+            "value_off": bool(r.get("value_failure")),
+            "seed": r["seed"],
+            "wall_s": r.get("wall_s", 0.0),
+            "effect": r.get("effect_rms"),
+            "power": r.get("detection_power"),
+            "detectable": r.get("detectable"),
+            "form": r.get("discovery_matches"),
+            "failures": r["failures"],
+        }
         for r in document["cases"]
     ]
 
@@ -60,21 +83,52 @@ def fiber_rows(document: dict) -> list[dict]:
     rows = []
     for r in document["cases"]:
         value_off = [f for f in r["failures"] if "the effect's size in its terms" in f]
-        rows.append({"kind": r["kind"], "cause": r["cause"], "verdict": r["verdict"], "right": len(r["failures"]) == len(value_off), "value_off": bool(value_off), "seed": r["seed"], "wall_s": r.get("wall_s", 0.0), "effect": None, "failures": r["failures"], "absorbed": r.get("noise_free_misfit_sds"), "absorbed_within": r.get("absorbed_within_sds")})
+        rows.append(
+            {
+                "kind": r["kind"],
+                "cause": r["cause"],
+                "verdict": r["verdict"],
+                "right": len(r["failures"]) == len(value_off),
+                "value_off": bool(value_off),
+                "seed": r["seed"],
+                "wall_s": r.get("wall_s", 0.0),
+                "effect": None,
+                "failures": r["failures"],
+                "absorbed": r.get("noise_free_misfit_sds"),
+                "absorbed_within": r.get("absorbed_within_sds"),
+            }
+        )
     return rows
 
 
 def markdown(family: str, rows: list[dict], document: dict) -> str:
     params = run_params(document)
     kinds = list(dict.fromkeys(r["kind"] for r in sorted(rows, key=lambda r: r["seed"])))
-    kinds = ["none"] + [k for k in kinds if group(family, k) == "candidate"] + [k for k in OUT_OF_LIST[family] if k in kinds]
-    causes = list(dict.fromkeys(["none"] + [k for k in kinds if group(family, k) == "candidate"] + ["unexplained"] + sorted({r["cause"] for r in rows})))
-    lines = ["| hidden \\ cause | " + " | ".join(f"`{c}`" for c in causes) + " | of which partial | right | parameter off |", "|---" * (len(causes) + 4) + "|"]
+    kinds = (
+        ["none"]
+        + [k for k in kinds if group(family, k) == "candidate"]
+        + [k for k in OUT_OF_LIST[family] if k in kinds]
+    )
+    causes = list(
+        dict.fromkeys(
+            ["none"]
+            + [k for k in kinds if group(family, k) == "candidate"]
+            + ["unexplained"]
+            + sorted({r["cause"] for r in rows})
+        )
+    )
+    lines = [
+        "| hidden \\ cause | "
+        + " | ".join(f"`{c}`" for c in causes)
+        + " | of which partial | right | parameter off |",
+        "|---" * (len(causes) + 4) + "|",
+    ]
     for kind in kinds:
         mine = [r for r in rows if r["kind"] == kind]
         counts = [sum(r["cause"] == c for r in mine) for c in causes]
         lines.append(
-            f"| `{kind}` | " + " | ".join(str(n) if n else "." for n in counts)
+            f"| `{kind}` | "
+            + " | ".join(str(n) if n else "." for n in counts)
             + f" | {sum(r['verdict'] == 'partial' for r in mine)} | {sum(r['right'] for r in mine)}/{len(mine)} | {sum(r['value_off'] for r in mine)} |"
         )
     lines.append("")
@@ -82,14 +136,18 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         mine = [r for r in rows if group(family, r["kind"]) == name]
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)
-            lines.append(f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})")
+            lines.append(
+                f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})"
+            )
     powered = [r for r in rows if r.get("power") is not None]
     if powered:
         detectable = params["detection_power"]
 
         def band(mine: list[dict]) -> str:
             sizes = [r["effect"] for r in mine]
-            return f"{sum(r['right'] for r in mine)}/{len(mine)} right" + (f" (effects {min(sizes):.2f}-{max(sizes):.2f} noise SDs)" if mine else "")
+            return f"{sum(r['right'] for r in mine)}/{len(mine)} right" + (
+                f" (effects {min(sizes):.2f}-{max(sizes):.2f} noise SDs)" if mine else ""
+            )
 
         lines.append(
             f"- by the stage's misfit test's power to detect the hidden effect (`hidden_phantom.detection_power`, exact parameters): "
@@ -114,23 +172,48 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         )
     wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
     if wrong:
-        lines.append("- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, and the test's power to detect it, where known):")
-        lines += [f"  - seed {r['seed']} `{r['kind']}`" + ("" if r["effect"] is None else f" (effect {r['effect']:.2f} SDs, power {r['power']:.2f})") + f": {'; '.join(r['failures'])}" for r in wrong]
+        lines.append(
+            "- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, and the test's power to detect it, where known):"
+        )
+        lines += [
+            f"  - seed {r['seed']} `{r['kind']}`"
+            + (
+                ""
+                if r["effect"] is None
+                else f" (effect {r['effect']:.2f} SDs, power {r['power']:.2f})"
+            )
+            + f": {'; '.join(r['failures'])}"
+            for r in wrong
+        ]
     seeds = sorted(r["seed"] for r in rows)
     jobs = document.get("jobs", 1)
     signal = params.get("signal")
-    protocol = {None: "", "full": ", the shipped protocol", "short": ", the short protocol (three afterloads a preload, 0.4 s records)"}[signal]
+    protocol = {
+        None: "",
+        "full": ", the shipped protocol",
+        "short": ", the short protocol (three afterloads a preload, 0.4 s records)",
+    }[signal]
     stopped = "" if params.get("complete", True) else ", the run stopped before its last seed"
-    lines.append(f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case")
+    lines.append(
+        f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case"
+    )
     return "\n".join(lines)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--print", action="store_true", help="print the tables, leave the docs alone")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--print", action="store_true", help="print the tables, leave the docs alone"
+    )
     args = parser.parse_args()
     text = DOC.read_text()
-    for family, reader in (("phantom", phantom_rows), ("fiber", fiber_rows), ("cavity0d", fiber_rows)):
+    for family, reader in (
+        ("phantom", phantom_rows),
+        ("fiber", fiber_rows),
+        ("cavity0d", fiber_rows),
+    ):
         path = ROOT / "results" / "benchmarks" / f"confusion_{family}.json"
         if not path.exists():
             continue

@@ -30,7 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def oracle():
-    spec = importlib.util.spec_from_file_location("hidden_cavity0d", ROOT / "tests" / "discrepancy" / "hidden_cavity0d.py")
+    spec = importlib.util.spec_from_file_location(
+        "hidden_cavity0d", ROOT / "tests" / "discrepancy" / "hidden_cavity0d.py"
+    )
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -45,11 +47,20 @@ def run_seed(seed: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--first-seed", type=int, default=9400)
     parser.add_argument("--last-seed", type=int, default=9439)
-    parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_cavity0d.json")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine",
+    )
+    parser.add_argument(
+        "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_cavity0d.json"
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -64,8 +75,19 @@ def main() -> None:
 
     def write(done: bool) -> None:
         """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
-        params = {"cavity0d": config["cavity0d"], "discrepancy_cavity0d": config["discrepancy_cavity0d"], "seeds": [row["seed"] for row in rows], "complete": done}
-        document = {"confusion": hidden.confusion(rows), "scores": hidden.scores(rows), "cases": rows, "wall_s": time.perf_counter() - start, "jobs": args.jobs}
+        params = {
+            "cavity0d": config["cavity0d"],
+            "discrepancy_cavity0d": config["discrepancy_cavity0d"],
+            "seeds": [row["seed"] for row in rows],
+            "complete": done,
+        }
+        document = {
+            "confusion": hidden.confusion(rows),
+            "scores": hidden.scores(rows),
+            "cases": rows,
+            "wall_s": time.perf_counter() - start,
+            "jobs": args.jobs,
+        }
         write_json(args.output, document, Meta(params=params))
 
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -78,8 +100,12 @@ def main() -> None:
     scores = hidden.scores(rows)
     for name, score in scores.items():
         share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
-        print(f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)")
-    print(f"{len(rows)} cases, {time.perf_counter() - start:.0f} s wall with {args.jobs} job(s) of one thread")
+        print(
+            f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)"
+        )
+    print(
+        f"{len(rows)} cases, {time.perf_counter() - start:.0f} s wall with {args.jobs} job(s) of one thread"
+    )
     write(True)
     sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
 

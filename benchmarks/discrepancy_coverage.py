@@ -58,14 +58,39 @@ class Family:
 
 
 FAMILIES = {
-    "phantom": Family("tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed", "tests.phantom.hidden_phantom", "_mm", "c", "mm", 3),
-    "phantom_strain": Family("tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed", "tests.phantom.test_strain_witness", "_mm", "c", "mm", 3),
-    "fiber": Family("tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed", "tests.discrepancy.hidden_fiber", "", "delay", "s per strain", 4),
+    "phantom": Family(
+        "tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed",
+        "tests.phantom.hidden_phantom",
+        "_mm",
+        "c",
+        "mm",
+        3,
+    ),
+    "phantom_strain": Family(
+        "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed",
+        "tests.phantom.test_strain_witness",
+        "_mm",
+        "c",
+        "mm",
+        3,
+    ),
+    "fiber": Family(
+        "tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed",
+        "tests.discrepancy.hidden_fiber",
+        "",
+        "delay",
+        "s per strain",
+        4,
+    ),
 }
 
 
 def field(row: dict, name: str, family: Family):
-    return row[name + family.suffix] if name in ("truth", "value", "noise_se", "witness_se", "ci95") else row[name]
+    return (
+        row[name + family.suffix]
+        if name in ("truth", "value", "noise_se", "witness_se", "ci95")
+        else row[name]
+    )
 
 
 def format_row(row: dict, family: Family) -> str:
@@ -95,15 +120,27 @@ def summary_of(rows: list[dict], family: Family) -> dict:
         "clean_excluding_zero": sum(field(row, "ci95", family)[0] > 0 for row in clean),
         "clean_named": sum(row["stated"] for row in clean),
         "stated": sum(row["stated"] for row in compliant),
-        "median_width": sorted(field(row, "ci95", family)[1] - field(row, "ci95", family)[0] for row in compliant)[len(compliant) // 2] if compliant else None,
+        "median_width": sorted(
+            field(row, "ci95", family)[1] - field(row, "ci95", family)[0] for row in compliant
+        )[len(compliant) // 2]
+        if compliant
+        else None,
     }
-    if compliant and all("markers_only_covered" in row for row in compliant):  # the strain witness's study
+    if compliant and all(
+        "markers_only_covered" in row for row in compliant
+    ):  # the strain witness's study
         out["markers_only_covered"] = sum(row["markers_only_covered"] for row in compliant)
-        ratios = sorted(row["width_ratio"] for row in compliant if row.get("width_ratio") is not None)
+        ratios = sorted(
+            row["width_ratio"] for row in compliant if row.get("width_ratio") is not None
+        )
         out["median_width_ratio"] = ratios[len(ratios) // 2] if ratios else float("nan")
     out["coverage"] = out["covered"] / max(out["compliant"], 1)
     out["clean_exclusion"] = out["clean_excluding_zero"] / max(out["clean"], 1)
-    out["met"] = out["coverage"] >= COVERAGE_TARGET and out["clean_exclusion"] <= CLEAN_EXCLUSION_LIMIT and len(fitted) == len(rows)
+    out["met"] = (
+        out["coverage"] >= COVERAGE_TARGET
+        and out["clean_exclusion"] <= CLEAN_EXCLUSION_LIMIT
+        and len(fitted) == len(rows)
+    )
     return out
 
 
@@ -129,7 +166,9 @@ def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family
         f"median width {s['median_width']:.{d}f} {unit}",
     ]
     if "markers_only_covered" in s:
-        lines.append(f"- the markers alone (same runs): cover in {s['markers_only_covered']}/{s['compliant']}; the strains make the interval {s['median_width_ratio']:.2f} of its width (median)")
+        lines.append(
+            f"- the markers alone (same runs): cover in {s['markers_only_covered']}/{s['compliant']}; the strains make the interval {s['median_width_ratio']:.2f} of its width (median)"
+        )
     lines += [
         f"- clean: {s['clean_excluding_zero']}/{s['clean']} intervals exclude 0 (target at most 5 %); named in {s['clean_named']}/{s['clean']}",
         f"- seeds {rows[0]['seed']}-{rows[-1]['seed']} ({len(rows)} cases); {wall_s / 60:.0f} min wall with {jobs} job(s) of one thread",
@@ -142,7 +181,11 @@ def run_chunk(seeds: list[int], family_name: str) -> tuple[list[dict], int]:
     from discrepancy_phantom_confusion import CaseRows, run_slow_test
 
     family = FAMILIES[family_name]
-    return run_slow_test(family.test, seeds, CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"}))
+    return run_slow_test(
+        family.test,
+        seeds,
+        CaseRows(lambda row: format_row(row, family), lambda seed: {"verdict": "error"}),
+    )
 
 
 def merge_runs(paths: list[Path], output: Path, family: Family) -> None:
@@ -156,22 +199,53 @@ def merge_runs(paths: list[Path], output: Path, family: Family) -> None:
     rows = sorted((row for run in runs for row in run["cases"]), key=lambda row: row["seed"])
     seeds = [row["seed"] for row in rows]
     if len(set(seeds)) != len(seeds):
-        raise SystemExit(f"--merge: the runs share seeds {sorted({s for s in seeds if seeds.count(s) > 1})}")
+        raise SystemExit(
+            f"--merge: the runs share seeds {sorted({s for s in seeds if seeds.count(s) > 1})}"
+        )
     summary = summary_of(rows, family)
     print(summary)
-    params = {"test": family.test, "seeds": seeds, "merged": [json.loads(run["meta"]["params_json"]) for run in runs]}
-    write_json(output, {"summary": summary, "cases": rows, "wall_s": sum(run["wall_s"] for run in runs), "jobs": max(run["jobs"] for run in runs)}, Meta(params=params))
+    params = {
+        "test": family.test,
+        "seeds": seeds,
+        "merged": [json.loads(run["meta"]["params_json"]) for run in runs],
+    }
+    write_json(
+        output,
+        {
+            "summary": summary,
+            "cases": rows,
+            "wall_s": sum(run["wall_s"] for run in runs),
+            "jobs": max(run["jobs"] for run in runs),
+        },
+        Meta(params=params),
+    )
 
 
 def main() -> None:
     sys.path.insert(0, str(ROOT))
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--family", choices=sorted(FAMILIES), default="phantom")
     parser.add_argument("--seeds", type=int, nargs="*", help="default: the family's COVERAGE_SEEDS")
-    parser.add_argument("--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each")
-    parser.add_argument("--docs", action="store_true", help="write the table into docs/discrepancy.md")
-    parser.add_argument("--tabulate", action="store_true", help="write the docs table from the last run's JSON, running nothing")
-    parser.add_argument("--merge", type=Path, nargs="+", metavar="JSON", help="write the family's JSON from the rows of these runs (seeds added to a study), running nothing")
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each"
+    )
+    parser.add_argument(
+        "--docs", action="store_true", help="write the table into docs/discrepancy.md"
+    )
+    parser.add_argument(
+        "--tabulate",
+        action="store_true",
+        help="write the docs table from the last run's JSON, running nothing",
+    )
+    parser.add_argument(
+        "--merge",
+        type=Path,
+        nargs="+",
+        metavar="JSON",
+        help="write the family's JSON from the rows of these runs (seeds added to a study), running nothing",
+    )
     args = parser.parse_args()
     family = FAMILIES[args.family]
     output = ROOT / "results" / "benchmarks" / f"coverage_{args.family}.json"
@@ -185,7 +259,17 @@ def main() -> None:
         from doc_blocks import write_block
 
         last = json.loads(output.read_text())
-        write_block(ROOT / "docs" / "discrepancy.md", f"coverage:{args.family}", docs_block(last["cases"], summary_of(last["cases"], family), last["wall_s"], last["jobs"], family))
+        write_block(
+            ROOT / "docs" / "discrepancy.md",
+            f"coverage:{args.family}",
+            docs_block(
+                last["cases"],
+                summary_of(last["cases"], family),
+                last["wall_s"],
+                last["jobs"],
+                family,
+            ),
+        )
         return
     seeds = args.seeds or list(importlib.import_module(family.seeds_from).COVERAGE_SEEDS)
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
@@ -194,17 +278,30 @@ def main() -> None:
 
     start = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(partial(run_chunk, family_name=args.family), [seeds[k :: args.jobs] for k in range(args.jobs)]))
+        results = list(
+            pool.map(
+                partial(run_chunk, family_name=args.family),
+                [seeds[k :: args.jobs] for k in range(args.jobs)],
+            )
+        )
     wall = time.perf_counter() - start
     rows = sorted((row for chunk, _ in results for row in chunk), key=lambda row: row["seed"])
     summary = summary_of(rows, family)
     print(summary)
-    write_json(output, {"summary": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs}, Meta(params={"test": family.test, "seeds": seeds}))
+    write_json(
+        output,
+        {"summary": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs},
+        Meta(params={"test": family.test, "seeds": seeds}),
+    )
     if args.docs:
         sys.path.insert(0, str(ROOT / "benchmarks"))
         from doc_blocks import write_block
 
-        write_block(ROOT / "docs" / "discrepancy.md", f"coverage:{args.family}", docs_block(rows, summary, wall, args.jobs, family))
+        write_block(
+            ROOT / "docs" / "discrepancy.md",
+            f"coverage:{args.family}",
+            docs_block(rows, summary, wall, args.jobs, family),
+        )
     sys.exit(0 if summary["met"] and all(not row.get("error") for row in rows) else 1)
 
 

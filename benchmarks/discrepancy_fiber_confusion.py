@@ -33,7 +33,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def oracle():
-    spec = importlib.util.spec_from_file_location("hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py")
+    spec = importlib.util.spec_from_file_location(
+        "hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -44,18 +46,34 @@ def run_seed(seed: int, signal_name: str) -> dict:
 
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    signal = {"full": papillary_effects.FULL_SIGNAL, "short": papillary_effects.SHORT_SIGNAL}[signal_name]
+    signal = {"full": papillary_effects.FULL_SIGNAL, "short": papillary_effects.SHORT_SIGNAL}[
+        signal_name
+    ]
     with tempfile.TemporaryDirectory() as folder:
         return oracle().run_case(seed, truth["papillary"], config, Path(folder), signal)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--first-seed", type=int, default=9300)
     parser.add_argument("--last-seed", type=int, default=9363)
-    parser.add_argument("--signal", choices=("full", "short"), default="full", help="the shipped protocol, or three afterloads and 0.4 s")
-    parser.add_argument("--jobs", type=int, default=1, help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json")
+    parser.add_argument(
+        "--signal",
+        choices=("full", "short"),
+        default="full",
+        help="the shipped protocol, or three afterloads and 0.4 s",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine",
+    )
+    parser.add_argument(
+        "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json"
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -70,8 +88,20 @@ def main() -> None:
 
     def write(done: bool) -> None:
         """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
-        params = {"fiber": config["fiber"], "discrepancy_fiber": config["discrepancy_fiber"], "signal": args.signal, "seeds": [row["seed"] for row in rows], "complete": done}
-        document = {"confusion": hidden.confusion(rows), "scores": hidden.scores(rows), "cases": rows, "wall_s": time.perf_counter() - start, "jobs": args.jobs}
+        params = {
+            "fiber": config["fiber"],
+            "discrepancy_fiber": config["discrepancy_fiber"],
+            "signal": args.signal,
+            "seeds": [row["seed"] for row in rows],
+            "complete": done,
+        }
+        document = {
+            "confusion": hidden.confusion(rows),
+            "scores": hidden.scores(rows),
+            "cases": rows,
+            "wall_s": time.perf_counter() - start,
+            "jobs": args.jobs,
+        }
         write_json(args.output, document, Meta(params=params))
 
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -86,7 +116,9 @@ def main() -> None:
     print(hidden.format_confusion(table))
     for name, score in scores.items():
         share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
-        print(f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)")
+        print(
+            f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)"
+        )
     print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) of one thread")
     write(True)
     sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)

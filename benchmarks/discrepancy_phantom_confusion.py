@@ -27,7 +27,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TEST = "tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed"
-ANSWERS = ("none", "base_compliance", "material_stiffening", "marker_time_offset", "camera_scale", "unexplained")
+ANSWERS = (
+    "none",
+    "base_compliance",
+    "material_stiffening",
+    "marker_time_offset",
+    "camera_scale",
+    "unexplained",
+)
 
 
 class CaseRows:
@@ -54,7 +61,13 @@ class CaseRows:
         seed = int(report.nodeid.rsplit("[", 1)[1].rstrip("]"))
         last = report.longreprtext.strip().splitlines()[-1] if report.longreprtext else "error"
         print(f"\nseed {seed}: error {last}", flush=True)
-        return {"seed": seed, "error": True, **self.error_fields(seed), "failures": [last], "wall_s": report.duration}
+        return {
+            "seed": seed,
+            "error": True,
+            **self.error_fields(seed),
+            "failures": [last],
+            "wall_s": report.duration,
+        }
 
 
 def confusion_error_fields(seed: int) -> dict:
@@ -80,7 +93,13 @@ def table(rows: list[dict]) -> dict:
         right[row["hidden"]][0] += bool(row.get("answer_right"))
         right[row["hidden"]][1] += 1
         value_wrong[row["hidden"]] += bool(row.get("value_failure"))
-    return {"columns": columns, "counts": counts, "partial": partial, "right": right, "value_wrong": value_wrong}
+    return {
+        "columns": columns,
+        "counts": counts,
+        "partial": partial,
+        "right": right,
+        "value_wrong": value_wrong,
+    }
 
 
 def format_table(summary: dict) -> str:
@@ -90,7 +109,11 @@ def format_table(summary: dict) -> str:
     lines.append("hidden \\ answer".ljust(22) + "".join(heads) + "  partial  right  value off")
     for kind, counts in summary["counts"].items():
         good, total = summary["right"][kind]
-        lines.append(kind.ljust(22) + "".join(f"{counts[c]:4d}" for c in columns) + f"  {summary['partial'][kind]:7d}  {good}/{total}  {summary['value_wrong'][kind]:9d}")
+        lines.append(
+            kind.ljust(22)
+            + "".join(f"{counts[c]:4d}" for c in columns)
+            + f"  {summary['partial'][kind]:7d}  {good}/{total}  {summary['value_wrong'][kind]:9d}"
+        )
     return "\n".join(lines)
 
 
@@ -107,7 +130,19 @@ def run_slow_test(test: str, seeds: list[int], plugin: CaseRows) -> tuple[list[d
     collected and the session's exit status."""
     import pytest
 
-    status = pytest.main(["-q", "-m", "slow", "-p", "no:cacheprovider", "--rootdir", str(ROOT), *(f"{ROOT / test}[{seed}]" for seed in seeds)], plugins=[plugin])
+    status = pytest.main(
+        [
+            "-q",
+            "-m",
+            "slow",
+            "-p",
+            "no:cacheprovider",
+            "--rootdir",
+            str(ROOT),
+            *(f"{ROOT / test}[{seed}]" for seed in seeds),
+        ],
+        plugins=[plugin],
+    )
     return plugin.rows, int(status)
 
 
@@ -115,10 +150,25 @@ def main() -> None:
     sys.path.insert(0, str(ROOT))
     from tests.phantom.hidden_phantom import DETECTION_POWER, EVALUATION_SEEDS
 
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="*", default=list(EVALUATION_SEEDS), help=f"evaluation seeds ({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1})")
-    parser.add_argument("--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each, the seeds dealt round-robin; 2 only on an otherwise idle machine")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_phantom.json")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        nargs="*",
+        default=list(EVALUATION_SEEDS),
+        help=f"evaluation seeds ({EVALUATION_SEEDS.start}-{EVALUATION_SEEDS.stop - 1})",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="pytest sessions in parallel, one thread each, the seeds dealt round-robin; 2 only on an otherwise idle machine",
+    )
+    parser.add_argument(
+        "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_phantom.json"
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -129,14 +179,35 @@ def main() -> None:
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(run_chunk, chunks))
     wall = time.perf_counter() - start
-    rows = sorted((row for chunk_rows, _ in results for row in chunk_rows), key=lambda row: row["seed"])
+    rows = sorted(
+        (row for chunk_rows, _ in results for row in chunk_rows), key=lambda row: row["seed"]
+    )
     status = max(chunk_status for _, chunk_status in results)
     summary = table(rows)
     print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
-    print(f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread")
-    params = {"test": TEST, "seeds": args.seeds, "jobs": args.jobs, "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)", "detection_power": DETECTION_POWER}
-    write_json(args.output, {"table": summary, "cases": rows, "wall_s": wall, "jobs": args.jobs, "threads_per_job": 1, "pytest_exit_status": status}, Meta(params=params))
+    print(
+        f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread"
+    )
+    params = {
+        "test": TEST,
+        "seeds": args.seeds,
+        "jobs": args.jobs,
+        "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)",
+        "detection_power": DETECTION_POWER,
+    }
+    write_json(
+        args.output,
+        {
+            "table": summary,
+            "cases": rows,
+            "wall_s": wall,
+            "jobs": args.jobs,
+            "threads_per_job": 1,
+            "pytest_exit_status": status,
+        },
+        Meta(params=params),
+    )
     sys.exit(1 if failed or len(rows) != len(args.seeds) else 0)
 
 

@@ -35,9 +35,17 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_fe.json")
-    parser.add_argument("--docs", action="store_true", help="write the table into docs/discrepancy.md")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_fe.json",
+    )
+    parser.add_argument(
+        "--docs", action="store_true", help="write the table into docs/discrepancy.md"
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -69,33 +77,82 @@ def main() -> None:
     cases = sorted(config["cases"])
     inputs, measured = {}, {}
     for case in cases:
-        screened = screen_raw_markers(ROOT / "data" / "raw" / config["cases"][case]["markers"], cameras, config["phantom_fe"]["markers"], RobustSplineSettings.from_config(config["motion"]["spline"]))
+        screened = screen_raw_markers(
+            ROOT / "data" / "raw" / config["cases"][case]["markers"],
+            cameras,
+            config["phantom_fe"]["markers"],
+            RobustSplineSettings.from_config(config["motion"]["spline"]),
+        )
         references, measured[case] = measured_for_case(mesh, screened, fe)
-        inputs[case] = (read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), references)
+        inputs[case] = (
+            read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"),
+            references,
+        )
 
     start = time.perf_counter()
     bond = fe.apex_attachment_stiffness_kpa_per_mm
-    models = {case: CaseModel(mesh, motion, references, fe.shear_modulus_kpa, step_s, fe.options, apex_stiffness_kpa_per_mm=bond) for case, (motion, references) in inputs.items()}
-    on_fe, fe_problem = analyse_on_fe(models, measured, candidates, settings, RefineSettings.from_config(section["fe_runs"]))
+    models = {
+        case: CaseModel(
+            mesh,
+            motion,
+            references,
+            fe.shear_modulus_kpa,
+            step_s,
+            fe.options,
+            apex_stiffness_kpa_per_mm=bond,
+        )
+        for case, (motion, references) in inputs.items()
+    }
+    on_fe, fe_problem = analyse_on_fe(
+        models, measured, candidates, settings, RefineSettings.from_config(section["fe_runs"])
+    )
     fe_wall_s = time.perf_counter() - start
 
     table = pd.read_csv(ROOT / section["sweep"], sep="\t")
-    grid = {name: [float(v) for v in table.value[table.candidate == name]] for name in ("base_compliance", "material_stiffening")}
+    grid = {
+        name: [float(v) for v in table.value[table.candidate == name]]
+        for name in ("base_compliance", "material_stiffening")
+    }
     start = time.perf_counter()
-    swept = {case: sweep_case(mesh, motion, references, grid, fe.shear_modulus_kpa, step_s, fe.options, bond) for case, (motion, references) in inputs.items()}
+    swept = {
+        case: sweep_case(
+            mesh, motion, references, grid, fe.shear_modulus_kpa, step_s, fe.options, bond
+        )
+        for case, (motion, references) in inputs.items()
+    }
     sweep_problem = PhantomProblem(swept, measured, candidates)
     on_sweep = analyse(sweep_problem, settings)
     sweep_wall_s = time.perf_counter() - start
 
     noise_mm = float(np.median(list(fe_problem.noise_sd.values())))
-    report = {"fe": summary(on_fe, fe_wall_s), "sweep": summary(on_sweep, sweep_wall_s), "fe_runs": fe_runs(models), "sweep_grid": grid, "noise_sd_mm": noise_mm, "candidates": {}}
+    report = {
+        "fe": summary(on_fe, fe_wall_s),
+        "sweep": summary(on_sweep, sweep_wall_s),
+        "fe_runs": fe_runs(models),
+        "sweep_grid": grid,
+        "noise_sd_mm": noise_mm,
+        "candidates": {},
+    }
     for name, fitted in report["fe"]["estimates"].items():
-        if name not in fe_problem.trajectories[cases[0]].values or name not in report["sweep"]["estimates"]:
+        if (
+            name not in fe_problem.trajectories[cases[0]].values
+            or name not in report["sweep"]["estimates"]
+        ):
             continue
         value = fitted["value"]
         other = report["sweep"]["estimates"][name]
-        error = np.concatenate([(swept[case].at(name, value) - fe_problem.trajectories[case].at(name, value)).ravel() for case in cases])
-        on_run = bool(np.min(np.abs(fe_problem.trajectories[cases[0]].values[name] - value)) <= 1e-9 * max(abs(value), 1.0))
+        error = np.concatenate(
+            [
+                (
+                    swept[case].at(name, value) - fe_problem.trajectories[case].at(name, value)
+                ).ravel()
+                for case in cases
+            ]
+        )
+        on_run = bool(
+            np.min(np.abs(fe_problem.trajectories[cases[0]].values[name] - value))
+            <= 1e-9 * max(abs(value), 1.0)
+        )
         report["candidates"][name] = {
             "fe": fitted,
             "sweep": other,
@@ -104,7 +161,9 @@ def main() -> None:
             "fe_estimate_on_a_run": on_run,
         }
     for method in ("fe", "sweep"):
-        print(f"{method:6s}: {report[method]['verdict']} ({report[method]['cause']}), {report[method]['wall_s']:.0f} s")
+        print(
+            f"{method:6s}: {report[method]['verdict']} ({report[method]['cause']}), {report[method]['wall_s']:.0f} s"
+        )
     for name, row in report["candidates"].items():
         fe_, sw = row["fe"], row["sweep"]
         print(
@@ -147,8 +206,17 @@ def markdown(report: dict) -> str:
 
 def summary(analysis, wall_s: float) -> dict:
     """Verdict, cause, wall time and every fitted candidate's estimate of one analysis."""
-    estimates = {entry["name"]: entry["parameters"][0] for entry in analysis.ranking if entry.get("fitted") and entry.get("parameters")}
-    return {"verdict": analysis.verdict, "cause": analysis.cause, "wall_s": wall_s, "estimates": estimates}
+    estimates = {
+        entry["name"]: entry["parameters"][0]
+        for entry in analysis.ranking
+        if entry.get("fitted") and entry.get("parameters")
+    }
+    return {
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "wall_s": wall_s,
+        "estimates": estimates,
+    }
 
 
 if __name__ == "__main__":

@@ -35,14 +35,37 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--fine-mm", type=float, default=4.0, help="element size of the finer meshes")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--fine-mm", type=float, default=4.0, help="element size of the finer meshes"
+    )
     parser.add_argument("--step-s", type=float, default=0.05)
-    parser.add_argument("--apex-stiffness", default="truth", help="apex bond of every run: a compliant bond's k (kPa/mm), 'rigid', or 'truth' (the truth run's, the default)")
-    parser.add_argument("--meshes", nargs="*", default=["default", "truth", "default_fitted_drive", "segmented_fine"])
-    parser.add_argument("--fixed-base", nargs="*", default=["default", "truth"], help="meshes also run with the base fixed")
-    parser.add_argument("--cache", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh.json")
+    parser.add_argument(
+        "--apex-stiffness",
+        default="truth",
+        help="apex bond of every run: a compliant bond's k (kPa/mm), 'rigid', or 'truth' (the truth run's, the default)",
+    )
+    parser.add_argument(
+        "--meshes",
+        nargs="*",
+        default=["default", "truth", "default_fitted_drive", "segmented_fine"],
+    )
+    parser.add_argument(
+        "--fixed-base",
+        nargs="*",
+        default=["default", "truth"],
+        help="meshes also run with the base fixed",
+    )
+    parser.add_argument(
+        "--cache", type=Path, default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh"
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=ROOT / "results" / "benchmarks" / "discrepancy_phantom_mesh.json",
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -65,8 +88,12 @@ def main() -> None:
     mu, k = float(settings["shear_modulus_kpa"]), float(settings["base_stiffness_kpa_per_mm"])
     if args.apex_stiffness == "truth":
         args.apex_stiffness = settings.get("apex_stiffness_kpa_per_mm")
-    args.apex_stiffness = None if args.apex_stiffness in (None, "rigid") else float(args.apex_stiffness)
-    noise_mm = float(truth["cameras"]["pixel_noise_px"]) * float(truth["cameras"]["rig"][settings["markers"]["camera"]]["scale_mm_per_px"])
+    args.apex_stiffness = (
+        None if args.apex_stiffness in (None, "rigid") else float(args.apex_stiffness)
+    )
+    noise_mm = float(truth["cameras"]["pixel_noise_px"]) * float(
+        truth["cameras"]["rig"][settings["markers"]["camera"]]["scale_mm_per_px"]
+    )
     args.cache.mkdir(parents=True, exist_ok=True)
 
     def cached(name: str) -> str:
@@ -82,35 +109,99 @@ def main() -> None:
             return load_phantom_mesh(ROOT / "results" / "mesh" / "phantom.h5")[0]
         if not path.exists():
             if name == "segmented_fine":
-                surface = {**config["mesh"]["surface"], **config["mesh"]["presets"]["default"], "element_size_mm": args.fine_mm}
-                run_build_mesh("segmentation", ROOT / "results" / "mesh" / "level.nii.gz", path, args.cache / f"{cached(name)}.vtu", args.cache / f"{cached(name)}.csv", surface, {}, {})
+                surface = {
+                    **config["mesh"]["surface"],
+                    **config["mesh"]["presets"]["default"],
+                    "element_size_mm": args.fine_mm,
+                }
+                run_build_mesh(
+                    "segmentation",
+                    ROOT / "results" / "mesh" / "level.nii.gz",
+                    path,
+                    args.cache / f"{cached(name)}.vtu",
+                    args.cache / f"{cached(name)}.csv",
+                    surface,
+                    {},
+                    {},
+                )
             else:
-                truth_mesh(truth, float(settings["element_size_mm"]) if name == "truth" else args.fine_mm, path=path)
+                truth_mesh(
+                    truth,
+                    float(settings["element_size_mm"]) if name == "truth" else args.fine_mm,
+                    path=path,
+                )
         return load_phantom_mesh(path)[0]
 
     truth_drive = truth_motion_table(truth, "A")
-    runs, report = {}, {"noise_sd_mm": noise_mm, "compliance_mm": mu / k, "step_s": args.step_s, "fine_mm": args.fine_mm, "meshes": {}}
+    runs, report = (
+        {},
+        {
+            "noise_sd_mm": noise_mm,
+            "compliance_mm": mu / k,
+            "step_s": args.step_s,
+            "fine_mm": args.fine_mm,
+            "meshes": {},
+        },
+    )
     for name in args.meshes:
         mesh = mesh_of(name)
         references = truth_marker_references(mesh, truth)
-        entry = {"elements": int(mesh.t.shape[1]), "references_mm": {str(m): references[m].tolist() for m in sorted(references)}}
-        for label, base in (("elastic_base", BaseSupport(k)), ("fixed_base", BaseSupport()))[: 2 if name in args.fixed_base else 1]:
+        entry = {
+            "elements": int(mesh.t.shape[1]),
+            "references_mm": {str(m): references[m].tolist() for m in sorted(references)},
+        }
+        for label, base in (("elastic_base", BaseSupport(k)), ("fixed_base", BaseSupport()))[
+            : 2 if name in args.fixed_base else 1
+        ]:
             bond = "" if args.apex_stiffness is None else f"_apex{args.apex_stiffness:g}"
-            stored = args.cache / f"{cached(name)}_{label}_step{args.step_s:g}{bond}.npz"  # a finished run is not repeated
+            stored = (
+                args.cache / f"{cached(name)}_{label}_step{args.step_s:g}{bond}.npz"
+            )  # a finished run is not repeated
             if not stored.exists():
                 start = time.process_time()
-                motion = read_apex_motion(ROOT / "results" / "motion" / "case_A.h5") if name == "default_fitted_drive" else truth_drive
-                run = simulate_cycle(mesh, NeoHookean(mu), motion, base, references, args.step_s, Options(progress=False), apex_stiffness_kpa_per_mm=args.apex_stiffness)
-                np.savez(stored, time_s=run.time_s, marker_ids=np.array(run.marker_ids), displacement_mm=run.marker_displacement_mm, cpu_s=time.process_time() - start)
+                motion = (
+                    read_apex_motion(ROOT / "results" / "motion" / "case_A.h5")
+                    if name == "default_fitted_drive"
+                    else truth_drive
+                )
+                run = simulate_cycle(
+                    mesh,
+                    NeoHookean(mu),
+                    motion,
+                    base,
+                    references,
+                    args.step_s,
+                    Options(progress=False),
+                    apex_stiffness_kpa_per_mm=args.apex_stiffness,
+                )
+                np.savez(
+                    stored,
+                    time_s=run.time_s,
+                    marker_ids=np.array(run.marker_ids),
+                    displacement_mm=run.marker_displacement_mm,
+                    cpu_s=time.process_time() - start,
+                )
             with np.load(stored) as saved:
                 runs[name, label] = saved["displacement_mm"]
                 entry[f"{label}_cpu_s"] = float(saved["cpu_s"])
-                entry["time_s"], entry["marker_ids"] = saved["time_s"].tolist(), saved["marker_ids"].tolist()
-            print(f"{name:15s} {label:12s} {entry['elements']:6d} tets, {entry[f'{label}_cpu_s']:.0f} CPU s", flush=True)
+                entry["time_s"], entry["marker_ids"] = (
+                    saved["time_s"].tolist(),
+                    saved["marker_ids"].tolist(),
+                )
+            print(
+                f"{name:15s} {label:12s} {entry['elements']:6d} tets, {entry[f'{label}_cpu_s']:.0f} CPU s",
+                flush=True,
+            )
         report["meshes"][name] = entry
     ids = report["meshes"][args.meshes[0]]["marker_ids"]
-    peak = int(np.argmax(np.abs(runs["truth", "elastic_base"][:, 0, 2]))) if ("truth", "elastic_base") in runs else None
-    print(f"\nvs the truth mesh, in noise SDs ({noise_mm:.2f} mm): offset-free RMS over the cycle / difference at peak |w| (step {peak})")
+    peak = (
+        int(np.argmax(np.abs(runs["truth", "elastic_base"][:, 0, 2])))
+        if ("truth", "elastic_base") in runs
+        else None
+    )
+    print(
+        f"\nvs the truth mesh, in noise SDs ({noise_mm:.2f} mm): offset-free RMS over the cycle / difference at peak |w| (step {peak})"
+    )
     comparison = {}
     for name in args.meshes:
         for label in ("elastic_base", "fixed_base")[: 2 if name in args.fixed_base else 1]:
@@ -120,28 +211,70 @@ def main() -> None:
                     track = runs[name, label][:, i, axis]
                     row = {}
                     if name in args.fixed_base:
-                        row["support_effect_rms"] = float(np.sqrt(np.mean(((runs[name, "elastic_base"][:, i, axis] - runs[name, "fixed_base"][:, i, axis]) / noise_mm) ** 2)))
+                        row["support_effect_rms"] = float(
+                            np.sqrt(
+                                np.mean(
+                                    (
+                                        (
+                                            runs[name, "elastic_base"][:, i, axis]
+                                            - runs[name, "fixed_base"][:, i, axis]
+                                        )
+                                        / noise_mm
+                                    )
+                                    ** 2
+                                )
+                            )
+                        )
                     if ("truth", label) in runs:
                         reference = runs["truth", label][:, i, axis]
                         difference = (track - reference) / noise_mm
-                        row.update(rms=float(np.sqrt(np.mean((difference - difference.mean()) ** 2))), at_peak=float(difference[peak] - difference.mean()))
+                        row.update(
+                            rms=float(np.sqrt(np.mean((difference - difference.mean()) ** 2))),
+                            at_peak=float(difference[peak] - difference.mean()),
+                        )
                         # the paper's grid-independence measure: largest difference over the cycle, % of the marker's peak
-                        row["max_percent_of_peak"] = float(100 * np.max(np.abs(track - reference)) / np.max(np.abs(reference)))
+                        row["max_percent_of_peak"] = float(
+                            100 * np.max(np.abs(track - reference)) / np.max(np.abs(reference))
+                        )
                     rows[f"marker{marker} {component}"] = row
             comparison[f"{name}/{label}"] = rows
-            line = "  ".join(f"{key} {r.get('rms', float('nan')):.2f}/{r.get('at_peak', float('nan')):+.2f}" for key, r in rows.items())
+            line = "  ".join(
+                f"{key} {r.get('rms', float('nan')):.2f}/{r.get('at_peak', float('nan')):+.2f}"
+                for key, r in rows.items()
+            )
             print(f"{name:15s} {label:12s} {line}")
-    print("\nlargest difference from the truth mesh over the cycle, % of each marker component's peak (Zhu 2014's 2 % criterion)")
+    print(
+        "\nlargest difference from the truth mesh over the cycle, % of each marker component's peak (Zhu 2014's 2 % criterion)"
+    )
     for key, rows in comparison.items():
         if any("max_percent_of_peak" in r for r in rows.values()):
-            print(f"{key:28s} " + "  ".join(f"{name} {r['max_percent_of_peak']:.2f}" for name, r in rows.items() if "max_percent_of_peak" in r))
+            print(
+                f"{key:28s} "
+                + "  ".join(
+                    f"{name} {r['max_percent_of_peak']:.2f}"
+                    for name, r in rows.items()
+                    if "max_percent_of_peak" in r
+                )
+            )
     print("\nwhat the base support changes (elastic - fixed), RMS in noise SDs")
     for name in args.fixed_base:
         rows = comparison[f"{name}/elastic_base"]
-        print(f"{name:15s} " + "  ".join(f"{key} {r['support_effect_rms']:.2f}" for key, r in rows.items()))
+        print(
+            f"{name:15s} "
+            + "  ".join(f"{key} {r['support_effect_rms']:.2f}" for key, r in rows.items())
+        )
     report["comparison"] = comparison
     report["peak_step"] = peak
-    write_json(args.output, report, Meta(params={key: str(value) if isinstance(value, Path) else value for key, value in vars(args).items()}))
+    write_json(
+        args.output,
+        report,
+        Meta(
+            params={
+                key: str(value) if isinstance(value, Path) else value
+                for key, value in vars(args).items()
+            }
+        ),
+    )
 
 
 if __name__ == "__main__":

@@ -9,7 +9,9 @@ from pathlib import Path
 def replace_block(text: str, name: str, block: str, where: str) -> str:
     """``text`` with the block ``name`` replaced by ``block``; exits naming ``where`` (the docs
     file) if the markers are missing."""
-    pattern = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n).*?\n?(<!-- {re.escape(name)}:end -->)", re.S)
+    pattern = re.compile(
+        rf"(<!-- {re.escape(name)}:begin -->\n).*?\n?(<!-- {re.escape(name)}:end -->)", re.S
+    )
     if not pattern.search(text):
         raise SystemExit(f"{where}: no <!-- {name}:begin --> ... <!-- {name}:end --> block")
     return pattern.sub(lambda m: m.group(1) + block + "\n" + m.group(2), text)

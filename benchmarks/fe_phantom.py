@@ -58,17 +58,34 @@ def build_preset_mesh(preset: str, config: dict, min_jacobian_ratio: float) -> P
     out = ROOT / "results" / "benchmarks" / f"phantom_mesh_{preset}_ratio{min_jacobian_ratio:g}.h5"
     if not out.exists():
         mesh_config = config["mesh"]
-        settings = {**mesh_config["surface"], **mesh_config["presets"][preset], "min_jacobian_ratio": min_jacobian_ratio}
+        settings = {
+            **mesh_config["surface"],
+            **mesh_config["presets"][preset],
+            "min_jacobian_ratio": min_jacobian_ratio,
+        }
         out.parent.mkdir(parents=True, exist_ok=True)
         run_build_mesh(
-            "segmentation", ROOT / "results" / "mesh" / "level.nii.gz", out, out.with_suffix(".vtu"), out.with_suffix(".csv"),
-            settings, mesh_config["import"]["tags"], {"preset": preset, "settings": settings}, threads=1,
+            "segmentation",
+            ROOT / "results" / "mesh" / "level.nii.gz",
+            out,
+            out.with_suffix(".vtu"),
+            out.with_suffix(".csv"),
+            settings,
+            mesh_config["import"]["tags"],
+            {"preset": preset, "settings": settings},
+            threads=1,
         )
     return out
 
 
 def run_one(
-    preset: str, case: str, fresh: bool, apex_stiffness: float | None, quadrature_order: int, mesh_path: Path | None, min_jacobian_ratio: float | None
+    preset: str,
+    case: str,
+    fresh: bool,
+    apex_stiffness: float | None,
+    quadrature_order: int,
+    mesh_path: Path | None,
+    min_jacobian_ratio: float | None,
 ) -> dict:
     from threadpoolctl import threadpool_info
 
@@ -87,14 +104,33 @@ def run_one(
     mesh, _ = load_phantom_mesh(mesh_path or build_preset_mesh(preset, config, min_jacobian_ratio))
     fe = config["phantom_fe"]
     settings = PhantomSettings.from_params(fe, config["motion"]["apex_marker"])
-    options = Options.from_config({**fe["solver"], "reuse_factorisation": not fresh, "reuse_from_dofs": 0, "progress": True, "quadrature_order": quadrature_order})
+    options = Options.from_config(
+        {
+            **fe["solver"],
+            "reuse_factorisation": not fresh,
+            "reuse_from_dofs": 0,
+            "progress": True,
+            "quadrature_order": quadrature_order,
+        }
+    )
     raw = ROOT / config["data_dir"]
-    screened = screen_raw_markers(raw / config["cases"][case]["markers"], raw / config["motion"]["cameras"], fe["markers"], RobustSplineSettings.from_config(config["motion"]["spline"]))
+    screened = screen_raw_markers(
+        raw / config["cases"][case]["markers"],
+        raw / config["motion"]["cameras"],
+        fe["markers"],
+        RobustSplineSettings.from_config(config["motion"]["spline"]),
+    )
     references = marker_references(mesh, screened, settings)
     motion = read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5")
     wall0, cpu0 = time.perf_counter(), time.process_time()
     run = simulate_cycle(
-        mesh, NeoHookean(settings.shear_modulus_kpa), motion, BaseSupport(None), references, settings.time_step_s, options,
+        mesh,
+        NeoHookean(settings.shear_modulus_kpa),
+        motion,
+        BaseSupport(None),
+        references,
+        settings.time_step_s,
+        options,
         apex_stiffness_kpa_per_mm=apex_stiffness,
     )
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
@@ -104,7 +140,9 @@ def run_one(
     worst = int(np.argmin(folds.min_jacobian))
     comparison = compare_with_measurements(run, solution, motion, screened, settings)
     records = solution.iterations
-    blas = sorted({f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()})
+    blas = sorted(
+        {f"{info['internal_api']}:{info.get('architecture')}" for info in threadpool_info()}
+    )
     return {
         "preset": preset if mesh_path is None else mesh_path.stem,
         "min_jacobian_ratio": None if mesh_path is not None else min_jacobian_ratio,
@@ -135,7 +173,9 @@ def run_one(
         "min_node_jacobian_centroid_mm": folds.centroid_mm[worst].round(2).tolist(),
         "folded_steps": int(folds.folded_steps.size),
         "mean_factorisation_solve_s": float(np.mean([r.solve_s for r in records if r.factorised])),
-        "mean_gmres_solve_s": float(np.mean([r.solve_s for r in records if not r.factorised] or [np.nan])),
+        "mean_gmres_solve_s": float(
+            np.mean([r.solve_s for r in records if not r.factorised] or [np.nan])
+        ),
         "iterations": [asdict(r) for r in records],
         "marker_ids": list(run.marker_ids),
         "marker_displacement_mm": run.marker_displacement_mm.tolist(),  # (time, marker, [u, v, w])
@@ -155,7 +195,11 @@ def compare_with_measurements(run, solution, motion, screened, settings) -> dict
     change = {}
     for name, volume in cavity_volumes_mm3(solution, settings.cavities).items():
         percent = 100.0 * (volume - volume[0]) / volume[0]
-        change[name] = {"min": float(percent.min()), "max": float(percent.max()), "reference_mm3": float(volume[0])}
+        change[name] = {
+            "min": float(percent.min()),
+            "max": float(percent.max()),
+            "reference_mm3": float(volume[0]),
+        }
     return {**metrics, "volume_change_percent": change}
 
 
@@ -165,11 +209,16 @@ def main() -> None:
     parser.add_argument("--case", default="A")
     parser.add_argument("--fresh", action="store_true", help="factorise at every Newton iteration")
     parser.add_argument(
-        "--apex-stiffness", default="config", metavar="K",
+        "--apex-stiffness",
+        default="config",
+        metavar="K",
         help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
     )
     parser.add_argument(
-        "--quadrature-order", type=int, default=2, choices=(2, 5),
+        "--quadrature-order",
+        type=int,
+        default=2,
+        choices=(2, 5),
         help=(
             "the solver's rule: 2, 4 points a tetrahedron (the workflow's); 5, 14 points, all of positive weight "
             "(does a fold between the 4 points survive? scikit-fem's order 3 and 4 rules weigh the centroid negatively, "
@@ -177,20 +226,46 @@ def main() -> None:
         ),
     )
     parser.add_argument(
-        "--min-jacobian-ratio", type=float, metavar="R",
+        "--min-jacobian-ratio",
+        type=float,
+        metavar="R",
         help="straighten the preset mesh's curved elements at this Jacobian ratio (default: mesh.surface.min_jacobian_ratio; 0: only inverted ones)",
     )
-    parser.add_argument("--mesh", type=Path, help="a mesh written by the mesh stage (.h5) instead of the preset's (named by its stem)")
+    parser.add_argument(
+        "--mesh",
+        type=Path,
+        help="a mesh written by the mesh stage (.h5) instead of the preset's (named by its stem)",
+    )
     parser.add_argument("--json", type=Path, help="also write the result here")
     args = parser.parse_args()
     if args.apex_stiffness == "config":
-        apex_stiffness = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
+        apex_stiffness = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())[
+            "phantom_fe"
+        ].get("apex_attachment_stiffness_kpa_per_mm")
     else:
         apex_stiffness = None if args.apex_stiffness == "rigid" else float(args.apex_stiffness)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")  # the solver logs every converged step
-    result = run_one(args.preset, args.case, args.fresh, apex_stiffness, args.quadrature_order, args.mesh, args.min_jacobian_ratio)
+    logging.basicConfig(
+        level=logging.INFO, format="%(asctime)s %(message)s"
+    )  # the solver logs every converged step
+    result = run_one(
+        args.preset,
+        args.case,
+        args.fresh,
+        apex_stiffness,
+        args.quadrature_order,
+        args.mesh,
+        args.min_jacobian_ratio,
+    )
     for key, value in result.items():
-        if key in ("marker_displacement_mm", "iterations", "rmse_mm", "max_error_mm", "w_peak_error_mm", "volume_change_percent", "apex_slip_mm"):
+        if key in (
+            "marker_displacement_mm",
+            "iterations",
+            "rmse_mm",
+            "max_error_mm",
+            "w_peak_error_mm",
+            "volume_change_percent",
+            "apex_slip_mm",
+        ):
             continue
         print(f"{key:>26}: {value:.4g}" if isinstance(value, float) else f"{key:>26}: {value}")
     every_step = "yes" if result["largest_relative_residual"] <= result["tolerance"] else "NO"

@@ -39,24 +39,46 @@ def _ratio(run: dict) -> str:
 
 
 def _rows(runs: list[dict]) -> list[str]:
-    rigid = {_key(run): run for run in runs if run["apex_stiffness_kpa_per_mm"] == "rigid" and run.get("quadrature_order", 2) == 2}
+    rigid = {
+        _key(run): run
+        for run in runs
+        if run["apex_stiffness_kpa_per_mm"] == "rigid" and run.get("quadrature_order", 2) == 2
+    }
     header = (
         f"{'preset':>8} {'ratio':>5} {'case':>4} {'k kPa/mm':>9} {'points':>6} {'wall s':>7} {'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} "
         f"{'slip mm':>7} {'RMSE mm':>7} {'dRMSE':>7} {'max|du|':>7} {'min J':>6} {'folds':>5}  w peak error mm (markers)      LV % [min, max]   RV % [min, max]"
     )
     lines = [header]
-    for run in sorted(runs, key=lambda r: (_key(r), r["apex_stiffness_kpa_per_mm"] != "rigid", float(r["apex_stiffness_kpa_per_mm"]) if r["apex_stiffness_kpa_per_mm"] != "rigid" else 0.0)):
+    for run in sorted(
+        runs,
+        key=lambda r: (
+            _key(r),
+            r["apex_stiffness_kpa_per_mm"] != "rigid",
+            float(r["apex_stiffness_kpa_per_mm"])
+            if r["apex_stiffness_kpa_per_mm"] != "rigid"
+            else 0.0,
+        ),
+    ):
         rmse = max(v for components in run["rmse_mm"].values() for v in components.values())
         reference = rigid.get(_key(run))
         if reference is not None:
             d_rmse = max(
-                abs(run["rmse_mm"][m][c] - reference["rmse_mm"][m][c]) for m in run["rmse_mm"] for c in run["rmse_mm"][m]
+                abs(run["rmse_mm"][m][c] - reference["rmse_mm"][m][c])
+                for m in run["rmse_mm"]
+                for c in run["rmse_mm"][m]
             )
-            du = float(np.abs(np.array(run["marker_displacement_mm"]) - np.array(reference["marker_displacement_mm"])).max())
+            du = float(
+                np.abs(
+                    np.array(run["marker_displacement_mm"])
+                    - np.array(reference["marker_displacement_mm"])
+                ).max()
+            )
         else:
             d_rmse = du = float("nan")
         peaks = " ".join(f"{value:+.3f}" for value in run["w_peak_error_mm"].values())
-        volumes = "  ".join(f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in run["volume_change_percent"].values())
+        volumes = "  ".join(
+            f"[{v['min']:+.2f}, {v['max']:+.2f}]" for v in run["volume_change_percent"].values()
+        )
         k = run["apex_stiffness_kpa_per_mm"]
         node_j = f"{run['min_node_jacobian']:6.2f}" if "min_node_jacobian" in run else f"{'-':>6}"
         folds = f"{run['folded_steps']:5d}" if "folded_steps" in run else f"{'-':>5}"
@@ -70,7 +92,9 @@ def _rows(runs: list[dict]) -> list[str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", type=Path, help="JSON files of benchmarks/fe_phantom.py --json")
+    parser.add_argument(
+        "runs", nargs="+", type=Path, help="JSON files of benchmarks/fe_phantom.py --json"
+    )
     args = parser.parse_args()
     runs = [json.loads(path.read_text()) for path in args.runs]
     print("\n".join(_rows(runs)))

@@ -51,7 +51,9 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
     from cardiocal.fe.solver import Problem
     from cardiocal.mesh import primitives
 
-    exact = RivlinExtensionTorsion(10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0)
+    exact = RivlinExtensionTorsion(
+        10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0
+    )
     t0 = time.perf_counter()
     mesh = primitives.thick_tube(10.0, 20.0, 50.0, h_mm)
     t_mesh = time.perf_counter() - t0
@@ -60,7 +62,12 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         return exact.displacement(X, t)
 
     t0 = time.perf_counter()
-    problem = Problem(mesh, NeoHookean(10.0), [PrescribedDisplacement("bottom", prescribed), PrescribedDisplacement("top", prescribed)], Options(linear_solver=linear_solver))
+    problem = Problem(
+        mesh,
+        NeoHookean(10.0),
+        [PrescribedDisplacement("bottom", prescribed), PrescribedDisplacement("top", prescribed)],
+        Options(linear_solver=linear_solver),
+    )
     t_setup = time.perf_counter() - t0
     t0, c0 = time.perf_counter(), time.process_time()
     solution = problem.solve(np.linspace(0.2, 1.0, 5))
@@ -71,11 +78,18 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         from cardiocal.fe.calculix import run_calculix
 
         result = run_calculix(problem, 1.0, 10.0, "top", increments=10)
-        x = problem.space.nodes_mm[:, result.reaction_nodes].T + result.displacement_mm[result.reaction_nodes]
+        x = (
+            problem.space.nodes_mm[:, result.reaction_nodes].T
+            + result.displacement_mm[result.reaction_nodes]
+        )
         ccx = {
             "calculix_s": result.wall_s,
-            "calculix_force_relative_error": float(result.reaction_mn.sum(axis=0)[2] / exact.axial_force_mn - 1.0),
-            "calculix_torque_relative_error": float(np.cross(x, result.reaction_mn).sum(axis=0)[2] / exact.torque_mn_mm - 1.0),
+            "calculix_force_relative_error": float(
+                result.reaction_mn.sum(axis=0)[2] / exact.axial_force_mn - 1.0
+            ),
+            "calculix_torque_relative_error": float(
+                np.cross(x, result.reaction_mn).sum(axis=0)[2] / exact.torque_mn_mm - 1.0
+            ),
         }
     return {
         **ccx,
@@ -91,17 +105,31 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         "torque_relative_error": float(moment[2] / exact.torque_mn_mm - 1.0),
         "cutbacks": solution.cutbacks,
         "iterations": [
-            {"step": r.step, "iteration": r.iteration, "assembly_s": r.assembly_s, "solve_s": r.solve_s, "line_search_s": r.line_search_s}
+            {
+                "step": r.step,
+                "iteration": r.iteration,
+                "assembly_s": r.assembly_s,
+                "solve_s": r.solve_s,
+                "line_search_s": r.line_search_s,
+            }
             for r in solution.iterations
         ],
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--h", type=float, nargs="+", default=[5.0, 3.0, 2.0], help="mesh sizes in mm")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--h", type=float, nargs="+", default=[5.0, 3.0, 2.0], help="mesh sizes in mm"
+    )
     parser.add_argument("--linear-solver", default="pardiso", choices=["pardiso", "scipy"])
-    parser.add_argument("--calculix", action="store_true", help="also solve with CalculiX (ccx, C3D10, K = 1000 mu) on the same mesh")
+    parser.add_argument(
+        "--calculix",
+        action="store_true",
+        help="also solve with CalculiX (ccx, C3D10, K = 1000 mu) on the same mesh",
+    )
     parser.add_argument("--single", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.single:
@@ -110,7 +138,16 @@ def main() -> None:
     summary = []
     for h in args.h:
         out = subprocess.run(
-            [sys.executable, __file__, "--single", "--h", str(h), "--linear-solver", args.linear_solver] + (["--calculix"] if args.calculix else []),
+            [
+                sys.executable,
+                __file__,
+                "--single",
+                "--h",
+                str(h),
+                "--linear-solver",
+                args.linear_solver,
+            ]
+            + (["--calculix"] if args.calculix else []),
             check=True,
             capture_output=True,
             text=True,
@@ -118,10 +155,16 @@ def main() -> None:
         result = json.loads(out.stdout.strip().splitlines()[-1])
         summary.append(result)
         print(f"\nh = {h} mm: {result['elements']} tets, {result['dofs']} dofs")
-        print(f"{'step':>4} {'it':>3} {'assembly_s':>10} {'solve_s':>8} {'ratio':>6} {'search_s':>8}")
+        print(
+            f"{'step':>4} {'it':>3} {'assembly_s':>10} {'solve_s':>8} {'ratio':>6} {'search_s':>8}"
+        )
         for r in result["iterations"]:
-            print(f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} {r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}")
-    print(f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'cpu_s':>7} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}")
+            print(
+                f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} {r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}"
+            )
+    print(
+        f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'cpu_s':>7} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}"
+    )
     for r in summary:
         print(
             f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} {r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} "

@@ -29,7 +29,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CANDIDATE = "preload_dependent_relaxation"
 
 
-def slice_chi2(problem, fitted, offsets_se: np.ndarray) -> tuple[np.ndarray, list[dict[str, float]]]:
+def slice_chi2(
+    problem, fitted, offsets_se: np.ndarray
+) -> tuple[np.ndarray, list[dict[str, float]]]:
     """chi^2 (and each series' share) along the extension's parameter, the others at the fit."""
     from cardiocal.discrepancy.selection import _split
 
@@ -39,7 +41,10 @@ def slice_chi2(problem, fitted, offsets_se: np.ndarray) -> tuple[np.ndarray, lis
         values = fitted.values.copy()
         values[k] += offset
         rows.append(_split(problem, values))
-    per_series = [{name: float(np.sum((r / problem.noise_sd[name]) ** 2)) for name, r in series.items()} for series in problem.residuals_batch(rows, fitted.candidate, problem.conditions)]
+    per_series = [
+        {name: float(np.sum((r / problem.noise_sd[name]) ** 2)) for name, r in series.items()}
+        for series in problem.residuals_batch(rows, fitted.candidate, problem.conditions)
+    ]
     return np.array([sum(row.values()) for row in per_series]), per_series
 
 
@@ -48,12 +53,21 @@ def stage_fit(data, law, stage, guard_s: float):
     (``analyse_fiber`` with the one candidate: its starts and settings), with the guard ``guard_s``."""
     from cardiocal.discrepancy.fiber import analyse_fiber
 
-    analysis = analyse_fiber(data, law, dataclasses.replace(stage, candidates=(CANDIDATE,), reclamp_guard_s=guard_s))
+    analysis = analyse_fiber(
+        data, law, dataclasses.replace(stage, candidates=(CANDIDATE,), reclamp_guard_s=guard_s)
+    )
     fitted = analysis.analysis.extended
-    if fitted is None:  # nothing named: the candidate's own fit from the ranking is not kept, so refit it
+    if (
+        fitted is None
+    ):  # nothing named: the candidate's own fit from the ranking is not kept, so refit it
         from cardiocal.discrepancy.selection import fit
 
-        fitted = fit(analysis.problem, analysis.problem.candidates[CANDIDATE], analysis.problem.conditions, stage.selection)
+        fitted = fit(
+            analysis.problem,
+            analysis.problem.candidates[CANDIDATE],
+            analysis.problem.conditions,
+            stage.selection,
+        )
     return analysis.problem, fitted
 
 
@@ -67,7 +81,15 @@ def noise_draws(case, config: dict, stage, guard_s: float, count: int, folder: P
     truth = case.truth()["equivalent"]["delay_per_strain_s"]
     values, noise_se, witness_se, covered = [], [], [], 0
     for k in range(count):
-        csv_path, yaml_path = write_recording(folder / f"draw{k}", recording, case.specimen, case.noise, case.sample_rate_hz, np.random.default_rng([case.seed, 1000 + k]), f"seed {case.seed}, noise draw {k}")
+        csv_path, yaml_path = write_recording(
+            folder / f"draw{k}",
+            recording,
+            case.specimen,
+            case.noise,
+            case.sample_rate_hz,
+            np.random.default_rng([case.seed, 1000 + k]),
+            f"seed {case.seed}, noise draw {k}",
+        )
         data, calibrated = hidden_fiber.calibrated_data(csv_path, yaml_path, config)
         problem, fitted = stage_fit(data, calibrated.law, stage, guard_s)
         low, high = fitted.ci95()[-1]
@@ -75,7 +97,10 @@ def noise_draws(case, config: dict, stage, guard_s: float, count: int, folder: P
         noise_se.append(float(fitted.standard_errors[-1]))
         witness_se.append(float(fitted.model_error_standard_errors[-1]))
         covered += bool(low <= truth <= high)
-        print(f"  draw {k}: delay {values[-1]:.5f}, noise-only SE {noise_se[-1]:.2g}, witness SE {witness_se[-1]:.2g}", flush=True)
+        print(
+            f"  draw {k}: delay {values[-1]:.5f}, noise-only SE {noise_se[-1]:.2g}, witness SE {witness_se[-1]:.2g}",
+            flush=True,
+        )
     spread = float(np.std(values, ddof=1))
     return {
         "delays_s_per_strain": values,
@@ -90,9 +115,21 @@ def noise_draws(case, config: dict, stage, guard_s: float, count: int, folder: P
 
 def main() -> None:
     sys.path.insert(0, str(ROOT))
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seed", type=int, default=9101, help="a fibre coverage seed (9101: with every sample weighted, its fit rests on a chi^2 jump)")
-    parser.add_argument("--noise-draws", type=int, default=0, help="other noise realisations to refit, for the spread of the delay against its stated SE")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=9101,
+        help="a fibre coverage seed (9101: with every sample weighted, its fit rests on a chi^2 jump)",
+    )
+    parser.add_argument(
+        "--noise-draws",
+        type=int,
+        default=0,
+        help="other noise realisations to refit, for the spread of the delay against its stated SE",
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -120,8 +157,14 @@ def main() -> None:
         chi2, per_series = slice_chi2(problem, fitted, offsets_se)
         steps = np.abs(np.diff(chi2))
         j = int(np.argmax(steps))
-        jumping = max(per_series[j], key=lambda name: abs(per_series[j + 1][name] - per_series[j][name]))
-        value, se, witness_se = fitted.values[-1], fitted.standard_errors[-1], fitted.model_error_standard_errors[-1]
+        jumping = max(
+            per_series[j], key=lambda name: abs(per_series[j + 1][name] - per_series[j][name])
+        )
+        value, se, witness_se = (
+            fitted.values[-1],
+            fitted.standard_errors[-1],
+            fitted.model_error_standard_errors[-1],
+        )
         low, high = fitted.ci95()[-1]
         out[label] = {
             "reclamp_guard_s": guard_s,
@@ -143,22 +186,35 @@ def main() -> None:
             f"95 % [{low:.5f}, {high:.5f}] {'covers' if low <= truth <= high else 'MISSES'} the truth {truth:.5f} ({(truth - value) / se:+.2f} SE); "
             f"largest chi^2 step along the delay {steps[j]:.1f} between {offsets_se[j]:+.1f} and {offsets_se[j + 1]:+.1f} SE ({jumping})"
         )
-        axis.plot(offsets_se, chi2 - chi2[30], marker=".", label=f"{label} (noise-only SE {se:.2g})")
+        axis.plot(
+            offsets_se, chi2 - chi2[30], marker=".", label=f"{label} (noise-only SE {se:.2g})"
+        )
         if args.noise_draws:
-            draws = noise_draws(case, config, stage, guard_s, args.noise_draws, Path(tempfile.mkdtemp()))
+            draws = noise_draws(
+                case, config, stage, guard_s, args.noise_draws, Path(tempfile.mkdtemp())
+            )
             out[label]["noise_draws"] = draws
             print(
                 f"  {draws['draws']} other noise draws: delays spread by {draws['spread_sd']:.2g} (SD) against a mean noise-only SE {draws['mean_noise_only_se']:.2g} "
                 f"and witness SE {draws['mean_witness_se']:.2g}; mean - truth {draws['mean_minus_truth']:+.2g}; covered {draws['covered']}/{draws['draws']}"
             )
-    axis.set(xlabel="delay - fitted delay (noise-only SEs of each fit)", ylabel="chi^2 - chi^2 at the fit", yscale="symlog", title=f"fibre coverage seed {args.seed}: chi^2 along the delay, others at the fit")
+    axis.set(
+        xlabel="delay - fitted delay (noise-only SEs of each fit)",
+        ylabel="chi^2 - chi^2 at the fit",
+        yscale="symlog",
+        title=f"fibre coverage seed {args.seed}: chi^2 along the delay, others at the fit",
+    )
     axis.legend()
     output = ROOT / "results" / "benchmarks" / f"fiber_reclamp_guard_{args.seed}.json"
     output.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
     with atomic_path(output.with_suffix(".png")) as tmp:
         figure.savefig(tmp, format="png", dpi=120)
-    write_json(output, {"seed": args.seed, "truth_delay_s_per_strain": truth, **out}, Meta(params={"seed": args.seed, "candidate": CANDIDATE, "noise_draws": args.noise_draws}))
+    write_json(
+        output,
+        {"seed": args.seed, "truth_delay_s_per_strain": truth, **out},
+        Meta(params={"seed": args.seed, "candidate": CANDIDATE, "noise_draws": args.noise_draws}),
+    )
     print(f"wrote {output} and {output.with_suffix('.png').name}")
 
 

@@ -36,7 +36,9 @@ print(json.dumps(row))
 
 
 def measure(problem: int, level: float) -> dict:
-    result = subprocess.run([sys.executable, "-c", CHILD, str(problem), str(level)], capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-c", CHILD, str(problem), str(level)], capture_output=True, text=True
+    )
     if result.returncode != 0:
         sys.exit(f"problem {problem} level {level:g} failed:\n{result.stderr[-3000:]}")
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -47,13 +49,20 @@ def record(path: Path, row: dict, library: str) -> None:
     from cardiocal.io import atomic_path
 
     entries = json.loads(path.read_text()) if path.exists() else []
-    entries = [e for e in entries if (e["row"]["problem"], e["row"]["level"]) != (row["problem"], row["level"])]
+    entries = [
+        e
+        for e in entries
+        if (e["row"]["problem"], e["row"]["level"]) != (row["problem"], row["level"])
+    ]
     entries.append(
         {
             "row": row,
             "library": library,
             "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "threads": {name: os.environ.get(name) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")},
+            "threads": {
+                name: os.environ.get(name)
+                for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+            },
         }
     )
     with atomic_path(path) as tmp:
@@ -66,11 +75,22 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", nargs="+", type=int, default=[1, 2, 3])
-    parser.add_argument("--levels", nargs="+", type=float, help="mesh levels of every listed problem (default: the finest of LEVELS)")
+    parser.add_argument(
+        "--levels",
+        nargs="+",
+        type=float,
+        help="mesh levels of every listed problem (default: the finest of LEVELS)",
+    )
     parser.add_argument("--study", action="store_true", help="every level of LEVELS")
     parser.add_argument("--record", type=Path, help="JSON record to add each finished run to")
-    parser.add_argument("--out", type=Path, help="write the verification outputs here from the record's runs on the LEVELS meshes")
-    parser.add_argument("--from-record", action="store_true", help="run nothing: only write --out from --record")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="write the verification outputs here from the record's runs on the LEVELS meshes",
+    )
+    parser.add_argument(
+        "--from-record", action="store_true", help="run nothing: only write --out from --record"
+    )
     args = parser.parse_args()
     if args.out and not args.record:
         parser.error("--out needs --record")
@@ -80,26 +100,42 @@ def main() -> None:
     jobs = [
         (problem, level)
         for problem in args.problems
-        for level in (land2015.LEVELS[problem] if args.study else args.levels or [land2015.LEVELS[problem][-1]])
+        for level in (
+            land2015.LEVELS[problem]
+            if args.study
+            else args.levels or [land2015.LEVELS[problem][-1]]
+        )
         if not args.from_record
     ]
     if jobs:
-        print(f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} {'peak MB':>8}  quantities (reference)", flush=True)
+        print(
+            f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} {'peak MB':>8}  quantities (reference)",
+            flush=True,
+        )
     for problem, level in jobs:
         row = measure(problem, level)
         if args.record:
             record(args.record, row, library)
         reference = land2015.reference_scalars()
         values = ", ".join(
-            f"{key}={value:.6g}" + (f" ({reference[key]:.6g})" if key in reference else "") for key, value in land2015.quantities(row).items()
+            f"{key}={value:.6g}" + (f" ({reference[key]:.6g})" if key in reference else "")
+            for key, value in land2015.quantities(row).items()
         )
-        print(f"{problem:>7} {level:>6g} {row['dofs']:>8} {row['newton_iterations']:>6} {row['wall_s']:>8.1f} {row['peak_mb']:>8.0f}  {values}", flush=True)
+        print(
+            f"{problem:>7} {level:>6g} {row['dofs']:>8} {row['newton_iterations']:>6} {row['wall_s']:>8.1f} {row['peak_mb']:>8.0f}  {values}",
+            flush=True,
+        )
     if args.out:
         entries = json.loads(args.record.read_text())
-        rows = [e["row"] for e in entries if e["row"]["level"] in land2015.LEVELS[e["row"]["problem"]]]
+        rows = [
+            e["row"] for e in entries if e["row"]["level"] in land2015.LEVELS[e["row"]["problem"]]
+        ]
         stale = sorted({e["library"] for e in entries} - {library})
         if stale:
-            print(f"note: some recorded runs used other library sources ({', '.join(stale)}; now {library})", flush=True)
+            print(
+                f"note: some recorded runs used other library sources ({', '.join(stale)}; now {library})",
+                flush=True,
+            )
         for path in land2015.write_study(args.out, rows):
             print(f"wrote {path}")
 

@@ -43,7 +43,10 @@ print(json.dumps(out))
 
 def run(step: str, preset: str, folder: Path) -> dict:
     result = subprocess.run(
-        [sys.executable, "-c", CHILD, step, preset, str(folder), str(REPO)], capture_output=True, text=True, check=True
+        [sys.executable, "-c", CHILD, step, preset, str(folder), str(REPO)],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     return json.loads(result.stdout.strip().splitlines()[-1])
 
@@ -57,15 +60,24 @@ def main() -> None:
 
     from cardiocal.synth.phantom import PhantomGeometry
 
-    truth = PhantomGeometry.from_truth(yaml.safe_load((REPO / "data/truth/truth.yaml").read_text())).volumes_ml()
+    truth = PhantomGeometry.from_truth(
+        yaml.safe_load((REPO / "data/truth/truth.yaml").read_text())
+    ).volumes_ml()
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         seg = run("segment", "-", folder)
-        print(f"segmentation (N4 + filter + threshold + morphology): {seg['seconds']:.1f} s, peak {seg['peak_mb']:.0f} MB")
-        print("preset   elements   nodes  mesh_s  peak_MB  min_dihedral  rho_p5  LV_err%  RV_err%  solid_err%")
+        print(
+            f"segmentation (N4 + filter + threshold + morphology): {seg['seconds']:.1f} s, peak {seg['peak_mb']:.0f} MB"
+        )
+        print(
+            "preset   elements   nodes  mesh_s  peak_MB  min_dihedral  rho_p5  LV_err%  RV_err%  solid_err%"
+        )
         for preset in args.presets:
             r = run("mesh", preset, folder)
-            err = {k: 100 * (r[f"{k}_volume_ml"] / truth[k] - 1) for k in ("lv_cavity", "rv_cavity", "solid")}
+            err = {
+                k: 100 * (r[f"{k}_volume_ml"] / truth[k] - 1)
+                for k in ("lv_cavity", "rv_cavity", "solid")
+            }
             print(
                 f"{preset:8s} {r['elements']:8d} {r['nodes']:7d} {r['seconds']:7.1f} {r['peak_mb']:8.0f} "
                 f"{r['min_dihedral_deg']:12.1f} {r['radius_ratio_p5']:7.2f} {err['lv_cavity']:+8.2f} "

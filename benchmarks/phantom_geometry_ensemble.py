@@ -58,7 +58,9 @@ def variants(summary: dict) -> dict[str, dict]:
 def slug(name: str) -> str:
     """A variant's cache folder name: its name in lower-case letters, digits and underscores
     (signs spelt out: ``threshold -10 % contrast`` -> ``threshold_minus_10_contrast``)."""
-    return re.sub(r"[^a-z0-9]+", "_", name.lower().replace("+", " plus ").replace("-", " minus ")).strip("_")
+    return re.sub(
+        r"[^a-z0-9]+", "_", name.lower().replace("+", " plus ").replace("-", " minus ")
+    ).strip("_")
 
 
 def apex_area_mm2(mesh) -> float:
@@ -68,7 +70,11 @@ def apex_area_mm2(mesh) -> float:
 
     from cardiocal.fe.facets import facet_basis
 
-    return float(Functional(lambda w: np.ones_like(w.x[0])).assemble(facet_basis(mesh, mesh.boundaries["apex"])))
+    return float(
+        Functional(lambda w: np.ones_like(w.x[0])).assemble(
+            facet_basis(mesh, mesh.boundaries["apex"])
+        )
+    )
 
 
 def run_variant(name: str, overrides: dict, folder: Path, apex_stiffness: float | None) -> dict:
@@ -82,7 +88,12 @@ def run_variant(name: str, overrides: dict, folder: Path, apex_stiffness: float 
     row_path = folder / "row.json"
     if row_path.exists():
         kept = json.loads(row_path.read_text())
-        same = (kept["variant"], kept["segmentation_overrides"], kept.get("apex_stiffness_kpa_per_mm"), kept.get("mesh_settings"))
+        same = (
+            kept["variant"],
+            kept["segmentation_overrides"],
+            kept.get("apex_stiffness_kpa_per_mm"),
+            kept.get("mesh_settings"),
+        )
         if same == (name, overrides, apex_stiffness, mesh_settings):
             return kept
     from cardiocal.errors import CardiocalError
@@ -119,16 +130,41 @@ def fit_variant(name: str, overrides: dict, folder: Path, apex_stiffness: float 
     folder.mkdir(parents=True, exist_ok=True)
     mesh_config = config["mesh"]
     section = {**mesh_config["segmentation"], **overrides}
-    summary = run_segment_mri(stack, folder / "mask.nii.gz", folder / "level.nii.gz", folder / "segmentation.json", section, {"segmentation": section})
+    summary = run_segment_mri(
+        stack,
+        folder / "mask.nii.gz",
+        folder / "level.nii.gz",
+        folder / "segmentation.json",
+        section,
+        {"segmentation": section},
+    )
     surface = {**mesh_config["surface"], **mesh_config["presets"][mesh_config["preset"]]}
-    run_build_mesh("segmentation", folder / "level.nii.gz", folder / "mesh.h5", folder / "mesh.vtu", folder / "quality.csv", surface, {}, {})
+    run_build_mesh(
+        "segmentation",
+        folder / "level.nii.gz",
+        folder / "mesh.h5",
+        folder / "mesh.vtu",
+        folder / "quality.csv",
+        surface,
+        {},
+        {},
+    )
     mesh, _ = load_phantom_mesh(folder / "mesh.h5")
-    fe = PhantomSettings.from_params({**config["phantom_fe"], "apex_attachment_stiffness_kpa_per_mm": apex_stiffness}, config["motion"]["apex_marker"])
+    fe = PhantomSettings.from_params(
+        {**config["phantom_fe"], "apex_attachment_stiffness_kpa_per_mm": apex_stiffness},
+        config["motion"]["apex_marker"],
+    )
     stage = config["discrepancy_phantom"]
     models, measured = {}, {}
     for case in config["cases"]:
         screened = read_screened_markers(ROOT / "results" / "markers" / f"case_{case}.h5")
-        models[case], measured[case] = case_model(mesh, read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"), screened, fe, float(stage["time_step_s"]))
+        models[case], measured[case] = case_model(
+            mesh,
+            read_apex_motion(ROOT / "results" / "motion" / f"case_{case}.h5"),
+            screened,
+            fe,
+            float(stage["time_step_s"]),
+        )
     geometry = {
         "variant": name,
         "segmentation_overrides": overrides,
@@ -138,7 +174,14 @@ def fit_variant(name: str, overrides: dict, folder: Path, apex_stiffness: float 
         "tetrahedra": int(mesh.t.shape[1]),
     }
     try:
-        analysis, _ = analyse_on_fe(models, measured, phantom_candidates([CANDIDATE]), analysis_settings(stage), RefineSettings.from_config(stage["fe_runs"]), workers=1)
+        analysis, _ = analyse_on_fe(
+            models,
+            measured,
+            phantom_candidates([CANDIDATE]),
+            analysis_settings(stage),
+            RefineSettings.from_config(stage["fe_runs"]),
+            workers=1,
+        )
     except CardiocalError as error:  # a mesh the FE cannot take through the cycle is a result too
         return {**geometry, "failed": str(error), "wall_s": time.perf_counter() - started}
     payload = analysis.as_dict()
@@ -177,13 +220,29 @@ def plot(path: Path, rows: list[dict], truth_mm: float, apex_stiffness: float | 
     for i, row in enumerate(rows):
         low, high = row["ci95_mm"]
         ax.plot([low, high], [i, i], color="0.4", lw=2)
-        ax.errorbar(row["compliance_mm"], i, xerr=1.96 * row["noise_standard_error_mm"], fmt="o", color="C0", capsize=3)
+        ax.errorbar(
+            row["compliance_mm"],
+            i,
+            xerr=1.96 * row["noise_standard_error_mm"],
+            fmt="o",
+            color="C0",
+            capsize=3,
+        )
     ax.axvline(truth_mm, color="C3", ls="--", label=f"truth mu / k = {truth_mm:.3f} mm")
-    labels = [f"{r['variant']} (apex {r['apex_area_mm2']:.0f} mm$^2${'; folds' if min_node_jacobian(r) <= 0 else ''})" for r in rows]
+    labels = [
+        f"{r['variant']} (apex {r['apex_area_mm2']:.0f} mm$^2${'; folds' if min_node_jacobian(r) <= 0 else ''})"
+        for r in rows
+    ]
     ax.set_yticks(range(len(rows)), labels)
     ax.set_xlabel("base compliance (mm)")
-    bond = "rigid apex bond" if apex_stiffness is None else f"compliant apex bond, k = {apex_stiffness:g} kPa/mm"
-    fig.suptitle(f"{bond}; dot: noise-only 95 %, grey: stated 95 % (markers as witnesses)", fontsize=9)
+    bond = (
+        "rigid apex bond"
+        if apex_stiffness is None
+        else f"compliant apex bond, k = {apex_stiffness:g} kPa/mm"
+    )
+    fig.suptitle(
+        f"{bond}; dot: noise-only 95 %, grey: stated 95 % (markers as witnesses)", fontsize=9
+    )
     ax.set_ylim(len(rows) - 0.5, -0.8)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
@@ -193,15 +252,29 @@ def plot(path: Path, rows: list[dict], truth_mm: float, apex_stiffness: float | 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--jobs", type=int, default=1, help="variants fitted at once (one thread each)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="variants fitted at once (one thread each)"
+    )
     parser.add_argument(
         "--apex-stiffness",
         default="config",
         help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
     )
-    parser.add_argument("--cache", type=Path, default=ROOT / "results" / "benchmarks" / "phantom_geometry_ensemble", help="a folder per bond and variant")
-    parser.add_argument("--output", type=Path, default=None, help="default: results/benchmarks/phantom_geometry_ensemble[_apex_K].json")
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=ROOT / "results" / "benchmarks" / "phantom_geometry_ensemble",
+        help="a folder per bond and variant",
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        help="default: results/benchmarks/phantom_geometry_ensemble[_apex_K].json",
+    )
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
@@ -212,26 +285,43 @@ def main() -> None:
     from cardiocal.io import Meta, write_json
 
     if args.apex_stiffness == "config":
-        apex_stiffness = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
+        apex_stiffness = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())[
+            "phantom_fe"
+        ].get("apex_attachment_stiffness_kpa_per_mm")
     else:
         apex_stiffness = None if args.apex_stiffness == "rigid" else float(args.apex_stiffness)
     bond = "rigid" if apex_stiffness is None else f"apex_{apex_stiffness:g}"
-    output = args.output or ROOT / "results" / "benchmarks" / ("phantom_geometry_ensemble.json" if apex_stiffness is None else f"phantom_geometry_ensemble_{bond}.json")
+    output = args.output or ROOT / "results" / "benchmarks" / (
+        "phantom_geometry_ensemble.json"
+        if apex_stiffness is None
+        else f"phantom_geometry_ensemble_{bond}.json"
+    )
     summary = json.loads((ROOT / "results" / "mesh" / "segmentation.json").read_text())
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())["truth_run"]
     truth_mm = float(truth["shear_modulus_kpa"]) / float(truth["base_stiffness_kpa_per_mm"])
     table = variants(summary)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        jobs = [pool.submit(run_variant, name, overrides, args.cache / bond / slug(name), apex_stiffness) for name, overrides in table.items()]
+        jobs = [
+            pool.submit(
+                run_variant, name, overrides, args.cache / bond / slug(name), apex_stiffness
+            )
+            for name, overrides in table.items()
+        ]
         rows = [job.result() for job in jobs]
-    print(f"{'variant':28s} {'body mL':>8s} {'apex mm2':>9s} {'c mm':>6s} {'noise SE':>8s} {'witness SE':>10s} {'95 % interval':>15s} {'min J':>6s}  truth in")
+    print(
+        f"{'variant':28s} {'body mL':>8s} {'apex mm2':>9s} {'c mm':>6s} {'noise SE':>8s} {'witness SE':>10s} {'95 % interval':>15s} {'min J':>6s}  truth in"
+    )
     for row in [row for row in rows if "failed" in row]:
-        print(f"{row['variant']:28s} {row.get('body_volume_ml', float('nan')):8.2f} {row.get('apex_area_mm2', float('nan')):9.1f} failed: {row['failed']}")
+        print(
+            f"{row['variant']:28s} {row.get('body_volume_ml', float('nan')):8.2f} {row.get('apex_area_mm2', float('nan')):9.1f} failed: {row['failed']}"
+        )
     fitted = [row for row in rows if "failed" not in row]
     for row in fitted:
         low, high = row["ci95_mm"]
         row["holds_truth"] = bool(low <= truth_mm <= high)
-        print(f"{row['variant']:28s} {row['body_volume_ml']:8.2f} {row['apex_area_mm2']:9.1f} {row['compliance_mm']:6.3f} {row['noise_standard_error_mm']:8.3f} {row['witness_standard_error_mm']:10.3f} {low:7.2f}-{high:<7.2f} {min_node_jacobian(row):6.2f}  {row['holds_truth']}")
+        print(
+            f"{row['variant']:28s} {row['body_volume_ml']:8.2f} {row['apex_area_mm2']:9.1f} {row['compliance_mm']:6.3f} {row['noise_standard_error_mm']:8.3f} {row['witness_standard_error_mm']:10.3f} {low:7.2f}-{high:<7.2f} {min_node_jacobian(row):6.2f}  {row['holds_truth']}"
+        )
     estimates = np.array([row["compliance_mm"] for row in fitted])
     shipped = next(row for row in fitted if row["variant"] == "shipped")
     geometry_sd = float(np.std(estimates, ddof=1))
@@ -240,7 +330,9 @@ def main() -> None:
         "geometry_sd_mm": geometry_sd,
         "estimate_range_mm": [float(estimates.min()), float(estimates.max())],
         "shipped_witness_standard_error_mm": shipped["witness_standard_error_mm"],
-        "combined_standard_error_mm": float(np.hypot(geometry_sd, shipped["witness_standard_error_mm"])),
+        "combined_standard_error_mm": float(
+            np.hypot(geometry_sd, shipped["witness_standard_error_mm"])
+        ),
         "intervals_holding_truth": int(sum(row["holds_truth"] for row in fitted)),
         "variants_failed": [row["variant"] for row in rows if "failed" in row],
     }
@@ -249,7 +341,11 @@ def main() -> None:
         f"witness SE {shipped['witness_standard_error_mm']:.3f} mm; in quadrature {summary_out['combined_standard_error_mm']:.3f} mm; "
         f"intervals holding the truth {summary_out['intervals_holding_truth']}/{len(fitted)}"
     )
-    write_json(output, {"variants": rows, "summary": summary_out}, Meta(params={"jobs": args.jobs, "apex_stiffness_kpa_per_mm": apex_stiffness}))
+    write_json(
+        output,
+        {"variants": rows, "summary": summary_out},
+        Meta(params={"jobs": args.jobs, "apex_stiffness_kpa_per_mm": apex_stiffness}),
+    )
     plot(output.with_suffix(".png"), fitted, truth_mm, apex_stiffness)
     print(f"wrote {output} and {output.with_suffix('.png')}")
 

@@ -50,10 +50,26 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
     references = truth_marker_references(mesh, truth)
     markers = sorted(references)
     motion = truth_motion_table(truth, case)
-    problem = Problem(mesh, NeoHookean(mu), cycle_conditions(BaseSupport(float(settings["base_stiffness_kpa_per_mm"])), motion, settings.get("apex_stiffness_kpa_per_mm")), Options(progress=False))
+    problem = Problem(
+        mesh,
+        NeoHookean(mu),
+        cycle_conditions(
+            BaseSupport(float(settings["base_stiffness_kpa_per_mm"])),
+            motion,
+            settings.get("apex_stiffness_kpa_per_mm"),
+        ),
+        Options(progress=False),
+    )
     states = run_calculix_states(problem, times, mu, increments=increments, threads=threads)
-    at_markers, _ = interpolate_p2(problem.space, states.displacement_mm, locate(problem, np.array([references[m] for m in markers]).T), gradient=False)
-    frames, shipped = read_positions_csv(ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv")
+    at_markers, _ = interpolate_p2(
+        problem.space,
+        states.displacement_mm,
+        locate(problem, np.array([references[m] for m in markers]).T),
+        gradient=False,
+    )
+    frames, shipped = read_positions_csv(
+        ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv"
+    )
     at = [int(np.argmin(np.abs(frames - t))) for t in times]
     if np.abs(frames[at] - times).max() > 1e-6:
         raise SystemExit(f"case {case}: the camera frames do not include the times {times} s")
@@ -74,13 +90,30 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--times", type=float, nargs="+", default=[0.2, 0.4], help="time points of the cycle compared (s)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        default=[0.2, 0.4],
+        help="time points of the cycle compared (s)",
+    )
     parser.add_argument("--cases", nargs="+", default=["A", "B"])
-    parser.add_argument("--increments", type=int, default=4, help="CalculiX's first and largest increment: 1/this of a step (automatic below it)")
+    parser.add_argument(
+        "--increments",
+        type=int,
+        default=4,
+        help="CalculiX's first and largest increment: 1/this of a step (automatic below it)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="cases solved at once")
-    parser.add_argument("--threads", type=int, default=1, help="CalculiX's equation-solver threads a case")
-    parser.add_argument("--output", type=Path, default=ROOT / "results" / "benchmarks" / "truth_calculix.json")
+    parser.add_argument(
+        "--threads", type=int, default=1, help="CalculiX's equation-solver threads a case"
+    )
+    parser.add_argument(
+        "--output", type=Path, default=ROOT / "results" / "benchmarks" / "truth_calculix.json"
+    )
     args = parser.parse_args()
 
     import yaml
@@ -89,17 +122,48 @@ def main() -> None:
 
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        cases = dict(zip(args.cases, pool.map(calculix_case, args.cases, *zip(*[(args.times, args.increments, args.threads)] * len(args.cases)))))
-    report = {"element_size_mm": float(truth["truth_run"]["element_size_mm"]), "times_s": args.times, "bulk_modulus_over_mu": 1000.0, "cases": cases}
+        cases = dict(
+            zip(
+                args.cases,
+                pool.map(
+                    calculix_case,
+                    args.cases,
+                    *zip(*[(args.times, args.increments, args.threads)] * len(args.cases)),
+                ),
+            )
+        )
+    report = {
+        "element_size_mm": float(truth["truth_run"]["element_size_mm"]),
+        "times_s": args.times,
+        "bulk_modulus_over_mu": 1000.0,
+        "cases": cases,
+    }
     for case, result in cases.items():
-        print(f"case {case}: {result['tetrahedra']} tetrahedra, CalculiX {result['calculix_wall_s']:.0f} s")
+        print(
+            f"case {case}: {result['tetrahedra']} tetrahedra, CalculiX {result['calculix_wall_s']:.0f} s"
+        )
         for name, entry in result["markers"].items():
-            ws = ", ".join(f"{a:+.3f}/{b:+.3f}" for a, b in zip(entry["w_cardiocal_mm"], entry["w_calculix_mm"]))
-            print(f"  {name}: largest difference {entry['max_difference_mm']:.3f} mm = {entry['max_percent_of_peak']:.2f} % of its peak |u| {entry['peak_displacement_mm']:.2f} mm; w cardiocal/CalculiX at {args.times} s: {ws}")
-    report["largest_percent_of_peak"] = max(e["max_percent_of_peak"] for r in cases.values() for e in r["markers"].values())
-    print(f"largest difference of any marker, % of its peak |u|: {report['largest_percent_of_peak']:.2f}")
-    inputs = (ROOT / "data" / "truth" / "truth.yaml",) + tuple(ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv" for case in args.cases)
-    write_json(args.output, report, Meta(params=vars(args) | {"output": str(args.output)}, inputs=tuple(map(str, inputs))))
+            ws = ", ".join(
+                f"{a:+.3f}/{b:+.3f}"
+                for a, b in zip(entry["w_cardiocal_mm"], entry["w_calculix_mm"])
+            )
+            print(
+                f"  {name}: largest difference {entry['max_difference_mm']:.3f} mm = {entry['max_percent_of_peak']:.2f} % of its peak |u| {entry['peak_displacement_mm']:.2f} mm; w cardiocal/CalculiX at {args.times} s: {ws}"
+            )
+    report["largest_percent_of_peak"] = max(
+        e["max_percent_of_peak"] for r in cases.values() for e in r["markers"].values()
+    )
+    print(
+        f"largest difference of any marker, % of its peak |u|: {report['largest_percent_of_peak']:.2f}"
+    )
+    inputs = (ROOT / "data" / "truth" / "truth.yaml",) + tuple(
+        ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv" for case in args.cases
+    )
+    write_json(
+        args.output,
+        report,
+        Meta(params=vars(args) | {"output": str(args.output)}, inputs=tuple(map(str, inputs))),
+    )
     print(f"wrote {args.output}")
 
 

@@ -45,7 +45,9 @@ def read_benchmarks(folder: Path) -> dict[str, list[dict[str, float]]]:
         rule = path.relative_to(folder).parts[0].removesuffix(".tsv")
         with path.open() as handle:
             for row in csv.DictReader(handle, delimiter="\t"):
-                values = {k: float(v) for k, v in row.items() if k != "h:m:s" and v not in ("", "NA")}
+                values = {
+                    k: float(v) for k, v in row.items() if k != "h:m:s" and v not in ("", "NA")
+                }
                 rows.setdefault(rule, []).append(values | {"end": path.stat().st_mtime})
     return rows
 
@@ -73,14 +75,24 @@ def budget(rows: dict[str, list[dict[str, float]]]) -> dict:
     jobs = [job for rule in rows.values() for job in rule]
     span = max(j["end"] for j in jobs) - min(j["end"] - j["s"] for j in jobs)
     per_rule = rule_summaries(rows)
-    return {"rules": per_rule, "build_wall_s": span, "cpu_s": sum(r["cpu_s"] for r in per_rule.values()), "budget": BUDGET}
+    return {
+        "rules": per_rule,
+        "build_wall_s": span,
+        "cpu_s": sum(r["cpu_s"] for r in per_rule.values()),
+        "budget": BUDGET,
+    }
 
 
 def markdown(report: dict) -> str:
     """The docs table of :func:`budget`."""
-    lines = ["| rule | jobs | wall, largest job (s) | CPU, all jobs (s) | peak memory (MB) |", "|---|---|---|---|---|"]
+    lines = [
+        "| rule | jobs | wall, largest job (s) | CPU, all jobs (s) | peak memory (MB) |",
+        "|---|---|---|---|---|",
+    ]
     for rule, r in report["rules"].items():
-        lines.append(f"| `{rule}` | {r['jobs']} | {r['wall_max_s']:.0f} | {r['cpu_s']:.0f} | {r['rss_mb']:.0f} |")
+        lines.append(
+            f"| `{rule}` | {r['jobs']} | {r['wall_max_s']:.0f} | {r['cpu_s']:.0f} | {r['rss_mb']:.0f} |"
+        )
     wall, cpu, target = report["build_wall_s"], report["cpu_s"], report["budget"]
 
     def verdict(value: float, limit: float) -> str:
@@ -98,16 +110,25 @@ def declared_resources(workdir: Path) -> dict[str, dict[str, str]]:
     """{rule: {"threads", "mem_mb", "runtime"}} from a forced dry run of the workflow."""
     run = subprocess.run(
         [sys.executable, "-m", "snakemake", "--dry-run", "--forceall", "--cores", "2"],
-        cwd=workdir, capture_output=True, text=True, check=True,
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        check=True,
     )
     declared: dict[str, dict[str, str]] = {}
     for block in re.split(r"\n(?=(?:local)?rule \w+:\n)", run.stdout + run.stderr):
         head = re.match(r"(?:local)?rule (\w+):\n", block)
         resources = re.search(r"^    resources: (.*)$", block, flags=re.MULTILINE)
         if head and resources:
-            fields = dict(item.split("=", 1) for item in resources.group(1).split(", ") if "=" in item)
+            fields = dict(
+                item.split("=", 1) for item in resources.group(1).split(", ") if "=" in item
+            )
             threads = re.search(r"^    threads: (\d+)$", block, flags=re.MULTILINE)
-            declared[head.group(1)] = {"threads": threads.group(1) if threads else "1", "mem_mb": fields.get("mem_mb", "-"), "runtime": fields.get("runtime", "-")}
+            declared[head.group(1)] = {
+                "threads": threads.group(1) if threads else "1",
+                "mem_mb": fields.get("mem_mb", "-"),
+                "runtime": fields.get("runtime", "-"),
+            }
     return declared
 
 
@@ -118,13 +139,26 @@ def suggested(rss_mb: float, wall_s: float) -> tuple[int, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workdir", type=Path, default=REPO, help="the workflow's directory (default: this checkout)")
-    parser.add_argument("--results", default="results", help="results folder, relative to --workdir")
-    parser.add_argument("--docs", action="store_true", help="write the budget table into docs/workflow.md and results/benchmarks/workflow_budget.json")
+    parser.add_argument(
+        "--workdir",
+        type=Path,
+        default=REPO,
+        help="the workflow's directory (default: this checkout)",
+    )
+    parser.add_argument(
+        "--results", default="results", help="results folder, relative to --workdir"
+    )
+    parser.add_argument(
+        "--docs",
+        action="store_true",
+        help="write the budget table into docs/workflow.md and results/benchmarks/workflow_budget.json",
+    )
     args = parser.parse_args()
     rows = read_benchmarks(args.workdir / args.results / "benchmarks")
     if not rows:
-        sys.exit(f"{args.workdir / args.results / 'benchmarks'}: no benchmark files (run the workflow first)")
+        sys.exit(
+            f"{args.workdir / args.results / 'benchmarks'}: no benchmark files (run the workflow first)"
+        )
     declared = declared_resources(args.workdir)
     header = f"{'rule':<22}{'jobs':>5}{'wall max s':>11}{'wall sum s':>11}{'cpu sum s':>10}{'load %':>7}{'rss MB':>8}  {'declared thr/mem/min':<22}{'measured-based mem/min':<22}"
     print(header)
@@ -144,7 +178,9 @@ def main() -> None:
         )
     print("-" * len(header))
     total_wall = sum(r["wall_sum_s"] for r in report["rules"].values())
-    print(f"{'all jobs':<22}{sum(r['jobs'] for r in report['rules'].values()):>5}{'':>11}{total_wall:>11.1f}{report['cpu_s']:>10.1f}")
+    print(
+        f"{'all jobs':<22}{sum(r['jobs'] for r in report['rules'].values()):>5}{'':>11}{total_wall:>11.1f}{report['cpu_s']:>10.1f}"
+    )
     table = markdown(report)
     print(table.splitlines()[-1])
     if args.docs:
@@ -152,7 +188,11 @@ def main() -> None:
 
         from cardiocal.io import Meta, write_json
 
-        write_json(args.workdir / args.results / "benchmarks" / "workflow_budget.json", report, Meta(params={"workdir": str(args.workdir)}))
+        write_json(
+            args.workdir / args.results / "benchmarks" / "workflow_budget.json",
+            report,
+            Meta(params={"workdir": str(args.workdir)}),
+        )
         write_block(REPO / "docs" / "workflow.md", "workflow:budget", table)
 
 

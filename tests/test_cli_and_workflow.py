@@ -20,7 +20,12 @@ def test_version(capsys):
 def test_synth_is_deterministic(tmp_path, repo_root):
     truth = repo_root / "data" / "truth" / "truth.yaml"
     for run in ("one", "two"):
-        assert main(["synth", "--truth", str(truth), "--out", str(tmp_path / run), "--stage", "markers"]) == 0
+        assert (
+            main(
+                ["synth", "--truth", str(truth), "--out", str(tmp_path / run), "--stage", "markers"]
+            )
+            == 0
+        )
     for path in sorted((tmp_path / "one").rglob("*.*")):
         twin = tmp_path / "two" / path.relative_to(tmp_path / "one")
         assert path.read_bytes() == twin.read_bytes(), path.name
@@ -28,21 +33,46 @@ def test_synth_is_deterministic(tmp_path, repo_root):
 
 def test_synth_matches_the_shipped_data(tmp_path, repo_root):
     """The committed data/raw/markers files are exactly what `cardiocal synth` writes."""
-    main(["synth", "--truth", str(repo_root / "data/truth/truth.yaml"), "--out", str(tmp_path), "--stage", "markers"])
+    main(
+        [
+            "synth",
+            "--truth",
+            str(repo_root / "data/truth/truth.yaml"),
+            "--out",
+            str(tmp_path),
+            "--stage",
+            "markers",
+        ]
+    )
     for path in sorted((tmp_path / "markers").iterdir()):
-        assert path.read_bytes() == (repo_root / "data/raw/markers" / path.name).read_bytes(), path.name
+        assert path.read_bytes() == (repo_root / "data/raw/markers" / path.name).read_bytes(), (
+            path.name
+        )
 
 
 def test_rules_are_snakefmt_formatted(repo_root):
     result = subprocess.run(
         [sys.executable, "-m", "snakefmt", "--check", "Snakefile", "workflow/rules"],
-        cwd=repo_root, capture_output=True, text=True,
+        cwd=repo_root,
+        capture_output=True,
+        text=True,
     )
     assert result.returncode == 0, result.stderr[-2000:]
 
 
 def synth_markers(repo_root, out, *extra, truth=None):
-    return main(["synth", "--truth", str(truth or repo_root / "data/truth/truth.yaml"), "--out", str(out), "--stage", "markers", *extra])
+    return main(
+        [
+            "synth",
+            "--truth",
+            str(truth or repo_root / "data/truth/truth.yaml"),
+            "--out",
+            str(out),
+            "--stage",
+            "markers",
+            *extra,
+        ]
+    )
 
 
 def test_synth_refuses_to_overwrite_a_users_edited_file(tmp_path, repo_root, capsys):
@@ -56,18 +86,39 @@ def test_synth_refuses_to_overwrite_a_users_edited_file(tmp_path, repo_root, cap
     capsys.readouterr()
     assert synth_markers(repo_root, tmp_path) == 2
     error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1 and "markers/cameras.yaml: not written by cardiocal synth, or edited since; nothing was written" in error[0], error
+    assert (
+        len(error) == 1
+        and "markers/cameras.yaml: not written by cardiocal synth, or edited since; nothing was written"
+        in error[0]
+    ), error
     assert cameras.read_text() == edited and tracks.read_bytes() == tracks_before
     assert synth_markers(repo_root, tmp_path) == 2  # refused again: the manifest was not touched
     assert synth_markers(repo_root, tmp_path, "--force") == 0
     out = capsys.readouterr().out
-    assert f"[markers] replaced a file it did not write {cameras}" in out and f"[markers] replaced {tracks}" in out
+    assert (
+        f"[markers] replaced a file it did not write {cameras}" in out
+        and f"[markers] replaced {tracks}" in out
+    )
     assert "scale_mm_per_px: 0.2\n" in cameras.read_text()
-    assert synth_markers(repo_root, tmp_path) == 0  # its own files, unchanged since: replaced freely
+    assert (
+        synth_markers(repo_root, tmp_path) == 0
+    )  # its own files, unchanged since: replaced freely
 
 
 def test_synth_checks_every_stage_name_before_writing(tmp_path, repo_root, capsys):
-    code = main(["synth", "--truth", str(repo_root / "data/truth/truth.yaml"), "--out", str(tmp_path / "out"), "--stage", "markers", "--stage", "marker"])
+    code = main(
+        [
+            "synth",
+            "--truth",
+            str(repo_root / "data/truth/truth.yaml"),
+            "--out",
+            str(tmp_path / "out"),
+            "--stage",
+            "markers",
+            "--stage",
+            "marker",
+        ]
+    )
     assert code == 2 and "unknown synth stage 'marker'" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
@@ -78,14 +129,19 @@ def test_synth_finds_the_truth_run_next_to_the_truth_file(tmp_path, repo_root, c
     monkeypatch.chdir(tmp_path)
     assert synth_markers(repo_root, tmp_path / "elsewhere") == 0
     for name in ("cameras.yaml", "case_A.csv", "case_B.csv"):
-        assert (tmp_path / "elsewhere" / "markers" / name).read_bytes() == (repo_root / "data/raw/markers" / name).read_bytes(), name
+        assert (tmp_path / "elsewhere" / "markers" / name).read_bytes() == (
+            repo_root / "data/raw/markers" / name
+        ).read_bytes(), name
     lonely = tmp_path / "lonely" / "truth.yaml"
     lonely.parent.mkdir()
     lonely.write_text((repo_root / "data/truth/truth.yaml").read_text())
     capsys.readouterr()
     assert synth_markers(repo_root, tmp_path / "out", truth=lonely) == 2
     error = capsys.readouterr().err.strip()
-    assert "lonely/truth_run/case_A_positions.csv: missing: the truth run of the surface markers" in error, error
+    assert (
+        "lonely/truth_run/case_A_positions.csv: missing: the truth run of the surface markers"
+        in error
+    ), error
     assert not list((tmp_path / "out").rglob("*.csv"))
 
 
@@ -97,12 +153,18 @@ def test_the_shipped_raw_data_are_in_synths_manifest(repo_root):
 
     raw = repo_root / "data" / "raw"
     manifest = read_manifest(raw)
-    shipped = sorted(p.relative_to(raw).as_posix() for p in raw.rglob("*") if p.is_file() and p.name != "README.md" and not p.name.startswith("."))
+    shipped = sorted(
+        p.relative_to(raw).as_posix()
+        for p in raw.rglob("*")
+        if p.is_file() and p.name != "README.md" and not p.name.startswith(".")
+    )
     assert sorted(manifest) == shipped
     assert all(manifest[name] == sha256_file(raw / name) for name in shipped)
 
 
-def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(tmp_path, capsys, monkeypatch):
+def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(
+    tmp_path, capsys, monkeypatch
+):
     """Issue 23: `cardiocal verify` (here with a stand-in verification, the real ones take minutes)
     rejects an unknown name before running any, keeps a file it did not write unless --force, and
     replaces its own files freely."""
@@ -125,7 +187,11 @@ def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(tmp_path,
     capsys.readouterr()
     assert main(["verify", "--out", str(out)]) == 2
     error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1 and "standin.json: not written by cardiocal verify, or edited since; nothing was written" in error[0], error
+    assert (
+        len(error) == 1
+        and "standin.json: not written by cardiocal verify, or edited since; nothing was written"
+        in error[0]
+    ), error
     assert (out / "standin.json").read_text() == "a user's notes\n"
     assert main(["verify", "--out", str(out), "--force"]) == 0
     assert "[verify standin] replaced a file it did not write" in capsys.readouterr().out

@@ -58,32 +58,49 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
     sentence = result["sentence"][:1].upper() + result["sentence"][1:]
     before, after = result["diagnostics_before"], result["diagnostics_after"]
     remaining = result["remaining_misfit"]
-    lines = ([title, "~" * len(title), ""] if title else []) + [f"**Verdict: {rst_text(VERDICT_WORDS[result['verdict']])}.**", "", rst_text(sentence), ""]
+    lines = ([title, "~" * len(title), ""] if title else []) + [
+        f"**Verdict: {rst_text(VERDICT_WORDS[result['verdict']])}.**",
+        "",
+        rst_text(sentence),
+        "",
+    ]
     if after is not None:
-        lines.append(rst_text(
-            f"Held out, the model misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs before "
-            f"and {result['extended_heldout_rmse']:.3g} after modelling {_label(result['cause'])} (test against the noise: "
-            f"{p_value(remaining['p_value'])}); the reduced chi-square of the fit drops from {before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
-        ))
+        lines.append(
+            rst_text(
+                f"Held out, the model misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs before "
+                f"and {result['extended_heldout_rmse']:.3g} after modelling {_label(result['cause'])} (test against the noise: "
+                f"{p_value(remaining['p_value'])}); the reduced chi-square of the fit drops from {before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
+            )
+        )
     else:
-        lines.append(rst_text(
-            f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs (test against "
-            f"{1 + remaining['tolerance']:g} noise SDs: {p_value(remaining['p_value'])}; reduced chi-square of the fit {before['reduced_chi2']:.3g})."
-        ))
+        lines.append(
+            rst_text(
+                f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs (test against "
+                f"{1 + remaining['tolerance']:g} noise SDs: {p_value(remaining['p_value'])}; reduced chi-square of the fit {before['reduced_chi2']:.3g})."
+            )
+        )
     if result.get("uncertainty_method"):
         lines += ["", rst_text(f"Intervals: {result['uncertainty_method']}.")]
     discovery = result.get("discovery")
     if discovery and discovery["terms"]:
-        lines += ["", rst_text(
-            f"Discovery ({discovery['label']}), held-out gain {discovery['heldout_gain_percent']:.0f} %:"
-        ), ""]
+        lines += [
+            "",
+            rst_text(
+                f"Discovery ({discovery['label']}), held-out gain {discovery['heldout_gain_percent']:.0f} %:"
+            ),
+            "",
+        ]
         lines += [
             f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g} {rst_text(t['units'])} (95 % CI {t['ci95'][0]:.3g} to {t['ci95'][1]:.3g}), "
             f"selected in {100 * t['selection_frequency']:.0f} % of resamples"
             for t in discovery["terms"][:5]
         ]
     lines += ["", "Candidates, in the order of their score test:", ""]
-    lines += [f"- {rst_text(candidate_line(entry))}" for entry in result["ranking"] if entry["name"] != "baseline"]
+    lines += [
+        f"- {rst_text(candidate_line(entry))}"
+        for entry in result["ranking"]
+        if entry["name"] != "baseline"
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -95,7 +112,12 @@ FAMILY_TITLES = {
 }
 
 
-def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: Mapping[str, Mapping[str, Any]], cavity0d: Mapping[str, Any] | None = None) -> str:
+def findings_rst(
+    phantom: Mapping[str, Any],
+    fiber: Mapping[str, Any],
+    markers: Mapping[str, Mapping[str, Any]],
+    cavity0d: Mapping[str, Any] | None = None,
+) -> str:
     """The front page: the discrepancy findings of every family, then the marker comparison of every case.
 
     ``markers`` maps each case to its ``results/compare/markers_case_<case>.json``.
@@ -109,7 +131,11 @@ def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: 
         "it on data held out of the fit (errors in units of the measurement-noise SD estimated from the "
         "data).",
         "",
-        *(discrepancy_section(title, families[name]) for name, title in FAMILY_TITLES.items() if families[name] is not None),
+        *(
+            discrepancy_section(title, family)
+            for name, title in FAMILY_TITLES.items()
+            if (family := families[name]) is not None
+        ),
         "Marker comparison of the paper's model (base fixed, neo-Hookean)",
         "~" * 64,
         "",
@@ -117,20 +143,34 @@ def findings_rst(phantom: Mapping[str, Any], fiber: Mapping[str, Any], markers: 
     for case, summary in sorted(markers.items()):
         worst = max(summary["rmse_mm"].items(), key=lambda item: item[1]["w"])
         lv, rv = summary["volume_change_percent"]["lv"], summary["volume_change_percent"]["rv"]
-        parts.append(rst_text(
-            f"- Case {case}: largest RMSE of w {worst[1]['w']:.2f} mm ({worst[0].replace('marker', 'marker ')}); "
-            f"LV volume change {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %."
-        ))
+        parts.append(
+            rst_text(
+                f"- Case {case}: largest RMSE of w {worst[1]['w']:.2f} mm ({worst[0].replace('marker', 'marker ')}); "
+                f"LV volume change {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %."
+            )
+        )
     return "\n".join(parts) + "\n"
 
 
-def write_findings(phantom_json: str | Path, fiber_json: str | Path, markers_json: Mapping[str, str | Path], output_rst: str | Path, cavity0d_json: str | Path | None = None) -> str:
+def write_findings(
+    phantom_json: str | Path,
+    fiber_json: str | Path,
+    markers_json: Mapping[str, str | Path],
+    output_rst: str | Path,
+    cavity0d_json: str | Path | None = None,
+) -> str:
     """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
+
     def read(path):
         return read_json(path)
 
     cavity0d = read(cavity0d_json) if cavity0d_json is not None else None
-    text = findings_rst(read(phantom_json), read(fiber_json), {case: read(path) for case, path in markers_json.items()}, cavity0d)
+    text = findings_rst(
+        read(phantom_json),
+        read(fiber_json),
+        {case: read(path) for case, path in markers_json.items()},
+        cavity0d,
+    )
     with atomic_path(output_rst) as tmp:
         tmp.write_text(text)
     return text
@@ -145,9 +185,18 @@ def _marker(name: str) -> str:
 
 def markers_numbers(summary: Mapping[str, Any]) -> str:
     """Caption numbers of one case's marker figure (``results/compare/markers_case_<case>.json``)."""
-    rmse = "; ".join(f"{_marker(m)} {c['w']:.2f} / {c['v']:.2f}" for m, c in sorted(summary["rmse_mm"].items()))
-    peak = "; ".join(f"{_marker(m)} {v:+.2f}" for m, v in sorted(summary["w_peak_underestimate_mm"].items()))
-    return rst_text(f"RMSE of w / v (mm): {rmse}. Measured minus model |w| at its extreme (mm; > 0: the model under-estimates): {peak}.") + "\n"
+    rmse = "; ".join(
+        f"{_marker(m)} {c['w']:.2f} / {c['v']:.2f}" for m, c in sorted(summary["rmse_mm"].items())
+    )
+    peak = "; ".join(
+        f"{_marker(m)} {v:+.2f}" for m, v in sorted(summary["w_peak_underestimate_mm"].items())
+    )
+    return (
+        rst_text(
+            f"RMSE of w / v (mm): {rmse}. Measured minus model |w| at its extreme (mm; > 0: the model under-estimates): {peak}."
+        )
+        + "\n"
+    )
 
 
 def volumes_numbers(markers: Mapping[str, Mapping[str, Any]]) -> str:
@@ -155,51 +204,68 @@ def volumes_numbers(markers: Mapping[str, Mapping[str, Any]]) -> str:
     parts = []
     for case, summary in sorted(markers.items()):
         lv, rv = summary["volume_change_percent"]["lv"], summary["volume_change_percent"]["rv"]
-        parts.append(f"case {case}: LV {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %")
+        parts.append(
+            f"case {case}: LV {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %"
+        )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 
 
 def strain_numbers(summary: Mapping[str, Any], case: str) -> str:
     """Caption numbers of one case's BSDIR figure (``results/compare/strain_case_<case>.json``)."""
     rmse = ", ".join(f"{k} {v:.3f}" for k, v in summary["rmse"][case].items())
-    peaks = ", ".join(f"{k} {v['bsdir']:.3f} / {v['fe']:.3f}" for k, v in summary["peak_strain"][case].items())
+    peaks = ", ".join(
+        f"{k} {v['bsdir']:.3f} / {v['fe']:.3f}" for k, v in summary["peak_strain"][case].items()
+    )
     return rst_text(f"RMSE BSDIR - FE: {rmse}. Peak strain BSDIR / FE: {peaks}.") + "\n"
 
 
 def cavity_numbers(summary: Mapping[str, Any]) -> str:
     """Caption numbers of one 0D beat (``results/cavity0d/<set>.json``)."""
-    return rst_text(
-        f"EDV {summary['edv_m3'] * 1e6:.1f} mL, ESV {summary['esv_m3'] * 1e6:.1f} mL, ejection fraction "
-        f"{100 * summary['ejection_fraction']:.1f} %, peak ventricular pressure {summary['peak_pressure_pa'] / 1e3:.2f} kPa, "
-        f"end-diastolic pressure {summary['end_diastolic_pressure_pa'] / 1e3:.2f} kPa, stroke work "
-        f"{summary['stroke_work_j']:.3f} J, periodic after {summary['cycles_to_steady_state']} beats."
-    ) + "\n"
+    return (
+        rst_text(
+            f"EDV {summary['edv_m3'] * 1e6:.1f} mL, ESV {summary['esv_m3'] * 1e6:.1f} mL, ejection fraction "
+            f"{100 * summary['ejection_fraction']:.1f} %, peak ventricular pressure {summary['peak_pressure_pa'] / 1e3:.2f} kPa, "
+            f"end-diastolic pressure {summary['end_diastolic_pressure_pa'] / 1e3:.2f} kPa, stroke work "
+            f"{summary['stroke_work_j']:.3f} J, periodic after {summary['cycles_to_steady_state']} beats."
+        )
+        + "\n"
+    )
 
 
 def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
     """Caption numbers of the 0D model's PV-loop calibration (``results/cavity0d/pv_calibration.json``)."""
-    fitted = ", ".join(f"{name} = {p['value']:.4g} +- {p['standard_error']:.2g}" for name, p in summary["parameters"].items())
+    fitted = ", ".join(
+        f"{name} = {p['value']:.4g} +- {p['standard_error']:.2g}"
+        for name, p in summary["parameters"].items()
+    )
     beat, measured = summary["beat"], summary["measured"]
-    return rst_text(
-        f"{summary['sentence']} Fitted: {fitted}. Model / measured: EDV {beat['edv_m3'] * 1e6:.1f} / {measured['edv_m3'] * 1e6:.1f} mL, "
-        f"ESV {beat['esv_m3'] * 1e6:.1f} / {measured['esv_m3'] * 1e6:.1f} mL, peak pressure {beat['peak_pressure_pa'] / 1e3:.2f} / "
-        f"{measured['peak_pressure_pa'] / 1e3:.2f} kPa (measured: noisy extremes)."
-    ) + "\n"
+    return (
+        rst_text(
+            f"{summary['sentence']} Fitted: {fitted}. Model / measured: EDV {beat['edv_m3'] * 1e6:.1f} / {measured['edv_m3'] * 1e6:.1f} mL, "
+            f"ESV {beat['esv_m3'] * 1e6:.1f} / {measured['esv_m3'] * 1e6:.1f} mL, peak pressure {beat['peak_pressure_pa'] / 1e3:.2f} / "
+            f"{measured['peak_pressure_pa'] / 1e3:.2f} kPa (measured: noisy extremes)."
+        )
+        + "\n"
+    )
 
 
 def fiber_numbers(calibration: Mapping[str, Any]) -> str:
     """Caption numbers of the fibre calibration (``results/fiber/calibration.json``)."""
     fitted = ", ".join(
-        f"{k} = {p['value']:.4g} +- {p['standard_error']:.2g}{'' if p['units'] == '1' else ' ' + p['units']}" for k, p in calibration["parameters"].items()
+        f"{k} = {p['value']:.4g} +- {p['standard_error']:.2g}{'' if p['units'] == '1' else ' ' + p['units']}"
+        for k, p in calibration["parameters"].items()
     )
     twitches = calibration["twitches"]
     worst_force = max(t["force_rmse_mn"] for t in twitches)
     worst_length = max(t["length_rmse_mm"] for t in twitches)
-    return rst_text(
-        f"Calibrated: {fitted}. Over the {len(twitches)} twitches the largest RMSE is {worst_length * 1e3:.1f} um in length "
-        f"and {worst_force:.2f} mN in force (noise SD {calibration['noise_sd']['length_mm'] * 1e3:.1f} um, "
-        f"{calibration['noise_sd']['force_mn']:.2f} mN); residual SD {calibration['residual_sd_in_noise_units']:.3g} noise SDs."
-    ) + "\n"
+    return (
+        rst_text(
+            f"Calibrated: {fitted}. Over the {len(twitches)} twitches the largest RMSE is {worst_length * 1e3:.1f} um in length "
+            f"and {worst_force:.2f} mN in force (noise SD {calibration['noise_sd']['length_mm'] * 1e3:.1f} um, "
+            f"{calibration['noise_sd']['force_mn']:.2f} mN); residual SD {calibration['residual_sd_in_noise_units']:.3g} noise SDs."
+        )
+        + "\n"
+    )
 
 
 def mesh_numbers(quality: Mapping[str, float], segmentation: Mapping[str, Any] | None) -> str:
@@ -224,11 +290,17 @@ def motion_numbers(motion_h5: str | Path) -> str:
 
     with h5py.File(motion_h5, "r") as handle:
         w, theta = handle["w_mm"][()], handle["theta_rad"][()]
-        inliers = {k: (int(np.sum(handle[f"raw/{k}/inlier"][()])), handle[f"raw/{k}/inlier"].size) for k in ("w", "theta")}
-    return rst_text(
-        f"w from {w.min():.2f} to {w.max():.2f} mm, theta from {theta.min():.4f} to {theta.max():.4f} rad; inliers "
-        f"{inliers['w'][0]} of {inliers['w'][1]} (w) and {inliers['theta'][0]} of {inliers['theta'][1]} (theta) camera points."
-    ) + "\n"
+        inliers = {
+            k: (int(np.sum(handle[f"raw/{k}/inlier"][()])), handle[f"raw/{k}/inlier"].size)
+            for k in ("w", "theta")
+        }
+    return (
+        rst_text(
+            f"w from {w.min():.2f} to {w.max():.2f} mm, theta from {theta.min():.4f} to {theta.max():.4f} rad; inliers "
+            f"{inliers['w'][0]} of {inliers['w'][1]} (w) and {inliers['theta'][0]} of {inliers['theta'][1]} (theta) camera points."
+        )
+        + "\n"
+    )
 
 
 def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
@@ -248,8 +320,17 @@ def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
             u = np.linalg.norm(extension["displacement_mm"][()], axis=1).max()
             u_c = np.linalg.norm(handle["fields/compression/displacement_mm"][()], axis=1).max()
             stress = extension["cauchy_kpa"][()]
-            strains = {k: np.concatenate([handle[f"paths/{p}/extension/{k}"][()] for p in sorted(handle["paths"])]) for k in ("E_rr", "E_zz")}
-            folds = folds_in_words(handle["quality/min_node_jacobian"][1:], handle["quality/min_node_jacobian_centroid_mm"][1:], handle["time_s"][1:])
+            strains = {
+                k: np.concatenate(
+                    [handle[f"paths/{p}/extension/{k}"][()] for p in sorted(handle["paths"])]
+                )
+                for k in ("E_rr", "E_zz")
+            }
+            folds = folds_in_words(
+                handle["quality/min_node_jacobian"][1:],
+                handle["quality/min_node_jacobian_centroid_mm"][1:],
+                handle["time_s"][1:],
+            )
         parts.append(
             f"case {case}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
             f"components {stress.min():.1f} to {stress.max():.1f} kPa at extension; along the paths Err "
@@ -276,16 +357,34 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     markers = {case: read(path) for case, path in inputs["markers"].items()}
     with open(inputs["quality"], newline="") as handle:
         quality = {row["metric"]: float(row["value"]) for row in csv.DictReader(handle)}
-    texts = {"volumes": volumes_numbers(markers), "fe_fields": fe_numbers(inputs["fe"]), "fiber": fiber_numbers(read(inputs["calibration"])),
-             "mesh": mesh_numbers(quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None)}
-    texts |= {f"discrepancy_{name}": discrepancy_section(None, read(path)) for name, path in inputs["discrepancy"].items()}
+    texts = {
+        "volumes": volumes_numbers(markers),
+        "fe_fields": fe_numbers(inputs["fe"]),
+        "fiber": fiber_numbers(read(inputs["calibration"])),
+        "mesh": mesh_numbers(
+            quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None
+        ),
+    }
+    texts |= {
+        f"discrepancy_{name}": discrepancy_section(None, read(path))
+        for name, path in inputs["discrepancy"].items()
+    }
     texts |= {f"markers_case_{case}": markers_numbers(summary) for case, summary in markers.items()}
-    texts |= {f"motion_case_{case}": motion_numbers(path) for case, path in inputs["motion"].items()}
-    texts |= {f"strain_case_{case}": strain_numbers(read(path), case) for case, path in inputs["strain"].items()}
-    texts |= {f"cavity0d_{name}": cavity_numbers(read(path)) for name, path in inputs["cavity"].items()}
+    texts |= {
+        f"motion_case_{case}": motion_numbers(path) for case, path in inputs["motion"].items()
+    }
+    texts |= {
+        f"strain_case_{case}": strain_numbers(read(path), case)
+        for case, path in inputs["strain"].items()
+    }
+    texts |= {
+        f"cavity0d_{name}": cavity_numbers(read(path)) for name, path in inputs["cavity"].items()
+    }
     texts["pv_calibration"] = pv_calibration_numbers(read(inputs["pv_calibration"]))
     if set(texts) != set(outputs):
-        raise ValueError(f"caption snippets {sorted(texts)} do not match the rule's outputs {sorted(outputs)}")
+        raise ValueError(
+            f"caption snippets {sorted(texts)} do not match the rule's outputs {sorted(outputs)}"
+        )
     for name, text in texts.items():
         with atomic_path(outputs[name]) as tmp:
             tmp.write_text(text)

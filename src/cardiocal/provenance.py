@@ -50,7 +50,9 @@ def imports_of(source: str, root: Path = PACKAGE_ROOT) -> set[str]:
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             # `from cardiocal.x import y`: y is a submodule or a name defined in cardiocal.x.
-            names = [node.module] + [f"{node.module}.{alias.name}" for alias in node.names if alias.name != "*"]
+            names = [node.module] + [
+                f"{node.module}.{alias.name}" for alias in node.names if alias.name != "*"
+            ]
         else:
             continue
         for name in names:

@@ -55,7 +55,9 @@ from cardiocal.synth.cavity_truth import EventLoop
 TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
 
 
-def run_case(seed: int, config: Mapping[str, Any], folder: Path, kind: str | None = None) -> tuple[dict, CavityAnalysis]:
+def run_case(
+    seed: int, config: Mapping[str, Any], folder: Path, kind: str | None = None
+) -> tuple[dict, CavityAnalysis]:
     """Write, read, calibrate and analyse the case of ``seed``; returns its row and the analysis."""
     started = time.perf_counter()
     case = draw_case(seed, config, kind)
@@ -64,8 +66,12 @@ def run_case(seed: int, config: Mapping[str, Any], folder: Path, kind: str | Non
     recording = read_pv_loop(loop_csv, subject_yaml)
     section = config["cavity0d"]
     law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
-    calibration = calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section), "config")
-    settings = CavityDiscrepancySettings.from_config(config["discrepancy_cavity0d"], section, "config")
+    calibration = calibrate_pv_loop(
+        recording, section, law, PVCalibrationSettings.from_config(section), "config"
+    )
+    settings = CavityDiscrepancySettings.from_config(
+        config["discrepancy_cavity0d"], section, "config"
+    )
     result = analyse_cavity(recording, section, law, calibration.values, settings)
     a = result.analysis
     row = {
@@ -84,15 +90,23 @@ def run_case(seed: int, config: Mapping[str, Any], folder: Path, kind: str | Non
     return row, result
 
 
-def noise_free_misfit(case: HiddenCavityCase, beat: EventLoop, result: CavityAnalysis, folder: Path) -> float:
+def noise_free_misfit(
+    case: HiddenCavityCase, beat: EventLoop, result: CavityAnalysis, folder: Path
+) -> float:
     """Held-out RMS, beyond the fitted parameters' error and in the noisy recording's noise SDs, of
     the baseline refitted to the case's noise-free recording from the same start (module
     docstring): what of the effect the baseline family cannot absorb."""
     noisy = result.problem
-    clean_case = dataclasses.replace(case, catheter={**case.catheter, "volume_noise_sd_m3": 0.0, "pressure_noise_sd_pa": 0.0})
+    clean_case = dataclasses.replace(
+        case, catheter={**case.catheter, "volume_noise_sd_m3": 0.0, "pressure_noise_sd_pa": 0.0}
+    )
     recording = read_pv_loop(*write_case(clean_case, folder, beat))
     problem = CavityProblem(recording, noisy.cavity, noisy.law, noisy.start, noisy.settings)
-    problem.noise_sd, problem.pressure_noise_sd_pa, problem.volume_noise_sd_ml = noisy.noise_sd, noisy.pressure_noise_sd_pa, noisy.volume_noise_sd_ml
+    problem.noise_sd, problem.pressure_noise_sd_pa, problem.volume_noise_sd_ml = (
+        noisy.noise_sd,
+        noisy.pressure_noise_sd_pa,
+        noisy.volume_noise_sd_ml,
+    )
     whole = fit(problem, None, problem.conditions, noisy.settings.selection)
     return held_out(problem, None, noisy.settings.selection, whole).adjusted_rms
 
@@ -102,17 +116,31 @@ def check(row: Mapping[str, Any]) -> list[str]:
     kind, verdict, cause = row["kind"], row["verdict"], row["cause"]
     if kind == "none":
         return [] if verdict == "none" else [f"no effect, verdict {verdict} ({cause})"]
-    if verdict == "none" and row.get("noise_free_misfit_sds") is not None and row["noise_free_misfit_sds"] <= row["absorbed_within_sds"]:
+    if (
+        verdict == "none"
+        and row.get("noise_free_misfit_sds") is not None
+        and row["noise_free_misfit_sds"] <= row["absorbed_within_sds"]
+    ):
         return []  # absorbed by the baseline: no method can tell it from none
     if kind in CANDIDATE_KINDS:
         right = verdict in ("named", "partial") and cause == CANDIDATE_KINDS[kind]
-        return [] if right else [f"{kind}: verdict {verdict}, cause {cause}, expected {CANDIDATE_KINDS[kind]}"]
+        return (
+            []
+            if right
+            else [f"{kind}: verdict {verdict}, cause {cause}, expected {CANDIDATE_KINDS[kind]}"]
+        )
     assert kind in OUT_OF_LIST_KINDS
-    return [] if verdict in ("unexplained", "partial") else [f"{kind} (no candidate): verdict {verdict} ({cause})"]
+    return (
+        []
+        if verdict in ("unexplained", "partial")
+        else [f"{kind} (no candidate): verdict {verdict} ({cause})"]
+    )
 
 
 def group(kind: str) -> str:
-    return "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST_KINDS else "candidate")
+    return (
+        "none" if kind == "none" else ("out_of_list" if kind in OUT_OF_LIST_KINDS else "candidate")
+    )
 
 
 def confusion(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, int]]:
@@ -130,7 +158,13 @@ def scores(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
         mine = [row for row in rows if group(row["kind"]) == name]
         right = sum(not row["failures"] for row in mine)
         share = right / len(mine) if mine else None
-        out[name] = {"cases": len(mine), "right": right, "share": share, "target": target, "met": share is not None and share >= target}
+        out[name] = {
+            "cases": len(mine),
+            "right": right,
+            "share": share,
+            "target": target,
+            "met": share is not None and share >= target,
+        }
     return out
 
 

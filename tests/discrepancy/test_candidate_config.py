@@ -16,9 +16,17 @@ from cardiocal.errors import InputError
 @pytest.mark.parametrize(
     ("family", "names", "key"),
     [
-        ("discrepancy_fiber", ["transducer_lag", "transducer_delay"], "discrepancy_fiber.candidates"),
+        (
+            "discrepancy_fiber",
+            ["transducer_lag", "transducer_delay"],
+            "discrepancy_fiber.candidates",
+        ),
         ("discrepancy_fiber", [], "discrepancy_fiber.candidates"),
-        ("discrepancy_phantom", ["base_compliance", "base_complience"], "discrepancy_phantom.candidates"),
+        (
+            "discrepancy_phantom",
+            ["base_compliance", "base_complience"],
+            "discrepancy_phantom.candidates",
+        ),
         ("discrepancy_phantom", [], "discrepancy_phantom.candidates"),
     ],
 )

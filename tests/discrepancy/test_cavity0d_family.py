@@ -21,9 +21,13 @@ from cardiocal.muscle.config import law_from_config
 
 @pytest.fixture(scope="module")
 def problem(config, repo_root):
-    recording = read_pv_loop(repo_root / "data/raw/pv/loop.csv", repo_root / "data/raw/pv/subject.yaml")
+    recording = read_pv_loop(
+        repo_root / "data/raw/pv/loop.csv", repo_root / "data/raw/pv/subject.yaml"
+    )
     section = config["cavity0d"]
-    settings = CavityDiscrepancySettings.from_config(config["discrepancy_cavity0d"], section, "config")
+    settings = CavityDiscrepancySettings.from_config(
+        config["discrepancy_cavity0d"], section, "config"
+    )
     law = law_from_config(config["fiber"]["law"])
     return CavityProblem(recording, section, law, initial_values(section, recording), settings)
 
@@ -38,7 +42,9 @@ def test_every_candidate_at_zero_is_the_baseline(problem):
         assert at_zero.keys() == baseline.keys()
         for key in baseline:
             np.testing.assert_array_equal(at_zero[key], baseline[key], err_msg=name)
-        moved = problem.residuals(base, candidate, np.array([candidate.parameters[0].typical]), problem.conditions)
+        moved = problem.residuals(
+            base, candidate, np.array([candidate.parameters[0].typical]), problem.conditions
+        )
         change = max(float(np.max(np.abs(moved[key] - baseline[key]))) for key in baseline)
         assert change > 0.3 * min(problem.noise_sd.values()), name
 
@@ -65,15 +71,36 @@ def test_conditions_folds_and_witnesses_partition_the_recording(problem):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d, c: d.update(candidates=["pericardial_restraint", "septal_shift"]), r"discrepancy_cavity0d.candidates: expected a non-empty list of distinct names"),
-        (lambda d, c: d.update(base_parameters=["sigma0_pa", "heart_rate"]), r"discrepancy_cavity0d.base_parameters: 'heart_rate' is not a parameter of the PV-loop calibration"),
-        (lambda d, c: d.update(base_parameters=["parallel_conductance_m3"]) or c["calibration"]["bounds"].pop("parallel_conductance_m3"), r"cavity0d.calibration.bounds: no bounds for 'parallel_conductance_m3'"),
-        (lambda d, c: d.update(candidate_bounds={"viscous_wall": [10.0, 100.0]}), r"discrepancy_cavity0d.candidate_bounds.viscous_wall: bounds must contain 0"),
-        (lambda d, c: d.update(witness_windows=2), r"discrepancy_cavity0d.witness_windows: at least 3 windows"),
+        (
+            lambda d, c: d.update(candidates=["pericardial_restraint", "septal_shift"]),
+            r"discrepancy_cavity0d.candidates: expected a non-empty list of distinct names",
+        ),
+        (
+            lambda d, c: d.update(base_parameters=["sigma0_pa", "heart_rate"]),
+            r"discrepancy_cavity0d.base_parameters: 'heart_rate' is not a parameter of the PV-loop calibration",
+        ),
+        (
+            lambda d, c: (
+                d.update(base_parameters=["parallel_conductance_m3"])
+                or c["calibration"]["bounds"].pop("parallel_conductance_m3")
+            ),
+            r"cavity0d.calibration.bounds: no bounds for 'parallel_conductance_m3'",
+        ),
+        (
+            lambda d, c: d.update(candidate_bounds={"viscous_wall": [10.0, 100.0]}),
+            r"discrepancy_cavity0d.candidate_bounds.viscous_wall: bounds must contain 0",
+        ),
+        (
+            lambda d, c: d.update(witness_windows=2),
+            r"discrepancy_cavity0d.witness_windows: at least 3 windows",
+        ),
     ],
 )
 def test_bad_settings_are_one_line_errors(config, change, message):
-    section, cavity = copy.deepcopy(config["discrepancy_cavity0d"]), copy.deepcopy(config["cavity0d"])
+    section, cavity = (
+        copy.deepcopy(config["discrepancy_cavity0d"]),
+        copy.deepcopy(config["cavity0d"]),
+    )
     change(section, cavity)
     with pytest.raises(InputError, match=message) as error:
         CavityDiscrepancySettings.from_config(section, cavity, "config/config.yaml")
@@ -94,14 +121,21 @@ def test_the_discovery_library_holds_each_channels_terms_on_its_own_series(probl
     repeat with the beat."""
     from cardiocal.discrepancy.cavity0d import ML_PER_M3, discovery_library
 
-    residual = {name: np.full(problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]].size, 0.5) for name in problem.noise_sd}
+    residual = {
+        name: np.full(problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]].size, 0.5)
+        for name in problem.noise_sd
+    }
     library = discovery_library(problem, residual)
     names = [term.name for term in library.terms]
     assert len(names) == 12 and names[0] == "pressure: signal" and names[6] == "volume: signal"
     volume = ML_PER_M3 * problem.recording.volume_m3 + 0.5
     for name, block in library.values.items():
         k = problem.indices[name.rsplit(" ", 2)[0]][name.split(" ")[2]]
-        own, other = (slice(0, 6), slice(6, 12)) if name.endswith("pressure") else (slice(6, 12), slice(0, 6))
+        own, other = (
+            (slice(0, 6), slice(6, 12))
+            if name.endswith("pressure")
+            else (slice(6, 12), slice(0, 6))
+        )
         assert np.all(block[:, other] == 0.0) and np.any(block[:, own] != 0.0)
         if name.endswith("volume"):
             np.testing.assert_allclose(block[:, 6], volume[k] - volume.mean())

@@ -29,7 +29,9 @@ from cardiocal.synth.cavity_effects import (
 )
 from cardiocal.synth.cavity_truth import QuadraticWallDrag
 
-spec = importlib.util.spec_from_file_location("hidden_cavity0d", Path(__file__).with_name("hidden_cavity0d.py"))
+spec = importlib.util.spec_from_file_location(
+    "hidden_cavity0d", Path(__file__).with_name("hidden_cavity0d.py")
+)
 assert spec is not None and spec.loader is not None
 hidden_cavity0d = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(hidden_cavity0d)
@@ -38,8 +40,14 @@ spec.loader.exec_module(hidden_cavity0d)
 def test_generator_shares_nothing_with_the_stage():
     """The generator imports nothing of the stage, its candidates or the calibration."""
     tree = ast.parse(Path(effects.__file__).read_text())
-    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)} | {a.name for node in ast.walk(tree) if isinstance(node, ast.Import) for a in node.names}
-    forbidden = [name for name in imported if name and name.startswith(("cardiocal.discrepancy", "cardiocal.calibrate"))]
+    imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)} | {
+        a.name for node in ast.walk(tree) if isinstance(node, ast.Import) for a in node.names
+    }
+    forbidden = [
+        name
+        for name in imported
+        if name and name.startswith(("cardiocal.discrepancy", "cardiocal.calibrate"))
+    ]
     assert not forbidden, forbidden
 
 
@@ -47,7 +55,9 @@ def test_seeds_cycle_through_every_kind_and_evaluation_is_disjoint(config):
     assert [draw_case(seed, config).kind for seed in range(len(KINDS))] == list(KINDS)
     assert set(KINDS) == {"none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS} and OUT_OF_LIST_KINDS
     assert not set(DEVELOPMENT_SEEDS) & set(EVALUATION_SEEDS)
-    counts = {kind: sum(KINDS[seed % len(KINDS)] == kind for seed in EVALUATION_SEEDS) for kind in KINDS}
+    counts = {
+        kind: sum(KINDS[seed % len(KINDS)] == kind for seed in EVALUATION_SEEDS) for kind in KINDS
+    }
     assert set(counts.values()) == {8}, counts
 
 
@@ -69,7 +79,11 @@ def test_truth_is_another_ventricle(config):
             assert 1 / effects.SPREAD <= ratio <= effects.SPREAD, (seed, name, ratio)
             moved[name] += abs(ratio - 1) > 0.02
         same = draw_case(seed, config, "late_atrial_kick").truth
-        assert same.windkessel == truth.windkessel and same.law.crossbridge.sigma0_pa == truth.law.crossbridge.sigma0_pa and same.law.passive.C0_pa == truth.law.passive.C0_pa
+        assert (
+            same.windkessel == truth.windkessel
+            and same.law.crossbridge.sigma0_pa == truth.law.crossbridge.sigma0_pa
+            and same.law.passive.C0_pa == truth.law.passive.C0_pa
+        )
     assert min(moved.values()) >= 6, moved
 
 
@@ -79,16 +93,28 @@ def test_effect_forms_are_their_own(config):
     delay and keeps the pressures; the pericardium's free volume sits below the clean ventricle's
     end-diastolic volume, so the sac bites in late filling."""
     drag = QuadraticWallDrag(500.0)
-    assert drag.stress_pa(2.0) == pytest.approx(4 * drag.stress_pa(1.0)) and drag.stress_pa(-1.0) == -drag.stress_pa(1.0)
+    assert drag.stress_pa(2.0) == pytest.approx(4 * drag.stress_pa(1.0)) and drag.stress_pa(
+        -1.0
+    ) == -drag.stress_pa(1.0)
     _, _, _, atrial = cavity_from_config(config["cavity0d"])
     late = delayed_atrial_pressure(atrial, 0.05)
-    assert late.pressure_pa == atrial.pressure_pa and late.time_s[0] == 0.0 and late.time_s[-1] == atrial.time_s[-1]
+    assert (
+        late.pressure_pa == atrial.pressure_pa
+        and late.time_s[0] == 0.0
+        and late.time_s[-1] == atrial.time_s[-1]
+    )
     np.testing.assert_allclose(np.array(late.time_s[1:-1]) - np.array(atrial.time_s[1:-1]), 0.05)
     with pytest.raises(ValueError):
         delayed_atrial_pressure(atrial, 0.2)
     case = draw_case(1, config, "pericardium")
-    edv = effects.clean_end_diastolic_volume_m3(draw_case(1, config, "none").truth, config["cavity0d"])
-    assert effects.PERICARDIUM_FREE_FRACTION[0] * edv <= case.truth.pericardium.free_volume_m3 <= effects.PERICARDIUM_FREE_FRACTION[1] * edv
+    edv = effects.clean_end_diastolic_volume_m3(
+        draw_case(1, config, "none").truth, config["cavity0d"]
+    )
+    assert (
+        effects.PERICARDIUM_FREE_FRACTION[0] * edv
+        <= case.truth.pericardium.free_volume_m3
+        <= effects.PERICARDIUM_FREE_FRACTION[1] * edv
+    )
 
 
 def _run(seed: int, config: dict, tmp_path: Path) -> dict:

@@ -52,7 +52,9 @@ def residuals_at_truth(case, settings, folder):
 
 @pytest.fixture(scope="module")
 def clean(section, settings, tmp_path_factory):
-    return residuals_at_truth(draw_case(SEED, section, SHORT_SIGNAL, "none"), settings, tmp_path_factory.mktemp("clean"))
+    return residuals_at_truth(
+        draw_case(SEED, section, SHORT_SIGNAL, "none"), settings, tmp_path_factory.mktemp("clean")
+    )
 
 
 @pytest.fixture(scope="module")
@@ -69,8 +71,12 @@ def test_noise_is_estimated_from_the_recordings(section, clean):
     """Second-difference estimate (Gasser et al. 1986) of the synthesized noise, within 10 %."""
     problem, _ = clean
     name = problem.conditions[0]
-    assert problem.noise_sd[f"{name} force"] == pytest.approx(section["noise"]["force_sd_mn"], rel=0.1)
-    assert problem.noise_sd[f"{name} length"] == pytest.approx(section["noise"]["length_sd_mm"], rel=0.1)
+    assert problem.noise_sd[f"{name} force"] == pytest.approx(
+        section["noise"]["force_sd_mn"], rel=0.1
+    )
+    assert problem.noise_sd[f"{name} length"] == pytest.approx(
+        section["noise"]["length_sd_mm"], rel=0.1
+    )
 
 
 def test_residuals_at_the_truth_are_the_noise(clean):
@@ -98,19 +104,45 @@ def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(late_case, 
     slows the release rate), and every high-preload twitch misfits less than the low-preload ones."""
     problem, series = late
     diagnostics = diagnose(series, problem.noise_sd, 0)
-    assert diagnostics.misfit_exceeds_noise and diagnostics.reduced_chi2 > 20 and diagnostics.lag1_autocorrelation > 0.3
+    assert (
+        diagnostics.misfit_exceeds_noise
+        and diagnostics.reduced_chi2 > 20
+        and diagnostics.lag1_autocorrelation > 0.3
+    )
     p = late_case.effect.parameters
-    shape = PreloadSlowedRelaxation(late_case.base_law().activation, p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
+    shape = PreloadSlowedRelaxation(
+        late_case.base_law().activation,
+        p["delay_s"],
+        p["rate_slowing"],
+        p["half_preload_mn"] * 1e-3,
+    )
     low, high = min(problem.data.preloads_n), max(problem.data.preloads_n)
     s_low, s_high = shape.low_preload_fraction(np.array([low, high]))
     rows = twitch_structure(problem, series)
-    worst_high = max(max(r["length_rms_noise_sds"], r["force_rms_noise_sds"]) for n, r in rows.items() if problem.twitch[n].preload_n == high)
-    offsets = {preload: np.mean([r["relaxation_offset_ms"] for n, r in rows.items() if problem.twitch[n].preload_n == preload]) for preload in (low, high)}
-    assert offsets[low] - offsets[high] == pytest.approx(-1e3 * p["delay_s"] * (s_low - s_high), rel=0.4), offsets
+    worst_high = max(
+        max(r["length_rms_noise_sds"], r["force_rms_noise_sds"])
+        for n, r in rows.items()
+        if problem.twitch[n].preload_n == high
+    )
+    offsets = {
+        preload: np.mean(
+            [
+                r["relaxation_offset_ms"]
+                for n, r in rows.items()
+                if problem.twitch[n].preload_n == preload
+            ]
+        )
+        for preload in (low, high)
+    }
+    assert offsets[low] - offsets[high] == pytest.approx(
+        -1e3 * p["delay_s"] * (s_low - s_high), rel=0.4
+    ), offsets
     for name, row in rows.items():
         if problem.twitch[name].preload_n == low:
             kind = max(("length", "force"), key=lambda k: row[f"{k}_rms_noise_sds"])
-            assert row[f"{kind}_rms_noise_sds"] > 5.0 and row[f"{kind}_lag1_autocorrelation"] > 0.9, (name, row)
+            assert (
+                row[f"{kind}_rms_noise_sds"] > 5.0 and row[f"{kind}_lag1_autocorrelation"] > 0.9
+            ), (name, row)
             assert row[f"{kind}_rms_noise_sds"] > worst_high, (name, row)
 
 
@@ -120,7 +152,9 @@ def test_reclamp_window_holds_the_samples_on_both_sides_of_the_event():
     time_s = np.arange(10) * 1e-3
     phase = np.array([1, 1, 2, 2, 2, 3, 3, 3, 3, 3])
     assert reclamp_weights(time_s, time_s, phase, 0.0016).tolist() == [1, 1, 1, 0, 0, 0, 0, 1, 1, 1]
-    assert reclamp_weights(time_s, time_s, np.ones(10), 0.0016).tolist() == [1] * 10  # isometric: no re-clamp
+    assert (
+        reclamp_weights(time_s, time_s, np.ones(10), 0.0016).tolist() == [1] * 10
+    )  # isometric: no re-clamp
     assert reclamp_weights(time_s, time_s, phase, 0.0).tolist() == [1] * 10
 
 
@@ -133,12 +167,22 @@ def test_reclamp_guard_makes_the_chi_square_continuous_in_the_parameters(clean, 
     problem, _ = clean
 
     def roughness(guard_s: float) -> float:
-        guarded = FiberProblem(problem.data, problem.law, dataclasses.replace(settings, reclamp_guard_s=guard_s))
+        guarded = FiberProblem(
+            problem.data, problem.law, dataclasses.replace(settings, reclamp_guard_s=guard_s)
+        )
         base = np.array([p.initial for p in guarded.base_parameters])
         j = [p.name for p in guarded.base_parameters].index("activation.duration_s")
         scale = np.linspace(-1e-3, 1e-3, 41)
-        rows = [(np.where(np.arange(base.size) == j, base[j] * (1 + s), base), np.zeros(0)) for s in scale]
-        chi2 = np.array([sum(float(np.sum((r / guarded.noise_sd[n]) ** 2)) for n, r in series.items()) for series in guarded.residuals_batch(rows, None, guarded.conditions)])
+        rows = [
+            (np.where(np.arange(base.size) == j, base[j] * (1 + s), base), np.zeros(0))
+            for s in scale
+        ]
+        chi2 = np.array(
+            [
+                sum(float(np.sum((r / guarded.noise_sd[n]) ** 2)) for n, r in series.items())
+                for series in guarded.residuals_batch(rows, None, guarded.conditions)
+            ]
+        )
         return float(np.abs(chi2 - np.polyval(np.polyfit(scale, chi2, 4), scale)).max())
 
     assert settings.reclamp_guard_s > 0

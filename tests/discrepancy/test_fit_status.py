@@ -20,7 +20,10 @@ from .test_parameter_error import LineProblem
 
 
 class BoundedSlope(LineProblem):
-    base_parameters = (Parameter("a", "1", -10.0, 10.0, 0.0, 1.0), Parameter("b", "1", -10.0, 0.2, 0.0, 1.0))
+    base_parameters = (
+        Parameter("a", "1", -10.0, 10.0, 0.0, 1.0),
+        Parameter("b", "1", -10.0, 0.2, 0.0, 1.0),
+    )
 
 
 def test_a_converged_fit_inside_its_bounds():
@@ -42,7 +45,10 @@ def test_a_parameter_on_its_bound_is_named_in_the_json_and_the_log(caplog):
         result = analyse(problem, Settings(tolerance=1e-10, bootstrap_samples=100)).as_dict()
     assert result["baseline_fit"]["at_bounds"] == ["b"]
     assert "with b on a bound" in result["baseline_fit"]["in_words"]
-    assert any("baseline fit converged, with b on a bound" in record.getMessage() for record in caplog.records)
+    assert any(
+        "baseline fit converged, with b on a bound" in record.getMessage()
+        for record in caplog.records
+    )
 
 
 def test_the_calibration_fit_says_how_it_ended():
@@ -59,10 +65,19 @@ def test_the_calibration_fit_says_how_it_ended():
         return X[:, :1] + X[:, 1:2] * x[None, :] - y[None, :]
 
     free = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0)).ending()
-    assert free == {"converged": True, "jacobians": free["jacobians"], "at_bounds": [], "in_words": "converged"}
-    bounded = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 0.2)).ending()
+    assert free == {
+        "converged": True,
+        "jacobians": free["jacobians"],
+        "at_bounds": [],
+        "in_words": "converged",
+    }
+    bounded = calibration_fit(
+        residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 0.2)
+    ).ending()
     assert bounded["at_bounds"] == ["b"] and bounded["in_words"] == "converged, with b on a bound"
-    capped = calibration_fit(residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0), max_iterations=1).ending()
+    capped = calibration_fit(
+        residuals, ("a", "b"), (0.5, 0.1), (-10.0, -10.0), (10.0, 10.0), max_iterations=1
+    ).ending()
     assert not capped["converged"] and capped["in_words"].startswith("stopped at its cap")
 
 
@@ -81,7 +96,9 @@ class _Line:
     def __init__(self):
         from cardiocal.discrepancy.candidates import Candidate, Parameter
 
-        self.candidate = Candidate("slope", "a slope", (Parameter("theta", "1", 0.0, 10.0, 0.0, 1.0),))
+        self.candidate = Candidate(
+            "slope", "a slope", (Parameter("theta", "1", 0.0, 10.0, 0.0, 1.0),)
+        )
         self.candidates = {"slope": self.candidate}
         self.y = -0.5 * LINE_X + np.random.default_rng(0).normal(0.0, LINE_NOISE, LINE_X.size)
 
@@ -99,7 +116,9 @@ def test_a_fit_held_on_its_bound_keeps_the_information_its_data_carry():
     problem = _Line()
     fitted = fit(problem, problem.candidate, problem.conditions)
     assert fitted.at_bounds == ("theta",) and fitted.values[0] < 1e-9
-    np.testing.assert_allclose(fitted.information[0, 0], (LINE_X @ LINE_X) / LINE_NOISE**2, rtol=1e-6)
+    np.testing.assert_allclose(
+        fitted.information[0, 0], (LINE_X @ LINE_X) / LINE_NOISE**2, rtol=1e-6
+    )
     (row,) = fitted.parameter_table()
     assert row["ci95"][0] == 0.0 < row["ci95"][1]
 
@@ -116,7 +135,18 @@ def test_a_one_sided_extension_at_its_zero_bound_is_at_the_baseline_not_held_on_
 
     def fitted(value):
         names = ("base", "g")
-        return Fit(candidate, np.array([1.0, value]), np.eye(2), np.eye(2), 1.0, 10, {}, names, ("1", "m3/(Pa s)"), at_bounds=("g",))
+        return Fit(
+            candidate,
+            np.array([1.0, value]),
+            np.eye(2),
+            np.eye(2),
+            1.0,
+            10,
+            {},
+            names,
+            ("1", "m3/(Pa s)"),
+            at_bounds=("g",),
+        )
 
     assert extension_on_bound(candidate, fitted(2.9e-17)) == []
     assert extension_on_bound(candidate, fitted(0.0)) == []
@@ -133,7 +163,11 @@ def test_a_parameter_the_residuals_do_not_depend_on_spans_its_bounds():
 
     class Inert:
         base_parameters = (Parameter("level", "1", -10.0, 10.0, 0.5, 1.0),)
-        candidates = {"inert": Candidate("inert", "acts on nothing", (Parameter("k", "Pa", 0.0, 5e4, 0.0, 1e3),))}
+        candidates = {
+            "inert": Candidate(
+                "inert", "acts on nothing", (Parameter("k", "Pa", 0.0, 5e4, 0.0, 1e3),)
+            )
+        }
         conditions = ("a", "b")
         folds = ((("a",), ("b",)), (("b",), ("a",)))
         noise_sd = {"a": 0.1, "b": 0.1}

@@ -19,7 +19,11 @@ spec = importlib.util.spec_from_file_location("toy", Path(__file__).with_name("t
 toy = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(toy)
 
-RANGES = {"load_dependent_decay": (0.15, 0.4), "time_offset": (0.04, 0.12), "gain_nonlinearity": (0.08, 0.25)}
+RANGES = {
+    "load_dependent_decay": (0.15, 0.4),
+    "time_offset": (0.04, 0.12),
+    "gain_nonlinearity": (0.08, 0.25),
+}
 
 
 def draw(seed: int) -> tuple[str | None, float]:
@@ -28,7 +32,9 @@ def draw(seed: int) -> tuple[str | None, float]:
     if hidden is None:
         return None, 0.0
     low, high = RANGES[hidden]
-    return hidden, float(rng.choice([-1, 1]) * rng.uniform(low, high)) if hidden != "time_offset" else float(rng.uniform(low, high))
+    return hidden, float(
+        rng.choice([-1, 1]) * rng.uniform(low, high)
+    ) if hidden != "time_offset" else float(rng.uniform(low, high))
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -63,7 +69,10 @@ def test_held_out_series_of_some_folds_pool_as_if_predicted_alone():
     pooled = HeldOut(series, [0, 0, 1, 2], [0.5, 0.25, 1.0, 2.0])
     assert pooled.rmse == pytest.approx(np.sqrt((1 + 1 + 4 + 9 + 16) / 7))
     family = pooled.of_folds(range(1, 3))
-    assert family.fold == [1, 2] and [s.tolist() for s in family.series] == [[3.0, 0.0, 0.0], [-4.0]]
+    assert family.fold == [1, 2] and [s.tolist() for s in family.series] == [
+        [3.0, 0.0, 0.0],
+        [-4.0],
+    ]
     assert family.rmse == pytest.approx(np.sqrt((9 + 16) / 4))
     assert family.adjusted_sums == [1.0, 2.0]
 
@@ -80,11 +89,23 @@ def test_an_overshooting_one_step_start_is_halved_until_it_beats_the_baseline():
     candidate = problem.candidates["gain_nonlinearity"]
 
     def chi2(value):
-        series = problem.residuals(baseline.values, candidate, np.array([value]), problem.conditions)
+        series = problem.residuals(
+            baseline.values, candidate, np.array([value]), problem.conditions
+        )
         return sum(float(np.sum((r / toy.NOISE) ** 2)) for r in series.values())
 
     assert chi2(0.5) > baseline.chi2
     start = backtracked_start(problem, baseline, candidate, np.array([3.0]), problem.conditions, 8)
-    assert 0 < start[0] < 0.5 and chi2(start[0]) < baseline.chi2 and chi2(2 * start[0]) >= baseline.chi2
-    assert backtracked_start(problem, baseline, candidate, np.array([0.08]), problem.conditions, 8)[0] == 0.08
-    assert backtracked_start(problem, baseline, candidate, np.array([3.0]), problem.conditions, 0)[0] == 0.5
+    assert (
+        0 < start[0] < 0.5
+        and chi2(start[0]) < baseline.chi2
+        and chi2(2 * start[0]) >= baseline.chi2
+    )
+    assert (
+        backtracked_start(problem, baseline, candidate, np.array([0.08]), problem.conditions, 8)[0]
+        == 0.08
+    )
+    assert (
+        backtracked_start(problem, baseline, candidate, np.array([3.0]), problem.conditions, 0)[0]
+        == 0.5
+    )

@@ -37,11 +37,22 @@ def problem(gradient_known: bool, seed: int = 0) -> PhantomProblem:
     seen_rest = REST_MM.copy()
     seen_rest[:, :2] = centre[:2] + (1.0 + SCALE_ERROR) * (REST_MM[:, :2] - centre[:2])
     A = gradient(TIME_S)
-    model_displacement = np.einsum("tij,mj->tmi", A, seen_rest)  # the FE run at the stage's references
-    model_gradient = np.repeat(A[:, None], len(MARKERS), axis=1) if gradient_known else np.zeros((TIME_S.size, len(MARKERS), 3, 3))
+    model_displacement = np.einsum(
+        "tij,mj->tmi", A, seen_rest
+    )  # the FE run at the stage's references
+    model_gradient = (
+        np.repeat(A[:, None], len(MARKERS), axis=1)
+        if gradient_known
+        else np.zeros((TIME_S.size, len(MARKERS), 3, 3))
+    )
     stack = model_displacement[None]
     trajectories = CaseTrajectories(
-        TIME_S, MARKERS, {"base_compliance": np.array([0.0]), "material_stiffening": np.array([0.0])}, {"base_compliance": stack, "material_stiffening": stack}, seen_rest, model_gradient
+        TIME_S,
+        MARKERS,
+        {"base_compliance": np.array([0.0]), "material_stiffening": np.array([0.0])},
+        {"base_compliance": stack, "material_stiffening": stack},
+        seen_rest,
+        model_gradient,
     )
     rng = np.random.default_rng(seed)
     frames = np.arange(0.0, 1.0 + 1e-9, 1.0 / 100.0)
@@ -50,8 +61,14 @@ def problem(gradient_known: bool, seed: int = 0) -> PhantomProblem:
     for row, marker in enumerate(MARKERS):
         for index, component in ((0, "u"), (1, "v")):
             seen = seen_rest[row, index] + (1.0 + SCALE_ERROR) * true_displacement[:, row, index]
-            measured.append(MeasuredComponent(marker, component, frames, seen + rng.normal(0.0, NOISE_MM, frames.size)))
-    return PhantomProblem({"A": trajectories}, {"A": measured}, phantom_candidates(["camera_scale"]))
+            measured.append(
+                MeasuredComponent(
+                    marker, component, frames, seen + rng.normal(0.0, NOISE_MM, frames.size)
+                )
+            )
+    return PhantomProblem(
+        {"A": trajectories}, {"A": measured}, phantom_candidates(["camera_scale"])
+    )
 
 
 SEEDS = range(6)
@@ -62,7 +79,9 @@ def scale_fits(gradient_known: bool) -> tuple[float, float]:
     values, errors = [], []
     for seed in SEEDS:
         case = problem(gradient_known, seed)
-        result = fit(case, case.candidates["camera_scale"], case.conditions, Settings(tolerance=1e-12))
+        result = fit(
+            case, case.candidates["camera_scale"], case.conditions, Settings(tolerance=1e-12)
+        )
         values.append(result.values[-1])
         errors.append(result.standard_errors[-1])
     return float(np.mean(values)), float(np.sqrt(np.mean(np.square(errors)) / len(SEEDS)))
@@ -89,6 +108,11 @@ def test_a_sweep_file_without_the_gradient_names_the_missing_dataset(tmp_path):
     with h5py.File(path, "w") as handle:
         handle.attrs["candidate"], handle.attrs["value"] = "baseline", 0.0
         handle["time_s"], handle["marker_ids"] = TIME_S, np.array(MARKERS)
-        handle["marker_reference_mm"], handle["marker_displacement_mm"] = REST_MM, np.zeros((TIME_S.size, len(MARKERS), 3))
-    with pytest.raises(InputError, match="marker_displacement_gradient: missing from the sweep file"):
+        handle["marker_reference_mm"], handle["marker_displacement_mm"] = (
+            REST_MM,
+            np.zeros((TIME_S.size, len(MARKERS), 3)),
+        )
+    with pytest.raises(
+        InputError, match="marker_displacement_gradient: missing from the sweep file"
+    ):
         read_sweep([path])

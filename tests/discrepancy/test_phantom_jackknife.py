@@ -30,12 +30,21 @@ MARKERS = (1, 2, 3, 4)
 DRIVE_MM = {1: 3.0, 2: 5.0, 3: 8.0, 4: 11.0}  # a_m: w amplitude of the fixed-base model
 SUPPORT_MM = {1: 1.6, 2: 1.4, 3: 1.1, 4: 0.8}  # b_m: what the elastic base adds at c >> 5 mm
 NOISE_MM = 0.1
-SWEEP = {"base_compliance": np.array([0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 10.0]), "material_stiffening": np.array([0.0, 1.0])}
+SWEEP = {
+    "base_compliance": np.array([0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 10.0]),
+    "material_stiffening": np.array([0.0, 1.0]),
+}
 
 
 def w_mm(time_s, marker, compliance_mm, support_factor=1.0):
     shape = np.sin(np.pi * time_s)
-    return -(DRIVE_MM[marker] + support_factor * SUPPORT_MM[marker] * compliance_mm / (compliance_mm + 5.0)) * shape
+    return (
+        -(
+            DRIVE_MM[marker]
+            + support_factor * SUPPORT_MM[marker] * compliance_mm / (compliance_mm + 5.0)
+        )
+        * shape
+    )
 
 
 def v_mm(time_s, marker):
@@ -57,7 +66,14 @@ def trajectories() -> CaseTrajectories:
         "material_stiffening": np.stack([stack(0.0, s) for s in SWEEP["material_stiffening"]]),
     }
     references = np.array([[0.0, 10.0 * m, 0.0] for m in MARKERS])
-    return CaseTrajectories(time_s, MARKERS, SWEEP, displacement, references, np.zeros((time_s.size, len(MARKERS), 3, 3)))
+    return CaseTrajectories(
+        time_s,
+        MARKERS,
+        SWEEP,
+        displacement,
+        references,
+        np.zeros((time_s.size, len(MARKERS), 3, 3)),
+    )
 
 
 def measured(seed, marker4_support_factor):
@@ -67,13 +83,32 @@ def measured(seed, marker4_support_factor):
     for marker in MARKERS:
         factor = marker4_support_factor if marker == 4 else 1.0
         rest = rng.normal(0.0, 20.0, 2)
-        components.append(MeasuredComponent(marker, "v", frames, rest[0] + v_mm(frames, marker) + rng.normal(0.0, NOISE_MM, frames.size)))
-        components.append(MeasuredComponent(marker, "w", frames, rest[1] + w_mm(frames, marker, TRUE_COMPLIANCE_MM, factor) + rng.normal(0.0, NOISE_MM, frames.size)))
+        components.append(
+            MeasuredComponent(
+                marker,
+                "v",
+                frames,
+                rest[0] + v_mm(frames, marker) + rng.normal(0.0, NOISE_MM, frames.size),
+            )
+        )
+        components.append(
+            MeasuredComponent(
+                marker,
+                "w",
+                frames,
+                rest[1]
+                + w_mm(frames, marker, TRUE_COMPLIANCE_MM, factor)
+                + rng.normal(0.0, NOISE_MM, frames.size),
+            )
+        )
     return components
 
 
 def stage(marker4_support_factor):
-    problem = PhantomProblem({case: trajectories() for case in "AB"}, {case: measured(k, marker4_support_factor) for k, case in enumerate("AB")})
+    problem = PhantomProblem(
+        {case: trajectories() for case in "AB"},
+        {case: measured(k, marker4_support_factor) for k, case in enumerate("AB")},
+    )
     settings = Settings(bootstrap_samples=200, seed=1, min_gain_percent=2.0)
     analysis = analyse(problem, settings)
     assert analysis.cause == "base_compliance", analysis.ranking
@@ -96,9 +131,13 @@ def test_consistent_markers_agree_and_the_fit_is_right():
 def test_a_marker_the_model_gets_wrong_stands_apart_and_the_witness_interval_covers_the_truth():
     parameter, jackknife, analysis = stage(1.0 / 3.0)
     error = abs(parameter["value"] - TRUE_COMPLIANCE_MM)
-    assert error > 5 * parameter["standard_error"], parameter  # the noise-only error does not cover it
+    assert error > 5 * parameter["standard_error"], (
+        parameter
+    )  # the noise-only error does not cover it
     assert jackknife["most_apart"] == "marker4"
-    assert abs(jackknife["left_out"]["marker4"] - TRUE_COMPLIANCE_MM) < 3 * parameter["standard_error"], jackknife
+    assert (
+        abs(jackknife["left_out"]["marker4"] - TRUE_COMPLIANCE_MM) < 3 * parameter["standard_error"]
+    ), jackknife
     low, high = parameter["ci95"]
     assert low < TRUE_COMPLIANCE_MM < high, parameter
     # the markers as four witnesses: t with three degrees of freedom, not the normal's 1.96
@@ -108,6 +147,9 @@ def test_a_marker_the_model_gets_wrong_stands_apart_and_the_witness_interval_cov
     # the jackknife, its leave-one-out relative, agrees on the size of the between-marker error
     assert 0.5 < jackknife["jackknife_se"] / se < 2.0, (jackknife, parameter)
     text = sentence(analysis, 36.75, {"marker1": 0.5}, jackknife)
-    assert f"95 % interval {low:.3g} to {high:.3g} mm (model error from the spread over 4 markers, t with 3 degrees of freedom" in text
+    assert (
+        f"95 % interval {low:.3g} to {high:.3g} mm (model error from the spread over 4 markers, t with 3 degrees of freedom"
+        in text
+    )
     assert "without marker 4 it is" in text
     assert f"(95 % CI {analysis.gain_ci95[0]:.0f} to {analysis.gain_ci95[1]:.0f} %)" in text

@@ -30,7 +30,11 @@ SLOPE_PER_S = 0.02
 
 def run(data):
     problem = toy.ToyProblem(data)
-    return analyse(problem, Settings(bootstrap_samples=400, seed=3), library=lambda series: toy.library(series, data))
+    return analyse(
+        problem,
+        Settings(bootstrap_samples=400, seed=3),
+        library=lambda series: toy.library(series, data),
+    )
 
 
 @pytest.mark.parametrize(
@@ -47,10 +51,16 @@ def test_each_verdict(hidden, value, slope, verdict, cause):
     assert (result.verdict, result.cause) == (verdict, cause), result.as_dict()["ranking"]
     payload = result.as_dict()
     assert payload["remaining_misfit"]["within_noise"] == (verdict in ("none", "named"))
-    assert all("uncertainty_method" in e for e in payload["ranking"] if e["fitted"] and e["name"] != "baseline")
+    assert all(
+        "uncertainty_method" in e
+        for e in payload["ranking"]
+        if e["fitted"] and e["name"] != "baseline"
+    )
     if verdict in ("named", "partial"):
         (parameter,) = result.extension_parameters()
-        assert abs(parameter["value"] - value) < 3 * parameter["standard_error"] + (0.1 * value if verdict == "partial" else 0.0)
+        assert abs(parameter["value"] - value) < 3 * parameter["standard_error"] + (
+            0.1 * value if verdict == "partial" else 0.0
+        )
         low, high = payload["explained_fraction_ci95"]
         assert low <= payload["explained_fraction"] <= high and payload["explained_fraction"] > 0.5
     if verdict in ("unexplained", "partial"):
@@ -59,7 +69,9 @@ def test_each_verdict(hidden, value, slope, verdict, cause):
     else:
         assert result.discovery is None
     # the front page states the verdict in words, with the discovery (a hypothesis) where there is one
-    page = discrepancy_section("Toy", {**json.loads(json.dumps(payload, default=float)), "sentence": "the toy's sentence"})
+    page = discrepancy_section(
+        "Toy", {**json.loads(json.dumps(payload, default=float)), "sentence": "the toy's sentence"}
+    )
     assert f"**Verdict: {VERDICT_WORDS[verdict]}.**" in page
     assert ("Discovery (hypothesis" in page) == (verdict in ("unexplained", "partial"))
 
@@ -111,11 +123,19 @@ def test_without_a_discovered_term_the_words_follow_the_fit_residuals():
 
     from cardiocal.discrepancy.selection import Analysis
 
-    white = SimpleNamespace(diagnostics_after=SimpleNamespace(lag1_autocorrelation=0.001, ljung_box_p_value=0.94), diagnostics_before=None)
-    coloured = SimpleNamespace(diagnostics_after=None, diagnostics_before=SimpleNamespace(lag1_autocorrelation=0.62, ljung_box_p_value=1e-30))
+    white = SimpleNamespace(
+        diagnostics_after=SimpleNamespace(lag1_autocorrelation=0.001, ljung_box_p_value=0.94),
+        diagnostics_before=None,
+    )
+    coloured = SimpleNamespace(
+        diagnostics_after=None,
+        diagnostics_before=SimpleNamespace(lag1_autocorrelation=0.62, ljung_box_p_value=1e-30),
+    )
     assert "only in predicting held-out conditions" in Analysis._fit_residuals_in_words(white)
     assert "structured" not in Analysis._fit_residuals_in_words(white)
-    assert "structured in time (lag-1 autocorrelation 0.62" in Analysis._fit_residuals_in_words(coloured)
+    assert "structured in time (lag-1 autocorrelation 0.62" in Analysis._fit_residuals_in_words(
+        coloured
+    )
 
 
 def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
@@ -127,11 +147,22 @@ def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
     from cardiocal.discrepancy.selection import Analysis
 
     ranking = [
-        {"name": "base_compliance", "parameters": [{"name": "compliance_mm", "value": 1.398, "units": "mm", "ci95": [0.0, 4.551]}]},
-        {"name": "camera_scale", "parameters": [{"name": "scale_error", "value": 0.05, "units": "1", "ci95": None}]},
+        {
+            "name": "base_compliance",
+            "parameters": [
+                {"name": "compliance_mm", "value": 1.398, "units": "mm", "ci95": [0.0, 4.551]}
+            ],
+        },
+        {
+            "name": "camera_scale",
+            "parameters": [{"name": "scale_error", "value": 0.05, "units": "1", "ci95": None}],
+        },
     ]
     analysis = SimpleNamespace(ranking=ranking)
-    assert Analysis._unnamed_parameters_in_words(analysis, "base_compliance") == ", with compliance_mm = 1.4 mm, 95 % interval 0 to 4.55 mm, too little to name it"
+    assert (
+        Analysis._unnamed_parameters_in_words(analysis, "base_compliance")
+        == ", with compliance_mm = 1.4 mm, 95 % interval 0 to 4.55 mm, too little to name it"
+    )
     assert Analysis._unnamed_parameters_in_words(analysis, "camera_scale") == ""
 
 
@@ -148,10 +179,17 @@ def test_the_stated_method_is_that_of_the_fit_whose_interval_is_stated():
         {"name": "camera_scale", "uncertainty_method": "noise only"},
         {"name": "baseline"},
     ]
-    unexplained = SimpleNamespace(ranking=ranking, extended=None, baseline=SimpleNamespace(uncertainty_method="noise only"))
-    assert Analysis.stated_uncertainty_method(unexplained, "base_compliance") == "cluster-robust over 4 markers"
+    unexplained = SimpleNamespace(
+        ranking=ranking, extended=None, baseline=SimpleNamespace(uncertainty_method="noise only")
+    )
+    assert (
+        Analysis.stated_uncertainty_method(unexplained, "base_compliance")
+        == "cluster-robust over 4 markers"
+    )
     assert Analysis.stated_uncertainty_method(unexplained, None) == "noise only"
-    named = SimpleNamespace(ranking=ranking, extended=SimpleNamespace(uncertainty_method="extension's"), baseline=None)
+    named = SimpleNamespace(
+        ranking=ranking, extended=SimpleNamespace(uncertainty_method="extension's"), baseline=None
+    )
     assert Analysis.stated_uncertainty_method(named, "camera_scale") == "extension's"
 
 
@@ -164,14 +202,41 @@ def test_a_rival_whose_explained_share_overlaps_is_named_beside_the_cause():
     from cardiocal.discrepancy.selection import Analysis
 
     ranking = [
-        {"name": "a", "explained_fraction": 0.8, "explained_fraction_ci95": [0.6, 0.9], "eligible": True},
-        {"name": "b", "explained_fraction": 0.5, "explained_fraction_ci95": [0.3, 0.65], "eligible": False, "extension_on_bound": ["scale"]},
-        {"name": "c", "explained_fraction": 0.2, "explained_fraction_ci95": [0.1, 0.55], "eligible": True},
+        {
+            "name": "a",
+            "explained_fraction": 0.8,
+            "explained_fraction_ci95": [0.6, 0.9],
+            "eligible": True,
+        },
+        {
+            "name": "b",
+            "explained_fraction": 0.5,
+            "explained_fraction_ci95": [0.3, 0.65],
+            "eligible": False,
+            "extension_on_bound": ["scale"],
+        },
+        {
+            "name": "c",
+            "explained_fraction": 0.2,
+            "explained_fraction_ci95": [0.1, 0.55],
+            "eligible": True,
+        },
         {"name": "baseline", "fitted": True},
     ]
-    named = SimpleNamespace(extended=object(), explained_fraction_ci95=(0.6, 0.9), ranking=ranking, cause="a")
-    assert [(r["name"], r["extension_on_bound"]) for r in Analysis.rivals(named)] == [("b", ["scale"])]  # a rival held on its bound says so
-    assert Analysis.rivals(SimpleNamespace(extended=None, explained_fraction_ci95=None, ranking=ranking, cause="unexplained")) == []
+    named = SimpleNamespace(
+        extended=object(), explained_fraction_ci95=(0.6, 0.9), ranking=ranking, cause="a"
+    )
+    assert [(r["name"], r["extension_on_bound"]) for r in Analysis.rivals(named)] == [
+        ("b", ["scale"])
+    ]  # a rival held on its bound says so
+    assert (
+        Analysis.rivals(
+            SimpleNamespace(
+                extended=None, explained_fraction_ci95=None, ranking=ranking, cause="unexplained"
+            )
+        )
+        == []
+    )
 
 
 def test_a_candidate_held_on_its_bound_is_not_named():
@@ -184,11 +249,22 @@ def test_a_candidate_held_on_its_bound_is_not_named():
 
     data = toy.synthesize(5, "time_offset", 0.08)
     assert run(data).cause == "time_offset"
-    narrow = registry(*(c if c.name != "time_offset" else Candidate(c.name, c.meaning, (dataclasses.replace(c.parameters[0], lower=-0.04, upper=0.04),)) for c in toy.CANDIDATES.values()))
+    narrow = registry(
+        *(
+            c
+            if c.name != "time_offset"
+            else Candidate(
+                c.name, c.meaning, (dataclasses.replace(c.parameters[0], lower=-0.04, upper=0.04),)
+            )
+            for c in toy.CANDIDATES.values()
+        )
+    )
     problem = toy.ToyProblem(data)
     problem.candidates = narrow
     analysis = analyse(problem, Settings(bootstrap_samples=400, seed=3))
     (entry,) = [e for e in analysis.ranking if e["name"] == "time_offset"]
     assert entry["extension_on_bound"] == ["delta_s"] and not entry["eligible"]
-    assert entry["heldout_gain_percent"] > 1.0  # it gains, and would have been eligible without the rule
+    assert (
+        entry["heldout_gain_percent"] > 1.0
+    )  # it gains, and would have been eligible without the rule
     assert analysis.cause != "time_offset"

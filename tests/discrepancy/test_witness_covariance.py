@@ -59,12 +59,19 @@ def test_the_gain_interval_resamples_whole_witnesses():
     resampled as series they look like twice the evidence and the gain's interval narrows; resampled
     as witnesses it does not (the same witnesses, each counted once, give the same interval)."""
     rng = np.random.default_rng(3)
-    before_sums = rng.uniform(2.0, 8.0, 6)  # held-out sums beyond the parameters' error, per witness
+    before_sums = rng.uniform(
+        2.0, 8.0, 6
+    )  # held-out sums beyond the parameters' error, per witness
     after_sums = before_sums * rng.uniform(0.3, 1.1, 6)
 
     def held(sums, copies):
         names = [f"w{g}/s{k}" for g in range(sums.size) for k in range(copies)]
-        return HeldOut([np.zeros(10)] * len(names), [0] * len(names), [float(s) for s in np.repeat(sums, copies)], names)
+        return HeldOut(
+            [np.zeros(10)] * len(names),
+            [0] * len(names),
+            [float(s) for s in np.repeat(sums, copies)],
+            names,
+        )
 
     def by_witness(name):
         return name.split("/")[0]
@@ -76,7 +83,6 @@ def test_the_gain_interval_resamples_whole_witnesses():
     assert as_series[1] - as_series[0] < 0.85 * (twice[1] - twice[0]), (as_series, twice)
 
 
-
 def test_parameters_of_very_different_units_keep_their_standard_errors():
     """A fit of a compliance (1e-9 m3/Pa) next to a stiffness (1e4 Pa): the diagonal of J^T J spans
     ~30 orders of magnitude, where np.linalg.pinv's cut (1e-15 of the largest singular value)
@@ -86,12 +92,16 @@ def test_parameters_of_very_different_units_keep_their_standard_errors():
 
     rng = np.random.default_rng(3)
     unit_jacobian = rng.normal(size=(400, 3))
-    scales = np.array([1e9, 1.0, 1e-4])  # d(residual)/d(parameter) of a compliance, a factor, a stiffness
+    scales = np.array(
+        [1e9, 1.0, 1e-4]
+    )  # d(residual)/d(parameter) of a compliance, a factor, a stiffness
     jacobian = unit_jacobian * scales
     information = jacobian.T @ jacobian
     exact = np.linalg.inv(unit_jacobian.T @ unit_jacobian) / np.outer(scales, scales)
     np.testing.assert_allclose(scaled_pinv(information), exact, rtol=1e-10)
-    assert np.linalg.pinv(information)[2, 2] < 1e-6 * exact[2, 2]  # what the unscaled inverse reports
+    assert (
+        np.linalg.pinv(information)[2, 2] < 1e-6 * exact[2, 2]
+    )  # what the unscaled inverse reports
     # a true collinearity stays a pseudo-inverse: A X A = A
     collinear = np.column_stack([jacobian, 2.0 * jacobian[:, 1]])
     A = collinear.T @ collinear

@@ -17,13 +17,27 @@ LOADS = {"L05": 0.5, "L08": 0.8, "L10": 1.0, "L13": 1.3, "L16": 1.6, "L20": 2.0}
 NOISE = 0.01
 
 CANDIDATES = registry(
-    Candidate("load_dependent_decay", "the decay time depends on the load", (Parameter("beta", "1", -0.8, 0.8, 0.0, 0.1),)),
-    Candidate("time_offset", "the recorder's clock lags the stimulus", (Parameter("delta_s", "s", -0.3, 0.3, 0.0, 0.05),)),
-    Candidate("gain_nonlinearity", "the sensor gain depends on the signal", (Parameter("gamma", "1", -0.5, 0.5, 0.0, 0.05),)),
+    Candidate(
+        "load_dependent_decay",
+        "the decay time depends on the load",
+        (Parameter("beta", "1", -0.8, 0.8, 0.0, 0.1),),
+    ),
+    Candidate(
+        "time_offset",
+        "the recorder's clock lags the stimulus",
+        (Parameter("delta_s", "s", -0.3, 0.3, 0.0, 0.05),),
+    ),
+    Candidate(
+        "gain_nonlinearity",
+        "the sensor gain depends on the signal",
+        (Parameter("gamma", "1", -0.5, 0.5, 0.0, 0.05),),
+    ),
 )
 
 
-def model(tau_s: float, load: float, candidate: str | None = None, value: float = 0.0) -> np.ndarray:
+def model(
+    tau_s: float, load: float, candidate: str | None = None, value: float = 0.0
+) -> np.ndarray:
     tau = tau_s * (1 + value * (load - 1)) if candidate == "load_dependent_decay" else tau_s
     time = TIME_S - value if candidate == "time_offset" else TIME_S
     y = load * np.exp(-np.clip(time, 0, None) / tau)
@@ -34,7 +48,13 @@ class ToyProblem:
     base_parameters = (Parameter("tau_s", "s", 0.1, 5.0, 0.7, 0.5),)
     candidates = CANDIDATES
     conditions = tuple(LOADS)
-    folds = tuple((tuple(c for i, c in enumerate(LOADS) if i % 2 != k), tuple(c for i, c in enumerate(LOADS) if i % 2 == k)) for k in (0, 1))
+    folds = tuple(
+        (
+            tuple(c for i, c in enumerate(LOADS) if i % 2 != k),
+            tuple(c for i, c in enumerate(LOADS) if i % 2 == k),
+        )
+        for k in (0, 1)
+    )
 
     def __init__(self, data: dict[str, np.ndarray]):
         self.data = data
@@ -46,9 +66,14 @@ class ToyProblem:
         return {c: model(base[0], LOADS[c], name, value) - self.data[c] for c in conditions}
 
 
-def synthesize(seed: int, hidden: str | None, value: float, tau_s: float = 1.2) -> dict[str, np.ndarray]:
+def synthesize(
+    seed: int, hidden: str | None, value: float, tau_s: float = 1.2
+) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {c: model(tau_s, load, hidden, value) + rng.normal(0, NOISE, TIME_S.size) for c, load in LOADS.items()}
+    return {
+        c: model(tau_s, load, hidden, value) + rng.normal(0, NOISE, TIME_S.size)
+        for c, load in LOADS.items()
+    }
 
 
 def drift(load: float, slope_per_s: float) -> np.ndarray:
@@ -56,7 +81,9 @@ def drift(load: float, slope_per_s: float) -> np.ndarray:
     return slope_per_s * TIME_S * np.ones_like(load)
 
 
-def synthesize_with_drift(seed: int, hidden: str | None, value: float, slope_per_s: float, tau_s: float = 1.2) -> dict[str, np.ndarray]:
+def synthesize_with_drift(
+    seed: int, hidden: str | None, value: float, slope_per_s: float, tau_s: float = 1.2
+) -> dict[str, np.ndarray]:
     """:func:`synthesize` plus a baseline drift (:func:`drift`) on every condition."""
     data = synthesize(seed, hidden, value, tau_s)
     return {c: y + drift(LOADS[c], slope_per_s) for c, y in data.items()}
@@ -79,5 +106,7 @@ def library(series: dict[str, np.ndarray], data: dict[str, np.ndarray]):
     values = {}
     for name, residual in series.items():
         y = data[name] + residual
-        values[name] = np.column_stack([TIME_S, y, np.gradient(y, TIME_S), y**2, LOADS[name] * y, TIME_S * y, np.ones_like(y)])
+        values[name] = np.column_stack(
+            [TIME_S, y, np.gradient(y, TIME_S), y**2, LOADS[name] * y, TIME_S * y, np.ones_like(y)]
+        )
     return Library(terms, values, {name: name for name in series})

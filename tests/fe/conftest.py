@@ -29,9 +29,13 @@ def _central_difference_check(energy, stress, F, eps=1e-6, stress_rtol=1e-6, tan
             dF = np.zeros((3, 3))
             dF[k, L] = eps
             dW = (energy(F + dF) - energy(F - dF)) / (2 * eps)
-            np.testing.assert_allclose(dW, P[..., k, L], rtol=stress_rtol, atol=1e-8 * np.abs(P).max())
+            np.testing.assert_allclose(
+                dW, P[..., k, L], rtol=stress_rtol, atol=1e-8 * np.abs(P).max()
+            )
             dP = (stress(F + dF, False)[0] - stress(F - dF, False)[0]) / (2 * eps)
-            np.testing.assert_allclose(dP, A[..., k, L], rtol=tangent_rtol, atol=1e-8 * np.abs(A).max())
+            np.testing.assert_allclose(
+                dP, A[..., k, L], rtol=tangent_rtol, atol=1e-8 * np.abs(A).max()
+            )
 
 
 @pytest.fixture(scope="session")

@@ -39,7 +39,11 @@ def test_the_deck_ties_each_glued_node_to_a_driven_anchor(tube_problem, tmp_path
     assert text.count("*STEP") == 2
     # the second step drives every anchor's z by the plate's rise at load 1, x and y held
     second = text.split("*STEP")[2].split("*NODE PRINT")[0]
-    z_values = [float(line.split(",")[3]) for line in second.splitlines() if line.count(",") == 3 and line.split(",")[1].strip() == "3"]
+    z_values = [
+        float(line.split(",")[3])
+        for line in second.splitlines()
+        if line.count(",") == 3 and line.split(",")[1].strip() == "3"
+    ]
     assert len(z_values) == top.size and np.allclose(z_values, 1.0)
     # the glue's stiffness, 200 kPa/mm times each node's share of the face
     stiffnesses = [float(block.split("\n")[2]) for block in text.split("*SPRING, ELSET=S1")[1:]]

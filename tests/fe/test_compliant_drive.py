@@ -24,7 +24,11 @@ def rigid_motion(angle_rad: float, shift_mm: tuple[float, float, float]):
 
     def g(X: np.ndarray, t: float) -> np.ndarray:
         x0 = AXIS_POINT[:, None]
-        x = x0 + rotation_matrix((1.0, 0.0, 0.0), t * angle_rad) @ (X - x0) + t * np.asarray(shift_mm)[:, None]
+        x = (
+            x0
+            + rotation_matrix((1.0, 0.0, 0.0), t * angle_rad) @ (X - x0)
+            + t * np.asarray(shift_mm)[:, None]
+        )
         return x - X
 
     return g
@@ -34,7 +38,9 @@ def test_free_block_follows_its_anchor_without_stress(beam_mesh):
     """Only the xmin face bonded (k = 50 kPa/mm) to an anchor in rigid motion: u = g everywhere
     (zero energy), so the bond carries no traction and the stress is zero."""
     g = rigid_motion(0.6, (-0.8, 0.3, 0.2))
-    solution = solve_quasistatic(beam_mesh, NeoHookean(MU), [Spring("xmin", 50.0, anchor=g)], [0.5, 1.0])
+    solution = solve_quasistatic(
+        beam_mesh, NeoHookean(MU), [Spring("xmin", 50.0, anchor=g)], [0.5, 1.0]
+    )
     X = solution.space.nodes_mm
     for step, t in enumerate(solution.times):
         np.testing.assert_allclose(solution.displacement_mm[step], g(X, t).T, atol=1e-9)
@@ -46,7 +52,12 @@ def _pulled_bar(beam_mesh, k: float, d: float):
     """Bar fixed axially at xmax (lateral contraction free), xmin bonded (normal k, no tangential
     stiffness) to an anchor translated by -d along x: uniaxial tension."""
     anchor = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
-    bcs = [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), Spring("xmin", k, 0.0, anchor=anchor)]
+    bcs = [
+        Fixed("xmax", (0,)),
+        Fixed("ymin", (1,)),
+        Fixed("zmin", (2,)),
+        Spring("xmin", k, 0.0, anchor=anchor),
+    ]
     return solve_quasistatic(beam_mesh, NeoHookean(MU), bcs, [0.5, 1.0])
 
 
@@ -83,10 +94,14 @@ def test_stiff_bond_converges_to_the_dirichlet_drive_as_one_over_k(beam_mesh):
     one with u = g prescribed on xmin, the difference ~ 1/k (ten times k: a tenth of it)."""
     g = rigid_motion(0.2, (-0.3, 0.0, 0.0))
     steps = [0.5, 1.0]
-    rigid = solve_quasistatic(beam_mesh, NeoHookean(MU), [Fixed("xmax"), PrescribedDisplacement("xmin", g)], steps)
+    rigid = solve_quasistatic(
+        beam_mesh, NeoHookean(MU), [Fixed("xmax"), PrescribedDisplacement("xmin", g)], steps
+    )
     differences = []
     for k in (2e4, 2e5):  # k L / mu = 8e3, 8e4 (measured: 3.2e-4 and 3.2e-5 mm)
-        bonded = solve_quasistatic(beam_mesh, NeoHookean(MU), [Fixed("xmax"), Spring("xmin", k, anchor=g)], steps)
+        bonded = solve_quasistatic(
+            beam_mesh, NeoHookean(MU), [Fixed("xmax"), Spring("xmin", k, anchor=g)], steps
+        )
         differences.append(np.abs(bonded.displacement_mm[-1] - rigid.displacement_mm[-1]).max())
     scale = np.abs(rigid.displacement_mm[-1]).max()
     assert differences[1] < 2e-4 * scale
@@ -107,9 +122,14 @@ def test_compliant_bond_removes_the_bonded_free_edge_singularity():
     largest = {"rigid": [], "bonded": []}
     for h in (0.25, 0.125):
         cube = primitives.beam(1.0, 1.0, 1.0, h)
-        for label, drive in (("rigid", PrescribedDisplacement("xmin", g)), ("bonded", Spring("xmin", 40.0, anchor=g))):
+        for label, drive in (
+            ("rigid", PrescribedDisplacement("xmin", g)),
+            ("bonded", Spring("xmin", 40.0, anchor=g)),
+        ):
             solution = solve_quasistatic(cube, NeoHookean(MU), symmetry + [drive], [0.5, 1.0])
-            largest[label].append(np.linalg.eigvalsh(element_fields(solution)["green_lagrange"]).max())
+            largest[label].append(
+                np.linalg.eigvalsh(element_fields(solution)["green_lagrange"]).max()
+            )
     assert largest["rigid"][1] / largest["rigid"][0] > 1.2
     assert largest["bonded"][1] / largest["bonded"][0] == pytest.approx(1.0, abs=0.02)
     assert largest["bonded"][1] < 0.5 * largest["rigid"][1]

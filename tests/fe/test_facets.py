@@ -29,13 +29,29 @@ CURVED_ELEMENT_MM = np.array(
 
 def one_element_mesh(nodes_mm: np.ndarray) -> MeshTet2:
     """A one-element MeshTet2 whose element has the given 10 nodes in local order."""
-    local_to_global = Basis(MeshTet(nodes_mm[:, :4].copy(), np.arange(4).reshape(4, 1)), ElementTetP2()).element_dofs[:, 0]
+    local_to_global = Basis(
+        MeshTet(nodes_mm[:, :4].copy(), np.arange(4).reshape(4, 1)), ElementTetP2()
+    ).element_dofs[:, 0]
     doflocs = np.zeros((3, 10))
     doflocs[:, local_to_global] = nodes_mm
     return MeshTet2(doflocs=doflocs, t=np.arange(4).reshape(4, 1))
 
 
-@pytest.mark.parametrize("nodes_mm", [CURVED_ELEMENT_MM, CURVED_ELEMENT_MM[:, :4] @ np.c_[np.eye(4), 0.5 * np.array([[1, 1, 0, 0], [0, 1, 1, 0], [1, 0, 1, 0], [1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1]]).T]], ids=["curved", "straight"])
+@pytest.mark.parametrize(
+    "nodes_mm",
+    [
+        CURVED_ELEMENT_MM,
+        CURVED_ELEMENT_MM[:, :4]
+        @ np.c_[
+            np.eye(4),
+            0.5
+            * np.array(
+                [[1, 1, 0, 0], [0, 1, 1, 0], [1, 0, 1, 0], [1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1]]
+            ).T,
+        ],
+    ],
+    ids=["curved", "straight"],
+)
 def test_divergence_theorem_on_a_curved_element(nodes_mm):
     """V = 1/3 oint x . n dA over the element's four curved faces equals the volume int detDF dX
     (both integrands polynomial: degree 4 on the faces, 6 in the cell, so exact at those orders),
@@ -58,7 +74,9 @@ def test_spring_matrix_integrates_on_the_curved_face(tube_mesh):
     from cardiocal.fe.solver import _spring_matrix, boundary_facets
 
     k_kpa_per_mm = 2.0
-    matrix = _spring_matrix(tube_mesh, boundary_facets(tube_mesh, "outer"), Spring("outer", k_kpa_per_mm))
+    matrix = _spring_matrix(
+        tube_mesh, boundary_facets(tube_mesh, "outer"), Spring("outer", k_kpa_per_mm)
+    )
     axial = np.zeros(matrix.shape[0])
     axial[2::3] = 1.0
     area_mm2 = axial @ matrix @ axial / k_kpa_per_mm

@@ -25,18 +25,30 @@ pytestmark = pytest.mark.slow
 def ccx():
     if shutil.which("ccx") is None:
         subprocess.run(["apt-get", "update", "-qq"], check=True)
-        subprocess.run(["apt-get", "install", "-y", "-qq", "calculix-ccx"], check=True, env={"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"})
+        subprocess.run(
+            ["apt-get", "install", "-y", "-qq", "calculix-ccx"],
+            check=True,
+            env={"DEBIAN_FRONTEND": "noninteractive", "PATH": "/usr/sbin:/usr/bin:/sbin:/bin"},
+        )
     return shutil.which("ccx")
 
 
 def test_calculix_matches_rivlin_on_the_same_mesh(ccx):
     """The deck writer and parser are right: CalculiX reproduces Rivlin's force and torque."""
-    exact = RivlinExtensionTorsion(10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0)
+    exact = RivlinExtensionTorsion(
+        10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0
+    )
     mesh = primitives.thick_tube(10.0, 20.0, 50.0, 5.0)
-    bcs = [PrescribedDisplacement(face, lambda X, t: exact.displacement(X, t)) for face in ("bottom", "top")]
+    bcs = [
+        PrescribedDisplacement(face, lambda X, t: exact.displacement(X, t))
+        for face in ("bottom", "top")
+    ]
     problem = Problem(mesh, NeoHookean(10.0), bcs)
     result = run_calculix(problem, 1.0, 10.0, "top", increments=10)
-    x = problem.space.nodes_mm[:, result.reaction_nodes].T + result.displacement_mm[result.reaction_nodes]
+    x = (
+        problem.space.nodes_mm[:, result.reaction_nodes].T
+        + result.displacement_mm[result.reaction_nodes]
+    )
     force = result.reaction_mn.sum(axis=0)
     moment = np.cross(x, result.reaction_mn).sum(axis=0)
     # K = 1000 mu: about 0.06 % compressibility error in the force
@@ -51,7 +63,9 @@ def test_calculix_verification(ccx, tmp_path):
     assert result["max_displacement_difference_relative"] < 5e-2
 
 
-def _glued_tube(element_mm: float, bed_kpa_per_mm: float = 10.0, glue_kpa_per_mm: float = 200.0) -> Problem:
+def _glued_tube(
+    element_mm: float, bed_kpa_per_mm: float = 10.0, glue_kpa_per_mm: float = 200.0
+) -> Problem:
     """The tube on a spring bed (10 kPa/mm) at its bottom, glued (200 kPa/mm) at its top to a plate
     that rises 6 mm and turns 10 degrees about the axis a unit of load: the phantom's springs."""
     from cardiocal.fe import Spring
@@ -59,10 +73,16 @@ def _glued_tube(element_mm: float, bed_kpa_per_mm: float = 10.0, glue_kpa_per_mm
     def plate(X, t):
         angle = np.deg2rad(10.0) * t
         c, s = np.cos(angle), np.sin(angle)
-        return np.vstack([(c - 1) * X[0] - s * X[1], s * X[0] + (c - 1) * X[1], np.full_like(X[0], 6.0 * t)])
+        return np.vstack(
+            [(c - 1) * X[0] - s * X[1], s * X[0] + (c - 1) * X[1], np.full_like(X[0], 6.0 * t)]
+        )
 
     mesh = primitives.thick_tube(10.0, 20.0, 40.0, element_mm)
-    return Problem(mesh, NeoHookean(36.75), [Spring("bottom", bed_kpa_per_mm), Spring("top", glue_kpa_per_mm, anchor=plate)])
+    return Problem(
+        mesh,
+        NeoHookean(36.75),
+        [Spring("bottom", bed_kpa_per_mm), Spring("top", glue_kpa_per_mm, anchor=plate)],
+    )
 
 
 def test_calculix_agrees_with_this_solver_on_a_spring_bed_and_a_glued_plate(ccx):
@@ -79,27 +99,47 @@ def test_calculix_agrees_with_this_solver_on_a_spring_bed_and_a_glued_plate(ccx)
     from cardiocal.fe.post import interpolate_p2, locate
     from cardiocal.fe.solver import boundary_facets
 
-    points = np.array([[15.0, 0.0, 5.0], [0.0, -13.0, 20.0], [-17.0, 3.0, 35.0], [11.0, 11.0, 38.0], [19.5, 0.0, 20.0]]).T
+    points = np.array(
+        [
+            [15.0, 0.0, 5.0],
+            [0.0, -13.0, 20.0],
+            [-17.0, 3.0, 35.0],
+            [11.0, 11.0, 38.0],
+            [19.5, 0.0, 20.0],
+        ]
+    ).T
 
     def at_points(problem, displacement):
-        return interpolate_p2(problem.space, displacement, locate(problem, points), gradient=False)[0]
+        return interpolate_p2(problem.space, displacement, locate(problem, points), gradient=False)[
+            0
+        ]
 
     def mean_slip_mm(problem, displacement):
         glue = next(bc for bc in problem.bcs if isinstance(bc, Spring) and bc.anchor is not None)
-        nodes = problem.space.ubasis.get_dofs(boundary_facets(problem.space.mesh, glue.boundary)).all()
+        nodes = problem.space.ubasis.get_dofs(
+            boundary_facets(problem.space.mesh, glue.boundary)
+        ).all()
         g = glue.anchor_displacement(problem.space.nodes_mm[:, nodes], 1.0).T
         return float(np.linalg.norm(displacement[-1, nodes] - g, axis=1).mean())
 
     problem = _glued_tube(5.0)
     solved = problem.solve([0.5, 1.0]).displacement_mm
     ours, scale = at_points(problem, solved), np.abs(at_points(problem, solved)).max()
-    calculix = run_calculix_states(problem, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
-    assert np.abs(at_points(problem, calculix) - ours).max() < 0.01 * scale, np.abs(at_points(problem, calculix) - ours).max() / scale
+    calculix = run_calculix_states(
+        problem, [0.5, 1.0], 36.75, increments=4, threads=2
+    ).displacement_mm
+    assert np.abs(at_points(problem, calculix) - ours).max() < 0.01 * scale, (
+        np.abs(at_points(problem, calculix) - ours).max() / scale
+    )
     slip = mean_slip_mm(problem, calculix)
 
     stiffer_bed = _glued_tube(5.0, bed_kpa_per_mm=20.0)
-    wrong = run_calculix_states(stiffer_bed, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
+    wrong = run_calculix_states(
+        stiffer_bed, [0.5, 1.0], 36.75, increments=4, threads=2
+    ).displacement_mm
     assert np.abs(at_points(stiffer_bed, wrong) - ours).max() > 0.02 * scale
     softer_glue = _glued_tube(5.0, glue_kpa_per_mm=100.0)
-    wrong = run_calculix_states(softer_glue, [0.5, 1.0], 36.75, increments=4, threads=2).displacement_mm
+    wrong = run_calculix_states(
+        softer_glue, [0.5, 1.0], 36.75, increments=4, threads=2
+    ).displacement_mm
     assert mean_slip_mm(softer_glue, wrong) == pytest.approx(2.0 * slip, rel=0.1)

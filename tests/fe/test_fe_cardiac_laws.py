@@ -16,7 +16,9 @@ def _field(n=6, seed=0):
     t, mu, theta = rng.uniform(0, 1, n), rng.uniform(0.3, 1.8, n), rng.uniform(-np.pi, np.pi, n)
     geometry = TruncatedEllipsoid()
     rs, rl = geometry.radii(t)
-    X = np.stack([rs * np.sin(mu) * np.cos(theta), rs * np.sin(mu) * np.sin(theta), -rl * np.cos(mu)])
+    X = np.stack(
+        [rs * np.sin(mu) * np.cos(theta), rs * np.sin(mu) * np.sin(theta), -rl * np.cos(mu)]
+    )
     return FibreField(geometry.frames(X, 90.0, -90.0)[:, None])
 
 
@@ -34,7 +36,9 @@ LAWS = {
     "holzapfel_ogden": HolzapfelOgden(FIBRES),
     "holzapfel_ogden_of_C": HolzapfelOgden(FIBRES, deviatoric=False),
     "active": ActiveStress(lambda t: 60.0 * t, FIBRES),
-    "guccione_active": CardiacModel(Guccione(2.0, 8.0, 2.0, 4.0, FIBRES), ActiveStress(lambda t: 60.0 * t, FIBRES)),
+    "guccione_active": CardiacModel(
+        Guccione(2.0, 8.0, 2.0, 4.0, FIBRES), ActiveStress(lambda t: 60.0 * t, FIBRES)
+    ),
 }
 
 
@@ -63,7 +67,9 @@ def test_guccione_with_equal_exponents_is_isotropic():
     F = _deformations()
     law = Guccione(10.0, 1.0, 1.0, 1.0, FIBRES, deviatoric=False)
     E = green_lagrange(F)
-    np.testing.assert_allclose(law.energy(F), 5.0 * np.expm1(np.einsum("...ij,...ij->...", E, E)), rtol=1e-12)
+    np.testing.assert_allclose(
+        law.energy(F), 5.0 * np.expm1(np.einsum("...ij,...ij->...", E, E)), rtol=1e-12
+    )
 
 
 def test_guccione_is_transversely_isotropic_about_the_fibre():
@@ -76,15 +82,21 @@ def test_guccione_is_transversely_isotropic_about_the_fibre():
     turned[..., 2, :] = -s * frames[..., 1, :] + c * frames[..., 2, :]
     swapped = frames[..., [1, 0, 2], :] * np.array([1.0, 1.0, -1.0])[:, None]
     energy = Guccione(2.0, 8.0, 2.0, 4.0, FIBRES).energy(F)
-    np.testing.assert_allclose(Guccione(2.0, 8.0, 2.0, 4.0, FibreField(turned)).energy(F), energy, rtol=1e-12)
-    assert not np.allclose(Guccione(2.0, 8.0, 2.0, 4.0, FibreField(swapped)).energy(F), energy, rtol=1e-3)
+    np.testing.assert_allclose(
+        Guccione(2.0, 8.0, 2.0, 4.0, FibreField(turned)).energy(F), energy, rtol=1e-12
+    )
+    assert not np.allclose(
+        Guccione(2.0, 8.0, 2.0, 4.0, FibreField(swapped)).energy(F), energy, rtol=1e-3
+    )
 
 
 def test_guccione_fibre_stretch_has_the_closed_form_stress():
     """Uniaxial fibre strain E11 = e (others 0, F = diag(sqrt(1 + 2e), 1, 1)): S11 = C bf e exp(bf e^2)."""
     e = 0.1
     F = np.diag([np.sqrt(1 + 2 * e), 1.0, 1.0])[None]
-    P, _ = Guccione(2.0, 8.0, 2.0, 4.0, uniform_fibres((1.0, 0.0, 0.0)), deviatoric=False).stress_and_tangent(F, False, False)
+    P, _ = Guccione(
+        2.0, 8.0, 2.0, 4.0, uniform_fibres((1.0, 0.0, 0.0)), deviatoric=False
+    ).stress_and_tangent(F, False, False)
     assert P[0, 0, 0] / F[0, 0, 0] == pytest.approx(2.0 * 8.0 * e * np.exp(8.0 * e**2), rel=1e-12)
     np.testing.assert_allclose(P[0][~np.eye(3, dtype=bool)], 0.0, atol=1e-14)
 

@@ -50,7 +50,11 @@ def _uniaxial(mesh, law):
         Fixed("xmin", (0,)),
         Fixed("ymin", (1,)),
         Fixed("zmin", (2,)),
-        PrescribedDisplacement("xmax", lambda X, t: np.vstack([np.full(X.shape[1], t * (STRETCH - 1) * LENGTH_MM), 0 * X[:2]]), (0,)),
+        PrescribedDisplacement(
+            "xmax",
+            lambda X, t: np.vstack([np.full(X.shape[1], t * (STRETCH - 1) * LENGTH_MM), 0 * X[:2]]),
+            (0,),
+        ),
     ]
     return solve_quasistatic(mesh, law, bcs, [0.5, 1.0], OPTIONS)
 
@@ -66,10 +70,16 @@ def _check_uniaxial(solution, sigma_xx):
     values = evaluate(solution, points)
     expected = np.zeros((7, 3, 3))
     expected[:, 0, 0] = sigma_xx
-    np.testing.assert_allclose(values.deformation_gradient, np.broadcast_to(np.diag([STRETCH, STRETCH**-0.5, STRETCH**-0.5]), (7, 3, 3)), atol=1e-8)
+    np.testing.assert_allclose(
+        values.deformation_gradient,
+        np.broadcast_to(np.diag([STRETCH, STRETCH**-0.5, STRETCH**-0.5]), (7, 3, 3)),
+        atol=1e-8,
+    )
     np.testing.assert_allclose(values.cauchy_kpa, expected, atol=1e-6 * sigma_xx)
     centroids = element_fields(solution)["cauchy_kpa"]
-    np.testing.assert_allclose(centroids, np.broadcast_to(expected[0], centroids.shape), atol=1e-6 * sigma_xx)
+    np.testing.assert_allclose(
+        centroids, np.broadcast_to(expected[0], centroids.shape), atol=1e-6 * sigma_xx
+    )
 
 
 @pytest.fixture(scope="module")
@@ -79,12 +89,16 @@ def fibres(beam_mesh):
 
 def test_guccione_with_active_tension_along_per_point_fibres(beam_mesh, fibres):
     """The active tension enters at the step's load (10 kPa at t = 1), the passive stress with the fibre frames."""
-    law = CardiacModel(Guccione(2.0, 8.0, 2.0, 4.0, fibres), ActiveStress(lambda t: TENSION_KPA * t, fibres))
+    law = CardiacModel(
+        Guccione(2.0, 8.0, 2.0, 4.0, fibres), ActiveStress(lambda t: TENSION_KPA * t, fibres)
+    )
     solution = _uniaxial(beam_mesh, law)
     _check_uniaxial(solution, _guccione_sigma(2.0, 8.0, 2.0, TENSION_KPA))
     # the first step (load 0.5) has half the tension and half the stretch increment
     half = evaluate(solution, np.array([[2.0], [0.5], [0.5]]), step=0)
-    assert half.cauchy_kpa[0, 0, 0] > 0 and half.cauchy_kpa[0, 0, 0] < 0.6 * _guccione_sigma(2.0, 8.0, 2.0, TENSION_KPA)
+    assert half.cauchy_kpa[0, 0, 0] > 0 and half.cauchy_kpa[0, 0, 0] < 0.6 * _guccione_sigma(
+        2.0, 8.0, 2.0, TENSION_KPA
+    )
 
 
 def test_holzapfel_ogden_along_per_point_fibres(beam_mesh, fibres):
@@ -92,7 +106,11 @@ def test_holzapfel_ogden_along_per_point_fibres(beam_mesh, fibres):
     solution = _uniaxial(beam_mesh, law)
     i1 = STRETCH**2 + 2 / STRETCH
     e1, ef = np.exp(law.b * (i1 - 3)), np.exp(law.bf * (STRETCH**2 - 1) ** 2)
-    _check_uniaxial(solution, STRETCH**2 * (law.a_kpa * e1 + 2 * law.af_kpa * (STRETCH**2 - 1) * ef) - law.a_kpa * e1 / STRETCH)
+    _check_uniaxial(
+        solution,
+        STRETCH**2 * (law.a_kpa * e1 + 2 * law.af_kpa * (STRETCH**2 - 1) * ef)
+        - law.a_kpa * e1 / STRETCH,
+    )
 
 
 def test_sampling_a_field_away_from_its_quadrature_points(beam_mesh, fibres):
@@ -108,4 +126,8 @@ def test_sampling_a_field_away_from_its_quadrature_points(beam_mesh, fibres):
     field = ellipsoid_fibres(mesh, 2)
     Xe = quadrature_points(mesh, 2)
     inside = Xe[:, :4, 0] * 0.7 + Xe[:, :4, 1] * 0.3
-    np.testing.assert_allclose(field.sample(inside, np.arange(4), Xe).data[:, 0], TruncatedEllipsoid().frames(inside, 90.0, -90.0), atol=1e-14)
+    np.testing.assert_allclose(
+        field.sample(inside, np.arange(4), Xe).data[:, 0],
+        TruncatedEllipsoid().frames(inside, 90.0, -90.0),
+        atol=1e-14,
+    )

@@ -38,7 +38,9 @@ def test_fibre_law_active_stress_and_open_pressure_surface(beam_mesh):
     options = Options(chunk_elements=37)
     n_q = quadrature_points(beam_mesh, options.quadrature_order).shape[2]
     fibres = FibreField(_random_frames((beam_mesh.t.shape[1], n_q), seed=8))
-    law = CardiacModel(Guccione(2.0, 8.0, 2.0, 4.0, fibres), ActiveStress(lambda t: 20.0 * t, fibres))
+    law = CardiacModel(
+        Guccione(2.0, 8.0, 2.0, 4.0, fibres), ActiveStress(lambda t: 20.0 * t, fibres)
+    )
     problem = Problem(beam_mesh, law, [Fixed("xmin"), Pressure("zmin", lambda t: 0.8 * t)], options)
     error, skew = _tangent_error(problem, load=0.6)
     assert error < 1e-6

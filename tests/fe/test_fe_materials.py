@@ -42,7 +42,12 @@ def test_small_strain_shear_modulus():
     gamma = 1e-6
     F = np.eye(3)[None].copy()
     F[0, 0, 1] = gamma
-    for law, mu in [(NeoHookean(10.0), 10.0), (MooneyRivlin(3.0, 2.0), 10.0), (Yeoh(5.0, 1.5, 0.4), 10.0), (Gent(10.0, 5.0), 10.0)]:
+    for law, mu in [
+        (NeoHookean(10.0), 10.0),
+        (MooneyRivlin(3.0, 2.0), 10.0),
+        (Yeoh(5.0, 1.5, 0.4), 10.0),
+        (Gent(10.0, 5.0), 10.0),
+    ]:
         P, _ = stress_and_tangent(law, F, isochoric=True, tangent=False)
         assert P[0, 0, 1] / gamma == pytest.approx(mu, rel=1e-5)
 

@@ -25,7 +25,10 @@ EXACT = RivlinExtensionTorsion(10.0, 20.0, 30.0, 1.2, np.deg2rad(20.0) / 30.0, i
 
 @pytest.fixture(scope="module")
 def tube_solution(tube_mesh):
-    bc = [PrescribedDisplacement(face, lambda X, t: EXACT.displacement(X, t)) for face in ("bottom", "top")]
+    bc = [
+        PrescribedDisplacement(face, lambda X, t: EXACT.displacement(X, t))
+        for face in ("bottom", "top")
+    ]
     return solve_quasistatic(tube_mesh, NeoHookean(10.0), bc, [0.5, 1.0])
 
 
@@ -43,7 +46,9 @@ def test_cavity_volume_follows_the_inner_radius(tube_solution):
     assert deformed / reference == pytest.approx(ratio, rel=5e-4)  # FE radius error at h = 6 mm
     # the outer surface's normals point away from its "cavity": the same formula gives minus its volume
     outer = -cavity_volume(tube_solution, "outer")
-    assert outer == pytest.approx(np.pi * float(EXACT.radius(20.0)) ** 2 * EXACT.stretch * 30.0, rel=1e-3)
+    assert outer == pytest.approx(
+        np.pi * float(EXACT.radius(20.0)) ** 2 * EXACT.stretch * 30.0, rel=1e-3
+    )
 
 
 def test_point_values_strain_and_stress(tube_solution):
@@ -57,7 +62,9 @@ def test_point_values_strain_and_stress(tube_solution):
     np.testing.assert_allclose(stress[:, 1, 2], 10.0 * 1.2 * r * EXACT.twist_rad_per_mm, rtol=1e-2)
     strain = cylindrical_components(values.green_lagrange, points, (0, 0, 0), (0, 0, 1))
     # C_ZZ = F_tZ^2 + F_zZ^2 = (r psi)^2 + lambda^2
-    np.testing.assert_allclose(strain[:, 2, 2], 0.5 * ((r * EXACT.twist_rad_per_mm) ** 2 + 1.2**2 - 1.0), atol=2e-3)
+    np.testing.assert_allclose(
+        strain[:, 2, 2], 0.5 * ((r * EXACT.twist_rad_per_mm) ** 2 + 1.2**2 - 1.0), atol=2e-3
+    )
     with pytest.raises(InputError, match="outside the reference mesh"):
         evaluate(tube_solution, np.array([[0.0], [0.0], [15.0]]))
 
@@ -113,7 +120,12 @@ def test_a_fold_between_the_quadrature_points_is_seen_at_the_nodes():
 
     from cardiocal.fe.post import node_jacobians
 
-    mesh = MeshTet2.from_mesh(MeshTet(np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]), np.array([[0], [1], [2], [3]])))
+    mesh = MeshTet2.from_mesh(
+        MeshTet(
+            np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]),
+            np.array([[0], [1], [2], [3]]),
+        )
+    )
     d = 0.3
     edge_node = int(np.argmin(np.linalg.norm(mesh.doflocs.T - [0.5, 0.0, 0.0], axis=1)))
     u = np.zeros((mesh.doflocs.shape[1], 3))

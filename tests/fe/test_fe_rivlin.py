@@ -31,9 +31,24 @@ def test_rivlin_verification(tmp_path):
     path = VERIFICATIONS["rivlin"](tmp_path)
     assert path == tmp_path / "rivlin.json"
     result = json.loads(path.read_text())
-    for key in ("mu_kpa", "radius_mm", "length_mm", "stretch", "twist_rad_per_mm_reference", "axial_force_n", "torque_n_mm", "dofs"):
+    for key in (
+        "mu_kpa",
+        "radius_mm",
+        "length_mm",
+        "stretch",
+        "twist_rad_per_mm_reference",
+        "axial_force_n",
+        "torque_n_mm",
+        "dofs",
+    ):
         assert key in result
-    exact = RivlinExtensionTorsion(result["mu_kpa"], result["radius_mm"], result["length_mm"], result["stretch"], result["twist_rad_per_mm_reference"])
+    exact = RivlinExtensionTorsion(
+        result["mu_kpa"],
+        result["radius_mm"],
+        result["length_mm"],
+        result["stretch"],
+        result["twist_rad_per_mm_reference"],
+    )
     assert result["axial_force_n"] == pytest.approx(exact.axial_force_mn * 1e-3, rel=5e-5)
     assert result["torque_n_mm"] == pytest.approx(exact.torque_mn_mm * 1e-3, rel=5e-5)
     study = result["study"]
@@ -51,5 +66,7 @@ def test_tube_mesh_convergence(tmp_path):
     """The benchmark tube: force and torque within 0.01 % of exact at h = 3 mm, errors falling with h."""
     result = json.loads(VERIFICATIONS["rivlin_tube"](tmp_path).read_text())
     coarse, fine = result["study"]
-    assert abs(fine["axial_force_relative_error"]) < 1e-4 and abs(fine["torque_relative_error"]) < 1e-4
+    assert (
+        abs(fine["axial_force_relative_error"]) < 1e-4 and abs(fine["torque_relative_error"]) < 1e-4
+    )
     assert fine["displacement_l2_relative_error"] < coarse["displacement_l2_relative_error"] / 3

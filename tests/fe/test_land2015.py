@@ -38,7 +38,9 @@ def _quarter_turn_mismatch(solution):
     u = solution.displacement_mm[-1].T
     distance, image = cKDTree(X.T).query(_quarter_turn(X).T)
     paired = distance < 1e-9
-    return np.abs(u[:, image[paired]] - _quarter_turn(u[:, paired])).max() / np.abs(u).max(), int(paired.sum())
+    return np.abs(u[:, image[paired]] - _quarter_turn(u[:, paired])).max() / np.abs(u).max(), int(
+        paired.sum()
+    )
 
 
 #: the coarsest ventricle mesh the default tests use (8,891-10,264 dofs; at ndiv 0.7 skfem's facet
@@ -78,7 +80,9 @@ def test_problem1_beam_bends_up_and_matches_the_reference(beam_run):
     mid-plane. The coarsest mesh (h = 1 mm, 1,464 dofs) is within 0.03 mm of the reference."""
     x, y, z = beam_run.values["p1_endpoint_mm"]
     assert z > 4.0 and x < 9.5
-    assert abs(y - 0.5) < 5e-3  # the unstructured mesh is only approximately symmetric about y = 0.5
+    assert (
+        abs(y - 0.5) < 5e-3
+    )  # the unstructured mesh is only approximately symmetric about y = 0.5
     assert z == pytest.approx(REF["p1_endpoint_mm"][2], abs=0.03)
     assert x == pytest.approx(REF["p1_endpoint_mm"][0], abs=0.02)
 
@@ -97,10 +101,14 @@ def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
     from cardiocal.fe.post import cavity_volume
 
     volume_0 = _truncated_volume(7.0, 17.0)
-    assert cavity_volume(inflation.solution, "endocardium", step=None) == pytest.approx(volume_0, rel=2e-4)  # P2 geometry, ndiv 0.8
+    assert cavity_volume(inflation.solution, "endocardium", step=None) == pytest.approx(
+        volume_0, rel=2e-4
+    )  # P2 geometry, ndiv 0.8
     v = inflation.values
     assert v["p2_apex_endo_z_mm"] < -17.0 - 2.0 and v["p2_apex_epi_z_mm"] < -20.0 - 2.0
-    assert v["p2_apex_endo_z_mm"] - (-17.0) < v["p2_apex_epi_z_mm"] - (-20.0)  # the wall thins at the apex
+    assert v["p2_apex_endo_z_mm"] - (-17.0) < v["p2_apex_epi_z_mm"] - (
+        -20.0
+    )  # the wall thins at the apex
     assert v["p2_cavity_volume_mm3"] > 1.5 * volume_0
     mismatch, pairs = _quarter_turn_mismatch(inflation.solution)
     assert pairs > 300 and mismatch < 0.02, (pairs, mismatch)
@@ -113,7 +121,9 @@ def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
 def contraction():
     from dataclasses import replace
 
-    return land2015.run(3, COARSE, replace(land2015.OPTIONS, quadrature_order=2), steps=1, final_load=0.3)
+    return land2015.run(
+        3, COARSE, replace(land2015.OPTIONS, quadrature_order=2), steps=1, final_load=0.3
+    )
 
 
 def test_problem3_contraction_shortens_empties_and_twists_symmetrically(contraction):
@@ -134,7 +144,16 @@ def test_problem3_contraction_shortens_empties_and_twists_symmetrically(contract
 
 
 def _row(problem, level, dofs, **values):
-    return {"problem": problem, "level": level, "dofs": dofs, "elements": dofs // 5, "newton_iterations": 9, "cutbacks": 0, "wall_s": 1.0, **values}
+    return {
+        "problem": problem,
+        "level": level,
+        "dofs": dofs,
+        "elements": dofs // 5,
+        "newton_iterations": 9,
+        "cutbacks": 0,
+        "wall_s": 1.0,
+        **values,
+    }
 
 
 def test_study_outputs_judge_convergence_per_quantity(tmp_path):
@@ -142,8 +161,22 @@ def test_study_outputs_judge_convergence_per_quantity(tmp_path):
     when it changed by <= 3 x 0.05 mm / r relatively (r: the equivalent sphere's radius, 7.54 mm for
     1796 mm^3: 1.99 %, i.e. 35.7 mm^3); the finest level gives the issue's keys; rows may come in any order."""
     rows = [
-        _row(3, 2.0, 60000, p3_apex_endo_z_mm=-12.30, p3_apex_epi_z_mm=-15.40, p3_cavity_volume_mm3=1796.0),
-        _row(3, 1.0, 15000, p3_apex_endo_z_mm=-12.34, p3_apex_epi_z_mm=-15.46, p3_cavity_volume_mm3=1760.0),
+        _row(
+            3,
+            2.0,
+            60000,
+            p3_apex_endo_z_mm=-12.30,
+            p3_apex_epi_z_mm=-15.40,
+            p3_cavity_volume_mm3=1796.0,
+        ),
+        _row(
+            3,
+            1.0,
+            15000,
+            p3_apex_endo_z_mm=-12.34,
+            p3_apex_epi_z_mm=-15.46,
+            p3_cavity_volume_mm3=1760.0,
+        ),
         _row(1, 1.0, 1464, p1_endpoint_x_mm=9.18, p1_endpoint_y_mm=0.5, p1_endpoint_z_mm=4.15),
         _row(1, 0.5, 3187, p1_endpoint_x_mm=9.17, p1_endpoint_y_mm=0.5, p1_endpoint_z_mm=4.16),
     ]
@@ -152,12 +185,23 @@ def test_study_outputs_judge_convergence_per_quantity(tmp_path):
     assert payload["p1_endpoint_mm"] == [9.17, 0.5, 4.16] and payload["p1_dofs"] == 3187
     assert payload["p3_apex_endo_z_mm"] == -12.30 and payload["p3_dofs"] == 60000
     verdict = {key: entry["converged"] for key, entry in payload["convergence"]["p3"].items()}
-    assert verdict == {"p3_apex_endo_z_mm": True, "p3_apex_epi_z_mm": False, "p3_cavity_volume_mm3": False}
+    assert verdict == {
+        "p3_apex_endo_z_mm": True,
+        "p3_apex_epi_z_mm": False,
+        "p3_cavity_volume_mm3": False,
+    }
     endo = payload["convergence"]["p3"]["p3_apex_endo_z_mm"]
-    assert endo["last_change"] == pytest.approx(0.04) and endo["difference_from_reference"] == pytest.approx(0.047)
+    assert endo["last_change"] == pytest.approx(0.04) and endo[
+        "difference_from_reference"
+    ] == pytest.approx(0.047)
     near = land2015.convergence([rows[1] | {"p3_cavity_volume_mm3": 1761.0}, rows[0]])
     assert near["p3_cavity_volume_mm3"]["converged"]  # 35.0 mm^3
-    assert [line.split(",")[1] for line in csv_path.read_text().splitlines()[1:]] == ["1", "0.5", "1", "2"]
+    assert [line.split(",")[1] for line in csv_path.read_text().splitlines()[1:]] == [
+        "1",
+        "0.5",
+        "1",
+        "2",
+    ]
     assert png_path.stat().st_size > 10_000
 
 
@@ -180,6 +224,13 @@ def test_refinement_study_converges_to_the_reference(tmp_path):
         values = [row[key] for row in study if key in row]
         changes = np.abs(np.diff(values))
         assert changes[-1] < changes[0], (key, values)
-    for key in ("p1_endpoint_mm", "p2_apex_endo_z_mm", "p3_cavity_volume_mm3", "p1_dofs", "p2_dofs", "p3_dofs"):
+    for key in (
+        "p1_endpoint_mm",
+        "p2_apex_endo_z_mm",
+        "p3_cavity_volume_mm3",
+        "p1_dofs",
+        "p2_dofs",
+        "p3_dofs",
+    ):
         assert key in payload
     assert (tmp_path / "land2015_convergence.png").stat().st_size > 10_000

@@ -13,7 +13,13 @@ from cardiocal.fe.solver import Problem
 
 def constrained_tube_tangent(tube_mesh) -> sp.csr_matrix:
     """Upper triangle of the Newton matrix of the twisted, stretched tube, Dirichlet rows cleared."""
-    top = RigidMotion("top", (0.0, 0.0, 30.0), (0.0, 0.0, 1.0), theta_rad=lambda t: t * np.deg2rad(20.0), w_mm=lambda t: 6.0 * t)
+    top = RigidMotion(
+        "top",
+        (0.0, 0.0, 30.0),
+        (0.0, 0.0, 1.0),
+        theta_rad=lambda t: t * np.deg2rad(20.0),
+        w_mm=lambda t: 6.0 * t,
+    )
     problem = Problem(tube_mesh, NeoHookean(10.0), [Fixed("bottom"), top])
     state = problem.reference_state()
     state[problem.dirichlet_dofs] = problem.dirichlet_values(0.5)
@@ -25,11 +31,15 @@ def constrained_tube_tangent(tube_mesh) -> sp.csr_matrix:
 
 @pytest.mark.parametrize("factorisation", [PardisoFactorisation, SuperLUFactorisation])
 @pytest.mark.parametrize("with_skew", [False, True])
-def test_solve_and_unrefined_apply_both_solve_the_mixed_tangent(tube_mesh, factorisation, with_skew):
+def test_solve_and_unrefined_apply_both_solve_the_mixed_tangent(
+    tube_mesh, factorisation, with_skew
+):
     upper = constrained_tube_tangent(tube_mesh)
     n = upper.shape[0]
     skew = None
-    if with_skew:  # a follower-pressure-like skew part makes the system unsymmetric (PARDISO type 11)
+    if (
+        with_skew
+    ):  # a follower-pressure-like skew part makes the system unsymmetric (PARDISO type 11)
         block = sp.random(n, n, density=1e-4, random_state=np.random.default_rng(5)).tocsr()
         skew = 1e-3 * abs(upper).max() * (block - block.T).tocsr()
     matrix = full_matrix(upper) if skew is None else full_matrix(upper) + skew

@@ -34,7 +34,12 @@ def test_pulled_bar_sensitivities_are_the_exact_ones(beam_mesh):
     anchor = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
 
     def problem_of(theta):
-        return NeoHookean(theta[0]), [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), Spring("xmin", theta[1], 0.0, anchor=anchor)]
+        return NeoHookean(theta[0]), [
+            Fixed("xmax", (0,)),
+            Fixed("ymin", (1,)),
+            Fixed("zmin", (2,)),
+            Spring("xmin", theta[1], 0.0, anchor=anchor),
+        ]
 
     theta = np.array([MU, 4.0])
     problem = Problem(beam_mesh, *problem_of(theta))
@@ -44,12 +49,21 @@ def test_pulled_bar_sensitivities_are_the_exact_ones(beam_mesh):
     for step, t in enumerate(solution.times):
         mu, k = theta
         pull = t * d
-        stretch = brentq(lambda s: mu * (s - s**-2) - k * (pull - (s - 1) * LENGTH), 1.0, 1.0 + pull / LENGTH)
+        stretch = brentq(
+            lambda s: mu * (s - s**-2) - k * (pull - (s - 1) * LENGTH), 1.0, 1.0 + pull / LENGTH
+        )
         dF_dl = mu * (1 + 2 * stretch**-3) + k * LENGTH
         for j, dF in enumerate((stretch - stretch**-2, -(pull - (stretch - 1) * LENGTH))):
             dl = -dF / dF_dl
-            exact = dl * np.vstack([X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]).T
-            np.testing.assert_allclose(found.displacement_mm[step, j], exact, atol=1e-9 * np.abs(exact).max())
+            exact = (
+                dl
+                * np.vstack(
+                    [X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]
+                ).T
+            )
+            np.testing.assert_allclose(
+                found.displacement_mm[step, j], exact, atol=1e-9 * np.abs(exact).max()
+            )
 
 
 def twist_and_press(X: np.ndarray, t: float) -> np.ndarray:
@@ -61,7 +75,10 @@ def tube_problem_of(theta):
     """The phantom's FE parameters on the tube: shear modulus, Yeoh stiffening C2/C1, base-support
     stiffness (bottom on an elastic foundation) and the stiffness of the top's bond to its drive."""
     mu, stiffening, base_k, bond_k = theta
-    return Yeoh(0.5 * mu, 0.5 * stiffening * mu, 0.0), [Spring("bottom", base_k), Spring("top", bond_k, anchor=twist_and_press)]
+    return Yeoh(0.5 * mu, 0.5 * stiffening * mu, 0.0), [
+        Spring("bottom", base_k),
+        Spring("top", bond_k, anchor=twist_and_press),
+    ]
 
 
 def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh):
@@ -82,17 +99,27 @@ def test_tube_sensitivities_match_central_differences_of_whole_solves(tube_mesh)
     for j, name in enumerate(names):
         h = 1e-4 * theta[j]
         shift = h * np.eye(theta.size)[j]
-        plus, minus = (Problem(tube_mesh, *tube_problem_of(theta + s), options, space=problem.space).solve(steps) for s in (shift, -shift))
+        plus, minus = (
+            Problem(tube_mesh, *tube_problem_of(theta + s), options, space=problem.space).solve(
+                steps
+            )
+            for s in (shift, -shift)
+        )
         difference = (plus.displacement_mm - minus.displacement_mm) / (2 * h)
         tangent = found.displacement_mm[:, j]
         assert np.abs(tangent).max() > 1e-3 / theta[j], name  # every parameter moves the tube
         error = np.abs(tangent - difference).max() / np.abs(difference).max()
         assert error < 1e-6, (name, error)
         for step in range(len(steps)):
-            moved = (evaluate(plus, points, step).displacement_mm - evaluate(minus, points, step).displacement_mm) / (2 * h)
+            moved = (
+                evaluate(plus, points, step).displacement_mm
+                - evaluate(minus, points, step).displacement_mm
+            ) / (2 * h)
             np.testing.assert_allclose(at_points[step, j], moved, atol=1e-6 * np.abs(moved).max())
         pressure = (plus.pressure_kpa - minus.pressure_kpa) / (2 * h)
-        assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), name
+        assert np.abs(found.pressure_kpa[:, j] - pressure).max() < 1e-6 * np.abs(pressure).max(), (
+            name
+        )
 
 
 def test_sensitivities_on_a_reused_factorisation_are_the_direct_ones(tube_mesh):
@@ -103,14 +130,18 @@ def test_sensitivities_on_a_reused_factorisation_are_the_direct_ones(tube_mesh):
     names = ("mu_kpa", "stiffening", "base_k_kpa_per_mm", "bond_k_kpa_per_mm")
     found = {}
     for reuse_from in (10**9, 0):
-        options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13, reuse_from_dofs=reuse_from)
+        options = Options(
+            relative_tolerance=1e-12, absolute_tolerance=1e-13, reuse_from_dofs=reuse_from
+        )
         problem = Problem(tube_mesh, *tube_problem_of(theta), options)
         solution = problem.solve([0.25, 0.5, 0.75, 1.0])
         found[reuse_from] = sensitivities(tube_problem_of, names, theta, problem, solution)
     direct, reused = found[10**9], found[0]
     for j, name in enumerate(names):
         scale = np.abs(direct.displacement_mm[:, j]).max()
-        assert np.abs(reused.displacement_mm[:, j] - direct.displacement_mm[:, j]).max() < 1e-7 * scale, name
+        assert (
+            np.abs(reused.displacement_mm[:, j] - direct.displacement_mm[:, j]).max() < 1e-7 * scale
+        ), name
 
 
 def test_bar_pulled_rigidly_has_the_exact_flexibility_sensitivity(beam_mesh):
@@ -119,14 +150,26 @@ def test_bar_pulled_rigidly_has_the_exact_flexibility_sensitivity(beam_mesh):
     f = 0 (l = 1 + d/L), so du/df = dl/df (X - L, -Y / (2 l^3/2), -Z / (2 l^3/2))."""
     d = 1.0
     pull = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
-    problem = Problem(beam_mesh, NeoHookean(MU), [Fixed("xmax", (0,)), Fixed("ymin", (1,)), Fixed("zmin", (2,)), PrescribedDisplacement("xmin", pull, (0,))])
+    problem = Problem(
+        beam_mesh,
+        NeoHookean(MU),
+        [
+            Fixed("xmax", (0,)),
+            Fixed("ymin", (1,)),
+            Fixed("zmin", (2,)),
+            PrescribedDisplacement("xmin", pull, (0,)),
+        ],
+    )
     solution = problem.solve([0.5, 1.0])
     found = flexibility_sensitivity(problem, solution, "xmin")
     X = problem.space.nodes_mm
     for step, t in enumerate(solution.times):
         stretch = 1.0 + t * d / LENGTH
         dl = -MU * (stretch - stretch**-2) / LENGTH
-        exact = dl * np.vstack([X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]).T
+        exact = (
+            dl
+            * np.vstack([X[0] - LENGTH, -0.5 * stretch**-1.5 * X[1], -0.5 * stretch**-1.5 * X[2]]).T
+        )
         np.testing.assert_allclose(found[step], exact, atol=1e-9 * np.abs(exact).max())
 
 
@@ -135,14 +178,30 @@ def test_fixed_base_flexibility_matches_stiff_supports(tube_mesh):
     base at f = 0 against the Richardson extrapolation 2 D(h) - D(2 h) of the one-sided differences
     D(h) = (u(f = h) - u(0)) / h of whole solves on a spring base (error O(h^2))."""
     options = Options(relative_tolerance=1e-12, absolute_tolerance=1e-13)
-    drive = RigidMotion("top", axis_point_mm=(0.0, 0.0, 30.0), axis_direction=(0.0, 0.0, 1.0), theta_rad=lambda t: 0.3 * t, w_mm=lambda t: -3.0 * t)
+    drive = RigidMotion(
+        "top",
+        axis_point_mm=(0.0, 0.0, 30.0),
+        axis_direction=(0.0, 0.0, 1.0),
+        theta_rad=lambda t: 0.3 * t,
+        w_mm=lambda t: -3.0 * t,
+    )
     material, steps = NeoHookean(MU), [0.5, 1.0]
     problem = Problem(tube_mesh, material, [Fixed("bottom"), drive], options)
     solution = problem.solve(steps)
     found = flexibility_sensitivity(problem, solution, "bottom")
 
     def supported(f):
-        return Problem(tube_mesh, material, [Spring("bottom", 1.0 / f), drive], options, space=problem.space).solve(steps).displacement_mm
+        return (
+            Problem(
+                tube_mesh,
+                material,
+                [Spring("bottom", 1.0 / f), drive],
+                options,
+                space=problem.space,
+            )
+            .solve(steps)
+            .displacement_mm
+        )
 
     h = 1e-4 / MU  # f mu = 1e-4 mm: the base moves by ~1e-4 of the drive
     one_sided = [(supported(f) - solution.displacement_mm) / f for f in (h, 2 * h)]
@@ -152,7 +211,9 @@ def test_fixed_base_flexibility_matches_stiff_supports(tube_mesh):
     assert error < 1e-5, error
 
 
-def test_warm_start_from_a_nearby_solution_converges_to_the_same_state_in_fewer_iterations(tube_mesh):
+def test_warm_start_from_a_nearby_solution_converges_to_the_same_state_in_fewer_iterations(
+    tube_mesh,
+):
     """Re-solving at parameters 1 % away with the old solution as the Newton start of every step
     (``Problem.solve(guess=...)``, as a Gauss-Newton fit re-solves at its iterates) gives the cold
     solve's state and needs fewer iterations; a guess at other load steps is refused."""
@@ -162,7 +223,9 @@ def test_warm_start_from_a_nearby_solution_converges_to_the_same_state_in_fewer_
     old = Problem(tube_mesh, *tube_problem_of(theta), options).solve(steps)
     moved = Problem(tube_mesh, *tube_problem_of(1.01 * theta), options, space=old.space)
     cold, warm = moved.solve(steps), moved.solve(steps, guess=old)
-    np.testing.assert_allclose(warm.displacement_mm, cold.displacement_mm, atol=1e-9 * np.abs(cold.displacement_mm).max())
+    np.testing.assert_allclose(
+        warm.displacement_mm, cold.displacement_mm, atol=1e-9 * np.abs(cold.displacement_mm).max()
+    )
     assert len(warm.iterations) < len(cold.iterations), (len(warm.iterations), len(cold.iterations))
     with pytest.raises(InputError, match="guess"):
         moved.solve([0.4, 1.0], guess=old)

@@ -22,7 +22,9 @@ from cardiocal.imaging.tagged_io import read_tagged_series
 
 @pytest.fixture
 def stack_nii(tmp_path):
-    image = sitk.GetImageFromArray(np.random.default_rng(0).normal(100.0, 10.0, (6, 16, 16)).astype(np.float32))
+    image = sitk.GetImageFromArray(
+        np.random.default_rng(0).normal(100.0, 10.0, (6, 16, 16)).astype(np.float32)
+    )
     image.SetSpacing((0.5, 0.5, 2.0))
     path = tmp_path / "stack.nii"
     sitk.WriteImage(image, str(path))
@@ -55,7 +57,9 @@ def test_a_folder_given_as_the_stack_is_named(tmp_path):
 def test_a_damaged_tagged_series_is_named(repo_root, tmp_path, damage):
     path = tmp_path / "case_A.h5"
     shipped = (repo_root / "data" / "raw" / "tagged" / "case_A.h5").read_bytes()
-    path.write_bytes(b"time_s,frame\n0,1\n" if damage == "foreign" else shipped[: int(0.5 * len(shipped))])
+    path.write_bytes(
+        b"time_s,frame\n0,1\n" if damage == "foreign" else shipped[: int(0.5 * len(shipped))]
+    )
     with pytest.raises(InputError, match=r"case_A.h5: not a readable HDF5 file"):
         read_tagged_series(path)
 
@@ -63,9 +67,13 @@ def test_a_damaged_tagged_series_is_named(repo_root, tmp_path, damage):
 @pytest.mark.parametrize("spacing_mm", [(0.0005, 0.0005, 0.002), (500.0, 500.0, 2000.0)])
 def test_a_spacing_in_the_wrong_unit_is_refused(tmp_path, spacing_mm):
     """A spacing written in m (or um) puts the field of view at a fraction of a mm (or metres)."""
-    image = sitk.GetImageFromArray(np.random.default_rng(0).normal(100.0, 10.0, (6, 16, 16)).astype(np.float32))
+    image = sitk.GetImageFromArray(
+        np.random.default_rng(0).normal(100.0, 10.0, (6, 16, 16)).astype(np.float32)
+    )
     image.SetSpacing(spacing_mm)
     path = tmp_path / "stack.nii"
     sitk.WriteImage(image, str(path))
-    with pytest.raises(InputError, match=r"stack.nii: spacing: voxel spacing .* not a heart or phantom stack"):
+    with pytest.raises(
+        InputError, match=r"stack.nii: spacing: voxel spacing .* not a heart or phantom stack"
+    ):
         read_stack(path)

@@ -21,7 +21,9 @@ from cardiocal.synth.tagged import truth_on_grid
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
 
 RAW = Path("data/raw/tagged")
-PEAK_FRAMES = slice(0, 9)  # 0, 0.05, ..., 0.4 s: up to the peak of E_zz (at 0.1 s steps the motion between frames exceeds half the tag spacing)
+PEAK_FRAMES = slice(
+    0, 9
+)  # 0, 0.05, ..., 0.4 s: up to the peak of E_zz (at 0.1 s steps the motion between frames exceeds half the tag spacing)
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +33,26 @@ def case_a():
     series = read_tagged_series(RAW / "case_A.h5")
     sectors = read_sectors(RAW / "sectors.yaml", series.grid)
     measured = register_series(series.frames[PEAK_FRAMES], series.grid, BsdirSettings())
-    truth = truth_on_grid(TRUTH_RUN_DIR / "case_A_slice.h5", series.grid, series.slice_axes, series.slice_origin_mm, series.frame_time_s[PEAK_FRAMES])
+    truth = truth_on_grid(
+        TRUTH_RUN_DIR / "case_A_slice.h5",
+        series.grid,
+        series.slice_axes,
+        series.slice_origin_mm,
+        series.frame_time_s[PEAK_FRAMES],
+    )
     exact = long_axis_cylindrical(green_strain_2d(truth[..., :2], series.grid), series.grid)
-    masks = {name: mask & np.all(np.isfinite(exact["Err"]), axis=0) for name, mask in sectors.items()}
+    masks = {
+        name: mask & np.all(np.isfinite(exact["Err"]), axis=0) for name, mask in sectors.items()
+    }
     strain = long_axis_cylindrical(green_strain_2d(measured, series.grid), series.grid)
-    return {"grid": series.grid, "measured": measured, "truth": truth[..., :2], "exact": exact, "strain": strain, "masks": masks}
+    return {
+        "grid": series.grid,
+        "measured": measured,
+        "truth": truth[..., :2],
+        "exact": exact,
+        "strain": strain,
+        "masks": masks,
+    }
 
 
 def test_registration_recovers_the_truth_ezz_in_sector_a(case_a):
@@ -72,7 +89,10 @@ def test_displacement_within_a_third_of_a_pixel(case_a):
 
 
 TUBE_GRID = SliceGrid((50, 64), (1.4, 1.4), (-44.1, -69.3))
-TUBE_SECTORS = [[[-24, -40], [-16, -40], [-16, -30], [-24, -30]], [[16, -40], [24, -40], [24, -30], [16, -30]]]
+TUBE_SECTORS = [
+    [[-24, -40], [-16, -40], [-16, -30], [-24, -30]],
+    [[16, -40], [24, -40], [24, -30], [16, -30]],
+]
 
 
 def tube_wall(X: np.ndarray) -> np.ndarray:
@@ -87,8 +107,20 @@ def test_tag_fading_on_a_static_wall(metric, low, high):
     correlation metric cannot map tags and water with one linear relation and widens the wall
     (E_rr ~ +0.14 at 0.9 s), Mattes mutual information stays at the noise (|E_rr| < 0.03)."""
     rng = np.random.default_rng(0)
-    frames = np.stack([render_tagged_frame(TUBE_GRID, t, np.zeros_like, tube_wall, TagSettings(noise_sd=0.03), rng) for t in (0.0, 0.45, 0.9)])
-    strain = long_axis_cylindrical(green_strain_2d(register_series(frames, TUBE_GRID, BsdirSettings(metric=metric)), TUBE_GRID), TUBE_GRID)
+    frames = np.stack(
+        [
+            render_tagged_frame(
+                TUBE_GRID, t, np.zeros_like, tube_wall, TagSettings(noise_sd=0.03), rng
+            )
+            for t in (0.0, 0.45, 0.9)
+        ]
+    )
+    strain = long_axis_cylindrical(
+        green_strain_2d(
+            register_series(frames, TUBE_GRID, BsdirSettings(metric=metric)), TUBE_GRID
+        ),
+        TUBE_GRID,
+    )
     for polygon in TUBE_SECTORS:
         radial = abs(sector_mean(strain["Err"][-1], polygon_mask(TUBE_GRID, polygon)))
         assert low < radial < high

@@ -35,28 +35,43 @@ def shear(amount):
 def rotation(amount):
     """Torsion about the long axis seen in a short-axis slice: a rigid rotation (zero strain)."""
     c, s = np.cos(amount), np.sin(amount)
-    return lambda X: np.stack([(c - 1) * X[:, 0] - s * X[:, 1], s * X[:, 0] + (c - 1) * X[:, 1]], axis=1)
+    return lambda X: np.stack(
+        [(c - 1) * X[:, 0] - s * X[:, 1], s * X[:, 0] + (c - 1) * X[:, 1]], axis=1
+    )
 
 
 def square(X):
     return (np.abs(X[:, 0]) < TISSUE_HALF_WIDTH_MM) & (np.abs(X[:, 1]) < TISSUE_HALF_WIDTH_MM)
 
 
-@pytest.mark.parametrize("family, final", [(stretch, 0.10), (shear, 0.15), (rotation, np.deg2rad(20.0))])
+@pytest.mark.parametrize(
+    "family, final", [(stretch, 0.10), (shear, 0.15), (rotation, np.deg2rad(20.0))]
+)
 def test_bsdir_recovers_analytic_deformation(family, final):
     rng = np.random.default_rng(0)
     times = np.linspace(0.0, 0.4, 5)
-    frames = np.stack([render_tagged_frame(GRID, t, family(final * t / times[-1]), square, TagSettings(), rng) for t in times])
+    frames = np.stack(
+        [
+            render_tagged_frame(GRID, t, family(final * t / times[-1]), square, TagSettings(), rng)
+            for t in times
+        ]
+    )
     displacement = register_series(frames, GRID, BsdirSettings())
     centres = GRID.pixel_centres_mm().reshape(-1, 2)
     truth = family(final)(centres).reshape(GRID.shape + (2,))
     inner = polygon_mask(GRID, [[-22, -22], [22, -22], [22, 22], [-22, 22]])
-    rmse_px = np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner])) / GRID.spacing_mm[0]
+    rmse_px = (
+        np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner]))
+        / GRID.spacing_mm[0]
+    )
     assert rmse_px < 1 / 3
     measured = long_axis_cylindrical(green_strain_2d(displacement[-1], GRID), GRID)
     exact = long_axis_cylindrical(green_strain_2d(truth, GRID), GRID)
     for component in ("Err", "Ezz"):
-        assert abs(sector_mean(measured[component], inner) - sector_mean(exact[component], inner)) < 0.01, component
+        assert (
+            abs(sector_mean(measured[component], inner) - sector_mean(exact[component], inner))
+            < 0.01
+        ), component
     # a rigid rotation has no strain; a strain that is there must be seen (the test can fail)
     if family is stretch:
         assert sector_mean(measured["Ezz"], inner) == pytest.approx(0.5 * (1.1**2 - 1), abs=0.01)
@@ -65,7 +80,9 @@ def test_bsdir_recovers_analytic_deformation(family, final):
 def long_axis_torsion(twist_rad_per_mm):
     """Torsion about the long axis (c1 = 0 line), theta = tau z, seen in the long-axis slice y = 0
     (c1 = x, c2 = z): the in-plane part of u = (x (cos theta - 1), 0, x sin theta)."""
-    return lambda X: np.stack([X[:, 0] * (np.cos(twist_rad_per_mm * X[:, 1]) - 1), np.zeros(len(X))], axis=1)
+    return lambda X: np.stack(
+        [X[:, 0] * (np.cos(twist_rad_per_mm * X[:, 1]) - 1), np.zeros(len(X))], axis=1
+    )
 
 
 def test_bsdir_recovers_torsion_in_the_long_axis_slice():
@@ -74,27 +91,57 @@ def test_bsdir_recovers_torsion_in_the_long_axis_slice():
     twist = 0.015  # rad/mm: 0.33 rad at z = 22 mm, |E_rr| up to 0.05
     rng = np.random.default_rng(1)
     times = np.linspace(0.0, 0.4, 5)
-    frames = np.stack([render_tagged_frame(GRID, t, long_axis_torsion(twist * t / times[-1]), square, TagSettings(), rng) for t in times])
+    frames = np.stack(
+        [
+            render_tagged_frame(
+                GRID, t, long_axis_torsion(twist * t / times[-1]), square, TagSettings(), rng
+            )
+            for t in times
+        ]
+    )
     displacement = register_series(frames, GRID, BsdirSettings())
-    truth = long_axis_torsion(twist)(GRID.pixel_centres_mm().reshape(-1, 2)).reshape(GRID.shape + (2,))
+    truth = long_axis_torsion(twist)(GRID.pixel_centres_mm().reshape(-1, 2)).reshape(
+        GRID.shape + (2,)
+    )
     inner = polygon_mask(GRID, [[-22, -22], [22, -22], [22, 22], [-22, 22]])
-    rmse_px = np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner])) / GRID.spacing_mm[0]
+    rmse_px = (
+        np.sqrt(np.mean(np.sum((displacement[-1] - truth) ** 2, axis=-1)[inner]))
+        / GRID.spacing_mm[0]
+    )
     assert rmse_px < 1 / 3
     measured = long_axis_cylindrical(green_strain_2d(displacement[-1], GRID), GRID)
     exact = long_axis_cylindrical(green_strain_2d(truth, GRID), GRID)
-    sectors = {"apical": polygon_mask(GRID, [[-22, -22], [22, -22], [22, -8], [-22, -8]]), "basal": polygon_mask(GRID, [[-22, 8], [22, 8], [22, 22], [-22, 22]])}
+    sectors = {
+        "apical": polygon_mask(GRID, [[-22, -22], [22, -22], [22, -8], [-22, -8]]),
+        "basal": polygon_mask(GRID, [[-22, 8], [22, 8], [22, 22], [-22, 22]]),
+    }
     for name, sector in sectors.items():
         for component in ("Err", "Ezz", "Erz"):
-            assert abs(sector_mean(measured[component], sector) - sector_mean(exact[component], sector)) < 0.01, (name, component)
+            assert (
+                abs(
+                    sector_mean(measured[component], sector) - sector_mean(exact[component], sector)
+                )
+                < 0.01
+            ), (name, component)
         # the strain is there and is seen: E_rr and E_rz both clearly negative away from z = 0
-        assert sector_mean(measured["Err"], sector) < -0.01 and sector_mean(measured["Erz"], sector) * np.sign(sector_mean(exact["Erz"], sector)) > 0.01, name
+        assert (
+            sector_mean(measured["Err"], sector) < -0.01
+            and sector_mean(measured["Erz"], sector) * np.sign(sector_mean(exact["Erz"], sector))
+            > 0.01
+        ), name
 
 
 def test_green_strain_of_exact_fields():
     centres = GRID.pixel_centres_mm().reshape(-1, 2)
-    for family, amount, expected in [(stretch, 0.2, [[0.5 * (1 / 1.2 - 1), 0], [0, 0.5 * (1.44 - 1)]]), (shear, 0.3, [[0, 0.15], [0.15, 0.045]]), (rotation, 0.9, [[0, 0], [0, 0]])]:
+    for family, amount, expected in [
+        (stretch, 0.2, [[0.5 * (1 / 1.2 - 1), 0], [0, 0.5 * (1.44 - 1)]]),
+        (shear, 0.3, [[0, 0.15], [0.15, 0.045]]),
+        (rotation, 0.9, [[0, 0], [0, 0]]),
+    ]:
         field = family(amount)(centres).reshape(GRID.shape + (2,))
-        np.testing.assert_allclose(green_strain_2d(field, GRID)[10:-10, 10:-10].mean(axis=(0, 1)), expected, atol=1e-10)
+        np.testing.assert_allclose(
+            green_strain_2d(field, GRID)[10:-10, 10:-10].mean(axis=(0, 1)), expected, atol=1e-10
+        )
 
 
 def _write_series(path, frames, times, spacing=(1.0, 1.0), axes=((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))):
@@ -115,9 +162,20 @@ def test_tagged_reader_bad_input(tmp_path):
     assert read_tagged_series(good).grid.shape == GRID.shape
     cases = {
         "frame_time_s": (lambda p: _write_series(p, frames, [0.0, 0.2, 0.1]), "do not increase"),
-        "pixel_spacing_mm": (lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], spacing=None), "missing attribute"),
-        "frames": (lambda p: _write_series(p, np.ones(GRID.shape), [0.0]), "frames of different shapes"),
-        "slice_axes": (lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], axes=((1.0, 0.0, 0.0), (0.0, 0.0, 10.0))), "must be orthonormal, got lengths \\[1.0, 10.0\\]"),
+        "pixel_spacing_mm": (
+            lambda p: _write_series(p, frames, [0.0, 0.1, 0.2], spacing=None),
+            "missing attribute",
+        ),
+        "frames": (
+            lambda p: _write_series(p, np.ones(GRID.shape), [0.0]),
+            "frames of different shapes",
+        ),
+        "slice_axes": (
+            lambda p: _write_series(
+                p, frames, [0.0, 0.1, 0.2], axes=((1.0, 0.0, 0.0), (0.0, 0.0, 10.0))
+            ),
+            "must be orthonormal, got lengths \\[1.0, 10.0\\]",
+        ),
     }
     for field, (write, message) in cases.items():
         path = tmp_path / f"bad_{field}.h5"
@@ -136,7 +194,10 @@ def test_frame_times_in_ms_are_refused_before_the_fe_strains(tmp_path):
     path = tmp_path / "ms.h5"
     _write_series(path, np.ones((3,) + GRID.shape), [0.0, 100.0, 200.0])
     solution = SimpleNamespace(times=np.linspace(0.0, 1.0, 21))
-    with pytest.raises(InputError, match=r"ms.h5: frame_time_s: frame time 100 s outside the simulated cycle 0-1 s \(times in ms\?\)"):
+    with pytest.raises(
+        InputError,
+        match=r"ms.h5: frame_time_s: frame time 100 s outside the simulated cycle 0-1 s \(times in ms\?\)",
+    ):
         fe_sector_strain(solution, read_tagged_series(path), {})
 
 
@@ -165,7 +226,9 @@ def test_green_strain_of_torsion_seen_in_the_long_axis_slice():
     np.testing.assert_allclose(full["Err"][inner], 0.0, atol=1e-5)
     np.testing.assert_allclose(full["Erz"][inner], 0.0, atol=1e-5)
     seen = long_axis_cylindrical(green_strain_2d(u[..., :2], GRID), GRID)
-    np.testing.assert_allclose(seen["Ezz"][inner], 0.5 * (tau * x[inner] * np.sin(theta[inner])) ** 2, atol=1e-5)
+    np.testing.assert_allclose(
+        seen["Ezz"][inner], 0.5 * (tau * x[inner] * np.sin(theta[inner])) ** 2, atol=1e-5
+    )
 
 
 def test_a_sector_mostly_outside_the_mesh_is_refused_naming_it(tmp_path):
@@ -176,14 +239,26 @@ def test_a_sector_mostly_outside_the_mesh_is_refused_naming_it(tmp_path):
     from cardiocal.imaging.bsdir import fe_sector_strain
     from cardiocal.mesh import primitives
 
-    solution = solve_quasistatic(primitives.thick_tube(10.0, 20.0, 30.0, 6.0), NeoHookean(10.0), [Fixed("bottom")], [0.5, 1.0])
+    solution = solve_quasistatic(
+        primitives.thick_tube(10.0, 20.0, 30.0, 6.0),
+        NeoHookean(10.0),
+        [Fixed("bottom")],
+        [0.5, 1.0],
+    )
     path = tmp_path / "series.h5"
     _write_series(path, np.ones((3,) + GRID.shape), [0.5, 0.75, 1.0])
     series = read_tagged_series(path)
-    polygons = {"wall": [[12.0, 5.0], [18.0, 5.0], [18.0, 25.0], [12.0, 25.0]], "lumen": [[-5.0, 5.0], [5.0, 5.0], [5.0, 25.0], [-5.0, 25.0]], "straddling": [[2.0, 5.0], [16.0, 5.0], [16.0, 25.0], [2.0, 25.0]]}
+    polygons = {
+        "wall": [[12.0, 5.0], [18.0, 5.0], [18.0, 25.0], [12.0, 25.0]],
+        "lumen": [[-5.0, 5.0], [5.0, 5.0], [5.0, 25.0], [-5.0, 25.0]],
+        "straddling": [[2.0, 5.0], [16.0, 5.0], [16.0, 25.0], [2.0, 25.0]],
+    }
     masks = {name: polygon_mask(GRID, np.array(polygon)) for name, polygon in polygons.items()}
     strain = fe_sector_strain(solution, series, {"wall": masks["wall"]}, "sectors.yaml")
     assert np.all(np.abs(strain["wall"]["Ezz"]) < 1e-9)  # the tube is not loaded
     for name, share in (("lumen", r"only 0 of its \d+"), ("straddling", r"only \d+ of its \d+")):
-        with pytest.raises(InputError, match=rf"^sectors.yaml: sectors\.{name}\.polygon_mm: {share} pixel centres lie in the FE mesh"):
+        with pytest.raises(
+            InputError,
+            match=rf"^sectors.yaml: sectors\.{name}\.polygon_mm: {share} pixel centres lie in the FE mesh",
+        ):
             fe_sector_strain(solution, series, {name: masks[name]}, "sectors.yaml")

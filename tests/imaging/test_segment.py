@@ -56,7 +56,10 @@ def test_shipped_stack_is_the_truth_models_output(truth, tmp_path):
     from cardiocal.synth.phantom import synthesize
 
     (path,) = synthesize(truth, tmp_path, int(truth["seed"]))
-    assert np.array_equal(sitk.GetArrayFromImage(sitk.ReadImage(str(path))), sitk.GetArrayFromImage(sitk.ReadImage(str(STACK))))
+    assert np.array_equal(
+        sitk.GetArrayFromImage(sitk.ReadImage(str(path))),
+        sitk.GetArrayFromImage(sitk.ReadImage(str(STACK))),
+    )
 
 
 def test_segmentation_matches_truth(segmentation, truth_mask):
@@ -69,7 +72,9 @@ def test_segmentation_matches_truth(segmentation, truth_mask):
     # the two cavities stay open to the base, the vial (the isolated object, 0.8 mL) is removed
     assert segmentation.cavity_openings == 2
     assert len(segmentation.removed_objects_ml) >= 1
-    assert segmentation.removed_objects_ml[0] == pytest.approx(np.pi * 4.0**2 * 16.0 / 1000, rel=0.3)
+    assert segmentation.removed_objects_ml[0] == pytest.approx(
+        np.pi * 4.0**2 * 16.0 / 1000, rel=0.3
+    )
 
 
 def test_half_maximum_threshold_beats_otsu(truth_mask):
@@ -95,10 +100,19 @@ def test_truth_shape_is_cardiac_geometries_biv_ellipsoid(geometry, tmp_path):
 
     lv, rv = np.asarray(geometry.lv_radii_mm), np.asarray(geometry.rv_radii_mm)
     path = biv_ellipsoid(
-        tmp_path / "biv.msh", char_length=5.0, base_cut_z=0.5, box_size=400.0,
-        rv_wall_thickness=geometry.rv_wall_mm, lv_wall_thickness=geometry.lv_wall_mm,
-        rv_offset_x=geometry.rv_offset_x_mm, lv_radius_x=lv[0], lv_radius_y=lv[1], lv_radius_z=lv[2],
-        rv_radius_x=rv[0], rv_radius_y=rv[1], rv_radius_z=rv[2],
+        tmp_path / "biv.msh",
+        char_length=5.0,
+        base_cut_z=0.5,
+        box_size=400.0,
+        rv_wall_thickness=geometry.rv_wall_mm,
+        lv_wall_thickness=geometry.lv_wall_mm,
+        rv_offset_x=geometry.rv_offset_x_mm,
+        lv_radius_x=lv[0],
+        lv_radius_y=lv[1],
+        lv_radius_z=lv[2],
+        rv_radius_x=rv[0],
+        rv_radius_y=rv[1],
+        rv_radius_z=rv[2],
     )
     mesh = meshio.read(path)
     names = {int(v[0]): k for k, v in mesh.field_data.items() if int(v[1]) == 2}
@@ -109,7 +123,11 @@ def test_truth_shape_is_cardiac_geometries_biv_ellipsoid(geometry, tmp_path):
     def distance(name, nodes):
         return geometry.distance_to(name, points[nodes])
 
-    surfaces = {"EPI": ("lv_outer", "rv_outer"), "LV": ("lv_inner",), "RV": ("rv_inner", "lv_outer")}
+    surfaces = {
+        "EPI": ("lv_outer", "rv_outer"),
+        "LV": ("lv_inner",),
+        "RV": ("rv_inner", "lv_outer"),
+    }
     checked = set()
     for code, name in names.items():
         nodes = np.unique(triangles[tags == code])
@@ -171,11 +189,16 @@ def test_header_without_transform_or_spacing(tmp_path):
     _one_line(error, no_spacing, "pixdim")
 
 
-@pytest.mark.parametrize("threshold, word", [(1.0e6, "leaves no voxel"), (-1.0, "keeps every voxel")])
+@pytest.mark.parametrize(
+    "threshold, word", [(1.0e6, "leaves no voxel"), (-1.0, "keeps every voxel")]
+)
 def test_threshold_leaving_nothing_or_everything(tmp_path, threshold, word):
     path = write_nifti(_image(_sphere_stack([(39, 20, 16)])), tmp_path / "one.nii.gz")
     with pytest.raises(InputError) as error:
-        segment(path, SegmentationParams(bias_correction=False, threshold=threshold, expected_cavities=0))
+        segment(
+            path,
+            SegmentationParams(bias_correction=False, threshold=threshold, expected_cavities=0),
+        )
     _one_line(error, path, "mesh.segmentation.threshold")
     assert word in str(error.value)
 
@@ -190,4 +213,6 @@ def test_two_bodies_is_an_error_and_writes_nothing(tmp_path):
     assert not any(p.exists() for p in outputs)
     # one sphere alone passes the same checks
     single = write_nifti(_image(_sphere_stack([(39, 20, 16)])), tmp_path / "one.nii.gz")
-    assert segment(single, SegmentationParams(**section)).volume_ml == pytest.approx(4 / 3 * np.pi * 6.0**3 / 1000, rel=0.15)
+    assert segment(single, SegmentationParams(**section)).volume_ml == pytest.approx(
+        4 / 3 * np.pi * 6.0**3 / 1000, rel=0.15
+    )

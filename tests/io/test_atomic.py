@@ -48,5 +48,8 @@ def test_meta_records_provenance(tmp_path):
     with h5py.File(out) as handle:
         meta = handle["meta"]
         assert len(meta.attrs["config_hash"]) == 16
-        assert meta["input_sha256"].attrs[str(source)] == __import__("hashlib").sha256(b"a\n1\n").hexdigest()
+        assert (
+            meta["input_sha256"].attrs[str(source)]
+            == __import__("hashlib").sha256(b"a\n1\n").hexdigest()
+        )
         assert handle["time_s"].attrs["units"] == "s"

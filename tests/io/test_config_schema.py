@@ -25,7 +25,11 @@ def merged(base: dict, overlay: dict) -> dict:
     """Snakemake's deep merge of a ``--configfile`` overlay."""
     out = copy.deepcopy(base)
     for key, value in overlay.items():
-        out[key] = merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+        out[key] = (
+            merged(out[key], value)
+            if isinstance(value, dict) and isinstance(out.get(key), dict)
+            else value
+        )
     return out
 
 
@@ -34,9 +38,15 @@ def shipped() -> dict:
     return yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 
 
-@pytest.mark.parametrize("overlay", [None, "config/presets/paper.yaml", "tests/workflow/cheap_config.yaml"])
+@pytest.mark.parametrize(
+    "overlay", [None, "config/presets/paper.yaml", "tests/workflow/cheap_config.yaml"]
+)
 def test_the_shipped_configs_validate(shipped, overlay):
-    config = shipped if overlay is None else merged(shipped, yaml.safe_load((REPO / overlay).read_text()))
+    config = (
+        shipped
+        if overlay is None
+        else merged(shipped, yaml.safe_load((REPO / overlay).read_text()))
+    )
     check_config(config, SCHEMA, ["config/config.yaml"])
 
 
@@ -57,15 +67,34 @@ def test_every_object_with_properties_is_closed():
 @pytest.mark.parametrize(
     ("overlay", "line"),
     [
-        ({"discrepancy_fiber": {"max_nfevv": 3}}, "discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)"),
-        ({"discrepancy_fibre": {"max_nfev": 3}}, "discrepancy_fibre: unknown key (did you mean 'discrepancy_fiber'?)"),
-        ({"motion": {"spline": {"tukey": 4.0}}}, "motion.spline.tukey: unknown key (did you mean 'tukey_c'?)"),
-        ({"cases": {"A": {"marker": "markers/case_A.csv"}}}, "cases.A.marker: unknown key (did you mean 'markers'?)"),
-        ({"cases": {"case A": {"markers": "markers/case_A.csv"}}}, "cases: 'case A' does not match"),
+        (
+            {"discrepancy_fiber": {"max_nfevv": 3}},
+            "discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)",
+        ),
+        (
+            {"discrepancy_fibre": {"max_nfev": 3}},
+            "discrepancy_fibre: unknown key (did you mean 'discrepancy_fiber'?)",
+        ),
+        (
+            {"motion": {"spline": {"tukey": 4.0}}},
+            "motion.spline.tukey: unknown key (did you mean 'tukey_c'?)",
+        ),
+        (
+            {"cases": {"A": {"marker": "markers/case_A.csv"}}},
+            "cases.A.marker: unknown key (did you mean 'markers'?)",
+        ),
+        (
+            {"cases": {"case A": {"markers": "markers/case_A.csv"}}},
+            "cases: 'case A' does not match",
+        ),
     ],
 )
 def test_a_misspelt_key_is_named_with_the_closest_known_one(shipped, overlay, line):
-    error = schema_error(merged(shipped, overlay), yaml.safe_load(SCHEMA.read_text()), "config/config.yaml + mine.yaml")
+    error = schema_error(
+        merged(shipped, overlay),
+        yaml.safe_load(SCHEMA.read_text()),
+        "config/config.yaml + mine.yaml",
+    )
     assert isinstance(error, InputError)
     assert str(error).startswith(f"config/config.yaml + mine.yaml: {line}"), str(error)
     assert "\n" not in str(error)
@@ -79,8 +108,12 @@ def test_the_error_names_the_file_the_value_came_from(shipped, tmp_path):
     with pytest.raises(InputError) as error:
         check_config(changed, SCHEMA, [REPO / "config" / "config.yaml", overlay])
     assert str(error.value).startswith(f"{overlay}: fiber.time_step_s: "), str(error.value)
-    changed["motion"]["spline"]["tukey_c"] = float("nan")  # set in no file: the shipped one defines the key
+    changed["motion"]["spline"]["tukey_c"] = float(
+        "nan"
+    )  # set in no file: the shipped one defines the key
     changed["fiber"]["time_step_s"] = 1e-3
     with pytest.raises(InputError) as error:
         check_config(changed, SCHEMA, [REPO / "config" / "config.yaml", overlay])
-    assert str(error.value).startswith(f"{REPO / 'config' / 'config.yaml'}: motion.spline.tukey_c: not a finite number"), str(error.value)
+    assert str(error.value).startswith(
+        f"{REPO / 'config' / 'config.yaml'}: motion.spline.tukey_c: not a finite number"
+    ), str(error.value)

@@ -28,7 +28,9 @@ def test_a_byte_order_mark_is_accepted(tmp_path):
 def test_latin1_text_is_named(tmp_path, reader):
     path = tmp_path / "bad.txt"
     path.write_bytes("time_s,force_mn\n# 25 \u00b0C\n".encode("latin-1"))
-    with pytest.raises(InputError, match=r"bad.txt: not UTF-8 text \(byte 0xb0 at offset 21\); save it as UTF-8$"):
+    with pytest.raises(
+        InputError, match=r"bad.txt: not UTF-8 text \(byte 0xb0 at offset 21\); save it as UTF-8$"
+    ):
         reader(path)
 
 

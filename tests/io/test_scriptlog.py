@@ -20,15 +20,30 @@ log.info("reading")
 @pytest.mark.parametrize(
     ("raise_", "console_line", "in_log"),
     [
-        ('raise InputError("data/raw/x.csv", "force_mn", "not a number at line 6")', "cardiocal: data/raw/x.csv: force_mn: not a number at line 6", "not a number at line 6"),
-        ('{}["missing"]', "cardiocal: unexpected KeyError: 'missing' (traceback in", "Traceback (most recent call last)"),
+        (
+            'raise InputError("data/raw/x.csv", "force_mn", "not a number at line 6")',
+            "cardiocal: data/raw/x.csv: force_mn: not a number at line 6",
+            "not a number at line 6",
+        ),
+        (
+            '{}["missing"]',
+            "cardiocal: unexpected KeyError: 'missing' (traceback in",
+            "Traceback (most recent call last)",
+        ),
     ],
 )
 def test_a_script_error_reaches_the_console_as_one_line(tmp_path, raise_, console_line, in_log):
     log = tmp_path / "rule.log"
-    run = subprocess.run([sys.executable, "-c", SCRIPT.format(log=str(log), raise_=raise_)], capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [sys.executable, "-c", SCRIPT.format(log=str(log), raise_=raise_)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 1
-    assert run.stderr.splitlines() == [line for line in run.stderr.splitlines() if line.startswith("cardiocal: ")]
+    assert run.stderr.splitlines() == [
+        line for line in run.stderr.splitlines() if line.startswith("cardiocal: ")
+    ]
     assert len(run.stderr.splitlines()) == 1 and run.stderr.startswith(console_line), run.stderr
     text = log.read_text()
     assert "reading" in text and in_log in text

@@ -30,10 +30,24 @@ def built(tmp_path_factory):
     """The workflow's two steps with the shipped config (default preset), into a temporary folder."""
     folder = tmp_path_factory.mktemp("mesh")
     config = _config()
-    run_segment_mri(STACK, folder / "mask.nii.gz", folder / "level.nii.gz", folder / "seg.json", config["segmentation"], {})
+    run_segment_mri(
+        STACK,
+        folder / "mask.nii.gz",
+        folder / "level.nii.gz",
+        folder / "seg.json",
+        config["segmentation"],
+        {},
+    )
     settings = {**config["surface"], **config["presets"]["default"]}
     table = run_build_mesh(
-        "segmentation", folder / "level.nii.gz", folder / "phantom.h5", folder / "phantom.vtu", folder / "quality.csv", settings, {}, {}
+        "segmentation",
+        folder / "level.nii.gz",
+        folder / "phantom.h5",
+        folder / "phantom.vtu",
+        folder / "quality.csv",
+        settings,
+        {},
+        {},
     )
     return folder, table, PhantomMesh.read_h5(folder / "phantom.h5")
 
@@ -56,7 +70,9 @@ def test_default_preset_is_ci_sized_and_valid(built):
     assert 2000 <= table["elements"] <= 8000
     assert table["inverted_elements"] == 0
     assert jacobian_minimum(mesh.nodes_mm, mesh.tetra10).min() > 0  # curved elements too
-    assert table["min_jacobian_ratio"] > _config()["surface"]["min_jacobian_ratio"]  # none nearly folded
+    assert (
+        table["min_jacobian_ratio"] > _config()["surface"]["min_jacobian_ratio"]
+    )  # none nearly folded
     assert table["min_dihedral_deg"] > 5.0
     assert table["radius_ratio_p5"] > 0.4
 
@@ -100,7 +116,9 @@ def test_tags_on_their_planes_and_surfaces(built, geometry):
     tagged = [tuple(sorted(f[:3])) for tag in TAGS for f in faces[tag].tolist()]
     assert len(tagged) == len(set(tagged)) == len(every) and set(tagged) == every
     # planes: exactly flat, outward normals +z (base) and -z (apex), apex disk radius 12 mm
-    assert mesh.base_z_mm == pytest.approx(0.0, abs=1e-9) and mesh.apex_z_mm == pytest.approx(-70.0, abs=1e-9)
+    assert mesh.base_z_mm == pytest.approx(0.0, abs=1e-9) and mesh.apex_z_mm == pytest.approx(
+        -70.0, abs=1e-9
+    )
     for tag, z, sign in (("base", 0.0, 1.0), ("apex", -70.0, -1.0)):
         nodes = x[np.unique(faces[tag])]
         assert np.abs(nodes[:, 2] - z).max() < 1e-6
@@ -110,7 +128,11 @@ def test_tags_on_their_planes_and_surfaces(built, geometry):
     assert apex_radius == pytest.approx(12.0, abs=1.0)
     # walls: nodes on the truth quadrics they belong to (95 % within 0.5 mm, all within one voxel
     # diagonal: the blur rounds the acute horns of the RV crescent)
-    surfaces = {"lv_endo": ("lv_inner",), "rv_endo": ("rv_inner", "lv_outer"), "epi": ("lv_outer", "rv_outer")}
+    surfaces = {
+        "lv_endo": ("lv_inner",),
+        "rv_endo": ("rv_inner", "lv_outer"),
+        "epi": ("lv_outer", "rv_outer"),
+    }
     for tag, names in surfaces.items():
         nodes = x[np.unique(faces[tag])]
         gap = np.min([geometry.distance_to(n, nodes) for n in names], axis=0)
@@ -139,7 +161,9 @@ def test_volume_formula_is_exact_under_deformation(built):
     for name in ref:
         assert scaled[name] == pytest.approx(1.331 * ref[name], rel=1e-10)
     angle = 0.4
-    rotation = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    rotation = np.array(
+        [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
+    )
     moved = mesh.volumes_ml(mesh.nodes_mm @ rotation.T + [3.0, -2.0, 0.0])
     for name in ref:
         assert moved[name] == pytest.approx(ref[name], rel=1e-10)
@@ -167,7 +191,9 @@ def test_load_phantom_mesh_for_skfem(built):
     volume = one.assemble(Basis(mesh, ElementTetP2(), intorder=4)) / 1000.0
     assert volume == pytest.approx(extra["volumes_ml"]["solid"], rel=1e-9)
     # skfem's own surface integral over the LV endocardium agrees with cavity_volume_ml
-    endo = x_dot_n.assemble(FacetBasis(mesh, ElementTetP2(), facets=mesh.boundaries["lv_endo"], intorder=4))
+    endo = x_dot_n.assemble(
+        FacetBasis(mesh, ElementTetP2(), facets=mesh.boundaries["lv_endo"], intorder=4)
+    )
     x = mesh.doflocs.T
     lv = cavity_volume_ml(x, extra["facets6"]["lv_endo"], extra["caps"]["lv"])
     from cardiocal.mesh.measure import cap_flux
@@ -228,17 +254,27 @@ def test_import_of_linear_tetrahedra(built, tmp_path, suffix):
     """A 4-node mesh is raised to 10 nodes (straight edges, so the cavities lose the 1-2 % the
     curved boundary edges recover): same tags, volumes within 3 %."""
     _, _, mesh = built
-    cells = [("tetra", mesh.tetra10[:, :4])] + [("triangle", mesh.boundaries[t][:, :3]) for t in TAGS]
-    sets = {t: [np.array([], int)] + [np.arange(len(mesh.boundaries[s])) if s == t else np.array([], int) for s in TAGS] for t in TAGS}
+    cells = [("tetra", mesh.tetra10[:, :4])] + [
+        ("triangle", mesh.boundaries[t][:, :3]) for t in TAGS
+    ]
+    sets = {
+        t: [np.array([], int)]
+        + [np.arange(len(mesh.boundaries[s])) if s == t else np.array([], int) for s in TAGS]
+        for t in TAGS
+    }
     used = np.unique(mesh.tetra10[:, :4])
     remap = np.full(len(mesh.nodes_mm), -1)
     remap[used] = np.arange(len(used))
-    codes = [np.zeros(len(mesh.tetra10), int)] + [np.full(len(mesh.boundaries[t]), i + 1) for i, t in enumerate(TAGS)]
+    codes = [np.zeros(len(mesh.tetra10), int)] + [
+        np.full(len(mesh.boundaries[t]), i + 1) for i, t in enumerate(TAGS)
+    ]
     if suffix == ".inp":
         linear = meshio.Mesh(mesh.nodes_mm[used], [(k, remap[c]) for k, c in cells], cell_sets=sets)
         names = {}
     else:
-        linear = meshio.Mesh(mesh.nodes_mm[used], [(k, remap[c]) for k, c in cells], cell_data={"tag": codes})
+        linear = meshio.Mesh(
+            mesh.nodes_mm[used], [(k, remap[c]) for k, c in cells], cell_data={"tag": codes}
+        )
         names = {tag: f"tag-{i + 1}" for i, tag in enumerate(TAGS)}
     path = tmp_path / f"linear{suffix}"
     meshio.write(path, linear)
@@ -272,7 +308,12 @@ def test_import_errors_name_file_and_tag(built, tmp_path):
     with pytest.raises(InputError) as error:
         import_mesh(path, {"lv_endo": "LV_ENDOCARDIUM"})
     message = str(error.value)
-    assert str(path) in message and "tags.lv_endo" in message and "LV_ENDOCARDIUM" in message and "\n" not in message
+    assert (
+        str(path) in message
+        and "tags.lv_endo" in message
+        and "LV_ENDOCARDIUM" in message
+        and "\n" not in message
+    )
     with pytest.raises(InputError):
         import_mesh(tmp_path / "missing.msh", {})
     out = [tmp_path / n for n in ("p.h5", "p.vtu", "q.csv")]
@@ -290,7 +331,11 @@ def test_too_coarse_a_mesh_is_refused(built):
     import SimpleITK as sitk
 
     with pytest.raises(ConvergenceError, match="too coarse"):
-        build_mesh(sitk.GetArrayFromImage(level_image), level_image, MeshSettings(element_size_mm=7.0, surface_grid_mm=1.5))
+        build_mesh(
+            sitk.GetArrayFromImage(level_image),
+            level_image,
+            MeshSettings(element_size_mm=7.0, surface_grid_mm=1.5),
+        )
 
 
 @pytest.mark.slow
@@ -304,9 +349,25 @@ def test_other_noise_seeds(truth, geometry, tmp_path, seed):
     config = _config()
     seg = segment(stack, SegmentationParams.from_config(config["segmentation"]))
     assert dice(seg.mask, truth_masks(geometry, MriProtocol.from_truth(truth))["solid"]) >= 0.95
-    run_segment_mri(stack, tmp_path / "m.nii.gz", tmp_path / "l.nii.gz", tmp_path / "s.json", config["segmentation"], {})
+    run_segment_mri(
+        stack,
+        tmp_path / "m.nii.gz",
+        tmp_path / "l.nii.gz",
+        tmp_path / "s.json",
+        config["segmentation"],
+        {},
+    )
     settings = {**config["surface"], **config["presets"]["default"]}
-    run_build_mesh("segmentation", tmp_path / "l.nii.gz", tmp_path / "p.h5", tmp_path / "p.vtu", tmp_path / "q.csv", settings, {}, {})
+    run_build_mesh(
+        "segmentation",
+        tmp_path / "l.nii.gz",
+        tmp_path / "p.h5",
+        tmp_path / "p.vtu",
+        tmp_path / "q.csv",
+        settings,
+        {},
+        {},
+    )
     got, expected = PhantomMesh.read_h5(tmp_path / "p.h5").volumes_ml(), geometry.volumes_ml()
     for name in expected:
         assert got[name] == pytest.approx(expected[name], rel=0.03), name
@@ -316,8 +377,24 @@ def test_other_noise_seeds(truth, geometry, tmp_path, seed):
 def test_paper_preset_near_mesh_b(tmp_path):
     """The `paper` preset gives about mesh-B's 85,515 ten-node tetrahedra, volumes within 3 %."""
     config = _config()
-    run_segment_mri(STACK, tmp_path / "m.nii.gz", tmp_path / "l.nii.gz", tmp_path / "s.json", config["segmentation"], {})
+    run_segment_mri(
+        STACK,
+        tmp_path / "m.nii.gz",
+        tmp_path / "l.nii.gz",
+        tmp_path / "s.json",
+        config["segmentation"],
+        {},
+    )
     settings = {**config["surface"], **config["presets"]["paper"]}
-    table = run_build_mesh("segmentation", tmp_path / "l.nii.gz", tmp_path / "p.h5", tmp_path / "p.vtu", tmp_path / "q.csv", settings, {}, {})
+    table = run_build_mesh(
+        "segmentation",
+        tmp_path / "l.nii.gz",
+        tmp_path / "p.h5",
+        tmp_path / "p.vtu",
+        tmp_path / "q.csv",
+        settings,
+        {},
+        {},
+    )
     assert table["elements"] == pytest.approx(85515, rel=0.15)
     assert table["inverted_elements"] == 0

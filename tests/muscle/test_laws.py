@@ -24,7 +24,9 @@ def law() -> MuscleLaw:
     return MuscleLaw(
         passive=ExponentialPassive(9.0e4, 4.0e-3, 9.0e4, 4.0e-3, 100.0),
         series=SeriesElement(5.0e6, 100.0),
-        crossbridge=CrossBridge(6.0e4, 2.5e4, PiecewiseLinear((0.0, 0.2, 0.4), np.array([0.0, 0.55, 1.0]))),
+        crossbridge=CrossBridge(
+            6.0e4, 2.5e4, PiecewiseLinear((0.0, 0.2, 0.4), np.array([0.0, 0.55, 1.0]))
+        ),
         relaxation=Relaxation(0.12, PiecewiseLinear((0.15, 0.4), np.array([1.8, 1.0]))),
         activation=TwitchActivation(25.0, 18.0, 0.012, 0.13),
     )
@@ -48,8 +50,16 @@ def test_passive_stress_is_twice_the_energy_derivative(law, kinematics):
     stress, slope = law.passive_stress(kinematics, C)
     h = 1e-6
     energy = lambda c: law.passive_energy(kinematics, c)  # noqa: E731
-    assert np.allclose(stress, 2.0 * (energy(C + h) - energy(C - h)) / (2 * h), rtol=1e-6, atol=1e-6)
-    assert np.allclose(slope, (law.passive_stress(kinematics, C + h)[0] - law.passive_stress(kinematics, C - h)[0]) / (2 * h), rtol=1e-5, atol=1e-3)
+    assert np.allclose(
+        stress, 2.0 * (energy(C + h) - energy(C - h)) / (2 * h), rtol=1e-6, atol=1e-6
+    )
+    assert np.allclose(
+        slope,
+        (law.passive_stress(kinematics, C + h)[0] - law.passive_stress(kinematics, C - h)[0])
+        / (2 * h),
+        rtol=1e-5,
+        atol=1e-3,
+    )
     assert abs(stress[0, 1]) < 1e-9  # stress-free reference
 
 
@@ -83,9 +93,19 @@ def test_series_element_derives_from_its_energy(law):
     h = 1e-7
     W = law.series.energy
     assert np.allclose(S, -(W(e, ec + h) - W(e, ec - h)) / (2 * h), rtol=1e-6)
-    assert np.allclose(S * (1 + 2 * ec) / (1 + 2 * e), (W(e + h, ec) - W(e - h, ec)) / (2 * h), rtol=1e-6)
-    assert np.allclose(S_e, (law.series.stress(e + h, ec)[0] - law.series.stress(e - h, ec)[0]) / (2 * h), rtol=1e-6)
-    assert np.allclose(S_ec, (law.series.stress(e, ec + h)[0] - law.series.stress(e, ec - h)[0]) / (2 * h), rtol=1e-6)
+    assert np.allclose(
+        S * (1 + 2 * ec) / (1 + 2 * e), (W(e + h, ec) - W(e - h, ec)) / (2 * h), rtol=1e-6
+    )
+    assert np.allclose(
+        S_e,
+        (law.series.stress(e + h, ec)[0] - law.series.stress(e - h, ec)[0]) / (2 * h),
+        rtol=1e-6,
+    )
+    assert np.allclose(
+        S_ec,
+        (law.series.stress(e, ec + h)[0] - law.series.stress(e, ec - h)[0]) / (2 * h),
+        rtol=1e-6,
+    )
 
 
 def test_crossbridge_exact_solution_at_constant_activation(law):
@@ -94,7 +114,9 @@ def test_crossbridge_exact_solution_at_constant_activation(law):
     n0 = float(law.crossbridge.n0(ec)[0][0, 0])
 
     def rhs(t, y):
-        kc, tau, *_ = law.crossbridge.rates(np.array([[y[0]]]), np.array([[y[1]]]), ec, 0.0, u, 0.0, 1.0)
+        kc, tau, *_ = law.crossbridge.rates(
+            np.array([[y[0]]]), np.array([[y[1]]]), ec, 0.0, u, 0.0, 1.0
+        )
         return [kc[0, 0], tau[0, 0]]
 
     t = np.linspace(0, 0.3, 31)
@@ -127,7 +149,12 @@ def test_crossbridge_signs_and_bound_under_random_activation(law):
 
 
 def test_crossbridge_partials_match_finite_differences(law):
-    kc, tau, ec, ec_dot = np.array([[2e4]]), np.array([[1e4]]), np.array([[0.3]]), np.array([[-0.5]])
+    kc, tau, ec, ec_dot = (
+        np.array([[2e4]]),
+        np.array([[1e4]]),
+        np.array([[0.3]]),
+        np.array([[-0.5]]),
+    )
     args = dict(u_plus=np.array([[12.0]]), u_minus=np.array([[3.0]]), w=np.array([[1.4]]))
     _, _, partials = law.crossbridge.rates(kc, tau, ec, ec_dot, **args)
     base = dict(kc=kc, tau=tau, ec=ec, ec_dot=ec_dot, w=args["w"])
@@ -135,7 +162,12 @@ def test_crossbridge_partials_match_finite_differences(law):
         h = 1e-6 * max(abs(float(base[x][0, 0])), 1.0)
         up, down = dict(base), dict(base)
         up[x], down[x] = base[x] + h, base[x] - h
-        call = lambda v: law.crossbridge.rates(v["kc"], v["tau"], v["ec"], v["ec_dot"], args["u_plus"], args["u_minus"], v["w"])  # noqa: E731
+
+        def call(v):
+            return law.crossbridge.rates(
+                v["kc"], v["tau"], v["ec"], v["ec_dot"], args["u_plus"], args["u_minus"], v["w"]
+            )
+
         index = 0 if f == "kc" else 1
         fd = (call(up)[index] - call(down)[index]) / (2 * h)
         assert np.allclose(value, fd, rtol=1e-6, atol=1e-8), (f, x)
@@ -152,4 +184,8 @@ def test_relaxation_variable_relaxes_to_m0(law):
 def test_activation_signs(law):
     t = np.array([0.0, 0.05, 0.3])
     u = law.activation.u(t)[:, 0]
-    assert abs(u[0]) < 0.01 * 25 and np.isclose(u[1], 25.0, rtol=1e-3) and np.isclose(u[2], -18.0, rtol=1e-3)
+    assert (
+        abs(u[0]) < 0.01 * 25
+        and np.isclose(u[1], 25.0, rtol=1e-3)
+        and np.isclose(u[2], -18.0, rtol=1e-3)
+    )

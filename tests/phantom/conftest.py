@@ -34,7 +34,9 @@ def tube_phantom_mesh(element_size_mm: float):
     tube = thick_tube(INNER_MM, OUTER_MM, LENGTH_MM, element_size_mm)
     moved = tube.translated((0.0, 0.0, -LENGTH_MM))
     b = tube.boundaries
-    return moved.with_boundaries({"base": b["top"], "apex": b["bottom"], "lv_endo": b["inner"], "epi": b["outer"]})
+    return moved.with_boundaries(
+        {"base": b["top"], "apex": b["bottom"], "lv_endo": b["inner"], "epi": b["outer"]}
+    )
 
 
 def padded_tube_mesh(element_size_mm: float, pad_mm: float):
@@ -46,7 +48,10 @@ def padded_tube_mesh(element_size_mm: float, pad_mm: float):
         occ = gmsh.model.occ
         annuli = []
         for z0, height in ((-LENGTH_MM, LENGTH_MM), (0.0, pad_mm)):
-            outer, inner = occ.addCylinder(0, 0, z0, 0, 0, height, OUTER_MM), occ.addCylinder(0, 0, z0, 0, 0, height, INNER_MM)
+            outer, inner = (
+                occ.addCylinder(0, 0, z0, 0, 0, height, OUTER_MM),
+                occ.addCylinder(0, 0, z0, 0, 0, height, INNER_MM),
+            )
             annuli += occ.cut([(3, outer)], [(3, inner)])[0]
         volumes, _ = occ.fragment(annuli[:1], annuli[1:])
         occ.synchronize()
@@ -59,8 +64,14 @@ def padded_tube_mesh(element_size_mm: float, pad_mm: float):
             elif abs(z + LENGTH_MM) < 1e-6:
                 name = "apex"
             else:
-                inner = abs(np.hypot(point[0], point[1]) - INNER_MM) < abs(np.hypot(point[0], point[1]) - OUTER_MM)
-                name = ("lv_endo" if inner else "epi") if z < 0 else ("pad_inner" if inner else "pad_outer")
+                inner = abs(np.hypot(point[0], point[1]) - INNER_MM) < abs(
+                    np.hypot(point[0], point[1]) - OUTER_MM
+                )
+                name = (
+                    ("lv_endo" if inner else "epi")
+                    if z < 0
+                    else ("pad_inner" if inner else "pad_outer")
+                )
             faces.setdefault(name, []).append(tag)
         return faces
 
@@ -70,7 +81,9 @@ def padded_tube_mesh(element_size_mm: float, pad_mm: float):
 @pytest.fixture(scope="session")
 def truth_meshes():
     """The truth's discretisation of the hidden-effect cases (module docstring)."""
-    return TruthMeshes(tube_phantom_mesh(TRUTH_ELEMENT_MM), padded_tube_mesh(TRUTH_ELEMENT_MM, PAD_MM), 0.0, PAD_MM)
+    return TruthMeshes(
+        tube_phantom_mesh(TRUTH_ELEMENT_MM), padded_tube_mesh(TRUTH_ELEMENT_MM, PAD_MM), 0.0, PAD_MM
+    )
 
 
 @pytest.fixture(scope="session")
@@ -104,7 +117,11 @@ def tube_truth_of(truth: dict) -> dict:
             "depth_axis": "+x",
             "depth_mm": 0.5,
             "surface": "epi",
-            "seen_mm": {1: {"y": 4.0, "z": -8.0}, 2: {"y": -4.0, "z": -18.0}, 3: {"y": 3.0, "z": -28.0}},
+            "seen_mm": {
+                1: {"y": 4.0, "z": -8.0},
+                2: {"y": -4.0, "z": -18.0},
+                3: {"y": 3.0, "z": -28.0},
+            },
         },
     }
     t["cameras"]["tracks"]["top"] = [1, 2, 3]

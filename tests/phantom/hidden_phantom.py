@@ -98,7 +98,13 @@ def right_verdicts(kind: str, detectable: bool = True) -> tuple[str, ...]:
     return either if detectable else either + ("none",)
 
 
-def detection_power(effect_series: list[np.ndarray], verdict: VerdictSettings, bootstrap_samples: int, seed: int, draws: int = POWER_DRAWS) -> float:
+def detection_power(
+    effect_series: list[np.ndarray],
+    verdict: VerdictSettings,
+    bootstrap_samples: int,
+    seed: int,
+    draws: int = POWER_DRAWS,
+) -> float:
     """The probability that the stage's misfit test rejects "within the tolerance" for the effect
     ``effect_series`` (noise SDs, mean-free, :func:`cardiocal.synth.phantom_effects.effect_series_noise_sds`)
     under unit white noise with each series' mean removed, at exact parameters (module docstring);
@@ -108,7 +114,9 @@ def detection_power(effect_series: list[np.ndarray], verdict: VerdictSettings, b
     for draw in range(draws):
         noise = [rng.standard_normal(d.size) for d in effect_series]
         noisy = [d + z - z.mean() for d, z in zip(effect_series, noise)]
-        rejected += not misfit_test(noisy, verdict.noise_tolerance, verdict.alpha, bootstrap_samples, seed + draw).within_noise
+        rejected += not misfit_test(
+            noisy, verdict.noise_tolerance, verdict.alpha, bootstrap_samples, seed + draw
+        ).within_noise
     return rejected / draws
 
 
@@ -131,8 +139,16 @@ def value_check(effect: HiddenEffect, value: float, se: float) -> str | None:
     elif effect.kind == "camera_scale":
         allowed = 3 * se + 0.1 * abs(truth)
     else:
-        return None if truth / 3 < value < 3 * truth else f"{value:.4g} outside a factor 3 of the nominal {truth:.4g}"
-    return None if abs(value - truth) < allowed else f"{value:.4g} +- {se:.2g}, truth {truth:.4g} (allowed {allowed:.2g})"
+        return (
+            None
+            if truth / 3 < value < 3 * truth
+            else f"{value:.4g} outside a factor 3 of the nominal {truth:.4g}"
+        )
+    return (
+        None
+        if abs(value - truth) < allowed
+        else f"{value:.4g} +- {se:.2g}, truth {truth:.4g} (allowed {allowed:.2g})"
+    )
 
 
 def discovery_matches(effect: HiddenEffect, terms: list[str]) -> bool | None:
@@ -160,7 +176,14 @@ def stage_settings(config: dict[str, Any]) -> StageSettings:
     return StageSettings(analysis_settings(section), RefineSettings.from_config(section["fe_runs"]))
 
 
-def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: StageSettings, candidates: tuple[str, ...] | None = None, marker_ids: tuple[int, ...] = (1, 2, 3)) -> Analysis:
+def stage_analysis(
+    folder: Path,
+    stage_mesh,
+    truth: dict[str, Any],
+    settings: StageSettings,
+    candidates: tuple[str, ...] | None = None,
+    marker_ids: tuple[int, ...] = (1, 2, 3),
+) -> Analysis:
     """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the
     config's candidate list (None: all four); ``marker_ids``: the surface markers it compares."""
     rig = read_cameras(Path(folder) / "markers" / "cameras.yaml")
@@ -170,33 +193,60 @@ def stage_analysis(folder: Path, stage_mesh, truth: dict[str, Any], settings: St
     models, measured = {}, {}
     for case in sorted(truth["apex_motion"]["cases"]):
         tracks = read_marker_tracks(Path(folder) / "markers" / f"case_{case}.csv", rig)
-        motion = ApexMotionTable.from_motion(fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"]))
-        references, measured[case] = measured_for_case(stage_mesh, screen_markers(tracks, rig, view, list(marker_ids)), fe)
-        models[case] = CaseModel(stage_mesh, motion, references, fe.shear_modulus_kpa, fe.time_step_s, fe.options, apex_stiffness_kpa_per_mm=fe.apex_attachment_stiffness_kpa_per_mm)
-    analysis, _ = analyse_on_fe(models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs)
+        motion = ApexMotionTable.from_motion(
+            fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"])
+        )
+        references, measured[case] = measured_for_case(
+            stage_mesh, screen_markers(tracks, rig, view, list(marker_ids)), fe
+        )
+        models[case] = CaseModel(
+            stage_mesh,
+            motion,
+            references,
+            fe.shear_modulus_kpa,
+            fe.time_step_s,
+            fe.options,
+            apex_stiffness_kpa_per_mm=fe.apex_attachment_stiffness_kpa_per_mm,
+        )
+    analysis, _ = analyse_on_fe(
+        models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs
+    )
     return analysis
 
 
-def tissue_motions(truth_meshes: TruthMeshes, truth: dict[str, Any], effect: HiddenEffect, cache: dict[str, TissueMotion]) -> tuple[dict[str, TissueMotion], dict[str, TissueMotion]]:
+def tissue_motions(
+    truth_meshes: TruthMeshes,
+    truth: dict[str, Any],
+    effect: HiddenEffect,
+    cache: dict[str, TissueMotion],
+) -> tuple[dict[str, TissueMotion], dict[str, TissueMotion]]:
     """The truth runs of every case with the effect's tissue and with the model's (neo-Hookean,
     base fixed: the same for every seed, kept in ``cache``)."""
     cases = sorted(truth["apex_motion"]["cases"])
     for case in cases:
         if case not in cache:
-            cache[case] = tissue_motion(truth_meshes, truth, Tissue(float(truth["truth_run"]["shear_modulus_kpa"])), case)
+            cache[case] = tissue_motion(
+                truth_meshes, truth, Tissue(float(truth["truth_run"]["shear_modulus_kpa"])), case
+            )
     clean = {case: cache[case] for case in cases}
     if effect.tissue.kinematics_free_of_modulus:
         return clean, clean
     return {case: tissue_motion(truth_meshes, truth, effect.tissue, case) for case in cases}, clean
 
 
-def case_row(effect: HiddenEffect, effect_series: list[np.ndarray], analysis: Analysis, settings: Settings) -> dict[str, Any]:
+def case_row(
+    effect: HiddenEffect, effect_series: list[np.ndarray], analysis: Analysis, settings: Settings
+) -> dict[str, Any]:
     """The case's row of the confusion table and its failures (one line each): ``answer_right``
     (verdict and cause), ``value_failure`` (a named candidate's parameter against the hidden
     magnitude, :func:`value_check`); ``effect_series``: the effect in the data, noise SDs
     (:func:`cardiocal.synth.phantom_effects.effect_series_noise_sds`), whose RMS and
     :func:`detection_power` the row keeps."""
-    power = detection_power(effect_series, settings.verdict, settings.bootstrap_samples, effect.seed) if effect.kind != "none" else None
+    power = (
+        detection_power(effect_series, settings.verdict, settings.bootstrap_samples, effect.seed)
+        if effect.kind != "none"
+        else None
+    )
     row: dict[str, Any] = {
         "seed": effect.seed,
         "hidden": effect.kind,
@@ -213,7 +263,17 @@ def case_row(effect: HiddenEffect, effect_series: list[np.ndarray], analysis: An
         "explained_fraction": analysis.explained_fraction,
         "best_candidate": analysis.best_explained_fraction(),
         "ranking": [
-            {key: entry.get(key) for key in ("name", "heldout_gain_percent", "explained_fraction", "eligible", "lrt_p_value", "extension_on_bound")}
+            {
+                key: entry.get(key)
+                for key in (
+                    "name",
+                    "heldout_gain_percent",
+                    "explained_fraction",
+                    "eligible",
+                    "lrt_p_value",
+                    "extension_on_bound",
+                )
+            }
             | {"parameters": [(p["name"], p["value"]) for p in entry.get("parameters", [])]}
             for entry in analysis.ranking
             if entry.get("fitted") and entry["name"] != "baseline"
@@ -222,14 +282,27 @@ def case_row(effect: HiddenEffect, effect_series: list[np.ndarray], analysis: An
     }
     if analysis.extended is not None:
         (parameter,) = analysis.extension_parameters()
-        row.update(parameter=parameter["name"], units=parameter["units"], value=parameter["value"], se=parameter["standard_error"], gain=analysis.gain_percent, gain_ci95=list(analysis.gain_ci95))
+        row.update(
+            parameter=parameter["name"],
+            units=parameter["units"],
+            value=parameter["value"],
+            se=parameter["standard_error"],
+            gain=analysis.gain_percent,
+            gain_ci95=list(analysis.gain_ci95),
+        )
     if analysis.discovery is not None:
         row["discovered"] = [term["name"] for term in analysis.discovery.terms]
         row["discovery_gain_percent"] = analysis.discovery.heldout_gain_percent
     row["discovery_matches"] = discovery_matches(effect, row.get("discovered", []))
     wanted = right_verdicts(effect.kind, row["detectable"])
-    if analysis.verdict not in wanted or (analysis.verdict in ("named", "partial") and effect.kind in CANDIDATE_KINDS and analysis.cause != effect.kind):
-        expected = " or ".join(wanted) + (f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else "")
+    if analysis.verdict not in wanted or (
+        analysis.verdict in ("named", "partial")
+        and effect.kind in CANDIDATE_KINDS
+        and analysis.cause != effect.kind
+    ):
+        expected = " or ".join(wanted) + (
+            f" {effect.kind}" if effect.kind in CANDIDATE_KINDS else ""
+        )
         row["failures"].append(f"{analysis.verdict} ({analysis.cause}), expected {expected}")
     elif analysis.extended is not None and effect.kind in CANDIDATE_KINDS:
         row["value_failure"] = value_check(effect, row["value"], row["se"])
@@ -239,7 +312,16 @@ def case_row(effect: HiddenEffect, effect_series: list[np.ndarray], analysis: An
     return row
 
 
-def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: StageSettings, cache: dict[str, TissueMotion], candidates: tuple[str, ...] | None = None) -> dict[str, Any]:
+def run_case(
+    seed: int,
+    truth_meshes: TruthMeshes,
+    stage_mesh,
+    truth: dict[str, Any],
+    folder: Path,
+    settings: StageSettings,
+    cache: dict[str, TissueMotion],
+    candidates: tuple[str, ...] | None = None,
+) -> dict[str, Any]:
     """Write the case of ``seed`` into ``folder``, run the stage on its files and check it: the row
     (:func:`case_row`) with the wall time of the truth runs and of the stage."""
     start = time.perf_counter()
@@ -249,7 +331,9 @@ def run_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, 
     write_case(folder, truth, effect, motions)
     written = time.perf_counter()
     analysis = stage_analysis(folder, stage_mesh, truth, settings, candidates)
-    row = case_row(effect, effect_series_noise_sds(truth, effect, motions, clean), analysis, settings.analysis)
+    row = case_row(
+        effect, effect_series_noise_sds(truth, effect, motions, clean), analysis, settings.analysis
+    )
     row.update(truth_wall_s=written - start, stage_wall_s=time.perf_counter() - written)
     row["wall_s"] = row["truth_wall_s"] + row["stage_wall_s"]
     return row
@@ -279,7 +363,14 @@ def radial_error(seed: int) -> float:
     return float(np.random.default_rng([seed, 21]).uniform(-RADIAL_ERROR, RADIAL_ERROR))
 
 
-def run_coverage_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: dict[str, Any], folder: Path, settings: StageSettings) -> dict[str, Any]:
+def run_coverage_case(
+    seed: int,
+    truth_meshes: TruthMeshes,
+    stage_mesh,
+    truth: dict[str, Any],
+    folder: Path,
+    settings: StageSettings,
+) -> dict[str, Any]:
     """One compliance coverage case (:func:`cardiocal.synth.phantom_effects.draw_compliance_case`):
     the truth on the spring bed (or fixed), its camera files, the stage with ``base_compliance`` as
     its only candidate on its mesh scaled by 1 + :func:`radial_error`; the row holds the truth, the
@@ -287,25 +378,56 @@ def run_coverage_case(seed: int, truth_meshes: TruthMeshes, stage_mesh, truth: d
     and whether it covers the truth."""
     start = time.perf_counter()
     effect = draw_compliance_case(seed)
-    motions = {case: tissue_motion(truth_meshes, truth, effect.tissue, case) for case in sorted(truth["apex_motion"]["cases"])}
+    motions = {
+        case: tissue_motion(truth_meshes, truth, effect.tissue, case)
+        for case in sorted(truth["apex_motion"]["cases"])
+    }
     write_case(folder, truth, effect, motions)
     scale = 1.0 + radial_error(seed)
-    analysis = stage_analysis(folder, stage_mesh.scaled((scale, scale, 1.0)), truth, settings, ("base_compliance",), marker_ids=(1, 2, 3, 4))
+    analysis = stage_analysis(
+        folder,
+        stage_mesh.scaled((scale, scale, 1.0)),
+        truth,
+        settings,
+        ("base_compliance",),
+        marker_ids=(1, 2, 3, 4),
+    )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row: dict[str, Any] = {"seed": seed, "truth_mm": effect.truth_value, "radial_error": scale - 1.0, "verdict": analysis.verdict, "cause": analysis.cause, "wall_s": time.perf_counter() - start}
+    row: dict[str, Any] = {
+        "seed": seed,
+        "truth_mm": effect.truth_value,
+        "radial_error": scale - 1.0,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "wall_s": time.perf_counter() - start,
+    }
     if entry.get("fitted"):
         (parameter,) = entry["parameters"]
         low, high = parameter["ci95"]
-        row.update(value_mm=parameter["value"], noise_se_mm=parameter["standard_error"], witness_se_mm=parameter["model_error_standard_error"], ci95_mm=[low, high], covered=bool(low <= effect.truth_value <= high))
-        row["noise_only_covered"] = bool(abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"])
-    row["stated"] = analysis.cause == "base_compliance"  # the stage reports the interval (named or partial)
+        row.update(
+            value_mm=parameter["value"],
+            noise_se_mm=parameter["standard_error"],
+            witness_se_mm=parameter["model_error_standard_error"],
+            ci95_mm=[low, high],
+            covered=bool(low <= effect.truth_value <= high),
+        )
+        row["noise_only_covered"] = bool(
+            abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
+        )
+    row["stated"] = (
+        analysis.cause == "base_compliance"
+    )  # the stage reports the interval (named or partial)
     return row
 
 
 def format_row(row: dict[str, Any]) -> str:
     """One line: seed, kind and truth, verdict and cause, recovered value, held-out RMS, wall time."""
     value = f" {row['parameter']} = {row['value']:.4g} +- {row['se']:.2g}" if "value" in row else ""
-    found = f" discovered {row['discovered'][:3]} (gain {row['discovery_gain_percent']:.0f} %, form {'matches' if row['discovery_matches'] else 'differs'})" if row.get("discovered") else ""
+    found = (
+        f" discovered {row['discovered'][:3]} (gain {row['discovery_gain_percent']:.0f} %, form {'matches' if row['discovery_matches'] else 'differs'})"
+        if row.get("discovered")
+        else ""
+    )
     status = "FAIL " + "; ".join(row["failures"]) if row["failures"] else "ok"
     power = "" if row["detection_power"] is None else f", power {row['detection_power']:.2f}"
     return (

@@ -27,7 +27,13 @@ def four_marker_truth(tube_truth):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
-def test_compliance_coverage_seed(seed, truth_meshes, tube_phantom, four_marker_truth, config, tmp_path, record_property):
-    row = run_coverage_case(seed, truth_meshes, tube_phantom, four_marker_truth, tmp_path, stage_settings(config))
+def test_compliance_coverage_seed(
+    seed, truth_meshes, tube_phantom, four_marker_truth, config, tmp_path, record_property
+):
+    row = run_coverage_case(
+        seed, truth_meshes, tube_phantom, four_marker_truth, tmp_path, stage_settings(config)
+    )
     record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
-    assert "ci95_mm" in row, row  # the compliance was fitted (the coverage itself is the benchmark's)
+    assert "ci95_mm" in row, (
+        row
+    )  # the compliance was fitted (the coverage itself is the benchmark's)

@@ -36,12 +36,19 @@ def test_the_store_gives_back_what_was_screened(shipped_case_a, tmp_path):
     assert read.view == screened.view and read.screening == screened.screening
     assert read.marker_ids == tuple(sorted(markers["ids"]))
     for written, back in zip(screened.axes, read.axes, strict=True):
-        assert (written.marker, written.axis, written.rest_mm, written.robust_sd_mm) == (back.marker, back.axis, back.rest_mm, back.robust_sd_mm)
+        assert (written.marker, written.axis, written.rest_mm, written.robust_sd_mm) == (
+            back.marker,
+            back.axis,
+            back.rest_mm,
+            back.robust_sd_mm,
+        )
         for name in ("time_s", "position_mm", "weight", "inlier"):
             np.testing.assert_array_equal(getattr(written, name), getattr(back, name))
     # the shipped tracks carry mis-detections, and the screening removes them from the comparison
     assert sum(int((~axis.inlier).sum()) for axis in read.axes) > 0
-    assert sum(c.time_s.size for c in read.components()) == sum(int(a.inlier.sum()) for a in read.axes)
+    assert sum(c.time_s.size for c in read.components()) == sum(
+        int(a.inlier.sum()) for a in read.axes
+    )
 
 
 def test_the_spline_settings_of_the_config_decide_the_screening(shipped_case_a):
@@ -49,7 +56,12 @@ def test_the_spline_settings_of_the_config_decide_the_screening(shipped_case_a):
     editing the config reaches markers 1-4 and not only the apex marker."""
     tracks, cameras, markers, spline = shipped_case_a
     default = screen_raw_markers(tracks, cameras, markers, spline)
-    tight = screen_raw_markers(tracks, cameras, markers, RobustSplineSettings(spline.robust_iterations, spline.tukey_c, 2.0))
+    tight = screen_raw_markers(
+        tracks,
+        cameras,
+        markers,
+        RobustSplineSettings(spline.robust_iterations, spline.tukey_c, 2.0),
+    )
     outliers = [sum(int((~a.inlier).sum()) for a in s.axes) for s in (default, tight)]
     assert outliers[1] > outliers[0]
 
@@ -71,7 +83,9 @@ def test_a_damaged_store_is_refused_naming_the_field(shipped_case_a, tmp_path):
     with pytest.raises(InputError, match=r"marker_2/y/position_mm: contains NaN"):
         read_screened_markers(damaged("nan", put_nan))
     with pytest.raises(InputError, match=r"marker_3/z/weight: missing dataset"):
-        read_screened_markers(damaged("weight", lambda handle: handle["marker_3/z"].__delitem__("weight")))
+        read_screened_markers(
+            damaged("weight", lambda handle: handle["marker_3/z"].__delitem__("weight"))
+        )
     (tmp_path / "text.h5").write_text("not hdf5")
     with pytest.raises(InputError, match="not an HDF5 file"):
         read_screened_markers(tmp_path / "text.h5")
@@ -81,7 +95,9 @@ def test_a_marker_the_stage_did_not_screen_is_refused(shipped_case_a, tube_phant
     tracks, cameras, markers, spline = shipped_case_a
     screened = screen_raw_markers(tracks, cameras, {**markers, "ids": [1, 2]}, spline)
     settings = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=5)  # asks for markers 1-3
-    with pytest.raises(InputError, match=r"phantom_fe.markers.ids: markers \[3\] were not screened"):
+    with pytest.raises(
+        InputError, match=r"phantom_fe.markers.ids: markers \[3\] were not screened"
+    ):
         marker_references(tube_phantom, screened, settings)
 
 
@@ -94,10 +110,23 @@ def test_a_ray_parallel_to_a_facet_hits_the_surface_without_a_warning():
 
     from cardiocal.phantom.markers import ray_surface_hit
 
-    p = np.array([[0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0], [5.0, 5.0, 0.0], [0.0, 5.0, 3.0], [-5.0, 5.0, 5.0]]).T
-    facets = np.array([[0, 3], [1, 4], [2, 5]])  # facing the ray (x = 0) and parallel to it (in the plane y = 5)
+    p = np.array(
+        [
+            [0.0, 0.0, 0.0],
+            [0.0, 10.0, 0.0],
+            [0.0, 0.0, 10.0],
+            [5.0, 5.0, 0.0],
+            [0.0, 5.0, 3.0],
+            [-5.0, 5.0, 5.0],
+        ]
+    ).T
+    facets = np.array(
+        [[0, 3], [1, 4], [2, 5]]
+    )  # facing the ray (x = 0) and parallel to it (in the plane y = 5)
     surface = types.SimpleNamespace(p=p, facets=facets, boundaries={"epi": np.array([0, 1])})
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        hit = ray_surface_hit(surface, "epi", np.array([100.0, 2.0, 1.0]), np.array([-1.0, 0.0, 0.0]))
+        hit = ray_surface_hit(
+            surface, "epi", np.array([100.0, 2.0, 1.0]), np.array([-1.0, 0.0, 0.0])
+        )
     np.testing.assert_allclose(hit, [0.0, 2.0, 1.0], atol=1e-12)

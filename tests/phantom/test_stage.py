@@ -25,7 +25,13 @@ STAGE_PARAMS = {
     "shear_modulus_kpa": 36.75,
     "time_step_s": 0.1,
     "base_stiffness_kpa_per_mm": None,
-    "markers": {"ids": [1, 2, 3], "camera": "top", "depth_axis": "+x", "depth_mm": 0.5, "surface": "epi"},
+    "markers": {
+        "ids": [1, 2, 3],
+        "camera": "top",
+        "depth_axis": "+x",
+        "depth_mm": 0.5,
+        "surface": "epi",
+    },
     "cavities": {"lv": "lv_endo"},
     "paths": {"1": {"z_mm": -20.0, "direction": [-1.0, 0.0, 0.0]}},
     "path_points": 7,
@@ -37,20 +43,42 @@ def _stage_on_tube(tmp_path_factory, phantom, truth, motion_params):
     """Markers from a truth run, apex motion fitted, the fixed-base model simulated: (raw, out, summary)."""
     raw = tmp_path_factory.mktemp("raw")
     _, positions = run_truth_case(phantom, truth, "A", Options(progress=False))
-    synth_markers.write_cameras_yaml(raw / "markers" / "cameras.yaml", truth["cameras"], truth["apex_plane"])
-    synth_markers.write_tracks_csv(raw / "markers" / "case_A.csv", synth_markers.case_rows(truth, "A", 1, 0, positions))
+    synth_markers.write_cameras_yaml(
+        raw / "markers" / "cameras.yaml", truth["cameras"], truth["apex_plane"]
+    )
+    synth_markers.write_tracks_csv(
+        raw / "markers" / "case_A.csv", synth_markers.case_rows(truth, "A", 1, 0, positions)
+    )
     out = tmp_path_factory.mktemp("results")
-    run_fit_apex_motion(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", out / "motion.h5", "A", motion_params)
+    run_fit_apex_motion(
+        raw / "markers" / "case_A.csv",
+        raw / "markers" / "cameras.yaml",
+        out / "motion.h5",
+        "A",
+        motion_params,
+    )
     settings = PhantomSettings.from_params(STAGE_PARAMS, apex_marker=5)
-    screened = screen_raw_markers(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"])
-    summary = run_phantom_case(phantom, out / "motion.h5", screened, settings, out / "fe.h5", out / "fields.xdmf", Meta())
+    screened = screen_raw_markers(
+        raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]
+    )
+    summary = run_phantom_case(
+        phantom, out / "motion.h5", screened, settings, out / "fe.h5", out / "fields.xdmf", Meta()
+    )
     return raw, out, summary
 
 
 def _marker_metrics(raw, out) -> dict:
-    measured = screen_raw_markers(raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]).components()
+    measured = screen_raw_markers(
+        raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]
+    ).components()
     with h5py.File(out / "fe.h5") as handle:
-        run = PhantomRun(handle["time_s"][()], tuple(handle["markers/ids"][()].tolist()), handle["markers/reference_mm"][()], handle["markers/displacement_mm"][()], solution=None)
+        run = PhantomRun(
+            handle["time_s"][()],
+            tuple(handle["markers/ids"][()].tolist()),
+            handle["markers/reference_mm"][()],
+            handle["markers/displacement_mm"][()],
+            solution=None,
+        )
     return marker_metrics(run, measured)
 
 
@@ -78,15 +106,21 @@ def test_wall_volume_is_conserved(tube_case):
     assert summary["wall_volume_change_max"] < 1e-6
     with h5py.File(out / "fe.h5") as handle:
         lv = handle["cavities/lv_change_percent"][()]
-        assert lv[0] == 0.0 and np.ptp(lv) > 0.5  # the cavity does change although the wall does not
+        assert (
+            lv[0] == 0.0 and np.ptp(lv) > 0.5
+        )  # the cavity does change although the wall does not
 
 
-def test_fixed_base_model_underestimates_w_of_an_elastically_supported_phantom(tube_case, tube_truth):
+def test_fixed_base_model_underestimates_w_of_an_elastically_supported_phantom(
+    tube_case, tube_truth
+):
     raw, out, _ = tube_case
     metrics = _marker_metrics(raw, out)
     for marker in ("marker1", "marker2", "marker3"):
         assert metrics["w_peak_underestimate_mm"][marker] > 0.05, metrics
-    assert max(metrics["rmse_mm"]["marker1"].values()) > 1.5 * _noise_mm(tube_truth)  # the misfit is more than noise
+    assert max(metrics["rmse_mm"]["marker1"].values()) > 1.5 * _noise_mm(
+        tube_truth
+    )  # the misfit is more than noise
 
 
 def test_model_reproduces_its_own_truth_to_the_noise_level(self_consistent_case, tube_truth):
@@ -102,12 +136,16 @@ def test_model_reproduces_its_own_truth_to_the_noise_level(self_consistent_case,
         assert abs(bias) < noise, (marker, metrics["w_peak_underestimate_mm"])
 
 
-def test_marker_motion_is_mesh_converged_within_2_percent(tube_phantom, tube_phantom_at, tube_truth):
+def test_marker_motion_is_mesh_converged_within_2_percent(
+    tube_phantom, tube_phantom_at, tube_truth
+):
     """Grid independence (Zhu 2014, section 4.2.4: meshes A and B): the marker displacements of
     two meshes (element sizes 8 and 5.5 mm) differ by less than 2 % of their largest value."""
     fine = tube_phantom_at(5.5)
     fixed = BaseSupport(None)
-    coarse_run = simulate_truth(tube_phantom, tube_truth, "A", base=fixed, options=Options(progress=False))
+    coarse_run = simulate_truth(
+        tube_phantom, tube_truth, "A", base=fixed, options=Options(progress=False)
+    )
     fine_run = simulate_truth(fine, tube_truth, "A", base=fixed, options=Options(progress=False))
     coarse, refined = coarse_run.marker_displacement_mm, fine_run.marker_displacement_mm
     relative = np.abs(coarse - refined).max() / np.abs(refined).max()
@@ -128,16 +166,34 @@ def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
     """``apex_attachment_stiffness_kpa_per_mm`` reaches the solver: a stiff bond (mu / k = 0.018 mm)
     slips by a little and moves the markers by under 1 % of their peak; the rigid run has no slip."""
     raw, out, _ = tube_case
-    settings = PhantomSettings.from_params({**STAGE_PARAMS, "apex_attachment_stiffness_kpa_per_mm": 2000.0}, apex_marker=5)
+    settings = PhantomSettings.from_params(
+        {**STAGE_PARAMS, "apex_attachment_stiffness_kpa_per_mm": 2000.0}, apex_marker=5
+    )
     markers = raw / "markers"
-    screened = screen_raw_markers(markers / "case_A.csv", markers / "cameras.yaml", STAGE_PARAMS["markers"])
-    summary = run_phantom_case(tube_phantom, out / "motion.h5", screened, settings, tmp_path / "fe.h5", tmp_path / "fields.xdmf", Meta())
+    screened = screen_raw_markers(
+        markers / "case_A.csv", markers / "cameras.yaml", STAGE_PARAMS["markers"]
+    )
+    summary = run_phantom_case(
+        tube_phantom,
+        out / "motion.h5",
+        screened,
+        settings,
+        tmp_path / "fe.h5",
+        tmp_path / "fields.xdmf",
+        Meta(),
+    )
     assert 0.0 < summary["apex_slip_max_mm"] < 0.1
     with h5py.File(out / "fe.h5") as rigid, h5py.File(tmp_path / "fe.h5") as compliant:
-        assert rigid.attrs["apex_attachment"].startswith("rigid") and "2000.0 kPa/mm" in compliant.attrs["apex_attachment"]
+        assert (
+            rigid.attrs["apex_attachment"].startswith("rigid")
+            and "2000.0 kPa/mm" in compliant.attrs["apex_attachment"]
+        )
         assert np.abs(rigid["apex_slip_mm"][()]).max() < 1e-12
         np.testing.assert_allclose(compliant["apex_slip_mm"][1:].max(), summary["apex_slip_max_mm"])
-        u_rigid, u_compliant = rigid["markers/displacement_mm"][()], compliant["markers/displacement_mm"][()]
+        u_rigid, u_compliant = (
+            rigid["markers/displacement_mm"][()],
+            compliant["markers/displacement_mm"][()],
+        )
     difference = np.abs(u_compliant - u_rigid).max()
     assert 0.0 < difference < 0.01 * np.abs(u_rigid).max()
 
@@ -151,13 +207,21 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
     with h5py.File(out / "fe.h5") as handle:
         minima = handle["quality/min_node_jacobian"][()]
         assert minima.shape == handle["time_s"].shape and minima[0] == 1.0
-    assert summary["folded_steps"] == 0 and summary["min_node_jacobian"] == pytest.approx(minima[1:].min())
+    assert summary["folded_steps"] == 0 and summary["min_node_jacobian"] == pytest.approx(
+        minima[1:].min()
+    )
     assert 0.0 < summary["min_node_jacobian"] < 1.0  # the apex rim compresses
     from cardiocal.findings import fe_numbers
 
-    assert f"no element folds (smallest J at an element node {summary['min_node_jacobian']:.2f})." in fe_numbers({"A": out / "fe.h5"})
+    assert (
+        f"no element folds (smallest J at an element node {summary['min_node_jacobian']:.2f})."
+        in fe_numbers({"A": out / "fe.h5"})
+    )
     times = np.array([0.1, 0.2, 0.3, 0.4])
-    minima, centroids = np.array([0.6, -0.4, -1.05, 0.2]), np.array([[0.0, 0.0, -60.0], [1.0, 2.0, -66.7], [1.2, -1.1, -66.7], [0.0, 0.0, 0.0]])
+    minima, centroids = (
+        np.array([0.6, -0.4, -1.05, 0.2]),
+        np.array([[0.0, 0.0, -60.0], [1.0, 2.0, -66.7], [1.2, -1.1, -66.7], [0.0, 0.0, 0.0]]),
+    )
     assert folds_in_words(minima, centroids, times) == (
         "an element folds at a node in 2 of 4 steps (t = 0.20 to 0.30 s; J = -1.05 at t = 0.30 s in the element at (1.2, -1.1, -66.7) mm): "
         "the solver's quadrature points do not see it, and the fields around it are not a deformation"

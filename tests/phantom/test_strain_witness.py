@@ -55,7 +55,10 @@ def sector_points() -> dict[str, np.ndarray]:
     """Two sectors of the plane y = 0 in the tube's wall (10 < r < 20 mm): near the base and mid-way."""
     x, z = np.meshgrid(np.arange(12.0, 18.1, 1.5), np.arange(-14.0, -6.9, 1.5))
     near_base = np.stack([x.ravel(), np.zeros(x.size), z.ravel()])
-    return {"A": near_base, "B": near_base * np.array([[-1.0], [1.0], [1.0]]) + np.array([[0.0], [0.0], [-14.0]])}
+    return {
+        "A": near_base,
+        "B": near_base * np.array([[-1.0], [1.0], [1.0]]) + np.array([[0.0], [0.0], [-14.0]]),
+    }
 
 
 def strains_of(run, located) -> np.ndarray:
@@ -63,19 +66,34 @@ def strains_of(run, located) -> np.ndarray:
     return run_sector_strains(run.solution, located)[0]
 
 
-def measured_of(run, rng: np.random.Generator, strain_noise: float) -> tuple[list[MeasuredComponent], list[MeasuredStrain]]:
+def measured_of(
+    run, rng: np.random.Generator, strain_noise: float
+) -> tuple[list[MeasuredComponent], list[MeasuredStrain]]:
     """A case's measured markers (v and w at 200 frames/s, an unknown rest position, 0.05 mm of
     noise) and sector strains (Ezz and Erz at 19 tagged frames, ``strain_noise``) of a truth run."""
     frames = np.arange(0.0, 1.0 + 1e-9, 1.0 / 200.0)
     tagged_frames = np.arange(1, 20) * 0.05
     strain = strains_of(run, locate_sectors(run.solution, sector_points()))
     markers = [
-        MeasuredComponent(m, component, frames, rng.normal(0.0, 20.0) + model_at_frames(run.time_s, run.marker_displacement_mm[:, row, axis], frames) + rng.normal(0.0, MARKER_NOISE_MM, frames.size))
+        MeasuredComponent(
+            m,
+            component,
+            frames,
+            rng.normal(0.0, 20.0)
+            + model_at_frames(run.time_s, run.marker_displacement_mm[:, row, axis], frames)
+            + rng.normal(0.0, MARKER_NOISE_MM, frames.size),
+        )
         for row, m in enumerate(run.marker_ids)
         for component, axis in (("v", 1), ("w", 2))
     ]
     strains = [
-        MeasuredStrain(sector, component, tagged_frames, model_at_frames(run.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames) + rng.normal(0.0, strain_noise, tagged_frames.size))
+        MeasuredStrain(
+            sector,
+            component,
+            tagged_frames,
+            model_at_frames(run.time_s, strain[:, k, COMPONENTS.index(component)], tagged_frames)
+            + rng.normal(0.0, strain_noise, tagged_frames.size),
+        )
         for k, sector in enumerate(sector_points())
         for component in ("Ezz", "Erz")
     ]
@@ -86,17 +104,41 @@ def test_a_runs_strain_slope_is_the_derivative_of_its_strains(tube_phantom, tube
     from cardiocal.discrepancy.phantom import simulate_variant
 
     motion = truth_motion_table(tube_truth, "A")
-    model = CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, candidates=("base_compliance",), strain_points=sector_points())
+    model = CaseModel(
+        tube_phantom,
+        motion,
+        references(),
+        MU_KPA,
+        STEP_S,
+        OPTIONS,
+        candidates=("base_compliance",),
+        strain_points=sector_points(),
+    )
     model.solve_baseline()
     value, h = 2.0, 0.05
     trajectories = model.add_run("base_compliance", value)
     slope = trajectories.strain_slope["base_compliance"][1]
-    plus, minus = (strains_of(simulate_variant(tube_phantom, motion, references(), "base_compliance", c, MU_KPA, STEP_S, OPTIONS), model.strain_locations) for c in (value + h, value - h))
+    plus, minus = (
+        strains_of(
+            simulate_variant(
+                tube_phantom, motion, references(), "base_compliance", c, MU_KPA, STEP_S, OPTIONS
+            ),
+            model.strain_locations,
+        )
+        for c in (value + h, value - h)
+    )
     difference = (plus - minus) / (2 * h)
     assert np.abs(difference).max() > 1e-3  # the sectors' strains respond to the base's support
-    assert np.abs(slope - difference).max() < 1e-3 * np.abs(difference).max(), np.abs(slope - difference).max()
+    assert np.abs(slope - difference).max() < 1e-3 * np.abs(difference).max(), np.abs(
+        slope - difference
+    ).max()
     # the run's strains are those of its own solution, and the interpolant passes through them
-    np.testing.assert_allclose(trajectories.strain_at("base_compliance", value), trajectories.strain["base_compliance"][1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        trajectories.strain_at("base_compliance", value),
+        trajectories.strain["base_compliance"][1],
+        rtol=0,
+        atol=1e-12,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -115,8 +157,27 @@ def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube,
     motion, markers, strains = measured_tube
     candidates = {name: CANDIDATES[name] for name in ("base_compliance", "camera_scale")}
     settings = Settings(bootstrap_samples=200, seed=1, min_gain_percent=2.0)
-    models = {case: CaseModel(tube_phantom, motion, references(), MU_KPA, STEP_S, OPTIONS, strain_points=sector_points()) for case in markers}
-    analysis, problem = analyse_on_fe(models, markers, candidates, settings, RefineSettings(tolerance_se=1.0, max_runs=6), workers=2, measured_strain=strains)
+    models = {
+        case: CaseModel(
+            tube_phantom,
+            motion,
+            references(),
+            MU_KPA,
+            STEP_S,
+            OPTIONS,
+            strain_points=sector_points(),
+        )
+        for case in markers
+    }
+    analysis, problem = analyse_on_fe(
+        models,
+        markers,
+        candidates,
+        settings,
+        RefineSettings(tolerance_se=1.0, max_runs=6),
+        workers=2,
+        measured_strain=strains,
+    )
     assert analysis.cause == "base_compliance", analysis.ranking
     (parameter,) = analysis.extension_parameters()
     assert abs(parameter["value"] - TRUE_COMPLIANCE_MM) < 3 * parameter["standard_error"], parameter
@@ -124,7 +185,13 @@ def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube,
     assert "strain sectors" in analysis.extended.uncertainty_method
 
     markers_only = problem.without_strains()
-    contribution = strain_contribution(analysis, analyse(markers_only, settings, library=lambda series: discovery_library(markers_only, series)), problem)
+    contribution = strain_contribution(
+        analysis,
+        analyse(
+            markers_only, settings, library=lambda series: discovery_library(markers_only, series)
+        ),
+        problem,
+    )
     row = contribution["candidates"]["base_compliance"]
     # the interval narrows (0.61 of its width here), but mostly because 5 witnesses instead of 3
     # give Student's t more degrees of freedom (0.65 alone): the noise-only SE falls only to 0.97
@@ -132,33 +199,64 @@ def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube,
     assert row["width_ratio"] < 1.0 and row["standard_error_ratio"] < 1.0, row
     # the strains alone pin the compliance: the whole chain (FE sector strains, their slopes, the
     # residuals) carries the base's support
-    strains_only = PhantomProblem(problem.trajectories, {case: [] for case in markers}, candidates, strains)
-    alone = fit(strains_only, candidates["base_compliance"], strains_only.conditions, settings, np.array([1.0]))
+    strains_only = PhantomProblem(
+        problem.trajectories, {case: [] for case in markers}, candidates, strains
+    )
+    alone = fit(
+        strains_only,
+        candidates["base_compliance"],
+        strains_only.conditions,
+        settings,
+        np.array([1.0]),
+    )
     alone_se = float(np.sqrt(alone.covariance[-1, -1]))
     assert abs(alone.values[-1] - TRUE_COMPLIANCE_MM) < 3 * alone_se, (alone.values, alone_se)
-    assert len(contribution["series"]) == 8 and all(0.5 * STRAIN_NOISE < sd < 2 * STRAIN_NOISE for sd in contribution["noise_sd"].values()), contribution["noise_sd"]
-    assert "narrow the 95 % interval of compliance_mm" in strain_sentence(contribution, "base_compliance")
+    assert len(contribution["series"]) == 8 and all(
+        0.5 * STRAIN_NOISE < sd < 2 * STRAIN_NOISE for sd in contribution["noise_sd"].values()
+    ), contribution["noise_sd"]
+    assert "narrow the 95 % interval of compliance_mm" in strain_sentence(
+        contribution, "base_compliance"
+    )
 
     # the stored runs keep their strains
     write_fe_runs(tmp_path / "runs.h5", problem.trajectories, candidates, Meta())
     stored = read_fe_runs(tmp_path / "runs.h5")
     for case, model in problem.trajectories.items():
         for at in (parameter["value"], 1.0, 0.0):
-            np.testing.assert_array_equal(stored[case].strain_at("base_compliance", at), model.strain_at("base_compliance", at))
+            np.testing.assert_array_equal(
+                stored[case].strain_at("base_compliance", at),
+                model.strain_at("base_compliance", at),
+            )
 
 
 def test_a_sector_outside_the_mesh_names_the_strain_file(tube_phantom, tube_truth):
     from cardiocal.discrepancy.phantom import simulate_variant
 
-    run = simulate_variant(tube_phantom, truth_motion_table(tube_truth, "A"), references(), None, 0.0, MU_KPA, 0.5, OPTIONS)
+    run = simulate_variant(
+        tube_phantom,
+        truth_motion_table(tube_truth, "A"),
+        references(),
+        None,
+        0.0,
+        MU_KPA,
+        0.5,
+        OPTIONS,
+    )
     outside = {"A": sector_points()["A"] + np.array([[30.0], [0.0], [0.0]])}
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: sectors/A/reference_points_mm: only 0 of its"):
+    with pytest.raises(
+        InputError, match=r"^results/strain/case_A.h5: sectors/A/reference_points_mm: only 0 of its"
+    ):
         locate_sectors(run.solution, outside, "results/strain/case_A.h5")
 
 
 def _store(time_s: np.ndarray, noise: float = 0.003) -> SectorStrains:
     rng = np.random.default_rng(0)
-    ramp = {"A": {c: np.linspace(0.0, 0.1, time_s.size) + noise * rng.standard_normal(time_s.size) for c in COMPONENTS}}
+    ramp = {
+        "A": {
+            c: np.linspace(0.0, 0.1, time_s.size) + noise * rng.standard_normal(time_s.size)
+            for c in COMPONENTS
+        }
+    }
     return SectorStrains(time_s, ramp, ramp, {"A": np.zeros((3, 4))})
 
 
@@ -168,25 +266,48 @@ def test_the_witness_keeps_the_frames_after_the_reference_up_to_the_last_frame()
     np.testing.assert_allclose(series.time_s, np.arange(1, 20) * 0.05)
     assert series.name == "sectorA_Ezz"
     source = "results/strain/case_A.h5"
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference up to last_frame_s = 0.1 s; at least 5"):
+    with pytest.raises(
+        InputError,
+        match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference up to last_frame_s = 0.1 s; at least 5",
+    ):
         StrainWitness(("Ezz",), 0.1).measured(_store(shipped_frames), source)
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's cycle, 0.5 s"):
+    with pytest.raises(
+        InputError,
+        match=r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's cycle, 0.5 s",
+    ):
         StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames), source, cycle_end_s=0.5)
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: time_s: the reference frame is at 0.02 s, not at the case's rest state, 0 s"):
+    with pytest.raises(
+        InputError,
+        match=r"^results/strain/case_A.h5: time_s: the reference frame is at 0.02 s, not at the case's rest state, 0 s",
+    ):
         StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames + 0.02), source)
-    with pytest.raises(InputError, match=r"^results/strain/case_A.h5: bsdir/A/Ezz: no noise in its second differences"):
+    with pytest.raises(
+        InputError,
+        match=r"^results/strain/case_A.h5: bsdir/A/Ezz: no noise in its second differences",
+    ):
         StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames, noise=0.0), source)
 
 
-@pytest.mark.parametrize("section", [{"components": ["Ett"], "last_frame_s": 1.0}, {"components": ["Ezz"], "last_frame_s": 0.0}, {"components": ["Ezz", "Ezz"], "last_frame_s": 1.0}])
+@pytest.mark.parametrize(
+    "section",
+    [
+        {"components": ["Ett"], "last_frame_s": 1.0},
+        {"components": ["Ezz"], "last_frame_s": 0.0},
+        {"components": ["Ezz", "Ezz"], "last_frame_s": 1.0},
+    ],
+)
 def test_bad_witness_settings_name_the_config_key(section):
-    with pytest.raises(InputError, match=r"^config/config.yaml: discrepancy_phantom.strain_witness: "):
+    with pytest.raises(
+        InputError, match=r"^config/config.yaml: discrepancy_phantom.strain_witness: "
+    ):
         StrainWitness.from_config(section, "config/config.yaml")
 
 
 #: seeds of the strain witness's coverage study (benchmarks/discrepancy_coverage.py --family phantom_strain)
 COVERAGE_SEEDS = range(9300, 9316)
-STRAIN_COVERAGE_NOISE = 0.005  # the shipped BSDIR sector strains' second-difference SDs: 0.004-0.008
+STRAIN_COVERAGE_NOISE = (
+    0.005  # the shipped BSDIR sector strains' second-difference SDs: 0.004-0.008
+)
 
 
 def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) -> dict:
@@ -213,24 +334,59 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
     markers, strains, models = {}, {}, {}
     for case, draw in (("A", 1), ("B", 2)):
         motion = truth_motion_table(truth_config, case)
-        run = simulate_cycle(truth_mesh, NeoHookean(mu), motion, base, references(), STEP_S, OPTIONS)
-        markers[case], strains[case] = measured_of(run, np.random.default_rng([seed, draw]), STRAIN_COVERAGE_NOISE)
-        models[case] = CaseModel(stage_mesh.scaled((scale, scale, 1.0)), motion, stage_references, MU_KPA, STEP_S, OPTIONS, strain_points=sector_points())
+        run = simulate_cycle(
+            truth_mesh, NeoHookean(mu), motion, base, references(), STEP_S, OPTIONS
+        )
+        markers[case], strains[case] = measured_of(
+            run, np.random.default_rng([seed, draw]), STRAIN_COVERAGE_NOISE
+        )
+        models[case] = CaseModel(
+            stage_mesh.scaled((scale, scale, 1.0)),
+            motion,
+            stage_references,
+            MU_KPA,
+            STEP_S,
+            OPTIONS,
+            strain_points=sector_points(),
+        )
     candidates = {"base_compliance": CANDIDATES["base_compliance"]}
     settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
-    analysis, problem = analyse_on_fe(models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains)
+    analysis, problem = analyse_on_fe(
+        models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains
+    )
     markers_only = problem.without_strains()
-    contribution = strain_contribution(analysis, analyse(markers_only, settings, library=lambda series: discovery_library(markers_only, series)), problem)
+    contribution = strain_contribution(
+        analysis,
+        analyse(
+            markers_only, settings, library=lambda series: discovery_library(markers_only, series)
+        ),
+        problem,
+    )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row = {"seed": seed, "truth_mm": effect.truth_value, "radial_error": scale - 1.0, "verdict": analysis.verdict, "cause": analysis.cause, "stated": analysis.cause == "base_compliance", "wall_s": time.perf_counter() - start}
+    row = {
+        "seed": seed,
+        "truth_mm": effect.truth_value,
+        "radial_error": scale - 1.0,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "stated": analysis.cause == "base_compliance",
+        "wall_s": time.perf_counter() - start,
+    }
     if entry.get("fitted"):
         (parameter,) = entry["parameters"]
         low, high = parameter["ci95"]
         alone = contribution["candidates"]["base_compliance"]["markers_only"]
         row.update(
-            value_mm=parameter["value"], noise_se_mm=parameter["standard_error"], witness_se_mm=parameter["model_error_standard_error"], ci95_mm=[low, high],
-            covered=bool(low <= effect.truth_value <= high), noise_only_covered=bool(abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]),
-            markers_only_ci95_mm=alone["ci95"], markers_only_covered=bool(alone["ci95"][0] <= effect.truth_value <= alone["ci95"][1]),
+            value_mm=parameter["value"],
+            noise_se_mm=parameter["standard_error"],
+            witness_se_mm=parameter["model_error_standard_error"],
+            ci95_mm=[low, high],
+            covered=bool(low <= effect.truth_value <= high),
+            noise_only_covered=bool(
+                abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
+            ),
+            markers_only_ci95_mm=alone["ci95"],
+            markers_only_covered=bool(alone["ci95"][0] <= effect.truth_value <= alone["ci95"][1]),
             width_ratio=contribution["candidates"]["base_compliance"]["width_ratio"],
         )
     return row
@@ -238,9 +394,18 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
-def test_strain_witness_coverage_seed(seed, truth_meshes, tube_phantom, tube_truth, record_property):
+def test_strain_witness_coverage_seed(
+    seed, truth_meshes, tube_phantom, tube_truth, record_property
+):
     import json
 
     row = strain_coverage_case(seed, truth_meshes.fixed, tube_phantom, tube_truth)
-    record_property("case", json.loads(json.dumps(row, default=lambda value: value.item() if hasattr(value, "item") else value)))
-    assert "ci95_mm" in row, row  # the compliance was fitted (the coverage itself is the benchmark's)
+    record_property(
+        "case",
+        json.loads(
+            json.dumps(row, default=lambda value: value.item() if hasattr(value, "item") else value)
+        ),
+    )
+    assert "ci95_mm" in row, (
+        row
+    )  # the compliance was fitted (the coverage itself is the benchmark's)

@@ -46,8 +46,12 @@ def test_truth_apex_bond_slips_only_when_compliant(tube_phantom, tube_truth):
     glued["truth_run"]["apex_stiffness_kpa_per_mm"] = 200.0
     motion = truth_motion_table(tube_truth, "A")
     options = Options(progress=False)
-    rigid_slip = apex_slip_mm(simulate_truth(tube_phantom, tube_truth, "A", options=options).solution, motion)
-    glued_slip = apex_slip_mm(simulate_truth(tube_phantom, glued, "A", options=options).solution, motion)
+    rigid_slip = apex_slip_mm(
+        simulate_truth(tube_phantom, tube_truth, "A", options=options).solution, motion
+    )
+    glued_slip = apex_slip_mm(
+        simulate_truth(tube_phantom, glued, "A", options=options).solution, motion
+    )
     assert rigid_slip.max() < 1e-9
     # the disk pulls the 40 mm tube by up to 8 mm: a nominal stress of order E * 8 / 40 ~ 20 kPa
     # (E = 3 mu), so a slip of order 20 / 200 = 0.1 mm (0.18 measured), within a factor of 5

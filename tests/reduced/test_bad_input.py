@@ -14,12 +14,28 @@ from .conftest import write_twitches
 
 @pytest.fixture()
 def twitch_rows(law):
-    sim = simulate_twitches(law, Fiber(5e-3, 1.3e-3, 1, 1000.0), Protocol(np.array([0.01, 0.01]), np.array([np.inf, 0.08]), 0.3, 1e-3))
+    sim = simulate_twitches(
+        law,
+        Fiber(5e-3, 1.3e-3, 1, 1000.0),
+        Protocol(np.array([0.01, 0.01]), np.array([np.inf, 0.08]), 0.3, 1e-3),
+    )
     rng = np.random.default_rng(0)
     noisy = lambda x, sd: x + rng.normal(0, sd, x.size)  # noqa: E731
     return [
-        (10.0, None, sim.time_s, noisy(sim.length_m[0] * 1e3, 0.002), noisy(sim.force_n[0] * 1e3, 0.3)),
-        (10.0, 80.0, sim.time_s, noisy(sim.length_m[1] * 1e3, 0.002), noisy(sim.force_n[1] * 1e3, 0.3)),
+        (
+            10.0,
+            None,
+            sim.time_s,
+            noisy(sim.length_m[0] * 1e3, 0.002),
+            noisy(sim.force_n[0] * 1e3, 0.3),
+        ),
+        (
+            10.0,
+            80.0,
+            sim.time_s,
+            noisy(sim.length_m[1] * 1e3, 0.002),
+            noisy(sim.force_n[1] * 1e3, 0.3),
+        ),
     ]
 
 
@@ -32,7 +48,11 @@ def one_line(error: InputError, *words: str) -> None:
 
 def test_good_files_are_read(tmp_path, twitch_rows):
     data = read_papillary(*write_twitches(tmp_path, twitch_rows))
-    assert len(data.twitches) == 2 and data.twitches[0].isometric and np.isclose(data.twitches[1].afterload_n, 0.08)
+    assert (
+        len(data.twitches) == 2
+        and data.twitches[0].isometric
+        and np.isclose(data.twitches[1].afterload_n, 0.08)
+    )
 
 
 def test_afterload_below_the_peak_without_isotonic_phase(tmp_path, twitch_rows):
@@ -49,7 +69,9 @@ def test_non_monotone_time(tmp_path, twitch_rows):
     t = t.copy()
     t[[50, 51]] = t[[51, 50]]
     with pytest.raises(InputError) as error:
-        read_papillary(*write_twitches(tmp_path, [twitch_rows[0], (preload, after, t, length, force)]))
+        read_papillary(
+            *write_twitches(tmp_path, [twitch_rows[0], (preload, after, t, length, force)])
+        )
     one_line(error.value, "twitches.csv", "time_s", "increasing")
 
 
@@ -94,10 +116,30 @@ def test_a_unit_mistake_is_refused_from_the_physics(tmp_path, twitch_rows, mista
 @pytest.mark.parametrize(
     ("edit", "key", "message"),
     [
-        (lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa"), "fiber.calibration.joint", "'crossbridge.k00_pa' is not a parameter of the fibre law"),
-        (lambda c: c["fiber"]["calibration"]["bounds"].pop("activation.duration_s"), "fiber.calibration.bounds", "no bounds for 'activation.duration_s'"),
-        (lambda c: c["fiber"]["calibration"]["bounds"].update({"crossbridge.k0_pa": [1.0e6, 1.0e3]}), "fiber.calibration.bounds.crossbridge.k0_pa", "must be increasing"),
-        (lambda c: c["discrepancy_fiber"]["base_parameters"].update({"activation.onset": [0.0, 0.05]}), "discrepancy_fiber.base_parameters", "'activation.onset' is not a parameter"),
+        (
+            lambda c: c["fiber"]["calibration"]["joint"].append("crossbridge.k00_pa"),
+            "fiber.calibration.joint",
+            "'crossbridge.k00_pa' is not a parameter of the fibre law",
+        ),
+        (
+            lambda c: c["fiber"]["calibration"]["bounds"].pop("activation.duration_s"),
+            "fiber.calibration.bounds",
+            "no bounds for 'activation.duration_s'",
+        ),
+        (
+            lambda c: c["fiber"]["calibration"]["bounds"].update(
+                {"crossbridge.k0_pa": [1.0e6, 1.0e3]}
+            ),
+            "fiber.calibration.bounds.crossbridge.k0_pa",
+            "must be increasing",
+        ),
+        (
+            lambda c: c["discrepancy_fiber"]["base_parameters"].update(
+                {"activation.onset": [0.0, 0.05]}
+            ),
+            "discrepancy_fiber.base_parameters",
+            "'activation.onset' is not a parameter",
+        ),
     ],
 )
 def test_calibration_settings_are_checked_before_any_fit(config, edit, key, message):
@@ -110,4 +152,6 @@ def test_calibration_settings_are_checked_before_any_fit(config, edit, key, mess
     edit(changed)
     with pytest.raises(InputError) as error:
         check_fiber_settings(changed, "config/config.yaml")
-    assert str(error.value).startswith(f"config/config.yaml: {key}: ") and message in str(error.value), str(error.value)
+    assert str(error.value).startswith(f"config/config.yaml: {key}: ") and message in str(
+        error.value
+    ), str(error.value)

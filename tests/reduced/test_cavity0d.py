@@ -90,12 +90,32 @@ def test_periodic_cycle_balances_volumes_and_phases(quick, tmp_path):
     assert back.metrics == metrics and np.array_equal(back.phase, result.phase)
     for name, values in back.traces.items():
         np.testing.assert_array_equal(values, getattr(result, name))
-    assert set(json.loads((tmp_path / "paper.json").read_text())) >= set(metrics) == {
-        "edv_m3", "esv_m3", "stroke_volume_m3", "ejection_fraction", "peak_pressure_pa",
-        "end_diastolic_pressure_pa", "stroke_work_j", "period_s", "cycles_to_steady_state",
-    }
+    assert (
+        set(json.loads((tmp_path / "paper.json").read_text()))
+        >= set(metrics)
+        == {
+            "edv_m3",
+            "esv_m3",
+            "stroke_volume_m3",
+            "ejection_fraction",
+            "peak_pressure_pa",
+            "end_diastolic_pressure_pa",
+            "stroke_work_j",
+            "period_s",
+            "cycles_to_steady_state",
+        }
+    )
     with h5py.File(tmp_path / "paper.h5", "r") as handle:
-        for name in ("time_s", "volume_m3", "outflow_m3_s", "ventricular_pressure_pa", "arterial_pressure_pa", "distal_pressure_pa", "atrial_pressure_pa", "phase"):
+        for name in (
+            "time_s",
+            "volume_m3",
+            "outflow_m3_s",
+            "ventricular_pressure_pa",
+            "arterial_pressure_pa",
+            "distal_pressure_pa",
+            "atrial_pressure_pa",
+            "phase",
+        ):
             assert handle[name].shape == result.time_s.shape and "units" in handle[name].attrs
     assert 1 < result.cycles_to_steady_state < section["max_cycles"]
     assert result.cycle_changes[-1] < section["steady_tolerance"] <= max(result.cycle_changes)
@@ -107,7 +127,11 @@ def test_periodic_cycle_balances_volumes_and_phases(quick, tmp_path):
     assert abs(filled - ejected) / ejected < 0.02
     assert abs(ejected - (V.max() - V.min())) / ejected < 0.05
     # no flow through a closed valve
-    pv, par, pat = result.ventricular_pressure_pa, result.arterial_pressure_pa, result.atrial_pressure_pa
+    pv, par, pat = (
+        result.ventricular_pressure_pa,
+        result.arterial_pressure_pa,
+        result.atrial_pressure_pa,
+    )
     assert np.all(result.aortic_flow_m3_s[pv <= par] == 0.0)
     assert np.all(result.mitral_flow_m3_s[pv >= pat] == 0.0)
     assert not np.any((result.aortic_flow_m3_s > 0) & (result.mitral_flow_m3_s > 0))
@@ -126,7 +150,11 @@ def test_non_periodic_atrial_pressure(quick):
     section["atrial_pressure"] = {"time_s": [0.0, 0.5, 0.8], "pressure_pa": [300.0, 700.0, 400.0]}
     with pytest.raises(InputError) as error:
         run_cavity(section, law, "config.yaml")
-    assert "cavity0d.atrial_pressure" in str(error.value) and "periodic" in str(error.value) and "\n" not in str(error.value)
+    assert (
+        "cavity0d.atrial_pressure" in str(error.value)
+        and "periodic" in str(error.value)
+        and "\n" not in str(error.value)
+    )
 
 
 @pytest.mark.parametrize("field", ["Cp_m3_per_pa", "Rd_pa_s_m3"])
@@ -156,7 +184,9 @@ def test_cycle_metrics_converge_in_the_time_step(quick):
         coarse = abs(metrics[0.008][key] - metrics[0.002][key])
         fine = abs(metrics[0.004][key] - metrics[0.002][key])
         # within the periodicity tolerance (1e-3) the beat does not depend on the step
-        assert fine < 5e-3 * abs(metrics[0.002][key]) and coarse < 1e-2 * abs(metrics[0.002][key]), (key, coarse, fine)
+        assert fine < 5e-3 * abs(metrics[0.002][key]) and coarse < 1e-2 * abs(
+            metrics[0.002][key]
+        ), (key, coarse, fine)
 
 
 def _cavities(law, section):
@@ -174,7 +204,9 @@ def _cavities(law, section):
 
     sphere, valves, windkessel, atrial = cavity_from_config(section)
     law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})
-    law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, section["period_s"]))
+    law = dataclasses.replace(
+        law, activation=PeriodicActivation(law.activation, section["period_s"])
+    )
     context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([0.1]))
     args = (law, sphere, valves, windkessel, atrial, section["period_s"], context)
     compiled, reference = cavity_stepper(*args), cavity_stepper(*args, law_objects=True)
@@ -206,7 +238,9 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
     Xdot = rng.normal(0, 1, (n, 9)) * np.array([0.05, 5.0, 5.0, 1e5, 1e6, 10.0, 1e5, 1e4, 0.0])
     times = rng.uniform(0, 2 * section["period_s"], n)
     worst = 0.0
-    for t in np.unique(np.r_[times, 0.01, 0.16, 0.5, 0.62, 0.8]):  # the activation ramps, the atrial kinks, the period
+    for t in np.unique(
+        np.r_[times, 0.01, 0.16, 0.5, 0.62, 0.8]
+    ):  # the activation ramps, the atrial kinks, the period
         rows = slice(None) if t not in times else times == t
         R_law, out_law, in_law = reference.residual(X[rows], Xdot[rows], t)
         R_c, out_c, in_c = compiled.residual(X[rows], Xdot[rows], t)
@@ -237,8 +271,14 @@ def test_the_accelerated_periodic_state_is_the_plain_one_in_fewer_beats(quick, d
     plain = run_cavity(section, law)
     accelerated = run_cavity(section, law, accelerate=True)
     assert accelerated.cycles_to_steady_state <= plain.cycles_to_steady_state / 4
-    for name, tolerance in (("volume_m3", 3e-8), ("ventricular_pressure_pa", 4.0), ("distal_pressure_pa", 4.0)):
-        assert np.max(np.abs(getattr(accelerated, name) - getattr(reference, name))) <= tolerance, name
+    for name, tolerance in (
+        ("volume_m3", 3e-8),
+        ("ventricular_pressure_pa", 4.0),
+        ("distal_pressure_pa", 4.0),
+    ):
+        assert np.max(np.abs(getattr(accelerated, name) - getattr(reference, name))) <= tolerance, (
+            name
+        )
 
 
 def test_a_regurgitant_mitral_valve_returns_its_leak_to_the_atrium(quick):
@@ -252,12 +292,20 @@ def test_a_regurgitant_mitral_valve_returns_its_leak_to_the_atrium(quick):
     compiled, reference = run_cavity(section, law), run_cavity(section, law, law_objects=True)
     # the two Newton stops (1e-9 and 1e-7 of each unknown's scale, 1e4 Pa for the pressures) leave
     # up to ~1e-5 Pa between the paths' pressures, G_reg times that in the leak
-    for name, tolerance in (("volume_m3", 1e-9), ("ventricular_pressure_pa", 1e-9), ("mitral_flow_m3_s", 1e-8)):
+    for name, tolerance in (
+        ("volume_m3", 1e-9),
+        ("ventricular_pressure_pa", 1e-9),
+        ("mitral_flow_m3_s", 1e-8),
+    ):
         a, b = getattr(compiled, name), getattr(reference, name)
         assert np.max(np.abs(a - b)) <= tolerance * np.max(np.abs(b)), name
     r = compiled
     leak = r.ventricular_pressure_pa > r.atrial_pressure_pa
-    np.testing.assert_allclose(r.mitral_flow_m3_s[leak], -conductance * (r.ventricular_pressure_pa - r.atrial_pressure_pa)[leak], rtol=1e-12)
+    np.testing.assert_allclose(
+        r.mitral_flow_m3_s[leak],
+        -conductance * (r.ventricular_pressure_pa - r.atrial_pressure_pa)[leak],
+        rtol=1e-12,
+    )
     dt = np.diff(r.time_s)
 
     def integral(q):
@@ -283,7 +331,14 @@ def test_compiled_beat_equals_the_law_object_beat(quick, restraint_pa):
     reference = run_cavity(section, law, law_objects=True)
     assert compiled.cycles_to_steady_state == reference.cycles_to_steady_state
     np.testing.assert_allclose(compiled.cycle_changes, reference.cycle_changes, rtol=1e-6)
-    for name in ("volume_m3", "ventricular_pressure_pa", "arterial_pressure_pa", "distal_pressure_pa", "aortic_flow_m3_s", "mitral_flow_m3_s"):
+    for name in (
+        "volume_m3",
+        "ventricular_pressure_pa",
+        "arterial_pressure_pa",
+        "distal_pressure_pa",
+        "aortic_flow_m3_s",
+        "mitral_flow_m3_s",
+    ):
         a, b = getattr(compiled, name), getattr(reference, name)
         assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b)), name
     np.testing.assert_array_equal(compiled.phase, reference.phase)
@@ -301,17 +356,31 @@ def test_an_extension_of_the_law_runs_on_the_law_objects(quick):
     section["time_step_s"] = 0.008
     a = law.activation
     for sensitivity in (0.0, 2.0):
-        extended = dataclasses.replace(law, activation=LengthDependentActivation(a.k_atp_per_s, a.k_rs_per_s, a.onset_s, a.duration_s, a.ramp_s, sensitivity))
+        extended = dataclasses.replace(
+            law,
+            activation=LengthDependentActivation(
+                a.k_atp_per_s, a.k_rs_per_s, a.onset_s, a.duration_s, a.ramp_s, sensitivity
+            ),
+        )
         args = list(_cavities(law, section)[2])
-        args[0] = dataclasses.replace(args[0], activation=dataclasses.replace(args[0].activation, beat=extended.activation))
+        args[0] = dataclasses.replace(
+            args[0], activation=dataclasses.replace(args[0].activation, beat=extended.activation)
+        )
         assert isinstance(cavity_stepper(*args), _Cavity)
         if sensitivity == 0.0:
             zero = run_cavity(section, extended).metrics()
             baseline = run_cavity(section, law).metrics()
-            for key in ("stroke_volume_m3", "peak_pressure_pa", "stroke_work_j", "cycles_to_steady_state"):
+            for key in (
+                "stroke_volume_m3",
+                "peak_pressure_pa",
+                "stroke_work_j",
+                "cycles_to_steady_state",
+            ):
                 assert zero[key] == pytest.approx(baseline[key], rel=1e-9), key
         else:
-            assert run_cavity(section, extended).metrics()["stroke_volume_m3"] != pytest.approx(run_cavity(section, law).metrics()["stroke_volume_m3"], rel=1e-3)
+            assert run_cavity(section, extended).metrics()["stroke_volume_m3"] != pytest.approx(
+                run_cavity(section, law).metrics()["stroke_volume_m3"], rel=1e-3
+            )
 
 
 @pytest.mark.parametrize("change", [{"time_step_s": 0.1}, {"sigma0_pa": 1e12}])
@@ -325,7 +394,11 @@ def test_newton_failure_is_a_one_line_error_on_both_paths(quick, change):
         with pytest.raises(ConvergenceError) as error, np.errstate(all="ignore"):
             run_cavity(section, law, law_objects=law_objects)
         messages.append(str(error.value))
-    assert messages[0] == messages[1] and "Newton did not converge at t = " in messages[0] and "\n" not in messages[0], messages
+    assert (
+        messages[0] == messages[1]
+        and "Newton did not converge at t = " in messages[0]
+        and "\n" not in messages[0]
+    ), messages
 
 
 def test_the_cavity_store_names_a_missing_or_poisoned_trace(quick, tmp_path):

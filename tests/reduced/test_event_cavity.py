@@ -24,11 +24,19 @@ def test_the_bdf2_beat_converges_to_the_independent_codes(paper_beat):
         result = run_cavity(dict(section, time_step_s=step), law)
         volume = np.interp(beat.time_s, result.time_s, result.volume_m3)
         pressure = np.interp(beat.time_s, result.time_s, result.ventricular_pressure_pa)
-        errors.append((np.abs(volume - beat.volume_m3).max() / stroke, np.abs(pressure - beat.ventricular_pressure_pa).max() / beat.ventricular_pressure_pa.max()))
+        errors.append(
+            (
+                np.abs(volume - beat.volume_m3).max() / stroke,
+                np.abs(pressure - beat.ventricular_pressure_pa).max()
+                / beat.ventricular_pressure_pa.max(),
+            )
+        )
     errors = np.array(errors)
     orders = np.log2(errors[:-1] / errors[1:])
     assert np.all(orders[:, 0] > 1.4), errors  # volume
-    assert np.all(orders[:, 1] > 0.5), errors  # pressure (sampled where it jumps at the valve events)
+    assert np.all(orders[:, 1] > 0.5), (
+        errors
+    )  # pressure (sampled where it jumps at the valve events)
     assert errors[-1, 0] < 2.5e-4 and errors[-1, 1] < 1e-3, errors
     metrics = run_cavity(dict(section, time_step_s=5e-4), law).metrics()
     for key in ("edv_m3", "esv_m3", "peak_pressure_pa"):
@@ -46,16 +54,32 @@ def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
     from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
 
     section, law, free = paper_beat
-    section = dict(section, time_step_s=5e-4, pericardial_restraint={"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4})
+    section = dict(
+        section,
+        time_step_s=5e-4,
+        pericardial_restraint={"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4},
+    )
     sphere, valves, windkessel, atrial = cavity_from_config(section)
     assert sphere.restraint == PericardialRestraint(900.0, 1.1e-4)
-    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
-    event = simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6).metrics()
+    model = EventCavity(
+        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
+        sphere,
+        valves,
+        windkessel,
+        atrial,
+        float(section["period_s"]),
+    )
+    event = simulate_event_loop(
+        model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
+    ).metrics()
     ours = run_cavity(section, law).metrics()
     for key in ("edv_m3", "esv_m3", "peak_pressure_pa"):
         assert ours[key] == pytest.approx(event[key], rel=1e-4), key
     assert ours["edv_m3"] < 0.99 * free.metrics()["edv_m3"]
-    assert dataclasses.replace(sphere, restraint=PericardialRestraint()).external_pressure_pa(0.01) == 0.0
+    assert (
+        dataclasses.replace(sphere, restraint=PericardialRestraint()).external_pressure_pa(0.01)
+        == 0.0
+    )
 
 
 def test_a_regurgitant_orifice_empties_the_closed_ventricle_by_bernoullis_law(config):
@@ -74,11 +98,17 @@ def test_a_regurgitant_orifice_empties_the_closed_ventricle_by_bernoullis_law(co
 
     clean = draw_case(0, config, "none")
     orifice = MitralOrifice(8e-6)
-    leaky = simulate_case(dataclasses.replace(clean, truth=dataclasses.replace(clean.truth, mitral_orifice=orifice)))
+    leaky = simulate_case(
+        dataclasses.replace(clean, truth=dataclasses.replace(clean.truth, mitral_orifice=orifice))
+    )
     t, V = leaky.time_s, leaky.volume_m3
     assert abs(V[-1] - V[0]) < 1e-4 * V.max()
     closed = np.isin(leaky.phase, (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION))
-    flow = orifice.area_m2 * np.sqrt(2.0 * np.clip(leaky.ventricular_pressure_pa - leaky.atrial_pressure_pa, 0.0, None) / orifice.blood_density_kg_m3)
+    flow = orifice.area_m2 * np.sqrt(
+        2.0
+        * np.clip(leaky.ventricular_pressure_pa - leaky.atrial_pressure_pa, 0.0, None)
+        / orifice.blood_density_kg_m3
+    )
     both = closed[1:] & closed[:-1]
     lost = -np.sum(np.diff(V)[both])
     regurgitant = np.sum((0.5 * (flow[1:] + flow[:-1]) * np.diff(t))[both])

@@ -26,7 +26,16 @@ def test_step_jacobian_matches_finite_differences(law, elements, phase):
     stepper = _Stepper(law, fiber, context, np.array([1.7e-3]))
     rng = np.random.default_rng(1)
     n = elements
-    X = np.concatenate([1.7e-3 * np.arange(1, n + 1) / n + 1e-5 * rng.normal(size=n), 1e-3 * rng.normal(size=n), 0.38 + 0.01 * rng.random(n), 3e4 + 1e3 * rng.random(n), 1.2e4 + 1e3 * rng.random(n), 1.2 + 0.1 * rng.random(n)])[None, :]
+    X = np.concatenate(
+        [
+            1.7e-3 * np.arange(1, n + 1) / n + 1e-5 * rng.normal(size=n),
+            1e-3 * rng.normal(size=n),
+            0.38 + 0.01 * rng.random(n),
+            3e4 + 1e3 * rng.random(n),
+            1.2e4 + 1e3 * rng.random(n),
+            1.2 + 0.1 * rng.random(n),
+        ]
+    )[None, :]
     c0, H = np.array([1500.0]), -1000.0 * X * (1 + 0.01 * rng.normal(size=X.shape))
     args = (c0, H, np.array([0.14]), np.array([phase]), np.array([0.05]), np.arange(1))
     _, _, J, _ = stepper.residual(X, *args)
@@ -35,7 +44,10 @@ def test_step_jacobian_matches_finite_differences(law, elements, phase):
         Xp, Xm = X.copy(), X.copy()
         Xp[0, j] += h
         Xm[0, j] -= h
-        fd = (stepper.residual(Xp, *args, jacobian=False)[0] - stepper.residual(Xm, *args, jacobian=False)[0]) / (2 * h)
+        fd = (
+            stepper.residual(Xp, *args, jacobian=False)[0]
+            - stepper.residual(Xm, *args, jacobian=False)[0]
+        ) / (2 * h)
         assert np.allclose(J[0, :, j], fd[0], rtol=1e-5, atol=1e-6 * np.abs(fd).max()), j
 
 
@@ -61,13 +73,15 @@ def test_isometric_twitch_has_constant_length_and_relaxes_to_the_preload(law, fi
 
 def test_protocol_switches_phase_at_the_afterload_and_at_the_preload_length(law, fiber):
     preload, afterload = 0.01, 0.08
-    sim = simulate_twitches(law, fiber, Protocol(np.array([preload]), np.array([afterload]), 0.5, 1e-3))
+    sim = simulate_twitches(
+        law, fiber, Protocol(np.array([preload]), np.array([afterload]), 0.5, 1e-3)
+    )
     phase, force, length = sim.phase[0], sim.force_n[0], sim.length_m[0]
     assert list(np.unique(phase)) == [1, 2, 3] and np.all(np.diff(phase) >= 0)
     first_iso, last_iso = np.flatnonzero(phase == ISOTONIC)[[0, -1]]
     # (b) below the afterload, clamped at L_p; (c) at F_a and shorter than L_p; (d) clamped at L_p again
     assert np.all(force[:first_iso] < afterload) and force[first_iso - 1] > 0.9 * afterload
-    assert np.allclose(length[: first_iso], sim.preload_length_m[0], rtol=1e-12)
+    assert np.allclose(length[:first_iso], sim.preload_length_m[0], rtol=1e-12)
     assert np.all(force[phase == ISOTONIC] == afterload)
     assert np.all(length[first_iso + 1 : last_iso + 1] < sim.preload_length_m[0])
     assert np.allclose(length[phase == ISOMETRIC_RELAXATION], sim.preload_length_m[0], rtol=1e-12)
@@ -83,12 +97,18 @@ def test_the_reclamp_is_an_inelastic_impact(law, fiber):
     and the drop at the clamp is a smooth function of the afterload. Integrated through the rest of
     the step, the impulse gave m_N v / h_rest there: dips of more than 1 mN below both neighbours."""
     afterloads = np.linspace(0.030, 0.060, 40)
-    sim = simulate_twitches(law, fiber, Protocol(np.full(afterloads.size, 0.01), afterloads, 0.4, 1e-3))
+    sim = simulate_twitches(
+        law, fiber, Protocol(np.full(afterloads.size, 0.01), afterloads, 0.4, 1e-3)
+    )
     first = np.argmax(sim.phase == ISOMETRIC_RELAXATION, axis=1)
-    assert np.all(first > 0) and np.all(sim.phase[np.arange(afterloads.size), first - 1] == ISOTONIC)
+    assert np.all(first > 0) and np.all(
+        sim.phase[np.arange(afterloads.size), first - 1] == ISOTONIC
+    )
     rows = np.arange(afterloads.size)
     at_clamp, after = sim.force_n[rows, first], sim.force_n[rows, first + 1]
-    assert np.all(at_clamp <= afterloads) and np.all(at_clamp >= after), np.c_[afterloads, at_clamp, after]
+    assert np.all(at_clamp <= afterloads) and np.all(at_clamp >= after), np.c_[
+        afterloads, at_clamp, after
+    ]
     # where the event falls in its step moves the first sample along the falling force: the drop
     # below the afterload is smooth in the afterload to within the fall over one step
     drop = afterloads - at_clamp
@@ -97,8 +117,14 @@ def test_the_reclamp_is_an_inelastic_impact(law, fiber):
 
 
 def test_afterload_above_the_isometric_peak_stays_isometric(law, fiber):
-    peak = simulate_twitches(law, fiber, Protocol(np.array([0.01]), np.array([np.inf]), 0.5, 1e-3)).force_n.max()
-    sim = simulate_twitches(law, fiber, Protocol(np.array([0.01, 0.01]), np.array([1.01 * peak, 0.99 * peak]), 0.5, 1e-3))
+    peak = simulate_twitches(
+        law, fiber, Protocol(np.array([0.01]), np.array([np.inf]), 0.5, 1e-3)
+    ).force_n.max()
+    sim = simulate_twitches(
+        law,
+        fiber,
+        Protocol(np.array([0.01, 0.01]), np.array([1.01 * peak, 0.99 * peak]), 0.5, 1e-3),
+    )
     assert np.all(sim.phase[0] == ISOMETRIC_CONTRACTION)
     assert ISOTONIC in sim.phase[1]
 
@@ -120,7 +146,10 @@ def test_time_step_convergence_is_second_order(law, fiber):
 def test_twitch_converges_in_the_number_of_elements(law):
     """With inertia (rho y_tt) the fibre is not exactly homogeneous; the twitch converges as N grows."""
     protocol = Protocol(np.array([0.01]), np.array([0.06]), 0.3, 1e-3)
-    runs = {n: simulate_twitches(law, Fiber(5e-3, 1.3e-3, n, 1000.0), protocol) for n in (1, 2, 4, 8, 16)}
+    runs = {
+        n: simulate_twitches(law, Fiber(5e-3, 1.3e-3, n, 1000.0), protocol)
+        for n in (1, 2, 4, 8, 16)
+    }
     reference = runs[16]
     differences = [np.abs(runs[n].length_m - reference.length_m).max() for n in (1, 2, 4, 8)]
     ratios = np.array(differences[:-1]) / np.array(differences[1:])
@@ -138,7 +167,9 @@ def test_energy_balance_of_an_isotonic_twitch(law):
     increments = 0.5 * (sim.force_n[0][1:] + sim.force_n[0][:-1]) * np.diff(sim.length_m[0])
     work = float(np.sum(increments))
     C = 2 * e + 1
-    stored = law.passive_energy(UNIAXIAL, C[None, :])[0] + law.series.energy(e[None, :], ec[None, :])[0]
+    stored = (
+        law.passive_energy(UNIAXIAL, C[None, :])[0] + law.series.energy(e[None, :], ec[None, :])[0]
+    )
     mid = lambda x: 0.5 * (x[1:] + x[:-1])  # noqa: E731
     C_t, ec_t = np.diff(C) / np.diff(t), np.diff(ec) / np.diff(t)
     q, _ = UNIAXIAL.viscous_factor(mid(C))
@@ -147,7 +178,9 @@ def test_energy_balance_of_an_isotonic_twitch(law):
     scale = float(np.sum(np.abs(increments)))
     # over the closed loop the lever's work is ~0, so the active work must equal the dissipation
     assert abs(work - balance) < 2e-4 * scale, (work, balance, scale)
-    assert volume * abs(np.sum(mid(tau) * ec_t * np.diff(t))) > 0.05 * scale  # a non-trivial balance
+    assert (
+        volume * abs(np.sum(mid(tau) * ec_t * np.diff(t))) > 0.05 * scale
+    )  # a non-trivial balance
 
 
 def test_a_batch_of_parameter_sets_equals_separate_runs(law, fiber):
@@ -157,10 +190,21 @@ def test_a_batch_of_parameter_sets_equals_separate_runs(law, fiber):
 
     sigma0 = np.array([2.0e4, 2.5e4, 3.0e4])
     preload, afterload = np.array([0.01, 0.003, 0.01]), np.array([0.06, np.inf, 0.09])
-    batch = simulate_twitches(with_parameters(law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0[1]": np.array([0.5, 0.55, 0.6])}), fiber, Protocol(preload, afterload, 0.4, 1e-3))
+    batch = simulate_twitches(
+        with_parameters(
+            law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0[1]": np.array([0.5, 0.55, 0.6])}
+        ),
+        fiber,
+        Protocol(preload, afterload, 0.4, 1e-3),
+    )
     for k in range(3):
-        single_law = with_parameters(law, {"crossbridge.sigma0_pa": float(sigma0[k]), "crossbridge.n0[1]": [0.5, 0.55, 0.6][k]})
-        single = simulate_twitches(single_law, fiber, Protocol(preload[k : k + 1], afterload[k : k + 1], 0.4, 1e-3))
+        single_law = with_parameters(
+            law,
+            {"crossbridge.sigma0_pa": float(sigma0[k]), "crossbridge.n0[1]": [0.5, 0.55, 0.6][k]},
+        )
+        single = simulate_twitches(
+            single_law, fiber, Protocol(preload[k : k + 1], afterload[k : k + 1], 0.4, 1e-3)
+        )
         assert np.allclose(batch.force_n[k], single.force_n[0], rtol=1e-7, atol=1e-9)
         assert np.allclose(batch.length_m[k], single.length_m[0], rtol=1e-9, atol=1e-12)
         assert np.array_equal(batch.phase[k], single.phase[0])

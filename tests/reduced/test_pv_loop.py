@@ -18,7 +18,13 @@ from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.synth.pv_loop import record, write_recording
 
 #: the catheter of the recordings of these tests (the shipped phantom's)
-CATHETER = {"sample_rate_hz": 1000, "parallel_conductance_m3": 8.0e-6, "drift_m3_per_s": 1.5e-7, "volume_noise_sd_m3": 3.0e-7, "pressure_noise_sd_pa": 40.0}
+CATHETER = {
+    "sample_rate_hz": 1000,
+    "parallel_conductance_m3": 8.0e-6,
+    "drift_m3_per_s": 1.5e-7,
+    "volume_noise_sd_m3": 3.0e-7,
+    "pressure_noise_sd_pa": 40.0,
+}
 
 
 def perturbed_start(section, law):
@@ -29,8 +35,16 @@ def perturbed_start(section, law):
     start["sigma0_pa"] *= 0.85
     start["circulation"]["Rp_pa_s_m3"] *= 1.25
     start["circulation"]["Cp_m3_per_pa"] *= 0.8
-    start["atrial_pressure"]["pressure_pa"] = [p / 1.1 for p in section["atrial_pressure"]["pressure_pa"]]
-    weaker = with_parameters(law, {name: float(get_parameter(law, name)) / 1.2 for name in ("passive.C0_pa", "passive.C2_pa")})
+    start["atrial_pressure"]["pressure_pa"] = [
+        p / 1.1 for p in section["atrial_pressure"]["pressure_pa"]
+    ]
+    weaker = with_parameters(
+        law,
+        {
+            name: float(get_parameter(law, name)) / 1.2
+            for name in ("passive.C0_pa", "passive.C2_pa")
+        },
+    )
     return start, weaker
 
 
@@ -43,10 +57,16 @@ def test_a_recording_of_known_parameters_is_calibrated_back_to_them(paper_beat, 
     wall's stiffness far better than either (each is still known to 0.2 %)."""
     section, law, beat = paper_beat
     time_s, pressure, volume = record(beat, CATHETER, 6, 0.137, seed=2101)
-    subject = {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": CATHETER["parallel_conductance_m3"]}
+    subject = {
+        "heart_rate_bpm": 75.0,
+        "first_beat_s": 0.137,
+        "parallel_conductance_m3": CATHETER["parallel_conductance_m3"],
+    }
     recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, subject))
     start, weaker = perturbed_start(section, law)
-    calibration = calibrate_pv_loop(recording, start, weaker, PVCalibrationSettings.from_config(start))
+    calibration = calibrate_pv_loop(
+        recording, start, weaker, PVCalibrationSettings.from_config(start)
+    )
     truth = {
         "sigma0_pa": section["sigma0_pa"],
         "passive_scale": 1.2,
@@ -60,13 +80,17 @@ def test_a_recording_of_known_parameters_is_calibrated_back_to_them(paper_beat, 
     fit = calibration.fit
     assert fit.converged and not fit.at_bound.any() and set(fit.names) == set(truth)
     scales = ("passive_scale", "atrial_pressure_scale")
-    for name, value, se, identifiable in zip(fit.names, fit.value, fit.standard_error, fit.identifiable):
+    for name, value, se, identifiable in zip(
+        fit.names, fit.value, fit.standard_error, fit.identifiable
+    ):
         assert abs(value - truth[name]) < 3.0 * se, (name, value, truth[name], se)
         assert identifiable == (name not in scales), (name, fit.reasons)
         assert se < 0.05 * abs(value), (name, se)
     i, j = (fit.names.index(name) for name in scales)
     assert fit.correlation[i, j] > 0.98
-    assert calibration.pressure_noise_sd_pa == pytest.approx(CATHETER["pressure_noise_sd_pa"], rel=0.1)
+    assert calibration.pressure_noise_sd_pa == pytest.approx(
+        CATHETER["pressure_noise_sd_pa"], rel=0.1
+    )
     assert calibration.volume_noise_sd_m3 == pytest.approx(CATHETER["volume_noise_sd_m3"], rel=0.1)
     assert calibration.reduced_chi_square(recording) == pytest.approx(1.0, abs=0.1)
 
@@ -74,12 +98,27 @@ def test_a_recording_of_known_parameters_is_calibrated_back_to_them(paper_beat, 
 def test_a_subject_without_its_offset_needs_it_free(paper_beat, tmp_path):
     section, law, beat = paper_beat
     time_s, pressure, volume = record(beat, CATHETER, 3, 0.0, seed=2102)
-    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, {"heart_rate_bpm": 75.0, "first_beat_s": 0.0, "parallel_conductance_m3": None}))
-    with pytest.raises(InputError, match=r"cavity0d.calibration.free: the subject file of .*loop.csv gives no parallel_conductance_m3, so the calibration must free it"):
-        calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section), "config")
+    recording = read_pv_loop(
+        *write_recording(
+            tmp_path,
+            time_s,
+            pressure,
+            volume,
+            {"heart_rate_bpm": 75.0, "first_beat_s": 0.0, "parallel_conductance_m3": None},
+        )
+    )
+    with pytest.raises(
+        InputError,
+        match=r"cavity0d.calibration.free: the subject file of .*loop.csv gives no parallel_conductance_m3, so the calibration must free it",
+    ):
+        calibrate_pv_loop(
+            recording, section, law, PVCalibrationSettings.from_config(section), "config"
+        )
 
 
-def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(paper_beat, tmp_path, monkeypatch):
+def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(
+    paper_beat, tmp_path, monkeypatch
+):
     """A trial point of the fit whose beats reach no periodic state (here: every sigma0 above 0.97
     times the truth's) is rejected by the trust region, and the fit goes on from its last feasible
     point towards the truth, ending at the edge of what runs; the start itself must run, else the
@@ -89,7 +128,11 @@ def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(paper_beat,
 
     section, law, beat = paper_beat
     time_s, pressure, volume = record(beat, CATHETER, 3, 0.137, seed=2103)
-    subject = {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": CATHETER["parallel_conductance_m3"]}
+    subject = {
+        "heart_rate_bpm": 75.0,
+        "first_beat_s": 0.137,
+        "parallel_conductance_m3": CATHETER["parallel_conductance_m3"],
+    }
     recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, subject))
     start = copy.deepcopy(section)
     start["sigma0_pa"] *= 0.7
@@ -107,7 +150,9 @@ def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(paper_beat,
     calibration = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
     feasible = [value for value in tried if value <= edge]
     assert any(value > edge for value in tried)
-    assert max(v for v in feasible if v < calibration.fit.value[0]) < calibration.fit.value[0] <= edge
+    assert (
+        max(v for v in feasible if v < calibration.fit.value[0]) < calibration.fit.value[0] <= edge
+    )
     assert calibration.fit.value[0] > 0.95 * section["sigma0_pa"]
     start["sigma0_pa"] = 1.2 * section["sigma0_pa"]
     with pytest.raises(ConvergenceError):
@@ -115,10 +160,17 @@ def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(paper_beat,
 
 
 def test_the_shipped_recording_reads(repo_root, config):
-    recording = read_pv_loop(repo_root / "data/raw" / config["pv"]["loop"], repo_root / "data/raw" / config["pv"]["subject"])
-    assert recording.period_s == pytest.approx(0.8) and recording.beats == pytest.approx(8.0, abs=0.01)
+    recording = read_pv_loop(
+        repo_root / "data/raw" / config["pv"]["loop"],
+        repo_root / "data/raw" / config["pv"]["subject"],
+    )
+    assert recording.period_s == pytest.approx(0.8) and recording.beats == pytest.approx(
+        8.0, abs=0.01
+    )
     assert 5e-5 < recording.volume_m3.min() and recording.pressure_pa.max() > 5e3
-    assert yaml.safe_load((repo_root / "data/raw/pv/subject.yaml").read_text())["parallel_conductance_m3"] == pytest.approx(8e-6)
+    assert yaml.safe_load((repo_root / "data/raw/pv/subject.yaml").read_text())[
+        "parallel_conductance_m3"
+    ] == pytest.approx(8e-6)
 
 
 def test_the_calibration_store_reads_back_what_it_wrote(paper_beat, tmp_path):
@@ -131,14 +183,27 @@ def test_the_calibration_store_reads_back_what_it_wrote(paper_beat, tmp_path):
 
     section, law, beat = paper_beat
     time_s, pressure, volume = record(beat, CATHETER, 2, 0.0, seed=2103)
-    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, {"heart_rate_bpm": 75.0, "first_beat_s": 0.0, "parallel_conductance_m3": 8e-6}))
+    recording = read_pv_loop(
+        *write_recording(
+            tmp_path,
+            time_s,
+            pressure,
+            volume,
+            {"heart_rate_bpm": 75.0, "first_beat_s": 0.0, "parallel_conductance_m3": 8e-6},
+        )
+    )
     section = copy.deepcopy(section)
     section["calibration"]["free"] = ["sigma0_pa", "volume_drift_m3_per_s"]
-    written = PVCalibrationRecord.of(calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section)), recording)
+    written = PVCalibrationRecord.of(
+        calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section)),
+        recording,
+    )
     h5_path, json_path = tmp_path / "pv.h5", tmp_path / "pv.json"
     written.write(h5_path, json_path, Meta(params={}, inputs=()))
     read = PVCalibrationRecord.read(h5_path, json_path)
-    assert {k: v for k, v in read.summary.items() if k != "meta"} == json.loads(json.dumps(written.summary, default=str))
+    assert {k: v for k, v in read.summary.items() if k != "meta"} == json.loads(
+        json.dumps(written.summary, default=str)
+    )
     for group in ("recording", "beat"):
         for name, values in getattr(written, group).items():
             assert np.array_equal(getattr(read, group)[name], values), (group, name)
@@ -161,15 +226,43 @@ def test_a_restrained_ventricle_is_calibrated_back_with_its_restraint(config, tm
     section["pericardial_restraint"] = {"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4}
     law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
     sphere, valves, windkessel, atrial = cavity_from_config(section)
-    model = EventCavity(with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}), sphere, valves, windkessel, atrial, float(section["period_s"]))
-    beat = simulate_event_loop(model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6)
+    model = EventCavity(
+        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
+        sphere,
+        valves,
+        windkessel,
+        atrial,
+        float(section["period_s"]),
+    )
+    beat = simulate_event_loop(
+        model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
+    )
     time_s, pressure, volume = record(beat, CATHETER, 6, 0.137, seed=2104)
-    recording = read_pv_loop(*write_recording(tmp_path, time_s, pressure, volume, {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": 8e-6}))
+    recording = read_pv_loop(
+        *write_recording(
+            tmp_path,
+            time_s,
+            pressure,
+            volume,
+            {"heart_rate_bpm": 75.0, "first_beat_s": 0.137, "parallel_conductance_m3": 8e-6},
+        )
+    )
     start = copy.deepcopy(section)
     start["pericardial_restraint"] = {"stiffness_pa": 500.0, "free_volume_m3": 1.2e-4}
     start["sigma0_pa"] *= 0.9
-    start["calibration"]["free"] = ["sigma0_pa", "circulation.Rp_pa_s_m3", "pericardial_restraint.stiffness_pa", "pericardial_restraint.free_volume_m3", "volume_drift_m3_per_s"]
-    start["calibration"]["bounds"].update({"pericardial_restraint.stiffness_pa": [0.0, 1e5], "pericardial_restraint.free_volume_m3": [5e-5, 2e-4]})
+    start["calibration"]["free"] = [
+        "sigma0_pa",
+        "circulation.Rp_pa_s_m3",
+        "pericardial_restraint.stiffness_pa",
+        "pericardial_restraint.free_volume_m3",
+        "volume_drift_m3_per_s",
+    ]
+    start["calibration"]["bounds"].update(
+        {
+            "pericardial_restraint.stiffness_pa": [0.0, 1e5],
+            "pericardial_restraint.free_volume_m3": [5e-5, 2e-4],
+        }
+    )
     fit = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
     truth = {"sigma0_pa": section["sigma0_pa"], "circulation.Rp_pa_s_m3": section["circulation"]["Rp_pa_s_m3"], "pericardial_restraint.stiffness_pa": 900.0,
              "pericardial_restraint.free_volume_m3": 1.1e-4, "volume_drift_m3_per_s": CATHETER["drift_m3_per_s"]}  # fmt: skip
@@ -178,4 +271,9 @@ def test_a_restrained_ventricle_is_calibrated_back_with_its_restraint(config, tm
         assert abs(value - truth[name]) < 3.0 * se, (name, value, truth[name], se)
     start["calibration"]["free"] = ["sigma0_pa", "circulation.Rp_pa_s_m3", "volume_drift_m3_per_s"]
     start["pericardial_restraint"]["stiffness_pa"] = 0.0
-    assert calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start)).reduced_chi_square(recording) > 3.0
+    assert (
+        calibrate_pv_loop(
+            recording, start, law, PVCalibrationSettings.from_config(start)
+        ).reduced_chi_square(recording)
+        > 3.0
+    )

@@ -22,28 +22,45 @@ def copy_workflow(destination: Path, source: Path = REPO) -> Path:
     ``source``: the repository, or an earlier copy (the same snapshot)."""
     destination.mkdir(parents=True, exist_ok=True)
     for folder in ("config", "workflow", "data/raw", "src/cardiocal"):
-        shutil.copytree(source / folder, destination / folder, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(
+            source / folder, destination / folder, ignore=shutil.ignore_patterns("__pycache__")
+        )
     shutil.copy2(source / "Snakefile", destination / "Snakefile")
     (destination / "tests" / "workflow").mkdir(parents=True)
     for name in ("cheap_config.yaml", "cheap_sweep.tsv"):
-        shutil.copy2(source / "tests" / "workflow" / name, destination / "tests" / "workflow" / name)
+        shutil.copy2(
+            source / "tests" / "workflow" / name, destination / "tests" / "workflow" / name
+        )
     return destination
 
 
-def snakemake(workdir: Path, *arguments: str, check: bool = True, timeout: float = 3600) -> subprocess.CompletedProcess:
+def snakemake(
+    workdir: Path, *arguments: str, check: bool = True, timeout: float = 3600
+) -> subprocess.CompletedProcess:
     """Run Snakemake in ``workdir`` (its stdout and stderr captured); fail with its log tail."""
     result = subprocess.run(
-        [sys.executable, "-m", "snakemake", *arguments], cwd=workdir, env=package_env(workdir),
-        capture_output=True, text=True, timeout=timeout,
+        [sys.executable, "-m", "snakemake", *arguments],
+        cwd=workdir,
+        env=package_env(workdir),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
     )
     if check and result.returncode != 0:
-        pytest.fail(f"snakemake {' '.join(arguments)} exited {result.returncode}:\n{result.stderr[-6000:]}")
+        pytest.fail(
+            f"snakemake {' '.join(arguments)} exited {result.returncode}:\n{result.stderr[-6000:]}"
+        )
     return result
 
 
 def package_env(workdir: Path) -> dict[str, str]:
     """The environment of a run in ``workdir``: its package snapshot first on PYTHONPATH."""
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(workdir / "src"), os.environ.get("PYTHONPATH")]))}
+    return {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            filter(None, [str(workdir / "src"), os.environ.get("PYTHONPATH")])
+        ),
+    }
 
 
 def planned_jobs(dry_run_output: str) -> list[dict]:
@@ -54,14 +71,16 @@ def planned_jobs(dry_run_output: str) -> list[dict]:
         if head is None:
             continue
         fields = dict(re.findall(r"^    (\w+): (.*)$", block, flags=re.MULTILINE))
-        jobs.append({
-            "rule": head.group(1),
-            "input": fields["input"].split(", ") if "input" in fields else [],
-            "output": fields["output"].split(", ") if "output" in fields else [],
-            "wildcards": fields.get("wildcards", ""),
-            "reason": fields.get("reason", ""),
-            "resources": fields.get("resources", ""),
-        })
+        jobs.append(
+            {
+                "rule": head.group(1),
+                "input": fields["input"].split(", ") if "input" in fields else [],
+                "output": fields["output"].split(", ") if "output" in fields else [],
+                "wildcards": fields.get("wildcards", ""),
+                "reason": fields.get("reason", ""),
+                "resources": fields.get("resources", ""),
+            }
+        )
     return jobs
 
 

@@ -8,9 +8,27 @@ import pandas as pd
 import yaml
 
 RULES = {
-    "segment_mri", "build_mesh", "plot_mesh", "fit_apex_motion", "plot_apex_motion", "screen_markers", "simulate_phantom",
-    "compare_markers", "plot_phantom", "bsdir_strain", "calibrate_fiber", "plot_fiber", "simulate_cavity0d",
-    "plot_cavity0d", "calibrate_cavity0d", "discrepancy_fiber", "discrepancy_phantom", "discrepancy_cavity0d", "summarize_findings", "caption_numbers", "all",
+    "segment_mri",
+    "build_mesh",
+    "plot_mesh",
+    "fit_apex_motion",
+    "plot_apex_motion",
+    "screen_markers",
+    "simulate_phantom",
+    "compare_markers",
+    "plot_phantom",
+    "bsdir_strain",
+    "calibrate_fiber",
+    "plot_fiber",
+    "simulate_cavity0d",
+    "plot_cavity0d",
+    "calibrate_cavity0d",
+    "discrepancy_fiber",
+    "discrepancy_phantom",
+    "discrepancy_cavity0d",
+    "summarize_findings",
+    "caption_numbers",
+    "all",
 }
 
 
@@ -19,18 +37,73 @@ def expected_targets(config: dict) -> set[str]:
     results = config["results_dir"]
     cases = sorted(config["cases"])
     tagged = [case for case in cases if config["cases"][case].get("tagged")]
-    files = {f"mesh/{name}" for name in ("segmentation.nii.gz", "level.nii.gz", "segmentation.json", "phantom.h5", "phantom.vtu", "quality.csv", "segmentation_slices.png", "mesh_tags.png")}
+    files = {
+        f"mesh/{name}"
+        for name in (
+            "segmentation.nii.gz",
+            "level.nii.gz",
+            "segmentation.json",
+            "phantom.h5",
+            "phantom.vtu",
+            "quality.csv",
+            "segmentation_slices.png",
+            "mesh_tags.png",
+        )
+    }
     for case in cases:
-        files |= {f"motion/case_{case}.h5", f"motion/case_{case}.png", f"fe/case_{case}.h5", f"fe/case_{case}_fields.xdmf", f"fe/case_{case}_fields.h5", f"compare/markers_case_{case}.json", f"compare/markers_case_{case}.png"}
+        files |= {
+            f"motion/case_{case}.h5",
+            f"motion/case_{case}.png",
+            f"fe/case_{case}.h5",
+            f"fe/case_{case}_fields.xdmf",
+            f"fe/case_{case}_fields.h5",
+            f"compare/markers_case_{case}.json",
+            f"compare/markers_case_{case}.png",
+        }
     for case in tagged:
-        files |= {f"strain/case_{case}.h5", f"strain/case_{case}.png", f"compare/strain_case_{case}.json"}
-    files |= {f"fe/{name}.png" for name in ("cavity_volumes", "transmural_strains", "deformed_shape", "stress_section")}
-    files |= {"fiber/calibration.h5", "fiber/calibration.json", "fiber/twitches.png", "fiber/hill.png"}
-    files |= {f"cavity0d/{s}.{ext}" for s in config["cavity0d"]["sets"] for ext in ("h5", "json", "png")}
+        files |= {
+            f"strain/case_{case}.h5",
+            f"strain/case_{case}.png",
+            f"compare/strain_case_{case}.json",
+        }
+    files |= {
+        f"fe/{name}.png"
+        for name in ("cavity_volumes", "transmural_strains", "deformed_shape", "stress_section")
+    }
+    files |= {
+        "fiber/calibration.h5",
+        "fiber/calibration.json",
+        "fiber/twitches.png",
+        "fiber/hill.png",
+    }
+    files |= {
+        f"cavity0d/{s}.{ext}" for s in config["cavity0d"]["sets"] for ext in ("h5", "json", "png")
+    }
     files |= {f"cavity0d/pv_calibration.{ext}" for ext in ("h5", "json", "png")}
-    files |= {"discrepancy/fiber.json", "discrepancy/fiber_residuals.png", "discrepancy/phantom.json", "discrepancy/phantom_fe_runs.h5", "discrepancy/phantom_residuals.png", "discrepancy/cavity0d.json", "discrepancy/cavity0d_residuals.png", "report/findings.rst"}
-    snippets = ["volumes", "fe_fields", "fiber", "mesh", "discrepancy_phantom", "discrepancy_fiber", "discrepancy_cavity0d"] + [f"{kind}_case_{case}" for kind in ("markers", "motion") for case in cases]
-    snippets += [f"strain_case_{case}" for case in tagged] + [f"cavity0d_{s}" for s in config["cavity0d"]["sets"]] + ["pv_calibration"]
+    files |= {
+        "discrepancy/fiber.json",
+        "discrepancy/fiber_residuals.png",
+        "discrepancy/phantom.json",
+        "discrepancy/phantom_fe_runs.h5",
+        "discrepancy/phantom_residuals.png",
+        "discrepancy/cavity0d.json",
+        "discrepancy/cavity0d_residuals.png",
+        "report/findings.rst",
+    }
+    snippets = [
+        "volumes",
+        "fe_fields",
+        "fiber",
+        "mesh",
+        "discrepancy_phantom",
+        "discrepancy_fiber",
+        "discrepancy_cavity0d",
+    ] + [f"{kind}_case_{case}" for kind in ("markers", "motion") for case in cases]
+    snippets += (
+        [f"strain_case_{case}" for case in tagged]
+        + [f"cavity0d_{s}" for s in config["cavity0d"]["sets"]]
+        + ["pv_calibration"]
+    )
     files |= {f"report/numbers/{name}.rst" for name in snippets}
     return {f"{results}/{name}" for name in files}
 
@@ -50,16 +123,33 @@ def test_dry_run_lists_every_target_of_every_stage(workflow_copy, run_snakemake,
     assert not missing, sorted(missing)
 
 
-def test_the_sweep_figure_is_built_on_request_one_run_a_case_and_point(workflow_copy, run_snakemake, jobs_of):
+def test_the_sweep_figure_is_built_on_request_one_run_a_case_and_point(
+    workflow_copy, run_snakemake, jobs_of
+):
     """The Paramspace sweep is not on the default targets (the discrepancy fits the FE model itself);
     asked for, its figure plans one FE run per case and row of config/sweeps/phantom.tsv."""
     config = yaml.safe_load((workflow_copy / "config" / "config.yaml").read_text())
-    run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2", "results/discrepancy/sweep_phantom.png")
+    run = run_snakemake(
+        workflow_copy,
+        "--dry-run",
+        "--forceall",
+        "--cores",
+        "2",
+        "results/discrepancy/sweep_phantom.png",
+    )
     jobs = jobs_of(run.stdout + run.stderr)
     points = sweep_points(workflow_copy / config["discrepancy_phantom"]["sweep"])
     planned = {path for job in jobs for path in job["output"]}
-    assert {f"results/discrepancy/sweep/case_{case}/{point}.h5" for case in config["cases"] for point in points} <= planned
-    assert sum(job["rule"] == "sweep_phantom" for job in jobs) == len(config["cases"]) * len(points) == 2 * 4
+    assert {
+        f"results/discrepancy/sweep/case_{case}/{point}.h5"
+        for case in config["cases"]
+        for point in points
+    } <= planned
+    assert (
+        sum(job["rule"] == "sweep_phantom" for job in jobs)
+        == len(config["cases"]) * len(points)
+        == 2 * 4
+    )
 
 
 def test_a_case_added_to_config_needs_no_code_change(workflow_copy, run_snakemake, jobs_of):
@@ -68,16 +158,37 @@ def test_a_case_added_to_config_needs_no_code_change(workflow_copy, run_snakemak
     raw = workflow_copy / "data" / "raw"
     shutil.copy2(raw / "markers" / "case_A.csv", raw / "markers" / "case_C.csv")
     override = workflow_copy / "case_c.yaml"
-    override.write_text(yaml.safe_dump({"cases": {"C": {"markers": "markers/case_C.csv", "drive_pressure_kpa": 137.9}}}))
-    run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2", "--configfile", "config/config.yaml", str(override))
+    override.write_text(
+        yaml.safe_dump(
+            {"cases": {"C": {"markers": "markers/case_C.csv", "drive_pressure_kpa": 137.9}}}
+        )
+    )
+    run = run_snakemake(
+        workflow_copy,
+        "--dry-run",
+        "--forceall",
+        "--cores",
+        "2",
+        "--configfile",
+        "config/config.yaml",
+        str(override),
+    )
     jobs = jobs_of(run.stdout + run.stderr)
     for_c = {job["rule"] for job in jobs if "case=C" in job["wildcards"]}
-    assert for_c == {"fit_apex_motion", "plot_apex_motion", "screen_markers", "simulate_phantom", "compare_markers"}
+    assert for_c == {
+        "fit_apex_motion",
+        "plot_apex_motion",
+        "screen_markers",
+        "simulate_phantom",
+        "compare_markers",
+    }
     planned = {path for job in jobs for path in job["output"]}
     assert "results/compare/markers_case_C.json" in planned and "results/fe/case_C.h5" in planned
     assert not any("strain/case_C" in path for path in planned)
     (phantom,) = [job for job in jobs if job["rule"] == "discrepancy_phantom"]
-    assert "results/motion/case_C.h5" in phantom["input"], phantom  # the FE runs of the discrepancy cover case C
+    assert "results/motion/case_C.h5" in phantom["input"], (
+        phantom
+    )  # the FE runs of the discrepancy cover case C
 
 
 def test_every_caption_include_is_a_planned_snippet(workflow_copy, run_snakemake, jobs_of):
@@ -87,7 +198,12 @@ def test_every_caption_include_is_a_planned_snippet(workflow_copy, run_snakemake
 
     config = yaml.safe_load((workflow_copy / "config" / "config.yaml").read_text())
     run = run_snakemake(workflow_copy, "--dry-run", "--forceall", "--cores", "2")
-    numbers = [path for job in jobs_of(run.stdout + run.stderr) if job["rule"] in ("caption_numbers", "summarize_findings") for path in job["output"]]
+    numbers = [
+        path
+        for job in jobs_of(run.stdout + run.stderr)
+        if job["rule"] in ("caption_numbers", "summarize_findings")
+        for path in job["output"]
+    ]
     values = {"case": sorted(config["cases"]), "set": config["cavity0d"]["sets"]}
     included = 0
     for caption in sorted((workflow_copy / "workflow" / "report").glob("*.rst")):
@@ -103,19 +219,42 @@ def test_every_caption_include_is_a_planned_snippet(workflow_copy, run_snakemake
     assert included >= 12
 
 
-def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(workflow_copy, run_snakemake, jobs_of):
+def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(
+    workflow_copy, run_snakemake, jobs_of
+):
     """config/presets/paper.yaml over the main config: the phantom chain is planned into
     results/paper/ (the default results are kept), with the memory and run time the paper-size
     cycle needs (measured 6.1-6.5 GB and 51-60 min on one thread) and the main config's elsewhere."""
-    targets = [f"results/paper/compare/markers_case_{case}.json" for case in ("A", "B")] + ["results/paper/fe/cavity_volumes.png"]
-    run = run_snakemake(workflow_copy, "--dry-run", "--cores", "2", *targets, "--configfile", "config/config.yaml", "config/presets/paper.yaml")
+    targets = [f"results/paper/compare/markers_case_{case}.json" for case in ("A", "B")] + [
+        "results/paper/fe/cavity_volumes.png"
+    ]
+    run = run_snakemake(
+        workflow_copy,
+        "--dry-run",
+        "--cores",
+        "2",
+        *targets,
+        "--configfile",
+        "config/config.yaml",
+        "config/presets/paper.yaml",
+    )
     jobs = jobs_of(run.stdout + run.stderr)
-    assert {job["rule"] for job in jobs} == {"segment_mri", "build_mesh", "fit_apex_motion", "screen_markers", "simulate_phantom", "compare_markers", "plot_phantom"}
+    assert {job["rule"] for job in jobs} == {
+        "segment_mri",
+        "build_mesh",
+        "fit_apex_motion",
+        "screen_markers",
+        "simulate_phantom",
+        "compare_markers",
+        "plot_phantom",
+    }
     assert all(path.startswith("results/paper/") for job in jobs for path in job["output"])
     simulations = [job for job in jobs if job["rule"] == "simulate_phantom"]
     assert len(simulations) == 2
     for job in simulations:
-        assert "mem_mb=8000" in job["resources"] and "runtime=90" in job["resources"], job["resources"]
+        assert "mem_mb=8000" in job["resources"] and "runtime=90" in job["resources"], job[
+            "resources"
+        ]
     mesh = next(job for job in jobs if job["rule"] == "build_mesh")
     assert "mem_mb=600" in mesh["resources"] and "runtime=5" in mesh["resources"], mesh["resources"]
 
@@ -123,10 +262,18 @@ def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(workflow_co
 def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy, run_snakemake):
     overlay = workflow_copy / "bad.yaml"
     overlay.write_text(yaml.safe_dump({"discrepancy_phantom": {"candidates": ["base_complience"]}}))
-    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "bad.yaml", check=False)
+    run = run_snakemake(
+        workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "bad.yaml", check=False
+    )
     assert run.returncode != 0
-    lines = [line for line in (run.stdout + run.stderr).splitlines() if "discrepancy_phantom.candidates" in line]
-    assert lines and lines[0].startswith("bad.yaml: discrepancy_phantom.candidates: expected a non-empty list"), lines  # the overlay that set it
+    lines = [
+        line
+        for line in (run.stdout + run.stderr).splitlines()
+        if "discrepancy_phantom.candidates" in line
+    ]
+    assert lines and lines[0].startswith(
+        "bad.yaml: discrepancy_phantom.candidates: expected a non-empty list"
+    ), lines  # the overlay that set it
     assert not (workflow_copy / "results").exists()
 
 
@@ -138,7 +285,9 @@ def test_bad_input_inside_a_rule_prints_its_one_line_on_the_console(workflow_cop
     lines = twitches.read_text().splitlines()
     lines[5] = ",".join(lines[5].split(",")[:-1] + ["twelve"])
     twitches.write_text("\n".join(lines) + "\n")
-    run = run_snakemake(workflow_copy, "--cores", "1", "results/fiber/calibration.json", check=False)
+    run = run_snakemake(
+        workflow_copy, "--cores", "1", "results/fiber/calibration.json", check=False
+    )
     console = run.stdout + run.stderr
     assert run.returncode != 0
     ours = [line for line in console.splitlines() if line.startswith("cardiocal: ")]
@@ -150,11 +299,24 @@ def test_bad_input_inside_a_rule_prints_its_one_line_on_the_console(workflow_cop
 def test_a_misspelt_config_key_is_refused_before_any_job(workflow_copy, run_snakemake):
     overlay = workflow_copy / "typo.yaml"
     overlay.write_text("discrepancy_fiber:\n  max_nfevv: 3\n")
-    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "typo.yaml", check=False)
+    run = run_snakemake(
+        workflow_copy,
+        "--cores",
+        "1",
+        "--configfile",
+        "config/config.yaml",
+        "typo.yaml",
+        check=False,
+    )
     assert run.returncode != 0
     console = run.stdout + run.stderr
     lines = [line for line in console.splitlines() if "max_nfevv" in line]
-    assert lines and "typo.yaml: discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)" in lines[0] and "config/config.yaml" not in lines[0], console[-2000:]
+    assert (
+        lines
+        and "typo.yaml: discrepancy_fiber.max_nfevv: unknown key (did you mean 'max_nfev'?)"
+        in lines[0]
+        and "config/config.yaml" not in lines[0]
+    ), console[-2000:]
     assert "Failed validating" not in console  # not Snakemake's dump of the schema
     assert not (workflow_copy / "results").exists()
 
@@ -162,8 +324,14 @@ def test_a_misspelt_config_key_is_refused_before_any_job(workflow_copy, run_snak
 def test_a_nan_in_the_config_is_refused_before_any_job(workflow_copy, run_snakemake):
     overlay = workflow_copy / "nan.yaml"
     overlay.write_text("fiber:\n  time_step_s: .nan\n")
-    run = run_snakemake(workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "nan.yaml", check=False)
+    run = run_snakemake(
+        workflow_copy, "--cores", "1", "--configfile", "config/config.yaml", "nan.yaml", check=False
+    )
     assert run.returncode != 0
     lines = [line for line in (run.stdout + run.stderr).splitlines() if "fiber.time_step_s" in line]
-    assert lines and "nan.yaml: fiber.time_step_s: not a finite number: nan" in lines[0] and "config/config.yaml" not in lines[0], (run.stdout + run.stderr)[-2000:]
+    assert (
+        lines
+        and "nan.yaml: fiber.time_step_s: not a finite number: nan" in lines[0]
+        and "config/config.yaml" not in lines[0]
+    ), (run.stdout + run.stderr)[-2000:]
     assert not (workflow_copy / "results").exists()

@@ -44,11 +44,13 @@ def hdf5_contents(path: Path) -> dict[str, object]:
     """Every dataset's values and every attribute of a file, by path."""
     items: dict[str, object] = {}
     with h5py.File(path, "r") as handle:
+
         def visit(name, obj):
             for key, value in obj.attrs.items():
                 items[f"{name}@{key}"] = value
             if isinstance(obj, h5py.Dataset):
                 items[name] = obj[()]
+
         for key, value in handle.attrs.items():
             items[f"/@{key}"] = value
         handle.visititems(visit)
@@ -66,7 +68,11 @@ def assert_same_results(expected_dir: Path, actual_dir: Path, pattern: str = "**
         expected, actual = hdf5_contents(path), hdf5_contents(twin)
         assert sorted(actual) == sorted(expected), path.name
         for name, value in expected.items():
-            np.testing.assert_array_equal(np.asarray(actual[name]), np.asarray(value), err_msg=f"{path.relative_to(expected_dir)}: {name}")
+            np.testing.assert_array_equal(
+                np.asarray(actual[name]),
+                np.asarray(value),
+                err_msg=f"{path.relative_to(expected_dir)}: {name}",
+            )
         compared += len(expected)
     if pattern == "**/*.h5":
         for path in sorted((expected_dir / "results").glob("**/*.json")):
@@ -82,7 +88,9 @@ def test_no_change_reruns_nothing(reference, run_snakemake, jobs_of):
     # (not --list-changes params: Snakemake 9.27.1 lists one output of every job there, changed or
     # not; the dry run above applies the params trigger itself)
     for trigger in ("code", "input"):
-        listed = run_snakemake(reference, "--cores", "2", "--list-changes", trigger, "--configfile", CHEAP)
+        listed = run_snakemake(
+            reference, "--cores", "2", "--list-changes", trigger, "--configfile", CHEAP
+        )
         assert listed.stdout.strip() == "", (trigger, listed.stdout)
 
 
@@ -91,26 +99,42 @@ def test_a_fibre_parameter_reruns_only_the_fibre_side(reference, run_snakemake, 
     set): the calibration, its figure, both 0D sets, the fibre discrepancy and the front page."""
     cheap = yaml.safe_load((reference / CHEAP).read_text())
     law = yaml.safe_load((reference / "config" / "config.yaml").read_text())["fiber"]["law"]
-    cheap.setdefault("fiber", {})["law"] = {"passive": {**law["passive"], "eta_pa_s": 1.2 * law["passive"]["eta_pa_s"]}}
+    cheap.setdefault("fiber", {})["law"] = {
+        "passive": {**law["passive"], "eta_pa_s": 1.2 * law["passive"]["eta_pa_s"]}
+    }
     changed = reference / "changed.yaml"
     changed.write_text(yaml.safe_dump(cheap))
     dry = run_snakemake(reference, "--dry-run", "--cores", "2", "--configfile", str(changed))
     planned = [job for job in jobs_of(dry.stdout + dry.stderr) if job["rule"] != "all"]
     jobs = {(job["rule"], job["wildcards"]) for job in planned}
     assert jobs == {
-        ("calibrate_fiber", ""), ("plot_fiber", ""), ("discrepancy_fiber", ""), ("summarize_findings", ""), ("caption_numbers", ""),
-        ("simulate_cavity0d", "set=paper"), ("simulate_cavity0d", "set=calibrated"),
-        ("plot_cavity0d", "set=paper"), ("plot_cavity0d", "set=calibrated"),
+        ("calibrate_fiber", ""),
+        ("plot_fiber", ""),
+        ("discrepancy_fiber", ""),
+        ("summarize_findings", ""),
+        ("caption_numbers", ""),
+        ("simulate_cavity0d", "set=paper"),
+        ("simulate_cavity0d", "set=calibrated"),
+        ("plot_cavity0d", "set=paper"),
+        ("plot_cavity0d", "set=calibrated"),
     }
     # Snakemake's reasons: the params trigger for the calibration and the paper 0D set (its params
     # hold fiber.law; the calibrated set's too, but Snakemake names its updated input first); every
     # other job reruns because its inputs change
-    by_params = {(job["rule"], job["wildcards"]) for job in planned if "Params have changed" in job["reason"]}
+    by_params = {
+        (job["rule"], job["wildcards"]) for job in planned if "Params have changed" in job["reason"]
+    }
     assert by_params == {("calibrate_fiber", ""), ("simulate_cavity0d", "set=paper")}
-    assert all("Input files updated by another job" in job["reason"] for job in planned if (job["rule"], job["wildcards"]) not in by_params)
+    assert all(
+        "Input files updated by another job" in job["reason"]
+        for job in planned
+        if (job["rule"], job["wildcards"]) not in by_params
+    )
 
 
-def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(reference, tmp_path, run_snakemake, copy_workflow_to, env_of):
+def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(
+    reference, tmp_path, run_snakemake, copy_workflow_to, env_of
+):
     """A second full build in another copy (the same package snapshot), killed with SIGKILL in the
     middle of case A's FE job and restarted with ``--rerun-incomplete``, ends with every HDF5 dataset
     and attribute, and every JSON summary, identical to the uninterrupted reference build: each job
@@ -119,26 +143,41 @@ def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(r
     target = "results/fe/case_A.h5"
     # When to kill: a quarter of the reference job's CPU time after the job starts. The job runs
     # on at most 2 threads, so it needs at least half its CPU time of wall time: it is still running.
-    header, values = (line.split("\t") for line in (reference / "results/benchmarks/simulate_phantom/case_A.tsv").read_text().splitlines()[:2])
+    header, values = (
+        line.split("\t")
+        for line in (reference / "results/benchmarks/simulate_phantom/case_A.tsv")
+        .read_text()
+        .splitlines()[:2]
+    )
     fe_cpu_seconds = float(dict(zip(header, values))["cpu_time"])
     log = workdir / "results/logs/simulate_phantom/case_A.log"
     process = subprocess.Popen(
         [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", CHEAP],
-        cwd=workdir, env=env_of(workdir), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        cwd=workdir,
+        env=env_of(workdir),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
     deadline = time.monotonic() + 3600
     while not log.exists():
         assert process.poll() is None and time.monotonic() < deadline, "the FE job did not start"
         time.sleep(0.2)
     time.sleep(0.25 * fe_cpu_seconds)
-    assert process.poll() is None and not (workdir / target).exists(), "the FE job finished before the kill"
+    assert process.poll() is None and not (workdir / target).exists(), (
+        "the FE job finished before the kill"
+    )
     os.killpg(process.pid, signal.SIGKILL)  # Snakemake and the jobs' scripts: the whole session
     process.wait()
-    assert not (workdir / target).exists()  # the atomic writer leaves at most case_A.h5.<pid>.<random>.tmp
+    assert not (
+        workdir / target
+    ).exists()  # the atomic writer leaves at most case_A.h5.<pid>.<random>.tmp
 
     # the killed Snakemake left its lock: unlock, then --rerun-incomplete finishes the build
     locked = run_snakemake(workdir, "--cores", "2", "--configfile", CHEAP, check=False)
     assert locked.returncode != 0 and "unlock" in locked.stderr
     run_snakemake(workdir, "--cores", "2", "--unlock", "--configfile", CHEAP)
-    run_snakemake(workdir, "--cores", "2", "--configfile", CHEAP, "--rerun-incomplete", timeout=4 * 3600)
+    run_snakemake(
+        workdir, "--cores", "2", "--configfile", CHEAP, "--rerun-incomplete", timeout=4 * 3600
+    )
     assert assert_same_results(reference, workdir) > 100

@@ -32,7 +32,13 @@ def toy_package(tmp_path):
 def test_closure_follows_imports_through_the_package(tmp_path):
     root, script = toy_package(tmp_path)
     assert provenance.module_closure([script], root) == {
-        "toypkg", "toypkg.errors", "toypkg.a", "toypkg.a.core", "toypkg.b", "toypkg.b.util", "toypkg.c",
+        "toypkg",
+        "toypkg.errors",
+        "toypkg.a",
+        "toypkg.a.core",
+        "toypkg.b",
+        "toypkg.b.util",
+        "toypkg.c",
     }
 
 
@@ -51,22 +57,37 @@ def test_hash_changes_with_imported_code_only(tmp_path):
 def test_scripts_hash_their_own_stage_and_not_the_others(repo_root):
     scripts = repo_root / "workflow" / "scripts"
     motion = provenance.module_closure([scripts / "fit_apex_motion.py"])
-    assert {"cardiocal.motion.apex", "cardiocal.motion.spline", "cardiocal.io.atomic", "cardiocal.errors"} <= motion
-    assert not any(m.startswith(("cardiocal.fe", "cardiocal.muscle", "cardiocal.discrepancy")) for m in motion)
+    assert {
+        "cardiocal.motion.apex",
+        "cardiocal.motion.spline",
+        "cardiocal.io.atomic",
+        "cardiocal.errors",
+    } <= motion
+    assert not any(
+        m.startswith(("cardiocal.fe", "cardiocal.muscle", "cardiocal.discrepancy")) for m in motion
+    )
     fiber = provenance.module_closure([scripts / "calibrate_fiber.py"])
-    assert "cardiocal.reduced.fiber1d" in fiber and not any(m.startswith(("cardiocal.fe", "cardiocal.motion")) for m in fiber)
+    assert "cardiocal.reduced.fiber1d" in fiber and not any(
+        m.startswith(("cardiocal.fe", "cardiocal.motion")) for m in fiber
+    )
     assert "cardiocal.fe.solver" in provenance.module_closure([scripts / "simulate_phantom.py"])
 
 
 def test_no_script_reaches_an_import_by_computed_name(repo_root):
     for script in sorted((repo_root / "workflow" / "scripts").glob("*.py")):
         assert provenance.dynamic_imports(provenance.module_closure([script])) == [], script.name
-    assert provenance.dynamic_imports(["cardiocal.synth"]) == ["cardiocal.synth"]  # the check can fail
+    assert provenance.dynamic_imports(["cardiocal.synth"]) == [
+        "cardiocal.synth"
+    ]  # the check can fail
 
 
 def test_whole_package_hash_covers_every_module():
     modules = provenance.all_modules()
-    assert "cardiocal" in modules and "cardiocal.fe.solver" in modules and "cardiocal.provenance" in modules
+    assert (
+        "cardiocal" in modules
+        and "cardiocal.fe.solver" in modules
+        and "cardiocal.provenance" in modules
+    )
     assert cardiocal.source_hash() == provenance.source_hash_of(modules)
 
 
@@ -79,5 +100,9 @@ def test_every_rule_hashes_the_script_it_runs(repo_root):
             if script is None:
                 continue
             rules += 1
-            assert re.search(rf'library=library\("{script.group(1)}"\)', block), f"{path.name}: {block.splitlines()[0]}"
-    assert rules == len(list((repo_root / "workflow" / "scripts").glob("*.py")))  # every script has its rule
+            assert re.search(rf'library=library\("{script.group(1)}"\)', block), (
+                f"{path.name}: {block.splitlines()[0]}"
+            )
+    assert rules == len(
+        list((repo_root / "workflow" / "scripts").glob("*.py"))
+    )  # every script has its rule

@@ -24,13 +24,27 @@ sectors = read_sectors(snakemake.input.sectors, series.grid)
 # the FE side first: frame times outside the simulated cycle or a sector outside the mesh are
 # refused before minutes of registration
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
-fe = fe_sector_strain(read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa), series, sectors, snakemake.input.sectors)
+fe = fe_sector_strain(
+    read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa),
+    series,
+    sectors,
+    snakemake.input.sectors,
+)
 result = bsdir_strain(series, sectors, settings)
 comparison = compare_sector_strains(result.sector_strain, fe)
 params = {"bsdir": p, "library": snakemake.params.library}
 meta = Meta(params=params, inputs=tuple(snakemake.input))
 points = {name: sector_reference_points(series, mask) for name, mask in sectors.items()}
-SectorStrains(result.time_s, result.sector_strain, fe, points, result.displacement_mm).write(snakemake.output.h5, meta)
+SectorStrains(result.time_s, result.sector_strain, fe, points, result.displacement_mm).write(
+    snakemake.output.h5, meta
+)
 write_json(snakemake.output.json, comparison, meta)
-plot_sector_strains(snakemake.output.figure, result.time_s, result.sector_strain, fe, snakemake.wildcards.case, comparison)
+plot_sector_strains(
+    snakemake.output.figure,
+    result.time_s,
+    result.sector_strain,
+    fe,
+    snakemake.wildcards.case,
+    comparison,
+)
 log.info("%s", comparison)

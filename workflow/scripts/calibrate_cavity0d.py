@@ -12,11 +12,19 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section = dict(snakemake.params.cavity0d)
 recording = read_pv_loop(snakemake.input.loop, snakemake.input.subject)
-law = law_from_config(read_json(snakemake.input.calibration, finite=["law"])["law"], snakemake.input.calibration, "law")
+law = law_from_config(
+    read_json(snakemake.input.calibration, finite=["law"])["law"],
+    snakemake.input.calibration,
+    "law",
+)
 log.info("calibrating the 0D model on %.1f beats of %s", recording.beats, snakemake.input.loop)
-calibration = calibrate_pv_loop(recording, section, law, PVCalibrationSettings.from_config(section), "config")
+calibration = calibrate_pv_loop(
+    recording, section, law, PVCalibrationSettings.from_config(section), "config"
+)
 record = PVCalibrationRecord.of(calibration, recording)
-meta = Meta(params={"cavity0d": section, "library": snakemake.params.library}, inputs=tuple(snakemake.input))
+meta = Meta(
+    params={"cavity0d": section, "library": snakemake.params.library}, inputs=tuple(snakemake.input)
+)
 record.write(snakemake.output.h5, snakemake.output.json, meta)
 plot_pv_calibration(snakemake.output.figure, record)
 log.info("%s", record.summary["sentence"])

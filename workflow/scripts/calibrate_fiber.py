@@ -10,8 +10,20 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 fiber = dict(snakemake.params.fiber)
 data = read_papillary(snakemake.input.twitches, snakemake.input.specimen)
-result = calibrate(data, law_from_config(fiber["law"], "config", "fiber.law"), CalibrationSettings.from_config(fiber))
-meta = Meta(params={"fiber": fiber, "library": snakemake.params.library}, inputs=(snakemake.input.twitches, snakemake.input.specimen))
+result = calibrate(
+    data,
+    law_from_config(fiber["law"], "config", "fiber.law"),
+    CalibrationSettings.from_config(fiber),
+)
+meta = Meta(
+    params={"fiber": fiber, "library": snakemake.params.library},
+    inputs=(snakemake.input.twitches, snakemake.input.specimen),
+)
 payload = write_calibration(result, data, snakemake.output.h5, snakemake.output.json, meta)
 for twitch in payload["twitches"]:
-    log.info("twitch %s: length rmse %.4g mm, force rmse %.4g mN", twitch, twitch["length_rmse_mm"], twitch["force_rmse_mn"])
+    log.info(
+        "twitch %s: length rmse %.4g mm, force rmse %.4g mN",
+        twitch,
+        twitch["length_rmse_mm"],
+        twitch["force_rmse_mn"],
+    )

@@ -12,7 +12,11 @@ inputs = {
     "fe": dict(zip(p.cases, i.fe)),
     "strain": dict(zip(p.tagged_cases, i.strain)),
     "cavity": dict(zip(p.sets, i.cavity)),
-    "discrepancy": {"phantom": i.discrepancy_phantom, "fiber": i.discrepancy_fiber, "cavity0d": i.discrepancy_cavity0d},
+    "discrepancy": {
+        "phantom": i.discrepancy_phantom,
+        "fiber": i.discrepancy_fiber,
+        "cavity0d": i.discrepancy_cavity0d,
+    },
     "calibration": i.calibration,
     "pv_calibration": i.pv_calibration,
     "quality": i.quality,

@@ -14,6 +14,10 @@ run = read_phantom_run(snakemake.input.fe)
 metrics = marker_metrics(run, measured)
 metrics["volume_change_percent"] = volume_change_range(snakemake.input.fe)
 params = {"library": snakemake.params.library}
-write_json(snakemake.output.json, metrics, Meta(params=params, inputs=(snakemake.input.fe, snakemake.input.markers)))
+write_json(
+    snakemake.output.json,
+    metrics,
+    Meta(params=params, inputs=(snakemake.input.fe, snakemake.input.markers)),
+)
 plot_markers(snakemake.output.figure, run, measured, snakemake.wildcards.case, metrics)
 log.info("%s", metrics)

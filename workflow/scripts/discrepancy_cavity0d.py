@@ -13,16 +13,35 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section, cavity = dict(snakemake.params.discrepancy_cavity0d), dict(snakemake.params.cavity0d)
 recording = read_pv_loop(snakemake.input.loop, snakemake.input.subject)
-law = law_from_config(read_json(snakemake.input.calibration, finite=["law"])["law"], snakemake.input.calibration, "law")
-calibrated = PVCalibrationRecord.read(snakemake.input.pv_h5, snakemake.input.pv_json).summary["parameters"]
-start = {**initial_values(cavity, recording), **{name: entry["value"] for name, entry in calibrated.items()}}
+law = law_from_config(
+    read_json(snakemake.input.calibration, finite=["law"])["law"],
+    snakemake.input.calibration,
+    "law",
+)
+calibrated = PVCalibrationRecord.read(snakemake.input.pv_h5, snakemake.input.pv_json).summary[
+    "parameters"
+]
+start = {
+    **initial_values(cavity, recording),
+    **{name: entry["value"] for name, entry in calibrated.items()},
+}
 settings = CavityDiscrepancySettings.from_config(section, cavity, snakemake.params.configfiles)
-log.info("0D discrepancy on %.1f beats of %s, %d candidates", recording.beats, snakemake.input.loop, len(settings.candidates or ()))
+log.info(
+    "0D discrepancy on %.1f beats of %s, %d candidates",
+    recording.beats,
+    snakemake.input.loop,
+    len(settings.candidates or ()),
+)
 result = analyse_cavity(recording, cavity, law, start, settings)
 payload = result.as_dict()
 params = {"discrepancy_cavity0d": section, "cavity0d": cavity, "library": snakemake.params.library}
 write_json(snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input)))
 plot_discrepancy_cavity0d(snakemake.output.figure, result)
 for entry in payload["ranking"]:
-    log.info("candidate %s: score %.4g, held-out RMSE %s", entry["name"], entry["score"], entry.get("heldout_rmse"))
+    log.info(
+        "candidate %s: score %.4g, held-out RMSE %s",
+        entry["name"],
+        entry["score"],
+        entry.get("heldout_rmse"),
+    )
 log.info("%s", payload["sentence"])

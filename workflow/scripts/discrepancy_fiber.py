@@ -11,12 +11,27 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section = dict(snakemake.params.discrepancy_fiber)
 data = read_papillary(snakemake.input.twitches, snakemake.input.specimen)
-law = law_from_config(read_json(snakemake.input.calibration, finite=["law"])["law"], snakemake.input.calibration, "law")
-result = analyse_fiber(data, law, FiberDiscrepancySettings.from_config(section, snakemake.params.configfiles))
+law = law_from_config(
+    read_json(snakemake.input.calibration, finite=["law"])["law"],
+    snakemake.input.calibration,
+    "law",
+)
+result = analyse_fiber(
+    data, law, FiberDiscrepancySettings.from_config(section, snakemake.params.configfiles)
+)
 payload = result.as_dict()
 inputs = (snakemake.input.twitches, snakemake.input.specimen, snakemake.input.calibration)
-write_json(snakemake.output.json, payload, Meta(params={"discrepancy_fiber": section, "library": snakemake.params.library}, inputs=inputs))
+write_json(
+    snakemake.output.json,
+    payload,
+    Meta(params={"discrepancy_fiber": section, "library": snakemake.params.library}, inputs=inputs),
+)
 plot_discrepancy_fiber(snakemake.output.figure, result)
 for entry in payload["ranking"]:
-    log.info("candidate %s: score %.4g, held-out RMSE %s", entry["name"], entry["score"], entry.get("heldout_rmse"))
+    log.info(
+        "candidate %s: score %.4g, held-out RMSE %s",
+        entry["name"],
+        entry["score"],
+        entry.get("heldout_rmse"),
+    )
 log.info("%s", payload["sentence"])

@@ -38,18 +38,44 @@ for index, case in enumerate(cases):
     screened = read_screened_markers(snakemake.input.markers[index])
     motion = read_apex_motion(snakemake.input.motion[index])
     strains = SectorStrains.read(strain_files[case]) if case in strain_files else None
-    models[case], measured[case] = case_model(mesh, motion, screened, settings, float(snakemake.params.time_step_s), strains, strain_files.get(case))
+    models[case], measured[case] = case_model(
+        mesh,
+        motion,
+        screened,
+        settings,
+        float(snakemake.params.time_step_s),
+        strains,
+        strain_files.get(case),
+    )
     if strains is not None:
-        measured_strain[case] = witness.measured(strains, strain_files[case], float(motion.time_s[0]), float(motion.time_s[-1]))
+        measured_strain[case] = witness.measured(
+            strains, strain_files[case], float(motion.time_s[0]), float(motion.time_s[-1])
+        )
 section = dict(snakemake.params.analysis)
 settings_analysis = analysis_settings(section, snakemake.params.configfiles)
 candidates = phantom_candidates(section["candidates"], snakemake.params.configfiles)
 refine = RefineSettings.from_config(snakemake.params.fe_runs, snakemake.params.configfiles)
-analysis, problem = analyse_on_fe(models, measured, candidates, settings_analysis, refine, workers=snakemake.threads, measured_strain=measured_strain)
+analysis, problem = analyse_on_fe(
+    models,
+    measured,
+    candidates,
+    settings_analysis,
+    refine,
+    workers=snakemake.threads,
+    measured_strain=measured_strain,
+)
 contribution = None
 if measured_strain:  # the markers alone on the same FE runs: what the strains add
     markers_only = problem.without_strains()
-    contribution = strain_contribution(analysis, analyse(markers_only, settings_analysis, library=lambda series: discovery_library(markers_only, series)), problem)
+    contribution = strain_contribution(
+        analysis,
+        analyse(
+            markers_only,
+            settings_analysis,
+            library=lambda series: discovery_library(markers_only, series),
+        ),
+        problem,
+    )
 jackknife = marker_jackknife(problem, analysis, settings_analysis)
 underestimate = {}
 for path in snakemake.input.compare:
@@ -59,11 +85,24 @@ mean_underestimate = {marker: float(np.mean(values)) for marker, values in under
 payload = analysis.as_dict()
 payload["fe_runs"] = fe_runs(models)
 best = analysis.cause if analysis.extended is not None else analysis.best_explained_fraction()[0]
-payload["sentence"] = sentence(analysis, settings.shear_modulus_kpa, mean_underestimate, jackknife, payload["fe_runs"]["baseline_folds"]) + strain_sentence(contribution, best)
+payload["sentence"] = sentence(
+    analysis,
+    settings.shear_modulus_kpa,
+    mean_underestimate,
+    jackknife,
+    payload["fe_runs"]["baseline_folds"],
+) + strain_sentence(contribution, best)
 payload["strain_witness"] = contribution
 payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
-params = {"analysis": snakemake.params.analysis, "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "fe_runs": snakemake.params.fe_runs, "strain_witness": snakemake.params.strain_witness, "library": snakemake.params.library}
+params = {
+    "analysis": snakemake.params.analysis,
+    "fe": snakemake.params.fe,
+    "time_step_s": snakemake.params.time_step_s,
+    "fe_runs": snakemake.params.fe_runs,
+    "strain_witness": snakemake.params.strain_witness,
+    "library": snakemake.params.library,
+}
 meta = Meta(params=params, inputs=tuple(snakemake.input))
 write_fe_runs(snakemake.output.fe_runs, problem.trajectories, candidates, meta)
 write_json(snakemake.output.json, payload, meta)

@@ -11,5 +11,7 @@ log = log_to(snakemake.log[0])
 cases, points = snakemake.params.cases, snakemake.params.points
 sweep = list(snakemake.input.sweep)
 by_case = {case: sweep[i * len(points) : (i + 1) * len(points)] for i, case in enumerate(cases)}
-numbers = plot_phantom_sweep(snakemake.output[0], by_case, json.loads(Path(snakemake.input.analysis).read_text()))
+numbers = plot_phantom_sweep(
+    snakemake.output[0], by_case, json.loads(Path(snakemake.input.analysis).read_text())
+)
 log.info("sweep summary: %s", numbers)

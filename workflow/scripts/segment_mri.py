@@ -11,6 +11,14 @@ summary = run_segment_mri(
     snakemake.output.level,
     snakemake.output.summary,
     dict(snakemake.params.segmentation),
-    {"segmentation": dict(snakemake.params.segmentation), "library": dict(snakemake.params.library)},
+    {
+        "segmentation": dict(snakemake.params.segmentation),
+        "library": dict(snakemake.params.library),
+    },
 )
-log.info("threshold %.1f, body %.2f mL, removed objects %s mL", summary["threshold"], summary["body_volume_ml"], summary["removed_objects_ml"])
+log.info(
+    "threshold %.1f, body %.2f mL, removed objects %s mL",
+    summary["threshold"],
+    summary["body_volume_ml"],
+    summary["removed_objects_ml"],
+)

@@ -17,7 +17,15 @@ else:
     inputs = ()
 section = dict(snakemake.params.cavity0d)
 result = run_cavity(section, law, "config")
-meta = Meta(params={"cavity0d": section, "paper_law": snakemake.params.paper_law, "set": snakemake.wildcards.set, "library": snakemake.params.library}, inputs=inputs)
+meta = Meta(
+    params={
+        "cavity0d": section,
+        "paper_law": snakemake.params.paper_law,
+        "set": snakemake.wildcards.set,
+        "library": snakemake.params.library,
+    },
+    inputs=inputs,
+)
 record = CavityRecord.of(result)
 record.write(snakemake.output.h5, snakemake.output.json, meta)
 log.info("set %s: %s", snakemake.wildcards.set, record.metrics)

@@ -8,12 +8,21 @@ from cardiocal.phantom.stage import PhantomSettings, run_phantom_case
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
-params = {"fe": snakemake.params.fe, "apex_marker": snakemake.params.apex_marker, "library": snakemake.params.library}
+params = {
+    "fe": snakemake.params.fe,
+    "apex_marker": snakemake.params.apex_marker,
+    "library": snakemake.params.library,
+}
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 inputs = (snakemake.input.mesh, snakemake.input.motion, snakemake.input.markers)
 summary = run_phantom_case(
-    mesh, snakemake.input.motion, read_screened_markers(snakemake.input.markers), settings,
-    snakemake.output.h5, snakemake.output.xdmf, Meta(params=params, inputs=inputs),
+    mesh,
+    snakemake.input.motion,
+    read_screened_markers(snakemake.input.markers),
+    settings,
+    snakemake.output.h5,
+    snakemake.output.xdmf,
+    Meta(params=params, inputs=inputs),
 )
 log.info("case %s: %s", snakemake.wildcards.case, summary)

@@ -6,5 +6,11 @@ from cardiocal.io.scriptlog import log_to
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 markers = dict(zip(snakemake.params.cases, snakemake.input.markers))
-text = write_findings(snakemake.input.phantom, snakemake.input.fiber, markers, snakemake.output[0], snakemake.input.cavity0d)
+text = write_findings(
+    snakemake.input.phantom,
+    snakemake.input.fiber,
+    markers,
+    snakemake.output[0],
+    snakemake.input.cavity0d,
+)
 log.info("front page: %d lines", text.count("\n"))

@@ -12,10 +12,21 @@ log = log_to(snakemake.log[0])
 point = snakemake.params.point
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
-params = {"point": dict(point), "fe": snakemake.params.fe, "time_step_s": snakemake.params.time_step_s, "library": snakemake.params.library}
+params = {
+    "point": dict(point),
+    "fe": snakemake.params.fe,
+    "time_step_s": snakemake.params.time_step_s,
+    "library": snakemake.params.library,
+}
 run_sweep_point(
-    mesh, snakemake.input.motion, read_screened_markers(snakemake.input.markers), settings,
-    str(point["candidate"]), float(point["value"]), snakemake.params.time_step_s, snakemake.output[0],
+    mesh,
+    snakemake.input.motion,
+    read_screened_markers(snakemake.input.markers),
+    settings,
+    str(point["candidate"]),
+    float(point["value"]),
+    snakemake.params.time_step_s,
+    snakemake.output[0],
     Meta(params=params, inputs=tuple(snakemake.input)),
 )
 log.info("swept %s = %s for case %s", point["candidate"], point["value"], snakemake.wildcards.case)

@@ -84,17 +84,29 @@ def check_pv_calibration_settings(section: Mapping[str, Any], source=None) -> No
     key = "cavity0d.calibration"
     unknown = [name for name in (*settings.free, *settings.bounds) if name not in PARAMETERS]
     if unknown:
-        raise InputError(source, key, f"{unknown[0]!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})")
+        raise InputError(
+            source,
+            key,
+            f"{unknown[0]!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})",
+        )
     if len(set(settings.free)) != len(settings.free) or not settings.free:
-        raise InputError(source, f"{key}.free", "expected a non-empty list of distinct parameter names")
+        raise InputError(
+            source, f"{key}.free", "expected a non-empty list of distinct parameter names"
+        )
     start = initial_values(section, None)
     for name in settings.free:
         if name not in settings.bounds:
-            raise InputError(source, f"{key}.bounds", f"no bounds for {name!r}, which the calibration frees")
+            raise InputError(
+                source, f"{key}.bounds", f"no bounds for {name!r}, which the calibration frees"
+            )
         low, high = settings.bounds[name]
         value = start.get(name, 0.0)
         if not low < high or not low <= value <= high:
-            raise InputError(source, f"{key}.bounds.{name}", f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g}")
+            raise InputError(
+                source,
+                f"{key}.bounds.{name}",
+                f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g}",
+            )
 
 
 def initial_values(section: Mapping[str, Any], recording: PVRecording | None) -> dict[str, float]:
@@ -104,9 +116,15 @@ def initial_values(section: Mapping[str, Any], recording: PVRecording | None) ->
     values = {
         "sigma0_pa": float(section["sigma0_pa"]),
         "passive_scale": 1.0,
-        **{f"circulation.{k}": float(section["circulation"][k]) for k in ("Rp_pa_s_m3", "Cp_m3_per_pa", "Rd_pa_s_m3", "Cd_m3_per_pa")},
+        **{
+            f"circulation.{k}": float(section["circulation"][k])
+            for k in ("Rp_pa_s_m3", "Cp_m3_per_pa", "Rd_pa_s_m3", "Cd_m3_per_pa")
+        },
         "atrial_pressure_scale": 1.0,
-        **{f"pericardial_restraint.{k}": float(section["pericardial_restraint"][k]) for k in ("stiffness_pa", "free_volume_m3")},
+        **{
+            f"pericardial_restraint.{k}": float(section["pericardial_restraint"][k])
+            for k in ("stiffness_pa", "free_volume_m3")
+        },
         "volume_drift_m3_per_s": 0.0,
         "parallel_conductance_m3": 0.0,
     }
@@ -115,7 +133,13 @@ def initial_values(section: Mapping[str, Any], recording: PVRecording | None) ->
     return values
 
 
-def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, values: Mapping[str, float], accelerate: bool = False) -> CavityResult:
+def model_beat(
+    section: Mapping[str, Any],
+    law: MuscleLaw,
+    period_s: float,
+    values: Mapping[str, float],
+    accelerate: bool = False,
+) -> CavityResult:
     """The periodic beat of the 0D model at ``values`` (:data:`PARAMETERS`), period ``period_s``
     (``accelerate``: :func:`cardiocal.reduced.cavity0d.simulate_cycles`)."""
     stretch = period_s / float(section["period_s"])
@@ -125,20 +149,39 @@ def model_beat(section: Mapping[str, Any], law: MuscleLaw, period_s: float, valu
         "period_s": period_s,
         "sigma0_pa": values["sigma0_pa"],
         **{
-            group: {**section[group], **{key.split(".")[1]: value for key, value in values.items() if key.startswith(f"{group}.")}}
+            group: {
+                **section[group],
+                **{
+                    key.split(".")[1]: value
+                    for key, value in values.items()
+                    if key.startswith(f"{group}.")
+                },
+            }
             for group in ("circulation", "pericardial_restraint")
         },
-        "atrial_pressure": {"time_s": [t * stretch for t in atrial["time_s"]], "pressure_pa": [p * values["atrial_pressure_scale"] for p in atrial["pressure_pa"]]},
+        "atrial_pressure": {
+            "time_s": [t * stretch for t in atrial["time_s"]],
+            "pressure_pa": [p * values["atrial_pressure_scale"] for p in atrial["pressure_pa"]],
+        },
     }
-    scaled = {name: values["passive_scale"] * float(get_parameter(law, name)) for name in ("passive.C0_pa", "passive.C2_pa")}
+    scaled = {
+        name: values["passive_scale"] * float(get_parameter(law, name))
+        for name in ("passive.C0_pa", "passive.C2_pa")
+    }
     return run_cavity(changed, with_parameters(law, scaled), accelerate=accelerate)
 
 
-def predicted(beat: CavityResult, recording: PVRecording, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+def predicted(
+    beat: CavityResult, recording: PVRecording, values: Mapping[str, float]
+) -> tuple[np.ndarray, np.ndarray]:
     """The recording as the model at ``values`` predicts it: (pressure_pa, catheter volume_m3)."""
     tau = recording.beat_time_s()
     pressure = np.interp(tau, beat.time_s, beat.ventricular_pressure_pa)
-    volume = np.interp(tau, beat.time_s, beat.volume_m3) + values["parallel_conductance_m3"] + values["volume_drift_m3_per_s"] * recording.time_s
+    volume = (
+        np.interp(tau, beat.time_s, beat.volume_m3)
+        + values["parallel_conductance_m3"]
+        + values["volume_drift_m3_per_s"] * recording.time_s
+    )
     return pressure, volume
 
 
@@ -155,18 +198,35 @@ class PVCalibration:
     volume_m3: np.ndarray
 
     def reduced_chi_square(self, recording: PVRecording) -> float:
-        r = np.concatenate([(self.pressure_pa - recording.pressure_pa) / self.pressure_noise_sd_pa, (self.volume_m3 - recording.volume_m3) / self.volume_noise_sd_m3])
+        r = np.concatenate(
+            [
+                (self.pressure_pa - recording.pressure_pa) / self.pressure_noise_sd_pa,
+                (self.volume_m3 - recording.volume_m3) / self.volume_noise_sd_m3,
+            ]
+        )
         return float(r @ r / (r.size - len(self.fit.names)))
 
 
-def calibrate_pv_loop(recording: PVRecording, section: Mapping[str, Any], law: MuscleLaw, settings: PVCalibrationSettings, source=None) -> PVCalibration:
+def calibrate_pv_loop(
+    recording: PVRecording,
+    section: Mapping[str, Any],
+    law: MuscleLaw,
+    settings: PVCalibrationSettings,
+    source=None,
+) -> PVCalibration:
     """Fit the free parameters of ``settings`` to ``recording`` (module docstring)."""
     free = list(settings.free)
     if recording.parallel_conductance_m3 is None and "parallel_conductance_m3" not in free:
-        raise InputError(source, "cavity0d.calibration.free", f"the subject file of {recording.path} gives no parallel_conductance_m3, so the calibration must free it")
+        raise InputError(
+            source,
+            "cavity0d.calibration.free",
+            f"the subject file of {recording.path} gives no parallel_conductance_m3, so the calibration must free it",
+        )
     start = initial_values(section, recording)
     if recording.parallel_conductance_m3 is None:
-        start["parallel_conductance_m3"] = float(np.min(recording.volume_m3)) - float(model_beat(section, law, recording.period_s, start).volume_m3.min())
+        start["parallel_conductance_m3"] = float(np.min(recording.volume_m3)) - float(
+            model_beat(section, law, recording.period_s, start).volume_m3.min()
+        )
     p_sd, v_sd = noise_sd(recording.pressure_pa), noise_sd(recording.volume_m3)
 
     def values_of(x: Sequence[float] | np.ndarray) -> dict[str, float]:
@@ -177,16 +237,38 @@ def calibrate_pv_loop(recording: PVRecording, section: Mapping[str, Any], law: M
         for x in X:
             values = values_of(x)
             try:
-                pressure, volume = predicted(model_beat(section, law, recording.period_s, values), recording, values)
-            except ConvergenceError:  # a trial point without a periodic beat: rejected by the trust region
+                pressure, volume = predicted(
+                    model_beat(section, law, recording.period_s, values), recording, values
+                )
+            except (
+                ConvergenceError
+            ):  # a trial point without a periodic beat: rejected by the trust region
                 rows.append(np.full(2 * recording.time_s.size, FAILED_RESIDUAL_SDS))
                 continue
-            rows.append(np.concatenate([(pressure - recording.pressure_pa) / p_sd, (volume - recording.volume_m3) / v_sd]))
+            rows.append(
+                np.concatenate(
+                    [
+                        (pressure - recording.pressure_pa) / p_sd,
+                        (volume - recording.volume_m3) / v_sd,
+                    ]
+                )
+            )
         return np.array(rows)
 
-    model_beat(section, law, recording.period_s, start)  # the start must run: its failure is the config's, with its one-line error
+    model_beat(
+        section, law, recording.period_s, start
+    )  # the start must run: its failure is the config's, with its one-line error
     lower, upper = (np.array([settings.bounds[n][k] for n in free]) for k in (0, 1))
-    result = fit(residuals, free, [start[n] for n in free], lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
+    result = fit(
+        residuals,
+        free,
+        [start[n] for n in free],
+        lower,
+        upper,
+        settings.max_relative_se,
+        settings.max_abs_correlation,
+        settings.max_iterations,
+    )
     values = values_of(result.value)
     beat = model_beat(section, law, recording.period_s, values)
     pressure, volume = predicted(beat, recording, values)

@@ -155,7 +155,9 @@ class CalibrationSettings:
         missing = [n for n in names if n not in self.bounds]
         if missing:
             raise KeyError(f"fiber.calibration.bounds: no bounds for {', '.join(missing)}")
-        return np.array([self.bounds[n][0] for n in names]), np.array([self.bounds[n][1] for n in names])
+        return np.array([self.bounds[n][0] for n in names]), np.array(
+            [self.bounds[n][1] for n in names]
+        )
 
     def with_probe_bounds(self, law: MuscleLaw) -> CalibrationSettings:
         """Bounds for every ``probe`` parameter: its ``bounds`` entry, else [v / f, v f] around its
@@ -165,7 +167,11 @@ class CalibrationSettings:
             if name not in self.bounds:
                 value = float(get_parameter(law, name))
                 f = self.free_bounds_factor
-                added[name] = (-f, f) if value == 0 else cast(tuple[float, float], tuple(sorted((value / f, value * f))))
+                added[name] = (
+                    (-f, f)
+                    if value == 0
+                    else cast(tuple[float, float], tuple(sorted((value / f, value * f))))
+                )
         return dataclasses.replace(self, bounds={**self.bounds, **added})
 
 
@@ -184,7 +190,11 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
     settings = CalibrationSettings.from_config(fiber)
     duration_s = float(cast(TwitchActivation, law.activation).duration_s)
     if settings.time_step_s > duration_s / MIN_ACTIVATION_STEPS:
-        raise InputError(source, "fiber.time_step_s", f"{settings.time_step_s:g} s resolves the {duration_s:g} s activation (fiber.law.activation.duration_s) in fewer than {MIN_ACTIVATION_STEPS} steps (ms instead of s?)")
+        raise InputError(
+            source,
+            "fiber.time_step_s",
+            f"{settings.time_step_s:g} s resolves the {duration_s:g} s activation (fiber.law.activation.duration_s) in fewer than {MIN_ACTIVATION_STEPS} steps (ms instead of s?)",
+        )
 
     def known(name: str) -> bool:
         try:
@@ -193,20 +203,35 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
             return False
         return True
 
-    lists = {f"fiber.calibration.{key}": getattr(settings, key) for key in ("activation", "relaxation", "joint", "probe")}
-    lists["discrepancy_fiber.base_parameters"] = tuple(config["discrepancy_fiber"]["base_parameters"])
+    lists = {
+        f"fiber.calibration.{key}": getattr(settings, key)
+        for key in ("activation", "relaxation", "joint", "probe")
+    }
+    lists["discrepancy_fiber.base_parameters"] = tuple(
+        config["discrepancy_fiber"]["base_parameters"]
+    )
     lists["fiber.calibration.bounds"] = tuple(settings.bounds)
     for key, names in lists.items():
         unknown = [name for name in names if not known(name)]
         if unknown:
-            raise InputError(source, key, f"{unknown[0]!r} is not a parameter of the fibre law (e.g. passive.C0_pa, crossbridge.n0[1], activation.duration_s)")
+            raise InputError(
+                source,
+                key,
+                f"{unknown[0]!r} is not a parameter of the fibre law (e.g. passive.C0_pa, crossbridge.n0[1], activation.duration_s)",
+            )
     for name in dict.fromkeys((*settings.activation, *settings.relaxation, *settings.joint)):
         if name not in settings.bounds:
-            raise InputError(source, "fiber.calibration.bounds", f"no bounds for {name!r}, which a stage frees")
+            raise InputError(
+                source, "fiber.calibration.bounds", f"no bounds for {name!r}, which a stage frees"
+            )
         low, high = settings.bounds[name]
         value = float(get_parameter(law, name))
         if not low < high or not low <= value <= high:
-            raise InputError(source, f"fiber.calibration.bounds.{name}", f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g} (fiber.law)")
+            raise InputError(
+                source,
+                f"fiber.calibration.bounds.{name}",
+                f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g} (fiber.law)",
+            )
 
 
 class TwitchResiduals:
@@ -217,11 +242,23 @@ class TwitchResiduals:
     the data times by linear interpolation of its trace.
     """
 
-    def __init__(self, data: PapillaryData, law: MuscleLaw, names: Sequence[str], settings: CalibrationSettings, masks=None, which=None):
+    def __init__(
+        self,
+        data: PapillaryData,
+        law: MuscleLaw,
+        names: Sequence[str],
+        settings: CalibrationSettings,
+        masks=None,
+        which=None,
+    ):
         self.data, self.law, self.names, self.settings = data, law, tuple(names), settings
         self.which = list(range(len(data.twitches))) if which is None else list(which)
         self.twitches = [data.twitches[k] for k in self.which]
-        self.masks = [np.ones(t.time_s.size, bool) for t in self.twitches] if masks is None else [masks[k] for k in self.which]
+        self.masks = (
+            [np.ones(t.time_s.size, bool) for t in self.twitches]
+            if masks is None
+            else [masks[k] for k in self.which]
+        )
         self.fiber = Fiber(data.length_m, data.radius_m, settings.elements, settings.density_kg_m3)
         self.length_sd = float(np.median([noise_sd(t.length_m) for t in data.twitches]))
         self.force_sd = float(np.median([noise_sd(t.force_n) for t in data.twitches]))
@@ -260,8 +297,14 @@ class TwitchResiduals:
             for k, (twitch, mask) in enumerate(zip(self.twitches, self.masks)):
                 b = p * n + k
                 t = twitch.time_s[mask]
-                parts.append((np.interp(t, sim.time_s, sim.length_m[b]) - twitch.length_m[mask]) / self.length_sd)
-                parts.append((np.interp(t, sim.time_s, sim.force_n[b]) - twitch.force_n[mask]) / self.force_sd)
+                parts.append(
+                    (np.interp(t, sim.time_s, sim.length_m[b]) - twitch.length_m[mask])
+                    / self.length_sd
+                )
+                parts.append(
+                    (np.interp(t, sim.time_s, sim.force_n[b]) - twitch.force_n[mask])
+                    / self.force_sd
+                )
             rows.append(np.concatenate(parts))
         return np.array(rows)
 
@@ -270,14 +313,23 @@ class PreloadSplitResiduals(TwitchResiduals):
     """:class:`TwitchResiduals` in which the last of ``names`` takes one value per preload: the
     parameter vector is ``names[:-1]`` followed by that parameter at each of ``data.preloads_n``."""
 
-    def __init__(self, data: PapillaryData, law: MuscleLaw, names: Sequence[str], settings: CalibrationSettings):
+    def __init__(
+        self,
+        data: PapillaryData,
+        law: MuscleLaw,
+        names: Sequence[str],
+        settings: CalibrationSettings,
+    ):
         super().__init__(data, law, names, settings)
         preloads = [float(p) for p in data.preloads_n]
         self.group = np.array([preloads.index(float(t.preload_n)) for t in self.twitches])
 
     def row_values(self, X: np.ndarray) -> dict[str, np.ndarray]:
         shared = len(self.names) - 1
-        values = {name: np.repeat(X[:, j], len(self.twitches)) for j, name in enumerate(self.names[:shared])}
+        values = {
+            name: np.repeat(X[:, j], len(self.twitches))
+            for j, name in enumerate(self.names[:shared])
+        }
         values[self.names[-1]] = X[:, shared + self.group].reshape(-1)
         return values
 
@@ -318,7 +370,9 @@ class FixedParameterTest:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: non-finite numbers (an unidentifiable parameter's relative SE) become None."""
         items = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        return {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in items.items()}
+        return {
+            k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in items.items()
+        }
 
 
 @dataclass
@@ -360,15 +414,28 @@ def calibrate_passive(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, d
     stretch = np.array(list(lengths.values())) / data.length_m
     C = (stretch**2)[:, None]
     columns = []
-    for unit in ({"passive.C0_pa": 1.0, "passive.C2_pa": 0.0}, {"passive.C0_pa": 0.0, "passive.C2_pa": 1.0}):
+    for unit in (
+        {"passive.C0_pa": 1.0, "passive.C2_pa": 0.0},
+        {"passive.C0_pa": 0.0, "passive.C2_pa": 1.0},
+    ):
         stress, _ = with_parameters(law, unit).passive_stress(UNIAXIAL, C)
         columns.append(area * stretch * stress[:, 0])
     A = np.stack(columns, axis=1)
     (C0, C2), *_ = np.linalg.lstsq(A, preload, rcond=None)
     if not (C0 > 0 and C2 > 0):
-        C0, C2 = float(get_parameter(law, "passive.C0_pa")), float(get_parameter(law, "passive.C2_pa"))
-        log.warning("passive stage: non-positive (C0, C2) from the equilibria; keeping the initial values")
-    info = {"preload_n": preload.tolist(), "preload_length_m": list(lengths.values()), "C0_pa": float(C0), "C2_pa": float(C2)}
+        C0, C2 = (
+            float(get_parameter(law, "passive.C0_pa")),
+            float(get_parameter(law, "passive.C2_pa")),
+        )
+        log.warning(
+            "passive stage: non-positive (C0, C2) from the equilibria; keeping the initial values"
+        )
+    info = {
+        "preload_n": preload.tolist(),
+        "preload_length_m": list(lengths.values()),
+        "C0_pa": float(C0),
+        "C2_pa": float(C2),
+    }
     return with_parameters(law, {"passive.C0_pa": float(C0), "passive.C2_pa": float(C2)}), info
 
 
@@ -384,7 +451,9 @@ def static_balance_points(law: MuscleLaw, data: PapillaryData) -> tuple[np.ndarr
         stretch = length[k] / data.length_m
         e = 0.5 * (stretch**2 - 1.0)
         passive, _ = law.passive_stress(UNIAXIAL, np.array([[stretch**2]]))
-        active = (twitch.afterload_n if not twitch.isometric else force[k]) / (area * stretch) - float(passive[0, 0])
+        active = (twitch.afterload_n if not twitch.isometric else force[k]) / (
+            area * stretch
+        ) - float(passive[0, 0])
         if active <= 0:
             continue
         ec = brentq(lambda x: Es * (e - x) / (1.0 + 2.0 * x) ** 2 - active, e - 0.45, e)
@@ -410,17 +479,42 @@ def calibrate_n0(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, dict[s
     values[supported] = np.clip(products / sigma0, 0.0, 1.0)
     values[-1] = 1.0
     info = {"ec": ec.tolist(), "tau_c_pa": tau.tolist(), "sigma0_pa": sigma0, "n0": values.tolist()}
-    return with_parameters(law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0": curve.with_values(values)}), info
+    return with_parameters(
+        law, {"crossbridge.sigma0_pa": sigma0, "crossbridge.n0": curve.with_values(values)}
+    ), info
 
 
-def refine(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings, masks=None, which=None, label: str = ""):
+def refine(
+    law: MuscleLaw,
+    data: PapillaryData,
+    names: Sequence[str],
+    settings: CalibrationSettings,
+    masks=None,
+    which=None,
+    label: str = "",
+):
     """Bounded least squares of ``names`` from their values in ``law`` on the twitches ``which``
     (samples ``masks``); returns the fitted law, the FitResult and the residuals."""
     residuals = TwitchResiduals(data, law, names, settings, masks=masks, which=which)
     lower, upper = settings.bounds_of(names)
     x0 = np.array([float(get_parameter(law, n)) for n in names])
-    result = fit(residuals, names, x0, lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
-    log.info("%s: cost %.6g after %d Jacobians; %s", label, result.cost, result.evaluations, dict(zip(names, np.round(result.value, 6))))
+    result = fit(
+        residuals,
+        names,
+        x0,
+        lower,
+        upper,
+        settings.max_relative_se,
+        settings.max_abs_correlation,
+        settings.max_iterations,
+    )
+    log.info(
+        "%s: cost %.6g after %d Jacobians; %s",
+        label,
+        result.cost,
+        result.evaluations,
+        dict(zip(names, np.round(result.value, 6))),
+    )
     ending = result.ending()
     if not ending["converged"] or ending["at_bounds"]:
         log.warning("%s %s", label, ending["in_words"])
@@ -431,12 +525,18 @@ def relaxation_masks(data: PapillaryData) -> list[np.ndarray]:
     """Samples after maximum shortening (isotonic) or after the peak force (isometric)."""
     masks = []
     for twitch in data.twitches:
-        series = -savgol_filter(twitch.length_m, 21, 2) if not twitch.isometric else savgol_filter(twitch.force_n, 21, 2)
+        series = (
+            -savgol_filter(twitch.length_m, 21, 2)
+            if not twitch.isometric
+            else savgol_filter(twitch.force_n, 21, 2)
+        )
         masks.append(twitch.time_s >= twitch.time_s[int(np.argmax(series))])
     return masks
 
 
-def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSettings) -> CalibrationResult:
+def calibrate(
+    data: PapillaryData, initial: MuscleLaw, settings: CalibrationSettings
+) -> CalibrationResult:
     """The full sequence (module docstring); returns the calibrated law, the uncertainty and the
     tests of the held-fixed parameters."""
     stages: dict[str, Any] = {}
@@ -445,23 +545,51 @@ def calibrate(data: PapillaryData, initial: MuscleLaw, settings: CalibrationSett
     high = float(np.max(data.preloads_n))
     isometric_high = [k for k, t in enumerate(data.twitches) if t.isometric and t.preload_n == high]
     if not isometric_high:
-        raise ValueError("papillary data: no isometric twitch at the highest preload (needed for the activation stage)")
-    law, result, _ = refine(law, data, settings.activation, settings, which=isometric_high, label="activation stage")
+        raise ValueError(
+            "papillary data: no isometric twitch at the highest preload (needed for the activation stage)"
+        )
+    law, result, _ = refine(
+        law, data, settings.activation, settings, which=isometric_high, label="activation stage"
+    )
     stages["activation"] = result.as_dict()
     stages["activation_fit"] = result.ending()
-    law, result, _ = refine(law, data, settings.relaxation, settings, masks=relaxation_masks(data), label="relaxation stage")
+    law, result, _ = refine(
+        law,
+        data,
+        settings.relaxation,
+        settings,
+        masks=relaxation_masks(data),
+        label="relaxation stage",
+    )
     stages["relaxation"] = result.as_dict()
     stages["relaxation_fit"] = result.ending()
     law, joint, residuals = refine(law, data, settings.joint, settings, label="joint refinement")
-    stages["joint"] = {"cost": joint.cost, "jacobians": joint.evaluations, "residual_sd": joint.residual_sd, "fit": joint.ending()}
-    law, joint, residuals, probe, held_fixed = free_if_warranted(law, data, settings, joint, residuals)
+    stages["joint"] = {
+        "cost": joint.cost,
+        "jacobians": joint.evaluations,
+        "residual_sd": joint.residual_sd,
+        "fit": joint.ending(),
+    }
+    law, joint, residuals, probe, held_fixed = free_if_warranted(
+        law, data, settings, joint, residuals
+    )
     if joint.names != settings.joint:
-        stages["joint_with_freed"] = {"freed": list(joint.names[len(settings.joint) :]), "cost": joint.cost, "residual_sd": joint.residual_sd}
+        stages["joint_with_freed"] = {
+            "freed": list(joint.names[len(settings.joint) :]),
+            "cost": joint.cost,
+            "residual_sd": joint.residual_sd,
+        }
     simulation = residuals.simulate(np.array([[float(get_parameter(law, n)) for n in joint.names]]))
     return CalibrationResult(law, joint, probe, stages, simulation, residuals, held_fixed)
 
 
-def identifiability(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, free: Sequence[str], fixed: Sequence[str]):
+def identifiability(
+    law: MuscleLaw,
+    data: PapillaryData,
+    settings: CalibrationSettings,
+    free: Sequence[str],
+    fixed: Sequence[str],
+):
     """Standard errors and correlations of the ``free`` parameters together with the ``fixed`` ones,
     from the Jacobian at ``law`` (a fixed parameter that is not identifiable may stay fixed);
     returns the FitResult and the residual and Jacobian it was computed from."""
@@ -471,7 +599,13 @@ def identifiability(law: MuscleLaw, data: PapillaryData, settings: CalibrationSe
     lower = np.full(x.size, -np.inf)
     upper = np.full(x.size, np.inf)
     r, J = batched_jacobian(extended, x, lower, upper)
-    return uncertainty(names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation), r, J
+    return (
+        uncertainty(
+            names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation
+        ),
+        r,
+        J,
+    )
 
 
 def excess_misfit(residual: np.ndarray, parameters: int) -> float:
@@ -479,7 +613,15 @@ def excess_misfit(residual: np.ndarray, parameters: int) -> float:
     return float(residual @ residual) - (residual.size - parameters)
 
 
-def score_tests(r, J, free: FitResult, fixed: Sequence[str], fixed_values, settings: CalibrationSettings, step: int) -> list[FixedParameterTest]:
+def score_tests(
+    r,
+    J,
+    free: FitResult,
+    fixed: Sequence[str],
+    fixed_values,
+    settings: CalibrationSettings,
+    step: int,
+) -> list[FixedParameterTest]:
     """Score test and linearised identifiability of each ``fixed`` parameter (at ``fixed_values``)
     at the joint fit ``free`` (module docstring); ``r`` and ``J`` are those of
     :func:`identifiability`, the free columns first."""
@@ -494,8 +636,21 @@ def score_tests(r, J, free: FitResult, fixed: Sequence[str], fixed_values, setti
     for j, (name, value) in enumerate(zip(fixed, fixed_values)):
         c = J[:, p + j]
         projected = c - U @ (U.T @ c)
-        score = float((projected @ r) ** 2 / (projected @ projected)) if projected @ projected > 0 else 0.0
-        linear = uncertainty(free.names + (name,), np.r_[free.value, value], r, np.c_[J[:, :p], c], -unbounded, unbounded, settings.max_relative_se, settings.max_abs_correlation)
+        score = (
+            float((projected @ r) ** 2 / (projected @ projected))
+            if projected @ projected > 0
+            else 0.0
+        )
+        linear = uncertainty(
+            free.names + (name,),
+            np.r_[free.value, value],
+            r,
+            np.c_[J[:, :p], c],
+            -unbounded,
+            unbounded,
+            settings.max_relative_se,
+            settings.max_abs_correlation,
+        )
         correlation = np.abs(np.nan_to_num(linear.correlation[-1, :-1]))
         worst = int(np.argmax(correlation))
         tests.append(
@@ -509,7 +664,9 @@ def score_tests(r, J, free: FitResult, fixed: Sequence[str], fixed_values, setti
                 p_value=float(chi2.sf(score, 1)),
                 p_threshold=threshold,
                 predicted_reduction=score / excess if excess > 0 else 0.0,
-                relative_se=float(linear.standard_error[-1] / abs(value)) if value else float("inf"),
+                relative_se=float(linear.standard_error[-1] / abs(value))
+                if value
+                else float("inf"),
                 max_abs_correlation=float(correlation[worst]),
                 correlated_with=free.names[worst],
             )
@@ -530,17 +687,42 @@ def screen(test: FixedParameterTest, settings: CalibrationSettings) -> str:
     return ""
 
 
-def preload_split_fit(law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings) -> FitResult:
+def preload_split_fit(
+    law: MuscleLaw, data: PapillaryData, names: Sequence[str], settings: CalibrationSettings
+) -> FitResult:
     """The joint fit with the last of ``names`` split into one value per preload
     (:class:`PreloadSplitResiduals`), from the common fit's values in ``law``."""
     residuals = PreloadSplitResiduals(data, law, names, settings)
     preloads = len(data.preloads_n)
     lower, upper = settings.bounds_of(names)
-    lower, upper = np.r_[lower, np.repeat(lower[-1], preloads - 1)], np.r_[upper, np.repeat(upper[-1], preloads - 1)]
-    x0 = np.array([float(get_parameter(law, n)) for n in names] + [float(get_parameter(law, names[-1]))] * (preloads - 1))
-    split_names = tuple(names[:-1]) + tuple(f"{names[-1]} (preload {p * 1e3:g} mN)" for p in data.preloads_n)
-    result = fit(residuals, split_names, x0, lower, upper, settings.max_relative_se, settings.max_abs_correlation, settings.max_iterations)
-    log.info("%s split by preload: cost %.6g after %d Jacobians; %s", names[-1], result.cost, result.evaluations, np.round(result.value[len(names) - 1 :], 6))
+    lower, upper = (
+        np.r_[lower, np.repeat(lower[-1], preloads - 1)],
+        np.r_[upper, np.repeat(upper[-1], preloads - 1)],
+    )
+    x0 = np.array(
+        [float(get_parameter(law, n)) for n in names]
+        + [float(get_parameter(law, names[-1]))] * (preloads - 1)
+    )
+    split_names = tuple(names[:-1]) + tuple(
+        f"{names[-1]} (preload {p * 1e3:g} mN)" for p in data.preloads_n
+    )
+    result = fit(
+        residuals,
+        split_names,
+        x0,
+        lower,
+        upper,
+        settings.max_relative_se,
+        settings.max_abs_correlation,
+        settings.max_iterations,
+    )
+    log.info(
+        "%s split by preload: cost %.6g after %d Jacobians; %s",
+        names[-1],
+        result.cost,
+        result.evaluations,
+        np.round(result.value[len(names) - 1 :], 6),
+    )
     return result
 
 
@@ -553,32 +735,65 @@ class _FreeSet:
     residuals: TwitchResiduals
 
 
-def try_freeing(test: FixedParameterTest, current: _FreeSet, excess: float, data: PapillaryData, settings: CalibrationSettings):
+def try_freeing(
+    test: FixedParameterTest,
+    current: _FreeSet,
+    excess: float,
+    data: PapillaryData,
+    settings: CalibrationSettings,
+):
     """Conditions 4 and 5 of the module docstring for a parameter that passed the screen: the test
     with its refits, shares and decision, and the new free set if it is freed (else None)."""
     names = current.fit.names + (test.name,)
-    law, fit_, residuals = refine(current.law, data, names, settings, label=f"joint refinement with {test.name} free")
+    law, fit_, residuals = refine(
+        current.law, data, names, settings, label=f"joint refinement with {test.name} free"
+    )
     m = residuals.data_size
     reduction = (excess - (2.0 * fit_.cost - (m - len(names)))) / excess
-    test = dataclasses.replace(test, refitted_value=float(fit_.value[-1]), standard_error=float(fit_.standard_error[-1]), misfit_reduction=reduction)
+    test = dataclasses.replace(
+        test,
+        refitted_value=float(fit_.value[-1]),
+        standard_error=float(fit_.standard_error[-1]),
+        misfit_reduction=reduction,
+    )
     if not fit_.identifiable[-1]:
-        return dataclasses.replace(test, decision=f"not identifiable when freed ({fit_.reasons[-1]})"), None
+        return dataclasses.replace(
+            test, decision=f"not identifiable when freed ({fit_.reasons[-1]})"
+        ), None
     if reduction < settings.min_excess_reduction:
-        return dataclasses.replace(test, decision=f"removes {reduction:.2g} of the excess misfit < {settings.min_excess_reduction:g}"), None
+        return dataclasses.replace(
+            test,
+            decision=f"removes {reduction:.2g} of the excess misfit < {settings.min_excess_reduction:g}",
+        ), None
     if len(data.preloads_n) < 2:
-        return dataclasses.replace(test, decision="single preload: the consistency over preloads cannot be tested"), None
+        return dataclasses.replace(
+            test, decision="single preload: the consistency over preloads cannot be tested"
+        ), None
     split = preload_split_fit(law, data, names, settings)
     split_reduction = excess - (2.0 * split.cost - (m - split.value.size))
     consistency = min(excess * reduction / split_reduction, 1.0) if split_reduction > 0 else 1.0
-    values = {f"{p * 1e3:g}": float(v) for p, v in zip(data.preloads_n, split.value[len(names) - 1 :])}
+    values = {
+        f"{p * 1e3:g}": float(v) for p, v in zip(data.preloads_n, split.value[len(names) - 1 :])
+    }
     test = dataclasses.replace(test, preload_values=values, preload_consistency=consistency)
     if consistency < settings.min_preload_consistency:
-        return dataclasses.replace(test, decision=f"not the same at every preload (consistency {consistency:.2g} < {settings.min_preload_consistency:g})"), None
+        return dataclasses.replace(
+            test,
+            decision=f"not the same at every preload (consistency {consistency:.2g} < {settings.min_preload_consistency:g})",
+        ), None
     assert test.refitted_value is not None
-    return dataclasses.replace(test, freed=True, value=test.refitted_value, decision="freed"), _FreeSet(law, fit_, residuals)
+    return dataclasses.replace(
+        test, freed=True, value=test.refitted_value, decision="freed"
+    ), _FreeSet(law, fit_, residuals)
 
 
-def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: CalibrationSettings, joint: FitResult, residuals: TwitchResiduals):
+def free_if_warranted(
+    law: MuscleLaw,
+    data: PapillaryData,
+    settings: CalibrationSettings,
+    joint: FitResult,
+    residuals: TwitchResiduals,
+):
     """Forward selection of the ``probe`` parameters to free (module docstring, conditions 1-5),
     from the joint fit (``law``, ``joint``, ``residuals``).
 
@@ -593,7 +808,10 @@ def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: Calibration
         probe, r, J = identifiability(current.law, data, settings, current.fit.names, fixed)
         excess = excess_misfit(r, len(current.fit.names))
         freed = None
-        for test in sorted(score_tests(r, J, current.fit, fixed, [initial[n] for n in fixed], settings, step), key=lambda t: -t.score):
+        for test in sorted(
+            score_tests(r, J, current.fit, fixed, [initial[n] for n in fixed], settings, step),
+            key=lambda t: -t.score,
+        ):
             why = screen(test, settings) if excess > 0 else "misfit within the noise"
             if not why and not settings.free_if_warranted:
                 why = "warranted by the screen, not refitted (free_if_warranted is false)"
@@ -608,15 +826,34 @@ def free_if_warranted(law: MuscleLaw, data: PapillaryData, settings: Calibration
         current = freed
         name = freed.fit.names[-1]
         fixed.remove(name)
-        log.info("freed %s = %.6g +- %.3g (held at %.6g)", name, freed.fit.value[-1], freed.fit.standard_error[-1], initial[name])
+        log.info(
+            "freed %s = %.6g +- %.3g (held at %.6g)",
+            name,
+            freed.fit.value[-1],
+            freed.fit.standard_error[-1],
+            initial[name],
+        )
     final = dict(zip(current.fit.names, zip(current.fit.value, current.fit.standard_error)))
     for name, record in records.items():
         if record.freed:
-            records[name] = dataclasses.replace(record, value=float(final[name][0]), refitted_value=float(final[name][0]), standard_error=float(final[name][1]))
-    return current.law, current.fit, current.residuals, probe, [records[name] for name in settings.probe]
+            records[name] = dataclasses.replace(
+                record,
+                value=float(final[name][0]),
+                refitted_value=float(final[name][0]),
+                standard_error=float(final[name][1]),
+            )
+    return (
+        current.law,
+        current.fit,
+        current.residuals,
+        probe,
+        [records[name] for name in settings.probe],
+    )
 
 
-def shortening_rate(time_s: np.ndarray, length_m: np.ndarray, length0_m: float, window: int = 21) -> np.ndarray:
+def shortening_rate(
+    time_s: np.ndarray, length_m: np.ndarray, length0_m: float, window: int = 21
+) -> np.ndarray:
     """Strain rate -de/dt (1/s, positive when shortening), e = ((L/L0)^2 - 1)/2, from a
     Savitzky-Golay derivative (quadratic, ``window`` samples) so data and model are treated alike."""
     step = float(np.median(np.diff(time_s)))
@@ -624,19 +861,27 @@ def shortening_rate(time_s: np.ndarray, length_m: np.ndarray, length0_m: float, 
     return -savgol_filter(strain, window, 2, deriv=1, delta=step)
 
 
-def hill_curve(data: PapillaryData, length_model: np.ndarray | Sequence[np.ndarray] | None = None) -> dict[str, list[float]]:
+def hill_curve(
+    data: PapillaryData, length_model: np.ndarray | Sequence[np.ndarray] | None = None
+) -> dict[str, list[float]]:
     """Peak shortening rate against afterload tension F_a/A0 for the afterloaded twitches (Fig 3(e)).
 
     ``length_model`` (one row per twitch on the data times) replaces the measured lengths."""
     area = np.pi * data.radius_m**2
-    out: dict[str, list[float]] = {"preload_n": [], "tension_pa": [], "peak_shortening_rate_per_s": []}
+    out: dict[str, list[float]] = {
+        "preload_n": [],
+        "tension_pa": [],
+        "peak_shortening_rate_per_s": [],
+    }
     for k, twitch in enumerate(data.twitches):
         if twitch.isometric:
             continue
         length = twitch.length_m if length_model is None else length_model[k]
         out["preload_n"].append(twitch.preload_n)
         out["tension_pa"].append(twitch.afterload_n / area)
-        out["peak_shortening_rate_per_s"].append(float(np.max(shortening_rate(twitch.time_s, length, data.length_m))))
+        out["peak_shortening_rate_per_s"].append(
+            float(np.max(shortening_rate(twitch.time_s, length, data.length_m)))
+        )
     return out
 
 
@@ -662,7 +907,9 @@ def twitch_traces(result: CalibrationResult) -> list[dict[str, np.ndarray]]:
     return traces
 
 
-def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, json_path, meta) -> dict[str, Any]:
+def write_calibration(
+    result: CalibrationResult, data: PapillaryData, h5_path, json_path, meta
+) -> dict[str, Any]:
     """``calibration.h5`` (parameters with units and uncertainty, correlations, every twitch's traces)
     and ``calibration.json`` (parameters, identifiability, the tests of the held-fixed parameters
     under ``held_fixed`` (:class:`FixedParameterTest`), RMSE of length and force per twitch, Hill curves)."""
@@ -678,11 +925,20 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
             {
                 "preload_mn": round(twitch.preload_n * 1e3, 6),
                 "afterload_mn": None if twitch.isometric else round(twitch.afterload_n * 1e3, 6),
-                "length_rmse_mm": float(np.sqrt(np.mean((trace["length_model_m"] - trace["length_measured_m"]) ** 2)) * 1e3),
-                "force_rmse_mn": float(np.sqrt(np.mean((trace["force_model_n"] - trace["force_measured_n"]) ** 2)) * 1e3),
+                "length_rmse_mm": float(
+                    np.sqrt(np.mean((trace["length_model_m"] - trace["length_measured_m"]) ** 2))
+                    * 1e3
+                ),
+                "force_rmse_mn": float(
+                    np.sqrt(np.mean((trace["force_model_n"] - trace["force_measured_n"]) ** 2))
+                    * 1e3
+                ),
             }
         )
-    hill = {"measured": hill_curve(data), "model": hill_curve(data, [t["length_model_m"] for t in traces])}
+    hill = {
+        "measured": hill_curve(data),
+        "model": hill_curve(data, [t["length_model_m"] for t in traces]),
+    }
     parameters = {}
     for k, name in enumerate(joint.names):
         parameters[name] = {
@@ -709,12 +965,19 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
         "fixed_parameters_identifiability": probes,
         "held_fixed": [test.as_dict() for test in result.held_fixed],
         "law": law_to_config(result.law),
-        "noise_sd": {"length_mm": result.residuals.length_sd * 1e3, "force_mn": result.residuals.force_sd * 1e3},
+        "noise_sd": {
+            "length_mm": result.residuals.length_sd * 1e3,
+            "force_mn": result.residuals.force_sd * 1e3,
+        },
         "residual_sd_in_noise_units": joint.residual_sd,
         "twitches": rmse,
         "hill_curve": hill,
         "stages": result.stages,
-        "specimen": {"length_mm": data.length_m * 1e3, "radius_mm": data.radius_m * 1e3, "area_mm2": area * 1e6},
+        "specimen": {
+            "length_mm": data.length_m * 1e3,
+            "radius_mm": data.radius_m * 1e3,
+            "area_mm2": area * 1e6,
+        },
     }
     with atomic_hdf5(h5_path, meta) as handle:
         group = handle.create_group("parameters")
@@ -723,9 +986,21 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
             item.attrs["standard_error"] = joint.standard_error[k]
             item.attrs["identifiable"] = bool(joint.identifiable[k])
             item.attrs["note"] = joint.reasons[k]
-        put_dataset(handle, "correlation", joint.correlation, "1", "correlation matrix of the joint parameters (order: parameter_names)")
+        put_dataset(
+            handle,
+            "correlation",
+            joint.correlation,
+            "1",
+            "correlation matrix of the joint parameters (order: parameter_names)",
+        )
         handle.create_dataset("parameter_names", data=np.array(joint.names, dtype="S"))
-        put_dataset(handle, "probe_correlation", probe.correlation, "1", "correlations of joint + probe parameters (order: probe_names)")
+        put_dataset(
+            handle,
+            "probe_correlation",
+            probe.correlation,
+            "1",
+            "correlations of joint + probe parameters (order: probe_names)",
+        )
         handle.create_dataset("probe_names", data=np.array(probe.names, dtype="S"))
         twitches = handle.create_group("twitches")
         for k, (twitch, trace) in enumerate(zip(data.twitches, traces)):
@@ -738,6 +1013,12 @@ def write_calibration(result: CalibrationResult, data: PapillaryData, h5_path, j
             put_dataset(g, "length_model_mm", trace["length_model_m"] * 1e3, "mm")
             put_dataset(g, "force_measured_mn", trace["force_measured_n"] * 1e3, "mN")
             put_dataset(g, "force_model_mn", trace["force_model_n"] * 1e3, "mN")
-            put_dataset(g, "phase_model", trace["phase_model"], "1", "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()))
+            put_dataset(
+                g,
+                "phase_model",
+                trace["phase_model"],
+                "1",
+                "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()),
+            )
     write_json(json_path, payload, meta)
     return payload

@@ -42,7 +42,12 @@ class FitResult:
 
     def ending(self) -> dict:
         """How the fit ended, for the JSON and the log (:func:`fit_ending`)."""
-        return fit_ending(self.converged, self.evaluations, "jacobians", [n for n, b in zip(self.names, self.at_bound) if b])
+        return fit_ending(
+            self.converged,
+            self.evaluations,
+            "jacobians",
+            [n for n, b in zip(self.names, self.at_bound) if b],
+        )
 
     def as_dict(self) -> dict:
         return {
@@ -52,7 +57,9 @@ class FitResult:
                 "identifiable": bool(ok),
                 "note": why,
             }
-            for name, v, se, ok, why in zip(self.names, self.value, self.standard_error, self.identifiable, self.reasons)
+            for name, v, se, ok, why in zip(
+                self.names, self.value, self.standard_error, self.identifiable, self.reasons
+            )
         }
 
 
@@ -71,7 +78,9 @@ def _steps(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, relative: float)
     return np.where(x + step > upper, -step, step)
 
 
-def batched_jacobian(residuals: BatchResiduals, x: np.ndarray, lower, upper, relative: float = 1e-6):
+def batched_jacobian(
+    residuals: BatchResiduals, x: np.ndarray, lower, upper, relative: float = 1e-6
+):
     """Residual at ``x`` and its forward-difference Jacobian, from one batched call."""
     step = _steps(x, np.asarray(lower, float), np.asarray(upper, float), relative)
     X = np.repeat(x[None, :], x.size + 1, axis=0)
@@ -93,7 +102,9 @@ def fit(
 ) -> FitResult:
     """Minimise |residuals(x)|^2 within bounds (scipy trust-region reflective), then the uncertainty."""
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    x0 = np.clip(np.asarray(x0, float), lower + 1e-12 * np.abs(lower), upper - 1e-12 * np.abs(upper))
+    x0 = np.clip(
+        np.asarray(x0, float), lower + 1e-12 * np.abs(lower), upper - 1e-12 * np.abs(upper)
+    )
     cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
     count = [0]
 
@@ -102,7 +113,9 @@ def fit(
         if key not in cache:
             cache.clear()
             count[0] += 1
-            cache[key] = batched_jacobian(residuals, np.asarray(x, float), lower, upper, relative_step)
+            cache[key] = batched_jacobian(
+                residuals, np.asarray(x, float), lower, upper, relative_step
+            )
         return cache[key]
 
     solution = least_squares(
@@ -110,7 +123,9 @@ def fit(
         x0,
         jac=lambda x: both(x)[1],
         bounds=(lower, upper),
-        x_scale=np.where(np.abs(x0) > 0, np.abs(x0), 1.0),  # parameter magnitudes ('jac' stalls on these twitches)
+        x_scale=np.where(
+            np.abs(x0) > 0, np.abs(x0), 1.0
+        ),  # parameter magnitudes ('jac' stalls on these twitches)
         method="trf",
         max_nfev=max_iterations,
         xtol=1e-10,
@@ -118,10 +133,25 @@ def fit(
         gtol=1e-10,
     )
     r, J = both(solution.x)
-    return dataclasses.replace(uncertainty(tuple(names), solution.x, r, J, lower, upper, max_relative_se, max_abs_correlation, count[0]), converged=bool(solution.status > 0))
+    return dataclasses.replace(
+        uncertainty(
+            tuple(names),
+            solution.x,
+            r,
+            J,
+            lower,
+            upper,
+            max_relative_se,
+            max_abs_correlation,
+            count[0],
+        ),
+        converged=bool(solution.status > 0),
+    )
 
 
-def uncertainty(names, x, r, J, lower, upper, max_relative_se=0.5, max_abs_correlation=0.99, evaluations=0) -> FitResult:
+def uncertainty(
+    names, x, r, J, lower, upper, max_relative_se=0.5, max_abs_correlation=0.99, evaluations=0
+) -> FitResult:
     """Standard errors, correlations and identifiability flags at ``x`` (see module docstring)."""
     m, p = J.shape
     scale = np.where(np.abs(x) > 0, np.abs(x), 1.0)
@@ -145,10 +175,18 @@ def uncertainty(names, x, r, J, lower, upper, max_relative_se=0.5, max_abs_corre
     for k, name in enumerate(names):
         why = []
         if not np.isfinite(se[k]) or se[k] > max_relative_se * abs(x[k]):
-            why.append(f"relative standard error {se[k] / abs(x[k]) if x[k] else np.inf:.2g} > {max_relative_se:g}")
-        others = [j for j in range(p) if j != k and np.isfinite(corr[k, j]) and abs(corr[k, j]) > max_abs_correlation]
+            why.append(
+                f"relative standard error {se[k] / abs(x[k]) if x[k] else np.inf:.2g} > {max_relative_se:g}"
+            )
+        others = [
+            j
+            for j in range(p)
+            if j != k and np.isfinite(corr[k, j]) and abs(corr[k, j]) > max_abs_correlation
+        ]
         if others:
-            why.append("correlation with " + ", ".join(f"{names[j]} ({corr[k, j]:+.3f})" for j in others))
+            why.append(
+                "correlation with " + ", ".join(f"{names[j]} ({corr[k, j]:+.3f})" for j in others)
+            )
         if at_bound[k]:
             why.append("at a bound")
         identifiable.append(not why)

@@ -88,7 +88,9 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
     """Read and check both files; lengths and forces are converted to m and N."""
     specimen = read_specimen(specimen_yaml)
     columns = read_csv_columns(
-        twitches_csv, numeric=("preload_mn", "time_s", "length_mm", "force_mn"), optional_numeric=("afterload_mn",)
+        twitches_csv,
+        numeric=("preload_mn", "time_s", "length_mm", "force_mn"),
+        optional_numeric=("afterload_mn",),
     )
     preload, afterload = columns["preload_mn"], columns["afterload_mn"]
     key = np.stack([preload, np.where(np.isnan(afterload), np.inf, afterload)], axis=1)
@@ -100,21 +102,44 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
         pair = (float(key[start, 0]), float(key[start, 1]))
         where = f"rows {start + 2}-{end + 1}"
         if pair in seen:
-            raise InputError(twitches_csv, "preload_mn/afterload_mn", f"twitch {pair} appears in two separate blocks ({where})")
+            raise InputError(
+                twitches_csv,
+                "preload_mn/afterload_mn",
+                f"twitch {pair} appears in two separate blocks ({where})",
+            )
         seen.add(pair)
         if end - start < _MIN_SAMPLES:
-            raise InputError(twitches_csv, "time_s", f"twitch at {where} has only {end - start} samples (at least {_MIN_SAMPLES} needed)")
+            raise InputError(
+                twitches_csv,
+                "time_s",
+                f"twitch at {where} has only {end - start} samples (at least {_MIN_SAMPLES} needed)",
+            )
         if pair[0] <= 0:
             raise InputError(twitches_csv, "preload_mn", f"must be > 0 at {where}, got {pair[0]}")
         if pair[1] <= pair[0]:
-            raise InputError(twitches_csv, "afterload_mn", f"afterload {pair[1]} mN not above the preload {pair[0]} mN at {where}")
+            raise InputError(
+                twitches_csv,
+                "afterload_mn",
+                f"afterload {pair[1]} mN not above the preload {pair[0]} mN at {where}",
+            )
         time_s = columns["time_s"][start:end]
         require_non_decreasing(twitches_csv, "time_s", time_s, strict=True, first_line=start + 2)
-        twitch = Twitch(pair[0] * 1e-3, pair[1] * 1e-3, time_s, columns["length_mm"][start:end] * 1e-3, columns["force_mn"][start:end] * 1e-3)
+        twitch = Twitch(
+            pair[0] * 1e-3,
+            pair[1] * 1e-3,
+            time_s,
+            columns["length_mm"][start:end] * 1e-3,
+            columns["force_mn"][start:end] * 1e-3,
+        )
         _check_isotonic(twitches_csv, twitch, where)
         _check_rest(twitches_csv, twitch, where, specimen["length_mm"] * 1e-3)
         twitches.append(twitch)
-    data = PapillaryData(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, float(specimen["temperature_c"]), tuple(twitches))
+    data = PapillaryData(
+        specimen["length_mm"] * 1e-3,
+        specimen["radius_mm"] * 1e-3,
+        float(specimen["temperature_c"]),
+        tuple(twitches),
+    )
     _check_developed_stress(twitches_csv, specimen_yaml, data)
     return data
 
@@ -122,23 +147,35 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
 def _check_rest(path: str | Path, twitch: Twitch, where: str, unloaded_length_m: float) -> None:
     """Before the stimulus the lever holds the preload at a length of at least the unloaded one."""
     force_rest = float(np.median(twitch.force_n[:5]))
-    if abs(force_rest - twitch.preload_n) > _REST_FORCE_SHARE * twitch.preload_n + 8.0 * noise_sd(twitch.force_n):
-        raise InputError(path, "force_mn", f"twitch at {where} ({twitch.label}): the force before the stimulus, {force_rest * 1e3:.4g} mN, is not the preload (a unit other than mN?)")
+    if abs(force_rest - twitch.preload_n) > _REST_FORCE_SHARE * twitch.preload_n + 8.0 * noise_sd(
+        twitch.force_n
+    ):
+        raise InputError(
+            path,
+            "force_mn",
+            f"twitch at {where} ({twitch.label}): the force before the stimulus, {force_rest * 1e3:.4g} mN, is not the preload (a unit other than mN?)",
+        )
     stretch = float(np.median(twitch.length_m[:5])) / unloaded_length_m
     if not _REST_STRETCH[0] <= stretch < _REST_STRETCH[1]:
         raise InputError(
-            path, "length_mm", f"twitch at {where} ({twitch.label}): the length before the stimulus is {stretch:.4g} times the specimen's unloaded length_mm (expected {_REST_STRETCH[0]:g} to {_REST_STRETCH[1]:g}; a unit other than mm?)"
+            path,
+            "length_mm",
+            f"twitch at {where} ({twitch.label}): the length before the stimulus is {stretch:.4g} times the specimen's unloaded length_mm (expected {_REST_STRETCH[0]:g} to {_REST_STRETCH[1]:g}; a unit other than mm?)",
         )
 
 
-def _check_developed_stress(path: str | Path, specimen_yaml: str | Path, data: PapillaryData) -> None:
+def _check_developed_stress(
+    path: str | Path, specimen_yaml: str | Path, data: PapillaryData
+) -> None:
     """The peak developed stress over the specimen's cross-section is one a cardiac muscle develops."""
     developed = max(float(np.max(t.force_n)) - t.preload_n for t in data.twitches)
     stress_kpa = developed / (np.pi * data.radius_m**2) / 1e3
     low, high = _DEVELOPED_STRESS_KPA
     if not low <= stress_kpa <= high:
         raise InputError(
-            specimen_yaml, "radius_mm", f"the peak developed force of {path} ({developed * 1e3:.4g} mN) over this cross-section is {stress_kpa:.3g} kPa, outside {low:g}-{high:g} kPa for cardiac muscle (radius or force in another unit?)"
+            specimen_yaml,
+            "radius_mm",
+            f"the peak developed force of {path} ({developed * 1e3:.4g} mN) over this cross-section is {stress_kpa:.3g} kPa, outside {low:g}-{high:g} kPa for cardiac muscle (radius or force in another unit?)",
         )
 
 
@@ -150,7 +187,10 @@ def _check_isotonic(path: str | Path, twitch: Twitch, where: str) -> None:
     length_p = float(np.median(twitch.length_m[:5]))
     overshoot = twitch.force_n.max() - twitch.afterload_n
     shortening = length_p - twitch.length_m.min()
-    if overshoot > 8.0 * force_sd + 0.02 * twitch.afterload_n and shortening < _SHORTENING_SDS * length_sd:
+    if (
+        overshoot > 8.0 * force_sd + 0.02 * twitch.afterload_n
+        and shortening < _SHORTENING_SDS * length_sd
+    ):
         raise InputError(
             path,
             "afterload_mn",

@@ -68,33 +68,75 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
     subject = read_yaml(subject_yaml, SUBJECT_SCHEMA)
     rate = float(subject["heart_rate_bpm"])
     if not HEART_RATE_BPM[0] <= rate <= HEART_RATE_BPM[1]:
-        raise InputError(subject_yaml, "heart_rate_bpm", f"{rate:g} beats/min is outside {HEART_RATE_BPM[0]:g}-{HEART_RATE_BPM[1]:g}, the range of a heart (a period in s or ms?)")
+        raise InputError(
+            subject_yaml,
+            "heart_rate_bpm",
+            f"{rate:g} beats/min is outside {HEART_RATE_BPM[0]:g}-{HEART_RATE_BPM[1]:g}, the range of a heart (a period in s or ms?)",
+        )
     columns = read_csv_columns(loop_csv, numeric=("time_s", "pressure_pa", "volume_m3"))
     time_s, pressure, volume = columns["time_s"], columns["pressure_pa"], columns["volume_m3"]
     require_non_decreasing(loop_csv, "time_s", time_s, strict=True)
     period = 60.0 / rate
     step = np.diff(time_s)
     if step.size == 0 or np.any(np.abs(step - np.median(step)) > SAMPLING_JITTER * np.median(step)):
-        raise InputError(loop_csv, "time_s", f"not sampled at a constant rate (steps {step.min():.4g}-{step.max():.4g} s)")
+        raise InputError(
+            loop_csv,
+            "time_s",
+            f"not sampled at a constant rate (steps {step.min():.4g}-{step.max():.4g} s)",
+        )
     if period / np.median(step) < MIN_SAMPLES_PER_BEAT:
-        raise InputError(loop_csv, "time_s", f"a sample every {np.median(step):.4g} s resolves the {period:.4g} s beat in fewer than {MIN_SAMPLES_PER_BEAT} samples (times in ms, or heart_rate_bpm of {subject_yaml} wrong?)")
+        raise InputError(
+            loop_csv,
+            "time_s",
+            f"a sample every {np.median(step):.4g} s resolves the {period:.4g} s beat in fewer than {MIN_SAMPLES_PER_BEAT} samples (times in ms, or heart_rate_bpm of {subject_yaml} wrong?)",
+        )
     span = time_s[-1] - time_s[0] + float(np.median(step))  # each sample stands for one step
     if span < MIN_BEATS * period * (1.0 - SAMPLING_JITTER):
-        raise InputError(loop_csv, "time_s", f"{span:.4g} s of recording is fewer than {MIN_BEATS} beats of {period:.4g} s")
+        raise InputError(
+            loop_csv,
+            "time_s",
+            f"{span:.4g} s of recording is fewer than {MIN_BEATS} beats of {period:.4g} s",
+        )
     first = float(subject["first_beat_s"])
     if not time_s[0] - period <= first <= time_s[-1]:
-        raise InputError(subject_yaml, "first_beat_s", f"{first:g} s is not within the recording ({time_s[0]:g}-{time_s[-1]:g} s)")
+        raise InputError(
+            subject_yaml,
+            "first_beat_s",
+            f"{first:g} s is not within the recording ({time_s[0]:g}-{time_s[-1]:g} s)",
+        )
     peak, lowest = float(np.max(pressure)), float(np.min(pressure))
     if not PEAK_PRESSURE_PA[0] <= peak <= PEAK_PRESSURE_PA[1]:
-        raise InputError(loop_csv, "pressure_pa", f"peak pressure {peak:.4g} Pa is outside {PEAK_PRESSURE_PA[0]:g}-{PEAK_PRESSURE_PA[1]:g} Pa, that of a beating ventricle (mmHg or kPa instead of Pa?)")
+        raise InputError(
+            loop_csv,
+            "pressure_pa",
+            f"peak pressure {peak:.4g} Pa is outside {PEAK_PRESSURE_PA[0]:g}-{PEAK_PRESSURE_PA[1]:g} Pa, that of a beating ventricle (mmHg or kPa instead of Pa?)",
+        )
     if lowest < LOWEST_PRESSURE_PA:
-        raise InputError(loop_csv, "pressure_pa", f"lowest pressure {lowest:.4g} Pa is below {LOWEST_PRESSURE_PA:g} Pa")
+        raise InputError(
+            loop_csv,
+            "pressure_pa",
+            f"lowest pressure {lowest:.4g} Pa is below {LOWEST_PRESSURE_PA:g} Pa",
+        )
     offset = subject["parallel_conductance_m3"]
     if offset is not None and float(offset) > volume.min() - VOLUME_M3[0]:
-        raise InputError(subject_yaml, "parallel_conductance_m3", f"{float(offset):.4g} m3 leaves less than {VOLUME_M3[0]:g} m3 of the recording's smallest volume, {volume.min():.4g} m3, in the ventricle (mL instead of m3?)")
+        raise InputError(
+            subject_yaml,
+            "parallel_conductance_m3",
+            f"{float(offset):.4g} m3 leaves less than {VOLUME_M3[0]:g} m3 of the recording's smallest volume, {volume.min():.4g} m3, in the ventricle (mL instead of m3?)",
+        )
     corrected = volume - (0.0 if offset is None else float(offset))
     if not (VOLUME_M3[0] <= corrected.min() and corrected.max() <= VOLUME_M3[1]):
         raise InputError(
-            loop_csv, "volume_m3", f"volumes {corrected.min():.4g}-{corrected.max():.4g} m3 (parallel conductance removed) are outside {VOLUME_M3[0]:g}-{VOLUME_M3[1]:g} m3, those of a ventricle (mL or uL instead of m3?)"
+            loop_csv,
+            "volume_m3",
+            f"volumes {corrected.min():.4g}-{corrected.max():.4g} m3 (parallel conductance removed) are outside {VOLUME_M3[0]:g}-{VOLUME_M3[1]:g} m3, those of a ventricle (mL or uL instead of m3?)",
         )
-    return PVRecording(time_s, pressure, volume, period, first, None if offset is None else float(offset), Path(loop_csv))
+    return PVRecording(
+        time_s,
+        pressure,
+        volume,
+        period,
+        first,
+        None if offset is None else float(offset),
+        Path(loop_csv),
+    )

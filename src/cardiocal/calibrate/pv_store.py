@@ -31,9 +31,21 @@ from cardiocal.errors import InputError
 from cardiocal.io import Meta, atomic_hdf5, put_dataset, read_json, write_json
 from cardiocal.io.tables import require_file
 
-RECORDING = ("time_s", "pressure_pa", "volume_m3", "model_pressure_pa", "model_volume_m3", "volume_offset_m3")
+RECORDING = (
+    "time_s",
+    "pressure_pa",
+    "volume_m3",
+    "model_pressure_pa",
+    "model_volume_m3",
+    "volume_offset_m3",
+)
 BEAT = ("time_s", "volume_m3", "ventricular_pressure_pa")
-UNITS = {"time_s": "s", "pressure_pa": "Pa", "model_pressure_pa": "Pa", "ventricular_pressure_pa": "Pa"}
+UNITS = {
+    "time_s": "s",
+    "pressure_pa": "Pa",
+    "model_pressure_pa": "Pa",
+    "ventricular_pressure_pa": "Pa",
+}
 
 
 @dataclass(frozen=True)
@@ -47,7 +59,9 @@ class PVCalibrationRecord:
     @classmethod
     def of(cls, calibration: PVCalibration, recording: PVRecording) -> PVCalibrationRecord:
         values = calibration.values
-        offset = values["parallel_conductance_m3"] + values["volume_drift_m3_per_s"] * recording.time_s
+        offset = (
+            values["parallel_conductance_m3"] + values["volume_drift_m3_per_s"] * recording.time_s
+        )
         traces = {
             "time_s": recording.time_s,
             "pressure_pa": recording.pressure_pa,
@@ -56,13 +70,19 @@ class PVCalibrationRecord:
             "model_volume_m3": calibration.volume_m3,
             "volume_offset_m3": offset,
         }
-        beat = {"time_s": calibration.beat.time_s, "volume_m3": calibration.beat.volume_m3, "ventricular_pressure_pa": calibration.beat.ventricular_pressure_pa}
+        beat = {
+            "time_s": calibration.beat.time_s,
+            "volume_m3": calibration.beat.volume_m3,
+            "ventricular_pressure_pa": calibration.beat.ventricular_pressure_pa,
+        }
         return cls(summary_of(calibration, recording, offset), traces, beat)
 
     def write(self, h5_path: str | Path, json_path: str | Path, meta: Meta) -> None:
         with atomic_hdf5(h5_path, meta) as handle:
             for name in RECORDING:
-                put_dataset(handle, f"recording/{name}", self.recording[name], UNITS.get(name, "m^3"))
+                put_dataset(
+                    handle, f"recording/{name}", self.recording[name], UNITS.get(name, "m^3")
+                )
             for name in BEAT:
                 put_dataset(handle, f"beat/{name}", self.beat[name], UNITS.get(name, "m^3"))
         write_json(json_path, self.summary, meta)
@@ -71,19 +91,36 @@ class PVCalibrationRecord:
     def read(cls, h5_path: str | Path, json_path: str | Path) -> PVCalibrationRecord:
         """Read both files, checking every dataset is present, finite and of one length per group."""
         summary = read_json(json_path, finite=["parameters", "reduced_chi_square"])
-        for key in ("parameters", "fit", "noise_sd", "rmse", "reduced_chi_square", "beat", "measured", "recording", "sentence"):
+        for key in (
+            "parameters",
+            "fit",
+            "noise_sd",
+            "rmse",
+            "reduced_chi_square",
+            "beat",
+            "measured",
+            "recording",
+            "sentence",
+        ):
             if key not in summary:
                 raise InputError(json_path, key, "missing (rerun rule calibrate_cavity0d)")
         path = require_file(h5_path)
         try:
             with h5py.File(path, "r") as handle:
-                groups = {group: _group(path, handle, group, names) for group, names in (("recording", RECORDING), ("beat", BEAT))}
+                groups = {
+                    group: _group(path, handle, group, names)
+                    for group, names in (("recording", RECORDING), ("beat", BEAT))
+                }
         except OSError as error:
-            raise InputError(path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}") from None
+            raise InputError(
+                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
+            ) from None
         return cls(summary, groups["recording"], groups["beat"])
 
 
-def _group(path: Path, handle: h5py.File, group: str, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+def _group(
+    path: Path, handle: h5py.File, group: str, names: tuple[str, ...]
+) -> dict[str, np.ndarray]:
     out = {}
     for name in names:
         key = f"{group}/{name}"
@@ -98,37 +135,62 @@ def _group(path: Path, handle: h5py.File, group: str, names: tuple[str, ...]) ->
     return out
 
 
-def summary_of(calibration: PVCalibration, recording: PVRecording, offset_m3: np.ndarray) -> dict[str, Any]:
+def summary_of(
+    calibration: PVCalibration, recording: PVRecording, offset_m3: np.ndarray
+) -> dict[str, Any]:
     """The JSON summary (module docstring)."""
     fit = calibration.fit
     names = list(fit.names)
-    parameters = {name: {**entry, "description": PARAMETERS[name]} for name, entry in fit.as_dict().items()}
-    correlation = {a: {b: float(fit.correlation[i, j]) for j, b in enumerate(names)} for i, a in enumerate(names)}
+    parameters = {
+        name: {**entry, "description": PARAMETERS[name]} for name, entry in fit.as_dict().items()
+    }
+    correlation = {
+        a: {b: float(fit.correlation[i, j]) for j, b in enumerate(names)}
+        for i, a in enumerate(names)
+    }
     corrected = recording.volume_m3 - offset_m3
     rmse = {
-        "pressure_pa": float(np.sqrt(np.mean((calibration.pressure_pa - recording.pressure_pa) ** 2))),
+        "pressure_pa": float(
+            np.sqrt(np.mean((calibration.pressure_pa - recording.pressure_pa) ** 2))
+        ),
         "volume_m3": float(np.sqrt(np.mean((calibration.volume_m3 - recording.volume_m3) ** 2))),
     }
     chi2 = calibration.reduced_chi_square(recording)
     beat = calibration.beat.metrics()
-    measured = {"edv_m3": float(corrected.max()), "esv_m3": float(corrected.min()), "peak_pressure_pa": float(recording.pressure_pa.max())}
+    measured = {
+        "edv_m3": float(corrected.max()),
+        "esv_m3": float(corrected.min()),
+        "peak_pressure_pa": float(recording.pressure_pa.max()),
+    }
     flagged = [name for name, ok in zip(names, fit.identifiable) if not ok]
     sentence = (
         f"The 0D model calibrated on {recording.beats:.1f} beats of {recording.path.name}: the fit {fit.ending()['in_words']}; "
         f"residual RMSE {rmse['pressure_pa']:.0f} Pa in pressure and {rmse['volume_m3'] * 1e6:.2f} mL in volume against noise SDs of "
         f"{calibration.pressure_noise_sd_pa:.0f} Pa and {calibration.volume_noise_sd_m3 * 1e6:.2f} mL (reduced chi-square {chi2:.2f}"
         + ("; the model misses more than the noise)" if chi2 > 1.5 else ")")
-        + (f"; not identifiable: {', '.join(flagged)}." if flagged else "; every parameter identifiable.")
+        + (
+            f"; not identifiable: {', '.join(flagged)}."
+            if flagged
+            else "; every parameter identifiable."
+        )
     )
     return {
         "parameters": parameters,
         "correlation": correlation,
         "fit": fit.ending(),
-        "noise_sd": {"pressure_pa": calibration.pressure_noise_sd_pa, "volume_m3": calibration.volume_noise_sd_m3},
+        "noise_sd": {
+            "pressure_pa": calibration.pressure_noise_sd_pa,
+            "volume_m3": calibration.volume_noise_sd_m3,
+        },
         "rmse": rmse,
         "reduced_chi_square": chi2,
         "beat": beat,
         "measured": measured,
-        "recording": {"file": str(recording.path), "beats": recording.beats, "period_s": recording.period_s, "first_beat_s": recording.first_beat_s},
+        "recording": {
+            "file": str(recording.path),
+            "beats": recording.beats,
+            "period_s": recording.period_s,
+            "first_beat_s": recording.first_beat_s,
+        },
         "sentence": sentence,
     }

@@ -36,7 +36,9 @@ def check_candidates(config: Mapping[str, Any], source: str | None = None) -> No
 
     fiber_candidates(source=source, names=config["discrepancy_fiber"]["candidates"])
     phantom_candidates(config["discrepancy_phantom"]["candidates"], source)
-    CavityDiscrepancySettings.from_config(config["discrepancy_cavity0d"], config["cavity0d"], source)
+    CavityDiscrepancySettings.from_config(
+        config["discrepancy_cavity0d"], config["cavity0d"], source
+    )
 
 
 __all__ = [

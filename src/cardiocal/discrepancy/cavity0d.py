@@ -91,7 +91,13 @@ class CavityCandidate(Candidate):
     """A candidate and how it acts on the 0D model: on the config section it is built from, on the
     muscle law, or on the calibration parameters (:data:`~cardiocal.calibrate.cavity.PARAMETERS`)."""
 
-    def extend(self, section: Mapping[str, Any], law: MuscleLaw, values: dict[str, float], extension: np.ndarray) -> tuple[Mapping[str, Any], MuscleLaw, dict[str, float]]:
+    def extend(
+        self,
+        section: Mapping[str, Any],
+        law: MuscleLaw,
+        values: dict[str, float],
+        extension: np.ndarray,
+    ) -> tuple[Mapping[str, Any], MuscleLaw, dict[str, float]]:
         return section, law, values
 
 
@@ -108,7 +114,10 @@ class MitralRegurgitationCandidate(CavityCandidate):
     """The closed mitral valve passes G_reg max(Pv - Pat, 0) back to the atrium (:class:`~cardiocal.reduced.cavity0d.Valves`)."""
 
     def extend(self, section, law, values, extension):
-        valves = {**section["valves"], "mitral_regurgitant_conductance_m3_per_pa_s": float(extension[0])}
+        valves = {
+            **section["valves"],
+            "mitral_regurgitant_conductance_m3_per_pa_s": float(extension[0]),
+        }
         return {**section, "valves": valves}, law, values
 
 
@@ -118,7 +127,11 @@ class ViscousWallCandidate(CavityCandidate):
 
     def extend(self, section, law, values, extension):
         eta = float(get_parameter(law, "passive.eta_pa_s"))
-        return section, with_parameters(law, {"passive.eta_pa_s": eta + float(extension[0])}), values
+        return (
+            section,
+            with_parameters(law, {"passive.eta_pa_s": eta + float(extension[0])}),
+            values,
+        )
 
 
 #: default bounds of each candidate's parameter (config ``discrepancy_cavity0d.candidate_bounds`` overrides)
@@ -129,7 +142,11 @@ DEFAULT_BOUNDS = {
 }
 
 
-def cavity_candidates(bounds: Mapping[str, Sequence[float]] | None = None, source: str | None = None, names: Sequence[str] | None = None) -> dict[str, CavityCandidate]:
+def cavity_candidates(
+    bounds: Mapping[str, Sequence[float]] | None = None,
+    source: str | None = None,
+    names: Sequence[str] | None = None,
+) -> dict[str, CavityCandidate]:
     """The registry of 0D candidates (module docstring), with bounds from ``bounds`` where given,
     restricted to ``names`` (config ``discrepancy_cavity0d.candidates``; None: all). Unknown
     names, an empty list and bounds that do not hold 0 raise a one-line InputError."""
@@ -138,14 +155,32 @@ def cavity_candidates(bounds: Mapping[str, Sequence[float]] | None = None, sourc
     if names is not None:
         names = list(names)
         if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
-            raise InputError(source, f"{key}.candidates", f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}")
+            raise InputError(
+                source,
+                f"{key}.candidates",
+                f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}",
+            )
     unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
     if unknown:
-        raise InputError(source, f"{key}.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
-    limits = cast(dict[str, tuple[float, float]], {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()})
+        raise InputError(
+            source,
+            f"{key}.candidate_bounds",
+            f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}",
+        )
+    limits = cast(
+        dict[str, tuple[float, float]],
+        {
+            name: tuple(float(v) for v in bounds.get(name, default))
+            for name, default in DEFAULT_BOUNDS.items()
+        },
+    )
     for name, (low, high) in limits.items():
         if not low <= 0.0 <= high or low == high:
-            raise InputError(source, f"{key}.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
+            raise InputError(
+                source,
+                f"{key}.candidate_bounds.{name}",
+                f"bounds must contain 0 (the baseline), got [{low}, {high}]",
+            )
     every = cast(
         dict[str, CavityCandidate],
         registry(
@@ -157,7 +192,15 @@ def cavity_candidates(bounds: Mapping[str, Sequence[float]] | None = None, sourc
             MitralRegurgitationCandidate(
                 "mitral_regurgitation",
                 "the closed mitral valve leaks: a back-flow G_reg (Pv - Pat) into the atrium whenever the ventricular pressure exceeds the atrial",
-                (Parameter("regurgitant_conductance_m3_per_pa_s", "m3/(Pa s)", *limits["mitral_regurgitation"], 0.0, 1.0e-9),),
+                (
+                    Parameter(
+                        "regurgitant_conductance_m3_per_pa_s",
+                        "m3/(Pa s)",
+                        *limits["mitral_regurgitation"],
+                        0.0,
+                        1.0e-9,
+                    ),
+                ),
             ),
             ViscousWallCandidate(
                 "viscous_wall",
@@ -183,17 +226,31 @@ class CavityDiscrepancySettings:
     selection: Settings = Settings()
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any], cavity: Mapping[str, Any], source: str | None = None) -> CavityDiscrepancySettings:
+    def from_config(
+        cls, section: Mapping[str, Any], cavity: Mapping[str, Any], source: str | None = None
+    ) -> CavityDiscrepancySettings:
         key = "discrepancy_cavity0d"
         names = list(section["base_parameters"])
         bounds = cavity["calibration"]["bounds"]
         for name in names:
             if name not in PARAMETERS:
-                raise InputError(source, f"{key}.base_parameters", f"{name!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})")
+                raise InputError(
+                    source,
+                    f"{key}.base_parameters",
+                    f"{name!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})",
+                )
             if name not in bounds:
-                raise InputError(source, "cavity0d.calibration.bounds", f"no bounds for {name!r}, which {key}.base_parameters refits")
+                raise InputError(
+                    source,
+                    "cavity0d.calibration.bounds",
+                    f"no bounds for {name!r}, which {key}.base_parameters refits",
+                )
         if not names or len(set(names)) != len(names):
-            raise InputError(source, f"{key}.base_parameters", f"expected a non-empty list of distinct names, got {names}")
+            raise InputError(
+                source,
+                f"{key}.base_parameters",
+                f"expected a non-empty list of distinct names, got {names}",
+            )
         candidate_bounds = {}
         for name, value in section.get("candidate_bounds", {}).items():
             low, high = (float(v) for v in value)
@@ -202,9 +259,15 @@ class CavityDiscrepancySettings:
         cavity_candidates(candidate_bounds, source, candidates)
         folds, windows = int(section["folds"]), int(section["witness_windows"])
         if windows < 3:
-            raise InputError(source, f"{key}.witness_windows", f"at least 3 windows are needed for the cluster-robust intervals, got {windows}")
+            raise InputError(
+                source,
+                f"{key}.witness_windows",
+                f"at least 3 windows are needed for the cluster-robust intervals, got {windows}",
+            )
         return cls(
-            base_parameters={name: (float(bounds[name][0]), float(bounds[name][1])) for name in names},
+            base_parameters={
+                name: (float(bounds[name][0]), float(bounds[name][1])) for name in names
+            },
             candidate_bounds=candidate_bounds,
             candidates=candidates,
             folds=folds,
@@ -242,9 +305,18 @@ class CavityProblem:
     nuisance_parameters = 0
     witness_kind = "windows of the cardiac cycle"
 
-    def __init__(self, recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings):
+    def __init__(
+        self,
+        recording: PVRecording,
+        cavity: Mapping[str, Any],
+        law: MuscleLaw,
+        start: Mapping[str, float],
+        settings: CavityDiscrepancySettings,
+    ):
         self.recording, self.law, self.settings, self.start = recording, law, settings, dict(start)
-        warm = model_beat(cavity, law, recording.period_s, self.start)  # the forward run's tolerance
+        warm = model_beat(
+            cavity, law, recording.period_s, self.start
+        )  # the forward run's tolerance
         self.cavity = {
             **cavity,
             "steady_tolerance": settings.steady_tolerance,
@@ -252,23 +324,43 @@ class CavityProblem:
             "initial_arterial_pressure_pa": float(warm.distal_pressure_pa[0]),
         }
         self.base_parameters = tuple(
-            Parameter(name, PARAMETER_UNITS[name], low, high, float(start[name]), max(abs(float(start[name])), 1e-2 * (high - low)))
+            Parameter(
+                name,
+                PARAMETER_UNITS[name],
+                low,
+                high,
+                float(start[name]),
+                max(abs(float(start[name])), 1e-2 * (high - low)),
+            )
             for name, (low, high) in settings.base_parameters.items()
         )
         self.candidates = cavity_candidates(settings.candidate_bounds, names=settings.candidates)
         period = recording.period_s
         beat = np.floor((recording.time_s - recording.first_beat_s) / period).astype(int) + 1
-        window = np.minimum((recording.beat_time_s() / period * settings.witness_windows).astype(int), settings.witness_windows - 1)
+        window = np.minimum(
+            (recording.beat_time_s() / period * settings.witness_windows).astype(int),
+            settings.witness_windows - 1,
+        )
         self.window_edges_s = np.linspace(0.0, period, settings.witness_windows + 1)
         self.indices: dict[str, dict[str, np.ndarray]] = {}
         for b in np.unique(beat):
-            in_beat = {f"w{w}": np.flatnonzero((beat == b) & (window == w)) for w in range(settings.witness_windows)}
+            in_beat = {
+                f"w{w}": np.flatnonzero((beat == b) & (window == w))
+                for w in range(settings.witness_windows)
+            }
             self.indices[f"beat {b}"] = {w: k for w, k in in_beat.items() if k.size}
         self.conditions = tuple(self.indices)
         if len(self.conditions) < settings.folds:
-            raise InputError(recording.path, "time_s", f"{len(self.conditions)} beats are too few for {settings.folds} held-out folds")
+            raise InputError(
+                recording.path,
+                "time_s",
+                f"{len(self.conditions)} beats are too few for {settings.folds} held-out folds",
+            )
         self.folds = tuple(
-            (tuple(c for k, c in enumerate(self.conditions) if k % settings.folds != f), tuple(c for k, c in enumerate(self.conditions) if k % settings.folds == f))
+            (
+                tuple(c for k, c in enumerate(self.conditions) if k % settings.folds != f),
+                tuple(c for k, c in enumerate(self.conditions) if k % settings.folds == f),
+            )
             for f in range(settings.folds)
         )
         self.pressure_noise_sd_pa = noise_sd(recording.pressure_pa)
@@ -277,7 +369,10 @@ class CavityProblem:
             f"{c} {w} {kind}": sd
             for c, windows in self.indices.items()
             for w in windows
-            for kind, sd in (("pressure", self.pressure_noise_sd_pa), ("volume", self.volume_noise_sd_ml))
+            for kind, sd in (
+                ("pressure", self.pressure_noise_sd_pa),
+                ("volume", self.volume_noise_sd_ml),
+            )
         }
 
     def witness(self, series: str) -> str:
@@ -289,9 +384,12 @@ class CavityProblem:
 
     def prediction(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray):
         """The model's (pressure_pa, catheter volume_m3) at every sample, and its periodic beat."""
-        section, law, values = self.cavity, self.law, self.values_of(base)
+        section: Mapping[str, Any] = self.cavity
+        law, values = self.law, self.values_of(base)
         if candidate is not None:
-            section, law, values = cast(CavityCandidate, candidate).extend(section, law, values, np.asarray(extension, dtype=float))
+            section, law, values = cast(CavityCandidate, candidate).extend(
+                section, law, values, np.asarray(extension, dtype=float)
+            )
         beat = model_beat(section, law, self.recording.period_s, values, accelerate=True)
         pressure, volume = predicted(beat, self.recording, values)
         return pressure, volume, beat
@@ -304,7 +402,9 @@ class CavityProblem:
             r_p = pressure - self.recording.pressure_pa
             r_v = ML_PER_M3 * (volume - self.recording.volume_m3)
         except ConvergenceError:
-            r_p = np.full(self.recording.time_s.size, FAILED_RESIDUAL_SDS * self.pressure_noise_sd_pa)
+            r_p = np.full(
+                self.recording.time_s.size, FAILED_RESIDUAL_SDS * self.pressure_noise_sd_pa
+            )
             r_v = np.full(self.recording.time_s.size, FAILED_RESIDUAL_SDS * self.volume_noise_sd_ml)
         series = {}
         for c in conditions:
@@ -323,8 +423,15 @@ def window_structure(problem: CavityProblem, series: Mapping[str, np.ndarray]) -
     rows = []
     for k in range(problem.settings.witness_windows):
         w = f"w{k}"
-        row: dict[str, Any] = {"window": w, "start_s": float(problem.window_edges_s[k]), "end_s": float(problem.window_edges_s[k + 1])}
-        for kind, unit, sd in (("pressure", "pa", problem.pressure_noise_sd_pa), ("volume", "ml", problem.volume_noise_sd_ml)):
+        row: dict[str, Any] = {
+            "window": w,
+            "start_s": float(problem.window_edges_s[k]),
+            "end_s": float(problem.window_edges_s[k + 1]),
+        }
+        for kind, unit, sd in (
+            ("pressure", "pa", problem.pressure_noise_sd_pa),
+            ("volume", "ml", problem.volume_noise_sd_ml),
+        ):
             pooled = [r for name, r in series.items() if name.endswith(f" {w} {kind}")]
             values = np.concatenate(pooled) if pooled else np.zeros(0)
             rms = float(np.sqrt(np.mean(values**2))) if values.size else float("nan")
@@ -342,13 +449,17 @@ class CavityAnalysis:
 
     def per_window(self) -> list[dict]:
         """:func:`window_structure` before and after the extension (keys suffixed _before, _after)."""
-        fits = [("before", self.analysis.baseline)] + ([("after", self.analysis.extended)] if self.analysis.extended else [])
+        fits = [("before", self.analysis.baseline)] + (
+            [("after", self.analysis.extended)] if self.analysis.extended else []
+        )
         tables = {label: window_structure(self.problem, fit.series) for label, fit in fits}
         rows = []
         for k, base in enumerate(tables["before"]):
             row = {key: base[key] for key in ("window", "start_s", "end_s")}
             for label, table in tables.items():
-                row.update({f"{key}_{label}": value for key, value in table[k].items() if key not in row})
+                row.update(
+                    {f"{key}_{label}": value for key, value in table[k].items() if key not in row}
+                )
             rows.append(row)
         return rows
 
@@ -391,7 +502,13 @@ class CavityAnalysis:
             windows=self.per_window(),
             folds=[{"train": list(train), "test": list(test)} for train, test in p.folds],
             noise_sd={"pressure_pa": p.pressure_noise_sd_pa, "volume_ml": p.volume_noise_sd_ml},
-            candidates={name: {"meaning": c.meaning, "parameters": [dataclasses.asdict(q) for q in c.parameters]} for name, c in p.candidates.items()},
+            candidates={
+                name: {
+                    "meaning": c.meaning,
+                    "parameters": [dataclasses.asdict(q) for q in c.parameters],
+                }
+                for name, c in p.candidates.items()
+            },
             time_step_s=float(p.cavity["time_step_s"]),
             steady_tolerance=p.settings.steady_tolerance,
         )
@@ -416,20 +533,48 @@ def discovery_library(problem: CavityProblem, series: Mapping[str, np.ndarray]) 
     tau = problem.recording.beat_time_s()
     curve = np.interp(tau, knots, np.asarray(atrial["pressure_pa"], dtype=float))
     curve = curve - curve.mean()
-    curve_rate = np.interp(tau, knots[:-1] + 0.5 * np.diff(knots), np.diff(np.asarray(atrial["pressure_pa"], dtype=float)) / np.diff(knots), period=period)
+    curve_rate = np.interp(
+        tau,
+        knots[:-1] + 0.5 * np.diff(knots),
+        np.diff(np.asarray(atrial["pressure_pa"], dtype=float)) / np.diff(knots),
+        period=period,
+    )
     terms: list[Term] = []
     for channel, other in (("pressure", "volume"), ("volume", "pressure")):
         unit, other_unit = units[channel], units[other]
         terms += [
             Term(f"{channel}: signal", f"the {channel} itself (a gain error)", "1"),
-            Term(f"{channel}: rate", f"the rate of the {channel} (a timing shift or a sensor lag, negative: late)", "s"),
-            Term(f"{channel}: {other}", f"the {other} in the {channel} (a cross-talk or a compliance)", f"{unit}/{other_unit}"),
-            Term(f"{channel}: signal x time", f"the {channel} times the time in the recording over its duration (a drifting gain)", "1"),
-            Term(f"{channel}: atrial curve", f"the shape of the atrial pressure curve in the {channel} (the atrial contraction's level)", f"{unit}/Pa"),
-            Term(f"{channel}: atrial rate", f"the rate of the atrial pressure curve in the {channel} (the atrial contraction earlier or later)", f"{unit} s/Pa"),
+            Term(
+                f"{channel}: rate",
+                f"the rate of the {channel} (a timing shift or a sensor lag, negative: late)",
+                "s",
+            ),
+            Term(
+                f"{channel}: {other}",
+                f"the {other} in the {channel} (a cross-talk or a compliance)",
+                f"{unit}/{other_unit}",
+            ),
+            Term(
+                f"{channel}: signal x time",
+                f"the {channel} times the time in the recording over its duration (a drifting gain)",
+                "1",
+            ),
+            Term(
+                f"{channel}: atrial curve",
+                f"the shape of the atrial pressure curve in the {channel} (the atrial contraction's level)",
+                f"{unit}/Pa",
+            ),
+            Term(
+                f"{channel}: atrial rate",
+                f"the rate of the atrial pressure curve in the {channel} (the atrial contraction earlier or later)",
+                f"{unit} s/Pa",
+            ),
         ]
     per_channel = len(terms) // 2
-    full = {"pressure": problem.recording.pressure_pa.copy(), "volume": ML_PER_M3 * problem.recording.volume_m3}
+    full = {
+        "pressure": problem.recording.pressure_pa.copy(),
+        "volume": ML_PER_M3 * problem.recording.volume_m3,
+    }
     for name, residual in series.items():
         parts = name.split(" ")
         full[parts[3]][problem.indices[f"{parts[0]} {parts[1]}"][parts[2]]] += residual
@@ -442,7 +587,16 @@ def discovery_library(problem: CavityProblem, series: Mapping[str, np.ndarray]) 
         condition, window, kind = f"{parts[0]} {parts[1]}", parts[2], parts[3]
         k = problem.indices[condition][window]
         other = "volume" if kind == "pressure" else "pressure"
-        own = np.column_stack([full[kind][k], rates[kind][k], full[other][k], full[kind][k] * (t[k] - t[0]) / duration, curve[k], curve_rate[k]])
+        own = np.column_stack(
+            [
+                full[kind][k],
+                rates[kind][k],
+                full[other][k],
+                full[kind][k] * (t[k] - t[0]) / duration,
+                curve[k],
+                curve_rate[k],
+            ]
+        )
         block = np.zeros((k.size, len(terms)))
         offset = 0 if kind == "pressure" else per_channel
         block[:, offset : offset + own.shape[1]] = own
@@ -451,7 +605,18 @@ def discovery_library(problem: CavityProblem, series: Mapping[str, np.ndarray]) 
     return Library(tuple(terms), values, condition_of)
 
 
-def analyse_cavity(recording: PVRecording, cavity: Mapping[str, Any], law: MuscleLaw, start: Mapping[str, float], settings: CavityDiscrepancySettings) -> CavityAnalysis:
+def analyse_cavity(
+    recording: PVRecording,
+    cavity: Mapping[str, Any],
+    law: MuscleLaw,
+    start: Mapping[str, float],
+    settings: CavityDiscrepancySettings,
+) -> CavityAnalysis:
     """The method of :func:`cardiocal.discrepancy.selection.analyse` on the 0D family."""
     problem = CavityProblem(recording, cavity, law, start, settings)
-    return CavityAnalysis(problem, analyse(problem, settings.selection, library=lambda series: discovery_library(problem, series)))
+    return CavityAnalysis(
+        problem,
+        analyse(
+            problem, settings.selection, library=lambda series: discovery_library(problem, series)
+        ),
+    )

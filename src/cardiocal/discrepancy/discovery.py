@@ -64,13 +64,19 @@ class DiscoverySettings:
     seed: int = 0
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any], key: str, source: str | None = None) -> DiscoverySettings:
+    def from_config(
+        cls, section: Mapping[str, Any], key: str, source: str | None = None
+    ) -> DiscoverySettings:
         """From a family's config section ``key``: its ``discovery`` mapping (``penalties``,
         ``bootstrap_samples``) and the section's ``seed``."""
         discovery = section["discovery"]
         penalties, samples = int(discovery["penalties"]), int(discovery["bootstrap_samples"])
         if penalties < 2 or samples < 10:
-            raise InputError(source, f"{key}.discovery", f"penalties >= 2 and bootstrap_samples >= 10 expected, got {penalties} and {samples}")
+            raise InputError(
+                source,
+                f"{key}.discovery",
+                f"penalties >= 2 and bootstrap_samples >= 10 expected, got {penalties} and {samples}",
+            )
         return cls(penalties, samples, int(section["seed"]))
 
 
@@ -92,7 +98,10 @@ class Discovery:
         """The strongest selected terms as a sentence fragment (empty if none was selected)."""
         if not self.terms:
             return ""
-        parts = [f"{t['description']} ({t['coefficient']:+.3g}{'' if t['units'] == '1' else ' ' + t['units']}, selected in {100 * t['selection_frequency']:.0f} % of resamples)" for t in self.terms[:top]]
+        parts = [
+            f"{t['description']} ({t['coefficient']:+.3g}{'' if t['units'] == '1' else ' ' + t['units']}, selected in {100 * t['selection_frequency']:.0f} % of resamples)"
+            for t in self.terms[:top]
+        ]
         return "; ".join(parts)
 
     def as_dict(self) -> dict:
@@ -106,7 +115,9 @@ class Discovery:
         }
 
 
-def _design(library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+def _design(
+    library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mapping[str, float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """Whitened design X, target y, the series index of every row, the series' names."""
     names = list(misfit)
     x = np.vstack([np.asarray(library.values[s], dtype=float) / noise_sd[s] for s in names])
@@ -131,7 +142,14 @@ def _refit(x: np.ndarray, y: np.ndarray, support: np.ndarray) -> np.ndarray:
     return xi
 
 
-def discover(library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mapping[str, float], folds: Sequence[tuple[Sequence[str], Sequence[str]]], settings: DiscoverySettings, of: str) -> Discovery:
+def discover(
+    library: Library,
+    misfit: Mapping[str, np.ndarray],
+    noise_sd: Mapping[str, float],
+    folds: Sequence[tuple[Sequence[str], Sequence[str]]],
+    settings: DiscoverySettings,
+    of: str,
+) -> Discovery:
     """The method of the module docstring on ``misfit`` (data - model per series, data units)."""
     x, y, rows, names = _design(library, misfit, noise_sd)
     scale = np.sqrt(np.mean(x**2, axis=0))
@@ -147,7 +165,9 @@ def discover(library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mappi
     heldout_error = np.zeros(penalties.size + 1)  # the last: no correction
     for train, test in folds:
         train_rows, test_rows = rows_of(train), rows_of(test)
-        supports = _supports(xs[train_rows], y[train_rows], penalties) + [np.zeros(xs.shape[1], dtype=bool)]
+        supports = _supports(xs[train_rows], y[train_rows], penalties) + [
+            np.zeros(xs.shape[1], dtype=bool)
+        ]
         for k, support in enumerate(supports):
             xi = _refit(xs[train_rows], y[train_rows], support)
             heldout_error[k] += float(np.sum((y[test_rows] - xs[test_rows] @ xi) ** 2))
@@ -171,15 +191,17 @@ def discover(library: Library, misfit: Mapping[str, np.ndarray], noise_sd: Mappi
     terms: list[dict[str, Any]] = []
     for k in np.flatnonzero(support):  # type: ignore[assignment]  # numpy integer loop index
         term = library.terms[k]
-        terms.append({
-            "name": term.name,
-            "description": term.description,
-            "units": term.units,
-            "coefficient": float(xi[k] / scale[k]),
-            "ci95": [float(low[k] / scale[k]), float(high[k] / scale[k])],
-            "selection_frequency": float(frequency[k]),
-            "share_of_correction": float(np.sum((xs[:, k] * xi[k]) ** 2)),
-        })
+        terms.append(
+            {
+                "name": term.name,
+                "description": term.description,
+                "units": term.units,
+                "coefficient": float(xi[k] / scale[k]),
+                "ci95": [float(low[k] / scale[k]), float(high[k] / scale[k])],
+                "selection_frequency": float(frequency[k]),
+                "share_of_correction": float(np.sum((xs[:, k] * xi[k]) ** 2)),
+            }
+        )
     total = sum(t["share_of_correction"] for t in terms) or 1.0
     for t in terms:
         t["share_of_correction"] /= total

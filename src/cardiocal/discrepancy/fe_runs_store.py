@@ -36,40 +36,95 @@ from cardiocal.errors import InputError
 from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
 
 
-def write_fe_runs(path: str | Path, trajectories: Mapping[str, CaseTrajectories], candidates: Mapping[str, Candidate], meta: Meta) -> None:
+def write_fe_runs(
+    path: str | Path,
+    trajectories: Mapping[str, CaseTrajectories],
+    candidates: Mapping[str, Candidate],
+    meta: Meta,
+) -> None:
     """Write every case's runs and slopes atomically (layout in the module docstring)."""
     with atomic_hdf5(path, meta) as handle:
         for case, model in sorted(trajectories.items()):
             if model.slope_mm is None:
-                raise ValueError(f"case {case}: a sweep has no slopes; only the FE model's runs are stored")
+                raise ValueError(
+                    f"case {case}: a sweep has no slopes; only the FE model's runs are stored"
+                )
             group = handle.create_group(f"case_{case}")
             put_dataset(group, "time_s", model.time_s, "s")
             put_dataset(group, "marker_ids", np.array(model.marker_ids), "1")
             put_dataset(group, "reference_mm", model.reference_mm, "mm")
-            put_dataset(group, "gradient", model.gradient, "1", "(step, marker, i, j): baseline du_i/dX_j")
-            put_dataset(group, "baseline_mm", model.at(None, 0.0), "mm", "(step, marker, [u, v, w])")
+            put_dataset(
+                group, "gradient", model.gradient, "1", "(step, marker, i, j): baseline du_i/dX_j"
+            )
+            put_dataset(
+                group, "baseline_mm", model.at(None, 0.0), "mm", "(step, marker, [u, v, w])"
+            )
             for name, values in model.values.items():
                 units = candidates[name].parameters[0].units
                 runs = group.create_group(name)
-                put_dataset(runs, "values", values, units, f"solved values of {candidates[name].parameters[0].name}")
-                put_dataset(runs, "displacement_mm", model.displacement_mm[name], "mm", "(run, step, marker, [u, v, w])")
-                put_dataset(runs, "slope", model.slope_mm[name], f"mm/({units})" if units != "1" else "mm", "dU/dtheta at each run: exact tangent-linear sensitivity")
+                put_dataset(
+                    runs,
+                    "values",
+                    values,
+                    units,
+                    f"solved values of {candidates[name].parameters[0].name}",
+                )
+                put_dataset(
+                    runs,
+                    "displacement_mm",
+                    model.displacement_mm[name],
+                    "mm",
+                    "(run, step, marker, [u, v, w])",
+                )
+                put_dataset(
+                    runs,
+                    "slope",
+                    model.slope_mm[name],
+                    f"mm/({units})" if units != "1" else "mm",
+                    "dU/dtheta at each run: exact tangent-linear sensitivity",
+                )
                 if model.strain is not None:
                     assert model.strain_slope is not None
-                    put_dataset(runs, "strain", model.strain[name], "1", "(run, step, sector, [Err, Ezz, Erz]) sector-mean Green strain")
-                    put_dataset(runs, "strain_slope", model.strain_slope[name], f"1/({units})" if units != "1" else "1", "dE/dtheta at each run")
+                    put_dataset(
+                        runs,
+                        "strain",
+                        model.strain[name],
+                        "1",
+                        "(run, step, sector, [Err, Ezz, Erz]) sector-mean Green strain",
+                    )
+                    put_dataset(
+                        runs,
+                        "strain_slope",
+                        model.strain_slope[name],
+                        f"1/({units})" if units != "1" else "1",
+                        "dE/dtheta at each run",
+                    )
             if model.strain is not None:
                 group.attrs["sector_names"] = list(model.sector_names)
-                put_dataset(group, "baseline_strain", model.strain_at(None, 0.0), "1", "(step, sector, [Err, Ezz, Erz])")
+                put_dataset(
+                    group,
+                    "baseline_strain",
+                    model.strain_at(None, 0.0),
+                    "1",
+                    "(step, sector, [Err, Ezz, Erz])",
+                )
 
 
-def _dataset(path: Path, group: h5py.Group, where: str, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
+def _dataset(
+    path: Path, group: h5py.Group, where: str, name: str, shape: tuple[int | None, ...]
+) -> np.ndarray:
     field = f"{where}/{name}"
     if name not in group:
         raise InputError(path, field, "missing dataset")
     data = group[name][()]
-    if data.ndim != len(shape) or any(want is not None and got != want for got, want in zip(data.shape, shape)):
-        raise InputError(path, field, f"shape {data.shape}, expected {tuple('n' if s is None else s for s in shape)}")
+    if data.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(data.shape, shape)
+    ):
+        raise InputError(
+            path,
+            field,
+            f"shape {data.shape}, expected {tuple('n' if s is None else s for s in shape)}",
+        )
     if not np.all(np.isfinite(data)):
         raise InputError(path, field, "contains NaN or infinite values")
     return data
@@ -101,11 +156,36 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
                 n_r = values[name].size
                 if np.any(np.diff(values[name]) <= 0):
                     raise InputError(path, f"{where}/{name}/values", "not increasing")
-                stacks[name] = _dataset(path, runs, f"{where}/{name}", "displacement_mm", (n_r, n_t, n_m, 3))
+                stacks[name] = _dataset(
+                    path, runs, f"{where}/{name}", "displacement_mm", (n_r, n_t, n_m, 3)
+                )
                 slopes[name] = _dataset(path, runs, f"{where}/{name}", "slope", (n_r, n_t, n_m, 3))
                 if sectors:
-                    strain[name] = _dataset(path, runs, f"{where}/{name}", "strain", (n_r, n_t, n_s, 3))
-                    strain_slope[name] = _dataset(path, runs, f"{where}/{name}", "strain_slope", (n_r, n_t, n_s, 3))
-            strains = (sectors, strain, strain_slope, _dataset(path, group, where, "baseline_strain", (n_t, n_s, 3))) if sectors else ()
-            out[where.split("_", 1)[1]] = CaseTrajectories(time_s, tuple(int(i) for i in ids), values, stacks, reference, gradient, slopes, baseline, *strains)
+                    strain[name] = _dataset(
+                        path, runs, f"{where}/{name}", "strain", (n_r, n_t, n_s, 3)
+                    )
+                    strain_slope[name] = _dataset(
+                        path, runs, f"{where}/{name}", "strain_slope", (n_r, n_t, n_s, 3)
+                    )
+            strains = (
+                (
+                    sectors,
+                    strain,
+                    strain_slope,
+                    _dataset(path, group, where, "baseline_strain", (n_t, n_s, 3)),
+                )
+                if sectors
+                else ()
+            )
+            out[where.split("_", 1)[1]] = CaseTrajectories(
+                time_s,
+                tuple(int(i) for i in ids),
+                values,
+                stacks,
+                reference,
+                gradient,
+                slopes,
+                baseline,
+                *strains,
+            )
     return out

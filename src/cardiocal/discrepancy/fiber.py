@@ -96,7 +96,9 @@ class FiberCandidate(Candidate):
     def extend_law(self, law: MuscleLaw, values: Mapping[str, np.ndarray]) -> MuscleLaw:
         return law
 
-    def record_force(self, time_s: np.ndarray, force_n: np.ndarray, values: Mapping[str, np.ndarray]) -> np.ndarray:
+    def record_force(
+        self, time_s: np.ndarray, force_n: np.ndarray, values: Mapping[str, np.ndarray]
+    ) -> np.ndarray:
         return force_n
 
 
@@ -112,7 +114,11 @@ class PreloadRelaxationCandidate(FiberCandidate):
     reference_strain: float = 0.4
 
     def extend_law(self, law, values):
-        activation = PreloadDependentRelaxation(**_activation_fields(law), delay_s_per_strain=values["delay_s_per_strain"], reference_strain=self.reference_strain)
+        activation = PreloadDependentRelaxation(
+            **_activation_fields(law),
+            delay_s_per_strain=values["delay_s_per_strain"],
+            reference_strain=self.reference_strain,
+        )
         return dataclasses.replace(law, activation=activation)
 
 
@@ -122,7 +128,9 @@ class SeriesNonlinearityCandidate(FiberCandidate):
     (:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`; eq. 4 of Caruel 2013 has stiffening = 0)."""
 
     def extend_law(self, law, values):
-        series = NonlinearSeriesElement(law.series.Es_pa, law.series.mu_pa_s, stiffening=values["stiffening"])
+        series = NonlinearSeriesElement(
+            law.series.Es_pa, law.series.mu_pa_s, stiffening=values["stiffening"]
+        )
         return dataclasses.replace(law, series=series)
 
 
@@ -143,7 +151,11 @@ class LengthActivationCandidate(FiberCandidate):
     reference_strain: float = 0.4
 
     def extend_law(self, law, values):
-        activation = LengthDependentActivation(**_activation_fields(law), sensitivity=values["sensitivity"], reference_strain=self.reference_strain)
+        activation = LengthDependentActivation(
+            **_activation_fields(law),
+            sensitivity=values["sensitivity"],
+            reference_strain=self.reference_strain,
+        )
         return dataclasses.replace(law, activation=activation)
 
 
@@ -156,47 +168,79 @@ DEFAULT_BOUNDS = {
 }
 
 
-def fiber_candidates(bounds: Mapping[str, Sequence[float]] | None = None, reference_strain: float = 0.4, source: str | None = None, names: Sequence[str] | None = None) -> dict[str, FiberCandidate]:
+def fiber_candidates(
+    bounds: Mapping[str, Sequence[float]] | None = None,
+    reference_strain: float = 0.4,
+    source: str | None = None,
+    names: Sequence[str] | None = None,
+) -> dict[str, FiberCandidate]:
     """The registry of fibre candidates (module docstring), with bounds from ``bounds`` where given,
     restricted to ``names`` (config ``discrepancy_fiber.candidates``; None: all)."""
     bounds = dict(bounds or {})
     if names is not None:
         names = list(names)
         if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
-            raise InputError(source, "discrepancy_fiber.candidates", f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}")
+            raise InputError(
+                source,
+                "discrepancy_fiber.candidates",
+                f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}",
+            )
     unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
     if unknown:
-        raise InputError(source, "discrepancy_fiber.candidate_bounds", f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}")
+        raise InputError(
+            source,
+            "discrepancy_fiber.candidate_bounds",
+            f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}",
+        )
     limits = cast(
-        dict[str, tuple[float, float]], {name: tuple(float(v) for v in bounds.get(name, default)) for name, default in DEFAULT_BOUNDS.items()}
+        dict[str, tuple[float, float]],
+        {
+            name: tuple(float(v) for v in bounds.get(name, default))
+            for name, default in DEFAULT_BOUNDS.items()
+        },
     )
     for name, (low, high) in limits.items():
         if not low <= 0.0 <= high or low == high:
-            raise InputError(source, f"discrepancy_fiber.candidate_bounds.{name}", f"bounds must contain 0 (the baseline), got [{low}, {high}]")
-    every = cast(dict[str, FiberCandidate], registry(
-        PreloadRelaxationCandidate(
-            "preload_dependent_relaxation",
-            "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
-            (Parameter("delay_s_per_strain", "s", *limits["preload_dependent_relaxation"], 0.0, 0.05),),
-            reference_strain,
+            raise InputError(
+                source,
+                f"discrepancy_fiber.candidate_bounds.{name}",
+                f"bounds must contain 0 (the baseline), got [{low}, {high}]",
+            )
+    every = cast(
+        dict[str, FiberCandidate],
+        registry(
+            PreloadRelaxationCandidate(
+                "preload_dependent_relaxation",
+                "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
+                (
+                    Parameter(
+                        "delay_s_per_strain",
+                        "s",
+                        *limits["preload_dependent_relaxation"],
+                        0.0,
+                        0.05,
+                    ),
+                ),
+                reference_strain,
+            ),
+            SeriesNonlinearityCandidate(
+                "series_elastic_nonlinearity",
+                "the series elastic element stiffens with its strain (tangent modulus Es (1 + 2 stiffening e_s))",
+                (Parameter("stiffening", "1", *limits["series_elastic_nonlinearity"], 0.0, 20.0),),
+            ),
+            TransducerLagCandidate(
+                "transducer_lag",
+                "the force transducer has first-order dynamics (time constant lag_s)",
+                (Parameter("lag_s", "s", *limits["transducer_lag"], 0.0, 0.002),),
+            ),
+            LengthActivationCandidate(
+                "length_dependent_activation",
+                "the binding rate of the cross-bridges depends on the sarcomere length (exp(sensitivity (ec - e_ref)))",
+                (Parameter("sensitivity", "1", *limits["length_dependent_activation"], 0.0, 0.5),),
+                reference_strain,
+            ),
         ),
-        SeriesNonlinearityCandidate(
-            "series_elastic_nonlinearity",
-            "the series elastic element stiffens with its strain (tangent modulus Es (1 + 2 stiffening e_s))",
-            (Parameter("stiffening", "1", *limits["series_elastic_nonlinearity"], 0.0, 20.0),),
-        ),
-        TransducerLagCandidate(
-            "transducer_lag",
-            "the force transducer has first-order dynamics (time constant lag_s)",
-            (Parameter("lag_s", "s", *limits["transducer_lag"], 0.0, 0.002),),
-        ),
-        LengthActivationCandidate(
-            "length_dependent_activation",
-            "the binding rate of the cross-bridges depends on the sarcomere length (exp(sensitivity (ec - e_ref)))",
-            (Parameter("sensitivity", "1", *limits["length_dependent_activation"], 0.0, 0.5),),
-            reference_strain,
-        ),
-    ))
+    )
     return every if names is None else {name: every[name] for name in names}
 
 
@@ -220,7 +264,9 @@ class FiberDiscrepancySettings:
     selection: Settings = Settings()
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any], source: str | None = None) -> FiberDiscrepancySettings:
+    def from_config(
+        cls, section: Mapping[str, Any], source: str | None = None
+    ) -> FiberDiscrepancySettings:
         def pair(where: str, value: Any) -> tuple[float, float]:
             try:
                 low, high = (float(v) for v in value)
@@ -230,14 +276,26 @@ class FiberDiscrepancySettings:
                 raise InputError(source, where, f"lower {low} not below upper {high}")
             return low, high
 
-        base = {name: pair(f"discrepancy_fiber.base_parameters.{name}", v) for name, v in section["base_parameters"].items()}
-        bounds = {name: pair(f"discrepancy_fiber.candidate_bounds.{name}", v) for name, v in section.get("candidate_bounds", {}).items()}
+        base = {
+            name: pair(f"discrepancy_fiber.base_parameters.{name}", v)
+            for name, v in section["base_parameters"].items()
+        }
+        bounds = {
+            name: pair(f"discrepancy_fiber.candidate_bounds.{name}", v)
+            for name, v in section.get("candidate_bounds", {}).items()
+        }
         families = tuple(section.get("heldout_folds", ("afterload", "preload")))
         unknown = [name for name in families if name not in FOLD_FAMILIES]
         if unknown or not families:
-            raise InputError(source, "discrepancy_fiber.heldout_folds", f"expected a non-empty list of {sorted(FOLD_FAMILIES)}, got {list(families)}")
+            raise InputError(
+                source,
+                "discrepancy_fiber.heldout_folds",
+                f"expected a non-empty list of {sorted(FOLD_FAMILIES)}, got {list(families)}",
+            )
         candidates = tuple(section["candidates"]) if "candidates" in section else None
-        fiber_candidates(bounds, source=source, names=candidates)  # unknown names fail here, before any work
+        fiber_candidates(
+            bounds, source=source, names=candidates
+        )  # unknown names fail here, before any work
         return cls(
             base_parameters=base,
             candidate_bounds=bounds,
@@ -272,13 +330,19 @@ def condition_name(twitch: Twitch) -> str:
     return f"{twitch.preload_n * 1e3:g} mN/{after}"
 
 
-def interleaved_folds(data: PapillaryData, count: int) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
+def interleaved_folds(
+    data: PapillaryData, count: int
+) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
     """Folds across afterloads at every preload (module docstring): group k holds the afterloaded
     twitches of rank k, k + count, ... (by afterload) of each preload; the isometric twitches always train."""
     names = [condition_name(t) for t in data.twitches]
     group = {}
     for preload in data.preloads_n:
-        loaded = sorted((t.afterload_n, condition_name(t)) for t in data.twitches if t.preload_n == preload and not t.isometric)
+        loaded = sorted(
+            (t.afterload_n, condition_name(t))
+            for t in data.twitches
+            if t.preload_n == preload and not t.isometric
+        )
         for rank, (_, name) in enumerate(loaded):
             group[name] = rank % count
     folds = []
@@ -287,7 +351,11 @@ def interleaved_folds(data: PapillaryData, count: int) -> tuple[tuple[tuple[str,
         if test:
             folds.append((tuple(n for n in names if n not in test), test))
     if len(folds) < 2:
-        raise InputError(None, "papillary twitches", f"held-out prediction needs afterloaded twitches for {count} folds at each preload")
+        raise InputError(
+            None,
+            "papillary twitches",
+            f"held-out prediction needs afterloaded twitches for {count} folds at each preload",
+        )
     return tuple(folds)
 
 
@@ -298,11 +366,17 @@ def preload_folds(data: PapillaryData) -> tuple[tuple[tuple[str, ...], tuple[str
     names = [condition_name(t) for t in data.twitches]
     folds = []
     for preload in data.preloads_n:
-        test = tuple(condition_name(t) for t in data.twitches if t.preload_n == preload and not t.isometric)
+        test = tuple(
+            condition_name(t) for t in data.twitches if t.preload_n == preload and not t.isometric
+        )
         if test:
             folds.append((tuple(n for n in names if n not in test), test))
     if len(folds) < 2:
-        raise InputError(None, "papillary twitches", "prediction across preloads needs afterloaded twitches at two preloads")
+        raise InputError(
+            None,
+            "papillary twitches",
+            "prediction across preloads needs afterloaded twitches at two preloads",
+        )
     return tuple(folds)
 
 
@@ -313,12 +387,20 @@ FOLD_FAMILIES = {
 }
 
 
-def heldout_folds(data: PapillaryData, settings: FiberDiscrepancySettings, families: Sequence[str] | None = None) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
+def heldout_folds(
+    data: PapillaryData, settings: FiberDiscrepancySettings, families: Sequence[str] | None = None
+) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
     """The (train, test) folds of ``families`` (default: ``settings.heldout_folds``), pooled in that order."""
-    return tuple(fold for name in (settings.heldout_folds if families is None else families) for fold in FOLD_FAMILIES[name](data, settings))
+    return tuple(
+        fold
+        for name in (settings.heldout_folds if families is None else families)
+        for fold in FOLD_FAMILIES[name](data, settings)
+    )
 
 
-def family_fold_numbers(data: PapillaryData, settings: FiberDiscrepancySettings) -> dict[str, range]:
+def family_fold_numbers(
+    data: PapillaryData, settings: FiberDiscrepancySettings
+) -> dict[str, range]:
     """Where each family's folds sit among the pooled folds of :func:`heldout_folds`."""
     numbers, start = {}, 0
     for name in settings.heldout_folds:
@@ -328,7 +410,9 @@ def family_fold_numbers(data: PapillaryData, settings: FiberDiscrepancySettings)
     return numbers
 
 
-def reclamp_weights(sample_time_s: np.ndarray, simulation_time_s: np.ndarray, phase: np.ndarray, guard_s: float) -> np.ndarray:
+def reclamp_weights(
+    sample_time_s: np.ndarray, simulation_time_s: np.ndarray, phase: np.ndarray, guard_s: float
+) -> np.ndarray:
     """Weights (1 or 0) of one twitch's force samples: 0 within ``guard_s`` of the re-clamp.
 
     The re-clamp (phase (c) -> (d) of :mod:`cardiocal.reduced.fiber1d`) lies in the simulation's
@@ -351,7 +435,11 @@ def series_noise_sd(data: PapillaryData) -> dict[str, float]:
     one value a channel."""
     length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
     force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
-    return {f"{condition_name(t)} {kind}": sd for t in data.twitches for kind, sd in (("length", length_sd_mm), ("force", force_sd_mn))}
+    return {
+        f"{condition_name(t)} {kind}": sd
+        for t in data.twitches
+        for kind, sd in (("length", length_sd_mm), ("force", force_sd_mn))
+    }
 
 
 #: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
@@ -373,10 +461,19 @@ class FiberProblem:
     def __init__(self, data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings):
         self.data, self.law, self.settings = data, law, settings
         self.base_parameters = tuple(
-            Parameter(name, parameter_units(name), low, high, float(get_parameter(law, name)), max(abs(float(get_parameter(law, name))), 1e-2 * (high - low)))
+            Parameter(
+                name,
+                parameter_units(name),
+                low,
+                high,
+                float(get_parameter(law, name)),
+                max(abs(float(get_parameter(law, name))), 1e-2 * (high - low)),
+            )
             for name, (low, high) in settings.base_parameters.items()
         )
-        self.candidates = fiber_candidates(settings.candidate_bounds, settings.reference_strain, names=settings.candidates)
+        self.candidates = fiber_candidates(
+            settings.candidate_bounds, settings.reference_strain, names=settings.candidates
+        )
         self.twitch = {condition_name(t): t for t in data.twitches}
         self.conditions = tuple(self.twitch)
         self.folds = heldout_folds(data, settings)
@@ -388,13 +485,23 @@ class FiberProblem:
     def _protocol(self, conditions: Sequence[str], repeats: int = 1) -> Protocol:
         """The twitches of ``conditions``, ``repeats`` times over (one batch row each)."""
         twitches = [self.twitch[c] for c in conditions]
-        return Protocol(np.tile([t.preload_n for t in twitches], repeats), np.tile([t.afterload_n for t in twitches], repeats), self.duration_s, self.settings.time_step_s)
+        return Protocol(
+            np.tile([t.preload_n for t in twitches], repeats),
+            np.tile([t.afterload_n for t in twitches], repeats),
+            self.duration_s,
+            self.settings.time_step_s,
+        )
 
     def _reclamp_weights(self, law: MuscleLaw) -> dict[str, np.ndarray]:
         """:func:`reclamp_weights` of every twitch, from one simulation of ``law`` (the calibrated one)."""
         simulation = simulate_twitches(law, self.fiber, self._protocol(self.conditions))
         guard_s = self.settings.reclamp_guard_s
-        return {c: reclamp_weights(self.twitch[c].time_s, simulation.time_s, simulation.phase[k], guard_s) for k, c in enumerate(self.conditions)}
+        return {
+            c: reclamp_weights(
+                self.twitch[c].time_s, simulation.time_s, simulation.phase[k], guard_s
+            )
+            for k, c in enumerate(self.conditions)
+        }
 
     witness_kind = "twitches"
 
@@ -409,15 +516,27 @@ class FiberProblem:
     def model_traces(self, rows, candidate, conditions):
         """Simulated (time_s, length_m, recorded force_n) with one row per (row, condition)."""
         P, n = len(rows), len(conditions)
-        base = np.array([np.asarray(r[0], dtype=float) for r in rows]).reshape(P, len(self.base_parameters))
-        law = with_parameters(self.law, {p.name: np.repeat(base[:, j], n) for j, p in enumerate(self.base_parameters)})
+        base = np.array([np.asarray(r[0], dtype=float) for r in rows]).reshape(
+            P, len(self.base_parameters)
+        )
+        law = with_parameters(
+            self.law, {p.name: np.repeat(base[:, j], n) for j, p in enumerate(self.base_parameters)}
+        )
         values = {}
         if candidate is not None:
-            extension = np.array([np.asarray(r[1], dtype=float) for r in rows]).reshape(P, candidate.size)
-            values = {p.name: np.repeat(extension[:, j], n) for j, p in enumerate(candidate.parameters)}
+            extension = np.array([np.asarray(r[1], dtype=float) for r in rows]).reshape(
+                P, candidate.size
+            )
+            values = {
+                p.name: np.repeat(extension[:, j], n) for j, p in enumerate(candidate.parameters)
+            }
             law = candidate.extend_law(law, values)
         simulation = simulate_twitches(law, self.fiber, self._protocol(conditions, P))
-        force = candidate.record_force(simulation.time_s, simulation.force_n, values) if candidate is not None else simulation.force_n
+        force = (
+            candidate.record_force(simulation.time_s, simulation.force_n, values)
+            if candidate is not None
+            else simulation.force_n
+        )
         return simulation.time_s, simulation.length_m, force
 
     def residuals_batch(self, rows, candidate, conditions):
@@ -428,11 +547,23 @@ class FiberProblem:
             return self._residual_rows(rows, candidate, conditions)
         except ConvergenceError:
             if len(rows) == 1:
-                return [{name: np.full(self.twitch[name.rsplit(" ", 1)[0]].time_s.size, FAILED_RESIDUAL_SDS * sd) for name, sd in self._series_sd(conditions)}]
+                return [
+                    {
+                        name: np.full(
+                            self.twitch[name.rsplit(" ", 1)[0]].time_s.size,
+                            FAILED_RESIDUAL_SDS * sd,
+                        )
+                        for name, sd in self._series_sd(conditions)
+                    }
+                ]
             return [self.residuals_batch([row], candidate, conditions)[0] for row in rows]
 
     def _series_sd(self, conditions):
-        return [(f"{name} {kind}", self.noise_sd[f"{name} {kind}"]) for name in conditions for kind in ("length", "force")]
+        return [
+            (f"{name} {kind}", self.noise_sd[f"{name} {kind}"])
+            for name in conditions
+            for kind in ("length", "force")
+        ]
 
     def _residual_rows(self, rows, candidate, conditions):
         time_s, length_m, force_n = self.model_traces(rows, candidate, conditions)
@@ -441,8 +572,14 @@ class FiberProblem:
             series = {}
             for k, name in enumerate(conditions):
                 t = self.twitch[name]
-                series[f"{name} length"] = 1e3 * (np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m)
-                series[f"{name} force"] = 1e3 * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n) * self.force_weights[name]
+                series[f"{name} length"] = 1e3 * (
+                    np.interp(t.time_s, time_s, length_m[p * n + k]) - t.length_m
+                )
+                series[f"{name} force"] = (
+                    1e3
+                    * (np.interp(t.time_s, time_s, force_n[p * n + k]) - t.force_n)
+                    * self.force_weights[name]
+                )
             out.append(series)
         return out
 
@@ -454,28 +591,45 @@ def relaxation_time_s(time_s: np.ndarray, values: np.ndarray, falling: bool) -> 
     k = int(np.argmax(values) if falling else np.argmin(values))
     half = 0.5 * (start + values[k])
     after = values[k:] - half
-    crossing = np.flatnonzero((after[:-1] > 0) != (after[1:] > 0)) if falling else np.flatnonzero((after[:-1] < 0) != (after[1:] < 0))
+    crossing = (
+        np.flatnonzero((after[:-1] > 0) != (after[1:] > 0))
+        if falling
+        else np.flatnonzero((after[:-1] < 0) != (after[1:] < 0))
+    )
     if crossing.size == 0:
         return float("nan")
     i = k + int(crossing[0])
-    return float(time_s[i] + (half - values[i]) * (time_s[i + 1] - time_s[i]) / (values[i + 1] - values[i]))
+    return float(
+        time_s[i] + (half - values[i]) * (time_s[i + 1] - time_s[i]) / (values[i + 1] - values[i])
+    )
 
 
-def relaxation_offsets_ms(problem: FiberProblem, series: Mapping[str, np.ndarray]) -> dict[str, float]:
+def relaxation_offsets_ms(
+    problem: FiberProblem, series: Mapping[str, np.ndarray]
+) -> dict[str, float]:
     """Model minus muscle half-relaxation time (ms) of every twitch (negative: the model relaxes
     earlier), from the force of isometric twitches and the length of afterloaded ones; the data are
     smoothed (Savitzky-Golay, 21 samples, quadratic) before the crossing is located."""
     offsets = {}
     for name in problem.conditions:
         twitch = problem.twitch[name]
-        signal, key, falling = (twitch.force_n * 1e3, "force", True) if twitch.isometric else (twitch.length_m * 1e3, "length", False)
+        signal, key, falling = (
+            (twitch.force_n * 1e3, "force", True)
+            if twitch.isometric
+            else (twitch.length_m * 1e3, "length", False)
+        )
         model = signal + series[f"{name} {key}"]
         measured = savgol_filter(signal, 21, 2)
-        offsets[name] = 1e3 * (relaxation_time_s(twitch.time_s, model, falling) - relaxation_time_s(twitch.time_s, measured, falling))
+        offsets[name] = 1e3 * (
+            relaxation_time_s(twitch.time_s, model, falling)
+            - relaxation_time_s(twitch.time_s, measured, falling)
+        )
     return offsets
 
 
-def twitch_structure(problem: FiberProblem, series: Mapping[str, np.ndarray]) -> dict[str, dict[str, float]]:
+def twitch_structure(
+    problem: FiberProblem, series: Mapping[str, np.ndarray]
+) -> dict[str, dict[str, float]]:
     """Residual structure of every twitch, the way the misfit is looked at by twitch and load: RMS
     of the length (um) and force (mN) residuals, each also in noise SDs of the data
     (:attr:`FiberProblem.noise_sd`, estimated from the recordings), the lag-1 autocorrelation of
@@ -485,7 +639,10 @@ def twitch_structure(problem: FiberProblem, series: Mapping[str, np.ndarray]) ->
     out = {}
     for name in problem.conditions:
         row = {}
-        for kind, key, to_unit in (("length", "length_rmse_um", 1e3), ("force", "force_rmse_mn", 1.0)):
+        for kind, key, to_unit in (
+            ("length", "length_rmse_um", 1e3),
+            ("force", "force_rmse_mn", 1.0),
+        ):
             residual = series[f"{name} {kind}"]
             rms = float(np.sqrt(np.mean(residual**2)))
             row[key] = to_unit * rms
@@ -505,12 +662,18 @@ class FiberAnalysis:
 
     def per_twitch(self) -> list[dict]:
         """The residual structure of every twitch (:func:`twitch_structure`), before and after the extension."""
-        fits = [("before", self.analysis.baseline)] + ([("after", self.analysis.extended)] if self.analysis.extended else [])
+        fits = [("before", self.analysis.baseline)] + (
+            [("after", self.analysis.extended)] if self.analysis.extended else []
+        )
         structure = {label: twitch_structure(self.problem, fit.series) for label, fit in fits}
         rows = []
         for name in self.problem.conditions:
             twitch = self.problem.twitch[name]
-            row = {"twitch": name, "preload_mn": twitch.preload_n * 1e3, "afterload_mn": None if twitch.isometric else twitch.afterload_n * 1e3}
+            row = {
+                "twitch": name,
+                "preload_mn": twitch.preload_n * 1e3,
+                "afterload_mn": None if twitch.isometric else twitch.afterload_n * 1e3,
+            }
             for label, by_twitch in structure.items():
                 row.update({f"{key}_{label}": value for key, value in by_twitch[name].items()})
             rows.append(row)
@@ -522,13 +685,21 @@ class FiberAnalysis:
         diagnostics = self.analysis.diagnostics_before
         parts = []
         for preload in sorted({r["preload_mn"] for r in rows}):
-            offsets = [r["relaxation_offset_ms_before"] for r in rows if r["preload_mn"] == preload and np.isfinite(r["relaxation_offset_ms_before"])]
+            offsets = [
+                r["relaxation_offset_ms_before"]
+                for r in rows
+                if r["preload_mn"] == preload and np.isfinite(r["relaxation_offset_ms_before"])
+            ]
             if offsets:
                 mean = float(np.mean(offsets))
                 if abs(mean) < 1.0:
-                    parts.append(f"at the {preload:g} mN preload the model relaxes within 1 ms of the muscle")
+                    parts.append(
+                        f"at the {preload:g} mN preload the model relaxes within 1 ms of the muscle"
+                    )
                 else:
-                    parts.append(f"at the {preload:g} mN preload the model relaxes {abs(mean):.0f} ms {'earlier' if mean < 0 else 'later'} than the muscle")
+                    parts.append(
+                        f"at the {preload:g} mN preload the model relaxes {abs(mean):.0f} ms {'earlier' if mean < 0 else 'later'} than the muscle"
+                    )
         misfit = f"the baseline misfit is {diagnostics.reduced_chi2:.2g} times the noise variance"
         return "; ".join(parts + [misfit]) if parts else misfit
 
@@ -542,8 +713,15 @@ class FiberAnalysis:
             se = float(np.hypot(row["baseline_se"], row["extended_se"]))
             if shift != 0 and (se == 0 or abs(shift) > threshold_sds * se):
                 relative = shift / abs(row["baseline"]) if row["baseline"] else None
-                rows.append({**row, "shift_sds": shift / se if se else None, "relative_change": relative})
-        return sorted(rows, key=lambda r: -abs(r["relative_change"]) if r["relative_change"] is not None else -np.inf)
+                rows.append(
+                    {**row, "shift_sds": shift / se if se else None, "relative_change": relative}
+                )
+        return sorted(
+            rows,
+            key=lambda r: (
+                -abs(r["relative_change"]) if r["relative_change"] is not None else -np.inf
+            ),
+        )
 
     def sentence(self) -> str:
         """What is wrong, the verdict in words (:meth:`Analysis.verdict_words`), and for a named or
@@ -576,9 +754,20 @@ class FiberAnalysis:
             sentence=self.sentence(),
             what_is_wrong=self.what_is_wrong(),
             twitches=self.per_twitch(),
-            folds=[{"train": list(train), "test": list(test)} for train, test in self.problem.folds],
-            noise_sd={"length_mm": self.problem.noise_sd[f"{self.problem.conditions[0]} length"], "force_mn": self.problem.noise_sd[f"{self.problem.conditions[0]} force"]},
-            candidates={name: {"meaning": c.meaning, "parameters": [dataclasses.asdict(p) for p in c.parameters]} for name, c in self.problem.candidates.items()},
+            folds=[
+                {"train": list(train), "test": list(test)} for train, test in self.problem.folds
+            ],
+            noise_sd={
+                "length_mm": self.problem.noise_sd[f"{self.problem.conditions[0]} length"],
+                "force_mn": self.problem.noise_sd[f"{self.problem.conditions[0]} force"],
+            },
+            candidates={
+                name: {
+                    "meaning": c.meaning,
+                    "parameters": [dataclasses.asdict(p) for p in c.parameters],
+                }
+                for name, c in self.problem.candidates.items()
+            },
             time_step_s=self.problem.settings.time_step_s,
             parameter_changes=self.parameter_changes(),
             heldout_by_family=self.by_family,
@@ -600,21 +789,61 @@ def discovery_library(problem: FiberProblem, series: Mapping[str, np.ndarray]) -
     cross-talk), the rate of the signal (a sensor lag), the signal's square (a sensor
     nonlinearity), and Gaussian bumps in the time since the stimulus (an active-state time course
     that differs), at :data:`LIBRARY_BUMPS_S`."""
-    order = {name: k / max(len(problem.conditions) - 1, 1) for k, name in enumerate(problem.conditions)}
+    order = {
+        name: k / max(len(problem.conditions) - 1, 1) for k, name in enumerate(problem.conditions)
+    }
     top_preload = max(t.preload_n for t in problem.twitch.values())
     terms: list[Term] = []
-    for channel, unit, other, other_unit in (("force", "mN", "length", "mm"), ("length", "mm", "force", "mN")):
+    for channel, unit, other, other_unit in (
+        ("force", "mN", "length", "mm"),
+        ("length", "mm", "force", "mN"),
+    ):
         terms += [
             Term(f"{channel}: signal", f"the {channel} itself (a gain error)", "1"),
-            Term(f"{channel}: signal x order", f"the {channel} times the twitch's place in the recording (a rundown or drift)", "1"),
-            Term(f"{channel}: signal x preload", f"the {channel} times the preload over the largest preload", "1"),
-            Term(f"{channel}: velocity", f"the shortening velocity (a linear viscosity) in the {channel}", f"{unit} s/mm"),
-            Term(f"{channel}: velocity |velocity|", f"the shortening velocity times its magnitude (a quadratic viscosity) in the {channel}", f"{unit} s^2/mm^2"),
-            Term(f"{channel}: {other}", f"the {other} in the {channel} (a compliance or cross-talk)", f"{unit}/{other_unit}"),
-            Term(f"{channel}: rate", f"the rate of the {channel} (a sensor lag, negative coefficient)", "s"),
-            Term(f"{channel}: signal squared", f"the square of the {channel} (a sensor nonlinearity)", f"1/{unit}"),
+            Term(
+                f"{channel}: signal x order",
+                f"the {channel} times the twitch's place in the recording (a rundown or drift)",
+                "1",
+            ),
+            Term(
+                f"{channel}: signal x preload",
+                f"the {channel} times the preload over the largest preload",
+                "1",
+            ),
+            Term(
+                f"{channel}: velocity",
+                f"the shortening velocity (a linear viscosity) in the {channel}",
+                f"{unit} s/mm",
+            ),
+            Term(
+                f"{channel}: velocity |velocity|",
+                f"the shortening velocity times its magnitude (a quadratic viscosity) in the {channel}",
+                f"{unit} s^2/mm^2",
+            ),
+            Term(
+                f"{channel}: {other}",
+                f"the {other} in the {channel} (a compliance or cross-talk)",
+                f"{unit}/{other_unit}",
+            ),
+            Term(
+                f"{channel}: rate",
+                f"the rate of the {channel} (a sensor lag, negative coefficient)",
+                "s",
+            ),
+            Term(
+                f"{channel}: signal squared",
+                f"the square of the {channel} (a sensor nonlinearity)",
+                f"1/{unit}",
+            ),
         ]
-        terms += [Term(f"{channel}: bump {c:g} s", f"a bump of the {channel} {c:g} s after the stimulus (an active-state time course)", unit) for c in LIBRARY_BUMPS_S]
+        terms += [
+            Term(
+                f"{channel}: bump {c:g} s",
+                f"a bump of the {channel} {c:g} s after the stimulus (an active-state time course)",
+                unit,
+            )
+            for c in LIBRARY_BUMPS_S
+        ]
     values, condition = {}, {}
     for name in problem.conditions:
         twitch = problem.twitch[name]
@@ -624,8 +853,20 @@ def discovery_library(problem: FiberProblem, series: Mapping[str, np.ndarray]) -
         velocity = -np.gradient(length_mm, t)
         bumps = [np.exp(-0.5 * ((t - c) / LIBRARY_BUMP_WIDTH_S) ** 2) for c in LIBRARY_BUMPS_S]
         preload = twitch.preload_n / top_preload
-        for channel, signal, other_signal in (("force", force_mn, length_mm - length_mm[0]), ("length", length_mm - length_mm[0], force_mn)):
-            columns = [signal, signal * order[name], signal * preload, velocity, velocity * np.abs(velocity), other_signal, np.gradient(signal, t), signal**2]
+        for channel, signal, other_signal in (
+            ("force", force_mn, length_mm - length_mm[0]),
+            ("length", length_mm - length_mm[0], force_mn),
+        ):
+            columns = [
+                signal,
+                signal * order[name],
+                signal * preload,
+                velocity,
+                velocity * np.abs(velocity),
+                other_signal,
+                np.gradient(signal, t),
+                signal**2,
+            ]
             own = np.column_stack(columns + bumps)
             block = np.zeros((t.size, len(terms)))
             start = 0 if channel == "force" else len(terms) // 2
@@ -635,15 +876,28 @@ def discovery_library(problem: FiberProblem, series: Mapping[str, np.ndarray]) -
     return Library(tuple(terms), values, condition)
 
 
-def analyse_fiber(data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings) -> FiberAnalysis:
+def analyse_fiber(
+    data: PapillaryData, law: MuscleLaw, settings: FiberDiscrepancySettings
+) -> FiberAnalysis:
     """The method of :func:`cardiocal.discrepancy.selection.analyse` on the fibre family."""
     problem = FiberProblem(data, law, settings)
-    analysis = analyse(problem, settings.selection, library=lambda series: discovery_library(problem, series))
-    by_family = {name: family_prediction(problem, analysis, settings, name) for name in settings.heldout_folds} if analysis.has_extension else {}
+    analysis = analyse(
+        problem, settings.selection, library=lambda series: discovery_library(problem, series)
+    )
+    by_family = (
+        {
+            name: family_prediction(problem, analysis, settings, name)
+            for name in settings.heldout_folds
+        }
+        if analysis.has_extension
+        else {}
+    )
     return FiberAnalysis(problem, analysis, by_family)
 
 
-def family_prediction(problem: FiberProblem, analysis: Analysis, settings: FiberDiscrepancySettings, family: str) -> dict:
+def family_prediction(
+    problem: FiberProblem, analysis: Analysis, settings: FiberDiscrepancySettings, family: str
+) -> dict:
     """Held-out RMSE of the baseline and of the named extension on the folds of one family
     (:data:`FOLD_FAMILIES`), raw and beyond the fitted parameters' error, the gain
     (:func:`~cardiocal.discrepancy.selection.heldout_gain`) and its bootstrap 95 % interval: the pooled gain that chose
@@ -654,9 +908,18 @@ def family_prediction(problem: FiberProblem, analysis: Analysis, settings: Fiber
     before = analysis.baseline_heldout.of_folds(numbers)
     assert analysis.extended_heldout is not None
     after = analysis.extended_heldout.of_folds(numbers)
-    low, high = bootstrap_gain(before, after, settings.selection.bootstrap_samples, settings.selection.seed, problem.witness)
+    low, high = bootstrap_gain(
+        before,
+        after,
+        settings.selection.bootstrap_samples,
+        settings.selection.seed,
+        problem.witness,
+    )
     return {
-        "folds": [{"train": list(train), "test": list(test)} for train, test in (problem.folds[i] for i in numbers)],
+        "folds": [
+            {"train": list(train), "test": list(test)}
+            for train, test in (problem.folds[i] for i in numbers)
+        ],
         "baseline_heldout_rmse": before.rmse,
         "extended_heldout_rmse": after.rmse,
         "baseline_adjusted_rms": before.adjusted_rms,

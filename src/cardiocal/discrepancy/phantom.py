@@ -82,13 +82,19 @@ CANDIDATES = registry(
 FE_CANDIDATES = ("base_compliance", "material_stiffening")
 
 
-def phantom_candidates(names: Sequence[str] | None = None, source: str | None = None) -> dict[str, Candidate]:
+def phantom_candidates(
+    names: Sequence[str] | None = None, source: str | None = None
+) -> dict[str, Candidate]:
     """The candidates of config ``discrepancy_phantom.candidates`` (None: all of :data:`CANDIDATES`)."""
     if names is None:
         return dict(CANDIDATES)
     names = list(names)
     if not names or len(set(names)) != len(names) or set(names) - set(CANDIDATES):
-        raise InputError(source, "discrepancy_phantom.candidates", f"expected a non-empty list of distinct names among {sorted(CANDIDATES)}, got {names}")
+        raise InputError(
+            source,
+            "discrepancy_phantom.candidates",
+            f"expected a non-empty list of distinct names among {sorted(CANDIDATES)}, got {names}",
+        )
     return {name: CANDIDATES[name] for name in names}
 
 
@@ -129,15 +135,27 @@ class CaseTrajectories:
         """(n_steps, n_markers, 3) at ``value`` of an FE candidate: with slopes, the cubic Hermite
         interpolant of the runs and their slopes, continued linearly (the end run's tangent) beyond
         the runs; a sweep, PCHIP in the parameter, clipped to the swept range."""
-        return _interpolated(self.values, self.displacement_mm, self.slope_mm, self.baseline_mm, candidate, value)
+        return _interpolated(
+            self.values, self.displacement_mm, self.slope_mm, self.baseline_mm, candidate, value
+        )
 
     def strain_at(self, candidate: str | None, value: float) -> np.ndarray:
         """(n_steps, n_sectors, 3) sector strains at ``value`` of an FE candidate, interpolated like :meth:`at`."""
         if self.strain is None:
             raise ValueError("these runs carry no sector strains")
-        return _interpolated(self.values, self.strain, self.strain_slope, self.baseline_strain, candidate, value)
+        return _interpolated(
+            self.values, self.strain, self.strain_slope, self.baseline_strain, candidate, value
+        )
 
-    def with_run(self, candidate: str, value: float, displacement_mm: np.ndarray, slope_mm: np.ndarray, strain: np.ndarray | None = None, strain_slope: np.ndarray | None = None) -> CaseTrajectories:
+    def with_run(
+        self,
+        candidate: str,
+        value: float,
+        displacement_mm: np.ndarray,
+        slope_mm: np.ndarray,
+        strain: np.ndarray | None = None,
+        strain_slope: np.ndarray | None = None,
+    ) -> CaseTrajectories:
         """A copy with the run of ``candidate`` at ``value`` and its slope added (Hermite form),
         with its sector strains and their slope when the runs carry strains."""
         if self.slope_mm is None:
@@ -151,20 +169,40 @@ class CaseTrajectories:
             return {**stacks, candidate: np.concatenate([stacks[candidate], run[None]])[order]}
 
         changes: dict[str, Any]
-        changes = {"values": {**self.values, candidate: grid[order]}, "displacement_mm": added(self.displacement_mm, displacement_mm), "slope_mm": added(self.slope_mm, slope_mm)}
+        changes = {
+            "values": {**self.values, candidate: grid[order]},
+            "displacement_mm": added(self.displacement_mm, displacement_mm),
+            "slope_mm": added(self.slope_mm, slope_mm),
+        }
         if strain is not None:
-            assert self.strain is not None and self.strain_slope is not None and strain_slope is not None
-            changes |= {"strain": added(self.strain, strain), "strain_slope": added(self.strain_slope, strain_slope)}
+            assert (
+                self.strain is not None
+                and self.strain_slope is not None
+                and strain_slope is not None
+            )
+            changes |= {
+                "strain": added(self.strain, strain),
+                "strain_slope": added(self.strain_slope, strain_slope),
+            }
         return dataclasses.replace(self, **changes)
 
 
-def _interpolated(values: dict[str, np.ndarray], stacks: dict[str, np.ndarray], slopes: dict[str, np.ndarray] | None, baseline: np.ndarray | None, candidate: str | None, value: float) -> np.ndarray:
+def _interpolated(
+    values: dict[str, np.ndarray],
+    stacks: dict[str, np.ndarray],
+    slopes: dict[str, np.ndarray] | None,
+    baseline: np.ndarray | None,
+    candidate: str | None,
+    value: float,
+) -> np.ndarray:
     """One quantity of the runs at ``value`` of ``candidate`` (None: the baseline): :meth:`CaseTrajectories.at`."""
     if candidate is None:
         return baseline if baseline is not None else next(iter(stacks.values()))[0]
     grid, stack = values[candidate], stacks[candidate]
     if slopes is None:
-        return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(np.clip(value, grid[0], grid[-1]))
+        return PchipInterpolator(grid, stack, axis=0, extrapolate=False)(
+            np.clip(value, grid[0], grid[-1])
+        )
     slope = slopes[candidate]
     if grid.size == 1 or not grid[0] <= value <= grid[-1]:
         end = 0 if value < grid[0] else grid.size - 1
@@ -204,11 +242,25 @@ class StrainWitness:
     def from_config(cls, section: Mapping, source: str | None = None) -> StrainWitness:
         components = tuple(section["components"])
         last = float(section["last_frame_s"])
-        if set(components) - set(STRAIN_COMPONENTS) or len(set(components)) != len(components) or not last > 0:
-            raise InputError(source, "discrepancy_phantom.strain_witness", f"expected distinct components among {list(STRAIN_COMPONENTS)} and last_frame_s > 0, got {dict(section)}")
+        if (
+            set(components) - set(STRAIN_COMPONENTS)
+            or len(set(components)) != len(components)
+            or not last > 0
+        ):
+            raise InputError(
+                source,
+                "discrepancy_phantom.strain_witness",
+                f"expected distinct components among {list(STRAIN_COMPONENTS)} and last_frame_s > 0, got {dict(section)}",
+            )
         return cls(components, last)
 
-    def measured(self, strains, source: str | None = None, cycle_start_s: float = 0.0, cycle_end_s: float = float("inf")) -> list[MeasuredStrain]:
+    def measured(
+        self,
+        strains,
+        source: str | None = None,
+        cycle_start_s: float = 0.0,
+        cycle_end_s: float = float("inf"),
+    ) -> list[MeasuredStrain]:
         """The kept series of one case's :class:`~cardiocal.imaging.strain_store.SectorStrains`
         (read from ``source``): every sector, the configured components, frames 1 onwards up to
         ``last_frame_s``. Frame 0 is the registration's reference, zero by construction, and must
@@ -217,17 +269,43 @@ class StrainWitness:
         weight can be given to it) is refused."""
         slack = 1e-9  # s: round-off of frame times such as 19 * 0.05
         if abs(strains.time_s[0] - cycle_start_s) > slack:
-            raise InputError(source, "time_s", f"the reference frame is at {strains.time_s[0]:g} s, not at the case's rest state, {cycle_start_s:g} s")
-        frames = (np.arange(strains.time_s.size) > 0) & (strains.time_s <= self.last_frame_s + slack)
+            raise InputError(
+                source,
+                "time_s",
+                f"the reference frame is at {strains.time_s[0]:g} s, not at the case's rest state, {cycle_start_s:g} s",
+            )
+        frames = (np.arange(strains.time_s.size) > 0) & (
+            strains.time_s <= self.last_frame_s + slack
+        )
         late = strains.time_s[frames] > cycle_end_s + slack
         if np.any(late):
-            raise InputError(source, "time_s", f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)")
+            raise InputError(
+                source,
+                "time_s",
+                f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)",
+            )
         if frames.sum() < self.MIN_FRAMES:
-            raise InputError(source, "time_s", f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least {self.MIN_FRAMES} are needed")
-        series = [MeasuredStrain(sector, component, strains.time_s[frames], strains.bsdir[sector][component][frames]) for sector in sorted(strains.bsdir) for component in self.components]
+            raise InputError(
+                source,
+                "time_s",
+                f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least {self.MIN_FRAMES} are needed",
+            )
+        series = [
+            MeasuredStrain(
+                sector, component, strains.time_s[frames], strains.bsdir[sector][component][frames]
+            )
+            for sector in sorted(strains.bsdir)
+            for component in self.components
+        ]
         for s in series:
-            if not second_difference_noise_sd(s.strain) > 1e-9:  # round-off: a smooth or constant series
-                raise InputError(source, f"bsdir/{s.sector}/{s.component}", "no noise in its second differences: its weight in the fit would be infinite")
+            if (
+                not second_difference_noise_sd(s.strain) > 1e-9
+            ):  # round-off: a smooth or constant series
+                raise InputError(
+                    source,
+                    f"bsdir/{s.sector}/{s.component}",
+                    "no noise in its second differences: its weight in the fit would be infinite",
+                )
         return series
 
 
@@ -243,22 +321,44 @@ class PhantomProblem:
 
     base_parameters: tuple[Parameter, ...] = ()
 
-    def __init__(self, trajectories: dict[str, CaseTrajectories], measured: dict[str, list[MeasuredComponent]], candidates: dict[str, Candidate] | None = None, measured_strain: dict[str, list[MeasuredStrain]] | None = None):
+    def __init__(
+        self,
+        trajectories: dict[str, CaseTrajectories],
+        measured: dict[str, list[MeasuredComponent]],
+        candidates: dict[str, Candidate] | None = None,
+        measured_strain: dict[str, list[MeasuredStrain]] | None = None,
+    ):
         self.trajectories = trajectories
         self.measured = measured
         self.measured_strain = measured_strain or {}
         self.candidates = dict(CANDIDATES) if candidates is None else candidates
         self.conditions = tuple(sorted(measured))
         if set(self.measured_strain) - set(self.conditions):
-            raise ValueError(f"strains of cases {sorted(set(self.measured_strain) - set(self.conditions))} without markers")
+            raise ValueError(
+                f"strains of cases {sorted(set(self.measured_strain) - set(self.conditions))} without markers"
+            )
         for case, strains in self.measured_strain.items():
             missing = {s.sector for s in strains} - set(trajectories[case].sector_names)
             if trajectories[case].strain is None or missing:
-                raise ValueError(f"case {case}: the runs carry no strains of sectors {sorted(missing) or 'any'}")
-        self.folds = tuple(((c,), tuple(o for o in self.conditions if o != c)) for c in self.conditions) if len(self.conditions) > 1 else ((self.conditions, self.conditions),)
-        self.noise_sd = {f"{case}/{m.name}": second_difference_noise_sd(m.position_mm) for case, ms in measured.items() for m in ms}
+                raise ValueError(
+                    f"case {case}: the runs carry no strains of sectors {sorted(missing) or 'any'}"
+                )
+        self.folds = (
+            tuple(((c,), tuple(o for o in self.conditions if o != c)) for c in self.conditions)
+            if len(self.conditions) > 1
+            else ((self.conditions, self.conditions),)
+        )
+        self.noise_sd = {
+            f"{case}/{m.name}": second_difference_noise_sd(m.position_mm)
+            for case, ms in measured.items()
+            for m in ms
+        }
         self.nuisance_parameters = len(self.noise_sd)
-        self.noise_sd |= {f"{case}/{s.name}": second_difference_noise_sd(s.strain) for case, ss in self.measured_strain.items() for s in ss}
+        self.noise_sd |= {
+            f"{case}/{s.name}": second_difference_noise_sd(s.strain)
+            for case, ss in self.measured_strain.items()
+            for s in ss
+        }
         self.scale_shift_mm = {case: self._scale_shift_mm(case) for case in self.conditions}
 
     def without_strains(self) -> PhantomProblem:
@@ -272,7 +372,9 @@ class PhantomProblem:
         traj = self.trajectories[case]
         in_plane = sorted({COMPONENT_INDEX[m.component] for m in self.measured[case]})
         lever = np.zeros_like(traj.reference_mm)
-        lever[:, in_plane] = traj.reference_mm[:, in_plane] - traj.reference_mm[:, in_plane].mean(axis=0)
+        lever[:, in_plane] = traj.reference_mm[:, in_plane] - traj.reference_mm[:, in_plane].mean(
+            axis=0
+        )
         shift = {}
         for m in self.measured[case]:
             row = traj.marker_ids.index(m.marker)
@@ -297,7 +399,9 @@ class PhantomProblem:
             traj = self.trajectories[case]
             displacement = traj.at(name if name in FE_CANDIDATES else None, value)
             for m in self.measured[case]:
-                track = displacement[:, traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]]
+                track = displacement[
+                    :, traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]
+                ]
                 if name == "camera_scale":
                     track = (1.0 + value) * track + value * self.scale_shift_mm[case][m.name]
                 frame_time = m.time_s - value if name == "marker_time_offset" else m.time_s
@@ -306,12 +410,18 @@ class PhantomProblem:
             if case in self.measured_strain:
                 strain = traj.strain_at(name if name in FE_CANDIDATES else None, value)
                 for s in self.measured_strain[case]:
-                    track = strain[:, traj.sector_names.index(s.sector), STRAIN_COMPONENTS.index(s.component)]
-                    series[f"{case}/{s.name}"] = model_at_frames(traj.time_s, track, s.time_s) - s.strain
+                    track = strain[
+                        :, traj.sector_names.index(s.sector), STRAIN_COMPONENTS.index(s.component)
+                    ]
+                    series[f"{case}/{s.name}"] = (
+                        model_at_frames(traj.time_s, track, s.time_s) - s.strain
+                    )
         return series
 
 
-def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Settings) -> dict | None:
+def marker_jackknife(
+    problem: PhantomProblem, analysis: Analysis, settings: Settings
+) -> dict | None:
     """Leave-one-marker-out refits of the named extension: which marker disagrees, and by how much.
 
     The extension is refitted g times, each time without every series (all components, all cases)
@@ -337,9 +447,18 @@ def marker_jackknife(problem: PhantomProblem, analysis: Analysis, settings: Sett
     (parameter,) = analysis.extension_parameters()
     left_out = {}
     for marker in markers:
-        kept = {case: [m for m in components if m.marker != marker] for case, components in problem.measured.items()}
-        without = PhantomProblem(problem.trajectories, kept, problem.candidates, problem.measured_strain)
-        left_out[f"marker{marker}"] = float(fit(without, candidate, without.conditions, settings, analysis.extended.values).values[-1])
+        kept = {
+            case: [m for m in components if m.marker != marker]
+            for case, components in problem.measured.items()
+        }
+        without = PhantomProblem(
+            problem.trajectories, kept, problem.candidates, problem.measured_strain
+        )
+        left_out[f"marker{marker}"] = float(
+            fit(without, candidate, without.conditions, settings, analysis.extended.values).values[
+                -1
+            ]
+        )
     theta = np.array(list(left_out.values()))
     se_jack = float(np.sqrt((theta.size - 1) / theta.size * np.sum((theta - theta.mean()) ** 2)))
     apart = max(left_out, key=lambda name: abs(left_out[name] - theta.mean()))
@@ -381,18 +500,34 @@ def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray])
         ("acceleration", "times its model acceleration", "s^2"),
         ("time", "growing in time (a drift)", "mm/s"),
         ("time x track", "times the time and its model track (an amplitude rundown)", "1/s"),
-        ("other component", "times the model track of the other in-plane component (a rotated camera)", "1"),
+        (
+            "other component",
+            "times the model track of the other in-plane component (a rotated camera)",
+            "1",
+        ),
     )
-    terms = tuple(Term(f"{key} {kind}", f"{key.replace('marker', 'marker ').replace('_', ' ')}: a correction {words}", units) for key in keys for kind, words, units in kinds)
+    terms = tuple(
+        Term(
+            f"{key} {kind}",
+            f"{key.replace('marker', 'marker ').replace('_', ' ')}: a correction {words}",
+            units,
+        )
+        for key in keys
+        for kind, words, units in kinds
+    )
     values, condition = {}, {}
     for case, components in problem.measured.items():
         track = {m.name: (m.time_s, m.position_mm + series[f"{case}/{m.name}"]) for m in components}
         for m in components:
             time_s, x = track[m.name]
-            others = [name for name in track if name.startswith(f"marker{m.marker}_") and name != m.name]
+            others = [
+                name for name in track if name.startswith(f"marker{m.marker}_") and name != m.name
+            ]
             other = np.interp(time_s, *track[others[0]]) if others else np.zeros_like(x)
             velocity = np.gradient(x, time_s)
-            columns = np.column_stack([x, velocity, np.gradient(velocity, time_s), time_s, time_s * x, other])
+            columns = np.column_stack(
+                [x, velocity, np.gradient(velocity, time_s), time_s, time_s * x, other]
+            )
             block = np.zeros((time_s.size, len(terms)))
             start = keys.index(m.name) * len(kinds)
             block[:, start : start + len(kinds)] = columns - columns.mean(axis=0)
@@ -414,14 +549,35 @@ def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
     return NeoHookean(shear_modulus_kpa), BaseSupport()
 
 
-def simulate_variant(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], candidate: str | None, value: float, shear_modulus_kpa: float, step_s: float, options: Options = Options(), apex_stiffness_kpa_per_mm: float | None = None):
+def simulate_variant(
+    mesh,
+    motion: ApexMotionTable,
+    references: dict[int, np.ndarray],
+    candidate: str | None,
+    value: float,
+    shear_modulus_kpa: float,
+    step_s: float,
+    options: Options = Options(),
+    apex_stiffness_kpa_per_mm: float | None = None,
+):
     """One cycle of the baseline (``candidate=None``) or of an FE candidate at ``value``, the apex
     bond rigid or compliant of ``apex_stiffness_kpa_per_mm`` (config ``phantom_fe``)."""
     material, base = physics(candidate, value, shear_modulus_kpa)
-    return simulate_cycle(mesh, material, motion, base, references, step_s, options, apex_stiffness_kpa_per_mm=apex_stiffness_kpa_per_mm)
+    return simulate_cycle(
+        mesh,
+        material,
+        motion,
+        base,
+        references,
+        step_s,
+        options,
+        apex_stiffness_kpa_per_mm=apex_stiffness_kpa_per_mm,
+    )
 
 
-def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]]) -> CaseTrajectories:
+def trajectories_from_runs(
+    baseline, variants: dict[str, dict[float, np.ndarray]]
+) -> CaseTrajectories:
     """Assemble the surrogate of one case from the baseline run and the swept variants
     ({candidate: {value: marker displacement (n_steps, n_markers, 3)}})."""
     values, stacks = {}, {}
@@ -429,14 +585,54 @@ def trajectories_from_runs(baseline, variants: dict[str, dict[float, np.ndarray]
         runs = {0.0: baseline.marker_displacement_mm, **variants.get(name, {})}
         grid = np.array(sorted(runs))
         values[name], stacks[name] = grid, np.stack([runs[v] for v in grid])
-    return CaseTrajectories(baseline.time_s, baseline.marker_ids, values, stacks, np.asarray(baseline.marker_reference_mm), np.asarray(baseline.marker_displacement_gradient))
+    return CaseTrajectories(
+        baseline.time_s,
+        baseline.marker_ids,
+        values,
+        stacks,
+        np.asarray(baseline.marker_reference_mm),
+        np.asarray(baseline.marker_displacement_gradient),
+    )
 
 
-def sweep_case(mesh, motion: ApexMotionTable, references: dict[int, np.ndarray], grid: dict[str, list[float]], shear_modulus_kpa: float, step_s: float, options: Options = Options(), apex_stiffness_kpa_per_mm: float | None = None) -> CaseTrajectories:
+def sweep_case(
+    mesh,
+    motion: ApexMotionTable,
+    references: dict[int, np.ndarray],
+    grid: dict[str, list[float]],
+    shear_modulus_kpa: float,
+    step_s: float,
+    options: Options = Options(),
+    apex_stiffness_kpa_per_mm: float | None = None,
+) -> CaseTrajectories:
     """Simulate the baseline once and each FE candidate at its grid values (module docstring)."""
-    baseline = simulate_variant(mesh, motion, references, None, 0.0, shear_modulus_kpa, step_s, options, apex_stiffness_kpa_per_mm)
+    baseline = simulate_variant(
+        mesh,
+        motion,
+        references,
+        None,
+        0.0,
+        shear_modulus_kpa,
+        step_s,
+        options,
+        apex_stiffness_kpa_per_mm,
+    )
     variants = {
-        name: {float(v): simulate_variant(mesh, motion, references, name, float(v), shear_modulus_kpa, step_s, options, apex_stiffness_kpa_per_mm).marker_displacement_mm for v in grid[name] if float(v) != 0.0}
+        name: {
+            float(v): simulate_variant(
+                mesh,
+                motion,
+                references,
+                name,
+                float(v),
+                shear_modulus_kpa,
+                step_s,
+                options,
+                apex_stiffness_kpa_per_mm,
+            ).marker_displacement_mm
+            for v in grid[name]
+            if float(v) != 0.0
+        }
         for name in FE_CANDIDATES
     }
     return trajectories_from_runs(baseline, variants)
@@ -450,7 +646,17 @@ def measured_for_case(mesh, screened, settings) -> tuple[dict[int, np.ndarray], 
     return marker_references(mesh, screened, settings), screened.components()
 
 
-def run_sweep_point(mesh, motion_h5, screened, settings, candidate: str, value: float, step_s: float, output_h5, meta) -> None:
+def run_sweep_point(
+    mesh,
+    motion_h5,
+    screened,
+    settings,
+    candidate: str,
+    value: float,
+    step_s: float,
+    output_h5,
+    meta,
+) -> None:
     """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker trajectories to HDF5."""
     from cardiocal.io import atomic_hdf5, put_dataset
     from cardiocal.motion import read_apex_motion
@@ -458,8 +664,20 @@ def run_sweep_point(mesh, motion_h5, screened, settings, candidate: str, value: 
     references, _ = measured_for_case(mesh, screened, settings)
     name = None if candidate == "baseline" else candidate
     if name is not None and name not in FE_CANDIDATES:
-        raise ValueError(f"sweep candidate must be 'baseline' or one of {FE_CANDIDATES}, got {candidate!r}")
-    run = simulate_variant(mesh, read_apex_motion(motion_h5), references, name, value, settings.shear_modulus_kpa, step_s, settings.options, settings.apex_attachment_stiffness_kpa_per_mm)
+        raise ValueError(
+            f"sweep candidate must be 'baseline' or one of {FE_CANDIDATES}, got {candidate!r}"
+        )
+    run = simulate_variant(
+        mesh,
+        read_apex_motion(motion_h5),
+        references,
+        name,
+        value,
+        settings.shear_modulus_kpa,
+        step_s,
+        settings.options,
+        settings.apex_attachment_stiffness_kpa_per_mm,
+    )
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["candidate"] = candidate
         handle.attrs["value"] = value
@@ -467,11 +685,23 @@ def run_sweep_point(mesh, motion_h5, screened, settings, candidate: str, value: 
         put_dataset(handle, "marker_ids", np.array(run.marker_ids), "1")
         put_dataset(handle, "marker_reference_mm", run.marker_reference_mm, "mm")
         put_dataset(handle, "marker_displacement_mm", run.marker_displacement_mm, "mm")
-        put_dataset(handle, "marker_displacement_gradient", run.marker_displacement_gradient, "1", "(time, marker, i, j): du_i/dX_j")
+        put_dataset(
+            handle,
+            "marker_displacement_gradient",
+            run.marker_displacement_gradient,
+            "1",
+            "(time, marker, i, j): du_i/dX_j",
+        )
 
 
 #: the datasets of a sweep file (:func:`run_sweep_point`)
-SWEEP_DATASETS = ("time_s", "marker_ids", "marker_reference_mm", "marker_displacement_mm", "marker_displacement_gradient")
+SWEEP_DATASETS = (
+    "time_s",
+    "marker_ids",
+    "marker_reference_mm",
+    "marker_displacement_mm",
+    "marker_displacement_gradient",
+)
 
 
 def read_sweep(paths) -> CaseTrajectories:
@@ -486,7 +716,11 @@ def read_sweep(paths) -> CaseTrajectories:
         with h5py.File(path, "r") as handle:
             missing = [key for key in SWEEP_DATASETS if key not in handle]
             if missing:
-                raise InputError(str(path), missing[0], "missing from the sweep file (written by an older version: rerun the sweep)")
+                raise InputError(
+                    str(path),
+                    missing[0],
+                    "missing from the sweep file (written by an older version: rerun the sweep)",
+                )
             candidate, value = str(handle.attrs["candidate"]), float(handle.attrs["value"])
             run = PhantomRun(
                 handle["time_s"][()],
@@ -521,17 +755,30 @@ def folds_sentence(folds: dict[str, dict | None] | None) -> str:
     )
 
 
-def sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None = None, folds: dict | None = None) -> str:
+def sentence(
+    analysis: Analysis,
+    shear_modulus_kpa: float,
+    w_underestimate_mm: dict[str, float],
+    jackknife: dict | None = None,
+    folds: dict | None = None,
+) -> str:
     """One sentence a reader can quote: what is wrong (the baseline's w at its extreme, per marker,
     averaged over the cases), the verdict in words (:meth:`Analysis.verdict_words`), and for a
     named or partial cause its parameter with its 95 % interval (the markers as witnesses of model
     error: :func:`cardiocal.discrepancy.selection.witness_covariance`), the marker that disagrees
     most (:func:`marker_jackknife`) and the held-out gain; then, if the baseline's cycle folds an
     element, where (:func:`folds_sentence` of ``folds``)."""
-    return _verdict_sentence(analysis, shear_modulus_kpa, w_underestimate_mm, jackknife) + folds_sentence(folds)
+    return _verdict_sentence(
+        analysis, shear_modulus_kpa, w_underestimate_mm, jackknife
+    ) + folds_sentence(folds)
 
 
-def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestimate_mm: dict[str, float], jackknife: dict | None) -> str:
+def _verdict_sentence(
+    analysis: Analysis,
+    shear_modulus_kpa: float,
+    w_underestimate_mm: dict[str, float],
+    jackknife: dict | None,
+) -> str:
     """:func:`sentence` without its folds."""
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
@@ -549,7 +796,9 @@ def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestim
         apart = jackknife["most_apart"]
         detail += f"; the markers disagree: without {apart.replace('marker', 'marker ')} it is {jackknife['left_out'][apart]:.3g} {units}"
     if analysis.cause == "base_compliance":
-        stiffest = f"{shear_modulus_kpa / low_v:.3g} kPa/mm" if low_v > 0 else "infinity (a fixed base)"
+        stiffest = (
+            f"{shear_modulus_kpa / low_v:.3g} kPa/mm" if low_v > 0 else "infinity (a fixed base)"
+        )
         detail += f"; i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa (95 %: {shear_modulus_kpa / high_v:.3g} kPa/mm to {stiffest})"
     return (
         f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
@@ -557,7 +806,9 @@ def _verdict_sentence(analysis: Analysis, shear_modulus_kpa: float, w_underestim
     )
 
 
-def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem: PhantomProblem) -> dict:
+def strain_contribution(
+    with_strains: Analysis, markers_only: Analysis, problem: PhantomProblem
+) -> dict:
     """What the tagged-MRI strains add: the strain series and their noise SDs, both analyses'
     verdicts, and for every candidate fitted in both its parameter, 95 % interval, the interval's
     width and its noise-only and witness standard errors with the strains and on the markers alone
@@ -565,13 +816,23 @@ def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem:
     witnesses, ``standard_error_ratio`` < 1 is the information they add)."""
 
     def fitted(analysis: Analysis) -> dict[str, dict]:
-        return {e["name"]: e["parameters"][0] for e in analysis.ranking if e.get("fitted") and e.get("parameters")}
+        return {
+            e["name"]: e["parameters"][0]
+            for e in analysis.ranking
+            if e.get("fitted") and e.get("parameters")
+        }
 
     both, alone = fitted(with_strains), fitted(markers_only)
     candidates = {}
     for name in (n for n in both if n in alone):
         rows = {
-            label: {"value": p["value"], "ci95": list(p["ci95"]), "width": p["ci95"][1] - p["ci95"][0], "standard_error": p["standard_error"], "model_error_standard_error": p.get("model_error_standard_error")}
+            label: {
+                "value": p["value"],
+                "ci95": list(p["ci95"]),
+                "width": p["ci95"][1] - p["ci95"][0],
+                "standard_error": p["standard_error"],
+                "model_error_standard_error": p.get("model_error_standard_error"),
+            }
             for label, p in (("with_strains", both[name]), ("markers_only", alone[name]))
         }
         width = rows["markers_only"]["width"]
@@ -583,7 +844,9 @@ def strain_contribution(with_strains: Analysis, markers_only: Analysis, problem:
             "width_ratio": rows["with_strains"]["width"] / width if width > 0 else None,
             "standard_error_ratio": rows["with_strains"]["standard_error"] / se if se > 0 else None,
         }
-    strain_series = sorted(f"{case}/{s.name}" for case, ss in problem.measured_strain.items() for s in ss)
+    strain_series = sorted(
+        f"{case}/{s.name}" for case, ss in problem.measured_strain.items() for s in ss
+    )
     return {
         "series": strain_series,
         "noise_sd": {name: problem.noise_sd[name] for name in strain_series},
@@ -607,6 +870,10 @@ def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
     return (
         f" The {len(contribution['series'])} tagged-MRI strain series {change} the 95 % interval of {row['parameter']} from "
         f"{low0:.3g} to {high0:.3g} {row['units']} (markers alone) to {low:.3g} to {high:.3g} {row['units']}"
-        + ("" if contribution["verdict_with_strains"] == contribution["verdict_markers_only"] else f"; on the markers alone the verdict is {contribution['verdict_markers_only']}")
+        + (
+            ""
+            if contribution["verdict_with_strains"] == contribution["verdict_markers_only"]
+            else f"; on the markers alone the verdict is {contribution['verdict_markers_only']}"
+        )
         + "."
     )

@@ -85,7 +85,11 @@ class RefineSettings:
     def from_config(cls, section: Mapping, source: str | None = None) -> RefineSettings:
         tolerance, runs = float(section["tolerance_se"]), int(section["max_runs"])
         if not (np.isfinite(tolerance) and tolerance > 0) or runs < 1:
-            raise InputError(source, "discrepancy_phantom.fe_runs", f"tolerance_se > 0 and max_runs >= 1 expected, got {dict(section)}")
+            raise InputError(
+                source,
+                "discrepancy_phantom.fe_runs",
+                f"tolerance_se > 0 and max_runs >= 1 expected, got {dict(section)}",
+            )
         return cls(tolerance, runs)
 
 
@@ -113,7 +117,12 @@ def baseline_folds(run: PhantomRun) -> dict:
     }
 
 
-def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> Callable[[np.ndarray], tuple]:
+def _problem_of(
+    candidate: str,
+    shear_modulus_kpa: float,
+    motion: ApexMotionTable,
+    apex_stiffness_kpa_per_mm: float | None = None,
+) -> Callable[[np.ndarray], tuple]:
     """theta -> (material, boundary conditions) of an FE candidate, for :func:`cardiocal.fe.sensitivities`
     (the apex bond rigid, or compliant of ``apex_stiffness_kpa_per_mm``: :func:`cardiocal.phantom.drive.apex_drive`)."""
 
@@ -124,28 +133,48 @@ def _problem_of(candidate: str, shear_modulus_kpa: float, motion: ApexMotionTabl
     return problem_of
 
 
-def run_slopes(run: PhantomRun, candidate: str, value: float, shear_modulus_kpa: float, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def run_slopes(
+    run: PhantomRun,
+    candidate: str,
+    value: float,
+    shear_modulus_kpa: float,
+    motion: ApexMotionTable,
+    apex_stiffness_kpa_per_mm: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """dU/dtheta (n_steps + 1, n_markers, 3) at the markers of a run of ``candidate`` at ``value``
     (module docstring), zero at the rest state, and the nodal du/dtheta (n_steps, n_nodes, 3) and
     dp/dtheta (n_steps, n_vertices; None for the flexibility at c = 0, which gives du only); the
     run's apex bond is rigid or compliant of ``apex_stiffness_kpa_per_mm``."""
     assert run.problem is not None and run.solution is not None
     if candidate == "base_compliance" and value == 0.0:
-        nodal, pressure = flexibility_sensitivity(run.problem, run.solution, "base") / shear_modulus_kpa, None
+        nodal, pressure = (
+            flexibility_sensitivity(run.problem, run.solution, "base") / shear_modulus_kpa,
+            None,
+        )
     else:
-        found = sensitivities(_problem_of(candidate, shear_modulus_kpa, motion, apex_stiffness_kpa_per_mm), (candidate,), (value,), run.problem, run.solution)
+        found = sensitivities(
+            _problem_of(candidate, shear_modulus_kpa, motion, apex_stiffness_kpa_per_mm),
+            (candidate,),
+            (value,),
+            run.problem,
+            run.solution,
+        )
         nodal, pressure = found.displacement_mm[:, 0], found.pressure_kpa[:, 0]
     at_markers = point_sensitivities(run.solution, nodal, run.marker_reference_mm.T)[:, 0]
     return np.concatenate([np.zeros((1,) + at_markers.shape[1:]), at_markers]), nodal, pressure
 
 
-def predicted(solution: Solution, nodal: np.ndarray, pressure: np.ndarray | None, change: float) -> Solution:
+def predicted(
+    solution: Solution, nodal: np.ndarray, pressure: np.ndarray | None, change: float
+) -> Solution:
     """A run's states moved to first order by ``change`` of its parameter: the warm start of a
     run at a nearby value (its Newton iterations start O(change^2) from the solution)."""
     return dataclasses.replace(
         solution,
         displacement_mm=solution.displacement_mm + change * nodal,
-        pressure_kpa=solution.pressure_kpa if pressure is None else solution.pressure_kpa + change * pressure,
+        pressure_kpa=solution.pressure_kpa
+        if pressure is None
+        else solution.pressure_kpa + change * pressure,
     )
 
 
@@ -180,17 +209,31 @@ class CaseModel:
     #: sector -> (points kept in the mesh, their location), found at the baseline run
     strain_locations: dict = field(default_factory=dict)
 
-    def _sector_strains(self, run: PhantomRun, nodal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    def _sector_strains(
+        self, run: PhantomRun, nodal: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """:func:`run_sector_strains` of a run at the model's sectors (located at the first run)."""
         assert run.solution is not None
         if not self.strain_locations:
-            self.strain_locations = locate_sectors(run.solution, self.strain_points, self.strain_source)
+            self.strain_locations = locate_sectors(
+                run.solution, self.strain_points, self.strain_source
+            )
         return run_sector_strains(run.solution, self.strain_locations, nodal)
 
     def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
         start = time.perf_counter()
         material, base = physics(candidate, value, self.shear_modulus_kpa)
-        run = simulate_cycle(self.mesh, material, self.motion, base, self.references, self.step_s, self.options, apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm, guess=guess)
+        run = simulate_cycle(
+            self.mesh,
+            material,
+            self.motion,
+            base,
+            self.references,
+            self.step_s,
+            self.options,
+            apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm,
+            guess=guess,
+        )
         self.solutions[(candidate, value)] = run.solution
         self.solve_s += time.perf_counter() - start
         return run
@@ -205,7 +248,9 @@ class CaseModel:
         baseline_strain = self._sector_strains(run)[0] if with_strains else None
         slopes, strain, strain_slope = {}, {}, {}
         for name in self.candidates:
-            slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
+            slopes[name], *self.nodal_slopes[(name, 0.0)] = run_slopes(
+                run, name, 0.0, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm
+            )
             if with_strains:
                 assert baseline_strain is not None
                 strain[name], strain_slope[name] = (
@@ -236,35 +281,76 @@ class CaseModel:
         runs = self.trajectories.values[candidate]
         nearest = float(runs[np.argmin(np.abs(runs - value))])
         guess = predicted(  # type: ignore[call-arg]  # star-args holds two items
-            self.solutions[(None if nearest == 0.0 else candidate, nearest)], *self.nodal_slopes[(candidate, nearest)], value - nearest
+            self.solutions[(None if nearest == 0.0 else candidate, nearest)],
+            *self.nodal_slopes[(candidate, nearest)],
+            value - nearest,
         )
         run = self._simulate(candidate, value, guess)
         start = time.perf_counter()
-        slope, *self.nodal_slopes[(candidate, value)] = run_slopes(run, candidate, value, self.shear_modulus_kpa, self.motion, self.apex_stiffness_kpa_per_mm)
-        strain = self._sector_strains(run, self.nodal_slopes[(candidate, value)][0]) if self.strain_points else (None, None)
+        slope, *self.nodal_slopes[(candidate, value)] = run_slopes(
+            run,
+            candidate,
+            value,
+            self.shear_modulus_kpa,
+            self.motion,
+            self.apex_stiffness_kpa_per_mm,
+        )
+        strain = (
+            self._sector_strains(run, self.nodal_slopes[(candidate, value)][0])
+            if self.strain_points
+            else (None, None)
+        )
         self.solve_s += time.perf_counter() - start
-        self.trajectories = self.trajectories.with_run(candidate, value, run.marker_displacement_mm, slope, *strain)
+        self.trajectories = self.trajectories.with_run(
+            candidate, value, run.marker_displacement_mm, slope, *strain
+        )
         return self.trajectories
 
 
-def case_model(mesh: MeshTet2, motion: ApexMotionTable, screened, settings, step_s: float, strains: SectorStrains | None = None, strains_path: str | None = None) -> tuple[CaseModel, list[MeasuredComponent]]:
+def case_model(
+    mesh: MeshTet2,
+    motion: ApexMotionTable,
+    screened,
+    settings,
+    step_s: float,
+    strains: SectorStrains | None = None,
+    strains_path: str | None = None,
+) -> tuple[CaseModel, list[MeasuredComponent]]:
     """The FE model of one case and its measured components, from its fitted apex ``motion`` and
     screened markers (:func:`~cardiocal.discrepancy.phantom.measured_for_case`; ``settings``: the
     :class:`~cardiocal.phantom.stage.PhantomSettings`: its material, solver and apex bond), with
     quasi-static steps of ``step_s``; with the case's tagged-MRI ``strains`` (read from
     ``strains_path``), its runs also carry the FE strains of their sectors."""
     references, measured = measured_for_case(mesh, screened, settings)
-    model = CaseModel(mesh, motion, references, settings.shear_modulus_kpa, step_s, settings.options, apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm)
+    model = CaseModel(
+        mesh,
+        motion,
+        references,
+        settings.shear_modulus_kpa,
+        step_s,
+        settings.options,
+        apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm,
+    )
     if strains is not None:
-        model.strain_points, model.strain_source = dict(sorted(strains.reference_points_mm.items())), strains_path
+        model.strain_points, model.strain_source = (
+            dict(sorted(strains.reference_points_mm.items())),
+            strains_path,
+        )
     return model, measured
 
 
-def run_sector_strains(solution: Solution, located: Mapping[str, tuple[np.ndarray, tuple]], nodal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+def run_sector_strains(
+    solution: Solution,
+    located: Mapping[str, tuple[np.ndarray, tuple]],
+    nodal: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """A run's sector means of Err, Ezz, Erz (n_steps + 1, n_sectors, 3; zero at rest) at the
     sectors ``located`` by :func:`locate_sectors`, and with a nodal du/dtheta ``nodal`` their
     slopes (:func:`cardiocal.imaging.bsdir.sector_strain_at_steps`; None without it)."""
-    pairs = [sector_strain_at_steps(solution, points, location, nodal) for points, location in located.values()]
+    pairs = [
+        sector_strain_at_steps(solution, points, location, nodal)
+        for points, location in located.values()
+    ]
     rest = np.zeros((1, len(pairs), 3))
     strain = np.concatenate([rest, np.stack([pair[0] for pair in pairs], axis=1)])
     return strain, None if nodal is None else np.concatenate(
@@ -272,7 +358,9 @@ def run_sector_strains(solution: Solution, located: Mapping[str, tuple[np.ndarra
     )
 
 
-def locate_sectors(solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None) -> dict[str, tuple[np.ndarray, tuple]]:
+def locate_sectors(
+    solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None
+) -> dict[str, tuple[np.ndarray, tuple]]:
     """sector -> (its reference points in the mesh, their location) (:func:`cardiocal.phantom.sampling.locate_inside`);
     a sector with less than :data:`cardiocal.imaging.bsdir.MIN_INSIDE_FRACTION` of its points in the
     mesh is refused, naming the file ``source`` and the sector."""
@@ -280,12 +368,21 @@ def locate_sectors(solution: Solution, points: Mapping[str, np.ndarray], source:
     for name, sector_points in points.items():
         kept, location = locate_inside(solution, sector_points)
         if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
-            raise InputError(source, f"sectors/{name}/reference_points_mm", f"only {kept.sum()} of its {kept.size} points lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
+            raise InputError(
+                source,
+                f"sectors/{name}/reference_points_mm",
+                f"only {kept.sum()} of its {kept.size} points lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
+            )
         located[name] = (sector_points[:, kept], location)
     return located
 
 
-def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSettings, stopped: Mapping[str, str] = {}) -> dict[str, float]:
+def runs_wanted(
+    analysis: Analysis,
+    problem: PhantomProblem,
+    refine: RefineSettings,
+    stopped: Mapping[str, str] = {},
+) -> dict[str, float]:
     """{FE candidate: value} of the fitted FE candidates whose whole-data estimate is not on a run
     (module docstring); not for a candidate held on a bound other than the baseline's (it cannot be
     named: :func:`cardiocal.discrepancy.selection.extension_on_bound`) or in ``stopped`` (a run of
@@ -293,16 +390,30 @@ def runs_wanted(analysis: Analysis, problem: PhantomProblem, refine: RefineSetti
     wanted = {}
     for entry in analysis.ranking:
         name = entry["name"]
-        if not entry.get("fitted") or name not in FE_CANDIDATES or name not in problem.candidates or name in stopped or entry.get("extension_on_bound"):
+        if (
+            not entry.get("fitted")
+            or name not in FE_CANDIDATES
+            or name not in problem.candidates
+            or name in stopped
+            or entry.get("extension_on_bound")
+        ):
             continue
         (parameter,) = entry["parameters"]
         value, se = float(parameter["value"]), float(parameter["standard_error"])
         runs = next(iter(problem.trajectories.values())).values[name]
         typical = problem.candidates[name].parameters[0].typical
-        if np.min(np.abs(runs - value)) <= max(refine.tolerance_se * se if np.isfinite(se) else 0.0, 1e-6 * typical):
+        if np.min(np.abs(runs - value)) <= max(
+            refine.tolerance_se * se if np.isfinite(se) else 0.0, 1e-6 * typical
+        ):
             continue
         if runs.size - 1 >= refine.max_runs:
-            log.warning("%s: estimate %.4g off its %d FE runs %s; stopped at max_runs", name, value, runs.size, runs.tolist())
+            log.warning(
+                "%s: estimate %.4g off its %d FE runs %s; stopped at max_runs",
+                name,
+                value,
+                runs.size,
+                runs.tolist(),
+            )
             continue
         wanted[name] = value
     return wanted
@@ -316,7 +427,12 @@ def _start_worker(models: dict[str, CaseModel], queue) -> None:
     """Worker initialiser: its cases' models, one BLAS thread, its log records to the parent."""
     _WORKER["models"] = models
     _WORKER["threads"] = threadpool_limits(limits=1)
-    logging.basicConfig(level=logging.INFO, format="%(message)s", handlers=[logging.handlers.QueueHandler(queue)], force=True)
+    logging.basicConfig(
+        level=logging.INFO,
+        format="%(message)s",
+        handlers=[logging.handlers.QueueHandler(queue)],
+        force=True,
+    )
 
 
 def _in_worker(case: str, method: str, args: tuple) -> tuple[CaseTrajectories, float, dict | None]:
@@ -333,19 +449,30 @@ class _Runner:
         self.models = models
         self.pools: dict[str, ProcessPoolExecutor] = {}
         if workers > 1 and len(models) > 1:
-            context = multiprocessing.get_context("fork")  # spawn would rerun a workflow script's module
+            context = multiprocessing.get_context(
+                "fork"
+            )  # spawn would rerun a workflow script's module
             self.queue = context.Queue()
-            self.listener = logging.handlers.QueueListener(self.queue, *logging.getLogger().handlers, respect_handler_level=True)
+            self.listener = logging.handlers.QueueListener(
+                self.queue, *logging.getLogger().handlers, respect_handler_level=True
+            )
             self.listener.start()
             cases = sorted(models)
             for k in range(min(workers, len(cases))):
                 mine = cases[k::workers]
-                pool = ProcessPoolExecutor(1, mp_context=context, initializer=_start_worker, initargs=({case: models[case] for case in mine}, self.queue))
+                pool = ProcessPoolExecutor(
+                    1,
+                    mp_context=context,
+                    initializer=_start_worker,
+                    initargs=({case: models[case] for case in mine}, self.queue),
+                )
                 self.pools.update({case: pool for case in mine})
 
     def call(self, method: str, *args) -> None:
         """``method(*args)`` of every case's model; the first ConvergenceError after all have run."""
-        futures = {case: pool.submit(_in_worker, case, method, args) for case, pool in self.pools.items()}
+        futures = {
+            case: pool.submit(_in_worker, case, method, args) for case, pool in self.pools.items()
+        }
         failures = []
         for case, model in self.models.items():
             try:
@@ -384,14 +511,26 @@ def analyse_on_fe(
     runner = _Runner(models, workers)
     stopped: dict[str, str] = {}
     try:
-        log.info("baseline FE runs of cases %s and slopes of %s", ", ".join(sorted(models)), ", ".join(fe_candidates) or "no FE candidate")
+        log.info(
+            "baseline FE runs of cases %s and slopes of %s",
+            ", ".join(sorted(models)),
+            ", ".join(fe_candidates) or "no FE candidate",
+        )
         runner.call("solve_baseline")
         while True:
             problem = PhantomProblem(
-                {case: cast(CaseTrajectories, model.trajectories) for case, model in models.items()}, measured, candidates, measured_strain
+                {
+                    case: cast(CaseTrajectories, model.trajectories)
+                    for case, model in models.items()
+                },
+                measured,
+                candidates,
+                measured_strain,
             )
             analysis = analyse(
-                problem, settings, library=lambda series, problem=problem: discovery_library(problem, series)  # type: ignore[misc]  # default arg
+                problem,
+                settings,
+                library=lambda series, problem=problem: discovery_library(problem, series),  # type: ignore[misc]  # default arg
             )
             wanted = runs_wanted(analysis, problem, refine, stopped)
             if not wanted:
@@ -403,7 +542,12 @@ def analyse_on_fe(
                 try:
                     runner.call("add_run", name, value)
                 except ConvergenceError as error:  # the candidate keeps the runs it has
-                    log.warning("%s: no FE run at %.5g (%s); its estimate stays on the interpolant of its runs", name, value, error)
+                    log.warning(
+                        "%s: no FE run at %.5g (%s); its estimate stays on the interpolant of its runs",
+                        name,
+                        value,
+                        error,
+                    )
                     stopped[name] = f"no FE run at {value:.5g}: {error}"
     finally:
         runner.close()

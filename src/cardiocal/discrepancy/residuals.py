@@ -37,7 +37,9 @@ def autocorrelation(residual: np.ndarray, max_lag: int) -> np.ndarray:
     denominator = np.sum(centred**2)
     if denominator == 0:
         return np.zeros(max_lag)
-    return np.array([np.sum(centred[h:] * centred[:-h]) / denominator for h in range(1, max_lag + 1)])
+    return np.array(
+        [np.sum(centred[h:] * centred[:-h]) / denominator for h in range(1, max_lag + 1)]
+    )
 
 
 @dataclass(frozen=True)
@@ -69,7 +71,9 @@ class ResidualDiagnostics:
         }
 
 
-def diagnose(series: dict[str, np.ndarray], noise_sd: dict[str, float], n_parameters: int, max_lag: int = 10) -> ResidualDiagnostics:
+def diagnose(
+    series: dict[str, np.ndarray], noise_sd: dict[str, float], n_parameters: int, max_lag: int = 10
+) -> ResidualDiagnostics:
     """Residual diagnostics of named residual series (data - model), each with its noise SD."""
     chi2 = sum(float(np.sum((r / noise_sd[name]) ** 2)) for name, r in series.items())
     n_points = sum(r.size for r in series.values())

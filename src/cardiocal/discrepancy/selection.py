@@ -70,7 +70,9 @@ class DiscrepancyProblem(Protocol):
     conditions: tuple[str, ...]
 
     @property
-    def folds(self) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]: ...  # (train, test) condition names
+    def folds(
+        self,
+    ) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]: ...  # (train, test) condition names
 
     noise_sd: dict[str, float]  # series name -> measurement noise SD (data units)
     #: parameters fitted inside ``residuals`` that are not reported (e.g. one offset a series);
@@ -82,7 +84,13 @@ class DiscrepancyProblem(Protocol):
         one witness share its model error, witnesses are taken as independent
         (:func:`witness_covariance`)."""
 
-    def residuals(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray, conditions: tuple[str, ...]) -> dict[str, np.ndarray]:
+    def residuals(
+        self,
+        base: np.ndarray,
+        candidate: Candidate | None,
+        extension: np.ndarray,
+        conditions: tuple[str, ...],
+    ) -> dict[str, np.ndarray]:
         """(model - data) in data units, one array per named series, for the given conditions."""
 
     # Optional: ``residuals_batch(rows, candidate, conditions) -> list[dict]``, the residuals of many
@@ -91,7 +99,12 @@ class DiscrepancyProblem(Protocol):
     # sensitivities in one call; without it, ``residuals`` is called row by row.
 
 
-def _evaluate(problem: DiscrepancyProblem, candidate: Candidate | None, rows: list[tuple[np.ndarray, np.ndarray]], conditions: tuple[str, ...]) -> list[dict[str, np.ndarray]]:
+def _evaluate(
+    problem: DiscrepancyProblem,
+    candidate: Candidate | None,
+    rows: list[tuple[np.ndarray, np.ndarray]],
+    conditions: tuple[str, ...],
+) -> list[dict[str, np.ndarray]]:
     """Residual series of every (base, extension) row: one batched call if the family offers one."""
     batch = getattr(problem, "residuals_batch", None)
     if batch is not None:
@@ -136,7 +149,9 @@ class Settings:
 
     def __post_init__(self) -> None:
         if self.parameter_error not in ("refit", "linearised"):
-            raise ValueError(f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}")
+            raise ValueError(
+                f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}"
+            )
 
 
 def scaled_pinv(information: np.ndarray) -> np.ndarray:
@@ -151,7 +166,12 @@ def scaled_pinv(information: np.ndarray) -> np.ndarray:
     return np.linalg.pinv(information / np.outer(d, d)) / np.outer(d, d)
 
 
-def witness_covariance(jacobian: np.ndarray, whitened: np.ndarray, rows: Sequence[tuple[str, int]], witness_of: Callable[[str], str]) -> tuple[np.ndarray, int]:
+def witness_covariance(
+    jacobian: np.ndarray,
+    whitened: np.ndarray,
+    rows: Sequence[tuple[str, int]],
+    witness_of: Callable[[str], str],
+) -> tuple[np.ndarray, int]:
     """Cluster-robust (sandwich) covariance of a least-squares fit whose model error is shared
     within a witness and independent between witnesses, and the number of witnesses G.
 
@@ -169,7 +189,9 @@ def witness_covariance(jacobian: np.ndarray, whitened: np.ndarray, rows: Sequenc
     start = 0
     for name, size in rows:
         block = slice(start, start + size)
-        scores[witness_of(name)] = scores.get(witness_of(name), 0.0) + jacobian[block].T @ whitened[block]
+        scores[witness_of(name)] = (
+            scores.get(witness_of(name), 0.0) + jacobian[block].T @ whitened[block]
+        )
         start += size
     count = len(scores)
     inverse = scaled_pinv(jacobian.T @ jacobian)
@@ -232,7 +254,9 @@ class Fit:
         vanishes along some directions, where the noise still bounds what the data can tell."""
         if self.witness_covariance is None:
             return None
-        return np.maximum(np.sqrt(np.clip(np.diag(self.witness_covariance), 0, None)), self.standard_errors)
+        return np.maximum(
+            np.sqrt(np.clip(np.diag(self.witness_covariance), 0, None)), self.standard_errors
+        )
 
     def ci95(self) -> np.ndarray:
         """(n, 2) 95 % intervals: value +- t_(G-1, 0.975) times the witness standard error with G
@@ -254,18 +278,30 @@ class Fit:
     @property
     def uncertainty_method(self) -> str:
         """What produced the intervals, in full (the JSON's ``uncertainty_method``)."""
-        return UNCERTAINTY_METHODS[self._method].format(g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1)
+        return UNCERTAINTY_METHODS[self._method].format(
+            g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1
+        )
 
     @property
     def uncertainty_label(self) -> str:
         """The same in a few words, for a sentence."""
-        return UNCERTAINTY_LABELS[self._method].format(g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1)
+        return UNCERTAINTY_LABELS[self._method].format(
+            g=self.witnesses, kind=self.witness_kind, dof=self.witnesses - 1
+        )
 
     def parameter_table(self) -> list[dict]:
         robust = self.model_error_standard_errors
         rows = []
-        for k, (n, v, s, u, ci) in enumerate(zip(self.names, self.values, self.standard_errors, self.units, self.ci95())):
-            row = {"name": n, "value": float(v), "standard_error": float(s), "units": u, "ci95": [float(ci[0]), float(ci[1])]}
+        for k, (n, v, s, u, ci) in enumerate(
+            zip(self.names, self.values, self.standard_errors, self.units, self.ci95())
+        ):
+            row = {
+                "name": n,
+                "value": float(v),
+                "standard_error": float(s),
+                "units": u,
+                "ci95": [float(ci[0]), float(ci[1])],
+            }
             if robust is not None:
                 row["model_error_standard_error"] = float(robust[k])
             rows.append(row)
@@ -280,7 +316,10 @@ UNCERTAINTY_METHODS = {
     ),
     "noise": "noise only (white measurement noise, covariance (J^T J)^-1 max(1, reduced chi^2)); 95 % intervals +- 1.96 SE, clipped to the bounds",
 }
-UNCERTAINTY_LABELS = {"witness": "model error from the spread over {g} {kind}, t with {dof} degrees of freedom", "noise": "noise only"}
+UNCERTAINTY_LABELS = {
+    "witness": "model error from the spread over {g} {kind}, t with {dof} degrees of freedom",
+    "noise": "noise only",
+}
 
 
 def _parameters(problem: DiscrepancyProblem, candidate: Candidate | None) -> tuple[Parameter, ...]:
@@ -296,7 +335,13 @@ def _split(problem: DiscrepancyProblem, values: np.ndarray) -> tuple[np.ndarray,
     return values[:n_base], values[n_base:]
 
 
-def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...], settings: Settings = Settings(), start: np.ndarray | None = None) -> Fit:
+def fit(
+    problem: DiscrepancyProblem,
+    candidate: Candidate | None,
+    conditions: tuple[str, ...],
+    settings: Settings = Settings(),
+    start: np.ndarray | None = None,
+) -> Fit:
     """Bounded least-squares fit of the baseline (``candidate=None``) or of one extension."""
     parameters = _parameters(problem, candidate)
     names = tuple(p.name for p in parameters)
@@ -304,7 +349,11 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     lower = np.array([p.lower for p in parameters], dtype=float)
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
-    x0 = np.array([p.initial for p in parameters], dtype=float) if start is None else np.asarray(start, dtype=float)
+    x0 = (
+        np.array([p.initial for p in parameters], dtype=float)
+        if start is None
+        else np.asarray(start, dtype=float)
+    )
     # strictly inside the bounds: the trust-region reflective method scales steps by the distance
     # to a bound, so a start on a bound (the baseline value 0 of a one-sided extension) never moves
     margin = np.minimum(1e-2 * typical, 0.25 * (upper - lower))
@@ -320,9 +369,17 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
     # converged and the fit stopped far from the optimum. In z every parameter is O(1), the test is
     # relative to each, and the relative finite-difference step of the unbatched
     # path, difference_step max(1, |z|), is the batched path's difference_step max(|x|, typical).
-    tolerances = {"ftol": settings.tolerance, "xtol": settings.tolerance, "gtol": settings.tolerance}
+    tolerances = {
+        "ftol": settings.tolerance,
+        "xtol": settings.tolerance,
+        "gtol": settings.tolerance,
+    }
     scale = 1.0 if settings.x_scale == "typical" else settings.x_scale
-    batched = _BatchedEvaluation(problem, candidate, conditions, upper, typical, settings.difference_step) if hasattr(problem, "residuals_batch") else None
+    batched = (
+        _BatchedEvaluation(problem, candidate, conditions, upper, typical, settings.difference_step)
+        if hasattr(problem, "residuals_batch")
+        else None
+    )
     if parameters and batched is not None:
         result = optimize.least_squares(
             lambda z: batched.whitened(z * typical),
@@ -336,18 +393,35 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         )
     elif parameters:
         result = optimize.least_squares(
-            lambda z: whitened(z * typical), x0 / typical, bounds=(lower / typical, upper / typical), x_scale=scale, diff_step=settings.difference_step, max_nfev=settings.max_nfev, method="trf", **tolerances
+            lambda z: whitened(z * typical),
+            x0 / typical,
+            bounds=(lower / typical, upper / typical),
+            x_scale=scale,
+            diff_step=settings.difference_step,
+            max_nfev=settings.max_nfev,
+            method="trf",
+            **tolerances,
         )
     ending: dict[str, Any]
     if parameters:
         values, jacobian = result.x * typical, result.jac / typical
-        ending = {"evaluations": int(result.nfev), "converged": bool(result.status > 0), "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0)}
+        ending = {
+            "evaluations": int(result.nfev),
+            "converged": bool(result.status > 0),
+            "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0),
+        }
         if ending["at_bounds"] and batched is None:
-            jacobian = _feasible_jacobian(whitened, values, lower, upper, typical, settings.difference_step)
+            jacobian = _feasible_jacobian(
+                whitened, values, lower, upper, typical, settings.difference_step
+            )
     else:
         values, jacobian, ending = x0, np.zeros((0, 0)), {}
     base, extension = _split(problem, values)
-    series = batched.series(values) if parameters and batched is not None else problem.residuals(base, candidate, extension, conditions)
+    series = (
+        batched.series(values)
+        if parameters and batched is not None
+        else problem.residuals(base, candidate, extension, conditions)
+    )
     f = _whiten(problem, series)
     chi2 = float(f @ f)
     n_points = f.size
@@ -358,7 +432,9 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         reduced, information = 1.0, np.zeros((0, 0))
     if parameters and hasattr(problem, "witness"):
         rows = [(name, np.size(r)) for name, r in series.items()]
-        ending["witness_covariance"], ending["witnesses"] = witness_covariance(jacobian, f, rows, problem.witness)
+        ending["witness_covariance"], ending["witnesses"] = witness_covariance(
+            jacobian, f, rows, problem.witness
+        )
         ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
     covariance = scaled_pinv(information) * max(1.0, reduced) if parameters else information
     if parameters:
@@ -368,10 +444,29 @@ def fit(problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tu
         inert = np.flatnonzero(np.diag(information) == 0.0)
         covariance[inert, :] = covariance[:, inert] = 0.0
         covariance[inert, inert] = (upper[inert] - lower[inert]) ** 2
-    return Fit(candidate, values, covariance, information, chi2, n_points, series, names, units, bounds=(lower, upper), **ending)
+    return Fit(
+        candidate,
+        values,
+        covariance,
+        information,
+        chi2,
+        n_points,
+        series,
+        names,
+        units,
+        bounds=(lower, upper),
+        **ending,
+    )
 
 
-def _feasible_jacobian(whitened: Callable[[np.ndarray], np.ndarray], values: np.ndarray, lower: np.ndarray, upper: np.ndarray, typical: np.ndarray, relative_step: float) -> np.ndarray:
+def _feasible_jacobian(
+    whitened: Callable[[np.ndarray], np.ndarray],
+    values: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    typical: np.ndarray,
+    relative_step: float,
+) -> np.ndarray:
     """Forward differences of the whitened residuals at ``values``, each step of relative_step
     max(|x|, typical) into the feasible side: the Jacobian at an optimum on a bound (there scipy's
     returned one can vanish, leaving a zero information and a zero standard error)."""
@@ -391,8 +486,22 @@ class _BatchedEvaluation:
     batched call (steps of ``relative_step`` max(|x|, typical) into the feasible side of each parameter); the
     Jacobian of every trial point comes with its residual, at no extra simulation."""
 
-    def __init__(self, problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...], upper: np.ndarray, typical: np.ndarray, relative_step: float):
-        self.problem, self.candidate, self.conditions, self.upper, self.typical = problem, candidate, conditions, upper, typical
+    def __init__(
+        self,
+        problem: DiscrepancyProblem,
+        candidate: Candidate | None,
+        conditions: tuple[str, ...],
+        upper: np.ndarray,
+        typical: np.ndarray,
+        relative_step: float,
+    ):
+        self.problem, self.candidate, self.conditions, self.upper, self.typical = (
+            problem,
+            candidate,
+            conditions,
+            upper,
+            typical,
+        )
         self.relative_step = relative_step
         self._key: bytes | None = None
 
@@ -403,10 +512,17 @@ class _BatchedEvaluation:
         step = self.relative_step * np.maximum(np.abs(values), self.typical)
         step = np.where(values + step > self.upper, -step, step)
         points = np.vstack([values, values + np.diag(step)])
-        evaluated = _evaluate(self.problem, self.candidate, [_split(self.problem, point) for point in points], self.conditions)
+        evaluated = _evaluate(
+            self.problem,
+            self.candidate,
+            [_split(self.problem, point) for point in points],
+            self.conditions,
+        )
         whitened = [_whiten(self.problem, series) for series in evaluated]
         self._key, self._series, self._f = values.tobytes(), evaluated[0], whitened[0]
-        self._jacobian = np.stack([(w - whitened[0]) / h for w, h in zip(whitened[1:], step)], axis=1)
+        self._jacobian = np.stack(
+            [(w - whitened[0]) / h for w, h in zip(whitened[1:], step)], axis=1
+        )
 
     def whitened(self, values: np.ndarray) -> np.ndarray:
         self._at(values)
@@ -421,7 +537,9 @@ class _BatchedEvaluation:
         return self._series
 
 
-def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]) -> tuple[float, float, np.ndarray]:
+def score_test(
+    problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, conditions: tuple[str, ...]
+) -> tuple[float, float, np.ndarray]:
     """Score (Lagrange-multiplier) statistic of ``candidate`` at the baseline fit, its p-value, and
     the one-step (Gauss-Newton) estimate of the extension's parameters, -I^{-1} g, which starts
     the extension's fit.
@@ -442,7 +560,10 @@ def score_test(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate,
         shifted, actual = _base_step(base, index, parameter)
         rows.append((shifted, np.zeros(candidate.size)))
         steps.append(actual)
-    columns = [(_whiten(problem, series) - f) / step for series, step in zip(_evaluate(problem, candidate, rows, conditions), steps)]
+    columns = [
+        (_whiten(problem, series) - f) / step
+        for series, step in zip(_evaluate(problem, candidate, rows, conditions), steps)
+    ]
     j_extension = np.stack(columns[: candidate.size], axis=1)
     if len(problem.base_parameters):
         j_base = np.stack(columns[candidate.size :], axis=1)
@@ -477,7 +598,14 @@ def _base_step(base: np.ndarray, index: int, parameter: Parameter) -> tuple[np.n
     return shifted, actual
 
 
-def backtracked_start(problem: DiscrepancyProblem, baseline: Fit, candidate: Candidate, one_step: np.ndarray, conditions: tuple[str, ...], halvings: int) -> np.ndarray:
+def backtracked_start(
+    problem: DiscrepancyProblem,
+    baseline: Fit,
+    candidate: Candidate,
+    one_step: np.ndarray,
+    conditions: tuple[str, ...],
+    halvings: int,
+) -> np.ndarray:
     """The one-step (Gauss-Newton) estimate of the extension's parameters, clipped to their bounds
     and halved towards 0 until its chi^2 (the base parameters at the baseline fit) is below the
     baseline's, at most ``halvings`` times. The score test's linearisation can send a strongly
@@ -498,7 +626,9 @@ def backtracked_start(problem: DiscrepancyProblem, baseline: Fit, candidate: Can
 
 def _extra_starts(candidate: Candidate, direction: np.ndarray, count: int) -> list[np.ndarray]:
     """``count`` starts between 0 and the bound each parameter's score direction points to."""
-    bounds = np.array([p.upper if d >= 0 else p.lower for p, d in zip(candidate.parameters, direction)])
+    bounds = np.array(
+        [p.upper if d >= 0 else p.lower for p, d in zip(candidate.parameters, direction)]
+    )
     return [bounds * k / (count + 1) for k in range(1, count + 1)]
 
 
@@ -535,10 +665,17 @@ class HeldOut:
         wanted = set(folds)
         keep = [i for i, f in enumerate(self.fold) if f in wanted]
         names = [self.names[i] for i in keep] if self.names else []
-        return HeldOut([self.series[i] for i in keep], [self.fold[i] for i in keep], [self.adjusted_sums[i] for i in keep], names)
+        return HeldOut(
+            [self.series[i] for i in keep],
+            [self.fold[i] for i in keep],
+            [self.adjusted_sums[i] for i in keep],
+            names,
+        )
 
 
-def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequence[np.ndarray], information: np.ndarray) -> list[float]:
+def parameter_adjusted_sums(
+    series: Sequence[np.ndarray], sensitivities: Sequence[np.ndarray], information: np.ndarray
+) -> list[float]:
     """Each held-out series' sum of squares with the fitted parameters' error taken out, the
     generalised-least-squares form of a regression's prediction interval.
 
@@ -561,7 +698,9 @@ def parameter_adjusted_sums(series: Sequence[np.ndarray], sensitivities: Sequenc
     return [s - float(g @ pulled) for s, g in zip(sums, g_each)]
 
 
-def refit_adjusted_sums(in_sample: Sequence[np.ndarray], predicted: Sequence[np.ndarray], compromise: float) -> list[float]:
+def refit_adjusted_sums(
+    in_sample: Sequence[np.ndarray], predicted: Sequence[np.ndarray], compromise: float
+) -> list[float]:
     """Each held-out series' sum of squares with the fitted parameters' error taken out, exactly:
     the chi^2 that the fold's test conditions add to a fit of every condition.
 
@@ -590,7 +729,12 @@ def refit_adjusted_sums(in_sample: Sequence[np.ndarray], predicted: Sequence[np.
     return [float(v) for v in own + max(compromise, 0.0) * weights / weights.sum()]
 
 
-def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings: Settings, whole: Fit | None = None) -> HeldOut:
+def held_out(
+    problem: DiscrepancyProblem,
+    candidate: Candidate | None,
+    settings: Settings,
+    whole: Fit | None = None,
+) -> HeldOut:
     """Fit on each fold's training conditions, predict its test conditions, and take the fitted
     parameters' error out of the predicted series' sums of squares (``settings.parameter_error``:
     :func:`refit_adjusted_sums` from ``whole``, the fit on every condition (fitted here if not
@@ -602,14 +746,21 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
     upper = np.array([p.upper for p in parameters], dtype=float)
     typical = np.array([p.typical for p in parameters], dtype=float)
     # every series of the fit on all conditions, whitened, and its sum of squares (the refit form)
-    whole_whitened = {name: np.ravel(r) / problem.noise_sd[name] for name, r in whole.series.items()}
+    whole_whitened = {
+        name: np.ravel(r) / problem.noise_sd[name] for name, r in whole.series.items()
+    }
     whole_sums = {name: float(w @ w) for name, w in whole_whitened.items()}
     out = HeldOut()
     for index, (train, test) in enumerate(problem.folds):
         trained = fit(problem, candidate, train, settings, whole.values)
         if linearised:
-            evaluation = _BatchedEvaluation(problem, candidate, test, upper, typical, settings.difference_step)
-            predicted, sensitivity = evaluation.series(trained.values), evaluation.jacobian(trained.values)
+            evaluation = _BatchedEvaluation(
+                problem, candidate, test, upper, typical, settings.difference_step
+            )
+            predicted, sensitivity = (
+                evaluation.series(trained.values),
+                evaluation.jacobian(trained.values),
+            )
         else:
             base, extension = _split(problem, trained.values)
             predicted = problem.residuals(base, candidate, extension, test)
@@ -619,10 +770,16 @@ def held_out(problem: DiscrepancyProblem, candidate: Candidate | None, settings:
         out.names += list(predicted)
         if linearised:
             rows = np.cumsum([0] + [w.size for w in whitened])
-            out.adjusted_sums += parameter_adjusted_sums(whitened, [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])], trained.information)
+            out.adjusted_sums += parameter_adjusted_sums(
+                whitened,
+                [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])],
+                trained.information,
+            )
         else:
             compromise = sum(whole_sums[name] for name in trained.series) - trained.chi2
-            out.adjusted_sums += refit_adjusted_sums([whole_whitened[name] for name in predicted], whitened, compromise)
+            out.adjusted_sums += refit_adjusted_sums(
+                [whole_whitened[name] for name in predicted], whitened, compromise
+            )
     return out
 
 
@@ -640,7 +797,13 @@ def heldout_gain(before: HeldOut, after: HeldOut) -> float:
     return _gain_percent(sum(before.adjusted_sums), sum(after.adjusted_sums))
 
 
-def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int, witness: Callable[[str], str] | None = None) -> tuple[float, float]:
+def bootstrap_gain(
+    before: HeldOut,
+    after: HeldOut,
+    samples: int,
+    seed: int,
+    witness: Callable[[str], str] | None = None,
+) -> tuple[float, float]:
     """95 % interval of :func:`heldout_gain`, resampling whole held-out series, or with ``witness``
     (the family's :meth:`DiscrepancyProblem.witness`) whole witnesses: every held-out series of a
     marker or a twitch together, since they share its model error."""
@@ -649,7 +812,9 @@ def bootstrap_gain(before: HeldOut, after: HeldOut, samples: int, seed: int, wit
     sum_after = np.array(after.adjusted_sums, dtype=float)
     if witness is not None:
         if before.names != after.names:
-            raise ValueError("the held-out series before and after the extension must be the same series")
+            raise ValueError(
+                "the held-out series before and after the extension must be the same series"
+            )
         groups = sorted({witness(name) for name in before.names})
         member = np.array([groups.index(witness(name)) for name in before.names])
         sum_before = np.bincount(member, weights=sum_before, minlength=len(groups))
@@ -699,7 +864,11 @@ class Analysis:
 
     def best_explained_fraction(self) -> tuple[str | None, float | None]:
         """The fitted candidate that explains the largest share of the excess misfit, and that share."""
-        shares = [(e["explained_fraction"], e["name"]) for e in self.ranking if e.get("explained_fraction") is not None]
+        shares = [
+            (e["explained_fraction"], e["name"])
+            for e in self.ranking
+            if e.get("explained_fraction") is not None
+        ]
         if not shares:
             return None, None
         share, name = max(shares)
@@ -713,9 +882,20 @@ class Analysis:
             return []
         low = self.explained_fraction_ci95[0]
         return [
-            {key: e.get(key) for key in ("name", "explained_fraction", "explained_fraction_ci95", "eligible", "extension_on_bound")}
+            {
+                key: e.get(key)
+                for key in (
+                    "name",
+                    "explained_fraction",
+                    "explained_fraction_ci95",
+                    "eligible",
+                    "extension_on_bound",
+                )
+            }
             for e in self.ranking
-            if e["name"] not in (self.cause, "baseline") and e.get("explained_fraction_ci95") is not None and e["explained_fraction_ci95"][1] >= low
+            if e["name"] not in (self.cause, "baseline")
+            and e.get("explained_fraction_ci95") is not None
+            and e["explained_fraction_ci95"][1] >= low
         ]
 
     def candidate_count(self) -> int:
@@ -742,24 +922,38 @@ class Analysis:
                 best = f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %{self._unnamed_parameters_in_words(name)}"
             text = f"{misses}; none of the {self.candidate_count()} candidates explains it ({best}): unexplained"
         else:
-            assert self.explained_fraction_ci95 is not None and self.explained_fraction is not None and self.extended is not None
+            assert (
+                self.explained_fraction_ci95 is not None
+                and self.explained_fraction is not None
+                and self.extended is not None
+            )
             rest = self.remaining_misfit
             low_f, high_f = self.explained_fraction_ci95
             text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
             for rival in self.rivals():
                 r_low, r_high = rival["explained_fraction_ci95"]
-                held = f", with {' and '.join(rival['extension_on_bound'])} on its bound" if rival.get("extension_on_bound") else ""
+                held = (
+                    f", with {' and '.join(rival['extension_on_bound'])} on its bound"
+                    if rival.get("extension_on_bound")
+                    else ""
+                )
                 text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %{held})"
             ending = self.extended.status()
             if not ending["converged"] or ending["at_bounds"]:
                 text += f" (its fit {ending['in_words']})"
             if self.verdict == "named":
-                return text + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
+                return (
+                    text
+                    + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
+                )
             text += f", but {rest.rms_noise_sds:.3g} noise SDs remain ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, above {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
         if self.discovery is not None and self.discovery.terms:
             text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
         else:
-            text += "; no term of the library lowers the held-out misfit, " + self._fit_residuals_in_words()
+            text += (
+                "; no term of the library lowers the held-out misfit, "
+                + self._fit_residuals_in_words()
+            )
         return text
 
     def stated_uncertainty_method(self, best_name: str | None) -> str:
@@ -768,7 +962,9 @@ class Analysis:
         quotes, :meth:`_unnamed_parameters_in_words`), else the baseline's."""
         if self.extended is not None:
             return self.extended.uncertainty_method
-        row = next((e for e in self.ranking if e["name"] == best_name and "uncertainty_method" in e), None)
+        row = next(
+            (e for e in self.ranking if e["name"] == best_name and "uncertainty_method" in e), None
+        )
         return row["uncertainty_method"] if row else self.baseline.uncertainty_method
 
     def _unnamed_parameters_in_words(self, name: str) -> str:
@@ -795,17 +991,27 @@ class Analysis:
     def extension_parameters(self) -> list[dict]:
         if self.extended is None:
             return []
-        return self.extended.parameter_table()[len(self.baseline.values):]
+        return self.extended.parameter_table()[len(self.baseline.values) :]
 
     def base_parameter_shift(self) -> list[dict]:
         if self.extended is None:
             return []
         after = self.extended.parameter_table()[: len(self.baseline.values)]
+
         def se(row: dict) -> float:  # the stated method's (uncertainty_method)
             return row.get("model_error_standard_error", row["standard_error"])
 
         return [
-            {"name": b["name"], "units": b["units"], "baseline": b["value"], "baseline_se": se(b), "baseline_ci95": b["ci95"], "extended": a["value"], "extended_se": se(a), "extended_ci95": a["ci95"]}
+            {
+                "name": b["name"],
+                "units": b["units"],
+                "baseline": b["value"],
+                "baseline_se": se(b),
+                "baseline_ci95": b["ci95"],
+                "extended": a["value"],
+                "extended_se": se(a),
+                "extended_ci95": a["ci95"],
+            }
             for b, a in zip(self.baseline.parameter_table(), after)
         ]
 
@@ -821,7 +1027,9 @@ class Analysis:
             "baseline_misfit": self.baseline_misfit.as_dict(),
             "remaining_misfit": self.remaining_misfit.as_dict(),
             "explained_fraction": self.explained_fraction,
-            "explained_fraction_ci95": list(self.explained_fraction_ci95) if self.explained_fraction_ci95 else None,
+            "explained_fraction_ci95": list(self.explained_fraction_ci95)
+            if self.explained_fraction_ci95
+            else None,
             "best_candidate": {"name": best_name, "explained_fraction": best_share},
             "rivals": self.rivals(),
             "gain_percent": self.gain_percent,
@@ -833,7 +1041,9 @@ class Analysis:
             "baseline_fit": self.baseline.status(),
             "base_parameter_shift": self.base_parameter_shift(),
             "diagnostics_before": self.diagnostics_before.as_dict(),
-            "diagnostics_after": self.diagnostics_after.as_dict() if self.diagnostics_after else None,
+            "diagnostics_after": self.diagnostics_after.as_dict()
+            if self.diagnostics_after
+            else None,
             "discovery": self.discovery.as_dict() if self.discovery else None,
         }
 
@@ -849,7 +1059,8 @@ def extension_on_bound(candidate: Candidate, fit_: Fit) -> list[str]:
     return [
         p.name
         for p, value in zip(candidate.parameters, extension)
-        if p.name in fit_.at_bounds and (p.lower if abs(value - p.lower) <= abs(value - p.upper) else p.upper) != 0.0
+        if p.name in fit_.at_bounds
+        and (p.lower if abs(value - p.lower) <= abs(value - p.upper) else p.upper) != 0.0
     ]
 
 
@@ -859,7 +1070,11 @@ def _log_ending(name: str, fit_: Fit) -> None:
         log.warning("%s fit %s", name, fit_.status()["in_words"])
 
 
-def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), library: Callable[[dict[str, np.ndarray]], Library] | None = None) -> Analysis:
+def analyse(
+    problem: DiscrepancyProblem,
+    settings: Settings = Settings(),
+    library: Callable[[dict[str, np.ndarray]], Library] | None = None,
+) -> Analysis:
     """The whole method of the module docstring, on all of ``problem``'s conditions.
 
     ``library`` builds the discovery's library of terms from the residual series (model - data)
@@ -872,11 +1087,20 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
     nuisance = getattr(problem, "nuisance_parameters", 0)
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     baseline_out = held_out(problem, None, settings, baseline)
-    baseline_misfit = misfit_test(baseline_out.series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums)
+    baseline_misfit = misfit_test(
+        baseline_out.series,
+        verdict_settings.noise_tolerance,
+        verdict_settings.alpha,
+        settings.bootstrap_samples,
+        settings.seed,
+        baseline_out.adjusted_sums,
+    )
 
     scored, one_steps = [], {}
     for candidate in problem.candidates.values():
-        statistic, p_value, one_steps[candidate.name] = score_test(problem, baseline, candidate, conditions)
+        statistic, p_value, one_steps[candidate.name] = score_test(
+            problem, baseline, candidate, conditions
+        )
         scored.append((statistic, p_value, candidate))
     scored.sort(key=lambda item: -item[0])
     to_fit = scored[: settings.fit_top]
@@ -884,19 +1108,42 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
 
     ranking, eligible = [], []
     for statistic, p_value, candidate in scored:
-        entry = {"name": candidate.name, "meaning": candidate.meaning, "score": statistic, "score_p_value": p_value, "fitted": False}
+        entry = {
+            "name": candidate.name,
+            "meaning": candidate.meaning,
+            "score": statistic,
+            "score_p_value": p_value,
+            "fitted": False,
+        }
         if (statistic, p_value, candidate) in to_fit:
             first = one_steps[candidate.name]
             if settings.start_backtracking:
-                first = backtracked_start(problem, baseline, candidate, first, conditions, settings.start_backtracking)
-            extended = fit(problem, candidate, conditions, settings, np.concatenate([baseline.values, first]))
+                first = backtracked_start(
+                    problem, baseline, candidate, first, conditions, settings.start_backtracking
+                )
+            extended = fit(
+                problem, candidate, conditions, settings, np.concatenate([baseline.values, first])
+            )
             for value in _extra_starts(candidate, one_steps[candidate.name], settings.extra_starts):
-                other = fit(problem, candidate, conditions, settings, np.concatenate([baseline.values, value]))
+                other = fit(
+                    problem,
+                    candidate,
+                    conditions,
+                    settings,
+                    np.concatenate([baseline.values, value]),
+                )
                 extended = other if other.chi2 < extended.chi2 else extended
             delta = baseline.chi2 - extended.chi2
             lrt_p = _lrt_p_value(delta, candidate, extended)
             out = held_out(problem, candidate, settings, extended)
-            share, share_ci = explained_fraction(baseline_out.series, out.series, settings.bootstrap_samples, settings.seed, baseline_out.adjusted_sums, out.adjusted_sums)
+            share, share_ci = explained_fraction(
+                baseline_out.series,
+                out.series,
+                settings.bootstrap_samples,
+                settings.seed,
+                baseline_out.adjusted_sums,
+                out.adjusted_sums,
+            )
             gain = heldout_gain(baseline_out, out)
             entry.update(
                 fitted=True,
@@ -909,34 +1156,107 @@ def analyse(problem: DiscrepancyProblem, settings: Settings = Settings(), librar
                 raw_heldout_gain_percent=100 * (1 - out.rmse / baseline_out.rmse),
                 explained_fraction=share,
                 explained_fraction_ci95=list(share_ci) if share_ci else None,
-                parameters=extended.parameter_table()[len(baseline.values):],
+                parameters=extended.parameter_table()[len(baseline.values) :],
                 uncertainty_method=extended.uncertainty_method,
                 fit_status=extended.status(),
             )
             _log_ending(candidate.name, extended)
             entry["extension_on_bound"] = extension_on_bound(candidate, extended)
-            entry["eligible"] = bool(lrt_p < alpha and out.adjusted_rms < baseline_out.adjusted_rms and gain >= settings.min_gain_percent and not entry["extension_on_bound"])
+            entry["eligible"] = bool(
+                lrt_p < alpha
+                and out.adjusted_rms < baseline_out.adjusted_rms
+                and gain >= settings.min_gain_percent
+                and not entry["extension_on_bound"]
+            )
             if entry["eligible"]:
                 eligible.append((out.adjusted_rms, candidate, extended, out, share, share_ci))
         ranking.append(entry)
-    ranking.append({"name": "baseline", "fitted": True, "aic": baseline.aic(), "bic": baseline.bic(), "heldout_rmse": baseline_out.rmse, "score": 0.0, "fit_status": baseline.status()})
+    ranking.append(
+        {
+            "name": "baseline",
+            "fitted": True,
+            "aic": baseline.aic(),
+            "bic": baseline.bic(),
+            "heldout_rmse": baseline_out.rmse,
+            "score": 0.0,
+            "fit_status": baseline.status(),
+        }
+    )
 
     chosen = min(eligible, key=lambda item: item[0]) if eligible else None
     after_misfit = None
     if chosen is not None:
-        after_misfit = misfit_test(chosen[3].series, verdict_settings.noise_tolerance, verdict_settings.alpha, settings.bootstrap_samples, settings.seed, chosen[3].adjusted_sums)
-    verdict = decide(baseline_misfit, chosen[1].name if chosen else None, chosen[4] if chosen else None, after_misfit, verdict_settings)
+        after_misfit = misfit_test(
+            chosen[3].series,
+            verdict_settings.noise_tolerance,
+            verdict_settings.alpha,
+            settings.bootstrap_samples,
+            settings.seed,
+            chosen[3].adjusted_sums,
+        )
+    verdict = decide(
+        baseline_misfit,
+        chosen[1].name if chosen else None,
+        chosen[4] if chosen else None,
+        after_misfit,
+        verdict_settings,
+    )
     if verdict in ("none", "unexplained"):
-        analysis = Analysis(verdict, verdict, baseline, None, before, None, ranking, baseline_out, None, None, None, baseline_misfit, baseline_misfit, None, None)
+        analysis = Analysis(
+            verdict,
+            verdict,
+            baseline,
+            None,
+            before,
+            None,
+            ranking,
+            baseline_out,
+            None,
+            None,
+            None,
+            baseline_misfit,
+            baseline_misfit,
+            None,
+            None,
+        )
     else:
         assert chosen is not None and after_misfit is not None
         _, candidate, extended, out, share, share_ci = chosen
         after = diagnose(extended.series, problem.noise_sd, extended.n_parameters + nuisance)
         gain = heldout_gain(baseline_out, out)
-        ci = bootstrap_gain(baseline_out, out, settings.bootstrap_samples, settings.seed, getattr(problem, "witness", None))
-        analysis = Analysis(verdict, candidate.name, baseline, extended, before, after, ranking, baseline_out, out, gain, ci, baseline_misfit, after_misfit, share, share_ci)
+        ci = bootstrap_gain(
+            baseline_out,
+            out,
+            settings.bootstrap_samples,
+            settings.seed,
+            getattr(problem, "witness", None),
+        )
+        analysis = Analysis(
+            verdict,
+            candidate.name,
+            baseline,
+            extended,
+            before,
+            after,
+            ranking,
+            baseline_out,
+            out,
+            gain,
+            ci,
+            baseline_misfit,
+            after_misfit,
+            share,
+            share_ci,
+        )
     if library is not None and verdict in ("unexplained", "partial"):
         adopted = analysis.extended if analysis.extended is not None else baseline
         misfit = {name: -np.asarray(r, dtype=float) for name, r in adopted.series.items()}
-        analysis.discovery = discover(library(adopted.series), misfit, problem.noise_sd, problem.folds, settings.discovery, analysis.cause if analysis.extended else "baseline")
+        analysis.discovery = discover(
+            library(adopted.series),
+            misfit,
+            problem.noise_sd,
+            problem.folds,
+            settings.discovery,
+            analysis.cause if analysis.extended else "baseline",
+        )
     return analysis

@@ -65,7 +65,9 @@ VERDICTS = ("none", "named", "partial", "unexplained")
 
 def _sums(series: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Sum of squares and sample count of every held-out series."""
-    return np.array([float(np.sum(s**2)) for s in series]), np.array([s.size for s in series], dtype=float)
+    return np.array([float(np.sum(s**2)) for s in series]), np.array(
+        [s.size for s in series], dtype=float
+    )
 
 
 def _resamples(count: int, samples: int, seed: int) -> np.ndarray:
@@ -106,7 +108,14 @@ class MisfitTest:
         }
 
 
-def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, samples: int, seed: int, adjusted_sums: Sequence[float] | None = None) -> MisfitTest:
+def misfit_test(
+    series: Sequence[np.ndarray],
+    tolerance: float,
+    alpha: float,
+    samples: int,
+    seed: int,
+    adjusted_sums: Sequence[float] | None = None,
+) -> MisfitTest:
     """The test of the module docstring on whitened held-out ``series`` with their parameter-adjusted
     sums of squares S_s (None: exact parameters, S_s = the series' own sum of squares)."""
     raw, counts = _sums(series)
@@ -114,7 +123,9 @@ def misfit_test(series: Sequence[np.ndarray], tolerance: float, alpha: float, sa
     picks = _resamples(sums.size, samples, seed)
     resampled = sums[picks].sum(axis=1) / counts[picks].sum(axis=1)
     right_model = np.random.default_rng(seed + 1).chisquare(counts.sum(), samples) / counts.sum()
-    low, high = np.sqrt(np.percentile(raw[picks].sum(axis=1) / counts[picks].sum(axis=1), [2.5, 97.5]))
+    low, high = np.sqrt(
+        np.percentile(raw[picks].sum(axis=1) / counts[picks].sum(axis=1), [2.5, 97.5])
+    )
     return MisfitTest(
         rms_noise_sds=float(np.sqrt(raw.sum() / counts.sum())),
         adjusted_rms_noise_sds=float(np.sqrt(max(sums.sum(), 0.0) / counts.sum())),
@@ -141,7 +152,9 @@ def explained_fraction(
     sums_before, counts = _sums(before)
     sums_after, counts_after = _sums(after)
     if not np.array_equal(counts, counts_after):
-        raise ValueError("the held-out series before and after the extension must be the same series")
+        raise ValueError(
+            "the held-out series before and after the extension must be the same series"
+        )
     if adjusted_before is not None:
         sums_before = np.asarray(adjusted_before, dtype=float)
     if adjusted_after is not None:
@@ -152,11 +165,17 @@ def explained_fraction(
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(m_before > 1.0, (m_before - m_after) / (m_before - 1.0), np.nan)
 
-    point = float(fraction(np.array([sums_before.sum()]), np.array([sums_after.sum()]), np.array([counts.sum()]))[0])
+    point = float(
+        fraction(
+            np.array([sums_before.sum()]), np.array([sums_after.sum()]), np.array([counts.sum()])
+        )[0]
+    )
     if not np.isfinite(point):
         return None, None
     picks = _resamples(sums_before.size, samples, seed)
-    resampled = fraction(sums_before[picks].sum(axis=1), sums_after[picks].sum(axis=1), counts[picks].sum(axis=1))
+    resampled = fraction(
+        sums_before[picks].sum(axis=1), sums_after[picks].sum(axis=1), counts[picks].sum(axis=1)
+    )
     low, high = np.nanpercentile(resampled, [2.5, 97.5])
     return point, (float(low), float(high))
 
@@ -180,16 +199,36 @@ class VerdictSettings:
         return float(np.sqrt((1.0 + self.noise_tolerance) ** 2 - 1.0))
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any], key: str, source: str | None = None) -> VerdictSettings:
+    def from_config(
+        cls, section: Mapping[str, Any], key: str, source: str | None = None
+    ) -> VerdictSettings:
         """From a family's config section ``key`` (``noise_tolerance``, ``misfit_alpha``,
         ``min_explained_fraction``; the schema gives the defaults and ranges)."""
-        values = {"noise_tolerance": float(section["noise_tolerance"]), "alpha": float(section["misfit_alpha"]), "min_explained_fraction": float(section["min_explained_fraction"])}
-        if not 0 < values["alpha"] < 1 or values["noise_tolerance"] < 0 or not 0 < values["min_explained_fraction"] <= 1:
-            raise InputError(source, key, f"noise_tolerance >= 0, 0 < misfit_alpha < 1 and 0 < min_explained_fraction <= 1 expected, got {values}")
+        values = {
+            "noise_tolerance": float(section["noise_tolerance"]),
+            "alpha": float(section["misfit_alpha"]),
+            "min_explained_fraction": float(section["min_explained_fraction"]),
+        }
+        if (
+            not 0 < values["alpha"] < 1
+            or values["noise_tolerance"] < 0
+            or not 0 < values["min_explained_fraction"] <= 1
+        ):
+            raise InputError(
+                source,
+                key,
+                f"noise_tolerance >= 0, 0 < misfit_alpha < 1 and 0 < min_explained_fraction <= 1 expected, got {values}",
+            )
         return cls(**values)
 
 
-def decide(baseline: MisfitTest, chosen: str | None, fraction: float | None, after: MisfitTest | None, settings: VerdictSettings) -> str:
+def decide(
+    baseline: MisfitTest,
+    chosen: str | None,
+    fraction: float | None,
+    after: MisfitTest | None,
+    settings: VerdictSettings,
+) -> str:
     """The verdict from the baseline's held-out misfit test, the chosen candidate (one that passes
     the family's gates, or None), the share of the excess misfit it explains and its own held-out
     misfit test."""

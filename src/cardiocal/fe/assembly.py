@@ -51,9 +51,19 @@ class MixedSpace:
     source: file the mesh came from, named in error messages.
     """
 
-    def __init__(self, mesh: MeshTet2, intorder: int = 4, chunk_elements: int = 2000, source: str | None = None):
+    def __init__(
+        self,
+        mesh: MeshTet2,
+        intorder: int = 4,
+        chunk_elements: int = 2000,
+        source: str | None = None,
+    ):
         if not isinstance(mesh, MeshTet2):
-            raise InputError(source, "mesh", f"expected a 10-node tetrahedral skfem.MeshTet2, got {type(mesh).__name__}")
+            raise InputError(
+                source,
+                "mesh",
+                f"expected a 10-node tetrahedral skfem.MeshTet2, got {type(mesh).__name__}",
+            )
         self.mesh = mesh
         self.source = source
         self.chunk_elements = int(chunk_elements)
@@ -70,7 +80,9 @@ class MixedSpace:
             np.stack([self.ubasis.basis[a][0].grad for a in range(10)]).transpose(2, 3, 0, 1)
         )
         self.dx = np.ascontiguousarray(self.ubasis.dx)  # (ne, nq): |det DF| w
-        self.pvalues = np.stack([np.asarray(self.pbasis.basis[m][0])[0] for m in range(4)], axis=1)  # (nq, 4)
+        self.pvalues = np.stack(
+            [np.asarray(self.pbasis.basis[m][0])[0] for m in range(4)], axis=1
+        )  # (nq, 4)
         self.element_nodes = self.ubasis.element_dofs.T.astype(np.int64)  # (ne, 10)
         udofs = (3 * self.element_nodes[:, :, None] + np.arange(3)).reshape(-1, 30)
         pdofs = self.n_u + self.pbasis.element_dofs.T.astype(np.int64)
@@ -87,13 +99,17 @@ class MixedSpace:
         # position of each local upper-triangle entry (l1 <= l2) in [K_uu (30x30), K_up (30x4), K_pp (4x4)]
         lr, lc = local_rows, local_cols
         self._upper_from_blocks = np.where(
-            lc < 30, 30 * lr + lc, np.where(lr < 30, 900 + 4 * lr + (lc - 30), 1020 + 4 * (lr - 30) + (lc - 30))
+            lc < 30,
+            30 * lr + lc,
+            np.where(lr < 30, 900 + 4 * lr + (lc - 30), 1020 + 4 * (lr - 30) + (lc - 30)),
         )
         g1 = self.element_dofs[:, local_rows]
         g2 = self.element_dofs[:, local_cols]
         keys = np.minimum(g1, g2) * self.n + np.maximum(g1, g2)
         unique_keys, inverse = np.unique(keys.ravel(), return_inverse=True)
-        self.entry_map = inverse.reshape(keys.shape).astype(np.int64)  # int64: bincount would convert int32 per call
+        self.entry_map = inverse.reshape(keys.shape).astype(
+            np.int64
+        )  # int64: bincount would convert int32 per call
         rows = unique_keys // self.n
         cols = unique_keys % self.n
         self.nnz = unique_keys.size
@@ -110,7 +126,9 @@ class MixedSpace:
         c = np.maximum(rows, cols).astype(np.int64)
         keys = r * self.n + c
         pos = np.searchsorted(self.pattern_keys, keys)
-        if np.any(pos >= self.nnz) or np.any(self.pattern_keys[np.minimum(pos, self.nnz - 1)] != keys):
+        if np.any(pos >= self.nnz) or np.any(
+            self.pattern_keys[np.minimum(pos, self.nnz - 1)] != keys
+        ):
             raise ValueError("entries outside the element sparsity pattern")
         return pos
 
@@ -144,7 +162,9 @@ class MixedSpace:
         inv_kappa = 0.0 if bulk_modulus_kpa is None else 1.0 / bulk_modulus_kpa
         residual = np.zeros(self.n)
         data = None
-        values = np.empty(self.entry_map.shape) if tangent else None  # element upper-triangle entries
+        values = (
+            np.empty(self.entry_map.shape) if tangent else None
+        )  # element upper-triangle entries
         u_nodes = u.reshape(-1, 3)
         for start in range(0, self.n_elements, self.chunk_elements):
             sl = slice(start, min(start + self.chunk_elements, self.n_elements))
@@ -156,32 +176,55 @@ class MixedSpace:
             J, H = determinant_and_inverse_transpose(F)
             if not np.all(J > 0):  # J <= 0, or not a number (a state of overflowing displacements)
                 bad = start + np.flatnonzero(~np.all(J > 0, axis=1))
-                raise InadmissibleState(f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)", int(bad[0]))
+                raise InadmissibleState(
+                    f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)",
+                    int(bad[0]),
+                )
             pq = p[self.element_dofs[sl, 30:] - self.n_u] @ self.pvalues.T  # (ne, nq)
-            P, A = stress_and_tangent(material, F, isochoric=isochoric, tangent=tangent, cells=sl, load=load)
+            P, A = stress_and_tangent(
+                material, F, isochoric=isochoric, tangent=tangent, cells=sl, load=load
+            )
             pJ = pq * J
             P = P - pJ[..., None, None] * H
             if not np.all(np.isfinite(P)):
                 raise InadmissibleState("non-finite stress")
             # r_ai = sum_q w P_iJ dN_aJ
-            ru = ((P * w[..., None, None]).transpose(0, 2, 1, 3).reshape(ne, 3, nq * 3) @ grad.reshape(ne, nq * 10, 3).reshape(ne, nq, 10, 3).transpose(0, 1, 3, 2).reshape(ne, nq * 3, 10))
+            ru = (P * w[..., None, None]).transpose(0, 2, 1, 3).reshape(
+                ne, 3, nq * 3
+            ) @ grad.reshape(ne, nq * 10, 3).reshape(ne, nq, 10, 3).transpose(0, 1, 3, 2).reshape(
+                ne, nq * 3, 10
+            )
             ru = ru.transpose(0, 2, 1).reshape(-1, 30)
             rp = -((w * (J - 1.0 + pq * inv_kappa)) @ self.pvalues)
-            residual += np.bincount(self.element_dofs[sl].ravel(), np.hstack([ru, rp]).ravel(), minlength=self.n)
+            residual += np.bincount(
+                self.element_dofs[sl].ravel(), np.hstack([ru, rp]).ravel(), minlength=self.n
+            )
             if not tangent:
                 continue
             # A - p d2J/dFdF, d2J = J (H_iJ H_kL - H_iL H_kJ), by broadcasting
             Ht = H.transpose(0, 1, 3, 2)
-            A = A - pJ[..., None, None, None, None] * (H[..., :, :, None, None] * H[..., None, None, :, :] - H[..., :, None, None, :] * Ht[..., None, :, :, None])
+            A = A - pJ[..., None, None, None, None] * (
+                H[..., :, :, None, None] * H[..., None, None, :, :]
+                - H[..., :, None, None, :] * Ht[..., None, :, :, None]
+            )
             # C[e,i,q,J,k,b] = A_iJkL dN_bL, laid out for the sum over (q, J)
             A = A.transpose(0, 2, 1, 3, 4, 5).reshape(ne, 3, nq, 9, 3)
             C = (A @ grad.transpose(0, 1, 3, 2)[:, None]).reshape(ne, 3, nq * 3, 30)
             wgrad = (grad * w[..., None, None]).transpose(0, 2, 1, 3).reshape(ne, 1, 10, nq * 3)
             kuu = (wgrad @ C).reshape(ne, 3, 10, 3, 10).transpose(0, 2, 1, 4, 3).reshape(ne, 30, 30)
             # K_up[a i, m] = -sum_q w J H_iJ dN_aJ N_m
-            G = grad @ ((w * J)[..., None, None] * H).transpose(0, 1, 3, 2)  # (ne, nq, 10, 3): [a, i]
+            G = grad @ ((w * J)[..., None, None] * H).transpose(
+                0, 1, 3, 2
+            )  # (ne, nq, 10, 3): [a, i]
             kup = -(G.transpose(0, 2, 3, 1) @ self.pvalues)  # (ne, 10, 3, 4)
-            blocks = np.concatenate([kuu.reshape(ne, 900), kup.reshape(ne, 120), -inv_kappa * self.pressure_mass[sl].reshape(ne, 16)], axis=1)
+            blocks = np.concatenate(
+                [
+                    kuu.reshape(ne, 900),
+                    kup.reshape(ne, 120),
+                    -inv_kappa * self.pressure_mass[sl].reshape(ne, 16),
+                ],
+                axis=1,
+            )
             assert values is not None
             values[sl] = blocks[:, self._upper_from_blocks]
         if tangent:

@@ -26,7 +26,11 @@ def piecewise_linear(times: Sequence[float], values: Sequence[float]) -> Callabl
     t = np.asarray(times, dtype=float)
     v = np.asarray(values, dtype=float)
     if t.ndim != 1 or t.shape != v.shape or t.size < 1:
-        raise InputError(None, "piecewise_linear", f"times and values must be 1-D of equal length, got {t.shape} and {v.shape}")
+        raise InputError(
+            None,
+            "piecewise_linear",
+            f"times and values must be 1-D of equal length, got {t.shape} and {v.shape}",
+        )
     if np.any(np.diff(t) <= 0):
         raise InputError(None, "piecewise_linear.times", "must be strictly increasing")
     return lambda time: float(np.interp(time, t, v))
@@ -74,13 +78,19 @@ class RigidMotion:
 
     def __post_init__(self) -> None:
         if not np.linalg.norm(self.axis_direction) > 0:
-            raise InputError(None, f"RigidMotion({self.boundary}).axis_direction", "must be a non-zero vector")
+            raise InputError(
+                None, f"RigidMotion({self.boundary}).axis_direction", "must be a non-zero vector"
+            )
 
     def displacement(self, X: np.ndarray, t: float) -> np.ndarray:
         x0 = np.asarray(self.axis_point_mm, dtype=float)[:, None]
         e = np.asarray(self.axis_direction, dtype=float)
         e = e / np.linalg.norm(e)
-        x = x0 + rotation_matrix(e, _evaluate(self.theta_rad, t)) @ (X - x0) + _evaluate(self.w_mm, t) * e[:, None]
+        x = (
+            x0
+            + rotation_matrix(e, _evaluate(self.theta_rad, t)) @ (X - x0)
+            + _evaluate(self.w_mm, t) * e[:, None]
+        )
         return x - X
 
 
@@ -126,9 +136,16 @@ class Spring:
 
     def __post_init__(self) -> None:
         kt = self.tangential
-        for name, value in (("normal_stiffness_kpa_per_mm", self.normal_stiffness_kpa_per_mm), ("tangential_stiffness_kpa_per_mm", kt)):
+        for name, value in (
+            ("normal_stiffness_kpa_per_mm", self.normal_stiffness_kpa_per_mm),
+            ("tangential_stiffness_kpa_per_mm", kt),
+        ):
             if not (np.isfinite(value) and value >= 0):
-                raise InputError(None, f"Spring({self.boundary}).{name}", f"must be a non-negative number, got {value}")
+                raise InputError(
+                    None,
+                    f"Spring({self.boundary}).{name}",
+                    f"must be a non-negative number, got {value}",
+                )
 
     @property
     def tangential(self) -> float:
@@ -137,7 +154,9 @@ class Spring:
 
     def anchor_displacement(self, X: np.ndarray, t: float) -> np.ndarray:
         """The anchor's displacement ``g`` (3, n) in mm at reference positions ``X`` and load ``t``."""
-        return np.zeros_like(X) if self.anchor is None else np.asarray(self.anchor(X, t), dtype=float)
+        return (
+            np.zeros_like(X) if self.anchor is None else np.asarray(self.anchor(X, t), dtype=float)
+        )
 
 
 @dataclass(frozen=True)

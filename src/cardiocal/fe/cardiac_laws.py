@@ -76,7 +76,9 @@ def _undeformed(F: np.ndarray) -> bool:
     return bool(np.array_equal(F, np.broadcast_to(EYE, F.shape)))
 
 
-def isochoric_split(F: np.ndarray, P_bar: np.ndarray, A_bar: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+def isochoric_split(
+    F: np.ndarray, P_bar: np.ndarray, A_bar: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Stress and tangent of ``W(F_bar)``, ``F_bar = g F``, ``g = J^(-1/3)``, from the law's ``P_bar``, ``A_bar`` at F_bar.
 
     With ``H = F^-T``, ``beta = P_bar : F`` and ``dF_bar/dF = g (I - F x H / 3)`` (Holzapfel 2000, section 6.4):
@@ -97,12 +99,16 @@ def isochoric_split(F: np.ndarray, P_bar: np.ndarray, A_bar: np.ndarray | None) 
         return P, None
     AG = g[e4] * (A_bar - outer(np.einsum("...kLcd,...cd->...kL", A_bar, F), H) / 3.0)
     dbeta = np.einsum("...ab,...abmN->...mN", F, AG) + P_bar
-    A = g[e4] * (AG - outer(H, dbeta) / 3.0 + (beta / 3.0)[e4] * np.einsum("...kN,...mL->...kLmN", H, H))
+    A = g[e4] * (
+        AG - outer(H, dbeta) / 3.0 + (beta / 3.0)[e4] * np.einsum("...kN,...mL->...kLmN", H, H)
+    )
     A -= (g / 3.0)[e4] * outer(deviatoric, H)
     return P, A
 
 
-def first_piola_from_second(F: np.ndarray, S: np.ndarray, CC: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+def first_piola_from_second(
+    F: np.ndarray, S: np.ndarray, CC: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None]:
     """``P = F S`` and ``A_iJkL = d_ik S_JL + F_iM CC_MJNL F_kN`` (CC with the minor symmetries)."""
     P = F @ S
     if CC is None:
@@ -152,8 +158,17 @@ class Guccione:
         _, _, Q = self._local(_bar(F) if self.deviatoric else F, cells)
         return 0.5 * self.c_kpa * np.expm1(Q)
 
-    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: Cells = None, load: float = 0.0):
-        return _with_split(self._stress_and_tangent, F, isochoric or self.deviatoric, tangent, cells)
+    def stress_and_tangent(
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: Cells = None,
+        load: float = 0.0,
+    ):
+        return _with_split(
+            self._stress_and_tangent, F, isochoric or self.deviatoric, tangent, cells
+        )
 
     def _stress_and_tangent(self, F: np.ndarray, tangent: bool, cells: Cells):
         R, E, Q = self._local(F, cells)
@@ -195,8 +210,15 @@ class HolzapfelOgden:
 
     def __post_init__(self) -> None:
         _positive(
-            "HolzapfelOgden", a_kpa=self.a_kpa, b=self.b, af_kpa=self.af_kpa, bf=self.bf,
-            as_kpa=self.as_kpa, bs=self.bs, afs_kpa=self.afs_kpa, bfs=self.bfs,
+            "HolzapfelOgden",
+            a_kpa=self.a_kpa,
+            b=self.b,
+            af_kpa=self.af_kpa,
+            bf=self.bf,
+            as_kpa=self.as_kpa,
+            bs=self.bs,
+            afs_kpa=self.afs_kpa,
+            bfs=self.bfs,
         )
 
     def _invariants(self, F: np.ndarray, cells: Cells):
@@ -221,8 +243,17 @@ class HolzapfelOgden:
             + self.afs_kpa / (2 * self.bfs) * np.expm1(self.bfs * I8**2)
         )
 
-    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: Cells = None, load: float = 0.0):
-        return _with_split(self._stress_and_tangent, F, isochoric or self.deviatoric, tangent, cells)
+    def stress_and_tangent(
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: Cells = None,
+        load: float = 0.0,
+    ):
+        return _with_split(
+            self._stress_and_tangent, F, isochoric or self.deviatoric, tangent, cells
+        )
 
     def _stress_and_tangent(self, F: np.ndarray, tangent: bool, cells: Cells):
         f, s, I1, I4f, I4s, I8 = self._invariants(F, cells)
@@ -261,13 +292,22 @@ class ActiveStress:
     tension_kpa: Amplitude
     fibres: FibreField
 
-    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: Cells = None, load: float = 0.0):
+    def stress_and_tangent(
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: Cells = None,
+        load: float = 0.0,
+    ):
         ta = _amplitude(self.tension_kpa, load)
         f = self.fibres.frames(cells, F.shape[:-2], any_frame=ta == 0.0)[..., 0, :]
         S = ta * f[..., :, None] * f[..., None, :]
         if not tangent:
             return F @ S, None
-        return F @ S, np.broadcast_to(EYE[:, None, :, None] * S[..., None, :, None, :], F.shape + (3, 3)).copy()
+        return F @ S, np.broadcast_to(
+            EYE[:, None, :, None] * S[..., None, :, None, :], F.shape + (3, 3)
+        ).copy()
 
 
 @dataclass(frozen=True)
@@ -277,7 +317,14 @@ class CardiacModel:
     passive: Guccione | HolzapfelOgden
     active: ActiveStress | None = None
 
-    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: Cells = None, load: float = 0.0):
+    def stress_and_tangent(
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: Cells = None,
+        load: float = 0.0,
+    ):
         P, A = self.passive.stress_and_tangent(F, isochoric, tangent, cells, load)
         if self.active is not None:
             Pa, Aa = self.active.stress_and_tangent(F, isochoric, tangent, cells, load)

@@ -58,8 +58,17 @@ class RivlinExtensionTorsion:
     inner_radius_mm: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (0 <= self.inner_radius_mm < self.outer_radius_mm and self.mu_kpa > 0 and self.stretch > 0 and self.length_mm > 0):
-            raise InputError(None, "RivlinExtensionTorsion", "needs 0 <= inner < outer radius and positive mu, stretch, length")
+        if not (
+            0 <= self.inner_radius_mm < self.outer_radius_mm
+            and self.mu_kpa > 0
+            and self.stretch > 0
+            and self.length_mm > 0
+        ):
+            raise InputError(
+                None,
+                "RivlinExtensionTorsion",
+                "needs 0 <= inner < outer radius and positive mu, stretch, length",
+            )
 
     @overload
     def radius(self, R: float, a_i: float | None = None) -> float: ...
@@ -85,10 +94,20 @@ class RivlinExtensionTorsion:
             return 0.0
 
         def outer_stress(a_i: float) -> float:
-            return integrate.quad(self._b_difference, self.inner_radius_mm, self.outer_radius_mm, args=(a_i,), epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+            return integrate.quad(
+                self._b_difference,
+                self.inner_radius_mm,
+                self.outer_radius_mm,
+                args=(a_i,),
+                epsabs=1e-14,
+                epsrel=1e-13,
+                limit=200,
+            )[0]
 
         guess = self.inner_radius_mm / np.sqrt(self.stretch)
-        return float(optimize.brentq(outer_stress, 0.2 * guess, 3.0 * guess, xtol=1e-14, rtol=1e-15))
+        return float(
+            optimize.brentq(outer_stress, 0.2 * guess, 3.0 * guess, xtol=1e-14, rtol=1e-15)
+        )
 
     def radial_stress_kpa(self, R: float) -> float:
         """``sigma_rr`` at reference radius R."""
@@ -96,8 +115,25 @@ class RivlinExtensionTorsion:
         if self.inner_radius_mm == 0.0:
             lam, psi = self.stretch, self.twist_rad_per_mm
             tau = psi / lam
-            return 0.5 * self.mu_kpa * tau**2 * lam**2 * (self.radius(R) ** 2 - self.outer_radius_mm**2 / lam)
-        return -self.mu_kpa * integrate.quad(self._b_difference, self.inner_radius_mm, R, args=(a_i,), epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+            return (
+                0.5
+                * self.mu_kpa
+                * tau**2
+                * lam**2
+                * (self.radius(R) ** 2 - self.outer_radius_mm**2 / lam)
+            )
+        return (
+            -self.mu_kpa
+            * integrate.quad(
+                self._b_difference,
+                self.inner_radius_mm,
+                R,
+                args=(a_i,),
+                epsabs=1e-14,
+                epsrel=1e-13,
+                limit=200,
+            )[0]
+        )
 
     def _end_face_integrals(self) -> tuple[float, float]:
         lam, psi, mu = self.stretch, self.twist_rad_per_mm, self.mu_kpa
@@ -108,9 +144,18 @@ class RivlinExtensionTorsion:
             return mu * lam**2 - (mu * b_rr - self.radial_stress_kpa(R))
 
         # dr = R dR / (lambda r): 2 pi r dr = 2 pi R dR / lambda
-        force = integrate.quad(lambda R: 2 * np.pi * R / lam * sigma_zz(R), self.inner_radius_mm, self.outer_radius_mm, epsabs=0, epsrel=1e-13, limit=200)[0]
+        force = integrate.quad(
+            lambda R: 2 * np.pi * R / lam * sigma_zz(R),
+            self.inner_radius_mm,
+            self.outer_radius_mm,
+            epsabs=0,
+            epsrel=1e-13,
+            limit=200,
+        )[0]
         torque = integrate.quad(
-            lambda R: 2 * np.pi * R / lam * float(self.radius(R)) * mu * lam * float(self.radius(R)) * psi,
+            lambda R: (
+                2 * np.pi * R / lam * float(self.radius(R)) * mu * lam * float(self.radius(R)) * psi
+            ),
             self.inner_radius_mm,
             self.outer_radius_mm,
             epsabs=0,
@@ -131,7 +176,13 @@ class RivlinExtensionTorsion:
     def torque_mn_mm(self) -> float:
         """Torque about the axis on the end face z = lambda L (mN mm), positive with the twist."""
         if self.inner_radius_mm == 0.0:
-            return np.pi * self.mu_kpa * self.twist_rad_per_mm * self.outer_radius_mm**4 / (2 * self.stretch)
+            return (
+                np.pi
+                * self.mu_kpa
+                * self.twist_rad_per_mm
+                * self.outer_radius_mm**4
+                / (2 * self.stretch)
+            )
         return self._end_face_integrals()[1]
 
     def displacement(self, X: np.ndarray, load: float = 1.0) -> np.ndarray:
@@ -153,5 +204,10 @@ class RivlinExtensionTorsion:
         if load == 1.0:
             return self
         return RivlinExtensionTorsion(
-            self.mu_kpa, self.outer_radius_mm, self.length_mm, 1.0 + load * (self.stretch - 1.0), load * self.twist_rad_per_mm, self.inner_radius_mm
+            self.mu_kpa,
+            self.outer_radius_mm,
+            self.length_mm,
+            1.0 + load * (self.stretch - 1.0),
+            load * self.twist_rad_per_mm,
+            self.inner_radius_mm,
         )

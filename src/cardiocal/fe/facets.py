@@ -33,11 +33,17 @@ class AffineStartedIsoparametric(MappingIsoparametric):
             X = X + dX
             if (np.linalg.norm(dX, 1, (0, 2)) < newton_tol).all():
                 return X
-        raise ConvergenceError(f"inverse isoparametric map: Newton did not reach {newton_tol:g} in {newton_max_iters} iterations")
+        raise ConvergenceError(
+            f"inverse isoparametric map: Newton did not reach {newton_tol:g} in {newton_max_iters} iterations"
+        )
 
 
-def facet_basis(mesh: MeshTet2, facets: np.ndarray, element: Element | None = None, intorder: int = 4) -> FacetBasis:
+def facet_basis(
+    mesh: MeshTet2, facets: np.ndarray, element: Element | None = None, intorder: int = 4
+) -> FacetBasis:
     """:class:`~skfem.FacetBasis` of ``element`` (default scalar P2) on ``facets`` with
     :class:`AffineStartedIsoparametric`."""
     element = ElementTetP2() if element is None else element
-    return FacetBasis(mesh, element, facets=facets, intorder=intorder, mapping=AffineStartedIsoparametric(mesh))
+    return FacetBasis(
+        mesh, element, facets=facets, intorder=intorder, mapping=AffineStartedIsoparametric(mesh)
+    )

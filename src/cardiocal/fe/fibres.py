@@ -54,7 +54,11 @@ class FibreField:
     def __post_init__(self) -> None:
         d = np.asarray(self.data, dtype=float)
         if d.shape[-2:] != (3, 3) or d.ndim not in (2, 4):
-            raise InputError(None, "fibres", f"frames must have shape (3, 3) or (n_elements, n_quadrature, 3, 3), got {d.shape}")
+            raise InputError(
+                None,
+                "fibres",
+                f"frames must have shape (3, 3) or (n_elements, n_quadrature, 3, 3), got {d.shape}",
+            )
         gram = np.einsum("...aI,...bI->...ab", d, d)
         if not np.allclose(gram, np.eye(3), atol=1e-8):
             raise InputError(None, "fibres", "every frame (f, s, n) must be orthonormal")
@@ -64,7 +68,9 @@ class FibreField:
     def uniform(self) -> bool:
         return self.data.ndim == 2
 
-    def frames(self, cells: slice | np.ndarray | None, shape: tuple[int, ...], any_frame: bool = False) -> np.ndarray:
+    def frames(
+        self, cells: slice | np.ndarray | None, shape: tuple[int, ...], any_frame: bool = False
+    ) -> np.ndarray:
         """Frames broadcast to ``shape + (3, 3)`` for the elements ``cells`` (all elements if None).
 
         ``any_frame``: the caller's result does not depend on the frame (a law at ``F = I``), so a
@@ -84,8 +90,9 @@ class FibreField:
             f"the law was evaluated on {tuple(shape)}: build it on the solver's mesh with its quadrature_order",
         )
 
-
-    def sample(self, points_mm: np.ndarray, cells: np.ndarray, quadrature_points_mm: np.ndarray) -> FibreField:
+    def sample(
+        self, points_mm: np.ndarray, cells: np.ndarray, quadrature_points_mm: np.ndarray
+    ) -> FibreField:
         """The field at reference points (3, n) inside the elements ``cells`` (n,), shaped (n, 1, 3, 3).
 
         Uniform: itself. With a ``rule``: the rule at the points. Otherwise the frame of the
@@ -102,7 +109,9 @@ class FibreField:
         return FibreField(self.data[cells, np.argmin(distance, axis=1)][:, None])
 
 
-def uniform_fibres(fibre: Sequence[float] = (1.0, 0.0, 0.0), sheet: Sequence[float] = (0.0, 1.0, 0.0)) -> FibreField:
+def uniform_fibres(
+    fibre: Sequence[float] = (1.0, 0.0, 0.0), sheet: Sequence[float] = (0.0, 1.0, 0.0)
+) -> FibreField:
     """The same frame everywhere: unit fibre ``fibre``, sheet ``sheet`` made orthogonal to it, ``n = f x s``."""
     f = np.asarray(fibre, dtype=float)
     s = np.asarray(sheet, dtype=float)
@@ -132,7 +141,9 @@ class TruncatedEllipsoid:
         rl = self.long_endo_mm + t * (self.long_epi_mm - self.long_endo_mm)
         return rs, rl
 
-    def coordinates(self, points_mm: np.ndarray, bisections: int = 60) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def coordinates(
+        self, points_mm: np.ndarray, bisections: int = 60
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t, mu, theta)`` of points (3, ...): t by bisection of ``r^2/r_s(t)^2 + z^2/r_l(t)^2 = 1``.
 
         The left side decreases with t; points a rounding error outside the wall get t clipped to [0, 1].
@@ -153,11 +164,16 @@ class TruncatedEllipsoid:
         theta = np.arctan2(y, x)
         return t, mu, theta
 
-    def frames(self, points_mm: np.ndarray, helix_endo_deg: float, helix_epi_deg: float) -> np.ndarray:
+    def frames(
+        self, points_mm: np.ndarray, helix_endo_deg: float, helix_epi_deg: float
+    ) -> np.ndarray:
         """Frames (..., 3, 3) with rows (f, s, n) at points (3, ...) (module docstring)."""
         t, mu, theta = self.coordinates(points_mm)
         rs, rl = self.radii(t)
-        e_mu = np.stack([rs * np.cos(mu) * np.cos(theta), rs * np.cos(mu) * np.sin(theta), rl * np.sin(mu)], axis=-1)
+        e_mu = np.stack(
+            [rs * np.cos(mu) * np.cos(theta), rs * np.cos(mu) * np.sin(theta), rl * np.sin(mu)],
+            axis=-1,
+        )
         e_mu /= np.linalg.norm(e_mu, axis=-1, keepdims=True)
         e_theta = np.stack([-np.sin(theta), np.cos(theta), np.zeros_like(theta)], axis=-1)
         alpha = np.deg2rad(helix_endo_deg + t * (helix_epi_deg - helix_endo_deg))[..., None]
@@ -168,7 +184,9 @@ class TruncatedEllipsoid:
 
 def quadrature_points(mesh: MeshTet2, quadrature_order: int) -> np.ndarray:
     """Reference positions (3, n_elements, n_quadrature) of the solver's quadrature points (mm)."""
-    return np.asarray(CellBasis(mesh, ElementTetP2(), intorder=quadrature_order).global_coordinates())
+    return np.asarray(
+        CellBasis(mesh, ElementTetP2(), intorder=quadrature_order).global_coordinates()
+    )
 
 
 def ellipsoid_fibres(

@@ -73,7 +73,9 @@ class Invariant:
     second: np.ndarray | None
 
 
-def invariants(F: np.ndarray, isochoric: bool, need_i2: bool, tangent: bool = True) -> tuple[Invariant, Invariant | None]:
+def invariants(
+    F: np.ndarray, isochoric: bool, need_i2: bool, tangent: bool = True
+) -> tuple[Invariant, Invariant | None]:
     """``(I1, I2)`` (or their isochoric versions) with derivatives; I2 only when ``need_i2``."""
     I1 = np.einsum("...iJ,...iJ->...", F, F)
     i1 = Invariant(I1, 2.0 * F, 2.0 * IDENTITY4 if tangent else None)

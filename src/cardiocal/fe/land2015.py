@@ -86,7 +86,9 @@ class BenchmarkRun:
     solution: Solution = field(repr=False, compare=False)
 
 
-def ellipsoid_mesh(ndiv: float, psize_mm: float = 3.0, geometry: TruncatedEllipsoid = VENTRICLE) -> MeshTet2:
+def ellipsoid_mesh(
+    ndiv: float, psize_mm: float = 3.0, geometry: TruncatedEllipsoid = VENTRICLE
+) -> MeshTet2:
     """The benchmark ventricle as a curved MeshTet2 with boundaries ``base``, ``endocardium``, ``epicardium``.
 
     cardiac-geometries-core meshes it with element size ``psize_mm / ndiv`` at the base and half of
@@ -134,7 +136,11 @@ def _curved(linear: MeshTet, geometry: TruncatedEllipsoid) -> MeshTet2:
         surfaces[name] = facets[~on_base & np.all(np.abs(q - 1.0) < tol, axis=0)]
     tagged = on_base.sum() + sum(s.size for s in surfaces.values())
     if tagged != facets.size:
-        raise InputError(None, "mesh", f"{facets.size - tagged} boundary facets lie on neither the base nor the ellipsoids")
+        raise InputError(
+            None,
+            "mesh",
+            f"{facets.size - tagged} boundary facets lie on neither the base nor the ellipsoids",
+        )
     mids = 0.5 * (p[:, linear.edges[0]] + p[:, linear.edges[1]])
     for name, t in (("endocardium", 0.0), ("epicardium", 1.0)):
         rs, rl = geometry.radii(t)
@@ -159,7 +165,9 @@ def apex_nodes(mesh: MeshTet2, geometry: TruncatedEllipsoid = VENTRICLE) -> dict
         d = np.linalg.norm(mesh.p - np.array([[0.0], [0.0], [z]]), axis=0)
         k = int(np.argmin(d))
         if d[k] > 1e-9:
-            raise InputError(None, "mesh", f"no vertex at the {name}cardial apex (nearest {d[k]:.3g} mm away)")
+            raise InputError(
+                None, "mesh", f"no vertex at the {name}cardial apex (nearest {d[k]:.3g} mm away)"
+            )
         out[name] = k
     return out
 
@@ -184,7 +192,10 @@ def problem_3(ndiv: float, options: Options) -> Problem:
     """Land et al. 2015 problem 3 (15 kPa and 60 kPa active tension, ramped together) on level ``ndiv``."""
     mesh = ellipsoid_mesh(ndiv)
     fibres = ellipsoid_fibres(mesh, options.quadrature_order, VENTRICLE, 90.0, -90.0)
-    law = CardiacModel(Guccione(c_kpa=2.0, bf=8.0, bt=2.0, bfs=4.0, fibres=fibres), ActiveStress(lambda t: 60.0 * t, fibres))
+    law = CardiacModel(
+        Guccione(c_kpa=2.0, bf=8.0, bt=2.0, bfs=4.0, fibres=fibres),
+        ActiveStress(lambda t: 60.0 * t, fibres),
+    )
     bcs: list[BoundaryCondition] = [Fixed("base"), Pressure("endocardium", lambda t: 15.0 * t)]
     return Problem(mesh, law, bcs, options)
 
@@ -198,7 +209,9 @@ def reported(problem: int, solution: Solution) -> dict[str, float | list[float]]
     """The benchmark's quantities of a converged solution (last load step)."""
     if problem == 1:
         point = np.asarray(ENDPOINT_MM, float)[:, None]
-        return {"p1_endpoint_mm": (point[:, 0] + evaluate(solution, point).displacement_mm[0]).tolist()}
+        return {
+            "p1_endpoint_mm": (point[:, 0] + evaluate(solution, point).displacement_mm[0]).tolist()
+        }
     nodes = apex_nodes(solution.space.mesh)
     u = solution.displacement_mm[-1]
     x = solution.space.nodes_mm
@@ -209,7 +222,13 @@ def reported(problem: int, solution: Solution) -> dict[str, float | list[float]]
     }
 
 
-def run(problem: int, level: float, options: Options | None = None, steps: int | None = None, final_load: float = 1.0) -> BenchmarkRun:
+def run(
+    problem: int,
+    level: float,
+    options: Options | None = None,
+    steps: int | None = None,
+    final_load: float = 1.0,
+) -> BenchmarkRun:
     """Build and solve one problem on one mesh level in ``steps`` equal load steps up to
     ``final_load`` (1: the benchmark's loads); the wall time includes meshing and fibres.
     ``options=None``: :data:`OPTIONS` with the problem's :data:`QUADRATURE`."""
@@ -245,7 +264,9 @@ def scalar_quantities(run_: BenchmarkRun) -> dict[str, float]:
     return out
 
 
-def refinement_study(problem: int, levels: Sequence[float], options: Options | None = None) -> list[BenchmarkRun]:
+def refinement_study(
+    problem: int, levels: Sequence[float], options: Options | None = None
+) -> list[BenchmarkRun]:
     """Solve ``problem`` on each mesh level (coarse to fine)."""
     return [run(problem, level, options) for level in levels]
 
@@ -258,7 +279,16 @@ LEVELS = {1: (0.5, 0.25, 0.125), 2: (1.0, 1.5, 2.0), 3: (1.0, 1.5, 2.0)}
 #: the study converges a length when the last refinement changed it by less than this (issue 10)
 TOLERANCE_MM = 0.05
 #: the columns of a study row that are not reported quantities (``peak_mb``: measured by benchmarks/land2015.py)
-RUN_COLUMNS = ("problem", "level", "dofs", "elements", "newton_iterations", "cutbacks", "wall_s", "peak_mb")
+RUN_COLUMNS = (
+    "problem",
+    "level",
+    "dofs",
+    "elements",
+    "newton_iterations",
+    "cutbacks",
+    "wall_s",
+    "peak_mb",
+)
 
 
 def study_row(run_: BenchmarkRun) -> dict[str, float]:
@@ -285,7 +315,9 @@ def _by_problem(rows: Sequence[dict[str, float]]) -> dict[int, list[dict[str, fl
     groups: dict[int, list[dict[str, float]]] = {}
     for row in rows:
         groups.setdefault(int(row["problem"]), []).append(row)
-    return {problem: sorted(group, key=lambda r: r["dofs"]) for problem, group in sorted(groups.items())}
+    return {
+        problem: sorted(group, key=lambda r: r["dofs"]) for problem, group in sorted(groups.items())
+    }
 
 
 def reference_scalars() -> dict[str, float]:
@@ -293,7 +325,9 @@ def reference_scalars() -> dict[str, float]:
     out = {}
     for key, value in REFERENCE.items():
         if isinstance(value, tuple):
-            out.update({f"{key[:-3]}_{axis}_mm": v for axis, v in zip("xyz", value) if v is not None})
+            out.update(
+                {f"{key[:-3]}_{axis}_mm": v for axis, v in zip("xyz", value) if v is not None}
+            )
         else:
             out[key] = value
     return out
@@ -350,7 +384,9 @@ def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, 
             "formulation": "exactly incompressible Taylor-Hood P2/P1 (Lagrange-multiplier pressure), curved 10-node tetrahedra",
             "tolerance_mm": TOLERANCE_MM,
             # a problem solved on a single level has no refinement to judge
-            "convergence": {f"p{p}": convergence(group) for p, group in groups.items() if len(group) >= 2},
+            "convergence": {
+                f"p{p}": convergence(group) for p, group in groups.items() if len(group) >= 2
+            },
             "reference": REFERENCE,
             "reference_source": REFERENCE_SOURCE,
             "study": table,
@@ -358,12 +394,21 @@ def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, 
     )
     json_path = out_dir / "land2015.json"
     levels = {p: [r["level"] for r in group] for p, group in groups.items()}
-    write_json(json_path, payload, Meta(params={"levels": levels, "steps": STEPS, "quadrature": QUADRATURE}))
+    write_json(
+        json_path,
+        payload,
+        Meta(params={"levels": levels, "steps": STEPS, "quadrature": QUADRATURE}),
+    )
     csv_path = out_dir / "land2015_convergence.csv"
     present = set().union(*table)
-    columns = [c for c in RUN_COLUMNS if c in present] + list(dict.fromkeys(key for row in table for key in quantities(row)))
+    columns = [c for c in RUN_COLUMNS if c in present] + list(
+        dict.fromkeys(key for row in table for key in quantities(row))
+    )
     with atomic_path(csv_path) as tmp:
-        lines = [",".join(columns)] + [",".join("" if row.get(c) is None else f"{row[c]:.6g}" for c in columns) for row in table]
+        lines = [",".join(columns)] + [
+            ",".join("" if row.get(c) is None else f"{row[c]:.6g}" for c in columns)
+            for row in table
+        ]
         tmp.write_text("\n".join(lines) + "\n")
     png_path = out_dir / "land2015_convergence.png"
     plot_convergence(groups, png_path)
@@ -390,18 +435,32 @@ def plot_convergence(groups: dict[int, list[dict[str, float]]], path: Path) -> N
                 volumes.semilogx(dofs, 100.0 * (values / reference[key] - 1.0), "o-", label=label)
             else:
                 lengths.semilogx(dofs, values - reference[key], "o-", label=label)
-    lengths.axhspan(-TOLERANCE_MM, TOLERANCE_MM, color="0.9", zorder=0, label=f"+-{TOLERANCE_MM} mm")
+    lengths.axhspan(
+        -TOLERANCE_MM, TOLERANCE_MM, color="0.9", zorder=0, label=f"+-{TOLERANCE_MM} mm"
+    )
     lengths.set_ylabel("value - reference (mm)")
     volumes.set_ylabel("volume / reference - 1 (%)")
     for ax in (lengths, volumes):
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_xlabel("degrees of freedom (one tick a mesh)")
-        ax.set_xticks(sorted({float(x) for line in ax.get_lines() if line.get_marker() == "o" for x in line.get_xdata()}))
+        ax.set_xticks(
+            sorted(
+                {
+                    float(x)
+                    for line in ax.get_lines()
+                    if line.get_marker() == "o"
+                    for x in line.get_xdata()
+                }
+            )
+        )
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:,.0f}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.tick_params(axis="x", labelrotation=30, labelsize=8)
         ax.legend(fontsize=8)
     lengths.set_title("lengths: problem 1 end point, problems 2-3 apex z", fontsize=10)
     volumes.set_title("cavity volumes, problems 2-3", fontsize=10)
-    figure.suptitle("Land et al. 2015 benchmark: refinement study against the Simula-FEniCS reference (axisymmetric P2, finest mesh)", fontsize=10)
+    figure.suptitle(
+        "Land et al. 2015 benchmark: refinement study against the Simula-FEniCS reference (axisymmetric P2, finest mesh)",
+        fontsize=10,
+    )
     save_figure(figure, path)

@@ -139,7 +139,9 @@ def full_matrix(upper: sp.csr_matrix) -> sp.csr_matrix:
     return (upper + sp.triu(upper, k=1, format="csr").T).tocsr()
 
 
-def symmetric_operator(upper: sp.csr_matrix, skew: sp.csr_matrix | None = None) -> spla.LinearOperator:
+def symmetric_operator(
+    upper: sp.csr_matrix, skew: sp.csr_matrix | None = None
+) -> spla.LinearOperator:
     """``x -> (U + U^T - diag(U)) x (+ S x)`` without forming the full matrix."""
     diagonal = upper.diagonal()
     upper_t = upper.T
@@ -168,7 +170,13 @@ class FreshFactorisation:
         self.direct = direct
         self.stats = LinearStatistics()
 
-    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray, skew: sp.csr_matrix | None = None, relative_tolerance: float | None = None) -> np.ndarray:
+    def solve(
+        self,
+        upper: sp.csr_matrix,
+        rhs: np.ndarray,
+        skew: sp.csr_matrix | None = None,
+        relative_tolerance: float | None = None,
+    ) -> np.ndarray:
         self.direct.factorise(upper, skew)
         self.stats.factorised, self.stats.krylov_iterations = True, 0
         self.stats.factorisations += 1
@@ -199,13 +207,23 @@ class ReusedFactorisation(FreshFactorisation):
         self._kind: bool | None = None  # whether the factorised system had a skew part
         self._stale = True
 
-    def solve(self, upper: sp.csr_matrix, rhs: np.ndarray, skew: sp.csr_matrix | None = None, relative_tolerance: float | None = None) -> np.ndarray:
+    def solve(
+        self,
+        upper: sp.csr_matrix,
+        rhs: np.ndarray,
+        skew: sp.csr_matrix | None = None,
+        relative_tolerance: float | None = None,
+    ) -> np.ndarray:
         """Solve to ``relative_tolerance`` (default: the settings'), refactorising as the policy says."""
-        tolerance = self.settings.relative_tolerance if relative_tolerance is None else relative_tolerance
+        tolerance = (
+            self.settings.relative_tolerance if relative_tolerance is None else relative_tolerance
+        )
         if self._stale or self._kind != (skew is not None):
             return self._fresh(upper, rhs, skew)
         operator = symmetric_operator(upper, skew)
-        preconditioner = spla.LinearOperator(upper.shape, matvec=lambda x: self.direct.apply(np.ravel(x)), dtype=np.float64)
+        preconditioner = spla.LinearOperator(
+            upper.shape, matvec=lambda x: self.direct.apply(np.ravel(x)), dtype=np.float64
+        )
         count = [0]
 
         def progress(_residual_norm: float) -> None:
@@ -224,7 +242,11 @@ class ReusedFactorisation(FreshFactorisation):
             callback_type="pr_norm",
         )
         true_residual = np.linalg.norm(rhs - operator @ solution)
-        if info != 0 or not np.all(np.isfinite(solution)) or true_residual > 10 * tolerance * np.linalg.norm(rhs):
+        if (
+            info != 0
+            or not np.all(np.isfinite(solution))
+            or true_residual > 10 * tolerance * np.linalg.norm(rhs)
+        ):
             return self._fresh(upper, rhs, skew)
         self.stats.factorised, self.stats.krylov_iterations = False, count[0]
         self._stale = count[0] > settings.refresh_after_iterations
@@ -235,7 +257,9 @@ class ReusedFactorisation(FreshFactorisation):
         return super().solve(upper, rhs, skew)
 
 
-def make_linear_solver(name: str, reuse: KrylovSettings | None = None) -> FreshFactorisation | ReusedFactorisation:
+def make_linear_solver(
+    name: str, reuse: KrylovSettings | None = None
+) -> FreshFactorisation | ReusedFactorisation:
     """The direct solver named in the options (``pardiso`` or ``scipy``), fresh or reused."""
     direct: PardisoFactorisation | SuperLUFactorisation
     if name == "pardiso":
@@ -243,5 +267,7 @@ def make_linear_solver(name: str, reuse: KrylovSettings | None = None) -> FreshF
     elif name == "scipy":
         direct = SuperLUFactorisation()
     else:
-        raise InputError(None, "fe.linear_solver", f"must be one of {', '.join(LINEAR_SOLVERS)}, got {name!r}")
+        raise InputError(
+            None, "fe.linear_solver", f"must be one of {', '.join(LINEAR_SOLVERS)}, got {name!r}"
+        )
     return FreshFactorisation(direct) if reuse is None else ReusedFactorisation(direct, reuse)

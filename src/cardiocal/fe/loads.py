@@ -33,9 +33,15 @@ class FollowerPressure:
     def __init__(self, space: MixedSpace, facets: np.ndarray, load: Pressure):
         self.load = load
         basis = facet_basis(space.mesh, facets)
-        self.values = np.stack([np.asarray(basis.basis[a][0]) for a in range(10)], axis=-1)  # (nf, nq, 10)
-        self.grad = np.stack([basis.basis[a][0].grad for a in range(10)]).transpose(2, 3, 0, 1)  # (nf, nq, 10, 3)
-        self.normal_area = np.moveaxis(basis.normals, 0, -1) * basis.dx[..., None]  # (nf, nq, 3): N dA
+        self.values = np.stack(
+            [np.asarray(basis.basis[a][0]) for a in range(10)], axis=-1
+        )  # (nf, nq, 10)
+        self.grad = np.stack([basis.basis[a][0].grad for a in range(10)]).transpose(
+            2, 3, 0, 1
+        )  # (nf, nq, 10, 3)
+        self.normal_area = (
+            np.moveaxis(basis.normals, 0, -1) * basis.dx[..., None]
+        )  # (nf, nq, 3): N dA
         self.nodes = basis.element_dofs.T.astype(np.int64)  # (nf, 10)
         self.dofs = (3 * self.nodes[:, :, None] + np.arange(3)).reshape(-1, 30)
         rows, cols = np.triu_indices(30)
@@ -46,7 +52,9 @@ class FollowerPressure:
         self.n_u = space.n_u
         self.nnz = space.nnz
 
-    def add(self, u: np.ndarray, t: float, residual: np.ndarray, data: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    def add(
+        self, u: np.ndarray, t: float, residual: np.ndarray, data: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Add the residual (and symmetric tangent part) at ``u`` and load ``t``.
 
         Returns the skew part of the tangent as COO ``(rows, cols, values)`` when ``data`` is given.

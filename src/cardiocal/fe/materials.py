@@ -49,7 +49,12 @@ class Material(Protocol):
     """What the solver needs from a material law."""
 
     def stress_and_tangent(
-        self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: slice | np.ndarray | None = None, load: float = 0.0
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: slice | np.ndarray | None = None,
+        load: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray | None]: ...
 
 
@@ -77,7 +82,12 @@ class IsotropicLaw:
     """
 
     def stress_and_tangent(
-        self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells: slice | np.ndarray | None = None, load: float = 0.0
+        self,
+        F: np.ndarray,
+        isochoric: bool,
+        tangent: bool = True,
+        cells: slice | np.ndarray | None = None,
+        load: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray | None]:
         return _chain_rule(self, F, isochoric, tangent)  # type: ignore[arg-type]  # subclasses are IsotropicMaterial
 
@@ -163,7 +173,9 @@ class Gent(IsotropicLaw):
         # beyond the locking stretch the energy is undefined: NaN makes the Newton step fail and cut back
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = np.where(I1 - 3.0 < self.jm, self.jm - (I1 - 3.0), np.nan)
-            return EnergyDerivatives(w1=0.5 * self.mu_kpa * self.jm / gap, w11=0.5 * self.mu_kpa * self.jm / gap**2)
+            return EnergyDerivatives(
+                w1=0.5 * self.mu_kpa * self.jm / gap, w11=0.5 * self.mu_kpa * self.jm / gap**2
+            )
 
 
 def _has(term: Scalar) -> bool:
@@ -186,7 +198,9 @@ def stress_and_tangent(
     return material.stress_and_tangent(F, isochoric, tangent, cells, load)
 
 
-def _chain_rule(material: IsotropicMaterial, F: np.ndarray, isochoric: bool, tangent: bool) -> tuple[np.ndarray, np.ndarray | None]:
+def _chain_rule(
+    material: IsotropicMaterial, F: np.ndarray, isochoric: bool, tangent: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
     """``P`` and ``A`` of an isotropic law ``W(I1, I2)`` (equations in the module docstring)."""
     i1, i2 = invariants(F, isochoric=isochoric, need_i2=material.uses_i2, tangent=tangent)
     I2 = i2.value if i2 is not None else np.zeros_like(i1.value)

@@ -35,7 +35,12 @@ from cardiocal.fe.solver import Solution, boundary_facets
 from cardiocal.io import Meta, atomic_hdf5, put_dataset
 
 
-def reaction(solution: Solution, boundary: str, step: int = -1, moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+def reaction(
+    solution: Solution,
+    boundary: str,
+    step: int = -1,
+    moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0),
+) -> tuple[np.ndarray, np.ndarray]:
     """Resultant force (mN) and moment (mN mm, about ``moment_point_mm``) the body exerts on a Dirichlet face.
 
     Sum of the converged nodal residual forces ``f_a`` (internal minus external) over the face's P2 nodes and of
@@ -61,18 +66,35 @@ class PointValues:
     cauchy_kpa: np.ndarray  # (n, 3, 3)
 
 
-def _stresses(solution: Solution, F: np.ndarray, p: np.ndarray, points_mm: np.ndarray, cells: np.ndarray, step: int) -> np.ndarray:
+def _stresses(
+    solution: Solution,
+    F: np.ndarray,
+    p: np.ndarray,
+    points_mm: np.ndarray,
+    cells: np.ndarray,
+    step: int,
+) -> np.ndarray:
     """Cauchy stress (n, 3, 3) at reference points (3, n) in elements ``cells`` from F (n, 3, 3) and p (n,)."""
     ubasis = solution.space.ubasis
-    law = with_fibres(solution.material, lambda field: field.sample(points_mm, cells, np.asarray(ubasis.global_coordinates())))
+    law = with_fibres(
+        solution.material,
+        lambda field: field.sample(points_mm, cells, np.asarray(ubasis.global_coordinates())),
+    )
     J, H = determinant_and_inverse_transpose(F)
     isochoric = solution.bulk_modulus_kpa is not None
-    P, _ = stress_and_tangent(law, F[:, None], isochoric, tangent=False, load=float(solution.times[step]))
+    P, _ = stress_and_tangent(
+        law, F[:, None], isochoric, tangent=False, load=float(solution.times[step])
+    )
     P = P[:, 0] - (p * J)[..., None, None] * H
     return np.einsum("...iJ,...kJ->...ik", P, F) / J[..., None, None]
 
 
-def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location: tuple[np.ndarray, np.ndarray] | None = None) -> PointValues:
+def evaluate(
+    solution: Solution,
+    points_mm: np.ndarray,
+    step: int = -1,
+    location: tuple[np.ndarray, np.ndarray] | None = None,
+) -> PointValues:
     """Displacement, pressure, F, E and Cauchy stress at reference points ``points_mm`` (3, n).
 
     ``location``: the points' elements and reference coordinates from :func:`locate`, when the
@@ -93,10 +115,14 @@ def evaluate(solution: Solution, points_mm: np.ndarray, step: int = -1, location
         phi = linear.gbasis(mapping, local, m, tind=cells)[0]
         pressure += np.asarray(phi)[:, 0] * solution.pressure_kpa[step][vertices[:, m]]
     F = EYE + grad_u
-    return PointValues(u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure, points, cells, step))
+    return PointValues(
+        u, pressure, F, green_lagrange(F), _stresses(solution, F, pressure, points, cells, step)
+    )
 
 
-def interpolate_p2(space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndarray], gradient: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def interpolate_p2(
+    space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndarray], gradient: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
     """P2 fields given at the nodes (..., n_nodes, 3) and their reference gradients at located
     points (``location`` from :func:`locate`): values (..., n, 3) and d/dX (..., n, 3, 3) (None
     without ``gradient``). The basis functions are evaluated once for every leading index."""
@@ -114,18 +140,27 @@ def interpolate_p2(space, nodal: np.ndarray, location: tuple[np.ndarray, np.ndar
     return values, grad
 
 
-def point_sensitivities(solution: Solution, displacement_sensitivity_mm: np.ndarray, points_mm: np.ndarray, location: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+def point_sensitivities(
+    solution: Solution,
+    displacement_sensitivity_mm: np.ndarray,
+    points_mm: np.ndarray,
+    location: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
     """du/dtheta (n_steps, n_parameters, n, 3) at reference points (3, n) from the nodal
     sensitivities (n_steps, n_parameters, n_nodes, 3) of :func:`cardiocal.fe.sensitivities` (or,
     with one parameter, (n_steps, n_nodes, 3) of :func:`cardiocal.fe.flexibility_sensitivity`):
     the displacement's interpolation is linear in its nodal values, so it carries the derivative."""
     field = np.asarray(displacement_sensitivity_mm, dtype=float)
     field = field[:, None] if field.ndim == 3 else field
-    location = locate(solution, np.asarray(points_mm, dtype=float)) if location is None else location
+    location = (
+        locate(solution, np.asarray(points_mm, dtype=float)) if location is None else location
+    )
     return interpolate_p2(solution.space, field, location, gradient=False)[0]
 
 
-def find_elements(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
+def find_elements(
+    solution: Solution, points_mm: np.ndarray, candidates: int = 16
+) -> tuple[np.ndarray, np.ndarray]:
     """Element (-1 for a point in none) and reference-element coordinates (3, n, 1) of reference
     points (3, n).
 
@@ -150,7 +185,11 @@ def find_elements(solution: Solution, points_mm: np.ndarray, candidates: int = 1
         target = points_mm[:, todo, None]
         X = np.full(target.shape, 0.25)
         for _ in range(25):
-            X = np.clip(X + np.einsum("ijkl,jkl->ikl", mapping.invDF(X, tind), target - mapping.F(X, tind)), -0.1, 1.1)
+            X = np.clip(
+                X + np.einsum("ijkl,jkl->ikl", mapping.invDF(X, tind), target - mapping.F(X, tind)),
+                -0.1,
+                1.1,
+            )
         error = np.linalg.norm(mapping.F(X, tind) - target, axis=0)[:, 0]
         bary = np.vstack([X[:, :, 0], 1.0 - X[:, :, 0].sum(axis=0)])
         found = (error < 1e-9 * size) & np.all(bary >= -1e-9, axis=0)
@@ -159,13 +198,19 @@ def find_elements(solution: Solution, points_mm: np.ndarray, candidates: int = 1
     return cells, local
 
 
-def locate(solution: Solution, points_mm: np.ndarray, candidates: int = 16) -> tuple[np.ndarray, np.ndarray]:
+def locate(
+    solution: Solution, points_mm: np.ndarray, candidates: int = 16
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`find_elements` for points that must all lie in the mesh: a point in no element is
     refused, naming it."""
     cells, local = find_elements(solution, points_mm, candidates)
     if np.any(cells < 0):
         first = np.flatnonzero(cells < 0)[0]
-        raise InputError(None, "points_mm", f"point {first} {points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh")
+        raise InputError(
+            None,
+            "points_mm",
+            f"point {first} {points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh",
+        )
     return cells, local
 
 
@@ -178,12 +223,21 @@ def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
     u_nodes = solution.displacement_mm[step]
     grad_u = np.zeros((space.n_elements, 3, 3))
     for a in range(10):
-        grad_u += u_nodes[space.element_nodes[:, a]][:, :, None] * ubasis.basis[a][0].grad[:, :, 0].T[:, None, :]
-    p = sum(np.asarray(pbasis.basis[m][0])[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]] for m in range(4))
+        grad_u += (
+            u_nodes[space.element_nodes[:, a]][:, :, None]
+            * ubasis.basis[a][0].grad[:, :, 0].T[:, None, :]
+        )
+    p = sum(
+        np.asarray(pbasis.basis[m][0])[:, 0] * solution.pressure_kpa[step][pbasis.element_dofs[m]]
+        for m in range(4)
+    )
     F = EYE + grad_u
     cells = np.arange(space.n_elements)
     centroids = np.asarray(ubasis.global_coordinates())[:, :, 0]
-    return {"green_lagrange": green_lagrange(F), "cauchy_kpa": _stresses(solution, F, p, centroids, cells, step)}
+    return {
+        "green_lagrange": green_lagrange(F),
+        "cauchy_kpa": _stresses(solution, F, p, centroids, cells, step),
+    }
 
 
 def node_basis(mesh) -> CellBasis:
@@ -204,7 +258,9 @@ def node_jacobians(mesh, displacement_mm: np.ndarray, basis: CellBasis | None = 
     while J stays positive at every quadrature point. A J <= 0 here is such a fold: the discrete
     state there is not a deformation, which needs J > 0 at every material point."""
     basis = basis or node_basis(mesh)
-    grad_u = np.stack([basis.interpolate(np.ascontiguousarray(displacement_mm[:, i])).grad for i in range(3)])  # (3, 3, ne, 11)
+    grad_u = np.stack(
+        [basis.interpolate(np.ascontiguousarray(displacement_mm[:, i])).grad for i in range(3)]
+    )  # (3, 3, ne, 11)
     return np.linalg.det(np.moveaxis(grad_u, (0, 1), (-2, -1)) + EYE)
 
 
@@ -238,7 +294,10 @@ def folded_elements(solution: Solution) -> FoldedElements:
 
 
 def cylindrical_components(
-    tensors: np.ndarray, points_mm: np.ndarray, axis_point_mm: Sequence[float], axis_direction: Sequence[float]
+    tensors: np.ndarray,
+    points_mm: np.ndarray,
+    axis_point_mm: Sequence[float],
+    axis_direction: Sequence[float],
 ) -> np.ndarray:
     """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (..., n, 3, 3) at points (3, n).
 
@@ -252,7 +311,9 @@ def cylindrical_components(
     radial = d - np.outer(d @ ez, ez)
     length = np.linalg.norm(radial, axis=1)
     if np.any(length <= 1e-12 * max(1.0, float(np.abs(d).max()))):
-        raise InputError(None, "points_mm", "a point lies on the axis, where the radial direction is undefined")
+        raise InputError(
+            None, "points_mm", "a point lies on the axis, where the radial direction is undefined"
+        )
     er = radial / length[:, None]
     et = np.cross(ez, er)
     Q = np.stack([er, et, np.broadcast_to(ez, er.shape)], axis=1)  # (n, 3, 3) rows e_r, e_t, e_z
@@ -264,7 +325,10 @@ def line_points(start_mm: Sequence[float], end_mm: Sequence[float], n: int) -> n
     if n < 2:
         raise InputError(None, "n", f"a path needs at least 2 points, got {n}")
     s = np.linspace(0.0, 1.0, n)
-    return np.asarray(start_mm, float)[:, None] + s * (np.asarray(end_mm, float) - np.asarray(start_mm, float))[:, None]
+    return (
+        np.asarray(start_mm, float)[:, None]
+        + s * (np.asarray(end_mm, float) - np.asarray(start_mm, float))[:, None]
+    )
 
 
 def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> float:
@@ -286,7 +350,17 @@ def cavity_volumes(solution: Solution, boundary: str, steps: Sequence[int | None
     facets = boundary_facets(space.mesh, boundary)
     basis = facet_basis(space.mesh, facets)
     reference = np.zeros((space.n_nodes, 3))
-    return np.array([_enclosed_volume(solution, facets, basis, reference if step is None else solution.displacement_mm[step]) for step in steps])
+    return np.array(
+        [
+            _enclosed_volume(
+                solution,
+                facets,
+                basis,
+                reference if step is None else solution.displacement_mm[step],
+            )
+            for step in steps
+        ]
+    )
 
 
 def _enclosed_volume(solution: Solution, facets: np.ndarray, basis, u_nodes: np.ndarray) -> float:
@@ -302,7 +376,9 @@ def _enclosed_volume(solution: Solution, facets: np.ndarray, basis, u_nodes: np.
     normal_area = J[..., None] * np.einsum("fqiJ,Jfq->fqi", H, basis.normals)
     x = np.moveaxis(np.asarray(basis.global_coordinates()) + u_q, 0, -1)
     surface = float(np.sum(np.einsum("fqi,fqi->fq", x, normal_area) * basis.dx))
-    caps = sum(float(c @ a) for c, a in _rim_caps(solution, facets, basis.normals[:, :, 0].T, u_nodes))
+    caps = sum(
+        float(c @ a) for c, a in _rim_caps(solution, facets, basis.normals[:, :, 0].T, u_nodes)
+    )
     return -(surface + caps) / 3.0
 
 
@@ -312,7 +388,12 @@ def _rim_caps(solution: Solution, facets: np.ndarray, normals: np.ndarray, u_nod
     mesh = space.mesh
     tri = mesh.facets[:, facets].T.copy()  # (nf, 3)
     p = mesh.p[:, :].T
-    flip = np.einsum("fi,fi->f", np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]), normals) < 0
+    flip = (
+        np.einsum(
+            "fi,fi->f", np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]), normals
+        )
+        < 0
+    )
     tri[flip] = tri[flip][:, [0, 2, 1]]
     directed = np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     nv = np.int64(mesh.nvertices)
@@ -325,11 +406,16 @@ def _rim_caps(solution: Solution, facets: np.ndarray, normals: np.ndarray, u_nod
     edge_keys = edges[0] * nv + edges[1]
     order = np.argsort(edge_keys)
     rim_sorted = np.sort(rim, axis=1)
-    index = order[np.searchsorted(edge_keys, rim_sorted[:, 0] * nv + rim_sorted[:, 1], sorter=order)]
+    index = order[
+        np.searchsorted(edge_keys, rim_sorted[:, 0] * nv + rim_sorted[:, 1], sorter=order)
+    ]
     mid = mesh.nvertices + index  # P2 node of each rim edge
     x = space.nodes_mm.T + u_nodes
     n_loops, label = connected_components(
-        sp.coo_matrix((np.ones(len(rim)), (rim[:, 0], rim[:, 1])), shape=(mesh.nvertices, mesh.nvertices)), directed=False
+        sp.coo_matrix(
+            (np.ones(len(rim)), (rim[:, 0], rim[:, 1])), shape=(mesh.nvertices, mesh.nvertices)
+        ),
+        directed=False,
     )
     # oint x x dx over each quadratic edge x(s) = x0 (1-s)(1-2s) + 4 xm s(1-s) + x1 s(2s-1), Gauss 2-point (exact)
     g = 0.5 + np.array([-0.5, 0.5]) / np.sqrt(3.0)
@@ -360,11 +446,31 @@ def write_hdf5(path: str | Path, solution: Solution, meta: Meta | None = None) -
     with atomic_hdf5(path, meta) as handle:
         mesh = handle.create_group("mesh")
         put_dataset(mesh, "nodes_mm", space.nodes_mm.T, "mm", "reference positions of the P2 nodes")
-        put_dataset(mesh, "tetra10", space.element_nodes, "1", "10-node tetrahedra (VTK node order)")
-        put_dataset(handle, "load_steps", solution.times, "1", "load parameter of each step (time in s for a time course)")
+        put_dataset(
+            mesh, "tetra10", space.element_nodes, "1", "10-node tetrahedra (VTK node order)"
+        )
+        put_dataset(
+            handle,
+            "load_steps",
+            solution.times,
+            "1",
+            "load parameter of each step (time in s for a time course)",
+        )
         put_dataset(handle, "displacement_mm", solution.displacement_mm, "mm")
-        put_dataset(handle, "pressure_kpa", solution.pressure_kpa, "kPa", "pressure field (Lagrange multiplier) at the vertices")
-        put_dataset(handle, "reaction_mn", solution.reaction_mn, "mN", "nodal residual: support reactions at Dirichlet nodes")
+        put_dataset(
+            handle,
+            "pressure_kpa",
+            solution.pressure_kpa,
+            "kPa",
+            "pressure field (Lagrange multiplier) at the vertices",
+        )
+        put_dataset(
+            handle,
+            "reaction_mn",
+            solution.reaction_mn,
+            "mN",
+            "nodal residual: support reactions at Dirichlet nodes",
+        )
     return Path(path)
 
 
@@ -386,11 +492,16 @@ def write_xdmf(path: str | Path, solution: Solution) -> Path:
             writer.write_points_cells(space.nodes_mm.T, [("tetra10", space.element_nodes)])
             for step, t in enumerate(solution.times):
                 p_vertices = solution.pressure_kpa[step]
-                p_nodes = np.concatenate([p_vertices, 0.5 * (p_vertices[edges[0]] + p_vertices[edges[1]])])
+                p_nodes = np.concatenate(
+                    [p_vertices, 0.5 * (p_vertices[edges[0]] + p_vertices[edges[1]])]
+                )
                 fields = element_fields(solution, step)
                 writer.write_data(
                     float(t),
-                    point_data={"displacement_mm": solution.displacement_mm[step], "pressure_kpa": p_nodes},
+                    point_data={
+                        "displacement_mm": solution.displacement_mm[step],
+                        "pressure_kpa": p_nodes,
+                    },
                     cell_data={name: [value.reshape(-1, 9)] for name, value in fields.items()},
                 )
         h5 = tmp_path.with_suffix(".h5")

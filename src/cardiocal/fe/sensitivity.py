@@ -52,8 +52,12 @@ class Sensitivities:
     names: tuple[str, ...]
     values: np.ndarray  # (n_parameters,) the parameters they were taken at
     times: np.ndarray  # (n_steps,) load parameter of each step
-    displacement_mm: np.ndarray  # (n_steps, n_parameters, n_nodes, 3): du/dtheta, mm per unit of theta
-    pressure_kpa: np.ndarray  # (n_steps, n_parameters, n_vertices): dp/dtheta, kPa per unit of theta
+    displacement_mm: (
+        np.ndarray
+    )  # (n_steps, n_parameters, n_nodes, 3): du/dtheta, mm per unit of theta
+    pressure_kpa: (
+        np.ndarray
+    )  # (n_steps, n_parameters, n_vertices): dp/dtheta, kPa per unit of theta
 
 
 def sensitivities(
@@ -73,7 +77,11 @@ def sensitivities(
     """
     theta = np.asarray(values, dtype=float)
     if theta.ndim != 1 or theta.size != len(names) or not np.all(np.isfinite(theta)):
-        raise InputError(problem.source, "sensitivities.values", f"expected {len(names)} finite values, got {values!r}")
+        raise InputError(
+            problem.source,
+            "sensitivities.values",
+            f"expected {len(names)} finite values, got {values!r}",
+        )
     space = problem.space
 
     def variant(shift: np.ndarray) -> Problem:
@@ -96,13 +104,22 @@ def sensitivities(
             if not reuse:
                 linear.direct.factorise(upper, skew)
             for j, (plus, minus, h) in enumerate(pairs):
-                d_residual = (plus.residual_and_tangent(x, float(load), tangent=False)[0] - minus.residual_and_tangent(x, float(load), tangent=False)[0]) / (2.0 * h)
+                d_residual = (
+                    plus.residual_and_tangent(x, float(load), tangent=False)[0]
+                    - minus.residual_and_tangent(x, float(load), tangent=False)[0]
+                ) / (2.0 * h)
                 rhs = np.where(free, -d_residual, 0.0)
-                dx = linear.solve(upper, rhs, skew, SENSITIVITY_TOLERANCE) if reuse else linear.direct.solve(rhs)
+                dx = (
+                    linear.solve(upper, rhs, skew, SENSITIVITY_TOLERANCE)
+                    if reuse
+                    else linear.direct.solve(rhs)
+                )
                 du[k, j], dp[k, j] = dx[: space.n_u], dx[space.n_u :]
     finally:
         linear.close()
-    return Sensitivities(tuple(names), theta, solution.times.copy(), du.reshape(n_steps, theta.size, -1, 3), dp)
+    return Sensitivities(
+        tuple(names), theta, solution.times.copy(), du.reshape(n_steps, theta.size, -1, 3), dp
+    )
 
 
 def flexibility_sensitivity(problem: Problem, solution: Solution, boundary: str) -> np.ndarray:
@@ -111,7 +128,9 @@ def flexibility_sensitivity(problem: Problem, solution: Solution, boundary: str)
     f = 1/k on the prescribed components (module docstring)."""
     space = problem.space
     dofs = problem.dirichlet_boundary_dofs(boundary).ravel()
-    unit = _spring_matrix(space.mesh, boundary_facets(space.mesh, boundary, problem.source), Spring(boundary, 1.0))
+    unit = _spring_matrix(
+        space.mesh, boundary_facets(space.mesh, boundary, problem.source), Spring(boundary, 1.0)
+    )
     mass = splu(unit[dofs][:, dofs].tocsc())
     linear = make_linear_solver(problem.options.linear_solver)
     out = np.zeros((solution.times.size, space.n_u))
@@ -119,7 +138,9 @@ def flexibility_sensitivity(problem: Problem, solution: Solution, boundary: str)
         for k, load in enumerate(solution.times):
             x = np.concatenate([solution.displacement_mm[k].ravel(), solution.pressure_kpa[k]])
             change = np.zeros(space.n)
-            change[dofs] = -mass.solve(solution.reaction_mn[k].ravel()[dofs])  # R_b, stored with the solution
+            change[dofs] = -mass.solve(
+                solution.reaction_mn[k].ravel()[dofs]
+            )  # R_b, stored with the solution
             out[k] = problem.dirichlet_response(x, float(load), change, linear.direct)[: space.n_u]
     finally:
         linear.close()

@@ -96,14 +96,26 @@ class Options:
 
     def __post_init__(self) -> None:
         if self.linear_solver not in LINEAR_SOLVERS:
-            raise InputError(None, "fe.linear_solver", f"must be one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
+            raise InputError(
+                None,
+                "fe.linear_solver",
+                f"must be one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}",
+            )
         for name in ("relative_tolerance", "absolute_tolerance"):
             if not getattr(self, name) > 0:
                 raise InputError(None, f"fe.{name}", f"must be positive, got {getattr(self, name)}")
         if self.extrapolation_order not in (0, 1, 2):
-            raise InputError(None, "fe.extrapolation_order", f"must be 0, 1 or 2, got {self.extrapolation_order!r}")
+            raise InputError(
+                None,
+                "fe.extrapolation_order",
+                f"must be 0, 1 or 2, got {self.extrapolation_order!r}",
+            )
         if self.bulk_modulus_kpa is not None and not self.bulk_modulus_kpa > 0:
-            raise InputError(None, "fe.bulk_modulus_kpa", f"must be positive or null, got {self.bulk_modulus_kpa}")
+            raise InputError(
+                None,
+                "fe.bulk_modulus_kpa",
+                f"must be positive or null, got {self.bulk_modulus_kpa}",
+            )
 
 
 @dataclass(frozen=True)
@@ -133,7 +145,9 @@ class Solution:
     times: np.ndarray  # (n_steps,)
     displacement_mm: np.ndarray  # (n_steps, n_nodes, 3) at the P2 nodes (space.nodes_mm)
     pressure_kpa: np.ndarray  # (n_steps, n_vertices)
-    reaction_mn: np.ndarray  # (n_steps, n_nodes, 3): nodal residual: support reactions on Dirichlet nodes, ~0 elsewhere
+    reaction_mn: (
+        np.ndarray
+    )  # (n_steps, n_nodes, 3): nodal residual: support reactions on Dirichlet nodes, ~0 elsewhere
     #: (n_steps, 2): converged |R_u| / internal-force norm and |R_p| / body volume at each step
     relative_residuals: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     iterations: list[IterationRecord] = field(default_factory=list)
@@ -170,13 +184,20 @@ class Problem:
         self.source = source
         if space is not None and space.mesh is not mesh:
             raise InputError(source, "space", "was built on another mesh")
-        self.space = space or MixedSpace(mesh, intorder=options.quadrature_order, chunk_elements=options.chunk_elements, source=source)
+        self.space = space or MixedSpace(
+            mesh,
+            intorder=options.quadrature_order,
+            chunk_elements=options.chunk_elements,
+            source=source,
+        )
         space = self.space
         self.volume_mm3 = float(space.dx.sum())
         self._dirichlet = []  # (bc, node indices, dofs (n_nodes, n_comp))
         dirichlet_dofs = []
         spring = sp.csr_matrix((space.n_u, space.n_u))
-        self._anchored: list[tuple[Spring, np.ndarray, np.ndarray, sp.csr_matrix]] = []  # (spring, nodes, dofs (n_nodes, 3), matrix)
+        self._anchored: list[
+            tuple[Spring, np.ndarray, np.ndarray, sp.csr_matrix]
+        ] = []  # (spring, nodes, dofs (n_nodes, 3), matrix)
         self._pressures: list[FollowerPressure] = []
         fully_held: set[int] = set()
         for bc in self.bcs:
@@ -194,14 +215,22 @@ class Problem:
             nodes = space.ubasis.get_dofs(facets).all()
             comps = np.asarray(bc.components, dtype=np.int64)
             if comps.size == 0 or np.any((comps < 0) | (comps > 2)):
-                raise InputError(source, f"{type(bc).__name__}({bc.boundary}).components", "must be a non-empty subset of (0, 1, 2)")
+                raise InputError(
+                    source,
+                    f"{type(bc).__name__}({bc.boundary}).components",
+                    "must be a non-empty subset of (0, 1, 2)",
+                )
             dofs = 3 * nodes[:, None] + comps[None, :]
             if comps.size == 3:
                 fully_held.update(np.asarray(facets).tolist())
             self._dirichlet.append((bc, nodes, comps, dofs))
             dirichlet_dofs.append(dofs.ravel())
-        self.dirichlet_dofs = np.unique(np.concatenate(dirichlet_dofs)) if dirichlet_dofs else np.zeros(0, np.int64)
-        if options.bulk_modulus_kpa is None and fully_held.issuperset(mesh.boundary_facets().tolist()):
+        self.dirichlet_dofs = (
+            np.unique(np.concatenate(dirichlet_dofs)) if dirichlet_dofs else np.zeros(0, np.int64)
+        )
+        if options.bulk_modulus_kpa is None and fully_held.issuperset(
+            mesh.boundary_facets().tolist()
+        ):
             raise InputError(
                 source,
                 "bcs",
@@ -229,7 +258,9 @@ class Problem:
         with isochoric invariants ``P_W(I) = 0`` and ``p = 0``.
         """
         x = np.zeros(self.space.n)
-        stress, _ = stress_and_tangent(self.material, np.eye(3)[None], self.options.bulk_modulus_kpa is not None, tangent=False)
+        stress, _ = stress_and_tangent(
+            self.material, np.eye(3)[None], self.options.bulk_modulus_kpa is not None, tangent=False
+        )
         x[self.space.n_u :] = stress[0, 0, 0]
         return x
 
@@ -237,7 +268,9 @@ class Problem:
         """Prescribed displacement at the Dirichlet dofs (ordered as ``dirichlet_dofs``) at load ``t``."""
         values = np.zeros(self.space.n_u)
         for bc, nodes, comps, dofs in self._dirichlet:
-            values[dofs] = self._nodal_displacement(bc.displacement, nodes, t, f"{type(bc).__name__}({bc.boundary})")[comps].T
+            values[dofs] = self._nodal_displacement(
+                bc.displacement, nodes, t, f"{type(bc).__name__}({bc.boundary})"
+            )[comps].T
         return values[self.dirichlet_dofs]
 
     def anchor_force(self, t: float) -> np.ndarray:
@@ -245,7 +278,9 @@ class Problem:
         force = np.zeros(self.space.n_u)
         for bc, nodes, dofs, matrix in self._anchored:
             anchor = np.zeros(self.space.n_u)
-            anchor[dofs] = self._nodal_displacement(bc.anchor_displacement, nodes, t, f"Spring({bc.boundary}).anchor").T
+            anchor[dofs] = self._nodal_displacement(
+                bc.anchor_displacement, nodes, t, f"Spring({bc.boundary}).anchor"
+            ).T
             force += matrix @ anchor
         return force
 
@@ -254,7 +289,11 @@ class Problem:
         not finite or has the wrong shape."""
         u = np.asarray(function(self.space.nodes_mm[:, nodes], t), dtype=float)
         if u.shape != (3, nodes.size) or not np.all(np.isfinite(u)):
-            raise InputError(self.source, field, f"displacement at t={t} must be finite with shape (3, {nodes.size})")
+            raise InputError(
+                self.source,
+                field,
+                f"displacement at t={t} must be finite with shape (3, {nodes.size})",
+            )
         return u
 
     def residual_and_tangent(
@@ -270,7 +309,9 @@ class Problem:
         """
         space = self.space
         u = x[: space.n_u]
-        residual, data = space.assemble(u, x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent, load)
+        residual, data = space.assemble(
+            u, x[space.n_u :], self.material, self.options.bulk_modulus_kpa, tangent, load
+        )
         body_force = _norm(residual[: space.n_u])
         if self._spring is not None:
             residual[: space.n_u] += self._spring @ u
@@ -278,7 +319,11 @@ class Problem:
                 residual[: space.n_u] -= self.anchor_force(load)
             if data is not None:
                 data[self._spring_positions] += self._spring_values
-        skew_parts = [part for pressure in self._pressures if (part := pressure.add(u, load, residual, data)) is not None]
+        skew_parts = [
+            part
+            for pressure in self._pressures
+            if (part := pressure.add(u, load, residual, data)) is not None
+        ]
         skew = None
         if skew_parts:
             rows, cols, values = (np.concatenate(items) for items in zip(*skew_parts))
@@ -286,7 +331,9 @@ class Problem:
             skew = sp.csr_matrix((values, (rows, cols)), shape=(space.n, space.n))
         return residual, data, body_force, skew
 
-    def constrained_tangent(self, x: np.ndarray, load: float) -> tuple[sp.csr_matrix, sp.csr_matrix | None]:
+    def constrained_tangent(
+        self, x: np.ndarray, load: float
+    ) -> tuple[sp.csr_matrix, sp.csr_matrix | None]:
         """The tangent at state ``x`` and ``load`` as the Newton iterations factorise it: its upper
         triangle with the Dirichlet rows and columns replaced by identity ones, and the skew part
         (follower pressures only, else ``None``)."""
@@ -300,7 +347,9 @@ class Problem:
         data[self._unit] = 1.0
         return self.space.matrix(data)
 
-    def _lift(self, data: np.ndarray, x: np.ndarray, load: float, lifted: np.ndarray, skew) -> np.ndarray:
+    def _lift(
+        self, data: np.ndarray, x: np.ndarray, load: float, lifted: np.ndarray, skew
+    ) -> np.ndarray:
         """-K lifted, the force of the unconstrained tangent ``data`` (upper triangle, before
         :meth:`_constrained`) on values ``lifted`` at the Dirichlet dofs (zero elsewhere)."""
         matrix = self.space.matrix(data)
@@ -309,7 +358,9 @@ class Problem:
             force = force - self._full_skew(x, load) @ lifted
         return force
 
-    def dirichlet_response(self, x: np.ndarray, load: float, change: np.ndarray, linear=None) -> np.ndarray:
+    def dirichlet_response(
+        self, x: np.ndarray, load: float, change: np.ndarray, linear=None
+    ) -> np.ndarray:
         """The linearised response of the converged state ``x`` to a change of the prescribed values:
         dx with dx = ``change`` at the Dirichlet dofs and K_ff dx_f = -K_fD change_D (``change``, (n,),
         is read at the Dirichlet dofs only). ``linear``: a direct factorisation to reuse (its
@@ -334,9 +385,16 @@ class Problem:
         for bc, _, _, dofs in self._dirichlet:
             if bc.boundary == boundary:
                 return dofs
-        raise InputError(self.source, "boundary", f"{boundary!r} carries no prescribed displacement")
+        raise InputError(
+            self.source, "boundary", f"{boundary!r} carries no prescribed displacement"
+        )
 
-    def solve(self, load_steps: Sequence[float] | np.ndarray, start: float = 0.0, guess: Solution | None = None) -> Solution:
+    def solve(
+        self,
+        load_steps: Sequence[float] | np.ndarray,
+        start: float = 0.0,
+        guess: Solution | None = None,
+    ) -> Solution:
         """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``.
 
         ``guess``: a solution at the same load steps (e.g. of the problem at nearby parameters),
@@ -345,11 +403,21 @@ class Problem:
         the converged state is the same, the iterations fewer)."""
         times = np.asarray(load_steps, dtype=float)
         if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
-            raise InputError(self.source, "load_steps", "must be a non-empty 1-D sequence of finite numbers")
-        if guess is not None and not (guess.times.shape == times.shape and np.allclose(guess.times, times) and guess.displacement_mm.shape[1] * 3 == self.space.n_u):
-            raise InputError(self.source, "guess", "must be a solution on the same mesh at the same load steps")
+            raise InputError(
+                self.source, "load_steps", "must be a non-empty 1-D sequence of finite numbers"
+            )
+        if guess is not None and not (
+            guess.times.shape == times.shape
+            and np.allclose(guess.times, times)
+            and guess.displacement_mm.shape[1] * 3 == self.space.n_u
+        ):
+            raise InputError(
+                self.source, "guess", "must be a solution on the same mesh at the same load steps"
+            )
         if np.any(np.diff(np.concatenate([[start], times])) <= 0):
-            raise InputError(self.source, "load_steps", f"must increase strictly from the start value {start}")
+            raise InputError(
+                self.source, "load_steps", f"must increase strictly from the start value {start}"
+            )
         space = self.space
         opts = self.options
         reuse = opts.reuse_factorisation and space.n >= opts.reuse_from_dofs
@@ -371,19 +439,32 @@ class Problem:
                     close = target - (current + increment) <= 1e-12 * nominal
                     trial = target if close else current + increment
                     try:
-                        warm = np.concatenate([guess.displacement_mm[step].ravel(), guess.pressure_kpa[step]]) if guess is not None and trial == target else None
-                        x, force, relative = self._increment(history, trial, step, linear, records, warm)
+                        warm = (
+                            np.concatenate(
+                                [guess.displacement_mm[step].ravel(), guess.pressure_kpa[step]]
+                            )
+                            if guess is not None and trial == target
+                            else None
+                        )
+                        x, force, relative = self._increment(
+                            history, trial, step, linear, records, warm
+                        )
                     except _IncrementFailed as failure:
                         halvings += 1
                         cutbacks += 1
-                        if halvings > opts.max_cutbacks or increment <= nominal * 0.5**opts.max_cutbacks:
+                        if (
+                            halvings > opts.max_cutbacks
+                            or increment <= nominal * 0.5**opts.max_cutbacks
+                        ):
                             raise ConvergenceError(
                                 f"load step {step} (load {target:g}): no convergence from load {current:g} "
                                 f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}",
                                 failure.element,
                             ) from None
                         increment *= 0.5
-                        log.warning("step %d: cut back to increment %.3g (%s)", step, increment, failure)
+                        log.warning(
+                            "step %d: cut back to increment %.3g (%s)", step, increment, failure
+                        )
                         continue
                     history = (history + [(trial, x)])[-(opts.extrapolation_order + 1) :]
                     current = trial
@@ -393,7 +474,13 @@ class Problem:
                 x = history[-1][1]
                 log.info(
                     "load step %d/%d (load %.4g) converged: relative residual %.2e / %.2e, %d Newton iterations and %d factorisations so far",
-                    step + 1, times.size, target, relative[0], relative[1], len(records), linear.stats.factorisations,
+                    step + 1,
+                    times.size,
+                    target,
+                    relative[0],
+                    relative[1],
+                    len(records),
+                    linear.stats.factorisations,
                 )
                 out_u.append(x[: space.n_u].reshape(-1, 3).copy())
                 out_p.append(x[space.n_u :].copy())
@@ -415,7 +502,15 @@ class Problem:
             factorisations=linear.stats.factorisations,
         )
 
-    def _increment(self, history, load: float, step: int, linear, records: list[IterationRecord], warm: np.ndarray | None = None):
+    def _increment(
+        self,
+        history,
+        load: float,
+        step: int,
+        linear,
+        records: list[IterationRecord],
+        warm: np.ndarray | None = None,
+    ):
         """Newton from the extrapolated guess (or ``warm``, where its free residual is the smaller)
         to ``load``: the state, its internal force and relative residuals."""
         opts = self.options
@@ -448,14 +543,28 @@ class Problem:
             rp = residual[n_u:]
             norm_u = _norm(ru)
             norm_p = _norm(rp)
-            if satisfied and norm_u <= max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) and norm_p <= max(
-                opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance
+            if (
+                satisfied
+                and norm_u <= max(opts.relative_tolerance * force_scale, opts.absolute_tolerance)
+                and norm_p
+                <= max(opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance)
             ):
-                log.debug("step %d load %.4g converged: |R_u| %.3e mN |R_p| %.3e mm^3", step, load, norm_u, norm_p)
-                relative = (norm_u / max(force_scale, opts.absolute_tolerance), norm_p / self.volume_mm3)
+                log.debug(
+                    "step %d load %.4g converged: |R_u| %.3e mN |R_p| %.3e mm^3",
+                    step,
+                    load,
+                    norm_u,
+                    norm_p,
+                )
+                relative = (
+                    norm_u / max(force_scale, opts.absolute_tolerance),
+                    norm_p / self.volume_mm3,
+                )
                 return x, residual[:n_u].copy(), relative
             if iteration == opts.max_iterations:
-                raise _IncrementFailed(f"{opts.max_iterations} iterations, residual {norm_u:.3g} mN, {norm_p:.3g} mm^3")
+                raise _IncrementFailed(
+                    f"{opts.max_iterations} iterations, residual {norm_u:.3g} mN, {norm_p:.3g} mm^3"
+                )
             t_assembly = time.perf_counter()
             residual, data, _, skew = self.residual_and_tangent(x, load)
             assert data is not None
@@ -467,7 +576,12 @@ class Problem:
                 rhs = rhs + self._lift(data, x, load, lifted, skew)
             rhs[D] = gap if not satisfied else 0.0
             t_solve = time.perf_counter()
-            dx = linear.solve(self._constrained(data), rhs, skew, self._linear_tolerance(satisfied, norm_u, norm_p, force_scale))
+            dx = linear.solve(
+                self._constrained(data),
+                rhs,
+                skew,
+                self._linear_tolerance(satisfied, norm_u, norm_p, force_scale),
+            )
             solve_s = time.perf_counter() - t_solve
             if not np.all(np.isfinite(dx)):
                 raise _IncrementFailed("the linear solve returned non-finite values")
@@ -480,22 +594,51 @@ class Problem:
                 if alpha == 1.0:
                     trial[D] = target
                 try:
-                    trial_residual, _, trial_scale, _ = self.residual_and_tangent(trial, load, tangent=False)
+                    trial_residual, _, trial_scale, _ = self.residual_and_tangent(
+                        trial, load, tangent=False
+                    )
                 except InadmissibleState as error:
-                    inadmissible, rejected_element = f"; last rejected trial: {error}", error.element
+                    inadmissible, rejected_element = (
+                        f"; last rejected trial: {error}",
+                        error.element,
+                    )
                     alpha *= 0.5
                     continue
-                merit = self._merit(trial_residual[:n_u][self.free[:n_u]], trial_residual[n_u:], force_scale)
+                merit = self._merit(
+                    trial_residual[:n_u][self.free[:n_u]], trial_residual[n_u:], force_scale
+                )
                 if not satisfied or merit <= (1.0 - 1e-4 * alpha) * merit0 or merit0 == 0.0:
                     break
                 alpha *= 0.5
             else:
-                raise _IncrementFailed(f"line search found no decrease of the residual{inadmissible}", rejected_element)
+                raise _IncrementFailed(
+                    f"line search found no decrease of the residual{inadmissible}", rejected_element
+                )
             search_s = time.perf_counter() - t_search
             records.append(
-                IterationRecord(step, load, iteration, norm_u, norm_p, alpha, assembly_s, solve_s, search_s, linear.stats.factorised, linear.stats.krylov_iterations)
+                IterationRecord(
+                    step,
+                    load,
+                    iteration,
+                    norm_u,
+                    norm_p,
+                    alpha,
+                    assembly_s,
+                    solve_s,
+                    search_s,
+                    linear.stats.factorised,
+                    linear.stats.krylov_iterations,
+                )
             )
-            log.debug("step %d load %.4g it %d |R_u| %.3e |R_p| %.3e alpha %.3g", step, load, iteration, norm_u, norm_p, alpha)
+            log.debug(
+                "step %d load %.4g it %d |R_u| %.3e |R_p| %.3e alpha %.3g",
+                step,
+                load,
+                iteration,
+                norm_u,
+                norm_p,
+                alpha,
+            )
             x, residual, force_scale = trial, trial_residual, trial_scale
             gap = target - x[D]
             satisfied = alpha == 1.0 or satisfied
@@ -505,11 +648,18 @@ class Problem:
         """Skew tangent part of the pressures without clearing the constrained rows and columns."""
         scratch_residual = np.zeros(self.space.n)
         scratch_data = np.zeros(self.space.nnz)
-        parts = [part for pressure in self._pressures if (part := pressure.add(x[: self.space.n_u], load, scratch_residual, scratch_data)) is not None]
+        parts = [
+            part
+            for pressure in self._pressures
+            if (part := pressure.add(x[: self.space.n_u], load, scratch_residual, scratch_data))
+            is not None
+        ]
         rows, cols, values = (np.concatenate(items) for items in zip(*parts))
         return sp.csr_matrix((values, (rows, cols)), shape=(self.space.n, self.space.n))
 
-    def _linear_tolerance(self, satisfied: bool, norm_u: float, norm_p: float, force_scale: float) -> float:
+    def _linear_tolerance(
+        self, satisfied: bool, norm_u: float, norm_p: float, force_scale: float
+    ) -> float:
         """Relative accuracy the linear solve needs (the forcing term of inexact Newton).
 
         A tenth of the Newton convergence threshold over the current residual, so the linear error
@@ -526,8 +676,10 @@ class Problem:
             return max(strictest, self.options.krylov.increment_relative_tolerance)
         opts = self.options
         ratios = [
-            max(opts.relative_tolerance * force_scale, opts.absolute_tolerance) / max(norm_u, 1e-300),
-            max(opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance) / max(norm_p, 1e-300),
+            max(opts.relative_tolerance * force_scale, opts.absolute_tolerance)
+            / max(norm_u, 1e-300),
+            max(opts.relative_tolerance * self.volume_mm3, opts.absolute_tolerance)
+            / max(norm_p, 1e-300),
         ]
         return float(np.clip(0.1 * min(ratios), strictest, 1e-2))
 
@@ -540,7 +692,10 @@ def extrapolated(history: list[tuple[float, np.ndarray]], load: float) -> np.nda
     """The Lagrange polynomial through the states ``history`` [(load_k, x_k)] at ``load``:
     x = sum_k x_k prod_{j != k} (load - load_j) / (load_k - load_j)."""
     loads = [t for t, _ in history]
-    weights = [np.prod([(load - tj) / (tk - tj) for j, tj in enumerate(loads) if j != k]) for k, tk in enumerate(loads)]
+    weights = [
+        np.prod([(load - tj) / (tk - tj) for j, tj in enumerate(loads) if j != k])
+        for k, tk in enumerate(loads)
+    ]
     return sum(w * x for w, (_, x) in zip(weights, history))
 
 
@@ -554,7 +709,11 @@ def boundary_facets(mesh: MeshTet2, name: str, source: str | None = None) -> np.
     """Facet indices of a named boundary; a one-line error if the name is unknown or empty."""
     known = sorted(mesh.boundaries or {})
     if name not in known:
-        raise InputError(source, f"boundaries[{name!r}]", f"names no face of the mesh; known: {', '.join(known) or 'none'}")
+        raise InputError(
+            source,
+            f"boundaries[{name!r}]",
+            f"names no face of the mesh; known: {', '.join(known) or 'none'}",
+        )
     facets = np.asarray(mesh.boundaries[name])
     if facets.size == 0:
         raise InputError(source, f"boundaries[{name!r}]", "has no facets")

@@ -52,7 +52,12 @@ class RivlinCase:
 
     def exact(self) -> RivlinExtensionTorsion:
         return RivlinExtensionTorsion(
-            self.mu_kpa, self.radius_mm, self.length_mm, self.stretch, self.twist_rad_per_mm_reference, self.inner_radius_mm
+            self.mu_kpa,
+            self.radius_mm,
+            self.length_mm,
+            self.stretch,
+            self.twist_rad_per_mm_reference,
+            self.inner_radius_mm,
         )
 
     def mesh(self, h_mm: float):
@@ -61,15 +66,22 @@ class RivlinCase:
         return primitives.solid_cylinder(self.radius_mm, self.length_mm, h_mm)
 
 
-def l2_displacement_error(solution: Solution, exact: Callable[[np.ndarray], np.ndarray], step: int = -1) -> tuple[float, float]:
+def l2_displacement_error(
+    solution: Solution, exact: Callable[[np.ndarray], np.ndarray], step: int = -1
+) -> tuple[float, float]:
     """``||u_h - u||_L2`` and ``||u||_L2`` (mm sqrt(mm^3)) by a 6th-order rule on the curved mesh."""
     space = solution.space
     basis = CellBasis(space.mesh, ElementTetP2(), intorder=6)
     u_nodes = solution.displacement_mm[step]
-    uh = sum(u_nodes[space.element_nodes[:, a]].T[:, :, None] * np.asarray(basis.basis[a][0])[None] for a in range(10))
+    uh = sum(
+        u_nodes[space.element_nodes[:, a]].T[:, :, None] * np.asarray(basis.basis[a][0])[None]
+        for a in range(10)
+    )
     X = np.asarray(basis.global_coordinates())
     ue = exact(X.reshape(3, -1)).reshape(X.shape)
-    return float(np.sqrt(np.sum(np.sum((uh - ue) ** 2, axis=0) * basis.dx))), float(np.sqrt(np.sum(np.sum(ue**2, axis=0) * basis.dx)))
+    return float(np.sqrt(np.sum(np.sum((uh - ue) ** 2, axis=0) * basis.dx))), float(
+        np.sqrt(np.sum(np.sum(ue**2, axis=0) * basis.dx))
+    )
 
 
 def run_rivlin_case(case: RivlinCase, options: Options = Options()) -> dict:
@@ -83,7 +95,16 @@ def run_rivlin_case(case: RivlinCase, options: Options = Options()) -> dict:
     rows = []
     for h in case.mesh_sizes_mm:
         mesh = case.mesh(h)
-        solution = solve_quasistatic(mesh, NeoHookean(case.mu_kpa), [PrescribedDisplacement("bottom", prescribed), PrescribedDisplacement("top", prescribed)], loads, options)
+        solution = solve_quasistatic(
+            mesh,
+            NeoHookean(case.mu_kpa),
+            [
+                PrescribedDisplacement("bottom", prescribed),
+                PrescribedDisplacement("top", prescribed),
+            ],
+            loads,
+            options,
+        )
         force, moment = reaction(solution, "top")
         error, norm = l2_displacement_error(solution, exact.displacement)
         volume = float(solution.space.dx.sum())
@@ -152,8 +173,6 @@ def rivlin_tube(out_dir: Path, mesh_sizes_mm: Sequence[float] = (5.0, 3.0)) -> P
     return _write(out_dir, "rivlin_tube", case)
 
 
-
-
 def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
     """Tube (inner 10, outer 20, length 50 mm), base fixed, top turned 20 degrees and pulled 10 mm:
     this solver (exactly incompressible) against CalculiX C3D10 (K = 1000 mu) on the same mesh;
@@ -164,7 +183,13 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
     mu = 10.0
     bcs: list[BoundaryCondition] = [
         Fixed("bottom"),
-        RigidMotion("top", axis_point_mm=(0.0, 0.0, 0.0), axis_direction=(0.0, 0.0, 1.0), theta_rad=lambda t: t * np.deg2rad(20.0), w_mm=lambda t: 10.0 * t),
+        RigidMotion(
+            "top",
+            axis_point_mm=(0.0, 0.0, 0.0),
+            axis_direction=(0.0, 0.0, 1.0),
+            theta_rad=lambda t: t * np.deg2rad(20.0),
+            w_mm=lambda t: 10.0 * t,
+        ),
     ]
     mesh = primitives.thick_tube(10.0, 20.0, 50.0, h_mm)
     problem = Problem(mesh, NeoHookean(mu), bcs)
@@ -173,11 +198,15 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
     ours_s = time.perf_counter() - start
     ccx = run_calculix(problem, 1.0, mu, "top", increments=10)
     force, moment = reaction(solution, "top")
-    x_ccx = problem.space.nodes_mm[:, ccx.reaction_nodes].T + ccx.displacement_mm[ccx.reaction_nodes]
+    x_ccx = (
+        problem.space.nodes_mm[:, ccx.reaction_nodes].T + ccx.displacement_mm[ccx.reaction_nodes]
+    )
     force_ccx = ccx.reaction_mn.sum(axis=0)
     moment_ccx = np.cross(x_ccx, ccx.reaction_mn).sum(axis=0)
     u = solution.displacement_mm[-1]
-    difference = np.linalg.norm(ccx.displacement_mm - u, axis=1).max() / np.linalg.norm(u, axis=1).max()
+    difference = (
+        np.linalg.norm(ccx.displacement_mm - u, axis=1).max() / np.linalg.norm(u, axis=1).max()
+    )
     payload = {
         "h_mm": h_mm,
         "elements": problem.space.n_elements,
@@ -197,7 +226,9 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
         "calculix_wall_s": ccx.wall_s,
     }
     path = Path(out_dir) / "calculix.json"
-    write_json(path, payload, Meta(params={"h_mm": h_mm, "mu_kpa": mu, "options": asdict(Options())}))
+    write_json(
+        path, payload, Meta(params={"h_mm": h_mm, "mu_kpa": mu, "options": asdict(Options())})
+    )
     return path
 
 
@@ -205,8 +236,17 @@ def land2015(out_dir: Path) -> Path:
     """Land et al. 2015 problems 1-3 on the refinement levels of :data:`cardiocal.fe.land2015.LEVELS`."""
     from cardiocal.fe import land2015 as benchmark
 
-    rows = [benchmark.study_row(r) for problem, levels in benchmark.LEVELS.items() for r in benchmark.refinement_study(problem, levels)]
+    rows = [
+        benchmark.study_row(r)
+        for problem, levels in benchmark.LEVELS.items()
+        for r in benchmark.refinement_study(problem, levels)
+    ]
     return benchmark.write_study(Path(out_dir), rows)[0]
 
 
-VERIFICATIONS: dict[str, Callable[[Path], Path]] = {"rivlin": rivlin, "rivlin_tube": rivlin_tube, "calculix": calculix, "land2015": land2015}
+VERIFICATIONS: dict[str, Callable[[Path], Path]] = {
+    "rivlin": rivlin,
+    "rivlin_tube": rivlin_tube,
+    "calculix": calculix,
+    "land2015": land2015,
+}

@@ -24,11 +24,19 @@ class BsdirResult:
     sector_strain: dict[str, dict[str, np.ndarray]]  # sector -> component -> (frames,)
 
 
-def bsdir_strain(series: TaggedSeries, sectors: dict[str, np.ndarray], settings: BsdirSettings, progress: bool = False) -> BsdirResult:
+def bsdir_strain(
+    series: TaggedSeries,
+    sectors: dict[str, np.ndarray],
+    settings: BsdirSettings,
+    progress: bool = False,
+) -> BsdirResult:
     """Register the series, compute E in the slice, average each component over each sector."""
     displacement = register_series(series.frames, series.grid, settings, progress)
     strain = long_axis_cylindrical(green_strain_2d(displacement, series.grid), series.grid)
-    means = {name: {c: sector_mean(strain[c], mask) for c in COMPONENTS} for name, mask in sectors.items()}
+    means = {
+        name: {c: sector_mean(strain[c], mask) for c in COMPONENTS}
+        for name, mask in sectors.items()
+    }
     return BsdirResult(series.frame_time_s, displacement, means)
 
 
@@ -54,10 +62,16 @@ def check_frame_times(series: TaggedSeries, simulated_time_s: np.ndarray) -> Non
     outside = (series.frame_time_s < start - slack) | (series.frame_time_s > end + slack)
     if np.any(outside):
         first = float(series.frame_time_s[np.flatnonzero(outside)[0]])
-        raise InputError(series.path, "frame_time_s", f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)")
+        raise InputError(
+            series.path,
+            "frame_time_s",
+            f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)",
+        )
 
 
-def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarray], sectors_path: str | None = None) -> dict[str, dict[str, np.ndarray]]:
+def fe_sector_strain(
+    solution, series: TaggedSeries, sectors: dict[str, np.ndarray], sectors_path: str | None = None
+) -> dict[str, dict[str, np.ndarray]]:
     """Sector means of the FE Green strain (cylindrical about the long axis z through the origin)
     at the series' frame times (cubic spline over the solver steps). Points outside the mesh
     (partial-volume pixels at the wall's edge) are left out; a sector with less than
@@ -71,9 +85,15 @@ def fe_sector_strain(solution, series: TaggedSeries, sectors: dict[str, np.ndarr
         points = sector_reference_points(series, mask)
         kept, location = locate_inside(solution, points)
         if kept.sum() < MIN_INSIDE_FRACTION * kept.size:
-            raise InputError(sectors_path, f"sectors.{name}.polygon_mm", f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?")
+            raise InputError(
+                sectors_path,
+                f"sectors.{name}.polygon_mm",
+                f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
+            )
         per_step, _ = sector_strain_at_steps(solution, points[:, kept], location)
-        at_frames = CubicSpline(solution.times, per_step, axis=0)(np.clip(series.frame_time_s, solution.times[0], solution.times[-1]))
+        at_frames = CubicSpline(solution.times, per_step, axis=0)(
+            np.clip(series.frame_time_s, solution.times[0], solution.times[-1])
+        )
         out[name] = {c: at_frames[:, i] for i, c in enumerate(COMPONENTS)}
     return out
 
@@ -84,10 +104,18 @@ def _cylindrical_means(tensors: np.ndarray, points_mm: np.ndarray) -> np.ndarray
     from cardiocal.fe import cylindrical_components
 
     cyl = cylindrical_components(tensors, points_mm, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
-    return np.stack([cyl[..., 0, 0].mean(axis=-1), cyl[..., 2, 2].mean(axis=-1), cyl[..., 0, 2].mean(axis=-1)], axis=-1)
+    return np.stack(
+        [cyl[..., 0, 0].mean(axis=-1), cyl[..., 2, 2].mean(axis=-1), cyl[..., 0, 2].mean(axis=-1)],
+        axis=-1,
+    )
 
 
-def sector_strain_at_steps(solution, points_mm: np.ndarray, location: tuple[np.ndarray, np.ndarray], slope_mm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+def sector_strain_at_steps(
+    solution,
+    points_mm: np.ndarray,
+    location: tuple[np.ndarray, np.ndarray],
+    slope_mm: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """The FE sector means of Err, Ezz, Erz (n_steps, 3; :data:`COMPONENTS`) at every solver step
     of ``solution``, over reference points (3, n) in the mesh (``location`` from
     :func:`cardiocal.phantom.sampling.locate_inside`), and, given a nodal displacement sensitivity
@@ -114,7 +142,9 @@ def sector_strain_at_steps(solution, points_mm: np.ndarray, location: tuple[np.n
     return strain, _cylindrical_means(half + np.swapaxes(half, -1, -2), points_mm)
 
 
-def compare_sector_strains(bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str, dict[str, np.ndarray]]) -> dict:
+def compare_sector_strains(
+    bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str, dict[str, np.ndarray]]
+) -> dict:
     """RMSE per sector and component, and the peak (largest |value|) strain of both methods."""
     rmse: dict[str, dict[str, float]]
     peaks: dict[str, dict[str, dict[str, float]]]
@@ -124,5 +154,8 @@ def compare_sector_strains(bsdir: dict[str, dict[str, np.ndarray]], fe: dict[str
         for c in COMPONENTS:
             a, b = bsdir[sector][c], fe[sector][c]
             rmse[sector][c] = float(np.sqrt(np.mean((a - b) ** 2)))
-            peaks[sector][c] = {"bsdir": float(a[np.argmax(np.abs(a))]), "fe": float(b[np.argmax(np.abs(b))])}
+            peaks[sector][c] = {
+                "bsdir": float(a[np.argmax(np.abs(a))]),
+                "fe": float(b[np.argmax(np.abs(b))]),
+            }
     return {"rmse": rmse, "peak_strain": peaks}

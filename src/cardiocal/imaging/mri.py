@@ -46,7 +46,10 @@ def render_stack(
     ys = origin[1] + spacing[1] * np.arange(ny)
     zs = origin[2] + spacing[2] * np.arange(nz)
     offsets = np.stack(
-        np.meshgrid(*[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(subsamples, spacing)], indexing="ij"),
+        np.meshgrid(
+            *[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(subsamples, spacing)],
+            indexing="ij",
+        ),
         axis=-1,
     ).reshape(-1, 3)
     y2, x2 = np.meshgrid(ys, xs, indexing="ij")
@@ -56,7 +59,9 @@ def render_stack(
         for offset in offsets:
             clean[k] += signal(centres + offset)
         clean[k] /= len(offsets)
-    clean = ndimage.gaussian_filter(clean, sigma=(0.0, psf_sd_voxels, psf_sd_voxels), mode="nearest")
+    clean = ndimage.gaussian_filter(
+        clean, sigma=(0.0, psf_sd_voxels, psf_sd_voxels), mode="nearest"
+    )
 
     def unit(values: np.ndarray) -> np.ndarray:
         return 2.0 * (values - values[0]) / (values[-1] - values[0]) - 1.0
@@ -66,7 +71,9 @@ def render_stack(
     real = bias * clean + rng.normal(0.0, noise_sd, clean.shape)
     imag = rng.normal(0.0, noise_sd, clean.shape)
     magnitude = np.hypot(real, imag)
-    image = sitk.GetImageFromArray(np.clip(np.rint(magnitude), 0, np.iinfo(np.uint16).max).astype(np.uint16))
+    image = sitk.GetImageFromArray(
+        np.clip(np.rint(magnitude), 0, np.iinfo(np.uint16).max).astype(np.uint16)
+    )
     image.SetSpacing(tuple(float(h) for h in spacing))
     image.SetOrigin(tuple(float(o) for o in origin))
     image.SetDirection((1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))

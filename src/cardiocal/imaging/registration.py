@@ -52,12 +52,23 @@ from cardiocal.imaging.tagged import SliceGrid
 METRICS = {
     "correlation": lambda method, settings: method.SetMetricAsCorrelation(),
     "mean_squares": lambda method, settings: method.SetMetricAsMeanSquares(),
-    "mattes": lambda method, settings: method.SetMetricAsMattesMutualInformation(numberOfHistogramBins=settings.histogram_bins),
+    "mattes": lambda method, settings: method.SetMetricAsMattesMutualInformation(
+        numberOfHistogramBins=settings.histogram_bins
+    ),
 }
 OPTIMIZERS = {
-    "lbfgsb": lambda method, settings: method.SetOptimizerAsLBFGSB(gradientConvergenceTolerance=settings.gradient_tolerance, numberOfIterations=settings.iterations, maximumNumberOfCorrections=7),
+    "lbfgsb": lambda method, settings: method.SetOptimizerAsLBFGSB(
+        gradientConvergenceTolerance=settings.gradient_tolerance,
+        numberOfIterations=settings.iterations,
+        maximumNumberOfCorrections=7,
+    ),
     "gradient_descent": lambda method, settings: (
-        method.SetOptimizerAsGradientDescentLineSearch(learningRate=1.0, numberOfIterations=settings.iterations, convergenceMinimumValue=settings.convergence_minimum, convergenceWindowSize=10),
+        method.SetOptimizerAsGradientDescentLineSearch(
+            learningRate=1.0,
+            numberOfIterations=settings.iterations,
+            convergenceMinimumValue=settings.convergence_minimum,
+            convergenceWindowSize=10,
+        ),
         method.SetOptimizerScalesFromPhysicalShift(),
     ),
 }
@@ -81,7 +92,15 @@ class BsdirSettings:
     @classmethod
     def from_config(cls, section: dict) -> BsdirSettings:
         """Settings from the config's ``strain.bsdir`` section (lists become tuples)."""
-        return cls(**cast(dict[str, Any], {key: tuple(value) if isinstance(value, list) else value for key, value in section.items()}))
+        return cls(
+            **cast(
+                dict[str, Any],
+                {
+                    key: tuple(value) if isinstance(value, list) else value
+                    for key, value in section.items()
+                },
+            )
+        )
 
 
 def to_sitk(image: np.ndarray, grid: SliceGrid) -> sitk.Image:
@@ -92,7 +111,12 @@ def to_sitk(image: np.ndarray, grid: SliceGrid) -> sitk.Image:
     return itk
 
 
-def register_frame(fixed: sitk.Image, moving: sitk.Image, settings: BsdirSettings, initial: sitk.BSplineTransform | None = None) -> sitk.BSplineTransform:
+def register_frame(
+    fixed: sitk.Image,
+    moving: sitk.Image,
+    settings: BsdirSettings,
+    initial: sitk.BSplineTransform | None = None,
+) -> sitk.BSplineTransform:
     """B-spline transform T with moving(T(X)) ~ fixed(X)."""
     if initial is None:
         extent_mm = [size * spacing for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing())]
@@ -128,7 +152,9 @@ def displacement_on_grid(transform: sitk.Transform, grid: SliceGrid) -> np.ndarr
     return sitk.GetArrayFromImage(field)
 
 
-def register_series(frames: np.ndarray, grid: SliceGrid, settings: BsdirSettings, progress: bool = False) -> np.ndarray:
+def register_series(
+    frames: np.ndarray, grid: SliceGrid, settings: BsdirSettings, progress: bool = False
+) -> np.ndarray:
     """Displacement (frames, rows, cols, 2) in mm of every frame against frame 0 (frame 0: zero)."""
     from tqdm import tqdm
 

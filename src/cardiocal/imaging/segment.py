@@ -120,37 +120,56 @@ def read_stack(path: str | Path) -> sitk.Image:
     try:
         reader.ReadImageInformation()
     except RuntimeError as error:
-        raise InputError(path, None, f"not an image SimpleITK reads: {str(error).splitlines()[0]}") from None
+        raise InputError(
+            path, None, f"not an image SimpleITK reads: {str(error).splitlines()[0]}"
+        ) from None
     if reader.GetDimension() != 3:
         raise InputError(path, "dim", f"expected a 3D stack, got {reader.GetDimension()}D")
     if header is not None:
         if header["qform_code"] == 0 and header["sform_code"] == 0:
-            raise InputError(path, "qform_code/sform_code", "header has no spatial transform: spacing and orientation unknown")
+            raise InputError(
+                path,
+                "qform_code/sform_code",
+                "header has no spatial transform: spacing and orientation unknown",
+            )
         pixdim = header["pixdim"]
         if not all(np.isfinite(pixdim)) or min(pixdim) <= 0:
-            raise InputError(path, "pixdim", f"header has no voxel spacing (pixdim[1:4] = {list(pixdim)})")
+            raise InputError(
+                path, "pixdim", f"header has no voxel spacing (pixdim[1:4] = {list(pixdim)})"
+            )
         if header["units"] not in (0, 2):
-            raise InputError(path, "xyzt_units", f"spatial unit code {header['units']}, expected 2 (mm)")
+            raise InputError(
+                path, "xyzt_units", f"spatial unit code {header['units']}, expected 2 (mm)"
+            )
     spacing = reader.GetSpacing()
     if min(spacing) <= 0:
         raise InputError(path, "spacing", f"non-positive voxel spacing {spacing}")
     field_of_view_mm = [n * h for n, h in zip(reader.GetSize(), spacing)]
-    if not (STACK_SPACING_MM[0] <= min(spacing) and max(spacing) <= STACK_SPACING_MM[1]) or not STACK_FIELD_OF_VIEW_MM[0] <= max(field_of_view_mm) <= STACK_FIELD_OF_VIEW_MM[1]:
+    if (
+        not (STACK_SPACING_MM[0] <= min(spacing) and max(spacing) <= STACK_SPACING_MM[1])
+        or not STACK_FIELD_OF_VIEW_MM[0] <= max(field_of_view_mm) <= STACK_FIELD_OF_VIEW_MM[1]
+    ):
         raise InputError(
-            path, "spacing", f"voxel spacing {tuple(round(h, 6) for h in spacing)} mm gives a field of view of {[round(f, 3) for f in field_of_view_mm]} mm: not a heart or phantom stack (spacing in m or um?)"
+            path,
+            "spacing",
+            f"voxel spacing {tuple(round(h, 6) for h in spacing)} mm gives a field of view of {[round(f, 3) for f in field_of_view_mm]} mm: not a heart or phantom stack (spacing in m or um?)",
         )
     if min(reader.GetSize()) < 2:
         raise InputError(path, "dim", f"empty stack of size {reader.GetSize()}")
     try:
         image = reader.Execute()
     except RuntimeError as error:
-        raise InputError(path, None, f"SimpleITK cannot read the voxels: {str(error).splitlines()[0]}") from None
+        raise InputError(
+            path, None, f"SimpleITK cannot read the voxels: {str(error).splitlines()[0]}"
+        ) from None
     array = sitk.GetArrayViewFromImage(image)
     low, high = float(array.min()), float(array.max())
     if not (np.isfinite(low) and np.isfinite(high)):
         raise InputError(path, "intensity", "image holds non-finite values")
     if high == low:
-        raise InputError(path, "intensity", f"image is constant (every voxel = {low:g}): nothing to segment")
+        raise InputError(
+            path, "intensity", f"image is constant (every voxel = {low:g}): nothing to segment"
+        )
     return sitk.Cast(image, sitk.sitkFloat32)
 
 
@@ -186,9 +205,16 @@ def _nifti_header(path: Path) -> dict | None:
         raise InputError(path, "sizeof_hdr", "not a NIfTI-1 header")
     dim = struct.unpack_from(order + "8h", raw, 40)
     voxels = int(np.prod([max(int(d), 1) for d in dim[1 : 1 + max(int(dim[0]), 0)]]))
-    expected = int(struct.unpack_from(order + "f", raw, 108)[0]) + voxels * struct.unpack_from(order + "h", raw, 72)[0] // 8
+    expected = (
+        int(struct.unpack_from(order + "f", raw, 108)[0])
+        + voxels * struct.unpack_from(order + "h", raw, 72)[0] // 8
+    )
     if length < expected:
-        raise InputError(path, None, f"truncated: {length} bytes of data where the header's dim and bitpix need {expected}")
+        raise InputError(
+            path,
+            None,
+            f"truncated: {length} bytes of data where the header's dim and bitpix need {expected}",
+        )
     return {
         "pixdim": struct.unpack_from(order + "8f", raw, 76)[1:4],
         "units": raw[123] & 7,
@@ -244,14 +270,24 @@ def segment(path: str | Path, params: SegmentationParams) -> Segmentation:
     smoothed = image
     for axis, sigma in enumerate(params.gaussian_sigma_mm):
         if sigma > 0:
-            smoothed = sitk.RecursiveGaussian(smoothed, sigma, False, sitk.RecursiveGaussianImageFilter.ZeroOrder, axis)
+            smoothed = sitk.RecursiveGaussian(
+                smoothed, sigma, False, sitk.RecursiveGaussianImageFilter.ZeroOrder, axis
+            )
     values = sitk.GetArrayFromImage(smoothed)
     threshold = _threshold(smoothed, values, params.threshold)
     body = values > threshold
     if not body.any():
-        raise InputError(path, THRESHOLD_FIELD, f"threshold {threshold:g} leaves no voxel (image max {values.max():g})")
+        raise InputError(
+            path,
+            THRESHOLD_FIELD,
+            f"threshold {threshold:g} leaves no voxel (image max {values.max():g})",
+        )
     if body.all():
-        raise InputError(path, THRESHOLD_FIELD, f"threshold {threshold:g} keeps every voxel (image min {values.min():g})")
+        raise InputError(
+            path,
+            THRESHOLD_FIELD,
+            f"threshold {threshold:g} keeps every voxel (image min {values.min():g})",
+        )
 
     if params.opening_radius_px > 0:
         disk = ndimage.generate_binary_structure(2, 1)
@@ -261,7 +297,9 @@ def segment(path: str | Path, params: SegmentationParams) -> Segmentation:
     voxel_ml = float(np.prod(image.GetSpacing())) / 1000.0
     labels, count = ndimage.label(body)
     if count == 0:
-        raise InputError(path, "mesh.segmentation.opening_radius_px", "the opening removes every voxel")
+        raise InputError(
+            path, "mesh.segmentation.opening_radius_px", "the opening removes every voxel"
+        )
     sizes = np.bincount(labels.ravel())[1:]
     order = np.argsort(sizes)[::-1]
     largest = sizes[order[0]]
@@ -302,7 +340,9 @@ def _cavity_openings(mask: np.ndarray) -> int:
     slices = np.flatnonzero(mask.any(axis=(1, 2)))
     top = mask[slices[-1]]
     background, count = ndimage.label(~top)
-    border = np.unique(np.concatenate([background[0], background[-1], background[:, 0], background[:, -1]]))
+    border = np.unique(
+        np.concatenate([background[0], background[-1], background[:, 0], background[:, -1]])
+    )
     return int(count - np.count_nonzero(border))
 
 
@@ -312,7 +352,9 @@ def dice(a: np.ndarray, b: np.ndarray) -> float:
     return float(2.0 * np.count_nonzero(a & b) / (np.count_nonzero(a) + np.count_nonzero(b)))
 
 
-def surface_distances_mm(a: np.ndarray, b: np.ndarray, spacing_zyx: tuple[float, float, float]) -> np.ndarray:
+def surface_distances_mm(
+    a: np.ndarray, b: np.ndarray, spacing_zyx: tuple[float, float, float]
+) -> np.ndarray:
     """Distances (mm) from each boundary voxel of A to the boundary of B and from B's to A's.
 
     Boundary voxels are mask voxels with a 6-neighbour outside; distances are exact Euclidean

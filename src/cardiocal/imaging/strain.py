@@ -40,7 +40,11 @@ def long_axis_cylindrical(strain: np.ndarray, grid: SliceGrid) -> dict[str, np.n
 def polygon_mask(grid: SliceGrid, polygon_mm: np.ndarray) -> np.ndarray:
     """Boolean (rows, cols): pixel centres inside the polygon (vertices (n, 2) in slice mm)."""
     centres = grid.pixel_centres_mm().reshape(-1, 2)
-    return PolygonPath(np.asarray(polygon_mm, dtype=float)).contains_points(centres).reshape(grid.shape)
+    return (
+        PolygonPath(np.asarray(polygon_mm, dtype=float))
+        .contains_points(centres)
+        .reshape(grid.shape)
+    )
 
 
 def sector_mean(field: np.ndarray, mask: np.ndarray) -> np.ndarray:

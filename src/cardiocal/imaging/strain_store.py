@@ -43,12 +43,22 @@ class SectorStrains:
         with atomic_hdf5(path, meta) as handle:
             put_dataset(handle, "time_s", self.time_s, "s")
             if self.displacement_mm is not None:
-                handle.create_dataset("displacement_mm", data=self.displacement_mm.astype("float32"), compression="gzip").attrs["units"] = "mm"
+                handle.create_dataset(
+                    "displacement_mm",
+                    data=self.displacement_mm.astype("float32"),
+                    compression="gzip",
+                ).attrs["units"] = "mm"
             for sector, components in self.bsdir.items():
                 for component in COMPONENTS:
                     put_dataset(handle, f"bsdir/{sector}/{component}", components[component], "1")
                     put_dataset(handle, f"fe/{sector}/{component}", self.fe[sector][component], "1")
-                put_dataset(handle, f"sectors/{sector}/reference_points_mm", self.reference_points_mm[sector], "mm", "phantom coordinates (3, n) of the sector's reference pixel centres")
+                put_dataset(
+                    handle,
+                    f"sectors/{sector}/reference_points_mm",
+                    self.reference_points_mm[sector],
+                    "mm",
+                    "phantom coordinates (3, n) of the sector's reference pixel centres",
+                )
 
     @classmethod
     def read(cls, path: str | Path) -> SectorStrains:
@@ -59,13 +69,19 @@ class SectorStrains:
             with h5py.File(path, "r") as handle:
                 return cls._read(path, handle)
         except OSError as error:
-            raise InputError(path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}") from None
+            raise InputError(
+                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
+            ) from None
 
     @classmethod
     def _read(cls, path: Path, handle: h5py.File) -> SectorStrains:
         for name in ("time_s", "bsdir", "fe", "sectors"):
             if name not in handle:
-                raise InputError(path, name, "missing (a strain file of an older version: rerun rule bsdir_strain)")
+                raise InputError(
+                    path,
+                    name,
+                    "missing (a strain file of an older version: rerun rule bsdir_strain)",
+                )
         time_s = _finite(path, handle, "time_s", 1)
         if time_s.size < 2 or np.any(np.diff(time_s) <= 0):
             raise InputError(path, "time_s", "frame times must increase, at least two frames")
@@ -79,11 +95,19 @@ class SectorStrains:
                 for component in COMPONENTS:
                     values = _finite(path, handle, f"{source}/{sector}/{component}", 1)
                     if values.shape != time_s.shape:
-                        raise InputError(path, f"{source}/{sector}/{component}", f"{values.size} values for {time_s.size} frames")
+                        raise InputError(
+                            path,
+                            f"{source}/{sector}/{component}",
+                            f"{values.size} values for {time_s.size} frames",
+                        )
                     strains[source][sector][component] = values
             points[sector] = _finite(path, handle, f"sectors/{sector}/reference_points_mm", 2)
             if points[sector].shape[0] != 3 or points[sector].shape[1] == 0:
-                raise InputError(path, f"sectors/{sector}/reference_points_mm", f"shape {points[sector].shape}, expected (3, n) with n >= 1")
+                raise InputError(
+                    path,
+                    f"sectors/{sector}/reference_points_mm",
+                    f"shape {points[sector].shape}, expected (3, n) with n >= 1",
+                )
         return cls(time_s, strains["bsdir"], strains["fe"], points)
 
 

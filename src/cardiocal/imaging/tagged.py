@@ -38,8 +38,14 @@ class SliceGrid:
         """In-plane coordinates (rows*s, cols*s, 2) of pixel (sub-)centres."""
         rows, cols = self.shape
         offsets = (np.arange(supersample) + 0.5) / supersample - 0.5
-        c1 = self.origin_mm[0] + (np.arange(cols)[:, None] + offsets[None, :]).ravel() * self.spacing_mm[1]
-        c2 = self.origin_mm[1] + (np.arange(rows)[:, None] + offsets[None, :]).ravel() * self.spacing_mm[0]
+        c1 = (
+            self.origin_mm[0]
+            + (np.arange(cols)[:, None] + offsets[None, :]).ravel() * self.spacing_mm[1]
+        )
+        c2 = (
+            self.origin_mm[1]
+            + (np.arange(rows)[:, None] + offsets[None, :]).ravel() * self.spacing_mm[0]
+        )
         grid_c1, grid_c2 = np.meshgrid(c1, c2)
         return np.stack([grid_c1, grid_c2], axis=-1)
 
@@ -54,7 +60,9 @@ class TagSettings:
     supersample: int = 3
 
 
-def inverse_map(points_mm: np.ndarray, displacement: DisplacementField, iterations: int = 40) -> np.ndarray:
+def inverse_map(
+    points_mm: np.ndarray, displacement: DisplacementField, iterations: int = 40
+) -> np.ndarray:
     """Reference positions X with X + u(X) = x for spatial points x (fixed-point iteration)."""
     reference = points_mm.copy()
     for _ in range(iterations):
@@ -64,7 +72,10 @@ def inverse_map(points_mm: np.ndarray, displacement: DisplacementField, iteratio
 
 def tag_pattern(reference_mm: np.ndarray, spacing_mm: float) -> np.ndarray:
     """SPAMM 1-1 grid T(X) in [0, 1] (module docstring)."""
-    return np.cos(np.pi * reference_mm[..., 0] / spacing_mm) ** 2 * np.cos(np.pi * reference_mm[..., 1] / spacing_mm) ** 2
+    return (
+        np.cos(np.pi * reference_mm[..., 0] / spacing_mm) ** 2
+        * np.cos(np.pi * reference_mm[..., 1] / spacing_mm) ** 2
+    )
 
 
 def render_tagged_frame(
@@ -82,7 +93,10 @@ def render_tagged_frame(
     tissue = tissue_mask(reference).astype(float)
     depth = np.exp(-time_s / settings.t1_s)
     modulation = 1.0 - depth * (1.0 - tag_pattern(reference, settings.tag_spacing_mm))
-    intensity = tissue * settings.tissue_intensity * modulation + (1 - tissue) * settings.background_intensity
+    intensity = (
+        tissue * settings.tissue_intensity * modulation
+        + (1 - tissue) * settings.background_intensity
+    )
     rows, cols = grid.shape
     s = settings.supersample
     image = intensity.reshape(rows, s, cols, s).mean(axis=(1, 3))

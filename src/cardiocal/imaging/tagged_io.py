@@ -39,7 +39,12 @@ SECTORS_SCHEMA = {
                     "polygon_mm": {
                         "type": "array",
                         "minItems": 3,
-                        "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+                        "items": {
+                            "type": "array",
+                            "items": {"type": "number"},
+                            "minItems": 2,
+                            "maxItems": 2,
+                        },
                     }
                 },
             },
@@ -75,7 +80,11 @@ def read_tagged_series(path: str | Path) -> TaggedSeries:
     try:
         return _read_tagged(path)
     except OSError as error:  # h5py: not HDF5, or truncated
-        raise InputError(path, None, f"not a readable HDF5 file (truncated, or another format): {str(error).splitlines()[0]}") from None
+        raise InputError(
+            path,
+            None,
+            f"not a readable HDF5 file (truncated, or another format): {str(error).splitlines()[0]}",
+        ) from None
 
 
 def _read_tagged(path: Path) -> TaggedSeries:
@@ -85,7 +94,11 @@ def _read_tagged(path: Path) -> TaggedSeries:
                 raise InputError(path, name, "missing dataset")
         frames_ds = handle["frames"]
         if frames_ds.ndim != 3:
-            raise InputError(path, "frames", f"expected (time, rows, cols), got {frames_ds.ndim} dimensions (frames of different shapes cannot be stacked)")
+            raise InputError(
+                path,
+                "frames",
+                f"expected (time, rows, cols), got {frames_ds.ndim} dimensions (frames of different shapes cannot be stacked)",
+            )
         frames = frames_ds[()].astype(np.float64)
         times = handle["frame_time_s"][()].astype(float)
         spacing = _attr(path, handle, "pixel_spacing_mm", (2,))
@@ -96,7 +109,11 @@ def _read_tagged(path: Path) -> TaggedSeries:
         raise InputError(path, "pixel_spacing_mm", "spacing must be positive")
     gram = slice_axes @ slice_axes.T
     if not np.allclose(gram, np.eye(2), atol=1e-6):
-        raise InputError(path, "slice_axes", f"the two in-plane axes must be orthonormal, got lengths {np.sqrt(np.diag(gram)).round(6).tolist()} and dot product {gram[0, 1]:.3g}")
+        raise InputError(
+            path,
+            "slice_axes",
+            f"the two in-plane axes must be orthonormal, got lengths {np.sqrt(np.diag(gram)).round(6).tolist()} and dot product {gram[0, 1]:.3g}",
+        )
     if times.shape != (frames.shape[0],):
         raise InputError(path, "frame_time_s", f"{times.size} times for {frames.shape[0]} frames")
     if np.any(np.diff(times) <= 0):
@@ -119,7 +136,11 @@ def read_sectors(path: str | Path, grid: SliceGrid) -> dict[str, np.ndarray]:
     for name, entry in document["sectors"].items():
         polygon = np.asarray(entry["polygon_mm"], dtype=float)
         if np.any(polygon < low) or np.any(polygon > high):
-            raise InputError(path, f"sectors.{name}.polygon_mm", f"sector outside the image ({low.round(1).tolist()} to {high.round(1).tolist()} mm)")
+            raise InputError(
+                path,
+                f"sectors.{name}.polygon_mm",
+                f"sector outside the image ({low.round(1).tolist()} to {high.round(1).tolist()} mm)",
+            )
         mask = polygon_mask(grid, polygon)
         if not mask.any():
             raise InputError(path, f"sectors.{name}.polygon_mm", "sector covers no pixel centre")

@@ -109,7 +109,9 @@ def write_json(path: str | Path, payload: Mapping[str, Any], meta: Meta | None =
     if meta is not None:
         document["meta"] = meta.as_dict()
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(document, indent=2, sort_keys=False, default=_json_default) + "\n")
+        tmp.write_text(
+            json.dumps(document, indent=2, sort_keys=False, default=_json_default) + "\n"
+        )
 
 
 def _json_default(value: Any) -> Any:

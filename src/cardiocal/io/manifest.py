@@ -34,7 +34,12 @@ def read_manifest(folder: Path) -> dict[str, str]:
     return document
 
 
-def write_staged(folder: Path, produce: Callable[[Path], list[Path]], force: bool = False, command: str = "cardiocal") -> list[tuple[Path, str]]:
+def write_staged(
+    folder: Path,
+    produce: Callable[[Path], list[Path]],
+    force: bool = False,
+    command: str = "cardiocal",
+) -> list[tuple[Path, str]]:
     """Run ``produce(staging)`` (it returns the files it wrote under ``staging``), check every
     target in ``folder`` against the manifest (module docstring) and move the files in; returns
     (target, "wrote" | "replaced" | "replaced a file it did not write") in the order produced."""
@@ -43,20 +48,35 @@ def write_staged(folder: Path, produce: Callable[[Path], list[Path]], force: boo
     with tempfile.TemporaryDirectory(dir=folder, prefix=".staging-") as staging:
         staged = [Path(p) for p in produce(Path(staging))]
         planned = [(path, folder / path.relative_to(staging)) for path in staged]
-        foreign = [target for _, target in planned if target.exists() and manifest.get(target.relative_to(folder).as_posix()) != _digest(target)]
+        foreign = [
+            target
+            for _, target in planned
+            if target.exists()
+            and manifest.get(target.relative_to(folder).as_posix()) != _digest(target)
+        ]
         if foreign and not force:
             more = f" (and {len(foreign) - 1} more)" if len(foreign) > 1 else ""
-            raise InputError(foreign[0], None, f"not written by {command}, or edited since{more}; nothing was written (--force replaces it)")
+            raise InputError(
+                foreign[0],
+                None,
+                f"not written by {command}, or edited since{more}; nothing was written (--force replaces it)",
+            )
         done = []
         for path, target in planned:
             relative = target.relative_to(folder).as_posix()
-            action = "wrote" if not target.exists() else ("replaced a file it did not write" if target in foreign else "replaced")
+            action = (
+                "wrote"
+                if not target.exists()
+                else ("replaced a file it did not write" if target in foreign else "replaced")
+            )
             target.parent.mkdir(parents=True, exist_ok=True)
             os.replace(path, target)
             manifest[relative] = sha256_file(target)
             done.append((target, action))
     with atomic_path(folder / MANIFEST) as tmp:
-        tmp.write_text(json.dumps(dict(sorted(manifest.items())), indent=2) + "\n", encoding="utf-8")
+        tmp.write_text(
+            json.dumps(dict(sorted(manifest.items())), indent=2) + "\n", encoding="utf-8"
+        )
     return done
 
 

@@ -21,9 +21,16 @@ def log_to(log_path: str) -> logging.Logger:
     console = sys.stderr
     handle = open(log_path, "w", buffering=1)
     sys.stderr = handle
-    logging.basicConfig(stream=handle, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s", force=True)
+    logging.basicConfig(
+        stream=handle,
+        level=logging.INFO,
+        format="%(asctime)s %(levelname)s %(message)s",
+        force=True,
+    )
 
-    def report(kind: type[BaseException], error: BaseException, trace: TracebackType | None) -> None:
+    def report(
+        kind: type[BaseException], error: BaseException, trace: TracebackType | None
+    ) -> None:
         if issubclass(kind, CardiocalError):
             line = f"cardiocal: {error}"
         else:

@@ -42,13 +42,19 @@ def read_csv_columns(
     reader.fieldnames = header
     for name in (*numeric, *text, *optional_numeric):
         if name not in header:
-            raise InputError(path, name, f"missing column (header has: {', '.join(header) or 'nothing'})")
+            raise InputError(
+                path, name, f"missing column (header has: {', '.join(header) or 'nothing'})"
+            )
     rows = list(reader)
     if not rows:
         raise InputError(path, None, "no data rows")
     for index, row in enumerate(rows):
         if _SURPLUS in row:
-            raise InputError(path, None, f"line {index + 2}: {len(header) + len(row[_SURPLUS])} fields, the header has {len(header)}")
+            raise InputError(
+                path,
+                None,
+                f"line {index + 2}: {len(header) + len(row[_SURPLUS])} fields, the header has {len(header)}",
+            )
     columns: dict[str, np.ndarray] = {}
     for name in text:
         columns[name] = np.array([(row[name] or "").strip() for row in rows], dtype=object)
@@ -102,10 +108,20 @@ def _utf8_text(path: Path) -> str:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        raise InputError(path, None, f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8") from None
+        raise InputError(
+            path,
+            None,
+            f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8",
+        ) from None
 
 
-def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, strict: bool = False, first_line: int | np.integer = 2) -> None:
+def require_non_decreasing(
+    path: str | Path,
+    field: str,
+    values: np.ndarray,
+    strict: bool = False,
+    first_line: int | np.integer = 2,
+) -> None:
     """Raise :class:`InputError` unless ``values`` never decrease (``strict``: always increase);
     ``first_line``: the file's line of ``values[0]`` (2: the first row after a header)."""
     values = np.asarray(values, dtype=float)
@@ -114,7 +130,11 @@ def require_non_decreasing(path: str | Path, field: str, values: np.ndarray, str
     if bad.size:
         i = int(bad[0])
         word = "increasing" if strict else "non-decreasing"
-        raise InputError(path, field, f"not {word}: {values[i]:g} then {values[i + 1]:g} at lines {first_line + i}-{first_line + i + 1}")
+        raise InputError(
+            path,
+            field,
+            f"not {word}: {values[i]:g} then {values[i + 1]:g} at lines {first_line + i}-{first_line + i + 1}",
+        )
 
 
 def require_finite(document: Any, source: str | Path | None, where: str = "") -> None:
@@ -131,13 +151,18 @@ def require_finite(document: Any, source: str | Path | None, where: str = "") ->
         raise InputError(source, where or "(top level)", f"not a finite number: {document}")
 
 
-def schema_error(document: Any, schema: Mapping[str, Any], source: str | Path | None) -> InputError | None:
+def schema_error(
+    document: Any, schema: Mapping[str, Any], source: str | Path | None
+) -> InputError | None:
     """The first violation of ``schema`` in ``document`` as a one-line :class:`InputError` naming
     the dotted key (None if it validates). A key the schema does not know (a misspelling: the
     schemas say ``additionalProperties: false``) is named with the closest known key."""
     import difflib
 
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(document), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
+    errors = sorted(
+        jsonschema.Draft202012Validator(schema).iter_errors(document),
+        key=lambda e: (list(map(str, e.absolute_path)), e.validator),
+    )
     if not errors:
         return None
     first = errors[0]
@@ -172,7 +197,9 @@ def defining_file(key: str, files: Sequence[str | Path]) -> str:
     return best if best is not None and depth > 0 else " + ".join(str(f) for f in files)
 
 
-def check_config(config: Mapping[str, Any], schema_path: str | Path, files: Sequence[str | Path]) -> None:
+def check_config(
+    config: Mapping[str, Any], schema_path: str | Path, files: Sequence[str | Path]
+) -> None:
     """Raise the one-line :func:`schema_error` of a workflow config (before Snakemake's own
     validation, which prints the whole schema) and :func:`require_finite` of its numbers, naming
     the config file the offending key came from (:func:`defining_file`)."""

@@ -25,15 +25,27 @@ class MeshSettings:
     min_jacobian_ratio: float = 0.2
 
 
-def build_mesh(level: np.ndarray, reference: sitk.Image, settings: MeshSettings, source: str = "segmentation", threads: int = 1) -> PhantomMesh:
+def build_mesh(
+    level: np.ndarray,
+    reference: sitk.Image,
+    settings: MeshSettings,
+    source: str = "segmentation",
+    threads: int = 1,
+) -> PhantomMesh:
     """Tagged 10-node mesh of the body ``level > 0`` (see cardiocal.mesh.surface, .tetra, .tags).
 
     The re-meshed volume must stay within ``max_volume_change`` of the extracted surface's: an
     element size above the thinnest feature (the tip of the RV cavity) lets the re-mesher bridge
     it, which this check turns into an error instead of a silently wrong mesh.
     """
-    surface = body_surface(level, reference, settings.surface_sigma_mm, settings.surface_grid_mm, source)
-    mesh = tetrahedralize(surface, MeshSize(settings.element_size_mm, settings.feature_angle_deg, settings.min_jacobian_ratio), threads)
+    surface = body_surface(
+        level, reference, settings.surface_sigma_mm, settings.surface_grid_mm, source
+    )
+    mesh = tetrahedralize(
+        surface,
+        MeshSize(settings.element_size_mm, settings.feature_angle_deg, settings.min_jacobian_ratio),
+        threads,
+    )
     tagged = PhantomMesh.tagged(mesh, surface.base_z_mm, surface.apex_z_mm, source)
     expected, got = surface.enclosed_volume_ml(), tagged.volumes_ml()["solid"]
     if abs(got / expected - 1.0) > settings.max_volume_change:

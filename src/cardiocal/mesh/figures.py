@@ -18,7 +18,13 @@ from cardiocal.io import atomic_path  # noqa: E402
 from cardiocal.mesh.store import PhantomMesh  # noqa: E402
 from cardiocal.mesh.tags import TAGS  # noqa: E402
 
-COLOURS = {"base": "tab:orange", "apex": "tab:purple", "lv_endo": "tab:blue", "rv_endo": "tab:green", "epi": "tab:red"}
+COLOURS = {
+    "base": "tab:orange",
+    "apex": "tab:purple",
+    "lv_endo": "tab:blue",
+    "rv_endo": "tab:green",
+    "epi": "tab:red",
+}
 
 
 def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
@@ -29,7 +35,12 @@ def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
     for i, j in ((0, 1), (1, 2), (2, 0)):
         crossing = (d[:, i] * d[:, j]) < 0
         t = d[crossing, i] / (d[crossing, i] - d[crossing, j])
-        segments.append((np.flatnonzero(crossing), tri[crossing, i, :2] + t[:, None] * (tri[crossing, j, :2] - tri[crossing, i, :2])))
+        segments.append(
+            (
+                np.flatnonzero(crossing),
+                tri[crossing, i, :2] + t[:, None] * (tri[crossing, j, :2] - tri[crossing, i, :2]),
+            )
+        )
     ends: dict[int, list[np.ndarray]] = {}
     for index, xy in segments:
         for k, p in zip(index.tolist(), xy):
@@ -37,7 +48,13 @@ def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
     return np.array([v[:2] for v in ends.values() if len(v) >= 2]).reshape(-1, 2, 2)
 
 
-def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str | Path, mask_path: str | Path | None = None, slices: int = 8) -> None:
+def plot_segmentation_slices(
+    stack: str | Path,
+    mesh_path: str | Path,
+    out: str | Path,
+    mask_path: str | Path | None = None,
+    slices: int = 8,
+) -> None:
     """Grid of short-axis slices with the segmentation's contour (yellow, if given) and the mesh
     boundary cut by each slice plane."""
     from skimage import measure
@@ -50,13 +67,24 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
     zs = origin[2] + spacing[2] * np.arange(array.shape[0])
     inside = np.flatnonzero((zs < mesh.base_z_mm) & (zs > mesh.apex_z_mm))
     picks = inside[np.linspace(0, inside.size - 1, slices).round().astype(int)]
-    extent = [origin[0] - spacing[0] / 2, origin[0] + spacing[0] * (array.shape[2] - 0.5), origin[1] - spacing[1] / 2, origin[1] + spacing[1] * (array.shape[1] - 0.5)]
+    extent = [
+        origin[0] - spacing[0] / 2,
+        origin[0] + spacing[0] * (array.shape[2] - 0.5),
+        origin[1] - spacing[1] / 2,
+        origin[1] + spacing[1] * (array.shape[1] - 0.5),
+    ]
     fig, axes = plt.subplots(2, (slices + 1) // 2, figsize=(3.2 * ((slices + 1) // 2), 7.5))
     for ax, k in zip(axes.flat, picks):
         ax.imshow(array[k], cmap="gray", origin="lower", extent=extent)
         if mask is not None:
             for contour in measure.find_contours(mask[k].astype(float), 0.5):
-                ax.plot(origin[0] + spacing[0] * contour[:, 1], origin[1] + spacing[1] * contour[:, 0], color="yellow", lw=0.8, ls="--")
+                ax.plot(
+                    origin[0] + spacing[0] * contour[:, 1],
+                    origin[1] + spacing[1] * contour[:, 0],
+                    color="yellow",
+                    lw=0.8,
+                    ls="--",
+                )
         for tag in ("epi", "lv_endo", "rv_endo"):
             cut = plane_cut(mesh.nodes_mm, mesh.boundaries[tag], zs[k])
             ax.add_collection(LineCollection(cut, colors=COLOURS[tag], linewidths=1.0))  # type: ignore[arg-type]  # (n, 2, 2) segments
@@ -66,7 +94,9 @@ def plot_segmentation_slices(stack: str | Path, mesh_path: str | Path, out: str 
         ax.set_xlabel("x (mm)", fontsize=8)
         ax.set_ylabel("y (mm)", fontsize=8)
         ax.tick_params(labelsize=7)
-    fig.suptitle("MRI short-axis slices: segmentation (yellow, dashed) and meshed boundary (red epi, blue LV endo, green RV endo)")
+    fig.suptitle(
+        "MRI short-axis slices: segmentation (yellow, dashed) and meshed boundary (red epi, blue LV endo, green RV endo)"
+    )
     fig.tight_layout()
     _save(fig, out)
 
@@ -85,7 +115,9 @@ def plot_mesh_tags(mesh_path: str | Path, out: str | Path) -> None:
         tri = np.concatenate([mesh.nodes_mm[mesh.boundaries[t][:, :3]] for t in tags])
         colours = np.concatenate([[COLOURS[t]] * len(mesh.boundaries[t]) for t in tags])
         # one collection: matplotlib sorts faces by depth only within a collection
-        ax.add_collection3d(Poly3DCollection(tri, facecolors=colours, edgecolor="k", linewidths=0.1))
+        ax.add_collection3d(
+            Poly3DCollection(tri, facecolors=colours, edgecolor="k", linewidths=0.1)
+        )
         lo, hi = mesh.nodes_mm.min(axis=0), mesh.nodes_mm.max(axis=0)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])

@@ -23,7 +23,16 @@ from skfem.refdom import RefTri
 def _p2_triangle(xi: np.ndarray, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shape functions of ``triangle6`` (corners, then edges (0,1), (1,2), (2,0)) and derivatives."""
     l0 = 1.0 - xi - eta
-    n = np.array([l0 * (2 * l0 - 1), xi * (2 * xi - 1), eta * (2 * eta - 1), 4 * l0 * xi, 4 * xi * eta, 4 * eta * l0])
+    n = np.array(
+        [
+            l0 * (2 * l0 - 1),
+            xi * (2 * xi - 1),
+            eta * (2 * eta - 1),
+            4 * l0 * xi,
+            4 * xi * eta,
+            4 * eta * l0,
+        ]
+    )
     dxi = np.array([1 - 4 * l0, 4 * xi - 1, 0 * xi, 4 * (l0 - xi), 4 * eta, -4 * eta])
     deta = np.array([1 - 4 * l0, 0 * xi, 4 * eta - 1, -4 * xi, 4 * xi, 4 * (l0 - eta)])
     return n, dxi, deta
@@ -91,7 +100,11 @@ def tet_quality(points: np.ndarray, tetra10: np.ndarray) -> dict[str, np.ndarray
         for j in range(i + 1, 4):
             cosine = np.clip(np.einsum("ij,ij->i", outward[i], outward[j]), -1.0, 1.0)
             dihedral.append(180.0 - np.degrees(np.arccos(cosine)))
-    return {"volume_mm3": volume, "min_dihedral_deg": np.min(dihedral, axis=0), "radius_ratio": 3.0 * r_in / r_circ}
+    return {
+        "volume_mm3": volume,
+        "min_dihedral_deg": np.min(dihedral, axis=0),
+        "radius_ratio": 3.0 * r_in / r_circ,
+    }
 
 
 def quality_table(points: np.ndarray, tetra10: np.ndarray) -> dict[str, float]:
@@ -115,5 +128,7 @@ def quality_table(points: np.ndarray, tetra10: np.ndarray) -> dict[str, float]:
     for p in (1, 5, 25, 50, 75):
         table[f"radius_ratio_p{p}"] = float(np.percentile(rho, p))
     for lo, hi in ((0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 0.7), (0.7, 0.9), (0.9, 1.0001)):
-        table[f"radius_ratio_{lo:.1f}_{min(hi, 1.0):.1f}_fraction"] = float(np.mean((rho >= lo) & (rho < hi)))
+        table[f"radius_ratio_{lo:.1f}_{min(hi, 1.0):.1f}_fraction"] = float(
+            np.mean((rho >= lo) & (rho < hi))
+        )
     return table

@@ -40,18 +40,26 @@ def solid_cylinder(radius_mm: float, length_mm: float, h_mm: float) -> MeshTet2:
     return _mesh(build, h_mm)
 
 
-def thick_tube(inner_radius_mm: float, outer_radius_mm: float, length_mm: float, h_mm: float) -> MeshTet2:
+def thick_tube(
+    inner_radius_mm: float, outer_radius_mm: float, length_mm: float, h_mm: float
+) -> MeshTet2:
     """Hollow cylinder (inner and outer radius) along z from 0 to ``length_mm``."""
     _require_positive(inner_radius_mm=inner_radius_mm, length_mm=length_mm, h_mm=h_mm)
     if outer_radius_mm <= inner_radius_mm:
-        raise InputError(None, "outer_radius_mm", f"must exceed inner_radius_mm={inner_radius_mm}, got {outer_radius_mm}")
+        raise InputError(
+            None,
+            "outer_radius_mm",
+            f"must exceed inner_radius_mm={inner_radius_mm}, got {outer_radius_mm}",
+        )
 
     def build() -> dict[str, list[int]]:
         outer = gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, length_mm, outer_radius_mm)
         inner = gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, length_mm, inner_radius_mm)
         result, _ = gmsh.model.occ.cut([(3, outer)], [(3, inner)])
         gmsh.model.occ.synchronize()
-        return _classify_faces(result[0][1], length_mm, outer_radius_mm, inner_radius_mm=inner_radius_mm)
+        return _classify_faces(
+            result[0][1], length_mm, outer_radius_mm, inner_radius_mm=inner_radius_mm
+        )
 
     return _mesh(build, h_mm)
 
@@ -100,7 +108,11 @@ def _classify_faces(
             # centre of mass of a full cylindrical surface lies on the axis; use a point on it instead
             point = gmsh.model.getValue(2, tag, [0.0, 0.0])
             radius = float(np.hypot(point[0], point[1]))
-            name = "inner" if abs(radius - inner_radius_mm) < abs(radius - outer_radius_mm) else "outer"
+            name = (
+                "inner"
+                if abs(radius - inner_radius_mm) < abs(radius - outer_radius_mm)
+                else "outer"
+            )
         faces.setdefault(name, []).append(tag)
     return faces
 
@@ -139,7 +151,10 @@ def _mesh(build: Callable[[], dict[str, list[int]]], h_mm: float) -> MeshTet2:
     # MeshTet2 numbers the vertex nodes 0..nv-1 in the order of their gmsh node index
     vertex_nodes = np.unique(tets[:4])
     return mesh.with_boundaries(
-        {name: _facet_indices(mesh, np.searchsorted(vertex_nodes, tri)) for name, tri in face_vertices.items()}
+        {
+            name: _facet_indices(mesh, np.searchsorted(vertex_nodes, tri))
+            for name, tri in face_vertices.items()
+        }
     )
 
 

@@ -21,7 +21,14 @@ from cardiocal.mesh.store import export_vtu, import_mesh
 log = logging.getLogger("cardiocal")
 
 
-def run_segment_mri(stack: str | Path, mask_path: str | Path, level_path: str | Path, summary_path: str | Path, section: dict, provenance: dict) -> dict[str, Any]:
+def run_segment_mri(
+    stack: str | Path,
+    mask_path: str | Path,
+    level_path: str | Path,
+    summary_path: str | Path,
+    section: dict,
+    provenance: dict,
+) -> dict[str, Any]:
     """Segment ``stack``; write the mask (uint8), the grey-level function (float32) and a JSON summary."""
     result = segment(stack, SegmentationParams.from_config(section))
     level = sitk.GetImageFromArray(result.level().astype(np.float32))
@@ -58,7 +65,9 @@ def run_build_mesh(
     else:
         level_image = read_stack(input_path)
         level = sitk.GetArrayFromImage(level_image)
-        mesh = build_mesh(level, level_image, MeshSettings(**settings), source=str(input_path), threads=threads)
+        mesh = build_mesh(
+            level, level_image, MeshSettings(**settings), source=str(input_path), threads=threads
+        )
     table = quality_table(mesh.nodes_mm, mesh.tetra10)
     table.update({f"{name}_volume_ml": value for name, value in mesh.volumes_ml().items()})
     table.update({f"{tag}_facets": int(len(f)) for tag, f in mesh.boundaries.items()})
@@ -78,5 +87,3 @@ def write_quality_csv(path: str | Path, table: dict[str, float]) -> None:
         writer.writerow([key, value])
     with atomic_path(path) as tmp:
         tmp.write_text(buffer.getvalue())
-
-

@@ -45,7 +45,9 @@ class PhantomMesh:
     source: str = "segmentation"
 
     @classmethod
-    def tagged(cls, mesh: meshio.Mesh, base_z_mm: float, apex_z_mm: float, source: str = "segmentation") -> PhantomMesh:
+    def tagged(
+        cls, mesh: meshio.Mesh, base_z_mm: float, apex_z_mm: float, source: str = "segmentation"
+    ) -> PhantomMesh:
         """Tag the boundary of a ``tetra10`` mesh from the geometry (:func:`cardiocal.mesh.tags.classify`)."""
         points = np.asarray(mesh.points, float)[:, :3]
         tetra10 = np.asarray(mesh.cells_dict["tetra10"], np.int64)
@@ -54,7 +56,10 @@ class PhantomMesh:
 
     @classmethod
     def with_caps(cls, points, tetra10, boundaries, base_z_mm, apex_z_mm, source) -> PhantomMesh:
-        caps = {cavity: cap_loop(points, boundaries[tag], source, tag) for cavity, tag in CAVITIES.items()}
+        caps = {
+            cavity: cap_loop(points, boundaries[tag], source, tag)
+            for cavity, tag in CAVITIES.items()
+        }
         return cls(points, tetra10, boundaries, caps, float(base_z_mm), float(apex_z_mm), source)
 
     def volumes_ml(self, points: np.ndarray | None = None) -> dict[str, float]:
@@ -68,21 +73,40 @@ class PhantomMesh:
     def to_meshio(self) -> meshio.Mesh:
         """Tetra10 + one triangle6 block per tag, with ``tag`` cell data (0 volume, 1..5 = TAGS) and cell sets."""
         cells = [("tetra10", self.tetra10)] + [("triangle6", self.boundaries[t]) for t in TAGS]
-        codes = [np.zeros(len(self.tetra10), np.int32)] + [np.full(len(self.boundaries[t]), i + 1, np.int32) for i, t in enumerate(TAGS)]
+        codes = [np.zeros(len(self.tetra10), np.int32)] + [
+            np.full(len(self.boundaries[t]), i + 1, np.int32) for i, t in enumerate(TAGS)
+        ]
         empty = np.array([], dtype=np.int64)
-        sets = {t: [empty] + [np.arange(len(self.boundaries[s])) if s == t else empty for s in TAGS] for t in TAGS}
+        sets = {
+            t: [empty] + [np.arange(len(self.boundaries[s])) if s == t else empty for s in TAGS]
+            for t in TAGS
+        }
         return meshio.Mesh(self.nodes_mm, cells, cell_data={"tag": codes}, cell_sets=sets)
 
     def write_h5(self, path: str | Path, meta: Meta) -> None:
         with atomic_hdf5(path, meta) as h5:
             put_dataset(h5, "nodes_mm", self.nodes_mm, "mm", "node coordinates (phantom frame)")
-            put_dataset(h5, "tetra10", self.tetra10, "1", "10-node tetrahedra, meshio/VTK node order")
+            put_dataset(
+                h5, "tetra10", self.tetra10, "1", "10-node tetrahedra, meshio/VTK node order"
+            )
             group = h5.create_group("boundaries")
             for tag in TAGS:
-                put_dataset(group, tag, self.boundaries[tag], "1", "triangle6 facets, normal out of the solid")
+                put_dataset(
+                    group,
+                    tag,
+                    self.boundaries[tag],
+                    "1",
+                    "triangle6 facets, normal out of the solid",
+                )
             caps = h5.create_group("caps")
             for cavity, loop in self.caps.items():
-                put_dataset(caps, f"{cavity}_loop", loop, "1", "cavity opening on the base plane, CCW from +z")
+                put_dataset(
+                    caps,
+                    f"{cavity}_loop",
+                    loop,
+                    "1",
+                    "cavity opening on the base plane, CCW from +z",
+                )
             h5.attrs["base_z_mm"] = self.base_z_mm
             h5.attrs["apex_z_mm"] = self.apex_z_mm
             h5.attrs["source"] = self.source
@@ -115,7 +139,12 @@ def export_vtu(mesh: PhantomMesh, path: str | Path) -> None:
         meshio.write(tmp, data, file_format="vtu")
 
 
-def import_mesh(path: str | Path, tag_names: dict[str, str], base_z_mm: float | None = None, apex_z_mm: float | None = None) -> PhantomMesh:
+def import_mesh(
+    path: str | Path,
+    tag_names: dict[str, str],
+    base_z_mm: float | None = None,
+    apex_z_mm: float | None = None,
+) -> PhantomMesh:
     """A user's mesh in any format meshio reads, tagged by its physical groups or cell sets.
 
     ``tag_names`` maps each of TAGS to the name of a facet set in the file: a cell set (ABAQUS
@@ -146,11 +175,17 @@ def import_mesh(path: str | Path, tag_names: dict[str, str], base_z_mm: float | 
     for tag in TAGS:
         name = tag_names.get(tag, tag)
         if name not in facet_sets:
-            raise InputError(path, f"tags.{tag}", f"no facet set named {name!r} (file has: {', '.join(sorted(facet_sets)) or 'none'})")
+            raise InputError(
+                path,
+                f"tags.{tag}",
+                f"no facet set named {name!r} (file has: {', '.join(sorted(facet_sets)) or 'none'})",
+            )
         corners = np.sort(facet_sets[name], axis=1)
         index = [lookup.get(tuple(c)) for c in corners.tolist()]
         if any(i is None for i in index):
-            raise InputError(path, f"tags.{tag}", f"set {name!r} holds facets that are not on the mesh boundary")
+            raise InputError(
+                path, f"tags.{tag}", f"set {name!r} holds facets that are not on the mesh boundary"
+            )
         boundaries[tag] = lookup["facets"][np.array(index)]
     z = points[:, 2]
     base = float(z.max()) if base_z_mm is None else base_z_mm
@@ -160,7 +195,9 @@ def import_mesh(path: str | Path, tag_names: dict[str, str], base_z_mm: float | 
 
 def _facet_sets(data: meshio.Mesh) -> dict[str, np.ndarray]:
     """Name -> corner triples of the triangle/triangle6 cells in each named set of the file."""
-    blocks = [(i, block) for i, block in enumerate(data.cells) if block.type in ("triangle", "triangle6")]
+    blocks = [
+        (i, block) for i, block in enumerate(data.cells) if block.type in ("triangle", "triangle6")
+    ]
     out: dict[str, list[np.ndarray]] = {}
     for name, per_block in (data.cell_sets or {}).items():
         for i, block in blocks:
@@ -186,7 +223,9 @@ def _facet_lookup(points: np.ndarray, tetra10: np.ndarray) -> dict[Any, Any]:
     from cardiocal.mesh.tags import boundary_facets
 
     facets = boundary_facets(points, tetra10)
-    lookup: dict[Any, Any] = {tuple(k): i for i, k in enumerate(np.sort(facets[:, :3], axis=1).tolist())}
+    lookup: dict[Any, Any] = {
+        tuple(k): i for i, k in enumerate(np.sort(facets[:, :3], axis=1).tolist())
+    }
     lookup["facets"] = facets
     return lookup
 
@@ -220,13 +259,17 @@ def load_phantom_mesh(path: str | Path = "results/mesh/phantom.h5"):
     skmesh = MeshTet2(stored.nodes_mm.T.copy(), stored.tetra10.T.copy())
     distance, node_map = cKDTree(skmesh.doflocs.T).query(stored.nodes_mm)
     if distance.max() > 1e-9 * max(1.0, float(np.ptp(stored.nodes_mm))):
-        raise InputError(path, "nodes_mm", "duplicate or unused nodes: cannot map to the skfem mesh")
+        raise InputError(
+            path, "nodes_mm", "duplicate or unused nodes: cannot map to the skfem mesh"
+        )
     facet_index = {tuple(f): i for i, f in enumerate(skmesh.facets.T.tolist())}
     boundaries, facets6 = {}, {}
     for tag in TAGS:
         local = node_map[stored.boundaries[tag]]
         corners = np.sort(local[:, :3], axis=1)
-        boundaries[tag] = np.array([facet_index[tuple(c)] for c in corners.tolist()], dtype=np.int64)
+        boundaries[tag] = np.array(
+            [facet_index[tuple(c)] for c in corners.tolist()], dtype=np.int64
+        )
         facets6[tag] = local
     mesh = skmesh.with_boundaries(boundaries)
     extra = {

@@ -44,13 +44,21 @@ class Surface:
 
 
 def body_surface(
-    level: np.ndarray, reference: sitk.Image, sigma_mm: float, grid_mm: float, source: str = "segmentation"
+    level: np.ndarray,
+    reference: sitk.Image,
+    sigma_mm: float,
+    grid_mm: float,
+    source: str = "segmentation",
 ) -> Surface:
     """Zero surface of the signed ``level`` (z, y, x; > 0 in the body) on the grid of ``reference``."""
     mask = level > 0
     direction = np.asarray(reference.GetDirection()).reshape(3, 3)
     if not np.allclose(direction, np.eye(3), atol=1e-6):
-        raise InputError(source, "direction", "stack must be axis-aligned (identity direction), long axis along z")
+        raise InputError(
+            source,
+            "direction",
+            "stack must be axis-aligned (identity direction), long axis along z",
+        )
     spacing = np.asarray(reference.GetSpacing(), float)  # x, y, z
     origin = np.asarray(reference.GetOrigin(), float)
     slices = np.flatnonzero(mask.any(axis=(1, 2)))
@@ -61,10 +69,18 @@ def body_surface(
     pad_z = int(np.ceil(4.0 * sigma_mm / spacing[2])) + 2
     pad_xy = [int(np.ceil(4.0 * sigma_mm / h)) + 2 for h in spacing[:2]]
     body = level[k_bottom : k_top + 1].astype(float)
-    body = np.concatenate([np.repeat(body[:1], pad_z, 0), body, np.repeat(body[-1:], pad_z, 0)], axis=0)
+    body = np.concatenate(
+        [np.repeat(body[:1], pad_z, 0), body, np.repeat(body[-1:], pad_z, 0)], axis=0
+    )
     body = np.pad(body, ((0, 0), (pad_xy[1], pad_xy[1]), (pad_xy[0], pad_xy[0])), mode="edge")
-    smooth = ndimage.gaussian_filter(body, sigma=sigma_mm / spacing[::-1], mode="nearest") if sigma_mm > 0 else body
-    first = origin + spacing * np.array([-pad_xy[0], -pad_xy[1], k_bottom - pad_z])  # centre of body[0,0,0]
+    smooth = (
+        ndimage.gaussian_filter(body, sigma=sigma_mm / spacing[::-1], mode="nearest")
+        if sigma_mm > 0
+        else body
+    )
+    first = origin + spacing * np.array(
+        [-pad_xy[0], -pad_xy[1], k_bottom - pad_z]
+    )  # centre of body[0,0,0]
 
     ys, xs = np.nonzero(mask[k_bottom : k_top + 1].any(axis=0))
     lo = origin[:2] + spacing[:2] * np.array([xs.min(), ys.min()]) - 3.0 * grid_mm - 2 * spacing[:2]
@@ -84,7 +100,9 @@ def body_surface(
     phi = np.where(phi >= 0.0, np.maximum(phi, push), np.minimum(phi, -push))
     phi = np.pad(phi, 1, constant_values=-1.0)
 
-    verts, faces, _, _ = measure.marching_cubes(phi, level=0.0, spacing=(hz, grid_mm, grid_mm), allow_degenerate=False)
+    verts, faces, _, _ = measure.marching_cubes(
+        phi, level=0.0, spacing=(hz, grid_mm, grid_mm), allow_degenerate=False
+    )
     start = np.array([gz[0] - hz, gy[0] - grid_mm, gx[0] - grid_mm])
     verts = (verts + start)[:, ::-1]  # (x, y, z)
     for plane in (base_z, apex_z):

@@ -64,7 +64,13 @@ def _edge_components(faces: np.ndarray) -> np.ndarray:
     return labels
 
 
-def classify(points: np.ndarray, tetra10: np.ndarray, base_z_mm: float, apex_z_mm: float, source: str = "mesh") -> dict[str, np.ndarray]:
+def classify(
+    points: np.ndarray,
+    tetra10: np.ndarray,
+    base_z_mm: float,
+    apex_z_mm: float,
+    source: str = "mesh",
+) -> dict[str, np.ndarray]:
     """Tag -> oriented ``triangle6`` facets (see module docstring)."""
     faces = boundary_facets(points, tetra10)
     z = points[faces[:, :3], 2]
@@ -72,19 +78,34 @@ def classify(points: np.ndarray, tetra10: np.ndarray, base_z_mm: float, apex_z_m
     on_base = np.all(np.abs(z - base_z_mm) < tol, axis=1)
     on_apex = np.all(np.abs(z - apex_z_mm) < tol, axis=1)
     if not on_base.any() or not on_apex.any():
-        raise InputError(source, "base/apex", f"no boundary facet on the plane z = {base_z_mm if not on_base.any() else apex_z_mm} mm")
+        raise InputError(
+            source,
+            "base/apex",
+            f"no boundary facet on the plane z = {base_z_mm if not on_base.any() else apex_z_mm} mm",
+        )
     rest = faces[~on_base & ~on_apex]
     labels = _edge_components(rest)
     count = labels.max() + 1
     if count != 3:
-        raise InputError(source, "surfaces", f"{count} wall surfaces between the base and apex planes, expected 3 (epicardium, LV and RV endocardium)")
+        raise InputError(
+            source,
+            "surfaces",
+            f"{count} wall surfaces between the base and apex planes, expected 3 (epicardium, LV and RV endocardium)",
+        )
     apex_nodes = np.unique(faces[on_apex][:, :3])
     touches_apex = [np.isin(rest[labels == k][:, :3], apex_nodes).any() for k in range(3)]
     if sum(touches_apex) != 1:
-        raise InputError(source, "surfaces", "expected exactly one wall surface (the epicardium) to meet the apex plane")
+        raise InputError(
+            source,
+            "surfaces",
+            "expected exactly one wall surface (the epicardium) to meet the apex plane",
+        )
     epi = int(np.argmax(touches_apex))
     endo = [k for k in range(3) if k != epi]
-    radius = [np.linalg.norm(points[np.unique(rest[labels == k][:, :3])][:, :2].mean(axis=0)) for k in endo]
+    radius = [
+        np.linalg.norm(points[np.unique(rest[labels == k][:, :3])][:, :2].mean(axis=0))
+        for k in endo
+    ]
     lv, rv = (endo[0], endo[1]) if radius[0] < radius[1] else (endo[1], endo[0])
     return {
         "base": faces[on_base],
@@ -95,7 +116,9 @@ def classify(points: np.ndarray, tetra10: np.ndarray, base_z_mm: float, apex_z_m
     }
 
 
-def cap_loop(points: np.ndarray, endo: np.ndarray, source: str = "mesh", name: str = "endo") -> np.ndarray:
+def cap_loop(
+    points: np.ndarray, endo: np.ndarray, source: str = "mesh", name: str = "endo"
+) -> np.ndarray:
     """Ordered free-boundary loop (corner, edge node, corner, ...) of an endocardial surface,
     counter-clockwise seen from +z (cap normal +z, out of the cavity)."""
     directed = {}

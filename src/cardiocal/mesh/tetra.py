@@ -33,7 +33,9 @@ class MeshSize:
 
     element_size_mm: float
     feature_angle_deg: float = 60.0
-    min_jacobian_ratio: float = 0.0  # straighten curved elements at or below this (0: only inverted ones)
+    min_jacobian_ratio: float = (
+        0.0  # straighten curved elements at or below this (0: only inverted ones)
+    )
 
 
 def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio.Mesh:
@@ -87,7 +89,9 @@ def tetrahedralize(surface: Surface, size: MeshSize, threads: int = 1) -> meshio
     tets = mesh.cells_dict["tetra10"]
     used, inverse = np.unique(tets, return_inverse=True)
     tets = inverse.reshape(tets.shape)
-    points = straighten_distorted(np.asarray(mesh.points[used], float), tets, size.min_jacobian_ratio)
+    points = straighten_distorted(
+        np.asarray(mesh.points[used], float), tets, size.min_jacobian_ratio
+    )
     return meshio.Mesh(points, [("tetra10", tets)])
 
 
@@ -126,10 +130,16 @@ def jacobian_ratio(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
     corners = points[tets[:, :4]]
     edges = corners[:, 1:] - corners[:, :1]
     six_volumes = np.einsum("ij,ij->i", edges[:, 0], np.cross(edges[:, 1], edges[:, 2]))
-    return np.where(six_volumes > 0, jacobian_minimum(points, tets) / np.where(six_volumes > 0, six_volumes, 1.0), -np.inf)
+    return np.where(
+        six_volumes > 0,
+        jacobian_minimum(points, tets) / np.where(six_volumes > 0, six_volumes, 1.0),
+        -np.inf,
+    )
 
 
-def straighten_distorted(points: np.ndarray, tets: np.ndarray, min_ratio: float = 0.0, rounds: int = 20) -> np.ndarray:
+def straighten_distorted(
+    points: np.ndarray, tets: np.ndarray, min_ratio: float = 0.0, rounds: int = 20
+) -> np.ndarray:
     """Move the edge nodes of elements whose :func:`jacobian_ratio` is at most ``min_ratio`` to
     their edge midpoints, until none is left.
 
@@ -145,4 +155,6 @@ def straighten_distorted(points: np.ndarray, tets: np.ndarray, min_ratio: float 
         for k, (i, j) in enumerate(EDGES):
             t = tets[bad]
             points[t[:, 4 + k]] = 0.5 * (points[t[:, i]] + points[t[:, j]])
-    raise ConvergenceError(f"{bad.size} tetrahedra keep a Jacobian ratio <= {min_ratio} after straightening their edges")
+    raise ConvergenceError(
+        f"{bad.size} tetrahedra keep a Jacobian ratio <= {min_ratio} after straightening their edges"
+    )

@@ -47,8 +47,16 @@ class FittedSignal:
     fit: RobustSplineFit
 
     @classmethod
-    def fitted(cls, time_s, value, camera, screened, settings: RobustSplineSettings) -> FittedSignal:
-        return cls(time_s, value, camera, screened, robust_smoothing_spline(time_s[screened], value[screened], settings))
+    def fitted(
+        cls, time_s, value, camera, screened, settings: RobustSplineSettings
+    ) -> FittedSignal:
+        return cls(
+            time_s,
+            value,
+            camera,
+            screened,
+            robust_smoothing_spline(time_s[screened], value[screened], settings),
+        )
 
     @property
     def inlier(self) -> np.ndarray:
@@ -86,7 +94,9 @@ def marker_displacement(theta_rad: np.ndarray, radius_mm: float) -> tuple[np.nda
     return radius_mm * np.sin(theta_rad), radius_mm * (np.cos(theta_rad) - 1.0)
 
 
-def apex_plane_displacement(reference_mm: np.ndarray, centre_mm, w_mm: float, theta_rad: float) -> np.ndarray:
+def apex_plane_displacement(
+    reference_mm: np.ndarray, centre_mm, w_mm: float, theta_rad: float
+) -> np.ndarray:
     """Displacement (n, 3) in mm of apex-plane points: rotation by theta about the long axis through
     the centre O, plus translation w along it — eq. 1 with r the point's distance from O (paper
     section 4.2.3)."""
@@ -109,11 +119,17 @@ PLAUSIBLE_SPAN_SLACK = 0.1
 PLAUSIBLE_RIM_SHARE = 0.25
 
 
-def require_grid_resolves_cycle(cycle_period_s: float, grid_step_s: float, source: str | None = None) -> None:
+def require_grid_resolves_cycle(
+    cycle_period_s: float, grid_step_s: float, source: str | None = None
+) -> None:
     """One line naming ``motion.grid_step_s`` (in the config ``source``) unless the grid resolves
     the cycle in :data:`MIN_GRID_STEPS` steps at least."""
     if cycle_period_s / grid_step_s < MIN_GRID_STEPS:
-        raise InputError(source, "motion.grid_step_s", f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps")
+        raise InputError(
+            source,
+            "motion.grid_step_s",
+            f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps",
+        )
 
 
 def theta_observations(
@@ -129,7 +145,9 @@ def theta_observations(
     y_obs = axis_observations(tracks, rig, marker, "y")
     common, ix, iy = np.intersect1d(x_obs.time_s, y_obs.time_s, return_indices=True)
     if common.size < 5:
-        raise InputError(tracks.path, "time_s", f"fewer than 5 frames show both x and y of marker {marker}")
+        raise InputError(
+            tracks.path, "time_s", f"fewer than 5 frames show both x and y of marker {marker}"
+        )
     centre_x, centre_y, _ = rig.apex_plane.centre_mm
     dx = x_obs.position_mm[ix] - centre_x
     dy = y_obs.position_mm[iy] - centre_y
@@ -142,9 +160,13 @@ def theta_observations(
             f"radius_mm = {rig.apex_plane.radius_mm:g}: a camera scale, origin or the centre in another unit?",
         )
     robust_sd = MAD_TO_SD * np.median(np.abs(radial_error - np.median(radial_error)))
-    on_rim = np.abs(radial_error - np.median(radial_error)) <= settings.outlier_threshold_sd * max(robust_sd, 1e-12)
+    on_rim = np.abs(radial_error - np.median(radial_error)) <= settings.outlier_threshold_sd * max(
+        robust_sd, 1e-12
+    )
     theta = np.unwrap(np.arctan2(dx, dy))
-    label = np.char.add(np.char.add(x_obs.camera[ix].astype(str), "+"), y_obs.camera[iy].astype(str))
+    label = np.char.add(
+        np.char.add(x_obs.camera[ix].astype(str), "+"), y_obs.camera[iy].astype(str)
+    )
     return common, theta, label, on_rim
 
 
@@ -165,21 +187,42 @@ def fit_apex_motion(
     the plane's centre in another unit shows there)."""
     require_grid_resolves_cycle(cycle_period_s, grid_step_s)
     if apex_marker not in tracks.markers():
-        raise InputError(tracks.path, "marker", f"apex marker {apex_marker} not found (markers present: {tracks.markers()})")
+        raise InputError(
+            tracks.path,
+            "marker",
+            f"apex marker {apex_marker} not found (markers present: {tracks.markers()})",
+        )
     if w_cameras is not None:
         missing = [c for c in w_cameras if c not in rig.cameras]
         if missing:
             raise InputError(rig.path, "cameras", f"w camera {missing[0]!r} not defined")
     z_obs = axis_observations(tracks, rig, apex_marker, "z", cameras=w_cameras)
     first, last = float(z_obs.time_s.min()), float(z_obs.time_s.max())
-    if last > (1.0 + PLAUSIBLE_SPAN_SLACK) * cycle_period_s or last - first < (1.0 - PLAUSIBLE_SPAN_SLACK) * cycle_period_s:
-        raise InputError(tracks.path, "time_s", f"the apex marker's frames span {first:g}-{last:g} s, the cycle is {cycle_period_s:g} s (motion.cycle_period_s; times in ms?)")
+    if (
+        last > (1.0 + PLAUSIBLE_SPAN_SLACK) * cycle_period_s
+        or last - first < (1.0 - PLAUSIBLE_SPAN_SLACK) * cycle_period_s
+    ):
+        raise InputError(
+            tracks.path,
+            "time_s",
+            f"the apex marker's frames span {first:g}-{last:g} s, the cycle is {cycle_period_s:g} s (motion.cycle_period_s; times in ms?)",
+        )
     w_raw = z_obs.position_mm - rig.apex_plane.centre_mm[2]
-    at_rest = np.abs(np.median(w_raw[z_obs.time_s <= first + PLAUSIBLE_SPAN_SLACK * cycle_period_s]))
+    at_rest = np.abs(
+        np.median(w_raw[z_obs.time_s <= first + PLAUSIBLE_SPAN_SLACK * cycle_period_s])
+    )
     if at_rest > PLAUSIBLE_RIM_SHARE * rig.apex_plane.radius_mm:
-        raise InputError(rig.path, "apex_plane", f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?")
-    w_signal = FittedSignal.fitted(z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings)
-    theta_signal = FittedSignal.fitted(*theta_observations(tracks, rig, apex_marker, settings), settings)
+        raise InputError(
+            rig.path,
+            "apex_plane",
+            f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?",
+        )
+    w_signal = FittedSignal.fitted(
+        z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings
+    )
+    theta_signal = FittedSignal.fitted(
+        *theta_observations(tracks, rig, apex_marker, settings), settings
+    )
 
     n_steps = int(round(cycle_period_s / grid_step_s))
     time_s = np.linspace(0.0, cycle_period_s, n_steps + 1)

@@ -37,7 +37,12 @@ CAMERAS_SCHEMA = {
                 "additionalProperties": False,
                 "properties": {
                     "scale_mm_per_px": {"type": "number", "exclusiveMinimum": 0},
-                    "origin_px": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+                    "origin_px": {
+                        "type": "array",
+                        "items": {"type": "number"},
+                        "minItems": 2,
+                        "maxItems": 2,
+                    },
                     "image_x_axis": _SIGNED_AXIS,
                     "image_y_axis": _SIGNED_AXIS,
                 },
@@ -48,7 +53,12 @@ CAMERAS_SCHEMA = {
             "required": ["centre_mm", "radius_mm"],
             "additionalProperties": False,
             "properties": {
-                "centre_mm": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+                "centre_mm": {
+                    "type": "array",
+                    "items": {"type": "number"},
+                    "minItems": 3,
+                    "maxItems": 3,
+                },
                 "radius_mm": {"type": "number", "exclusiveMinimum": 0},
             },
         },
@@ -74,7 +84,11 @@ class Camera:
         """Phantom coordinate (mm) along the axis shown by ``image_axis``, from pixel coordinates."""
         signed = (self.image_x_axis, self.image_y_axis)[image_axis]
         sign = 1.0 if signed[0] == "+" else -1.0
-        return sign * (np.asarray(pixels, dtype=float) - self.origin_px[image_axis]) * self.scale_mm_per_px
+        return (
+            sign
+            * (np.asarray(pixels, dtype=float) - self.origin_px[image_axis])
+            * self.scale_mm_per_px
+        )
 
     def mm_to_pixels(self, position_mm: np.ndarray) -> np.ndarray:
         """Project phantom positions (..., 3) in mm to pixel coordinates (..., 2) (the inverse map)."""
@@ -122,8 +136,13 @@ def read_cameras(path: str | Path) -> CameraRig:
             image_y_axis=entry["image_y_axis"],
         )
         if camera.axis_of(0) == camera.axis_of(1):
-            raise InputError(path, f"cameras/{name}", "image_x_axis and image_y_axis show the same phantom axis")
+            raise InputError(
+                path, f"cameras/{name}", "image_x_axis and image_y_axis show the same phantom axis"
+            )
         cameras[camera.name] = camera
     plane = document["apex_plane"]
-    apex_plane = ApexPlane(cast(tuple[float, float, float], tuple(float(c) for c in plane["centre_mm"])), float(plane["radius_mm"]))
+    apex_plane = ApexPlane(
+        cast(tuple[float, float, float], tuple(float(c) for c in plane["centre_mm"])),
+        float(plane["radius_mm"]),
+    )
     return CameraRig(cameras=cameras, apex_plane=apex_plane, path=Path(path))

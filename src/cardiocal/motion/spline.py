@@ -34,7 +34,11 @@ class RobustSplineSettings:
     @classmethod
     def from_config(cls, spline: Mapping[str, Any]) -> RobustSplineSettings:
         """The config's ``motion.spline`` section (validated by the schema)."""
-        return cls(int(spline["robust_iterations"]), float(spline["tukey_c"]), float(spline["outlier_threshold_sd"]))
+        return cls(
+            int(spline["robust_iterations"]),
+            float(spline["tukey_c"]),
+            float(spline["outlier_threshold_sd"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -47,7 +51,9 @@ class RobustSplineFit:
     robust_sd: float  # 1.4826 * median |residual|
 
 
-def _merge_repeated(t: np.ndarray, y: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _merge_repeated(
+    t: np.ndarray, y: np.ndarray, w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sum weights and take weighted means of points sharing one abscissa; drop zero-weight times."""
     unique_t, index = np.unique(t, return_inverse=True)
     weight_sum = np.bincount(index, weights=w, minlength=unique_t.size)
@@ -63,7 +69,9 @@ def _fit(t: np.ndarray, y: np.ndarray, w: np.ndarray) -> BSpline:
     return make_smoothing_spline(merged_t, merged_y, w=merged_w / merged_w.mean(), lam=None)
 
 
-def robust_smoothing_spline(time_s: np.ndarray, values: np.ndarray, settings: RobustSplineSettings = RobustSplineSettings()) -> RobustSplineFit:
+def robust_smoothing_spline(
+    time_s: np.ndarray, values: np.ndarray, settings: RobustSplineSettings = RobustSplineSettings()
+) -> RobustSplineFit:
     """Fit a GCV smoothing spline to (time_s, values), robust to outliers (module docstring)."""
     t = np.asarray(time_s, dtype=float)
     y = np.asarray(values, dtype=float)

@@ -1,10 +1,10 @@
 """HDF5 layout of a fitted apex motion (``results/motion/case_<X>.h5``) and its validating reader.
 
-    /time_s, /w_mm, /theta_rad, /w_rate_mm_per_s, /theta_rate_rad_per_s   uniform grid
-    /raw/w/{time_s, w_mm, camera, weight, inlier}                         points used for w
-    /raw/theta/{time_s, theta_rad, camera, weight, inlier}                points used for theta
-    /fit (attrs)  w_residual_rms_mm, theta_residual_rms_rad, *_robust_sd, *_outliers, *_points
-    /meta         provenance (cardiocal.io.Meta)
+/time_s, /w_mm, /theta_rad, /w_rate_mm_per_s, /theta_rate_rad_per_s   uniform grid
+/raw/w/{time_s, w_mm, camera, weight, inlier}                         points used for w
+/raw/theta/{time_s, theta_rad, camera, weight, inlier}                points used for theta
+/fit (attrs)  w_residual_rms_mm, theta_residual_rms_rad, *_robust_sd, *_outliers, *_points
+/meta         provenance (cardiocal.io.Meta)
 """
 
 from __future__ import annotations
@@ -45,20 +45,28 @@ class ApexMotionTable:
     def from_motion(cls, motion: ApexMotion) -> ApexMotionTable:
         """The grid of a fitted motion without its raw data: what :func:`read_apex_motion` returns for it."""
         return cls(  # type: ignore[misc]  # five grid datasets first
-            *(getattr(motion, name) for name in GRID_DATASETS), centre_mm=motion.centre_mm, radius_mm=motion.radius_mm
+            *(getattr(motion, name) for name in GRID_DATASETS),
+            centre_mm=motion.centre_mm,
+            radius_mm=motion.radius_mm,
         )
 
     def at(self, time_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(w_mm, theta_rad) at arbitrary times by linear interpolation of the 1 ms grid."""
-        return np.interp(time_s, self.time_s, self.w_mm), np.interp(time_s, self.time_s, self.theta_rad)
+        return np.interp(time_s, self.time_s, self.w_mm), np.interp(
+            time_s, self.time_s, self.theta_rad
+        )
 
 
 def _write_raw(group: h5py.Group, signal: FittedSignal, value_name: str, units: str) -> None:
     put_dataset(group, "time_s", signal.raw_time_s, "s")
     put_dataset(group, value_name, signal.raw_value, units)
     group.create_dataset("camera", data=signal.raw_camera.astype("S"))
-    put_dataset(group, "weight", signal.weights, "1", "final Tukey bisquare weight (0: screened out)")
-    put_dataset(group, "inlier", signal.inlier, "1", "fitted, and residual within the outlier threshold")
+    put_dataset(
+        group, "weight", signal.weights, "1", "final Tukey bisquare weight (0: screened out)"
+    )
+    put_dataset(
+        group, "inlier", signal.inlier, "1", "fitted, and residual within the outlier threshold"
+    )
 
 
 def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Meta) -> None:
@@ -91,11 +99,15 @@ def read_apex_motion(path: str | Path) -> ApexMotionTable:
             if name not in handle:
                 raise InputError(path, name, "missing dataset")
             if handle[name].attrs.get("units") != units:
-                raise InputError(path, name, f"units {handle[name].attrs.get('units')!r}, expected {units!r}")
+                raise InputError(
+                    path, name, f"units {handle[name].attrs.get('units')!r}, expected {units!r}"
+                )
             arrays[name] = handle[name][()]
             if not np.all(np.isfinite(arrays[name])):
                 raise InputError(path, name, "contains NaN or infinite values")
-        centre = cast(tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"]))
+        centre = cast(
+            tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"])
+        )
         radius = float(handle.attrs["apex_radius_mm"])
     if np.any(np.diff(arrays["time_s"]) <= 0):
         raise InputError(path, "time_s", "time does not increase")

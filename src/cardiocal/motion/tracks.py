@@ -49,7 +49,11 @@ def read_marker_tracks(path: str | Path, rig: CameraRig) -> MarkerTracks:
     unknown = sorted(set(columns["camera"]) - set(rig.cameras))
     if unknown:
         row = int(np.flatnonzero(columns["camera"] == unknown[0])[0]) + 2
-        raise InputError(path, "camera", f"unknown camera {unknown[0]!r} at line {row} (cameras file has: {', '.join(rig.cameras)})")
+        raise InputError(
+            path,
+            "camera",
+            f"unknown camera {unknown[0]!r} at line {row} (cameras file has: {', '.join(rig.cameras)})",
+        )
     marker = columns["marker"]
     if np.any(marker != np.round(marker)) or np.any(marker < 1):
         row = int(np.flatnonzero((marker != np.round(marker)) | (marker < 1))[0]) + 2
@@ -62,11 +66,19 @@ def read_marker_tracks(path: str | Path, rig: CameraRig) -> MarkerTracks:
             steps = np.diff(time_s[rows])
             if np.any(steps <= 0):
                 bad = rows[int(np.flatnonzero(steps <= 0)[0]) + 1] + 2
-                raise InputError(path, "time_s", f"time does not increase for camera {camera!r}, marker {marker_id} at line {bad}")
-    return MarkerTracks(path, time_s, columns["camera"].astype(str), marker, columns["x_px"], columns["y_px"])
+                raise InputError(
+                    path,
+                    "time_s",
+                    f"time does not increase for camera {camera!r}, marker {marker_id} at line {bad}",
+                )
+    return MarkerTracks(
+        path, time_s, columns["camera"].astype(str), marker, columns["x_px"], columns["y_px"]
+    )
 
 
-def axis_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, axis: str, cameras: list[str] | None = None) -> AxisObservations:
+def axis_observations(
+    tracks: MarkerTracks, rig: CameraRig, marker: int, axis: str, cameras: list[str] | None = None
+) -> AxisObservations:
     """Phantom coordinate ``axis`` (mm) of ``marker`` from every camera that shows it, time-sorted."""
     if axis not in AXES:
         raise ValueError(f"axis must be one of {AXES}")
@@ -81,7 +93,11 @@ def axis_observations(tracks: MarkerTracks, rig: CameraRig, marker: int, axis: s
         values.append(camera.pixels_to_mm(pixels, image_axis))
         names.append(np.full(rows.sum(), camera.name))
     if not times or sum(t.size for t in times) == 0:
-        raise InputError(tracks.path, "marker", f"no camera observes axis {axis} of marker {marker}")
+        raise InputError(
+            tracks.path, "marker", f"no camera observes axis {axis} of marker {marker}"
+        )
     time_s = np.concatenate(times)
     order = np.argsort(time_s, kind="stable")
-    return AxisObservations(time_s[order], np.concatenate(values)[order], np.concatenate(names)[order])
+    return AxisObservations(
+        time_s[order], np.concatenate(values)[order], np.concatenate(names)[order]
+    )

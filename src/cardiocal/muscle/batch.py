@@ -86,4 +86,3 @@ def take(tree: Any, members: np.ndarray) -> Any:
     if isinstance(tree, np.ndarray) and tree.ndim >= 1:
         return tree[members]
     return tree
-

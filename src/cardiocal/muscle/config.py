@@ -20,7 +20,13 @@ from cardiocal.muscle.laws import (
 )
 
 
-def _number(section: Mapping[str, Any], key: str, source: str | Path | None, where: str, positive: bool = True) -> float:
+def _number(
+    section: Mapping[str, Any],
+    key: str,
+    source: str | Path | None,
+    where: str,
+    positive: bool = True,
+) -> float:
     if key not in section:
         raise InputError(source, f"{where}.{key}", "missing")
     try:
@@ -34,7 +40,9 @@ def _number(section: Mapping[str, Any], key: str, source: str | Path | None, whe
     return value
 
 
-def law_from_config(section: Mapping[str, Any], source: str | Path | None = None, where: str = "law") -> MuscleLaw:
+def law_from_config(
+    section: Mapping[str, Any], source: str | Path | None = None, where: str = "law"
+) -> MuscleLaw:
     """``section`` has sub-sections ``passive``, ``series``, ``crossbridge`` (with curve ``n0``),
     ``relaxation`` (with curve ``m0``) and ``activation``; see config/config.yaml ``fiber.law``."""
 
@@ -43,17 +51,31 @@ def law_from_config(section: Mapping[str, Any], source: str | Path | None = None
             raise InputError(source, f"{where}.{name}", "missing section")
         return section[name]
 
-    p, s, c, r, a = (sub(name) for name in ("passive", "series", "crossbridge", "relaxation", "activation"))
-    num = lambda part, key, name, positive=True: _number(part, key, source, f"{where}.{name}", positive)  # noqa: E731
+    p, s, c, r, a = (
+        sub(name) for name in ("passive", "series", "crossbridge", "relaxation", "activation")
+    )
+
+    def num(part, key, name, positive=True):
+        return _number(part, key, source, f"{where}.{name}", positive)
+
     return MuscleLaw(
         passive=ExponentialPassive(
-            num(p, "C0_pa", "passive"), num(p, "C1", "passive"), num(p, "C2_pa", "passive"), num(p, "C3", "passive"), num(p, "eta_pa_s", "passive", False)
+            num(p, "C0_pa", "passive"),
+            num(p, "C1", "passive"),
+            num(p, "C2_pa", "passive"),
+            num(p, "C3", "passive"),
+            num(p, "eta_pa_s", "passive", False),
         ),
         series=SeriesElement(num(s, "Es_pa", "series"), num(s, "mu_pa_s", "series", False)),
         crossbridge=CrossBridge(
-            num(c, "k0_pa", "crossbridge"), num(c, "sigma0_pa", "crossbridge"), PiecewiseLinear.from_config(c.get("n0", {}), source, f"{where}.crossbridge.n0")
+            num(c, "k0_pa", "crossbridge"),
+            num(c, "sigma0_pa", "crossbridge"),
+            PiecewiseLinear.from_config(c.get("n0", {}), source, f"{where}.crossbridge.n0"),
         ),
-        relaxation=Relaxation(num(r, "alpha_r_s", "relaxation"), PiecewiseLinear.from_config(r.get("m0", {}), source, f"{where}.relaxation.m0")),
+        relaxation=Relaxation(
+            num(r, "alpha_r_s", "relaxation"),
+            PiecewiseLinear.from_config(r.get("m0", {}), source, f"{where}.relaxation.m0"),
+        ),
         activation=TwitchActivation(
             num(a, "k_atp_per_s", "activation"),
             num(a, "k_rs_per_s", "activation"),
@@ -68,16 +90,28 @@ def law_to_config(law: MuscleLaw) -> dict[str, Any]:
     """The inverse of :func:`law_from_config` for a law with scalar parameters (floats, lists)."""
     f = float
     return {
-        "passive": {"C0_pa": f(law.passive.C0_pa), "C1": f(law.passive.C1), "C2_pa": f(law.passive.C2_pa), "C3": f(law.passive.C3), "eta_pa_s": f(law.passive.eta_pa_s)},
+        "passive": {
+            "C0_pa": f(law.passive.C0_pa),
+            "C1": f(law.passive.C1),
+            "C2_pa": f(law.passive.C2_pa),
+            "C3": f(law.passive.C3),
+            "eta_pa_s": f(law.passive.eta_pa_s),
+        },
         "series": {"Es_pa": f(law.series.Es_pa), "mu_pa_s": f(law.series.mu_pa_s)},
         "crossbridge": {
             "k0_pa": f(law.crossbridge.k0_pa),
             "sigma0_pa": f(law.crossbridge.sigma0_pa),
-            "n0": {"strain": list(law.crossbridge.n0.strain), "value": [f(v) for v in law.crossbridge.n0.value]},
+            "n0": {
+                "strain": list(law.crossbridge.n0.strain),
+                "value": [f(v) for v in law.crossbridge.n0.value],
+            },
         },
         "relaxation": {
             "alpha_r_s": f(law.relaxation.alpha_r_s),
-            "m0": {"strain": list(law.relaxation.m0.strain), "value": [f(v) for v in law.relaxation.m0.value]},
+            "m0": {
+                "strain": list(law.relaxation.m0.strain),
+                "value": [f(v) for v in law.relaxation.m0.value],
+            },
         },
         "activation": {
             "k_atp_per_s": f(cast(TwitchActivation, law.activation).k_atp_per_s),

@@ -37,12 +37,19 @@ class PiecewiseLinear:
         object.__setattr__(self, "value", value)
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any], source: str | Path | None, field: str) -> PiecewiseLinear:
+    def from_config(
+        cls, section: Mapping[str, Any], source: str | Path | None, field: str
+    ) -> PiecewiseLinear:
         """Build from ``{strain: [...], value: [...]}``; bad knots raise a one-line :class:`InputError`."""
         try:
-            return cls(tuple(float(s) for s in section["strain"]), np.asarray(section["value"], dtype=float))
+            return cls(
+                tuple(float(s) for s in section["strain"]),
+                np.asarray(section["value"], dtype=float),
+            )
         except (KeyError, TypeError, ValueError) as error:
-            raise InputError(source, field, f"expected {{strain: [increasing], value: [same length]}}: {error}") from None
+            raise InputError(
+                source, field, f"expected {{strain: [increasing], value: [same length]}}: {error}"
+            ) from None
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Value and slope at ``x`` of shape ``(B, M)`` (or broadcastable with the batch of ``value``)."""

@@ -40,9 +40,19 @@ class PreloadDependentRelaxation(TwitchActivation):
     delay_s_per_strain: Any = 0.0
     reference_strain: float = 0.4
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
-        shift = np.asarray(self.delay_s_per_strain, dtype=float) * (self.reference_strain - np.asarray(context.preload_strain, dtype=float))
-        base = TwitchActivation(self.k_atp_per_s, self.k_rs_per_s, self.onset_s, np.asarray(self.duration_s, dtype=float) + shift, self.ramp_s)
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
+        shift = np.asarray(self.delay_s_per_strain, dtype=float) * (
+            self.reference_strain - np.asarray(context.preload_strain, dtype=float)
+        )
+        base = TwitchActivation(
+            self.k_atp_per_s,
+            self.k_rs_per_s,
+            self.onset_s,
+            np.asarray(self.duration_s, dtype=float) + shift,
+            self.ramp_s,
+        )
         return base.rates(time_s, context, ec)
 
 
@@ -60,7 +70,9 @@ class LengthDependentActivation(TwitchActivation):
     sensitivity: Any = 0.0
     reference_strain: float = 0.4
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = super().rates(time_s, context, ec)
         slope = column(self.sensitivity)
         factor = np.exp(slope * (ec - self.reference_strain))
@@ -116,5 +128,7 @@ class TransducerLag:
             a = np.exp(-h / lag[row])
             memory = lag[row] * (1.0 - a) / h
             b_coef, a_coef = [1.0 - memory, memory - a], [1.0, -a]
-            out[row], _ = lfilter(b_coef, a_coef, force[row], zi=lfilter_zi(b_coef, a_coef) * force[row, 0])
+            out[row], _ = lfilter(
+                b_coef, a_coef, force[row], zi=lfilter_zi(b_coef, a_coef) * force[row, 0]
+            )
         return out

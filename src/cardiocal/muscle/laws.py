@@ -50,7 +50,9 @@ class TwitchContext:
 
 
 class Activation(Protocol):
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         """``(|u|+, |u|-, d|u|+/dec, d|u|-/dec)``, each broadcastable to ``ec`` of shape (B, M)."""
 
 
@@ -80,7 +82,9 @@ class TwitchActivation:
         off = _logistic((t - column(self.onset_s) - column(self.duration_s)) / self.ramp_s)
         return column(self.k_atp_per_s) * (on - off) - column(self.k_rs_per_s) * off
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         u = self.u(time_s)
         return np.maximum(u, 0.0), np.maximum(-u, 0.0), 0.0, 0.0
 
@@ -182,9 +186,9 @@ class ExponentialPassive:
     eta_pa_s: Any
 
     def energy(self, J1, J2, J4):
-        return column(self.C0_pa) * np.exp(column(self.C1) * (J1 - 3.0) ** 2) + column(self.C2_pa) * np.exp(
-            column(self.C3) * (J4 - 1.0) ** 2
-        )
+        return column(self.C0_pa) * np.exp(column(self.C1) * (J1 - 3.0) ** 2) + column(
+            self.C2_pa
+        ) * np.exp(column(self.C3) * (J4 - 1.0) ** 2)
 
     def derivatives(self, J1, J2, J4):
         """(W1, W2, W4) = dW/dJi and the diagonal second derivatives (W11, W22, W44)."""

@@ -13,7 +13,11 @@ COMPONENT_INDEX = {"u": 0, "v": 1, "w": 2}
 
 def simulated_at_frames(run: PhantomRun, measured: MeasuredComponent) -> np.ndarray:
     index = run.marker_ids.index(measured.marker)
-    return model_at_frames(run.time_s, run.marker_displacement_mm[:, index, COMPONENT_INDEX[measured.component]], measured.time_s)
+    return model_at_frames(
+        run.time_s,
+        run.marker_displacement_mm[:, index, COMPONENT_INDEX[measured.component]],
+        measured.time_s,
+    )
 
 
 def peak_window(model_mm: np.ndarray, fraction: float = 0.9) -> np.ndarray:
@@ -39,4 +43,9 @@ def marker_metrics(run: PhantomRun, measured: list[MeasuredComponent]) -> dict:
             window = peak_window(model)
             peak_error[key] = float(residual[window].mean())
             underestimate[key] = float(-np.sign(model[window].mean()) * residual[window].mean())
-    return {"rmse_mm": rmse, "max_error_mm": largest, "w_peak_error_mm": peak_error, "w_peak_underestimate_mm": underestimate}
+    return {
+        "rmse_mm": rmse,
+        "max_error_mm": largest,
+        "w_peak_error_mm": peak_error,
+        "w_peak_underestimate_mm": underestimate,
+    }

@@ -29,12 +29,16 @@ def apex_disk_displacement(motion: ApexMotionTable):
 
     def displacement(reference_mm: np.ndarray, time_s: float) -> np.ndarray:
         w_mm, theta_rad = motion.at(time_s)
-        return apex_plane_displacement(reference_mm.T, motion.centre_mm, float(w_mm), float(theta_rad)).T
+        return apex_plane_displacement(
+            reference_mm.T, motion.centre_mm, float(w_mm), float(theta_rad)
+        ).T
 
     return displacement
 
 
-def apex_drive(motion: ApexMotionTable, boundary: str = "apex", stiffness_kpa_per_mm: float | None = None) -> PrescribedDisplacement | Spring:
+def apex_drive(
+    motion: ApexMotionTable, boundary: str = "apex", stiffness_kpa_per_mm: float | None = None
+) -> PrescribedDisplacement | Spring:
     """The apex plane driven by the fitted w(t), theta(t) through the disk's eq. 1 motion ``g``.
 
     ``stiffness_kpa_per_mm=None``: the paper's rigid bond, every apex-plane node follows ``g``
@@ -46,7 +50,11 @@ def apex_drive(motion: ApexMotionTable, boundary: str = "apex", stiffness_kpa_pe
     if stiffness_kpa_per_mm is None:
         return PrescribedDisplacement(boundary, g)
     if not (np.isfinite(stiffness_kpa_per_mm) and stiffness_kpa_per_mm > 0):
-        raise InputError(None, "phantom_fe.apex_attachment_stiffness_kpa_per_mm", f"must be a positive number or null, got {stiffness_kpa_per_mm}")
+        raise InputError(
+            None,
+            "phantom_fe.apex_attachment_stiffness_kpa_per_mm",
+            f"must be a positive number or null, got {stiffness_kpa_per_mm}",
+        )
     return Spring(boundary, float(stiffness_kpa_per_mm), anchor=g)
 
 
@@ -60,10 +68,19 @@ def apex_rim_elements(mesh: MeshTet2, boundary: str = "apex") -> np.ndarray:
     return np.isin(mesh.t, rim).any(axis=0)  # type: ignore[return-value]  # axis reduction gives array
 
 
-def with_rim_hint(error: ConvergenceError, mesh: MeshTet2, stiffness_kpa_per_mm: float | None, boundary: str = "apex") -> ConvergenceError:
+def with_rim_hint(
+    error: ConvergenceError,
+    mesh: MeshTet2,
+    stiffness_kpa_per_mm: float | None,
+    boundary: str = "apex",
+) -> ConvergenceError:
     """``error`` naming the rigid bond's rim and the way past it when the element whose inversion
     stopped the solve touches the rim (:func:`apex_rim_elements`); otherwise ``error`` itself."""
-    if stiffness_kpa_per_mm is not None or error.element is None or not apex_rim_elements(mesh, boundary)[error.element]:
+    if (
+        stiffness_kpa_per_mm is not None
+        or error.element is None
+        or not apex_rim_elements(mesh, boundary)[error.element]
+    ):
         return error
     return ConvergenceError(
         f"{error}; that element touches the rim of the rigidly bonded apex face, where the strain is singular: a compliant bond "
@@ -79,7 +96,12 @@ def apex_slip_mm(solution: Solution, motion: ApexMotionTable, boundary: str = "a
     nodes = space.ubasis.get_dofs(boundary_facets(space.mesh, boundary)).all()
     g = apex_disk_displacement(motion)
     X = space.nodes_mm[:, nodes]
-    return np.array([np.linalg.norm(solution.displacement_mm[k, nodes] - g(X, t).T, axis=1).max() for k, t in enumerate(solution.times)])
+    return np.array(
+        [
+            np.linalg.norm(solution.displacement_mm[k, nodes] - g(X, t).T, axis=1).max()
+            for k, t in enumerate(solution.times)
+        ]
+    )
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,12 @@ _SERIES = {"time_s": "s", "position_mm": "mm", "weight": "1", "inlier": "1"}
 _SCREENING = ("robust_iterations", "tukey_c", "outlier_threshold_sd")
 
 
-def screen_raw_markers(tracks_csv: str | Path, cameras_yaml: str | Path, markers: Mapping[str, Any], screening: RobustSplineSettings = RobustSplineSettings()) -> ScreenedMarkers:
+def screen_raw_markers(
+    tracks_csv: str | Path,
+    cameras_yaml: str | Path,
+    markers: Mapping[str, Any],
+    screening: RobustSplineSettings = RobustSplineSettings(),
+) -> ScreenedMarkers:
     """Read and validate the raw tracks and cameras and screen the markers ``markers["ids"]`` as the
     camera ``markers["camera"]`` sees them (config ``phantom_fe.markers``; ``screening`` from
     ``motion.spline``)."""
@@ -42,7 +47,9 @@ def screen_raw_markers(tracks_csv: str | Path, cameras_yaml: str | Path, markers
     return screen_markers(tracks, rig, view, [int(i) for i in markers["ids"]], screening)
 
 
-def write_screened_markers(path: str | Path, screened: ScreenedMarkers, case: str, meta: Meta) -> None:
+def write_screened_markers(
+    path: str | Path, screened: ScreenedMarkers, case: str, meta: Meta
+) -> None:
     """Write the screened markers atomically (layout in the module docstring)."""
     with atomic_hdf5(path, meta) as handle:
         handle.attrs["case"] = case
@@ -55,9 +62,19 @@ def write_screened_markers(path: str | Path, screened: ScreenedMarkers, case: st
         for axis in screened.axes:
             series = handle.create_group(f"marker_{axis.marker}/{axis.axis}")
             put_dataset(series, "time_s", axis.time_s, "s")
-            put_dataset(series, "position_mm", axis.position_mm, "mm", f"the tracked {axis.axis} coordinate")
-            put_dataset(series, "weight", axis.weight, "1", "final Tukey bisquare weight (0: screened out)")
-            put_dataset(series, "inlier", axis.inlier, "1", "fitted, and residual within the outlier threshold")
+            put_dataset(
+                series, "position_mm", axis.position_mm, "mm", f"the tracked {axis.axis} coordinate"
+            )
+            put_dataset(
+                series, "weight", axis.weight, "1", "final Tukey bisquare weight (0: screened out)"
+            )
+            put_dataset(
+                series,
+                "inlier",
+                axis.inlier,
+                "1",
+                "fitted, and residual within the outlier threshold",
+            )
             series.attrs["rest_mm"] = axis.rest_mm
             series.attrs["robust_sd_mm"] = axis.robust_sd_mm
 
@@ -69,10 +86,14 @@ def _read_series(path: Path, group: h5py.Group, where: str) -> dict[str, np.ndar
         if name not in group:
             raise InputError(path, field, "missing dataset")
         if group[name].attrs.get("units") != units:
-            raise InputError(path, field, f"units {group[name].attrs.get('units')!r}, expected {units!r}")
+            raise InputError(
+                path, field, f"units {group[name].attrs.get('units')!r}, expected {units!r}"
+            )
         arrays[name] = group[name][()]
         if arrays[name].ndim != 1 or arrays[name].size != arrays["time_s"].size:
-            raise InputError(path, field, f"shape {arrays[name].shape}, expected ({arrays['time_s'].size},)")
+            raise InputError(
+                path, field, f"shape {arrays[name].shape}, expected ({arrays['time_s'].size},)"
+            )
         if name != "inlier" and not np.all(np.isfinite(arrays[name])):
             raise InputError(path, field, "contains NaN or infinite values")
     if np.any(np.diff(arrays["time_s"]) < 0):
@@ -90,11 +111,20 @@ def read_screened_markers(path: str | Path) -> ScreenedMarkers:
                 raise InputError(path, name, "missing attribute")
         seen = cast(tuple[str, str], tuple(str(a) for a in handle.attrs["seen_axes"]))
         view = MarkerView(str(handle.attrs["camera"]), seen, str(handle.attrs["depth_axis"]))
-        if "screening" not in handle or any(name not in handle["screening"].attrs for name in _SCREENING):
-            raise InputError(path, "screening", f"missing group or one of its attributes {_SCREENING}")
-        screening = RobustSplineSettings(*(handle["screening"].attrs[name].item() for name in _SCREENING))
+        if "screening" not in handle or any(
+            name not in handle["screening"].attrs for name in _SCREENING
+        ):
+            raise InputError(
+                path, "screening", f"missing group or one of its attributes {_SCREENING}"
+            )
+        screening = RobustSplineSettings(
+            *(handle["screening"].attrs[name].item() for name in _SCREENING)
+        )
         axes = []
-        markers = sorted((name for name in handle if name.startswith("marker_")), key=lambda name: int(name.split("_", 1)[1]))
+        markers = sorted(
+            (name for name in handle if name.startswith("marker_")),
+            key=lambda name: int(name.split("_", 1)[1]),
+        )
         if not markers:
             raise InputError(path, "marker_<id>", "no marker group")
         for name in markers:
@@ -109,8 +139,14 @@ def read_screened_markers(path: str | Path) -> ScreenedMarkers:
                         raise InputError(path, f"{where}.{attr}", "missing or not finite")
                 axes.append(
                     ScreenedAxis(
-                        int(name.split("_", 1)[1]), axis, arrays["time_s"], arrays["position_mm"], arrays["weight"], arrays["inlier"].astype(bool),
-                        float(group.attrs["rest_mm"]), float(group.attrs["robust_sd_mm"]),
+                        int(name.split("_", 1)[1]),
+                        axis,
+                        arrays["time_s"],
+                        arrays["position_mm"],
+                        arrays["weight"],
+                        arrays["inlier"].astype(bool),
+                        float(group.attrs["rest_mm"]),
+                        float(group.attrs["robust_sd_mm"]),
                     )
                 )
     return ScreenedMarkers(view, tuple(axes), screening)

@@ -28,7 +28,9 @@ from cardiocal.motion.tracks import MarkerTracks, axis_observations
 COMPONENT_OF_AXIS = {"x": "u", "y": "v", "z": "w"}
 
 
-def ray_surface_hit(mesh: MeshTet2, boundary: str, origin_mm: np.ndarray, direction: np.ndarray) -> np.ndarray:
+def ray_surface_hit(
+    mesh: MeshTet2, boundary: str, origin_mm: np.ndarray, direction: np.ndarray
+) -> np.ndarray:
     """First intersection of the ray origin + s d (s > 0) with the straight-sided triangles of a
     boundary (Moller & Trumbore 1997)."""
     facets = mesh.facets[:, mesh.boundaries[boundary]]
@@ -45,9 +47,19 @@ def ray_surface_hit(mesh: MeshTet2, boundary: str, origin_mm: np.ndarray, direct
         bary_v = (q @ d) * inv
         distance = np.einsum("ij,ij->i", e2, q) * inv
         # a triangle parallel to the ray (det = 0) has NaN coordinates and is no hit
-        hit = (np.abs(det) > 1e-12) & (bary_u >= -1e-9) & (bary_v >= -1e-9) & (bary_u + bary_v <= 1 + 1e-9) & (distance > 0)
+        hit = (
+            (np.abs(det) > 1e-12)
+            & (bary_u >= -1e-9)
+            & (bary_v >= -1e-9)
+            & (bary_u + bary_v <= 1 + 1e-9)
+            & (distance > 0)
+        )
     if not hit.any():
-        raise InputError(None, "marker", f"the ray from {np.round(origin_mm, 2).tolist()} mm along {d.round(3).tolist()} misses the {boundary!r} surface")
+        raise InputError(
+            None,
+            "marker",
+            f"the ray from {np.round(origin_mm, 2).tolist()} mm along {d.round(3).tolist()} misses the {boundary!r} surface",
+        )
     return origin_mm + distance[hit].min() * d
 
 
@@ -64,7 +76,9 @@ class MarkerView:
         cam = rig.cameras[camera]
         axes = (cam.axis_of(0), cam.axis_of(1))
         if depth_axis[1] in axes:
-            raise InputError(rig.path, f"cameras/{camera}", f"depth axis {depth_axis} is one the camera sees")
+            raise InputError(
+                rig.path, f"cameras/{camera}", f"depth axis {depth_axis} is one the camera sees"
+            )
         return cls(camera, axes, depth_axis)
 
 
@@ -101,9 +115,25 @@ class ScreenedAxis:
     robust_sd_mm: float
 
     @classmethod
-    def fitted(cls, marker: int, axis: str, time_s: np.ndarray, position_mm: np.ndarray, screening: RobustSplineSettings) -> ScreenedAxis:
+    def fitted(
+        cls,
+        marker: int,
+        axis: str,
+        time_s: np.ndarray,
+        position_mm: np.ndarray,
+        screening: RobustSplineSettings,
+    ) -> ScreenedAxis:
         fit = robust_smoothing_spline(time_s, position_mm, screening)
-        return cls(marker, axis, time_s, position_mm, fit.weights, fit.inlier, float(fit.spline(time_s[0])), float(fit.robust_sd))
+        return cls(
+            marker,
+            axis,
+            time_s,
+            position_mm,
+            fit.weights,
+            fit.inlier,
+            float(fit.spline(time_s[0])),
+            float(fit.robust_sd),
+        )
 
 
 @dataclass(frozen=True)
@@ -125,21 +155,41 @@ class ScreenedMarkers:
 
     def components(self) -> list[MeasuredComponent]:
         """The measured components, the spline's outliers left out."""
-        return [MeasuredComponent(s.marker, COMPONENT_OF_AXIS[s.axis], s.time_s[s.inlier], s.position_mm[s.inlier]) for s in self.axes]
+        return [
+            MeasuredComponent(
+                s.marker, COMPONENT_OF_AXIS[s.axis], s.time_s[s.inlier], s.position_mm[s.inlier]
+            )
+            for s in self.axes
+        ]
 
 
-def screen_markers(tracks: MarkerTracks, rig: CameraRig, view: MarkerView, markers: list[int], screening: RobustSplineSettings = RobustSplineSettings()) -> ScreenedMarkers:
+def screen_markers(
+    tracks: MarkerTracks,
+    rig: CameraRig,
+    view: MarkerView,
+    markers: list[int],
+    screening: RobustSplineSettings = RobustSplineSettings(),
+) -> ScreenedMarkers:
     """Every seen coordinate of the markers with its robust smoothing spline, fitted once and
     shared by the rest positions and the screening of the compared points."""
     axes = []
     for marker in markers:
         for axis in view.axes:
             observed = axis_observations(tracks, rig, marker, axis, cameras=[view.camera])
-            axes.append(ScreenedAxis.fitted(marker, axis, observed.time_s, observed.position_mm, screening))
+            axes.append(
+                ScreenedAxis.fitted(marker, axis, observed.time_s, observed.position_mm, screening)
+            )
     return ScreenedMarkers(view, tuple(axes), screening)
 
 
-def marker_reference(mesh: MeshTet2, surface: str, seen_mm: dict[str, float], view: MarkerView, depth_mm: float, far_mm: float = 1e3) -> np.ndarray:
+def marker_reference(
+    mesh: MeshTet2,
+    surface: str,
+    seen_mm: dict[str, float],
+    view: MarkerView,
+    depth_mm: float,
+    far_mm: float = 1e3,
+) -> np.ndarray:
     """Reference position (3,) of a marker embedded ``depth_mm`` under the surface (module docstring)."""
     sign = 1.0 if view.depth_axis[0] == "+" else -1.0
     depth_index = AXES.index(view.depth_axis[1])
@@ -152,7 +202,9 @@ def marker_reference(mesh: MeshTet2, surface: str, seen_mm: dict[str, float], vi
     return ray_surface_hit(mesh, surface, origin, direction) + depth_mm * direction
 
 
-def model_at_frames(time_s: np.ndarray, displacement_mm: np.ndarray, frame_time_s: np.ndarray) -> np.ndarray:
+def model_at_frames(
+    time_s: np.ndarray, displacement_mm: np.ndarray, frame_time_s: np.ndarray
+) -> np.ndarray:
     """Simulated displacement (n_steps,) interpolated to the camera frames by a cubic spline
     (linear interpolation of a 20 ms step would err by ~0.2 mm at the sharp w peak)."""
     return CubicSpline(time_s, displacement_mm)(np.clip(frame_time_s, time_s[0], time_s[-1]))

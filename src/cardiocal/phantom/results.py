@@ -27,15 +27,24 @@ def read_phantom_run(path: str | Path) -> PhantomRun:
         reference = handle["markers/reference_mm"][()]
         displacement = handle["markers/displacement_mm"][()]
     if displacement.shape != (time_s.size, len(ids), 3):
-        raise InputError(path, "markers/displacement_mm", f"shape {displacement.shape}, expected {(time_s.size, len(ids), 3)}")
+        raise InputError(
+            path,
+            "markers/displacement_mm",
+            f"shape {displacement.shape}, expected {(time_s.size, len(ids), 3)}",
+        )
     return PhantomRun(time_s, ids, reference, displacement, solution=None)
 
 
-def volume_change_range(path: str | Path, cavities: tuple[str, ...] = ("lv", "rv")) -> dict[str, dict[str, float]]:
+def volume_change_range(
+    path: str | Path, cavities: tuple[str, ...] = ("lv", "rv")
+) -> dict[str, dict[str, float]]:
     """Min and max over the cycle of each cavity's volume change (%, Zhu 2014 eq. 13)."""
     with h5py.File(path, "r") as handle:
         return {
-            c: {"min": float(np.min(handle[f"cavities/{c}_change_percent"])), "max": float(np.max(handle[f"cavities/{c}_change_percent"]))}
+            c: {
+                "min": float(np.min(handle[f"cavities/{c}_change_percent"])),
+                "max": float(np.max(handle[f"cavities/{c}_change_percent"])),
+            }
             for c in cavities
             if f"cavities/{c}_change_percent" in handle
         }
@@ -55,5 +64,17 @@ def read_solution(mesh, path: str | Path, shear_modulus_kpa: float):
         pressure = handle["solution/pressure_kpa"][()]
     space = MixedSpace(mesh)
     if displacement.shape[1] != space.n_nodes:
-        raise InputError(path, "solution/displacement_mm", f"{displacement.shape[1]} nodes, the mesh has {space.n_nodes}")
-    return Solution(space, NeoHookean(shear_modulus_kpa), None, time_s, displacement, pressure, np.zeros_like(displacement))
+        raise InputError(
+            path,
+            "solution/displacement_mm",
+            f"{displacement.shape[1]} nodes, the mesh has {space.n_nodes}",
+        )
+    return Solution(
+        space,
+        NeoHookean(shear_modulus_kpa),
+        None,
+        time_s,
+        displacement,
+        pressure,
+        np.zeros_like(displacement),
+    )

@@ -11,7 +11,9 @@ import numpy as np
 from cardiocal.fe.post import find_elements
 
 
-def locate_inside(solution, points_mm: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+def locate_inside(
+    solution, points_mm: np.ndarray
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Boolean mask over the points (3, n) that lie in the mesh of ``solution`` (or any object with
     its ``space``), and the kept points' elements and reference coordinates (the ``location`` of
     :func:`cardiocal.fe.post.evaluate`), from one search of them all

@@ -39,7 +39,9 @@ def cycle_times(period_s: float, step_s: float) -> np.ndarray:
     return np.linspace(0.0, period_s, n_steps + 1)[1:]
 
 
-def cycle_conditions(base: BaseSupport, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None) -> list:
+def cycle_conditions(
+    base: BaseSupport, motion: ApexMotionTable, apex_stiffness_kpa_per_mm: float | None = None
+) -> list:
     """The boundary conditions of a cycle: the base support and the apex drive (rigid bond when
     ``apex_stiffness_kpa_per_mm`` is None, else compliant: :func:`apex_drive`)."""
     return base.conditions() + [apex_drive(motion, stiffness_kpa_per_mm=apex_stiffness_kpa_per_mm)]
@@ -62,14 +64,33 @@ def simulate_cycle(
     ``guess``: a cycle of the same mesh and steps at nearby parameters, whose discretisation is
     shared and whose states start the Newton iterations (:meth:`cardiocal.fe.Problem.solve`)."""
     times = cycle_times(float(motion.time_s[-1] - motion.time_s[0]), step_s) + motion.time_s[0]
-    problem = Problem(mesh, material, cycle_conditions(base, motion, apex_stiffness_kpa_per_mm), options, source, space=None if guess is None else guess.space)
+    problem = Problem(
+        mesh,
+        material,
+        cycle_conditions(base, motion, apex_stiffness_kpa_per_mm),
+        options,
+        source,
+        space=None if guess is None else guess.space,
+    )
     try:
         solution = problem.solve(times, start=float(motion.time_s[0]), guess=guess)
-    except ConvergenceError as error:  # an element inverted at the rigid bond's rim: say so, and the way past it
+    except (
+        ConvergenceError
+    ) as error:  # an element inverted at the rigid bond's rim: say so, and the way past it
         raise with_rim_hint(error, mesh, apex_stiffness_kpa_per_mm) from None
     ids = tuple(sorted(marker_reference_mm))
     reference = np.array([marker_reference_mm[i] for i in ids], dtype=float).reshape(-1, 3)
-    at_markers, grad_at_markers = interpolate_p2(solution.space, solution.displacement_mm, locate(solution, reference.T))  # every step at once
+    at_markers, grad_at_markers = interpolate_p2(
+        solution.space, solution.displacement_mm, locate(solution, reference.T)
+    )  # every step at once
     displacement = np.concatenate([np.zeros((1, len(ids), 3)), at_markers])
     gradient = np.concatenate([np.zeros((1, len(ids), 3, 3)), grad_at_markers])
-    return PhantomRun(np.concatenate([[motion.time_s[0]], times]), ids, reference, displacement, solution, gradient, problem)
+    return PhantomRun(
+        np.concatenate([[motion.time_s[0]], times]),
+        ids,
+        reference,
+        displacement,
+        solution,
+        gradient,
+        problem,
+    )

@@ -97,16 +97,35 @@ def cavity_volumes_mm3(solution: Solution, cavities: dict[str, str]) -> dict[str
     return {name: cavity_volumes(solution, boundary, steps) for name, boundary in cavities.items()}
 
 
-def marker_references(mesh: MeshTet2, screened: ScreenedMarkers, settings: PhantomSettings) -> dict[int, np.ndarray]:
+def marker_references(
+    mesh: MeshTet2, screened: ScreenedMarkers, settings: PhantomSettings
+) -> dict[int, np.ndarray]:
     """Reference positions of the surface markers ``settings.marker_ids`` (ray cast onto the mesh
     under their screened rest positions, :func:`cardiocal.phantom.markers.marker_reference`)."""
     missing = sorted(set(settings.marker_ids) - set(screened.marker_ids))
     if missing:
-        raise InputError(None, "phantom_fe.markers.ids", f"markers {missing} were not screened (the markers stage has {list(screened.marker_ids)})")
+        raise InputError(
+            None,
+            "phantom_fe.markers.ids",
+            f"markers {missing} were not screened (the markers stage has {list(screened.marker_ids)})",
+        )
     view = screened.view
     if (view.camera, view.depth_axis) != (settings.marker_camera, settings.marker_depth_axis):
-        raise InputError(None, "phantom_fe.markers", f"camera {settings.marker_camera} looking along {settings.marker_depth_axis}, but the markers were screened in {view.camera} along {view.depth_axis}")
-    return {marker: marker_reference(mesh, settings.marker_surface, screened.rest_position(marker), view, settings.marker_depth_mm) for marker in settings.marker_ids}
+        raise InputError(
+            None,
+            "phantom_fe.markers",
+            f"camera {settings.marker_camera} looking along {settings.marker_depth_axis}, but the markers were screened in {view.camera} along {view.depth_axis}",
+        )
+    return {
+        marker: marker_reference(
+            mesh,
+            settings.marker_surface,
+            screened.rest_position(marker),
+            view,
+            settings.marker_depth_mm,
+        )
+        for marker in settings.marker_ids
+    }
 
 
 def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int) -> PhantomRun:
@@ -115,7 +134,12 @@ def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int)
     compliant apex bond too: the marker is on the disk, not on the gel)."""
     reference = np.asarray(motion.centre_mm) + np.array([0.0, motion.radius_mm, 0.0])
     w_mm, theta_rad = motion.at(run.time_s)
-    apex = np.stack([apex_plane_displacement(reference[None], motion.centre_mm, w, theta)[0] for w, theta in zip(w_mm, theta_rad)])
+    apex = np.stack(
+        [
+            apex_plane_displacement(reference[None], motion.centre_mm, w, theta)[0]
+            for w, theta in zip(w_mm, theta_rad)
+        ]
+    )
     return PhantomRun(
         run.time_s,
         run.marker_ids + (apex_marker,),
@@ -125,7 +149,9 @@ def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int)
     )
 
 
-def transmural_points(solution: Solution, path: dict[str, Any], endo: str, epi: str, n: int, inset_mm: float = 0.3) -> np.ndarray:
+def transmural_points(
+    solution: Solution, path: dict[str, Any], endo: str, epi: str, n: int, inset_mm: float = 0.3
+) -> np.ndarray:
     """n points (3, n) across the wall on the ray from the long axis at height ``z_mm`` along
     ``direction``, from the endocardium to the epicardium, each end ``inset_mm`` inside the wall.
 
@@ -172,7 +198,15 @@ def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
     return {"extension": int(np.argmin(w_mm)), "compression": int(np.argmax(w_mm))}
 
 
-def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, settings: PhantomSettings, output_h5, xdmf_path, meta: Meta) -> dict[str, Any]:
+def run_phantom_case(
+    mesh: MeshTet2,
+    motion_h5,
+    screened: ScreenedMarkers,
+    settings: PhantomSettings,
+    output_h5,
+    xdmf_path,
+    meta: Meta,
+) -> dict[str, Any]:
     """Simulate one case (its fitted apex motion, its screened markers) and write every result of
     the stage; returns a small summary.
 
@@ -203,27 +237,73 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
     slip = apex_slip_mm(solution, motion)
     folds = folded_elements(solution)
     if folds.folded_steps.size:
-        log.warning("%s: %s", Path(output_h5).name, folds_in_words(folds.min_jacobian, folds.centroid_mm, solution.times))
+        log.warning(
+            "%s: %s",
+            Path(output_h5).name,
+            folds_in_words(folds.min_jacobian, folds.centroid_mm, solution.times),
+        )
     with atomic_hdf5(output_h5, meta) as handle:
         handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
-        handle.attrs["base"] = "fixed" if settings.base_stiffness_kpa_per_mm is None else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
+        handle.attrs["base"] = (
+            "fixed"
+            if settings.base_stiffness_kpa_per_mm is None
+            else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
+        )
         k_apex = settings.apex_attachment_stiffness_kpa_per_mm
-        handle.attrs["apex_attachment"] = "rigid (eq. 1 on every node)" if k_apex is None else f"compliant bond {k_apex} kPa/mm to the eq. 1 motion"
+        handle.attrs["apex_attachment"] = (
+            "rigid (eq. 1 on every node)"
+            if k_apex is None
+            else f"compliant bond {k_apex} kPa/mm to the eq. 1 motion"
+        )
         put_dataset(handle, "time_s", run.time_s, "s")
         markers = handle.create_group("markers")
         put_dataset(markers, "ids", np.array(run.marker_ids), "1")
         put_dataset(markers, "reference_mm", run.marker_reference_mm, "mm")
-        put_dataset(markers, "displacement_mm", run.marker_displacement_mm, "mm", "(time, marker, [u, v, w])")
+        put_dataset(
+            markers,
+            "displacement_mm",
+            run.marker_displacement_mm,
+            "mm",
+            "(time, marker, [u, v, w])",
+        )
         cavities = handle.create_group("cavities")
         for name, volume in volumes.items():
             put_dataset(cavities, f"{name}_volume_mm3", volume, "mm^3")
-            put_dataset(cavities, f"{name}_change_percent", 100.0 * (volume - volume[0]) / volume[0], "%", "Zhu 2014 eq. 13")
-        put_dataset(handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall")
-        put_dataset(handle, "apex_slip_mm", np.concatenate([[0.0], slip]), "mm", "largest |u - g| of the apex-face nodes from the disk's eq. 1 motion")
+            put_dataset(
+                cavities,
+                f"{name}_change_percent",
+                100.0 * (volume - volume[0]) / volume[0],
+                "%",
+                "Zhu 2014 eq. 13",
+            )
+        put_dataset(
+            handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall"
+        )
+        put_dataset(
+            handle,
+            "apex_slip_mm",
+            np.concatenate([[0.0], slip]),
+            "mm",
+            "largest |u - g| of the apex-face nodes from the disk's eq. 1 motion",
+        )
         quality = handle.create_group("quality")
-        quality.attrs["description"] = "J = det F at every element's 10 nodes and centroid (cardiocal.fe.post.node_jacobians): J <= 0 is an element folded between the solver's quadrature points"
-        put_dataset(quality, "min_node_jacobian", np.concatenate([[1.0], folds.min_jacobian]), "1", "smallest J of the step (reference state first)")
-        put_dataset(quality, "min_node_jacobian_centroid_mm", np.concatenate([np.full((1, 3), np.nan), folds.centroid_mm]), "mm", "reference centroid of the element of the smallest J")
+        quality.attrs["description"] = (
+            "J = det F at every element's 10 nodes and centroid (cardiocal.fe.post.node_jacobians): J <= 0 is an element folded between the solver's quadrature points"
+        )
+        put_dataset(
+            quality,
+            "min_node_jacobian",
+            np.concatenate([[1.0], folds.min_jacobian]),
+            "1",
+            "smallest J of the step (reference state first)",
+        )
+        put_dataset(
+            quality,
+            "min_node_jacobian_centroid_mm",
+            np.concatenate([np.full((1, 3), np.nan), folds.centroid_mm]),
+            "mm",
+            "reference centroid of the element of the smallest J",
+        )
         fields = handle.create_group("fields")
         paths = handle.create_group("paths")
         for label, step in at_report.items():
@@ -231,32 +311,65 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
             group.attrs["time_s"] = float(solution.times[step])
             for name, value in element_fields(solution, step).items():
                 put_dataset(group, name, value, "kPa" if name == "cauchy_kpa" else "1")
-            put_dataset(group, "displacement_mm", solution.displacement_mm[step], "mm", "at the P2 nodes (mesh.doflocs order)")
+            put_dataset(
+                group,
+                "displacement_mm",
+                solution.displacement_mm[step],
+                "mm",
+                "at the P2 nodes (mesh.doflocs order)",
+            )
         for path_name, path in settings.paths.items():
-            points = transmural_points(solution, path, settings.cavities["lv"], settings.marker_surface, settings.path_points)
+            points = transmural_points(
+                solution,
+                path,
+                settings.cavities["lv"],
+                settings.marker_surface,
+                settings.path_points,
+            )
             group = paths.create_group(path_name)
             put_dataset(group, "points_mm", points.T, "mm")
             thickness = np.linalg.norm(points[:, -1] - points[:, 0])
-            put_dataset(group, "transmural_fraction", np.linspace(0, 1, points.shape[1]), "1", f"endo 0 to epi 1 over {thickness:.2f} mm")
+            put_dataset(
+                group,
+                "transmural_fraction",
+                np.linspace(0, 1, points.shape[1]),
+                "1",
+                f"endo 0 to epi 1 over {thickness:.2f} mm",
+            )
             for label, step in at_report.items():
                 strain = evaluate(solution, points, step=step).green_lagrange
-                cylindrical = cylindrical_components(strain, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+                cylindrical = cylindrical_components(
+                    strain, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+                )
                 sub = group.create_group(label)
                 sub.attrs["time_s"] = float(solution.times[step])
                 for component, (i, j) in _CYL_INDEX.items():
                     put_dataset(sub, f"E_{component}", cylindrical[:, i, j], "1")
         stored = handle.create_group("solution")
-        stored.attrs["description"] = "converged states at every step (reference state first), for post-processing"
+        stored.attrs["description"] = (
+            "converged states at every step (reference state first), for post-processing"
+        )
         put_dataset(stored, "time_s", run.time_s, "s")
         zero_u = np.zeros((1,) + solution.displacement_mm.shape[1:])
-        zero_p = np.full((1, solution.pressure_kpa.shape[1]), settings.shear_modulus_kpa)  # p balancing P_W(I) = mu I
-        stored.create_dataset("displacement_mm", data=np.concatenate([zero_u, solution.displacement_mm]), compression="gzip").attrs["units"] = "mm"
-        stored.create_dataset("pressure_kpa", data=np.concatenate([zero_p, solution.pressure_kpa]), compression="gzip").attrs["units"] = "kPa"
+        zero_p = np.full(
+            (1, solution.pressure_kpa.shape[1]), settings.shear_modulus_kpa
+        )  # p balancing P_W(I) = mu I
+        stored.create_dataset(
+            "displacement_mm",
+            data=np.concatenate([zero_u, solution.displacement_mm]),
+            compression="gzip",
+        ).attrs["units"] = "mm"
+        stored.create_dataset(
+            "pressure_kpa", data=np.concatenate([zero_p, solution.pressure_kpa]), compression="gzip"
+        ).attrs["units"] = "kPa"
         handle.attrs["newton_iterations"] = len(solution.iterations)
         handle.attrs["cutbacks"] = solution.cutbacks
         handle.attrs["factorisations"] = solution.factorisations
         put_dataset(
-            stored, "relative_residuals", solution.relative_residuals, "1",
+            stored,
+            "relative_residuals",
+            solution.relative_residuals,
+            "1",
             "converged |R_u| / internal-force norm and |R_p| / wall volume at each step (tolerance: phantom_fe.solver.relative_tolerance)",
         )
     write_xdmf(xdmf_path, solution)
@@ -268,5 +381,11 @@ def run_phantom_case(mesh: MeshTet2, motion_h5, screened: ScreenedMarkers, setti
         "apex_slip_max_mm": float(slip.max()),
         "min_node_jacobian": float(folds.min_jacobian.min()),
         "folded_steps": int(folds.folded_steps.size),
-        **{f"{name}_change_percent_range": [float(np.min(100 * (v / v[0] - 1))), float(np.max(100 * (v / v[0] - 1)))] for name, v in volumes.items()},
+        **{
+            f"{name}_change_percent_range": [
+                float(np.min(100 * (v / v[0] - 1))),
+                float(np.max(100 * (v / v[0] - 1))),
+            ]
+            for name, v in volumes.items()
+        },
     }

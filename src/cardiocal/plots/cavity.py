@@ -53,7 +53,9 @@ def plot_pv_calibration(path: str | Path, record) -> None:
     volume = r["volume_m3"] - r["volume_offset_m3"]
     figure, axes = plt.subplots(2, 2, figsize=(10, 7))
     axes[0, 0].plot(volume * 1e6, r["pressure_pa"] / 1e3, ".", ms=1, color="0.6", label="measured")
-    axes[0, 0].plot(beat["volume_m3"] * 1e6, beat["ventricular_pressure_pa"] / 1e3, "k", label="model")
+    axes[0, 0].plot(
+        beat["volume_m3"] * 1e6, beat["ventricular_pressure_pa"] / 1e3, "k", label="model"
+    )
     axes[0, 0].set_xlabel("V (mL)")
     axes[0, 0].set_ylabel("$P_v$ (kPa)")
     axes[0, 0].legend(fontsize=8)
@@ -71,7 +73,12 @@ def plot_pv_calibration(path: str | Path, record) -> None:
     ):
         residual = (r[key] - r[model]) / sd
         kernel = np.ones(51) / 51.0
-        axes[1, 1].plot(tau[order], np.convolve(residual[order], kernel, mode="same"), color=colour, label=f"{label} (running mean of 51)")
+        axes[1, 1].plot(
+            tau[order],
+            np.convolve(residual[order], kernel, mode="same"),
+            color=colour,
+            label=f"{label} (running mean of 51)",
+        )
     axes[1, 1].axhline(0.0, color="0.6", lw=0.8)
     axes[1, 1].set_ylabel("measured - model (noise SDs)")
     axes[1, 1].legend(fontsize=8)
@@ -79,5 +86,7 @@ def plot_pv_calibration(path: str | Path, record) -> None:
         axis.set_xlabel("time since the beat's start (s)")
     for axis in axes.flat:
         axis.grid(alpha=0.3)
-    figure.suptitle(f"0D model calibrated on the PV loop: reduced chi-square {summary['reduced_chi_square']:.2f}")
+    figure.suptitle(
+        f"0D model calibrated on the PV loop: reduced chi-square {summary['reduced_chi_square']:.2f}"
+    )
     save_figure(figure, path)

@@ -33,26 +33,63 @@ def plot_discrepancy_cavity0d(path: str | Path, result: CavityAnalysis) -> None:
     grid = figure.add_gridspec(3, 2, height_ratios=[1.0, 1.0, 0.7])
     axes = {"pressure": figure.add_subplot(grid[0, 0]), "volume": figure.add_subplot(grid[1, 0])}
     loop_axis = figure.add_subplot(grid[:2, 1])
-    fits = [("baseline", analysis.baseline, None, ":", "0.2")] + ([(analysis.cause, analysis.extended, analysis.cause, "-", "tab:green")] if analysis.extended else [])
+    fits = [("baseline", analysis.baseline, None, ":", "0.2")] + (
+        [(analysis.cause, analysis.extended, analysis.cause, "-", "tab:green")]
+        if analysis.extended
+        else []
+    )
     offset_free = None
     for label, fit, candidate_name, style, colour in fits:
-        base, extension = fit.values[: len(problem.base_parameters)], fit.values[len(problem.base_parameters) :]
+        base, extension = (
+            fit.values[: len(problem.base_parameters)],
+            fit.values[len(problem.base_parameters) :],
+        )
         candidate = problem.candidates[candidate_name] if candidate_name else None
         pressure, volume, beat = problem.prediction(base, candidate, extension)
-        residual = {"pressure": pressure - recording.pressure_pa, "volume": ML_PER_M3 * (volume - recording.volume_m3)}
+        residual = {
+            "pressure": pressure - recording.pressure_pa,
+            "volume": ML_PER_M3 * (volume - recording.volume_m3),
+        }
         for kind, axis in axes.items():
-            axis.plot(tau[order], _running_mean(residual[kind][order]), style, color=colour, lw=1.2, label=label)
+            axis.plot(
+                tau[order],
+                _running_mean(residual[kind][order]),
+                style,
+                color=colour,
+                lw=1.2,
+                label=label,
+            )
         values = problem.values_of(base)
-        offset = values["parallel_conductance_m3"] + values["volume_drift_m3_per_s"] * recording.time_s
+        offset = (
+            values["parallel_conductance_m3"] + values["volume_drift_m3_per_s"] * recording.time_s
+        )
         if offset_free is None:
             offset_free = recording.volume_m3 - offset
-        loop_axis.plot(ML_PER_M3 * beat.volume_m3, beat.ventricular_pressure_pa / 1e3, style, color=colour, lw=1.4, label=label)
+        loop_axis.plot(
+            ML_PER_M3 * beat.volume_m3,
+            beat.ventricular_pressure_pa / 1e3,
+            style,
+            color=colour,
+            lw=1.4,
+            label=label,
+        )
     assert offset_free is not None
-    loop_axis.plot(ML_PER_M3 * offset_free, recording.pressure_pa / 1e3, ".", ms=1, color="0.6", zorder=0, label="measured (baseline's offset removed)")
+    loop_axis.plot(
+        ML_PER_M3 * offset_free,
+        recording.pressure_pa / 1e3,
+        ".",
+        ms=1,
+        color="0.6",
+        zorder=0,
+        label="measured (baseline's offset removed)",
+    )
     loop_axis.set_xlabel("V (mL)")
     loop_axis.set_ylabel("$P_v$ (kPa)")
     loop_axis.legend(fontsize=8)
-    for kind, axis, sd, unit in (("pressure", axes["pressure"], problem.pressure_noise_sd_pa, "Pa"), ("volume", axes["volume"], problem.volume_noise_sd_ml, "mL")):
+    for kind, axis, sd, unit in (
+        ("pressure", axes["pressure"], problem.pressure_noise_sd_pa, "Pa"),
+        ("volume", axes["volume"], problem.volume_noise_sd_ml, "mL"),
+    ):
         axis.axhspan(-2 * sd, 2 * sd, color="0.85", zorder=0)
         for edge in problem.window_edges_s[1:-1]:
             axis.axvline(edge, color="0.75", lw=0.6)
@@ -64,11 +101,22 @@ def plot_discrepancy_cavity0d(path: str | Path, result: CavityAnalysis) -> None:
     ranking_axis = figure.add_subplot(grid[2, :])
     entries = [e for e in analysis.ranking if e.get("heldout_rmse") is not None]
     values_rmse = [e["heldout_rmse"] for e in entries]
-    bar_colours = ["tab:green" if e["name"] == analysis.cause else ("0.4" if e["name"] == "baseline" else "tab:blue") for e in entries]
+    bar_colours = [
+        "tab:green"
+        if e["name"] == analysis.cause
+        else ("0.4" if e["name"] == "baseline" else "tab:blue")
+        for e in entries
+    ]
     ranking_axis.barh([e["name"] for e in entries], values_rmse, color=bar_colours)
     for k, e in enumerate(entries):
-        note = "" if e["name"] == "baseline" else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
-        ranking_axis.text(values_rmse[k], k, f" {values_rmse[k]:.3g}{note}", va="center", fontsize=8)
+        note = (
+            ""
+            if e["name"] == "baseline"
+            else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
+        )
+        ranking_axis.text(
+            values_rmse[k], k, f" {values_rmse[k]:.3g}{note}", va="center", fontsize=8
+        )
     ranking_axis.set_xlabel("held-out RMSE (noise SDs)")
     ranking_axis.set_xlim(0, 1.6 * max(values_rmse))
     ranking_axis.invert_yaxis()

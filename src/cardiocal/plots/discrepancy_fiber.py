@@ -20,7 +20,9 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
     preloads = sorted({t.preload_n for t in problem.twitch.values()}, reverse=True)
     figure = plt.figure(figsize=(5.4 * len(preloads), 10.5))
     grid = figure.add_gridspec(3, len(preloads), height_ratios=[1.0, 1.0, 0.8])
-    fits = [("baseline", analysis.baseline, ":")] + ([(analysis.cause, analysis.extended, "-")] if analysis.extended else [])
+    fits = [("baseline", analysis.baseline, ":")] + (
+        [(analysis.cause, analysis.extended, "-")] if analysis.extended else []
+    )
     for column, preload in enumerate(preloads):
         names = [n for n in problem.conditions if problem.twitch[n].preload_n == preload]
         colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(names)))
@@ -29,11 +31,23 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
         for colour, name in zip(colours, names):
             t = problem.twitch[name].time_s
             for label, fit, style in fits:
-                force_axis.plot(t, fit.series[f"{name} force"], style, color=colour, lw=1.0, label=name.split("/")[1] if style == fits[-1][2] else None)
+                force_axis.plot(
+                    t,
+                    fit.series[f"{name} force"],
+                    style,
+                    color=colour,
+                    lw=1.0,
+                    label=name.split("/")[1] if style == fits[-1][2] else None,
+                )
                 length_axis.plot(t, 1e3 * fit.series[f"{name} length"], style, color=colour, lw=1.0)
         sd = problem.noise_sd[f"{names[0]} force"]
         force_axis.axhspan(-2 * sd, 2 * sd, color="0.85", zorder=0)
-        length_axis.axhspan(-2e3 * problem.noise_sd[f"{names[0]} length"], 2e3 * problem.noise_sd[f"{names[0]} length"], color="0.85", zorder=0)
+        length_axis.axhspan(
+            -2e3 * problem.noise_sd[f"{names[0]} length"],
+            2e3 * problem.noise_sd[f"{names[0]} length"],
+            color="0.85",
+            zorder=0,
+        )
         force_axis.set_title(f"preload {preload * 1e3:g} mN", fontsize=9)
         force_axis.set_ylabel("force residual (mN)")
         length_axis.set_ylabel("length residual (µm)")
@@ -45,16 +59,32 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
     entries = [e for e in analysis.ranking if e.get("heldout_rmse") is not None]
     labels = [e["name"] for e in entries]
     values = [e["heldout_rmse"] for e in entries]
-    bar_colours = ["tab:green" if e["name"] == analysis.cause else ("0.4" if e["name"] == "baseline" else "tab:blue") for e in entries]
+    bar_colours = [
+        "tab:green"
+        if e["name"] == analysis.cause
+        else ("0.4" if e["name"] == "baseline" else "tab:blue")
+        for e in entries
+    ]
     ranking_axis.barh(labels, values, color=bar_colours)
     for k, e in enumerate(entries):
-        note = "" if e["name"] == "baseline" else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
+        note = (
+            ""
+            if e["name"] == "baseline"
+            else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
+        )
         ranking_axis.text(values[k], k, f" {values[k]:.3g}{note}", va="center", fontsize=8)
     unfitted = [e["name"] for e in analysis.ranking if not e.get("fitted")]
-    ranking_axis.set_xlabel("held-out RMSE (noise SDs)" + (f"; not fitted (low score): {', '.join(unfitted)}" if unfitted else ""))
+    ranking_axis.set_xlabel(
+        "held-out RMSE (noise SDs)"
+        + (f"; not fitted (low score): {', '.join(unfitted)}" if unfitted else "")
+    )
     ranking_axis.set_xlim(0, 1.6 * max(values))
     ranking_axis.invert_yaxis()
-    what = "dotted: baseline" + (f", solid: with {analysis.cause}" if analysis.extended else "") + "; grey band: +-2 noise SDs"
+    what = (
+        "dotted: baseline"
+        + (f", solid: with {analysis.cause}" if analysis.extended else "")
+        + "; grey band: +-2 noise SDs"
+    )
     figure.suptitle("\n".join(textwrap.wrap(result.sentence(), 120) + [f"({what})"]), fontsize=9)
     figure.tight_layout()
     save_figure(figure, path)

@@ -18,9 +18,17 @@ def plot_residuals(path: str | Path, problem, analysis, sentence: str) -> None:
     markers = [name for name in names if name.startswith("marker")]
     strains = [name for name in names if name.startswith("sector")]
     columns = markers + strains
-    figure, axes = plt.subplots(len(cases), len(columns), figsize=(2.4 * len(columns), 2.2 * len(cases) + 1.0), sharex=True, squeeze=False)
+    figure, axes = plt.subplots(
+        len(cases),
+        len(columns),
+        figsize=(2.4 * len(columns), 2.2 * len(cases) + 1.0),
+        sharex=True,
+        squeeze=False,
+    )
     for row, case in enumerate(cases):
-        times = {m.name: m.time_s for m in problem.measured[case]} | {s.name: s.time_s for s in problem.measured_strain.get(case, ())}
+        times = {m.name: m.time_s for m in problem.measured[case]} | {
+            s.name: s.time_s for s in problem.measured_strain.get(case, ())
+        }
         for column, name in enumerate(columns):
             axis = axes[row, column]
             key = f"{case}/{name}"
@@ -29,11 +37,21 @@ def plot_residuals(path: str | Path, problem, analysis, sentence: str) -> None:
                 continue
             time_s = times[name]
             sigma = problem.noise_sd[key]
-            axis.fill_between([time_s[0], time_s[-1]], -2 * sigma, 2 * sigma, color="tab:green", alpha=0.15, lw=0)
+            axis.fill_between(
+                [time_s[0], time_s[-1]], -2 * sigma, 2 * sigma, color="tab:green", alpha=0.15, lw=0
+            )
             axis.plot(time_s, analysis.baseline.series[key], color="0.55", lw=0.8, label="baseline")
             if analysis.extended is not None:
-                axis.plot(time_s, analysis.extended.series[key], color="k", lw=0.8, label=analysis.cause.replace("_", " "))
-            axis.set_title(f"case {case}: {name.replace('sector', 'sector ').replace('_', ' ')}", fontsize=8)
+                axis.plot(
+                    time_s,
+                    analysis.extended.series[key],
+                    color="k",
+                    lw=0.8,
+                    label=analysis.cause.replace("_", " "),
+                )
+            axis.set_title(
+                f"case {case}: {name.replace('sector', 'sector ').replace('_', ' ')}", fontsize=8
+            )
             axis.grid(alpha=0.3)
         axes[row, 0].set_ylabel("residual (mm)")
         if strains:

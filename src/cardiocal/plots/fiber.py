@@ -11,26 +11,49 @@ import numpy as np
 from cardiocal.plots.common import plt, save_figure
 
 
-def plot_fiber_calibration(path: str | Path, calibration_h5: str | Path, calibration_json: str | Path) -> None:
+def plot_fiber_calibration(
+    path: str | Path, calibration_h5: str | Path, calibration_json: str | Path
+) -> None:
     """Strain e = ((L/L0)^2 - 1)/2 (top) and tension F/A0 (bottom) against time for the high (left)
     and low (right) preloads: data dashed, model solid, one colour per afterload (Fig 3(a)-(d))."""
     summary = json.loads(Path(calibration_json).read_text())
     L0 = summary["specimen"]["length_mm"]
     area_mm2 = summary["specimen"]["area_mm2"]
     with h5py.File(calibration_h5, "r") as handle:
-        twitches = [(dict(g.attrs), {k: g[k][()] for k in g}) for _, g in sorted(handle["twitches"].items())]
+        twitches = [
+            (dict(g.attrs), {k: g[k][()] for k in g}) for _, g in sorted(handle["twitches"].items())
+        ]
     preloads = sorted({a["preload_mn"] for a, _ in twitches}, reverse=True)
-    figure, axes = plt.subplots(2, len(preloads), figsize=(5.2 * len(preloads), 7), sharex=True, squeeze=False)
+    figure, axes = plt.subplots(
+        2, len(preloads), figsize=(5.2 * len(preloads), 7), sharex=True, squeeze=False
+    )
     for column, preload in enumerate(preloads):
         mine = [(a, t) for a, t in twitches if a["preload_mn"] == preload]
         colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(mine)))
         for colour, (attrs, trace) in zip(colours, mine):
-            label = "isometric" if np.isnan(attrs["afterload_mn"]) else f"$F_a$ = {attrs['afterload_mn']:.4g} mN"
+            label = (
+                "isometric"
+                if np.isnan(attrs["afterload_mn"])
+                else f"$F_a$ = {attrs['afterload_mn']:.4g} mN"
+            )
             for kind, style in (("measured", "--"), ("model", "-")):
                 strain = 0.5 * ((trace[f"length_{kind}_mm"] / L0) ** 2 - 1.0)
                 tension = trace[f"force_{kind}_mn"] / area_mm2  # mN/mm^2 = kPa
-                axes[0, column].plot(trace["time_s"], strain, style, color=colour, lw=1.0 if kind == "measured" else 1.6, label=label if kind == "model" else None)
-                axes[1, column].plot(trace["time_s"], tension, style, color=colour, lw=1.0 if kind == "measured" else 1.6)
+                axes[0, column].plot(
+                    trace["time_s"],
+                    strain,
+                    style,
+                    color=colour,
+                    lw=1.0 if kind == "measured" else 1.6,
+                    label=label if kind == "model" else None,
+                )
+                axes[1, column].plot(
+                    trace["time_s"],
+                    tension,
+                    style,
+                    color=colour,
+                    lw=1.0 if kind == "measured" else 1.6,
+                )
         axes[0, column].set_title(f"preload {preload:.3g} mN (dashed: data, solid: model)")
         axes[0, column].set_ylabel("strain e")
         axes[1, column].set_ylabel(r"tension $F_{tip}/A_0$ (kPa)")
@@ -38,7 +61,9 @@ def plot_fiber_calibration(path: str | Path, calibration_h5: str | Path, calibra
         axes[0, column].legend(fontsize=7, loc="lower right")
         for axis in axes[:, column]:
             axis.grid(alpha=0.3)
-    figure.suptitle(f"1D fibre calibration: residual SD {summary['residual_sd_in_noise_units']:.3g} noise SDs")
+    figure.suptitle(
+        f"1D fibre calibration: residual SD {summary['residual_sd_in_noise_units']:.3g} noise SDs"
+    )
     save_figure(figure, path)
 
 
@@ -54,7 +79,13 @@ def plot_hill_curve(path: str | Path, calibration_json: str | Path) -> None:
             tension = np.array(curve["tension_pa"])[pick] / 1e3
             rate = np.array(curve["peak_shortening_rate_per_s"])[pick]
             order = np.argsort(tension)
-            axis.plot(tension[order], rate[order], style, color=colour, label=f"{kind}, preload {preload * 1e3:.3g} mN")
+            axis.plot(
+                tension[order],
+                rate[order],
+                style,
+                color=colour,
+                label=f"{kind}, preload {preload * 1e3:.3g} mN",
+            )
     axis.set_xlabel(r"afterload tension $F_a/A_0$ (kPa)")
     axis.set_ylabel(r"peak shortening rate $-\dot e$ (1/s)")
     axis.set_title("Hill force-velocity curves")

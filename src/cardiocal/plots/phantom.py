@@ -13,13 +13,24 @@ from cardiocal.phantom.simulate import PhantomRun
 from cardiocal.plots.common import plt, save_figure
 
 CYLINDRICAL = ("rr", "tt", "zz", "rt", "rz", "tz")
-LABEL = {"rr": r"$E_{rr}$", "tt": r"$E_{\theta\theta}$", "zz": r"$E_{zz}$", "rt": r"$E_{r\theta}$", "rz": r"$E_{rz}$", "tz": r"$E_{\theta z}$"}
+LABEL = {
+    "rr": r"$E_{rr}$",
+    "tt": r"$E_{\theta\theta}$",
+    "zz": r"$E_{zz}$",
+    "rt": r"$E_{r\theta}$",
+    "rz": r"$E_{rz}$",
+    "tz": r"$E_{\theta z}$",
+}
 
 
-def plot_markers(path: str | Path, run: PhantomRun, measured: list[MeasuredComponent], case: str, metrics: dict) -> None:
+def plot_markers(
+    path: str | Path, run: PhantomRun, measured: list[MeasuredComponent], case: str, metrics: dict
+) -> None:
     """Fig 5: v and w (mm) of each surface marker, measured (circles, offset-corrected) and FE."""
     markers = sorted({m.marker for m in measured})
-    figure, axes = plt.subplots(2, len(markers), figsize=(3.2 * len(markers), 5.6), sharex=True, squeeze=False)
+    figure, axes = plt.subplots(
+        2, len(markers), figsize=(3.2 * len(markers), 5.6), sharex=True, squeeze=False
+    )
     for column, marker in enumerate(markers):
         for row, component in enumerate(("v", "w")):
             axis = axes[row, column]
@@ -28,7 +39,15 @@ def plot_markers(path: str | Path, run: PhantomRun, measured: list[MeasuredCompo
                     continue
                 model = simulated_at_frames(run, m)
                 offset = np.mean(m.position_mm - model)
-                axis.plot(m.time_s, m.position_mm - offset, "o", ms=2.2, mfc="none", color="0.35", label="measured")
+                axis.plot(
+                    m.time_s,
+                    m.position_mm - offset,
+                    "o",
+                    ms=2.2,
+                    mfc="none",
+                    color="0.35",
+                    label="measured",
+                )
                 axis.plot(m.time_s, model, "-", color="k", lw=1.4, label="FE (base fixed)")
                 rmse = metrics["rmse_mm"][f"marker{marker}"][component]
                 axis.set_title(f"marker {marker}: {component}  (RMSE {rmse:.2f} mm)", fontsize=9)
@@ -50,7 +69,13 @@ def plot_volumes(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
             color = f"C{index}"
             for cavity, style in (("lv", "-"), ("rv", ":")):
                 if f"cavities/{cavity}_change_percent" in handle:
-                    axis.plot(time_s, handle[f"cavities/{cavity}_change_percent"][()], style, color=color, label=f"case {case} {cavity.upper()}")
+                    axis.plot(
+                        time_s,
+                        handle[f"cavities/{cavity}_change_percent"][()],
+                        style,
+                        color=color,
+                        label=f"case {case} {cavity.upper()}",
+                    )
     axis.axhline(0, color="0.6", lw=0.8)
     axis.set_xlabel("time (s)")
     axis.set_ylabel("cavity volume change (%)")
@@ -65,7 +90,9 @@ def plot_transmural(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
     first = next(iter(fe_h5.values()))
     with h5py.File(first, "r") as handle:
         paths = sorted(handle["paths"])
-    figure, axes = plt.subplots(len(fe_h5) * 2, len(paths), figsize=(3.6 * len(paths), 2.8 * len(fe_h5) * 2), squeeze=False)
+    figure, axes = plt.subplots(
+        len(fe_h5) * 2, len(paths), figsize=(3.6 * len(paths), 2.8 * len(fe_h5) * 2), squeeze=False
+    )
     row = 0
     for case, file in sorted(fe_h5.items()):
         with h5py.File(file, "r") as handle:
@@ -75,9 +102,13 @@ def plot_transmural(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
                     fraction = group["transmural_fraction"][()]
                     axis = axes[row, column]
                     for component in CYLINDRICAL:
-                        axis.plot(fraction, group[f"{label}/E_{component}"][()], label=LABEL[component])
+                        axis.plot(
+                            fraction, group[f"{label}/E_{component}"][()], label=LABEL[component]
+                        )
                     time_s = group[label].attrs["time_s"]
-                    axis.set_title(f"case {case}, path {name}, {label} (t = {time_s:.2f} s)", fontsize=8)
+                    axis.set_title(
+                        f"case {case}, path {name}, {label} (t = {time_s:.2f} s)", fontsize=8
+                    )
                     axis.grid(alpha=0.3)
                     axis.set_xlabel("endocardium -> epicardium")
                 axes[row, 0].set_ylabel("Green strain")
@@ -96,12 +127,23 @@ def plot_shape(path: str | Path, mesh, fe_h5: dict[str, str | Path]) -> None:
     for case, file in sorted(fe_h5.items()):
         with h5py.File(file, "r") as handle:
             group = handle["fields/extension"]
-            views.append((f"case {case}, t = {group.attrs['time_s']:.2f} s", group["displacement_mm"][()]))
+            views.append(
+                (f"case {case}, t = {group.attrs['time_s']:.2f} s", group["displacement_mm"][()])
+            )
     for index, (title, displacement) in enumerate(views):
         axis = figure.add_subplot(1, len(views), index + 1, projection="3d")
         xyz = mesh.p.T + displacement[: mesh.p.shape[1]]
         magnitude = np.linalg.norm(displacement[: mesh.p.shape[1]], axis=1)
-        surface = axis.plot_trisurf(xyz[:, 0], xyz[:, 1], xyz[:, 2], triangles=triangles, cmap="viridis", linewidth=0.1, edgecolor="0.3", antialiased=True)
+        surface = axis.plot_trisurf(
+            xyz[:, 0],
+            xyz[:, 1],
+            xyz[:, 2],
+            triangles=triangles,
+            cmap="viridis",
+            linewidth=0.1,
+            edgecolor="0.3",
+            antialiased=True,
+        )
         surface.set_array(magnitude[triangles].mean(axis=1))
         axis.set_title(title, fontsize=9)
         axis.set_xlabel("x (mm)")
@@ -121,19 +163,45 @@ def plot_stress(path: str | Path, mesh, fe_h5: str | Path, case: str) -> None:
         stress = group["cauchy_kpa"][()]
         time_s = group.attrs["time_s"]
     centroids = mesh.p[:, mesh.t].mean(axis=1).T
-    size = np.cbrt(np.abs(np.linalg.det(np.stack([mesh.p[:, mesh.t[i]] - mesh.p[:, mesh.t[0]] for i in (1, 2, 3)], axis=-1).transpose(1, 0, 2))) / 6.0)
+    size = np.cbrt(
+        np.abs(
+            np.linalg.det(
+                np.stack(
+                    [mesh.p[:, mesh.t[i]] - mesh.p[:, mesh.t[0]] for i in (1, 2, 3)], axis=-1
+                ).transpose(1, 0, 2)
+            )
+        )
+        / 6.0
+    )
     near = np.abs(centroids[:, 1]) < 0.6 * np.median(size) * 2
-    components = [("$\\sigma_{11}$", 0, 0), ("$\\sigma_{22}$", 1, 1), ("$\\sigma_{33}$", 2, 2), ("$\\sigma_{13}$", 0, 2)]
-    figure, axes = plt.subplots(1, len(components), figsize=(3.6 * len(components), 4.6), sharey=True)
+    components = [
+        ("$\\sigma_{11}$", 0, 0),
+        ("$\\sigma_{22}$", 1, 1),
+        ("$\\sigma_{33}$", 2, 2),
+        ("$\\sigma_{13}$", 0, 2),
+    ]
+    figure, axes = plt.subplots(
+        1, len(components), figsize=(3.6 * len(components), 4.6), sharey=True
+    )
     for axis, (label, i, j) in zip(axes, components):
         values = stress[near, i, j]
         limit = np.percentile(np.abs(values), 98)
-        points = axis.scatter(centroids[near, 0], centroids[near, 2], c=values, s=9, cmap="coolwarm", vmin=-limit, vmax=limit)
+        points = axis.scatter(
+            centroids[near, 0],
+            centroids[near, 2],
+            c=values,
+            s=9,
+            cmap="coolwarm",
+            vmin=-limit,
+            vmax=limit,
+        )
         figure.colorbar(points, ax=axis, shrink=0.8, label="kPa")
         axis.set_title(label)
         axis.set_xlabel("x (mm)")
         axis.set_aspect("equal")
     axes[0].set_ylabel("z (mm)")
-    figure.suptitle(f"Case {case}: Cauchy stress on the section y = 0 at the largest extension (t = {time_s:.2f} s)")
+    figure.suptitle(
+        f"Case {case}: Cauchy stress on the section y = 0 at the largest extension (t = {time_s:.2f} s)"
+    )
     figure.tight_layout()
     save_figure(figure, path)

@@ -10,16 +10,36 @@ import numpy as np
 from cardiocal.plots.common import plt, save_figure
 
 
-def plot_sector_strains(path: str | Path, time_s: np.ndarray, bsdir: dict, fe: dict, case: str, comparison: dict) -> None:
+def plot_sector_strains(
+    path: str | Path, time_s: np.ndarray, bsdir: dict, fe: dict, case: str, comparison: dict
+) -> None:
     sectors = sorted(bsdir)
-    figure, axes = plt.subplots(2, len(sectors), figsize=(4.2 * len(sectors), 6), sharex=True, squeeze=False)
+    figure, axes = plt.subplots(
+        2, len(sectors), figsize=(4.2 * len(sectors), 6), sharex=True, squeeze=False
+    )
     for column, sector in enumerate(sectors):
         for row, component in enumerate(("Err", "Ezz")):
             axis = axes[row, column]
             peaks = comparison["peak_strain"][sector][component]
-            axis.plot(time_s, bsdir[sector][component], "o", mfc="none", color="0.3", label=f"BSDIR (peak {peaks['bsdir']:+.3f})")
-            axis.plot(time_s, fe[sector][component], "-", color="k", label=f"FE, base fixed (peak {peaks['fe']:+.3f})")
-            axis.set_title(f"case {case}, sector {sector}: {component} (RMSE {comparison['rmse'][sector][component]:.3f})", fontsize=9)
+            axis.plot(
+                time_s,
+                bsdir[sector][component],
+                "o",
+                mfc="none",
+                color="0.3",
+                label=f"BSDIR (peak {peaks['bsdir']:+.3f})",
+            )
+            axis.plot(
+                time_s,
+                fe[sector][component],
+                "-",
+                color="k",
+                label=f"FE, base fixed (peak {peaks['fe']:+.3f})",
+            )
+            axis.set_title(
+                f"case {case}, sector {sector}: {component} (RMSE {comparison['rmse'][sector][component]:.3f})",
+                fontsize=9,
+            )
             axis.grid(alpha=0.3)
             axis.set_ylabel("Green strain")
             axis.legend(fontsize=7)

@@ -34,11 +34,19 @@ def fitted_values(analysis: Mapping[str, Any]) -> dict[str, float]:
     }
 
 
-def plot_phantom_sweep(path: str | Path, sweep_by_case: Mapping[str, Sequence[str | Path]], analysis: Mapping[str, Any]) -> dict[str, Any]:
+def plot_phantom_sweep(
+    path: str | Path, sweep_by_case: Mapping[str, Sequence[str | Path]], analysis: Mapping[str, Any]
+) -> dict[str, Any]:
     """Draw the figure; return its numbers ({case: {candidate: {"values", "peak_extension_mm"}}})."""
     cases = sorted(sweep_by_case)
     fitted = fitted_values(analysis)
-    figure, axes = plt.subplots(len(cases), len(FE_CANDIDATES), figsize=(4.2 * len(FE_CANDIDATES), 3.0 * len(cases)), squeeze=False, sharey="row")
+    figure, axes = plt.subplots(
+        len(cases),
+        len(FE_CANDIDATES),
+        figsize=(4.2 * len(FE_CANDIDATES), 3.0 * len(cases)),
+        squeeze=False,
+        sharey="row",
+    )
     numbers: dict[str, Any] = {}
     for row, case in enumerate(cases):
         traj = read_sweep(sweep_by_case[case])
@@ -51,13 +59,22 @@ def plot_phantom_sweep(path: str | Path, sweep_by_case: Mapping[str, Sequence[st
             curve = np.array([peak_extension_mm(traj.at(name, v)) for v in fine])
             for k, marker in enumerate(traj.marker_ids):
                 line = axis.plot(fine, curve[:, k], lw=0.9)[0]
-                axis.plot(grid, peaks[:, k], "o", ms=4, color=line.get_color(), label=f"marker {marker}")
+                axis.plot(
+                    grid, peaks[:, k], "o", ms=4, color=line.get_color(), label=f"marker {marker}"
+                )
             parameter = CANDIDATES[name].parameters[0]
             if name in fitted:
                 cause = " (the cause)" if analysis.get("cause") == name else ""
                 axis.axvline(fitted[name], color="k", ls="--", lw=0.8)
                 units = "" if parameter.units == "1" else f" {parameter.units}"
-                axis.text(fitted[name], 0.97, f" fitted {fitted[name]:.3g}{units}{cause}", transform=axis.get_xaxis_transform(), fontsize=7, va="top")
+                axis.text(
+                    fitted[name],
+                    0.97,
+                    f" fitted {fitted[name]:.3g}{units}{cause}",
+                    transform=axis.get_xaxis_transform(),
+                    fontsize=7,
+                    va="top",
+                )
             axis.set_xlabel(f"{parameter.name} ({parameter.units})")
             axis.set_title(f"case {case}: {name.replace('_', ' ')}", fontsize=9)
             axis.grid(alpha=0.3)

@@ -59,7 +59,12 @@ from cardiocal.muscle.laws import (
 from cardiocal.threads import one_blas_thread
 
 FILLING, ISOVOLUMIC_CONTRACTION, EJECTION, ISOVOLUMIC_RELAXATION = 1, 2, 3, 4
-PHASE_NAMES = {FILLING: "filling", ISOVOLUMIC_CONTRACTION: "isovolumic contraction", EJECTION: "ejection", ISOVOLUMIC_RELAXATION: "isovolumic relaxation"}
+PHASE_NAMES = {
+    FILLING: "filling",
+    ISOVOLUMIC_CONTRACTION: "isovolumic contraction",
+    EJECTION: "ejection",
+    ISOVOLUMIC_RELAXATION: "isovolumic relaxation",
+}
 _FIELDS = ("y", "v", "ec", "kc", "tau", "w", "par", "pd", "pv")
 
 
@@ -74,7 +79,10 @@ class PericardialRestraint:
     free_volume_m3: float = 1.0e-4
 
     def pressure_pa(self, volume_m3):
-        excess = np.maximum(np.asarray(volume_m3, float) - self.free_volume_m3, 0.0) / self.free_volume_m3
+        excess = (
+            np.maximum(np.asarray(volume_m3, float) - self.free_volume_m3, 0.0)
+            / self.free_volume_m3
+        )
         return self.stiffness_pa * excess**2
 
 
@@ -107,7 +115,10 @@ class Valves:
     mitral_regurgitant_conductance_m3_per_pa_s: float = 0.0
 
     def flows(self, pv, par, pat):
-        q_in = np.maximum(pat - pv, 0.0) / self.mitral_resistance_pa_s_m3 - self.mitral_regurgitant_conductance_m3_per_pa_s * np.maximum(pv - pat, 0.0)
+        q_in = (
+            np.maximum(pat - pv, 0.0) / self.mitral_resistance_pa_s_m3
+            - self.mitral_regurgitant_conductance_m3_per_pa_s * np.maximum(pv - pat, 0.0)
+        )
         return np.maximum(pv - par, 0.0) / self.aortic_resistance_pa_s_m3, q_in
 
 
@@ -182,23 +193,47 @@ class CavityResult:
         }
 
 
-def check_circulation(windkessel: Windkessel, valves: Valves, atrial: PeriodicPressure, period_s: float, source=None) -> None:
+def check_circulation(
+    windkessel: Windkessel, valves: Valves, atrial: PeriodicPressure, period_s: float, source=None
+) -> None:
     """One-line errors for non-positive compliances or resistances and a non-periodic Pat."""
     for name in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3"):
         if not getattr(windkessel, name) > 0:
-            raise InputError(source, f"cavity0d.circulation.{name}", f"must be > 0, got {getattr(windkessel, name)}")
+            raise InputError(
+                source,
+                f"cavity0d.circulation.{name}",
+                f"must be > 0, got {getattr(windkessel, name)}",
+            )
     for name in ("aortic_resistance_pa_s_m3", "mitral_resistance_pa_s_m3"):
         if not getattr(valves, name) > 0:
-            raise InputError(source, f"cavity0d.valves.{name}", f"must be > 0, got {getattr(valves, name)}")
+            raise InputError(
+                source, f"cavity0d.valves.{name}", f"must be > 0, got {getattr(valves, name)}"
+            )
     if not valves.mitral_regurgitant_conductance_m3_per_pa_s >= 0:
-        raise InputError(source, "cavity0d.valves.mitral_regurgitant_conductance_m3_per_pa_s", f"must be >= 0, got {valves.mitral_regurgitant_conductance_m3_per_pa_s}")
+        raise InputError(
+            source,
+            "cavity0d.valves.mitral_regurgitant_conductance_m3_per_pa_s",
+            f"must be >= 0, got {valves.mitral_regurgitant_conductance_m3_per_pa_s}",
+        )
     t, p = np.asarray(atrial.time_s, float), np.asarray(atrial.pressure_pa, float)
     if t.size < 2 or t.size != p.size or t[0] != 0.0 or np.any(np.diff(t) <= 0):
-        raise InputError(source, "cavity0d.atrial_pressure.time_s", "must be increasing from 0 with one pressure per time")
+        raise InputError(
+            source,
+            "cavity0d.atrial_pressure.time_s",
+            "must be increasing from 0 with one pressure per time",
+        )
     if not np.isclose(t[-1], period_s):
-        raise InputError(source, "cavity0d.atrial_pressure.time_s", f"not periodic: it must end at the period {period_s:g} s (cavity0d.period_s), ends at {t[-1]:g} s")
+        raise InputError(
+            source,
+            "cavity0d.atrial_pressure.time_s",
+            f"not periodic: it must end at the period {period_s:g} s (cavity0d.period_s), ends at {t[-1]:g} s",
+        )
     if not np.isclose(p[0], p[-1]):
-        raise InputError(source, "cavity0d.atrial_pressure.pressure_pa", f"not periodic: it must end at its first pressure, {p[0]:g} Pa, ends at {p[-1]:g} Pa")
+        raise InputError(
+            source,
+            "cavity0d.atrial_pressure.pressure_pa",
+            f"not periodic: it must end at its first pressure, {p[0]:g} Pa, ends at {p[-1]:g} Pa",
+        )
 
 
 def static_pressure(law: MuscleLaw, sphere: Sphere, y) -> np.ndarray:
@@ -213,7 +248,14 @@ class _Cavity:
     :mod:`cardiocal.muscle.laws`)."""
 
     def __init__(self, law, sphere, valves, windkessel, atrial, context):
-        self.law, self.sphere, self.valves, self.wk, self.atrial, self.context = law, sphere, valves, windkessel, atrial, context
+        self.law, self.sphere, self.valves, self.wk, self.atrial, self.context = (
+            law,
+            sphere,
+            valves,
+            windkessel,
+            atrial,
+            context,
+        )
         self.scale, self.residual_scale = _scales(law, sphere)
 
     def residual(self, X, Xdot, t):
@@ -226,7 +268,11 @@ class _Cavity:
         C_t = 2.0 * stretch * v / R0
         e = 0.5 * (C - 1.0)
         S, _, _ = law.series.stress(e, ec)
-        sigma = S * (1.0 + 2.0 * ec) / (1.0 + 2.0 * e) + law.passive_stress(SPHERICAL, C)[0] + law.viscous_stress(SPHERICAL, C, C_t)[0]
+        sigma = (
+            S * (1.0 + 2.0 * ec) / (1.0 + 2.0 * e)
+            + law.passive_stress(SPHERICAL, C)[0]
+            + law.viscous_stress(SPHERICAL, C, C_t)[0]
+        )
         up, um, dup, dum = law.activation.rates(t, self.context, ec)
         kc_rate, tau_rate, _ = law.crossbridge.rates(kc, tau, ec, ec_t, up, um, w, dup, dum)
         w_rate, _, _ = law.relaxation.rate(w, ec)
@@ -234,13 +280,17 @@ class _Cavity:
         R = np.concatenate(
             [
                 y_t - v,
-                sph.density_kg_m3 * d0 * v_t + (d0 / R0) * stretch * sigma - (pv - sph.external_pressure_pa(y)) * C,
+                sph.density_kg_m3 * d0 * v_t
+                + (d0 / R0) * stretch * sigma
+                - (pv - sph.external_pressure_pa(y)) * C,
                 tau + law.series.mu_pa_s * ec_t - S,
                 kc_t - kc_rate,
                 tau_t - tau_rate,
                 w_t - w_rate,
                 wk.Cp_m3_per_pa * par_t + (par - pd) / wk.Rp_pa_s_m3 - q_out,
-                wk.Cd_m3_per_pa * pd_t + (pd - par) / wk.Rp_pa_s_m3 - (wk.Pvs_pa - pd) / wk.Rd_pa_s_m3,
+                wk.Cd_m3_per_pa * pd_t
+                + (pd - par) / wk.Rp_pa_s_m3
+                - (wk.Pvs_pa - pd) / wk.Rd_pa_s_m3,
                 4.0 * np.pi * R0**2 * C * v + q_out - q_in,
             ],
             axis=1,
@@ -283,7 +333,19 @@ class _Cavity:
 def _scales(law, sphere):
     """Typical sizes of the unknowns (Newton stop, finite-difference steps) and of the residuals."""
     R0 = sphere.radius_m
-    scale = np.array([R0, R0, 1.0, float(law.crossbridge.k0_pa), float(law.crossbridge.sigma0_pa), 1.0, 1e4, 1e4, 1e4])
+    scale = np.array(
+        [
+            R0,
+            R0,
+            1.0,
+            float(law.crossbridge.k0_pa),
+            float(law.crossbridge.sigma0_pa),
+            1.0,
+            1e4,
+            1e4,
+            1e4,
+        ]
+    )
     return scale, np.array([R0, 1e4, 1e4, 1e4, 1e4, 1.0, 1e-4, 1e-4, 1e-4])
 
 
@@ -313,7 +375,15 @@ def _curve(x, knots, values):
 @numba.njit(cache=True)
 def _compiled_drive(t, p, pat_x, pat_v):
     """The given functions of time: |u|+ and |u|- of TwitchActivation.u (periodic) and Pat(t)."""
-    k_atp, k_rs, onset, duration, ramp, period, atrial_period = p[13], p[14], p[15], p[16], p[17], p[18], p[26]
+    k_atp, k_rs, onset, duration, ramp, period, atrial_period = (
+        p[13],
+        p[14],
+        p[15],
+        p[16],
+        p[17],
+        p[18],
+        p[26],
+    )
     local = t % period
     on = 0.5 * (1.0 + np.tanh(0.5 * (local - onset) / ramp))
     off = 0.5 * (1.0 + np.tanh(0.5 * (local - onset - duration) / ramp))
@@ -328,7 +398,18 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL kinematics (4(1 - C^-3) W1 + 2 W4,
     viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9),
     PericardialRestraint, the mitral valve's regurgitant conductance G_reg."""
-    R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
+    R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = (
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        p[5],
+        p[6],
+        p[7],
+        p[8],
+        p[9],
+    )
     k0, sigma0, alpha_r = p[10], p[11], p[12]
     R_ao, R_mi, Cp, Rp, Cd, Rd, Pvs = p[19], p[20], p[21], p[22], p[23], p[24], p[25]
     restraint_k, restraint_v0, G_reg = p[27], p[28], p[29]
@@ -342,13 +423,17 @@ def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual
     ic = 1.0 / C
     x1, x4 = 2.0 * C + ic * ic - 3.0, C - 1.0
     W1, W4 = 2.0 * C1 * x1 * C0 * np.exp(C1 * x1 * x1), 2.0 * C3 * x4 * C2 * np.exp(C3 * x4 * x4)
-    sigma = S * b / a + 2.0 * (W1 * (2.0 - 2.0 * ic**3) + W4) + 0.5 * eta * (2.0 + 4.0 * ic**6) * C_t
+    sigma = (
+        S * b / a + 2.0 * (W1 * (2.0 - 2.0 * ic**3) + W4) + 0.5 * eta * (2.0 + 4.0 * ic**6) * C_t
+    )
     n0 = _curve(ec, n0_x, n0_v)
     decay = up + w * um
     q_out, q_in = max(pv - par, 0.0) / R_ao, max(pat - pv, 0.0) / R_mi - G_reg * max(pv - pat, 0.0)
     excess = max(4.0 / 3.0 * np.pi * R0**3 * stretch**3 - restraint_v0, 0.0) / restraint_v0
     out[0] = Xdot[0] - v
-    out[1] = rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - (pv - restraint_k * excess * excess) * C
+    out[1] = (
+        rho * d0 * Xdot[1] + (d0 / R0) * stretch * sigma - (pv - restraint_k * excess * excess) * C
+    )
     out[2] = tau + mu_s * Xdot[2] - S
     out[3] = Xdot[3] - (-decay * kc + n0 * k0 * up)
     out[4] = Xdot[4] - (-decay * tau + n0 * sigma0 * up + kc * Xdot[2])
@@ -370,7 +455,9 @@ COMPILED_REFRESH_CONTRACTION = 0.5
 
 
 @numba.njit(cache=True)
-def _compiled_jacobian(Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J):
+def _compiled_jacobian(
+    Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J
+):
     """Forward-difference Jacobian of :func:`_compiled_residual` at ``Xk`` (``R`` its residual there)."""
     n = Xk.size
     for j in range(n):
@@ -394,7 +481,25 @@ def _finite(values):
 
 
 @numba.njit(cache=True)
-def _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, refresh, exact, work):
+def _compiled_newton(
+    Xk,
+    H,
+    c0,
+    scale,
+    up,
+    um,
+    pat,
+    p,
+    n0_x,
+    n0_v,
+    m0_x,
+    m0_v,
+    residual_scale,
+    inverse,
+    refresh,
+    exact,
+    work,
+):
     """Newton's iteration on one step from ``Xk`` (in place). ``exact``: a Jacobian at every
     iterate and the law objects' stop (1e-7 of each unknown's scale), as :meth:`_Cavity.step`;
     else the simplified iteration of :func:`_compiled_beat` on ``inverse`` (recomputed first if
@@ -412,7 +517,25 @@ def _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, r
         if not _finite(R):
             return 2
         if refresh or exact:
-            _compiled_jacobian(Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J)
+            _compiled_jacobian(
+                Xk,
+                Xdot,
+                H,
+                c0,
+                fd,
+                up,
+                um,
+                pat,
+                p,
+                n0_x,
+                n0_v,
+                m0_x,
+                m0_v,
+                residual_scale,
+                R,
+                R_plus,
+                J,
+            )
             if not _finite(J.ravel()):
                 return 2
             try:
@@ -434,7 +557,24 @@ def _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, r
 
 
 @numba.njit(cache=True)
-def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, m0_x, m0_v, pat_x, pat_v, record, flows, inverse):
+def _compiled_beat(
+    state,
+    history,
+    t0,
+    h,
+    scale,
+    residual_scale,
+    p,
+    n0_x,
+    n0_v,
+    m0_x,
+    m0_v,
+    pat_x,
+    pat_v,
+    record,
+    flows,
+    inverse,
+):
     """:meth:`_Cavity.beat` with :func:`_compiled_residual`: the same predictor, BDF2 start and
     equations, solved by a simplified Newton iteration (:func:`_compiled_newton`): the inverse of
     the last Jacobian (``inverse``, kept between steps and beats) is reused while the updates shrink
@@ -461,16 +601,57 @@ def _compiled_beat(state, history, t0, h, scale, residual_scale, p, n0_x, n0_v, 
         t_new = t0 + k * h
         up, um, pat = _compiled_drive(t_new, p, pat_x, pat_v)
         Xk[:] = start
-        status = _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, k == 1 or c0 != c0_of_inverse, False, work)
+        status = _compiled_newton(
+            Xk,
+            H,
+            c0,
+            scale,
+            up,
+            um,
+            pat,
+            p,
+            n0_x,
+            n0_v,
+            m0_x,
+            m0_v,
+            residual_scale,
+            inverse,
+            k == 1 or c0 != c0_of_inverse,
+            False,
+            work,
+        )
         c0_of_inverse = c0
         if status != 0:
             Xk[:] = start
-            if _compiled_newton(Xk, H, c0, scale, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, inverse, True, True, work) != 0:
+            if (
+                _compiled_newton(
+                    Xk,
+                    H,
+                    c0,
+                    scale,
+                    up,
+                    um,
+                    pat,
+                    p,
+                    n0_x,
+                    n0_v,
+                    m0_x,
+                    m0_v,
+                    residual_scale,
+                    inverse,
+                    True,
+                    True,
+                    work,
+                )
+                != 0
+            ):
                 return history, k
         R, Xdot = work[0], work[2]
         for i in range(n):
             Xdot[i] = c0 * Xk[i] + H[i]
-        q_out, q_in = _compiled_residual(Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R)
+        q_out, q_in = _compiled_residual(
+            Xk, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R
+        )
         state[2, :] = state[1]
         state[1, :] = state[0]
         state[0, :] = Xk
@@ -493,7 +674,13 @@ class _CompiledCavity:
         """The compiled cavity, or None when a component is not one of the baseline classes that
         :func:`_compiled_residual` restates, or a parameter is batched (those run on the law objects)."""
         components = (law.passive, law.series, law.crossbridge, law.relaxation, law.activation.beat)
-        if tuple(map(type, components)) != (ExponentialPassive, SeriesElement, CrossBridge, Relaxation, TwitchActivation):
+        if tuple(map(type, components)) != (
+            ExponentialPassive,
+            SeriesElement,
+            CrossBridge,
+            Relaxation,
+            TwitchActivation,
+        ):
             return None
         passive, series, crossbridge, relaxation, beat = components
         values = {
@@ -507,11 +694,26 @@ class _CompiledCavity:
             "restraint_k": sphere.restraint.stiffness_pa, "restraint_v0": sphere.restraint.free_volume_m3,
             "G_reg": valves.mitral_regurgitant_conductance_m3_per_pa_s,
         }  # fmt: skip
-        curves = [np.asarray(c, dtype=float) for c in (crossbridge.n0.strain, crossbridge.n0.value, relaxation.m0.strain, relaxation.m0.value)]
+        curves = [
+            np.asarray(c, dtype=float)
+            for c in (
+                crossbridge.n0.strain,
+                crossbridge.n0.value,
+                relaxation.m0.strain,
+                relaxation.m0.value,
+            )
+        ]
         if any(np.size(values[name]) != 1 for name in _SCALARS) or any(c.ndim != 1 for c in curves):
             return None
-        p = np.array([float(np.asarray(values[name], dtype=float).reshape(())) for name in _SCALARS])
-        arguments = (p, *curves, np.asarray(atrial.time_s, dtype=float), np.asarray(atrial.pressure_pa, dtype=float))
+        p = np.array(
+            [float(np.asarray(values[name], dtype=float).reshape(())) for name in _SCALARS]
+        )
+        arguments = (
+            p,
+            *curves,
+            np.asarray(atrial.time_s, dtype=float),
+            np.asarray(atrial.pressure_pa, dtype=float),
+        )
         return cls(arguments, *_scales(law, sphere))
 
     def residual(self, X, Xdot, t):
@@ -520,21 +722,44 @@ class _CompiledCavity:
         p, *curves, pat_x, pat_v = self.arguments
         for row in range(X.shape[0]):
             up, um, pat = _compiled_drive(float(t), p, pat_x, pat_v)
-            q_out[row], q_in[row] = _compiled_residual(X[row], Xdot[row], up, um, pat, p, *curves, self.residual_scale, R[row])
+            q_out[row], q_in[row] = _compiled_residual(
+                X[row], Xdot[row], up, um, pat, p, *curves, self.residual_scale, R[row]
+            )
         return R, q_out, q_in
 
     def beat(self, state, history, t0, h, record, flows):
-        history, failed = _compiled_beat(state, history, t0, h, self.scale, self.residual_scale, *self.arguments, record, flows, self.inverse)
+        history, failed = _compiled_beat(
+            state,
+            history,
+            t0,
+            h,
+            self.scale,
+            self.residual_scale,
+            *self.arguments,
+            record,
+            flows,
+            self.inverse,
+        )
         if failed >= 0:
-            raise ConvergenceError(f"0D cavity: Newton did not converge at t = {t0 + failed * h:.6g} s")
+            raise ConvergenceError(
+                f"0D cavity: Newton did not converge at t = {t0 + failed * h:.6g} s"
+            )
         return history
 
 
 def cavity_stepper(law, sphere, valves, windkessel, atrial, period_s, context, law_objects=False):
     """The compiled cavity when the law allows it (and ``law_objects`` is false), else the
     law-object cavity (``law.activation`` already periodic, a :class:`PeriodicActivation`)."""
-    compiled = None if law_objects else _CompiledCavity.of(law, sphere, valves, windkessel, atrial, period_s)
-    return compiled if compiled is not None else _Cavity(law, sphere, valves, windkessel, atrial, context)
+    compiled = (
+        None
+        if law_objects
+        else _CompiledCavity.of(law, sphere, valves, windkessel, atrial, period_s)
+    )
+    return (
+        compiled
+        if compiled is not None
+        else _Cavity(law, sphere, valves, windkessel, atrial, context)
+    )
 
 
 def simulate_cycles(
@@ -562,7 +787,19 @@ def simulate_cycles(
     gain nothing from threads)."""
     with one_blas_thread():
         return _cycles(
-            law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects, accelerate
+            law,
+            sphere,
+            valves,
+            windkessel,
+            atrial,
+            period_s,
+            time_step_s,
+            max_cycles,
+            tolerance,
+            initial_arterial_pressure_pa,
+            source,
+            law_objects,
+            accelerate,
         )
 
 
@@ -570,7 +807,13 @@ def simulate_cycles(
 MAX_SLOW_MULTIPLIER = 0.98
 
 
-def distal_newton_shift(start_pa: float, end_pa: float, previous: tuple[float, float] | None, windkessel: Windkessel, period_s: float) -> float:
+def distal_newton_shift(
+    start_pa: float,
+    end_pa: float,
+    previous: tuple[float, float] | None,
+    windkessel: Windkessel,
+    period_s: float,
+) -> float:
     """The shift of the arterial pressures that a Newton step on the distal compartment's slow mode
     adds after a beat that took Pd from ``start_pa`` to ``end_pa`` (``previous``: the last beat's
     (start, end), or None).
@@ -589,20 +832,52 @@ def distal_newton_shift(start_pa: float, end_pa: float, previous: tuple[float, f
     return (end_pa - start_pa) * q / (1.0 - q)
 
 
-def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_cycles, tolerance, initial_arterial_pressure_pa, source, law_objects, accelerate=False):
+def _cycles(
+    law,
+    sphere,
+    valves,
+    windkessel,
+    atrial,
+    period_s,
+    time_step_s,
+    max_cycles,
+    tolerance,
+    initial_arterial_pressure_pa,
+    source,
+    law_objects,
+    accelerate=False,
+):
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))
-    y0 = brentq(lambda y: static_pressure(law, sphere, y) + sphere.external_pressure_pa(y) - pat0, 0.0, sphere.radius_m)
+    y0 = brentq(
+        lambda y: static_pressure(law, sphere, y) + sphere.external_pressure_pa(y) - pat0,
+        0.0,
+        sphere.radius_m,
+    )
     e0 = 0.5 * ((1.0 + y0 / sphere.radius_m) ** 2 - 1.0)
     w0, _ = law.relaxation.m0(np.array([[e0]]))
     context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0]))
     cavity = cavity_stepper(law, sphere, valves, windkessel, atrial, period_s, context, law_objects)
-    X = np.array([y0, 0.0, e0, 0.0, 0.0, float(w0[0, 0]), initial_arterial_pressure_pa, initial_arterial_pressure_pa, pat0])
+    X = np.array(
+        [
+            y0,
+            0.0,
+            e0,
+            0.0,
+            0.0,
+            float(w0[0, 0]),
+            initial_arterial_pressure_pa,
+            initial_arterial_pressure_pa,
+            pat0,
+        ]
+    )
     steps = int(round(period_s / time_step_s))
     h = period_s / steps
     state = np.array([X, X, X])  # X_n, X_n-1, X_n-2
-    history = 0  # steps taken: backward Euler first, then BDF2; quadratic predictor from the third step
+    history = (
+        0  # steps taken: backward Euler first, then BDF2; quadratic predictor from the third step
+    )
     changes: list[float] = []
     previous = None  # the last beat's distal pressures (start, end), for accelerate
     for cycle in range(1, max_cycles + 1):
@@ -614,12 +889,18 @@ def _cycles(law, sphere, valves, windkessel, atrial, period_s, time_step_s, max_
         flows[0] = valves.flows(record[0, 8], record[0, 6], pat0)
         volume = sphere.volume_m3(record[:, 0])
         X = state[0]
-        change = max(abs(volume[-1] - volume[0]) / volume[0], abs(X[6] - start[6]) / abs(start[6]), abs(X[7] - start[7]) / abs(start[7]))
+        change = max(
+            abs(volume[-1] - volume[0]) / volume[0],
+            abs(X[6] - start[6]) / abs(start[6]),
+            abs(X[7] - start[7]) / abs(start[7]),
+        )
         changes.append(float(change))
         if change < tolerance:
             return _result(record, flows, volume, h, atrial, cycle, changes, sphere)
         if accelerate:  # the same shift of every history state keeps BDF2's differences
-            shift = distal_newton_shift(float(start[7]), float(X[7]), previous, windkessel, period_s)
+            shift = distal_newton_shift(
+                float(start[7]), float(X[7]), previous, windkessel, period_s
+            )
             previous = (float(start[7]), float(X[7]))
             state[:, 6:8] += shift
     raise ConvergenceError(
@@ -639,7 +920,11 @@ def _result(record, flows, volume, h, atrial, cycles, changes, sphere) -> Cavity
         elif q_out[k] > 0:
             current = EJECTION
         else:
-            current = ISOVOLUMIC_CONTRACTION if previous in (FILLING, ISOVOLUMIC_CONTRACTION) else ISOVOLUMIC_RELAXATION
+            current = (
+                ISOVOLUMIC_CONTRACTION
+                if previous in (FILLING, ISOVOLUMIC_CONTRACTION)
+                else ISOVOLUMIC_RELAXATION
+            )
         phase[k] = previous = current
     R0 = sphere.radius_m
     outflow = 4.0 * np.pi * R0**2 * (1.0 + record[:, 0] / R0) ** 2 * record[:, 1]
@@ -662,12 +947,33 @@ def _result(record, flows, volume, h, atrial, cycles, changes, sphere) -> Cavity
 def cavity_from_config(section: dict, source=None):
     """(sphere, valves, windkessel, atrial pressure) from config ``cavity0d`` (units in the keys)."""
     try:
-        geometry, valves, circulation, atrial = (section[k] for k in ("geometry", "valves", "circulation", "atrial_pressure"))
-        restraint = PericardialRestraint(**{key: float(value) for key, value in section.get("pericardial_restraint", {}).items()})
-        sphere = Sphere(float(geometry["radius_m"]), float(geometry["thickness_m"]), float(geometry["density_kg_m3"]), restraint)
-        valve = Valves(float(valves["aortic_resistance_pa_s_m3"]), float(valves["mitral_resistance_pa_s_m3"]), float(valves.get("mitral_regurgitant_conductance_m3_per_pa_s", 0.0)))
-        windkessel = Windkessel(*(float(circulation[k]) for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3", "Pvs_pa")))
-        pressure = PeriodicPressure(tuple(float(t) for t in atrial["time_s"]), tuple(float(p) for p in atrial["pressure_pa"]))
+        geometry, valves, circulation, atrial = (
+            section[k] for k in ("geometry", "valves", "circulation", "atrial_pressure")
+        )
+        restraint = PericardialRestraint(
+            **{key: float(value) for key, value in section.get("pericardial_restraint", {}).items()}
+        )
+        sphere = Sphere(
+            float(geometry["radius_m"]),
+            float(geometry["thickness_m"]),
+            float(geometry["density_kg_m3"]),
+            restraint,
+        )
+        valve = Valves(
+            float(valves["aortic_resistance_pa_s_m3"]),
+            float(valves["mitral_resistance_pa_s_m3"]),
+            float(valves.get("mitral_regurgitant_conductance_m3_per_pa_s", 0.0)),
+        )
+        windkessel = Windkessel(
+            *(
+                float(circulation[k])
+                for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3", "Pvs_pa")
+            )
+        )
+        pressure = PeriodicPressure(
+            tuple(float(t) for t in atrial["time_s"]),
+            tuple(float(p) for p in atrial["pressure_pa"]),
+        )
     except KeyError as error:
         raise InputError(source, f"cavity0d.{error.args[0]}", "missing") from None
     if not (sphere.radius_m > 0 and sphere.thickness_m > 0):
@@ -715,17 +1021,27 @@ def check_cavity_settings(config: dict, source=None) -> None:
     }
     period_s, step_s = float(section["period_s"]), float(section["time_step_s"])
     if period_s / step_s < MIN_BEAT_STEPS:
-        raise InputError(source, "cavity0d.time_step_s", f"{step_s:g} s resolves the {period_s:g} s beat (cavity0d.period_s) in fewer than {MIN_BEAT_STEPS} steps (ms instead of s?)")
+        raise InputError(
+            source,
+            "cavity0d.time_step_s",
+            f"{step_s:g} s resolves the {period_s:g} s beat (cavity0d.period_s) in fewer than {MIN_BEAT_STEPS} steps (ms instead of s?)",
+        )
     for key, value in values.items():
         low, high, unit, mistake = PLAUSIBLE_CAVITY[key]
         if not low <= value <= high:
-            raise InputError(source, f"cavity0d.{key}", f"{value:.3g} {unit} is outside {low:g}-{high:g}, the range of a heart ({mistake})")
+            raise InputError(
+                source,
+                f"cavity0d.{key}",
+                f"{value:.3g} {unit} is outside {low:g}-{high:g}, the range of a heart ({mistake})",
+            )
     from cardiocal.calibrate.cavity import check_pv_calibration_settings
 
     check_pv_calibration_settings(section, source)
 
 
-def run_cavity(section: dict, law: MuscleLaw, source=None, law_objects: bool = False, accelerate: bool = False) -> CavityResult:
+def run_cavity(
+    section: dict, law: MuscleLaw, source=None, law_objects: bool = False, accelerate: bool = False
+) -> CavityResult:
     """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by ``cavity0d.sigma0_pa``);
     ``law_objects``, ``accelerate``: see :func:`simulate_cycles`."""
     from cardiocal.muscle.batch import with_parameters

@@ -38,7 +38,17 @@ TRACES = {
     "distal_pressure_pa": "Pa",
     "atrial_pressure_pa": "Pa",
 }
-METRICS = ("edv_m3", "esv_m3", "stroke_volume_m3", "ejection_fraction", "peak_pressure_pa", "end_diastolic_pressure_pa", "stroke_work_j", "period_s", "cycles_to_steady_state")
+METRICS = (
+    "edv_m3",
+    "esv_m3",
+    "stroke_volume_m3",
+    "ejection_fraction",
+    "peak_pressure_pa",
+    "end_diastolic_pressure_pa",
+    "stroke_work_j",
+    "period_s",
+    "cycles_to_steady_state",
+)
 
 
 @dataclass(frozen=True)
@@ -52,15 +62,32 @@ class CavityRecord:
 
     @classmethod
     def of(cls, result: CavityResult) -> CavityRecord:
-        return cls({name: np.asarray(getattr(result, name)) for name in TRACES}, np.asarray(result.phase), np.asarray(result.cycle_changes, dtype=float), result.metrics())
+        return cls(
+            {name: np.asarray(getattr(result, name)) for name in TRACES},
+            np.asarray(result.phase),
+            np.asarray(result.cycle_changes, dtype=float),
+            result.metrics(),
+        )
 
     def write(self, h5_path: str | Path, json_path: str | Path, meta: Meta) -> None:
         """Both files, atomically (layout in the module docstring)."""
         with atomic_hdf5(h5_path, meta) as handle:
             for name, units in TRACES.items():
                 put_dataset(handle, name, self.traces[name], units)
-            put_dataset(handle, "phase", self.phase, "1", "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()))
-            put_dataset(handle, "cycle_changes", self.cycle_changes, "1", "relative change of the state over each cycle")
+            put_dataset(
+                handle,
+                "phase",
+                self.phase,
+                "1",
+                "; ".join(f"{k} {v}" for k, v in PHASE_NAMES.items()),
+            )
+            put_dataset(
+                handle,
+                "cycle_changes",
+                self.cycle_changes,
+                "1",
+                "relative change of the state over each cycle",
+            )
         write_json(json_path, self.metrics, meta)
 
     @classmethod
@@ -74,9 +101,14 @@ class CavityRecord:
         path = require_file(h5_path)
         try:
             with h5py.File(path, "r") as handle:
-                traces = {name: _series(path, handle, name) for name in (*TRACES, "phase", "cycle_changes")}
+                traces = {
+                    name: _series(path, handle, name)
+                    for name in (*TRACES, "phase", "cycle_changes")
+                }
         except OSError as error:
-            raise InputError(path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}") from None
+            raise InputError(
+                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
+            ) from None
         if len({traces[name].size for name in (*TRACES, "phase")}) != 1:
             raise InputError(path, "time_s", "the beat's traces have different lengths")
         phase, changes = traces.pop("phase").astype(np.int8), traces.pop("cycle_changes")

@@ -47,7 +47,11 @@ from cardiocal.threads import one_blas_thread
 
 #: phase codes of the protocol of Fig 2 (phase (a) is the initial state)
 ISOMETRIC_CONTRACTION, ISOTONIC, ISOMETRIC_RELAXATION = 1, 2, 3
-PHASE_NAMES = {ISOMETRIC_CONTRACTION: "isometric (b)", ISOTONIC: "isotonic (c)", ISOMETRIC_RELAXATION: "isometric (d)"}
+PHASE_NAMES = {
+    ISOMETRIC_CONTRACTION: "isometric (b)",
+    ISOTONIC: "isotonic (c)",
+    ISOMETRIC_RELAXATION: "isometric (d)",
+}
 
 _FIELDS = ("y", "v", "ec", "kc", "tau", "w")
 _EVENT_ITERATIONS = 4
@@ -119,14 +123,18 @@ def passive_stretch(law: MuscleLaw, fiber: Fiber, preload_n: np.ndarray) -> np.n
         low = np.where(residual < 0, stretch, low)
         high = np.where(residual >= 0, stretch, high)
         derivative = fiber.area_m2 * (stress + 2.0 * stretch**2 * slope)
-        step = np.where(derivative > 0, -residual / np.where(derivative > 0, derivative, 1.0), np.inf)
+        step = np.where(
+            derivative > 0, -residual / np.where(derivative > 0, derivative, 1.0), np.inf
+        )
         candidate = stretch + step
         bad = ~((candidate > low) & (candidate < high))
         candidate = np.where(bad, 0.5 * (low + high), candidate)
         if np.all(np.abs(candidate - stretch) < 1e-14):
             return candidate
         stretch = candidate
-    raise ConvergenceError(f"passive equilibrium under the preload: no convergence (preloads {force} N)")
+    raise ConvergenceError(
+        f"passive equilibrium under the preload: no convergence (preloads {force} N)"
+    )
 
 
 class _Stepper:
@@ -145,7 +153,14 @@ class _Stepper:
         k0 = float(np.max(law.crossbridge.k0_pa))
         sigma0 = float(np.max(law.crossbridge.sigma0_pa))
         self.scale = np.concatenate(
-            [np.full(n, fiber.length_m), np.full(n, fiber.length_m), np.ones(n), np.full(n, k0), np.full(n, sigma0), np.ones(n)]
+            [
+                np.full(n, fiber.length_m),
+                np.full(n, fiber.length_m),
+                np.ones(n),
+                np.full(n, k0),
+                np.full(n, sigma0),
+                np.ones(n),
+            ]
         )
         self.y_preload = y_preload
         self._patterns: dict = {}
@@ -174,7 +189,12 @@ class _Stepper:
         if members.size == self.context.preload_n.size:
             context, batch_law = self.context, law
         else:
-            context = TwitchContext(*(getattr(self.context, name)[members] for name in ("preload_n", "afterload_n", "preload_strain")))
+            context = TwitchContext(
+                *(
+                    getattr(self.context, name)[members]
+                    for name in ("preload_n", "afterload_n", "preload_strain")
+                )
+            )
             batch_law = take(law, members)
         y, v, ec, kc, tau, w = self.split(X)
         Xdot = c0[:, None] * X + H
@@ -200,13 +220,19 @@ class _Stepper:
         viscous, viscous_C, viscous_Ct = batch_law.viscous_stress(UNIAXIAL, C, C_t)
         sigma = active + passive + viscous
         P = stretch * sigma
-        dsigma_dstretch = active_e * stretch + (passive_C + viscous_C) * 2.0 * stretch + viscous_Ct * 2.0 * stretch_t
+        dsigma_dstretch = (
+            active_e * stretch
+            + (passive_C + viscous_C) * 2.0 * stretch
+            + viscous_Ct * 2.0 * stretch_t
+        )
         P_stretch = sigma + stretch * dsigma_dstretch
         P_stretch_t = stretch * viscous_Ct * 2.0 * stretch
         P_ec = stretch * active_ec
 
         u_plus, u_minus, du_plus, du_minus = batch_law.activation.rates(time_s, context, ec)
-        kc_rate, tau_rate, xb = batch_law.crossbridge.rates(kc, tau, ec, ec_t, u_plus, u_minus, w, du_plus, du_minus)
+        kc_rate, tau_rate, xb = batch_law.crossbridge.rates(
+            kc, tau, ec, ec_t, u_plus, u_minus, w, du_plus, du_minus
+        )
         w_rate, w_rate_w, w_rate_ec = batch_law.relaxation.rate(w, ec)
         mu = column(batch_law.series.mu_pa_s)
 
@@ -217,7 +243,9 @@ class _Stepper:
         R_v[:, -1] -= np.where(tip_isometric, 0.0, afterload)
         R_y[:, -1] = np.where(tip_isometric, y[:, -1] - self.y_preload[members], R_y[:, -1])
         R_v[:, -1] = np.where(tip_isometric, v[:, -1], R_v[:, -1])
-        R = np.concatenate([R_y, R_v, tau + mu * ec_t - S, kc_t - kc_rate, tau_t - tau_rate, w_t - w_rate], axis=1)
+        R = np.concatenate(
+            [R_y, R_v, tau + mu * ec_t - S, kc_t - kc_rate, tau_t - tau_rate, w_t - w_rate], axis=1
+        )
         force = np.where(tip_isometric, area * P[:, -1] + self.mass[-1] * v_t[:, -1], afterload)
         if not jacobian:
             return R, force
@@ -291,13 +319,19 @@ class _Stepper:
             # quadratic convergence: after an update of 1e-5 (scaled) the error is ~1e-10, and the
             # force linearised at the previous iterate is exact to the same order
             if np.all(np.abs(dX) <= _NEWTON_TOL * self.scale):
-                stretch = 1.0 + (X[:, self.n - 1] - (X[:, self.n - 2] if self.n > 1 else 0.0)) / self.h
+                stretch = (
+                    1.0 + (X[:, self.n - 1] - (X[:, self.n - 2] if self.n > 1 else 0.0)) / self.h
+                )
                 return X, force + np.sum(dforce * dX, axis=1), 0.5 * (stretch**2 - 1.0)
         worst = int(members[np.argmax(np.max(np.abs(dX) / self.scale, axis=1))])
-        raise ConvergenceError(f"fiber twitch: Newton did not converge at t = {float(np.max(time_s)):.6g} s (batch member {worst})")
+        raise ConvergenceError(
+            f"fiber twitch: Newton did not converge at t = {float(np.max(time_s)):.6g} s (batch member {worst})"
+        )
 
 
-def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool = False) -> TwitchSimulation:
+def simulate_twitches(
+    law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool = False
+) -> TwitchSimulation:
     """Simulate the protocol of Fig 2 for every twitch of ``protocol`` (see the module docstring).
 
     Parameters of ``law`` may be arrays with one value per twitch (batch axis first). A law made of
@@ -311,7 +345,9 @@ def simulate_twitches(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_obje
         return _simulate(law, fiber, protocol, law_objects)
 
 
-def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool) -> TwitchSimulation:
+def _simulate(
+    law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: bool
+) -> TwitchSimulation:
     preload = np.asarray(protocol.preload_n, dtype=float)
     afterload = np.asarray(protocol.afterload_n, dtype=float)
     B, n = preload.size, fiber.elements
@@ -324,16 +360,29 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
     ec0 = np.repeat(strain_p[:, None], n, axis=1)
     w0, _ = law.relaxation.m0(ec0)
     X = np.concatenate(
-        [(stretch_p - 1.0)[:, None] * x_nodes, np.zeros((B, n)), ec0, np.zeros((B, n)), np.zeros((B, n)), np.broadcast_to(w0, (B, n))],
+        [
+            (stretch_p - 1.0)[:, None] * x_nodes,
+            np.zeros((B, n)),
+            ec0,
+            np.zeros((B, n)),
+            np.zeros((B, n)),
+            np.broadcast_to(w0, (B, n)),
+        ],
         axis=1,
     )
     time_s = protocol.time_s
-    compiled = None if law_objects else compiled_arguments(law, n, strain_p, afterload, stepper.y_preload)
+    compiled = (
+        None if law_objects else compiled_arguments(law, n, strain_p, afterload, stepper.y_preload)
+    )
     if compiled is not None:
-        return _simulate_compiled(compiled, stepper, X, preload, stretch_p, strain_p, time_s, protocol.time_step_s)
+        return _simulate_compiled(
+            compiled, stepper, X, preload, stretch_p, strain_p, time_s, protocol.time_step_s
+        )
     dt = protocol.time_step_s
     T = time_s.size
-    record = {name: np.empty((B, T)) for name in ("length", "force", "strain", "ec", "kc", "tau", "w")}
+    record = {
+        name: np.empty((B, T)) for name in ("length", "force", "strain", "ec", "kc", "tau", "w")
+    }
     phases = np.empty((B, T), dtype=np.int8)
     phase = np.full(B, ISOMETRIC_CONTRACTION)
     force = preload.copy()
@@ -351,7 +400,9 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
     store(0, X, force, strain_p)
     X_prev = X.copy()
     X_prev2 = X.copy()
-    smooth_steps = np.zeros(B, dtype=int)  # equal steps since the last event (quadratic predictor when >= 2)
+    smooth_steps = np.zeros(
+        B, dtype=int
+    )  # equal steps since the last event (quadratic predictor when >= 2)
     h_prev = np.full(B, dt)
     bdf2 = np.zeros(B, dtype=bool)
 
@@ -360,7 +411,8 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
         c0 = np.where(use_bdf2, (1.0 + 2.0 * omega) / ((1.0 + omega) * h), 1.0 / h)
         H = np.where(
             use_bdf2[:, None],
-            (-(1.0 + omega)[:, None] * X_n + (omega**2 / (1.0 + omega))[:, None] * X_nm1) / h[:, None],
+            (-(1.0 + omega)[:, None] * X_n + (omega**2 / (1.0 + omega))[:, None] * X_nm1)
+            / h[:, None],
             -X_n / h[:, None],
         )
         if guess is None:
@@ -380,8 +432,12 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
         t_new = np.full(B, time_s[k])
         linear = X + (X - X_prev) * (dt / h_prev)[:, None]
         quadratic = 3.0 * X - 3.0 * X_prev + X_prev2
-        guess = np.where((smooth_steps >= 2)[:, None], quadratic, np.where(bdf2[:, None], linear, X))
-        X_new, force_new, strain_new = step(everyone, X, X_prev, np.full(B, dt), h_prev, bdf2, t_new, guess)
+        guess = np.where(
+            (smooth_steps >= 2)[:, None], quadratic, np.where(bdf2[:, None], linear, X)
+        )
+        X_new, force_new, strain_new = step(
+            everyone, X, X_prev, np.full(B, dt), h_prev, bdf2, t_new, guess
+        )
         g_new = event_value(everyone, X_new, force_new)
         hit = np.flatnonzero((g_old < 0.0) & (g_new >= 0.0))
         h_next = np.full(B, dt)
@@ -393,7 +449,9 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
             no_bdf2 = np.zeros(hit.size, dtype=bool)
             for _ in range(_EVENT_ITERATIONS):
                 theta = np.clip(lo - g_lo * (hi - lo) / (g_hi - g_lo), 1e-6, 1.0)
-                X_e, F_e, _ = step(hit, X_n, X_nm1, theta * dt, h_prev[hit], no_bdf2, time_s[k - 1] + theta * dt)
+                X_e, F_e, _ = step(
+                    hit, X_n, X_nm1, theta * dt, h_prev[hit], no_bdf2, time_s[k - 1] + theta * dt
+                )
                 g_e = event_value(hit, X_e, F_e)
                 below = g_e < 0.0
                 lo, g_lo = np.where(below, theta, lo), np.where(below, g_e, g_lo)
@@ -402,7 +460,15 @@ def _simulate(law: MuscleLaw, fiber: Fiber, protocol: Protocol, law_objects: boo
             # inelastic re-clamp (module docstring): the tip stops at the event, its impulse is the clamp's
             X_e[phase[hit] == ISOMETRIC_RELAXATION, stepper.offset["v"] + n - 1] = 0.0
             rest = (1.0 - theta) * dt
-            X_r, F_r, e_r = step(hit, X_e, X_n, np.maximum(rest, 1e-9 * dt), theta * dt, no_bdf2, np.full(hit.size, time_s[k]))
+            X_r, F_r, e_r = step(
+                hit,
+                X_e,
+                X_n,
+                np.maximum(rest, 1e-9 * dt),
+                theta * dt,
+                no_bdf2,
+                np.full(hit.size, time_s[k]),
+            )
             X_new[hit], force_new[hit], strain_new[hit] = X_r, F_r, e_r
             h_next[hit] = np.maximum(rest, 1e-9 * dt)
             restart[hit] = True
@@ -435,7 +501,9 @@ def _simulation(time_s, record, phases, preload_length_m, preload_strain) -> Twi
     )
 
 
-def _simulate_compiled(arguments, stepper: _Stepper, X0, preload, stretch_p, strain_p, time_s, dt) -> TwitchSimulation:
+def _simulate_compiled(
+    arguments, stepper: _Stepper, X0, preload, stretch_p, strain_p, time_s, dt
+) -> TwitchSimulation:
     """The time loop of :func:`_simulate` in :func:`~cardiocal.reduced.fiber1d_compiled.compiled_protocol`."""
     B, T = X0.shape[0], time_s.size
     values = np.empty((B, 7, T))
@@ -447,6 +515,11 @@ def _simulate_compiled(arguments, stepper: _Stepper, X0, preload, stretch_p, str
     )  # fmt: skip
     if np.any(failed >= 0):
         worst = int(np.flatnonzero(failed >= 0)[0])
-        raise ConvergenceError(f"fiber twitch: Newton did not converge at t = {float(time_s[failed[worst]]):.6g} s (batch member {worst})")
-    record = {name: np.ascontiguousarray(values[:, k]) for k, name in enumerate(("length", "force", "strain", "ec", "kc", "tau", "w"))}
+        raise ConvergenceError(
+            f"fiber twitch: Newton did not converge at t = {float(time_s[failed[worst]]):.6g} s (batch member {worst})"
+        )
+    record = {
+        name: np.ascontiguousarray(values[:, k])
+        for k, name in enumerate(("length", "force", "strain", "ec", "kc", "tau", "w"))
+    }
     return _simulation(time_s, record, phases, stretch_p * stepper.fiber.length_m, strain_p)

@@ -52,18 +52,30 @@ _SERIES = (SeriesElement, NonlinearSeriesElement)
 ISOTONIC = 2  # phase code of fiber1d
 
 
-def compiled_arguments(law: MuscleLaw, elements: int, preload_strain: np.ndarray, afterload_n: np.ndarray, y_preload_m: np.ndarray) -> tuple | None:
+def compiled_arguments(
+    law: MuscleLaw,
+    elements: int,
+    preload_strain: np.ndarray,
+    afterload_n: np.ndarray,
+    y_preload_m: np.ndarray,
+) -> tuple | None:
     """(parameters (B, P), n0 knots, n0 values (B, K), m0 knots, m0 values (B, K)) of every twitch,
     or None when a component is not one of the known classes or the fibre has several elements."""
     if elements != 1 or type(law.activation) not in _ACTIVATIONS or type(law.series) not in _SERIES:
         return None
-    if (type(law.passive), type(law.crossbridge), type(law.relaxation)) != (ExponentialPassive, CrossBridge, Relaxation):
+    if (type(law.passive), type(law.crossbridge), type(law.relaxation)) != (
+        ExponentialPassive,
+        CrossBridge,
+        Relaxation,
+    ):
         return None
     count = np.size(afterload_n)
     activation, series, passive = cast(TwitchActivation, law.activation), law.series, law.passive
     duration = np.asarray(activation.duration_s, dtype=float)
     if isinstance(activation, PreloadDependentRelaxation):
-        duration = duration + np.asarray(activation.delay_s_per_strain, dtype=float) * (activation.reference_strain - np.asarray(preload_strain, dtype=float))
+        duration = duration + np.asarray(activation.delay_s_per_strain, dtype=float) * (
+            activation.reference_strain - np.asarray(preload_strain, dtype=float)
+        )
     is_length = isinstance(activation, LengthDependentActivation)
     values = {
         "Es": series.Es_pa, "mu": series.mu_pa_s, "stiffening": getattr(series, "stiffening", 0.0),
@@ -74,11 +86,17 @@ def compiled_arguments(law: MuscleLaw, elements: int, preload_strain: np.ndarray
         "activation_reference_strain": activation.reference_strain if is_length else 0.0,  # type: ignore[attr-defined]  # when is_length
         "afterload": afterload_n, "y_preload": y_preload_m,
     }  # fmt: skip
-    parameters = np.stack([np.broadcast_to(np.asarray(values[name], dtype=float), (count,)) for name in PARAMETERS], axis=1)
+    parameters = np.stack(
+        [np.broadcast_to(np.asarray(values[name], dtype=float), (count,)) for name in PARAMETERS],
+        axis=1,
+    )
     curves = []
     for curve in (law.crossbridge.n0, law.relaxation.m0):
         knots = np.asarray(curve.strain, dtype=float)
-        curves += [knots, np.ascontiguousarray(np.broadcast_to(curve.value, (count, knots.size)), dtype=float)]
+        curves += [
+            knots,
+            np.ascontiguousarray(np.broadcast_to(curve.value, (count, knots.size)), dtype=float),
+        ]
     return (np.ascontiguousarray(parameters), *curves)
 
 
@@ -99,17 +117,34 @@ def _logistic(x):
 
 
 @numba.njit(cache=True)
-def compiled_residual(X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, R, J, dforce):
+def compiled_residual(
+    X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, R, J, dforce
+):
     """``fiber1d._Stepper.residual`` of one twitch, one element, in scalar form: fills the residual
     R, its Jacobian J and the clamp reaction's gradient dforce; returns the lever force. Equations:
     SeriesElement / NonlinearSeriesElement.stress (eq. 4), ExponentialPassive with UNIAXIAL kinematics
     and viscous stress eta q(C) C_t / 2, TwitchActivation.u (with LengthDependentActivation's factor),
     CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), the lumped tip mass and the clamp."""
     Es, mu, gamma, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
-    k0, sigma0, alpha_r, k_atp, k_rs, onset, duration, ramp = p[8], p[9], p[10], p[11], p[12], p[13], p[14], p[15]
+    k0, sigma0, alpha_r, k_atp, k_rs, onset, duration, ramp = (
+        p[8],
+        p[9],
+        p[10],
+        p[11],
+        p[12],
+        p[13],
+        p[14],
+        p[15],
+    )
     sensitivity, reference, afterload, y_preload = p[16], p[17], p[18], p[19]
     y, v, ec, kc, tau, w = X[0], X[1], X[2], X[3], X[4], X[5]
-    v_t, ec_t, kc_t, tau_t, w_t = c0 * v + H[1], c0 * ec + H[2], c0 * kc + H[3], c0 * tau + H[4], c0 * w + H[5]
+    v_t, ec_t, kc_t, tau_t, w_t = (
+        c0 * v + H[1],
+        c0 * ec + H[2],
+        c0 * kc + H[3],
+        c0 * tau + H[4],
+        c0 * w + H[5],
+    )
     y_t = c0 * y + H[0]
     stretch = 1.0 + y / length
     stretch_t = v / length
@@ -136,14 +171,19 @@ def compiled_residual(X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, are
     x1, x4 = C + 2.0 * r - 3.0, C - 1.0
     g1, g4 = C0 * np.exp(C1 * x1 * x1), C2 * np.exp(C3 * x4 * x4)
     W1, W4 = 2.0 * C1 * x1 * g1, 2.0 * C3 * x4 * g4
-    W11, W44 = 2.0 * C1 * g1 * (1.0 + 2.0 * C1 * x1 * x1), 2.0 * C3 * g4 * (1.0 + 2.0 * C3 * x4 * x4)
+    W11, W44 = (
+        2.0 * C1 * g1 * (1.0 + 2.0 * C1 * x1 * x1),
+        2.0 * C3 * g4 * (1.0 + 2.0 * C3 * x4 * x4),
+    )
     passive = 2.0 * (W1 * dJ1 + W4)
     passive_C = 2.0 * (W11 * dJ1 * dJ1 + W1 * d2J1 + W44)
     q, dq = 1.0 + 0.5 * C**-3.0, -1.5 * C**-4.0
     viscous, viscous_C, viscous_Ct = 0.5 * eta * q * C_t, 0.5 * eta * dq * C_t, 0.5 * eta * q
     sigma = active + passive + viscous
     P = stretch * sigma
-    dsigma = active_e * stretch + (passive_C + viscous_C) * 2.0 * stretch + viscous_Ct * 2.0 * stretch_t
+    dsigma = (
+        active_e * stretch + (passive_C + viscous_C) * 2.0 * stretch + viscous_Ct * 2.0 * stretch_t
+    )
     P_stretch = sigma + stretch * dsigma
     P_stretch_t = stretch * viscous_Ct * 2.0 * stretch
     P_ec = stretch * active_ec
@@ -190,12 +230,16 @@ def compiled_residual(X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, are
 
 
 @numba.njit(cache=True)
-def _solve(guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X):
+def _solve(
+    guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X
+):
     """Newton from ``guess`` into X; returns (converged, force linearised at the last iterate, strain)."""
     R, J, dforce = np.empty(6), np.empty((6, 6)), np.empty(6)
     X[:] = guess
     for _ in range(25):
-        force = compiled_residual(X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, R, J, dforce)
+        force = compiled_residual(
+            X, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, R, J, dforce
+        )
         dX = np.linalg.solve(J, -R)
         X += dX
         if np.all(np.abs(dX) <= tolerance * scale):
@@ -205,7 +249,27 @@ def _solve(guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass
 
 
 @numba.njit(cache=True)
-def _step(X_n, X_nm1, h, h_nm1, bdf2, t, guess, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X):
+def _step(
+    X_n,
+    X_nm1,
+    h,
+    h_nm1,
+    bdf2,
+    t,
+    guess,
+    phase,
+    p,
+    n0_x,
+    n0_v,
+    m0_x,
+    m0_v,
+    length,
+    area,
+    mass,
+    scale,
+    tolerance,
+    X,
+):
     """One implicit step of size h: BDF2 on the previous step h_nm1, or backward Euler."""
     omega = h / h_nm1
     if bdf2:
@@ -214,7 +278,9 @@ def _step(X_n, X_nm1, h, h_nm1, bdf2, t, guess, phase, p, n0_x, n0_v, m0_x, m0_v
     else:
         c0 = 1.0 / h
         H = -X_n / h
-    return _solve(guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X)
+    return _solve(
+        guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X
+    )
 
 
 @numba.njit(cache=True)
@@ -227,7 +293,26 @@ def _event(phase, X, force, afterload, y_preload):
 
 
 @numba.njit(cache=True)
-def compiled_protocol(X0, preload_n, strain_p, dt, steps, p_all, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, event_iterations, record, phases):
+def compiled_protocol(
+    X0,
+    preload_n,
+    strain_p,
+    dt,
+    steps,
+    p_all,
+    n0_x,
+    n0_v,
+    m0_x,
+    m0_v,
+    length,
+    area,
+    mass,
+    scale,
+    tolerance,
+    event_iterations,
+    record,
+    phases,
+):
     """``fiber1d._simulate``'s time loop for every twitch (rows of ``X0``, ``p_all``): fills
     ``record`` (B, 7, T: length, force, strain, ec, kc, tau, w) and ``phases`` (B, T); returns the
     step index at which each twitch's Newton iteration failed, or -1."""
@@ -252,7 +337,27 @@ def compiled_protocol(X0, preload_n, strain_p, dt, steps, p_all, n0_x, n0_v, m0_
                 guess = X + (X - X_prev) * (dt / h_prev)
             else:
                 guess = X.copy()
-            ok, force_new, strain_new = _step(X, X_prev, dt, h_prev, bdf2, k * dt, guess, phase, p, n0_x, n0_v_b, m0_x, m0_v_b, length, area, mass, scale, tolerance, X_new)
+            ok, force_new, strain_new = _step(
+                X,
+                X_prev,
+                dt,
+                h_prev,
+                bdf2,
+                k * dt,
+                guess,
+                phase,
+                p,
+                n0_x,
+                n0_v_b,
+                m0_x,
+                m0_v_b,
+                length,
+                area,
+                mass,
+                scale,
+                tolerance,
+                X_new,
+            )
             if not ok:
                 failed[b] = k
                 break
@@ -262,7 +367,27 @@ def compiled_protocol(X0, preload_n, strain_p, dt, steps, p_all, n0_x, n0_v, m0_
                 lo, g_lo, hi, g_hi, theta = 0.0, g_old, 1.0, g_new, 1.0
                 for _ in range(event_iterations):
                     theta = min(max(lo - g_lo * (hi - lo) / (g_hi - g_lo), 1e-6), 1.0)
-                    ok, force_e, _ = _step(X, X_prev, theta * dt, h_prev, False, (k - 1) * dt + theta * dt, X, phase, p, n0_x, n0_v_b, m0_x, m0_v_b, length, area, mass, scale, tolerance, X_e)
+                    ok, force_e, _ = _step(
+                        X,
+                        X_prev,
+                        theta * dt,
+                        h_prev,
+                        False,
+                        (k - 1) * dt + theta * dt,
+                        X,
+                        phase,
+                        p,
+                        n0_x,
+                        n0_v_b,
+                        m0_x,
+                        m0_v_b,
+                        length,
+                        area,
+                        mass,
+                        scale,
+                        tolerance,
+                        X_e,
+                    )
                     if not ok:
                         break
                     g_e = _event(phase, X_e, force_e, afterload, y_preload)
@@ -277,7 +402,27 @@ def compiled_protocol(X0, preload_n, strain_p, dt, steps, p_all, n0_x, n0_v, m0_
                 if phase == ISOTONIC + 1:
                     X_e[1] = 0.0  # inelastic re-clamp: the tip stops at the event
                 rest = max((1.0 - theta) * dt, 1e-9 * dt)
-                ok, force_new, strain_new = _step(X_e, X, rest, theta * dt, False, k * dt, X_e, phase, p, n0_x, n0_v_b, m0_x, m0_v_b, length, area, mass, scale, tolerance, X_r)
+                ok, force_new, strain_new = _step(
+                    X_e,
+                    X,
+                    rest,
+                    theta * dt,
+                    False,
+                    k * dt,
+                    X_e,
+                    phase,
+                    p,
+                    n0_x,
+                    n0_v_b,
+                    m0_x,
+                    m0_v_b,
+                    length,
+                    area,
+                    mass,
+                    scale,
+                    tolerance,
+                    X_r,
+                )
                 if not ok:
                     failed[b] = k
                     break
@@ -292,6 +437,11 @@ def compiled_protocol(X0, preload_n, strain_p, dt, steps, p_all, n0_x, n0_v, m0_
             smooth_steps = 0 if restart else smooth_steps + 1
             h_prev, bdf2, g_old = h_next, not restart, g_new
             record[b, 0, k], record[b, 1, k], record[b, 2, k] = length + X[0], force_new, strain_new
-            record[b, 3, k], record[b, 4, k], record[b, 5, k], record[b, 6, k] = X[2], X[3], X[4], X[5]
+            record[b, 3, k], record[b, 4, k], record[b, 5, k], record[b, 6, k] = (
+                X[2],
+                X[3],
+                X[4],
+                X[5],
+            )
             phases[b, k] = phase
     return failed

@@ -59,7 +59,11 @@ from cardiocal.synth.pv_loop import record, write_recording
 
 KINDS = ("none", "pericardium", "viscous_wall", "mitral_regurgitation", "late_atrial_kick")
 #: the hidden kinds whose physics a candidate of the stage has, and that candidate's name
-CANDIDATE_KINDS = {"pericardium": "pericardial_restraint", "viscous_wall": "viscous_wall", "mitral_regurgitation": "mitral_regurgitation"}
+CANDIDATE_KINDS = {
+    "pericardium": "pericardial_restraint",
+    "viscous_wall": "viscous_wall",
+    "mitral_regurgitation": "mitral_regurgitation",
+}
 OUT_OF_LIST_KINDS = ("late_atrial_kick",)
 DEVELOPMENT_SEEDS = range(0, 100)
 EVALUATION_SEEDS = range(9400, 9440)
@@ -104,8 +108,12 @@ def delayed_atrial_pressure(atrial: PeriodicPressure, delay_s: float) -> Periodi
     """The atrial pressure curve with every knot between its ends ``delay_s`` later (the kick late)."""
     times = list(atrial.time_s)
     if not 0 < delay_s < times[-1] - times[-2]:
-        raise ValueError(f"an atrial delay of {delay_s:g} s must be below the last interval {times[-1] - times[-2]:g} s")
-    return PeriodicPressure((times[0], *(t + delay_s for t in times[1:-1]), times[-1]), atrial.pressure_pa)
+        raise ValueError(
+            f"an atrial delay of {delay_s:g} s must be below the last interval {times[-1] - times[-2]:g} s"
+        )
+    return PeriodicPressure(
+        (times[0], *(t + delay_s for t in times[1:-1]), times[-1]), atrial.pressure_pa
+    )
 
 
 def draw_case(seed: int, config: Mapping[str, Any], kind: str | None = None) -> HiddenCavityCase:
@@ -121,12 +129,19 @@ def draw_case(seed: int, config: Mapping[str, Any], kind: str | None = None) -> 
         law,
         {
             "crossbridge.sigma0_pa": _log_uniform(rng, float(section["sigma0_pa"])),
-            **{name: passive_scale * float(get_parameter(law, name)) for name in ("passive.C0_pa", "passive.C2_pa")},
+            **{
+                name: passive_scale * float(get_parameter(law, name))
+                for name in ("passive.C0_pa", "passive.C2_pa")
+            },
         },
     )
     sphere, valves, windkessel, atrial = cavity_from_config(section, "config")
     windkessel = Windkessel(
-        _log_uniform(rng, windkessel.Cp_m3_per_pa), _log_uniform(rng, windkessel.Rp_pa_s_m3), _log_uniform(rng, windkessel.Cd_m3_per_pa), _log_uniform(rng, windkessel.Rd_pa_s_m3), windkessel.Pvs_pa
+        _log_uniform(rng, windkessel.Cp_m3_per_pa),
+        _log_uniform(rng, windkessel.Rp_pa_s_m3),
+        _log_uniform(rng, windkessel.Cd_m3_per_pa),
+        _log_uniform(rng, windkessel.Rd_pa_s_m3),
+        windkessel.Pvs_pa,
     )
     level = _log_uniform(rng, 1.0)
     atrial = PeriodicPressure(atrial.time_s, tuple(level * p for p in atrial.pressure_pa))
@@ -139,7 +154,9 @@ def draw_case(seed: int, config: Mapping[str, Any], kind: str | None = None) -> 
     period_s = float(section["period_s"])
     truth = EventCavity(law, sphere, valves, windkessel, atrial, period_s)
     effect: dict[str, float] = {}
-    draws = rng.uniform(size=3)  # drawn for every kind, so that the ventricle of a seed does not depend on its kind
+    draws = rng.uniform(
+        size=3
+    )  # drawn for every kind, so that the ventricle of a seed does not depend on its kind
     if kind == "pericardium":
         edv = clean_end_diastolic_volume_m3(truth, section)
         effect = {
@@ -157,8 +174,18 @@ def draw_case(seed: int, config: Mapping[str, Any], kind: str | None = None) -> 
         truth = dataclasses.replace(truth, mitral_orifice=MitralOrifice(**effect))
     elif kind == "late_atrial_kick":
         effect = {"delay_s": float(np.interp(draws[0], [0, 1], ATRIAL_DELAY_S))}
-        truth = dataclasses.replace(truth, atrial=delayed_atrial_pressure(atrial, effect["delay_s"]))
-    return HiddenCavityCase(seed, kind, truth, effect, catheter, first_beat_s, float(section["initial_arterial_pressure_pa"]))
+        truth = dataclasses.replace(
+            truth, atrial=delayed_atrial_pressure(atrial, effect["delay_s"])
+        )
+    return HiddenCavityCase(
+        seed,
+        kind,
+        truth,
+        effect,
+        catheter,
+        first_beat_s,
+        float(section["initial_arterial_pressure_pa"]),
+    )
 
 
 def clean_end_diastolic_volume_m3(truth: EventCavity, section: Mapping[str, Any]) -> float:
@@ -167,20 +194,42 @@ def clean_end_diastolic_volume_m3(truth: EventCavity, section: Mapping[str, Any]
     model = {
         **section,
         "sigma0_pa": float(truth.law.crossbridge.sigma0_pa),
-        "circulation": {**section["circulation"], **{k: getattr(truth.windkessel, k) for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3")}},
-        "atrial_pressure": {"time_s": list(truth.atrial.time_s), "pressure_pa": list(truth.atrial.pressure_pa)},
+        "circulation": {
+            **section["circulation"],
+            **{
+                k: getattr(truth.windkessel, k)
+                for k in ("Cp_m3_per_pa", "Rp_pa_s_m3", "Cd_m3_per_pa", "Rd_pa_s_m3")
+            },
+        },
+        "atrial_pressure": {
+            "time_s": list(truth.atrial.time_s),
+            "pressure_pa": list(truth.atrial.pressure_pa),
+        },
     }
     return float(run_cavity(model, truth.law).volume_m3.max())
 
 
 def simulate_case(case: HiddenCavityCase) -> EventLoop:
     """The truth's periodic beat, sampled at the catheter's rate."""
-    return simulate_event_loop(case.truth, case.initial_arterial_pressure_pa, 1.0 / case.catheter["sample_rate_hz"], rtol=TRUTH_RTOL)
+    return simulate_event_loop(
+        case.truth,
+        case.initial_arterial_pressure_pa,
+        1.0 / case.catheter["sample_rate_hz"],
+        rtol=TRUTH_RTOL,
+    )
 
 
-def write_case(case: HiddenCavityCase, folder: str | Path, beat: EventLoop | None = None) -> list[Path]:
+def write_case(
+    case: HiddenCavityCase, folder: str | Path, beat: EventLoop | None = None
+) -> list[Path]:
     """``loop.csv`` and ``subject.yaml`` of ``case`` in ``folder`` (the format of data/raw/README.md)."""
     beat = simulate_case(case) if beat is None else beat
-    time_s, pressure, volume = record(beat, case.catheter, RECORDED_BEATS, case.first_beat_s, case.seed + 21)
-    subject = {"heart_rate_bpm": 60.0 / case.truth.period_s, "first_beat_s": case.first_beat_s, "parallel_conductance_m3": case.catheter["parallel_conductance_m3"]}
+    time_s, pressure, volume = record(
+        beat, case.catheter, RECORDED_BEATS, case.first_beat_s, case.seed + 21
+    )
+    subject = {
+        "heart_rate_bpm": 60.0 / case.truth.period_s,
+        "first_beat_s": case.first_beat_s,
+        "parallel_conductance_m3": case.catheter["parallel_conductance_m3"],
+    }
     return write_recording(Path(folder), time_s, pressure, volume, subject)

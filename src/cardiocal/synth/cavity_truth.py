@@ -65,7 +65,9 @@ class Pericardium:
     scale_volume_m3: float
 
     def pressure_pa(self, volume_m3: float) -> float:
-        return self.stiffness_pa * np.expm1(max(volume_m3 - self.free_volume_m3, 0.0) / self.scale_volume_m3)
+        return self.stiffness_pa * np.expm1(
+            max(volume_m3 - self.free_volume_m3, 0.0) / self.scale_volume_m3
+        )
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,12 @@ class EventLoop:
     def metrics(self) -> dict[str, float]:
         V, P = self.volume_m3, self.ventricular_pressure_pa
         edv, esv = float(V.max()), float(V.min())
-        return {"edv_m3": edv, "esv_m3": esv, "ejection_fraction": (edv - esv) / edv, "peak_pressure_pa": float(P.max())}
+        return {
+            "edv_m3": edv,
+            "esv_m3": esv,
+            "ejection_fraction": (edv - esv) / edv,
+            "peak_pressure_pa": float(P.max()),
+        }
 
 
 class _Equations:
@@ -136,7 +143,9 @@ class _Equations:
 
     def __init__(self, model: EventCavity, context: TwitchContext):
         self.m, self.context = model, context
-        self.law = dataclasses.replace(model.law, activation=PeriodicActivation(model.law.activation, model.period_s))
+        self.law = dataclasses.replace(
+            model.law, activation=PeriodicActivation(model.law.activation, model.period_s)
+        )
         self.evaluations = 0
 
     def volume(self, y: float) -> float:
@@ -157,7 +166,11 @@ class _Equations:
         C_t = 2.0 * stretch * v / R0
         e = 0.5 * (C - 1.0)
         S, _, _ = law.series.stress(e, ec)
-        sigma = S * (1.0 + 2.0 * ec) / (1.0 + 2.0 * e) + law.passive_stress(SPHERICAL, C)[0] + law.viscous_stress(SPHERICAL, C, C_t)[0]
+        sigma = (
+            S * (1.0 + 2.0 * ec) / (1.0 + 2.0 * e)
+            + law.passive_stress(SPHERICAL, C)[0]
+            + law.viscous_stress(SPHERICAL, C, C_t)[0]
+        )
         if self.m.wall_drag is not None:
             sigma = sigma + self.m.wall_drag.stress_pa(float(C_t[0, 0]))
         ec_t = (S - tau) / law.series.mu_pa_s
@@ -234,7 +247,9 @@ class _Equations:
                 return s[1]
 
             closing.terminal, closing.direction = True, (-1.0 if phase == FILLING else 1.0)  # type: ignore[attr-defined]  # scipy event attributes
-            return [closing], [ISOVOLUMIC_CONTRACTION if phase == FILLING else ISOVOLUMIC_RELAXATION]
+            return [closing], [
+                ISOVOLUMIC_CONTRACTION if phase == FILLING else ISOVOLUMIC_RELAXATION
+            ]
 
         def opening_aortic(t, s):
             return self.pressure(phase, s, t) - s[6]
@@ -266,11 +281,26 @@ def simulate_event_loop(
     sph, period = model.sphere, model.period_s
     pat0 = float(model.atrial(0.0))
     rest = _Equations(model, TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([0.0])))
-    y0 = brentq(lambda y: static_pressure(model.law, sph, y) + rest.external(y) - pat0, 0.0, sph.radius_m)
+    y0 = brentq(
+        lambda y: static_pressure(model.law, sph, y) + rest.external(y) - pat0, 0.0, sph.radius_m
+    )
     e0 = 0.5 * ((1.0 + y0 / sph.radius_m) ** 2 - 1.0)
     w0, _ = model.law.relaxation.m0(np.array([[e0]]))
-    equations = _Equations(model, TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0])))
-    s = np.array([y0, 0.0, e0, 0.0, 0.0, float(w0[0, 0]), initial_arterial_pressure_pa, initial_arterial_pressure_pa])
+    equations = _Equations(
+        model, TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0]))
+    )
+    s = np.array(
+        [
+            y0,
+            0.0,
+            e0,
+            0.0,
+            0.0,
+            float(w0[0, 0]),
+            initial_arterial_pressure_pa,
+            initial_arterial_pressure_pa,
+        ]
+    )
     phase = FILLING
     steps = int(round(period / sample_step_s))
     for cycle in range(1, max_cycles + 1):
@@ -278,7 +308,11 @@ def simulate_event_loop(
         t0 = (cycle - 1) * period
         samples = t0 + np.arange(steps + 1) * (period / steps)
         record, phases, s, phase = _beat(equations, s, phase, t0, t0 + period, samples, rtol)
-        change = max(abs(equations.volume(s[0]) - start_volume) / start_volume, abs(s[6] - start[6]) / abs(start[6]), abs(s[7] - start[7]) / abs(start[7]))
+        change = max(
+            abs(equations.volume(s[0]) - start_volume) / start_volume,
+            abs(s[6] - start[6]) / abs(start[6]),
+            abs(s[7] - start[7]) / abs(start[7]),
+        )
         if change < tolerance:
             pv = np.array([equations.pressure(p, x, t) for p, x, t in zip(phases, record, samples)])
             return EventLoop(
@@ -292,7 +326,9 @@ def simulate_event_loop(
                 cycles_to_steady_state=cycle,
                 rhs_evaluations=equations.evaluations,
             )
-    raise RuntimeError(f"event-driven 0D ventricle: no periodic steady state after {max_cycles} beats (last change {change:.3g})")
+    raise RuntimeError(
+        f"event-driven 0D ventricle: no periodic steady state after {max_cycles} beats (last change {change:.3g})"
+    )
 
 
 def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
@@ -315,7 +351,9 @@ def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
             dense_output=True,
         )
         if solution.status < 0:
-            raise RuntimeError(f"event-driven 0D ventricle: Radau failed at t = {t:.6g} s: {solution.message}")
+            raise RuntimeError(
+                f"event-driven 0D ventricle: Radau failed at t = {t:.6g} s: {solution.message}"
+            )
         t_end = float(solution.t[-1])
         inside = (samples >= t) & (samples <= t_end)
         if np.any(inside):
@@ -325,7 +363,10 @@ def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
         if solution.status == 1:
             which = next(k for k, times in enumerate(solution.t_events) if times.size)
             phase = following[which]
-            if phase in (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION) and equations.m.mitral_orifice is None:
+            if (
+                phase in (ISOVOLUMIC_CONTRACTION, ISOVOLUMIC_RELAXATION)
+                and equations.m.mitral_orifice is None
+            ):
                 s[1] = 0.0
         t = t_end
     return record, phases, s, phase
@@ -334,4 +375,6 @@ def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
 def _atol(equations: _Equations) -> np.ndarray:
     """Absolute tolerances scaled to each state's size."""
     law, R0 = equations.law, equations.m.sphere.radius_m
-    return 1e-10 * np.array([R0, R0, 1.0, float(law.crossbridge.k0_pa), float(law.crossbridge.sigma0_pa), 1.0, 1e4, 1e4])
+    return 1e-10 * np.array(
+        [R0, R0, 1.0, float(law.crossbridge.k0_pa), float(law.crossbridge.sigma0_pa), 1.0, 1e4, 1e4]
+    )

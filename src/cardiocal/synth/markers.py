@@ -49,7 +49,9 @@ class TruthApexMotion:
         theta_scale = np.deg2rad(float(entry["theta_extreme_deg"])) / theta_extreme
         return cls(
             CubicSpline(keyframes, np.asarray(entry["w_shape"]) * w_scale, bc_type="periodic"),
-            CubicSpline(keyframes, np.asarray(entry["theta_shape"]) * theta_scale, bc_type="periodic"),
+            CubicSpline(
+                keyframes, np.asarray(entry["theta_shape"]) * theta_scale, bc_type="periodic"
+            ),
         )
 
     def w_mm(self, time_s: np.ndarray) -> np.ndarray:
@@ -58,7 +60,9 @@ class TruthApexMotion:
     def theta_rad(self, time_s: np.ndarray) -> np.ndarray:
         return self.theta_spline(time_s)
 
-    def apex_marker_position_mm(self, time_s: np.ndarray, centre_mm, radius_mm: float) -> np.ndarray:
+    def apex_marker_position_mm(
+        self, time_s: np.ndarray, centre_mm, radius_mm: float
+    ) -> np.ndarray:
         """Position (n, 3) of the apex marker, at O + (0, r, 0) in the reference, by eq. 1."""
         u, v = marker_displacement(self.theta_rad(time_s), radius_mm)
         reference = np.asarray(centre_mm, dtype=float) + np.array([0.0, radius_mm, 0.0])
@@ -67,7 +71,13 @@ class TruthApexMotion:
 
 def rig_from_truth(cameras: dict[str, Any]) -> dict[str, Camera]:
     return {
-        name: Camera(name, float(c["scale_mm_per_px"]), tuple(c["origin_px"]), c["image_x_axis"], c["image_y_axis"])
+        name: Camera(
+            name,
+            float(c["scale_mm_per_px"]),
+            tuple(c["origin_px"]),
+            c["image_x_axis"],
+            c["image_y_axis"],
+        )
         for name, c in cameras["rig"].items()
     }
 
@@ -93,10 +103,14 @@ def render_tracks(
                 pixels = camera.mm_to_pixels(positions[frame]) + rng.normal(0.0, noise_px, 2)
                 if rng.random() < float(cameras["outlier_fraction"]):
                     angle = rng.uniform(0, 2 * np.pi)
-                    pixels = pixels + rng.uniform(low_px, high_px) * np.array([np.cos(angle), np.sin(angle)])
+                    pixels = pixels + rng.uniform(low_px, high_px) * np.array(
+                        [np.cos(angle), np.sin(angle)]
+                    )
                 if rng.random() < float(cameras["drop_fraction"]):
                     continue
-                rows.append((float(time_s), camera.name, marker, float(pixels[0]), float(pixels[1])))
+                rows.append(
+                    (float(time_s), camera.name, marker, float(pixels[0]), float(pixels[1]))
+                )
     return rows
 
 
@@ -111,7 +125,10 @@ def write_tracks_csv(path: Path, rows: list[tuple[float, str, int, float, float]
 def write_cameras_yaml(path: Path, cameras: dict[str, Any], apex_plane: dict[str, Any]) -> None:
     document = {
         "cameras": {name: dict(c) for name, c in cameras["rig"].items()},
-        "apex_plane": {"centre_mm": list(apex_plane["centre_mm"]), "radius_mm": apex_plane["radius_mm"]},
+        "apex_plane": {
+            "centre_mm": list(apex_plane["centre_mm"]),
+            "radius_mm": apex_plane["radius_mm"],
+        },
     }
     header = "# Camera calibration of the marker-tracking rig (format: data/raw/README.md).\n"
     with atomic_path(path) as tmp:
@@ -123,18 +140,32 @@ def frame_times(cameras: dict[str, Any], period_s: float) -> np.ndarray:
     return np.arange(n_frames + 1) / float(cameras["frame_rate_hz"])
 
 
-def case_rows(truth: dict[str, Any], case: str, seed: int, index: int, surface_markers: dict[int, np.ndarray] | None = None) -> list[tuple[float, str, int, float, float]]:
+def case_rows(
+    truth: dict[str, Any],
+    case: str,
+    seed: int,
+    index: int,
+    surface_markers: dict[int, np.ndarray] | None = None,
+) -> list[tuple[float, str, int, float, float]]:
     """Camera rows of one case: the apex marker from the truth motion, plus the surface markers'
     truth-run positions at the frame times (``surface_markers``, {marker: (n_frames, 3)} in mm)."""
     motion, cameras, plane = truth["apex_motion"], truth["cameras"], truth["apex_plane"]
     times = frame_times(cameras, float(motion["period_s"]))
     truth_motion = TruthApexMotion.from_truth(motion, case)
-    positions = {int(motion["apex_marker"]): truth_motion.apex_marker_position_mm(times, plane["centre_mm"], plane["radius_mm"])}
+    positions = {
+        int(motion["apex_marker"]): truth_motion.apex_marker_position_mm(
+            times, plane["centre_mm"], plane["radius_mm"]
+        )
+    }
     positions.update(surface_markers or {})
-    return render_tracks(times, positions, rig_from_truth(cameras), cameras, np.random.default_rng([seed, index]))
+    return render_tracks(
+        times, positions, rig_from_truth(cameras), cameras, np.random.default_rng([seed, index])
+    )
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None
+) -> list[Path]:
     """Write ``markers/cameras.yaml`` and ``markers/case_<X>.csv`` for every truth case.
 
     Markers 1-4 come from the truth run (``<truth_run_dir>/case_<X>_positions.csv``, default the
@@ -149,7 +180,11 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
     for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
         positions_csv = truth_run_dir / f"case_{case}_positions.csv"
         if not positions_csv.is_file():
-            raise InputError(positions_csv, None, "missing: the truth run of the surface markers (cardiocal synth --stage truth_run writes it)")
+            raise InputError(
+                positions_csv,
+                None,
+                "missing: the truth run of the surface markers (cardiocal synth --stage truth_run writes it)",
+            )
         _, surface = read_positions_csv(positions_csv)
         surface.pop(int(truth["apex_motion"]["apex_marker"]), None)
         path = raw_dir / "markers" / f"case_{case}.csv"

@@ -39,8 +39,16 @@ class PreloadDelayedActivation(TwitchActivation):
     delay_s_per_strain: float = 0.0
 
     def rates(self, time_s, context: TwitchContext, ec):
-        delay = self.delay_s_per_strain * np.maximum(self.reference_strain - np.asarray(context.preload_strain), 0.0)
-        base = TwitchActivation(self.k_atp_per_s, self.k_rs_per_s, self.onset_s, np.asarray(self.duration_s, dtype=float) + delay, self.ramp_s)
+        delay = self.delay_s_per_strain * np.maximum(
+            self.reference_strain - np.asarray(context.preload_strain), 0.0
+        )
+        base = TwitchActivation(
+            self.k_atp_per_s,
+            self.k_rs_per_s,
+            self.onset_s,
+            np.asarray(self.duration_s, dtype=float) + delay,
+            self.ramp_s,
+        )
         return base.rates(time_s, context, ec)
 
 
@@ -60,11 +68,20 @@ def simulate_truth(truth: dict[str, Any]) -> tuple[Protocol, Any, Fiber]:
     """Noise-free truth twitches on the fine grid: (protocol, simulation, fibre)."""
     section = truth["papillary"]
     specimen = section["specimen"]
-    fiber = Fiber(specimen["length_mm"] * 1e-3, specimen["radius_mm"] * 1e-3, int(section["elements"]), float(section["density_kg_m3"]))
+    fiber = Fiber(
+        specimen["length_mm"] * 1e-3,
+        specimen["radius_mm"] * 1e-3,
+        int(section["elements"]),
+        float(section["density_kg_m3"]),
+    )
     law = truth_law(truth)
-    preloads = np.array([section["preloads_mn"][name] for name in ("high", "low")], dtype=float) * 1e-3
+    preloads = (
+        np.array([section["preloads_mn"][name] for name in ("high", "low")], dtype=float) * 1e-3
+    )
     duration, step = float(section["duration_s"]), float(section["simulation_time_step_s"])
-    peak = simulate_twitches(law, fiber, Protocol(preloads, np.full(2, np.inf), duration, step)).force_n.max(axis=1)
+    peak = simulate_twitches(
+        law, fiber, Protocol(preloads, np.full(2, np.inf), duration, step)
+    ).force_n.max(axis=1)
     fractions = np.asarray(section["afterload_fractions"], dtype=float)
     pre, after = [], []
     for preload, top in zip(preloads, peak):
@@ -74,7 +91,9 @@ def simulate_truth(truth: dict[str, Any]) -> tuple[Protocol, Any, Fiber]:
     return protocol, simulate_twitches(law, fiber, protocol), fiber
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None
+) -> list[Path]:
     section = truth["papillary"]
     protocol, simulation, _ = simulate_truth(truth)
     every = int(round(1.0 / (float(section["sample_rate_hz"]) * protocol.time_step_s)))
@@ -88,15 +107,29 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow(["preload_mn", "afterload_mn", "time_s", "length_mm", "force_mn"])
         for b in range(protocol.preload_n.size):
-            length = simulation.length_m[b, ::every] * 1e3 + rng.normal(0.0, noise["length_sd_mm"], time_s.size)
-            force = simulation.force_n[b, ::every] * 1e3 + rng.normal(0.0, noise["force_sd_mn"], time_s.size)
+            length = simulation.length_m[b, ::every] * 1e3 + rng.normal(
+                0.0, noise["length_sd_mm"], time_s.size
+            )
+            force = simulation.force_n[b, ::every] * 1e3 + rng.normal(
+                0.0, noise["force_sd_mn"], time_s.size
+            )
             after = protocol.afterload_n[b]
             after_text = "" if not np.isfinite(after) else f"{after * 1e3:.1f}"
             for t, length_mm, force_mn in zip(time_s, length, force):
-                writer.writerow([f"{protocol.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{length_mm:.5f}", f"{force_mn:.3f}"])
+                writer.writerow(
+                    [
+                        f"{protocol.preload_n[b] * 1e3:.1f}",
+                        after_text,
+                        f"{t:.4f}",
+                        f"{length_mm:.5f}",
+                        f"{force_mn:.3f}",
+                    ]
+                )
     with atomic_path(yaml_path) as tmp:
         tmp.write_text(
             "# Papillary-muscle specimen (digital phantom; see data/raw/README.md)\n"
-            + yaml.safe_dump({key: float(value) for key, value in section["specimen"].items()}, sort_keys=False)
+            + yaml.safe_dump(
+                {key: float(value) for key, value in section["specimen"].items()}, sort_keys=False
+            )
         )
     return [csv_path, yaml_path]

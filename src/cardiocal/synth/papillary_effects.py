@@ -89,7 +89,12 @@ from cardiocal.muscle.laws import (
 )
 from cardiocal.reduced.fiber1d import Fiber, Protocol, passive_stretch, simulate_twitches
 
-CANDIDATE_KINDS = ("preload_dependent_relaxation", "series_elastic_nonlinearity", "transducer_lag", "length_dependent_activation")
+CANDIDATE_KINDS = (
+    "preload_dependent_relaxation",
+    "series_elastic_nonlinearity",
+    "transducer_lag",
+    "length_dependent_activation",
+)
 OUT_OF_LIST_KINDS = ("nonlinear_viscosity", "stimulus_variability", "force_rundown")
 KINDS = ("none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS)
 DEVELOPMENT_SEEDS = range(0, 100)
@@ -155,7 +160,11 @@ EFFECT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
     # truth's preload-dependent relaxation is 0.12 s per strain over its two preloads)
     "linear_relaxation_delay": {"delay_s_per_strain": (0.05, 0.2)},
     # 12-40 ms longer activation at zero preload, release 20-40 % slower; half effect at 4.5-6.5 mN
-    "preload_dependent_relaxation": {"delay_s": (0.012, 0.040), "rate_slowing": (0.2, 0.4), "half_preload_mn": (4.5, 6.5)},
+    "preload_dependent_relaxation": {
+        "delay_s": (0.012, 0.040),
+        "rate_slowing": (0.2, 0.4),
+        "half_preload_mn": (4.5, 6.5),
+    },
     # tangent modulus Es exp(b e_s) ~ Es + b S: 1.5-8 times Es at the series strain of a twitch's
     # peak (0.003-0.012); even so the twitches move by only 1-5 noise SDs
     "series_elastic_nonlinearity": {"exponent": (150.0, 350.0)},
@@ -182,14 +191,23 @@ def _rng(seed: int, stream: int) -> np.random.Generator:
 def draw_muscle(seed: int) -> dict[str, Any]:
     """The base law of seed ``seed`` as a ``law`` config mapping (:func:`cardiocal.muscle.config.law_from_config`)."""
     rng = _rng(seed, 0)
-    value = {name: float(np.exp(rng.uniform(np.log(low), np.log(high)))) for name, (low, high) in MUSCLE_RANGES.items()}
+    value = {
+        name: float(np.exp(rng.uniform(np.log(low), np.log(high))))
+        for name, (low, high) in MUSCLE_RANGES.items()
+    }
     n0_first = float(rng.uniform(0.0, 0.08))
     C1, C3 = value["passive.C1"], value["passive.C3"]
     return {
         "passive": {
-            "C0_pa": PAPER_PASSIVE["C0_pa"] * PAPER_PASSIVE["C1"] / C1 * value["C0_stiffness_factor"],
+            "C0_pa": PAPER_PASSIVE["C0_pa"]
+            * PAPER_PASSIVE["C1"]
+            / C1
+            * value["C0_stiffness_factor"],
             "C1": C1,
-            "C2_pa": PAPER_PASSIVE["C2_pa"] * PAPER_PASSIVE["C3"] / C3 * value["C2_stiffness_factor"],
+            "C2_pa": PAPER_PASSIVE["C2_pa"]
+            * PAPER_PASSIVE["C3"]
+            / C3
+            * value["C2_stiffness_factor"],
             "C3": C3,
             "eta_pa_s": value["passive.eta_pa_s"],
         },
@@ -199,8 +217,15 @@ def draw_muscle(seed: int) -> dict[str, Any]:
             "sigma0_pa": value["crossbridge.sigma0_pa"],
             "n0": {"strain": list(N0_STRAIN), "value": [n0_first, value["crossbridge.n0[1]"], 1.0]},
         },
-        "relaxation": {"alpha_r_s": value["relaxation.alpha_r_s"], "m0": {"strain": list(M0_STRAIN), "value": [value["relaxation.m0[0]"], 1.0]}},
-        "activation": {name: value[f"activation.{name}"] for name in ("k_atp_per_s", "k_rs_per_s", "onset_s", "duration_s")} | {"ramp_s": RAMP_S},
+        "relaxation": {
+            "alpha_r_s": value["relaxation.alpha_r_s"],
+            "m0": {"strain": list(M0_STRAIN), "value": [value["relaxation.m0[0]"], 1.0]},
+        },
+        "activation": {
+            name: value[f"activation.{name}"]
+            for name in ("k_atp_per_s", "k_rs_per_s", "onset_s", "duration_s")
+        }
+        | {"ramp_s": RAMP_S},
     }
 
 
@@ -229,12 +254,15 @@ class PreloadSlowedRelaxation:
     def low_preload_fraction(self, preload_n: np.ndarray) -> np.ndarray:
         return 1.0 - hill_fraction(preload_n, self.half_preload_n, self.exponent)
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         s = self.low_preload_fraction(context.preload_n)
         slowed = dataclasses.replace(
             self.base,
             duration_s=np.asarray(self.base.duration_s, dtype=float) + self.delay_s * s,
-            k_rs_per_s=np.asarray(self.base.k_rs_per_s, dtype=float) / (1.0 + self.rate_slowing * s),
+            k_rs_per_s=np.asarray(self.base.k_rs_per_s, dtype=float)
+            / (1.0 + self.rate_slowing * s),
         )
         return slowed.rates(time_s, context, ec)
 
@@ -253,9 +281,15 @@ class LinearDurationDelay:
     delay_s_per_strain: float
     reference_strain: float = 0.3
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
-        extra = self.delay_s_per_strain * (self.reference_strain - np.asarray(context.preload_strain, dtype=float))
-        return dataclasses.replace(self.base, duration_s=np.asarray(self.base.duration_s, dtype=float) + extra).rates(time_s, context, ec)
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
+        extra = self.delay_s_per_strain * (
+            self.reference_strain - np.asarray(context.preload_strain, dtype=float)
+        )
+        return dataclasses.replace(
+            self.base, duration_s=np.asarray(self.base.duration_s, dtype=float) + extra
+        ).rates(time_s, context, ec)
 
 
 @dataclass(frozen=True)
@@ -276,11 +310,19 @@ class HillLengthActivation:
     def log_sensitivity(self, ec: np.ndarray) -> np.ndarray:
         """d ln a / d ec."""
         stretch2 = 1.0 + 2.0 * np.asarray(ec, dtype=float)
-        return self.hill_exponent * (1.0 - hill_fraction(np.sqrt(stretch2), self.half_stretch, self.hill_exponent)) / stretch2
+        return (
+            self.hill_exponent
+            * (1.0 - hill_fraction(np.sqrt(stretch2), self.half_stretch, self.hill_exponent))
+            / stretch2
+        )
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = self.base.rates(time_s, context, ec)
-        top = hill_fraction(np.sqrt(1.0 + 2.0 * self.top_strain), self.half_stretch, self.hill_exponent)
+        top = hill_fraction(
+            np.sqrt(1.0 + 2.0 * self.top_strain), self.half_stretch, self.hill_exponent
+        )
         factor = hill_fraction(np.sqrt(1.0 + 2.0 * ec), self.half_stretch, self.hill_exponent) / top
         bound = u_plus * factor
         return bound, u_minus, bound * self.log_sensitivity(ec), 0.0
@@ -293,7 +335,9 @@ class ScaledStimulus:
     base: TwitchActivation
     gain: np.ndarray
 
-    def rates(self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray) -> tuple[np.ndarray | float, ...]:
+    def rates(
+        self, time_s: np.ndarray, context: TwitchContext, ec: np.ndarray
+    ) -> tuple[np.ndarray | float, ...]:
         u_plus, u_minus, _, _ = self.base.rates(time_s, context, ec)
         return u_plus * column(self.gain), u_minus, 0.0, 0.0
 
@@ -345,7 +389,11 @@ class QuadraticDragLaw(MuscleLaw):
         stress, d_C, d_C_dot = super().viscous_stress(kinematics, C, C_dot)
         q, dq = kinematics.viscous_factor(C)
         speed = np.abs(C_dot)
-        return stress + 0.5 * self.drag_pa_s2 * q * C_dot * speed, d_C + 0.5 * self.drag_pa_s2 * dq * C_dot * speed, d_C_dot + self.drag_pa_s2 * q * speed
+        return (
+            stress + 0.5 * self.drag_pa_s2 * q * C_dot * speed,
+            d_C + 0.5 * self.drag_pa_s2 * dq * C_dot * speed,
+            d_C_dot + self.drag_pa_s2 * q * speed,
+        )
 
 
 @dataclass(frozen=True)
@@ -363,10 +411,16 @@ class SecondOrderTransducer:
 
     def record(self, time_s: np.ndarray, force: np.ndarray) -> np.ndarray:
         omega = 2.0 * np.pi * self.natural_frequency_hz
-        numerator, denominator, _ = signal.cont2discrete(([omega**2], [1.0, 2.0 * self.damping_ratio * omega, omega**2]), float(time_s[1] - time_s[0]), method="bilinear")
+        numerator, denominator, _ = signal.cont2discrete(
+            ([omega**2], [1.0, 2.0 * self.damping_ratio * omega, omega**2]),
+            float(time_s[1] - time_s[0]),
+            method="bilinear",
+        )
         b, a = np.ravel(numerator), np.ravel(denominator)
         force = np.atleast_2d(force)
-        recorded, _ = signal.lfilter(b, a, force, axis=-1, zi=signal.lfilter_zi(b, a)[None, :] * force[:, :1])
+        recorded, _ = signal.lfilter(
+            b, a, force, axis=-1, zi=signal.lfilter_zi(b, a)[None, :] * force[:, :1]
+        )
         return recorded
 
 
@@ -383,33 +437,56 @@ class HiddenEffect:
         p = self.parameters
         if self.kind == "preload_dependent_relaxation":
             activation = PreloadSlowedRelaxation(
-                cast(TwitchActivation, base.activation), p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3
+                cast(TwitchActivation, base.activation),
+                p["delay_s"],
+                p["rate_slowing"],
+                p["half_preload_mn"] * 1e-3,
             )
             return dataclasses.replace(base, activation=activation)
         if self.kind == "linear_relaxation_delay":
-            return dataclasses.replace(base, activation=LinearDurationDelay(cast(TwitchActivation, base.activation), p["delay_s_per_strain"]))
+            return dataclasses.replace(
+                base,
+                activation=LinearDurationDelay(
+                    cast(TwitchActivation, base.activation), p["delay_s_per_strain"]
+                ),
+            )
         if self.kind == "series_elastic_nonlinearity":
             return dataclasses.replace(
-                base, series=ExponentialSeries(base.series.Es_pa, base.series.mu_pa_s, p["exponent"])  # type: ignore[arg-type]  # duck-typed series
+                base,
+                series=ExponentialSeries(base.series.Es_pa, base.series.mu_pa_s, p["exponent"]),  # type: ignore[arg-type]  # duck-typed series
             )
         if self.kind == "length_dependent_activation":
             return dataclasses.replace(
-                base, activation=HillLengthActivation(cast(TwitchActivation, base.activation), p["hill_exponent"], p["half_stretch"])
+                base,
+                activation=HillLengthActivation(
+                    cast(TwitchActivation, base.activation), p["hill_exponent"], p["half_stretch"]
+                ),
             )
         if self.kind == "nonlinear_viscosity":
-            return QuadraticDragLaw(**{f.name: getattr(base, f.name) for f in dataclasses.fields(MuscleLaw)}, drag_pa_s2=p["drag_pa_s2"])
+            return QuadraticDragLaw(
+                **{f.name: getattr(base, f.name) for f in dataclasses.fields(MuscleLaw)},
+                drag_pa_s2=p["drag_pa_s2"],
+            )
         if self.kind == "stimulus_variability":
-            return dataclasses.replace(base, activation=ScaledStimulus(cast(TwitchActivation, base.activation), gains))
+            return dataclasses.replace(
+                base, activation=ScaledStimulus(cast(TwitchActivation, base.activation), gains)
+            )
         if self.kind == "force_rundown":
             left = 1.0 - p["fraction"] * np.asarray(place, dtype=float)
-            crossbridge = dataclasses.replace(base.crossbridge, k0_pa=base.crossbridge.k0_pa * left, sigma0_pa=base.crossbridge.sigma0_pa * left)
+            crossbridge = dataclasses.replace(
+                base.crossbridge,
+                k0_pa=base.crossbridge.k0_pa * left,
+                sigma0_pa=base.crossbridge.sigma0_pa * left,
+            )
             return dataclasses.replace(base, crossbridge=crossbridge)
         return base
 
     def record(self, time_s: np.ndarray, force_n: np.ndarray) -> np.ndarray:
         """The force the transducer records."""
         if self.kind == "transducer_lag":
-            return SecondOrderTransducer(self.parameters["natural_frequency_hz"], self.parameters["damping_ratio"]).record(time_s, force_n)
+            return SecondOrderTransducer(
+                self.parameters["natural_frequency_hz"], self.parameters["damping_ratio"]
+            ).record(time_s, force_n)
         return force_n
 
     def equivalent(self, base: MuscleLaw, fiber: Fiber, preloads_n: np.ndarray) -> dict[str, float]:
@@ -417,22 +494,43 @@ class HiddenEffect:
         empty for ``none`` and the effects that are not candidates' physics."""
         p = self.parameters
         if self.kind == "preload_dependent_relaxation":
-            strain = 0.5 * (passive_stretch(base, fiber, np.asarray(preloads_n, dtype=float)) ** 2 - 1.0)
-            shape = PreloadSlowedRelaxation(cast(TwitchActivation, base.activation), p["delay_s"], p["rate_slowing"], p["half_preload_mn"] * 1e-3)
+            strain = 0.5 * (
+                passive_stretch(base, fiber, np.asarray(preloads_n, dtype=float)) ** 2 - 1.0
+            )
+            shape = PreloadSlowedRelaxation(
+                cast(TwitchActivation, base.activation),
+                p["delay_s"],
+                p["rate_slowing"],
+                p["half_preload_mn"] * 1e-3,
+            )
             delay = p["delay_s"] * shape.low_preload_fraction(np.asarray(preloads_n, dtype=float))
             high, low = int(np.argmax(preloads_n)), int(np.argmin(preloads_n))
-            return {"delay_per_strain_s": float((delay[low] - delay[high]) / (strain[high] - strain[low]))}
+            return {
+                "delay_per_strain_s": float(
+                    (delay[low] - delay[high]) / (strain[high] - strain[low])
+                )
+            }
         if self.kind == "linear_relaxation_delay":
             return {"delay_per_strain_s": p["delay_s_per_strain"]}
         if self.kind == "series_elastic_nonlinearity":
             return {"tangent_slope": p["exponent"]}
         if self.kind == "transducer_lag":
-            return {"delay_s": SecondOrderTransducer(p["natural_frequency_hz"], p["damping_ratio"]).low_frequency_delay_s}
+            return {
+                "delay_s": SecondOrderTransducer(
+                    p["natural_frequency_hz"], p["damping_ratio"]
+                ).low_frequency_delay_s
+            }
         if self.kind == "length_dependent_activation":
-            strain = 0.5 * (passive_stretch(base, fiber, np.array([float(np.max(preloads_n))])) ** 2 - 1.0)
+            strain = 0.5 * (
+                passive_stretch(base, fiber, np.array([float(np.max(preloads_n))])) ** 2 - 1.0
+            )
             return {
                 "log_sensitivity": float(
-                    HillLengthActivation(cast(TwitchActivation, base.activation), p["hill_exponent"], p["half_stretch"]).log_sensitivity(strain)[0]
+                    HillLengthActivation(
+                        cast(TwitchActivation, base.activation),
+                        p["hill_exponent"],
+                        p["half_stretch"],
+                    ).log_sensitivity(strain)[0]
                 )
             }
         return {}
@@ -444,7 +542,13 @@ def draw_effect(seed: int, kind: str | None = None) -> HiddenEffect:
     if kind not in KINDS + COVERAGE_KINDS:
         raise ValueError(f"unknown hidden effect {kind!r}; known: {', '.join(KINDS)}")
     rng = _rng(seed, 1)
-    return HiddenEffect(kind, {name: float(rng.uniform(low, high)) for name, (low, high) in EFFECT_RANGES.get(kind, {}).items()})
+    return HiddenEffect(
+        kind,
+        {
+            name: float(rng.uniform(low, high))
+            for name, (low, high) in EFFECT_RANGES.get(kind, {}).items()
+        },
+    )
 
 
 @dataclass(frozen=True)
@@ -466,24 +570,40 @@ class HiddenCase:
 
     @property
     def fiber(self) -> Fiber:
-        return Fiber(self.specimen["length_mm"] * 1e-3, self.specimen["radius_mm"] * 1e-3, self.discretisation.elements, self.density_kg_m3)
+        return Fiber(
+            self.specimen["length_mm"] * 1e-3,
+            self.specimen["radius_mm"] * 1e-3,
+            self.discretisation.elements,
+            self.density_kg_m3,
+        )
 
     def base_law(self) -> MuscleLaw:
         return law_from_config(self.law, None, f"hidden case {self.seed}")
 
     def truth(self) -> dict[str, Any]:
         """The case's truth in words and numbers (for reports; never given to the stage)."""
-        return {"kind": self.effect.kind, "parameters": dict(self.effect.parameters), "equivalent": self.effect.equivalent(self.base_law(), self.fiber, np.array(self.preloads_n)), "law": self.law}
+        return {
+            "kind": self.effect.kind,
+            "parameters": dict(self.effect.parameters),
+            "equivalent": self.effect.equivalent(
+                self.base_law(), self.fiber, np.array(self.preloads_n)
+            ),
+            "law": self.law,
+        }
 
 
-def draw_case(seed: int, section: Mapping[str, Any], signal_: Signal = FULL_SIGNAL, kind: str | None = None) -> HiddenCase:
+def draw_case(
+    seed: int, section: Mapping[str, Any], signal_: Signal = FULL_SIGNAL, kind: str | None = None
+) -> HiddenCase:
     """The case of ``seed``: its muscle, its effect, the protocol of ``section`` (the ``papillary``
     section of data/truth/truth.yaml: specimen, preloads, sample rate, noise) with ``signal_``."""
     rng = _rng(seed, 2)
     preloads = [float(v) * 1e-3 for v in section["preloads_mn"].values()]
     order = []
     for p in range(len(preloads)):
-        order += [(p, None)] + [(p, int(k)) for k in rng.permutation(len(signal_.afterload_fractions))]
+        order += [(p, None)] + [
+            (p, int(k)) for k in rng.permutation(len(signal_.afterload_fractions))
+        ]
     return HiddenCase(
         seed=seed,
         law=draw_muscle(seed),
@@ -509,7 +629,15 @@ class Recording:
     force_n: np.ndarray
 
 
-def record_protocol(law_of: Callable[[np.ndarray], MuscleLaw], record: Callable[[np.ndarray, np.ndarray], np.ndarray], fiber: Fiber, preloads_n: Sequence[float], order: Sequence[tuple[int, int | None]], signal_: Signal, time_step_s: float) -> Recording:
+def record_protocol(
+    law_of: Callable[[np.ndarray], MuscleLaw],
+    record: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    fiber: Fiber,
+    preloads_n: Sequence[float],
+    order: Sequence[tuple[int, int | None]],
+    signal_: Signal,
+    time_step_s: float,
+) -> Recording:
     """The protocol recorded in ``order``: the isometric twitches first give each preload's peak,
     from which the afterloads are set (rounded to 0.1 mN, as written), then every twitch is recorded.
 
@@ -517,14 +645,30 @@ def record_protocol(law_of: Callable[[np.ndarray], MuscleLaw], record: Callable[
     force_n)`` the force the transducer records (rows of twitches)."""
 
     def run(members: np.ndarray, preload: np.ndarray, afterload: np.ndarray):
-        simulation = simulate_twitches(law_of(members), fiber, Protocol(preload, afterload, signal_.duration_s, time_step_s))
+        simulation = simulate_twitches(
+            law_of(members), fiber, Protocol(preload, afterload, signal_.duration_s, time_step_s)
+        )
         return simulation, record(simulation.time_s, simulation.force_n)
 
     isometric = np.array([k for k, (_, fraction) in enumerate(order) if fraction is None])
-    _, iso_force = run(isometric, np.array([preloads_n[order[k][0]] for k in isometric]), np.full(isometric.size, np.inf))
+    _, iso_force = run(
+        isometric,
+        np.array([preloads_n[order[k][0]] for k in isometric]),
+        np.full(isometric.size, np.inf),
+    )
     peak = {order[k][0]: float(iso_force[i].max()) for i, k in enumerate(isometric)}
     preload = np.array([preloads_n[p] for p, _ in order])
-    afterload = np.array([np.inf if f is None else np.round((preloads_n[p] + signal_.afterload_fractions[f] * (peak[p] - preloads_n[p])) * 1e4) / 1e4 for p, f in order])
+    afterload = np.array(
+        [
+            np.inf
+            if f is None
+            else np.round(
+                (preloads_n[p] + signal_.afterload_fractions[f] * (peak[p] - preloads_n[p])) * 1e4
+            )
+            / 1e4
+            for p, f in order
+        ]
+    )
     simulation, force = run(np.arange(len(order)), preload, afterload)
     return Recording(preload, afterload, simulation.time_s, simulation.length_m, force)
 
@@ -536,11 +680,25 @@ def simulate_case(case: HiddenCase) -> Recording:
     gains = np.exp(case.effect.parameters.get("sd", 0.0) * _rng(case.seed, 3).standard_normal(n))
     base = case.base_law()
     return record_protocol(
-        lambda members: case.effect.law(base, place[members], gains[members]), case.effect.record, case.fiber, case.preloads_n, case.order, case.signal, case.discretisation.time_step_s
+        lambda members: case.effect.law(base, place[members], gains[members]),
+        case.effect.record,
+        case.fiber,
+        case.preloads_n,
+        case.order,
+        case.signal,
+        case.discretisation.time_step_s,
     )
 
 
-def write_recording(folder: Path, recording: Recording, specimen: Mapping[str, float], noise: Mapping[str, float], sample_rate_hz: float, rng: np.random.Generator, title: str) -> list[Path]:
+def write_recording(
+    folder: Path,
+    recording: Recording,
+    specimen: Mapping[str, float],
+    noise: Mapping[str, float],
+    sample_rate_hz: float,
+    rng: np.random.Generator,
+    title: str,
+) -> list[Path]:
     """Write ``twitches.csv`` (rows in the recording's order) and ``specimen.yaml`` into ``folder``:
     the recording sampled at ``sample_rate_hz`` with Gaussian noise of SDs ``noise``
     (``length_sd_mm``, ``force_sd_mn``) on length and force."""
@@ -553,17 +711,40 @@ def write_recording(folder: Path, recording: Recording, specimen: Mapping[str, f
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow(["preload_mn", "afterload_mn", "time_s", "length_mm", "force_mn"])
         for b in range(recording.preload_n.size):
-            length = recording.length_m[b, ::every] * 1e3 + rng.normal(0.0, noise["length_sd_mm"], sampled.size)
-            force = recording.force_n[b, ::every] * 1e3 + rng.normal(0.0, noise["force_sd_mn"], sampled.size)
+            length = recording.length_m[b, ::every] * 1e3 + rng.normal(
+                0.0, noise["length_sd_mm"], sampled.size
+            )
+            force = recording.force_n[b, ::every] * 1e3 + rng.normal(
+                0.0, noise["force_sd_mn"], sampled.size
+            )
             after = recording.afterload_n[b]
             after_text = f"{after * 1e3:.1f}" if np.isfinite(after) else ""
             for t, length_mm, force_mn in zip(sampled, length, force):
-                writer.writerow([f"{recording.preload_n[b] * 1e3:.1f}", after_text, f"{t:.4f}", f"{length_mm:.5f}", f"{force_mn:.3f}"])
+                writer.writerow(
+                    [
+                        f"{recording.preload_n[b] * 1e3:.1f}",
+                        after_text,
+                        f"{t:.4f}",
+                        f"{length_mm:.5f}",
+                        f"{force_mn:.3f}",
+                    ]
+                )
     with atomic_path(yaml_path) as tmp:
-        tmp.write_text(f"# Papillary-muscle specimen ({title})\n" + yaml.safe_dump({k: float(v) for k, v in specimen.items()}, sort_keys=False))
+        tmp.write_text(
+            f"# Papillary-muscle specimen ({title})\n"
+            + yaml.safe_dump({k: float(v) for k, v in specimen.items()}, sort_keys=False)
+        )
     return [csv_path, yaml_path]
 
 
 def write_case(case: HiddenCase, folder: Path) -> list[Path]:
     """Write the case's files into ``folder`` (:func:`write_recording` of :func:`simulate_case`)."""
-    return write_recording(folder, simulate_case(case), case.specimen, case.noise, case.sample_rate_hz, _rng(case.seed, 4), f"hidden-effect case, seed {case.seed}")
+    return write_recording(
+        folder,
+        simulate_case(case),
+        case.specimen,
+        case.noise,
+        case.sample_rate_hz,
+        _rng(case.seed, 4),
+        f"hidden-effect case, seed {case.seed}",
+    )

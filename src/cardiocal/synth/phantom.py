@@ -51,7 +51,11 @@ class PhantomGeometry:
     def __post_init__(self) -> None:
         rx, ry, rz = self.lv_radii_mm
         if self.apex_z_mm >= self.base_z_mm or -self.apex_z_mm >= rz:
-            raise InputError(TRUTH_FILE, "phantom_geometry", "apex plane must lie between the base and the LV tip")
+            raise InputError(
+                TRUTH_FILE,
+                "phantom_geometry",
+                "apex plane must lie between the base and the LV tip",
+            )
         radius = rx * np.sqrt(1.0 - (self.apex_z_mm / rz) ** 2)
         if not (np.isclose(rx, ry) and abs(radius - self.apex_radius_mm) < 0.01):
             raise InputError(
@@ -61,9 +65,13 @@ class PhantomGeometry:
                 f"{self.apex_radius_mm} mm (need equal x/y radii and rz = -z_apex / sqrt(1 - (r/rx)^2))",
             )
         if rz - self.lv_wall_mm >= -self.apex_z_mm:
-            raise InputError(TRUTH_FILE, "phantom_geometry.lv_wall_mm", "LV cavity reaches the apex plane")
+            raise InputError(
+                TRUTH_FILE, "phantom_geometry.lv_wall_mm", "LV cavity reaches the apex plane"
+            )
         if self.rv_radii_mm[2] >= -self.apex_z_mm:
-            raise InputError(TRUTH_FILE, "phantom_geometry.rv_radii_mm", "RV reaches the apex plane")
+            raise InputError(
+                TRUTH_FILE, "phantom_geometry.rv_radii_mm", "RV reaches the apex plane"
+            )
 
     @classmethod
     def from_truth(cls, truth: dict[str, Any]) -> PhantomGeometry:
@@ -72,10 +80,14 @@ class PhantomGeometry:
             g = truth["phantom_geometry"]
             apex = truth["apex_plane"]
             return cls(
-                lv_radii_mm=cast(tuple[float, float, float], tuple(float(v) for v in g["lv_radii_mm"])),
+                lv_radii_mm=cast(
+                    tuple[float, float, float], tuple(float(v) for v in g["lv_radii_mm"])
+                ),
                 lv_wall_mm=float(g["lv_wall_mm"]),
                 rv_offset_x_mm=float(g["rv_offset_x_mm"]),
-                rv_radii_mm=cast(tuple[float, float, float], tuple(float(v) for v in g["rv_radii_mm"])),
+                rv_radii_mm=cast(
+                    tuple[float, float, float], tuple(float(v) for v in g["rv_radii_mm"])
+                ),
                 rv_wall_mm=float(g["rv_wall_mm"]),
                 base_z_mm=float(g.get("base_z_mm", 0.0)),
                 apex_z_mm=float(apex["centre_mm"][2]),
@@ -134,11 +146,20 @@ class PhantomGeometry:
         solid = (lv_out | rv_out) & slab & ~lv_cavity & ~rv_cavity
         return {"solid": solid, "lv_cavity": lv_cavity, "rv_cavity": rv_cavity}
 
-    def fraction(self, region: str, centres: np.ndarray, spacing_mm: np.ndarray, samples: tuple[int, int, int]) -> np.ndarray:
+    def fraction(
+        self,
+        region: str,
+        centres: np.ndarray,
+        spacing_mm: np.ndarray,
+        samples: tuple[int, int, int],
+    ) -> np.ndarray:
         """Fraction of each box voxel (centre, spacing) inside ``region``, by midpoint sub-sampling."""
         centres = np.asarray(centres, float)
         offsets = np.stack(
-            np.meshgrid(*[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(samples, spacing_mm)], indexing="ij"),
+            np.meshgrid(
+                *[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(samples, spacing_mm)],
+                indexing="ij",
+            ),
             axis=-1,
         ).reshape(-1, 3)
         total = np.zeros(centres.shape[:-1])
@@ -206,7 +227,14 @@ class MriProtocol:
     @classmethod
     def from_truth(cls, truth: dict[str, Any]) -> MriProtocol:
         settings = dict(truth.get("mri", {}))
-        for key in ("shape_xyz", "spacing_mm", "first_voxel_centre_mm", "subsamples", "bubble_radius_mm", "vial_centre_mm"):
+        for key in (
+            "shape_xyz",
+            "spacing_mm",
+            "first_voxel_centre_mm",
+            "subsamples",
+            "bubble_radius_mm",
+            "vial_centre_mm",
+        ):
             if key in settings:
                 settings[key] = tuple(settings[key])
         known = set(cls.__dataclass_fields__)
@@ -217,7 +245,10 @@ class MriProtocol:
 
     def voxel_centres(self) -> np.ndarray:
         """Voxel centres (nz, ny, nx, 3) in mm (array order z, y, x, as SimpleITK's numpy view)."""
-        axes = [self.first_voxel_centre_mm[i] + self.spacing_mm[i] * np.arange(self.shape_xyz[i]) for i in range(3)]
+        axes = [
+            self.first_voxel_centre_mm[i] + self.spacing_mm[i] * np.arange(self.shape_xyz[i])
+            for i in range(3)
+        ]
         z, y, x = np.meshgrid(axes[2], axes[1], axes[0], indexing="ij")
         return np.stack([x, y, z], axis=-1)
 
@@ -237,20 +268,28 @@ def truth_masks(geometry: PhantomGeometry, protocol: MriProtocol) -> dict[str, n
     for name in ("solid", "lv_cavity", "rv_cavity"):
         mask = at_centre[name]
         cube = np.ones((3, 3, 3), bool)
-        layer = ndimage.binary_dilation(mask, cube) & ~ndimage.binary_erosion(mask, cube, border_value=1)
+        layer = ndimage.binary_dilation(mask, cube) & ~ndimage.binary_erosion(
+            mask, cube, border_value=1
+        )
         mask = mask.copy()
         mask[layer] = geometry.fraction(name, centres[layer], spacing, protocol.subsamples) >= 0.5
         out[name] = mask
     return out
 
 
-def _bubbles(geometry: PhantomGeometry, protocol: MriProtocol, rng: np.random.Generator) -> list[tuple[np.ndarray, float]]:
+def _bubbles(
+    geometry: PhantomGeometry, protocol: MriProtocol, rng: np.random.Generator
+) -> list[tuple[np.ndarray, float]]:
     """Air bubbles trapped in the hydrogel: small spheres fully inside the wall."""
     found: list[tuple[np.ndarray, float]] = []
     lo, hi = protocol.bubble_radius_mm
-    directions = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], float)
+    directions = np.array(
+        [[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], float
+    )
     while len(found) < protocol.bubbles:
-        centre = rng.uniform([-35.0, -35.0, geometry.apex_z_mm + 5.0], [50.0, 35.0, geometry.base_z_mm - 5.0])
+        centre = rng.uniform(
+            [-35.0, -35.0, geometry.apex_z_mm + 5.0], [50.0, 35.0, geometry.base_z_mm - 5.0]
+        )
         radius = rng.uniform(lo, hi)
         probe = centre + (radius + 1.5) * directions
         if geometry.regions(probe)["solid"].all():
@@ -258,7 +297,9 @@ def _bubbles(geometry: PhantomGeometry, protocol: MriProtocol, rng: np.random.Ge
     return found
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None
+) -> list[Path]:
     """Write ``mri/short_axis.nii.gz``: the phantom in its water tank as the scanner images it.
 
     Signal per voxel = sum over materials of (volume fraction x proton-density/T1 signal): hydrogel
@@ -285,7 +326,11 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
         )
         r2 = points[..., 0] ** 2 + points[..., 1] ** 2
         z = points[..., 2]
-        disk = (r2 < protocol.drive_disk_radius_mm**2) & (z < apex_z) & (z > apex_z - protocol.drive_disk_thickness_mm)
+        disk = (
+            (r2 < protocol.drive_disk_radius_mm**2)
+            & (z < apex_z)
+            & (z > apex_z - protocol.drive_disk_thickness_mm)
+        )
         water = ~gel & ~disk
         return protocol.gel_signal * gel + protocol.water_signal * water
 

@@ -128,14 +128,19 @@ class TwoRegions:
 
     def __post_init__(self):
         # the second law's rest stress minus the first's (class docstring), with isochoric invariants and without
-        shift = {iso: _reference_stress_kpa(self.second, iso) - _reference_stress_kpa(self.first, iso) for iso in (False, True)}
+        shift = {
+            iso: _reference_stress_kpa(self.second, iso) - _reference_stress_kpa(self.first, iso)
+            for iso in (False, True)
+        }
         object.__setattr__(self, "_rest_stress_shift_kpa", shift)
 
     def rest_stress_shift_kpa(self, isochoric: bool) -> float:
         """The second law's rest stress minus the first's (class docstring), evaluated once."""
         return self._rest_stress_shift_kpa[isochoric]  # type: ignore[attr-defined]  # set in __post_init__
 
-    def stress_and_tangent(self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells=None, load: float = 0.0):
+    def stress_and_tangent(
+        self, F: np.ndarray, isochoric: bool, tangent: bool = True, cells=None, load: float = 0.0
+    ):
         P1, A1 = self.first.stress_and_tangent(F, isochoric, tangent, cells, load)
         if cells is None and F.shape[0] != self.second_cells.size:
             return P1, A1
@@ -209,11 +214,19 @@ class Tissue:
     def kinematics_free_of_modulus(self) -> bool:
         """Neo-Hookean and fixed: under the drive alone the markers' motion does not depend on mu
         (stress scales with it), so one run serves every seed."""
-        return self.stiffening_b == 0.0 and self.pad_shear_modulus_kpa is None and self.spring_bed_kpa_per_mm is None
+        return (
+            self.stiffening_b == 0.0
+            and self.pad_shear_modulus_kpa is None
+            and self.spring_bed_kpa_per_mm is None
+        )
 
     def base(self) -> FixedFace | SpringBed:
         """What the base plane (or the pad's far face) rests on."""
-        return FixedFace() if self.spring_bed_kpa_per_mm is None else SpringBed(self.spring_bed_kpa_per_mm)
+        return (
+            FixedFace()
+            if self.spring_bed_kpa_per_mm is None
+            else SpringBed(self.spring_bed_kpa_per_mm)
+        )
 
     def gel(self) -> Material:
         if self.stiffening_b > 0:
@@ -223,7 +236,9 @@ class Tissue:
     def mesh_and_material(self, meshes: TruthMeshes) -> tuple[MeshTet2, Material]:
         if self.pad_shear_modulus_kpa is None:
             return meshes.fixed, self.gel()
-        return meshes.padded, TwoRegions(self.gel(), NeoHookean(self.pad_shear_modulus_kpa), meshes.pad_cells())
+        return meshes.padded, TwoRegions(
+            self.gel(), NeoHookean(self.pad_shear_modulus_kpa), meshes.pad_cells()
+        )
 
 
 @dataclass(frozen=True)
@@ -268,7 +283,10 @@ class MarkerCamera:
     def nearer_mm(self, position_mm: np.ndarray) -> np.ndarray:
         """How much nearer the lens than the target plane each point lies (mm)."""
         sign = 1.0 if self.depth_axis[0] == "+" else -1.0
-        return sign * (np.asarray(position_mm, dtype=float)[..., AXES.index(self.depth_axis[1])] - self.target_depth_mm)
+        return sign * (
+            np.asarray(position_mm, dtype=float)[..., AXES.index(self.depth_axis[1])]
+            - self.target_depth_mm
+        )
 
     def mm_to_pixels(self, position_mm: np.ndarray) -> np.ndarray:
         centre = self.calibrated.mm_to_pixels(np.asarray(self.axis_point_mm, dtype=float))
@@ -324,24 +342,62 @@ def draw_effect(seed: int, frames_s: np.ndarray, pad_mm: float) -> HiddenEffect:
     if kind == "base_compliance":
         compliance = float(rng.uniform(4.0, 15.0))
         pad = mu * pad_mm / compliance
-        return HiddenEffect(seed, kind, Tissue(mu, pad_shear_modulus_kpa=pad), truth_value=compliance, truth_units="mm", details={"pad_shear_modulus_kpa": pad, "pad_mm": pad_mm})
+        return HiddenEffect(
+            seed,
+            kind,
+            Tissue(mu, pad_shear_modulus_kpa=pad),
+            truth_value=compliance,
+            truth_units="mm",
+            details={"pad_shear_modulus_kpa": pad, "pad_mm": pad_mm},
+        )
     if kind == "material_stiffening":
         b = float(rng.uniform(2.0, 4.0))
-        return HiddenEffect(seed, kind, Tissue(mu, stiffening_b=b), truth_value=b / 2, truth_units="1", details={"demiray_b": b})
+        return HiddenEffect(
+            seed,
+            kind,
+            Tissue(mu, stiffening_b=b),
+            truth_value=b / 2,
+            truth_units="1",
+            details={"demiray_b": b},
+        )
     tissue = Tissue(mu)
     if kind == "marker_time_offset":
         clock = Clock(_signed(rng, 0.008, 0.025), _signed(rng, 5e-4, 2e-3))
         spread = abs(clock.drift) * float(frames_s[-1] - frames_s[0]) / (1.0 + clock.drift)
-        return HiddenEffect(seed, kind, tissue, clock=clock, truth_value=clock.mean_delay_s(frames_s), truth_units="s", details={"offset_s": clock.offset_s, "drift": clock.drift, "delay_spread_s": spread})
+        return HiddenEffect(
+            seed,
+            kind,
+            tissue,
+            clock=clock,
+            truth_value=clock.mean_delay_s(frames_s),
+            truth_units="s",
+            details={"offset_s": clock.offset_s, "drift": clock.drift, "delay_spread_s": spread},
+        )
     if kind == "camera_scale":
         scale_error, distance = _signed(rng, 0.03, 0.08), float(rng.uniform(400.0, 1000.0))
-        return HiddenEffect(seed, kind, tissue, pinhole=(distance, scale_error), truth_value=scale_error, truth_units="1", details={"working_distance_mm": distance})
+        return HiddenEffect(
+            seed,
+            kind,
+            tissue,
+            pinhole=(distance, scale_error),
+            truth_value=scale_error,
+            truth_units="1",
+            details={"working_distance_mm": distance},
+        )
     if kind == "camera_roll":
         roll = _signed(rng, 1.0, 3.0)
         return HiddenEffect(seed, kind, tissue, roll_deg=roll, truth_value=roll, truth_units="deg")
     if kind == "marker_slip":
         marker, play = int(rng.integers(1, 4)), float(rng.uniform(0.2, 0.6))
-        return HiddenEffect(seed, kind, tissue, slip=(marker, play), truth_value=play, truth_units="mm", details={"marker": marker})
+        return HiddenEffect(
+            seed,
+            kind,
+            tissue,
+            slip=(marker, play),
+            truth_value=play,
+            truth_units="mm",
+            details={"marker": marker},
+        )
     return HiddenEffect(seed, kind, tissue)
 
 
@@ -356,7 +412,14 @@ def draw_compliance_case(seed: int) -> HiddenEffect:
     if seed % 4 == 0:
         return HiddenEffect(seed, "none", Tissue(mu), truth_value=0.0, truth_units="mm")
     compliance = float(rng.uniform(1.5, 6.0))
-    return HiddenEffect(seed, "base_compliance", Tissue(mu, spring_bed_kpa_per_mm=mu / compliance), truth_value=compliance, truth_units="mm", details={"spring_bed_kpa_per_mm": mu / compliance})
+    return HiddenEffect(
+        seed,
+        "base_compliance",
+        Tissue(mu, spring_bed_kpa_per_mm=mu / compliance),
+        truth_value=compliance,
+        truth_units="mm",
+        details={"spring_bed_kpa_per_mm": mu / compliance},
+    )
 
 
 @dataclass(frozen=True)
@@ -372,25 +435,49 @@ class TissueMotion:
     def positions_mm(self, marker: int, time_s: np.ndarray) -> np.ndarray:
         """(n, 3) positions of a marker at true times (any, taken modulo the period)."""
         index = self.marker_ids.index(marker)
-        return self.reference_mm[marker] + self.displacement(np.mod(time_s, self.period_s))[:, index]
+        return (
+            self.reference_mm[marker] + self.displacement(np.mod(time_s, self.period_s))[:, index]
+        )
 
 
-def tissue_motion(meshes: TruthMeshes, truth: dict[str, Any], tissue: Tissue, case: str, options: Options = Options(progress=False)) -> TissueMotion:
+def tissue_motion(
+    meshes: TruthMeshes,
+    truth: dict[str, Any],
+    tissue: Tissue,
+    case: str,
+    options: Options = Options(progress=False),
+) -> TissueMotion:
     """One cycle of the truth FE model of ``tissue`` under the truth apex motion of ``case``."""
     mesh, material = tissue.mesh_and_material(meshes)
     references = truth_marker_references(mesh, truth)
     run = simulate_cycle(
-        mesh, material, truth_motion_table(truth, case), tissue.base(), references, TRUTH_STEP_S, options  # type: ignore[arg-type]  # duck-typed base
+        mesh,
+        material,
+        truth_motion_table(truth, case),
+        tissue.base(),  # type: ignore[arg-type]  # duck-typed base
+        references,
+        TRUTH_STEP_S,
+        options,
     )
     period = float(run.time_s[-1] - run.time_s[0])
     displacement = run.marker_displacement_mm.copy()
     displacement[-1] = displacement[0]  # the cycle closes: the rest state again
-    return TissueMotion(run.marker_ids, references, CubicSpline(run.time_s - run.time_s[0], displacement, axis=0, bc_type="periodic"), period)
+    return TissueMotion(
+        run.marker_ids,
+        references,
+        CubicSpline(run.time_s - run.time_s[0], displacement, axis=0, bc_type="periodic"),
+        period,
+    )
 
 
-def marker_camera(effect: HiddenEffect, calibrated: Camera, depth_axis: str, references: dict[int, np.ndarray]) -> MarkerCamera:
+def marker_camera(
+    effect: HiddenEffect, calibrated: Camera, depth_axis: str, references: dict[int, np.ndarray]
+) -> MarkerCamera:
     """The effect's marker camera, its optical axis through the markers' centroid at rest."""
-    centroid = cast(tuple[float, float, float], tuple(float(c) for c in np.mean(list(references.values()), axis=0)))
+    centroid = cast(
+        tuple[float, float, float],
+        tuple(float(c) for c in np.mean(list(references.values()), axis=0)),
+    )
     plain = MarkerCamera(calibrated, depth_axis, centroid, roll_rad=np.deg2rad(effect.roll_deg))
     if effect.pinhole is None:
         return plain
@@ -398,10 +485,14 @@ def marker_camera(effect: HiddenEffect, calibrated: Camera, depth_axis: str, ref
     nearer = distance * scale_error / (1.0 + scale_error)  # D / (D - d) = 1 + scale error
     rest_depth = float(np.mean(plain.nearer_mm(np.array(list(references.values())))))
     sign = 1.0 if depth_axis[0] == "+" else -1.0
-    return MarkerCamera(calibrated, depth_axis, centroid, distance, sign * (rest_depth - nearer), plain.roll_rad)
+    return MarkerCamera(
+        calibrated, depth_axis, centroid, distance, sign * (rest_depth - nearer), plain.roll_rad
+    )
 
 
-def seen_positions(effect: HiddenEffect, motion: TissueMotion, frames_s: np.ndarray) -> dict[int, np.ndarray]:
+def seen_positions(
+    effect: HiddenEffect, motion: TissueMotion, frames_s: np.ndarray
+) -> dict[int, np.ndarray]:
     """Positions (n_frames, 3) of the surface markers as the marker camera's frames show them:
     at the true times of its clock, the slipping bead through its play."""
     true_s = effect.clock.true_time_s(frames_s)
@@ -412,7 +503,12 @@ def seen_positions(effect: HiddenEffect, motion: TissueMotion, frames_s: np.ndar
     return positions
 
 
-def effect_series_noise_sds(truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion], clean: dict[str, TissueMotion]) -> list[np.ndarray]:
+def effect_series_noise_sds(
+    truth: dict[str, Any],
+    effect: HiddenEffect,
+    motions: dict[str, TissueMotion],
+    clean: dict[str, TissueMotion],
+) -> list[np.ndarray]:
     """How far the effect moves the marker camera's noise-free pixels from those of no effect
     (``clean``: the cases' fixed-base neo-Hookean runs), one series per case, marker and image
     axis over the frames, each series' mean removed (the stage fits one offset a series), in units
@@ -426,9 +522,14 @@ def effect_series_noise_sds(truth: dict[str, Any], effect: HiddenEffect, motions
     for case, motion in motions.items():
         seen = marker_camera(effect, calibrated, spec["depth_axis"], motion.reference_mm)
         plain = marker_camera(nothing, calibrated, spec["depth_axis"], clean[case].reference_mm)
-        with_effect, without = seen_positions(effect, motion, frames), seen_positions(nothing, clean[case], frames)
+        with_effect, without = (
+            seen_positions(effect, motion, frames),
+            seen_positions(nothing, clean[case], frames),
+        )
         for marker in motion.marker_ids:
-            difference = seen.mm_to_pixels(with_effect[marker]) - plain.mm_to_pixels(without[marker])
+            difference = seen.mm_to_pixels(with_effect[marker]) - plain.mm_to_pixels(
+                without[marker]
+            )
             series += list(((difference - difference.mean(axis=0)) / noise_px).T)
     return series
 
@@ -439,7 +540,9 @@ def effect_size_noise_sds(series: list[np.ndarray]) -> float:
     return float(np.sqrt(np.mean(np.concatenate(series) ** 2)))
 
 
-def write_case(folder: Path, truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion]) -> list[Path]:
+def write_case(
+    folder: Path, truth: dict[str, Any], effect: HiddenEffect, motions: dict[str, TissueMotion]
+) -> list[Path]:
     """Write ``markers/cameras.yaml`` (the calibration as the lab believes it) and
     ``markers/case_<X>.csv`` of every case under ``folder``: the apex marker from the truth drive
     through the calibrated apex and side cameras, markers 1-3 through the effect's marker camera,
@@ -458,8 +561,15 @@ def write_case(folder: Path, truth: dict[str, Any], effect: HiddenEffect, motion
         )
         positions = seen_positions(effect, motion, frames)
         drive = TruthApexMotion.from_truth(motion_spec, case)
-        positions[int(motion_spec["apex_marker"])] = drive.apex_marker_position_mm(frames, plane["centre_mm"], plane["radius_mm"])
+        positions[int(motion_spec["apex_marker"])] = drive.apex_marker_position_mm(
+            frames, plane["centre_mm"], plane["radius_mm"]
+        )
         path = Path(folder) / "markers" / f"case_{case}.csv"
-        write_tracks_csv(path, render_tracks(frames, positions, rig, cameras, np.random.default_rng([effect.seed, index])))
+        write_tracks_csv(
+            path,
+            render_tracks(
+                frames, positions, rig, cameras, np.random.default_rng([effect.seed, index])
+            ),
+        )
         written.append(path)
     return written

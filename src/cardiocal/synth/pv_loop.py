@@ -36,32 +36,63 @@ def truth_cavity(truth: dict[str, Any]) -> EventCavity:
     law = law_from_config(truth["papillary"]["law"], "data/truth/truth.yaml", "papillary.law")
     law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})
     sphere, valves, windkessel, atrial = cavity_from_config(section, "data/truth/truth.yaml")
-    pericardium = Pericardium(**{key: float(value) for key, value in section["pericardium"].items()})
-    return EventCavity(law, sphere, valves, windkessel, atrial, 60.0 / float(section["heart_rate_bpm"]), pericardium)
+    pericardium = Pericardium(
+        **{key: float(value) for key, value in section["pericardium"].items()}
+    )
+    return EventCavity(
+        law,
+        sphere,
+        valves,
+        windkessel,
+        atrial,
+        60.0 / float(section["heart_rate_bpm"]),
+        pericardium,
+    )
 
 
 def simulate_truth(truth: dict[str, Any]) -> EventLoop:
     """The truth's periodic beat, sampled at the catheter's rate."""
     section = truth["pv_loop"]
-    return simulate_event_loop(truth_cavity(truth), float(section["initial_arterial_pressure_pa"]), 1.0 / float(section["catheter"]["sample_rate_hz"]), rtol=float(section["relative_tolerance"]))
+    return simulate_event_loop(
+        truth_cavity(truth),
+        float(section["initial_arterial_pressure_pa"]),
+        1.0 / float(section["catheter"]["sample_rate_hz"]),
+        rtol=float(section["relative_tolerance"]),
+    )
 
 
-def record(beat: EventLoop, catheter: dict[str, Any], recorded_beats: float, first_beat_s: float, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def record(
+    beat: EventLoop, catheter: dict[str, Any], recorded_beats: float, first_beat_s: float, seed: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The catheter's recording of the periodic ``beat`` (sampled at the catheter's rate):
     (time_s, pressure_pa, volume_m3) over ``recorded_beats`` beats, the first stimulus at
     ``first_beat_s``, with the drifting parallel conductance and the noise of ``catheter``."""
     period = beat.time_s[-1]
     rate = float(catheter["sample_rate_hz"])
     time_s = np.arange(int(round(recorded_beats * period * rate))) / rate
-    index = np.rint(np.mod(time_s - first_beat_s, period) * rate).astype(int) % (beat.time_s.size - 1)
+    index = np.rint(np.mod(time_s - first_beat_s, period) * rate).astype(int) % (
+        beat.time_s.size - 1
+    )
     rng = np.random.default_rng(seed)
     offset = float(catheter["parallel_conductance_m3"]) + float(catheter["drift_m3_per_s"]) * time_s
-    volume = beat.volume_m3[index] + offset + rng.normal(0.0, float(catheter["volume_noise_sd_m3"]), time_s.size)
-    pressure = beat.ventricular_pressure_pa[index] + rng.normal(0.0, float(catheter["pressure_noise_sd_pa"]), time_s.size)
+    volume = (
+        beat.volume_m3[index]
+        + offset
+        + rng.normal(0.0, float(catheter["volume_noise_sd_m3"]), time_s.size)
+    )
+    pressure = beat.ventricular_pressure_pa[index] + rng.normal(
+        0.0, float(catheter["pressure_noise_sd_pa"]), time_s.size
+    )
     return time_s, pressure, volume
 
 
-def write_recording(folder: Path, time_s: np.ndarray, pressure_pa: np.ndarray, volume_m3: np.ndarray, subject: dict[str, Any]) -> list[Path]:
+def write_recording(
+    folder: Path,
+    time_s: np.ndarray,
+    pressure_pa: np.ndarray,
+    volume_m3: np.ndarray,
+    subject: dict[str, Any],
+) -> list[Path]:
     """``loop.csv`` and ``subject.yaml`` in ``folder`` (format in data/raw/README.md)."""
     folder.mkdir(parents=True, exist_ok=True)
     csv_path, yaml_path = folder / "loop.csv", folder / "subject.yaml"
@@ -71,13 +102,24 @@ def write_recording(folder: Path, time_s: np.ndarray, pressure_pa: np.ndarray, v
         for t, p, v in zip(time_s, pressure_pa, volume_m3):
             writer.writerow([f"{t:.3f}", f"{p:.1f}", f"{v:.6e}"])
     with atomic_path(yaml_path) as tmp:
-        tmp.write_text("# Subject of the pressure-volume recording (digital phantom; see data/raw/README.md)\n" + yaml.safe_dump(subject, sort_keys=False))
+        tmp.write_text(
+            "# Subject of the pressure-volume recording (digital phantom; see data/raw/README.md)\n"
+            + yaml.safe_dump(subject, sort_keys=False)
+        )
     return [csv_path, yaml_path]
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path | None = None
+) -> list[Path]:
     section, catheter = truth["pv_loop"], truth["pv_loop"]["catheter"]
     first_beat_s = float(section["first_beat_s"])
-    time_s, pressure, volume = record(simulate_truth(truth), catheter, float(section["recorded_beats"]), first_beat_s, seed + 21)
-    subject = {"heart_rate_bpm": float(section["heart_rate_bpm"]), "first_beat_s": first_beat_s, "parallel_conductance_m3": float(catheter["parallel_conductance_m3"])}
+    time_s, pressure, volume = record(
+        simulate_truth(truth), catheter, float(section["recorded_beats"]), first_beat_s, seed + 21
+    )
+    subject = {
+        "heart_rate_bpm": float(section["heart_rate_bpm"]),
+        "first_beat_s": first_beat_s,
+        "parallel_conductance_m3": float(catheter["parallel_conductance_m3"]),
+    }
     return write_recording(Path(raw_dir) / "pv", time_s, pressure, volume, subject)

@@ -66,17 +66,26 @@ def in_plane_displacement(slice_h5: Path, axes: np.ndarray, origin: np.ndarray):
     return at
 
 
-def truth_on_grid(slice_h5: Path, grid: SliceGrid, axes: np.ndarray, origin: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+def truth_on_grid(
+    slice_h5: Path, grid: SliceGrid, axes: np.ndarray, origin: np.ndarray, time_s: np.ndarray
+) -> np.ndarray:
     """The truth displacement (time, rows, cols, 3) at the reference pixel centres of ``grid``, in
     the components (c1, c2, normal), piecewise linear over the sampled wall points and NaN off the
     wall (for tests and benchmarks: the workflow never reads the truth)."""
     samples_s, coordinates, displacement = _slice_samples(slice_h5, axes, origin)
     centres = grid.pixel_centres_mm().reshape(-1, 2)
     in_time = CubicSpline(samples_s, displacement, axis=0)(np.asarray(time_s, dtype=float))
-    return np.stack([LinearNDInterpolator(coordinates, values)(centres).reshape(grid.shape + (3,)) for values in in_time])
+    return np.stack(
+        [
+            LinearNDInterpolator(coordinates, values)(centres).reshape(grid.shape + (3,))
+            for values in in_time
+        ]
+    )
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR
+) -> list[Path]:
     spec = truth["tagged_slice"]
     geometry = PhantomGeometry.from_truth(truth)
     axes = np.asarray(spec["axes"], dtype=float)
@@ -92,10 +101,19 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
     for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
         slice_h5 = Path(truth_run_dir) / f"case_{case}_slice.h5"
         if not slice_h5.is_file():
-            raise InputError(slice_h5, None, "missing: the truth run's tagged slice (cardiocal synth --stage truth_run writes it)")
+            raise InputError(
+                slice_h5,
+                None,
+                "missing: the truth run's tagged slice (cardiocal synth --stage truth_run writes it)",
+            )
         displacement = in_plane_displacement(slice_h5, axes, origin)
         rng = np.random.default_rng([seed, 100 + index])
-        frames = np.stack([render_tagged_frame(grid, t, displacement(t), tissue, settings, rng) for t in frame_times]).astype(np.float32)
+        frames = np.stack(
+            [
+                render_tagged_frame(grid, t, displacement(t), tissue, settings, rng)
+                for t in frame_times
+            ]
+        ).astype(np.float32)
         path = raw_dir / "tagged" / f"case_{case}.h5"
         with atomic_hdf5(path) as handle:
             dataset = handle.create_dataset("frames", data=frames, compression="gzip")
@@ -108,6 +126,9 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
         written.append(path)
     sectors = raw_dir / "tagged" / "sectors.yaml"
     with atomic_path(sectors) as tmp:
-        tmp.write_text("# Sectors near the mid-ventricle (Zhu 2014 Fig 9), polygons in slice coordinates (mm).\n" + yaml.safe_dump({"sectors": spec["sectors"]}, sort_keys=False))
+        tmp.write_text(
+            "# Sectors near the mid-ventricle (Zhu 2014 Fig 9), polygons in slice coordinates (mm).\n"
+            + yaml.safe_dump({"sectors": spec["sectors"]}, sort_keys=False)
+        )
     written.append(sectors)
     return written

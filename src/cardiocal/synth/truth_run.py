@@ -34,14 +34,22 @@ from cardiocal.synth.markers import TruthApexMotion, frame_times, rig_from_truth
 TRUTH_RUN_DIR = Path(__file__).resolve().parents[3] / "data" / "truth" / "truth_run"
 
 
-def truth_motion_table(truth: dict[str, Any], case: str, grid_step_s: float = 1e-3) -> ApexMotionTable:
+def truth_motion_table(
+    truth: dict[str, Any], case: str, grid_step_s: float = 1e-3
+) -> ApexMotionTable:
     """The truth apex motion of a case on a fine grid, in the form the FE drive reads."""
     motion = TruthApexMotion.from_truth(truth["apex_motion"], case)
     period = float(truth["apex_motion"]["period_s"])
     time_s = np.linspace(0.0, period, int(round(period / grid_step_s)) + 1)
     plane = truth["apex_plane"]
     return ApexMotionTable(
-        time_s, motion.w_mm(time_s), motion.theta_rad(time_s), motion.w_spline.derivative()(time_s), motion.theta_spline.derivative()(time_s), tuple(plane["centre_mm"]), float(plane["radius_mm"])
+        time_s,
+        motion.w_mm(time_s),
+        motion.theta_rad(time_s),
+        motion.w_spline.derivative()(time_s),
+        motion.theta_spline.derivative()(time_s),
+        tuple(plane["centre_mm"]),
+        float(plane["radius_mm"]),
     )
 
 
@@ -52,10 +60,26 @@ def truth_marker_references(mesh: MeshTet2, truth: dict[str, Any]) -> dict[int, 
     rig = rig_from_truth(truth["cameras"])
     camera = rig[spec["camera"]]
     view = MarkerView(camera.name, (camera.axis_of(0), camera.axis_of(1)), spec["depth_axis"])
-    return {int(marker): marker_reference(mesh, spec["surface"], {k: float(v) for k, v in seen.items()}, view, float(spec["depth_mm"])) for marker, seen in spec["seen_mm"].items()}
+    return {
+        int(marker): marker_reference(
+            mesh,
+            spec["surface"],
+            {k: float(v) for k, v in seen.items()},
+            view,
+            float(spec["depth_mm"]),
+        )
+        for marker, seen in spec["seen_mm"].items()
+    }
 
 
-def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=None, base: BaseSupport | None = None, options: Options = Options()):
+def simulate_truth(
+    mesh: MeshTet2,
+    truth: dict[str, Any],
+    case: str,
+    material=None,
+    base: BaseSupport | None = None,
+    options: Options = Options(),
+):
     """One cycle of the truth model (a :class:`PhantomRun` with its solution); ``material`` and
     ``base`` default to the truth run's (neo-Hookean, elastic base). The apex face is glued to the
     disk by the compliant bond of ``truth_run.apex_stiffness_kpa_per_mm`` (absent or null: rigid)."""
@@ -73,15 +97,22 @@ def simulate_truth(mesh: MeshTet2, truth: dict[str, Any], case: str, material=No
     )
 
 
-def marker_positions_at_frames(run, truth: dict[str, Any]) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+def marker_positions_at_frames(
+    run, truth: dict[str, Any]
+) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Marker positions (mm) of a truth run at the camera frames: (frame times, {marker: (n, 3)}),
     the run's steps interpolated by a cubic spline."""
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     at_frames = CubicSpline(run.time_s, run.marker_displacement_mm, axis=0)(frames)
-    return frames, {marker: run.marker_reference_mm[i] + at_frames[:, i] for i, marker in enumerate(run.marker_ids)}
+    return frames, {
+        marker: run.marker_reference_mm[i] + at_frames[:, i]
+        for i, marker in enumerate(run.marker_ids)
+    }
 
 
-def run_truth_case(mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+def run_truth_case(
+    mesh: MeshTet2, truth: dict[str, Any], case: str, options: Options = Options()
+) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Marker positions (mm) at the camera frames of one case: (frame times, {marker: (n, 3)})."""
     return marker_positions_at_frames(simulate_truth(mesh, truth, case, options=options), truth)
 
@@ -101,8 +132,12 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
     axes = np.asarray(spec["axes"], dtype=float)
     points = origin + grid_c1.reshape(-1, 1) * axes[0] + grid_c2.reshape(-1, 1) * axes[1]
     solid = geometry.regions(points)["solid"]
-    clearance = np.min([geometry.distance_to(name, points) for name in geometry.ellipsoids()], axis=0)
-    clearance = np.minimum(clearance, np.minimum(geometry.base_z_mm - points[:, 2], points[:, 2] - geometry.apex_z_mm))
+    clearance = np.min(
+        [geometry.distance_to(name, points) for name in geometry.ellipsoids()], axis=0
+    )
+    clearance = np.minimum(
+        clearance, np.minimum(geometry.base_z_mm - points[:, 2], points[:, 2] - geometry.apex_z_mm)
+    )
     return points[solid & (clearance > inside_mm)]
 
 
@@ -113,7 +148,12 @@ def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
     keep, location = locate_inside(solution, points_mm.T)
     kept = points_mm[keep].T
-    return np.stack([evaluate(solution, kept, step=k, location=location).displacement_mm for k in range(solution.times.size)]), keep
+    return np.stack(
+        [
+            evaluate(solution, kept, step=k, location=location).displacement_mm
+            for k in range(solution.times.size)
+        ]
+    ), keep
 
 
 def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
@@ -128,12 +168,17 @@ def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.
 def read_positions_csv(path: Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     columns = read_csv_columns(path, numeric=("time_s", "marker", "x_mm", "y_mm", "z_mm"))
     markers = columns["marker"].astype(int)
-    positions = {int(m): np.stack([columns[k][markers == m] for k in ("x_mm", "y_mm", "z_mm")], axis=1) for m in np.unique(markers)}
+    positions = {
+        int(m): np.stack([columns[k][markers == m] for k in ("x_mm", "y_mm", "z_mm")], axis=1)
+        for m in np.unique(markers)
+    }
     first = int(np.unique(markers)[0])
     return columns["time_s"][markers == first], positions
 
 
-def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 1.0, path: Path | None = None):
+def truth_mesh(
+    truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 1.0, path: Path | None = None
+):
     """A 10-node mesh of the exact truth shape (not of a segmentation): the solid's volume fraction
     on a fine voxel grid whose slab edges are the base and apex planes, through the mesh stage's
     surface extraction, tetrahedralisation and tagging. Returns (skfem mesh, extra) as
@@ -150,7 +195,9 @@ def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 
     from cardiocal.synth.phantom import PhantomGeometry
 
     geometry = PhantomGeometry.from_truth(truth)
-    half_width = 1.1 * max(geometry.lv_radii_mm[0], geometry.rv_offset_x_mm + geometry.rv_radii_mm[0])
+    half_width = 1.1 * max(
+        geometry.lv_radii_mm[0], geometry.rv_offset_x_mm + geometry.rv_radii_mm[0]
+    )
     x = np.arange(-half_width, half_width, voxel_mm) + 0.5 * voxel_mm
     z = np.arange(geometry.apex_z_mm, geometry.base_z_mm, voxel_mm) + 0.5 * voxel_mm
     centres = np.stack(np.meshgrid(x, x, z, indexing="ij"), axis=-1)  # (x, y, z, 3)
@@ -160,14 +207,23 @@ def truth_mesh(truth: dict[str, Any], element_size_mm: float, voxel_mm: float = 
     reference.SetSpacing((voxel_mm,) * 3)
     reference.SetOrigin((float(x[0]), float(x[0]), float(z[0])))
     surface = body_surface(level, reference, 0.0, voxel_mm, source="truth geometry")
-    mesh = PhantomMesh.tagged(tetrahedralize(surface, MeshSize(element_size_mm)), surface.base_z_mm, surface.apex_z_mm, "truth geometry")
+    mesh = PhantomMesh.tagged(
+        tetrahedralize(surface, MeshSize(element_size_mm)),
+        surface.base_z_mm,
+        surface.apex_z_mm,
+        "truth geometry",
+    )
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(path) if path is not None else Path(tmp) / "truth_mesh.h5"
-        mesh.write_h5(target, Meta(params={"element_size_mm": element_size_mm, "voxel_mm": voxel_mm}))
+        mesh.write_h5(
+            target, Meta(params={"element_size_mm": element_size_mm, "voxel_mm": voxel_mm})
+        )
         return load_phantom_mesh(target)
 
 
-def _truth_case_files(mesh: MeshTet2, truth: dict[str, Any], case: str, points: np.ndarray, truth_run_dir: Path) -> list[Path]:
+def _truth_case_files(
+    mesh: MeshTet2, truth: dict[str, Any], case: str, points: np.ndarray, truth_run_dir: Path
+) -> list[Path]:
     """Run one case of the truth model and write its marker positions (CSV) and its displacement at
     the tagged slice's ``points`` (HDF5)."""
     from cardiocal.io import atomic_hdf5, put_dataset
@@ -180,12 +236,20 @@ def _truth_case_files(mesh: MeshTet2, truth: dict[str, Any], case: str, points: 
     with atomic_hdf5(slice_path) as handle:
         put_dataset(handle, "time_s", run.time_s, "s")
         put_dataset(handle, "reference_mm", points[keep], "mm", "wall points of the tagged slice")
-        dataset = handle.create_dataset("displacement_mm", data=np.concatenate([np.zeros((1,) + displacement.shape[1:]), displacement]).astype(np.float32), compression="gzip")
+        dataset = handle.create_dataset(
+            "displacement_mm",
+            data=np.concatenate([np.zeros((1,) + displacement.shape[1:]), displacement]).astype(
+                np.float32
+            ),
+            compression="gzip",
+        )
         dataset.attrs["units"] = "mm"
     return [path, slice_path]
 
 
-def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR) -> list[Path]:
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR
+) -> list[Path]:
     """Recompute the committed truth run (slow): marker positions of every case at the camera
     frames, into ``truth_run_dir``, one process per case (at most the machine's cores). The raw
     camera files are then written by the ``markers`` stage. ``raw_dir`` and ``seed`` are unused:
@@ -197,5 +261,8 @@ def synthesize(truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: P
     points = slice_points(truth)
     cases = sorted(truth["apex_motion"]["cases"])
     with ProcessPoolExecutor(max_workers=max(1, min(len(cases), os.cpu_count() or 1))) as pool:
-        done = [pool.submit(_truth_case_files, mesh, truth, case, points, truth_run_dir) for case in cases]
+        done = [
+            pool.submit(_truth_case_files, mesh, truth, case, points, truth_run_dir)
+            for case in cases
+        ]
         return [path for job in done for path in job.result()]
