@@ -27,6 +27,7 @@ from cardiocal.errors import InputError
 from cardiocal.io import atomic_path
 from cardiocal.motion.apex import marker_displacement
 from cardiocal.motion.cameras import Camera
+from cardiocal.synth.truth_run_files import TRUTH_RUN_DIR, read_positions_csv
 
 
 @dataclass(frozen=True)
@@ -172,8 +173,6 @@ def synthesize(
     shipped one; recomputed by ``cardiocal synth --stage truth_run``): without it the tracks would
     lack them, so a missing file is an error.
     """
-    from cardiocal.synth.truth_run import TRUTH_RUN_DIR, read_positions_csv
-
     truth_run_dir = TRUTH_RUN_DIR if truth_run_dir is None else Path(truth_run_dir)
     written = [raw_dir / "markers" / "cameras.yaml"]
     write_cameras_yaml(written[0], truth["cameras"], truth["apex_plane"])

@@ -14,7 +14,6 @@ the marker camera sees at its truth (y, z) rest position (ray cast along the cam
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Any
 
@@ -23,15 +22,14 @@ from scipy.interpolate import CubicSpline
 from skfem import MeshTet2
 
 from cardiocal.fe import NeoHookean, Options
-from cardiocal.io import atomic_path, read_csv_columns
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MarkerView, marker_reference
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.markers import TruthApexMotion, frame_times, rig_from_truth
+from cardiocal.synth.truth_run_files import TRUTH_RUN_DIR, read_positions_csv, write_positions_csv
 
-#: the shipped truth run, next to data/truth/truth.yaml (``cardiocal synth`` uses the one next to its ``--truth``)
-TRUTH_RUN_DIR = Path(__file__).resolve().parents[3] / "data" / "truth" / "truth_run"
+__all__ = ["TRUTH_RUN_DIR", "read_positions_csv", "write_positions_csv"]
 
 
 def truth_motion_table(
@@ -154,26 +152,6 @@ def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarra
             for k in range(solution.times.size)
         ]
     ), keep
-
-
-def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.ndarray]) -> None:
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["time_s", "marker", "x_mm", "y_mm", "z_mm"])
-        for marker, xyz in sorted(positions.items()):
-            for time_s, (x, y, z) in zip(frames, xyz):
-                writer.writerow([f"{time_s:.4f}", marker, f"{x:.5f}", f"{y:.5f}", f"{z:.5f}"])
-
-
-def read_positions_csv(path: Path) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    columns = read_csv_columns(path, numeric=("time_s", "marker", "x_mm", "y_mm", "z_mm"))
-    markers = columns["marker"].astype(int)
-    positions = {
-        int(m): np.stack([columns[k][markers == m] for k in ("x_mm", "y_mm", "z_mm")], axis=1)
-        for m in np.unique(markers)
-    }
-    first = int(np.unique(markers)[0])
-    return columns["time_s"][markers == first], positions
 
 
 def truth_mesh(
