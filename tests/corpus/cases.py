@@ -776,6 +776,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     """Apply the case to a copy of data/raw (or of the config) in ``folder``, run its entry point
     on it, an earlier result (:data:`PREVIOUS_RESULT`) at the path of its output, and return the
     error line and the output paths of an entry point that writes (none for a reader). Raises AssertionError if no InputError is raised."""
+    from cardiocal.calibrate.cavity import check_cavity_config
     from cardiocal.calibrate.fiber import check_fiber_settings
     from cardiocal.calibrate.papillary_data import read_papillary
     from cardiocal.calibrate.pv_data import read_pv_loop
@@ -787,7 +788,6 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     from cardiocal.io import check_config
     from cardiocal.motion import run_fit_apex_motion
     from cardiocal.motion.stage import check_motion_settings
-    from cardiocal.reduced.cavity0d import check_cavity_settings
 
     raw = folder / "raw"
     shutil.copytree(RAW, raw)
@@ -806,7 +806,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
             check_candidates(changed, "config")
             check_fiber_settings(changed, "config")
             check_motion_settings(changed, "config")
-            check_cavity_settings(changed, "config")
+            check_cavity_config(changed, "config")
             run_fit_apex_motion(
                 raw / MARKERS, raw / CAMERAS, folder / "out" / "motion.h5", "A", changed["motion"]
             )

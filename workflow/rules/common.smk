@@ -5,12 +5,12 @@ import os
 from pathlib import Path
 
 import cardiocal
+from cardiocal.calibrate.cavity import check_cavity_config
 from cardiocal.calibrate.fiber import check_fiber_settings
 from cardiocal.discrepancy import check_candidates
 from cardiocal.errors import InputError
 from cardiocal.io.tables import defining_file
 from cardiocal.motion.stage import check_motion_settings
-from cardiocal.reduced.cavity0d import check_cavity_settings
 from cardiocal.provenance import script_source_hash
 
 RAW = Path(config["data_dir"])
@@ -31,7 +31,7 @@ try:
     check_candidates(config)
     check_fiber_settings(config)
     check_motion_settings(config)
-    check_cavity_settings(config)
+    check_cavity_config(config)
 except InputError as error:  # name the config file that set the key
     raise InputError(
         defining_file(error.field, CONFIG_FILES), error.field, error.problem

@@ -34,7 +34,7 @@ from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.laws import MuscleLaw
-from cardiocal.reduced.cavity0d import CavityResult, run_cavity
+from cardiocal.reduced.cavity0d import CavityResult, check_cavity_settings, run_cavity
 
 #: whitened residual of every sample at a trial point whose simulation reaches no periodic beat
 FAILED_RESIDUAL_SDS = 1.0e3
@@ -107,6 +107,14 @@ def check_pv_calibration_settings(section: Mapping[str, Any], source=None) -> No
                 f"{key}.bounds.{name}",
                 f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g}",
             )
+
+
+def check_cavity_config(config: Mapping[str, Any], source=None) -> None:
+    """Before any work: the 0D model's settings
+    (:func:`cardiocal.reduced.cavity0d.check_cavity_settings`) and the PV-loop calibration's
+    (:func:`check_pv_calibration_settings`). One-line InputError naming the key."""
+    check_cavity_settings(dict(config), source)
+    check_pv_calibration_settings(config["cavity0d"], source)
 
 
 def initial_values(section: Mapping[str, Any], recording: PVRecording | None) -> dict[str, float]:

@@ -1004,9 +1004,8 @@ def check_cavity_settings(config: dict, source=None) -> None:
     """Before any work (the workflow calls it before the first job): the config's ``cavity0d``
     section builds a sphere, valves, a Windkessel and a periodic atrial pressure, and its
     magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`), its time step resolves the beat
-    (:data:`MIN_BEAT_STEPS`) and its PV-loop calibration names known parameters with bounds around
-    their initial values (:func:`cardiocal.calibrate.cavity.check_pv_calibration_settings`). One-line :class:`InputError`
-    naming the key."""
+    (:data:`MIN_BEAT_STEPS`). One-line :class:`InputError` naming the key. (The PV-loop
+    calibration's settings are checked with these by :func:`cardiocal.calibrate.cavity.check_cavity_config`.)"""
     section = config["cavity0d"]
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
     check_circulation(windkessel, valves, atrial, float(section["period_s"]), source)
@@ -1034,9 +1033,6 @@ def check_cavity_settings(config: dict, source=None) -> None:
                 f"cavity0d.{key}",
                 f"{value:.3g} {unit} is outside {low:g}-{high:g}, the range of a heart ({mistake})",
             )
-    from cardiocal.calibrate.cavity import check_pv_calibration_settings
-
-    check_pv_calibration_settings(section, source)
 
 
 def run_cavity(
