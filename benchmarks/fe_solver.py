@@ -75,7 +75,7 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
     force, moment = reaction(solution, "top")
     ccx = {}
     if calculix:
-        from cardiocal.fe.calculix import run_calculix
+        from cardiocal.verification.calculix import run_calculix
 
         result = run_calculix(problem, 1.0, 10.0, "top", increments=10)
         x = (

@@ -3,10 +3,10 @@
 Each (problem, level) runs in a fresh Python process so that its peak resident memory
 (``ru_maxrss``) is its own; the wall time (inside that process, after the imports) includes
 meshing, the fibre field and the solve. Default: each problem at its converged mesh (the last
-level of :data:`cardiocal.fe.land2015.LEVELS`); ``--levels`` gives others, ``--study`` every level
+level of :data:`cardiocal.verification.land2015.LEVELS`); ``--levels`` gives others, ``--study`` every level
 of LEVELS. With ``--record`` each finished run is added to a JSON record at once (an interrupted
 study keeps its finished levels; a rerun of a level replaces its entry), and ``--out`` then writes
-the verification outputs (land2015.json, csv, png; :func:`cardiocal.fe.land2015.write_study`) from
+the verification outputs (land2015.json, csv, png; :func:`cardiocal.verification.land2015.write_study`) from
 the record's runs on the LEVELS meshes, as ``cardiocal verify land2015`` does in one process.
 
     OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/land2015.py
@@ -27,7 +27,7 @@ from pathlib import Path
 
 CHILD = r"""
 import json, resource, sys
-from cardiocal.fe import land2015
+from cardiocal.verification import land2015
 problem, level = int(sys.argv[1]), float(sys.argv[2])
 row = land2015.study_row(land2015.run(problem, level))
 row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -70,8 +70,8 @@ def record(path: Path, row: dict, library: str) -> None:
 
 
 def main() -> None:
-    from cardiocal.fe import land2015
     from cardiocal.provenance import script_source_hash
+    from cardiocal.verification import land2015
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", nargs="+", type=int, default=[1, 2, 3])

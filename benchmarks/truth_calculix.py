@@ -7,7 +7,7 @@ Run (CalculiX from Debian: ``apt-get install calculix-ccx``):
 The shipped marker positions (``data/truth/truth_run/case_X_positions.csv``) are this project's
 solver on the exact shape at ``truth_run.element_size_mm``: mixed P2/P1 elements, exact
 incompressibility, the base spring and the apex glue as consistent face matrices. This solves the
-same mesh, material, drive and springs with CalculiX (:func:`cardiocal.fe.calculix.run_calculix_states`):
+same mesh, material, drive and springs with CalculiX (:func:`cardiocal.verification.calculix.run_calculix_states`):
 displacement-only C3D10 elements with a bulk modulus of 1000 mu, the springs lumped to the nodes
 (SPRING1 to ground at the base, SPRING2 to driven anchor nodes at the apex), one step a time
 point, each from the previous state (a hyperelastic, quasi-static body: the state at a time does
@@ -31,7 +31,6 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
     import yaml
 
     from cardiocal.fe import NeoHookean, Options
-    from cardiocal.fe.calculix import run_calculix_states
     from cardiocal.fe.post import interpolate_p2, locate
     from cardiocal.fe.solver import Problem
     from cardiocal.phantom.drive import BaseSupport
@@ -42,6 +41,7 @@ def calculix_case(case: str, times: list[float], increments: int, threads: int) 
         truth_mesh,
         truth_motion_table,
     )
+    from cardiocal.verification.calculix import run_calculix_states
 
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     settings = truth["truth_run"]

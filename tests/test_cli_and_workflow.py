@@ -170,7 +170,7 @@ def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(
     replaces its own files freely."""
     import json
 
-    from cardiocal.fe import verify
+    from cardiocal.verification import verify
 
     def standin(folder):
         path = folder / "standin.json"

@@ -111,3 +111,17 @@ def test_no_pipeline_module_or_script_imports_the_phantoms_truth():
         if any(t.startswith("cardiocal.synth") for t in imported(path))
     ]
     assert offenders == []
+
+
+def test_the_solver_package_sits_below_its_verification_the_meshes_and_the_plots():
+    """cardiocal.fe imports nothing of cardiocal.verification (the exact solutions, CalculiX, Land
+    2015 above it), cardiocal.mesh or cardiocal.plots."""
+    graph = import_graph()
+    upward = {
+        (name, target)
+        for name, targets in graph.items()
+        if name.startswith("cardiocal.fe")
+        for target in targets
+        if target.startswith(("cardiocal.verification", "cardiocal.mesh", "cardiocal.plots"))
+    }
+    assert upward == set()

@@ -49,8 +49,8 @@ def _synth(args: argparse.Namespace) -> None:
 
 
 def _verify(args: argparse.Namespace) -> None:
-    from cardiocal.fe import verify
     from cardiocal.io.manifest import write_staged
+    from cardiocal.verification import verify
 
     names = args.name or list(verify.VERIFICATIONS)
     unknown = [name for name in names if name not in verify.VERIFICATIONS]

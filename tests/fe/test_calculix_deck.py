@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from cardiocal.fe import NeoHookean, Options, Spring
-from cardiocal.fe.calculix import spring_node_weights_mm2, write_states_deck
 from cardiocal.fe.solver import Problem
 from cardiocal.mesh import primitives
+from cardiocal.verification.calculix import spring_node_weights_mm2, write_states_deck
 
 
 @pytest.fixture(scope="module")

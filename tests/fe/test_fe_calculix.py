@@ -12,11 +12,12 @@ import subprocess
 import numpy as np
 import pytest
 
-from cardiocal.fe import NeoHookean, PrescribedDisplacement, RivlinExtensionTorsion
-from cardiocal.fe.calculix import run_calculix
+from cardiocal.fe import NeoHookean, PrescribedDisplacement
 from cardiocal.fe.solver import Problem
-from cardiocal.fe.verify import VERIFICATIONS
 from cardiocal.mesh import primitives
+from cardiocal.verification import RivlinExtensionTorsion
+from cardiocal.verification.calculix import run_calculix
+from cardiocal.verification.verify import VERIFICATIONS
 
 pytestmark = pytest.mark.slow
 
@@ -95,9 +96,9 @@ def test_calculix_agrees_with_this_solver_on_a_spring_bed_and_a_glued_plate(ccx)
     slips differ by 13 %: the glue's boundary layer, mu / k = 0.18 mm, is far below 5 mm elements,
     and a lumped and a consistent spring resolve it differently)."""
     from cardiocal.fe.boundary import Spring
-    from cardiocal.fe.calculix import run_calculix_states
     from cardiocal.fe.post import interpolate_p2, locate
     from cardiocal.fe.solver import boundary_facets
+    from cardiocal.verification.calculix import run_calculix_states
 
     points = np.array(
         [

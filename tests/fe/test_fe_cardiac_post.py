@@ -120,7 +120,7 @@ def test_sampling_a_field_away_from_its_quadrature_points(beam_mesh, fibres):
     q = np.array([0, 1, 3])
     points = X[:, cells, q] + 1e-3
     np.testing.assert_array_equal(fibres.sample(points, cells, X).data[:, 0], fibres.data[cells, q])
-    from cardiocal.fe.land2015 import ellipsoid_mesh
+    from cardiocal.verification.land2015 import ellipsoid_mesh
 
     mesh = ellipsoid_mesh(0.5)
     field = ellipsoid_fibres(mesh, 2)

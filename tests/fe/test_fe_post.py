@@ -8,7 +8,6 @@ from cardiocal.errors import InputError
 from cardiocal.fe import (
     NeoHookean,
     PrescribedDisplacement,
-    RivlinExtensionTorsion,
     cavity_volume,
     cylindrical_components,
     evaluate,
@@ -19,6 +18,7 @@ from cardiocal.fe import (
     write_xdmf,
 )
 from cardiocal.io import Meta
+from cardiocal.verification import RivlinExtensionTorsion
 
 EXACT = RivlinExtensionTorsion(10.0, 20.0, 30.0, 1.2, np.deg2rad(20.0) / 30.0, inner_radius_mm=10.0)
 

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from cardiocal.fe import RivlinExtensionTorsion
-from cardiocal.fe.verify import VERIFICATIONS
+from cardiocal.verification import RivlinExtensionTorsion
+from cardiocal.verification.verify import VERIFICATIONS
 
 
 def test_tube_solution_reduces_to_the_solid_cylinder():

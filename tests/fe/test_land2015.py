@@ -5,7 +5,7 @@ refinement study of ``cardiocal verify land2015``.
 Reference values: the Simula-FEniCS entry of the benchmark (S. Pezzuto), finest level of
 ``summary_results.txt`` in github.com/finsberg/mechbench (problem 1 P2 ndiv 16: endpoint z
 4.1690 mm; problem 2 axisymmetric P2 ndiv 64: apex z -26.612 / -28.279 mm, volume 10734.34 mm^3;
-problem 3: -12.347 / -15.452 mm, 1795.89 mm^3), :data:`cardiocal.fe.land2015.REFERENCE`.
+problem 3: -12.347 / -15.452 mm, 1795.89 mm^3), :data:`cardiocal.verification.land2015.REFERENCE`.
 """
 
 import json
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from cardiocal.fe import land2015
 from cardiocal.fe.assembly import MixedSpace
+from cardiocal.verification import land2015
 
 REF = land2015.REFERENCE
 
@@ -210,7 +210,7 @@ def test_refinement_study_converges_to_the_reference(tmp_path):
     """``cardiocal verify land2015``: every quantity changes by less than 0.05 mm (volumes: the same
     relative to the cavity size) over the last refinement, the changes shrink, and the converged
     values agree with the reference to within the benchmark's spread (0.1 mm, 0.5 % volume)."""
-    from cardiocal.fe.verify import land2015 as verify_land2015
+    from cardiocal.verification.verify import land2015 as verify_land2015
 
     payload = json.loads(verify_land2015(tmp_path).read_text())
     for problem in ("p1", "p2", "p3"):

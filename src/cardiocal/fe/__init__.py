@@ -28,7 +28,6 @@ Public API
     results:     reaction, evaluate (locate: once for many steps), point_sensitivities,
                  element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf
-    exact:       RivlinExtensionTorsion (extension + torsion of a cylinder or tube)
 """
 
 from cardiocal.fe.boundary import (
@@ -40,7 +39,6 @@ from cardiocal.fe.boundary import (
     piecewise_linear,
 )
 from cardiocal.fe.cardiac_laws import ActiveStress, CardiacModel, Guccione, HolzapfelOgden
-from cardiocal.fe.exact import RivlinExtensionTorsion
 from cardiocal.fe.fibres import FibreField, TruncatedEllipsoid, ellipsoid_fibres, uniform_fibres
 from cardiocal.fe.materials import Gent, MooneyRivlin, NeoHookean, Yeoh
 from cardiocal.fe.post import (
@@ -79,7 +77,6 @@ __all__ = [
     "Pressure",
     "Problem",
     "RigidMotion",
-    "RivlinExtensionTorsion",
     "Sensitivities",
     "Solution",
     "Spring",

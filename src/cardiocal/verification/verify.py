@@ -1,7 +1,7 @@
 """Solver verifications run by ``cardiocal verify``: each writes ``<out_dir>/<name>.json``.
 
 ``rivlin``: the solid neo-Hookean cylinder under combined extension and torsion with Rivlin's
-exact displacement on both end faces and a free lateral surface (:mod:`cardiocal.fe.exact`),
+exact displacement on both end faces and a free lateral surface (:mod:`cardiocal.verification.exact`),
 solved on a sequence of curved P2 meshes. Reported: the axial force and torque on the top face
 against the closed form, the relative L2 displacement error, and the observed convergence rate
 of the L2 error (P2 displacements: 3 expected) for ``h_eff = (V / n_elements)^(1/3)``.
@@ -10,10 +10,10 @@ of the L2 error (P2 displacements: 3 expected) for ``h_eff = (V / n_elements)^(1
 50 mm, stretch 1.2, twist 20 degrees), both lateral surfaces free, at h = 5, 3 mm.
 
 ``calculix``: the tube with the phantom's kind of loading (base fixed, the other end turned and
-pulled) against CalculiX on the same mesh (:mod:`cardiocal.fe.calculix`; needs ``ccx``).
+pulled) against CalculiX on the same mesh (:mod:`cardiocal.verification.calculix`; needs ``ccx``).
 
 ``land2015``: the three problems of the Land et al. (2015) cardiac-mechanics benchmark (Guccione
-law with fibres, active stress, follower pressure; :mod:`cardiocal.fe.land2015`) on a sequence
+law with fibres, active stress, follower pressure; :mod:`cardiocal.verification.land2015`) on a sequence
 of meshes: ``land2015.json`` (the issue's keys at the finest mesh, dofs, the study and its
 convergence, the reference values and their source), ``land2015_convergence.csv`` and ``.png``.
 """
@@ -29,12 +29,12 @@ import numpy as np
 from skfem import CellBasis, ElementTetP2
 
 from cardiocal.fe.boundary import BoundaryCondition, Fixed, PrescribedDisplacement, RigidMotion
-from cardiocal.fe.exact import RivlinExtensionTorsion
 from cardiocal.fe.materials import NeoHookean
 from cardiocal.fe.post import reaction
 from cardiocal.fe.solver import Options, Problem, Solution, solve_quasistatic
 from cardiocal.io import Meta, write_json
 from cardiocal.mesh import primitives
+from cardiocal.verification.exact import RivlinExtensionTorsion
 
 
 @dataclass(frozen=True)
@@ -178,7 +178,7 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
     this solver (exactly incompressible) against CalculiX C3D10 (K = 1000 mu) on the same mesh;
     writes ``calculix.json`` with both reactions and the largest displacement difference.
     """
-    from cardiocal.fe.calculix import run_calculix
+    from cardiocal.verification.calculix import run_calculix
 
     mu = 10.0
     bcs: list[BoundaryCondition] = [
@@ -233,8 +233,8 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
 
 
 def land2015(out_dir: Path) -> Path:
-    """Land et al. 2015 problems 1-3 on the refinement levels of :data:`cardiocal.fe.land2015.LEVELS`."""
-    from cardiocal.fe import land2015 as benchmark
+    """Land et al. 2015 problems 1-3 on the refinement levels of :data:`cardiocal.verification.land2015.LEVELS`."""
+    from cardiocal.verification import land2015 as benchmark
 
     rows = [
         benchmark.study_row(r)
