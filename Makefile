@@ -25,7 +25,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests workflow/scripts benchmarks
 	$(BIN)/ruff check src tests workflow/scripts benchmarks
 	$(BIN)/mypy
-	$(BIN)/snakefmt --check Snakefile workflow/rules
+	$(BIN)/snakefmt --check workflow/Snakefile workflow/rules
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''

@@ -1,4 +1,4 @@
-# cardiocal configuration. Every parameter of the workflow lives here; config/schema.yaml
+# cardiocal configuration. Every parameter of the workflow lives here; workflow/schemas/config.schema.yaml
 # validates it and documents each key. Units are in the key names.
 
 # Measured data (the shipped folder is a digital phantom written by `cardiocal synth`;

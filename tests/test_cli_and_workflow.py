@@ -52,7 +52,7 @@ def test_synth_matches_the_shipped_data(tmp_path, repo_root):
 
 def test_rules_are_snakefmt_formatted(repo_root):
     result = subprocess.run(
-        [sys.executable, "-m", "snakefmt", "--check", "Snakefile", "workflow/rules"],
+        [sys.executable, "-m", "snakefmt", "--check", "workflow/Snakefile", "workflow/rules"],
         cwd=repo_root,
         capture_output=True,
         text=True,

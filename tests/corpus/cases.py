@@ -802,7 +802,7 @@ def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
         if case.fmt == "config":
             changed = copy.deepcopy(config)
             case.edit(changed)
-            check_config(changed, REPO / "config" / "schema.yaml", ["config"])
+            check_config(changed, REPO / "workflow" / "schemas" / "config.schema.yaml", ["config"])
             check_candidates(changed, "config")
             check_fiber_settings(changed, "config")
             check_motion_settings(changed, "config")

@@ -1,6 +1,6 @@
 """The config schema is strict (issue 23): a misspelt key is an error naming it, before any work.
 
-Every object of config/schema.yaml says ``additionalProperties: false``, so a key the workflow does
+Every object of workflow/schemas/config.schema.yaml says ``additionalProperties: false``, so a key the workflow does
 not read (a typo, whose value would silently have no effect) is refused with one line naming the
 dotted key and the closest known one. The shipped config and its overlays (the paper preset, the
 workflow tests' cheap config) validate.
@@ -18,7 +18,7 @@ from cardiocal.errors import InputError
 from cardiocal.io import check_config, schema_error
 
 REPO = Path(__file__).resolve().parents[2]
-SCHEMA = REPO / "config" / "schema.yaml"
+SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 
 
 def merged(base: dict, overlay: dict) -> dict:

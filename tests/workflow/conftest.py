@@ -25,7 +25,6 @@ def copy_workflow(destination: Path, source: Path = REPO) -> Path:
         shutil.copytree(
             source / folder, destination / folder, ignore=shutil.ignore_patterns("__pycache__")
         )
-    shutil.copy2(source / "Snakefile", destination / "Snakefile")
     (destination / "tests" / "workflow").mkdir(parents=True)
     for name in ("cheap_config.yaml", "cheap_sweep.tsv"):
         shutil.copy2(

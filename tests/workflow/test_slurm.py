@@ -89,7 +89,6 @@ def copy_of_repository(destination: Path) -> Path:
     """The workflow and its raw data, without the developer's results/."""
     for folder in ("config", "workflow", "data/raw", "profiles"):
         shutil.copytree(REPO / folder, destination / folder)
-    shutil.copy2(REPO / "Snakefile", destination / "Snakefile")
     return destination
 
 

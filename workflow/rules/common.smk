@@ -18,7 +18,7 @@ RESULTS = Path(config["results_dir"])
 CASES = list(config["cases"])
 # the cases with a tagged-MRI series (rule bsdir_strain, the phantom discrepancy's strain witness)
 TAGGED_CASES = [case for case in CASES if config["cases"][case].get("tagged")]
-SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
+SCRIPTS = Path(workflow.basedir) / "scripts"
 # memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
 RULE_RESOURCES = config["rule_resources"]
 # the config files this run reads, as a user's error message names them
