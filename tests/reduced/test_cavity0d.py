@@ -416,3 +416,19 @@ def test_the_cavity_store_names_a_missing_or_poisoned_trace(quick, tmp_path):
     record.write(tmp_path / "nan.h5", tmp_path / "nan.json", Meta(params=section))
     with pytest.raises(InputError, match=r"nan.h5: volume_m3: must be a finite 1-D series"):
         CavityRecord.read(tmp_path / "nan.h5", tmp_path / "nan.json")
+
+
+def test_the_rest_state_balances_the_pressure_or_says_there_is_none(quick):
+    """The passive sphere's rest state at the atrial pressure balances it (wall plus restraint
+    pressure equal to it); a pressure no state between the stress-free and the doubled radius holds
+    (here a suction) is a one-line ConvergenceError, which a fit treats as a set it cannot run."""
+    from cardiocal.reduced.cavity0d import cavity_from_config, rest_displacement_m
+
+    section, law = quick
+    sphere = cavity_from_config(section)[0]
+    y = rest_displacement_m(law, sphere, 300.0)
+    assert 0.0 < y < sphere.radius_m
+    assert float(static_pressure(law, sphere, y)) == pytest.approx(300.0, rel=1e-9)
+    with pytest.raises(ConvergenceError, match="no rest state of the passive sphere") as error:
+        rest_displacement_m(law, sphere, -50.0)
+    assert "\n" not in str(error.value)

@@ -832,6 +832,23 @@ def distal_newton_shift(
     return (end_pa - start_pa) * q / (1.0 - q)
 
 
+def rest_displacement_m(law: MuscleLaw, sphere: Sphere, pressure_pa: float) -> float:
+    """The passive sphere's radial displacement at rest under ``pressure_pa`` (the beat's start),
+    between 0 and R0 (a volume 8 times the stress-free one). A law or restraint that holds the
+    pressure in no such state (e.g. a passive scale near zero with a pressure that never balances)
+    raises :class:`ConvergenceError`, which a fit treats as a parameter set it cannot run."""
+
+    def balance(y: float) -> float:
+        return float(static_pressure(law, sphere, y) + sphere.external_pressure_pa(y) - pressure_pa)
+
+    low, high = balance(0.0), balance(sphere.radius_m)
+    if not (np.isfinite(low) and np.isfinite(high)) or low * high > 0:
+        raise ConvergenceError(
+            f"0D cavity: no rest state of the passive sphere at the atrial pressure {pressure_pa:.4g} Pa (wall pressure minus it {low:.4g} Pa at the stress-free radius, {high:.4g} Pa at twice it)"
+        )
+    return float(brentq(balance, 0.0, sphere.radius_m))
+
+
 def _cycles(
     law,
     sphere,
@@ -850,11 +867,7 @@ def _cycles(
     check_circulation(windkessel, valves, atrial, period_s, source)
     law = dataclasses.replace(law, activation=PeriodicActivation(law.activation, period_s))
     pat0 = float(atrial(0.0))
-    y0 = brentq(
-        lambda y: static_pressure(law, sphere, y) + sphere.external_pressure_pa(y) - pat0,
-        0.0,
-        sphere.radius_m,
-    )
+    y0 = rest_displacement_m(law, sphere, pat0)
     e0 = 0.5 * ((1.0 + y0 / sphere.radius_m) ** 2 - 1.0)
     w0, _ = law.relaxation.m0(np.array([[e0]]))
     context = TwitchContext(np.array([np.nan]), np.array([np.nan]), np.array([e0]))
