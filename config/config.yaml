@@ -204,6 +204,7 @@ discrepancy_cavity0d:
     - circulation.Cd_m3_per_pa
     - atrial_pressure_scale
     - volume_drift_m3_per_s
+  free_volume_shift_bounds: [-0.4, 0.4]   # the restraint's free volume, as a shift of cavity0d.pericardial_restraint.free_volume_m3
   candidate_bounds:             # [lower, upper] of each candidate's parameter (must contain 0)
     pericardial_restraint: [0.0, 5.0e+4]     # stiffness_pa (Pa)
     mitral_regurgitation: [0.0, 1.0e-8]      # regurgitant_conductance_m3_per_pa_s (m3/(Pa s))

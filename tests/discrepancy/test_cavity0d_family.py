@@ -38,13 +38,13 @@ def test_every_candidate_at_zero_is_the_baseline(problem):
     base = np.array([p.initial for p in problem.base_parameters])
     baseline = problem.residuals(base, None, np.zeros(0), problem.conditions)
     for name, candidate in problem.candidates.items():
-        at_zero = problem.residuals(base, candidate, np.zeros(1), problem.conditions)
+        at_zero = problem.residuals(base, candidate, np.zeros(candidate.size), problem.conditions)
         assert at_zero.keys() == baseline.keys()
         for key in baseline:
             np.testing.assert_array_equal(at_zero[key], baseline[key], err_msg=name)
-        moved = problem.residuals(
-            base, candidate, np.array([candidate.parameters[0].typical]), problem.conditions
-        )
+        first = np.zeros(candidate.size)
+        first[0] = candidate.parameters[0].typical
+        moved = problem.residuals(base, candidate, first, problem.conditions)
         change = max(float(np.max(np.abs(moved[key] - baseline[key]))) for key in baseline)
         assert change > 0.3 * min(problem.noise_sd.values()), name
 
@@ -111,8 +111,26 @@ def test_the_registry_holds_each_candidate_once_with_the_baseline_inside_its_bou
     candidates = cavity_candidates()
     assert set(candidates) == {"pericardial_restraint", "mitral_regurgitation", "viscous_wall"}
     for candidate in candidates.values():
-        (parameter,) = candidate.parameters
+        parameter = candidate.parameters[0]  # the candidate's strength, one-sided from 0
         assert parameter.lower == 0.0 < parameter.typical < parameter.upper and parameter.units
+    (_, shift) = candidates["pericardial_restraint"].parameters
+    assert shift.lower < shift.initial == 0.0 < shift.upper
+
+
+def test_a_restraint_at_zero_stiffness_is_the_baseline_whatever_its_free_volume(problem):
+    """The free-volume shift acts only through the stiffness: with none, any shift is the baseline;
+    with one, a smaller free volume restrains the filling more (a larger misfit change)."""
+    base = np.array([p.initial for p in problem.base_parameters])
+    baseline = problem.residuals(base, None, np.zeros(0), problem.conditions)
+    restraint = problem.candidates["pericardial_restraint"]
+    shifted = problem.residuals(base, restraint, np.array([0.0, -0.3]), problem.conditions)
+    assert all(np.array_equal(shifted[k], baseline[k]) for k in baseline)
+
+    def change(shift):
+        moved = problem.residuals(base, restraint, np.array([500.0, shift]), problem.conditions)
+        return sum(float(np.sum((moved[k] - baseline[k]) ** 2)) for k in baseline)
+
+    assert change(-0.2) > change(0.0) > 0.0
 
 
 def test_the_discovery_library_holds_each_channels_terms_on_its_own_series(problem):

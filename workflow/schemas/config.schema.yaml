@@ -200,6 +200,7 @@ properties:
       parameter_error: {type: string, enum: [refit, linearised], default: refit}
       folds: {type: integer, minimum: 2, default: 2, description: interleaved beats for held-out prediction}
       witness_windows: {type: integer, minimum: 3, default: 8, description: windows of the cycle taken as independent witnesses of model error}
+      free_volume_shift_bounds: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [-0.4, 0.4], description: "[lower, upper] of the pericardial restraint's free volume as a shift of cavity0d.pericardial_restraint.free_volume_m3"}
       steady_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, default: 1.0e-6, description: relative change over a beat that ends every run}
       max_cycles: {type: integer, minimum: 1, default: 150}
       base_parameters: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: names of cavity0d.calibration refitted with every candidate}
@@ -210,7 +211,7 @@ properties:
           pericardial_restraint: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
           mitral_regurgitation: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
           viscous_wall: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-    required: [significance, fit_top, bootstrap_samples, seed, max_nfev, tolerance, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery, x_scale, extra_starts, start_backtracking, difference_step, parameter_error, folds, witness_windows, steady_tolerance, max_cycles, base_parameters]
+    required: [significance, fit_top, bootstrap_samples, seed, max_nfev, tolerance, min_gain_percent, candidates, noise_tolerance, misfit_alpha, min_explained_fraction, discovery, x_scale, extra_starts, start_backtracking, difference_step, parameter_error, folds, witness_windows, free_volume_shift_bounds, steady_tolerance, max_cycles, base_parameters]
   cavity0d:
     type: object
     description: 0D ventricle (Caruel 2013 section 2.1, Fig 4)

@@ -36,8 +36,10 @@ Rd Cd = 6.6 s.
 
 Candidates (zero = baseline, :data:`DEFAULT_BOUNDS`):
 - ``pericardial_restraint``: a pericardial sac, P_ext = k ((V - V_f) / V_f)^2 above the free
-  volume V_f of config ``cavity0d.pericardial_restraint.free_volume_m3``
-  (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`);
+  volume V_f = V_ref (1 + free_volume_shift), V_ref of config
+  ``cavity0d.pericardial_restraint.free_volume_m3``
+  (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`; with the free volume fixed at V_ref a
+  sac that bites at a smaller volume was left unexplained in 4 of 8 evaluation cases);
 - ``mitral_regurgitation``: the closed mitral valve leaks back, Q = G_reg (Pv - Pat)
   (:class:`~cardiocal.reduced.cavity0d.Valves`);
 - ``viscous_wall``: the wall's passive viscosity is higher, eta + added_viscosity_pa_s in the
@@ -103,10 +105,22 @@ class CavityCandidate(Candidate):
 
 @dataclass(frozen=True)
 class PericardialRestraintCandidate(CavityCandidate):
-    """P_ext = stiffness_pa ((V - V_f) / V_f)^2 above V_f (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`)."""
+    """P_ext = stiffness_pa ((V - V_f) / V_f)^2 above V_f = V_ref (1 + free_volume_shift), V_ref the
+    config's ``cavity0d.pericardial_restraint.free_volume_m3``
+    (:class:`~cardiocal.reduced.cavity0d.PericardialRestraint`). With no stiffness the free volume
+    does nothing: any shift is the baseline."""
 
     def extend(self, section, law, values, extension):
-        return section, law, {**values, "pericardial_restraint.stiffness_pa": float(extension[0])}
+        reference = float(values["pericardial_restraint.free_volume_m3"])
+        return (
+            section,
+            law,
+            {
+                **values,
+                "pericardial_restraint.stiffness_pa": float(extension[0]),
+                "pericardial_restraint.free_volume_m3": reference * (1.0 + float(extension[1])),
+            },
+        )
 
 
 @dataclass(frozen=True)
@@ -146,10 +160,13 @@ def cavity_candidates(
     bounds: Mapping[str, Sequence[float]] | None = None,
     source: str | None = None,
     names: Sequence[str] | None = None,
+    free_volume_shift: tuple[float, float] = (-0.4, 0.4),
 ) -> dict[str, CavityCandidate]:
     """The registry of 0D candidates (module docstring), with bounds from ``bounds`` where given,
-    restricted to ``names`` (config ``discrepancy_cavity0d.candidates``; None: all). Unknown
-    names, an empty list and bounds that do not hold 0 raise a one-line InputError."""
+    restricted to ``names`` (config ``discrepancy_cavity0d.candidates``; None: all), the
+    restraint's free volume shifted within ``free_volume_shift`` of the config's (config
+    ``discrepancy_cavity0d.free_volume_shift_bounds``). Unknown names, an empty list and bounds
+    that do not hold 0 raise a one-line InputError."""
     bounds = dict(bounds or {})
     key = "discrepancy_cavity0d"
     if names is not None:
@@ -186,8 +203,11 @@ def cavity_candidates(
         registry(
             PericardialRestraintCandidate(
                 "pericardial_restraint",
-                "a pericardial sac restrains filling: an external pressure stiffness_pa ((V - V_f)/V_f)^2 above its free volume V_f",
-                (Parameter("stiffness_pa", "Pa", *limits["pericardial_restraint"], 0.0, 1.0e3),),
+                "a pericardial sac restrains filling: an external pressure stiffness_pa ((V - V_f)/V_f)^2 above its free volume V_f (the config's, shifted by free_volume_shift)",
+                (
+                    Parameter("stiffness_pa", "Pa", *limits["pericardial_restraint"], 0.0, 1.0e3),
+                    Parameter("free_volume_shift", "1", *free_volume_shift, 0.0, 0.05),
+                ),
             ),
             MitralRegurgitationCandidate(
                 "mitral_regurgitation",
@@ -221,6 +241,8 @@ class CavityDiscrepancySettings:
     candidates: tuple[str, ...] | None = None
     folds: int = 2
     witness_windows: int = 8
+    #: [lower, upper] of the pericardial restraint's free-volume shift (a fraction of the config's)
+    free_volume_shift_bounds: tuple[float, float] = (-0.4, 0.4)
     steady_tolerance: float = 1e-6
     max_cycles: int = 120
     selection: Settings = Settings()
@@ -256,7 +278,14 @@ class CavityDiscrepancySettings:
             low, high = (float(v) for v in value)
             candidate_bounds[name] = (low, high)
         candidates = tuple(section["candidates"])
-        cavity_candidates(candidate_bounds, source, candidates)
+        low, high = (float(v) for v in section["free_volume_shift_bounds"])
+        if not low < 0.0 < high or low <= -1.0:
+            raise InputError(
+                source,
+                f"{key}.free_volume_shift_bounds",
+                f"[{low:g}, {high:g}] must hold 0 (the config's free volume) and stay above -1",
+            )
+        cavity_candidates(candidate_bounds, source, candidates, (low, high))
         folds, windows = int(section["folds"]), int(section["witness_windows"])
         if windows < 3:
             raise InputError(
@@ -272,6 +301,7 @@ class CavityDiscrepancySettings:
             candidates=candidates,
             folds=folds,
             witness_windows=windows,
+            free_volume_shift_bounds=(low, high),
             steady_tolerance=float(section["steady_tolerance"]),
             max_cycles=int(section["max_cycles"]),
             selection=Settings(
@@ -334,7 +364,11 @@ class CavityProblem:
             )
             for name, (low, high) in settings.base_parameters.items()
         )
-        self.candidates = cavity_candidates(settings.candidate_bounds, names=settings.candidates)
+        self.candidates = cavity_candidates(
+            settings.candidate_bounds,
+            names=settings.candidates,
+            free_volume_shift=settings.free_volume_shift_bounds,
+        )
         period = recording.period_s
         beat = np.floor((recording.time_s - recording.first_beat_s) / period).astype(int) + 1
         window = np.minimum(
@@ -484,12 +518,15 @@ class CavityAnalysis:
         text = f"{self.what_is_wrong()}; {a.verdict_words()}"
         if a.extended is None:
             return text + "."
-        (parameter,) = a.extension_parameters()
         assert a.gain_ci95 is not None
         low, high = a.gain_ci95
+        values = "; ".join(
+            f"{p['name']} = {p['value']:.4g} {p['units']}, 95 % interval {p['ci95'][0]:.4g} to {p['ci95'][1]:.4g} "
+            f"(noise only ± {p['standard_error']:.2g})"
+            for p in a.extension_parameters()
+        )
         return text + (
-            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
-            f"({a.extended.uncertainty_label}; noise only ± {parameter['standard_error']:.2g}), "
+            f"; {values} ({a.extended.uncertainty_label}), "
             f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
         )
 
