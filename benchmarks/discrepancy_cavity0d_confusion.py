@@ -1,7 +1,7 @@
 """Confusion table of the 0D discrepancy stage on hidden effects written independently of it (issue 21).
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_cavity0d_confusion.py [--jobs 2]``
-Each seed (default: the evaluation seeds 9400-9439 of :mod:`cardiocal.synth.cavity_effects`, 8 a
+Each seed (default: the evaluation seeds 9500-9539 of :mod:`cardiocal.synth.cavity_effects`, 8 a
 kind: none, the three candidates' physics in forms of the generator's own, the late atrial kick
 that no candidate has) writes the PV recording of another ventricle with its effect, integrated by
 the independent event-driven code, and the oracle (tests/discrepancy/hidden_cavity0d.py) runs it as
@@ -50,8 +50,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--first-seed", type=int, default=9400)
-    parser.add_argument("--last-seed", type=int, default=9439)
+    parser.add_argument("--first-seed", type=int, default=9500)
+    parser.add_argument("--last-seed", type=int, default=9539)
     parser.add_argument(
         "--jobs",
         type=int,

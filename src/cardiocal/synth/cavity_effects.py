@@ -31,7 +31,9 @@ and an effect that is *not* a candidate of the stage:
   atrial pressure curve has it (the model scales the curve's level only).
 
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and the stage;
-:data:`EVALUATION_SEEDS` (9400-9439, 8 a kind) are kept for the confusion table of a frozen method.
+:data:`EVALUATION_SEEDS` (9500-9539, 8 a kind) are kept for the confusion table of a frozen method.
+Seeds 9400-9439 were the evaluation seeds of a method whose pericardial restraint had a fixed free
+volume (it left 4 of 8 sacs unexplained): they are development seeds now.
 """
 
 from __future__ import annotations
@@ -66,7 +68,7 @@ CANDIDATE_KINDS = {
 }
 OUT_OF_LIST_KINDS = ("late_atrial_kick",)
 DEVELOPMENT_SEEDS = range(0, 100)
-EVALUATION_SEEDS = range(9400, 9440)
+EVALUATION_SEEDS = range(9500, 9540)
 
 #: factor within which the drawn ventricle's parameters lie either side of the config's (log-uniform)
 SPREAD = 1.25
