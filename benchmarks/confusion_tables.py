@@ -26,6 +26,8 @@ from cardiocal.synth import cavity_effects, papillary_effects, phantom_effects
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
+#: the candidate a hidden kind's physics belongs to, where the family names them differently
+CANDIDATE_OF = {"cavity0d": cavity_effects.CANDIDATE_KINDS}
 OUT_OF_LIST = {
     "phantom": phantom_effects.OUT_OF_LIST_KINDS,
     "fiber": papillary_effects.OUT_OF_LIST_KINDS,
@@ -109,10 +111,11 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         + [k for k in kinds if group(family, k) == "candidate"]
         + [k for k in OUT_OF_LIST[family] if k in kinds]
     )
+    candidate_of = CANDIDATE_OF.get(family, {})
     causes = list(
         dict.fromkeys(
             ["none"]
-            + [k for k in kinds if group(family, k) == "candidate"]
+            + [candidate_of.get(k, k) for k in kinds if group(family, k) == "candidate"]
             + ["unexplained"]
             + sorted({r["cause"] for r in rows})
         )
