@@ -20,6 +20,7 @@ rule simulate_cavity0d:
     params:
         cavity0d=config["cavity0d"],
         paper_law=config["fiber"]["law"],
+        configfiles=CONFIG_SOURCE,
         library=library("simulate_cavity0d"),
     script:
         "../scripts/simulate_cavity0d.py"
@@ -75,6 +76,7 @@ rule calibrate_cavity0d:
         runtime=10,
     params:
         cavity0d=config["cavity0d"],
+        configfiles=CONFIG_SOURCE,
         library=library("calibrate_cavity0d"),
     script:
         "../scripts/calibrate_cavity0d.py"

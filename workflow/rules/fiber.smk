@@ -18,6 +18,7 @@ rule calibrate_fiber:
         runtime=5,
     params:
         fiber=config["fiber"],
+        configfiles=CONFIG_SOURCE,
         library=library("calibrate_fiber"),
     script:
         "../scripts/calibrate_fiber.py"

@@ -19,7 +19,11 @@ law = law_from_config(
 )
 log.info("calibrating the 0D model on %.1f beats of %s", recording.beats, snakemake.input.loop)
 calibration = calibrate_pv_loop(
-    recording, section, law, PVCalibrationSettings.from_config(section), "config"
+    recording,
+    section,
+    law,
+    PVCalibrationSettings.from_config(section),
+    snakemake.params.configfiles,
 )
 record = PVCalibrationRecord.of(calibration, recording)
 meta = Meta(

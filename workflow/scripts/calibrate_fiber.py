@@ -12,7 +12,7 @@ fiber = dict(snakemake.params.fiber)
 data = read_papillary(snakemake.input.twitches, snakemake.input.specimen)
 result = calibrate(
     data,
-    law_from_config(fiber["law"], "config", "fiber.law"),
+    law_from_config(fiber["law"], snakemake.params.configfiles, "fiber.law"),
     CalibrationSettings.from_config(fiber),
 )
 meta = Meta(

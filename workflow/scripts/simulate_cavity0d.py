@@ -13,10 +13,10 @@ if snakemake.wildcards.set == "calibrated":
     law = law_from_config(read_json(source, finite=["law"])["law"], source, "law")
     inputs = (source,)
 else:
-    law = law_from_config(snakemake.params.paper_law, "config", "fiber.law")
+    law = law_from_config(snakemake.params.paper_law, snakemake.params.configfiles, "fiber.law")
     inputs = ()
 section = dict(snakemake.params.cavity0d)
-result = run_cavity(section, law, "config")
+result = run_cavity(section, law, snakemake.params.configfiles)
 meta = Meta(
     params={
         "cavity0d": section,
