@@ -62,7 +62,7 @@ import numpy as np
 from cardiocal.calibrate.cavity import PARAMETERS, model_beat, predicted
 from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
-from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.candidates import Candidate, Parameter, candidate_limits, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.selection import Analysis, Settings, analyse
 from cardiocal.discrepancy.verdict import VerdictSettings
@@ -167,37 +167,7 @@ def cavity_candidates(
     restraint's free volume shifted within ``free_volume_shift`` of the config's (config
     ``discrepancy_cavity0d.free_volume_shift_bounds``). Unknown names, an empty list and bounds
     that do not hold 0 raise a one-line InputError."""
-    bounds = dict(bounds or {})
-    key = "discrepancy_cavity0d"
-    if names is not None:
-        names = list(names)
-        if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
-            raise InputError(
-                source,
-                f"{key}.candidates",
-                f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}",
-            )
-    unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
-    if unknown:
-        raise InputError(
-            source,
-            f"{key}.candidate_bounds",
-            f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}",
-        )
-    limits = cast(
-        dict[str, tuple[float, float]],
-        {
-            name: tuple(float(v) for v in bounds.get(name, default))
-            for name, default in DEFAULT_BOUNDS.items()
-        },
-    )
-    for name, (low, high) in limits.items():
-        if not low <= 0.0 <= high or low == high:
-            raise InputError(
-                source,
-                f"{key}.candidate_bounds.{name}",
-                f"bounds must contain 0 (the baseline), got [{low}, {high}]",
-            )
+    limits = candidate_limits(DEFAULT_BOUNDS, bounds, names, "discrepancy_cavity0d", source)
     every = cast(
         dict[str, CavityCandidate],
         registry(

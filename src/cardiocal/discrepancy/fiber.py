@@ -63,7 +63,7 @@ from scipy.signal import savgol_filter
 
 from cardiocal.calibrate.fiber import parameter_units
 from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
-from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
+from cardiocal.discrepancy.candidates import Candidate, Parameter, candidate_limits, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import autocorrelation
 from cardiocal.discrepancy.selection import (
@@ -176,36 +176,7 @@ def fiber_candidates(
 ) -> dict[str, FiberCandidate]:
     """The registry of fibre candidates (module docstring), with bounds from ``bounds`` where given,
     restricted to ``names`` (config ``discrepancy_fiber.candidates``; None: all)."""
-    bounds = dict(bounds or {})
-    if names is not None:
-        names = list(names)
-        if not names or len(set(names)) != len(names) or set(names) - set(DEFAULT_BOUNDS):
-            raise InputError(
-                source,
-                "discrepancy_fiber.candidates",
-                f"expected a non-empty list of distinct names among {sorted(DEFAULT_BOUNDS)}, got {names}",
-            )
-    unknown = sorted(set(bounds) - set(DEFAULT_BOUNDS))
-    if unknown:
-        raise InputError(
-            source,
-            "discrepancy_fiber.candidate_bounds",
-            f"unknown candidate(s) {unknown}; known: {sorted(DEFAULT_BOUNDS)}",
-        )
-    limits = cast(
-        dict[str, tuple[float, float]],
-        {
-            name: tuple(float(v) for v in bounds.get(name, default))
-            for name, default in DEFAULT_BOUNDS.items()
-        },
-    )
-    for name, (low, high) in limits.items():
-        if not low <= 0.0 <= high or low == high:
-            raise InputError(
-                source,
-                f"discrepancy_fiber.candidate_bounds.{name}",
-                f"bounds must contain 0 (the baseline), got [{low}, {high}]",
-            )
+    limits = candidate_limits(DEFAULT_BOUNDS, bounds, names, "discrepancy_fiber", source)
     every = cast(
         dict[str, FiberCandidate],
         registry(
