@@ -37,9 +37,8 @@ from threadpoolctl import threadpool_info, threadpool_limits
 from cardiocal.calibrate.cavity import initial_values, model_beat
 from cardiocal.errors import ConvergenceError
 from cardiocal.muscle import law_from_config
-from cardiocal.muscle.batch import with_parameters
-from cardiocal.reduced.cavity0d import cavity_from_config, run_cavity
-from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+from cardiocal.reduced.cavity0d import run_cavity
+from cardiocal.synth.cavity_truth import event_cavity_from_config, simulate_event_loop
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 21
@@ -100,15 +99,7 @@ def speed(config, law) -> dict:
 
 def against_the_independent_code(config, law) -> dict:
     section = copy.deepcopy(config["cavity0d"])
-    sphere, valves, windkessel, atrial = cavity_from_config(section)
-    model = EventCavity(
-        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
-        sphere,
-        valves,
-        windkessel,
-        atrial,
-        float(section["period_s"]),
-    )
+    model = event_cavity_from_config(section, law)
     event, event_wall, event_cpu = timed(
         lambda: simulate_event_loop(
             model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6

@@ -19,11 +19,9 @@ from cardiocal.muscle import (
     SeriesElement,
     TwitchActivation,
 )
-from cardiocal.muscle.batch import with_parameters
 from cardiocal.muscle.config import law_from_config
 from cardiocal.reduced import Fiber
-from cardiocal.reduced.cavity0d import cavity_from_config
-from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+from cardiocal.synth.cavity_truth import event_cavity_from_config, simulate_event_loop
 
 
 def baseline_law() -> MuscleLaw:
@@ -81,15 +79,7 @@ def paper_beat(config):
     event-driven code (:mod:`cardiocal.synth.cavity_truth`, about 20 s)."""
     section = copy.deepcopy(config["cavity0d"])
     law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
-    sphere, valves, windkessel, atrial = cavity_from_config(section)
-    model = EventCavity(
-        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
-        sphere,
-        valves,
-        windkessel,
-        atrial,
-        float(section["period_s"]),
-    )
+    model = event_cavity_from_config(section, law)
     beat = simulate_event_loop(
         model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
     )

@@ -49,9 +49,8 @@ def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
     end-diastolic volume falls by 2 %, a hundred times the agreement)."""
     import dataclasses
 
-    from cardiocal.muscle.batch import with_parameters
     from cardiocal.reduced.cavity0d import PericardialRestraint, cavity_from_config
-    from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+    from cardiocal.synth.cavity_truth import event_cavity_from_config, simulate_event_loop
 
     section, law, free = paper_beat
     section = dict(
@@ -61,14 +60,7 @@ def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
     )
     sphere, valves, windkessel, atrial = cavity_from_config(section)
     assert sphere.restraint == PericardialRestraint(900.0, 1.1e-4)
-    model = EventCavity(
-        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
-        sphere,
-        valves,
-        windkessel,
-        atrial,
-        float(section["period_s"]),
-    )
+    model = event_cavity_from_config(section, law)
     event = simulate_event_loop(
         model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
     ).metrics()

@@ -219,21 +219,12 @@ def test_a_restrained_ventricle_is_calibrated_back_with_its_restraint(config, tm
     parameter within 3 standard errors of the truth and the misfit that of the noise; held at no
     restraint, the fit misses by far more than the noise."""
     from cardiocal.muscle.config import law_from_config
-    from cardiocal.reduced.cavity0d import cavity_from_config
-    from cardiocal.synth.cavity_truth import EventCavity, simulate_event_loop
+    from cardiocal.synth.cavity_truth import event_cavity_from_config, simulate_event_loop
 
     section = copy.deepcopy(config["cavity0d"])
     section["pericardial_restraint"] = {"stiffness_pa": 900.0, "free_volume_m3": 1.1e-4}
     law = law_from_config(config["fiber"]["law"], "config", "fiber.law")
-    sphere, valves, windkessel, atrial = cavity_from_config(section)
-    model = EventCavity(
-        with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])}),
-        sphere,
-        valves,
-        windkessel,
-        atrial,
-        float(section["period_s"]),
-    )
+    model = event_cavity_from_config(section, law)
     beat = simulate_event_loop(
         model, float(section["initial_arterial_pressure_pa"]), 1e-3, rtol=1e-6
     )

@@ -40,6 +40,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from cardiocal.muscle.batch import with_parameters
 from cardiocal.muscle.laws import SPHERICAL, MuscleLaw, TwitchContext
 from cardiocal.reduced.cavity0d import (
     PeriodicActivation,
@@ -47,6 +48,7 @@ from cardiocal.reduced.cavity0d import (
     Sphere,
     Valves,
     Windkessel,
+    cavity_from_config,
     static_pressure,
 )
 
@@ -111,6 +113,22 @@ class EventCavity:
     pericardium: Pericardium | None = None
     wall_drag: QuadraticWallDrag | None = None
     mitral_orifice: MitralOrifice | None = None
+
+
+def event_cavity_from_config(
+    section: dict,
+    law: MuscleLaw,
+    period_s: float | None = None,
+    source: str | None = None,
+    pericardium: Pericardium | None = None,
+) -> EventCavity:
+    """The event-driven ventricle of a ``cavity0d``-shaped section (geometry, valves, circulation,
+    atrial pressure, a pericardial restraint if it has one, and ``sigma0_pa``, which replaces
+    ``law``'s), beating with ``period_s`` (default: the section's ``period_s``)."""
+    sphere, valves, windkessel, atrial = cavity_from_config(section, source)
+    period = float(section["period_s"]) if period_s is None else float(period_s)
+    law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})
+    return EventCavity(law, sphere, valves, windkessel, atrial, period, pericardium)
 
 
 @dataclass(frozen=True)
@@ -192,11 +210,13 @@ class _Equations:
         y, v, par = s[0], s[1], s[6]
         flow = self.area(y) * v
         if phase == FILLING:
-            return float(self.m.atrial(t)) - self.m.valves.mitral_resistance_pa_s_m3 * flow
+            return (
+                float(self.m.atrial(t)) - self.m.valves.mitral_resistance_pa_s_m3 * self.area(y) * v
+            )
         leak = self.m.mitral_orifice
         if phase == EJECTION:
             if leak is None:
-                return par - self.m.valves.aortic_resistance_pa_s_m3 * flow
+                return par - self.m.valves.aortic_resistance_pa_s_m3 * self.area(y) * v
             pat, r_ao = float(self.m.atrial(t)), self.m.valves.aortic_resistance_pa_s_m3
             a, b, c = 1.0 / r_ao, 1.0 / np.sqrt(leak.k_pa_s2_m6), (pat - par) / r_ao + flow
             u = (-b + np.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)

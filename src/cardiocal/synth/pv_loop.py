@@ -24,30 +24,25 @@ import numpy as np
 import yaml
 
 from cardiocal.io import atomic_path
-from cardiocal.muscle.batch import with_parameters
 from cardiocal.muscle.config import law_from_config
-from cardiocal.reduced.cavity0d import cavity_from_config
-from cardiocal.synth.cavity_truth import EventCavity, EventLoop, Pericardium, simulate_event_loop
+from cardiocal.synth.cavity_truth import (
+    EventCavity,
+    EventLoop,
+    Pericardium,
+    event_cavity_from_config,
+    simulate_event_loop,
+)
 
 
 def truth_cavity(truth: dict[str, Any]) -> EventCavity:
     """The truth ventricle of ``truth['pv_loop']`` (module docstring)."""
     section = truth["pv_loop"]
     law = law_from_config(truth["papillary"]["law"], "data/truth/truth.yaml", "papillary.law")
-    law = with_parameters(law, {"crossbridge.sigma0_pa": float(section["sigma0_pa"])})
-    sphere, valves, windkessel, atrial = cavity_from_config(section, "data/truth/truth.yaml")
     pericardium = Pericardium(
         **{key: float(value) for key, value in section["pericardium"].items()}
     )
-    return EventCavity(
-        law,
-        sphere,
-        valves,
-        windkessel,
-        atrial,
-        60.0 / float(section["heart_rate_bpm"]),
-        pericardium,
-    )
+    period_s = 60.0 / float(section["heart_rate_bpm"])
+    return event_cavity_from_config(section, law, period_s, "data/truth/truth.yaml", pericardium)
 
 
 def simulate_truth(truth: dict[str, Any]) -> EventLoop:
