@@ -9,6 +9,7 @@ import numpy as np
 
 from cardiocal.discrepancy.cavity0d import ML_PER_M3, CavityAnalysis
 from cardiocal.plots.common import plt, save_figure
+from cardiocal.plots.ranking import plot_ranking
 
 #: samples of the running mean that shows the residuals' structure through the noise
 RUNNING_MEAN_SAMPLES = 25
@@ -98,28 +99,7 @@ def plot_discrepancy_cavity0d(path: str | Path, result: CavityAnalysis) -> None:
         axis.set_xlabel("time since the beat's start (s)")
         axis.grid(alpha=0.3)
     axes["pressure"].legend(fontsize=8)
-    ranking_axis = figure.add_subplot(grid[2, :])
-    entries = [e for e in analysis.ranking if e.get("heldout_rmse") is not None]
-    values_rmse = [e["heldout_rmse"] for e in entries]
-    bar_colours = [
-        "tab:green"
-        if e["name"] == analysis.cause
-        else ("0.4" if e["name"] == "baseline" else "tab:blue")
-        for e in entries
-    ]
-    ranking_axis.barh([e["name"] for e in entries], values_rmse, color=bar_colours)
-    for k, e in enumerate(entries):
-        note = (
-            ""
-            if e["name"] == "baseline"
-            else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
-        )
-        ranking_axis.text(
-            values_rmse[k], k, f" {values_rmse[k]:.3g}{note}", va="center", fontsize=8
-        )
-    ranking_axis.set_xlabel("held-out RMSE (noise SDs)")
-    ranking_axis.set_xlim(0, 1.6 * max(values_rmse))
-    ranking_axis.invert_yaxis()
+    plot_ranking(figure.add_subplot(grid[2, :]), analysis)
     figure.suptitle("\n".join(textwrap.wrap(result.sentence(), 130)), fontsize=8)
     figure.tight_layout()
     save_figure(figure, path)

@@ -9,6 +9,7 @@ import numpy as np
 
 from cardiocal.discrepancy.fiber import FiberAnalysis
 from cardiocal.plots.common import plt, save_figure
+from cardiocal.plots.ranking import plot_ranking
 
 
 def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
@@ -55,31 +56,7 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
         force_axis.legend(fontsize=7, loc="upper right", title="afterload", title_fontsize=7)
         for axis in (force_axis, length_axis):
             axis.grid(alpha=0.3)
-    ranking_axis = figure.add_subplot(grid[2, :])
-    entries = [e for e in analysis.ranking if e.get("heldout_rmse") is not None]
-    labels = [e["name"] for e in entries]
-    values = [e["heldout_rmse"] for e in entries]
-    bar_colours = [
-        "tab:green"
-        if e["name"] == analysis.cause
-        else ("0.4" if e["name"] == "baseline" else "tab:blue")
-        for e in entries
-    ]
-    ranking_axis.barh(labels, values, color=bar_colours)
-    for k, e in enumerate(entries):
-        note = (
-            ""
-            if e["name"] == "baseline"
-            else f"  score {e['score']:.3g}, LRT p = {e['lrt_p_value']:.2g}, BIC {e['bic']:.6g}"
-        )
-        ranking_axis.text(values[k], k, f" {values[k]:.3g}{note}", va="center", fontsize=8)
-    unfitted = [e["name"] for e in analysis.ranking if not e.get("fitted")]
-    ranking_axis.set_xlabel(
-        "held-out RMSE (noise SDs)"
-        + (f"; not fitted (low score): {', '.join(unfitted)}" if unfitted else "")
-    )
-    ranking_axis.set_xlim(0, 1.6 * max(values))
-    ranking_axis.invert_yaxis()
+    plot_ranking(figure.add_subplot(grid[2, :]), analysis)
     what = (
         "dotted: baseline"
         + (f", solid: with {analysis.cause}" if analysis.extended else "")
