@@ -28,16 +28,13 @@ from typing import Any
 
 import numpy as np
 
-from cardiocal.calibrate.lsq import FitResult, fit
+from cardiocal.calibrate.lsq import FAILED_RESIDUAL_SDS, FitResult, fit
 from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.laws import MuscleLaw
 from cardiocal.reduced.cavity0d import CavityResult, check_cavity_settings, run_cavity
-
-#: whitened residual of every sample at a trial point whose simulation reaches no periodic beat
-FAILED_RESIDUAL_SDS = 1.0e3
 
 #: the parameters a PV-loop calibration may free, with what each one is
 PARAMETERS = {

@@ -21,6 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+#: whitened residual (noise SDs) of every sample at a trial point whose simulation fails (no
+#: convergence, no periodic beat): the trust region rejects it, so a fit steps back instead of
+#: stopping; every fit of the calibration and discrepancy stages uses this one value
+FAILED_RESIDUAL_SDS = 1.0e3
 BatchResiduals = Callable[[np.ndarray], np.ndarray]
 
 

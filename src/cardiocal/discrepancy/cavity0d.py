@@ -60,6 +60,7 @@ from typing import Any, cast
 import numpy as np
 
 from cardiocal.calibrate.cavity import PARAMETERS, model_beat, predicted
+from cardiocal.calibrate.lsq import FAILED_RESIDUAL_SDS
 from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.discrepancy.candidates import Candidate, Parameter, candidate_limits, registry
@@ -291,10 +292,6 @@ class CavityDiscrepancySettings:
                 discovery=DiscoverySettings.from_config(section, key, source),
             ),
         )
-
-
-#: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
-FAILED_RESIDUAL_SDS = 1.0e3
 
 
 class CavityProblem:

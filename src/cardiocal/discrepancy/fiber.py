@@ -62,6 +62,7 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from cardiocal.calibrate.fiber import parameter_units
+from cardiocal.calibrate.lsq import FAILED_RESIDUAL_SDS
 from cardiocal.calibrate.papillary_data import PapillaryData, Twitch, noise_sd
 from cardiocal.discrepancy.candidates import Candidate, Parameter, candidate_limits, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
@@ -411,10 +412,6 @@ def series_noise_sd(data: PapillaryData) -> dict[str, float]:
         for t in data.twitches
         for kind, sd in (("length", length_sd_mm), ("force", force_sd_mn))
     }
-
-
-#: residual (in noise SDs) of every sample of a parameter set whose simulation does not converge
-FAILED_RESIDUAL_SDS = 1.0e3
 
 
 class FiberProblem:
