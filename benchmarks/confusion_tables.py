@@ -16,10 +16,10 @@ seeds and the wall time. A family without a JSON keeps its text.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 from pathlib import Path
 
+from confusion_run import load_oracle
 from doc_blocks import replace_block
 
 from cardiocal.synth import cavity_effects, papillary_effects, phantom_effects
@@ -33,16 +33,6 @@ OUT_OF_LIST = {
     "fiber": papillary_effects.OUT_OF_LIST_KINDS,
     "cavity0d": cavity_effects.OUT_OF_LIST_KINDS,
 }
-
-
-def fiber_oracle():
-    """tests/discrepancy/hidden_fiber.py, whose ``TARGETS`` are the issue's (share right by group)."""
-    spec = importlib.util.spec_from_file_location(
-        "hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def run_params(document: dict) -> dict:
@@ -135,7 +125,7 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             + f" | {sum(r['verdict'] == 'partial' for r in mine)} | {sum(r['right'] for r in mine)}/{len(mine)} | {sum(r['value_off'] for r in mine)} |"
         )
     lines.append("")
-    for name, target in fiber_oracle().TARGETS.items():
+    for name, target in load_oracle("hidden_fiber").TARGETS.items():
         mine = [r for r in rows if group(family, r["kind"]) == name]
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)

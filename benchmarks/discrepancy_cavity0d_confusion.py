@@ -16,33 +16,20 @@ while tuning the stage.
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import os
 import sys
 import tempfile
-import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import yaml
+from confusion_run import load_oracle, one_blas_thread_per_process, print_scores, run_cases
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def oracle():
-    spec = importlib.util.spec_from_file_location(
-        "hidden_cavity0d", ROOT / "tests" / "discrepancy" / "hidden_cavity0d.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def run_seed(seed: int) -> dict:
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     with tempfile.TemporaryDirectory() as folder:
-        row, _ = oracle().run_case(seed, config, Path(folder))
+        row, _ = load_oracle("hidden_cavity0d").run_case(seed, config, Path(folder))
     return row
 
 
@@ -62,52 +49,18 @@ def main() -> None:
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_cavity0d.json"
     )
     args = parser.parse_args()
-    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[variable] = "1"
-
-    from cardiocal.io import Meta, write_json
-
-    hidden = oracle()
-    seeds = list(range(args.first_seed, args.last_seed + 1))
+    one_blas_thread_per_process()
+    hidden = load_oracle("hidden_cavity0d")
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    start = time.perf_counter()
-    rows: list[dict] = []
-
-    def write(done: bool) -> None:
-        """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
-        params = {
-            "cavity0d": config["cavity0d"],
-            "discrepancy_cavity0d": config["discrepancy_cavity0d"],
-            "seeds": [row["seed"] for row in rows],
-            "complete": done,
-        }
-        document = {
-            "confusion": hidden.confusion(rows),
-            "scores": hidden.scores(rows),
-            "cases": rows,
-            "wall_s": time.perf_counter() - start,
-            "jobs": args.jobs,
-        }
-        write_json(args.output, document, Meta(params=params))
-
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for row in pool.map(run_seed, seeds):
-            rows.append(row)
-            print(hidden.format_row(row), flush=True)
-            write(False)
+    params = {
+        "cavity0d": config["cavity0d"],
+        "discrepancy_cavity0d": config["discrepancy_cavity0d"],
+    }
+    seeds = range(args.first_seed, args.last_seed + 1)
+    rows, wall = run_cases(run_seed, seeds, hidden, params, args.output, args.jobs)
     for kind, counts in hidden.confusion(rows).items():
         print(f"{kind}: " + ", ".join(f"{cause} {n}" for cause, n in sorted(counts.items())))
-    scores = hidden.scores(rows)
-    for name, score in scores.items():
-        share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
-        print(
-            f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)"
-        )
-    print(
-        f"{len(rows)} cases, {time.perf_counter() - start:.0f} s wall with {args.jobs} job(s) of one thread"
-    )
-    write(True)
-    sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
+    sys.exit(print_scores(hidden, rows, wall, args.jobs))
 
 
 if __name__ == "__main__":

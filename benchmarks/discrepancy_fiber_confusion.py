@@ -18,27 +18,15 @@ development seeds (0-99, ``--first-seed 0 --last-seed 7``) while tuning the stag
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import os
 import sys
 import tempfile
-import time
-from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from pathlib import Path
 
 import yaml
+from confusion_run import load_oracle, one_blas_thread_per_process, print_scores, run_cases
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def oracle():
-    spec = importlib.util.spec_from_file_location(
-        "hidden_fiber", ROOT / "tests" / "discrepancy" / "hidden_fiber.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def run_seed(seed: int, signal_name: str) -> dict:
@@ -50,7 +38,9 @@ def run_seed(seed: int, signal_name: str) -> dict:
         signal_name
     ]
     with tempfile.TemporaryDirectory() as folder:
-        return oracle().run_case(seed, truth["papillary"], config, Path(folder), signal)
+        return load_oracle("hidden_fiber").run_case(
+            seed, truth["papillary"], config, Path(folder), signal
+        )
 
 
 def main() -> None:
@@ -75,53 +65,20 @@ def main() -> None:
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json"
     )
     args = parser.parse_args()
-    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[variable] = "1"
-
-    from cardiocal.io import Meta, write_json
-
-    hidden = oracle()
-    seeds = list(range(args.first_seed, args.last_seed + 1))
+    one_blas_thread_per_process()
+    hidden = load_oracle("hidden_fiber")
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    start = time.perf_counter()
-    rows = []
-
-    def write(done: bool) -> None:
-        """The JSON of the cases so far (rewritten after each, so a stopped run keeps its prefix)."""
-        params = {
-            "fiber": config["fiber"],
-            "discrepancy_fiber": config["discrepancy_fiber"],
-            "signal": args.signal,
-            "seeds": [row["seed"] for row in rows],
-            "complete": done,
-        }
-        document = {
-            "confusion": hidden.confusion(rows),
-            "scores": hidden.scores(rows),
-            "cases": rows,
-            "wall_s": time.perf_counter() - start,
-            "jobs": args.jobs,
-        }
-        write_json(args.output, document, Meta(params=params))
-
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        for row in pool.map(partial(run_seed, signal_name=args.signal), seeds):
-            row.pop("traceback", None)
-            rows.append(row)
-            print(hidden.format_row(row), flush=True)
-            write(False)
-    wall = time.perf_counter() - start
-    table = hidden.confusion(rows)
-    scores = hidden.scores(rows)
-    print(hidden.format_confusion(table))
-    for name, score in scores.items():
-        share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
-        print(
-            f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)"
-        )
-    print(f"{len(rows)} cases, {wall:.0f} s wall with {args.jobs} job(s) of one thread")
-    write(True)
-    sys.exit(0 if all(score["met"] for score in scores.values() if score["cases"]) else 1)
+    params = {
+        "fiber": config["fiber"],
+        "discrepancy_fiber": config["discrepancy_fiber"],
+        "signal": args.signal,
+    }
+    seeds = range(args.first_seed, args.last_seed + 1)
+    rows, wall = run_cases(
+        partial(run_seed, signal_name=args.signal), seeds, hidden, params, args.output, args.jobs
+    )
+    print(hidden.format_confusion(hidden.confusion(rows)))
+    sys.exit(print_scores(hidden, rows, wall, args.jobs))
 
 
 if __name__ == "__main__":
