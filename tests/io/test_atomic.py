@@ -53,3 +53,24 @@ def test_meta_records_provenance(tmp_path):
             == __import__("hashlib").sha256(b"a\n1\n").hexdigest()
         )
         assert handle["time_s"].attrs["units"] == "s"
+
+
+def test_a_store_reads_only_its_own_layout(tmp_path):
+    """A file written by another store, or by an earlier version of the same one, is refused in
+    one line naming ``meta.layout`` and both layouts; the right layout opens."""
+    from cardiocal.errors import InputError
+    from cardiocal.io import open_hdf5
+
+    with atomic_hdf5(tmp_path / "a.h5", Meta(), "cardiocal.some_store/2") as handle:
+        handle["x"] = 1.0
+    with open_hdf5(tmp_path / "a.h5", "cardiocal.some_store/2") as handle:
+        assert handle["x"][()] == 1.0
+    for expected in ("cardiocal.some_store/3", "cardiocal.other_store/2"):
+        with pytest.raises(InputError) as error:
+            open_hdf5(tmp_path / "a.h5", expected)
+        assert error.value.field == "meta.layout"
+        assert "'cardiocal.some_store/2', expected " + repr(expected) in str(error.value)
+    with atomic_hdf5(tmp_path / "old.h5", Meta()) as handle:  # written before layouts existed
+        pass
+    with pytest.raises(InputError, match="meta.layout: None, expected"):
+        open_hdf5(tmp_path / "old.h5", "cardiocal.some_store/2")

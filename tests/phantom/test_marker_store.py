@@ -87,7 +87,7 @@ def test_a_damaged_store_is_refused_naming_the_field(shipped_case_a, tmp_path):
             damaged("weight", lambda handle: handle["marker_3/z"].__delitem__("weight"))
         )
     (tmp_path / "text.h5").write_text("not hdf5")
-    with pytest.raises(InputError, match="not an HDF5 file"):
+    with pytest.raises(InputError, match="not a readable HDF5 file"):
         read_screened_markers(tmp_path / "text.h5")
 
 

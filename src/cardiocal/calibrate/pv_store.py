@@ -7,7 +7,7 @@ HDF5 layout:
     /recording/{model_pressure_pa, model_volume_m3}  the fitted model's prediction of them
     /recording/volume_offset_m3                      the fitted catheter offset V_p + drift t
     /beat/{time_s, volume_m3, ventricular_pressure_pa}  the fitted model's periodic beat
-    /meta                                            provenance (cardiocal.io.Meta)
+    /meta                                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 JSON: ``parameters`` (value, standard_error, identifiable, note, description per free parameter),
 ``correlation`` (name -> name -> value), ``fit`` (how it ended, :func:`cardiocal.calibrate.lsq.fit_ending`),
@@ -28,8 +28,11 @@ import numpy as np
 from cardiocal.calibrate.cavity import PARAMETERS, PVCalibration
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, put_dataset, read_json, write_json
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_json, write_json
 from cardiocal.io.tables import require_file
+
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.pv_calibration/2"
 
 RECORDING = (
     "time_s",
@@ -78,7 +81,7 @@ class PVCalibrationRecord:
         return cls(summary_of(calibration, recording, offset), traces, beat)
 
     def write(self, h5_path: str | Path, json_path: str | Path, meta: Meta) -> None:
-        with atomic_hdf5(h5_path, meta) as handle:
+        with atomic_hdf5(h5_path, meta, LAYOUT) as handle:
             for name in RECORDING:
                 put_dataset(
                     handle, f"recording/{name}", self.recording[name], UNITS.get(name, "m^3")
@@ -105,16 +108,11 @@ class PVCalibrationRecord:
             if key not in summary:
                 raise InputError(json_path, key, "missing (rerun rule calibrate_cavity0d)")
         path = require_file(h5_path)
-        try:
-            with h5py.File(path, "r") as handle:
-                groups = {
-                    group: _group(path, handle, group, names)
-                    for group, names in (("recording", RECORDING), ("beat", BEAT))
-                }
-        except OSError as error:
-            raise InputError(
-                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
-            ) from None
+        with open_hdf5(path, LAYOUT) as handle:
+            groups = {
+                group: _group(path, handle, group, names)
+                for group, names in (("recording", RECORDING), ("beat", BEAT))
+            }
         return cls(summary, groups["recording"], groups["beat"])
 
 

@@ -15,7 +15,7 @@ reader that gives back the model the stage fitted (:class:`cardiocal.discrepancy
     with the tagged-MRI strains as a witness, also (attribute sector_names on /case_<X>):
     /case_<X>/baseline_strain        (n_steps, n_sectors, 3) the baseline's sector means of Err, Ezz, Erz
     /case_<X>/<candidate>/strain, /strain_slope   (n_runs, n_steps, n_sectors, 3) and their slopes
-    /meta                            provenance (cardiocal.io.Meta)
+    /meta                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Between a candidate's runs the stage's model is the cubic Hermite interpolant of the runs and their
 slopes (:meth:`CaseTrajectories.at`), so the file holds the fitted model entire: a user can ask it
@@ -35,6 +35,9 @@ from cardiocal.discrepancy.phantom import CaseTrajectories
 from cardiocal.errors import InputError
 from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
 
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.phantom_fe_runs/2"
+
 
 def write_fe_runs(
     path: str | Path,
@@ -43,7 +46,7 @@ def write_fe_runs(
     meta: Meta,
 ) -> None:
     """Write every case's runs and slopes atomically (layout in the module docstring)."""
-    with atomic_hdf5(path, meta) as handle:
+    with atomic_hdf5(path, meta, LAYOUT) as handle:
         for case, model in sorted(trajectories.items()):
             if model.slope_mm is None:
                 raise ValueError(
@@ -133,7 +136,7 @@ def _dataset(
 def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
     """{case: the stage's FE model of the case}, every dataset's presence, shape and values checked."""
     path = Path(path)
-    handle = open_hdf5(path)
+    handle = open_hdf5(path, LAYOUT)
     out = {}
     with handle:
         cases = sorted(name for name in handle if name.startswith("case_"))

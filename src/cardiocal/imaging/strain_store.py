@@ -6,7 +6,7 @@ validating reader.
     /bsdir/<sector>/{Err, Ezz, Erz}           sector means of the registration's Green strain (frames,)
     /fe/<sector>/{Err, Ezz, Erz}              the same sector means of the FE run's Green strain (frames,)
     /sectors/<sector>/reference_points_mm     (3, n) phantom coordinates of the sector's reference pixel centres
-    /meta                                     provenance (cardiocal.io.Meta)
+    /meta                                     provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Frame 0 is the registration's reference: its strain is zero by construction.
 """
@@ -21,8 +21,11 @@ import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.imaging.bsdir import COMPONENTS
-from cardiocal.io import Meta, atomic_hdf5, put_dataset
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
 from cardiocal.io.tables import require_file
+
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.sector_strains/2"
 
 
 @dataclass(frozen=True)
@@ -40,7 +43,7 @@ class SectorStrains:
 
     def write(self, path: str | Path, meta: Meta) -> None:
         """Write atomically (layout in the module docstring)."""
-        with atomic_hdf5(path, meta) as handle:
+        with atomic_hdf5(path, meta, LAYOUT) as handle:
             put_dataset(handle, "time_s", self.time_s, "s")
             if self.displacement_mm is not None:
                 handle.create_dataset(
@@ -65,13 +68,8 @@ class SectorStrains:
         """Read and check every dataset (present, finite, one value a frame; increasing frame
         times); without the registration's displacement field."""
         path = require_file(path)
-        try:
-            with h5py.File(path, "r") as handle:
-                return cls._read(path, handle)
-        except OSError as error:
-            raise InputError(
-                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
-            ) from None
+        with open_hdf5(path, LAYOUT) as handle:
+            return cls._read(path, handle)
 
     @classmethod
     def _read(cls, path: Path, handle: h5py.File) -> SectorStrains:

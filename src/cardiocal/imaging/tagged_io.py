@@ -21,7 +21,7 @@ import numpy as np
 from cardiocal.errors import InputError
 from cardiocal.imaging.strain import polygon_mask
 from cardiocal.imaging.tagged import SliceGrid
-from cardiocal.io import read_yaml, require_file
+from cardiocal.io import open_hdf5, read_yaml, require_file
 
 SECTORS_SCHEMA = {
     "type": "object",
@@ -77,18 +77,7 @@ def _attr(path: Path, handle: h5py.File, name: str, shape: tuple[int, ...]) -> n
 def read_tagged_series(path: str | Path) -> TaggedSeries:
     """Read and validate a tagged series (module docstring)."""
     path = require_file(path)
-    try:
-        return _read_tagged(path)
-    except OSError as error:  # h5py: not HDF5, or truncated
-        raise InputError(
-            path,
-            None,
-            f"not a readable HDF5 file (truncated, or another format): {str(error).splitlines()[0]}",
-        ) from None
-
-
-def _read_tagged(path: Path) -> TaggedSeries:
-    with h5py.File(path, "r") as handle:
+    with open_hdf5(path) as handle:
         for name in ("frames", "frame_time_s"):
             if name not in handle:
                 raise InputError(path, name, "missing dataset")

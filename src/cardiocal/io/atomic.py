@@ -73,15 +73,20 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
-def atomic_hdf5(path: str | Path, meta: Meta | None = None) -> Iterator[h5py.File]:
+def atomic_hdf5(
+    path: str | Path, meta: Meta | None = None, layout: str | None = None
+) -> Iterator[h5py.File]:
     """Open an HDF5 file for writing that appears at ``path`` only once it is complete.
 
     The ``/meta`` group holds the package version, the source hash, the config hash and the
-    SHA-256 of every input file.
+    SHA-256 of every input file, and ``layout``: the name and version of the store that owns the
+    file (``"<store>/<version>"``), which its reader checks (:func:`cardiocal.io.open_hdf5`).
     """
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as handle:
             meta_group = handle.create_group("meta")
+            if layout is not None:
+                meta_group.attrs["layout"] = layout
             for key, value in (meta or Meta()).as_dict().items():
                 if isinstance(value, dict):
                     sub = meta_group.create_group(key)

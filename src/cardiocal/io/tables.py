@@ -93,13 +93,58 @@ def require_file(path: str | Path) -> Path:
     return path
 
 
-def open_hdf5(path: str | Path) -> h5py.File:
-    """``path`` opened for reading as HDF5, or one line: a folder, not found, or not an HDF5 file."""
+def open_hdf5(path: str | Path, layout: str | None = None) -> h5py.File:
+    """``path`` opened for reading as HDF5, or one line: a folder, not found, not a readable HDF5 file, or
+    (if ``layout`` is given) a file whose ``/meta`` names another store or version of it
+    (:func:`cardiocal.io.atomic_hdf5`)."""
     path = require_file(path)
     try:
-        return h5py.File(path, "r")
+        handle = h5py.File(path, "r")
     except OSError as error:
-        raise InputError(path, None, f"not an HDF5 file ({error})") from None
+        raise InputError(
+            path,
+            None,
+            "not a readable HDF5 file (truncated, or another format): "
+            + str(error).splitlines()[0],
+        ) from None
+    if layout is not None:
+        found = handle["meta"].attrs.get("layout") if "meta" in handle else None
+        if found != layout:
+            handle.close()
+            raise InputError(
+                path,
+                "meta.layout",
+                f"{found!r}, expected {layout!r}: written by another version or another stage; "
+                "rerun the rule that writes it",
+            )
+    return handle
+
+
+def read_dataset(
+    path: Path,
+    handle: h5py.Group,
+    name: str,
+    units: str,
+    shape: Sequence[int] | None = None,
+    finite: bool = True,
+) -> np.ndarray:
+    """Dataset ``name`` of ``handle`` (a file or group of ``path``), or one line naming it: missing,
+    other units, another shape (``shape`` None: any; -1: any length on that axis) or (if
+    ``finite``) a NaN or infinite value."""
+    where = f"{handle.name.strip('/')}/{name}".strip("/")
+    if name not in handle:
+        raise InputError(path, where, "missing dataset")
+    found = handle[name].attrs.get("units")
+    if found != units:
+        raise InputError(path, where, f"units {found!r}, expected {units!r}")
+    data = handle[name][()]
+    if shape is not None and (
+        data.ndim != len(shape) or any(s not in (-1, d) for s, d in zip(shape, data.shape))
+    ):
+        raise InputError(path, where, f"shape {data.shape}, expected {tuple(shape)}")
+    if finite and np.issubdtype(data.dtype, np.floating) and not np.all(np.isfinite(data)):
+        raise InputError(path, where, "contains NaN or infinite values")
+    return data
 
 
 def _utf8_text(path: Path) -> str:

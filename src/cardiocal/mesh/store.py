@@ -7,6 +7,7 @@
     /boundaries/<tag>     (F, 6)  triangle6 facets, normal out of the solid; tags in TAGS
     /caps/<lv|rv>_loop    (2n,)   cavity opening on the base plane: corner, edge node, ... (CCW from +z)
     attrs base_z_mm, apex_z_mm, source
+    /meta                 provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 :func:`load_phantom_mesh` gives the skfem ``MeshTet2`` with ``mesh.boundaries[tag]`` (facet
 indices). skfem renumbers the nodes (corners first, then one node per edge in its own edge order);
@@ -19,15 +20,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import h5py
 import meshio
 import numpy as np
 from scipy.spatial import cKDTree
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, atomic_path, put_dataset
+from cardiocal.io import Meta, atomic_hdf5, atomic_path, open_hdf5, put_dataset
 from cardiocal.mesh.measure import cavity_volume_ml, solid_volume_ml
 from cardiocal.mesh.tags import TAGS, cap_loop, classify
+
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.phantom_mesh/2"
 
 CAVITIES = {"lv": "lv_endo", "rv": "rv_endo"}
 
@@ -84,7 +87,7 @@ class PhantomMesh:
         return meshio.Mesh(self.nodes_mm, cells, cell_data={"tag": codes}, cell_sets=sets)
 
     def write_h5(self, path: str | Path, meta: Meta) -> None:
-        with atomic_hdf5(path, meta) as h5:
+        with atomic_hdf5(path, meta, LAYOUT) as h5:
             put_dataset(h5, "nodes_mm", self.nodes_mm, "mm", "node coordinates (phantom frame)")
             put_dataset(
                 h5, "tetra10", self.tetra10, "1", "10-node tetrahedra, meshio/VTK node order"
@@ -114,9 +117,7 @@ class PhantomMesh:
     @classmethod
     def read_h5(cls, path: str | Path) -> PhantomMesh:
         path = Path(path)
-        if not path.is_file():
-            raise InputError(path, None, "file not found")
-        with h5py.File(path, "r") as h5:
+        with open_hdf5(path, LAYOUT) as h5:
             try:
                 return cls(
                     nodes_mm=h5["nodes_mm"][...],

@@ -5,7 +5,7 @@ reader: the markers stage, whose result every later rule that compares with mark
     /screening (attrs)           robust_iterations, tukey_c, outlier_threshold_sd (config ``motion.spline``)
     /marker_<id>/<axis>/         time_s, position_mm, weight, inlier   (one camera frame a row)
     /marker_<id>/<axis> (attrs)  rest_mm (the spline at the first frame), robust_sd_mm
-    /meta                        provenance (cardiocal.io.Meta)
+    /meta                        provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Each seen coordinate of each marker is fitted once by the robust GCV smoothing spline
 (:func:`cardiocal.motion.robust_smoothing_spline`); its outliers are left out of every comparison
@@ -23,10 +23,13 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
 from cardiocal.motion import read_cameras, read_marker_tracks
 from cardiocal.motion.spline import RobustSplineSettings
 from cardiocal.phantom.markers import MarkerView, ScreenedAxis, ScreenedMarkers, screen_markers
+
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.screened_markers/2"
 
 _SERIES = {"time_s": "s", "position_mm": "mm", "weight": "1", "inlier": "1"}
 _SCREENING = ("robust_iterations", "tukey_c", "outlier_threshold_sd")
@@ -51,7 +54,7 @@ def write_screened_markers(
     path: str | Path, screened: ScreenedMarkers, case: str, meta: Meta
 ) -> None:
     """Write the screened markers atomically (layout in the module docstring)."""
-    with atomic_hdf5(path, meta) as handle:
+    with atomic_hdf5(path, meta, LAYOUT) as handle:
         handle.attrs["case"] = case
         handle.attrs["camera"] = screened.view.camera
         handle.attrs["seen_axes"] = list(screened.view.axes)
@@ -80,22 +83,11 @@ def write_screened_markers(
 
 
 def _read_series(path: Path, group: h5py.Group, where: str) -> dict[str, np.ndarray]:
-    arrays = {}
-    for name, units in _SERIES.items():
-        field = f"{where}/{name}"
-        if name not in group:
-            raise InputError(path, field, "missing dataset")
-        if group[name].attrs.get("units") != units:
-            raise InputError(
-                path, field, f"units {group[name].attrs.get('units')!r}, expected {units!r}"
-            )
-        arrays[name] = group[name][()]
-        if arrays[name].ndim != 1 or arrays[name].size != arrays["time_s"].size:
-            raise InputError(
-                path, field, f"shape {arrays[name].shape}, expected ({arrays['time_s'].size},)"
-            )
-        if name != "inlier" and not np.all(np.isfinite(arrays[name])):
-            raise InputError(path, field, "contains NaN or infinite values")
+    time_s = read_dataset(path, group, "time_s", "s", (-1,))
+    arrays = {
+        name: read_dataset(path, group, name, units, time_s.shape, finite=name != "inlier")
+        for name, units in _SERIES.items()
+    }
     if np.any(np.diff(arrays["time_s"]) < 0):
         raise InputError(path, f"{where}/time_s", "time decreases")
     return arrays
@@ -104,7 +96,7 @@ def _read_series(path: Path, group: h5py.Group, where: str) -> dict[str, np.ndar
 def read_screened_markers(path: str | Path) -> ScreenedMarkers:
     """Read the screened markers, checking every series' datasets, units, shapes and values."""
     path = Path(path)
-    handle = open_hdf5(path)
+    handle = open_hdf5(path, LAYOUT)
     with handle:
         for name in ("camera", "seen_axes", "depth_axis"):
             if name not in handle.attrs:

@@ -7,7 +7,7 @@ HDF5 layout (every dataset with its ``units``):
                      the last (periodic) beat, one sample a time step
     /phase           1 filling, 2 isovolumic contraction, 3 ejection, 4 isovolumic relaxation
     /cycle_changes   relative change of the state over each beat run
-    /meta            provenance (cardiocal.io.Meta)
+    /meta            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 JSON: :meth:`cardiocal.reduced.cavity0d.CavityResult.metrics` (EDV, ESV, stroke volume, EF, peak
 and end-diastolic pressure, stroke work, period, beats to the periodic state).
 """
@@ -22,9 +22,12 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, put_dataset, read_json, write_json
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_json, write_json
 from cardiocal.io.tables import require_file
 from cardiocal.reduced.cavity0d import PHASE_NAMES, CavityResult
+
+#: the store and version written to /meta (checked by the reader)
+LAYOUT = "cardiocal.cavity0d_run/2"
 
 #: the beat's traces and their units
 TRACES = {
@@ -71,7 +74,7 @@ class CavityRecord:
 
     def write(self, h5_path: str | Path, json_path: str | Path, meta: Meta) -> None:
         """Both files, atomically (layout in the module docstring)."""
-        with atomic_hdf5(h5_path, meta) as handle:
+        with atomic_hdf5(h5_path, meta, LAYOUT) as handle:
             for name, units in TRACES.items():
                 put_dataset(handle, name, self.traces[name], units)
             put_dataset(
@@ -99,16 +102,10 @@ class CavityRecord:
         if missing:
             raise InputError(json_path, missing[0], "missing (rerun rule simulate_cavity0d)")
         path = require_file(h5_path)
-        try:
-            with h5py.File(path, "r") as handle:
-                traces = {
-                    name: _series(path, handle, name)
-                    for name in (*TRACES, "phase", "cycle_changes")
-                }
-        except OSError as error:
-            raise InputError(
-                path, None, f"not a readable HDF5 file: {str(error).splitlines()[0]}"
-            ) from None
+        with open_hdf5(path, LAYOUT) as handle:
+            traces = {
+                name: _series(path, handle, name) for name in (*TRACES, "phase", "cycle_changes")
+            }
         if len({traces[name].size for name in (*TRACES, "phase")}) != 1:
             raise InputError(path, "time_s", "the beat's traces have different lengths")
         phase, changes = traces.pop("phase").astype(np.int8), traces.pop("cycle_changes")
