@@ -37,7 +37,7 @@ from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.imaging.tagged import SliceGrid
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.mesh import load_phantom_mesh
-from cardiocal.phantom.results import read_solution
+from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.phantom.sampling import locate_inside
 from cardiocal.synth.tagged import truth_on_grid
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
@@ -98,8 +98,9 @@ def main() -> None:
             series.slice_origin_mm,
             time_s,
         )
-        solution = read_solution(
-            mesh, results / "fe" / f"case_{case}.h5", config["phantom_fe"]["shear_modulus_kpa"]
+        fe_h5 = results / "fe" / f"case_{case}.h5"
+        solution = PhantomCase.read(fe_h5, states=True).states.solution(
+            mesh, config["phantom_fe"]["shear_modulus_kpa"], fe_h5
         )
         fields = {
             "truth2D": cylindrical(truth[..., :2], series.grid),

@@ -10,10 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cardiocal.io.atomic import atomic_path
 from cardiocal.io.tables import read_json
+
+if TYPE_CHECKING:
+    from cardiocal.motion.store import ApexMotionFit
+    from cardiocal.phantom.fe_store import PhantomCase
 
 _RST_SPECIAL = "\\|*`_"
 
@@ -283,17 +287,15 @@ def mesh_numbers(quality: Mapping[str, float], segmentation: Mapping[str, Any] |
     return rst_text(text) + "\n"
 
 
-def motion_numbers(motion_h5: str | Path) -> str:
-    """Caption numbers of one case's apex-motion figure (``results/motion/case_<case>.h5``)."""
-    import h5py
+def motion_numbers(motion: ApexMotionFit) -> str:
+    """Caption numbers of one case's apex-motion figure: the range of w and theta and the
+    inliers among the camera points."""
     import numpy as np
 
-    with h5py.File(motion_h5, "r") as handle:
-        w, theta = handle["w_mm"][()], handle["theta_rad"][()]
-        inliers = {
-            k: (int(np.sum(handle[f"raw/{k}/inlier"][()])), handle[f"raw/{k}/inlier"].size)
-            for k in ("w", "theta")
-        }
+    w, theta = motion.table.w_mm, motion.table.theta_rad
+    inliers = {
+        k: (int(np.sum(points.inlier)), points.inlier.size) for k, points in motion.points.items()
+    }
     return (
         rst_text(
             f"w from {w.min():.2f} to {w.max():.2f} mm, theta from {theta.min():.4f} to {theta.max():.4f} rad; inliers "
@@ -303,38 +305,32 @@ def motion_numbers(motion_h5: str | Path) -> str:
     )
 
 
-def fe_numbers(fe_h5: Mapping[str, str | Path]) -> str:
-    """Caption numbers of the FE field figures (shape, stress, transmural strains) of every case
-    (``results/fe/case_<case>.h5``): the largest displacement, the range of the Cauchy stress
-    components and of the transmural Green strains Err and Ezz, at the largest extension; and
-    whether an element folds (:func:`cardiocal.phantom.stage.folds_in_words`)."""
-    import h5py
+def fe_numbers(cases: Mapping[str, PhantomCase]) -> str:
+    """Caption numbers of the FE field figures (shape, stress, transmural strains) of every case:
+    the largest displacement, the range of the Cauchy stress components and of the transmural
+    Green strains Err and Ezz, at the largest extension; and whether an element folds
+    (:func:`cardiocal.phantom.stage.folds_in_words`)."""
     import numpy as np
 
     from cardiocal.phantom.stage import folds_in_words
 
     parts = []
-    for case, path in sorted(fe_h5.items()):
-        with h5py.File(path, "r") as handle:
-            extension = handle["fields/extension"]
-            u = np.linalg.norm(extension["displacement_mm"][()], axis=1).max()
-            u_c = np.linalg.norm(handle["fields/compression/displacement_mm"][()], axis=1).max()
-            stress = extension["cauchy_kpa"][()]
-            strains = {
-                k: np.concatenate(
-                    [handle[f"paths/{p}/extension/{k}"][()] for p in sorted(handle["paths"])]
-                )
-                for k in ("E_rr", "E_zz")
-            }
-            folds = folds_in_words(
-                handle["quality/min_node_jacobian"][1:],
-                handle["quality/min_node_jacobian_centroid_mm"][1:],
-                handle["time_s"][1:],
-            )
+    for name, case in sorted(cases.items()):
+        extension, compression = case.fields["extension"], case.fields["compression"]
+        u = np.linalg.norm(extension.displacement_mm, axis=1).max()
+        u_c = np.linalg.norm(compression.displacement_mm, axis=1).max()
+        stress = extension.cauchy_kpa
+        strains = {
+            k: np.concatenate([case.paths[p].strain["extension"][k] for p in sorted(case.paths)])
+            for k in ("rr", "zz")
+        }
+        folds = folds_in_words(
+            case.min_node_jacobian[1:], case.min_node_jacobian_centroid_mm[1:], case.time_s[1:]
+        )
         parts.append(
-            f"case {case}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
+            f"case {name}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
             f"components {stress.min():.1f} to {stress.max():.1f} kPa at extension; along the paths Err "
-            f"{strains['E_rr'].min():.3f} to {strains['E_rr'].max():.3f}, Ezz {strains['E_zz'].min():.3f} to {strains['E_zz'].max():.3f}; "
+            f"{strains['rr'].min():.3f} to {strains['rr'].max():.3f}, Ezz {strains['zz'].min():.3f} to {strains['zz'].max():.3f}; "
             + folds
         )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
@@ -351,6 +347,9 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     """
     import csv
 
+    from cardiocal.motion.store import read_apex_motion_fit
+    from cardiocal.phantom.fe_store import PhantomCase
+
     def read(path):
         return read_json(path)
 
@@ -359,7 +358,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         quality = {row["metric"]: float(row["value"]) for row in csv.DictReader(handle)}
     texts = {
         "volumes": volumes_numbers(markers),
-        "fe_fields": fe_numbers(inputs["fe"]),
+        "fe_fields": fe_numbers({case: PhantomCase.read(p) for case, p in inputs["fe"].items()}),
         "fiber": fiber_numbers(read(inputs["calibration"])),
         "mesh": mesh_numbers(
             quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None
@@ -371,7 +370,8 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     }
     texts |= {f"markers_case_{case}": markers_numbers(summary) for case, summary in markers.items()}
     texts |= {
-        f"motion_case_{case}": motion_numbers(path) for case, path in inputs["motion"].items()
+        f"motion_case_{case}": motion_numbers(read_apex_motion_fit(path))
+        for case, path in inputs["motion"].items()
     }
     texts |= {
         f"strain_case_{case}": strain_numbers(read(path), case)

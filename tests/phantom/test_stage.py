@@ -10,14 +10,15 @@ import h5py
 import numpy as np
 import pytest
 
-from cardiocal.fe import Options
+from cardiocal.errors import InputError
+from cardiocal.fe import Options, write_xdmf
 from cardiocal.io import Meta
-from cardiocal.motion import run_fit_apex_motion
+from cardiocal.motion import read_apex_motion, run_fit_apex_motion
 from cardiocal.phantom.compare import marker_metrics
 from cardiocal.phantom.drive import BaseSupport
+from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.phantom.marker_store import screen_raw_markers
-from cardiocal.phantom.simulate import PhantomRun
-from cardiocal.phantom.stage import PhantomSettings, run_phantom_case
+from cardiocal.phantom.stage import PhantomSettings, case_summary, simulate_phantom_case
 from cardiocal.synth import markers as synth_markers
 from cardiocal.synth.truth_run import run_truth_case, simulate_truth
 
@@ -61,25 +62,17 @@ def _stage_on_tube(tmp_path_factory, phantom, truth, motion_params):
     screened = screen_raw_markers(
         raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]
     )
-    summary = run_phantom_case(
-        phantom, out / "motion.h5", screened, settings, out / "fe.h5", out / "fields.xdmf", Meta()
-    )
-    return raw, out, summary
+    case = simulate_phantom_case(phantom, read_apex_motion(out / "motion.h5"), screened, settings)
+    case.write(out / "fe.h5", Meta())
+    write_xdmf(out / "fields.xdmf", case.run.solution)
+    return raw, out, case_summary(case)
 
 
 def _marker_metrics(raw, out) -> dict:
     measured = screen_raw_markers(
         raw / "markers" / "case_A.csv", raw / "markers" / "cameras.yaml", STAGE_PARAMS["markers"]
     ).components()
-    with h5py.File(out / "fe.h5") as handle:
-        run = PhantomRun(
-            handle["time_s"][()],
-            tuple(handle["markers/ids"][()].tolist()),
-            handle["markers/reference_mm"][()],
-            handle["markers/displacement_mm"][()],
-            solution=None,
-        )
-    return marker_metrics(run, measured)
+    return marker_metrics(PhantomCase.read(out / "fe.h5").run, measured)
 
 
 def _noise_mm(truth) -> float:
@@ -173,15 +166,11 @@ def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
     screened = screen_raw_markers(
         markers / "case_A.csv", markers / "cameras.yaml", STAGE_PARAMS["markers"]
     )
-    summary = run_phantom_case(
-        tube_phantom,
-        out / "motion.h5",
-        screened,
-        settings,
-        tmp_path / "fe.h5",
-        tmp_path / "fields.xdmf",
-        Meta(),
+    compliant_case = simulate_phantom_case(
+        tube_phantom, read_apex_motion(out / "motion.h5"), screened, settings
     )
+    compliant_case.write(tmp_path / "fe.h5", Meta())
+    summary = case_summary(compliant_case)
     assert 0.0 < summary["apex_slip_max_mm"] < 0.1
     with h5py.File(out / "fe.h5") as rigid, h5py.File(tmp_path / "fe.h5") as compliant:
         assert (
@@ -215,7 +204,7 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
 
     assert (
         f"no element folds (smallest J at an element node {summary['min_node_jacobian']:.2f})."
-        in fe_numbers({"A": out / "fe.h5"})
+        in fe_numbers({"A": PhantomCase.read(out / "fe.h5")})
     )
     times = np.array([0.1, 0.2, 0.3, 0.4])
     minima, centroids = (
@@ -226,3 +215,56 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
         "an element folds at a node in 2 of 4 steps (t = 0.20 to 0.30 s; J = -1.05 at t = 0.30 s in the element at (1.2, -1.1, -66.7) mm): "
         "the solver's quadrature points do not see it, and the fields around it are not a deformation"
     )
+
+
+def test_the_case_store_reads_back_what_it_wrote(tube_case, tmp_path):
+    """The store round trip: every array, the stored states as a Solution whose last state is the
+    written one, the reference pressure balancing the law at F = I (p = mu for neo-Hookean)."""
+    from cardiocal.phantom.fe_store import LAYOUT
+
+    _, out, _ = tube_case
+    case = PhantomCase.read(out / "fe.h5", states=True)
+    again = tmp_path / "again.h5"
+    case.write(again, Meta())
+    reread = PhantomCase.read(again, states=True)
+    np.testing.assert_array_equal(
+        reread.run.marker_displacement_mm, case.run.marker_displacement_mm
+    )
+    np.testing.assert_array_equal(reread.cavity_volume_mm3["lv"], case.cavity_volume_mm3["lv"])
+    np.testing.assert_array_equal(
+        reread.paths["1"].strain["compression"]["rz"], case.paths["1"].strain["compression"]["rz"]
+    )
+    assert case.states is not None and reread.states is not None
+    np.testing.assert_array_equal(reread.states.displacement_mm, case.states.displacement_mm)
+    assert np.all(case.states.displacement_mm[0] == 0.0)
+    np.testing.assert_allclose(case.states.pressure_kpa[0], case.shear_modulus_kpa, rtol=1e-14)
+    assert case.states.relative_residuals.shape == (case.time_s.size - 1, 2)
+    with h5py.File(again) as handle:
+        assert handle["meta"].attrs["layout"] == LAYOUT
+    assert PhantomCase.read(again).states is None  # the large states only on request
+
+
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (
+            lambda h: h["meta"].attrs.__setitem__("layout", "cardiocal.phantom_fe_case/1"),
+            "meta.layout",
+        ),
+        (lambda h: h.__delitem__("markers/reference_mm"), "markers/reference_mm"),
+        (lambda h: h["apex_slip_mm"].attrs.__setitem__("units", "m"), "apex_slip_mm"),
+        (lambda h: h.__delitem__("fields/compression"), "fields/compression"),
+        (lambda h: h.__delitem__("paths/1/extension/E_rz"), "paths/1/extension/E_rz"),
+    ],
+)
+def test_a_damaged_case_file_is_one_line_naming_the_field(tube_case, tmp_path, edit, field):
+    import shutil
+
+    _, out, _ = tube_case
+    damaged = tmp_path / "fe.h5"
+    shutil.copy(out / "fe.h5", damaged)
+    with h5py.File(damaged, "r+") as handle:
+        edit(handle)
+    with pytest.raises(InputError) as error:
+        PhantomCase.read(damaged)
+    assert error.value.field == field and "\n" not in str(error.value), str(error.value)

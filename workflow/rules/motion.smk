@@ -28,9 +28,9 @@ rule fit_apex_motion:
 
 rule plot_apex_motion:
     input:
-        RESULTS / "motion" / "case_{case}.h5",
+        motion=RESULTS / "motion" / "case_{case}.h5",
     output:
-        report(
+        figure=report(
             RESULTS / "motion" / "case_{case}.png",
             caption="../report/apex_motion.rst",
             category="1. Apex motion",

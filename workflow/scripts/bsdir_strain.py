@@ -12,7 +12,7 @@ from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
-from cardiocal.phantom.results import read_solution
+from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.plots.strain import plot_sector_strains
 
 snakemake = globals()["snakemake"]
@@ -24,8 +24,9 @@ sectors = read_sectors(snakemake.input.sectors, series.grid)
 # the FE side first: frame times outside the simulated cycle or a sector outside the mesh are
 # refused before minutes of registration
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
+states = PhantomCase.read(snakemake.input.fe, states=True).states
 fe = fe_sector_strain(
-    read_solution(mesh, snakemake.input.fe, snakemake.params.shear_modulus_kpa),
+    states.solution(mesh, snakemake.params.shear_modulus_kpa, snakemake.input.fe),
     series,
     sectors,
     snakemake.input.sectors,

@@ -3,16 +3,17 @@
 from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
 from cardiocal.phantom.compare import marker_metrics
+from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.phantom.marker_store import read_screened_markers
-from cardiocal.phantom.results import read_phantom_run, volume_change_range
 from cardiocal.plots.phantom import plot_markers
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 measured = read_screened_markers(snakemake.input.markers).components()
-run = read_phantom_run(snakemake.input.fe)
+case = PhantomCase.read(snakemake.input.fe)
+run = case.run
 metrics = marker_metrics(run, measured)
-metrics["volume_change_percent"] = volume_change_range(snakemake.input.fe)
+metrics["volume_change_percent"] = case.volume_change_range()
 params = {"library": snakemake.params.library}
 write_json(
     snakemake.output.json,

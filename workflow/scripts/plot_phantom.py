@@ -2,14 +2,17 @@
 
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
+from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.plots.phantom import plot_shape, plot_stress, plot_transmural, plot_volumes
 
 snakemake = globals()["snakemake"]
 log_to(snakemake.log[0])
-fe = dict(zip(snakemake.params.cases, snakemake.input.fe))
+cases = {
+    case: PhantomCase.read(path) for case, path in zip(snakemake.params.cases, snakemake.input.fe)
+}
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
-plot_volumes(snakemake.output.volumes, fe)
-plot_transmural(snakemake.output.transmural, fe)
-plot_shape(snakemake.output.shape, mesh, fe)
+plot_volumes(snakemake.output.volumes, cases)
+plot_transmural(snakemake.output.transmural, cases)
+plot_shape(snakemake.output.shape, mesh, cases)
 first = snakemake.params.cases[0]
-plot_stress(snakemake.output.stress, mesh, fe[first], first)
+plot_stress(snakemake.output.stress, mesh, cases[first], first)

@@ -1,10 +1,12 @@
 """Rule simulate_phantom: the mesh driven by the fitted apex motion over one cycle."""
 
+from cardiocal.fe import write_xdmf
 from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
+from cardiocal.motion import read_apex_motion
 from cardiocal.phantom.marker_store import read_screened_markers
-from cardiocal.phantom.stage import PhantomSettings, run_phantom_case
+from cardiocal.phantom.stage import PhantomSettings, case_summary, simulate_phantom_case
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
@@ -15,14 +17,14 @@ params = {
 }
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
-inputs = (snakemake.input.mesh, snakemake.input.motion, snakemake.input.markers)
-summary = run_phantom_case(
+case = simulate_phantom_case(
     mesh,
-    snakemake.input.motion,
+    read_apex_motion(snakemake.input.motion),
     read_screened_markers(snakemake.input.markers),
     settings,
-    snakemake.output.h5,
-    snakemake.output.xdmf,
-    Meta(params=params, inputs=inputs),
+    source=str(snakemake.input.motion),
 )
-log.info("case %s: %s", snakemake.wildcards.case, summary)
+inputs = (snakemake.input.mesh, snakemake.input.motion, snakemake.input.markers)
+case.write(snakemake.output.h5, Meta(params=params, inputs=inputs))
+write_xdmf(snakemake.output.xdmf, case.run.solution)
+log.info("case %s: %s", snakemake.wildcards.case, case_summary(case))

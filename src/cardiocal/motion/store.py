@@ -4,7 +4,10 @@
 /raw/w/{time_s, w_mm, camera, weight, inlier}                         points used for w
 /raw/theta/{time_s, theta_rad, camera, weight, inlier}                points used for theta
 /fit (attrs)  w_residual_rms_mm, theta_residual_rms_rad, *_robust_sd, *_outliers, *_points
-/meta         provenance (cardiocal.io.Meta)
+/meta         provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
+
+:func:`read_apex_motion` gives the grid the FE drive needs; :func:`read_apex_motion_fit` adds the
+camera points and fit statistics the figure and the caption show.
 """
 
 from __future__ import annotations
@@ -17,9 +20,12 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, put_dataset
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
 from cardiocal.motion.apex import ApexMotion, FittedSignal
 
+LAYOUT = "cardiocal.apex_motion/2"
+#: the fitted signals: name -> (raw dataset, units)
+SIGNALS = {"w": ("w_mm", "mm"), "theta": ("theta_rad", "rad")}
 GRID_DATASETS = {
     "time_s": "s",
     "w_mm": "mm",
@@ -57,6 +63,25 @@ class ApexMotionTable:
         )
 
 
+@dataclass(frozen=True)
+class CameraPoints:
+    """The camera points of one signal: time (s), value (mm or rad), and whether each was fitted
+    with a residual within the outlier threshold; and the fit's residual RMS (same units)."""
+
+    time_s: np.ndarray
+    value: np.ndarray
+    inlier: np.ndarray
+    residual_rms: float
+
+
+@dataclass(frozen=True)
+class ApexMotionFit:
+    """The fitted grid with the camera points behind each signal (``points["w"]``, ``["theta"]``)."""
+
+    table: ApexMotionTable
+    points: dict[str, CameraPoints]
+
+
 def _write_raw(group: h5py.Group, signal: FittedSignal, value_name: str, units: str) -> None:
     put_dataset(group, "time_s", signal.raw_time_s, "s")
     put_dataset(group, value_name, signal.raw_value, units)
@@ -71,7 +96,7 @@ def _write_raw(group: h5py.Group, signal: FittedSignal, value_name: str, units: 
 
 def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Meta) -> None:
     """Write the fitted motion atomically (layout in the module docstring)."""
-    with atomic_hdf5(path, meta) as handle:
+    with atomic_hdf5(path, meta, LAYOUT) as handle:
         handle.attrs["case"] = case
         handle.attrs["apex_centre_mm"] = motion.centre_mm
         handle.attrs["apex_radius_mm"] = motion.radius_mm
@@ -91,24 +116,45 @@ def write_apex_motion(path: str | Path, motion: ApexMotion, case: str, meta: Met
 def read_apex_motion(path: str | Path) -> ApexMotionTable:
     """Read the fitted motion grid, checking datasets, units, NaNs and a uniform increasing time."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "file not found")
-    with h5py.File(path, "r") as handle:
-        arrays = {}
-        for name, units in GRID_DATASETS.items():
-            if name not in handle:
-                raise InputError(path, name, "missing dataset")
-            if handle[name].attrs.get("units") != units:
-                raise InputError(
-                    path, name, f"units {handle[name].attrs.get('units')!r}, expected {units!r}"
-                )
-            arrays[name] = handle[name][()]
-            if not np.all(np.isfinite(arrays[name])):
-                raise InputError(path, name, "contains NaN or infinite values")
-        centre = cast(
-            tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"])
-        )
-        radius = float(handle.attrs["apex_radius_mm"])
+    with open_hdf5(path, LAYOUT) as handle:
+        return _read_table(path, handle)
+
+
+def read_apex_motion_fit(path: str | Path) -> ApexMotionFit:
+    """Read the grid (as :func:`read_apex_motion`) and each signal's camera points and fit."""
+    path = Path(path)
+    with open_hdf5(path, LAYOUT) as handle:
+        table = _read_table(path, handle)
+        points = {}
+        for name, (key, units) in SIGNALS.items():
+            where = f"raw/{name}"
+            if where not in handle:
+                raise InputError(path, where, "missing group")
+            group = handle[where]
+            time_s = read_dataset(path, group, "time_s", "s", (-1,))
+            rms = f"{name}_residual_rms_{units}"
+            if "fit" not in handle or rms not in handle["fit"].attrs:
+                raise InputError(path, f"fit.{rms}", "missing attribute")
+            points[name] = CameraPoints(
+                time_s,
+                read_dataset(path, group, key, units, time_s.shape),
+                read_dataset(path, group, "inlier", "1", time_s.shape).astype(bool),
+                float(handle["fit"].attrs[rms]),
+            )
+    return ApexMotionFit(table, points)
+
+
+def _read_table(path: Path, handle: h5py.File) -> ApexMotionTable:
+    arrays = {
+        name: read_dataset(path, handle, name, units) for name, units in GRID_DATASETS.items()
+    }
+    for name in ("apex_centre_mm", "apex_radius_mm"):
+        if name not in handle.attrs:
+            raise InputError(path, name, "missing attribute")
+    centre = cast(
+        tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"])
+    )
+    radius = float(handle.attrs["apex_radius_mm"])
     if np.any(np.diff(arrays["time_s"]) <= 0):
         raise InputError(path, "time_s", "time does not increase")
     shapes = {a.shape for a in arrays.values()}

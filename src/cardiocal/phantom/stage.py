@@ -1,13 +1,14 @@
-"""The phantom-simulation stage: one case from raw files to ``results/fe/case_<X>.h5`` (Zhu 2014,
-sections 4.2.3-5.3): markers 1-5, cavity volumes (eq. 13), wall-volume conservation, strain and
-stress fields at the report times, transmural paths (Figs 12-14), an XDMF series for ParaView.
+"""The phantom-simulation stage: one case from its fitted apex motion and screened markers to a
+:class:`cardiocal.phantom.fe_store.PhantomCase` (Zhu 2014, sections 4.2.3-5.3): markers 1-5, cavity
+volumes (eq. 13), wall-volume conservation, strain and stress fields at the report times,
+transmural paths (Figs 12-14). No file I/O: the rule's script writes the store and the ParaView
+series.
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,13 +22,12 @@ from cardiocal.fe import (
     cylindrical_components,
     element_fields,
     evaluate,
-    write_xdmf,
 )
 from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import cavity_volumes, folded_elements, locate
-from cardiocal.io import Meta, atomic_hdf5, put_dataset
-from cardiocal.motion import ApexMotionTable, apex_plane_displacement, read_apex_motion
+from cardiocal.motion import ApexMotionTable, apex_plane_displacement
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
+from cardiocal.phantom.fe_store import PhantomCase, ReportState, StoredStates, TransmuralPath
 from cardiocal.phantom.markers import ScreenedMarkers, marker_reference, ray_surface_hit
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
@@ -146,6 +146,7 @@ def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int)
         np.vstack([run.marker_reference_mm, reference]),
         np.concatenate([run.marker_displacement_mm, apex[:, None, :]], axis=1),
         run.solution,
+        problem=run.problem,
     )
 
 
@@ -198,23 +199,65 @@ def report_steps(run: PhantomRun, motion: ApexMotionTable) -> dict[str, int]:
     return {"extension": int(np.argmin(w_mm)), "compression": int(np.argmax(w_mm))}
 
 
-def run_phantom_case(
+def transmural_path(
+    solution: Solution,
+    path: dict[str, Any],
+    settings: PhantomSettings,
+    report: dict[str, int],
+) -> TransmuralPath:
+    """The cylindrical Green strains (about the long axis) along one transmural path at the
+    report steps (Zhu 2014, Figs 13-14)."""
+    points = transmural_points(
+        solution, path, settings.cavities["lv"], settings.marker_surface, settings.path_points
+    )
+    strain = {}
+    for label, step in report.items():
+        green = evaluate(solution, points, step=step).green_lagrange
+        cylindrical = cylindrical_components(green, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+        strain[label] = {c: cylindrical[:, i, j] for c, (i, j) in _CYL_INDEX.items()}
+    return TransmuralPath(
+        points.T,
+        np.linspace(0.0, 1.0, points.shape[1]),
+        {label: float(solution.times[step]) for label, step in report.items()},
+        strain,
+    )
+
+
+def report_state(solution: Solution, step: int) -> ReportState:
+    """The element fields and the nodal displacement at one solved step."""
+    fields = element_fields(solution, step)
+    return ReportState(
+        float(solution.times[step]),
+        fields["green_lagrange"],
+        fields["cauchy_kpa"],
+        solution.displacement_mm[step],
+    )
+
+
+def stored_states(run: PhantomRun) -> StoredStates:
+    """Every converged state with the reference state first (u = 0 and the pressure balancing the
+    law's stress at F = I, :meth:`cardiocal.fe.Problem.reference_state`)."""
+    solution, problem = run.solution, run.problem
+    assert solution is not None and problem is not None
+    reference_pressure_kpa = problem.reference_state()[problem.space.n_u :]
+    return StoredStates(
+        run.time_s,
+        np.concatenate([np.zeros_like(solution.displacement_mm[:1]), solution.displacement_mm]),
+        np.concatenate([reference_pressure_kpa[None], solution.pressure_kpa]),
+        solution.relative_residuals,
+    )
+
+
+def simulate_phantom_case(
     mesh: MeshTet2,
-    motion_h5,
+    motion: ApexMotionTable,
     screened: ScreenedMarkers,
     settings: PhantomSettings,
-    output_h5,
-    xdmf_path,
-    meta: Meta,
-) -> dict[str, Any]:
-    """Simulate one case (its fitted apex motion, its screened markers) and write every result of
-    the stage; returns a small summary.
-
-    ``xdmf_path`` gets a companion ``.h5`` of the same stem: it must differ from ``output_h5``.
-    """
-    if Path(xdmf_path).with_suffix(".h5").resolve() == Path(output_h5).resolve():
-        raise InputError(xdmf_path, None, f"the XDMF's heavy-data file would overwrite {output_h5}")
-    motion = read_apex_motion(motion_h5)
+    source: str | None = None,
+) -> PhantomCase:
+    """Simulate one case (its fitted apex motion, its screened markers) and compute every result
+    of the stage (:class:`cardiocal.phantom.fe_store.PhantomCase`; ``run.solution`` holds the live
+    solution, for the ParaView series). ``source`` names the motion in error messages."""
     references = marker_references(mesh, screened, settings)
     run = simulate_cycle(
         mesh,
@@ -224,168 +267,61 @@ def run_phantom_case(
         references,
         settings.time_step_s,
         settings.options,
-        source=str(motion_h5),
+        source=source,
         apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm,
     )
     run = with_apex_marker(run, motion, settings.apex_marker)
     solution = run.solution
     assert solution is not None
     steps: list[int | None] = [None] + list(range(solution.times.size))
-    volumes = cavity_volumes_mm3(solution, settings.cavities)
-    wall = np.array([wall_volume_mm3(solution, step) for step in steps])
-    at_report = report_steps(run, motion)
-    slip = apex_slip_mm(solution, motion)
+    report = report_steps(run, motion)
     folds = folded_elements(solution)
     if folds.folded_steps.size:
-        log.warning(
-            "%s: %s",
-            Path(output_h5).name,
-            folds_in_words(folds.min_jacobian, folds.centroid_mm, solution.times),
-        )
-    with atomic_hdf5(output_h5, meta) as handle:
-        handle.attrs["shear_modulus_kpa"] = settings.shear_modulus_kpa
-        handle.attrs["base"] = (
-            "fixed"
-            if settings.base_stiffness_kpa_per_mm is None
-            else f"spring {settings.base_stiffness_kpa_per_mm} kPa/mm"
-        )
-        k_apex = settings.apex_attachment_stiffness_kpa_per_mm
-        handle.attrs["apex_attachment"] = (
+        log.warning("%s", folds_in_words(folds.min_jacobian, folds.centroid_mm, solution.times))
+    k_base, k_apex = (
+        settings.base_stiffness_kpa_per_mm,
+        settings.apex_attachment_stiffness_kpa_per_mm,
+    )
+    return PhantomCase(
+        shear_modulus_kpa=settings.shear_modulus_kpa,
+        base="fixed" if k_base is None else f"spring {k_base} kPa/mm",
+        apex_attachment=(
             "rigid (eq. 1 on every node)"
             if k_apex is None
             else f"compliant bond {k_apex} kPa/mm to the eq. 1 motion"
-        )
-        put_dataset(handle, "time_s", run.time_s, "s")
-        markers = handle.create_group("markers")
-        put_dataset(markers, "ids", np.array(run.marker_ids), "1")
-        put_dataset(markers, "reference_mm", run.marker_reference_mm, "mm")
-        put_dataset(
-            markers,
-            "displacement_mm",
-            run.marker_displacement_mm,
-            "mm",
-            "(time, marker, [u, v, w])",
-        )
-        cavities = handle.create_group("cavities")
-        for name, volume in volumes.items():
-            put_dataset(cavities, f"{name}_volume_mm3", volume, "mm^3")
-            put_dataset(
-                cavities,
-                f"{name}_change_percent",
-                100.0 * (volume - volume[0]) / volume[0],
-                "%",
-                "Zhu 2014 eq. 13",
-            )
-        put_dataset(
-            handle, "wall_volume_mm3", wall, "mm^3", "int J dV: constant for an incompressible wall"
-        )
-        put_dataset(
-            handle,
-            "apex_slip_mm",
-            np.concatenate([[0.0], slip]),
-            "mm",
-            "largest |u - g| of the apex-face nodes from the disk's eq. 1 motion",
-        )
-        quality = handle.create_group("quality")
-        quality.attrs["description"] = (
-            "J = det F at every element's 10 nodes and centroid (cardiocal.fe.post.node_jacobians): J <= 0 is an element folded between the solver's quadrature points"
-        )
-        put_dataset(
-            quality,
-            "min_node_jacobian",
-            np.concatenate([[1.0], folds.min_jacobian]),
-            "1",
-            "smallest J of the step (reference state first)",
-        )
-        put_dataset(
-            quality,
-            "min_node_jacobian_centroid_mm",
-            np.concatenate([np.full((1, 3), np.nan), folds.centroid_mm]),
-            "mm",
-            "reference centroid of the element of the smallest J",
-        )
-        fields = handle.create_group("fields")
-        paths = handle.create_group("paths")
-        for label, step in at_report.items():
-            group = fields.create_group(label)
-            group.attrs["time_s"] = float(solution.times[step])
-            for name, value in element_fields(solution, step).items():
-                put_dataset(group, name, value, "kPa" if name == "cauchy_kpa" else "1")
-            put_dataset(
-                group,
-                "displacement_mm",
-                solution.displacement_mm[step],
-                "mm",
-                "at the P2 nodes (mesh.doflocs order)",
-            )
-        for path_name, path in settings.paths.items():
-            points = transmural_points(
-                solution,
-                path,
-                settings.cavities["lv"],
-                settings.marker_surface,
-                settings.path_points,
-            )
-            group = paths.create_group(path_name)
-            put_dataset(group, "points_mm", points.T, "mm")
-            thickness = np.linalg.norm(points[:, -1] - points[:, 0])
-            put_dataset(
-                group,
-                "transmural_fraction",
-                np.linspace(0, 1, points.shape[1]),
-                "1",
-                f"endo 0 to epi 1 over {thickness:.2f} mm",
-            )
-            for label, step in at_report.items():
-                strain = evaluate(solution, points, step=step).green_lagrange
-                cylindrical = cylindrical_components(
-                    strain, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)
-                )
-                sub = group.create_group(label)
-                sub.attrs["time_s"] = float(solution.times[step])
-                for component, (i, j) in _CYL_INDEX.items():
-                    put_dataset(sub, f"E_{component}", cylindrical[:, i, j], "1")
-        stored = handle.create_group("solution")
-        stored.attrs["description"] = (
-            "converged states at every step (reference state first), for post-processing"
-        )
-        put_dataset(stored, "time_s", run.time_s, "s")
-        zero_u = np.zeros((1,) + solution.displacement_mm.shape[1:])
-        zero_p = np.full(
-            (1, solution.pressure_kpa.shape[1]), settings.shear_modulus_kpa
-        )  # p balancing P_W(I) = mu I
-        stored.create_dataset(
-            "displacement_mm",
-            data=np.concatenate([zero_u, solution.displacement_mm]),
-            compression="gzip",
-        ).attrs["units"] = "mm"
-        stored.create_dataset(
-            "pressure_kpa", data=np.concatenate([zero_p, solution.pressure_kpa]), compression="gzip"
-        ).attrs["units"] = "kPa"
-        handle.attrs["newton_iterations"] = len(solution.iterations)
-        handle.attrs["cutbacks"] = solution.cutbacks
-        handle.attrs["factorisations"] = solution.factorisations
-        put_dataset(
-            stored,
-            "relative_residuals",
-            solution.relative_residuals,
-            "1",
-            "converged |R_u| / internal-force norm and |R_p| / wall volume at each step (tolerance: phantom_fe.solver.relative_tolerance)",
-        )
-    write_xdmf(xdmf_path, solution)
+        ),
+        run=run,
+        cavity_volume_mm3=cavity_volumes_mm3(solution, settings.cavities),
+        wall_volume_mm3=np.array([wall_volume_mm3(solution, step) for step in steps]),
+        apex_slip_mm=np.concatenate([[0.0], apex_slip_mm(solution, motion)]),
+        min_node_jacobian=np.concatenate([[1.0], folds.min_jacobian]),
+        min_node_jacobian_centroid_mm=np.concatenate([np.full((1, 3), np.nan), folds.centroid_mm]),
+        fields={label: report_state(solution, step) for label, step in report.items()},
+        paths={
+            name: transmural_path(solution, path, settings, report)
+            for name, path in settings.paths.items()
+        },
+        states=stored_states(run),
+        newton_iterations=len(solution.iterations),
+        cutbacks=solution.cutbacks,
+        factorisations=solution.factorisations,
+    )
+
+
+def case_summary(case: PhantomCase) -> dict[str, Any]:
+    """The numbers the rule logs: solver effort, incompressibility, apex slip, folds, volumes."""
+    wall = case.wall_volume_mm3
+    residuals = case.states.relative_residuals if case.states is not None else np.zeros(1)
     return {
-        "newton_iterations": len(solution.iterations),
-        "factorisations": solution.factorisations,
-        "largest_relative_residual": float(solution.relative_residuals.max()),
+        "newton_iterations": case.newton_iterations,
+        "factorisations": case.factorisations,
+        "largest_relative_residual": float(residuals.max()),
         "wall_volume_change_max": float(np.max(np.abs(wall / wall[0] - 1.0))),
-        "apex_slip_max_mm": float(slip.max()),
-        "min_node_jacobian": float(folds.min_jacobian.min()),
-        "folded_steps": int(folds.folded_steps.size),
+        "apex_slip_max_mm": float(case.apex_slip_mm.max()),
+        "min_node_jacobian": float(case.min_node_jacobian[1:].min()),
+        "folded_steps": int(np.sum(case.min_node_jacobian[1:] <= 0.0)),
         **{
-            f"{name}_change_percent_range": [
-                float(np.min(100 * (v / v[0] - 1))),
-                float(np.max(100 * (v / v[0] - 1))),
-            ]
-            for name, v in volumes.items()
+            f"{name}_change_percent_range": [value["min"], value["max"]]
+            for name, value in case.volume_change_range().items()
         },
     }

@@ -6,39 +6,22 @@ from pathlib import Path
 
 import numpy as np
 
+from cardiocal.motion.store import ApexMotionFit
 from cardiocal.plots.common import plt, save_figure
 
 
-def plot_apex_motion(path: str | Path, motion_h5: str | Path, case: str) -> None:
+def plot_apex_motion(path: str | Path, motion: ApexMotionFit, case: str) -> None:
     """Raw points (+) and robust smoothing-spline fit of w (mm) and theta (rad) against time;
     flagged outliers are shown as red crosses."""
-    import h5py
-
-    with h5py.File(motion_h5, "r") as handle:
-        time_s = handle["time_s"][()]
-        fit = dict(handle["fit"].attrs)
-        panels = [
-            ("w", "w_mm", handle["w_mm"][()], "w (mm)", fit["w_residual_rms_mm"], "mm"),
-            (
-                "theta",
-                "theta_rad",
-                handle["theta_rad"][()],
-                r"$\theta$ (rad)",
-                fit["theta_residual_rms_rad"],
-                "rad",
-            ),
-        ]
-        raw = {
-            name: (
-                handle[f"raw/{name}/time_s"][()],
-                handle[f"raw/{name}/{key}"][()],
-                handle[f"raw/{name}/inlier"][()],
-            )
-            for name, key, *_ in panels
-        }
+    table = motion.table
+    panels = [
+        ("w", table.w_mm, "w (mm)", "mm"),
+        ("theta", table.theta_rad, r"$\theta$ (rad)", "rad"),
+    ]
     figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for axis, (name, _, fitted, label, rms, units) in zip(axes, panels):
-        raw_t, raw_y, inlier = raw[name]
+    for axis, (name, fitted, label, units) in zip(axes, panels):
+        points = motion.points[name]
+        raw_t, raw_y, inlier, rms = points.time_s, points.value, points.inlier, points.residual_rms
         axis.plot(
             raw_t[inlier], raw_y[inlier], "+", color="0.35", markersize=5, label="camera data"
         )
@@ -51,7 +34,7 @@ def plot_apex_motion(path: str | Path, motion_h5: str | Path, case: str) -> None
                 label=f"outliers ({(~inlier).sum()})",
             )
         axis.plot(
-            time_s,
+            table.time_s,
             fitted,
             "-",
             color="k",

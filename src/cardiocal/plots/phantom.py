@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from cardiocal.phantom.compare import simulated_at_frames
+from cardiocal.phantom.fe_store import CYLINDRICAL, REPORT_STATES, PhantomCase
 from cardiocal.phantom.markers import MeasuredComponent
 from cardiocal.phantom.simulate import PhantomRun
 from cardiocal.plots.common import plt, save_figure
 
-CYLINDRICAL = ("rr", "tt", "zz", "rt", "rz", "tz")
 LABEL = {
     "rr": r"$E_{rr}$",
     "tt": r"$E_{\theta\theta}$",
@@ -60,22 +60,19 @@ def plot_markers(
     save_figure(figure, path)
 
 
-def plot_volumes(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
+def plot_volumes(path: str | Path, cases: Mapping[str, PhantomCase]) -> None:
     """Fig 11: LV (solid) and RV (dotted) cavity volume change (%, eq. 13) over the cycle."""
     figure, axis = plt.subplots(figsize=(6.5, 4))
-    for index, (case, file) in enumerate(sorted(fe_h5.items())):
-        with h5py.File(file, "r") as handle:
-            time_s = handle["time_s"][()]
-            color = f"C{index}"
-            for cavity, style in (("lv", "-"), ("rv", ":")):
-                if f"cavities/{cavity}_change_percent" in handle:
-                    axis.plot(
-                        time_s,
-                        handle[f"cavities/{cavity}_change_percent"][()],
-                        style,
-                        color=color,
-                        label=f"case {case} {cavity.upper()}",
-                    )
+    for index, (name, case) in enumerate(sorted(cases.items())):
+        for cavity, style in (("lv", "-"), ("rv", ":")):
+            if cavity in case.cavity_volume_mm3:
+                axis.plot(
+                    case.time_s,
+                    case.volume_change_percent(cavity),
+                    style,
+                    color=f"C{index}",
+                    label=f"case {name} {cavity.upper()}",
+                )
     axis.axhline(0, color="0.6", lw=0.8)
     axis.set_xlabel("time (s)")
     axis.set_ylabel("cavity volume change (%)")
@@ -84,52 +81,48 @@ def plot_volumes(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
     save_figure(figure, path)
 
 
-def plot_transmural(path: str | Path, fe_h5: dict[str, str | Path]) -> None:
+def plot_transmural(path: str | Path, cases: Mapping[str, PhantomCase]) -> None:
     """Figs 13-14: the six cylindrical Green strains along each transmural path, endo (0) to epi (1),
     at the largest extension of every case (and at the largest compression)."""
-    first = next(iter(fe_h5.values()))
-    with h5py.File(first, "r") as handle:
-        paths = sorted(handle["paths"])
+    paths = sorted(next(iter(cases.values())).paths)
     figure, axes = plt.subplots(
-        len(fe_h5) * 2, len(paths), figsize=(3.6 * len(paths), 2.8 * len(fe_h5) * 2), squeeze=False
+        len(cases) * 2, len(paths), figsize=(3.6 * len(paths), 2.8 * len(cases) * 2), squeeze=False
     )
     row = 0
-    for case, file in sorted(fe_h5.items()):
-        with h5py.File(file, "r") as handle:
-            for label in ("extension", "compression"):
-                for column, name in enumerate(paths):
-                    group = handle[f"paths/{name}"]
-                    fraction = group["transmural_fraction"][()]
-                    axis = axes[row, column]
-                    for component in CYLINDRICAL:
-                        axis.plot(
-                            fraction, group[f"{label}/E_{component}"][()], label=LABEL[component]
-                        )
-                    time_s = group[label].attrs["time_s"]
-                    axis.set_title(
-                        f"case {case}, path {name}, {label} (t = {time_s:.2f} s)", fontsize=8
+    for name, case in sorted(cases.items()):
+        for label in REPORT_STATES:
+            for column, path_name in enumerate(paths):
+                transmural = case.paths[path_name]
+                axis = axes[row, column]
+                for component in CYLINDRICAL:
+                    axis.plot(
+                        transmural.transmural_fraction,
+                        transmural.strain[label][component],
+                        label=LABEL[component],
                     )
-                    axis.grid(alpha=0.3)
-                    axis.set_xlabel("endocardium -> epicardium")
-                axes[row, 0].set_ylabel("Green strain")
-                row += 1
+                axis.set_title(
+                    f"case {name}, path {path_name}, {label} "
+                    f"(t = {transmural.time_s[label]:.2f} s)",
+                    fontsize=8,
+                )
+                axis.grid(alpha=0.3)
+                axis.set_xlabel("endocardium -> epicardium")
+            axes[row, 0].set_ylabel("Green strain")
+            row += 1
     axes[0, -1].legend(fontsize=7, ncol=2)
     figure.tight_layout()
     save_figure(figure, path)
 
 
-def plot_shape(path: str | Path, mesh, fe_h5: dict[str, str | Path]) -> None:
+def plot_shape(path: str | Path, mesh, cases: Mapping[str, PhantomCase]) -> None:
     """Figs 6-7: undeformed and deformed (largest extension) outer surface of every case."""
     epi = mesh.facets[:, mesh.boundaries["epi"]]
     triangles = epi.T
-    figure = plt.figure(figsize=(4.2 * (1 + len(fe_h5)), 5))
+    figure = plt.figure(figsize=(4.2 * (1 + len(cases)), 5))
     views = [("undeformed", np.zeros_like(mesh.doflocs.T))]
-    for case, file in sorted(fe_h5.items()):
-        with h5py.File(file, "r") as handle:
-            group = handle["fields/extension"]
-            views.append(
-                (f"case {case}, t = {group.attrs['time_s']:.2f} s", group["displacement_mm"][()])
-            )
+    for name, case in sorted(cases.items()):
+        state = case.fields["extension"]
+        views.append((f"case {name}, t = {state.time_s:.2f} s", state.displacement_mm))
     for index, (title, displacement) in enumerate(views):
         axis = figure.add_subplot(1, len(views), index + 1, projection="3d")
         xyz = mesh.p.T + displacement[: mesh.p.shape[1]]
@@ -155,13 +148,10 @@ def plot_shape(path: str | Path, mesh, fe_h5: dict[str, str | Path]) -> None:
     save_figure(figure, path)
 
 
-def plot_stress(path: str | Path, mesh, fe_h5: str | Path, case: str) -> None:
+def plot_stress(path: str | Path, mesh, case: PhantomCase, name: str) -> None:
     """Fig 10: Cauchy stress components (kPa) on the section y = 0 at the largest extension
     (element centroids within half an element of the plane)."""
-    with h5py.File(fe_h5, "r") as handle:
-        group = handle["fields/extension"]
-        stress = group["cauchy_kpa"][()]
-        time_s = group.attrs["time_s"]
+    stress, time_s = case.fields["extension"].cauchy_kpa, case.fields["extension"].time_s
     centroids = mesh.p[:, mesh.t].mean(axis=1).T
     size = np.cbrt(
         np.abs(
@@ -201,7 +191,7 @@ def plot_stress(path: str | Path, mesh, fe_h5: str | Path, case: str) -> None:
         axis.set_aspect("equal")
     axes[0].set_ylabel("z (mm)")
     figure.suptitle(
-        f"Case {case}: Cauchy stress on the section y = 0 at the largest extension (t = {time_s:.2f} s)"
+        f"Case {name}: Cauchy stress on the section y = 0 at the largest extension (t = {time_s:.2f} s)"
     )
     figure.tight_layout()
     save_figure(figure, path)
