@@ -347,6 +347,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     """
     import csv
 
+    from cardiocal.calibrate.fiber_store import read_calibration_summary
     from cardiocal.motion.store import read_apex_motion_fit
     from cardiocal.phantom.fe_store import PhantomCase
 
@@ -359,7 +360,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     texts = {
         "volumes": volumes_numbers(markers),
         "fe_fields": fe_numbers({case: PhantomCase.read(p) for case, p in inputs["fe"].items()}),
-        "fiber": fiber_numbers(read(inputs["calibration"])),
+        "fiber": fiber_numbers(read_calibration_summary(inputs["calibration"])),
         "mesh": mesh_numbers(
             quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None
         ),

@@ -12,11 +12,11 @@ from cardiocal.calibrate.fiber import (
     calibrate,
     calibrate_passive,
     static_balance_points,
-    write_calibration,
 )
+from cardiocal.calibrate.fiber_store import FiberCalibrationRecord, read_calibrated_law
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.io import Meta
-from cardiocal.muscle import get_parameter, law_from_config, with_parameters
+from cardiocal.muscle import get_parameter, law_from_config, law_to_config, with_parameters
 from cardiocal.reduced import Fiber, Protocol, simulate_twitches
 
 from .conftest import baseline_law, write_twitches
@@ -129,13 +129,13 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
         ), test
         assert test.p_value > test.p_threshold or test.relative_se > settings.max_relative_se, test
     # outputs: parameters with units and uncertainty, traces of every twitch, RMSE per twitch
-    payload = write_calibration(
-        result,
-        data,
+    FiberCalibrationRecord.of(result, data).write(
         tmp_path / "calibration.h5",
         tmp_path / "calibration.json",
         Meta(params={}, inputs=(csv_path,)),
     )
+    record = FiberCalibrationRecord.read(tmp_path / "calibration.h5", tmp_path / "calibration.json")
+    payload = record.summary
     stored = json.loads((tmp_path / "calibration.json").read_text())
     assert stored["parameters"]["crossbridge.sigma0_pa"]["units"] == "Pa" and len(
         stored["twitches"]
@@ -165,3 +165,11 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
             first["force_measured_mn"].attrs["units"] == "mN"
             and first["force_model_mn"].shape == first["time_s"].shape
         )
+    # the store reads back the calibrated law itself, and every twitch as written
+    assert law_to_config(read_calibrated_law(tmp_path / "calibration.json")) == law_to_config(
+        result.law
+    )
+    assert len(record.twitches) == len(data.twitches)
+    np.testing.assert_allclose(
+        record.twitches[0].traces["force_measured_mn"], data.twitches[0].force_n * 1e3
+    )

@@ -1,22 +1,18 @@
 """Rule calibrate_cavity0d: the 0D ventricle calibrated on the measured pressure-volume loop (Caruel 2013, section 2.1)."""
 
 from cardiocal.calibrate.cavity import PVCalibrationSettings, calibrate_pv_loop
+from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.pv_data import read_pv_loop
 from cardiocal.calibrate.pv_store import PVCalibrationRecord
-from cardiocal.io import Meta, read_json
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
-from cardiocal.muscle.config import law_from_config
 from cardiocal.plots.cavity import plot_pv_calibration
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section = dict(snakemake.params.cavity0d)
 recording = read_pv_loop(snakemake.input.loop, snakemake.input.subject)
-law = law_from_config(
-    read_json(snakemake.input.calibration, finite=["law"])["law"],
-    snakemake.input.calibration,
-    "law",
-)
+law = read_calibrated_law(snakemake.input.calibration)
 log.info("calibrating the 0D model on %.1f beats of %s", recording.beats, snakemake.input.loop)
 calibration = calibrate_pv_loop(
     recording,

@@ -1,6 +1,7 @@
 """Rule calibrate_fiber: papillary twitches -> calibrated 1D fibre law with uncertainty (Caruel 2013, Fig 3)."""
 
-from cardiocal.calibrate.fiber import CalibrationSettings, calibrate, write_calibration
+from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
+from cardiocal.calibrate.fiber_store import FiberCalibrationRecord
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
@@ -19,8 +20,9 @@ meta = Meta(
     params={"fiber": fiber, "library": snakemake.params.library},
     inputs=(snakemake.input.twitches, snakemake.input.specimen),
 )
-payload = write_calibration(result, data, snakemake.output.h5, snakemake.output.json, meta)
-for twitch in payload["twitches"]:
+record = FiberCalibrationRecord.of(result, data)
+record.write(snakemake.output.h5, snakemake.output.json, meta)
+for twitch in record.summary["twitches"]:
     log.info(
         "twitch %s: length rmse %.4g mm, force rmse %.4g mN",
         twitch,

@@ -1,23 +1,19 @@
 """Rule discrepancy_cavity0d: what the calibrated 0D ventricle gets wrong about the PV recording, the cause, the extension and its gain (issue 21)."""
 
 from cardiocal.calibrate.cavity import initial_values
+from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.pv_data import read_pv_loop
 from cardiocal.calibrate.pv_store import PVCalibrationRecord
 from cardiocal.discrepancy.cavity0d import CavityDiscrepancySettings, analyse_cavity
-from cardiocal.io import Meta, read_json, write_json
+from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
-from cardiocal.muscle.config import law_from_config
 from cardiocal.plots.discrepancy_cavity0d import plot_discrepancy_cavity0d
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section, cavity = dict(snakemake.params.discrepancy_cavity0d), dict(snakemake.params.cavity0d)
 recording = read_pv_loop(snakemake.input.loop, snakemake.input.subject)
-law = law_from_config(
-    read_json(snakemake.input.calibration, finite=["law"])["law"],
-    snakemake.input.calibration,
-    "law",
-)
+law = read_calibrated_law(snakemake.input.calibration)
 calibrated = PVCalibrationRecord.read(snakemake.input.pv_h5, snakemake.input.pv_json).summary[
     "parameters"
 ]

@@ -1,21 +1,17 @@
 """Rule discrepancy_fiber: what the calibrated 1D fibre gets wrong, the cause, the extension and its gain (issue 9)."""
 
+from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, analyse_fiber
-from cardiocal.io import Meta, read_json, write_json
+from cardiocal.io import Meta, write_json
 from cardiocal.io.scriptlog import log_to
-from cardiocal.muscle.config import law_from_config
 from cardiocal.plots.discrepancy_fiber import plot_discrepancy_fiber
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 section = dict(snakemake.params.discrepancy_fiber)
 data = read_papillary(snakemake.input.twitches, snakemake.input.specimen)
-law = law_from_config(
-    read_json(snakemake.input.calibration, finite=["law"])["law"],
-    snakemake.input.calibration,
-    "law",
-)
+law = read_calibrated_law(snakemake.input.calibration)
 result = analyse_fiber(
     data, law, FiberDiscrepancySettings.from_config(section, snakemake.params.configfiles)
 )

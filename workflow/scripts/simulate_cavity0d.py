@@ -1,6 +1,7 @@
 """Rule simulate_cavity0d: the periodic PV loop of the 0D ventricle for one parameter set (Caruel 2013, Fig 4)."""
 
-from cardiocal.io import Meta, read_json
+from cardiocal.calibrate.fiber_store import read_calibrated_law
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.muscle.config import law_from_config
 from cardiocal.reduced.cavity0d import run_cavity
@@ -10,7 +11,7 @@ snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
 if snakemake.wildcards.set == "calibrated":
     source = snakemake.input.calibration
-    law = law_from_config(read_json(source, finite=["law"])["law"], source, "law")
+    law = read_calibrated_law(source)
     inputs = (source,)
 else:
     law = law_from_config(snakemake.params.paper_law, snakemake.params.configfiles, "fiber.law")

@@ -2,27 +2,26 @@
 
 from __future__ import annotations
 
-import json
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
-import h5py
 import numpy as np
 
+from cardiocal.calibrate.fiber_store import FiberCalibrationRecord
 from cardiocal.plots.common import plt, save_figure
 
 
-def plot_fiber_calibration(
-    path: str | Path, calibration_h5: str | Path, calibration_json: str | Path
-) -> None:
+def plot_fiber_calibration(path: str | Path, record: FiberCalibrationRecord) -> None:
     """Strain e = ((L/L0)^2 - 1)/2 (top) and tension F/A0 (bottom) against time for the high (left)
     and low (right) preloads: data dashed, model solid, one colour per afterload (Fig 3(a)-(d))."""
-    summary = json.loads(Path(calibration_json).read_text())
+    summary = record.summary
     L0 = summary["specimen"]["length_mm"]
     area_mm2 = summary["specimen"]["area_mm2"]
-    with h5py.File(calibration_h5, "r") as handle:
-        twitches = [
-            (dict(g.attrs), {k: g[k][()] for k in g}) for _, g in sorted(handle["twitches"].items())
-        ]
+    twitches = [
+        ({"preload_mn": t.preload_mn, "afterload_mn": t.afterload_mn}, t.traces)
+        for t in record.twitches
+    ]
     preloads = sorted({a["preload_mn"] for a, _ in twitches}, reverse=True)
     figure, axes = plt.subplots(
         2, len(preloads), figsize=(5.2 * len(preloads), 7), sharex=True, squeeze=False
@@ -67,9 +66,9 @@ def plot_fiber_calibration(
     save_figure(figure, path)
 
 
-def plot_hill_curve(path: str | Path, calibration_json: str | Path) -> None:
-    """Peak shortening rate -de/dt against the afterload tension F_a/A0 per preload (Fig 3(e))."""
-    hill = json.loads(Path(calibration_json).read_text())["hill_curve"]
+def plot_hill_curve(path: str | Path, hill: Mapping[str, Any]) -> None:
+    """Peak shortening rate -de/dt against the afterload tension F_a/A0 per preload (Fig 3(e)):
+    ``hill`` is the calibration summary's ``hill_curve`` (measured and model)."""
     figure, axis = plt.subplots(figsize=(5.5, 4.2))
     preloads = sorted(set(hill["measured"]["preload_n"]), reverse=True)
     for preload, colour in zip(preloads, ("tab:red", "tab:blue")):
