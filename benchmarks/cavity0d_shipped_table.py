@@ -14,11 +14,12 @@ muscle is the papillary phantom's, the model's the fibre calibration's.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import yaml
 from doc_blocks import write_block
+
+from cardiocal.discrepancy.report_store import read_discrepancy
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
@@ -106,7 +107,7 @@ def main() -> None:
     )
     parser.add_argument("--print", action="store_true")
     args = parser.parse_args()
-    result = json.loads((ROOT / "results" / "discrepancy" / "cavity0d.json").read_text())
+    result = read_discrepancy(ROOT / "results" / "discrepancy" / "cavity0d.json")
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     block = table(result, truth_values(truth, config))

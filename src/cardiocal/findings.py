@@ -165,14 +165,13 @@ def write_findings(
 ) -> str:
     """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
 
-    def read(path):
-        return read_json(path)
+    from cardiocal.discrepancy.report_store import read_discrepancy
 
-    cavity0d = read(cavity0d_json) if cavity0d_json is not None else None
+    cavity0d = read_discrepancy(cavity0d_json) if cavity0d_json is not None else None
     text = findings_rst(
-        read(phantom_json),
-        read(fiber_json),
-        {case: read(path) for case, path in markers_json.items()},
+        read_discrepancy(phantom_json),
+        read_discrepancy(fiber_json),
+        {case: read_json(path) for case, path in markers_json.items()},
         cavity0d,
     )
     with atomic_path(output_rst) as tmp:
@@ -348,6 +347,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     import csv
 
     from cardiocal.calibrate.fiber_store import read_calibration_summary
+    from cardiocal.discrepancy.report_store import read_discrepancy
     from cardiocal.motion.store import read_apex_motion_fit
     from cardiocal.phantom.fe_store import PhantomCase
 
@@ -366,7 +366,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         ),
     }
     texts |= {
-        f"discrepancy_{name}": discrepancy_section(None, read(path))
+        f"discrepancy_{name}": discrepancy_section(None, read_discrepancy(path))
         for name, path in inputs["discrepancy"].items()
     }
     texts |= {f"markers_case_{case}": markers_numbers(summary) for case, summary in markers.items()}

@@ -18,8 +18,11 @@ import numpy as np
 import pytest
 
 from cardiocal.discrepancy import Settings, analyse
+from cardiocal.discrepancy.report_store import read_discrepancy, write_discrepancy
 from cardiocal.discrepancy.verdict import explained_fraction, misfit_test
+from cardiocal.errors import InputError
 from cardiocal.findings import VERDICT_WORDS, discrepancy_section
+from cardiocal.io import Meta, write_json
 
 spec = importlib.util.spec_from_file_location("toy", Path(__file__).with_name("toy.py"))
 toy = importlib.util.module_from_spec(spec)
@@ -46,7 +49,7 @@ def run(data):
         ("time_offset", 0.08, 0.5 * SLOPE_PER_S, "partial", "time_offset"),
     ],
 )
-def test_each_verdict(hidden, value, slope, verdict, cause):
+def test_each_verdict(hidden, value, slope, verdict, cause, tmp_path):
     result = run(toy.synthesize_with_drift(11, hidden, value, slope))
     assert (result.verdict, result.cause) == (verdict, cause), result.as_dict()["ranking"]
     payload = result.as_dict()
@@ -68,10 +71,10 @@ def test_each_verdict(hidden, value, slope, verdict, cause):
         assert result.discovery.terms and result.discovery.heldout_gain_percent > 0
     else:
         assert result.discovery is None
-    # the front page states the verdict in words, with the discovery (a hypothesis) where there is one
-    page = discrepancy_section(
-        "Toy", {**json.loads(json.dumps(payload, default=float)), "sentence": "the toy's sentence"}
-    )
+    # the store takes every verdict's result and gives it back; the front page states the verdict
+    # in words, with the discovery (a hypothesis) where there is one
+    write_discrepancy(tmp_path / "toy.json", {**payload, "sentence": "the toy's sentence"}, Meta())
+    page = discrepancy_section("Toy", read_discrepancy(tmp_path / "toy.json"))
     assert f"**Verdict: {VERDICT_WORDS[verdict]}.**" in page
     assert ("Discovery (hypothesis" in page) == (verdict in ("unexplained", "partial"))
 
@@ -268,3 +271,33 @@ def test_a_candidate_held_on_its_bound_is_not_named():
         entry["heldout_gain_percent"] > 1.0
     )  # it gains, and would have been eligible without the rule
     assert analysis.cause != "time_offset"
+
+
+@pytest.mark.parametrize(
+    ("damage", "field"),
+    [
+        (lambda d: d.update(verdict="maybe"), "verdict"),
+        (lambda d: d["ranking"][0].pop("fitted"), "ranking.0"),
+        (lambda d: d["remaining_misfit"].update(p_value=1.5), "remaining_misfit.p_value"),
+        (lambda d: d.update(diagnostics_after=None), "diagnostics_after"),
+        (lambda d: d["meta"].update(layout="cardiocal.discrepancy/1"), "meta.layout"),
+    ],
+)
+def test_the_store_refuses_a_result_that_breaks_its_schema(tmp_path, damage, field):
+    """A damaged or foreign result file is one line naming the key (a named verdict without the
+    extension's diagnostics too); the writer refuses the same payload, and writes nothing."""
+    result = run(toy.synthesize_with_drift(11, "time_offset", 0.08, 0.0))
+    assert result.verdict == "named"
+    document = {**result.as_dict(), "sentence": "the toy's sentence"}
+    write_discrepancy(tmp_path / "good.json", document, Meta())
+    stored = json.loads((tmp_path / "good.json").read_text())
+    damage(stored)
+    write_json(tmp_path / "bad.json", stored)
+    with pytest.raises(InputError) as error:
+        read_discrepancy(tmp_path / "bad.json")
+    assert error.value.field == field and "\n" not in str(error.value), str(error.value)
+    if field != "meta.layout":
+        stored.pop("meta")
+        with pytest.raises(ValueError, match=field.split(".")[0]):
+            write_discrepancy(tmp_path / "refused.json", stored, Meta())
+        assert not (tmp_path / "refused.json").exists()

@@ -5,7 +5,8 @@ from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.pv_data import read_pv_loop
 from cardiocal.calibrate.pv_store import PVCalibrationRecord
 from cardiocal.discrepancy.cavity0d import CavityDiscrepancySettings, analyse_cavity
-from cardiocal.io import Meta, write_json
+from cardiocal.discrepancy.report_store import write_discrepancy
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.plots.discrepancy_cavity0d import plot_discrepancy_cavity0d
 
@@ -31,7 +32,9 @@ log.info(
 result = analyse_cavity(recording, cavity, law, start, settings)
 payload = result.as_dict()
 params = {"discrepancy_cavity0d": section, "cavity0d": cavity, "library": snakemake.params.library}
-write_json(snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input)))
+write_discrepancy(
+    snakemake.output.json, payload, Meta(params=params, inputs=tuple(snakemake.input))
+)
 plot_discrepancy_cavity0d(snakemake.output.figure, result)
 for entry in payload["ranking"]:
     log.info(

@@ -3,7 +3,8 @@
 from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.papillary_data import read_papillary
 from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, analyse_fiber
-from cardiocal.io import Meta, write_json
+from cardiocal.discrepancy.report_store import write_discrepancy
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.plots.discrepancy_fiber import plot_discrepancy_fiber
 
@@ -17,7 +18,7 @@ result = analyse_fiber(
 )
 payload = result.as_dict()
 inputs = (snakemake.input.twitches, snakemake.input.specimen, snakemake.input.calibration)
-write_json(
+write_discrepancy(
     snakemake.output.json,
     payload,
     Meta(params={"discrepancy_fiber": section, "library": snakemake.params.library}, inputs=inputs),

@@ -16,9 +16,10 @@ from cardiocal.discrepancy.phantom import (
     strain_sentence,
 )
 from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model, fe_runs
+from cardiocal.discrepancy.report_store import write_discrepancy
 from cardiocal.discrepancy.selection import analyse
 from cardiocal.imaging.strain_store import SectorStrains
-from cardiocal.io import Meta, write_json
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.motion import read_apex_motion
@@ -105,6 +106,6 @@ params = {
 }
 meta = Meta(params=params, inputs=tuple(snakemake.input))
 write_fe_runs(snakemake.output.fe_runs, problem.trajectories, candidates, meta)
-write_json(snakemake.output.json, payload, meta)
+write_discrepancy(snakemake.output.json, payload, meta)
 plot_residuals(snakemake.output.figure, problem, analysis, payload["sentence"])
 log.info("%s", payload["sentence"])

@@ -1,8 +1,6 @@
 """Rule plot_sweep_phantom: summary figure of the phantom's Paramspace sweep."""
 
-import json
-from pathlib import Path
-
+from cardiocal.discrepancy.report_store import read_discrepancy
 from cardiocal.io.scriptlog import log_to
 from cardiocal.plots.sweep_phantom import plot_phantom_sweep
 
@@ -12,6 +10,6 @@ cases, points = snakemake.params.cases, snakemake.params.points
 sweep = list(snakemake.input.sweep)
 by_case = {case: sweep[i * len(points) : (i + 1) * len(points)] for i, case in enumerate(cases)}
 numbers = plot_phantom_sweep(
-    snakemake.output[0], by_case, json.loads(Path(snakemake.input.analysis).read_text())
+    snakemake.output[0], by_case, read_discrepancy(snakemake.input.analysis)
 )
 log.info("sweep summary: %s", numbers)

@@ -108,11 +108,17 @@ def put_dataset(
     return dataset
 
 
-def write_json(path: str | Path, payload: Mapping[str, Any], meta: Meta | None = None) -> None:
-    """Write ``payload`` (plus a ``"meta"`` entry) as indented JSON, atomically."""
+def write_json(
+    path: str | Path,
+    payload: Mapping[str, Any],
+    meta: Meta | None = None,
+    layout: str | None = None,
+) -> None:
+    """Write ``payload`` (plus a ``"meta"`` entry, with the owning store's ``layout`` if given) as
+    indented JSON, atomically."""
     document = dict(payload)
-    if meta is not None:
-        document["meta"] = meta.as_dict()
+    if meta is not None or layout is not None:
+        document["meta"] = (meta or Meta()).as_dict() | ({"layout": layout} if layout else {})
     with atomic_path(path) as tmp:
         tmp.write_text(
             json.dumps(document, indent=2, sort_keys=False, default=_json_default) + "\n"

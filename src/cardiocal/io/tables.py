@@ -93,6 +93,15 @@ def require_file(path: str | Path) -> Path:
     return path
 
 
+def _wrong_layout(path: Path, found: Any, layout: str) -> InputError:
+    return InputError(
+        path,
+        "meta.layout",
+        f"{found!r}, expected {layout!r}: written by another version or another stage; "
+        "rerun the rule that writes it",
+    )
+
+
 def open_hdf5(path: str | Path, layout: str | None = None) -> h5py.File:
     """``path`` opened for reading as HDF5, or one line: a folder, not found, not a readable HDF5 file, or
     (if ``layout`` is given) a file whose ``/meta`` names another store or version of it
@@ -111,12 +120,7 @@ def open_hdf5(path: str | Path, layout: str | None = None) -> h5py.File:
         found = handle["meta"].attrs.get("layout") if "meta" in handle else None
         if found != layout:
             handle.close()
-            raise InputError(
-                path,
-                "meta.layout",
-                f"{found!r}, expected {layout!r}: written by another version or another stage; "
-                "rerun the rule that writes it",
-            )
+            raise _wrong_layout(path, found, layout)
     return handle
 
 
@@ -257,15 +261,21 @@ def check_config(
         raise InputError(defining_file(error.field or "", files), error.field, error.problem)
 
 
-def read_json(path: str | Path, finite: Sequence[str] = ()) -> Any:
+def read_json(path: str | Path, finite: Sequence[str] = (), layout: str | None = None) -> Any:
     """Read a JSON file (UTF-8) with one-line errors; the top-level entries ``finite`` must hold
     finite numbers only (:func:`require_finite`; a result may hold NaN elsewhere, e.g. a
-    relaxation time never reached)."""
+    relaxation time never reached); if ``layout`` is given, ``meta.layout`` must name it (the
+    store that owns the file, :func:`cardiocal.io.write_json`)."""
     path = Path(path)
     try:
         document = json.loads(_utf8_text(path))
     except json.JSONDecodeError as error:
         raise InputError(path, None, f"not valid JSON: {error}") from None
+    if layout is not None:
+        meta = document.get("meta") if isinstance(document, Mapping) else None
+        found = meta.get("layout") if isinstance(meta, Mapping) else None
+        if found != layout:
+            raise _wrong_layout(path, found, layout)
     for key in finite:
         if not isinstance(document, Mapping) or key not in document:
             raise InputError(path, key, "missing")
