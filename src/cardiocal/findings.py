@@ -166,12 +166,13 @@ def write_findings(
     """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
 
     from cardiocal.discrepancy.report_store import read_discrepancy
+    from cardiocal.phantom.compare_store import read_marker_comparison
 
     cavity0d = read_discrepancy(cavity0d_json) if cavity0d_json is not None else None
     text = findings_rst(
         read_discrepancy(phantom_json),
         read_discrepancy(fiber_json),
-        {case: read_json(path) for case, path in markers_json.items()},
+        {case: read_marker_comparison(path) for case, path in markers_json.items()},
         cavity0d,
     )
     with atomic_path(output_rst) as tmp:
@@ -213,13 +214,18 @@ def volumes_numbers(markers: Mapping[str, Mapping[str, Any]]) -> str:
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 
 
-def strain_numbers(summary: Mapping[str, Any], case: str) -> str:
-    """Caption numbers of one case's BSDIR figure (``results/compare/strain_case_<case>.json``)."""
-    rmse = ", ".join(f"{k} {v:.3f}" for k, v in summary["rmse"][case].items())
-    peaks = ", ".join(
-        f"{k} {v['bsdir']:.3f} / {v['fe']:.3f}" for k, v in summary["peak_strain"][case].items()
-    )
-    return rst_text(f"RMSE BSDIR - FE: {rmse}. Peak strain BSDIR / FE: {peaks}.") + "\n"
+def strain_numbers(summary: Mapping[str, Any]) -> str:
+    """Caption numbers of one case's BSDIR figure (``results/compare/strain_case_<case>.json``):
+    the RMSE and the peak strains of every sector."""
+    parts = []
+    for sector in sorted(summary["rmse"]):
+        rmse = ", ".join(f"{k} {v:.3f}" for k, v in summary["rmse"][sector].items())
+        peaks = ", ".join(
+            f"{k} {v['bsdir']:.3f} / {v['fe']:.3f}"
+            for k, v in summary["peak_strain"][sector].items()
+        )
+        parts.append(f"sector {sector}: RMSE BSDIR - FE {rmse}; peak strain BSDIR / FE {peaks}")
+    return rst_text(". ".join(parts) + ".") + "\n"
 
 
 def cavity_numbers(summary: Mapping[str, Any]) -> str:
@@ -348,13 +354,12 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
 
     from cardiocal.calibrate.fiber_store import read_calibration_summary
     from cardiocal.discrepancy.report_store import read_discrepancy
+    from cardiocal.imaging.strain_store import read_strain_comparison
     from cardiocal.motion.store import read_apex_motion_fit
+    from cardiocal.phantom.compare_store import read_marker_comparison
     from cardiocal.phantom.fe_store import PhantomCase
 
-    def read(path):
-        return read_json(path)
-
-    markers = {case: read(path) for case, path in inputs["markers"].items()}
+    markers = {case: read_marker_comparison(path) for case, path in inputs["markers"].items()}
     with open(inputs["quality"], newline="") as handle:
         quality = {row["metric"]: float(row["value"]) for row in csv.DictReader(handle)}
     texts = {
@@ -362,7 +367,7 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         "fe_fields": fe_numbers({case: PhantomCase.read(p) for case, p in inputs["fe"].items()}),
         "fiber": fiber_numbers(read_calibration_summary(inputs["calibration"])),
         "mesh": mesh_numbers(
-            quality, read(inputs["segmentation"]) if inputs.get("segmentation") else None
+            quality, read_json(inputs["segmentation"]) if inputs.get("segmentation") else None
         ),
     }
     texts |= {
@@ -375,13 +380,14 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         for case, path in inputs["motion"].items()
     }
     texts |= {
-        f"strain_case_{case}": strain_numbers(read(path), case)
+        f"strain_case_{case}": strain_numbers(read_strain_comparison(path))
         for case, path in inputs["strain"].items()
     }
     texts |= {
-        f"cavity0d_{name}": cavity_numbers(read(path)) for name, path in inputs["cavity"].items()
+        f"cavity0d_{name}": cavity_numbers(read_json(path))
+        for name, path in inputs["cavity"].items()
     }
-    texts["pv_calibration"] = pv_calibration_numbers(read(inputs["pv_calibration"]))
+    texts["pv_calibration"] = pv_calibration_numbers(read_json(inputs["pv_calibration"]))
     if set(texts) != set(outputs):
         raise ValueError(
             f"caption snippets {sorted(texts)} do not match the rule's outputs {sorted(outputs)}"

@@ -30,3 +30,32 @@ def test_the_strain_store_reads_what_it_wrote_and_names_a_bad_field(tmp_path):
     (tmp_path / "t.h5").write_bytes(b"not hdf5")
     with pytest.raises(InputError, match=r"t.h5: not a readable HDF5 file"):
         SectorStrains.read(tmp_path / "t.h5")
+
+
+def test_the_strain_comparison_is_checked_both_ways_and_its_caption_names_every_sector(tmp_path):
+    """compare_sector_strains' output goes through the store (layout, schema); a damaged file is
+    one line naming the key; the caption lists each sector, not the sector named like the case."""
+    import json
+
+    from cardiocal.findings import strain_numbers
+    from cardiocal.imaging.bsdir import compare_sector_strains
+    from cardiocal.imaging.strain_store import read_strain_comparison, write_strain_comparison
+    from cardiocal.io import write_json
+
+    t = np.linspace(0.0, 1.0, 6)
+    bsdir = {s: {c: k * t for k, c in enumerate(COMPONENTS, 1)} for s in ("A", "B")}
+    fe = {s: {c: 0.5 * v for c, v in components.items()} for s, components in bsdir.items()}
+    comparison = compare_sector_strains(bsdir, fe)
+    write_strain_comparison(tmp_path / "c.json", comparison, Meta())
+    read = read_strain_comparison(tmp_path / "c.json")
+    assert read["peak_strain"]["B"]["Ezz"] == {"bsdir": 2.0, "fe": 1.0}
+    caption = strain_numbers(read)
+    assert "sector A:" in caption and "sector B:" in caption
+    damaged = json.loads((tmp_path / "c.json").read_text())
+    del damaged["rmse"]["A"]["Erz"]
+    write_json(tmp_path / "d.json", damaged)
+    with pytest.raises(InputError) as error:
+        read_strain_comparison(tmp_path / "d.json")
+    assert error.value.field == "rmse.A"
+    with pytest.raises(ValueError, match="rmse"):
+        write_strain_comparison(tmp_path / "e.json", {**comparison, "rmse": {}}, Meta())

@@ -268,3 +268,30 @@ def test_a_damaged_case_file_is_one_line_naming_the_field(tube_case, tmp_path, e
     with pytest.raises(InputError) as error:
         PhantomCase.read(damaged)
     assert error.value.field == field and "\n" not in str(error.value), str(error.value)
+
+
+def test_the_marker_comparison_store_checks_what_it_writes_and_reads(tube_case, tmp_path):
+    """The case's comparison (metrics and volume range) round trips; a comparison missing a
+    marker's w, or read from a file of another store, is refused in one line."""
+    import json
+
+    from cardiocal.io import write_json
+    from cardiocal.phantom.compare_store import read_marker_comparison, write_marker_comparison
+
+    raw, out, _ = tube_case
+    metrics = _marker_metrics(raw, out)
+    metrics["volume_change_percent"] = PhantomCase.read(out / "fe.h5").volume_change_range()
+    write_marker_comparison(tmp_path / "m.json", metrics, Meta())
+    assert read_marker_comparison(tmp_path / "m.json")["rmse_mm"] == metrics["rmse_mm"]
+    damaged = json.loads((tmp_path / "m.json").read_text())
+    del damaged["rmse_mm"]["marker1"]["w"]
+    write_json(tmp_path / "d.json", damaged)
+    with pytest.raises(InputError) as error:
+        read_marker_comparison(tmp_path / "d.json")
+    assert error.value.field == "rmse_mm.marker1"
+    del damaged["meta"]
+    with pytest.raises(ValueError, match="rmse_mm"):
+        write_marker_comparison(tmp_path / "e.json", damaged, Meta())
+    write_json(tmp_path / "f.json", metrics, Meta(), "cardiocal.discrepancy/2")
+    with pytest.raises(InputError, match="meta.layout"):
+        read_marker_comparison(tmp_path / "f.json")

@@ -7,9 +7,9 @@ from cardiocal.imaging.bsdir import (
     sector_reference_points,
 )
 from cardiocal.imaging.registration import BsdirSettings
-from cardiocal.imaging.strain_store import SectorStrains
+from cardiocal.imaging.strain_store import SectorStrains, write_strain_comparison
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
-from cardiocal.io import Meta, write_json
+from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.phantom.fe_store import PhantomCase
@@ -39,7 +39,7 @@ points = {name: sector_reference_points(series, mask) for name, mask in sectors.
 SectorStrains(result.time_s, result.sector_strain, fe, points, result.displacement_mm).write(
     snakemake.output.h5, meta
 )
-write_json(snakemake.output.json, comparison, meta)
+write_strain_comparison(snakemake.output.json, comparison, meta)
 plot_sector_strains(
     snakemake.output.figure,
     result.time_s,

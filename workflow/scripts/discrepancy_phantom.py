@@ -1,7 +1,5 @@
 """Rule discrepancy_phantom: residuals, candidate ranking, the named cause and the held-out gain."""
 
-import json
-
 import numpy as np
 
 from cardiocal.discrepancy.fe_runs_store import write_fe_runs
@@ -23,6 +21,7 @@ from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.motion import read_apex_motion
+from cardiocal.phantom.compare_store import read_marker_comparison
 from cardiocal.phantom.marker_store import read_screened_markers
 from cardiocal.phantom.stage import PhantomSettings
 from cardiocal.plots.discrepancy_phantom import plot_residuals
@@ -80,7 +79,7 @@ if measured_strain:  # the markers alone on the same FE runs: what the strains a
 jackknife = marker_jackknife(problem, analysis, settings_analysis)
 underestimate = {}
 for path in snakemake.input.compare:
-    for marker, value in json.loads(open(path).read())["w_peak_underestimate_mm"].items():
+    for marker, value in read_marker_comparison(path)["w_peak_underestimate_mm"].items():
         underestimate.setdefault(marker, []).append(value)
 mean_underestimate = {marker: float(np.mean(values)) for marker, values in underestimate.items()}
 payload = analysis.as_dict()

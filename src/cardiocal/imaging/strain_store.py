@@ -9,23 +9,88 @@ validating reader.
     /meta                                     provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Frame 0 is the registration's reference: its strain is zero by construction.
+
+The comparison of the two (``results/compare/strain_case_<X>.json``,
+:func:`cardiocal.imaging.bsdir.compare_sector_strains`) is written and read here too:
+
+    rmse          {sector: {Err, Ezz, Erz}}  RMSE of BSDIR - FE over the frames
+    peak_strain   {sector: {component: {"bsdir", "fe"}}}  the largest-magnitude value of each
+    meta          provenance and ``layout`` = :data:`COMPARISON_LAYOUT`
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.imaging.bsdir import COMPONENTS
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
+from cardiocal.io import (
+    Meta,
+    atomic_hdf5,
+    open_hdf5,
+    put_dataset,
+    read_json,
+    schema_error,
+    write_json,
+)
 from cardiocal.io.tables import require_file
 
 #: the store and version written to /meta (checked by the reader)
 LAYOUT = "cardiocal.sector_strains/2"
+COMPARISON_LAYOUT = "cardiocal.strain_comparison/2"
+
+_BY_COMPONENT = {"type": "object", "required": list(COMPONENTS)}
+#: the strain comparison's keys (module docstring)
+COMPARISON_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "required": ["rmse", "peak_strain"],
+    "properties": {
+        "rmse": {
+            "type": "object",
+            "minProperties": 1,
+            "additionalProperties": {
+                **_BY_COMPONENT,
+                "additionalProperties": {"type": "number", "minimum": 0},
+            },
+        },
+        "peak_strain": {
+            "type": "object",
+            "minProperties": 1,
+            "additionalProperties": {
+                **_BY_COMPONENT,
+                "additionalProperties": {
+                    "type": "object",
+                    "required": ["bsdir", "fe"],
+                    "additionalProperties": {"type": "number"},
+                },
+            },
+        },
+    },
+}
+
+
+def write_strain_comparison(path: str | Path, comparison: Mapping[str, Any], meta: Meta) -> None:
+    """Write one case's BSDIR-against-FE comparison atomically, after checking it against
+    :data:`COMPARISON_SCHEMA` (a payload that breaks it is a defect: ValueError)."""
+    error = schema_error(comparison, COMPARISON_SCHEMA, None)
+    if error is not None:
+        raise ValueError(f"the strain comparison breaks its own schema: {error}")
+    write_json(path, comparison, meta, COMPARISON_LAYOUT)
+
+
+def read_strain_comparison(path: str | Path) -> dict[str, Any]:
+    """One case's comparison, checked (layout, schema, finite numbers), or one line naming the key."""
+    document = read_json(path, finite=["rmse", "peak_strain"], layout=COMPARISON_LAYOUT)
+    error = schema_error(document, COMPARISON_SCHEMA, path)
+    if error is not None:
+        raise error
+    return document
 
 
 @dataclass(frozen=True)
