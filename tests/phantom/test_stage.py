@@ -217,7 +217,7 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
     )
 
 
-def test_the_case_store_reads_back_what_it_wrote(tube_case, tmp_path):
+def test_the_case_store_reads_back_what_it_wrote(tube_case, tube_phantom, tmp_path):
     """The store round trip: every array, the stored states as a Solution whose last state is the
     written one, the reference pressure balancing the law at F = I (p = mu for neo-Hookean)."""
     from cardiocal.phantom.fe_store import LAYOUT
@@ -239,6 +239,10 @@ def test_the_case_store_reads_back_what_it_wrote(tube_case, tmp_path):
     assert np.all(case.states.displacement_mm[0] == 0.0)
     np.testing.assert_allclose(case.states.pressure_kpa[0], case.shear_modulus_kpa, rtol=1e-14)
     assert case.states.relative_residuals.shape == (case.time_s.size - 1, 2)
+    # as a Solution for post-processing: every state, the reference (t = 0) first
+    solution = case.states.solution(tube_phantom, case.shear_modulus_kpa)
+    np.testing.assert_array_equal(solution.times, case.time_s)
+    np.testing.assert_array_equal(solution.displacement_mm[-1], case.states.displacement_mm[-1])
     with h5py.File(again) as handle:
         assert handle["meta"].attrs["layout"] == LAYOUT
     assert PhantomCase.read(again).states is None  # the large states only on request

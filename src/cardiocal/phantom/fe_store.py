@@ -76,8 +76,9 @@ class StoredStates:
     relative_residuals: np.ndarray  # (n, 2)
 
     def solution(self, mesh, shear_modulus_kpa: float, source: str | Path | None = None):
-        """The solved steps (reference state dropped) as a :class:`cardiocal.fe.Solution` on
-        ``mesh``; one line naming ``source`` if the mesh is not the one simulated."""
+        """Every stored state, the reference state first, as a :class:`cardiocal.fe.Solution` on
+        ``mesh`` (for post-processing at any time of the cycle, t = 0 included); one line naming
+        ``source`` if the mesh is not the one simulated."""
         from cardiocal.fe import NeoHookean, Solution
         from cardiocal.fe.assembly import MixedSpace
 
@@ -92,11 +93,10 @@ class StoredStates:
             space,
             NeoHookean(shear_modulus_kpa),
             None,
-            self.time_s[1:],
-            self.displacement_mm[1:],
-            self.pressure_kpa[1:],
-            np.zeros_like(self.displacement_mm[1:]),
-            self.relative_residuals,
+            self.time_s,
+            self.displacement_mm,
+            self.pressure_kpa,
+            np.zeros_like(self.displacement_mm),
         )
 
 
