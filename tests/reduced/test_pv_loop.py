@@ -150,9 +150,9 @@ def test_a_trial_point_without_a_periodic_beat_is_rejected_not_fatal(
     calibration = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
     feasible = [value for value in tried if value <= edge]
     assert any(value > edge for value in tried)
-    assert (
-        max(v for v in feasible if v < calibration.fit.value[0]) < calibration.fit.value[0] <= edge
-    )
+    # the fit ends on a point the model ran: one of the feasible trials, not past the edge
+    fitted = calibration.fit.value[0]
+    assert fitted <= edge and min(abs(v - fitted) for v in feasible) <= 1e-12 * edge
     assert calibration.fit.value[0] > 0.95 * section["sigma0_pa"]
     start["sigma0_pa"] = 1.2 * section["sigma0_pa"]
     with pytest.raises(ConvergenceError):
