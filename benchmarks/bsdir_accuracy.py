@@ -17,7 +17,7 @@ registered frame.
 
     .venv/bin/python benchmarks/bsdir_accuracy.py            # full table (9 rows of 8 registrations)
     .venv/bin/python benchmarks/bsdir_accuracy.py --quick    # shipped and grid-spacing rows only
-    .venv/bin/python benchmarks/bsdir_accuracy.py --docs     # full table into docs/stages.md (block
+    .venv/bin/python benchmarks/bsdir_accuracy.py --docs     # full table into docs/strain.md (block
                                                              # bsdir:accuracy) and results/benchmarks/bsdir_accuracy.json
 
 The registration settings are the workflow's (``config/config.yaml``, ``strain.bsdir``) with the
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument(
         "--docs",
         action="store_true",
-        help="write the table into docs/stages.md and results/benchmarks/bsdir_accuracy.json",
+        help="write the table into docs/strain.md and results/benchmarks/bsdir_accuracy.json",
     )
     args = parser.parse_args()
     config = yaml.safe_load(Path("config/config.yaml").read_text())
@@ -163,7 +163,7 @@ def main() -> None:
             report,
             Meta(params={"quick": args.quick}),
         )
-        write_block(Path("docs/stages.md"), "bsdir:accuracy", markdown(rows, base))
+        write_block(Path("docs/strain.md"), "bsdir:accuracy", markdown(rows, base))
 
 
 LABELS = {

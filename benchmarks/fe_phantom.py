@@ -29,7 +29,7 @@ process, so the peak memory is that run's alone.
 
 Needs ``results/mesh/level.nii.gz`` and ``results/motion/case_<X>.h5``: run
 ``.venv/bin/snakemake --cores 2 results/mesh/level.nii.gz results/motion/case_A.h5`` first.
-Measured figures are in the closing notes of issue 7 (``issues show 7``).
+Measured figures are in docs/phantom.md.
 """
 
 from __future__ import annotations

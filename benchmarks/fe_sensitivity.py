@@ -44,7 +44,7 @@ def main() -> None:
     parser.add_argument(
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "fe_sensitivity.json"
     )
-    parser.add_argument("--docs", action="store_true", help="write the table into docs/stages.md")
+    parser.add_argument("--docs", action="store_true", help="write the table into docs/phantom.md")
     args = parser.parse_args()
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = str(args.threads)
@@ -202,7 +202,7 @@ def main() -> None:
     if args.docs:
         from doc_blocks import write_block
 
-        write_block(ROOT / "docs" / "stages.md", "fe:sensitivity", table)
+        write_block(ROOT / "docs" / "phantom.md", "fe:sensitivity", table)
 
 
 def markdown(report: dict) -> str:

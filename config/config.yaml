@@ -282,7 +282,7 @@ phantom_fe:
     extrapolation_order: 2          # a step's initial guess: the last 3 states' quadratic in time (1: linear, 0: last state)
     reuse_factorisation: true       # GMRES on the current tangent preconditioned by an earlier factorisation
     reuse_from_dofs: 30000          # (inexact Newton-Krylov) from this many unknowns; below, or false: a
-    krylov:                         # factorisation every Newton iteration (the default mesh's 37 k: 55 s a cycle reused, docs/stages.md)
+    krylov:                         # factorisation every Newton iteration (the default mesh's 37 k: 55 s a cycle reused, docs/phantom.md)
       relative_tolerance: 1.0e-8    # GMRES: |b - A x| <= tol |b|
       increment_relative_tolerance: 1.0e-4   # a step's first Newton iteration (the Dirichlet increment; its Newton error is larger)
       max_iterations: 60            # more: refactorise and solve directly

@@ -8,7 +8,7 @@
 #
 # Snakemake merges the two files key by key, this one last. Results go to their own folder, so
 # the default-preset results are kept. A case takes ~6.3 GB and, on the rule's one thread, 27-30 min
-# (both cases side by side on 2 cores: 31 min in all); measured figures in docs/stages.md, "Paper preset".
+# (both cases side by side on 2 cores: 31 min in all); measured figures in docs/phantom.md, "Paper preset".
 results_dir: results/paper
 mesh:
   preset: paper

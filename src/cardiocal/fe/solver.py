@@ -669,7 +669,7 @@ class Problem:
         extrapolated guess's error; after it the free residual is 1e-3 to 1e-2 of the step's
         starting one on the phantom) is far above a stricter solve's. With the quadratic initial
         guess it took a cycle of case A on the default phantom mesh from 550 to 339 GMRES
-        iterations (Newton 105 to 103; ``benchmarks/fe_phantom.py``, docs/stages.md).
+        iterations (Newton 105 to 103; ``benchmarks/fe_phantom.py``, docs/phantom.md).
         """
         strictest = self.options.krylov.relative_tolerance
         if not satisfied:

@@ -32,7 +32,7 @@ Convergence. Gradient descent stops when the slope of the normalised metric over
 iterations falls below ``convergence_minimum`` (ITK's window convergence monitor), or after
 ``iterations`` a level. At 1e-6 most frames ran 100-200 iterations a level for nothing the images
 determine: on the shipped series 1e-4 registers case A in 34.5 s instead of 96 s and case B in 38 s
-instead of 140 s, as accurate against the truth (``benchmarks/bsdir_speed.py``, docs/stages.md).
+instead of 140 s, as accurate against the truth (``benchmarks/bsdir_speed.py``, docs/strain.md).
 
 Tags are periodic: a frame can only be followed if it moves less than half the tag spacing from
 the previous frame's estimate (the warm start), else the registration locks onto the neighbouring

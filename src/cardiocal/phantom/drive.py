@@ -61,7 +61,7 @@ def apex_drive(
 def apex_rim_elements(mesh: MeshTet2, boundary: str = "apex") -> np.ndarray:
     """Whether each element (n_elements,) has a vertex on the rim of the apex face: a vertex of its
     facets that also lies on another boundary facet, where the driven face meets a free surface.
-    With the rigid bond the strain there is singular (``docs/stages.md``, "Phantom simulation")."""
+    With the rigid bond the strain there is singular (``docs/phantom.md``, "The rigid apex bond")."""
     apex = boundary_facets(mesh, boundary)
     others = np.setdiff1d(mesh.boundary_facets(), apex)
     rim = np.intersect1d(mesh.facets[:, apex], mesh.facets[:, others])
