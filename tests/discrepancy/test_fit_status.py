@@ -14,7 +14,7 @@ import logging
 import numpy as np
 
 from cardiocal.discrepancy import Parameter, Settings
-from cardiocal.discrepancy.selection import analyse, fit
+from cardiocal.discrepancy.selection import ProblemDefaults, analyse, fit
 
 from .test_parameter_error import LineProblem
 
@@ -84,7 +84,7 @@ def test_the_calibration_fit_says_how_it_ended():
 LINE_X, LINE_NOISE = np.sin(np.linspace(0.3, 3.0, 50)), 0.1
 
 
-class _Line:
+class _Line(ProblemDefaults):
     """A one-parameter family y = theta x with theta >= 0, the data pulling theta below its bound."""
 
     base_parameters = ()
@@ -161,7 +161,7 @@ def test_a_parameter_the_residuals_do_not_depend_on_spans_its_bounds():
     from cardiocal.discrepancy.candidates import Candidate, Parameter
     from cardiocal.discrepancy.selection import fit
 
-    class Inert:
+    class Inert(ProblemDefaults):
         base_parameters = (Parameter("level", "1", -10.0, 10.0, 0.5, 1.0),)
         candidates = {
             "inert": Candidate(

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from cardiocal.discrepancy import Candidate, Parameter, Settings
-from cardiocal.discrepancy.selection import held_out
+from cardiocal.discrepancy.selection import ProblemDefaults, held_out
 from cardiocal.discrepancy.verdict import explained_fraction, misfit_test
 
 POSITIONS = {
@@ -44,7 +44,7 @@ SAMPLES = 20
 NEAR, FAR = tuple(POSITIONS)[:4], tuple(POSITIONS)[4:]
 
 
-class LineProblem:
+class LineProblem(ProblemDefaults):
     """Series of SAMPLES unit-noise samples of y = a + b x at each position; near -> far and back."""
 
     base_parameters = (

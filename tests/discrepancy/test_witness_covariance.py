@@ -88,7 +88,7 @@ def test_parameters_of_very_different_units_keep_their_standard_errors():
     ~30 orders of magnitude, where np.linalg.pinv's cut (1e-15 of the largest singular value)
     drops the small parameter's direction and reports a zero standard error. The covariance of a
     linear least-squares problem is exact: (J^T J)^-1, whatever the units."""
-    from cardiocal.discrepancy.selection import scaled_pinv
+    from cardiocal.calibrate.lsq import scaled_pinv
 
     rng = np.random.default_rng(3)
     unit_jacobian = rng.normal(size=(400, 3))

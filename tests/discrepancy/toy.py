@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from cardiocal.discrepancy import Candidate, Parameter, registry
+from cardiocal.discrepancy.selection import ProblemDefaults
 
 TIME_S = np.linspace(0.0, 3.0, 60)
 LOADS = {"L05": 0.5, "L08": 0.8, "L10": 1.0, "L13": 1.3, "L16": 1.6, "L20": 2.0}
@@ -44,7 +45,7 @@ def model(
     return y * (1 + value * y) if candidate == "gain_nonlinearity" else y
 
 
-class ToyProblem:
+class ToyProblem(ProblemDefaults):
     base_parameters = (Parameter("tau_s", "s", 0.1, 5.0, 0.7, 0.5),)
     candidates = CANDIDATES
     conditions = tuple(LOADS)

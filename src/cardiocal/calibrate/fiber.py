@@ -79,7 +79,13 @@ from scipy.optimize import brentq
 from scipy.signal import savgol_filter
 from scipy.stats import chi2
 
-from cardiocal.calibrate.lsq import FitResult, batched_jacobian, fit, uncertainty
+from cardiocal.calibrate.lsq import (
+    FitResult,
+    batched_jacobian,
+    fit,
+    typical_magnitudes,
+    uncertainty,
+)
 from cardiocal.calibrate.papillary_data import PapillaryData, noise_sd
 from cardiocal.errors import InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
@@ -597,7 +603,7 @@ def identifiability(
     x = np.array([float(get_parameter(law, n)) for n in names])
     lower = np.full(x.size, -np.inf)
     upper = np.full(x.size, np.inf)
-    r, J = batched_jacobian(extended, x, lower, upper)
+    r, J = batched_jacobian(extended, x, upper, typical_magnitudes(x))
     return (
         uncertainty(
             names, x, r, J, lower, upper, settings.max_relative_se, settings.max_abs_correlation

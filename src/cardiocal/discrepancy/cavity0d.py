@@ -65,7 +65,7 @@ from cardiocal.calibrate.papillary_data import noise_sd
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.discrepancy.candidates import Candidate, Parameter, candidate_limits, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
-from cardiocal.discrepancy.selection import Analysis, Settings, analyse
+from cardiocal.discrepancy.selection import Analysis, ProblemDefaults, Settings, analyse
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
@@ -294,7 +294,7 @@ class CavityDiscrepancySettings:
         )
 
 
-class CavityProblem:
+class CavityProblem(ProblemDefaults):
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of a pressure-volume recording
     (module docstring). ``start`` holds every calibration parameter's value (the PV calibration's
     fitted ones, the config's for the rest); residuals are model - data, pressure in Pa, volume in mL."""

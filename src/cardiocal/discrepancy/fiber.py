@@ -69,6 +69,7 @@ from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import autocorrelation
 from cardiocal.discrepancy.selection import (
     Analysis,
+    ProblemDefaults,
     Settings,
     analyse,
     bootstrap_gain,
@@ -414,7 +415,7 @@ def series_noise_sd(data: PapillaryData) -> dict[str, float]:
     }
 
 
-class FiberProblem:
+class FiberProblem(ProblemDefaults):
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the papillary twitches.
 
     Residuals are model - data in mm (length) and mN (force), two series a twitch, the model

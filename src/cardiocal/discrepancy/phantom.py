@@ -44,7 +44,7 @@ from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import second_difference_noise_sd
-from cardiocal.discrepancy.selection import Analysis, Settings, fit
+from cardiocal.discrepancy.selection import Analysis, ProblemDefaults, Settings, fit
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
@@ -309,7 +309,7 @@ class StrainWitness:
         return series
 
 
-class PhantomProblem:
+class PhantomProblem(ProblemDefaults):
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of the phantom markers and,
     when given, the tagged-MRI sector strains (``measured_strain``: case -> its series).
 

@@ -39,12 +39,12 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import stats
 
-from cardiocal.calibrate.lsq import fit_ending
+from cardiocal.calibrate.lsq import batched_jacobian, fit_ending, minimise, scaled_pinv
 from cardiocal.discrepancy.candidates import Candidate, Parameter
 from cardiocal.discrepancy.discovery import Discovery, DiscoverySettings, Library, discover
 from cardiocal.discrepancy.residuals import ResidualDiagnostics, diagnose
@@ -79,10 +79,14 @@ class DiscrepancyProblem(Protocol):
     #: they count against the degrees of freedom of the residual diagnostics
     nuisance_parameters: int
 
-    def witness(self, series: str) -> str:
+    @property
+    def witness_kind(self) -> str:
+        """What the witnesses are, in words ("markers", "twitches")."""
+
+    def witness(self, series: str) -> str | None:
         """The independent witness a residual series belongs to (a marker, a twitch): series of
         one witness share its model error, witnesses are taken as independent
-        (:func:`witness_covariance`)."""
+        (:func:`witness_covariance`); None: the family names no witnesses."""
 
     def residuals(
         self,
@@ -93,23 +97,32 @@ class DiscrepancyProblem(Protocol):
     ) -> dict[str, np.ndarray]:
         """(model - data) in data units, one array per named series, for the given conditions."""
 
-    # Optional: ``residuals_batch(rows, candidate, conditions) -> list[dict]``, the residuals of many
-    # (base, extension) rows at once (one vectorised simulation). When a family offers it, fits use
-    # forward-difference Jacobians from one batched call and the score test evaluates all its
-    # sensitivities in one call; without it, ``residuals`` is called row by row.
+    def residuals_batch(
+        self,
+        rows: list[tuple[np.ndarray, np.ndarray]],
+        candidate: Candidate | None,
+        conditions: tuple[str, ...],
+    ) -> list[dict[str, np.ndarray]]:
+        """The residuals of many (base, extension) rows at once: a family with a vectorised
+        simulation makes every fit's Jacobian and the score test's sensitivities one call."""
 
 
-def _evaluate(
-    problem: DiscrepancyProblem,
-    candidate: Candidate | None,
-    rows: list[tuple[np.ndarray, np.ndarray]],
-    conditions: tuple[str, ...],
-) -> list[dict[str, np.ndarray]]:
-    """Residual series of every (base, extension) row: one batched call if the family offers one."""
-    batch = getattr(problem, "residuals_batch", None)
-    if batch is not None:
-        return batch(rows, candidate, conditions)
-    return [problem.residuals(base, candidate, extension, conditions) for base, extension in rows]
+class ProblemDefaults:
+    """The parts of :class:`DiscrepancyProblem` a family may leave out: residuals of many rows
+    computed one row at a time, no nuisance parameters, no witnesses."""
+
+    nuisance_parameters: int = 0
+
+    @property
+    def witness_kind(self) -> str:
+        return "witnesses"
+
+    def witness(self, series: str) -> str | None:
+        return None
+
+    def residuals_batch(self, rows, candidate, conditions):
+        residuals = self.residuals  # type: ignore[attr-defined]
+        return [residuals(base, candidate, extension, conditions) for base, extension in rows]
 
 
 @dataclass(frozen=True)
@@ -152,18 +165,6 @@ class Settings:
             raise ValueError(
                 f"parameter_error must be 'refit' or 'linearised', got {self.parameter_error!r}"
             )
-
-
-def scaled_pinv(information: np.ndarray) -> np.ndarray:
-    """The pseudo-inverse of a parameter information matrix A, taken on its correlation form:
-    A^+ = D^-1 pinv(D^-1 A D^-1) D^-1 with D = diag(sqrt(A_ii)). Parameters of very different units
-    (a compliance of 1e-9 m3/Pa next to a stiffness of 1e4 Pa) spread the diagonal of A over 30
-    orders of magnitude, and ``np.linalg.pinv``'s cut of singular values below 1e-15 of the largest
-    then drops the small ones as if they were undetermined (zero standard errors); the scaling
-    changes nothing for a well-posed A and leaves the cut to measure true collinearity."""
-    d = np.sqrt(np.clip(np.diag(information), 0.0, None))
-    d = np.where(d > 0, d, 1.0)
-    return np.linalg.pinv(information / np.outer(d, d)) / np.outer(d, d)
 
 
 def witness_covariance(
@@ -354,74 +355,32 @@ def fit(
         if start is None
         else np.asarray(start, dtype=float)
     )
-    # strictly inside the bounds: the trust-region reflective method scales steps by the distance
-    # to a bound, so a start on a bound (the baseline value 0 of a one-sided extension) never moves
-    margin = np.minimum(1e-2 * typical, 0.25 * (upper - lower))
-    x0 = np.clip(x0, lower + margin, upper - margin) if parameters else x0
-
-    def whitened(values: np.ndarray) -> np.ndarray:
-        base, extension = _split(problem, values)
-        return _whiten(problem, problem.residuals(base, candidate, extension, conditions))
-
-    # The optimiser works on the normalised parameters z = x / typical: scipy's xtol test,
-    # |dx| < xtol (xtol + |x|), is on the unscaled vectors whatever x_scale is, so with parameters
-    # in Pa (1e5) next to dimensionless ones (1) any step below xtol 1e5 in the latter counted as
-    # converged and the fit stopped far from the optimum. In z every parameter is O(1), the test is
-    # relative to each, and the relative finite-difference step of the unbatched
-    # path, difference_step max(1, |z|), is the batched path's difference_step max(|x|, typical).
-    tolerances = {
-        "ftol": settings.tolerance,
-        "xtol": settings.tolerance,
-        "gtol": settings.tolerance,
-    }
-    scale = 1.0 if settings.x_scale == "typical" else settings.x_scale
-    batched = (
-        _BatchedEvaluation(problem, candidate, conditions, upper, typical, settings.difference_step)
-        if hasattr(problem, "residuals_batch")
-        else None
-    )
-    if parameters and batched is not None:
-        result = optimize.least_squares(
-            lambda z: batched.whitened(z * typical),
-            x0 / typical,
-            jac=lambda z: batched.jacobian(z * typical) * typical,
-            bounds=(lower / typical, upper / typical),
-            x_scale=scale,
-            max_nfev=settings.max_nfev,
-            method="trf",
-            **tolerances,
-        )
-    elif parameters:
-        result = optimize.least_squares(
-            lambda z: whitened(z * typical),
-            x0 / typical,
-            bounds=(lower / typical, upper / typical),
-            x_scale=scale,
-            diff_step=settings.difference_step,
-            max_nfev=settings.max_nfev,
-            method="trf",
-            **tolerances,
-        )
     ending: dict[str, Any]
     if parameters:
-        values, jacobian = result.x * typical, result.jac / typical
+        # the one engine (cardiocal.calibrate.lsq.minimise): on x / typical, every trial point's
+        # Jacobian from one batched call, steps difference_step max(|x|, typical) to the feasible side
+        minimum = minimise(
+            _whitened_rows(problem, candidate, conditions),
+            x0,
+            lower,
+            upper,
+            typical,
+            settings.max_nfev,
+            settings.tolerance,
+            settings.difference_step,
+            start_margin=1e-2,
+            jacobian_scale=settings.x_scale == "jac",
+        )
+        values, jacobian = minimum.x, minimum.jacobian
         ending = {
-            "evaluations": int(result.nfev),
-            "converged": bool(result.status > 0),
-            "at_bounds": tuple(n for n, active in zip(names, result.active_mask) if active != 0),
+            "evaluations": minimum.evaluations,
+            "converged": minimum.converged,
+            "at_bounds": tuple(n for n, on in zip(names, minimum.on_bound) if on),
         }
-        if ending["at_bounds"] and batched is None:
-            jacobian = _feasible_jacobian(
-                whitened, values, lower, upper, typical, settings.difference_step
-            )
     else:
         values, jacobian, ending = x0, np.zeros((0, 0)), {}
     base, extension = _split(problem, values)
-    series = (
-        batched.series(values)
-        if parameters and batched is not None
-        else problem.residuals(base, candidate, extension, conditions)
-    )
+    series = problem.residuals(base, candidate, extension, conditions)
     f = _whiten(problem, series)
     chi2 = float(f @ f)
     n_points = f.size
@@ -430,12 +389,12 @@ def fit(
         information = jacobian.T @ jacobian
     else:
         reduced, information = 1.0, np.zeros((0, 0))
-    if parameters and hasattr(problem, "witness"):
+    if parameters and all(problem.witness(name) is not None for name in series):
         rows = [(name, np.size(r)) for name, r in series.items()]
         ending["witness_covariance"], ending["witnesses"] = witness_covariance(
-            jacobian, f, rows, problem.witness
+            jacobian, f, rows, cast(Callable[[str], str], problem.witness)
         )
-        ending["witness_kind"] = getattr(problem, "witness_kind", "witnesses")
+        ending["witness_kind"] = problem.witness_kind
     covariance = scaled_pinv(information) * max(1.0, reduced) if parameters else information
     if parameters:
         # a parameter the residuals do not depend on at the optimum (a pericardial restraint whose
@@ -459,82 +418,19 @@ def fit(
     )
 
 
-def _feasible_jacobian(
-    whitened: Callable[[np.ndarray], np.ndarray],
-    values: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    typical: np.ndarray,
-    relative_step: float,
-) -> np.ndarray:
-    """Forward differences of the whitened residuals at ``values``, each step of relative_step
-    max(|x|, typical) into the feasible side: the Jacobian at an optimum on a bound (there scipy's
-    returned one can vanish, leaving a zero information and a zero standard error)."""
-    f0 = whitened(values)
-    columns = []
-    for k in range(values.size):
-        step = relative_step * max(abs(values[k]), typical[k])
-        step = step if values[k] + step <= upper[k] else -step
-        moved = values.copy()
-        moved[k] += step
-        columns.append((whitened(moved) - f0) / step)
-    return np.stack(columns, axis=1)
+def _whitened_rows(
+    problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...]
+) -> Callable[[np.ndarray], np.ndarray]:
+    """The whitened residuals of a batch of parameter vectors (P, p) as (P, m), the engine's model
+    (:mod:`cardiocal.calibrate.lsq`)."""
 
-
-class _BatchedEvaluation:
-    """Residuals and forward-difference Jacobian of the whitened residuals at a point from one
-    batched call (steps of ``relative_step`` max(|x|, typical) into the feasible side of each parameter); the
-    Jacobian of every trial point comes with its residual, at no extra simulation."""
-
-    def __init__(
-        self,
-        problem: DiscrepancyProblem,
-        candidate: Candidate | None,
-        conditions: tuple[str, ...],
-        upper: np.ndarray,
-        typical: np.ndarray,
-        relative_step: float,
-    ):
-        self.problem, self.candidate, self.conditions, self.upper, self.typical = (
-            problem,
-            candidate,
-            conditions,
-            upper,
-            typical,
+    def rows(points: np.ndarray) -> np.ndarray:
+        evaluated = problem.residuals_batch(
+            [_split(problem, point) for point in points], candidate, conditions
         )
-        self.relative_step = relative_step
-        self._key: bytes | None = None
+        return np.array([_whiten(problem, series) for series in evaluated])
 
-    def _at(self, values: np.ndarray) -> None:
-        values = np.asarray(values, dtype=float)
-        if self._key == values.tobytes():
-            return
-        step = self.relative_step * np.maximum(np.abs(values), self.typical)
-        step = np.where(values + step > self.upper, -step, step)
-        points = np.vstack([values, values + np.diag(step)])
-        evaluated = _evaluate(
-            self.problem,
-            self.candidate,
-            [_split(self.problem, point) for point in points],
-            self.conditions,
-        )
-        whitened = [_whiten(self.problem, series) for series in evaluated]
-        self._key, self._series, self._f = values.tobytes(), evaluated[0], whitened[0]
-        self._jacobian = np.stack(
-            [(w - whitened[0]) / h for w, h in zip(whitened[1:], step)], axis=1
-        )
-
-    def whitened(self, values: np.ndarray) -> np.ndarray:
-        self._at(values)
-        return self._f
-
-    def jacobian(self, values: np.ndarray) -> np.ndarray:
-        self._at(values)
-        return self._jacobian
-
-    def series(self, values: np.ndarray) -> dict[str, np.ndarray]:
-        self._at(values)
-        return self._series
+    return rows
 
 
 def score_test(
@@ -562,7 +458,7 @@ def score_test(
         steps.append(actual)
     columns = [
         (_whiten(problem, series) - f) / step
-        for series, step in zip(_evaluate(problem, candidate, rows, conditions), steps)
+        for series, step in zip(problem.residuals_batch(rows, candidate, conditions), steps)
     ]
     j_extension = np.stack(columns[: candidate.size], axis=1)
     if len(problem.base_parameters):
@@ -617,7 +513,7 @@ def backtracked_start(
     start = np.clip(one_step, lower, upper)
     base, _ = _split(problem, baseline.values)
     for _ in range(halvings):
-        f = _whiten(problem, _evaluate(problem, candidate, [(base, start)], conditions)[0])
+        f = _whiten(problem, problem.residuals_batch([(base, start)], candidate, conditions)[0])
         if float(f @ f) < baseline.chi2:
             break
         start = 0.5 * start
@@ -753,17 +649,16 @@ def held_out(
     out = HeldOut()
     for index, (train, test) in enumerate(problem.folds):
         trained = fit(problem, candidate, train, settings, whole.values)
+        base, extension = _split(problem, trained.values)
+        predicted = problem.residuals(base, candidate, extension, test)
         if linearised:
-            evaluation = _BatchedEvaluation(
-                problem, candidate, test, upper, typical, settings.difference_step
+            _, sensitivity = batched_jacobian(
+                _whitened_rows(problem, candidate, test),
+                trained.values,
+                upper,
+                typical,
+                settings.difference_step,
             )
-            predicted, sensitivity = (
-                evaluation.series(trained.values),
-                evaluation.jacobian(trained.values),
-            )
-        else:
-            base, extension = _split(problem, trained.values)
-            predicted = problem.residuals(base, candidate, extension, test)
         whitened = [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
         out.series += whitened
         out.fold += [index] * len(whitened)
@@ -1084,7 +979,7 @@ def analyse(
     verdict_settings = settings.verdict
     baseline = fit(problem, None, conditions, settings)
     _log_ending("baseline", baseline)
-    nuisance = getattr(problem, "nuisance_parameters", 0)
+    nuisance = problem.nuisance_parameters
     before = diagnose(baseline.series, problem.noise_sd, baseline.n_parameters + nuisance)
     baseline_out = held_out(problem, None, settings, baseline)
     baseline_misfit = misfit_test(
@@ -1229,7 +1124,9 @@ def analyse(
             out,
             settings.bootstrap_samples,
             settings.seed,
-            getattr(problem, "witness", None),
+            cast(Callable[[str], str], problem.witness)
+            if all(problem.witness(n) is not None for n in baseline_out.names)
+            else None,
         )
         analysis = Analysis(
             verdict,
