@@ -81,7 +81,7 @@ fiber:
     min_preload_consistency: 0.8    # share of a per-preload fit's reduction one value must achieve (one value at every preload)
     free_bounds_factor: 10.0        # bounds [v/f, v f] of a freed parameter without a bounds entry
 
-# What the calibrated 1D fibre gets wrong, the cause among nested extensions, and the gain (issue 9).
+# What the calibrated 1D fibre gets wrong, the cause among nested extensions, and the gain.
 discrepancy_fiber:
   significance: 0.01            # of the likelihood-ratio test, Bonferroni-corrected over the candidates fitted
   fit_top: 4                    # candidates fitted (the best by score test; 4 = every candidate: the score test misranks strongly nonlinear ones)
@@ -288,7 +288,7 @@ phantom_fe:
       max_iterations: 60            # more: refactorise and solve directly
       refresh_after_iterations: 12  # a solve that needed more refactorises at the next iteration
 
-# What the phantom simulation gets wrong, why, and the gain of the extension (issue 9).
+# What the phantom simulation gets wrong, why, and the gain of the extension.
 discrepancy_phantom:
   sweep: config/sweeps/phantom.tsv   # Paramspace of the sweep figure on request (snakemake results/discrepancy/sweep_phantom.png)
   time_step_s: 0.05                  # quasi-static steps of the FE runs of the candidates (and of the sweep)

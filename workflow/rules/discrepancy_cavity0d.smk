@@ -1,4 +1,4 @@
-# What the calibrated 0D ventricle gets wrong about the PV recording, why, and the gain of the extension (issue 21).
+# What the calibrated 0D ventricle gets wrong about the PV recording, why, and the gain of the extension.
 
 
 rule discrepancy_cavity0d:

@@ -1,4 +1,4 @@
-# What the calibrated 1D fibre gets wrong, why, and the gain of the extension (issue 9; Caruel 2013 section 4).
+# What the calibrated 1D fibre gets wrong, why, and the gain of the extension (Caruel 2013 section 4).
 
 
 rule discrepancy_fiber:

@@ -1,4 +1,4 @@
-# What the phantom simulation gets wrong, why, and the gain of the extension (issue 9).
+# What the phantom simulation gets wrong, why, and the gain of the extension.
 from snakemake.utils import Paramspace
 import pandas as pd
 
