@@ -1,4 +1,5 @@
-"""cardiocal: measured heart-mechanics data -> simulation -> what the model gets wrong, why, and the gain of fixing it."""
+"""cardiocal: measured heart-mechanics data -> simulation -> what the model gets wrong, why, and the
+gain of fixing it."""
 
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _version

@@ -1,9 +1,11 @@
-"""The ``cardiocal`` command: synthesize the digital-phantom data, run verifications, print the version."""
+"""The ``cardiocal`` command: synthesize the digital-phantom data, run verifications,
+print the version."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import yaml
@@ -38,12 +40,11 @@ def _synth(args: argparse.Namespace) -> None:
         if stage in synth.EXPENSIVE:  # the answer key next to the truth file, not a user's folder
             done = [(path, "wrote") for path in write(truth, Path(args.out), seed, truth_run_dir)]
         else:
-            done = write_staged(
-                Path(args.out),
-                lambda staging: write(truth, staging, seed, truth_run_dir),
-                args.force,
-                "cardiocal synth",
-            )
+
+            def produce(staging: Path, write: synth.Synthesizer = write) -> list[Path]:
+                return write(truth, staging, seed, truth_run_dir)
+
+            done = write_staged(Path(args.out), produce, args.force, "cardiocal synth")
         for path, action in done:
             print(f"[{stage}] {action} {path}")
 
@@ -56,15 +57,17 @@ def _verify(args: argparse.Namespace) -> None:
     unknown = [name for name in names if name not in verify.VERIFICATIONS]
     if unknown:
         raise CardiocalError(
-            f"unknown verification {unknown[0]!r}; known: {', '.join(verify.VERIFICATIONS)}; nothing was written"
+            f"unknown verification {unknown[0]!r}; "
+            f"known: {', '.join(verify.VERIFICATIONS)}; nothing was written"
         )
     for name in names:
-        for path, action in write_staged(
-            Path(args.out),
-            lambda staging: [verify.VERIFICATIONS[name](staging)],
-            args.force,
-            "cardiocal verify",
-        ):
+
+        def produce(
+            staging: Path, run: Callable[[Path], Path] = verify.VERIFICATIONS[name]
+        ) -> list[Path]:
+            return [run(staging)]
+
+        for path, action in write_staged(Path(args.out), produce, args.force, "cardiocal verify"):
             print(f"[verify {name}] {action} {path}")
 
 

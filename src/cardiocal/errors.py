@@ -1,4 +1,5 @@
-"""Project exceptions. Errors a user can cause carry one line: which file, which field, what was expected."""
+"""Project exceptions. Errors a user can cause carry one line: which file, which field, what
+was expected."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """The report's front page: the workflow's findings in plain sentences (reStructuredText).
 
 Rule ``summarize_findings`` writes ``results/report/findings.rst`` from the discrepancy stage's
-results (``results/discrepancy/phantom.json``, ``fiber.json`` and ``cavity0d.json``) and the comparison summaries;
-``workflow/report/workflow.rst``, the report's global description, includes it. Every number on
-the page is read from those files; nothing is recomputed here.
+results (``results/discrepancy/phantom.json``, ``fiber.json`` and ``cavity0d.json``) and the
+comparison summaries; ``workflow/report/workflow.rst``, the report's global description, includes
+it. Every number on the page is read from those files; nothing is recomputed here.
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ def rst_text(text: str) -> str:
 
 
 def p_value(p: float) -> str:
-    """A p-value as a reader quotes it (those that underflow to 0 in double precision as < 1e-15)."""
+    """A p-value as a reader quotes it (those that underflow to 0 in double
+    precision as < 1e-15)."""
     return "p < 1e-15" if p < 1e-15 else f"p = {p:.2g}"
 
 
@@ -44,7 +45,10 @@ def candidate_line(entry: Mapping[str, Any]) -> str:
         return f"{name}: not fitted (score test {p_value(entry['score_p_value'])})"
     share = entry.get("explained_fraction")
     explained = "" if share is None else f", explains {100 * share:.0f} % of the excess misfit"
-    return f"{name}: likelihood-ratio test {p_value(entry['lrt_p_value'])}, held-out gain {entry['heldout_gain_percent']:.1f} %{explained}"
+    return (
+        f"{name}: likelihood-ratio test {p_value(entry['lrt_p_value'])}, "
+        f"held-out gain {entry['heldout_gain_percent']:.1f} %{explained}"
+    )
 
 
 #: the verdicts in the words of the front page
@@ -71,16 +75,20 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
     if after is not None:
         lines.append(
             rst_text(
-                f"Held out, the model misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs before "
-                f"and {result['extended_heldout_rmse']:.3g} after modelling {_label(result['cause'])} (test against the noise: "
-                f"{p_value(remaining['p_value'])}); the reduced chi-square of the fit drops from {before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
+                f"Held out, the model misses the data by {result['baseline_heldout_rmse']:.3g} "
+                f"noise SDs before and {result['extended_heldout_rmse']:.3g} after modelling "
+                f"{_label(result['cause'])} (test against the noise: "
+                f"{p_value(remaining['p_value'])}); the reduced chi-square of the fit drops from "
+                f"{before['reduced_chi2']:.3g} to {after['reduced_chi2']:.3g}."
             )
         )
     else:
         lines.append(
             rst_text(
-                f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} noise SDs (test against "
-                f"{1 + remaining['tolerance']:g} noise SDs: {p_value(remaining['p_value'])}; reduced chi-square of the fit {before['reduced_chi2']:.3g})."
+                f"Held out, the baseline misses the data by {result['baseline_heldout_rmse']:.3g} "
+                f"noise SDs (test against {1 + remaining['tolerance']:g} noise SDs: "
+                f"{p_value(remaining['p_value'])}; reduced chi-square of the fit "
+                f"{before['reduced_chi2']:.3g})."
             )
         )
     if result.get("uncertainty_method"):
@@ -90,13 +98,15 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
         lines += [
             "",
             rst_text(
-                f"Discovery ({discovery['label']}), held-out gain {discovery['heldout_gain_percent']:.0f} %:"
+                f"Discovery ({discovery['label']}), held-out gain "
+                f"{discovery['heldout_gain_percent']:.0f} %:"
             ),
             "",
         ]
         lines += [
-            f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g} {rst_text(t['units'])} (95 % CI {t['ci95'][0]:.3g} to {t['ci95'][1]:.3g}), "
-            f"selected in {100 * t['selection_frequency']:.0f} % of resamples"
+            f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g} "
+            f"{rst_text(t['units'])} (95 % CI {t['ci95'][0]:.3g} to "
+            f"{t['ci95'][1]:.3g}), selected in {100 * t['selection_frequency']:.0f} % of resamples"
             for t in discovery["terms"][:5]
         ]
     lines += ["", "Candidates, in the order of their score test:", ""]
@@ -122,7 +132,8 @@ def findings_rst(
     markers: Mapping[str, Mapping[str, Any]],
     cavity0d: Mapping[str, Any] | None = None,
 ) -> str:
-    """The front page: the discrepancy findings of every family, then the marker comparison of every case.
+    """The front page: the discrepancy findings of every family, then the marker
+    comparison of every case.
 
     ``markers`` maps each case to its ``results/compare/markers_case_<case>.json``.
     """
@@ -131,9 +142,9 @@ def findings_rst(
         "Findings",
         "--------",
         "",
-        "What each model gets wrong, the cause among the candidate extensions, and the gain of modelling "
-        "it on data held out of the fit (errors in units of the measurement-noise SD estimated from the "
-        "data).",
+        "What each model gets wrong, the cause among the candidate "
+        "extensions, and the gain of modelling it on data held out of the fit "
+        "(errors in units of the measurement-noise SD estimated from the data).",
         "",
         *(
             discrepancy_section(title, family)
@@ -149,8 +160,9 @@ def findings_rst(
         lv, rv = summary["volume_change_percent"]["lv"], summary["volume_change_percent"]["rv"]
         parts.append(
             rst_text(
-                f"- Case {case}: largest RMSE of w {worst[1]['w']:.2f} mm ({worst[0].replace('marker', 'marker ')}); "
-                f"LV volume change {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %."
+                f"- Case {case}: largest RMSE of w {worst[1]['w']:.2f} mm "
+                f"({worst[0].replace('marker', 'marker ')}); LV volume change "
+                f"{lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %."
             )
         )
     return "\n".join(parts) + "\n"
@@ -163,7 +175,8 @@ def write_findings(
     output_rst: str | Path,
     cavity0d_json: str | Path | None = None,
 ) -> str:
-    """Rule ``summarize_findings``: read the result files, write the front page atomically, return it."""
+    """Rule ``summarize_findings``: read the result files, write the front page
+    atomically, return it."""
 
     from cardiocal.discrepancy.report_store import read_discrepancy
     from cardiocal.phantom.compare_store import read_marker_comparison
@@ -180,7 +193,7 @@ def write_findings(
     return text
 
 
-# ---- the numbers behind each figure, included by the figures' captions (workflow/report/*.rst) ----
+# -- the numbers behind each figure, included by the figures' captions (workflow/report/*.rst) --
 
 
 def _marker(name: str) -> str:
@@ -188,7 +201,8 @@ def _marker(name: str) -> str:
 
 
 def markers_numbers(summary: Mapping[str, Any]) -> str:
-    """Caption numbers of one case's marker figure (``results/compare/markers_case_<case>.json``)."""
+    """Caption numbers of one case's marker figure
+    (``results/compare/markers_case_<case>.json``)."""
     rmse = "; ".join(
         f"{_marker(m)} {c['w']:.2f} / {c['v']:.2f}" for m, c in sorted(summary["rmse_mm"].items())
     )
@@ -197,7 +211,8 @@ def markers_numbers(summary: Mapping[str, Any]) -> str:
     )
     return (
         rst_text(
-            f"RMSE of w / v (mm): {rmse}. Measured minus model |w| at its extreme (mm; > 0: the model under-estimates): {peak}."
+            f"RMSE of w / v (mm): {rmse}. Measured minus model |w| at its "
+            f"extreme (mm; > 0: the model under-estimates): {peak}."
         )
         + "\n"
     )
@@ -209,7 +224,8 @@ def volumes_numbers(markers: Mapping[str, Mapping[str, Any]]) -> str:
     for case, summary in sorted(markers.items()):
         lv, rv = summary["volume_change_percent"]["lv"], summary["volume_change_percent"]["rv"]
         parts.append(
-            f"case {case}: LV {lv['min']:.2f} to {lv['max']:.2f} %, RV {rv['min']:.2f} to {rv['max']:.2f} %"
+            f"case {case}: LV {lv['min']:.2f} to {lv['max']:.2f} "
+            f"%, RV {rv['min']:.2f} to {rv['max']:.2f} %"
         )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 
@@ -232,17 +248,20 @@ def cavity_numbers(summary: Mapping[str, Any]) -> str:
     """Caption numbers of one 0D beat (``results/cavity0d/<set>.json``)."""
     return (
         rst_text(
-            f"EDV {summary['edv_m3'] * 1e6:.1f} mL, ESV {summary['esv_m3'] * 1e6:.1f} mL, ejection fraction "
-            f"{100 * summary['ejection_fraction']:.1f} %, peak ventricular pressure {summary['peak_pressure_pa'] / 1e3:.2f} kPa, "
-            f"end-diastolic pressure {summary['end_diastolic_pressure_pa'] / 1e3:.2f} kPa, stroke work "
-            f"{summary['stroke_work_j']:.3f} J, periodic after {summary['cycles_to_steady_state']} beats."
+            f"EDV {summary['edv_m3'] * 1e6:.1f} mL, ESV {summary['esv_m3'] * 1e6:.1f} "
+            f"mL, ejection fraction {100 * summary['ejection_fraction']:.1f} %, peak "
+            f"ventricular pressure {summary['peak_pressure_pa'] / 1e3:.2f} kPa, "
+            f"end-diastolic pressure {summary['end_diastolic_pressure_pa'] / 1e3:.2f} "
+            f"kPa, stroke work {summary['stroke_work_j']:.3f} J, periodic after "
+            f"{summary['cycles_to_steady_state']} beats."
         )
         + "\n"
     )
 
 
 def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
-    """Caption numbers of the 0D model's PV-loop calibration (``results/cavity0d/pv_calibration.json``)."""
+    """Caption numbers of the 0D model's PV-loop calibration
+    (``results/cavity0d/pv_calibration.json``)."""
     fitted = ", ".join(
         f"{name} = {p['value']:.4g} +- {p['standard_error']:.2g}"
         for name, p in summary["parameters"].items()
@@ -250,8 +269,10 @@ def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
     beat, measured = summary["beat"], summary["measured"]
     return (
         rst_text(
-            f"{summary['sentence']} Fitted: {fitted}. Model / measured: EDV {beat['edv_m3'] * 1e6:.1f} / {measured['edv_m3'] * 1e6:.1f} mL, "
-            f"ESV {beat['esv_m3'] * 1e6:.1f} / {measured['esv_m3'] * 1e6:.1f} mL, peak pressure {beat['peak_pressure_pa'] / 1e3:.2f} / "
+            f"{summary['sentence']} Fitted: {fitted}. Model / measured: EDV "
+            f"{beat['edv_m3'] * 1e6:.1f} / {measured['edv_m3'] * 1e6:.1f} mL, ESV "
+            f"{beat['esv_m3'] * 1e6:.1f} / {measured['esv_m3'] * 1e6:.1f} mL, "
+            f"peak pressure {beat['peak_pressure_pa'] / 1e3:.2f} / "
             f"{measured['peak_pressure_pa'] / 1e3:.2f} kPa (measured: noisy extremes)."
         )
         + "\n"
@@ -261,7 +282,8 @@ def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
 def fiber_numbers(calibration: Mapping[str, Any]) -> str:
     """Caption numbers of the fibre calibration (``results/fiber/calibration.json``)."""
     fitted = ", ".join(
-        f"{k} = {p['value']:.4g} +- {p['standard_error']:.2g}{'' if p['units'] == '1' else ' ' + p['units']}"
+        f"{k} = {p['value']:.4g} +- "
+        f"{p['standard_error']:.2g}{'' if p['units'] == '1' else ' ' + p['units']}"
         for k, p in calibration["parameters"].items()
     )
     twitches = calibration["twitches"]
@@ -269,9 +291,11 @@ def fiber_numbers(calibration: Mapping[str, Any]) -> str:
     worst_length = max(t["length_rmse_mm"] for t in twitches)
     return (
         rst_text(
-            f"Calibrated: {fitted}. Over the {len(twitches)} twitches the largest RMSE is {worst_length * 1e3:.1f} um in length "
-            f"and {worst_force:.2f} mN in force (noise SD {calibration['noise_sd']['length_mm'] * 1e3:.1f} um, "
-            f"{calibration['noise_sd']['force_mn']:.2f} mN); residual SD {calibration['residual_sd_in_noise_units']:.3g} noise SDs."
+            f"Calibrated: {fitted}. Over the {len(twitches)} twitches the largest "
+            f"RMSE is {worst_length * 1e3:.1f} um in length and {worst_force:.2f} mN in "
+            f"force (noise SD {calibration['noise_sd']['length_mm'] * 1e3:.1f} um, "
+            f"{calibration['noise_sd']['force_mn']:.2f} mN); "
+            f"residual SD {calibration['residual_sd_in_noise_units']:.3g} noise SDs."
         )
         + "\n"
     )
@@ -280,14 +304,18 @@ def fiber_numbers(calibration: Mapping[str, Any]) -> str:
 def mesh_numbers(quality: Mapping[str, float], segmentation: Mapping[str, Any] | None) -> str:
     """Caption numbers of the mesh figures (``results/mesh/quality.csv``, ``segmentation.json``)."""
     text = (
-        f"{int(quality['elements'])} ten-node tetrahedra, {int(quality['nodes'])} nodes, wall {quality['solid_volume_ml']:.1f} mL, "
-        f"LV cavity {quality['lv_cavity_volume_ml']:.1f} mL, RV cavity {quality['rv_cavity_volume_ml']:.1f} mL; smallest dihedral "
-        f"angle {quality['min_dihedral_deg']:.1f} deg, 5th percentile radius ratio {quality['radius_ratio_p5']:.2f}."
+        f"{int(quality['elements'])} ten-node tetrahedra, {int(quality['nodes'])} nodes, "
+        f"wall {quality['solid_volume_ml']:.1f} mL, LV cavity {quality['lv_cavity_volume_ml']:.1f} "
+        f"mL, RV cavity {quality['rv_cavity_volume_ml']:.1f} mL; smallest dihedral angle "
+        f"{quality['min_dihedral_deg']:.1f} deg, 5th percentile radius ratio "
+        f"{quality['radius_ratio_p5']:.2f}."
     )
     if segmentation is not None:
         text += (
-            f" Segmentation: threshold {segmentation['threshold']:.4g} (image units), body {segmentation['body_volume_ml']:.1f} mL, "
-            f"{segmentation['cavity_openings']} cavity openings, isolated objects removed {sum(segmentation['removed_objects_ml']):.2f} mL."
+            f" Segmentation: threshold {segmentation['threshold']:.4g} (image "
+            f"units), body {segmentation['body_volume_ml']:.1f} mL, "
+            f"{segmentation['cavity_openings']} cavity openings, "
+            f"isolated objects removed {sum(segmentation['removed_objects_ml']):.2f} mL."
         )
     return rst_text(text) + "\n"
 
@@ -303,8 +331,9 @@ def motion_numbers(motion: ApexMotionFit) -> str:
     }
     return (
         rst_text(
-            f"w from {w.min():.2f} to {w.max():.2f} mm, theta from {theta.min():.4f} to {theta.max():.4f} rad; inliers "
-            f"{inliers['w'][0]} of {inliers['w'][1]} (w) and {inliers['theta'][0]} of {inliers['theta'][1]} (theta) camera points."
+            f"w from {w.min():.2f} to {w.max():.2f} mm, theta from {theta.min():.4f} to "
+            f"{theta.max():.4f} rad; inliers {inliers['w'][0]} of {inliers['w'][1]} (w) and "
+            f"{inliers['theta'][0]} of {inliers['theta'][1]} (theta) camera points."
         )
         + "\n"
     )
@@ -333,10 +362,11 @@ def fe_numbers(cases: Mapping[str, PhantomCase]) -> str:
             case.min_node_jacobian[1:], case.min_node_jacobian_centroid_mm[1:], case.time_s[1:]
         )
         parts.append(
-            f"case {name}: largest displacement {u:.1f} mm at extension, {u_c:.1f} mm at compression; Cauchy stress "
-            f"components {stress.min():.1f} to {stress.max():.1f} kPa at extension; along the paths Err "
-            f"{strains['rr'].min():.3f} to {strains['rr'].max():.3f}, Ezz {strains['zz'].min():.3f} to {strains['zz'].max():.3f}; "
-            + folds
+            f"case {name}: largest displacement {u:.1f} mm at extension, "
+            f"{u_c:.1f} mm at compression; Cauchy stress components {stress.min():.1f} to "
+            f"{stress.max():.1f} kPa at extension; along the paths Err "
+            f"{strains['rr'].min():.3f} to {strains['rr'].max():.3f}, Ezz "
+            f"{strains['zz'].min():.3f} to {strains['zz'].max():.3f}; " + folds
         )
     return rst_text("This run: " + "; ".join(parts) + ".") + "\n"
 
@@ -344,11 +374,10 @@ def fe_numbers(cases: Mapping[str, PhantomCase]) -> str:
 def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str | Path]) -> None:
     """Rule ``caption_numbers``: one reStructuredText snippet a figure family, written atomically.
 
-    ``inputs`` holds the result files by kind (``markers``, ``motion``, ``fe``: {case: path}, ``strain``:
-    {case: path}, ``cavity``: {set: path}, ``discrepancy``: {"phantom", "fiber", "cavity0d": path}, ``calibration``,
-    ``pv_calibration``,
-    ``quality``, ``segmentation`` (or None));
-    ``outputs`` maps each snippet's name (``markers_case_A``, ``volumes``, ...) to its path.
+    ``inputs`` holds the result files by kind (``markers``, ``motion``, ``fe``: {case: path},
+    ``strain``: {case: path}, ``cavity``: {set: path}, ``discrepancy``: {"phantom", "fiber",
+    "cavity0d": path}, ``calibration``, ``pv_calibration``, ``quality``, ``segmentation`` (or
+    None)); ``outputs`` maps each snippet's name (``markers_case_A``, ``volumes``, ...) to its path.
     """
     import csv
 

@@ -44,11 +44,14 @@ PARAMETERS = {
     "circulation.Cp_m3_per_pa": "proximal Windkessel compliance (m3/Pa)",
     "circulation.Rd_pa_s_m3": "distal Windkessel resistance (Pa s/m3)",
     "circulation.Cd_m3_per_pa": "distal Windkessel compliance (m3/Pa)",
-    "atrial_pressure_scale": "factor on the atrial pressure curve cavity0d.atrial_pressure (1: the config's)",
-    "pericardial_restraint.stiffness_pa": "the pericardial restraint's stiffness (Pa; 0: none, cardiocal.reduced.cavity0d.PericardialRestraint)",
+    "atrial_pressure_scale": "factor on the atrial pressure curve "
+    "cavity0d.atrial_pressure (1: the config's)",
+    "pericardial_restraint.stiffness_pa": "the pericardial restraint's stiffness (Pa; 0: none, "
+    "cardiocal.reduced.cavity0d.PericardialRestraint)",
     "pericardial_restraint.free_volume_m3": "the pericardial restraint's free volume (m3)",
     "volume_drift_m3_per_s": "the catheter volume's drift (m3/s)",
-    "parallel_conductance_m3": "the catheter volume's offset at t = 0 (m3); free only when subject.yaml gives none",
+    "parallel_conductance_m3": "the catheter volume's offset at t = 0 (m3); "
+    "free only when subject.yaml gives none",
 }
 
 
@@ -84,7 +87,8 @@ def check_pv_calibration_settings(section: Mapping[str, Any], source=None) -> No
         raise InputError(
             source,
             key,
-            f"{unknown[0]!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})",
+            f"{unknown[0]!r} is not a parameter of the PV-loop "
+            f"calibration (known: {', '.join(PARAMETERS)})",
         )
     if len(set(settings.free)) != len(settings.free) or not settings.free:
         raise InputError(
@@ -225,7 +229,8 @@ def calibrate_pv_loop(
         raise InputError(
             source,
             "cavity0d.calibration.free",
-            f"the subject file of {recording.path} gives no parallel_conductance_m3, so the calibration must free it",
+            f"the subject file of {recording.path} "
+            "gives no parallel_conductance_m3, so the calibration must free it",
         )
     start = initial_values(section, recording)
     if recording.parallel_conductance_m3 is None:
@@ -235,7 +240,7 @@ def calibrate_pv_loop(
     p_sd, v_sd = noise_sd(recording.pressure_pa), noise_sd(recording.volume_m3)
 
     def values_of(x: Sequence[float] | np.ndarray) -> dict[str, float]:
-        return {**start, **dict(zip(free, map(float, x)))}
+        return {**start, **dict(zip(free, map(float, x), strict=True))}
 
     def residuals(X: np.ndarray) -> np.ndarray:
         rows = []

@@ -1,4 +1,5 @@
-"""Calibration of the 1D fibre model on papillary-muscle twitches (Caruel 2013, section 3, "Calibration").
+"""Calibration of the 1D fibre model on papillary-muscle twitches (Caruel 2013, section
+3, "Calibration").
 
 The paper's sequence, then a joint refinement:
 
@@ -8,7 +9,8 @@ The paper's sequence, then a joint refinement:
    shortening (isotonic twitches) or peak force (isometric twitches): there ec_dot = 0, so
    F/(A0 lambda) - Sigma_p = sigma_1D gives ec and tau_c = n0(ec) sigma0 through eq. (4);
 3. the activation u(t) from the isometric force kinetics at the highest preload;
-4. alpha_r and m0(ec) from the relaxation paths (every twitch after maximum shortening / peak force);
+4. alpha_r and m0(ec) from the relaxation paths (every twitch after maximum
+   shortening / peak force);
 5. a joint bounded least-squares refinement over all twitches (length and force, each weighted by
    its noise SD estimated from the data), with standard errors, correlations and identifiability
    flags (:mod:`cardiocal.calibrate.lsq`);
@@ -50,9 +52,9 @@ instead that the parameter explain a large part of the misfit, with one value fo
 different series stiffness or passive viscosity of the muscle acts at every preload in the way the
 model says, while an effect outside the model that a parameter absorbs generally asks for a
 different value at each preload (a parameter-constancy test, Chow 1960). Held-out prediction of
-one preload from the others was tried instead of condition 5 and dropped: fitted to one preload,
-the Frank-Starling knots and the passive law are poorly determined, their extrapolation dominates
-the held-out error, and a truly different Es (3.04 MPa refitted, 3.06 MPa true) failed it.
+one preload from the others does not replace condition 5: fitted to one preload, the
+Frank-Starling knots and the passive law are poorly determined, their extrapolation dominates the
+held-out error, and a truly different Es (3.04 MPa refitted, 3.06 MPa true) fails it.
 Limits: (i) a misspecification that one fixed parameter absorbs to more than
 ``min_excess_reduction``, with the same value at every preload, is taken for a different value of
 that parameter; (ii) when the data carry another muscle *and* a large effect outside the model, or
@@ -113,7 +115,8 @@ def parameter_units(name: str) -> str:
 
 @dataclass(frozen=True)
 class CalibrationSettings:
-    """From config ``fiber``: discretisation, the free parameters of each stage, bounds, thresholds."""
+    """From config ``fiber``: discretisation, the free parameters of each stage,
+    bounds, thresholds."""
 
     elements: int
     density_kg_m3: float
@@ -198,7 +201,9 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
         raise InputError(
             source,
             "fiber.time_step_s",
-            f"{settings.time_step_s:g} s resolves the {duration_s:g} s activation (fiber.law.activation.duration_s) in fewer than {MIN_ACTIVATION_STEPS} steps (ms instead of s?)",
+            f"{settings.time_step_s:g} s resolves the {duration_s:g} s "
+            "activation (fiber.law.activation.duration_s) in fewer than "
+            f"{MIN_ACTIVATION_STEPS} steps (ms instead of s?)",
         )
 
     def known(name: str) -> bool:
@@ -222,7 +227,8 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
             raise InputError(
                 source,
                 key,
-                f"{unknown[0]!r} is not a parameter of the fibre law (e.g. passive.C0_pa, crossbridge.n0[1], activation.duration_s)",
+                f"{unknown[0]!r} is not a parameter of the fibre law "
+                "(e.g. passive.C0_pa, crossbridge.n0[1], activation.duration_s)",
             )
     for name in dict.fromkeys((*settings.activation, *settings.relaxation, *settings.joint)):
         if name not in settings.bounds:
@@ -235,7 +241,8 @@ def check_fiber_settings(config: Mapping[str, Any], source: str | None = None) -
             raise InputError(
                 source,
                 f"fiber.calibration.bounds.{name}",
-                f"[{low:g}, {high:g}] must be increasing and hold the initial value {value:g} (fiber.law)",
+                f"[{low:g}, {high:g}] must be increasing and "
+                f"hold the initial value {value:g} (fiber.law)",
             )
 
 
@@ -299,7 +306,7 @@ class TwitchResiduals:
         rows = []
         for p in range(np.atleast_2d(X).shape[0]):
             parts = []
-            for k, (twitch, mask) in enumerate(zip(self.twitches, self.masks)):
+            for k, (twitch, mask) in enumerate(zip(self.twitches, self.masks, strict=True)):
                 b = p * n + k
                 t = twitch.time_s[mask]
                 parts.append(
@@ -373,7 +380,8 @@ class FixedParameterTest:
     decision: str = ""
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready: non-finite numbers (an unidentifiable parameter's relative SE) become None."""
+        """JSON-ready: non-finite numbers (an unidentifiable parameter's relative
+        SE) become None."""
         items = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         return {
             k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in items.items()
@@ -397,7 +405,8 @@ class CalibrationResult:
 
 
 def preload_lengths(data: PapillaryData) -> dict[float, float]:
-    """Measured L_p of each preload: median length of the samples before the force starts to rise."""
+    """Measured L_p of each preload: median length of the samples before the force
+    starts to rise."""
     result = {}
     for preload in data.preloads_n:
         lengths = []
@@ -445,7 +454,8 @@ def calibrate_passive(law: MuscleLaw, data: PapillaryData) -> tuple[MuscleLaw, d
 
 
 def static_balance_points(law: MuscleLaw, data: PapillaryData) -> tuple[np.ndarray, np.ndarray]:
-    """(ec, tau_c) at maximum shortening (isotonic twitches) or peak force (isometric), eq. (4) with ec_dot = 0."""
+    """(ec, tau_c) at maximum shortening (isotonic twitches) or peak force (isometric), eq. (4)
+    with ec_dot = 0."""
     area = np.pi * data.radius_m**2
     Es = float(law.series.Es_pa)
     ecs, taus = [], []
@@ -461,7 +471,11 @@ def static_balance_points(law: MuscleLaw, data: PapillaryData) -> tuple[np.ndarr
         ) - float(passive[0, 0])
         if active <= 0:
             continue
-        ec = brentq(lambda x: Es * (e - x) / (1.0 + 2.0 * x) ** 2 - active, e - 0.45, e)
+        ec = brentq(
+            lambda x, e=e, active=active: Es * (e - x) / (1.0 + 2.0 * x) ** 2 - active,
+            e - 0.45,
+            e,
+        )
         ecs.append(ec)
         taus.append(active * (1.0 + 2.0 * e) / (1.0 + 2.0 * ec))
     return np.array(ecs), np.array(taus)
@@ -518,12 +532,12 @@ def refine(
         label,
         result.cost,
         result.evaluations,
-        dict(zip(names, np.round(result.value, 6))),
+        dict(zip(names, np.round(result.value, 6), strict=True)),
     )
     ending = result.ending()
     if not ending["converged"] or ending["at_bounds"]:
         log.warning("%s %s", label, ending["in_words"])
-    return with_parameters(law, dict(zip(names, result.value))), result, residuals
+    return with_parameters(law, dict(zip(names, result.value, strict=True))), result, residuals
 
 
 def relaxation_masks(data: PapillaryData) -> list[np.ndarray]:
@@ -551,7 +565,8 @@ def calibrate(
     isometric_high = [k for k, t in enumerate(data.twitches) if t.isometric and t.preload_n == high]
     if not isometric_high:
         raise ValueError(
-            "papillary data: no isometric twitch at the highest preload (needed for the activation stage)"
+            "papillary data: no isometric twitch at the highest "
+            "preload (needed for the activation stage)"
         )
     law, result, _ = refine(
         law, data, settings.activation, settings, which=isometric_high, label="activation stage"
@@ -638,7 +653,7 @@ def score_tests(
     threshold = settings.freeing_significance / max(len(fixed), 1)
     unbounded = np.full(p + 1, np.inf)
     tests = []
-    for j, (name, value) in enumerate(zip(fixed, fixed_values)):
+    for j, (name, value) in enumerate(zip(fixed, fixed_values, strict=True)):
         c = J[:, p + j]
         projected = c - U @ (U.T @ c)
         score = (
@@ -684,11 +699,20 @@ def screen(test: FixedParameterTest, settings: CalibrationSettings) -> str:
     if not test.p_value < test.p_threshold:
         return f"not significant (p = {test.p_value:.2g} >= {test.p_threshold:.2g})"
     if not test.relative_se <= settings.max_relative_se:
-        return f"not identifiable (relative standard error {test.relative_se:.2g} > {settings.max_relative_se:g})"
+        return (
+            "not identifiable (relative standard error "
+            f"{test.relative_se:.2g} > {settings.max_relative_se:g})"
+        )
     if not test.max_abs_correlation <= settings.max_abs_correlation:
-        return f"not identifiable (correlation {test.max_abs_correlation:.3f} with {test.correlated_with})"
+        return (
+            "not identifiable (correlation "
+            f"{test.max_abs_correlation:.3f} with {test.correlated_with})"
+        )
     if not test.predicted_reduction >= settings.min_predicted_reduction:
-        return f"linearised share of the excess misfit {test.predicted_reduction:.2g} < {settings.min_predicted_reduction:g}"
+        return (
+            "linearised share of the excess misfit "
+            f"{test.predicted_reduction:.2g} < {settings.min_predicted_reduction:g}"
+        )
     return ""
 
 
@@ -768,7 +792,8 @@ def try_freeing(
     if reduction < settings.min_excess_reduction:
         return dataclasses.replace(
             test,
-            decision=f"removes {reduction:.2g} of the excess misfit < {settings.min_excess_reduction:g}",
+            decision=f"removes {reduction:.2g} of the excess "
+            f"misfit < {settings.min_excess_reduction:g}",
         ), None
     if len(data.preloads_n) < 2:
         return dataclasses.replace(
@@ -778,13 +803,15 @@ def try_freeing(
     split_reduction = excess - (2.0 * split.cost - (m - split.value.size))
     consistency = min(excess * reduction / split_reduction, 1.0) if split_reduction > 0 else 1.0
     values = {
-        f"{p * 1e3:g}": float(v) for p, v in zip(data.preloads_n, split.value[len(names) - 1 :])
+        f"{p * 1e3:g}": float(v)
+        for p, v in zip(data.preloads_n, split.value[len(names) - 1 :], strict=True)
     }
     test = dataclasses.replace(test, preload_values=values, preload_consistency=consistency)
     if consistency < settings.min_preload_consistency:
         return dataclasses.replace(
             test,
-            decision=f"not the same at every preload (consistency {consistency:.2g} < {settings.min_preload_consistency:g})",
+            decision="not the same at every preload (consistency "
+            f"{consistency:.2g} < {settings.min_preload_consistency:g})",
         ), None
     assert test.refitted_value is not None
     return dataclasses.replace(
@@ -838,7 +865,13 @@ def free_if_warranted(
             freed.fit.standard_error[-1],
             initial[name],
         )
-    final = dict(zip(current.fit.names, zip(current.fit.value, current.fit.standard_error)))
+    final = dict(
+        zip(
+            current.fit.names,
+            zip(current.fit.value, current.fit.standard_error, strict=True),
+            strict=True,
+        )
+    )
     for name, record in records.items():
         if record.freed:
             records[name] = dataclasses.replace(
@@ -860,7 +893,8 @@ def shortening_rate(
     time_s: np.ndarray, length_m: np.ndarray, length0_m: float, window: int = 21
 ) -> np.ndarray:
     """Strain rate -de/dt (1/s, positive when shortening), e = ((L/L0)^2 - 1)/2, from a
-    Savitzky-Golay derivative (quadratic, ``window`` samples) so data and model are treated alike."""
+    Savitzky-Golay derivative (quadratic, ``window`` samples) so data and model are
+    treated alike."""
     step = float(np.median(np.diff(time_s)))
     strain = 0.5 * ((length_m / length0_m) ** 2 - 1.0)
     return -savgol_filter(strain, window, 2, deriv=1, delta=step)
@@ -869,7 +903,8 @@ def shortening_rate(
 def hill_curve(
     data: PapillaryData, length_model: np.ndarray | Sequence[np.ndarray] | None = None
 ) -> dict[str, list[float]]:
-    """Peak shortening rate against afterload tension F_a/A0 for the afterloaded twitches (Fig 3(e)).
+    """Peak shortening rate against afterload tension F_a/A0 for the afterloaded
+    twitches (Fig 3(e)).
 
     ``length_model`` (one row per twitch on the data times) replaces the measured lengths."""
     area = np.pi * data.radius_m**2

@@ -5,7 +5,8 @@
                                                      identifiable, note}
     held_fixed        the score tests of the held-fixed parameters
                       (:class:`cardiocal.calibrate.fiber.FixedParameterTest`)
-    law               the calibrated law as a config mapping (:func:`cardiocal.muscle.law_from_config`)
+    law               the calibrated law as a config mapping
+                      (:func:`cardiocal.muscle.law_from_config`)
     noise_sd, residual_sd_in_noise_units, twitches (RMSE per twitch), hill_curve, stages, specimen
 ``results/fiber/calibration.h5``, the traces the figure draws:
     /parameters/<name>       value with units; attrs standard_error, identifiable, note
@@ -112,7 +113,7 @@ class FiberCalibrationRecord:
                 "length_rmse_mm": rms(trace["length_model_m"], trace["length_measured_m"]) * 1e3,
                 "force_rmse_mn": rms(trace["force_model_n"], trace["force_measured_n"]) * 1e3,
             }
-            for twitch, trace in zip(data.twitches, traces)
+            for twitch, trace in zip(data.twitches, traces, strict=True)
         ]
 
         def described(fit, k: int, name: str) -> dict[str, Any]:
@@ -164,7 +165,7 @@ class FiberCalibrationRecord:
                     "phase_model": trace["phase_model"],
                 },
             )
-            for twitch, trace in zip(data.twitches, traces)
+            for twitch, trace in zip(data.twitches, traces, strict=True)
         )
         return cls(
             summary,

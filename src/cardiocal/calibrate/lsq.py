@@ -55,7 +55,7 @@ class FitResult:
             self.converged,
             self.evaluations,
             "jacobians",
-            [n for n, b in zip(self.names, self.at_bound) if b],
+            [n for n, b in zip(self.names, self.at_bound, strict=True) if b],
         )
 
     def as_dict(self) -> dict:
@@ -67,14 +67,20 @@ class FitResult:
                 "note": why,
             }
             for name, v, se, ok, why in zip(
-                self.names, self.value, self.standard_error, self.identifiable, self.reasons
+                self.names,
+                self.value,
+                self.standard_error,
+                self.identifiable,
+                self.reasons,
+                strict=True,
             )
         }
 
 
 def fit_ending(converged: bool, count: int, unit: str, at_bounds: Sequence[str]) -> dict:
     """How a bounded least-squares fit ended, for a JSON and a log: converged or stopped at its cap
-    of ``count`` ``unit`` (evaluations, Jacobians), and the parameters on a bound, with a sentence."""
+    of ``count`` ``unit`` (evaluations, Jacobians), and the parameters on a bound,
+    with a sentence."""
     words = "converged" if converged else f"stopped at its cap of {count} {unit} before converging"
     if at_bounds:
         words += f", with {', '.join(at_bounds)} on a bound"
@@ -259,11 +265,12 @@ def uncertainty(
     tolerance = np.where(np.isfinite(width), 1e-6 * width, 1e-6 * typical_magnitudes(x))
     at_bound = (np.abs(x - lower) <= tolerance) | (np.abs(upper - x) <= tolerance)
     identifiable, reasons = [], []
-    for k, name in enumerate(names):
+    for k in range(len(names)):
         why = []
         if not np.isfinite(se[k]) or se[k] > max_relative_se * abs(x[k]):
             why.append(
-                f"relative standard error {se[k] / abs(x[k]) if x[k] else np.inf:.2g} > {max_relative_se:g}"
+                "relative standard error "
+                f"{se[k] / abs(x[k]) if x[k] else np.inf:.2g} > {max_relative_se:g}"
             )
         others = [
             j

@@ -27,8 +27,8 @@ SPECIMEN_SCHEMA = {
     "required": ["length_mm", "radius_mm", "temperature_c"],
 }
 
-#: plausibility of a recording (a unit mistake shows as a factor of 10-1000): before the stimulus the
-#: lever holds the preload, to this share of it (plus 8 force-noise SDs)
+#: plausibility of a recording (a unit mistake shows as a factor of 10-1000): before the stimulus
+#: the lever holds the preload, to this share of it (plus 8 force-noise SDs)
 _REST_FORCE_SHARE = 0.2
 #: the rest length under a tensile preload is at least the unloaded length (less this share) and
 #: less than this multiple of it (cardiac muscle tears well before twice its slack length)
@@ -98,7 +98,7 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
     ends = np.r_[starts[1:], key.shape[0]]
     seen: set[tuple[float, float]] = set()
     twitches = []
-    for start, end in zip(starts, ends):
+    for start, end in zip(starts, ends, strict=True):
         pair = (float(key[start, 0]), float(key[start, 1]))
         where = f"rows {start + 2}-{end + 1}"
         if pair in seen:
@@ -112,7 +112,8 @@ def read_papillary(twitches_csv: str | Path, specimen_yaml: str | Path) -> Papil
             raise InputError(
                 twitches_csv,
                 "time_s",
-                f"twitch at {where} has only {end - start} samples (at least {_MIN_SAMPLES} needed)",
+                f"twitch at {where} has only {end - start} "
+                f"samples (at least {_MIN_SAMPLES} needed)",
             )
         if pair[0] <= 0:
             raise InputError(twitches_csv, "preload_mn", f"must be > 0 at {where}, got {pair[0]}")
@@ -153,21 +154,25 @@ def _check_rest(path: str | Path, twitch: Twitch, where: str, unloaded_length_m:
         raise InputError(
             path,
             "force_mn",
-            f"twitch at {where} ({twitch.label}): the force before the stimulus, {force_rest * 1e3:.4g} mN, is not the preload (a unit other than mN?)",
+            f"twitch at {where} ({twitch.label}): the force before the stimulus, "
+            f"{force_rest * 1e3:.4g} mN, is not the preload (a unit other than mN?)",
         )
     stretch = float(np.median(twitch.length_m[:5])) / unloaded_length_m
     if not _REST_STRETCH[0] <= stretch < _REST_STRETCH[1]:
         raise InputError(
             path,
             "length_mm",
-            f"twitch at {where} ({twitch.label}): the length before the stimulus is {stretch:.4g} times the specimen's unloaded length_mm (expected {_REST_STRETCH[0]:g} to {_REST_STRETCH[1]:g}; a unit other than mm?)",
+            f"twitch at {where} ({twitch.label}): the length before the stimulus is "
+            f"{stretch:.4g} times the specimen's unloaded length_mm (expected "
+            f"{_REST_STRETCH[0]:g} to {_REST_STRETCH[1]:g}; a unit other than mm?)",
         )
 
 
 def _check_developed_stress(
     path: str | Path, specimen_yaml: str | Path, data: PapillaryData
 ) -> None:
-    """The peak developed stress over the specimen's cross-section is one a cardiac muscle develops."""
+    """The peak developed stress over the specimen's cross-section is one a cardiac
+    muscle develops."""
     developed = max(float(np.max(t.force_n)) - t.preload_n for t in data.twitches)
     stress_kpa = developed / (np.pi * data.radius_m**2) / 1e3
     low, high = _DEVELOPED_STRESS_KPA
@@ -175,7 +180,9 @@ def _check_developed_stress(
         raise InputError(
             specimen_yaml,
             "radius_mm",
-            f"the peak developed force of {path} ({developed * 1e3:.4g} mN) over this cross-section is {stress_kpa:.3g} kPa, outside {low:g}-{high:g} kPa for cardiac muscle (radius or force in another unit?)",
+            f"the peak developed force of {path} ({developed * 1e3:.4g} mN) over "
+            f"this cross-section is {stress_kpa:.3g} kPa, "
+            f"outside {low:g}-{high:g} kPa for cardiac muscle (radius or force in another unit?)",
         )
 
 
@@ -194,6 +201,6 @@ def _check_isotonic(path: str | Path, twitch: Twitch, where: str) -> None:
         raise InputError(
             path,
             "afterload_mn",
-            f"twitch at {where} ({twitch.label}): the force rises {overshoot * 1e3:.3g} mN above the afterload "
-            "but the length never shortens (no isotonic phase)",
+            f"twitch at {where} ({twitch.label}): the force rises {overshoot * 1e3:.3g} mN "
+            "above the afterload but the length never shortens (no isotonic phase)",
         )

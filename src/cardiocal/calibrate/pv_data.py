@@ -1,4 +1,5 @@
-"""Reader of a conductance-catheter pressure-volume recording (format: data/raw/README.md, section pv).
+"""Reader of a conductance-catheter pressure-volume recording (format:
+data/raw/README.md, section pv).
 
 ``loop.csv``: columns ``time_s, pressure_pa, volume_m3``, sampled at a constant rate over several
 beats of a steady (paced) rhythm; the volume is the catheter's, parallel conductance included.
@@ -36,7 +37,8 @@ HEART_RATE_BPM = (12.0, 1200.0)
 PEAK_PRESSURE_PA = (2e3, 4e4)
 VOLUME_M3 = (1e-8, 1e-3)
 LOWEST_PRESSURE_PA = -5e3
-#: the sampling rate must be constant to this share of its step, and resolve a beat in this many samples
+#: the sampling rate must be constant to this share of its step, and resolve a beat in
+#: this many samples
 SAMPLING_JITTER = 0.01
 MIN_SAMPLES_PER_BEAT = 100
 MIN_BEATS = 2
@@ -71,7 +73,8 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
         raise InputError(
             subject_yaml,
             "heart_rate_bpm",
-            f"{rate:g} beats/min is outside {HEART_RATE_BPM[0]:g}-{HEART_RATE_BPM[1]:g}, the range of a heart (a period in s or ms?)",
+            f"{rate:g} beats/min is outside {HEART_RATE_BPM[0]:g}-{HEART_RATE_BPM[1]:g}, "
+            "the range of a heart (a period in s or ms?)",
         )
     columns = read_csv_columns(loop_csv, numeric=("time_s", "pressure_pa", "volume_m3"))
     time_s, pressure, volume = columns["time_s"], columns["pressure_pa"], columns["volume_m3"]
@@ -88,7 +91,9 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
         raise InputError(
             loop_csv,
             "time_s",
-            f"a sample every {np.median(step):.4g} s resolves the {period:.4g} s beat in fewer than {MIN_SAMPLES_PER_BEAT} samples (times in ms, or heart_rate_bpm of {subject_yaml} wrong?)",
+            f"a sample every {np.median(step):.4g} s resolves the "
+            f"{period:.4g} s beat in fewer than {MIN_SAMPLES_PER_BEAT} "
+            f"samples (times in ms, or heart_rate_bpm of {subject_yaml} wrong?)",
         )
     span = time_s[-1] - time_s[0] + float(np.median(step))  # each sample stands for one step
     if span < MIN_BEATS * period * (1.0 - SAMPLING_JITTER):
@@ -109,7 +114,9 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
         raise InputError(
             loop_csv,
             "pressure_pa",
-            f"peak pressure {peak:.4g} Pa is outside {PEAK_PRESSURE_PA[0]:g}-{PEAK_PRESSURE_PA[1]:g} Pa, that of a beating ventricle (mmHg or kPa instead of Pa?)",
+            f"peak pressure {peak:.4g} Pa is outside "
+            f"{PEAK_PRESSURE_PA[0]:g}-{PEAK_PRESSURE_PA[1]:g} Pa, "
+            "that of a beating ventricle (mmHg or kPa instead of Pa?)",
         )
     if lowest < LOWEST_PRESSURE_PA:
         raise InputError(
@@ -122,14 +129,17 @@ def read_pv_loop(loop_csv: str | Path, subject_yaml: str | Path) -> PVRecording:
         raise InputError(
             subject_yaml,
             "parallel_conductance_m3",
-            f"{float(offset):.4g} m3 leaves less than {VOLUME_M3[0]:g} m3 of the recording's smallest volume, {volume.min():.4g} m3, in the ventricle (mL instead of m3?)",
+            f"{float(offset):.4g} m3 leaves less than {VOLUME_M3[0]:g} m3 of the recording's "
+            f"smallest volume, {volume.min():.4g} m3, in the ventricle (mL instead of m3?)",
         )
     corrected = volume - (0.0 if offset is None else float(offset))
     if not (VOLUME_M3[0] <= corrected.min() and corrected.max() <= VOLUME_M3[1]):
         raise InputError(
             loop_csv,
             "volume_m3",
-            f"volumes {corrected.min():.4g}-{corrected.max():.4g} m3 (parallel conductance removed) are outside {VOLUME_M3[0]:g}-{VOLUME_M3[1]:g} m3, those of a ventricle (mL or uL instead of m3?)",
+            f"volumes {corrected.min():.4g}-{corrected.max():.4g} m3 (parallel "
+            "conductance removed) are outside "
+            f"{VOLUME_M3[0]:g}-{VOLUME_M3[1]:g} m3, those of a ventricle (mL or uL instead of m3?)",
         )
     return PVRecording(
         time_s,

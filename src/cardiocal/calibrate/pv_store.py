@@ -7,13 +7,15 @@ HDF5 layout:
     /recording/{model_pressure_pa, model_volume_m3}  the fitted model's prediction of them
     /recording/volume_offset_m3                      the fitted catheter offset V_p + drift t
     /beat/{time_s, volume_m3, ventricular_pressure_pa}  the fitted model's periodic beat
-    /meta                                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
+    /meta                                            provenance (cardiocal.io.Meta) and
+                                                     ``layout`` = :data:`LAYOUT`
 
 JSON: ``parameters`` (value, standard_error, identifiable, note, description per free parameter),
-``correlation`` (name -> name -> value), ``fit`` (how it ended, :func:`cardiocal.calibrate.lsq.fit_ending`),
-``noise_sd`` (pressure_pa, volume_m3), ``rmse`` (pressure_pa, volume_m3), ``reduced_chi_square``,
-``beat`` (the fitted beat's metrics), ``measured`` (EDV, ESV, peak pressure of the recording, its
-volumes less the fitted offset), ``recording`` (file, beats, period_s, first_beat_s), ``sentence``.
+``correlation`` (name -> name -> value), ``fit`` (how it ended,
+:func:`cardiocal.calibrate.lsq.fit_ending`), ``noise_sd`` (pressure_pa, volume_m3), ``rmse``
+(pressure_pa, volume_m3), ``reduced_chi_square``, ``beat`` (the fitted beat's metrics), ``measured``
+(EDV, ESV, peak pressure of the recording, its volumes less the fitted offset), ``recording`` (file,
+beats, period_s, first_beat_s), ``sentence``.
 """
 
 from __future__ import annotations
@@ -92,7 +94,8 @@ class PVCalibrationRecord:
 
     @classmethod
     def read(cls, h5_path: str | Path, json_path: str | Path) -> PVCalibrationRecord:
-        """Read both files, checking every dataset is present, finite and of one length per group."""
+        """Read both files, checking every dataset is present, finite and of one
+        length per group."""
         summary = read_json(json_path, finite=["parameters", "reduced_chi_square"])
         for key in (
             "parameters",
@@ -160,11 +163,13 @@ def summary_of(
         "esv_m3": float(corrected.min()),
         "peak_pressure_pa": float(recording.pressure_pa.max()),
     }
-    flagged = [name for name, ok in zip(names, fit.identifiable) if not ok]
+    flagged = [name for name, ok in zip(names, fit.identifiable, strict=True) if not ok]
     sentence = (
-        f"The 0D model calibrated on {recording.beats:.1f} beats of {recording.path.name}: the fit {fit.ending()['in_words']}; "
-        f"residual RMSE {rmse['pressure_pa']:.0f} Pa in pressure and {rmse['volume_m3'] * 1e6:.2f} mL in volume against noise SDs of "
-        f"{calibration.pressure_noise_sd_pa:.0f} Pa and {calibration.volume_noise_sd_m3 * 1e6:.2f} mL (reduced chi-square {chi2:.2f}"
+        f"The 0D model calibrated on {recording.beats:.1f} beats of "
+        f"{recording.path.name}: the fit {fit.ending()['in_words']}; residual RMSE "
+        f"{rmse['pressure_pa']:.0f} Pa in pressure and {rmse['volume_m3'] * 1e6:.2f} "
+        f"mL in volume against noise SDs of {calibration.pressure_noise_sd_pa:.0f} Pa and "
+        f"{calibration.volume_noise_sd_m3 * 1e6:.2f} mL (reduced chi-square {chi2:.2f}"
         + ("; the model misses more than the noise)" if chi2 > 1.5 else ")")
         + (
             f"; not identifiable: {', '.join(flagged)}."

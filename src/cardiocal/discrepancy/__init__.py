@@ -1,4 +1,5 @@
-"""What the simulation gets wrong, why, and how much an extension gains (one method for every model).
+"""What the simulation gets wrong, why, and how much an extension gains (one method
+for every model).
 
 ``candidates``: named nested extensions; ``residuals``: residual structure against the noise;
 ``selection``: score, fit, test, held-out prediction and gain (:func:`analyse`); ``verdict``: the
@@ -29,7 +30,8 @@ from cardiocal.discrepancy.selection import (
 def check_candidates(config: Mapping[str, Any], source: str | None = None) -> None:
     """The candidate lists of the three families (config ``discrepancy_fiber.candidates``,
     ``discrepancy_phantom.candidates``, ``discrepancy_cavity0d``, with its base parameters): an
-    unknown name or an empty list raises a one-line :class:`~cardiocal.errors.InputError` naming the key."""
+    unknown name or an empty list raises a one-line :class:`~cardiocal.errors.InputError`
+    naming the key."""
     from cardiocal.discrepancy.cavity0d import CavityDiscrepancySettings
     from cardiocal.discrepancy.fiber import fiber_candidates
     from cardiocal.discrepancy.phantom import phantom_candidates

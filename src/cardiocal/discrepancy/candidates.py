@@ -17,7 +17,8 @@ from cardiocal.errors import InputError
 
 @dataclass(frozen=True)
 class Parameter:
-    """A fitted parameter: name, units, bounds and starting value (0 is the baseline for extensions).
+    """A fitted parameter: name, units, bounds and starting value (0 is the baseline
+    for extensions).
 
     ``typical`` is the magnitude used to scale the least-squares problem and finite differences.
     """
@@ -69,7 +70,8 @@ def candidate_limits(
             raise InputError(
                 source,
                 f"{key}.candidates",
-                f"expected a non-empty list of distinct names among {sorted(defaults)}, got {names}",
+                "expected a non-empty list of distinct names "
+                f"among {sorted(defaults)}, got {names}",
             )
     unknown = sorted(set(bounds) - set(defaults))
     if unknown:

@@ -1,5 +1,5 @@
 """The 0D family: what the calibrated 0D ventricle gets wrong about a pressure-volume recording,
-and which extension fixes it (issue 21).
+and which extension fixes it.
 
 Baseline: the 0D ventricle of Caruel 2013 (section 2.1, :mod:`cardiocal.reduced.cavity0d`) with
 the fibre calibration's muscle law, calibrated on the recording (:mod:`cardiocal.calibrate.cavity`,
@@ -92,7 +92,8 @@ ML_PER_M3 = 1e6
 @dataclass(frozen=True)
 class CavityCandidate(Candidate):
     """A candidate and how it acts on the 0D model: on the config section it is built from, on the
-    muscle law, or on the calibration parameters (:data:`~cardiocal.calibrate.cavity.PARAMETERS`)."""
+    muscle law, or on the calibration parameters
+    (:data:`~cardiocal.calibrate.cavity.PARAMETERS`)."""
 
     def extend(
         self,
@@ -126,7 +127,8 @@ class PericardialRestraintCandidate(CavityCandidate):
 
 @dataclass(frozen=True)
 class MitralRegurgitationCandidate(CavityCandidate):
-    """The closed mitral valve passes G_reg max(Pv - Pat, 0) back to the atrium (:class:`~cardiocal.reduced.cavity0d.Valves`)."""
+    """The closed mitral valve passes G_reg max(Pv - Pat, 0) back to the atrium
+    (:class:`~cardiocal.reduced.cavity0d.Valves`)."""
 
     def extend(self, section, law, values, extension):
         valves = {
@@ -138,7 +140,8 @@ class MitralRegurgitationCandidate(CavityCandidate):
 
 @dataclass(frozen=True)
 class ViscousWallCandidate(CavityCandidate):
-    """The passive viscosity eta of the wall's viscous stress eta C_t (1 + 2 C^-6) is eta + added_viscosity_pa_s."""
+    """The passive viscosity eta of the wall's viscous stress eta C_t (1 + 2 C^-6) is
+    eta + added_viscosity_pa_s."""
 
     def extend(self, section, law, values, extension):
         eta = float(get_parameter(law, "passive.eta_pa_s"))
@@ -149,7 +152,8 @@ class ViscousWallCandidate(CavityCandidate):
         )
 
 
-#: default bounds of each candidate's parameter (config ``discrepancy_cavity0d.candidate_bounds`` overrides)
+#: default bounds of each candidate's parameter (config
+#: ``discrepancy_cavity0d.candidate_bounds`` overrides)
 DEFAULT_BOUNDS = {
     "pericardial_restraint": (0.0, 5.0e4),
     "mitral_regurgitation": (0.0, 1.0e-8),
@@ -174,7 +178,9 @@ def cavity_candidates(
         registry(
             PericardialRestraintCandidate(
                 "pericardial_restraint",
-                "a pericardial sac restrains filling: an external pressure stiffness_pa ((V - V_f)/V_f)^2 above its free volume V_f (the config's, shifted by free_volume_shift)",
+                "a pericardial sac restrains filling: an external pressure "
+                "stiffness_pa ((V - V_f)/V_f)^2 above its free volume V_f "
+                "(the config's, shifted by free_volume_shift)",
                 (
                     Parameter("stiffness_pa", "Pa", *limits["pericardial_restraint"], 0.0, 1.0e3),
                     Parameter("free_volume_shift", "1", *free_volume_shift, 0.0, 0.05),
@@ -182,7 +188,8 @@ def cavity_candidates(
             ),
             MitralRegurgitationCandidate(
                 "mitral_regurgitation",
-                "the closed mitral valve leaks: a back-flow G_reg (Pv - Pat) into the atrium whenever the ventricular pressure exceeds the atrial",
+                "the closed mitral valve leaks: a back-flow G_reg (Pv - Pat) into the "
+                "atrium whenever the ventricular pressure exceeds the atrial",
                 (
                     Parameter(
                         "regurgitant_conductance_m3_per_pa_s",
@@ -195,7 +202,8 @@ def cavity_candidates(
             ),
             ViscousWallCandidate(
                 "viscous_wall",
-                "the wall is more viscous: an added passive viscosity in the viscous stress eta C_t (1 + 2 C^-6)",
+                "the wall is more viscous: an added passive "
+                "viscosity in the viscous stress eta C_t (1 + 2 C^-6)",
                 (Parameter("added_viscosity_pa_s", "Pa s", *limits["viscous_wall"], 0.0, 1.0e3),),
             ),
         ),
@@ -205,7 +213,8 @@ def cavity_candidates(
 
 @dataclass(frozen=True)
 class CavityDiscrepancySettings:
-    """From config ``discrepancy_cavity0d`` (bounds of the base parameters from ``cavity0d.calibration.bounds``)."""
+    """From config ``discrepancy_cavity0d`` (bounds of the base parameters from
+    ``cavity0d.calibration.bounds``)."""
 
     base_parameters: Mapping[str, tuple[float, float]]
     candidate_bounds: Mapping[str, tuple[float, float]]
@@ -230,7 +239,8 @@ class CavityDiscrepancySettings:
                 raise InputError(
                     source,
                     f"{key}.base_parameters",
-                    f"{name!r} is not a parameter of the PV-loop calibration (known: {', '.join(PARAMETERS)})",
+                    f"{name!r} is not a parameter of the PV-loop "
+                    f"calibration (known: {', '.join(PARAMETERS)})",
                 )
             if name not in bounds:
                 raise InputError(
@@ -297,7 +307,8 @@ class CavityDiscrepancySettings:
 class CavityProblem(ProblemDefaults):
     """:class:`~cardiocal.discrepancy.selection.DiscrepancyProblem` of a pressure-volume recording
     (module docstring). ``start`` holds every calibration parameter's value (the PV calibration's
-    fitted ones, the config's for the rest); residuals are model - data, pressure in Pa, volume in mL."""
+    fitted ones, the config's for the rest); residuals are model - data, pressure in Pa,
+    volume in mL."""
 
     nuisance_parameters = 0
     witness_kind = "windows of the cardiac cycle"
@@ -381,7 +392,10 @@ class CavityProblem(ProblemDefaults):
         return series.split(" ")[2]
 
     def values_of(self, base: np.ndarray) -> dict[str, float]:
-        return {**self.start, **{p.name: float(v) for p, v in zip(self.base_parameters, base)}}
+        return {
+            **self.start,
+            **{p.name: float(v) for p, v in zip(self.base_parameters, base, strict=True)},
+        }
 
     def prediction(self, base: np.ndarray, candidate: Candidate | None, extension: np.ndarray):
         """The model's (pressure_pa, catheter volume_m3) at every sample, and its periodic beat."""
@@ -397,7 +411,8 @@ class CavityProblem(ProblemDefaults):
 
     def residuals(self, base, candidate, extension, conditions):
         """Model - data of every window of ``conditions``; a parameter set whose simulation does not
-        converge gets residuals of ``FAILED_RESIDUAL_SDS`` noise SDs, which the trust region rejects."""
+        converge gets residuals of ``FAILED_RESIDUAL_SDS`` noise SDs, which the trust
+        region rejects."""
         try:
             pressure, volume, _ = self.prediction(base, candidate, extension)
             r_p = pressure - self.recording.pressure_pa
@@ -420,7 +435,8 @@ class CavityProblem(ProblemDefaults):
 
 def window_structure(problem: CavityProblem, series: Mapping[str, np.ndarray]) -> list[dict]:
     """The residual of every window of the cycle, pooled over the beats: its time span, the mean
-    and RMS of the pressure (Pa) and volume (mL) residuals (model - data), each RMS also in noise SDs."""
+    and RMS of the pressure (Pa) and volume (mL) residuals (model - data), each RMS also
+    in noise SDs."""
     rows = []
     for k in range(problem.settings.witness_windows):
         w = f"w{k}"
@@ -449,7 +465,8 @@ class CavityAnalysis:
     analysis: Analysis
 
     def per_window(self) -> list[dict]:
-        """:func:`window_structure` before and after the extension (keys suffixed _before, _after)."""
+        """:func:`window_structure` before and after the extension (keys suffixed
+        _before, _after)."""
         fits = [("before", self.analysis.baseline)] + (
             [("after", self.analysis.extended)] if self.analysis.extended else []
         )
@@ -468,19 +485,25 @@ class CavityAnalysis:
         """The baseline's misfit in words: its size against the noise and the window of the cycle
         where each channel misses most, with the sign (model above or below the recording)."""
         rows = self.per_window()
-        text = f"the baseline misfit is {self.analysis.diagnostics_before.reduced_chi2:.3g} times the noise variance"
+        text = (
+            f"the baseline misfit is {self.analysis.diagnostics_before.reduced_chi2:.3g} "
+            "times the noise variance"
+        )
         parts = []
         for kind, unit, scale in (("pressure", "Pa", 1.0), ("volume", "mL", 1.0)):
             worst = max(rows, key=lambda r: r[f"{kind}_rms_noise_sds_before"])
             mean = worst[f"{kind}_mean_{unit.lower()}_before"] * scale
             parts.append(
-                f"the {kind} most between {worst['start_s']:.2f} and {worst['end_s']:.2f} s of the beat "
-                f"({worst[f'{kind}_rms_noise_sds_before']:.2g} noise SDs RMS, the model {abs(mean):.3g} {unit} {'above' if mean > 0 else 'below'} the recording on average)"
+                f"the {kind} most between {worst['start_s']:.2f} and {worst['end_s']:.2f} s of the "
+                f"beat ({worst[f'{kind}_rms_noise_sds_before']:.2g} noise SDs RMS, the model "
+                f"{abs(mean):.3g} {unit} {'above' if mean > 0 else 'below'} the recording on "
+                "average)"
             )
         return text + "; it misses " + " and ".join(parts)
 
     def sentence(self) -> str:
-        """What is wrong, the verdict in words, and for a named or partial cause its parameter and the held-out gain."""
+        """What is wrong, the verdict in words, and for a named or partial cause its parameter and
+        the held-out gain."""
         a = self.analysis
         text = f"{self.what_is_wrong()}; {a.verdict_words()}"
         if a.extended is None:
@@ -488,13 +511,14 @@ class CavityAnalysis:
         assert a.gain_ci95 is not None
         low, high = a.gain_ci95
         values = "; ".join(
-            f"{p['name']} = {p['value']:.4g} {p['units']}, 95 % interval {p['ci95'][0]:.4g} to {p['ci95'][1]:.4g} "
-            f"(noise only ± {p['standard_error']:.2g})"
+            f"{p['name']} = {p['value']:.4g} {p['units']}, 95 % interval "
+            f"{p['ci95'][0]:.4g} to {p['ci95'][1]:.4g} (noise only ± {p['standard_error']:.2g})"
             for p in a.extension_parameters()
         )
         return text + (
-            f"; {values} ({a.extended.uncertainty_label}), "
-            f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+            f"; {values} ({a.extended.uncertainty_label}), and modelling it "
+            "cuts the held-out error beyond the parameters' "
+            f"error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
         )
 
     def as_dict(self) -> dict:
@@ -560,17 +584,20 @@ def discovery_library(problem: CavityProblem, series: Mapping[str, np.ndarray]) 
             ),
             Term(
                 f"{channel}: signal x time",
-                f"the {channel} times the time in the recording over its duration (a drifting gain)",
+                f"the {channel} times the time in the recording "
+                "over its duration (a drifting gain)",
                 "1",
             ),
             Term(
                 f"{channel}: atrial curve",
-                f"the shape of the atrial pressure curve in the {channel} (the atrial contraction's level)",
+                "the shape of the atrial pressure curve in the "
+                f"{channel} (the atrial contraction's level)",
                 f"{unit}/Pa",
             ),
             Term(
                 f"{channel}: atrial rate",
-                f"the rate of the atrial pressure curve in the {channel} (the atrial contraction earlier or later)",
+                "the rate of the atrial pressure curve in the "
+                f"{channel} (the atrial contraction earlier or later)",
                 f"{unit} s/Pa",
             ),
         ]

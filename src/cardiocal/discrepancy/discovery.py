@@ -1,4 +1,5 @@
-"""Discovery: a sparse additive correction from a library of physical terms, when no candidate explains the misfit.
+"""Discovery: a sparse additive correction from a library of physical terms, when no candidate
+explains the misfit.
 
 When the verdict is ``unexplained`` or ``partial`` the stage proposes what the missing term may look
 like: the misfit the adopted model leaves, d = data - model, is regressed on a library of K terms
@@ -75,7 +76,8 @@ class DiscoverySettings:
             raise InputError(
                 source,
                 f"{key}.discovery",
-                f"penalties >= 2 and bootstrap_samples >= 10 expected, got {penalties} and {samples}",
+                "penalties >= 2 and bootstrap_samples >= 10 "
+                f"expected, got {penalties} and {samples}",
             )
         return cls(penalties, samples, int(section["seed"]))
 
@@ -99,14 +101,17 @@ class Discovery:
         if not self.terms:
             return ""
         parts = [
-            f"{t['description']} ({t['coefficient']:+.3g}{'' if t['units'] == '1' else ' ' + t['units']}, selected in {100 * t['selection_frequency']:.0f} % of resamples)"
+            f"{t['description']} "
+            f"({t['coefficient']:+.3g}{'' if t['units'] == '1' else ' ' + t['units']}, "
+            f"selected in {100 * t['selection_frequency']:.0f} % of resamples)"
             for t in self.terms[:top]
         ]
         return "; ".join(parts)
 
     def as_dict(self) -> dict:
         return {
-            "label": "hypothesis: a sparse additive correction of the misfit from a library of physical terms, not a named cause",
+            "label": "hypothesis: a sparse additive correction of the misfit "
+            "from a library of physical terms, not a named cause",
             "of": self.of,
             "terms": self.terms,
             "heldout_rms_without": self.heldout_rms_without,

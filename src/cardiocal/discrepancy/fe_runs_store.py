@@ -1,6 +1,7 @@
 """HDF5 layout of the phantom discrepancy's FE model (``results/discrepancy/phantom_fe_runs.h5``):
-every FE run it solved, at the markers, with its exact tangent-linear sensitivity, and the validating
-reader that gives back the model the stage fitted (:class:`cardiocal.discrepancy.phantom.CaseTrajectories`).
+every FE run it solved, at the markers, with its exact tangent-linear sensitivity, and the
+validating reader that gives back the model the stage fitted
+(:class:`cardiocal.discrepancy.phantom.CaseTrajectories`).
 
     /case_<X>/time_s                 (n_steps,) s, the discrepancy's FE steps
     /case_<X>/marker_ids             (n_markers,)
@@ -13,7 +14,8 @@ reader that gives back the model the stage fitted (:class:`cardiocal.discrepancy
                                      unit of the parameter (cardiocal.fe.sensitivities; at
                                      base_compliance = 0, cardiocal.fe.flexibility_sensitivity / mu)
     with the tagged-MRI strains as a witness, also (attribute sector_names on /case_<X>):
-    /case_<X>/baseline_strain        (n_steps, n_sectors, 3) the baseline's sector means of Err, Ezz, Erz
+    /case_<X>/baseline_strain        (n_steps, n_sectors, 3) the baseline's sector means of Err,
+                                     Ezz, Erz
     /case_<X>/<candidate>/strain, /strain_slope   (n_runs, n_steps, n_sectors, 3) and their slopes
     /meta                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
@@ -121,7 +123,7 @@ def _dataset(
         raise InputError(path, field, "missing dataset")
     data = group[name][()]
     if data.ndim != len(shape) or any(
-        want is not None and got != want for got, want in zip(data.shape, shape)
+        want is not None and got != want for got, want in zip(data.shape, shape, strict=True)
     ):
         raise InputError(
             path,
@@ -134,7 +136,8 @@ def _dataset(
 
 
 def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
-    """{case: the stage's FE model of the case}, every dataset's presence, shape and values checked."""
+    """{case: the stage's FE model of the case}, every dataset's presence, shape and
+    values checked."""
     path = Path(path)
     handle = open_hdf5(path, LAYOUT)
     out = {}

@@ -1,4 +1,5 @@
-"""The fibre family: what the calibrated 1D fibre gets wrong about the twitches, and which extension fixes it.
+"""The fibre family: what the calibrated 1D fibre gets wrong about the twitches, and which
+extension fixes it.
 
 Baseline: the 1D fibre of Caruel 2013 (section 2.2, :mod:`cardiocal.reduced.fiber1d`) with the
 calibrated law (``results/fiber/calibration.json``), of which the base parameters of config
@@ -22,7 +23,7 @@ identified from them):
 - ``afterload``: the afterloaded twitches of *every* preload split into interleaved groups by
   afterload; each fold predicts its group at both preloads (:func:`interleaved_folds`);
 - ``preload``: the afterloaded twitches of one preload predicted from those of the other
-  (:func:`preload_folds`), the issue's "predict the other preload".
+  (:func:`preload_folds`).
 An effect that changes the twitches' shape with the load (a strain-dependent series modulus)
 shows little in the first family, where every afterload has a neighbour in training, and much in
 the second (a hidden series-elastic stiffening of ~100 on two development seeds cut the
@@ -35,12 +36,13 @@ The force samples about the lever's re-clamp carry no weight (config ``reclamp_g
 clamped muscle's reaction, by the tip mass times its deceleration (a one-sample chi^2 step of 577
 is 24 noise SDs, about 7 mN). Each value is continuous in the parameters, but the step's *time* is
 not resolved by 1 kHz samples, so a sample next to it flips between the two values when a
-parameter moves the event across the sample time: a jump of the chi^2. A fit can then rest on the jump's edge, where one
-sample's side rather than the noise decides it and the Jacobian's standard errors do not describe
-it: on fibre coverage seed 9101 the chi^2 steps by 577 between 0 and 0.1 standard errors above the
-fitted delay, whose interval misses the truth by 2.6 noise-only SEs; with the guard the largest
-step within 3 SEs is 3 and the interval covers (``benchmarks/fiber_reclamp_guard.py``). The
-window is placed once, from the calibrated law, so every fit is judged on the same samples.
+parameter moves the event across the sample time: a jump of the chi^2. A fit can then rest on the
+jump's edge, where one sample's side rather than the noise decides it and the Jacobian's standard
+errors do not describe it: on fibre coverage seed 9101 the chi^2 steps by 577 between 0 and 0.1
+standard errors above the fitted delay, whose interval misses the truth by 2.6 noise-only SEs; with
+the guard the largest step within 3 SEs is 3 and the interval covers
+(``benchmarks/fiber_reclamp_guard.py``). The window is placed once, from the calibrated law, so
+every fit is judged on the same samples.
 
 Candidates (zero = baseline, :mod:`cardiocal.muscle.extensions`):
 - ``preload_dependent_relaxation``: relaxation starts ``delay_s_per_strain (e_ref - e_p)`` later
@@ -110,8 +112,9 @@ def _activation_fields(law: MuscleLaw) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class PreloadRelaxationCandidate(FiberCandidate):
-    """Relaxation at a low preload starts later: active duration d + delay_s_per_strain (e_ref - e_p)
-    (:class:`~cardiocal.muscle.extensions.PreloadDependentRelaxation`; Caruel 2013 section 4)."""
+    """Relaxation at a low preload starts later: active duration d + delay_s_per_strain
+    (e_ref - e_p) (:class:`~cardiocal.muscle.extensions.PreloadDependentRelaxation`; Caruel
+    2013 section 4)."""
 
     reference_strain: float = 0.4
 
@@ -127,7 +130,8 @@ class PreloadRelaxationCandidate(FiberCandidate):
 @dataclass(frozen=True)
 class SeriesNonlinearityCandidate(FiberCandidate):
     """A strain-stiffening series element, W_s = Es (e_s^2/2 + stiffening e_s^3/3)
-    (:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`; eq. 4 of Caruel 2013 has stiffening = 0)."""
+    (:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`; eq. 4 of Caruel 2013 has
+    stiffening = 0)."""
 
     def extend_law(self, law, values):
         series = NonlinearSeriesElement(
@@ -161,7 +165,8 @@ class LengthActivationCandidate(FiberCandidate):
         return dataclasses.replace(law, activation=activation)
 
 
-#: default bounds of each candidate's parameter (config ``discrepancy_fiber.candidate_bounds`` overrides)
+#: default bounds of each candidate's parameter (config
+#: ``discrepancy_fiber.candidate_bounds`` overrides)
 DEFAULT_BOUNDS = {
     "preload_dependent_relaxation": (-0.5, 0.5),
     "series_elastic_nonlinearity": (-60.0, 400.0),
@@ -184,7 +189,8 @@ def fiber_candidates(
         registry(
             PreloadRelaxationCandidate(
                 "preload_dependent_relaxation",
-                "relaxation kinetics depend on the preload: the active state ends later the less the muscle is stretched by its preload",
+                "relaxation kinetics depend on the preload: the active state "
+                "ends later the less the muscle is stretched by its preload",
                 (
                     Parameter(
                         "delay_s_per_strain",
@@ -198,7 +204,8 @@ def fiber_candidates(
             ),
             SeriesNonlinearityCandidate(
                 "series_elastic_nonlinearity",
-                "the series elastic element stiffens with its strain (tangent modulus Es (1 + 2 stiffening e_s))",
+                "the series elastic element stiffens with its strain "
+                "(tangent modulus Es (1 + 2 stiffening e_s))",
                 (Parameter("stiffening", "1", *limits["series_elastic_nonlinearity"], 0.0, 20.0),),
             ),
             TransducerLagCandidate(
@@ -208,7 +215,8 @@ def fiber_candidates(
             ),
             LengthActivationCandidate(
                 "length_dependent_activation",
-                "the binding rate of the cross-bridges depends on the sarcomere length (exp(sensitivity (ec - e_ref)))",
+                "the binding rate of the cross-bridges depends on the "
+                "sarcomere length (exp(sensitivity (ec - e_ref)))",
                 (Parameter("sensitivity", "1", *limits["length_dependent_activation"], 0.0, 0.5),),
                 reference_strain,
             ),
@@ -232,7 +240,8 @@ class FiberDiscrepancySettings:
     time_step_s: float = 1e-3
     elements: int = 1
     density_kg_m3: float = 1000.0
-    #: half-width (s) of the window about each afterloaded twitch's re-clamp whose force samples carry no weight
+    #: half-width (s) of the window about each afterloaded twitch's re-clamp whose force
+    #: samples carry no weight
     reclamp_guard_s: float = 0.003
     selection: Settings = Settings()
 
@@ -307,7 +316,8 @@ def interleaved_folds(
     data: PapillaryData, count: int
 ) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
     """Folds across afterloads at every preload (module docstring): group k holds the afterloaded
-    twitches of rank k, k + count, ... (by afterload) of each preload; the isometric twitches always train."""
+    twitches of rank k, k + count, ... (by afterload) of each preload; the isometric twitches
+    always train."""
     names = [condition_name(t) for t in data.twitches]
     group = {}
     for preload in data.preloads_n:
@@ -333,9 +343,9 @@ def interleaved_folds(
 
 
 def preload_folds(data: PapillaryData) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
-    """Held-out prediction across preloads: fold k predicts the afterloaded twitches of preload k from
-    the isometric twitches of every preload and the afterloaded twitches of the others (the isometric
-    twitches stay in training: a preload-dependent effect is identified from them)."""
+    """Held-out prediction across preloads: fold k predicts the afterloaded twitches of preload k
+    from the isometric twitches of every preload and the afterloaded twitches of the others (the
+    isometric twitches stay in training: a preload-dependent effect is identified from them)."""
     names = [condition_name(t) for t in data.twitches]
     folds = []
     for preload in data.preloads_n:
@@ -363,7 +373,8 @@ FOLD_FAMILIES = {
 def heldout_folds(
     data: PapillaryData, settings: FiberDiscrepancySettings, families: Sequence[str] | None = None
 ) -> tuple[tuple[tuple[str, ...], tuple[str, ...]], ...]:
-    """The (train, test) folds of ``families`` (default: ``settings.heldout_folds``), pooled in that order."""
+    """The (train, test) folds of ``families`` (default: ``settings.heldout_folds``), pooled
+    in that order."""
     return tuple(
         fold
         for name in (settings.heldout_folds if families is None else families)
@@ -404,8 +415,8 @@ def reclamp_weights(
 
 def series_noise_sd(data: PapillaryData) -> dict[str, float]:
     """Noise SD of every series ("<twitch> length" in mm, "<twitch> force" in mN): the median over
-    the twitches of the second-difference estimate (:func:`~cardiocal.calibrate.papillary_data.noise_sd`),
-    one value a channel."""
+    the twitches of the second-difference estimate
+    (:func:`~cardiocal.calibrate.papillary_data.noise_sd`), one value a channel."""
     length_sd_mm = 1e3 * float(np.median([noise_sd(t.length_m) for t in data.twitches]))
     force_sd_mn = 1e3 * float(np.median([noise_sd(t.force_n) for t in data.twitches]))
     return {
@@ -462,7 +473,8 @@ class FiberProblem(ProblemDefaults):
         )
 
     def _reclamp_weights(self, law: MuscleLaw) -> dict[str, np.ndarray]:
-        """:func:`reclamp_weights` of every twitch, from one simulation of ``law`` (the calibrated one)."""
+        """:func:`reclamp_weights` of every twitch, from one simulation of ``law``
+        (the calibrated one)."""
         simulation = simulate_twitches(law, self.fiber, self._protocol(self.conditions))
         guard_s = self.settings.reclamp_guard_s
         return {
@@ -626,11 +638,13 @@ def twitch_structure(
 class FiberAnalysis:
     problem: FiberProblem
     analysis: Analysis
-    #: the named cause's held-out prediction per fold family (:func:`family_prediction`), empty if nothing is named
+    #: the named cause's held-out prediction per fold family (:func:`family_prediction`), empty if
+    #: nothing is named
     by_family: dict[str, dict] = dataclasses.field(default_factory=dict)
 
     def per_twitch(self) -> list[dict]:
-        """The residual structure of every twitch (:func:`twitch_structure`), before and after the extension."""
+        """The residual structure of every twitch (:func:`twitch_structure`), before and after
+        the extension."""
         fits = [("before", self.analysis.baseline)] + (
             [("after", self.analysis.extended)] if self.analysis.extended else []
         )
@@ -649,7 +663,8 @@ class FiberAnalysis:
         return rows
 
     def what_is_wrong(self) -> str:
-        """The baseline's misfit in words: the relaxation offset at each preload and its size against the noise."""
+        """The baseline's misfit in words: the relaxation offset at each preload and its size
+        against the noise."""
         rows = self.per_twitch()
         diagnostics = self.analysis.diagnostics_before
         parts = []
@@ -667,7 +682,8 @@ class FiberAnalysis:
                     )
                 else:
                     parts.append(
-                        f"at the {preload:g} mN preload the model relaxes {abs(mean):.0f} ms {'earlier' if mean < 0 else 'later'} than the muscle"
+                        f"at the {preload:g} mN preload the model relaxes "
+                        f"{abs(mean):.0f} ms {'earlier' if mean < 0 else 'later'} than the muscle"
                     )
         misfit = f"the baseline misfit is {diagnostics.reduced_chi2:.2g} times the noise variance"
         return "; ".join(parts + [misfit]) if parts else misfit
@@ -694,7 +710,8 @@ class FiberAnalysis:
 
     def sentence(self) -> str:
         """What is wrong, the verdict in words (:meth:`Analysis.verdict_words`), and for a named or
-        partial cause its parameter, the held-out gain and what it changes in the base parameters."""
+        partial cause its parameter, the held-out gain and what it changes in the
+        base parameters."""
         a = self.analysis
         text = f"{self.what_is_wrong()}; {a.verdict_words()}"
         if a.extended is None:
@@ -703,14 +720,20 @@ class FiberAnalysis:
         assert a.gain_ci95 is not None
         low, high = a.gain_ci95
         text += (
-            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
+            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % "
+            f"interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
             f"({a.extended.uncertainty_label}; noise only ± {parameter['standard_error']:.2g}), "
-            f"and modelling it cuts the held-out error beyond the parameters' error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
+            "and modelling it cuts the held-out error beyond the parameters' "
+            f"error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
         )
         if "preload" in self.by_family:
-            text += f", by {self.by_family['preload']['gain_percent']:.0f} % predicting the afterloaded twitches of the other preload"
+            text += (
+                f", by {self.by_family['preload']['gain_percent']:.0f} % "
+                "predicting the afterloaded twitches of the other preload"
+            )
         moves = [
-            f"{r['name']}{' moves' if k == 0 else ''} from {r['baseline']:.3g} to {r['extended']:.3g}{'' if r['units'] == '1' else ' ' + r['units']}"
+            f"{r['name']}{' moves' if k == 0 else ''} from {r['baseline']:.3g} to "
+            f"{r['extended']:.3g}{'' if r['units'] == '1' else ' ' + r['units']}"
             for k, r in enumerate(self.parameter_changes()[:2])
         ]
         if moves:
@@ -744,7 +767,8 @@ class FiberAnalysis:
         return payload
 
 
-#: centres (s after the stimulus) of the Gaussian time bumps of the discovery library, and their width
+#: centres (s after the stimulus) of the Gaussian time bumps of the discovery
+#: library, and their width
 LIBRARY_BUMPS_S = (0.05, 0.1, 0.15, 0.2, 0.3)
 LIBRARY_BUMP_WIDTH_S = 0.03
 
@@ -786,7 +810,8 @@ def discovery_library(problem: FiberProblem, series: Mapping[str, np.ndarray]) -
             ),
             Term(
                 f"{channel}: velocity |velocity|",
-                f"the shortening velocity times its magnitude (a quadratic viscosity) in the {channel}",
+                "the shortening velocity times its magnitude (a "
+                f"quadratic viscosity) in the {channel}",
                 f"{unit} s^2/mm^2",
             ),
             Term(
@@ -869,10 +894,11 @@ def family_prediction(
 ) -> dict:
     """Held-out RMSE of the baseline and of the named extension on the folds of one family
     (:data:`FOLD_FAMILIES`), raw and beyond the fitted parameters' error, the gain
-    (:func:`~cardiocal.discrepancy.selection.heldout_gain`) and its bootstrap 95 % interval: the pooled gain that chose
-    the cause, broken down (e.g. ``preload``: the issue's "predict the other preload"). The
-    pooled folds are the families' folds in ``settings.heldout_folds`` order, so the family's
-    series are sliced out of the held-out predictions the analysis made (no fit is repeated)."""
+    (:func:`~cardiocal.discrepancy.selection.heldout_gain`) and its bootstrap 95 % interval: the
+    pooled gain that chose the cause, broken down (e.g. ``preload``: predicting the other
+    preload). The pooled folds are the families' folds in ``settings.heldout_folds`` order, so the
+    family's series are sliced out of the held-out predictions the analysis made
+    (no fit is repeated)."""
     numbers = family_fold_numbers(problem.data, settings)[family]
     before = analysis.baseline_heldout.of_folds(numbers)
     assert analysis.extended_heldout is not None

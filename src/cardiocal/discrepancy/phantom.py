@@ -58,7 +58,8 @@ from cardiocal.phantom.simulate import simulate_cycle
 CANDIDATES = registry(
     Candidate(
         "base_compliance",
-        "the base plane is not fixed but rests on an elastic support of stiffness k = mu / compliance",
+        "the base plane is not fixed but rests on an "
+        "elastic support of stiffness k = mu / compliance",
         (Parameter("compliance_mm", "mm", 0.0, 30.0, 0.0, 2.0),),
     ),
     Candidate(
@@ -85,7 +86,8 @@ FE_CANDIDATES = ("base_compliance", "material_stiffening")
 def phantom_candidates(
     names: Sequence[str] | None = None, source: str | None = None
 ) -> dict[str, Candidate]:
-    """The candidates of config ``discrepancy_phantom.candidates`` (None: all of :data:`CANDIDATES`)."""
+    """The candidates of config ``discrepancy_phantom.candidates`` (None: all of
+    :data:`CANDIDATES`)."""
     if names is None:
         return dict(CANDIDATES)
     names = list(names)
@@ -121,7 +123,8 @@ class CaseTrajectories:
     slope_mm: dict[str, np.ndarray] | None = None
     #: (n_steps, n_markers, 3) the baseline run (None: the first candidate's run at 0)
     baseline_mm: np.ndarray | None = None
-    #: the tagged-MRI sectors whose FE strains the runs carry (:mod:`cardiocal.imaging.strain_store`)
+    #: the tagged-MRI sectors whose FE strains the runs carry
+    #: (:mod:`cardiocal.imaging.strain_store`)
     sector_names: tuple[str, ...] = ()
     #: candidate -> (n_values, n_steps, n_sectors, 3) the sector means of Err, Ezz, Erz
     #: (:data:`cardiocal.imaging.bsdir.COMPONENTS`) of every run, like ``displacement_mm``
@@ -140,7 +143,8 @@ class CaseTrajectories:
         )
 
     def strain_at(self, candidate: str | None, value: float) -> np.ndarray:
-        """(n_steps, n_sectors, 3) sector strains at ``value`` of an FE candidate, interpolated like :meth:`at`."""
+        """(n_steps, n_sectors, 3) sector strains at ``value`` of an FE candidate, interpolated
+        like :meth:`at`."""
         if self.strain is None:
             raise ValueError("these runs carry no sector strains")
         return _interpolated(
@@ -195,7 +199,8 @@ def _interpolated(
     candidate: str | None,
     value: float,
 ) -> np.ndarray:
-    """One quantity of the runs at ``value`` of ``candidate`` (None: the baseline): :meth:`CaseTrajectories.at`."""
+    """One quantity of the runs at ``value`` of ``candidate`` (None: the baseline):
+    :meth:`CaseTrajectories.at`."""
     if candidate is None:
         return baseline if baseline is not None else next(iter(stacks.values()))[0]
     grid, stack = values[candidate], stacks[candidate]
@@ -250,7 +255,8 @@ class StrainWitness:
             raise InputError(
                 source,
                 "discrepancy_phantom.strain_witness",
-                f"expected distinct components among {list(STRAIN_COMPONENTS)} and last_frame_s > 0, got {dict(section)}",
+                "expected distinct components among "
+                f"{list(STRAIN_COMPONENTS)} and last_frame_s > 0, got {dict(section)}",
             )
         return cls(components, last)
 
@@ -272,7 +278,8 @@ class StrainWitness:
             raise InputError(
                 source,
                 "time_s",
-                f"the reference frame is at {strains.time_s[0]:g} s, not at the case's rest state, {cycle_start_s:g} s",
+                f"the reference frame is at {strains.time_s[0]:g} s, not "
+                f"at the case's rest state, {cycle_start_s:g} s",
             )
         frames = (np.arange(strains.time_s.size) > 0) & (
             strains.time_s <= self.last_frame_s + slack
@@ -282,13 +289,15 @@ class StrainWitness:
             raise InputError(
                 source,
                 "time_s",
-                f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)",
+                f"frame time {strains.time_s[frames][late][0]:g} s after the end of the case's "
+                f"cycle, {cycle_end_s:g} s (a strain file of another case, or times in ms?)",
             )
         if frames.sum() < self.MIN_FRAMES:
             raise InputError(
                 source,
                 "time_s",
-                f"{frames.sum()} frames after the reference up to last_frame_s = {self.last_frame_s:g} s; at least {self.MIN_FRAMES} are needed",
+                f"{frames.sum()} frames after the reference up to last_frame_s = "
+                f"{self.last_frame_s:g} s; at least {self.MIN_FRAMES} are needed",
             )
         series = [
             MeasuredStrain(
@@ -335,7 +344,8 @@ class PhantomProblem(ProblemDefaults):
         self.conditions = tuple(sorted(measured))
         if set(self.measured_strain) - set(self.conditions):
             raise ValueError(
-                f"strains of cases {sorted(set(self.measured_strain) - set(self.conditions))} without markers"
+                "strains of cases "
+                f"{sorted(set(self.measured_strain) - set(self.conditions))} without markers"
             )
         for case, strains in self.measured_strain.items():
             missing = {s.sector for s in strains} - set(trajectories[case].sector_names)
@@ -473,7 +483,8 @@ def marker_jackknife(
 
 
 def analysis_settings(section: Mapping, source: str | None = None) -> Settings:
-    """The method's settings from config ``discrepancy_phantom`` (the schema checks types and ranges)."""
+    """The method's settings from config ``discrepancy_phantom`` (the schema checks
+    types and ranges)."""
     return Settings(
         significance=float(section["significance"]),
         fit_top=int(section["fit_top"]),
@@ -487,12 +498,13 @@ def analysis_settings(section: Mapping, source: str | None = None) -> Settings:
 
 
 def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray]) -> Library:
-    """The phantom's library of correction terms (:mod:`cardiocal.discrepancy.discovery`), one set of
-    coefficients per marker component shared by the cases, on the model track x(t) of the component
-    (measured + residual, the series' unknown offset removed by centring every term): the track
-    itself (a scale error), its velocity and acceleration (a lag, an inertia), the time (a drift),
-    the time times the track (an amplitude rundown), and the other in-plane component's track (a
-    rotated camera mixes them). The terms correct the markers only: a strain series' rows are zero."""
+    """The phantom's library of correction terms (:mod:`cardiocal.discrepancy.discovery`), one set
+    of coefficients per marker component shared by the cases, on the model track x(t) of the
+    component (measured + residual, the series' unknown offset removed by centring every term): the
+    track itself (a scale error), its velocity and acceleration (a lag, an inertia), the time
+    (a drift), the time times the track (an amplitude rundown), and the other in-plane component's
+    track (a rotated camera mixes them). The terms correct the markers only: a strain series'
+    rows are zero."""
     keys = sorted({m.name for ms in problem.measured.values() for m in ms})
     kinds = (
         ("track", "times its own model track (a scale error)", "1"),
@@ -657,7 +669,8 @@ def run_sweep_point(
     output_h5,
     meta,
 ) -> None:
-    """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker trajectories to HDF5."""
+    """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker
+    trajectories to HDF5."""
     from cardiocal.io import atomic_hdf5, put_dataset
     from cardiocal.motion import read_apex_motion
 
@@ -740,18 +753,21 @@ def read_sweep(paths) -> CaseTrajectories:
 
 
 def folds_sentence(folds: dict[str, dict | None] | None) -> str:
-    """The sentence on the baseline cycles' folded elements ({case: :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`}),
-    empty when none folds: where the worst fold is (at the apex rim, where the bond's strain
-    concentrates, or elsewhere), and that the misfit near it is partly numerical."""
+    """The sentence on the baseline cycles' folded elements ({case:
+    :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`}), empty when none folds: where the
+    worst fold is (at the apex rim, where the bond's strain concentrates, or elsewhere), and that
+    the misfit near it is partly numerical."""
     folded = {case: f for case, f in (folds or {}).items() if f and f["folded_steps"]}
     if not folded:
         return ""
     case, worst = min(folded.items(), key=lambda item: item[1]["min_node_jacobian"])
     where = "at the apex rim, " if worst.get("on_apex_rim") else ""
     return (
-        f" The baseline's own cycle folds an element {where}{worst['nearest_marker_distance_mm']:.0f} mm from marker {worst['nearest_marker']} "
-        f"(J = {worst['min_node_jacobian']:.2f} at a node at t = {worst['time_s']:.2f} s in case {case}, in {worst['folded_steps']} of its {worst['steps']} steps): "
-        "the misfit near it is partly the model's numerics."
+        " The baseline's own cycle folds an element "
+        f"{where}{worst['nearest_marker_distance_mm']:.0f} mm from marker "
+        f"{worst['nearest_marker']} (J = {worst['min_node_jacobian']:.2f} at a node at t = "
+        f"{worst['time_s']:.2f} s in case {case}, in {worst['folded_steps']} of its "
+        f"{worst['steps']} steps): the misfit near it is partly the model's numerics."
     )
 
 
@@ -783,7 +799,10 @@ def _verdict_sentence(
     worst = sorted(w_underestimate_mm.items(), key=lambda item: -abs(item[1]))[:2]
     wrong = ", ".join(f"{abs(v):.2f} mm at {k.replace('marker', 'marker ')}" for k, v in worst)
     direction = "under-estimates" if np.mean([v for _, v in worst]) > 0 else "over-estimates"
-    what = f"The fixed-base neo-Hookean model {direction} |w| at peak extension by {wrong}; {analysis.verdict_words()}"
+    what = (
+        f"The fixed-base neo-Hookean model {direction} |w| at peak "
+        f"extension by {wrong}; {analysis.verdict_words()}"
+    )
     if analysis.extended is None:
         return what + "."
     (parameter,) = analysis.extension_parameters()
@@ -791,18 +810,31 @@ def _verdict_sentence(
     low, high = analysis.gain_ci95
     value, units = parameter["value"], parameter["units"]
     low_v, high_v = parameter["ci95"]
-    detail = f"{parameter['name']} = {value:.3g} {units}, 95 % interval {low_v:.3g} to {high_v:.3g} {units} ({analysis.extended.uncertainty_label}; noise only +- {parameter['standard_error']:.2g} {units})"
+    detail = (
+        f"{parameter['name']} = {value:.3g} {units}, 95 % interval {low_v:.3g} to "
+        f"{high_v:.3g} {units} ({analysis.extended.uncertainty_label}; "
+        f"noise only +- {parameter['standard_error']:.2g} {units})"
+    )
     if jackknife is not None:
         apart = jackknife["most_apart"]
-        detail += f"; the markers disagree: without {apart.replace('marker', 'marker ')} it is {jackknife['left_out'][apart]:.3g} {units}"
+        detail += (
+            f"; the markers disagree: without {apart.replace('marker', 'marker ')} "
+            f"it is {jackknife['left_out'][apart]:.3g} {units}"
+        )
     if analysis.cause == "base_compliance":
         stiffest = (
             f"{shear_modulus_kpa / low_v:.3g} kPa/mm" if low_v > 0 else "infinity (a fixed base)"
         )
-        detail += f"; i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} kPa/mm at mu = {shear_modulus_kpa:g} kPa (95 %: {shear_modulus_kpa / high_v:.3g} kPa/mm to {stiffest})"
+        detail += (
+            f"; i.e. a support stiffness k = {shear_modulus_kpa / value:.3g} "
+            f"kPa/mm at mu = {shear_modulus_kpa:g} kPa (95 %: "
+            f"{shear_modulus_kpa / high_v:.3g} kPa/mm to {stiffest})"
+        )
     return (
-        f"{what}; {analysis.cause.replace('_', ' ')} means that {CANDIDATES[analysis.cause].meaning}: {detail}; "
-        f"modelling it cuts the held-out marker error beyond the parameters' error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
+        f"{what}; {analysis.cause.replace('_', ' ')} means that "
+        f"{CANDIDATES[analysis.cause].meaning}: {detail}; "
+        "modelling it cuts the held-out marker error beyond the "
+        f"parameters' error by {analysis.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)."
     )
 
 
@@ -868,8 +900,9 @@ def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
     (low, high), (low0, high0) = row["with_strains"]["ci95"], row["markers_only"]["ci95"]
     change = "narrow" if row["with_strains"]["width"] < row["markers_only"]["width"] else "widen"
     return (
-        f" The {len(contribution['series'])} tagged-MRI strain series {change} the 95 % interval of {row['parameter']} from "
-        f"{low0:.3g} to {high0:.3g} {row['units']} (markers alone) to {low:.3g} to {high:.3g} {row['units']}"
+        f" The {len(contribution['series'])} tagged-MRI strain series "
+        f"{change} the 95 % interval of {row['parameter']} from {low0:.3g} to "
+        f"{high0:.3g} {row['units']} (markers alone) to {low:.3g} to {high:.3g} {row['units']}"
         + (
             ""
             if contribution["verdict_with_strains"] == contribution["verdict_markers_only"]

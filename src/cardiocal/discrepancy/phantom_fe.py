@@ -1,4 +1,5 @@
-"""The phantom's FE candidates on the FE model itself: runs with exact slopes, refined at the estimates.
+"""The phantom's FE candidates on the FE model itself: runs with exact slopes, refined
+at the estimates.
 
 Each case's model of an FE candidate of parameter theta (``base_compliance``: c = mu / k in mm;
 ``material_stiffening``: Yeoh's C2 / C1) is the markers' displacement U(theta) over the cycle. It
@@ -72,7 +73,8 @@ log = logging.getLogger("cardiocal")
 
 @dataclass(frozen=True)
 class RefineSettings:
-    """When the FE model is solved again (module docstring); config ``discrepancy_phantom.fe_runs``."""
+    """When the FE model is solved again (module docstring); config
+    ``discrepancy_phantom.fe_runs``."""
 
     #: an estimate within this many of its standard errors of a run needs no new run (measured: a
     #: step of d standard errors from a run with its exact slope moved the next estimate by 0.02 of
@@ -94,11 +96,12 @@ class RefineSettings:
 
 
 def baseline_folds(run: PhantomRun) -> dict:
-    """The smallest J at the element nodes over the baseline cycle (:func:`cardiocal.fe.post.folded_elements`),
-    its time and element centroid (mm), whether that element touches the rim of the driven apex
-    face (:func:`cardiocal.phantom.drive.apex_rim_elements`), the number of steps with J <= 0
-    there, and the marker nearest that element with its distance (mm): a fold near a marker makes
-    its misfit the model's numerics as much as its physics."""
+    """The smallest J at the element nodes over the baseline cycle
+    (:func:`cardiocal.fe.post.folded_elements`), its time and element centroid (mm), whether that
+    element touches the rim of the driven apex face
+    (:func:`cardiocal.phantom.drive.apex_rim_elements`), the number of steps with J <= 0 there, and
+    the marker nearest that element with its distance (mm): a fold near a marker makes its misfit
+    the model's numerics as much as its physics."""
     assert run.solution is not None
     folds = folded_elements(run.solution)
     worst = int(np.argmin(folds.min_jacobian))
@@ -123,8 +126,9 @@ def _problem_of(
     motion: ApexMotionTable,
     apex_stiffness_kpa_per_mm: float | None = None,
 ) -> Callable[[np.ndarray], tuple]:
-    """theta -> (material, boundary conditions) of an FE candidate, for :func:`cardiocal.fe.sensitivities`
-    (the apex bond rigid, or compliant of ``apex_stiffness_kpa_per_mm``: :func:`cardiocal.phantom.drive.apex_drive`)."""
+    """theta -> (material, boundary conditions) of an FE candidate, for
+    :func:`cardiocal.fe.sensitivities` (the apex bond rigid, or compliant of
+    ``apex_stiffness_kpa_per_mm``: :func:`cardiocal.phantom.drive.apex_drive`)."""
 
     def problem_of(theta: np.ndarray) -> tuple:
         material, base = physics(candidate, float(theta[0]), shear_modulus_kpa)
@@ -189,7 +193,8 @@ class CaseModel:
     step_s: float
     options: Options
     candidates: tuple[str, ...] = FE_CANDIDATES
-    #: the apex bond of every run: None rigid (the paper's), else the compliant bond's k (``phantom_fe``)
+    #: the apex bond of every run: None rigid (the paper's), else the compliant bond's k
+    #: (``phantom_fe``)
     apex_stiffness_kpa_per_mm: float | None = None
     trajectories: CaseTrajectories | None = None
     #: (candidate, value) -> the run's solution (warm starts); the baseline under (None, 0.0)
@@ -199,7 +204,8 @@ class CaseModel:
     #: candidate -> why its runs stopped short of its estimate (a run that did not converge)
     stopped: dict = field(default_factory=dict)
     solve_s: float = 0.0
-    #: where the baseline cycle folds an element (:func:`baseline_folds`), set by :meth:`solve_baseline`
+    #: where the baseline cycle folds an element (:func:`baseline_folds`), set by
+    #: :meth:`solve_baseline`
     folds: dict | None = None
     #: tagged-MRI sector -> (3, n) reference points (mm) whose FE sector strains the runs carry
     #: (:class:`~cardiocal.imaging.strain_store.SectorStrains`; empty: markers only)
@@ -361,9 +367,10 @@ def run_sector_strains(
 def locate_sectors(
     solution: Solution, points: Mapping[str, np.ndarray], source: str | None = None
 ) -> dict[str, tuple[np.ndarray, tuple]]:
-    """sector -> (its reference points in the mesh, their location) (:func:`cardiocal.phantom.sampling.locate_inside`);
-    a sector with less than :data:`cardiocal.imaging.bsdir.MIN_INSIDE_FRACTION` of its points in the
-    mesh is refused, naming the file ``source`` and the sector."""
+    """sector -> (its reference points in the mesh, their location)
+    (:func:`cardiocal.phantom.sampling.locate_inside`); a sector with less than
+    :data:`cardiocal.imaging.bsdir.MIN_INSIDE_FRACTION` of its points in the mesh is refused, naming
+    the file ``source`` and the sector."""
     located = {}
     for name, sector_points in points.items():
         kept, location = locate_inside(solution, sector_points)
@@ -371,7 +378,8 @@ def locate_sectors(
             raise InputError(
                 source,
                 f"sectors/{name}/reference_points_mm",
-                f"only {kept.sum()} of its {kept.size} points lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
+                f"only {kept.sum()} of its {kept.size} points lie in the FE mesh (at least "
+                f"{MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
             )
         located[name] = (sector_points[:, kept], location)
     return located
@@ -469,7 +477,8 @@ class _Runner:
                 self.pools.update({case: pool for case in mine})
 
     def call(self, method: str, *args) -> None:
-        """``method(*args)`` of every case's model; the first ConvergenceError after all have run."""
+        """``method(*args)`` of every case's model; the first ConvergenceError after
+        all have run."""
         futures = {
             case: pool.submit(_in_worker, case, method, args) for case, pool in self.pools.items()
         }
@@ -543,7 +552,8 @@ def analyse_on_fe(
                     runner.call("add_run", name, value)
                 except ConvergenceError as error:  # the candidate keeps the runs it has
                     log.warning(
-                        "%s: no FE run at %.5g (%s); its estimate stays on the interpolant of its runs",
+                        "%s: no FE run at %.5g (%s); its estimate "
+                        "stays on the interpolant of its runs",
                         name,
                         value,
                         error,
@@ -555,7 +565,8 @@ def analyse_on_fe(
 
 def fe_runs(models: Mapping[str, CaseModel]) -> dict:
     """The runs behind an analysis, for its JSON: each FE candidate's solved values, the cases'
-    FE seconds (solves and slopes) and where their baseline cycles fold an element (:func:`baseline_folds`)."""
+    FE seconds (solves and slopes) and where their baseline cycles fold an element
+    (:func:`baseline_folds`)."""
     first = next(iter(models.values())).trajectories
     assert first is not None
     return {
@@ -563,5 +574,6 @@ def fe_runs(models: Mapping[str, CaseModel]) -> dict:
         "solve_s": {case: model.solve_s for case, model in models.items()},
         "baseline_folds": {case: model.folds for case, model in models.items()},
         "stopped": next(iter(models.values())).stopped,
-        "method": "Gauss-Newton on the FE model: runs with exact tangent-linear slopes at the accepted estimates, cubic Hermite between them",
+        "method": "Gauss-Newton on the FE model: runs with exact tangent-linear "
+        "slopes at the accepted estimates, cubic Hermite between them",
     }

@@ -25,7 +25,8 @@ from scipy import stats
 
 
 def second_difference_noise_sd(values: np.ndarray) -> float:
-    """Noise SD of a densely sampled smooth signal from its second differences (module docstring)."""
+    """Noise SD of a densely sampled smooth signal from its second differences
+    (module docstring)."""
     values = np.asarray(values, dtype=float)
     second = values[2:] - 2 * values[1:-1] + values[:-2]
     return float(1.4826 * np.median(np.abs(second - np.median(second))) / np.sqrt(6.0))

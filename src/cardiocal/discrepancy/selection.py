@@ -1,4 +1,5 @@
-"""Naming the cause: fit nested extensions, test them, choose by held-out prediction, measure the gain.
+"""Naming the cause: fit nested extensions, test them, choose by held-out prediction,
+measure the gain.
 
 One method for every model family. A family implements :class:`DiscrepancyProblem`: its baseline
 parameters, its candidate extensions, its measured conditions (cases, twitches) with the folds
@@ -27,9 +28,11 @@ Steps (:func:`analyse`):
    less than ``VerdictSettings.min_explained_fraction`` of the excess misfit; else ``named`` if
    its own held-out misfit is within the noise, ``partial`` if not.
 7. Gain: held-out RMS beyond the parameters' error before and after (the raw held-out RMSE's gain
-   is reported beside it), with a 95 % bootstrap interval from resampling whole residual series (which keeps their autocorrelation), or whole witnesses
-   when the family names them; the extension's parameters with 95 % intervals (:func:`witness_covariance`:
-   the model error shared within a witness, a marker or a twitch); the shift of the baseline parameters once the cause is modelled.
+   is reported beside it), with a 95 % bootstrap interval from resampling whole residual series
+   (which keeps their autocorrelation), or whole witnesses when the family names them; the
+   extension's parameters with 95 % intervals (:func:`witness_covariance`: the model error shared
+   within a witness, a marker or a twitch); the shift of the baseline parameters once the
+   cause is modelled.
 8. Discovery, for ``unexplained`` and ``partial`` when the family gives a library of terms
    (:mod:`cardiocal.discrepancy.discovery`): a hypothesis for the missing term, not a cause.
 """
@@ -148,7 +151,8 @@ class Settings:
     #: crosses a grid time) and below the distance to the minimum along a stiff parameter.
     difference_step: float = 1e-3
     #: extra starts of each extension's fit, at k/(n+1) (k = 1..n) of the way from 0 to the bound on
-    #: the side the score points to (for extensions whose misfit has local minima); the lowest chi^2 wins
+    #: the side the score points to (for extensions whose misfit has local minima); the
+    #: lowest chi^2 wins
     extra_starts: int = 0
     #: halvings of the one-step start of an extension's fit towards 0 while its chi^2 exceeds the
     #: baseline's (:func:`backtracked_start`); 0 starts from the one-step estimate as it is
@@ -215,9 +219,11 @@ class Fit:
     #: residual evaluations of the optimiser, and whether it met its tolerances before ``max_nfev``
     evaluations: int = 0
     converged: bool = True
-    #: the parameters the optimum sits on a bound of (the standard errors there are not a Gaussian's)
+    #: the parameters the optimum sits on a bound of (the standard errors there are
+    #: not a Gaussian's)
     at_bounds: tuple[str, ...] = ()
-    #: :func:`witness_covariance`, its number of witnesses and what they are (None: the family names no witnesses)
+    #: :func:`witness_covariance`, its number of witnesses and what they are (None: the family
+    #: names no witnesses)
     witness_covariance: np.ndarray | None = None
     witnesses: int = 0
     witness_kind: str = "witnesses"
@@ -249,10 +255,11 @@ class Fit:
 
     @property
     def model_error_standard_errors(self) -> np.ndarray | None:
-        """Standard errors with the model error shared within a witness (:func:`witness_covariance`),
-        never below the noise-only ones: the sandwich's middle term has rank at most G, so with
-        fewer witnesses than parameters (the fibre's twelve twitches and fifteen parameters) it
-        vanishes along some directions, where the noise still bounds what the data can tell."""
+        """Standard errors with the model error shared within a witness
+        (:func:`witness_covariance`), never below the noise-only ones: the sandwich's middle term
+        has rank at most G, so with fewer witnesses than parameters (the fibre's twelve twitches and
+        fifteen parameters) it vanishes along some directions, where the noise still bounds what the
+        data can tell."""
         if self.witness_covariance is None:
             return None
         return np.maximum(
@@ -294,7 +301,7 @@ class Fit:
         robust = self.model_error_standard_errors
         rows = []
         for k, (n, v, s, u, ci) in enumerate(
-            zip(self.names, self.values, self.standard_errors, self.units, self.ci95())
+            zip(self.names, self.values, self.standard_errors, self.units, self.ci95(), strict=True)
         ):
             row = {
                 "name": n,
@@ -312,10 +319,12 @@ class Fit:
 #: what produced a fit's intervals (``uncertainty_method`` in the JSON; {g} witnesses of {kind})
 UNCERTAINTY_METHODS = {
     "witness": (
-        "cluster-robust over {g} {kind} as independent witnesses of model error (shared by every series of one of them; "
-        "selection.witness_covariance); 95 % intervals from Student's t with {dof} degrees of freedom, clipped to the bounds"
+        "cluster-robust over {g} {kind} as independent witnesses of model error "
+        "(shared by every series of one of them; selection.witness_covariance); 95 % "
+        "intervals from Student's t with {dof} degrees of freedom, clipped to the bounds"
     ),
-    "noise": "noise only (white measurement noise, covariance (J^T J)^-1 max(1, reduced chi^2)); 95 % intervals +- 1.96 SE, clipped to the bounds",
+    "noise": "noise only (white measurement noise, covariance (J^T J)^-1 max(1, "
+    "reduced chi^2)); 95 % intervals +- 1.96 SE, clipped to the bounds",
 }
 UNCERTAINTY_LABELS = {
     "witness": "model error from the spread over {g} {kind}, t with {dof} degrees of freedom",
@@ -358,7 +367,8 @@ def fit(
     ending: dict[str, Any]
     if parameters:
         # the one engine (cardiocal.calibrate.lsq.minimise): on x / typical, every trial point's
-        # Jacobian from one batched call, steps difference_step max(|x|, typical) to the feasible side
+        # Jacobian from one batched call, steps difference_step max(|x|, typical) to
+        # the feasible side
         minimum = minimise(
             _whitened_rows(problem, candidate, conditions),
             x0,
@@ -375,7 +385,7 @@ def fit(
         ending = {
             "evaluations": minimum.evaluations,
             "converged": minimum.converged,
-            "at_bounds": tuple(n for n, on in zip(names, minimum.on_bound) if on),
+            "at_bounds": tuple(n for n, on in zip(names, minimum.on_bound, strict=True) if on),
         }
     else:
         values, jacobian, ending = x0, np.zeros((0, 0)), {}
@@ -458,7 +468,9 @@ def score_test(
         steps.append(actual)
     columns = [
         (_whiten(problem, series) - f) / step
-        for series, step in zip(problem.residuals_batch(rows, candidate, conditions), steps)
+        for series, step in zip(
+            problem.residuals_batch(rows, candidate, conditions), steps, strict=True
+        )
     ]
     j_extension = np.stack(columns[: candidate.size], axis=1)
     if len(problem.base_parameters):
@@ -523,7 +535,10 @@ def backtracked_start(
 def _extra_starts(candidate: Candidate, direction: np.ndarray, count: int) -> list[np.ndarray]:
     """``count`` starts between 0 and the bound each parameter's score direction points to."""
     bounds = np.array(
-        [p.upper if d >= 0 else p.lower for p, d in zip(candidate.parameters, direction)]
+        [
+            p.upper if d >= 0 else p.lower
+            for p, d in zip(candidate.parameters, direction, strict=True)
+        ]
     )
     return [bounds * k / (count + 1) for k in range(1, count + 1)]
 
@@ -588,10 +603,10 @@ def parameter_adjusted_sums(
     sums = [float(r @ r) for r in series]
     if information.size == 0 or not all(np.all(np.isfinite(J)) for J in sensitivities):
         return sums
-    g_each = [J.T @ r for J, r in zip(sensitivities, series)]
+    g_each = [J.T @ r for J, r in zip(sensitivities, series, strict=True)]
     total = information + sum(J.T @ J for J in sensitivities)
     pulled = scaled_pinv(total) @ sum(g_each)
-    return [s - float(g @ pulled) for s, g in zip(sums, g_each)]
+    return [s - float(g @ pulled) for s, g in zip(sums, g_each, strict=True)]
 
 
 def refit_adjusted_sums(
@@ -609,16 +624,17 @@ def refit_adjusted_sums(
     the test series' residuals at the common fit plus the compromise the training conditions make
     for them. For a model linear in its parameters q equals the prediction-interval form
     r^T (I + J A^-1 J^T)^-1 r of :func:`parameter_adjusted_sums` (the minimum of a ridge-penalised
-    least-squares problem equals its generalised-least-squares form); for a nonlinear one it needs no
-    linearisation, where a fold's fit moves a parameter its training conditions hardly determine by
-    many of its standard errors (a relaxation rate fitted on one preload's afterloaded twitches) and
-    the linearised form keeps most of the resulting prediction error as misfit. For a right model
-    q is chi-square on the test samples (Dawid's prequential deviance, Laplace approximation);
+    least-squares problem equals its generalised-least-squares form); for a nonlinear one it needs
+    no linearisation, where a fold's fit moves a parameter its training conditions hardly determine
+    by many of its standard errors (a relaxation rate fitted on one preload's afterloaded twitches)
+    and the linearised form keeps most of the resulting prediction error as misfit. For a right
+    model q is chi-square on the test samples (Dawid's prequential deviance, Laplace approximation);
     since q <= sum_test |r_s(theta_T)|^2, a misfit no parameter can mimic still counts in full.
 
-    ``in_sample`` are the test series at theta_A, ``predicted`` at theta_T (whitened), ``compromise``
-    the bracket; the compromise is split over the series in proportion to what each gains from it,
-    |r_s(theta_T)|^2 - |r_s(theta_A)|^2 clipped at 0 (by sample count when none gains)."""
+    ``in_sample`` are the test series at theta_A, ``predicted`` at theta_T (whitened),
+    ``compromise`` the bracket; the compromise is split over the series in proportion to what each
+    gains from it, |r_s(theta_T)|^2 - |r_s(theta_A)|^2 clipped at 0 (by sample count
+    when none gains)."""
     own = np.array([float(r @ r) for r in in_sample])
     gained = np.clip(np.array([float(r @ r) for r in predicted]) - own, 0.0, None)
     weights = gained if gained.sum() > 0 else np.array([r.size for r in in_sample], dtype=float)
@@ -667,7 +683,7 @@ def held_out(
             rows = np.cumsum([0] + [w.size for w in whitened])
             out.adjusted_sums += parameter_adjusted_sums(
                 whitened,
-                [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:])],
+                [sensitivity[a:b] for a, b in zip(rows[:-1], rows[1:], strict=True)],
                 trained.information,
             )
         else:
@@ -739,7 +755,8 @@ class Analysis:
     gain_percent: float | None
     gain_ci95: tuple[float, float] | None
     baseline_misfit: MisfitTest
-    #: the held-out misfit of the adopted model: the extension's (named, partial), else the baseline's
+    #: the held-out misfit of the adopted model: the extension's (named, partial),
+    #: else the baseline's
     remaining_misfit: MisfitTest
     explained_fraction: float | None
     explained_fraction_ci95: tuple[float, float] | None
@@ -758,7 +775,8 @@ class Analysis:
         return None if self.extended_heldout is None else self.extended_heldout.rmse
 
     def best_explained_fraction(self) -> tuple[str | None, float | None]:
-        """The fitted candidate that explains the largest share of the excess misfit, and that share."""
+        """The fitted candidate that explains the largest share of the excess misfit,
+        and that share."""
         shares = [
             (e["explained_fraction"], e["name"])
             for e in self.ranking
@@ -772,7 +790,8 @@ class Analysis:
     def rivals(self) -> list[dict]:
         """The other fitted candidates whose explained fraction's 95 % interval reaches the named
         one's lower bound: by the share of the misfit they explain the data do not single out the
-        named cause (it is chosen by the lowest held-out RMS beyond the parameters' error among the eligible)."""
+        named cause (it is chosen by the lowest held-out RMS beyond the parameters' error among
+        the eligible)."""
         if self.extended is None or self.explained_fraction_ci95 is None:
             return []
         low = self.explained_fraction_ci95[0]
@@ -803,19 +822,29 @@ class Analysis:
         base = self.baseline_misfit
         low, high = base.rms_ci95
         misses = (
-            f"held out, the model misses the data by {base.rms_noise_sds:.3g} noise SDs (95 % CI {low:.3g} to {high:.3g}; "
+            f"held out, the model misses the data by {base.rms_noise_sds:.3g} "
+            f"noise SDs (95 % CI {low:.3g} to {high:.3g}; "
             f"{base.adjusted_rms_noise_sds:.3g} beyond what its fitted parameters' error explains)"
         )
         if self.verdict == "none":
-            return f"{misses}, within the noise (tolerance {1 + base.tolerance:g}, p = {base.p_value:.2g}): no discrepancy"
+            return (
+                f"{misses}, within the noise "
+                f"(tolerance {1 + base.tolerance:g}, p = {base.p_value:.2g}): no discrepancy"
+            )
         if self.verdict == "unexplained":
             name, share = self.best_explained_fraction()
             if share is None or share <= 0:
                 best = "none of them lowers the held-out misfit"
             else:
                 assert name is not None
-                best = f"the best, {name.replace('_', ' ')}, explains {100 * share:.0f} %{self._unnamed_parameters_in_words(name)}"
-            text = f"{misses}; none of the {self.candidate_count()} candidates explains it ({best}): unexplained"
+                best = (
+                    f"the best, {name.replace('_', ' ')}, "
+                    f"explains {100 * share:.0f} %{self._unnamed_parameters_in_words(name)}"
+                )
+            text = (
+                f"{misses}; none of the {self.candidate_count()} "
+                f"candidates explains it ({best}): unexplained"
+            )
         else:
             assert (
                 self.explained_fraction_ci95 is not None
@@ -824,7 +853,11 @@ class Analysis:
             )
             rest = self.remaining_misfit
             low_f, high_f = self.explained_fraction_ci95
-            text = f"{misses}; {self.cause.replace('_', ' ')} explains {100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to {100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
+            text = (
+                f"{misses}; {self.cause.replace('_', ' ')} explains "
+                f"{100 * self.explained_fraction:.0f} % (95 % CI {100 * low_f:.0f} to "
+                f"{100 * high_f:.0f} %) of the misfit beyond the noise and the parameters' error"
+            )
             for rival in self.rivals():
                 r_low, r_high = rival["explained_fraction_ci95"]
                 held = (
@@ -832,18 +865,31 @@ class Analysis:
                     if rival.get("extension_on_bound")
                     else ""
                 )
-                text += f" (so might {rival['name'].replace('_', ' ')}: {100 * rival['explained_fraction']:.0f} %, 95 % CI {100 * r_low:.0f} to {100 * r_high:.0f} %{held})"
+                text += (
+                    f" (so might {rival['name'].replace('_', ' ')}: "
+                    f"{100 * rival['explained_fraction']:.0f} %, 95 % CI "
+                    f"{100 * r_low:.0f} to {100 * r_high:.0f} %{held})"
+                )
             ending = self.extended.status()
             if not ending["converged"] or ending["at_bounds"]:
                 text += f" (its fit {ending['in_words']})"
             if self.verdict == "named":
                 return (
                     text
-                    + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
+                    + f", and after it the held-out misfit is {rest.rms_noise_sds:.3g} noise SDs, "
+                    f"within the noise ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' "
+                    f"error, tolerance {1 + rest.tolerance:g}, p = {rest.p_value:.2g})"
                 )
-            text += f", but {rest.rms_noise_sds:.3g} noise SDs remain ({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' error, above {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
+            text += (
+                f", but {rest.rms_noise_sds:.3g} noise SDs remain "
+                f"({rest.adjusted_rms_noise_sds:.3g} beyond the parameters' "
+                f"error, above {1 + rest.tolerance:g}, p = {rest.p_value:.2g}): partial"
+            )
         if self.discovery is not None and self.discovery.terms:
-            text += f"; the misfit looks like (a hypothesis from the term library, held-out gain {self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
+            text += (
+                "; the misfit looks like (a hypothesis from the term library, held-out gain "
+                f"{self.discovery.heldout_gain_percent:.0f} %): {self.discovery.in_words()}"
+            )
         else:
             text += (
                 "; no term of the library lowers the held-out misfit, "
@@ -867,7 +913,8 @@ class Analysis:
         intervals (the stated ``uncertainty_method``): what it would say if it were the cause."""
         (row,) = [e for e in self.ranking if e["name"] == name]
         parameters = [
-            f"{p['name']} = {p['value']:.3g} {p['units']}, 95 % interval {p['ci95'][0]:.3g} to {p['ci95'][1]:.3g} {p['units']}"
+            f"{p['name']} = {p['value']:.3g} {p['units']}, 95 % interval "
+            f"{p['ci95'][0]:.3g} to {p['ci95'][1]:.3g} {p['units']}"
             for p in row.get("parameters", [])
             if p.get("ci95") is not None
         ]
@@ -880,8 +927,15 @@ class Analysis:
         adopted = self.diagnostics_after or self.diagnostics_before
         rho = adopted.lag1_autocorrelation
         if adopted.ljung_box_p_value > 0.05:
-            return f"and the fit's own residuals are white (lag-1 autocorrelation {rho:.2f}, Ljung-Box p = {adopted.ljung_box_p_value:.2g}): the misfit shows only in predicting held-out conditions"
-        return f"and the fit's own residuals are structured in time (lag-1 autocorrelation {rho:.2f}; white noise: 0)"
+            return (
+                "and the fit's own residuals are white (lag-1 autocorrelation "
+                f"{rho:.2f}, Ljung-Box p = {adopted.ljung_box_p_value:.2g}): the "
+                "misfit shows only in predicting held-out conditions"
+            )
+        return (
+            "and the fit's own residuals are structured in time "
+            f"(lag-1 autocorrelation {rho:.2f}; white noise: 0)"
+        )
 
     def extension_parameters(self) -> list[dict]:
         if self.extended is None:
@@ -907,7 +961,7 @@ class Analysis:
                 "extended_se": se(a),
                 "extended_ci95": a["ci95"],
             }
-            for b, a in zip(self.baseline.parameter_table(), after)
+            for b, a in zip(self.baseline.parameter_table(), after, strict=True)
         ]
 
     def as_dict(self) -> dict:
@@ -918,7 +972,8 @@ class Analysis:
             "ranking": self.ranking,
             "baseline_heldout_rmse": self.baseline_heldout_rmse,
             "extended_heldout_rmse": self.extended_heldout_rmse,
-            "heldout_rmse_units": "noise SD (residual / measurement noise SD, pooled over held-out conditions)",
+            "heldout_rmse_units": "noise SD (residual / measurement noise SD, "
+            "pooled over held-out conditions)",
             "baseline_misfit": self.baseline_misfit.as_dict(),
             "remaining_misfit": self.remaining_misfit.as_dict(),
             "explained_fraction": self.explained_fraction,
@@ -953,7 +1008,7 @@ def extension_on_bound(candidate: Candidate, fit_: Fit) -> list[str]:
     # start margin of) its lower bound 0 is at the baseline, not asking for more of itself
     return [
         p.name
-        for p, value in zip(candidate.parameters, extension)
+        for p, value in zip(candidate.parameters, extension, strict=True)
         if p.name in fit_.at_bounds
         and (p.lower if abs(value - p.lower) <= abs(value - p.upper) else p.upper) != 0.0
     ]

@@ -99,8 +99,9 @@ class MisfitTest:
             "adjusted_rms_noise_sds": self.adjusted_rms_noise_sds,
             "within_noise": self.within_noise,
             "test": (
-                f"held-out mean square, the fitted parameters' error taken out, against (1 + {self.tolerance:g})^2 noise variances, "
-                f"whole residual series resampled ({self.series} series; the series is the independent unit)"
+                "held-out mean square, the fitted parameters' error taken out, "
+                f"against (1 + {self.tolerance:g})^2 noise variances, whole residual "
+                f"series resampled ({self.series} series; the series is the independent unit)"
             ),
             "tolerance": self.tolerance,
             "p_value": self.p_value,
@@ -116,8 +117,9 @@ def misfit_test(
     seed: int,
     adjusted_sums: Sequence[float] | None = None,
 ) -> MisfitTest:
-    """The test of the module docstring on whitened held-out ``series`` with their parameter-adjusted
-    sums of squares S_s (None: exact parameters, S_s = the series' own sum of squares)."""
+    """The test of the module docstring on whitened held-out ``series`` with their
+    parameter-adjusted sums of squares S_s (None: exact parameters, S_s = the series' own
+    sum of squares)."""
     raw, counts = _sums(series)
     sums = raw if adjusted_sums is None else np.asarray(adjusted_sums, dtype=float)
     picks = _resamples(sums.size, samples, seed)
@@ -189,7 +191,8 @@ class VerdictSettings:
     #: level of the held-out misfit test (0.05: with 10-30 series the test's power is modest, and a
     #: model error is better flagged as partial than hidden behind "named")
     alpha: float = 0.05
-    #: smallest share of the baseline's excess misfit a candidate must explain to be named (named or partial)
+    #: smallest share of the baseline's excess misfit a candidate must explain to be named
+    #: (named or partial)
     min_explained_fraction: float = 0.5
 
     @property
@@ -217,7 +220,8 @@ class VerdictSettings:
             raise InputError(
                 source,
                 key,
-                f"noise_tolerance >= 0, 0 < misfit_alpha < 1 and 0 < min_explained_fraction <= 1 expected, got {values}",
+                "noise_tolerance >= 0, 0 < misfit_alpha < 1 and 0 < "
+                f"min_explained_fraction <= 1 expected, got {values}",
             )
         return cls(**values)
 

@@ -24,7 +24,8 @@ Public API
                  compliant bond to a moving anchor), Pressure, piecewise_linear
     solving:     Options, Problem, solve_quasistatic, Solution
     sensitivity: sensitivities (tangent-linear du/dtheta of a solution), Sensitivities,
-                 flexibility_sensitivity (du/df of making a prescribed face a support of flexibility f)
+                 flexibility_sensitivity (du/df of making a prescribed face a support
+                 of flexibility f)
     results:     reaction, evaluate (locate: once for many steps), point_sensitivities,
                  element_fields, cylindrical_components, line_points,
                  cavity_volume, write_hdf5, write_xdmf

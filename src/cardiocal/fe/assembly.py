@@ -96,7 +96,8 @@ class MixedSpace:
 
     def _build_pattern(self) -> None:
         local_rows, local_cols = np.triu_indices(34)
-        # position of each local upper-triangle entry (l1 <= l2) in [K_uu (30x30), K_up (30x4), K_pp (4x4)]
+        # position of each local upper-triangle entry (l1 <= l2) in
+        # [K_uu (30x30), K_up (30x4), K_pp (4x4)]
         lr, lc = local_rows, local_cols
         self._upper_from_blocks = np.where(
             lc < 30,
@@ -154,9 +155,10 @@ class MixedSpace:
 
         ``bulk_modulus_kpa=None`` is the exactly incompressible formulation (invariants of C);
         a number selects the nearly incompressible one (isochoric invariants, ``K_pp``). The law is
-        evaluated chunk by chunk with the chunk's element slice (its per-element, per-quadrature-point
-        data such as fibres) and the load parameter ``load`` (an active tension's time).
-        Raises :class:`InadmissibleState` if ``J <= 0`` or the stress is not finite anywhere.
+        evaluated chunk by chunk with the chunk's element slice (its per-element,
+        per-quadrature-point data such as fibres) and the load parameter ``load`` (an active
+        tension's time). Raises :class:`InadmissibleState` if ``J <= 0`` or the stress is not
+        finite anywhere.
         """
         isochoric = bulk_modulus_kpa is not None
         inv_kappa = 0.0 if bulk_modulus_kpa is None else 1.0 / bulk_modulus_kpa
@@ -177,7 +179,8 @@ class MixedSpace:
             if not np.all(J > 0):  # J <= 0, or not a number (a state of overflowing displacements)
                 bad = start + np.flatnonzero(~np.all(J > 0, axis=1))
                 raise InadmissibleState(
-                    f"J <= 0 in {bad.size} element(s) from {bad[0]} (first at {self.centroid_mm(bad[0])} mm)",
+                    f"J <= 0 in {bad.size} element(s) from {bad[0]} "
+                    f"(first at {self.centroid_mm(bad[0])} mm)",
                     int(bad[0]),
                 )
             pq = p[self.element_dofs[sl, 30:] - self.n_u] @ self.pvalues.T  # (ne, nq)

@@ -61,10 +61,11 @@ class Fixed:
 
 @dataclass(frozen=True)
 class RigidMotion:
-    """Rigid motion of a face: rotation ``theta(t)`` about an axis plus translation ``w(t)`` along it.
+    """Rigid motion of a face: rotation ``theta(t)`` about an axis plus translation
+    ``w(t)`` along it.
 
-    ``x = X0 + R(theta) (X - X0) + w e`` with ``X0`` the axis point, ``e`` the unit axis direction and
-    ``R`` the right-handed rotation about ``e`` (Zhu et al. 2014, eq. 1: the apex plane turns by
+    ``x = X0 + R(theta) (X - X0) + w e`` with ``X0`` the axis point, ``e`` the unit axis direction
+    and ``R`` the right-handed rotation about ``e`` (Zhu et al. 2014, eq. 1: the apex plane turns by
     theta about the long axis and moves by w along it; for the phantom ``X0 = (0, 0, -70)`` mm,
     ``e = (0, 0, 1)``, extension is ``w < 0``).
     """
@@ -153,7 +154,8 @@ class Spring:
         return float(self.normal_stiffness_kpa_per_mm if t is None else t)
 
     def anchor_displacement(self, X: np.ndarray, t: float) -> np.ndarray:
-        """The anchor's displacement ``g`` (3, n) in mm at reference positions ``X`` and load ``t``."""
+        """The anchor's displacement ``g`` (3, n) in mm at reference positions ``X``
+        and load ``t``."""
         return (
             np.zeros_like(X) if self.anchor is None else np.asarray(self.anchor(X, t), dtype=float)
         )
@@ -161,7 +163,8 @@ class Spring:
 
 @dataclass(frozen=True)
 class Pressure:
-    """Follower pressure ``pressure_kpa(t)`` on a surface: traction ``-p n`` on the deformed surface.
+    """Follower pressure ``pressure_kpa(t)`` on a surface: traction ``-p n`` on the
+    deformed surface.
 
     Positive pressure pushes against the solid's outward normal (a cavity pressure inflates).
     """

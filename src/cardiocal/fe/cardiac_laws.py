@@ -18,13 +18,13 @@ exactly incompressible P2/P1 inflation of the benchmark ventricle stalled near 2
 down to 0.44 at apical quadrature points, Newton wandering), with the split it converges.
 
 * :class:`Guccione`: W = C/2 (exp(Q) - 1), Q = bf E11^2 + bt (E22^2 + E33^2 + 2 E23^2)
-  + 2 bfs (E12^2 + E13^2) in the fibre frame (Guccione, McCulloch & Waldman 1991; as used by Land et al.
-  2015).
-* :class:`HolzapfelOgden`: W = a/2b (exp(b (I1 - 3)) - 1) + sum_{i=f,s} a_i/2b_i (exp(b_i (I4i - 1)^2) - 1)
-  + a_fs/2b_fs (exp(b_fs I8fs^2) - 1), fibre and sheet terms only in tension (I4i > 1)
-  (Holzapfel & Ogden 2009).
-* :class:`ActiveStress`: S_a = T_a(t) f0 x f0 (Land et al. 2015, problem 3), the stress of the energy
-  T_a/2 (I4f - 1) at fixed T_a; its tangent is ``A_iJkL = T_a d_ik f_J f_L``.
+  + 2 bfs (E12^2 + E13^2) in the fibre frame (Guccione, McCulloch & Waldman 1991; as used by
+  Land et al. 2015).
+* :class:`HolzapfelOgden`: W = a/2b (exp(b (I1 - 3)) - 1)
+  + sum_{i=f,s} a_i/2b_i (exp(b_i (I4i - 1)^2) - 1) + a_fs/2b_fs (exp(b_fs I8fs^2) - 1), fibre and
+  sheet terms only in tension (I4i > 1) (Holzapfel & Ogden 2009).
+* :class:`ActiveStress`: S_a = T_a(t) f0 x f0 (Land et al. 2015, problem 3), the stress of the
+  energy T_a/2 (I4f - 1) at fixed T_a; its tangent is ``A_iJkL = T_a d_ik f_J f_L``.
 * :class:`CardiacModel`: a passive law plus an optional active stress, summed.
 
 :func:`with_fibres` rebuilds any law with its fibre fields replaced (post-processing evaluates
@@ -79,9 +79,11 @@ def _undeformed(F: np.ndarray) -> bool:
 def isochoric_split(
     F: np.ndarray, P_bar: np.ndarray, A_bar: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """Stress and tangent of ``W(F_bar)``, ``F_bar = g F``, ``g = J^(-1/3)``, from the law's ``P_bar``, ``A_bar`` at F_bar.
+    """Stress and tangent of ``W(F_bar)``, ``F_bar = g F``, ``g = J^(-1/3)``, from the law's
+    ``P_bar``, ``A_bar`` at F_bar.
 
-    With ``H = F^-T``, ``beta = P_bar : F`` and ``dF_bar/dF = g (I - F x H / 3)`` (Holzapfel 2000, section 6.4):
+    With ``H = F^-T``, ``beta = P_bar : F`` and ``dF_bar/dF = g (I - F x H / 3)`` (Holzapfel
+    2000, section 6.4):
 
         P = g (P_bar - beta H / 3)
         A = g (AG - H x dbeta / 3 + beta/3 H_kN H_mL) - g/3 (P_bar - beta H / 3) x H,
@@ -125,7 +127,8 @@ def _symmetric_outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Guccione:
-    """Transversely isotropic Guccione law (module docstring); ``c_kpa`` in kPa, exponents dimensionless.
+    """Transversely isotropic Guccione law (module docstring); ``c_kpa`` in kPa,
+    exponents dimensionless.
 
     ``bf = bt = bfs`` is isotropic (``Q = b E : E``), as in Land et al. (2015) problem 2.
     """
@@ -190,7 +193,8 @@ class Guccione:
 
 @dataclass(frozen=True)
 class HolzapfelOgden:
-    """Orthotropic Holzapfel-Ogden law (module docstring); moduli ``a*`` in kPa, exponents ``b*`` dimensionless.
+    """Orthotropic Holzapfel-Ogden law (module docstring); moduli ``a*`` in kPa, exponents
+    ``b*`` dimensionless.
 
     The fibre and sheet terms act only in tension (``I4 > 1``). Defaults: Holzapfel & Ogden (2009),
     their fit to the shear data of Dokos et al. (2002).
@@ -334,8 +338,9 @@ class CardiacModel:
 
 
 def with_fibres(law, sample: Callable[[FibreField], FibreField]):
-    """``law`` with every :class:`FibreField` it holds (also inside a :class:`CardiacModel`) replaced
-    by ``sample(field)``; a law without fibres (the isotropic laws) is returned as it is."""
+    """``law`` with every :class:`FibreField` it holds (also inside a :class:`CardiacModel`)
+    replaced by ``sample(field)``; a law without fibres (the isotropic laws) is
+    returned as it is."""
     if not is_dataclass(law):
         return law
     changes = {}

@@ -20,7 +20,8 @@ from cardiocal.errors import ConvergenceError
 
 
 class AffineStartedIsoparametric(MappingIsoparametric):
-    """The mesh's isoparametric mapping with ``invF`` started from the affine inverse (module docstring)."""
+    """The mesh's isoparametric mapping with ``invF`` started from the affine inverse
+    (module docstring)."""
 
     def __init__(self, mesh: MeshTet2):
         super().__init__(mesh, mesh.elem(), mesh.bndelem)
@@ -34,7 +35,8 @@ class AffineStartedIsoparametric(MappingIsoparametric):
             if (np.linalg.norm(dX, 1, (0, 2)) < newton_tol).all():
                 return X
         raise ConvergenceError(
-            f"inverse isoparametric map: Newton did not reach {newton_tol:g} in {newton_max_iters} iterations"
+            "inverse isoparametric map: Newton did not reach "
+            f"{newton_tol:g} in {newton_max_iters} iterations"
         )
 
 

@@ -1,4 +1,5 @@
-"""Fibre fields: one orthonormal frame (fibre f, sheet s, sheet-normal n) per element and quadrature point.
+"""Fibre fields: one orthonormal frame (fibre f, sheet s, sheet-normal n) per element and
+quadrature point.
 
 A :class:`FibreField` is evaluated where the solver evaluates the material, at the quadrature
 points of :class:`~cardiocal.fe.assembly.MixedSpace` (build it with the solver's
@@ -22,10 +23,11 @@ points of :class:`~cardiocal.fe.assembly.MixedSpace` (build it with the solver's
 
   This is the benchmark's own definition (S. Land, "Cardiac mechanics benchmark: problem
   definitions", problem 3): with the parametrisation ``x = (r_s sin u cos v, r_s sin u sin v,
-  r_l cos u)``, ``u in [-pi, -arccos(5/r_l)]``, it sets ``f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha)``,
-  ``n(v) = v/|v|``, ``alpha = 90 - 180 t`` degrees; with ``u = mu - pi``, ``v = theta + pi`` the
-  derivatives are ``dx/dmu`` and ``dx/dtheta`` above, so ``n(dx/du) = e_mu`` and ``n(dx/dv) = e_theta``
-  (tested against that formula).
+  r_l cos u)``, ``u in [-pi, -arccos(5/r_l)]``, it sets
+  ``f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha)``, ``n(v) = v/|v|``, ``alpha = 90 - 180 t``
+  degrees; with ``u = mu - pi``, ``v = theta + pi`` the derivatives are ``dx/dmu`` and
+  ``dx/dtheta`` above, so ``n(dx/du) = e_mu`` and ``n(dx/dv) = e_theta`` (tested against that
+  formula).
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ from cardiocal.errors import InputError
 
 @dataclass(frozen=True)
 class FibreField:
-    """Frames with rows (f, s, n): shape (3, 3) for a uniform field, (n_elements, n_quadrature, 3, 3) otherwise.
+    """Frames with rows (f, s, n): shape (3, 3) for a uniform field, (n_elements, n_quadrature,
+    3, 3) otherwise.
 
     ``rule`` (optional): the field's definition, reference points (3, ...) -> frames (..., 3, 3),
     used by :meth:`sample` away from the quadrature points (post-processing at arbitrary points).
@@ -74,7 +77,8 @@ class FibreField:
         """Frames broadcast to ``shape + (3, 3)`` for the elements ``cells`` (all elements if None).
 
         ``any_frame``: the caller's result does not depend on the frame (a law at ``F = I``), so a
-        non-uniform field may be evaluated away from its quadrature points (the solver's reference state).
+        non-uniform field may be evaluated away from its quadrature points (the solver's
+        reference state).
         """
         if self.uniform:
             return np.broadcast_to(self.data, tuple(shape) + (3, 3))
@@ -86,14 +90,16 @@ class FibreField:
         raise InputError(
             None,
             "fibres",
-            f"the field holds {self.data.shape[1]} quadrature points per element for {self.data.shape[0]} elements, "
-            f"the law was evaluated on {tuple(shape)}: build it on the solver's mesh with its quadrature_order",
+            f"the field holds {self.data.shape[1]} quadrature points per element for "
+            f"{self.data.shape[0]} elements, the law was evaluated on "
+            f"{tuple(shape)}: build it on the solver's mesh with its quadrature_order",
         )
 
     def sample(
         self, points_mm: np.ndarray, cells: np.ndarray, quadrature_points_mm: np.ndarray
     ) -> FibreField:
-        """The field at reference points (3, n) inside the elements ``cells`` (n,), shaped (n, 1, 3, 3).
+        """The field at reference points (3, n) inside the elements ``cells`` (n,),
+        shaped (n, 1, 3, 3).
 
         Uniform: itself. With a ``rule``: the rule at the points. Otherwise the frame of the
         quadrature point nearest to each point in its element (``quadrature_points_mm``, (3,
@@ -112,7 +118,8 @@ class FibreField:
 def uniform_fibres(
     fibre: Sequence[float] = (1.0, 0.0, 0.0), sheet: Sequence[float] = (0.0, 1.0, 0.0)
 ) -> FibreField:
-    """The same frame everywhere: unit fibre ``fibre``, sheet ``sheet`` made orthogonal to it, ``n = f x s``."""
+    """The same frame everywhere: unit fibre ``fibre``, sheet ``sheet`` made orthogonal to it,
+    ``n = f x s``."""
     f = np.asarray(fibre, dtype=float)
     s = np.asarray(sheet, dtype=float)
     if not np.linalg.norm(f) > 0:
@@ -127,7 +134,8 @@ def uniform_fibres(
 
 @dataclass(frozen=True)
 class TruncatedEllipsoid:
-    """The benchmark ventricle (Land et al. 2015, problems 2 and 3): radii in mm, base plane ``z = base_z_mm``, apex at -z."""
+    """The benchmark ventricle (Land et al. 2015, problems 2 and 3): radii in mm, base plane
+    ``z = base_z_mm``, apex at -z."""
 
     short_endo_mm: float = 7.0
     short_epi_mm: float = 10.0
@@ -144,9 +152,11 @@ class TruncatedEllipsoid:
     def coordinates(
         self, points_mm: np.ndarray, bisections: int = 60
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(t, mu, theta)`` of points (3, ...): t by bisection of ``r^2/r_s(t)^2 + z^2/r_l(t)^2 = 1``.
+        """``(t, mu, theta)`` of points (3, ...): t by bisection of
+        ``r^2/r_s(t)^2 + z^2/r_l(t)^2 = 1``.
 
-        The left side decreases with t; points a rounding error outside the wall get t clipped to [0, 1].
+        The left side decreases with t; points a rounding error outside the wall get t
+        clipped to [0, 1].
         """
         x, y, z = points_mm
         r2 = x**2 + y**2
@@ -196,7 +206,7 @@ def ellipsoid_fibres(
     helix_endo_deg: float = 90.0,
     helix_epi_deg: float = -90.0,
 ) -> FibreField:
-    """The rule-based field at the quadrature points of ``mesh`` (benchmark defaults: +90 to -90 degrees),
-    with the rule itself for evaluation elsewhere."""
+    """The rule-based field at the quadrature points of ``mesh`` (benchmark defaults: +90 to -90
+    degrees), with the rule itself for evaluation elsewhere."""
     rule = partial(geometry.frames, helix_endo_deg=helix_endo_deg, helix_epi_deg=helix_epi_deg)
     return FibreField(rule(quadrature_points(mesh, quadrature_order)), rule)

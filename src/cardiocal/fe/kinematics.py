@@ -12,7 +12,7 @@ Invariants of ``C = F^T F`` and their first and second derivatives with respect 
     J  = det F                            dJ/dF  = J H,   H = F^-T
 
     d2I1/dF_iJ dF_kL = 2 d_ik d_JL
-    d2I2/dF_iJ dF_kL = 2 (2 F_iJ F_kL + I1 d_ik d_JL - d_ik C_JL - F_iL F_kJ - B_ik d_JL),  B = F F^T
+    d2I2/dF_iJ dF_kL = 2 (2 F_iJ F_kL + I1 d_ik d_JL - d_ik C_JL - F_iL F_kJ - B_ik d_JL), B = F F^T
     d2J /dF_iJ dF_kL = J (H_iJ H_kL - H_iL H_kJ)
 
 Isochoric invariants ``Ib1 = J^(-2/3) I1`` and ``Ib2 = J^(-4/3) I2`` (Flory split) follow from

@@ -13,10 +13,11 @@ Phase 33 adds iterative refinement (two steps on the phantom's paper mesh, 1.0-1
 as a preconditioner, where GMRES does the correcting, the factors are applied alone by the
 forward, diagonal and backward phases 331-333 (0.5-0.65 s; measured on the paper preset's
 405 k-unknown tangent, 2 threads). pypardiso's public ``solve`` always re-runs the analysis
-(phase 13), so its phase setter and its ctypes call are used directly. A skew part makes the system unsymmetric: it is added to the full
-matrix and factorised as real unsymmetric (matrix type 11). PARDISO keeps the thread count of
-its analysis for every later phase (changing it between phases, e.g. one MKL thread for the
-solves, crashed it), so the solves run with the threads of the factorisation.
+(phase 13), so its phase setter and its ctypes call are used directly. A skew part makes the system
+unsymmetric: it is added to the full matrix and factorised as real unsymmetric (matrix type 11).
+PARDISO keeps the thread count of its analysis for every later phase (changing it between phases,
+e.g. one MKL thread for the solves, crashed it), so the solves run with the threads of
+the factorisation.
 
 ``scipy``: SciPy's SuperLU on the full matrix, the dependency-free fallback.
 
@@ -59,7 +60,8 @@ class PardisoFactorisation:
         self._factorised: tuple[int, sp.csr_matrix] | None = None
 
     def factorise(self, upper: sp.csr_matrix, skew: sp.csr_matrix | None = None) -> None:
-        """Numerical factorisation of the system (symbolic analysis only when the pattern is new)."""
+        """Numerical factorisation of the system (symbolic analysis only when the
+        pattern is new)."""
         if skew is None:
             mtype, matrix = -2, upper
         else:
@@ -188,11 +190,13 @@ class FreshFactorisation:
 
 @dataclass(frozen=True)
 class KrylovSettings:
-    """Inexact Newton-Krylov with a reused factorisation as preconditioner (see module docstring)."""
+    """Inexact Newton-Krylov with a reused factorisation as preconditioner (see
+    module docstring)."""
 
     relative_tolerance: float = 1e-8  # GMRES ||b - A x|| <= tol ||b|| when the caller asks for none
     #: GMRES tolerance of a step's first Newton iteration (the one that imposes the Dirichlet
-    #: increment, whose own linearisation error is far larger: :meth:`cardiocal.fe.Problem._linear_tolerance`)
+    #: increment, whose own linearisation error is far larger:
+    #: :meth:`cardiocal.fe.Problem._linear_tolerance`)
     increment_relative_tolerance: float = 1e-4
     max_iterations: int = 60  # GMRES iterations before giving up and refactorising
     refresh_after_iterations: int = 12  # refactorise at the next call when a solve needed more
@@ -214,7 +218,8 @@ class ReusedFactorisation(FreshFactorisation):
         skew: sp.csr_matrix | None = None,
         relative_tolerance: float | None = None,
     ) -> np.ndarray:
-        """Solve to ``relative_tolerance`` (default: the settings'), refactorising as the policy says."""
+        """Solve to ``relative_tolerance`` (default: the settings'), refactorising as
+        the policy says."""
         tolerance = (
             self.settings.relative_tolerance if relative_tolerance is None else relative_tolerance
         )

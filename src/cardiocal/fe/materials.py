@@ -7,9 +7,9 @@ data, such as a fibre field, is indexed with it) at load parameter ``load`` (an 
 time). The solver never looks at what the law is (:mod:`cardiocal.fe.cardiac_laws` holds the
 fibre laws and the active stress).
 
-An isotropic law is a frozen dataclass with ``derivatives(I1, I2) -> EnergyDerivatives`` (the partial
-derivatives of ``W`` up to second order) and ``energy(I1, I2)``; :class:`IsotropicLaw` turns these into the
-first Piola-Kirchhoff stress and its tangent with the chain rule
+An isotropic law is a frozen dataclass with ``derivatives(I1, I2) -> EnergyDerivatives`` (the
+partial derivatives of ``W`` up to second order) and ``energy(I1, I2)``; :class:`IsotropicLaw` turns
+these into the first Piola-Kirchhoff stress and its tangent with the chain rule
 
     P = W_1 dI1/dF + W_2 dI2/dF
     A = dP/dF = sum_ab W_ab dIa/dF x dIb/dF + sum_a W_a d2Ia/dF dF
@@ -78,7 +78,8 @@ def _positive(owner: str, **values: float) -> None:
 class IsotropicLaw:
     """Base of the isotropic laws: the stress and tangent from ``derivatives`` by the chain rule.
 
-    Isotropic laws carry no per-point data and no load dependence, so ``cells`` and ``load`` are unused.
+    Isotropic laws carry no per-point data and no load dependence, so ``cells`` and
+    ``load`` are unused.
     """
 
     def stress_and_tangent(
@@ -112,7 +113,8 @@ class NeoHookean(IsotropicLaw):
 
 @dataclass(frozen=True)
 class MooneyRivlin(IsotropicLaw):
-    """``W = c1 (I1 - 3) + c2 (I2 - 3)`` (Mooney 1940; Rivlin 1948); shear modulus ``2 (c1 + c2)``."""
+    """``W = c1 (I1 - 3) + c2 (I2 - 3)`` (Mooney 1940; Rivlin 1948); shear modulus
+    ``2 (c1 + c2)``."""
 
     c1_kpa: float
     c2_kpa: float
@@ -131,7 +133,8 @@ class MooneyRivlin(IsotropicLaw):
 
 @dataclass(frozen=True)
 class Yeoh(IsotropicLaw):
-    """``W = c1 (I1 - 3) + c2 (I1 - 3)^2 + c3 (I1 - 3)^3`` (Yeoh 1993); strain-stiffening for c2, c3 > 0."""
+    """``W = c1 (I1 - 3) + c2 (I1 - 3)^2 + c3 (I1 - 3)^3`` (Yeoh 1993); strain-stiffening
+    for c2, c3 > 0."""
 
     c1_kpa: float
     c2_kpa: float
@@ -156,7 +159,8 @@ class Yeoh(IsotropicLaw):
 
 @dataclass(frozen=True)
 class Gent(IsotropicLaw):
-    """``W = -mu Jm / 2 ln(1 - (I1 - 3)/Jm)`` (Gent 1996); stiffens without bound as ``I1 - 3 -> Jm``."""
+    """``W = -mu Jm / 2 ln(1 - (I1 - 3)/Jm)`` (Gent 1996); stiffens without bound as
+    ``I1 - 3 -> Jm``."""
 
     mu_kpa: float
     jm: float
@@ -170,7 +174,8 @@ class Gent(IsotropicLaw):
         return -0.5 * self.mu_kpa * self.jm * np.log(1.0 - (I1 - 3.0) / self.jm)
 
     def derivatives(self, I1: np.ndarray, I2: np.ndarray) -> EnergyDerivatives:
-        # beyond the locking stretch the energy is undefined: NaN makes the Newton step fail and cut back
+        # beyond the locking stretch the energy is undefined: NaN makes the Newton step
+        # fail and cut back
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = np.where(I1 - 3.0 < self.jm, self.jm - (I1 - 3.0), np.nan)
             return EnergyDerivatives(

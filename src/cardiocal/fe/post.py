@@ -41,11 +41,13 @@ def reaction(
     step: int = -1,
     moment_point_mm: Sequence[float] = (0.0, 0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Resultant force (mN) and moment (mN mm, about ``moment_point_mm``) the body exerts on a Dirichlet face.
+    """Resultant force (mN) and moment (mN mm, about ``moment_point_mm``) the body exerts on
+    a Dirichlet face.
 
-    Sum of the converged nodal residual forces ``f_a`` (internal minus external) over the face's P2 nodes and of
-    ``(x_a - x_0) x f_a`` with ``x_a`` the deformed node positions: the variationally consistent
-    reaction, i.e. the virtual work of the residual on a unit translation / rigid rotation of the face.
+    Sum of the converged nodal residual forces ``f_a`` (internal minus external) over the face's P2
+    nodes and of ``(x_a - x_0) x f_a`` with ``x_a`` the deformed node positions: the variationally
+    consistent reaction, i.e. the virtual work of the residual on a unit translation / rigid
+    rotation of the face.
     """
     space = solution.space
     nodes = space.ubasis.get_dofs(boundary_facets(space.mesh, boundary)).all()
@@ -74,7 +76,8 @@ def _stresses(
     cells: np.ndarray,
     step: int,
 ) -> np.ndarray:
-    """Cauchy stress (n, 3, 3) at reference points (3, n) in elements ``cells`` from F (n, 3, 3) and p (n,)."""
+    """Cauchy stress (n, 3, 3) at reference points (3, n) in elements ``cells`` from F
+    (n, 3, 3) and p (n,)."""
     ubasis = solution.space.ubasis
     law = with_fibres(
         solution.material,
@@ -209,13 +212,15 @@ def locate(
         raise InputError(
             None,
             "points_mm",
-            f"point {first} {points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh",
+            f"point {first} "
+            f"{points_mm[:, first].round(4).tolist()} mm lies outside the reference mesh",
         )
     return cells, local
 
 
 def element_fields(solution: Solution, step: int = -1) -> dict[str, np.ndarray]:
-    """Green-Lagrange strain and Cauchy stress (kPa) at each element's centroid, (n_elements, 3, 3)."""
+    """Green-Lagrange strain and Cauchy stress (kPa) at each element's centroid,
+    (n_elements, 3, 3)."""
     space = solution.space
     centroid = (np.full((3, 1), 0.25), np.array([1.0 / 6.0]))
     ubasis = CellBasis(space.mesh, ElementTetP2(), quadrature=centroid)
@@ -299,11 +304,12 @@ def cylindrical_components(
     axis_point_mm: Sequence[float],
     axis_direction: Sequence[float],
 ) -> np.ndarray:
-    """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (..., n, 3, 3) at points (3, n).
+    """Components ``T_ab`` (a, b in r, theta, z) of Cartesian tensors (..., n, 3, 3)
+    at points (3, n).
 
-    ``e_z`` is the unit axis direction, ``e_r`` the unit radial direction from the axis to the point,
-    ``e_theta = e_z x e_r``; ``T_cyl = Q T Q^T`` with the rows of Q the basis vectors. Use reference
-    positions for material tensors (E) and deformed positions for spatial ones (sigma).
+    ``e_z`` is the unit axis direction, ``e_r`` the unit radial direction from the axis to the
+    point, ``e_theta = e_z x e_r``; ``T_cyl = Q T Q^T`` with the rows of Q the basis vectors. Use
+    reference positions for material tensors (E) and deformed positions for spatial ones (sigma).
     """
     ez = np.asarray(axis_direction, dtype=float)
     ez = ez / np.linalg.norm(ez)
@@ -334,12 +340,13 @@ def line_points(start_mm: Sequence[float], end_mm: Sequence[float], n: int) -> n
 def cavity_volume(solution: Solution, boundary: str, step: int | None = -1) -> float:
     """Volume (mm^3) of the cavity bounded by the surface ``boundary`` and cone caps over its rims.
 
-    Divergence theorem on the closed surface S + caps: ``V = -1/3 [int_S x . n da + sum_k c_k . A_k]``
-    with n the solid's outward normal (it points into the cavity, hence the sign), ``n da = J F^-T N dA``
-    on the deformed surface, and each rim loop k of S closed by the cone from the rim's centroid
-    ``c_k``: on a cone with apex c, ``(x - c) . n = 0``, so the cap adds ``c_k . A_k`` with its vector
-    area ``A_k = -1/2 oint_k x x dx`` (rim oriented by S, curved P2 edges integrated exactly).
-    A planar rim gives the flat cap. ``step=None`` gives the reference configuration.
+    Divergence theorem on the closed surface S + caps:
+    ``V = -1/3 [int_S x . n da + sum_k c_k . A_k]`` with n the solid's outward normal (it points
+    into the cavity, hence the sign), ``n da = J F^-T N dA`` on the deformed surface, and each rim
+    loop k of S closed by the cone from the rim's centroid ``c_k``: on a cone with apex c,
+    ``(x - c) . n = 0``, so the cap adds ``c_k . A_k`` with its vector area
+    ``A_k = -1/2 oint_k x x dx`` (rim oriented by S, curved P2 edges integrated exactly). A planar
+    rim gives the flat cap. ``step=None`` gives the reference configuration.
     """
     return float(cavity_volumes(solution, boundary, [step])[0])
 
@@ -364,7 +371,8 @@ def cavity_volumes(solution: Solution, boundary: str, steps: Sequence[int | None
 
 
 def _enclosed_volume(solution: Solution, facets: np.ndarray, basis, u_nodes: np.ndarray) -> float:
-    """The divergence-theorem volume of :func:`cavity_volume` for nodal displacements ``u_nodes``."""
+    """The divergence-theorem volume of :func:`cavity_volume` for nodal
+    displacements ``u_nodes``."""
     u_q = np.zeros((3,) + basis.dx.shape)
     grad_u = np.zeros(basis.dx.shape + (3, 3))
     for a in range(10):
@@ -417,7 +425,8 @@ def _rim_caps(solution: Solution, facets: np.ndarray, normals: np.ndarray, u_nod
         ),
         directed=False,
     )
-    # oint x x dx over each quadratic edge x(s) = x0 (1-s)(1-2s) + 4 xm s(1-s) + x1 s(2s-1), Gauss 2-point (exact)
+    # oint x x dx over each quadratic edge x(s) = x0 (1-s)(1-2s) + 4 xm s(1-s) + x1 s(2s-1),
+    # Gauss 2-point (exact)
     g = 0.5 + np.array([-0.5, 0.5]) / np.sqrt(3.0)
     x0, xm, x1 = x[rim[:, 0]], x[mid], x[rim[:, 1]]
     twice_area = np.zeros((len(rim), 3))
@@ -475,11 +484,12 @@ def write_hdf5(path: str | Path, solution: Solution, meta: Meta | None = None) -
 
 
 def write_xdmf(path: str | Path, solution: Solution) -> Path:
-    """XDMF + HDF5 time series (ParaView) of displacement, pressure, strain and stress on the 10-node mesh.
+    """XDMF + HDF5 time series (ParaView) of displacement, pressure, strain and stress on
+    the 10-node mesh.
 
-    Point data: ``displacement_mm``, ``pressure_kpa`` (P1, mid-side nodes get the edge average); cell
-    data at element centroids: ``green_lagrange``, ``cauchy_kpa`` (9 components, row-major). The pair of
-    files is written in a temporary folder and moved into place, the ``.xdmf`` last.
+    Point data: ``displacement_mm``, ``pressure_kpa`` (P1, mid-side nodes get the edge average);
+    cell data at element centroids: ``green_lagrange``, ``cauchy_kpa`` (9 components, row-major).
+    The pair of files is written in a temporary folder and moved into place, the ``.xdmf`` last.
     """
     space = solution.space
     final = Path(path).with_suffix(".xdmf")

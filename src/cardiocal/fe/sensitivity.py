@@ -22,8 +22,9 @@ nodal force on the face: the reaction of the prescribed problem) gives u_b = g -
 
     du_b/df = -M^-1 R_b   on the face,      K_ff du_f/df = -K_fb du_b/df   inside,
 
-the linearised response to that change of the prescribed values (:meth:`Problem.dirichlet_response`).
-For the phantom's base compliance c = mu / k, du/dc = (du/df) / mu.
+the linearised response to that change of the prescribed values
+(:meth:`Problem.dirichlet_response`). For the phantom's base compliance c = mu / k,
+du/dc = (du/df) / mu.
 """
 
 from __future__ import annotations
@@ -89,7 +90,9 @@ def sensitivities(
         return Problem(space.mesh, material, bcs, problem.options, problem.source, space=space)
 
     steps = relative_step * np.maximum(np.abs(theta), 1.0)
-    pairs = [(variant(h * e), variant(-h * e), h) for h, e in zip(steps, np.eye(theta.size))]
+    pairs = [
+        (variant(h * e), variant(-h * e), h) for h, e in zip(steps, np.eye(theta.size), strict=True)
+    ]
     free = problem.free
     n_steps = solution.times.size
     du = np.zeros((n_steps, theta.size, space.n_u))

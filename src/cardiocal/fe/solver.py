@@ -68,10 +68,11 @@ class Options:
     max_cutbacks: int = 8
     #: ``pardiso`` (MKL, through pypardiso) or ``scipy`` (SuperLU, the fallback)
     linear_solver: str = "pardiso"
-    #: reuse factorisations as GMRES preconditioners (inexact Newton-Krylov); False: factorise every iteration
+    #: reuse factorisations as GMRES preconditioners (inexact Newton-Krylov); False:
+    #: factorise every iteration
     reuse_factorisation: bool = True
-    #: reuse only from this many unknowns (below, a factorisation costs a few of its solves: measured
-    #: 5x at 14 k dofs, so GMRES with a stale factorisation does not pay)
+    #: reuse only from this many unknowns (below, a factorisation costs a few of its solves:
+    #: measured 5x at 14 k dofs, so GMRES with a stale factorisation does not pay)
     reuse_from_dofs: int = 100_000
     krylov: KrylovSettings = KrylovSettings()
     #: ``None``: exactly incompressible (J = 1 weakly, pressure as Lagrange multiplier); a number
@@ -129,7 +130,8 @@ class IterationRecord:
     residual_p_mm3: float
     step_length: float
     assembly_s: float  # residual + tangent at the iterate
-    solve_s: float  # linear solve: numerical factorisation and/or GMRES (analysis excluded after the first call)
+    #: linear solve: numerical factorisation and/or GMRES (analysis excluded after the first call)
+    solve_s: float
     line_search_s: float  # residual-only evaluations of the trial states
     factorised: bool  # the tangent of this iteration was factorised afresh
     krylov_iterations: int  # GMRES iterations (0: direct solve with a fresh factorisation)
@@ -176,8 +178,9 @@ class Problem:
         source: str | None = None,
         space: MixedSpace | None = None,
     ):
-        """``space``: the discretisation of ``mesh`` of another problem with the same options, reused
-        (problems that differ only in their parameters, e.g. :func:`cardiocal.fe.sensitivities`)."""
+        """``space``: the discretisation of ``mesh`` of another problem with the same options,
+        reused (problems that differ only in their parameters, e.g.
+        :func:`cardiocal.fe.sensitivities`)."""
         self.options = options
         self.material = material
         self.bcs = list(bcs)
@@ -234,8 +237,9 @@ class Problem:
             raise InputError(
                 source,
                 "bcs",
-                "every boundary face has its whole displacement prescribed: the pressure of an exactly "
-                "incompressible body is then undetermined; leave a face free or set bulk_modulus_kpa",
+                "every boundary face has its whole displacement "
+                "prescribed: the pressure of an exactly incompressible "
+                "body is then undetermined; leave a face free or set bulk_modulus_kpa",
             )
         self.free = np.ones(space.n, dtype=bool)
         self.free[self.dirichlet_dofs] = False
@@ -254,8 +258,8 @@ class Problem:
         """The undeformed, stress-free state: ``u = 0`` and the pressure that balances ``P_W(I)``.
 
         With the invariants of C (exact incompressibility) an isotropic law has
-        ``P_W(I) = (2 W_1 + 4 W_2) I`` (``mu I`` for neo-Hookean), balanced by ``p = 2 W_1 + 4 W_2``;
-        with isochoric invariants ``P_W(I) = 0`` and ``p = 0``.
+        ``P_W(I) = (2 W_1 + 4 W_2) I`` (``mu I`` for neo-Hookean), balanced by
+        ``p = 2 W_1 + 4 W_2``; with isochoric invariants ``P_W(I) = 0`` and ``p = 0``.
         """
         x = np.zeros(self.space.n)
         stress, _ = stress_and_tangent(
@@ -265,7 +269,8 @@ class Problem:
         return x
 
     def dirichlet_values(self, t: float) -> np.ndarray:
-        """Prescribed displacement at the Dirichlet dofs (ordered as ``dirichlet_dofs``) at load ``t``."""
+        """Prescribed displacement at the Dirichlet dofs (ordered as ``dirichlet_dofs``)
+        at load ``t``."""
         values = np.zeros(self.space.n_u)
         for bc, nodes, comps, dofs in self._dirichlet:
             values[dofs] = self._nodal_displacement(
@@ -274,7 +279,8 @@ class Problem:
         return values[self.dirichlet_dofs]
 
     def anchor_force(self, t: float) -> np.ndarray:
-        """``int k g.v dA`` (n_u,) of the springs' moving anchors at load ``t`` (zero without any)."""
+        """``int k g.v dA`` (n_u,) of the springs' moving anchors at load ``t``
+        (zero without any)."""
         force = np.zeros(self.space.n_u)
         for bc, nodes, dofs, matrix in self._anchored:
             anchor = np.zeros(self.space.n_u)
@@ -285,8 +291,8 @@ class Problem:
         return force
 
     def _nodal_displacement(self, function, nodes: np.ndarray, t: float, field: str) -> np.ndarray:
-        """``function(X, t)`` (3, n) at the reference positions of ``nodes``; a one-line error if it is
-        not finite or has the wrong shape."""
+        """``function(X, t)`` (3, n) at the reference positions of ``nodes``; a one-line error if it
+        is not finite or has the wrong shape."""
         u = np.asarray(function(self.space.nodes_mm[:, nodes], t), dtype=float)
         if u.shape != (3, nodes.size) or not np.all(np.isfinite(u)):
             raise InputError(
@@ -299,7 +305,8 @@ class Problem:
     def residual_and_tangent(
         self, x: np.ndarray, load: float, tangent: bool = True
     ) -> tuple[np.ndarray, np.ndarray | None, float, sp.csr_matrix | None]:
-        """Residual, upper-triangle tangent data, the body's internal-force norm and the skew tangent.
+        """Residual, upper-triangle tangent data, the body's internal-force norm and
+        the skew tangent.
 
         The residual includes springs (``int k (u - g).v dA``, ``g`` their anchors' displacement)
         and pressures; at Dirichlet dofs it is the support reaction.
@@ -326,7 +333,7 @@ class Problem:
         ]
         skew = None
         if skew_parts:
-            rows, cols, values = (np.concatenate(items) for items in zip(*skew_parts))
+            rows, cols, values = (np.concatenate(items) for items in zip(*skew_parts, strict=True))
             values = np.where(self.free[rows] & self.free[cols], values, 0.0)
             skew = sp.csr_matrix((values, (rows, cols)), shape=(space.n, space.n))
         return residual, data, body_force, skew
@@ -342,7 +349,8 @@ class Problem:
         return self._constrained(data), skew
 
     def _constrained(self, data: np.ndarray) -> sp.csr_matrix:
-        """The upper-triangle tangent ``data`` with the Dirichlet rows and columns made identity (in place)."""
+        """The upper-triangle tangent ``data`` with the Dirichlet rows and columns made
+        identity (in place)."""
         data[self._clear] = 0.0
         data[self._unit] = 1.0
         return self.space.matrix(data)
@@ -361,10 +369,10 @@ class Problem:
     def dirichlet_response(
         self, x: np.ndarray, load: float, change: np.ndarray, linear=None
     ) -> np.ndarray:
-        """The linearised response of the converged state ``x`` to a change of the prescribed values:
-        dx with dx = ``change`` at the Dirichlet dofs and K_ff dx_f = -K_fD change_D (``change``, (n,),
-        is read at the Dirichlet dofs only). ``linear``: a direct factorisation to reuse (its
-        ``factorise``/``solve``), else SuperLU or PARDISO as the options say."""
+        """The linearised response of the converged state ``x`` to a change of the prescribed
+        values: dx with dx = ``change`` at the Dirichlet dofs and K_ff dx_f = -K_fD change_D
+        (``change``, (n,), is read at the Dirichlet dofs only). ``linear``: a direct factorisation
+        to reuse (its ``factorise``/``solve``), else SuperLU or PARDISO as the options say."""
         D = self.dirichlet_dofs
         lifted = np.zeros(self.space.n)
         lifted[D] = change[D]
@@ -381,7 +389,8 @@ class Problem:
                 solver.close()
 
     def dirichlet_boundary_dofs(self, boundary: str) -> np.ndarray:
-        """The prescribed dofs (n_nodes, n_components) of the Dirichlet condition on ``boundary``."""
+        """The prescribed dofs (n_nodes, n_components) of the Dirichlet condition on
+        ``boundary``."""
         for bc, _, _, dofs in self._dirichlet:
             if bc.boundary == boundary:
                 return dofs
@@ -395,7 +404,8 @@ class Problem:
         start: float = 0.0,
         guess: Solution | None = None,
     ) -> Solution:
-        """Solve at each load parameter in ``load_steps`` starting from the undeformed state at ``start``.
+        """Solve at each load parameter in ``load_steps`` starting from the undeformed
+        state at ``start``.
 
         ``guess``: a solution at the same load steps (e.g. of the problem at nearby parameters),
         whose state at each step starts the Newton iterations of that step where its free residual
@@ -457,8 +467,9 @@ class Problem:
                             or increment <= nominal * 0.5**opts.max_cutbacks
                         ):
                             raise ConvergenceError(
-                                f"load step {step} (load {target:g}): no convergence from load {current:g} "
-                                f"after {opts.max_cutbacks} cut-backs (last increment {increment:.3g}): {failure}",
+                                f"load step {step} (load {target:g}): no convergence from "
+                                f"load {current:g} after {opts.max_cutbacks} cut-backs "
+                                f"(last increment {increment:.3g}): {failure}",
                                 failure.element,
                             ) from None
                         increment *= 0.5
@@ -473,7 +484,8 @@ class Problem:
                 previous = target
                 x = history[-1][1]
                 log.info(
-                    "load step %d/%d (load %.4g) converged: relative residual %.2e / %.2e, %d Newton iterations and %d factorisations so far",
+                    "load step %d/%d (load %.4g) converged: relative residual %.2e / %.2e, "
+                    "%d Newton iterations and %d factorisations so far",
                     step + 1,
                     times.size,
                     target,
@@ -654,7 +666,7 @@ class Problem:
             if (part := pressure.add(x[: self.space.n_u], load, scratch_residual, scratch_data))
             is not None
         ]
-        rows, cols, values = (np.concatenate(items) for items in zip(*parts))
+        rows, cols, values = (np.concatenate(items) for items in zip(*parts, strict=True))
         return sp.csr_matrix((values, (rows, cols)), shape=(self.space.n, self.space.n))
 
     def _linear_tolerance(
@@ -696,7 +708,7 @@ def extrapolated(history: list[tuple[float, np.ndarray]], load: float) -> np.nda
         np.prod([(load - tj) / (tk - tj) for j, tj in enumerate(loads) if j != k])
         for k, tk in enumerate(loads)
     ]
-    return sum(w * x for w, (_, x) in zip(weights, history))
+    return sum(w * x for w, (_, x) in zip(weights, history, strict=True))
 
 
 def _norm(vector: np.ndarray) -> float:

@@ -65,7 +65,8 @@ def check_frame_times(series: TaggedSeries, simulated_time_s: np.ndarray) -> Non
         raise InputError(
             series.path,
             "frame_time_s",
-            f"frame time {first:g} s outside the simulated cycle {start:g}-{end:g} s (times in ms?)",
+            f"frame time {first:g} s outside the simulated "
+            f"cycle {start:g}-{end:g} s (times in ms?)",
         )
 
 
@@ -88,7 +89,8 @@ def fe_sector_strain(
             raise InputError(
                 sectors_path,
                 f"sectors.{name}.polygon_mm",
-                f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
+                f"only {kept.sum()} of its {kept.size} pixel centres lie in the FE mesh (at "
+                f"least {MIN_INSIDE_FRACTION:.0%}): a sector of another slice or geometry?",
             )
         per_step, _ = sector_strain_at_steps(solution, points[:, kept], location)
         at_frames = CubicSpline(solution.times, per_step, axis=0)(

@@ -47,7 +47,10 @@ def render_stack(
     zs = origin[2] + spacing[2] * np.arange(nz)
     offsets = np.stack(
         np.meshgrid(
-            *[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(subsamples, spacing)],
+            *[
+                ((np.arange(n) + 0.5) / n - 0.5) * h
+                for n, h in zip(subsamples, spacing, strict=True)
+            ],
             indexing="ij",
         ),
         axis=-1,

@@ -13,13 +13,14 @@ therefore not one linear map (it maps the tags with slope d and offset 1 - d, th
 slope 1), so the normalised correlation metric cannot match the tags and the wall's edges at once:
 on the phantom's series it widens the wall to trade edge misfit for tag misfit, which appears as a
 spurious radial strain E_rr = +0.13 to +0.16 at t = 0.9 s on a *static* wall and turned the
-truth's E_rr = -0.066 at 0.4 s into +0.07 (``tests/imaging/test_bsdir_truth.py``). Mattes mutual information
-(Mattes et al. 2003) assumes only a statistical dependence between the intensities and is the
-default. Linear interpolation of the moving image biases sub-pixel registration (its metric is
-not smooth between pixel centres); the cubic B-spline interpolator reduced the RMSE of the sector
-E_rr against the truth on the phantom's series from 0.054 and 0.028 to 0.018 and 0.012. Optimizer: gradient descent with a line search and parameter scales
-from the physical shift of the control points; L-BFGS-B under Mattes lost a 5 degree rotation at
-full resolution (it stopped on a spurious optimum with the frame unmoved).
+truth's E_rr = -0.066 at 0.4 s into +0.07 (``tests/imaging/test_bsdir_truth.py``). Mattes mutual
+information (Mattes et al. 2003) assumes only a statistical dependence between the intensities and
+is the default. Linear interpolation of the moving image biases sub-pixel registration (its metric
+is not smooth between pixel centres); the cubic B-spline interpolator reduced the RMSE of the sector
+E_rr against the truth on the phantom's series from 0.054 and 0.028 to 0.018 and 0.012. Optimizer:
+gradient descent with a line search and parameter scales from the physical shift of the control
+points; L-BFGS-B under Mattes lost a 5 degree rotation at full resolution (it stopped on a spurious
+optimum with the frame unmoved).
 
 Late in the cycle the tags have faded (d < 0.5 after 0.55 s at T1 = 0.8 s) and the wall is back
 near its reference shape: the metric is flat there, and the sector E_rr of the last frames is
@@ -119,7 +120,10 @@ def register_frame(
 ) -> sitk.BSplineTransform:
     """B-spline transform T with moving(T(X)) ~ fixed(X)."""
     if initial is None:
-        extent_mm = [size * spacing for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing())]
+        extent_mm = [
+            size * spacing
+            for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing(), strict=True)
+        ]
         mesh_size = [max(1, int(round(extent / settings.grid_spacing_mm))) for extent in extent_mm]
         initial = sitk.BSplineTransformInitializer(fixed, mesh_size, 3)
     transform = sitk.BSplineTransform(initial)

@@ -7,7 +7,8 @@ no smoothing through the 2 mm slices (it mixes the water above the base plane in
 whose 4 mm RV free wall then drops below the threshold and the RV cavity opens into the tank), and
 0.7 mm in-plane (a blurred edge's half-maximum moves into convex regions by about sigma^2 kappa / 2
 and rounds the acute horns of the RV crescent: at the default mesh size, 1.4 mm leaves the meshed
-RV cavity 3.5 % small and the LV 1.5 %, 0.7 mm 2.2 % and 0.7 %; Dice 0.993 and 0.996). What a careful user adds:
+RV cavity 3.5 % small and the LV 1.5 %, 0.7 mm 2.2 % and 0.7 %; Dice 0.993 and 0.996). What a
+careful user adds:
 
 * N4 bias-field correction (Tustison et al. 2010, IEEE TMI 29:1310) before the threshold, so that a
   smooth coil inhomogeneity does not move the hydrogel/water boundary;
@@ -80,7 +81,8 @@ class Segmentation:
     def level(self) -> np.ndarray:
         """Signed grey-level function, > 0 in the body: (smoothed - threshold) / contrast, set to
         +-1/2 where the mask disagrees with the threshold (filled holes in, removed objects out),
-        for sub-voxel surface extraction at the threshold (:func:`cardiocal.mesh.surface.body_surface`)."""
+        for sub-voxel surface extraction at the threshold
+        (:func:`cardiocal.mesh.surface.body_surface`)."""
         phi = (self.smoothed.astype(float) - self.threshold) / self.contrast
         inside = self.mask > 0
         phi = np.where(inside & (phi <= 0), 0.5, phi)  # filled holes: gel
@@ -144,7 +146,7 @@ def read_stack(path: str | Path) -> sitk.Image:
     spacing = reader.GetSpacing()
     if min(spacing) <= 0:
         raise InputError(path, "spacing", f"non-positive voxel spacing {spacing}")
-    field_of_view_mm = [n * h for n, h in zip(reader.GetSize(), spacing)]
+    field_of_view_mm = [n * h for n, h in zip(reader.GetSize(), spacing, strict=True)]
     if (
         not (STACK_SPACING_MM[0] <= min(spacing) and max(spacing) <= STACK_SPACING_MM[1])
         or not STACK_FIELD_OF_VIEW_MM[0] <= max(field_of_view_mm) <= STACK_FIELD_OF_VIEW_MM[1]
@@ -152,7 +154,9 @@ def read_stack(path: str | Path) -> sitk.Image:
         raise InputError(
             path,
             "spacing",
-            f"voxel spacing {tuple(round(h, 6) for h in spacing)} mm gives a field of view of {[round(f, 3) for f in field_of_view_mm]} mm: not a heart or phantom stack (spacing in m or um?)",
+            f"voxel spacing {tuple(round(h, 6) for h in spacing)} mm gives a "
+            f"field of view of {[round(f, 3) for f in field_of_view_mm]} mm: "
+            "not a heart or phantom stack (spacing in m or um?)",
         )
     if min(reader.GetSize()) < 2:
         raise InputError(path, "dim", f"empty stack of size {reader.GetSize()}")
@@ -307,8 +311,9 @@ def segment(path: str | Path, params: SegmentationParams) -> Segmentation:
         raise InputError(
             path,
             "segmentation",
-            f"{count} separate bodies, the two largest {largest * voxel_ml:.1f} mL and "
-            f"{sizes[order[1]] * voxel_ml:.1f} mL (more than mesh.segmentation.isolated_max_fraction = "
+            f"{count} separate bodies, the two largest "
+            f"{largest * voxel_ml:.1f} mL and {sizes[order[1]] * voxel_ml:.1f} "
+            "mL (more than mesh.segmentation.isolated_max_fraction = "
             f"{params.isolated_max_fraction} of the largest): expected one phantom",
         )
     removed = [float(sizes[i] * voxel_ml) for i in order[1:]]
@@ -321,7 +326,8 @@ def segment(path: str | Path, params: SegmentationParams) -> Segmentation:
         raise InputError(
             path,
             "mesh.segmentation.expected_cavities",
-            f"the body's top slice has {openings} cavity openings, expected {params.expected_cavities}",
+            f"the body's top slice has {openings} cavity "
+            f"openings, expected {params.expected_cavities}",
         )
     return Segmentation(
         mask=filled.astype(np.uint8),
@@ -336,7 +342,8 @@ def segment(path: str | Path, params: SegmentationParams) -> Segmentation:
 
 
 def _cavity_openings(mask: np.ndarray) -> int:
-    """Number of holes of the body in its top slice (highest z that holds gel): the cavity openings."""
+    """Number of holes of the body in its top slice (highest z that holds gel): the
+    cavity openings."""
     slices = np.flatnonzero(mask.any(axis=(1, 2)))
     top = mask[slices[-1]]
     background, count = ndimage.label(~top)

@@ -31,7 +31,8 @@ def green_strain_2d(displacement_mm: np.ndarray, grid: SliceGrid) -> np.ndarray:
 
 
 def long_axis_cylindrical(strain: np.ndarray, grid: SliceGrid) -> dict[str, np.ndarray]:
-    """E_rr, E_zz, E_rz (..., rows, cols) of a long-axis slice whose c1 = 0 line is the long axis."""
+    """E_rr, E_zz, E_rz (..., rows, cols) of a long-axis slice whose c1 = 0 line is
+    the long axis."""
     c1 = grid.pixel_centres_mm()[..., 0]
     sign = np.where(c1 >= 0, 1.0, -1.0)
     return {"Err": strain[..., 0, 0], "Ezz": strain[..., 1, 1], "Erz": sign * strain[..., 0, 1]}

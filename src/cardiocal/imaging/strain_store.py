@@ -2,11 +2,16 @@
 validating reader.
 
     /time_s                                   frame times of the tagged series (s)
-    /displacement_mm                          (frames, rows, cols, 2) the registration's in-plane displacement
-    /bsdir/<sector>/{Err, Ezz, Erz}           sector means of the registration's Green strain (frames,)
-    /fe/<sector>/{Err, Ezz, Erz}              the same sector means of the FE run's Green strain (frames,)
-    /sectors/<sector>/reference_points_mm     (3, n) phantom coordinates of the sector's reference pixel centres
-    /meta                                     provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
+    /displacement_mm                          (frames, rows, cols, 2) the registration's in-plane
+                                              displacement
+    /bsdir/<sector>/{Err, Ezz, Erz}           sector means of the registration's Green strain
+                                              (frames,)
+    /fe/<sector>/{Err, Ezz, Erz}              the same sector means of the FE run's Green strain
+                                              (frames,)
+    /sectors/<sector>/reference_points_mm     (3, n) phantom coordinates of the sector's reference
+                                              pixel centres
+    /meta                                     provenance (cardiocal.io.Meta) and
+                                              ``layout`` = :data:`LAYOUT`
 
 Frame 0 is the registration's reference: its strain is zero by construction.
 
@@ -85,7 +90,8 @@ def write_strain_comparison(path: str | Path, comparison: Mapping[str, Any], met
 
 
 def read_strain_comparison(path: str | Path) -> dict[str, Any]:
-    """One case's comparison, checked (layout, schema, finite numbers), or one line naming the key."""
+    """One case's comparison, checked (layout, schema, finite numbers), or one line
+    naming the key."""
     document = read_json(path, finite=["rmse", "peak_strain"], layout=COMPARISON_LAYOUT)
     error = schema_error(document, COMPARISON_SCHEMA, path)
     if error is not None:
@@ -95,7 +101,8 @@ def read_strain_comparison(path: str | Path) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class SectorStrains:
-    """One case's sector strains: the registration's, the FE run's, and the sectors' material points."""
+    """One case's sector strains: the registration's, the FE run's, and the sectors'
+    material points."""
 
     time_s: np.ndarray
     #: sector -> component (:data:`cardiocal.imaging.bsdir.COMPONENTS`) -> (frames,)

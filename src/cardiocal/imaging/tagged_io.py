@@ -86,7 +86,8 @@ def read_tagged_series(path: str | Path) -> TaggedSeries:
             raise InputError(
                 path,
                 "frames",
-                f"expected (time, rows, cols), got {frames_ds.ndim} dimensions (frames of different shapes cannot be stacked)",
+                f"expected (time, rows, cols), got {frames_ds.ndim} "
+                "dimensions (frames of different shapes cannot be stacked)",
             )
         frames = frames_ds[()].astype(np.float64)
         times = handle["frame_time_s"][()].astype(float)
@@ -101,7 +102,8 @@ def read_tagged_series(path: str | Path) -> TaggedSeries:
         raise InputError(
             path,
             "slice_axes",
-            f"the two in-plane axes must be orthonormal, got lengths {np.sqrt(np.diag(gram)).round(6).tolist()} and dot product {gram[0, 1]:.3g}",
+            "the two in-plane axes must be orthonormal, got lengths "
+            f"{np.sqrt(np.diag(gram)).round(6).tolist()} and dot product {gram[0, 1]:.3g}",
         )
     if times.shape != (frames.shape[0],):
         raise InputError(path, "frame_time_s", f"{times.size} times for {frames.shape[0]} frames")
@@ -116,7 +118,8 @@ def read_tagged_series(path: str | Path) -> TaggedSeries:
 
 
 def read_sectors(path: str | Path, grid: SliceGrid) -> dict[str, np.ndarray]:
-    """Sector masks (rows, cols) on ``grid``; a sector must lie inside the image and cover pixels."""
+    """Sector masks (rows, cols) on ``grid``; a sector must lie inside the image and
+    cover pixels."""
     document = read_yaml(path, SECTORS_SCHEMA)
     rows, cols = grid.shape
     low = np.array(grid.origin_mm) - 0.5 * np.array([grid.spacing_mm[1], grid.spacing_mm[0]])
@@ -128,7 +131,8 @@ def read_sectors(path: str | Path, grid: SliceGrid) -> dict[str, np.ndarray]:
             raise InputError(
                 path,
                 f"sectors.{name}.polygon_mm",
-                f"sector outside the image ({low.round(1).tolist()} to {high.round(1).tolist()} mm)",
+                "sector outside the image "
+                f"({low.round(1).tolist()} to {high.round(1).tolist()} mm)",
             )
         mask = polygon_mask(grid, polygon)
         if not mask.any():

@@ -59,7 +59,8 @@ def write_staged(
             raise InputError(
                 foreign[0],
                 None,
-                f"not written by {command}, or edited since{more}; nothing was written (--force replaces it)",
+                f"not written by {command}, or edited since{more}; "
+                "nothing was written (--force replaces it)",
             )
         done = []
         for path, target in planned:

@@ -1,4 +1,5 @@
-"""Logging for workflow scripts: everything a rule's script logs or prints to stderr goes to its log.
+"""Logging for workflow scripts: everything a rule's script logs or prints to stderr
+goes to its log.
 
 A :class:`~cardiocal.errors.CardiocalError` that ends the script (bad input, a solver that did not
 converge) prints its one line, ``cardiocal: <file>: <field>: <problem>``, to the console as well as
@@ -35,7 +36,10 @@ def log_to(log_path: str) -> logging.Logger:
             line = f"cardiocal: {error}"
         else:
             traceback.print_exception(kind, error, trace, file=handle)
-            line = f"cardiocal: unexpected {kind.__name__}: {' '.join(str(error).split())} (traceback in {log_path})"
+            line = (
+                f"cardiocal: unexpected {kind.__name__}: "
+                f"{' '.join(str(error).split())} (traceback in {log_path})"
+            )
         for stream in (handle, console):
             print(line, file=stream, flush=True)
 

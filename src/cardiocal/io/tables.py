@@ -53,7 +53,8 @@ def read_csv_columns(
             raise InputError(
                 path,
                 None,
-                f"line {index + 2}: {len(header) + len(row[_SURPLUS])} fields, the header has {len(header)}",
+                f"line {index + 2}: "
+                f"{len(header) + len(row[_SURPLUS])} fields, the header has {len(header)}",
             )
     columns: dict[str, np.ndarray] = {}
     for name in text:
@@ -103,8 +104,8 @@ def _wrong_layout(path: Path, found: Any, layout: str) -> InputError:
 
 
 def open_hdf5(path: str | Path, layout: str | None = None) -> h5py.File:
-    """``path`` opened for reading as HDF5, or one line: a folder, not found, not a readable HDF5 file, or
-    (if ``layout`` is given) a file whose ``/meta`` names another store or version of it
+    """``path`` opened for reading as HDF5, or one line: a folder, not found, not a readable HDF5
+    file, or (if ``layout`` is given) a file whose ``/meta`` names another store or version of it
     (:func:`cardiocal.io.atomic_hdf5`)."""
     path = require_file(path)
     try:
@@ -143,7 +144,8 @@ def read_dataset(
         raise InputError(path, where, f"units {found!r}, expected {units!r}")
     data = handle[name][()]
     if shape is not None and (
-        data.ndim != len(shape) or any(s not in (-1, d) for s, d in zip(shape, data.shape))
+        data.ndim != len(shape)
+        or any(s not in (-1, d) for s, d in zip(shape, data.shape, strict=True))
     ):
         raise InputError(path, where, f"shape {data.shape}, expected {tuple(shape)}")
     if finite and np.issubdtype(data.dtype, np.floating) and not np.all(np.isfinite(data)):
@@ -152,7 +154,8 @@ def read_dataset(
 
 
 def _utf8_text(path: Path) -> str:
-    """The text of a file that must be UTF-8 (a byte-order mark is dropped), or one line saying why not."""
+    """The text of a file that must be UTF-8 (a byte-order mark is dropped), or one line
+    saying why not."""
     data = require_file(path).read_bytes()
     try:
         return data.decode("utf-8-sig")
@@ -160,7 +163,8 @@ def _utf8_text(path: Path) -> str:
         raise InputError(
             path,
             None,
-            f"not UTF-8 text (byte {data[error.start]:#04x} at offset {error.start}); save it as UTF-8",
+            f"not UTF-8 text (byte {data[error.start]:#04x} at "
+            f"offset {error.start}); save it as UTF-8",
         ) from None
 
 
@@ -182,7 +186,8 @@ def require_non_decreasing(
         raise InputError(
             path,
             field,
-            f"not {word}: {values[i]:g} then {values[i + 1]:g} at lines {first_line + i}-{first_line + i + 1}",
+            f"not {word}: {values[i]:g} then {values[i + 1]:g} at "
+            f"lines {first_line + i}-{first_line + i + 1}",
         )
 
 

@@ -1,4 +1,5 @@
-"""Segmented body -> smooth surface -> tagged 10-node tetrahedral mesh (gmsh), import, volumes, quality.
+"""Segmented body -> smooth surface -> tagged 10-node tetrahedral mesh (gmsh), import,
+volumes, quality.
 
 Entry points: :func:`build_mesh` (segmentation to :class:`PhantomMesh`), :func:`import_mesh` (a
 user's mesh through meshio), :func:`load_phantom_mesh` (``results/mesh/phantom.h5`` as skfem

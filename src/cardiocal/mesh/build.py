@@ -50,7 +50,8 @@ def build_mesh(
     expected, got = surface.enclosed_volume_ml(), tagged.volumes_ml()["solid"]
     if abs(got / expected - 1.0) > settings.max_volume_change:
         raise ConvergenceError(
-            f"mesh volume {got:.2f} mL differs from the surface's {expected:.2f} mL by more than "
-            f"{100 * settings.max_volume_change:.1f} %: element_size_mm {settings.element_size_mm} is too coarse for the geometry"
+            f"mesh volume {got:.2f} mL differs from the surface's "
+            f"{expected:.2f} mL by more than {100 * settings.max_volume_change:.1f} "
+            f"%: element_size_mm {settings.element_size_mm} is too coarse for the geometry"
         )
     return tagged

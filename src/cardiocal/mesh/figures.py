@@ -43,7 +43,7 @@ def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
         )
     ends: dict[int, list[np.ndarray]] = {}
     for index, xy in segments:
-        for k, p in zip(index.tolist(), xy):
+        for k, p in zip(index.tolist(), xy, strict=True):
             ends.setdefault(k, []).append(p)
     return np.array([v[:2] for v in ends.values() if len(v) >= 2]).reshape(-1, 2, 2)
 
@@ -74,7 +74,7 @@ def plot_segmentation_slices(
         origin[1] + spacing[1] * (array.shape[1] - 0.5),
     ]
     fig, axes = plt.subplots(2, (slices + 1) // 2, figsize=(3.2 * ((slices + 1) // 2), 7.5))
-    for ax, k in zip(axes.flat, picks):
+    for ax, k in zip(axes.flat, picks, strict=False):
         ax.imshow(array[k], cmap="gray", origin="lower", extent=extent)
         if mask is not None:
             for contour in measure.find_contours(mask[k].astype(float), 0.5):
@@ -95,14 +95,16 @@ def plot_segmentation_slices(
         ax.set_ylabel("y (mm)", fontsize=8)
         ax.tick_params(labelsize=7)
     fig.suptitle(
-        "MRI short-axis slices: segmentation (yellow, dashed) and meshed boundary (red epi, blue LV endo, green RV endo)"
+        "MRI short-axis slices: segmentation (yellow, "
+        "dashed) and meshed boundary (red epi, blue LV endo, green RV endo)"
     )
     fig.tight_layout()
     _save(fig, out)
 
 
 def plot_mesh_tags(mesh_path: str | Path, out: str | Path) -> None:
-    """3D views of the boundary facets coloured by tag: from above, from below, the endocardia alone."""
+    """3D views of the boundary facets coloured by tag: from above, from below, the
+    endocardia alone."""
     mesh = PhantomMesh.read_h5(mesh_path)
     fig = plt.figure(figsize=(18, 6))
     views = (

@@ -21,7 +21,8 @@ from skfem.refdom import RefTri
 
 
 def _p2_triangle(xi: np.ndarray, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Shape functions of ``triangle6`` (corners, then edges (0,1), (1,2), (2,0)) and derivatives."""
+    """Shape functions of ``triangle6`` (corners, then edges (0,1), (1,2), (2,0))
+    and derivatives."""
     l0 = 1.0 - xi - eta
     n = np.array(
         [
@@ -50,7 +51,8 @@ def flux_of_position(points: np.ndarray, facets6: np.ndarray) -> float:
 
 
 def cap_flux(points: np.ndarray, loop: np.ndarray) -> float:
-    """(1/3) * integral of x . n over the planar cap bounded by ``loop`` (counter-clockwise from +z)."""
+    """(1/3) * integral of x . n over the planar cap bounded by ``loop``
+    (counter-clockwise from +z)."""
     ring = points[loop]
     centre = ring.mean(axis=0)
     a, b = ring, np.roll(ring, -1, axis=0)
@@ -60,7 +62,8 @@ def cap_flux(points: np.ndarray, loop: np.ndarray) -> float:
 
 
 def cavity_volume_ml(points: np.ndarray, endo6: np.ndarray, loop: np.ndarray) -> float:
-    """Volume (mL) enclosed by an endocardium (facets oriented out of the solid) and its base cap."""
+    """Volume (mL) enclosed by an endocardium (facets oriented out of the solid) and
+    its base cap."""
     return (cap_flux(points, loop) - flux_of_position(points, endo6)) / 1000.0
 
 

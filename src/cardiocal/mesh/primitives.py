@@ -22,7 +22,8 @@ from skfem import MeshTet2
 
 from cardiocal.errors import InputError
 
-# gmsh 10-node tetrahedron: edge nodes (01, 12, 20, 30, 32, 31); scikit-fem / VTK: (01, 12, 02, 03, 13, 23)
+# gmsh 10-node tetrahedron: edge nodes (01, 12, 20, 30, 32, 31);
+# scikit-fem / VTK: (01, 12, 02, 03, 13, 23)
 _GMSH_TET10_TO_SKFEM = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
 _TET10 = 11
 _TRIANGLE6 = 9
@@ -65,7 +66,8 @@ def thick_tube(
 
 
 def beam(lx_mm: float, ly_mm: float, lz_mm: float, h_mm: float) -> MeshTet2:
-    """Rectangular box ``[0, lx] x [0, ly] x [0, lz]`` (straight-sided, P2 nodes at edge midpoints)."""
+    """Rectangular box ``[0, lx] x [0, ly] x [0, lz]`` (straight-sided, P2 nodes at
+    edge midpoints)."""
     _require_positive(lx_mm=lx_mm, ly_mm=ly_mm, lz_mm=lz_mm, h_mm=h_mm)
 
     def build() -> dict[str, list[int]]:
@@ -105,7 +107,8 @@ def _classify_faces(
         elif inner_radius_mm is None:
             name = "lateral"
         else:
-            # centre of mass of a full cylindrical surface lies on the axis; use a point on it instead
+            # centre of mass of a full cylindrical surface lies on the axis; use a
+            # point on it instead
             point = gmsh.model.getValue(2, tag, [0.0, 0.0])
             radius = float(np.hypot(point[0], point[1]))
             name = (

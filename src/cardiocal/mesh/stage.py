@@ -29,7 +29,8 @@ def run_segment_mri(
     section: dict,
     provenance: dict,
 ) -> dict[str, Any]:
-    """Segment ``stack``; write the mask (uint8), the grey-level function (float32) and a JSON summary."""
+    """Segment ``stack``; write the mask (uint8), the grey-level function (float32) and a
+    JSON summary."""
     result = segment(stack, SegmentationParams.from_config(section))
     level = sitk.GetImageFromArray(result.level().astype(np.float32))
     level.CopyInformation(result.reference)

@@ -5,7 +5,8 @@
     /nodes_mm             (N, 3)  node coordinates, mm
     /tetra10              (E, 10) connectivity, meshio/VTK order (see cardiocal.mesh.tags)
     /boundaries/<tag>     (F, 6)  triangle6 facets, normal out of the solid; tags in TAGS
-    /caps/<lv|rv>_loop    (2n,)   cavity opening on the base plane: corner, edge node, ... (CCW from +z)
+    /caps/<lv|rv>_loop    (2n,)   cavity opening on the base plane: corner, edge node, ...
+                                  (CCW from +z)
     attrs base_z_mm, apex_z_mm, source
     /meta                 provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
@@ -51,7 +52,8 @@ class PhantomMesh:
     def tagged(
         cls, mesh: meshio.Mesh, base_z_mm: float, apex_z_mm: float, source: str = "segmentation"
     ) -> PhantomMesh:
-        """Tag the boundary of a ``tetra10`` mesh from the geometry (:func:`cardiocal.mesh.tags.classify`)."""
+        """Tag the boundary of a ``tetra10`` mesh from the geometry
+        (:func:`cardiocal.mesh.tags.classify`)."""
         points = np.asarray(mesh.points, float)[:, :3]
         tetra10 = np.asarray(mesh.cells_dict["tetra10"], np.int64)
         boundaries = classify(points, tetra10, base_z_mm, apex_z_mm, source)
@@ -74,7 +76,8 @@ class PhantomMesh:
         return out
 
     def to_meshio(self) -> meshio.Mesh:
-        """Tetra10 + one triangle6 block per tag, with ``tag`` cell data (0 volume, 1..5 = TAGS) and cell sets."""
+        """Tetra10 + one triangle6 block per tag, with ``tag`` cell data (0 volume, 1..5 = TAGS)
+        and cell sets."""
         cells = [("tetra10", self.tetra10)] + [("triangle6", self.boundaries[t]) for t in TAGS]
         codes = [np.zeros(len(self.tetra10), np.int32)] + [
             np.full(len(self.boundaries[t]), i + 1, np.int32) for i, t in enumerate(TAGS)
@@ -179,7 +182,8 @@ def import_mesh(
             raise InputError(
                 path,
                 f"tags.{tag}",
-                f"no facet set named {name!r} (file has: {', '.join(sorted(facet_sets)) or 'none'})",
+                f"no facet set named {name!r} "
+                f"(file has: {', '.join(sorted(facet_sets)) or 'none'})",
             )
         corners = np.sort(facet_sets[name], axis=1)
         index = [lookup.get(tuple(c)) for c in corners.tolist()]

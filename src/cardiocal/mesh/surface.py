@@ -11,9 +11,9 @@ slices; intersecting it with the two half-spaces gives the level set
     phi(x) = min(g_sigma(x),  s (z_base - z),  s (z - z_apex)),
 
 whose zero set is extracted by marching cubes (Lewiner et al. 2003, scikit-image) on a grid of
-about ``grid_mm`` whose nodes avoid the two planes. Marching cubes bevels the sharp rims by up to half a grid
-cell; vertices within half a cell of a plane are therefore moved onto it, which restores flat
-faces meeting the walls at sharp edges (needed to split the surface into tagged patches).
+about ``grid_mm`` whose nodes avoid the two planes. Marching cubes bevels the sharp rims by up to
+half a grid cell; vertices within half a cell of a plane are therefore moved onto it, which restores
+flat faces meeting the walls at sharp edges (needed to split the surface into tagged patches).
 """
 
 from __future__ import annotations
@@ -50,7 +50,8 @@ def body_surface(
     grid_mm: float,
     source: str = "segmentation",
 ) -> Surface:
-    """Zero surface of the signed ``level`` (z, y, x; > 0 in the body) on the grid of ``reference``."""
+    """Zero surface of the signed ``level`` (z, y, x; > 0 in the body) on the grid of
+    ``reference``."""
     mask = level > 0
     direction = np.asarray(reference.GetDirection()).reshape(3, 3)
     if not np.allclose(direction, np.eye(3), atol=1e-6):
@@ -91,7 +92,7 @@ def body_surface(
     hz = (base_z - apex_z) / layers  # nodes at base + hz/2 - j hz: never on either plane
     gz = base_z + hz / 2 - hz * np.arange(layers + 2)[::-1]
     zz, yy, xx = np.meshgrid(gz, gy, gx, indexing="ij")
-    index = [(c - f) / h for c, f, h in zip((zz, yy, xx), first[::-1], spacing[::-1])]
+    index = [(c - f) / h for c, f, h in zip((zz, yy, xx), first[::-1], spacing[::-1], strict=True)]
     lateral = ndimage.map_coordinates(smooth, index, order=1, mode="nearest")
     slope = 1.0 / (2.5 * max(sigma_mm, grid_mm))
     phi = np.minimum(lateral, np.minimum(slope * (base_z - zz), slope * (zz - apex_z)))

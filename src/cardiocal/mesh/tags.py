@@ -81,7 +81,8 @@ def classify(
         raise InputError(
             source,
             "base/apex",
-            f"no boundary facet on the plane z = {base_z_mm if not on_base.any() else apex_z_mm} mm",
+            "no boundary facet on the "
+            f"plane z = {base_z_mm if not on_base.any() else apex_z_mm} mm",
         )
     rest = faces[~on_base & ~on_apex]
     labels = _edge_components(rest)
@@ -90,7 +91,8 @@ def classify(
         raise InputError(
             source,
             "surfaces",
-            f"{count} wall surfaces between the base and apex planes, expected 3 (epicardium, LV and RV endocardium)",
+            f"{count} wall surfaces between the base and apex planes, "
+            "expected 3 (epicardium, LV and RV endocardium)",
         )
     apex_nodes = np.unique(faces[on_apex][:, :3])
     touches_apex = [np.isin(rest[labels == k][:, :3], apex_nodes).any() for k in range(3)]
@@ -124,7 +126,7 @@ def cap_loop(
     directed = {}
     for i in range(3):
         a, b, m = endo[:, i], endo[:, (i + 1) % 3], endo[:, 3 + i]
-        for u, v, w in zip(a.tolist(), b.tolist(), m.tolist()):
+        for u, v, w in zip(a.tolist(), b.tolist(), m.tolist(), strict=True):
             directed[(u, v)] = w
     free = {(u, v): w for (u, v), w in directed.items() if (v, u) not in directed}
     if not free:

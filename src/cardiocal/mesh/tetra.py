@@ -9,9 +9,9 @@ the reparametrised surfaces (curved faces: straight-sided elements inscribed in 
 cavities lose about 2 % of the cavity volumes at the default size). Where curving inverts an
 element (a few at the sharp RV cavity tip) or nearly folds it (its smallest det(dx/dxi) below
 ``min_jacobian_ratio`` of the straight element's, :func:`jacobian_ratio`), its edge nodes are
-moved back to the edge midpoints until every element passes. The result is read back through meshio, which converts gmsh's
-10-node ordering to meshio's (VTK's) ordering: corners 0-3, then edge nodes (0,1), (1,2), (0,2),
-(0,3), (1,3), (2,3).
+moved back to the edge midpoints until every element passes. The result is read back through meshio,
+which converts gmsh's 10-node ordering to meshio's (VTK's) ordering: corners 0-3, then edge nodes
+(0,1), (1,2), (0,2), (0,3), (1,3), (2,3).
 """
 
 from __future__ import annotations
@@ -156,5 +156,6 @@ def straighten_distorted(
             t = tets[bad]
             points[t[:, 4 + k]] = 0.5 * (points[t[:, i]] + points[t[:, j]])
     raise ConvergenceError(
-        f"{bad.size} tetrahedra keep a Jacobian ratio <= {min_ratio} after straightening their edges"
+        f"{bad.size} tetrahedra keep a Jacobian "
+        f"ratio <= {min_ratio} after straightening their edges"
     )

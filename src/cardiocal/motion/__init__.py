@@ -1,8 +1,8 @@
 """Apex-plane motion from camera marker tracks (Zhu 2014, section 3, eq. 1, Figs 3-4).
 
-Pipeline: ``read_cameras`` -> ``read_marker_tracks`` -> ``fit_apex_motion`` -> ``write_apex_motion``;
-later stages read the result with ``read_apex_motion`` and move the apex plane with
-``apex_plane_displacement``.
+Pipeline: ``read_cameras`` -> ``read_marker_tracks`` -> ``fit_apex_motion`` ->
+``write_apex_motion``; later stages read the result with ``read_apex_motion`` and move the apex
+plane with ``apex_plane_displacement``.
 """
 
 from cardiocal.motion.apex import (

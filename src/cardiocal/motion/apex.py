@@ -128,7 +128,8 @@ def require_grid_resolves_cycle(
         raise InputError(
             source,
             "motion.grid_step_s",
-            f"{grid_step_s:g} s resolves the {cycle_period_s:g} s cycle in fewer than {MIN_GRID_STEPS} steps",
+            f"{grid_step_s:g} s resolves the {cycle_period_s:g} s "
+            f"cycle in fewer than {MIN_GRID_STEPS} steps",
         )
 
 
@@ -156,8 +157,9 @@ def theta_observations(
         raise InputError(
             rig.path,
             "apex_plane",
-            f"marker {marker} lies {np.median(np.hypot(dx, dy)):.3g} mm from the apex-plane centre in the cameras' x-y, the rim is at "
-            f"radius_mm = {rig.apex_plane.radius_mm:g}: a camera scale, origin or the centre in another unit?",
+            f"marker {marker} lies {np.median(np.hypot(dx, dy)):.3g} mm from the "
+            "apex-plane centre in the cameras' x-y, the rim is at radius_mm = "
+            f"{rig.apex_plane.radius_mm:g}: a camera scale, origin or the centre in another unit?",
         )
     robust_sd = MAD_TO_SD * np.median(np.abs(radial_error - np.median(radial_error)))
     on_rim = np.abs(radial_error - np.median(radial_error)) <= settings.outlier_threshold_sd * max(
@@ -205,7 +207,8 @@ def fit_apex_motion(
         raise InputError(
             tracks.path,
             "time_s",
-            f"the apex marker's frames span {first:g}-{last:g} s, the cycle is {cycle_period_s:g} s (motion.cycle_period_s; times in ms?)",
+            f"the apex marker's frames span {first:g}-{last:g} s, the "
+            f"cycle is {cycle_period_s:g} s (motion.cycle_period_s; times in ms?)",
         )
     w_raw = z_obs.position_mm - rig.apex_plane.centre_mm[2]
     at_rest = np.abs(
@@ -215,7 +218,8 @@ def fit_apex_motion(
         raise InputError(
             rig.path,
             "apex_plane",
-            f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth along z: a camera scale, origin or the centre in another unit?",
+            f"at rest the apex marker is {at_rest:.3g} mm from the apex plane's depth "
+            "along z: a camera scale, origin or the centre in another unit?",
         )
     w_signal = FittedSignal.fitted(
         z_obs.time_s, w_raw, z_obs.camera, np.ones(w_raw.size, dtype=bool), settings

@@ -81,7 +81,8 @@ class Camera:
         return (self.image_x_axis, self.image_y_axis)[image_axis][1]
 
     def pixels_to_mm(self, pixels: np.ndarray, image_axis: int) -> np.ndarray:
-        """Phantom coordinate (mm) along the axis shown by ``image_axis``, from pixel coordinates."""
+        """Phantom coordinate (mm) along the axis shown by ``image_axis``, from
+        pixel coordinates."""
         signed = (self.image_x_axis, self.image_y_axis)[image_axis]
         sign = 1.0 if signed[0] == "+" else -1.0
         return (
@@ -91,7 +92,8 @@ class Camera:
         )
 
     def mm_to_pixels(self, position_mm: np.ndarray) -> np.ndarray:
-        """Project phantom positions (..., 3) in mm to pixel coordinates (..., 2) (the inverse map)."""
+        """Project phantom positions (..., 3) in mm to pixel coordinates (..., 2)
+        (the inverse map)."""
         position_mm = np.asarray(position_mm, dtype=float)
         pixels = []
         for image_axis, signed in enumerate((self.image_x_axis, self.image_y_axis)):

@@ -54,7 +54,8 @@ class RobustSplineFit:
 def _merge_repeated(
     t: np.ndarray, y: np.ndarray, w: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sum weights and take weighted means of points sharing one abscissa; drop zero-weight times."""
+    """Sum weights and take weighted means of points sharing one abscissa; drop
+    zero-weight times."""
     unique_t, index = np.unique(t, return_inverse=True)
     weight_sum = np.bincount(index, weights=w, minlength=unique_t.size)
     weighted_y = np.bincount(index, weights=w * y, minlength=unique_t.size)

@@ -15,7 +15,8 @@ from cardiocal.motion.tracks import read_marker_tracks
 
 
 def check_motion_settings(config: Mapping[str, Any], source: str | None = None) -> None:
-    """Before any job: the motion's grid resolves the cycle (:func:`cardiocal.motion.apex.require_grid_resolves_cycle`)."""
+    """Before any job: the motion's grid resolves the cycle
+    (:func:`cardiocal.motion.apex.require_grid_resolves_cycle`)."""
     require_grid_resolves_cycle(
         config["motion"]["cycle_period_s"], config["motion"]["grid_step_s"], source
     )

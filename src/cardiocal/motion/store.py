@@ -49,7 +49,8 @@ class ApexMotionTable:
 
     @classmethod
     def from_motion(cls, motion: ApexMotion) -> ApexMotionTable:
-        """The grid of a fitted motion without its raw data: what :func:`read_apex_motion` returns for it."""
+        """The grid of a fitted motion without its raw data: what :func:`read_apex_motion`
+        returns for it."""
         return cls(  # type: ignore[misc]  # five grid datasets first
             *(getattr(motion, name) for name in GRID_DATASETS),
             centre_mm=motion.centre_mm,
@@ -76,7 +77,8 @@ class CameraPoints:
 
 @dataclass(frozen=True)
 class ApexMotionFit:
-    """The fitted grid with the camera points behind each signal (``points["w"]``, ``["theta"]``)."""
+    """The fitted grid with the camera points behind each signal (``points["w"]``,
+    ``["theta"]``)."""
 
     table: ApexMotionTable
     points: dict[str, CameraPoints]

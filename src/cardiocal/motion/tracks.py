@@ -52,7 +52,8 @@ def read_marker_tracks(path: str | Path, rig: CameraRig) -> MarkerTracks:
         raise InputError(
             path,
             "camera",
-            f"unknown camera {unknown[0]!r} at line {row} (cameras file has: {', '.join(rig.cameras)})",
+            f"unknown camera {unknown[0]!r} at line {row} "
+            f"(cameras file has: {', '.join(rig.cameras)})",
         )
     marker = columns["marker"]
     if np.any(marker != np.round(marker)) or np.any(marker < 1):
@@ -69,7 +70,8 @@ def read_marker_tracks(path: str | Path, rig: CameraRig) -> MarkerTracks:
                 raise InputError(
                     path,
                     "time_s",
-                    f"time does not increase for camera {camera!r}, marker {marker_id} at line {bad}",
+                    "time does not increase for camera "
+                    f"{camera!r}, marker {marker_id} at line {bad}",
                 )
     return MarkerTracks(
         path, time_s, columns["camera"].astype(str), marker, columns["x_px"], columns["y_px"]
@@ -79,7 +81,8 @@ def read_marker_tracks(path: str | Path, rig: CameraRig) -> MarkerTracks:
 def axis_observations(
     tracks: MarkerTracks, rig: CameraRig, marker: int, axis: str, cameras: list[str] | None = None
 ) -> AxisObservations:
-    """Phantom coordinate ``axis`` (mm) of ``marker`` from every camera that shows it, time-sorted."""
+    """Phantom coordinate ``axis`` (mm) of ``marker`` from every camera that shows
+    it, time-sorted."""
     if axis not in AXES:
         raise ValueError(f"axis must be one of {AXES}")
     times, values, names = [], [], []

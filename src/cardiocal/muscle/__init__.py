@@ -1,5 +1,5 @@
-"""The muscle law of Caruel et al. 2013 (section 1): cross-bridge moments, load-dependent relaxation,
-Hill-Maxwell series element and passive laws, as composable dataclasses."""
+"""The muscle law of Caruel et al. 2013 (section 1): cross-bridge moments, load-dependent
+relaxation, Hill-Maxwell series element and passive laws, as composable dataclasses."""
 
 from cardiocal.muscle.batch import get_parameter, take, with_parameters
 from cardiocal.muscle.config import law_from_config, law_to_config

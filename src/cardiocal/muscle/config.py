@@ -1,4 +1,5 @@
-"""Build a :class:`~cardiocal.muscle.laws.MuscleLaw` from a config mapping (units in the key names)."""
+"""Build a :class:`~cardiocal.muscle.laws.MuscleLaw` from a config mapping (units in
+the key names)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,8 @@ from cardiocal.errors import InputError
 
 @dataclass(frozen=True)
 class PiecewiseLinear:
-    """y(x) linear between knots ``(strain[k], value[..., k])``, constant outside ``[strain[0], strain[-1]]``.
+    """y(x) linear between knots ``(strain[k], value[..., k])``, constant outside
+    ``[strain[0], strain[-1]]``.
 
     ``value`` has shape ``(K,)`` (one curve) or ``(B, K)`` (one curve per batch member).
     """
@@ -40,7 +41,8 @@ class PiecewiseLinear:
     def from_config(
         cls, section: Mapping[str, Any], source: str | Path | None, field: str
     ) -> PiecewiseLinear:
-        """Build from ``{strain: [...], value: [...]}``; bad knots raise a one-line :class:`InputError`."""
+        """Build from ``{strain: [...], value: [...]}``; bad knots raise a one-line
+        :class:`InputError`."""
         try:
             return cls(
                 tuple(float(s) for s in section["strain"]),
@@ -52,7 +54,8 @@ class PiecewiseLinear:
             ) from None
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Value and slope at ``x`` of shape ``(B, M)`` (or broadcastable with the batch of ``value``)."""
+        """Value and slope at ``x`` of shape ``(B, M)`` (or broadcastable with the batch
+        of ``value``)."""
         knots = np.asarray(self.strain)
         x = np.asarray(x, dtype=float)
         index = np.minimum(np.maximum(np.searchsorted(knots, x) - 1, 0), knots.size - 2)

@@ -1,4 +1,4 @@
-"""Nested extensions of the muscle law and of the measurement (issue 9, fibre candidates).
+"""Nested extensions of the muscle law and of the measurement (the fibre family's candidates).
 
 Each extension is a new object with the methods of the component it replaces (the solver never
 branches on a type), with one parameter whose zero value gives back the baseline of
@@ -81,11 +81,13 @@ class LengthDependentActivation(TwitchActivation):
 
 @dataclass(frozen=True)
 class NonlinearSeriesElement(SeriesElement):
-    """Strain-stiffening series element: W_s = Es (e_s^2 / 2 + stiffening e_s^3 / 3), e_s = (e - ec)/(1 + 2ec),
+    """Strain-stiffening series element: W_s = Es (e_s^2 / 2 + stiffening e_s^3 / 3),
+    e_s = (e - ec)/(1 + 2ec),
 
-    i.e. a tangent modulus Es (1 + 2 stiffening e_s) instead of the constant Es of Caruel 2013 eq. (4).
-    With dW_s/de_s = Es e_s (1 + stiffening e_s) the stress of eq. (4) becomes
-    S = Es (e - ec)(1 + 2e)/(1 + 2ec)^3 (1 + stiffening e_s) (derivation as in :class:`SeriesElement`).
+    i.e. a tangent modulus Es (1 + 2 stiffening e_s) instead of the constant Es of Caruel 2013
+    eq. (4). With dW_s/de_s = Es e_s (1 + stiffening e_s) the stress of eq. (4) becomes
+    S = Es (e - ec)(1 + 2e)/(1 + 2ec)^3 (1 + stiffening e_s) (derivation as in
+    :class:`SeriesElement`).
     """
 
     stiffening: Any = 0.0

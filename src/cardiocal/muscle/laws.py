@@ -153,7 +153,8 @@ class SeriesElement:
     tau_c + mu dec/dt = S(e, ec) = Es (e - ec)(1 + 2e) / (1 + 2ec)^3.
 
     S = -dW_s/dec for the series energy W_s = (Es/2) e_s^2 with e_s = (e - ec)/(1 + 2ec); the
-    fibre stress is sigma_1D = dW_s/de = S (1 + 2ec)/(1 + 2e) = Es (e - ec)/(1 + 2ec)^2 (eqs. 6, 15).
+    fibre stress is sigma_1D = dW_s/de = S (1 + 2ec)/(1 + 2e) = Es (e - ec)/(1 + 2ec)^2
+    (eqs. 6, 15).
     """
 
     Es_pa: Any
@@ -222,13 +223,15 @@ class NeoHookeanPassive:
 class ReducedKinematics:
     """Incompressible kinematics reduced to one stretch measure C (Caruel 2013 sections 2.1-2.2).
 
-    ``uniaxial`` (1D fibre): C = diag(C, C^-1/2, C^-1/2), J1 = C + 2C^-1/2, J2 = 2C^1/2 + C^-1, J4 = C.
+    ``uniaxial`` (1D fibre): C = diag(C, C^-1/2, C^-1/2), J1 = C + 2C^-1/2,
+    J2 = 2C^1/2 + C^-1, J4 = C.
     ``spherical`` (0D sphere): C = diag(C^-2, C, C), J1 = 2C + C^-2, J2 = C^2 + 2C^-1, J4 = C.
     With the radial stress eliminated (eqs. 11, 14) the passive stress conjugate to C/2 is
     2 dW_e/dC of the reduced energy; it equals the paper's closed forms
     2(1 - C^-3/2)(W1 + C^-1/2 W2) + 2 W4 (1D, after eq. 15) and 4(1 - C^-3)(W1 + C W2) + 2 W4 (0D).
-    tr(de/dt)^2 = q(C) (dC/dt)^2 / 4 with q = 1 + C^-3/2 (1D) and q = 2 (1 + 2 C^-6) (0D), so the viscous
-    stress is eta q(C) dC/dt / 2 (the paper's (eta/2) Cdot (1 + C^-3/2) and eta Cdot (1 + 2 C^-6)).
+    tr(de/dt)^2 = q(C) (dC/dt)^2 / 4 with q = 1 + C^-3/2 (1D) and q = 2 (1 + 2 C^-6) (0D), so the
+    viscous stress is eta q(C) dC/dt / 2 (the paper's (eta/2) Cdot (1 + C^-3/2) and
+    eta Cdot (1 + 2 C^-6)).
     """
 
     kind: str
@@ -272,11 +275,14 @@ class MuscleLaw:
     activation: Activation = field(compare=False)
 
     def passive_stress(self, kinematics: ReducedKinematics, C):
-        """Hyperelastic stress 2 dW_e/dC of the reduced energy and its derivative with respect to C."""
+        """Hyperelastic stress 2 dW_e/dC of the reduced energy and its derivative with
+        respect to C."""
         J, dJ, d2J = kinematics.invariants(C)
         W, W2nd = self.passive.derivatives(*J)
-        stress = 2.0 * sum(Wi * dJi for Wi, dJi in zip(W, dJ))
-        slope = 2.0 * sum(Wii * dJi**2 + Wi * d2Ji for Wi, Wii, dJi, d2Ji in zip(W, W2nd, dJ, d2J))
+        stress = 2.0 * sum(Wi * dJi for Wi, dJi in zip(W, dJ, strict=True))
+        slope = 2.0 * sum(
+            Wii * dJi**2 + Wi * d2Ji for Wi, Wii, dJi, d2Ji in zip(W, W2nd, dJ, d2J, strict=True)
+        )
         return stress, slope
 
     def passive_energy(self, kinematics: ReducedKinematics, C):

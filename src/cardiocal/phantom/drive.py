@@ -25,7 +25,8 @@ from cardiocal.motion import ApexMotionTable, apex_plane_displacement
 
 
 def apex_disk_displacement(motion: ApexMotionTable):
-    """The apex disk's displacement ``g(X, t)`` (3, n) in mm by eq. 1 at reference points ``X`` (3, n)."""
+    """The apex disk's displacement ``g(X, t)`` (3, n) in mm by eq. 1 at reference points
+    ``X`` (3, n)."""
 
     def displacement(reference_mm: np.ndarray, time_s: float) -> np.ndarray:
         w_mm, theta_rad = motion.at(time_s)
@@ -61,7 +62,8 @@ def apex_drive(
 def apex_rim_elements(mesh: MeshTet2, boundary: str = "apex") -> np.ndarray:
     """Whether each element (n_elements,) has a vertex on the rim of the apex face: a vertex of its
     facets that also lies on another boundary facet, where the driven face meets a free surface.
-    With the rigid bond the strain there is singular (``docs/phantom.md``, "The rigid apex bond")."""
+    With the rigid bond the strain there is singular (``docs/phantom.md``, "The
+    rigid apex bond")."""
     apex = boundary_facets(mesh, boundary)
     others = np.setdiff1d(mesh.boundary_facets(), apex)
     rim = np.intersect1d(mesh.facets[:, apex], mesh.facets[:, others])
@@ -83,8 +85,10 @@ def with_rim_hint(
     ):
         return error
     return ConvergenceError(
-        f"{error}; that element touches the rim of the rigidly bonded apex face, where the strain is singular: a compliant bond "
-        "(phantom_fe.apex_attachment_stiffness_kpa_per_mm, e.g. 200 kPa/mm as in config/presets/paper.yaml) carries such meshes through the cycle",
+        f"{error}; that element touches the rim of the rigidly bonded apex "
+        "face, where the strain is singular: a compliant bond "
+        "(phantom_fe.apex_attachment_stiffness_kpa_per_mm, "
+        "e.g. 200 kPa/mm as in config/presets/paper.yaml) carries such meshes through the cycle",
         error.element,
     )
 

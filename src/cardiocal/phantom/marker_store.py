@@ -2,7 +2,8 @@
 reader: the markers stage, whose result every later rule that compares with markers 1-4 reads.
 
     /attrs                       case, camera, seen_axes ("x", "y"), depth_axis ("+z")
-    /screening (attrs)           robust_iterations, tukey_c, outlier_threshold_sd (config ``motion.spline``)
+    /screening (attrs)           robust_iterations, tukey_c, outlier_threshold_sd
+                                 (config ``motion.spline``)
     /marker_<id>/<axis>/         time_s, position_mm, weight, inlier   (one camera frame a row)
     /marker_<id>/<axis> (attrs)  rest_mm (the spline at the first frame), robust_sd_mm
     /meta                        provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`

@@ -58,14 +58,16 @@ def ray_surface_hit(
         raise InputError(
             None,
             "marker",
-            f"the ray from {np.round(origin_mm, 2).tolist()} mm along {d.round(3).tolist()} misses the {boundary!r} surface",
+            f"the ray from {np.round(origin_mm, 2).tolist()} mm along "
+            f"{d.round(3).tolist()} misses the {boundary!r} surface",
         )
     return origin_mm + distance[hit].min() * d
 
 
 @dataclass(frozen=True)
 class MarkerView:
-    """How one camera sees the surface markers: its two phantom axes and the depth axis towards it."""
+    """How one camera sees the surface markers: its two phantom axes and the depth
+    axis towards it."""
 
     camera: str
     axes: tuple[str, str]
@@ -98,7 +100,8 @@ class MeasuredComponent:
 
 @dataclass(frozen=True)
 class ScreenedAxis:
-    """One tracked coordinate of one marker in one camera (mm), screened by its robust smoothing spline."""
+    """One tracked coordinate of one marker in one camera (mm), screened by its robust
+    smoothing spline."""
 
     marker: int
     axis: str
@@ -190,7 +193,8 @@ def marker_reference(
     depth_mm: float,
     far_mm: float = 1e3,
 ) -> np.ndarray:
-    """Reference position (3,) of a marker embedded ``depth_mm`` under the surface (module docstring)."""
+    """Reference position (3,) of a marker embedded ``depth_mm`` under the surface
+    (module docstring)."""
     sign = 1.0 if view.depth_axis[0] == "+" else -1.0
     depth_index = AXES.index(view.depth_axis[1])
     origin = np.zeros(3)

@@ -78,7 +78,8 @@ class PhantomSettings:
 
 
 def wall_volume_mm3(solution: Solution, step: int | None) -> float:
-    """Deformed volume of the wall, int J dV with the solver's quadrature (incompressibility check)."""
+    """Deformed volume of the wall, int J dV with the solver's quadrature
+    (incompressibility check)."""
     space = solution.space
     if step is None:
         return float(space.ubasis.dx.sum())
@@ -107,14 +108,16 @@ def marker_references(
         raise InputError(
             None,
             "phantom_fe.markers.ids",
-            f"markers {missing} were not screened (the markers stage has {list(screened.marker_ids)})",
+            f"markers {missing} were not screened (the markers "
+            f"stage has {list(screened.marker_ids)})",
         )
     view = screened.view
     if (view.camera, view.depth_axis) != (settings.marker_camera, settings.marker_depth_axis):
         raise InputError(
             None,
             "phantom_fe.markers",
-            f"camera {settings.marker_camera} looking along {settings.marker_depth_axis}, but the markers were screened in {view.camera} along {view.depth_axis}",
+            f"camera {settings.marker_camera} looking along {settings.marker_depth_axis}, "
+            f"but the markers were screened in {view.camera} along {view.depth_axis}",
         )
     return {
         marker: marker_reference(
@@ -137,7 +140,7 @@ def with_apex_marker(run: PhantomRun, motion: ApexMotionTable, apex_marker: int)
     apex = np.stack(
         [
             apex_plane_displacement(reference[None], motion.centre_mm, w, theta)[0]
-            for w, theta in zip(w_mm, theta_rad)
+            for w, theta in zip(w_mm, theta_rad, strict=True)
         ]
     )
     return PhantomRun(
@@ -186,9 +189,10 @@ def folds_in_words(min_jacobian: np.ndarray, centroid_mm: np.ndarray, times_s: n
     worst = int(np.argmin(min_jacobian))
     where = ", ".join(f"{c:.1f}" for c in centroid_mm[worst])
     return (
-        f"an element folds at a node in {steps.size} of {times_s.size} steps (t = {times_s[steps[0]]:.2f} to {times_s[steps[-1]]:.2f} s; "
-        f"J = {min_jacobian[worst]:.2f} at t = {times_s[worst]:.2f} s in the element at ({where}) mm): "
-        "the solver's quadrature points do not see it, and the fields around it are not a deformation"
+        f"an element folds at a node in {steps.size} of {times_s.size} steps (t = "
+        f"{times_s[steps[0]]:.2f} to {times_s[steps[-1]]:.2f} s; J = {min_jacobian[worst]:.2f} "
+        f"at t = {times_s[worst]:.2f} s in the element at ({where}) mm): the solver's "
+        "quadrature points do not see it, and the fields around it are not a deformation"
     )
 
 

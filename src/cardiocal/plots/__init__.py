@@ -1,1 +1,2 @@
-"""One function a figure. Every function takes data objects and a path, and writes a PNG atomically."""
+"""One function a figure. Every function takes data objects and a path, and writes a
+PNG atomically."""

@@ -40,10 +40,10 @@ def plot_cavity(path: str | Path, record: CavityRecord, name: str) -> None:
 
 
 def plot_pv_calibration(path: str | Path, record) -> None:
-    """The PV-loop calibration (a :class:`cardiocal.calibrate.pv_store.PVCalibrationRecord`): (a) the
-    measured loop (volume less the fitted catheter offset) and the fitted model's; (b) pressure and
-    (c) volume against the time since the beat's start, every recorded beat and the model; (d) the
-    residuals in noise SDs against that time."""
+    """The PV-loop calibration (a :class:`cardiocal.calibrate.pv_store.PVCalibrationRecord`): (a)
+    the measured loop (volume less the fitted catheter offset) and the fitted model's; (b) pressure
+    and (c) volume against the time since the beat's start, every recorded beat and the model; (d)
+    the residuals in noise SDs against that time."""
     import numpy as np
 
     r, beat, summary = record.recording, record.beat, record.summary
@@ -87,6 +87,7 @@ def plot_pv_calibration(path: str | Path, record) -> None:
     for axis in axes.flat:
         axis.grid(alpha=0.3)
     figure.suptitle(
-        f"0D model calibrated on the PV loop: reduced chi-square {summary['reduced_chi_square']:.2f}"
+        "0D model calibrated on the PV loop: "
+        f"reduced chi-square {summary['reduced_chi_square']:.2f}"
     )
     save_figure(figure, path)

@@ -1,4 +1,5 @@
-"""Figure of the 0D discrepancy stage: residuals over the cardiac cycle before and after the extension, and the ranking."""
+"""Figure of the 0D discrepancy stage: residuals over the cardiac cycle before and after the
+extension, and the ranking."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Figure of the fibre discrepancy stage: residuals before and after the extension, and the ranking."""
+"""Figure of the fibre discrepancy stage: residuals before and after the extension,
+and the ranking."""
 
 from __future__ import annotations
 
@@ -14,9 +15,9 @@ from cardiocal.plots.ranking import plot_ranking
 
 def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
     """Force (top) and length (middle) residuals model - data against time, high preload left, low
-    right, one colour per afterload: baseline dotted, extended solid (only the baseline when no cause
-    is significant). Bottom: held-out RMSE (noise SDs) of the baseline and of every fitted candidate.
-    The quotable sentence is the title."""
+    right, one colour per afterload: baseline dotted, extended solid (only the baseline when no
+    cause is significant). Bottom: held-out RMSE (noise SDs) of the baseline and of every fitted
+    candidate. The quotable sentence is the title."""
     problem, analysis = result.problem, result.analysis
     preloads = sorted({t.preload_n for t in problem.twitch.values()}, reverse=True)
     figure = plt.figure(figsize=(5.4 * len(preloads), 10.5))
@@ -29,9 +30,9 @@ def plot_discrepancy_fiber(path: str | Path, result: FiberAnalysis) -> None:
         colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(names)))
         force_axis = figure.add_subplot(grid[0, column])
         length_axis = figure.add_subplot(grid[1, column], sharex=force_axis)
-        for colour, name in zip(colours, names):
+        for colour, name in zip(colours, names, strict=True):
             t = problem.twitch[name].time_s
-            for label, fit, style in fits:
+            for _, fit, style in fits:
                 force_axis.plot(
                     t,
                     fit.series[f"{name} force"],

@@ -29,7 +29,7 @@ def plot_fiber_calibration(path: str | Path, record: FiberCalibrationRecord) -> 
     for column, preload in enumerate(preloads):
         mine = [(a, t) for a, t in twitches if a["preload_mn"] == preload]
         colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(mine)))
-        for colour, (attrs, trace) in zip(colours, mine):
+        for colour, (attrs, trace) in zip(colours, mine, strict=True):
             label = (
                 "isometric"
                 if np.isnan(attrs["afterload_mn"])
@@ -71,7 +71,7 @@ def plot_hill_curve(path: str | Path, hill: Mapping[str, Any]) -> None:
     ``hill`` is the calibration summary's ``hill_curve`` (measured and model)."""
     figure, axis = plt.subplots(figsize=(5.5, 4.2))
     preloads = sorted(set(hill["measured"]["preload_n"]), reverse=True)
-    for preload, colour in zip(preloads, ("tab:red", "tab:blue")):
+    for preload, colour in zip(preloads, ("tab:red", "tab:blue"), strict=False):
         for kind, style in (("measured", "o"), ("model", "-")):
             curve = hill[kind]
             pick = np.array(curve["preload_n"]) == preload

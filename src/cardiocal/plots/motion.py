@@ -19,7 +19,7 @@ def plot_apex_motion(path: str | Path, motion: ApexMotionFit, case: str) -> None
         ("theta", table.theta_rad, r"$\theta$ (rad)", "rad"),
     ]
     figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for axis, (name, fitted, label, units) in zip(axes, panels):
+    for axis, (name, fitted, label, units) in zip(axes, panels, strict=True):
         points = motion.points[name]
         raw_t, raw_y, inlier, rms = points.time_s, points.value, points.inlier, points.residual_rms
         axis.plot(

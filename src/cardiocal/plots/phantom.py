@@ -82,8 +82,8 @@ def plot_volumes(path: str | Path, cases: Mapping[str, PhantomCase]) -> None:
 
 
 def plot_transmural(path: str | Path, cases: Mapping[str, PhantomCase]) -> None:
-    """Figs 13-14: the six cylindrical Green strains along each transmural path, endo (0) to epi (1),
-    at the largest extension of every case (and at the largest compression)."""
+    """Figs 13-14: the six cylindrical Green strains along each transmural path, endo (0) to epi
+    (1), at the largest extension of every case (and at the largest compression)."""
     paths = sorted(next(iter(cases.values())).paths)
     figure, axes = plt.subplots(
         len(cases) * 2, len(paths), figsize=(3.6 * len(paths), 2.8 * len(cases) * 2), squeeze=False
@@ -173,7 +173,7 @@ def plot_stress(path: str | Path, mesh, case: PhantomCase, name: str) -> None:
     figure, axes = plt.subplots(
         1, len(components), figsize=(3.6 * len(components), 4.6), sharey=True
     )
-    for axis, (label, i, j) in zip(axes, components):
+    for axis, (label, i, j) in zip(axes, components, strict=True):
         values = stress[near, i, j]
         limit = np.percentile(np.abs(values), 98)
         points = axis.scatter(
@@ -191,7 +191,8 @@ def plot_stress(path: str | Path, mesh, case: PhantomCase, name: str) -> None:
         axis.set_aspect("equal")
     axes[0].set_ylabel("z (mm)")
     figure.suptitle(
-        f"Case {name}: Cauchy stress on the section y = 0 at the largest extension (t = {time_s:.2f} s)"
+        f"Case {name}: Cauchy stress on the "
+        f"section y = 0 at the largest extension (t = {time_s:.2f} s)"
     )
     figure.tight_layout()
     save_figure(figure, path)

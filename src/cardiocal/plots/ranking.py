@@ -1,4 +1,5 @@
-"""The ranking panel of the discrepancy figures: held-out RMSE of the baseline and every fitted candidate."""
+"""The ranking panel of the discrepancy figures: held-out RMSE of the baseline and every
+fitted candidate."""
 
 from __future__ import annotations
 

@@ -37,7 +37,8 @@ def plot_sector_strains(
                 label=f"FE, base fixed (peak {peaks['fe']:+.3f})",
             )
             axis.set_title(
-                f"case {case}, sector {sector}: {component} (RMSE {comparison['rmse'][sector][component]:.3f})",
+                f"case {case}, sector {sector}: {component} "
+                f"(RMSE {comparison['rmse'][sector][component]:.3f})",
                 fontsize=9,
             )
             axis.grid(alpha=0.3)

@@ -21,7 +21,8 @@ from cardiocal.plots.common import plt, save_figure
 
 
 def peak_extension_mm(displacement_mm: np.ndarray) -> np.ndarray:
-    """Largest extension -w over the time steps of (..., n_steps, n_markers, 3): (..., n_markers)."""
+    """Largest extension -w over the time steps of (..., n_steps, n_markers, 3):
+    (..., n_markers)."""
     return np.max(-displacement_mm[..., COMPONENT_INDEX["w"]], axis=-2)
 
 
@@ -37,7 +38,8 @@ def fitted_values(analysis: Mapping[str, Any]) -> dict[str, float]:
 def plot_phantom_sweep(
     path: str | Path, sweep_by_case: Mapping[str, Sequence[str | Path]], analysis: Mapping[str, Any]
 ) -> dict[str, Any]:
-    """Draw the figure; return its numbers ({case: {candidate: {"values", "peak_extension_mm"}}})."""
+    """Draw the figure; return its numbers ({case: {candidate: {"values",
+    "peak_extension_mm"}}})."""
     cases = sorted(sweep_by_case)
     fitted = fitted_values(analysis)
     figure, axes = plt.subplots(

@@ -1,4 +1,5 @@
-"""Reduced models of Caruel et al. 2013 (section 2): the 1D fibre of the papillary-muscle protocol."""
+"""Reduced models of Caruel et al. 2013 (section 2): the 1D fibre of the
+papillary-muscle protocol."""
 
 from cardiocal.reduced.fiber1d import (
     ISOMETRIC_CONTRACTION,

@@ -18,9 +18,9 @@ Cp dPar/dt + (Par - Pd)/Rp = Q_out,  Cd dPd/dt + (Pd - Par)/Rp = (Pvs - Pd)/Rd
 Pat(t) is a given periodic function; a regurgitant mitral valve, :class:`Valves`, sends flow back).
 
 All unknowns (y, y_t, ec, kc, tau_c, w, Par, Pd, Pv) advance together by BDF2 with Newton's method
-on a finite-difference Jacobian; the valve laws are piecewise linear, so the phases of the cycle need
-no event handling. Cycles are repeated until the state at the start of a cycle changes by less than
-a tolerance.
+on a finite-difference Jacobian; the valve laws are piecewise linear, so the phases of the cycle
+need no event handling. Cycles are repeated until the state at the start of a cycle changes by less
+than a tolerance.
 
 Two implementations of one step, same scheme, same Newton iteration:
 
@@ -29,9 +29,9 @@ Two implementations of one step, same scheme, same Newton iteration:
   batched residual call per Newton iteration, about 150 us a step;
 * a Numba-compiled beat (:func:`_compiled_beat`) for the baseline components of
   :mod:`cardiocal.muscle.laws` (exponential passive law, linear series element, cross-bridge
-  moments with curve n0, relaxation with curve m0, twitch activation), about 3 us a step. Its residual
-  (:func:`_compiled_residual`) restates the equations of those classes in scalar form; the tests
-  check it against :meth:`_Cavity.residual` of the law objects at random states, and a whole
+  moments with curve n0, relaxation with curve m0, twitch activation), about 3 us a step. Its
+  residual (:func:`_compiled_residual`) restates the equations of those classes in scalar form; the
+  tests check it against :meth:`_Cavity.residual` of the law objects at random states, and a whole
   periodic beat against the law-object path, so the law objects stay the reference.
 """
 
@@ -226,7 +226,8 @@ def check_circulation(
         raise InputError(
             source,
             "cavity0d.atrial_pressure.time_s",
-            f"not periodic: it must end at the period {period_s:g} s (cavity0d.period_s), ends at {t[-1]:g} s",
+            "not periodic: it must end at the period "
+            f"{period_s:g} s (cavity0d.period_s), ends at {t[-1]:g} s",
         )
     if not np.isclose(p[0], p[-1]):
         raise InputError(
@@ -298,7 +299,8 @@ class _Cavity:
         return R / self.residual_scale, q_out[:, 0], q_in[:, 0]
 
     def step(self, X_n, X_nm1, h, use_bdf2, t_new, guess):
-        """One BDF2 (or backward Euler) step from the predictor ``guess``; returns X and the valve flows."""
+        """One BDF2 (or backward Euler) step from the predictor ``guess``; returns X and
+        the valve flows."""
         if use_bdf2:
             c0, H = 1.5 / h, (-2.0 * X_n + 0.5 * X_nm1) / h
         else:
@@ -311,7 +313,8 @@ class _Cavity:
             J = ((R[1:] - R[0]) / steps[:, None]).T
             dX = np.linalg.solve(J, -R[0])
             X = X + dX
-            # the finite-difference Jacobian is exact to ~1e-7, so the next update would be ~1e-7 of this one
+            # the finite-difference Jacobian is exact to ~1e-7, so the next update would be
+            # ~1e-7 of this one
             if np.all(np.abs(dX) <= 1e-7 * self.scale):
                 q_out, q_in = self.valves.flows(X[8], X[6], self.atrial(t_new))
                 return X, float(q_out), float(q_in)
@@ -350,7 +353,8 @@ def _scales(law, sphere):
 
 
 def _predictor(X, X_prev, X_prev2, history):
-    """Quadratic extrapolation from the third step on (linear on the second, constant on the first)."""
+    """Quadratic extrapolation from the third step on (linear on the second, constant
+    on the first)."""
     if history >= 2:
         return 3.0 * X - 3.0 * X_prev + X_prev2
     return 2.0 * X - X_prev if history == 1 else X.copy()
@@ -359,7 +363,8 @@ def _predictor(X, X_prev, X_prev2, history):
 # Order of the scalars of the compiled residual (see _CompiledCavity).
 _SCALARS = (
     "R0", "d0", "rho", "Es", "mu_s", "C0", "C1", "C2", "C3", "eta", "k0", "sigma0", "alpha_r",
-    "k_atp", "k_rs", "onset", "duration", "ramp", "period", "R_ao", "R_mi", "Cp", "Rp", "Cd", "Rd", "Pvs", "atrial_period",
+    "k_atp", "k_rs", "onset", "duration", "ramp", "period", "R_ao", "R_mi", "Cp", "Rp", "Cd", "Rd",
+    "Pvs", "atrial_period",
     "restraint_k", "restraint_v0", "G_reg",
 )  # fmt: skip
 
@@ -393,11 +398,12 @@ def _compiled_drive(t, p, pat_x, pat_v):
 
 @numba.njit(cache=True)
 def _compiled_residual(X, Xdot, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, out):
-    """:meth:`_Cavity.residual` for the baseline components at one state, in scalar form (into ``out``),
-    given |u|+-, Pat of :func:`_compiled_drive`; returns the valve flows (Q_out, Q_in). Equations:
-    SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL kinematics (4(1 - C^-3) W1 + 2 W4,
-    viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9),
-    PericardialRestraint, the mitral valve's regurgitant conductance G_reg."""
+    """:meth:`_Cavity.residual` for the baseline components at one state, in scalar form
+    (into ``out``), given |u|+-, Pat of :func:`_compiled_drive`; returns the valve flows
+    (Q_out, Q_in). Equations: SeriesElement.stress (eq. 4), ExponentialPassive with SPHERICAL
+    kinematics (4(1 - C^-3) W1 + 2 W4, viscous eta (1 + 2C^-6) C_t), CrossBridge.rates (eq. 3a-b),
+    Relaxation.rate (eq. 2), Valves, Windkessel (eq. 9), PericardialRestraint, the mitral valve's
+    regurgitant conductance G_reg."""
     R0, d0, rho, Es, mu_s, C0, C1, C2, C3, eta = (
         p[0],
         p[1],
@@ -458,7 +464,8 @@ COMPILED_REFRESH_CONTRACTION = 0.5
 def _compiled_jacobian(
     Xk, Xdot, H, c0, fd, up, um, pat, p, n0_x, n0_v, m0_x, m0_v, residual_scale, R, R_plus, J
 ):
-    """Forward-difference Jacobian of :func:`_compiled_residual` at ``Xk`` (``R`` its residual there)."""
+    """Forward-difference Jacobian of :func:`_compiled_residual` at ``Xk`` (``R`` its
+    residual there)."""
     n = Xk.size
     for j in range(n):
         saved = Xk[j]
@@ -662,7 +669,8 @@ def _compiled_beat(
 
 
 class _CompiledCavity:
-    """:class:`_Cavity` for a law made of the baseline components, stepped by :func:`_compiled_beat`."""
+    """:class:`_Cavity` for a law made of the baseline components, stepped by
+    :func:`_compiled_beat`."""
 
     def __init__(self, arguments, scale, residual_scale):
         self.arguments, self.scale, self.residual_scale = arguments, scale, residual_scale
@@ -672,7 +680,8 @@ class _CompiledCavity:
     @classmethod
     def of(cls, law, sphere, valves, windkessel, atrial, period_s):
         """The compiled cavity, or None when a component is not one of the baseline classes that
-        :func:`_compiled_residual` restates, or a parameter is batched (those run on the law objects)."""
+        :func:`_compiled_residual` restates, or a parameter is batched (those run on the
+        law objects)."""
         components = (law.passive, law.series, law.crossbridge, law.relaxation, law.activation.beat)
         if tuple(map(type, components)) != (
             ExponentialPassive,
@@ -684,14 +693,21 @@ class _CompiledCavity:
             return None
         passive, series, crossbridge, relaxation, beat = components
         values = {
-            "R0": sphere.radius_m, "d0": sphere.thickness_m, "rho": sphere.density_kg_m3, "Es": series.Es_pa, "mu_s": series.mu_pa_s,
-            "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3, "eta": passive.eta_pa_s,
-            "k0": crossbridge.k0_pa, "sigma0": crossbridge.sigma0_pa, "alpha_r": relaxation.alpha_r_s,
-            "k_atp": beat.k_atp_per_s, "k_rs": beat.k_rs_per_s, "onset": beat.onset_s, "duration": beat.duration_s, "ramp": beat.ramp_s,
-            "period": period_s, "R_ao": valves.aortic_resistance_pa_s_m3, "R_mi": valves.mitral_resistance_pa_s_m3,
-            "Cp": windkessel.Cp_m3_per_pa, "Rp": windkessel.Rp_pa_s_m3, "Cd": windkessel.Cd_m3_per_pa, "Rd": windkessel.Rd_pa_s_m3,
+            "R0": sphere.radius_m, "d0": sphere.thickness_m, "rho": sphere.density_kg_m3,
+            "Es": series.Es_pa, "mu_s": series.mu_pa_s,
+            "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3,
+            "eta": passive.eta_pa_s,
+            "k0": crossbridge.k0_pa, "sigma0": crossbridge.sigma0_pa,
+            "alpha_r": relaxation.alpha_r_s,
+            "k_atp": beat.k_atp_per_s, "k_rs": beat.k_rs_per_s, "onset": beat.onset_s,
+            "duration": beat.duration_s, "ramp": beat.ramp_s,
+            "period": period_s, "R_ao": valves.aortic_resistance_pa_s_m3,
+            "R_mi": valves.mitral_resistance_pa_s_m3,
+            "Cp": windkessel.Cp_m3_per_pa, "Rp": windkessel.Rp_pa_s_m3,
+            "Cd": windkessel.Cd_m3_per_pa, "Rd": windkessel.Rd_pa_s_m3,
             "Pvs": windkessel.Pvs_pa, "atrial_period": atrial.period_s,
-            "restraint_k": sphere.restraint.stiffness_pa, "restraint_v0": sphere.restraint.free_volume_m3,
+            "restraint_k": sphere.restraint.stiffness_pa,
+            "restraint_v0": sphere.restraint.free_volume_m3,
             "G_reg": valves.mitral_regurgitant_conductance_m3_per_pa_s,
         }  # fmt: skip
         curves = [
@@ -824,7 +840,8 @@ def distal_newton_shift(
     effect on the stroke volume lowers it, so after the first beat q is the secant of F through the
     last two beats, clipped to [0, :data:`MAX_SLOW_MULTIPLIER`]. From the config's initial pressure
     a tau of several beats otherwise takes ~tau/T ln(1/tolerance) beats (over 150 to 1e-7 with
-    Rd Cd = 6 s and T = 0.8 s). The proximal compartment (Rp Cp of tens of ms) relaxes within a beat."""
+    Rd Cd = 6 s and T = 0.8 s). The proximal compartment (Rp Cp of tens of ms) relaxes
+    within a beat."""
     q = float(np.exp(-period_s / (windkessel.Rd_pa_s_m3 * windkessel.Cd_m3_per_pa)))
     if previous is not None and start_pa != previous[0]:
         q = (end_pa - previous[1]) / (start_pa - previous[0])
@@ -844,7 +861,9 @@ def rest_displacement_m(law: MuscleLaw, sphere: Sphere, pressure_pa: float) -> f
     low, high = balance(0.0), balance(sphere.radius_m)
     if not (np.isfinite(low) and np.isfinite(high)) or low * high > 0:
         raise ConvergenceError(
-            f"0D cavity: no rest state of the passive sphere at the atrial pressure {pressure_pa:.4g} Pa (wall pressure minus it {low:.4g} Pa at the stress-free radius, {high:.4g} Pa at twice it)"
+            "0D cavity: no rest state of the passive sphere at the atrial "
+            f"pressure {pressure_pa:.4g} Pa (wall pressure "
+            f"minus it {low:.4g} Pa at the stress-free radius, {high:.4g} Pa at twice it)"
         )
     return float(brentq(balance, 0.0, sphere.radius_m))
 
@@ -917,8 +936,8 @@ def _cycles(
             previous = (float(start[7]), float(X[7]))
             state[:, 6:8] += shift
     raise ConvergenceError(
-        f"{source or 'config'}: cavity0d.max_cycles: no periodic steady state after {max_cycles} cycles "
-        f"(last relative change {changes[-1]:.3g} > tolerance {tolerance:g})"
+        f"{source or 'config'}: cavity0d.max_cycles: no periodic steady state after "
+        f"{max_cycles} cycles (last relative change {changes[-1]:.3g} > tolerance {tolerance:g})"
     )
 
 
@@ -958,7 +977,8 @@ def _result(record, flows, volume, h, atrial, cycles, changes, sphere) -> Cavity
 
 
 def cavity_from_config(section: dict, source=None):
-    """(sphere, valves, windkessel, atrial pressure) from config ``cavity0d`` (units in the keys)."""
+    """(sphere, valves, windkessel, atrial pressure) from config ``cavity0d``
+    (units in the keys)."""
     try:
         geometry, valves, circulation, atrial = (
             section[k] for k in ("geometry", "valves", "circulation", "atrial_pressure")
@@ -997,7 +1017,8 @@ def cavity_from_config(section: dict, source=None):
 #: plausible ranges of the 0D settings, from mouse to large-mammal hearts, as key: (low, high,
 #: unit, the likely mistake); a value outside is a unit mistake far more often than a heart. Cavity
 #: radius 1-100 mm, wall 0.1-50 mm, heart rate 12-1200 beats/min, active stress 1 kPa-10 MPa,
-#: peak atrial pressure 0.4-75 mmHg, Windkessel time constants Rp Cp 0.1 ms-1 s and Rd Cd 50 ms-20 s.
+#: peak atrial pressure 0.4-75 mmHg, Windkessel time constants Rp Cp 0.1 ms-1 s and
+#: Rd Cd 50 ms-20 s.
 PLAUSIBLE_CAVITY = {
     "geometry.radius_m": (1e-3, 0.1, "m", "mm instead of m?"),
     "geometry.thickness_m": (1e-4, 0.05, "m", "mm instead of m?"),
@@ -1018,7 +1039,8 @@ def check_cavity_settings(config: dict, source=None) -> None:
     section builds a sphere, valves, a Windkessel and a periodic atrial pressure, and its
     magnitudes are those of a heart (:data:`PLAUSIBLE_CAVITY`), its time step resolves the beat
     (:data:`MIN_BEAT_STEPS`). One-line :class:`InputError` naming the key. (The PV-loop
-    calibration's settings are checked with these by :func:`cardiocal.calibrate.cavity.check_cavity_config`.)"""
+    calibration's settings are checked with these by
+    :func:`cardiocal.calibrate.cavity.check_cavity_config`.)"""
     section = config["cavity0d"]
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)
     check_circulation(windkessel, valves, atrial, float(section["period_s"]), source)
@@ -1036,7 +1058,8 @@ def check_cavity_settings(config: dict, source=None) -> None:
         raise InputError(
             source,
             "cavity0d.time_step_s",
-            f"{step_s:g} s resolves the {period_s:g} s beat (cavity0d.period_s) in fewer than {MIN_BEAT_STEPS} steps (ms instead of s?)",
+            f"{step_s:g} s resolves the {period_s:g} s beat "
+            f"(cavity0d.period_s) in fewer than {MIN_BEAT_STEPS} steps (ms instead of s?)",
         )
     for key, value in values.items():
         low, high, unit, mistake = PLAUSIBLE_CAVITY[key]
@@ -1051,8 +1074,8 @@ def check_cavity_settings(config: dict, source=None) -> None:
 def run_cavity(
     section: dict, law: MuscleLaw, source=None, law_objects: bool = False, accelerate: bool = False
 ) -> CavityResult:
-    """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by ``cavity0d.sigma0_pa``);
-    ``law_objects``, ``accelerate``: see :func:`simulate_cycles`."""
+    """Simulate the configured cavity with ``law`` (whose sigma0 is replaced by
+    ``cavity0d.sigma0_pa``); ``law_objects``, ``accelerate``: see :func:`simulate_cycles`."""
     from cardiocal.muscle.batch import with_parameters
 
     sphere, valves, windkessel, atrial = cavity_from_config(section, source)

@@ -56,7 +56,8 @@ METRICS = (
 
 @dataclass(frozen=True)
 class CavityRecord:
-    """One parameter set's periodic beat (``traces``, ``phase``, ``cycle_changes``) and its ``metrics``."""
+    """One parameter set's periodic beat (``traces``, ``phase``, ``cycle_changes``) and
+    its ``metrics``."""
 
     traces: dict[str, np.ndarray]
     phase: np.ndarray

@@ -1,4 +1,5 @@
-"""The 1D fibre model of Caruel et al. 2013 (section 2.2) and the papillary-muscle protocol of Fig 2.
+"""The 1D fibre model of Caruel et al. 2013 (section 2.2) and the papillary-muscle
+protocol of Fig 2.
 
 Geometry: a cylinder of radius R0 and length L0 along x, fixed at x = 0, loaded by F_tip at x = L0.
 Kinematics: C = (1 + y')^2 (incompressible, radial stress eliminated, eq. 14), e = (C - 1)/2.
@@ -93,8 +94,9 @@ class TwitchSimulation:
     """Traces on ``time_s`` (shape (T,)), one row per batch member.
 
     ``length_m``, ``force_n`` (the force the lever applies: the clamp reaction in isometric phases,
-    F_a in the isotonic phase), ``phase`` (codes above); ``strain``, ``ec``, ``kc_pa``, ``tau_c_pa``,
-    ``w`` of the element at the tip; ``preload_length_m`` and ``preload_strain`` of phase (a).
+    F_a in the isotonic phase), ``phase`` (codes above); ``strain``, ``ec``, ``kc_pa``,
+    ``tau_c_pa``, ``w`` of the element at the tip; ``preload_length_m`` and
+    ``preload_strain`` of phase (a).
     """
 
     time_s: np.ndarray
@@ -288,7 +290,7 @@ class _Stepper:
                 ("ec", "y", "lower", (S_e * stretch / h)[:, 1:]),
             ]
         J = np.zeros((B, m * m))
-        for flat, (*_, values) in zip(self._pattern(blocks), blocks):
+        for flat, (*_, values) in zip(self._pattern(blocks), blocks, strict=True):
             J[:, flat] = values
         J = J.reshape(B, m, m)
         # clamped tip: y_N = y_p, v_N = 0
@@ -325,7 +327,8 @@ class _Stepper:
                 return X, force + np.sum(dforce * dX, axis=1), 0.5 * (stretch**2 - 1.0)
         worst = int(members[np.argmax(np.max(np.abs(dX) / self.scale, axis=1))])
         raise ConvergenceError(
-            f"fiber twitch: Newton did not converge at t = {float(np.max(time_s)):.6g} s (batch member {worst})"
+            "fiber twitch: Newton did not converge at t = "
+            f"{float(np.max(time_s)):.6g} s (batch member {worst})"
         )
 
 
@@ -336,10 +339,10 @@ def simulate_twitches(
 
     Parameters of ``law`` may be arrays with one value per twitch (batch axis first). A law made of
     the components :mod:`cardiocal.reduced.fiber1d_compiled` knows, on one element, runs there
-    (the same scheme in compiled code, some 50 times faster) unless ``law_objects``; any other runs on
-    the law objects. Raises :class:`ConvergenceError` if a Newton solve fails. The Newton systems
-    are small, so BLAS runs on one thread (threads only add overhead, and oversubscribe a loaded
-    machine).
+    (the same scheme in compiled code, some 50 times faster) unless ``law_objects``; any other runs
+    on the law objects. Raises :class:`ConvergenceError` if a Newton solve fails. The Newton systems
+    are small, so BLAS runs on one thread (threads only add overhead, and oversubscribe a
+    loaded machine).
     """
     with one_blas_thread():
         return _simulate(law, fiber, protocol, law_objects)
@@ -457,7 +460,8 @@ def _simulate(
                 lo, g_lo = np.where(below, theta, lo), np.where(below, g_e, g_lo)
                 hi, g_hi = np.where(below, hi, theta), np.where(below, g_hi, g_e)
             phase[hit] += 1
-            # inelastic re-clamp (module docstring): the tip stops at the event, its impulse is the clamp's
+            # inelastic re-clamp (module docstring): the tip stops at the event, its
+            # impulse is the clamp's
             X_e[phase[hit] == ISOMETRIC_RELAXATION, stepper.offset["v"] + n - 1] = 0.0
             rest = (1.0 - theta) * dt
             X_r, F_r, e_r = step(
@@ -504,19 +508,22 @@ def _simulation(time_s, record, phases, preload_length_m, preload_strain) -> Twi
 def _simulate_compiled(
     arguments, stepper: _Stepper, X0, preload, stretch_p, strain_p, time_s, dt
 ) -> TwitchSimulation:
-    """The time loop of :func:`_simulate` in :func:`~cardiocal.reduced.fiber1d_compiled.compiled_protocol`."""
+    """The time loop of :func:`_simulate` in
+    :func:`~cardiocal.reduced.fiber1d_compiled.compiled_protocol`."""
     B, T = X0.shape[0], time_s.size
     values = np.empty((B, 7, T))
     phases = np.empty((B, T), dtype=np.int8)
     parameters, n0_x, n0_v, m0_x, m0_v = arguments
     failed = compiled_protocol(
         np.ascontiguousarray(X0), preload, strain_p, dt, T - 1, parameters, n0_x, n0_v, m0_x, m0_v,
-        stepper.h, stepper.area, float(stepper.mass[-1]), stepper.scale, _NEWTON_TOL, _EVENT_ITERATIONS, values, phases,
+        stepper.h, stepper.area, float(stepper.mass[-1]), stepper.scale, _NEWTON_TOL,
+        _EVENT_ITERATIONS, values, phases,
     )  # fmt: skip
     if np.any(failed >= 0):
         worst = int(np.flatnonzero(failed >= 0)[0])
         raise ConvergenceError(
-            f"fiber twitch: Newton did not converge at t = {float(time_s[failed[worst]]):.6g} s (batch member {worst})"
+            "fiber twitch: Newton did not converge at t = "
+            f"{float(time_s[failed[worst]]):.6g} s (batch member {worst})"
         )
     record = {
         name: np.ascontiguousarray(values[:, k])

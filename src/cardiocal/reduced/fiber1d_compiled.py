@@ -12,13 +12,15 @@ tolerance's square (1e-10 of each unknown's scale).
 
 Known components (others run on the law objects): :class:`~cardiocal.muscle.laws.ExponentialPassive`
 (uniaxial), :class:`~cardiocal.muscle.laws.SeriesElement` or
-:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`, :class:`~cardiocal.muscle.laws.CrossBridge`
-with its curve n0, :class:`~cardiocal.muscle.laws.Relaxation` with its curve m0, and
-:class:`~cardiocal.muscle.laws.TwitchActivation`, :class:`~cardiocal.muscle.extensions.PreloadDependentRelaxation`
-(its delay is a per-twitch duration) or :class:`~cardiocal.muscle.extensions.LengthDependentActivation`;
-one element along the fibre (the configured default: the twitch is converged at N = 1). The tests
-check the residual against the law objects' at random states and whole protocols against the
-law-object path, so the law objects stay the reference.
+:class:`~cardiocal.muscle.extensions.NonlinearSeriesElement`,
+:class:`~cardiocal.muscle.laws.CrossBridge` with its curve n0,
+:class:`~cardiocal.muscle.laws.Relaxation` with its curve m0, and
+:class:`~cardiocal.muscle.laws.TwitchActivation`,
+:class:`~cardiocal.muscle.extensions.PreloadDependentRelaxation` (its delay is a per-twitch
+duration) or :class:`~cardiocal.muscle.extensions.LengthDependentActivation`; one element along the
+fibre (the configured default: the twitch is converged at N = 1). The tests check the residual
+against the law objects' at random states and whole protocols against the law-object path, so the
+law objects stay the reference.
 """
 
 from __future__ import annotations
@@ -45,7 +47,8 @@ from cardiocal.muscle.laws import (
 #: per-twitch scalars of the compiled residual, in this order
 PARAMETERS = (
     "Es", "mu", "stiffening", "C0", "C1", "C2", "C3", "eta", "k0", "sigma0", "alpha_r",
-    "k_atp", "k_rs", "onset", "duration", "ramp", "sensitivity", "activation_reference_strain", "afterload", "y_preload",
+    "k_atp", "k_rs", "onset", "duration", "ramp", "sensitivity", "activation_reference_strain",
+    "afterload", "y_preload",
 )  # fmt: skip
 _ACTIVATIONS = (TwitchActivation, PreloadDependentRelaxation, LengthDependentActivation)
 _SERIES = (SeriesElement, NonlinearSeriesElement)
@@ -79,9 +82,12 @@ def compiled_arguments(
     is_length = isinstance(activation, LengthDependentActivation)
     values = {
         "Es": series.Es_pa, "mu": series.mu_pa_s, "stiffening": getattr(series, "stiffening", 0.0),
-        "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3, "eta": passive.eta_pa_s,
-        "k0": law.crossbridge.k0_pa, "sigma0": law.crossbridge.sigma0_pa, "alpha_r": law.relaxation.alpha_r_s,
-        "k_atp": activation.k_atp_per_s, "k_rs": activation.k_rs_per_s, "onset": activation.onset_s, "duration": duration,
+        "C0": passive.C0_pa, "C1": passive.C1, "C2": passive.C2_pa, "C3": passive.C3,
+        "eta": passive.eta_pa_s,
+        "k0": law.crossbridge.k0_pa, "sigma0": law.crossbridge.sigma0_pa,
+        "alpha_r": law.relaxation.alpha_r_s,
+        "k_atp": activation.k_atp_per_s, "k_rs": activation.k_rs_per_s,
+        "onset": activation.onset_s, "duration": duration,
         "ramp": activation.ramp_s, "sensitivity": activation.sensitivity if is_length else 0.0,  # type: ignore[attr-defined]  # when is_length
         "activation_reference_strain": activation.reference_strain if is_length else 0.0,  # type: ignore[attr-defined]  # when is_length
         "afterload": afterload_n, "y_preload": y_preload_m,
@@ -102,7 +108,8 @@ def compiled_arguments(
 
 @numba.njit(cache=True)
 def _curve(x, knots, values):
-    """:class:`~cardiocal.muscle.curves.PiecewiseLinear` at x: value and slope (0 outside the knots)."""
+    """:class:`~cardiocal.muscle.curves.PiecewiseLinear` at x: value and slope (0
+    outside the knots)."""
     i = min(max(np.searchsorted(knots, x) - 1, 0), knots.size - 2)
     x0, x1 = knots[i], knots[i + 1]
     slope = (values[i + 1] - values[i]) / (x1 - x0)
@@ -122,9 +129,10 @@ def compiled_residual(
 ):
     """``fiber1d._Stepper.residual`` of one twitch, one element, in scalar form: fills the residual
     R, its Jacobian J and the clamp reaction's gradient dforce; returns the lever force. Equations:
-    SeriesElement / NonlinearSeriesElement.stress (eq. 4), ExponentialPassive with UNIAXIAL kinematics
-    and viscous stress eta q(C) C_t / 2, TwitchActivation.u (with LengthDependentActivation's factor),
-    CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), the lumped tip mass and the clamp."""
+    SeriesElement / NonlinearSeriesElement.stress (eq. 4), ExponentialPassive with UNIAXIAL
+    kinematics and viscous stress eta q(C) C_t / 2, TwitchActivation.u (with
+    LengthDependentActivation's factor), CrossBridge.rates (eq. 3a-b), Relaxation.rate (eq. 2), the
+    lumped tip mass and the clamp."""
     Es, mu, gamma, C0, C1, C2, C3, eta = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
     k0, sigma0, alpha_r, k_atp, k_rs, onset, duration, ramp = (
         p[8],
@@ -233,7 +241,8 @@ def compiled_residual(
 def _solve(
     guess, c0, H, t, phase, p, n0_x, n0_v, m0_x, m0_v, length, area, mass, scale, tolerance, X
 ):
-    """Newton from ``guess`` into X; returns (converged, force linearised at the last iterate, strain)."""
+    """Newton from ``guess`` into X; returns (converged, force linearised at the last
+    iterate, strain)."""
     R, J, dforce = np.empty(6), np.empty((6, 6)), np.empty(6)
     X[:] = guess
     for _ in range(25):

@@ -4,8 +4,9 @@ No real recordings can be downloaded here, so every raw file the workflow reads 
 documented *truth model* that is richer than the model the workflow fits. The truth settings live
 in ``data/truth/truth.yaml`` (the answer key); the Snakemake workflow never reads ``data/truth/``.
 
-Each stage registers one function ``synthesize(truth: dict, raw_dir: Path, seed: int, truth_run_dir: Path) -> list[Path]``
-in :data:`SYNTHESIZERS`; ``cardiocal synth`` runs them in order. Adding a stage is adding one entry.
+Each stage registers one function
+``synthesize(truth: dict, raw_dir: Path, seed: int, truth_run_dir: Path) -> list[Path]`` in
+:data:`SYNTHESIZERS`; ``cardiocal synth`` runs them in order. Adding a stage is adding one entry.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from typing import Any
 
 Synthesizer = Callable[[dict[str, Any], Path, int, Path], list[Path]]
 
-#: stage name -> "module:function" (imported lazily so one stage's heavy imports do not slow another)
+#: stage name -> "module:function" (imported lazily so one stage's heavy imports do
+#: not slow another)
 SYNTHESIZERS: dict[str, str] = {
     "markers": "cardiocal.synth.markers:synthesize",
     "papillary": "cardiocal.synth.papillary:synthesize",

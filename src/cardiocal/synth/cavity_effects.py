@@ -1,4 +1,4 @@
-"""Hidden effects for the 0D discrepancy stage, written independently of the stage (issue 21).
+"""Hidden effects for the 0D discrepancy stage, written independently of the stage.
 
 A seeded case is *another ventricle* with *one effect* (or none), recorded by a conductance
 catheter and written as ``loop.csv`` and ``subject.yaml`` in the documented format
@@ -32,8 +32,8 @@ and an effect that is *not* a candidate of the stage:
 
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and the stage;
 :data:`EVALUATION_SEEDS` (9500-9539, 8 a kind) are kept for the confusion table of a frozen method.
-Seeds 9400-9439 were the evaluation seeds of a method whose pericardial restraint had a fixed free
-volume (it left 4 of 8 sacs unexplained): they are development seeds now.
+Seeds 9400-9439 are development seeds too: the stage was tuned on them, so they do not test it
+blind.
 """
 
 from __future__ import annotations
@@ -70,7 +70,8 @@ OUT_OF_LIST_KINDS = ("late_atrial_kick",)
 DEVELOPMENT_SEEDS = range(0, 100)
 EVALUATION_SEEDS = range(9500, 9540)
 
-#: factor within which the drawn ventricle's parameters lie either side of the config's (log-uniform)
+#: factor within which the drawn ventricle's parameters lie either side of the
+#: config's (log-uniform)
 SPREAD = 1.25
 #: the effects' ranges (uniform, or log-uniform for the drag)
 PERICARDIUM_FREE_FRACTION = (0.80, 0.92)  # of the clean end-diastolic volume
@@ -107,11 +108,13 @@ def _log_uniform(rng: np.random.Generator, centre: float, factor: float = SPREAD
 
 
 def delayed_atrial_pressure(atrial: PeriodicPressure, delay_s: float) -> PeriodicPressure:
-    """The atrial pressure curve with every knot between its ends ``delay_s`` later (the kick late)."""
+    """The atrial pressure curve with every knot between its ends ``delay_s`` later
+    (the kick late)."""
     times = list(atrial.time_s)
     if not 0 < delay_s < times[-1] - times[-2]:
         raise ValueError(
-            f"an atrial delay of {delay_s:g} s must be below the last interval {times[-1] - times[-2]:g} s"
+            f"an atrial delay of {delay_s:g} s must be below the "
+            f"last interval {times[-1] - times[-2]:g} s"
         )
     return PeriodicPressure(
         (times[0], *(t + delay_s for t in times[1:-1]), times[-1]), atrial.pressure_pa
@@ -224,7 +227,8 @@ def simulate_case(case: HiddenCavityCase) -> EventLoop:
 def write_case(
     case: HiddenCavityCase, folder: str | Path, beat: EventLoop | None = None
 ) -> list[Path]:
-    """``loop.csv`` and ``subject.yaml`` of ``case`` in ``folder`` (the format of data/raw/README.md)."""
+    """``loop.csv`` and ``subject.yaml`` of ``case`` in ``folder`` (the format of
+    data/raw/README.md)."""
     beat = simulate_case(case) if beat is None else beat
     time_s, pressure, volume = record(
         beat, case.catheter, RECORDED_BEATS, case.first_beat_s, case.seed + 21

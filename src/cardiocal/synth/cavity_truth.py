@@ -19,12 +19,12 @@ and in every phase rho d0 dv/dt = (Pv - P_ext) C - (d0/R0) stretch Sigma_sph, th
 of eqs. (2)-(4) with tau_c + mu dec/dt = S(e, ec), and the Windkessel of eq. (9a-b). P_ext is the
 pressure of a pericardial sac (:class:`Pericardium`, the truth's; zero in the paper's model) plus
 that of the sphere's own restraint (:class:`cardiocal.reduced.cavity0d.PericardialRestraint`, the
-model's candidate, for the tests of its implementation). Two more effects of the 0D discrepancy tests:
-a wall drag quadratic in the rate (:class:`QuadraticWallDrag`) and a regurgitant mitral orifice
-(:class:`MitralOrifice`), with which no closed-mitral phase is isovolumic. A phase ends where
-its valve's flow changes sign (filling, ejection: v = 0) or where Pw + P_ext reaches Par or Pat
-(isovolumic). Beats repeat until the state at a beat's start changes by less than a tolerance, as
-in the project's model.
+model's candidate, for the tests of its implementation). Two more effects of the 0D discrepancy
+tests: a wall drag quadratic in the rate (:class:`QuadraticWallDrag`) and a regurgitant mitral
+orifice (:class:`MitralOrifice`), with which no closed-mitral phase is isovolumic. A phase ends
+where its valve's flow changes sign (filling, ejection: v = 0) or where Pw + P_ext reaches Par or
+Pat (isovolumic). Beats repeat until the state at a beat's start changes by less than a tolerance,
+as in the project's model.
 
 The PV-loop phantom (:func:`cardiocal.synth.pv_loop`) records this model with a pericardium the
 workflow's model does not have; the speed benchmark (benchmarks/cavity0d.py) runs it without one,
@@ -34,6 +34,7 @@ on the same loop as the project's model.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,8 +87,8 @@ class QuadraticWallDrag:
 
 @dataclass(frozen=True)
 class MitralOrifice:
-    """A regurgitant mitral orifice (a hidden effect of the 0D discrepancy tests): while the valve is
-    closed, blood leaks back to the atrium through an effective area A_eff by Bernoulli's orifice
+    """A regurgitant mitral orifice (a hidden effect of the 0D discrepancy tests): while the valve
+    is closed, blood leaks back to the atrium through an effective area A_eff by Bernoulli's orifice
     law, Q_reg = A_eff sqrt(2 (Pv - Pat) / rho_blood) (the model's candidate is linear in Pv - Pat).
     As a pressure: Pv - Pat = k Q_reg^2, k = rho_blood / (2 A_eff^2)."""
 
@@ -334,7 +335,12 @@ def simulate_event_loop(
             abs(s[7] - start[7]) / abs(start[7]),
         )
         if change < tolerance:
-            pv = np.array([equations.pressure(p, x, t) for p, x, t in zip(phases, record, samples)])
+            pv = np.array(
+                [
+                    equations.pressure(p, x, t)
+                    for p, x, t in zip(phases, record, samples, strict=True)
+                ]
+            )
             return EventLoop(
                 time_s=samples - t0,
                 volume_m3=np.array([equations.volume(y) for y in record[:, 0]]),
@@ -347,7 +353,8 @@ def simulate_event_loop(
                 rhs_evaluations=equations.evaluations,
             )
     raise RuntimeError(
-        f"event-driven 0D ventricle: no periodic steady state after {max_cycles} beats (last change {change:.3g})"
+        "event-driven 0D ventricle: no periodic steady state "
+        f"after {max_cycles} beats (last change {change:.3g})"
     )
 
 
@@ -361,7 +368,7 @@ def _beat(equations: _Equations, s, phase, t0, t1, samples, rtol):
         events, following = equations.events(phase)
         current = phase
         solution = solve_ivp(
-            lambda time, state: equations.rhs(current, time, state),
+            functools.partial(equations.rhs, current),
             (t, t1),
             s,
             method="Radau",

@@ -182,7 +182,8 @@ def synthesize(
             raise InputError(
                 positions_csv,
                 None,
-                "missing: the truth run of the surface markers (cardiocal synth --stage truth_run writes it)",
+                "missing: the truth run of the surface markers "
+                "(cardiocal synth --stage truth_run writes it)",
             )
         _, surface = read_positions_csv(positions_csv)
         surface.pop(int(truth["apex_motion"]["apex_marker"]), None)

@@ -11,7 +11,8 @@ with e_p the preload strain of the twitch, so no single set of relaxation parame
 k_rs, d) of the baseline model fits both preloads. Each preload gets one isometric twitch and
 afterloaded twitches at given fractions of its isometric peak force. The truth is integrated with
 a fine step, sampled at the lab's rate, and Gaussian noise is added to length and force.
-Written files: ``papillary/twitches.csv`` and ``papillary/specimen.yaml`` (format in data/raw/README.md).
+Written files: ``papillary/twitches.csv`` and ``papillary/specimen.yaml`` (format in
+data/raw/README.md).
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ from cardiocal.reduced.fiber1d import Fiber, Protocol, simulate_twitches
 
 @dataclass(frozen=True)
 class PreloadDelayedActivation(TwitchActivation):
-    """Truth activation: the active duration grows as the preload strain falls (see module docstring)."""
+    """Truth activation: the active duration grows as the preload strain falls (see
+    module docstring)."""
 
     reference_strain: float = 0.4
     delay_s_per_strain: float = 0.0
@@ -84,7 +86,7 @@ def simulate_truth(truth: dict[str, Any]) -> tuple[Protocol, Any, Fiber]:
     ).force_n.max(axis=1)
     fractions = np.asarray(section["afterload_fractions"], dtype=float)
     pre, after = [], []
-    for preload, top in zip(preloads, peak):
+    for preload, top in zip(preloads, peak, strict=True):
         pre += [preload] * (1 + fractions.size)
         after += [np.inf] + list(np.round((preload + fractions * (top - preload)) * 1e4) / 1e4)
     protocol = Protocol(np.array(pre), np.array(after), duration, step)
@@ -115,7 +117,7 @@ def synthesize(
             )
             after = protocol.afterload_n[b]
             after_text = "" if not np.isfinite(after) else f"{after * 1e3:.1f}"
-            for t, length_mm, force_mn in zip(time_s, length, force):
+            for t, length_mm, force_mn in zip(time_s, length, force, strict=True):
                 writer.writerow(
                     [
                         f"{protocol.preload_n[b] * 1e3:.1f}",

@@ -1,4 +1,4 @@
-"""Hidden effects for the fibre discrepancy stage, written independently of the stage (issue 18).
+"""Hidden effects for the fibre discrepancy stage, written independently of the stage.
 
 A seeded case is *another muscle* with *one effect* (or none), recorded with the papillary
 protocol of :mod:`cardiocal.synth.papillary` (an isometric twitch then afterloaded twitches at
@@ -27,12 +27,13 @@ Effects (:data:`KINDS`; the draw cycles through them, ``KINDS[seed % 8]``), magn
 - ``preload_dependent_relaxation`` (:class:`PreloadSlowedRelaxation`): at a low preload *force*
   the active state lasts longer and releases slower, by a Hill (saturating) fraction of the
   preload, s(F_p) = 1 / (1 + (F_p / F_half)^4): duration d + D s, release rate k_rs / (1 + r s);
-- ``series_elastic_nonlinearity`` (:class:`ExponentialSeries`): W_s = Es (exp(b e_s) - 1 - b e_s) / b^2,
-  a tangent modulus Es exp(b e_s);
+- ``series_elastic_nonlinearity`` (:class:`ExponentialSeries`):
+  W_s = Es (exp(b e_s) - 1 - b e_s) / b^2, a tangent modulus Es exp(b e_s);
 - ``transducer_lag`` (:class:`SecondOrderTransducer`): a two-pole force sensor
   w_n^2 / (s^2 + 2 zeta w_n s + w_n^2), discretised by ``scipy.signal.cont2discrete``;
 - ``length_dependent_activation`` (:class:`HillLengthActivation`): binding scaled by a Hill
-  function of the sarcomere stretch, H(lambda_c) / H(lambda_top), H = lambda^n / (lambda^n + lambda_50^n);
+  function of the sarcomere stretch, H(lambda_c) / H(lambda_top),
+  H = lambda^n / (lambda^n + lambda_50^n);
 and three effects that are *not* candidates of the stage:
 - ``nonlinear_viscosity`` (:class:`QuadraticDragLaw`): a passive drag quadratic in the strain rate,
   (q / 2) k dC/dt |dC/dt| added to the viscous stress;
@@ -47,7 +48,7 @@ noise are the shipped protocol's (the ``papillary`` section of data/truth/truth.
 
 Coverage cases (``linear_relaxation_delay``, :class:`LinearDurationDelay`; not in ``KINDS``)
 write the preload-dependent relaxation in the stage's own linear form, so that the stated interval
-of its parameter can be checked against a truth in its terms (issue 20).
+of its parameter can be checked against a truth in its terms.
 
 :meth:`HiddenEffect.equivalent` gives, for the candidates' physics, the effect's size in terms a
 simpler law of the same physics would have (a delay per unit preload strain, a small-strain
@@ -57,12 +58,8 @@ test can judge whether a fitted parameter is plausible.
 Seeds: :data:`DEVELOPMENT_SEEDS` (0-99) are for developing the generator and tuning the stage (the
 effect ranges were set on seeds 1-13); :data:`EVALUATION_SEEDS` (9300-9363, 8 a kind) are kept for
 the confusion tables of a frozen method. Seeds 1000-1007, 2000-2025, 3000-3063, 4000-4063,
-5000-5063 and 6000-6063 were run on earlier methods or oracles (a held-out misfit test without the fitted
-parameters' error; with it linearised as a variance, which excused misfits of 17-25 noise SDs;
-with the explained share on the raw held-out sums; with the linearised prediction interval, the
-raw gain gate and the viscosities held at their calibrated values; an oracle without the
-absorbed-effect rule; every force sample weighted, without the re-clamp guard) and are spent:
-development seeds now.
+5000-5063 and 6000-6063 are development seeds too: the stage was tuned on them, so they do not
+test it blind.
 """
 
 from __future__ import annotations
@@ -100,7 +97,7 @@ KINDS = ("none", *CANDIDATE_KINDS, *OUT_OF_LIST_KINDS)
 DEVELOPMENT_SEEDS = range(0, 100)
 EVALUATION_SEEDS = range(9300, 9300 + 8 * len(KINDS))
 #: the coverage study's kind (:class:`LinearDurationDelay`), outside ``KINDS`` so that the
-#: confusion seeds draw what they always drew
+#: confusion seeds' draws do not depend on it
 COVERAGE_KINDS = ("linear_relaxation_delay",)
 
 
@@ -118,7 +115,8 @@ TRUTH_DISCRETISATION = Discretisation(elements=2, time_step_s=1.25e-4)
 
 @dataclass(frozen=True)
 class Signal:
-    """The recorded protocol: afterloads as fractions of (isometric peak - preload), record length."""
+    """The recorded protocol: afterloads as fractions of (isometric peak - preload),
+    record length."""
 
     afterload_fractions: tuple[float, ...]
     duration_s: float
@@ -184,12 +182,14 @@ EFFECT_RANGES: dict[str, dict[str, tuple[float, float]]] = {
 
 
 def _rng(seed: int, stream: int) -> np.random.Generator:
-    """Independent streams of one seed: 0 muscle, 1 effect, 2 recording order, 3 per-twitch draws, 4 noise."""
+    """Independent streams of one seed: 0 muscle, 1 effect, 2 recording order, 3 per-twitch
+    draws, 4 noise."""
     return np.random.default_rng([seed, stream])
 
 
 def draw_muscle(seed: int) -> dict[str, Any]:
-    """The base law of seed ``seed`` as a ``law`` config mapping (:func:`cardiocal.muscle.config.law_from_config`)."""
+    """The base law of seed ``seed`` as a ``law`` config mapping
+    (:func:`cardiocal.muscle.config.law_from_config`)."""
     rng = _rng(seed, 0)
     value = {
         name: float(np.exp(rng.uniform(np.log(low), np.log(high))))
@@ -270,7 +270,8 @@ class PreloadSlowedRelaxation:
 @dataclass(frozen=True)
 class LinearDurationDelay:
     """The active state lasts longer in proportion to how much less the preload stretches the
-    muscle than a reference does (coverage cases: :func:`draw_effect` of kind ``linear_relaxation_delay``):
+    muscle than a reference does (coverage cases: :func:`draw_effect` of kind
+    ``linear_relaxation_delay``):
 
     d(e_p) = d + delay_s_per_strain (e_0 - e_p),  e_p the Green-Lagrange preload strain,
 
@@ -299,7 +300,8 @@ class HillLengthActivation:
     |u|+ a(ec),  a = H(lambda_c) / H(lambda_top),  H(lambda) = lambda^n / (lambda^n + lambda_50^n),
 
     normalised at the stretch ``top_strain`` where the Frank-Starling fraction n0 saturates. With
-    d ln H / d lambda = n (1 - H) / lambda and d lambda / d ec = 1 / lambda, d|u|+/dec = |u|+ n (1 - H) / lambda_c^2.
+    d ln H / d lambda = n (1 - H) / lambda and d lambda / d ec = 1 / lambda,
+    d|u|+/dec = |u|+ n (1 - H) / lambda_c^2.
     """
 
     base: TwitchActivation
@@ -346,7 +348,8 @@ class ScaledStimulus:
 class ExponentialSeries:
     """Series element of exponential energy in e_s = (e - ec) / (1 + 2 ec):
 
-    W_s = Es (exp(b e_s) - 1 - b e_s) / b^2,  dW_s/de_s = Es (exp(b e_s) - 1) / b,  tangent Es exp(b e_s),
+    W_s = Es (exp(b e_s) - 1 - b e_s) / b^2,  dW_s/de_s = Es (exp(b e_s) - 1) / b,
+    tangent Es exp(b e_s),
 
     with Caruel 2013 eq. (4): tau_c + mu dec/dt = S = -dW_s/dec = (dW_s/de_s)(1 + 2e) / (1 + 2ec)^2
     (b -> 0 is the paper's linear element).
@@ -399,7 +402,8 @@ class QuadraticDragLaw(MuscleLaw):
 @dataclass(frozen=True)
 class SecondOrderTransducer:
     """Two-pole force sensor w_n^2 / (s^2 + 2 zeta w_n s + w_n^2) at rest at the first sample,
-    discretised on the simulation's grid by the bilinear transform (``scipy.signal.cont2discrete``)."""
+    discretised on the simulation's grid by the bilinear transform
+    (``scipy.signal.cont2discrete``)."""
 
     natural_frequency_hz: float
     damping_ratio: float
@@ -537,7 +541,8 @@ class HiddenEffect:
 
 
 def draw_effect(seed: int, kind: str | None = None) -> HiddenEffect:
-    """The effect of seed ``seed``: kind ``KINDS[seed % 8]`` unless given, parameters uniform in their ranges."""
+    """The effect of seed ``seed``: kind ``KINDS[seed % 8]`` unless given, parameters uniform in
+    their ranges."""
     kind = KINDS[seed % len(KINDS)] if kind is None else kind
     if kind not in KINDS + COVERAGE_KINDS:
         raise ValueError(f"unknown hidden effect {kind!r}; known: {', '.join(KINDS)}")
@@ -639,10 +644,11 @@ def record_protocol(
     time_step_s: float,
 ) -> Recording:
     """The protocol recorded in ``order``: the isometric twitches first give each preload's peak,
-    from which the afterloads are set (rounded to 0.1 mN, as written), then every twitch is recorded.
+    from which the afterloads are set (rounded to 0.1 mN, as written), then every
+    twitch is recorded.
 
-    ``law_of(members)`` is the law of the twitches at those places of the recording, ``record(time_s,
-    force_n)`` the force the transducer records (rows of twitches)."""
+    ``law_of(members)`` is the law of the twitches at those places of the recording,
+    ``record(time_s, force_n)`` the force the transducer records (rows of twitches)."""
 
     def run(members: np.ndarray, preload: np.ndarray, afterload: np.ndarray):
         simulation = simulate_twitches(
@@ -674,7 +680,8 @@ def record_protocol(
 
 
 def simulate_case(case: HiddenCase) -> Recording:
-    """The case's noise-free recording (:func:`record_protocol` with the effect's law and transducer)."""
+    """The case's noise-free recording (:func:`record_protocol` with the effect's law
+    and transducer)."""
     n = len(case.order)
     place = np.arange(n) / max(n - 1, 1)
     gains = np.exp(case.effect.parameters.get("sd", 0.0) * _rng(case.seed, 3).standard_normal(n))
@@ -719,7 +726,7 @@ def write_recording(
             )
             after = recording.afterload_n[b]
             after_text = f"{after * 1e3:.1f}" if np.isfinite(after) else ""
-            for t, length_mm, force_mn in zip(sampled, length, force):
+            for t, length_mm, force_mn in zip(sampled, length, force, strict=True):
                 writer.writerow(
                     [
                         f"{recording.preload_n[b] * 1e3:.1f}",

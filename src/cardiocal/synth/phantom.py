@@ -10,7 +10,8 @@ circular apex-plane disk that carries the drive. Phantom coordinates are mm, lon
 in -70 <= z <= 0.
 
 The same constructive solid geometry is evaluated pointwise (quadric inequalities, for rendering
-the MRI and the truth masks) and integrated semi-analytically (the truth cavity and wall volumes). The workflow never sees this module; tests compare its findings with it.
+the MRI and the truth masks) and integrated semi-analytically (the truth cavity and wall volumes).
+The workflow never sees this module; tests compare its findings with it.
 
 MRI (Zhu 2014, section 2): 37 short-axis slices, 1.3 x 1 x 2 mm, field of view 162 x 200 mm,
 PVA hydrogel brighter than the water of the tank and of the cavities; rendered by
@@ -61,8 +62,9 @@ class PhantomGeometry:
             raise InputError(
                 TRUTH_FILE,
                 "phantom_geometry.lv_radii_mm",
-                f"LV outer surface meets the apex plane at radius {radius:.3f} mm, apex_plane says "
-                f"{self.apex_radius_mm} mm (need equal x/y radii and rz = -z_apex / sqrt(1 - (r/rx)^2))",
+                "LV outer surface meets the apex plane at radius "
+                f"{radius:.3f} mm, apex_plane says {self.apex_radius_mm} mm "
+                "(need equal x/y radii and rz = -z_apex / sqrt(1 - (r/rx)^2))",
             )
         if rz - self.lv_wall_mm >= -self.apex_z_mm:
             raise InputError(
@@ -125,7 +127,8 @@ class PhantomGeometry:
         return np.sum(((np.asarray(points) - centre) / radii) ** 2, axis=-1) - 1.0
 
     def distance_to(self, name: str, points: np.ndarray) -> np.ndarray:
-        """First-order distance (mm) of ``points`` to the surface of ellipsoid ``name``: |f| / |grad f|."""
+        """First-order distance (mm) of ``points`` to the surface of ellipsoid ``name``:
+        |f| / |grad f|."""
         centre, radii = self.ellipsoids()[name]
         q = (np.asarray(points) - centre) / radii
         f = np.sum(q**2, axis=-1) - 1.0
@@ -153,11 +156,15 @@ class PhantomGeometry:
         spacing_mm: np.ndarray,
         samples: tuple[int, int, int],
     ) -> np.ndarray:
-        """Fraction of each box voxel (centre, spacing) inside ``region``, by midpoint sub-sampling."""
+        """Fraction of each box voxel (centre, spacing) inside ``region``, by midpoint
+        sub-sampling."""
         centres = np.asarray(centres, float)
         offsets = np.stack(
             np.meshgrid(
-                *[((np.arange(n) + 0.5) / n - 0.5) * h for n, h in zip(samples, spacing_mm)],
+                *[
+                    ((np.arange(n) + 0.5) / n - 0.5) * h
+                    for n, h in zip(samples, spacing_mm, strict=True)
+                ],
                 indexing="ij",
             ),
             axis=-1,
@@ -169,7 +176,8 @@ class PhantomGeometry:
 
     def half_widths_y(self, x: np.ndarray, z: np.ndarray) -> dict[str, np.ndarray]:
         """Half-length in y of each ellipsoid's chord at (x, z): every centre has y = 0, so each
-        chord is the interval [-Y, Y] with ``Y = r_y sqrt(max(0, 1 - ((x-c_x)/r_x)^2 - (z/r_z)^2))``."""
+        chord is the interval [-Y, Y] with
+        ``Y = r_y sqrt(max(0, 1 - ((x-c_x)/r_x)^2 - (z/r_z)^2))``."""
         out = {}
         for name, (centre, radii) in self.ellipsoids().items():
             q = 1.0 - ((x - centre[0]) / radii[0]) ** 2 - ((z - centre[2]) / radii[2]) ** 2

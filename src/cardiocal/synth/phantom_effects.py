@@ -101,33 +101,34 @@ class ExponentialGel(IsotropicLaw):
 
 
 def _reference_stress_kpa(law: Material, isochoric: bool) -> float:
-    """The isotropic stress ``P(I)[0, 0]`` of a law at rest (``2 W_1 + 4 W_2`` with the invariants of
-    C, 0 with isochoric ones): the pressure the solver starts from balances it."""
+    """The isotropic stress ``P(I)[0, 0]`` of a law at rest (``2 W_1 + 4 W_2`` with the invariants
+    of C, 0 with isochoric ones): the pressure the solver starts from balances it."""
     stress, _ = law.stress_and_tangent(np.eye(3)[None], isochoric, tangent=False)
     return float(stress[0, 0, 0])
 
 
 @dataclass(frozen=True)
 class TwoRegions:
-    """One law in the elements of ``second_cells`` (a boolean mask over the mesh's elements), another
-    everywhere else: the FE evaluates a law chunk by chunk with the chunk's element slice.
+    """One law in the elements of ``second_cells`` (a boolean mask over the mesh's elements),
+    another everywhere else: the FE evaluates a law chunk by chunk with the chunk's element slice.
 
     Reference pressure: the solver starts from the one pressure that balances the law at rest, and
     its pressure field is continuous, so it cannot jump at the interface to balance two laws with
     different rest stresses (``mu I`` for neo-Hookean). In an incompressible body a law is defined
-    up to a term ``-c (J - 1)``, which only shifts the pressure by ``c``; the second law gets it with
-    ``c`` the difference of the two rest stresses (stress ``-c J F^-T``, tangent ``-c d2J/dF dF``),
-    so that both are balanced by the first's rest pressure and the motion is the same as with a
-    pressure jump of ``c``. Points sampled after the solve come without their elements (``cells``
-    None and F not one per element): they get the first law's stress (the truth runs sample only
-    markers, which lie in the gel)."""
+    up to a term ``-c (J - 1)``, which only shifts the pressure by ``c``; the second law gets it
+    with ``c`` the difference of the two rest stresses (stress ``-c J F^-T``, tangent
+    ``-c d2J/dF dF``), so that both are balanced by the first's rest pressure and the motion is the
+    same as with a pressure jump of ``c``. Points sampled after the solve come without their
+    elements (``cells`` None and F not one per element): they get the first law's stress (the truth
+    runs sample only markers, which lie in the gel)."""
 
     first: Material
     second: Material
     second_cells: np.ndarray
 
     def __post_init__(self):
-        # the second law's rest stress minus the first's (class docstring), with isochoric invariants and without
+        # the second law's rest stress minus the first's (class docstring), with isochoric
+        # invariants and without
         shift = {
             iso: _reference_stress_kpa(self.second, iso) - _reference_stress_kpa(self.first, iso)
             for iso in (False, True)
@@ -193,7 +194,8 @@ class TruthMeshes:
     pad_mm: float
 
     def pad_cells(self) -> np.ndarray:
-        """Elements of the padded mesh lying in the pad (every vertex at or above the base plane)."""
+        """Elements of the padded mesh lying in the pad (every vertex at or above
+        the base plane)."""
         z = self.padded.p[2, self.padded.t[:4]]
         return np.all(z >= self.base_z_mm - 1e-9, axis=0)
 
@@ -402,7 +404,7 @@ def draw_effect(seed: int, frames_s: np.ndarray, pad_mm: float) -> HiddenEffect:
 
 
 def draw_compliance_case(seed: int) -> HiddenEffect:
-    """A coverage case of the compliance interval (issue 20): the gel's shear modulus drawn in
+    """A coverage case of the compliance interval: the gel's shear modulus drawn in
     25-50 kPa and its base plane on a spring bed whose compliance c = mu / k is drawn in 1.5-6 mm,
     or, every fourth seed, fixed (c = 0, a clean case). The spring bed is the candidate's physics
     on purpose: a coverage study needs the truth in the parameter's own terms; the model error it

@@ -1,4 +1,4 @@
-"""Digital phantom of a conductance-catheter pressure-volume recording (issue 21).
+"""Digital phantom of a conductance-catheter pressure-volume recording.
 
 Truth: the 0D ventricle of Caruel 2013 (section 2.1) with the muscle of the papillary phantom
 (``papillary.law`` of ``data/truth/truth.yaml``: the same animal), its own sigma0, the paper's Fig 4
@@ -94,7 +94,7 @@ def write_recording(
     with atomic_path(csv_path) as tmp, open(tmp, "w", newline="") as handle:
         writer = csv.writer(handle, lineterminator="\n")
         writer.writerow(["time_s", "pressure_pa", "volume_m3"])
-        for t, p, v in zip(time_s, pressure_pa, volume_m3):
+        for t, p, v in zip(time_s, pressure_pa, volume_m3, strict=True):
             writer.writerow([f"{t:.3f}", f"{p:.1f}", f"{v:.6e}"])
     with atomic_path(yaml_path) as tmp:
         tmp.write_text(

@@ -104,7 +104,8 @@ def synthesize(
             raise InputError(
                 slice_h5,
                 None,
-                "missing: the truth run's tagged slice (cardiocal synth --stage truth_run writes it)",
+                "missing: the truth run's tagged slice "
+                "(cardiocal synth --stage truth_run writes it)",
             )
         displacement = in_plane_displacement(slice_h5, axes, origin)
         rng = np.random.default_rng([seed, 100 + index])
@@ -127,7 +128,8 @@ def synthesize(
     sectors = raw_dir / "tagged" / "sectors.yaml"
     with atomic_path(sectors) as tmp:
         tmp.write_text(
-            "# Sectors near the mid-ventricle (Zhu 2014 Fig 9), polygons in slice coordinates (mm).\n"
+            "# Sectors near the mid-ventricle "
+            "(Zhu 2014 Fig 9), polygons in slice coordinates (mm).\n"
             + yaml.safe_dump({"sectors": spec["sectors"]}, sort_keys=False)
         )
     written.append(sectors)

@@ -80,7 +80,8 @@ def simulate_truth(
 ):
     """One cycle of the truth model (a :class:`PhantomRun` with its solution); ``material`` and
     ``base`` default to the truth run's (neo-Hookean, elastic base). The apex face is glued to the
-    disk by the compliant bond of ``truth_run.apex_stiffness_kpa_per_mm`` (absent or null: rigid)."""
+    disk by the compliant bond of ``truth_run.apex_stiffness_kpa_per_mm`` (absent or
+    null: rigid)."""
     settings = truth["truth_run"]
     apex_stiffness = settings.get("apex_stiffness_kpa_per_mm")
     return simulate_cycle(
@@ -140,7 +141,8 @@ def slice_points(truth: dict[str, Any], inside_mm: float = 0.8) -> np.ndarray:
 
 
 def sample_slice(solution, points_mm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains, and their mask."""
+    """Displacement (n_steps, n, 3) of the FE solution at the points the mesh contains,
+    and their mask."""
     from cardiocal.fe import evaluate
     from cardiocal.phantom.sampling import locate_inside
 

@@ -15,7 +15,8 @@ import numpy as np
 
 from cardiocal.io import atomic_path, read_csv_columns
 
-#: the shipped truth run, next to data/truth/truth.yaml (``cardiocal synth`` uses the one next to its ``--truth``)
+#: the shipped truth run, next to data/truth/truth.yaml (``cardiocal synth`` uses the one next to
+#: its ``--truth``)
 TRUTH_RUN_DIR = Path(__file__).resolve().parents[3] / "data" / "truth" / "truth_run"
 
 
@@ -24,7 +25,7 @@ def write_positions_csv(path: Path, frames: np.ndarray, positions: dict[int, np.
         writer = csv.writer(handle)
         writer.writerow(["time_s", "marker", "x_mm", "y_mm", "z_mm"])
         for marker, xyz in sorted(positions.items()):
-            for time_s, (x, y, z) in zip(frames, xyz):
+            for time_s, (x, y, z) in zip(frames, xyz, strict=True):
                 writer.writerow([f"{time_s:.4f}", marker, f"{x:.5f}", f"{y:.5f}", f"{z:.5f}"])
 
 

@@ -1,13 +1,13 @@
 """Independent check against CalculiX (``ccx``, ABAQUS-style input), as the paper did with ABAQUS.
 
-The same 10-node mesh and nodal boundary values (and face springs: :func:`write_states_deck`) are written as a CalculiX deck: C3D10 elements
-(CalculiX 2.20 has no hybrid tetrahedra), ``*HYPERELASTIC, NEO HOOKE`` with ``C10 = mu/2`` and
-``D1 = 2/K`` for a bulk modulus ``K`` (default 1000 mu: nearly incompressible, its error then
-about 0.06 % in force), geometric nonlinearity, fixed increments. The prescribed nodal
-displacements are ramped linearly within the step (CalculiX's default amplitude); the final
-state of a hyperelastic body does not depend on the path. C3D10 uses the node order of
-scikit-fem's P2 tetrahedron (corners, then edges 12, 23, 31, 14, 24, 34); elements with negative
-orientation are renumbered. Units: mm, kPa, mN.
+The same 10-node mesh and nodal boundary values (and face springs: :func:`write_states_deck`) are
+written as a CalculiX deck: C3D10 elements (CalculiX 2.20 has no hybrid tetrahedra),
+``*HYPERELASTIC, NEO HOOKE`` with ``C10 = mu/2`` and ``D1 = 2/K`` for a bulk modulus ``K`` (default
+1000 mu: nearly incompressible, its error then about 0.06 % in force), geometric nonlinearity, fixed
+increments. The prescribed nodal displacements are ramped linearly within the step (CalculiX's
+default amplitude); the final state of a hyperelastic body does not depend on the path. C3D10 uses
+the node order of scikit-fem's P2 tetrahedron (corners, then edges 12, 23, 31, 14, 24, 34); elements
+with negative orientation are renumbered. Units: mm, kPa, mN.
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def write_deck(
     ]
     lines += [
         f"{dof // 3 + 1}, {dof % 3 + 1}, {dof % 3 + 1}, {value:.12e}"
-        for dof, value in zip(dofs, prescribed)
+        for dof, value in zip(dofs, prescribed, strict=True)
     ]
     lines += ["*NODE PRINT, NSET=NALL", "U", "*NODE PRINT, NSET=REACTION", "RF", "*END STEP", ""]
     path.write_text("\n".join(lines))
@@ -122,7 +122,8 @@ def run_calculix(
     increments: int = 10,
     threads: int | None = None,
 ) -> CalculixResult:
-    """Solve the problem's boundary values at ``load`` with CalculiX; raise if ccx fails or is missing."""
+    """Solve the problem's boundary values at ``load`` with CalculiX; raise if ccx fails
+    or is missing."""
     kappa = 1000.0 * mu_kpa if bulk_modulus_kpa is None else bulk_modulus_kpa
     face_nodes, text, wall = _run_ccx(
         lambda deck: write_deck(deck, problem, load, mu_kpa, kappa, increments, reaction_boundary),
@@ -166,7 +167,8 @@ def _run_ccx(write: Callable[[Path], T], threads: int | None) -> tuple[T, str, f
 
 
 def _last_block(text: str, name: str, n_nodes: int) -> np.ndarray:
-    """The last ``name (...) for set ... and time ...`` table of a .dat file as an (n_nodes, 3) array."""
+    """The last ``name (...) for set ... and time ...`` table of a .dat file as an
+    (n_nodes, 3) array."""
     blocks = _blocks(text, name, n_nodes, r"\w+")
     if not blocks:
         raise CardiocalError(f"calculix: no '{name}' table in the .dat output")
@@ -175,7 +177,8 @@ def _last_block(text: str, name: str, n_nodes: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CalculixStates:
-    """CalculiX's nodal displacements at a sequence of loads (one ``*STEP`` each, from the previous)."""
+    """CalculiX's nodal displacements at a sequence of loads (one ``*STEP`` each, from
+    the previous)."""
 
     loads: np.ndarray  # (n_loads,)
     displacement_mm: np.ndarray  # (n_loads, n_nodes, 3), in the solver's node order
@@ -224,7 +227,7 @@ def write_states_deck(
     ]  # (nodes, weights) a spring
     anchors = []  # (spring, its nodes, their anchor node numbers)
     next_node = n_nodes + 1
-    for spring, (nodes, _) in zip(springs, lumped):
+    for spring, (nodes, _) in zip(springs, lumped, strict=True):
         if spring.tangential != spring.normal_stiffness_kpa_per_mm:
             raise CardiocalError(
                 f"calculix: Spring({spring.boundary}) is not isotropic; only k_n = k_t is written"
@@ -235,13 +238,14 @@ def write_states_deck(
             anchors.append((spring, nodes, numbers))
             lines.append("*NODE, NSET=NANCHOR")
             lines += [
-                f"{m}, {x:.12e}, {y:.12e}, {z:.12e}" for m, (x, y, z) in zip(numbers, X[nodes])
+                f"{m}, {x:.12e}, {y:.12e}, {z:.12e}"
+                for m, (x, y, z) in zip(numbers, X[nodes], strict=True)
             ]
     lines += elements_lines
     element = len(elements_lines)
-    for s, (spring, (nodes, weights)) in enumerate(zip(springs, lumped)):
+    for s, (spring, (nodes, weights)) in enumerate(zip(springs, lumped, strict=True)):
         partner = next((numbers for bc, _, numbers in anchors if bc is spring), None)
-        for i, (node, weight) in enumerate(zip(nodes, weights)):
+        for i, (node, weight) in enumerate(zip(nodes, weights, strict=True)):
             for dof in (1, 2, 3):
                 name = f"S{s}N{node + 1}D{dof}"
                 kind, connect, dofs = (
@@ -268,7 +272,9 @@ def write_states_deck(
         ]
         lines += [
             f"{dof // 3 + 1}, {dof % 3 + 1}, {dof % 3 + 1}, {value:.12e}"
-            for dof, value in zip(problem.dirichlet_dofs, problem.dirichlet_values(load))
+            for dof, value in zip(
+                problem.dirichlet_dofs, problem.dirichlet_values(load), strict=True
+            )
         ]
         for spring, nodes, numbers in anchors:
             g = spring.anchor_displacement(space.nodes_mm[:, nodes], float(load))
@@ -289,8 +295,8 @@ def run_calculix_states(
     increments: int = 5,
     threads: int | None = None,
 ) -> CalculixStates:
-    """Solve the problem at every load of ``loads`` in turn with CalculiX (:func:`write_states_deck`);
-    raise if ccx is missing, fails or does not converge."""
+    """Solve the problem at every load of ``loads`` in turn with CalculiX
+    (:func:`write_states_deck`); raise if ccx is missing, fails or does not converge."""
     loads = np.asarray(loads, dtype=float)
     kappa = 1000.0 * mu_kpa if bulk_modulus_kpa is None else bulk_modulus_kpa
     _, text, wall = _run_ccx(
@@ -304,7 +310,8 @@ def run_calculix_states(
     ]
     if any(u is None for u in at_step_ends):
         raise CardiocalError(
-            f"calculix: the .dat output lacks the displacements at the end of step {1 + [u is None for u in at_step_ends].index(True)}"
+            "calculix: the .dat output lacks the displacements at the end of "
+            f"step {1 + [u is None for u in at_step_ends].index(True)}"
         )
     displacement = np.stack(at_step_ends)  # type: ignore[arg-type]  # Nones excluded just above
     if not np.all(np.isfinite(displacement)):

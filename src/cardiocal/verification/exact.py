@@ -1,4 +1,5 @@
-r"""Rivlin's exact solution: combined extension and torsion of an incompressible neo-Hookean cylinder.
+r"""Rivlin's exact solution: combined extension and torsion of an incompressible
+neo-Hookean cylinder.
 
 Rivlin (1949, Phil. Trans. R. Soc. A 242, 173-195; Ogden, *Non-linear Elastic Deformations*,
 1984, section 5.3.3). A solid cylinder (radius A) or a tube (radii A_i < A_o), length L, axis z,
@@ -6,14 +7,15 @@ Rivlin (1949, Phil. Trans. R. Soc. A 242, 173-195; Ogden, *Non-linear Elastic De
 
     r = sqrt(a_i^2 + (R^2 - A_i^2) / lambda),   theta = Theta + psi Z,   z = lambda Z
 
-with stretch ``lambda`` and twist ``psi`` per unit *reference* length (``a_i = A_i = 0`` for the solid
-cylinder). The map is isochoric: ``r dr lambda = R dR``. In the cylindrical bases
+with stretch ``lambda`` and twist ``psi`` per unit *reference* length (``a_i = A_i = 0`` for the
+solid cylinder). The map is isochoric: ``r dr lambda = R dR``. In the cylindrical bases
 
     F = [[R/(lambda r), 0, 0], [0, r/R, r psi], [0, 0, lambda]]
     B_rr = R^2/(lambda^2 r^2),  B_tt = r^2/R^2 + r^2 psi^2,  B_zz = lambda^2,  B_tz = lambda r psi.
 
-Radial equilibrium ``d sigma_rr/dr + (sigma_rr - sigma_tt)/r = 0`` with ``sigma_rr - sigma_tt = mu (B_rr - B_tt)``
-integrates from the free inner surface (``sigma_rr(a_i) = 0``) to
+Radial equilibrium ``d sigma_rr/dr + (sigma_rr - sigma_tt)/r = 0`` with
+``sigma_rr - sigma_tt = mu (B_rr - B_tt)`` integrates from the free inner surface
+(``sigma_rr(a_i) = 0``) to
 
     sigma_rr(r) = -mu int_{a_i}^{r} (B_rr - B_tt) / r' dr'
 
@@ -48,7 +50,8 @@ from cardiocal.errors import InputError
 
 @dataclass(frozen=True)
 class RivlinExtensionTorsion:
-    """Exact extension-torsion field of a neo-Hookean solid cylinder (``inner_radius_mm = 0``) or tube."""
+    """Exact extension-torsion field of a neo-Hookean solid cylinder
+    (``inner_radius_mm = 0``) or tube."""
 
     mu_kpa: float
     outer_radius_mm: float
@@ -188,9 +191,9 @@ class RivlinExtensionTorsion:
     def displacement(self, X: np.ndarray, load: float = 1.0) -> np.ndarray:
         """Exact displacement (3, n) at reference points X (3, n) for the load fraction ``load``.
 
-        ``load`` scales the stretch increment and the twist linearly (``lambda = 1 + load (lambda_1 - 1)``,
-        ``psi = load psi_1``), the loading path of the verification; each intermediate state is itself
-        an exact Rivlin state.
+        ``load`` scales the stretch increment and the twist linearly
+        (``lambda = 1 + load (lambda_1 - 1)``, ``psi = load psi_1``), the loading path of the
+        verification; each intermediate state is itself an exact Rivlin state.
         """
         state = self.at_load(load)
         R = np.hypot(X[0], X[1])

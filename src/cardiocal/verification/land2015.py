@@ -1,4 +1,5 @@
-"""The cardiac-mechanics benchmark of Land et al. (2015, Proc. R. Soc. A 471: 20150641), problems 1-3.
+"""The cardiac-mechanics benchmark of Land et al. (2015, Proc. R. Soc. A 471:
+20150641), problems 1-3.
 
 Problem 1: beam [0, 10] x [0, 1] x [0, 1] mm, transversely isotropic Guccione law (C = 2 kPa,
 bf = 8, bt = 2, bfs = 4, fibres along x), the face x = 0 clamped, follower pressure 0.004 kPa on
@@ -21,10 +22,11 @@ endocardial, epicardial and ring edges moved onto the exact surfaces.
 
 Reference values (:data:`REFERENCE`): the Simula-FEniCS entry of the benchmark (S. Pezzuto, one
 of the participating codes; P2/P1 Taylor-Hood, its finest meshes: problem 1 in 3D, problems 2
-and 3 in the axisymmetric formulation), file ``summary_results.txt`` of github.com/finsberg/mechbench
-(the entry's code; "Code availability: bitbucket.org/peppu/mechbench"). The paper's own figures
-could not be read here; the same entry's full-3D results on its finest mesh differ from these by
-at most 0.02 mm and 0.1 % in volume (same file).
+and 3 in the axisymmetric formulation), file ``summary_results.txt`` of
+github.com/finsberg/mechbench (the entry's code; "Code availability:
+bitbucket.org/peppu/mechbench"). The paper's own figures could not be read here; the same entry's
+full-3D results on its finest mesh differ from these by at most 0.02 mm and 0.1 % in
+volume (same file).
 """
 
 from __future__ import annotations
@@ -47,8 +49,9 @@ from cardiocal.fe.post import cavity_volume, evaluate
 from cardiocal.fe.solver import Options, Problem, Solution
 from cardiocal.mesh import primitives
 
-#: Simula-FEniCS entry (Pezzuto), finest levels of ``summary_results.txt`` in github.com/finsberg/mechbench:
-#: problem 1 P2 ndiv 16 (440,235 dofs); problems 2 and 3 axisymmetric P2 ndiv 64 (773,146 and 1,116,576 dofs)
+#: Simula-FEniCS entry (Pezzuto), finest levels of ``summary_results.txt`` in
+#: github.com/finsberg/mechbench: problem 1 P2 ndiv 16 (440,235 dofs); problems 2 and 3 axisymmetric
+#: P2 ndiv 64 (773,146 and 1,116,576 dofs)
 REFERENCE = {
     "p1_endpoint_mm": (9.1767, None, 4.1690),
     "p2_apex_endo_z_mm": -26.612,
@@ -58,7 +61,10 @@ REFERENCE = {
     "p3_apex_epi_z_mm": -15.452,
     "p3_cavity_volume_mm3": 1795.89,
 }
-REFERENCE_SOURCE = "Land et al. 2015 benchmark, Simula-FEniCS entry (S. Pezzuto), github.com/finsberg/mechbench summary_results.txt"
+REFERENCE_SOURCE = (
+    "Land et al. 2015 benchmark, Simula-FEniCS entry (S. "
+    "Pezzuto), github.com/finsberg/mechbench summary_results.txt"
+)
 
 ENDPOINT_MM = (10.0, 0.5, 1.0)
 #: a fresh factorisation every Newton iteration: with the follower pressure's unsymmetric tangent,
@@ -89,7 +95,8 @@ class BenchmarkRun:
 def ellipsoid_mesh(
     ndiv: float, psize_mm: float = 3.0, geometry: TruncatedEllipsoid = VENTRICLE
 ) -> MeshTet2:
-    """The benchmark ventricle as a curved MeshTet2 with boundaries ``base``, ``endocardium``, ``epicardium``.
+    """The benchmark ventricle as a curved MeshTet2 with boundaries ``base``,
+    ``endocardium``, ``epicardium``.
 
     cardiac-geometries-core meshes it with element size ``psize_mm / ndiv`` at the base and half of
     that at the apex; its gmsh model is revolved in four quarters, so the mesh is symmetric under
@@ -112,7 +119,8 @@ def ellipsoid_mesh(
         )
         data = meshio.read(path)
     xc = np.asarray(data.points, float)
-    # cardiac-geometries-core axes (long axis x, apex at +x) onto Land's (apex at -z): a proper rotation
+    # cardiac-geometries-core axes (long axis x, apex at +x) onto Land's (apex at -z):
+    # a proper rotation
     points = np.stack([xc[:, 2], xc[:, 1], -xc[:, 0]])
     tets = np.asarray(data.cells_dict["tetra"], np.int64)
     used = np.unique(tets)
@@ -147,7 +155,8 @@ def _curved(linear: MeshTet, geometry: TruncatedEllipsoid) -> MeshTet2:
         edges = np.unique(linear.f2e[:, surfaces[name]])
         m = mids[:, edges]
         ring = np.abs(m[2] - geometry.base_z_mm) < tol
-        # ring edges stay in the base plane: scale the radius to the ring's; others scale from the centre
+        # ring edges stay in the base plane: scale the radius to the ring's; others
+        # scale from the centre
         radial = np.sqrt((1.0 - m[2] ** 2 / rl**2) * rs**2) / np.hypot(m[0], m[1])
         central = 1.0 / np.sqrt((m[0] ** 2 + m[1] ** 2) / rs**2 + m[2] ** 2 / rl**2)
         m[:2] *= np.where(ring, radial, central)
@@ -159,7 +168,8 @@ def _curved(linear: MeshTet, geometry: TruncatedEllipsoid) -> MeshTet2:
 
 
 def apex_nodes(mesh: MeshTet2, geometry: TruncatedEllipsoid = VENTRICLE) -> dict[str, int]:
-    """Node indices of the endocardial (0, 0, -r_l,endo) and epicardial (0, 0, -r_l,epi) apex (mesh vertices)."""
+    """Node indices of the endocardial (0, 0, -r_l,endo) and epicardial (0, 0, -r_l,epi) apex
+    (mesh vertices)."""
     out = {}
     for name, z in (("endo", -geometry.long_endo_mm), ("epi", -geometry.long_epi_mm)):
         d = np.linalg.norm(mesh.p - np.array([[0.0], [0.0], [z]]), axis=0)
@@ -181,7 +191,8 @@ def problem_1(h_mm: float, options: Options) -> Problem:
 
 
 def problem_2(ndiv: float, options: Options) -> Problem:
-    """Land et al. 2015 problem 2 (passive inflation to 10 kPa) on the ventricle mesh of level ``ndiv``."""
+    """Land et al. 2015 problem 2 (passive inflation to 10 kPa) on the ventricle mesh of
+    level ``ndiv``."""
     mesh = ellipsoid_mesh(ndiv)
     law = Guccione(c_kpa=10.0, bf=1.0, bt=1.0, bfs=1.0, fibres=uniform_fibres())
     bcs: list[BoundaryCondition] = [Fixed("base"), Pressure("endocardium", lambda t: 10.0 * t)]
@@ -189,7 +200,8 @@ def problem_2(ndiv: float, options: Options) -> Problem:
 
 
 def problem_3(ndiv: float, options: Options) -> Problem:
-    """Land et al. 2015 problem 3 (15 kPa and 60 kPa active tension, ramped together) on level ``ndiv``."""
+    """Land et al. 2015 problem 3 (15 kPa and 60 kPa active tension, ramped together) on
+    level ``ndiv``."""
     mesh = ellipsoid_mesh(ndiv)
     fibres = ellipsoid_fibres(mesh, options.quadrature_order, VENTRICLE, 90.0, -90.0)
     law = CardiacModel(
@@ -254,11 +266,14 @@ def run(
 
 
 def scalar_quantities(run_: BenchmarkRun) -> dict[str, float]:
-    """The run's quantities as scalars (the endpoint split into x, y, z) for the refinement table."""
+    """The run's quantities as scalars (the endpoint split into x, y, z) for the
+    refinement table."""
     out: dict[str, float] = {}
     for key, value in run_.values.items():
         if isinstance(value, list):
-            out.update({f"{key[:-3]}_{axis}_mm": float(v) for axis, v in zip("xyz", value)})
+            out.update(
+                {f"{key[:-3]}_{axis}_mm": float(v) for axis, v in zip("xyz", value, strict=True)}
+            )
         else:
             out[key] = float(value)
     return out
@@ -272,13 +287,14 @@ def refinement_study(
 
 
 #: mesh levels of the refinement study (coarse to fine); the last is the converged mesh. Problem 3's
-#: endocardial apex converges slowest (the fibre field is singular there): 0.23 mm from ndiv 1 to 1.5,
-#: 0.04 mm from 1.5 to 2. Problem 1 from h = 0.5 mm: at h = 1 the beam is meshed nearly as at 0.5
-#: (202 and 434 elements, one or two through the 1 mm thickness)
+#: endocardial apex converges slowest (the fibre field is singular there): 0.23 mm from ndiv 1 to
+#: 1.5, 0.04 mm from 1.5 to 2. Problem 1 from h = 0.5 mm: at h = 1 the beam is meshed nearly as at
+#: 0.5 (202 and 434 elements, one or two through the 1 mm thickness)
 LEVELS = {1: (0.5, 0.25, 0.125), 2: (1.0, 1.5, 2.0), 3: (1.0, 1.5, 2.0)}
-#: the study converges a length when the last refinement changed it by less than this (issue 10)
+#: the study converges a length when the last refinement changed it by less than this
 TOLERANCE_MM = 0.05
-#: the columns of a study row that are not reported quantities (``peak_mb``: measured by benchmarks/land2015.py)
+#: the columns of a study row that are not reported quantities (``peak_mb``: measured by
+#: benchmarks/land2015.py)
 RUN_COLUMNS = (
     "problem",
     "level",
@@ -292,7 +308,8 @@ RUN_COLUMNS = (
 
 
 def study_row(run_: BenchmarkRun) -> dict[str, float]:
-    """Problem, level, dofs, elements, iterations, cut-backs, wall time and the quantities of one run."""
+    """Problem, level, dofs, elements, iterations, cut-backs, wall time and the
+    quantities of one run."""
     return {
         "problem": run_.problem,
         "level": run_.level,
@@ -326,7 +343,11 @@ def reference_scalars() -> dict[str, float]:
     for key, value in REFERENCE.items():
         if isinstance(value, tuple):
             out.update(
-                {f"{key[:-3]}_{axis}_mm": v for axis, v in zip("xyz", value) if v is not None}
+                {
+                    f"{key[:-3]}_{axis}_mm": v
+                    for axis, v in zip("xyz", value, strict=True)
+                    if v is not None
+                }
             )
         else:
             out[key] = value
@@ -334,10 +355,10 @@ def reference_scalars() -> dict[str, float]:
 
 
 def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float | bool | None]]:
-    """Per quantity of one problem's study (rows coarse to fine): the change over the last refinement,
-    whether it is within :data:`TOLERANCE_MM` (lengths; volumes relative to 0.05 mm over the cavity's
-    size, i.e. ``3 * 0.05 / r`` with the converged volume's equivalent-sphere radius r), and the
-    difference from :data:`REFERENCE`."""
+    """Per quantity of one problem's study (rows coarse to fine): the change over the last
+    refinement, whether it is within :data:`TOLERANCE_MM` (lengths; volumes relative to 0.05 mm over
+    the cavity's size, i.e. ``3 * 0.05 / r`` with the converged volume's equivalent-sphere radius
+    r), and the difference from :data:`REFERENCE`."""
     last, previous = quantities(rows[-1]), quantities(rows[-2])
     reference = reference_scalars()
     out = {}
@@ -359,7 +380,7 @@ def convergence(rows: Sequence[dict[str, float]]) -> dict[str, dict[str, float |
 
 
 def issue_values(row: dict[str, float]) -> Mapping[str, float | list[float]]:
-    """The issue's keys from a study row (problem 1's endpoint as the list [x, y, z])."""
+    """The reported quantities of a study row (problem 1's endpoint as the list [x, y, z])."""
     values = quantities(row)
     if int(row["problem"]) == 1:
         return {"p1_endpoint_mm": [values[f"p1_endpoint_{axis}_mm"] for axis in "xyz"]}
@@ -367,8 +388,8 @@ def issue_values(row: dict[str, float]) -> Mapping[str, float | list[float]]:
 
 
 def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, Path, Path]:
-    """From the study rows (:func:`study_row`, any problems and levels): ``land2015.json`` (the issue's
-    keys at each problem's finest mesh, dofs, study, convergence, references),
+    """From the study rows (:func:`study_row`, any problems and levels): ``land2015.json`` (the
+    reported quantities at each problem's finest mesh, dofs, study, convergence, references),
     ``land2015_convergence.csv`` (the table) and ``land2015_convergence.png`` (the figure)."""
     from cardiocal.io import Meta, atomic_path, write_json
 
@@ -381,7 +402,8 @@ def write_study(out_dir: Path, rows: Sequence[dict[str, float]]) -> tuple[Path, 
     table = [row for group in groups.values() for row in group]
     payload.update(
         {
-            "formulation": "exactly incompressible Taylor-Hood P2/P1 (Lagrange-multiplier pressure), curved 10-node tetrahedra",
+            "formulation": "exactly incompressible Taylor-Hood P2/P1 "
+            "(Lagrange-multiplier pressure), curved 10-node tetrahedra",
             "tolerance_mm": TOLERANCE_MM,
             # a problem solved on a single level has no refinement to judge
             "convergence": {
@@ -424,7 +446,7 @@ def plot_convergence(groups: dict[int, list[dict[str, float]]], path: Path) -> N
 
     reference = reference_scalars()
     figure, (lengths, volumes) = plt.subplots(1, 2, figsize=(13, 4.5))
-    for problem, group in groups.items():
+    for group in groups.values():
         dofs = [r["dofs"] for r in group]
         for key in quantities(group[-1]):
             if key not in reference:
@@ -460,7 +482,8 @@ def plot_convergence(groups: dict[int, list[dict[str, float]]], path: Path) -> N
     lengths.set_title("lengths: problem 1 end point, problems 2-3 apex z", fontsize=10)
     volumes.set_title("cavity volumes, problems 2-3", fontsize=10)
     figure.suptitle(
-        "Land et al. 2015 benchmark: refinement study against the Simula-FEniCS reference (axisymmetric P2, finest mesh)",
+        "Land et al. 2015 benchmark: refinement study against the "
+        "Simula-FEniCS reference (axisymmetric P2, finest mesh)",
         fontsize=10,
     )
     save_figure(figure, path)

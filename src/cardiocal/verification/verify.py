@@ -1,10 +1,11 @@
 """Solver verifications run by ``cardiocal verify``: each writes ``<out_dir>/<name>.json``.
 
 ``rivlin``: the solid neo-Hookean cylinder under combined extension and torsion with Rivlin's
-exact displacement on both end faces and a free lateral surface (:mod:`cardiocal.verification.exact`),
-solved on a sequence of curved P2 meshes. Reported: the axial force and torque on the top face
-against the closed form, the relative L2 displacement error, and the observed convergence rate
-of the L2 error (P2 displacements: 3 expected) for ``h_eff = (V / n_elements)^(1/3)``.
+exact displacement on both end faces and a free lateral surface
+(:mod:`cardiocal.verification.exact`), solved on a sequence of curved P2 meshes. Reported: the axial
+force and torque on the top face against the closed form, the relative L2 displacement error, and
+the observed convergence rate of the L2 error (P2 displacements: 3 expected) for
+``h_eff = (V / n_elements)^(1/3)``.
 
 ``rivlin_tube``: the same for the thick-walled tube of the benchmark (inner 10, outer 20, length
 50 mm, stretch 1.2, twist 20 degrees), both lateral surfaces free, at h = 5, 3 mm.
@@ -13,9 +14,10 @@ of the L2 error (P2 displacements: 3 expected) for ``h_eff = (V / n_elements)^(1
 pulled) against CalculiX on the same mesh (:mod:`cardiocal.verification.calculix`; needs ``ccx``).
 
 ``land2015``: the three problems of the Land et al. (2015) cardiac-mechanics benchmark (Guccione
-law with fibres, active stress, follower pressure; :mod:`cardiocal.verification.land2015`) on a sequence
-of meshes: ``land2015.json`` (the issue's keys at the finest mesh, dofs, the study and its
-convergence, the reference values and their source), ``land2015_convergence.csv`` and ``.png``.
+law with fibres, active stress, follower pressure; :mod:`cardiocal.verification.land2015`) on a
+sequence of meshes: ``land2015.json`` (the reported quantities at the finest mesh, dofs, the
+study and its convergence, the reference values and their source), ``land2015_convergence.csv``
+and ``.png``.
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ from cardiocal.verification.exact import RivlinExtensionTorsion
 
 @dataclass(frozen=True)
 class RivlinCase:
-    """One extension-torsion verification: geometry, law, final stretch and twist, loading, meshes."""
+    """One extension-torsion verification: geometry, law, final stretch and twist,
+    loading, meshes."""
 
     mu_kpa: float = 10.0
     radius_mm: float = 10.0
@@ -69,7 +72,8 @@ class RivlinCase:
 def l2_displacement_error(
     solution: Solution, exact: Callable[[np.ndarray], np.ndarray], step: int = -1
 ) -> tuple[float, float]:
-    """``||u_h - u||_L2`` and ``||u||_L2`` (mm sqrt(mm^3)) by a 6th-order rule on the curved mesh."""
+    """``||u_h - u||_L2`` and ``||u||_L2`` (mm sqrt(mm^3)) by a 6th-order rule on
+    the curved mesh."""
     space = solution.space
     basis = CellBasis(space.mesh, ElementTetP2(), intorder=6)
     u_nodes = solution.displacement_mm[step]
@@ -155,7 +159,8 @@ def _write(out_dir: Path, name: str, case: RivlinCase) -> Path:
 
 
 def rivlin(out_dir: Path) -> Path:
-    """Solid-cylinder extension-torsion study against Rivlin's closed form; writes ``rivlin.json``."""
+    """Solid-cylinder extension-torsion study against Rivlin's closed form; writes
+    ``rivlin.json``."""
     return _write(out_dir, "rivlin", RivlinCase())
 
 
@@ -233,7 +238,8 @@ def calculix(out_dir: Path, h_mm: float = 5.0) -> Path:
 
 
 def land2015(out_dir: Path) -> Path:
-    """Land et al. 2015 problems 1-3 on the refinement levels of :data:`cardiocal.verification.land2015.LEVELS`."""
+    """Land et al. 2015 problems 1-3 on the refinement levels of
+    :data:`cardiocal.verification.land2015.LEVELS`."""
     from cardiocal.verification import land2015 as benchmark
 
     rows = [
