@@ -53,7 +53,10 @@ def rows() -> list[dict]:
 
 def table(entries: list[dict]) -> str:
     lines = [
-        "| format | mistake | the line on the console (`cardiocal: ...`) | earlier result changed |",
+        (
+            "| format | mistake | the line on the console (`cardiocal: ...`) | earlier result "
+            "changed |"
+        ),
         "|---|---|---|---|",
     ]
     for e in entries:

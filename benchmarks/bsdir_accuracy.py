@@ -8,17 +8,18 @@ SPAMM grid in material coordinates, T1 fading 0.8 s, partial volume, Rician nois
 changed at a time from the shipped one (tags 6 mm, noise 0.03, grid 12 mm, Mattes), at 0, 0.05,
 ..., 0.4 s (the peak of E_zz), and registered frame-to-reference, each frame warm-started from the
 previous one. The tag grid is periodic: a registration can only follow motion between frames
-smaller than half the tag spacing (at 0.1 s frames the 6 mm grid aliases: 4.4 px RMSE). Printed per setting at 0.4 s:
-displacement RMSE (pixels of 1.4 mm) over the wall pixels of the slice (thin RV wall, apex and
-base included) and over the sector pixels, the error of the sector-mean E_zz and
+smaller than half the tag spacing (at 0.1 s frames the 6 mm grid aliases: 4.4 px RMSE). Printed per
+setting at 0.4 s: displacement RMSE (pixels of 1.4 mm) over the wall pixels of the slice (thin RV
+wall, apex and base included) and over the sector pixels, the error of the sector-mean E_zz and
 E_rr (mean of |error| over sectors A and B; truth = in-plane Green strain of the truth
 displacement on the same pixels), the truth's sector E_zz, E_rr for scale, and seconds per
 registered frame.
 
-    .venv/bin/python benchmarks/bsdir_accuracy.py            # full table (9 rows of 8 registrations)
-    .venv/bin/python benchmarks/bsdir_accuracy.py --quick    # shipped and grid-spacing rows only
-    .venv/bin/python benchmarks/bsdir_accuracy.py --docs     # full table into docs/strain.md (block
-                                                             # bsdir:accuracy) and results/benchmarks/bsdir_accuracy.json
+    .venv/bin/python benchmarks/bsdir_accuracy.py          # full table: 9 rows of 8 registrations
+    .venv/bin/python benchmarks/bsdir_accuracy.py --quick  # shipped and grid-spacing rows only
+    .venv/bin/python benchmarks/bsdir_accuracy.py --docs   # full table into docs/strain.md (block
+                                                           # bsdir:accuracy) and
+                                                           # results/benchmarks/bsdir_accuracy.json
 
 The registration settings are the workflow's (``config/config.yaml``, ``strain.bsdir``) with the
 varied one changed.
@@ -96,7 +97,8 @@ def main() -> None:
 
     rows = []
     print(
-        f"{'varied':>16} {'value':>11} | {'u RMSE px: wall':>15} {'sectors':>7} {'|dEzz|':>7} {'|dErr|':>7} | {'Ezz':>6} {'Err':>6} | {'s/frame':>7}"
+        f"{'varied':>16} {'value':>11} | {'u RMSE px: wall':>15} {'sectors':>7} {'|dEzz|':>7} "
+        f"{'|dErr|':>7} | {'Ezz':>6} {'Err':>6} | {'s/frame':>7}"
     )
     for name, values in studies.items():
         for value in values:
@@ -148,7 +150,11 @@ def main() -> None:
                 }
             )
             print(
-                f"{name:>16} {value!s:>11} | {rmse_px['wall']:15.3f} {rmse_px['sectors']:7.3f} {error['Ezz']:7.4f} {error['Err']:7.4f} | {scale['Ezz']:6.3f} {scale['Err']:6.3f} | {seconds_per_frame:7.2f}",
+                (
+                    f"{name:>16} {value!s:>11} | {rmse_px['wall']:15.3f} {rmse_px['sectors']:7.3f} "
+                    f"{error['Ezz']:7.4f} {error['Err']:7.4f} | {scale['Ezz']:6.3f} "
+                    f"{scale['Err']:6.3f} | {seconds_per_frame:7.2f}"
+                ),
                 flush=True,
             )
 
@@ -182,12 +188,16 @@ def markdown(rows: list[dict], base: dict) -> str:
     ]
     for row in rows:
         label = (
-            f"shipped (tags {base['tag_spacing_mm']:g} mm, noise {base['noise_sd']:g}, grid {base['grid_spacing_mm']:g} mm, {base['metric']})"
+            (
+                f"shipped (tags {base['tag_spacing_mm']:g} mm, noise {base['noise_sd']:g}, grid "
+                f"{base['grid_spacing_mm']:g} mm, {base['metric']})"
+            )
             if row["value"] is None
             else LABELS[row["varied"]].format(row["value"])
         )
         lines.append(
-            f"| {label} | {row['u_rmse_wall_px']:.2f} | {row['u_rmse_sectors_px']:.2f} | {row['abs_dEzz']:.3f} | {row['abs_dErr']:.3f} | {row['s_per_frame']:.1f} |"
+            f"| {label} | {row['u_rmse_wall_px']:.2f} | {row['u_rmse_sectors_px']:.2f} | "
+            f"{row['abs_dEzz']:.3f} | {row['abs_dErr']:.3f} | {row['s_per_frame']:.1f} |"
         )
     return "\n".join(lines)
 

@@ -8,8 +8,10 @@ displacement of the slice (benchmarks may read the truth): the displacement RMSE
 sector pixels up to 0.4 s and over all frames, and the RMS over frames and the two sectors of the
 sector-mean Ezz and Err errors (all frames). Writes ``results/benchmarks/bsdir_speed.json``.
 
-    .venv/bin/python benchmarks/bsdir_speed.py                                   # cases A and B, config's value
-    .venv/bin/python benchmarks/bsdir_speed.py --convergence-minimum 1e-6 1e-4   # the stopping rule's study
+    # cases A and B at the config's value
+    .venv/bin/python benchmarks/bsdir_speed.py
+    # the stopping rule's study
+    .venv/bin/python benchmarks/bsdir_speed.py --convergence-minimum 1e-6 1e-4
 """
 
 from __future__ import annotations
@@ -87,7 +89,8 @@ def main() -> None:
     settings = BsdirSettings.from_config(config["strain"]["bsdir"])
     print(f"settings: {settings}")
     print(
-        f"{'case':>4} {'stop':>7} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} {'CPU s':>7} | {'u px to 0.4 s':>13} {'all':>6} {'Ezz err':>7} {'Err err':>7}"
+        f"{'case':>4} {'stop':>7} {'frames':>6} {'pixels':>9} | {'s/series':>8} {'s/frame':>7} "
+        f"{'CPU s':>7} | {'u px to 0.4 s':>13} {'all':>6} {'Ezz err':>7} {'Err err':>7}"
     )
     rows = []
     for case in args.cases:
@@ -116,8 +119,12 @@ def main() -> None:
             )
             r = rows[-1]
             print(
-                f"{case:>4} {stop:7.0e} {registered:6d} {'x'.join(map(str, series.grid.shape)):>9} | {wall:8.1f} {wall / registered:7.2f} {cpu:7.1f} | "
-                f"{r['u_rmse_px_to_peak']:13.3f} {r['u_rmse_px']:6.3f} {r['Ezz_error_rms']:7.4f} {r['Err_error_rms']:7.4f}",
+                (
+                    f"{case:>4} {stop:7.0e} {registered:6d} "
+                    f"{'x'.join(map(str, series.grid.shape)):>9} | {wall:8.1f} "
+                    f"{wall / registered:7.2f} {cpu:7.1f} | {r['u_rmse_px_to_peak']:13.3f} "
+                    f"{r['u_rmse_px']:6.3f} {r['Ezz_error_rms']:7.4f} {r['Err_error_rms']:7.4f}"
+                ),
                 flush=True,
             )
     write_json(

@@ -9,7 +9,8 @@ For each case and sector, sector means over the frames of the shipped series of
             u_y of the twist adds (d u_y / d c_a)(d u_y / d c_b) / 2),
   FE        the workflow's FE strain (group ``fe``: ``evaluate``'s Green strain in cylindrical
             components), and FE-FD: the same from the FE *displacement* sampled on the pixel grid
-            and differentiated like the image (checks the FE sampling and the cylindrical transform),
+            and differentiated like the image (checks the FE sampling and the cylindrical
+            transform),
 and the RMSE over the frames of: registration = BSDIR - truth-2D, through-plane = truth-3D -
 truth-2D, model = FE - truth-3D (the workflow's FE fixes the base, the truth rests it on an
 elastic support), check = FE-FD - FE; and the registration's RMSE over the frames up to
@@ -85,7 +86,9 @@ def main() -> None:
     results, raw = Path(config["results_dir"]), Path(config["data_dir"])
     mesh, _ = load_phantom_mesh(results / "mesh" / "phantom.h5")
     print(
-        f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} {'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} {'model':>6} {'check':>6} {'registr. early':>14}"
+        f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} "
+        f"{'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} "
+        f"{'model':>6} {'check':>6} {'registr. early':>14}"
     )
     for case in ("A", "B"):
         series = read_tagged_series(raw / config["cases"][case]["tagged"])
@@ -129,7 +132,7 @@ def main() -> None:
                 }
                 peak = np.argmax(np.abs(curves["FE"]))
 
-                def rmse(a, b, frames=slice(None)):
+                def rmse(a, b, frames=slice(None), curves=curves):
                     return np.sqrt(np.mean((curves[a][frames] - curves[b][frames]) ** 2))
 
                 at_peak = " ".join(
@@ -143,7 +146,12 @@ def main() -> None:
                     )
                 )
                 print(
-                    f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: {rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} {rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f} {rmse('BSDIR', 'truth2D', time_s <= args.early_s + 1e-9):14.3f}",
+                    (
+                        f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: "
+                        f"{rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} "
+                        f"{rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f} "
+                        f"{rmse('BSDIR', 'truth2D', time_s <= args.early_s + 1e-9):14.3f}"
+                    ),
                     flush=True,
                 )
 

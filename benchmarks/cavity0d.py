@@ -1,5 +1,5 @@
 """Benchmark of the 0D ventricle: simulated seconds per second of wall and CPU time, against an
-independent code, and a Latin-hypercube sweep for Newton failures (issue 21, item 4).
+independent code, and a Latin-hypercube sweep for Newton failures.
 
 Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/cavity0d.py``
 (``--sweep 1000`` parameter sets by default; ``--output`` the JSON, default
@@ -18,13 +18,14 @@ Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/
    through :func:`cardiocal.calibrate.cavity.model_beat`; every failure is listed with its
    parameters (target: no Newton failure; a set whose beats have not reached their periodic state
    within ``cavity0d.max_cycles``, a slow Windkessel against a short period, is counted apart).
-Wall times depend on what else the machine runs: compare them with the CPU times.
+Wall times also count the time other processes take from the core; the CPU times do not.
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import functools
 import statistics
 import time
 from pathlib import Path
@@ -68,18 +69,20 @@ def speed(config, law) -> dict:
     result, wall, cpu = timed(lambda: run_cavity(section, law))
     simulated = result.cycles_to_steady_state * section["period_s"]
     print(
-        f"first compiled run of the process (cache load or compilation): {wall:.3f} s wall / {cpu:.3f} s CPU for {simulated:.1f} s simulated"
+        f"first compiled run of the process (cache load or compilation): {wall:.3f} s wall / "
+        f"{cpu:.3f} s CPU for {simulated:.1f} s simulated"
     )
     figures["first_run"] = {"wall_s": wall, "cpu_s": cpu}
     print(
-        f"{'path':<12} {'dt ms':>6} {'beats':>6} {'sim s':>6} {'wall s':>10} {'CPU s':>10} {'x real time (wall)':>19} {'x real time (CPU)':>18}  EF"
+        f"{'path':<12} {'dt ms':>6} {'beats':>6} {'sim s':>6} {'wall s':>10} {'CPU s':>10} "
+        f"{'x real time (wall)':>19} {'x real time (CPU)':>18}  EF"
     )
     for factor in (1, 2):
         section = copy.deepcopy(config["cavity0d"])
         section["time_step_s"] *= factor
         for law_objects in (False, True):
             runs = [
-                timed(lambda: run_cavity(section, law, law_objects=law_objects))
+                timed(functools.partial(run_cavity, section, law, law_objects=law_objects))
                 for _ in range(1 if law_objects else REPEATS)
             ]
             result = runs[0][0]
@@ -87,11 +90,14 @@ def speed(config, law) -> dict:
             wall, cpu = statistics.median(r[1] for r in runs), statistics.median(r[2] for r in runs)
             label = "law objects" if law_objects else "compiled"
             print(
-                f"{label:<12} {section['time_step_s'] * 1e3:>6g} {result.cycles_to_steady_state:>6d} {simulated:>6.1f} {wall:>10.4f} {cpu:>10.4f} "
-                f"{simulated / wall:>19.1f} {simulated / cpu:>18.1f}  {result.metrics()['ejection_fraction']:.6f}"
+                f"{label:<12} {section['time_step_s'] * 1e3:>6g} "
+                f"{result.cycles_to_steady_state:>6d} {simulated:>6.1f} {wall:>10.4f} {cpu:>10.4f} "
+                f"{simulated / wall:>19.1f} {simulated / cpu:>18.1f}  "
+                f"{result.metrics()['ejection_fraction']:.6f}"
             )
             figures[f"{label.replace(' ', '_')}_dt{section['time_step_s'] * 1e3:g}ms"] = {
-                "beats": result.cycles_to_steady_state, "wall_s": wall, "cpu_s": cpu, "x_real_time_wall": simulated / wall, "x_real_time_cpu": simulated / cpu,
+                "beats": result.cycles_to_steady_state, "wall_s": wall, "cpu_s": cpu,
+                "x_real_time_wall": simulated / wall, "x_real_time_cpu": simulated / cpu,
                 "best_x_real_time_cpu": simulated / min(r[2] for r in runs),
             }  # fmt: skip
     return figures
@@ -116,8 +122,10 @@ def against_the_independent_code(config, law) -> dict:
         for key in ("edv_m3", "esv_m3", "peak_pressure_pa")
     }
     print(
-        f"independent code (scipy Radau, events, rtol 1e-6): {event.cycles_to_steady_state} beats in {event_wall:.1f} s wall / {event_cpu:.1f} s CPU "
-        f"({event.rhs_evaluations} right-hand sides); the compiled BDF2 beat ({section['time_step_s'] * 1e3:g} ms) is {event_cpu / cpu:.0f} x faster in CPU time"
+        f"independent code (scipy Radau, events, rtol 1e-6): {event.cycles_to_steady_state} beats "
+        f"in {event_wall:.1f} s wall / {event_cpu:.1f} s CPU ({event.rhs_evaluations} right-hand "
+        f"sides); the compiled BDF2 beat ({section['time_step_s'] * 1e3:g} ms) is "
+        f"{event_cpu / cpu:.0f} x faster in CPU time"
     )
     print(
         "  relative difference, compiled - independent: "
@@ -144,7 +152,7 @@ def sweep(config, law, count: int) -> dict:
     failures, cycles = [], []
     start = time.process_time()
     for row in points:
-        drawn = dict(zip(names, map(float, row)))
+        drawn = dict(zip(names, map(float, row), strict=True))
         values = {
             **initial_values(section, None),
             **{k: v for k, v in drawn.items() if k != "period_s"},
@@ -158,15 +166,18 @@ def sweep(config, law, count: int) -> dict:
     cpu = time.process_time() - start
     newton = [f for f in failures if "Newton did not converge" in f["error"]]
     print(
-        f"Latin hypercube of {count} parameter sets ({', '.join(names)}): {len(newton)} Newton failures (target: none), "
-        f"{len(failures) - len(newton)} not periodic within cavity0d.max_cycles, {cpu:.1f} s CPU, beats to steady state {min(cycles, default=0)}-{max(cycles, default=0)}"
+        f"Latin hypercube of {count} parameter sets ({', '.join(names)}): {len(newton)} Newton "
+        f"failures (target: none), {len(failures) - len(newton)} not periodic within "
+        f"cavity0d.max_cycles, {cpu:.1f} s CPU, beats to steady state "
+        f"{min(cycles, default=0)}-{max(cycles, default=0)}"
     )
     for failure in failures:
         print(
             "  failed:", failure["error"], {k: f"{v:.4g}" for k, v in failure["parameters"].items()}
         )
     return {
-        "count": count, "ranges": SWEEP_RANGES, "newton_failures": len(newton), "not_periodic": len(failures) - len(newton), "failures": failures,
+        "count": count, "ranges": SWEEP_RANGES, "newton_failures": len(newton),
+        "not_periodic": len(failures) - len(newton), "failures": failures,
         "cpu_s": cpu, "beats_to_steady_state": [min(cycles, default=0), max(cycles, default=0)],
     }  # fmt: skip
 

@@ -47,19 +47,24 @@ def table(result: dict, truth: dict[str, float]) -> str:
         share, (low, high) = result["explained_fraction"], result["explained_fraction_ci95"]
         gain, (g_low, g_high) = result["gain_percent"], result["gain_ci95"]
         lines[0] += (
-            f": it explains {100 * share:.0f} % of the excess held-out misfit (95 % CI {100 * low:.0f} to {100 * high:.0f} %) "
-            f"and cuts the held-out error beyond the parameters' error by {gain:.0f} % (95 % CI {g_low:.0f} to {g_high:.0f} %)"
+            f": it explains {100 * share:.0f} % of the excess held-out misfit (95 % CI "
+            f"{100 * low:.0f} to {100 * high:.0f} %) and cuts the held-out error beyond the "
+            f"parameters' error by {gain:.0f} % (95 % CI {g_low:.0f} to {g_high:.0f} %)"
         )
     discovery = result.get("discovery")
     if discovery and discovery["terms"]:
         lead = discovery["terms"][0]
         lines[0] += (
-            f"; the discovery's leading term: {lead['description']} (held-out gain {discovery['heldout_gain_percent']:.0f} %)"
+            f"; the discovery's leading term: {lead['description']} (held-out gain "
+            f"{discovery['heldout_gain_percent']:.0f} %)"
         )
     lines[0] += f". Intervals: {result['uncertainty_method']}."
     lines += [
         "",
-        "| parameter | truth | baseline (95 % interval) | covers | extended (95 % interval) | covers |",
+        (
+            "| parameter | truth | baseline (95 % interval) | covers | extended (95 % interval) | "
+            "covers |"
+        ),
         "|---|---|---|---|---|---|",
     ]
     covered = {"baseline": 0, "extended": 0}
@@ -88,15 +93,22 @@ def table(result: dict, truth: dict[str, float]) -> str:
         )
     lines += [
         "",
-        f"Intervals covering the truth: baseline {covered['baseline']}/{judged}, with the extension {covered['extended']}/{judged}.",
+        (
+            f"Intervals covering the truth: baseline {covered['baseline']}/{judged}, with the "
+            f"extension {covered['extended']}/{judged}."
+        ),
     ]
     extension = "; ".join(
-        f"`{p['name']}` = {p['value']:.4g} {p['units']} (95 % interval {p['ci95'][0]:.4g} to {p['ci95'][1]:.4g})"
+        (
+            f"`{p['name']}` = {p['value']:.4g} {p['units']} (95 % interval {p['ci95'][0]:.4g} to "
+            f"{p['ci95'][1]:.4g})"
+        )
         for p in result["extension_parameters"]
     )
     if extension:
         lines.append(
-            f"The extension's parameters: {extension}; the truth's sac is exponential, so they have no truth in these terms."
+            f"The extension's parameters: {extension}; the truth's sac is exponential, so they "
+            "have no truth in these terms."
         )
     return "\n".join(lines)
 

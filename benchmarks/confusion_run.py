@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def one_blas_thread_per_process() -> None:
-    """One BLAS/OpenMP thread in every worker; call before numpy is imported, so the workers inherit it."""
+    """One BLAS/OpenMP thread in every worker; call before numpy is imported, so the workers inherit
+    it."""
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
 
@@ -84,7 +85,8 @@ def print_scores(hidden: ModuleType, rows: list[dict], wall_s: float, jobs: int)
     for name, score in scores.items():
         share = "-" if score["share"] is None else f"{100 * score['share']:.0f} %"
         print(
-            f"{name}: {score['right']}/{score['cases']} right ({share}, target {100 * score['target']:.0f} %)"
+            f"{name}: {score['right']}/{score['cases']} right ({share}, target "
+            f"{100 * score['target']:.0f} %)"
         )
     print(f"{len(rows)} cases, {wall_s:.0f} s wall with {jobs} job(s) of one thread")
     return 0 if all(score["met"] for score in scores.values() if score["cases"]) else 1

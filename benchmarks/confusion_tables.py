@@ -8,7 +8,7 @@ Reads ``results/benchmarks/confusion_phantom.json`` (benchmarks/discrepancy_phan
 ``results/benchmarks/confusion_cavity0d.json`` (benchmarks/discrepancy_cavity0d_confusion.py) where
 present, and replaces the text between ``<!-- confusion:<family>:begin -->`` and
 ``<!-- confusion:<family>:end -->`` in docs/discrepancy.md with the family's table: hidden kind
-against the stage's cause, the partial verdicts among them, the right answers against the issue's
+against the stage's cause, the partial verdicts among them, the right answers against the
 targets and by the effect's size against the config's noise tolerance, the wrong answers, the
 seeds and the wall time. A family without a JSON keeps its text.
 """
@@ -122,7 +122,11 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         lines.append(
             f"| `{kind}` | "
             + " | ".join(str(n) if n else "." for n in counts)
-            + f" | {sum(r['verdict'] == 'partial' for r in mine)} | {sum(r['right'] for r in mine)}/{len(mine)} | {sum(r['value_off'] for r in mine)} |"
+            + (
+                f" | {sum(r['verdict'] == 'partial' for r in mine)} | "
+                f"{sum(r['right'] for r in mine)}/{len(mine)} | "
+                f"{sum(r['value_off'] for r in mine)} |"
+            )
         )
     lines.append("")
     for name, target in load_oracle("hidden_fiber").TARGETS.items():
@@ -130,7 +134,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
         if mine:
             share = sum(r["right"] for r in mine) / len(mine)
             lines.append(
-                f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} right ({100 * share:.0f} %, target {100 * target:.0f} %: {'met' if share >= target else 'not met'})"
+                f"- {name.replace('_', '-')} kinds: {sum(r['right'] for r in mine)}/{len(mine)} "
+                f"right ({100 * share:.0f} %, target {100 * target:.0f} %: "
+                f"{'met' if share >= target else 'not met'})"
             )
     powered = [r for r in rows if r.get("power") is not None]
     if powered:
@@ -143,8 +149,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             )
 
         lines.append(
-            f"- by the stage's misfit test's power to detect the hidden effect (`hidden_phantom.detection_power`, exact parameters): "
-            f"below {100 * detectable:.0f} % (`none` also right) {band([r for r in powered if not r['detectable']])}; "
+            "- by the stage's misfit test's power to detect the hidden effect "
+            f"(`hidden_phantom.detection_power`, exact parameters): below {100 * detectable:.0f} % "
+            f"(`none` also right) {band([r for r in powered if not r['detectable']])}; "
             f"{100 * detectable:.0f} % or more {band([r for r in powered if r['detectable']])}"
         )
     judged: dict[str, list[bool]] = {}
@@ -153,20 +160,29 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
             judged.setdefault(r["kind"], []).append(r["form"])
     if judged:
         lines.append(
-            "- the strongest discovered term has the hidden effect's form (`hidden_phantom.discovery_matches`: the slipping marker's own term, the other in-plane component for a rolled camera) in "
+            (
+                "- the strongest discovered term has the hidden effect's form "
+                "(`hidden_phantom.discovery_matches`: the slipping marker's own term, the other "
+                "in-plane component for a rolled camera) in "
+            )
             + ", ".join(f"{sum(forms)}/{len(forms)} `{kind}`" for kind, forms in judged.items())
             + " cases answered partial or unexplained"
         )
     absorbed = [r for r in sorted(rows, key=lambda r: r["seed"]) if r.get("absorbed") is not None]
     if absorbed:
         lines.append(
-            f"- answered `none` where an effect was hidden, with the baseline's held-out misfit on the noise-free recording (`none` right within {absorbed[0]['absorbed_within']:.2f} noise SDs): "
+            (
+                "- answered `none` where an effect was hidden, with the baseline's held-out "
+                "misfit on the noise-free recording (`none` right within "
+                f"{absorbed[0]['absorbed_within']:.2f} noise SDs): "
+            )
             + "; ".join(f"seed {r['seed']} `{r['kind']}` {r['absorbed']:.2f} SDs" for r in absorbed)
         )
     wrong = [r for r in sorted(rows, key=lambda r: r["seed"]) if not r["right"] or r["value_off"]]
     if wrong:
         lines.append(
-            "- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the data, noise SDs, and the test's power to detect it, where known):"
+            "- wrong answers and parameters off the hidden magnitude (the effect's own RMS in the "
+            "data, noise SDs, and the test's power to detect it, where known):"
         )
         lines += [
             f"  - seed {r['seed']} `{r['kind']}`"
@@ -188,7 +204,9 @@ def markdown(family: str, rows: list[dict], document: dict) -> str:
     }[signal]
     stopped = "" if params.get("complete", True) else ", the run stopped before its last seed"
     lines.append(
-        f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); {document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, {sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case"
+        f"- seeds {seeds[0]}-{seeds[-1]} ({len(seeds)} cases{protocol}{stopped}); "
+        f"{document['wall_s'] / 60:.0f} min wall with {jobs} job(s) of one thread, "
+        f"{sum(r['wall_s'] for r in rows) / len(rows):.0f} s a case"
     )
     return "\n".join(lines)
 

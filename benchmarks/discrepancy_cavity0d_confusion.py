@@ -1,4 +1,4 @@
-"""Confusion table of the 0D discrepancy stage on hidden effects written independently of it (issue 21).
+"""Confusion table of the 0D discrepancy stage on hidden effects written independently of it.
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_cavity0d_confusion.py [--jobs 2]``
 Each seed (default: the evaluation seeds 9500-9539 of :mod:`cardiocal.synth.cavity_effects`, 8 a
@@ -7,7 +7,7 @@ that no candidate has) writes the PV recording of another ventricle with its eff
 the independent event-driven code, and the oracle (tests/discrepancy/hidden_cavity0d.py) runs it as
 a user would: read, calibrated with the config's ``cavity0d.calibration``, analysed with the
 config's ``discrepancy_cavity0d``, the verdict checked against the right answer. Prints one line a
-case, the table (hidden kind x cause) and the shares of right answers against the issue's targets;
+case, the table (hidden kind x cause) and the shares of right answers against the targets;
 writes ``results/benchmarks/confusion_cavity0d.json`` (benchmarks/confusion_tables.py renders it
 into docs/discrepancy.md). Use the development seeds (0-99, ``--first-seed 0 --last-seed 9``)
 while tuning the stage.
@@ -43,7 +43,7 @@ def main() -> None:
         "--jobs",
         type=int,
         default=1,
-        help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine",
+        help="cases run in parallel (one BLAS thread each); 2 only with nothing else running",
     )
     parser.add_argument(
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_cavity0d.json"

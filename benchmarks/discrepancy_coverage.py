@@ -1,8 +1,11 @@
-"""Coverage of the discrepancy stage's stated intervals when the model is wrong (issue 20).
+r"""Coverage of the discrepancy stage's stated intervals when the model is wrong.
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_coverage.py --family phantom --jobs 2``
-(or ``--family fiber``). Runs the family's slow test through pytest, one thread a job (``--seeds``
-picks some):
+Run (or with ``--family fiber``)::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/discrepancy_coverage.py --family phantom --jobs 2
+
+Runs the family's slow test through pytest, one thread a job (``--seeds`` picks some):
 
 - phantom, ``tests/phantom/test_compliance_coverage.py::test_compliance_coverage_seed`` (seeds
   9000-9015): a truth on the 6 mm tube on a spring bed of compliance c in 1.5-6 mm (every fourth
@@ -18,14 +21,14 @@ picks some):
   generator on its finer discretisation, calibrated and analysed with
   ``preload_dependent_relaxation`` alone (the short protocol).
 
-Prints one line a case (truth, verdict, value, the noise-only and witness standard errors, the
-95 % interval, covered or not) and the coverage of the stated witness intervals against the
-noise-only ones (+-1.96 noise-only SE); targets (issue 20): the intervals cover the truth in at
-least 90 % of the cases with an effect, and at most 5 % of the clean cases get an interval that
-excludes 0. Writes ``results/benchmarks/coverage_<family>.json``; ``--docs`` writes the table into
-docs/discrepancy.md (block ``coverage:<family>``); ``--merge A.json B.json`` writes that JSON from
-runs on disjoint seeds (seeds added to a study) and ``--tabulate`` the table from it. Exit status 1
-if a target is missed or a case fails.
+Prints one line a case (truth, verdict, value, the noise-only and witness standard errors, the 95 %
+interval, covered or not) and the coverage of the stated witness intervals against the noise-only
+ones (+-1.96 noise-only SE); targets: the intervals cover the truth in at least 90 % of the cases
+with an effect, and at most 5 % of the clean cases get an interval that excludes 0. Writes
+``results/benchmarks/coverage_<family>.json``; ``--docs`` writes the table into docs/discrepancy.md
+(block ``coverage:<family>``); ``--merge A.json B.json`` writes that JSON from runs on disjoint
+seeds (seeds added to a study) and ``--tabulate`` the table from it. Exit status 1 if a target is
+missed or a case fails.
 """
 
 from __future__ import annotations
@@ -100,9 +103,12 @@ def format_row(row: dict, family: Family) -> str:
     d = family.digits
     extra = f", radial error {100 * row['radial_error']:+5.2f} %" if "radial_error" in row else ""
     return (
-        f"seed {row['seed']} truth {family.parameter} {field(row, 'truth', family):.{d}f} {family.units}{extra} -> {row['verdict']:11s} "
-        f"{family.parameter} = {field(row, 'value', family):.{d}f}, noise-only se {field(row, 'noise_se', family):.2g}, witness se {field(row, 'witness_se', family):.2g}, "
-        f"95 % [{low:.{d}f}, {high:.{d}f}] {'covers' if row['covered'] else 'MISSES'} (noise only: {'covers' if row['noise_only_covered'] else 'misses'}) | {row['wall_s']:.0f} s"
+        f"seed {row['seed']} truth {family.parameter} {field(row, 'truth', family):.{d}f} "
+        f"{family.units}{extra} -> {row['verdict']:11s} {family.parameter} = "
+        f"{field(row, 'value', family):.{d}f}, noise-only se {field(row, 'noise_se', family):.2g}, "
+        f"witness se {field(row, 'witness_se', family):.2g}, 95 % [{low:.{d}f}, {high:.{d}f}] "
+        f"{'covers' if row['covered'] else 'MISSES'} (noise only: "
+        f"{'covers' if row['noise_only_covered'] else 'misses'}) | {row['wall_s']:.0f} s"
     )
 
 
@@ -148,30 +154,48 @@ def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family
     d, unit = family.digits, family.units
     geometry = "radial error | " if family.suffix else ""
     lines = [
-        f"| seed | truth {family.parameter} ({unit}) | {geometry}verdict | {family.parameter} ({unit}) | noise-only SE | witness SE | 95 % interval | covers | noise-only covers |",
+        (
+            f"| seed | truth {family.parameter} ({unit}) | {geometry}verdict | {family.parameter} "
+            f"({unit}) | noise-only SE | witness SE | 95 % interval | covers | noise-only covers |"
+        ),
         "|---|---|---|---|---|---|---|---|---|" + ("---|" if family.suffix else ""),
     ]
     for row in rows:
         low, high = field(row, "ci95", family)
         radial = f"{100 * row['radial_error']:+.1f} % | " if family.suffix else ""
         lines.append(
-            f"| {row['seed']} | {field(row, 'truth', family):.{d}f} | {radial}{row['verdict']} | {field(row, 'value', family):.{d}f} | {field(row, 'noise_se', family):.2g} | "
-            f"{field(row, 'witness_se', family):.2g} | {low:.{d}f} to {high:.{d}f} | {'yes' if row['covered'] else '**no**'} | {'yes' if row['noise_only_covered'] else 'no'} |"
+            f"| {row['seed']} | {field(row, 'truth', family):.{d}f} | {radial}{row['verdict']} | "
+            f"{field(row, 'value', family):.{d}f} | {field(row, 'noise_se', family):.2g} | "
+            f"{field(row, 'witness_se', family):.2g} | {low:.{d}f} to {high:.{d}f} | "
+            f"{'yes' if row['covered'] else '**no**'} | "
+            f"{'yes' if row['noise_only_covered'] else 'no'} |"
         )
     s = summary
     lines += [
         "",
-        f"- with an effect: the witness interval covers the truth in {s['covered']}/{s['compliant']} cases ({100 * s['coverage']:.0f} %, target 90 %), "
-        f"the noise-only interval in {s['noise_only_covered']}/{s['compliant']}; the stage states the interval (names the cause) in {s['stated']}/{s['compliant']}; "
-        f"median width {s['median_width']:.{d}f} {unit}",
+        (
+            "- with an effect: the witness interval covers the truth in "
+            f"{s['covered']}/{s['compliant']} cases ({100 * s['coverage']:.0f} %, target 90 %), "
+            f"the noise-only interval in {s['noise_only_covered']}/{s['compliant']}; the stage "
+            f"states the interval (names the cause) in {s['stated']}/{s['compliant']}; median "
+            f"width {s['median_width']:.{d}f} {unit}"
+        ),
     ]
     if "markers_only_covered" in s:
         lines.append(
-            f"- the markers alone (same runs): cover in {s['markers_only_covered']}/{s['compliant']}; the strains make the interval {s['median_width_ratio']:.2f} of its width (median)"
+            "- the markers alone (same runs): cover in "
+            f"{s['markers_only_covered']}/{s['compliant']}; the strains make the interval "
+            f"{s['median_width_ratio']:.2f} of its width (median)"
         )
     lines += [
-        f"- clean: {s['clean_excluding_zero']}/{s['clean']} intervals exclude 0 (target at most 5 %); named in {s['clean_named']}/{s['clean']}",
-        f"- seeds {rows[0]['seed']}-{rows[-1]['seed']} ({len(rows)} cases); {wall_s / 60:.0f} min wall with {jobs} job(s) of one thread",
+        (
+            f"- clean: {s['clean_excluding_zero']}/{s['clean']} intervals exclude 0 (target at "
+            f"most 5 %); named in {s['clean_named']}/{s['clean']}"
+        ),
+        (
+            f"- seeds {rows[0]['seed']}-{rows[-1]['seed']} ({len(rows)} cases); {wall_s / 60:.0f} "
+            f"min wall with {jobs} job(s) of one thread"
+        ),
     ]
     return "\n".join(lines)
 
@@ -229,7 +253,7 @@ def main() -> None:
     parser.add_argument("--family", choices=sorted(FAMILIES), default="phantom")
     parser.add_argument("--seeds", type=int, nargs="*", help="default: the family's COVERAGE_SEEDS")
     parser.add_argument(
-        "--jobs", type=int, default=1, help="pytest sessions in parallel, one thread each"
+        "--jobs", type=int, default=1, help="pytest processes in parallel, one thread each"
     )
     parser.add_argument(
         "--docs", action="store_true", help="write the table into docs/discrepancy.md"
@@ -244,7 +268,10 @@ def main() -> None:
         type=Path,
         nargs="+",
         metavar="JSON",
-        help="write the family's JSON from the rows of these runs (seeds added to a study), running nothing",
+        help=(
+            "write the family's JSON from the rows of these runs (seeds added to a study), running "
+            "nothing"
+        ),
     )
     args = parser.parse_args()
     family = FAMILIES[args.family]

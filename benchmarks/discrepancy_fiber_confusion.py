@@ -1,4 +1,4 @@
-"""Confusion tables of the fibre discrepancy stage on hidden effects written independently of it (issue 18).
+"""Confusion tables of the fibre discrepancy stage on hidden effects written independently of it.
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/discrepancy_fiber_confusion.py [--jobs 2]``
 Each seed (default: the evaluation seeds 9300-9363 of :mod:`cardiocal.synth.papillary_effects`,
@@ -8,8 +8,8 @@ are not candidates) writes the twitches of another muscle with its effect, and t
 ``fiber`` section, analysed with the config's ``discrepancy_fiber`` settings, the verdict checked
 against the right answer. Prints one line a case (kind, truth, verdict, cause, parameter, the
 baseline's held-out RMS in noise SDs, for a hidden effect answered `none` the
-baseline's misfit on the noise-free recording, wall time), the tables (hidden kind x cause, hidden kind x
-verdict) and the shares of right answers against the issue's targets; writes
+baseline's misfit on the noise-free recording, wall time), the tables (hidden kind x cause, hidden
+kind x verdict) and the shares of right answers against the targets; writes
 ``results/benchmarks/confusion_fiber.json``. The same cases are the slow test
 ``tests/discrepancy/test_fiber_hidden.py::test_confusion_on_evaluation_seeds``. Use the
 development seeds (0-99, ``--first-seed 0 --last-seed 7``) while tuning the stage.
@@ -59,7 +59,7 @@ def main() -> None:
         "--jobs",
         type=int,
         default=1,
-        help="cases run in parallel (one BLAS thread each); 2 only on an otherwise idle machine",
+        help="cases run in parallel (one BLAS thread each); 2 only with nothing else running",
     )
     parser.add_argument(
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_fiber.json"

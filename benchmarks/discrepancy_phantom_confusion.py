@@ -1,19 +1,23 @@
-"""Confusion table of the phantom discrepancy stage on hidden effects written independently (issue 18).
+r"""Confusion table of the phantom discrepancy stage on hidden effects written independently.
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_phantom_confusion.py``
+Run::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/discrepancy_phantom_confusion.py
+
 Runs the slow test ``tests/phantom/test_discrepancy_phantom.py::test_hidden_effect_evaluation_seed``
 (evaluation seeds 8000-8055 by default, 8 of each kind: none, the four candidates, a rolled marker
 camera and a slipping bead; ``--seeds`` picks some) through pytest, so the cases are the test's:
 the generator :mod:`cardiocal.synth.phantom_effects` (truth on the 6 mm tube and the tube on a pad,
 0.05 s steps), the stage on the 8 mm tube with all four candidates, and the oracle's right answer
 (tests/phantom/hidden_phantom.py). One thread (OMP/MKL/OpenBLAS) a job; ``--jobs 2`` runs two
-pytest sessions, the seeds dealt round-robin. The script prints one line a case (seed, kind, truth,
+pytest processes, the seeds dealt round-robin. The script prints one line a case (seed, kind, truth,
 effect size, verdict and cause, recovered value +- se, baseline and remaining held-out RMS in noise
-SDs, wall time; the effect's RMS and the misfit test's power to detect it), the table (hidden kind x answer: ``none``, a candidate, ``unexplained``; partial
-answers counted apart) with the share answered right per kind (verdict and cause; a named
-parameter off the hidden magnitude counted apart), and writes
-``results/benchmarks/confusion_phantom.json`` (docs tables: benchmarks/confusion_tables.py).
-Exit status 1 if a case fails.
+SDs, wall time; the effect's RMS and the misfit test's power to detect it), the table (hidden kind x
+answer: ``none``, a candidate, ``unexplained``; partial answers counted apart) with the share
+answered right per kind (verdict and cause; a named parameter off the hidden magnitude counted
+apart), and writes ``results/benchmarks/confusion_phantom.json`` (docs tables:
+benchmarks/confusion_tables.py). Exit status 1 if a case fails.
 """
 
 from __future__ import annotations
@@ -118,7 +122,7 @@ def format_table(summary: dict) -> str:
 
 
 def run_chunk(seeds: list[int]) -> tuple[list[dict], int]:
-    """The slow test on ``seeds`` in one pytest session (the clean truth runs shared): its rows and
+    """The slow test on ``seeds`` in one pytest run (the clean truth runs shared): its rows and
     exit status."""
     from tests.phantom.hidden_phantom import format_row
 
@@ -126,8 +130,8 @@ def run_chunk(seeds: list[int]) -> tuple[list[dict], int]:
 
 
 def run_slow_test(test: str, seeds: list[int], plugin: CaseRows) -> tuple[list[dict], int]:
-    """The slow parametrised test ``test`` on ``seeds`` in one pytest session: the rows ``plugin``
-    collected and the session's exit status."""
+    """The slow parametrised test ``test`` on ``seeds`` in one pytest run: the rows ``plugin``
+    collected and the run's exit status."""
     import pytest
 
     status = pytest.main(
@@ -164,7 +168,10 @@ def main() -> None:
         "--jobs",
         type=int,
         default=1,
-        help="pytest sessions in parallel, one thread each, the seeds dealt round-robin; 2 only on an otherwise idle machine",
+        help=(
+            "pytest processes in parallel, one thread each, the seeds dealt round-robin; 2 only "
+            "with nothing else running"
+        ),
     )
     parser.add_argument(
         "--output", type=Path, default=ROOT / "results" / "benchmarks" / "confusion_phantom.json"
@@ -187,13 +194,17 @@ def main() -> None:
     print(format_table(summary))
     failed = [row["seed"] for row in rows if row["failures"]]
     print(
-        f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) of one thread"
+        f"{len(rows)} cases, {len(failed)} failing {failed}; {wall:.0f} s wall, {args.jobs} job(s) "
+        "of one thread"
     )
     params = {
         "test": TEST,
         "seeds": args.seeds,
         "jobs": args.jobs,
-        "criterion": "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check (value_failure)",
+        "criterion": (
+            "tests/phantom/hidden_phantom.py: right_verdicts (answer_right), value_check "
+            "(value_failure)"
+        ),
         "detection_power": DETECTION_POWER,
     }
     write_json(

@@ -1,4 +1,4 @@
-"""Benchmark: the phantom discrepancy on the FE model itself against the sweep's surrogate (issue 19).
+"""Benchmark: the phantom discrepancy on the FE model itself against the sweep's surrogate.
 
 On the shipped data (the workflow's mesh ``results/mesh/phantom.h5`` and fitted apex motions
 ``results/motion/case_<X>.h5``: run ``make run`` first), with the config's ``discrepancy_phantom``
@@ -6,15 +6,16 @@ settings, the stage's method runs twice:
 
 * ``fe``: Gauss-Newton on the FE model (:func:`cardiocal.discrepancy.phantom_fe.analyse_on_fe`):
   runs with exact tangent-linear slopes at the accepted estimates, cubic Hermite between them;
-* ``sweep``: the Paramspace sweep of ``config/sweeps/phantom.tsv`` (the former default), every
-  value one FE run a case, PCHIP between them.
+* ``sweep``: the Paramspace sweep of ``config/sweeps/phantom.tsv``, every value one FE run a case,
+  PCHIP between them.
 
 For every fitted FE candidate it prints both estimates with their standard errors, their
 difference in standard errors, and the surrogate's own error at the FE estimate theta: the RMS
 over cases, markers, components and steps of PCHIP(theta) - FE(theta) (the FE model's run at
 theta, or its Hermite interpolant within ``fe_runs.tolerance_se`` of one), in the markers' noise
 SDs (their median). It prints the verdicts and
-causes, the runs and FE seconds of each, and writes ``results/benchmarks/discrepancy_phantom_fe.json``.
+causes, the runs and FE seconds of each, and writes
+``results/benchmarks/discrepancy_phantom_fe.json``.
 
     .venv/bin/python benchmarks/discrepancy_phantom_fe.py
 """
@@ -162,14 +163,16 @@ def main() -> None:
         }
     for method in ("fe", "sweep"):
         print(
-            f"{method:6s}: {report[method]['verdict']} ({report[method]['cause']}), {report[method]['wall_s']:.0f} s"
+            f"{method:6s}: {report[method]['verdict']} ({report[method]['cause']}), "
+            f"{report[method]['wall_s']:.0f} s"
         )
     for name, row in report["candidates"].items():
         fe_, sw = row["fe"], row["sweep"]
         print(
-            f"{name:20s} FE {fe_['value']:.4g} +- {fe_['standard_error']:.2g}  sweep {sw['value']:.4g} +- {sw['standard_error']:.2g}"
-            f"  ({row['difference_se']:+.1f} SE; the surrogate errs by {row['surrogate_rms_error_noise_sds']:.2f} noise SDs RMS at the FE estimate"
-            f"{'' if row['fe_estimate_on_a_run'] else ', between runs'})"
+            f"{name:20s} FE {fe_['value']:.4g} +- {fe_['standard_error']:.2g}  sweep "
+            f"{sw['value']:.4g} +- {sw['standard_error']:.2g}  ({row['difference_se']:+.1f} SE; "
+            f"the surrogate errs by {row['surrogate_rms_error_noise_sds']:.2f} noise SDs RMS at "
+            f"the FE estimate{'' if row['fe_estimate_on_a_run'] else ', between runs'})"
         )
     print(f"FE runs: {report['fe_runs']['values']}; sweep grid: {grid}")
     write_json(args.output, report, Meta(params={"config": "config/config.yaml"}))
@@ -184,7 +187,10 @@ def main() -> None:
 def markdown(report: dict) -> str:
     """The docs table: each fitted FE candidate's estimate on the FE model and on the sweep."""
     lines = [
-        "| candidate | on the FE model (runs) | on the sweep (its values) | sweep - FE | the sweep's error at the FE estimate |",
+        (
+            "| candidate | on the FE model (runs) | on the sweep (its values) | sweep - FE | the "
+            "sweep's error at the FE estimate |"
+        ),
         "|---|---|---|---|---|",
     ]
     for name, row in report["candidates"].items():
@@ -192,14 +198,19 @@ def markdown(report: dict) -> str:
         runs = ", ".join(f"{v:.4g}" for v in report["fe_runs"]["values"][name])
         grid = ", ".join(f"{v:g}" for v in [0.0] + report["sweep_grid"][name])
         lines.append(
-            f"| `{name}` | {fe['value']:.4g} +- {fe['standard_error']:.2g}{'' if fe['units'] == '1' else ' ' + fe['units']} ({runs}) | {sweep['value']:.4g} +- {sweep['standard_error']:.2g} ({grid}) "
-            f"| {row['difference_se']:+.1f} SE | {row['surrogate_rms_error_noise_sds']:.2f} noise SDs RMS |"
+            f"| `{name}` | {fe['value']:.4g} +- "
+            f"{fe['standard_error']:.2g}{'' if fe['units'] == '1' else ' ' + fe['units']} ({runs}) "
+            f"| {sweep['value']:.4g} +- {sweep['standard_error']:.2g} ({grid}) | "
+            f"{row['difference_se']:+.1f} SE | {row['surrogate_rms_error_noise_sds']:.2f} noise "
+            "SDs RMS |"
         )
     fe, sweep = report["fe"], report["sweep"]
     lines.append("")
     lines.append(
-        f"Shipped data, `config/config.yaml`: verdict on the FE model {fe['verdict']} ({fe['cause']}), on the sweep {sweep['verdict']} ({sweep['cause']}); "
-        f"{fe['wall_s']:.0f} s against {sweep['wall_s']:.0f} s in one process (FE runs and the method; the median marker noise SD {report['noise_sd_mm']:.3f} mm)."
+        f"Shipped data, `config/config.yaml`: verdict on the FE model {fe['verdict']} "
+        f"({fe['cause']}), on the sweep {sweep['verdict']} ({sweep['cause']}); {fe['wall_s']:.0f} "
+        f"s against {sweep['wall_s']:.0f} s in one process (FE runs and the method; the median "
+        f"marker noise SD {report['noise_sd_mm']:.3f} mm)."
     )
     return "\n".join(lines)
 

@@ -1,7 +1,11 @@
-"""Is the phantom's compliance bias the mesh? Marker motion of the truth physics on several meshes (issue 9).
+r"""Is the phantom's compliance bias the mesh? Marker motion of the truth physics on several meshes.
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/discrepancy_phantom_mesh.py``
-(one thread). The shipped data give base compliance c = 2.07 +- 0.04 mm against the truth's
+Run (one thread)::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/discrepancy_phantom_mesh.py
+
+The shipped data give base compliance c = 2.07 +- 0.04 mm against the truth's
 mu / k = 3.675 mm; at the truth c the misfit sits at marker 4 (z = -60 mm, 10 mm above the driven
 apex plane). Hypothesis: the workflow's default mesh (segmented shape, 5.5 mm) moves marker 4
 differently from the truth run's mesh (exact shape, ``truth_run.element_size_mm``).
@@ -21,7 +25,8 @@ truth run's own convergence), and the change that the base support makes on each
 compliance fit sees). Every run bonds the apex face as the truth run does
 (``truth_run.apex_stiffness_kpa_per_mm``), or through a compliant layer of ``--apex-stiffness K``
 kPa/mm, or rigidly (``--apex-stiffness rigid``: the rigid bond's rim singularity inverts a rim
-element of the exact shape at 4.5 and 4.0 mm, whatever the step). Writes ``results/benchmarks/discrepancy_phantom_mesh.json``.
+element of the exact shape at 4.5 and 4.0 mm, whatever the step). Writes
+``results/benchmarks/discrepancy_phantom_mesh.json``.
 """
 
 from __future__ import annotations
@@ -45,7 +50,10 @@ def main() -> None:
     parser.add_argument(
         "--apex-stiffness",
         default="truth",
-        help="apex bond of every run: a compliant bond's k (kPa/mm), 'rigid', or 'truth' (the truth run's, the default)",
+        help=(
+            "apex bond of every run: a compliant bond's k (kPa/mm), 'rigid', or 'truth' (the truth "
+            "run's, the default)"
+        ),
     )
     parser.add_argument(
         "--meshes",
@@ -189,7 +197,10 @@ def main() -> None:
                     saved["marker_ids"].tolist(),
                 )
             print(
-                f"{name:15s} {label:12s} {entry['elements']:6d} tets, {entry[f'{label}_cpu_s']:.0f} CPU s",
+                (
+                    f"{name:15s} {label:12s} {entry['elements']:6d} tets, "
+                    f"{entry[f'{label}_cpu_s']:.0f} CPU s"
+                ),
                 flush=True,
             )
         report["meshes"][name] = entry
@@ -200,7 +211,8 @@ def main() -> None:
         else None
     )
     print(
-        f"\nvs the truth mesh, in noise SDs ({noise_mm:.2f} mm): offset-free RMS over the cycle / difference at peak |w| (step {peak})"
+        f"\nvs the truth mesh, in noise SDs ({noise_mm:.2f} mm): offset-free RMS over the cycle / "
+        f"difference at peak |w| (step {peak})"
     )
     comparison = {}
     for name in args.meshes:
@@ -232,7 +244,8 @@ def main() -> None:
                             rms=float(np.sqrt(np.mean((difference - difference.mean()) ** 2))),
                             at_peak=float(difference[peak] - difference.mean()),
                         )
-                        # the paper's grid-independence measure: largest difference over the cycle, % of the marker's peak
+                        # the paper's grid-independence measure: largest difference over the cycle,
+                        # % of the marker's peak
                         row["max_percent_of_peak"] = float(
                             100 * np.max(np.abs(track - reference)) / np.max(np.abs(reference))
                         )
@@ -244,7 +257,8 @@ def main() -> None:
             )
             print(f"{name:15s} {label:12s} {line}")
     print(
-        "\nlargest difference from the truth mesh over the cycle, % of each marker component's peak (Zhu 2014's 2 % criterion)"
+        "\nlargest difference from the truth mesh over the cycle, % of each marker component's "
+        "peak (Zhu 2014's 2 % criterion)"
     )
     for key, rows in comparison.items():
         if any("max_percent_of_peak" in r for r in rows.values()):

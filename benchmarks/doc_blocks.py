@@ -1,4 +1,5 @@
-"""Generated blocks of the docs: the text between ``<!-- <name>:begin -->`` and ``<!-- <name>:end -->``."""
+"""Generated blocks of the docs: the text between ``<!-- <name>:begin -->`` and
+``<!-- <name>:end -->``."""
 
 from __future__ import annotations
 

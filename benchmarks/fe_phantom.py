@@ -1,11 +1,12 @@
-"""Benchmark: one phantom cycle (Zhu 2014, case A or B) at a mesh preset, fresh vs reused factorisations.
+r"""One phantom cycle (Zhu 2014, case A or B) at a mesh preset: fresh vs reused factorisations.
 
 The mesh is built from the workflow's segmentation level set (``results/mesh/level.nii.gz``,
 rule segment_mri) with the preset's settings from ``config/config.yaml`` and cached under
 ``results/benchmarks/``; the drive is the workflow's fitted apex motion
 (``results/motion/case_<X>.h5``). The cycle is solved as rule simulate_phantom does (base fixed,
 neo-Hookean mu from config, the configured time step and tolerances; the apex bond rigid, or
-compliant with ``--apex-stiffness K`` kPa/mm, default ``phantom_fe.apex_attachment_stiffness_kpa_per_mm``), with
+compliant with ``--apex-stiffness K`` kPa/mm, default
+``phantom_fe.apex_attachment_stiffness_kpa_per_mm``), with
 
 * ``reused``: Newton-Krylov, GMRES preconditioned by the last factorisation (whatever the size), or
 * ``fresh``: a factorisation at every Newton iteration (``--fresh``).
@@ -22,10 +23,12 @@ process, so the peak memory is that run's alone.
     .venv/bin/python benchmarks/fe_phantom.py                       # default preset, case A, reused
     .venv/bin/python benchmarks/fe_phantom.py --preset paper         # ~85 k tets, ~400 k dofs
     .venv/bin/python benchmarks/fe_phantom.py --preset default --fresh
-    .venv/bin/python benchmarks/fe_phantom.py --apex-stiffness 200 --json results/benchmarks/fe_phantom_A_k200.json
-    .venv/bin/python benchmarks/fe_phantom.py --quadrature-order 5   # the 14-point rule: the fold's test
+    .venv/bin/python benchmarks/fe_phantom.py --apex-stiffness 200 \
+        --json results/benchmarks/fe_phantom_A_k200.json
+    .venv/bin/python benchmarks/fe_phantom.py --quadrature-order 5   # 14-point rule, the fold test
     .venv/bin/python benchmarks/fe_phantom.py --min-jacobian-ratio 0 # the mesh as gmsh curves it
-    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_phantom.py --preset paper
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/fe_phantom.py --preset paper
 
 Needs ``results/mesh/level.nii.gz`` and ``results/motion/case_<X>.h5``: run
 ``.venv/bin/snakemake --cores 2 results/mesh/level.nii.gz results/motion/case_A.h5`` first.
@@ -212,7 +215,10 @@ def main() -> None:
         "--apex-stiffness",
         default="config",
         metavar="K",
-        help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
+        help=(
+            "compliant apex bond k in kPa/mm, or 'rigid' (default: "
+            "phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)"
+        ),
     )
     parser.add_argument(
         "--quadrature-order",
@@ -220,16 +226,20 @@ def main() -> None:
         default=2,
         choices=(2, 5),
         help=(
-            "the solver's rule: 2, 4 points a tetrahedron (the workflow's); 5, 14 points, all of positive weight "
-            "(does a fold between the 4 points survive? scikit-fem's order 3 and 4 rules weigh the centroid negatively, "
-            "so strain energy concentrated there lowers the discrete energy)"
+            "the solver's rule: 2, 4 points a tetrahedron (the workflow's); 5, 14 points, all of "
+            "positive weight (does a fold between the 4 points survive? scikit-fem's order 3 and 4 "
+            "rules weigh the centroid negatively, so strain energy concentrated there lowers the "
+            "discrete energy)"
         ),
     )
     parser.add_argument(
         "--min-jacobian-ratio",
         type=float,
         metavar="R",
-        help="straighten the preset mesh's curved elements at this Jacobian ratio (default: mesh.surface.min_jacobian_ratio; 0: only inverted ones)",
+        help=(
+            "straighten the preset mesh's curved elements at this Jacobian ratio (default: "
+            "mesh.surface.min_jacobian_ratio; 0: only inverted ones)"
+        ),
     )
     parser.add_argument(
         "--mesh",

@@ -1,6 +1,6 @@
 """Table of phantom cycles written by ``benchmarks/fe_phantom.py --json``: each run against the
-rigid apex bond of the same preset and case on the 4-point rule (issue 7: does a compliant apex
-bond change the markers by more than the camera noise?).
+rigid apex bond of the same preset and case on the 4-point rule (does a compliant apex bond change
+the markers by more than the camera noise?).
 
 For every run: the mesh (preset and ``min_jacobian_ratio``, the curved-element straightening), the
 apex bond, the quadrature points a tetrahedron, wall time, peak memory, Newton iterations and
@@ -8,9 +8,9 @@ factorisations, the largest converged relative residual, the largest apex-face s
 marker RMSE against the measured tracks (largest over markers and components) and its change from
 the rigid run, the largest change of any marker's simulated displacement from the rigid run, the
 smallest J at an element node over the cycle with the number of steps where an element folds (J <= 0
-at a node: :func:`cardiocal.fe.post.folded_elements`; '-' for a JSON written before it was
-recorded), the w peak errors and the LV/RV volume change range (Zhu 2014 eq. 13). A run whose cycle
-did not finish has no JSON.
+at a node: :func:`cardiocal.fe.post.folded_elements`; '-' for a JSON without them), the w peak
+errors and the LV/RV volume change range (Zhu 2014 eq. 13). A run whose cycle did not finish has
+no JSON.
 
     .venv/bin/python benchmarks/fe_phantom_table.py results/benchmarks/apex_bond/default_A_k*.json
 """
@@ -33,7 +33,7 @@ def _key(run: dict) -> tuple[str, str, str]:
 
 
 def _ratio(run: dict) -> str:
-    """The mesh's ``min_jacobian_ratio`` ('-' for a given mesh or a JSON written before it was recorded)."""
+    """The mesh's ``min_jacobian_ratio`` ('-' for a given mesh or a JSON without it)."""
     ratio = run.get("min_jacobian_ratio")
     return "-" if ratio is None else f"{ratio:g}"
 
@@ -45,8 +45,10 @@ def _rows(runs: list[dict]) -> list[str]:
         if run["apex_stiffness_kpa_per_mm"] == "rigid" and run.get("quadrature_order", 2) == 2
     }
     header = (
-        f"{'preset':>8} {'ratio':>5} {'case':>4} {'k kPa/mm':>9} {'points':>6} {'wall s':>7} {'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} "
-        f"{'slip mm':>7} {'RMSE mm':>7} {'dRMSE':>7} {'max|du|':>7} {'min J':>6} {'folds':>5}  w peak error mm (markers)      LV % [min, max]   RV % [min, max]"
+        f"{'preset':>8} {'ratio':>5} {'case':>4} {'k kPa/mm':>9} {'points':>6} {'wall s':>7} "
+        f"{'RSS GB':>6} {'Newton':>6} {'fact':>4} {'resid':>8} {'slip mm':>7} {'RMSE mm':>7} "
+        f"{'dRMSE':>7} {'max|du|':>7} {'min J':>6} {'folds':>5}  w peak error mm (markers)      LV "
+        "% [min, max]   RV % [min, max]"
     )
     lines = [header]
     for run in sorted(
@@ -83,9 +85,12 @@ def _rows(runs: list[dict]) -> list[str]:
         node_j = f"{run['min_node_jacobian']:6.2f}" if "min_node_jacobian" in run else f"{'-':>6}"
         folds = f"{run['folded_steps']:5d}" if "folded_steps" in run else f"{'-':>5}"
         lines.append(
-            f"{run['preset']:>8} {_ratio(run):>5} {run['case']:>4} {k if k == 'rigid' else f'{k:g}':>9} {POINTS[run.get('quadrature_order', 2)]:6d} {run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} "
-            f"{run['newton_iterations']:6d} {run['factorisations']:4d} {run['largest_relative_residual']:8.1e} "
-            f"{run.get('apex_slip_max_mm', 0.0):7.3f} {rmse:7.3f} {d_rmse:7.3f} {du:7.3f} {node_j} {folds}  {peaks}  {volumes}"
+            f"{run['preset']:>8} {_ratio(run):>5} {run['case']:>4} "
+            f"{k if k == 'rigid' else f'{k:g}':>9} {POINTS[run.get('quadrature_order', 2)]:6d} "
+            f"{run['wall_s']:7.0f} {run['peak_rss_gb']:6.2f} {run['newton_iterations']:6d} "
+            f"{run['factorisations']:4d} {run['largest_relative_residual']:8.1e} "
+            f"{run.get('apex_slip_max_mm', 0.0):7.3f} {rmse:7.3f} {d_rmse:7.3f} {du:7.3f} {node_j} "
+            f"{folds}  {peaks}  {volumes}"
         )
     return lines
 

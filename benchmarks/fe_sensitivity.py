@@ -105,7 +105,7 @@ def main() -> None:
     def record(name, tangent, differences, seconds, how):
         """Errors of the tangent against differences at steps h, h/2, h/4 and the observed order."""
         errors = [float(np.abs(tangent - d).max() / np.abs(d).max()) for d in differences]
-        order = [float(np.log2(a / b)) for a, b in zip(errors, errors[1:])]
+        order = [float(np.log2(a / b)) for a, b in zip(errors, errors[1:], strict=False)]
         report["parameters"][name] = {
             "relative_errors": errors,
             "observed_order": order,
@@ -114,7 +114,11 @@ def main() -> None:
             "max_abs": float(np.abs(tangent).max()),
         }
         print(
-            f"{name:22s} relative errors {', '.join(f'{e:.2e}' for e in errors)} (halving h; order {', '.join(f'{o:.2f}' for o in order)}; {how}); sensitivities {seconds:.1f} s",
+            (
+                f"{name:22s} relative errors {', '.join(f'{e:.2e}' for e in errors)} (halving h; "
+                f"order {', '.join(f'{o:.2f}' for o in order)}; {how}); sensitivities "
+                f"{seconds:.1f} s"
+            ),
             flush=True,
         )
 
@@ -131,7 +135,10 @@ def main() -> None:
         "check": "must vanish",
     }
     print(
-        f"{'mu_kpa':22s} max |du/dmu| mu / max |u| = {report['parameters']['mu_kpa']['relative_size']:.1e} (must vanish)",
+        (
+            f"{'mu_kpa':22s} max |du/dmu| mu / max |u| = "
+            f"{report['parameters']['mu_kpa']['relative_size']:.1e} (must vanish)"
+        ),
         flush=True,
     )
     steps = (0.002, 0.001, 0.0005)
@@ -174,7 +181,10 @@ def main() -> None:
             tangent,
             richardson,
             seconds,
-            "Richardson 2 D(f) - D(2 f) of one-sided differences, f mu = 4e-5, 2e-5, 1e-5 mm: O(f^2)",
+            (
+                "Richardson 2 D(f) - D(2 f) of one-sided differences, f mu = 4e-5, 2e-5, 1e-5 mm: "
+                "O(f^2)"
+            ),
         )
 
     report["blas"] = [
@@ -184,7 +194,8 @@ def main() -> None:
     per_parameter = np.mean([p["sensitivity_s"] for p in report["parameters"].values()])
     report["sensitivity_over_solve"] = float(per_parameter / solve_s)
     print(
-        f"one solve of {times.size} steps: {solve_s:.1f} s; a parameter's sensitivities: {per_parameter:.1f} s ({100 * per_parameter / solve_s:.0f} % of a solve)"
+        f"one solve of {times.size} steps: {solve_s:.1f} s; a parameter's sensitivities: "
+        f"{per_parameter:.1f} s ({100 * per_parameter / solve_s:.0f} % of a solve)"
     )
     write_json(
         args.output,
@@ -210,7 +221,10 @@ def markdown(report: dict) -> str:
     observed order, and the cost of its sensitivities against one solve."""
     mesh = report["mesh"]
     lines = [
-        "| parameter | check | relative error at h, h/2, h/4 | observed order | sensitivities (s) |",
+        (
+            "| parameter | check | relative error at h, h/2, h/4 | observed order | sensitivities "
+            "(s) |"
+        ),
         "|---|---|---|---|---|",
     ]
     for name, p in report["parameters"].items():
@@ -222,12 +236,14 @@ def markdown(report: dict) -> str:
             )
         else:
             lines.append(
-                f"| `{name}` | {p['check']}: max abs(du/dmu) mu / max abs(u) = {p['relative_size']:.1e} | - | - | {p['sensitivity_s']:.1f} |"
+                f"| `{name}` | {p['check']}: max abs(du/dmu) mu / max abs(u) = "
+                f"{p['relative_size']:.1e} | - | - | {p['sensitivity_s']:.1f} |"
             )
     lines.append("")
     lines.append(
-        f"Truth-shape mesh of {mesh['element_size_mm']:g} mm ({mesh['elements']} elements, {mesh['unknowns']} unknowns), case A's first "
-        f"{report['steps']} steps of {report['step_s']:g} s; one solve {report['solve_s']:.0f} s, a parameter's sensitivities "
+        f"Truth-shape mesh of {mesh['element_size_mm']:g} mm ({mesh['elements']} elements, "
+        f"{mesh['unknowns']} unknowns), case A's first {report['steps']} steps of "
+        f"{report['step_s']:g} s; one solve {report['solve_s']:.0f} s, a parameter's sensitivities "
         f"{100 * report['sensitivity_over_solve']:.0f} % of it (one thread)."
     )
     return "\n".join(lines)

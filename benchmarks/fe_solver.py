@@ -1,11 +1,11 @@
-"""Benchmark of the FE solver on the thick tube under Rivlin's extension-torsion (issue 3).
+"""Benchmark of the FE solver on the thick tube under Rivlin's extension-torsion.
 
 Tube: inner radius 10 mm, outer 20 mm, length 50 mm, neo-Hookean mu = 10 kPa, stretch 1.2 and
 twist 20 degrees in 5 increments, Rivlin's exact displacement on both end faces, lateral surfaces
 free. For each mesh size it prints, per Newton iteration, the tangent assembly time, the linear
 solve time (PARDISO numerical factorisation + solve), their ratio, the dofs and the peak resident
-memory, then the whole solve's wall time (and its process CPU time, less sensitive to other
-load on a shared machine) and the force/torque errors against the exact solution (and,
+memory, then the whole solve's wall time (and its process CPU time, which other processes on the
+same cores do not inflate) and the force/torque errors against the exact solution (and,
 with ``--calculix``, CalculiX's wall time and errors on the same mesh; its peak memory is not
 counted in ours, it runs as a separate process).
 Each mesh size runs in its own process so that the peak memory belongs to that size alone.
@@ -15,13 +15,16 @@ Each mesh size runs in its own process so that the peak memory belongs to that s
     .venv/bin/python benchmarks/fe_solver.py --h 5 3 --calculix   # CalculiX's wall time beside ours
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_solver.py
 
-Measured on 2 cores (wall time, CPU time in brackets: the CPU time is the firmer measure, wall
-time also counts whatever else the cores ran):
+Measured on 2 cores (wall time, CPU time in brackets: the CPU time is the firmer measure,
+wall time also counts what other processes take from the cores):
 
-    h mm   tets    dofs  Newton  solve s (cpu s)  peak GB  force err  torque err  per-iteration assembly/solve
-    3.00   9259   48404    11     33.8 (22.4)      0.81    9.1e-07    2.3e-06     0.36-0.86 s / 2.2-3.1 s
-    2.00  28801  141212    11    149.1 (136.3)     2.05    7.4e-08    4.8e-07     0.76-1.8 s / 10.6-16.7 s
-    1.37  85909  400957    11   1685.5 (895.3)     6.63    1.4e-09    1.1e-07     4.9-10.4 s / 105-195 s
+    h mm   tets    dofs  Newton  solve s (cpu s)  peak GB  force err  torque err
+    3.00   9259   48404    11     33.8 (22.4)      0.81    9.1e-07    2.3e-06
+    2.00  28801  141212    11    149.1 (136.3)     2.05    7.4e-08    4.8e-07
+    1.37  85909  400957    11   1685.5 (895.3)     6.63    1.4e-09    1.1e-07
+
+Per Newton iteration, tangent assembly / linear solve: 0.36-0.86 s / 2.2-3.1 s at h = 3 mm,
+0.76-1.8 s / 10.6-16.7 s at h = 2 mm, 4.9-10.4 s / 105-195 s at h = 1.37 mm.
 
 With ``--calculix``, both solvers timed in the same run on the same mesh: h = 5 mm ours 35.2 s vs
 CalculiX 97.2 s, h = 3 mm 121.0 s vs 370.3 s (CalculiX C3D10, K = 1000 mu: force error -5.9e-04 /
@@ -160,20 +163,25 @@ def main() -> None:
         )
         for r in result["iterations"]:
             print(
-                f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} {r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}"
+                f"{r['step']:>4} {r['iteration']:>3} {r['assembly_s']:>10.3f} {r['solve_s']:>8.3f} "
+                f"{r['assembly_s'] / r['solve_s']:>6.2f} {r['line_search_s']:>8.3f}"
             )
     print(
-        f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} {'solve_s':>8} {'cpu_s':>7} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}"
+        f"\n{'h_mm':>5} {'tets':>7} {'dofs':>7} {'iters':>5} {'mesh_s':>7} {'setup_s':>7} "
+        f"{'solve_s':>8} {'cpu_s':>7} {'peak_GB':>7} {'force_err':>10} {'torque_err':>10}"
     )
     for r in summary:
         print(
-            f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} {r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} "
-            f"{r['solve_s']:>8.1f} {r['solve_cpu_s']:>7.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} {r['torque_relative_error']:>10.2e}"
+            f"{r['h_mm']:>5.2f} {r['elements']:>7} {r['dofs']:>7} {len(r['iterations']):>5} "
+            f"{r['mesh_s']:>7.1f} {r['setup_s']:>7.1f} {r['solve_s']:>8.1f} "
+            f"{r['solve_cpu_s']:>7.1f} {r['peak_rss_gb']:>7.2f} {r['force_relative_error']:>10.2e} "
+            f"{r['torque_relative_error']:>10.2e}"
         )
         if "calculix_s" in r:
             print(
-                f"{'':>5} CalculiX on the same mesh: {r['calculix_s']:.1f} s, force error {r['calculix_force_relative_error']:.2e}, "
-                f"torque error {r['calculix_torque_relative_error']:.2e}"
+                f"{'':>5} CalculiX on the same mesh: {r['calculix_s']:.1f} s, force error "
+                f"{r['calculix_force_relative_error']:.2e}, torque error "
+                f"{r['calculix_torque_relative_error']:.2e}"
             )
 
 

@@ -3,13 +3,14 @@ the compiled path and on the law objects, and the whole calibration.
 
 Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fiber.py``.
 Prints wall and CPU seconds (best of ``--repeat``; the compiled path compiled beforehand), the
-compiled path's speed-up over the law objects, and the targets of issue 5: a twitch under 0.2 s,
-the calibration under 60 s on 2 cores; writes ``results/benchmarks/fiber.json``.
+compiled path's speed-up over the law objects, and the targets: a twitch under 0.2 s, the
+calibration under 60 s on 2 cores; writes ``results/benchmarks/fiber.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from pathlib import Path
 
@@ -57,7 +58,7 @@ def main() -> None:
         simulate_twitches(
             law, fiber, protocol
         )  # compile (cached after the first run in a checkout)
-        wall, cpu = timed(lambda: simulate_twitches(law, fiber, protocol), args.repeat)
+        wall, cpu = timed(functools.partial(simulate_twitches, law, fiber, protocol), args.repeat)
         target = "   (target < 0.2 s)" if elements == 1 else ""
         print(f"  N = {elements:2d}: {wall:.3f} s wall, {cpu:.3f} s CPU{target}")
         figures[f"one_twitch_N{elements}"] = {"wall_s": wall, "cpu_s": cpu}
@@ -67,10 +68,12 @@ def main() -> None:
     one_element = Fiber(5e-3, 1.3e-3, 1, 1000.0)
     for path, law_objects in (("compiled", False), ("law_objects", True)):
         wall, cpu = timed(
-            lambda: simulate_twitches(law, one_element, batch, law_objects=law_objects), 1
+            functools.partial(simulate_twitches, law, one_element, batch, law_objects=law_objects),
+            1,
         )
         print(
-            f"  batch of 156 twitches at N = 1 (one Jacobian of the joint fit), {path.replace('_', ' ')}: {wall:.3f} s wall, {cpu:.3f} s CPU"
+            "  batch of 156 twitches at N = 1 (one Jacobian of the joint fit), "
+            f"{path.replace('_', ' ')}: {wall:.3f} s wall, {cpu:.3f} s CPU"
         )
         figures[f"batch_156_{path}"] = {"wall_s": wall, "cpu_s": cpu}
     ratio = figures["batch_156_law_objects"]["wall_s"] / figures["batch_156_compiled"]["wall_s"]
@@ -85,7 +88,8 @@ def main() -> None:
         settings = CalibrationSettings.from_config(fiber_config)
         wall, cpu = timed(lambda: calibrate(data, law, settings), 1)
         print(
-            f"whole calibration ({len(data.twitches)} twitches, {len(settings.joint)} joint parameters): {wall:.1f} s wall, {cpu:.1f} s CPU   (target < 60 s)"
+            f"whole calibration ({len(data.twitches)} twitches, {len(settings.joint)} joint "
+            f"parameters): {wall:.1f} s wall, {cpu:.1f} s CPU   (target < 60 s)"
         )
         figures["calibration"] = {"wall_s": wall, "cpu_s": cpu}
     write_json(

@@ -1,16 +1,21 @@
-"""The fibre stage's chi^2 about its fit, with and without the re-clamp guard (issue 20).
+r"""The fibre stage's chi^2 about its fit, with and without the re-clamp guard.
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fiber_reclamp_guard.py --seed 9101``
+Run::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/fiber_reclamp_guard.py --seed 9101
+
 One case of the fibre coverage study (``tests/discrepancy/hidden_fiber.py``: another muscle with a
 linear preload-dependent delay, the short protocol) is calibrated as a user's run would be, and
-the stage is run with ``preload_dependent_relaxation`` alone (as the study runs it) twice: with every
-force sample weighted (``reclamp_guard_s`` 0) and with the config's guard. For each it prints the fitted delay, its
-noise-only and witness standard errors, the truth's distance in noise-only SEs, and the chi^2 along
-the delay alone (the other parameters at the fit) within +-3 SE: its largest step between two of
-61 neighbouring points and the twitch series that makes it. ``--noise-draws N`` then records the
-case's noise-free twitches again with N other noise realisations, calibrates and fits each, and
-compares the spread of the delays with the standard errors the fits state. Writes
-``results/benchmarks/fiber_reclamp_guard_<seed>.json`` and a figure of both slices beside it.
+the stage is run with ``preload_dependent_relaxation`` alone (as the study runs it) twice: with
+every force sample weighted (``reclamp_guard_s`` 0) and with the config's guard. For each it prints
+the fitted delay, its noise-only and witness standard errors, the truth's distance in noise-only
+SEs, and the chi^2 along the delay alone (the other parameters at the fit) within +-3 SE: its
+largest step between two of 61 neighbouring points and the twitch series that makes it.
+``--noise-draws N`` then records the case's noise-free twitches again with N other noise
+realisations, calibrates and fits each, and compares the spread of the delays with the standard
+errors the fits state. Writes ``results/benchmarks/fiber_reclamp_guard_<seed>.json`` and a figure of
+both slices beside it.
 """
 
 from __future__ import annotations
@@ -50,7 +55,8 @@ def slice_chi2(
 
 def stage_fit(data, law, stage, guard_s: float):
     """The stage's problem and its fit of the candidate, as the coverage study runs it
-    (``analyse_fiber`` with the one candidate: its starts and settings), with the guard ``guard_s``."""
+    (``analyse_fiber`` with the one candidate: its starts and settings), with the guard
+    ``guard_s``."""
     from cardiocal.discrepancy.fiber import analyse_fiber
 
     analysis = analyse_fiber(
@@ -98,7 +104,10 @@ def noise_draws(case, config: dict, stage, guard_s: float, count: int, folder: P
         witness_se.append(float(fitted.model_error_standard_errors[-1]))
         covered += bool(low <= truth <= high)
         print(
-            f"  draw {k}: delay {values[-1]:.5f}, noise-only SE {noise_se[-1]:.2g}, witness SE {witness_se[-1]:.2g}",
+            (
+                f"  draw {k}: delay {values[-1]:.5f}, noise-only SE {noise_se[-1]:.2g}, witness SE "
+                f"{witness_se[-1]:.2g}"
+            ),
             flush=True,
         )
     spread = float(np.std(values, ddof=1))
@@ -122,7 +131,10 @@ def main() -> None:
         "--seed",
         type=int,
         default=9101,
-        help="a fibre coverage seed (9101: with every sample weighted, its fit rests on a chi^2 jump)",
+        help=(
+            "a fibre coverage seed (9101: with every sample weighted, its fit rests on a chi^2 "
+            "jump)"
+        ),
     )
     parser.add_argument(
         "--noise-draws",
@@ -182,9 +194,11 @@ def main() -> None:
             "fit": fitted.status(),
         }
         print(
-            f"{label:12s} (guard {guard_s * 1e3:.0f} ms): delay {value:.5f} s per strain, noise-only SE {se:.2g}, witness SE {witness_se:.2g}, "
-            f"95 % [{low:.5f}, {high:.5f}] {'covers' if low <= truth <= high else 'MISSES'} the truth {truth:.5f} ({(truth - value) / se:+.2f} SE); "
-            f"largest chi^2 step along the delay {steps[j]:.1f} between {offsets_se[j]:+.1f} and {offsets_se[j + 1]:+.1f} SE ({jumping})"
+            f"{label:12s} (guard {guard_s * 1e3:.0f} ms): delay {value:.5f} s per strain, "
+            f"noise-only SE {se:.2g}, witness SE {witness_se:.2g}, 95 % [{low:.5f}, {high:.5f}] "
+            f"{'covers' if low <= truth <= high else 'MISSES'} the truth {truth:.5f} "
+            f"({(truth - value) / se:+.2f} SE); largest chi^2 step along the delay {steps[j]:.1f} "
+            f"between {offsets_se[j]:+.1f} and {offsets_se[j + 1]:+.1f} SE ({jumping})"
         )
         axis.plot(
             offsets_se, chi2 - chi2[30], marker=".", label=f"{label} (noise-only SE {se:.2g})"
@@ -195,8 +209,10 @@ def main() -> None:
             )
             out[label]["noise_draws"] = draws
             print(
-                f"  {draws['draws']} other noise draws: delays spread by {draws['spread_sd']:.2g} (SD) against a mean noise-only SE {draws['mean_noise_only_se']:.2g} "
-                f"and witness SE {draws['mean_witness_se']:.2g}; mean - truth {draws['mean_minus_truth']:+.2g}; covered {draws['covered']}/{draws['draws']}"
+                f"  {draws['draws']} other noise draws: delays spread by {draws['spread_sd']:.2g} "
+                f"(SD) against a mean noise-only SE {draws['mean_noise_only_se']:.2g} and witness "
+                f"SE {draws['mean_witness_se']:.2g}; mean - truth "
+                f"{draws['mean_minus_truth']:+.2g}; covered {draws['covered']}/{draws['draws']}"
             )
     axis.set(
         xlabel="delay - fitted delay (noise-only SEs of each fit)",

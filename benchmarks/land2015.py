@@ -1,18 +1,23 @@
-"""Wall time and peak memory of the Land et al. 2015 benchmark problems, level by level.
+r"""Wall time and peak memory of the Land et al. 2015 benchmark problems, level by level.
 
 Each (problem, level) runs in a fresh Python process so that its peak resident memory
 (``ru_maxrss``) is its own; the wall time (inside that process, after the imports) includes
 meshing, the fibre field and the solve. Default: each problem at its converged mesh (the last
-level of :data:`cardiocal.verification.land2015.LEVELS`); ``--levels`` gives others, ``--study`` every level
-of LEVELS. With ``--record`` each finished run is added to a JSON record at once (an interrupted
-study keeps its finished levels; a rerun of a level replaces its entry), and ``--out`` then writes
-the verification outputs (land2015.json, csv, png; :func:`cardiocal.verification.land2015.write_study`) from
-the record's runs on the LEVELS meshes, as ``cardiocal verify land2015`` does in one process.
+level of :data:`cardiocal.verification.land2015.LEVELS`); ``--levels`` gives others, ``--study``
+every level of LEVELS. With ``--record`` each finished run is added to a JSON record at once (an
+interrupted study keeps its finished levels; a rerun of a level replaces its entry), and ``--out``
+then writes the verification outputs (land2015.json, csv, png;
+:func:`cardiocal.verification.land2015.write_study`) from the record's runs on the LEVELS meshes, as
+``cardiocal verify land2015`` does in one process.
 
-    OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/land2015.py
-    .venv/bin/python benchmarks/land2015.py --problems 3 --levels 1.5 2 --record results/benchmarks/land2015_runs.json
-    .venv/bin/python benchmarks/land2015.py --study --record results/benchmarks/land2015_runs.json --out results/verification
-    .venv/bin/python benchmarks/land2015.py --from-record --record results/benchmarks/land2015_runs.json --out results/verification
+    OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/land2015.py
+    .venv/bin/python benchmarks/land2015.py --problems 3 --levels 1.5 2 \
+        --record results/benchmarks/land2015_runs.json
+    .venv/bin/python benchmarks/land2015.py --study \
+        --record results/benchmarks/land2015_runs.json --out results/verification
+    .venv/bin/python benchmarks/land2015.py --from-record \
+        --record results/benchmarks/land2015_runs.json --out results/verification
 """
 
 from __future__ import annotations
@@ -45,7 +50,8 @@ def measure(problem: int, level: float) -> dict:
 
 
 def record(path: Path, row: dict, library: str) -> None:
-    """Add ``row`` to the JSON record at ``path`` (replacing an entry of the same problem and level), atomically."""
+    """Add ``row`` to the JSON record at ``path`` (replacing an entry of the same problem and
+    level), atomically."""
     from cardiocal.io import atomic_path
 
     entries = json.loads(path.read_text()) if path.exists() else []
@@ -109,7 +115,10 @@ def main() -> None:
     ]
     if jobs:
         print(
-            f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} {'peak MB':>8}  quantities (reference)",
+            (
+                f"{'problem':>7} {'level':>6} {'dofs':>8} {'newton':>6} {'wall s':>8} "
+                f"{'peak MB':>8}  quantities (reference)"
+            ),
             flush=True,
         )
     for problem, level in jobs:
@@ -122,7 +131,10 @@ def main() -> None:
             for key, value in land2015.quantities(row).items()
         )
         print(
-            f"{problem:>7} {level:>6g} {row['dofs']:>8} {row['newton_iterations']:>6} {row['wall_s']:>8.1f} {row['peak_mb']:>8.0f}  {values}",
+            (
+                f"{problem:>7} {level:>6g} {row['dofs']:>8} {row['newton_iterations']:>6} "
+                f"{row['wall_s']:>8.1f} {row['peak_mb']:>8.0f}  {values}"
+            ),
             flush=True,
         )
     if args.out:
@@ -133,7 +145,10 @@ def main() -> None:
         stale = sorted({e["library"] for e in entries} - {library})
         if stale:
             print(
-                f"note: some recorded runs used other library sources ({', '.join(stale)}; now {library})",
+                (
+                    f"note: some recorded runs used other library sources ({', '.join(stale)}; now "
+                    f"{library})"
+                ),
                 flush=True,
             )
         for path in land2015.write_study(args.out, rows):

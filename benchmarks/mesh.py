@@ -1,4 +1,4 @@
-"""Time and peak memory of the mesh stage (segmentation, meshing) for the `default` and `paper` presets.
+"""Time and peak memory of the mesh stage (segmentation, meshing), `default` and `paper` presets.
 
 Each step runs in a fresh Python process so that its peak resident memory (``ru_maxrss``) is its
 own; the step is timed inside that process (wall clock), after the imports. The meshing step also
@@ -30,11 +30,20 @@ config = yaml.safe_load((repo / "config" / "config.yaml").read_text())["mesh"]
 start = time.perf_counter()
 out = {}
 if step == "segment":
-    run_segment_mri(repo / "data/raw/mri/short_axis.nii.gz", folder / "mask.nii.gz", folder / "level.nii.gz", folder / "seg.json", config["segmentation"], {})
+    run_segment_mri(
+        repo / "data/raw/mri/short_axis.nii.gz", folder / "mask.nii.gz", folder / "level.nii.gz",
+        folder / "seg.json", config["segmentation"], {},
+    )
 else:
     settings = {**config["surface"], **config["presets"][preset]}
-    table = run_build_mesh("segmentation", folder / "level.nii.gz", folder / f"{preset}.h5", folder / f"{preset}.vtu", folder / f"{preset}.csv", settings, {}, {})
-    out = {k: table[k] for k in ("elements", "nodes", "min_dihedral_deg", "radius_ratio_p5", "lv_cavity_volume_ml", "rv_cavity_volume_ml", "solid_volume_ml")}
+    table = run_build_mesh(
+        "segmentation", folder / "level.nii.gz", folder / f"{preset}.h5",
+        folder / f"{preset}.vtu", folder / f"{preset}.csv", settings, {}, {},
+    )
+    out = {k: table[k] for k in (
+        "elements", "nodes", "min_dihedral_deg", "radius_ratio_p5", "lv_cavity_volume_ml",
+        "rv_cavity_volume_ml", "solid_volume_ml",
+    )}
 out["seconds"] = time.perf_counter() - start
 out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 print(json.dumps(out))
@@ -67,10 +76,12 @@ def main() -> None:
         folder = Path(name)
         seg = run("segment", "-", folder)
         print(
-            f"segmentation (N4 + filter + threshold + morphology): {seg['seconds']:.1f} s, peak {seg['peak_mb']:.0f} MB"
+            f"segmentation (N4 + filter + threshold + morphology): {seg['seconds']:.1f} s, peak "
+            f"{seg['peak_mb']:.0f} MB"
         )
         print(
-            "preset   elements   nodes  mesh_s  peak_MB  min_dihedral  rho_p5  LV_err%  RV_err%  solid_err%"
+            "preset   elements   nodes  mesh_s  peak_MB  min_dihedral  rho_p5  LV_err%  RV_err%  "
+            "solid_err%"
         )
         for preset in args.presets:
             r = run("mesh", preset, folder)
@@ -79,9 +90,9 @@ def main() -> None:
                 for k in ("lv_cavity", "rv_cavity", "solid")
             }
             print(
-                f"{preset:8s} {r['elements']:8d} {r['nodes']:7d} {r['seconds']:7.1f} {r['peak_mb']:8.0f} "
-                f"{r['min_dihedral_deg']:12.1f} {r['radius_ratio_p5']:7.2f} {err['lv_cavity']:+8.2f} "
-                f"{err['rv_cavity']:+8.2f} {err['solid']:+10.2f}"
+                f"{preset:8s} {r['elements']:8d} {r['nodes']:7d} {r['seconds']:7.1f} "
+                f"{r['peak_mb']:8.0f} {r['min_dihedral_deg']:12.1f} {r['radius_ratio_p5']:7.2f} "
+                f"{err['lv_cavity']:+8.2f} {err['rv_cavity']:+8.2f} {err['solid']:+10.2f}"
             )
     print("paper mesh-B: 85515 ten-node tetrahedra, 124382 nodes")
 

@@ -1,20 +1,24 @@
-"""How far the segmentation's settings move the phantom's base compliance (issue 20, item 1).
+r"""How far the segmentation's settings move the phantom's base compliance.
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/phantom_geometry_ensemble.py --jobs 2``
-after ``make run`` (it reads the shipped stack, the fitted apex motion and the screened markers from
-``results/``). The model mesh is the segmented MRI, so its error is the segmentation's. Each
+Run after ``make run`` (it reads the shipped stack, the fitted apex motion and the screened markers
+from ``results/``)::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/phantom_geometry_ensemble.py --jobs 2
+
+The model mesh is the segmented MRI, so its error is the segmentation's. Each
 variant changes one setting the segmentation could defensibly take: the threshold (Otsu's instead
 of the half-maximum, or the half-maximum moved by +-5 and +-10 % of the gel-water contrast, which
-is where partial-volume voxels put the edge), the in-plane smoothing (the paper's 1.4 mm, or none), the
-in-plane opening (none). Every variant is segmented, meshed with the workflow's preset and fitted
-with ``base_compliance`` alone, on the FE (``analyse_on_fe``, the stage's own settings). Printed and
-written per variant: the body volume, the driven apex face's area, the compliance with its
-noise-only and witness (model-error) standard errors and 95 % interval, where each case's baseline
-cycle has its smallest node J (``baseline_folds``: J <= 0 is an element folded between the
-solver's quadrature points, :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`), and whether the interval
-holds the truth's mu / k (``data/truth/truth.yaml``, read here only to score). Then the spread of
-the estimates over the variants (the geometry's standard deviation) against the witness SE of the
-shipped settings: what an ensemble over the segmentation would add to the stated interval.
+is where partial-volume voxels put the edge), the in-plane smoothing (the paper's 1.4 mm, or none),
+the in-plane opening (none). Every variant is segmented, meshed with the workflow's preset and
+fitted with ``base_compliance`` alone, on the FE (``analyse_on_fe``, the stage's own settings).
+Printed and written per variant: the body volume, the driven apex face's area, the compliance with
+its noise-only and witness (model-error) standard errors and 95 % interval, where each case's
+baseline cycle has its smallest node J (``baseline_folds``: J <= 0 is an element folded between the
+solver's quadrature points, :func:`cardiocal.discrepancy.phantom_fe.baseline_folds`), and whether
+the interval holds the truth's mu / k (``data/truth/truth.yaml``, read here only to score). Then the
+spread of the estimates over the variants (the geometry's standard deviation) against the witness SE
+of the shipped settings: what an ensemble over the segmentation would add to the stated interval.
 
 The apex bond is the configured one (``phantom_fe``; null: rigid, the paper's) or that of
 ``--apex-stiffness K`` kPa/mm (``rigid`` for the paper's). The rigid rim is a strain singularity
@@ -39,8 +43,9 @@ CANDIDATE = "base_compliance"
 
 
 def variants(summary: dict) -> dict[str, dict]:
-    """Segmentation overrides of each variant; the threshold shifts are in the shipped segmentation's
-    own image units (its half-maximum threshold and gel-water contrast, results/mesh/segmentation.json)."""
+    """Segmentation overrides of each variant; the threshold shifts are in the shipped
+    segmentation's own image units (its half-maximum threshold and gel-water contrast,
+    results/mesh/segmentation.json)."""
     threshold, contrast = float(summary["threshold"]), float(summary["contrast"])
     return {
         "shipped": {},
@@ -201,7 +206,8 @@ def fit_variant(name: str, overrides: dict, folder: Path, apex_stiffness: float 
 
 
 def min_node_jacobian(row: dict) -> float:
-    """The smallest node J of the variant's baseline cycles over the cases (NaN for a row without it)."""
+    """The smallest node J of the variant's baseline cycles over the cases (NaN for a row without
+    it)."""
     folds = row.get("baseline_folds") or {}
     return min((case["min_node_jacobian"] for case in folds.values()), default=float("nan"))
 
@@ -230,7 +236,10 @@ def plot(path: Path, rows: list[dict], truth_mm: float, apex_stiffness: float | 
         )
     ax.axvline(truth_mm, color="C3", ls="--", label=f"truth mu / k = {truth_mm:.3f} mm")
     labels = [
-        f"{r['variant']} (apex {r['apex_area_mm2']:.0f} mm$^2${'; folds' if min_node_jacobian(r) <= 0 else ''})"
+        (
+            f"{r['variant']} (apex {r['apex_area_mm2']:.0f} "
+            f"mm$^2${'; folds' if min_node_jacobian(r) <= 0 else ''})"
+        )
         for r in rows
     ]
     ax.set_yticks(range(len(rows)), labels)
@@ -261,7 +270,10 @@ def main() -> None:
     parser.add_argument(
         "--apex-stiffness",
         default="config",
-        help="compliant apex bond k in kPa/mm, or 'rigid' (default: phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)",
+        help=(
+            "compliant apex bond k in kPa/mm, or 'rigid' (default: "
+            "phantom_fe.apex_attachment_stiffness_kpa_per_mm, null = rigid)"
+        ),
     )
     parser.add_argument(
         "--cache",
@@ -309,18 +321,23 @@ def main() -> None:
         ]
         rows = [job.result() for job in jobs]
     print(
-        f"{'variant':28s} {'body mL':>8s} {'apex mm2':>9s} {'c mm':>6s} {'noise SE':>8s} {'witness SE':>10s} {'95 % interval':>15s} {'min J':>6s}  truth in"
+        f"{'variant':28s} {'body mL':>8s} {'apex mm2':>9s} {'c mm':>6s} {'noise SE':>8s} "
+        f"{'witness SE':>10s} {'95 % interval':>15s} {'min J':>6s}  truth in"
     )
     for row in [row for row in rows if "failed" in row]:
         print(
-            f"{row['variant']:28s} {row.get('body_volume_ml', float('nan')):8.2f} {row.get('apex_area_mm2', float('nan')):9.1f} failed: {row['failed']}"
+            f"{row['variant']:28s} {row.get('body_volume_ml', float('nan')):8.2f} "
+            f"{row.get('apex_area_mm2', float('nan')):9.1f} failed: {row['failed']}"
         )
     fitted = [row for row in rows if "failed" not in row]
     for row in fitted:
         low, high = row["ci95_mm"]
         row["holds_truth"] = bool(low <= truth_mm <= high)
         print(
-            f"{row['variant']:28s} {row['body_volume_ml']:8.2f} {row['apex_area_mm2']:9.1f} {row['compliance_mm']:6.3f} {row['noise_standard_error_mm']:8.3f} {row['witness_standard_error_mm']:10.3f} {low:7.2f}-{high:<7.2f} {min_node_jacobian(row):6.2f}  {row['holds_truth']}"
+            f"{row['variant']:28s} {row['body_volume_ml']:8.2f} {row['apex_area_mm2']:9.1f} "
+            f"{row['compliance_mm']:6.3f} {row['noise_standard_error_mm']:8.3f} "
+            f"{row['witness_standard_error_mm']:10.3f} {low:7.2f}-{high:<7.2f} "
+            f"{min_node_jacobian(row):6.2f}  {row['holds_truth']}"
         )
     estimates = np.array([row["compliance_mm"] for row in fitted])
     shipped = next(row for row in fitted if row["variant"] == "shipped")
@@ -337,9 +354,11 @@ def main() -> None:
         "variants_failed": [row["variant"] for row in rows if "failed" in row],
     }
     print(
-        f"geometry SD over {len(fitted)} variants {geometry_sd:.3f} mm (estimates {estimates.min():.3f}-{estimates.max():.3f}) against the shipped "
-        f"witness SE {shipped['witness_standard_error_mm']:.3f} mm; in quadrature {summary_out['combined_standard_error_mm']:.3f} mm; "
-        f"intervals holding the truth {summary_out['intervals_holding_truth']}/{len(fitted)}"
+        f"geometry SD over {len(fitted)} variants {geometry_sd:.3f} mm (estimates "
+        f"{estimates.min():.3f}-{estimates.max():.3f}) against the shipped witness SE "
+        f"{shipped['witness_standard_error_mm']:.3f} mm; in quadrature "
+        f"{summary_out['combined_standard_error_mm']:.3f} mm; intervals holding the truth "
+        f"{summary_out['intervals_holding_truth']}/{len(fitted)}"
     )
     write_json(
         output,

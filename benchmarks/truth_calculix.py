@@ -1,4 +1,4 @@
-"""The phantom truth by a second code: CalculiX on the same exact shape (issue 20, item 2).
+"""The phantom truth by a second code: CalculiX on the same exact shape.
 
 Run (CalculiX from Debian: ``apt-get install calculix-ccx``):
 
@@ -7,13 +7,13 @@ Run (CalculiX from Debian: ``apt-get install calculix-ccx``):
 The shipped marker positions (``data/truth/truth_run/case_X_positions.csv``) are this project's
 solver on the exact shape at ``truth_run.element_size_mm``: mixed P2/P1 elements, exact
 incompressibility, the base spring and the apex glue as consistent face matrices. This solves the
-same mesh, material, drive and springs with CalculiX (:func:`cardiocal.verification.calculix.run_calculix_states`):
-displacement-only C3D10 elements with a bulk modulus of 1000 mu, the springs lumped to the nodes
-(SPRING1 to ground at the base, SPRING2 to driven anchor nodes at the apex), one step a time
-point, each from the previous state (a hyperelastic, quasi-static body: the state at a time does
-not depend on the path). It compares the displacement of markers 1-4 at those times, in mm and in %
-of each marker's peak |u| over the cycle (Zhu 2014 compared their FE with ABAQUS). Writes
-``results/benchmarks/truth_calculix.json``.
+same mesh, material, drive and springs with CalculiX
+(:func:`cardiocal.verification.calculix.run_calculix_states`): displacement-only C3D10 elements with
+a bulk modulus of 1000 mu, the springs lumped to the nodes (SPRING1 to ground at the base, SPRING2
+to driven anchor nodes at the apex), one step a time point, each from the previous state (a
+hyperelastic, quasi-static body: the state at a time does not depend on the path). It compares the
+displacement of markers 1-4 at those times, in mm and in % of each marker's peak |u| over the cycle
+(Zhu 2014 compared their FE with ABAQUS). Writes ``results/benchmarks/truth_calculix.json``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def calculix_case(case: str, times: list[float], increments: int, threads: int) -> dict:
-    """One case: CalculiX on the truth mesh at ``times``, markers 1-4 against the shipped positions."""
+    """One case: CalculiX on the truth mesh at ``times``, markers 1-4 against the shipped
+    positions."""
     import numpy as np
     import yaml
 
@@ -128,8 +129,12 @@ def main() -> None:
                 pool.map(
                     calculix_case,
                     args.cases,
-                    *zip(*[(args.times, args.increments, args.threads)] * len(args.cases)),
+                    *zip(
+                        *[(args.times, args.increments, args.threads)] * len(args.cases),
+                        strict=True,
+                    ),
                 ),
+                strict=True,
             )
         )
     report = {
@@ -140,21 +145,26 @@ def main() -> None:
     }
     for case, result in cases.items():
         print(
-            f"case {case}: {result['tetrahedra']} tetrahedra, CalculiX {result['calculix_wall_s']:.0f} s"
+            f"case {case}: {result['tetrahedra']} tetrahedra, CalculiX "
+            f"{result['calculix_wall_s']:.0f} s"
         )
         for name, entry in result["markers"].items():
             ws = ", ".join(
                 f"{a:+.3f}/{b:+.3f}"
-                for a, b in zip(entry["w_cardiocal_mm"], entry["w_calculix_mm"])
+                for a, b in zip(entry["w_cardiocal_mm"], entry["w_calculix_mm"], strict=True)
             )
             print(
-                f"  {name}: largest difference {entry['max_difference_mm']:.3f} mm = {entry['max_percent_of_peak']:.2f} % of its peak |u| {entry['peak_displacement_mm']:.2f} mm; w cardiocal/CalculiX at {args.times} s: {ws}"
+                f"  {name}: largest difference {entry['max_difference_mm']:.3f} mm = "
+                f"{entry['max_percent_of_peak']:.2f} % of its peak |u| "
+                f"{entry['peak_displacement_mm']:.2f} mm; w cardiocal/CalculiX at {args.times} s: "
+                f"{ws}"
             )
     report["largest_percent_of_peak"] = max(
         e["max_percent_of_peak"] for r in cases.values() for e in r["markers"].values()
     )
     print(
-        f"largest difference of any marker, % of its peak |u|: {report['largest_percent_of_peak']:.2f}"
+        "largest difference of any marker, % of its peak |u|: "
+        f"{report['largest_percent_of_peak']:.2f}"
     )
     inputs = (ROOT / "data" / "truth" / "truth.yaml",) + tuple(
         ROOT / "data" / "truth" / "truth_run" / f"case_{case}_positions.csv" for case in args.cases

@@ -1,13 +1,18 @@
-"""Is the shipped truth run converged in its mesh? (issue 20, item 2)
+r"""Is the shipped truth run converged in its mesh?
 
-Run: ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/truth_run_convergence.py --coarse-mm 5.0 --jobs 2``
+Run::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
+        .venv/bin/python benchmarks/truth_run_convergence.py --coarse-mm 5.0 --jobs 2
+
 The committed marker positions (``data/truth/truth_run/case_X_positions.csv``) come from the truth
 physics on the exact shape at ``truth_run.element_size_mm``. This reruns the same physics, drive,
 time steps and marker placement on the exact shape at ``--coarse-mm`` and compares, per case,
 marker and component, the motion at the camera frames (rest positions removed): the largest
 difference over the cycle in % of that component's peak (Zhu 2014's 2 % grid-independence
 criterion), in % of the marker's peak displacement magnitude, and the RMS difference in camera
-noise SDs (what the discrepancy stage would see). Writes ``results/benchmarks/truth_run_convergence.json``.
+noise SDs (what the discrepancy stage would see). Writes
+``results/benchmarks/truth_run_convergence.json``.
 """
 
 from __future__ import annotations
@@ -70,7 +75,9 @@ def main() -> None:
     )
     cases = sorted(truth["apex_motion"]["cases"])
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        runs = dict(zip(cases, pool.map(coarse_case, cases, [args.coarse_mm] * len(cases))))
+        runs = dict(
+            zip(cases, pool.map(coarse_case, cases, [args.coarse_mm] * len(cases)), strict=True)
+        )
     report = {
         "fine_mm": float(settings["element_size_mm"]),
         "coarse_mm": args.coarse_mm,
@@ -79,7 +86,9 @@ def main() -> None:
         "cases": {},
     }
     print(
-        f"shipped truth ({settings['element_size_mm']} mm) against {args.coarse_mm} mm: largest difference over the cycle, % of the component's peak / % of the marker's peak |u| / RMS in noise SDs"
+        f"shipped truth ({settings['element_size_mm']} mm) against {args.coarse_mm} mm: largest "
+        "difference over the cycle, % of the component's peak / % of the marker's peak |u| / RMS "
+        "in noise SDs"
     )
     worst = 0.0
     for case in cases:
@@ -112,11 +121,13 @@ def main() -> None:
         print(f"case {case} ({coarse['tetrahedra']} tets coarse, {coarse['cpu_s']:.0f} CPU s)")
         for key, row in rows.items():
             print(
-                f"  {key}: {row['max_percent_of_peak']:6.2f} % / {row['max_percent_of_magnitude_peak']:5.2f} % / {row['rms_noise_sds']:.2f} SD"
+                f"  {key}: {row['max_percent_of_peak']:6.2f} % / "
+                f"{row['max_percent_of_magnitude_peak']:5.2f} % / {row['rms_noise_sds']:.2f} SD"
             )
     report["largest_percent_of_magnitude_peak"] = worst
     print(
-        f"largest difference of any marker component, % of that marker's peak |u|: {worst:.2f} (criterion 2 %)"
+        f"largest difference of any marker component, % of that marker's peak |u|: {worst:.2f} "
+        "(criterion 2 %)"
     )
     write_json(args.output, report, Meta(params={"coarse_mm": args.coarse_mm, "jobs": args.jobs}))
     print(f"wrote {args.output}")

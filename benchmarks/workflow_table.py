@@ -1,4 +1,4 @@
-"""Per-rule table of a workflow run, from Snakemake's own benchmark files (``benchmark:`` of every rule).
+"""Per-rule table of a workflow run from Snakemake's benchmark files (``benchmark:`` of every rule).
 
 For each rule: the number of jobs, wall time (largest and summed), CPU time summed, peak resident
 memory (largest max_rss), mean CPU load, the resources the rule declares (from a dry run of the
@@ -7,18 +7,19 @@ workflow), and the resources the measured figures call for under the project's r
     mem_mb  = max(500, 2 x the largest max_rss, rounded up to 100 MB)
     runtime = max(5, 3 x the longest wall time, rounded up to a minute)   # minutes
 
-The factors leave room for a loaded machine and for data larger than the phantom's. A rule whose
-measured peak memory or wall time exceeds what it declares is flagged with "!".
+The factors leave room for other processes on the same cores and for data larger than the
+phantom's. A rule whose measured peak memory or wall time exceeds what it declares is flagged with
+"!".
 
-The budget (issue 19, on 2 cores): a full build within :data:`BUDGET` ``build_wall_s`` of wall
-time and ``cpu_s`` of CPU summed over the rules. The build's wall time is the span of its jobs,
+The budget (on 2 cores): a full build within :data:`BUDGET` ``build_wall_s`` of wall time and
+``cpu_s`` of CPU summed over the rules. The build's wall time is the span of its jobs,
 from the earliest job's start (its benchmark file's modification time less its wall time) to the
 last job's end, so the table is of a full build only (``rm -rf results; make run``). ``--docs``
 writes the budget table into docs/workflow.md (block ``workflow:budget``) and
 ``results/benchmarks/workflow_budget.json``.
 
-    .venv/bin/python benchmarks/workflow_table.py                      # results/benchmarks of this checkout
-    .venv/bin/python benchmarks/workflow_table.py --workdir /tmp/clone11
+    .venv/bin/python benchmarks/workflow_table.py          # results/benchmarks of this checkout
+    .venv/bin/python benchmarks/workflow_table.py --workdir /tmp/clone
     .venv/bin/python benchmarks/workflow_table.py --docs
 """
 
@@ -33,7 +34,7 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-#: a full build on 2 cores (issue 19): wall time of the build, CPU summed over its rules
+#: a full build on 2 cores: wall time of the build, CPU summed over its rules
 BUDGET = {"build_wall_s": 600.0, "cpu_s": 1000.0}
 
 
@@ -91,7 +92,8 @@ def markdown(report: dict) -> str:
     ]
     for rule, r in report["rules"].items():
         lines.append(
-            f"| `{rule}` | {r['jobs']} | {r['wall_max_s']:.0f} | {r['cpu_s']:.0f} | {r['rss_mb']:.0f} |"
+            f"| `{rule}` | {r['jobs']} | {r['wall_max_s']:.0f} | {r['cpu_s']:.0f} | "
+            f"{r['rss_mb']:.0f} |"
         )
     wall, cpu, target = report["build_wall_s"], report["cpu_s"], report["budget"]
 
@@ -100,8 +102,12 @@ def markdown(report: dict) -> str:
 
     lines += [
         "",
-        f"Build (span of its jobs): {wall / 60:.1f} min against {target['build_wall_s'] / 60:.0f} min ({verdict(wall, target['build_wall_s'])}); "
-        f"CPU summed over the rules: {cpu:.0f} s against {target['cpu_s']:.0f} s ({verdict(cpu, target['cpu_s'])}).",
+        (
+            f"Build (span of its jobs): {wall / 60:.1f} min against "
+            f"{target['build_wall_s'] / 60:.0f} min ({verdict(wall, target['build_wall_s'])}); CPU "
+            f"summed over the rules: {cpu:.0f} s against {target['cpu_s']:.0f} s "
+            f"({verdict(cpu, target['cpu_s'])})."
+        ),
     ]
     return "\n".join(lines)
 
@@ -151,16 +157,23 @@ def main() -> None:
     parser.add_argument(
         "--docs",
         action="store_true",
-        help="write the budget table into docs/workflow.md and results/benchmarks/workflow_budget.json",
+        help=(
+            "write the budget table into docs/workflow.md and "
+            "results/benchmarks/workflow_budget.json"
+        ),
     )
     args = parser.parse_args()
     rows = read_benchmarks(args.workdir / args.results / "benchmarks")
     if not rows:
         sys.exit(
-            f"{args.workdir / args.results / 'benchmarks'}: no benchmark files (run the workflow first)"
+            f"{args.workdir / args.results / 'benchmarks'}: no benchmark files (run the workflow "
+            "first)"
         )
     declared = declared_resources(args.workdir)
-    header = f"{'rule':<22}{'jobs':>5}{'wall max s':>11}{'wall sum s':>11}{'cpu sum s':>10}{'load %':>7}{'rss MB':>8}  {'declared thr/mem/min':<22}{'measured-based mem/min':<22}"
+    header = (
+        f"{'rule':<22}{'jobs':>5}{'wall max s':>11}{'wall sum s':>11}{'cpu sum s':>10}"
+        f"{'load %':>7}{'rss MB':>8}  {'declared thr/mem/min':<22}{'measured-based mem/min':<22}"
+    )
     print(header)
     print("-" * len(header))
     report = budget(rows)
@@ -173,13 +186,16 @@ def main() -> None:
         if d["runtime"].isdigit() and r["wall_max_s"] > 60 * float(d["runtime"]):
             flag += "!time"
         print(
-            f"{rule:<22}{r['jobs']:>5}{r['wall_max_s']:>11.1f}{r['wall_sum_s']:>11.1f}{r['cpu_s']:>10.1f}{r['load_percent']:>7.0f}{r['rss_mb']:>8.0f}  "
-            f"{d['threads'] + '/' + d['mem_mb'] + '/' + d['runtime']:<22}{f'{mem}/{runtime}':<22}{flag}"
+            f"{rule:<22}{r['jobs']:>5}{r['wall_max_s']:>11.1f}{r['wall_sum_s']:>11.1f}"
+            f"{r['cpu_s']:>10.1f}{r['load_percent']:>7.0f}{r['rss_mb']:>8.0f}  "
+            f"{d['threads'] + '/' + d['mem_mb'] + '/' + d['runtime']:<22}{f'{mem}/{runtime}':<22}"
+            f"{flag}"
         )
     print("-" * len(header))
     total_wall = sum(r["wall_sum_s"] for r in report["rules"].values())
     print(
-        f"{'all jobs':<22}{sum(r['jobs'] for r in report['rules'].values()):>5}{'':>11}{total_wall:>11.1f}{report['cpu_s']:>10.1f}"
+        f"{'all jobs':<22}{sum(r['jobs'] for r in report['rules'].values()):>5}{'':>11}"
+        f"{total_wall:>11.1f}{report['cpu_s']:>10.1f}"
     )
     table = markdown(report)
     print(table.splitlines()[-1])

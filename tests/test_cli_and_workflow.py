@@ -76,7 +76,7 @@ def synth_markers(repo_root, out, *extra, truth=None):
 
 
 def test_synth_refuses_to_overwrite_a_users_edited_file(tmp_path, repo_root, capsys):
-    """Issue 23: an edited file survives, with one line naming it; --force replaces it and says so."""
+    """An edited file survives, with one line naming it; --force replaces it and says so."""
     assert synth_markers(repo_root, tmp_path) == 0
     cameras = tmp_path / "markers" / "cameras.yaml"
     tracks = tmp_path / "markers" / "case_A.csv"
@@ -88,7 +88,10 @@ def test_synth_refuses_to_overwrite_a_users_edited_file(tmp_path, repo_root, cap
     error = capsys.readouterr().err.strip().splitlines()
     assert (
         len(error) == 1
-        and "markers/cameras.yaml: not written by cardiocal synth, or edited since; nothing was written"
+        and (
+            "markers/cameras.yaml: not written by cardiocal synth, or edited since; nothing was "
+            "written"
+        )
         in error[0]
     ), error
     assert cameras.read_text() == edited and tracks.read_bytes() == tracks_before
@@ -165,7 +168,7 @@ def test_the_shipped_raw_data_are_in_synths_manifest(repo_root):
 def test_verify_checks_its_names_and_refuses_to_overwrite_a_users_file(
     tmp_path, capsys, monkeypatch
 ):
-    """Issue 23: `cardiocal verify` (here with a stand-in verification, the real ones take minutes)
+    """`cardiocal verify` (here with a stand-in verification, the real ones take minutes)
     rejects an unknown name before running any, keeps a file it did not write unless --force, and
     replaces its own files freely."""
     import json

@@ -1,6 +1,6 @@
-"""The package's import structure (issue 22): no import cycle among the modules of cardiocal, and
-the pipeline never reaches the digital phantom's truth (``cardiocal.synth``): only the command
-line's ``synth`` command does, so the workflow cannot read the answer key."""
+"""The package's import structure: no import cycle among the modules of cardiocal, and the
+pipeline never reaches the digital phantom's truth (``cardiocal.synth``): only the command line's
+``synth`` command does, so the workflow cannot read the answer key."""
 
 from __future__ import annotations
 
@@ -34,7 +34,8 @@ def imported(path: Path) -> set[str]:
 
 
 def import_graph() -> dict[str, set[str]]:
-    """module -> the cardiocal modules it imports (a package's own submodules and parents excluded)."""
+    """module -> the cardiocal modules it imports (a package's own submodules and parents
+    excluded)."""
     known = modules()
     graph = {}
     for name, path in known.items():
@@ -97,7 +98,8 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_no_pipeline_module_or_script_imports_the_phantoms_truth():
-    """Only cardiocal.synth itself and the command line (``cardiocal synth``) import cardiocal.synth."""
+    """Only cardiocal.synth itself and the command line (``cardiocal synth``) import
+    cardiocal.synth."""
     offenders = [
         name
         for name, path in modules().items()

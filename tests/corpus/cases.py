@@ -1,4 +1,4 @@
-"""A corpus of malformed inputs as a lab would make them (issue 23), across every raw format and the config.
+"""A corpus of malformed inputs as a lab would make them, across every raw format and the config.
 
 Each :class:`Case` edits a copy of the shipped raw data (or of the shipped config) and runs the
 entry point a rule runs first on it: the marker motion fit
@@ -35,7 +35,7 @@ class Case:
     field: str | None  # the field it must name (None: the file alone, e.g. its bytes)
 
 
-# -- edits of text files ----------------------------------------------------------------------------
+# -- edits of text files ---------------------------------------------------------------------------
 
 
 def lines_of(path: Path, change: Callable[[list[str]], list[str]]) -> None:
@@ -648,7 +648,7 @@ CASES: tuple[Case, ...] = (
         "subject.yaml",
         "heart_rate_bpm",
     ),
-    # -- config --------------------------------------------------------------------------------------
+    # -- config ------------------------------------------------------------------------------------
     Case(
         "config",
         "a misspelt key",
@@ -775,7 +775,8 @@ PREVIOUS_RESULT = b"the result of an earlier run\n"
 def run_case(case: Case, folder: Path, config: dict) -> tuple[str, list[Path]]:
     """Apply the case to a copy of data/raw (or of the config) in ``folder``, run its entry point
     on it, an earlier result (:data:`PREVIOUS_RESULT`) at the path of its output, and return the
-    error line and the output paths of an entry point that writes (none for a reader). Raises AssertionError if no InputError is raised."""
+    error line and the output paths of an entry point that writes (none for a reader). Raises
+    AssertionError if no InputError is raised."""
     from cardiocal.calibrate.cavity import check_cavity_config
     from cardiocal.calibrate.fiber import check_fiber_settings
     from cardiocal.calibrate.papillary_data import read_papillary

@@ -1,5 +1,5 @@
 """Every malformed input of the corpus (tests/corpus/cases.py) gives one line naming its file and
-field, and leaves the earlier result at its output path as it was (issue 23)."""
+field, and leaves the earlier result at its output path as it was."""
 
 from __future__ import annotations
 

@@ -1,12 +1,14 @@
-"""Test oracle of the 0D family's hidden effects (issue 21): a case run as a user would run it.
+"""Test oracle of the 0D family's hidden effects: a case run as a user would run it.
 
 :func:`run_case` writes a seeded case of :mod:`cardiocal.synth.cavity_effects` (another ventricle,
 one effect or none, integrated by the independent event-driven code), reads the files back with
 the project's reader, calibrates the 0D model on them with the config's ``cavity0d.calibration``
 (as workflow/scripts/calibrate_cavity0d.py does), runs the stage (``analyse_cavity``) from the
 calibrated values and checks the right answer of the verdict contract (:func:`check`):
-- an effect with a candidate's physics: verdict ``named`` or ``partial`` with that candidate as the cause;
-- an effect that is not a candidate: ``unexplained`` or ``partial`` (never ``none``, never ``named``);
+- an effect with a candidate's physics: verdict ``named`` or ``partial`` with that candidate as the
+  cause;
+- an effect that is not a candidate: ``unexplained`` or ``partial`` (never ``none``, never
+  ``named``);
 - no effect: ``none``.
 An effect the baseline family absorbs may also be answered ``none``, as in the fibre's oracle
 (tests/discrepancy/hidden_fiber.py): :func:`noise_free_misfit` refits the baseline, on every
@@ -19,7 +21,7 @@ The oracle checks no parameter's magnitude against the effect's: the hidden form
 sac, a quadratic drag, an orifice law) have no single value in the candidates' linear or quadratic
 terms. A row holds the seed, kind, the effect's parameters, verdict, cause, the baseline's held-out
 RMS in noise SDs, the wall time and the failed checks (``failures``); :func:`confusion` and
-:func:`scores` tabulate rows against the issue's targets (:data:`TARGETS`).
+:func:`scores` tabulate rows against the targets (:data:`TARGETS`).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from cardiocal.synth.cavity_effects import (
 )
 from cardiocal.synth.cavity_truth import EventLoop
 
-#: the issue's targets: share of right answers by group of kinds (as the fibre's)
+#: the targets: share of right answers by group of kinds (as the fibre's)
 TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
 
 
@@ -172,5 +174,11 @@ def format_row(row: Mapping[str, Any]) -> str:
     effect = ", ".join(f"{k} {v:.3g}" for k, v in row["effect"].items()) or "-"
     mark = "ok" if not row["failures"] else "WRONG: " + "; ".join(row["failures"])
     if row.get("noise_free_misfit_sds") is not None:
-        mark += f" (noise-free misfit {row['noise_free_misfit_sds']:.2f} SDs, absorbed within {row['absorbed_within_sds']:.2f})"
-    return f"seed {row['seed']} {row['kind']} ({effect}): {row['verdict']} {row['cause']}, baseline {row['baseline_heldout_rms_noise_sds']:.3g} SDs, {row['wall_s']:.0f} s, {mark}"
+        mark += (
+            f" (noise-free misfit {row['noise_free_misfit_sds']:.2f} "
+            f"SDs, absorbed within {row['absorbed_within_sds']:.2f})"
+        )
+    return (
+        f"seed {row['seed']} {row['kind']} ({effect}): {row['verdict']} {row['cause']}, "
+        f"baseline {row['baseline_heldout_rms_noise_sds']:.3g} SDs, {row['wall_s']:.0f} s, {mark}"
+    )

@@ -1,4 +1,4 @@
-"""Test oracle of the fibre family's hidden effects (issue 18): a case run as a user would run it.
+"""Test oracle of the fibre family's hidden effects: a case run as a user would run it.
 
 :func:`run_case` writes a seeded case of :mod:`cardiocal.synth.papillary_effects` (another muscle,
 one effect or none, written independently of the stage), reads the files back with the project's
@@ -16,11 +16,11 @@ fits the baseline, on every condition and on each fold, to the case's noise-free
 measures its held-out misfit beyond the parameters' error (the stage's statistic, with the noisy
 data's noise SDs); if that is within the stage's tolerance (sqrt((1 + tolerance)^2 - 1) = 0.46
 noise SDs for the shipped 0.1) no method can tell the effect from none in this protocol with this
-baseline, however long the recording (as the phantom's oracle allows ``none`` for an effect whose own
-RMS in the data is within it). It is computed only for a case answered ``none``.
+baseline, however long the recording (as the phantom's oracle allows ``none`` for an effect whose
+own RMS in the data is within it). It is computed only for a case answered ``none``.
 A row of a case holds the seed, kind, truth, verdict, cause, the baseline's held-out RMS in noise
 SDs, the wall time and the failed checks; :func:`confusion` tabulates rows (hidden kind against
-cause, and against verdict) and :func:`scores` compares them with the issue's targets.
+cause, and against verdict) and :func:`scores` compares them with the targets (:data:`TARGETS`).
 
 :func:`injected_case` is the opposite, an *identifiability* case for unit tests of what the stage
 reports: the shipped truth's law with the stage's own candidate injected, and that law handed to
@@ -76,7 +76,7 @@ CANDIDATE_PARAMETER: dict[str, tuple[str, Callable[[Mapping[str, float]], float]
 #: (the forms differ: a saturating delay with a slower release, an exponential against a quadratic
 #: energy, two poles against one, a Hill function against an exponential)
 PLAUSIBLE_FACTOR = 3.0
-#: the issue's targets: share of right answers by group of kinds
+#: the targets: share of right answers by group of kinds
 TARGETS = {"candidate": 0.95, "out_of_list": 0.90, "none": 0.95}
 
 
@@ -120,7 +120,8 @@ def verdict_of(analysis) -> tuple[str, str]:
 
 
 def stage_settings(config: Mapping[str, Any], **selection: Any) -> FiberDiscrepancySettings:
-    """The config's ``discrepancy_fiber`` settings, with ``selection`` fields replaced (e.g. ``bootstrap_samples``)."""
+    """The config's ``discrepancy_fiber`` settings, with ``selection`` fields replaced (e.g.
+    ``bootstrap_samples``)."""
     settings = FiberDiscrepancySettings.from_config(
         config["discrepancy_fiber"], "config/config.yaml"
     )
@@ -136,7 +137,8 @@ def stage_settings(config: Mapping[str, Any], **selection: Any) -> FiberDiscrepa
 def calibrated_data(
     csv_path: Path, yaml_path: Path, config: Mapping[str, Any]
 ) -> tuple[PapillaryData, Any]:
-    """A case's files read back and calibrated from the config's ``fiber`` section, as a user's run does."""
+    """A case's files read back and calibrated from the config's ``fiber`` section, as a user's run
+    does."""
     data = read_papillary(csv_path, yaml_path)
     fiber = config["fiber"]
     return data, calibrate(
@@ -241,7 +243,8 @@ def check(row: Mapping[str, Any]) -> list[str]:
             ratio = fitted["value"] / expected
             if not 1.0 / PLAUSIBLE_FACTOR <= ratio <= PLAUSIBLE_FACTOR:
                 failures.append(
-                    f"{name} = {fitted['value']:.4g} +- {fitted['standard_error']:.2g}, the effect's size in its terms {expected:.4g} (ratio {ratio:.2g})"
+                    f"{name} = {fitted['value']:.4g} +- {fitted['standard_error']:.2g}, the "
+                    f"effect's size in its terms {expected:.4g} (ratio {ratio:.2g})"
                 )
     return failures
 
@@ -251,7 +254,8 @@ def group(kind: str) -> str:
 
 
 def confusion(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Counts of hidden kind (rows, :data:`KINDS`) against the cause the stage gave and against its verdict."""
+    """Counts of hidden kind (rows, :data:`KINDS`) against the cause the stage gave and against its
+    verdict."""
     causes = ["none", "unexplained", *CANDIDATE_KINDS] + sorted(
         {r["cause"] for r in rows} - {"none", "unexplained", *CANDIDATE_KINDS}
     )
@@ -273,7 +277,8 @@ def confusion(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def scores(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Share of right answers by group (candidates, out-of-list effects, none) against :data:`TARGETS`."""
+    """Share of right answers by group (candidates, out-of-list effects, none) against
+    :data:`TARGETS`."""
     out = {}
     for name, target in TARGETS.items():
         mine = [r for r in rows if group(r["kind"]) == name]
@@ -289,7 +294,8 @@ def scores(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 def format_row(row: Mapping[str, Any]) -> str:
-    """One line a case: kind, truth, verdict and cause, the named parameter, baseline held-out RMS, wall time."""
+    """One line a case: kind, truth, verdict and cause, the named parameter, baseline held-out RMS,
+    wall time."""
     truth = (
         ", ".join(
             f"{k} {v:.3g}"
@@ -309,8 +315,9 @@ def format_row(row: Mapping[str, Any]) -> str:
         else ""
     )
     return (
-        f"seed {row['seed']:4d} {row['kind']:29s} [{truth}] -> {row['verdict']:11s} {row['cause']:29s} {named}"
-        f" | baseline held-out {'-' if rms is None else f'{rms:.2f}'} SDs{absorbed} | {row['wall_s']:.0f} s | {status}"
+        f"seed {row['seed']:4d} {row['kind']:29s} [{truth}] -> {row['verdict']:11s} "
+        f"{row['cause']:29s} {named} | baseline held-out {'-' if rms is None else f'{rms:.2f}'} "
+        f"SDs{absorbed} | {row['wall_s']:.0f} s | {status}"
     )
 
 
@@ -325,7 +332,7 @@ def format_confusion(table: Mapping[str, Any]) -> str:
         )
         lines += [
             kind.ljust(width) + "".join(f"{c:5d}" for c in counts)
-            for kind, counts in zip(table["kinds"], table[key])
+            for kind, counts in zip(table["kinds"], table[key], strict=True)
         ]
         lines.append("  " + ", ".join(f"{k + 1} {name}" for k, name in enumerate(columns)))
     return "\n".join(lines)
@@ -339,11 +346,11 @@ def injected_case(
     signal: Signal = SHORT_SIGNAL,
     seed: int = 1,
 ) -> tuple[PapillaryData, MuscleLaw]:
-    """The identifiability case (module docstring): the ``papillary`` section's base law (data/truth/
-    truth.yaml) with the stage's candidate ``cause`` at ``value`` (0: the base law), on the section's
-    fibre and time step, recorded in the shipped order (each preload's isometric twitch, then its
-    afterloads ascending), written with the section's noise (drawn from ``seed``) and read back;
-    returns the data and the base law."""
+    """The identifiability case (module docstring): the ``papillary`` section's base law
+    (data/truth/truth.yaml) with the stage's candidate ``cause`` at ``value`` (0: the base law), on
+    the section's fibre and time step, recorded in the shipped order (each preload's isometric
+    twitch, then its afterloads ascending), written with the section's noise (drawn from ``seed``)
+    and read back; returns the data and the base law."""
     law = law_from_config(section["law"], "data/truth/truth.yaml", "papillary.law")
     candidate = fiber_candidates()[cause]
     (parameter,) = candidate.parameters
@@ -386,10 +393,10 @@ def injected_case(
     return read_papillary(csv_path, yaml_path), law
 
 
-#: evaluation seeds of the fibre's coverage study (issue 20), drawn after its method was fixed:
-#: fresh ones since the re-clamp guard (``discrepancy_fiber.reclamp_guard_s``; 9100-9139 were
-#: spent on the method before it), and, since 1 of the first 10 clean cases excluded 0 (which
-#: cannot tell a rate of 5 % from one of 10 %), the 30 clean seeds of 9180-9299, method unchanged
+#: evaluation seeds of the fibre's coverage study, none of them used in choosing its method
+#: (9100-9139 served in choosing it, the re-clamp guard ``discrepancy_fiber.reclamp_guard_s``
+#: included): 9140-9179, and the 30 clean seeds of 9180-9299 (ten clean cases alone cannot tell a
+#: rate of 5 % of intervals excluding 0 from one of 10 %)
 COVERAGE_SEEDS = (*range(9140, 9180), *range(9180, 9300, 4))
 
 

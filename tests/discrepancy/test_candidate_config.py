@@ -1,7 +1,8 @@
 """Bad input: the candidate lists of the discrepancy stage (config ``discrepancy_*.candidates``).
 
 An unknown candidate name or an empty list is a one-line error naming the config key, raised when
-the workflow parses its config, before any job runs (nothing is written: tests/workflow/test_dag.py).
+the workflow parses its config, before any job runs (nothing is written:
+tests/workflow/test_dag.py).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The 0D discrepancy family (issue 21): its candidates are nested in the baseline, its conditions,
-folds and witnesses partition the recording, and its settings fail with one line naming the key."""
+"""The 0D discrepancy family: its candidates are nested in the baseline, its conditions, folds and
+witnesses partition the recording, and its settings fail with one line naming the key."""
 
 from __future__ import annotations
 
@@ -77,7 +77,10 @@ def test_conditions_folds_and_witnesses_partition_the_recording(problem):
         ),
         (
             lambda d, c: d.update(base_parameters=["sigma0_pa", "heart_rate"]),
-            r"discrepancy_cavity0d.base_parameters: 'heart_rate' is not a parameter of the PV-loop calibration",
+            (
+                r"discrepancy_cavity0d.base_parameters: 'heart_rate' is not a parameter of the "
+                r"PV-loop calibration"
+            ),
         ),
         (
             lambda d, c: (

@@ -1,4 +1,4 @@
-"""Hidden effects of the 0D family written independently of the stage (issue 21).
+"""Hidden effects of the 0D family written independently of the stage.
 
 The generator (:mod:`cardiocal.synth.cavity_effects`) shares nothing with the stage's candidates:
 these tests check that (its imports), that its truth is another ventricle, the physics of its own
@@ -124,7 +124,8 @@ def _run(seed: int, config: dict, tmp_path: Path) -> dict:
 
 
 def test_a_clean_ventricle_gets_no_discrepancy(config, tmp_path):
-    """Development seed 0: no effect, the verdict none (the baseline's held-out misfit within the noise)."""
+    """Development seed 0: no effect, the verdict none (the baseline's held-out misfit within the
+    noise)."""
     row = _run(0, config, tmp_path)
     assert row["kind"] == "none" and row["verdict"] == "none"
 

@@ -5,8 +5,8 @@ The data of these tests are twitches of a seeded muscle with nothing hidden
 initial law handed to the stage; and an *identifiability* case (``injected_case``): the
 shipped truth's law with the stage's own preload-dependent relaxation candidate injected, the truth
 law handed to the stage, which tests what the stage reports when its model class holds the truth
-(not discovery: the hidden effects written independently are tests/discrepancy/test_fiber_hidden.py).
-Both come from tests/discrepancy/hidden_fiber.py.
+(not discovery: the hidden effects written independently are
+tests/discrepancy/test_fiber_hidden.py). Both come from tests/discrepancy/hidden_fiber.py.
 """
 
 from __future__ import annotations
@@ -78,7 +78,8 @@ def quick_settings(settings):
 
 @pytest.fixture(scope="module")
 def small_case(section, tmp_path_factory):
-    """A seeded muscle with nothing hidden, two preloads, an isometric and three afterloaded twitches each."""
+    """A seeded muscle with nothing hidden, two preloads, an isometric and three afterloaded
+    twitches each."""
     csv_path, yaml_path = write_case(
         draw_case(0, section, SHORT_SIGNAL, "none"), tmp_path_factory.mktemp("none")
     )
@@ -127,8 +128,8 @@ def test_length_dependent_binding_rate_derivative():
 
 
 def test_every_candidate_at_zero_is_the_baseline(small_case, config, settings):
-    """The issue's four fibre candidates, nested: at zero each gives the baseline's residuals exactly,
-    away from zero it moves them by more than a noise SD."""
+    """The four fibre candidates, nested: at zero each gives the baseline's residuals
+    exactly, away from zero it moves them by more than a noise SD."""
     problem = FiberProblem(small_case, law_from_config(config["fiber"]["law"]), settings)
     assert set(problem.candidates) == {
         "preload_dependent_relaxation",

@@ -1,4 +1,4 @@
-"""Hidden effects of the fibre family written independently of the stage (issue 18).
+"""Hidden effects of the fibre family written independently of the stage.
 
 The generator (:mod:`cardiocal.synth.papillary_effects`) shares nothing with the stage's
 candidates: these tests check that (its imports), that its truth is another muscle (its held-fixed
@@ -132,6 +132,7 @@ def test_exponential_series_derives_from_its_energy_and_is_linear_for_small_expo
     for ours, paper in zip(
         ExponentialSeries(5.0e6, 100.0, 1e-6).stress(e, ec),
         SeriesElement(5.0e6, 100.0).stress(e, ec),
+        strict=True,
     ):
         assert ours == pytest.approx(paper, rel=1e-6)
 
@@ -154,7 +155,8 @@ def test_hill_length_activation_derivative_and_normalisation():
 
 
 def test_preload_slowed_relaxation_saturates_in_the_preload():
-    """The extra duration is delay_s at zero preload, half of it at F_half, nearly none well above."""
+    """The extra duration is delay_s at zero preload, half of it at F_half, nearly none well
+    above."""
     base = TwitchActivation(25.0, 18.0, 0.012, 0.13)
     activation = PreloadSlowedRelaxation(base, 0.03, 0.3, 5e-3)
     fraction = activation.low_preload_fraction(np.array([0.0, 5e-3, 20e-3]))
@@ -215,7 +217,8 @@ def test_quadratic_drag_derivatives():
 
 
 def test_second_order_transducer_lags_a_ramp_by_two_zeta_over_omega():
-    """Unit gain at rest, and a ramp's steady lag is 2 zeta / w_n (the exact second-order result)."""
+    """Unit gain at rest, and a ramp's steady lag is 2 zeta / w_n (the exact second-order
+    result)."""
     sensor = SecondOrderTransducer(40.0, 0.7)
     time_s = np.arange(0.0, 0.5, 1.25e-4)
     ramp = np.clip(time_s - 0.05, 0.0, None)
@@ -229,10 +232,10 @@ def test_second_order_transducer_lags_a_ramp_by_two_zeta_over_omega():
 @pytest.mark.slow
 def test_confusion_on_evaluation_seeds(section, config, tmp_path):
     """The evaluation seeds (8 a kind, the shipped protocol, the shipped settings) through the
-    oracle: the issue's targets (candidates named right in >= 95 % of their cases, the effects that
+    oracle: the targets (candidates named right in >= 95 % of their cases, the effects that
     are not candidates unexplained or partial in >= 90 %, clean data none in >= 95 %). The cases and
-    tables are printed (``pytest -m slow -s -k evaluation``); benchmarks/discrepancy_fiber_confusion.py
-    runs the same cases and writes them as JSON."""
+    tables are printed (``pytest -m slow -s -k evaluation``);
+    benchmarks/discrepancy_fiber_confusion.py runs the same cases and writes them as JSON."""
     rows = []
     for seed in EVALUATION_SEEDS:
         rows.append(
@@ -286,8 +289,9 @@ def test_noise_free_misfit_tells_an_absorbed_effect_from_a_visible_one(section, 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", hidden_fiber.COVERAGE_SEEDS)
 def test_relaxation_delay_coverage_seed(seed, section, config, tmp_path, record_property):
-    """Issue 20, fibre half: one coverage case (:func:`hidden_fiber.run_coverage_case`), its row
-    recorded for benchmarks/discrepancy_coverage.py --family fiber, which tabulates the coverage."""
+    """The fibre's coverage study: one coverage case (:func:`hidden_fiber.run_coverage_case`), its
+    row recorded for benchmarks/discrepancy_coverage.py --family fiber, which tabulates the
+    coverage."""
     row = hidden_fiber.run_coverage_case(seed, section, config, tmp_path)
     record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
     assert "ci95" in row, row  # the delay was fitted (the coverage itself is the benchmark's)

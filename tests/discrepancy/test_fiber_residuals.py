@@ -1,4 +1,5 @@
-"""What is wrong, for the fibre: residual structure by twitch and load against the noise estimated from the data.
+"""What is wrong, for the fibre: residual structure by twitch and load against the noise estimated
+from the data.
 
 The twitches are written by the independent generator (:mod:`cardiocal.synth.papillary_effects`,
 another muscle, a finer discretisation than the stage's). At the truth's base law the residuals are
@@ -101,7 +102,8 @@ def test_hidden_relaxation_is_a_structured_misfit_at_the_low_preload(late_case, 
     misfits by more than 5 noise SDs in force or length with a lag-1 autocorrelation above 0.9 (a
     smooth, systematic residual) and relaxes earlier than the muscle by about the extra delay
     delay_s (s(F_low) - s(F_high)) relative to the high preload (within 40 %: the generator also
-    slows the release rate), and every high-preload twitch misfits less than the low-preload ones."""
+    slows the release rate), and every high-preload twitch misfits less than the low-preload
+    ones."""
     problem, series = late
     diagnostics = diagnose(series, problem.noise_sd, 0)
     assert (

@@ -1,10 +1,10 @@
-"""A fit says how it ended (issue 23): stopped at its evaluation cap, or with a parameter on a bound.
+"""A fit says how it ended: stopped at its evaluation cap, or with a parameter on a bound.
 
 On the straight line y = 1 + 0.5 x of tests/discrepancy/test_parameter_error.py: the unrestricted
 fit converges inside its bounds; one evaluation is not enough to converge; a slope bounded above
 by 0.2, below the truth, ends on that bound. The status reaches the analysis JSON and the log;
 the calibration's fits (cardiocal.calibrate.lsq) report the same in calibration.json's `stages`.
-A fit held on its bound keeps the information its data carry (issue 20: its interval needs it).
+A fit held on its bound keeps the information its data carry (its stated interval needs it).
 """
 
 from __future__ import annotations
@@ -85,7 +85,8 @@ LINE_X, LINE_NOISE = np.sin(np.linspace(0.3, 3.0, 50)), 0.1
 
 
 class _Line(ProblemDefaults):
-    """A one-parameter family y = theta x with theta >= 0, the data pulling theta below its bound."""
+    """A one-parameter family y = theta x with theta >= 0, the data pulling theta below its
+    bound."""
 
     base_parameters = ()
     nuisance_parameters = 0
@@ -124,8 +125,9 @@ def test_a_fit_held_on_its_bound_keeps_the_information_its_data_carry():
 
 
 def test_a_one_sided_extension_at_its_zero_bound_is_at_the_baseline_not_held_on_a_bound():
-    """A regurgitant conductance fitted to its lower bound 0 (within the fit's start margin) asks for
-    none of itself: not 'on its bound'; at its upper bound it asks for more than its range allows."""
+    """A regurgitant conductance fitted to its lower bound 0 (within the fit's start margin) asks
+    for none of itself: not 'on its bound'; at its upper bound it asks for more than its range
+    allows."""
     import numpy as np
 
     from cardiocal.discrepancy.candidates import Candidate, Parameter

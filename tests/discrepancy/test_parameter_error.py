@@ -1,4 +1,4 @@
-"""The held-out misfit test takes the fitted parameters' prediction error out (issue 18).
+"""The held-out misfit test takes the fitted parameters' prediction error out.
 
 A right straight-line model y = a + b x fitted on conditions near x = 0 and asked to predict
 conditions far from them (x = 2-2.6: an extrapolation, like a preload predicted from the other)
@@ -17,9 +17,9 @@ The default ``parameter_error = "refit"`` statistic, chi^2 of every condition mi
 fold's training conditions, is the prediction-interval form exactly for the line (fold totals
 agree to 1e-6), and stays chi-square where the model is nonlinear in a parameter the training
 conditions hardly determine: for y = a + exp(b x) predicted far from near (measured over 100
-seeds: mean statistic 0.96 of the sample count, chi-square up to the Laplace approximation, 3 seeds above the (1 + 0.1)^2 tolerance) where the
-linearised form, evaluated at the training fit's b, keeps much of the extrapolation error as misfit
-(53 seeds above the tolerance, mean 3.4).
+seeds: mean statistic 0.96 of the sample count, chi-square up to the Laplace approximation, 3 seeds
+above the (1 + 0.1)^2 tolerance) where the linearised form, evaluated at the training fit's b, keeps
+much of the extrapolation error as misfit (53 seeds above the tolerance, mean 3.4).
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ NEAR, FAR = tuple(POSITIONS)[:4], tuple(POSITIONS)[4:]
 
 
 class LineProblem(ProblemDefaults):
-    """Series of SAMPLES unit-noise samples of y = a + b x at each position; near -> far and back."""
+    """Series of SAMPLES unit-noise samples of y = a + b x at each position; near -> far and
+    back."""
 
     base_parameters = (
         Parameter("a", "1", -10.0, 10.0, 0.0, 1.0),
@@ -156,7 +157,8 @@ def test_the_right_extension_explains_the_whole_excess_beyond_the_parameters_err
 
 def fold_totals(out) -> list[float]:
     return [
-        sum(q for q, f in zip(out.adjusted_sums, out.fold) if f == k) for k in sorted(set(out.fold))
+        sum(q for q, f in zip(out.adjusted_sums, out.fold, strict=True) if f == k)
+        for k in sorted(set(out.fold))
     ]
 
 

@@ -1,4 +1,4 @@
-"""The camera-scale candidate follows the material points its scale error moves (issue 18).
+"""The camera-scale candidate follows the material points its scale error moves.
 
 A marker camera whose scale is off by 1 + s about its optical axis c sees both the displacement
 and the rest positions scaled, so the stage's marker references p' (under the seen rest positions)

@@ -1,4 +1,5 @@
-"""The phantom family's stated uncertainty: leave-one-marker-out jackknife against a local model error.
+"""The phantom family's stated uncertainty: leave-one-marker-out jackknife against a local model
+error.
 
 A synthetic surrogate (no FE): four markers whose w follows the drive, -a_m sin(pi t), plus what an
 elastic base adds, -b_m c / (c + 5 mm) sin(pi t), tabulated at the sweep values like the FE runs.
@@ -148,8 +149,8 @@ def test_a_marker_the_model_gets_wrong_stands_apart_and_the_witness_interval_cov
     assert 0.5 < jackknife["jackknife_se"] / se < 2.0, (jackknife, parameter)
     text = sentence(analysis, 36.75, {"marker1": 0.5}, jackknife)
     assert (
-        f"95 % interval {low:.3g} to {high:.3g} mm (model error from the spread over 4 markers, t with 3 degrees of freedom"
-        in text
-    )
+        f"95 % interval {low:.3g} to {high:.3g} mm (model error from the spread over 4 markers, t "
+        "with 3 degrees of freedom"
+    ) in text
     assert "without marker 4 it is" in text
     assert f"(95 % CI {analysis.gain_ci95[0]:.0f} to {analysis.gain_ci95[1]:.0f} %)" in text

@@ -1,4 +1,4 @@
-"""Small curved meshes shared by the FE tests (built once per session by gmsh)."""
+"""Small curved meshes shared by the FE tests (built by gmsh once per pytest run)."""
 
 import pytest
 
@@ -40,5 +40,6 @@ def _central_difference_check(energy, stress, F, eps=1e-6, stress_rtol=1e-6, tan
 
 @pytest.fixture(scope="session")
 def assert_derivatives():
-    """The shared finite-difference check of a law's stress and tangent (:func:`_central_difference_check`)."""
+    """The shared finite-difference check of a law's stress and tangent
+    (:func:`_central_difference_check`)."""
     return _central_difference_check

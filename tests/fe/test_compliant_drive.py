@@ -20,7 +20,8 @@ AXIS_POINT = np.array([0.0, 0.5, 0.5])  # centre of the xmin face
 
 
 def rigid_motion(angle_rad: float, shift_mm: tuple[float, float, float]):
-    """``g(X, t)``: rotation by t * angle about the x axis through the xmin face's centre, then t * shift."""
+    """``g(X, t)``: rotation by t * angle about the x axis through the xmin face's centre, then t *
+    shift."""
 
     def g(X: np.ndarray, t: float) -> np.ndarray:
         x0 = AXIS_POINT[:, None]
@@ -109,9 +110,9 @@ def test_stiff_bond_converges_to_the_dirichlet_drive_as_one_over_k(beam_mesh):
 
 
 def test_compliant_bond_removes_the_bonded_free_edge_singularity():
-    """Unit cube (symmetry planes ymin, zmin, xmax), its xmin face pulled by 0.15 mm: bonded rigidly,
-    the largest element strain grows on refinement (the edge with the free faces ymax, zmax is
-    singular; measured 0.27 -> 0.39 from h = 0.25 to 0.125 mm); bonded with k = 40 kPa/mm
+    """Unit cube (symmetry planes ymin, zmin, xmax), its xmin face pulled by 0.15 mm: bonded
+    rigidly, the largest element strain grows on refinement (the edge with the free faces ymax, zmax
+    is singular; measured 0.27 -> 0.39 from h = 0.25 to 0.125 mm); bonded with k = 40 kPa/mm
     (mu / k = 0.25 mm) it is bounded and mesh-independent (measured 0.1121 -> 0.1124)."""
     from cardiocal.fe import element_fields
     from cardiocal.mesh import primitives

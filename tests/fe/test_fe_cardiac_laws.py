@@ -1,5 +1,5 @@
-"""Fibre laws and active stress: stress is the derivative of the energy, the tangent that of the stress,
-and the laws have the symmetries their definitions give them."""
+"""Fibre laws and active stress: stress is the derivative of the energy, the tangent that of the
+stress, and the laws have the symmetries their definitions give them."""
 
 import numpy as np
 import pytest
@@ -43,7 +43,8 @@ LAWS = {
 
 
 def _energy(law, F, load):
-    """Energy whose derivative the law's stress is (the active part: T_a/2 (I4f - 1) at fixed T_a)."""
+    """Energy whose derivative the law's stress is (the active part: T_a/2 (I4f - 1) at fixed
+    T_a)."""
     if isinstance(law, ActiveStress):
         f = law.fibres.frames(None, F.shape[:-2])[..., 0, :]
         return 0.5 * 60.0 * load * (np.einsum("...kI,...kJ,...I,...J->...", F, F, f, f) - 1.0)
@@ -63,7 +64,8 @@ def test_stress_and_tangent_are_derivatives(name, assert_derivatives):
 
 
 def test_guccione_with_equal_exponents_is_isotropic():
-    """bf = bt = bfs: Q = b E:E, so the energy does not depend on the frame (Land 2015 problem 2)."""
+    """bf = bt = bfs: Q = b E:E, so the energy does not depend on the frame (Land 2015 problem
+    2)."""
     F = _deformations()
     law = Guccione(10.0, 1.0, 1.0, 1.0, FIBRES, deviatoric=False)
     E = green_lagrange(F)
@@ -73,7 +75,8 @@ def test_guccione_with_equal_exponents_is_isotropic():
 
 
 def test_guccione_is_transversely_isotropic_about_the_fibre():
-    """Turning the sheet about the fibre leaves the energy unchanged; swapping fibre and sheet does not."""
+    """Turning the sheet about the fibre leaves the energy unchanged; swapping fibre and sheet does
+    not."""
     F = _deformations()
     frames = FIBRES.data
     c, s = np.cos(0.7), np.sin(0.7)
@@ -91,7 +94,8 @@ def test_guccione_is_transversely_isotropic_about_the_fibre():
 
 
 def test_guccione_fibre_stretch_has_the_closed_form_stress():
-    """Uniaxial fibre strain E11 = e (others 0, F = diag(sqrt(1 + 2e), 1, 1)): S11 = C bf e exp(bf e^2)."""
+    """Uniaxial fibre strain E11 = e (others 0, F = diag(sqrt(1 + 2e), 1, 1)): S11 = C bf e exp(bf
+    e^2)."""
     e = 0.1
     F = np.diag([np.sqrt(1 + 2 * e), 1.0, 1.0])[None]
     P, _ = Guccione(
@@ -102,7 +106,8 @@ def test_guccione_fibre_stretch_has_the_closed_form_stress():
 
 
 def test_holzapfel_ogden_fibres_carry_no_compression():
-    """I4f < 1 (fibre shortened): the fibre term is off, the stress is the isotropic one plus the sheet's."""
+    """I4f < 1 (fibre shortened): the fibre term is off, the stress is the isotropic one plus the
+    sheet's."""
     F = np.diag([0.9, 1.0 / 0.9, 1.0])[None]
     law = HolzapfelOgden(uniform_fibres((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)), deviatoric=False)
     P, _ = law.stress_and_tangent(F, False, False)
@@ -111,7 +116,8 @@ def test_holzapfel_ogden_fibres_carry_no_compression():
 
 
 def test_reference_state_needs_no_cells():
-    """At F = I a non-uniform field may be evaluated anywhere (stress frame-independent); elsewhere it may not."""
+    """At F = I a non-uniform field may be evaluated anywhere (stress frame-independent); elsewhere
+    it may not."""
     F = np.eye(3)[None]
     P, _ = LAWS["holzapfel_ogden_of_C"].stress_and_tangent(F, False, False)
     np.testing.assert_allclose(P[0], 0.059 * np.eye(3), atol=1e-15)

@@ -1,14 +1,16 @@
-"""Stresses of the fibre laws in post-processing (``evaluate``, ``element_fields``) with a per-point fibre
-field and active stress, against the closed form of homogeneous uniaxial stretch along the fibres.
+"""Stresses of the fibre laws in post-processing (``evaluate``, ``element_fields``) with a per-point
+fibre field and active stress, against the closed form of homogeneous uniaxial stretch along the
+fibres.
 
 The beam [0, 4] x [0, 1] x [0, 1] mm is stretched by lambda along x with the faces x = 0, y = 0,
 z = 0 on rollers and the lateral faces free: F = diag(lambda, lambda^-1/2, lambda^-1/2) exactly
-(P2 holds it), so the Cauchy stress is sigma_xx e_x x e_x with (J = 1, sigma_yy = 0 fixes the pressure)
+(P2 holds it), so the Cauchy stress is sigma_xx e_x x e_x with (J = 1, sigma_yy = 0 fixes the
+pressure)
 
     Guccione + active:  sigma_xx = lambda^2 (C e^Q bf E11 + T_a) - lambda^-1 C e^Q bt E22,
                         E11 = (lambda^2 - 1)/2, E22 = (lambda^-1 - 1)/2, Q = bf E11^2 + 2 bt E22^2;
     Holzapfel-Ogden:    sigma_xx = lambda^2 (a e1 + 2 af (lambda^2 - 1) ef) - lambda^-1 a e1,
-                        e1 = exp(b (I1 - 3)), ef = exp(bf (lambda^2 - 1)^2) (sheets in compression: off).
+                        e1 = exp(b (I1 - 3)), ef = exp(bf (lambda^2 - 1)^2), compressed sheets off.
 
 The fibres lie along x with a random sheet about them at every quadrature point: a non-uniform
 field (one frame per element and point) that the laws' energies do not see in this state.
@@ -88,7 +90,8 @@ def fibres(beam_mesh):
 
 
 def test_guccione_with_active_tension_along_per_point_fibres(beam_mesh, fibres):
-    """The active tension enters at the step's load (10 kPa at t = 1), the passive stress with the fibre frames."""
+    """The active tension enters at the step's load (10 kPa at t = 1), the passive stress with the
+    fibre frames."""
     law = CardiacModel(
         Guccione(2.0, 8.0, 2.0, 4.0, fibres), ActiveStress(lambda t: TENSION_KPA * t, fibres)
     )
@@ -114,7 +117,8 @@ def test_holzapfel_ogden_along_per_point_fibres(beam_mesh, fibres):
 
 
 def test_sampling_a_field_away_from_its_quadrature_points(beam_mesh, fibres):
-    """Without a rule: the frame of the element's nearest quadrature point; with a rule: the rule at the point."""
+    """Without a rule: the frame of the element's nearest quadrature point; with a rule: the rule at
+    the point."""
     X = quadrature_points(beam_mesh, OPTIONS.quadrature_order)
     cells = np.array([3, 10, 10])
     q = np.array([0, 1, 3])

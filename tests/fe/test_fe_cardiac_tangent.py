@@ -1,5 +1,6 @@
-"""The assembled tangent of a fibre law with active stress and a follower pressure is the derivative of
-the assembled residual (central differences), also where the pressure load is not conservative."""
+"""The assembled tangent of a fibre law with active stress and a follower pressure is the derivative
+of the assembled residual (central differences), also where the pressure load is not
+conservative."""
 
 import numpy as np
 
@@ -34,7 +35,8 @@ def _tangent_error(problem, load, seed=3):
 
 
 def test_fibre_law_active_stress_and_open_pressure_surface(beam_mesh):
-    """Per-point random fibres over several element chunks; the pressed face's rim is partly free."""
+    """Per-point random fibres over several element chunks; the pressed face's rim is partly
+    free."""
     options = Options(chunk_elements=37)
     n_q = quadrature_points(beam_mesh, options.quadrature_order).shape[2]
     fibres = FibreField(_random_frames((beam_mesh.t.shape[1], n_q), seed=8))

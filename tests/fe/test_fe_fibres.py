@@ -1,4 +1,5 @@
-"""Rule-based fibres of the truncated ellipsoid (Land et al. 2015, problem 3) and the fibre field's indexing."""
+"""Rule-based fibres of the truncated ellipsoid (Land et al. 2015, problem 3) and the fibre field's
+indexing."""
 
 import numpy as np
 import pytest
@@ -30,7 +31,8 @@ def test_coordinates_invert_the_parametrisation():
 
 
 def test_helix_angle_turns_from_longitudinal_through_circumferential():
-    """+90 degrees at the endocardium (f along e_mu, apex to base), 0 mid-wall (f along e_theta), -90 at the epicardium."""
+    """+90 degrees at the endocardium (f along e_mu, apex to base), 0 mid-wall (f along e_theta),
+    -90 at the epicardium."""
     theta = np.array([0.3, 0.3, 0.3])
     mu = np.full(3, np.pi / 2)  # equator: e_mu = +z, e_theta = (-sin, cos, 0)
     frames = GEOMETRY.frames(_wall_points(np.array([0.0, 0.5, 1.0]), mu, theta), 90.0, -90.0)
@@ -44,8 +46,9 @@ def test_helix_angle_turns_from_longitudinal_through_circumferential():
 
 
 def test_fibres_follow_the_benchmark_definition():
-    """Land's problem-3 formula in his parametrisation x = (r_s sin u cos v, r_s sin u sin v, r_l cos u),
-    u in [-pi, -arccos(5 / r_l)]: f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha), alpha = 90 - 180 t degrees."""
+    """Land's problem-3 formula in his parametrisation x = (r_s sin u cos v, r_s sin u sin v,
+    r_l cos u), u in [-pi, -arccos(5 / r_l)]: f = n(dx/du) sin(alpha) + n(dx/dv) cos(alpha),
+    alpha = 90 - 180 t degrees."""
     rng = np.random.default_rng(6)
     t, v = rng.uniform(0, 1, 30), rng.uniform(-np.pi, np.pi, 30)
     rs, rl = GEOMETRY.radii(t)

@@ -1,4 +1,5 @@
-"""Material laws: stress is the derivative of the energy, the tangent the derivative of the stress."""
+"""Material laws: stress is the derivative of the energy, the tangent the derivative of the
+stress."""
 
 import numpy as np
 import pytest

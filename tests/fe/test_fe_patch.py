@@ -57,7 +57,8 @@ def test_uniaxial_stretch_is_exact(beam_mesh, law):
 
 
 def test_spring_support_balances_the_pull(beam_mesh):
-    """Block pulled at xmax on a normal spring at xmin: mu (l - l^-2) A = k s A, s + (l - 1) L = d."""
+    """Block pulled at xmax on a normal spring at xmin: mu (l - l^-2) A = k s A, s + (l - 1) L =
+    d."""
     mu, k, d = 10.0, 4.0, 1.0
     bcs = [
         Fixed("ymin", (1,)),
@@ -82,7 +83,8 @@ def test_spring_support_balances_the_pull(beam_mesh):
 
 
 def test_nearly_incompressible_approaches_incompressible(beam_mesh):
-    """Penalised volume change: J - 1 = O(mu / kappa), and the force tends to the incompressible one."""
+    """Penalised volume change: J - 1 = O(mu / kappa), and the force tends to the incompressible
+    one."""
     stretch = 1.5
     pull = PrescribedDisplacement(
         "xmax",

@@ -44,7 +44,8 @@ def test_cavity_volume_follows_the_inner_radius(tube_solution):
     deformed = cavity_volume(tube_solution, "inner")
     ratio = EXACT.stretch * EXACT.deformed_inner_radius_mm**2 / 10.0**2
     assert deformed / reference == pytest.approx(ratio, rel=5e-4)  # FE radius error at h = 6 mm
-    # the outer surface's normals point away from its "cavity": the same formula gives minus its volume
+    # the outer surface's normals point away from its "cavity": the same formula gives minus its
+    # volume
     outer = -cavity_volume(tube_solution, "outer")
     assert outer == pytest.approx(
         np.pi * float(EXACT.radius(20.0)) ** 2 * EXACT.stretch * 30.0, rel=1e-3

@@ -31,7 +31,8 @@ def test_pressure_tangent_is_consistent_when_the_rim_is_held(tube_mesh):
 
 
 def test_suction_on_the_end_face_gives_the_exact_uniaxial_stretch(beam_mesh):
-    """Traction -p n on the deformed face: sigma_xx = -p = mu (l^2 - 1/l) (a dead load would differ)."""
+    """Traction -p n on the deformed face: sigma_xx = -p = mu (l^2 - 1/l) (a dead load would
+    differ)."""
     mu, suction = 10.0, -8.0
     bcs = [
         Fixed("xmin", (0,)),

@@ -1,4 +1,5 @@
-"""gmsh P2 test geometries: curved mid-side nodes on the CAD surfaces, named faces, exact-ish volume."""
+"""gmsh P2 test geometries: curved mid-side nodes on the CAD surfaces, named faces, exact-ish
+volume."""
 
 import numpy as np
 import pytest

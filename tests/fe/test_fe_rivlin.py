@@ -63,7 +63,8 @@ def test_rivlin_verification(tmp_path):
 
 @pytest.mark.slow
 def test_tube_mesh_convergence(tmp_path):
-    """The benchmark tube: force and torque within 0.01 % of exact at h = 3 mm, errors falling with h."""
+    """The benchmark tube: force and torque within 0.01 % of exact at h = 3 mm, errors falling with
+    h."""
     result = json.loads(VERIFICATIONS["rivlin_tube"](tmp_path).read_text())
     coarse, fine = result["study"]
     assert (

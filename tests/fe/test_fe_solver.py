@@ -77,7 +77,8 @@ def test_unconvergeable_step_names_the_step(beam_mesh):
 
 
 def test_cutback_recovers_a_large_step(beam_mesh):
-    """A 150 degree twist in one step needs cut-backs; the result equals the one from small steps."""
+    """A 150 degree twist in one step needs cut-backs; the result equals the one from small
+    steps."""
     bcs = [Fixed("xmin"), _twist(np.deg2rad(150.0))]
     one = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, [1.0])
     many = solve_quasistatic(beam_mesh, NeoHookean(10.0), bcs, np.linspace(0.125, 1.0, 8))
@@ -87,7 +88,8 @@ def test_cutback_recovers_a_large_step(beam_mesh):
 
 
 def test_rigid_motion_moves_the_face_rigidly(beam_mesh):
-    """Twist + pull of the end face: its nodes move exactly by the rigid map; the torque opposes the twist."""
+    """Twist + pull of the end face: its nodes move exactly by the rigid map; the torque opposes the
+    twist."""
     angle, w = np.deg2rad(40.0), 0.3
     motion = RigidMotion(
         "xmax",
@@ -180,13 +182,17 @@ def test_reused_factorisations_meet_the_tolerance_with_fewer_factorisations(
 
 
 def test_a_step_that_inverts_elements_names_them(beam_mesh):
-    """Crushing the 4 mm beam to 0.2 mm in one step inverts elements: the error says which and where."""
+    """Crushing the 4 mm beam to 0.2 mm in one step inverts elements: the error says which and
+    where."""
     crush = PrescribedDisplacement(
         "xmax", lambda X, t: np.vstack([-3.8 * t + 0 * X[0], 0 * X[0], 0 * X[0]])
     )
     with pytest.raises(
         ConvergenceError,
-        match=r"J <= 0 in \d+ element\(s\) from \d+ \(first at \(-?\d+\.\d, -?\d+\.\d, -?\d+\.\d\) mm\)",
+        match=(
+            r"J <= 0 in \d+ element\(s\) from \d+ \(first at \(-?\d+\.\d, -?\d+\.\d, -?\d+\.\d\) "
+            r"mm\)"
+        ),
     ) as error:
         solve_quasistatic(
             beam_mesh,

@@ -1,5 +1,5 @@
-"""Land et al. 2015 cardiac-mechanics benchmark: the ventricle mesh, the three problems on coarse meshes
-(sign and symmetry of the deformation, distance from the published reference), and (slow) the
+"""Land et al. 2015 cardiac-mechanics benchmark: the ventricle mesh, the three problems on coarse
+meshes (sign and symmetry of the deformation, distance from the published reference), and (slow) the
 refinement study of ``cardiocal verify land2015``.
 
 Reference values: the Simula-FEniCS entry of the benchmark (S. Pezzuto), finest level of
@@ -31,9 +31,10 @@ def _quarter_turn(points):
 
 
 def _quarter_turn_mismatch(solution):
-    """max |u(R X) - R u(X)| relative to max |u| over the P2 nodes whose quarter-turned image is a node,
-    and their count. The mesh is only partly symmetric (cardiac-geometries-core revolves one quarter;
-    gmsh meshes the volumes apart), so the discrete solution is symmetric to the discretisation error."""
+    """max |u(R X) - R u(X)| relative to max |u| over the P2 nodes whose quarter-turned image is a
+    node, and their count. The mesh is only partly symmetric (cardiac-geometries-core revolves one
+    quarter; gmsh meshes the volumes apart), so the discrete solution is symmetric to the
+    discretisation error."""
     X = solution.space.nodes_mm
     u = solution.displacement_mm[-1].T
     distance, image = cKDTree(X.T).query(_quarter_turn(X).T)
@@ -54,7 +55,8 @@ def ventricle():
 
 
 def test_ventricle_mesh_has_the_benchmark_shape(ventricle):
-    """Curved P2 mesh: solid and cavity volumes of the truncated ellipsoid, tagged faces, apex vertices."""
+    """Curved P2 mesh: solid and cavity volumes of the truncated ellipsoid, tagged faces, apex
+    vertices."""
     space = MixedSpace(ventricle, intorder=2)
     solid = _truncated_volume(10.0, 20.0) - _truncated_volume(7.0, 17.0)
     assert space.dx.sum() == pytest.approx(solid, rel=2e-5)
@@ -76,8 +78,8 @@ def beam_run():
 
 
 def test_problem1_beam_bends_up_and_matches_the_reference(beam_run):
-    """Pressure on the bottom face lifts the free end by ~3.2 mm and pulls it back in x; y stays on the
-    mid-plane. The coarsest mesh (h = 1 mm, 1,464 dofs) is within 0.03 mm of the reference."""
+    """Pressure on the bottom face lifts the free end by ~3.2 mm and pulls it back in x; y stays on
+    the mid-plane. The coarsest mesh (h = 1 mm, 1,464 dofs) is within 0.03 mm of the reference."""
     x, y, z = beam_run.values["p1_endpoint_mm"]
     assert z > 4.0 and x < 9.5
     assert (
@@ -97,7 +99,8 @@ def inflation():
 
 
 def test_problem2_inflation_lengthens_and_inflates_symmetrically(inflation):
-    """3 kPa: the apex moves down (both surfaces), the cavity grows, u(R X) = R u(X) for quarter turns R."""
+    """3 kPa: the apex moves down (both surfaces), the cavity grows, u(R X) = R u(X) for quarter
+    turns R."""
     from cardiocal.fe.post import cavity_volume
 
     volume_0 = _truncated_volume(7.0, 17.0)
@@ -157,9 +160,10 @@ def _row(problem, level, dofs, **values):
 
 
 def test_study_outputs_judge_convergence_per_quantity(tmp_path):
-    """The study's verdict: a length converges when the last refinement moved it by <= 0.05 mm, a volume
-    when it changed by <= 3 x 0.05 mm / r relatively (r: the equivalent sphere's radius, 7.54 mm for
-    1796 mm^3: 1.99 %, i.e. 35.7 mm^3); the finest level gives the issue's keys; rows may come in any order."""
+    """The study's verdict: a length converges when the last refinement moved it by <= 0.05 mm, a
+    volume when it changed by <= 3 x 0.05 mm / r relatively (r: the equivalent sphere's radius,
+    7.54 mm for 1796 mm^3: 1.99 %, i.e. 35.7 mm^3); the finest level gives the summary's keys
+    (``p1_endpoint_mm``, ``p3_apex_endo_z_mm``, ...); rows may come in any order."""
     rows = [
         _row(
             3,

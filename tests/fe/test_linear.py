@@ -12,7 +12,8 @@ from cardiocal.fe.solver import Problem
 
 
 def constrained_tube_tangent(tube_mesh) -> sp.csr_matrix:
-    """Upper triangle of the Newton matrix of the twisted, stretched tube, Dirichlet rows cleared."""
+    """Upper triangle of the Newton matrix of the twisted, stretched tube, Dirichlet rows
+    cleared."""
     top = RigidMotion(
         "top",
         (0.0, 0.0, 30.0),

@@ -27,8 +27,9 @@ LENGTH, MU = 4.0, 10.0
 
 def test_pulled_bar_sensitivities_are_the_exact_ones(beam_mesh):
     """Bar fixed axially at xmax, xmin bonded (normal stiffness k) to an anchor pulled by d: the
-    stretch solves F = mu (l - l^-2) - k (d - (l - 1) L) = 0 and u = ((l - 1)(X - L), (l^-1/2 - 1) Y,
-    (l^-1/2 - 1) Z), so du/dtheta = dl/dtheta (X - L, -Y / (2 l^3/2), -Z / (2 l^3/2)) with
+    stretch solves F = mu (l - l^-2) - k (d - (l - 1) L) = 0 and
+    u = ((l - 1)(X - L), (l^-1/2 - 1) Y, (l^-1/2 - 1) Z), so
+    du/dtheta = dl/dtheta (X - L, -Y / (2 l^3/2), -Z / (2 l^3/2)) with
     dl/dtheta = -(dF/dtheta) / (dF/dl): dF/dmu = l - l^-2, dF/dk = -(d - (l - 1) L)."""
     d = 1.0
     anchor = lambda X, t: np.vstack([-t * d + 0 * X[0], 0 * X[0], 0 * X[0]])  # noqa: E731
@@ -50,7 +51,9 @@ def test_pulled_bar_sensitivities_are_the_exact_ones(beam_mesh):
         mu, k = theta
         pull = t * d
         stretch = brentq(
-            lambda s: mu * (s - s**-2) - k * (pull - (s - 1) * LENGTH), 1.0, 1.0 + pull / LENGTH
+            lambda s, mu=mu, k=k, pull=pull: mu * (s - s**-2) - k * (pull - (s - 1) * LENGTH),
+            1.0,
+            1.0 + pull / LENGTH,
         )
         dF_dl = mu * (1 + 2 * stretch**-3) + k * LENGTH
         for j, dF in enumerate((stretch - stretch**-2, -(pull - (stretch - 1) * LENGTH))):

@@ -1,9 +1,9 @@
-"""Image readers judge a file by its bytes, not its name (issue 23).
+"""Image readers judge a file by its bytes, not its name.
 
-A stack truncated to 98 % of its bytes was segmented; an uncompressed NIfTI named ``.nii.gz``
-failed in the header check with a raw ``BadGzipFile`` although SimpleITK reads it; a foreign or
-truncated file given as a tagged series raised h5py's ``OSError`` without the file. Each is now
-one line naming the file (or read, for the misnamed NIfTI).
+A stack truncated to 98 % of its bytes, and a foreign or truncated file given as a tagged series,
+are refused with one line naming the file (not segmented, not h5py's bare ``OSError``); an
+uncompressed NIfTI named ``.nii.gz``, which SimpleITK reads, is read (not refused with a raw
+``BadGzipFile`` in the header check).
 """
 
 from __future__ import annotations

@@ -21,9 +21,9 @@ from cardiocal.synth.tagged import truth_on_grid
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
 
 RAW = Path("data/raw/tagged")
-PEAK_FRAMES = slice(
-    0, 9
-)  # 0, 0.05, ..., 0.4 s: up to the peak of E_zz (at 0.1 s steps the motion between frames exceeds half the tag spacing)
+# 0, 0.05, ..., 0.4 s: up to the peak of E_zz (at 0.1 s steps the motion between frames exceeds half
+# the tag spacing)
+PEAK_FRAMES = slice(0, 9)
 
 
 @pytest.fixture(scope="module")
@@ -68,9 +68,9 @@ def test_registration_recovers_the_truth_ezz_in_sector_a(case_a):
 
 
 def test_radial_strain_has_the_sign_of_the_truth(case_a):
-    """The bug of the first session (E_rr +0.07 against the truth's -0.066 at 0.4 s): now the sign
-    and the size of the wall's radial compression in both sectors (measured: A -0.076 against
-    -0.066, B -0.059 against -0.054)."""
+    """The registered E_rr has the sign and the size of the wall's radial compression in both
+    sectors at 0.4 s (measured: A -0.076 against the truth's -0.066, B -0.059 against -0.054; a
+    sign error would give about +0.07)."""
     for name, mask in case_a["masks"].items():
         measured = sector_mean(case_a["strain"]["Err"][-1], mask)
         exact = sector_mean(case_a["exact"]["Err"][-1], mask)

@@ -87,7 +87,8 @@ def long_axis_torsion(twist_rad_per_mm):
 
 def test_bsdir_recovers_torsion_in_the_long_axis_slice():
     """Registered torsion: a strain field that varies along z (E_rr = (cos^2 theta - 1) / 2,
-    E_rz = -|x| tau sin theta cos theta / 2), recovered per sector to 0.01 and a third of a pixel."""
+    E_rz = -|x| tau sin theta cos theta / 2), recovered per sector to 0.01 and a third of a
+    pixel."""
     twist = 0.015  # rad/mm: 0.33 rad at z = 22 mm, |E_rr| up to 0.05
     rng = np.random.default_rng(1)
     times = np.linspace(0.0, 0.4, 5)
@@ -186,7 +187,8 @@ def test_tagged_reader_bad_input(tmp_path):
 
 
 def test_frame_times_in_ms_are_refused_before_the_fe_strains(tmp_path):
-    """Frame times written in ms lie beyond the simulated 1 s cycle: refused, not clipped to its end."""
+    """Frame times written in ms lie beyond the simulated 1 s cycle: refused, not clipped to its
+    end."""
     from types import SimpleNamespace
 
     from cardiocal.imaging.bsdir import fe_sector_strain
@@ -196,7 +198,10 @@ def test_frame_times_in_ms_are_refused_before_the_fe_strains(tmp_path):
     solution = SimpleNamespace(times=np.linspace(0.0, 1.0, 21))
     with pytest.raises(
         InputError,
-        match=r"ms.h5: frame_time_s: frame time 100 s outside the simulated cycle 0-1 s \(times in ms\?\)",
+        match=(
+            r"ms.h5: frame_time_s: frame time 100 s outside the simulated cycle 0-1 s \(times in "
+            r"ms\?\)"
+        ),
     ):
         fe_sector_strain(solution, read_tagged_series(path), {})
 
@@ -259,6 +264,9 @@ def test_a_sector_mostly_outside_the_mesh_is_refused_naming_it(tmp_path):
     for name, share in (("lumen", r"only 0 of its \d+"), ("straddling", r"only \d+ of its \d+")):
         with pytest.raises(
             InputError,
-            match=rf"^sectors.yaml: sectors\.{name}\.polygon_mm: {share} pixel centres lie in the FE mesh",
+            match=(
+                rf"^sectors.yaml: sectors\.{name}\.polygon_mm: {share} pixel centres lie in the FE "
+                r"mesh"
+            ),
         ):
             fe_sector_strain(solution, series, {name: masks[name]}, "sectors.yaml")

@@ -78,7 +78,8 @@ def test_segmentation_matches_truth(segmentation, truth_mask):
 
 
 def test_half_maximum_threshold_beats_otsu(truth_mask):
-    """Otsu's threshold is pulled towards the numerous water voxels: a larger body than the truth's."""
+    """Otsu's threshold is pulled towards the numerous water voxels: a larger body than the
+    truth's."""
     half = segment(STACK, FAST)
     otsu = segment(STACK, SegmentationParams(bias_correction=False, threshold="otsu"))
     truth_ml = truth_mask.sum() * half.voxel_volume_ml
@@ -94,7 +95,8 @@ def test_truth_volumes_closed_form(geometry):
 
 
 def test_truth_shape_is_cardiac_geometries_biv_ellipsoid(geometry, tmp_path):
-    """cardiac-geometries-core's biv_ellipsoid with our parameters has its surfaces on our quadrics."""
+    """cardiac-geometries-core's biv_ellipsoid with our parameters has its surfaces on our
+    quadrics."""
     import meshio
     from cardiac_geometries_core import biv_ellipsoid
 
@@ -138,7 +140,7 @@ def test_truth_shape_is_cardiac_geometries_biv_ellipsoid(geometry, tmp_path):
     assert checked == set(surfaces)
 
 
-# -- bad input: one line naming the file and the cause, nothing written -----------------------------
+# -- bad input: one line naming the file and the cause, nothing written ----------------------------
 
 
 def _image(array: np.ndarray, spacing=(1.3, 1.0, 2.0)) -> sitk.Image:

@@ -70,7 +70,7 @@ def test_a_store_reads_only_its_own_layout(tmp_path):
             open_hdf5(tmp_path / "a.h5", expected)
         assert error.value.field == "meta.layout"
         assert "'cardiocal.some_store/2', expected " + repr(expected) in str(error.value)
-    with atomic_hdf5(tmp_path / "old.h5", Meta()) as handle:  # written before layouts existed
+    with atomic_hdf5(tmp_path / "old.h5", Meta()) as handle:  # a file with no layout at all
         pass
     with pytest.raises(InputError, match="meta.layout: None, expected"):
         open_hdf5(tmp_path / "old.h5", "cardiocal.some_store/2")

@@ -1,9 +1,9 @@
-"""The config schema is strict (issue 23): a misspelt key is an error naming it, before any work.
+"""The config schema is strict: a misspelt key is an error naming it, before any work.
 
-Every object of workflow/schemas/config.schema.yaml says ``additionalProperties: false``, so a key the workflow does
-not read (a typo, whose value would silently have no effect) is refused with one line naming the
-dotted key and the closest known one. The shipped config and its overlays (the paper preset, the
-workflow tests' cheap config) validate.
+Every object of workflow/schemas/config.schema.yaml says ``additionalProperties: false``, so a key
+the workflow does not read (a typo, whose value would silently have no effect) is refused with one
+line naming the dotted key and the closest known one. The shipped config and its overlays (the paper
+preset, the workflow tests' cheap config) validate.
 """
 
 from __future__ import annotations
@@ -101,7 +101,8 @@ def test_a_misspelt_key_is_named_with_the_closest_known_one(shipped, overlay, li
 
 
 def test_the_error_names_the_file_the_value_came_from(shipped, tmp_path):
-    """Issue 23: every config error named config/config.yaml even when an overlay set the value."""
+    """A config error names the overlay when the overlay set the value, and the shipped
+    config/config.yaml for a key no overlay sets."""
     overlay = tmp_path / "mine.yaml"
     overlay.write_text("fiber:\n  time_step_s: -0.001\n")
     changed = merged(shipped, yaml.safe_load(overlay.read_text()))

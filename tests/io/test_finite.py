@@ -42,7 +42,8 @@ def test_a_reader_refuses_a_nan_before_its_schema(tmp_path):
 
 
 def test_a_result_json_with_a_nan_law_is_named(tmp_path):
-    """A calibration whose law holds a NaN (a fit gone wrong upstream) is refused where it is read."""
+    """A calibration whose law holds a NaN (a fit gone wrong upstream) is refused where it is
+    read."""
     from cardiocal.io import read_json
 
     path = tmp_path / "calibration.json"

@@ -1,9 +1,9 @@
-"""Readers name what is wrong with a file's bytes (issue 23): encodings, folders, shifted rows.
+"""Readers name what is wrong with a file's bytes: encodings, folders, shifted rows.
 
 A byte-order mark (Excel's "CSV UTF-8") is accepted; other non-UTF-8 text (a Latin-1 degree sign)
 is one line naming the file and the offending byte; a folder where a file belongs is named as a
 folder, not "file not found"; a row with more fields than the header (a decimal comma, a shifted
-row) is named with its line, where it used to be read silently.
+row) is named with its line instead of being read silently.
 """
 
 from __future__ import annotations

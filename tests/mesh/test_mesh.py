@@ -1,4 +1,5 @@
-"""Tagged 10-node mesh of the digital phantom: volumes, tags, skfem loading, import through meshio."""
+"""Tagged 10-node mesh of the digital phantom: volumes, tags, skfem loading, import through
+meshio."""
 
 from __future__ import annotations
 
@@ -27,7 +28,8 @@ def _config() -> dict:
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """The workflow's two steps with the shipped config (default preset), into a temporary folder."""
+    """The workflow's two steps with the shipped config (default preset), into a temporary
+    folder."""
     folder = tmp_path_factory.mktemp("mesh")
     config = _config()
     run_segment_mri(
@@ -203,7 +205,8 @@ def test_load_phantom_mesh_for_skfem(built):
 
 
 def test_node_ordering_is_meshio_tetra10(built):
-    """Edge node 4 + k lies on edge EDGES[k]: at its midpoint unless the edge is a curved boundary edge."""
+    """Edge node 4 + k lies on edge EDGES[k]: at its midpoint unless the edge is a curved boundary
+    edge."""
     _, _, mesh = built
     curved = np.unique(np.concatenate([mesh.boundaries[t][:, 3:] for t in TAGS]))
     checked = 0

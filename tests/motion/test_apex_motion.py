@@ -1,4 +1,5 @@
-"""Apex-plane motion: eq. 1, the camera model, and recovery of the truth motion from noisy tracks."""
+"""Apex-plane motion: eq. 1, the camera model, and recovery of the truth motion from noisy
+tracks."""
 
 from __future__ import annotations
 
@@ -132,8 +133,8 @@ def test_stage_writes_hdf5_with_units(tmp_path, truth, motion_params):
 
 
 def test_table_of_a_fit_is_what_the_reader_returns(tmp_path, truth):
-    """``ApexMotionTable.from_motion`` (the FE drive's view of a fit in memory) equals the table read
-    back from the stage's HDF5 file: the same grid, rates, centre and radius."""
+    """``ApexMotionTable.from_motion`` (the FE drive's view of a fit in memory) equals the table
+    read back from the stage's HDF5 file: the same grid, rates, centre and radius."""
     from cardiocal.io import Meta
     from cardiocal.motion.store import GRID_DATASETS, ApexMotionTable, write_apex_motion
 

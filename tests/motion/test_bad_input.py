@@ -134,7 +134,7 @@ def _times_in_ms(lines):
 def test_a_unit_mistake_in_the_camera_model_is_refused_from_the_rig(
     good_raw, tmp_path, motion_params, mistake, edit, where, message
 ):
-    """Issue 23: the apex marker must sit on the disk's rim and at rest at the plane's depth."""
+    """The apex marker must sit on the disk's rim and at rest at the plane's depth."""
     shutil.copytree(good_raw, tmp_path / "markers")
     cameras = tmp_path / "markers" / "cameras.yaml"
     edited = edit(cameras.read_text())
@@ -151,7 +151,10 @@ def test_track_times_in_ms_are_refused(good_raw, tmp_path, motion_params):
     csv_path = _corrupt(good_raw, tmp_path, _times_in_ms)
     with pytest.raises(
         InputError,
-        match=r"case_A.csv: time_s: the apex marker's frames span 0-1000 s, the cycle is 1 s .*times in ms\?",
+        match=(
+            r"case_A.csv: time_s: the apex marker's frames span 0-1000 s, the cycle is 1 s .*times "
+            r"in ms\?"
+        ),
     ):
         run_fit_apex_motion(
             csv_path, tmp_path / "markers" / "cameras.yaml", tmp_path / "out.h5", "A", motion_params

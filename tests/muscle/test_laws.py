@@ -64,7 +64,8 @@ def test_passive_stress_is_twice_the_energy_derivative(law, kinematics):
 
 
 def test_passive_stress_matches_the_papers_closed_forms(law):
-    """1D: 2(1 - C^-3/2)(W1 + C^-1/2 W2) + 2 W4 (after eq. 15); 0D: 4(1 - C^-3)(W1 + C W2) + 2 W4 (section 2.1)."""
+    """1D: 2(1 - C^-3/2)(W1 + C^-1/2 W2) + 2 W4 (after eq. 15); 0D: 4(1 - C^-3)(W1 + C W2) + 2 W4
+    (section 2.1)."""
     C = np.array([[1.1, 1.5, 2.0]])
     for kinematics, closed in (
         (UNIAXIAL, lambda W1, W2, W4: 2 * (1 - C**-1.5) * (W1 + C**-0.5 * W2) + 2 * W4),
@@ -109,7 +110,8 @@ def test_series_element_derives_from_its_energy(law):
 
 
 def test_crossbridge_exact_solution_at_constant_activation(law):
-    """At fixed ec and constant u > 0: kc = n0 k0 (1 - exp(-u t)), tau_c = n0 sigma0 (1 - exp(-u t))."""
+    """At fixed ec and constant u > 0: kc = n0 k0 (1 - exp(-u t)), tau_c = n0 sigma0 (1 - exp(-u
+    t))."""
     ec, u = np.array([[0.3]]), 20.0
     n0 = float(law.crossbridge.n0(ec)[0][0, 0])
 
@@ -126,8 +128,9 @@ def test_crossbridge_exact_solution_at_constant_activation(law):
 
 
 def test_crossbridge_signs_and_bound_under_random_activation(law):
-    """kc >= 0 and 0 <= tau_c <= n0 sigma0 for any u(t) when the sarcomere does not lengthen (dec/dt <= 0),
-    as (3a-b) imply: both are driven by the non-negative source n0 |u|+ and decay at rate |u|+ + w|u|-."""
+    """kc >= 0 and 0 <= tau_c <= n0 sigma0 for any u(t) when the sarcomere does not lengthen (dec/dt
+    <= 0), as (3a-b) imply: both are driven by the non-negative source n0 |u|+ and decay at rate
+    |u|+ + w|u|-."""
     rng = np.random.default_rng(3)
     knots_t = np.linspace(0, 1, 41)
     u_knots = rng.normal(0, 40.0, knots_t.size)

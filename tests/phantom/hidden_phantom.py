@@ -1,4 +1,4 @@
-"""The oracle of the phantom's hidden effects (issue 18): one seeded case written by
+"""The oracle of the phantom's hidden effects: one seeded case written by
 :mod:`cardiocal.synth.phantom_effects`, run through the stage on its files alone, checked against
 the right answer of the verdict contract.
 
@@ -25,22 +25,17 @@ from 4 to 20, measured on the tube), never more, so ``none`` is its answer.
 A named candidate's parameter is compared with the hidden magnitude in its terms
 (:func:`value_check`).
 
-Seeds. :data:`DEVELOPMENT_SEEDS` were used while writing the generator and this oracle (seeds 0-6,
-one of each kind, measured; the fast cases of the default suite are development seeds).
+Seeds. :data:`DEVELOPMENT_SEEDS` (seeds 0-6, one of each kind) are the ones the generator and this
+oracle were written against; the fast cases of the default suite are development seeds.
 :data:`EVALUATION_SEEDS` (8000-8055: 8 of each of the 7 kinds) are for the confusion table only,
-run once the method and this oracle are frozen (the refit parameter error, the gain beyond it, no
+run with the method and this oracle frozen (the refit parameter error, the gain beyond it, no
 candidate named on its bound, the FE candidates on the FE model, ``none`` right below
 :data:`DETECTION_POWER`); a changed method or oracle is evaluated on 9200-9255 (9000-9015 are
 this family's coverage study, :data:`COVERAGE_SEEDS`; the fibre's 9100-9299 and 9300-9363 seed
-another generator, so sharing numbers with them shares nothing).
-Seeds 1000-1055, 2000-2055, 3000-3055, 4000-4055, 5000-5055, 6000-6055 and 7000-7055 evaluated
-earlier methods (a held-out misfit test without the fitted parameters' error, then with it
-linearised as a variance, then in the linearised prediction-interval form with the gain on the raw
-RMSE, then a candidate on its bound eligible, then the FE candidates on a sweep's PCHIP surrogate,
-then on the FE model with a solver that crashed on an overflowing warm start: 18 cases run, the
-three soft pads crashed; then this method with ``none`` right only for effects below the tolerance's RMS,
-where all four misses were effects of 0.48-0.54 noise SDs answered ``none``) and are spent: they
-are development seeds now.
+another generator, so sharing numbers with them shares nothing). Seeds 1000-1055, 2000-2055,
+3000-3055, 4000-4055, 5000-5055, 6000-6055 and 7000-7055 served in choosing the method (its
+held-out misfit test, the parameter error, the FE candidates on the FE model, the rule for
+``none``), so they count as development seeds too.
 """
 
 from __future__ import annotations
@@ -106,14 +101,15 @@ def detection_power(
     draws: int = POWER_DRAWS,
 ) -> float:
     """The probability that the stage's misfit test rejects "within the tolerance" for the effect
-    ``effect_series`` (noise SDs, mean-free, :func:`cardiocal.synth.phantom_effects.effect_series_noise_sds`)
-    under unit white noise with each series' mean removed, at exact parameters (module docstring);
-    ``draws`` noise realisations seeded by ``seed``."""
+    ``effect_series`` (noise SDs, mean-free,
+    :func:`cardiocal.synth.phantom_effects.effect_series_noise_sds`) under unit white noise with
+    each series' mean removed, at exact parameters (module docstring); ``draws`` noise realisations
+    seeded by ``seed``."""
     rng = np.random.default_rng([seed, 80])
     rejected = 0
     for draw in range(draws):
         noise = [rng.standard_normal(d.size) for d in effect_series]
-        noisy = [d + z - z.mean() for d, z in zip(effect_series, noise)]
+        noisy = [d + z - z.mean() for d, z in zip(effect_series, noise, strict=True)]
         rejected += not misfit_test(
             noisy, verdict.noise_tolerance, verdict.alpha, bootstrap_samples, seed + draw
         ).within_noise
@@ -339,10 +335,10 @@ def run_case(
     return row
 
 
-#: evaluation seeds of the compliance coverage study (issue 20), drawn after its method was fixed
+#: evaluation seeds of the compliance coverage study, none of them used in choosing its method
 COVERAGE_SEEDS = range(9000, 9016)
-#: the coverage truth's fourth marker, 6 mm above the driven apex plane (as the phantom's marker 4 is
-#: 10 mm above its own), seen by the top camera at (y, z) mm
+#: the coverage truth's fourth marker, 6 mm above the driven apex plane (as the phantom's marker 4
+#: is 10 mm above its own), seen by the top camera at (y, z) mm
 COVERAGE_MARKER_4 = {"y": -3.0, "z": -34.0}
 #: the stage's mesh is the tube scaled about its axis by 1 + e, e drawn in +-RADIAL_ERROR: a
 #: segmentation that puts the boundary a fraction of a voxel off (the shipped segmentation's apex
@@ -421,16 +417,23 @@ def run_coverage_case(
 
 
 def format_row(row: dict[str, Any]) -> str:
-    """One line: seed, kind and truth, verdict and cause, recovered value, held-out RMS, wall time."""
+    """One line: seed, kind and truth, verdict and cause, recovered value, held-out RMS, wall
+    time."""
     value = f" {row['parameter']} = {row['value']:.4g} +- {row['se']:.2g}" if "value" in row else ""
     found = (
-        f" discovered {row['discovered'][:3]} (gain {row['discovery_gain_percent']:.0f} %, form {'matches' if row['discovery_matches'] else 'differs'})"
+        (
+            f" discovered {row['discovered'][:3]} (gain {row['discovery_gain_percent']:.0f} %, "
+            f"form {'matches' if row['discovery_matches'] else 'differs'})"
+        )
         if row.get("discovered")
         else ""
     )
     status = "FAIL " + "; ".join(row["failures"]) if row["failures"] else "ok"
     power = "" if row["detection_power"] is None else f", power {row['detection_power']:.2f}"
     return (
-        f"seed {row['seed']:4d} {row['hidden']:19s} truth {row['truth']:8.4g} {row['truth_units']:3s} (effect {row['effect_rms']:.2f} SD{power}) -> {row['verdict']:11s} {row['cause']:19s}{value}"
-        f" | baseline {row['baseline_heldout_rms']:.2f} SD, after {row['remaining_rms']:.2f} SD{found} | {row['wall_s']:.0f} s {status}"
+        f"seed {row['seed']:4d} {row['hidden']:19s} truth {row['truth']:8.4g} "
+        f"{row['truth_units']:3s} (effect {row['effect_rms']:.2f} SD{power}) -> "
+        f"{row['verdict']:11s} {row['cause']:19s}{value} | baseline "
+        f"{row['baseline_heldout_rms']:.2f} SD, after {row['remaining_rms']:.2f} SD{found} | "
+        f"{row['wall_s']:.0f} s {status}"
     )

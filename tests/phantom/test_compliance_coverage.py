@@ -1,4 +1,4 @@
-"""Issue 20: does the stated interval of the base compliance cover its truth when the model is wrong?
+"""Does the stated interval of the base compliance cover its truth when the model is wrong?
 
 Each coverage case (:func:`tests.phantom.hidden_phantom.run_coverage_case`) writes camera data from
 a truth on the 6 mm tube whose base rests on a spring bed of compliance c in 1.5-6 mm (every fourth

@@ -1,4 +1,4 @@
-"""The phantom family on the FE model itself (issue 19): runs with exact slopes, refined at the estimates.
+"""The phantom family on the FE model itself: runs with exact slopes, refined at the estimates.
 
 On the 8 mm tube (conftest.py) driven by the tube truth's apex motion of case A, the
 markers of an elastic base of compliance c = mu / k = 4 mm are "measured" (the FE at 4 mm, at the
@@ -218,8 +218,9 @@ def test_a_folded_baseline_is_stated_after_the_verdict():
         "nearest_marker_distance_mm": 17.4,
     }
     assert folds_sentence({"A": {**folded, "min_node_jacobian": -0.5}, "B": folded}) == (
-        " The baseline's own cycle folds an element 17 mm from marker 4 (J = -1.05 at a node at t = 0.40 s in case B, in 7 of its 20 steps): "
-        "the misfit near it is partly the model's numerics."
+        " The baseline's own cycle folds an element 17 mm from marker 4 (J = -1.05 at a node at t "
+        "= 0.40 s in case B, in 7 of its 20 steps): the misfit near it is partly the model's "
+        "numerics."
     )
     assert folds_sentence({"A": {**folded, "on_apex_rim": True}}).startswith(
         " The baseline's own cycle folds an element at the apex rim, 17 mm from marker 4 ("

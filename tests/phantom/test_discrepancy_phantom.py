@@ -1,4 +1,4 @@
-"""Issue 18, phantom half: hidden effects written independently of the stage get the right verdict.
+"""The phantom family: hidden effects written independently of the stage get the right verdict.
 
 The generator (:mod:`cardiocal.synth.phantom_effects`) writes each effect in a form of its own on
 a finer truth mesh than the stage's; the oracle (tests/phantom/hidden_phantom.py) runs the stage on
@@ -53,8 +53,8 @@ def fast_truth(tube_truth):
 
 @pytest.fixture(scope="session")
 def clean_runs():
-    """The truth runs without an effect, shared by the cases of a session (they depend on the drive,
-    not on the cameras)."""
+    """The truth runs without an effect, shared by the cases of a pytest run (they depend on the
+    drive, not on the cameras)."""
     return {}
 
 
@@ -97,7 +97,8 @@ def test_hidden_effect_fast_case(
     tmp_path,
     record_property,
 ):
-    """The verdict is right; for the slipping bead the discovered correction is a term of its marker."""
+    """The verdict is right; for the slipping bead the discovered correction is a term of its
+    marker."""
     assert KINDS[seed % len(KINDS)] == kind
     row = _run(
         seed,

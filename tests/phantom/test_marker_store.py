@@ -1,5 +1,6 @@
 """The markers stage's store (``results/markers/case_<X>.h5``): what is written is what is read,
-the config's spline settings decide the screening, and a damaged file is refused naming its field."""
+the config's spline settings decide the screening, and a damaged file is refused naming its
+field."""
 
 from __future__ import annotations
 

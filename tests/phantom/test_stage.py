@@ -41,7 +41,8 @@ STAGE_PARAMS = {
 
 
 def _stage_on_tube(tmp_path_factory, phantom, truth, motion_params):
-    """Markers from a truth run, apex motion fitted, the fixed-base model simulated: (raw, out, summary)."""
+    """Markers from a truth run, apex motion fitted, the fixed-base model simulated: (raw, out,
+    summary)."""
     raw = tmp_path_factory.mktemp("raw")
     _, positions = run_truth_case(phantom, truth, "A", Options(progress=False))
     synth_markers.write_cameras_yaml(
@@ -76,7 +77,8 @@ def _marker_metrics(raw, out) -> dict:
 
 
 def _noise_mm(truth) -> float:
-    """Pixel noise of the marker camera in mm (truth: pixel_noise_px times the top camera's scale)."""
+    """Pixel noise of the marker camera in mm (truth: pixel_noise_px times the top camera's
+    scale)."""
     cameras = truth["cameras"]
     return float(cameras["pixel_noise_px"]) * float(cameras["rig"]["top"]["scale_mm_per_px"])
 
@@ -157,7 +159,8 @@ def test_outputs_for_the_report(tube_case):
 
 def test_compliant_apex_bond_from_the_config(tube_case, tube_phantom, tmp_path):
     """``apex_attachment_stiffness_kpa_per_mm`` reaches the solver: a stiff bond (mu / k = 0.018 mm)
-    slips by a little and moves the markers by under 1 % of their peak; the rigid run has no slip."""
+    slips by a little and moves the markers by under 1 % of their peak; the rigid run has no
+    slip."""
     raw, out, _ = tube_case
     settings = PhantomSettings.from_params(
         {**STAGE_PARAMS, "apex_attachment_stiffness_kpa_per_mm": 2000.0}, apex_marker=5
@@ -212,8 +215,9 @@ def test_the_fold_record_is_written_and_put_in_words(tube_case):
         np.array([[0.0, 0.0, -60.0], [1.0, 2.0, -66.7], [1.2, -1.1, -66.7], [0.0, 0.0, 0.0]]),
     )
     assert folds_in_words(minima, centroids, times) == (
-        "an element folds at a node in 2 of 4 steps (t = 0.20 to 0.30 s; J = -1.05 at t = 0.30 s in the element at (1.2, -1.1, -66.7) mm): "
-        "the solver's quadrature points do not see it, and the fields around it are not a deformation"
+        "an element folds at a node in 2 of 4 steps (t = 0.20 to 0.30 s; J = -1.05 at t = 0.30 s "
+        "in the element at (1.2, -1.1, -66.7) mm): the solver's quadrature points do not see it, "
+        "and the fields around it are not a deformation"
     )
 
 

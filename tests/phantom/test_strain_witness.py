@@ -1,4 +1,4 @@
-"""The tagged-MRI sector strains as a second witness of the phantom family (issue 20, item 4).
+"""The tagged-MRI sector strains as a second witness of the phantom family.
 
 On the 8 mm tube (conftest.py) two sectors of the plane y = 0 stand for the tagged slice's sectors.
 The runs carry the sectors' mean Err, Ezz, Erz and their exact slopes (dE = sym(F^T grad du), exact
@@ -52,7 +52,8 @@ STRAIN_NOISE = 0.003
 
 
 def sector_points() -> dict[str, np.ndarray]:
-    """Two sectors of the plane y = 0 in the tube's wall (10 < r < 20 mm): near the base and mid-way."""
+    """Two sectors of the plane y = 0 in the tube's wall (10 < r < 20 mm): near the base and
+    mid-way."""
     x, z = np.meshgrid(np.arange(12.0, 18.1, 1.5), np.arange(-14.0, -6.9, 1.5))
     near_base = np.stack([x.ravel(), np.zeros(x.size), z.ravel()])
     return {
@@ -268,17 +269,26 @@ def test_the_witness_keeps_the_frames_after_the_reference_up_to_the_last_frame()
     source = "results/strain/case_A.h5"
     with pytest.raises(
         InputError,
-        match=r"^results/strain/case_A.h5: time_s: 2 frames after the reference up to last_frame_s = 0.1 s; at least 5",
+        match=(
+            r"^results/strain/case_A.h5: time_s: 2 frames after the reference up to last_frame_s = "
+            r"0.1 s; at least 5"
+        ),
     ):
         StrainWitness(("Ezz",), 0.1).measured(_store(shipped_frames), source)
     with pytest.raises(
         InputError,
-        match=r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's cycle, 0.5 s",
+        match=(
+            r"^results/strain/case_A.h5: time_s: frame time 0.55 s after the end of the case's "
+            r"cycle, 0.5 s"
+        ),
     ):
         StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames), source, cycle_end_s=0.5)
     with pytest.raises(
         InputError,
-        match=r"^results/strain/case_A.h5: time_s: the reference frame is at 0.02 s, not at the case's rest state, 0 s",
+        match=(
+            r"^results/strain/case_A.h5: time_s: the reference frame is at 0.02 s, not at the "
+            r"case's rest state, 0 s"
+        ),
     ):
         StrainWitness(("Ezz",), 1.0).measured(_store(shipped_frames + 0.02), source)
     with pytest.raises(
@@ -303,7 +313,8 @@ def test_bad_witness_settings_name_the_config_key(section):
         StrainWitness.from_config(section, "config/config.yaml")
 
 
-#: seeds of the strain witness's coverage study (benchmarks/discrepancy_coverage.py --family phantom_strain)
+#: seeds of the strain witness's coverage study (benchmarks/discrepancy_coverage.py --family
+#: phantom_strain)
 COVERAGE_SEEDS = range(9300, 9316)
 STRAIN_COVERAGE_NOISE = (
     0.005  # the shipped BSDIR sector strains' second-difference SDs: 0.004-0.008
@@ -315,10 +326,11 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
     6 mm tube (the gel's mu and its spring bed drawn by
     :func:`cardiocal.synth.phantom_effects.draw_compliance_case`; every fourth seed a fixed base),
     markers at 200 frames/s with 0.05 mm of noise and an unknown rest position, the two sectors'
-    Ezz and Erz at 19 tagged frames with 0.005 of noise, two cases (the tube truth's drives A and B);
-    the stage (``base_compliance`` alone, rigid apex bond) on the 8 mm tube scaled about its axis
-    by 1 + :func:`tests.phantom.hidden_phantom.radial_error`, its markers moved with it, the sectors
-    at the image's coordinates. The row holds the interval with the strains and on the markers alone."""
+    Ezz and Erz at 19 tagged frames with 0.005 of noise, two cases (the tube truth's drives A and
+    B); the stage (``base_compliance`` alone, rigid apex bond) on the 8 mm tube scaled about its
+    axis by 1 + :func:`tests.phantom.hidden_phantom.radial_error`, its markers moved with it, the
+    sectors at the image's coordinates. The row holds the interval with the strains and on the
+    markers alone."""
     import time
 
     from cardiocal.synth.phantom_effects import draw_compliance_case

@@ -15,7 +15,8 @@ def test_markers_lie_just_under_the_outer_surface(tube_phantom, tube_truth):
     for marker, seen in tube_truth["truth_run"]["markers"]["seen_mm"].items():
         x, y, z = references[marker]
         assert (y, z) == (seen["y"], seen["z"])
-        # 0.5 mm deep, within the chord error h^2 / (8 R) = 0.4 mm of the straight facets the ray hits
+        # 0.5 mm deep, within the chord error h^2 / (8 R) = 0.4 mm of the straight facets the ray
+        # hits
         assert abs(np.hypot(x, y) - (20.0 - 0.5)) < 8.0**2 / (8 * 20.0)
         assert x > 0  # on the side facing the camera (+x)
 

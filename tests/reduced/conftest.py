@@ -52,14 +52,15 @@ def write_twitches(
     rows: list[tuple[float, float | None, np.ndarray, np.ndarray, np.ndarray]],
     radius_mm: float = 1.3,
 ) -> tuple[Path, Path]:
-    """Write twitches.csv (preload_mn, afterload_mn or None, time_s, length_mm, force_mn) and specimen.yaml."""
+    """Write twitches.csv (preload_mn, afterload_mn or None, time_s, length_mm, force_mn) and
+    specimen.yaml."""
     folder.mkdir(parents=True, exist_ok=True)
     csv_path, yaml_path = folder / "twitches.csv", folder / "specimen.yaml"
     with open(csv_path, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["preload_mn", "afterload_mn", "time_s", "length_mm", "force_mn"])
         for preload, afterload, time_s, length_mm, force_mn in rows:
-            for t, length, force in zip(time_s, length_mm, force_mn):
+            for t, length, force in zip(time_s, length_mm, force_mn, strict=True):
                 writer.writerow(
                     [
                         preload,

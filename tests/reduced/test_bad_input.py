@@ -143,7 +143,8 @@ def test_a_unit_mistake_is_refused_from_the_physics(tmp_path, twitch_rows, mista
     ],
 )
 def test_calibration_settings_are_checked_before_any_fit(config, edit, key, message):
-    """Issue 23: a parameter name or bound of the calibration used to fail only after 39 s of fitting."""
+    """A bad parameter name or bound of the calibration (or of the fibre discrepancy's base
+    parameters) is refused by the settings check that runs before any fit, naming the key."""
     import copy
 
     from cardiocal.calibrate.fiber import check_fiber_settings

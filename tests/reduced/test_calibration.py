@@ -1,4 +1,5 @@
-"""Calibration of the 1D fibre: stages against exact values, and the inverse crime (truth = the model)."""
+"""Calibration of the 1D fibre: stages against exact values, and the inverse crime (truth = the
+model)."""
 
 from __future__ import annotations
 
@@ -42,14 +43,15 @@ def synthetic_twitches(
 def synthetic_rows(
     law, preloads_mn, fractions, duration_s=0.4, force_sd_mn=0.3, length_sd_mm=0.002, seed=7
 ):
-    """The rows of :func:`synthetic_twitches` (for :func:`~tests.reduced.conftest.write_twitches`)."""
+    """The rows of :func:`synthetic_twitches` (for
+    :func:`~tests.reduced.conftest.write_twitches`)."""
     fiber = Fiber(5e-3, 1.3e-3, 1, 1000.0)
     preloads = np.array(preloads_mn) * 1e-3
     peaks = simulate_twitches(
         law, fiber, Protocol(preloads, np.full(preloads.size, np.inf), duration_s, 1.25e-4)
     ).force_n.max(axis=1)
     pre, after = [], []
-    for p, top in zip(preloads, peaks):
+    for p, top in zip(preloads, peaks, strict=True):
         pre += [p] * (1 + len(fractions))
         after += [np.inf] + [round((p + f * (top - p)) * 1e4) / 1e4 for f in fractions]
     sim = simulate_twitches(
@@ -86,8 +88,8 @@ def test_passive_stage_recovers_C0_C2_from_two_equilibria(tmp_path, config):
 
 
 def test_static_balance_points_lie_on_sigma0_n0(tmp_path):
-    """At maximum shortening tau_c = n0(ec) sigma0 u+/(u+ + w u-) ~ n0(ec) sigma0: the points of stage 2
-    fall on the truth curve to within the incompleteness of the activation."""
+    """At maximum shortening tau_c = n0(ec) sigma0 u+/(u+ + w u-) ~ n0(ec) sigma0: the points of
+    stage 2 fall on the truth curve to within the incompleteness of the activation."""
     truth = baseline_law()
     csv_path, yaml_path = synthetic_twitches(
         tmp_path, truth, [10.0], [0.3, 0.6], force_sd_mn=1e-3, length_sd_mm=1e-6
@@ -99,8 +101,8 @@ def test_static_balance_points_lie_on_sigma0_n0(tmp_path):
 
 
 def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, config):
-    """Data from the baseline model itself: the full sequence + joint fit reaches the noise level and
-    every identifiable joint parameter is within 3 standard errors of its true value."""
+    """Data from the baseline model itself: the full sequence + joint fit reaches the noise level
+    and every identifiable joint parameter is within 3 standard errors of its true value."""
     truth = baseline_law()
     csv_path, yaml_path = synthetic_twitches(tmp_path, truth, [3.0, 10.0], [0.2, 0.5, 0.8])
     data = read_papillary(csv_path, yaml_path)
@@ -109,7 +111,12 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
     joint = result.joint
     assert 0.9 < joint.residual_sd < 1.15, joint.residual_sd
     for name, value, se, ok, at_bound in zip(
-        joint.names, joint.value, joint.standard_error, joint.identifiable, joint.at_bound
+        joint.names,
+        joint.value,
+        joint.standard_error,
+        joint.identifiable,
+        joint.at_bound,
+        strict=True,
     ):
         true = float(get_parameter(truth, name))
         if at_bound:  # n0 = 0 at ec = 0 in the truth: the fit lands on the bound, flagged
@@ -119,7 +126,7 @@ def test_inverse_crime_is_fitted_to_the_noise_and_recovers_the_truth(tmp_path, c
             assert abs(value - true) < 3.0 * se, (name, value, true, se)
     assert list(joint.names[k] for k in np.flatnonzero(joint.at_bound)) == ["crossbridge.n0[0]"]
     # the exponents of the passive law are not separately identifiable from C0, C2 (flagged)
-    probe = dict(zip(result.probe.names, result.probe.identifiable))
+    probe = dict(zip(result.probe.names, result.probe.identifiable, strict=True))
     assert not probe["passive.C1"] and not probe["passive.C0_pa"]
     # the fixed parameters are at the truth's values: each is tested and none is freed
     assert result.freed == () and [t.name for t in result.held_fixed] == list(settings.probe)

@@ -48,7 +48,8 @@ def small_settings(config, **changes) -> CalibrationSettings:
 
 
 def held_at_config_values(law, config):
-    """``law`` with the fixed parameters at the config's initial values (what the calibration holds)."""
+    """``law`` with the fixed parameters at the config's initial values (what the calibration
+    holds)."""
     initial = law_from_config(config["fiber"]["law"])
     return with_parameters(law, {name: float(get_parameter(initial, name)) for name in SMALL_PROBE})
 

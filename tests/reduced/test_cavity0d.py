@@ -1,4 +1,5 @@
-"""The 0D ventricle: thin-shell statics against the exact thick sphere, the periodic cycle, bad input."""
+"""The 0D ventricle: thin-shell statics against the exact thick sphere, the periodic cycle, bad
+input."""
 
 from __future__ import annotations
 
@@ -37,8 +38,9 @@ MU = 1.0e4
 
 
 def exact_thick_sphere_pressure(R0, d0, stretch):
-    """Incompressible neo-Hookean thick sphere (inner A = R0 - d0/2, outer B = R0 + d0/2) whose mid-wall
-    hoop stretch is ``stretch``: P = int_a^b 2 mu (l^2 - l^-4) dr / r, l = r / R(r), R^3 = r^3 - a^3 + A^3."""
+    """Incompressible neo-Hookean thick sphere (inner A = R0 - d0/2, outer B = R0 + d0/2) whose
+    mid-wall hoop stretch is ``stretch``: P = int_a^b 2 mu (l^2 - l^-4) dr / r, l = r / R(r),
+    R^3 = r^3 - a^3 + A^3."""
     A, B = R0 - d0 / 2, R0 + d0 / 2
     a3 = (stretch * R0) ** 3 - R0**3 + A**3
     b = (B**3 - A**3 + a3) ** (1 / 3)
@@ -225,15 +227,19 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
     if law_set == "regurgitant":
         section["valves"]["mitral_regurgitant_conductance_m3_per_pa_s"] = 2e-9
     if law_set == "calibrated-like":  # other values of every kind of parameter, curves included
-        law = with_parameters(law, {"passive.C1": 0.9, "passive.C3": 2.0, "series.mu_pa_s": 37.0, "crossbridge.k0_pa": 8e4, "crossbridge.n0[1]": 0.3,
-                                    "relaxation.m0[0]": 3.0, "activation.onset_s": 0.03, "activation.ramp_s": 0.005})  # fmt: skip
+        law = with_parameters(law, {
+            "passive.C1": 0.9, "passive.C3": 2.0, "series.mu_pa_s": 37.0, "crossbridge.k0_pa": 8e4,
+            "crossbridge.n0[1]": 0.3, "relaxation.m0[0]": 3.0, "activation.onset_s": 0.03,
+            "activation.ramp_s": 0.005,
+        })  # fmt: skip
     compiled, reference, _ = _cavities(law, section)
     rng = np.random.default_rng(6)
     n = 400
     R0 = section["geometry"]["radius_m"]
     X = np.column_stack([
-        rng.uniform(-0.05, 0.4, n) * R0, rng.normal(0, 0.05, n), rng.uniform(-0.1, 0.55, n), rng.uniform(0, 5e4, n), rng.uniform(-1e4, 1e5, n),
-        rng.uniform(0.5, 2.0, n), rng.uniform(5e3, 1.5e4, n), rng.uniform(4e3, 1.2e4, n), rng.uniform(0, 1.6e4, n),
+        rng.uniform(-0.05, 0.4, n) * R0, rng.normal(0, 0.05, n), rng.uniform(-0.1, 0.55, n),
+        rng.uniform(0, 5e4, n), rng.uniform(-1e4, 1e5, n), rng.uniform(0.5, 2.0, n),
+        rng.uniform(5e3, 1.5e4, n), rng.uniform(4e3, 1.2e4, n), rng.uniform(0, 1.6e4, n),
     ])  # fmt: skip
     Xdot = rng.normal(0, 1, (n, 9)) * np.array([0.05, 5.0, 5.0, 1e5, 1e6, 10.0, 1e5, 1e4, 0.0])
     times = rng.uniform(0, 2 * section["period_s"], n)
@@ -248,7 +254,8 @@ def test_compiled_residual_equals_the_law_objects(quick, law_set):
         np.testing.assert_allclose(in_c, in_law, rtol=1e-13, atol=0)
         worst = max(worst, float(np.max(np.abs(R_c - R_law) / (1.0 + np.abs(R_law)))))
     assert worst < 1e-11, worst
-    # the sample mixes open and closed valves (a leaking mitral valve passes flow back instead of none)
+    # the sample mixes open and closed valves (a leaking mitral valve passes flow back instead of
+    # none)
     q_out, q_in = reference.residual(X, Xdot, 0.3)[1:]
     closed = (q_out == 0) & (q_in == 0) if law_set != "regurgitant" else (q_out == 0) & (q_in < 0)
     assert np.any(q_out > 0) and np.any(q_in > 0) and np.any(closed)
@@ -284,7 +291,8 @@ def test_the_accelerated_periodic_state_is_the_plain_one_in_fewer_beats(quick, d
 def test_a_regurgitant_mitral_valve_returns_its_leak_to_the_atrium(quick):
     """With G_reg > 0 the closed mitral valve passes G_reg (Pv - Pat) back, on both paths: the beat
     still balances its volume (inflow - outflow integrates to zero), the leak is the law's at every
-    step, and the ventricle's stroke (EDV - ESV) is the forward ejection plus the regurgitant volume."""
+    step, and the ventricle's stroke (EDV - ESV) is the forward ejection plus the regurgitant
+    volume."""
     section, law = quick
     section["time_step_s"] = 0.004
     conductance = 2e-9
@@ -345,8 +353,9 @@ def test_compiled_beat_equals_the_law_object_beat(quick, restraint_pa):
 
 
 def test_an_extension_of_the_law_runs_on_the_law_objects(quick):
-    """A component the compiled residual does not restate (here a length-dependent activation, with a
-    sensitivity) takes the law-object path; with its parameter at zero it gives the baseline beat."""
+    """A component the compiled residual does not restate (here a length-dependent activation, with
+    a sensitivity) takes the law-object path; with its parameter at zero it gives the baseline
+    beat."""
     import dataclasses
 
     from cardiocal.muscle.extensions import LengthDependentActivation
@@ -385,8 +394,9 @@ def test_an_extension_of_the_law_runs_on_the_law_objects(quick):
 
 @pytest.mark.parametrize("change", [{"time_step_s": 0.1}, {"sigma0_pa": 1e12}])
 def test_newton_failure_is_a_one_line_error_on_both_paths(quick, change):
-    """A step Newton cannot solve (8 steps a beat; an overflowing active stress, non-finite residuals)
-    raises ConvergenceError naming the time, at the same step on the compiled and the law-object path."""
+    """A step Newton cannot solve (8 steps a beat; an overflowing active stress, non-finite
+    residuals) raises ConvergenceError naming the time, at the same step on the compiled and the
+    law-object path."""
     section, law = quick
     section.update(change)
     messages = []

@@ -1,4 +1,4 @@
-"""The project's 0D ventricle against an independent code of the same equations (issue 21).
+"""The project's 0D ventricle against an independent code of the same equations.
 
 :mod:`cardiocal.synth.cavity_truth` integrates them phase by phase by adaptive Radau with exact
 valve events; :mod:`cardiocal.reduced.cavity0d` by BDF2 with one Newton iteration for all unknowns
@@ -14,9 +14,9 @@ from cardiocal.reduced.cavity0d import run_cavity
 
 
 def test_the_bdf2_beat_converges_to_the_independent_codes(paper_beat):
-    """Over the whole beat, the project's volume and pressure approach the event-driven code's as the
-    step halves (2, 1, 0.5 ms), at an order of about 1.7 (the valves' laws have kinks, so BDF2 falls
-    short of 2), to 2e-4 of the stroke volume and 8e-4 of the peak pressure at 0.5 ms."""
+    """Over the whole beat, the project's volume and pressure approach the event-driven code's as
+    the step halves (2, 1, 0.5 ms), at an order of about 1.7 (the valves' laws have kinks, so BDF2
+    falls short of 2), to 2e-4 of the stroke volume and 8e-4 of the peak pressure at 0.5 ms."""
     section, law, beat = paper_beat
     stroke = beat.volume_m3.max() - beat.volume_m3.min()
     errors = []
@@ -75,10 +75,11 @@ def test_the_pericardial_restraint_agrees_with_the_independent_code(paper_beat):
 
 
 def test_a_regurgitant_orifice_empties_the_closed_ventricle_by_bernoullis_law(config):
-    """With the hidden effect's orifice (8 mm^2) no closed-mitral phase is isovolumic: the volume the
-    ventricle loses with both valves closed is the orifice law's regurgitant volume,
-    int A_eff sqrt(2 (Pv - Pat) / rho) dt over those phases (to 2 %, trapezoids on the 1 ms samples),
-    the beat stays periodic, and the stroke grows by the leak (the ejected volume alone does not)."""
+    """With the hidden effect's orifice (8 mm^2) no closed-mitral phase is isovolumic: the volume
+    the ventricle loses with both valves closed is the orifice law's regurgitant volume,
+    int A_eff sqrt(2 (Pv - Pat) / rho) dt over those phases (to 2 %, trapezoids on the 1 ms
+    samples), the beat stays periodic, and the stroke grows by the leak (the ejected volume alone
+    does not)."""
     import dataclasses
 
     from cardiocal.synth.cavity_effects import draw_case, simulate_case

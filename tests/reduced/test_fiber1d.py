@@ -1,4 +1,5 @@
-"""The 1D fibre and the protocol of Fig 2: Jacobian, events, isometry, convergence, energy balance."""
+"""The 1D fibre and the protocol of Fig 2: Jacobian, events, isometry, convergence, energy
+balance."""
 
 from __future__ import annotations
 
@@ -79,7 +80,8 @@ def test_protocol_switches_phase_at_the_afterload_and_at_the_preload_length(law,
     phase, force, length = sim.phase[0], sim.force_n[0], sim.length_m[0]
     assert list(np.unique(phase)) == [1, 2, 3] and np.all(np.diff(phase) >= 0)
     first_iso, last_iso = np.flatnonzero(phase == ISOTONIC)[[0, -1]]
-    # (b) below the afterload, clamped at L_p; (c) at F_a and shorter than L_p; (d) clamped at L_p again
+    # (b) below the afterload, clamped at L_p; (c) at F_a and shorter than L_p; (d) clamped at L_p
+    # again
     assert np.all(force[:first_iso] < afterload) and force[first_iso - 1] > 0.9 * afterload
     assert np.allclose(length[:first_iso], sim.preload_length_m[0], rtol=1e-12)
     assert np.all(force[phase == ISOTONIC] == afterload)
@@ -91,11 +93,12 @@ def test_protocol_switches_phase_at_the_afterload_and_at_the_preload_length(law,
 def test_the_reclamp_is_an_inelastic_impact(law, fiber):
     """At the re-clamp (c) -> (d) the tip stops at once: its impulse m_N v is the clamp's, a delta
     that no sample records, so the first clamped sample is the clamped muscle's force, which falls
-    from the afterload (the parallel dashpot's share vanishes with the velocity) and goes on falling.
-    Over a sweep of afterloads the located event crosses grid times (rest of its step from ~0 to
-    dt): the first clamped sample lies between the afterload and the next sample in every twitch,
-    and the drop at the clamp is a smooth function of the afterload. Integrated through the rest of
-    the step, the impulse gave m_N v / h_rest there: dips of more than 1 mN below both neighbours."""
+    from the afterload (the parallel dashpot's share vanishes with the velocity) and goes on
+    falling. Over a sweep of afterloads the located event crosses grid times (rest of its step from
+    ~0 to dt): the first clamped sample lies between the afterload and the next sample in every
+    twitch, and the drop at the clamp is a smooth function of the afterload. Integrated through the
+    rest of the step, the impulse gave m_N v / h_rest there: dips of more than 1 mN below both
+    neighbours."""
     afterloads = np.linspace(0.030, 0.060, 40)
     sim = simulate_twitches(
         law, fiber, Protocol(np.full(afterloads.size, 0.01), afterloads, 0.4, 1e-3)
@@ -144,7 +147,8 @@ def test_time_step_convergence_is_second_order(law, fiber):
 
 
 def test_twitch_converges_in_the_number_of_elements(law):
-    """With inertia (rho y_tt) the fibre is not exactly homogeneous; the twitch converges as N grows."""
+    """With inertia (rho y_tt) the fibre is not exactly homogeneous; the twitch converges as N
+    grows."""
     protocol = Protocol(np.array([0.01]), np.array([0.06]), 0.3, 1e-3)
     runs = {
         n: simulate_twitches(law, Fiber(5e-3, 1.3e-3, n, 1000.0), protocol)
@@ -159,7 +163,8 @@ def test_twitch_converges_in_the_number_of_elements(law):
 
 def test_energy_balance_of_an_isotonic_twitch(law):
     """Work of the lever = change of elastic energy + viscous dissipation + work of the contractile
-    element (section 1): Sigma e_t = d(W_e + W_s)/dt + eta q C_t^2/4 + mu ec_t^2 + tau_c ec_t, per unit volume."""
+    element (section 1): Sigma e_t = d(W_e + W_s)/dt + eta q C_t^2/4 + mu ec_t^2 + tau_c ec_t, per
+    unit volume."""
     fiber = Fiber(5e-3, 1.3e-3, 1, 0.0)
     sim = simulate_twitches(law, fiber, Protocol(np.array([0.01]), np.array([0.07]), 0.5, 1e-4))
     t, e, ec, tau = sim.time_s, sim.strain[0], sim.ec[0], sim.tau_c_pa[0]

@@ -53,7 +53,8 @@ def test_truth_relaxes_later_at_the_low_preload_only(truth):
 
 
 def test_synth_rewrites_the_shipped_files(truth, repo_root, tmp_path):
-    """The committed data/raw/papillary files are exactly what `cardiocal synth` writes from the truth."""
+    """The committed data/raw/papillary files are exactly what `cardiocal synth` writes from the
+    truth."""
     from cardiocal.synth.papillary import synthesize
 
     written = synthesize(truth, tmp_path, int(truth["seed"]))
@@ -89,7 +90,7 @@ def test_calibrated_baseline_relaxes_too_early_at_the_low_preload(repo_root, con
     masks = relaxation_masks(data)
     low, high = min(data.preloads_n), max(data.preloads_n)
     signed = {p: [] for p in (low, high)}
-    for twitch, trace, mask in zip(data.twitches, traces, masks):
+    for twitch, trace, mask in zip(data.twitches, traces, masks, strict=True):
         signed[twitch.preload_n].append(
             np.mean((trace["force_model_n"] - trace["force_measured_n"])[mask])
         )

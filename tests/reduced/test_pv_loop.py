@@ -1,6 +1,6 @@
-"""The 0D model's calibration on a pressure-volume loop (issue 21): a recording the independent
-event-driven code (:mod:`cardiocal.synth.cavity_truth`) writes from known parameters is read back
-from its files and calibrated back to them."""
+"""The 0D model's calibration on a pressure-volume loop: a recording the independent event-driven
+code (:mod:`cardiocal.synth.cavity_truth`) writes from known parameters is read back from its
+files and calibrated back to them."""
 
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ def test_a_recording_of_known_parameters_is_calibrated_back_to_them(paper_beat, 
     assert fit.converged and not fit.at_bound.any() and set(fit.names) == set(truth)
     scales = ("passive_scale", "atrial_pressure_scale")
     for name, value, se, identifiable in zip(
-        fit.names, fit.value, fit.standard_error, fit.identifiable
+        fit.names, fit.value, fit.standard_error, fit.identifiable, strict=True
     ):
         assert abs(value - truth[name]) < 3.0 * se, (name, value, truth[name], se)
         assert identifiable == (name not in scales), (name, fit.reasons)
@@ -109,7 +109,10 @@ def test_a_subject_without_its_offset_needs_it_free(paper_beat, tmp_path):
     )
     with pytest.raises(
         InputError,
-        match=r"cavity0d.calibration.free: the subject file of .*loop.csv gives no parallel_conductance_m3, so the calibration must free it",
+        match=(
+            r"cavity0d.calibration.free: the subject file of .*loop.csv gives no "
+            r"parallel_conductance_m3, so the calibration must free it"
+        ),
     ):
         calibrate_pv_loop(
             recording, section, law, PVCalibrationSettings.from_config(section), "config"
@@ -255,10 +258,15 @@ def test_a_restrained_ventricle_is_calibrated_back_with_its_restraint(config, tm
         }
     )
     fit = calibrate_pv_loop(recording, start, law, PVCalibrationSettings.from_config(start))
-    truth = {"sigma0_pa": section["sigma0_pa"], "circulation.Rp_pa_s_m3": section["circulation"]["Rp_pa_s_m3"], "pericardial_restraint.stiffness_pa": 900.0,
-             "pericardial_restraint.free_volume_m3": 1.1e-4, "volume_drift_m3_per_s": CATHETER["drift_m3_per_s"]}  # fmt: skip
+    truth = {
+        "sigma0_pa": section["sigma0_pa"],
+        "circulation.Rp_pa_s_m3": section["circulation"]["Rp_pa_s_m3"],
+        "pericardial_restraint.stiffness_pa": 900.0,
+        "pericardial_restraint.free_volume_m3": 1.1e-4,
+        "volume_drift_m3_per_s": CATHETER["drift_m3_per_s"],
+    }
     assert fit.fit.converged and fit.reduced_chi_square(recording) == pytest.approx(1.0, abs=0.1)
-    for name, value, se in zip(fit.fit.names, fit.fit.value, fit.fit.standard_error):
+    for name, value, se in zip(fit.fit.names, fit.fit.value, fit.fit.standard_error, strict=True):
         assert abs(value - truth[name]) < 3.0 * se, (name, value, truth[name], se)
     start["calibration"]["free"] = ["sigma0_pa", "circulation.Rp_pa_s_m3", "volume_drift_m3_per_s"]
     start["pericardial_restraint"]["stiffness_pa"] = 0.0

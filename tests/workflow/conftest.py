@@ -1,4 +1,5 @@
-"""Helpers of the workflow tests: a copy of the workflow to run in, and Snakemake's own output parsed."""
+"""Helpers of the workflow tests: a copy of the workflow to run in, and Snakemake's own output
+parsed."""
 
 from __future__ import annotations
 
@@ -63,7 +64,8 @@ def package_env(workdir: Path) -> dict[str, str]:
 
 
 def planned_jobs(dry_run_output: str) -> list[dict]:
-    """The jobs of a Snakemake dry run (its printed job blocks): rule, inputs, outputs and wildcards."""
+    """The jobs of a Snakemake dry run (its printed job blocks): rule, inputs, outputs and
+    wildcards."""
     jobs = []
     for block in re.split(r"\n(?=(?:local)?rule \w+:\n)", dry_run_output):
         head = re.match(r"(?:local)?rule (\w+):\n", block)
@@ -90,7 +92,8 @@ def workflow_copy(tmp_path) -> Path:
 
 @pytest.fixture(scope="session")
 def run_snakemake():
-    """:func:`snakemake` (fixtures: the test files cannot import this conftest under importlib mode)."""
+    """:func:`snakemake` (fixtures: the test files cannot import this conftest under importlib
+    mode)."""
     return snakemake
 
 

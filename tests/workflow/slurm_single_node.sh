@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A real single-node Slurm cluster on this machine, for the workflow's cluster test.
+# A real single-node Slurm cluster on the local host, for the workflow's cluster test.
 #
 #   slurm_single_node.sh start STATE_DIR   install (if missing), configure and start munged,
 #                                          slurmctld and slurmd; wait until the node is idle
@@ -82,7 +82,7 @@ start_munge() {
 write_conf() {
     local host node
     host=$(hostname -s)
-    # The node as slurmd sees this machine (CPUs, sockets, cores, threads, memory), so the
+    # The node as slurmd sees the local host (CPUs, sockets, cores, threads, memory), so the
     # configured node never exceeds the real one (which would drain it).
     node=$(slurmd -C | head -n 1)
     case $node in NodeName=*) ;; *) die "unexpected 'slurmd -C' output: $node" ;; esac

@@ -1,4 +1,5 @@
-"""The whole workflow's plan: every target of every stage for every case in config, cases as config."""
+"""The whole workflow's plan: every target of every stage for every case in config, cases as
+config."""
 
 from __future__ import annotations
 
@@ -126,8 +127,9 @@ def test_dry_run_lists_every_target_of_every_stage(workflow_copy, run_snakemake,
 def test_the_sweep_figure_is_built_on_request_one_run_a_case_and_point(
     workflow_copy, run_snakemake, jobs_of
 ):
-    """The Paramspace sweep is not on the default targets (the discrepancy fits the FE model itself);
-    asked for, its figure plans one FE run per case and row of config/sweeps/phantom.tsv."""
+    """The Paramspace sweep is not on the default targets (the discrepancy fits the FE model
+    itself); asked for, its figure plans one FE run per case and row of
+    config/sweeps/phantom.tsv."""
     config = yaml.safe_load((workflow_copy / "config" / "config.yaml").read_text())
     run = run_snakemake(
         workflow_copy,
@@ -224,7 +226,8 @@ def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(
 ):
     """config/presets/paper.yaml over the main config: the phantom chain is planned into
     results/paper/ (the default results are kept), with the memory and run time the paper-size
-    cycle needs (measured 6.1-6.5 GB and 51-60 min on one thread) and the main config's elsewhere."""
+    cycle needs (measured 6.1-6.5 GB and 51-60 min on one thread) and the main config's
+    elsewhere."""
     targets = [f"results/paper/compare/markers_case_{case}.json" for case in ("A", "B")] + [
         "results/paper/fe/cavity_volumes.png"
     ]

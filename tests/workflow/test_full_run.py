@@ -31,8 +31,8 @@ CHEAP = "tests/workflow/cheap_config.yaml"
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory, run_snakemake, copy_workflow_to):
-    """The workflow run once, fully, in a copy. CARDIOCAL_WORKFLOW_REFERENCE may name the copy a
-    previous session of this module built (it holds its own package snapshot) to reuse it."""
+    """The workflow run once, fully, in a copy. CARDIOCAL_WORKFLOW_REFERENCE may name a copy an
+    earlier run of this module built (it holds its own package snapshot) to reuse it."""
     if os.environ.get("CARDIOCAL_WORKFLOW_REFERENCE"):
         return Path(os.environ["CARDIOCAL_WORKFLOW_REFERENCE"])
     workdir = copy_workflow_to(tmp_path_factory.mktemp("reference") / "repo")
@@ -136,20 +136,22 @@ def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(
     reference, tmp_path, run_snakemake, copy_workflow_to, env_of
 ):
     """A second full build in another copy (the same package snapshot), killed with SIGKILL in the
-    middle of case A's FE job and restarted with ``--rerun-incomplete``, ends with every HDF5 dataset
-    and attribute, and every JSON summary, identical to the uninterrupted reference build: each job
-    is deterministic, and the killed job leaves nothing a restart would take for a result."""
+    middle of case A's FE job and restarted with ``--rerun-incomplete``, ends with every HDF5
+    dataset and attribute, and every JSON summary, identical to the uninterrupted reference build:
+    each job is deterministic, and the killed job leaves nothing a restart would take for a
+    result."""
     workdir = copy_workflow_to(tmp_path / "repo", reference)
     target = "results/fe/case_A.h5"
     # When to kill: a quarter of the reference job's CPU time after the job starts. The job runs
-    # on at most 2 threads, so it needs at least half its CPU time of wall time: it is still running.
+    # on at most 2 threads, so it needs at least half its CPU time of wall time: it is still
+    # running.
     header, values = (
         line.split("\t")
         for line in (reference / "results/benchmarks/simulate_phantom/case_A.tsv")
         .read_text()
         .splitlines()[:2]
     )
-    fe_cpu_seconds = float(dict(zip(header, values))["cpu_time"])
+    fe_cpu_seconds = float(dict(zip(header, values, strict=True))["cpu_time"])
     log = workdir / "results/logs/simulate_phantom/case_A.log"
     process = subprocess.Popen(
         [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", CHEAP],
@@ -167,7 +169,8 @@ def test_a_rebuild_killed_in_the_fe_rule_and_restarted_gives_identical_numbers(
     assert process.poll() is None and not (workdir / target).exists(), (
         "the FE job finished before the kill"
     )
-    os.killpg(process.pid, signal.SIGKILL)  # Snakemake and the jobs' scripts: the whole session
+    # Snakemake and the jobs' scripts: the whole process group
+    os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     assert not (
         workdir / target

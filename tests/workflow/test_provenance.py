@@ -11,7 +11,10 @@ TOY = {
     "__init__.py": "from toypkg.errors import Oops\n",
     "errors.py": "class Oops(Exception):\n    pass\n",
     "a/__init__.py": "",
-    "a/core.py": "import numpy\n\n\ndef f():\n    from toypkg.b.util import g  # imported lazily, still followed\n    return g()\n",
+    "a/core.py": (
+        "import numpy\n\n\ndef f():\n    from toypkg.b.util import g  # imported lazily, still "
+        "followed\n    return g()\n"
+    ),
     "b/__init__.py": "from toypkg import c\n",
     "b/util.py": "def g():\n    return 1\n",
     "c.py": "X = 1\n",
@@ -92,7 +95,8 @@ def test_whole_package_hash_covers_every_module():
 
 
 def test_every_rule_hashes_the_script_it_runs(repo_root):
-    """Each rule with a script passes library=library("<that script>") (checked in the rules' text)."""
+    """Each rule with a script passes library=library("<that script>") (checked in the rules'
+    text)."""
     rules = 0
     for path in sorted((repo_root / "workflow" / "rules").glob("*.smk")):
         for block in re.split(r"\n(?=rule \w+:)", path.read_text()):

@@ -1,4 +1,5 @@
-"""The report's front page (cardiocal.findings) and the sweep's summary figure (cardiocal.plots.sweep_phantom)."""
+"""The report's front page (cardiocal.findings) and the sweep's summary figure
+(cardiocal.plots.sweep_phantom)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ from cardiocal.plots.sweep_phantom import fitted_values, peak_extension_mm
 
 
 def analysis(verdict: str, sentence: str) -> dict:
-    """A discrepancy JSON of each verdict: the partial one with base compliance, the unexplained one without."""
+    """A discrepancy JSON of each verdict: the partial one with base compliance, the unexplained one
+    without."""
     extended = verdict in ("named", "partial")
     ranking = [
         {
@@ -32,7 +34,9 @@ def analysis(verdict: str, sentence: str) -> dict:
         "heldout_gain_percent": 41.2,
         "terms": [
             {
-                "description": "marker 4 v: a correction times the model track of the other in-plane component",
+                "description": (
+                    "marker 4 v: a correction times the model track of the other in-plane component"
+                ),
                 "coefficient": 0.0321,
                 "units": "1",
                 "ci95": [0.028, 0.036],
@@ -77,7 +81,10 @@ def test_front_page_states_the_findings_with_their_numbers():
             MARKERS,
             analysis(
                 "partial",
-                "the baseline misfit is 90.1 times the noise variance; pericardial restraint explains 53 %.",
+                (
+                    "the baseline misfit is 90.1 times the noise variance; pericardial restraint "
+                    "explains 53 %."
+                ),
             ),
         )
     )
@@ -88,28 +95,28 @@ def test_front_page_states_the_findings_with_their_numbers():
         in page
     )
     assert (
-        "1.94 noise SDs before and 1.35 after modelling base compliance (test against the noise: p = 0.0003)"
-        in page
-    )
+        "1.94 noise SDs before and 1.35 after modelling base compliance (test against the noise: p "
+        "= 0.0003)"
+    ) in page
     assert "reduced chi-square of the fit drops from 3.77 to 1.82" in page
     assert (
-        "base compliance: likelihood-ratio test p &lt; 1e-15, held-out gain 30.5 %, explains 72 % of the excess misfit"
-        in page
-    )
+        "base compliance: likelihood-ratio test p &lt; 1e-15, held-out gain 30.5 %, explains 72 % "
+        "of the excess misfit"
+    ) in page
     assert "marker time offset: not fitted (score test p = 0.012)" in page
     assert (
-        "other in-plane component: coefficient 0.0321 1 (95 % CI 0.028 to 0.036), selected in 97 % of resamples"
-        in page
-    )
+        "other in-plane component: coefficient 0.0321 1 (95 % CI 0.028 to 0.036), selected in 97 % "
+        "of resamples"
+    ) in page
     # the second analysis named no cause: it says so, never "no discrepancy"
     assert (
         "Verdict: unexplained: the misfit is beyond the noise and no candidate explains it." in page
     )
     assert "At the 3 mN preload the model relaxes 21 ms early." in page
     assert (
-        "Held out, the baseline misses the data by 1.94 noise SDs (test against 1.1 noise SDs: p = 0.0003"
-        in page
-    )
+        "Held out, the baseline misses the data by 1.94 noise SDs (test against 1.1 noise SDs: p = "
+        "0.0003"
+    ) in page
     assert "no discrepancy" not in page.split("Papillary")[1].split("Ventricle")[0]
     # the third family, after the other two
     ventricle = page.split("Ventricle: calibrated 0D model against the pressure-volume recording")[

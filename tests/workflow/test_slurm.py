@@ -71,7 +71,8 @@ def slurm_env():
     try:
         if started.returncode != 0:
             pytest.fail(
-                f"single-node Slurm did not start (exit {started.returncode}):\n{started.stderr[-4000:]}"
+                "single-node Slurm did not start (exit "
+                f"{started.returncode}):\n{started.stderr[-4000:]}"
             )
         yield {**os.environ, "SLURM_CONF": str(state / "slurm.conf")}
     finally:

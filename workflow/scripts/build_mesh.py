@@ -1,4 +1,5 @@
-"""Rule build_mesh: grey-level function (or a user's mesh) -> tagged tetra10 mesh, VTU, quality table."""
+"""Rule build_mesh: grey-level function (or a user's mesh) -> tagged tetra10 mesh, VTU, quality
+table."""
 
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh.stage import run_build_mesh

@@ -1,4 +1,5 @@
-"""Rule calibrate_cavity0d: the 0D ventricle calibrated on the measured pressure-volume loop (Caruel 2013, section 2.1)."""
+"""Rule calibrate_cavity0d: the 0D ventricle calibrated on the measured pressure-volume loop (Caruel
+2013, section 2.1)."""
 
 from cardiocal.calibrate.cavity import PVCalibrationSettings, calibrate_pv_loop
 from cardiocal.calibrate.fiber_store import read_calibrated_law

@@ -1,4 +1,5 @@
-"""Rule calibrate_fiber: papillary twitches -> calibrated 1D fibre law with uncertainty (Caruel 2013, Fig 3)."""
+"""Rule calibrate_fiber: papillary twitches -> calibrated 1D fibre law with uncertainty (Caruel
+2013, Fig 3)."""
 
 from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
 from cardiocal.calibrate.fiber_store import FiberCalibrationRecord

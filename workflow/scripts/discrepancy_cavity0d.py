@@ -1,4 +1,5 @@
-"""Rule discrepancy_cavity0d: what the calibrated 0D ventricle gets wrong about the PV recording, the cause, the extension and its gain (issue 21)."""
+"""Rule discrepancy_cavity0d: what the calibrated 0D ventricle gets wrong about the PV recording,
+the cause, the extension and its gain."""
 
 from cardiocal.calibrate.cavity import initial_values
 from cardiocal.calibrate.fiber_store import read_calibrated_law

@@ -1,4 +1,5 @@
-"""Rule discrepancy_fiber: what the calibrated 1D fibre gets wrong, the cause, the extension and its gain (issue 9)."""
+"""Rule discrepancy_fiber: what the calibrated 1D fibre gets wrong about the twitches, the cause,
+the extension and its gain."""
 
 from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.calibrate.papillary_data import read_papillary

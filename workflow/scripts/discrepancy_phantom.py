@@ -32,7 +32,7 @@ cases = list(snakemake.params.cases)
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 witness = StrainWitness.from_config(snakemake.params.strain_witness, snakemake.params.configfiles)
-strain_files = dict(zip(snakemake.params.strain_cases, snakemake.input.strain))
+strain_files = dict(zip(snakemake.params.strain_cases, snakemake.input.strain, strict=True))
 models, measured, measured_strain = {}, {}, {}
 for index, case in enumerate(cases):
     screened = read_screened_markers(snakemake.input.markers[index])

@@ -8,7 +8,8 @@ from cardiocal.plots.phantom import plot_shape, plot_stress, plot_transmural, pl
 snakemake = globals()["snakemake"]
 log_to(snakemake.log[0])
 cases = {
-    case: PhantomCase.read(path) for case, path in zip(snakemake.params.cases, snakemake.input.fe)
+    case: PhantomCase.read(path)
+    for case, path in zip(snakemake.params.cases, snakemake.input.fe, strict=True)
 }
 mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 plot_volumes(snakemake.output.volumes, cases)

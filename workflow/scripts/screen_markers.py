@@ -1,4 +1,5 @@
-"""Rule screen_markers: markers 1-4 of one case screened by their robust splines, with rest positions."""
+"""Rule screen_markers: markers 1-4 of one case screened by their robust splines, with rest
+positions."""
 
 from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to

@@ -1,4 +1,5 @@
-"""Rule simulate_cavity0d: the periodic PV loop of the 0D ventricle for one parameter set (Caruel 2013, Fig 4)."""
+"""Rule simulate_cavity0d: the periodic PV loop of the 0D ventricle for one parameter set (Caruel
+2013, Fig 4)."""
 
 from cardiocal.calibrate.fiber_store import read_calibrated_law
 from cardiocal.io import Meta

@@ -5,7 +5,7 @@ from cardiocal.io.scriptlog import log_to
 
 snakemake = globals()["snakemake"]
 log = log_to(snakemake.log[0])
-markers = dict(zip(snakemake.params.cases, snakemake.input.markers))
+markers = dict(zip(snakemake.params.cases, snakemake.input.markers, strict=True))
 text = write_findings(
     snakemake.input.phantom,
     snakemake.input.fiber,
