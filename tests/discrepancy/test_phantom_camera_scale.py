@@ -116,3 +116,35 @@ def test_a_sweep_file_without_the_gradient_names_the_missing_dataset(tmp_path):
         InputError, match="marker_displacement_gradient: missing from the sweep file"
     ):
         read_sweep([path])
+
+
+def test_every_phantom_candidate_is_the_baseline_at_zero():
+    """The candidates are nested: at value 0 an observation candidate records the model's track
+    unchanged and an FE candidate gives the baseline's material and fixed base; the FE set is
+    the candidates that change the model, by their class."""
+    from cardiocal.discrepancy.phantom import (
+        CANDIDATES,
+        FE_CANDIDATES,
+        FECandidate,
+        ObservationCandidate,
+        physics,
+    )
+
+    track, time_s, shift = np.sin(np.linspace(0, 3, 40)), np.linspace(0, 1, 40), np.ones(40)
+    for name, candidate in CANDIDATES.items():
+        if isinstance(candidate, ObservationCandidate):
+            recorded, frames = candidate.observe(0.0, track, time_s, shift)
+            np.testing.assert_array_equal(recorded, track)
+            np.testing.assert_array_equal(frames, time_s)
+            moved, _ = candidate.observe(0.01, track, time_s, shift)
+            assert not np.array_equal(moved, track) or name == "marker_time_offset"
+        else:
+            assert isinstance(candidate, FECandidate)
+            material, base = candidate.physics(0.0, 36.75)
+            reference, fixed = physics(None, 0.0, 36.75)
+            invariants = np.array([3.0, 3.2, 4.5])
+            assert base == fixed
+            np.testing.assert_allclose(
+                material.energy(invariants, invariants), reference.energy(invariants, invariants)
+            )
+    assert set(FE_CANDIDATES) == {"base_compliance", "material_stiffening"}

@@ -48,6 +48,7 @@ from cardiocal.discrepancy.selection import Analysis, ProblemDefaults, Settings,
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
+from cardiocal.fe.materials import Material
 from cardiocal.imaging.bsdir import COMPONENTS as STRAIN_COMPONENTS
 from cardiocal.motion import ApexMotionTable
 from cardiocal.phantom.compare import COMPONENT_INDEX
@@ -55,24 +56,82 @@ from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames, offset_free_residual
 from cardiocal.phantom.simulate import simulate_cycle
 
+
+@dataclass(frozen=True)
+class FECandidate(Candidate):
+    """A candidate that changes the FE model itself; its runs come from sweeps and sensitivities
+    (:mod:`cardiocal.discrepancy.phantom_fe`)."""
+
+    def physics(self, value: float, shear_modulus_kpa: float) -> tuple[Material, BaseSupport]:
+        """(material, base support) of the model with the candidate at ``value``."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class ObservationCandidate(Candidate):
+    """A candidate that changes what the marker camera records of the baseline's motion."""
+
+    def observe(
+        self, value: float, track_mm: np.ndarray, time_s: np.ndarray, scale_shift_mm: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The recorded (track, frame times) of a model track (on the model's times) at the
+        frames ``time_s``; ``scale_shift_mm``: the marker's offset from the camera's
+        scale centre along the component, at the model's times."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class BaseCompliance(FECandidate):
+    """The base rests on an elastic support k = mu / compliance (compliance 0: fixed)."""
+
+    def physics(self, value: float, shear_modulus_kpa: float) -> tuple[Material, BaseSupport]:
+        support = BaseSupport(shear_modulus_kpa / value) if value > 0 else BaseSupport()
+        return NeoHookean(shear_modulus_kpa), support
+
+
+@dataclass(frozen=True)
+class MaterialStiffening(FECandidate):
+    """Yeoh W = C1 (I1 - 3) + C2 (I1 - 3)^2 with C1 = mu / 2 and C2 = stiffening C1."""
+
+    def physics(self, value: float, shear_modulus_kpa: float) -> tuple[Material, BaseSupport]:
+        return Yeoh(0.5 * shear_modulus_kpa, 0.5 * value * shear_modulus_kpa, 0.0), BaseSupport()
+
+
+@dataclass(frozen=True)
+class MarkerTimeOffset(ObservationCandidate):
+    """The camera's stamp is the true time plus a delay: the frame stamped t shows t - delay."""
+
+    def observe(self, value, track_mm, time_s, scale_shift_mm):
+        return track_mm, time_s - value
+
+
+@dataclass(frozen=True)
+class CameraScale(ObservationCandidate):
+    """A relative error e of the mm-per-pixel scale: the recorded displacement is (1 + e) times
+    the true one, plus e times the marker's offset from the scale centre."""
+
+    def observe(self, value, track_mm, time_s, scale_shift_mm):
+        return (1.0 + value) * track_mm + value * scale_shift_mm, time_s
+
+
 CANDIDATES = registry(
-    Candidate(
+    BaseCompliance(
         "base_compliance",
         "the base plane is not fixed but rests on an "
         "elastic support of stiffness k = mu / compliance",
         (Parameter("compliance_mm", "mm", 0.0, 30.0, 0.0, 2.0),),
     ),
-    Candidate(
+    MaterialStiffening(
         "material_stiffening",
         "the hydrogel stiffens with strain beyond neo-Hookean (Yeoh C2 / C1)",
         (Parameter("stiffening", "1", 0.0, 2.0, 0.0, 0.2),),
     ),
-    Candidate(
+    MarkerTimeOffset(
         "marker_time_offset",
         "the marker camera's time stamps are late against the drive (stamp = true time + delay)",
         (Parameter("delay_s", "s", -0.05, 0.05, 0.0, 0.005),),
     ),
-    Candidate(
+    CameraScale(
         "camera_scale",
         "the marker camera's mm-per-pixel scale at the markers' depth is off",
         (Parameter("scale_error", "1", -0.1, 0.1, 0.0, 0.01),),
@@ -80,7 +139,7 @@ CANDIDATES = registry(
 )
 
 #: candidates that need FE solves (a surrogate over a sweep); the others transform the baseline
-FE_CANDIDATES = ("base_compliance", "material_stiffening")
+FE_CANDIDATES = tuple(name for name, c in CANDIDATES.items() if isinstance(c, FECandidate))
 
 
 def phantom_candidates(
@@ -402,23 +461,25 @@ class PhantomProblem(ProblemDefaults):
         return series.split("/", 1)[1].rsplit("_", 1)[0]
 
     def residuals(self, base, candidate, extension, conditions):
-        name = candidate.name if candidate else None
         value = float(extension[0]) if candidate else 0.0
+        in_model = candidate.name if isinstance(candidate, FECandidate) else None
         series = {}
         for case in conditions:
             traj = self.trajectories[case]
-            displacement = traj.at(name if name in FE_CANDIDATES else None, value)
+            displacement = traj.at(in_model, value)
             for m in self.measured[case]:
                 track = displacement[
                     :, traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]
                 ]
-                if name == "camera_scale":
-                    track = (1.0 + value) * track + value * self.scale_shift_mm[case][m.name]
-                frame_time = m.time_s - value if name == "marker_time_offset" else m.time_s
+                frame_time = m.time_s
+                if isinstance(candidate, ObservationCandidate):
+                    track, frame_time = candidate.observe(
+                        value, track, m.time_s, self.scale_shift_mm[case][m.name]
+                    )
                 model = model_at_frames(traj.time_s, track, frame_time)
                 series[f"{case}/{m.name}"] = offset_free_residual(model, m.position_mm)
             if case in self.measured_strain:
-                strain = traj.strain_at(name if name in FE_CANDIDATES else None, value)
+                strain = traj.strain_at(in_model, value)
                 for s in self.measured_strain[case]:
                     track = strain[
                         :, traj.sector_names.index(s.sector), STRAIN_COMPONENTS.index(s.component)
@@ -553,12 +614,14 @@ def discovery_library(problem: PhantomProblem, series: Mapping[str, np.ndarray])
 
 
 def physics(candidate: str | None, value: float, shear_modulus_kpa: float):
-    """(material, base support) of the baseline or of an FE candidate at ``value``."""
-    if candidate == "material_stiffening":
-        return Yeoh(0.5 * shear_modulus_kpa, 0.5 * value * shear_modulus_kpa, 0.0), BaseSupport()
-    if candidate == "base_compliance" and value > 0:
-        return NeoHookean(shear_modulus_kpa), BaseSupport(shear_modulus_kpa / value)
-    return NeoHookean(shear_modulus_kpa), BaseSupport()
+    """(material, base support) of the baseline (``candidate`` None: neo-Hookean, base fixed) or
+    of the FE candidate of that name at ``value`` (:meth:`FECandidate.physics`)."""
+    if candidate is None:
+        return NeoHookean(shear_modulus_kpa), BaseSupport()
+    extension = CANDIDATES[candidate]
+    if not isinstance(extension, FECandidate):
+        raise ValueError(f"{candidate!r} is not an FE candidate (those are {FE_CANDIDATES})")
+    return extension.physics(value, shear_modulus_kpa)
 
 
 def simulate_variant(
