@@ -24,7 +24,7 @@ from cardiocal.fe import (
     evaluate,
 )
 from cardiocal.fe.kinematics import EYE
-from cardiocal.fe.post import cavity_volumes, folded_elements, locate
+from cardiocal.fe.post import cavity_volumes, find_elements, folded_elements
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
 from cardiocal.phantom.fe_store import PhantomCase, ReportState, StoredStates, TransmuralPath
@@ -170,11 +170,9 @@ def transmural_points(
     outer = ray_surface_hit(mesh, epi, inner + 0.1 * direction, direction)
     for inset in inset_mm * np.arange(1, 11):
         ends = np.stack([inner + inset * direction, outer - inset * direction], axis=1)
-        try:
-            locate(solution, ends)
+        cells, _ = find_elements(solution, ends)
+        if np.all(cells >= 0):
             break
-        except InputError:
-            continue
     s = np.linspace(0.0, 1.0, n)
     return ends[:, :1] + s * (ends[:, 1:] - ends[:, :1])
 
