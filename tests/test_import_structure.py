@@ -127,3 +127,20 @@ def test_the_solver_package_sits_below_its_verification_the_meshes_and_the_plots
         if target.startswith(("cardiocal.verification", "cardiocal.mesh", "cardiocal.plots"))
     }
     assert upward == set()
+
+
+def test_scripts_take_their_files_by_name():
+    """Every script reads its rule's inputs and outputs by name (``snakemake.input.mesh``), never
+    by position, so reordering a rule's files cannot hand a script the wrong one (the one log
+    file is ``snakemake.log[0]``)."""
+    import re
+
+    scripts = sorted(SCRIPTS.glob("*.py"))
+    assert scripts
+    offenders = {
+        script.name: line.strip()
+        for script in scripts
+        for line in script.read_text().splitlines()
+        if re.search(r"snakemake\.(input|output)\[", line)
+    }
+    assert not offenders, offenders

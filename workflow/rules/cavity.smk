@@ -31,7 +31,7 @@ rule plot_cavity0d:
         h5=RESULTS / "cavity0d" / "{set}.h5",
         json=RESULTS / "cavity0d" / "{set}.json",
     output:
-        report(
+        figure=report(
             RESULTS / "cavity0d" / "{set}.png",
             caption="../report/cavity0d.rst",
             category="5. Cavity 0D",

@@ -14,7 +14,7 @@ rule sweep_phantom:
         motion=RESULTS / "motion" / "case_{case}.h5",
         markers=RESULTS / "markers" / "case_{case}.h5",
     output:
-        RESULTS
+        sweep=RESULTS
         / "discrepancy"
         / "sweep"
         / "case_{case}"

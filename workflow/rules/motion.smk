@@ -6,7 +6,7 @@ rule fit_apex_motion:
         tracks=case_file("markers"),
         cameras=raw(config["motion"]["cameras"]),
     output:
-        RESULTS / "motion" / "case_{case}.h5",
+        motion=RESULTS / "motion" / "case_{case}.h5",
     log:
         RESULTS / "logs" / "fit_apex_motion" / "case_{case}.log",
     benchmark:
@@ -56,7 +56,7 @@ rule screen_markers:
         tracks=case_file("markers"),
         cameras=raw(config["motion"]["cameras"]),
     output:
-        RESULTS / "markers" / "case_{case}.h5",
+        markers=RESULTS / "markers" / "case_{case}.h5",
     log:
         RESULTS / "logs" / "screen_markers" / "case_{case}.log",
     benchmark:

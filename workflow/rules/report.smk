@@ -9,7 +9,7 @@ rule summarize_findings:
         cavity0d=RESULTS / "discrepancy" / "cavity0d.json",
         markers=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
     output:
-        RESULTS / "report" / "findings.rst",
+        findings=RESULTS / "report" / "findings.rst",
     log:
         RESULTS / "logs" / "summarize_findings.log",
     benchmark:

@@ -11,7 +11,7 @@ rule plot_sweep_phantom:
         ),
         analysis=RESULTS / "discrepancy" / "phantom.json",
     output:
-        report(
+        figure=report(
             RESULTS / "discrepancy" / "sweep_phantom.png",
             caption="../report/sweep_phantom.rst",
             category="6. Discrepancy",

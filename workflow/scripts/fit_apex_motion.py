@@ -12,7 +12,7 @@ params = {
 motion = run_fit_apex_motion(
     snakemake.input.tracks,
     snakemake.input.cameras,
-    snakemake.output[0],
+    snakemake.output.motion,
     snakemake.wildcards.case,
     params,
 )

@@ -7,7 +7,7 @@ from cardiocal.reduced.cavity_store import CavityRecord
 snakemake = globals()["snakemake"]
 log_to(snakemake.log[0])
 plot_cavity(
-    snakemake.output[0],
+    snakemake.output.figure,
     CavityRecord.read(snakemake.input.h5, snakemake.input.json),
     snakemake.wildcards.set,
 )

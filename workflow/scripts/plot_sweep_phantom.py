@@ -10,6 +10,6 @@ cases, points = snakemake.params.cases, snakemake.params.points
 sweep = list(snakemake.input.sweep)
 by_case = {case: sweep[i * len(points) : (i + 1) * len(points)] for i, case in enumerate(cases)}
 numbers = plot_phantom_sweep(
-    snakemake.output[0], by_case, read_discrepancy(snakemake.input.analysis)
+    snakemake.output.figure, by_case, read_discrepancy(snakemake.input.analysis)
 )
 log.info("sweep summary: %s", numbers)

@@ -20,7 +20,7 @@ screened = screen_raw_markers(
     RobustSplineSettings.from_config(snakemake.params.spline),
 )
 write_screened_markers(
-    snakemake.output[0],
+    snakemake.output.markers,
     screened,
     snakemake.wildcards.case,
     Meta(params=params, inputs=(snakemake.input.tracks, snakemake.input.cameras)),

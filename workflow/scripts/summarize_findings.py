@@ -10,7 +10,7 @@ text = write_findings(
     snakemake.input.phantom,
     snakemake.input.fiber,
     markers,
-    snakemake.output[0],
+    snakemake.output.findings,
     snakemake.input.cavity0d,
 )
 log.info("front page: %d lines", text.count("\n"))

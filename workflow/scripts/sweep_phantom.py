@@ -26,7 +26,7 @@ run_sweep_point(
     str(point["candidate"]),
     float(point["value"]),
     snakemake.params.time_step_s,
-    snakemake.output[0],
+    snakemake.output.sweep,
     Meta(params=params, inputs=tuple(snakemake.input)),
 )
 log.info("swept %s = %s for case %s", point["candidate"], point["value"], snakemake.wildcards.case)
