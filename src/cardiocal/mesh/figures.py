@@ -13,7 +13,6 @@ import SimpleITK as sitk  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from cardiocal.imaging.segment import read_stack  # noqa: E402
 from cardiocal.io import atomic_path  # noqa: E402
 from cardiocal.mesh.store import PhantomMesh  # noqa: E402
 from cardiocal.mesh.tags import TAGS  # noqa: E402
@@ -49,21 +48,19 @@ def plane_cut(points: np.ndarray, facets: np.ndarray, z: float) -> np.ndarray:
 
 
 def plot_segmentation_slices(
-    stack: str | Path,
-    mesh_path: str | Path,
+    image: sitk.Image,
+    mesh: PhantomMesh,
     out: str | Path,
-    mask_path: str | Path | None = None,
+    mask: np.ndarray | None = None,
     slices: int = 8,
 ) -> None:
-    """Grid of short-axis slices with the segmentation's contour (yellow, if given) and the mesh
-    boundary cut by each slice plane."""
+    """Grid of short-axis slices of the MRI ``image`` with the segmentation's contour (``mask``,
+    an array of the image's shape: yellow, if given) and the mesh boundary cut by each slice
+    plane."""
     from skimage import measure
 
-    image = read_stack(stack)
     array = sitk.GetArrayFromImage(image)
-    mask = None if mask_path is None else sitk.GetArrayFromImage(sitk.ReadImage(str(mask_path)))
     spacing, origin = np.asarray(image.GetSpacing()), np.asarray(image.GetOrigin())
-    mesh = PhantomMesh.read_h5(mesh_path)
     zs = origin[2] + spacing[2] * np.arange(array.shape[0])
     inside = np.flatnonzero((zs < mesh.base_z_mm) & (zs > mesh.apex_z_mm))
     picks = inside[np.linspace(0, inside.size - 1, slices).round().astype(int)]
@@ -102,10 +99,9 @@ def plot_segmentation_slices(
     _save(fig, out)
 
 
-def plot_mesh_tags(mesh_path: str | Path, out: str | Path) -> None:
+def plot_mesh_tags(mesh: PhantomMesh, out: str | Path) -> None:
     """3D views of the boundary facets coloured by tag: from above, from below, the
     endocardia alone."""
-    mesh = PhantomMesh.read_h5(mesh_path)
     fig = plt.figure(figsize=(18, 6))
     views = (
         ("from above: base, epicardium", TAGS, 25, -60),

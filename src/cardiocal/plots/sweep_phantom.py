@@ -9,13 +9,13 @@ the line, and the value the fit estimated (``results/discrepancy/phantom.json``)
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cardiocal.discrepancy.phantom import CANDIDATES, FE_CANDIDATES, read_sweep
+from cardiocal.discrepancy.phantom import CANDIDATES, FE_CANDIDATES, CaseTrajectories
 from cardiocal.phantom.compare import COMPONENT_INDEX
 from cardiocal.plots.common import plt, save_figure
 
@@ -36,11 +36,14 @@ def fitted_values(analysis: Mapping[str, Any]) -> dict[str, float]:
 
 
 def plot_phantom_sweep(
-    path: str | Path, sweep_by_case: Mapping[str, Sequence[str | Path]], analysis: Mapping[str, Any]
+    path: str | Path,
+    trajectories: Mapping[str, CaseTrajectories],
+    analysis: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """Draw the figure; return its numbers ({case: {candidate: {"values",
+    """Draw the figure of every case's swept runs (:func:`cardiocal.discrepancy.phantom.read_sweep`)
+    and the discrepancy result ``analysis``; return its numbers ({case: {candidate: {"values",
     "peak_extension_mm"}}})."""
-    cases = sorted(sweep_by_case)
+    cases = sorted(trajectories)
     fitted = fitted_values(analysis)
     figure, axes = plt.subplots(
         len(cases),
@@ -51,7 +54,7 @@ def plot_phantom_sweep(
     )
     numbers: dict[str, Any] = {}
     for row, case in enumerate(cases):
-        traj = read_sweep(sweep_by_case[case])
+        traj = trajectories[case]
         numbers[case] = {}
         for column, name in enumerate(FE_CANDIDATES):
             axis = axes[row, column]
