@@ -382,11 +382,13 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
     import csv
 
     from cardiocal.calibrate.fiber_store import read_calibration_summary
+    from cardiocal.calibrate.pv_store import PVCalibrationRecord
     from cardiocal.discrepancy.report_store import read_discrepancy
     from cardiocal.imaging.strain_store import read_strain_comparison
     from cardiocal.motion.store import read_apex_motion_fit
     from cardiocal.phantom.compare_store import read_marker_comparison
     from cardiocal.phantom.fe_store import PhantomCase
+    from cardiocal.reduced.cavity_store import CavityRecord
 
     markers = {case: read_marker_comparison(path) for case, path in inputs["markers"].items()}
     with open(inputs["quality"], newline="") as handle:
@@ -413,10 +415,12 @@ def write_caption_numbers(inputs: Mapping[str, Any], outputs: Mapping[str, str |
         for case, path in inputs["strain"].items()
     }
     texts |= {
-        f"cavity0d_{name}": cavity_numbers(read_json(path))
+        f"cavity0d_{name}": cavity_numbers(CavityRecord.read_metrics(path))
         for name, path in inputs["cavity"].items()
     }
-    texts["pv_calibration"] = pv_calibration_numbers(read_json(inputs["pv_calibration"]))
+    texts["pv_calibration"] = pv_calibration_numbers(
+        PVCalibrationRecord.read_summary(inputs["pv_calibration"])
+    )
     if set(texts) != set(outputs):
         raise ValueError(
             f"caption snippets {sorted(texts)} do not match the rule's outputs {sorted(outputs)}"

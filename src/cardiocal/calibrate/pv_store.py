@@ -92,10 +92,10 @@ class PVCalibrationRecord:
                 put_dataset(handle, f"beat/{name}", self.beat[name], UNITS.get(name, "m^3"))
         write_json(json_path, self.summary, meta)
 
-    @classmethod
-    def read(cls, h5_path: str | Path, json_path: str | Path) -> PVCalibrationRecord:
-        """Read both files, checking every dataset is present, finite and of one
-        length per group."""
+    @staticmethod
+    def read_summary(json_path: str | Path) -> dict[str, Any]:
+        """The JSON alone (what the captions and the 0D discrepancy quote), checked for its keys
+        and finite parameters."""
         summary = read_json(json_path, finite=["parameters", "reduced_chi_square"])
         for key in (
             "parameters",
@@ -110,6 +110,13 @@ class PVCalibrationRecord:
         ):
             if key not in summary:
                 raise InputError(json_path, key, "missing (rerun rule calibrate_cavity0d)")
+        return summary
+
+    @classmethod
+    def read(cls, h5_path: str | Path, json_path: str | Path) -> PVCalibrationRecord:
+        """Read both files, checking every dataset is present, finite and of one
+        length per group."""
+        summary = cls.read_summary(json_path)
         path = require_file(h5_path)
         with open_hdf5(path, LAYOUT) as handle:
             groups = {

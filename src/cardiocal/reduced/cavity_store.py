@@ -94,14 +94,21 @@ class CavityRecord:
             )
         write_json(json_path, self.metrics, meta)
 
-    @classmethod
-    def read(cls, h5_path: str | Path, json_path: str | Path) -> CavityRecord:
-        """Read both files, checking every trace is present, finite and of one length; one-line
-        :class:`InputError` naming the file and the dataset or key otherwise."""
+    @staticmethod
+    def read_metrics(json_path: str | Path) -> dict[str, Any]:
+        """The JSON alone (the beat's metrics the captions quote), checked for every key of
+        :data:`METRICS` and finite values."""
         metrics = read_json(json_path, finite=list(METRICS))
         missing = [key for key in METRICS if key not in metrics]
         if missing:
             raise InputError(json_path, missing[0], "missing (rerun rule simulate_cavity0d)")
+        return metrics
+
+    @classmethod
+    def read(cls, h5_path: str | Path, json_path: str | Path) -> CavityRecord:
+        """Read both files, checking every trace is present, finite and of one length; one-line
+        :class:`InputError` naming the file and the dataset or key otherwise."""
+        metrics = cls.read_metrics(json_path)
         path = require_file(h5_path)
         with open_hdf5(path, LAYOUT) as handle:
             traces = {
