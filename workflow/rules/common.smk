@@ -4,6 +4,9 @@
 import os
 from pathlib import Path
 
+import pandas as pd
+from snakemake.utils import Paramspace
+
 import cardiocal
 from cardiocal.calibrate.cavity import check_cavity_config
 from cardiocal.calibrate.fiber import check_fiber_settings
@@ -21,6 +24,11 @@ TAGGED_CASES = [case for case in CASES if config["cases"][case].get("tagged")]
 SCRIPTS = Path(workflow.basedir) / "scripts"
 # memory (MB) and run time (min) of the rules whose needs grow with the mesh (config rule_resources)
 RULE_RESOURCES = config["rule_resources"]
+# the config sections more than one rules file reads
+FE = config["phantom_fe"]
+DP = config["discrepancy_phantom"]
+# the phantom discrepancy's FE sweep (rules sweep_phantom and plot_sweep_phantom)
+PHANTOM_SWEEP = Paramspace(pd.read_csv(DP["sweep"], sep="\t"), filename_params="*")
 # the config files this run reads, as a user's error message names them
 CONFIG_FILES = list(dict.fromkeys(map(os.path.relpath, workflow.configfiles)))
 CONFIG_SOURCE = " + ".join(CONFIG_FILES)

@@ -1,9 +1,4 @@
 # What the phantom simulation gets wrong, why, and the gain of the extension.
-from snakemake.utils import Paramspace
-import pandas as pd
-
-DP = config["discrepancy_phantom"]
-PHANTOM_SWEEP = Paramspace(pd.read_csv(DP["sweep"], sep="\t"), filename_params="*")
 # the cases whose tagged-MRI strains the discrepancy fits beside the markers (none without components)
 STRAIN_WITNESS_CASES = TAGGED_CASES if DP["strain_witness"]["components"] else []
 

@@ -1,7 +1,5 @@
 # Phantom simulation and its comparison with the measured markers (Zhu 2014, sections 4.2.3-5.3).
 
-FE = config["phantom_fe"]
-
 
 rule simulate_phantom:
     input:
