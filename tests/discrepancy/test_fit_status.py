@@ -184,3 +184,27 @@ def test_a_parameter_the_residuals_do_not_depend_on_spans_its_bounds():
     low, high = result.ci95()[1]
     assert (low, high) == (0.0, 5e4) and result.standard_errors[1] == 5e4
     assert abs(result.values[0] - 1.0) < 3 * result.standard_errors[0] < 0.1
+
+
+def test_a_capped_fit_reports_the_evaluations_of_its_cap_not_one_more():
+    """Rosenbrock's valley from (-1.2, 1) takes dozens of trust-region steps. Capped at n, the fit
+    says it stopped at its cap of n, the optimiser's count: at caps 3, 6, 9 and 14 its last trial
+    step is rejected and the engine evaluates the returned point again, which must not count.
+    Uncapped it reaches the minimum (1, 1)."""
+    from cardiocal.calibrate.lsq import fit as calibration_fit
+
+    def rosenbrock(points):
+        x, y = points[:, 0], points[:, 1]
+        return np.stack([10.0 * (y - x**2), 1.0 - x], axis=1)
+
+    for cap in (3, 5, 6, 9, 14):
+        ending = calibration_fit(
+            rosenbrock, ("x", "y"), [-1.2, 1.0], [-5, -5], [5, 5], max_iterations=cap
+        ).ending()
+        assert not ending["converged"] and ending["jacobians"] == cap, (cap, ending)
+        assert ending["in_words"].startswith(f"stopped at its cap of {cap} jacobians")
+    free = calibration_fit(
+        rosenbrock, ("x", "y"), [-1.2, 1.0], [-5, -5], [5, 5], max_iterations=200
+    )
+    assert free.converged
+    np.testing.assert_allclose(free.value, [1.0, 1.0], atol=1e-6)

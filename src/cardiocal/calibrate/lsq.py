@@ -119,8 +119,9 @@ def typical_magnitudes(x0: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Minimum:
-    """Where :func:`minimise` ended: the parameters, the residual and Jacobian there, the number of
-    batched evaluations, whether scipy met its tolerances, and the parameters on a bound."""
+    """Where :func:`minimise` ended: the parameters, the residual and Jacobian there, the
+    optimiser's evaluations (each a batched call with its Jacobian; at most the cap), whether scipy
+    met its tolerances, and the parameters on a bound."""
 
     x: np.ndarray
     residual: np.ndarray
@@ -156,13 +157,11 @@ def minimise(
     margin = np.minimum(start_margin * typical, 0.25 * (upper - lower))
     start = np.clip(np.asarray(x0, float), lower + margin, upper - margin)
     cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-    count = [0]
 
     def at(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = np.asarray(z, float).tobytes()
         if key not in cache:
             cache.clear()
-            count[0] += 1
             cache[key] = batched_jacobian(
                 residuals, np.asarray(z, float) * typical, upper, typical, relative_step
             )
@@ -185,7 +184,7 @@ def minimise(
         solution.x * typical,
         r,
         J,
-        count[0],
+        int(solution.nfev),
         bool(solution.status > 0),
         np.asarray(solution.active_mask) != 0,
     )
