@@ -101,11 +101,12 @@ def test_a_sweep_file_without_the_gradient_names_the_missing_dataset(tmp_path):
     import h5py
     import pytest
 
-    from cardiocal.discrepancy.phantom import read_sweep
+    from cardiocal.discrepancy.phantom import SWEEP_LAYOUT, read_sweep
     from cardiocal.errors import InputError
+    from cardiocal.io import Meta, atomic_hdf5
 
     path = tmp_path / "baseline.h5"
-    with h5py.File(path, "w") as handle:
+    with atomic_hdf5(path, Meta(), SWEEP_LAYOUT) as handle:
         handle.attrs["candidate"], handle.attrs["value"] = "baseline", 0.0
         handle["time_s"], handle["marker_ids"] = TIME_S, np.array(MARKERS)
         handle["marker_reference_mm"], handle["marker_displacement_mm"] = (
@@ -116,6 +117,10 @@ def test_a_sweep_file_without_the_gradient_names_the_missing_dataset(tmp_path):
         InputError, match="marker_displacement_gradient: missing from the sweep file"
     ):
         read_sweep([path])
+    with h5py.File(tmp_path / "foreign.h5", "w") as handle:  # no store wrote it
+        handle.attrs["candidate"] = "baseline"
+    with pytest.raises(InputError, match="meta.layout"):
+        read_sweep([tmp_path / "foreign.h5"])
 
 
 def test_every_phantom_candidate_is_the_baseline_at_zero():

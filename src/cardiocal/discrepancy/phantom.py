@@ -754,7 +754,7 @@ def run_sweep_point(
         settings.options,
         settings.apex_attachment_stiffness_kpa_per_mm,
     )
-    with atomic_hdf5(output_h5, meta) as handle:
+    with atomic_hdf5(output_h5, meta, SWEEP_LAYOUT) as handle:
         handle.attrs["candidate"] = candidate
         handle.attrs["value"] = value
         put_dataset(handle, "time_s", run.time_s, "s")
@@ -770,6 +770,8 @@ def run_sweep_point(
         )
 
 
+#: the store and version of a sweep file, in its /meta (checked by :func:`read_sweep`)
+SWEEP_LAYOUT = "cardiocal.phantom_sweep_run/2"
 #: the datasets of a sweep file (:func:`run_sweep_point`)
 SWEEP_DATASETS = (
     "time_s",
@@ -782,14 +784,13 @@ SWEEP_DATASETS = (
 
 def read_sweep(paths) -> CaseTrajectories:
     """The surrogate of one case from its sweep files (one must be the baseline)."""
-    import h5py
-
+    from cardiocal.io import open_hdf5
     from cardiocal.phantom.simulate import PhantomRun
 
     variants: dict[str, dict[float, np.ndarray]]
     baseline, variants = None, {}
     for path in paths:
-        with h5py.File(path, "r") as handle:
+        with open_hdf5(path, SWEEP_LAYOUT) as handle:
             missing = [key for key in SWEEP_DATASETS if key not in handle]
             if missing:
                 raise InputError(
