@@ -31,7 +31,6 @@ from cardiocal.calibrate.cavity import PARAMETERS, PVCalibration
 from cardiocal.calibrate.pv_data import PVRecording
 from cardiocal.errors import InputError
 from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_json, write_json
-from cardiocal.io.tables import require_file
 
 #: the store and version written to /meta (checked by the reader)
 LAYOUT = "cardiocal.pv_calibration/2"
@@ -117,7 +116,7 @@ class PVCalibrationRecord:
         """Read both files, checking every dataset is present, finite and of one
         length per group."""
         summary = cls.read_summary(json_path)
-        path = require_file(h5_path)
+        path = Path(h5_path)
         with open_hdf5(path, LAYOUT) as handle:
             groups = {
                 group: _group(path, handle, group, names)

@@ -10,12 +10,9 @@ the reader names the first key a damaged or foreign file gets wrong, in one line
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
-from cardiocal.errors import InputError
-from cardiocal.io import Meta, read_json, schema_error, write_json
+from cardiocal.io.json_store import JsonStore
 
 LAYOUT = "cardiocal.discrepancy/2"
 
@@ -154,21 +151,8 @@ SCHEMA: dict[str, Any] = {
 }
 
 
-def write_discrepancy(path: str | Path, result: Mapping[str, Any], meta: Meta) -> None:
-    """Write a family's result atomically, after checking it against :data:`SCHEMA` (a payload
-    that breaks it is a defect of the stage: ValueError, and nothing is written)."""
-    error = schema_error(result, SCHEMA, None)
-    if error is not None:
-        raise ValueError(f"the discrepancy result breaks its own schema: {error}")
-    write_json(path, result, meta, LAYOUT)
-
-
-def read_discrepancy(path: str | Path) -> dict[str, Any]:
-    """A family's result, checked: its layout, then :data:`SCHEMA` (one line naming the key)."""
-    result = read_json(path, layout=LAYOUT)
-    error = schema_error(result, SCHEMA, path)
-    if error is not None:
-        raise error
-    if not isinstance(result, dict):
-        raise InputError(path, None, "not a JSON object")
-    return result
+_STORE = JsonStore("discrepancy result", LAYOUT, SCHEMA)
+#: write a family's result (refused, with nothing written, if it breaks :data:`SCHEMA`)
+write_discrepancy = _STORE.write
+#: a family's result, checked: its layout, then :data:`SCHEMA` (one line naming the key)
+read_discrepancy = _STORE.read

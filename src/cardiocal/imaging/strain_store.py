@@ -25,7 +25,6 @@ The comparison of the two (``results/compare/strain_case_<X>.json``,
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,16 +34,8 @@ import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.imaging.bsdir import COMPONENTS
-from cardiocal.io import (
-    Meta,
-    atomic_hdf5,
-    open_hdf5,
-    put_dataset,
-    read_json,
-    schema_error,
-    write_json,
-)
-from cardiocal.io.tables import require_file
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset
+from cardiocal.io.json_store import JsonStore
 
 #: the store and version written to /meta (checked by the reader)
 LAYOUT = "cardiocal.sector_strains/2"
@@ -80,23 +71,13 @@ COMPARISON_SCHEMA: dict[str, Any] = {
 }
 
 
-def write_strain_comparison(path: str | Path, comparison: Mapping[str, Any], meta: Meta) -> None:
-    """Write one case's BSDIR-against-FE comparison atomically, after checking it against
-    :data:`COMPARISON_SCHEMA` (a payload that breaks it is a defect: ValueError)."""
-    error = schema_error(comparison, COMPARISON_SCHEMA, None)
-    if error is not None:
-        raise ValueError(f"the strain comparison breaks its own schema: {error}")
-    write_json(path, comparison, meta, COMPARISON_LAYOUT)
-
-
-def read_strain_comparison(path: str | Path) -> dict[str, Any]:
-    """One case's comparison, checked (layout, schema, finite numbers), or one line
-    naming the key."""
-    document = read_json(path, finite=["rmse", "peak_strain"], layout=COMPARISON_LAYOUT)
-    error = schema_error(document, COMPARISON_SCHEMA, path)
-    if error is not None:
-        raise error
-    return document
+_COMPARISON = JsonStore(
+    "strain comparison", COMPARISON_LAYOUT, COMPARISON_SCHEMA, finite=("rmse", "peak_strain")
+)
+#: write one case's BSDIR-against-FE comparison (refused if it breaks :data:`COMPARISON_SCHEMA`)
+write_strain_comparison = _COMPARISON.write
+#: one case's comparison, checked (layout, finite numbers, schema)
+read_strain_comparison = _COMPARISON.read
 
 
 @dataclass(frozen=True)
@@ -139,7 +120,7 @@ class SectorStrains:
     def read(cls, path: str | Path) -> SectorStrains:
         """Read and check every dataset (present, finite, one value a frame; increasing frame
         times); without the registration's displacement field."""
-        path = require_file(path)
+        path = Path(path)
         with open_hdf5(path, LAYOUT) as handle:
             return cls._read(path, handle)
 

@@ -13,11 +13,9 @@ discrepancy read it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
-from cardiocal.io import Meta, read_json, schema_error, write_json
+from cardiocal.io.json_store import JsonStore
 
 LAYOUT = "cardiocal.marker_comparison/2"
 
@@ -63,20 +61,8 @@ SCHEMA: dict[str, Any] = {
 }
 
 
-def write_marker_comparison(path: str | Path, metrics: Mapping[str, Any], meta: Meta) -> None:
-    """Write one case's comparison atomically, after checking it against :data:`SCHEMA` (a
-    payload that breaks it is a defect: ValueError, nothing written)."""
-    error = schema_error(metrics, SCHEMA, None)
-    if error is not None:
-        raise ValueError(f"the marker comparison breaks its own schema: {error}")
-    write_json(path, metrics, meta, LAYOUT)
-
-
-def read_marker_comparison(path: str | Path) -> dict[str, Any]:
-    """One case's comparison, checked (layout, :data:`SCHEMA`, finite numbers): one line naming
-    the key otherwise."""
-    document = read_json(path, finite=list(SCHEMA["required"]), layout=LAYOUT)
-    error = schema_error(document, SCHEMA, path)
-    if error is not None:
-        raise error
-    return document
+_STORE = JsonStore("marker comparison", LAYOUT, SCHEMA, finite=tuple(SCHEMA["required"]))
+#: write one case's comparison (refused, with nothing written, if it breaks :data:`SCHEMA`)
+write_marker_comparison = _STORE.write
+#: one case's comparison, checked (layout, finite numbers, :data:`SCHEMA`)
+read_marker_comparison = _STORE.read

@@ -23,7 +23,6 @@ import numpy as np
 
 from cardiocal.errors import InputError
 from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_json, write_json
-from cardiocal.io.tables import require_file
 from cardiocal.reduced.cavity0d import PHASE_NAMES, CavityResult
 
 #: the store and version written to /meta (checked by the reader)
@@ -109,7 +108,7 @@ class CavityRecord:
         """Read both files, checking every trace is present, finite and of one length; one-line
         :class:`InputError` naming the file and the dataset or key otherwise."""
         metrics = cls.read_metrics(json_path)
-        path = require_file(h5_path)
+        path = Path(h5_path)
         with open_hdf5(path, LAYOUT) as handle:
             traces = {
                 name: _series(path, handle, name) for name in (*TRACES, "phase", "cycle_changes")
