@@ -369,8 +369,9 @@ def fit(
         # the one engine (cardiocal.calibrate.lsq.minimise): on x / typical, every trial point's
         # Jacobian from one batched call, steps difference_step max(|x|, typical) to
         # the feasible side
+        model = _WhitenedRows(problem, candidate, conditions)
         minimum = minimise(
-            _whitened_rows(problem, candidate, conditions),
+            model,
             x0,
             lower,
             upper,
@@ -387,10 +388,11 @@ def fit(
             "converged": minimum.converged,
             "at_bounds": tuple(n for n, on in zip(names, minimum.on_bound, strict=True) if on),
         }
+        series = model.first_series  # at minimum.x: the engine's last batch
     else:
         values, jacobian, ending = x0, np.zeros((0, 0)), {}
-    base, extension = _split(problem, values)
-    series = problem.residuals(base, candidate, extension, conditions)
+        base, extension = _split(problem, values)
+        series = problem.residuals(base, candidate, extension, conditions)
     f = _whiten(problem, series)
     chi2 = float(f @ f)
     n_points = f.size
@@ -428,19 +430,24 @@ def fit(
     )
 
 
-def _whitened_rows(
-    problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...]
-) -> Callable[[np.ndarray], np.ndarray]:
+class _WhitenedRows:
     """The whitened residuals of a batch of parameter vectors (P, p) as (P, m), the engine's model
-    (:mod:`cardiocal.calibrate.lsq`)."""
+    (:mod:`cardiocal.calibrate.lsq`), keeping the series of the last batch's first row: the
+    engine's last batch is at the point it returns, so a fit's series at its optimum (and a
+    fold's prediction at its fit) need no simulation of their own."""
 
-    def rows(points: np.ndarray) -> np.ndarray:
-        evaluated = problem.residuals_batch(
-            [_split(problem, point) for point in points], candidate, conditions
+    def __init__(
+        self, problem: DiscrepancyProblem, candidate: Candidate | None, conditions: tuple[str, ...]
+    ):
+        self.problem, self.candidate, self.conditions = problem, candidate, conditions
+        self.first_series: dict[str, np.ndarray] = {}
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        evaluated = self.problem.residuals_batch(
+            [_split(self.problem, point) for point in points], self.candidate, self.conditions
         )
-        return np.array([_whiten(problem, series) for series in evaluated])
-
-    return rows
+        self.first_series = evaluated[0]
+        return np.array([_whiten(self.problem, series) for series in evaluated])
 
 
 def score_test(
@@ -665,16 +672,15 @@ def held_out(
     out = HeldOut()
     for index, (train, test) in enumerate(problem.folds):
         trained = fit(problem, candidate, train, settings, whole.values)
-        base, extension = _split(problem, trained.values)
-        predicted = problem.residuals(base, candidate, extension, test)
         if linearised:
+            model = _WhitenedRows(problem, candidate, test)
             _, sensitivity = batched_jacobian(
-                _whitened_rows(problem, candidate, test),
-                trained.values,
-                upper,
-                typical,
-                settings.difference_step,
+                model, trained.values, upper, typical, settings.difference_step
             )
+            predicted = model.first_series  # row 0 of the batch: the fold's fit
+        else:
+            base, extension = _split(problem, trained.values)
+            predicted = problem.residuals(base, candidate, extension, test)
         whitened = [np.ravel(r) / problem.noise_sd[name] for name, r in predicted.items()]
         out.series += whitened
         out.fold += [index] * len(whitened)
