@@ -18,23 +18,16 @@ def plot_fiber_calibration(path: str | Path, record: FiberCalibrationRecord) -> 
     summary = record.summary
     L0 = summary["specimen"]["length_mm"]
     area_mm2 = summary["specimen"]["area_mm2"]
-    twitches = [
-        ({"preload_mn": t.preload_mn, "afterload_mn": t.afterload_mn}, t.traces)
-        for t in record.twitches
-    ]
-    preloads = sorted({a["preload_mn"] for a, _ in twitches}, reverse=True)
+    preloads = sorted({t.preload_mn for t in record.twitches}, reverse=True)
     figure, axes = plt.subplots(
         2, len(preloads), figsize=(5.2 * len(preloads), 7), sharex=True, squeeze=False
     )
     for column, preload in enumerate(preloads):
-        mine = [(a, t) for a, t in twitches if a["preload_mn"] == preload]
+        mine = [t for t in record.twitches if t.preload_mn == preload]
         colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(mine)))
-        for colour, (attrs, trace) in zip(colours, mine, strict=True):
-            label = (
-                "isometric"
-                if np.isnan(attrs["afterload_mn"])
-                else f"$F_a$ = {attrs['afterload_mn']:.4g} mN"
-            )
+        for colour, twitch in zip(colours, mine, strict=True):
+            trace = twitch.traces
+            label = "isometric" if twitch.isometric else f"$F_a$ = {twitch.afterload_mn:.4g} mN"
             for kind, style in (("measured", "--"), ("model", "-")):
                 strain = 0.5 * ((trace[f"length_{kind}_mm"] / L0) ** 2 - 1.0)
                 tension = trace[f"force_{kind}_mn"] / area_mm2  # mN/mm^2 = kPa
