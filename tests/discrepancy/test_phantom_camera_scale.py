@@ -136,13 +136,13 @@ def test_every_phantom_candidate_is_the_baseline_at_zero():
     )
 
     track, time_s, shift = np.sin(np.linspace(0, 3, 40)), np.linspace(0, 1, 40), np.ones(40)
-    for name, candidate in CANDIDATES.items():
+    for candidate in CANDIDATES.values():
         if isinstance(candidate, ObservationCandidate):
             recorded, frames = candidate.observe(0.0, track, time_s, shift)
             np.testing.assert_array_equal(recorded, track)
             np.testing.assert_array_equal(frames, time_s)
-            moved, _ = candidate.observe(0.01, track, time_s, shift)
-            assert not np.array_equal(moved, track) or name == "marker_time_offset"
+            moved, moved_frames = candidate.observe(0.01, track, time_s, shift)
+            assert not (np.array_equal(moved, track) and np.array_equal(moved_frames, time_s))
         else:
             assert isinstance(candidate, FECandidate)
             material, base = candidate.physics(0.0, 36.75)
