@@ -97,32 +97,6 @@ def test_a_factor_on_the_displacement_alone_is_biased():
     assert abs(value - SCALE_ERROR) > 10 * se, (value, se)
 
 
-def test_a_sweep_file_without_the_gradient_names_the_missing_dataset(tmp_path):
-    import h5py
-    import pytest
-
-    from cardiocal.discrepancy.phantom import SWEEP_LAYOUT, read_sweep
-    from cardiocal.errors import InputError
-    from cardiocal.io import Meta, atomic_hdf5
-
-    path = tmp_path / "baseline.h5"
-    with atomic_hdf5(path, Meta(), SWEEP_LAYOUT) as handle:
-        handle.attrs["candidate"], handle.attrs["value"] = "baseline", 0.0
-        handle["time_s"], handle["marker_ids"] = TIME_S, np.array(MARKERS)
-        handle["marker_reference_mm"], handle["marker_displacement_mm"] = (
-            REST_MM,
-            np.zeros((TIME_S.size, len(MARKERS), 3)),
-        )
-    with pytest.raises(
-        InputError, match="marker_displacement_gradient: missing from the sweep file"
-    ):
-        read_sweep([path])
-    with h5py.File(tmp_path / "foreign.h5", "w") as handle:  # no store wrote it
-        handle.attrs["candidate"] = "baseline"
-    with pytest.raises(InputError, match="meta.layout"):
-        read_sweep([tmp_path / "foreign.h5"])
-
-
 def test_every_phantom_candidate_is_the_baseline_at_zero():
     """The candidates are nested: at value 0 an observation candidate records the model's track
     unchanged and an FE candidate gives the baseline's material and fixed base; the FE set is

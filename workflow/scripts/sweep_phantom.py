@@ -1,6 +1,6 @@
 """Rule sweep_phantom: one FE run of a candidate extension at one value (a Paramspace row)."""
 
-from cardiocal.discrepancy.phantom import run_sweep_point
+from cardiocal.discrepancy.phantom import sweep_point
 from cardiocal.io import Meta
 from cardiocal.io.scriptlog import log_to
 from cardiocal.mesh import load_phantom_mesh
@@ -18,7 +18,7 @@ params = {
     "time_step_s": snakemake.params.time_step_s,
     "library": snakemake.params.library,
 }
-run_sweep_point(
+sweep_point(
     mesh,
     snakemake.input.motion,
     read_screened_markers(snakemake.input.markers),
@@ -26,7 +26,5 @@ run_sweep_point(
     str(point["candidate"]),
     float(point["value"]),
     snakemake.params.time_step_s,
-    snakemake.output.sweep,
-    Meta(params=params, inputs=tuple(snakemake.input)),
-)
+).write(snakemake.output.sweep, Meta(params=params, inputs=tuple(snakemake.input)))
 log.info("swept %s = %s for case %s", point["candidate"], point["value"], snakemake.wildcards.case)

@@ -45,6 +45,7 @@ from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
 from cardiocal.discrepancy.residuals import second_difference_noise_sd
 from cardiocal.discrepancy.selection import Analysis, ProblemDefaults, Settings, fit
+from cardiocal.discrepancy.sweep_store import SweepRun
 from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean, Options, Yeoh
@@ -721,7 +722,7 @@ def measured_for_case(mesh, screened, settings) -> tuple[dict[int, np.ndarray], 
     return marker_references(mesh, screened, settings), screened.components()
 
 
-def run_sweep_point(
+def sweep_point(
     mesh,
     motion_h5,
     screened,
@@ -729,12 +730,9 @@ def run_sweep_point(
     candidate: str,
     value: float,
     step_s: float,
-    output_h5,
-    meta,
-) -> None:
-    """One sweep run (rule ``sweep_phantom``): a candidate at a value, marker
-    trajectories to HDF5."""
-    from cardiocal.io import atomic_hdf5, put_dataset
+) -> SweepRun:
+    """One sweep run (rule ``sweep_phantom``): the FE model with ``candidate`` ('baseline' for
+    none) at ``value``, its markers' trajectories."""
     from cardiocal.motion import read_apex_motion
 
     references, _ = measured_for_case(mesh, screened, settings)
@@ -754,63 +752,20 @@ def run_sweep_point(
         settings.options,
         settings.apex_attachment_stiffness_kpa_per_mm,
     )
-    with atomic_hdf5(output_h5, meta, SWEEP_LAYOUT) as handle:
-        handle.attrs["candidate"] = candidate
-        handle.attrs["value"] = value
-        put_dataset(handle, "time_s", run.time_s, "s")
-        put_dataset(handle, "marker_ids", np.array(run.marker_ids), "1")
-        put_dataset(handle, "marker_reference_mm", run.marker_reference_mm, "mm")
-        put_dataset(handle, "marker_displacement_mm", run.marker_displacement_mm, "mm")
-        put_dataset(
-            handle,
-            "marker_displacement_gradient",
-            run.marker_displacement_gradient,
-            "1",
-            "(time, marker, i, j): du_i/dX_j",
-        )
-
-
-#: the store and version of a sweep file, in its /meta (checked by :func:`read_sweep`)
-SWEEP_LAYOUT = "cardiocal.phantom_sweep_run/2"
-#: the datasets of a sweep file (:func:`run_sweep_point`)
-SWEEP_DATASETS = (
-    "time_s",
-    "marker_ids",
-    "marker_reference_mm",
-    "marker_displacement_mm",
-    "marker_displacement_gradient",
-)
+    return SweepRun(candidate, value, run)
 
 
 def read_sweep(paths) -> CaseTrajectories:
-    """The surrogate of one case from its sweep files (one must be the baseline)."""
-    from cardiocal.io import open_hdf5
-    from cardiocal.phantom.simulate import PhantomRun
-
-    variants: dict[str, dict[float, np.ndarray]]
-    baseline, variants = None, {}
+    """The surrogate of one case from its sweep files (:class:`SweepRun`; one must be the
+    baseline)."""
+    baseline = None
+    variants: dict[str, dict[float, np.ndarray]] = {}
     for path in paths:
-        with open_hdf5(path, SWEEP_LAYOUT) as handle:
-            missing = [key for key in SWEEP_DATASETS if key not in handle]
-            if missing:
-                raise InputError(
-                    str(path),
-                    missing[0],
-                    "missing from the sweep file (written by an older version: rerun the sweep)",
-                )
-            candidate, value = str(handle.attrs["candidate"]), float(handle.attrs["value"])
-            run = PhantomRun(
-                handle["time_s"][()],
-                tuple(int(i) for i in handle["marker_ids"][()]),
-                handle["marker_reference_mm"][()],
-                handle["marker_displacement_mm"][()],
-                None,
-                handle["marker_displacement_gradient"][()],
-            )
-        if candidate == "baseline":
-            baseline = run
+        swept = SweepRun.read(path)
+        if swept.candidate == "baseline":
+            baseline = swept.run
         else:
-            variants.setdefault(candidate, {})[value] = run.marker_displacement_mm
+            variants.setdefault(swept.candidate, {})[swept.value] = swept.run.marker_displacement_mm
     if baseline is None:
         raise ValueError("the sweep has no baseline run")
     return trajectories_from_runs(baseline, variants)
