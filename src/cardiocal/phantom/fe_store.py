@@ -32,8 +32,17 @@ from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
 from cardiocal.phantom.simulate import PhantomRun
 
 LAYOUT = "cardiocal.phantom_fe_case/2"
-#: the six cylindrical Green strain components of a transmural path
-CYLINDRICAL = ("rr", "tt", "zz", "rt", "rz", "tz")
+#: the six cylindrical Green strain components of a transmural path, each with its (row, column)
+#: in the tensor of (r, theta, z) components
+CYLINDRICAL_INDEX = {
+    "rr": (0, 0),
+    "tt": (1, 1),
+    "zz": (2, 2),
+    "rt": (0, 1),
+    "rz": (0, 2),
+    "tz": (1, 2),
+}
+CYLINDRICAL = tuple(CYLINDRICAL_INDEX)
 #: the report states: the largest extension and the largest compression of the apex plane
 REPORT_STATES = ("extension", "compression")
 

@@ -27,13 +27,17 @@ from cardiocal.fe.kinematics import EYE
 from cardiocal.fe.post import cavity_volumes, find_elements, folded_elements
 from cardiocal.motion import ApexMotionTable, apex_plane_displacement
 from cardiocal.phantom.drive import BaseSupport, apex_slip_mm
-from cardiocal.phantom.fe_store import PhantomCase, ReportState, StoredStates, TransmuralPath
+from cardiocal.phantom.fe_store import (
+    CYLINDRICAL_INDEX,
+    PhantomCase,
+    ReportState,
+    StoredStates,
+    TransmuralPath,
+)
 from cardiocal.phantom.markers import ScreenedMarkers, marker_reference, ray_surface_hit
 from cardiocal.phantom.simulate import PhantomRun, simulate_cycle
 
 log = logging.getLogger("cardiocal")
-
-_CYL_INDEX = {"rr": (0, 0), "tt": (1, 1), "zz": (2, 2), "rt": (0, 1), "rz": (0, 2), "tz": (1, 2)}
 
 
 @dataclass(frozen=True)
@@ -216,7 +220,7 @@ def transmural_path(
     for label, step in report.items():
         green = evaluate(solution, points, step=step).green_lagrange
         cylindrical = cylindrical_components(green, points, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
-        strain[label] = {c: cylindrical[:, i, j] for c, (i, j) in _CYL_INDEX.items()}
+        strain[label] = {c: cylindrical[:, i, j] for c, (i, j) in CYLINDRICAL_INDEX.items()}
     return TransmuralPath(
         points.T,
         np.linspace(0.0, 1.0, points.shape[1]),
