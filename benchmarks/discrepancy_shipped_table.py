@@ -1,0 +1,107 @@
+"""The shipped phantom and fibre data's discrepancy results against their truth: a block of
+docs/discrepancy.md (``discrepancy:shipped``).
+
+    .venv/bin/python benchmarks/discrepancy_shipped_table.py          # after make run
+    .venv/bin/python benchmarks/discrepancy_shipped_table.py --print  # print only
+
+Reads ``results/discrepancy/phantom.json`` and ``fiber.json`` (rules discrepancy_phantom and
+discrepancy_fiber) and the truth they were written from (data/truth/truth.yaml, which the workflow
+never reads): for each family the verdict, the best candidate with the share of the misfit it
+explains and its held-out gain, the baseline's held-out misfit, and the candidate's parameter with
+its noise-only and model-error standard errors, its 95 % interval (``uncertainty_method``) and
+whether the interval holds the truth. The 0D family has its own block (``cavity0d:shipped``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import yaml
+from doc_blocks import write_block
+
+from cardiocal.discrepancy.report_store import read_discrepancy
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "discrepancy.md"
+
+
+def truths(truth: dict) -> dict[str, dict[str, float]]:
+    """The hidden effects' values in the candidates' parameters: the phantom's base compliance
+    c = mu / k, the fibre's relaxation delay per unit of strain."""
+    run = truth["truth_run"]
+    return {
+        "phantom": {
+            "compliance_mm": run["shear_modulus_kpa"] / run["base_stiffness_kpa_per_mm"],
+        },
+        "fiber": {
+            "delay_s_per_strain": truth["papillary"]["preload_dependent_relaxation"][
+                "delay_s_per_strain"
+            ]
+        },
+    }
+
+
+def _interval(pair) -> str:
+    return "-" if pair is None else f"{100 * pair[0]:.0f} to {100 * pair[1]:.0f} %"
+
+
+def rows(results: dict[str, dict], truth: dict[str, dict[str, float]]) -> list[str]:
+    """One row a family and parameter of its best candidate."""
+    lines = []
+    for family, result in results.items():
+        best = result["best_candidate"]["name"]
+        entry = next(r for r in result["ranking"] if r["name"] == best)
+        gain = entry.get("heldout_gain_percent")
+        for parameter in entry.get("parameters", []):
+            name = parameter["name"]
+            low, high = parameter["ci95"]
+            true = truth[family].get(name)
+            holds = "-" if true is None else "yes" if low <= true <= high else "**no**"
+            lines.append(
+                f"| {family} | `{result['verdict']}` | `{best}` "
+                f"| {100 * entry['explained_fraction']:.0f} % "
+                f"({_interval(entry.get('explained_fraction_ci95'))}) "
+                f"| {result['baseline_heldout_rmse']:.2f} "
+                f"| {'-' if gain is None else f'{gain:.0f} %'} "
+                f"| `{name}` {parameter['value']:.5g} {parameter['units']} "
+                f"| {parameter['standard_error']:.2g} "
+                f"| {parameter.get('model_error_standard_error', float('nan')):.2g} "
+                f"| {low:.5g} to {high:.5g} {parameter['units']} "
+                f"| {'-' if true is None else f'{true:.5g}'} | {holds} |"
+            )
+    return lines
+
+
+def table(results: dict[str, dict], truth: dict[str, dict[str, float]]) -> str:
+    """The block: the table, then each family's interval method."""
+    lines = [
+        "| family | verdict | best candidate | explains (95 % CI) | baseline held-out misfit "
+        "(noise SDs) | held-out gain | parameter | noise-only SE | model-error SE "
+        "| 95 % interval | truth | holds the truth |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        *rows(results, truth),
+        "",
+    ]
+    lines += [f"- {family}: {r['uncertainty_method']}." for family, r in results.items()]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--print", action="store_true", help="print the block, leave the docs")
+    args = parser.parse_args()
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    results_dir = ROOT / config["results_dir"] / "discrepancy"
+    results = {
+        family: read_discrepancy(results_dir / f"{family}.json") for family in ("phantom", "fiber")
+    }
+    truth = truths(yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text()))
+    block = table(results, truth)
+    print(block)
+    if not args.print:
+        write_block(DOC, "discrepancy:shipped", block)
+
+
+if __name__ == "__main__":
+    main()
