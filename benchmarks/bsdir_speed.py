@@ -11,7 +11,10 @@ sector-mean Ezz and Err errors (all frames). Writes ``results/benchmarks/bsdir_s
     # cases A and B at the config's value
     .venv/bin/python benchmarks/bsdir_speed.py
     # the stopping rule's study
-    .venv/bin/python benchmarks/bsdir_speed.py --convergence-minimum 1e-6 1e-4
+    .venv/bin/python benchmarks/bsdir_speed.py --convergence-minimum 1e-6 1e-4 --docs
+
+``--docs`` also writes the table into docs/strain.md (block ``strain:speed``); ``--from-json``
+writes it from the last run's JSON and runs nothing.
 """
 
 from __future__ import annotations
@@ -27,9 +30,12 @@ import yaml
 from cardiocal.imaging.registration import BsdirSettings, register_series
 from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
-from cardiocal.io import Meta, write_json
+from cardiocal.io import Meta, read_json, write_json
 from cardiocal.synth.tagged import truth_on_grid
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+
+ROOT = Path(__file__).resolve().parents[1]
+JSON = ROOT / "results" / "benchmarks" / "bsdir_speed.json"
 
 PEAK_S = 0.4  # the peak of E_zz
 
@@ -84,7 +90,20 @@ def main() -> None:
         default=None,
         help="stopping values (default: the config's)",
     )
+    parser.add_argument(
+        "--docs", action="store_true", help="also write the table into docs/strain.md"
+    )
+    parser.add_argument(
+        "--from-json",
+        action="store_true",
+        help=f"run nothing: write the docs table from {JSON.relative_to(ROOT)}",
+    )
     args = parser.parse_args()
+    if args.from_json:
+        from doc_blocks import write_block
+
+        write_block(ROOT / "docs" / "strain.md", "strain:speed", markdown(read_json(JSON)["rows"]))
+        return
     config = yaml.safe_load(Path("config/config.yaml").read_text())
     settings = BsdirSettings.from_config(config["strain"]["bsdir"])
     print(f"settings: {settings}")
@@ -128,10 +147,48 @@ def main() -> None:
                 flush=True,
             )
     write_json(
-        Path("results/benchmarks/bsdir_speed.json"),
+        JSON,
         {"rows": rows},
         Meta(params={"settings": dataclasses.asdict(settings)}),
     )
+    if args.docs:
+        from doc_blocks import write_block
+
+        write_block(ROOT / "docs" / "strain.md", "strain:speed", markdown(rows))
+
+
+def markdown(rows: list[dict]) -> str:
+    """The docs table of the rows: a case and stopping value each."""
+    lines = [
+        "| case | stop | s a series | u RMSE px, to 0.4 s | u RMSE px, all frames "
+        "| Ezz error RMS | Err error RMS |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['case']} | {r['convergence_minimum']:.0e} | {r['wall_s']:.1f} "
+            f"| {r['u_rmse_px_to_peak']:.3f} | {r['u_rmse_px']:.3f} | {r['Ezz_error_rms']:.3f} "
+            f"| {r['Err_error_rms']:.3f} |"
+        )
+    changes = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        runs = sorted(
+            (r for r in rows if r["case"] == case), key=lambda r: r["convergence_minimum"]
+        )
+        if len(runs) > 1:
+            tight, loose = runs[0], runs[-1]
+            changes.append(
+                f"case {case}, {loose['convergence_minimum']:.0e} against "
+                f"{tight['convergence_minimum']:.0e}: {loose['wall_s'] / tight['wall_s']:.2f} of "
+                "the time, u RMSE to 0.4 s "
+                f"{loose['u_rmse_px_to_peak'] - tight['u_rmse_px_to_peak']:+.3f} px, all frames "
+                f"{loose['u_rmse_px'] - tight['u_rmse_px']:+.3f} px, Ezz error "
+                f"{loose['Ezz_error_rms'] - tight['Ezz_error_rms']:+.3f}, Err error "
+                f"{loose['Err_error_rms'] - tight['Err_error_rms']:+.3f}"
+            )
+    if changes:
+        lines += ["", "The earlier stop: " + "; ".join(changes) + "."]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,10 @@ the frame of the largest |FE|.
 
 Needs ``results/strain/case_<X>.h5`` and ``results/fe/case_<X>.h5`` (run the workflow first):
 
-    .venv/bin/python benchmarks/bsdir_truth.py [--early-s 0.6]
+    .venv/bin/python benchmarks/bsdir_truth.py [--early-s 0.6] [--docs]
+
+``--docs`` writes the table into docs/strain.md (block ``strain:truth``) and
+``results/benchmarks/bsdir_truth.json``.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sec
 from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.imaging.tagged import SliceGrid
 from cardiocal.imaging.tagged_io import read_sectors, read_tagged_series
+from cardiocal.io import Meta, write_json
 from cardiocal.mesh import load_phantom_mesh
 from cardiocal.phantom.fe_store import PhantomCase
 from cardiocal.phantom.sampling import locate_inside
@@ -71,25 +75,12 @@ def cylindrical(displacement: np.ndarray, grid: SliceGrid) -> dict[str, np.ndarr
     return long_axis_cylindrical(green_strain_2d(displacement, grid), grid)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument(
-        "--early-s",
-        type=float,
-        default=0.6,
-        help="the registration's RMSE is also given over the frames up to this time (s)",
-    )
-    args = parser.parse_args()
-    config = yaml.safe_load(Path("config/config.yaml").read_text())
+def rows(config: dict, early_s: float) -> list[dict]:
+    """One row a case, sector and component: the curves' values at the peak frame and the RMSE over
+    the frames of each part of the BSDIR-FE difference (module docstring)."""
     results, raw = Path(config["results_dir"]), Path(config["data_dir"])
     mesh, _ = load_phantom_mesh(results / "mesh" / "phantom.h5")
-    print(
-        f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} "
-        f"{'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} "
-        f"{'model':>6} {'check':>6} {'registr. early':>14}"
-    )
+    out = []
     for case in ("A", "B"):
         series = read_tagged_series(raw / config["cases"][case]["tagged"])
         sectors = read_sectors(raw / config["strain"]["sectors"], series.grid)
@@ -119,7 +110,7 @@ def main() -> None:
             ),
         }
         strains = SectorStrains.read(results / "strain" / f"case_{case}.h5")
-        stored = {"bsdir": strains.bsdir, "fe": strains.fe}
+        early = time_s <= early_s + 1e-9
         for name, mask in sectors.items():
             defined = (
                 mask
@@ -127,33 +118,132 @@ def main() -> None:
                 & np.all(np.isfinite(fields["FE-FD"]["Err"]), axis=0)
             )
             for c in COMPONENTS:
-                curves = {"BSDIR": stored["bsdir"][name][c], "FE": stored["fe"][name][c]} | {
+                curves = {"BSDIR": strains.bsdir[name][c], "FE": strains.fe[name][c]} | {
                     key: sector_mean(field[c], defined) for key, field in fields.items()
                 }
-                peak = np.argmax(np.abs(curves["FE"]))
+                peak = int(np.argmax(np.abs(curves["FE"])))
 
                 def rmse(a, b, frames=slice(None), curves=curves):
-                    return np.sqrt(np.mean((curves[a][frames] - curves[b][frames]) ** 2))
+                    return float(np.sqrt(np.mean((curves[a][frames] - curves[b][frames]) ** 2)))
 
-                at_peak = " ".join(
-                    f"{curves[key][peak]:+{width}.3f}"
-                    for key, width in (
-                        ("BSDIR", 6),
-                        ("truth2D", 7),
-                        ("truth3D", 7),
-                        ("FE", 6),
-                        ("FE-FD", 6),
-                    )
+                out.append(
+                    {
+                        "case": case,
+                        "sector": name,
+                        "component": c,
+                        "at_peak": {key: float(curve[peak]) for key, curve in curves.items()},
+                        "rmse": {
+                            "registration": rmse("BSDIR", "truth2D"),
+                            "through_plane": rmse("truth3D", "truth2D"),
+                            "model": rmse("FE", "truth3D"),
+                            "check": rmse("FE-FD", "FE"),
+                            "registration_early": rmse("BSDIR", "truth2D", early),
+                        },
+                    }
                 )
-                print(
-                    (
-                        f"{case:>4} {name:>6} {c:>4} | at peak: {at_peak} | RMSE: "
-                        f"{rmse('BSDIR', 'truth2D'):8.3f} {rmse('truth3D', 'truth2D'):7.3f} "
-                        f"{rmse('FE', 'truth3D'):6.3f} {rmse('FE-FD', 'FE'):6.3f} "
-                        f"{rmse('BSDIR', 'truth2D', time_s <= args.early_s + 1e-9):14.3f}"
-                    ),
-                    flush=True,
-                )
+    return out
+
+
+def printed(rows: list[dict]) -> str:
+    """The full table of :func:`rows`, one line a row."""
+    lines = [
+        f"{'case':>4} {'sector':>6} {'comp':>4} | at peak: {'BSDIR':>6} {'truth2D':>7} "
+        f"{'truth3D':>7} {'FE':>6} {'FE-FD':>6} | RMSE: {'registr.':>8} {'through':>7} "
+        f"{'model':>6} {'check':>6} {'registr. early':>14}"
+    ]
+    for row in rows:
+        peak, r = row["at_peak"], row["rmse"]
+        lines.append(
+            f"{row['case']:>4} {row['sector']:>6} {row['component']:>4} | at peak: "
+            f"{peak['BSDIR']:+6.3f} {peak['truth2D']:+7.3f} {peak['truth3D']:+7.3f} "
+            f"{peak['FE']:+6.3f} {peak['FE-FD']:+6.3f} | RMSE: {r['registration']:8.3f} "
+            f"{r['through_plane']:7.3f} {r['model']:6.3f} {r['check']:6.3f} "
+            f"{r['registration_early']:14.3f}"
+        )
+    return "\n".join(lines)
+
+
+def _span(values: list[float]) -> str:
+    low, high = min(values), max(values)
+    return f"{high:.3f}" if f"{low:.3f}" == f"{high:.3f}" else f"{low:.3f}-{high:.3f}"
+
+
+def markdown(rows: list[dict], early_s: float, target: float) -> str:
+    """The docs block: the parts that are not the registration as ranges, then the registration's
+    RMSE a case and sector, marked where it exceeds ``target``."""
+    parts = {
+        part: {c: [r["rmse"][part] for r in rows if r["component"] == c] for c in COMPONENTS}
+        for part in ("through_plane", "check", "model")
+    }
+    ranges = {
+        part: ", ".join(f"{c} {_span(v)}" for c, v in by_component.items())
+        for part, by_component in parts.items()
+    }
+    lines = [
+        "RMSE over the frames of each part of the difference: through-plane motion "
+        f"{ranges['through_plane']}; the FE sampling check {ranges['check']}; the model (FE "
+        f"against the truth) {ranges['model']}. The registration against the truth's in-plane "
+        f"strain (* above the target of {target:g}):",
+        "",
+        f"| case | sector | Err | Ezz | Erz | Err up to {early_s:g} s "
+        "| at the peak frame: BSDIR / truth Err, Ezz |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    keyed = {(r["case"], r["sector"], r["component"]): r for r in rows}
+    for case, sector in dict.fromkeys((r["case"], r["sector"]) for r in rows):
+        cells = []
+        for c in COMPONENTS:
+            value = keyed[case, sector, c]["rmse"]["registration"]
+            cells.append(f"{value:.3f}{' *' if value > target else ''}")
+        err, ezz = keyed[case, sector, "Err"], keyed[case, sector, "Ezz"]
+        early = err["rmse"]["registration_early"]
+        peak = (
+            f"{err['at_peak']['BSDIR']:+.3f} / {err['at_peak']['truth2D']:+.3f}, "
+            f"{ezz['at_peak']['BSDIR']:+.3f} / {ezz['at_peak']['truth2D']:+.3f}"
+        )
+        lines.append(
+            f"| {case} | {sector} | {' | '.join(cells)} "
+            f"| {early:.3f}{' *' if early > target else ''} | {peak} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--early-s",
+        type=float,
+        default=0.6,
+        help="the registration's RMSE is also given over the frames up to this time (s)",
+    )
+    parser.add_argument(
+        "--target",
+        type=float,
+        default=0.02,
+        help="the registration's RMSE target, marked in the docs table",
+    )
+    parser.add_argument(
+        "--docs",
+        action="store_true",
+        help="write the table into docs/strain.md and results/benchmarks/bsdir_truth.json",
+    )
+    args = parser.parse_args()
+    config = yaml.safe_load(Path("config/config.yaml").read_text())
+    table = rows(config, args.early_s)
+    print(printed(table))
+    if args.docs:
+        from doc_blocks import write_block
+
+        write_json(
+            Path(config["results_dir"]) / "benchmarks" / "bsdir_truth.json",
+            {"early_s": args.early_s, "target": args.target, "rows": table},
+            Meta(params={"early_s": args.early_s, "target": args.target}),
+        )
+        write_block(
+            Path("docs/strain.md"), "strain:truth", markdown(table, args.early_s, args.target)
+        )
 
 
 if __name__ == "__main__":
