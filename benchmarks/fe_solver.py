@@ -15,44 +15,36 @@ Each mesh size runs in its own process so that the peak memory belongs to that s
     .venv/bin/python benchmarks/fe_solver.py --h 5 3 --calculix   # CalculiX's wall time beside ours
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE .venv/bin/python benchmarks/fe_solver.py
 
-Measured on 2 cores (wall time, CPU time in brackets: the CPU time is the firmer measure,
-wall time also counts what other processes take from the cores):
+Each finished mesh size is added to ``--record`` (default ``results/benchmarks/fe_solver.json``;
+a rerun of a size, with or without CalculiX, replaces its entry); ``--docs`` writes the record's
+table into docs/verification.md (block ``verification:rivlin``) and runs nothing if no ``--h`` is
+given:
 
-    h mm   tets    dofs  Newton  solve s (cpu s)  peak GB  force err  torque err
-    3.00   9259   48404    11     33.8 (22.4)      0.81    9.1e-07    2.3e-06
-    2.00  28801  141212    11    149.1 (136.3)     2.05    7.4e-08    4.8e-07
-    1.37  85909  400957    11   1685.5 (895.3)     6.63    1.4e-09    1.1e-07
-
-Per Newton iteration, tangent assembly / linear solve: 0.36-0.86 s / 2.2-3.1 s at h = 3 mm,
-0.76-1.8 s / 10.6-16.7 s at h = 2 mm, 4.9-10.4 s / 105-195 s at h = 1.37 mm.
-
-With ``--calculix``, both solvers timed in the same run on the same mesh: h = 5 mm ours 35.2 s vs
-CalculiX 97.2 s, h = 3 mm 121.0 s vs 370.3 s (CalculiX C3D10, K = 1000 mu: force error -5.9e-04 /
--5.6e-04).
+    .venv/bin/python benchmarks/fe_solver.py --docs
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+ROOT = Path(__file__).resolve().parents[1]
+RECORD = ROOT / "results" / "benchmarks" / "fe_solver.json"
+
 
 def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
-    from cardiocal.fe import (
-        NeoHookean,
-        Options,
-        PrescribedDisplacement,
-        RivlinExtensionTorsion,
-        reaction,
-    )
+    from cardiocal.fe import NeoHookean, Options, PrescribedDisplacement, reaction
     from cardiocal.fe.solver import Problem
     from cardiocal.mesh import primitives
+    from cardiocal.verification.exact import RivlinExtensionTorsion
 
     exact = RivlinExtensionTorsion(
         10.0, 20.0, 50.0, 1.2, np.deg2rad(20.0) / 50.0, inner_radius_mm=10.0
@@ -96,6 +88,10 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         }
     return {
         **ccx,
+        "threads": {
+            name: os.environ.get(name)
+            for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+        },
         "h_mm": h_mm,
         "elements": problem.space.n_elements,
         "dofs": int(problem.space.n),
@@ -125,7 +121,7 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(
-        "--h", type=float, nargs="+", default=[5.0, 3.0, 2.0], help="mesh sizes in mm"
+        "--h", type=float, nargs="+", help="mesh sizes in mm (default 5, 3, 2; none with --docs)"
     )
     parser.add_argument("--linear-solver", default="pardiso", choices=["pardiso", "scipy"])
     parser.add_argument(
@@ -133,8 +129,14 @@ def main() -> None:
         action="store_true",
         help="also solve with CalculiX (ccx, C3D10, K = 1000 mu) on the same mesh",
     )
+    parser.add_argument("--record", type=Path, default=RECORD, help="JSON record of the runs")
+    parser.add_argument(
+        "--docs", action="store_true", help="write the record's table into docs/verification.md"
+    )
     parser.add_argument("--single", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.h is None:
+        args.h = [] if args.docs else [5.0, 3.0, 2.0]
     if args.single:
         print(json.dumps(run_one(args.h[0], args.linear_solver, args.calculix)))
         return
@@ -157,6 +159,7 @@ def main() -> None:
         )
         result = json.loads(out.stdout.strip().splitlines()[-1])
         summary.append(result)
+        record(args.record, result)
         print(f"\nh = {h} mm: {result['elements']} tets, {result['dofs']} dofs")
         print(
             f"{'step':>4} {'it':>3} {'assembly_s':>10} {'solve_s':>8} {'ratio':>6} {'search_s':>8}"
@@ -183,6 +186,64 @@ def main() -> None:
                 f"{r['calculix_force_relative_error']:.2e}, torque error "
                 f"{r['calculix_torque_relative_error']:.2e}"
             )
+    if args.docs:
+        from doc_blocks import write_block
+
+        runs = json.loads(args.record.read_text()) if args.record.exists() else []
+        if not runs:
+            sys.exit(f"{args.record}: no recorded runs")
+        write_block(ROOT / "docs" / "verification.md", "verification:rivlin", markdown(runs))
+
+
+def record(path: Path, run: dict) -> None:
+    """Add ``run`` to the JSON record at ``path``, replacing the entry of the same mesh size and
+    solvers, atomically."""
+    from cardiocal.io import atomic_path
+
+    def key(r: dict) -> tuple[float, bool]:
+        return r["h_mm"], "calculix_s" in r
+
+    runs = json.loads(path.read_text()) if path.exists() else []
+    runs = [r for r in runs if key(r) != key(run)] + [run]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(sorted(runs, key=key, reverse=True), indent=1) + "\n")
+
+
+def markdown(runs: list[dict]) -> str:
+    """The docs table: one row a mesh size (this solver alone), then the runs beside CalculiX."""
+    threads = {v for r in runs for v in r.get("threads", {}).values() if v is not None}
+    lines = [
+        f"Threads a run: {', '.join(sorted(threads)) or 'unset (all cores)'}.",
+        "",
+        "| h (mm) | tetrahedra | unknowns | Newton | solve wall s (CPU s) | peak GB "
+        "| force error | torque error | per iteration: assembly / solve (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sorted((r for r in runs if "calculix_s" not in r), key=lambda r: -r["h_mm"]):
+        assembly = [i["assembly_s"] for i in r["iterations"]]
+        solve = [i["solve_s"] for i in r["iterations"]]
+        lines.append(
+            f"| {r['h_mm']:g} | {r['elements']:,} | {r['dofs']:,} | {len(r['iterations'])} "
+            f"| {r['solve_s']:.1f} ({r['solve_cpu_s']:.1f}) | {r['peak_rss_gb']:.2f} "
+            f"| {r['force_relative_error']:.1e} | {r['torque_relative_error']:.1e} "
+            f"| {min(assembly):.2f}-{max(assembly):.2f} / {min(solve):.2f}-{max(solve):.2f} |"
+        )
+    beside = sorted((r for r in runs if "calculix_s" in r), key=lambda r: -r["h_mm"])
+    if beside:
+        lines += [
+            "",
+            "Beside CalculiX (C3D10, K = 1000 mu) on the same mesh, in the same run: "
+            + "; ".join(
+                f"h = {r['h_mm']:g} mm this solver {r['solve_s']:.1f} s against CalculiX's "
+                f"{r['calculix_s']:.1f} s (CalculiX's force error "
+                f"{r['calculix_force_relative_error']:.1e}, torque error "
+                f"{r['calculix_torque_relative_error']:.1e})"
+                for r in beside
+            )
+            + ".",
+        ]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
