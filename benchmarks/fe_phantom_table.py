@@ -13,6 +13,12 @@ errors and the LV/RV volume change range (Zhu 2014 eq. 13). A run whose cycle di
 no JSON.
 
     .venv/bin/python benchmarks/fe_phantom_table.py results/benchmarks/apex_bond/default_A_k*.json
+    .venv/bin/python benchmarks/fe_phantom_table.py --docs   # every run in apex_bond/
+
+``--docs`` writes two blocks of docs/phantom.md from the runs: ``phantom:folds`` (the default
+preset's rigid and k = 200 runs on the 4- and 14-point rules, straightened or not) and
+``phantom:apex_bond`` (the default preset, the configured straightening and the 4-point rule: each
+bond against the rigid one).
 """
 
 from __future__ import annotations
@@ -22,6 +28,11 @@ import json
 from pathlib import Path
 
 import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNS = ROOT / "results" / "benchmarks" / "apex_bond"
+DOC = ROOT / "docs" / "phantom.md"
 
 #: quadrature points a tetrahedron of the solver's rule (``--quadrature-order``)
 POINTS = {2: 4, 5: 14}
@@ -95,14 +106,86 @@ def _rows(runs: list[dict]) -> list[str]:
     return lines
 
 
+def _stiffness(run: dict) -> float:
+    """The bond's k for sorting: rigid first."""
+    k = run["apex_stiffness_kpa_per_mm"]
+    return 0.0 if k == "rigid" else float(k)
+
+
+def _largest_change_mm(run: dict, rigid: dict) -> float:
+    """The largest change of any marker's simulated u, v or w over the cycle from the rigid run."""
+    return float(
+        np.abs(
+            np.array(run["marker_displacement_mm"]) - np.array(rigid["marker_displacement_mm"])
+        ).max()
+    )
+
+
+def folds_block(runs: list[dict]) -> str:
+    """The default preset's runs on either rule, straightened or not, rigid or at k = 200."""
+    chosen = [
+        r
+        for r in runs
+        if r["preset"] == "default" and r["apex_stiffness_kpa_per_mm"] in ("rigid", 200.0)
+    ]
+    return "```\n" + "\n".join(_rows(chosen)) + "\n```"
+
+
+def apex_bond_block(runs: list[dict], ratio: float) -> str:
+    """The default preset (straightened at the config's ``ratio``, 4-point rule): each bond's
+    largest slip, its largest change of a marker from the rigid bond, and the LV volume change."""
+    chosen = [
+        r
+        for r in runs
+        if r["preset"] == "default"
+        and r.get("quadrature_order", 2) == 2
+        and r.get("min_jacobian_ratio") == ratio
+    ]
+    rigid = {r["case"]: r for r in chosen if r["apex_stiffness_kpa_per_mm"] == "rigid"}
+    lines = [
+        "| case | k (kPa/mm) | apex slip max (mm) | largest change of a marker's u, v, w (mm) "
+        "| LV change max (%) | cycle wall (s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for run in sorted(chosen, key=lambda r: (r["case"], _stiffness(r))):
+        k = run["apex_stiffness_kpa_per_mm"]
+        reference = rigid.get(run["case"])
+        change = (
+            "-"
+            if k == "rigid" or reference is None
+            else f"{_largest_change_mm(run, reference):.3f}"
+        )
+        lines.append(
+            f"| {run['case']} | {k if k == 'rigid' else f'{float(k):g}'} "
+            f"| {run.get('apex_slip_max_mm', 0.0):.2f} | {change} "
+            f"| {run['volume_change_percent']['lv']['max']:.2f} | {run['wall_s']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "runs", nargs="+", type=Path, help="JSON files of benchmarks/fe_phantom.py --json"
+        "runs", nargs="*", type=Path, help="JSON files of benchmarks/fe_phantom.py --json"
+    )
+    parser.add_argument(
+        "--docs",
+        action="store_true",
+        help="write the blocks of docs/phantom.md (default runs: every JSON in apex_bond/)",
     )
     args = parser.parse_args()
-    runs = [json.loads(path.read_text()) for path in args.runs]
+    paths = args.runs or sorted(RUNS.glob("*.json"))
+    if not paths:
+        raise SystemExit(f"{RUNS}: no runs of benchmarks/fe_phantom.py --json")
+    runs = [json.loads(path.read_text()) for path in paths]
     print("\n".join(_rows(runs)))
+    if args.docs:
+        from doc_blocks import write_block
+
+        config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+        ratio = config["mesh"]["surface"]["min_jacobian_ratio"]
+        write_block(DOC, "phantom:folds", folds_block(runs))
+        write_block(DOC, "phantom:apex_bond", apex_bond_block(runs, ratio))
 
 
 if __name__ == "__main__":

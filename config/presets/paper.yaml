@@ -7,8 +7,8 @@
 #       --configfile config/config.yaml config/presets/paper.yaml
 #
 # Snakemake merges the two files key by key, this one last. Results go to their own folder, so
-# the default-preset results are kept. A case takes ~6.3 GB and, on the rule's one thread, 27-30 min
-# (both cases side by side on 2 cores: 31 min in all); measured figures in docs/phantom.md, "Paper preset".
+# the default-preset results are kept. A case takes several GB and, on the rule's one thread, about
+# half an hour; the measured figures are in docs/phantom.md, "Paper preset".
 results_dir: results/paper
 mesh:
   preset: paper
