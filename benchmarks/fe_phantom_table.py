@@ -15,10 +15,11 @@ no JSON.
     .venv/bin/python benchmarks/fe_phantom_table.py results/benchmarks/apex_bond/default_A_k*.json
     .venv/bin/python benchmarks/fe_phantom_table.py --docs   # every run in apex_bond/
 
-``--docs`` writes two blocks of docs/phantom.md from the runs: ``phantom:folds`` (the default
-preset's rigid and k = 200 runs on the 4- and 14-point rules, straightened or not) and
+``--docs`` writes three blocks of docs/phantom.md from the runs: ``phantom:folds`` (the default
+preset's rigid and k = 200 runs on the 4- and 14-point rules, straightened or not),
 ``phantom:apex_bond`` (the default preset, the configured straightening and the 4-point rule: each
-bond against the rigid one).
+bond against the rigid one) and ``phantom:solver`` (a ``--fresh`` run against the reused
+factorisations of the same cycle).
 """
 
 from __future__ import annotations
@@ -126,7 +127,9 @@ def folds_block(runs: list[dict]) -> str:
     chosen = [
         r
         for r in runs
-        if r["preset"] == "default" and r["apex_stiffness_kpa_per_mm"] in ("rigid", 200.0)
+        if r["preset"] == "default"
+        and r["apex_stiffness_kpa_per_mm"] in ("rigid", 200.0)
+        and r.get("strategy", "reused") == "reused"
     ]
     return "```\n" + "\n".join(_rows(chosen)) + "\n```"
 
@@ -140,6 +143,7 @@ def apex_bond_block(runs: list[dict], ratio: float) -> str:
         if r["preset"] == "default"
         and r.get("quadrature_order", 2) == 2
         and r.get("min_jacobian_ratio") == ratio
+        and r.get("strategy", "reused") == "reused"
     ]
     rigid = {r["case"]: r for r in chosen if r["apex_stiffness_kpa_per_mm"] == "rigid"}
     lines = [
@@ -160,6 +164,49 @@ def apex_bond_block(runs: list[dict], ratio: float) -> str:
             f"| {run.get('apex_slip_max_mm', 0.0):.2f} | {change} "
             f"| {run['volume_change_percent']['lv']['max']:.2f} | {run['wall_s']:.0f} |"
         )
+    return "\n".join(lines)
+
+
+def solver_block(runs: list[dict], ratio: float) -> str:
+    """Reused against fresh factorisations on the same cycle (default preset, the config's
+    straightening, 4-point rule, the same case and bond): the work, the time and how far the
+    markers differ."""
+    chosen = [
+        r
+        for r in runs
+        if r["preset"] == "default"
+        and r.get("quadrature_order", 2) == 2
+        and r.get("min_jacobian_ratio") == ratio
+    ]
+    lines = [
+        "| case | k (kPa/mm) | factorisations | Newton it. | GMRES it. | cycle wall (s) "
+        "| markers' largest difference (mm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for fresh in sorted(
+        (r for r in chosen if r["strategy"] == "fresh"), key=lambda r: (r["case"], _stiffness(r))
+    ):
+        reused = next(
+            (
+                r
+                for r in chosen
+                if r["strategy"] == "reused"
+                and r["case"] == fresh["case"]
+                and r["apex_stiffness_kpa_per_mm"] == fresh["apex_stiffness_kpa_per_mm"]
+            ),
+            None,
+        )
+        if reused is None:
+            continue
+        k = fresh["apex_stiffness_kpa_per_mm"]
+        for label, r in (("every iteration", fresh), ("reused", reused)):
+            lines.append(
+                f"| {r['case']} | {k if k == 'rigid' else f'{float(k):g}'} | {label}: "
+                f"{r['factorisations']} | {r['newton_iterations']} | {r['gmres_iterations']} "
+                f"| {r['wall_s']:.0f} | "
+                + ("-" if r is fresh else f"{_largest_change_mm(r, fresh):.1e}")
+                + " |"
+            )
     return "\n".join(lines)
 
 
@@ -186,6 +233,7 @@ def main() -> None:
         ratio = config["mesh"]["surface"]["min_jacobian_ratio"]
         write_block(DOC, "phantom:folds", folds_block(runs))
         write_block(DOC, "phantom:apex_bond", apex_bond_block(runs, ratio))
+        write_block(DOC, "phantom:solver", solver_block(runs, ratio))
 
 
 if __name__ == "__main__":
