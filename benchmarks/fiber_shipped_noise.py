@@ -86,12 +86,23 @@ def one_draw(k: int, recording, truth: dict, config: dict, folder: Path) -> dict
         calibrated.law,
         FiberDiscrepancySettings.from_config(config["discrepancy_fiber"], "config/config.yaml"),
     ).as_dict()
+    true = float(section["preload_dependent_relaxation"][PARAMETER])
+    row = {"draw": k, **delay_row(payload, true), "wall_s": time.perf_counter() - started}
+    low, high = row["ci95"]
+    print(
+        f"draw {k}: {row['verdict']} {row['cause']}, delay {row['value']:.5f} "
+        f"[{low:.5f}, {high:.5f}] covers {row['covers']} ({row['wall_s']:.0f} s)",
+        flush=True,
+    )
+    return row
+
+
+def delay_row(payload: dict, true: float) -> dict:
+    """A discrepancy result's verdict and delay fit, with whether the interval holds ``true``."""
     entry = next(r for r in payload["ranking"] if r["name"] == CANDIDATE)
     parameter = next(p for p in entry["parameters"] if p["name"] == PARAMETER)
     low, high = parameter["ci95"]
-    true = float(section["preload_dependent_relaxation"][PARAMETER])
-    row = {
-        "draw": k,
+    return {
         "verdict": payload["verdict"],
         "cause": payload["cause"],
         "value": parameter["value"],
@@ -99,14 +110,7 @@ def one_draw(k: int, recording, truth: dict, config: dict, folder: Path) -> dict
         "witness_se": parameter["model_error_standard_error"],
         "ci95": [low, high],
         "covers": bool(low <= true <= high),
-        "wall_s": time.perf_counter() - started,
     }
-    print(
-        f"draw {k}: {row['verdict']} {row['cause']}, delay {row['value']:.5f} "
-        f"[{low:.5f}, {high:.5f}] covers {row['covers']} ({row['wall_s']:.0f} s)",
-        flush=True,
-    )
-    return row
 
 
 def summary(rows: list[dict], true: float) -> dict:
@@ -163,18 +167,7 @@ def shipped_row(config: dict, true: float) -> dict | None:
     path = ROOT / config["results_dir"] / "discrepancy" / "fiber.json"
     if not path.exists():
         return None
-    payload = read_discrepancy(path)
-    entry = next(r for r in payload["ranking"] if r["name"] == CANDIDATE)
-    parameter = next(p for p in entry["parameters"] if p["name"] == PARAMETER)
-    low, high = parameter["ci95"]
-    return {
-        "verdict": payload["verdict"],
-        "value": parameter["value"],
-        "noise_only_se": parameter["standard_error"],
-        "witness_se": parameter["model_error_standard_error"],
-        "ci95": [low, high],
-        "covers": bool(low <= true <= high),
-    }
+    return delay_row(read_discrepancy(path), true)
 
 
 def main() -> None:
