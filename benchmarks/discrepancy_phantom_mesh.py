@@ -5,10 +5,11 @@ Run (one thread)::
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \
         .venv/bin/python benchmarks/discrepancy_phantom_mesh.py
 
-The shipped data give base compliance c = 2.07 +- 0.04 mm against the truth's
-mu / k = 3.675 mm; at the truth c the misfit sits at marker 4 (z = -60 mm, 10 mm above the driven
-apex plane). Hypothesis: the workflow's default mesh (segmented shape, 5.5 mm) moves marker 4
-differently from the truth run's mesh (exact shape, ``truth_run.element_size_mm``).
+The shipped data's noise-only fit of the base compliance lies below the truth's mu / k
+(``discrepancy:shipped`` in docs/discrepancy.md); at the truth's c the misfit sits at marker 4
+(z = -60 mm, 10 mm above the driven apex plane). Hypothesis: the workflow's default mesh
+(segmented shape, 5.5 mm) moves marker 4 differently from the truth run's mesh (exact shape,
+``truth_run.element_size_mm``).
 
 Every run uses the truth physics and drive of case A (neo-Hookean mu, the truth apex motion, marker
 references ray-cast from the truth's seen coordinates onto each mesh, steps of ``--step-s``), on:
