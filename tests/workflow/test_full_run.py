@@ -1,8 +1,10 @@
 """The whole workflow run for real, at a cheap configuration (tests/workflow/cheap_config.yaml).
 
 One full run in a temporary copy of the workflow is the reference. After it: a changed fibre
-parameter reruns exactly the fibre, 0D, fibre-discrepancy and report rules (Snakemake's own dry
-run says so, with its reasons), and no change reruns nothing. A second full build in
+parameter reruns exactly the fibre, 0D, fibre-discrepancy and report rules, a changed marker
+spline setting reruns the apex motion, the markers and what reads them but not the MRI, mesh,
+fibre or 0D rules (Snakemake's own dry run says so, with its reasons), and no change reruns
+nothing. A second full build in
 another copy, killed with SIGKILL in the middle of the FE rule (simulate_phantom) and restarted
 with ``--rerun-incomplete``, gives identical numbers in every HDF5 dataset and attribute
 (``/meta`` holds no timestamps: package version, source hash, config hash, params and input
@@ -81,6 +83,20 @@ def assert_same_results(expected_dir: Path, actual_dir: Path, pattern: str = "**
     return compared
 
 
+def planned_with(reference: Path, overlay: dict, run_snakemake, jobs_of) -> list[dict]:
+    """The jobs a dry run plans with ``overlay`` written over the reference's cheap config, under
+    its own name (the rules that name their config files in their params, for one-line errors,
+    would otherwise rerun for the new name alone), restored afterwards."""
+    path = reference / CHEAP
+    original = path.read_text()
+    try:
+        path.write_text(yaml.safe_dump(overlay, sort_keys=False))
+        dry = run_snakemake(reference, "--dry-run", "--cores", "2", "--configfile", CHEAP)
+    finally:
+        path.write_text(original)
+    return [job for job in jobs_of(dry.stdout + dry.stderr) if job["rule"] != "all"]
+
+
 def test_no_change_reruns_nothing(reference, run_snakemake, jobs_of):
     dry = run_snakemake(reference, "--dry-run", "--cores", "2", "--configfile", CHEAP)
     assert jobs_of(dry.stdout + dry.stderr) == []
@@ -96,16 +112,14 @@ def test_no_change_reruns_nothing(reference, run_snakemake, jobs_of):
 
 def test_a_fibre_parameter_reruns_only_the_fibre_side(reference, run_snakemake, jobs_of):
     """fiber.law.passive.eta_pa_s (the viscosity, fixed in the calibration, used by the 0D paper
-    set): the calibration, its figure, both 0D sets, the fibre discrepancy and the front page."""
+    set): the calibration, its figure, both 0D sets, the PV calibration and the 0D discrepancy
+    (their muscle is the calibrated fibre's), the fibre discrepancy and the front page."""
     cheap = yaml.safe_load((reference / CHEAP).read_text())
     law = yaml.safe_load((reference / "config" / "config.yaml").read_text())["fiber"]["law"]
     cheap.setdefault("fiber", {})["law"] = {
         "passive": {**law["passive"], "eta_pa_s": 1.2 * law["passive"]["eta_pa_s"]}
     }
-    changed = reference / "changed.yaml"
-    changed.write_text(yaml.safe_dump(cheap))
-    dry = run_snakemake(reference, "--dry-run", "--cores", "2", "--configfile", str(changed))
-    planned = [job for job in jobs_of(dry.stdout + dry.stderr) if job["rule"] != "all"]
+    planned = planned_with(reference, cheap, run_snakemake, jobs_of)
     jobs = {(job["rule"], job["wildcards"]) for job in planned}
     assert jobs == {
         ("calibrate_fiber", ""),
@@ -117,6 +131,8 @@ def test_a_fibre_parameter_reruns_only_the_fibre_side(reference, run_snakemake, 
         ("simulate_cavity0d", "set=calibrated"),
         ("plot_cavity0d", "set=paper"),
         ("plot_cavity0d", "set=calibrated"),
+        ("calibrate_cavity0d", ""),
+        ("discrepancy_cavity0d", ""),
     }
     # Snakemake's reasons: the params trigger for the calibration and the paper 0D set (its params
     # hold fiber.law; the calibrated set's too, but Snakemake names its updated input first); every
@@ -125,6 +141,45 @@ def test_a_fibre_parameter_reruns_only_the_fibre_side(reference, run_snakemake, 
         (job["rule"], job["wildcards"]) for job in planned if "Params have changed" in job["reason"]
     }
     assert by_params == {("calibrate_fiber", ""), ("simulate_cavity0d", "set=paper")}
+    assert all(
+        "Input files updated by another job" in job["reason"]
+        for job in planned
+        if (job["rule"], job["wildcards"]) not in by_params
+    )
+
+
+def test_a_marker_spline_setting_reruns_only_the_marker_side(reference, run_snakemake, jobs_of):
+    """motion.spline.outlier_threshold_sd (the robust spline of every marker track): the apex
+    motion and markers 1-4 of each case rerun because their params changed, and everything that
+    reads them after; the MRI, the mesh, the fibre and the 0D ventricle do not."""
+    cheap = yaml.safe_load((reference / CHEAP).read_text())
+    spline = yaml.safe_load((reference / "config" / "config.yaml").read_text())["motion"]["spline"]
+    cheap.setdefault("motion", {})["spline"] = {
+        **spline,
+        "outlier_threshold_sd": 0.8 * spline["outlier_threshold_sd"],
+    }
+    planned = planned_with(reference, cheap, run_snakemake, jobs_of)
+    rules = {job["rule"] for job in planned}
+    cases = sorted(yaml.safe_load((reference / "config" / "config.yaml").read_text())["cases"])
+    by_params = {
+        (job["rule"], job["wildcards"]) for job in planned if "Params have changed" in job["reason"]
+    }
+    assert by_params == {
+        (rule, f"case={case}") for rule in ("fit_apex_motion", "screen_markers") for case in cases
+    }
+    assert {"simulate_phantom", "compare_markers", "discrepancy_phantom"} <= rules
+    assert not rules & {
+        "segment_mri",
+        "build_mesh",
+        "plot_mesh",
+        "calibrate_fiber",
+        "plot_fiber",
+        "discrepancy_fiber",
+        "simulate_cavity0d",
+        "plot_cavity0d",
+        "calibrate_cavity0d",
+        "discrepancy_cavity0d",
+    }, rules
     assert all(
         "Input files updated by another job" in job["reason"]
         for job in planned
