@@ -9,7 +9,8 @@ discrepancy_fiber) and the truth they were written from (data/truth/truth.yaml, 
 never reads): for each family the verdict, the best candidate with the share of the misfit it
 explains and its held-out gain, the baseline's held-out misfit, and the candidate's parameter with
 its noise-only and model-error standard errors, its 95 % interval (``uncertainty_method``) and
-whether the interval holds the truth. The 0D family has its own block (``cavity0d:shipped``).
+whether the interval holds the truth (the fibre's in the candidate's linear form:
+:func:`equivalent_delay_s_per_strain`). The 0D family has its own block (``cavity0d:shipped``).
 """
 
 from __future__ import annotations
@@ -26,19 +27,35 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
 
 
+def equivalent_delay_s_per_strain(truth: dict) -> tuple[float, list[float]]:
+    """The shipped truth's relaxation delay in the candidate's terms, and its preload strains.
+
+    The truth delays relaxation by D max(e_ref - e_p, 0) (``data/truth/truth.yaml``); the candidate
+    by D' (e_ref - e_p), with the activation's duration refitted, so the twitches identify only the
+    difference of the delays between the preloads: D' = D (max(e_ref - e_lo, 0) - max(e_ref - e_hi,
+    0)) / (e_hi - e_lo), e_lo and e_hi the truth's preload strains (its passive equilibria). With
+    every preload strain below e_ref, D' = D."""
+    from cardiocal.synth.papillary import simulate_truth
+
+    extra = truth["papillary"]["preload_dependent_relaxation"]
+    coarse = {**truth, "papillary": {**truth["papillary"], "simulation_time_step_s": 1e-3}}
+    strains = sorted({round(float(e), 9) for e in simulate_truth(coarse)[1].preload_strain})
+    low, high = strains[0], strains[-1]
+    reference, delay = float(extra["reference_strain"]), float(extra["delay_s_per_strain"])
+    shift = delay * (max(reference - low, 0.0) - max(reference - high, 0.0))
+    return shift / (high - low), strains
+
+
 def truths(truth: dict) -> dict[str, dict[str, float]]:
     """The hidden effects' values in the candidates' parameters: the phantom's base compliance
-    c = mu / k, the fibre's relaxation delay per unit of strain."""
+    c = mu / k, the fibre's relaxation delay per unit of strain (its equivalent in the candidate's
+    form: :func:`equivalent_delay_s_per_strain`)."""
     run = truth["truth_run"]
     return {
         "phantom": {
             "compliance_mm": run["shear_modulus_kpa"] / run["base_stiffness_kpa_per_mm"],
         },
-        "fiber": {
-            "delay_s_per_strain": truth["papillary"]["preload_dependent_relaxation"][
-                "delay_s_per_strain"
-            ]
-        },
+        "fiber": {"delay_s_per_strain": equivalent_delay_s_per_strain(truth)[0]},
     }
 
 

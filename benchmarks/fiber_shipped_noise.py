@@ -1,5 +1,5 @@
-r"""Is the shipped fibre interval's miss the noise draw or the method? The shipped muscle recorded
-again with other noise.
+r"""The shipped fibre muscle recorded again with other noise: do the stage's intervals hold its
+truth, and do they spread as they say?
 
 Run (after ``make run``, which writes the shipped result it compares with)::
 
@@ -11,7 +11,8 @@ preload-dependent relaxation, simulated on its own finer time step) is simulated
 noise, as ``cardiocal synth`` does; each draw k adds the shipped noise SDs from the generator
 seeded (truth seed, 2000 + k), is calibrated as rule ``calibrate_fiber`` does and analysed as rule
 ``discrepancy_fiber`` does (``config/config.yaml``). For each draw: the verdict, the fitted delay,
-its noise-only and witness standard errors, its 95 % interval and whether it holds the truth; then
+its noise-only and witness standard errors, its 95 % interval and whether it holds the truth (in
+the candidate's linear form: ``discrepancy_shipped_table.equivalent_delay_s_per_strain``); then
 the draws' mean against the truth (in their own standard error of the mean), their spread against
 the mean stated standard errors, and the coverage. Writes
 ``results/benchmarks/fiber_shipped_noise.json``; ``--docs`` writes the table into
@@ -33,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from discrepancy_shipped_table import equivalent_delay_s_per_strain
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "benchmarks" / "fiber_shipped_noise.json"
@@ -86,7 +88,7 @@ def one_draw(k: int, recording, truth: dict, config: dict, folder: Path) -> dict
         calibrated.law,
         FiberDiscrepancySettings.from_config(config["discrepancy_fiber"], "config/config.yaml"),
     ).as_dict()
-    true = float(section["preload_dependent_relaxation"][PARAMETER])
+    true = equivalent_delay_s_per_strain(truth)[0]
     row = {"draw": k, **delay_row(payload, true), "wall_s": time.perf_counter() - started}
     low, high = row["ci95"]
     print(
@@ -150,7 +152,9 @@ def markdown(rows: list[dict], stats: dict, shipped: dict | None) -> str:
     sem = stats["standard_error_of_the_mean"]
     lines += [
         "",
-        f"Truth {stats['truth']:g}. Over the {stats['draws']} draws: mean {stats['mean']:.5f}, "
+        f"Truth {stats['truth']:.5f} (the equivalent, in the candidate's linear form, of the "
+        "truth's clipped delay: discrepancy_shipped_table.equivalent_delay_s_per_strain). Over the "
+        f"{stats['draws']} draws: mean {stats['mean']:.5f}, "
         f"{stats['mean_minus_truth']:+.5f} from the truth ({stats['mean_minus_truth'] / sem:+.1f} "
         f"standard errors of the mean); spread {stats['spread_sd']:.2g} against a mean stated "
         f"noise-only SE {stats['mean_noise_only_se']:.2g} and witness SE "
@@ -193,10 +197,13 @@ def main() -> None:
         from cardiocal.io import read_json
 
         config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-        stored = read_json(OUT)
-        block = markdown(
-            stored["rows"], stored["summary"], shipped_row(config, stored["summary"]["truth"])
-        )
+        truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
+        true = equivalent_delay_s_per_strain(truth)[0]
+        rows = [
+            r | {"covers": bool(r["ci95"][0] <= true <= r["ci95"][1])}
+            for r in read_json(OUT)["rows"]
+        ]
+        block = markdown(rows, summary(rows, true), shipped_row(config, true))
         write_block(ROOT / "docs" / "discrepancy.md", "discrepancy:fiber_shipped_noise", block)
         print(block)
         return
@@ -205,7 +212,7 @@ def main() -> None:
     sys.path.insert(0, str(ROOT))
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
-    true = float(truth["papillary"]["preload_dependent_relaxation"][PARAMETER])
+    true = equivalent_delay_s_per_strain(truth)[0]
     out = OUT
     if args.truth_time_step_s:
         truth["papillary"]["simulation_time_step_s"] = args.truth_time_step_s
