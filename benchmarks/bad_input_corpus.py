@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "workflow.md"
 sys.path.insert(0, str(ROOT))
 
-from doc_blocks import replace_block  # noqa: E402 (benchmarks/, the script's folder)
+from doc_blocks import publish  # noqa: E402 (benchmarks/, the script's folder)
 
 from tests.corpus.cases import CASES, PREVIOUS_RESULT, run_case  # noqa: E402
 
@@ -84,12 +84,7 @@ def main() -> None:
     out = ROOT / "results" / "benchmarks" / "bad_input_corpus.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(entries, indent=2) + "\n")
-    text = table(entries)
-    if args.print:
-        print(text)
-        return
-    DOC.write_text(replace_block(DOC.read_text(), "corpus", text, str(DOC)))
-    print(f"wrote the corpus table ({len(entries)} inputs) into {DOC.relative_to(ROOT)}")
+    publish(DOC, "corpus", table(entries), args.print)
 
 
 if __name__ == "__main__":

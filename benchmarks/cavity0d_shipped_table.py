@@ -17,7 +17,7 @@ import argparse
 from pathlib import Path
 
 import yaml
-from doc_blocks import write_block
+from doc_blocks import publish
 
 from cardiocal.discrepancy.report_store import read_discrepancy
 
@@ -122,11 +122,7 @@ def main() -> None:
     result = read_discrepancy(ROOT / "results" / "discrepancy" / "cavity0d.json")
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    block = table(result, truth_values(truth, config))
-    if args.print:
-        print(block)
-    else:
-        write_block(DOC, "cavity0d:shipped", block)
+    publish(DOC, "cavity0d:shipped", table(result, truth_values(truth, config)), args.print)
 
 
 if __name__ == "__main__":

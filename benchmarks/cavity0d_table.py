@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from doc_blocks import write_block
+from doc_blocks import publish
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "cavity0d.md"
@@ -65,12 +65,7 @@ def main() -> None:
     args = parser.parse_args()
     if not SOURCE.is_file():
         sys.exit(f"{SOURCE}: not found (run benchmarks/cavity0d.py first)")
-    block = table(json.loads(SOURCE.read_text()))
-    if args.print:
-        print(block)
-    else:
-        write_block(DOC, "cavity0d:speed", block)
-        print(f"wrote the speed table into {DOC.relative_to(ROOT)}")
+    publish(DOC, "cavity0d:speed", table(json.loads(SOURCE.read_text())), args.print)
 
 
 if __name__ == "__main__":

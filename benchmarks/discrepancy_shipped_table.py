@@ -19,7 +19,7 @@ import argparse
 from pathlib import Path
 
 import yaml
-from doc_blocks import write_block
+from doc_blocks import publish
 
 from cardiocal.discrepancy.report_store import read_discrepancy
 
@@ -114,10 +114,7 @@ def main() -> None:
         family: read_discrepancy(results_dir / f"{family}.json") for family in ("phantom", "fiber")
     }
     truth = truths(yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text()))
-    block = table(results, truth)
-    print(block)
-    if not args.print:
-        write_block(DOC, "discrepancy:shipped", block)
+    publish(DOC, "discrepancy:shipped", table(results, truth), args.print)
 
 
 if __name__ == "__main__":

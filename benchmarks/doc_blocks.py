@@ -21,3 +21,10 @@ def replace_block(text: str, name: str, block: str, where: str) -> str:
 def write_block(doc: Path, name: str, block: str) -> None:
     """Replace the block ``name`` of the docs file ``doc`` by ``block`` (:func:`replace_block`)."""
     doc.write_text(replace_block(doc.read_text(), name, block, str(doc)))
+
+
+def publish(doc: Path, name: str, block: str, print_only: bool) -> None:
+    """Print ``block``; unless ``print_only``, also write it as block ``name`` of ``doc``."""
+    print(block)
+    if not print_only:
+        write_block(doc, name, block)
