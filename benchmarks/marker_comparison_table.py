@@ -10,11 +10,11 @@ under-estimates |w| at the extension) and the largest LV and RV volume changes (
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import yaml
-from doc_blocks import write_block
+from doc_blocks import publish
+from paper_preset_table import bond_name
 
 from cardiocal.phantom.compare_store import read_marker_comparison
 
@@ -51,13 +51,7 @@ def main() -> None:
         case: read_marker_comparison(results / "compare" / f"markers_case_{case}.json")
         for case in config["cases"]
     }
-    k = config["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
-    block = table(comparisons, "rigid" if k is None else f"k = {k:g} kPa/mm")
-    if args.print:
-        print(block)
-        sys.exit(0)
-    write_block(DOC, "phantom:markers", block)
-    print(block)
+    publish(DOC, "phantom:markers", table(comparisons, bond_name(config)), args.print)
 
 
 if __name__ == "__main__":

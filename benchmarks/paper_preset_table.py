@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
-from doc_blocks import write_block
+from doc_blocks import publish
+from snakemake.utils import update_config
 from workflow_table import budget, read_benchmarks
 
 from cardiocal.mesh import load_phantom_mesh
@@ -38,34 +38,38 @@ DEFAULT_RUNS = ROOT / "results" / "benchmarks" / "apex_bond"
 
 
 def merged_config() -> dict:
-    """The main config with the overlay merged over it key by key, as Snakemake merges them."""
-
-    def merge(base: dict, top: dict) -> dict:
-        out = dict(base)
-        for key, value in top.items():
-            out[key] = merge(base[key], value) if isinstance(value, dict) and key in base else value
-        return out
-
-    main = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    return merge(main, yaml.safe_load(OVERLAY.read_text()))
+    """The main config with the overlay merged over it, by Snakemake's own merge."""
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    update_config(config, yaml.safe_load(OVERLAY.read_text()))
+    return config
 
 
-def table(results: Path, cases: list[str], bond: str) -> str:
-    """The block: one row a case, then the run's span and CPU."""
+def bond_name(config: dict) -> str:
+    """The apex bond of ``config`` in words."""
+    k = config["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
+    return "rigid" if k is None else f"k = {k:g} kPa/mm"
+
+
+def table(config: dict) -> str:
+    """The block: one row a case, the two meshes' agreement, then the run's span and CPU."""
+    results = ROOT / config["results_dir"]
     mesh, _ = load_phantom_mesh(results / "mesh" / "phantom.h5")
     rows = read_benchmarks(results / "benchmarks")
     jobs = read_benchmarks(results / "benchmarks" / "simulate_phantom")  # {case_X: [its job]}
     lines = [
-        f"Mesh: {mesh.t.shape[1]:,} tetrahedra; apex bond {bond}; one thread a case, both cases "
-        "side by side.",
+        f"Mesh: {mesh.t.shape[1]:,} tetrahedra; apex bond {bond_name(config)}; one thread a case, "
+        "both cases side by side.",
         "",
         "| case | rule wall (min) | peak RSS (GB) | Newton it. (cut-backs) "
         "| factorisations | largest step residual | wall volume change | smallest node J (states "
         "folded) | w RMSE, markers 1-4 (mm) | w peak error, markers 1-4 (mm) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for case in cases:
-        fe = PhantomCase.read(results / "fe" / f"case_{case}.h5", states=True)
+    cases = {
+        case: PhantomCase.read(results / "fe" / f"case_{case}.h5", states=True)
+        for case in config["cases"]
+    }
+    for case, fe in cases.items():
         job = jobs[f"case_{case}"][0]
         wall = fe.wall_volume_mm3
         comparison = read_marker_comparison(results / "compare" / f"markers_case_{case}.json")
@@ -79,7 +83,7 @@ def table(results: Path, cases: list[str], bond: str) -> str:
             f"| {fe.min_node_jacobian.min():.2f} ({int(np.sum(fe.min_node_jacobian <= 0))}) "
             f"| {w} | {peaks} |"
         )
-    same_bond = mesh_agreement(results, cases)
+    same_bond = mesh_agreement(config, cases)
     if same_bond:
         lines += ["", same_bond]
     total = budget(rows)
@@ -91,17 +95,16 @@ def table(results: Path, cases: list[str], bond: str) -> str:
     return "\n".join(lines)
 
 
-def mesh_agreement(results: Path, cases: list[str]) -> str:
+def mesh_agreement(config: dict, cases: dict[str, PhantomCase]) -> str:
     """The sentence comparing each case's markers with the default preset's run at the same bond
     (``benchmarks/fe_phantom.py --json`` in results/benchmarks/apex_bond/, 4-point rule, the
     config's straightening): the largest difference of a marker's displacement over the cycle,
     as a share of that marker's peak displacement. Empty if no such run is there."""
-    config = merged_config()
     k = config["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
     ratio = config["mesh"]["surface"]["min_jacobian_ratio"]
     runs = [json.loads(path.read_text()) for path in sorted(DEFAULT_RUNS.glob("*.json"))]
     parts = []
-    for case in cases:
+    for case, fe in cases.items():
         default = next(
             (
                 r
@@ -116,7 +119,7 @@ def mesh_agreement(results: Path, cases: list[str]) -> str:
         )
         if default is None:
             continue
-        run = PhantomCase.read(results / "fe" / f"case_{case}.h5").run
+        run = fe.run
         columns = [run.marker_ids.index(i) for i in default["marker_ids"]]
         paper = run.marker_displacement_mm[:, columns]
         other = np.asarray(default["marker_displacement_mm"])
@@ -141,17 +144,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--print", action="store_true", help="print the table, leave the docs")
     args = parser.parse_args()
-    config = merged_config()
-    k = config["phantom_fe"].get("apex_attachment_stiffness_kpa_per_mm")
-    block = table(
-        ROOT / config["results_dir"],
-        list(config["cases"]),
-        "rigid" if k is None else f"k = {k:g} kPa/mm",
-    )
-    print(block)
-    if args.print:
-        sys.exit(0)
-    write_block(DOC, "phantom:paper", block)
+    publish(DOC, "phantom:paper", table(merged_config()), args.print)
 
 
 if __name__ == "__main__":
