@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
 import subprocess
 import sys
@@ -41,6 +40,8 @@ RECORD = ROOT / "results" / "benchmarks" / "fe_solver.json"
 
 
 def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
+    from json_record import thread_settings
+
     from cardiocal.fe import NeoHookean, Options, PrescribedDisplacement, reaction
     from cardiocal.fe.solver import Problem
     from cardiocal.mesh import primitives
@@ -88,10 +89,7 @@ def run_one(h_mm: float, linear_solver: str, calculix: bool) -> dict:
         }
     return {
         **ccx,
-        "threads": {
-            name: os.environ.get(name)
-            for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
-        },
+        "threads": thread_settings(),
         "h_mm": h_mm,
         "elements": problem.space.n_elements,
         "dofs": int(problem.space.n),
@@ -196,18 +194,11 @@ def main() -> None:
 
 
 def record(path: Path, run: dict) -> None:
-    """Add ``run`` to the JSON record at ``path``, replacing the entry of the same mesh size and
-    solvers, atomically."""
-    from cardiocal.io import atomic_path
+    """Add ``run`` to the JSON record at ``path``, replacing the run of the same mesh size and
+    solvers."""
+    from json_record import add_to_record
 
-    def key(r: dict) -> tuple[float, bool]:
-        return r["h_mm"], "calculix_s" in r
-
-    runs = json.loads(path.read_text()) if path.exists() else []
-    runs = [r for r in runs if key(r) != key(run)] + [run]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(sorted(runs, key=key, reverse=True), indent=1) + "\n")
+    add_to_record(path, run, lambda r: (r["h_mm"], "calculix_s" in r))
 
 
 def markdown(runs: list[dict]) -> str:

@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -53,29 +52,17 @@ def measure(problem: int, level: float) -> dict:
 
 
 def record(path: Path, row: dict, library: str) -> None:
-    """Add ``row`` to the JSON record at ``path`` (replacing an entry of the same problem and
-    level), atomically."""
-    from cardiocal.io import atomic_path
+    """Add ``row`` to the JSON record at ``path``, replacing an entry of the same problem and
+    level."""
+    from json_record import add_to_record, thread_settings
 
-    entries = json.loads(path.read_text()) if path.exists() else []
-    entries = [
-        e
-        for e in entries
-        if (e["row"]["problem"], e["row"]["level"]) != (row["problem"], row["level"])
-    ]
-    entries.append(
-        {
-            "row": row,
-            "library": library,
-            "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "threads": {
-                name: os.environ.get(name)
-                for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
-            },
-        }
-    )
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(entries, indent=1) + "\n")
+    entry = {
+        "row": row,
+        "library": library,
+        "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "threads": thread_settings(),
+    }
+    add_to_record(path, entry, lambda e: (e["row"]["problem"], e["row"]["level"]))
 
 
 def main() -> None:
