@@ -63,16 +63,7 @@ def _rows(runs: list[dict]) -> list[str]:
         "% [min, max]   RV % [min, max]"
     )
     lines = [header]
-    for run in sorted(
-        runs,
-        key=lambda r: (
-            _key(r),
-            r["apex_stiffness_kpa_per_mm"] != "rigid",
-            float(r["apex_stiffness_kpa_per_mm"])
-            if r["apex_stiffness_kpa_per_mm"] != "rigid"
-            else 0.0,
-        ),
-    ):
+    for run in sorted(runs, key=lambda r: (_key(r), _stiffness(r))):
         rmse = max(v for components in run["rmse_mm"].values() for v in components.values())
         reference = rigid.get(_key(run))
         if reference is not None:
@@ -81,12 +72,7 @@ def _rows(runs: list[dict]) -> list[str]:
                 for m in run["rmse_mm"]
                 for c in run["rmse_mm"][m]
             )
-            du = float(
-                np.abs(
-                    np.array(run["marker_displacement_mm"])
-                    - np.array(reference["marker_displacement_mm"])
-                ).max()
-            )
+            du = _largest_change_mm(run, reference)
         else:
             d_rmse = du = float("nan")
         peaks = " ".join(f"{value:+.3f}" for value in run["w_peak_error_mm"].values())
