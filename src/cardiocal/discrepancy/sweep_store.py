@@ -17,8 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
+from cardiocal.io import (
+    Meta,
+    atomic_hdf5,
+    open_hdf5,
+    put_dataset,
+    read_attribute,
+    read_dataset,
+)
 from cardiocal.phantom.simulate import PhantomRun
 
 #: the store and version of a sweep file, in its /meta
@@ -57,9 +63,8 @@ class SweepRun:
         finite values; one line naming the file and the field otherwise."""
         path = Path(path)
         with open_hdf5(path, LAYOUT) as handle:
-            for key in ("candidate", "value"):
-                if key not in handle.attrs:
-                    raise InputError(path, key, "missing attribute of the sweep run")
+            candidate = str(read_attribute(path, handle, "candidate"))
+            value = float(read_attribute(path, handle, "value"))
             time_s = read_dataset(path, handle, "time_s", "s", (-1,))
             ids = read_dataset(path, handle, "marker_ids", "1", (-1,))
             steps, markers = time_s.size, ids.size
@@ -73,4 +78,4 @@ class SweepRun:
                     path, handle, "marker_displacement_gradient", "1", (steps, markers, 3, 3)
                 ),
             )
-            return cls(str(handle.attrs["candidate"]), float(handle.attrs["value"]), run)
+            return cls(candidate, value, run)

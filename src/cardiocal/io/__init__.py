@@ -12,6 +12,7 @@ from cardiocal.io.atomic import (
 from cardiocal.io.tables import (
     check_config,
     open_hdf5,
+    read_attribute,
     read_csv_columns,
     read_dataset,
     read_json,
@@ -30,6 +31,7 @@ __all__ = [
     "config_hash",
     "open_hdf5",
     "put_dataset",
+    "read_attribute",
     "read_csv_columns",
     "read_dataset",
     "read_json",

@@ -125,6 +125,15 @@ def open_hdf5(path: str | Path, layout: str | None = None) -> h5py.File:
     return handle
 
 
+def read_attribute(path: Path, handle: h5py.Group, name: str) -> Any:
+    """Attribute ``name`` of ``handle`` (a file or group of ``path``), or one line naming it
+    (``group.name``) if it is missing."""
+    if name not in handle.attrs:
+        where = f"{handle.name.strip('/')}.{name}".strip("./")
+        raise InputError(path, where, "missing attribute")
+    return handle.attrs[name]
+
+
 def read_dataset(
     path: Path,
     handle: h5py.Group,

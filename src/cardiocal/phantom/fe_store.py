@@ -28,7 +28,14 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
+from cardiocal.io import (
+    Meta,
+    atomic_hdf5,
+    open_hdf5,
+    put_dataset,
+    read_attribute,
+    read_dataset,
+)
 from cardiocal.phantom.simulate import PhantomRun
 
 LAYOUT = "cardiocal.phantom_fe_case/2"
@@ -271,13 +278,6 @@ def _write_case(handle: h5py.File, case: PhantomCase) -> None:
         )
 
 
-def _attr(path: Path, handle: h5py.Group, name: str):
-    if name not in handle.attrs:
-        where = f"{handle.name.strip('/')}.{name}".strip("./")
-        raise InputError(path, where, "missing attribute")
-    return handle.attrs[name]
-
-
 def _read_case(path: Path, handle: h5py.File, states: bool) -> PhantomCase:
     time_s = read_dataset(path, handle, "time_s", "s", (-1,))
     n = time_s.size
@@ -308,7 +308,7 @@ def _read_case(path: Path, handle: h5py.File, states: bool) -> PhantomCase:
             raise InputError(path, where, "missing group")
         group = handle[where]
         fields[label] = ReportState(
-            float(_attr(path, group, "time_s")),
+            float(read_attribute(path, group, "time_s")),
             read_dataset(path, group, "green_lagrange", "1", (-1, 3, 3)),
             read_dataset(path, group, "cauchy_kpa", "kPa", (-1, 3, 3)),
             read_dataset(path, group, "displacement_mm", "mm", (-1, 3)),
@@ -320,7 +320,7 @@ def _read_case(path: Path, handle: h5py.File, states: bool) -> PhantomCase:
         for label in REPORT_STATES:
             if label not in group:
                 raise InputError(path, f"paths/{name}/{label}", "missing group")
-            times[label] = float(_attr(path, group[label], "time_s"))
+            times[label] = float(read_attribute(path, group[label], "time_s"))
             strain[label] = {
                 c: read_dataset(path, group[label], f"E_{c}", "1", (len(points),))
                 for c in CYLINDRICAL
@@ -344,9 +344,9 @@ def _read_case(path: Path, handle: h5py.File, states: bool) -> PhantomCase:
             read_dataset(path, group, "relative_residuals", "1", (stored_time.size - 1, 2)),
         )
     return PhantomCase(
-        shear_modulus_kpa=float(_attr(path, handle, "shear_modulus_kpa")),
-        base=str(_attr(path, handle, "base")),
-        apex_attachment=str(_attr(path, handle, "apex_attachment")),
+        shear_modulus_kpa=float(read_attribute(path, handle, "shear_modulus_kpa")),
+        base=str(read_attribute(path, handle, "base")),
+        apex_attachment=str(read_attribute(path, handle, "apex_attachment")),
         run=run,
         cavity_volume_mm3=volumes,
         wall_volume_mm3=read_dataset(path, handle, "wall_volume_mm3", "mm^3", (n,)),
@@ -358,7 +358,7 @@ def _read_case(path: Path, handle: h5py.File, states: bool) -> PhantomCase:
         fields=fields,
         paths=paths,
         states=stored,
-        newton_iterations=int(_attr(path, handle, "newton_iterations")),
-        cutbacks=int(_attr(path, handle, "cutbacks")),
-        factorisations=int(_attr(path, handle, "factorisations")),
+        newton_iterations=int(read_attribute(path, handle, "newton_iterations")),
+        cutbacks=int(read_attribute(path, handle, "cutbacks")),
+        factorisations=int(read_attribute(path, handle, "factorisations")),
     )
