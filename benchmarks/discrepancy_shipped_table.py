@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import yaml
 from doc_blocks import publish
 
@@ -30,20 +31,29 @@ DOC = ROOT / "docs" / "discrepancy.md"
 def equivalent_delay_s_per_strain(truth: dict) -> tuple[float, list[float]]:
     """The shipped truth's relaxation delay in the candidate's terms, and its preload strains.
 
-    The truth delays relaxation by D max(e_ref - e_p, 0) (``data/truth/truth.yaml``); the candidate
-    by D' (e_ref - e_p), with the activation's duration refitted, so the twitches identify only the
-    difference of the delays between the preloads: D' = D (max(e_ref - e_lo, 0) - max(e_ref - e_hi,
-    0)) / (e_hi - e_lo), e_lo and e_hi the truth's preload strains (its passive equilibria). With
-    every preload strain below e_ref, D' = D."""
-    from cardiocal.synth.papillary import simulate_truth
+    The truth delays relaxation by D max(e_ref - e_p, 0) (``data/truth/truth.yaml``); the
+    candidate by D' (e_ref - e_p), with the activation's duration refitted, so the twitches
+    identify only the difference of the delays between the preloads:
+    D' = D (max(e_ref - e_lo, 0) - max(e_ref - e_hi, 0)) / (e_hi - e_lo), e_lo and e_hi the
+    truth's preload strains (its passive equilibria under the two preloads,
+    :func:`cardiocal.reduced.fiber1d.passive_stretch`). With every preload strain below e_ref,
+    D' = D."""
+    from cardiocal.reduced.fiber1d import Fiber, passive_stretch
+    from cardiocal.synth.papillary import truth_law
 
-    extra = truth["papillary"]["preload_dependent_relaxation"]
-    coarse = {**truth, "papillary": {**truth["papillary"], "simulation_time_step_s": 1e-3}}
-    strains = sorted({round(float(e), 9) for e in simulate_truth(coarse)[1].preload_strain})
-    low, high = strains[0], strains[-1]
+    section = truth["papillary"]
+    extra, specimen = section["preload_dependent_relaxation"], section["specimen"]
+    fiber = Fiber(
+        specimen["length_mm"] * 1e-3,
+        specimen["radius_mm"] * 1e-3,
+        int(section["elements"]),
+        float(section["density_kg_m3"]),
+    )
+    preloads_n = np.array(sorted(section["preloads_mn"].values()), dtype=float) * 1e-3
+    low, high = 0.5 * (passive_stretch(truth_law(truth), fiber, preloads_n) ** 2 - 1.0)
     reference, delay = float(extra["reference_strain"]), float(extra["delay_s_per_strain"])
     shift = delay * (max(reference - low, 0.0) - max(reference - high, 0.0))
-    return shift / (high - low), strains
+    return float(shift / (high - low)), [float(low), float(high)]
 
 
 def truths(truth: dict) -> dict[str, dict[str, float]]:

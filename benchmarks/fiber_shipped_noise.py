@@ -57,13 +57,12 @@ def noise_free_recording(truth: dict):
     )
 
 
-def one_draw(k: int, recording, truth: dict, config: dict, folder: Path) -> dict:
-    """Draw ``k``: the recording with noise, calibrated and analysed as the workflow does."""
-    from cardiocal.calibrate.fiber import CalibrationSettings, calibrate
-    from cardiocal.calibrate.papillary_data import read_papillary
+def one_draw(k: int, recording, truth: dict, config: dict, folder: Path, true: float) -> dict:
+    """Draw ``k``: the recording with noise, calibrated and analysed as the workflow does; its
+    interval judged against ``true``."""
     from cardiocal.discrepancy.fiber import FiberDiscrepancySettings, analyse_fiber
-    from cardiocal.muscle.config import law_from_config
     from cardiocal.synth.papillary_effects import write_recording
+    from tests.discrepancy.hidden_fiber import calibrated_data
 
     section = truth["papillary"]
     csv_path, yaml_path = write_recording(
@@ -76,19 +75,12 @@ def one_draw(k: int, recording, truth: dict, config: dict, folder: Path) -> dict
         f"shipped papillary truth, noise draw {k}",
     )
     started = time.perf_counter()
-    data = read_papillary(csv_path, yaml_path)
-    fiber = config["fiber"]
-    calibrated = calibrate(
-        data,
-        law_from_config(fiber["law"], "config/config.yaml", "fiber.law"),
-        CalibrationSettings.from_config(fiber),
-    )
+    data, calibrated = calibrated_data(csv_path, yaml_path, config)
     payload = analyse_fiber(
         data,
         calibrated.law,
         FiberDiscrepancySettings.from_config(config["discrepancy_fiber"], "config/config.yaml"),
     ).as_dict()
-    true = equivalent_delay_s_per_strain(truth)[0]
     row = {"draw": k, **delay_row(payload, true), "wall_s": time.perf_counter() - started}
     low, high = row["ci95"]
     print(
@@ -221,7 +213,9 @@ def main() -> None:
     started = time.perf_counter()
     recording = noise_free_recording(truth)
     with tempfile.TemporaryDirectory() as tmp:
-        work = partial(one_draw, recording=recording, truth=truth, config=config, folder=Path(tmp))
+        work = partial(
+            one_draw, recording=recording, truth=truth, config=config, folder=Path(tmp), true=true
+        )
         with ProcessPoolExecutor(args.jobs) as pool:
             rows = list(pool.map(work, range(args.draws)))
     stats = summary(rows, true)
