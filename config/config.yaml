@@ -326,3 +326,5 @@ strain:
     threads: 1                        # the metric's threads: 1 for reproducible sums (late frames are round-off sensitive)
     shrink_factors: [2, 1]
     smoothing_sigmas_mm: [2.0, 0.0]
+    grid_shifts: [0.0, 0.333, 0.667]  # control-grid placements (fractions of its spacing along both axes) whose
+                                      # displacements are averaged: 3x the time, a fifth less sector Err error

@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from cardiocal.errors import InputError
-from cardiocal.imaging.registration import BsdirSettings, register_series
+from cardiocal.imaging.registration import (
+    BsdirSettings,
+    displacement_on_grid,
+    initial_transform,
+    register_series,
+    to_sitk,
+)
 from cardiocal.imaging.strain import (
     green_strain_2d,
     long_axis_cylindrical,
@@ -130,6 +136,54 @@ def test_bsdir_recovers_torsion_in_the_long_axis_slice():
             and sector_mean(measured["Erz"], sector) * np.sign(sector_mean(exact["Erz"], sector))
             > 0.01
         ), name
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.25, 0.5, 0.9])
+def test_a_shifted_control_grid_still_covers_the_image(shift):
+    """Every coefficient set to 1 mm along c1 is a uniform 1 mm translation wherever the cubic
+    B-splines sum to one: over the whole image only if the grown domain still covers it (outside
+    its support a B-spline transform does not move a point)."""
+    fixed = to_sitk(np.zeros(GRID.shape), GRID)
+    unshifted = initial_transform(fixed, BsdirSettings())
+    transform = initial_transform(fixed, BsdirSettings(), shift)
+    cell = np.asarray(unshifted.GetTransformDomainPhysicalDimensions()) / np.asarray(
+        unshifted.GetTransformDomainMeshSize()
+    )
+    np.testing.assert_allclose(
+        np.asarray(transform.GetTransformDomainOrigin()),
+        np.asarray(unshifted.GetTransformDomainOrigin()) - shift * cell,
+    )
+    coefficients = np.zeros(transform.GetNumberOfParameters())
+    coefficients[: coefficients.size // 2] = 1.0  # the c1 coefficients come first
+    transform.SetParameters(coefficients.tolist())
+    displacement = displacement_on_grid(transform, GRID)
+    np.testing.assert_allclose(displacement[..., 0], 1.0, atol=1e-9)
+    np.testing.assert_allclose(displacement[..., 1], 0.0, atol=1e-9)
+
+
+def test_bsdir_averaged_over_grid_placements_recovers_a_stretch():
+    """The mean over two control-grid placements recovers a 10 % stretch as one placement does,
+    and each placement alone is a registration that differs from the other (so the mean is not
+    one of them repeated)."""
+    rng = np.random.default_rng(0)
+    times = np.linspace(0.0, 0.4, 5)
+    frames = np.stack(
+        [
+            render_tagged_frame(GRID, t, stretch(0.10 * t / times[-1]), square, TagSettings(), rng)
+            for t in times
+        ]
+    )
+    placements = [
+        register_series(frames, GRID, BsdirSettings(grid_shifts=(shift,)))[-1]
+        for shift in (0.0, 0.5)
+    ]
+    mean = register_series(frames, GRID, BsdirSettings(grid_shifts=(0.0, 0.5)))[-1]
+    np.testing.assert_allclose(mean, 0.5 * (placements[0] + placements[1]), atol=1e-12)
+    assert np.max(np.abs(placements[0] - placements[1])) > 1e-3
+    inner = polygon_mask(GRID, [[-22, -22], [22, -22], [22, 22], [-22, 22]])
+    measured = long_axis_cylindrical(green_strain_2d(mean, GRID), GRID)
+    assert sector_mean(measured["Ezz"], inner) == pytest.approx(0.5 * (1.1**2 - 1), abs=0.01)
+    assert abs(sector_mean(measured["Err"], inner) - 0.5 * (1 / 1.1 - 1)) < 0.01
 
 
 def test_green_strain_of_exact_fields():

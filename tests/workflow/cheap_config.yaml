@@ -21,3 +21,4 @@ strain:
     iterations: 20
     shrink_factors: [1]
     smoothing_sigmas_mm: [0.0]
+    grid_shifts: [0.0]

@@ -35,6 +35,14 @@ iterations falls below ``convergence_minimum`` (ITK's window convergence monitor
 determine: on the shipped series 1e-4 registers case A in 34.5 s instead of 96 s and case B in 38 s
 instead of 140 s, as accurate against the truth (``benchmarks/bsdir_speed.py``, docs/strain.md).
 
+Grid placement. Where the control points sit is arbitrary, yet a registration's result depends on
+it: with the sector strains taken from a few pixels (a 7.5 mm sector is about five pixels across
+the wall, so a sector E_rr error of 0.02 is a relative displacement error of 0.1 pixel), the
+optimizer's path through the metric differs from one placement to the next. With
+``grid_shifts`` the series is registered once a placement, the control grid moved by each given
+fraction of its spacing along both image axes (the transform domain grown by one cell so that the
+image stays covered), and the displacements averaged (``benchmarks/bsdir_noise_draws.py``).
+
 Tags are periodic: a frame can only be followed if it moves less than half the tag spacing from
 the previous frame's estimate (the warm start), else the registration locks onto the neighbouring
 tag (``benchmarks/bsdir_accuracy.py``).
@@ -89,6 +97,7 @@ class BsdirSettings:
     interpolator: str = "bspline"
     histogram_bins: int = 32
     threads: int = 1
+    grid_shifts: tuple[float, ...] = (0.0,)
 
     @classmethod
     def from_config(cls, section: dict) -> BsdirSettings:
@@ -112,6 +121,29 @@ def to_sitk(image: np.ndarray, grid: SliceGrid) -> sitk.Image:
     return itk
 
 
+def initial_transform(
+    fixed: sitk.Image, settings: BsdirSettings, shift: float = 0.0
+) -> sitk.BSplineTransform:
+    """The identity B-spline transform over ``fixed`` with control points about
+    ``settings.grid_spacing_mm`` apart; with ``shift`` > 0 the grid is moved by that fraction of
+    its spacing along both axes and has one more cell (module docstring, grid placement)."""
+    extent_mm = [
+        size * spacing for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing(), strict=True)
+    ]
+    mesh_size = [max(1, int(round(extent / settings.grid_spacing_mm))) for extent in extent_mm]
+    transform = sitk.BSplineTransformInitializer(fixed, mesh_size, 3)
+    if shift == 0.0:
+        return transform
+    cell_mm = np.asarray(transform.GetTransformDomainPhysicalDimensions()) / mesh_size
+    origin_mm = np.asarray(transform.GetTransformDomainOrigin())
+    transform.SetTransformDomainOrigin(tuple(origin_mm - shift * cell_mm))
+    transform.SetTransformDomainPhysicalDimensions(
+        tuple(np.asarray(transform.GetTransformDomainPhysicalDimensions()) + cell_mm)
+    )
+    transform.SetTransformDomainMeshSize([size + 1 for size in mesh_size])
+    return transform
+
+
 def register_frame(
     fixed: sitk.Image,
     moving: sitk.Image,
@@ -120,12 +152,7 @@ def register_frame(
 ) -> sitk.BSplineTransform:
     """B-spline transform T with moving(T(X)) ~ fixed(X)."""
     if initial is None:
-        extent_mm = [
-            size * spacing
-            for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing(), strict=True)
-        ]
-        mesh_size = [max(1, int(round(extent / settings.grid_spacing_mm))) for extent in extent_mm]
-        initial = sitk.BSplineTransformInitializer(fixed, mesh_size, 3)
+        initial = initial_transform(fixed, settings)
     transform = sitk.BSplineTransform(initial)
     method = sitk.ImageRegistrationMethod()
     METRICS[settings.metric](method, settings)
@@ -159,13 +186,21 @@ def displacement_on_grid(transform: sitk.Transform, grid: SliceGrid) -> np.ndarr
 def register_series(
     frames: np.ndarray, grid: SliceGrid, settings: BsdirSettings, progress: bool = False
 ) -> np.ndarray:
-    """Displacement (frames, rows, cols, 2) in mm of every frame against frame 0 (frame 0: zero)."""
+    """Displacement (frames, rows, cols, 2) in mm of every frame against frame 0 (frame 0: zero),
+    the mean over the control-grid placements ``settings.grid_shifts``, each a series registered
+    frame by frame, warm-started from the previous frame's transform."""
     from tqdm import tqdm
 
     fixed = to_sitk(frames[0], grid)
-    displacements = np.zeros(frames.shape + (2,))
-    transform = None
-    for index in tqdm(range(1, frames.shape[0]), desc="BSDIR", disable=not progress):
-        transform = register_frame(fixed, to_sitk(frames[index], grid), settings, transform)
-        displacements[index] = displacement_on_grid(transform, grid)
-    return displacements
+    displacements = np.zeros((len(settings.grid_shifts),) + frames.shape + (2,))
+    steps = tqdm(
+        total=len(settings.grid_shifts) * (frames.shape[0] - 1), desc="BSDIR", disable=not progress
+    )
+    for placement, shift in enumerate(settings.grid_shifts):
+        transform = initial_transform(fixed, settings, shift)
+        for index in range(1, frames.shape[0]):
+            transform = register_frame(fixed, to_sitk(frames[index], grid), settings, transform)
+            displacements[placement, index] = displacement_on_grid(transform, grid)
+            steps.update()
+    steps.close()
+    return displacements.mean(axis=0)

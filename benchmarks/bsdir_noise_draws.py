@@ -1,0 +1,221 @@
+"""The registration's sector-strain error over noise draws: is the shipped series' error typical?
+
+Run (benchmarks may read the truth; one registration at a time a job, one metric thread)::
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \\
+        .venv/bin/python benchmarks/bsdir_noise_draws.py --draws 6 --jobs 2 \\
+        [--grid-shifts 0] [--docs]
+    .venv/bin/python benchmarks/bsdir_noise_draws.py --from-json --docs   # table from the record
+
+Each draw k renders both cases' tagged series again from the truth run's slice motion, as
+``cardiocal synth`` does (``cardiocal.synth.tagged``: the same tags, fading, partial volume and
+Rician noise, the generator seeded (k, 100 + case index) where the shipped series has the truth
+seed), and registers it with the workflow's ``strain.bsdir`` settings (``--grid-shifts`` replaces
+the control-grid placements). For each draw, case and sector: the RMSE over the frames of the
+sector means of Err, Ezz and Erz against the truth's in-plane Green strain on the same pixels (as
+``bsdir_truth.py``), over the whole cycle and up to ``--early-s``, and the RMS over the frames of
+the sector pixels' displacement error in pixels. Writes
+``results/benchmarks/bsdir_noise_draws.json`` (one entry a set of placements, replaced when rerun);
+``--docs`` writes every entry's summary into docs/strain.md (block ``strain:noise_draws``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "results" / "benchmarks" / "bsdir_noise_draws.json"
+COMPONENTS = ("Err", "Ezz", "Erz")
+CASES = ("A", "B")
+
+
+def draw_rows(draw: int, shifts: tuple[float, ...], early_s: float) -> list[dict]:
+    """The rows of one noise draw: a case and sector each (module docstring)."""
+    from cardiocal.imaging.registration import BsdirSettings, register_series
+    from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
+    from cardiocal.imaging.tagged import TagSettings, render_tagged_frame
+    from cardiocal.imaging.tagged_io import read_sectors
+    from cardiocal.synth.phantom import PhantomGeometry
+    from cardiocal.synth.tagged import in_plane_displacement, slice_grid, truth_on_grid
+    from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
+    spec = truth["tagged_slice"]
+    axes, origin = np.asarray(spec["axes"], float), np.asarray(spec["origin_mm"], float)
+    grid = slice_grid(spec)
+    geometry = PhantomGeometry.from_truth(truth)
+    sectors = read_sectors(ROOT / config["data_dir"] / config["strain"]["sectors"], grid)
+    settings = replace(BsdirSettings.from_config(config["strain"]["bsdir"]), grid_shifts=shifts)
+    frame_s = np.arange(spec["frames"]) * float(spec["frame_interval_s"])
+    early = frame_s <= early_s + 1e-9
+
+    def tissue(points_2d: np.ndarray) -> np.ndarray:
+        return geometry.regions(origin + points_2d @ axes)["solid"]
+
+    rows = []
+    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
+        slice_h5 = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
+        motion = in_plane_displacement(slice_h5, axes, origin)
+        rng = np.random.default_rng([draw, 100 + index])
+        frames = np.stack(
+            [
+                render_tagged_frame(grid, t, motion(t), tissue, TagSettings(**spec["tags"]), rng)
+                for t in frame_s
+            ]
+        ).astype(np.float32)  # as the shipped file stores them
+        start = time.perf_counter()
+        measured = register_series(frames.astype(float), grid, settings)
+        seconds = time.perf_counter() - start
+        exact = truth_on_grid(slice_h5, grid, axes, origin, frame_s)[..., :2]
+        strain = long_axis_cylindrical(green_strain_2d(measured, grid), grid)
+        true = long_axis_cylindrical(green_strain_2d(exact, grid), grid)
+        for name, mask in sectors.items():
+            defined = mask & np.all(np.isfinite(true["Err"]), axis=0)
+            error_px = (measured[:, defined] - exact[:, defined]) / grid.spacing_mm[0]
+            row = {
+                "draw": draw,
+                "case": case,
+                "sector": name,
+                "registration_s": seconds,
+                "displacement_rms_px": float(np.sqrt(np.mean(np.sum(error_px**2, axis=-1)))),
+            }
+            for c in COMPONENTS:
+                difference = sector_mean(strain[c], mask) - sector_mean(true[c], defined)
+                row[c] = float(np.sqrt(np.mean(difference**2)))
+                row[f"{c}_early"] = float(np.sqrt(np.mean(difference[early] ** 2)))
+            rows.append(row)
+    return rows
+
+
+def summary(rows: list[dict], target: float) -> dict:
+    """Per component: the median and largest RMSE over draws, cases and sectors, and how many meet
+    ``target``; the same for Err up to the early time; and the sector-B and sector-A Err apart."""
+    out: dict = {"count": len(rows)}
+    for key in COMPONENTS + ("Err_early",):
+        values = np.array([r[key] for r in rows])
+        out[key] = {
+            "median": float(np.median(values)),
+            "max": float(values.max()),
+            "meets": int(np.sum(values <= target)),
+        }
+    out["displacement_rms_px"] = float(np.median([r["displacement_rms_px"] for r in rows]))
+    out["registration_s"] = float(np.median([r["registration_s"] for r in rows]))
+    return out
+
+
+def markdown(entries: list[dict]) -> str:
+    """The docs block: a row per set of grid placements, then each set against the first."""
+    lines = [
+        "| grid placements | series (draws x cases x sectors) | Err median / largest (meets "
+        f"{entries[0]['target']:g}) | Err up to 0.6 s | Ezz | Erz | sector displacement RMS (px) "
+        "| s a series |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for entry in entries:
+        s = summary(entry["rows"], entry["target"])
+
+        def cell(key: str, s=s) -> str:
+            return f"{s[key]['median']:.3f} / {s[key]['max']:.3f} ({s[key]['meets']}/{s['count']})"
+
+        lines.append(
+            f"| {', '.join(f'{x:g}' for x in entry['grid_shifts'])} | {s['count']} "
+            f"| {cell('Err')} | {cell('Err_early')} | {cell('Ezz')} | {cell('Erz')} "
+            f"| {s['displacement_rms_px']:.3f} | {s['registration_s']:.0f} |"
+        )
+    draws = sorted({r["draw"] for e in entries for r in e["rows"]})
+    lines += [
+        "",
+        f"Noise draws {draws[0]}-{draws[-1]} of both cases, sectors A and B; the RMSE over the "
+        "frames of each sector mean against the truth's in-plane strain, its median and largest "
+        "over the series and how many meet the target.",
+    ]
+    first = entries[0]
+    for entry in entries[1:]:
+        lines.append(
+            f"Placements {', '.join(f'{x:g}' for x in entry['grid_shifts'])} against "
+            f"{', '.join(f'{x:g}' for x in first['grid_shifts'])}, series by series: "
+            + "; ".join(
+                f"{label} lower in {lower}/{total} (median change {change:+.4f})"
+                for label, (lower, total, change) in paired(first["rows"], entry["rows"]).items()
+            )
+            + "."
+        )
+    return "\n".join(lines)
+
+
+def paired(before: list[dict], after: list[dict]) -> dict[str, tuple[int, int, float]]:
+    """Per component (and Err up to the early time): in how many of the series both runs share the
+    RMSE is lower after, and the median change."""
+    key = lambda row: (row["draw"], row["case"], row["sector"])  # noqa: E731
+    earlier = {key(row): row for row in before}
+    shared = [(earlier[key(row)], row) for row in after if key(row) in earlier]
+    out = {}
+    for c in COMPONENTS + ("Err_early",):
+        change = np.array([b[c] - a[c] for a, b in shared])
+        label = "Err up to the early time" if c == "Err_early" else c
+        out[label] = (int(np.sum(change < 0)), change.size, float(np.median(change)))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--draws", type=int, default=6, help="noise draws (seeds 1, 2, ...)")
+    parser.add_argument("--jobs", type=int, default=1, help="draws at once, one thread each")
+    parser.add_argument(
+        "--grid-shifts",
+        type=float,
+        nargs="+",
+        help="control-grid placements, fractions of its spacing (default: the config's)",
+    )
+    parser.add_argument("--early-s", type=float, default=0.6, help="Err RMSE also up to this time")
+    parser.add_argument("--target", type=float, default=0.02, help="the strain RMSE target")
+    parser.add_argument("--docs", action="store_true", help="write the docs table")
+    parser.add_argument(
+        "--from-json",
+        action="store_true",
+        help="write the docs table from the record, running nothing",
+    )
+    args = parser.parse_args()
+    if args.from_json:
+        publish_record(args.docs)
+        return
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    shifts = tuple(args.grid_shifts or config["strain"]["bsdir"]["grid_shifts"])
+    work = partial(draw_rows, shifts=shifts, early_s=args.early_s)
+    draws = range(1, args.draws + 1)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        rows = [row for chunk in pool.map(work, draws) for row in chunk]
+    from json_record import add_to_record
+
+    entry = {"grid_shifts": list(shifts), "target": args.target, "rows": rows}
+    add_to_record(OUT, entry, key=lambda e: tuple(e["grid_shifts"]))
+    for row in rows:
+        print(
+            f"draw {row['draw']} case {row['case']} sector {row['sector']}: "
+            + ", ".join(f"{c} {row[c]:.3f}" for c in COMPONENTS)
+            + f", Err to {args.early_s:g} s {row['Err_early']:.3f}"
+        )
+    publish_record(args.docs)
+
+
+def publish_record(docs: bool) -> None:
+    """Print the record's table (fewest placements first); with ``docs`` also write it."""
+    import json
+
+    from doc_blocks import publish
+
+    entries = sorted(json.loads(OUT.read_text()), key=lambda e: len(e["grid_shifts"]))
+    publish(ROOT / "docs" / "strain.md", "strain:noise_draws", markdown(entries), not docs)
+
+
+if __name__ == "__main__":
+    main()
