@@ -15,6 +15,8 @@ Runs the family's slow test through pytest, one thread a job (``--seeds`` picks 
   9300-9315): the same kind of truth and stage mesh, but the stage fits the tagged-MRI sector
   strains (Ezz, Erz of two sectors, 0.005 of noise) beside the markers, and is given the true
   drive and the markers' material points (no cameras): what the strain witness does to coverage;
+- phantom_strain_exact_geometry, ``test_strain_witness_coverage_exact_geometry_seed`` of the same
+  file: the same cases with the stage's tube unscaled (the geometry error taken out);
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
   9140-9179 and the clean ones of 9180-9299): another muscle with a linear preload-dependent
   delay of its activation in 0.05-0.2 s per strain (every fourth seed none), written by the
@@ -71,6 +73,14 @@ FAMILIES = {
     ),
     "phantom_strain": Family(
         "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed",
+        "tests.phantom.test_strain_witness",
+        "_mm",
+        "c",
+        "mm",
+        3,
+    ),
+    "phantom_strain_exact_geometry": Family(
+        "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_exact_geometry_seed",
         "tests.phantom.test_strain_witness",
         "_mm",
         "c",

@@ -321,7 +321,9 @@ STRAIN_COVERAGE_NOISE = (
 )
 
 
-def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) -> dict:
+def strain_coverage_case(
+    seed: int, truth_mesh, stage_mesh, truth_config: dict, geometry_error: bool = True
+) -> dict:
     """One coverage case of the compliance interval with the strains as a witness: the truth on the
     6 mm tube (the gel's mu and its spring bed drawn by
     :func:`cardiocal.synth.phantom_effects.draw_compliance_case`; every fourth seed a fixed base),
@@ -330,7 +332,8 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
     B); the stage (``base_compliance`` alone, rigid apex bond) on the 8 mm tube scaled about its
     axis by 1 + :func:`tests.phantom.hidden_phantom.radial_error`, its markers moved with it, the
     sectors at the image's coordinates. The row holds the interval with the strains and on the
-    markers alone."""
+    markers alone. Without ``geometry_error`` the stage's tube is not scaled: what is left of the
+    model error is the stage's coarser mesh (the truth's bond is rigid too)."""
     import time
 
     from cardiocal.synth.phantom_effects import draw_compliance_case
@@ -341,7 +344,7 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
     effect = draw_compliance_case(seed)
     mu = effect.tissue.shear_modulus_kpa
     base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
-    scale = 1.0 + radial_error(seed)
+    scale = 1.0 + radial_error(seed) if geometry_error else 1.0
     stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
     markers, strains, models = {}, {}, {}
     for case, draw in (("A", 1), ("B", 2)):
@@ -409,9 +412,26 @@ def strain_coverage_case(seed: int, truth_mesh, stage_mesh, truth_config: dict) 
 def test_strain_witness_coverage_seed(
     seed, truth_meshes, tube_phantom, tube_truth, record_property
 ):
+    row = strain_coverage_case(seed, truth_meshes.fixed, tube_phantom, tube_truth)
+    _record(row, record_property)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_strain_witness_coverage_exact_geometry_seed(
+    seed, truth_meshes, tube_phantom, tube_truth, record_property
+):
+    """The same cases with the stage's tube unscaled (benchmarks/discrepancy_coverage.py --family
+    phantom_strain_exact_geometry): is the geometry error what the strains' intervals miss?"""
+    row = strain_coverage_case(
+        seed, truth_meshes.fixed, tube_phantom, tube_truth, geometry_error=False
+    )
+    _record(row, record_property)
+
+
+def _record(row: dict, record_property) -> None:
     import json
 
-    row = strain_coverage_case(seed, truth_meshes.fixed, tube_phantom, tube_truth)
     record_property(
         "case",
         json.loads(
