@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from snakemake.utils import update_config
 
 from cardiocal.errors import InputError
 from cardiocal.io import check_config, schema_error
@@ -22,14 +23,9 @@ SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 
 
 def merged(base: dict, overlay: dict) -> dict:
-    """Snakemake's deep merge of a ``--configfile`` overlay."""
+    """``base`` with a ``--configfile`` overlay merged over it by Snakemake's own merge."""
     out = copy.deepcopy(base)
-    for key, value in overlay.items():
-        out[key] = (
-            merged(out[key], value)
-            if isinstance(value, dict) and isinstance(out.get(key), dict)
-            else value
-        )
+    update_config(out, overlay)
     return out
 
 
