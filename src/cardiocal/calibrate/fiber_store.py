@@ -38,6 +38,7 @@ from cardiocal.io import (
     atomic_hdf5,
     open_hdf5,
     put_dataset,
+    read_attribute,
     read_dataset,
     read_json,
     write_json,
@@ -230,22 +231,18 @@ class FiberCalibrationRecord:
             if "twitches" not in handle or not len(handle["twitches"]):
                 raise InputError(path, "twitches", "missing group, or no twitch in it")
             twitches = []
-            for key, group in sorted(handle["twitches"].items()):
-                for attr in ("preload_mn", "afterload_mn", "label"):
-                    if attr not in group.attrs:
-                        raise InputError(path, f"twitches/{key}.{attr}", "missing attribute")
+            for _, group in sorted(handle["twitches"].items()):
+                preload_mn, afterload_mn, label = (
+                    read_attribute(path, group, attr)
+                    for attr in ("preload_mn", "afterload_mn", "label")
+                )
                 time_s = read_dataset(path, group, "time_s", "s", (-1,))
                 traces = {
                     name: read_dataset(path, group, name, units, time_s.shape)
                     for name, units in TRACES.items()
                 }
                 twitches.append(
-                    TwitchTrace(
-                        float(group.attrs["preload_mn"]),
-                        float(group.attrs["afterload_mn"]),
-                        str(group.attrs["label"]),
-                        traces,
-                    )
+                    TwitchTrace(float(preload_mn), float(afterload_mn), str(label), traces)
                 )
         return cls(summary, correlation, names, probe_correlation, probe_names, tuple(twitches))
 

@@ -21,7 +21,7 @@ import numpy as np
 from cardiocal.errors import InputError
 from cardiocal.imaging.strain import polygon_mask
 from cardiocal.imaging.tagged import SliceGrid
-from cardiocal.io import open_hdf5, read_yaml, require_file
+from cardiocal.io import open_hdf5, read_attribute, read_yaml, require_file
 
 SECTORS_SCHEMA = {
     "type": "object",
@@ -64,9 +64,7 @@ class TaggedSeries:
 
 
 def _attr(path: Path, handle: h5py.File, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    if name not in handle.attrs:
-        raise InputError(path, name, "missing attribute")
-    value = np.asarray(handle.attrs[name], dtype=float)
+    value = np.asarray(read_attribute(path, handle, name), dtype=float)
     if value.shape != shape:
         raise InputError(path, name, f"expected an array of shape {shape}, got shape {value.shape}")
     if not np.all(np.isfinite(value)):

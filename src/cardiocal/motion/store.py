@@ -20,7 +20,7 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_attribute, read_dataset
 from cardiocal.motion.apex import ApexMotion, FittedSignal
 
 LAYOUT = "cardiocal.apex_motion/2"
@@ -135,13 +135,13 @@ def read_apex_motion_fit(path: str | Path) -> ApexMotionFit:
             group = handle[where]
             time_s = read_dataset(path, group, "time_s", "s", (-1,))
             rms = f"{name}_residual_rms_{units}"
-            if "fit" not in handle or rms not in handle["fit"].attrs:
-                raise InputError(path, f"fit.{rms}", "missing attribute")
+            if "fit" not in handle:
+                raise InputError(path, "fit", "missing group")
             points[name] = CameraPoints(
                 time_s,
                 read_dataset(path, group, key, units, time_s.shape),
                 read_dataset(path, group, "inlier", "1", time_s.shape).astype(bool),
-                float(handle["fit"].attrs[rms]),
+                float(read_attribute(path, handle["fit"], rms)),
             )
     return ApexMotionFit(table, points)
 
@@ -150,13 +150,11 @@ def _read_table(path: Path, handle: h5py.File) -> ApexMotionTable:
     arrays = {
         name: read_dataset(path, handle, name, units) for name, units in GRID_DATASETS.items()
     }
-    for name in ("apex_centre_mm", "apex_radius_mm"):
-        if name not in handle.attrs:
-            raise InputError(path, name, "missing attribute")
     centre = cast(
-        tuple[float, float, float], tuple(float(c) for c in handle.attrs["apex_centre_mm"])
+        tuple[float, float, float],
+        tuple(float(c) for c in read_attribute(path, handle, "apex_centre_mm")),
     )
-    radius = float(handle.attrs["apex_radius_mm"])
+    radius = float(read_attribute(path, handle, "apex_radius_mm"))
     if np.any(np.diff(arrays["time_s"]) <= 0):
         raise InputError(path, "time_s", "time does not increase")
     shapes = {a.shape for a in arrays.values()}

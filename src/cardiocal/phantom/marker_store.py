@@ -24,7 +24,7 @@ import h5py
 import numpy as np
 
 from cardiocal.errors import InputError
-from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_dataset
+from cardiocal.io import Meta, atomic_hdf5, open_hdf5, put_dataset, read_attribute, read_dataset
 from cardiocal.motion import read_cameras, read_marker_tracks
 from cardiocal.motion.spline import RobustSplineSettings
 from cardiocal.phantom.markers import MarkerView, ScreenedAxis, ScreenedMarkers, screen_markers
@@ -99,11 +99,11 @@ def read_screened_markers(path: str | Path) -> ScreenedMarkers:
     path = Path(path)
     handle = open_hdf5(path, LAYOUT)
     with handle:
-        for name in ("camera", "seen_axes", "depth_axis"):
-            if name not in handle.attrs:
-                raise InputError(path, name, "missing attribute")
-        seen = cast(tuple[str, str], tuple(str(a) for a in handle.attrs["seen_axes"]))
-        view = MarkerView(str(handle.attrs["camera"]), seen, str(handle.attrs["depth_axis"]))
+        camera, seen_axes, depth_axis = (
+            read_attribute(path, handle, name) for name in ("camera", "seen_axes", "depth_axis")
+        )
+        seen = cast(tuple[str, str], tuple(str(a) for a in seen_axes))
+        view = MarkerView(str(camera), seen, str(depth_axis))
         if "screening" not in handle or any(
             name not in handle["screening"].attrs for name in _SCREENING
         ):
