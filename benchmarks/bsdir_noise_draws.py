@@ -7,14 +7,14 @@ Run (benchmarks may read the truth; one registration at a time a job, one metric
         [--grid-shifts 0] [--docs]
     .venv/bin/python benchmarks/bsdir_noise_draws.py --from-json --docs   # table from the record
 
-Each draw k renders both cases' tagged series again from the truth run's slice motion, as
-``cardiocal synth`` does (``cardiocal.synth.tagged``: the same tags, fading, partial volume and
-Rician noise, the generator seeded (k, 100 + case index) where the shipped series has the truth
-seed), and registers it with the workflow's ``strain.bsdir`` settings (``--grid-shifts`` replaces
-the control-grid placements). For each draw, case and sector: the RMSE over the frames of the
-sector means of Err, Ezz and Erz against the truth's in-plane Green strain on the same pixels (as
-``bsdir_truth.py``), over the whole cycle and up to ``--early-s``, and the RMS over the frames of
-the sector pixels' displacement error in pixels. Writes
+Each draw k renders both cases' tagged series again from the truth run's slice motion with
+``cardiocal synth``'s own renderer (``cardiocal.synth.tagged.render_series``: the same tags,
+fading, partial volume and Rician noise, the generator seeded (k, 100 + case index) where the
+shipped series has the truth seed), and registers it with the workflow's ``strain.bsdir`` settings
+(``--grid-shifts`` replaces the control-grid placements). For each draw, case and sector: the RMSE
+over the frames of the sector means of Err, Ezz and Erz against the truth's in-plane Green strain
+on the same pixels (as ``bsdir_truth.py``), over the whole cycle and up to ``--early-s``, and the
+RMS over the frames of the sector pixels' displacement error in pixels. Writes
 ``results/benchmarks/bsdir_noise_draws.json`` (one entry a set of placements, replaced when rerun);
 ``--docs`` writes every entry's summary into docs/strain.md (block ``strain:noise_draws``).
 """
@@ -25,7 +25,7 @@ import argparse
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 
 import numpy as np
@@ -34,50 +34,49 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "benchmarks" / "bsdir_noise_draws.json"
 COMPONENTS = ("Err", "Ezz", "Erz")
-CASES = ("A", "B")
+
+
+@cache
+def case_truth(case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The truth's in-plane displacement (frames, rows, cols, 2) in mm at the tagged frames and its
+    Green strain in long-axis cylindrical components: the same for every draw, so once a process."""
+    from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical
+    from cardiocal.synth.tagged import frame_times_s, slice_grid, truth_on_grid
+    from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+
+    spec = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())["tagged_slice"]
+    grid = slice_grid(spec)
+    exact = truth_on_grid(
+        TRUTH_RUN_DIR / f"case_{case}_slice.h5",
+        grid,
+        np.asarray(spec["axes"], float),
+        np.asarray(spec["origin_mm"], float),
+        frame_times_s(spec),
+    )[..., :2]
+    return exact, long_axis_cylindrical(green_strain_2d(exact, grid), grid)
 
 
 def draw_rows(draw: int, shifts: tuple[float, ...], early_s: float) -> list[dict]:
     """The rows of one noise draw: a case and sector each (module docstring)."""
     from cardiocal.imaging.registration import BsdirSettings, register_series
     from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
-    from cardiocal.imaging.tagged import TagSettings, render_tagged_frame
     from cardiocal.imaging.tagged_io import read_sectors
-    from cardiocal.synth.phantom import PhantomGeometry
-    from cardiocal.synth.tagged import in_plane_displacement, slice_grid, truth_on_grid
-    from cardiocal.synth.truth_run import TRUTH_RUN_DIR
+    from cardiocal.synth.tagged import frame_times_s, render_series, slice_grid
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
-    spec = truth["tagged_slice"]
-    axes, origin = np.asarray(spec["axes"], float), np.asarray(spec["origin_mm"], float)
-    grid = slice_grid(spec)
-    geometry = PhantomGeometry.from_truth(truth)
+    grid = slice_grid(truth["tagged_slice"])
     sectors = read_sectors(ROOT / config["data_dir"] / config["strain"]["sectors"], grid)
     settings = replace(BsdirSettings.from_config(config["strain"]["bsdir"]), grid_shifts=shifts)
-    frame_s = np.arange(spec["frames"]) * float(spec["frame_interval_s"])
-    early = frame_s <= early_s + 1e-9
-
-    def tissue(points_2d: np.ndarray) -> np.ndarray:
-        return geometry.regions(origin + points_2d @ axes)["solid"]
-
+    early = frame_times_s(truth["tagged_slice"]) <= early_s + 1e-9
     rows = []
-    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
-        slice_h5 = TRUTH_RUN_DIR / f"case_{case}_slice.h5"
-        motion = in_plane_displacement(slice_h5, axes, origin)
-        rng = np.random.default_rng([draw, 100 + index])
-        frames = np.stack(
-            [
-                render_tagged_frame(grid, t, motion(t), tissue, TagSettings(**spec["tags"]), rng)
-                for t in frame_s
-            ]
-        ).astype(np.float32)  # as the shipped file stores them
+    for case in sorted(truth["apex_motion"]["cases"]):
+        frames = render_series(truth, case, draw)
         start = time.perf_counter()
         measured = register_series(frames.astype(float), grid, settings)
         seconds = time.perf_counter() - start
-        exact = truth_on_grid(slice_h5, grid, axes, origin, frame_s)[..., :2]
+        exact, true = case_truth(case)
         strain = long_axis_cylindrical(green_strain_2d(measured, grid), grid)
-        true = long_axis_cylindrical(green_strain_2d(exact, grid), grid)
         for name, mask in sectors.items():
             defined = mask & np.all(np.isfinite(true["Err"]), axis=0)
             error_px = (measured[:, defined] - exact[:, defined]) / grid.spacing_mm[0]
@@ -98,7 +97,8 @@ def draw_rows(draw: int, shifts: tuple[float, ...], early_s: float) -> list[dict
 
 def summary(rows: list[dict], target: float) -> dict:
     """Per component: the median and largest RMSE over draws, cases and sectors, and how many meet
-    ``target``; the same for Err up to the early time; and the sector-B and sector-A Err apart."""
+    ``target``; the same for Err up to the early time; the median sector displacement error and
+    registration time."""
     out: dict = {"count": len(rows)}
     for key in COMPONENTS + ("Err_early",):
         values = np.array([r[key] for r in rows])
@@ -155,7 +155,10 @@ def markdown(entries: list[dict]) -> str:
 def paired(before: list[dict], after: list[dict]) -> dict[str, tuple[int, int, float]]:
     """Per component (and Err up to the early time): in how many of the series both runs share the
     RMSE is lower after, and the median change."""
-    key = lambda row: (row["draw"], row["case"], row["sector"])  # noqa: E731
+
+    def key(row: dict) -> tuple:
+        return row["draw"], row["case"], row["sector"]
+
     earlier = {key(row): row for row in before}
     shared = [(earlier[key(row)], row) for row in after if key(row) in earlier]
     out = {}

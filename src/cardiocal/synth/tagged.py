@@ -83,38 +83,56 @@ def truth_on_grid(
     )
 
 
-def synthesize(
-    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR
-) -> list[Path]:
+def frame_times_s(spec: dict[str, Any]) -> np.ndarray:
+    """The frame times (s) of the tagged series of ``spec`` (``tagged_slice`` of the truth)."""
+    return np.arange(spec["frames"]) * float(spec["frame_interval_s"])
+
+
+def render_series(
+    truth: dict[str, Any], case: str, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR
+) -> np.ndarray:
+    """The tagged magnitude frames (frames, rows, cols; float32, as stored) of ``case``: the truth
+    run's slice motion rendered at :func:`frame_times_s`, the noise drawn from the generator
+    seeded (``seed``, 100 + the case's index among the truth's sorted cases)."""
     spec = truth["tagged_slice"]
     geometry = PhantomGeometry.from_truth(truth)
     axes = np.asarray(spec["axes"], dtype=float)
     origin = np.asarray(spec["origin_mm"], dtype=float)
     grid = slice_grid(spec)
     settings = TagSettings(**spec["tags"])
-    frame_times = np.arange(spec["frames"]) * float(spec["frame_interval_s"])
 
     def tissue(points_2d: np.ndarray) -> np.ndarray:
         return geometry.regions(origin + points_2d @ axes)["solid"]
 
+    slice_h5 = Path(truth_run_dir) / f"case_{case}_slice.h5"
+    if not slice_h5.is_file():
+        raise InputError(
+            slice_h5,
+            None,
+            "missing: the truth run's tagged slice (cardiocal synth --stage truth_run writes it)",
+        )
+    displacement = in_plane_displacement(slice_h5, axes, origin)
+    index = sorted(truth["apex_motion"]["cases"]).index(case)
+    rng = np.random.default_rng([seed, 100 + index])
+    return np.stack(
+        [
+            render_tagged_frame(grid, t, displacement(t), tissue, settings, rng)
+            for t in frame_times_s(spec)
+        ]
+    ).astype(np.float32)
+
+
+def synthesize(
+    truth: dict[str, Any], raw_dir: Path, seed: int, truth_run_dir: Path = TRUTH_RUN_DIR
+) -> list[Path]:
+    spec = truth["tagged_slice"]
+    axes = np.asarray(spec["axes"], dtype=float)
+    origin = np.asarray(spec["origin_mm"], dtype=float)
+    grid = slice_grid(spec)
+    frame_times = frame_times_s(spec)
     written = []
-    for index, case in enumerate(sorted(truth["apex_motion"]["cases"])):
-        slice_h5 = Path(truth_run_dir) / f"case_{case}_slice.h5"
-        if not slice_h5.is_file():
-            raise InputError(
-                slice_h5,
-                None,
-                "missing: the truth run's tagged slice "
-                "(cardiocal synth --stage truth_run writes it)",
-            )
-        displacement = in_plane_displacement(slice_h5, axes, origin)
-        rng = np.random.default_rng([seed, 100 + index])
-        frames = np.stack(
-            [
-                render_tagged_frame(grid, t, displacement(t), tissue, settings, rng)
-                for t in frame_times
-            ]
-        ).astype(np.float32)
+    for case in sorted(truth["apex_motion"]["cases"]):
+        frames = render_series(truth, case, seed, truth_run_dir)
         path = raw_dir / "tagged" / f"case_{case}.h5"
         with atomic_hdf5(path) as handle:
             dataset = handle.create_dataset("frames", data=frames, compression="gzip")
