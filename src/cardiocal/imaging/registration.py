@@ -148,11 +148,10 @@ def register_frame(
     fixed: sitk.Image,
     moving: sitk.Image,
     settings: BsdirSettings,
-    initial: sitk.BSplineTransform | None = None,
+    initial: sitk.BSplineTransform,
 ) -> sitk.BSplineTransform:
-    """B-spline transform T with moving(T(X)) ~ fixed(X)."""
-    if initial is None:
-        initial = initial_transform(fixed, settings)
+    """B-spline transform T with moving(T(X)) ~ fixed(X), started from a copy of ``initial`` (the
+    previous frame's transform, or :func:`initial_transform`)."""
     transform = sitk.BSplineTransform(initial)
     method = sitk.ImageRegistrationMethod()
     METRICS[settings.metric](method, settings)
