@@ -4,18 +4,20 @@ Run (benchmarks may read the truth; one registration at a time a job, one metric
 
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \\
         .venv/bin/python benchmarks/bsdir_noise_draws.py --draws 6 --jobs 2 \\
-        [--grid-shifts 0] [--docs]
+        [--grid-shifts 0] [--grid-spacing-mm 16 12] [--docs]
     .venv/bin/python benchmarks/bsdir_noise_draws.py --from-json --docs   # table from the record
 
 Each draw k renders both cases' tagged series again from the truth run's slice motion with
 ``cardiocal synth``'s own renderer (``cardiocal.synth.tagged.render_series``: the same tags,
 fading, partial volume and Rician noise, the generator seeded (k, 100 + case index) where the
 shipped series has the truth seed), and registers it with the workflow's ``strain.bsdir`` settings
-(``--grid-shifts`` replaces the control-grid placements). For each draw, case and sector: the RMSE
+(``--grid-shifts`` replaces the control-grid placements, ``--grid-spacing-mm`` the control-point
+spacing along c1, across the wall, and c2). For each draw, case and sector: the RMSE
 over the frames of the sector means of Err, Ezz and Erz against the truth's in-plane Green strain
 on the same pixels (as ``bsdir_truth.py``), over the whole cycle and up to ``--early-s``, and the
 RMS over the frames of the sector pixels' displacement error in pixels. Writes
-``results/benchmarks/bsdir_noise_draws.json`` (one entry a set of placements, replaced when rerun);
+``results/benchmarks/bsdir_noise_draws.json`` (one entry a grid spacing and set of placements,
+replaced when rerun);
 ``--docs`` writes every entry's summary into docs/strain.md (block ``strain:noise_draws``).
 """
 
@@ -56,7 +58,9 @@ def case_truth(case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return exact, long_axis_cylindrical(green_strain_2d(exact, grid), grid)
 
 
-def draw_rows(draw: int, shifts: tuple[float, ...], early_s: float) -> list[dict]:
+def draw_rows(
+    draw: int, shifts: tuple[float, ...], spacing_mm: tuple[float, float], early_s: float
+) -> list[dict]:
     """The rows of one noise draw: a case and sector each (module docstring)."""
     from cardiocal.imaging.registration import BsdirSettings, register_series
     from cardiocal.imaging.strain import green_strain_2d, long_axis_cylindrical, sector_mean
@@ -67,7 +71,11 @@ def draw_rows(draw: int, shifts: tuple[float, ...], early_s: float) -> list[dict
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     grid = slice_grid(truth["tagged_slice"])
     sectors = read_sectors(ROOT / config["data_dir"] / config["strain"]["sectors"], grid)
-    settings = replace(BsdirSettings.from_config(config["strain"]["bsdir"]), grid_shifts=shifts)
+    settings = replace(
+        BsdirSettings.from_config(config["strain"]["bsdir"]),
+        grid_shifts=shifts,
+        grid_spacing_mm=spacing_mm,
+    )
     early = frame_times_s(truth["tagged_slice"]) <= early_s + 1e-9
     rows = []
     for case in sorted(truth["apex_motion"]["cases"]):
@@ -113,12 +121,14 @@ def summary(rows: list[dict], target: float) -> dict:
 
 
 def markdown(entries: list[dict]) -> str:
-    """The docs block: a row per set of grid placements, then each set against the first."""
+    """The docs block: a row per control grid (spacing and placements), then each against the
+    first."""
     lines = [
-        "| grid placements | series (draws x cases x sectors) | Err median / largest (meets "
+        "| control points c1 x c2 (mm) | grid placements | series (draws x cases x sectors) "
+        "| Err median / largest (meets "
         f"{entries[0]['target']:g}) | Err up to 0.6 s | Ezz | Erz | sector displacement RMS (px) "
         "| s a series |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in entries:
         s = summary(entry["rows"], entry["target"])
@@ -127,7 +137,7 @@ def markdown(entries: list[dict]) -> str:
             return f"{s[key]['median']:.3f} / {s[key]['max']:.3f} ({s[key]['meets']}/{s['count']})"
 
         lines.append(
-            f"| {', '.join(f'{x:g}' for x in entry['grid_shifts'])} | {s['count']} "
+            f"| {grid(entry)} | {', '.join(f'{x:g}' for x in entry['grid_shifts'])} | {s['count']} "
             f"| {cell('Err')} | {cell('Err_early')} | {cell('Ezz')} | {cell('Erz')} "
             f"| {s['displacement_rms_px']:.3f} | {s['registration_s']:.0f} |"
         )
@@ -141,8 +151,7 @@ def markdown(entries: list[dict]) -> str:
     first = entries[0]
     for entry in entries[1:]:
         lines.append(
-            f"Placements {', '.join(f'{x:g}' for x in entry['grid_shifts'])} against "
-            f"{', '.join(f'{x:g}' for x in first['grid_shifts'])}, series by series: "
+            f"{described(entry)} against {described(first)}, series by series: "
             + "; ".join(
                 f"{label} lower in {lower}/{total} (median change {change:+.4f})"
                 for label, (lower, total, change) in paired(first["rows"], entry["rows"]).items()
@@ -150,6 +159,14 @@ def markdown(entries: list[dict]) -> str:
             + "."
         )
     return "\n".join(lines)
+
+
+def grid(entry: dict) -> str:
+    return " x ".join(f"{x:g}" for x in entry["grid_spacing_mm"])
+
+
+def described(entry: dict) -> str:
+    return f"{grid(entry)} mm, placements {', '.join(f'{x:g}' for x in entry['grid_shifts'])}"
 
 
 def paired(before: list[dict], after: list[dict]) -> dict[str, tuple[int, int, float]]:
@@ -179,6 +196,12 @@ def main() -> None:
         nargs="+",
         help="control-grid placements, fractions of its spacing (default: the config's)",
     )
+    parser.add_argument(
+        "--grid-spacing-mm",
+        type=float,
+        nargs="+",
+        help="control-point spacing along c1 and c2, or one for both (default: the config's)",
+    )
     parser.add_argument("--early-s", type=float, default=0.6, help="Err RMSE also up to this time")
     parser.add_argument("--target", type=float, default=0.02, help="the strain RMSE target")
     parser.add_argument("--docs", action="store_true", help="write the docs table")
@@ -193,14 +216,25 @@ def main() -> None:
         return
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     shifts = tuple(args.grid_shifts or config["strain"]["bsdir"]["grid_shifts"])
-    work = partial(draw_rows, shifts=shifts, early_s=args.early_s)
+    spacing = tuple(
+        float(x)
+        for x in np.broadcast_to(
+            args.grid_spacing_mm or config["strain"]["bsdir"]["grid_spacing_mm"], 2
+        )
+    )
+    work = partial(draw_rows, shifts=shifts, spacing_mm=spacing, early_s=args.early_s)
     draws = range(1, args.draws + 1)
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = [row for chunk in pool.map(work, draws) for row in chunk]
     from json_record import add_to_record
 
-    entry = {"grid_shifts": list(shifts), "target": args.target, "rows": rows}
-    add_to_record(OUT, entry, key=lambda e: tuple(e["grid_shifts"]))
+    entry = {
+        "grid_spacing_mm": list(spacing),
+        "grid_shifts": list(shifts),
+        "target": args.target,
+        "rows": rows,
+    }
+    add_to_record(OUT, entry, key=lambda e: (tuple(e["grid_spacing_mm"]), tuple(e["grid_shifts"])))
     for row in rows:
         print(
             f"draw {row['draw']} case {row['case']} sector {row['sector']}: "
@@ -211,12 +245,20 @@ def main() -> None:
 
 
 def publish_record(docs: bool) -> None:
-    """Print the record's table (fewest placements first); with ``docs`` also write it."""
+    """Print the record's table (the shipped 12 mm grid's single placement first); with ``docs``
+    also write it."""
     import json
 
     from doc_blocks import publish
 
-    entries = sorted(json.loads(OUT.read_text()), key=lambda e: len(e["grid_shifts"]))
+    entries = sorted(
+        json.loads(OUT.read_text()),
+        key=lambda e: (
+            e["grid_spacing_mm"] != [12.0, 12.0],
+            len(e["grid_shifts"]),
+            e["grid_spacing_mm"],
+        ),
+    )
     publish(ROOT / "docs" / "strain.md", "strain:noise_draws", markdown(entries), not docs)
 
 

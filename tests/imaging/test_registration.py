@@ -161,6 +161,20 @@ def test_a_shifted_control_grid_still_covers_the_image(shift):
     np.testing.assert_allclose(displacement[..., 1], 0.0, atol=1e-9)
 
 
+def test_the_control_grid_spacing_may_differ_between_the_slice_axes():
+    """``grid_spacing_mm`` = [along c1, along c2]: the cells are about that size on each axis, and
+    one number is the same spacing on both."""
+    fixed = to_sitk(np.zeros(GRID.shape), GRID)
+    extent_mm = np.asarray(fixed.GetSize()) * np.asarray(fixed.GetSpacing())
+    for spacing in ((16.0, 8.0), (8.0, 16.0)):
+        transform = initial_transform(fixed, BsdirSettings(grid_spacing_mm=spacing))
+        cell_mm = extent_mm / np.asarray(transform.GetTransformDomainMeshSize())
+        np.testing.assert_allclose(cell_mm, spacing, rtol=0.25)
+    same = initial_transform(fixed, BsdirSettings(grid_spacing_mm=12.0))
+    pair = initial_transform(fixed, BsdirSettings(grid_spacing_mm=(12.0, 12.0)))
+    assert same.GetTransformDomainMeshSize() == pair.GetTransformDomainMeshSize()
+
+
 def test_bsdir_averaged_over_grid_placements_recovers_a_stretch():
     """The mean over two control-grid placements recovers a 10 % stretch as one placement does,
     and each placement alone is a registration that differs from the other (so the mean is not

@@ -477,7 +477,10 @@ properties:
         required: [grid_spacing_mm, metric, iterations, convergence_minimum, gradient_tolerance, threads, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer, grid_shifts]
         additionalProperties: false
         properties:
-          grid_spacing_mm: {type: number, exclusiveMinimum: 0}
+          grid_spacing_mm:            # one spacing, or [along c1, along c2] of the slice
+            oneOf:
+              - {type: number, exclusiveMinimum: 0}
+              - {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
           metric: {enum: [correlation, mean_squares, mattes]}
           interpolator: {enum: [linear, bspline]}
           optimizer: {enum: [gradient_descent, lbfgsb]}

@@ -86,7 +86,8 @@ INTERPOLATORS = {"linear": sitk.sitkLinear, "bspline": sitk.sitkBSpline}
 
 @dataclass(frozen=True)
 class BsdirSettings:
-    grid_spacing_mm: float = 12.0
+    #: control-point spacing along the slice's (c1, c2) axes, or one spacing for both
+    grid_spacing_mm: float | tuple[float, float] = 12.0
     metric: str = "mattes"
     iterations: int = 200
     shrink_factors: tuple[int, ...] = (2, 1)
@@ -125,12 +126,18 @@ def initial_transform(
     fixed: sitk.Image, settings: BsdirSettings, shift: float = 0.0
 ) -> sitk.BSplineTransform:
     """The identity B-spline transform over ``fixed`` with control points about
-    ``settings.grid_spacing_mm`` apart; with ``shift`` > 0 the grid is moved by that fraction of
-    its spacing along both axes and has one more cell (module docstring, grid placement)."""
+    ``settings.grid_spacing_mm`` apart (along c1 and c2); with ``shift`` > 0 the grid is moved by
+    that fraction of its spacing along both axes and has one more cell (module docstring, grid
+    placement)."""
     extent_mm = [
         size * spacing for size, spacing in zip(fixed.GetSize(), fixed.GetSpacing(), strict=True)
     ]
-    mesh_size = [max(1, int(round(extent / settings.grid_spacing_mm))) for extent in extent_mm]
+    mesh_size = [
+        max(1, int(round(extent / grid)))
+        for extent, grid in zip(
+            extent_mm, np.broadcast_to(settings.grid_spacing_mm, 2), strict=True
+        )
+    ]
     transform = sitk.BSplineTransformInitializer(fixed, mesh_size, 3)
     if shift == 0.0:
         return transform
