@@ -306,8 +306,15 @@ discrepancy_phantom:
   parameter_error: refit             # fitted parameters' error out of the held-out sums: refit (exact: chi2 all - chi2 training) or linearised
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
   strain_witness:                    # tagged-MRI sector strains (rule bsdir_strain) fitted beside the markers, e.g. [Ezz, Erz]
-    components: []                   # (not Err: its registration error is 0.02-0.05). Off: with them the compliance interval
-    last_frame_s: 0.95               # covered 10 of 12 coverage cases (docs/discrepancy.md). Frames after last_frame_s are left out.
+    components: []                   # (not Err: its registration error is 0.02-0.05). Off: the registration's own strain
+    last_frame_s: 0.95               # error has no term yet (docs/discrepancy.md). Frames after last_frame_s are left out.
+  mesh_error:                        # the stage mesh's own error in each series, as a shape of unknown amplitude:
+    refine: true                     # a baseline on a finer mesh of the segmentation (results/mesh/refined/phantom.h5)
+    refinement: 1.5                  # its element size: the mesh preset's / refinement
+    order: 2.0                       # Richardson's order p (error ~ h^p; P2 displacement)
+  geometry_error:                    # the segmented geometry's own error, as a shape of unknown amplitude:
+    radial_scale: 0.05               # the stage mesh scaled about the long axis (x = y = 0) by 1 + this: half a
+                                     # 1.3 mm voxel at the 12 mm apex face (0: none)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
 strain:

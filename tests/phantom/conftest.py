@@ -92,6 +92,13 @@ def tube_phantom():
 
 
 @pytest.fixture(scope="session")
+def tube_phantom_refined(config):
+    """The stage's tube refined as the shipped config's ``discrepancy_phantom.mesh_error`` refines
+    the stage mesh: the mesh of the stage's mesh error."""
+    return tube_phantom_mesh(8.0 / config["discrepancy_phantom"]["mesh_error"]["refinement"])
+
+
+@pytest.fixture(scope="session")
 def tube_phantom_at():
     """The tube at another element size (a function of the size in mm)."""
     return tube_phantom_mesh

@@ -49,7 +49,13 @@ from typing import Any
 import numpy as np
 
 from cardiocal.discrepancy.phantom import analysis_settings, measured_for_case, phantom_candidates
-from cardiocal.discrepancy.phantom_fe import CaseModel, RefineSettings, analyse_on_fe
+from cardiocal.discrepancy.phantom_fe import (
+    CaseModel,
+    MeshError,
+    RefineSettings,
+    analyse_on_fe,
+    radially_scaled,
+)
 from cardiocal.discrepancy.selection import Analysis, Settings
 from cardiocal.discrepancy.verdict import VerdictSettings, misfit_test
 from cardiocal.motion import fit_apex_motion, read_cameras, read_marker_tracks
@@ -164,12 +170,21 @@ class StageSettings:
 
     analysis: Settings
     fe_runs: RefineSettings
+    #: ``discrepancy_phantom.mesh_error``: refine, refinement, order
+    mesh_error: dict[str, Any]
+    #: ``discrepancy_phantom.geometry_error.radial_scale``
+    geometry_radial_scale: float
 
 
 def stage_settings(config: dict[str, Any]) -> StageSettings:
     """The stage's settings from the shipped config's ``discrepancy_phantom`` section."""
     section = config["discrepancy_phantom"]
-    return StageSettings(analysis_settings(section), RefineSettings.from_config(section["fe_runs"]))
+    return StageSettings(
+        analysis_settings(section),
+        RefineSettings.from_config(section["fe_runs"]),
+        dict(section["mesh_error"]),
+        float(section["geometry_error"]["radial_scale"]),
+    )
 
 
 def stage_analysis(
@@ -179,9 +194,19 @@ def stage_analysis(
     settings: StageSettings,
     candidates: tuple[str, ...] | None = None,
     marker_ids: tuple[int, ...] = (1, 2, 3),
+    refined_mesh=None,
 ) -> Analysis:
     """Run the stage on the case files in ``folder`` (module docstring). ``candidates``: the
-    config's candidate list (None: all four); ``marker_ids``: the surface markers it compares."""
+    config's candidate list (None: all four); ``marker_ids``: the surface markers it compares;
+    ``refined_mesh``: the stage mesh ``mesh_error.refinement`` times finer, which the stage's
+    mesh error needs when it is on."""
+    if settings.mesh_error["refine"] and refined_mesh is None:
+        raise ValueError("the stage's mesh error (mesh_error.refine) needs its refined mesh")
+    mesh_error = (
+        MeshError(refined_mesh, settings.mesh_error["refinement"], settings.mesh_error["order"])
+        if settings.mesh_error["refine"]
+        else None
+    )
     rig = read_cameras(Path(folder) / "markers" / "cameras.yaml")
     params = {**STAGE_PARAMS, "markers": {**STAGE_PARAMS["markers"], "ids": list(marker_ids)}}
     fe = PhantomSettings.from_params(params, apex_marker=APEX_MARKER)
@@ -192,9 +217,8 @@ def stage_analysis(
         motion = ApexMotionTable.from_motion(
             fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"])
         )
-        references, measured[case] = measured_for_case(
-            stage_mesh, screen_markers(tracks, rig, view, list(marker_ids)), fe
-        )
+        screened = screen_markers(tracks, rig, view, list(marker_ids))
+        references, measured[case] = measured_for_case(stage_mesh, screened, fe)
         models[case] = CaseModel(
             stage_mesh,
             motion,
@@ -203,6 +227,10 @@ def stage_analysis(
             fe.time_step_s,
             fe.options,
             apex_stiffness_kpa_per_mm=fe.apex_attachment_stiffness_kpa_per_mm,
+            mesh_error=mesh_error,
+            geometry_error=radially_scaled(stage_mesh, settings.geometry_radial_scale, screened, fe)
+            if settings.geometry_radial_scale > 0
+            else None,
         )
     analysis, _ = analyse_on_fe(
         models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs
@@ -317,16 +345,20 @@ def run_case(
     settings: StageSettings,
     cache: dict[str, TissueMotion],
     candidates: tuple[str, ...] | None = None,
+    refined_stage_mesh=None,
 ) -> dict[str, Any]:
-    """Write the case of ``seed`` into ``folder``, run the stage on its files and check it: the row
-    (:func:`case_row`) with the wall time of the truth runs and of the stage."""
+    """Write the case of ``seed`` into ``folder``, run the stage on its files (on ``stage_mesh``,
+    its mesh error from ``refined_stage_mesh``) and check it: the row (:func:`case_row`) with the
+    wall time of the truth runs and of the stage."""
     start = time.perf_counter()
     frames = frame_times(truth["cameras"], float(truth["apex_motion"]["period_s"]))
     effect = draw_effect(seed, frames, truth_meshes.pad_mm)
     motions, clean = tissue_motions(truth_meshes, truth, effect, cache)
     write_case(folder, truth, effect, motions)
     written = time.perf_counter()
-    analysis = stage_analysis(folder, stage_mesh, truth, settings, candidates)
+    analysis = stage_analysis(
+        folder, stage_mesh, truth, settings, candidates, refined_mesh=refined_stage_mesh
+    )
     row = case_row(
         effect, effect_series_noise_sds(truth, effect, motions, clean), analysis, settings.analysis
     )
@@ -366,10 +398,12 @@ def run_coverage_case(
     truth: dict[str, Any],
     folder: Path,
     settings: StageSettings,
+    refined_stage_mesh=None,
 ) -> dict[str, Any]:
     """One compliance coverage case (:func:`cardiocal.synth.phantom_effects.draw_compliance_case`):
     the truth on the spring bed (or fixed), its camera files, the stage with ``base_compliance`` as
-    its only candidate on its mesh scaled by 1 + :func:`radial_error`; the row holds the truth, the
+    its only candidate on its mesh scaled by 1 + :func:`radial_error` (and its refined mesh alike,
+    for the stage's mesh error); the row holds the truth, the
     verdict, the compliance fit's value, noise-only and witness standard errors, its 95 % interval
     and whether it covers the truth."""
     start = time.perf_counter()
@@ -387,6 +421,9 @@ def run_coverage_case(
         settings,
         ("base_compliance",),
         marker_ids=(1, 2, 3, 4),
+        refined_mesh=None
+        if refined_stage_mesh is None
+        else refined_stage_mesh.scaled((scale, scale, 1.0)),
     )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
     row: dict[str, Any] = {

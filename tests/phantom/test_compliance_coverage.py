@@ -28,10 +28,23 @@ def four_marker_truth(tube_truth):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
 def test_compliance_coverage_seed(
-    seed, truth_meshes, tube_phantom, four_marker_truth, config, tmp_path, record_property
+    seed,
+    truth_meshes,
+    tube_phantom,
+    tube_phantom_refined,
+    four_marker_truth,
+    config,
+    tmp_path,
+    record_property,
 ):
     row = run_coverage_case(
-        seed, truth_meshes, tube_phantom, four_marker_truth, tmp_path, stage_settings(config)
+        seed,
+        truth_meshes,
+        tube_phantom,
+        four_marker_truth,
+        tmp_path,
+        stage_settings(config),
+        tube_phantom_refined,
     )
     record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))
     assert "ci95_mm" in row, (

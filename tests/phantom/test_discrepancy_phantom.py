@@ -62,6 +62,7 @@ def _run(
     seed,
     truth_meshes,
     tube_phantom,
+    tube_phantom_refined,
     tube_truth,
     config,
     clean_runs,
@@ -77,6 +78,7 @@ def _run(
         tmp_path,
         stage_settings(config),
         clean_runs,
+        refined_stage_mesh=tube_phantom_refined,
         **stage,
     )
     # plain types: the row crosses process boundaries (pytest-xdist workers, the benchmark's pool)
@@ -91,6 +93,7 @@ def test_hidden_effect_fast_case(
     kind,
     truth_meshes,
     tube_phantom,
+    tube_phantom_refined,
     fast_truth,
     config,
     clean_runs,
@@ -104,6 +107,7 @@ def test_hidden_effect_fast_case(
         seed,
         truth_meshes,
         tube_phantom,
+        tube_phantom_refined,
         fast_truth,
         config,
         clean_runs,
@@ -121,10 +125,26 @@ def test_hidden_effect_fast_case(
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", EVALUATION_SEEDS)
 def test_hidden_effect_evaluation_seed(
-    seed, truth_meshes, tube_phantom, tube_truth, config, clean_runs, tmp_path, record_property
+    seed,
+    truth_meshes,
+    tube_phantom,
+    tube_phantom_refined,
+    tube_truth,
+    config,
+    clean_runs,
+    tmp_path,
+    record_property,
 ):
     _run(
-        seed, truth_meshes, tube_phantom, tube_truth, config, clean_runs, tmp_path, record_property
+        seed,
+        truth_meshes,
+        tube_phantom,
+        tube_phantom_refined,
+        tube_truth,
+        config,
+        clean_runs,
+        tmp_path,
+        record_property,
     )
 
 

@@ -29,6 +29,8 @@ from cardiocal.discrepancy.phantom import (
 )
 from cardiocal.discrepancy.phantom_fe import (
     CaseModel,
+    GeometryError,
+    MeshError,
     RefineSettings,
     analyse_on_fe,
     locate_sectors,
@@ -322,7 +324,14 @@ STRAIN_COVERAGE_NOISE = (
 
 
 def strain_coverage_case(
-    seed: int, truth_mesh, stage_mesh, truth_config: dict, geometry_error: bool = True
+    seed: int,
+    truth_mesh,
+    stage_mesh,
+    truth_config: dict,
+    geometry_error: bool = True,
+    refined_stage_mesh=None,
+    mesh_error_settings: dict | None = None,
+    geometry_radial_scale: float = 0.0,
 ) -> dict:
     """One coverage case of the compliance interval with the strains as a witness: the truth on the
     6 mm tube (the gel's mu and its spring bed drawn by
@@ -333,7 +342,12 @@ def strain_coverage_case(
     axis by 1 + :func:`tests.phantom.hidden_phantom.radial_error`, its markers moved with it, the
     sectors at the image's coordinates. The row holds the interval with the strains and on the
     markers alone. Without ``geometry_error`` the stage's tube is not scaled: what is left of the
-    model error is the stage's coarser mesh (the truth's bond is rigid too)."""
+    model error is the stage's coarser mesh (the truth's bond is rigid too). With
+    ``refined_stage_mesh`` (the stage's tube refined as ``mesh_error_settings``, the config's
+    ``discrepancy_phantom.mesh_error``, says; scaled alike) every series is whitened against its
+    mesh error, and with ``geometry_radial_scale`` > 0 against the change on its tube scaled by that
+    much more, its markers moved with it (:class:`~cardiocal.discrepancy.phantom_fe.MeshError`,
+    :class:`~cardiocal.discrepancy.phantom_fe.GeometryError`)."""
     import time
 
     from cardiocal.synth.phantom_effects import draw_compliance_case
@@ -363,6 +377,22 @@ def strain_coverage_case(
             STEP_S,
             OPTIONS,
             strain_points=sector_points(),
+            mesh_error=None
+            if refined_stage_mesh is None
+            else MeshError(
+                refined_stage_mesh.scaled((scale, scale, 1.0)),
+                mesh_error_settings["refinement"],
+                mesh_error_settings["order"],
+            ),
+            geometry_error=GeometryError(
+                stage_mesh.scaled((scale * (1 + geometry_radial_scale),) * 2 + (1.0,)),
+                {
+                    m: r * np.array([1 + geometry_radial_scale] * 2 + [1.0])
+                    for m, r in stage_references.items()
+                },
+            )
+            if geometry_radial_scale > 0
+            else None,
         )
     candidates = {"base_compliance": CANDIDATES["base_compliance"]}
     settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
@@ -382,6 +412,8 @@ def strain_coverage_case(
         "seed": seed,
         "truth_mm": effect.truth_value,
         "radial_error": scale - 1.0,
+        "mesh_error": refined_stage_mesh is not None,
+        "geometry_radial_scale": geometry_radial_scale,
         "verdict": analysis.verdict,
         "cause": analysis.cause,
         "stated": analysis.cause == "base_compliance",
@@ -410,21 +442,37 @@ def strain_coverage_case(
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
 def test_strain_witness_coverage_seed(
-    seed, truth_meshes, tube_phantom, tube_truth, record_property
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, config, record_property
 ):
-    row = strain_coverage_case(seed, truth_meshes.fixed, tube_phantom, tube_truth)
+    row = strain_coverage_case(
+        seed,
+        truth_meshes.fixed,
+        tube_phantom,
+        tube_truth,
+        refined_stage_mesh=tube_phantom_refined,
+        mesh_error_settings=config["discrepancy_phantom"]["mesh_error"],
+        geometry_radial_scale=config["discrepancy_phantom"]["geometry_error"]["radial_scale"],
+    )
     _record(row, record_property)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
 def test_strain_witness_coverage_exact_geometry_seed(
-    seed, truth_meshes, tube_phantom, tube_truth, record_property
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, config, record_property
 ):
     """The same cases with the stage's tube unscaled (benchmarks/discrepancy_coverage.py --family
-    phantom_strain_exact_geometry): is the geometry error what the strains' intervals miss?"""
+    phantom_strain_exact_geometry): what is left is the mesh's error, which the strains' mesh-error
+    term must carry."""
     row = strain_coverage_case(
-        seed, truth_meshes.fixed, tube_phantom, tube_truth, geometry_error=False
+        seed,
+        truth_meshes.fixed,
+        tube_phantom,
+        tube_truth,
+        geometry_error=False,
+        refined_stage_mesh=tube_phantom_refined,
+        mesh_error_settings=config["discrepancy_phantom"]["mesh_error"],
+        geometry_radial_scale=config["discrepancy_phantom"]["geometry_error"]["radial_scale"],
     )
     _record(row, record_property)
 

@@ -84,6 +84,29 @@ def mesh_inputs(wildcards):
     return {"level": RESULTS / "mesh" / "level.nii.gz"}
 
 
+def refined_mesh_settings():
+    """Param `settings` of rule build_refined_mesh: the mesh preset's, its element size divided by
+    discrepancy_phantom.mesh_error.refinement."""
+    preset = config["mesh"]["presets"][config["mesh"]["preset"]]
+    return {
+        **config["mesh"]["surface"],
+        **preset,
+        "element_size_mm": preset["element_size_mm"] / DP["mesh_error"]["refinement"],
+    }
+
+
+def refined_mesh_input(wildcards):
+    """The finer mesh of the phantom discrepancy's mesh error, none when it is off."""
+    if not DP["mesh_error"]["refine"]:
+        return {}
+    if config["mesh"]["source"] == "file":
+        raise ValueError(
+            "config/config.yaml: discrepancy_phantom.mesh_error.refine: needs mesh.source "
+            "'segmentation' (an imported mesh cannot be refined); set it to false"
+        )
+    return {"refined_mesh": RESULTS / "mesh" / "refined" / "phantom.h5"}
+
+
 def segmentation_mask(wildcards):
     """The segmentation mask to outline, none when the mesh was imported."""
     return (

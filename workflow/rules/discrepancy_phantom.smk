@@ -42,6 +42,7 @@ rule sweep_phantom:
 
 rule discrepancy_phantom:
     input:
+        unpack(refined_mesh_input),
         mesh=RESULTS / "mesh" / "phantom.h5",
         motion=expand(RESULTS / "motion" / "case_{case}.h5", case=CASES),
         compare=expand(RESULTS / "compare" / "markers_case_{case}.json", case=CASES),
@@ -75,10 +76,20 @@ rule discrepancy_phantom:
         time_step_s=DP["time_step_s"],
         fe_runs=DP["fe_runs"],
         strain_witness=DP["strain_witness"],
+        mesh_error=DP["mesh_error"],
+        geometry_error=DP["geometry_error"],
         analysis={
             k: v
             for k, v in DP.items()
-            if k not in ("sweep", "time_step_s", "fe_runs", "strain_witness")
+            if k
+            not in (
+                "sweep",
+                "time_step_s",
+                "fe_runs",
+                "strain_witness",
+                "mesh_error",
+                "geometry_error",
+            )
         },
         configfiles=CONFIG_SOURCE,
         library=library("discrepancy_phantom"),

@@ -50,6 +50,31 @@ rule build_mesh:
         "../scripts/build_mesh.py"
 
 
+rule build_refined_mesh:
+    input:
+        level=RESULTS / "mesh" / "level.nii.gz",
+    output:
+        mesh=RESULTS / "mesh" / "refined" / "phantom.h5",
+        vtu=RESULTS / "mesh" / "refined" / "phantom.vtu",
+        quality=RESULTS / "mesh" / "refined" / "quality.csv",
+    log:
+        RESULTS / "logs" / "build_refined_mesh.log",
+    benchmark:
+        RESULTS / "benchmarks" / "build_refined_mesh.tsv"
+    threads: 1
+    resources:
+        mem_mb=RULE_RESOURCES["build_mesh"]["mem_mb"],
+        runtime=RULE_RESOURCES["build_mesh"]["runtime_min"],
+    params:
+        source="segmentation",
+        preset=MESH["preset"],
+        settings=refined_mesh_settings(),
+        tags=MESH["import"]["tags"],
+        library=library("build_mesh"),
+    script:
+        "../scripts/build_mesh.py"
+
+
 rule plot_mesh:
     input:
         stack=raw(config["mri"]["stack"]),

@@ -466,6 +466,24 @@ properties:
           components: {type: array, uniqueItems: true, items: {type: string, enum: [Err, Ezz, Erz]}, description: "the sector strain components fitted"}
           last_frame_s: {type: number, exclusiveMinimum: 0, description: "the last tagged frame time kept, s (the tags fade with T1)"}
         default: {components: [], last_frame_s: 0.95}
+      mesh_error:
+        type: object
+        description: "the stage mesh's own error in every series, from a baseline on a finer mesh of the segmentation (Richardson's extrapolation)"
+        required: [refine, refinement, order]
+        additionalProperties: false
+        properties:
+          refine: {type: boolean, description: "false: no finer mesh; the series' noise and the witness sandwich alone (needs mesh.source segmentation)"}
+          refinement: {type: number, exclusiveMinimum: 1, description: "the finer mesh's element size is the preset's divided by this"}
+          order: {type: number, exclusiveMinimum: 0, description: "the order p at which markers and strains converge, error ~ h^p"}
+        default: {refine: true, refinement: 1.5, order: 2.0}
+      geometry_error:
+        type: object
+        description: "the segmented geometry's own error in every series: the baseline on the stage mesh scaled about the long axis"
+        required: [radial_scale]
+        additionalProperties: false
+        properties:
+          radial_scale: {type: number, minimum: 0, maximum: 0.5, description: "relative radial scale of the moved geometry (0: no geometry error)"}
+        default: {radial_scale: 0.05}
   strain:
     type: object
     required: [sectors, bsdir]

@@ -13,7 +13,15 @@ from cardiocal.discrepancy.phantom import (
     strain_contribution,
     strain_sentence,
 )
-from cardiocal.discrepancy.phantom_fe import RefineSettings, analyse_on_fe, case_model, fe_runs
+from cardiocal.discrepancy.phantom_fe import (
+    MeshError,
+    RefineSettings,
+    analyse_on_fe,
+    case_model,
+    fe_runs,
+    model_error_sentence,
+    model_error_summary,
+)
 from cardiocal.discrepancy.report_store import write_discrepancy
 from cardiocal.discrepancy.selection import analyse
 from cardiocal.imaging.strain_store import SectorStrains
@@ -33,6 +41,15 @@ mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 witness = StrainWitness.from_config(snakemake.params.strain_witness, snakemake.params.configfiles)
 strain_files = dict(zip(snakemake.params.strain_cases, snakemake.input.strain, strict=True))
+mesh_error = (
+    MeshError(
+        load_phantom_mesh(snakemake.input.refined_mesh)[0],
+        float(snakemake.params.mesh_error["refinement"]),
+        float(snakemake.params.mesh_error["order"]),
+    )
+    if snakemake.params.mesh_error["refine"]
+    else None
+)
 models, measured, measured_strain = {}, {}, {}
 for index, case in enumerate(cases):
     screened = read_screened_markers(snakemake.input.markers[index])
@@ -46,6 +63,8 @@ for index, case in enumerate(cases):
         float(snakemake.params.time_step_s),
         strains,
         strain_files.get(case),
+        mesh_error,
+        float(snakemake.params.geometry_error["radial_scale"]),
     )
     if strains is not None:
         measured_strain[case] = witness.measured(
@@ -84,14 +103,19 @@ for path in snakemake.input.compare:
 mean_underestimate = {marker: float(np.mean(values)) for marker, values in underestimate.items()}
 payload = analysis.as_dict()
 payload["fe_runs"] = fe_runs(models)
+payload["model_error"] = model_error_summary(models)
 best = analysis.cause if analysis.extended is not None else analysis.best_explained_fraction()[0]
-payload["sentence"] = sentence(
-    analysis,
-    settings.shear_modulus_kpa,
-    mean_underestimate,
-    jackknife,
-    payload["fe_runs"]["baseline_folds"],
-) + strain_sentence(contribution, best)
+payload["sentence"] = (
+    sentence(
+        analysis,
+        settings.shear_modulus_kpa,
+        mean_underestimate,
+        jackknife,
+        payload["fe_runs"]["baseline_folds"],
+    )
+    + strain_sentence(contribution, best)
+    + model_error_sentence(payload["model_error"])
+)
 payload["strain_witness"] = contribution
 payload["extension_marker_jackknife"] = jackknife
 payload["w_peak_underestimate_mm"] = mean_underestimate
@@ -101,6 +125,8 @@ params = {
     "time_step_s": snakemake.params.time_step_s,
     "fe_runs": snakemake.params.fe_runs,
     "strain_witness": snakemake.params.strain_witness,
+    "mesh_error": snakemake.params.mesh_error,
+    "geometry_error": snakemake.params.geometry_error,
     "library": snakemake.params.library,
 }
 meta = Meta(params=params, inputs=tuple(snakemake.input))

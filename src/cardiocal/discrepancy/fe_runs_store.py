@@ -17,6 +17,10 @@ validating reader that gives back the model the stage fitted
     /case_<X>/baseline_strain        (n_steps, n_sectors, 3) the baseline's sector means of Err,
                                      Ezz, Erz
     /case_<X>/<candidate>/strain, /strain_slope   (n_runs, n_steps, n_sectors, 3) and their slopes
+    /case_<X>/model_error/<source>/marker_mm  (n_steps, n_markers, 3) a shape of the baseline
+                                     markers' model error, source "mesh" or "geometry" (optional:
+                                     cardiocal.discrepancy.phantom_fe), and /strain (n_steps,
+                                     n_sectors, 3) the same of the sector strains, with sectors
     /meta                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Between a candidate's runs the stage's model is the cubic Hermite interpolant of the runs and their
@@ -113,6 +117,19 @@ def write_fe_runs(
                     "1",
                     "(step, sector, [Err, Ezz, Erz])",
                 )
+            for source, error in model.model_error_mm.items():
+                errors = group.require_group("model_error").create_group(source)
+                put_dataset(
+                    errors, "marker_mm", error, "mm", f"(step, marker, [u, v, w]) {source} error"
+                )
+                if source in model.strain_model_error:
+                    put_dataset(
+                        errors,
+                        "strain",
+                        model.strain_model_error[source],
+                        "1",
+                        f"(step, sector, [Err, Ezz, Erz]) {source} error",
+                    )
 
 
 def _dataset(
@@ -156,7 +173,9 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
             sectors = tuple(str(name) for name in group.attrs.get("sector_names", ()))
             n_s = len(sectors)
             values, stacks, slopes, strain, strain_slope = {}, {}, {}, {}, {}
-            for name in (key for key in group if isinstance(group[key], h5py.Group)):
+            for name in (
+                key for key in group if isinstance(group[key], h5py.Group) and key != "model_error"
+            ):
                 runs = group[name]
                 values[name] = _dataset(path, runs, f"{where}/{name}", "values", (None,))
                 n_r = values[name].size
@@ -173,16 +192,14 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
                     strain_slope[name] = _dataset(
                         path, runs, f"{where}/{name}", "strain_slope", (n_r, n_t, n_s, 3)
                     )
-            strains = (
-                (
-                    sectors,
-                    strain,
-                    strain_slope,
-                    _dataset(path, group, where, "baseline_strain", (n_t, n_s, 3)),
-                )
-                if sectors
-                else ()
-            )
+            marker_errors: dict[str, np.ndarray] = {}
+            strain_errors: dict[str, np.ndarray] = {}
+            for source in group.get("model_error", {}):
+                at = f"{where}/model_error/{source}"
+                errors_of = group["model_error"][source]
+                marker_errors[source] = _dataset(path, errors_of, at, "marker_mm", (n_t, n_m, 3))
+                if sectors:
+                    strain_errors[source] = _dataset(path, errors_of, at, "strain", (n_t, n_s, 3))
             out[where.split("_", 1)[1]] = CaseTrajectories(
                 time_s,
                 tuple(int(i) for i in ids),
@@ -192,6 +209,13 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
                 gradient,
                 slopes,
                 baseline,
-                *strains,
+                sector_names=sectors,
+                strain=strain if sectors else None,
+                strain_slope=strain_slope if sectors else None,
+                baseline_strain=_dataset(path, group, where, "baseline_strain", (n_t, n_s, 3))
+                if sectors
+                else None,
+                model_error_mm=marker_errors,
+                strain_model_error=strain_errors,
             )
     return out

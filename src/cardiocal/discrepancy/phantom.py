@@ -43,7 +43,7 @@ from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
 from cardiocal.discrepancy.candidates import Candidate, Parameter, registry
 from cardiocal.discrepancy.discovery import DiscoverySettings, Library, Term
-from cardiocal.discrepancy.residuals import second_difference_noise_sd
+from cardiocal.discrepancy.residuals import LowRankModelError, second_difference_noise_sd
 from cardiocal.discrepancy.selection import Analysis, ProblemDefaults, Settings, fit
 from cardiocal.discrepancy.sweep_store import SweepRun
 from cardiocal.discrepancy.verdict import VerdictSettings
@@ -193,6 +193,13 @@ class CaseTrajectories:
     strain_slope: dict[str, np.ndarray] | None = None
     #: (n_steps, n_sectors, 3) the baseline run's sector strains
     baseline_strain: np.ndarray | None = None
+    #: source -> (n_steps, n_markers, 3) a shape of the baseline markers' model error (mm):
+    #: "mesh", the discretisation error (:func:`cardiocal.discrepancy.phantom_fe.richardson_error`),
+    #: "geometry", the change on the stage's geometry moved as a segmentation error would
+    #: (:class:`cardiocal.discrepancy.phantom_fe.GeometryError`); empty: none estimated
+    model_error_mm: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    #: source -> (n_steps, n_sectors, 3) the same of the sector strains
+    strain_model_error: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     def at(self, candidate: str | None, value: float) -> np.ndarray:
         """(n_steps, n_markers, 3) at ``value`` of an FE candidate: with slopes, the cubic Hermite
@@ -386,7 +393,12 @@ class PhantomProblem(ProblemDefaults):
     (:func:`~cardiocal.discrepancy.residuals.second_difference_noise_sd`). A marker series carries
     one offset (its unknown rest position); a strain series none (the registration's reference
     frame is the FE's rest state). The strains are on the scanner's clock and scale, so
-    ``marker_time_offset`` and ``camera_scale`` leave them as the baseline has them."""
+    ``marker_time_offset`` and ``camera_scale`` leave them as the baseline has them. When the
+    runs carry shapes of the baseline's model error (``model_error_mm``, ``strain_model_error``:
+    its mesh, its geometry), each series' residual is whitened against its noise and those shapes
+    of unknown amplitudes (:class:`~cardiocal.discrepancy.residuals.LowRankModelError`; a marker's
+    without their means, like its residual): the fit cannot lean on what the stage's mesh and
+    geometry are known to get wrong."""
 
     base_parameters: tuple[Parameter, ...] = ()
 
@@ -429,7 +441,38 @@ class PhantomProblem(ProblemDefaults):
             for case, ss in self.measured_strain.items()
             for s in ss
         }
+        self.model_error = {
+            name: LowRankModelError.of(errors, self.noise_sd[name])
+            for name, errors in self._model_errors_at_frames().items()
+        }
         self.scale_shift_mm = {case: self._scale_shift_mm(case) for case in self.conditions}
+
+    def _model_errors_at_frames(self) -> dict[str, np.ndarray]:
+        """Series -> (k, n_frames) the shapes of its baseline's model error at its frames (a
+        marker's without their means), for the cases whose runs carry them."""
+        out = {}
+        for case, traj in self.trajectories.items():
+            if traj.model_error_mm and case in self.measured:
+                for m in self.measured[case]:
+                    row, axis = traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]
+                    shapes = np.stack(
+                        [
+                            model_at_frames(traj.time_s, error[:, row, axis], m.time_s)
+                            for error in traj.model_error_mm.values()
+                        ]
+                    )
+                    out[f"{case}/{m.name}"] = shapes - shapes.mean(axis=1, keepdims=True)
+            if traj.strain_model_error:
+                for s in self.measured_strain.get(case, []):
+                    row = traj.sector_names.index(s.sector)
+                    axis = STRAIN_COMPONENTS.index(s.component)
+                    out[f"{case}/{s.name}"] = np.stack(
+                        [
+                            model_at_frames(traj.time_s, error[:, row, axis], s.time_s)
+                            for error in traj.strain_model_error.values()
+                        ]
+                    )
+        return out
 
     def without_strains(self) -> PhantomProblem:
         """The same problem on the markers alone (what the strains add: the intervals' widths)."""
@@ -453,7 +496,13 @@ class PhantomProblem(ProblemDefaults):
 
     @property
     def witness_kind(self) -> str:
-        return "markers and strain sectors" if self.measured_strain else "markers"
+        kind = "markers and strain sectors" if self.measured_strain else "markers"
+        if not self.model_error:
+            return kind
+        sources = sorted(
+            {source for t in self.trajectories.values() for source in t.model_error_mm}
+        )
+        return f"{kind} (each with its {' and '.join(sources)} error)"
 
     def witness(self, series: str) -> str:
         """A series' marker or strain sector ("A/marker1_w" -> "marker1", "B/sectorA_Ezz" ->
@@ -478,17 +527,24 @@ class PhantomProblem(ProblemDefaults):
                         value, track, m.time_s, self.scale_shift_mm[case][m.name]
                     )
                 model = model_at_frames(traj.time_s, track, frame_time)
-                series[f"{case}/{m.name}"] = offset_free_residual(model, m.position_mm)
+                series[f"{case}/{m.name}"] = self._whitened(
+                    f"{case}/{m.name}", offset_free_residual(model, m.position_mm)
+                )
             if case in self.measured_strain:
                 strain = traj.strain_at(in_model, value)
                 for s in self.measured_strain[case]:
                     track = strain[
                         :, traj.sector_names.index(s.sector), STRAIN_COMPONENTS.index(s.component)
                     ]
-                    series[f"{case}/{s.name}"] = (
-                        model_at_frames(traj.time_s, track, s.time_s) - s.strain
+                    series[f"{case}/{s.name}"] = self._whitened(
+                        f"{case}/{s.name}", model_at_frames(traj.time_s, track, s.time_s) - s.strain
                     )
         return series
+
+    def _whitened(self, name: str, residual: np.ndarray) -> np.ndarray:
+        """A series' residual with its mesh error whitened (class docstring), if it has one."""
+        error = self.model_error.get(name)
+        return residual if error is None else error.projected(residual)
 
 
 def marker_jackknife(

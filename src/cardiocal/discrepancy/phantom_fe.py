@@ -20,6 +20,20 @@ every fitted estimate sits on a run (or the candidate has ``max_runs`` runs beyo
 Gauss-Newton on the FE model, re-solving only at accepted iterates. The held-out folds' and the
 marker jackknife's refits are evaluated on the interpolant between the runs.
 
+The stage's mesh and geometry are model errors of their own: a coarser mesh is stiffer, and a fit
+makes up for that with whatever parameter softens the model (a clean case's compliance comes out
+above 0); a segmented geometry a fraction of a voxel off moves every marker alike. With a finer
+mesh of the same shape (:class:`MeshError`) the baseline is solved on it too, and the stage mesh's
+error in the markers' displacement and the sectors' strains is estimated by Richardson's
+extrapolation, e_h = (q_(h/r) - q_h) r^p / (r^p - 1) for a refinement ratio r and an order p
+(:func:`richardson_error`); with the geometry moved as a segmentation error would move it
+(:class:`GeometryError`), the baseline's change there is the geometry's. The problem whitens each
+series against these shapes (:class:`~cardiocal.discrepancy.phantom.PhantomProblem`). If either
+run does not converge (the rigid apex bond's rim singularity can stop a finer mesh's cycle), the
+case keeps neither shape: the mesh's shape alone, without the geometry's, made the intervals worse
+than the witnesses alone under a geometry error (docs/discrepancy.md), so the case falls back to
+the witnesses and the JSON says why (:func:`model_error_summary`).
+
 With ``workers`` > 1 the cases' models live in that many processes (one thread each), so that
 the cases' runs go side by side; the numbers are the same as in one process.
 """
@@ -60,6 +74,7 @@ from cardiocal.fe import (
     sensitivities,
 )
 from cardiocal.fe.post import folded_elements
+from cardiocal.imaging.bsdir import COMPONENTS as STRAIN_COMPONENTS
 from cardiocal.imaging.bsdir import MIN_INSIDE_FRACTION, sector_strain_at_steps
 from cardiocal.imaging.strain_store import SectorStrains
 from cardiocal.motion import ApexMotionTable
@@ -182,6 +197,42 @@ def predicted(
     )
 
 
+@dataclass(frozen=True)
+class MeshError:
+    """A finer mesh of the stage mesh's shape, ``refinement`` times finer (element size ratio r),
+    and the order p at which the markers and the sector strains converge (module docstring)."""
+
+    mesh: MeshTet2
+    refinement: float
+    order: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (self.refinement > 1.0 and self.order > 0.0):
+            raise ValueError(
+                f"a refinement ratio > 1 and an order > 0, got {self.refinement}, {self.order}"
+            )
+
+
+@dataclass(frozen=True)
+class GeometryError:
+    """The stage mesh moved as a defensible segmentation error would move it (for example scaled
+    about the long axis), with the markers' references moved alike: the baseline's change there is
+    a shape of the geometry's error (module docstring)."""
+
+    mesh: MeshTet2
+    references: dict[int, np.ndarray]
+
+
+def richardson_error(
+    coarse: np.ndarray, fine: np.ndarray, refinement: float, order: float
+) -> np.ndarray:
+    """The coarse solution's discretisation error E* - E_h ~ (E_(h/r) - E_h) r^p / (r^p - 1)
+    (Richardson's extrapolation, the error ~ C h^p; Roache 1998, Verification and Validation in
+    Computational Science and Engineering, section 5.4)."""
+    gain = refinement**order
+    return (fine - coarse) * gain / (gain - 1.0)
+
+
 @dataclass
 class CaseModel:
     """The FE model of one case for the FE candidates: its runs and the trajectories they give."""
@@ -214,6 +265,12 @@ class CaseModel:
     strain_source: str | None = None
     #: sector -> (points kept in the mesh, their location), found at the baseline run
     strain_locations: dict = field(default_factory=dict)
+    #: a finer mesh whose baseline gives the baseline's discretisation error (None: not estimated)
+    mesh_error: MeshError | None = None
+    #: the stage's geometry moved as a segmentation error would (None: not estimated)
+    geometry_error: GeometryError | None = None
+    #: why the baseline's model error was not estimated (a run of its that did not converge)
+    model_error_stopped: str | None = None
 
     def _sector_strains(
         self, run: PhantomRun, nodal: np.ndarray | None = None
@@ -277,8 +334,80 @@ class CaseModel:
             strain if with_strains else None,
             strain_slope if with_strains else None,
             baseline_strain,
+            *self._model_errors(run, baseline_strain),
         )
         return self.trajectories
+
+    def _baseline_on(
+        self, mesh: MeshTet2, references: dict[int, np.ndarray], what: str
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The baseline's markers (n_steps, n_markers, 3; mm) and sector strains (None without
+        sectors) on another mesh (``what``, named in a ConvergenceError), its markers at
+        ``references``."""
+        start = time.perf_counter()
+        material, base = physics(None, 0.0, self.shear_modulus_kpa)
+        try:
+            run = simulate_cycle(
+                mesh,
+                material,
+                self.motion,
+                base,
+                references,
+                self.step_s,
+                self.options,
+                apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm,
+            )
+        except ConvergenceError as error:
+            raise ConvergenceError(f"the baseline on {what}: {error}", error.element) from error
+        finally:
+            self.solve_s += time.perf_counter() - start
+        if not self.strain_points:
+            return run.marker_displacement_mm, None
+        assert run.solution is not None
+        located = locate_sectors(run.solution, self.strain_points, self.strain_source)
+        return run.marker_displacement_mm, run_sector_strains(run.solution, located)[0]
+
+    def _model_errors(
+        self, run: PhantomRun, baseline_strain: np.ndarray | None
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Source -> a shape of the baseline's model error in the markers (mm) and in the sector
+        strains: "mesh", :func:`richardson_error` against :attr:`mesh_error`'s finer mesh;
+        "geometry", the change on :attr:`geometry_error`'s moved geometry."""
+        markers: dict[str, np.ndarray] = {}
+        strains: dict[str, np.ndarray] = {}
+        try:
+            self._estimate_model_errors(run, baseline_strain, markers, strains)
+        except ConvergenceError as error:  # the fit keeps the witnesses alone (module docstring)
+            self.model_error_stopped = str(error)
+            log.warning("no model error of the mesh and geometry: %s", error)
+            return {}, {}
+        return markers, strains
+
+    def _estimate_model_errors(
+        self,
+        run: PhantomRun,
+        baseline_strain: np.ndarray | None,
+        markers: dict[str, np.ndarray],
+        strains: dict[str, np.ndarray],
+    ) -> None:
+        """Fill :meth:`_model_errors`' shapes, source by source."""
+        if self.mesh_error is not None:
+            fine, fine_strain = self._baseline_on(
+                self.mesh_error.mesh, self.references, "the finer mesh"
+            )
+            ratio, order = self.mesh_error.refinement, self.mesh_error.order
+            markers["mesh"] = richardson_error(run.marker_displacement_mm, fine, ratio, order)
+            if baseline_strain is not None:
+                assert fine_strain is not None
+                strains["mesh"] = richardson_error(baseline_strain, fine_strain, ratio, order)
+        if self.geometry_error is not None:
+            moved, moved_strain = self._baseline_on(
+                self.geometry_error.mesh, self.geometry_error.references, "the moved geometry"
+            )
+            markers["geometry"] = moved - run.marker_displacement_mm
+            if baseline_strain is not None:
+                assert moved_strain is not None
+                strains["geometry"] = moved_strain - baseline_strain
 
     def add_run(self, candidate: str, value: float) -> CaseTrajectories:
         """Solve ``candidate`` at ``value`` (warm-started from its nearest run, moved by its slope:
@@ -313,6 +442,14 @@ class CaseModel:
         return self.trajectories
 
 
+def radially_scaled(mesh: MeshTet2, radial_scale: float, screened, settings) -> GeometryError:
+    """The stage mesh scaled about the long axis (x = y = 0) by 1 + ``radial_scale``, the markers'
+    references found on it as on the stage mesh (:func:`~cardiocal.discrepancy.phantom.
+    measured_for_case`): a segmentation that put the boundary that fraction of the radius off."""
+    moved = mesh.scaled((1.0 + radial_scale, 1.0 + radial_scale, 1.0))
+    return GeometryError(moved, measured_for_case(moved, screened, settings)[0])
+
+
 def case_model(
     mesh: MeshTet2,
     motion: ApexMotionTable,
@@ -321,12 +458,16 @@ def case_model(
     step_s: float,
     strains: SectorStrains | None = None,
     strains_path: str | None = None,
+    mesh_error: MeshError | None = None,
+    geometry_radial_scale: float = 0.0,
 ) -> tuple[CaseModel, list[MeasuredComponent]]:
     """The FE model of one case and its measured components, from its fitted apex ``motion`` and
     screened markers (:func:`~cardiocal.discrepancy.phantom.measured_for_case`; ``settings``: the
     :class:`~cardiocal.phantom.stage.PhantomSettings`: its material, solver and apex bond), with
     quasi-static steps of ``step_s``; with the case's tagged-MRI ``strains`` (read from
-    ``strains_path``), its runs also carry the FE strains of their sectors."""
+    ``strains_path``), its runs also carry the FE strains of their sectors; with ``mesh_error``, the
+    baseline's discretisation error is estimated on its finer mesh, and with
+    ``geometry_radial_scale`` > 0 its geometry's error (:func:`radially_scaled`)."""
     references, measured = measured_for_case(mesh, screened, settings)
     model = CaseModel(
         mesh,
@@ -336,6 +477,10 @@ def case_model(
         step_s,
         settings.options,
         apex_stiffness_kpa_per_mm=settings.apex_attachment_stiffness_kpa_per_mm,
+        mesh_error=mesh_error,
+        geometry_error=radially_scaled(mesh, geometry_radial_scale, screened, settings)
+        if geometry_radial_scale > 0
+        else None,
     )
     if strains is not None:
         model.strain_points, model.strain_source = (
@@ -443,10 +588,12 @@ def _start_worker(models: dict[str, CaseModel], queue) -> None:
     )
 
 
-def _in_worker(case: str, method: str, args: tuple) -> tuple[CaseTrajectories, float, dict | None]:
+def _in_worker(
+    case: str, method: str, args: tuple
+) -> tuple[CaseTrajectories, float, dict | None, str | None]:
     model = _WORKER["models"][case]
     getattr(model, method)(*args)
-    return model.trajectories, model.solve_s, model.folds
+    return model.trajectories, model.solve_s, model.folds, model.model_error_stopped
 
 
 class _Runner:
@@ -486,7 +633,12 @@ class _Runner:
         for case, model in self.models.items():
             try:
                 if case in futures:
-                    model.trajectories, model.solve_s, model.folds = futures[case].result()
+                    (
+                        model.trajectories,
+                        model.solve_s,
+                        model.folds,
+                        model.model_error_stopped,
+                    ) = futures[case].result()
                 else:
                     getattr(model, method)(*args)
             except ConvergenceError as error:
@@ -561,6 +713,72 @@ def analyse_on_fe(
                     stopped[name] = f"no FE run at {value:.5g}: {error}"
     finally:
         runner.close()
+
+
+def largest(error: np.ndarray, components) -> dict[str, float]:
+    """Component -> the largest |error| over the steps of an (n_steps, 3) error."""
+    return dict(zip(components, np.abs(error).max(axis=0).tolist(), strict=True))
+
+
+def model_error_summary(models: Mapping[str, CaseModel]) -> dict | None:
+    """The shapes of the baseline's model error, for the JSON: how each was made and, per source
+    and case, each marker's and sector's largest |error| over the cycle in each component (mm for
+    the markers' u, v, w; strain for Err, Ezz, Erz). None without any."""
+    first = next(iter(models.values()))
+    out: dict = {}
+    stopped = {
+        case: model.model_error_stopped
+        for case, model in models.items()
+        if model.model_error_stopped is not None
+    }
+    if first.mesh_error is not None:
+        out["mesh"] = {
+            "refinement": first.mesh_error.refinement,
+            "order": first.mesh_error.order,
+            "method": "Richardson's extrapolation from the baseline on a finer mesh",
+        }
+    if first.geometry_error is not None:
+        out["geometry"] = {"method": "the baseline's change on the moved geometry"}
+    if not out:
+        return None
+    for source, entry in out.items():
+        entry["largest_marker_error_mm"], entry["largest_strain_error"] = {}, {}
+        for case, model in models.items():
+            traj = model.trajectories
+            assert traj is not None
+            if case in stopped:
+                continue
+            entry["largest_marker_error_mm"][case] = {
+                f"marker{marker}": largest(traj.model_error_mm[source][:, k], "uvw")
+                for k, marker in enumerate(traj.marker_ids)
+            }
+            if source in traj.strain_model_error:
+                entry["largest_strain_error"][case] = {
+                    f"sector{sector}": largest(
+                        traj.strain_model_error[source][:, k], STRAIN_COMPONENTS
+                    )
+                    for k, sector in enumerate(traj.sector_names)
+                }
+    return {
+        "sources": out,
+        "whitening": "each series against its noise and these shapes of unknown amplitudes "
+        "(low-rank covariance; cardiocal.discrepancy.residuals.LowRankModelError)",
+        "not_estimated": stopped,
+    }
+
+
+def model_error_sentence(summary: dict | None) -> str:
+    """The front page's words on the cases whose mesh and geometry error could not be estimated
+    (empty when every case has it, or none was asked for)."""
+    if not summary or not summary["not_estimated"]:
+        return ""
+    cases = sorted(summary["not_estimated"])
+    where = ": ".join(summary["not_estimated"][cases[0]].split(": ")[:2])  # the run and its step
+    return (
+        f" The stage's mesh and geometry error could not be estimated in case(s) "
+        f"{', '.join(cases)} ({where} did not converge; model_error in the JSON gives why): their "
+        "intervals rest on the witnesses alone."
+    )
 
 
 def fe_runs(models: Mapping[str, CaseModel]) -> dict:

@@ -14,6 +14,13 @@ second-difference estimator for smooth signals sampled densely (Gasser, Sroka & 
 1986, equally spaced samples): d_i = y_{i+1} - 2 y_i + y_{i-1} has variance 6 sigma^2 where the
 smooth part's second difference is negligible; its robust form
 sigma = 1.4826 median|d_i - median d| / sqrt(6) ignores the few samples at a sharp peak.
+
+A series whose model error has known shapes v_1..v_k (data units, each an estimated error itself)
+of unknown amplitudes has the covariance sigma^2 I + V V^T, V = [v_1 .. v_k] = U S W^T (thin SVD).
+Its residual is whitened by (I - U diag(alpha) U^T) / sigma with
+alpha_i = 1 - sigma / sqrt(sigma^2 + s_i^2): its square is (sigma^2 I + V V^T)^-1 times sigma^2
+(Sherman-Morrison-Woodbury), so r - U (alpha * U^T r) has the covariance sigma^2 I and every
+statistic on r / sigma keeps its meaning.
 """
 
 from __future__ import annotations
@@ -30,6 +37,26 @@ def second_difference_noise_sd(values: np.ndarray) -> float:
     values = np.asarray(values, dtype=float)
     second = values[2:] - 2 * values[1:-1] + values[:-2]
     return float(1.4826 * np.median(np.abs(second - np.median(second))) / np.sqrt(6.0))
+
+
+@dataclass(frozen=True)
+class LowRankModelError:
+    """The model errors v_1..v_k (data units) of one series of noise SD ``noise_sd``: its residuals
+    are whitened against sigma^2 I + V V^T by :meth:`projected` (module docstring)."""
+
+    directions: np.ndarray  # (n, rank) U, orthonormal columns
+    alpha: np.ndarray  # (rank,)
+
+    @classmethod
+    def of(cls, errors: np.ndarray, noise_sd: float) -> LowRankModelError:
+        """From the (k, n) errors (rows: the shapes)."""
+        u, sizes, _ = np.linalg.svd(np.atleast_2d(np.asarray(errors, float)).T, full_matrices=False)
+        kept = sizes > 1e-12 * max(float(sizes.max(initial=0.0)), noise_sd)
+        return cls(u[:, kept], 1.0 - noise_sd / np.hypot(noise_sd, sizes[kept]))
+
+    def projected(self, residual: np.ndarray) -> np.ndarray:
+        """r - U (alpha * U^T r): residuals of covariance sigma^2 I + V V^T made sigma^2 I."""
+        return residual - self.directions @ (self.alpha * (self.directions.T @ residual))
 
 
 def autocorrelation(residual: np.ndarray, max_lag: int) -> np.ndarray:
