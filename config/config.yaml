@@ -308,13 +308,14 @@ discrepancy_phantom:
   strain_witness:                    # tagged-MRI sector strains (rule bsdir_strain) fitted beside the markers, e.g. [Ezz, Erz]
     components: []                   # (not Err: its registration error is 0.02-0.05). Off: the registration's own strain
     last_frame_s: 0.95               # error has no term yet (docs/discrepancy.md). Frames after last_frame_s are left out.
-  mesh_error:                        # the stage mesh's own error in each series, as a shape of unknown amplitude:
-    refine: true                     # a baseline on a finer mesh of the segmentation (results/mesh/refined/phantom.h5)
-    refinement: 1.5                  # its element size: the mesh preset's / refinement
-    order: 2.0                       # Richardson's order p (error ~ h^p; P2 displacement)
+  mesh_error:                        # the stage mesh's own error in each series, as a shape of unknown amplitude (off:
+    refine: false                    # true solves the baseline on a finer mesh of the segmentation, results/mesh/refined/phantom.h5;
+    refinement: 1.5                  # its element size is the preset's / refinement). With geometry_error it makes the strain
+    order: 2.0                       # witness's intervals cover (docs/discrepancy.md); Richardson's order p (error ~ h^p)
   geometry_error:                    # the segmented geometry's own error, as a shape of unknown amplitude:
-    radial_scale: 0.05               # the stage mesh scaled about the long axis (x = y = 0) by 1 + this: half a
-                                     # 1.3 mm voxel at the 12 mm apex face (0: none)
+    radial_scale: 0.0                # the stage mesh scaled about the long axis (x = y = 0) by 1 + this (0: none; 0.05 is half
+                                     # a 1.3 mm voxel at the 12 mm apex face). It looks like camera_scale to the markers: on,
+                                     # the stage no longer detects a camera scale error (docs/discrepancy.md)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
 strain:

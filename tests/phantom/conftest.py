@@ -27,6 +27,10 @@ INNER_MM, OUTER_MM = 10.0, 20.0
 TRUTH_ELEMENT_MM = 6.0
 #: thickness of the pad under the tube (base_compliance cases): one element layer of the truth mesh
 PAD_MM = 6.0
+#: the mesh and geometry terms as the coverage studies turn them on (``discrepancy_phantom.
+#: mesh_error`` and ``geometry_error.radial_scale``; off in the shipped config, docs/discrepancy.md)
+STUDY_MESH_ERROR = {"refine": True, "refinement": 1.5, "order": 2.0}
+STUDY_GEOMETRY_RADIAL_SCALE = 0.05
 
 
 def tube_phantom_mesh(element_size_mm: float):
@@ -92,10 +96,10 @@ def tube_phantom():
 
 
 @pytest.fixture(scope="session")
-def tube_phantom_refined(config):
-    """The stage's tube refined as the shipped config's ``discrepancy_phantom.mesh_error`` refines
-    the stage mesh: the mesh of the stage's mesh error."""
-    return tube_phantom_mesh(8.0 / config["discrepancy_phantom"]["mesh_error"]["refinement"])
+def tube_phantom_refined():
+    """The stage's tube :data:`STUDY_MESH_ERROR` ``refinement`` times finer: the mesh of the stage's
+    mesh error in the coverage studies."""
+    return tube_phantom_mesh(8.0 / STUDY_MESH_ERROR["refinement"])
 
 
 @pytest.fixture(scope="session")

@@ -41,6 +41,7 @@ held-out misfit test, the parameter error, the FE candidates on the FE model, th
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,6 +79,7 @@ from cardiocal.synth.phantom_effects import (
     write_case,
 )
 
+from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
 from .test_stage import STAGE_PARAMS
 
 DEVELOPMENT_SEEDS = range(0, 100)
@@ -184,6 +186,16 @@ def stage_settings(config: dict[str, Any]) -> StageSettings:
         RefineSettings.from_config(section["fe_runs"]),
         dict(section["mesh_error"]),
         float(section["geometry_error"]["radial_scale"]),
+    )
+
+
+def with_model_error_terms(settings: StageSettings) -> StageSettings:
+    """The stage with the mesh and geometry terms on, as the coverage studies state them
+    (:data:`tests.phantom.conftest.STUDY_MESH_ERROR`)."""
+    return dataclasses.replace(
+        settings,
+        mesh_error=dict(STUDY_MESH_ERROR),
+        geometry_radial_scale=STUDY_GEOMETRY_RADIAL_SCALE,
     )
 
 

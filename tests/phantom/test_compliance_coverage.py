@@ -17,7 +17,13 @@ import json
 
 import pytest
 
-from .hidden_phantom import COVERAGE_SEEDS, coverage_truth, run_coverage_case, stage_settings
+from .hidden_phantom import (
+    COVERAGE_SEEDS,
+    coverage_truth,
+    run_coverage_case,
+    stage_settings,
+    with_model_error_terms,
+)
 
 
 @pytest.fixture(scope="session")
@@ -43,7 +49,7 @@ def test_compliance_coverage_seed(
         tube_phantom,
         four_marker_truth,
         tmp_path,
-        stage_settings(config),
+        with_model_error_terms(stage_settings(config)),
         tube_phantom_refined,
     )
     record_property("case", json.loads(json.dumps(row, default=lambda value: value.item())))

@@ -47,6 +47,7 @@ from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
 from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 
+from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
 from .test_discrepancy_fe import MU_KPA, OPTIONS, STEP_S, TRUE_COMPLIANCE_MM, references
 
 MARKER_NOISE_MM = 0.05
@@ -343,10 +344,11 @@ def strain_coverage_case(
     sectors at the image's coordinates. The row holds the interval with the strains and on the
     markers alone. Without ``geometry_error`` the stage's tube is not scaled: what is left of the
     model error is the stage's coarser mesh (the truth's bond is rigid too). With
-    ``refined_stage_mesh`` (the stage's tube refined as ``mesh_error_settings``, the config's
-    ``discrepancy_phantom.mesh_error``, says; scaled alike) every series is whitened against its
-    mesh error, and with ``geometry_radial_scale`` > 0 against the change on its tube scaled by that
-    much more, its markers moved with it (:class:`~cardiocal.discrepancy.phantom_fe.MeshError`,
+    ``refined_stage_mesh`` (the stage's tube refined as ``mesh_error_settings``, a
+    ``discrepancy_phantom.mesh_error`` section, says; scaled alike) every series is whitened
+    against its mesh error, and with ``geometry_radial_scale`` > 0 against the change on its tube
+    scaled by that much more, its markers moved with it
+    (:class:`~cardiocal.discrepancy.phantom_fe.MeshError`,
     :class:`~cardiocal.discrepancy.phantom_fe.GeometryError`)."""
     import time
 
@@ -442,7 +444,7 @@ def strain_coverage_case(
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
 def test_strain_witness_coverage_seed(
-    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, config, record_property
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, record_property
 ):
     row = strain_coverage_case(
         seed,
@@ -450,8 +452,8 @@ def test_strain_witness_coverage_seed(
         tube_phantom,
         tube_truth,
         refined_stage_mesh=tube_phantom_refined,
-        mesh_error_settings=config["discrepancy_phantom"]["mesh_error"],
-        geometry_radial_scale=config["discrepancy_phantom"]["geometry_error"]["radial_scale"],
+        mesh_error_settings=STUDY_MESH_ERROR,
+        geometry_radial_scale=STUDY_GEOMETRY_RADIAL_SCALE,
     )
     _record(row, record_property)
 
@@ -459,7 +461,7 @@ def test_strain_witness_coverage_seed(
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", COVERAGE_SEEDS)
 def test_strain_witness_coverage_exact_geometry_seed(
-    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, config, record_property
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, record_property
 ):
     """The same cases with the stage's tube unscaled (benchmarks/discrepancy_coverage.py --family
     phantom_strain_exact_geometry): what is left is the mesh's error, which the strains' mesh-error
@@ -471,8 +473,8 @@ def test_strain_witness_coverage_exact_geometry_seed(
         tube_truth,
         geometry_error=False,
         refined_stage_mesh=tube_phantom_refined,
-        mesh_error_settings=config["discrepancy_phantom"]["mesh_error"],
-        geometry_radial_scale=config["discrepancy_phantom"]["geometry_error"]["radial_scale"],
+        mesh_error_settings=STUDY_MESH_ERROR,
+        geometry_radial_scale=STUDY_GEOMETRY_RADIAL_SCALE,
     )
     _record(row, record_property)
 

@@ -475,7 +475,7 @@ properties:
           refine: {type: boolean, description: "false: no finer mesh; the series' noise and the witness sandwich alone (needs mesh.source segmentation)"}
           refinement: {type: number, exclusiveMinimum: 1, description: "the finer mesh's element size is the preset's divided by this"}
           order: {type: number, exclusiveMinimum: 0, description: "the order p at which markers and strains converge, error ~ h^p"}
-        default: {refine: true, refinement: 1.5, order: 2.0}
+        default: {refine: false, refinement: 1.5, order: 2.0}
       geometry_error:
         type: object
         description: "the segmented geometry's own error in every series: the baseline on the stage mesh scaled about the long axis"
@@ -483,7 +483,7 @@ properties:
         additionalProperties: false
         properties:
           radial_scale: {type: number, minimum: 0, maximum: 0.5, description: "relative radial scale of the moved geometry (0: no geometry error)"}
-        default: {radial_scale: 0.05}
+        default: {radial_scale: 0.0}
   strain:
     type: object
     required: [sectors, bsdir]
