@@ -318,7 +318,7 @@ def test_bad_witness_settings_name_the_config_key(section):
 
 #: seeds of the strain witness's coverage study (benchmarks/discrepancy_coverage.py --family
 #: phantom_strain)
-COVERAGE_SEEDS = range(9300, 9316)
+COVERAGE_SEEDS = range(9300, 9332)  # 9316-9331 drawn after the mesh and geometry terms were fixed
 STRAIN_COVERAGE_NOISE = (
     0.005  # the shipped BSDIR sector strains' second-difference SDs: 0.004-0.008
 )
