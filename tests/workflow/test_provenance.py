@@ -97,16 +97,15 @@ def test_whole_package_hash_covers_every_module():
 def test_every_rule_hashes_the_script_it_runs(repo_root):
     """Each rule with a script passes library=library("<that script>") (checked in the rules'
     text)."""
-    rules = 0
+    run = set()
     for path in sorted((repo_root / "workflow" / "rules").glob("*.smk")):
         for block in re.split(r"\n(?=rule \w+:)", path.read_text()):
             script = re.search(r'script:\s*"\.\./scripts/(\w+)\.py"', block)
             if script is None:
                 continue
-            rules += 1
+            run.add(script.group(1))
             assert re.search(rf'library=library\("{script.group(1)}"\)', block), (
                 f"{path.name}: {block.splitlines()[0]}"
             )
-    assert rules == len(
-        list((repo_root / "workflow" / "scripts").glob("*.py"))
-    )  # every script has its rule
+    # every script has a rule (build_mesh.py runs in two: the stage's mesh and its refinement)
+    assert run == {path.stem for path in (repo_root / "workflow" / "scripts").glob("*.py")}

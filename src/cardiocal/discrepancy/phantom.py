@@ -542,7 +542,7 @@ class PhantomProblem(ProblemDefaults):
         return series
 
     def _whitened(self, name: str, residual: np.ndarray) -> np.ndarray:
-        """A series' residual with its mesh error whitened (class docstring), if it has one."""
+        """A series' residual whitened against its model error shapes (class docstring), if any."""
         error = self.model_error.get(name)
         return residual if error is None else error.projected(residual)
 
