@@ -186,6 +186,15 @@ def paired(before: list[dict], after: list[dict]) -> dict[str, tuple[int, int, f
     return out
 
 
+def spacing_pair_mm(given: list[float] | None) -> tuple[float, float]:
+    """The control-point spacing along (c1, c2): ``given`` (one number or two), else the
+    config's ``strain.bsdir.grid_spacing_mm``."""
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    spacing = given or config["strain"]["bsdir"]["grid_spacing_mm"]
+    c1, c2 = np.broadcast_to(np.asarray(spacing, float), 2)
+    return float(c1), float(c2)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draws", type=int, default=6, help="noise draws (seeds 1, 2, ...)")
@@ -216,12 +225,7 @@ def main() -> None:
         return
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     shifts = tuple(args.grid_shifts or config["strain"]["bsdir"]["grid_shifts"])
-    spacing = tuple(
-        float(x)
-        for x in np.broadcast_to(
-            args.grid_spacing_mm or config["strain"]["bsdir"]["grid_spacing_mm"], 2
-        )
-    )
+    spacing = spacing_pair_mm(args.grid_spacing_mm)
     work = partial(draw_rows, shifts=shifts, spacing_mm=spacing, early_s=args.early_s)
     draws = range(1, args.draws + 1)
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -245,16 +249,17 @@ def main() -> None:
 
 
 def publish_record(docs: bool) -> None:
-    """Print the record's table (the shipped 12 mm grid's single placement first); with ``docs``
-    also write it."""
+    """Print the record's table (the config's grid spacing with the fewest placements first); with
+    ``docs`` also write it."""
     import json
 
     from doc_blocks import publish
 
+    shipped = list(spacing_pair_mm(None))
     entries = sorted(
         json.loads(OUT.read_text()),
         key=lambda e: (
-            e["grid_spacing_mm"] != [12.0, 12.0],
+            e["grid_spacing_mm"] != shipped,
             len(e["grid_shifts"]),
             e["grid_spacing_mm"],
         ),

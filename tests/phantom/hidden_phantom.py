@@ -49,13 +49,12 @@ from typing import Any
 
 import numpy as np
 
-from cardiocal.discrepancy.phantom import analysis_settings, measured_for_case, phantom_candidates
+from cardiocal.discrepancy.phantom import analysis_settings, phantom_candidates
 from cardiocal.discrepancy.phantom_fe import (
-    CaseModel,
-    MeshError,
     RefineSettings,
     analyse_on_fe,
-    radially_scaled,
+    case_model,
+    mesh_error_of,
 )
 from cardiocal.discrepancy.selection import Analysis, Settings
 from cardiocal.discrepancy.verdict import VerdictSettings, misfit_test
@@ -212,13 +211,7 @@ def stage_analysis(
     config's candidate list (None: all four); ``marker_ids``: the surface markers it compares;
     ``refined_mesh``: the stage mesh ``mesh_error.refinement`` times finer, which the stage's
     mesh error needs when it is on."""
-    if settings.mesh_error["refine"] and refined_mesh is None:
-        raise ValueError("the stage's mesh error (mesh_error.refine) needs its refined mesh")
-    mesh_error = (
-        MeshError(refined_mesh, settings.mesh_error["refinement"], settings.mesh_error["order"])
-        if settings.mesh_error["refine"]
-        else None
-    )
+    mesh_error = mesh_error_of(settings.mesh_error, refined_mesh)
     rig = read_cameras(Path(folder) / "markers" / "cameras.yaml")
     params = {**STAGE_PARAMS, "markers": {**STAGE_PARAMS["markers"], "ids": list(marker_ids)}}
     fe = PhantomSettings.from_params(params, apex_marker=APEX_MARKER)
@@ -229,20 +222,14 @@ def stage_analysis(
         motion = ApexMotionTable.from_motion(
             fit_apex_motion(tracks, rig, apex_marker=APEX_MARKER, w_cameras=["side"])
         )
-        screened = screen_markers(tracks, rig, view, list(marker_ids))
-        references, measured[case] = measured_for_case(stage_mesh, screened, fe)
-        models[case] = CaseModel(
+        models[case], measured[case] = case_model(
             stage_mesh,
             motion,
-            references,
-            fe.shear_modulus_kpa,
+            screen_markers(tracks, rig, view, list(marker_ids)),
+            fe,
             fe.time_step_s,
-            fe.options,
-            apex_stiffness_kpa_per_mm=fe.apex_attachment_stiffness_kpa_per_mm,
             mesh_error=mesh_error,
-            geometry_error=radially_scaled(stage_mesh, settings.geometry_radial_scale, screened, fe)
-            if settings.geometry_radial_scale > 0
-            else None,
+            geometry_radial_scale=settings.geometry_radial_scale,
         )
     analysis, _ = analyse_on_fe(
         models, measured, phantom_candidates(candidates), settings.analysis, settings.fe_runs

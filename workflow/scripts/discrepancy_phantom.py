@@ -14,11 +14,11 @@ from cardiocal.discrepancy.phantom import (
     strain_sentence,
 )
 from cardiocal.discrepancy.phantom_fe import (
-    MeshError,
     RefineSettings,
     analyse_on_fe,
     case_model,
     fe_runs,
+    mesh_error_of,
     model_error_sentence,
     model_error_summary,
 )
@@ -41,14 +41,11 @@ mesh, _ = load_phantom_mesh(snakemake.input.mesh)
 settings = PhantomSettings.from_params(snakemake.params.fe, snakemake.params.apex_marker)
 witness = StrainWitness.from_config(snakemake.params.strain_witness, snakemake.params.configfiles)
 strain_files = dict(zip(snakemake.params.strain_cases, snakemake.input.strain, strict=True))
-mesh_error = (
-    MeshError(
-        load_phantom_mesh(snakemake.input.refined_mesh)[0],
-        float(snakemake.params.mesh_error["refinement"]),
-        float(snakemake.params.mesh_error["order"]),
-    )
+mesh_error = mesh_error_of(
+    snakemake.params.mesh_error,
+    load_phantom_mesh(snakemake.input.refined_mesh)[0]
     if snakemake.params.mesh_error["refine"]
-    else None
+    else None,
 )
 models, measured, measured_strain = {}, {}, {}
 for index, case in enumerate(cases):

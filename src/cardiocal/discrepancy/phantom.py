@@ -450,27 +450,30 @@ class PhantomProblem(ProblemDefaults):
     def _model_errors_at_frames(self) -> dict[str, np.ndarray]:
         """Series -> (k, n_frames) the shapes of its baseline's model error at its frames (a
         marker's without their means), for the cases whose runs carry them."""
+
+        def at_frames(errors: dict[str, np.ndarray], row: int, axis: int, frames_s) -> np.ndarray:
+            return np.stack(
+                [model_at_frames(traj.time_s, e[:, row, axis], frames_s) for e in errors.values()]
+            )
+
         out = {}
         for case, traj in self.trajectories.items():
             if traj.model_error_mm and case in self.measured:
                 for m in self.measured[case]:
-                    row, axis = traj.marker_ids.index(m.marker), COMPONENT_INDEX[m.component]
-                    shapes = np.stack(
-                        [
-                            model_at_frames(traj.time_s, error[:, row, axis], m.time_s)
-                            for error in traj.model_error_mm.values()
-                        ]
+                    shapes = at_frames(
+                        traj.model_error_mm,
+                        traj.marker_ids.index(m.marker),
+                        COMPONENT_INDEX[m.component],
+                        m.time_s,
                     )
                     out[f"{case}/{m.name}"] = shapes - shapes.mean(axis=1, keepdims=True)
             if traj.strain_model_error:
                 for s in self.measured_strain.get(case, []):
-                    row = traj.sector_names.index(s.sector)
-                    axis = STRAIN_COMPONENTS.index(s.component)
-                    out[f"{case}/{s.name}"] = np.stack(
-                        [
-                            model_at_frames(traj.time_s, error[:, row, axis], s.time_s)
-                            for error in traj.strain_model_error.values()
-                        ]
+                    out[f"{case}/{s.name}"] = at_frames(
+                        traj.strain_model_error,
+                        traj.sector_names.index(s.sector),
+                        STRAIN_COMPONENTS.index(s.component),
+                        s.time_s,
                     )
         return out
 

@@ -283,22 +283,36 @@ class CaseModel:
             )
         return run_sector_strains(run.solution, self.strain_locations, nodal)
 
-    def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
+    def _cycle(
+        self,
+        mesh: MeshTet2,
+        references: dict[int, np.ndarray],
+        candidate: str | None,
+        value: float,
+        guess=None,
+    ) -> PhantomRun:
+        """The cycle of ``candidate`` at ``value`` on ``mesh``, its markers at ``references``,
+        with the model's drive, material, steps, solver and apex bond (its seconds counted)."""
         start = time.perf_counter()
         material, base = physics(candidate, value, self.shear_modulus_kpa)
-        run = simulate_cycle(
-            self.mesh,
-            material,
-            self.motion,
-            base,
-            self.references,
-            self.step_s,
-            self.options,
-            apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm,
-            guess=guess,
-        )
+        try:
+            return simulate_cycle(
+                mesh,
+                material,
+                self.motion,
+                base,
+                references,
+                self.step_s,
+                self.options,
+                apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm,
+                guess=guess,
+            )
+        finally:
+            self.solve_s += time.perf_counter() - start
+
+    def _simulate(self, candidate: str | None, value: float, guess=None) -> PhantomRun:
+        run = self._cycle(self.mesh, self.references, candidate, value, guess)
         self.solutions[(candidate, value)] = run.solution
-        self.solve_s += time.perf_counter() - start
         return run
 
     def solve_baseline(self) -> CaseTrajectories:
@@ -344,23 +358,10 @@ class CaseModel:
         """The baseline's markers (n_steps, n_markers, 3; mm) and sector strains (None without
         sectors) on another mesh (``what``, named in a ConvergenceError), its markers at
         ``references``."""
-        start = time.perf_counter()
-        material, base = physics(None, 0.0, self.shear_modulus_kpa)
         try:
-            run = simulate_cycle(
-                mesh,
-                material,
-                self.motion,
-                base,
-                references,
-                self.step_s,
-                self.options,
-                apex_stiffness_kpa_per_mm=self.apex_stiffness_kpa_per_mm,
-            )
+            run = self._cycle(mesh, references, None, 0.0)
         except ConvergenceError as error:
             raise ConvergenceError(f"the baseline on {what}: {error}", error.element) from error
-        finally:
-            self.solve_s += time.perf_counter() - start
         if not self.strain_points:
             return run.marker_displacement_mm, None
         assert run.solution is not None
@@ -376,38 +377,28 @@ class CaseModel:
         markers: dict[str, np.ndarray] = {}
         strains: dict[str, np.ndarray] = {}
         try:
-            self._estimate_model_errors(run, baseline_strain, markers, strains)
+            if self.mesh_error is not None:
+                fine, fine_strain = self._baseline_on(
+                    self.mesh_error.mesh, self.references, "the finer mesh"
+                )
+                ratio, order = self.mesh_error.refinement, self.mesh_error.order
+                markers["mesh"] = richardson_error(run.marker_displacement_mm, fine, ratio, order)
+                if baseline_strain is not None:
+                    assert fine_strain is not None
+                    strains["mesh"] = richardson_error(baseline_strain, fine_strain, ratio, order)
+            if self.geometry_error is not None:
+                moved, moved_strain = self._baseline_on(
+                    self.geometry_error.mesh, self.geometry_error.references, "the moved geometry"
+                )
+                markers["geometry"] = moved - run.marker_displacement_mm
+                if baseline_strain is not None:
+                    assert moved_strain is not None
+                    strains["geometry"] = moved_strain - baseline_strain
         except ConvergenceError as error:  # the fit keeps the witnesses alone (module docstring)
             self.model_error_stopped = str(error)
             log.warning("no model error of the mesh and geometry: %s", error)
             return {}, {}
         return markers, strains
-
-    def _estimate_model_errors(
-        self,
-        run: PhantomRun,
-        baseline_strain: np.ndarray | None,
-        markers: dict[str, np.ndarray],
-        strains: dict[str, np.ndarray],
-    ) -> None:
-        """Fill :meth:`_model_errors`' shapes, source by source."""
-        if self.mesh_error is not None:
-            fine, fine_strain = self._baseline_on(
-                self.mesh_error.mesh, self.references, "the finer mesh"
-            )
-            ratio, order = self.mesh_error.refinement, self.mesh_error.order
-            markers["mesh"] = richardson_error(run.marker_displacement_mm, fine, ratio, order)
-            if baseline_strain is not None:
-                assert fine_strain is not None
-                strains["mesh"] = richardson_error(baseline_strain, fine_strain, ratio, order)
-        if self.geometry_error is not None:
-            moved, moved_strain = self._baseline_on(
-                self.geometry_error.mesh, self.geometry_error.references, "the moved geometry"
-            )
-            markers["geometry"] = moved - run.marker_displacement_mm
-            if baseline_strain is not None:
-                assert moved_strain is not None
-                strains["geometry"] = moved_strain - baseline_strain
 
     def add_run(self, candidate: str, value: float) -> CaseTrajectories:
         """Solve ``candidate`` at ``value`` (warm-started from its nearest run, moved by its slope:
@@ -440,6 +431,16 @@ class CaseModel:
             candidate, value, run.marker_displacement_mm, slope, *strain
         )
         return self.trajectories
+
+
+def mesh_error_of(section: Mapping, refined_mesh: MeshTet2 | None) -> MeshError | None:
+    """``discrepancy_phantom.mesh_error`` (refine, refinement, order) on ``refined_mesh``: None
+    when ``refine`` is off."""
+    if not section["refine"]:
+        return None
+    if refined_mesh is None:
+        raise ValueError("mesh_error.refine needs the refined mesh")
+    return MeshError(refined_mesh, float(section["refinement"]), float(section["order"]))
 
 
 def radially_scaled(mesh: MeshTet2, radial_scale: float, screened, settings) -> GeometryError:
