@@ -148,3 +148,28 @@ def test_no_element_folds_under_the_exact_isochoric_field(tube_solution):
     folds = folded_elements(tube_solution)
     assert folds.folded_steps.size == 0
     assert np.all(np.abs(folds.min_jacobian - 1.0) < 0.05), folds.min_jacobian
+
+
+def test_every_point_inside_the_mesh_is_found_and_none_outside():
+    """A slab meshed at 8 mm, sampled on a 1 mm grid of its mid-plane 0.5 mm in from its faces and
+    beyond them: the element nearest by centroid need not hold a point (a sliver's centroid lies far
+    from its faces), so the search must reach past the nearest 16 (two such points were dropped)."""
+    from cardiocal.fe import Fixed
+    from cardiocal.fe.post import find_elements, interpolate_p2
+    from cardiocal.mesh import primitives
+
+    mesh = primitives.beam(66.0, 10.0, 66.0, 8.0).translated((-33.0, -5.0, -33.0))
+    solution = solve_quasistatic(mesh, NeoHookean(10.0), [Fixed("zmin")], [1.0])
+    x, z = np.meshgrid(np.arange(-39.5, 40.0), np.arange(-39.5, 40.0))
+    points = np.stack([x.ravel(), np.zeros(x.size), z.ravel()])
+    cells, local = find_elements(solution, points)
+    inside = (np.abs(points[0]) < 33.0) & (np.abs(points[2]) < 33.0)
+    np.testing.assert_array_equal(cells >= 0, inside)
+    # the found reference coordinates map back onto the points (the nodes' own positions as field)
+    mapped, _ = interpolate_p2(
+        solution.space,
+        solution.space.nodes_mm.T[None],
+        (cells[inside], local[:, inside]),
+        gradient=False,
+    )
+    np.testing.assert_allclose(mapped[0].T, points[:, inside], atol=1e-8)

@@ -167,38 +167,66 @@ def find_elements(
     """Element (-1 for a point in none) and reference-element coordinates (3, n, 1) of reference
     points (3, n).
 
-    Candidates are the elements with the nearest centroids; each is tried with a fixed number of
-    Newton steps on the isoparametric map (no exception for far elements, unlike skfem's finder).
+    Each point tries first the ``candidates`` elements with the nearest centroids, then, if none
+    holds it, every element whose centroid is within the largest centroid-to-node distance of any
+    element and whose bounding box (its nodes' range, padded by a millionth of the mesh size)
+    contains it: an element's centroid can be farther from a point inside it than many others' (a
+    sliver), so the nearest centroids alone miss points well inside the mesh. Each trial
+    is a fixed number of Newton steps on the isoparametric map (no exception for far elements,
+    unlike skfem's finder).
     """
     space = solution.space
-    mesh = space.mesh
-    mapping = space.ubasis.mapping
-    centroids = space.nodes_mm[:, space.element_nodes].mean(axis=2).T
+    nodes = space.nodes_mm[:, space.element_nodes]  # (3, n_elements, 10)
+    size = float(np.ptp(space.mesh.p, axis=1).max())
     k = min(candidates, space.n_elements)
-    _, nearest = cKDTree(centroids).query(points_mm.T, k)
+    _, nearest = cKDTree(nodes.mean(axis=2).T).query(points_mm.T, k)
     nearest = nearest.reshape(points_mm.shape[1], k)
-    size = float(np.ptp(mesh.p, axis=1).max())
     cells = np.full(points_mm.shape[1], -1)
     local = np.zeros(points_mm.shape + (1,))
     for j in range(k):
         todo = np.flatnonzero(cells < 0)
         if todo.size == 0:
             break
-        tind = nearest[todo, j]
-        target = points_mm[:, todo, None]
-        X = np.full(target.shape, 0.25)
-        for _ in range(25):
-            X = np.clip(
-                X + np.einsum("ijkl,jkl->ikl", mapping.invDF(X, tind), target - mapping.F(X, tind)),
-                -0.1,
-                1.1,
-            )
-        error = np.linalg.norm(mapping.F(X, tind) - target, axis=0)[:, 0]
-        bary = np.vstack([X[:, :, 0], 1.0 - X[:, :, 0].sum(axis=0)])
-        found = (error < 1e-9 * size) & np.all(bary >= -1e-9, axis=0)
-        cells[todo[found]] = tind[found]
-        local[:, todo[found]] = np.clip(X[:, found], 0.0, 1.0)
+        _try_elements(space, points_mm, todo, nearest[todo, j], size, cells, local)
+    todo = np.flatnonzero(cells < 0)
+    if todo.size:
+        centroids = nodes.mean(axis=2)
+        reach = float(np.linalg.norm(nodes - centroids[:, :, None], axis=0).max())
+        pad = 1e-6 * size
+        low, high = nodes.min(axis=2) - pad, nodes.max(axis=2) + pad  # (3, n_elements)
+        near = cKDTree(centroids.T).query_ball_point(points_mm[:, todo].T, reach)
+        point = np.repeat(np.arange(todo.size), [len(n) for n in near])
+        element = np.fromiter((e for n in near for e in n), dtype=np.int64, count=point.size)
+        at = points_mm[:, todo[point]]
+        boxed = np.all((at >= low[:, element]) & (at <= high[:, element]), axis=0)
+        point, element = point[boxed], element[boxed]
+        rank = np.arange(point.size) - np.searchsorted(point, point)  # order within each point
+        for r in range(int(rank.max()) + 1 if rank.size else 0):
+            pick = (rank == r) & (cells[todo[point]] < 0)
+            if pick.any():
+                _try_elements(
+                    space, points_mm, todo[point[pick]], element[pick], size, cells, local
+                )
     return cells, local
+
+
+def _try_elements(space, points_mm, which, tind, size, cells, local) -> None:
+    """Newton on the isoparametric maps of elements ``tind`` for the points ``which``; a point
+    that one of them holds gets its element and reference coordinates in ``cells``, ``local``."""
+    mapping = space.ubasis.mapping
+    target = points_mm[:, which, None]
+    X = np.full(target.shape, 0.25)
+    for _ in range(25):
+        X = np.clip(
+            X + np.einsum("ijkl,jkl->ikl", mapping.invDF(X, tind), target - mapping.F(X, tind)),
+            -0.1,
+            1.1,
+        )
+    error = np.linalg.norm(mapping.F(X, tind) - target, axis=0)[:, 0]
+    bary = np.vstack([X[:, :, 0], 1.0 - X[:, :, 0].sum(axis=0)])
+    found = (error < 1e-9 * size) & np.all(bary >= -1e-9, axis=0)
+    cells[which[found]] = tind[found]
+    local[:, which[found]] = np.clip(X[:, found], 0.0, 1.0)
 
 
 def locate(
