@@ -11,12 +11,18 @@ Runs the family's slow test through pytest, one thread a job (``--seeds`` picks 
   9000-9015): a truth on the 6 mm tube on a spring bed of compliance c in 1.5-6 mm (every fourth
   seed: fixed, c = 0), the stage with ``base_compliance`` alone on the 8 mm tube scaled radially
   by up to +-4 % (a segmentation's geometry error);
+- phantom_segmented, ``test_compliance_coverage_segmented_seed`` of the same file (seeds
+  9000-9031): the same cases with the stage's tube fitted to each case's own segmented image of
+  the tube (tests/phantom/segmented_tube.py), a geometry error no term of the stage wrote;
 - phantom_strain, ``tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed`` (seeds
   9300-9315): the same kind of truth and stage mesh, but the stage fits the tagged-MRI sector
   strains (Ezz, Erz of two sectors, 0.005 of noise) beside the markers, and is given the true
   drive and the markers' material points (no cameras): what the strain witness does to coverage;
 - phantom_strain_exact_geometry, ``test_strain_witness_coverage_exact_geometry_seed`` of the same
   file: the same cases with the stage's tube unscaled (the geometry error taken out);
+- phantom_strain_segmented, ``test_strain_witness_coverage_segmented_seed`` of the same file: the
+  same cases with the stage's tubes and markers fitted to each case's own segmented image of the
+  tube;
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
   9140-9179 and the clean ones of 9180-9299): another muscle with a linear preload-dependent
   delay of its activation in 0.05-0.2 s per strain (every fourth seed none), written by the
@@ -60,6 +66,7 @@ class Family:
     parameter: str
     units: str
     digits: int
+    seeds_name: str = "COVERAGE_SEEDS"
 
 
 FAMILIES = {
@@ -71,6 +78,15 @@ FAMILIES = {
         "mm",
         3,
     ),
+    "phantom_segmented": Family(
+        "tests/phantom/test_compliance_coverage.py::test_compliance_coverage_segmented_seed",
+        "tests.phantom.hidden_phantom",
+        "_mm",
+        "c",
+        "mm",
+        3,
+        "SEGMENTED_COVERAGE_SEEDS",
+    ),
     "phantom_strain": Family(
         "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_seed",
         "tests.phantom.test_strain_witness",
@@ -81,6 +97,14 @@ FAMILIES = {
     ),
     "phantom_strain_exact_geometry": Family(
         "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_exact_geometry_seed",
+        "tests.phantom.test_strain_witness",
+        "_mm",
+        "c",
+        "mm",
+        3,
+    ),
+    "phantom_strain_segmented": Family(
+        "tests/phantom/test_strain_witness.py::test_strain_witness_coverage_segmented_seed",
         "tests.phantom.test_strain_witness",
         "_mm",
         "c",
@@ -106,12 +130,23 @@ def field(row: dict, name: str, family: Family):
     )
 
 
+def geometry_error(row: dict) -> str:
+    """The stage mesh's geometry error in a phantom row: the radial scale, or the segmented mesh's
+    threshold and its mean bore and outside radius errors."""
+    if "radial_error" in row:
+        return f"radial {100 * row['radial_error']:+.1f} %"
+    return (
+        f"threshold {row['threshold_fraction']:.2f}: bore {row['inner_radius_error_mm']:+.2f}, "
+        f"outside {row['outer_radius_error_mm']:+.2f} mm"
+    )
+
+
 def format_row(row: dict, family: Family) -> str:
     if "ci95" + family.suffix not in row:
         return f"seed {row['seed']}: no fit ({row['verdict']})"
     low, high = field(row, "ci95", family)
     d = family.digits
-    extra = f", radial error {100 * row['radial_error']:+5.2f} %" if "radial_error" in row else ""
+    extra = f", {geometry_error(row)}" if family.suffix else ""
     return (
         f"seed {row['seed']} truth {family.parameter} {field(row, 'truth', family):.{d}f} "
         f"{family.units}{extra} -> {row['verdict']:11s} {family.parameter} = "
@@ -162,7 +197,7 @@ def summary_of(rows: list[dict], family: Family) -> dict:
 
 def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family: Family) -> str:
     d, unit = family.digits, family.units
-    geometry = "radial error | " if family.suffix else ""
+    geometry = "geometry error | " if family.suffix else ""
     lines = [
         (
             f"| seed | truth {family.parameter} ({unit}) | {geometry}verdict | {family.parameter} "
@@ -172,7 +207,7 @@ def docs_block(rows: list[dict], summary: dict, wall_s: float, jobs: int, family
     ]
     for row in rows:
         low, high = field(row, "ci95", family)
-        radial = f"{100 * row['radial_error']:+.1f} % | " if family.suffix else ""
+        radial = f"{geometry_error(row)} | " if family.suffix else ""
         lines.append(
             f"| {row['seed']} | {field(row, 'truth', family):.{d}f} | {radial}{row['verdict']} | "
             f"{field(row, 'value', family):.{d}f} | {field(row, 'noise_se', family):.2g} | "
@@ -308,7 +343,9 @@ def main() -> None:
             ),
         )
         return
-    seeds = args.seeds or list(importlib.import_module(family.seeds_from).COVERAGE_SEEDS)
+    seeds = args.seeds or list(
+        getattr(importlib.import_module(family.seeds_from), family.seeds_name)
+    )
     for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[variable] = "1"
     from cardiocal.io import Meta, write_json

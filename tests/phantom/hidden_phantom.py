@@ -31,7 +31,8 @@ oracle were written against; the fast cases of the default suite are development
 run with the method and this oracle frozen (the refit parameter error, the gain beyond it, no
 candidate named on its bound, the FE candidates on the FE model, ``none`` right below
 :data:`DETECTION_POWER`); a changed method or oracle is evaluated on 9200-9255 (9000-9015 are
-this family's coverage study, :data:`COVERAGE_SEEDS`; the fibre's 9100-9299 and 9300-9363 seed
+this family's coverage study, :data:`COVERAGE_SEEDS`, and 9000-9031 its study on segmented meshes,
+:data:`SEGMENTED_COVERAGE_SEEDS`; the fibre's 9100-9299 and 9300-9363 seed
 another generator, so sharing numbers with them shares nothing). Seeds 1000-1055, 2000-2055,
 3000-3055, 4000-4055, 5000-5055, 6000-6055 and 7000-7055 served in choosing the method (its
 held-out misfit test, the parameter error, the FE candidates on the FE model, the rule for
@@ -79,6 +80,7 @@ from cardiocal.synth.phantom_effects import (
 )
 
 from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
+from .segmented_tube import segmented_tube
 from .test_stage import STAGE_PARAMS
 
 DEVELOPMENT_SEEDS = range(0, 100)
@@ -368,6 +370,9 @@ def run_case(
 
 #: evaluation seeds of the compliance coverage study, none of them used in choosing its method
 COVERAGE_SEEDS = range(9000, 9016)
+#: seeds of the study on each case's own segmented mesh: the radial study's cases (the same truths,
+#: another geometry error) and 16 the mesh and geometry terms were not developed on
+SEGMENTED_COVERAGE_SEEDS = range(9000, 9032)
 #: the coverage truth's fourth marker, 6 mm above the driven apex plane (as the phantom's marker 4
 #: is 10 mm above its own), seen by the top camera at (y, z) mm
 COVERAGE_MARKER_4 = {"y": -3.0, "z": -34.0}
@@ -398,13 +403,15 @@ def run_coverage_case(
     folder: Path,
     settings: StageSettings,
     refined_stage_mesh=None,
+    segmented: bool = False,
 ) -> dict[str, Any]:
     """One compliance coverage case (:func:`cardiocal.synth.phantom_effects.draw_compliance_case`):
     the truth on the spring bed (or fixed), its camera files, the stage with ``base_compliance`` as
     its only candidate on its mesh scaled by 1 + :func:`radial_error` (and its refined mesh alike,
-    for the stage's mesh error); the row holds the truth, the
-    verdict, the compliance fit's value, noise-only and witness standard errors, its 95 % interval
-    and whether it covers the truth."""
+    for the stage's mesh error), or with ``segmented`` on both fitted to the case's own
+    segmentation of the tube (:func:`tests.phantom.segmented_tube.segmented_tube`); the row holds
+    the truth, the geometry error, the verdict, the compliance fit's value, noise-only and witness
+    standard errors, its 95 % interval and whether it covers the truth."""
     start = time.perf_counter()
     effect = draw_compliance_case(seed)
     motions = {
@@ -412,27 +419,29 @@ def run_coverage_case(
         for case in sorted(truth["apex_motion"]["cases"])
     }
     write_case(folder, truth, effect, motions)
-    scale = 1.0 + radial_error(seed)
+    row: dict[str, Any] = {"seed": seed, "truth_mm": effect.truth_value}
+    if segmented:
+        tube = segmented_tube(seed, folder, stage_mesh, refined_stage_mesh)
+        mesh, refined = tube.mesh, tube.refined
+        row.update(tube.error)
+    else:
+        scale = 1.0 + radial_error(seed)
+        mesh = stage_mesh.scaled((scale, scale, 1.0))
+        refined = (
+            None if refined_stage_mesh is None else refined_stage_mesh.scaled((scale, scale, 1.0))
+        )
+        row["radial_error"] = scale - 1.0
     analysis = stage_analysis(
         folder,
-        stage_mesh.scaled((scale, scale, 1.0)),
+        mesh,
         truth,
         settings,
         ("base_compliance",),
         marker_ids=(1, 2, 3, 4),
-        refined_mesh=None
-        if refined_stage_mesh is None
-        else refined_stage_mesh.scaled((scale, scale, 1.0)),
+        refined_mesh=refined,
     )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row: dict[str, Any] = {
-        "seed": seed,
-        "truth_mm": effect.truth_value,
-        "radial_error": scale - 1.0,
-        "verdict": analysis.verdict,
-        "cause": analysis.cause,
-        "wall_s": time.perf_counter() - start,
-    }
+    row.update(verdict=analysis.verdict, cause=analysis.cause, wall_s=time.perf_counter() - start)
     if entry.get("fitted"):
         (parameter,) = entry["parameters"]
         low, high = parameter["ci95"]

@@ -12,6 +12,8 @@ the compliance.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -48,6 +50,7 @@ from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 
 from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
+from .segmented_tube import segmented_walls, walls_error
 from .test_discrepancy_fe import MU_KPA, OPTIONS, STEP_S, TRUE_COMPLIANCE_MM, references
 
 MARKER_NOISE_MM = 0.05
@@ -333,6 +336,7 @@ def strain_coverage_case(
     refined_stage_mesh=None,
     mesh_error_settings: dict | None = None,
     geometry_radial_scale: float = 0.0,
+    segmented_in: Path | None = None,
 ) -> dict:
     """One coverage case of the compliance interval with the strains as a witness: the truth on the
     6 mm tube (the gel's mu and its spring bed drawn by
@@ -349,7 +353,10 @@ def strain_coverage_case(
     against its mesh error, and with ``geometry_radial_scale`` > 0 against the change on its tube
     scaled by that much more, its markers moved with it
     (:class:`~cardiocal.discrepancy.phantom_fe.MeshError`,
-    :class:`~cardiocal.discrepancy.phantom_fe.GeometryError`)."""
+    :class:`~cardiocal.discrepancy.phantom_fe.GeometryError`). With ``segmented_in`` (a folder)
+    the stage's tubes and markers are fitted to the case's own segmentation of the tube's image
+    instead of scaled (:func:`tests.phantom.segmented_tube.segmented_walls`, its stack written
+    there)."""
     import time
 
     from cardiocal.synth.phantom_effects import draw_compliance_case
@@ -360,8 +367,20 @@ def strain_coverage_case(
     effect = draw_compliance_case(seed)
     mu = effect.tissue.shear_modulus_kpa
     base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
-    scale = 1.0 + radial_error(seed) if geometry_error else 1.0
+    scale = 1.0 + radial_error(seed) if geometry_error and segmented_in is None else 1.0
+    stage_mesh, refined_stage_mesh = (
+        None if m is None else m.scaled((scale, scale, 1.0))
+        for m in (stage_mesh, refined_stage_mesh)
+    )
     stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
+    geometry: dict = {"radial_error": scale - 1.0}
+    if segmented_in is not None:
+        walls = segmented_walls(seed, segmented_in)
+        stage_mesh, refined_stage_mesh = (
+            None if m is None else walls.fitted(m) for m in (stage_mesh, refined_stage_mesh)
+        )
+        stage_references = {m: walls.moved(r[:, None])[:, 0] for m, r in stage_references.items()}
+        geometry = walls_error(walls, seed)
     markers, strains, models = {}, {}, {}
     for case, draw in (("A", 1), ("B", 2)):
         motion = truth_motion_table(truth_config, case)
@@ -372,7 +391,7 @@ def strain_coverage_case(
             run, np.random.default_rng([seed, draw]), STRAIN_COVERAGE_NOISE
         )
         models[case] = CaseModel(
-            stage_mesh.scaled((scale, scale, 1.0)),
+            stage_mesh,
             motion,
             stage_references,
             MU_KPA,
@@ -382,12 +401,12 @@ def strain_coverage_case(
             mesh_error=None
             if refined_stage_mesh is None
             else MeshError(
-                refined_stage_mesh.scaled((scale, scale, 1.0)),
+                refined_stage_mesh,
                 mesh_error_settings["refinement"],
                 mesh_error_settings["order"],
             ),
             geometry_error=GeometryError(
-                stage_mesh.scaled((scale * (1 + geometry_radial_scale),) * 2 + (1.0,)),
+                stage_mesh.scaled((1 + geometry_radial_scale,) * 2 + (1.0,)),
                 {
                     m: r * np.array([1 + geometry_radial_scale] * 2 + [1.0])
                     for m, r in stage_references.items()
@@ -413,7 +432,7 @@ def strain_coverage_case(
     row = {
         "seed": seed,
         "truth_mm": effect.truth_value,
-        "radial_error": scale - 1.0,
+        **geometry,
         "mesh_error": refined_stage_mesh is not None,
         "geometry_radial_scale": geometry_radial_scale,
         "verdict": analysis.verdict,
@@ -491,3 +510,24 @@ def _record(row: dict, record_property) -> None:
     assert "ci95_mm" in row, (
         row
     )  # the compliance was fitted (the coverage itself is the benchmark's)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", COVERAGE_SEEDS)
+def test_strain_witness_coverage_segmented_seed(
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, tmp_path, record_property
+):
+    """The same cases with the stage's tube fitted to each case's own segmented image of the tube
+    (benchmarks/discrepancy_coverage.py --family phantom_strain_segmented): a geometry error that
+    the stage's radial geometry term did not write."""
+    row = strain_coverage_case(
+        seed,
+        truth_meshes.fixed,
+        tube_phantom,
+        tube_truth,
+        refined_stage_mesh=tube_phantom_refined,
+        mesh_error_settings=STUDY_MESH_ERROR,
+        geometry_radial_scale=STUDY_GEOMETRY_RADIAL_SCALE,
+        segmented_in=tmp_path,
+    )
+    _record(row, record_property)
