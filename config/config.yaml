@@ -336,3 +336,10 @@ strain:
     smoothing_sigmas_mm: [2.0, 0.0]
     grid_shifts: [0.0, 0.333, 0.667]  # control-grid placements (fractions of its spacing along both axes) whose
                                       # displacements are averaged: 3x the time, a fifth less sector Err error
+  registration_error:                 # the registration's own error in the sector strains, estimated on the FE
+    estimate: false                   # model's motion imaged like the series (cardiocal.imaging.registration_error)
+    tag_spacing_mm: 6.0               # the protocol's SPAMM tag spacing
+    t1_s: 0.8                         # the gel's T1 (tag fading); intensities and noise are measured on the series
+    supersample: 3                    # sub-pixel samples a pixel axis of the rendering (partial volume)
+    draws: 4                          # noise draws: their second moment is the error's covariance (one registration each)
+    seed: 20141215                    # noise of the rendered series

@@ -32,6 +32,24 @@ def test_the_strain_store_reads_what_it_wrote_and_names_a_bad_field(tmp_path):
         SectorStrains.read(tmp_path / "t.h5")
 
 
+def test_the_registration_error_draws_are_stored_in_order_and_checked(tmp_path):
+    import dataclasses
+
+    time_s = np.arange(5) * 0.05
+    draws = [{"A": {c: (k + 1) * 0.001 * np.arange(5.0) for c in COMPONENTS}} for k in range(3)]
+    dataclasses.replace(_store(time_s), registration_error=draws).write(tmp_path / "s.h5", Meta())
+    read = SectorStrains.read(tmp_path / "s.h5")
+    assert read.registration_error is not None and len(read.registration_error) == 3
+    for k in range(3):
+        np.testing.assert_array_equal(read.registration_error[k]["A"]["Err"], draws[k]["A"]["Err"])
+    _store(time_s).write(tmp_path / "none.h5", Meta())
+    assert SectorStrains.read(tmp_path / "none.h5").registration_error is None
+    with h5py.File(tmp_path / "s.h5", "r+") as handle:
+        del handle["registration_error/draw_1/A/Ezz"]
+    with pytest.raises(InputError, match=r"s.h5: registration_error/draw_1/A/Ezz: missing"):
+        SectorStrains.read(tmp_path / "s.h5")
+
+
 def test_the_strain_comparison_is_checked_both_ways_and_its_caption_names_every_sector(tmp_path):
     """compare_sector_strains' output goes through the store (layout, schema); a damaged file is
     one line naming the key; the caption lists each sector, not the sector named like the case."""

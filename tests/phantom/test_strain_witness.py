@@ -236,6 +236,58 @@ def test_the_strains_narrow_the_compliance_interval(tube_phantom, measured_tube,
             )
 
 
+def test_the_registration_draws_are_the_strains_model_error(tube_phantom, tube_truth, tmp_path):
+    """A strain file's draws of the registration's error (:mod:`cardiocal.imaging.
+    registration_error`) become the strain series' model-error sources "registration_<k>", the
+    columns of each series' covariance root at the solver's steps (at the frames the steps hit,
+    their squares sum to the covariance's diagonal); the markers get none; the JSON's summary
+    counts the draws; the stored runs keep them."""
+    from cardiocal.discrepancy.phantom_fe import model_error_summary
+    from cardiocal.imaging.registration_error import covariance_roots
+
+    frames = np.arange(20) * 0.05
+    rng = np.random.default_rng(5)
+    draws = [
+        {name: np.cumsum(rng.normal(0.0, 0.002, (frames.size, 3)), axis=0) for name in "AB"}
+        for _ in range(3)
+    ]
+    for draw in draws:
+        for name in "AB":
+            draw[name][0] = 0.0  # the reference frame
+    model = CaseModel(
+        tube_phantom,
+        truth_motion_table(tube_truth, "A"),
+        references(),
+        MU_KPA,
+        STEP_S,
+        OPTIONS,
+        candidates=("base_compliance",),
+        strain_points=sector_points(),
+        registration_error=(frames, draws),
+    )
+    traj = model.solve_baseline()
+    assert traj.model_error_mm == {}
+    assert sorted(traj.strain_model_error) == sorted(f"registration_{k}" for k in range(20))
+    on_frames = np.isin(np.round(traj.time_s, 9), np.round(frames, 9))
+    at = np.isin(np.round(frames, 9), np.round(traj.time_s[on_frames], 9))
+    assert on_frames.sum() >= 10
+    for j, name in enumerate("AB"):
+        for c in range(3):
+            root = covariance_roots(np.array([d[name][:, c] for d in draws]))
+            diagonal = sum(e[on_frames, j, c] ** 2 for e in traj.strain_model_error.values())
+            np.testing.assert_allclose(diagonal, np.sum(root**2, axis=1)[at], atol=1e-12)
+    summary = model_error_summary({"A": model})
+    entry = summary["sources"]["registration"]
+    assert entry["draws"] == 3 and entry["largest_marker_error_mm"] == {}
+    assert entry["largest_strain_error"]["A"]["sectorA"]["Ezz"] > 0
+    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
+    write_fe_runs(tmp_path / "runs.h5", {"A": traj}, candidates, Meta())
+    stored = read_fe_runs(tmp_path / "runs.h5")["A"]
+    assert stored.model_error_mm == {}
+    for source, error in traj.strain_model_error.items():
+        np.testing.assert_array_equal(stored.strain_model_error[source], error)
+
+
 def test_a_sector_outside_the_mesh_names_the_strain_file(tube_phantom, tube_truth):
     from cardiocal.discrepancy.phantom import simulate_variant
 

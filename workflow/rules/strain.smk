@@ -26,9 +26,10 @@ rule bsdir_strain:
     threads: STRAIN["bsdir"]["threads"]
     resources:
         mem_mb=1200,
-        runtime=5,
+        runtime=10 if STRAIN["registration_error"]["estimate"] else 5,
     params:
         bsdir=STRAIN["bsdir"],
+        registration_error=STRAIN["registration_error"],
         shear_modulus_kpa=config["phantom_fe"]["shear_modulus_kpa"],
         library=library("bsdir_strain"),
     script:

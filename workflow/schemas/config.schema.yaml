@@ -486,10 +486,21 @@ properties:
         default: {radial_scale: 0.0}
   strain:
     type: object
-    required: [sectors, bsdir]
+    required: [sectors, bsdir, registration_error]
     additionalProperties: false
     properties:
       sectors: {type: string}
+      registration_error:
+        type: object
+        required: [estimate, tag_spacing_mm, t1_s, supersample, draws, seed]
+        additionalProperties: false
+        properties:
+          estimate: {type: boolean}
+          tag_spacing_mm: {type: number, exclusiveMinimum: 0}
+          t1_s: {type: number, exclusiveMinimum: 0}
+          supersample: {type: integer, minimum: 1}
+          draws: {type: integer, minimum: 1}
+          seed: {type: integer, minimum: 0}
       bsdir:
         type: object
         required: [grid_spacing_mm, metric, iterations, convergence_minimum, gradient_tolerance, threads, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer, grid_shifts]

@@ -20,7 +20,8 @@ validating reader that gives back the model the stage fitted
     /case_<X>/model_error/<source>/marker_mm  (n_steps, n_markers, 3) a shape of the baseline
                                      markers' model error, source "mesh" or "geometry" (optional:
                                      cardiocal.discrepancy.phantom_fe), and /strain (n_steps,
-                                     n_sectors, 3) the same of the sector strains, with sectors
+                                     n_sectors, 3) the same of the sector strains, with sectors;
+                                     source "registration" has the strains' alone
     /meta                            provenance (cardiocal.io.Meta) and ``layout`` = :data:`LAYOUT`
 
 Between a candidate's runs the stage's model is the cubic Hermite interpolant of the runs and their
@@ -117,11 +118,16 @@ def write_fe_runs(
                     "1",
                     "(step, sector, [Err, Ezz, Erz])",
                 )
-            for source, error in model.model_error_mm.items():
+            for source in dict.fromkeys([*model.model_error_mm, *model.strain_model_error]):
                 errors = group.require_group("model_error").create_group(source)
-                put_dataset(
-                    errors, "marker_mm", error, "mm", f"(step, marker, [u, v, w]) {source} error"
-                )
+                if source in model.model_error_mm:
+                    put_dataset(
+                        errors,
+                        "marker_mm",
+                        model.model_error_mm[source],
+                        "mm",
+                        f"(step, marker, [u, v, w]) {source} error",
+                    )
                 if source in model.strain_model_error:
                     put_dataset(
                         errors,
@@ -197,8 +203,11 @@ def read_fe_runs(path: str | Path) -> dict[str, CaseTrajectories]:
             for source in group.get("model_error", {}):
                 at = f"{where}/model_error/{source}"
                 errors_of = group["model_error"][source]
-                marker_errors[source] = _dataset(path, errors_of, at, "marker_mm", (n_t, n_m, 3))
-                if sectors:
+                if "marker_mm" in errors_of or not sectors:
+                    marker_errors[source] = _dataset(
+                        path, errors_of, at, "marker_mm", (n_t, n_m, 3)
+                    )
+                if sectors and ("strain" in errors_of or source in marker_errors):
                     strain_errors[source] = _dataset(path, errors_of, at, "strain", (n_t, n_s, 3))
             out[where.split("_", 1)[1]] = CaseTrajectories(
                 time_s,

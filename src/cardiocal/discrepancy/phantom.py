@@ -198,7 +198,8 @@ class CaseTrajectories:
     #: "geometry", the change on the stage's geometry moved as a segmentation error would
     #: (:class:`cardiocal.discrepancy.phantom_fe.GeometryError`); empty: none estimated
     model_error_mm: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
-    #: source -> (n_steps, n_sectors, 3) the same of the sector strains
+    #: source -> (n_steps, n_sectors, 3) the same of the sector strains, and "registration", the
+    #: registration's own error (:mod:`cardiocal.imaging.registration_error`)
     strain_model_error: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     def at(self, candidate: str | None, value: float) -> np.ndarray:
@@ -502,8 +503,12 @@ class PhantomProblem(ProblemDefaults):
         kind = "markers and strain sectors" if self.measured_strain else "markers"
         if not self.model_error:
             return kind
-        sources = sorted(
-            {source for t in self.trajectories.values() for source in t.model_error_mm}
+        sources = sorted(  # the registration's noise draws "registration_<k>" are one source
+            {
+                source.split("_")[0]
+                for t in self.trajectories.values()
+                for source in [*t.model_error_mm, *t.strain_model_error]
+            }
         )
         return f"{kind} (each with its {' and '.join(sources)} error)"
 

@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from skfem import MeshTet2
 from threadpoolctl import threadpool_limits
 
@@ -84,6 +85,8 @@ from cardiocal.phantom.sampling import locate_inside
 from cardiocal.phantom.simulate import PhantomRun, cycle_conditions, simulate_cycle
 
 log = logging.getLogger("cardiocal")
+#: the model-error sources of the registration's draws are "registration_<k>"
+REGISTRATION = "registration"
 
 
 @dataclass(frozen=True)
@@ -269,6 +272,10 @@ class CaseModel:
     mesh_error: MeshError | None = None
     #: the stage's geometry moved as a segmentation error would (None: not estimated)
     geometry_error: GeometryError | None = None
+    #: draws of the registration's error in the sector strains estimated on the model's motion
+    #: (frame times (s), per draw sector -> (frames, 3) in :data:`STRAIN_COMPONENTS`;
+    #: :mod:`cardiocal.imaging.registration_error`); None: not estimated
+    registration_error: tuple[np.ndarray, list[dict[str, np.ndarray]]] | None = None
     #: why the baseline's model error was not estimated (a run of its that did not converge)
     model_error_stopped: str | None = None
 
@@ -373,7 +380,9 @@ class CaseModel:
     ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """Source -> a shape of the baseline's model error in the markers (mm) and in the sector
         strains: "mesh", :func:`richardson_error` against :attr:`mesh_error`'s finer mesh;
-        "geometry", the change on :attr:`geometry_error`'s moved geometry."""
+        "geometry", the change on :attr:`geometry_error`'s moved geometry; and in the strains
+        alone, "registration", :attr:`registration_error` (kept when the runs of the other two
+        stop)."""
         markers: dict[str, np.ndarray] = {}
         strains: dict[str, np.ndarray] = {}
         try:
@@ -397,8 +406,37 @@ class CaseModel:
         except ConvergenceError as error:  # the fit keeps the witnesses alone (module docstring)
             self.model_error_stopped = str(error)
             log.warning("no model error of the mesh and geometry: %s", error)
-            return {}, {}
+            markers, strains = {}, {}
+        if self.registration_error is not None and baseline_strain is not None:
+            strains |= self._registration_error_at(run.time_s)
         return markers, strains
+
+    def _registration_error_at(self, time_s: np.ndarray) -> dict[str, np.ndarray]:
+        """The square-root columns k of each strain series' registration covariance, estimated
+        from :attr:`registration_error`'s draws (:func:`cardiocal.imaging.registration_error.
+        covariance_roots`), as sources "registration_<k>" at the solver's times (n_steps,
+        n_sectors, 3): a cubic spline over the frames (exact where the steps are frames), held at
+        the first and last frame beyond them."""
+        from cardiocal.imaging.registration_error import covariance_roots
+
+        assert self.registration_error is not None
+        frame_s, draws = self.registration_error
+        roots = np.stack(
+            [
+                np.stack(
+                    [
+                        covariance_roots(np.array([draw[name][:, c] for draw in draws]))
+                        for c in range(len(STRAIN_COMPONENTS))
+                    ],
+                    axis=1,
+                )
+                for name in self.strain_points
+            ],
+            axis=1,
+        )  # (frames, sectors, components, columns)
+        at = np.clip(time_s, frame_s[0], frame_s[-1])
+        on_steps = CubicSpline(frame_s, roots, axis=0)(at)
+        return {f"{REGISTRATION}_{k}": on_steps[..., k] for k in range(roots.shape[-1])}
 
     def add_run(self, candidate: str, value: float) -> CaseTrajectories:
         """Solve ``candidate`` at ``value`` (warm-started from its nearest run, moved by its slope:
@@ -468,7 +506,8 @@ def case_model(
     quasi-static steps of ``step_s``; with the case's tagged-MRI ``strains`` (read from
     ``strains_path``), its runs also carry the FE strains of their sectors; with ``mesh_error``, the
     baseline's discretisation error is estimated on its finer mesh, and with
-    ``geometry_radial_scale`` > 0 its geometry's error (:func:`radially_scaled`)."""
+    ``geometry_radial_scale`` > 0 its geometry's error (:func:`radially_scaled`); a strain file
+    with the registration's estimated error gives the strains that shape too."""
     references, measured = measured_for_case(mesh, screened, settings)
     model = CaseModel(
         mesh,
@@ -488,6 +527,17 @@ def case_model(
             dict(sorted(strains.reference_points_mm.items())),
             strains_path,
         )
+        if strains.registration_error is not None:
+            model.registration_error = (
+                strains.time_s,
+                [
+                    {
+                        name: np.stack([e[c] for c in STRAIN_COMPONENTS], axis=-1)
+                        for name, e in draw.items()
+                    }
+                    for draw in strains.registration_error
+                ],
+            )
     return model, measured
 
 
@@ -740,6 +790,14 @@ def model_error_summary(models: Mapping[str, CaseModel]) -> dict | None:
         }
     if first.geometry_error is not None:
         out["geometry"] = {"method": "the baseline's change on the moved geometry"}
+    if first.registration_error is not None:
+        out[REGISTRATION] = {
+            "draws": len(first.registration_error[1]),
+            "method": "a Gaussian process over the frames, C_ij = a_i a_j rho^|i - j|, its "
+            "hyperparameters from noise draws of the registration's sector strains of the "
+            "baseline's motion imaged like the series, minus the baseline's own "
+            "(cardiocal.imaging.registration_error; strains only)",
+        }
     if not out:
         return None
     for source, entry in out.items():
@@ -747,16 +805,23 @@ def model_error_summary(models: Mapping[str, CaseModel]) -> dict | None:
         for case, model in models.items():
             traj = model.trajectories
             assert traj is not None
-            if case in stopped:
+            if case in stopped and source != "registration":
                 continue
-            entry["largest_marker_error_mm"][case] = {
-                f"marker{marker}": largest(traj.model_error_mm[source][:, k], "uvw")
-                for k, marker in enumerate(traj.marker_ids)
-            }
-            if source in traj.strain_model_error:
+            if source in traj.model_error_mm:
+                entry["largest_marker_error_mm"][case] = {
+                    f"marker{marker}": largest(traj.model_error_mm[source][:, k], "uvw")
+                    for k, marker in enumerate(traj.marker_ids)
+                }
+            shapes = [
+                error
+                for name, error in traj.strain_model_error.items()
+                if name.split("_")[0] == source
+            ]
+            if shapes:  # the registration's: its SD a(t), the root of the covariance's diagonal
                 entry["largest_strain_error"][case] = {
                     f"sector{sector}": largest(
-                        traj.strain_model_error[source][:, k], STRAIN_COMPONENTS
+                        np.sqrt(np.sum([e[:, k] ** 2 for e in shapes], axis=0)),
+                        STRAIN_COMPONENTS,
                     )
                     for k, sector in enumerate(traj.sector_names)
                 }

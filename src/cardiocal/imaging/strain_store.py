@@ -10,6 +10,11 @@ validating reader.
                                               (frames,)
     /sectors/<sector>/reference_points_mm     (3, n) phantom coordinates of the sector's reference
                                               pixel centres
+    /registration_error/draw_<k>/<sector>/{Err, Ezz, Erz}
+                                              optional: draw k = 0, 1, ... of the registration's
+                                              error estimated on the FE run's motion imaged like
+                                              the series (:mod:`cardiocal.imaging.
+                                              registration_error`; frames,)
     /meta                                     provenance (cardiocal.io.Meta) and
                                               ``layout`` = :data:`LAYOUT`
 
@@ -93,6 +98,9 @@ class SectorStrains:
     reference_points_mm: dict[str, np.ndarray]
     #: (frames, rows, cols, 2) or None when read without it
     displacement_mm: np.ndarray | None = None
+    #: per noise draw, sector -> component -> (frames,): the registration's estimated error
+    #: (None: not estimated)
+    registration_error: list[dict[str, dict[str, np.ndarray]]] | None = None
 
     def write(self, path: str | Path, meta: Meta) -> None:
         """Write atomically (layout in the module docstring)."""
@@ -108,6 +116,13 @@ class SectorStrains:
                 for component in COMPONENTS:
                     put_dataset(handle, f"bsdir/{sector}/{component}", components[component], "1")
                     put_dataset(handle, f"fe/{sector}/{component}", self.fe[sector][component], "1")
+                    for k, draw in enumerate(self.registration_error or []):
+                        put_dataset(
+                            handle,
+                            f"registration_error/draw_{k}/{sector}/{component}",
+                            draw[sector][component],
+                            "1",
+                        )
                 put_dataset(
                     handle,
                     f"sectors/{sector}/reference_points_mm",
@@ -139,6 +154,10 @@ class SectorStrains:
         if not len(handle["bsdir"]):
             raise InputError(path, "bsdir", "no sector")
         strains: dict[str, dict[str, dict[str, np.ndarray]]] = {"bsdir": {}, "fe": {}}
+        draws = [
+            f"registration_error/draw_{k}" for k in range(len(handle.get("registration_error", {})))
+        ]
+        strains |= {draw: {} for draw in draws}
         points = {}
         for sector in handle["bsdir"]:
             for source in strains:
@@ -159,7 +178,13 @@ class SectorStrains:
                     f"sectors/{sector}/reference_points_mm",
                     f"shape {points[sector].shape}, expected (3, n) with n >= 1",
                 )
-        return cls(time_s, strains["bsdir"], strains["fe"], points)
+        return cls(
+            time_s,
+            strains["bsdir"],
+            strains["fe"],
+            points,
+            registration_error=[strains[draw] for draw in draws] or None,
+        )
 
 
 def _finite(path: Path, handle: h5py.File, name: str, ndim: int) -> np.ndarray:

@@ -20,9 +20,34 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline, LinearNDInterpolator, NearestNDInterpolator
 
 #: maps reference points (n, 2) in mm to their displacement (n, 2) in mm at one time
 DisplacementField = Callable[[np.ndarray], np.ndarray]
+
+
+def displacement_in_time(
+    time_s: np.ndarray, reference_mm: np.ndarray, displacement_mm: np.ndarray
+) -> Callable[[float], DisplacementField]:
+    """u(X, t) in a slice from samples: ``displacement_mm`` (times, n, 2) at in-plane reference
+    points ``reference_mm`` (n, 2) at ``time_s``, a cubic spline in time and piecewise linear over
+    the points (their Delaunay triangulation), the nearest sample's value outside them."""
+    in_time = CubicSpline(time_s, displacement_mm, axis=0)
+
+    def at(time: float) -> DisplacementField:
+        values = in_time(time)
+        linear = LinearNDInterpolator(reference_mm, values)
+        nearest = NearestNDInterpolator(reference_mm, values)
+
+        def field(points: np.ndarray) -> np.ndarray:
+            out = linear(points)
+            missing = ~np.isfinite(out[:, 0])
+            out[missing] = nearest(points[missing])
+            return out
+
+        return field
+
+    return at
 
 
 @dataclass(frozen=True)

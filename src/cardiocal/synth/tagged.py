@@ -17,10 +17,15 @@ from typing import Any
 import h5py
 import numpy as np
 import yaml
-from scipy.interpolate import CubicSpline, LinearNDInterpolator, NearestNDInterpolator
+from scipy.interpolate import CubicSpline, LinearNDInterpolator
 
 from cardiocal.errors import InputError
-from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
+from cardiocal.imaging.tagged import (
+    SliceGrid,
+    TagSettings,
+    displacement_in_time,
+    render_tagged_frame,
+)
 from cardiocal.io import atomic_hdf5, atomic_path, put_dataset
 from cardiocal.synth.phantom import PhantomGeometry
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
@@ -46,24 +51,10 @@ def _slice_samples(slice_h5: Path, axes: np.ndarray, origin: np.ndarray):
 
 
 def in_plane_displacement(slice_h5: Path, axes: np.ndarray, origin: np.ndarray):
-    """u(X, t) in the slice's in-plane coordinates from the truth run's samples."""
+    """u(X, t) in the slice's in-plane coordinates from the truth run's samples
+    (:func:`cardiocal.imaging.tagged.displacement_in_time`)."""
     time_s, coordinates, displacement = _slice_samples(slice_h5, axes, origin)
-    in_time = CubicSpline(time_s, displacement[..., :2], axis=0)
-
-    def at(time: float):
-        values = in_time(time)
-        linear = LinearNDInterpolator(coordinates, values)
-        nearest = NearestNDInterpolator(coordinates, values)
-
-        def field(points: np.ndarray) -> np.ndarray:
-            out = linear(points)
-            missing = ~np.isfinite(out[:, 0])
-            out[missing] = nearest(points[missing])
-            return out
-
-        return field
-
-    return at
+    return displacement_in_time(time_s, coordinates, displacement[..., :2])
 
 
 def truth_on_grid(
