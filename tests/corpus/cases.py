@@ -686,6 +686,13 @@ CASES: tuple[Case, ...] = (
     ),
     Case(
         "config",
+        "no noise draws of the registration's error",
+        lambda c: c["strain"]["registration_error"].update(draws=0),
+        "config",
+        "strain.registration_error.draws",
+    ),
+    Case(
+        "config",
         "an empty candidate list",
         lambda c: c["discrepancy_phantom"].update(candidates=[]),
         "config",
