@@ -23,6 +23,10 @@ Runs the family's slow test through pytest, one thread a job (``--seeds`` picks 
 - phantom_strain_segmented, ``test_strain_witness_coverage_segmented_seed`` of the same file: the
   same cases with the stage's tubes and markers fitted to each case's own segmented image of the
   tube;
+- phantom_registered_strain, ``test_registered_strain_coverage_seed`` of the same file (seeds
+  9300-9315): the radial study's cases with the strains registered from the truth's motion rendered
+  as tagged images, and the registration's error estimated on the stage's own motion
+  (``phantom_registered_strain_without_term``: the same without that term);
 - fiber, ``tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed`` (seeds
   9140-9179 and the clean ones of 9180-9299): another muscle with a linear preload-dependent
   delay of its activation in 0.05-0.2 s per strain (every fourth seed none), written by the
@@ -110,6 +114,24 @@ FAMILIES = {
         "c",
         "mm",
         3,
+    ),
+    "phantom_registered_strain": Family(
+        "tests/phantom/test_strain_witness.py::test_registered_strain_coverage_seed",
+        "tests.phantom.test_strain_witness",
+        "_mm",
+        "c",
+        "mm",
+        3,
+        "REGISTERED_COVERAGE_SEEDS",
+    ),
+    "phantom_registered_strain_without_term": Family(
+        "tests/phantom/test_strain_witness.py::test_registered_strain_coverage_without_its_term_seed",
+        "tests.phantom.test_strain_witness",
+        "_mm",
+        "c",
+        "mm",
+        3,
+        "REGISTERED_COVERAGE_SEEDS",
     ),
     "fiber": Family(
         "tests/discrepancy/test_fiber_hidden.py::test_relaxation_delay_coverage_seed",

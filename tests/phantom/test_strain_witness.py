@@ -12,10 +12,12 @@ the compliance.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from cardiocal.discrepancy import Settings
 from cardiocal.discrepancy.fe_runs_store import read_fe_runs, write_fe_runs
@@ -43,6 +45,7 @@ from cardiocal.errors import InputError
 from cardiocal.fe import NeoHookean
 from cardiocal.imaging.bsdir import COMPONENTS
 from cardiocal.imaging.strain_store import SectorStrains
+from cardiocal.imaging.tagged import SliceGrid, TagSettings, render_tagged_frame
 from cardiocal.io import Meta
 from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames
@@ -581,5 +584,222 @@ def test_strain_witness_coverage_segmented_seed(
         mesh_error_settings=STUDY_MESH_ERROR,
         geometry_radial_scale=STUDY_GEOMETRY_RADIAL_SCALE,
         segmented_in=tmp_path,
+    )
+    _record(row, record_property)
+
+
+#: the tube's tagged slice y = 0 (c1 = x, c2 = z) at the shipped scanner's 1.4 mm pixel, its frames
+#: and tags (the shipped protocol's), and its two sectors (sector_points' regions) as polygons
+TUBE_SLICE = SliceGrid((36, 36), (1.4, 1.4), (-24.5 + 0.7, -46.0 + 0.7))
+TUBE_FRAMES_S = np.arange(20) * 0.05
+TUBE_TAGS = TagSettings(noise_sd=0.03)
+TUBE_SECTORS = {
+    "A": [[11.5, -14.5], [18.5, -14.5], [18.5, -6.5], [11.5, -6.5]],
+    "B": [[-18.5, -28.5], [-11.5, -28.5], [-11.5, -20.5], [-18.5, -20.5]],
+}
+#: the registered-strain study's noise draws of the registration's error, and its seeds
+REGISTERED_DRAWS = 4
+REGISTERED_COVERAGE_SEEDS = range(9300, 9316)
+
+
+def with_rest(solution):
+    """``solution`` with its rest state (t = 0, no displacement) first, as the workflow's stored
+    FE states have it: the tagged series' reference frame."""
+    rest = np.zeros((1,) + solution.displacement_mm.shape[1:])
+    return dataclasses.replace(
+        solution,
+        times=np.concatenate([[0.0], solution.times]),
+        displacement_mm=np.concatenate([rest, solution.displacement_mm]),
+    )
+
+
+def tube_series(solution, rng: np.random.Generator, frames: np.ndarray | None = None):
+    """The tube slice's tagged series of ``solution``'s motion (its section the tissue), rendered
+    with :data:`TUBE_TAGS` and ``rng``'s noise (``frames`` given: that series)."""
+    from cardiocal.imaging.registration_error import model_slice_motion, model_tissue
+    from cardiocal.imaging.tagged_io import TaggedSeries
+
+    axes = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    blank = np.zeros((TUBE_FRAMES_S.size,) + TUBE_SLICE.shape, np.float32)
+    series = TaggedSeries(blank, TUBE_FRAMES_S, TUBE_SLICE, np.zeros(3), axes, Path("tube.h5"))
+    if frames is None:
+        field_at, inside = model_slice_motion(solution, series)
+        tissue = model_tissue(solution, series, inside, TUBE_TAGS.supersample)
+        frames = np.stack(
+            [
+                render_tagged_frame(
+                    TUBE_SLICE, float(t), field_at(float(t)), tissue, TUBE_TAGS, rng
+                )
+                for t in TUBE_FRAMES_S
+            ]
+        ).astype(np.float32)
+    return dataclasses.replace(series, frames=frames)
+
+
+def registered_strain_case(
+    seed: int,
+    truth_mesh,
+    stage_mesh,
+    truth_config: dict,
+    refined_stage_mesh,
+    mesh_error_settings: dict,
+    geometry_radial_scale: float,
+    registration_error: bool = True,
+) -> dict:
+    """A coverage case of the compliance interval whose strains are *registered*: the truth's
+    slice motion (as :func:`strain_coverage_case`'s truth) rendered as a tagged series of the
+    tube's slice (:data:`TUBE_SLICE`, the shipped protocol's tags, fading and noise) and
+    registered with the shipped BSDIR settings at one grid placement; the stage (the 8 mm tube
+    scaled by the case's radial error, its mesh and geometry terms) fits the markers and the
+    sectors' Ezz and Erz, with the registration's error estimated on its own baseline motion in
+    :data:`REGISTERED_DRAWS` draws (none without ``registration_error``). The stage's steps are the
+    frames' 0.05 s."""
+    import time
+
+    from cardiocal.imaging.bsdir import bsdir_strain, sector_reference_points
+    from cardiocal.imaging.registration import BsdirSettings
+    from cardiocal.imaging.registration_error import (
+        RegistrationErrorSettings,
+    )
+    from cardiocal.imaging.registration_error import (
+        registration_error as estimate,
+    )
+    from cardiocal.imaging.strain import polygon_mask
+    from cardiocal.synth.phantom_effects import draw_compliance_case
+
+    from .hidden_phantom import radial_error
+
+    start = time.perf_counter()
+    config = yaml.safe_load((Path(__file__).parents[2] / "config" / "config.yaml").read_text())
+    bsdir = dataclasses.replace(
+        BsdirSettings.from_config(config["strain"]["bsdir"]), grid_shifts=(0.0,)
+    )
+    effect = draw_compliance_case(seed)
+    mu = effect.tissue.shear_modulus_kpa
+    base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
+    scale = 1.0 + radial_error(seed)
+    mesh, refined = (m.scaled((scale, scale, 1.0)) for m in (stage_mesh, refined_stage_mesh))
+    stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
+    masks = {name: polygon_mask(TUBE_SLICE, np.array(p)) for name, p in TUBE_SECTORS.items()}
+    step_s = 0.05
+    markers, strains, models = {}, {}, {}
+    for case, draw in (("A", 1), ("B", 2)):
+        motion = truth_motion_table(truth_config, case)
+        run = simulate_cycle(
+            truth_mesh, NeoHookean(mu), motion, base, references(), step_s, OPTIONS
+        )
+        rng = np.random.default_rng([seed, draw])
+        markers[case], _ = measured_of(run, rng, STRAIN_COVERAGE_NOISE)
+        series = tube_series(with_rest(run.solution), np.random.default_rng([seed, draw, 7]))
+        registered = bsdir_strain(series, masks, bsdir).sector_strain
+        strains[case] = [
+            MeasuredStrain(name, c, TUBE_FRAMES_S[1:], registered[name][c][1:])
+            for name in masks
+            for c in ("Ezz", "Erz")
+        ]
+        points = {name: sector_reference_points(series, m) for name, m in masks.items()}
+        errors = None
+        if registration_error:
+            baseline = simulate_cycle(
+                mesh, NeoHookean(MU_KPA), motion, BaseSupport(), stage_references, step_s, OPTIONS
+            )
+            draws = estimate(
+                with_rest(baseline.solution),
+                series,
+                masks,
+                bsdir,
+                RegistrationErrorSettings(draws=REGISTERED_DRAWS, seed=seed),
+            )
+            errors = (
+                TUBE_FRAMES_S,
+                [{n: np.stack([d[n][c] for c in COMPONENTS], axis=-1) for n in d} for d in draws],
+            )
+        models[case] = CaseModel(
+            mesh,
+            motion,
+            stage_references,
+            MU_KPA,
+            step_s,
+            OPTIONS,
+            strain_points=dict(sorted(points.items())),
+            mesh_error=MeshError(
+                refined, mesh_error_settings["refinement"], mesh_error_settings["order"]
+            ),
+            geometry_error=GeometryError(
+                mesh.scaled((1 + geometry_radial_scale,) * 2 + (1.0,)),
+                {
+                    m: r * np.array([1 + geometry_radial_scale] * 2 + [1.0])
+                    for m, r in stage_references.items()
+                },
+            ),
+            registration_error=errors,
+        )
+    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
+    settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
+    analysis, problem = analyse_on_fe(
+        models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains
+    )
+    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
+    row = {
+        "seed": seed,
+        "truth_mm": effect.truth_value,
+        "radial_error": scale - 1.0,
+        "registration_error": registration_error,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "stated": analysis.cause == "base_compliance",
+        "wall_s": time.perf_counter() - start,
+    }
+    if entry.get("fitted"):
+        (parameter,) = entry["parameters"]
+        low, high = parameter["ci95"]
+        row.update(
+            value_mm=parameter["value"],
+            noise_se_mm=parameter["standard_error"],
+            witness_se_mm=parameter["model_error_standard_error"],
+            ci95_mm=[low, high],
+            covered=bool(low <= effect.truth_value <= high),
+            noise_only_covered=bool(
+                abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
+            ),
+        )
+    return row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", REGISTERED_COVERAGE_SEEDS)
+def test_registered_strain_coverage_seed(
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, record_property
+):
+    """benchmarks/discrepancy_coverage.py --family phantom_registered_strain: the strains are
+    registered from rendered tagged images, with the registration's error term."""
+    row = registered_strain_case(
+        seed,
+        truth_meshes.fixed,
+        tube_phantom,
+        tube_truth,
+        tube_phantom_refined,
+        STUDY_MESH_ERROR,
+        STUDY_GEOMETRY_RADIAL_SCALE,
+    )
+    _record(row, record_property)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", REGISTERED_COVERAGE_SEEDS)
+def test_registered_strain_coverage_without_its_term_seed(
+    seed, truth_meshes, tube_phantom, tube_phantom_refined, tube_truth, record_property
+):
+    """The same cases without the registration's error term (--family
+    phantom_registered_strain_without_term): what the term does."""
+    row = registered_strain_case(
+        seed,
+        truth_meshes.fixed,
+        tube_phantom,
+        tube_truth,
+        tube_phantom_refined,
+        STUDY_MESH_ERROR,
+        STUDY_GEOMETRY_RADIAL_SCALE,
+        registration_error=False,
     )
     _record(row, record_property)
