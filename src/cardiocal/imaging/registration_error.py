@@ -15,7 +15,7 @@ motion is imaged and registered as the data were:
 3. that series registered with the workflow's BSDIR settings; its sector strains minus the FE's
    own at the same pixels (:func:`cardiocal.imaging.bsdir.fe_sector_strain`) are one draw of the
    registration's error e_k(t) on a motion like the data's;
-4. steps 2-3 for ``draws`` noise draws k = 1..K.
+4. steps 2-3 for ``draws`` noise draws k = 0, ..., K - 1.
 
 The error is mostly the noise's, not the motion's: on the shipped phantom one draw's sector errors
 have the size of the actual registration error but not its shape (``docs/strain.md``). So the
