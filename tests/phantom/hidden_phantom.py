@@ -442,23 +442,31 @@ def run_coverage_case(
     )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
     row.update(verdict=analysis.verdict, cause=analysis.cause, wall_s=time.perf_counter() - start)
-    if entry.get("fitted"):
-        (parameter,) = entry["parameters"]
-        low, high = parameter["ci95"]
-        row.update(
-            value_mm=parameter["value"],
-            noise_se_mm=parameter["standard_error"],
-            witness_se_mm=parameter["model_error_standard_error"],
-            ci95_mm=[low, high],
-            covered=bool(low <= effect.truth_value <= high),
-        )
-        row["noise_only_covered"] = bool(
-            abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
-        )
+    row.update(interval_row(entry, effect.truth_value))
     row["stated"] = (
         analysis.cause == "base_compliance"
     )  # the stage reports the interval (named or partial)
     return row
+
+
+def interval_row(entry: dict[str, Any], truth_mm: float) -> dict[str, Any]:
+    """A coverage row's interval keys from a fitted ranking ``entry`` of one parameter (none when
+    it was not fitted): its value, noise-only and witness standard errors (mm), its 95 % interval,
+    whether it covers ``truth_mm`` and whether +-1.96 noise-only SEs would."""
+    if not entry.get("fitted"):
+        return {}
+    (parameter,) = entry["parameters"]
+    low, high = parameter["ci95"]
+    return {
+        "value_mm": parameter["value"],
+        "noise_se_mm": parameter["standard_error"],
+        "witness_se_mm": parameter["model_error_standard_error"],
+        "ci95_mm": [low, high],
+        "covered": bool(low <= truth_mm <= high),
+        "noise_only_covered": bool(
+            abs(parameter["value"] - truth_mm) <= 1.96 * parameter["standard_error"]
+        ),
+    }
 
 
 def format_row(row: dict[str, Any]) -> str:

@@ -53,6 +53,7 @@ from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 
 from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
+from .hidden_phantom import interval_row
 from .segmented_tube import segmented_walls, walls_error
 from .test_discrepancy_fe import MU_KPA, OPTIONS, STEP_S, TRUE_COMPLIANCE_MM, references
 
@@ -382,6 +383,16 @@ STRAIN_COVERAGE_NOISE = (
 )
 
 
+def radially_scaled_tube(mesh, references_mm: dict, radial_scale: float) -> GeometryError:
+    """The stage's tube and its markers' material points scaled about the axis by
+    1 + ``radial_scale``: the geometry term's moved geometry (the studies know the markers' points,
+    so they are scaled, not found again as the workflow's ``phantom_fe.radially_scaled`` does)."""
+    factor = np.array([1 + radial_scale] * 2 + [1.0])
+    return GeometryError(
+        mesh.scaled(tuple(factor)), {m: r * factor for m, r in references_mm.items()}
+    )
+
+
 def strain_coverage_case(
     seed: int,
     truth_mesh,
@@ -460,13 +471,7 @@ def strain_coverage_case(
                 mesh_error_settings["refinement"],
                 mesh_error_settings["order"],
             ),
-            geometry_error=GeometryError(
-                stage_mesh.scaled((1 + geometry_radial_scale,) * 2 + (1.0,)),
-                {
-                    m: r * np.array([1 + geometry_radial_scale] * 2 + [1.0])
-                    for m, r in stage_references.items()
-                },
-            )
+            geometry_error=radially_scaled_tube(stage_mesh, stage_references, geometry_radial_scale)
             if geometry_radial_scale > 0
             else None,
         )
@@ -495,19 +500,10 @@ def strain_coverage_case(
         "stated": analysis.cause == "base_compliance",
         "wall_s": time.perf_counter() - start,
     }
+    row.update(interval_row(entry, effect.truth_value))
     if entry.get("fitted"):
-        (parameter,) = entry["parameters"]
-        low, high = parameter["ci95"]
         alone = contribution["candidates"]["base_compliance"]["markers_only"]
         row.update(
-            value_mm=parameter["value"],
-            noise_se_mm=parameter["standard_error"],
-            witness_se_mm=parameter["model_error_standard_error"],
-            ci95_mm=[low, high],
-            covered=bool(low <= effect.truth_value <= high),
-            noise_only_covered=bool(
-                abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
-            ),
             markers_only_ci95_mm=alone["ci95"],
             markers_only_covered=bool(alone["ci95"][0] <= effect.truth_value <= alone["ci95"][1]),
             width_ratio=contribution["candidates"]["base_compliance"]["width_ratio"],
@@ -725,13 +721,7 @@ def registered_strain_case(
             mesh_error=MeshError(
                 refined, mesh_error_settings["refinement"], mesh_error_settings["order"]
             ),
-            geometry_error=GeometryError(
-                mesh.scaled((1 + geometry_radial_scale,) * 2 + (1.0,)),
-                {
-                    m: r * np.array([1 + geometry_radial_scale] * 2 + [1.0])
-                    for m, r in stage_references.items()
-                },
-            ),
+            geometry_error=radially_scaled_tube(mesh, stage_references, geometry_radial_scale),
             registration_error=errors,
         )
     candidates = {"base_compliance": CANDIDATES["base_compliance"]}
@@ -750,19 +740,7 @@ def registered_strain_case(
         "stated": analysis.cause == "base_compliance",
         "wall_s": time.perf_counter() - start,
     }
-    if entry.get("fitted"):
-        (parameter,) = entry["parameters"]
-        low, high = parameter["ci95"]
-        row.update(
-            value_mm=parameter["value"],
-            noise_se_mm=parameter["standard_error"],
-            witness_se_mm=parameter["model_error_standard_error"],
-            ci95_mm=[low, high],
-            covered=bool(low <= effect.truth_value <= high),
-            noise_only_covered=bool(
-                abs(parameter["value"] - effect.truth_value) <= 1.96 * parameter["standard_error"]
-            ),
-        )
+    row.update(interval_row(entry, effect.truth_value))
     return row
 
 

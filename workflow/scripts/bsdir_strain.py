@@ -44,6 +44,7 @@ if error_settings.estimate:
             k + 1,
             error_settings.draws,
         ),
+        fe=fe,
     )
 comparison = compare_sector_strains(result.sector_strain, fe)
 params = {

@@ -134,10 +134,13 @@ def registration_error(
     settings: RegistrationErrorSettings,
     sectors_path: str | None = None,
     progress=None,
+    fe: dict[str, dict[str, np.ndarray]] | None = None,
 ) -> list[dict[str, dict[str, np.ndarray]]]:
     """The registration's error in each sector and component at the series' frames, one dict a
     noise draw (module docstring): BSDIR's sector strain of the model's own motion imaged like the
-    series, minus the FE's sector strain. ``progress(k)`` is called before draw k."""
+    series, minus the FE's sector strain (``fe``, when the caller has it:
+    :func:`cardiocal.imaging.bsdir.fe_sector_strain` of the same solution). ``progress(k)`` is
+    called before draw k."""
     field_at, pixels_in_mesh = model_slice_motion(solution, series)
     tissue = model_tissue(solution, series, pixels_in_mesh, settings.supersample)
     tissue_intensity, background, noise_sd = measured_intensities(
@@ -151,7 +154,8 @@ def registration_error(
         noise_sd=noise_sd,
         supersample=settings.supersample,
     )
-    fe = fe_sector_strain(solution, series, sectors, sectors_path)
+    if fe is None:
+        fe = fe_sector_strain(solution, series, sectors, sectors_path)
     fields = [field_at(float(t)) for t in series.frame_time_s]
     draws = []
     for k in range(settings.draws):
