@@ -4,7 +4,7 @@ Run (benchmarks may read the truth; one registration at a time a job, one metric
 
     env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE \\
         .venv/bin/python benchmarks/bsdir_noise_draws.py --draws 6 --jobs 2 \\
-        [--grid-shifts 0] [--grid-spacing-mm 16 12] [--docs]
+        [--grid-shifts 0] [--grid-spacing-mm 16 12] [--fading none --metric mattes] [--docs]
     .venv/bin/python benchmarks/bsdir_noise_draws.py --from-json --docs   # table from the record
 
 Each draw k renders both cases' tagged series again from the truth run's slice motion with
@@ -12,12 +12,13 @@ Each draw k renders both cases' tagged series again from the truth run's slice m
 fading, partial volume and Rician noise, the generator seeded (k, 100 + case index) where the
 shipped series has the truth seed), and registers it with the workflow's ``strain.bsdir`` settings
 (``--grid-shifts`` replaces the control-grid placements, ``--grid-spacing-mm`` the control-point
-spacing along c1, across the wall, and c2). For each draw, case and sector: the RMSE
-over the frames of the sector means of Err, Ezz and Erz against the truth's in-plane Green strain
-on the same pixels (as ``bsdir_truth.py``), over the whole cycle and up to ``--early-s``, and the
-RMS over the frames of the sector pixels' displacement error in pixels. Writes
-``results/benchmarks/bsdir_noise_draws.json`` (one entry a grid spacing and set of placements,
-replaced when rerun);
+spacing along c1, across the wall, and c2, ``--fading`` and ``--metric`` the fading model and
+the metric). For each draw, case and sector: the RMSE over the frames of the sector means of Err,
+Ezz and Erz against the truth's in-plane Green strain on the same pixels (as ``bsdir_truth.py``),
+over the whole cycle and up to ``--early-s``, and the RMS over the frames of the sector pixels'
+displacement error in pixels. Writes
+``results/benchmarks/bsdir_noise_draws.json`` (one entry a grid spacing, set of placements,
+fading model and metric, replaced when rerun);
 ``--docs`` writes every entry's summary into docs/strain.md (block ``strain:noise_draws``).
 """
 
@@ -59,7 +60,12 @@ def case_truth(case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
 
 def draw_rows(
-    draw: int, shifts: tuple[float, ...], spacing_mm: tuple[float, float], early_s: float
+    draw: int,
+    shifts: tuple[float, ...],
+    spacing_mm: tuple[float, float],
+    fading: str,
+    metric: str,
+    early_s: float,
 ) -> list[dict]:
     """The rows of one noise draw: a case and sector each (module docstring)."""
     from cardiocal.imaging.registration import BsdirSettings, register_series
@@ -75,6 +81,8 @@ def draw_rows(
         BsdirSettings.from_config(config["strain"]["bsdir"]),
         grid_shifts=shifts,
         grid_spacing_mm=spacing_mm,
+        fading=fading,
+        metric=metric,
     )
     early = frame_times_s(truth["tagged_slice"]) <= early_s + 1e-9
     rows = []
@@ -124,11 +132,12 @@ def markdown(entries: list[dict]) -> str:
     """The docs block: a row per control grid (spacing and placements), then each against the
     first."""
     lines = [
-        "| control points c1 x c2 (mm) | grid placements | series (draws x cases x sectors) "
+        "| fading model, metric | control points c1 x c2 (mm) | grid placements "
+        "| series (draws x cases x sectors) "
         "| Err median / largest (meets "
         f"{entries[0]['target']:g}) | Err up to 0.6 s | Ezz | Erz | sector displacement RMS (px) "
         "| s a series |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in entries:
         s = summary(entry["rows"], entry["target"])
@@ -137,7 +146,8 @@ def markdown(entries: list[dict]) -> str:
             return f"{s[key]['median']:.3f} / {s[key]['max']:.3f} ({s[key]['meets']}/{s['count']})"
 
         lines.append(
-            f"| {grid(entry)} | {', '.join(f'{x:g}' for x in entry['grid_shifts'])} | {s['count']} "
+            f"| {fading(entry)}, {metric(entry)} | {grid(entry)} "
+            f"| {', '.join(f'{x:g}' for x in entry['grid_shifts'])} | {s['count']} "
             f"| {cell('Err')} | {cell('Err_early')} | {cell('Ezz')} | {cell('Erz')} "
             f"| {s['displacement_rms_px']:.3f} | {s['registration_s']:.0f} |"
         )
@@ -165,8 +175,19 @@ def grid(entry: dict) -> str:
     return " x ".join(f"{x:g}" for x in entry["grid_spacing_mm"])
 
 
+def fading(entry: dict) -> str:
+    return entry.get("fading", "none")
+
+
+def metric(entry: dict) -> str:
+    return entry.get("metric", "mattes")
+
+
 def described(entry: dict) -> str:
-    return f"{grid(entry)} mm, placements {', '.join(f'{x:g}' for x in entry['grid_shifts'])}"
+    return (
+        f"{grid(entry)} mm, placements {', '.join(f'{x:g}' for x in entry['grid_shifts'])}, "
+        f"fading {fading(entry)}, {metric(entry)}"
+    )
 
 
 def paired(before: list[dict], after: list[dict]) -> dict[str, tuple[int, int, float]]:
@@ -211,6 +232,14 @@ def main() -> None:
         nargs="+",
         help="control-point spacing along c1 and c2, or one for both (default: the config's)",
     )
+    parser.add_argument(
+        "--fading", choices=["none", "last_frame"], help="the fading model (default: the config's)"
+    )
+    parser.add_argument(
+        "--metric",
+        choices=["mattes", "mean_squares", "correlation"],
+        help="the registration metric (default: the config's)",
+    )
     parser.add_argument("--early-s", type=float, default=0.6, help="Err RMSE also up to this time")
     parser.add_argument("--target", type=float, default=0.02, help="the strain RMSE target")
     parser.add_argument("--docs", action="store_true", help="write the docs table")
@@ -226,7 +255,16 @@ def main() -> None:
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     shifts = tuple(args.grid_shifts or config["strain"]["bsdir"]["grid_shifts"])
     spacing = spacing_pair_mm(args.grid_spacing_mm)
-    work = partial(draw_rows, shifts=shifts, spacing_mm=spacing, early_s=args.early_s)
+    fading_model = args.fading or config["strain"]["bsdir"]["fading"]
+    metric_name = args.metric or config["strain"]["bsdir"]["metric"]
+    work = partial(
+        draw_rows,
+        shifts=shifts,
+        spacing_mm=spacing,
+        fading=fading_model,
+        metric=metric_name,
+        early_s=args.early_s,
+    )
     draws = range(1, args.draws + 1)
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = [row for chunk in pool.map(work, draws) for row in chunk]
@@ -235,10 +273,21 @@ def main() -> None:
     entry = {
         "grid_spacing_mm": list(spacing),
         "grid_shifts": list(shifts),
+        "fading": fading_model,
+        "metric": metric_name,
         "target": args.target,
         "rows": rows,
     }
-    add_to_record(OUT, entry, key=lambda e: (tuple(e["grid_spacing_mm"]), tuple(e["grid_shifts"])))
+    add_to_record(
+        OUT,
+        entry,
+        key=lambda e: (
+            tuple(e["grid_spacing_mm"]),
+            tuple(e["grid_shifts"]),
+            fading(e),
+            metric(e),
+        ),
+    )
     for row in rows:
         print(
             f"draw {row['draw']} case {row['case']} sector {row['sector']}: "
@@ -259,6 +308,7 @@ def publish_record(docs: bool) -> None:
     entries = sorted(
         json.loads(OUT.read_text()),
         key=lambda e: (
+            fading(e) != "none",
             e["grid_spacing_mm"] != shipped,
             len(e["grid_shifts"]),
             e["grid_spacing_mm"],

@@ -322,8 +322,9 @@ strain:
   sectors: tagged/sectors.yaml
   bsdir:
     grid_spacing_mm: 12.0             # B-spline control-point spacing (the regularisation)
-    metric: mattes                    # correlation | mean_squares | mattes (tags fade against a constant water
-                                      # signal: correlation widens the wall, src/cardiocal/imaging/registration.py)
+    metric: mean_squares              # mean_squares (with fading last_frame, the references fade like the frames)
+                                      # | mattes (with fading none: tags fade against a constant water signal)
+                                      # | correlation (widens the wall under fading; cardiocal.imaging.registration)
     histogram_bins: 32                # Mattes mutual information
     interpolator: bspline             # linear | bspline (linear biases sub-pixel registration)
     optimizer: gradient_descent       # gradient_descent (line search, physical-shift scales) | lbfgsb (lost
@@ -335,7 +336,9 @@ strain:
     shrink_factors: [2, 1]
     smoothing_sigmas_mm: [2.0, 0.0]
     grid_shifts: [0.0, 0.333, 0.667]  # control-grid placements (fractions of its spacing along both axes) whose
-                                      # displacements are averaged: 3x the time, a fifth less sector Err error
+                                      # displacements are averaged: 3x the time, largest sector Err error 0.016 against 0.019
+    fading: last_frame                # last_frame: frame k's reference is frame 0 faded like frame k, from the series'
+                                      # last frame (back at the reference shape) | none: frame 0 for every frame
   registration_error:                 # the registration's own error in the sector strains, estimated on the FE
     estimate: false                   # model's motion imaged like the series (cardiocal.imaging.registration_error)
     tag_spacing_mm: 6.0               # the protocol's SPAMM tag spacing

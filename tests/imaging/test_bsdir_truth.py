@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from cardiocal.imaging.registration import BsdirSettings, register_series
 from cardiocal.imaging.strain import (
@@ -24,21 +25,29 @@ RAW = Path("data/raw/tagged")
 # 0, 0.05, ..., 0.4 s: up to the peak of E_zz (at 0.1 s steps the motion between frames exceeds half
 # the tag spacing)
 PEAK_FRAMES = slice(0, 9)
+TARGET_RMSE = 0.02  # issue 20: every sector and component over the cycle
+
+
+def workflow_settings() -> BsdirSettings:
+    """The config's ``strain.bsdir`` settings (three control-grid placements, about 2.5 min)."""
+    config = yaml.safe_load(Path("config/config.yaml").read_text())
+    return BsdirSettings.from_config(config["strain"]["bsdir"])
 
 
 @pytest.fixture(scope="module")
 def case_a():
-    """Registered frames up to the peak, the truth's in-plane displacement on the same pixels and
-    the sector masks (pixels where the truth strain is defined)."""
+    """The whole series registered with the workflow's settings, the truth's in-plane
+    displacement on the same pixels and the sector masks (pixels where the truth strain is
+    defined)."""
     series = read_tagged_series(RAW / "case_A.h5")
     sectors = read_sectors(RAW / "sectors.yaml", series.grid)
-    measured = register_series(series.frames[PEAK_FRAMES], series.grid, BsdirSettings())
+    measured = register_series(series.frames, series.grid, workflow_settings())
     truth = truth_on_grid(
         TRUTH_RUN_DIR / "case_A_slice.h5",
         series.grid,
         series.slice_axes,
         series.slice_origin_mm,
-        series.frame_time_s[PEAK_FRAMES],
+        series.frame_time_s,
     )
     exact = long_axis_cylindrical(green_strain_2d(truth[..., :2], series.grid), series.grid)
     masks = {
@@ -47,17 +56,32 @@ def case_a():
     strain = long_axis_cylindrical(green_strain_2d(measured, series.grid), series.grid)
     return {
         "grid": series.grid,
-        "measured": measured,
-        "truth": truth[..., :2],
-        "exact": exact,
-        "strain": strain,
+        "measured": measured[PEAK_FRAMES],
+        "truth": truth[PEAK_FRAMES, ..., :2],
+        "exact": {c: value[PEAK_FRAMES] for c, value in exact.items()},
+        "strain": {c: value[PEAK_FRAMES] for c, value in strain.items()},
+        "exact_cycle": exact,
+        "strain_cycle": strain,
         "masks": masks,
     }
 
 
+def test_every_sector_strain_within_the_target_over_the_cycle(case_a):
+    """The registration against the truth's in-plane strain: RMSE over the 20 frames of every
+    sector mean of E_rr, E_zz and E_rz at most 0.02 (measured: sectors A and B, E_rr 0.012 and
+    0.012, E_zz 0.009 and 0.006, E_rz 0.009 and 0.014; frame 0 as every frame's reference under
+    Mattes gave E_rr 0.033 in sector B)."""
+    for name, mask in case_a["masks"].items():
+        for c in ("Err", "Ezz", "Erz"):
+            difference = sector_mean(case_a["strain_cycle"][c], mask) - sector_mean(
+                case_a["exact_cycle"][c], mask
+            )
+            assert np.sqrt(np.mean(difference**2)) <= TARGET_RMSE, (name, c)
+
+
 def test_registration_recovers_the_truth_ezz_in_sector_a(case_a):
-    """Measured on the shipped data: sector-A E_zz 0.243 against the truth's 0.229 at 0.4 s (error
-    0.014), largest error over 0-0.4 s 0.017 (the FE model's 0.269 differs from the truth by the
+    """Measured on the shipped data: sector-A E_zz 0.241 against the truth's 0.225 at 0.4 s (error
+    0.016), largest error over 0-0.4 s 0.016 (the FE model's 0.269 differs from the truth by the
     model: fixed base against the truth's elastic one, ``benchmarks/bsdir_truth.py``)."""
     mask = case_a["masks"]["A"]
     measured = sector_mean(case_a["strain"]["Ezz"], mask)
@@ -69,7 +93,7 @@ def test_registration_recovers_the_truth_ezz_in_sector_a(case_a):
 
 def test_radial_strain_has_the_sign_of_the_truth(case_a):
     """The registered E_rr has the sign and the size of the wall's radial compression in both
-    sectors at 0.4 s (measured: A -0.076 against the truth's -0.066, B -0.059 against -0.054; a
+    sectors at 0.4 s (measured: A -0.087 against the truth's -0.065, B -0.074 against -0.052; a
     sign error would give about +0.07)."""
     for name, mask in case_a["masks"].items():
         measured = sector_mean(case_a["strain"]["Err"][-1], mask)
@@ -124,3 +148,27 @@ def test_tag_fading_on_a_static_wall(metric, low, high):
     for polygon in TUBE_SECTORS:
         radial = abs(sector_mean(strain["Err"][-1], polygon_mask(TUBE_GRID, polygon)))
         assert low < radial < high
+
+
+def test_references_faded_from_the_last_frame_on_a_static_wall():
+    """The same static wall under mean squares: against frame 0 the faded tags pull the wall apart
+    (|E_rr| above 1 at 0.45 s), against frame 0 faded like each frame (``fading="last_frame"``,
+    the last frame back at the reference shape) E_rr stays at the noise (measured 0.0045 and
+    -0.0085 at 0.45 s; Mattes gives -0.016 and -0.035 there)."""
+    rng = np.random.default_rng(0)
+    frames = np.stack(
+        [
+            render_tagged_frame(
+                TUBE_GRID, t, np.zeros_like, tube_wall, TagSettings(noise_sd=0.03), rng
+            )
+            for t in (0.0, 0.45, 0.9)
+        ]
+    )
+    for fading, low, high in (("none", 1.0, np.inf), ("last_frame", 0.0, 0.015)):
+        settings = BsdirSettings(metric="mean_squares", fading=fading)
+        strain = long_axis_cylindrical(
+            green_strain_2d(register_series(frames, TUBE_GRID, settings), TUBE_GRID), TUBE_GRID
+        )
+        for polygon in TUBE_SECTORS:
+            radial = abs(sector_mean(strain["Err"][1], polygon_mask(TUBE_GRID, polygon)))
+            assert low < radial < high, fading

@@ -10,6 +10,7 @@ from cardiocal.errors import InputError
 from cardiocal.imaging.registration import (
     BsdirSettings,
     displacement_on_grid,
+    faded_references,
     initial_transform,
     register_series,
     to_sitk,
@@ -338,3 +339,21 @@ def test_a_sector_mostly_outside_the_mesh_is_refused_naming_it(tmp_path):
             ),
         ):
             fe_sector_strain(solution, series, {name: masks[name]}, "sectors.yaml")
+
+
+def test_faded_references_are_the_frames_of_a_wall_at_rest():
+    """A wall at rest whose SPAMM tags fade with T1 (module docstring of
+    cardiocal.imaging.registration): every frame is exactly its faded reference
+    F + a_k (L - F), a_k from the image means, whatever the tissue map, tag pattern and T1;
+    a series whose mean does not change has frame 0 as every reference."""
+    rng = np.random.default_rng(3)
+    rho = np.clip(rng.uniform(-0.5, 1.5, (30, 40)), 0.0, 1.0)  # tissue fraction, partial volume
+    tags = rng.uniform(0.0, 1.0, rho.shape)
+    background = 0.12
+    depth = np.exp(-np.array([0.0, 0.1, 0.35, 0.6, 0.9]) / 0.7)
+    frames = np.stack([rho * (1 - d * (1 - tags)) + (1 - rho) * background for d in depth])
+    references = faded_references(frames)
+    np.testing.assert_allclose(references, frames, rtol=0, atol=1e-12)
+    assert np.abs(frames[2] - frames[0]).max() > 0.3  # the fading is there to be modelled
+    steady = np.stack([frames[0]] * 3)
+    np.testing.assert_array_equal(faded_references(steady), steady)

@@ -503,7 +503,7 @@ properties:
           seed: {type: integer, minimum: 0}
       bsdir:
         type: object
-        required: [grid_spacing_mm, metric, iterations, convergence_minimum, gradient_tolerance, threads, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer, grid_shifts]
+        required: [grid_spacing_mm, metric, iterations, convergence_minimum, gradient_tolerance, threads, shrink_factors, smoothing_sigmas_mm, interpolator, histogram_bins, optimizer, grid_shifts, fading]
         additionalProperties: false
         properties:
           grid_spacing_mm:            # one spacing, or [along c1, along c2] of the slice
@@ -520,5 +520,6 @@ properties:
           threads: {type: integer, minimum: 1, description: "the metric's threads (1: sums in a fixed order, reproducible)"}
           shrink_factors: {type: array, items: {type: integer, minimum: 1}}
           smoothing_sigmas_mm: {type: array, items: {type: number, minimum: 0}}
+          fading: {enum: [none, last_frame], description: "last_frame: frame k is registered to frame 0 faded like frame k, from the last frame (cardiocal.imaging.registration)"}
           grid_shifts: {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0, exclusiveMaximum: 1}, description: "control-grid placements, fractions of its spacing along both image axes; the registrations' displacements are averaged"}
 required: [strain, phantom_fe, rule_resources, discrepancy_phantom, data_dir, results_dir, cases, motion, papillary, fiber, discrepancy_fiber, discrepancy_cavity0d, cavity0d, pv, mri, mesh]

@@ -43,6 +43,24 @@ optimizer's path through the metric differs from one placement to the next. With
 fraction of its spacing along both image axes (the transform domain grown by one cell so that the
 image stays covered), and the displacements averaged (``benchmarks/bsdir_noise_draws.py``).
 
+Fading model. Mutual information pays for its freedom: on the phantom's series its sector E_rr
+error (0.02-0.03) is several times the Cramer-Rao bound of the sector mean under the same B-spline
+(about 0.008 at the series' noise), while mean squares against a reference faded like the frame
+comes within that bound. SPAMM fading gives that reference from the series itself. A tissue
+point shows I(X, t) = rho [1 - d(t) (1 - T(X))] + (1 - rho) b, so frame k pulled back to the
+reference grid is F + (1 - d_k) (P - F), with F the reference frame (d = 1) and P the untagged
+image rho + (1 - rho) b. A cardiac series ends where it began (end-diastole): its last frame L
+shows the reference shape faded by d_L, so P - F = (L - F) / (1 - d_L) and frame k's reference is
+
+    R_k = F + a_k (L - F),        a_k = (1 - d_k) / (1 - d_L) = (m_k - m_0) / (m_L - m_0),
+
+with m_k the frame's mean intensity (tissue that keeps its area and tag mean in the slice fades
+the image mean by (1 - d_k) times a constant). With ``fading = "last_frame"`` frame k is
+registered to R_k (under ``metric``, mean squares by default); neither T1 nor a tissue mask is
+needed. A series whose last frame is not back at the reference shape, or tissue moving through
+the slice (its tag phase is not F's), breaks the model; use ``fading = "none"`` (frame 0 as the
+reference of every frame, under mutual information).
+
 Tags are periodic: a frame can only be followed if it moves less than half the tag spacing from
 the previous frame's estimate (the warm start), else the registration locks onto the neighbouring
 tag (``benchmarks/bsdir_accuracy.py``).
@@ -99,6 +117,9 @@ class BsdirSettings:
     histogram_bins: int = 32
     threads: int = 1
     grid_shifts: tuple[float, ...] = (0.0,)
+    #: "none": frame 0 is every frame's reference; "last_frame": frame k's reference is frame 0
+    #: faded like frame k, from the series' last frame (module docstring, fading model)
+    fading: str = "none"
 
     @classmethod
     def from_config(cls, section: dict) -> BsdirSettings:
@@ -189,15 +210,34 @@ def displacement_on_grid(transform: sitk.Transform, grid: SliceGrid) -> np.ndarr
     return sitk.GetArrayFromImage(field)
 
 
+def faded_references(frames: np.ndarray) -> np.ndarray:
+    """R_k = F + a_k (L - F) (frames, rows, cols): the reference frame F faded like frame k, from
+    the last frame L, a_k = (m_k - m_0) / (m_L - m_0) from the frames' mean intensities (module
+    docstring, fading model; all a_k = 0 when the mean does not change)."""
+    means = frames.reshape(len(frames), -1).mean(axis=1)
+    change = means[-1] - means[0]
+    if abs(change) <= 1e-9 * abs(means[0]):
+        fractions = np.zeros(len(frames))
+    else:
+        fractions = (means - means[0]) / change
+    return frames[0][None] + fractions[:, None, None] * (frames[-1] - frames[0])[None]
+
+
 def register_series(
     frames: np.ndarray, grid: SliceGrid, settings: BsdirSettings, progress: bool = False
 ) -> np.ndarray:
     """Displacement (frames, rows, cols, 2) in mm of every frame against frame 0 (frame 0: zero),
     the mean over the control-grid placements ``settings.grid_shifts``, each a series registered
-    frame by frame, warm-started from the previous frame's transform."""
+    frame by frame, warm-started from the previous frame's transform, frame k against frame 0
+    (``settings.fading`` "none") or against frame 0 faded like frame k ("last_frame",
+    :func:`faded_references`)."""
     from tqdm import tqdm
 
     fixed = to_sitk(frames[0], grid)
+    if settings.fading == "last_frame":
+        references = [to_sitk(reference, grid) for reference in faded_references(frames)]
+    else:
+        references = [fixed] * len(frames)
     displacements = np.zeros((len(settings.grid_shifts),) + frames.shape + (2,))
     steps = tqdm(
         total=len(settings.grid_shifts) * (frames.shape[0] - 1), desc="BSDIR", disable=not progress
@@ -205,7 +245,9 @@ def register_series(
     for placement, shift in enumerate(settings.grid_shifts):
         transform = initial_transform(fixed, settings, shift)
         for index in range(1, frames.shape[0]):
-            transform = register_frame(fixed, to_sitk(frames[index], grid), settings, transform)
+            transform = register_frame(
+                references[index], to_sitk(frames[index], grid), settings, transform
+            )
             displacements[placement, index] = displacement_on_grid(transform, grid)
             steps.update()
     steps.close()
