@@ -26,7 +26,7 @@ rule bsdir_strain:
     threads: STRAIN["bsdir"]["threads"]
     resources:
         mem_mb=1200,
-        runtime=10 if STRAIN["registration_error"]["estimate"] else 5,
+        runtime=40 if STRAIN["registration_error"]["estimate"] else 9,
     params:
         bsdir=STRAIN["bsdir"],
         registration_error=STRAIN["registration_error"],
