@@ -5,9 +5,10 @@ regularisation and (b) image quality for the BSDIR-FE difference).
 The deformation is the truth run's (``data/truth/truth_run/case_A_slice.h5``, benchmarks may read
 the truth): the slice is re-rendered as the digital phantom renders it (``cardiocal.synth.tagged``:
 SPAMM grid in material coordinates, T1 fading 0.8 s, partial volume, Rician noise) with one setting
-changed at a time from the shipped one (tags 6 mm, noise 0.03, grid 12 mm, Mattes), at 0, 0.05,
-..., 0.4 s (the peak of E_zz), and registered frame-to-reference, each frame warm-started from the
-previous one. The tag grid is periodic: a registration can only follow motion between frames
+changed at a time from the shipped one, at the shipped frames (0, 0.05, ..., 0.95 s: the faded
+references need the last frame, back at the reference shape), and registered frame-to-reference,
+each frame warm-started from the previous one; errors at 0.4 s (the peak of E_zz). The tag grid
+is periodic: a registration can only follow motion between frames
 smaller than half the tag spacing (at 0.1 s frames the 6 mm grid aliases: 4.4 px RMSE). Printed per
 setting at 0.4 s: displacement RMSE (pixels of 1.4 mm) over the wall pixels of the slice (thin RV
 wall, apex and base included) and over the sector pixels, the error of the sector-mean E_zz and
@@ -44,10 +45,15 @@ from cardiocal.imaging.strain import (
 )
 from cardiocal.imaging.tagged import TagSettings, render_tagged_frame
 from cardiocal.synth.phantom import PhantomGeometry
-from cardiocal.synth.tagged import in_plane_displacement, slice_grid, truth_on_grid
+from cardiocal.synth.tagged import (
+    frame_times_s,
+    in_plane_displacement,
+    slice_grid,
+    truth_on_grid,
+)
 from cardiocal.synth.truth_run import TRUTH_RUN_DIR
 
-TIMES_S = np.linspace(0.0, 0.4, 9)  # the shipped 50 ms frames: slower frames let tags alias (below)
+PEAK_S = 0.4  # the peak of E_zz, where the errors are taken
 
 
 def main() -> None:
@@ -68,7 +74,9 @@ def main() -> None:
     geometry = PhantomGeometry.from_truth(truth)
     slice_h5 = TRUTH_RUN_DIR / "case_A_slice.h5"
     field_at = in_plane_displacement(slice_h5, axes, origin)
-    exact_u = truth_on_grid(slice_h5, grid, axes, origin, TIMES_S[-1:])[0, ..., :2]
+    times_s = frame_times_s(spec)  # the shipped 50 ms frames: slower frames let tags alias (below)
+    peak = int(np.argmin(np.abs(times_s - PEAK_S)))
+    exact_u = truth_on_grid(slice_h5, grid, axes, origin, times_s[peak : peak + 1])[0, ..., :2]
     wall = np.all(np.isfinite(exact_u), axis=-1)
     exact = long_axis_cylindrical(green_strain_2d(exact_u, grid), grid)
     masks = {
@@ -108,15 +116,15 @@ def main() -> None:
             )
             rng = np.random.default_rng(0)
             frames = np.stack(
-                [render_tagged_frame(grid, t, field_at(t), tissue, tags, rng) for t in TIMES_S]
+                [render_tagged_frame(grid, t, field_at(t), tissue, tags, rng) for t in times_s]
             )
             start = time.perf_counter()
             settings = dataclasses.replace(
                 shipped, grid_spacing_mm=setting["grid_spacing_mm"], metric=setting["metric"]
             )
             displacement = register_series(frames, grid, settings)
-            seconds_per_frame = (time.perf_counter() - start) / (TIMES_S.size - 1)
-            squared = np.sum((displacement[-1] - exact_u) ** 2, axis=-1)
+            seconds_per_frame = (time.perf_counter() - start) / (times_s.size - 1)
+            squared = np.sum((displacement[peak] - exact_u) ** 2, axis=-1)
             rmse_px = {
                 where: np.sqrt(np.mean(squared[mask])) / grid.spacing_mm[0]
                 for where, mask in (
@@ -124,7 +132,7 @@ def main() -> None:
                     ("sectors", np.any(list(masks.values()), axis=0)),
                 )
             }
-            measured = long_axis_cylindrical(green_strain_2d(displacement[-1], grid), grid)
+            measured = long_axis_cylindrical(green_strain_2d(displacement[peak], grid), grid)
             error = {
                 c: np.mean(
                     [
