@@ -15,9 +15,11 @@ on the phantom's series it widens the wall to trade edge misfit for tag misfit, 
 spurious radial strain E_rr = +0.13 to +0.16 at t = 0.9 s on a *static* wall and turned the
 truth's E_rr = -0.066 at 0.4 s into +0.07 (``tests/imaging/test_bsdir_truth.py``). Mattes mutual
 information (Mattes et al. 2003) assumes only a statistical dependence between the intensities and
-is the default. Linear interpolation of the moving image biases sub-pixel registration (its metric
-is not smooth between pixel centres); the cubic B-spline interpolator reduced the RMSE of the sector
-E_rr against the truth on the phantom's series from 0.054 and 0.028 to 0.018 and 0.012. Optimizer:
+is the metric against frame 0; the workflow registers against references faded like each frame
+under mean squares instead (fading model, below). Linear interpolation of the moving image biases
+sub-pixel registration (its metric is not smooth between pixel centres); the cubic B-spline
+interpolator reduced the RMSE of the sector E_rr against the truth on the phantom's series from
+0.054 and 0.028 to 0.018 and 0.012 (under Mattes). Optimizer:
 gradient descent with a line search and parameter scales from the physical shift of the control
 points; L-BFGS-B under Mattes lost a 5 degree rotation at full resolution (it stopped on a spurious
 optimum with the frame unmoved).
