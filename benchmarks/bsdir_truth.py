@@ -54,7 +54,7 @@ def fe_displacement_on_grid(solution, series, near: np.ndarray, time_s: np.ndarr
     """FE displacement (frames, rows, cols, 3) at the reference pixel centres ``near`` (a mask) in
     (c1, c2, normal) components, NaN elsewhere and outside the mesh."""
     centres = series.grid.pixel_centres_mm()[near]
-    points = (series.slice_origin_mm + centres @ series.slice_axes).T
+    points = series.phantom_points_mm(centres)
     inside, location = locate_inside(solution, points)  # located once, not at every step
     frame = np.vstack([series.slice_axes, np.cross(*series.slice_axes)])
     per_step = np.stack(

@@ -3,6 +3,7 @@ displacement (tests may read data/truth/), and the tag-fading bias of the correl
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -125,13 +126,12 @@ def tube_wall(X: np.ndarray) -> np.ndarray:
     return (radius > 14) & (radius < 26) & (X[:, 1] > -60) & (X[:, 1] < -10)
 
 
-@pytest.mark.parametrize("metric, low, high", [("correlation", 0.1, np.inf), ("mattes", 0.0, 0.04)])
-def test_tag_fading_on_a_static_wall(metric, low, high):
-    """A wall that does not move, tags fading (T1 0.8 s) against a constant water signal: the
-    correlation metric cannot map tags and water with one linear relation and widens the wall
-    (E_rr ~ +0.14 at 0.9 s), Mattes mutual information stays at the noise (|E_rr| < 0.03)."""
+@cache
+def static_wall_frames() -> np.ndarray:
+    """The tube's wall at rest imaged at 0, 0.45 and 0.9 s: its tags fade (T1 0.8 s), noise
+    0.03."""
     rng = np.random.default_rng(0)
-    frames = np.stack(
+    return np.stack(
         [
             render_tagged_frame(
                 TUBE_GRID, t, np.zeros_like, tube_wall, TagSettings(noise_sd=0.03), rng
@@ -139,14 +139,24 @@ def test_tag_fading_on_a_static_wall(metric, low, high):
             for t in (0.0, 0.45, 0.9)
         ]
     )
-    strain = long_axis_cylindrical(
-        green_strain_2d(
-            register_series(frames, TUBE_GRID, BsdirSettings(metric=metric)), TUBE_GRID
-        ),
-        TUBE_GRID,
-    )
-    for polygon in TUBE_SECTORS:
-        radial = abs(sector_mean(strain["Err"][-1], polygon_mask(TUBE_GRID, polygon)))
+
+
+def static_wall_radial_strain(settings: BsdirSettings, frame: int) -> list[float]:
+    """|E_rr| of each tube sector at ``frame`` of the static wall's registered series."""
+    displacement = register_series(static_wall_frames(), TUBE_GRID, settings)
+    strain = long_axis_cylindrical(green_strain_2d(displacement, TUBE_GRID), TUBE_GRID)
+    return [
+        abs(sector_mean(strain["Err"][frame], polygon_mask(TUBE_GRID, polygon)))
+        for polygon in TUBE_SECTORS
+    ]
+
+
+@pytest.mark.parametrize("metric, low, high", [("correlation", 0.1, np.inf), ("mattes", 0.0, 0.04)])
+def test_tag_fading_on_a_static_wall(metric, low, high):
+    """A wall that does not move, tags fading (T1 0.8 s) against a constant water signal: the
+    correlation metric cannot map tags and water with one linear relation and widens the wall
+    (E_rr ~ +0.14 at 0.9 s), Mattes mutual information stays at the noise (|E_rr| < 0.03)."""
+    for radial in static_wall_radial_strain(BsdirSettings(metric=metric), frame=-1):
         assert low < radial < high
 
 
@@ -155,20 +165,7 @@ def test_references_faded_from_the_last_frame_on_a_static_wall():
     (|E_rr| above 1 at 0.45 s), against frame 0 faded like each frame (``fading="last_frame"``,
     the last frame back at the reference shape) E_rr stays at the noise (measured 0.0045 and
     -0.0085 at 0.45 s; Mattes gives -0.016 and -0.035 there)."""
-    rng = np.random.default_rng(0)
-    frames = np.stack(
-        [
-            render_tagged_frame(
-                TUBE_GRID, t, np.zeros_like, tube_wall, TagSettings(noise_sd=0.03), rng
-            )
-            for t in (0.0, 0.45, 0.9)
-        ]
-    )
     for fading, low, high in (("none", 1.0, np.inf), ("last_frame", 0.0, 0.015)):
         settings = BsdirSettings(metric="mean_squares", fading=fading)
-        strain = long_axis_cylindrical(
-            green_strain_2d(register_series(frames, TUBE_GRID, settings), TUBE_GRID), TUBE_GRID
-        )
-        for polygon in TUBE_SECTORS:
-            radial = abs(sector_mean(strain["Err"][1], polygon_mask(TUBE_GRID, polygon)))
+        for radial in static_wall_radial_strain(settings, frame=1):
             assert low < radial < high, fading

@@ -42,8 +42,7 @@ def bsdir_strain(
 
 def sector_reference_points(series: TaggedSeries, mask: np.ndarray) -> np.ndarray:
     """Phantom coordinates (3, n) of the reference pixel centres of a sector."""
-    centres = series.grid.pixel_centres_mm()[mask]  # (n, 2) in-plane
-    return (series.slice_origin_mm + centres @ series.slice_axes).T
+    return series.phantom_points_mm(series.grid.pixel_centres_mm()[mask])
 
 
 #: least share of a sector's pixel centres that must lie in the FE mesh: the partial-volume pixels

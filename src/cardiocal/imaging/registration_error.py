@@ -75,7 +75,7 @@ def model_slice_motion(solution, series: TaggedSeries):
     from cardiocal.phantom.sampling import locate_inside
 
     centres = series.grid.pixel_centres_mm().reshape(-1, 2)
-    inside, location = locate_inside(solution, _in_space(series, centres))
+    inside, location = locate_inside(solution, series.phantom_points_mm(centres))
     nodal = np.asarray(solution.displacement_mm, dtype=float)
     values, _ = interpolate_p2(solution.space, nodal, location, gradient=False)
     in_plane = values @ np.asarray(series.slice_axes, dtype=float).T  # (steps, n, 2)
@@ -94,7 +94,7 @@ def model_tissue(solution, series: TaggedSeries, pixels_in_mesh: np.ndarray, sup
     fine = series.grid.pixel_centres_mm(s)  # (rows s, cols s, 2)
     near = np.repeat(np.repeat(ndimage.binary_dilation(pixels_in_mesh), s, 0), s, 1)
     inside = np.zeros(fine.shape[:2], dtype=bool)
-    inside[near] = locate_inside(solution, _in_space(series, fine[near]))[0]
+    inside[near] = locate_inside(solution, series.phantom_points_mm(fine[near]))[0]
     raster = RegularGridInterpolator(
         (fine[:, 0, 1], fine[0, :, 0]),
         inside.astype(float),
@@ -191,9 +191,3 @@ def covariance_roots(draws: np.ndarray) -> np.ndarray:
     covariance = np.outer(size, size) * rho**lags
     values, vectors = np.linalg.eigh(covariance)
     return vectors * np.sqrt(np.clip(values, 0.0, None))
-
-
-def _in_space(series: TaggedSeries, in_plane_mm: np.ndarray) -> np.ndarray:
-    """Phantom coordinates (3, n) of in-plane points (n, 2) of the slice."""
-    axes = np.asarray(series.slice_axes, dtype=float)
-    return (np.asarray(series.slice_origin_mm, dtype=float) + in_plane_mm @ axes).T

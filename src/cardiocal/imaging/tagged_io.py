@@ -62,6 +62,12 @@ class TaggedSeries:
     slice_axes: np.ndarray
     path: Path
 
+    def phantom_points_mm(self, in_plane_mm: np.ndarray) -> np.ndarray:
+        """Phantom coordinates (3, n) of in-plane points (n, 2) of the slice:
+        slice_origin_mm + c1 axis_1 + c2 axis_2."""
+        axes = np.asarray(self.slice_axes, dtype=float)
+        return (np.asarray(self.slice_origin_mm, dtype=float) + in_plane_mm @ axes).T
+
 
 def _attr(path: Path, handle: h5py.File, name: str, shape: tuple[int, ...]) -> np.ndarray:
     value = np.asarray(read_attribute(path, handle, name), dtype=float)
