@@ -393,6 +393,47 @@ def radially_scaled_tube(mesh, references_mm: dict, radial_scale: float) -> Geom
     )
 
 
+def drawn_compliance_truth(seed: int):
+    """The coverage case's truth (:func:`cardiocal.synth.phantom_effects.draw_compliance_case`):
+    the drawn effect and its base support (a fixed base when its compliance is 0)."""
+    from cardiocal.synth.phantom_effects import draw_compliance_case
+
+    effect = draw_compliance_case(seed)
+    mu = effect.tissue.shear_modulus_kpa
+    base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
+    return effect, base
+
+
+def fitted_compliance(seed: int, models: dict, markers: dict, strains: dict):
+    """The stage's fit of ``base_compliance`` alone to the markers and strains: the analysis, its
+    problem, its settings and the candidate's ranking entry."""
+    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
+    settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
+    analysis, problem = analyse_on_fe(
+        models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains
+    )
+    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
+    return analysis, problem, settings, entry
+
+
+def coverage_row(seed: int, effect, analysis, entry: dict, start_s: float, **case) -> dict:
+    """A coverage study's row: the seed, the truth, ``case``'s own columns, the verdict and the
+    interval of ``entry`` against the truth."""
+    import time
+
+    row = {
+        "seed": seed,
+        "truth_mm": effect.truth_value,
+        **case,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "stated": analysis.cause == "base_compliance",
+        "wall_s": time.perf_counter() - start_s,
+    }
+    row.update(interval_row(entry, effect.truth_value))
+    return row
+
+
 def strain_coverage_case(
     seed: int,
     truth_mesh,
@@ -425,14 +466,10 @@ def strain_coverage_case(
     there)."""
     import time
 
-    from cardiocal.synth.phantom_effects import draw_compliance_case
-
     from .hidden_phantom import radial_error
 
     start = time.perf_counter()
-    effect = draw_compliance_case(seed)
-    mu = effect.tissue.shear_modulus_kpa
-    base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
+    effect, base = drawn_compliance_truth(seed)
     scale = 1.0 + radial_error(seed) if geometry_error and segmented_in is None else 1.0
     stage_mesh, refined_stage_mesh = (
         None if m is None else m.scaled((scale, scale, 1.0))
@@ -451,7 +488,13 @@ def strain_coverage_case(
     for case, draw in (("A", 1), ("B", 2)):
         motion = truth_motion_table(truth_config, case)
         run = simulate_cycle(
-            truth_mesh, NeoHookean(mu), motion, base, references(), STEP_S, OPTIONS
+            truth_mesh,
+            NeoHookean(effect.tissue.shear_modulus_kpa),
+            motion,
+            base,
+            references(),
+            STEP_S,
+            OPTIONS,
         )
         markers[case], strains[case] = measured_of(
             run, np.random.default_rng([seed, draw]), STRAIN_COVERAGE_NOISE
@@ -475,11 +518,7 @@ def strain_coverage_case(
             if geometry_radial_scale > 0
             else None,
         )
-    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
-    settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
-    analysis, problem = analyse_on_fe(
-        models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains
-    )
+    analysis, problem, settings, entry = fitted_compliance(seed, models, markers, strains)
     markers_only = problem.without_strains()
     contribution = strain_contribution(
         analysis,
@@ -488,19 +527,16 @@ def strain_coverage_case(
         ),
         problem,
     )
-    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row = {
-        "seed": seed,
-        "truth_mm": effect.truth_value,
+    row = coverage_row(
+        seed,
+        effect,
+        analysis,
+        entry,
+        start,
         **geometry,
-        "mesh_error": refined_stage_mesh is not None,
-        "geometry_radial_scale": geometry_radial_scale,
-        "verdict": analysis.verdict,
-        "cause": analysis.cause,
-        "stated": analysis.cause == "base_compliance",
-        "wall_s": time.perf_counter() - start,
-    }
-    row.update(interval_row(entry, effect.truth_value))
+        mesh_error=refined_stage_mesh is not None,
+        geometry_radial_scale=geometry_radial_scale,
+    )
     if entry.get("fitted"):
         alone = contribution["candidates"]["base_compliance"]["markers_only"]
         row.update(
@@ -661,7 +697,6 @@ def registered_strain_case(
         registration_error as estimate,
     )
     from cardiocal.imaging.strain import polygon_mask
-    from cardiocal.synth.phantom_effects import draw_compliance_case
 
     from .hidden_phantom import radial_error
 
@@ -670,9 +705,7 @@ def registered_strain_case(
     bsdir = dataclasses.replace(
         BsdirSettings.from_config(config["strain"]["bsdir"]), grid_shifts=(0.0,)
     )
-    effect = draw_compliance_case(seed)
-    mu = effect.tissue.shear_modulus_kpa
-    base = BaseSupport() if effect.truth_value == 0 else BaseSupport(mu / effect.truth_value)
+    effect, base = drawn_compliance_truth(seed)
     scale = 1.0 + radial_error(seed)
     mesh, refined = (m.scaled((scale, scale, 1.0)) for m in (stage_mesh, refined_stage_mesh))
     stage_references = {m: r * np.array([scale, scale, 1.0]) for m, r in references().items()}
@@ -682,7 +715,13 @@ def registered_strain_case(
     for case, draw in (("A", 1), ("B", 2)):
         motion = truth_motion_table(truth_config, case)
         run = simulate_cycle(
-            truth_mesh, NeoHookean(mu), motion, base, references(), step_s, OPTIONS
+            truth_mesh,
+            NeoHookean(effect.tissue.shear_modulus_kpa),
+            motion,
+            base,
+            references(),
+            step_s,
+            OPTIONS,
         )
         rng = np.random.default_rng([seed, draw])
         markers[case], _ = measured_of(run, rng, STRAIN_COVERAGE_NOISE)
@@ -724,24 +763,16 @@ def registered_strain_case(
             geometry_error=radially_scaled_tube(mesh, stage_references, geometry_radial_scale),
             registration_error=errors,
         )
-    candidates = {"base_compliance": CANDIDATES["base_compliance"]}
-    settings = Settings(bootstrap_samples=200, seed=seed, min_gain_percent=2.0)
-    analysis, problem = analyse_on_fe(
-        models, markers, candidates, settings, RefineSettings(), workers=1, measured_strain=strains
+    analysis, _, _, entry = fitted_compliance(seed, models, markers, strains)
+    return coverage_row(
+        seed,
+        effect,
+        analysis,
+        entry,
+        start,
+        radial_error=scale - 1.0,
+        registration_error=registration_error,
     )
-    (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row = {
-        "seed": seed,
-        "truth_mm": effect.truth_value,
-        "radial_error": scale - 1.0,
-        "registration_error": registration_error,
-        "verdict": analysis.verdict,
-        "cause": analysis.cause,
-        "stated": analysis.cause == "base_compliance",
-        "wall_s": time.perf_counter() - start,
-    }
-    row.update(interval_row(entry, effect.truth_value))
-    return row
 
 
 @pytest.mark.slow
