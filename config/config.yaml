@@ -306,8 +306,8 @@ discrepancy_phantom:
   parameter_error: refit             # fitted parameters' error out of the held-out sums: refit (exact: chi2 all - chi2 training) or linearised
   discovery: {penalties: 40, bootstrap_samples: 200}   # sparse correction of an unexplained / partial misfit (lasso path, series bootstrap)
   strain_witness:                    # tagged-MRI sector strains (rule bsdir_strain) fitted beside the markers, e.g. [Ezz, Erz]
-    components: []                   # (not Err: its registration error is 0.02-0.05). Off: the registration's own strain
-    last_frame_s: 0.95               # error has no term yet (docs/discrepancy.md). Frames after last_frame_s are left out.
+    components: []                   # with strain.registration_error.estimate. Off: on the shipped data they carry ~4 % of
+    last_frame_s: 0.95               # the fit's information (docs/discrepancy.md). Frames after last_frame_s are left out.
   mesh_error:                        # the stage mesh's own error in each series, as a shape of unknown amplitude (off:
     refine: false                    # true solves the baseline on a finer mesh of the segmentation, results/mesh/refined/phantom.h5;
     refinement: 1.5                  # its element size is the preset's / refinement). With geometry_error it makes the strain
@@ -315,7 +315,8 @@ discrepancy_phantom:
   geometry_error:                    # the segmented geometry's own error, as a shape of unknown amplitude:
     radial_scale: 0.0                # the stage mesh scaled about the long axis (x = y = 0) by 1 + this (0: none; 0.05 is half
                                      # a 1.3 mm voxel at the 12 mm apex face). It looks like camera_scale to the markers: on,
-                                     # the stage no longer detects a camera scale error (docs/discrepancy.md)
+                                     # the stage no longer detects a camera scale error, and on the shipped phantom it takes
+                                     # up base_compliance's signal too (verdict none; docs/discrepancy.md)
 
 # Strains from the tagged MRI by B-spline deformable image registration (Zhu 2014, section 5.2).
 strain:
