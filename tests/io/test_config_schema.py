@@ -35,7 +35,13 @@ def shipped() -> dict:
 
 
 @pytest.mark.parametrize(
-    "overlay", [None, "config/presets/paper.yaml", "tests/workflow/cheap_config.yaml"]
+    "overlay",
+    [
+        None,
+        "config/presets/paper.yaml",
+        "config/presets/strain_witness.yaml",
+        "tests/workflow/cheap_config.yaml",
+    ],
 )
 def test_the_shipped_configs_validate(shipped, overlay):
     config = (

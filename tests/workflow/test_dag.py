@@ -262,6 +262,30 @@ def test_the_paper_preset_overlay_plans_the_phantom_simulation_apart(
     assert "mem_mb=600" in mesh["resources"] and "runtime=5" in mesh["resources"], mesh["resources"]
 
 
+def test_the_strain_witness_preset_fits_the_strains_with_their_registration_error(
+    workflow_copy, run_snakemake, jobs_of
+):
+    """config/presets/strain_witness.yaml over the main config: the phantom discrepancy, planned
+    into results/strain_witness/ (the default results are kept), reads the sector strains of
+    every tagged case, which rule bsdir_strain writes there."""
+    run = run_snakemake(
+        workflow_copy,
+        "--dry-run",
+        "--cores",
+        "2",
+        "results/strain_witness/discrepancy/phantom.json",
+        "--configfile",
+        "config/config.yaml",
+        "config/presets/strain_witness.yaml",
+    )
+    jobs = jobs_of(run.stdout + run.stderr)
+    assert all(path.startswith("results/strain_witness/") for job in jobs for path in job["output"])
+    (discrepancy,) = [job for job in jobs if job["rule"] == "discrepancy_phantom"]
+    strains = {f"results/strain_witness/strain/case_{case}.h5" for case in ("A", "B")}
+    assert strains <= set(discrepancy["input"]), discrepancy["input"]
+    assert {p for job in jobs if job["rule"] == "bsdir_strain" for p in job["output"]} >= strains
+
+
 def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy, run_snakemake):
     overlay = workflow_copy / "bad.yaml"
     overlay.write_text(yaml.safe_dump({"discrepancy_phantom": {"candidates": ["base_complience"]}}))
