@@ -7,8 +7,8 @@
 #
 # Snakemake merges the two files key by key, this one last. Results go to their own folder, so the
 # default results are kept. Rule bsdir_strain images and registers the model's motion in four
-# noise draws at each grid placement (about 13 min a case instead of 3); the whole target takes
-# about 17 min on 2 cores. What the strains add (key strain_witness of phantom.json), measured on
+# noise draws at each grid placement (about 15 min a case instead of 3); the whole target takes
+# about 20 min on 2 cores. What the strains add (key strain_witness of phantom.json), measured on
 # the shipped data: docs/discrepancy.md, "The tagged-MRI strains as a second witness".
 results_dir: results/strain_witness
 discrepancy_phantom:
