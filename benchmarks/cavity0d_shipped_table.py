@@ -20,6 +20,7 @@ import yaml
 from doc_blocks import publish
 
 from cardiocal.discrepancy.report_store import read_discrepancy
+from cardiocal.units import unit_suffix
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
@@ -100,7 +101,8 @@ def table(result: dict, truth: dict[str, float]) -> str:
     ]
     extension = "; ".join(
         (
-            f"`{p['name']}` = {p['value']:.4g} {p['units']} (95 % interval {p['ci95'][0]:.4g} to "
+            f"`{p['name']}` = {p['value']:.4g}{unit_suffix(p['units'])} (95 % interval "
+            f"{p['ci95'][0]:.4g} to "
             f"{p['ci95'][1]:.4g})"
         )
         for p in result["extension_parameters"]

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from cardiocal.io.atomic import atomic_path
 from cardiocal.io.tables import read_json
+from cardiocal.units import unit_suffix
 
 if TYPE_CHECKING:
     from cardiocal.motion.store import ApexMotionFit
@@ -104,8 +105,8 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
             "",
         ]
         lines += [
-            f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g} "
-            f"{rst_text(t['units'])} (95 % CI {t['ci95'][0]:.3g} to "
+            f"- {rst_text(t['description'])}: coefficient {t['coefficient']:.3g}"
+            f"{rst_text(unit_suffix(t['units']))} (95 % CI {t['ci95'][0]:.3g} to "
             f"{t['ci95'][1]:.3g}), selected in {100 * t['selection_frequency']:.0f} % of resamples"
             for t in discovery["terms"][:5]
         ]
@@ -282,8 +283,7 @@ def pv_calibration_numbers(summary: Mapping[str, Any]) -> str:
 def fiber_numbers(calibration: Mapping[str, Any]) -> str:
     """Caption numbers of the fibre calibration (``results/fiber/calibration.json``)."""
     fitted = ", ".join(
-        f"{k} = {p['value']:.4g} +- "
-        f"{p['standard_error']:.2g}{'' if p['units'] == '1' else ' ' + p['units']}"
+        f"{k} = {p['value']:.4g} +- {p['standard_error']:.2g}{unit_suffix(p['units'])}"
         for k, p in calibration["parameters"].items()
     )
     twitches = calibration["twitches"]

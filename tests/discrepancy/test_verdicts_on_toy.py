@@ -158,7 +158,13 @@ def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
         },
         {
             "name": "camera_scale",
-            "parameters": [{"name": "scale_error", "value": 0.05, "units": "1", "ci95": None}],
+            "parameters": [
+                {"name": "scale_error", "value": 0.05, "units": "1", "ci95": [-0.02, 0.12]}
+            ],
+        },
+        {
+            "name": "marker_time_offset",
+            "parameters": [{"name": "delay_s", "value": 0.001, "units": "s", "ci95": None}],
         },
     ]
     analysis = SimpleNamespace(ranking=ranking)
@@ -166,7 +172,12 @@ def test_an_unnamed_best_candidate_states_its_parameter_and_interval():
         Analysis._unnamed_parameters_in_words(analysis, "base_compliance")
         == ", with compliance_mm = 1.4 mm, 95 % interval 0 to 4.55 mm, too little to name it"
     )
-    assert Analysis._unnamed_parameters_in_words(analysis, "camera_scale") == ""
+    # a dimensionless parameter (units "1") has no unit in the words
+    assert (
+        Analysis._unnamed_parameters_in_words(analysis, "camera_scale")
+        == ", with scale_error = 0.05, 95 % interval -0.02 to 0.12, too little to name it"
+    )
+    assert Analysis._unnamed_parameters_in_words(analysis, "marker_time_offset") == ""
 
 
 def test_the_stated_method_is_that_of_the_fit_whose_interval_is_stated():

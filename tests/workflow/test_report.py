@@ -105,7 +105,7 @@ def test_front_page_states_the_findings_with_their_numbers():
     ) in page
     assert "marker time offset: not fitted (score test p = 0.012)" in page
     assert (
-        "other in-plane component: coefficient 0.0321 1 (95 % CI 0.028 to 0.036), selected in 97 % "
+        "other in-plane component: coefficient 0.0321 (95 % CI 0.028 to 0.036), selected in 97 % "
         "of resamples"
     ) in page
     # the second analysis named no cause: it says so, never "no discrepancy"

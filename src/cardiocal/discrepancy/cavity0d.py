@@ -70,6 +70,7 @@ from cardiocal.discrepancy.verdict import VerdictSettings
 from cardiocal.errors import ConvergenceError, InputError
 from cardiocal.muscle.batch import get_parameter, with_parameters
 from cardiocal.muscle.laws import MuscleLaw
+from cardiocal.units import unit_suffix
 
 #: the units of each PV-calibration parameter (:data:`cardiocal.calibrate.cavity.PARAMETERS`)
 PARAMETER_UNITS = {
@@ -511,7 +512,7 @@ class CavityAnalysis:
         assert a.gain_ci95 is not None
         low, high = a.gain_ci95
         values = "; ".join(
-            f"{p['name']} = {p['value']:.4g} {p['units']}, 95 % interval "
+            f"{p['name']} = {p['value']:.4g}{unit_suffix(p['units'])}, 95 % interval "
             f"{p['ci95'][0]:.4g} to {p['ci95'][1]:.4g} (noise only ± {p['standard_error']:.2g})"
             for p in a.extension_parameters()
         )

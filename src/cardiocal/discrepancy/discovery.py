@@ -36,6 +36,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.linear_model import lasso_path
 
 from cardiocal.errors import InputError
+from cardiocal.units import unit_suffix
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class Discovery:
             return ""
         parts = [
             f"{t['description']} "
-            f"({t['coefficient']:+.3g}{'' if t['units'] == '1' else ' ' + t['units']}, "
+            f"({t['coefficient']:+.3g}{unit_suffix(t['units'])}, "
             f"selected in {100 * t['selection_frequency']:.0f} % of resamples)"
             for t in self.terms[:top]
         ]

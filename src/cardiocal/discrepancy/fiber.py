@@ -88,6 +88,7 @@ from cardiocal.muscle.extensions import (
 )
 from cardiocal.muscle.laws import MuscleLaw, TwitchActivation
 from cardiocal.reduced.fiber1d import ISOMETRIC_RELAXATION, Fiber, Protocol, simulate_twitches
+from cardiocal.units import unit_suffix
 
 
 @dataclass(frozen=True)
@@ -720,8 +721,9 @@ class FiberAnalysis:
         assert a.gain_ci95 is not None
         low, high = a.gain_ci95
         text += (
-            f"; {parameter['name']} = {parameter['value']:.4g} {parameter['units']}, 95 % "
-            f"interval {parameter['ci95'][0]:.4g} to {parameter['ci95'][1]:.4g} "
+            f"; {parameter['name']} = {parameter['value']:.4g}"
+            f"{unit_suffix(parameter['units'])}, 95 % interval {parameter['ci95'][0]:.4g} to "
+            f"{parameter['ci95'][1]:.4g} "
             f"({a.extended.uncertainty_label}; noise only ± {parameter['standard_error']:.2g}), "
             "and modelling it cuts the held-out error beyond the parameters' "
             f"error by {a.gain_percent:.0f} % (95 % CI {low:.0f} to {high:.0f} %)"
@@ -733,7 +735,7 @@ class FiberAnalysis:
             )
         moves = [
             f"{r['name']}{' moves' if k == 0 else ''} from {r['baseline']:.3g} to "
-            f"{r['extended']:.3g}{'' if r['units'] == '1' else ' ' + r['units']}"
+            f"{r['extended']:.3g}{unit_suffix(r['units'])}"
             for k, r in enumerate(self.parameter_changes()[:2])
         ]
         if moves:

@@ -56,6 +56,7 @@ from cardiocal.phantom.compare import COMPONENT_INDEX
 from cardiocal.phantom.drive import BaseSupport
 from cardiocal.phantom.markers import MeasuredComponent, model_at_frames, offset_free_residual
 from cardiocal.phantom.simulate import simulate_cycle
+from cardiocal.units import unit_suffix
 
 
 @dataclass(frozen=True)
@@ -894,9 +895,9 @@ def _verdict_sentence(
     value, units = parameter["value"], parameter["units"]
     low_v, high_v = parameter["ci95"]
     detail = (
-        f"{parameter['name']} = {value:.3g} {units}, 95 % interval {low_v:.3g} to "
-        f"{high_v:.3g} {units} ({analysis.extended.uncertainty_label}; "
-        f"noise only +- {parameter['standard_error']:.2g} {units})"
+        f"{parameter['name']} = {value:.3g}{unit_suffix(units)}, 95 % interval {low_v:.3g} to "
+        f"{high_v:.3g}{unit_suffix(units)} ({analysis.extended.uncertainty_label}; "
+        f"noise only +- {parameter['standard_error']:.2g}{unit_suffix(units)})"
     )
     if jackknife is not None:
         apart = jackknife["most_apart"]
@@ -985,7 +986,8 @@ def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
     return (
         f" The {len(contribution['series'])} tagged-MRI strain series "
         f"{change} the 95 % interval of {row['parameter']} from {low0:.3g} to "
-        f"{high0:.3g} {row['units']} (markers alone) to {low:.3g} to {high:.3g} {row['units']}"
+        f"{high0:.3g}{unit_suffix(row['units'])} (markers alone) to {low:.3g} to {high:.3g}"
+        f"{unit_suffix(row['units'])}"
         + (
             ""
             if contribution["verdict_with_strains"] == contribution["verdict_markers_only"]

@@ -58,6 +58,7 @@ from cardiocal.discrepancy.verdict import (
     explained_fraction,
     misfit_test,
 )
+from cardiocal.units import unit_suffix
 
 log = logging.getLogger("cardiocal")
 
@@ -919,8 +920,8 @@ class Analysis:
         intervals (the stated ``uncertainty_method``): what it would say if it were the cause."""
         (row,) = [e for e in self.ranking if e["name"] == name]
         parameters = [
-            f"{p['name']} = {p['value']:.3g} {p['units']}, 95 % interval "
-            f"{p['ci95'][0]:.3g} to {p['ci95'][1]:.3g} {p['units']}"
+            f"{p['name']} = {p['value']:.3g}{unit_suffix(p['units'])}, 95 % interval "
+            f"{p['ci95'][0]:.3g} to {p['ci95'][1]:.3g}{unit_suffix(p['units'])}"
             for p in row.get("parameters", [])
             if p.get("ci95") is not None
         ]
