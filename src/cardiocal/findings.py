@@ -94,6 +94,15 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
         )
     if result.get("uncertainty_method"):
         lines += ["", rst_text(f"Intervals: {result['uncertainty_method']}.")]
+    if "strain_witness" in result and result["strain_witness"] is None:  # the phantom's, off
+        lines += [
+            "",
+            rst_text(
+                "The tagged-MRI strains are not in this fit (the markers alone: "
+                "discrepancy_phantom.strain_witness.components is empty); "
+                "config/presets/strain_witness.yaml fits them beside the markers."
+            ),
+        ]
     discovery = result.get("discovery")
     if discovery and discovery["terms"]:
         lines += [

@@ -73,10 +73,14 @@ def html(rst: str) -> str:
 def test_front_page_states_the_findings_with_their_numbers():
     page = html(
         findings_rst(
-            analysis(
-                "partial",
-                "the model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it.",
-            ),
+            {  # the phantom's, fitted on the markers alone (no strain witness)
+                **analysis(
+                    "partial",
+                    "the model under-estimates |w| by 0.54 mm; base compliance explains 72 % "
+                    "of it.",
+                ),
+                "strain_witness": None,
+            },
             analysis("unexplained", "at the 3 mN preload the model relaxes 21 ms early."),
             MARKERS,
             analysis(
@@ -88,6 +92,10 @@ def test_front_page_states_the_findings_with_their_numbers():
             ),
         )
     )
+    # the phantom's section says the strains were left out and how to fit them; the others say
+    # nothing of strains
+    assert page.count("The tagged-MRI strains are not in this fit") == 1
+    assert "config/presets/strain_witness.yaml fits them beside the markers." in page
     # the sentence verbatim (|w| literal, not an RST substitution), capitalised
     assert "The model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it." in page
     assert (
