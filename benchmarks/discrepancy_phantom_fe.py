@@ -186,6 +186,8 @@ def main() -> None:
 
 def markdown(report: dict) -> str:
     """The docs table: each fitted FE candidate's estimate on the FE model and on the sweep."""
+    from cardiocal.units import unit_suffix
+
     lines = [
         (
             "| candidate | on the FE model (runs) | on the sweep (its values) | sweep - FE | the "
@@ -199,7 +201,7 @@ def markdown(report: dict) -> str:
         grid = ", ".join(f"{v:g}" for v in [0.0] + report["sweep_grid"][name])
         lines.append(
             f"| `{name}` | {fe['value']:.4g} +- "
-            f"{fe['standard_error']:.2g}{'' if fe['units'] == '1' else ' ' + fe['units']} ({runs}) "
+            f"{fe['standard_error']:.2g}{unit_suffix(fe['units'])} ({runs}) "
             f"| {sweep['value']:.4g} +- {sweep['standard_error']:.2g} ({grid}) | "
             f"{row['difference_se']:+.1f} SE | {row['surrogate_rms_error_noise_sds']:.2f} noise "
             "SDs RMS |"

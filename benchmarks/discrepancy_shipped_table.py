@@ -23,6 +23,7 @@ import yaml
 from doc_blocks import publish
 
 from cardiocal.discrepancy.report_store import read_discrepancy
+from cardiocal.units import unit_suffix
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
@@ -91,10 +92,10 @@ def rows(results: dict[str, dict], truth: dict[str, dict[str, float]]) -> list[s
                 f"({_interval(entry.get('explained_fraction_ci95'))}) "
                 f"| {result['baseline_heldout_rmse']:.2f} "
                 f"| {'-' if gain is None else f'{gain:.0f} %'} "
-                f"| `{name}` {parameter['value']:.5g} {parameter['units']} "
+                f"| `{name}` {parameter['value']:.5g}{unit_suffix(parameter['units'])} "
                 f"| {parameter['standard_error']:.2g} "
                 f"| {parameter.get('model_error_standard_error', float('nan')):.2g} "
-                f"| {low:.5g} to {high:.5g} {parameter['units']} "
+                f"| {low:.5g} to {high:.5g}{unit_suffix(parameter['units'])} "
                 f"| {'-' if true is None else f'{true:.5g}'} | {holds} |"
             )
     return lines

@@ -903,7 +903,7 @@ def _verdict_sentence(
         apart = jackknife["most_apart"]
         detail += (
             f"; the markers disagree: without {apart.replace('marker', 'marker ')} "
-            f"it is {jackknife['left_out'][apart]:.3g} {units}"
+            f"it is {jackknife['left_out'][apart]:.3g}{unit_suffix(units)}"
         )
     if analysis.cause == "base_compliance":
         stiffest = (

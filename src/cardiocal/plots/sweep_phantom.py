@@ -18,6 +18,7 @@ import numpy as np
 from cardiocal.discrepancy.phantom import CANDIDATES, FE_CANDIDATES, CaseTrajectories
 from cardiocal.phantom.compare import COMPONENT_INDEX
 from cardiocal.plots.common import plt, save_figure
+from cardiocal.units import unit_suffix
 
 
 def peak_extension_mm(displacement_mm: np.ndarray) -> np.ndarray:
@@ -71,11 +72,10 @@ def plot_phantom_sweep(
             if name in fitted:
                 cause = " (the cause)" if analysis.get("cause") == name else ""
                 axis.axvline(fitted[name], color="k", ls="--", lw=0.8)
-                units = "" if parameter.units == "1" else f" {parameter.units}"
                 axis.text(
                     fitted[name],
                     0.97,
-                    f" fitted {fitted[name]:.3g}{units}{cause}",
+                    f" fitted {fitted[name]:.3g}{unit_suffix(parameter.units)}{cause}",
                     transform=axis.get_xaxis_transform(),
                     fontsize=7,
                     va="top",
