@@ -94,13 +94,15 @@ def discrepancy_section(title: str | None, result: Mapping[str, Any]) -> str:
         )
     if result.get("uncertainty_method"):
         lines += ["", rst_text(f"Intervals: {result['uncertainty_method']}.")]
-    if "strain_witness" in result and result["strain_witness"] is None:  # the phantom's, off
+    # the phantom's JSON has key strain_witness, null when no strain series was fitted
+    if "strain_witness" in result and result["strain_witness"] is None:
         lines += [
             "",
             rst_text(
-                "The tagged-MRI strains are not in this fit (the markers alone: "
-                "discrepancy_phantom.strain_witness.components is empty); "
-                "config/presets/strain_witness.yaml fits them beside the markers."
+                "The tagged-MRI strains are not in this fit, only the markers: it fits them "
+                "beside the markers in the cases with a tagged series when "
+                "discrepancy_phantom.strain_witness.components names them (as "
+                "config/presets/strain_witness.yaml does)."
             ),
         ]
     discovery = result.get("discovery")

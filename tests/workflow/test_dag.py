@@ -267,7 +267,8 @@ def test_the_strain_witness_preset_fits_the_strains_with_their_registration_erro
 ):
     """config/presets/strain_witness.yaml over the main config: the phantom discrepancy, planned
     into results/strain_witness/ (the default results are kept), reads the sector strains of
-    every tagged case, which rule bsdir_strain writes there."""
+    every tagged case, which rule bsdir_strain writes there with the run time its
+    registration-error draws need (40 min, against 9 without them)."""
     run = run_snakemake(
         workflow_copy,
         "--dry-run",
@@ -283,7 +284,9 @@ def test_the_strain_witness_preset_fits_the_strains_with_their_registration_erro
     (discrepancy,) = [job for job in jobs if job["rule"] == "discrepancy_phantom"]
     strains = {f"results/strain_witness/strain/case_{case}.h5" for case in ("A", "B")}
     assert strains <= set(discrepancy["input"]), discrepancy["input"]
-    assert {p for job in jobs if job["rule"] == "bsdir_strain" for p in job["output"]} >= strains
+    registrations = [job for job in jobs if job["rule"] == "bsdir_strain"]
+    assert {p for job in registrations for p in job["output"]} >= strains
+    assert all("runtime=40" in job["resources"] for job in registrations), registrations
 
 
 def test_the_workflow_refuses_a_misspelt_candidate_before_any_job(workflow_copy, run_snakemake):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from docutils.core import publish_parts
 
-from cardiocal.findings import findings_rst, rst_text
+from cardiocal.findings import discrepancy_section, findings_rst, rst_text
 from cardiocal.plots.sweep_phantom import fitted_values, peak_extension_mm
 
 
@@ -95,7 +95,9 @@ def test_front_page_states_the_findings_with_their_numbers():
     # the phantom's section says the strains were left out and how to fit them; the others say
     # nothing of strains
     assert page.count("The tagged-MRI strains are not in this fit") == 1
-    assert "config/presets/strain_witness.yaml fits them beside the markers." in page
+    assert "config/presets/strain_witness.yaml does)." in page
+    fitted = {**analysis("partial", "the strains were fitted."), "strain_witness": {"series": []}}
+    assert "tagged-MRI strains are not" not in html(discrepancy_section("Phantom", fitted))
     # the sentence verbatim (|w| literal, not an RST substitution), capitalised
     assert "The model under-estimates |w| by 0.54 mm; base compliance explains 72 % of it." in page
     assert (
