@@ -76,19 +76,20 @@ def markdown(record: dict) -> str:
     ]
     for name, row in witness["candidates"].items():
         both, alone = row["with_strains"], row["markers_only"]
+        units = "dimensionless" if row["units"] == "1" else row["units"]
         holds = (
             " / ".join("yes" if record["holds_truth"][k] else "no" for k in ANALYSES)
             if name == TRUTH_CANDIDATE
             else "-"
         )
         lines.append(
-            f"| `{name}` | `{row['parameter']}` ({row['units']}) | {both['value']:#.4g} | "
+            f"| `{name}` | `{row['parameter']}` ({units}) | {both['value']:#.4g} | "
             f"{both['ci95'][0]:#.4g} to {both['ci95'][1]:#.4g} | {alone['value']:#.4g} | "
             f"{alone['ci95'][0]:#.4g} to {alone['ci95'][1]:#.4g} | {row['width_ratio']:.2f} | "
             f"{row['standard_error_ratio']:.2f} | {holds} |"
         )
     sds = witness["noise_sd"].values()
-    walls = record["rule_wall_s"]
+    wall_s = record["rule_wall_s"]
     lines += [
         "",
         f"- verdict with the strains `{witness['verdict_with_strains']}`, on the markers alone "
@@ -97,9 +98,9 @@ def markdown(record: dict) -> str:
         f"- {len(witness['series'])} strain series, noise SDs {min(sds):.3f}-{max(sds):.3f}; "
         f"intervals: {record['uncertainty_method']}",
         "- wall time: "
-        + ", ".join(
+        + "; ".join(
             f"`{rule}` {', '.join(f'{s:.0f}' for s in sorted(times))} s"
-            for rule, times in walls.items()
+            for rule, times in wall_s.items()
         ),
     ]
     return "\n".join(lines)
@@ -114,11 +115,13 @@ def main() -> None:
         raise SystemExit(f"{path}: missing (run the preset config/presets/strain_witness.yaml)")
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
     rows = read_benchmarks(RESULTS / "benchmarks")
-    walls = {
+    wall_s = {
         rule: [r["s"] for r in rows.get(rule, [])]
         for rule in ("bsdir_strain", "discrepancy_phantom")
     }
-    record = summary(json.loads(path.read_text()), truths(truth)["phantom"][TRUTH_PARAMETER], walls)
+    record = summary(
+        json.loads(path.read_text()), truths(truth)["phantom"][TRUTH_PARAMETER], wall_s
+    )
     if not args.print:
         with atomic_path(RECORD) as tmp:
             tmp.write_text(json.dumps(record, indent=1) + "\n")
