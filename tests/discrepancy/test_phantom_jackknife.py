@@ -154,3 +154,32 @@ def test_a_marker_the_model_gets_wrong_stands_apart_and_the_witness_interval_cov
     ) in text
     assert "without marker 4 it is" in text
     assert f"(95 % CI {analysis.gain_ci95[0]:.0f} to {analysis.gain_ci95[1]:.0f} %)" in text
+
+
+def test_a_dimensionless_cause_is_stated_without_a_unit():
+    """A named dimensionless cause (the camera's scale error, units "1"): its value, interval,
+    noise-only error and the jackknife's value stand without a unit in the sentence, where the
+    compliance's carry mm (``test_a_marker_the_model_gets_wrong_stands_apart...``)."""
+    from types import SimpleNamespace
+
+    parameter = {
+        "name": "scale_error",
+        "value": 0.0479,
+        "units": "1",
+        "ci95": [0.031, 0.065],
+        "standard_error": 0.004,
+    }
+    analysis = SimpleNamespace(
+        verdict_words=lambda: "camera scale explains it",
+        extended=SimpleNamespace(uncertainty_label="witnesses"),
+        extension_parameters=lambda: [parameter],
+        gain_ci95=(10.0, 30.0),
+        gain_percent=20.0,
+        cause="camera_scale",
+    )
+    jackknife = {"most_apart": "marker4", "left_out": {"marker4": 0.052}}
+    text = sentence(analysis, 36.75, {"marker1": 0.5}, jackknife)
+    assert (
+        "scale_error = 0.0479, 95 % interval 0.031 to 0.065 (witnesses; noise only +- 0.004); "
+        "the markers disagree: without marker 4 it is 0.052;"
+    ) in text
