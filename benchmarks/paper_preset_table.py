@@ -22,9 +22,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-import yaml
 from doc_blocks import publish
-from snakemake.utils import update_config
+from presets import preset_config
 from workflow_table import budget, read_benchmarks
 
 from cardiocal.mesh import load_phantom_mesh
@@ -35,13 +34,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "phantom.md"
 OVERLAY = ROOT / "config" / "presets" / "paper.yaml"
 DEFAULT_RUNS = ROOT / "results" / "benchmarks" / "apex_bond"
-
-
-def merged_config() -> dict:
-    """The main config with the overlay merged over it, by Snakemake's own merge."""
-    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    update_config(config, yaml.safe_load(OVERLAY.read_text()))
-    return config
 
 
 def bond_name(config: dict) -> str:
@@ -144,7 +136,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--print", action="store_true", help="print the table, leave the docs")
     args = parser.parse_args()
-    publish(DOC, "phantom:paper", table(merged_config()), args.print)
+    publish(DOC, "phantom:paper", table(preset_config(OVERLAY)), args.print)
 
 
 if __name__ == "__main__":

@@ -22,10 +22,9 @@ import json
 from pathlib import Path
 
 import numpy as np
-import yaml
 from bsdir_speed import truth_of
 from bsdir_truth import COMPONENTS
-from snakemake.utils import update_config
+from presets import preset_config
 
 from cardiocal.imaging.strain import sector_mean
 from cardiocal.imaging.strain_store import SectorStrains
@@ -78,9 +77,7 @@ def rows(config: dict) -> list[dict]:
 
 
 def main() -> None:
-    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    update_config(config, yaml.safe_load(PRESET.read_text()))
-    table = rows(config)
+    table = rows(preset_config(PRESET))
     print(f"{'case':5}{'sector':7}{'comp':5}{'BSDIR':>8}{'corrected':>10}{'mean/one':>9}{'cos':>6}")
     for r in table:
         print(

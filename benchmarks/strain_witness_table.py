@@ -26,13 +26,14 @@ from pathlib import Path
 import yaml
 from discrepancy_shipped_table import truths
 from doc_blocks import publish
+from presets import preset_config
 from workflow_table import read_benchmarks
 
 from cardiocal.io import atomic_path
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "discrepancy.md"
-RESULTS = ROOT / "results" / "strain_witness"
+PRESET = ROOT / "config" / "presets" / "strain_witness.yaml"
 RECORD = ROOT / "results" / "benchmarks" / "strain_witness_shipped.json"
 #: the candidate whose parameter the shipped truth holds, and that parameter
 TRUTH_CANDIDATE, TRUTH_PARAMETER = "base_compliance", "compliance_mm"
@@ -43,12 +44,7 @@ ANALYSES = ("with_strains", "markers_only")
 def summary(result: dict, truth_mm: float, rule_wall_s: dict[str, list[float]]) -> dict:
     """The record of the run: ``strain_witness`` of ``result`` (a phantom.json), the truth's
     compliance and whether each of its intervals holds it, and the rules' wall times (s)."""
-    witness = result.get("strain_witness")
-    if not witness:
-        raise SystemExit(
-            f"{RESULTS / 'discrepancy' / 'phantom.json'}: strain_witness: empty (run the preset "
-            "config/presets/strain_witness.yaml first)"
-        )
+    witness = result["strain_witness"]
     holds = {}
     row = witness["candidates"].get(TRUTH_CANDIDATE)
     if row is not None:
@@ -110,18 +106,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--print", action="store_true", help="print the table only")
     args = parser.parse_args()
-    path = RESULTS / "discrepancy" / "phantom.json"
+    results = ROOT / preset_config(PRESET)["results_dir"]
+    path = results / "discrepancy" / "phantom.json"
     if not path.exists():
-        raise SystemExit(f"{path}: missing (run the preset config/presets/strain_witness.yaml)")
+        raise SystemExit(f"{path}: missing (run the preset {PRESET.relative_to(ROOT)} first)")
+    result = json.loads(path.read_text())
+    if not result.get("strain_witness"):
+        raise SystemExit(f"{path}: strain_witness: empty (not a run of the preset)")
     truth = yaml.safe_load((ROOT / "data" / "truth" / "truth.yaml").read_text())
-    rows = read_benchmarks(RESULTS / "benchmarks")
+    rows = read_benchmarks(results / "benchmarks")
     wall_s = {
         rule: [r["s"] for r in rows.get(rule, [])]
         for rule in ("bsdir_strain", "discrepancy_phantom")
     }
-    record = summary(
-        json.loads(path.read_text()), truths(truth)["phantom"][TRUTH_PARAMETER], wall_s
-    )
+    record = summary(result, truths(truth)["phantom"][TRUTH_PARAMETER], wall_s)
     if not args.print:
         with atomic_path(RECORD) as tmp:
             tmp.write_text(json.dumps(record, indent=1) + "\n")
