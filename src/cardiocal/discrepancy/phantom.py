@@ -892,18 +892,18 @@ def _verdict_sentence(
     (parameter,) = analysis.extension_parameters()
     assert analysis.gain_ci95 is not None
     low, high = analysis.gain_ci95
-    value, units = parameter["value"], parameter["units"]
+    value, units = parameter["value"], unit_suffix(parameter["units"])
     low_v, high_v = parameter["ci95"]
     detail = (
-        f"{parameter['name']} = {value:.3g}{unit_suffix(units)}, 95 % interval {low_v:.3g} to "
-        f"{high_v:.3g}{unit_suffix(units)} ({analysis.extended.uncertainty_label}; "
-        f"noise only +- {parameter['standard_error']:.2g}{unit_suffix(units)})"
+        f"{parameter['name']} = {value:.3g}{units}, 95 % interval {low_v:.3g} to "
+        f"{high_v:.3g}{units} ({analysis.extended.uncertainty_label}; "
+        f"noise only +- {parameter['standard_error']:.2g}{units})"
     )
     if jackknife is not None:
         apart = jackknife["most_apart"]
         detail += (
             f"; the markers disagree: without {apart.replace('marker', 'marker ')} "
-            f"it is {jackknife['left_out'][apart]:.3g}{unit_suffix(units)}"
+            f"it is {jackknife['left_out'][apart]:.3g}{units}"
         )
     if analysis.cause == "base_compliance":
         stiffest = (
@@ -982,12 +982,12 @@ def strain_sentence(contribution: dict | None, candidate: str | None) -> str:
         return ""
     assert contribution is not None
     (low, high), (low0, high0) = row["with_strains"]["ci95"], row["markers_only"]["ci95"]
+    units = unit_suffix(row["units"])
     change = "narrow" if row["with_strains"]["width"] < row["markers_only"]["width"] else "widen"
     return (
         f" The {len(contribution['series'])} tagged-MRI strain series "
         f"{change} the 95 % interval of {row['parameter']} from {low0:.3g} to "
-        f"{high0:.3g}{unit_suffix(row['units'])} (markers alone) to {low:.3g} to {high:.3g}"
-        f"{unit_suffix(row['units'])}"
+        f"{high0:.3g}{units} (markers alone) to {low:.3g} to {high:.3g}{units}"
         + (
             ""
             if contribution["verdict_with_strains"] == contribution["verdict_markers_only"]
