@@ -419,18 +419,16 @@ def run_coverage_case(
         for case in sorted(truth["apex_motion"]["cases"])
     }
     write_case(folder, truth, effect, motions)
-    row: dict[str, Any] = {"seed": seed, "truth_mm": effect.truth_value}
     if segmented:
         tube = segmented_tube(seed, folder, stage_mesh, refined_stage_mesh)
-        mesh, refined = tube.mesh, tube.refined
-        row.update(tube.error)
+        mesh, refined, geometry = tube.mesh, tube.refined, tube.error
     else:
         scale = 1.0 + radial_error(seed)
         mesh = stage_mesh.scaled((scale, scale, 1.0))
         refined = (
             None if refined_stage_mesh is None else refined_stage_mesh.scaled((scale, scale, 1.0))
         )
-        row["radial_error"] = scale - 1.0
+        geometry = {"radial_error": scale - 1.0}
     analysis = stage_analysis(
         folder,
         mesh,
@@ -441,11 +439,23 @@ def run_coverage_case(
         refined_mesh=refined,
     )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
-    row.update(verdict=analysis.verdict, cause=analysis.cause, wall_s=time.perf_counter() - start)
+    return coverage_row(seed, effect, analysis, entry, start, **geometry)
+
+
+def coverage_row(seed: int, effect, analysis, entry: dict, start_s: float, **case) -> dict:
+    """A coverage study's row: the seed, the truth, ``case``'s own columns, the verdict and the
+    interval of ``entry`` against the truth (:func:`interval_row`); ``stated``: the stage reports
+    the interval (the cause named or partial)."""
+    row = {
+        "seed": seed,
+        "truth_mm": effect.truth_value,
+        **case,
+        "verdict": analysis.verdict,
+        "cause": analysis.cause,
+        "stated": analysis.cause == "base_compliance",
+        "wall_s": time.perf_counter() - start_s,
+    }
     row.update(interval_row(entry, effect.truth_value))
-    row["stated"] = (
-        analysis.cause == "base_compliance"
-    )  # the stage reports the interval (named or partial)
     return row
 
 

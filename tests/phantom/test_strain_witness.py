@@ -53,7 +53,7 @@ from cardiocal.phantom.simulate import simulate_cycle
 from cardiocal.synth.truth_run import truth_motion_table
 
 from .conftest import STUDY_GEOMETRY_RADIAL_SCALE, STUDY_MESH_ERROR
-from .hidden_phantom import interval_row
+from .hidden_phantom import coverage_row
 from .segmented_tube import segmented_walls, walls_error
 from .test_discrepancy_fe import MU_KPA, OPTIONS, STEP_S, TRUE_COMPLIANCE_MM, references
 
@@ -414,24 +414,6 @@ def fitted_compliance(seed: int, models: dict, markers: dict, strains: dict):
     )
     (entry,) = [e for e in analysis.ranking if e["name"] == "base_compliance"]
     return analysis, problem, settings, entry
-
-
-def coverage_row(seed: int, effect, analysis, entry: dict, start_s: float, **case) -> dict:
-    """A coverage study's row: the seed, the truth, ``case``'s own columns, the verdict and the
-    interval of ``entry`` against the truth."""
-    import time
-
-    row = {
-        "seed": seed,
-        "truth_mm": effect.truth_value,
-        **case,
-        "verdict": analysis.verdict,
-        "cause": analysis.cause,
-        "stated": analysis.cause == "base_compliance",
-        "wall_s": time.perf_counter() - start_s,
-    }
-    row.update(interval_row(entry, effect.truth_value))
-    return row
 
 
 def strain_coverage_case(
